@@ -1,0 +1,37 @@
+"""Errors a person can act on. Each names the field, the value and the fix.
+
+The CLI maps :class:`InputError` (and its children) to exit code 2 and :class:`Infeasible` to 1.
+"""
+from __future__ import annotations
+
+
+class SynthError(Exception):
+    """Root of every error `synth` raises on purpose."""
+
+
+class InputError(SynthError, ValueError):
+    """Bad input: a field has a value that cannot be used.
+
+    ``field`` is the dotted path as the user wrote it (``finger.distal_length``).
+    """
+
+    def __init__(self, field: str, value, problem: str, fix: str = ""):
+        self.field, self.value, self.problem, self.fix = field, value, problem, fix
+        msg = f"{field} = {value!r}: {problem}"
+        super().__init__(msg + (f"; {fix}" if fix else ""))
+
+
+class CannotAssemble(InputError):
+    """A four-bar linkage that does not close where it is asked to."""
+
+
+class CatalogueError(InputError):
+    """A catalogue file with a bad row or column."""
+
+
+class Infeasible(SynthError, RuntimeError):
+    """Requirements that cannot be met. ``requirement`` names the one that fails."""
+
+    def __init__(self, requirement: str, message: str):
+        self.requirement = requirement
+        super().__init__(f"{requirement}: {message}")

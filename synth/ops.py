@@ -1,0 +1,46 @@
+"""The few math operations the equations need, as a namespace for numpy or CasADi.
+
+Every equation in `synth` takes ``ops`` as an argument, so that one source evaluates on numpy
+arrays (sweeps) and on CasADi symbols (NLPs). Use :data:`NUMPY` or :data:`CASADI`.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+NUMPY = SimpleNamespace(
+    name="numpy",
+    sin=np.sin,
+    cos=np.cos,
+    sqrt=np.sqrt,
+    fmax=np.maximum,
+    fmin=np.minimum,
+    where=np.where,
+)
+
+
+def _casadi() -> SimpleNamespace:
+    import casadi as ca
+
+    return SimpleNamespace(
+        name="casadi",
+        sin=ca.sin,
+        cos=ca.cos,
+        sqrt=ca.sqrt,
+        fmax=ca.fmax,
+        fmin=ca.fmin,
+        where=ca.if_else,
+    )
+
+
+class _Lazy(SimpleNamespace):
+    """CasADi namespace, imported on first use so that numpy-only callers never load it."""
+
+    def __getattr__(self, item):
+        ns = _casadi()
+        self.__dict__.update(vars(ns))
+        return getattr(ns, item)
+
+
+CASADI = _Lazy()

@@ -1,0 +1,121 @@
+"""Everything the paper can say about one design, as a JSON-ready dict (SI) and as readable text."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .criteria.ejection import ejection_report
+from .criteria.isotropy import kappa, kappa_stats, sensitivity
+from .criteria.stability import mu_star
+from .design import Design
+from .io import AnalysisInput
+from .units import fmt
+
+
+def design_dict(d: Design) -> dict:
+    """Every parameter in SI (m, rad, N·m, N·m/rad)."""
+    f, t = d.finger, d.transmission
+    out = {"proximal_length": f.l1, "distal_length": f.l2, "theta2_min": f.theta2_min, "theta2_max": f.theta2_max,
+           "transmission": t.kind}
+    if t.kind == "tendon":
+        out |= {"proximal_pulley_radius": t.r1, "distal_pulley_radius": t.r2, "pulley_ratio": t.alpha}
+    else:
+        out |= {"crank_length": t.a, "coupler_length": t.b, "output_length": t.c, "output_angle": t.psi,
+                "assembly_mode": t.mode}
+    out |= {"spring_stiffness": d.spring.ks, "spring_neutral_angle": d.spring.theta2_0, "actuation_torque": d.torque}
+    return out
+
+
+def contact_rows(d: Design, contacts) -> list[dict]:
+    if not contacts:
+        return []
+    k1 = np.array([c.k1 for c in contacts])
+    k2 = np.array([c.k2 for c in contacts])
+    th = np.array([c.theta2 for c in contacts])
+    f1, f2 = d.forces(k1, k2, th)
+    R, T2 = d.R(th), d.T2(th)
+    sens = sensitivity(k1, k2, R, T2, d.torque)
+    rows = []
+    for i in range(len(contacts)):
+        rows.append({"k1": float(k1[i]), "k2": float(k2[i]), "theta2": float(th[i]), "f1": float(f1[i]),
+                     "f2": float(f2[i]), "f1_minus_f2": float(f1[i] - f2[i]),
+                     "kappa": float(kappa(f1[i], f2[i])) if f2[i] > 0 else None,
+                     "sensitivity": float(sens[i])})
+    return rows
+
+
+def analyze(inp: AnalysisInput) -> dict:
+    d = inp.design
+    mu = mu_star(d, inp.resolution)
+    ej = ejection_report(d)
+    ks = kappa_stats(d, inp.box, inp.tolerance)
+    arcs = d.allowed_arcs()
+    return {
+        "design": design_dict(d),
+        "allowed_theta2": None if arcs is None else [list(a) for a in arcs],
+        "mu_star": mu.mu_star,
+        "mu_star_parts": mu.parts,
+        "mu_star_resolution": inp.resolution,
+        "closing_ejection_free": ej.closing_ejection_free,
+        "equilibrium_curve_max": ej.equilibrium_curve_max,
+        "equilibrium_curve_max_theta2": ej.equilibrium_curve_max_theta2,
+        "opening_ejection_prevented_by_limit": ej.opening_ejection_prevented_by_limit,
+        "kappa": {"max": ks.max, "min": ks.min, "mean": ks.mean,
+                  "negative_force_fraction": ks.negative_force_fraction,
+                  "tolerance": ks.tolerance, "tolerance_band_fraction": ks.tolerance_band_fraction,
+                  "box": {"k1": list(inp.box.k1), "k2": list(inp.box.k2), "theta2": list(inp.box.theta2),
+                          "points": inp.box.n}},
+        "contacts": contact_rows(d, inp.contacts),
+    }
+
+
+def summary(r: dict) -> str:
+    d = r["design"]
+    L = []
+    lim = ("full circle" if d["theta2_min"] is None
+           else f"{fmt(d['theta2_min'], 'angle')} .. {fmt(d['theta2_max'], 'angle')}")
+    L.append(f"finger   l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}, "
+             f"theta2 {lim}")
+    if d["transmission"] == "tendon":
+        L.append(f"tendon   r1 = {fmt(d['proximal_pulley_radius'], 'length')}, "
+                 f"r2 = {fmt(d['distal_pulley_radius'], 'length')} (r2/r1 = {d['pulley_ratio']:.4g})")
+    else:
+        L.append(f"linkage  a = {fmt(d['crank_length'], 'length')}, b = {fmt(d['coupler_length'], 'length')}, "
+                 f"c = {fmt(d['output_length'], 'length')}, psi = {fmt(d['output_angle'], 'angle')}, "
+                 f"mode {d['assembly_mode']}")
+    if r["allowed_theta2"] is not None:
+        L.append("reaches  theta2 in " + ", ".join(f"[{fmt(a, 'angle')}, {fmt(b, 'angle')}]"
+                                                  for a, b in r["allowed_theta2"]))
+    L.append(f"spring   ks = {fmt(d['spring_stiffness'], 'stiffness')}, "
+             f"neutral {fmt(d['spring_neutral_angle'], 'angle')};  Ta = {fmt(d['actuation_torque'], 'torque')}")
+    p = r["mu_star_parts"]
+    L.append("")
+    L.append(f"mu*      {r['mu_star']:.4f}   (closing-ejection {p['closing_ejection']:.4f}, "
+             f"opening-ejection {p['opening_ejection']:.4f}, never settles {p['never_settles']:.4f})")
+    e = r["equilibrium_curve_max"]
+    L.append(f"closing-ejection free: {'yes' if r['closing_ejection_free'] else 'NO'}   "
+             f"(max e(theta2) = {'none on the phalanx' if e is None else fmt(e, 'length')}, "
+             f"l2 = {fmt(d['distal_length'], 'length')})")
+    L.append(f"opening-ejection prevented by a lower limit >= 0: "
+             f"{'yes' if r['opening_ejection_prevented_by_limit'] else 'no'}")
+    k = r["kappa"]
+    b = k["box"]
+    L.append("")
+    L.append(f"kappa over box k1 {fmt(b['k1'][0], 'length')}..{fmt(b['k1'][1], 'length')}, "
+             f"k2 {fmt(b['k2'][0], 'length')}..{fmt(b['k2'][1], 'length')}, "
+             f"theta2 {fmt(b['theta2'][0], 'angle')}..{fmt(b['theta2'][1], 'angle')} ({b['points']}^3 points):")
+    if k["max"] is None:
+        L.append("  no situation in the box has both forces positive")
+    else:
+        L.append(f"  max {k['max']:.4f}, min {k['min']:.4g}, mean {k['mean']:.4f} (where f1, f2 > 0)")
+    L.append(f"  some force <= 0 in {100 * k['negative_force_fraction']:.2f}% of the box; "
+             f"|f1/f2 - 1| <= {k['tolerance']:g} in {100 * k['tolerance_band_fraction']:.2f}%")
+    if r["contacts"]:
+        L.append("")
+        L.append("contacts        k1        k2    theta2        f1        f2     kappa")
+        for c in r["contacts"]:
+            kap = "-" if c["kappa"] is None else f"{c['kappa']:.4f}"
+            L.append(f"          {c['k1'] * 1e3:7.2f}mm {c['k2'] * 1e3:7.2f}mm {math.degrees(c['theta2']):7.2f}deg "
+                     f"{c['f1']:8.4g}N {c['f2']:8.4g}N {kap:>9}")
+    return "\n".join(L)
