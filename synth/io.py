@@ -37,9 +37,16 @@ class Section:
         self.seen.add(key)
         if key not in self.data:
             if default is _MISSING:
-                raise InputError(f"{self.path}.{key}", None, "is missing", "add it to the file")
+                typo = difflib.get_close_matches(key, [k for k in self.data if k not in self.seen], n=1)
+                if typo:
+                    raise InputError(self._where(typo[0]), self.data[typo[0]], "is not a known key",
+                                     f"did you mean {key!r}?")
+                raise InputError(self._where(key), None, "is missing", "add it to the file")
             return default
         return self.data[key]
+
+    def _where(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
 
     def quantity(self, key: str, kind: str, default=_MISSING):
         v = self.raw(key, default)
@@ -66,15 +73,14 @@ class Section:
 
     def section(self, key: str, default=_MISSING) -> "Section | None":
         v = self.raw(key, default)
-        return None if v is None else Section(v, f"{self.path}.{key}" if self.path else key)
+        return None if v is None else Section(v, self._where(key))
 
     def done(self) -> None:
         for key in self.data:
             if key not in self.seen:
                 near = difflib.get_close_matches(key, sorted(self.seen), n=1)
                 fix = f"did you mean {near[0]!r}?" if near else "known keys: " + ", ".join(sorted(self.seen))
-                where = f"{self.path}.{key}" if self.path else key
-                raise InputError(where, self.data[key], "is not a known key", fix)
+                raise InputError(self._where(key), self.data[key], "is not a known key", fix)
 
 
 def read_toml(path: str | Path) -> Section:

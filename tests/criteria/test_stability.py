@@ -1,0 +1,106 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from synth import Design, Finger, Spring, Tendon
+from synth.criteria.ejection import tendon_closing_ejection_free
+from synth.criteria.stability import (CLOSING, OPENING, OUTSIDE, STABLE, grasp_state_plane, integrate_fate,
+                                      mu_star)
+from synth.errors import InputError
+from tests.conftest import linkage_design, soft_gripper
+
+
+def test_paper_soft_gripper_values():
+    """Paper §4.2: 0.28 for the 2-phalanx Soft Gripper (l1 = l2, r2/r1 = 1/3), 0.45 for r2/r1 = 0.55."""
+    assert mu_star(soft_gripper(1 / 3)).mu_star == pytest.approx(0.28, abs=0.01)
+    assert mu_star(soft_gripper(0.55)).mu_star == pytest.approx(0.45, abs=0.01)
+
+
+def test_paper_limits_zero_to_ninety():
+    """0 ≤ θ2 ≤ π/2: r2/r1 = 1/3 reaches 1; 0.55 keeps a closing-ejection sliver since e(0) > l2."""
+    lim = (0.0, math.pi / 2)
+    assert mu_star(soft_gripper(1 / 3, lim)).mu_star == 1.0
+    m = mu_star(soft_gripper(0.55, lim))
+    assert 0.9 < m.mu_star < 1 and m.closing_ejection == pytest.approx(1 - m.mu_star)
+    assert not tendon_closing_ejection_free(1.0, 1.0, 0.55)  # e(0) = 0.55/0.45 l1 > l2
+
+
+CASES = {
+    "soft": soft_gripper(),
+    "fig6": Design(Finger(1.0, 2 / 3), Tendon(1.0, 1 / 3)),
+    "tendon_spring_limits": Design(Finger(0.05, 0.035, -0.3, 1.9), Tendon(0.01, 0.004), Spring(0.02, 0.2), 0.1),
+    "linkage_full": Design(Finger(0.05, 0.035), linkage_design().transmission),
+    "linkage_spring": linkage_design(spring=True, limits=(-0.5, 2.5)),
+}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_converges(name):
+    """The default resolution is within 0.002 of a converged value, and the error shrinks."""
+    d = CASES[name]
+    ref = mu_star(d, 800).mu_star
+    errs = [abs(mu_star(d, n).mu_star - ref) for n in (25, 100, 400)]
+    assert errs[1] < 0.002 and errs[2] < 0.001
+    assert errs[2] <= errs[0] + 1e-4
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_fates_match_step_by_step_integration(name):
+    """Independent check: RK4 integration of every start of a coarse grid reaches the same fate."""
+    d = CASES[name]
+    p = grasp_state_plane(d, 8)
+    starts = [(i, j) for i in range(len(p.theta2)) for j in range(len(p.k2)) if p.fate[i, j] != OUTSIDE]
+    rng = np.random.default_rng(0)
+    pick = rng.choice(len(starts), size=min(60, len(starts)), replace=False)
+    agree = sum(integrate_fate(d, p.k2[starts[s][1]], p.theta2[starts[s][0]]) == p.fate[starts[s]] for s in pick)
+    assert agree >= len(pick) - 1
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_parts_sum_to_one(name):
+    m = mu_star(CASES[name], 50)
+    assert sum(m.parts.values()) == pytest.approx(1.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(alpha=st.floats(0.05, 0.95), l2=st.floats(0.3, 2.0), s=st.floats(0.01, 10))
+def test_mu_star_is_scale_free(alpha, l2, s):
+    d = Design(Finger(1.0, l2), Tendon(1.0, alpha))
+    assert mu_star(d, 40).mu_star == pytest.approx(mu_star(d.scaled(s), 40).mu_star, abs=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(alpha=st.floats(0.05, 0.95), l2=st.floats(0.3, 2.0), hi=st.floats(0.3, math.pi))
+def test_lower_limit_at_zero_prevents_opening_ejection(alpha, l2, hi):
+    """Paper §4.2: a limit 0 ≤ θ2 prevents opening-ejection (tendon, no spring, θ2_max ≤ π)."""
+    d = Design(Finger(1.0, l2, 0.0, hi), Tendon(1.0, alpha))
+    assert mu_star(d, 40).opening_ejection == 0.0
+
+
+@settings(max_examples=30, deadline=None)
+@given(alpha=st.floats(0.05, 0.95), l2=st.floats(0.3, 2.0), hi=st.floats(0.3, math.pi / 2))
+def test_closing_ejection_free_design_has_no_closing_part(alpha, l2, hi):
+    """l2 > α l1/(1 − α) with 0 ≤ θ2 ≤ θ2_max ≤ π/2: no start ends in closing-ejection, and conversely."""
+    d = Design(Finger(1.0, l2, 0.0, hi), Tendon(1.0, alpha))
+    free = tendon_closing_ejection_free(1.0, l2, alpha)
+    m = mu_star(d, 60)
+    if free:
+        assert m.closing_ejection == 0.0
+    elif alpha * math.cos(0) / (1 - alpha) > l2 * 1.05:
+        assert m.closing_ejection > 0.0
+
+
+def test_plane_marks_outside_and_fates():
+    p = grasp_state_plane(soft_gripper(0.55), 40)
+    assert set(np.unique(p.fate)) <= {OUTSIDE, STABLE, CLOSING, OPENING}
+    assert (p.fate == CLOSING).any() and (p.fate == OPENING).any() and (p.fate == STABLE).any()
+    assert p.equilibrium_k2.size > 10
+
+
+def test_spring_without_limits_is_refused():
+    d = Design(Finger(1.0, 1.0), Tendon(1.0, 0.3), Spring(0.1))
+    with pytest.raises(InputError, match="spring needs joint limits"):
+        mu_star(d)

@@ -1,0 +1,141 @@
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from synth.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
+ANALYSIS = [p for p in PROBLEMS if "[finger]" in p.read_text()]
+
+BASE = """
+[finger]
+proximal_length = "50 mm"
+distal_length = "35 mm"
+theta2_min = "0 deg"
+theta2_max = "100 deg"
+
+[transmission]
+type = "tendon"
+proximal_pulley_radius = "10 mm"
+distal_pulley_radius = "4 mm"
+
+[[contacts]]
+k1 = "25 mm"
+k2 = "17 mm"
+theta2 = "30 deg"
+"""
+
+LINKAGE = """
+[finger]
+proximal_length = "50 mm"
+distal_length = "35 mm"
+
+[transmission]
+type = "linkage"
+crank_length = "1 mm"
+coupler_length = "1 mm"
+output_length = "10 mm"
+output_angle = "90 deg"
+assembly_mode = "left"
+"""
+
+
+def run(capsys, *args):
+    rc = main(list(map(str, args)))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+@pytest.mark.parametrize("path", ANALYSIS, ids=lambda p: p.name)
+def test_golden_analyze_json(path, capsys):
+    rc, out, err = run(capsys, "analyze", path, "--json")
+    assert rc == 0, err
+    r = json.loads(out)
+    for key in ("mu_star", "mu_star_parts", "closing_ejection_free", "equilibrium_curve_max", "kappa", "contacts"):
+        assert key in r
+    assert set(r["mu_star_parts"]) >= {"stable", "closing_ejection", "opening_ejection"}
+    assert set(r["kappa"]) >= {"max", "min", "mean", "negative_force_fraction"}
+    for c in r["contacts"]:
+        assert set(c) >= {"k1", "k2", "theta2", "f1", "f2"}
+    rc, text, _ = run(capsys, "analyze", path)
+    assert rc == 0 and "mu*" in text
+
+
+def test_fig5_numbers_by_hand(capsys):
+    """Tendon, α = 1/3, Ta = 0.5 N·m: f2 = α Ta/k2, f1 = Ta (k2(1 − α) − α l1 cos θ2)/(k1 k2)."""
+    r = json.loads(run(capsys, "analyze", ROOT / "problems/fig5_tendon.toml", "--json")[1])
+    c = r["contacts"][0]
+    k1, k2, th, a, Ta, l1 = 0.03, 0.02, math.radians(45), 1 / 3, 0.5, 0.06
+    assert c["f2"] == pytest.approx(a * Ta / k2, rel=1e-9)
+    assert c["f1"] == pytest.approx(Ta * (k2 * (1 - a) - a * l1 * math.cos(th)) / (k1 * k2), rel=1e-9)
+    assert r["kappa"]["max"] == pytest.approx(3.0, rel=1e-9)
+    assert r["closing_ejection_free"] is True and r["equilibrium_curve_max"] == pytest.approx(0.03, rel=1e-6)
+
+
+def test_soft_gripper_file_reproduces_paper(capsys):
+    r = json.loads(run(capsys, "analyze", ROOT / "problems/soft_gripper.toml", "--json")[1])
+    assert r["mu_star"] == pytest.approx(0.28, abs=0.01)
+
+
+BAD = [
+    # (replace this, with this, field named in the message)
+    ('proximal_length = "50 mm"', 'proximal_length = "0 mm"', "finger.proximal_length"),
+    ('distal_length = "35 mm"', 'distal_length = "-20 mm"', "finger.distal_length"),
+    ('distal_length = "35 mm"', 'distal_lenght = "35 mm"', "finger.distal_lenght"),
+    ('proximal_length = "50 mm"', 'proximal_length = "50"', "finger.proximal_length"),
+    ('proximal_length = "50 mm"', 'proximal_length = "50 deg"', "finger.proximal_length"),
+    ('theta2_max = "100 deg"', 'theta2_max = "100 mm"', "finger.theta2_max"),
+    ('proximal_length = "50 mm"', 'proximal_length = "nan mm"', "finger.proximal_length"),
+    ('distal_length = "35 mm"', 'distal_length = "inf mm"', "finger.distal_length"),
+    ('proximal_length = "50 mm"', "proximal_length = 50", "finger.proximal_length"),
+    ('theta2_min = "0 deg"', 'theta2_min = "120 deg"', "finger.theta2_min"),
+    ('theta2_min = "0 deg"\n', "", "finger.theta2_min"),
+    ('k2 = "17 mm"', 'k2 = "80 mm"', "contacts[0].k2"),
+    ('k1 = "25 mm"', 'k1 = "-1 mm"', "contacts[0].k1"),
+    ('theta2 = "30 deg"', 'theta2 = "150 deg"', "contacts[0].theta2"),
+    ('type = "tendon"', 'type = "belt"', "transmission.type"),
+    ('distal_pulley_radius = "4 mm"', 'distal_pulley_radius = "0 mm"', "transmission.distal_pulley_radius"),
+    ('[[contacts]]', '[spring]\nstiffness = "-3 N*mm/rad"\n[[contacts]]', "spring.stiffness"),
+    ('[[contacts]]', '[spring]\nstiffness = "3 mm"\n[[contacts]]', "spring.stiffness"),
+    ('[[contacts]]', '[actuation]\ntorque = "0 N*m"\n[[contacts]]', "actuation.torque"),
+    ('[[contacts]]', '[kappa_box]\nk1 = ["30 mm", "10 mm"]\n[[contacts]]', "kappa_box.k1"),
+    ('[[contacts]]', '[mu_star]\nresolution = 3\n[[contacts]]', "mu_star.resolution"),
+    ('[[contacts]]', 'colour = "red"\n[[contacts]]', "colour"),
+    ('[finger]', '[finger', "FILE"),
+]
+
+
+@pytest.mark.parametrize("old,new,field", BAD, ids=[b[2] + ":" + b[1][:20] for b in BAD])
+def test_bad_input_exit_2_names_field(tmp_path, capsys, old, new, field):
+    assert old in BASE
+    p = tmp_path / "f.toml"
+    p.write_text(BASE.replace(old, new, 1))
+    rc, out, err = run(capsys, "analyze", p)
+    assert rc == 2 and out == ""
+    assert err.count("\n") == 1 and field in err, err
+    assert "Traceback" not in err
+
+
+def test_linkage_that_cannot_assemble(tmp_path, capsys):
+    p = tmp_path / "l.toml"
+    p.write_text(LINKAGE)
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and "cannot assemble anywhere" in err and err.count("\n") == 1
+
+
+def test_missing_file(capsys):
+    rc, _, err = run(capsys, "analyze", "no/such/file.toml")
+    assert rc == 2 and "cannot be read" in err
+
+
+def test_python_m_and_console_script():
+    f = ROOT / "problems/soft_gripper.toml"
+    for cmd in ([sys.executable, "-m", "synth"], [str(Path(sys.executable).with_name("synth"))]):
+        r = subprocess.run(cmd + ["analyze", str(f), "--json"], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert json.loads(r.stdout)["mu_star"] == pytest.approx(0.289, abs=0.002)

@@ -1,0 +1,22 @@
+import math
+
+import pytest
+
+from synth import Design, Finger, Linkage, Spring, Tendon
+from synth.io import design_toml, load_analysis
+
+
+@pytest.mark.parametrize("d", [
+    Design(Finger(0.05, 0.035, 0.0, 1.7), Tendon(0.01, 0.0037), Spring(0.02, -0.1), 0.3),
+    Design(Finger(0.05, 0.035), Linkage(0.03, 0.05, 0.01, math.radians(120), "right"), Spring(), 1.0),
+])
+def test_design_file_round_trip(tmp_path, d):
+    p = tmp_path / "d.toml"
+    p.write_text(design_toml(d))
+    back = load_analysis(p).design
+    for a, b in ((back.finger, d.finger), (back.spring, d.spring)):
+        for k in vars(a):
+            va, vb = getattr(a, k), getattr(b, k)
+            assert va == pytest.approx(vb, rel=1e-11) if vb is not None else va is None
+    assert back.transmission.kind == d.transmission.kind
+    assert back.torque == pytest.approx(d.torque)
