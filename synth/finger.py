@@ -119,3 +119,19 @@ def in_arcs(theta2, arcs: Arcs):
 def contact_point(k2, theta2, l1, ops=np):
     """P = O1 + k2 (cos θ2, sin θ2) in the proximal frame [m]."""
     return l1 + k2 * ops.cos(theta2), k2 * ops.sin(theta2)
+
+
+def cylinder_contact(cx, cy, rho, l1, ops=np):
+    """Contact situation (k1, k2, θ2) of the finger wrapped around a cylinder, and θ1 [rad].
+
+    The cylinder has radius ρ and centre (cx, cy) in the base frame (origin O). Both phalanges are
+    tangent to it, the object on their flexion side: with D = |OC|, k1 = √(D² − ρ²); the two
+    tangents from O1 are equally long, so k2 = l1 − k1; and tan(θ2/2) = k2/ρ. θ1 is the angle of
+    the proximal phalanx in the base frame. Valid when D > ρ and 0 < k1 < l1.
+    """
+    D2 = cx * cx + cy * cy
+    k1 = ops.sqrt(D2 - rho * rho)
+    k2 = l1 - k1
+    theta2 = 2 * ops.atan2(k2, rho)
+    theta1 = ops.atan2(cy, cx) - ops.atan2(rho, k1)
+    return k1, k2, theta2, theta1

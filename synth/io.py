@@ -228,3 +228,223 @@ def design_toml(design: Design) -> str:
               f"neutral_angle = {deg(design.spring.theta2_0)}",
               "", "[actuation]", f'torque = "{design.torque:.12g} N*m"', ""]
     return "\n".join(lines)
+
+
+# -- requirement files (synth design) -------------------------------------------------------------
+_FREE_DEFAULTS = {"length": (1e-3, 0.5), "ratio": (0.01, 5.0), "angle": (-math.pi, math.pi),
+                  "stiffness": (0.0, 10.0), "torque": (1e-3, 100.0)}
+_EXAMPLE = {"length": '"50 mm"', "ratio": "0.3", "angle": '"90 deg"', "stiffness": '"10 N*mm/rad"',
+            "torque": '"0.2 N*m"'}
+
+
+def _value(v, kind: str, field: str) -> float:
+    if kind == "ratio":
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(field, v, "must be a plain finite number (a ratio has no unit)", "write it like 0.3")
+        return float(v)
+    return units.parse(v, kind, field)
+
+
+def _check_sign(kind: str, x: float, field: str, raw) -> None:
+    if kind in ("length", "ratio", "torque") and x <= 0:
+        raise InputError(field, raw, "must be > 0", f"give a positive value like {_EXAMPLE[kind]}")
+    if kind == "stiffness" and x < 0:
+        raise InputError(field, raw, "must be >= 0", "a spring stiffness cannot be negative")
+
+
+def parse_spec(raw, kind: str, field: str):
+    from .problem import Fixed, Free, Tie
+
+    if isinstance(raw, str) and raw.strip() == "free":
+        lo, hi = _FREE_DEFAULTS[kind]
+        return Free(lo, hi)
+    if not isinstance(raw, dict):
+        x = _value(raw, kind, field)
+        _check_sign(kind, x, field, raw)
+        return Fixed(x)
+    s = Section(raw, field)
+    if s.has("same_as"):
+        other = s.raw("same_as")
+        times = s.number("times", 1.0, 1e-9, 1e9)
+        s.done()
+        return Tie(other, times)
+    lo_d, hi_d = _FREE_DEFAULTS[kind]
+    lo = s.raw("min", None)
+    hi = s.raw("max", None)
+    st = s.raw("start", None)
+    s.done()
+    lo = lo_d if lo is None else _value(lo, kind, f"{field}.min")
+    hi = hi_d if hi is None else _value(hi, kind, f"{field}.max")
+    _check_sign(kind, lo, f"{field}.min", raw.get("min", lo))
+    if lo >= hi:
+        raise InputError(f"{field}.min", raw.get("min", lo), f"is not below {field}.max = {raw.get('max', hi)}",
+                         "give min < max (or a single value to fix it)")
+    start = None if st is None else _value(st, kind, f"{field}.start")
+    if start is not None and not lo <= start <= hi:
+        raise InputError(f"{field}.start", st, "is outside [min, max]", "start within the bounds")
+    return Free(lo, hi, start)
+
+
+def load_requirements(path: str | Path):
+    from .finger import cylinder_contact
+    from .problem import LINKAGE, PARAMS, TENDON, ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
+
+    root = read_toml(path)
+    tr = root.section("transmission")
+    kind = tr.choice("type", ("tendon", "linkage"))
+    mode = tr.choice("assembly_mode", ("left", "right"), "left") if kind == "linkage" else "left"
+    tr.done()
+    allowed = TENDON if kind == "tendon" else LINKAGE
+    ps = root.section("parameters")
+    params: dict = {}
+    for name in list(ps.data):
+        if name not in PARAMS:
+            near = difflib.get_close_matches(name, list(PARAMS), n=1)
+            raise InputError(f"parameters.{name}", ps.data[name], "is not a known parameter",
+                             f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
+        if name not in allowed:
+            raise InputError(f"parameters.{name}", ps.data[name], f"is not a parameter of a {kind} finger",
+                             f"remove it, or use type = \"{'linkage' if kind == 'tendon' else 'tendon'}\"")
+        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}")
+    ps.done()
+    for name in ("proximal_length", "distal_length") + (() if kind == "tendon" else
+                                                        ("crank_length", "coupler_length", "output_length",
+                                                         "output_angle")):
+        if name not in params:
+            raise InputError(f"parameters.{name}", None, "is missing", f"give a value like {_EXAMPLE[PARAMS[name][1]]}"
+                             " or {min = ..., max = ...}")
+    if kind == "tendon":
+        if "pulley_ratio" in params and "distal_pulley_radius" in params:
+            raise InputError("parameters.distal_pulley_radius", ps.data["distal_pulley_radius"],
+                             "contradicts parameters.pulley_ratio (r2 = ratio × r1)", "give one of the two")
+        params.setdefault("proximal_pulley_radius", Fixed(0.01))
+        if "distal_pulley_radius" not in params:
+            params.setdefault("pulley_ratio", Free(0.01, 0.99))
+    params.setdefault("spring_stiffness", Fixed(0.0))
+    params.setdefault("spring_neutral_angle", Fixed(0.0))
+    params.setdefault("actuation_torque", Fixed(1.0))
+    for name, s in params.items():
+        if isinstance(s, Tie):
+            o = params.get(s.other)
+            if s.other not in params or s.other == name or isinstance(o, Tie):
+                raise InputError(f"parameters.{name}.same_as", s.other, "must name another parameter that is not tied",
+                                 f"use one of {', '.join(n for n in params if n != name)}")
+            if PARAMS[s.other][1] != PARAMS[name][1]:
+                raise InputError(f"parameters.{name}.same_as", s.other, "is a different kind of quantity",
+                                 "tie lengths to lengths, angles to angles")
+
+    fs = root.section("finger", None)
+    limits = None
+    if fs is not None:
+        lo, hi = fs.quantity("theta2_min", "angle", None), fs.quantity("theta2_max", "angle", None)
+        fs.done()
+        Finger(1.0, 1.0, lo, hi)  # checks both-or-neither, order, span
+        limits = None if lo is None else (lo, hi)
+
+    def bound(name, side):
+        s = params[name]
+        if isinstance(s, Fixed):
+            return s.value
+        if isinstance(s, Free):
+            return s.lo if side == "lo" else s.hi
+        return bound(s.other, side) * s.times
+
+    palm = root.section("palm", None)
+    palm_h = None
+    if palm is not None:
+        palm_h = palm.quantity("height", "length", 0.0) if palm.has("height") else 0.0
+        palm.done()
+
+    targets = []
+    items = root.raw("targets", [])
+    if not isinstance(items, list):
+        raise InputError("targets", items, "must be a list of tables", "write each as [[targets]]")
+    for i, item in enumerate(items):
+        s = Section(item, f"targets[{i}]")
+        where = f"targets[{i}]"
+        if s.has("diameter"):
+            dia = s.quantity("diameter", "length")
+            c = s.raw("center")
+            if not (isinstance(c, list) and len(c) == 2):
+                raise InputError(f"{where}.center", c, "must be a pair [x, y]", 'write it like ["30 mm", "40 mm"]')
+            cx, cy = (units.parse(v, "length", f"{where}.center") for v in c)
+            s.done()
+            if dia <= 0:
+                raise InputError(f"{where}.diameter", item["diameter"], "must be > 0")
+            rho = dia / 2
+            if math.hypot(cx, cy) <= rho:
+                raise InputError(f"{where}.center", c, "puts the finger's base O inside the object",
+                                 "move the object away from the base")
+            if palm_h is not None and cy - rho < palm_h - 1e-12:
+                raise InputError(f"{where}.center", c, f"puts the object {1e3 * (palm_h - cy + rho):.3g} mm into the palm",
+                                 "raise the object above the palm line")
+            k1 = math.sqrt(cx * cx + cy * cy - rho * rho)
+            l1_hi, l2_hi = bound("proximal_length", "hi"), bound("distal_length", "hi")
+            if k1 >= l1_hi:
+                raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm at ({cx * 1e3:g}, {cy * 1e3:g}) mm",
+                                 f"cannot be touched by both phalanges: the proximal phalanx would touch it at "
+                                 f"{k1 * 1e3:.4g} mm from O, beyond l1 = {l1_hi * 1e3:g} mm",
+                                 "move it closer to the base or allow a longer proximal phalanx")
+            l1_lo = bound("proximal_length", "lo")
+            k2_min = l1_lo - k1
+            if k2_min > l2_hi:
+                raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm at ({cx * 1e3:g}, {cy * 1e3:g}) mm",
+                                 f"cannot be touched by both phalanges: the distal phalanx would touch it at "
+                                 f"{k2_min * 1e3:.4g} mm from O1, beyond l2 = {l2_hi * 1e3:g} mm",
+                                 "use a larger object, or allow a longer distal phalanx")
+            if isinstance(params["proximal_length"], Fixed) and limits is not None:
+                th = cylinder_contact(cx, cy, rho, l1_lo)[2]
+                if not limits[0] <= th <= limits[1]:
+                    raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm",
+                                     f"needs theta2 = {math.degrees(th):.4g} deg, outside the joint limits",
+                                     "widen finger.theta2_min/theta2_max or change the object")
+            targets.append(CylinderTarget(dia, cx, cy))
+        else:
+            t = ContactTarget(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
+            s.done()
+            for nm, k, l in (("k1", t.k1, bound("proximal_length", "hi")), ("k2", t.k2, bound("distal_length", "hi"))):
+                if not 0 < k <= l:
+                    raise InputError(f"{where}.{nm}", f"{k * 1e3:g} mm", f"is off its phalanx (0 < {nm} <= {l * 1e3:g} mm)",
+                                     "move the contact onto the phalanx")
+            if limits is not None and not limits[0] <= t.theta2 <= limits[1]:
+                raise InputError(f"{where}.theta2", f"{math.degrees(t.theta2):g} deg", "is outside the joint limits",
+                                 "widen finger.theta2_min/theta2_max")
+            targets.append(t)
+
+    fo = root.section("forces", None)
+    fmin = fmax = None
+    if fo is not None:
+        fmin, fmax = fo.quantity("min", "force", None), fo.quantity("max", "force", None)
+        fo.done()
+        if fmin is not None and fmin < 0:
+            raise InputError("forces.min", fo.data["min"], "must be >= 0", "a contact force pushes; give >= 0 N")
+        if fmin is not None and fmax is not None and fmin >= fmax:
+            raise InputError("forces.min", fo.data["min"], f"is not below forces.max = {fo.data['max']}",
+                             "give min < max")
+    st = root.section("stability", None)
+    cef, mmu = False, None
+    if st is not None:
+        cef = st.raw("closing_ejection_free", False)
+        if not isinstance(cef, bool):
+            raise InputError("stability.closing_ejection_free", cef, "must be true or false")
+        mmu = st.raw("min_mu_star", None)
+        if mmu is not None:
+            mmu = st.number("min_mu_star", 0.5, 1e-6, 1.0)
+        st.done()
+    ob = root.section("objective", None)
+    obj, norm = "isotropy", "max"
+    if ob is not None:
+        obj = ob.choice("type", ("isotropy", "best_isotropy", "max_mu_star"), "isotropy")
+        norm = ob.choice("norm", ("max", "sum_squares"), "max")
+        ob.done()
+    if not targets and obj != "max_mu_star":
+        raise InputError("targets", None, f"objective {obj!r} needs at least one target", "add a [[targets]] table")
+    so = root.section("solver", None)
+    starts, grid = 8, 61
+    if so is not None:
+        starts = so.integer("starts", 8, 1, 100)
+        grid = so.integer("grid", 61, 5, 2001)
+        so.done()
+    root.done()
+    return Requirements(kind, params, tuple(targets), mode, limits, palm_h, fmin, fmax, cef, mmu, obj, norm,
+                        starts, grid)

@@ -119,3 +119,70 @@ def summary(r: dict) -> str:
             L.append(f"          {c['k1'] * 1e3:7.2f}mm {c['k2'] * 1e3:7.2f}mm {math.degrees(c['theta2']):7.2f}deg "
                      f"{c['f1']:8.4g}N {c['f2']:8.4g}N {kap:>9}")
     return "\n".join(L)
+
+
+def outcome_dict(req, out) -> dict:
+    """The JSON of `synth design` (SI)."""
+    r = out.result
+    ver = out.verification
+    try:
+        design = design_dict(req.design(r.x))
+    except Exception:  # an unbuildable point is reported by verification
+        design = None
+    return {
+        "success": out.success,
+        "message": out.message or ("every hard requirement is met" if out.success else ""),
+        "design": design,
+        "solver": r.solver,
+        "status": r.status,
+        "iterations": r.n_iter,
+        "wall_time_s": r.wall_time_s,
+        "objective": r.objective,
+        "solver_max_violation": r.max_violation,
+        "attempts": out.attempts,
+        "isotropy": out.isotropy,
+        "verification": {k: v for k, v in ver.items() if k not in ("requirements", "ok")},
+        "requirements": ver.get("requirements", {}),
+        "notes": out.notes,
+    }
+
+
+def outcome_summary(res: dict) -> str:
+    L = [("DESIGN MEETS EVERY HARD REQUIREMENT" if res["success"] else "NO DESIGN: " + res["message"])]
+    d = res["design"]
+    if d is not None:
+        L.append(f"l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}")
+        if d["transmission"] == "tendon":
+            L.append(f"tendon  r1 = {fmt(d['proximal_pulley_radius'], 'length')}, "
+                     f"r2 = {fmt(d['distal_pulley_radius'], 'length')}, r2/r1 = {d['pulley_ratio']:.6g}")
+        else:
+            L.append(f"linkage a = {fmt(d['crank_length'], 'length')}, b = {fmt(d['coupler_length'], 'length')}, "
+                     f"c = {fmt(d['output_length'], 'length')}, psi = {fmt(d['output_angle'], 'angle')}, "
+                     f"mode {d['assembly_mode']}")
+        L.append(f"spring  ks = {fmt(d['spring_stiffness'], 'stiffness')}, neutral "
+                 f"{fmt(d['spring_neutral_angle'], 'angle')}; Ta = {fmt(d['actuation_torque'], 'torque')}")
+    L.append(f"solver  {res['solver']}: {res['status']}, {res['iterations']} iterations, "
+             f"{1e3 * res['wall_time_s']:.1f} ms")
+    v = res["verification"]
+    if "targets" in v:
+        L.append("verified by the analysis core:")
+        for i, t in enumerate(v["targets"]):
+            L.append(f"  target {i}: k1 = {fmt(t['k1'], 'length')}, k2 = {fmt(t['k2'], 'length')}, "
+                     f"theta2 = {fmt(t['theta2'], 'angle')}: f1 = {t['f1']:.5g} N, f2 = {t['f2']:.5g} N")
+        mu = v["mu_star"]
+        L.append(f"  max |f1 - f2| = {v['isotropy_error']:.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
+                 f"closing-ejection free: {'yes' if v['closing_ejection_free'] else 'no'}; "
+                 f"worst constraint violation {v['max_violation']:.2g}")
+    iso = res["isotropy"]
+    if iso and not iso.get("exact", True):
+        L.append("isotropy: " + iso["reason"])
+        if "fallback" in iso:
+            L.append("          " + iso["fallback"])
+    for name, q in res["requirements"].items():
+        mark = "ok " if q["met"] else ("-- " if not q.get("hard", True) else "NO ")
+        val = q.get("value")
+        L.append(f"  [{mark}] {name}" + (f": {val:.6g}" if isinstance(val, float) else "") +
+                 (f" (required {q['required']})" if "required" in q else ""))
+    for n in res["notes"]:
+        L.append("note: " + n)
+    return "\n".join(L)

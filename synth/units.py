@@ -18,7 +18,7 @@ KINDS = {
     "angle": ("rad", UREG.rad.dimensionality, '"30 deg"'),
     "torque": ("N*m", UREG("N*m").dimensionality, '"0.1 N*m"'),
     "stiffness": ("N*m/rad", UREG("N*m/rad").dimensionality, '"10 N*mm/rad"'),
-    "force": ("N", UREG.N.dimensionality, '"5 N"'),
+    "force": ("N", UREG.N.dimensionality, "\"5 N\""),
 }
 
 

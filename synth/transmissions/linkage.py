@@ -36,18 +36,20 @@ class Closure(NamedTuple):
     disc: object
 
 
-def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY) -> Closure:
+def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0) -> Closure:
     """Solve the loop: B from θ2, then A on |OA| = a, |AB| = b on side σ of O→B.
 
     δ is the angle at O between OB and OA: cos δ = (a² + |OB|² − b²)/(2a|OB|).
     Where the loop cannot close, disc < 0 and A is computed with sin δ = 0 (finite, not valid).
+    ``eps`` > 0 keeps sin δ ≥ eps so that an NLP never divides by zero at a toggle; NLPs require
+    disc ≥ 1e-3, where eps = 1e-9 changes sin δ by < 1e-15.
     """
     Bx = l1 + c * ops.cos(theta2 - psi)
     By = c * ops.sin(theta2 - psi)
     dB = ops.sqrt(Bx * Bx + By * By)
     cd = (a * a + dB * dB - b * b) / (2 * a * dB)
     disc = 1 - cd * cd
-    sd = ops.sqrt(ops.fmax(disc, 0))
+    sd = ops.sqrt(ops.fmax(disc, 0) + eps * eps)
     Ax = a / dB * (Bx * cd - sigma * By * sd)
     Ay = a / dB * (By * cd + sigma * Bx * sd)
     return Closure(Ax, Ay, Bx, By, disc)

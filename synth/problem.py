@@ -1,0 +1,225 @@
+"""Requirements → a design problem: parameters (fixed, bounded, tied), targets, constraints.
+
+This module states the problem and evaluates its expressions with an ``ops`` namespace; it calls
+no solver. Constraints are written as margins m(x) ≥ 0, grouped in named blocks so that an
+infeasible set can be traced to the requirement that fails.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .criteria.ejection import tip_margin
+from .criteria.isotropy import isotropic_ratio
+from .design import Design, Spring
+from .finger import Finger, cylinder_contact
+from .ops import NUMPY
+from .statics import contact_forces, spring_torque
+from .transmissions import Linkage, Tendon
+from .transmissions import linkage as lk
+from .transmissions.linkage import MODES
+
+# file name -> (symbol, unit kind, default (lo, hi) when only one side is given)
+PARAMS = {
+    "proximal_length": ("l1", "length"),
+    "distal_length": ("l2", "length"),
+    "proximal_pulley_radius": ("r1", "length"),
+    "distal_pulley_radius": ("r2", "length"),
+    "pulley_ratio": ("alpha", "ratio"),
+    "crank_length": ("a", "length"),
+    "coupler_length": ("b", "length"),
+    "output_length": ("c", "length"),
+    "output_angle": ("psi", "angle"),
+    "spring_stiffness": ("ks", "stiffness"),
+    "spring_neutral_angle": ("theta2_0", "angle"),
+    "actuation_torque": ("Ta", "torque"),
+}
+SYMBOL = {name: sym for name, (sym, _) in PARAMS.items()}
+TENDON = ("proximal_length", "distal_length", "proximal_pulley_radius", "distal_pulley_radius", "pulley_ratio",
+          "spring_stiffness", "spring_neutral_angle", "actuation_torque")
+LINKAGE = ("proximal_length", "distal_length", "crank_length", "coupler_length", "output_length", "output_angle",
+           "spring_stiffness", "spring_neutral_angle", "actuation_torque")
+
+
+@dataclass(frozen=True)
+class Fixed:
+    value: float
+
+
+@dataclass(frozen=True)
+class Free:
+    lo: float
+    hi: float
+    start: float | None = None
+
+
+@dataclass(frozen=True)
+class Tie:
+    """value = times × (the named parameter)."""
+
+    other: str
+    times: float = 1.0
+
+
+Spec = Fixed | Free | Tie
+
+
+@dataclass(frozen=True)
+class ContactTarget:
+    k1: float
+    k2: float
+    theta2: float
+
+    def data(self):
+        return (self.k1, self.k2, self.theta2)
+
+
+@dataclass(frozen=True)
+class CylinderTarget:
+    """A cylinder of diameter [m] with centre (x, y) [m] in the base frame (origin O)."""
+
+    diameter: float
+    x: float
+    y: float
+
+    def data(self):
+        return (self.x, self.y, self.diameter / 2)
+
+
+Target = ContactTarget | CylinderTarget
+
+
+@dataclass(frozen=True)
+class Requirements:
+    transmission: str  # "tendon" | "linkage"
+    params: dict[str, Spec]
+    targets: tuple[Target, ...]
+    assembly_mode: str = "left"
+    theta2_limits: tuple[float, float] | None = None
+    palm_height: float | None = None
+    force_min: float | None = None
+    force_max: float | None = None
+    closing_ejection_free: bool = False
+    min_mu_star: float | None = None
+    objective: str = "isotropy"  # isotropy | best_isotropy | max_mu_star
+    norm: str = "max"  # for best_isotropy: max | sum_squares
+    starts: int = 8
+    grid: int = 61  # θ2 grid for the semi-infinite constraints
+    source: dict = field(default_factory=dict, compare=False)
+
+    # -- parameters -------------------------------------------------------------------------------
+    def free_names(self) -> list[str]:
+        return [n for n, s in self.params.items() if isinstance(s, Free)]
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        free = [self.params[n] for n in self.free_names()]
+        return np.array([s.lo for s in free]), np.array([s.hi for s in free])
+
+    def values(self, x) -> dict:
+        """Symbol → value (float or CasADi expression) for the free vector x (in SI)."""
+        names = self.free_names()
+        out: dict = {}
+
+        def get(name):
+            if SYMBOL[name] in out:
+                return out[SYMBOL[name]]
+            s = self.params[name]
+            v = s.value if isinstance(s, Fixed) else x[names.index(name)] if isinstance(s, Free) else \
+                s.times * get(s.other)
+            out[SYMBOL[name]] = v
+            return v
+
+        for n in self.params:
+            get(n)
+        if self.transmission == "tendon":
+            if "pulley_ratio" in self.params:
+                out["r2"] = out["alpha"] * out["r1"]
+            else:
+                out["alpha"] = out["r2"] / out["r1"]
+        return out
+
+    @property
+    def sigma(self) -> float:
+        return MODES[self.assembly_mode]
+
+    def design(self, x) -> Design:
+        """The numpy Design for a free vector x (raises InputError if it cannot be built)."""
+        v = self.values(np.asarray(x, dtype=float))
+        lim = self.theta2_limits or (None, None)
+        finger = Finger(float(v["l1"]), float(v["l2"]), *lim)
+        if self.transmission == "tendon":
+            t = Tendon(float(v["r1"]), float(v["r2"]))
+        else:
+            t = Linkage(float(v["a"]), float(v["b"]), float(v["c"]), float(v["psi"]), self.assembly_mode)
+        return Design(finger, t, Spring(float(v["ks"]), float(v["theta2_0"])), float(v["Ta"]))
+
+    def theta2_grid(self, n: int | None = None) -> np.ndarray:
+        lo, hi = self.theta2_limits or (-math.pi, math.pi)
+        return np.linspace(lo, hi, n or self.grid)
+
+
+# -- expressions shared by every solver ----------------------------------------------------------
+def ratio_and_disc(req: Requirements, v: dict, theta2, ops=NUMPY):
+    """R(θ2) and the linkage's closure discriminant (≥ 0 iff it assembles; 1 for a tendon)."""
+    if req.transmission == "tendon":
+        return -v["alpha"] + 0 * theta2, 1.0 + 0 * theta2
+    cl = lk.closure(theta2, v["l1"], v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+    return lk.transmission_ratio(cl, v["l1"]), cl.disc
+
+
+def target_contact(req: Requirements, v: dict, i: int, data, ops=NUMPY):
+    """(k1, k2, θ2) of target i, whose data are (k1, k2, θ2) or (x, y, ρ) for a cylinder."""
+    if isinstance(req.targets[i], ContactTarget):
+        return data[0], data[1], data[2]
+    k1, k2, th, _ = cylinder_contact(data[0], data[1], data[2], v["l1"], ops)
+    return k1, k2, th
+
+
+def target_forces(req: Requirements, v: dict, i: int, data, ops=NUMPY):
+    """f1, f2 [N] at target i, plus the contact situation and disc there."""
+    k1, k2, th = target_contact(req, v, i, data, ops)
+    R, disc = ratio_and_disc(req, v, th, ops)
+    T2 = spring_torque(th, v["ks"], v["theta2_0"])
+    f1, f2 = contact_forces(k1, k2, th, v["l1"], R, T2, v["Ta"], ops)
+    return f1, f2, (k1, k2, th), disc
+
+
+def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict[str, list]:
+    """Named lists of dimensionless margins, each required ≥ 0 (equalities in 'isotropy' are = 0).
+
+    Scaled by l1 and Ta so that 1 means 'one Ta/l1 of force' or 'one l1 of length'.
+    """
+    l1, l2, Ta = v["l1"], v["l2"], v["Ta"]
+    fs = Ta / l1
+    out: dict[str, list] = {"contact": [], "forces.min": [], "forces.max": [], "linkage.assembly": [],
+                            "stability.closing_ejection_free": [], "isotropy": []}
+    lo, hi = req.theta2_limits or (-math.pi, math.pi)
+    for i in range(len(req.targets)):
+        f1, f2, (k1, k2, th), disc = target_forces(req, v, i, data[i], ops)
+        out["contact"] += [(l1 - k1) / l1, (l2 - k2) / l1, k1 / l1, k2 / l1]
+        if req.theta2_limits is not None:
+            out["contact"] += [th - lo, hi - th]
+        fmin = req.force_min if req.force_min is not None else 0.0
+        out["forces.min"] += [(f1 - fmin) / fs, (f2 - fmin) / fs]
+        if req.force_max is not None:
+            out["forces.max"] += [(req.force_max - f1) / fs, (req.force_max - f2) / fs]
+        if req.transmission == "linkage":
+            out["linkage.assembly"].append(disc - 1e-3)
+        out["isotropy"].append((f1 - f2) / fs)
+    for t in (req.theta2_grid() if grid is None else grid):
+        t = float(t)
+        R, disc = ratio_and_disc(req, v, t, ops)
+        if req.transmission == "linkage":
+            out["linkage.assembly"].append(disc - 1e-3)
+        if req.closing_ejection_free:
+            T2 = spring_torque(t, v["ks"], v["theta2_0"])
+            out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - 1e-4)
+    return {k: g for k, g in out.items() if g}
+
+
+def isotropic_target_ratio(req: Requirements, v: dict, i: int, data, ops=NUMPY):
+    """The −R that makes target i isotropic (eqs. 6, 8)."""
+    k1, k2, th = target_contact(req, v, i, data, ops)
+    return isotropic_ratio(k1, k2, th, v["l1"], spring_torque(th, v["ks"], v["theta2_0"]), v["Ta"], ops)

@@ -1,0 +1,151 @@
+"""CasADi + IPOPT NLPs built once per requirement set, re-solved for new targets without rebuilding.
+
+Variables are the free parameters scaled to [0, 1] by their bounds; the target data (k1, k2, θ2)
+or (x, y, ρ) per target are NLP parameters. Constraints are the margin blocks of
+:func:`synth.problem.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..ops import CASADI
+from ..problem import Requirements, blocks
+from . import SolveResult
+
+IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
+         "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
+         "show_eval_warnings": False}
+
+
+class SynthesisNLP:
+    """min f(x) s.t. margins ≥ 0, isotropy (optionally) = 0, lo ≤ x ≤ hi.
+
+    ``objective``:
+      - "feasible": stay near the start (a regulariser) — used with exact isotropy as a constraint
+      - "isotropy_max" / "isotropy_sum_squares": best isotropy over the targets
+      - "margin:<block>": maximise the smallest margin of one block (best achievable value)
+      - a callable(x_si, v) → CasADi expression to minimise (the μ* surrogate)
+    ``exact_isotropy``: impose f1 = f2 at every target. ``drop``: blocks left out.
+    ``extra``: more blocks, name → callable(x_si, v, isotropy_errors) → list of margins ≥ 0.
+    """
+
+    def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None):
+        self.req = req
+        lo, hi = req.bounds()
+        self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)
+        n, m = len(lo), len(req.targets)
+        xs = ca.SX.sym("x", n)
+        t = ca.SX.sym("t")  # epigraph variable for max-type objectives
+        p = ca.SX.sym("p", 3 * m)
+        x_si = self.lo + self.span * xs
+        v = req.values(x_si)
+        data = [p[3 * i:3 * i + 3] for i in range(m)]
+        b = blocks(req, v, data, CASADI)
+        for name, fn in (extra or {}).items():
+            b[name] = fn(x_si, v, b["isotropy"])
+        self.block_names = []
+        g, lbg, ubg = [], [], []
+
+        def add(name, exprs, lower, upper):
+            for e in exprs:
+                g.append(e)
+                lbg.append(lower)
+                ubg.append(upper)
+                self.block_names.append(name)
+
+        iso = b.pop("isotropy")
+        for name, exprs in b.items():
+            if name not in drop:
+                add(name, exprs, 0.0, ca.inf)
+        if exact_isotropy:
+            add("isotropy", iso, 0.0, 0.0)
+        use_t = False
+        x0_ref = ca.SX.sym("x0", n)
+        if objective == "feasible":
+            f = 1e-3 * ca.sumsqr(xs - x0_ref)
+        elif objective == "isotropy_max":
+            add("objective", [t - e for e in iso] + [t + e for e in iso], 0.0, ca.inf)
+            f, use_t = t, True
+        elif objective == "isotropy_sum_squares":
+            f = ca.sumsqr(ca.vertcat(*iso))
+        elif isinstance(objective, str) and objective.startswith("margin:"):
+            add("objective", [e - t for e in b[objective[7:]]], 0.0, ca.inf)
+            f, use_t = -t, True
+        else:
+            f = objective(x_si, v)
+        self.use_t = use_t
+        z = ca.vertcat(xs, t) if use_t else xs
+        self.n = n
+        nlp = {"x": z, "p": ca.vertcat(p, x0_ref), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        self.solver = ca.nlpsol("synth", "ipopt", nlp, IPOPT)
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
+        self.ubx = np.r_[np.ones(n), np.inf] if use_t else np.ones(n)
+        self.g_fun = ca.Function("g", [z, nlp["p"]], [nlp["g"]])
+
+    def starts(self, k: int, seed: int = 0, pool: int = 200) -> list[np.ndarray]:
+        """The user's starts (or mid-bounds) first, then the k − 1 least-violating of `pool` seeded
+        random points in the box (a linkage that does not close at a start stalls IPOPT)."""
+        first = []
+        for name in self.req.free_names():
+            s = self.req.params[name]
+            first.append(0.5 if s.start is None else (s.start - s.lo) / max(s.hi - s.lo, 1e-300))
+        if k <= 1:
+            return [np.array(first)]
+        rng = np.random.default_rng(seed)
+        cand = rng.uniform(0.02, 0.98, (pool, self.n))
+        data = self.data()
+        keep = [i for i, n in enumerate(self.block_names) if n not in ("objective", "isotropy")]
+        lb = self.lbg[keep]
+        score = []
+        for z in cand:
+            zz = np.r_[z, 0.0] if self.use_t else z
+            g = np.array(self.g_fun(zz, np.r_[data, z])).ravel()[keep]
+            bad = np.where(np.isfinite(g), np.maximum(lb - g, 0.0), 1e6)
+            score.append(bad.sum())
+        order = np.argsort(score, kind="stable")[: k - 1]
+        return [np.array(first)] + [cand[i] for i in order]
+
+    def data(self) -> np.ndarray:
+        return np.concatenate([np.asarray(t.data(), float) for t in self.req.targets])
+
+    def solve(self, data=None, starts: int | None = None, x0s=None) -> SolveResult:
+        """Multi-start solve; the best feasible point wins (else the least violating)."""
+        data = self.data() if data is None else np.asarray(data, float)
+        x0s = self.starts(starts or self.req.starts) if x0s is None else x0s
+        best = None
+        t0 = time.perf_counter()
+        iters = 0
+        for x0 in x0s:
+            z0 = np.r_[x0, 0.0] if self.use_t else x0
+            sol = self.solver(x0=z0, p=np.r_[data, x0], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            st = self.solver.stats()
+            iters += st.get("iter_count", 0)
+            gv = np.array(sol["g"]).ravel()
+            viol = float(np.max(np.r_[0.0, self.lbg - gv, gv - self.ubg]))
+            f = float(sol["f"])
+            key = (viol > 1e-7, f if viol <= 1e-7 else viol)
+            if best is None or key < best[0]:
+                best = (key, np.array(sol["x"]).ravel(), st["return_status"], viol, f)
+        (infeasible, _), z, status, viol, f = best
+        return SolveResult("casadi-ipopt", not infeasible, status, self.lo + self.span * z[: self.n], objective=f,
+                           n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
+                           extra={"starts": len(x0s), "t": float(z[-1]) if self.use_t else None})
+
+    def violations(self, x_si, data=None) -> dict[str, float]:
+        """Worst violation of each block at x (positive = violated)."""
+        data = self.data() if data is None else data
+        z = (np.asarray(x_si) - self.lo) / self.span
+        if self.use_t:
+            z = np.r_[z, 0.0]
+        gv = np.array(self.g_fun(z, np.r_[data, z[: self.n]])).ravel()
+        out: dict[str, float] = {}
+        for name, val, lo_, hi_ in zip(self.block_names, gv, self.lbg, self.ubg):
+            if name == "objective":
+                continue
+            out[name] = max(out.get(name, 0.0), float(max(lo_ - val, val - hi_, 0.0)))
+        return out
+

@@ -1,0 +1,53 @@
+"""A smooth surrogate of μ* for the NLPs: a CasADi B-spline through μ* precomputed on a grid.
+
+μ* (eq. 17) is an area fraction with no useful derivative, so the NLP maximises (or bounds) a
+B-spline interpolant of it over the free parameters instead, and the result is re-checked with the
+exact μ*. Grids are built with the fast event method, up to three free parameters.
+"""
+from __future__ import annotations
+
+import itertools
+
+import casadi as ca
+import numpy as np
+
+from ..criteria.stability import mu_star
+from ..errors import InputError, SynthError
+from ..problem import Requirements
+
+MAX_DIMS = 3
+
+
+def points_per_axis(n_free: int) -> int:
+    return {1: 41, 2: 25, 3: 11}[n_free]
+
+
+class MuStarSurrogate:
+    """μ~(x) ≈ μ*(design(x)) on the box of the free parameters (SI)."""
+
+    def __init__(self, req: Requirements, resolution: int = 40, progress=None):
+        names = req.free_names()
+        if not 1 <= len(names) <= MAX_DIMS:
+            raise InputError("objective", req.objective,
+                             f"a μ* surrogate needs 1 to {MAX_DIMS} free parameters, this problem has {len(names)}",
+                             "fix some parameters")
+        lo, hi = req.bounds()
+        n = points_per_axis(len(names))
+        self.axes = [np.linspace(a, b, n) for a, b in zip(lo, hi)]
+        vals = np.zeros([n] * len(names))
+        for k, idx in enumerate(itertools.product(range(n), repeat=len(names))):
+            x = np.array([ax[i] for ax, i in zip(self.axes, idx)])
+            try:
+                vals[idx] = mu_star(req.design(x), resolution).mu_star
+            except SynthError:
+                vals[idx] = 0.0  # cannot be built there (e.g. the linkage does not close)
+            if progress:
+                progress(k + 1, n ** len(names))
+        self.values = vals
+        self.f = ca.interpolant("mu_star", "bspline", self.axes, vals.ravel(order="F"))
+        i = np.unravel_index(np.argmax(vals), vals.shape)
+        self.best_x = np.array([ax[j] for ax, j in zip(self.axes, i)])
+        self.best_value = float(vals[i])
+
+    def __call__(self, x):
+        return self.f(x)

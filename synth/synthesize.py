@@ -1,0 +1,220 @@
+"""Requirements → a checked design: pick the cheapest exact solver, fall back, verify, explain.
+
+Order: closed form (eq. 6, eq. 9) → cvxpy (convex tendon cases) → CasADi/IPOPT NLP. When exact
+isotropy is infeasible, the best achievable isotropy is found, the bounds and constraints that
+block it are named, and the μ* surrogate picks the most stable design near that isotropy.
+Every answer is re-checked by :func:`synth.verify.verify`; only a verified design is a success.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .problem import ContactTarget, Fixed, Free, Requirements, Tie
+from .solvers import SolveResult, closed_form, convex
+from .solvers.nlp import SynthesisNLP
+from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
+from .verify import verify
+
+HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
+               "stability.min_mu_star")
+
+
+@dataclass
+class Outcome:
+    success: bool
+    result: SolveResult
+    verification: dict
+    message: str
+    notes: list[str] = field(default_factory=list)
+    isotropy: dict = field(default_factory=dict)
+    attempts: list[dict] = field(default_factory=list)
+
+
+def _record(out: list, r: SolveResult) -> SolveResult:
+    out.append({"solver": r.solver, "status": r.status, "success": r.success, "iterations": r.n_iter,
+                "wall_time_s": r.wall_time_s, "objective": r.objective, "max_violation": r.max_violation})
+    return r
+
+
+# -- closed forms --------------------------------------------------------------------------------
+def _fixed(req, name, default=None):
+    s = req.params.get(name)
+    return s.value if isinstance(s, Fixed) else default
+
+
+def _closed_form(req: Requirements) -> SolveResult | None:
+    """The paper's closed forms, when the requirement set is exactly their case."""
+    if req.objective != "isotropy" or len(req.targets) != 1 or not isinstance(req.targets[0], ContactTarget):
+        return None
+    if req.min_mu_star is not None:
+        return None
+    t = req.targets[0]
+    free = req.free_names()
+    l1, ks, th0, Ta = (_fixed(req, n) for n in ("proximal_length", "spring_stiffness", "spring_neutral_angle",
+                                               "actuation_torque"))
+    if None in (l1, ks, th0, Ta):
+        return None
+    t0 = time.perf_counter()
+    lo, hi = req.bounds()
+    x = np.empty(len(free))
+    if req.transmission == "tendon":
+        if "pulley_ratio" not in free or not set(free) <= {"pulley_ratio", "distal_length"}:
+            return None
+        alpha = closed_form.tendon_alpha(t.k1, t.k2, t.theta2, l1, ks, th0, Ta)
+        x[free.index("pulley_ratio")] = alpha
+        note = "eq. (6)"
+        if "distal_length" in free:  # the two-step rule (closing-ejection free, no spring)
+            i = free.index("distal_length")
+            need = closed_form.two_step_distal_length(alpha, l1) * 1.001 if req.closing_ejection_free and alpha < 1 \
+                else lo[i]
+            x[i] = max(need, lo[i], t.k2)
+            note = "eq. (6), then the two-step rule l2 > α l1/(1 − α)"
+    else:
+        b = req.params.get("coupler_length")
+        if free != ["crank_length"] or not (isinstance(b, Tie) and b.other == "crank_length" and b.times == 1):
+            return None
+        psi, c = _fixed(req, "output_angle"), _fixed(req, "output_length")
+        if psi is None or c is None or abs(psi - math.pi / 2) > 1e-12:
+            return None
+        a, mode = closed_form.linkage_a_equals_b(t.k1, t.k2, t.theta2, l1, c, ks, th0, Ta)
+        if mode != req.assembly_mode:
+            return None
+        x[0] = a
+        note = "eq. (9), corrected"
+    inside = bool(np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12))
+    return SolveResult("closed-form " + note, inside, "OPTIMAL" if inside else "OUT_OF_BOUNDS", x,
+                       objective=0.0, wall_time_s=time.perf_counter() - t0,
+                       message="" if inside else "the closed-form solution lies outside the bounds")
+
+
+# -- diagnosis -----------------------------------------------------------------------------------
+def _describe_best(req: Requirements, block: str, t: float, x) -> str:
+    d = req.design(x)
+    fs = d.torque / d.l1
+    if block == "forces.min":
+        fmin = req.force_min or 0.0
+        return f"needs every target force >= {fmin:g} N; the best achievable smallest force is {fmin + t * fs:.4g} N"
+    if block == "forces.max":
+        return (f"needs every target force <= {req.force_max:g} N; the best achievable largest force is "
+                f"{req.force_max - t * fs:.4g} N")
+    if block == "stability.closing_ejection_free":
+        return (f"needs f1 >= 0 at the fingertip over the whole range; the best achievable fingertip margin is "
+                f"{t + 1e-4:.3g} Ta·l1 (negative: the equilibrium curve leaves the phalanx)")
+    if block == "linkage.assembly":
+        return f"needs the linkage to close over the whole range; the best achievable closure margin sin²δ is {t + 1e-3:.3g}"
+    if block == "contact":
+        return f"needs every target on the phalanges and within the limits; the best achievable margin is {t:.3g} l1"
+    if block == "stability.min_mu_star":
+        return f"needs mu* >= {req.min_mu_star:g}; the best achievable (surrogate) mu* is {req.min_mu_star + t:.3f}"
+    return f"best achievable margin {t:.3g}"
+
+
+def _diagnose(req: Requirements, extra: dict) -> tuple[str, str]:
+    """Name the hard requirement that cannot be met, and its best achievable value."""
+    for blk in HARD_BLOCKS:
+        try:
+            nlp = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra)
+        except KeyError:  # this requirement set has no such block
+            continue
+        r = nlp.solve()
+        if r.success and r.extra["t"] is not None and r.extra["t"] < -1e-7:
+            return blk, _describe_best(req, blk, r.extra["t"], r.x)
+    return "requirements", "no design satisfies all requirements together (each alone can be met)"
+
+
+def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
+    """Bounds at their limit and constraint blocks that are tight at x."""
+    out = []
+    lo, hi = req.bounds()
+    for name, xi, a, b in zip(req.free_names(), x, lo, hi):
+        if xi <= a + 1e-6 * max(abs(a), 1e-9):
+            out.append(f"parameters.{name} at its lower bound {a:g}")
+        elif xi >= b - 1e-6 * max(abs(b), 1e-9):
+            out.append(f"parameters.{name} at its upper bound {b:g}")
+    z = (np.asarray(x) - nlp.lo) / nlp.span
+    if nlp.use_t:
+        z = np.r_[z, 0.0]
+    g = np.array(nlp.g_fun(z, np.r_[nlp.data(), z[:nlp.n]])).ravel()
+    tight = {n for n, gv, lb in zip(nlp.block_names, g, nlp.lbg) if n not in ("objective", "isotropy")
+             and abs(gv - lb) < 1e-6}
+    return out + sorted(tight)
+
+
+# -- the main job --------------------------------------------------------------------------------
+def _iso_cap(cap: float):
+    """Block: max |f1 − f2| ≤ cap (scaled by Ta/l1)."""
+    return lambda x, v, iso: [cap - e for e in iso] + [cap + e for e in iso]
+
+
+def synthesize(req: Requirements, progress=None) -> Outcome:
+    attempts: list[dict] = []
+    notes: list[str] = []
+    surrogate = None
+    extra: dict = {}
+    if req.min_mu_star is not None or req.objective == "max_mu_star":
+        surrogate = MuStarSurrogate(req, progress=progress)
+        notes.append(f"mu* surrogate: B-spline over {len(req.free_names())} free parameter(s) through "
+                     f"{surrogate.values.size} exact mu* values")
+        if req.min_mu_star is not None:
+            extra["stability.min_mu_star"] = lambda x, v, iso: [surrogate(x) - req.min_mu_star]
+
+    def nlp(objective, exact=False, more=None):
+        return SynthesisNLP(req, objective=objective, exact_isotropy=exact, extra=extra | (more or {}))
+
+    def done(r: SolveResult, iso: dict | None = None, msg: str = "") -> Outcome:
+        ver = verify(req, r.x)
+        ok = bool(r.success and ver["ok"])
+        if not ok and not msg:
+            failed = [k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True)]
+            msg = (f"{failed[0]}: not met by the verified design (value {ver['requirements'][failed[0]].get('value')})"
+                   if failed else f"the solver did not converge ({r.status})")
+        return Outcome(ok, r, ver, msg, notes, iso or {}, attempts)
+
+    def refuse(r: SolveResult) -> Outcome:
+        blk, why = _diagnose(req, extra)
+        return done(r, msg=f"{blk}: {why}")
+
+    if req.objective == "isotropy":
+        cf = _closed_form(req)
+        if cf is not None:
+            _record(attempts, cf)
+            if cf.success and verify(req, cf.x)["ok"]:
+                return done(cf, {"exact": True})
+        r = _record(attempts, nlp("feasible", exact=True).solve())
+        if r.success and verify(req, r.x)["ok"]:
+            return done(r, {"exact": True})
+        # exact isotropy is impossible: find the best achievable isotropy under the hard requirements
+        best_nlp = nlp("isotropy_max")
+        best = _record(attempts, best_nlp.solve())
+        if not best.success:
+            return refuse(best)
+        why = _active(req, best.x, best_nlp)
+        iso = {"exact": False, "best_error": best.objective,
+               "reason": "f1 = f2 cannot be met within the bounds and constraints; at the best achievable "
+                         "isotropy these are active: " + ("; ".join(why) if why else "none")}
+        if len(req.free_names()) <= MAX_DIMS:
+            if surrogate is None:
+                surrogate = MuStarSurrogate(req, progress=progress)
+            cap = best.objective * 1.05 + 1e-3
+            fall = nlp(lambda x, v: -surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
+            x0s = [(best.x - fall.lo) / fall.span, (surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
+            r = _record(attempts, fall.solve(x0s=x0s))
+            iso["fallback"] = f"maximised the mu* surrogate keeping max |f1 - f2| <= {cap:.4g} Ta/l1"
+            if r.success and verify(req, r.x)["ok"]:
+                return done(r, iso)
+        return done(best, iso)
+
+    if req.objective == "best_isotropy":
+        if convex.applicable(req):
+            r = _record(attempts, convex.solve(req))
+        else:
+            r = _record(attempts, nlp("isotropy_max" if req.norm == "max" else "isotropy_sum_squares").solve())
+        return done(r) if r.success else refuse(r)
+
+    m = nlp(lambda x, v: -surrogate(x))  # max_mu_star
+    r = _record(attempts, m.solve(x0s=[(surrogate.best_x - m.lo) / m.span] + m.starts(req.starts)[1:]))
+    return done(r) if r.success else refuse(r)
