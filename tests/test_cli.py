@@ -10,7 +10,8 @@ from synth.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
-ANALYSIS = [p for p in PROBLEMS if "[finger]" in p.read_text()]
+ANALYSIS = [p for p in PROBLEMS if "[parameters]" not in p.read_text()]
+REQUIREMENTS = [p for p in PROBLEMS if "[parameters]" in p.read_text()]
 
 BASE = """
 [finger]
