@@ -169,6 +169,19 @@ def ratio_and_disc(req: Requirements, v: dict, theta2, ops=NUMPY):
     return lk.transmission_ratio(cl, v["l1"]), cl.disc
 
 
+def isotropy_residual(req: Requirements, v: dict, theta2, C, ops=NUMPY):
+    """Zero iff −R(θ2) = C (eq. 6 for a tendon, eq. 8 for a linkage), without R's pole.
+
+    Tendon: C − α. Linkage: (num + den (C − 1))/l1², from R = −1 + num/den (den ≠ 0 off the toggles).
+    Used as the exact-isotropy equality; the solvers' objectives use f1 − f2 itself.
+    """
+    if req.transmission == "tendon":
+        return C - v["alpha"]
+    cl = lk.closure(theta2, v["l1"], v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+    num, den = lk.ratio_parts(cl, v["l1"])
+    return (num + den * (C - 1)) / (v["l1"] * v["l1"])
+
+
 def target_contact(req: Requirements, v: dict, i: int, data, ops=NUMPY):
     """(k1, k2, θ2) of target i, whose data are (k1, k2, θ2) or (x, y, ρ) for a cylinder."""
     if isinstance(req.targets[i], ContactTarget):
@@ -194,7 +207,7 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
     l1, l2, Ta = v["l1"], v["l2"], v["Ta"]
     fs = Ta / l1
     out: dict[str, list] = {"contact": [], "forces.min": [], "forces.max": [], "linkage.assembly": [],
-                            "stability.closing_ejection_free": [], "isotropy": []}
+                            "stability.closing_ejection_free": [], "isotropy": [], "isotropy.exact": []}
     lo, hi = req.theta2_limits or (-math.pi, math.pi)
     for i in range(len(req.targets)):
         f1, f2, (k1, k2, th), disc = target_forces(req, v, i, data[i], ops)
@@ -208,6 +221,8 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
         if req.transmission == "linkage":
             out["linkage.assembly"].append(disc - 1e-3)
         out["isotropy"].append((f1 - f2) / fs)
+        C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
+        out["isotropy.exact"].append(isotropy_residual(req, v, th, C, ops))
     for t in (req.theta2_grid() if grid is None else grid):
         t = float(t)
         R, disc = ratio_and_disc(req, v, t, ops)
@@ -218,8 +233,3 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
             out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - 1e-4)
     return {k: g for k, g in out.items() if g}
 
-
-def isotropic_target_ratio(req: Requirements, v: dict, i: int, data, ops=NUMPY):
-    """The −R that makes target i isotropic (eqs. 6, 8)."""
-    k1, k2, th = target_contact(req, v, i, data, ops)
-    return isotropic_ratio(k1, k2, th, v["l1"], spring_torque(th, v["ks"], v["theta2_0"]), v["Ta"], ops)

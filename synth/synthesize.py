@@ -113,8 +113,8 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
     return f"best achievable margin {t:.3g}"
 
 
-def _diagnose(req: Requirements, extra: dict) -> tuple[str, str]:
-    """Name the hard requirement that cannot be met, and its best achievable value."""
+def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | None]:
+    """Name the hard requirement that cannot be met, its best achievable value, and that design."""
     for blk in HARD_BLOCKS:
         try:
             nlp = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra)
@@ -122,8 +122,8 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str]:
             continue
         r = nlp.solve()
         if r.success and r.extra["t"] is not None and r.extra["t"] < -1e-7:
-            return blk, _describe_best(req, blk, r.extra["t"], r.x)
-    return "requirements", "no design satisfies all requirements together (each alone can be met)"
+            return blk, _describe_best(req, blk, r.extra["t"], r.x), r
+    return "requirements", "no design satisfies all requirements together (each alone can be met)", None
 
 
 def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
@@ -175,8 +175,14 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
         return Outcome(ok, r, ver, msg, notes, iso or {}, attempts)
 
     def refuse(r: SolveResult) -> Outcome:
-        blk, why = _diagnose(req, extra)
-        return done(r, msg=f"{blk}: {why}")
+        """Infeasible: report the design that comes closest on the failing requirement."""
+        blk, why, closest = _diagnose(req, extra)
+        if closest is not None:
+            r = _record(attempts, closest)
+            r.solver += f" (closest on {blk})"
+        out = done(r, msg=f"{blk}: {why}")
+        out.success = False
+        return out
 
     if req.objective == "isotropy":
         cf = _closed_form(req)

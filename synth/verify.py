@@ -75,7 +75,7 @@ def verify(req: Requirements, x) -> dict:
     data = [np.asarray(t.data(), float) for t in req.targets]
     with np.errstate(all="ignore"):
         b = blocks(req, v, data, grid=req.theta2_grid(4001))
-    b.pop("isotropy")
+    b.pop("isotropy"), b.pop("isotropy.exact")
     worst = max((max(0.0, -float(m)) for ms in b.values() for m in ms), default=0.0)
     ok = all(r["met"] for r in reqs.values() if r.get("hard", True))
     return {"ok": ok, "targets": rows, "isotropy_error": iso, "isotropy_exact": exact,

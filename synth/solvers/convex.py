@@ -40,6 +40,7 @@ def solve(req: Requirements) -> SolveResult:
     data = [np.asarray(t.data(), float) for t in req.targets]
     b = blocks(req, v, data)
     iso = b.pop("isotropy")
+    b.pop("isotropy.exact")
     cons = [z >= 0, z <= 1]
     for name, exprs in b.items():
         cons += [e >= 0 for e in exprs if isinstance(e, cp.Expression)]
@@ -49,12 +50,13 @@ def solve(req: Requirements) -> SolveResult:
     lp = req.norm == "max"
     obj = cp.Minimize(cp.max(cp.abs(err)) if lp else cp.sum_squares(err))
     prob = cp.Problem(obj, cons)
-    solver = "HIGHS" if lp and "HIGHS" in cp.installed_solvers() else "CLARABEL"
+    solver = "CLARABEL"  # interior point, LP and QP alike; HiGHS prints a banner on stdout
     t0 = time.perf_counter()
-    prob.solve(solver=solver, **({"log_to_console": False, "output_flag": False} if solver == "HIGHS" else {}))
+    prob.solve(solver=solver)
     wall = time.perf_counter() - t0
     ok = prob.status == cp.OPTIMAL
-    xs = lo + span * np.asarray(z.value if z.value is not None else np.full(len(lo), 0.5)).ravel()
+    zv = np.asarray(z.value if z.value is not None else np.full(len(lo), 0.5)).ravel()
+    xs = lo + span * np.clip(zv, 0.0, 1.0)  # interior-point round-off can leave the box by ~1e-12
     stats = prob.solver_stats
     return SolveResult(f"cvxpy-{solver} ({'LP' if lp else 'QP'})", ok, prob.status.upper(), xs,
                        objective=float(prob.value) if ok else None,

@@ -15,9 +15,10 @@ from ..ops import CASADI
 from ..problem import Requirements, blocks
 from . import SolveResult
 
-IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
-         "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500,
-         "show_eval_warnings": False}
+# mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
+IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "record_time": False,
+         "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500, "ipopt.mu_init": 1e-3,
+         "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "show_eval_warnings": False}
 
 
 class SynthesisNLP:
@@ -57,11 +58,12 @@ class SynthesisNLP:
                 self.block_names.append(name)
 
         iso = b.pop("isotropy")
+        iso_exact = b.pop("isotropy.exact")
         for name, exprs in b.items():
             if name not in drop:
                 add(name, exprs, 0.0, ca.inf)
         if exact_isotropy:
-            add("isotropy", iso, 0.0, 0.0)
+            add("isotropy", iso_exact, 0.0, 0.0)
         use_t = False
         x0_ref = ca.SX.sym("x0", n)
         if objective == "feasible":
@@ -131,7 +133,8 @@ class SynthesisNLP:
             if best is None or key < best[0]:
                 best = (key, np.array(sol["x"]).ravel(), st["return_status"], viol, f)
         (infeasible, _), z, status, viol, f = best
-        return SolveResult("casadi-ipopt", not infeasible, status, self.lo + self.span * z[: self.n], objective=f,
+        x = self.lo + self.span * np.clip(z[: self.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
+        return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
                            extra={"starts": len(x0s), "t": float(z[-1]) if self.use_t else None})
 

@@ -55,12 +55,21 @@ def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0) -> Closure:
     return Closure(Ax, Ay, Bx, By, disc)
 
 
+def ratio_parts(cl: Closure, l1):
+    """(num, den) with R = −1 + num/den: num = l1 (By − Ay), den = Ax·By − Bx·Ay = cross(A, B).
+
+    den = 0 exactly at the toggles (O, A, B collinear), where R has its pole.
+    """
+    return l1 * (cl.By - cl.Ay), cl.Ax * cl.By - cl.Bx * cl.Ay
+
+
 def transmission_ratio(cl: Closure, l1):
     """R = −h/(h + l1) (eq. 3) written without h: R = −1 + l1 (By − Ay)/(Ax·By − Bx·Ay).
 
     Finite wherever the line AB does not pass through O (i.e. away from the toggles).
     """
-    return -1 + l1 * (cl.By - cl.Ay) / (cl.Ax * cl.By - cl.Bx * cl.Ay)
+    num, den = ratio_parts(cl, l1)
+    return -1 + num / den
 
 
 def h_intersection(cl: Closure, l1):
