@@ -80,4 +80,5 @@ def verify(req: Requirements, x) -> dict:
     ok = all(r["met"] for r in reqs.values() if r.get("hard", True))
     return {"ok": ok, "targets": rows, "isotropy_error": iso, "isotropy_exact": exact,
             "mu_star": mu_val, "mu_star_parts": parts, "closing_ejection_free": ej.closing_ejection_free,
-            "equilibrium_curve_max": ej.equilibrium_curve_max, "max_violation": worst, "requirements": reqs}
+            "equilibrium_curve_max": ej.equilibrium_curve_max,
+            "opening_ejection_prevented_by_limit": ej.opening_ejection_prevented_by_limit, "max_violation": worst, "requirements": reqs}
