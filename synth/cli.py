@@ -33,7 +33,7 @@ def _design(args) -> int:
         d.mkdir(parents=True, exist_ok=True)
         (d / "design.json").write_text(json.dumps(res, indent=2))
         if res["design"] is not None:
-            text = design_toml(req.design(out.result.x))
+            text = design_toml((out.req or req).design(out.result.x))
             for t in res["verification"].get("targets", []):
                 if t["on_finger"]:
                     text += (f'\n[[contacts]]\nk1 = "{t["k1"] * 1e3:.12g} mm"\nk2 = "{t["k2"] * 1e3:.12g} mm"\n'

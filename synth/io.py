@@ -10,6 +10,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from . import units
 from .criteria.isotropy import Box
 from .criteria.stability import DEFAULT_RESOLUTION
@@ -252,7 +254,33 @@ def _check_sign(kind: str, x: float, field: str, raw) -> None:
         raise InputError(field, raw, "must be >= 0", "a spring stiffness cannot be negative")
 
 
-def parse_spec(raw, kind: str, field: str):
+def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None):
+    """{catalogue = "name or path", min = ..., max = ...}: the catalogue's parts within the bounds."""
+    from . import catalogues
+    from .problem import FromCatalogue
+
+    ref = s.raw("catalogue")
+    lo, hi = s.raw("min", None), s.raw("max", None)
+    s.done()
+    cat = catalogues.load(ref, base)
+    col = cat.column("stiffness" if kind == "stiffness" else kind)
+    vals = cat.columns[col]
+    keep = np.ones(len(vals), bool)
+    if lo is not None:
+        keep &= vals >= _value(lo, kind, f"{field}.min") * (1 - 1e-12)
+    if hi is not None:
+        keep &= vals <= _value(hi, kind, f"{field}.max") * (1 + 1e-12)
+    if not keep.any():
+        from .errors import CatalogueError
+
+        raise CatalogueError(f"{field}", ref, f"has no part within [{lo}, {hi}] (its parts span "
+                             f"{vals.min():.4g} .. {vals.max():.4g} SI)", "widen the bounds or use another catalogue")
+    sub = cat.subset(keep)
+    limit = tuple(sub.columns["max_deflection"]) if "max_deflection" in sub.columns else None
+    return FromCatalogue(cat.name, sub.parts, tuple(float(v) for v in sub.columns[col]), limit)
+
+
+def parse_spec(raw, kind: str, field: str, base: Path | None = None):
     from .problem import Fixed, Free, Tie
 
     if isinstance(raw, str) and raw.strip() == "free":
@@ -263,6 +291,8 @@ def parse_spec(raw, kind: str, field: str):
         _check_sign(kind, x, field, raw)
         return Fixed(x)
     s = Section(raw, field)
+    if s.has("catalogue"):
+        return parse_catalogue_spec(s, kind, field, base)
     if s.has("same_as"):
         other = s.raw("same_as")
         times = s.number("times", 1.0, 1e-9, 1e9)
@@ -287,7 +317,8 @@ def parse_spec(raw, kind: str, field: str):
 
 def load_requirements(path: str | Path):
     from .finger import cylinder_contact
-    from .problem import LINKAGE, PARAMS, TENDON, ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
+    from .problem import (LINKAGE, PARAMS, TENDON, ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue,
+                          Requirements, Tie)
 
     root = read_toml(path)
     tr = root.section("transmission")
@@ -305,7 +336,7 @@ def load_requirements(path: str | Path):
         if name not in allowed:
             raise InputError(f"parameters.{name}", ps.data[name], f"is not a parameter of a {kind} finger",
                              f"remove it, or use type = \"{'linkage' if kind == 'tendon' else 'tendon'}\"")
-        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}")
+        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}", Path(path).parent)
     ps.done()
     for name in ("proximal_length", "distal_length") + (() if kind == "tendon" else
                                                         ("crank_length", "coupler_length", "output_length",
@@ -318,6 +349,10 @@ def load_requirements(path: str | Path):
             raise InputError("parameters.distal_pulley_radius", ps.data["distal_pulley_radius"],
                              "contradicts parameters.pulley_ratio (r2 = ratio × r1)", "give one of the two")
         params.setdefault("proximal_pulley_radius", Fixed(0.01))
+        if "pulley_ratio" in params and isinstance(params.get("proximal_pulley_radius"), FromCatalogue):
+            raise InputError("parameters.pulley_ratio", ps.data["pulley_ratio"],
+                             "cannot be combined with pulleys from a catalogue",
+                             "give distal_pulley_radius = { catalogue = ... } instead")
         if "distal_pulley_radius" not in params:
             params.setdefault("pulley_ratio", Free(0.01, 0.99))
     params.setdefault("spring_stiffness", Fixed(0.0))
@@ -345,9 +380,28 @@ def load_requirements(path: str | Path):
         s = params[name]
         if isinstance(s, Fixed):
             return s.value
-        if isinstance(s, Free):
-            return s.lo if side == "lo" else s.hi
-        return bound(s.other, side) * s.times
+        if isinstance(s, Tie):
+            return bound(s.other, side) * s.times
+        return s.lo if side == "lo" else s.hi
+
+    sp = params.get("spring_stiffness")
+    if isinstance(sp, FromCatalogue) and sp.limit is not None:
+        th0 = params["spring_neutral_angle"]
+        if not isinstance(th0, Fixed):
+            raise InputError("parameters.spring_neutral_angle", ps.data.get("spring_neutral_angle"),
+                             "must be fixed when the spring comes from a catalogue",
+                             "give one value (the catalogue's max deflection is checked against it)")
+        lo_, hi_ = limits or (-math.pi, math.pi)
+        need = max(abs(lo_ - th0.value), abs(hi_ - th0.value))
+        ok = [i for i, lim in enumerate(sp.limit) if lim >= need]
+        if not ok:
+            from .errors import CatalogueError
+
+            raise CatalogueError("parameters.spring_stiffness", sp.name,
+                                 f"has no spring that deflects {math.degrees(need):.4g} deg (the range of motion)",
+                                 "narrow the joint limits or add springs")
+        params["spring_stiffness"] = FromCatalogue(sp.name, tuple(sp.parts[i] for i in ok),
+                                                   tuple(sp.values[i] for i in ok), tuple(sp.limit[i] for i in ok))
 
     palm = root.section("palm", None)
     palm_h = None

@@ -7,7 +7,7 @@ infeasible set can be traced to the requirement that fails.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -63,7 +63,25 @@ class Tie:
     times: float = 1.0
 
 
-Spec = Fixed | Free | Tie
+@dataclass(frozen=True)
+class FromCatalogue:
+    """One of a catalogue's values (SI), sorted. ``limit`` is the spring catalogue's max deflection [rad]."""
+
+    name: str
+    parts: tuple[str, ...]
+    values: tuple[float, ...]
+    limit: tuple[float, ...] | None = None
+
+    @property
+    def lo(self) -> float:
+        return self.values[0]
+
+    @property
+    def hi(self) -> float:
+        return self.values[-1]
+
+
+Spec = Fixed | Free | Tie | FromCatalogue
 
 
 @dataclass(frozen=True)
@@ -110,6 +128,18 @@ class Requirements:
     source: dict = field(default_factory=dict, compare=False)
 
     # -- parameters -------------------------------------------------------------------------------
+    def catalogue_names(self) -> list[str]:
+        return [n for n, s in self.params.items() if isinstance(s, FromCatalogue)]
+
+    def relaxed(self) -> "Requirements":
+        """Catalogue parameters made continuous over [smallest, largest] part."""
+        p = {n: Free(s.lo, s.hi) if isinstance(s, FromCatalogue) else s for n, s in self.params.items()}
+        return replace(self, params=p)
+
+    def choose(self, values: dict[str, float]) -> "Requirements":
+        """Catalogue parameters fixed at the given values."""
+        return replace(self, params={n: Fixed(values[n]) if n in values else s for n, s in self.params.items()})
+
     def free_names(self) -> list[str]:
         return [n for n, s in self.params.items() if isinstance(s, Free)]
 
@@ -126,6 +156,8 @@ class Requirements:
             if SYMBOL[name] in out:
                 return out[SYMBOL[name]]
             s = self.params[name]
+            if isinstance(s, FromCatalogue):
+                raise TypeError(f"{name} comes from a catalogue: choose() the part first")
             v = s.value if isinstance(s, Fixed) else x[names.index(name)] if isinstance(s, Free) else \
                 s.times * get(s.other)
             out[SYMBOL[name]] = v

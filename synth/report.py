@@ -125,6 +125,7 @@ def outcome_dict(req, out) -> dict:
     """The JSON of `synth design` (SI)."""
     r = out.result
     ver = out.verification
+    req = out.req or req
     try:
         design = design_dict(req.design(r.x))
     except Exception:  # an unbuildable point is reported by verification
@@ -144,6 +145,7 @@ def outcome_dict(req, out) -> dict:
         "verification": {k: v for k, v in ver.items() if k not in ("requirements", "ok")},
         "requirements": ver.get("requirements", {}),
         "notes": out.notes,
+        **({"catalogue": out.catalogue} if out.catalogue else {}),
     }
 
 
@@ -183,6 +185,19 @@ def outcome_summary(res: dict) -> str:
         val = q.get("value")
         L.append(f"  [{mark}] {name}" + (f": {val:.6g}" if isinstance(val, float) else "") +
                  (f" (required {q['required']})" if "required" in q else ""))
+    c = res.get("catalogue")
+    if c:
+        L.append(f"parts   {', '.join(f'{k} = {v}' for k, v in c.get('parts', {}).items())}")
+        if "gap_isotropy_error" in c:
+            L.append(f"        isotropy error {v['isotropy_error']:.4g} N with parts vs {c['continuous']['isotropy_error']:.4g}"
+                     f" N continuous (gap {c['gap_isotropy_error']:.4g} N)")
+        for i, ru in enumerate(c.get("runners_up", []), 1):
+            L.append(f"        runner-up {i}: {', '.join(ru['parts'].values())} (objective {ru['objective']:.5g})")
+        n = c["nearest_parts"]
+        L.append(f"        nearest parts to the continuous optimum: {', '.join(n['parts'].values())}: "
+                 + ("meet every requirement" if n["meets_requirements"] else f"fail {', '.join(n['failed'])}")
+                 + f"; closing-ejection free: {'yes' if n['closing_ejection_free'] else 'no'}")
+        L.append(f"        proof: {c['proof']}")
     for n in res["notes"]:
         L.append("note: " + n)
     return "\n".join(L)

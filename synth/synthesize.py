@@ -32,6 +32,8 @@ class Outcome:
     notes: list[str] = field(default_factory=list)
     isotropy: dict = field(default_factory=dict)
     attempts: list[dict] = field(default_factory=list)
+    req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
+    catalogue: dict = field(default_factory=dict)
 
 
 def _record(out: list, r: SolveResult) -> SolveResult:
@@ -151,6 +153,8 @@ def _iso_cap(cap: float):
 
 
 def synthesize(req: Requirements, progress=None) -> Outcome:
+    if req.catalogue_names():
+        return synthesize_catalogue(req, progress)
     attempts: list[dict] = []
     notes: list[str] = []
     surrogate = None
@@ -172,7 +176,7 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
             failed = [k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True)]
             msg = (f"{failed[0]}: not met by the verified design (value {ver['requirements'][failed[0]].get('value')})"
                    if failed else f"the solver did not converge ({r.status})")
-        return Outcome(ok, r, ver, msg, notes, iso or {}, attempts)
+        return Outcome(ok, r, ver, msg, notes, iso or {}, attempts, req)
 
     def refuse(r: SolveResult) -> Outcome:
         """Infeasible: report the design that comes closest on the failing requirement."""
@@ -224,3 +228,83 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
     m = nlp(lambda x, v: -surrogate(x))  # max_mu_star
     r = _record(attempts, m.solve(x0s=[(surrogate.best_x - m.lo) / m.span] + m.starts(req.starts)[1:]))
     return done(r) if r.success else refuse(r)
+
+
+# -- standard parts ------------------------------------------------------------------------------
+def _nearest_parts(req: Requirements, x_cont) -> dict[str, float]:
+    """The parts nearest the continuous optimum: per parameter, or the pulley pair nearest its ratio."""
+    relaxed = req.relaxed()
+    names = relaxed.free_names()
+    v = relaxed.values(np.asarray(x_cont, float))
+    out = {}
+    cats = req.catalogue_names()
+    if "proximal_pulley_radius" in cats and "distal_pulley_radius" in cats:
+        c1, c2 = req.params["proximal_pulley_radius"], req.params["distal_pulley_radius"]
+        a = np.array(c2.values)[None, :] / np.array(c1.values)[:, None]
+        i, j = np.unravel_index(np.argmin(np.abs(a - float(v["alpha"]))), a.shape)
+        out |= {"proximal_pulley_radius": c1.values[i], "distal_pulley_radius": c2.values[j]}
+    for c in cats:
+        if c not in out:
+            vals = np.array(req.params[c].values)
+            out[c] = float(vals[np.argmin(np.abs(vals - x_cont[names.index(c)]))])
+    return out
+
+
+def _restrict(x_relaxed, relaxed: Requirements, chosen: Requirements) -> np.ndarray:
+    names = relaxed.free_names()
+    return np.array([x_relaxed[names.index(n)] for n in chosen.free_names()])
+
+
+def _part_names(req: Requirements, values: dict[str, float]) -> dict[str, str]:
+    return {c: req.params[c].parts[req.params[c].values.index(values[c])] for c in values}
+
+
+def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
+    """Parts from catalogues: MILP (tendon) or branch and bound, against the continuous optimum."""
+    from dataclasses import replace
+
+    from .errors import InputError
+    from .solvers import catalogue as cat
+
+    if req.objective == "max_mu_star" or req.min_mu_star is not None:
+        raise InputError("objective.type", req.objective, "catalogue design optimises isotropy (no mu* objective or bound)",
+                         "use type = \"isotropy\" or \"best_isotropy\" with catalogue parameters")
+    relaxed = replace(req.relaxed(), objective="best_isotropy", norm="max")
+    cont = synthesize(relaxed, progress)
+    cont.notes.append("continuous optimum: every catalogue parameter relaxed to [smallest, largest] part")
+    if not cont.success:
+        cont.message = "even with continuous parts: " + cont.message
+        return cont
+    x_cont = cont.result.x
+    cs = cat.solve_milp(req) if cat.milp_applicable(req) else cat.branch_and_bound(req, x_cont)
+    nearest = _nearest_parts(req, x_cont)
+    near_req = req.choose(nearest)
+    near_ver = verify(near_req, _restrict(x_cont, relaxed, near_req))
+    near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver["ok"],
+            "closing_ejection_free": near_ver.get("closing_ejection_free"),
+            "failed": [k for k, v in near_ver["requirements"].items() if not v["met"] and v.get("hard", True)]}
+    report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves,
+              "wall_time_s": cs.wall_time_s, "nearest_parts": near,
+              "continuous": {"design": None, "isotropy_error": cont.verification["isotropy_error"],
+                             "objective": cont.result.objective}}
+    from .report import design_dict
+
+    report["continuous"]["design"] = design_dict(relaxed.design(x_cont))
+    if cs.best is None:
+        r = cat.as_result(cs, x_cont)
+        out = Outcome(False, r, near_ver, "no choice of parts meets every hard requirement"
+                      + (f" (the nearest parts fail {', '.join(near['failed'])})" if near["failed"] else ""),
+                      cont.notes, {}, cont.attempts, near_req, report)
+        return out
+    chosen = req.choose(cs.best.values)
+    x = cs.best.x if cat.milp_applicable(req) else _restrict(cs.best.x, relaxed, chosen)
+    ver = verify(chosen, x)
+    report |= {"parts": cs.best.parts, "values": cs.best.values, "objective": cs.best.value,
+               "gap_isotropy_error": ver["isotropy_error"] - cont.verification["isotropy_error"],
+               "runners_up": [{"parts": c.parts, "objective": c.value} for c in cs.runners_up],
+               "differs_from_nearest": cs.best.values != nearest}
+    r = cat.as_result(cs, x)
+    ok = ver["ok"]
+    msg = "" if ok else "the chosen parts fail verification: " + ", ".join(
+        k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True))
+    return Outcome(ok, r, ver, msg, cont.notes, {}, cont.attempts, chosen, report)

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ..ops import CASADI
-from ..problem import Requirements, blocks
+from ..problem import SYMBOL, Requirements, blocks
 from . import SolveResult
 
 # mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
@@ -31,9 +31,14 @@ class SynthesisNLP:
       - a callable(x_si, v) → CasADi expression to minimise (the μ* surrogate)
     ``exact_isotropy``: impose f1 = f2 at every target. ``drop``: blocks left out.
     ``extra``: more blocks, name → callable(x_si, v, isotropy_errors) → list of margins ≥ 0.
+    ``pull``: names → reference values (SI); adds PULL·Σ((value − ref)/span)² to the objective, a
+    tie-break towards a reference design (the catalogue search uses the continuous optimum).
     """
 
-    def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None):
+    PULL = 1e-6
+
+    def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None,
+                 pull=None, max_iter: int | None = None):
         self.req = req
         lo, hi = req.bounds()
         self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)
@@ -78,11 +83,13 @@ class SynthesisNLP:
             f, use_t = -t, True
         else:
             f = objective(x_si, v)
+        for name, (ref, scale) in (pull or {}).items():
+            f = f + self.PULL * ((v[SYMBOL[name]] - ref) / scale) ** 2
         self.use_t = use_t
         z = ca.vertcat(xs, t) if use_t else xs
         self.n = n
         nlp = {"x": z, "p": ca.vertcat(p, x0_ref), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
-        self.solver = ca.nlpsol("synth", "ipopt", nlp, IPOPT)
+        self.solver = ca.nlpsol("synth", "ipopt", nlp, IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {}))
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
         self.ubx = np.r_[np.ones(n), np.inf] if use_t else np.ones(n)
@@ -114,16 +121,22 @@ class SynthesisNLP:
     def data(self) -> np.ndarray:
         return np.concatenate([np.asarray(t.data(), float) for t in self.req.targets])
 
-    def solve(self, data=None, starts: int | None = None, x0s=None) -> SolveResult:
-        """Multi-start solve; the best feasible point wins (else the least violating)."""
+    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None) -> SolveResult:
+        """Multi-start solve; the best feasible point wins (else the least violating).
+
+        ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1].
+        """
         data = self.data() if data is None else np.asarray(data, float)
+        lbz, ubz = self.lbx.copy(), self.ubx.copy()
+        if lbx is not None:
+            lbz[: self.n], ubz[: self.n] = lbx, ubx
         x0s = self.starts(starts or self.req.starts) if x0s is None else x0s
         best = None
         t0 = time.perf_counter()
         iters = 0
         for x0 in x0s:
             z0 = np.r_[x0, 0.0] if self.use_t else x0
-            sol = self.solver(x0=z0, p=np.r_[data, x0], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            sol = self.solver(x0=z0, p=np.r_[data, x0], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg)
             st = self.solver.stats()
             iters += st.get("iter_count", 0)
             gv = np.array(sol["g"]).ravel()

@@ -1,0 +1,329 @@
+"""Catalogue-constrained design: pick standard parts and prove the pick is the catalogue's best.
+
+Objective: the isotropy error max_i |f1 − f2| at the targets (scaled by Ta/l1), subject to every
+hard requirement; ties are broken towards the continuous optimum x_c by PULL·Σ((x − x_c)/span)².
+
+- Tendon fingers (pulley pairs, springs, everything else fixed): f1, f2 and the margins are affine
+  in (α, ks), so with one binary per pulley pair and per spring the problem is a MILP, solved with
+  cvxpy + HiGHS to a certified optimum. Runner-ups come from re-solving with the optimum cut off.
+- Anything else (linkages: a, b, c from series, ψ continuous): best-first branch and bound. A node is
+  a box of catalogue indices; its bound is the IPOPT relaxation over that box (the parts made
+  continuous), a leaf is one choice of parts with the continuous parameters re-optimised. The
+  relaxations are local solves, so the bound is exact only if each is globally solved: the result
+  says so, and `enumerate_all` (every choice, the same leaf solve) checks it.
+"""
+from __future__ import annotations
+
+import contextlib
+import heapq
+import itertools
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..problem import SYMBOL, FromCatalogue, Requirements, blocks
+from . import SolveResult
+from .nlp import SynthesisNLP
+
+TOL = 1e-9
+
+
+@dataclass
+class Choice:
+    """One choice of parts: parameter → value (SI) and part name; ``x`` = the relaxed free vector."""
+
+    value: float
+    parts: dict[str, str]
+    values: dict[str, float]
+    x: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class CatalogueSolve:
+    best: Choice | None
+    runners_up: list[Choice]
+    proof: str
+    method: str
+    wall_time_s: float
+    nodes: int = 0
+    leaves: int = 0
+    bound: float | None = None
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """HiGHS prints a banner on file descriptor 1; keep stdout clean for --json."""
+    fd = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(fd, 1)
+        os.close(fd)
+
+
+# -- tendon: MILP ---------------------------------------------------------------------------------
+def milp_applicable(req: Requirements) -> bool:
+    cats = set(req.catalogue_names())
+    if req.transmission != "tendon" or not cats or req.min_mu_star is not None:
+        return False
+    if not cats <= {"proximal_pulley_radius", "distal_pulley_radius", "spring_stiffness"}:
+        return False
+    if ("proximal_pulley_radius" in cats) != ("distal_pulley_radius" in cats):
+        return False
+    return set(req.free_names()) <= {"spring_stiffness"}
+
+
+def _tendon_choices(req: Requirements):
+    """Pulley pairs (r1, r2) and springs as arrays, with part names."""
+    p = req.params
+    if "proximal_pulley_radius" in req.catalogue_names():
+        c1, c2 = p["proximal_pulley_radius"], p["distal_pulley_radius"]
+        pairs = [(a, b) for a in range(len(c1.values)) for b in range(len(c2.values))]
+        r1 = np.array([c1.values[a] for a, _ in pairs])
+        r2 = np.array([c2.values[b] for _, b in pairs])
+        names = [(c1.parts[a], c2.parts[b]) for a, b in pairs]
+    else:
+        v = req.values(np.zeros(len(req.free_names())))
+        r1, r2, names = np.array([float(v["r1"])]), np.array([float(v["r2"])]), [None]
+    sp = p["spring_stiffness"]
+    if isinstance(sp, FromCatalogue):
+        ks, snames = np.array(sp.values), list(sp.parts)
+    else:
+        ks, snames = None, [None]
+    return r1, r2, names, ks, snames
+
+
+def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
+    v = {SYMBOL[n]: s.value for n, s in req.params.items() if hasattr(s, "value")}
+    v["alpha"] = alpha
+    v["ks"] = ks if ks is not None else (ks_free if ks_free is not None else v["ks"])
+    return v
+
+
+def _scaled_blocks(req, v):
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    b = blocks(req, v, data)
+    iso = b.pop("isotropy")
+    b.pop("isotropy.exact")
+    return iso, b
+
+
+def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    r1, r2, names, ks_vals, snames = _tendon_choices(req)
+    alpha_vals = r2 / r1
+    z = cp.Variable(len(alpha_vals), boolean=True)
+    alpha = cp.Variable()  # scalar stand-ins keep cvxpy's model build small
+    cons = [cp.sum(z) == 1, alpha == alpha_vals @ z]
+    y = None
+    ks_free = None
+    if ks_vals is not None:
+        y = cp.Variable(len(ks_vals), boolean=True)
+        ks = cp.Variable()
+        cons += [cp.sum(y) == 1, ks == ks_vals @ y]
+    else:
+        ks = None
+        if "spring_stiffness" in req.free_names():
+            s = req.params["spring_stiffness"]
+            ks_free = cp.Variable()
+            cons += [ks_free >= s.lo, ks_free <= s.hi]
+    iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks, ks_free))
+    for exprs in b.values():
+        cons += [e >= 0 for e in exprs if isinstance(e, cp.Expression)]
+    t = cp.Variable()
+    cons += [t >= e for e in iso] + [t >= -e for e in iso]
+    prob = cp.Problem(cp.Minimize(t), cons)
+    found: list[Choice] = []
+    first_time = None
+    for _ in range(k):
+        with _quiet_stdout():
+            prob.solve(solver="HIGHS", mip_rel_gap=0.0, mip_abs_gap=0.0)
+        if first_time is None:
+            first_time = time.perf_counter() - t0
+        if prob.status != cp.OPTIMAL:
+            break
+        i = int(np.argmax(z.value))
+        j = int(np.argmax(y.value)) if y is not None else 0
+        parts, values = {}, {}
+        if names[i] is not None:
+            parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
+            values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
+        if y is not None:
+            parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
+        x = np.array([float(ks_free.value)]) if ks_free is not None else np.zeros(0)
+        found.append(Choice(float(prob.value), parts, values, x, {"alpha": float(alpha_vals[i])}))
+        # cut this choice off: the next solve gives the runner-up
+        cut = z[i] + (y[j] if y is not None else 0)
+        prob = cp.Problem(prob.objective, prob.constraints + [cut <= (1 if y is not None else 0)])
+    return CatalogueSolve(found[0] if found else None, found[1:],
+                          f"MILP over {len(alpha_vals)} pulley pair(s) x {len(snames)} spring(s), HiGHS to zero gap:"
+                          " certified optimum", "cvxpy-HIGHS MILP", first_time or 0.0, leaves=len(found))
+
+
+def enumerate_tendon(req: Requirements, k: int = 4) -> CatalogueSolve:
+    """Every pulley pair × spring, vectorised with numpy on the same margins."""
+    t0 = time.perf_counter()
+    r1, r2, names, ks_vals, snames = _tendon_choices(req)
+    alpha = (r2 / r1)[:, None]
+    ks = ks_vals[None, :] if ks_vals is not None else None
+    with np.errstate(all="ignore"):
+        iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks))
+    shape = (len(alpha), 1 if ks is None else ks.shape[1])
+    ok = np.ones(shape, bool)
+    for exprs in b.values():
+        for e in exprs:
+            ok &= np.broadcast_to(np.asarray(e) >= -1e-9, shape)
+    err = np.max([np.broadcast_to(np.abs(e), shape) for e in iso], axis=0)
+    err = np.where(ok, err, np.inf)
+    order = np.argsort(err, axis=None, kind="stable")[:k]
+    out = []
+    for flat in order:
+        i, j = np.unravel_index(flat, shape)
+        if not np.isfinite(err[i, j]):
+            break
+        parts, values = {}, {}
+        if names[i] is not None:
+            parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
+            values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
+        if ks is not None:
+            parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
+        out.append(Choice(float(err[i, j]), parts, values, np.zeros(0), {"alpha": float(alpha[i, 0])}))
+    return CatalogueSolve(out[0] if out else None, out[1:], f"enumeration of {err.size} choices", "enumeration",
+                          time.perf_counter() - t0, leaves=err.size)
+
+
+# -- general: branch and bound on IPOPT relaxations ------------------------------------------------
+class Relaxation:
+    """The relaxed NLP (catalogue parameters continuous), built once; nodes narrow its box."""
+
+    def __init__(self, req: Requirements, x_cont):
+        self.req = req
+        self.cats = req.catalogue_names()
+        self.relaxed = req.relaxed()
+        names = self.relaxed.free_names()
+        self.idx = [names.index(c) for c in self.cats]
+        self.values = [np.array(req.params[c].values) for c in self.cats]
+        self.parts = [req.params[c].parts for c in self.cats]
+        lo, hi = self.relaxed.bounds()
+        pull = {c: (float(x_cont[i]), float(max(hi[i] - lo[i], 1e-12))) for c, i in zip(self.cats, self.idx)}
+        self.nlp = SynthesisNLP(self.relaxed, objective="isotropy_max", exact_isotropy=False, pull=pull,
+                                max_iter=150)
+        self.x_cont = np.asarray(x_cont, float)
+        self.solves = 0
+
+    def box(self, node):
+        lb, ub = np.zeros(self.nlp.n), np.ones(self.nlp.n)
+        for (a, b), i, vals in zip(node, self.idx, self.values):
+            lb[i] = (vals[a] - self.nlp.lo[i]) / self.nlp.span[i]
+            ub[i] = (vals[b] - self.nlp.lo[i]) / self.nlp.span[i]
+        return lb, ub
+
+    def can_close(self, node) -> bool:
+        """Necessary for any ψ: some |OB| ∈ [l1 − c, l1 + c] lies in [|a − b|, a + b].
+
+        Applied when a, b, c all come from catalogues and l1 is fixed; otherwise always True.
+        """
+        names = ("crank_length", "coupler_length", "output_length")
+        l1 = self.req.params["proximal_length"]
+        if not all(n in self.cats for n in names) or not hasattr(l1, "value"):
+            return True
+        (a0, a1), (b0, b1), (c0, c1) = ((self.values[self.cats.index(n)][node[self.cats.index(n)][0]],
+                                         self.values[self.cats.index(n)][node[self.cats.index(n)][1]]) for n in names)
+        l1 = l1.value
+        ob_lo, ob_hi = max(l1 - c1, 0.0), l1 + c1
+        reach_hi = a1 + b1
+        gap_lo = max(a0 - b1, b0 - a1, 0.0)  # smallest |a − b| in the box
+        return reach_hi >= ob_lo and gap_lo <= ob_hi
+
+    def solve(self, node, leaf: bool):
+        if not self.can_close(node):
+            return np.inf, None
+        lb, ub = self.box(node)
+        z_cont = np.clip((self.x_cont - self.nlp.lo) / self.nlp.span, lb, ub)
+        x0s = [z_cont]  # one start, the continuous optimum pulled into the box, for nodes and leaves alike
+        self.solves += 1
+        r = self.nlp.solve(x0s=x0s, lbx=lb, ubx=ub)
+        return (r.objective if r.success else np.inf), r.x
+
+    def choice(self, node, value, x) -> Choice:
+        parts = {c: self.parts[k][node[k][0]] for k, c in enumerate(self.cats)}
+        values = {c: float(self.values[k][node[k][0]]) for k, c in enumerate(self.cats)}
+        return Choice(value, parts, values, x)
+
+
+def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
+    t0 = time.perf_counter()
+    rel = Relaxation(req, x_cont)
+    root = tuple((0, len(v) - 1) for v in rel.values)
+    best: list[Choice] = []
+    counter = itertools.count()
+    value, x = rel.solve(root, leaf=all(a == b for a, b in root))
+    heap = [(value, next(counter), root, x)]
+    nodes = 1
+    leaves = 0
+
+    def cutoff():
+        return best[k - 1].value if len(best) >= k else np.inf
+
+    while heap:
+        bound, _, node, x = heapq.heappop(heap)
+        if bound >= cutoff() - TOL:
+            heapq.heappush(heap, (bound, 0, node, x))
+            break
+        if all(a == b for a, b in node):
+            leaves += 1
+            best.append(rel.choice(node, bound, x))
+            best.sort(key=lambda c: c.value)
+            del best[k:]
+            continue
+        # branch the widest index range at the relaxed value
+        j = max(range(len(node)), key=lambda q: node[q][1] - node[q][0])
+        a, b = node[j]
+        split = int(np.searchsorted(rel.values[j], x[rel.idx[j]]))
+        split = min(max(split, a + 1), b)
+        for lo_, hi_ in ((a, split - 1), (split, b)):
+            child = node[:j] + ((lo_, hi_),) + node[j + 1:]
+            leaf = all(p == q for p, q in child)
+            v, xc = rel.solve(child, leaf)
+            nodes += 1
+            if v < cutoff() - TOL:
+                heapq.heappush(heap, (v, next(counter), child, xc))
+    final_bound = heap[0][0] if heap else np.inf
+    proof = (f"best-first branch and bound: {nodes} nodes, {leaves} leaves, {rel.solves} IPOPT solves; every "
+             f"unexplored box has a relaxation bound >= the optimum (relaxations are local IPOPT solves, so the "
+             f"proof assumes each is solved globally; `enumerate_all` checks it)")
+    return CatalogueSolve(best[0] if best else None, best[1:], proof, "branch-and-bound (IPOPT relaxations)",
+                          time.perf_counter() - t0, nodes, leaves, final_bound)
+
+
+def enumerate_all(req: Requirements, x_cont, k: int = 4, progress=None) -> CatalogueSolve:
+    """Every choice of parts, each with the same leaf solve as the branch and bound."""
+    t0 = time.perf_counter()
+    rel = Relaxation(req, x_cont)
+    best: list[Choice] = []
+    total = int(np.prod([len(v) for v in rel.values]))
+    for n, combo in enumerate(itertools.product(*[range(len(v)) for v in rel.values])):
+        node = tuple((i, i) for i in combo)
+        v, x = rel.solve(node, leaf=True)
+        if np.isfinite(v):
+            best.append(rel.choice(node, v, x))
+            best.sort(key=lambda c: c.value)
+            del best[k:]
+        if progress:
+            progress(n + 1, total)
+    return CatalogueSolve(best[0] if best else None, best[1:], f"enumeration of {total} choices", "enumeration",
+                          time.perf_counter() - t0, leaves=total)
+
+
+def as_result(cs: CatalogueSolve, x_full) -> SolveResult:
+    ok = cs.best is not None
+    return SolveResult(cs.method, ok, "OPTIMAL" if ok else "INFEASIBLE", np.asarray(x_full, float),
+                       objective=cs.best.value if ok else None, n_iter=cs.nodes or cs.leaves,
+                       wall_time_s=cs.wall_time_s, message=cs.proof)
