@@ -70,6 +70,15 @@ def analyze(inp: AnalysisInput) -> dict:
     }
 
 
+def _transmission_line(d: dict) -> str:
+    if d["transmission"] == "tendon":
+        return (f"tendon   r1 = {fmt(d['proximal_pulley_radius'], 'length')}, "
+                f"r2 = {fmt(d['distal_pulley_radius'], 'length')} (r2/r1 = {d['pulley_ratio']:.6g})")
+    return (f"linkage  a = {fmt(d['crank_length'], 'length')}, b = {fmt(d['coupler_length'], 'length')}, "
+            f"c = {fmt(d['output_length'], 'length')}, psi = {fmt(d['output_angle'], 'angle')}, "
+            f"mode {d['assembly_mode']}")
+
+
 def summary(r: dict) -> str:
     d = r["design"]
     L = []
@@ -77,13 +86,7 @@ def summary(r: dict) -> str:
            else f"{fmt(d['theta2_min'], 'angle')} .. {fmt(d['theta2_max'], 'angle')}")
     L.append(f"finger   l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}, "
              f"theta2 {lim}")
-    if d["transmission"] == "tendon":
-        L.append(f"tendon   r1 = {fmt(d['proximal_pulley_radius'], 'length')}, "
-                 f"r2 = {fmt(d['distal_pulley_radius'], 'length')} (r2/r1 = {d['pulley_ratio']:.4g})")
-    else:
-        L.append(f"linkage  a = {fmt(d['crank_length'], 'length')}, b = {fmt(d['coupler_length'], 'length')}, "
-                 f"c = {fmt(d['output_length'], 'length')}, psi = {fmt(d['output_angle'], 'angle')}, "
-                 f"mode {d['assembly_mode']}")
+    L.append(_transmission_line(d))
     if r["allowed_theta2"] is not None:
         L.append("reaches  theta2 in " + ", ".join(f"[{fmt(a, 'angle')}, {fmt(b, 'angle')}]"
                                                   for a, b in r["allowed_theta2"]))
@@ -154,13 +157,7 @@ def outcome_summary(res: dict) -> str:
     d = res["design"]
     if d is not None:
         L.append(f"l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}")
-        if d["transmission"] == "tendon":
-            L.append(f"tendon  r1 = {fmt(d['proximal_pulley_radius'], 'length')}, "
-                     f"r2 = {fmt(d['distal_pulley_radius'], 'length')}, r2/r1 = {d['pulley_ratio']:.6g}")
-        else:
-            L.append(f"linkage a = {fmt(d['crank_length'], 'length')}, b = {fmt(d['coupler_length'], 'length')}, "
-                     f"c = {fmt(d['output_length'], 'length')}, psi = {fmt(d['output_angle'], 'angle')}, "
-                     f"mode {d['assembly_mode']}")
+        L.append(_transmission_line(d))
         L.append(f"spring  ks = {fmt(d['spring_stiffness'], 'stiffness')}, neutral "
                  f"{fmt(d['spring_neutral_angle'], 'angle')}; Ta = {fmt(d['actuation_torque'], 'torque')}")
     L.append(f"solver  {res['solver']}: {res['status']}, {res['iterations']} iterations, "

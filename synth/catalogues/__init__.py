@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import units
-from ..errors import CatalogueError
+from ..errors import CatalogueError, InputError
 
 SHIPPED = ("gt2_pulleys", "r40_lengths", "r20_lengths", "torsion_springs")
 COLUMN_KIND = {"pitch_radius": "length", "radius": "length", "length": "length", "stiffness": "stiffness",
@@ -67,6 +67,13 @@ def _read_text(ref: str, base: Path | None) -> tuple[str, str]:
                              f"use one of {', '.join(SHIPPED)} or a path to a CSV file") from None
 
 
+def _si(text: str, kind: str, where: str) -> float:
+    try:
+        return units.parse(text, kind, where)
+    except InputError as e:
+        raise CatalogueError(where, text, e.problem, e.fix) from None
+
+
 def load(ref: str, base: Path | None = None) -> Catalogue:
     """Read and check a catalogue. Errors name the file, the row (line number) and the column."""
     name, text = _read_text(ref, base)
@@ -87,7 +94,7 @@ def load(ref: str, base: Path | None = None) -> Catalogue:
         if col not in COLUMN_KIND:
             raise CatalogueError(f"{name}: row {line}, column {j}", col, "is not a known column",
                                  f"use one of {', '.join(COLUMN_KIND)}")
-        units.parse(f"1 {unit}", COLUMN_KIND[col], f"{name}: row {line}, column {j}")
+        _si(f"1 {unit}", COLUMN_KIND[col], f"{name}: row {line}, column {j}")
         cols.append((col, unit))
     parts, values, seen_names, seen_values = [], [], {}, {}
     for line, r in rows[1:]:
@@ -108,7 +115,7 @@ def load(ref: str, base: Path | None = None) -> Catalogue:
             if not math.isfinite(x) or x <= 0:
                 raise CatalogueError(f"{name}: row {line}, column {j} ({col})", raw, "must be a positive number",
                                      "remove the row or fix the value")
-            vals.append(units.parse(f"{x!r} {unit}", COLUMN_KIND[col], f"{name}: row {line}, column {j}"))
+            vals.append(_si(f"{x!r} {unit}", COLUMN_KIND[col], f"{name}: row {line}, column {j}"))
         key = tuple(vals)
         if key in seen_values:
             raise CatalogueError(f"{name}: row {line}", part, f"duplicates the values of row {seen_values[key]}",

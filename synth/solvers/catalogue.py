@@ -98,6 +98,18 @@ def _tendon_choices(req: Requirements):
     return r1, r2, names, ks, snames
 
 
+def _tendon_choice(value, choices, i, j, x=np.zeros(0)) -> Choice:
+    """Choice of pulley pair i and spring j from the arrays of `_tendon_choices`."""
+    r1, r2, names, ks_vals, snames = choices
+    parts, values = {}, {}
+    if names[i] is not None:
+        parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
+        values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
+    if ks_vals is not None:
+        parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
+    return Choice(float(value), parts, values, x, {"alpha": float(r2[i] / r1[i])})
+
+
 def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
     v = {SYMBOL[n]: s.value for n, s in req.params.items() if hasattr(s, "value")}
     v["alpha"] = alpha
@@ -117,7 +129,8 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
     import cvxpy as cp
 
     t0 = time.perf_counter()
-    r1, r2, names, ks_vals, snames = _tendon_choices(req)
+    choices = _tendon_choices(req)
+    r1, r2, names, ks_vals, snames = choices
     alpha_vals = r2 / r1
     z = cp.Variable(len(alpha_vals), boolean=True)
     alpha = cp.Variable()  # scalar stand-ins keep cvxpy's model build small
@@ -151,14 +164,8 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
             break
         i = int(np.argmax(z.value))
         j = int(np.argmax(y.value)) if y is not None else 0
-        parts, values = {}, {}
-        if names[i] is not None:
-            parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
-            values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
-        if y is not None:
-            parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
         x = np.array([float(ks_free.value)]) if ks_free is not None else np.zeros(0)
-        found.append(Choice(float(prob.value), parts, values, x, {"alpha": float(alpha_vals[i])}))
+        found.append(_tendon_choice(prob.value, choices, i, j, x))
         # cut this choice off: the next solve gives the runner-up
         cut = z[i] + (y[j] if y is not None else 0)
         prob = cp.Problem(prob.objective, prob.constraints + [cut <= (1 if y is not None else 0)])
@@ -170,7 +177,8 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
 def enumerate_tendon(req: Requirements, k: int = 4) -> CatalogueSolve:
     """Every pulley pair × spring, vectorised with numpy on the same margins."""
     t0 = time.perf_counter()
-    r1, r2, names, ks_vals, snames = _tendon_choices(req)
+    choices = _tendon_choices(req)
+    r1, r2, _, ks_vals, _ = choices
     alpha = (r2 / r1)[:, None]
     ks = ks_vals[None, :] if ks_vals is not None else None
     with np.errstate(all="ignore"):
@@ -188,13 +196,7 @@ def enumerate_tendon(req: Requirements, k: int = 4) -> CatalogueSolve:
         i, j = np.unravel_index(flat, shape)
         if not np.isfinite(err[i, j]):
             break
-        parts, values = {}, {}
-        if names[i] is not None:
-            parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
-            values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
-        if ks is not None:
-            parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
-        out.append(Choice(float(err[i, j]), parts, values, np.zeros(0), {"alpha": float(alpha[i, 0])}))
+        out.append(_tendon_choice(err[i, j], choices, i, j))
     return CatalogueSolve(out[0] if out else None, out[1:], f"enumeration of {err.size} choices", "enumeration",
                           time.perf_counter() - t0, leaves=err.size)
 

@@ -1,0 +1,141 @@
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from synth import catalogues
+from synth.errors import CatalogueError
+from synth.io import load_requirements
+from synth.solvers import catalogue as cat
+from synth.synthesize import synthesize
+from tests.test_cli import ROOT, run
+
+
+def test_shipped_gt2_radii_follow_the_pitch_law():
+    c = catalogues.load("gt2_pulleys")
+    teeth = np.array([int(re.search(r"(\d+)T", p).group(1)) for p in c.parts])
+    assert sorted(teeth) == list(range(16, 81))
+    assert np.allclose(c.columns["pitch_radius"], teeth * 1e-3 / math.pi, rtol=1e-6)
+
+
+def test_shipped_series_and_springs():
+    r40 = catalogues.load("r40_lengths").columns["length"]
+    assert len(r40) == 40 and math.isclose(r40[0], 0.010) and math.isclose(r40[-1], 0.095)
+    assert np.all(np.diff(np.log10(r40)) > 0.02)  # each step about 1/40 decade (rounded values)
+    s = catalogues.load("torsion_springs")
+    for part, k, th in zip(s.parts, s.columns["stiffness"], s.columns["max_deflection"]):
+        d, D, n = map(float, re.match(r"TS-([\d.]+)x([\d.]+)x([\d.]+)", part).groups())
+        k_formula = 207e3 * d**4 / (64 * D * n) * 1e-3  # N·mm/rad -> N·m/rad
+        assert k == pytest.approx(k_formula, rel=1e-3)
+        assert th == pytest.approx(1600 * math.pi * d**3 / (32 * k_formula * 1e3), rel=2e-3)
+
+
+GOOD = "# test parts\npart,length [mm]\nL10,10\nL20,20\nL30,30\n"
+BAD = [
+    ("part,length\nL10,10\n", "row 1, column 2", "has no unit"),
+    ("part,length [deg]\nL10,10\n", "row 1, column 2", "not a length"),
+    ("part,length [mm]\nL10,10\nL10,20\n", "row 3, column 1", "duplicates the part of row 2"),
+    ("part,length [mm]\nL10,10\nL11,10\n", "row 3", "duplicates the values of row 2"),
+    ("part,length [mm]\nL10,10\nL0,0\n", "row 3, column 2", "positive"),
+    ("part,length [mm]\nL10,10\nLx,-4\n", "row 3, column 2", "positive"),
+    ("part,length [mm]\nL10,ten\n", "row 2, column 2", "not a number"),
+    ("part,length [mm]\nL10,10,3\n", "row 2", "fields"),
+    ("part,length [mm]\n", "", "no parts"),
+    ("name,length [mm]\nL10,10\n", "row 1, column 1", "must be 'part'"),
+    ("part,width [mm]\nL10,10\n", "row 1, column 2", "not a known column"),
+]
+
+
+@pytest.mark.parametrize("text,where,what", BAD, ids=[b[2] for b in BAD])
+def test_bad_catalogue_file(tmp_path, text, where, what):
+    p = tmp_path / "parts.csv"
+    p.write_text(text)
+    with pytest.raises(CatalogueError, match=re.escape(what)) as e:
+        catalogues.load(str(p))
+    assert where in str(e.value)
+
+
+REQ = (ROOT / "problems/design_catalogue_linkage.toml").read_text()
+
+
+@pytest.mark.parametrize("text,where,what", BAD[:3] + [(GOOD, "parameters.output_length", "has no part within")],
+                         ids=["units", "kind", "duplicate", "empty after bounds"])
+def test_bad_catalogue_exit_2(tmp_path, capsys, text, where, what):
+    (tmp_path / "parts.csv").write_text(text)
+    p = tmp_path / "r.toml"
+    p.write_text(REQ.replace('output_length = { catalogue = "r20_lengths", min = "10 mm", max = "20 mm" }',
+                             'output_length = { catalogue = "parts.csv", min = "11 mm", max = "19 mm" }'))
+    rc, out, err = run(capsys, "design", p)
+    assert rc == 2 and out == "" and err.count("\n") == 1 and what in err, err
+    assert where in err
+
+
+def test_unknown_catalogue_exit_2(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text(REQ.replace('"r20_lengths", min = "10 mm"', '"r21_lengths", min = "10 mm"'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "neither a shipped catalogue nor a readable file" in err
+
+
+def small_tendon(tmp_path, teeth, k1, k2, th):
+    text = (ROOT / "problems/design_catalogue_tendon.toml").read_text()
+    rows = "".join(f"T{t},{t / math.pi:.6f}\n" for t in teeth)
+    (tmp_path / "p.csv").write_text("part,pitch_radius [mm]\n" + rows)
+    text = text.replace('{ catalogue = "gt2_pulleys" }', '{ catalogue = "p.csv" }')
+    text = text.replace('k1 = "30 mm"\nk2 = "20 mm"\ntheta2 = "45 deg"', f'k1 = "{k1} mm"\nk2 = "{k2} mm"\ntheta2 = "{th} deg"')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    return load_requirements(p)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(teeth=st.lists(st.integers(16, 80), min_size=3, max_size=9, unique=True),
+       k1=st.floats(10, 50), k2=st.floats(8, 35), th=st.floats(10, 85))
+def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
+    req = small_tendon(tmp_path, teeth, k1, k2, th)
+    m, e = cat.solve_milp(req, k=3), cat.enumerate_tendon(req, k=3)
+    assert (m.best is None) == (e.best is None)
+    if m.best is not None:
+        assert m.best.value == pytest.approx(e.best.value, abs=1e-7)
+        assert [c.value for c in m.runners_up] == pytest.approx([c.value for c in e.runners_up], abs=1e-7)
+
+
+def small_linkage(tmp_path, values):
+    (tmp_path / "l.csv").write_text("part,length [mm]\n" + "".join(f"L{v:g},{v:g}\n" for v in values))
+    text = REQ.replace('"r20_lengths", min = "14 mm", max = "63 mm"', '"l.csv"') \
+        .replace('"r20_lengths", min = "10 mm", max = "20 mm"', '"l.csv", max = "20 mm"')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    return load_requirements(p)
+
+
+@pytest.mark.parametrize("values", [(10, 12.5, 16, 31.5, 40, 50, 63), (11.2, 14, 18, 28, 45, 56)])
+def test_branch_and_bound_equals_enumeration(tmp_path, values):
+    from dataclasses import replace
+
+    req = small_linkage(tmp_path, values)
+    cont = synthesize(replace(req.relaxed(), objective="best_isotropy", norm="max"))
+    bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
+    assert bb.best.parts == en.best.parts and bb.best.value == pytest.approx(en.best.value, abs=1e-12)
+    assert [c.parts for c in bb.runners_up] == [c.parts for c in en.runners_up]
+    assert bb.leaves < en.leaves
+
+
+def test_rounding_example_avoids_closing_ejection(capsys):
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_rounding.toml", "--json")
+    res = json.loads(out)
+    c = res["catalogue"]
+    assert rc == 0 and c["differs_from_nearest"]
+    assert not c["nearest_parts"]["closing_ejection_free"]
+    assert "stability.closing_ejection_free" in c["nearest_parts"]["failed"]
+    assert res["verification"]["closing_ejection_free"]
+    a = res["design"]["pulley_ratio"]
+    l1, l2 = res["design"]["proximal_length"], res["design"]["distal_length"]
+    assert l2 > a * l1 / (1 - a)  # the two-step rule's bound holds for the chosen pair
+    near = c["nearest_parts"]["values"]
+    a_near = near["distal_pulley_radius"] / near["proximal_pulley_radius"]
+    assert l2 <= a_near * l1 / (1 - a_near)  # and fails for the nearest pair
