@@ -13,7 +13,12 @@ def _analyze(args) -> int:
     from .io import load_analysis
     from .report import analyze, summary
 
-    report = analyze(load_analysis(args.file))
+    inp = load_analysis(args.file)
+    report = analyze(inp)
+    if args.plot:
+        from .plots import analysis_plots
+
+        report["plots"] = [str(p) for p in analysis_plots(inp, args.plot)]
     print(json.dumps(report, indent=2) if args.json else summary(report))
     return 0
 
@@ -46,13 +51,100 @@ def _design(args) -> int:
     return 0
 
 
+def _atlas(args) -> int:
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from .atlas import Axis, current_value, sweep
+    from .io import load_analysis
+
+    inp = load_analysis(args.file)
+    axes = [Axis.parse(v) for v in args.vary]
+    if not 1 <= len(axes) <= 2:
+        from .errors import InputError
+
+        raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
+    executor = None
+    if args.scheduler:
+        from dask.distributed import Client
+
+        executor = Client(args.scheduler).get_executor()
+    bar = None
+    if not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=1 if len(axes) == 1 else len(axes[1].values), unit="row", file=sys.stderr)
+    t = time.perf_counter()
+    Z = sweep(inp, axes, args.metric, executor, (lambda i, n: bar.update(1)) if bar else None, args.resolution)
+    wall = time.perf_counter() - t
+    if bar:
+        bar.close()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [a.name for a in axes]
+    np.savez(out / "atlas.npz", **{"metric": args.metric, "x_name": names[0], "x": axes[0].values,
+                                   "values": Z, "valid": np.isfinite(Z)},
+             **({"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}))
+    with open(out / "atlas.csv", "w") as fh:
+        fh.write(",".join(names + [args.metric]) + "\n")
+        for i, row in enumerate(Z):
+            for j, z in enumerate(row):
+                ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
+                fh.write(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"])
+                         + "\n")
+    mark = tuple(current_value(inp.design, n) for n in names)
+    from .plots import contour_figure, save
+
+    if len(axes) == 2:
+        fig = contour_figure(axes[0].values, axes[1].values, Z, names[0], names[1], f"{args.metric}: {args.file}",
+                             mark=mark if all(np.isfinite(mark)) else None)
+    else:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        ax.plot(axes[0].values, Z[0])
+        if np.isfinite(mark[0]):
+            ax.axvline(mark[0], color="r", ls="--", label="current design")
+            ax.legend()
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(args.metric)
+    plot = save(fig, out / "atlas.png")
+    finite = Z[np.isfinite(Z)]
+    res = {"metric": args.metric, "vary": names, "shape": list(Z.shape), "wall_time_s": wall,
+           "min": float(finite.min()) if finite.size else None, "max": float(finite.max()) if finite.size else None,
+           "invalid_points": int((~np.isfinite(Z)).sum()), "grid": str(out / "atlas.npz"),
+           "csv": str(out / "atlas.csv"), "plot": str(plot)}
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(f"{args.metric} over {' x '.join(f'{a.name} ({len(a.values)})' for a in axes)}: "
+              f"{res['min']} .. {res['max']} in {wall:.1f} s; {res['invalid_points']} points could not be built")
+        print(f"wrote {res['grid']}, {res['csv']}, {res['plot']}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="synth", description="Design and analyse 2-phalanx underactuated fingers.")
     sub = ap.add_subparsers(dest="command", required=True)
     a = sub.add_parser("analyze", help="everything the paper can say about one finger file")
     a.add_argument("file", help="finger file (TOML), see README")
     a.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    a.add_argument("--plot", metavar="DIR", help="draw the finger at each contact, its grasp-state plane, "
+                   "and f1, f2 against theta2 into DIR")
     a.set_defaults(run=_analyze)
+    t = sub.add_parser("atlas", help="sweep one or two parameters of a finger file and map a metric")
+    t.add_argument("file", help="finger file (TOML), as for analyze")
+    t.add_argument("--vary", action="append", required=True, metavar="NAME=LOW:HIGH:N",
+                   help="parameter to sweep, e.g. r2/r1=0.05:0.95:91 (give once or twice)")
+    t.add_argument("--metric", default="mu_star", help="mu_star, closing_ejection_free, kappa_max, kappa_min, "
+                   "kappa_mean, negative_force_fraction, isotropy_error, f1, f2 (the last three at the first contact)")
+    t.add_argument("--out", required=True, metavar="DIR", help="writes atlas.npz, atlas.csv and atlas.png")
+    t.add_argument("--resolution", type=int, default=None, help="mu* grid resolution (default: the file's)")
+    t.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed cluster (pip install dask[distributed])")
+    t.add_argument("--json", action="store_true", help="print a JSON summary; no progress bar")
+    t.set_defaults(run=_atlas)
     d = sub.add_parser("design", help="requirements file -> a verified finger design (the main job)")
     d.add_argument("file", help="requirements file (TOML), see README")
     d.add_argument("--json", action="store_true", help="print one JSON object in SI units")

@@ -1,0 +1,164 @@
+"""`synth atlas`: sweep one or two design parameters of a finger file and map a metric (Figs. 7–8).
+
+The sweep runs row by row on a ``concurrent.futures`` executor: a local process pool by default,
+or a dask.distributed cluster (its ``Client.get_executor()``), which is the same interface.
+"""
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import units
+from .criteria.ejection import ejection_report
+from .criteria.isotropy import kappa_stats
+from .criteria.stability import mu_star
+from .design import Design
+from .errors import InputError, SynthError
+
+# name -> unit kind of the values on the command line ("ratio" = plain number)
+VARY = {
+    "l2/l1": "ratio", "r2/r1": "ratio", "a/l1": "ratio", "b/l1": "ratio", "c/l1": "ratio",
+    "proximal_length": "length", "distal_length": "length", "proximal_pulley_radius": "length",
+    "distal_pulley_radius": "length", "crank_length": "length", "coupler_length": "length",
+    "output_length": "length", "output_angle": "angle", "spring_stiffness": "stiffness",
+    "spring_neutral_angle": "angle", "actuation_torque": "torque",
+}
+METRICS = ("mu_star", "closing_ejection_free", "kappa_max", "kappa_min", "kappa_mean", "negative_force_fraction",
+           "isotropy_error", "f1", "f2")
+
+
+@dataclass(frozen=True)
+class Axis:
+    name: str
+    values: np.ndarray
+
+    @classmethod
+    def parse(cls, text: str) -> "Axis":
+        """NAME=LOW:HIGH:N, e.g. r2/r1=0.05:0.95:91 or crank_length=20mm:60mm:41."""
+        if "=" not in text:
+            raise InputError("--vary", text, "must be NAME=LOW:HIGH:N", "e.g. --vary r2/r1=0.05:0.95:91")
+        name, spec = text.split("=", 1)
+        name = name.strip()
+        if name not in VARY:
+            raise InputError("--vary", name, "is not a parameter the atlas can vary", "use one of " + ", ".join(VARY))
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise InputError("--vary", text, "must be NAME=LOW:HIGH:N", "e.g. --vary l2/l1=0.3:2:86")
+        kind = VARY[name]
+        try:
+            lo, hi = (float(p) if kind == "ratio" else units.parse(p, kind, f"--vary {name}") for p in parts[:2])
+            n = int(parts[2])
+        except ValueError:
+            raise InputError("--vary", text, "has a bad number", "write LOW:HIGH:N with N a whole number") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi or n < 2:
+            raise InputError("--vary", text, "needs LOW < HIGH and N >= 2", "e.g. --vary r2/r1=0.05:0.95:91")
+        return cls(name, np.linspace(lo, hi, n))
+
+
+TENDON_ONLY = ("r2/r1", "distal_pulley_radius", "proximal_pulley_radius")
+LINKAGE_ONLY = ("a/l1", "b/l1", "c/l1", "crank_length", "coupler_length", "output_length", "output_angle")
+
+
+def check_axis(d: Design, name: str) -> None:
+    kind = "tendon" if name in TENDON_ONLY else "linkage" if name in LINKAGE_ONLY else d.transmission.kind
+    if kind != d.transmission.kind:
+        raise InputError("--vary", name, f"is a {kind} parameter but the finger has a {d.transmission.kind}",
+                         "vary a parameter of this finger")
+
+
+def apply(d: Design, name: str, value: float) -> Design:
+    """The design with one parameter set (ratios scale against l1 or r1)."""
+    f, t, s = d.finger, d.transmission, d.spring
+    if name in ("l2/l1", "distal_length"):
+        f = replace(f, l2=value * f.l1 if name == "l2/l1" else value)
+    elif name == "proximal_length":
+        f = replace(f, l1=value)
+    elif name in TENDON_ONLY:
+        check_axis(d, name)
+        t = replace(t, r2=value * t.r1) if name == "r2/r1" else replace(t, **{"r2" if "distal" in name else "r1": value})
+    elif name in LINKAGE_ONLY:
+        check_axis(d, name)
+        key = {"crank_length": "a", "coupler_length": "b", "output_length": "c", "output_angle": "psi"}.get(name, name[0])
+        t = replace(t, **{key: value * f.l1 if "/" in name else value})
+    elif name == "spring_stiffness":
+        s = replace(s, ks=value)
+    elif name == "spring_neutral_angle":
+        s = replace(s, theta2_0=value)
+    elif name == "actuation_torque":
+        return replace(d, torque=value)
+    return Design(f, t, s, d.torque)
+
+
+def current_value(d: Design, name: str) -> float:
+    f, t = d.finger, d.transmission
+    table = {"l2/l1": lambda: f.l2 / f.l1, "distal_length": lambda: f.l2, "proximal_length": lambda: f.l1,
+             "r2/r1": lambda: t.r2 / t.r1, "distal_pulley_radius": lambda: t.r2, "proximal_pulley_radius": lambda: t.r1,
+             "a/l1": lambda: t.a / f.l1, "b/l1": lambda: t.b / f.l1, "c/l1": lambda: t.c / f.l1,
+             "crank_length": lambda: t.a, "coupler_length": lambda: t.b, "output_length": lambda: t.c,
+             "output_angle": lambda: t.psi, "spring_stiffness": lambda: d.spring.ks,
+             "spring_neutral_angle": lambda: d.spring.theta2_0, "actuation_torque": lambda: d.torque}
+    try:
+        return float(table[name]())
+    except AttributeError:
+        return math.nan
+
+
+def evaluate(d: Design, metric: str, contact, box, resolution: int) -> float:
+    """One metric of one design; NaN where the design cannot be built or the metric is undefined."""
+    if metric == "mu_star":
+        return mu_star(d, resolution).mu_star
+    if metric == "closing_ejection_free":
+        return float(ejection_report(d).closing_ejection_free)
+    if metric.startswith("kappa") or metric == "negative_force_fraction":
+        s = kappa_stats(d, box)
+        v = {"kappa_max": s.max, "kappa_min": s.min, "kappa_mean": s.mean,
+             "negative_force_fraction": s.negative_force_fraction}[metric]
+        return math.nan if v is None else v
+    f1, f2 = (float(f) for f in d.forces(contact.k1, contact.k2, contact.theta2))
+    return {"isotropy_error": f1 - f2, "f1": f1, "f2": f2}[metric]
+
+
+def _row(args) -> list[float]:
+    design, axes, metric, contact, box, resolution, y = args
+    out = []
+    for x in axes[0].values:
+        try:
+            d = apply(design, axes[0].name, x)
+            if y is not None:
+                d = apply(d, axes[1].name, y)
+            out.append(evaluate(d, metric, contact, box, resolution))
+        except SynthError:
+            out.append(math.nan)
+    return out
+
+
+def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, progress=None,
+          resolution: int | None = None) -> np.ndarray:
+    """Z[i, j] = metric at (axes[0][j], axes[1][i]) (one row for a single axis)."""
+    if metric not in METRICS:
+        raise InputError("--metric", metric, "is not a metric", "use one of " + ", ".join(METRICS))
+    for a in axes:
+        check_axis(inp.design, a.name)
+    contact = inp.contacts[0] if inp.contacts else None
+    if metric in ("isotropy_error", "f1", "f2") and contact is None:
+        raise InputError("--metric", metric, "needs a contact situation", "add a [[contacts]] table to the file")
+    res = resolution or inp.resolution
+    rows = [None] if len(axes) == 1 else list(axes[1].values)
+    tasks = [(inp.design, axes, metric, contact, inp.box, res, y) for y in rows]
+    own = executor is None
+    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+    try:
+        futures = [ex.submit(_row, t) for t in tasks]
+        out = []
+        for i, fu in enumerate(futures):
+            out.append(fu.result())
+            if progress:
+                progress(i + 1, len(futures))
+    finally:
+        if own:
+            ex.shutdown()
+    return np.array(out)
