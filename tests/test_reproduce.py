@@ -20,7 +20,7 @@ def run(tmp_path, quick):
     failed = [r["quantity"] for r in rows if not r["ok"]]
     assert not failed, failed
     text = (tmp_path / "RESULTS.md").read_text()
-    assert text.count("\n| ") == len(rows) + 1  # header + one line per row
+    assert text.count("\n| ") == len(rows) + 2  # header, rule, one line per row
     for name in ("fig5_isotropic_surface", "fig6_grasp_state_plane", "fig7_mu_star_tendon", "fig8_mu_star_linkage"):
         assert (tmp_path / f"{name}.png").stat().st_size > 5000
     return rows
