@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import DEFAULT_RESOLUTION, OUTSIDE, grasp_state_plane, integrate_fate, mu_star
+from synth.criteria.stability import DEFAULT_RESOLUTION, OUTSIDE, integrate_fate, mu_star
 
 DESIGNS = {
     "tendon, full range (Fig. 6)": Design(Finger(0.06, 0.04), Tendon(0.009, 0.003)),

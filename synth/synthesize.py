@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import ContactTarget, Fixed, Free, Requirements, Tie
+from .problem import ContactTarget, Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate

@@ -1,12 +1,9 @@
 import json
-import math
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from synth.cli import main
 from synth.io import load_requirements
 from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synth import Design, Finger, Linkage, Spring, Tendon
+from synth import Design, Finger, Linkage, Tendon
 from synth.atlas import Axis, apply, sweep
 from synth.criteria.ejection import tendon_closing_ejection_free
 from synth.criteria.isotropy import Box, box_forces, isotropic_surface, kappa_stats, sensitivity

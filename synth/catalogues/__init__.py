@@ -47,7 +47,7 @@ class Catalogue:
             if COLUMN_KIND[c] == kind:
                 return c
         raise CatalogueError(f"catalogue {self.name}", self.name, f"has no {kind} column",
-                             f"add a column like 'length [mm]'")
+                             "add a column like 'length [mm]'")
 
     def subset(self, keep: np.ndarray) -> "Catalogue":
         return Catalogue(self.name, tuple(p for p, k in zip(self.parts, keep) if k),

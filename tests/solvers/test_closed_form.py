@@ -11,7 +11,7 @@ from synth.problem import ContactTarget, Fixed, Free, Requirements, Tie
 from synth.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
 from synth.solvers.nlp import SynthesisNLP
 from synth.transmissions import Linkage
-from synth.transmissions.linkage import MODES, closure
+from synth.transmissions.linkage import MODES, closure, transmission_ratio
 
 L1, C = 0.05, 0.01
 targets = st.tuples(st.floats(0.005, 0.05), st.floats(0.005, 0.035), st.floats(0.0, 1.5))
@@ -48,18 +48,20 @@ def test_eq9_against_numerical_solve_of_eq8(t):
     assume(closure(th, L1, a, a, C, math.pi / 2, MODES[mode]).disc > 0.01)  # away from a toggle
     target = isotropic_ratio(k1, k2, th, L1, 0.0, 1.0)
 
-    def resid(x):
-        s = Linkage(x, x, C, math.pi / 2, mode).state(np.array([th]), L1)
-        return -s.R[0] - target if s.assembles[0] else np.nan
+    sigma = MODES[mode]
 
-    grid = np.geomspace(0.002, 1.0, 400)
-    vals = np.array([resid(x) for x in grid])
+    def resid(x):
+        cl = closure(th, L1, x, x, C, math.pi / 2, sigma)
+        return np.where(cl.disc > 0, -transmission_ratio(cl, L1) - target, np.nan)
+
+    grid = np.geomspace(0.002, 1.0, 20001)
+    with np.errstate(all="ignore"):
+        vals = resid(grid)
     roots = []
-    for i in range(len(grid) - 1):
-        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
-            r = brentq(resid, grid[i], grid[i + 1], xtol=1e-14)
-            if abs(resid(r)) < 1e-9:
-                roots.append(r)
+    for i in np.flatnonzero(np.isfinite(vals[:-1]) & np.isfinite(vals[1:]) & (vals[:-1] * vals[1:] < 0)):
+        r = brentq(lambda x: float(resid(x)), grid[i], grid[i + 1], xtol=1e-15)
+        if abs(resid(r)) < 1e-9:
+            roots.append(r)
     assert any(abs(r - a) < 1e-8 * a for r in roots)
 
 
