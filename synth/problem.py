@@ -21,7 +21,10 @@ from .transmissions import Linkage, Tendon
 from .transmissions import linkage as lk
 from .transmissions.linkage import MODES
 
-# file name -> (symbol, unit kind, default (lo, hi) when only one side is given)
+DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away from the toggles)
+TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
+
+# file name -> (symbol, unit kind)
 PARAMS = {
     "proximal_length": ("l1", "length"),
     "distal_length": ("l2", "length"),
@@ -251,7 +254,7 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
         if req.force_max is not None:
             out["forces.max"] += [(req.force_max - f1) / fs, (req.force_max - f2) / fs]
         if req.transmission == "linkage":
-            out["linkage.assembly"].append(disc - 1e-3)
+            out["linkage.assembly"].append(disc - DISC_MARGIN)
         out["isotropy"].append((f1 - f2) / fs)
         C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
         out["isotropy.exact"].append(isotropy_residual(req, v, th, C, ops))
@@ -259,9 +262,9 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
         t = float(t)
         R, disc = ratio_and_disc(req, v, t, ops)
         if req.transmission == "linkage":
-            out["linkage.assembly"].append(disc - 1e-3)
+            out["linkage.assembly"].append(disc - DISC_MARGIN)
         if req.closing_ejection_free:
             T2 = spring_torque(t, v["ks"], v["theta2_0"])
-            out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - 1e-4)
+            out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN)
     return {k: g for k, g in out.items() if g}
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import ContactTarget, Fixed, Requirements, Tie
+from .problem import DISC_MARGIN, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
@@ -105,9 +105,9 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
                 f"{req.force_max - t * fs:.4g} N")
     if block == "stability.closing_ejection_free":
         return (f"needs f1 >= 0 at the fingertip over the whole range; the best achievable fingertip margin is "
-                f"{t + 1e-4:.3g} Ta·l1 (negative: the equilibrium curve leaves the phalanx)")
+                f"{t + TIP_MARGIN:.3g} Ta·l1 (negative: the equilibrium curve leaves the phalanx)")
     if block == "linkage.assembly":
-        return f"needs the linkage to close over the whole range; the best achievable closure margin sin²δ is {t + 1e-3:.3g}"
+        return f"needs the linkage to close over the whole range; the best achievable closure margin sin²δ is {t + DISC_MARGIN:.3g}"
     if block == "contact":
         return f"needs every target on the phalanges and within the limits; the best achievable margin is {t:.3g} l1"
     if block == "stability.min_mu_star":
