@@ -280,6 +280,24 @@ def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None)
     return FromCatalogue(cat.name, sub.parts, tuple(float(v) for v in sub.columns[col]), limit)
 
 
+def parse_step_spec(s: "Section", kind: str, field: str):
+    """{min = ..., max = ..., step = ...}: a discrete parameter, e.g. psi in whole degrees."""
+    from .problem import FromCatalogue
+
+    lo = _value(s.raw("min"), kind, f"{field}.min")
+    hi = _value(s.raw("max"), kind, f"{field}.max")
+    step = _value(s.raw("step"), kind, f"{field}.step")
+    s.done()
+    if step <= 0 or lo >= hi:
+        raise InputError(f"{field}.step", s.data["step"], "needs step > 0 and min < max", "e.g. step = \"1 deg\"")
+    n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    if n > 100000:
+        raise InputError(f"{field}.step", s.data["step"], f"gives {n} values", "use a coarser step")
+    vals = tuple(float(lo + i * step) for i in range(n))
+    label = (lambda v: f"{math.degrees(v):.6g} deg") if kind == "angle" else (lambda v: f"{v:.6g}")
+    return FromCatalogue(f"step {s.data['step']}", tuple(label(v) for v in vals), vals)
+
+
 def parse_spec(raw, kind: str, field: str, base: Path | None = None):
     from .problem import Fixed, Free, Tie
 
@@ -293,6 +311,8 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None):
     s = Section(raw, field)
     if s.has("catalogue"):
         return parse_catalogue_spec(s, kind, field, base)
+    if s.has("step"):
+        return parse_step_spec(s, kind, field)
     if s.has("same_as"):
         other = s.raw("same_as")
         times = s.number("times", 1.0, 1e-9, 1e9)

@@ -54,6 +54,8 @@ def analyze(inp: AnalysisInput) -> dict:
     return {
         "design": design_dict(d),
         "allowed_theta2": None if arcs is None else [list(a) for a in arcs],
+        **({"assemblable_theta2": (lambda a: None if a is None else [list(x) for x in a])(
+            d.transmission.arcs(d.l1))} if d.transmission.kind == "linkage" else {}),
         "mu_star": mu.mu_star,
         "mu_star_parts": mu.parts,
         "mu_star_resolution": inp.resolution,

@@ -139,3 +139,23 @@ def test_rounding_example_avoids_closing_ejection(capsys):
     near = c["nearest_parts"]["values"]
     a_near = near["distal_pulley_radius"] / near["proximal_pulley_radius"]
     assert l2 <= a_near * l1 / (1 - a_near)  # and fails for the nearest pair
+
+
+def test_output_angle_in_whole_degrees(tmp_path):
+    """ψ discrete (step = 1 deg): branch and bound equals enumeration over a, c and ψ."""
+    from dataclasses import replace
+
+    (tmp_path / "l.csv").write_text("part,length [mm]\n" + "".join(f"L{v:g},{v:g}\n" for v in (12.5, 16, 40, 45)))
+    body = REQ.replace('"r20_lengths", min = "14 mm", max = "63 mm" }', '"l.csv" }', 1) \
+        .replace('coupler_length = { catalogue = "r20_lengths", min = "14 mm", max = "63 mm" }', 'coupler_length = "56 mm"') \
+        .replace('"r20_lengths", min = "10 mm", max = "20 mm"', '"l.csv", max = "20 mm"') \
+        .replace('output_angle = { min = "60 deg", max = "150 deg" }',
+                 'output_angle = { min = "120 deg", max = "135 deg", step = "1 deg" }')
+    p = tmp_path / "psi.toml"
+    p.write_text(body)
+    req = load_requirements(p)
+    assert len(req.params["output_angle"].values) == 16
+    cont = synthesize(replace(req.relaxed(), objective="best_isotropy", norm="max"))
+    bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
+    assert bb.best.parts == en.best.parts and bb.best.value == pytest.approx(en.best.value, abs=1e-12)
+    assert bb.best.parts["output_angle"].endswith(" deg")
