@@ -9,6 +9,23 @@ import sys
 from .errors import Infeasible, InputError
 
 
+def _finite(obj):
+    """JSON has no NaN or infinity: they become null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalars
+        return _finite(obj.item())
+    return obj
+
+
+def dumps(obj) -> str:
+    return json.dumps(_finite(obj), indent=2, allow_nan=False)
+
+
 def _analyze(args) -> int:
     from .io import load_analysis
     from .report import analyze, summary
@@ -19,7 +36,7 @@ def _analyze(args) -> int:
         from .plots import analysis_plots
 
         report["plots"] = [str(p) for p in analysis_plots(inp, args.plot)]
-    print(json.dumps(report, indent=2) if args.json else summary(report))
+    print(dumps(report) if args.json else summary(report))
     return 0
 
 
@@ -36,7 +53,7 @@ def _design(args) -> int:
     if args.out:
         d = Path(args.out)
         d.mkdir(parents=True, exist_ok=True)
-        (d / "design.json").write_text(json.dumps(res, indent=2))
+        (d / "design.json").write_text(dumps(res))
         if res["design"] is not None:
             text = design_toml((out.req or req).design(out.result.x))
             for t in res["verification"].get("targets", []):
@@ -44,7 +61,7 @@ def _design(args) -> int:
                     text += (f'\n[[contacts]]\nk1 = "{t["k1"] * 1e3:.12g} mm"\nk2 = "{t["k2"] * 1e3:.12g} mm"\n'
                              f'theta2 = "{math.degrees(t["theta2"]):.12g} deg"\n')
             (d / "design.toml").write_text(text)
-    print(json.dumps(res, indent=2) if args.json else outcome_summary(res))
+    print(dumps(res) if args.json else outcome_summary(res))
     if not out.success:
         print(f"synth: infeasible: {out.message}", file=sys.stderr)
         return 1
@@ -117,7 +134,7 @@ def _atlas(args) -> int:
            "invalid_points": int((~np.isfinite(Z)).sum()), "grid": str(out / "atlas.npz"),
            "csv": str(out / "atlas.csv"), "plot": str(plot)}
     if args.json:
-        print(json.dumps(res, indent=2))
+        print(dumps(res))
     else:
         print(f"{args.metric} over {' x '.join(f'{a.name} ({len(a.values)})' for a in axes)}: "
               f"{res['min']} .. {res['max']} in {wall:.1f} s; {res['invalid_points']} points could not be built")

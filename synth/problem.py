@@ -7,7 +7,7 @@ infeasible set can be traced to the requirement that fails.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -128,7 +128,6 @@ class Requirements:
     norm: str = "max"  # for best_isotropy: max | sum_squares
     starts: int = 8
     grid: int = 61  # θ2 grid for the semi-infinite constraints
-    source: dict = field(default_factory=dict, compare=False)
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:

@@ -283,7 +283,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver["ok"],
             "closing_ejection_free": near_ver.get("closing_ejection_free"),
             "failed": [k for k, v in near_ver["requirements"].items() if not v["met"] and v.get("hard", True)]}
-    report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves,
+    report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
               "wall_time_s": cs.wall_time_s, "nearest_parts": near,
               "continuous": {"design": None, "isotropy_error": cont.verification["isotropy_error"],
                              "objective": cont.result.objective}}

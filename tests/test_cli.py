@@ -56,7 +56,7 @@ def run(capsys, *args):
 def test_golden_analyze_json(path, capsys):
     rc, out, err = run(capsys, "analyze", path, "--json")
     assert rc == 0, err
-    r = json.loads(out)
+    r = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
     for key in ("mu_star", "mu_star_parts", "closing_ejection_free", "equilibrium_curve_max", "kappa", "contacts"):
         assert key in r
     assert set(r["mu_star_parts"]) >= {"stable", "closing_ejection", "opening_ejection"}

@@ -14,7 +14,7 @@ EXPECT = {"design_infeasible.toml": 1}
 @pytest.mark.parametrize("path", REQUIREMENTS, ids=lambda p: p.name)
 def test_golden_design(path, tmp_path, capsys):
     rc, out, err = run(capsys, "design", path, "--json", "--out", tmp_path)
-    res = json.loads(out)
+    res = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
     assert rc == EXPECT.get(path.name, 0), err
     assert res["success"] == (rc == 0)
     for key in ("design", "solver", "status", "iterations", "wall_time_s", "objective", "verification",

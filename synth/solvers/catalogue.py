@@ -19,7 +19,7 @@ import heapq
 import itertools
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -38,7 +38,6 @@ class Choice:
     parts: dict[str, str]
     values: dict[str, float]
     x: np.ndarray
-    extra: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -107,7 +106,7 @@ def _tendon_choice(value, choices, i, j, x=np.zeros(0)) -> Choice:
         values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
     if ks_vals is not None:
         parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
-    return Choice(float(value), parts, values, x, {"alpha": float(r2[i] / r1[i])})
+    return Choice(float(value), parts, values, x)
 
 
 def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
