@@ -53,7 +53,7 @@ def verify(req: Requirements, x) -> dict:
                               "required": f"<= {req.force_max}"}
     if req.transmission == "linkage":
         gap = _covered(d, req)
-        reqs["linkage.assembly"] = {"met": gap == 0.0, "value": gap, "required": "assembles over the whole range"}
+        reqs["linkage.assembly"] = {"met": gap <= 1e-9, "value": gap, "required": "assembles over the whole range"}
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
         reqs["stability.closing_ejection_free"] = {"met": ej.closing_ejection_free,
