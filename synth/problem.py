@@ -196,22 +196,22 @@ class Requirements:
 
 # -- expressions shared by every solver ----------------------------------------------------------
 def ratio_and_disc(req: Requirements, v: dict, theta2, ops=NUMPY):
-    """R(θ2) and the linkage's closure discriminant (≥ 0 iff it assembles; 1 for a tendon)."""
+    """R(θ2), the linkage's closure discriminant (≥ 0 iff it assembles; 1 for a tendon), the closure."""
     if req.transmission == "tendon":
-        return -v["alpha"] + 0 * theta2, 1.0 + 0 * theta2
+        return -v["alpha"] + 0 * theta2, 1.0 + 0 * theta2, None
     cl = lk.closure(theta2, v["l1"], v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
-    return lk.transmission_ratio(cl, v["l1"]), cl.disc
+    return lk.transmission_ratio(cl, v["l1"]), cl.disc, cl
 
 
-def isotropy_residual(req: Requirements, v: dict, theta2, C, ops=NUMPY):
+def isotropy_residual(req: Requirements, v: dict, C, cl=None):
     """Zero iff −R(θ2) = C (eq. 6 for a tendon, eq. 8 for a linkage), without R's pole.
 
-    Tendon: C − α. Linkage: (num + den (C − 1))/l1², from R = −1 + num/den (den ≠ 0 off the toggles).
-    Used as the exact-isotropy equality; the solvers' objectives use f1 − f2 itself.
+    Tendon: C − α. Linkage: (num + den (C − 1))/l1², from R = −1 + num/den (den ≠ 0 off the toggles),
+    with ``cl`` the linkage's closure at the target. Used as the exact-isotropy equality; the
+    solvers' objectives use f1 − f2 itself.
     """
     if req.transmission == "tendon":
         return C - v["alpha"]
-    cl = lk.closure(theta2, v["l1"], v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
     num, den = lk.ratio_parts(cl, v["l1"])
     return (num + den * (C - 1)) / (v["l1"] * v["l1"])
 
@@ -225,12 +225,12 @@ def target_contact(req: Requirements, v: dict, i: int, data, ops=NUMPY):
 
 
 def target_forces(req: Requirements, v: dict, i: int, data, ops=NUMPY):
-    """f1, f2 [N] at target i, plus the contact situation and disc there."""
+    """f1, f2 [N] at target i, plus the contact situation, and the disc and closure there."""
     k1, k2, th = target_contact(req, v, i, data, ops)
-    R, disc = ratio_and_disc(req, v, th, ops)
+    R, disc, cl = ratio_and_disc(req, v, th, ops)
     T2 = spring_torque(th, v["ks"], v["theta2_0"])
     f1, f2 = contact_forces(k1, k2, th, v["l1"], R, T2, v["Ta"], ops)
-    return f1, f2, (k1, k2, th), disc
+    return f1, f2, (k1, k2, th), disc, cl
 
 
 def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict[str, list]:
@@ -244,7 +244,7 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
                             "stability.closing_ejection_free": [], "isotropy": [], "isotropy.exact": []}
     lo, hi = req.theta2_limits or (-math.pi, math.pi)
     for i in range(len(req.targets)):
-        f1, f2, (k1, k2, th), disc = target_forces(req, v, i, data[i], ops)
+        f1, f2, (k1, k2, th), disc, cl = target_forces(req, v, i, data[i], ops)
         out["contact"] += [(l1 - k1) / l1, (l2 - k2) / l1, k1 / l1, k2 / l1]
         if req.theta2_limits is not None:
             out["contact"] += [th - lo, hi - th]
@@ -256,10 +256,10 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
             out["linkage.assembly"].append(disc - DISC_MARGIN)
         out["isotropy"].append((f1 - f2) / fs)
         C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
-        out["isotropy.exact"].append(isotropy_residual(req, v, th, C, ops))
+        out["isotropy.exact"].append(isotropy_residual(req, v, C, cl))
     for t in (req.theta2_grid() if grid is None else grid):
         t = float(t)
-        R, disc = ratio_and_disc(req, v, t, ops)
+        R, disc, _ = ratio_and_disc(req, v, t, ops)
         if req.transmission == "linkage":
             out["linkage.assembly"].append(disc - DISC_MARGIN)
         if req.closing_ejection_free:

@@ -169,8 +169,8 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
     def nlp(objective, exact=False, more=None):
         return SynthesisNLP(req, objective=objective, exact_isotropy=exact, extra=extra | (more or {}))
 
-    def done(r: SolveResult, iso: dict | None = None, msg: str = "") -> Outcome:
-        ver = verify(req, r.x)
+    def done(r: SolveResult, iso: dict | None = None, msg: str = "", ver: dict | None = None) -> Outcome:
+        ver = ver or verify(req, r.x)
         ok = bool(r.success and ver["ok"])
         if not ok and not msg:
             failed = [k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True)]
@@ -188,15 +188,20 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
         out.success = False
         return out
 
+    def verified(r: SolveResult) -> dict | None:
+        """The verification of a successful solve that meets every hard requirement, else None."""
+        if not r.success:
+            return None
+        ver = verify(req, r.x)
+        return ver if ver["ok"] else None
+
     if req.objective == "isotropy":
         cf = _closed_form(req)
-        if cf is not None:
-            _record(attempts, cf)
-            if cf.success and verify(req, cf.x)["ok"]:
-                return done(cf, {"exact": True})
+        if cf is not None and (ver := verified(_record(attempts, cf))):
+            return done(cf, {"exact": True}, ver=ver)
         r = _record(attempts, nlp("feasible", exact=True).solve())
-        if r.success and verify(req, r.x)["ok"]:
-            return done(r, {"exact": True})
+        if ver := verified(r):
+            return done(r, {"exact": True}, ver=ver)
         # exact isotropy is impossible: find the best achievable isotropy under the hard requirements
         best_nlp = nlp("isotropy_max")
         best = _record(attempts, best_nlp.solve())
@@ -214,8 +219,8 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
             x0s = [(best.x - fall.lo) / fall.span, (surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
             r = _record(attempts, fall.solve(x0s=x0s))
             iso["fallback"] = f"maximised the mu* surrogate keeping max |f1 - f2| <= {cap:.4g} Ta/l1"
-            if r.success and verify(req, r.x)["ok"]:
-                return done(r, iso)
+            if ver := verified(r):
+                return done(r, iso, ver=ver)
         return done(best, iso)
 
     if req.objective == "best_isotropy":
