@@ -87,27 +87,10 @@ def _equilibrium_runs(design, m: int):
     ev = np.where(valid, e, 0.0)
     px, py = contact_point(ev, th, design.l1)
     D, lam = np.hypot(px, py), np.arctan2(py, px)
-    # break between samples that are not both valid, or where dD changes sign
-    step = np.sign(np.diff(D))
-    brk = ~(valid[:-1] & valid[1:])
-    brk[1:] |= (step[1:] != step[:-1]) & ~brk[:-1] & ~brk[1:]
-    runs = []
-    start = None
-    for i in range(m - 1):
-        if brk[i]:
-            if start is not None:
-                runs.append((start, i))
-                start = None
-            continue
-        if start is None:
-            start = i
-        if i + 1 < m - 1 and brk[i + 1]:
-            continue
-        if i + 1 < m - 1 and step[i + 1] != step[i]:
-            runs.append((start, i + 1))
-            start = None
-    if start is not None:
-        runs.append((start, m - 1))
+    # runs: maximal stretches of segments between valid samples along which d keeps one direction
+    key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
+    edge = np.flatnonzero(np.diff(np.r_[0.0, key, 0.0]))  # where the direction (or validity) changes
+    runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
     out = []
     for i, j in runs:
         d_run, l_run = D[i:j + 1], np.unwrap(lam[i:j + 1])
