@@ -111,19 +111,34 @@ def _ahead(lam_event, lam0, sigma):
 def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStatePlane:
     """Classify a midpoint grid of `resolution` k2 cells × proportionally many θ2 cells."""
     _check_periodic(design)
-    l1, l2, Ta = design.l1, design.l2, design.torque
     lo, hi = design.finger.span()
     n_k = int(resolution)
     n_t = max(8, int(round(n_k * (hi - lo) / (math.pi / 2))))
-    k2 = (np.arange(n_k) + 0.5) * (l2 / n_k)
+    k2 = (np.arange(n_k) + 0.5) * (design.l2 / n_k)
     th = lo + (np.arange(n_t) + 0.5) * ((hi - lo) / n_t)
-    arcs = design.allowed_arcs()
-    row_ok = in_arcs(th, arcs)
-    thr = th[row_ok]
-    R, T2 = design.R(thr), design.T2(thr)
+    row_ok = in_arcs(th, design.allowed_arcs())
+    K2, TH = np.meshgrid(k2, th[row_ok])
+    fate = np.zeros((n_t, n_k), dtype=np.int8)
+    fate[row_ok], (e_th, e_k2) = _classify(design, K2, TH)
+    return GraspStatePlane(k2, th, fate, e_th, e_k2)
 
-    K2, TH = np.meshgrid(k2, thr)
-    sigma = -np.sign(proximal_moment(K2, TH, l1, R[:, None], T2[:, None], Ta))  # sign of λ̇
+
+def classify(design, k2, theta2) -> np.ndarray:
+    """Fate (STABLE, CLOSING, OPENING or NEVER) of starts (k2, θ2) in W; OUTSIDE where θ2 is not allowed."""
+    _check_periodic(design)
+    k2, theta2 = np.broadcast_arrays(np.asarray(k2, float), np.asarray(theta2, float))
+    ok = in_arcs(theta2, design.allowed_arcs()) & (k2 > 0) & (k2 <= design.l2)
+    out = np.zeros(k2.shape, dtype=np.int8)
+    out[ok] = _classify(design, k2[ok], theta2[ok])[0]
+    return out
+
+
+def _classify(design, K2, TH):
+    """Fates of starts (K2, TH), all in W, and the equilibrium curve samples (θ2, e) used."""
+    l1, l2, Ta = design.l1, design.l2, design.torque
+    arcs = design.allowed_arcs()
+    R, T2 = design.R(TH), design.T2(TH)
+    sigma = -np.sign(proximal_moment(K2, TH, l1, R, T2, Ta))  # sign of λ̇
     sigma[sigma == 0] = 1.0
     px, py = contact_point(K2, TH, l1)
     d2 = px * px + py * py
@@ -138,7 +153,7 @@ def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStat
         dist = np.where(valid, _ahead(lam_event, lam0, sigma), INF)
         better = dist < best
         best[better] = dist[better]
-        kind[better] = k
+        kind[better] = k if np.ndim(k) == 0 else k[better]
 
     # exit circle k2 = l2: cos λ = (d² + l1² − l2²)/(2 d l1); θ2 rises there iff σ(d² − l1² + l2²) > 0
     cx = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)
@@ -146,10 +161,7 @@ def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStat
     lx = np.arccos(np.clip(cx, -1, 1))
     exit_kind = np.where(sigma * (d2 - l1 * l1 + l2 * l2) > 0, CLOSING, OPENING).astype(np.int8)
     for lam_e in (lx, -lx):
-        dist = np.where(ok, _ahead(lam_e, lam0, sigma), INF)
-        better = dist < best
-        best[better] = dist[better]
-        kind[better] = exit_kind[better]
+        offer(lam_e, ok, exit_kind)
 
     # joint limits and ends of assemblable arcs: rays from O1 at θL
     if arcs is not None:
@@ -165,10 +177,7 @@ def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStat
     e_th, e_k2, runs = _equilibrium_runs(design, 4097 if arcs is None else 2049)
     for d_run, l_run in runs:
         offer(np.interp(d, d_run, l_run), (d >= d_run[0]) & (d <= d_run[-1]), STABLE)
-
-    fate = np.zeros((n_t, n_k), dtype=np.int8)
-    fate[row_ok] = kind
-    return GraspStatePlane(k2, th, fate, e_th, e_k2)
+    return kind, (e_th, e_k2)
 
 
 def mu_star(design, resolution: int = DEFAULT_RESOLUTION) -> MuStar:
