@@ -50,6 +50,16 @@ def _design(args) -> int:
     req = load_requirements(args.file)
     out = synthesize(req)
     res = outcome_dict(req, out)
+    bad = []
+    if args.simulate and res["design"] is not None:
+        from .io import Contact
+        from .sim.mujoco import failures
+
+        contacts = [Contact(t["k1"], t["k2"], t["theta2"]) for t in res["verification"].get("targets", [])
+                    if t["on_finger"]]
+        res["simulation"] = _simulation((out.req or req).design(out.result.x), contacts, args)
+        bad = failures(res["simulation"])
+        res["simulation"]["agrees"] = not bad
     if args.out:
         d = Path(args.out)
         d.mkdir(parents=True, exist_ok=True)
@@ -65,7 +75,82 @@ def _design(args) -> int:
     if not out.success:
         print(f"synth: infeasible: {out.message}", file=sys.stderr)
         return 1
+    for m in bad:
+        print(f"synth: simulation disagrees: {m}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def _export(args) -> int:
+    import math
+
+    from .io import load_analysis
+    from . import units
+
+    inp = load_analysis(args.file)
+    if args.format == "mjcf":
+        from .export.mjcf import mjcf_string
+
+        _write(args.out, mjcf_string(inp.design, inp.contacts))
+    else:
+        from .export.drawing import write
+
+        th = (units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None
+              else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design))
+        write(inp.design, th, args.format, args.out)
+        print(f"drawing at theta2 = {math.degrees(th):.4g} deg", file=sys.stderr)
+    print(f"wrote {args.out}", file=sys.stderr)
     return 0
+
+
+def _default_theta2(design) -> float:
+    from .export.mjcf import reference_theta2
+
+    return reference_theta2(design)
+
+
+def _write(path, text: str) -> None:
+    from pathlib import Path
+
+    try:
+        Path(path).write_text(text)
+    except OSError as e:
+        raise InputError("--out", str(path), f"cannot be written ({e.strerror})", "give a writable path") from None
+
+
+def _simulation(design, contacts, args) -> dict:
+    """Run the MuJoCo check; print progress for fates on a terminal."""
+    from .sim.mujoco import simulate
+
+    if not 0 <= args.fates <= 100_000:
+        raise InputError("--fates", args.fates, "must be a whole number from 0 to 100000", "e.g. --fates 200")
+    bar = None
+    if args.fates and not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.fates, unit="start", file=sys.stderr)
+    rep = simulate(design, contacts, args.fates, args.seed, (lambda i, n: bar.update(1)) if bar else None)
+    if bar:
+        bar.close()
+    if getattr(args, "video", None):
+        from .sim.mujoco import video
+
+        rep["video"] = video(design, contacts, args.video)
+    return rep
+
+
+def _simulate(args) -> int:
+    from .io import load_analysis
+    from .report import simulation_summary
+    from .sim.mujoco import failures
+
+    inp = load_analysis(args.file)
+    rep = _simulation(inp.design, inp.contacts, args)
+    bad = failures(rep)
+    rep["agrees"] = not bad
+    print(dumps(rep) if args.json else simulation_summary(rep))
+    for m in bad:
+        print(f"synth: simulation disagrees: {m}", file=sys.stderr)
+    return 1 if bad else 0
 
 
 def _atlas(args) -> int:
@@ -142,6 +227,12 @@ def _atlas(args) -> int:
     return 0
 
 
+def _sim_args(p) -> None:
+    p.add_argument("--fates", type=int, default=0, metavar="N",
+                   help="also simulate N starts of the grasp-state plane and compare their fates")
+    p.add_argument("--seed", type=int, default=0, help="seed of the fate starts (default 0)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="synth", description="Design and analyse 2-phalanx underactuated fingers.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -166,7 +257,23 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("file", help="requirements file (TOML), see README")
     d.add_argument("--json", action="store_true", help="print one JSON object in SI units")
     d.add_argument("--out", metavar="DIR", help="write DIR/design.json and DIR/design.toml (for synth analyze)")
+    d.add_argument("--simulate", action="store_true", help="check the design in MuJoCo (pip install -e '.[sim]')")
+    _sim_args(d)
     d.set_defaults(run=_design)
+    e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf) or a dimensioned drawing (svg, dxf)")
+    e.add_argument("file", help="finger file (TOML), e.g. the design.toml of synth design --out")
+    e.add_argument("--format", required=True, choices=("mjcf", "svg", "dxf"))
+    e.add_argument("--out", required=True, metavar="PATH", help="file to write")
+    e.add_argument("--theta2", metavar="ANGLE", help='drawings: the distal angle, e.g. "30 deg" (default: the '
+                   "first contact's)")
+    e.set_defaults(run=_export)
+    m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
+    m.add_argument("file", help="finger file (TOML)")
+    m.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    m.add_argument("--video", metavar="PATH", help="a GIF of the grasp at the first contact (needs MUJOCO_GL=egl "
+                   "or osmesa)")
+    _sim_args(m)
+    m.set_defaults(run=_simulate)
     args = ap.parse_args(argv)
     try:
         return args.run(args)

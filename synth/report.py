@@ -200,3 +200,36 @@ def outcome_summary(res: dict) -> str:
     for n in res["notes"]:
         L.append("note: " + n)
     return "\n".join(L)
+
+
+def simulation_summary(rep: dict) -> str:
+    """Text of `synth simulate`: each contact's simulated forces beside eq. (2), then the fates."""
+    L = [f"MuJoCo {rep['version']}: timestep {rep['timestep']:g} s, {rep['integrator']}, "
+         f"settled {1e3 * rep['settle_time_s']:.0f} ms per contact, probe radius {fmt(rep['probe_radius'], 'length')}"]
+    if rep["contacts"]:
+        L.append("contacts        k1        k2    theta2   f1 sim   f1 eq.2   f2 sim   f2 eq.2   rel. diff")
+    for c in rep["contacts"]:
+        head = f"          {c['k1'] * 1e3:7.2f}mm {c['k2'] * 1e3:7.2f}mm {math.degrees(c['theta2']):7.2f}deg "
+        forces = f"{c['f1_sim']:8.4g}N {c['f1']:8.4g}N {c['f2_sim']:8.4g}N {c['f2']:8.4g}N "
+        if c["holds"]:
+            tail = f"{max(c['rel_diff_f1'], c['rel_diff_f2']):9.2g}"
+        else:
+            tail = "opens: " + ", ".join(f"{p} gap {fmt(g, 'length')}" for p, g in c["gap"].items())
+        L.append(head + forces + tail + ("" if c["agrees"] else "   DISAGREES"))
+    if rep["worst_rel_diff"] is not None:
+        L.append(f"worst relative force difference {rep['worst_rel_diff']:.2g} (tolerance {rep['force_tolerance']:g})")
+    f = rep.get("fates")
+    if f:
+        agree = "-" if f["agreement"] is None else f"{100 * f['agreement']:.1f} %"
+        L.append(f"fates: {f['starts']} starts (seed {f['seed']}), {f['boundary_starts']} within one cell of a fate "
+                 f"boundary set apart; {f['agreeing']} of {f['compared']} others agree with the fate map: {agree}")
+        if f["rigid_at_limit_leaves"]:
+            L.append(f"  {f['rigid_at_limit_leaves']} more reach a joint limit where k2 + l1 cos(theta2) <= 0: the "
+                     f"rigid finger turns away and the object leaves, where the analysis counts the limit as stable; "
+                     f"with them {100 * f['agreement_rules_hold']:.1f} %")
+        L.append("  analysis \\ simulation  " + "  ".join(f"{n[:10]:>10}" for n in f["fates"]))
+        for a, row in f["confusion"].items():
+            L.append(f"  {a:22s}" + "  ".join(f"{row[n]:10d}" for n in f["fates"]))
+    if rep.get("video"):
+        L.append(f"video: {rep['video']}")
+    return "\n".join(L)

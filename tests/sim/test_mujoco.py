@@ -1,0 +1,140 @@
+"""MuJoCo against the analysis: static contact forces against eq. (2), fates against the fate map."""
+import json
+import math
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from synth import Design, Finger, Linkage, Spring, Tendon
+from synth.export.mjcf import mjcf_string
+from synth.io import Contact, load_analysis
+from tests.test_cli import ROOT, run
+
+mujoco = pytest.importorskip("mujoco")
+from synth.sim import mujoco as sm  # noqa: E402
+
+FINGERS = {
+    "tendon": (Design(Finger(0.06, 0.04), Tendon(0.009, 0.003), torque=0.5), Contact(0.015, 0.03, math.pi / 2)),
+    "tendon+spring": (Design(Finger(0.05, 0.035, 0.0, math.radians(100)), Tendon(0.01, 0.004),
+                             Spring(0.01, math.radians(-5)), 0.2), Contact(0.015, 0.03, math.radians(60))),
+    "linkage": (Design(Finger(0.05, 0.035, 0.0, math.radians(90)), Linkage(0.04, 0.045, 0.012, math.radians(80), "left"),
+                       Spring(), 0.3), Contact(0.03, 0.02, math.radians(50))),
+    "linkage+spring": (load_analysis(ROOT / "problems/linkage_spring.toml").design, Contact(0.025, 0.0175, math.radians(30))),
+}
+
+
+@pytest.mark.parametrize("name", FINGERS)
+def test_static_forces_match_eq2(name):
+    d, c = FINGERS[name]
+    f1, f2 = (float(f) for f in d.forces(c.k1, c.k2, c.theta2))
+    assert f1 > 0 and f2 > 0
+    row = sm.contact_check(sm.build(d, [c]), c)
+    assert row["holds"] and row["agrees"]
+    assert row["f1_sim"] == pytest.approx(f1, rel=1e-4) and row["f2_sim"] == pytest.approx(f2, rel=1e-4)
+
+
+def test_negative_f1_opens_the_proximal_contact():
+    d = FINGERS["tendon"][0]
+    c = Contact(0.03, 0.02, math.radians(45))  # f1 < 0 by eq. (2): 2 k2 < l1 cos θ2 for α = 1/3
+    assert float(d.forces(c.k1, c.k2, c.theta2)[0]) < 0
+    row = sm.contact_check(sm.build(d, [c]), c)
+    assert not row["holds"] and row["opens"] == ["proximal"] and row["agrees"]
+    assert row["f1_sim"] == 0 and row["gap"]["proximal"] > 0
+
+
+def test_exported_model_stands_alone(tmp_path):
+    """An outside check: the XML file as written, our own probes (plain cylinders added by editing the
+    XML, none of synth.sim), the keyframe, ctrl = Ta, a settle; forces from mj_contactForce."""
+    d, c = FINGERS["linkage+spring"]
+    root = ET.fromstring(mjcf_string(d, [c]))
+    world = root.find("worldbody")
+    th = c.theta2
+    r = 0.001
+    P1 = (c.k1, r)
+    P2 = (d.l1 + c.k2 * math.cos(th) - r * math.sin(th), c.k2 * math.sin(th) + r * math.cos(th))
+    for name, (x, y) in (("p1", P1), ("p2", P2)):
+        ET.SubElement(world, "geom", name=name, type="cylinder", size=f"{r} 0.01", pos=f"{x!r} {y!r} 0",
+                      priority="2", condim="1", solref="2e-4 1", solimp="0.9999 0.9999 1e-3")
+    f = tmp_path / "outside.xml"
+    f.write_text(ET.tostring(root, encoding="unicode"))
+    m = mujoco.MjModel.from_xml_path(str(f))
+    data = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, data, m.key("contact_0").id)
+    for k in range(500):
+        data.ctrl[0] = d.torque * min(1, (k + 1) / 200)
+        mujoco.mj_step(m, data)
+    got = {"proximal": 0.0, "distal": 0.0}
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        mujoco.mj_contactForce(m, data, i, f6)
+        for g in (con.geom1, con.geom2):
+            if m.geom(g).name in got:
+                got[m.geom(g).name] += f6[0]
+    f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2))
+    assert got["proximal"] == pytest.approx(f1, rel=1e-4) and got["distal"] == pytest.approx(f2, rel=1e-4)
+
+
+def test_fates_agree_with_the_fate_map():
+    """Full-range tendon finger of the paper's Fig. 6: all three fates occur."""
+    d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
+    f = sm.fates_check(d, 40, seed=3)
+    seen = {a for a, row in f["confusion"].items() if sum(row.values())}
+    assert {"stable", "closing_ejection", "opening_ejection"} <= seen
+    assert f["agreement"] >= 0.9 and f["compared"] + f["boundary_starts"] == 40
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", ["fig5_tendon.toml", "soft_gripper.toml", "linkage_spring.toml"])
+def test_fates_agree_at_200_starts(path):
+    d = load_analysis(ROOT / "problems" / path).design
+    f = sm.fates_check(d, 200, seed=0)
+    assert f["agreement_rules_hold"] >= 0.98, f["disagreements"]
+
+
+def test_rigid_finger_at_a_limit_leaves_where_k2_plus_l1_cos_is_negative():
+    """At θ2 = 100° (its limit) with k2 = 2 mm, k2 + l1 cos θ2 < 0: the simulated object leaves."""
+    d = FINGERS["linkage+spring"][0]
+    th, k2 = math.radians(99.5), 0.002
+    assert k2 + d.l1 * math.cos(th) < 0
+    fate, _, th_end, k2_end = sm.fate_run(sm.build(d, distal_only=True), k2, th, 5.0)
+    assert fate == sm.LEFT and sm.rigid_leaves(d, np.array([th_end]), np.array([k2_end]))[0]
+
+
+def test_simulate_cli(capsys, monkeypatch):
+    f = ROOT / "problems/linkage_spring.toml"
+    rc, out, err = run(capsys, "simulate", f, "--json", "--fates", "10")
+    r = json.loads(out, parse_constant=lambda c: pytest.fail(c))
+    assert rc == 0 and r["engine"] == "mujoco" and r["version"] == mujoco.__version__
+    assert len(r["contacts"]) == 2 and r["worst_rel_diff"] < 1e-4 and r["fates"]["starts"] == 10
+    monkeypatch.setattr(sm, "FORCE_TOL", 1e-15)
+    rc, out, err = run(capsys, "simulate", f)
+    assert rc == 1 and "contacts[0]" in err and "DISAGREES" in out
+    rc, _, err = run(capsys, "simulate", f, "--fates", "-3")
+    assert rc == 2 and "--fates" in err
+
+
+def test_video_without_renderer_says_so(capsys, monkeypatch, tmp_path):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    rc, out, _ = run(capsys, "simulate", ROOT / "problems/fig5_tendon.toml", "--video", tmp_path / "v.gif")
+    assert rc == 0 and "no video: set MUJOCO_GL" in out and not (tmp_path / "v.gif").exists()
+
+
+def test_design_simulate(capsys):
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_linkage_iop.toml", "--json", "--simulate")
+    r = json.loads(out)
+    assert rc == 0, err
+    s = r["simulation"]
+    assert s["agrees"] and len(s["contacts"]) == 1
+    t = r["verification"]["targets"][0]
+    assert s["contacts"][0]["f1_sim"] == pytest.approx(t["f1"], rel=1e-4)
+
+
+def test_core_never_imports_mujoco_or_ezdxf():
+    code = ("import sys, synth.cli, synth.export.mjcf, synth.export.drawing, synth.report; "
+            "print(sorted(m for m in ('mujoco', 'ezdxf') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
