@@ -12,7 +12,7 @@ def spring_torque(theta2, ks, theta2_0):
     """T2 = −ks (θ2 − θ2₀) [N·m], positive in the direction of θ2.
 
     Departs from the paper (T2 = K θ2 Ta): a real spring resists flexion, so K = −ks/Ta
-    (PAPER-NOTES "Spring sign"; tests/test_statics.py::test_spring_sign_matches_paper_K).
+    (docs/conventions.md "Spring sign"; tests/test_statics.py::test_spring_sign_matches_paper_K).
     """
     return -ks * (theta2 - theta2_0)
 

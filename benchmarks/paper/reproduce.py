@@ -63,7 +63,7 @@ def reproduce(quick: bool, out: Path) -> list[dict]:
                     "isotropic situations lie in the box"))
     rows.append(row("Eq. (16): mean κ over box (15), where f1, f2 > 0", 0.47, ks.mean, "|ours − 0.55| ≤ 0.02",
                     abs(ks.mean - 0.55) <= 0.02,
-                    "no reading of eq. (2) tried gives 0.47 (PAPER-NOTES); ours averages κ = |f2 − f1|/f2 over "
+                    "no reading of eq. (2) tried gives 0.47 (docs/conventions.md); ours averages κ = |f2 − f1|/f2 over "
                     "a uniform grid of the situations with both forces positive"))
     rows.append(row("Box (15): fraction with a force ≤ 0", "not given", ks.negative_force_fraction,
                     "|ours − 0.506| ≤ 0.01", abs(ks.negative_force_fraction - 0.506) <= 0.01,
@@ -108,7 +108,7 @@ def reproduce(quick: bool, out: Path) -> list[dict]:
     # Soft Gripper
     sg = {a: mu_star(Design(Finger(1.0, 1.0), Tendon(1.0, a)), res).mu_star for a in (1 / 3, 0.55)}
     rows.append(row("Soft Gripper (l1 = l2, r2/r1 = 1/3), full range: μ*", 0.28, sg[1 / 3], "|ours − 0.28| ≤ 0.01",
-                    abs(sg[1 / 3] - 0.28) <= 0.01, "1/3 read as the integer (3:1) pulley law (PAPER-NOTES)"))
+                    abs(sg[1 / 3] - 0.28) <= 0.01, "1/3 read as the integer (3:1) pulley law (docs/conventions.md)"))
     rows.append(row("Same lengths, r2/r1 = 0.55: μ*", 0.45, sg[0.55], "|ours − 0.45| ≤ 0.01",
                     abs(sg[0.55] - 0.45) <= 0.01))
     gain = sg[0.55] / sg[1 / 3] - 1
@@ -119,7 +119,7 @@ def reproduce(quick: bool, out: Path) -> list[dict]:
     rows.append(row("r2/r1 = 0.55, 0 ≤ θ2 ≤ π/2: μ*", 1.0, lim[0.55].mu_star, "closing part > 0",
                     lim[0.55].closing_ejection > 0,
                     "a thin closing-ejection sliver stays near k2 = l2 because e(0) = 0.55/0.45 l1 > l2 "
-                    "(PAPER-NOTES); the paper's 'perfect 1' holds for 1/3 only"))
+                    "(docs/conventions.md); the paper's 'perfect 1' holds for 1/3 only"))
 
     # Fig. 7: μ* over (r2/r1, l2/l1), tendon, full range
     nx, ny = (16, 12) if quick else (91, 86)

@@ -2,7 +2,7 @@
 
 Setting proximal_moment = 0 (eq. 2) and solving for k2:
     e(θ2) = l1 cos θ2 (T2 − R Ta) / ((1 + R) Ta − T2)      [m]
-For a tendon without spring this is α l1 cos θ2 / (1 − α) (PAPER-NOTES).
+For a tendon without spring this is α l1 cos θ2 / (1 − α) (docs/conventions.md).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Grasp-state plane and the stability index μ* (paper eqs. 17–18, rules in PAPER-NOTES.md).
+"""Grasp-state plane and the stability index μ* (paper eqs. 17–18, rules in docs/conventions.md).
 
 Once the proximal contact is lost, the object touches the distal phalanx at one point P, fixed in
 space. In the proximal frame P = O1 + k2 (cos θ2, sin θ2), and the motion keeps |OP| = d constant,
@@ -192,7 +192,7 @@ def mu_star(design, resolution: int = DEFAULT_RESOLUTION) -> MuStar:
 def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
     """Reference fate of one start by step-by-step RK4 integration of the contact trajectory.
 
-    Slow and independent of the closed-form events above: it integrates the PAPER-NOTES rule
+    Slow and independent of the closed-form events above: it integrates the rule of docs/conventions.md
     (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2), scaled to unit speed of P, with ``step`` × l1
     per step, and watches f1's sign, k2 = l2, the allowed range, and one full turn about O.
     Used by the tests and as the baseline in `benchmarks/mu_star.py`.

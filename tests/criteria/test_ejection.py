@@ -19,7 +19,7 @@ def test_equilibrium_curve_is_where_f1_vanishes():
 
 
 def test_tendon_equilibrium_closed_form():
-    """No spring: e(θ2) = α l1 cos θ2 / (1 − α) (PAPER-NOTES)."""
+    """No spring: e(θ2) = α l1 cos θ2 / (1 − α) (docs/conventions.md)."""
     d = Design(Finger(1.0, 2 / 3), Tendon(1.0, 1 / 3))
     th, e = equilibrium_curve(d, 101)
     assert np.allclose(e, 0.5 * np.cos(th))

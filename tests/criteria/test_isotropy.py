@@ -49,7 +49,7 @@ def test_sensitivity_matches_finite_difference(k1, k2, th, alpha, ks):
 
 
 def test_kappa_box15_max_is_the_corner(fig5):
-    """PAPER-NOTES: excluding negative forces, max κ is the corner k1 = l1/4, k2 = 3l2/4, θ2 = π/2,
+    """docs/conventions.md: excluding negative forces, max κ is the corner k1 = l1/4, k2 = 3l2/4, θ2 = π/2,
     where f1/f2 = (2k2 − l1 cos θ2)/k1 = 4 (α = 1/3), so κ = 3 (paper: ≈ 2.99)."""
     s = kappa_stats(fig5, Box.paper(1.0, 2 / 3, 41))
     assert math.isclose(s.max, 3.0, rel_tol=1e-12)
