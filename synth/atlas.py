@@ -143,14 +143,22 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
         raise InputError("--metric", metric, "is not a metric", "use one of " + ", ".join(METRICS))
     for a in axes:
         check_axis(inp.design, a.name)
+    if (metric.startswith("kappa") or metric == "negative_force_fraction") and inp.box is None:
+        raise InputError("--metric", metric, "needs a kappa box, and the default box (15) lies where this linkage "
+                         "cannot close", "add a [kappa_box] within its assemblable arcs to the file")
     contact = inp.contacts[0] if inp.contacts else None
     if metric in ("isotropy_error", "f1", "f2") and contact is None:
         raise InputError("--metric", metric, "needs a contact situation", "add a [[contacts]] table to the file")
+    if metric == "mu_star" and not inp.design.finger.limited and (
+            inp.design.spring.ks > 0 or any(a.name == "spring_stiffness" and a.values.max() > 0 for a in axes)):
+        raise InputError("--vary", "spring_stiffness", "sweeps a spring on a finger without joint limits, where mu* "
+                         "is not defined (T2 is not periodic)", "give theta2_min and theta2_max in the file")
     res = resolution or inp.resolution
     rows = [None] if len(axes) == 1 else list(axes[1].values)
     tasks = [(inp.design, axes, metric, contact, inp.box, res, y) for y in rows]
     own = executor is None
-    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
+    done = False
     try:
         futures = [ex.submit(_row, t) for t in tasks]
         out = []
@@ -158,7 +166,24 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
             out.append(fu.result())
             if progress:
                 progress(i + 1, len(futures))
+        done = True
     finally:
         if own:
-            ex.shutdown()
+            if not done:  # interrupted or failed: stop now, not after the rest of the sweep
+                for p in list(getattr(ex, "_processes", {}).values()):
+                    p.kill()
+            ex.shutdown(wait=done, cancel_futures=not done)
     return np.array(out)
+
+
+def _worker_init() -> None:
+    """Workers leave Ctrl-C to the parent, and die with it (Linux: PR_SET_PDEATHSIG)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # not Linux: workers still exit when the pool is shut down
+        pass

@@ -7,6 +7,7 @@ import json
 import sys
 
 from .errors import Infeasible, InputError
+from .files.output import atomic, out_dir, out_file, write_text
 
 
 def _finite(obj):
@@ -31,23 +32,23 @@ def _analyze(args) -> int:
     from .report import analyze, summary
 
     inp = load_analysis(args.file)
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     report = analyze(inp)
-    if args.plot:
+    if plot_dir is not None:
         from .plots import analysis_plots
 
-        report["plots"] = [str(p) for p in analysis_plots(inp, args.plot)]
+        report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir)]
     print(dumps(report) if args.json else summary(report))
     return 0
 
 
 def _design(args) -> int:
-    from pathlib import Path
-
     from .io import design_toml, load_requirements
     from .report import outcome_dict, outcome_summary
     from .synthesize import synthesize
 
     req = load_requirements(args.file)
+    d = out_dir(args.out, "--out") if args.out is not None else None
     out = synthesize(req)
     res = outcome_dict(req, out)
     bad = []
@@ -60,17 +61,17 @@ def _design(args) -> int:
         res["simulation"] = _simulation((out.req or req).design(out.result.x), contacts, args)
         bad = failures(res["simulation"])
         res["simulation"]["agrees"] = not bad
-    if args.out:
-        d = Path(args.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "design.json").write_text(dumps(res))
-        if res["design"] is not None:
+    if d is not None:
+        write_text(d / "design.json", dumps(res))
+        if out.success:
             text = design_toml((out.req or req).design(out.result.x))
             for t in res["verification"].get("targets", []):
                 if t["on_finger"]:
                     text += (f'\n[[contacts]]\nk1 = "{t["k1"] * 1e3:.12g} mm"\nk2 = "{t["k2"] * 1e3:.12g} mm"\n'
                              f'theta2 = "{math.degrees(t["theta2"]):.12g} deg"\n')
-            (d / "design.toml").write_text(text)
+            write_text(d / "design.toml", text)
+        else:  # no finger file for a design that does not meet the requirements; none left from before
+            (d / "design.toml").unlink(missing_ok=True)
     print(dumps(res) if args.json else outcome_summary(res))
     if not out.success:
         print(f"synth: infeasible: {out.message}", file=sys.stderr)
@@ -87,10 +88,11 @@ def _export(args) -> int:
     from . import units
 
     inp = load_analysis(args.file)
+    out_file(args.out, "--out")
     if args.format == "mjcf":
         from .export.mjcf import mjcf_string
 
-        _write(args.out, mjcf_string(inp.design, inp.contacts))
+        write_text(args.out, mjcf_string(inp.design, inp.contacts))
     else:
         from .export.drawing import write
 
@@ -106,15 +108,6 @@ def _default_theta2(design) -> float:
     from .export.mjcf import reference_theta2
 
     return reference_theta2(design)
-
-
-def _write(path, text: str) -> None:
-    from pathlib import Path
-
-    try:
-        Path(path).write_text(text)
-    except OSError as e:
-        raise InputError("--out", str(path), f"cannot be written ({e.strerror})", "give a writable path") from None
 
 
 def _simulation(design, contacts, args) -> dict:
@@ -153,9 +146,24 @@ def _simulate(args) -> int:
     return 1 if bad else 0
 
 
+MAX_ATLAS_POINTS = 1_000_000
+
+
+def _dask_executor(address: str):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError("--scheduler", address, "needs dask.distributed, which is not installed",
+                         "pip install -e '.[dask]'") from None
+    try:
+        return Client(address, timeout=10).get_executor()
+    except (OSError, TimeoutError, ValueError) as e:
+        raise InputError("--scheduler", address, f"cannot be reached ({type(e).__name__}: {str(e)[:100]})",
+                         "start the scheduler or check the address") from None
+
+
 def _atlas(args) -> int:
     import time
-    from pathlib import Path
 
     import numpy as np
 
@@ -165,14 +173,18 @@ def _atlas(args) -> int:
     inp = load_analysis(args.file)
     axes = [Axis.parse(v) for v in args.vary]
     if not 1 <= len(axes) <= 2:
-        from .errors import InputError
-
         raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
+    points = math.prod(len(a.values) for a in axes)
+    if points > MAX_ATLAS_POINTS:
+        raise InputError("--vary", " ".join(args.vary), f"asks for {points} designs (at most {MAX_ATLAS_POINTS})",
+                         "use fewer points per axis")
+    if args.resolution is not None and not 8 <= args.resolution <= 2000:
+        raise InputError("--resolution", args.resolution, "must be a whole number from 8 to 2000",
+                         "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
+    out = out_dir(args.out, "--out")
     executor = None
     if args.scheduler:
-        from dask.distributed import Client
-
-        executor = Client(args.scheduler).get_executor()
+        executor = _dask_executor(args.scheduler)
     bar = None
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
@@ -183,19 +195,16 @@ def _atlas(args) -> int:
     wall = time.perf_counter() - t
     if bar:
         bar.close()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     names = [a.name for a in axes]
-    np.savez(out / "atlas.npz", **{"metric": args.metric, "x_name": names[0], "x": axes[0].values,
-                                   "values": Z, "valid": np.isfinite(Z)},
-             **({"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}))
-    with open(out / "atlas.csv", "w") as fh:
-        fh.write(",".join(names + [args.metric]) + "\n")
-        for i, row in enumerate(Z):
-            for j, z in enumerate(row):
-                ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
-                fh.write(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"])
-                         + "\n")
+    grid = {"metric": args.metric, "x_name": names[0], "x": axes[0].values, "values": Z, "valid": np.isfinite(Z)}
+    grid |= {"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}
+    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
+    lines = [",".join(names + [args.metric])]
+    for i, row in enumerate(Z):
+        for j, z in enumerate(row):
+            ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
+            lines.append(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
+    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
     mark = tuple(current_value(inp.design, n) for n in names)
     from .plots import contour_figure, save
 
@@ -283,6 +292,16 @@ def main(argv: list[str] | None = None) -> int:
     except Infeasible as e:
         print(f"synth: infeasible: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("synth: interrupted", file=sys.stderr)
+        return 130
+    except RecursionError:
+        print("synth: error: the input nests too deeply to process", file=sys.stderr)
+        return 2
+    except Exception as e:  # a bug, not the user's input: one line, and a code the tests refuse
+        print(f"synth: internal error: {type(e).__name__}: {str(e)[:300]} (please report it with the input file)",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

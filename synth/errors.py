@@ -4,6 +4,11 @@ The CLI maps :class:`InputError` (and its children) to exit code 2 and :class:`I
 """
 from __future__ import annotations
 
+import reprlib
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict = 60, 60, 2, 4, 4
+
 
 class SynthError(Exception):
     """Root of every error `synth` raises on purpose."""
@@ -17,7 +22,8 @@ class InputError(SynthError, ValueError):
 
     def __init__(self, field: str, value, problem: str, fix: str = ""):
         self.field, self.value, self.problem, self.fix = field, value, problem, fix
-        msg = f"{field} = {value!r}: {problem}"
+        field = field if len(field) <= 120 else field[:100] + "..."
+        msg = f"{field} = {_SHORT.repr(value)}: {problem}"
         super().__init__(msg + (f"; {fix}" if fix else ""))
 
 

@@ -17,6 +17,7 @@ from .criteria.isotropy import Box
 from .criteria.stability import DEFAULT_RESOLUTION
 from .design import Design, Spring
 from .errors import CannotAssemble, InputError
+from .files import read_text
 from .finger import Finger, in_arcs
 from .transmissions import Linkage, Tendon
 from .transmissions.linkage import describe_arcs
@@ -86,15 +87,13 @@ class Section:
 
 
 def read_toml(path: str | Path) -> Section:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError("FILE", str(p), f"cannot be read ({e.strerror})", "check the path") from None
+    text = read_text(path)
     try:
         return Section(tomllib.loads(text), "")
     except tomllib.TOMLDecodeError as e:
-        raise InputError("FILE", str(p), f"is not valid TOML ({e})", "fix the syntax") from None
+        raise InputError("FILE", str(path), f"is not valid TOML ({e})", "fix the syntax") from None
+    except RecursionError:
+        raise InputError("FILE", str(path), "nests arrays or tables too deeply to read", "flatten it") from None
 
 
 def parse_finger(s: Section) -> Finger:
@@ -194,6 +193,8 @@ def load_analysis(path: str | Path) -> AnalysisInput:
     contacts = parse_contacts(root, design)
     bs = root.section("kappa_box", None)
     box, tol = Box.paper(design.l1, design.l2), 0.1
+    if bs is None and not in_arcs(box.axes()[2], design.transmission.arcs(design.l1)).all():
+        box = None  # the default box (15) lies where this linkage cannot close: no κ statistics
     if bs is not None:
         box = parse_box(bs, design)
         tol = bs.number("tolerance", 0.1, 1e-6, 10.0)
@@ -288,6 +289,7 @@ def parse_step_spec(s: "Section", kind: str, field: str):
     hi = _value(s.raw("max"), kind, f"{field}.max")
     step = _value(s.raw("step"), kind, f"{field}.step")
     s.done()
+    _check_sign(kind, lo, f"{field}.min", s.data["min"])
     if step <= 0 or lo >= hi:
         raise InputError(f"{field}.step", s.data["step"], "needs step > 0 and min < max", "e.g. step = \"1 deg\"")
     n = int(math.floor((hi - lo) / step + 1e-9)) + 1
@@ -315,6 +317,8 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None):
         return parse_step_spec(s, kind, field)
     if s.has("same_as"):
         other = s.raw("same_as")
+        if not isinstance(other, str):
+            raise InputError(f"{field}.same_as", other, "must name another parameter", 'write it like same_as = "crank_length"')
         times = s.number("times", 1.0, 1e-9, 1e9)
         s.done()
         return Tie(other, times)

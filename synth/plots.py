@@ -148,11 +148,14 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
 
 
 def save(fig, path: str | Path) -> Path:
+    from .files.output import atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    try:
+        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix[1:]))
+    finally:
+        plt.close(fig)
 
 
 def analysis_plots(inp, out_dir: str | Path) -> list[Path]:

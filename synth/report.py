@@ -49,7 +49,7 @@ def analyze(inp: AnalysisInput) -> dict:
     d = inp.design
     mu = mu_star(d, inp.resolution)
     ej = ejection_report(d)
-    ks = kappa_stats(d, inp.box, inp.tolerance)
+    ks = None if inp.box is None else kappa_stats(d, inp.box, inp.tolerance)
     arcs = d.allowed_arcs()
     return {
         "design": design_dict(d),
@@ -63,11 +63,11 @@ def analyze(inp: AnalysisInput) -> dict:
         "equilibrium_curve_max": ej.equilibrium_curve_max,
         "equilibrium_curve_max_theta2": ej.equilibrium_curve_max_theta2,
         "opening_ejection_prevented_by_limit": ej.opening_ejection_prevented_by_limit,
-        "kappa": {"max": ks.max, "min": ks.min, "mean": ks.mean,
-                  "negative_force_fraction": ks.negative_force_fraction,
-                  "tolerance": ks.tolerance, "tolerance_band_fraction": ks.tolerance_band_fraction,
-                  "box": {"k1": list(inp.box.k1), "k2": list(inp.box.k2), "theta2": list(inp.box.theta2),
-                          "points": inp.box.n}},
+        "kappa": None if ks is None else {
+            "max": ks.max, "min": ks.min, "mean": ks.mean, "negative_force_fraction": ks.negative_force_fraction,
+            "tolerance": ks.tolerance, "tolerance_band_fraction": ks.tolerance_band_fraction,
+            "box": {"k1": list(inp.box.k1), "k2": list(inp.box.k2), "theta2": list(inp.box.theta2),
+                    "points": inp.box.n}},
         "contacts": contact_rows(d, inp.contacts),
     }
 
@@ -105,8 +105,11 @@ def summary(r: dict) -> str:
     L.append(f"opening-ejection prevented by a lower limit >= 0: "
              f"{'yes' if r['opening_ejection_prevented_by_limit'] else 'no'}")
     k = r["kappa"]
-    b = k["box"]
     L.append("")
+    if k is None:
+        L.append("kappa: the default box (15) lies where the linkage cannot close; give a [kappa_box] within its arcs")
+        return "\n".join(L + _contact_lines(r))
+    b = k["box"]
     L.append(f"kappa over box k1 {fmt(b['k1'][0], 'length')}..{fmt(b['k1'][1], 'length')}, "
              f"k2 {fmt(b['k2'][0], 'length')}..{fmt(b['k2'][1], 'length')}, "
              f"theta2 {fmt(b['theta2'][0], 'angle')}..{fmt(b['theta2'][1], 'angle')} ({b['points']}^3 points):")
@@ -116,6 +119,11 @@ def summary(r: dict) -> str:
         L.append(f"  max {k['max']:.4f}, min {k['min']:.4g}, mean {k['mean']:.4f} (where f1, f2 > 0)")
     L.append(f"  some force <= 0 in {100 * k['negative_force_fraction']:.2f}% of the box; "
              f"|f1/f2 - 1| <= {k['tolerance']:g} in {100 * k['tolerance_band_fraction']:.2f}%")
+    return "\n".join(L + _contact_lines(r))
+
+
+def _contact_lines(r: dict) -> list[str]:
+    L = []
     if r["contacts"]:
         L.append("")
         L.append("contacts        k1        k2    theta2        f1        f2     kappa")
@@ -123,7 +131,7 @@ def summary(r: dict) -> str:
             kap = "-" if c["kappa"] is None else f"{c['kappa']:.4f}"
             L.append(f"          {c['k1'] * 1e3:7.2f}mm {c['k2'] * 1e3:7.2f}mm {math.degrees(c['theta2']):7.2f}deg "
                      f"{c['f1']:8.4g}N {c['f2']:8.4g}N {kap:>9}")
-    return "\n".join(L)
+    return L
 
 
 def outcome_dict(req, out) -> dict:

@@ -1,44 +1,82 @@
 """Unit strings at the boundary: ``"50 mm"`` → 0.05 (SI). Everything inside `synth` is SI.
 
-Kinds: length [m], angle [rad], torque [N·m], stiffness [N·m/rad], force [N].
+A quantity is ``<number> <unit>``: a decimal number (no expression, no digit separators) and one
+unit from the table below, nothing else. Nothing is evaluated. Kinds and the magnitudes accepted
+(0 is always accepted; signs are checked where the value is used):
+
+  length     m, cm, mm, um (µm)                       1 µm to 100 m
+  angle      rad, deg (°)                             up to 720 deg
+  torque     N*m, N*mm, mN*m (also N·m, Nm, Nmm)      1e-6 to 1e4 N·m
+  stiffness  a torque unit per rad or per deg          1e-9 to 1e4 N·m/rad
+  force      N, mN, kN                                1e-6 to 1e6 N
 """
 from __future__ import annotations
 
 import math
-
-import pint
+import re
 
 from .errors import InputError
 
-UREG = pint.UnitRegistry()
-
-# kind -> (SI unit, pint dimensionality, example for messages)
-KINDS = {
-    "length": ("m", UREG.m.dimensionality, '"50 mm"'),
-    "angle": ("rad", UREG.rad.dimensionality, '"30 deg"'),
-    "torque": ("N*m", UREG("N*m").dimensionality, '"0.1 N*m"'),
-    "stiffness": ("N*m/rad", UREG("N*m/rad").dimensionality, '"10 N*mm/rad"'),
-    "force": ("N", UREG.N.dimensionality, "\"5 N\""),
+_TORQUE = {"N*m": 1.0, "Nm": 1.0, "N*mm": 1e-3, "Nmm": 1e-3, "mN*m": 1e-3, "mNm": 1e-3}
+UNITS = {
+    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6},
+    "angle": {"rad": 1.0, "deg": math.pi / 180, "°": math.pi / 180},
+    "torque": _TORQUE,
+    "stiffness": {f"{u}/{a}": f / s for u, f in _TORQUE.items() for a, s in (("rad", 1.0), ("deg", math.pi / 180))},
+    "force": {"N": 1.0, "mN": 1e-3, "kN": 1e3},
 }
+RANGE = {"length": (1e-6, 100.0), "angle": (0.0, 4 * math.pi), "torque": (1e-6, 1e4), "stiffness": (1e-9, 1e4),
+         "force": (1e-6, 1e6)}
+SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N"}
+EXAMPLE = {"length": '"50 mm"', "angle": '"30 deg"', "torque": '"0.1 N*m"', "stiffness": '"10 N*mm/rad"',
+           "force": '"5 N"'}
+MAX_CHARS = 64
+_NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,4})?"
+_QUANTITY = re.compile(rf"\s*({_NUMBER})\s*(.*?)\s*")
+_PLAIN = re.compile(rf"\s*({_NUMBER})\s*")
+
+
+def number(text: str) -> float | None:
+    """A plain decimal number written as text (as in a CSV field), or None: no '5_0', 'nan', '0x10'."""
+    m = _PLAIN.fullmatch(text) if isinstance(text, str) and len(text) <= MAX_CHARS else None
+    return None if m is None else float(m.group(1))
+
+
+def _unit_key(text: str) -> str:
+    """'N · mm / rad' → 'N*mm/rad'."""
+    return re.sub(r"\s*([*/])\s*", r"\1", text.replace("·", "*").replace("⋅", "*"))
+
+
+def _kind_of(unit: str) -> str | None:
+    return next((k for k, table in UNITS.items() if unit in table), None)
 
 
 def parse(value, kind: str, field: str) -> float:
     """A quantity string of the given kind, in SI. Raises :class:`InputError` naming ``field``."""
-    si, dim, example = KINDS[kind]
+    example = EXAMPLE[kind]
     a = "an" if kind[0] in "aeiou" else "a"
     if not isinstance(value, str):
         raise InputError(field, value, f"needs {a} {kind} with a unit", f"write it as a string like {example}")
-    try:
-        q = UREG.Quantity(value)
-    except Exception:  # pint raises several unrelated types for garbage
-        raise InputError(field, value, f"is not {a} {kind}", f"write it like {example}") from None
-    if q.unitless:
+    if len(value) > MAX_CHARS:
+        raise InputError(field, value, f"is {len(value)} characters long, not {a} {kind}", f"write it like {example}")
+    m = _QUANTITY.fullmatch(value)
+    if m is None:
+        raise InputError(field, value, f"is not {a} {kind}", f"write it as <number> <unit>, like {example}")
+    number, unit = m.group(1), _unit_key(m.group(2))
+    if not unit:
         raise InputError(field, value, "has no unit", f"write it like {example}")
-    if q.dimensionality != dim:
-        raise InputError(field, value, f"is not {a} {kind} (its unit is {q.units:~})", f"use {a} {kind} unit, like {example}")
-    x = float(q.to(si).magnitude)
-    if not math.isfinite(x):
-        raise InputError(field, value, "is not a finite number", f"give a finite {kind}, like {example}")
+    if unit not in UNITS[kind]:
+        other = _kind_of(unit)
+        problem = (f"is not {a} {kind} (its unit {unit} is {'an' if other[0] in 'aeiou' else 'a'} {other})" if other
+                   else f"has an unknown unit {unit!r}")
+        raise InputError(field, value, problem, f"use one of {', '.join(UNITS[kind])}, like {example}")
+    x = float(number) * UNITS[kind][unit]
+    lo, hi = RANGE[kind]
+    if not math.isfinite(x) or abs(x) > hi or (x != 0 and abs(x) < lo):
+        shown = (f"up to {math.degrees(hi):g} deg" if kind == "angle" else
+                 f"{lo:g} to {hi:g} {SI[kind]}, or 0")
+        raise InputError(field, value, f"is outside the range synth accepts for {a} {kind} ({shown})",
+                         "check the number and the unit")
     return x
 
 

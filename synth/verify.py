@@ -44,10 +44,11 @@ def verify(req: Requirements, x) -> dict:
     on_all = all(r["on_finger"] for r in rows)
     reqs["contact"] = {"met": on_all, "value": [r["on_finger"] for r in rows]}
     fmin = req.force_min if req.force_min is not None else 0.0
-    low = min((min(r["f1"], r["f2"]) for r in rows), default=math.inf) if on_all else -math.inf
-    reqs["forces.min"] = {"met": bool(low > fmin or (req.force_min is not None and low >= fmin - 1e-9 * Ta / l1)),
-                          "value": low, "required": f">= {fmin}" if req.force_min is not None else "> 0"}
-    if req.force_max is not None:
+    if rows:  # no targets (a pure μ* objective): no force requirement to check
+        low = min(min(r["f1"], r["f2"]) for r in rows) if on_all else -math.inf
+        reqs["forces.min"] = {"met": bool(low > fmin or (req.force_min is not None and low >= fmin - 1e-9 * Ta / l1)),
+                              "value": low, "required": f">= {fmin}" if req.force_min is not None else "> 0"}
+    if req.force_max is not None and rows:
         high = max(max(r["f1"], r["f2"]) for r in rows) if on_all else math.inf
         reqs["forces.max"] = {"met": bool(high <= req.force_max + 1e-9 * Ta / l1), "value": high,
                               "required": f"<= {req.force_max}"}
@@ -75,7 +76,7 @@ def verify(req: Requirements, x) -> dict:
     data = [np.asarray(t.data(), float) for t in req.targets]
     with np.errstate(all="ignore"):
         b = blocks(req, v, data, grid=req.theta2_grid(4001))
-    b.pop("isotropy"), b.pop("isotropy.exact")
+    b.pop("isotropy", None), b.pop("isotropy.exact", None)
     worst = max((max(0.0, -float(m)) for ms in b.values() for m in ms), default=0.0)
     ok = all(r["met"] for r in reqs.values() if r.get("hard", True))
     return {"ok": ok, "targets": rows, "isotropy_error": iso, "isotropy_exact": exact,

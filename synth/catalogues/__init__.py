@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import units
 from ..errors import CatalogueError, InputError
+from ..files import read_text
 
 SHIPPED = ("gt2_pulleys", "r40_lengths", "r20_lengths", "torsion_springs")
 COLUMN_KIND = {"pitch_radius": "length", "radius": "length", "length": "length", "stiffness": "stiffness",
@@ -54,17 +55,22 @@ class Catalogue:
                          {c: v[keep] for c, v in self.columns.items()})
 
 
-def _read_text(ref: str, base: Path | None) -> tuple[str, str]:
+def _read_text(ref, base: Path | None) -> tuple[str, str]:
+    if not isinstance(ref, str) or not ref or "\x00" in ref or len(ref) > 1024:
+        raise CatalogueError("catalogue", ref, "must name a shipped catalogue or a CSV file",
+                             f"write it as a string, one of {', '.join(SHIPPED)} or a path")
     if ref in SHIPPED:
         return ref, resources.files(__package__).joinpath(f"{ref}.csv").read_text(encoding="utf-8")
     p = Path(ref)
     if not p.is_absolute() and base is not None:
         p = base / p
-    try:
-        return str(p), p.read_text(encoding="utf-8")
-    except OSError:
+    if not p.is_file() and not p.exists():
         raise CatalogueError("catalogue", ref, "is neither a shipped catalogue nor a readable file",
-                             f"use one of {', '.join(SHIPPED)} or a path to a CSV file") from None
+                             f"use one of {', '.join(SHIPPED)} or a path to a CSV file")
+    try:
+        return str(p), read_text(p, "catalogue")
+    except InputError as e:
+        raise CatalogueError("catalogue", ref, e.problem, e.fix) from None
 
 
 def _si(text: str, kind: str, where: str) -> float:
@@ -77,11 +83,17 @@ def _si(text: str, kind: str, where: str) -> float:
 def load(ref: str, base: Path | None = None) -> Catalogue:
     """Read and check a catalogue. Errors name the file, the row (line number) and the column."""
     name, text = _read_text(ref, base)
-    rows = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text)))
-            if r and not r[0].lstrip().startswith("#")]
+    try:
+        rows = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text)))
+                if r and not r[0].lstrip().startswith("#")]
+    except csv.Error as e:
+        raise CatalogueError(f"{name}", ref, f"is not a readable CSV file ({e})", "fix the quoting or the field") from None
     if not rows:
         raise CatalogueError(f"{name}", ref, "has no header and no parts", "see synth/catalogues/__init__.py")
     line, header = rows[0]
+    if len(header) < 2:
+        raise CatalogueError(f"{name}: row {line}", ",".join(header), "has no value column",
+                             "add a column like 'length [mm]' after part")
     if header[0].strip() != "part":
         raise CatalogueError(f"{name}: row {line}, column 1", header[0], "must be 'part'", "start the header with part")
     cols = []
@@ -107,11 +119,10 @@ def load(ref: str, base: Path | None = None) -> Catalogue:
                                  f"duplicates the part of row {seen_names[part]}", "give each part once")
         vals = []
         for j, ((col, unit), raw) in enumerate(zip(cols, r[1:]), start=2):
-            try:
-                x = float(raw)
-            except ValueError:
+            x = units.number(raw)
+            if x is None:
                 raise CatalogueError(f"{name}: row {line}, column {j} ({col})", raw, "is not a number",
-                                     f"write a plain number in {unit}") from None
+                                     f"write a plain number in {unit}")
             if not math.isfinite(x) or x <= 0:
                 raise CatalogueError(f"{name}: row {line}, column {j} ({col})", raw, "must be a positive number",
                                      "remove the row or fix the value")

@@ -108,10 +108,17 @@ def _ahead(lam_event, lam0, sigma):
     return x
 
 
+def grid_span(design) -> tuple[float, float]:
+    """The θ2 interval the grid covers: the hull of the allowed arcs (a four-bar may close on a
+    sliver only), or the finger's span when it can be anywhere."""
+    arcs = design.allowed_arcs()
+    return design.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs))
+
+
 def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStatePlane:
-    """Classify a midpoint grid of `resolution` k2 cells × proportionally many θ2 cells."""
+    """Classify a midpoint grid of `resolution` k2 cells × proportionally many θ2 cells (at least 8)."""
     _check_periodic(design)
-    lo, hi = design.finger.span()
+    lo, hi = grid_span(design)
     n_k = int(resolution)
     n_t = max(8, int(round(n_k * (hi - lo) / (math.pi / 2))))
     k2 = (np.arange(n_k) + 0.5) * (design.l2 / n_k)

@@ -188,9 +188,10 @@ def dxf(design: Design, theta2: float):
 
 def write(design: Design, theta2: float, fmt: str, path: str | Path) -> Path:
     """Write the drawing as ``svg`` or ``dxf`` to path."""
-    path = Path(path)
+    from ..files.output import atomic
+
     if fmt == "svg":
-        path.write_text(ET.tostring(svg(design, theta2).getroot(), encoding="unicode") + "\n")
-    else:
-        dxf(design, theta2).saveas(path)
-    return path
+        text = ET.tostring(svg(design, theta2).getroot(), encoding="unicode") + "\n"
+        return atomic(path, lambda tmp: tmp.write_text(text))
+    doc = dxf(design, theta2)
+    return atomic(path, doc.saveas)

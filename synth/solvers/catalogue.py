@@ -87,7 +87,7 @@ def _tendon_choices(req: Requirements):
         r2 = np.array([c2.values[b] for _, b in pairs])
         names = [(c1.parts[a], c2.parts[b]) for a, b in pairs]
     else:
-        v = req.values(np.zeros(len(req.free_names())))
+        v = _placeholders(req).values(np.zeros(len(req.free_names())))
         r1, r2, names = np.array([float(v["r1"])]), np.array([float(v["r2"])]), [None]
     sp = p["spring_stiffness"]
     if isinstance(sp, FromCatalogue):
@@ -109,10 +109,20 @@ def _tendon_choice(value, choices, i, j, x=np.zeros(0)) -> Choice:
     return Choice(float(value), parts, values, x)
 
 
+def _placeholders(req: Requirements) -> Requirements:
+    """The requirements with every catalogue part fixed (at its smallest), for Requirements.values."""
+    return req.choose({n: req.params[n].lo for n in req.catalogue_names()})
+
+
 def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
-    v = {SYMBOL[n]: s.value for n, s in req.params.items() if hasattr(s, "value")}
+    """Symbol → value with α and ks given (arrays or cvxpy expressions); every other parameter,
+    ties included, from Requirements.values. ``ks_free``: the variable of a free (not catalogue) ks."""
+    base = _placeholders(req)
+    free = base.free_names()
+    v = base.values([ks_free] if ks_free is not None and free == ["spring_stiffness"] else np.zeros(len(free)))
     v["alpha"] = alpha
-    v["ks"] = ks if ks is not None else (ks_free if ks_free is not None else v["ks"])
+    if ks is not None:
+        v["ks"] = ks
     return v
 
 

@@ -50,6 +50,8 @@ class SynthesisNLP:
         v = req.values(x_si)
         data = [p[3 * i:3 * i + 3] for i in range(m)]
         b = blocks(req, v, data, CASADI)
+        b.setdefault("isotropy", [])  # no targets: only a μ* objective
+        b.setdefault("isotropy.exact", [])
         for name, fn in (extra or {}).items():
             b[name] = fn(x_si, v, b["isotropy"])
         self.block_names = []
@@ -119,7 +121,7 @@ class SynthesisNLP:
         return [np.array(first)] + [cand[i] for i in order]
 
     def data(self) -> np.ndarray:
-        return np.concatenate([np.asarray(t.data(), float) for t in self.req.targets])
+        return np.array([x for t in self.req.targets for x in t.data()], float)
 
     def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None) -> SolveResult:
         """Multi-start solve; the best feasible point wins (else the least violating).

@@ -1,0 +1,63 @@
+"""Output paths: checked before any work is done, written atomically (a temporary file, then rename)."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def out_dir(path, field: str) -> Path:
+    """A directory that can be written to, created if missing; checked before solving."""
+    if path is None or str(path).strip() == "":
+        raise InputError(field, path, "is empty", "give a directory, e.g. out")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(field, str(p), "exists and is not a directory", "give a directory path")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=p, prefix=".synth-check-"):
+            pass
+    except OSError as e:
+        raise InputError(field, str(p), f"cannot be written ({e.strerror or e})", "give a writable directory") from None
+    return p
+
+
+def out_file(path, field: str) -> Path:
+    """A file path whose directory exists and can be written to; checked before any work."""
+    if path is None or str(path).strip() == "":
+        raise InputError(field, path, "is empty", "give a file name")
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(field, str(p), "is a directory", "give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(field, str(p), f"cannot be written (no directory {parent})", "create the directory first")
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise InputError(field, str(p), "cannot be written (permission denied)", "give a writable path")
+    return p
+
+
+def atomic(path, write) -> Path:
+    """Call write(tmp) for a temporary file beside `path`, then rename it onto `path`.
+
+    A kill leaves either the old file or the new one, never a partial file."""
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.", suffix=p.suffix)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, p)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        raise InputError("--out", str(p), f"cannot be written ({e.strerror or e})", "free some space or give "
+                         "another path") from None
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
+
+
+def write_text(path, text: str) -> Path:
+    return atomic(path, lambda tmp: tmp.write_text(text))

@@ -1,0 +1,164 @@
+"""Property-based fuzzing of the command line with mutated example files.
+
+Every generated case must end with exit code 0, 1 or 2, print no traceback, emit JSON with finite
+numbers only, and finish within a time limit. The default run is small; `-m slow` runs a larger one.
+"""
+import contextlib
+import io
+import json
+import math
+import signal
+import tomllib
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from synth.cli import main
+from tests.test_cli import ANALYSIS, REQUIREMENTS
+
+LIMIT_S = 60
+FAST_REQUIREMENTS = [p for p in REQUIREMENTS if "catalogue" not in p.name and "multi" not in p.name]
+
+NASTY = ["", "mm", "50", "50 count", "50 sr", "50 deg deg", "10**400 mm", "9**9**9 mm", "1e400 mm", "5e-324 m",
+         "1e-300 mm", "1e300 deg", "nan mm", "inf mm", "-0 mm", "50 mm\x00", "5_0 mm", "x" * 100_000, "50 µm",
+         "free", "10 N*mm/rad", "0 N*m", "-20 mm", "1e9 N", "0.0001 mm", "50 m", "45 m", "0.045 mm", "30 deg",
+         "-400 deg", "90", "0x10 mm", "５０ mm", "50 mm mm", "50 N", "1 rad"]
+VALUES = st.one_of(st.sampled_from(NASTY), st.text(max_size=20), st.integers(-10**20, 10**20),
+                   st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+                   st.lists(st.sampled_from(NASTY), max_size=3), st.dictionaries(st.sampled_from(["x", "min", "catalogue", "same_as", "step"]),
+                                                                                 st.sampled_from(NASTY + [5, True]), max_size=3),
+                   st.just([[[[[[[[1]]]]]]]]), st.just({"catalogue": "/dev/zero"}), st.just({"catalogue": "."}),
+                   st.just({"same_as": {"x": 1}}), st.just({"catalogue": 5}))
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False).replace("\\u0000", "\\u0000")
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))
+
+
+def _key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() and k.isascii() else json.dumps(k)
+
+
+def dumps(doc: dict) -> str:
+    """A small TOML writer: top-level tables, arrays of tables, everything else inline."""
+    out, tables = [], []
+    for k, v in doc.items():
+        if isinstance(v, dict):
+            tables.append((f"[{_key(k)}]", v))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            tables += [(f"[[{_key(k)}]]", x) for x in v]
+        else:
+            out.append(f"{_key(k)} = {_toml_value(v)}")
+    for head, body in tables:
+        out.append(head)
+        out += [f"{_key(k)} = {_toml_value(v)}" for k, v in body.items()]
+    return "\n".join(out) + "\n"
+
+
+@st.composite
+def mutated(draw, files):
+    path = draw(st.sampled_from(files))
+    doc = tomllib.loads(path.read_text())
+    for _ in range(draw(st.integers(0, 3))):
+        tables = [k for k, v in doc.items() if isinstance(v, dict)] + \
+                 [(k, i) for k, v in doc.items() if isinstance(v, list) for i in range(len(v)) if isinstance(v[i], dict)]
+        if not tables:
+            break
+        where = draw(st.sampled_from(tables))
+        table = doc[where] if isinstance(where, str) else doc[where[0]][where[1]]
+        op = draw(st.sampled_from(["delete", "replace", "replace", "add", "scale"]))
+        keys = list(table)
+        if op == "delete" and keys:
+            del table[draw(st.sampled_from(keys))]
+        elif op in ("replace", "scale") and keys:
+            k = draw(st.sampled_from(keys))
+            if op == "scale" and isinstance(table[k], str) and " " in table[k]:
+                num, unit = table[k].split(" ", 1)
+                try:
+                    table[k] = f"{num}e{draw(st.integers(-400, 400))} {unit}"
+                except ValueError:
+                    table[k] = draw(VALUES)
+            else:
+                table[k] = draw(VALUES)
+        else:
+            table[draw(st.sampled_from(["colour", "distal_lenght", "min", "theta2", "type", "step"]))] = draw(VALUES)
+    text = dumps(doc)
+    data = text.encode("utf-8")
+    if draw(st.integers(0, 9)) == 0:  # an encoding that is not UTF-8
+        data = text.encode("utf-8").replace("mm".encode(), b"\xb5m", 1) if "mm" in text else b"\xff\xfe" + data
+    return path.name, data
+
+
+class Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise Timeout
+
+
+def check(tmp_path, argv_tail, data, cmd):
+    f = tmp_path / "case.toml"
+    f.write_bytes(data)
+    out, err = io.StringIO(), io.StringIO()
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(LIMIT_S)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main([cmd, str(f), *argv_tail])
+    except Timeout:
+        pytest.fail(f"{cmd} took over {LIMIT_S} s on:\n{data[:2000]!r}")
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    e = err.getvalue()
+    assert rc in (0, 1, 2), f"exit {rc}: {e}\n{data[:2000]!r}"
+    assert "Traceback" not in e
+    if rc == 2:
+        assert e.count("\n") == 1, e
+    if "--json" in argv_tail and out.getvalue().strip():
+        json.loads(out.getvalue(), parse_constant=lambda c: pytest.fail(f"{c} in JSON on:\n{data[:2000]!r}"))
+
+
+SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+                derandomize=True)
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(case=mutated(ANALYSIS))
+def test_fuzz_analyze(tmp_path, case):
+    check(tmp_path, ["--json"], case[1], "analyze")
+
+
+@settings(max_examples=25, **SETTINGS)
+@given(case=mutated(FAST_REQUIREMENTS))
+def test_fuzz_design(tmp_path, case):
+    check(tmp_path, ["--json"], case[1], "design")
+
+
+@settings(max_examples=10, **SETTINGS)
+@given(case=mutated(ANALYSIS), vary=st.sampled_from(["r2/r1=0.1:0.5:3", "distal_length=20mm:40mm:2",
+                                                     "output_angle=60deg:120deg:2", "l2/l1=0.5:1:2"]))
+def test_fuzz_atlas(tmp_path, case, vary):
+    check(tmp_path, ["--vary", vary, "--out", str(tmp_path / "atlas"), "--json", "--resolution", "8"], case[1], "atlas")
+
+
+@pytest.mark.slow
+@settings(max_examples=600, **(SETTINGS | {"derandomize": False}))
+@given(case=mutated(ANALYSIS + REQUIREMENTS))
+def test_fuzz_many(tmp_path, case):
+    cmd = "design" if "[parameters]" in case[1].decode("utf-8", "replace") else "analyze"
+    check(tmp_path, ["--json"], case[1], cmd)
