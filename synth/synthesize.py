@@ -152,6 +152,19 @@ def _iso_cap(cap: float):
     return lambda x, v, iso: [cap - e for e in iso] + [cap + e for e in iso]
 
 
+MU_RETRIES = 3  # re-solves with a raised surrogate bound when the exact μ* misses min_mu_star
+
+
+def _mu_shortfall(req: Requirements, r: SolveResult) -> float | None:
+    """How far the exact μ* of a solved design falls below min_mu_star (None: met, or not the issue)."""
+    if not r.success:
+        return None
+    q = verify(req, r.x)["requirements"].get("stability.min_mu_star")
+    if q is None or q["met"] or q["value"] is None:
+        return None
+    return req.min_mu_star - q["value"]
+
+
 def synthesize(req: Requirements, progress=None) -> Outcome:
     if req.catalogue_names():
         return synthesize_catalogue(req, progress)
@@ -164,7 +177,8 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
         notes.append(f"mu* surrogate: B-spline over {len(req.free_names())} free parameter(s) through "
                      f"{surrogate.values.size} exact mu* values")
         if req.min_mu_star is not None:
-            extra["stability.min_mu_star"] = lambda x, v, iso: [surrogate(x) - req.min_mu_star]
+            margin = [0.0]  # raised when the exact μ* of a surrogate-feasible design falls short
+            extra["stability.min_mu_star"] = lambda x, v, iso: [surrogate(x) - req.min_mu_star - margin[0]]
 
     def nlp(objective, exact=False, more=None):
         return SynthesisNLP(req, objective=objective, exact_isotropy=exact, extra=extra | (more or {}))
@@ -228,6 +242,13 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
             r = _record(attempts, convex.solve(req))
         else:
             r = _record(attempts, nlp("isotropy_max" if req.norm == "max" else "isotropy_sum_squares").solve())
+            for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
+                short = _mu_shortfall(req, r)
+                if short is None:
+                    break
+                margin[0] += short + 0.002
+                notes.append(f"exact mu* fell {short:.4f} short of the surrogate's: bound raised by {margin[0]:.4f}")
+                r = _record(attempts, nlp("isotropy_max" if req.norm == "max" else "isotropy_sum_squares").solve())
         return done(r) if r.success else refuse(r)
 
     m = nlp(lambda x, v: -surrogate(x))  # max_mu_star

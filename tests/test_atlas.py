@@ -14,7 +14,7 @@ def small_axes():
     return [Axis("r2/r1", np.linspace(0.2, 0.6, 4)), Axis("l2/l1", np.linspace(0.6, 1.4, 3))]
 
 
-def test_sweep_matches_direct_evaluation():
+def test_sweep_plumbing_matches_direct_evaluation():
     inp = load_analysis(SOFT)
     axes = small_axes()
     Z = sweep(inp, axes, "mu_star", resolution=40)
@@ -25,7 +25,7 @@ def test_sweep_matches_direct_evaluation():
             assert Z[i, j] == evaluate(d, "mu_star", None, inp.box, 40)
 
 
-def test_local_and_dask_give_identical_grids():
+def test_dask_plumbing_gives_the_local_grid():
     distributed = pytest.importorskip("dask.distributed")
     inp = load_analysis(SOFT)
     local = sweep(inp, small_axes(), "mu_star", resolution=40)
@@ -33,6 +33,43 @@ def test_local_and_dask_give_identical_grids():
             distributed.Client(cluster) as client:
         remote = sweep(inp, small_axes(), "mu_star", executor=client.get_executor(), resolution=40)
     assert np.array_equal(local, remote)
+
+
+def test_closing_ejection_sweep_is_the_two_step_rule():
+    """Tendon, no spring, full range: free of closing-ejection iff l2 > α l1/(1 − α) (eq. 19)."""
+    inp = load_analysis(SOFT)
+    axes = [Axis("r2/r1", np.linspace(0.05, 0.9, 18)), Axis("l2/l1", np.linspace(0.2, 2.0, 13))]
+    Z = sweep(inp, axes, "closing_ejection_free")
+    a, r = np.meshgrid(axes[0].values, axes[1].values)
+    assert np.array_equal(Z.astype(bool), r > a / (1 - a))
+
+
+def test_soft_gripper_point_of_the_sweep_is_the_paper_value():
+    inp = load_analysis(SOFT)
+    Z = sweep(inp, [Axis("r2/r1", np.array([1 / 3, 0.55]))], "mu_star")
+    assert Z[0] == pytest.approx([0.28, 0.45], abs=0.01)
+
+
+@pytest.mark.parametrize("name,values,check", [
+    ("proximal_length", [0.04, 0.06], lambda d, v: d.l1 == v),
+    ("spring_stiffness", [0.0, 0.01], lambda d, v: d.spring.ks == v),
+    ("actuation_torque", [0.1, 0.7], lambda d, v: d.torque == v),
+    ("crank_length", [0.025, 0.035], lambda d, v: d.transmission.a == v),
+    ("coupler_length", [0.045, 0.055], lambda d, v: d.transmission.b == v),
+    ("output_length", [0.008, 0.012], lambda d, v: d.transmission.c == v),
+])
+def test_sweeps_over_named_parameters(name, values, check):
+    """f2 at the first contact over the sweep against an independent Jᵀ f = τ solve of each design."""
+    from tests.test_cli import forces_by_jacobian
+
+    path = SOFT if name in ("proximal_length",) else ROOT / "problems/linkage_spring.toml"
+    inp = load_analysis(path)
+    Z = sweep(inp, [Axis(name, np.array(values))], "f2")
+    c = inp.contacts[0]
+    for v, z in zip(values, Z[0]):
+        d = apply(inp.design, name, v)
+        assert check(d, v)
+        assert z == pytest.approx(forces_by_jacobian(d, c.k1, c.k2, c.theta2)[1], rel=1e-9)
 
 
 def test_atlas_cli_writes_grid_plot_and_json(tmp_path, capsys):

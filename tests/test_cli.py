@@ -6,7 +6,10 @@ from pathlib import Path
 
 import pytest
 
+import numpy as np
+
 from synth.cli import main
+from synth.io import load_analysis
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
@@ -46,6 +49,24 @@ assembly_mode = "left"
 """
 
 
+def forces_by_jacobian(d, k1, k2, th):
+    """(f1, f2) from numpy's solve of Jᵀ f = τ, with R from h of eq. (4) for a linkage (not the code's
+    closed form of eq. (2), nor its R)."""
+    import numpy as np
+
+    from synth.transmissions.linkage import closure, h_eq4
+
+    t = d.transmission
+    if t.kind == "tendon":
+        R = -t.r2 / t.r1
+    else:
+        h = float(h_eq4(closure(th, d.l1, t.a, t.b, t.c, t.psi, t.sigma), th, t.c, t.psi))
+        R = -h / (h + d.l1)
+    T2 = -d.spring.ks * (th - d.spring.theta2_0)
+    JT = np.array([[k1, k2 + d.l1 * math.cos(th)], [0.0, k2]])
+    return np.linalg.solve(JT, [d.torque, -R * d.torque + T2])
+
+
 def run(capsys, *args):
     rc = main(list(map(str, args)))
     out = capsys.readouterr()
@@ -57,14 +78,18 @@ def test_golden_analyze_json(path, capsys):
     rc, out, err = run(capsys, "analyze", path, "--json")
     assert rc == 0, err
     r = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
-    for key in ("mu_star", "mu_star_parts", "closing_ejection_free", "equilibrium_curve_max", "kappa", "contacts"):
-        assert key in r
-    assert set(r["mu_star_parts"]) >= {"stable", "closing_ejection", "opening_ejection"}
-    assert set(r["kappa"]) >= {"max", "min", "mean", "negative_force_fraction"}
-    for c in r["contacts"]:
-        assert set(c) >= {"k1", "k2", "theta2", "f1", "f2"}
+    d = load_analysis(path).design
+    for c in r["contacts"]:  # eq. (2) against an independent linear solve
+        f1, f2 = forces_by_jacobian(d, c["k1"], c["k2"], c["theta2"])
+        assert c["f1"] == pytest.approx(f1, rel=1e-9) and c["f2"] == pytest.approx(f2, rel=1e-9)
+    # closing-ejection freedom against the sign of f1 at the fingertip on a fine grid, by hand
+    th = np.linspace(*d.finger.span(), 20001)
+    th = th[d.allowed(th)]
+    tip = np.array([forces_by_jacobian(d, d.l1 / 2, d.l2, t)[0] for t in th[::20]])
+    assert r["closing_ejection_free"] == bool((tip >= -1e-9).all())
+    assert 0 <= r["mu_star"] <= 1
     rc, text, _ = run(capsys, "analyze", path)
-    assert rc == 0 and "mu*" in text
+    assert rc == 0 and f"mu*      {r['mu_star']:.4f}" in text
 
 
 def test_fig5_numbers_by_hand(capsys):

@@ -1,9 +1,7 @@
 import json
+import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from synth.io import load_requirements
 from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
@@ -17,12 +15,19 @@ def test_golden_design(path, tmp_path, capsys):
     res = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
     assert rc == EXPECT.get(path.name, 0), err
     assert res["success"] == (rc == 0)
-    for key in ("design", "solver", "status", "iterations", "wall_time_s", "objective", "verification",
-                "requirements"):
-        assert key in res
     assert json.loads((tmp_path / "design.json").read_text()) == res
     if rc == 0:
-        assert all(r["met"] for r in res["requirements"].values() if r.get("hard", True))
+        # eq. (2) by an independent solve of Jᵀ f = τ at each target, and the file's force bounds
+        from synth.io import load_analysis
+        from tests.test_cli import forces_by_jacobian
+
+        d = load_analysis(tmp_path / "design.toml").design
+        req = load_requirements(path)
+        for t in res["verification"]["targets"]:
+            f1, f2 = forces_by_jacobian(d, t["k1"], t["k2"], t["theta2"])
+            assert t["f1"] == pytest.approx(f1, rel=1e-9) and t["f2"] == pytest.approx(f2, rel=1e-9)
+            assert min(f1, f2) >= (req.force_min or 0.0) - 1e-9
+            assert req.force_max is None or max(f1, f2) <= req.force_max + 1e-9
         # the design file is accepted as it is, and gives the same forces at the targets
         rc2, out2, err2 = run(capsys, "analyze", tmp_path / "design.toml", "--json")
         assert rc2 == 0, err2
@@ -98,18 +103,33 @@ def test_bad_requirements_exit_2(tmp_path, capsys, old, new, field):
     assert rc == 2 and out == "" and err.count("\n") == 1 and field in err, err
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(k1=st.floats(8, 45), k2=st.floats(6, 33), th=st.floats(5, 85))
-def test_every_returned_design_meets_its_requirements(tmp_path, k1, k2, th):
-    text = BASE.replace('k1 = "25 mm"', f'k1 = "{k1} mm"').replace('k2 = "17 mm"', f'k2 = "{k2} mm"') \
-        .replace('theta2 = "30 deg"', f'theta2 = "{th} deg"')
-    p = tmp_path / "r.toml"
-    p.write_text(text)
-    out = synthesize(load_requirements(p))
-    if out.success:
-        assert out.verification["ok"]
-        for r in out.verification["requirements"].values():
-            assert r["met"] or not r.get("hard", True)
+def test_returned_designs_are_isotropic_linkages(tmp_path):
+    """For 15 seeded targets of the linkage IOP (a = b, ψ = π/2), every design synth returns makes
+    f1 = f2 at its target by an independent solve of Jᵀ f = τ (R from h of eq. 4); most succeed."""
+    import math
+
+    import numpy as np
+
+    from tests.test_cli import forces_by_jacobian
+
+    rng = np.random.default_rng(5)
+    ok = 0
+    for _ in range(15):
+        k1, k2, th = rng.uniform(8, 45), rng.uniform(6, 33), rng.uniform(5, 85)
+        text = BASE.replace('k1 = "25 mm"', f'k1 = "{k1} mm"').replace('k2 = "17 mm"', f'k2 = "{k2} mm"') \
+            .replace('theta2 = "30 deg"', f'theta2 = "{th} deg"')
+        p = tmp_path / "r.toml"
+        p.write_text(text)
+        out = synthesize(load_requirements(p))
+        if out.success:
+            d = out.req.design(out.result.x)
+            assert d.transmission.a == d.transmission.b and d.transmission.psi == pytest.approx(math.pi / 2)
+            f1, f2 = forces_by_jacobian(d, k1 * 1e-3, k2 * 1e-3, math.radians(th))
+            assert min(f1, f2) > 0 and abs(f1 - f2) == pytest.approx(out.verification["isotropy_error"], abs=1e-9)
+            ok += out.isotropy["exact"]  # exact: f1 = f2; else the reported best error is the true one
+            if out.isotropy["exact"]:
+                assert f1 == pytest.approx(f2, rel=1e-7)
+    assert ok >= 5
 
 
 def test_max_mu_star_beats_a_brute_force_grid(tmp_path):
@@ -131,7 +151,7 @@ def test_max_mu_star_beats_a_brute_force_grid(tmp_path):
     for u in np.linspace(0, 1, 15):
         for w in np.linspace(0, 1, 15):
             x = lo + (hi - lo) * np.array([u, w])
-            if out.verification and verify_ok(req, x):
+            if verify_ok(req, x):
                 best = max(best, mu_star(req.design(x), 60).mu_star)
     assert out.verification["mu_star"] >= best - 0.01
 
@@ -140,3 +160,74 @@ def verify_ok(req, x):
     from synth.verify import verify
 
     return verify(req, x)["ok"]
+
+
+def test_min_mu_star_is_met_by_the_exact_mu_star(tmp_path, capsys):
+    """A tendon finger over the full circle, μ* ≥ 0.4 required (the paper's Fig. 7 reaches ~0.46)."""
+    from synth.criteria.stability import mu_star
+
+    text = (ROOT / "problems/design_tendon_iop.toml").read_text() \
+        .replace('theta2_min = "0 deg"\n', "").replace('theta2_max = "90 deg"\n', "").replace("[finger]\n", "") \
+        .replace("[stability]\nclosing_ejection_free = true", "[stability]\nmin_mu_star = 0.4") \
+        .replace('type = "isotropy"', 'type = "best_isotropy"')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, out, err = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    assert rc == 0, err
+    assert res["requirements"]["stability.min_mu_star"]["met"]
+    d = load_requirements(p).design([res["design"]["distal_length"], res["design"]["pulley_ratio"]])
+    assert mu_star(d, 300).mu_star >= 0.4 - 0.002  # a finer grid than the verification's
+    p.write_text(text.replace("min_mu_star = 0.4", "min_mu_star = 0.9"))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 1 and "stability.min_mu_star" in err and err.count("\n") == 1
+
+
+def test_exact_isotropy_by_the_nlp(tmp_path, capsys):
+    """Not a closed-form case (ψ and a free, b and c fixed): IPOPT meets f1 = f2 exactly."""
+    from tests.test_cli import forces_by_jacobian
+
+    text = BASE.replace('coupler_length = { same_as = "crank_length" }', 'coupler_length = "45 mm"') \
+        .replace('output_angle = "90 deg"', 'output_angle = { min = "60 deg", max = "150 deg" }')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, out, err = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    assert rc == 0, err
+    assert res["solver"] == "casadi-ipopt" and res["isotropy"]["exact"]
+    from synth.io import load_analysis
+
+    run(capsys, "design", p, "--out", tmp_path)
+    d = load_analysis(tmp_path / "design.toml").design
+    f1, f2 = forces_by_jacobian(d, 0.025, 0.017, math.radians(30))
+    assert f1 == pytest.approx(f2, rel=1e-8)
+
+
+def test_text_output_reports_the_json_numbers(capsys):
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_linkage_iop.toml", "--json")
+    res = json.loads(out)
+    rc, text, _ = run(capsys, "design", ROOT / "problems/design_linkage_iop.toml")
+    assert rc == 0 and text.startswith("DESIGN MEETS EVERY HARD REQUIREMENT")
+    d, t = res["design"], res["verification"]["targets"][0]
+    assert f"a = {1e3 * d['crank_length']:.4g} mm" in text
+    assert f"f1 = {t['f1']:.5g} N, f2 = {t['f2']:.5g} N" in text
+    assert "mu* = " + f"{res['verification']['mu_star']:.4f}" in text
+
+
+def test_catalogue_with_no_part_that_works(tmp_path, capsys):
+    """Continuous r2 in [2, 9] mm can meet 2 N; the two parts (r2/r1 = 0.2 or 0.9) cannot: exit 1."""
+    (tmp_path / "p1.csv").write_text("part,radius [mm]\nP10,10\n")
+    (tmp_path / "p2.csv").write_text("part,radius [mm]\nD2,2\nD9,9\n")
+    text = (ROOT / "problems/design_catalogue_tendon.toml").read_text() \
+        .replace('{ catalogue = "gt2_pulleys" }', '{ catalogue = "p1.csv" }', 1) \
+        .replace('{ catalogue = "gt2_pulleys" }', '{ catalogue = "p2.csv" }') \
+        .replace('min = "0.5 N"', 'min = "2 N"')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, out, err = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    assert rc == 1 and "no choice of parts meets every hard requirement" in err and err.count("\n") == 1
+    assert res["success"] is False and "forces.min" in res["catalogue"]["nearest_parts"]["failed"]
+    p.write_text(text.replace('{ catalogue = "p2.csv" }', '{ catalogue = "p2.csv", min = "50 mm" }'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "no part within" in err

@@ -14,9 +14,12 @@ def test_design_file_round_trip(tmp_path, d):
     p = tmp_path / "d.toml"
     p.write_text(design_toml(d))
     back = load_analysis(p).design
-    for a, b in ((back.finger, d.finger), (back.spring, d.spring)):
+    for a, b in ((back.finger, d.finger), (back.spring, d.spring), (back.transmission, d.transmission)):
         for k in vars(a):
             va, vb = getattr(a, k), getattr(b, k)
-            assert va == pytest.approx(vb, rel=1e-11) if vb is not None else va is None
+            if isinstance(vb, str) or vb is None:
+                assert va == vb
+            else:
+                assert va == pytest.approx(vb, rel=1e-11)
     assert back.transmission.kind == d.transmission.kind
     assert back.torque == pytest.approx(d.torque)

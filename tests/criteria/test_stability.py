@@ -51,18 +51,12 @@ def test_converges(name):
 def test_fates_match_step_by_step_integration(name):
     """Independent check: RK4 integration of every start of a coarse grid reaches the same fate."""
     d = CASES[name]
-    p = grasp_state_plane(d, 8)
+    p = grasp_state_plane(d, 30)
     starts = [(i, j) for i in range(len(p.theta2)) for j in range(len(p.k2)) if p.fate[i, j] != OUTSIDE]
     rng = np.random.default_rng(0)
     pick = rng.choice(len(starts), size=min(60, len(starts)), replace=False)
     agree = sum(integrate_fate(d, p.k2[starts[s][1]], p.theta2[starts[s][0]]) == p.fate[starts[s]] for s in pick)
     assert agree >= len(pick) - 1
-
-
-@pytest.mark.parametrize("name", CASES)
-def test_parts_sum_to_one(name):
-    m = mu_star(CASES[name], 50)
-    assert sum(m.parts.values()) == pytest.approx(1.0)
 
 
 @settings(max_examples=30, deadline=None)

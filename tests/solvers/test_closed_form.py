@@ -75,17 +75,20 @@ def test_nlp_matches_eq9_for_many_targets_without_rebuilding():
         if mode != "right" or not 0.003 < a < 0.45:
             continue
         r = nlp.solve(data=[k1, k2, th], starts=1)
-        if r.success:
-            assert r.x[0] == pytest.approx(a, rel=1e-8)
-            checked += 1
+        assert r.success, (k1, k2, th, r.status)
+        assert r.x[0] == pytest.approx(a, rel=1e-8)
+        checked += 1
     assert checked >= 15
 
 
 @given(t=st.tuples(st.floats(0.005, 0.06), st.floats(0.005, 0.04), st.floats(0, 1.5)), ks=st.floats(0, 0.05))
-def test_tendon_alpha_is_eq6(t, ks):
+def test_tendon_alpha_makes_forces_equal(t, ks):
+    """The α of eq. (6) gives f1 = f2 by an independent solve of Jᵀ f = τ (R = −α, T2 = −ks(θ2 − θ2₀))."""
     k1, k2, th = t
-    assert tendon_alpha(k1, k2, th, 0.06, ks, 0.1, 0.5) == pytest.approx(
-        k2 / (k1 + 0.06 * math.cos(th) + k2) + ks * (th - 0.1) / 0.5)
+    a = tendon_alpha(k1, k2, th, 0.06, ks, 0.1, 0.5)
+    T2 = -ks * (th - 0.1)
+    f = np.linalg.solve([[k1, k2 + 0.06 * math.cos(th)], [0.0, k2]], [0.5, a * 0.5 + T2])
+    assert f[0] == pytest.approx(f[1], rel=1e-9, abs=1e-9)
 
 
 def test_tendon_nlp_matches_eq6():

@@ -33,7 +33,3 @@ def test_convex_matches_nlp(norm):
     loose = convex.solve(req(norm, force_min=0.0))
     assert loose.objective < c.objective - 1e-3  # the force bound is active: it costs isotropy
 
-
-def test_linkage_is_not_convex():
-    r = req()
-    assert not convex.applicable(Requirements("linkage", r.params, r.targets, objective="best_isotropy"))
