@@ -18,7 +18,13 @@ def run(tmp_path, quick):
     rows = mod.reproduce(quick, tmp_path)
     mod.write(rows, tmp_path / "RESULTS.md", quick, 0.0)
     failed = [r["quantity"] for r in rows if not r["ok"]]
-    assert not failed, failed
+    assert not failed, failed  # self-checks against independent computations
+    status = {r["quantity"][:24]: r["status"] for r in rows}
+    # set against the paper's printed values, as docs/conventions.md explains
+    assert status["Soft Gripper (l1 = l2, r"] == "reproduced" and status["Same lengths, r2/r1 = 0."] == "reproduced"
+    assert status["Eq. (16): mean κ over bo"] == "differs" and status["10 % band 0.9 f2 ≤ f1 ≤ "] == "differs"
+    assert status["r2/r1 = 0.55, 0 ≤ θ2 ≤ π"] == "differs" and status["Eq. (16): max κ over box"] == "differs"
+    assert all(r["reason"] for r in rows if r["status"] == "differs")
     text = (tmp_path / "RESULTS.md").read_text()
     assert text.count("\n| ") == len(rows) + 2  # header, rule, one line per row
     for name in ("fig5_isotropic_surface", "fig6_grasp_state_plane", "fig7_mu_star_tendon", "fig8_mu_star_linkage"):
