@@ -6,7 +6,7 @@ import math
 import json
 import sys
 
-from .errors import Infeasible, InputError
+from .errors import InputError
 from .files.output import atomic, out_dir, out_file, write_text
 
 
@@ -243,7 +243,10 @@ def _sim_args(p) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from . import __version__
+
     ap = argparse.ArgumentParser(prog="synth", description="Design and analyse 2-phalanx underactuated fingers.")
+    ap.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     a = sub.add_parser("analyze", help="everything the paper can say about one finger file")
     a.add_argument("file", help="finger file (TOML), see README")
@@ -289,9 +292,6 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         print(f"synth: error: {e}", file=sys.stderr)
         return 2
-    except Infeasible as e:
-        print(f"synth: infeasible: {e}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         print("synth: interrupted", file=sys.stderr)
         return 130

@@ -1,6 +1,7 @@
 """Errors a person can act on. Each names the field, the value and the fix.
 
-The CLI maps :class:`InputError` (and its children) to exit code 2 and :class:`Infeasible` to 1.
+The CLI maps :class:`InputError` (and its children) to exit code 2; an infeasible requirement set is an
+answer (a result with ``success`` false, exit code 1), not an exception.
 """
 from __future__ import annotations
 
@@ -33,11 +34,3 @@ class CannotAssemble(InputError):
 
 class CatalogueError(InputError):
     """A catalogue file with a bad row or column."""
-
-
-class Infeasible(SynthError, RuntimeError):
-    """Requirements that cannot be met. ``requirement`` names the one that fails."""
-
-    def __init__(self, requirement: str, message: str):
-        self.requirement = requirement
-        super().__init__(f"{requirement}: {message}")

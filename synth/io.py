@@ -524,5 +524,6 @@ def load_requirements(path: str | Path):
         grid = so.integer("grid", 61, 5, 2001)
         so.done()
     root.done()
-    return Requirements(kind, params, tuple(targets), mode, limits, palm_h, fmin, fmax, cef, mmu, obj, norm,
-                        starts, grid)
+    return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
+                        force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
+                        starts=starts, grid=grid)

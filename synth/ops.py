@@ -16,8 +16,6 @@ NUMPY = SimpleNamespace(
     sqrt=np.sqrt,
     atan2=np.arctan2,
     fmax=np.maximum,
-    fmin=np.minimum,
-    where=np.where,
 )
 
 
@@ -31,8 +29,6 @@ def _casadi() -> SimpleNamespace:
         sqrt=ca.sqrt,
         atan2=ca.atan2,
         fmax=ca.fmax,
-        fmin=ca.fmin,
-        where=ca.if_else,
     )
 
 

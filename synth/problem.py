@@ -22,6 +22,7 @@ from .transmissions import linkage as lk
 from .transmissions.linkage import MODES
 
 DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away from the toggles)
+FORCE_FLOOR = 1e-6  # with no force bound, f1 and f2 ≥ this × Ta/l1: both strictly positive
 TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
 
 # file name -> (symbol, unit kind)
@@ -119,7 +120,6 @@ class Requirements:
     targets: tuple[Target, ...]
     assembly_mode: str = "left"
     theta2_limits: tuple[float, float] | None = None
-    palm_height: float | None = None
     force_min: float | None = None
     force_max: float | None = None
     closing_ejection_free: bool = False
@@ -248,7 +248,7 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
         out["contact"] += [(l1 - k1) / l1, (l2 - k2) / l1, k1 / l1, k2 / l1]
         if req.theta2_limits is not None:
             out["contact"] += [th - lo, hi - th]
-        fmin = req.force_min if req.force_min is not None else 0.0
+        fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs  # no bound: f1, f2 > 0
         out["forces.min"] += [(f1 - fmin) / fs, (f2 - fmin) / fs]
         if req.force_max is not None:
             out["forces.max"] += [(req.force_max - f1) / fs, (req.force_max - f2) / fs]

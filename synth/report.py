@@ -9,6 +9,7 @@ from .criteria.ejection import ejection_report
 from .criteria.isotropy import kappa, kappa_stats, sensitivity
 from .criteria.stability import mu_star
 from .design import Design
+from .errors import SynthError
 from .io import AnalysisInput
 from .units import fmt
 
@@ -141,7 +142,7 @@ def outcome_dict(req, out) -> dict:
     req = out.req or req
     try:
         design = design_dict(req.design(r.x))
-    except Exception:  # an unbuildable point is reported by verification
+    except SynthError:  # an unbuildable point is reported by verification
         design = None
     return {
         "success": out.success,

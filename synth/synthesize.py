@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import DISC_MARGIN, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie
+from .problem import DISC_MARGIN, FORCE_FLOOR, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie, blocks
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
@@ -98,7 +98,7 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
     d = req.design(x)
     fs = d.torque / d.l1
     if block == "forces.min":
-        fmin = req.force_min or 0.0
+        fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
         return f"needs every target force >= {fmin:g} N; the best achievable smallest force is {fmin + t * fs:.4g} N"
     if block == "forces.max":
         return (f"needs every target force <= {req.force_max:g} N; the best achievable largest force is "
@@ -117,12 +117,10 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
 
 def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | None]:
     """Name the hard requirement that cannot be met, its best achievable value, and that design."""
-    for blk in HARD_BLOCKS:
-        try:
-            nlp = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra)
-        except KeyError:  # this requirement set has no such block
-            continue
-        r = nlp.solve()
+    lo, hi = req.bounds()
+    present = set(blocks(req, req.values(0.5 * (lo + hi)), [np.asarray(t.data(), float) for t in req.targets])) | set(extra)
+    for blk in (b for b in HARD_BLOCKS if b in present):
+        r = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra).solve()
         if r.success and r.extra["t"] is not None and r.extra["t"] < -1e-7:
             return blk, _describe_best(req, blk, r.extra["t"], r.x), r
     return "requirements", "no design satisfies all requirements together (each alone can be met)", None

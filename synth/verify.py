@@ -15,7 +15,7 @@ ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
 VIOL_TOL = 1e-6  # margins are scaled (by Ta/l1 or l1), see problem.blocks
 
 
-def _covered(design, req: Requirements) -> float:
+def _uncovered(design, req: Requirements) -> float:
     """Length [rad] of the range of motion where the finger cannot be (0 = assembles everywhere)."""
     need = TWO_PI if req.theta2_limits is None else req.theta2_limits[1] - req.theta2_limits[0]
     arcs = design.allowed_arcs()
@@ -53,7 +53,7 @@ def verify(req: Requirements, x) -> dict:
         reqs["forces.max"] = {"met": bool(high <= req.force_max + 1e-9 * Ta / l1), "value": high,
                               "required": f"<= {req.force_max}"}
     if req.transmission == "linkage":
-        gap = _covered(d, req)
+        gap = _uncovered(d, req)
         reqs["linkage.assembly"] = {"met": gap <= 1e-9, "value": gap, "required": "assembles over the whole range"}
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:

@@ -40,9 +40,6 @@ class Catalogue:
     parts: tuple[str, ...]
     columns: dict[str, np.ndarray]
 
-    def __len__(self) -> int:
-        return len(self.parts)
-
     def column(self, kind: str) -> str:
         for c in self.columns:
             if COLUMN_KIND[c] == kind:

@@ -37,7 +37,6 @@ def tendon_closing_ejection_free(l1, l2, alpha) -> bool:
 @dataclass(frozen=True)
 class EjectionReport:
     closing_ejection_free: bool
-    worst_tip_theta2: float  # θ2 of the smallest tip margin [rad]
     equilibrium_curve_max: float | None  # max e(θ2) over the allowed range [m], None if e ≤ 0 there
     equilibrium_curve_max_theta2: float | None
     opening_ejection_prevented_by_limit: bool  # θ2_min ≥ 0 (paper §4.2)
@@ -67,7 +66,6 @@ def ejection_report(design, n: int = 4001) -> EjectionReport:
     f = design.finger
     return EjectionReport(
         closing_ejection_free=bool(margin[i] >= 0),
-        worst_tip_theta2=float(th[i]),
         equilibrium_curve_max=None if j is None else float(e[j]),
         equilibrium_curve_max_theta2=None if j is None else float(th[j]),
         opening_ejection_prevented_by_limit=bool(f.limited and f.theta2_min >= -1e-12),

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..criteria import stability
 from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane
 from ..design import Design
 from ..errors import InputError
@@ -28,8 +29,7 @@ from ..export.mjcf import SOLIMP, SOLREF, mjcf_string, pose, theta2_range
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
 LEFT = 5  # a simulated start whose object came away from the distal phalanx before its tip
-FATE_NAMES = {STABLE: "stable", CLOSING: "closing_ejection", OPENING: "opening_ejection", NEVER: "never_settles",
-              LEFT: "left_the_object"}
+FATE_NAMES = stability.FATE_NAMES | {LEFT: "left_the_object"}
 
 
 def _mujoco():

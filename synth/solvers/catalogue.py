@@ -253,7 +253,7 @@ class Relaxation:
         gap_lo = max(a0 - b1, b0 - a1, 0.0)  # smallest |a − b| in the box
         return reach_hi >= ob_lo and gap_lo <= ob_hi
 
-    def solve(self, node, leaf: bool):
+    def solve(self, node):
         if not self.can_close(node):
             return np.inf, None
         lb, ub = self.box(node)
@@ -275,7 +275,7 @@ def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
     root = tuple((0, len(v) - 1) for v in rel.values)
     best: list[Choice] = []
     counter = itertools.count()
-    value, x = rel.solve(root, leaf=all(a == b for a, b in root))
+    value, x = rel.solve(root)
     heap = [(value, next(counter), root, x)]
     nodes = 1
     leaves = 0
@@ -301,8 +301,7 @@ def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
         split = min(max(split, a + 1), b)
         for lo_, hi_ in ((a, split - 1), (split, b)):
             child = node[:j] + ((lo_, hi_),) + node[j + 1:]
-            leaf = all(p == q for p, q in child)
-            v, xc = rel.solve(child, leaf)
+            v, xc = rel.solve(child)
             nodes += 1
             if v < cutoff() - TOL:
                 heapq.heappush(heap, (v, next(counter), child, xc))
@@ -322,7 +321,7 @@ def enumerate_all(req: Requirements, x_cont, k: int = 4, progress=None) -> Catal
     total = int(np.prod([len(v) for v in rel.values]))
     for n, combo in enumerate(itertools.product(*[range(len(v)) for v in rel.values])):
         node = tuple((i, i) for i in combo)
-        v, x = rel.solve(node, leaf=True)
+        v, x = rel.solve(node)
         if np.isfinite(v):
             best.append(rel.choice(node, v, x))
             best.sort(key=lambda c: c.value)
