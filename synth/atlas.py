@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,16 +17,11 @@ from .criteria.ejection import ejection_report
 from .criteria.isotropy import kappa_stats
 from .criteria.stability import mu_star
 from .design import Design
+from .parameters import BY_NAME, PARAMETERS, RELATIVE
 from .errors import InputError, SynthError
 
 # name -> unit kind of the values on the command line ("ratio" = plain number)
-VARY = {
-    "l2/l1": "ratio", "r2/r1": "ratio", "a/l1": "ratio", "b/l1": "ratio", "c/l1": "ratio",
-    "proximal_length": "length", "distal_length": "length", "proximal_pulley_radius": "length",
-    "distal_pulley_radius": "length", "crank_length": "length", "coupler_length": "length",
-    "output_length": "length", "output_angle": "angle", "spring_stiffness": "stiffness",
-    "spring_neutral_angle": "angle", "actuation_torque": "torque",
-}
+VARY = {name: "ratio" for name in RELATIVE} | {p.name: p.kind for p in PARAMETERS if p.name != "pulley_ratio"}
 METRICS = ("mu_star", "closing_ejection_free", "kappa_max", "kappa_min", "kappa_mean", "negative_force_fraction",
            "isotropy_error", "f1", "f2")
 
@@ -59,52 +54,31 @@ class Axis:
         return cls(name, np.linspace(lo, hi, n))
 
 
-TENDON_ONLY = ("r2/r1", "distal_pulley_radius", "proximal_pulley_radius")
-LINKAGE_ONLY = ("a/l1", "b/l1", "c/l1", "crank_length", "coupler_length", "output_length", "output_angle")
+def _target(name: str):
+    """(the parameter an axis sets, its reference parameter or None)."""
+    target, ref = RELATIVE.get(name, (name, None))
+    return BY_NAME[target], (BY_NAME[ref] if ref else None)
 
 
 def check_axis(d: Design, name: str) -> None:
-    kind = "tendon" if name in TENDON_ONLY else "linkage" if name in LINKAGE_ONLY else d.transmission.kind
-    if kind != d.transmission.kind:
-        raise InputError("--vary", name, f"is a {kind} parameter but the finger has a {d.transmission.kind}",
+    p = _target(name)[0]
+    if not p.applies_to(d.transmission.kind):
+        raise InputError("--vary", name, f"is a {p.transmission} parameter but the finger has a {d.transmission.kind}",
                          "vary a parameter of this finger")
 
 
 def apply(d: Design, name: str, value: float) -> Design:
-    """The design with one parameter set (ratios scale against l1 or r1)."""
-    f, t, s = d.finger, d.transmission, d.spring
-    if name in ("l2/l1", "distal_length"):
-        f = replace(f, l2=value * f.l1 if name == "l2/l1" else value)
-    elif name == "proximal_length":
-        f = replace(f, l1=value)
-    elif name in TENDON_ONLY:
-        check_axis(d, name)
-        t = replace(t, r2=value * t.r1) if name == "r2/r1" else replace(t, **{"r2" if "distal" in name else "r1": value})
-    elif name in LINKAGE_ONLY:
-        check_axis(d, name)
-        key = {"crank_length": "a", "coupler_length": "b", "output_length": "c", "output_angle": "psi"}.get(name, name[0])
-        t = replace(t, **{key: value * f.l1 if "/" in name else value})
-    elif name == "spring_stiffness":
-        s = replace(s, ks=value)
-    elif name == "spring_neutral_angle":
-        s = replace(s, theta2_0=value)
-    elif name == "actuation_torque":
-        return replace(d, torque=value)
-    return Design(f, t, s, d.torque)
+    """The design with one parameter set (a relative axis scales against its reference, e.g. l1)."""
+    check_axis(d, name)
+    p, ref = _target(name)
+    return p.set(d, value * ref.get(d) if ref else value)
 
 
 def current_value(d: Design, name: str) -> float:
-    f, t = d.finger, d.transmission
-    table = {"l2/l1": lambda: f.l2 / f.l1, "distal_length": lambda: f.l2, "proximal_length": lambda: f.l1,
-             "r2/r1": lambda: t.r2 / t.r1, "distal_pulley_radius": lambda: t.r2, "proximal_pulley_radius": lambda: t.r1,
-             "a/l1": lambda: t.a / f.l1, "b/l1": lambda: t.b / f.l1, "c/l1": lambda: t.c / f.l1,
-             "crank_length": lambda: t.a, "coupler_length": lambda: t.b, "output_length": lambda: t.c,
-             "output_angle": lambda: t.psi, "spring_stiffness": lambda: d.spring.ks,
-             "spring_neutral_angle": lambda: d.spring.theta2_0, "actuation_torque": lambda: d.torque}
-    try:
-        return float(table[name]())
-    except AttributeError:
+    p, ref = _target(name)
+    if not p.applies_to(d.transmission.kind):
         return math.nan
+    return p.get(d) / ref.get(d) if ref else p.get(d)
 
 
 def evaluate(d: Design, metric: str, contact, box, resolution: int) -> float:

@@ -43,7 +43,8 @@ def _analyze(args) -> int:
 
 
 def _design(args) -> int:
-    from .io import design_toml, load_requirements
+    from .io import load_requirements
+    from .parameters import design_toml
     from .report import outcome_dict, outcome_summary
     from .synthesize import synthesize
 

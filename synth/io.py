@@ -208,31 +208,6 @@ def load_analysis(path: str | Path) -> AnalysisInput:
     return AnalysisInput(design, contacts, box, tol, res)
 
 
-def design_toml(design: Design) -> str:
-    """A finger file for `design` that `load_analysis` reads back to the same design."""
-    f, t = design.finger, design.transmission
-
-    def mm(x):
-        return f'"{x * 1e3:.12g} mm"'
-
-    def deg(x):
-        return f'"{math.degrees(x):.12g} deg"'
-
-    lines = ["[finger]", f"proximal_length = {mm(f.l1)}", f"distal_length = {mm(f.l2)}"]
-    if f.limited:
-        lines += [f"theta2_min = {deg(f.theta2_min)}", f"theta2_max = {deg(f.theta2_max)}"]
-    lines += ["", "[transmission]", f'type = "{t.kind}"']
-    if t.kind == "tendon":
-        lines += [f"proximal_pulley_radius = {mm(t.r1)}", f"distal_pulley_radius = {mm(t.r2)}"]
-    else:
-        lines += [f"crank_length = {mm(t.a)}", f"coupler_length = {mm(t.b)}", f"output_length = {mm(t.c)}",
-                  f"output_angle = {deg(t.psi)}", f'assembly_mode = "{t.mode}"']
-    lines += ["", "[spring]", f'stiffness = "{design.spring.ks * 1e3:.12g} N*mm/rad"',
-              f"neutral_angle = {deg(design.spring.theta2_0)}",
-              "", "[actuation]", f'torque = "{design.torque:.12g} N*m"', ""]
-    return "\n".join(lines)
-
-
 # -- requirement files (synth design) -------------------------------------------------------------
 _FREE_DEFAULTS = {"length": (1e-3, 0.5), "ratio": (0.01, 5.0), "angle": (-math.pi, math.pi),
                   "stiffness": (0.0, 10.0), "torque": (1e-3, 100.0)}

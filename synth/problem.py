@@ -16,6 +16,7 @@ from .criteria.isotropy import isotropic_ratio
 from .design import Design, Spring
 from .finger import Finger, cylinder_contact
 from .ops import NUMPY
+from .parameters import PARAMETERS
 from .statics import contact_forces, spring_torque
 from .transmissions import Linkage, Tendon
 from .transmissions import linkage as lk
@@ -25,26 +26,11 @@ DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away f
 FORCE_FLOOR = 1e-6  # with no force bound, f1 and f2 ≥ this × Ta/l1: both strictly positive
 TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
 
-# file name -> (symbol, unit kind)
-PARAMS = {
-    "proximal_length": ("l1", "length"),
-    "distal_length": ("l2", "length"),
-    "proximal_pulley_radius": ("r1", "length"),
-    "distal_pulley_radius": ("r2", "length"),
-    "pulley_ratio": ("alpha", "ratio"),
-    "crank_length": ("a", "length"),
-    "coupler_length": ("b", "length"),
-    "output_length": ("c", "length"),
-    "output_angle": ("psi", "angle"),
-    "spring_stiffness": ("ks", "stiffness"),
-    "spring_neutral_angle": ("theta2_0", "angle"),
-    "actuation_torque": ("Ta", "torque"),
-}
+# file name -> (symbol, unit kind), and the parameters of each transmission, from the one table
+PARAMS = {p.name: (p.symbol, p.kind) for p in PARAMETERS}
 SYMBOL = {name: sym for name, (sym, _) in PARAMS.items()}
-TENDON = ("proximal_length", "distal_length", "proximal_pulley_radius", "distal_pulley_radius", "pulley_ratio",
-          "spring_stiffness", "spring_neutral_angle", "actuation_torque")
-LINKAGE = ("proximal_length", "distal_length", "crank_length", "coupler_length", "output_length", "output_angle",
-           "spring_stiffness", "spring_neutral_angle", "actuation_torque")
+TENDON = tuple(p.name for p in PARAMETERS if p.applies_to("tendon"))
+LINKAGE = tuple(p.name for p in PARAMETERS if p.applies_to("linkage"))
 
 
 @dataclass(frozen=True)

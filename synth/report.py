@@ -11,21 +11,8 @@ from .criteria.stability import mu_star
 from .design import Design
 from .errors import SynthError
 from .io import AnalysisInput
+from .parameters import design_dict
 from .units import fmt
-
-
-def design_dict(d: Design) -> dict:
-    """Every parameter in SI (m, rad, N·m, N·m/rad)."""
-    f, t = d.finger, d.transmission
-    out = {"proximal_length": f.l1, "distal_length": f.l2, "theta2_min": f.theta2_min, "theta2_max": f.theta2_max,
-           "transmission": t.kind}
-    if t.kind == "tendon":
-        out |= {"proximal_pulley_radius": t.r1, "distal_pulley_radius": t.r2, "pulley_ratio": t.alpha}
-    else:
-        out |= {"crank_length": t.a, "coupler_length": t.b, "output_length": t.c, "output_angle": t.psi,
-                "assembly_mode": t.mode}
-    out |= {"spring_stiffness": d.spring.ks, "spring_neutral_angle": d.spring.theta2_0, "actuation_torque": d.torque}
-    return out
 
 
 def contact_rows(d: Design, contacts) -> list[dict]:

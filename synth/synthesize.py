@@ -311,7 +311,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
               "wall_time_s": cs.wall_time_s, "nearest_parts": near,
               "continuous": {"design": None, "isotropy_error": cont.verification["isotropy_error"],
                              "objective": cont.result.objective}}
-    from .report import design_dict
+    from .parameters import design_dict
 
     report["continuous"]["design"] = design_dict(relaxed.design(x_cont))
     if cs.best is None:

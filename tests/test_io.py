@@ -3,7 +3,8 @@ import math
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.io import design_toml, load_analysis
+from synth.io import load_analysis
+from synth.parameters import design_toml
 
 
 @pytest.mark.parametrize("d", [

@@ -8,10 +8,8 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
-from synth.io import load_analysis
 from tests.test_cli import BASE, ROOT, run
 
 TENDON_CAT = (ROOT / "problems/design_catalogue_tendon.toml").read_text()

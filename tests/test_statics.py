@@ -23,7 +23,7 @@ def test_eq2_is_jacobian_transpose_solve(k1, k2, th, l1, R, T2):
 
 def test_spring_sign_matches_paper_K():
     """Paper: T2 = K θ2 Ta with zero neutral; ours T2 = −ks(θ2 − θ2₀), so K = −ks/Ta."""
-    ks, Ta, th, th0 = 0.03, 0.5, 0.7, 0.1
+    ks, th, th0 = 0.03, 0.7, 0.1
     energy = lambda t: 0.5 * ks * (t - th0) ** 2  # noqa: E731  a torsion spring's stored energy
     h = 1e-6
     assert spring_torque(th, ks, th0) == pytest.approx(-(energy(th + h) - energy(th - h)) / (2 * h), rel=1e-8)

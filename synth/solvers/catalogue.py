@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import SYMBOL, FromCatalogue, Requirements, blocks
+from ..problem import FromCatalogue, Requirements, blocks
 from . import SolveResult
 from .nlp import SynthesisNLP
 
