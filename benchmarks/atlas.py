@@ -17,7 +17,7 @@ from synth import Design, Finger, Tendon
 from synth.atlas import Axis, apply, sweep
 from synth.criteria.isotropy import Box
 from synth.criteria.stability import OUTSIDE, grasp_state_plane, integrate_fate
-from synth.io import AnalysisInput
+from synth.files.finger_file import AnalysisInput
 
 
 def main():

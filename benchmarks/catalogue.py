@@ -17,7 +17,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from synth.io import load_requirements
+from synth.files.requirements_file import load_requirements
 from synth.problem import ContactTarget, FromCatalogue
 from synth.solvers import catalogue as cat
 from synth.synthesize import synthesize

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from synth.criteria.stability import classify
-from synth.io import Contact, load_analysis, load_requirements
+from synth.files.finger_file import Contact, load_analysis
+from synth.files.requirements_file import load_requirements
 from synth.sim import mujoco as sm
 from synth.synthesize import synthesize
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from synth.io import load_requirements
+from synth.files.requirements_file import load_requirements
 from synth.problem import blocks
 from synth.solvers.closed_form import linkage_a_equals_b
 from synth.solvers.nlp import SynthesisNLP

@@ -28,7 +28,7 @@ def dumps(obj) -> str:
 
 
 def _analyze(args) -> int:
-    from .io import load_analysis
+    from .files.finger_file import load_analysis
     from .report import analyze, summary
 
     inp = load_analysis(args.file)
@@ -43,7 +43,7 @@ def _analyze(args) -> int:
 
 
 def _design(args) -> int:
-    from .io import load_requirements
+    from .files.requirements_file import load_requirements
     from .parameters import design_toml
     from .report import outcome_dict, outcome_summary
     from .synthesize import synthesize
@@ -54,7 +54,7 @@ def _design(args) -> int:
     res = outcome_dict(req, out)
     bad = []
     if args.simulate and res["design"] is not None:
-        from .io import Contact
+        from .files.finger_file import Contact
         from .sim.mujoco import failures
 
         contacts = [Contact(t["k1"], t["k2"], t["theta2"]) for t in res["verification"].get("targets", [])
@@ -85,7 +85,7 @@ def _design(args) -> int:
 def _export(args) -> int:
     import math
 
-    from .io import load_analysis
+    from .files.finger_file import load_analysis
     from . import units
 
     inp = load_analysis(args.file)
@@ -133,7 +133,7 @@ def _simulation(design, contacts, args) -> dict:
 
 
 def _simulate(args) -> int:
-    from .io import load_analysis
+    from .files.finger_file import load_analysis
     from .report import simulation_summary
     from .sim.mujoco import failures
 
@@ -169,7 +169,7 @@ def _atlas(args) -> int:
     import numpy as np
 
     from .atlas import Axis, current_value, sweep
-    from .io import load_analysis
+    from .files.finger_file import load_analysis
 
     inp = load_analysis(args.file)
     axes = [Axis.parse(v) for v in args.vary]

@@ -10,7 +10,7 @@ from .criteria.isotropy import kappa, kappa_stats, sensitivity
 from .criteria.stability import mu_star
 from .design import Design
 from .errors import SynthError
-from .io import AnalysisInput
+from .files.finger_file import AnalysisInput
 from .parameters import design_dict
 from .units import fmt
 

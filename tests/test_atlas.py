@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from synth.atlas import Axis, apply, evaluate, sweep
-from synth.io import load_analysis
+from synth.files.finger_file import load_analysis
 from tests.test_cli import ROOT, run
 
 SOFT = ROOT / "problems/soft_gripper.toml"

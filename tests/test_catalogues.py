@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from synth import catalogues
 from synth.errors import CatalogueError
-from synth.io import load_requirements
+from synth.files.requirements_file import load_requirements
 from synth.solvers import catalogue as cat
 from synth.synthesize import synthesize
 from tests.test_cli import ROOT, run

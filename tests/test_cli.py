@@ -9,7 +9,7 @@ import pytest
 import numpy as np
 
 from synth.cli import main
-from synth.io import load_analysis
+from synth.files.finger_file import load_analysis
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))

@@ -2,7 +2,7 @@ import json
 import math
 
 import pytest
-from synth.io import load_requirements
+from synth.files.requirements_file import load_requirements
 from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
 
@@ -18,7 +18,7 @@ def test_golden_design(path, tmp_path, capsys):
     assert json.loads((tmp_path / "design.json").read_text()) == res
     if rc == 0:
         # eq. (2) by an independent solve of Jᵀ f = τ at each target, and the file's force bounds
-        from synth.io import load_analysis
+        from synth.files.finger_file import load_analysis
         from tests.test_cli import forces_by_jacobian
 
         d = load_analysis(tmp_path / "design.toml").design
@@ -195,7 +195,7 @@ def test_exact_isotropy_by_the_nlp(tmp_path, capsys):
     res = json.loads(out)
     assert rc == 0, err
     assert res["solver"] == "casadi-ipopt" and res["isotropy"]["exact"]
-    from synth.io import load_analysis
+    from synth.files.finger_file import load_analysis
 
     run(capsys, "design", p, "--out", tmp_path)
     d = load_analysis(tmp_path / "design.toml").design

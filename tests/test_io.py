@@ -3,7 +3,7 @@ import math
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.io import load_analysis
+from synth.files.finger_file import load_analysis
 from synth.parameters import design_toml
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from synth.export.drawing import write
-from synth.io import load_analysis
+from synth.files.finger_file import load_analysis
 from tests.test_cli import ANALYSIS, ROOT, run
 
 ezdxf = pytest.importorskip("ezdxf")

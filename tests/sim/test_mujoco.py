@@ -10,7 +10,7 @@ import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.export.mjcf import mjcf_string
-from synth.io import Contact, load_analysis
+from synth.files.finger_file import Contact, load_analysis
 from tests.test_cli import ROOT, run
 
 mujoco = pytest.importorskip("mujoco")

@@ -1,0 +1,132 @@
+"""Finger files (`synth analyze`, `atlas`, `export`, `simulate`): TOML with unit strings → SI objects.
+
+Every error names the field as the user wrote it, the value, and the fix (exit code 2). The writer
+is :func:`synth.parameters.design_toml`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import units
+from ..criteria.isotropy import Box
+from ..criteria.stability import DEFAULT_RESOLUTION
+from ..design import Design, Spring
+from ..errors import CannotAssemble, InputError
+from ..finger import Finger, in_arcs
+from ..transmissions import Linkage, Tendon
+from ..transmissions.linkage import describe_arcs
+from .toml import Section, read_toml
+
+
+def parse_finger(s: Section) -> Finger:
+    l1 = s.quantity("proximal_length", "length")
+    l2 = s.quantity("distal_length", "length")
+    lo = s.quantity("theta2_min", "angle", None)
+    hi = s.quantity("theta2_max", "angle", None)
+    s.done()
+    return Finger(l1, l2, lo, hi)
+
+
+def parse_transmission(s: Section) -> Tendon | Linkage:
+    kind = s.choice("type", ("tendon", "linkage"))
+    if kind == "tendon":
+        t = Tendon(s.quantity("proximal_pulley_radius", "length"), s.quantity("distal_pulley_radius", "length"))
+    else:
+        t = Linkage(s.quantity("crank_length", "length"), s.quantity("coupler_length", "length"),
+                    s.quantity("output_length", "length"), s.quantity("output_angle", "angle"),
+                    s.choice("assembly_mode", ("left", "right")))
+    s.done()
+    return t
+
+
+def parse_design(root: Section) -> Design:
+    finger = parse_finger(root.section("finger"))
+    trans = parse_transmission(root.section("transmission"))
+    sp = root.section("spring", None)
+    spring = Spring()
+    if sp is not None:
+        spring = Spring(sp.quantity("stiffness", "stiffness", 0.0), sp.quantity("neutral_angle", "angle", 0.0))
+        sp.done()
+    act = root.section("actuation", None)
+    torque = 1.0
+    if act is not None:
+        torque = act.quantity("torque", "torque", 1.0)
+        act.done()
+    return Design(finger, trans, spring, torque)
+
+
+@dataclass(frozen=True)
+class Contact:
+    k1: float
+    k2: float
+    theta2: float
+
+
+@dataclass(frozen=True)
+class AnalysisInput:
+    design: Design
+    contacts: list[Contact] = field(default_factory=list)
+    box: Box | None = None
+    tolerance: float = 0.1
+    resolution: int = DEFAULT_RESOLUTION
+
+
+def parse_contacts(root: Section, design: Design) -> list[Contact]:
+    items = root.raw("contacts", [])
+    if not isinstance(items, list):
+        raise InputError("contacts", items, "must be a list of tables", "write each as [[contacts]]")
+    out = []
+    for i, item in enumerate(items):
+        s = Section(item, f"contacts[{i}]")
+        c = Contact(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
+        s.done()
+        design.finger.check_contact(c.k1, c.k2, f"contacts[{i}]")
+        if not in_arcs(c.theta2, design.allowed_arcs()):
+            raise CannotAssemble(f"contacts[{i}].theta2", f"{math.degrees(c.theta2):g} deg",
+                                 "is outside where the finger can be",
+                                 f"keep theta2 within {describe_arcs(design.allowed_arcs())}")
+        out.append(c)
+    return out
+
+
+def parse_box(s: Section, design: Design) -> Box:
+    def rng(key: str, kind: str, default):
+        v = s.raw(key, None)
+        if v is None:
+            return default
+        if not (isinstance(v, list) and len(v) == 2):
+            raise InputError(f"kappa_box.{key}", v, "must be a pair [low, high]", 'write it like ["10 mm", "30 mm"]')
+        lo, hi = (units.parse(x, kind, f"kappa_box.{key}") for x in v)
+        if lo >= hi:
+            raise InputError(f"kappa_box.{key}", v, "has low >= high", "give [low, high] with low < high")
+        return lo, hi
+
+    paper = Box.paper(design.l1, design.l2)
+    box = Box(rng("k1", "length", paper.k1), rng("k2", "length", paper.k2), rng("theta2", "angle", paper.theta2),
+              s.integer("points", paper.n, 2, 401))
+    design.finger.check_contact(box.k1[0], box.k2[0], "kappa_box")
+    design.finger.check_contact(box.k1[1], box.k2[1], "kappa_box")
+    return box
+
+
+def load_analysis(path: str | Path) -> AnalysisInput:
+    root = read_toml(path)
+    design = parse_design(root)
+    contacts = parse_contacts(root, design)
+    bs = root.section("kappa_box", None)
+    box, tol = Box.paper(design.l1, design.l2), 0.1
+    if bs is None and not in_arcs(box.axes()[2], design.transmission.arcs(design.l1)).all():
+        box = None  # the default box (15) lies where this linkage cannot close: no κ statistics
+    if bs is not None:
+        box = parse_box(bs, design)
+        tol = bs.number("tolerance", 0.1, 1e-6, 10.0)
+        bs.done()
+    ms = root.section("mu_star", None)
+    res = DEFAULT_RESOLUTION
+    if ms is not None:
+        res = ms.integer("resolution", DEFAULT_RESOLUTION, 8, 2000)
+        ms.done()
+    root.done()
+    return AnalysisInput(design, contacts, box, tol, res)

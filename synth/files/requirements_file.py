@@ -1,0 +1,245 @@
+"""Requirement files (`synth design`): one parser per [section], assembled into :class:`Requirements`."""
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+
+from .. import units
+from ..errors import CatalogueError, InputError
+from ..finger import Finger, cylinder_contact
+from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue,
+                       Requirements, Tie)
+from .catalogue_spec import _EXAMPLE, parse_spec
+from .toml import Section, read_toml
+
+
+def load_requirements(path: str | Path) -> Requirements:
+    root = read_toml(path)
+    kind, mode = _transmission(root.section("transmission"))
+    ps = root.section("parameters")
+    params = _parameters(ps, kind, Path(path).parent)
+    limits = _limits(root.section("finger", None))
+    _spring_parts(params, ps, limits)
+    palm_h = _palm(root.section("palm", None))
+    targets = _targets(root.raw("targets", []), params, limits, palm_h)
+    fmin, fmax = _forces(root.section("forces", None))
+    cef, mmu = _stability(root.section("stability", None))
+    obj, norm = _objective(root.section("objective", None))
+    if not targets and obj != "max_mu_star":
+        raise InputError("targets", None, f"objective {obj!r} needs at least one target", "add a [[targets]] table")
+    starts, grid = _solver(root.section("solver", None))
+    root.done()
+    return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
+                        force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
+                        starts=starts, grid=grid)
+
+
+def _transmission(tr: Section) -> tuple[str, str]:
+    kind = tr.choice("type", ("tendon", "linkage"))
+    mode = tr.choice("assembly_mode", ("left", "right"), "left") if kind == "linkage" else "left"
+    tr.done()
+    return kind, mode
+
+
+def _parameters(ps: Section, kind: str, base: Path) -> dict:
+    """[parameters]: every spec parsed, defaults filled in, ties checked."""
+    allowed = TENDON if kind == "tendon" else LINKAGE
+    params: dict = {}
+    for name in list(ps.data):
+        if name not in PARAMS:
+            near = difflib.get_close_matches(name, list(PARAMS), n=1)
+            raise InputError(f"parameters.{name}", ps.data[name], "is not a known parameter",
+                             f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
+        if name not in allowed:
+            raise InputError(f"parameters.{name}", ps.data[name], f"is not a parameter of a {kind} finger",
+                             f"remove it, or use type = \"{'linkage' if kind == 'tendon' else 'tendon'}\"")
+        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}", base)
+    ps.done()
+    for name in ("proximal_length", "distal_length") + (() if kind == "tendon" else
+                                                        ("crank_length", "coupler_length", "output_length",
+                                                         "output_angle")):
+        if name not in params:
+            raise InputError(f"parameters.{name}", None, "is missing", f"give a value like {_EXAMPLE[PARAMS[name][1]]}"
+                             " or {min = ..., max = ...}")
+    if kind == "tendon":
+        if "pulley_ratio" in params and "distal_pulley_radius" in params:
+            raise InputError("parameters.distal_pulley_radius", ps.data["distal_pulley_radius"],
+                             "contradicts parameters.pulley_ratio (r2 = ratio × r1)", "give one of the two")
+        params.setdefault("proximal_pulley_radius", Fixed(0.01))
+        if "pulley_ratio" in params and isinstance(params.get("proximal_pulley_radius"), FromCatalogue):
+            raise InputError("parameters.pulley_ratio", ps.data["pulley_ratio"],
+                             "cannot be combined with pulleys from a catalogue",
+                             "give distal_pulley_radius = { catalogue = ... } instead")
+        if "distal_pulley_radius" not in params:
+            params.setdefault("pulley_ratio", Free(0.01, 0.99))
+    params.setdefault("spring_stiffness", Fixed(0.0))
+    params.setdefault("spring_neutral_angle", Fixed(0.0))
+    params.setdefault("actuation_torque", Fixed(1.0))
+    for name, s in params.items():
+        if isinstance(s, Tie):
+            o = params.get(s.other)
+            if s.other not in params or s.other == name or isinstance(o, Tie):
+                raise InputError(f"parameters.{name}.same_as", s.other, "must name another parameter that is not tied",
+                                 f"use one of {', '.join(n for n in params if n != name)}")
+            if PARAMS[s.other][1] != PARAMS[name][1]:
+                raise InputError(f"parameters.{name}.same_as", s.other, "is a different kind of quantity",
+                                 "tie lengths to lengths, angles to angles")
+
+    return params
+
+
+def _limits(fs: Section | None):
+    """[finger]: the joint limits (both or neither)."""
+    limits = None
+    if fs is not None:
+        lo, hi = fs.quantity("theta2_min", "angle", None), fs.quantity("theta2_max", "angle", None)
+        fs.done()
+        Finger(1.0, 1.0, lo, hi)  # checks both-or-neither, order, span
+        limits = None if lo is None else (lo, hi)
+
+    return limits
+
+
+def _bound(params: dict, name: str, side: str) -> float:
+    """The smallest ("lo") or largest ("hi") value a parameter can take."""
+    s = params[name]
+    if isinstance(s, Fixed):
+        return s.value
+    if isinstance(s, Tie):
+        return _bound(params, s.other, side) * s.times
+    return s.lo if side == "lo" else s.hi
+
+
+def _spring_parts(params: dict, ps: Section, limits) -> None:
+    """A catalogue spring must deflect over the whole range from its fixed neutral angle."""
+    sp = params.get("spring_stiffness")
+    if isinstance(sp, FromCatalogue) and sp.limit is not None:
+        th0 = params["spring_neutral_angle"]
+        if not isinstance(th0, Fixed):
+            raise InputError("parameters.spring_neutral_angle", ps.data.get("spring_neutral_angle"),
+                             "must be fixed when the spring comes from a catalogue",
+                             "give one value (the catalogue's max deflection is checked against it)")
+        lo_, hi_ = limits or (-math.pi, math.pi)
+        need = max(abs(lo_ - th0.value), abs(hi_ - th0.value))
+        ok = [i for i, lim in enumerate(sp.limit) if lim >= need]
+        if not ok:
+            raise CatalogueError("parameters.spring_stiffness", sp.name,
+                                 f"has no spring that deflects {math.degrees(need):.4g} deg (the range of motion)",
+                                 "narrow the joint limits or add springs")
+        params["spring_stiffness"] = FromCatalogue(sp.name, tuple(sp.parts[i] for i in ok),
+                                                   tuple(sp.values[i] for i in ok), tuple(sp.limit[i] for i in ok))
+
+
+def _palm(palm: Section | None) -> float | None:
+    palm_h = None
+    if palm is not None:
+        palm_h = palm.quantity("height", "length", 0.0) if palm.has("height") else 0.0
+        palm.done()
+
+    return palm_h
+
+
+def _targets(items, params: dict, limits, palm_h) -> list:
+    """[[targets]]: contact situations, or cylinders turned into the situation that wraps them."""
+    bound = lambda name, side: _bound(params, name, side)  # noqa: E731
+    targets = []
+    if not isinstance(items, list):
+        raise InputError("targets", items, "must be a list of tables", "write each as [[targets]]")
+    for i, item in enumerate(items):
+        s = Section(item, f"targets[{i}]")
+        where = f"targets[{i}]"
+        if s.has("diameter"):
+            dia = s.quantity("diameter", "length")
+            c = s.raw("center")
+            if not (isinstance(c, list) and len(c) == 2):
+                raise InputError(f"{where}.center", c, "must be a pair [x, y]", 'write it like ["30 mm", "40 mm"]')
+            cx, cy = (units.parse(v, "length", f"{where}.center") for v in c)
+            s.done()
+            if dia <= 0:
+                raise InputError(f"{where}.diameter", item["diameter"], "must be > 0")
+            rho = dia / 2
+            if math.hypot(cx, cy) <= rho:
+                raise InputError(f"{where}.center", c, "puts the finger's base O inside the object",
+                                 "move the object away from the base")
+            if palm_h is not None and cy - rho < palm_h - 1e-12:
+                raise InputError(f"{where}.center", c, f"puts the object {1e3 * (palm_h - cy + rho):.3g} mm into the palm",
+                                 "raise the object above the palm line")
+            k1 = math.sqrt(cx * cx + cy * cy - rho * rho)
+            l1_hi, l2_hi = bound("proximal_length", "hi"), bound("distal_length", "hi")
+            if k1 >= l1_hi:
+                raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm at ({cx * 1e3:g}, {cy * 1e3:g}) mm",
+                                 f"cannot be touched by both phalanges: the proximal phalanx would touch it at "
+                                 f"{k1 * 1e3:.4g} mm from O, beyond l1 = {l1_hi * 1e3:g} mm",
+                                 "move it closer to the base or allow a longer proximal phalanx")
+            l1_lo = bound("proximal_length", "lo")
+            k2_min = l1_lo - k1
+            if k2_min > l2_hi:
+                raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm at ({cx * 1e3:g}, {cy * 1e3:g}) mm",
+                                 f"cannot be touched by both phalanges: the distal phalanx would touch it at "
+                                 f"{k2_min * 1e3:.4g} mm from O1, beyond l2 = {l2_hi * 1e3:g} mm",
+                                 "use a larger object, or allow a longer distal phalanx")
+            if isinstance(params["proximal_length"], Fixed) and limits is not None:
+                th = cylinder_contact(cx, cy, rho, l1_lo)[2]
+                if not limits[0] <= th <= limits[1]:
+                    raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm",
+                                     f"needs theta2 = {math.degrees(th):.4g} deg, outside the joint limits",
+                                     "widen finger.theta2_min/theta2_max or change the object")
+            targets.append(CylinderTarget(dia, cx, cy))
+        else:
+            t = ContactTarget(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
+            s.done()
+            for nm, k, l in (("k1", t.k1, bound("proximal_length", "hi")), ("k2", t.k2, bound("distal_length", "hi"))):
+                if not 0 < k <= l:
+                    raise InputError(f"{where}.{nm}", f"{k * 1e3:g} mm", f"is off its phalanx (0 < {nm} <= {l * 1e3:g} mm)",
+                                     "move the contact onto the phalanx")
+            if limits is not None and not limits[0] <= t.theta2 <= limits[1]:
+                raise InputError(f"{where}.theta2", f"{math.degrees(t.theta2):g} deg", "is outside the joint limits",
+                                 "widen finger.theta2_min/theta2_max")
+            targets.append(t)
+
+    return targets
+
+
+def _forces(fo: Section | None):
+    fmin = fmax = None
+    if fo is not None:
+        fmin, fmax = fo.quantity("min", "force", None), fo.quantity("max", "force", None)
+        fo.done()
+        if fmin is not None and fmin < 0:
+            raise InputError("forces.min", fo.data["min"], "must be >= 0", "a contact force pushes; give >= 0 N")
+        if fmin is not None and fmax is not None and fmin >= fmax:
+            raise InputError("forces.min", fo.data["min"], f"is not below forces.max = {fo.data['max']}",
+                             "give min < max")
+    return fmin, fmax
+
+
+def _stability(st: Section | None):
+    cef, mmu = False, None
+    if st is not None:
+        cef = st.raw("closing_ejection_free", False)
+        if not isinstance(cef, bool):
+            raise InputError("stability.closing_ejection_free", cef, "must be true or false")
+        mmu = st.raw("min_mu_star", None)
+        if mmu is not None:
+            mmu = st.number("min_mu_star", 0.5, 1e-6, 1.0)
+        st.done()
+    return cef, mmu
+
+
+def _objective(ob: Section | None):
+    obj, norm = "isotropy", "max"
+    if ob is not None:
+        obj = ob.choice("type", ("isotropy", "best_isotropy", "max_mu_star"), "isotropy")
+        norm = ob.choice("norm", ("max", "sum_squares"), "max")
+        ob.done()
+    return obj, norm
+
+
+def _solver(so: Section | None):
+    starts, grid = 8, 61
+    if so is not None:
+        starts = so.integer("starts", 8, 1, 100)
+        grid = so.integer("grid", 61, 5, 2001)
+        so.done()
+    return starts, grid
