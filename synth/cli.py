@@ -163,6 +163,22 @@ def _dask_executor(address: str):
                          "start the scheduler or check the address") from None
 
 
+def _write_atlas(out, axes, Z, metric: str) -> None:
+    """atlas.npz (the grid, axes and validity) and atlas.csv (one row per point), each written atomically."""
+    import numpy as np
+
+    names = [a.name for a in axes]
+    grid = {"metric": metric, "x_name": names[0], "x": axes[0].values, "values": Z, "valid": np.isfinite(Z)}
+    grid |= {"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}
+    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
+    lines = [",".join(names + [metric])]
+    for i, row in enumerate(Z):
+        for j, z in enumerate(row):
+            ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
+            lines.append(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
+    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
+
+
 def _atlas(args) -> int:
     import time
 
@@ -197,15 +213,7 @@ def _atlas(args) -> int:
     if bar:
         bar.close()
     names = [a.name for a in axes]
-    grid = {"metric": args.metric, "x_name": names[0], "x": axes[0].values, "values": Z, "valid": np.isfinite(Z)}
-    grid |= {"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}
-    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
-    lines = [",".join(names + [args.metric])]
-    for i, row in enumerate(Z):
-        for j, z in enumerate(row):
-            ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
-            lines.append(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
-    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
+    _write_atlas(out, axes, Z, args.metric)
     mark = tuple(current_value(inp.design, n) for n in names)
     from .plots import contour_figure, save
 

@@ -166,92 +166,114 @@ def _mu_shortfall(req: Requirements, r: SolveResult) -> float | None:
 def synthesize(req: Requirements, progress=None) -> Outcome:
     if req.catalogue_names():
         return synthesize_catalogue(req, progress)
-    attempts: list[dict] = []
-    notes: list[str] = []
-    surrogate = None
-    extra: dict = {}
-    if req.min_mu_star is not None or req.objective == "max_mu_star":
-        surrogate = MuStarSurrogate(req, progress=progress)
-        notes.append(f"mu* surrogate: B-spline over {len(req.free_names())} free parameter(s) through "
-                     f"{surrogate.values.size} exact mu* values")
-        if req.min_mu_star is not None:
-            margin = [0.0]  # raised when the exact μ* of a surrogate-feasible design falls short
-            extra["stability.min_mu_star"] = lambda x, v, iso: [surrogate(x) - req.min_mu_star - margin[0]]
+    run = _Run(req, progress)
+    if req.objective == "isotropy":
+        return run.isotropy()
+    return run.best_isotropy() if req.objective == "best_isotropy" else run.max_mu_star()
 
-    def nlp(objective, exact=False, more=None):
-        return SynthesisNLP(req, objective=objective, exact_isotropy=exact, extra=extra | (more or {}))
 
-    def done(r: SolveResult, iso: dict | None = None, msg: str = "", ver: dict | None = None) -> Outcome:
-        ver = ver or verify(req, r.x)
+class _Run:
+    """One synthesis: the attempts so far, the notes, the μ* surrogate (when a requirement needs it)."""
+
+    def __init__(self, req: Requirements, progress=None):
+        self.req, self.progress = req, progress
+        self.attempts: list[dict] = []
+        self.notes: list[str] = []
+        self.surrogate = None
+        self.extra: dict = {}
+        self.margin = 0.0  # raised when the exact μ* of a surrogate-feasible design falls short
+        if req.min_mu_star is not None or req.objective == "max_mu_star":
+            self.surrogate = self._surrogate()
+            if req.min_mu_star is not None:
+                self.extra["stability.min_mu_star"] = lambda x, v, iso: [
+                    self.surrogate(x) - req.min_mu_star - self.margin]
+
+    def _surrogate(self) -> MuStarSurrogate:
+        sur = MuStarSurrogate(self.req, progress=self.progress)
+        self.notes.append(f"mu* surrogate: B-spline over {len(self.req.free_names())} free parameter(s) through "
+                          f"{sur.values.size} exact mu* values")
+        return sur
+
+    def nlp(self, objective, exact=False, more=None) -> SynthesisNLP:
+        return SynthesisNLP(self.req, objective=objective, exact_isotropy=exact, extra=self.extra | (more or {}))
+
+    def record(self, r: SolveResult) -> SolveResult:
+        return _record(self.attempts, r)
+
+    def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: dict | None = None) -> Outcome:
+        ver = ver or verify(self.req, r.x)
         ok = bool(r.success and ver["ok"])
         if not ok and not msg:
             failed = [k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True)]
             msg = (f"{failed[0]}: not met by the verified design (value {ver['requirements'][failed[0]].get('value')})"
                    if failed else f"the solver did not converge ({r.status})")
-        return Outcome(ok, r, ver, msg, notes, iso or {}, attempts, req)
+        return Outcome(ok, r, ver, msg, self.notes, iso or {}, self.attempts, self.req)
 
-    def refuse(r: SolveResult) -> Outcome:
+    def refuse(self, r: SolveResult) -> Outcome:
         """Infeasible: report the design that comes closest on the failing requirement."""
-        blk, why, closest = _diagnose(req, extra)
+        blk, why, closest = _diagnose(self.req, self.extra)
         if closest is not None:
-            r = _record(attempts, closest)
+            r = self.record(closest)
             r.solver += f" (closest on {blk})"
-        out = done(r, msg=f"{blk}: {why}")
+        out = self.done(r, msg=f"{blk}: {why}")
         out.success = False
         return out
 
-    def verified(r: SolveResult) -> dict | None:
+    def verified(self, r: SolveResult) -> dict | None:
         """The verification of a successful solve that meets every hard requirement, else None."""
         if not r.success:
             return None
-        ver = verify(req, r.x)
+        ver = verify(self.req, r.x)
         return ver if ver["ok"] else None
 
-    if req.objective == "isotropy":
+    def isotropy(self) -> Outcome:
+        """Exact f1 = f2: closed form, else the NLP; if impossible, the best isotropy and the μ* fallback."""
+        req = self.req
         cf = _closed_form(req)
-        if cf is not None and (ver := verified(_record(attempts, cf))):
-            return done(cf, {"exact": True}, ver=ver)
-        r = _record(attempts, nlp("feasible", exact=True).solve())
-        if ver := verified(r):
-            return done(r, {"exact": True}, ver=ver)
-        # exact isotropy is impossible: find the best achievable isotropy under the hard requirements
-        best_nlp = nlp("isotropy_max")
-        best = _record(attempts, best_nlp.solve())
+        if cf is not None and (ver := self.verified(self.record(cf))):
+            return self.done(cf, {"exact": True}, ver=ver)
+        r = self.record(self.nlp("feasible", exact=True).solve())
+        if ver := self.verified(r):
+            return self.done(r, {"exact": True}, ver=ver)
+        best_nlp = self.nlp("isotropy_max")
+        best = self.record(best_nlp.solve())
         if not best.success:
-            return refuse(best)
+            return self.refuse(best)
         why = _active(req, best.x, best_nlp)
         iso = {"exact": False, "best_error": best.objective,
                "reason": "f1 = f2 cannot be met within the bounds and constraints; at the best achievable "
                          "isotropy these are active: " + ("; ".join(why) if why else "none")}
         if len(req.free_names()) <= MAX_DIMS:
-            if surrogate is None:
-                surrogate = MuStarSurrogate(req, progress=progress)
+            self.surrogate = self.surrogate or self._surrogate()
             cap = best.objective * 1.05 + 1e-3
-            fall = nlp(lambda x, v: -surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
-            x0s = [(best.x - fall.lo) / fall.span, (surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
-            r = _record(attempts, fall.solve(x0s=x0s))
+            fall = self.nlp(lambda x, v: -self.surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
+            x0s = [(best.x - fall.lo) / fall.span, (self.surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
+            r = self.record(fall.solve(x0s=x0s))
             iso["fallback"] = f"maximised the mu* surrogate keeping max |f1 - f2| <= {cap:.4g} Ta/l1"
-            if ver := verified(r):
-                return done(r, iso, ver=ver)
-        return done(best, iso)
+            if ver := self.verified(r):
+                return self.done(r, iso, ver=ver)
+        return self.done(best, iso)
 
-    if req.objective == "best_isotropy":
+    def best_isotropy(self) -> Outcome:
+        req = self.req
         if convex.applicable(req):
-            r = _record(attempts, convex.solve(req))
-        else:
-            r = _record(attempts, nlp("isotropy_max" if req.norm == "max" else "isotropy_sum_squares").solve())
-            for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
-                short = _mu_shortfall(req, r)
-                if short is None:
-                    break
-                margin[0] += short + 0.002
-                notes.append(f"exact mu* fell {short:.4f} short of the surrogate's: bound raised by {margin[0]:.4f}")
-                r = _record(attempts, nlp("isotropy_max" if req.norm == "max" else "isotropy_sum_squares").solve())
-        return done(r) if r.success else refuse(r)
+            r = self.record(convex.solve(req))
+            return self.done(r) if r.success else self.refuse(r)
+        objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
+        r = self.record(self.nlp(objective).solve())
+        for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
+            short = _mu_shortfall(req, r)
+            if short is None:
+                break
+            self.margin += short + 0.002
+            self.notes.append(f"exact mu* fell {short:.4f} short of the surrogate's: bound raised by {self.margin:.4f}")
+            r = self.record(self.nlp(objective).solve())
+        return self.done(r) if r.success else self.refuse(r)
 
-    m = nlp(lambda x, v: -surrogate(x))  # max_mu_star
-    r = _record(attempts, m.solve(x0s=[(surrogate.best_x - m.lo) / m.span] + m.starts(req.starts)[1:]))
-    return done(r) if r.success else refuse(r)
+    def max_mu_star(self) -> Outcome:
+        m = self.nlp(lambda x, v: -self.surrogate(x))
+        r = self.record(m.solve(x0s=[(self.surrogate.best_x - m.lo) / m.span] + m.starts(self.req.starts)[1:]))
+        return self.done(r) if r.success else self.refuse(r)
 
 
 # -- standard parts ------------------------------------------------------------------------------

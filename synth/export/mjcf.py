@@ -168,32 +168,9 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger") -> ET.ElementT
 
     act = _sub(root, "actuator")
     if t.kind == "tendon":
-        for body, radius, nm in ((prox, t.r1, "proximal_pulley"), (dist, t.r2, "distal_pulley")):
-            _sub(body, "geom", name=nm, type="cylinder", size=_v(radius, w / 2), contype="0", conaffinity="0",
-                 group="2", rgba="0.2 0.4 0.8 0.4", mass="0")
-        ten = _sub(_sub(root, "tendon"), "fixed", name="transmission")
-        _sub(ten, "joint", joint="theta1", coef=_f(t.r1))
-        _sub(ten, "joint", joint="theta2", coef=_f(t.r2))
-        # tension Ta/r1 along the tendon: τ = (r1, r2)·Ta/r1 = (Ta, α Ta)
-        _sub(act, "motor", name="drive", tendon="transmission", gear=_f(1 / t.r1), ctrlrange=_v(0, 2 * Ta))
+        _tendon(root, act, prox, dist, t, Ta, w)
     else:
-        B = (t.c * math.cos(t.psi), -t.c * math.sin(t.psi))  # O1B at θ2 − ψ: at −ψ in the distal frame
-        out = _sub(dist, "body", name="output_body")
-        _sub(out, "geom", name="output", type="capsule", fromto=_v(0, 0, 0, *B, 0), size=_f(r),
-             contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-        _sub(out, "site", name="B_output", pos=_v(*B, 0), size=_f(r))
-        crank = _sub(world, "body", name="crank_body", pos="0 0 0", euler=_v(0, 0, ref.crank))
-        _sub(crank, "joint", name="crank", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.crank))
-        _sub(crank, "geom", name="crank", type="capsule", fromto=_v(0, 0, 0, t.a, 0, 0), size=_f(r),
-             contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-        coup = _sub(crank, "body", name="coupler_body", pos=_v(t.a, 0, 0), euler=_v(0, 0, ref.coupler))
-        _sub(coup, "joint", name="coupler", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.coupler))
-        _sub(coup, "geom", name="coupler", type="capsule", fromto=_v(0, 0, 0, t.b, 0, 0), size=_f(r),
-             contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-        _sub(coup, "site", name="B_coupler", pos=_v(t.b, 0, 0), size=_f(r))
-        _sub(_sub(root, "equality"), "connect", name="loop", site1="B_coupler", site2="B_output",
-             solref=SOLREF, solimp=SOLIMP)
-        _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * Ta, 2 * Ta))
+        _linkage(root, act, world, dist, t, ref, Ta, r)
 
     if contacts:
         kf = _sub(root, "keyframe")
@@ -201,6 +178,39 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger") -> ET.ElementT
             _sub(kf, "key", name=f"contact_{i}", qpos=_v(*pose(design, c.theta2).qpos()), ctrl=_f(Ta))
     ET.indent(root)
     return ET.ElementTree(root)
+
+
+def _tendon(root, act, prox, dist, t, Ta, w) -> None:
+    """Pitch circles (visual), the fixed tendon r1·θ1 + r2·θ2, and `drive` pulling it with gear 1/r1."""
+    for body, radius, nm in ((prox, t.r1, "proximal_pulley"), (dist, t.r2, "distal_pulley")):
+        _sub(body, "geom", name=nm, type="cylinder", size=_v(radius, w / 2), contype="0", conaffinity="0",
+             group="2", rgba="0.2 0.4 0.8 0.4", mass="0")
+    ten = _sub(_sub(root, "tendon"), "fixed", name="transmission")
+    _sub(ten, "joint", joint="theta1", coef=_f(t.r1))
+    _sub(ten, "joint", joint="theta2", coef=_f(t.r2))
+    # tension Ta/r1 along the tendon: τ = (r1, r2)·Ta/r1 = (Ta, α Ta)
+    _sub(act, "motor", name="drive", tendon="transmission", gear=_f(1 / t.r1), ctrlrange=_v(0, 2 * Ta))
+
+
+def _linkage(root, act, world, dist, t, ref: Pose, Ta, r) -> None:
+    """Output link on the distal body, crank and coupler from O, the loop closed by a connect at B."""
+    B = (t.c * math.cos(t.psi), -t.c * math.sin(t.psi))  # O1B at θ2 − ψ: at −ψ in the distal frame
+    out = _sub(dist, "body", name="output_body")
+    _sub(out, "geom", name="output", type="capsule", fromto=_v(0, 0, 0, *B, 0), size=_f(r),
+         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
+    _sub(out, "site", name="B_output", pos=_v(*B, 0), size=_f(r))
+    crank = _sub(world, "body", name="crank_body", pos="0 0 0", euler=_v(0, 0, ref.crank))
+    _sub(crank, "joint", name="crank", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.crank))
+    _sub(crank, "geom", name="crank", type="capsule", fromto=_v(0, 0, 0, t.a, 0, 0), size=_f(r),
+         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
+    coup = _sub(crank, "body", name="coupler_body", pos=_v(t.a, 0, 0), euler=_v(0, 0, ref.coupler))
+    _sub(coup, "joint", name="coupler", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.coupler))
+    _sub(coup, "geom", name="coupler", type="capsule", fromto=_v(0, 0, 0, t.b, 0, 0), size=_f(r),
+         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
+    _sub(coup, "site", name="B_coupler", pos=_v(t.b, 0, 0), size=_f(r))
+    _sub(_sub(root, "equality"), "connect", name="loop", site1="B_coupler", site2="B_output",
+         solref=SOLREF, solimp=SOLIMP)
+    _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * Ta, 2 * Ta))
 
 
 def mjcf_string(design: Design, contacts=()) -> str:
