@@ -219,15 +219,26 @@ def target_forces(req: Requirements, v: dict, i: int, data, ops=NUMPY):
     return f1, f2, (k1, k2, th), disc, cl
 
 
-def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict[str, list]:
-    """Named lists of dimensionless margins, each required ≥ 0 (equalities in 'isotropy' are = 0).
+@dataclass
+class Blocks:
+    """The problem's expressions at one point, dimensionless (1 = one Ta/l1 of force or one l1 of length).
 
-    Scaled by l1 and Ta so that 1 means 'one Ta/l1 of force' or 'one l1 of length'.
+    ``hard``: margins, each required ≥ 0, named after the requirement they enforce ("forces.min", …).
+    ``isotropy``: (f1 − f2) per target. ``isotropy_exact``: the pole-free residual of f1 = f2 per target.
     """
+
+    hard: dict[str, list]
+    isotropy: list
+    isotropy_exact: list
+
+
+def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Blocks:
+    """The hard margins and isotropy expressions of `req` at the values `v`, with ``ops`` numpy or CasADi."""
     l1, l2, Ta = v["l1"], v["l2"], v["Ta"]
     fs = Ta / l1
     out: dict[str, list] = {"contact": [], "forces.min": [], "forces.max": [], "linkage.assembly": [],
-                            "stability.closing_ejection_free": [], "isotropy": [], "isotropy.exact": []}
+                            "stability.closing_ejection_free": []}
+    iso, exact = [], []
     lo, hi = req.theta2_limits or (-math.pi, math.pi)
     for i in range(len(req.targets)):
         f1, f2, (k1, k2, th), disc, cl = target_forces(req, v, i, data[i], ops)
@@ -240,9 +251,9 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
             out["forces.max"] += [(req.force_max - f1) / fs, (req.force_max - f2) / fs]
         if req.transmission == "linkage":
             out["linkage.assembly"].append(disc - DISC_MARGIN)
-        out["isotropy"].append((f1 - f2) / fs)
+        iso.append((f1 - f2) / fs)
         C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
-        out["isotropy.exact"].append(isotropy_residual(req, v, C, cl))
+        exact.append(isotropy_residual(req, v, C, cl))
     for t in (req.theta2_grid() if grid is None else grid):
         t = float(t)
         R, disc, _ = ratio_and_disc(req, v, t, ops)
@@ -251,5 +262,5 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> dict
         if req.closing_ejection_free:
             T2 = spring_torque(t, v["ks"], v["theta2_0"])
             out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN)
-    return {k: g for k, g in out.items() if g}
+    return Blocks({k: g for k, g in out.items() if g}, iso, exact)
 

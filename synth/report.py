@@ -143,8 +143,8 @@ def outcome_dict(req, out) -> dict:
         "solver_max_violation": r.max_violation,
         "attempts": out.attempts,
         "isotropy": out.isotropy,
-        "verification": {k: v for k, v in ver.items() if k not in ("requirements", "ok")},
-        "requirements": ver.get("requirements", {}),
+        "verification": ver.to_dict(),
+        "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
         **({"catalogue": out.catalogue} if out.catalogue else {}),
     }

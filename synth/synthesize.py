@@ -17,7 +17,7 @@ from .problem import DISC_MARGIN, FORCE_FLOOR, TIP_MARGIN, ContactTarget, Fixed,
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
-from .verify import verify
+from .verify import Verification, verify
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
                "stability.min_mu_star")
@@ -27,7 +27,7 @@ HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stabi
 class Outcome:
     success: bool
     result: SolveResult
-    verification: dict
+    verification: Verification
     message: str
     notes: list[str] = field(default_factory=list)
     isotropy: dict = field(default_factory=dict)
@@ -118,11 +118,12 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
 def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | None]:
     """Name the hard requirement that cannot be met, its best achievable value, and that design."""
     lo, hi = req.bounds()
-    present = set(blocks(req, req.values(0.5 * (lo + hi)), [np.asarray(t.data(), float) for t in req.targets])) | set(extra)
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    present = set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)
     for blk in (b for b in HARD_BLOCKS if b in present):
         r = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra).solve()
-        if r.success and r.extra["t"] is not None and r.extra["t"] < -1e-7:
-            return blk, _describe_best(req, blk, r.extra["t"], r.x), r
+        if r.success and r.epigraph is not None and r.epigraph < -1e-7:
+            return blk, _describe_best(req, blk, r.epigraph, r.x), r
     return "requirements", "no design satisfies all requirements together (each alone can be met)", None
 
 
@@ -157,10 +158,10 @@ def _mu_shortfall(req: Requirements, r: SolveResult) -> float | None:
     """How far the exact μ* of a solved design falls below min_mu_star (None: met, or not the issue)."""
     if not r.success:
         return None
-    q = verify(req, r.x)["requirements"].get("stability.min_mu_star")
-    if q is None or q["met"] or q["value"] is None:
+    q = verify(req, r.x).requirements.get("stability.min_mu_star")
+    if q is None or q.met or q.value is None:
         return None
-    return req.min_mu_star - q["value"]
+    return req.min_mu_star - q.value
 
 
 def synthesize(req: Requirements, progress=None) -> Outcome:
@@ -200,12 +201,12 @@ class _Run:
     def record(self, r: SolveResult) -> SolveResult:
         return _record(self.attempts, r)
 
-    def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: dict | None = None) -> Outcome:
+    def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
         ver = ver or verify(self.req, r.x)
-        ok = bool(r.success and ver["ok"])
+        ok = bool(r.success and ver.ok)
         if not ok and not msg:
-            failed = [k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True)]
-            msg = (f"{failed[0]}: not met by the verified design (value {ver['requirements'][failed[0]].get('value')})"
+            failed = ver.failed()
+            msg = (f"{failed[0]}: not met by the verified design (value {ver.requirements[failed[0]].value})"
                    if failed else f"the solver did not converge ({r.status})")
         return Outcome(ok, r, ver, msg, self.notes, iso or {}, self.attempts, self.req)
 
@@ -219,12 +220,12 @@ class _Run:
         out.success = False
         return out
 
-    def verified(self, r: SolveResult) -> dict | None:
+    def verified(self, r: SolveResult) -> Verification | None:
         """The verification of a successful solve that meets every hard requirement, else None."""
         if not r.success:
             return None
         ver = verify(self.req, r.x)
-        return ver if ver["ok"] else None
+        return ver if ver.ok else None
 
     def isotropy(self) -> Outcome:
         """Exact f1 = f2: closed form, else the NLP; if impossible, the best isotropy and the μ* fallback."""
@@ -326,12 +327,11 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     nearest = _nearest_parts(req, x_cont)
     near_req = req.choose(nearest)
     near_ver = verify(near_req, _restrict(x_cont, relaxed, near_req))
-    near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver["ok"],
-            "closing_ejection_free": near_ver.get("closing_ejection_free"),
-            "failed": [k for k, v in near_ver["requirements"].items() if not v["met"] and v.get("hard", True)]}
+    near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver.ok,
+            "closing_ejection_free": near_ver.closing_ejection_free, "failed": near_ver.failed()}
     report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
               "wall_time_s": cs.wall_time_s, "nearest_parts": near,
-              "continuous": {"design": None, "isotropy_error": cont.verification["isotropy_error"],
+              "continuous": {"design": None, "isotropy_error": cont.verification.isotropy_error,
                              "objective": cont.result.objective}}
     from .parameters import design_dict
 
@@ -346,11 +346,10 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     x = cs.best.x if cat.milp_applicable(req) else _restrict(cs.best.x, relaxed, chosen)
     ver = verify(chosen, x)
     report |= {"parts": cs.best.parts, "values": cs.best.values, "objective": cs.best.value,
-               "gap_isotropy_error": ver["isotropy_error"] - cont.verification["isotropy_error"],
+               "gap_isotropy_error": ver.isotropy_error - cont.verification.isotropy_error,
                "runners_up": [{"parts": c.parts, "objective": c.value} for c in cs.runners_up],
                "differs_from_nearest": cs.best.values != nearest}
     r = cat.as_result(cs, x)
-    ok = ver["ok"]
-    msg = "" if ok else "the chosen parts fail verification: " + ", ".join(
-        k for k, v in ver["requirements"].items() if not v["met"] and v.get("hard", True))
+    ok = ver.ok
+    msg = "" if ok else "the chosen parts fail verification: " + ", ".join(ver.failed())
     return Outcome(ok, r, ver, msg, cont.notes, {}, cont.attempts, chosen, report)

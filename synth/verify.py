@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -23,63 +24,124 @@ def _uncovered(design, req: Requirements) -> float:
     return max(need - have, 0.0)
 
 
-def verify(req: Requirements, x) -> dict:
+@dataclass
+class Check:
+    """One requirement: met or not, the value reached, the bound asked for; soft ones are reported only."""
+
+    met: bool
+    value: object = None
+    required: str | None = None
+    hard: bool = True
+    message: str | None = None
+
+    def to_dict(self) -> dict:
+        out = {"met": self.met, "value": self.value}
+        out |= {"required": self.required} if self.required is not None else {}
+        out |= {"hard": False} if not self.hard else {}
+        return out | ({"message": self.message} if self.message else {})
+
+
+@dataclass
+class TargetCheck:
+    """A target's contact situation on the design [m, rad], θ1 for a cylinder, and eq. (2)'s forces [N]."""
+
+    k1: float
+    k2: float
+    theta2: float
+    theta1: float | None
+    on_finger: bool
+    f1: float
+    f2: float
+    f1_minus_f2: float
+    kappa: float | None
+
+
+@dataclass
+class Verification:
+    """Everything the analysis core says about a solver's design, computed afresh."""
+
+    ok: bool  # every hard requirement met
+    requirements: dict[str, Check]
+    targets: list[TargetCheck] = field(default_factory=list)
+    isotropy_error: float = math.inf  # max |f1 − f2| over the targets [N]
+    isotropy_exact: bool = False
+    mu_star: float | None = None
+    mu_star_parts: dict | None = None
+    closing_ejection_free: bool | None = None
+    equilibrium_curve_max: float | None = None
+    opening_ejection_prevented_by_limit: bool | None = None
+    max_violation: float = math.inf  # worst margin of any hard block, scaled (see problem.blocks)
+
+    def failed(self) -> list[str]:
+        """Names of the hard requirements not met."""
+        return [k for k, c in self.requirements.items() if not c.met and c.hard]
+
+    def to_dict(self) -> dict:
+        """The JSON 'verification' block (SI); the requirements go in their own block."""
+        out = asdict(self)
+        del out["ok"], out["requirements"]
+        return out
+
+
+def _target_check(req: Requirements, d, t) -> TargetCheck:
+    l1 = d.l1
+    if isinstance(t, CylinderTarget):
+        k1, k2, th, th1 = cylinder_contact(t.x, t.y, t.diameter / 2, l1)
+    else:
+        k1, k2, th, th1 = t.k1, t.k2, t.theta2, None
+    on = 0 < k1 <= l1 * (1 + 1e-9) and 0 < k2 <= d.l2 * (1 + 1e-9) and bool(d.allowed(th))
+    f1, f2 = (float(f) for f in d.forces(k1, k2, th)) if on else (math.nan, math.nan)
+    return TargetCheck(float(k1), float(k2), float(th), th1, on, f1, f2, f1 - f2,
+                       abs(f2 - f1) / f2 if on and f2 > 0 else None)
+
+
+def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict[str, Check]:
+    out = {"contact": Check(all(r.on_finger for r in rows), [r.on_finger for r in rows])}
+    if not rows:  # no targets (a pure μ* objective): no force requirement to check
+        return out
+    on_all = out["contact"].met
+    low = min(min(r.f1, r.f2) for r in rows) if on_all else -math.inf
+    if req.force_min is None:
+        out["forces.min"] = Check(bool(low > 0), low, "> 0")
+    else:
+        out["forces.min"] = Check(bool(low >= req.force_min - 1e-9 * fs), low, f">= {req.force_min}")
+    if req.force_max is not None:
+        high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
+        out["forces.max"] = Check(bool(high <= req.force_max + 1e-9 * fs), high, f"<= {req.force_max}")
+    return out
+
+
+def verify(req: Requirements, x) -> Verification:
     """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met."""
     try:
         d = req.design(x)
     except SynthError as e:
-        return {"ok": False, "requirements": {"buildable": {"met": False, "message": str(e)}}}
-    l1, Ta = d.l1, d.torque
-    rows, reqs = [], {}
-    for t in req.targets:
-        if isinstance(t, CylinderTarget):
-            k1, k2, th, th1 = cylinder_contact(t.x, t.y, t.diameter / 2, l1)
-        else:
-            k1, k2, th, th1 = t.k1, t.k2, t.theta2, None
-        on = 0 < k1 <= l1 * (1 + 1e-9) and 0 < k2 <= d.l2 * (1 + 1e-9) and bool(d.allowed(th))
-        f1, f2 = (float(f) for f in d.forces(k1, k2, th)) if on else (math.nan, math.nan)
-        rows.append({"k1": float(k1), "k2": float(k2), "theta2": float(th), "theta1": th1, "on_finger": on,
-                     "f1": f1, "f2": f2, "f1_minus_f2": f1 - f2,
-                     "kappa": abs(f2 - f1) / f2 if on and f2 > 0 else None})
-    on_all = all(r["on_finger"] for r in rows)
-    reqs["contact"] = {"met": on_all, "value": [r["on_finger"] for r in rows]}
-    fmin = req.force_min if req.force_min is not None else 0.0
-    if rows:  # no targets (a pure μ* objective): no force requirement to check
-        low = min(min(r["f1"], r["f2"]) for r in rows) if on_all else -math.inf
-        reqs["forces.min"] = {"met": bool(low > fmin or (req.force_min is not None and low >= fmin - 1e-9 * Ta / l1)),
-                              "value": low, "required": f">= {fmin}" if req.force_min is not None else "> 0"}
-    if req.force_max is not None and rows:
-        high = max(max(r["f1"], r["f2"]) for r in rows) if on_all else math.inf
-        reqs["forces.max"] = {"met": bool(high <= req.force_max + 1e-9 * Ta / l1), "value": high,
-                              "required": f"<= {req.force_max}"}
+        return Verification(False, {"buildable": Check(False, message=str(e))})
+    rows = [_target_check(req, d, t) for t in req.targets]
+    reqs = _force_checks(req, rows, d.torque / d.l1)
     if req.transmission == "linkage":
         gap = _uncovered(d, req)
-        reqs["linkage.assembly"] = {"met": gap <= 1e-9, "value": gap, "required": "assembles over the whole range"}
+        reqs["linkage.assembly"] = Check(gap <= 1e-9, gap, "assembles over the whole range")
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
-        reqs["stability.closing_ejection_free"] = {"met": ej.closing_ejection_free,
-                                                   "value": ej.equilibrium_curve_max, "required": f"< l2 = {d.l2}"}
+        reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max,
+                                                        f"< l2 = {d.l2}")
     try:
         mu = mu_star(d)
         mu_val, parts = mu.mu_star, mu.parts
     except SynthError:
         mu_val, parts = None, None
     if req.min_mu_star is not None:
-        reqs["stability.min_mu_star"] = {"met": mu_val is not None and mu_val >= req.min_mu_star,
-                                         "value": mu_val, "required": f">= {req.min_mu_star}"}
-    iso = max((abs(r["f1_minus_f2"]) for r in rows), default=0.0) if on_all else math.inf
-    exact = iso <= ISO_TOL * Ta / l1
+        reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val,
+                                              f">= {req.min_mu_star}")
+    iso = max((abs(r.f1_minus_f2) for r in rows), default=0.0) if reqs["contact"].met else math.inf
+    exact = iso <= ISO_TOL * d.torque / d.l1
     if req.objective == "isotropy":
-        reqs["objective.isotropy"] = {"met": exact, "value": iso, "required": "f1 = f2 at every target",
-                                      "hard": False}
-    v = req.values(np.asarray(x, float))
+        reqs["objective.isotropy"] = Check(exact, iso, "f1 = f2 at every target", hard=False)
     data = [np.asarray(t.data(), float) for t in req.targets]
     with np.errstate(all="ignore"):
-        b = blocks(req, v, data, grid=req.theta2_grid(4001))
-    b.pop("isotropy", None), b.pop("isotropy.exact", None)
-    worst = max((max(0.0, -float(m)) for ms in b.values() for m in ms), default=0.0)
-    ok = all(r["met"] for r in reqs.values() if r.get("hard", True))
-    return {"ok": ok, "targets": rows, "isotropy_error": iso, "isotropy_exact": exact,
-            "mu_star": mu_val, "mu_star_parts": parts, "closing_ejection_free": ej.closing_ejection_free,
-            "equilibrium_curve_max": ej.equilibrium_curve_max,
-            "opening_ejection_prevented_by_limit": ej.opening_ejection_prevented_by_limit, "max_violation": worst, "requirements": reqs}
+        b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
+    worst = max((max(0.0, -float(m)) for ms in b.hard.values() for m in ms), default=0.0)
+    return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
+                        ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
+                        worst)

@@ -125,7 +125,7 @@ def test_returned_designs_are_isotropic_linkages(tmp_path):
             d = out.req.design(out.result.x)
             assert d.transmission.a == d.transmission.b and d.transmission.psi == pytest.approx(math.pi / 2)
             f1, f2 = forces_by_jacobian(d, k1 * 1e-3, k2 * 1e-3, math.radians(th))
-            assert min(f1, f2) > 0 and abs(f1 - f2) == pytest.approx(out.verification["isotropy_error"], abs=1e-9)
+            assert min(f1, f2) > 0 and abs(f1 - f2) == pytest.approx(out.verification.isotropy_error, abs=1e-9)
             ok += out.isotropy["exact"]  # exact: f1 = f2; else the reported best error is the true one
             if out.isotropy["exact"]:
                 assert f1 == pytest.approx(f2, rel=1e-7)
@@ -153,13 +153,13 @@ def test_max_mu_star_beats_a_brute_force_grid(tmp_path):
             x = lo + (hi - lo) * np.array([u, w])
             if verify_ok(req, x):
                 best = max(best, mu_star(req.design(x), 60).mu_star)
-    assert out.verification["mu_star"] >= best - 0.01
+    assert out.verification.mu_star >= best - 0.01
 
 
 def verify_ok(req, x):
     from synth.verify import verify
 
-    return verify(req, x)["ok"]
+    return verify(req, x).ok
 
 
 def test_min_mu_star_is_met_by_the_exact_mu_star(tmp_path, capsys):

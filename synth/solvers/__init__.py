@@ -4,7 +4,7 @@ Every solver returns a :class:`SolveResult`; none re-derives an equation.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,4 +22,5 @@ class SolveResult:
     wall_time_s: float = 0.0
     max_violation: float = 0.0
     message: str = ""
-    extra: dict = field(default_factory=dict)
+    starts: int = 1  # multi-start runs behind this result
+    epigraph: float | None = None  # t of a max-type objective: the worst margin or error at x

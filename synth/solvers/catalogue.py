@@ -129,9 +129,7 @@ def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
 def _scaled_blocks(req, v):
     data = [np.asarray(t.data(), float) for t in req.targets]
     b = blocks(req, v, data)
-    iso = b.pop("isotropy")
-    b.pop("isotropy.exact")
-    return iso, b
+    return b.isotropy, b.hard
 
 
 def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:

@@ -38,9 +38,8 @@ def solve(req: Requirements) -> SolveResult:
     x = lo + cp.multiply(span, z)
     v = req.values(x)
     data = [np.asarray(t.data(), float) for t in req.targets]
-    b = blocks(req, v, data)
-    iso = b.pop("isotropy")
-    b.pop("isotropy.exact")
+    blk = blocks(req, v, data)
+    b, iso = blk.hard, blk.isotropy
     cons = [z >= 0, z <= 1]
     for name, exprs in b.items():
         cons += [e >= 0 for e in exprs if isinstance(e, cp.Expression)]

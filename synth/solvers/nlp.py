@@ -49,11 +49,10 @@ class SynthesisNLP:
         x_si = self.lo + self.span * xs
         v = req.values(x_si)
         data = [p[3 * i:3 * i + 3] for i in range(m)]
-        b = blocks(req, v, data, CASADI)
-        b.setdefault("isotropy", [])  # no targets: only a μ* objective
-        b.setdefault("isotropy.exact", [])
+        blk = blocks(req, v, data, CASADI)
+        iso, iso_exact, b = blk.isotropy, blk.isotropy_exact, dict(blk.hard)
         for name, fn in (extra or {}).items():
-            b[name] = fn(x_si, v, b["isotropy"])
+            b[name] = fn(x_si, v, iso)
         self.block_names = []
         g, lbg, ubg = [], [], []
 
@@ -64,8 +63,6 @@ class SynthesisNLP:
                 ubg.append(upper)
                 self.block_names.append(name)
 
-        iso = b.pop("isotropy")
-        iso_exact = b.pop("isotropy.exact")
         for name, exprs in b.items():
             if name not in drop:
                 add(name, exprs, 0.0, ca.inf)
@@ -151,7 +148,7 @@ class SynthesisNLP:
         x = self.lo + self.span * np.clip(z[: self.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
         return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
-                           extra={"starts": len(x0s), "t": float(z[-1]) if self.use_t else None})
+                           starts=len(x0s), epigraph=float(z[-1]) if self.use_t else None)
 
     def violations(self, x_si, data=None) -> dict[str, float]:
         """Worst violation of each block at x (positive = violated)."""

@@ -28,7 +28,7 @@ def test_convex_matches_nlp(norm):
                      exact_isotropy=False).solve()
     assert c.success and n.success
     assert c.objective == pytest.approx(n.objective, rel=1e-5, abs=1e-8)
-    assert verify(r, c.x)["ok"] and verify(r, n.x)["ok"]
+    assert verify(r, c.x).ok and verify(r, n.x).ok
     assert c.objective <= n.objective + 1e-7  # the convex optimum is global
     loose = convex.solve(req(norm, force_min=0.0))
     assert loose.objective < c.objective - 1e-3  # the force bound is active: it costs isotropy
