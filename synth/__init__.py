@@ -1,8 +1,8 @@
 """synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
 
 Layout (imports run one way): errors, units, ops → finger, transmissions → statics → design
-→ criteria → export → sim (MuJoCo, optional) → problem, catalogues → solvers → verify → synthesize
-→ io, report, plots, atlas → cli.
+→ parameters → criteria → export → sim (MuJoCo, optional) → problem, catalogues → solvers → verify
+→ synthesize → files → report, plots, atlas → cli.
 """
 from .design import Design, Spring
 from .finger import Finger

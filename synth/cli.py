@@ -99,7 +99,7 @@ def _export(args) -> int:
 
         th = (units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None
               else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design))
-        write(inp.design, th, args.format, args.out)
+        atomic(args.out, lambda tmp: write(inp.design, th, args.format, tmp))
         print(f"drawing at theta2 = {math.degrees(th):.4g} deg", file=sys.stderr)
     print(f"wrote {args.out}", file=sys.stderr)
     return 0

@@ -188,10 +188,9 @@ def dxf(design: Design, theta2: float):
 
 def write(design: Design, theta2: float, fmt: str, path: str | Path) -> Path:
     """Write the drawing as ``svg`` or ``dxf`` to path."""
-    from ..files.output import atomic
-
+    path = Path(path)
     if fmt == "svg":
-        text = ET.tostring(svg(design, theta2).getroot(), encoding="unicode") + "\n"
-        return atomic(path, lambda tmp: tmp.write_text(text))
-    doc = dxf(design, theta2)
-    return atomic(path, doc.saveas)
+        path.write_text(ET.tostring(svg(design, theta2).getroot(), encoding="unicode") + "\n")
+    else:
+        dxf(design, theta2).saveas(path)
+    return path
