@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import DISC_MARGIN, FORCE_FLOOR, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie, blocks
+from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie, blocks
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
@@ -43,9 +43,11 @@ def _record(out: list, r: SolveResult) -> SolveResult:
 
 
 # -- closed forms --------------------------------------------------------------------------------
-def _fixed(req, name, default=None):
-    s = req.params.get(name)
-    return s.value if isinstance(s, Fixed) else default
+def _fixed(req: Requirements, name: str) -> float | None:
+    """The value of a fixed parameter, through Requirements.values; None if it is free or tied."""
+    if not isinstance(req.params.get(name), Fixed):
+        return None
+    return float(req.values(req.bounds()[0])[SYMBOL[name]])
 
 
 def _closed_form(req: Requirements) -> SolveResult | None:

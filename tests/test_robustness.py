@@ -9,6 +9,8 @@ import sys
 import time
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tests.test_cli import BASE, ROOT, run
 
@@ -280,3 +282,18 @@ def test_ctrl_c_during_design_is_one_line():
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=10)
     assert p.returncode == 130 and err.strip() == "synth: interrupted", err
+
+
+@settings(max_examples=25, deadline=None)
+@given(eps=st.floats(1e-7, 1e-3), psi=st.floats(-math.pi, math.pi), a=st.floats(0.005, 0.02))
+def test_narrow_arc_linkages_have_a_mu_star(eps, psi, a):
+    """A four-bar that closes on a sliver around θ2 − ψ = π (a + b just above l1 − c): μ* is a number."""
+    from synth import Design, Finger, Linkage
+    from synth.criteria.stability import mu_star
+
+    l1, c = 0.05, 0.01
+    d = Design(Finger(l1, 0.035), Linkage(a, l1 - c - a + eps * l1, c, psi))
+    arcs = d.allowed_arcs()
+    assert arcs and sum(b - a_ for a_, b in arcs) < 0.2
+    m = mu_star(d, 40)
+    assert 0.0 <= m.mu_star <= 1.0 and math.isfinite(m.closing_ejection + m.opening_ejection + m.never_settles)

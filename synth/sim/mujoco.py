@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..criteria import stability
-from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane
+from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane, grid_span
 from ..design import Design
 from ..errors import InputError
 from ..export.mjcf import SOLIMP, SOLREF, mjcf_string, pose, theta2_range
@@ -30,6 +30,13 @@ FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
 LEFT = 5  # a simulated start whose object came away from the distal phalanx before its tip
 FATE_NAMES = stability.FATE_NAMES | {LEFT: "left_the_object"}
+CHECK_S = 0.002  # state checked every 2 ms of simulated time
+REST_TRAVEL = 2e-3  # rad: a decaying motion whose extrapolated remaining travel is below this has settled
+REST_WINDOW = 0.02  # s over which the decay is measured
+FATE_TIMESTEP = 2.5e-4  # s; fates need no 1e-9 forces, and MuJoCo keeps solref ≥ 2 timesteps
+FATE_DAMPING_RATIO = 1000.0  # θ1 damped this much more than the other joints (their armature removed),
+# so that the distal contact holds wherever eq. (2) gives f2 > 0 (the setting of the paper's rules)
+LOST_GAP = 0.01  # × l2: the probe has left the phalanx (a bounce at a limit stays far below)
 
 
 def _mujoco():
@@ -56,8 +63,9 @@ class Sim:
 def build(design: Design, contacts=(), rho: float | None = None, distal_only: bool = False) -> Sim:
     """The exported model plus two probes.
 
-    ``distal_only``: the probes touch the distal phalanx only, and the model runs at FATE_TIMESTEP
-    with FATE_DAMPING (the fate runs); otherwise the exported settings are kept as they are.
+    ``distal_only``: the probes touch the distal phalanx only, whose face is lowered by ρ, and the
+    model runs at FATE_TIMESTEP with θ1 damped FATE_DAMPING_RATIO times more than the other joints
+    (the fate runs); otherwise the exported settings are kept as they are.
     """
     mj = _mujoco()
     spec = mj.MjSpec.from_string(mjcf_string(design, contacts))
@@ -158,13 +166,6 @@ def contact_check(sim: Sim, contact) -> dict:
 
 
 # -- fates -------------------------------------------------------------------------------------------
-CHECK_S = 0.002  # state checked every 2 ms of simulated time
-REST_TRAVEL = 2e-3  # rad: a decaying motion whose extrapolated remaining travel is below this has settled
-REST_WINDOW = 0.02  # s over which the decay is measured
-FATE_TIMESTEP = 2.5e-4  # s; fates need no 1e-9 forces, and MuJoCo keeps solref ≥ 2 timesteps
-FATE_DAMPING_RATIO = 1000.0  # θ1 damped this much more than the other joints (their armature removed),
-# so that the distal contact holds wherever eq. (2) gives f2 > 0 (the setting of the paper's rules)
-LOST_GAP = 0.01  # × l2: the probe has left the phalanx (a bounce at a limit stays far below)
 
 
 def fate_run(sim: Sim, k2: float, theta2: float, t_max: float) -> tuple[int, float, float, float]:
@@ -172,9 +173,9 @@ def fate_run(sim: Sim, k2: float, theta2: float, t_max: float) -> tuple[int, flo
 
     Settled: over the last REST_WINDOW the joint speed s fell from s0 to s, and the exponential
     through both, s·τ with τ = REST_WINDOW / ln(s0/s), leaves less than REST_TRAVEL to go (an
-    equilibrium or a joint limit). Ejected: the probe has lost the
-    distal phalanx beyond its tip; closing if θ2 was rising then. Neither within t_max, or a full
-    turn of θ2: never settles.
+    equilibrium or a joint limit). Ejected: the probe's centre reaches the fingertip; closing if θ2
+    rose over the REST_WINDOW before. Left: the object came away inside the phalanx. Neither within
+    t_max, or a full turn of θ2: never settles.
     """
     mj = _mujoco()
     m, d, des = sim.model, sim.data, sim.design
@@ -211,12 +212,12 @@ def fate_run(sim: Sim, k2: float, theta2: float, t_max: float) -> tuple[int, flo
 def fate_starts(design: Design, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """n starts (k2, θ2) drawn uniformly over W (seeded)."""
     rng = np.random.default_rng(seed)
-    lo, hi = design.finger.span()
+    lo, hi = grid_span(design)
     k2, th = [], []
     while len(k2) < n:
         kk = rng.uniform(0, design.l2, 4 * n)
         tt = rng.uniform(lo, hi, 4 * n)
-        keep = classify(design, kk, tt) != 0
+        keep = design.allowed(tt) & (kk > 0)
         k2 += list(kk[keep])
         th += list(tt[keep])
     return np.array(k2[:n]), np.array(th[:n])

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import FromCatalogue, Requirements, blocks
+from ..problem import Fixed, FromCatalogue, Requirements, blocks
 from . import SolveResult
 from .nlp import SynthesisNLP
 
@@ -240,12 +240,11 @@ class Relaxation:
         Applied when a, b, c all come from catalogues and l1 is fixed; otherwise always True.
         """
         names = ("crank_length", "coupler_length", "output_length")
-        l1 = self.req.params["proximal_length"]
-        if not all(n in self.cats for n in names) or not hasattr(l1, "value"):
+        if not all(n in self.cats for n in names) or not isinstance(self.req.params["proximal_length"], Fixed):
             return True
         (a0, a1), (b0, b1), (c0, c1) = ((self.values[self.cats.index(n)][node[self.cats.index(n)][0]],
                                          self.values[self.cats.index(n)][node[self.cats.index(n)][1]]) for n in names)
-        l1 = l1.value
+        l1 = float(self.relaxed.values(self.nlp.lo)["l1"])
         ob_lo, ob_hi = max(l1 - c1, 0.0), l1 + c1
         reach_hi = a1 + b1
         gap_lo = max(a0 - b1, b0 - a1, 0.0)  # smallest |a − b| in the box
