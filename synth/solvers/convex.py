@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import time
 
-import cvxpy as cp
 import numpy as np
 
 from ..problem import Fixed, Requirements, blocks
@@ -32,6 +31,8 @@ def applicable(req: Requirements) -> bool:
 
 
 def solve(req: Requirements) -> SolveResult:
+    import cvxpy as cp  # ~1.7 s to import: only where a convex program is solved
+
     lo, hi = req.bounds()
     span = np.where(hi > lo, hi - lo, 1.0)
     z = cp.Variable(len(lo))

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 
-import casadi as ca
 import numpy as np
 
 from ..ops import CASADI
@@ -39,6 +38,8 @@ class SynthesisNLP:
 
     def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None,
                  pull=None, max_iter: int | None = None):
+        import casadi as ca  # here, not at import: commands that solve no NLP start faster
+
         self.req = req
         lo, hi = req.bounds()
         self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import itertools
 
-import casadi as ca
 import numpy as np
 
 from ..criteria.stability import mu_star
@@ -44,6 +43,8 @@ class MuStarSurrogate:
             if progress:
                 progress(k + 1, n ** len(names))
         self.values = vals
+        import casadi as ca
+
         self.f = ca.interpolant("mu_star", "bspline", self.axes, vals.ravel(order="F"))
         i = np.unravel_index(np.argmax(vals), vals.shape)
         self.best_x = np.array([ax[j] for ax, j in zip(self.axes, i)])

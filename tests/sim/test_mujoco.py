@@ -134,7 +134,13 @@ def test_design_simulate(capsys):
 
 
 def test_core_never_imports_mujoco_or_ezdxf():
-    code = ("import sys, synth.cli, synth.export.mjcf, synth.export.drawing, synth.report; "
+    code = ("import sys, synth.cli, synth.export.mjcf, synth.export.drawing, synth.report, synth.synthesize; "
             "print(sorted(m for m in ('mujoco', 'ezdxf') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
+
+
+def test_cli_imports_no_solver_or_plotting_library():
+    code = "import sys, synth.cli; print(sorted(m for m in ('cvxpy', 'casadi', 'matplotlib', 'scipy', 'pint') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
