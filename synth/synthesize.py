@@ -325,7 +325,13 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         cont.message = "even with continuous parts: " + cont.message
         return cont
     x_cont = cont.result.x
-    cs = cat.solve_milp(req) if cat.milp_applicable(req) else cat.branch_and_bound(req, x_cont)
+    if cat.enumerable(req):
+        vc = relaxed.values(np.asarray(x_cont, float))
+        cs = cat.enumerate_tendon(req, ref=(float(vc["alpha"]), float(vc["ks"])))
+    elif cat.milp_applicable(req):
+        cs = cat.solve_milp(req)
+    else:
+        cs = cat.branch_and_bound(req, x_cont)
     nearest = _nearest_parts(req, x_cont)
     near_req = req.choose(nearest)
     near_ver = verify(near_req, _restrict(x_cont, relaxed, near_req))

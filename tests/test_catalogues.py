@@ -104,6 +104,23 @@ def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
         assert [c.value for c in m.runners_up] == pytest.approx([c.value for c in e.runners_up], abs=1e-7)
 
 
+def test_example_is_enumerated_and_matches_the_milp(capsys, monkeypatch):
+    """problems/design_catalogue_tendon.toml (71,825 choices): enumeration, in chunks of any size, finds
+    the MILP's optimum and runners-up."""
+    req = load_requirements(ROOT / "problems/design_catalogue_tendon.toml")
+    assert cat.enumerable(req)
+    m = cat.solve_milp(req, k=4)
+    monkeypatch.setattr(cat, "CHUNK", 1000)  # 58 pulley pairs per chunk
+    e = cat.enumerate_tendon(req, k=4)
+    assert e.best.value == pytest.approx(m.best.value, abs=1e-9)
+    assert [c.value for c in e.runners_up] == pytest.approx([c.value for c in m.runners_up], abs=1e-9)
+    monkeypatch.undo()
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--json")
+    res = json.loads(out)
+    assert rc == 0 and res["catalogue"]["method"] == "enumeration" and "exhaustive" in res["catalogue"]["proof"]
+    assert res["catalogue"]["objective"] == pytest.approx(m.best.value, abs=1e-9)
+
+
 def small_linkage(tmp_path, values):
     (tmp_path / "l.csv").write_text("part,length [mm]\n" + "".join(f"L{v:g},{v:g}\n" for v in values))
     text = REQ.replace('"r20_lengths", min = "14 mm", max = "63 mm"', '"l.csv"') \

@@ -181,31 +181,56 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
                           " certified optimum", "cvxpy-HIGHS MILP", first_time or 0.0, leaves=len(found))
 
 
-def enumerate_tendon(req: Requirements, k: int = 4) -> CatalogueSolve:
-    """Every pulley pair × spring, vectorised with numpy on the same margins."""
+ENUMERATE_MAX = 10_000_000  # tendon choices (pulley pairs × springs) enumerated exactly
+CHUNK = 200_000  # choices evaluated at once (memory: a few arrays of this size per margin)
+
+
+def enumerable(req: Requirements) -> bool:
+    """Tendon parts and nothing continuous: few enough choices to try them all."""
+    if not milp_applicable(req) or req.free_names():
+        return False
+    r1, _, _, ks, _ = _tendon_choices(req)
+    return len(r1) * (1 if ks is None else len(ks)) <= ENUMERATE_MAX
+
+
+def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | None = None) -> CatalogueSolve:
+    """Every pulley pair × spring on the same margins, vectorised in chunks: the exact best k.
+
+    Ties (isotropy errors equal to 1e-12) go to the choice nearest ``ref`` = (α, ks) of the
+    continuous optimum, measured in units of each catalogue's span."""
     t0 = time.perf_counter()
     choices = _tendon_choices(req)
     r1, r2, _, ks_vals, _ = choices
-    alpha = (r2 / r1)[:, None]
-    ks = ks_vals[None, :] if ks_vals is not None else None
-    with np.errstate(all="ignore"):
-        iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks))
-    shape = (len(alpha), 1 if ks is None else ks.shape[1])
-    ok = np.ones(shape, bool)
-    for exprs in b.values():
-        for e in exprs:
-            ok &= np.broadcast_to(np.asarray(e) >= -1e-9, shape)
-    err = np.max([np.broadcast_to(np.abs(e), shape) for e in iso], axis=0)
-    err = np.where(ok, err, np.inf)
-    order = np.argsort(err, axis=None, kind="stable")[:k]
-    out = []
-    for flat in order:
-        i, j = np.unravel_index(flat, shape)
-        if not np.isfinite(err[i, j]):
-            break
-        out.append(_tendon_choice(err[i, j], choices, i, j))
-    return CatalogueSolve(out[0] if out else None, out[1:], f"enumeration of {err.size} choices", "enumeration",
-                          time.perf_counter() - t0, leaves=err.size)
+    alpha_all = r2 / r1
+    n_s = 1 if ks_vals is None else len(ks_vals)
+    spans = (np.ptp(alpha_all) or 1.0, (np.ptp(ks_vals) or 1.0) if ks_vals is not None else 1.0)
+    best = []  # (rounded error, distance, pair, spring, error)
+    for lo in range(0, len(alpha_all), max(1, CHUNK // n_s)):
+        alpha = alpha_all[lo:lo + max(1, CHUNK // n_s), None]
+        ks = ks_vals[None, :] if ks_vals is not None else None
+        with np.errstate(all="ignore"):
+            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks))
+        shape = (len(alpha), n_s)
+        ok = np.ones(shape, bool)
+        for exprs in b.values():
+            for e in exprs:
+                ok &= np.broadcast_to(np.asarray(e) >= -1e-9, shape)
+        err = np.max([np.broadcast_to(np.abs(e), shape) for e in iso], axis=0) if iso else np.zeros(shape)
+        err = np.where(ok, err, np.inf)
+        dist = np.zeros(shape)
+        if ref is not None:
+            dist = np.abs(alpha - ref[0]) / spans[0] + (np.abs(ks - ref[1]) / spans[1] if ks is not None else 0.0)
+        key = np.round(err / 1e-12)
+        for flat in np.lexsort((np.broadcast_to(dist, shape).ravel(), key.ravel()))[:k]:
+            i, j = np.unravel_index(flat, shape)
+            if np.isfinite(err[i, j]):
+                best.append((key[i, j], float(np.broadcast_to(dist, shape)[i, j]), lo + int(i), int(j), float(err[i, j])))
+    best.sort()
+    out = [_tendon_choice(e, choices, i, j) for _, _, i, j, e in best[:k]]
+    n = len(alpha_all) * n_s
+    return CatalogueSolve(out[0] if out else None, out[1:],
+                          f"exhaustive enumeration of {n} choices ({len(alpha_all)} pulley pair(s) x {n_s} spring(s)), "
+                          "vectorised: exact optimum and runners-up", "enumeration", time.perf_counter() - t0, leaves=n)
 
 
 # -- general: branch and bound on IPOPT relaxations ------------------------------------------------
