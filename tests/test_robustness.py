@@ -276,9 +276,15 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     assert not any(_alive(k) for k in kids)
 
 
-def test_ctrl_c_during_design_is_one_line():
-    p = _synth("design", ROOT / "problems/design_catalogue_tendon.toml")
-    time.sleep(2.5)
+def test_ctrl_c_during_design_is_one_line(tmp_path):
+    """A max-μ* design over three free parameters (a 11³ surrogate grid: several seconds)."""
+    f = tmp_path / "r.toml"
+    f.write_text((ROOT / "problems/design_tendon_iop.toml").read_text().replace('type = "isotropy"', 'type = "max_mu_star"')
+                 .replace('actuation_torque = "0.5 N*m"',
+                          'actuation_torque = "0.5 N*m"\nspring_stiffness = { min = "0 N*mm/rad", max = "50 N*mm/rad" }'))
+    p = _synth("design", f)
+    time.sleep(2.0)
+    assert p.poll() is None, "the design finished before it could be interrupted"
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=10)
     assert p.returncode == 130 and err.strip() == "synth: interrupted", err
