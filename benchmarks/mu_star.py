@@ -1,10 +1,12 @@
-"""μ* speed: the event method of synth.criteria.stability against step-by-step integration.
+"""μ* speed: the event method of synth.criteria.stability against a vectorised RK4 integrator.
 
-The baseline classifies the same grid of starts by RK4 integration of each start's contact
-trajectory (`integrate_fate`, step 0.002·l1). It is timed on a random subsample of the grid and
-extrapolated to the whole grid; the fates of the subsample are compared for agreement.
+The baseline is what a competent engineer would write instead: every start of the same midpoint
+grid integrated together with numpy (RK4, unit speed of P, fixed step), each stopped at its first
+event (f1 changes sign, a joint limit or linkage stop, k2 = l2, or a full turn). It runs in full,
+not extrapolated, at a resolution it finishes in well under a minute. Both methods classify the same
+grid, so their fates are compared start by start.
 
-    python benchmarks/mu_star.py [--sample N] [--repeat N]
+    python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N]
 """
 from __future__ import annotations
 
@@ -16,7 +18,9 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import DEFAULT_RESOLUTION, OUTSIDE, integrate_fate, mu_star
+from synth.criteria.stability import CLOSING, NEVER, OPENING, OUTSIDE, STABLE, grasp_state_plane, mu_star
+from synth.finger import TWO_PI, in_arcs
+from synth.statics import proximal_moment
 
 DESIGNS = {
     "tendon, full range (Fig. 6)": Design(Finger(0.06, 0.04), Tendon(0.009, 0.003)),
@@ -29,35 +33,141 @@ DESIGNS = {
 }
 
 
+def rk4_fates(d: Design, k2: np.ndarray, th: np.ndarray, step: float) -> np.ndarray:
+    """Fates of all starts (k2, θ2) by RK4 with every start stepping together (step × l1 per step)."""
+    l1, l2, Ta = d.l1, d.l2, d.torque
+    arcs = d.allowed_arcs()
+
+    def sign_f1(k, t):
+        return np.sign(proximal_moment(k, t, l1, d.R(t) if arcs is None else _R(d, t), d.T2(t), Ta))
+
+    def rate(k, t, s):  # d(θ2, k2)/ds at unit speed of P, in direction −s·f1
+        dd = np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))
+        return -s * (k + l1 * np.cos(t)) / (k * dd), -s * l1 * np.sin(t) / dd
+
+    fate = np.full(k2.shape, NEVER, dtype=np.int8)
+    idx = np.arange(k2.size)
+    k, t = k2.copy(), th.copy()
+    s0 = sign_f1(k, t)
+    s0[s0 == 0] = 1.0
+    budget = TWO_PI * np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))  # one full turn of the circle
+    h = step * l1
+    travelled = 0.0
+    while idx.size and travelled < budget.max():
+        a1 = rate(k, t, s0)
+        a2 = rate(k + h / 2 * a1[1], t + h / 2 * a1[0], s0)
+        a3 = rate(k + h / 2 * a2[1], t + h / 2 * a2[0], s0)
+        a4 = rate(k + h * a3[1], t + h * a3[0], s0)
+        t_new = t + h / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
+        k_new = k + h / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
+        travelled += h
+        out = k_new >= l2
+        ended = np.where(out, np.where(t_new > t, CLOSING, OPENING), 0).astype(np.int8)
+        if arcs is None:
+            t_new = np.remainder(t_new + math.pi, TWO_PI) - math.pi
+        else:
+            ended[~out & ~in_arcs(t_new, arcs)] = STABLE
+        live = ended == 0
+        flip = np.zeros(live.shape, bool)
+        flip[live] = sign_f1(k_new[live], t_new[live]) != s0[live]
+        ended[flip] = STABLE
+        ended[(ended == 0) & (travelled >= budget)] = NEVER
+        done = ended != 0
+        fate[idx[done]] = ended[done]
+        keep = ~done
+        idx, k, t, s0, budget = idx[keep], k_new[keep], t_new[keep], s0[keep], budget[keep]
+    return fate
+
+
+def ivp_fate(d: Design, k2: float, th: float) -> int:
+    """Fate of one start by scipy's solve_ivp (RK45, rtol 1e-8) with terminal events, as an engineer
+    might write it with an ODE library: same rate and events as rk4_fates, on the circle's length."""
+    from scipy.integrate import solve_ivp
+
+    l1, l2, Ta = d.l1, d.l2, d.torque
+    arcs = d.allowed_arcs()
+
+    def f1(t, k):
+        tt = np.array([t])
+        return float(proximal_moment(k, t, l1, _R(d, tt)[0], d.T2(tt)[0], Ta))
+
+    s0 = math.copysign(1.0, f1(th, k2))
+
+    def rhs(_, y):
+        t, k = y
+        dd = math.sqrt(l1 * l1 + k * k + 2 * l1 * k * math.cos(t))
+        return [-s0 * (k + l1 * math.cos(t)) / (k * dd), -s0 * l1 * math.sin(t) / dd]
+
+    def tip(_, y):
+        return y[1] - l2
+    tip.terminal = True
+
+    def equilibrium(_, y):
+        return f1(y[0], y[1]) * s0
+    equilibrium.terminal, equilibrium.direction = True, -1
+    events = [tip, equilibrium]
+    for lo, hi in arcs or []:
+        for edge in (lo, hi):
+            ev = (lambda e: lambda _, y: y[0] - e)(edge)
+            ev.terminal = True
+            events.append(ev)
+    d0 = math.sqrt(l1 * l1 + k2 * k2 + 2 * l1 * k2 * math.cos(th))
+    sol = solve_ivp(rhs, (0.0, TWO_PI * d0), [th, k2], events=events, rtol=1e-8, atol=1e-12 * l1)
+    hit = [i for i, e in enumerate(sol.t_events) if len(e)]
+    if not hit:
+        return NEVER
+    if hit[0] == 0:
+        return CLOSING if sol.y[0, -1] > sol.y[0, -2] else OPENING
+    return STABLE
+
+
+def _R(d: Design, t):
+    """R where the linkage closes (the integrator may step just past a stop before it is caught)."""
+    st = d.transmission.state(t, d.l1) if d.transmission.kind == "linkage" else None
+    return d.R(t) if st is None else st.R
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sample", type=int, default=300, help="baseline starts per design")
+    ap.add_argument("--resolution", type=int, default=60, help="k2 cells of the grid both methods classify")
+    ap.add_argument("--step", type=float, default=2e-3, help="RK4 step, × l1 of travel of P")
     ap.add_argument("--repeat", type=int, default=30, help="timed runs of the event method")
+    ap.add_argument("--ivp", type=int, default=100, help="starts per design for the solve_ivp baseline")
     args = ap.parse_args()
-    rng = np.random.default_rng(1)
-    print(f"resolution {DEFAULT_RESOLUTION} k2 cells; baseline timed on {args.sample} starts and extrapolated\n")
-    print(f"{'design':30s} {'starts':>7s} {'mu*':>7s} {'ms/design':>10s} {'baseline s':>11s} {'ratio':>8s} {'agree':>7s}")
-    worst = 0.0
+    print(f"grid: {args.resolution} k2 cells; RK4 step {args.step} l1, all starts together, run in full\n")
+    print(f"{'design':30s} {'starts':>7s} {'mu*':>7s} {'event ms':>9s} {'RK4 s':>7s} {'ratio':>7s} {'agree':>7s}"
+          f" {'mu* RK4':>8s} {'ivp ms/start':>12s} {'ivp agree':>9s}")
+    rng = np.random.default_rng(0)
     for name, d in DESIGNS.items():
-        mu_star(d)  # warm-up
+        grasp_state_plane(d, args.resolution)  # warm-up
+        times = []
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            p = grasp_state_plane(d, args.resolution)
+            times.append(time.perf_counter() - t)
+        fast = statistics.median(times)
+        cells = np.argwhere(p.fate != OUTSIDE)
+        k2, th = p.k2[cells[:, 1]], p.theta2[cells[:, 0]]
+        t = time.perf_counter()
+        base = rk4_fates(d, k2, th, args.step)
+        slow = time.perf_counter() - t
+        ours = p.fate[cells[:, 0], cells[:, 1]]
+        mu = float(np.mean(ours == STABLE))
+        pick = rng.choice(len(cells), size=min(args.ivp, len(cells)), replace=False)
+        t = time.perf_counter()
+        ivp = np.array([ivp_fate(d, float(k2[i]), float(th[i])) for i in pick])
+        per = (time.perf_counter() - t) / len(pick)
+        print(f"{name:30s} {len(cells):7d} {mu:7.4f} {fast * 1e3:9.2f} {slow:7.2f} {slow / fast:7.0f} "
+              f"{100 * np.mean(base == ours):6.2f}% {np.mean(base == STABLE):8.4f} {per * 1e3:12.2f} "
+              f"{100 * np.mean(ivp == ours[pick]):8.1f}%")
+    for name, d in DESIGNS.items():
         times = []
         for _ in range(args.repeat):
             t = time.perf_counter()
             m = mu_star(d)
             times.append(time.perf_counter() - t)
-        fast = statistics.median(times)
-        worst = max(worst, fast)
-        p = m.plane
-        starts = np.argwhere(p.fate != OUTSIDE)
-        pick = starts[rng.choice(len(starts), size=min(args.sample, len(starts)), replace=False)]
-        t = time.perf_counter()
-        fates = [integrate_fate(d, p.k2[j], p.theta2[i]) for i, j in pick]
-        per_start = (time.perf_counter() - t) / len(pick)
-        base = per_start * len(starts)
-        agree = np.mean([f == p.fate[i, j] for f, (i, j) in zip(fates, pick)])
-        print(f"{name:30s} {len(starts):7d} {m.mu_star:7.4f} {fast * 1e3:10.2f} {base:11.1f} {base / fast:8.0f} "
-              f"{100 * agree:6.1f}%")
-    print(f"\nslowest design: {worst * 1e3:.2f} ms (target <= 20 ms)")
+        print(f"mu* at the default resolution (100 cells), {name}: {m.mu_star:.4f} in "
+              f"{1e3 * statistics.median(times):.2f} ms (median of {args.repeat})")
 
 
 if __name__ == "__main__":
