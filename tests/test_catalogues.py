@@ -100,8 +100,9 @@ def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
     m, e = cat.solve_milp(req, k=3), cat.enumerate_tendon(req, k=3)
     assert (m.best is None) == (e.best is None)
     if m.best is not None:
-        assert m.best.value == pytest.approx(e.best.value, abs=1e-7)
-        assert [c.value for c in m.runners_up] == pytest.approx([c.value for c in e.runners_up], abs=1e-7)
+        # HiGHS solves to its feasibility tolerance (1e-6 absolute); enumeration is exact
+        assert m.best.value == pytest.approx(e.best.value, abs=2e-6)
+        assert [c.value for c in m.runners_up] == pytest.approx([c.value for c in e.runners_up], abs=2e-6)
 
 
 def test_example_is_enumerated_and_matches_the_milp(capsys, monkeypatch):

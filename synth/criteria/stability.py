@@ -19,6 +19,7 @@ step-by-step integration.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -91,12 +92,31 @@ def _equilibrium_runs(design, m: int):
     key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
     edge = np.flatnonzero(np.diff(np.r_[0.0, key, 0.0]))  # where the direction (or validity) changes
     runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
+    beyond = ok & np.isfinite(e) & (e > design.l2)  # samples where the curve has left the phalanx
+
+    def tip(i_in, i_out):
+        """Where the curve crosses k2 = l2 between two samples (e linear between them): (d, λ)."""
+        t = (design.l2 - e[i_in]) / (e[i_out] - e[i_in])
+        x, y = contact_point(design.l2, th[i_in] + t * (th[i_out] - th[i_in]), design.l1)
+        return math.hypot(x, y), math.atan2(y, x)
+
     out = []
     for i, j in runs:
-        d_run, l_run = D[i:j + 1], np.unwrap(lam[i:j + 1])
+        d_run, l_run = list(D[i:j + 1]), list(lam[i:j + 1])
+        if i > 0 and beyond[i - 1]:  # end the run on the exit circle, not at the last sample inside
+            dt, lt = tip(i, i - 1)
+            d_run, l_run = [dt] + d_run, [lt] + l_run
+        if j + 1 < m and beyond[j + 1]:
+            dt, lt = tip(j, j + 1)
+            d_run, l_run = d_run + [dt], l_run + [lt]
+        d_run, l_run = np.array(d_run), np.unwrap(np.array(l_run))
         if d_run[-1] < d_run[0]:
             d_run, l_run = d_run[::-1], l_run[::-1]
-        out.append((d_run, l_run))
+        if np.all(np.diff(d_run) > 0):  # an end point that breaks monotonicity (a tangency) is dropped
+            out.append((d_run, l_run))
+        else:
+            out.append((np.array(D[i:j + 1])[::1 if D[j] > D[i] else -1],
+                        np.unwrap(lam[i:j + 1])[::1 if D[j] > D[i] else -1]))
     return th[valid], e[valid], out
 
 
@@ -239,3 +259,118 @@ def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
             return STABLE
         k, t = k_new, t_new
     return NEVER
+
+
+# -- μ* by quadrature over the circles |OP| = d ------------------------------------------------------
+EXIT, STOP, EQUILIBRIUM = 1, 2, 3  # kinds of event on a circle
+GRADING = 8  # intervals graded towards d = l1 (4^-1 .. 4^-8 of l1 away)
+
+
+def _circle_measure(lam, A, B):
+    """G(λ) = ∫₀^λ dλ'/√(A − B cos λ') for λ in [−π, π] (incomplete elliptic integral of the 1st kind),
+    and G(π). A − B cos λ = (A + B)(1 − m cos²(λ/2)), m = 2B/(A + B); ψ = π/2 − |λ|/2 gives F(ψ|m)."""
+    from scipy.special import ellipk, ellipkinc
+
+    m = np.minimum(2 * B / (A + B), 1 - 1e-16)
+    c = 2 / np.sqrt(A + B)
+    return np.sign(lam) * c * (ellipk(m) - ellipkinc(np.pi / 2 - np.abs(lam) / 2, m)), c * ellipk(m)
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss(n: int):
+    return np.polynomial.legendre.leggauss(n)
+
+
+def _breakpoints(design, runs) -> np.ndarray:
+    """Radii d where the events on the circle change their structure (exits, rays, curve ends)."""
+    l1, l2 = design.l1, design.l2
+    out = [abs(l1 - l2), l1, l1 + l2]
+    arcs = design.allowed_arcs()
+    for tl in ({a for arc in arcs for a in arc} if arcs is not None else ()):
+        out += [abs(l1 * math.sin(tl)), math.sqrt(max(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(tl), 0.0))]
+    for d_run, _ in runs:
+        out += [d_run[0], d_run[-1]]
+    for tl in ({a for arc in arcs for a in arc} if arcs is not None else ()):  # the curve meets a ray
+        th = np.array([tl])
+        with np.errstate(all="ignore"):
+            e = float(equilibrium_k2(th, l1, _state_R(design, th), design.T2(th), design.torque)[0])
+        if 0 < e <= l2:
+            out.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
+    # d/k2 is singular at O1 (d = l1): grade the intervals geometrically towards it
+    out += [l1 * (1 + s * 4.0 ** -k) for k in range(1, GRADING + 1) for s in (-1, 1)]
+    lo, hi = max(l1 - l2, 0.0), l1 + l2  # the radii W spans
+    return np.unique(np.clip(out + [lo, hi], lo, hi))
+
+
+def mu_star_circles(design, nodes: int = 8) -> float:
+    """μ* (eq. 17) as ∫ over d of the stable measure of each circle |OP| = d, divided by |W|.
+
+    On a circle the fate is piecewise constant between events (the exits k2 = l2, the limit rays
+    and linkage stops, the crossings of the equilibrium curve), and the area element is
+    dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
+    integrals. The d integral is Gauss–Legendre with `nodes` points between structural breakpoints
+    (graded towards d = l1, where d/k2 is singular). At 8 nodes it is within 1e-4 of its converged
+    value (tests/criteria/test_stability.py). Only μ* itself: the split of the rest into closing- and
+    opening-ejection still comes from the grid (:func:`mu_star`).
+    """
+    _check_periodic(design)
+    l1, l2, Ta = design.l1, design.l2, design.torque
+    arcs = design.allowed_arcs()
+    _, _, runs = _equilibrium_runs(design, 2049)  # 1025 samples miss thin slivers by ~3e-4
+    br = _breakpoints(design, runs)
+    x, w = _gauss(nodes)
+    a, b = br[:-1, None], br[1:, None]
+    d = ((b - a) / 2 * x + (a + b) / 2).ravel()
+    wd = ((b - a) / 2 * w).ravel()
+    d2 = d * d
+    ev, kind = [], []
+    # exits: cos λ = (d² + l1² − l2²)/(2 d l1)
+    cx = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)
+    lx = np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
+    ev += [lx, -lx]
+    kind += [EXIT, EXIT]
+    for tl in ({round(math.remainder(q, TWO_PI), 12) for arc in arcs for q in arc} if arcs is not None else ()):
+        cl, sl = math.cos(tl), math.sin(tl)
+        disc = d2 - (l1 * sl) ** 2
+        root = np.sqrt(np.maximum(disc, 0))
+        for k in (-l1 * cl + root, -l1 * cl - root):
+            ev.append(np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan))
+            kind.append(STOP)
+    for d_run, l_run in runs:
+        lam = np.interp(d, d_run, l_run)
+        ev.append(np.where((d >= d_run[0]) & (d <= d_run[-1]), np.remainder(lam + np.pi, TWO_PI) - np.pi, np.nan))
+        kind.append(EQUILIBRIUM)
+    E = np.stack(ev, axis=1)  # (circles, events), λ in (−π, π] or NaN
+    K = np.broadcast_to(np.array(kind), E.shape)
+    order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
+    E, K = np.take_along_axis(E, order, 1), np.take_along_axis(K, order, 1)
+    n = (~np.isnan(E)).sum(axis=1)
+    m = E.shape[1]
+    # arcs between consecutive events, the last one wrapping round to the first (+2π)
+    j = np.arange(m)[None, :]
+    nxt = np.where(j + 1 < n[:, None], j + 1, 0)
+    lo_ = E
+    hi_ = np.take_along_axis(E, nxt, 1) + np.where(j + 1 < n[:, None], 0.0, TWO_PI)
+    k_lo, k_hi = K, np.take_along_axis(K, nxt, 1)
+    valid = j < n[:, None]
+    dd = d[:, None]
+    mid = (lo_ + hi_) / 2
+    px, py = dd * np.cos(mid), dd * np.sin(mid)
+    k2 = np.hypot(px - l1, py)
+    th = np.arctan2(py, px - l1)
+    inside = valid & (k2 < l2) & in_arcs(th, arcs) & (k2 > 0)
+    thc = np.where(inside, th, 0.0)
+    R, T2 = design.R(thc) if arcs is None else _state_R(design, thc), design.T2(thc)
+    sigma = -np.sign(proximal_moment(np.where(inside, k2, 1.0), thc, l1, R, T2, Ta))
+    dest = np.where(sigma > 0, k_hi, k_lo)
+    stable = inside & (dest != EXIT)
+    G, G_pi = _circle_measure(np.nan_to_num(E), d2[:, None] + l1 * l1, 2 * d[:, None] * l1)
+    wraps = ~(j + 1 < n[:, None])  # the last arc runs from the last event past π to the first
+    meas = dd * (np.take_along_axis(G, nxt, 1) - G + np.where(wraps, 2 * G_pi, 0.0))
+    area = l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs))
+    return float(wd @ np.where(stable, meas, 0.0).sum(axis=1) / area)
+
+
+def _state_R(design, th):
+    st = design.transmission.state(th, design.l1) if design.transmission.kind == "linkage" else None
+    return design.R(th) if st is None else st.R

@@ -98,3 +98,32 @@ def test_spring_without_limits_is_refused():
     d = Design(Finger(1.0, 1.0), Tendon(1.0, 0.3), Spring(0.1))
     with pytest.raises(InputError, match="spring needs joint limits"):
         mu_star(d)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_circle_quadrature_equals_the_grid(name):
+    """μ* by quadrature over the circles |OP| = d against the grid method at 800 cells (error < 1e-3),
+    and converged in its own nodes to 1e-4 at the default 8."""
+    from synth.criteria.stability import mu_star_circles
+
+    d = CASES[name]
+    c8, c64 = mu_star_circles(d, 8), mu_star_circles(d, 64)
+    assert abs(c8 - c64) < 1e-4
+    assert c64 == pytest.approx(mu_star(d, 800).mu_star, abs=1e-3)
+
+
+def test_circle_quadrature_reproduces_the_paper():
+    from synth.criteria.stability import mu_star_circles
+
+    assert mu_star_circles(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3))) == pytest.approx(0.28, abs=0.01)
+    assert mu_star_circles(Design(Finger(1.0, 1.0), Tendon(1.0, 0.55))) == pytest.approx(0.45, abs=0.01)
+
+
+@settings(max_examples=20, deadline=None)
+@given(alpha=st.floats(0.05, 0.95), l2=st.floats(0.3, 2.0))
+def test_circle_quadrature_on_random_tendons(alpha, l2):
+    from synth.criteria.stability import mu_star_circles
+
+    d = Design(Finger(1.0, l2), Tendon(1.0, alpha))
+    assert mu_star_circles(d) == pytest.approx(mu_star(d, 400).mu_star, abs=3e-3)
+    assert mu_star_circles(d) == pytest.approx(mu_star_circles(d.scaled(0.05)), abs=1e-9)
