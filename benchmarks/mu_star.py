@@ -6,7 +6,10 @@ event (f1 changes sign, a joint limit or linkage stop, k2 = l2, or a full turn).
 not extrapolated, at a resolution it finishes in well under a minute. Both methods classify the same
 grid, so their fates are compared start by start.
 
-    python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N]
+Then μ* itself: the quadrature over the circles |OP| = d (`mu_star_circles`) and the grid at its
+default resolution, both against the grid at 1600 cells, a second method converged to ~1e-5.
+
+    python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N] [--converged N]
 """
 from __future__ import annotations
 
@@ -18,7 +21,8 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import CLOSING, NEVER, OPENING, OUTSIDE, STABLE, grasp_state_plane, mu_star
+from synth.criteria.stability import (CLOSING, NEVER, OPENING, OUTSIDE, STABLE, grasp_state_plane, mu_star,
+                                     mu_star_circles)
 from synth.finger import TWO_PI, in_arcs
 from synth.statics import proximal_moment
 
@@ -133,6 +137,7 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=2e-3, help="RK4 step, × l1 of travel of P")
     ap.add_argument("--repeat", type=int, default=30, help="timed runs of the event method")
     ap.add_argument("--ivp", type=int, default=100, help="starts per design for the solve_ivp baseline")
+    ap.add_argument("--converged", type=int, default=1600, help="grid cells of the converged reference")
     args = ap.parse_args()
     print(f"grid: {args.resolution} k2 cells; RK4 step {args.step} l1, all starts together, run in full\n")
     print(f"{'design':30s} {'starts':>7s} {'mu*':>7s} {'event ms':>9s} {'RK4 s':>7s} {'ratio':>7s} {'agree':>7s}"
@@ -160,14 +165,21 @@ def main() -> None:
         print(f"{name:30s} {len(cells):7d} {mu:7.4f} {fast * 1e3:9.2f} {slow:7.2f} {slow / fast:7.0f} "
               f"{100 * np.mean(base == ours):6.2f}% {np.mean(base == STABLE):8.4f} {per * 1e3:12.2f} "
               f"{100 * np.mean(ivp == ours[pick]):8.1f}%")
+    print(f"\nmu* itself: the circle quadrature (8 nodes) and the grid at its default 100 cells, against the "
+          f"grid at {args.converged} cells (converged to ~1e-5)")
+    print(f"{'design':30s} {'circles ms':>10s} {'|err|':>9s} {'grid ms':>8s} {'|err|':>9s} {'reference':>10s}")
     for name, d in DESIGNS.items():
-        times = []
+        ref = mu_star(d, args.converged).mu_star
+        tc, tg = [], []
         for _ in range(args.repeat):
             t = time.perf_counter()
-            m = mu_star(d)
-            times.append(time.perf_counter() - t)
-        print(f"mu* at the default resolution (100 cells), {name}: {m.mu_star:.4f} in "
-              f"{1e3 * statistics.median(times):.2f} ms (median of {args.repeat})")
+            c = mu_star_circles(d)
+            tc.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            g = mu_star(d).mu_star
+            tg.append(time.perf_counter() - t)
+        print(f"{name:30s} {1e3 * statistics.median(tc):10.2f} {abs(c - ref):9.1e} {1e3 * statistics.median(tg):8.2f} "
+              f"{abs(g - ref):9.1e} {ref:10.5f}")
 
 
 if __name__ == "__main__":
