@@ -21,9 +21,9 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import (CLOSING, NEVER, OPENING, OUTSIDE, STABLE, grasp_state_plane, mu_star,
-                                     mu_star_circles)
-from synth.finger import TWO_PI, in_arcs
+from synth.criteria.stability import (CLOSING, NEVER, OPENING, OUTSIDE, STABLE, ratio_where_closed, grasp_state_plane,
+                                     integrate_fates, mu_star, mu_star_circles)
+from synth.finger import TWO_PI
 from synth.statics import proximal_moment
 
 DESIGNS = {
@@ -37,52 +37,6 @@ DESIGNS = {
 }
 
 
-def rk4_fates(d: Design, k2: np.ndarray, th: np.ndarray, step: float) -> np.ndarray:
-    """Fates of all starts (k2, θ2) by RK4 with every start stepping together (step × l1 per step)."""
-    l1, l2, Ta = d.l1, d.l2, d.torque
-    arcs = d.allowed_arcs()
-
-    def sign_f1(k, t):
-        return np.sign(proximal_moment(k, t, l1, d.R(t) if arcs is None else _R(d, t), d.T2(t), Ta))
-
-    def rate(k, t, s):  # d(θ2, k2)/ds at unit speed of P, in direction −s·f1
-        dd = np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))
-        return -s * (k + l1 * np.cos(t)) / (k * dd), -s * l1 * np.sin(t) / dd
-
-    fate = np.full(k2.shape, NEVER, dtype=np.int8)
-    idx = np.arange(k2.size)
-    k, t = k2.copy(), th.copy()
-    s0 = sign_f1(k, t)
-    s0[s0 == 0] = 1.0
-    budget = TWO_PI * np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))  # one full turn of the circle
-    h = step * l1
-    travelled = 0.0
-    while idx.size and travelled < budget.max():
-        a1 = rate(k, t, s0)
-        a2 = rate(k + h / 2 * a1[1], t + h / 2 * a1[0], s0)
-        a3 = rate(k + h / 2 * a2[1], t + h / 2 * a2[0], s0)
-        a4 = rate(k + h * a3[1], t + h * a3[0], s0)
-        t_new = t + h / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
-        k_new = k + h / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
-        travelled += h
-        out = k_new >= l2
-        ended = np.where(out, np.where(t_new > t, CLOSING, OPENING), 0).astype(np.int8)
-        if arcs is None:
-            t_new = np.remainder(t_new + math.pi, TWO_PI) - math.pi
-        else:
-            ended[~out & ~in_arcs(t_new, arcs)] = STABLE
-        live = ended == 0
-        flip = np.zeros(live.shape, bool)
-        flip[live] = sign_f1(k_new[live], t_new[live]) != s0[live]
-        ended[flip] = STABLE
-        ended[(ended == 0) & (travelled >= budget)] = NEVER
-        done = ended != 0
-        fate[idx[done]] = ended[done]
-        keep = ~done
-        idx, k, t, s0, budget = idx[keep], k_new[keep], t_new[keep], s0[keep], budget[keep]
-    return fate
-
-
 def ivp_fate(d: Design, k2: float, th: float) -> int:
     """Fate of one start by scipy's solve_ivp (RK45, rtol 1e-8) with terminal events, as an engineer
     might write it with an ODE library: same rate and events as rk4_fates, on the circle's length."""
@@ -93,7 +47,7 @@ def ivp_fate(d: Design, k2: float, th: float) -> int:
 
     def f1(t, k):
         tt = np.array([t])
-        return float(proximal_moment(k, t, l1, _R(d, tt)[0], d.T2(tt)[0], Ta))
+        return float(proximal_moment(k, t, l1, ratio_where_closed(d, tt)[0], d.T2(tt)[0], Ta))
 
     s0 = math.copysign(1.0, f1(th, k2))
 
@@ -125,12 +79,6 @@ def ivp_fate(d: Design, k2: float, th: float) -> int:
     return STABLE
 
 
-def _R(d: Design, t):
-    """R where the linkage closes (the integrator may step just past a stop before it is caught)."""
-    st = d.transmission.state(t, d.l1) if d.transmission.kind == "linkage" else None
-    return d.R(t) if st is None else st.R
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=60, help="k2 cells of the grid both methods classify")
@@ -154,7 +102,7 @@ def main() -> None:
         cells = np.argwhere(p.fate != OUTSIDE)
         k2, th = p.k2[cells[:, 1]], p.theta2[cells[:, 0]]
         t = time.perf_counter()
-        base = rk4_fates(d, k2, th, args.step)
+        base = integrate_fates(d, k2, th, args.step)
         slow = time.perf_counter() - t
         ours = p.fate[cells[:, 0], cells[:, 1]]
         mu = float(np.mean(ours == STABLE))

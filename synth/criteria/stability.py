@@ -216,32 +216,34 @@ def mu_star(design, resolution: int = DEFAULT_RESOLUTION) -> MuStar:
     return MuStar(frac[STABLE], frac[CLOSING], frac[OPENING], frac[NEVER], plane)
 
 
-def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
-    """Reference fate of one start by step-by-step RK4 integration of the contact trajectory.
+def integrate_fates(design, k2, theta2, step: float = 2e-3) -> np.ndarray:
+    """Reference fates of starts (k2, θ2) by RK4 integration of their contact trajectories, all together.
 
-    Slow and independent of the closed-form events above: it integrates the rule of docs/conventions.md
-    (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2), scaled to unit speed of P, with ``step`` × l1
-    per step, and watches f1's sign, k2 = l2, the allowed range, and one full turn about O.
-    Used by the tests and as the baseline in `benchmarks/mu_star.py`.
+    Slow and independent of the closed-form events above: it integrates the rule of
+    docs/conventions.md, (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2), scaled to unit speed of P,
+    with ``step`` × l1 per step, and stops each start at its first event: f1 changes sign, θ2 leaves
+    the allowed range, k2 reaches l2, or P has gone once round its circle. Used by the tests, the
+    reproduction and as the baseline in `benchmarks/mu_star.py`.
     """
     _check_periodic(design)
     l1, l2, Ta = design.l1, design.l2, design.torque
     arcs = design.allowed_arcs()
-    limited = arcs is not None
 
-    def f1_sign(k, t):
-        R, T2 = float(design.R(np.array(t))), float(design.spring.torque(t))
-        return math.copysign(1.0, proximal_moment(k, t, l1, R, T2, Ta))
+    def sign_f1(k, t):
+        return np.sign(proximal_moment(k, t, l1, ratio_where_closed(design, t), design.T2(t), Ta))
 
-    def rate(k, t, s):  # d(θ2, k2)/ds at unit speed of P, direction −s
-        d = math.sqrt(l1 * l1 + k * k + 2 * l1 * k * math.cos(t))
-        return -s * (k + l1 * math.cos(t)) / (k * d), -s * l1 * math.sin(t) / d
+    def rate(k, t, s):
+        dd = np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))
+        return -s * (k + l1 * np.cos(t)) / (k * dd), -s * l1 * np.sin(t) / dd
 
-    d0 = math.sqrt(l1 * l1 + k2 * k2 + 2 * l1 * k2 * math.cos(theta2))
-    h = step * l1
-    s0 = f1_sign(k2, theta2)
-    k, t, travelled = k2, theta2, 0.0
-    while travelled < TWO_PI * d0:
+    k, t = (np.atleast_1d(np.asarray(v, float)).copy() for v in (k2, theta2))
+    fate = np.full(k.shape, NEVER, dtype=np.int8)
+    idx = np.arange(k.size)
+    s0 = sign_f1(k, t)
+    s0[s0 == 0] = 1.0
+    budget = TWO_PI * np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))  # one full turn of the circle
+    h, travelled = step * l1, 0.0
+    while idx.size and travelled < budget.max():
         a1 = rate(k, t, s0)
         a2 = rate(k + h / 2 * a1[1], t + h / 2 * a1[0], s0)
         a3 = rate(k + h / 2 * a2[1], t + h / 2 * a2[0], s0)
@@ -249,16 +251,26 @@ def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
         t_new = t + h / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
         k_new = k + h / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
         travelled += h
-        if k_new >= l2:
-            return CLOSING if t_new > t else OPENING
-        if limited and not in_arcs(np.array([t_new]), arcs)[0]:
-            return STABLE
-        if not limited:
-            t_new = math.remainder(t_new, TWO_PI)
-        if f1_sign(k_new, t_new) != s0:
-            return STABLE
-        k, t = k_new, t_new
-    return NEVER
+        out = k_new >= l2
+        ended = np.where(out, np.where(t_new > t, CLOSING, OPENING), 0).astype(np.int8)
+        if arcs is None:
+            t_new = np.remainder(t_new + math.pi, TWO_PI) - math.pi
+        else:
+            ended[~out & ~in_arcs(t_new, arcs)] = STABLE
+        live = ended == 0
+        flip = np.zeros(live.shape, bool)
+        flip[live] = sign_f1(k_new[live], t_new[live]) != s0[live]
+        ended[flip] = STABLE
+        ended[(ended == 0) & (travelled >= budget)] = NEVER
+        done = ended != 0
+        fate[idx[done]] = ended[done]
+        idx, k, t, s0, budget = idx[~done], k_new[~done], t_new[~done], s0[~done], budget[~done]
+    return fate
+
+
+def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
+    """The reference fate of one start (:func:`integrate_fates`)."""
+    return int(integrate_fates(design, k2, theta2, step)[0])
 
 
 # -- μ* by quadrature over the circles |OP| = d ------------------------------------------------------
@@ -293,7 +305,7 @@ def _breakpoints(design, runs) -> np.ndarray:
     for tl in ({a for arc in arcs for a in arc} if arcs is not None else ()):  # the curve meets a ray
         th = np.array([tl])
         with np.errstate(all="ignore"):
-            e = float(equilibrium_k2(th, l1, _state_R(design, th), design.T2(th), design.torque)[0])
+            e = float(equilibrium_k2(th, l1, ratio_where_closed(design, th), design.T2(th), design.torque)[0])
         if 0 < e <= l2:
             out.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
     # d/k2 is singular at O1 (d = l1): grade the intervals geometrically towards it
@@ -360,7 +372,7 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     th = np.arctan2(py, px - l1)
     inside = valid & (k2 < l2) & in_arcs(th, arcs) & (k2 > 0)
     thc = np.where(inside, th, 0.0)
-    R, T2 = design.R(thc) if arcs is None else _state_R(design, thc), design.T2(thc)
+    R, T2 = design.R(thc) if arcs is None else ratio_where_closed(design, thc), design.T2(thc)
     sigma = -np.sign(proximal_moment(np.where(inside, k2, 1.0), thc, l1, R, T2, Ta))
     dest = np.where(sigma > 0, k_hi, k_lo)
     stable = inside & (dest != EXIT)
@@ -371,6 +383,7 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     return float(wd @ np.where(stable, meas, 0.0).sum(axis=1) / area)
 
 
-def _state_R(design, th):
+def ratio_where_closed(design, th):
+    """R(θ2), and 0 where a four-bar does not close (an integrator may step just past a stop)."""
     st = design.transmission.state(th, design.l1) if design.transmission.kind == "linkage" else None
     return design.R(th) if st is None else st.R
