@@ -1,4 +1,5 @@
-"""`synth` command line. Exit codes: 0 result, 1 infeasible or unmet requirement, 2 bad input."""
+"""`synth` command line. Exit codes: 0 result, 1 infeasible or unmet requirement (or a simulation that
+disagrees with the analysis), 2 bad input, 130 interrupted."""
 from __future__ import annotations
 
 import argparse
@@ -83,8 +84,6 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
-    import math
-
     from .files.finger_file import load_analysis
     from . import units
 
