@@ -156,11 +156,9 @@ def _iso_cap(cap: float):
 MU_RETRIES = 3  # re-solves with a raised surrogate bound when the exact μ* misses min_mu_star
 
 
-def _mu_shortfall(req: Requirements, r: SolveResult) -> float | None:
-    """How far the exact μ* of a solved design falls below min_mu_star (None: met, or not the issue)."""
-    if not r.success:
-        return None
-    q = verify(req, r.x).requirements.get("stability.min_mu_star")
+def _mu_shortfall(req: Requirements, ver: Verification) -> float | None:
+    """How far the exact μ* of a verified design falls below min_mu_star (None: met, or not the issue)."""
+    q = ver.requirements.get("stability.min_mu_star")
     if q is None or q.met or q.value is None:
         return None
     return req.min_mu_star - q.value
@@ -264,14 +262,16 @@ class _Run:
             return self.done(r) if r.success else self.refuse(r)
         objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
         r = self.record(self.nlp(objective).solve())
+        ver = verify(req, r.x) if r.success else None
         for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
-            short = _mu_shortfall(req, r)
+            short = None if ver is None else _mu_shortfall(req, ver)
             if short is None:
                 break
             self.margin += short + 0.002
             self.notes.append(f"exact mu* fell {short:.4f} short of the surrogate's: bound raised by {self.margin:.4f}")
             r = self.record(self.nlp(objective).solve())
-        return self.done(r) if r.success else self.refuse(r)
+            ver = verify(req, r.x) if r.success else None
+        return self.done(r, ver=ver) if r.success else self.refuse(r)
 
     def max_mu_star(self) -> Outcome:
         m = self.nlp(lambda x, v: -self.surrogate(x))

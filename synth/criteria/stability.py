@@ -120,6 +120,11 @@ def _equilibrium_runs(design, m: int):
     return th[valid], e[valid], out
 
 
+def _rays(arcs) -> set[float]:
+    """θ2 of the joint limits and linkage stops, each once, in (−π, π]: the rays from O1 that stop a start."""
+    return set() if arcs is None else {round(math.remainder(a, TWO_PI), 12) for arc in arcs for a in arc}
+
+
 def _ahead(lam_event, lam0, sigma):
     """Angle to travel from λ0 to an event in direction σ, in [0, 2π] (floor is ~3× np.mod)."""
     x = lam_event - lam0
@@ -192,8 +197,7 @@ def _classify(design, K2, TH):
 
     # joint limits and ends of assemblable arcs: rays from O1 at θL
     if arcs is not None:
-        rays = {round(math.remainder(a, TWO_PI), 12) for arc in arcs for a in arc}
-        for tl in rays:
+        for tl in _rays(arcs):
             cl, sl = math.cos(tl), math.sin(tl)
             disc = d2 - (l1 * sl) ** 2
             root = np.sqrt(np.maximum(disc, 0))
@@ -298,11 +302,11 @@ def _breakpoints(design, runs) -> np.ndarray:
     l1, l2 = design.l1, design.l2
     out = [abs(l1 - l2), l1, l1 + l2]
     arcs = design.allowed_arcs()
-    for tl in ({a for arc in arcs for a in arc} if arcs is not None else ()):
+    for tl in _rays(arcs):
         out += [abs(l1 * math.sin(tl)), math.sqrt(max(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(tl), 0.0))]
     for d_run, _ in runs:
         out += [d_run[0], d_run[-1]]
-    for tl in ({a for arc in arcs for a in arc} if arcs is not None else ()):  # the curve meets a ray
+    for tl in _rays(arcs):  # the curve meets a ray
         th = np.array([tl])
         with np.errstate(all="ignore"):
             e = float(equilibrium_k2(th, l1, ratio_where_closed(design, th), design.T2(th), design.torque)[0])
@@ -341,7 +345,7 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     lx = np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
     ev += [lx, -lx]
     kind += [EXIT, EXIT]
-    for tl in ({round(math.remainder(q, TWO_PI), 12) for arc in arcs for q in arc} if arcs is not None else ()):
+    for tl in _rays(arcs):
         cl, sl = math.cos(tl), math.sin(tl)
         disc = d2 - (l1 * sl) ** 2
         root = np.sqrt(np.maximum(disc, 0))
@@ -372,7 +376,7 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     th = np.arctan2(py, px - l1)
     inside = valid & (k2 < l2) & in_arcs(th, arcs) & (k2 > 0)
     thc = np.where(inside, th, 0.0)
-    R, T2 = design.R(thc) if arcs is None else ratio_where_closed(design, thc), design.T2(thc)
+    R, T2 = ratio_where_closed(design, thc), design.T2(thc)
     sigma = -np.sign(proximal_moment(np.where(inside, k2, 1.0), thc, l1, R, T2, Ta))
     dest = np.where(sigma > 0, k_hi, k_lo)
     stable = inside & (dest != EXIT)

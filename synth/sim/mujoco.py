@@ -235,7 +235,7 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
     for di in (-1, 0, 1):
         for dj in (-1, 0, 1):
             ii, jj = i + di, j + dj
-            if design.finger.limited or design.allowed_arcs() is not None:
+            if design.allowed_arcs() is not None:
                 inside = (ii >= 0) & (ii < f.shape[0])
             else:  # periodic in θ2
                 ii, inside = ii % f.shape[0], np.ones(len(ii), bool)
