@@ -15,7 +15,7 @@ import numpy as np
 from . import units
 from .criteria.ejection import ejection_report
 from .criteria.isotropy import kappa_stats
-from .criteria.stability import mu_star
+from .criteria.stability import mu_star, mu_star_circles, mu_star_circles_batch
 from .design import Design
 from .parameters import BY_NAME, PARAMETERS, RELATIVE
 from .errors import InputError, SynthError
@@ -24,6 +24,7 @@ from .errors import InputError, SynthError
 VARY = {name: "ratio" for name in RELATIVE} | {p.name: p.kind for p in PARAMETERS if p.name != "pulley_ratio"}
 METRICS = ("mu_star", "closing_ejection_free", "kappa_max", "kappa_min", "kappa_mean", "negative_force_fraction",
            "isotropy_error", "f1", "f2")
+CHUNK = 256  # designs per task: enough to batch, small enough to balance the workers and show progress
 
 
 @dataclass(frozen=True)
@@ -81,10 +82,11 @@ def current_value(d: Design, name: str) -> float:
     return p.get(d) / ref.get(d) if ref else p.get(d)
 
 
-def evaluate(d: Design, metric: str, contact, box, resolution: int) -> float:
-    """One metric of one design; NaN where the design cannot be built or the metric is undefined."""
+def evaluate(d: Design, metric: str, contact, box, resolution: int | None) -> float:
+    """One metric of one design; NaN where the design cannot be built or the metric is undefined.
+    μ* is by quadrature over the circles |OP| = d (±1e-4), or on the grid when `resolution` is given."""
     if metric == "mu_star":
-        return mu_star(d, resolution).mu_star
+        return mu_star_circles(d) if resolution is None else mu_star(d, resolution).mu_star
     if metric == "closing_ejection_free":
         return float(ejection_report(d).closing_ejection_free)
     if metric.startswith("kappa") or metric == "negative_force_fraction":
@@ -96,18 +98,35 @@ def evaluate(d: Design, metric: str, contact, box, resolution: int) -> float:
     return {"isotropy_error": f1 - f2, "f1": f1, "f2": f2}[metric]
 
 
-def _row(args) -> list[float]:
-    design, axes, metric, contact, box, resolution, y = args
-    out = []
-    for x in axes[0].values:
+def _chunk(args) -> list[float]:
+    """The metric at a list of (x, y) points; μ* of the buildable designs in one batch."""
+    design, axes, metric, contact, box, resolution, points = args
+    designs = []
+    for x, y in points:
         try:
             d = apply(design, axes[0].name, x)
-            if y is not None:
-                d = apply(d, axes[1].name, y)
-            out.append(evaluate(d, metric, contact, box, resolution))
+            designs.append(d if y is None else apply(d, axes[1].name, y))
         except SynthError:
-            out.append(math.nan)
+            designs.append(None)
+    ok = [i for i, d in enumerate(designs) if d is not None]
+    out = [math.nan] * len(points)
+    if metric == "mu_star" and resolution is None:
+        try:
+            values = list(mu_star_circles_batch([designs[i] for i in ok]))
+        except SynthError:  # one design in the batch is at fault: find it
+            values = [_safe(designs[i], metric, contact, box, resolution) for i in ok]
+    else:
+        values = [_safe(designs[i], metric, contact, box, resolution) for i in ok]
+    for i, v in zip(ok, values):
+        out[i] = float(v)
     return out
+
+
+def _safe(d, metric, contact, box, resolution) -> float:
+    try:
+        return evaluate(d, metric, contact, box, resolution)
+    except SynthError:
+        return math.nan
 
 
 def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, progress=None,
@@ -127,19 +146,23 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
             inp.design.spring.ks > 0 or any(a.name == "spring_stiffness" and a.values.max() > 0 for a in axes)):
         raise InputError("--vary", "spring_stiffness", "sweeps a spring on a finger without joint limits, where mu* "
                          "is not defined (T2 is not periodic)", "give theta2_min and theta2_max in the file")
-    res = resolution or inp.resolution
-    rows = [None] if len(axes) == 1 else list(axes[1].values)
-    tasks = [(inp.design, axes, metric, contact, inp.box, res, y) for y in rows]
+    ys = [None] if len(axes) == 1 else list(axes[1].values)
+    points = [(x, y) for y in ys for x in axes[0].values]
+    size = max(1, min(CHUNK, -(-len(points) // (8 * (os.cpu_count() or 1)))))
+    chunks = [points[i:i + size] for i in range(0, len(points), size)]
+    tasks = [(inp.design, axes, metric, contact, inp.box, resolution, c) for c in chunks]
     own = executor is None
+    if own and metric == "mu_star" and resolution is None:
+        import scipy.special  # noqa: F401  (0.3 s: once here, not in every forked worker)
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
     done = False
     try:
-        futures = [ex.submit(_row, t) for t in tasks]
+        futures = [ex.submit(_chunk, t) for t in tasks]
         out = []
-        for i, fu in enumerate(futures):
-            out.append(fu.result())
+        for fu in futures:
+            out += fu.result()
             if progress:
-                progress(i + 1, len(futures))
+                progress(len(out), len(points))
         done = True
     finally:
         if own:
@@ -147,7 +170,7 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
                 for p in list(getattr(ex, "_processes", {}).values()):
                     p.kill()
             ex.shutdown(wait=done, cancel_futures=not done)
-    return np.array(out)
+    return np.array(out).reshape(len(ys), len(axes[0].values))
 
 
 def _worker_init() -> None:

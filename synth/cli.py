@@ -121,7 +121,7 @@ def _simulation(design, contacts, args) -> dict:
         from tqdm import tqdm
 
         bar = tqdm(total=args.fates, unit="start", file=sys.stderr)
-    rep = simulate(design, contacts, args.fates, args.seed, (lambda i, n: bar.update(1)) if bar else None)
+    rep = simulate(design, contacts, args.fates, args.seed, (lambda i, n: bar.update(i - bar.n)) if bar else None)
     if bar:
         bar.close()
     if getattr(args, "video", None):
@@ -205,9 +205,9 @@ def _atlas(args) -> int:
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=1 if len(axes) == 1 else len(axes[1].values), unit="row", file=sys.stderr)
+        bar = tqdm(total=points, unit="design", file=sys.stderr)
     t = time.perf_counter()
-    Z = sweep(inp, axes, args.metric, executor, (lambda i, n: bar.update(1)) if bar else None, args.resolution)
+    Z = sweep(inp, axes, args.metric, executor, (lambda i, n: bar.update(i - bar.n)) if bar else None, args.resolution)
     wall = time.perf_counter() - t
     if bar:
         bar.close()
@@ -269,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--metric", default="mu_star", help="mu_star, closing_ejection_free, kappa_max, kappa_min, "
                    "kappa_mean, negative_force_fraction, isotropy_error, f1, f2 (the last three at the first contact)")
     t.add_argument("--out", required=True, metavar="DIR", help="writes atlas.npz, atlas.csv and atlas.png")
-    t.add_argument("--resolution", type=int, default=None, help="mu* grid resolution (default: the file's)")
+    t.add_argument("--resolution", type=int, default=None, help="mu* on the grid at N k2 cells (default: the circle quadrature, within 1e-4)")
     t.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed cluster (pip install dask[distributed])")
     t.add_argument("--json", action="store_true", help="print a JSON summary; no progress bar")
     t.set_defaults(run=_atlas)

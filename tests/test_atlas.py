@@ -25,13 +25,28 @@ def test_sweep_plumbing_matches_direct_evaluation():
             assert Z[i, j] == evaluate(d, "mu_star", None, inp.box, 40)
 
 
-def test_dask_plumbing_gives_the_local_grid():
+def test_default_mu_star_is_the_circle_quadrature_of_each_design():
+    """The batched chunks give each design its own μ*, and it agrees with a fine grid (a second method)."""
+    from synth.criteria.stability import mu_star, mu_star_circles
+
+    inp = load_analysis(SOFT)
+    axes = small_axes()
+    Z = sweep(inp, axes, "mu_star")
+    for i, y in enumerate(axes[1].values):
+        for j, x in enumerate(axes[0].values):
+            d = apply(apply(inp.design, "r2/r1", x), "l2/l1", y)
+            assert Z[i, j] == pytest.approx(mu_star_circles(d), abs=1e-12)
+            assert Z[i, j] == pytest.approx(mu_star(d, 400).mu_star, abs=3e-3)
+
+
+@pytest.mark.parametrize("resolution", [None, 40])
+def test_dask_plumbing_gives_the_local_grid(resolution):
     distributed = pytest.importorskip("dask.distributed")
     inp = load_analysis(SOFT)
-    local = sweep(inp, small_axes(), "mu_star", resolution=40)
+    local = sweep(inp, small_axes(), "mu_star", resolution=resolution)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = sweep(inp, small_axes(), "mu_star", executor=client.get_executor(), resolution=40)
+        remote = sweep(inp, small_axes(), "mu_star", executor=client.get_executor(), resolution=resolution)
     assert np.array_equal(local, remote)
 
 

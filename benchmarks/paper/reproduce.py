@@ -154,7 +154,7 @@ def _fig7_rows(res, quick, out) -> list[dict]:
     inp = AnalysisInput(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3)), [], Box.paper(1.0, 1.0), 0.1, res // 2)
     ax7 = [Axis("r2/r1", np.linspace(0.05, 0.95, nx)), Axis("l2/l1", np.linspace(0.3, 2.0, ny))]
     t = time.perf_counter()
-    Z7 = sweep(inp, ax7, "mu_star", resolution=40 if quick else 100)
+    Z7 = sweep(inp, ax7, "mu_star", resolution=40 if quick else None)
     t7 = time.perf_counter() - t
     target = 0.40
     j1 = int(np.argmin(np.abs(ax7[1].values - 1.0)))
@@ -191,7 +191,7 @@ def _fig8_rows(res, quick, out) -> list[dict]:
                        Box.paper(1.0, 1.0), 0.1, res // 2)
     nx8, ny8 = (12, 10) if quick else (61, 56)
     ax8 = [Axis("a/l1", np.linspace(0.1, 1.5, nx8)), Axis("c/l1", np.linspace(0.05, 1.0, ny8))]
-    Z8 = sweep(lk, ax8, "mu_star", resolution=40 if quick else 100)
+    Z8 = sweep(lk, ax8, "mu_star", resolution=40 if quick else None)
     # the paper's Fig. 8 is for the full θ2 range: keep the linkages that close over the whole circle
     full_circle = np.array([[apply(apply(lk.design, "a/l1", x), "c/l1", y).allowed_arcs() is None
                              for x in ax8[0].values] for y in ax8[1].values])

@@ -102,22 +102,27 @@ def _equilibrium_runs(design, m: int):
 
     out = []
     for i, j in runs:
-        d_run, l_run = list(D[i:j + 1]), list(lam[i:j + 1])
-        if i > 0 and beyond[i - 1]:  # end the run on the exit circle, not at the last sample inside
-            dt, lt = tip(i, i - 1)
-            d_run, l_run = [dt] + d_run, [lt] + l_run
-        if j + 1 < m and beyond[j + 1]:
-            dt, lt = tip(j, j + 1)
-            d_run, l_run = d_run + [dt], l_run + [lt]
-        d_run, l_run = np.array(d_run), np.unwrap(np.array(l_run))
+        d_run, l_run = D[i:j + 1], lam[i:j + 1]
+        head = [tip(i, i - 1)] if i > 0 and beyond[i - 1] else []  # end the run on the exit circle,
+        tail = [tip(j, j + 1)] if j + 1 < m and beyond[j + 1] else []  # not at the last sample inside
+        if head or tail:
+            ends = np.array(head + tail).reshape(-1, 2)
+            d_full = np.concatenate([ends[:len(head), 0], d_run, ends[len(head):, 0]])
+            l_full = np.concatenate([ends[:len(head), 1], l_run, ends[len(head):, 1]])
+            if np.all(np.diff(d_full) > 0) or np.all(np.diff(d_full) < 0):  # else a tangency: drop the ends
+                d_run, l_run = d_full, l_full
+        l_run = _unwrap(l_run)
         if d_run[-1] < d_run[0]:
             d_run, l_run = d_run[::-1], l_run[::-1]
-        if np.all(np.diff(d_run) > 0):  # an end point that breaks monotonicity (a tangency) is dropped
-            out.append((d_run, l_run))
-        else:
-            out.append((np.array(D[i:j + 1])[::1 if D[j] > D[i] else -1],
-                        np.unwrap(lam[i:j + 1])[::1 if D[j] > D[i] else -1]))
+        out.append((d_run, l_run))
     return th[valid], e[valid], out
+
+
+def _unwrap(x):
+    """np.unwrap for angles (jumps > π removed), at a fifth of its cost on a few thousand samples."""
+    dx = np.diff(x)
+    dx -= TWO_PI * np.rint(dx * (1 / TWO_PI))
+    return np.concatenate((x[:1], x[0] + np.cumsum(dx)))
 
 
 def _rays(arcs) -> set[float]:
@@ -329,15 +334,64 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     value (tests/criteria/test_stability.py). Only μ* itself: the split of the rest into closing- and
     opening-ejection still comes from the grid (:func:`mu_star`).
     """
+    return float(mu_star_circles_batch([design], nodes)[0])
+
+
+def mu_star_circles_batch(designs, nodes: int = 8) -> np.ndarray:
+    """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass)."""
+    parts = [_circles(d, nodes) for d in designs]
+    m = max(p[2].shape[1] for p in parts)
+    d = np.concatenate([p[0] for p in parts])
+    wd = np.concatenate([p[1] for p in parts])
+    sizes = [len(p[0]) for p in parts]
+    E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
+    for (_, _, e, k), i in zip(parts, np.cumsum([0] + sizes)):
+        E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
+    l1 = np.repeat([q.l1 for q in designs], sizes)[:, None]
+    l2 = np.repeat([q.l2 for q in designs], sizes)[:, None]
+    order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
+    rows = np.arange(E.shape[0])[:, None]
+    E, K = E[rows, order], K[rows, order]
+    n = (~np.isnan(E)).sum(axis=1)[:, None]
+    # arcs between consecutive events, the last one wrapping round to the first (+2π)
+    j = np.arange(m)[None, :]
+    wraps = j + 1 >= n
+    nxt = np.where(wraps, 0, j + 1)
+    hi_ = E[rows, nxt] + np.where(wraps, TWO_PI, 0.0)
+    valid = j < n
+    dd = d[:, None]
+    mid = (E + hi_) / 2
+    px, py = dd * np.cos(mid), dd * np.sin(mid)
+    k2 = np.hypot(px - l1, py)
+    th = np.arctan2(py, px - l1)
+    inside = valid & (k2 < l2) & (k2 > 0)
+    sigma = np.zeros(E.shape)
+    for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
+        ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
+        thc = np.where(ins, th[sl], 0.0)
+        R, T2 = ratio_where_closed(q, thc), q.T2(thc)
+        sigma[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2, q.torque)), 0)
+    dest = np.where(sigma > 0, K[rows, nxt], K)
+    stable = (sigma != 0) & (dest != EXIT)
+    G, G_pi = _circle_measure(np.nan_to_num(E), dd * dd + l1 * l1, 2 * dd * l1)
+    meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
+    per_circle = wd * np.where(stable, meas, 0.0).sum(axis=1)
+    return np.bincount(np.repeat(np.arange(len(designs)), sizes), per_circle, minlength=len(designs))
+
+
+def _circles(design, nodes: int):
+    """One design's quadrature circles: radii d, weights (Gauss weight / |W|), and the events on
+    each circle, λ in (−π, π] (NaN where absent) with their kinds (EXIT, STOP, EQUILIBRIUM)."""
     _check_periodic(design)
-    l1, l2, Ta = design.l1, design.l2, design.torque
+    l1, l2 = design.l1, design.l2
     arcs = design.allowed_arcs()
     _, _, runs = _equilibrium_runs(design, 2049)  # 1025 samples miss thin slivers by ~3e-4
     br = _breakpoints(design, runs)
     x, w = _gauss(nodes)
     a, b = br[:-1, None], br[1:, None]
     d = ((b - a) / 2 * x + (a + b) / 2).ravel()
-    wd = ((b - a) / 2 * w).ravel()
+    area = l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs))
+    wd = ((b - a) / 2 * w).ravel() / area
     d2 = d * d
     ev, kind = [], []
     # exits: cos λ = (d² + l1² − l2²)/(2 d l1)
@@ -356,35 +410,8 @@ def mu_star_circles(design, nodes: int = 8) -> float:
         lam = np.interp(d, d_run, l_run)
         ev.append(np.where((d >= d_run[0]) & (d <= d_run[-1]), np.remainder(lam + np.pi, TWO_PI) - np.pi, np.nan))
         kind.append(EQUILIBRIUM)
-    E = np.stack(ev, axis=1)  # (circles, events), λ in (−π, π] or NaN
-    K = np.broadcast_to(np.array(kind), E.shape)
-    order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
-    E, K = np.take_along_axis(E, order, 1), np.take_along_axis(K, order, 1)
-    n = (~np.isnan(E)).sum(axis=1)
-    m = E.shape[1]
-    # arcs between consecutive events, the last one wrapping round to the first (+2π)
-    j = np.arange(m)[None, :]
-    nxt = np.where(j + 1 < n[:, None], j + 1, 0)
-    lo_ = E
-    hi_ = np.take_along_axis(E, nxt, 1) + np.where(j + 1 < n[:, None], 0.0, TWO_PI)
-    k_lo, k_hi = K, np.take_along_axis(K, nxt, 1)
-    valid = j < n[:, None]
-    dd = d[:, None]
-    mid = (lo_ + hi_) / 2
-    px, py = dd * np.cos(mid), dd * np.sin(mid)
-    k2 = np.hypot(px - l1, py)
-    th = np.arctan2(py, px - l1)
-    inside = valid & (k2 < l2) & in_arcs(th, arcs) & (k2 > 0)
-    thc = np.where(inside, th, 0.0)
-    R, T2 = ratio_where_closed(design, thc), design.T2(thc)
-    sigma = -np.sign(proximal_moment(np.where(inside, k2, 1.0), thc, l1, R, T2, Ta))
-    dest = np.where(sigma > 0, k_hi, k_lo)
-    stable = inside & (dest != EXIT)
-    G, G_pi = _circle_measure(np.nan_to_num(E), d2[:, None] + l1 * l1, 2 * d[:, None] * l1)
-    wraps = ~(j + 1 < n[:, None])  # the last arc runs from the last event past π to the first
-    meas = dd * (np.take_along_axis(G, nxt, 1) - G + np.where(wraps, 2 * G_pi, 0.0))
-    area = l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs))
-    return float(wd @ np.where(stable, meas, 0.0).sum(axis=1) / area)
+    E = np.stack(ev, axis=1)
+    return d, wd, E, np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
 
 
 def ratio_where_closed(design, th):

@@ -112,6 +112,16 @@ def test_circle_quadrature_equals_the_grid(name):
     assert c64 == pytest.approx(mu_star(d, 800).mu_star, abs=1e-3)
 
 
+def test_circle_quadrature_batch_keeps_designs_apart():
+    """Designs of different kinds, sizes and event counts in one batch: each gets its own μ*."""
+    from synth.criteria.stability import mu_star_circles, mu_star_circles_batch
+
+    designs = list(CASES.values())
+    designs = designs + [d.scaled(0.3) for d in designs[::-1]]
+    batch = mu_star_circles_batch(designs)
+    assert batch == pytest.approx([mu_star_circles(d) for d in designs], abs=1e-12)
+
+
 def test_circle_quadrature_reproduces_the_paper():
     from synth.criteria.stability import mu_star_circles
 
