@@ -94,6 +94,7 @@ class SynthesisNLP:
         self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
         self.ubx = np.r_[np.ones(n), np.inf] if use_t else np.ones(n)
         self.g_fun = ca.Function("g", [z, nlp["p"]], [nlp["g"]])
+        self.g_jac = ca.Function("g_jac", [z, nlp["p"]], [ca.jacobian(nlp["g"], z)])  # for other solvers
 
     def starts(self, k: int, seed: int = 0, pool: int = 200) -> list[np.ndarray]:
         """The user's starts (or mid-bounds) first, then the k − 1 least-violating of `pool` seeded
