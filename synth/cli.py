@@ -7,6 +7,8 @@ import math
 import json
 import sys
 
+from pathlib import Path
+
 from .errors import InputError
 from .files.output import atomic, out_dir, out_file, write_text
 
@@ -34,18 +36,29 @@ def _analyze(args) -> int:
 
     inp = load_analysis(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    if args.report is not None:
+        if not args.report.lower().endswith(".pdf"):
+            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
+        out_file(args.report, "--report")
     report = analyze(inp)
     if plot_dir is not None:
         from .plots import analysis_plots
 
-        report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir)]
+        report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
+    if args.report is not None:
+        from .plots import report_pdf
+        from .report import key_numbers
+
+        report["report"] = str(report_pdf(inp, report, key_numbers(report), Path(args.file).name, args.report))
     print(dumps(report) if args.json else summary(report))
     return 0
 
 
 def _design(args) -> int:
+    from .files.objects import cylinder_toml
     from .files.requirements_file import load_requirements
     from .parameters import design_toml
+    from .problem import CylinderTarget
     from .report import outcome_dict, outcome_summary
     from .synthesize import synthesize
 
@@ -66,11 +79,13 @@ def _design(args) -> int:
     if d is not None:
         write_text(d / "design.json", dumps(res))
         if out.success:
-            text = design_toml((out.req or req).design(out.result.x))
-            for t in res["verification"].get("targets", []):
-                if t["on_finger"]:
-                    text += (f'\n[[contacts]]\nk1 = "{t["k1"] * 1e3:.12g} mm"\nk2 = "{t["k2"] * 1e3:.12g} mm"\n'
-                             f'theta2 = "{math.degrees(t["theta2"]):.12g} deg"\n')
+            final = out.req or req
+            text = design_toml(final.design(out.result.x))
+            for t, v in zip(final.targets, res["verification"].get("targets", [])):
+                if v["on_finger"] and not isinstance(t, CylinderTarget):  # objects carry their own contacts
+                    text += (f'\n[[contacts]]\nk1 = "{v["k1"] * 1e3:.12g} mm"\nk2 = "{v["k2"] * 1e3:.12g} mm"\n'
+                             f'theta2 = "{math.degrees(v["theta2"]):.12g} deg"\n')
+            text += cylinder_toml([t for t in final.targets if isinstance(t, CylinderTarget)], req.palm)
             write_text(d / "design.toml", text)
         else:  # no finger file for a design that does not meet the requirements; none left from before
             (d / "design.toml").unlink(missing_ok=True)
@@ -147,6 +162,7 @@ def _simulate(args) -> int:
 
 
 MAX_ATLAS_POINTS = 1_000_000
+FORMATS = ("png", "svg", "pdf")  # as synth.plots.FORMATS, without importing matplotlib at start-up
 
 
 def _dask_executor(address: str):
@@ -214,22 +230,20 @@ def _atlas(args) -> int:
     names = [a.name for a in axes]
     _write_atlas(out, axes, Z, args.metric)
     mark = tuple(current_value(inp.design, n) for n in names)
-    from .plots import contour_figure, save
+    from .plots import contour_figure, line_figure, save
 
+    from .atlas import VARY
+
+    kinds = [VARY[n] for n in names]
+    title = Path(args.file).name
     if len(axes) == 2:
-        fig = contour_figure(axes[0].values, axes[1].values, Z, names[0], names[1], f"{args.metric}: {args.file}",
-                             mark=mark if all(np.isfinite(mark)) else None)
+        fig = contour_figure(axes[0].values, axes[1].values, Z, names[0], names[1], title,
+                             mark=mark if all(np.isfinite(mark)) else None, metric=args.metric, xkind=kinds[0],
+                             ykind=kinds[1])
     else:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        ax.plot(axes[0].values, Z[0])
-        if np.isfinite(mark[0]):
-            ax.axvline(mark[0], color="r", ls="--", label="current design")
-            ax.legend()
-        ax.set_xlabel(names[0])
-        ax.set_ylabel(args.metric)
-    plot = save(fig, out / "atlas.png")
+        fig = line_figure(axes[0].values, Z[0], names[0], args.metric, title,
+                          mark=mark[0] if np.isfinite(mark[0]) else None, xkind=kinds[0])
+    plot = save(fig, out / f"atlas.{args.format}")
     finite = Z[np.isfinite(Z)]
     res = {"metric": args.metric, "vary": names, "shape": list(Z.shape), "wall_time_s": wall,
            "min": float(finite.min()) if finite.size else None, "max": float(finite.max()) if finite.size else None,
@@ -261,6 +275,9 @@ def main(argv: list[str] | None = None) -> int:
     a.add_argument("--json", action="store_true", help="print one JSON object in SI units")
     a.add_argument("--plot", metavar="DIR", help="draw the finger at each contact, its grasp-state plane, "
                    "and f1, f2 against theta2 into DIR")
+    a.add_argument("--format", choices=FORMATS, default="png", help="of the --plot figures (default png)")
+    a.add_argument("--report", metavar="FILE.pdf", help="a one-page PDF report: drawing, forces, grasp-state "
+                   "plane and the key numbers")
     a.set_defaults(run=_analyze)
     t = sub.add_parser("atlas", help="sweep one or two parameters of a finger file and map a metric")
     t.add_argument("file", help="finger file (TOML), as for analyze")
@@ -272,6 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--resolution", type=int, default=None, help="mu* on the grid at N k2 cells (default: the circle quadrature, within 1e-4)")
     t.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed cluster (pip install dask[distributed])")
     t.add_argument("--json", action="store_true", help="print a JSON summary; no progress bar")
+    t.add_argument("--format", choices=FORMATS, default="png", help="of the plot (default png)")
     t.set_defaults(run=_atlas)
     d = sub.add_parser("design", help="requirements file -> a verified finger design (the main job)")
     d.add_argument("file", help="requirements file (TOML), see README")
@@ -306,6 +324,11 @@ def main(argv: list[str] | None = None) -> int:
     except RecursionError:
         print("synth: error: the input nests too deeply to process", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `synth analyze FILE | head`: the reader has gone, so stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception as e:  # a bug, not the user's input: one line, and a code the tests refuse
         print(f"synth: internal error: {type(e).__name__}: {str(e)[:300]} (please report it with the input file)",
               file=sys.stderr)

@@ -1,5 +1,11 @@
-"""Figures: the finger with its forces, the grasp-state plane (paper Fig. 6), forces against θ2,
-contour maps (Figs. 7–8) and the isotropic surface (Fig. 5). Matplotlib, Agg backend."""
+"""Figures: the finger with its objects and forces, forces against θ2, the grasp-state plane (paper
+Fig. 6), contour maps (Figs. 7–8), the isotropic surface (Fig. 5) and the one-page report.
+Matplotlib, Agg backend; lengths in mm and angles in deg on every axis.
+
+Every element a reader looks for carries a label (legend entry) and an SVG id (``gid``), e.g.
+``object_0``, ``palm``, ``pulley_proximal``, ``tendon``, ``joint_limits``, ``f1_contact_0``; the
+tests look for them.
+"""
 from __future__ import annotations
 
 import math
@@ -11,28 +17,201 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.patches import Arc, Circle, Patch  # noqa: E402
 
-from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane  # noqa: E402
+from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star  # noqa: E402
 from .finger import contact_point  # noqa: E402
 from .statics import proximal_moment  # noqa: E402
 from .transmissions.linkage import closure  # noqa: E402
+from .units import DISPLAY  # noqa: E402
 
+matplotlib.rcParams.update({"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fontsize": 8.5,
+                            "xtick.labelsize": 9, "ytick.labelsize": 9, "svg.fonttype": "none"})
+MM = 1e3
 FATE_COLOURS = ["white", "#cfe8cf", "#f4a582", "#92c5de", "#bbbbbb"]  # outside, stable, closing, opening, never
+FATE_LABELS = {STABLE: "stable", CLOSING: "closing-ejection", OPENING: "opening-ejection", NEVER: "never settles"}
+CONTACT_COLOURS = ["tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown"]
+# metric → (name on the figure, unit, kind or None); kinds are shown in their display units
+METRIC_LABELS = {"mu_star": ("μ*", ""), "closing_ejection_free": ("free of closing-ejection", ""),
+                 "kappa_max": ("max κ over the box", ""), "kappa_min": ("min κ over the box", ""),
+                 "kappa_mean": ("mean κ over the box", ""),
+                 "negative_force_fraction": ("fraction of the box with a force ≤ 0", ""),
+                 "isotropy_error": ("f1 − f2", "N"), "f1": ("f1", "N"), "f2": ("f2", "N")}
 
 
-def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
-    """Regions by fate, the equilibrium curve, and a few contact trajectories (level sets of d) with arrows."""
-    p = grasp_state_plane(design, resolution)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+def _outside_legend(ax, **kw):
+    """A legend to the right of the axes, clear of the data."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False, **kw)
+
+
+def _rot(v, a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
+                label_forces: bool = True):
+    """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
+
+    Draws the phalanges, the transmission (pulley pitch circles and the tendon, or the four-bar), the
+    joint limits as an arc at O1, the object ``obj`` (a cylinder) and the palm line y = ``palm``, and
+    the contact forces as arrows to scale (red: pushing on the object, blue: pulling)."""
+    l1, l2 = design.l1 * MM, design.l2 * MM
+    th2 = contact.theta2 if contact is not None else 0.0
+    e1 = np.array([math.cos(theta1), math.sin(theta1)])
+    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
+    O, O1 = np.zeros(2), l1 * e1
+    tip = O1 + l2 * e2
+    pts = [O, O1, tip]
+    ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
+            label="proximal phalanx (l1)", zorder=3)
+    ax.plot(*np.c_[O1, tip], "-", lw=7, color="#999", solid_capstyle="round", gid="distal_phalanx",
+            label="distal phalanx (l2)", zorder=3)
+    ax.plot(*np.c_[O, O1], "o", color="k", ms=5, zorder=4)
+    t = design.transmission
+    if t.kind == "tendon":
+        r1, r2 = t.r1 * MM, t.r2 * MM
+        for c, r, gid in ((O, r1, "pulley_proximal"), (O1, r2, "pulley_distal")):
+            ax.add_patch(Circle(tuple(c), r, fill=False, ls="--", lw=1, color="tab:olive", gid=gid, zorder=2,
+                                label="pulley pitch circles" if gid == "pulley_proximal" else None))
+        # the tendon: the common tangent on the flexion side, from the actuator round both pulleys
+        n1 = np.array([-e1[1], e1[0]])
+        cphi = np.clip((r1 - r2) / l1, -1, 1)
+        m = cphi * e1 + math.sqrt(1 - cphi * cphi) * n1
+        ang_m = math.degrees(math.atan2(m[1], m[0]))
+        arc1 = np.radians(np.linspace(math.degrees(theta1) + 180, ang_m, 30))  # round the back of pulley 1
+        arc2 = np.radians(np.linspace(ang_m, math.degrees(theta1 + th2) + 90, 30))  # to the anchor on pulley 2
+        path = np.vstack([O - r1 * e1 - 0.25 * l1 * n1, O + r1 * np.c_[np.cos(arc1), np.sin(arc1)],
+                          O1 + r2 * np.c_[np.cos(arc2), np.sin(arc2)]])
+        ax.plot(path[:, 0], path[:, 1], "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
+        pts += list(path) + [O + r1 * np.array(v) for v in ((1, 1), (-1, -1))] + \
+            [O1 + r2 * np.array(v) for v in ((1, 1), (-1, -1))]
+    else:
+        cl = closure(th2, design.l1, t.a, t.b, t.c, t.psi, t.sigma)
+        A, B = _rot((cl.Ax * MM, cl.Ay * MM), theta1), _rot((cl.Bx * MM, cl.By * MM), theta1)
+        ax.plot(*np.c_[O, A, B, O1], "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
+                label="crank a, coupler b, output c", zorder=2)
+        pts += [A, B]
+    if design.finger.limited:
+        lo, hi = design.finger.theta2_min, design.finger.theta2_max
+        rr = 0.35 * l2
+        ax.add_patch(Arc(tuple(O1), 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
+                         color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",
+                         label=f"θ2 limits {math.degrees(lo):.4g}..{math.degrees(hi):.4g} deg"))
+        for a in np.r_[lo, hi, np.linspace(lo, hi, 9)]:
+            ray = O1 + rr * np.array([math.cos(theta1 + a), math.sin(theta1 + a)])
+            pts.append(ray)
+            if a in (lo, hi):
+                ax.plot(*np.c_[O1, ray], ":", color="tab:cyan", lw=1)
+    if obj is not None:
+        c, r = np.array([obj.x, obj.y]) * MM, obj.diameter / 2 * MM
+        ax.add_patch(Circle(tuple(c), r, color="#f2dca0", ec="#b08a2e", lw=1.2, gid="object", zorder=1,
+                            label=f"object ⌀{obj.diameter * MM:.4g} mm"))
+        pts += [c - r, c + r]
+    if contact is not None:
+        f1, f2 = (float(f) for f in design.forces(contact.k1, contact.k2, th2))
+        big = max(abs(f1), abs(f2), 1e-12)
+        scale = 0.4 * l1 / big  # mm per N
+        n1, n2 = np.array([-e1[1], e1[0]]), np.array([-e2[1], e2[0]])
+        for P, e, n, f, name in ((contact.k1 * MM * e1, e1, n1, f1, "f1"), (O1 + contact.k2 * MM * e2, e2, n2, f2, "f2")):
+            end = P + scale * f * n
+            col = "tab:red" if f >= 0 else "tab:blue"
+            ax.annotate("", xy=end, xytext=P, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
+                        zorder=5).set_gid(f"force_{name}")
+            ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
+                    label=f"{name} = {f:.4g} N" + ("" if f >= 0 else " (pulls: < 0)"))
+            ax.plot(*P, "o", color="k", ms=3.5, zorder=5)
+            if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
+                at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * l1), f) * n + 0.07 * l1 * e
+                ax.text(*at, name, fontsize=9, ha="center", va="center", color=col, zorder=6,
+                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+                pts.append(at)
+            pts.append(end)
+        ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = {math.degrees(th2):.4g}°"
+                     f"  (arrows {scale:.3g} mm/N)")
+    pts = np.array(pts)
+    lo_, hi_ = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.1 * max(hi_ - lo_)
+    if palm is not None:
+        ax.axhline(palm * MM, color="k", lw=2, gid="palm", label=f"palm y = {palm * MM:.4g} mm", zorder=1)
+        ax.axhspan(min(lo_[1], palm * MM) - pad, palm * MM, color="#dddddd", zorder=0)
+        lo_[1] = min(lo_[1], palm * MM)
+        hi_[1] = max(hi_[1], palm * MM)
+    ax.set_xlim(lo_[0] - pad, hi_[0] + pad)
+    ax.set_ylim(lo_[1] - pad, hi_[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm] (base frame, origin O)")
+    ax.set_ylabel("y [mm]")
+    ax.grid(alpha=0.25)
+    return ax
+
+
+def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    draw_finger(ax, design, contact, theta1, obj, palm)
+    _outside_legend(ax)
+    return fig
+
+
+def draw_forces(ax, design, contacts, n: int = 361):
+    """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
+    each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0."""
+    from .criteria.ejection import theta2_samples
+
+    th = theta2_samples(design, n)
+    deg = np.degrees(th)
+    for i, c in enumerate(contacts):
+        col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
+        f1, f2 = design.forces(c.k1, c.k2, th)
+        ax.plot(deg, f1, "-", color=col, label=f"f1, contact {i}", gid=f"f1_contact_{i}")
+        ax.plot(deg, np.broadcast_to(f2, th.shape), "--", color=col, label=f"f2, contact {i}", gid=f"f2_contact_{i}")
+        if np.any(f1 < 0):
+            ax.fill_between(deg, 0, 1, where=f1 < 0, transform=ax.get_xaxis_transform(), color=col, alpha=0.1, lw=0,
+                            label=f"f1 < 0 at contact {i} (closing-ejection side)", gid=f"f1_negative_{i}")
+        ax.axvline(math.degrees(c.theta2), color=col, ls=":", lw=1, gid=f"target_{i}")
+        a, b = (float(f) for f in design.forces(c.k1, c.k2, c.theta2))
+        ax.plot([math.degrees(c.theta2)] * 2, [a, b], "o", color=col, ms=4,
+                label=f"contact {i}: θ2 = {math.degrees(c.theta2):.4g}°")
+    if design.finger.limited:
+        for j, a in enumerate((design.finger.theta2_min, design.finger.theta2_max)):
+            ax.axvline(math.degrees(a), color="k", ls="-.", lw=1, gid=f"joint_limit_{j}",
+                       label="joint limits" if j == 0 else None)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("θ2 [deg]")
+    ax.set_ylabel("contact force [N]")
+    ax.grid(alpha=0.25)
+    return ax
+
+
+def forces_figure(design, contacts):
+    fig, ax = plt.subplots(figsize=(8, 4))
+    draw_forces(ax, design, contacts)
+    ax.set_title("contact forces against θ2 at each contact's k1, k2")
+    _outside_legend(ax)
+    return fig
+
+
+CAPTION = ("Arrows: the way the contact point slides once the proximal contact is lost.  "
+           "Dotted lines: trajectories, the circles |OP| = d.")
+
+
+def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int = 7):
+    """Regions by fate, the equilibrium curve, and contact trajectories (level sets of d) with arrows.
+    Returns the legend handles of the fates present."""
+    m = mu_star(design, resolution)
+    p = m.plane
     th, k2 = np.degrees(p.theta2), p.k2 / design.l2
-    ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest")
+    ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest",
+                  gid="fates")
     ax.plot(np.degrees(p.equilibrium_theta2), p.equilibrium_k2 / design.l2, ".", ms=1.5, color="navy",
-            label="equilibrium curve f1 = 0")
+            gid="equilibrium_curve")
+    ax.plot([], [], "-", color="navy", lw=2, label="equilibrium curve f1 = 0")
     TH, K2 = np.meshgrid(p.theta2, p.k2, indexing="ij")
     px, py = contact_point(K2, TH, design.l1)
     d = np.hypot(px, py)
     levels = np.linspace(d[p.fate != 0].min(), d[p.fate != 0].max(), trajectories + 2)[1:-1]
-    ax.contour(th, k2, d.T, levels=levels, colors="k", linestyles="dotted", linewidths=0.8)
+    cs = ax.contour(th, k2, d.T, levels=levels, colors="k", linestyles="dotted", linewidths=0.8)
+    cs.set_gid("trajectories")
     # arrows: the direction of motion on each trajectory, (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2)
     sel = (slice(None, None, max(1, len(p.theta2) // 18)), slice(None, None, max(1, len(p.k2) // 9)))
     t, k = TH[sel], K2[sel]
@@ -40,96 +219,88 @@ def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 
     R, T2 = design.R(t[:, 0])[:, None], design.T2(t[:, 0])[:, None]
     s = -np.sign(proximal_moment(k, t, design.l1, R, T2, design.torque))
     u, v = s * (k + design.l1 * np.cos(t)), s * design.l1 * k * np.sin(t)
-    # convert to plot units (deg, k2/l2) and normalise
-    u, v = np.degrees(u) / 360, v / design.l2
+    u, v = np.degrees(u) / 360, v / design.l2  # plot units (deg, k2/l2), then normalised
     n = np.hypot(u, v) + 1e-300
     ax.quiver(np.degrees(t)[ok], (k / design.l2)[ok], (u / n)[ok], (v / n)[ok], angles="uv", pivot="mid",
-              scale=40, width=0.003, color="k")
-    from matplotlib.patches import Patch
-
-    handles = [Patch(color=FATE_COLOURS[c], label=n) for c, n in ((STABLE, "stable"), (CLOSING, "closing-ejection"),
-                                                                   (OPENING, "opening-ejection"), (NEVER, "never settles"))]
-    ax.legend(handles=handles + ax.get_legend_handles_labels()[0], loc="upper right", fontsize=7)
+              scale=40, width=0.003, color="k", gid="directions")
+    present = sorted(set(np.unique(p.fate).tolist()) - {0})
+    handles = [Patch(color=FATE_COLOURS[c], label=FATE_LABELS[c]) for c in present]
     ax.set_xlabel("θ2 [deg]")
     ax.set_ylabel("k2 / l2")
     ax.set_ylim(0, 1)
-    ax.set_title(title or "grasp-state plane")
+    ax.set_title(f"μ* = {m.mu_star:.3f}  (closing-ejection {m.closing_ejection:.3f}, opening-ejection "
+                 f"{m.opening_ejection:.3f}, never settles {m.never_settles:.3f})")
+    return handles + ax.get_legend_handles_labels()[0]
+
+
+def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
+    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    handles = draw_grasp_state_plane(ax, design, resolution, trajectories)
+    if title:
+        ax.set_title(title + "\n" + ax.get_title())
+    _outside_legend(ax, handles=handles)
+    fig.text(0.01, -0.02, CAPTION, fontsize=8.5, ha="left", va="top", gid="caption")
     return fig
 
 
-def finger_figure(design, k1: float, k2: float, theta2: float, scale: float | None = None):
-    """The finger in its proximal frame at one contact situation, forces as arrows to scale."""
-    l1, l2 = design.l1, design.l2
-    f1, f2 = (float(f) for f in design.forces(k1, k2, theta2))
-    fig, ax = plt.subplots(figsize=(5, 5))
-    O, O1 = np.zeros(2), np.array([l1, 0.0])
-    e2 = np.array([math.cos(theta2), math.sin(theta2)])
-    tip = O1 + l2 * e2
-    ax.plot(*np.c_[O, O1], "-", lw=6, color="#555", solid_capstyle="round")
-    ax.plot(*np.c_[O1, tip], "-", lw=6, color="#888", solid_capstyle="round")
-    ax.plot(*np.c_[O, O1], "o", color="k")
-    t = design.transmission
-    if t.kind == "linkage":
-        cl = closure(theta2, l1, t.a, t.b, t.c, t.psi, t.sigma)
-        ax.plot([0, cl.Ax, cl.Bx, l1], [0, cl.Ay, cl.By, 0], "-o", color="tab:purple", lw=1.5, ms=3,
-                label="crank a, coupler b, output c")
-    big = max(abs(f1), abs(f2), 1e-12)
-    scale = scale or 0.4 * l1 / big
-    pts = [O, O1, tip]
-    for P, n, f, name in ((np.array([k1, 0.0]), np.array([0.0, 1.0]), f1, "f1"),
-                          (O1 + k2 * e2, np.array([-e2[1], e2[0]]), f2, "f2")):
-        # the force on the object points along the phalanx normal (flexion side) when positive
-        ax.annotate("", xy=P + scale * f * n, xytext=P,
-                    arrowprops=dict(arrowstyle="->", color="tab:red" if f >= 0 else "tab:blue", lw=2))
-        ax.text(*(P + scale * f * n), f" {name} = {f:.3g} N", fontsize=8)
-        pts.append(P + scale * f * n)
-    if t.kind == "linkage":
-        pts += [np.array([cl.Ax, cl.Ay]), np.array([cl.Bx, cl.By])]
-    lo, hi = np.min(pts, axis=0), np.max(pts, axis=0)
-    pad = 0.08 * max(hi - lo)
-    ax.set_xlim(lo[0] - pad, hi[0] + 3 * pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    ax.set_aspect("equal")
-    ax.set_title(f"k1 = {k1 * 1e3:.3g} mm, k2 = {k2 * 1e3:.3g} mm, θ2 = {math.degrees(theta2):.3g}°  "
-                 f"(arrows {1e3 * scale:.3g} mm/N)", fontsize=8)
-    ax.set_xlabel("x [m] (proximal frame)")
-    ax.set_ylabel("y [m]")
-    if t.kind == "linkage":
-        ax.legend(fontsize=7)
-    return fig
+def axis_label(name: str, kind: str | None) -> tuple[str, float]:
+    """The label of an atlas axis with its unit, and the factor from SI to that unit."""
+    if kind in (None, "ratio"):
+        return name, 1.0
+    unit, k = DISPLAY[kind]
+    return f"{name.replace('_', ' ')} [{unit}]", k
 
 
-def forces_figure(design, k1: float, k2: float, n: int = 361):
-    """f1 and f2 against θ2 at fixed contact positions, over where the finger can be."""
-    from .criteria.ejection import theta2_samples
-
-    th = theta2_samples(design, n)
-    f1, f2 = design.forces(k1, k2, th)
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(np.degrees(th), f1, label="f1 (proximal)")
-    ax.plot(np.degrees(th), np.broadcast_to(f2, th.shape), label="f2 (distal)")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("θ2 [deg]")
-    ax.set_ylabel("force [N]")
-    ax.set_title(f"k1 = {k1 * 1e3:.3g} mm, k2 = {k2 * 1e3:.3g} mm")
-    ax.legend()
-    return fig
-
-
-def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra=None):
-    """A filled contour map of Z[i, j] over (x[j], y[i]); ``mark`` = (x, y) of the current design."""
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    cs = ax.contourf(x, y, Z, levels=levels or 20, cmap="viridis")
-    fig.colorbar(cs, ax=ax)
-    ax.contour(x, y, Z, levels=cs.levels[::2], colors="k", linewidths=0.4)
+def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra=None, metric: str = "mu_star",
+                   xkind=None, ykind=None):
+    """A map of Z[i, j] over (x[j], y[i]) with a labelled colourbar and valued contour lines, or a
+    two-colour map for a boolean metric. ``mark`` = (x, y) of the current design (SI)."""
+    name, unit = METRIC_LABELS.get(metric, (metric, ""))
+    xl, kx = axis_label(xlabel, xkind)
+    yl, ky = axis_label(ylabel, ykind)
+    x, y = np.asarray(x) * kx, np.asarray(y) * ky
+    fig, ax = plt.subplots(figsize=(8, 5))
+    if metric == "closing_ejection_free":
+        cmap = ListedColormap(["#f4a582", "#cfe8cf"])
+        ax.pcolormesh(x, y, Z, cmap=cmap, vmin=0, vmax=1, shading="nearest", gid="map")
+        handles = [Patch(color="#cfe8cf", label="free of closing-ejection"),
+                   Patch(color="#f4a582", label="closing-ejection possible")]
+    else:
+        cs = ax.contourf(x, y, Z, levels=levels or 20, cmap="viridis")
+        cs.set_gid("map")
+        cb = fig.colorbar(cs, ax=ax, pad=0.02)
+        cb.set_label(name + (f" [{unit}]" if unit else " (dimensionless)"))
+        lines = ax.contour(x, y, Z, levels=cs.levels[::4], colors="k", linewidths=0.5)
+        ax.clabel(lines, fmt="%.3g", fontsize=8)
+        handles = []
+    if np.isnan(Z).any():
+        handles.append(Patch(fc="white", ec="0.5", label="cannot be built (blank)"))
     if extra:
         extra(ax)
     if mark is not None:
-        ax.plot(*mark, "r*", ms=12, label="current design")
-        ax.legend(fontsize=8)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
+        ax.plot(mark[0] * kx, mark[1] * ky, "r*", ms=13, mec="w", label="current design", gid="current_design")
+    handles += [h for h in ax.get_legend_handles_labels()[0]]
+    if handles:
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    ax.set_title(f"{name}: {title}" if metric else title)
+    return fig
+
+
+def line_figure(x, z, xlabel, metric, title, mark=None, xkind=None):
+    """An atlas along one axis."""
+    name, unit = METRIC_LABELS.get(metric, (metric, ""))
+    xl, kx = axis_label(xlabel, xkind)
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.plot(np.asarray(x) * kx, z, "-", gid="map", label=name)
+    if mark is not None:
+        ax.axvline(mark * kx, color="r", ls="--", label="current design", gid="current_design")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(name + (f" [{unit}]" if unit else " (dimensionless)"))
+    ax.set_title(f"{name}: {title}")
+    ax.grid(alpha=0.25)
+    _outside_legend(ax)
     return fig
 
 
@@ -148,22 +319,68 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
 
 
 def save(fig, path: str | Path) -> Path:
+    """Write a figure atomically, in the format of the file's suffix (png, svg or pdf)."""
     from .files.output import atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix[1:]))
+        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches="tight", format=path.suffix[1:]))
     finally:
         plt.close(fig)
 
 
-def analysis_plots(inp, out_dir: str | Path) -> list[Path]:
-    """`synth analyze --plot DIR`: the finger at each contact, its grasp-state plane, f1 and f2 vs θ2."""
+def _contacts_or_default(inp):
+    from .files.finger_file import Contact
+
     d = inp.design
-    out = [save(finger_figure(d, c.k1, c.k2, c.theta2), Path(out_dir) / f"finger_contact_{i}.png")
-           for i, c in enumerate(inp.contacts)]
-    out.append(save(grasp_state_plane_figure(d), Path(out_dir) / "grasp_state_plane.png"))
-    k1, k2 = (inp.contacts[0].k1, inp.contacts[0].k2) if inp.contacts else (d.l1 / 2, d.l2 / 2)
-    out.append(save(forces_figure(d, k1, k2), Path(out_dir) / "forces_vs_theta2.png"))
+    return inp.contacts or [Contact(d.l1 / 2, d.l2 / 2, 0.0)]
+
+
+def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
+    """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2, and
+    the grasp-state plane."""
+    d = inp.design
+    out = []
+    for i, c in enumerate(inp.contacts):
+        obj = inp.object_at(c)
+        out.append(save(finger_figure(d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm),
+                        Path(out_dir) / f"finger_contact_{i}.{fmt}"))
+    if not inp.contacts:
+        out.append(save(finger_figure(d, None, 0.0, None, inp.palm), Path(out_dir) / f"finger.{fmt}"))
+    out.append(save(forces_figure(d, _contacts_or_default(inp)), Path(out_dir) / f"forces_vs_theta2.{fmt}"))
+    out.append(save(grasp_state_plane_figure(d), Path(out_dir) / f"grasp_state_plane.{fmt}"))
     return out
+
+
+def report_pdf(inp, report: dict, lines: list[tuple[str, str]], title: str, path: str | Path) -> Path:
+    """`synth analyze --report FILE.pdf`: one A4 page with the drawing at the first contact, the key
+    numbers, the forces against θ2 and the grasp-state plane."""
+    d = inp.design
+    fig = plt.figure(figsize=(8.27, 11.69))
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.15, 0.8, 0.95], width_ratios=[1.25, 1], hspace=0.42, wspace=0.12,
+                          left=0.08, right=0.97, top=0.94, bottom=0.05)
+    fig.suptitle(title, fontsize=13, x=0.08, ha="left", gid="report_title")
+    c = inp.contacts[0] if inp.contacts else None
+    obj = inp.object_at(c) if c else None
+    ax = fig.add_subplot(gs[0, 0], gid="drawing")
+    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False, fontsize=7)
+    ax.title.set_fontsize(8.5)
+    tab = fig.add_subplot(gs[0, 1], gid="numbers")
+    tab.axis("off")
+    t = tab.table(cellText=[[k, v] for k, v in lines], colWidths=[0.5, 0.5], loc="upper center", cellLoc="left",
+                  edges="horizontal")
+    t.auto_set_font_size(False)
+    t.set_fontsize(8)
+    t.scale(1, 1.25)
+    tab.set_title("key numbers", loc="left")
+    ax = fig.add_subplot(gs[1, :], gid="forces")
+    draw_forces(ax, d, _contacts_or_default(inp))
+    ax.set_title("contact forces against θ2")
+    _outside_legend(ax, fontsize=7)
+    ax = fig.add_subplot(gs[2, :], gid="grasp_state_plane")
+    handles = draw_grasp_state_plane(ax, d)
+    _outside_legend(ax, handles=handles, fontsize=7)
+    ax.text(0.0, -0.2, CAPTION, transform=ax.transAxes, fontsize=7.5, va="top")
+    return save(fig, path)

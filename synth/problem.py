@@ -114,6 +114,7 @@ class Requirements:
     norm: str = "max"  # for best_isotropy: max | sum_squares
     starts: int = 8
     grid: int = 61  # θ2 grid for the semi-infinite constraints
+    palm: float | None = None  # height of the palm line y = palm [m], if the file has one
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:

@@ -69,6 +69,13 @@ def _transmission_line(d: dict) -> str:
             f"mode {d['assembly_mode']}")
 
 
+def _spring_line(d: dict) -> str:
+    """The spring (left out when there is none) and the actuation torque."""
+    spring = (f"spring   ks = {fmt(d['spring_stiffness'], 'stiffness')}, neutral "
+              f"{fmt(d['spring_neutral_angle'], 'angle')};  " if d["spring_stiffness"] > 0 else "no spring;  ")
+    return spring + f"Ta = {fmt(d['actuation_torque'], 'torque')}"
+
+
 def summary(r: dict) -> str:
     d = r["design"]
     L = []
@@ -80,8 +87,7 @@ def summary(r: dict) -> str:
     if r["allowed_theta2"] is not None:
         L.append("reaches  theta2 in " + ", ".join(f"[{fmt(a, 'angle')}, {fmt(b, 'angle')}]"
                                                   for a, b in r["allowed_theta2"]))
-    L.append(f"spring   ks = {fmt(d['spring_stiffness'], 'stiffness')}, "
-             f"neutral {fmt(d['spring_neutral_angle'], 'angle')};  Ta = {fmt(d['actuation_torque'], 'torque')}")
+    L.append(_spring_line(d))
     p = r["mu_star_parts"]
     L.append("")
     L.append(f"mu*      {r['mu_star']:.4f}   (closing-ejection {p['closing_ejection']:.4f}, "
@@ -108,6 +114,38 @@ def summary(r: dict) -> str:
     L.append(f"  some force <= 0 in {100 * k['negative_force_fraction']:.2f}% of the box; "
              f"|f1/f2 - 1| <= {k['tolerance']:g} in {100 * k['tolerance_band_fraction']:.2f}%")
     return "\n".join(L + _contact_lines(r))
+
+
+def key_numbers(r: dict) -> list[tuple[str, str]]:
+    """(name, value) rows of the report's table, in display units."""
+    d = r["design"]
+    rows = [("proximal length l1", fmt(d["proximal_length"], "length")),
+            ("distal length l2", fmt(d["distal_length"], "length"))]
+    if d["transmission"] == "tendon":
+        rows += [("pulley radii r1, r2", f"{fmt(d['proximal_pulley_radius'], 'length')}, "
+                                         f"{fmt(d['distal_pulley_radius'], 'length')}"),
+                 ("pulley ratio r2/r1", f"{d['pulley_ratio']:.4g}")]
+    else:
+        rows += [("crank a, coupler b", f"{fmt(d['crank_length'], 'length')}, {fmt(d['coupler_length'], 'length')}"),
+                 ("output c, angle psi", f"{fmt(d['output_length'], 'length')}, {fmt(d['output_angle'], 'angle')}"),
+                 ("assembly mode", d["assembly_mode"])]
+    if d["spring_stiffness"] > 0:
+        rows.append(("spring ks, neutral", f"{fmt(d['spring_stiffness'], 'stiffness')}, "
+                                           f"{fmt(d['spring_neutral_angle'], 'angle')}"))
+    rows.append(("actuation torque Ta", fmt(d["actuation_torque"], "torque")))
+    rows.append(("theta2 range", "full circle" if d["theta2_min"] is None else
+                 f"{fmt(d['theta2_min'], 'angle')} .. {fmt(d['theta2_max'], 'angle')}"))
+    p = r["mu_star_parts"]
+    rows += [("mu*", f"{r['mu_star']:.4f}"),
+             ("  closing / opening", f"{p['closing_ejection']:.4f} / {p['opening_ejection']:.4f}"),
+             ("  never settles", f"{p['never_settles']:.4f}"),
+             ("closing-ejection free", "yes" if r["closing_ejection_free"] else "NO")]
+    k = r["kappa"]
+    if k is not None and k["max"] is not None:
+        rows.append(("kappa max / mean (box)", f"{k['max']:.4f} / {k['mean']:.4f}"))
+    for i, c in enumerate(r["contacts"]):
+        rows.append((f"contact {i}: f1, f2", f"{c['f1']:.4g} N, {c['f2']:.4g} N"))
+    return rows
 
 
 def _contact_lines(r: dict) -> list[str]:
@@ -156,8 +194,7 @@ def outcome_summary(res: dict) -> str:
     if d is not None:
         L.append(f"l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}")
         L.append(_transmission_line(d))
-        L.append(f"spring  ks = {fmt(d['spring_stiffness'], 'stiffness')}, neutral "
-                 f"{fmt(d['spring_neutral_angle'], 'angle')}; Ta = {fmt(d['actuation_torque'], 'torque')}")
+        L.append(_spring_line(d))
     L.append(f"solver  {res['solver']}: {res['status']}, {res['iterations']} iterations, "
              f"{1e3 * res['wall_time_s']:.1f} ms")
     v = res["verification"]

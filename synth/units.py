@@ -80,14 +80,12 @@ def parse(value, kind: str, field: str) -> float:
     return x
 
 
+# the units `synth` shows to people: kind → (unit, factor from SI)
+DISPLAY = {"length": ("mm", 1e3), "angle": ("deg", 180 / math.pi), "torque": ("N·m", 1.0),
+           "stiffness": ("N·mm/rad", 1e3), "force": ("N", 1.0)}
+
+
 def fmt(x: float, kind: str) -> str:
-    """Human-readable form of an SI value (mm for lengths, deg for angles)."""
-    if kind == "length":
-        return f"{x * 1e3:.4g} mm"
-    if kind == "angle":
-        return f"{math.degrees(x):.4g} deg"
-    if kind == "torque":
-        return f"{x:.4g} N·m"
-    if kind == "stiffness":
-        return f"{x * 1e3:.4g} N·mm/rad"
-    return f"{x:.4g} N"
+    """Human-readable form of an SI value in the display units (mm, deg, N·m, N·mm/rad, N)."""
+    unit, k = DISPLAY[kind]
+    return f"{x * k:.4g} {unit}"

@@ -1,6 +1,31 @@
+import math
+import re
+import shutil
+import subprocess
+
+import numpy as np
 import pytest
 
-from tests.test_cli import ANALYSIS, run
+from synth.criteria.stability import mu_star
+from synth.files.finger_file import load_analysis
+from tests.test_cli import ANALYSIS, ROOT, forces_by_jacobian, run
+
+OBJECTS = ROOT / "problems/tendon_objects.toml"
+
+
+def gids(fig) -> set[str]:
+    return {a.get_gid() for a in fig.findobj() if a.get_gid()}
+
+
+def legend_labels(fig) -> list[str]:
+    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+
+
+def clear_of_axes(fig, ax) -> bool:
+    """The axes' legend lies wholly outside the axes (to the right or below): it covers no data."""
+    fig.canvas.draw()
+    lb, ab = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    return lb.x0 >= ab.x1 - 1 or lb.y1 <= ab.y0 + 1
 
 
 @pytest.mark.parametrize("path", ANALYSIS, ids=lambda p: p.name)
@@ -9,6 +34,157 @@ def test_analyze_plots_render(path, tmp_path, capsys):
     assert rc == 0, err
     names = {p.name for p in tmp_path.iterdir()}
     assert {"grasp_state_plane.png", "forces_vs_theta2.png"} <= names
-    assert any(n.startswith("finger_contact_") for n in names)
+    assert any(n.startswith("finger") for n in names)
     for p in tmp_path.iterdir():
         assert p.stat().st_size > 5000 and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_finger_drawing_has_object_palm_pulleys_tendon_and_limits_in_mm():
+    from synth.plots import finger_figure
+
+    inp = load_analysis(OBJECTS)
+    c = inp.contacts[1]
+    obj, th1 = inp.object_at(c)
+    fig = finger_figure(inp.design, c, th1, obj, inp.palm)
+    ax = fig.axes[0]
+    assert {"object", "palm", "pulley_proximal", "pulley_distal", "tendon", "joint_limits", "force_f1",
+            "force_f2", "proximal_phalanx", "distal_phalanx"} <= gids(fig)
+    assert "[mm]" in ax.get_xlabel() and "[mm]" in ax.get_ylabel()
+    assert clear_of_axes(fig, ax)
+    # drawn in mm: the object's circle has the file's radius and centre, and both phalanges touch it
+    circle = next(a for a in fig.findobj() if a.get_gid() == "object")
+    assert circle.get_radius() == pytest.approx(obj.diameter / 2 * 1e3)
+    centre = np.array(circle.center)
+    assert centre == pytest.approx([obj.x * 1e3, obj.y * 1e3])
+    l1 = inp.design.l1 * 1e3
+    O1 = l1 * np.array([math.cos(th1), math.sin(th1)])
+    e2 = np.array([math.cos(th1 + c.theta2), math.sin(th1 + c.theta2)])
+    for P, u in ((np.zeros(2), O1 / l1), (O1, e2)):  # distance from the centre to each phalanx's line = radius
+        rel = centre - P
+        assert abs(rel[0] * u[1] - rel[1] * u[0]) == pytest.approx(circle.get_radius(), rel=1e-9)
+    # force labels stay off the phalanges (at least 3 % of l1 from either segment)
+    labels = [t for t in ax.texts if t.get_text()]
+    assert {t.get_text() for t in labels} == {"f1", "f2"}
+    for t in labels:
+        p = np.array(t.get_position())
+        for A, B in ((np.zeros(2), O1), (O1, O1 + inp.design.l2 * 1e3 * e2)):
+            s = np.clip(np.dot(p - A, B - A) / np.dot(B - A, B - A), 0, 1)
+            assert np.linalg.norm(p - (A + s * (B - A))) > 0.03 * l1, t.get_text()
+    assert any(lab.startswith("f1 = ") and lab.endswith(" N") for lab in legend_labels(fig))
+
+
+def test_linkage_drawing_shows_the_four_bar():
+    from synth.plots import finger_figure
+
+    inp = load_analysis(ROOT / "problems/linkage_spring.toml")
+    fig = finger_figure(inp.design, inp.contacts[0])
+    assert {"linkage", "joint_limits", "force_f1", "force_f2"} <= gids(fig)
+    assert "tendon" not in gids(fig) and "object" not in gids(fig)
+
+
+def test_forces_figure_has_a_curve_pair_per_contact_targets_limits_and_negative_f1_shading():
+    from synth.plots import forces_figure
+
+    inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
+    d = inp.design
+    fig = forces_figure(d, inp.contacts)
+    g = gids(fig)
+    assert {"f1_contact_0", "f2_contact_0", "f1_contact_1", "f2_contact_1", "target_0", "target_1"} <= g
+    # contact 0 (k1 = 30 mm, k2 = 20 mm) has f1 < 0 at theta2 = 0 by an independent J^T f = tau solve,
+    # contact 1 nowhere on the sampled range: only the first is shaded
+    assert forces_by_jacobian(d, inp.contacts[0].k1, inp.contacts[0].k2, 0.0)[0] < 0
+    th = np.linspace(-math.pi, math.pi, 361)
+    assert all(forces_by_jacobian(d, inp.contacts[1].k1, inp.contacts[1].k2, t)[0] >= -1e-12 for t in th)
+    assert "f1_negative_0" in g and "f1_negative_1" not in g
+    assert clear_of_axes(fig, fig.axes[0])
+    limited = load_analysis(ROOT / "problems/linkage_spring.toml")
+    assert {"joint_limit_0", "joint_limit_1"} <= gids(forces_figure(limited.design, limited.contacts))
+
+
+@pytest.mark.parametrize("name,present", [("fig5_tendon.toml", {"stable", "closing-ejection", "opening-ejection"}),
+                                          ("linkage_spring.toml", {"stable"})])
+def test_grasp_state_plane_title_legend_and_caption(name, present):
+    from synth.plots import grasp_state_plane_figure
+
+    d = load_analysis(ROOT / "problems" / name).design
+    fig = grasp_state_plane_figure(d)
+    m = mu_star(d, 120)
+    title = fig.axes[0].get_title()
+    assert f"μ* = {m.mu_star:.3f}" in title and f"closing-ejection {m.closing_ejection:.3f}" in title
+    fates = set(legend_labels(fig)) - {"equilibrium curve f1 = 0"}
+    assert fates == present
+    assert clear_of_axes(fig, fig.axes[0])
+    caption = [t.get_text() for t in fig.texts]
+    assert any("Arrows" in t and "Dotted lines" in t for t in caption)
+
+
+def test_atlas_figures_name_the_metric_with_units(tmp_path, capsys):
+    lk = ROOT / "problems/linkage_spring.toml"
+    rc, _, err = run(capsys, "atlas", lk, "--vary", "crank_length=20mm:40mm:8", "--vary", "output_angle=90deg:150deg:7",
+                     "--metric", "closing_ejection_free", "--out", tmp_path / "b", "--format", "svg")
+    assert rc == 0, err
+    svg = (tmp_path / "b/atlas.svg").read_text()
+    assert 'id="map"' in svg and 'id="current_design"' in svg
+    assert "free of closing-ejection" in svg and "closing-ejection possible" in svg
+    assert "crank length [mm]" in svg and "output angle [deg]" in svg
+
+    from synth.plots import contour_figure
+
+    x, y = np.linspace(0.1, 0.9, 9), np.linspace(0.3, 2, 8)
+    Z = np.add.outer(y, x)
+    fig = contour_figure(x, y, Z, "r2/r1", "l2/l1", "test", mark=(0.3, 1.0), metric="mu_star")
+    cbar = fig.axes[1]
+    assert cbar.get_ylabel().startswith("μ*")
+    assert any(re.fullmatch(r"[0-9.]+", t.get_text()) for t in fig.axes[0].texts)  # valued contour lines
+    assert clear_of_axes(fig, fig.axes[0])
+    fig = contour_figure(x, y, Z, "spring_stiffness", "l2/l1", "test", metric="f2", xkind="stiffness")
+    assert fig.axes[1].get_ylabel() == "f2 [N]" and fig.axes[0].get_xlabel() == "spring stiffness [N·mm/rad]"
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf"])
+def test_analysis_plots_in_other_formats(fmt, tmp_path, capsys):
+    rc, _, err = run(capsys, "analyze", OBJECTS, "--plot", tmp_path, "--format", fmt)
+    assert rc == 0, err
+    files = sorted(tmp_path.iterdir())
+    assert files and all(p.suffix == f".{fmt}" for p in files)
+    if fmt == "svg":
+        svg = (tmp_path / "finger_contact_0.svg").read_text()
+        for gid in ("object", "palm", "tendon", "pulley_proximal", "joint_limits"):
+            assert f'id="{gid}"' in svg
+    else:
+        assert all(p.read_bytes()[:5] == b"%PDF-" for p in files)
+
+
+def render_pdf(path, out_prefix):
+    """PNG pages of a PDF by poppler's pdftoppm, or pypdfium2 where poppler is not installed."""
+    if shutil.which("pdftoppm"):
+        subprocess.run(["pdftoppm", "-r", "50", "-png", str(path), str(out_prefix)], check=True)
+        return sorted(out_prefix.parent.glob(out_prefix.name + "*.png"))
+    pdfium = pytest.importorskip("pypdfium2")
+    pages = []
+    for i, page in enumerate(pdfium.PdfDocument(str(path))):
+        p = out_prefix.parent / f"{out_prefix.name}-{i + 1}.png"
+        page.render(scale=50 / 72).to_pil().save(p)
+        pages.append(p)
+    return pages
+
+
+def test_report_pdf_is_one_page_that_is_not_blank(tmp_path, capsys):
+    import matplotlib.image as mpimg
+
+    rc, out, err = run(capsys, "analyze", OBJECTS, "--report", tmp_path / "report.pdf", "--json")
+    assert rc == 0, err
+    pages = render_pdf(tmp_path / "report.pdf", tmp_path / "page")
+    assert len(pages) == 1
+    img = mpimg.imread(pages[0])[..., :3]
+    h, w = img.shape[:2]
+    assert h > w  # portrait
+    ink = img.mean(axis=2) < 0.9
+    for band in (ink[: h // 3], ink[h // 3: 2 * h // 3], ink[2 * h // 3:]):  # drawing+table, forces, plane
+        assert band.mean() > 0.02
+    assert ink[: h // 3, w // 2:].mean() > 0.01  # the numbers table beside the drawing
+
+
+def test_report_must_be_a_pdf(tmp_path, capsys):
+    rc, _, err = run(capsys, "analyze", OBJECTS, "--report", tmp_path / "report.png")
+    assert rc == 2 and "--report" in err and ".pdf" in err

@@ -14,9 +14,11 @@ from ..criteria.isotropy import Box
 from ..criteria.stability import DEFAULT_RESOLUTION
 from ..design import Design, Spring
 from ..errors import CannotAssemble, InputError
-from ..finger import Finger, in_arcs
+from ..finger import Finger, cylinder_contact, in_arcs
+from ..problem import CylinderTarget
 from ..transmissions import Linkage, Tendon
 from ..transmissions.linkage import describe_arcs
+from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
 
@@ -71,6 +73,33 @@ class AnalysisInput:
     box: Box | None = None
     tolerance: float = 0.1
     resolution: int = DEFAULT_RESOLUTION
+    objects: list[CylinderTarget] = field(default_factory=list)  # drawn with the finger; see files/objects.py
+    palm: float | None = None  # palm line y = palm [m]
+
+    def object_at(self, c: Contact) -> tuple[CylinderTarget, float] | None:
+        """The object this contact situation wraps, and θ1 [rad], if the file has it."""
+        for o in self.objects:
+            k1, k2, th, th1 = cylinder_contact(o.x, o.y, o.diameter / 2, self.design.l1)
+            if max(abs(k1 - c.k1), abs(k2 - c.k2)) <= 1e-9 * self.design.l1 and abs(th - c.theta2) <= 1e-9:
+                return o, float(th1)
+        return None
+
+
+def parse_objects(root: Section, design: Design, palm_h: float | None) -> list[CylinderTarget]:
+    """[[objects]]: cylinders the finger wraps (both phalanges tangent), each checked to be graspable."""
+    items = root.raw("objects", [])
+    if not isinstance(items, list):
+        raise InputError("objects", items, "must be a list of tables", "write each as [[objects]]")
+    out = []
+    for i, item in enumerate(items):
+        o = parse_cylinder(Section(item, f"objects[{i}]"), f"objects[{i}]", palm_h)
+        k1, k2, th, _ = cylinder_contact(o.x, o.y, o.diameter / 2, design.l1)
+        if not (0 < k1 < design.l1 and 0 < k2 <= design.l2) or not in_arcs(th, design.allowed_arcs()):
+            raise InputError(f"objects[{i}]", f"diameter {o.diameter * 1e3:g} mm at ({o.x * 1e3:g}, {o.y * 1e3:g}) mm",
+                             f"cannot be wrapped by this finger (k1 = {k1 * 1e3:.4g} mm, k2 = {k2 * 1e3:.4g} mm, "
+                             f"theta2 = {math.degrees(th):.4g} deg)", "move the object or remove it")
+        out.append(o)
+    return out
 
 
 def parse_contacts(root: Section, design: Design) -> list[Contact]:
@@ -128,5 +157,10 @@ def load_analysis(path: str | Path) -> AnalysisInput:
     if ms is not None:
         res = ms.integer("resolution", DEFAULT_RESOLUTION, 8, 2000)
         ms.done()
+    palm = parse_palm(root.section("palm", None))
+    objects = parse_objects(root, design, palm)
+    for o in objects:  # each object adds the contact situation that wraps it
+        k1, k2, th, _ = cylinder_contact(o.x, o.y, o.diameter / 2, design.l1)
+        contacts.append(Contact(float(k1), float(k2), float(th)))
     root.done()
-    return AnalysisInput(design, contacts, box, tol, res)
+    return AnalysisInput(design, contacts, box, tol, res, objects, palm)

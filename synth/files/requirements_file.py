@@ -5,12 +5,12 @@ import difflib
 import math
 from pathlib import Path
 
-from .. import units
 from ..errors import CatalogueError, InputError
 from ..finger import Finger, cylinder_contact
-from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue,
+from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, Fixed, Free, FromCatalogue,
                        Requirements, Tie)
 from .catalogue_spec import _EXAMPLE, parse_spec
+from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
 
@@ -21,7 +21,7 @@ def load_requirements(path: str | Path) -> Requirements:
     params = _parameters(ps, kind, Path(path).parent)
     limits = _limits(root.section("finger", None))
     _spring_parts(params, ps, limits)
-    palm_h = _palm(root.section("palm", None))
+    palm_h = parse_palm(root.section("palm", None))
     targets = _targets(root.raw("targets", []), params, limits, palm_h)
     fmin, fmax = _forces(root.section("forces", None))
     cef, mmu = _stability(root.section("stability", None))
@@ -32,7 +32,7 @@ def load_requirements(path: str | Path) -> Requirements:
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
-                        starts=starts, grid=grid)
+                        starts=starts, grid=grid, palm=palm_h)
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -131,15 +131,6 @@ def _spring_parts(params: dict, ps: Section, limits) -> None:
                                                    tuple(sp.values[i] for i in ok), tuple(sp.limit[i] for i in ok))
 
 
-def _palm(palm: Section | None) -> float | None:
-    palm_h = None
-    if palm is not None:
-        palm_h = palm.quantity("height", "length", 0.0) if palm.has("height") else 0.0
-        palm.done()
-
-    return palm_h
-
-
 def _targets(items, params: dict, limits, palm_h) -> list:
     """[[targets]]: contact situations, or cylinders turned into the situation that wraps them."""
     bound = lambda name, side: _bound(params, name, side)  # noqa: E731
@@ -150,21 +141,8 @@ def _targets(items, params: dict, limits, palm_h) -> list:
         s = Section(item, f"targets[{i}]")
         where = f"targets[{i}]"
         if s.has("diameter"):
-            dia = s.quantity("diameter", "length")
-            c = s.raw("center")
-            if not (isinstance(c, list) and len(c) == 2):
-                raise InputError(f"{where}.center", c, "must be a pair [x, y]", 'write it like ["30 mm", "40 mm"]')
-            cx, cy = (units.parse(v, "length", f"{where}.center") for v in c)
-            s.done()
-            if dia <= 0:
-                raise InputError(f"{where}.diameter", item["diameter"], "must be > 0")
-            rho = dia / 2
-            if math.hypot(cx, cy) <= rho:
-                raise InputError(f"{where}.center", c, "puts the finger's base O inside the object",
-                                 "move the object away from the base")
-            if palm_h is not None and cy - rho < palm_h - 1e-12:
-                raise InputError(f"{where}.center", c, f"puts the object {1e3 * (palm_h - cy + rho):.3g} mm into the palm",
-                                 "raise the object above the palm line")
+            cyl = parse_cylinder(s, where, palm_h)
+            dia, cx, cy, rho = cyl.diameter, cyl.x, cyl.y, cyl.diameter / 2
             k1 = math.sqrt(cx * cx + cy * cy - rho * rho)
             l1_hi, l2_hi = bound("proximal_length", "hi"), bound("distal_length", "hi")
             if k1 >= l1_hi:
@@ -185,7 +163,7 @@ def _targets(items, params: dict, limits, palm_h) -> list:
                     raise InputError(f"{where}", f"diameter {dia * 1e3:g} mm",
                                      f"needs theta2 = {math.degrees(th):.4g} deg, outside the joint limits",
                                      "widen finger.theta2_min/theta2_max or change the object")
-            targets.append(CylinderTarget(dia, cx, cy))
+            targets.append(cyl)
         else:
             t = ContactTarget(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
             s.done()
