@@ -252,8 +252,10 @@ def _atlas(args) -> int:
     if args.json:
         print(dumps(res))
     else:
+        unit = " N" if args.metric in ("isotropy_error", "f1", "f2") else ""
+        span = "no point" if res["min"] is None else f"{res['min']:.4g}{unit} .. {res['max']:.4g}{unit}"
         print(f"{args.metric} over {' x '.join(f'{a.name} ({len(a.values)})' for a in axes)}: "
-              f"{res['min']} .. {res['max']} in {wall:.1f} s; {res['invalid_points']} points could not be built")
+              f"{span} in {wall:.1f} s; {res['invalid_points']} points could not be built")
         print(f"wrote {res['grid']}, {res['csv']}, {res['plot']}")
     return 0
 

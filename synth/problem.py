@@ -115,6 +115,7 @@ class Requirements:
     starts: int = 8
     grid: int = 61  # θ2 grid for the semi-infinite constraints
     palm: float | None = None  # height of the palm line y = palm [m], if the file has one
+    notes: tuple[str, ...] = ()  # what the file's reading changed, e.g. a bound raised for buildability
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:
@@ -135,6 +136,18 @@ class Requirements:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         free = [self.params[n] for n in self.free_names()]
         return np.array([s.lo for s in free]), np.array([s.hi for s in free])
+
+    def at_bounds(self, x, rel: float = 1e-6) -> list[dict]:
+        """The free parameters of x (SI) that sit on a bound: name, "min" or "max", the value and its kind."""
+        out = []
+        for name, xi in zip(self.free_names(), np.asarray(x, float)):
+            s = self.params[name]
+            tol = rel * max(s.hi - s.lo, 1e-12)
+            side = "min" if xi <= s.lo + tol else "max" if xi >= s.hi - tol else None
+            if side:
+                out.append({"parameter": name, "bound": side, "value": float(s.lo if side == "min" else s.hi),
+                            "kind": PARAMS[name][1]})
+        return out
 
     def values(self, x) -> dict:
         """Symbol → value (float or CasADi expression) for the free vector x (in SI)."""

@@ -12,7 +12,7 @@ from .design import Design
 from .errors import SynthError
 from .files.finger_file import AnalysisInput
 from .parameters import design_dict
-from .units import fmt
+from .units import SI, fmt, quantity
 
 
 def contact_rows(d: Design, contacts) -> list[dict]:
@@ -160,6 +160,11 @@ def _contact_lines(r: dict) -> list[str]:
     return L
 
 
+def _bound_json(b: dict) -> dict:
+    return {"parameter": b["parameter"], "bound": b["bound"], "value": b["value"],
+            "unit": "" if b["kind"] == "ratio" else SI[b["kind"]]}
+
+
 def outcome_dict(req, out) -> dict:
     """The JSON of `synth design` (SI)."""
     r = out.result
@@ -180,7 +185,8 @@ def outcome_dict(req, out) -> dict:
         "objective": r.objective,
         "solver_max_violation": r.max_violation,
         "attempts": out.attempts,
-        "isotropy": out.isotropy,
+        **({"isotropy": out.isotropy} if out.isotropy else {}),
+        "active_bounds": [_bound_json(b) for b in req.at_bounds(r.x)] if design is not None else [],
         "verification": ver.to_dict(),
         "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
@@ -189,12 +195,18 @@ def outcome_dict(req, out) -> dict:
 
 
 def outcome_summary(res: dict) -> str:
-    L = [("DESIGN MEETS EVERY HARD REQUIREMENT" if res["success"] else "NO DESIGN: " + res["message"])]
+    iso = res.get("isotropy", {})
+    inexact = bool(iso) and not iso.get("exact", True)
+    L = [("DESIGN MEETS EVERY HARD REQUIREMENT" + ("; f1 = f2 is NOT met exactly (see isotropy below)"
+                                                  if inexact else "") if res["success"] else "NO DESIGN: " + res["message"])]
     d = res["design"]
     if d is not None:
         L.append(f"l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}")
         L.append(_transmission_line(d))
         L.append(_spring_line(d))
+    for b in res["active_bounds"]:
+        L.append(f"at a bound: {b['parameter']} = {quantity(b['value'], b['unit'])} (its {b['bound']}; the optimum "
+                 "would go further: widen it if the part allows)")
     L.append(f"solver  {res['solver']}: {res['status']}, {res['iterations']} iterations, "
              f"{1e3 * res['wall_time_s']:.1f} ms")
     v = res["verification"]
@@ -207,16 +219,16 @@ def outcome_summary(res: dict) -> str:
         L.append(f"  max |f1 - f2| = {v['isotropy_error']:.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
                  f"closing-ejection free: {'yes' if v['closing_ejection_free'] else 'no'}; "
                  f"worst constraint violation {v['max_violation']:.2g}")
-    iso = res["isotropy"]
-    if iso and not iso.get("exact", True):
+    if inexact:
         L.append("isotropy: " + iso["reason"])
-        if "fallback" in iso:
-            L.append("          " + iso["fallback"])
+        L.append("          chosen: " + iso["fallback"])
     for name, q in res["requirements"].items():
         mark = "ok " if q["met"] else ("-- " if not q.get("hard", True) else "NO ")
-        val = q.get("value")
-        L.append(f"  [{mark}] {name}" + (f": {val:.6g}" if isinstance(val, float) else "") +
-                 (f" (required {q['required']})" if "required" in q else ""))
+        line = f"  [{mark}] {name}"
+        if "comparison" in q:
+            val = "-" if q.get("value") is None else quantity(q["value"], q["unit"])
+            line += f": {val} {q['comparison']} {quantity(q['required'], q['unit'])}"
+        L.append(line + (f"  ({q['message']})" if "message" in q else ""))
     c = res.get("catalogue")
     if c:
         L.append(f"parts   {', '.join(f'{k} = {v}' for k, v in c.get('parts', {}).items())}")
@@ -224,7 +236,8 @@ def outcome_summary(res: dict) -> str:
             L.append(f"        isotropy error {v['isotropy_error']:.4g} N with parts vs {c['continuous']['isotropy_error']:.4g}"
                      f" N continuous (gap {c['gap_isotropy_error']:.4g} N)")
         for i, ru in enumerate(c.get("runners_up", []), 1):
-            L.append(f"        runner-up {i}: {', '.join(ru['parts'].values())} (objective {ru['objective']:.5g})")
+            L.append(f"        runner-up {i}: {', '.join(ru['parts'].values())}: isotropy error "
+                     f"{ru['isotropy_error']:.4g} N" + ("" if ru["meets_requirements"] else " (fails verification)"))
         n = c["nearest_parts"]
         L.append(f"        nearest parts to the continuous optimum: {', '.join(n['parts'].values())}: "
                  + ("meet every requirement" if n["meets_requirements"] else f"fail {', '.join(n['failed'])}")

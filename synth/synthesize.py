@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, TIP_MARGIN, ContactTarget, Fixed, Requirements, Tie, blocks
+from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, ContactTarget, Fixed, Requirements, Tie, blocks
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
+from .units import fmt, quantity
 from .verify import Verification, verify
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
@@ -101,13 +102,19 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
     fs = d.torque / d.l1
     if block == "forces.min":
         fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
-        return f"needs every target force >= {fmin:g} N; the best achievable smallest force is {fmin + t * fs:.4g} N"
+        need = f">= {fmin:g} N" if req.force_min is not None else "> 0"
+        return f"needs every target force {need}; the best achievable smallest force is {fmin + t * fs:.4g} N"
     if block == "forces.max":
         return (f"needs every target force <= {req.force_max:g} N; the best achievable largest force is "
                 f"{req.force_max - t * fs:.4g} N")
     if block == "stability.closing_ejection_free":
-        return (f"needs f1 >= 0 at the fingertip over the whole range; the best achievable fingertip margin is "
-                f"{t + TIP_MARGIN:.3g} Ta·l1 (negative: the equilibrium curve leaves the phalanx)")
+        from .criteria.ejection import ejection_report
+
+        ej = ejection_report(d)
+        reach = "" if ej.equilibrium_curve_max is None else (
+            f"; at best the equilibrium curve still reaches e = {fmt(ej.equilibrium_curve_max, 'length')} "
+            f"at theta2 = {fmt(ej.equilibrium_curve_max_theta2, 'angle')}")
+        return f"needs the equilibrium curve e(theta2) below l2 = {fmt(d.l2, 'length')} (f1 >= 0 at the fingertip)" + reach
     if block == "linkage.assembly":
         return f"needs the linkage to close over the whole range; the best achievable closure margin sin²δ is {t + DISC_MARGIN:.3g}"
     if block == "contact":
@@ -118,26 +125,52 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
 
 
 def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | None]:
-    """Name the hard requirement that cannot be met, its best achievable value, and that design."""
+    """Name the smallest set of hard requirements found that cannot hold together, each one's best
+    achievable value with every other requirement met, and the design closest on the first.
+
+    The set comes from a deletion filter: drop each requirement in turn and keep it out if the rest
+    stays infeasible (each test a multi-start NLP, so "cannot" means none was found)."""
     lo, hi = req.bounds()
     data = [np.asarray(t.data(), float) for t in req.targets]
-    present = set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)
-    for blk in (b for b in HARD_BLOCKS if b in present):
-        r = SynthesisNLP(req, objective=f"margin:{blk}", exact_isotropy=False, drop=(blk,), extra=extra).solve()
+    present = [b for b in HARD_BLOCKS if b in set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)]
+
+    def solve(keep, target=None):
+        """Feasibility of the blocks `keep`, or the best margin of `target` (dropped as a constraint)."""
+        drop = [b for b in present if b not in keep]
+        more = {k: v for k, v in extra.items() if k in keep or k == target}
+        return SynthesisNLP(req, objective=f"margin:{target}" if target else "feasible", exact_isotropy=False,
+                            drop=drop, extra=more).solve()
+
+    conflict = list(present)
+    for blk in list(present):
+        rest = [b for b in conflict if b != blk]
+        if rest and not solve(rest).success:
+            conflict = rest
+    best = []
+    for blk in conflict:
+        r = solve([b for b in present if b != blk], blk)  # the best of blk, all else met
         if r.success and r.epigraph is not None and r.epigraph < -1e-7:
-            return blk, _describe_best(req, blk, r.epigraph, r.x), r
-    return "requirements", "no design satisfies all requirements together (each alone can be met)", None
+            best.append((blk, _describe_best(req, blk, r.epigraph, r.x), r))
+    if not best:
+        return "requirements", "no design satisfies all requirements together (each alone can be met)", None
+    blk, why, r = best[0]
+    if len(conflict) > 1:
+        why = (f"cannot hold together with {', '.join(b for b in conflict if b != blk)} (dropping any one of "
+               f"these makes the rest feasible): " + "; ".join(f"{b}: {w}" for b, w, _ in best))
+    at = [f"{b['parameter']} at its {b['bound']} {bound_text(b)}" for b in req.at_bounds(r.x)]
+    if at:
+        why += "; at the closest design " + ", ".join(at) + " (widen these bounds if the parts allow)"
+    return blk, why, r
+
+
+def bound_text(b: dict) -> str:
+    return f"{b['value']:.4g}" if b["kind"] == "ratio" else fmt(b["value"], b["kind"])
 
 
 def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
     """Bounds at their limit and constraint blocks that are tight at x."""
-    out = []
-    lo, hi = req.bounds()
-    for name, xi, a, b in zip(req.free_names(), x, lo, hi):
-        if xi <= a + 1e-6 * max(abs(a), 1e-9):
-            out.append(f"parameters.{name} at its lower bound {a:g}")
-        elif xi >= b - 1e-6 * max(abs(b), 1e-9):
-            out.append(f"parameters.{name} at its upper bound {b:g}")
+    out = [f"parameters.{b['parameter']} at its {'lower' if b['bound'] == 'min' else 'upper'} bound "
+           f"{bound_text(b)}" for b in req.at_bounds(x)]
     z = (np.asarray(x) - nlp.lo) / nlp.span
     if nlp.use_t:
         z = np.r_[z, 0.0]
@@ -179,7 +212,7 @@ class _Run:
     def __init__(self, req: Requirements, progress=None):
         self.req, self.progress = req, progress
         self.attempts: list[dict] = []
-        self.notes: list[str] = []
+        self.notes: list[str] = list(req.notes)
         self.surrogate = None
         self.extra: dict = {}
         self.margin = 0.0  # raised when the exact μ* of a surrogate-feasible design falls short
@@ -206,7 +239,10 @@ class _Run:
         ok = bool(r.success and ver.ok)
         if not ok and not msg:
             failed = ver.failed()
-            msg = (f"{failed[0]}: not met by the verified design (value {ver.requirements[failed[0]].value})"
+            q = ver.requirements[failed[0]]
+            val = "" if q.value is None else f" (value {quantity(q.value, q.unit)}, required {q.comparison} " \
+                                             f"{quantity(q.required, q.unit)})"
+            msg = (f"{failed[0]}: not met by the verified design{val}"
                    if failed else f"the solver did not converge ({r.status})")
         return Outcome(ok, r, ver, msg, self.notes, iso or {}, self.attempts, self.req)
 
@@ -241,19 +277,35 @@ class _Run:
         if not best.success:
             return self.refuse(best)
         why = _active(req, best.x, best_nlp)
-        iso = {"exact": False, "best_error": best.objective,
-               "reason": "f1 = f2 cannot be met within the bounds and constraints; at the best achievable "
-                         "isotropy these are active: " + ("; ".join(why) if why else "none")}
+        best_ver = verify(req, best.x)
+        err = best_ver.isotropy_error
+        iso = {"exact": False, "best_error": err, "unit": "N",
+               "reason": (f"f1 = f2 cannot be met within the bounds and constraints (best achievable max |f1 - f2| "
+                          f"= {err:.4g} N); there these are active: " + "; ".join(why)) if why else
+               (f"the {len(req.targets)} targets cannot all be isotropic at once with these free parameters "
+                f"(best achievable max |f1 - f2| = {err:.4g} N; no bound or constraint is active there)")}
         if len(req.free_names()) <= MAX_DIMS:
             self.surrogate = self.surrogate or self._surrogate()
             cap = best.objective * 1.05 + 1e-3
             fall = self.nlp(lambda x, v: -self.surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
             x0s = [(best.x - fall.lo) / fall.span, (self.surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
             r = self.record(fall.solve(x0s=x0s))
-            iso["fallback"] = f"maximised the mu* surrogate keeping max |f1 - f2| <= {cap:.4g} Ta/l1"
-            if ver := self.verified(r):
+            if (ver := self.verified(r)) and ver.mu_star is not None and best_ver.ok and \
+                    best_ver.mu_star is not None and ver.mu_star <= best_ver.mu_star + 1e-3:
+                iso["outcome"] = "best_isotropy"
+                iso["fallback"] = (f"the design with the best achievable isotropy (the mu* fallback would not raise "
+                                   f"mu* above its {best_ver.mu_star:.4f})")
+                return self.done(best, iso, ver=best_ver)
+            if ver:
+                iso["outcome"] = "fallback"
+                d = req.design(r.x)
+                iso["fallback"] = (f"the most stable design (mu* surrogate) with max |f1 - f2| <= "
+                                   f"{cap * d.torque / d.l1:.4g} N (5 % above the best): it has "
+                                   f"{ver.isotropy_error:.4g} N and mu* = {ver.mu_star:.4f}")
                 return self.done(r, iso, ver=ver)
-        return self.done(best, iso)
+        iso["outcome"] = "best_isotropy"
+        iso["fallback"] = "the design with the best achievable isotropy"
+        return self.done(best, iso, ver=best_ver)
 
     def best_isotropy(self) -> Outcome:
         req = self.req
@@ -339,8 +391,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
             "closing_ejection_free": near_ver.closing_ejection_free, "failed": near_ver.failed()}
     report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
               "wall_time_s": cs.wall_time_s, "nearest_parts": near,
-              "continuous": {"design": None, "isotropy_error": cont.verification.isotropy_error,
-                             "objective": cont.result.objective}}
+              "continuous": {"design": None, "isotropy_error": cont.verification.isotropy_error}}
     from .parameters import design_dict
 
     report["continuous"]["design"] = design_dict(relaxed.design(x_cont))
@@ -353,10 +404,15 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     chosen = req.choose(cs.best.values)
     x = cs.best.x if cat.milp_applicable(req) else _restrict(cs.best.x, relaxed, chosen)
     ver = verify(chosen, x)
-    report |= {"parts": cs.best.parts, "values": cs.best.values, "objective": cs.best.value,
+    runners = []
+    for c in cs.runners_up:  # each verified like the winner; isotropy in N, not the solver's scaled units
+        rq = req.choose(c.values)
+        v = verify(rq, c.x if cat.milp_applicable(req) else _restrict(c.x, relaxed, rq))
+        runners.append({"parts": c.parts, "values": c.values, "isotropy_error": v.isotropy_error,
+                        "meets_requirements": v.ok})
+    report |= {"parts": cs.best.parts, "values": cs.best.values, "isotropy_error": ver.isotropy_error,
                "gap_isotropy_error": ver.isotropy_error - cont.verification.isotropy_error,
-               "runners_up": [{"parts": c.parts, "objective": c.value} for c in cs.runners_up],
-               "differs_from_nearest": cs.best.values != nearest}
+               "runners_up": runners, "differs_from_nearest": cs.best.values != nearest}
     r = cat.as_result(cs, x)
     ok = ver.ok
     msg = "" if ok else "the chosen parts fail verification: " + ", ".join(ver.failed())

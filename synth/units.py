@@ -89,3 +89,9 @@ def fmt(x: float, kind: str) -> str:
     """Human-readable form of an SI value in the display units (mm, deg, N·m, N·mm/rad, N)."""
     unit, k = DISPLAY[kind]
     return f"{x * k:.4g} {unit}"
+
+
+def quantity(x: float, unit: str) -> str:
+    """A value in the SI unit of the JSON ("m", "rad", "N", ...; "" for a pure number) as display text."""
+    kind = next((k for k, u in SI.items() if u == unit), None)
+    return fmt(x, kind) if kind else f"{x:.4g}"

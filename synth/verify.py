@@ -26,18 +26,24 @@ def _uncovered(design, req: Requirements) -> float:
 
 @dataclass
 class Check:
-    """One requirement: met or not, the value reached, the bound asked for; soft ones are reported only."""
+    """One requirement: met or not, and ``value comparison required`` in ``unit`` (SI; "" for a pure
+    number), e.g. 0.8 N ">=" 1 N. Soft ones (``hard`` False) are reported, never enforced."""
 
     met: bool
-    value: object = None
-    required: str | None = None
+    value: float | None = None
+    comparison: str | None = None  # ">=", ">", "<=", "<", "=="
+    required: float | None = None
+    unit: str = ""
     hard: bool = True
     message: str | None = None
+    detail: dict = field(default_factory=dict)  # anything else worth showing, e.g. each target's state
 
     def to_dict(self) -> dict:
-        out = {"met": self.met, "value": self.value}
-        out |= {"required": self.required} if self.required is not None else {}
+        out = {"met": self.met, "value": self.value, "comparison": self.comparison, "required": self.required,
+               "unit": self.unit}
+        out = {k: v for k, v in out.items() if v is not None}
         out |= {"hard": False} if not self.hard else {}
+        out |= self.detail
         return out | ({"message": self.message} if self.message else {})
 
 
@@ -96,18 +102,20 @@ def _target_check(req: Requirements, d, t) -> TargetCheck:
 
 
 def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict[str, Check]:
-    out = {"contact": Check(all(r.on_finger for r in rows), [r.on_finger for r in rows])}
+    on = [r.on_finger for r in rows]
+    out = {"contact": Check(all(on), float(sum(on)), "==", float(len(on)),
+                            detail={"value_is": "targets on the finger", "on_finger": on})}
     if not rows:  # no targets (a pure μ* objective): no force requirement to check
         return out
     on_all = out["contact"].met
     low = min(min(r.f1, r.f2) for r in rows) if on_all else -math.inf
     if req.force_min is None:
-        out["forces.min"] = Check(bool(low > 0), low, "> 0")
+        out["forces.min"] = Check(bool(low > 0), low, ">", 0.0, "N")
     else:
-        out["forces.min"] = Check(bool(low >= req.force_min - 1e-9 * fs), low, f">= {req.force_min}")
+        out["forces.min"] = Check(bool(low >= req.force_min - 1e-9 * fs), low, ">=", req.force_min, "N")
     if req.force_max is not None:
         high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
-        out["forces.max"] = Check(bool(high <= req.force_max + 1e-9 * fs), high, f"<= {req.force_max}")
+        out["forces.max"] = Check(bool(high <= req.force_max + 1e-9 * fs), high, "<=", req.force_max, "N")
     return out
 
 
@@ -121,23 +129,26 @@ def verify(req: Requirements, x) -> Verification:
     reqs = _force_checks(req, rows, d.torque / d.l1)
     if req.transmission == "linkage":
         gap = _uncovered(d, req)
-        reqs["linkage.assembly"] = Check(gap <= 1e-9, gap, "assembles over the whole range")
+        reqs["linkage.assembly"] = Check(gap <= 1e-9, gap, "<=", 0.0, "rad",
+                                         message=None if gap <= 1e-9 else "part of the range cannot be reached")
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
-        reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max,
-                                                        f"< l2 = {d.l2}")
+        reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
+                                                        d.l2, "m", detail={"value_is": "max e(theta2) on the phalanx",
+                                                                           "required_is": "l2"})
     try:
         mu = mu_star(d)
         mu_val, parts = mu.mu_star, mu.parts
     except SynthError:
         mu_val, parts = None, None
     if req.min_mu_star is not None:
-        reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val,
-                                              f">= {req.min_mu_star}")
+        reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
+                                              req.min_mu_star)
     iso = max((abs(r.f1_minus_f2) for r in rows), default=0.0) if reqs["contact"].met else math.inf
     exact = iso <= ISO_TOL * d.torque / d.l1
     if req.objective == "isotropy":
-        reqs["objective.isotropy"] = Check(exact, iso, "f1 = f2 at every target", hard=False)
+        reqs["objective.isotropy"] = Check(exact, iso, "<=", ISO_TOL * d.torque / d.l1, "N", hard=False,
+                                           detail={"value_is": "max |f1 - f2| over the targets"})
     data = [np.asarray(t.data(), float) for t in req.targets]
     with np.errstate(all="ignore"):
         b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))

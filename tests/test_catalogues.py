@@ -119,7 +119,11 @@ def test_example_is_enumerated_and_matches_the_milp(capsys, monkeypatch):
     rc, out, _ = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--json")
     res = json.loads(out)
     assert rc == 0 and res["catalogue"]["method"] == "enumeration" and "exhaustive" in res["catalogue"]["proof"]
-    assert res["catalogue"]["objective"] == pytest.approx(m.best.value, abs=1e-9)
+    fs = res["design"]["actuation_torque"] / res["design"]["proximal_length"]  # the MILP's unit of force, Ta/l1
+    assert res["catalogue"]["isotropy_error"] == pytest.approx(m.best.value * fs, rel=1e-6)
+    # runners-up in N, each verified, against the MILP's runners-up (a second method)
+    assert [r["isotropy_error"] for r in res["catalogue"]["runners_up"]] == pytest.approx(
+        [c.value * fs for c in m.runners_up], rel=1e-6)
 
 
 def small_linkage(tmp_path, values):

@@ -1,4 +1,5 @@
 import json
+import re
 import math
 
 import pytest
@@ -7,6 +8,36 @@ from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
 
 EXPECT = {"design_infeasible.toml": 1}
+COMPARE = {">=": lambda a, b: a >= b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b, "<": lambda a, b: a < b,
+           "==": lambda a, b: a == b}
+
+
+def no_empty_blocks(obj, where="result"):
+    if isinstance(obj, dict):
+        assert obj, f"{where} is an empty block"
+        for k, v in obj.items():
+            no_empty_blocks(v, f"{where}.{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            no_empty_blocks(v, f"{where}[{i}]")
+
+
+def check_requirements_schema(reqs: dict):
+    """Each requirement: value and required are numbers (SI) with a unit, the comparison apart, and
+    `met` is that comparison (to a relative 1e-9) for every hard one with a value."""
+    for name, q in reqs.items():
+        assert isinstance(q["met"], bool), name
+        if "comparison" not in q:
+            assert not q["met"] and q.get("message"), name  # e.g. an unbuildable design
+            continue
+        assert q["comparison"] in COMPARE and q["unit"] in ("", "N", "m", "rad"), name
+        assert isinstance(q["required"], float), name
+        assert q["value"] is None or isinstance(q["value"], float), name
+        if q.get("hard", True) and q["value"] is not None:
+            v, r = q["value"], q["required"]
+            tol = 1e-9 * max(abs(r), 1.0)
+            assert q["met"] == (COMPARE[q["comparison"]](v, r) or (q["comparison"] != "==" and abs(v - r) <= tol
+                                                                   and "=" in q["comparison"])), name
 
 
 @pytest.mark.parametrize("path", REQUIREMENTS, ids=lambda p: p.name)
@@ -16,6 +47,8 @@ def test_golden_design(path, tmp_path, capsys):
     assert rc == EXPECT.get(path.name, 0), err
     assert res["success"] == (rc == 0)
     assert json.loads((tmp_path / "design.json").read_text()) == res
+    no_empty_blocks(res)
+    check_requirements_schema(res["requirements"])
     if rc == 0:
         # eq. (2) by an independent solve of Jᵀ f = τ at each target, and the file's force bounds
         from synth.files.finger_file import load_analysis
@@ -51,7 +84,7 @@ def test_iop_examples_are_exact(capsys):
 
 
 def test_exact_isotropy_out_of_bounds_falls_back(tmp_path, capsys):
-    text = (ROOT / "problems/design_tendon_iop.toml").read_text().replace("max = 0.95", "max = 0.15")
+    text = (ROOT / "problems/design_tendon_iop.toml").read_text().replace("max = 0.95", "max = 0.21")
     p = tmp_path / "r.toml"
     p.write_text(text)
     rc, out, _ = run(capsys, "design", p, "--json")
@@ -231,3 +264,78 @@ def test_catalogue_with_no_part_that_works(tmp_path, capsys):
     p.write_text(text.replace('{ catalogue = "p2.csv" }', '{ catalogue = "p2.csv", min = "50 mm" }'))
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and "no part within" in err
+
+
+def test_isotropy_at_targets_that_conflict_says_so_and_reports_the_true_best(tmp_path, capsys):
+    """Two targets that need different r2/r1 for f1 = f2: not a silent success. The best achievable
+    max |f1 - f2| is checked against a dense scan of r2/r1 with Jᵀ f = τ solved by hand
+    (tendon, no spring: f2 = α Ta / k2, f1 = (Ta − (k2 + l1 cos θ2) f2) / k1)."""
+    import numpy as np
+
+    text = (ROOT / "problems/design_tendon_iop.toml").read_text().replace(
+        "[stability]", '[[targets]]\nk1 = "25 mm"\nk2 = "20 mm"\ntheta2 = "60 deg"\n\n[stability]')
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, out, _ = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    iso = res["isotropy"]
+    assert rc == 0 and iso["exact"] is False and iso["outcome"] in ("fallback", "best_isotropy")
+    assert "cannot all be isotropic at once" in iso["reason"] and iso["unit"] == "N"
+    l1, Ta = 0.06, 0.5
+    alpha = np.linspace(0.05, 0.95, 200001)
+    worst = np.zeros_like(alpha)
+    for k1, k2, th in ((0.03, 0.02, math.radians(45)), (0.025, 0.02, math.radians(60))):
+        f2 = alpha * Ta / k2
+        f1 = (Ta - (k2 + l1 * math.cos(th)) * f2) / k1
+        worst = np.maximum(worst, np.abs(f1 - f2))
+    assert iso["best_error"] == pytest.approx(worst.min(), rel=1e-4)
+    assert res["verification"]["isotropy_error"] <= 1.05 * iso["best_error"] + 1e-3 * Ta / l1
+    rc, text_out, _ = run(capsys, "design", p)
+    assert rc == 0 and "NOT met exactly" in text_out.splitlines()[0] and "chosen:" in text_out
+
+
+CONFLICT = """
+[transmission]
+type = "tendon"
+
+[parameters]
+proximal_length = "50 mm"
+distal_length = "10 mm"
+proximal_pulley_radius = "20 mm"
+pulley_ratio = { min = 0.05, max = 0.95 }
+actuation_torque = "0.5 N*m"
+
+[finger]
+theta2_min = "0 deg"
+theta2_max = "90 deg"
+
+[[targets]]
+k1 = "10 mm"
+k2 = "9 mm"
+theta2 = "60 deg"
+
+[forces]
+min = "10 N"
+
+[stability]
+closing_ejection_free = true
+
+[objective]
+type = "best_isotropy"
+"""
+
+
+def test_infeasible_pair_is_named_with_each_best_value(tmp_path, capsys):
+    """Forces >= 10 N need r2/r1 >= 10 N k2/Ta = 0.18; closing-ejection freedom needs r2/r1 < l2/(l1 + l2)
+    = 1/6 (eq. 19). Each alone can be met, not both: both are named, and the best smallest force with
+    closing-ejection freedom kept is f2 at r2/r1 = 1/6, i.e. (1/6) Ta/k2 = 9.26 N (closed form)."""
+    p = tmp_path / "r.toml"
+    p.write_text(CONFLICT)
+    rc, out, err = run(capsys, "design", p)
+    assert rc == 1
+    assert "forces.min" in err and "stability.closing_ejection_free" in err and "together" in err
+    best = float(re.search(r"best achievable smallest force is ([0-9.]+) N", err).group(1))
+    assert best == pytest.approx((1 / 6) * 0.5 / 0.009, rel=1e-3)
+    for drop in ("[forces]\nmin = \"10 N\"\n", "[stability]\nclosing_ejection_free = true\n"):
+        p.write_text(CONFLICT.replace(drop, ""))
+        assert run(capsys, "design", p)[0] == 0  # each alone can be met

@@ -74,10 +74,11 @@ def parse_step_spec(s: "Section", kind: str, field: str):
     return FromCatalogue(f"step {s.data['step']}", tuple(label(v) for v in vals), vals)
 
 
-def parse_spec(raw, kind: str, field: str, base: Path | None = None):
+def parse_spec(raw, kind: str, field: str, base: Path | None = None, min_length: float | None = None):
+    """One parameter spec. ``min_length`` [m]: the lower bound of a free length that gives no min."""
+    defaults = _FREE_DEFAULTS[kind] if kind != "length" or min_length is None else (min_length, _FREE_DEFAULTS[kind][1])
     if isinstance(raw, str) and raw.strip() == "free":
-        lo, hi = _FREE_DEFAULTS[kind]
-        return Free(lo, hi)
+        return Free(*defaults)
     if not isinstance(raw, dict):
         x = _value(raw, kind, field)
         _check_sign(kind, x, field, raw)
@@ -94,7 +95,7 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None):
         times = s.number("times", 1.0, 1e-9, 1e9)
         s.done()
         return Tie(other, times)
-    lo_d, hi_d = _FREE_DEFAULTS[kind]
+    lo_d, hi_d = defaults
     lo = s.raw("min", None)
     hi = s.raw("max", None)
     st = s.raw("start", None)

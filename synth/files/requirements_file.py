@@ -18,7 +18,9 @@ def load_requirements(path: str | Path) -> Requirements:
     root = read_toml(path)
     kind, mode = _transmission(root.section("transmission"))
     ps = root.section("parameters")
-    params = _parameters(ps, kind, Path(path).parent)
+    min_length = _build(root.section("build", None))
+    params = _parameters(ps, kind, Path(path).parent, min_length)
+    notes = _buildable_ratio(params, min_length)
     limits = _limits(root.section("finger", None))
     _spring_parts(params, ps, limits)
     palm_h = parse_palm(root.section("palm", None))
@@ -32,7 +34,7 @@ def load_requirements(path: str | Path) -> Requirements:
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
-                        starts=starts, grid=grid, palm=palm_h)
+                        starts=starts, grid=grid, palm=palm_h, notes=notes)
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -42,7 +44,37 @@ def _transmission(tr: Section) -> tuple[str, str]:
     return kind, mode
 
 
-def _parameters(ps: Section, kind: str, base: Path) -> dict:
+MIN_LENGTH = 3e-3  # [m] the smallest pulley radius or link a workshop makes, unless [build] says otherwise
+
+
+def _build(bs: Section | None) -> float:
+    """[build] min_length: the default lower bound of every free length (and of r2 = ratio × r1)."""
+    if bs is None:
+        return MIN_LENGTH
+    v = bs.quantity("min_length", "length", MIN_LENGTH)
+    bs.done()
+    if v < 0:
+        raise InputError("build.min_length", bs.data["min_length"], "must be >= 0", 'e.g. min_length = "3 mm"')
+    return v
+
+
+def _buildable_ratio(params: dict, min_length: float) -> tuple[str, ...]:
+    """A free pulley ratio with r1 fixed keeps r2 = ratio × r1 >= min_length: its lower bound is raised."""
+    s, r1 = params.get("pulley_ratio"), params.get("proximal_pulley_radius")
+    if not (isinstance(s, Free) and isinstance(r1, Fixed)) or s.lo * r1.value >= min_length:
+        return ()
+    lo = min_length / r1.value
+    if lo >= s.hi:
+        raise InputError("parameters.pulley_ratio", f"max {s.hi:g}",
+                         f"makes r2 = ratio x r1 smaller than {min_length * 1e3:g} mm, the smallest part "
+                         f"([build] min_length), everywhere", "raise the ratio's max or the proximal pulley "
+                         "radius, or lower [build] min_length")
+    params["pulley_ratio"] = Free(lo, s.hi, None if s.start is None else max(s.start, lo))
+    return (f"pulley_ratio >= {lo:.4g} (was {s.lo:g}) so that r2 >= {min_length * 1e3:g} mm, the smallest part; "
+            "[build] min_length changes it",)
+
+
+def _parameters(ps: Section, kind: str, base: Path, min_length: float) -> dict:
     """[parameters]: every spec parsed, defaults filled in, ties checked."""
     allowed = TENDON if kind == "tendon" else LINKAGE
     params: dict = {}
@@ -54,7 +86,7 @@ def _parameters(ps: Section, kind: str, base: Path) -> dict:
         if name not in allowed:
             raise InputError(f"parameters.{name}", ps.data[name], f"is not a parameter of a {kind} finger",
                              f"remove it, or use type = \"{'linkage' if kind == 'tendon' else 'tendon'}\"")
-        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}", base)
+        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}", base, min_length)
     ps.done()
     for name in ("proximal_length", "distal_length") + (() if kind == "tendon" else
                                                         ("crank_length", "coupler_length", "output_length",
