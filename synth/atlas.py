@@ -45,8 +45,11 @@ class Axis:
         if len(parts) != 3:
             raise InputError("--vary", text, "must be NAME=LOW:HIGH:N", "e.g. --vary l2/l1=0.3:2:86")
         kind = VARY[name]
+        if kind != "ratio":
+            lo, hi = (units.parse(p, kind, f"--vary {name}") for p in parts[:2])  # says when a unit is missing
         try:
-            lo, hi = (float(p) if kind == "ratio" else units.parse(p, kind, f"--vary {name}") for p in parts[:2])
+            if kind == "ratio":
+                lo, hi = (float(p) for p in parts[:2])
             n = int(parts[2])
         except ValueError:
             raise InputError("--vary", text, "has a bad number", "write LOW:HIGH:N with N a whole number") from None

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import math
 import re
+import statistics
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 from .errors import InputError
 
@@ -34,6 +37,34 @@ MAX_CHARS = 64
 _NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,4})?"
 _QUANTITY = re.compile(rf"\s*({_NUMBER})\s*(.*?)\s*")
 _PLAIN = re.compile(rf"\s*({_NUMBER})\s*")
+
+
+_LENGTHS: ContextVar[list | None] = ContextVar("synth_lengths_read", default=None)
+SLIP = 200  # a length this many times off the median of the file's others is taken for a unit slip
+
+
+@contextmanager
+def lengths_read():
+    """Collect every nonzero length :func:`parse` reads inside the block: (field, text, |SI value|, number)."""
+    seen: list = []
+    token = _LENGTHS.set(seen)
+    try:
+        yield seen
+    finally:
+        _LENGTHS.reset(token)
+
+
+def check_scale(seen: list) -> None:
+    """Refuse a length ``SLIP`` times larger or smaller than the median of the file's other lengths,
+    with the unit that makes it fit ("did you mean 45 mm?")."""
+    if len(seen) < 3:
+        return
+    for i, (field, text, x, num) in enumerate(seen):
+        med = statistics.median(v for j, (_, _, v, _) in enumerate(seen) if j != i)
+        if med > 0 and not med / SLIP <= x <= SLIP * med:
+            unit = min(("m", "mm"), key=lambda u: abs(math.log(abs(num) * UNITS["length"][u] / med)))
+            raise InputError(field, text, f"is {x / med:.3g} times the median of the file's other lengths "
+                             f"({fmt(med, 'length')}): a unit slip?", f"did you mean {num:g} {unit}?")
 
 
 def number(text: str) -> float | None:
@@ -77,6 +108,8 @@ def parse(value, kind: str, field: str) -> float:
                  f"{lo:g} to {hi:g} {SI[kind]}, or 0")
         raise InputError(field, value, f"is outside the range synth accepts for {a} {kind} ({shown})",
                          "check the number and the unit")
+    if kind == "length" and x != 0 and (seen := _LENGTHS.get()) is not None:
+        seen.append((field, value, abs(x), float(number)))
     return x
 
 

@@ -142,6 +142,31 @@ def parse_box(s: Section, design: Design) -> Box:
 
 def load_analysis(path: str | Path) -> AnalysisInput:
     root = read_toml(path)
+    wrong_kind(root, "finger")
+    with units.lengths_read() as lengths:
+        try:
+            inp = _analysis(root)
+        except InputError:  # a unit slip explains most later errors: report it first
+            units.check_scale(lengths)
+            raise
+    units.check_scale(lengths)
+    return inp
+
+
+def wrong_kind(root: Section, expected: str) -> None:
+    """One line for a file of the other kind: a requirements file given to analyze, or the reverse."""
+    req = root.has("parameters") or root.has("targets")
+    fin = root.has("contacts") or root.has("objects") or (isinstance(root.data.get("finger"), dict) and
+                                                          "proximal_length" in root.data["finger"])
+    if expected == "finger" and req and not fin:
+        raise InputError("FILE", root.source, "is a requirements file ([parameters], [[targets]])",
+                         "use synth design on it; analyze, atlas, export and simulate take a finger file")
+    if expected == "requirements" and fin and not req:
+        raise InputError("FILE", root.source, "is a finger file (a finished design)",
+                         "use synth analyze (or atlas, export, simulate) on it; synth design takes a requirements file")
+
+
+def _analysis(root: Section) -> AnalysisInput:
     design = parse_design(root)
     contacts = parse_contacts(root, design)
     bs = root.section("kappa_box", None)

@@ -5,17 +5,31 @@ import difflib
 import math
 from pathlib import Path
 
+from .. import units
 from ..errors import CatalogueError, InputError
 from ..finger import Finger, cylinder_contact
 from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, Fixed, Free, FromCatalogue,
                        Requirements, Tie)
 from .catalogue_spec import _EXAMPLE, parse_spec
+from .finger_file import wrong_kind
 from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
 
 def load_requirements(path: str | Path) -> Requirements:
     root = read_toml(path)
+    wrong_kind(root, "requirements")
+    with units.lengths_read() as lengths:
+        try:
+            req = _requirements(root, path)
+        except InputError:  # a unit slip explains most later errors: report it first
+            units.check_scale(lengths)
+            raise
+    units.check_scale(lengths)
+    return req
+
+
+def _requirements(root: Section, path) -> Requirements:
     kind, mode = _transmission(root.section("transmission"))
     ps = root.section("parameters")
     min_length = _build(root.section("build", None))

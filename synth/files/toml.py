@@ -16,10 +16,10 @@ _MISSING = object()
 class Section:
     """One TOML table; `take` each key, then `done` rejects whatever is left (typos)."""
 
-    def __init__(self, data, path: str):
+    def __init__(self, data, path: str, source: str = ""):
         if not isinstance(data, dict):
             raise InputError(path, data, "must be a table", f"write it as [{path}]")
-        self.data, self.path, self.seen = data, path, set()
+        self.data, self.path, self.seen, self.source = data, path, set(), source  # source: the file's name
 
     def has(self, key: str) -> bool:
         return key in self.data
@@ -77,7 +77,7 @@ class Section:
 def read_toml(path: str | Path) -> Section:
     text = read_text(path)
     try:
-        return Section(tomllib.loads(text), "")
+        return Section(tomllib.loads(text), "", str(path))
     except tomllib.TOMLDecodeError as e:
         raise InputError("FILE", str(path), f"is not valid TOML ({e})", "fix the syntax") from None
     except RecursionError:

@@ -1,0 +1,93 @@
+"""Messages that help: the wrong kind of file, unit slips, missing units, buildable bounds."""
+import json
+
+import pytest
+
+from synth.files.requirements_file import load_requirements
+from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT, run
+
+FIG5 = (ROOT / "problems/fig5_tendon.toml").read_text()
+IOP = (ROOT / "problems/design_tendon_iop.toml").read_text()
+
+
+@pytest.mark.parametrize("command,path", [("analyze", REQUIREMENTS[0]), ("atlas", REQUIREMENTS[1]),
+                                          ("design", ANALYSIS[0]), ("design", ROOT / "problems/tendon_objects.toml")],
+                         ids=lambda v: getattr(v, "name", v))
+def test_the_wrong_kind_of_file_says_which_command(command, path, capsys, tmp_path):
+    extra = ["--vary", "l2/l1=0.5:1:3", "--out", str(tmp_path)] if command == "atlas" else []
+    rc, _, err = run(capsys, command, path, *extra)
+    assert rc == 2 and err.count("\n") == 1
+    if command == "design":
+        assert "is a finger file" in err and "synth analyze" in err
+    else:
+        assert "is a requirements file" in err and "synth design" in err
+
+
+@pytest.mark.parametrize("text,field,hint", [
+    (FIG5.replace('proximal_length = "60 mm"', 'proximal_length = "60 m"'), "finger.proximal_length", "60 mm"),
+    (FIG5.replace('distal_length = "40 mm"', 'distal_length = "0.04 mm"'), "finger.distal_length", "0.04 m"),
+    (FIG5.replace('proximal_pulley_radius = "9 mm"', 'proximal_pulley_radius = "9 m"'),
+     "transmission.proximal_pulley_radius", "9 mm"),
+])
+def test_a_unit_slip_in_a_finger_file_gets_a_hint(text, field, hint, tmp_path, capsys):
+    p = tmp_path / "f.toml"
+    p.write_text(text)
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and field in err and f"did you mean {hint}?" in err and err.count("\n") == 1
+
+
+def test_a_unit_slip_in_a_requirements_file_gets_a_hint(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text(IOP.replace('k1 = "30 mm"', 'k1 = "30 m"'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "targets[0].k1" in err and "did you mean 30 mm?" in err
+
+
+def test_lengths_within_the_slip_factor_pass(tmp_path, capsys):
+    """A 3 mm pulley on a 300 mm phalanx (100x) is a real design, not a slip."""
+    p = tmp_path / "f.toml"
+    p.write_text(FIG5.replace('proximal_length = "60 mm"', 'proximal_length = "300 mm"')
+                 .replace('proximal_pulley_radius = "9 mm"', 'proximal_pulley_radius = "3 mm"')
+                 .replace('distal_pulley_radius = "3 mm"', 'distal_pulley_radius = "1 mm"'))
+    assert run(capsys, "analyze", p)[0] == 0
+
+
+def test_vary_without_a_unit_says_the_unit_is_missing(capsys, tmp_path):
+    rc, _, err = run(capsys, "atlas", ROOT / "problems/soft_gripper.toml", "--vary", "distal_length=20:60:11",
+                     "--out", tmp_path)
+    assert rc == 2 and "has no unit" in err and "bad number" not in err
+
+
+def test_free_lengths_default_to_a_buildable_3_mm(tmp_path):
+    p = tmp_path / "r.toml"
+    p.write_text(IOP.replace('distal_length = { min = "20 mm", max = "80 mm" }', 'distal_length = "free"'))
+    assert load_requirements(p).params["distal_length"].lo == pytest.approx(3e-3)
+    p.write_text(IOP.replace('distal_length = { min = "20 mm", max = "80 mm" }', 'distal_length = { max = "80 mm" }'))
+    assert load_requirements(p).params["distal_length"].lo == pytest.approx(3e-3)
+    p.write_text(IOP.replace('distal_length = { min = "20 mm", max = "80 mm" }', 'distal_length = { min = "1 mm", max = "80 mm" }'))
+    assert load_requirements(p).params["distal_length"].lo == pytest.approx(1e-3)  # an explicit min overrides
+    p.write_text(IOP.replace('distal_length = { min = "20 mm", max = "80 mm" }', 'distal_length = "free"')
+                 + '\n[build]\nmin_length = "5 mm"\n')
+    assert load_requirements(p).params["distal_length"].lo == pytest.approx(5e-3)
+
+
+def test_a_free_pulley_ratio_keeps_r2_buildable(tmp_path, capsys):
+    """r1 = 10 mm: r2 = ratio x r1 >= 3 mm means ratio >= 0.3; the design says so, and sits on it."""
+    p = tmp_path / "r.toml"
+    p.write_text(IOP.replace('proximal_pulley_radius = "15 mm"', 'proximal_pulley_radius = "10 mm"')
+                 .replace('type = "isotropy"', 'type = "best_isotropy"'))
+    req = load_requirements(p)
+    assert req.params["pulley_ratio"].lo == pytest.approx(0.3) and any("r2 >= 3 mm" in n for n in req.notes)
+    rc, out, err = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    # the paper's target wants r2/r1 = 0.2164 (eq. 6): the best buildable ratio is the bound
+    assert rc == 0, err
+    assert res["design"]["distal_pulley_radius"] == pytest.approx(3e-3, rel=1e-6)
+    assert {"parameter": "pulley_ratio", "bound": "min", "value": pytest.approx(0.3), "unit": ""} in res["active_bounds"]
+    assert any("r2 >= 3 mm" in n for n in res["notes"])
+    rc, text, _ = run(capsys, "design", p)
+    assert "at a bound: pulley_ratio = 0.3 (its min" in text
+    p.write_text(IOP.replace('proximal_pulley_radius = "15 mm"', 'proximal_pulley_radius = "10 mm"')
+                 .replace("max = 0.95", "max = 0.25"))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "parameters.pulley_ratio" in err and "[build] min_length" in err
