@@ -358,14 +358,14 @@ def report_pdf(inp, report: dict, lines: list[tuple[str, str]], title: str, path
     numbers, the forces against θ2 and the grasp-state plane."""
     d = inp.design
     fig = plt.figure(figsize=(8.27, 11.69))
-    gs = fig.add_gridspec(3, 2, height_ratios=[1.15, 0.8, 0.95], width_ratios=[1.25, 1], hspace=0.42, wspace=0.12,
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.15, 0.75, 0.9], width_ratios=[1.25, 1], hspace=0.62, wspace=0.12,
                           left=0.08, right=0.97, top=0.94, bottom=0.05)
     fig.suptitle(title, fontsize=13, x=0.08, ha="left", gid="report_title")
     c = inp.contacts[0] if inp.contacts else None
     obj = inp.object_at(c) if c else None
     ax = fig.add_subplot(gs[0, 0], gid="drawing")
     draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False, fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False, fontsize=7)
     ax.title.set_fontsize(8.5)
     tab = fig.add_subplot(gs[0, 1], gid="numbers")
     tab.axis("off")

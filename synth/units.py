@@ -114,7 +114,7 @@ def parse(value, kind: str, field: str) -> float:
 
 
 # the units `synth` shows to people: kind → (unit, factor from SI)
-DISPLAY = {"length": ("mm", 1e3), "angle": ("deg", 180 / math.pi), "torque": ("N·m", 1.0),
+DISPLAY = {"length": ("mm", 1e3), "angle": ("deg", 180 / math.pi), "torque": ("N·mm", 1e3),
            "stiffness": ("N·mm/rad", 1e3), "force": ("N", 1.0)}
 
 
