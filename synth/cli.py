@@ -260,6 +260,29 @@ def _atlas(args) -> int:
     return 0
 
 
+def _robust(args) -> int:
+    from .files.finger_file import load_analysis
+    from .report import robust_summary
+    from .robust import robust
+
+    inp = load_analysis(args.file)
+    if not 16 <= args.samples <= 1_000_000:
+        raise InputError("--samples", args.samples, "must be a whole number from 16 to 1000000", "e.g. --samples 2000")
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    if not inp.tolerances:
+        raise InputError("tolerances", None, f"{args.file} has no [tolerances] table",
+                         'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
+    report, values = robust(inp, args.samples, args.seed)
+    if plot_dir is not None:
+        from .plots import robust_figures, save
+
+        hist, tor = robust_figures(report, values)
+        report["plots"] = [str(save(hist, plot_dir / f"histograms.{args.format}")),
+                           str(save(tor, plot_dir / f"tornado.{args.format}"))]
+    print(dumps(report) if args.json else robust_summary(report))
+    return 0
+
+
 def _sim_args(p) -> None:
     p.add_argument("--fates", type=int, default=0, metavar="N",
                    help="also simulate N starts of the grasp-state plane and compare their fates")
@@ -307,6 +330,14 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--theta2", metavar="ANGLE", help='drawings: the distal angle, e.g. "30 deg" (default: the '
                    "first contact's)")
     e.set_defaults(run=_export)
+    r = sub.add_parser("robust", help="a finger file's [tolerances]: Monte Carlo, worst case and sensitivities")
+    r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
+    r.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples (scrambled Sobol; default 2000)")
+    r.add_argument("--seed", type=int, default=12345, help="seed of the Sobol scrambling (default 12345)")
+    r.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    r.add_argument("--plot", metavar="DIR", help="histograms and a tornado chart of the sensitivities into DIR")
+    r.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+    r.set_defaults(run=_robust)
     m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
     m.add_argument("file", help="finger file (TOML)")
     m.add_argument("--json", action="store_true", help="print one JSON object in SI units")

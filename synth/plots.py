@@ -384,3 +384,44 @@ def report_pdf(inp, report: dict, lines: list[tuple[str, str]], title: str, path
     _outside_legend(ax, handles=handles, fontsize=7)
     ax.text(0.0, -0.2, CAPTION, transform=ax.transAxes, fontsize=7.5, va="top")
     return save(fig, path)
+
+
+def robust_figures(report: dict, values: dict):
+    """(histograms, tornado) of `synth robust`: the key quantities over the samples with the nominal
+    value and the worst-case interval marked, and the scaled sensitivities ranked per quantity."""
+    qs = report["quantities"]
+    keys = [k for k in ("mu_star", "closing_ejection_margin", "assembly_margin") if k in qs]
+    keys += [k for k in qs if k.startswith(("f1[", "f2["))][:6 - len(keys)]
+    cols = 3
+    rows = -(-len(keys) // cols)
+    hist, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, k in zip(axes.flat, keys):
+        q, v = qs[k], np.asarray(values[k], float)
+        v = v[np.isfinite(v)]
+        unit = f" [{q['unit']}]" if q["unit"] else ""
+        ax.hist(v, bins=40, color="#9ecae1", gid=f"hist_{k}", label="samples")
+        ax.axvline(q["nominal"], color="k", lw=1.5, gid=f"nominal_{k}", label="nominal")
+        w = q["worst_case"]
+        if w["min"] is not None:
+            ax.axvspan(w["min"], w["max"], color="tab:red", alpha=0.12, gid=f"worst_{k}", label="worst-case interval")
+            for x in (w["min"], w["max"]):
+                ax.axvline(x, color="tab:red", ls="--", lw=1)
+        ax.set_title(METRIC_LABELS.get(k, (k,))[0] + unit, fontsize=9.5)
+        ax.tick_params(labelsize=8)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    hist.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False)
+    hist.tight_layout(rect=(0, 0.06, 1, 1))
+    tor, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.6 * rows), squeeze=False)
+    for ax, k in zip(axes.flat, keys):
+        sens = sorted(qs[k]["sensitivity"].items(), key=lambda kv: abs(kv[1]))
+        names, vals = [n.replace("_", " ") for n, _ in sens], [x for _, x in sens]
+        ax.barh(names, vals, color=["tab:red" if x > 0 else "tab:blue" for x in vals], gid=f"tornado_{k}")
+        ax.axvline(0, color="k", lw=0.6)
+        unit = f" [{qs[k]['unit']}]" if qs[k]["unit"] else ""
+        ax.set_title(f"{k}: change over one band{unit}", fontsize=9)
+        ax.tick_params(labelsize=8)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    tor.tight_layout()
+    return hist, tor

@@ -279,3 +279,36 @@ def simulation_summary(rep: dict) -> str:
     if rep.get("video"):
         L.append(f"video: {rep['video']}")
     return "\n".join(L)
+
+
+def _q(x, unit: str) -> str:
+    return "-" if x is None else quantity(x, unit)
+
+
+def robust_summary(r: dict) -> str:
+    """Text of `synth robust`: probabilities, quantiles, the worst case and the sensitivities."""
+    from .parameters import BY_NAME
+
+    tols = ", ".join(f"{t['parameter']} ±{fmt(t['band'], BY_NAME[t['parameter']].kind)}"
+                     + (" (normal)" if t["distribution"] == "normal" else "") for t in r["tolerances"])
+    L = [f"tolerances: {tols}", f"{r['samples']} samples, {r['sampler']}, seed {r['seed']}", "",
+         "probability over the samples (95 % confidence interval):"]
+    for k, p in r["probability"].items():
+        L.append(f"  {k.replace('_', ' '):28s} {100 * p['probability']:6.2f} %  "
+                 f"[{100 * p['ci95'][0]:.2f}, {100 * p['ci95'][1]:.2f}]")
+    L += ["", f"{'quantity':26s} {'nominal':>10s} {'p1':>10s} {'p50':>10s} {'p99':>10s}   worst case (min .. max)"]
+    for name, q in r["quantities"].items():
+        u = q["unit"]
+        qs = q["quantiles"] or {}
+        w = q["worst_case"]
+        L.append(f"{name:26s} {_q(q['nominal'], u):>10s} {_q(qs.get('p01'), u):>10s} {_q(qs.get('p50'), u):>10s} "
+                 f"{_q(qs.get('p99'), u):>10s}   {_q(w['min'], u)} .. {_q(w['max'], u)}  ({w['min_method']}"
+                 + ("" if w["min_method"] == w["max_method"] else f" / {w['max_method']}") + ")")
+    ok = r["survives_worst_case"]
+    L += ["", "over the whole tolerance box: " + ", ".join(f"{k.replace('_', ' ')} {'yes' if v else 'NO'}"
+                                                       for k, v in ok.items())]
+    L.append("most sensitive (dq/dp x band at the nominal):")
+    for m in r["most_sensitive"]:
+        u = r["quantities"][m["quantity"]]["unit"]
+        L.append(f"  {m['quantity']:24s} <- {m['parameter']:22s} {m['scaled_sensitivity']:+.4g}" + (f" {u}" if u else ""))
+    return "\n".join(L)

@@ -376,7 +376,8 @@ def mu_star_circles_batch(designs, nodes: int = 8) -> np.ndarray:
     G, G_pi = _circle_measure(np.nan_to_num(E), dd * dd + l1 * l1, 2 * dd * l1)
     meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
     per_circle = wd * np.where(stable, meas, 0.0).sum(axis=1)
-    return np.bincount(np.repeat(np.arange(len(designs)), sizes), per_circle, minlength=len(designs))
+    out = np.bincount(np.repeat(np.arange(len(designs)), sizes), per_circle, minlength=len(designs))
+    return np.clip(out, 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 1e-4)
 
 
 def _circles(design, nodes: int):

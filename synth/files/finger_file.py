@@ -5,6 +5,7 @@ is :func:`synth.parameters.design_toml`.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,7 @@ from ..criteria.stability import DEFAULT_RESOLUTION
 from ..design import Design, Spring
 from ..errors import CannotAssemble, InputError
 from ..finger import Finger, cylinder_contact, in_arcs
+from ..parameters import BY_NAME
 from ..problem import CylinderTarget
 from ..transmissions import Linkage, Tendon
 from ..transmissions.linkage import describe_arcs
@@ -75,6 +77,7 @@ class AnalysisInput:
     resolution: int = DEFAULT_RESOLUTION
     objects: list[CylinderTarget] = field(default_factory=list)  # drawn with the finger; see files/objects.py
     palm: float | None = None  # palm line y = palm [m]
+    tolerances: list[Tolerance] = field(default_factory=list)  # [tolerances]: for `synth robust`
 
     def object_at(self, c: Contact) -> tuple[CylinderTarget, float] | None:
         """The object this contact situation wraps, and θ1 [rad], if the file has it."""
@@ -83,6 +86,55 @@ class AnalysisInput:
             if max(abs(k1 - c.k1), abs(k2 - c.k2)) <= 1e-9 * self.design.l1 and abs(th - c.theta2) <= 1e-9:
                 return o, float(th1)
         return None
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """A band ±``band`` (SI) on one design parameter; uniform, or normal with σ = band/3 truncated at ±band."""
+
+    name: str
+    band: float
+    distribution: str = "uniform"
+
+
+def parse_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
+    """[tolerances] NAME = "0.1 mm" | "10 %" | { band = ..., distribution = "normal" }."""
+    if s is None:
+        return []
+    names = [p.name for p in BY_NAME.values() if p.file_key and p.applies_to(design.transmission.kind)]
+    out = []
+    for name in list(s.data):
+        where = f"tolerances.{name}"
+        if name not in names:
+            near = difflib.get_close_matches(name, names, n=1)
+            raise InputError(where, s.data[name], f"is not a parameter of this {design.transmission.kind} finger",
+                             f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(names))
+        raw, dist = s.raw(name), "uniform"
+        if isinstance(raw, dict):
+            t = Section(raw, where)
+            raw, dist = t.raw("band"), t.choice("distribution", ("uniform", "normal"), "uniform")
+            t.done()
+        p = BY_NAME[name]
+        nominal = p.get(design)
+        if isinstance(raw, str) and raw.strip().endswith("%"):
+            pct = units.number(raw.strip()[:-1])
+            if pct is None or not 0 < pct < 100:
+                raise InputError(where, raw, "is not a percentage from 0 to 100", 'write it like "10 %"')
+            band = abs(nominal) * pct / 100
+        else:
+            with units.lengths_read():  # a band is small beside the parts by design: not a unit slip
+                band = abs(units.parse(raw, p.kind, where))
+        if band <= 0:
+            raise InputError(where, raw, "must be a band > 0", f"e.g. {units.EXAMPLE[p.kind]}, or remove the line")
+        if p.kind == "length" and band >= nominal:
+            raise InputError(where, raw, f"reaches zero length ({p.name} is {units.fmt(nominal, 'length')})",
+                             "give a band smaller than the part")
+        if p.kind == "stiffness" and band > nominal:
+            raise InputError(where, raw, f"makes the spring stiffness negative ({units.fmt(nominal, 'stiffness')})",
+                             "give a band no larger than the stiffness")
+        out.append(Tolerance(name, band, dist))
+    s.done()
+    return out
 
 
 def parse_objects(root: Section, design: Design, palm_h: float | None) -> list[CylinderTarget]:
@@ -187,5 +239,6 @@ def _analysis(root: Section) -> AnalysisInput:
     for o in objects:  # each object adds the contact situation that wraps it
         k1, k2, th, _ = cylinder_contact(o.x, o.y, o.diameter / 2, design.l1)
         contacts.append(Contact(float(k1), float(k2), float(th)))
+    tolerances = parse_tolerances(root.section("tolerances", None), design)
     root.done()
-    return AnalysisInput(design, contacts, box, tol, res, objects, palm)
+    return AnalysisInput(design, contacts, box, tol, res, objects, palm, tolerances)

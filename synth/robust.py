@@ -1,0 +1,349 @@
+"""`synth robust`: what a finger's claims become once its parts are made to tolerance.
+
+The toleranced finger is a :class:`synth.problem.Requirements` whose toleranced parameters are free
+in their bands and the rest fixed, so every quantity comes from the same expressions as the solvers
+(:func:`synth.problem.target_forces`, the fingertip margin, the linkage's closure), evaluated with
+numpy on all samples at once or with CasADi for derivatives and the worst-case NLPs.
+
+Quantities (SI): ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N]; ``closing_ejection_margin``,
+min over the range of k1·k2·f1 at the fingertip / (Ta·l1) (≥ 0 iff free of closing-ejection);
+``assembly_margin`` (linkages), min over the range of sin²δ of the loop (≥ 0 iff it closes); ``mu_star``.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .criteria.ejection import tip_margin
+from .criteria.stability import mu_star_circles_batch
+from .errors import InputError, SynthError
+from .ops import CASADI, NUMPY
+from .parameters import PARAMETERS
+from .problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from .statics import spring_torque
+
+SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
+DEFAULT_SAMPLES = 2000
+GRID = 241  # θ2 samples of the margins over the range (the NLPs use GRID_NLP)
+GRID_NLP = 61
+CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
+Z95 = 1.959963984540054
+
+
+@dataclass
+class Worst:
+    """min and max of one quantity over the tolerance box, and which method found each."""
+
+    lo: float
+    hi: float
+    lo_method: str
+    hi_method: str
+    monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth)
+
+
+class Toleranced:
+    """A finger file's design with its [tolerances]: the box, the samples and the quantities."""
+
+    def __init__(self, inp):
+        d = inp.design
+        if not inp.tolerances:
+            raise InputError("tolerances", None, "the file has no [tolerances] table",
+                             'add one, e.g. [tolerances] crank_length = "0.1 mm"')
+        kind = d.transmission.kind
+        params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
+        self.tolerances = inp.tolerances
+        for t in inp.tolerances:
+            x = params[t.name].value
+            params[t.name] = Free(x - t.band, x + t.band)
+        n_obj = len(inp.objects)
+        explicit = inp.contacts[:len(inp.contacts) - n_obj]
+        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
+        lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
+        self.req = Requirements(kind, params, targets, getattr(d.transmission, "mode", "left"), lim,
+                                closing_ejection_free=True)
+        self.design = d
+        self.names = self.req.free_names()
+        self.lo, self.hi = self.req.bounds()
+        self.nominal = (self.lo + self.hi) / 2
+        self.dist = {t.name: t.distribution for t in inp.tolerances}
+        arcs = d.allowed_arcs()  # the nominal's range of motion, where the margins are required
+        lo, hi = (d.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs)))
+        self.range = (lo, hi)
+        self.data = [np.asarray(t.data(), float) for t in targets]
+
+    # -- the quantities ------------------------------------------------------------------------
+    def names_q(self) -> list[str]:
+        out = []
+        for i in range(len(self.req.targets)):
+            out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
+        out.append("closing_ejection_margin")
+        if self.req.transmission == "linkage":
+            out.append("assembly_margin")
+        return out
+
+    def smooth(self, X, ops=NUMPY, grid=None) -> dict:
+        """Each quantity at the points X (free parameters × points, SI); grid quantities are
+        (θ2 samples × points) arrays, not yet reduced over θ2."""
+        v = self.req.values(X)
+        out = {}
+        for i in range(len(self.req.targets)):
+            f1, f2, *_ = target_forces(self.req, v, i, self.data[i], ops)
+            out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f1, f2, f1 - f2
+        th = np.linspace(*self.range, GRID)[:, None] if grid is None else grid
+        R, disc, _ = ratio_and_disc(self.req, v, th, ops)
+        T2 = spring_torque(th, v["ks"], v["theta2_0"])
+        out["closing_ejection_margin"] = tip_margin(th, v["l1"], v["l2"], R, T2, v["Ta"], ops) / (v["Ta"] * v["l1"])
+        if self.req.transmission == "linkage":
+            out["assembly_margin"] = disc
+        return out
+
+    def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """Every smooth quantity at the points P (points × free parameters), vectorised; grid ones
+        reduced by their min over θ2. A force where the linkage does not close is NaN."""
+        with np.errstate(all="ignore"):
+            q = self.smooth(P.T)
+        n = len(P)
+        out = {k: np.broadcast_to(np.asarray(v, float), (GRID, n)).min(axis=0) if k.endswith("margin")
+               else np.broadcast_to(np.asarray(v, float), (n,)).copy() for k, v in q.items()}
+        if "assembly_margin" in out:
+            bad = out["assembly_margin"] < 0
+            for k in out:
+                if k.startswith("f"):
+                    out[k][bad] = np.nan
+        return out
+
+    def mu_star(self, P: np.ndarray) -> np.ndarray:
+        """μ* of each point (circle quadrature), NaN where the design cannot be built."""
+        designs, idx = [], []
+        for j, x in enumerate(P):
+            try:
+                designs.append(self.req.design(x))
+                idx.append(j)
+            except SynthError:
+                pass
+        out = np.full(len(P), np.nan)
+        if designs:
+            out[idx] = mu_star_circles_batch(designs)
+        return out
+
+    # -- sampling --------------------------------------------------------------------------------
+    def samples(self, n: int, seed: int = SEED) -> np.ndarray:
+        """n points of a scrambled Sobol sequence mapped onto the box: uniform on ±band, or normal with
+        σ = band/3 truncated at ±band."""
+        from scipy.special import ndtri
+        from scipy.stats import qmc  # ~2 s to import: only here
+
+        with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
+            warnings.simplefilter("ignore", UserWarning)
+            u = qmc.Sobol(len(self.names), scramble=True, seed=seed).random(n)
+        half = (self.hi - self.lo) / 2
+        z = np.empty_like(u)
+        for j, name in enumerate(self.names):
+            if self.dist[name] == "normal":
+                z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1)
+            else:
+                z[:, j] = 2 * u[:, j] - 1
+        return self.nominal + z * half
+
+    def corners(self) -> np.ndarray:
+        n = len(self.names)
+        bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
+        return self.lo + bits * (self.hi - self.lo)
+
+    # -- derivatives and the worst case -------------------------------------------------------------
+    def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
+        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
+        import casadi as ca
+
+        x = ca.SX.sym("x", len(self.names))
+        th = ca.SX.sym("th")
+        q = self.smooth(x, CASADI, grid=th)[name]
+        f = ca.Function("g", [x, th], [ca.gradient(q, x)])
+        grid = np.linspace(*self.range, GRID)
+        if name.endswith("margin"):
+            with np.errstate(all="ignore"):
+                vals = np.asarray(self.smooth(P.T, grid=grid[:, None])[name], float)
+            ths = grid[np.argmin(np.broadcast_to(vals, (GRID, len(P))), axis=0)]
+        else:
+            ths = np.zeros(len(P))
+        fm = f.map(len(P))
+        return np.array(fm(P.T, ths.reshape(1, -1))).T
+
+    def refine(self, name: str, x0: np.ndarray, sense: int) -> tuple[float, np.ndarray] | None:
+        """A local IPOPT solve of min (sense = 1) or max (sense = −1) of q over the box from x0.
+
+        Grid quantities: the min over θ2 is taken jointly, min over (x, θ2) of q; its max is an
+        epigraph, max t with t ≤ q(x, θ2_j) on GRID_NLP samples."""
+        import casadi as ca
+
+        from .solvers.nlp import IPOPT
+
+        n = len(self.names)
+        span = self.hi - self.lo
+        z = ca.SX.sym("z", n)
+        x = self.lo + span * z
+        z0 = (x0 - self.lo) / span
+        grid = name.endswith("margin")
+        if grid and sense == 1:
+            th = ca.SX.sym("th")
+            q = self.smooth(x, CASADI, grid=th)[name]
+            vals = np.asarray(self.smooth(x0[:, None], grid=np.linspace(*self.range, GRID)[:, None])[name], float)
+            t0 = np.linspace(*self.range, GRID)[int(np.nanargmin(vals.ravel()))]
+            nlp = {"x": ca.vertcat(z, th), "f": q}
+            lbx, ubx, w0 = np.r_[np.zeros(n), self.range[0]], np.r_[np.ones(n), self.range[1]], np.r_[z0, t0]
+            g, lbg, ubg = ca.SX(0, 1), [], []
+        elif grid:
+            t = ca.SX.sym("t")
+            ths = np.linspace(*self.range, GRID_NLP)
+            qs = self.smooth(x, CASADI, grid=ca.DM(ths))[name]
+            nlp = {"x": ca.vertcat(z, t), "f": -t, "g": qs - t}
+            q0 = float(np.nanmin(np.asarray(self.smooth(x0[:, None], grid=ths[:, None])[name], float)))
+            lbx, ubx, w0 = np.r_[np.zeros(n), -np.inf], np.r_[np.ones(n), np.inf], np.r_[z0, q0]
+            lbg, ubg = np.zeros(GRID_NLP), np.full(GRID_NLP, np.inf)
+        else:
+            q = self.smooth(x, CASADI)[name]
+            nlp = {"x": z, "f": sense * q}
+            lbx, ubx, w0, lbg, ubg = np.zeros(n), np.ones(n), z0, [], []
+        if "g" not in nlp:
+            nlp["g"] = ca.SX(0, 1)
+        solver = ca.nlpsol("worst", "ipopt", nlp, IPOPT)
+        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        if not solver.stats()["success"]:
+            return None
+        xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:n], 0, 1)
+        val = float(self.evaluate(xs[None, :])[name][0])  # checked on the full grid, not the NLP's
+        return (val, xs) if math.isfinite(val) else None
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k/n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    c = Z95 * Z95 / n
+    mid = (p + c / 2) / (1 + c)
+    half = Z95 * math.sqrt(p * (1 - p) / n + c / (4 * n)) / (1 + c)
+    return (0.0 if k == 0 else max(0.0, mid - half), 1.0 if k == n else min(1.0, mid + half))
+
+
+def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: dict | None) -> Worst:
+    """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
+    from the best corner; the samples are compared, never used to widen the interval silently."""
+    cand = {1: [], -1: []}  # sense → (value, method)
+    if C is not None:
+        cv = Cv[name]
+        for sense in (1, -1):
+            j = int(np.nanargmin(sense * cv))
+            cand[sense].append((cv[j], "corners", C[j]))
+    else:  # too many corners: the gradient-sign corners of the nominal
+        g = tol.gradients(name, tol.nominal[None, :])[0]
+        for sense in (1, -1):
+            x = np.where(sense * g > 0, tol.lo, tol.hi)
+            cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
+    for sense in (1, -1):
+        start = cand[sense][0][2]
+        r = tol.refine(name, start, sense)
+        if r is not None:
+            cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
+    lo = min(cand[1], key=lambda c: c[0])
+    hi = max(cand[-1], key=lambda c: c[0])
+    g = tol.gradients(name, P[: min(len(P), 512)])
+    signs = np.sign(g)
+    mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
+    return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
+
+
+def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> tuple[dict, dict]:
+    """Monte Carlo, worst case and sensitivities of a toleranced finger file: a JSON-ready report (SI),
+    and each quantity's values at the samples (for the histograms)."""
+    tol = Toleranced(inp)
+    t0 = time.perf_counter()
+    P = tol.samples(samples, seed)
+    vals = tol.evaluate(P)
+    t_mc = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mu = tol.mu_star(P)
+    t_mu = time.perf_counter() - t0
+    nom = tol.evaluate(tol.nominal[None, :])
+    mu_nom = float(tol.mu_star(tol.nominal[None, :])[0])
+    C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
+    Cv = tol.evaluate(C) if C is not None else None
+    quantities = {}
+    for name in tol.names_q():
+        v = vals[name]
+        finite = v[np.isfinite(v)]
+        w = _worst(tol, name, P, C, Cv)
+        g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2
+        quantities[name] = {
+            "unit": "N" if name.startswith("f") else "",
+            "nominal": float(nom[name][0]),
+            "quantiles": dict(zip(("p01", "p50", "p99"), (float(x) for x in np.quantile(finite, [0.01, 0.5, 0.99]))))
+            if finite.size else None,
+            "samples_min": float(finite.min()) if finite.size else None,
+            "samples_max": float(finite.max()) if finite.size else None,
+            "worst_case": {"min": w.lo, "max": w.hi, "min_method": w.lo_method, "max_method": w.hi_method,
+                           "monotone_over_samples": w.monotone},
+            "sensitivity": {n: float(x) for n, x in zip(tol.names, g)},  # ∂q/∂p × band at the nominal
+        }
+        if progress:
+            progress(len(quantities), len(tol.names_q()) + 1)
+    # μ*: corners and samples only (piecewise smooth), sensitivities by central differences
+    mc = mu[np.isfinite(mu)]
+    muc = tol.mu_star(C) if C is not None and len(C) <= 256 else None
+    pool = np.r_[mc, muc[np.isfinite(muc)]] if muc is not None else mc
+    half = (tol.hi - tol.lo) / 2
+    sens = {}
+    for j, n in enumerate(tol.names):
+        e = np.zeros(len(tol.names))
+        e[j] = half[j] / 2
+        a, b = tol.mu_star(np.array([tol.nominal + e, tol.nominal - e]))
+        sens[n] = float((a - b))  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
+    how = ("corners and samples" if muc is not None else "samples") + ", not certified (mu* is piecewise smooth)"
+    quantities["mu_star"] = {
+        "unit": "", "nominal": mu_nom,
+        "quantiles": dict(zip(("p01", "p50", "p99"), (float(x) for x in np.quantile(mc, [0.01, 0.5, 0.99]))))
+        if mc.size else None,
+        "samples_min": float(mc.min()) if mc.size else None, "samples_max": float(mc.max()) if mc.size else None,
+        "worst_case": {"min": float(pool.min()) if pool.size else None, "max": float(pool.max()) if pool.size else None,
+                       "min_method": how, "max_method": how, "monotone_over_samples": None},
+        "sensitivity": sens,
+    }
+    if progress:
+        progress(len(tol.names_q()) + 1, len(tol.names_q()) + 1)
+    n = len(P)
+    props = {}
+    cef = vals["closing_ejection_margin"] >= 0
+    props["closing_ejection_free"] = cef
+    fs = [vals[k] for k in vals if k.startswith(("f1[", "f2["))]
+    if fs:
+        props["forces_positive"] = np.all([np.nan_to_num(f, nan=-1.0) > 0 for f in fs], axis=0)
+    if "assembly_margin" in vals:
+        props["assembles_over_the_range"] = vals["assembly_margin"] >= 0
+    probability = {}
+    for k, ok in props.items():
+        m = int(np.sum(ok))
+        lo_ci, hi_ci = _wilson(m, n)
+        probability[k] = {"probability": m / n, "ci95": [lo_ci, hi_ci], "samples": n}
+    worst_ok = {"closing_ejection_free": quantities["closing_ejection_margin"]["worst_case"]["min"] >= 0}
+    if fs:
+        worst_ok["forces_positive"] = all(quantities[k]["worst_case"]["min"] > 0 for k in quantities
+                                          if k.startswith(("f1[", "f2[")))
+    if "assembly_margin" in quantities:
+        worst_ok["assembles_over_the_range"] = quantities["assembly_margin"]["worst_case"]["min"] >= 0
+    ranking = sorted(((s, q, p) for q, d in quantities.items() for p, s in d["sensitivity"].items()),
+                     key=lambda r: -abs(r[0]))
+    report = {
+        "tolerances": [{"parameter": t.name, "nominal": float(tol.nominal[tol.names.index(t.name)]), "band": t.band,
+                        "distribution": t.distribution} for t in tol.tolerances],
+        "samples": n, "seed": seed, "sampler": "scrambled Sobol (scipy.stats.qmc)",
+        "probability": probability,
+        "survives_worst_case": worst_ok,
+        "quantities": quantities,
+        "most_sensitive": [{"quantity": q, "parameter": p, "scaled_sensitivity": s} for s, q, p in ranking[:8]],
+        "timing_s": {"monte_carlo_smooth": t_mc, "monte_carlo_mu_star": t_mu},
+    }
+    return report, vals | {"mu_star": mu}

@@ -1,0 +1,136 @@
+"""`synth robust`: Monte Carlo, worst case and sensitivities against closed forms and brute force."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from synth.files.finger_file import load_analysis
+from synth.robust import Toleranced, robust
+from tests.test_cli import ROOT, run
+
+LINKAGE = ROOT / "problems/robust_linkage.toml"
+
+TENDON = """
+[finger]
+proximal_length = "60 mm"
+distal_length = "40 mm"
+theta2_min = "0 deg"
+theta2_max = "90 deg"
+
+[transmission]
+type = "tendon"
+proximal_pulley_radius = "10 mm"
+distal_pulley_radius = "{r2} mm"
+
+[actuation]
+torque = "0.5 N*m"
+
+[[contacts]]
+k1 = "30 mm"
+k2 = "20 mm"
+theta2 = "45 deg"
+
+[tolerances]
+distal_pulley_radius = "{band} mm"
+"""
+
+
+def tendon(tmp_path, r2=3.0, band=0.2):
+    p = tmp_path / "t.toml"
+    p.write_text(TENDON.format(r2=r2, band=band))
+    return load_analysis(p)
+
+
+def test_one_parameter_worst_case_is_the_closed_form(tmp_path):
+    """Tendon, no spring, r2 = 3 ± 0.2 mm: f2 = α Ta/k2 rises with r2 and f1 = (Ta − (k2 + l1 cos θ2) f2)/k1
+    falls; the fingertip margin (l2(1 − α) − α l1 cos θ2)/l1 is least at θ2 = 0 and largest α."""
+    rep, _ = robust(tendon(tmp_path), samples=256)
+    q = rep["quantities"]
+    Ta, r1, l1, l2, k1, k2, th = 0.5, 0.01, 0.06, 0.04, 0.03, 0.02, math.radians(45)
+    for r2, side in ((0.0032, "max"), (0.0028, "min")):
+        a = r2 / r1
+        f2 = a * Ta / k2
+        f1 = (Ta - (k2 + l1 * math.cos(th)) * f2) / k1
+        assert q["f2[0]"]["worst_case"][side] == pytest.approx(f2, rel=1e-9)
+        assert q["f1[0]"]["worst_case"]["min" if side == "max" else "max"] == pytest.approx(f1, rel=1e-9)
+    a = 0.0032 / r1
+    assert q["closing_ejection_margin"]["worst_case"]["min"] == pytest.approx((l2 * (1 - a) - a * l1) / l1, rel=1e-9)
+    # scaled sensitivity = df2/dr2 x band = Ta/(r1 k2) x 0.2 mm
+    assert q["f2[0]"]["sensitivity"]["distal_pulley_radius"] == pytest.approx(Ta / (r1 * k2) * 2e-4, rel=1e-9)
+    assert q["f2[0]"]["worst_case"]["monotone_over_samples"] is True
+
+
+def test_probability_of_closing_ejection_matches_the_two_step_rule(tmp_path):
+    """Free of closing-ejection iff α < l2/(l1 + l2) = 0.4 (eq. 19), i.e. r2 < 4 mm: with r2 = 3.9 ± 0.2 mm
+    uniform, the probability is (4 − 3.7)/0.4 = 0.75, inside the reported 95 % interval."""
+    rep, values = robust(tendon(tmp_path, r2=3.9), samples=2000)
+    p = rep["probability"]["closing_ejection_free"]
+    assert p["ci95"][0] <= 0.75 <= p["ci95"][1]
+    assert p["probability"] == pytest.approx(0.75, abs=0.01)  # a Sobol sequence does better than chance
+    assert rep["survives_worst_case"]["closing_ejection_free"] is False
+
+
+def test_sample_extremes_lie_inside_the_worst_case_and_it_matches_brute_force():
+    """4-parameter linkage: the worst case (corners, then IPOPT) holds every Sobol sample, and a 5^4 grid
+    plus 20,000 random points of the box find nothing beyond it."""
+    inp = load_analysis(LINKAGE)
+    rep, values = robust(inp, samples=1000)
+    tol = Toleranced(inp)
+    axes = [np.linspace(lo, hi, 5) for lo, hi in zip(tol.lo, tol.hi)]
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
+    rand = tol.lo + np.random.default_rng(1).random((20000, len(axes))) * (tol.hi - tol.lo)
+    brute = tol.evaluate(np.vstack([grid, rand]))
+    for name, q in rep["quantities"].items():
+        if name == "mu_star":
+            continue
+        w, span = q["worst_case"], abs(q["worst_case"]["max"] - q["worst_case"]["min"]) + 1e-12
+        assert w["min"] - 1e-9 * span <= q["samples_min"] and q["samples_max"] <= w["max"] + 1e-9 * span, name
+        assert w["min"] <= np.nanmin(brute[name]) + 1e-9 * span and np.nanmax(brute[name]) <= w["max"] + 1e-9 * span
+        assert np.nanmin(brute[name]) == pytest.approx(w["min"], abs=1e-6 * span)  # the grid has the corners
+        assert np.nanmax(brute[name]) == pytest.approx(w["max"], abs=1e-6 * span)
+
+
+def test_normal_tolerances_stay_in_the_box_with_sigma_a_third_of_the_band(tmp_path):
+    p = tmp_path / "t.toml"
+    p.write_text(TENDON.format(r2=3.0, band=0.3).replace('distal_pulley_radius = "0.3 mm"',
+                                                          'distal_pulley_radius = { band = "0.3 mm", distribution = "normal" }'))
+    tol = Toleranced(load_analysis(p))
+    x = tol.samples(4096)[:, 0]
+    assert np.all(np.abs(x - 3e-3) <= 3e-4 + 1e-15)
+    assert np.std(x) == pytest.approx(1e-4, rel=0.03)  # truncation at 3 sigma removes 0.3 %
+    assert np.mean(x) == pytest.approx(3e-3, abs=5e-6)
+
+
+def test_robust_cli_json_text_and_plots(tmp_path, capsys):
+    rc, out, err = run(capsys, "robust", LINKAGE, "--samples", "256", "--json", "--plot", tmp_path, "--format", "svg")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert set(res["probability"]) == {"closing_ejection_free", "forces_positive", "assembles_over_the_range"}
+    assert all(0 <= p["ci95"][0] <= p["probability"] <= p["ci95"][1] <= 1 for p in res["probability"].values())
+    assert res["quantities"]["f1[0]"]["unit"] == "N" and res["seed"] == 12345
+    hist = (tmp_path / "histograms.svg").read_text()
+    for k in ("mu_star", "closing_ejection_margin", "f1[0]"):
+        assert f'id="hist_{k}"' in hist and f'id="worst_{k}"' in hist and f'id="nominal_{k}"' in hist
+    assert 'id="tornado_f1[0]"' in (tmp_path / "tornado.svg").read_text()
+    rc, text, _ = run(capsys, "robust", LINKAGE, "--samples", "256")
+    assert rc == 0 and "over the whole tolerance box" in text and "most sensitive" in text
+
+
+@pytest.mark.parametrize("line,field", [
+    ('crank_lenght = "0.1 mm"', "tolerances.crank_lenght"),
+    ('crank_length = "40 mm"', "tolerances.crank_length"),
+    ('crank_length = "120 %"', "tolerances.crank_length"),
+    ('crank_length = { band = "0.1 mm", distribution = "gauss" }', "tolerances.crank_length.distribution"),
+])
+def test_bad_tolerances_are_input_errors(line, field, tmp_path, capsys):
+    text = LINKAGE.read_text().replace('crank_length = "0.1 mm"', line)
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, _, err = run(capsys, "robust", p)
+    assert rc == 2 and field in err and err.count("\n") == 1
+
+
+def test_robust_needs_tolerances(capsys):
+    rc, _, err = run(capsys, "robust", ROOT / "problems/soft_gripper.toml")
+    assert rc == 2 and "[tolerances]" in err
