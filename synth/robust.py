@@ -155,14 +155,22 @@ class Toleranced:
         return self.lo + bits * (self.hi - self.lo)
 
     # -- derivatives and the worst case -------------------------------------------------------------
-    def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
-        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
+    def _casadi(self, name: str):
+        """CasADi Functions of one quantity, built once: q(x, θ2) and its gradient in x, and for a grid
+        quantity q at the GRID_NLP samples, q_grid(x)."""
         import casadi as ca
 
-        x = ca.SX.sym("x", len(self.names))
-        th = ca.SX.sym("th")
-        q = self.smooth(x, CASADI, grid=th)[name]
-        f = ca.Function("g", [x, th], [ca.gradient(q, x)])
+        if not hasattr(self, "_fun"):
+            x, th = ca.SX.sym("x", len(self.names)), ca.SX.sym("th")
+            at = self.smooth(x, CASADI, grid=th)
+            grid = self.smooth(x, CASADI, grid=ca.DM(np.linspace(*self.range, GRID_NLP)))
+            self._fun = {k: (ca.Function("q", [x, th], [q]), ca.Function("dq", [x, th], [ca.gradient(q, x)]),
+                             ca.Function("qg", [x], [grid[k]]) if k.endswith("margin") else None)
+                         for k, q in at.items()}
+        return self._fun[name]
+
+    def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
+        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
         grid = np.linspace(*self.range, GRID)
         if name.endswith("margin"):
             with np.errstate(all="ignore"):
@@ -170,8 +178,7 @@ class Toleranced:
             ths = grid[np.argmin(np.broadcast_to(vals, (GRID, len(P))), axis=0)]
         else:
             ths = np.zeros(len(P))
-        fm = f.map(len(P))
-        return np.array(fm(P.T, ths.reshape(1, -1))).T
+        return np.array(self._casadi(name)[1].map(len(P))(P.T, ths.reshape(1, -1))).T
 
     def refine(self, name: str, x0: np.ndarray, sense: int) -> tuple[float, np.ndarray] | None:
         """A local IPOPT solve of min (sense = 1) or max (sense = −1) of q over the box from x0.
@@ -187,29 +194,23 @@ class Toleranced:
         z = ca.SX.sym("z", n)
         x = self.lo + span * z
         z0 = (x0 - self.lo) / span
-        grid = name.endswith("margin")
-        if grid and sense == 1:
+        q_at, _, q_grid = self._casadi(name)
+        if q_grid is not None and sense == 1:
             th = ca.SX.sym("th")
-            q = self.smooth(x, CASADI, grid=th)[name]
-            vals = np.asarray(self.smooth(x0[:, None], grid=np.linspace(*self.range, GRID)[:, None])[name], float)
-            t0 = np.linspace(*self.range, GRID)[int(np.nanargmin(vals.ravel()))]
-            nlp = {"x": ca.vertcat(z, th), "f": q}
-            lbx, ubx, w0 = np.r_[np.zeros(n), self.range[0]], np.r_[np.ones(n), self.range[1]], np.r_[z0, t0]
-            g, lbg, ubg = ca.SX(0, 1), [], []
-        elif grid:
+            grid = np.linspace(*self.range, GRID)
+            vals = np.asarray(self.smooth(x0[:, None], grid=grid[:, None])[name], float)
+            nlp = {"x": ca.vertcat(z, th), "f": q_at(x, th), "g": ca.SX(0, 1)}
+            lbx, ubx = np.r_[np.zeros(n), self.range[0]], np.r_[np.ones(n), self.range[1]]
+            w0, lbg, ubg = np.r_[z0, grid[int(np.nanargmin(vals.ravel()))]], [], []
+        elif q_grid is not None:
             t = ca.SX.sym("t")
-            ths = np.linspace(*self.range, GRID_NLP)
-            qs = self.smooth(x, CASADI, grid=ca.DM(ths))[name]
-            nlp = {"x": ca.vertcat(z, t), "f": -t, "g": qs - t}
-            q0 = float(np.nanmin(np.asarray(self.smooth(x0[:, None], grid=ths[:, None])[name], float)))
+            q0 = float(np.nanmin(np.array(q_grid(x0))))
+            nlp = {"x": ca.vertcat(z, t), "f": -t, "g": q_grid(x) - t}
             lbx, ubx, w0 = np.r_[np.zeros(n), -np.inf], np.r_[np.ones(n), np.inf], np.r_[z0, q0]
             lbg, ubg = np.zeros(GRID_NLP), np.full(GRID_NLP, np.inf)
         else:
-            q = self.smooth(x, CASADI)[name]
-            nlp = {"x": z, "f": sense * q}
+            nlp = {"x": z, "f": sense * q_at(x, 0.0), "g": ca.SX(0, 1)}
             lbx, ubx, w0, lbg, ubg = np.zeros(n), np.ones(n), z0, [], []
-        if "g" not in nlp:
-            nlp["g"] = ca.SX(0, 1)
         solver = ca.nlpsol("worst", "ipopt", nlp, IPOPT)
         sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if not solver.stats()["success"]:

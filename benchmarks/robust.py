@@ -1,0 +1,94 @@
+"""Tolerance analysis speed (`synth robust`), each part against a baseline in the same run.
+
+1. Monte Carlo of forces and closing-ejection on a tendon finger (problems/fig5_tendon.toml with
+   r1, r2, l1, l2 toleranced): all samples at once (Toleranced.evaluate) against a loop that builds
+   each sample's Design and checks it with the analysis core (forces, ejection_report on 241 θ2).
+2. μ* per sample: the batched circle quadrature against the grid method per design.
+3. Worst case on the 4-parameter linkage (problems/robust_linkage.toml): corners then IPOPT, against
+   brute force over a 5^4 grid plus 10^5 random points of the box (vectorised), same extremes.
+
+    python benchmarks/robust.py [--samples N]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from synth.criteria.ejection import ejection_report
+from synth.criteria.stability import mu_star
+from synth.files.finger_file import Tolerance, load_analysis
+from synth.robust import Toleranced, _worst
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=100_000)
+    ap.add_argument("--loop", type=int, default=2000, help="samples of the per-design loop (run in full)")
+    args = ap.parse_args()
+
+    inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
+    inp = type(inp)(**{**inp.__dict__, "tolerances": [Tolerance(n, b) for n, b in (
+        ("proximal_length", 1e-4), ("distal_length", 1e-4), ("proximal_pulley_radius", 5e-5),
+        ("distal_pulley_radius", 5e-5))]})
+    tol = Toleranced(inp)
+    P = tol.samples(args.samples)
+    t = time.perf_counter()
+    vals = tol.evaluate(P)
+    fast = time.perf_counter() - t
+    Q = P[: args.loop]
+    t = time.perf_counter()
+    loop = []
+    for x in Q:
+        d = tol.req.design(x)
+        f = [d.forces(c.k1, c.k2, c.theta2) for c in inp.contacts]
+        loop.append((f, ejection_report(d, 241).closing_ejection_free))
+    slow = time.perf_counter() - t
+    agree = np.mean([ok == (m >= 0) for (_, ok), m in zip(loop, vals["closing_ejection_margin"][: args.loop])])
+    f_err = max(abs(float(f[0][0]) - vals["f1[0]"][i]) for i, (f, _) in enumerate(loop))
+    print(f"1. Monte Carlo, tendon, 4 toleranced parameters, {len(inp.contacts)} contacts, forces + closing-ejection:")
+    print(f"   vectorised: {args.samples} samples in {fast:.3f} s = {args.samples / fast:,.0f} samples/s (aim >= 10^4)")
+    print(f"   per-design loop with the analysis core: {args.loop} samples in {slow:.2f} s = "
+          f"{args.loop / slow:,.0f} samples/s; ratio {args.loop / slow and (args.samples / fast) / (args.loop / slow):.0f}x; "
+          f"closing-ejection verdicts agree on {100 * agree:.1f} %, max |f1 difference| {f_err:.1e} N")
+
+    n_mu = 200
+    t = time.perf_counter()
+    tol.mu_star(P[:n_mu])
+    fast_mu = time.perf_counter() - t
+    t = time.perf_counter()
+    for x in P[:n_mu]:
+        mu_star(tol.req.design(x))
+    slow_mu = time.perf_counter() - t
+    print(f"2. mu*: batched circles {n_mu / fast_mu:,.0f} samples/s, grid per design {n_mu / slow_mu:,.0f} samples/s "
+          f"({slow_mu / fast_mu:.1f}x)")
+
+    lk = Toleranced(load_analysis(ROOT / "problems/robust_linkage.toml"))
+    names = lk.names_q()
+    t = time.perf_counter()
+    C = lk.corners()
+    Cv = lk.evaluate(C)
+    S = lk.samples(512)
+    ours = {q: _worst(lk, q, S, C, Cv) for q in names}
+    t_ours = time.perf_counter() - t
+    t = time.perf_counter()
+    axes = [np.linspace(a, b, 5) for a, b in zip(lk.lo, lk.hi)]
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
+    rand = lk.lo + np.random.default_rng(0).random((100_000, len(axes))) * (lk.hi - lk.lo)
+    brute = lk.evaluate(np.vstack([grid, rand]))
+    t_brute = time.perf_counter() - t
+    print(f"3. worst case, 4-parameter linkage, {len(names)} quantities: ours (corners + IPOPT) {t_ours:.2f} s, brute "
+          f"force (5^4 grid + 10^5 random, vectorised) {t_brute:.2f} s: ours/brute = 1/{t_brute / t_ours:.1f} (aim 1/20)")
+    for q in names:
+        w = ours[q]
+        span = abs(w.hi - w.lo) + 1e-300
+        print(f"   {q:24s} ours [{w.lo:.9g}, {w.hi:.9g}] ({w.lo_method}/{w.hi_method}); brute [{np.nanmin(brute[q]):.9g}, "
+              f"{np.nanmax(brute[q]):.9g}]; same within {max(abs(w.lo - np.nanmin(brute[q])), abs(w.hi - np.nanmax(brute[q]))) / span:.1e} of the span")
+
+
+if __name__ == "__main__":
+    main()
