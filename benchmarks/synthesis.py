@@ -61,7 +61,7 @@ def slsqp(req, data, x0):
 
 def slsqp_exact(nlp, data, x0):
     """SLSQP on the NLP's own constraints g(z, p), with their exact Jacobian from CasADi."""
-    p = np.r_[data, x0]
+    p = np.r_[data, x0, nlp.param_values]
     eq = np.flatnonzero(nlp.lbg == nlp.ubg)
     ineq = np.flatnonzero(nlp.lbg != nlp.ubg)  # all lbg = 0 ≤ g here
 

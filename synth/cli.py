@@ -283,6 +283,26 @@ def _robust(args) -> int:
     return 0
 
 
+def _pareto(args) -> int:
+    from .files.requirements_file import load_requirements
+    from .pareto import front, parse_objectives
+    from .report import pareto_summary
+
+    req = load_requirements(args.file)
+    names = parse_objectives(args.objectives)
+    if not 2 <= args.points <= 101:
+        raise InputError("--points", args.points, "must be a whole number from 2 to 101", "e.g. --points 11")
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    res = front(req, names, args.points)
+    free = req.free_names()
+    if plot_dir is not None:
+        from .plots import pareto_figure, save
+
+        res["plot"] = str(save(pareto_figure(res, free), plot_dir / f"pareto.{args.format}"))
+    print(dumps(res) if args.json else pareto_summary(res, free))
+    return 0
+
+
 def _sim_args(p) -> None:
     p.add_argument("--fates", type=int, default=0, metavar="N",
                    help="also simulate N starts of the grasp-state plane and compare their fates")
@@ -338,6 +358,15 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--plot", metavar="DIR", help="histograms and a tornado chart of the sensitivities into DIR")
     r.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
     r.set_defaults(run=_robust)
+    q = sub.add_parser("pareto", help="requirements file -> the verified trade-off front of two or three objectives")
+    q.add_argument("file", help="requirements file (TOML); its [objective] is replaced by --objectives")
+    q.add_argument("--objectives", required=True, metavar="A,B[,C]", help="two or three of isotropy_error, mu_star, "
+                   "min_force, max_force, length (the first is optimised, the others bounded by epsilon)")
+    q.add_argument("--points", type=int, default=11, help="epsilon values per bounded objective (default 11)")
+    q.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    q.add_argument("--plot", metavar="DIR", help="the front with the knee and a table of the designs into DIR")
+    q.add_argument("--format", choices=FORMATS, default="png", help="of the plot (default png)")
+    q.set_defaults(run=_pareto)
     m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
     m.add_argument("file", help="finger file (TOML)")
     m.add_argument("--json", action="store_true", help="print one JSON object in SI units")

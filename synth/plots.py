@@ -425,3 +425,46 @@ def robust_figures(report: dict, values: dict):
         ax.axis("off")
     tor.tight_layout()
     return hist, tor
+
+
+def pareto_figure(r: dict, free: list[str]):
+    """The front (first two objectives; a third as colour), the knee marked, and a side table of
+    each point's free parameters, numbered as the points."""
+    from .parameters import BY_NAME
+
+    names = [o["name"] for o in r["objectives"]]
+    scale = {"length": (MM, "mm")}
+
+    def col(n):
+        k, u = scale.get(n, (1.0, r["objectives"][names.index(n)]["unit"]))
+        return np.array([p["objectives"][n] for p in r["points"]]) * k, u
+
+    (x, ux), (y, uy) = col(names[0]), col(names[1])
+    fig = plt.figure(figsize=(11, 5))
+    ax = fig.add_axes([0.07, 0.12, 0.5, 0.78])
+    colour = {"c": col(names[2])[0], "cmap": "viridis"} if len(names) > 2 else {"color": "tab:blue"}
+    sc = ax.scatter(x, y, s=30, zorder=3, gid="front", label="verified non-dominated points", **colour)
+    ax.plot(x, y, "-", color="0.7", lw=1, zorder=2)
+    if len(names) > 2:
+        cb = fig.colorbar(sc, ax=ax, pad=0.02)
+        cb.set_label(f"{names[2]} [{col(names[2])[1]}]" if col(names[2])[1] else names[2])
+    k = r["knee"]
+    ax.plot(x[k], y[k], "*", ms=16, color="tab:red", mec="w", zorder=4, gid="knee", label="knee")
+    for i, (a, b) in enumerate(zip(x, y)):
+        ax.annotate(str(i), (a, b), textcoords="offset points", xytext=(5, 4), fontsize=8)
+    ax.set_xlabel(f"{names[0]} ({r['objectives'][0]['sense']})" + (f" [{ux}]" if ux else ""))
+    ax.set_ylabel(f"{names[1]} ({r['objectives'][1]['sense']})" + (f" [{uy}]" if uy else ""))
+    ax.grid(alpha=0.25)
+    ax.set_title(f"Pareto front, hypervolume {r['hypervolume']['value']:.4g}")
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
+    tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
+    tab.axis("off")
+    rows = [[str(i)] + [f"{p['design'][f]:.4g}" if BY_NAME[f].kind == "ratio" else
+                         f"{p['design'][f] * (180 / math.pi if BY_NAME[f].kind == 'angle' else MM if BY_NAME[f].kind == 'length' else 1):.4g}"
+                         for f in free] for i, p in enumerate(r["points"])]
+    heads = ["#"] + [f.replace("_", " ") + {"length": " [mm]", "angle": " [deg]"}.get(BY_NAME[f].kind, "") for f in free]
+    t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
+    t.auto_set_font_size(False)
+    t.set_fontsize(8)
+    tab.set_title("design parameters of each point", fontsize=9)
+    return fig

@@ -174,7 +174,7 @@ def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
     z = (np.asarray(x) - nlp.lo) / nlp.span
     if nlp.use_t:
         z = np.r_[z, 0.0]
-    g = np.array(nlp.g_fun(z, np.r_[nlp.data(), z[:nlp.n]])).ravel()
+    g = np.array(nlp.g_fun(z, np.r_[nlp.data(), z[:nlp.n], nlp.param_values])).ravel()
     tight = {n for n, gv, lb in zip(nlp.block_names, g, nlp.lbg) if n not in ("objective", "isotropy")
              and abs(gv - lb) < 1e-6}
     return out + sorted(tight)

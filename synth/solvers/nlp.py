@@ -32,12 +32,14 @@ class SynthesisNLP:
     ``extra``: more blocks, name → callable(x_si, v, isotropy_errors) → list of margins ≥ 0.
     ``pull``: names → reference values (SI); adds PULL·Σ((value − ref)/span)² to the objective, a
     tie-break towards a reference design (the catalogue search uses the continuous optimum).
+    ``params``: a CasADi SX column of further NLP parameters that ``objective`` and ``extra`` may use
+    (e.g. the ε of an ε-constraint front); their values go to :meth:`solve` (default 0).
     """
 
     PULL = 1e-6
 
     def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None,
-                 pull=None, max_iter: int | None = None):
+                 pull=None, max_iter: int | None = None, params=None):
         import casadi as ca  # here, not at import: commands that solve no NLP start faster
 
         self.req = req
@@ -88,7 +90,9 @@ class SynthesisNLP:
         self.use_t = use_t
         z = ca.vertcat(xs, t) if use_t else xs
         self.n = n
-        nlp = {"x": z, "p": ca.vertcat(p, x0_ref), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        extra_p = ca.SX(0, 1) if params is None else params
+        self.param_values = np.zeros(extra_p.shape[0])
+        nlp = {"x": z, "p": ca.vertcat(p, x0_ref, extra_p), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
         self.solver = ca.nlpsol("synth", "ipopt", nlp, IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {}))
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
@@ -113,7 +117,7 @@ class SynthesisNLP:
         score = []
         for z in cand:
             zz = np.r_[z, 0.0] if self.use_t else z
-            g = np.array(self.g_fun(zz, np.r_[data, z])).ravel()[keep]
+            g = np.array(self.g_fun(zz, np.r_[data, z, self.param_values])).ravel()[keep]
             bad = np.where(np.isfinite(g), np.maximum(lb - g, 0.0), 1e6)
             score.append(bad.sum())
         order = np.argsort(score, kind="stable")[: k - 1]
@@ -122,11 +126,14 @@ class SynthesisNLP:
     def data(self) -> np.ndarray:
         return np.array([x for t in self.req.targets for x in t.data()], float)
 
-    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None) -> SolveResult:
+    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None) -> SolveResult:
         """Multi-start solve; the best feasible point wins (else the least violating).
 
-        ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1].
+        ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
+        ``params`` are the values of the constructor's ``params``.
         """
+        if params is not None:
+            self.param_values = np.asarray(params, float).ravel()
         data = self.data() if data is None else np.asarray(data, float)
         lbz, ubz = self.lbx.copy(), self.ubx.copy()
         if lbx is not None:
@@ -137,7 +144,7 @@ class SynthesisNLP:
         iters = 0
         for x0 in x0s:
             z0 = np.r_[x0, 0.0] if self.use_t else x0
-            sol = self.solver(x0=z0, p=np.r_[data, x0], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg)
+            sol = self.solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg)
             st = self.solver.stats()
             iters += st.get("iter_count", 0)
             gv = np.array(sol["g"]).ravel()
@@ -158,7 +165,7 @@ class SynthesisNLP:
         z = (np.asarray(x_si) - self.lo) / self.span
         if self.use_t:
             z = np.r_[z, 0.0]
-        gv = np.array(self.g_fun(z, np.r_[data, z[: self.n]])).ravel()
+        gv = np.array(self.g_fun(z, np.r_[data, z[: self.n], self.param_values])).ravel()
         out: dict[str, float] = {}
         for name, val, lo_, hi_ in zip(self.block_names, gv, self.lbg, self.ubg):
             if name == "objective":

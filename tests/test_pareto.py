@@ -1,0 +1,99 @@
+"""`synth pareto`: the ε-constraint front against a dense grid of closed forms, and its parts."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from synth.files.requirements_file import load_requirements
+from synth.pareto import front, hypervolume, non_dominated
+from tests.test_cli import ROOT, run
+
+PARETO = ROOT / "problems/pareto_tendon.toml"
+
+
+def grid_objectives(n=600):
+    """Isotropy error and l1 + l2 of problems/pareto_tendon.toml on a dense (r2/r1, l2) grid, by hand:
+    tendon, no spring: f2 = α Ta/k2, f1 = (Ta − (k2 + l1 cos θ2) f2)/k1; feasible iff f1, f2 > 0 at both
+    targets and free of closing-ejection on 0..90 deg, l2 (1 − α) ≥ α l1 cos θ2, i.e. at θ2 = 0."""
+    l1, Ta = 0.06, 0.5
+    A, L2 = np.meshgrid(np.linspace(0.3, 0.9, n), np.linspace(0.025, 0.1, n))
+    iso = np.zeros_like(A)
+    ok = L2 * (1 - A) >= A * l1
+    for k1, k2, th in ((0.01, 0.025, math.radians(80)), (0.02, 0.02, math.radians(60))):
+        f2 = A * Ta / k2
+        f1 = (Ta - (k2 + l1 * math.cos(th)) * f2) / k1
+        ok &= (f1 > 0) & (f2 > 0)
+        iso = np.maximum(iso, np.abs(f1 - f2))
+    return np.c_[iso[ok], (l1 + L2)[ok]]
+
+
+def front2d(G):
+    """The non-dominated rows of a 2-column array (both minimised): sort, then a running minimum."""
+    G = G[np.lexsort((G[:, 1], G[:, 0]))]
+    run = np.minimum.accumulate(G[:, 1])
+    keep = np.r_[True, G[1:, 1] < run[:-1]]
+    return G[keep]
+
+
+def test_tendon_front_against_a_dense_grid():
+    res = front(load_requirements(PARETO), ["isotropy_error", "length"], 11)
+    ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"]] for p in res["points"]])
+    assert len(ours) >= 9 and non_dominated(ours).all()
+    G = grid_objectives()
+    Gf = front2d(G)
+    span = np.ptp(Gf, axis=0)
+    for q in ours:  # no grid design beats one of ours by more than the grid's own step
+        better = np.all(G <= q - 1e-3 * span, axis=1)
+        assert not better.any(), q
+    ref = np.array([res["hypervolume"]["reference"]["isotropy_error"], res["hypervolume"]["reference"]["length"]])
+    assert res["hypervolume"]["value"] == pytest.approx(hypervolume(ours, ref), rel=1e-12)
+    # each of our points lies on the grid's front (within its step), and 11 points of a near-straight
+    # front give up about 1/(2 x 11) of the grid front's hypervolume between them, no more
+    for q in ours:
+        assert np.min(np.linalg.norm((Gf - q) / span, axis=1)) < 0.02, q  # two grid steps
+    hv_grid = hypervolume(Gf, ref)
+    assert hv_grid * (1 - 1 / 11) <= res["hypervolume"]["value"] <= hv_grid * 1.0001
+    # the shortest finger: the smallest ratio 0.3 and l2 = 0.3 l1/(1 - 0.3) (eq. 19 at its limit)
+    assert ours[:, 1].min() == pytest.approx(0.06 + 0.3 * 0.06 / 0.7, rel=1e-6)
+    assert ours[:, 0].min() == pytest.approx(Gf[:, 0].min(), rel=1e-3)
+
+
+def test_hypervolume_of_known_sets():
+    assert hypervolume(np.array([[1.0, 1.0]]), np.array([3.0, 2.0])) == pytest.approx(2.0)
+    F = np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0]])  # a staircase: 1x1 + 2x1 + 3x1 below ref (4, 4)
+    assert hypervolume(F, np.array([4.0, 4.0])) == pytest.approx(3 + 2 + 1)
+    assert hypervolume(np.array([[1.0, 1.0, 1.0], [0.5, 2.0, 2.0]]), np.array([3.0, 3.0, 3.0])) == pytest.approx(
+        8 + 2.5 * 1 * 1 - 2 * 1 * 1)
+
+
+def test_mu_star_objective_is_verified_with_the_exact_mu_star():
+    from synth.criteria.stability import mu_star
+
+    req = load_requirements(PARETO)
+    res = front(req, ["isotropy_error", "mu_star"], 5)
+    for p in res["points"]:
+        d = req.design([p["design"]["distal_length"], p["design"]["pulley_ratio"]])
+        assert p["objectives"]["mu_star"] == pytest.approx(mu_star(d).mu_star, abs=1e-12)
+    F = np.array([[p["objectives"]["isotropy_error"], -p["objectives"]["mu_star"]] for p in res["points"]])
+    assert non_dominated(F).all()
+
+
+def test_pareto_cli(tmp_path, capsys):
+    rc, out, err = run(capsys, "pareto", PARETO, "--objectives", "isotropy_error,length", "--points", "5", "--json",
+                       "--plot", tmp_path, "--format", "svg")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert [o["name"] for o in res["objectives"]] == ["isotropy_error", "length"]
+    assert 0 <= res["knee"] < len(res["points"])
+    svg = (tmp_path / "pareto.svg").read_text()
+    assert 'id="front"' in svg and 'id="knee"' in svg and 'id="designs"' in svg
+    rc, text, _ = run(capsys, "pareto", PARETO, "--objectives", "isotropy_error,length", "--points", "5")
+    assert rc == 0 and "hypervolume" in text and "* " in text
+
+
+@pytest.mark.parametrize("objectives", ["isotropy_error", "isotropy_error,stiffness", "length,length",
+                                        "isotropy_error,length,min_force,max_force"])
+def test_bad_objectives(objectives, capsys):
+    rc, _, err = run(capsys, "pareto", PARETO, "--objectives", objectives)
+    assert rc == 2 and "--objectives" in err
