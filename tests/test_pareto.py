@@ -55,7 +55,7 @@ def test_tendon_front_against_a_dense_grid():
     hv_grid = hypervolume(Gf, ref)
     assert hv_grid * (1 - 1 / 11) <= res["hypervolume"]["value"] <= hv_grid * 1.0001
     # the shortest finger: the smallest ratio 0.3 and l2 = 0.3 l1/(1 - 0.3) (eq. 19 at its limit)
-    assert ours[:, 1].min() == pytest.approx(0.06 + 0.3 * 0.06 / 0.7, rel=1e-6)
+    assert ours[:, 1].min() == pytest.approx(0.06 + 0.3 * 0.06 / 0.7, rel=2e-4)  # + the NLP's TIP_MARGIN
     assert ours[:, 0].min() == pytest.approx(Gf[:, 0].min(), rel=1e-3)
 
 
