@@ -56,7 +56,15 @@ def test_tendon_front_against_a_dense_grid():
     assert hv_grid * (1 - 1 / 11) <= res["hypervolume"]["value"] <= hv_grid * 1.0001
     # the shortest finger: the smallest ratio 0.3 and l2 = 0.3 l1/(1 - 0.3) (eq. 19 at its limit)
     assert ours[:, 1].min() == pytest.approx(0.06 + 0.3 * 0.06 / 0.7, rel=2e-4)  # + the NLP's TIP_MARGIN
-    assert ours[:, 0].min() == pytest.approx(Gf[:, 0].min(), rel=1e-3)
+    # the best isotropy: min over r2/r1 of the worse target's |f1 - f2| with both forces > 0 (here
+    # f1 > 0 at the second target needs r2/r1 < 0.4) and l2 long enough for eq. (19)
+    a = np.linspace(0.3, 0.9, 1_000_001)
+    worst, feasible = np.zeros_like(a), 0.1 * (1 - a) >= a * 0.06  # l2 at its 100 mm bound
+    for k1, k2, th in ((0.01, 0.025, math.radians(80)), (0.02, 0.02, math.radians(60))):
+        f2 = a * 0.5 / k2
+        f1 = (0.5 - (k2 + 0.06 * math.cos(th)) * f2) / k1
+        worst, feasible = np.maximum(worst, np.abs(f1 - f2)), feasible & (f1 > 0)
+    assert ours[:, 0].min() == pytest.approx(worst[feasible].min(), rel=1e-5)  # the scan steps 6e-7 in r2/r1
 
 
 def test_hypervolume_of_known_sets():
