@@ -179,8 +179,9 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     results, x_prev, failed = [], anchors[primary], 0
     combos = list(itertools.product(*grids))
     for k, eps in enumerate(combos):
-        x0s = [(x_prev - nlp.lo) / nlp.span] + [(anchors[o] - nlp.lo) / nlp.span for o in others]
-        r = run(primary, np.array(eps), x0s)
+        r = run(primary, np.array(eps), [(x_prev - nlp.lo) / nlp.span])  # warm start from the last point
+        if not r.success:  # then from the anchors
+            r = run(primary, np.array(eps), [(anchors[o] - nlp.lo) / nlp.span for o in others])
         if r.success:
             x_prev = r.x
             results.append(r.x)

@@ -1,0 +1,89 @@
+"""Pareto fronts: our ε-constraint front (`synth pareto`) against pymoo's NSGA-II, same problem.
+
+problems/pareto_tendon.toml, objectives isotropy_error and length. NSGA-II evaluates the same hard
+margins and objectives as the NLPs (synth.problem.blocks, vectorised over the population), with a
+budget of evaluations stated below; its final non-dominated points are verified like ours. Both
+hypervolumes use our front's reference point.
+
+    pip install -e '.[bench]'        # pymoo
+    python benchmarks/pareto.py [--points K] [--budget N] [--seeds S]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from synth.files.requirements_file import load_requirements
+from synth.pareto import exact_values, front, hypervolume, non_dominated
+from synth.problem import blocks
+from synth.verify import verify
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = ["isotropy_error", "length"]
+
+
+def nsga2(req, budget: int, seed: int, pop: int = 50):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+
+    lo, hi = req.bounds()
+    data = [np.asarray(t.data(), float) for t in req.targets]
+
+    class Finger(Problem):
+        def __init__(self):
+            n_g = sum(len(m) for m in blocks(req, req.values(0.5 * (lo + hi)), data).hard.values())
+            super().__init__(n_var=len(lo), n_obj=2, n_ieq_constr=n_g, xl=lo, xu=hi)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            with np.errstate(all="ignore"):
+                v = req.values(X.T)
+                b = blocks(req, v, data)
+            fs = v["Ta"] / v["l1"]
+            iso = np.max(np.abs(np.vstack([np.broadcast_to(e, len(X)) for e in b.isotropy])), axis=0) * fs
+            out["F"] = np.c_[iso, np.broadcast_to(v["l1"] + v["l2"], len(X))]
+            g = np.vstack([np.broadcast_to(m, len(X)) for ms in b.hard.values() for m in ms])
+            out["G"] = np.nan_to_num(-g.T, nan=1e3)
+
+    t = time.perf_counter()
+    res = minimize(Finger(), NSGA2(pop_size=pop), ("n_eval", budget), seed=seed, verbose=False)
+    wall = time.perf_counter() - t
+    X = np.atleast_2d(res.X) if res.X is not None else np.zeros((0, len(lo)))
+    pts = [exact_values(req, x) for x in X if verify(req, x).ok]
+    F = np.array([[p[n] for n in NAMES] for p in pts]) if pts else np.zeros((0, 2))
+    return F, wall, len(X)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=50, help="epsilon values (NSGA-II keeps 50 points)")
+    ap.add_argument("--budget", type=int, default=5000, help="NSGA-II evaluations")
+    ap.add_argument("--seeds", type=int, default=3)
+    args = ap.parse_args()
+    req = load_requirements(ROOT / "problems/pareto_tendon.toml")
+    t = time.perf_counter()
+    ours = front(req, NAMES, args.points)
+    t_ours = time.perf_counter() - t
+    F = np.array([[p["objectives"][n] for n in NAMES] for p in ours["points"]])
+    ref = np.array([ours["hypervolume"]["reference"][n] for n in NAMES])
+    hv = hypervolume(F, ref)
+    print(f"problems/pareto_tendon.toml, objectives {', '.join(NAMES)} (both minimised); reference point "
+          f"({ref[0]:.4g} N, {1e3 * ref[1]:.4g} mm)")
+    print(f"ours (epsilon-constraint, {args.points} epsilon values): {len(F)} verified points, hypervolume {hv:.6g}, "
+          f"{t_ours:.2f} s, {ours['solves']} NLP solves, {ours['iterations']} IPOPT iterations")
+    for budget in (args.budget, 4 * args.budget):
+        for seed in range(args.seeds):
+            G, wall, n = nsga2(req, budget, seed)
+            hv_g = hypervolume(G, ref) if len(G) else 0.0
+            tol = 1e-7 * np.ptp(F, axis=0)
+            dominated = sum(bool(np.any(np.all(F <= g + tol, axis=1) & np.any(F < g - tol, axis=1))) for g in G)
+            print(f"NSGA-II, {budget} evaluations, seed {seed}: {len(G)}/{n} final points verified, hypervolume "
+                  f"{hv_g:.6g} ({100 * hv_g / hv:.1f} % of ours), {wall:.2f} s ({wall / t_ours:.1f}x our time); "
+                  f"ours dominates {dominated} of them")
+
+
+if __name__ == "__main__":
+    main()
