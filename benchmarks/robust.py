@@ -35,7 +35,7 @@ def main():
     inp = type(inp)(**{**inp.__dict__, "tolerances": [Tolerance(n, b) for n, b in (
         ("proximal_length", 1e-4), ("distal_length", 1e-4), ("proximal_pulley_radius", 5e-5),
         ("distal_pulley_radius", 5e-5))]})
-    tol = Toleranced(inp)
+    tol = Toleranced.of_file(inp)
     P = tol.samples(args.samples)
     t = time.perf_counter()
     vals = tol.evaluate(P)
@@ -67,7 +67,7 @@ def main():
     print(f"2. mu*: batched circles {n_mu / fast_mu:,.0f} samples/s, grid per design {n_mu / slow_mu:,.0f} samples/s "
           f"({slow_mu / fast_mu:.1f}x)")
 
-    lk = Toleranced(load_analysis(ROOT / "problems/robust_linkage.toml"))
+    lk = Toleranced.of_file(load_analysis(ROOT / "problems/robust_linkage.toml"))
     names = lk.names_q()
     t = time.perf_counter()
     C = lk.corners()

@@ -6,6 +6,7 @@ infeasible set can be traced to the requirement that fails.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 
@@ -100,6 +101,21 @@ Target = ContactTarget | CylinderTarget
 
 
 @dataclass(frozen=True)
+class Tolerance:
+    """A manufacturing band ±``band`` on one design parameter: SI, or a fraction of the value when
+    ``relative``; uniform, or normal with σ = band/3 truncated at ±band (`synth robust`)."""
+
+    name: str
+    band: float
+    distribution: str = "uniform"
+    relative: bool = False
+
+    def delta(self, value, sign):
+        """The change of `value` at the band's edge on the side `sign` (±1)."""
+        return sign * self.band * (value if self.relative else 1.0)
+
+
+@dataclass(frozen=True)
 class Requirements:
     transmission: str  # "tendon" | "linkage"
     params: dict[str, Spec]
@@ -116,6 +132,7 @@ class Requirements:
     grid: int = 61  # θ2 grid for the semi-infinite constraints
     palm: float | None = None  # height of the palm line y = palm [m], if the file has one
     notes: tuple[str, ...] = ()  # what the file's reading changed, e.g. a bound raised for buildability
+    tolerances: tuple[Tolerance, ...] = ()  # robust synthesis: every hard requirement over the whole box
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:
@@ -195,6 +212,27 @@ class Requirements:
 
 
 # -- expressions shared by every solver ----------------------------------------------------------
+def perturbed(req: Requirements, v: dict, signs) -> dict:
+    """The values v with each tolerance of `req` at the edge of its band on the side signs[j] (±1)."""
+    out = dict(v)
+    for t, s in zip(req.tolerances, signs):
+        sym = SYMBOL[t.name]
+        out[sym] = v[sym] + t.delta(v[sym], s)
+    if req.transmission == "tendon":  # the pulleys are what is made: the ratio follows them
+        out["alpha"] = out["r2"] / out["r1"]
+    return out
+
+
+def robust_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
+    """The hard margins at every corner of the tolerance box, as blocks "robust.<name>" (exact where
+    each margin is monotone in each toleranced parameter; `synth.robust` checks the result)."""
+    out: dict[str, list] = {}
+    for signs in itertools.product((-1.0, 1.0), repeat=len(req.tolerances)):
+        for k, ms in blocks(req, perturbed(req, v, signs), data, ops).hard.items():
+            out.setdefault(f"robust.{k}", []).extend(ms)
+    return out
+
+
 def ratio_and_disc(req: Requirements, v: dict, theta2, ops=NUMPY):
     """R(θ2), the linkage's closure discriminant (≥ 0 iff it assembles; 1 for a tendon), the closure."""
     if req.transmission == "tendon":

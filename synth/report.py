@@ -191,6 +191,7 @@ def outcome_dict(req, out) -> dict:
         "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
         **({"catalogue": out.catalogue} if out.catalogue else {}),
+        **({"robust": out.robust} if out.robust else {}),
     }
 
 
@@ -243,6 +244,13 @@ def outcome_summary(res: dict) -> str:
                  + ("meet every requirement" if n["meets_requirements"] else f"fail {', '.join(n['failed'])}")
                  + f"; closing-ejection free: {'yes' if n['closing_ejection_free'] else 'no'}")
         L.append(f"        proof: {c['proof']}")
+    rb = res.get("robust")
+    if rb:
+        L.append(f"robust  every hard requirement at the {rb['scenarios']} corners of the tolerance box ({rb['tolerances']}),"
+                 " checked by the worst-case search (robust.* above)")
+        if "cost_isotropy_error" in rb:
+            L.append(f"        max |f1 - f2| {rb['robust_isotropy_error']:.4g} N robust vs {rb['nominal_isotropy_error']:.4g} N "
+                     f"nominal: robustness costs {rb['cost_isotropy_error']:.4g} N of isotropy")
     for n in res["notes"]:
         L.append("note: " + n)
     return "\n".join(L)

@@ -23,7 +23,7 @@ from .criteria.stability import mu_star_circles_batch
 from .errors import InputError, SynthError
 from .ops import CASADI, NUMPY
 from .parameters import PARAMETERS
-from .problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from .problem import ContactTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
 from .statics import spring_torque
 
 SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
@@ -48,32 +48,39 @@ class Worst:
 class Toleranced:
     """A finger file's design with its [tolerances]: the box, the samples and the quantities."""
 
-    def __init__(self, inp):
-        d = inp.design
-        if not inp.tolerances:
+    def __init__(self, design, targets, tolerances):
+        """The design with each toleranced parameter free in ±band and the rest fixed; targets are
+        ContactTargets and CylinderTargets as in a requirements file."""
+        if not tolerances:
             raise InputError("tolerances", None, "the file has no [tolerances] table",
                              'add one, e.g. [tolerances] crank_length = "0.1 mm"')
+        d = design
         kind = d.transmission.kind
         params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
-        self.tolerances = inp.tolerances
-        for t in inp.tolerances:
+        self.tolerances = tolerances
+        for t in tolerances:
             x = params[t.name].value
-            params[t.name] = Free(x - t.band, x + t.band)
-        n_obj = len(inp.objects)
-        explicit = inp.contacts[:len(inp.contacts) - n_obj]
-        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
+            half = abs(t.delta(x, 1))
+            params[t.name] = Free(x - half, x + half)
         lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
-        self.req = Requirements(kind, params, targets, getattr(d.transmission, "mode", "left"), lim,
+        self.req = Requirements(kind, params, tuple(targets), getattr(d.transmission, "mode", "left"), lim,
                                 closing_ejection_free=True)
         self.design = d
         self.names = self.req.free_names()
         self.lo, self.hi = self.req.bounds()
         self.nominal = (self.lo + self.hi) / 2
-        self.dist = {t.name: t.distribution for t in inp.tolerances}
+        self.dist = {t.name: t.distribution for t in tolerances}
         arcs = d.allowed_arcs()  # the nominal's range of motion, where the margins are required
         lo, hi = (d.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs)))
         self.range = (lo, hi)
         self.data = [np.asarray(t.data(), float) for t in targets]
+
+    @classmethod
+    def of_file(cls, inp) -> "Toleranced":
+        """A finger file's design and [tolerances]; its contacts held, its objects wrapped."""
+        explicit = inp.contacts[:len(inp.contacts) - len(inp.objects)]
+        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
+        return cls(inp.design, targets, inp.tolerances)
 
     # -- the quantities ------------------------------------------------------------------------
     def names_q(self) -> list[str]:
@@ -261,7 +268,7 @@ def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: 
 def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> tuple[dict, dict]:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file: a JSON-ready report (SI),
     and each quantity's values at the samples (for the histograms)."""
-    tol = Toleranced(inp)
+    tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()
     P = tol.samples(samples, seed)
     vals = tol.evaluate(P)
@@ -338,7 +345,8 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     ranking = sorted(((s, q, p) for q, d in quantities.items() for p, s in d["sensitivity"].items()),
                      key=lambda r: -abs(r[0]))
     report = {
-        "tolerances": [{"parameter": t.name, "nominal": float(tol.nominal[tol.names.index(t.name)]), "band": t.band,
+        "tolerances": [{"parameter": t.name, "nominal": float(tol.nominal[tol.names.index(t.name)]),
+                        "band": float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2),
                         "distribution": t.distribution} for t in tol.tolerances],
         "samples": n, "seed": seed, "sampler": "scrambled Sobol (scipy.stats.qmc)",
         "probability": probability,
@@ -348,3 +356,39 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
         "timing_s": {"monte_carlo_smooth": t_mc, "monte_carlo_mu_star": t_mu},
     }
     return report, vals | {"mu_star": mu}
+
+
+def worst_case_checks(req: Requirements, x, samples: int = 256) -> dict:
+    """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
+    Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
+    from .verify import Check
+
+    tol = Toleranced(req.design(x), req.targets, req.tolerances)
+    C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
+    Cv = tol.evaluate(C) if C is not None else None
+    S = tol.samples(samples)
+    worst = {k: _worst(tol, k, S, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
+    forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
+    how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
+    out = {}
+    if forces:
+        low = min(w.lo for w in forces)
+        need = req.force_min if req.force_min is not None else 0.0
+        out["robust.forces.min"] = Check(bool(low >= need - 1e-9 if req.force_min is not None else low > 0), low,
+                                         ">=" if req.force_min is not None else ">", need, "N",
+                                         detail={"method": how(forces)})
+        if req.force_max is not None:
+            high = max(w.hi for w in forces)
+            out["robust.forces.max"] = Check(bool(high <= req.force_max + 1e-9), high, "<=", req.force_max, "N",
+                                             detail={"method": how(forces)})
+    if req.closing_ejection_free:
+        w = worst["closing_ejection_margin"]
+        out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                                              detail={"value_is": "closing_ejection_margin",
+                                                                      "method": [w.lo_method]})
+    if "assembly_margin" in worst:
+        w = worst["assembly_margin"]
+        out["robust.linkage.assembly"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                               detail={"value_is": "assembly_margin (sin^2 of the loop angle)",
+                                                       "method": [w.lo_method]})
+    return out

@@ -35,6 +35,7 @@ class Outcome:
     attempts: list[dict] = field(default_factory=list)
     req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
     catalogue: dict = field(default_factory=dict)
+    robust: dict = field(default_factory=dict)  # robust synthesis: the nominal design's objective beside
 
 
 def _record(out: list, r: SolveResult) -> SolveResult:
@@ -51,9 +52,33 @@ def _fixed(req: Requirements, name: str) -> float | None:
     return float(req.values(req.bounds()[0])[SYMBOL[name]])
 
 
+def _robust_extra(req: Requirements) -> dict:
+    """The corner-scenario blocks of robust synthesis (problem.robust_blocks) as NLP extras, built once
+    per NLP and shared by its blocks."""
+    if not req.tolerances:
+        return {}
+    from .ops import CASADI
+    from .problem import robust_blocks
+
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    lo, hi = req.bounds()
+    names = list(robust_blocks(req, req.values(0.5 * (lo + hi)), data))
+    cache: dict = {}
+
+    def block(k):
+        def f(x, v, iso):
+            if cache.get("v") is not v:
+                cache.update(v=v, b=robust_blocks(req, v, data, CASADI))
+            return cache["b"][k]
+        return f
+
+    return {k: block(k) for k in names}
+
+
 def _closed_form(req: Requirements) -> SolveResult | None:
     """The paper's closed forms, when the requirement set is exactly their case."""
-    if req.objective != "isotropy" or len(req.targets) != 1 or not isinstance(req.targets[0], ContactTarget):
+    if req.objective != "isotropy" or len(req.targets) != 1 or not isinstance(req.targets[0], ContactTarget) \
+            or req.tolerances:
         return None
     if req.min_mu_star is not None:
         return None
@@ -98,6 +123,9 @@ def _closed_form(req: Requirements) -> SolveResult | None:
 
 # -- diagnosis -----------------------------------------------------------------------------------
 def _describe_best(req: Requirements, block: str, t: float, x) -> str:
+    if block.startswith("robust."):
+        return _describe_best(req, block[7:], t, x).replace("the best achievable", "at the worst corner of the "
+                                                             "tolerance box the best achievable")
     d = req.design(x)
     fs = d.torque / d.l1
     if block == "forces.min":
@@ -133,6 +161,7 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
     lo, hi = req.bounds()
     data = [np.asarray(t.data(), float) for t in req.targets]
     present = [b for b in HARD_BLOCKS if b in set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)]
+    present += [b for b in extra if b not in HARD_BLOCKS]  # e.g. robust.* (every corner of the tolerance box)
 
     def solve(keep, target=None):
         """Feasibility of the blocks `keep`, or the best margin of `target` (dropped as a constraint)."""
@@ -200,10 +229,52 @@ def _mu_shortfall(req: Requirements, ver: Verification) -> float | None:
 def synthesize(req: Requirements, progress=None) -> Outcome:
     if req.catalogue_names():
         return synthesize_catalogue(req, progress)
+    if req.tolerances:
+        return _robust_synthesis(req, progress)
+    return _solve(req, progress)
+
+
+def _solve(req: Requirements, progress=None) -> Outcome:
     run = _Run(req, progress)
     if req.objective == "isotropy":
         return run.isotropy()
     return run.best_isotropy() if req.objective == "best_isotropy" else run.max_mu_star()
+
+
+def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
+    """Every hard requirement at every corner of the tolerance box (problem.robust_blocks), checked
+    afterwards by the worst-case search; the nominal design alongside, for the cost of robustness."""
+    from dataclasses import replace
+
+    nominal = synthesize(replace(req, tolerances=()), progress)
+    out = _solve(req, progress)
+    tol = ", ".join(f"{t.name} ±{f'{100 * t.band:g} %' if t.relative else quantity(t.band, _si_unit(t.name))}"
+                    for t in req.tolerances)
+    out.robust = {"tolerances": tol, "scenarios": 2 ** len(req.tolerances),
+                  "nominal_success": nominal.success,
+                  "nominal_isotropy_error": nominal.verification.isotropy_error if nominal.success else None,
+                  "robust_isotropy_error": out.verification.isotropy_error if out.success else None}
+    if nominal.success and out.success:
+        out.robust["cost_isotropy_error"] = out.verification.isotropy_error - nominal.verification.isotropy_error
+    if not out.success and nominal.success:
+        # which tolerance breaks it: the ones without which the robust problem can be solved
+        culprits = []
+        for t in req.tolerances:
+            rest = replace(req, tolerances=tuple(u for u in req.tolerances if u is not t))
+            r = SynthesisNLP(rest, objective="feasible", exact_isotropy=False, extra=_robust_extra(rest)).solve()
+            if r.success:
+                culprits.append(t.name)
+        if culprits:
+            out.message += f"; it can be met without the tolerance on {' or '.join(culprits)}"
+        out.message = f"over the tolerance box ({tol}): " + out.message
+    return out
+
+
+def _si_unit(name: str) -> str:
+    from .parameters import BY_NAME
+    from .units import SI
+
+    return SI.get(BY_NAME[name].kind, "")
 
 
 class _Run:
@@ -214,7 +285,7 @@ class _Run:
         self.attempts: list[dict] = []
         self.notes: list[str] = list(req.notes)
         self.surrogate = None
-        self.extra: dict = {}
+        self.extra: dict = _robust_extra(req)
         self.margin = 0.0  # raised when the exact μ* of a surrogate-feasible design falls short
         if req.min_mu_star is not None or req.objective == "max_mu_star":
             self.surrogate = self._surrogate()
@@ -236,14 +307,22 @@ class _Run:
 
     def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
         ver = ver or verify(self.req, r.x)
+        if self.req.tolerances and "buildable" not in ver.requirements:  # over the whole tolerance box too
+            from .robust import worst_case_checks
+
+            checks = worst_case_checks(self.req, r.x)
+            ver.requirements.update(checks)
+            ver.ok = ver.ok and all(c.met for c in checks.values())
         ok = bool(r.success and ver.ok)
         if not ok and not msg:
             failed = ver.failed()
-            q = ver.requirements[failed[0]]
-            val = "" if q.value is None else f" (value {quantity(q.value, q.unit)}, required {q.comparison} " \
-                                             f"{quantity(q.required, q.unit)})"
-            msg = (f"{failed[0]}: not met by the verified design{val}"
-                   if failed else f"the solver did not converge ({r.status})")
+            if failed:
+                q = ver.requirements[failed[0]]
+                val = "" if q.value is None else f" (value {quantity(q.value, q.unit)}, required {q.comparison} " \
+                                                 f"{quantity(q.required, q.unit)})"
+                msg = f"{failed[0]}: not met by the verified design{val}"
+            else:
+                msg = f"the solver did not converge ({r.status})"
         return Outcome(ok, r, ver, msg, self.notes, iso or {}, self.attempts, self.req)
 
     def refuse(self, r: SolveResult) -> Outcome:

@@ -58,14 +58,15 @@ def test_golden_design(path, tmp_path, capsys):
         req = load_requirements(path)
         for t in res["verification"]["targets"]:
             f1, f2 = forces_by_jacobian(d, t["k1"], t["k2"], t["theta2"])
-            assert t["f1"] == pytest.approx(f1, rel=1e-9) and t["f2"] == pytest.approx(f2, rel=1e-9)
+            # abs: a force at the floor (8e-6 N) keeps only ~1e-6 of its digits through design.toml's 12
+            assert t["f1"] == pytest.approx(f1, rel=1e-9, abs=1e-9) and t["f2"] == pytest.approx(f2, rel=1e-9, abs=1e-9)
             assert min(f1, f2) >= (req.force_min or 0.0) - 1e-9
             assert req.force_max is None or max(f1, f2) <= req.force_max + 1e-9
         # the design file is accepted as it is, and gives the same forces at the targets
         rc2, out2, err2 = run(capsys, "analyze", tmp_path / "design.toml", "--json")
         assert rc2 == 0, err2
         for c, t in zip(json.loads(out2)["contacts"], res["verification"]["targets"]):
-            assert c["f1"] == pytest.approx(t["f1"], rel=1e-9) and c["f2"] == pytest.approx(t["f2"], rel=1e-9)
+            assert c["f1"] == pytest.approx(t["f1"], rel=1e-9, abs=1e-9) and c["f2"] == pytest.approx(t["f2"], rel=1e-9, abs=1e-9)
     else:
         assert "forces.min" in err and "best achievable" in err and err.count("\n") == 1
 

@@ -1,6 +1,7 @@
 """`synth robust`: Monte Carlo, worst case and sensitivities against closed forms and brute force."""
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -76,7 +77,7 @@ def test_sample_extremes_lie_inside_the_worst_case_and_it_matches_brute_force():
     plus 20,000 random points of the box find nothing beyond it."""
     inp = load_analysis(LINKAGE)
     rep, values = robust(inp, samples=1000)
-    tol = Toleranced(inp)
+    tol = Toleranced.of_file(inp)
     axes = [np.linspace(lo, hi, 5) for lo, hi in zip(tol.lo, tol.hi)]
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
     rand = tol.lo + np.random.default_rng(1).random((20000, len(axes))) * (tol.hi - tol.lo)
@@ -95,7 +96,7 @@ def test_normal_tolerances_stay_in_the_box_with_sigma_a_third_of_the_band(tmp_pa
     p = tmp_path / "t.toml"
     p.write_text(TENDON.format(r2=3.0, band=0.3).replace('distal_pulley_radius = "0.3 mm"',
                                                           'distal_pulley_radius = { band = "0.3 mm", distribution = "normal" }'))
-    tol = Toleranced(load_analysis(p))
+    tol = Toleranced.of_file(load_analysis(p))
     x = tol.samples(4096)[:, 0]
     assert np.all(np.abs(x - 3e-3) <= 3e-4 + 1e-15)
     assert np.std(x) == pytest.approx(1e-4, rel=0.03)  # truncation at 3 sigma removes 0.3 %
@@ -134,3 +135,50 @@ def test_bad_tolerances_are_input_errors(line, field, tmp_path, capsys):
 def test_robust_needs_tolerances(capsys):
     rc, _, err = run(capsys, "robust", ROOT / "problems/soft_gripper.toml")
     assert rc == 2 and "[tolerances]" in err
+
+
+ROBUST_IOP = (ROOT / "problems/design_tendon_iop.toml").read_text().replace('type = "isotropy"', 'type = "best_isotropy"') \
+    + '\n[forces]\nmin = "5 N"\n\n[tolerances]\ndistal_pulley_radius = "{band} mm"\n'
+
+
+def closed_forms(alpha):
+    """(f1, f2) [N] of the tendon IOP target (k1 = 30 mm, k2 = 20 mm, 45 deg, l1 = 60 mm, Ta = 0.5 N·m)."""
+    f2 = alpha * 0.5 / 0.02
+    return (0.5 - (0.02 + 0.06 * math.cos(math.pi / 4)) * f2) / 0.03, f2
+
+
+def test_robust_synthesis_pays_isotropy_for_the_force_bound(tmp_path, capsys):
+    """r2 = r1 α ± 0.15 mm with r1 = 15 mm moves α by ±0.01. f1 ≥ 5 N at α + 0.01 needs α ≤ 0.35/(25 (k2 +
+    l1 cos θ2)) − 0.01 = 0.21426, below the isotropic 0.21639: the robust design sits there and pays
+    |f1 − f2| at that α; the nominal one is isotropic."""
+    p = tmp_path / "r.toml"
+    p.write_text(ROBUST_IOP.replace("{band}", "0.15"))
+    rc, out, err = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    assert rc == 0, err
+    c = 0.02 + 0.06 * math.cos(math.pi / 4)
+    a_max = 0.35 / (25 * c) - 0.01
+    assert res["design"]["pulley_ratio"] == pytest.approx(a_max, rel=1e-5)
+    f1, f2 = closed_forms(a_max)
+    rb = res["robust"]
+    assert rb["robust_isotropy_error"] == pytest.approx(abs(f1 - f2), rel=1e-4)
+    assert rb["nominal_isotropy_error"] == pytest.approx(0.0, abs=1e-6)
+    assert rb["cost_isotropy_error"] == pytest.approx(abs(f1 - f2), rel=1e-4)
+    for s in (-1, 1):  # both edges of the band keep the bound, by the closed forms
+        assert min(closed_forms(res["design"]["pulley_ratio"] + s * 0.01)) >= 5 - 1e-5
+    assert res["requirements"]["robust.forces.min"]["met"]
+    assert res["requirements"]["robust.forces.min"]["value"] == pytest.approx(5.0, abs=1e-4)
+
+
+def test_robust_synthesis_that_cannot_hold_names_the_requirement_and_the_tolerance(tmp_path, capsys):
+    """±0.5 mm moves α by ±0.033: f2 ≥ 5 N at α − 0.033 and f1 ≥ 5 N at α + 0.033 cannot both hold."""
+    p = tmp_path / "r.toml"
+    p.write_text(ROBUST_IOP.replace("{band}", "0.5"))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 1
+    assert "robust.forces.min" in err and "distal_pulley_radius" in err and "tolerance box" in err
+    # the best worst-corner force: f2(α − δ) = f1(α + δ), δ = 0.5/15, solved by hand
+    c, d = 0.02 + 0.06 * math.cos(math.pi / 4), 0.5 / 15
+    a = (0.5 - 25 * c * d + 0.75 * d) / (0.75 + 25 * c)
+    best = float(re.search(r"best achievable smallest force is ([0-9.]+) N", err).group(1))
+    assert best == pytest.approx(25 * (a - d), abs=1e-3)

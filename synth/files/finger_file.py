@@ -17,7 +17,7 @@ from ..design import Design, Spring
 from ..errors import CannotAssemble, InputError
 from ..finger import Finger, cylinder_contact, in_arcs
 from ..parameters import BY_NAME
-from ..problem import CylinderTarget
+from ..problem import CylinderTarget, Tolerance
 from ..transmissions import Linkage, Tendon
 from ..transmissions.linkage import describe_arcs
 from .objects import parse_cylinder, parse_palm
@@ -88,26 +88,19 @@ class AnalysisInput:
         return None
 
 
-@dataclass(frozen=True)
-class Tolerance:
-    """A band ±``band`` (SI) on one design parameter; uniform, or normal with σ = band/3 truncated at ±band."""
-
-    name: str
-    band: float
-    distribution: str = "uniform"
-
-
-def parse_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
-    """[tolerances] NAME = "0.1 mm" | "10 %" | { band = ..., distribution = "normal" }."""
+def parse_tolerances(s: Section | None, kind: str, nominal=None) -> list[Tolerance]:
+    """[tolerances] NAME = "0.1 mm" | "10 %" | { band = ..., distribution = "normal" } for a `kind`
+    ("tendon"/"linkage") finger. ``nominal(name)``: the parameter's value where it is known (a finger
+    file), to refuse a band that reaches zero; a percentage is kept relative."""
     if s is None:
         return []
-    names = [p.name for p in BY_NAME.values() if p.file_key and p.applies_to(design.transmission.kind)]
+    names = [p.name for p in BY_NAME.values() if p.file_key and p.applies_to(kind)]
     out = []
     for name in list(s.data):
         where = f"tolerances.{name}"
         if name not in names:
             near = difflib.get_close_matches(name, names, n=1)
-            raise InputError(where, s.data[name], f"is not a parameter of this {design.transmission.kind} finger",
+            raise InputError(where, s.data[name], f"is not a parameter of a {kind} finger",
                              f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(names))
         raw, dist = s.raw(name), "uniform"
         if isinstance(raw, dict):
@@ -115,24 +108,23 @@ def parse_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
             raw, dist = t.raw("band"), t.choice("distribution", ("uniform", "normal"), "uniform")
             t.done()
         p = BY_NAME[name]
-        nominal = p.get(design)
-        if isinstance(raw, str) and raw.strip().endswith("%"):
+        relative = isinstance(raw, str) and raw.strip().endswith("%")
+        if relative:
             pct = units.number(raw.strip()[:-1])
             if pct is None or not 0 < pct < 100:
                 raise InputError(where, raw, "is not a percentage from 0 to 100", 'write it like "10 %"')
-            band = abs(nominal) * pct / 100
+            band = pct / 100
         else:
             with units.lengths_read():  # a band is small beside the parts by design: not a unit slip
                 band = abs(units.parse(raw, p.kind, where))
         if band <= 0:
             raise InputError(where, raw, "must be a band > 0", f"e.g. {units.EXAMPLE[p.kind]}, or remove the line")
-        if p.kind == "length" and band >= nominal:
-            raise InputError(where, raw, f"reaches zero length ({p.name} is {units.fmt(nominal, 'length')})",
-                             "give a band smaller than the part")
-        if p.kind == "stiffness" and band > nominal:
-            raise InputError(where, raw, f"makes the spring stiffness negative ({units.fmt(nominal, 'stiffness')})",
-                             "give a band no larger than the stiffness")
-        out.append(Tolerance(name, band, dist))
+        tol = Tolerance(name, band, dist, relative)
+        x = None if nominal is None else nominal(name)
+        if x is not None and p.kind in ("length", "stiffness") and abs(tol.delta(x, 1)) >= x > 0:
+            raise InputError(where, raw, f"reaches zero ({p.name} is {units.fmt(x, p.kind)})",
+                             "give a band smaller than the value")
+        out.append(tol)
     s.done()
     return out
 
@@ -239,6 +231,7 @@ def _analysis(root: Section) -> AnalysisInput:
     for o in objects:  # each object adds the contact situation that wraps it
         k1, k2, th, _ = cylinder_contact(o.x, o.y, o.diameter / 2, design.l1)
         contacts.append(Contact(float(k1), float(k2), float(th)))
-    tolerances = parse_tolerances(root.section("tolerances", None), design)
+    tolerances = parse_tolerances(root.section("tolerances", None), design.transmission.kind,
+                                  lambda n: BY_NAME[n].get(design))
     root.done()
     return AnalysisInput(design, contacts, box, tol, res, objects, palm, tolerances)

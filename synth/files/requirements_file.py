@@ -11,7 +11,7 @@ from ..finger import Finger, cylinder_contact
 from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, Fixed, Free, FromCatalogue,
                        Requirements, Tie)
 from .catalogue_spec import _EXAMPLE, parse_spec
-from .finger_file import wrong_kind
+from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
@@ -45,10 +45,17 @@ def _requirements(root: Section, path) -> Requirements:
     if not targets and obj != "max_mu_star":
         raise InputError("targets", None, f"objective {obj!r} needs at least one target", "add a [[targets]] table")
     starts, grid = _solver(root.section("solver", None))
+    tolerances = parse_tolerances(root.section("tolerances", None), kind)
+    if len(tolerances) > ROBUST_MAX:
+        raise InputError("tolerances", f"{len(tolerances)} bands", f"is more than robust synthesis takes ({ROBUST_MAX}: "
+                         f"2^{ROBUST_MAX} corner scenarios)", "keep the tolerances that matter most (synth robust ranks them)")
+    if tolerances and any(isinstance(s, FromCatalogue) for s in params.values()):
+        raise InputError("tolerances", ", ".join(t.name for t in tolerances), "cannot be combined with catalogue parts "
+                         "yet", "design with continuous parameters, or check the chosen parts with synth robust")
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
-                        starts=starts, grid=grid, palm=palm_h, notes=notes)
+                        starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances))
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -58,6 +65,7 @@ def _transmission(tr: Section) -> tuple[str, str]:
     return kind, mode
 
 
+ROBUST_MAX = 6  # tolerances in robust synthesis (each doubles the corner scenarios)
 MIN_LENGTH = 3e-3  # [m] the smallest pulley radius or link a workshop makes, unless [build] says otherwise
 
 

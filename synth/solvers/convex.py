@@ -21,7 +21,8 @@ AFFINE_FREE = {"pulley_ratio", "distal_pulley_radius", "spring_stiffness"}
 
 def applicable(req: Requirements) -> bool:
     """Tendon, best isotropy, no μ* requirement, and only α (or r2 with r1 fixed) and ks free."""
-    if req.transmission != "tendon" or req.objective != "best_isotropy" or req.min_mu_star is not None:
+    if req.transmission != "tendon" or req.objective != "best_isotropy" or req.min_mu_star is not None \
+            or req.tolerances:
         return False
     free = set(req.free_names())
     if not free or not free <= AFFINE_FREE:
