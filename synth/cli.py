@@ -303,6 +303,12 @@ def _pareto(args) -> int:
     return 0
 
 
+def _output_args(p, plot_help: str) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    p.add_argument("--plot", metavar="DIR", help=plot_help)
+    p.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+
+
 def _sim_args(p) -> None:
     p.add_argument("--fates", type=int, default=0, metavar="N",
                    help="also simulate N starts of the grasp-state plane and compare their fates")
@@ -354,18 +360,14 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
     r.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples (scrambled Sobol; default 2000)")
     r.add_argument("--seed", type=int, default=12345, help="seed of the Sobol scrambling (default 12345)")
-    r.add_argument("--json", action="store_true", help="print one JSON object in SI units")
-    r.add_argument("--plot", metavar="DIR", help="histograms and a tornado chart of the sensitivities into DIR")
-    r.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+    _output_args(r, "histograms and a tornado chart of the sensitivities into DIR")
     r.set_defaults(run=_robust)
     q = sub.add_parser("pareto", help="requirements file -> the verified trade-off front of two or three objectives")
     q.add_argument("file", help="requirements file (TOML); its [objective] is replaced by --objectives")
     q.add_argument("--objectives", required=True, metavar="A,B[,C]", help="two or three of isotropy_error, mu_star, "
                    "min_force, max_force, length (the first is optimised, the others bounded by epsilon)")
     q.add_argument("--points", type=int, default=11, help="epsilon values per bounded objective (default 11)")
-    q.add_argument("--json", action="store_true", help="print one JSON object in SI units")
-    q.add_argument("--plot", metavar="DIR", help="the front with the knee and a table of the designs into DIR")
-    q.add_argument("--format", choices=FORMATS, default="png", help="of the plot (default png)")
+    _output_args(q, "the front with the knee and a table of the designs into DIR")
     q.set_defaults(run=_pareto)
     m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
     m.add_argument("file", help="finger file (TOML)")
