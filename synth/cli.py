@@ -315,7 +315,7 @@ def _sim_args(p) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the fate starts (default 0)")
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
     ap = argparse.ArgumentParser(prog="synth", description="Design and analyse 2-phalanx underactuated fingers.")
@@ -376,6 +376,11 @@ def main(argv: list[str] | None = None) -> int:
                    "or osmesa)")
     _sim_args(m)
     m.set_defaults(run=_simulate)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = _parser()
     args = ap.parse_args(argv)
     try:
         return args.run(args)

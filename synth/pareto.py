@@ -114,12 +114,82 @@ def knee(F: np.ndarray) -> int:
     return int(np.argmin(np.linalg.norm(G, axis=1)))
 
 
+class _Epsilon:
+    """One NLP per objective as the primary one, the others bounded by ε (NLP parameters), each
+    built once; counts the solves and iterations."""
+
+    def __init__(self, req: Requirements, names: list[str], terms: _Terms):
+        import casadi as ca
+
+        from .solvers.nlp import SynthesisNLP
+
+        self.req, self.names, self.terms = req, names, terms
+        self.solves = self.iters = 0
+        self.nlps = {}
+        for o in names:
+            others = [n for n in names if n != o]
+            eps = ca.SX.sym("eps", len(others))
+            extra = {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e for e in terms(o, x, v)])(o)}
+            for j, n in enumerate(others):  # better than ε: max(terms) ≤ ε (min), min(terms) ≥ ε (max)
+                extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (eps[j] - e)
+                                                                             for e in terms(n, x, v)])(n, j)
+            self.nlps[o] = SynthesisNLP(req, objective="margin:pareto.primary", exact_isotropy=False, extra=extra,
+                                        drop=("pareto.primary",), params=eps)
+
+    def loose(self, o) -> np.ndarray:
+        """ε values that constrain nothing, for the NLP whose primary objective is o."""
+        return np.array([LOOSE * SENSE[n] for n in self.names if n != o])
+
+    def run(self, o, params, x0s=None):
+        r = self.nlps[o].solve(params=params, x0s=None if x0s is None else
+                               [(x - self.nlps[o].lo) / self.nlps[o].span for x in x0s])
+        self.solves, self.iters = self.solves + r.starts, self.iters + r.n_iter
+        return r
+
+    def anchors(self) -> dict:
+        """Each objective alone, then (lexicographically) the next one at that optimum: each anchor is
+        a non-dominated end of the front, so the ε grid spans only the trade-off."""
+        out = {}
+        for i, o in enumerate(self.names):
+            r = self.run(o, self.loose(o))
+            if not r.success:
+                raise InputError("requirements", None, f"no design meets the hard requirements (optimising {o} "
+                                 "alone)", "run synth design on the file for the failing requirement")
+            best = _scaled(self.terms, o, self.req, r.x)
+            nxt = self.names[(i + 1) % len(self.names)]
+            p = self.loose(nxt)
+            p[[n for n in self.names if n != nxt].index(o)] = best + SENSE[o] * (1e-7 * abs(best) + 1e-9)
+            r2 = self.run(nxt, p, [r.x])
+            out[o] = r2.x if r2.success else r.x
+        return out
+
+
+def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list]:
+    """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
+    ordered by the first objective."""
+    pts = []
+    for x in candidates:
+        ver = verify(req, x)
+        if ver.ok:
+            pts.append((x, exact_values(req, x, ver)))
+    F = np.array([[SENSE[o] * p[1][o] for o in names] for p in pts]).reshape(-1, len(names))
+    keep = np.all(np.isfinite(F), axis=1)
+    F, pts = F[keep], [p for p, k in zip(pts, keep) if k]
+    if not pts:
+        raise InputError("requirements", None, "no point of the front passes verification", "check the requirements")
+    tol = 1e-7 * np.maximum(np.ptp(F, axis=0), 1e-300)
+    first = [i for i in range(len(F)) if not any(np.all(np.abs(F[j] - F[i]) <= tol) for j in range(i))]
+    F, pts = F[first], [pts[i] for i in first]  # one of each set of coincident points
+    nd = non_dominated(F)
+    F, pts = F[nd], [p for p, k in zip(pts, nd) if k]
+    order = np.argsort(F[:, 0])
+    return F[order], [pts[i] for i in order]
+
+
 def front(req: Requirements, names: list[str], points: int = 11, progress=None) -> dict:
     """The ε-constraint front of the objectives ``names`` (the first is minimised or maximised, the
     others bounded by ε on a grid of ``points`` values each), verified; a JSON-ready dict (SI)."""
-    import casadi as ca
-
-    from .solvers.nlp import SynthesisNLP
+    from .parameters import design_dict
     from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 
     req = replace(req, objective="best_isotropy")
@@ -131,95 +201,39 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         sur = MuStarSurrogate(req)
     terms = _Terms(req, sur)
     t0 = time.perf_counter()
-    m = len(names)
-
-    def build(primary: str, others: list[str]) -> tuple[SynthesisNLP, object]:
-        eps = ca.SX.sym("eps", len(others))
-        s = SENSE[primary]
-        extra = {"pareto.primary": lambda x, v, iso: [-s * e for e in terms(primary, x, v)]}
-        for j, o in enumerate(others):  # better than ε: max(terms) ≤ ε (min), min(terms) ≥ ε (max)
-            extra[f"pareto.eps.{o}"] = (lambda o, j: lambda x, v, iso: [SENSE[o] * (eps[j] - e) for e in terms(o, x, v)])(o, j)
-        return SynthesisNLP(req, objective="margin:pareto.primary", exact_isotropy=False, extra=extra,
-                            drop=("pareto.primary",), params=eps), eps
-
-    solves, iters = 0, 0
-    nlps = {o: build(o, [n for n in names if n != o])[0] for o in names}
-
-    def loose(o):  # ε values that constrain nothing, for the NLP whose primary is o
-        return np.array([LOOSE * SENSE[n] for n in names if n != o])
-
-    def run(o, params, x0s=None):
-        nonlocal solves, iters
-        r = nlps[o].solve(params=params, x0s=x0s)
-        solves, iters = solves + r.starts, iters + r.n_iter
-        return r
-
-    # anchors: each objective alone, then (lexicographically) the next one at that optimum, so that
-    # each anchor is a non-dominated end of the front and the ε grid spans only the trade-off
-    anchors = {}
-    for i, o in enumerate(names):
-        r = run(o, loose(o))
-        if not r.success:
-            raise InputError("requirements", None, f"no design meets the hard requirements (optimising {o} alone)",
-                             "run synth design on the file for the failing requirement")
-        best = _scaled(terms, o, req, r.x)
-        nxt = names[(i + 1) % m]
-        p = loose(nxt)
-        p[[n for n in names if n != nxt].index(o)] = best + SENSE[o] * (1e-7 * abs(best) + 1e-9)
-        r2 = run(nxt, p, x0s=[(r.x - nlps[nxt].lo) / nlps[nxt].span])
-        anchors[o] = r2.x if r2.success else r.x
+    eps = _Epsilon(req, names, terms)
+    anchors = eps.anchors()
     primary, others = names[0], names[1:]
-    nlp = nlps[primary]
-    scaled = {o: {a: float(_scaled(terms, o, req, x)) for a, x in anchors.items()} for o in others}
     grids = []
-    for o in others:
-        best = scaled[o][o]
-        worst = max(scaled[o].values()) if SENSE[o] > 0 else min(scaled[o].values())
-        grids.append(np.linspace(worst, best, points))
+    for o in others:  # from the worst anchor's value to the objective's own best
+        vals = [_scaled(terms, o, req, x) for x in anchors.values()]
+        grids.append(np.linspace(max(vals) if SENSE[o] > 0 else min(vals), _scaled(terms, o, req, anchors[o]), points))
     results, x_prev, failed = [], anchors[primary], 0
     combos = list(itertools.product(*grids))
-    for k, eps in enumerate(combos):
-        r = run(primary, np.array(eps), [(x_prev - nlp.lo) / nlp.span])  # warm start from the last point
+    for k, e in enumerate(combos):
+        r = eps.run(primary, np.array(e), [x_prev])  # warm start from the last point
         if not r.success:  # then from the anchors
-            r = run(primary, np.array(eps), [(anchors[o] - nlp.lo) / nlp.span for o in others])
+            r = eps.run(primary, np.array(e), [anchors[o] for o in others])
         if r.success:
             x_prev = r.x
             results.append(r.x)
         failed += not r.success
         if progress:
             progress(k + 1, len(combos))
-    candidates = results + list(anchors.values())
-    pts = []
-    for x in candidates:
-        ver = verify(req, x)
-        if ver.ok:
-            pts.append((x, exact_values(req, x, ver)))
-    if not pts:
-        raise InputError("requirements", None, "no point of the front passes verification", "check the requirements")
-    F = np.array([[SENSE[o] * p[1][o] for o in names] for p in pts])
-    ok = np.all(np.isfinite(F), axis=1)
-    F, pts = F[ok], [p for p, q in zip(pts, ok) if q]
-    tol = 1e-7 * np.maximum(np.ptp(F, axis=0), 1e-300)
-    first = [i for i in range(len(F)) if not any(np.all(np.abs(F[j] - F[i]) <= tol) for j in range(i))]
-    F, pts = F[first], [pts[i] for i in first]  # one of each set of coincident points
-    nd = non_dominated(F)
-    F, pts = F[nd], [p for p, q in zip(pts, nd) if q]
-    order = np.argsort(F[:, 0])
-    F, pts = F[order], [pts[i] for i in order]
+    F, pts = _verified_front(req, names, results + list(anchors.values()))
     lo, hi = F.min(axis=0), F.max(axis=0)
     ref = hi + 0.1 * np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
-    kn = knee(F)
-    from .parameters import design_dict
-
     return {
         "objectives": [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names],
         "method": f"epsilon-constraint: {primary} optimised with {', '.join(others)} bounded on a grid of "
                   f"{points} value(s) each; one CasADi/IPOPT NLP re-solved with warm starts; every point verified",
-        "points": [{"objectives": p[1] | {}, "design": design_dict(req.design(p[0]))} for p in pts],
-        "knee": kn,
-        "hypervolume": {"value": float(hypervolume(F, ref)), "reference": {o: float(SENSE[o] * r) for o, r in zip(names, ref)},
+        "points": [{"objectives": v, "design": design_dict(req.design(x))} for x, v in pts],
+        "knee": knee(F),
+        "hypervolume": {"value": float(hypervolume(F, ref)),
+                        "reference": {o: float(SENSE[o] * r) for o, r in zip(names, ref)},
                         "note": "in the objectives' own units (N, m, or none), maximised ones negated"},
-        "solves": solves, "iterations": iters, "epsilon_points": len(combos), "epsilon_failed": failed, "wall_time_s": time.perf_counter() - t0,
+        "solves": eps.solves, "iterations": eps.iters, "epsilon_points": len(combos), "epsilon_failed": failed,
+        "wall_time_s": time.perf_counter() - t0,
     }
 
 

@@ -49,25 +49,12 @@ def _rot(v, a):
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
-                label_forces: bool = True):
-    """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
-
-    Draws the phalanges, the transmission (pulley pitch circles and the tendon, or the four-bar), the
-    joint limits as an arc at O1, the object ``obj`` (a cylinder) and the palm line y = ``palm``, and
-    the contact forces as arrows to scale (red: pushing on the object, blue: pulling)."""
-    l1, l2 = design.l1 * MM, design.l2 * MM
-    th2 = contact.theta2 if contact is not None else 0.0
+def _draw_transmission(ax, design, theta1: float, th2: float) -> list:
+    """Pulley pitch circles and the tendon, or the four-bar, in the base frame [mm]; the points drawn."""
+    l1 = design.l1 * MM
     e1 = np.array([math.cos(theta1), math.sin(theta1)])
-    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
     O, O1 = np.zeros(2), l1 * e1
-    tip = O1 + l2 * e2
-    pts = [O, O1, tip]
-    ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
-            label="proximal phalanx (l1)", zorder=3)
-    ax.plot(*np.c_[O1, tip], "-", lw=7, color="#999", solid_capstyle="round", gid="distal_phalanx",
-            label="distal phalanx (l2)", zorder=3)
-    ax.plot(*np.c_[O, O1], "o", color="k", ms=5, zorder=4)
+    pts = []
     t = design.transmission
     if t.kind == "tendon":
         r1, r2 = t.r1 * MM, t.r2 * MM
@@ -92,6 +79,59 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
         ax.plot(*np.c_[O, A, B, O1], "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
                 label="crank a, coupler b, output c", zorder=2)
         pts += [A, B]
+    return pts
+
+
+def _draw_forces(ax, design, contact, theta1: float, label_forces: bool) -> list:
+    """The contact forces as arrows to scale (names beside them, values in the legend); the points drawn."""
+    l1, th2 = design.l1 * MM, contact.theta2
+    e1 = np.array([math.cos(theta1), math.sin(theta1)])
+    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
+    O1 = l1 * e1
+    pts = []
+    f1, f2 = (float(f) for f in design.forces(contact.k1, contact.k2, th2))
+    big = max(abs(f1), abs(f2), 1e-12)
+    scale = 0.4 * l1 / big  # mm per N
+    n1, n2 = np.array([-e1[1], e1[0]]), np.array([-e2[1], e2[0]])
+    for P, e, n, f, name in ((contact.k1 * MM * e1, e1, n1, f1, "f1"), (O1 + contact.k2 * MM * e2, e2, n2, f2, "f2")):
+        end = P + scale * f * n
+        col = "tab:red" if f >= 0 else "tab:blue"
+        ax.annotate("", xy=end, xytext=P, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
+                    zorder=5).set_gid(f"force_{name}")
+        ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
+                label=f"{name} = {f:.4g} N" + ("" if f >= 0 else " (pulls: < 0)"))
+        ax.plot(*P, "o", color="k", ms=3.5, zorder=5)
+        if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
+            at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * l1), f) * n + 0.07 * l1 * e
+            ax.text(*at, name, fontsize=9, ha="center", va="center", color=col, zorder=6,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+            pts.append(at)
+        pts.append(end)
+    ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = {math.degrees(th2):.4g}°"
+                 f"  (arrows {scale:.3g} mm/N)")
+    return pts
+
+
+def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
+                label_forces: bool = True):
+    """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
+
+    Draws the phalanges, the transmission (pulley pitch circles and the tendon, or the four-bar), the
+    joint limits as an arc at O1, the object ``obj`` (a cylinder) and the palm line y = ``palm``, and
+    the contact forces as arrows to scale (red: pushing on the object, blue: pulling)."""
+    l1, l2 = design.l1 * MM, design.l2 * MM
+    th2 = contact.theta2 if contact is not None else 0.0
+    e1 = np.array([math.cos(theta1), math.sin(theta1)])
+    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
+    O, O1 = np.zeros(2), l1 * e1
+    tip = O1 + l2 * e2
+    pts = [O, O1, tip]
+    ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
+            label="proximal phalanx (l1)", zorder=3)
+    ax.plot(*np.c_[O1, tip], "-", lw=7, color="#999", solid_capstyle="round", gid="distal_phalanx",
+            label="distal phalanx (l2)", zorder=3)
+    ax.plot(*np.c_[O, O1], "o", color="k", ms=5, zorder=4)
+    pts += _draw_transmission(ax, design, theta1, th2)
     if design.finger.limited:
         lo, hi = design.finger.theta2_min, design.finger.theta2_max
         rr = 0.35 * l2
@@ -109,26 +149,7 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
                             label=f"object ⌀{obj.diameter * MM:.4g} mm"))
         pts += [c - r, c + r]
     if contact is not None:
-        f1, f2 = (float(f) for f in design.forces(contact.k1, contact.k2, th2))
-        big = max(abs(f1), abs(f2), 1e-12)
-        scale = 0.4 * l1 / big  # mm per N
-        n1, n2 = np.array([-e1[1], e1[0]]), np.array([-e2[1], e2[0]])
-        for P, e, n, f, name in ((contact.k1 * MM * e1, e1, n1, f1, "f1"), (O1 + contact.k2 * MM * e2, e2, n2, f2, "f2")):
-            end = P + scale * f * n
-            col = "tab:red" if f >= 0 else "tab:blue"
-            ax.annotate("", xy=end, xytext=P, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
-                        zorder=5).set_gid(f"force_{name}")
-            ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
-                    label=f"{name} = {f:.4g} N" + ("" if f >= 0 else " (pulls: < 0)"))
-            ax.plot(*P, "o", color="k", ms=3.5, zorder=5)
-            if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
-                at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * l1), f) * n + 0.07 * l1 * e
-                ax.text(*at, name, fontsize=9, ha="center", va="center", color=col, zorder=6,
-                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
-                pts.append(at)
-            pts.append(end)
-        ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = {math.degrees(th2):.4g}°"
-                     f"  (arrows {scale:.3g} mm/N)")
+        pts += _draw_forces(ax, design, contact, theta1, label_forces)
     pts = np.array(pts)
     lo_, hi_ = pts.min(axis=0), pts.max(axis=0)
     pad = 0.1 * max(hi_ - lo_)

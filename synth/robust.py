@@ -265,6 +265,55 @@ def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: 
     return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
 
 
+def _spread(v: np.ndarray) -> dict:
+    """Quantiles (1, 50, 99 %) and extremes of the finite samples of one quantity."""
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return {"quantiles": None, "samples_min": None, "samples_max": None}
+    q = np.quantile(v, [0.01, 0.5, 0.99])
+    return {"quantiles": {"p01": float(q[0]), "p50": float(q[1]), "p99": float(q[2])},
+            "samples_min": float(v.min()), "samples_max": float(v.max())}
+
+
+def _mu_report(tol: Toleranced, mu: np.ndarray, C) -> dict:
+    """μ*: its spread, a range from the corners and samples (piecewise smooth: not certified), and
+    sensitivities by central differences over half the band."""
+    muc = tol.mu_star(C) if C is not None and len(C) <= 256 else None
+    pool = np.r_[mu, muc] if muc is not None else mu
+    pool = pool[np.isfinite(pool)]
+    half = (tol.hi - tol.lo) / 2
+    sens = {}
+    for j, n in enumerate(tol.names):
+        e = np.zeros(len(tol.names))
+        e[j] = half[j] / 2
+        a, b = tol.mu_star(np.array([tol.nominal + e, tol.nominal - e]))
+        sens[n] = float(a - b)  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
+    how = ("corners and samples" if muc is not None else "samples") + ", not certified (mu* is piecewise smooth)"
+    return {"unit": "", "nominal": float(tol.mu_star(tol.nominal[None, :])[0]), **_spread(mu),
+            "worst_case": {"min": float(pool.min()) if pool.size else None,
+                           "max": float(pool.max()) if pool.size else None,
+                           "min_method": how, "max_method": how, "monotone_over_samples": None},
+            "sensitivity": sens}
+
+
+def _verdicts(vals: dict, quantities: dict, n: int) -> tuple[dict, dict]:
+    """(probability of each property over the samples with its 95 % interval, whether it holds over
+    the whole box by the worst case)."""
+    forces = [k for k in quantities if k.startswith(("f1[", "f2["))]
+    props = {"closing_ejection_free": ("closing_ejection_margin", vals["closing_ejection_margin"] >= 0)}
+    if forces:
+        props["forces_positive"] = (None, np.all([np.nan_to_num(vals[k], nan=-1.0) > 0 for k in forces], axis=0))
+    if "assembly_margin" in vals:
+        props["assembles_over_the_range"] = ("assembly_margin", vals["assembly_margin"] >= 0)
+    probability, worst = {}, {}
+    for k, (q, ok) in props.items():
+        m = int(np.sum(ok))
+        probability[k] = {"probability": m / n, "ci95": list(_wilson(m, n)), "samples": n}
+        worst[k] = (all(quantities[f]["worst_case"]["min"] > 0 for f in forces) if q is None
+                    else quantities[q]["worst_case"]["min"] >= 0)
+    return probability, worst
+
+
 def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> tuple[dict, dict]:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file: a JSON-ready report (SI),
     and each quantity's values at the samples (for the histograms)."""
@@ -277,78 +326,29 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     mu = tol.mu_star(P)
     t_mu = time.perf_counter() - t0
     nom = tol.evaluate(tol.nominal[None, :])
-    mu_nom = float(tol.mu_star(tol.nominal[None, :])[0])
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
     Cv = tol.evaluate(C) if C is not None else None
     quantities = {}
     for name in tol.names_q():
-        v = vals[name]
-        finite = v[np.isfinite(v)]
         w = _worst(tol, name, P, C, Cv)
         g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2
         quantities[name] = {
-            "unit": "N" if name.startswith("f") else "",
-            "nominal": float(nom[name][0]),
-            "quantiles": dict(zip(("p01", "p50", "p99"), (float(x) for x in np.quantile(finite, [0.01, 0.5, 0.99]))))
-            if finite.size else None,
-            "samples_min": float(finite.min()) if finite.size else None,
-            "samples_max": float(finite.max()) if finite.size else None,
+            "unit": "N" if name.startswith("f") else "", "nominal": float(nom[name][0]), **_spread(vals[name]),
             "worst_case": {"min": w.lo, "max": w.hi, "min_method": w.lo_method, "max_method": w.hi_method,
                            "monotone_over_samples": w.monotone},
             "sensitivity": {n: float(x) for n, x in zip(tol.names, g)},  # ∂q/∂p × band at the nominal
         }
         if progress:
             progress(len(quantities), len(tol.names_q()) + 1)
-    # μ*: corners and samples only (piecewise smooth), sensitivities by central differences
-    mc = mu[np.isfinite(mu)]
-    muc = tol.mu_star(C) if C is not None and len(C) <= 256 else None
-    pool = np.r_[mc, muc[np.isfinite(muc)]] if muc is not None else mc
-    half = (tol.hi - tol.lo) / 2
-    sens = {}
-    for j, n in enumerate(tol.names):
-        e = np.zeros(len(tol.names))
-        e[j] = half[j] / 2
-        a, b = tol.mu_star(np.array([tol.nominal + e, tol.nominal - e]))
-        sens[n] = float((a - b))  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
-    how = ("corners and samples" if muc is not None else "samples") + ", not certified (mu* is piecewise smooth)"
-    quantities["mu_star"] = {
-        "unit": "", "nominal": mu_nom,
-        "quantiles": dict(zip(("p01", "p50", "p99"), (float(x) for x in np.quantile(mc, [0.01, 0.5, 0.99]))))
-        if mc.size else None,
-        "samples_min": float(mc.min()) if mc.size else None, "samples_max": float(mc.max()) if mc.size else None,
-        "worst_case": {"min": float(pool.min()) if pool.size else None, "max": float(pool.max()) if pool.size else None,
-                       "min_method": how, "max_method": how, "monotone_over_samples": None},
-        "sensitivity": sens,
-    }
-    if progress:
-        progress(len(tol.names_q()) + 1, len(tol.names_q()) + 1)
-    n = len(P)
-    props = {}
-    cef = vals["closing_ejection_margin"] >= 0
-    props["closing_ejection_free"] = cef
-    fs = [vals[k] for k in vals if k.startswith(("f1[", "f2["))]
-    if fs:
-        props["forces_positive"] = np.all([np.nan_to_num(f, nan=-1.0) > 0 for f in fs], axis=0)
-    if "assembly_margin" in vals:
-        props["assembles_over_the_range"] = vals["assembly_margin"] >= 0
-    probability = {}
-    for k, ok in props.items():
-        m = int(np.sum(ok))
-        lo_ci, hi_ci = _wilson(m, n)
-        probability[k] = {"probability": m / n, "ci95": [lo_ci, hi_ci], "samples": n}
-    worst_ok = {"closing_ejection_free": quantities["closing_ejection_margin"]["worst_case"]["min"] >= 0}
-    if fs:
-        worst_ok["forces_positive"] = all(quantities[k]["worst_case"]["min"] > 0 for k in quantities
-                                          if k.startswith(("f1[", "f2[")))
-    if "assembly_margin" in quantities:
-        worst_ok["assembles_over_the_range"] = quantities["assembly_margin"]["worst_case"]["min"] >= 0
+    quantities["mu_star"] = _mu_report(tol, mu, C)
+    probability, worst_ok = _verdicts(vals, quantities, len(P))
     ranking = sorted(((s, q, p) for q, d in quantities.items() for p, s in d["sensitivity"].items()),
                      key=lambda r: -abs(r[0]))
     report = {
         "tolerances": [{"parameter": t.name, "nominal": float(tol.nominal[tol.names.index(t.name)]),
                         "band": float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2),
                         "distribution": t.distribution} for t in tol.tolerances],
-        "samples": n, "seed": seed, "sampler": "scrambled Sobol (scipy.stats.qmc)",
+        "samples": len(P), "seed": seed, "sampler": "scrambled Sobol (scipy.stats.qmc)",
         "probability": probability,
         "survives_worst_case": worst_ok,
         "quantities": quantities,
