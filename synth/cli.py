@@ -49,7 +49,7 @@ def _analyze(args) -> int:
         from .plots import report_pdf
         from .report import key_numbers
 
-        report["report"] = str(report_pdf(inp, report, key_numbers(report), Path(args.file).name, args.report))
+        report["report"] = str(report_pdf(inp, key_numbers(report), Path(args.file).name, args.report))
     print(dumps(report) if args.json else summary(report))
     return 0
 

@@ -374,7 +374,7 @@ def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
     return out
 
 
-def report_pdf(inp, report: dict, lines: list[tuple[str, str]], title: str, path: str | Path) -> Path:
+def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) -> Path:
     """`synth analyze --report FILE.pdf`: one A4 page with the drawing at the first contact, the key
     numbers, the forces against θ2 and the grasp-state plane."""
     d = inp.design
