@@ -35,7 +35,7 @@ class Outcome:
     attempts: list[dict] = field(default_factory=list)
     req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
     catalogue: dict = field(default_factory=dict)
-    robust: dict = field(default_factory=dict)  # robust synthesis: the nominal design's objective beside
+    robust: dict = field(default_factory=dict)  # robust synthesis: its isotropy beside the nominal design's
 
 
 def _record(out: list, r: SolveResult) -> SolveResult:
