@@ -339,14 +339,16 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
     return fig
 
 
-def save(fig, path: str | Path) -> Path:
-    """Write a figure atomically, in the format of the file's suffix (png, svg or pdf)."""
+def save(fig, path: str | Path, tight: bool = True) -> Path:
+    """Write a figure atomically, in the format of the file's suffix (png, svg or pdf); ``tight``
+    crops it to its content (a report page keeps its paper size)."""
     from .files.output import atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    box = "tight" if tight else None
     try:
-        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches="tight", format=path.suffix[1:]))
+        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
     finally:
         plt.close(fig)
 
@@ -378,33 +380,32 @@ def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) 
     """`synth analyze --report FILE.pdf`: one A4 page with the drawing at the first contact, the key
     numbers, the forces against θ2 and the grasp-state plane."""
     d = inp.design
-    fig = plt.figure(figsize=(8.27, 11.69))
-    gs = fig.add_gridspec(3, 2, height_ratios=[1.15, 0.75, 0.9], width_ratios=[1.25, 1], hspace=0.62, wspace=0.12,
-                          left=0.08, right=0.97, top=0.94, bottom=0.05)
-    fig.suptitle(title, fontsize=13, x=0.08, ha="left", gid="report_title")
+    fig = plt.figure(figsize=(8.27, 11.69))  # A4; legends in the right margin, clear of the data
+    fig.suptitle(title, fontsize=13, x=0.07, y=0.975, ha="left", gid="report_title")
     c = inp.contacts[0] if inp.contacts else None
     obj = inp.object_at(c) if c else None
-    ax = fig.add_subplot(gs[0, 0], gid="drawing")
+    ax = fig.add_axes([0.08, 0.665, 0.48, 0.27], gid="drawing")
     draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False, fontsize=7)
-    ax.title.set_fontsize(8.5)
-    tab = fig.add_subplot(gs[0, 1], gid="numbers")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False, fontsize=6.5)
+    ax.title.set_fontsize(8)
+    tab = fig.add_axes([0.62, 0.665, 0.36, 0.27], gid="numbers")
     tab.axis("off")
-    t = tab.table(cellText=[[k, v] for k, v in lines], colWidths=[0.5, 0.5], loc="upper center", cellLoc="left",
+    t = tab.table(cellText=[[k, v] for k, v in lines], colWidths=[0.52, 0.48], loc="upper center", cellLoc="left",
                   edges="horizontal")
     t.auto_set_font_size(False)
-    t.set_fontsize(8)
-    t.scale(1, 1.25)
-    tab.set_title("key numbers", loc="left")
-    ax = fig.add_subplot(gs[1, :], gid="forces")
+    t.set_fontsize(7.5)
+    t.scale(1, 1.2)
+    tab.set_title("key numbers", loc="left", fontsize=9)
+    ax = fig.add_axes([0.08, 0.36, 0.6, 0.17], gid="forces")
     draw_forces(ax, d, _contacts_or_default(inp))
     ax.set_title("contact forces against θ2")
-    _outside_legend(ax, fontsize=7)
-    ax = fig.add_subplot(gs[2, :], gid="grasp_state_plane")
+    _outside_legend(ax, fontsize=6.5)
+    ax = fig.add_axes([0.08, 0.08, 0.6, 0.2], gid="grasp_state_plane")
     handles = draw_grasp_state_plane(ax, d)
-    _outside_legend(ax, handles=handles, fontsize=7)
-    ax.text(0.0, -0.2, CAPTION, transform=ax.transAxes, fontsize=7.5, va="top")
-    return save(fig, path)
+    ax.title.set_fontsize(8.5)
+    _outside_legend(ax, handles=handles, fontsize=6.5)
+    ax.text(0.0, -0.2, CAPTION, transform=ax.transAxes, fontsize=7, va="top")
+    return save(fig, path, tight=False)
 
 
 def robust_figures(report: dict, values: dict):

@@ -178,7 +178,7 @@ def test_report_pdf_is_one_page_that_is_not_blank(tmp_path, capsys):
     assert len(pages) == 1
     img = mpimg.imread(pages[0])[..., :3]
     h, w = img.shape[:2]
-    assert h > w  # portrait
+    assert h / w == pytest.approx(297 / 210, rel=0.02)  # one A4 page, portrait
     ink = img.mean(axis=2) < 0.9
     for band in (ink[: h // 3], ink[h // 3: 2 * h // 3], ink[2 * h // 3:]):  # drawing+table, forces, plane
         assert band.mean() > 0.02
