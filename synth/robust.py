@@ -74,6 +74,7 @@ class Toleranced:
         lo, hi = (d.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs)))
         self.range = (lo, hi)
         self.data = [np.asarray(t.data(), float) for t in targets]
+        self._solvers: dict = {}  # IPOPT solvers of the worst-case refinements, built once each
 
     @classmethod
     def of_file(cls, inp) -> "Toleranced":
@@ -215,15 +216,24 @@ class Toleranced:
             nlp = {"x": ca.vertcat(z, t), "f": -t, "g": q_grid(x) - t}
             lbx, ubx, w0 = np.r_[np.zeros(n), -np.inf], np.r_[np.ones(n), np.inf], np.r_[z0, q0]
             lbg, ubg = np.zeros(GRID_NLP), np.full(GRID_NLP, np.inf)
-        else:
-            nlp = {"x": z, "f": sense * q_at(x, 0.0), "g": ca.SX(0, 1)}
-            lbx, ubx, w0, lbg, ubg = np.zeros(n), np.ones(n), z0, [], []
+        else:  # one NLP for both senses: the sign is a parameter
+            key = ("smooth", name)
+            if key not in self._solvers:
+                s = ca.SX.sym("s")
+                self._solvers[key] = ca.nlpsol("worst", "ipopt", {"x": z, "p": s, "f": s * q_at(x, 0.0)}, IPOPT)
+            solver = self._solvers[key]
+            sol = solver(x0=z0, p=sense, lbx=np.zeros(n), ubx=np.ones(n))
+            return self._checked(name, solver, sol, span)
         solver = ca.nlpsol("worst", "ipopt", nlp, IPOPT)
         sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        return self._checked(name, solver, sol, span)
+
+    def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
+        """A refinement's point, its value checked on the full θ2 grid (not the NLP's)."""
         if not solver.stats()["success"]:
             return None
-        xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:n], 0, 1)
-        val = float(self.evaluate(xs[None, :])[name][0])  # checked on the full grid, not the NLP's
+        xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:len(self.names)], 0, 1)
+        val = float(self.evaluate(xs[None, :])[name][0])
         return (val, xs) if math.isfinite(val) else None
 
 
@@ -259,7 +269,7 @@ def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: 
             cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
     lo = min(cand[1], key=lambda c: c[0])
     hi = max(cand[-1], key=lambda c: c[0])
-    g = tol.gradients(name, P[: min(len(P), 512)])
+    g = tol.gradients(name, P[: min(len(P), 256)])
     signs = np.sign(g)
     mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
     return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
