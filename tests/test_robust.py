@@ -182,3 +182,25 @@ def test_robust_synthesis_that_cannot_hold_names_the_requirement_and_the_toleran
     a = (0.5 - 25 * c * d + 0.75 * d) / (0.75 + 25 * c)
     best = float(re.search(r"best achievable smallest force is ([0-9.]+) N", err).group(1))
     assert best == pytest.approx(25 * (a - d), abs=1e-3)
+
+
+@pytest.mark.parametrize("extra,field", [
+    ("\n".join(f'{n} = "0.1 mm"' for n in ("proximal_length", "distal_length", "proximal_pulley_radius",
+                                            "distal_pulley_radius")) + '\nspring_stiffness = "1 %"\n'
+     'spring_neutral_angle = "1 deg"\nactuation_torque = "1 %"\n', "tolerances"),
+    ('crank_length = "0.1 mm"\n', "tolerances.crank_length"),
+])
+def test_robust_requirements_refuse_what_they_cannot_do(extra, field, tmp_path, capsys):
+    """More than six bands (2^7 corners), or a parameter the finger does not have."""
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_tendon_iop.toml").read_text() + "\n[tolerances]\n" + extra)
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and (f"{field} " in err or f"{field} =" in err)
+
+
+def test_robust_requirements_with_catalogue_parts_are_refused(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_catalogue_tendon.toml").read_text()
+                 + '\n[tolerances]\nproximal_length = "0.1 mm"\n')
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "catalogue" in err and "synth robust" in err
