@@ -197,35 +197,37 @@ class Toleranced:
 
         from .solvers.nlp import IPOPT
 
+        REFINE = IPOPT | {"ipopt.hessian_approximation": "limited-memory"}  # no Hessian to generate
         n = len(self.names)
         span = self.hi - self.lo
-        z = ca.SX.sym("z", n)
-        x = self.lo + span * z
         z0 = (x0 - self.lo) / span
         q_at, _, q_grid = self._casadi(name)
-        if q_grid is not None and sense == 1:
-            th = ca.SX.sym("th")
+        if q_grid is not None and sense == -1:  # the max of a min over θ2: an epigraph, per quantity
+            z, t = ca.SX.sym("z", n), ca.SX.sym("t")
+            q0 = float(np.nanmin(np.array(q_grid(x0))))
+            solver = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, t), "f": -t,
+                                                  "g": q_grid(self.lo + span * z) - t}, REFINE)
+            sol = solver(x0=np.r_[z0, q0], lbx=np.r_[np.zeros(n), -np.inf], ubx=np.r_[np.ones(n), np.inf],
+                         lbg=np.zeros(GRID_NLP), ubg=np.full(GRID_NLP, np.inf))
+            return self._checked(name, solver, sol, span)
+        # everything else: one NLP for every quantity and both senses, built once, over (x, θ2):
+        # min s·Σ w_k q_k(x, θ2) with w one-hot and s = ±1 as parameters (θ2 moves only grid quantities)
+        names = self.names_q()
+        if "all" not in self._solvers:
+            z, th = ca.SX.sym("z", n), ca.SX.sym("th")
+            w, sgn = ca.SX.sym("w", len(names)), ca.SX.sym("s")
+            x = self.lo + span * z
+            f = sgn * sum(w[k] * self._casadi(q)[0](x, th) for k, q in enumerate(names))
+            self._solvers["all"] = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, th), "p": ca.vertcat(w, sgn),
+                                                                "f": f}, REFINE)
+        t0 = 0.0
+        if q_grid is not None:  # start at the start's worst θ2
             grid = np.linspace(*self.range, GRID)
             vals = np.asarray(self.smooth(x0[:, None], grid=grid[:, None])[name], float)
-            nlp = {"x": ca.vertcat(z, th), "f": q_at(x, th), "g": ca.SX(0, 1)}
-            lbx, ubx = np.r_[np.zeros(n), self.range[0]], np.r_[np.ones(n), self.range[1]]
-            w0, lbg, ubg = np.r_[z0, grid[int(np.nanargmin(vals.ravel()))]], [], []
-        elif q_grid is not None:
-            t = ca.SX.sym("t")
-            q0 = float(np.nanmin(np.array(q_grid(x0))))
-            nlp = {"x": ca.vertcat(z, t), "f": -t, "g": q_grid(x) - t}
-            lbx, ubx, w0 = np.r_[np.zeros(n), -np.inf], np.r_[np.ones(n), np.inf], np.r_[z0, q0]
-            lbg, ubg = np.zeros(GRID_NLP), np.full(GRID_NLP, np.inf)
-        else:  # one NLP for both senses: the sign is a parameter
-            key = ("smooth", name)
-            if key not in self._solvers:
-                s = ca.SX.sym("s")
-                self._solvers[key] = ca.nlpsol("worst", "ipopt", {"x": z, "p": s, "f": s * q_at(x, 0.0)}, IPOPT)
-            solver = self._solvers[key]
-            sol = solver(x0=z0, p=sense, lbx=np.zeros(n), ubx=np.ones(n))
-            return self._checked(name, solver, sol, span)
-        solver = ca.nlpsol("worst", "ipopt", nlp, IPOPT)
-        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            t0 = grid[int(np.nanargmin(vals.ravel()))]
+        solver = self._solvers["all"]
+        sol = solver(x0=np.r_[z0, t0], p=np.r_[np.eye(len(names))[names.index(name)], sense],
+                     lbx=np.r_[np.zeros(n), self.range[0]], ubx=np.r_[np.ones(n), self.range[1]])
         return self._checked(name, solver, sol, span)
 
     def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
