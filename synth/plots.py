@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Arc, Circle, Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star  # noqa: E402
 from .finger import contact_point  # noqa: E402
@@ -430,6 +431,7 @@ def robust_figures(report: dict, values: dict):
                 ax.axvline(x, color="tab:red", ls="--", lw=1)
         ax.set_title(METRIC_LABELS.get(k, (k,))[0] + unit, fontsize=9.5)
         ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
     for ax in list(axes.flat)[len(keys):]:
         ax.axis("off")
     hist.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False)
@@ -441,8 +443,9 @@ def robust_figures(report: dict, values: dict):
         ax.barh(names, vals, color=["tab:red" if x > 0 else "tab:blue" for x in vals], gid=f"tornado_{k}")
         ax.axvline(0, color="k", lw=0.6)
         unit = f" [{qs[k]['unit']}]" if qs[k]["unit"] else ""
-        ax.set_title(f"{k}: change over one band{unit}", fontsize=9)
+        ax.set_title(f"{METRIC_LABELS.get(k, (k,))[0]}: change over one band{unit}", fontsize=9)
         ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
     for ax in list(axes.flat)[len(keys):]:
         ax.axis("off")
     tor.tight_layout()
