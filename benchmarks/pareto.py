@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.files.requirements_file import load_requirements
-from synth.pareto import exact_values, front, hypervolume, non_dominated
+from synth.pareto import exact_values, front, hypervolume
 from synth.problem import blocks
 from synth.verify import verify
 

@@ -269,9 +269,6 @@ def _robust(args) -> int:
     if not 16 <= args.samples <= 1_000_000:
         raise InputError("--samples", args.samples, "must be a whole number from 16 to 1000000", "e.g. --samples 2000")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
-    if not inp.tolerances:
-        raise InputError("tolerances", None, f"{args.file} has no [tolerances] table",
-                         'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
     report, values = robust(inp, args.samples, args.seed)
     if plot_dir is not None:
         from .plots import robust_figures, save
@@ -323,10 +320,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     a = sub.add_parser("analyze", help="everything the paper can say about one finger file")
     a.add_argument("file", help="finger file (TOML), see README")
-    a.add_argument("--json", action="store_true", help="print one JSON object in SI units")
-    a.add_argument("--plot", metavar="DIR", help="draw the finger at each contact, its grasp-state plane, "
-                   "and f1, f2 against theta2 into DIR")
-    a.add_argument("--format", choices=FORMATS, default="png", help="of the --plot figures (default png)")
+    _output_args(a, "draw the finger at each contact, its grasp-state plane, and f1, f2 against theta2 into DIR")
     a.add_argument("--report", metavar="FILE.pdf", help="a one-page PDF report: drawing, forces, grasp-state "
                    "plane and the key numbers")
     a.set_defaults(run=_analyze)

@@ -92,7 +92,7 @@ def hypervolume(F: np.ndarray, ref: np.ndarray) -> float:
     if F.shape[1] == 1:
         return float(ref[0] - F[:, 0].min())
     F = F[np.argsort(F[:, -1])]
-    vol, prev = 0.0, None
+    vol = 0.0
     for k in range(len(F)):  # slabs along the last objective
         lo = F[k, -1]
         hi = F[k + 1, -1] if k + 1 < len(F) else ref[-1]

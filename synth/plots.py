@@ -268,7 +268,7 @@ def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 
 def axis_label(name: str, kind: str | None) -> tuple[str, float]:
     """The label of an atlas axis with its unit, and the factor from SI to that unit."""
     if kind in (None, "ratio"):
-        return name, 1.0
+        return name.replace("_", " "), 1.0
     unit, k = DISPLAY[kind]
     return f"{name.replace('_', ' ')} [{unit}]", k
 
@@ -301,7 +301,7 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
         extra(ax)
     if mark is not None:
         ax.plot(mark[0] * kx, mark[1] * ky, "r*", ms=13, mec="w", label="current design", gid="current_design")
-    handles += [h for h in ax.get_legend_handles_labels()[0]]
+    handles += ax.get_legend_handles_labels()[0]
     if handles:
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     ax.set_xlabel(xl)
@@ -484,10 +484,9 @@ def pareto_figure(r: dict, free: list[str]):
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
     tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
     tab.axis("off")
-    rows = [[str(i)] + [f"{p['design'][f]:.4g}" if BY_NAME[f].kind == "ratio" else
-                         f"{p['design'][f] * (180 / math.pi if BY_NAME[f].kind == 'angle' else MM if BY_NAME[f].kind == 'length' else 1):.4g}"
-                         for f in free] for i, p in enumerate(r["points"])]
-    heads = ["#"] + [f.replace("_", " ") + {"length": " [mm]", "angle": " [deg]"}.get(BY_NAME[f].kind, "") for f in free]
+    cols = [axis_label(f, BY_NAME[f].kind) for f in free]  # (label with its unit, factor from SI)
+    rows = [[str(i)] + [f"{p['design'][f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r["points"])]
+    heads = ["#"] + [label for label, _ in cols]
     t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
     t.auto_set_font_size(False)
     t.set_fontsize(8)

@@ -326,20 +326,18 @@ def pareto_summary(r: dict, free: list[str]) -> str:
     """Text of `synth pareto`: the verified non-dominated points, the knee and the hypervolume."""
     from .parameters import BY_NAME
 
-    names = [o["name"] for o in r["objectives"]]
+    unit = {o["name"]: o["unit"] for o in r["objectives"]}
     L = [r["method"], f"{len(r['points'])} non-dominated verified points ({r['solves']} NLP solves, "
          f"{r['iterations']} iterations, {r['wall_time_s']:.2f} s); * = knee", ""]
     head = [f"{o['name']} ({o['sense']})" for o in r["objectives"]] + free
     L.append("  " + "".join(f"{h:>24s}" for h in head))
     for i, p in enumerate(r["points"]):
-        cells = [quantity(p["objectives"][n], UNITS_OF[n]) for n in names]
+        cells = [quantity(p["objectives"][n], u) for n, u in unit.items()]
         cells += [f"{p['design'][f]:.4g}" if BY_NAME[f].kind == "ratio" else fmt(p["design"][f], BY_NAME[f].kind)
                   for f in free]
         L.append(("* " if i == r["knee"] else "  ") + "".join(f"{c:>24s}" for c in cells))
     hv = r["hypervolume"]
-    ref = ", ".join(f"{k} {quantity(v, UNITS_OF[k])}" for k, v in hv["reference"].items())
+    ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in hv["reference"].items())
     L += ["", f"hypervolume {hv['value']:.6g} against the reference point ({ref}); {hv['note']}"]
     return "\n".join(L)
 
-
-UNITS_OF = {"isotropy_error": "N", "mu_star": "", "min_force": "N", "max_force": "N", "length": "m"}

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .criteria.ejection import tip_margin
-from .criteria.stability import mu_star_circles_batch
+from .criteria.stability import grid_span, mu_star_circles_batch
 from .errors import InputError, SynthError
 from .ops import CASADI, NUMPY
 from .parameters import PARAMETERS
@@ -42,7 +42,7 @@ class Worst:
     hi: float
     lo_method: str
     hi_method: str
-    monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth)
+    monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth, or not checked)
 
 
 class Toleranced:
@@ -53,7 +53,7 @@ class Toleranced:
         ContactTargets and CylinderTargets as in a requirements file."""
         if not tolerances:
             raise InputError("tolerances", None, "the file has no [tolerances] table",
-                             'add one, e.g. [tolerances] crank_length = "0.1 mm"')
+                             'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
         d = design
         kind = d.transmission.kind
         params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
@@ -70,9 +70,8 @@ class Toleranced:
         self.lo, self.hi = self.req.bounds()
         self.nominal = (self.lo + self.hi) / 2
         self.dist = {t.name: t.distribution for t in tolerances}
-        arcs = d.allowed_arcs()  # the nominal's range of motion, where the margins are required
-        lo, hi = (d.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs)))
-        self.range = (lo, hi)
+        self.range = grid_span(d)  # the nominal's range of motion, where the margins are required
+        self.grid = np.linspace(*self.range, GRID)
         self.data = [np.asarray(t.data(), float) for t in targets]
         self._solvers: dict = {}  # IPOPT solvers of the worst-case refinements, built once each
 
@@ -101,7 +100,7 @@ class Toleranced:
         for i in range(len(self.req.targets)):
             f1, f2, *_ = target_forces(self.req, v, i, self.data[i], ops)
             out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f1, f2, f1 - f2
-        th = np.linspace(*self.range, GRID)[:, None] if grid is None else grid
+        th = self.grid[:, None] if grid is None else grid
         R, disc, _ = ratio_and_disc(self.req, v, th, ops)
         T2 = spring_torque(th, v["ks"], v["theta2_0"])
         out["closing_ejection_margin"] = tip_margin(th, v["l1"], v["l2"], R, T2, v["Ta"], ops) / (v["Ta"] * v["l1"])
@@ -177,15 +176,17 @@ class Toleranced:
                          for k, q in at.items()}
         return self._fun[name]
 
+    def worst_theta(self, name: str, P: np.ndarray) -> np.ndarray:
+        """The θ2 of the grid where a grid quantity is least, at each point of P (0 for the others)."""
+        if not name.endswith("margin"):
+            return np.zeros(len(P))
+        with np.errstate(all="ignore"):
+            vals = np.broadcast_to(np.asarray(self.smooth(P.T)[name], float), (GRID, len(P)))
+        return self.grid[np.argmin(np.where(np.isnan(vals), np.inf, vals), axis=0)]
+
     def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
         """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
-        grid = np.linspace(*self.range, GRID)
-        if name.endswith("margin"):
-            with np.errstate(all="ignore"):
-                vals = np.asarray(self.smooth(P.T, grid=grid[:, None])[name], float)
-            ths = grid[np.argmin(np.broadcast_to(vals, (GRID, len(P))), axis=0)]
-        else:
-            ths = np.zeros(len(P))
+        ths = self.worst_theta(name, P)
         return np.array(self._casadi(name)[1].map(len(P))(P.T, ths.reshape(1, -1))).T
 
     def refine(self, name: str, x0: np.ndarray, sense: int) -> tuple[float, np.ndarray] | None:
@@ -220,11 +221,7 @@ class Toleranced:
             f = sgn * sum(w[k] * self._casadi(q)[0](x, th) for k, q in enumerate(names))
             self._solvers["all"] = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, th), "p": ca.vertcat(w, sgn),
                                                                 "f": f}, REFINE)
-        t0 = 0.0
-        if q_grid is not None:  # start at the start's worst θ2
-            grid = np.linspace(*self.range, GRID)
-            vals = np.asarray(self.smooth(x0[:, None], grid=grid[:, None])[name], float)
-            t0 = grid[int(np.nanargmin(vals.ravel()))]
+        t0 = float(self.worst_theta(name, x0[None, :])[0])  # start at the start's worst θ2
         solver = self._solvers["all"]
         sol = solver(x0=np.r_[z0, t0], p=np.r_[np.eye(len(names))[names.index(name)], sense],
                      lbx=np.r_[np.zeros(n), self.range[0]], ubx=np.r_[np.ones(n), self.range[1]])
@@ -250,9 +247,9 @@ def _wilson(k: int, n: int) -> tuple[float, float]:
     return (0.0 if k == 0 else max(0.0, mid - half), 1.0 if k == n else min(1.0, mid + half))
 
 
-def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: dict | None) -> Worst:
+def _worst(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
     """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
-    from the best corner; the samples are compared, never used to widen the interval silently."""
+    from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
     cand = {1: [], -1: []}  # sense → (value, method)
     if C is not None:
         cv = Cv[name]
@@ -271,9 +268,10 @@ def _worst(tol: Toleranced, name: str, P: np.ndarray, C: np.ndarray | None, Cv: 
             cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
     lo = min(cand[1], key=lambda c: c[0])
     hi = max(cand[-1], key=lambda c: c[0])
-    g = tol.gradients(name, P[: min(len(P), 256)])
-    signs = np.sign(g)
-    mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
+    mono = None
+    if P is not None:
+        signs = np.sign(tol.gradients(name, P[: min(len(P), 256)]))
+        mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
     return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
 
 
@@ -370,7 +368,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     return report, vals | {"mu_star": mu}
 
 
-def worst_case_checks(req: Requirements, x, samples: int = 256) -> dict:
+def worst_case_checks(req: Requirements, x) -> dict:
     """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
     Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
     from .verify import Check
@@ -378,8 +376,7 @@ def worst_case_checks(req: Requirements, x, samples: int = 256) -> dict:
     tol = Toleranced(req.design(x), req.targets, req.tolerances)
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
     Cv = tol.evaluate(C) if C is not None else None
-    S = tol.samples(samples)
-    worst = {k: _worst(tol, k, S, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
+    worst = {k: _worst(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
     forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
     how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
     out = {}
