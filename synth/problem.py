@@ -306,13 +306,32 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
         iso.append((f1 - f2) / fs)
         C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
         exact.append(isotropy_residual(req, v, C, cl))
-    for t in (req.theta2_grid() if grid is None else grid):
-        t = float(t)
+    t = np.asarray(req.theta2_grid() if grid is None else grid, float)
+    if ops is not NUMPY:  # CasADi: the whole grid as one column
+        ts = [t]
+    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()):  # one row per θ2, broadcast against v
+        ts = [t.reshape((-1,) + (1,) * len(np.broadcast_shapes(*(np.shape(val) for val in v.values()))))]
+    else:  # another modelling tool's expressions (cvxpy): one θ2 at a time
+        ts = list(t)
+    for t in ts:
         R, disc, _ = ratio_and_disc(req, v, t, ops)
         if req.transmission == "linkage":
-            out["linkage.assembly"].append(disc - DISC_MARGIN)
+            out["linkage.assembly"] += _rows(disc - DISC_MARGIN, t, ops)
         if req.closing_ejection_free:
             T2 = spring_torque(t, v["ks"], v["theta2_0"])
-            out["stability.closing_ejection_free"].append(tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN)
+            m = tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN
+            out["stability.closing_ejection_free"] += _rows(m, t, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
+
+
+def _rows(m, t, ops) -> list:
+    """A margin computed on θ2 values t (one, or the whole grid at once) as one entry per θ2."""
+    if np.ndim(t) == 0:
+        return [m]
+    if ops is NUMPY:
+        return list(np.broadcast_to(m, np.broadcast_shapes(np.shape(m), t.shape)))
+    import casadi as ca
+
+    m = ca.SX(m)
+    return ca.vertsplit(m) if m.numel() == len(t) else [m] * len(t)
 
