@@ -24,3 +24,4 @@ class SolveResult:
     message: str = ""
     starts: int = 1  # multi-start runs behind this result
     epigraph: float | None = None  # t of a max-type objective: the worst margin or error at x
+    duals: tuple | None = None  # IPOPT's (z, λ_x, λ_g) at x, to warm-start a nearby solve

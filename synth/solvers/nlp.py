@@ -18,6 +18,9 @@ from . import SolveResult
 IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "record_time": False,
          "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500, "ipopt.mu_init": 1e-3,
          "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "show_eval_warnings": False}
+# re-solving from a nearby optimum with its multipliers: 3 instead of 10 iterations per ε-front point
+WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8, "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9}
 
 
 class SynthesisNLP:
@@ -93,7 +96,10 @@ class SynthesisNLP:
         extra_p = ca.SX(0, 1) if params is None else params
         self.param_values = np.zeros(extra_p.shape[0])
         nlp = {"x": z, "p": ca.vertcat(p, x0_ref, extra_p), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
-        self.solver = ca.nlpsol("synth", "ipopt", nlp, IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {}))
+        opts = IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {})
+        self.solver = ca.nlpsol("synth", "ipopt", nlp, opts)
+        self._warm_solver = None
+        self._warm_args = (nlp, opts | WARM)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
         self.ubx = np.r_[np.ones(n), np.inf] if use_t else np.ones(n)
@@ -114,23 +120,23 @@ class SynthesisNLP:
         data = self.data()
         keep = [i for i, n in enumerate(self.block_names) if n not in ("objective", "isotropy")]
         lb = self.lbg[keep]
-        score = []
-        for z in cand:
-            zz = np.r_[z, 0.0] if self.use_t else z
-            g = np.array(self.g_fun(zz, np.r_[data, z, self.param_values])).ravel()[keep]
-            bad = np.where(np.isfinite(g), np.maximum(lb - g, 0.0), 1e6)
-            score.append(bad.sum())
+        zz = np.c_[cand, np.zeros(pool)] if self.use_t else cand
+        ps = np.c_[np.tile(data, (pool, 1)), cand, np.tile(self.param_values, (pool, 1))]
+        g = np.array(self.g_fun.map(pool)(zz.T, ps.T))[keep]  # every candidate in one call
+        score = np.where(np.isfinite(g), np.maximum(lb[:, None] - g, 0.0), 1e6).sum(axis=0)
         order = np.argsort(score, kind="stable")[: k - 1]
         return [np.array(first)] + [cand[i] for i in order]
 
     def data(self) -> np.ndarray:
         return np.array([x for t in self.req.targets for x in t.data()], float)
 
-    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None) -> SolveResult:
+    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None,
+              warm: SolveResult | None = None) -> SolveResult:
         """Multi-start solve; the best feasible point wins (else the least violating).
 
         ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
-        ``params`` are the values of the constructor's ``params``.
+        ``params`` are the values of the constructor's ``params``. ``warm``: one start from that
+        earlier result of this NLP, with its multipliers (for a sequence of nearby problems).
         """
         if params is not None:
             self.param_values = np.asarray(params, float).ravel()
@@ -138,26 +144,36 @@ class SynthesisNLP:
         lbz, ubz = self.lbx.copy(), self.ubx.copy()
         if lbx is not None:
             lbz[: self.n], ubz[: self.n] = lbx, ubx
+        solver, kw = self.solver, {}
+        if warm is not None and warm.duals is not None:
+            if self._warm_solver is None:
+                import casadi as ca
+
+                self._warm_solver = ca.nlpsol("synth_warm", "ipopt", *self._warm_args)
+            solver, (z0, kw["lam_x0"], kw["lam_g0"]) = self._warm_solver, warm.duals
+            x0s = [z0[: self.n]]
         x0s = self.starts(starts or self.req.starts) if x0s is None else x0s
         best = None
         t0 = time.perf_counter()
         iters = 0
         for x0 in x0s:
-            z0 = np.r_[x0, 0.0] if self.use_t else x0
-            sol = self.solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg)
-            st = self.solver.stats()
+            z0 = warm.duals[0] if kw else np.r_[x0, 0.0] if self.use_t else x0
+            sol = solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg, **kw)
+            st = solver.stats()
             iters += st.get("iter_count", 0)
             gv = np.array(sol["g"]).ravel()
             viol = float(np.max(np.r_[0.0, self.lbg - gv, gv - self.ubg]))
             f = float(sol["f"])
             key = (viol > 1e-7, f if viol <= 1e-7 else viol)
             if best is None or key < best[0]:
-                best = (key, np.array(sol["x"]).ravel(), st["return_status"], viol, f)
-        (infeasible, _), z, status, viol, f = best
+                z = np.array(sol["x"]).ravel()
+                best = (key, z, st["return_status"], viol, f, (z, np.array(sol["lam_x"]).ravel(),
+                                                               np.array(sol["lam_g"]).ravel()))
+        (infeasible, _), z, status, viol, f, duals = best
         x = self.lo + self.span * np.clip(z[: self.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
         return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
-                           starts=len(x0s), epigraph=float(z[-1]) if self.use_t else None)
+                           starts=len(x0s), epigraph=float(z[-1]) if self.use_t else None, duals=duals)
 
     def violations(self, x_si, data=None) -> dict[str, float]:
         """Worst violation of each block at x (positive = violated)."""
