@@ -64,13 +64,13 @@ class _Terms:
 
 
 def exact_values(req: Requirements, x, ver=None) -> dict[str, float]:
-    """Every objective of the design x by the analysis core (SI)."""
+    """Every objective of the design x by the analysis core (SI); μ* only if ``ver`` has it."""
     ver = ver or verify(req, x)
     d = req.design(x)
     fs = [f for t in ver.targets for f in (t.f1, t.f2)]
-    return {"isotropy_error": ver.isotropy_error, "mu_star": ver.mu_star if ver.mu_star is not None else math.nan,
-            "min_force": min(fs) if fs else math.nan, "max_force": max(fs) if fs else math.nan,
-            "length": d.l1 + d.l2}
+    out = {"isotropy_error": ver.isotropy_error, "min_force": min(fs) if fs else math.nan,
+           "max_force": max(fs) if fs else math.nan, "length": d.l1 + d.l2}
+    return out | ({"mu_star": ver.mu_star} if ver.mu_star is not None else {})
 
 
 def non_dominated(F: np.ndarray, rel: float = 1e-7) -> np.ndarray:
@@ -140,8 +140,8 @@ class _Epsilon:
         """ε values that constrain nothing, for the NLP whose primary objective is o."""
         return np.array([LOOSE * SENSE[n] for n in self.names if n != o])
 
-    def run(self, o, params, x0s=None):
-        r = self.nlps[o].solve(params=params, x0s=None if x0s is None else
+    def run(self, o, params, x0s=None, warm=None):
+        r = self.nlps[o].solve(params=params, warm=warm, x0s=None if x0s is None else
                                [(x - self.nlps[o].lo) / self.nlps[o].span for x in x0s])
         self.solves, self.iters = self.solves + r.starts, self.iters + r.n_iter
         return r
@@ -169,10 +169,10 @@ def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np
     ordered by the first objective."""
     pts = []
     for x in candidates:
-        ver = verify(req, x)
+        ver = verify(req, x, with_mu_star="mu_star" in names)
         if ver.ok:
             pts.append((x, exact_values(req, x, ver)))
-    F = np.array([[SENSE[o] * p[1][o] for o in names] for p in pts]).reshape(-1, len(names))
+    F = np.array([[SENSE[o] * p[1].get(o, math.nan) for o in names] for p in pts]).reshape(-1, len(names))
     keep = np.all(np.isfinite(F), axis=1)
     F, pts = F[keep], [p for p, k in zip(pts, keep) if k]
     if not pts:
@@ -208,14 +208,14 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     for o in others:  # from the worst anchor's value to the objective's own best
         vals = [_scaled(terms, o, req, x) for x in anchors.values()]
         grids.append(np.linspace(max(vals) if SENSE[o] > 0 else min(vals), _scaled(terms, o, req, anchors[o]), points))
-    results, x_prev, failed = [], anchors[primary], 0
+    results, prev, failed = [], None, 0
     combos = list(itertools.product(*grids))
     for k, e in enumerate(combos):
-        r = eps.run(primary, np.array(e), [x_prev])  # warm start from the last point
-        if not r.success:  # then from the anchors
+        r = eps.run(primary, np.array(e), [anchors[primary]] if prev is None else None, warm=prev)
+        if not r.success:  # then from the anchors, cold
             r = eps.run(primary, np.array(e), [anchors[o] for o in others])
         if r.success:
-            x_prev = r.x
+            prev = r  # the next ε starts from here, multipliers too
             results.append(r.x)
         failed += not r.success
         if progress:

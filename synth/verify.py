@@ -119,8 +119,9 @@ def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict
     return out
 
 
-def verify(req: Requirements, x) -> Verification:
-    """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met."""
+def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
+    """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met.
+    ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it."""
     try:
         d = req.design(x)
     except SynthError as e:
@@ -136,11 +137,13 @@ def verify(req: Requirements, x) -> Verification:
         reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
                                                         d.l2, "m", detail={"value_is": "max e(theta2) on the phalanx",
                                                                            "required_is": "l2"})
-    try:
-        mu = mu_star(d)
-        mu_val, parts = mu.mu_star, mu.parts
-    except SynthError:
-        mu_val, parts = None, None
+    mu_val, parts = None, None
+    if with_mu_star or req.min_mu_star is not None:
+        try:
+            mu = mu_star(d)
+            mu_val, parts = mu.mu_star, mu.parts
+        except SynthError:
+            pass
     if req.min_mu_star is not None:
         reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
                                               req.min_mu_star)
@@ -152,7 +155,8 @@ def verify(req: Requirements, x) -> Verification:
     data = [np.asarray(t.data(), float) for t in req.targets]
     with np.errstate(all="ignore"):
         b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
-    worst = max((max(0.0, -float(m)) for ms in b.hard.values() for m in ms), default=0.0)
+    margins = np.array([m for ms in b.hard.values() for m in ms], float)
+    worst = float(np.fmax(0.0, -margins).max(initial=0.0))  # NaN margins (no design there) ignored
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
                         worst)
