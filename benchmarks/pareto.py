@@ -6,7 +6,7 @@ budget of evaluations stated below; its final non-dominated points are verified 
 hypervolumes use our front's reference point.
 
     pip install -e '.[bench]'        # pymoo
-    python benchmarks/pareto.py [--points K] [--budget N] [--seeds S]
+    python benchmarks/pareto.py [--points K] [--budgets N,M,...] [--seeds S]
 """
 from __future__ import annotations
 
@@ -60,29 +60,41 @@ def nsga2(req, budget: int, seed: int, pop: int = 50):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=50, help="epsilon values (NSGA-II keeps 50 points)")
-    ap.add_argument("--budget", type=int, default=5000, help="NSGA-II evaluations")
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--budgets", default="5000,20000,80000", help="NSGA-II evaluation budgets, comma-separated")
+    ap.add_argument("--seeds", type=int, default=3, help="NSGA-II seeds per budget (and runs of ours)")
     args = ap.parse_args()
+    import casadi  # noqa: F401  imported before the clock, as pymoo is
+
     req = load_requirements(ROOT / "problems/pareto_tendon.toml")
-    t = time.perf_counter()
-    ours = front(req, NAMES, args.points)
-    t_ours = time.perf_counter() - t
+    walls = []
+    for _ in range(args.seeds):  # each run builds its NLPs afresh
+        t = time.perf_counter()
+        ours = front(req, NAMES, args.points)
+        walls.append(time.perf_counter() - t)
+    t_ours = max(walls)
     F = np.array([[p["objectives"][n] for n in NAMES] for p in ours["points"]])
     ref = np.array([ours["hypervolume"]["reference"][n] for n in NAMES])
     hv = hypervolume(F, ref)
     print(f"problems/pareto_tendon.toml, objectives {', '.join(NAMES)} (both minimised); reference point "
           f"({ref[0]:.4g} N, {1e3 * ref[1]:.4g} mm)")
     print(f"ours (epsilon-constraint, {args.points} epsilon values): {len(F)} verified points, hypervolume {hv:.6g}, "
-          f"{t_ours:.2f} s, {ours['solves']} NLP solves, {ours['iterations']} IPOPT iterations")
-    for budget in (args.budget, 4 * args.budget):
+          f"{min(walls):.3f}-{t_ours:.3f} s over {len(walls)} runs, {ours['solves']} NLP solves, "
+          f"{ours['iterations']} IPOPT iterations")
+    for budget in (int(b) for b in args.budgets.split(",")):
+        rows = []
         for seed in range(args.seeds):
             G, wall, n = nsga2(req, budget, seed)
             hv_g = hypervolume(G, ref) if len(G) else 0.0
             tol = 1e-7 * np.ptp(F, axis=0)
             dominated = sum(bool(np.any(np.all(F <= g + tol, axis=1) & np.any(F < g - tol, axis=1))) for g in G)
+            rows.append((hv_g, wall))
             print(f"NSGA-II, {budget} evaluations, seed {seed}: {len(G)}/{n} final points verified, hypervolume "
-                  f"{hv_g:.6g} ({100 * hv_g / hv:.1f} % of ours), {wall:.2f} s ({wall / t_ours:.1f}x our time); "
+                  f"{hv_g:.6g} ({100 * hv_g / hv:.2f} % of ours), {wall:.2f} s ({wall / t_ours:.1f}x our slowest run); "
                   f"ours dominates {dominated} of them")
+        met = all(hv >= h and t_ours <= w / 10 for h, w in rows)
+        print(f"  goal at {budget} evaluations (hypervolume >= NSGA-II's in <= 1/10 of its time, every seed): "
+              f"{'met' if met else 'not met'}; our slowest run takes 1/{min(w for _, w in rows) / t_ours:.1f} "
+              "of NSGA-II's fastest")
 
 
 if __name__ == "__main__":
