@@ -178,7 +178,7 @@ def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np
     if not pts:
         raise InputError("requirements", None, "no point of the front passes verification", "check the requirements")
     tol = 1e-7 * np.maximum(np.ptp(F, axis=0), 1e-300)
-    first = [i for i in range(len(F)) if not any(np.all(np.abs(F[j] - F[i]) <= tol) for j in range(i))]
+    first = [i for i in range(len(F)) if not np.all(np.abs(F[:i] - F[i]) <= tol, axis=1).any()]
     F, pts = F[first], [pts[i] for i in first]  # one of each set of coincident points
     nd = non_dominated(F)
     F, pts = F[nd], [p for p, k in zip(pts, nd) if k]
