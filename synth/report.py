@@ -248,7 +248,9 @@ def outcome_summary(res: dict) -> str:
     if rb:
         L.append(f"robust  every hard requirement at the {rb['scenarios']} corners of the tolerance box ({rb['tolerances']}),"
                  " checked by the worst-case search (robust.* above)")
-        if "cost_isotropy_error" in rb:
+        if rb.get("both_isotropy_exact"):
+            L.append("        both the robust and the nominal design are exactly isotropic: robustness costs no isotropy")
+        elif "cost_isotropy_error" in rb:
             L.append(f"        max |f1 - f2| {rb['robust_isotropy_error']:.4g} N robust vs {rb['nominal_isotropy_error']:.4g} N "
                      f"nominal: robustness costs {rb['cost_isotropy_error']:.4g} N of isotropy")
     for n in res["notes"]:

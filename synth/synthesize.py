@@ -256,6 +256,7 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
                   "robust_isotropy_error": out.verification.isotropy_error if out.success else None}
     if nominal.success and out.success:
         out.robust["cost_isotropy_error"] = out.verification.isotropy_error - nominal.verification.isotropy_error
+        out.robust["both_isotropy_exact"] = nominal.verification.isotropy_exact and out.verification.isotropy_exact
     if not out.success and nominal.success:
         # which tolerance breaks it: the ones without which the robust problem can be solved
         culprits = []

@@ -170,6 +170,19 @@ def test_robust_synthesis_pays_isotropy_for_the_force_bound(tmp_path, capsys):
     assert res["requirements"]["robust.forces.min"]["value"] == pytest.approx(5.0, abs=1e-4)
 
 
+def test_robust_synthesis_whose_bound_does_not_bind_costs_nothing(tmp_path, capsys):
+    """±0.01 mm moves α by ±0.00067: f1 ≥ 5 N needs α ≤ 0.2236, f2 ≥ 5 N needs α ≥ 0.2007 at the band's
+    edges, and the isotropic α = 0.21639 lies between: both designs are exactly isotropic."""
+    p = tmp_path / "r.toml"
+    p.write_text(ROBUST_IOP.replace("{band}", "0.01"))
+    rc, out, err = run(capsys, "design", p, "--json")
+    rb = json.loads(out)["robust"]
+    assert rc == 0, err
+    assert rb["both_isotropy_exact"] and abs(rb["cost_isotropy_error"]) < 1e-6
+    rc, text, _ = run(capsys, "design", p)
+    assert "robustness costs no isotropy" in text and "N of isotropy" not in text
+
+
 def test_robust_synthesis_that_cannot_hold_names_the_requirement_and_the_tolerance(tmp_path, capsys):
     """±0.5 mm moves α by ±0.033: f2 ≥ 5 N at α − 0.033 and f1 ≥ 5 N at α + 0.033 cannot both hold."""
     p = tmp_path / "r.toml"
