@@ -105,3 +105,24 @@ def test_pareto_cli(tmp_path, capsys):
 def test_bad_objectives(objectives, capsys):
     rc, _, err = run(capsys, "pareto", PARETO, "--objectives", objectives)
     assert rc == 2 and "--objectives" in err
+
+
+def test_warm_start_reaches_the_cold_optimum_in_fewer_iterations():
+    """SynthesisNLP.solve(warm=): from the previous ε point with its multipliers, the same optimum as a
+    multi-start cold solve (its value to 1e-9; the design is not unique where ε does not bind), in
+    fewer iterations, at every ε."""
+    from dataclasses import replace
+
+    from synth.pareto import _Epsilon, _Terms
+
+    req = replace(load_requirements(PARETO), objective="best_isotropy")
+    eps = _Epsilon(req, ["isotropy_error", "length"], _Terms(req))
+    nlp = eps.nlps["isotropy_error"]
+    prev, warm_iters, cold_iters = nlp.solve(params=[1.0]), 0, 0
+    for e in np.linspace(0.95, 0.55, 8):  # l1 + l2 ≤ e × 160 mm, down to nearly the shortest finger
+        cold = nlp.solve(params=[e])
+        warm = nlp.solve(params=[e], warm=prev)
+        assert cold.success and warm.success and warm.starts == 1
+        assert warm.objective == pytest.approx(cold.objective, abs=1e-9) and warm.max_violation < 1e-9, e
+        warm_iters, cold_iters, prev = warm_iters + warm.n_iter, cold_iters + cold.n_iter / cold.starts, warm
+    assert warm_iters < 0.6 * cold_iters
