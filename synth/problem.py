@@ -328,8 +328,9 @@ def _rows(m, t, ops) -> list:
     """A margin computed on θ2 values t (one, or the whole grid at once) as one entry per θ2."""
     if np.ndim(t) == 0:
         return [m]
-    if ops is NUMPY:
-        return list(np.broadcast_to(m, np.broadcast_shapes(np.shape(m), t.shape)))
+    if ops is NUMPY:  # floats for one design (tolist is 7x faster than list), rows for a batch
+        m = np.broadcast_to(m, np.broadcast_shapes(np.shape(m), t.shape))
+        return m.tolist() if m.ndim == 1 else list(m)
     import casadi as ca
 
     m = ca.SX(m)
