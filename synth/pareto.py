@@ -1,7 +1,8 @@
 """`synth pareto`: the trade-off between design objectives, traced by the ε-constraint method.
 
 One CasADi NLP per primary objective is built once (:class:`synth.solvers.nlp.SynthesisNLP` with
-the ε values as NLP parameters) and re-solved with warm starts along a grid of ε; every point is
+the ε values as NLP parameters; augmented with three objectives, see :class:`_Epsilon`) and
+re-solved with warm starts along a grid of ε; every point is
 verified by the analysis core like any design, and the front is the non-dominated set of the
 verified points, by their exact values.
 
@@ -116,7 +117,16 @@ def knee(F: np.ndarray) -> int:
 
 class _Epsilon:
     """One NLP per objective as the primary one, the others bounded by ε (NLP parameters), each
-    built once; counts the solves and iterations."""
+    built once; counts the solves and iterations.
+
+    Three objectives are augmented (AUGMECON): each other objective n has a variable s_n between its
+    terms and ε_n (max(terms) ≤ s_n ≤ ε_n when minimised), and RHO·Σ ±s_n rewards improving it. Where
+    the primary objective is indifferent, the others are then at their best, so every point is
+    Pareto-optimal, not only weakly: a point whose ε bound does not bind would otherwise keep an
+    arbitrary value there. With two objectives such a point ties the lexicographic anchor and is
+    dominated by it, so the non-dominated filter already removes it."""
+
+    RHO = 1e-6  # scaled units: the primary gives up at most RHO per unit gained by the others
 
     def __init__(self, req: Requirements, names: list[str], terms: _Terms):
         import casadi as ca
@@ -129,12 +139,18 @@ class _Epsilon:
         for o in names:
             others = [n for n in names if n != o]
             eps = ca.SX.sym("eps", len(others))
+            s = ca.SX.sym("s", len(others)) if len(names) > 2 else None
+            bound = eps if s is None else s
             extra = {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e for e in terms(o, x, v)])(o)}
-            for j, n in enumerate(others):  # better than ε: max(terms) ≤ ε (min), min(terms) ≥ ε (max)
-                extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (eps[j] - e)
+            for j, n in enumerate(others):  # terms ≤ s_n ≤ ε_n (min), terms ≥ s_n ≥ ε_n (max); s_n = ε_n if two
+                extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (bound[j] - e)
                                                                              for e in terms(n, x, v)])(n, j)
+                if s is not None:
+                    extra[f"pareto.slack.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (eps[j] - s[j])])(n, j)
             self.nlps[o] = SynthesisNLP(req, objective="margin:pareto.primary", exact_isotropy=False, extra=extra,
-                                        drop=("pareto.primary",), params=eps)
+                                        drop=("pareto.primary",), params=eps, aux=s,
+                                        augment=0 if s is None else self.RHO * sum(SENSE[n] * s[j]
+                                                                                   for j, n in enumerate(others)))
 
     def loose(self, o) -> np.ndarray:
         """ε values that constrain nothing, for the NLP whose primary objective is o."""
@@ -225,7 +241,8 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     ref = hi + 0.1 * np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
     return {
         "objectives": [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names],
-        "method": f"epsilon-constraint: {primary} optimised with {', '.join(others)} bounded on a grid of "
+        "method": f"{'augmented ' if others[1:] else ''}epsilon-constraint: {primary} optimised with "
+                  f"{', '.join(others)} bounded on a grid of "
                   f"{points} value(s) each; one CasADi/IPOPT NLP re-solved with warm starts; every point verified",
         "points": [{"objectives": v, "design": design_dict(req.design(x))} for x, v in pts],
         "knee": knee(F),

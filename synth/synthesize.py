@@ -200,10 +200,7 @@ def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
     """Bounds at their limit and constraint blocks that are tight at x."""
     out = [f"parameters.{b['parameter']} at its {'lower' if b['bound'] == 'min' else 'upper'} bound "
            f"{bound_text(b)}" for b in req.at_bounds(x)]
-    z = (np.asarray(x) - nlp.lo) / nlp.span
-    if nlp.use_t:
-        z = np.r_[z, 0.0]
-    g = np.array(nlp.g_fun(z, np.r_[nlp.data(), z[:nlp.n], nlp.param_values])).ravel()
+    g = nlp.g_at(x)
     tight = {n for n, gv, lb in zip(nlp.block_names, g, nlp.lbg) if n not in ("objective", "isotropy")
              and abs(gv - lb) < 1e-6}
     return out + sorted(tight)

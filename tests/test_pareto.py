@@ -7,25 +7,28 @@ import pytest
 
 from synth.files.requirements_file import load_requirements
 from synth.pareto import front, hypervolume, non_dominated
+from synth.problem import TIP_MARGIN
 from tests.test_cli import ROOT, run
 
 PARETO = ROOT / "problems/pareto_tendon.toml"
 
 
-def grid_objectives(n=600):
-    """Isotropy error and l1 + l2 of problems/pareto_tendon.toml on a dense (r2/r1, l2) grid, by hand:
-    tendon, no spring: f2 = α Ta/k2, f1 = (Ta − (k2 + l1 cos θ2) f2)/k1; feasible iff f1, f2 > 0 at both
-    targets and free of closing-ejection on 0..90 deg, l2 (1 − α) ≥ α l1 cos θ2, i.e. at θ2 = 0."""
+def grid_objectives(n=600, min_force=False):
+    """Isotropy error and l1 + l2 (and, if asked, minus the smallest force) of
+    problems/pareto_tendon.toml on a dense (r2/r1, l2) grid, by hand: tendon, no spring: f2 = α Ta/k2,
+    f1 = (Ta − (k2 + l1 cos θ2) f2)/k1; feasible iff f1, f2 > 0 at both targets and free of
+    closing-ejection on 0..90 deg, l2 (1 − α) ≥ α l1 cos θ2, i.e. at θ2 = 0."""
     l1, Ta = 0.06, 0.5
     A, L2 = np.meshgrid(np.linspace(0.3, 0.9, n), np.linspace(0.025, 0.1, n))
-    iso = np.zeros_like(A)
+    iso, low = np.zeros_like(A), np.full_like(A, np.inf)
     ok = L2 * (1 - A) >= A * l1
     for k1, k2, th in ((0.01, 0.025, math.radians(80)), (0.02, 0.02, math.radians(60))):
         f2 = A * Ta / k2
         f1 = (Ta - (k2 + l1 * math.cos(th)) * f2) / k1
         ok &= (f1 > 0) & (f2 > 0)
-        iso = np.maximum(iso, np.abs(f1 - f2))
-    return np.c_[iso[ok], (l1 + L2)[ok]]
+        iso, low = np.maximum(iso, np.abs(f1 - f2)), np.minimum(low, np.minimum(f1, f2))
+    cols = [iso[ok], (l1 + L2)[ok]] + ([-low[ok]] if min_force else [])
+    return np.stack(cols, axis=1)
 
 
 def front2d(G):
@@ -65,6 +68,27 @@ def test_tendon_front_against_a_dense_grid():
         f1 = (0.5 - (k2 + 0.06 * math.cos(th)) * f2) / k1
         worst, feasible = np.maximum(worst, np.abs(f1 - f2)), feasible & (f1 > 0)
     assert ours[:, 0].min() == pytest.approx(worst[feasible].min(), rel=1e-5)  # the scan steps 6e-7 in r2/r1
+
+
+def test_three_objective_points_are_pareto_optimal():
+    """isotropy_error, length, min_force. The forces depend on r2/r1 = α alone, so a point is
+    Pareto-optimal only if its l2 is the shortest that α allows: max(α l1/(1 − α) (eq. 19), 25 mm).
+    Without the augmented ε-constraint, points whose length bound did not bind kept l1 + l2 ≈ 100 mm,
+    up to 14 mm longer. And no design of a dense grid beats one of ours in all three objectives."""
+    names = ["isotropy_error", "length", "min_force"]
+    res = front(load_requirements(PARETO), names, 6)
+    ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"], -p["objectives"]["min_force"]]
+                     for p in res["points"]])
+    assert len(ours) >= 10 and non_dominated(ours).all()
+    for p in res["points"]:
+        a = p["design"]["pulley_ratio"]
+        shortest = max((a + TIP_MARGIN) * 0.06 / (1 - a), 0.025)  # eq. (19) with the NLP's fingertip margin
+        # within 4 µm: IPOPT's barrier keeps the slack of a reward as small as RHO ~tol/RHO off its bound
+        assert p["design"]["distal_length"] == pytest.approx(shortest, rel=1e-4), a
+    G = grid_objectives(400, min_force=True)
+    span = np.ptp(G, axis=0)
+    for q in ours:
+        assert not np.all(G <= q - 3e-3 * span, axis=1).any(), q
 
 
 def test_hypervolume_of_known_sets():

@@ -37,12 +37,15 @@ class SynthesisNLP:
     tie-break towards a reference design (the catalogue search uses the continuous optimum).
     ``params``: a CasADi SX column of further NLP parameters that ``objective`` and ``extra`` may use
     (e.g. the ε of an ε-constraint front); their values go to :meth:`solve` (default 0).
+    ``aux``: an SX column of further free variables (unbounded, started at 0) that ``extra`` may use,
+    and ``augment`` an expression of them and ``params`` added to the objective (e.g. the slack
+    reward of an augmented ε-constraint).
     """
 
     PULL = 1e-6
 
     def __init__(self, req: Requirements, objective="feasible", exact_isotropy=True, drop=(), extra=None,
-                 pull=None, max_iter: int | None = None, params=None):
+                 pull=None, max_iter: int | None = None, params=None, aux=None, augment=0):
         import casadi as ca  # here, not at import: commands that solve no NLP start faster
 
         self.req = req
@@ -90,9 +93,11 @@ class SynthesisNLP:
             f = objective(x_si, v)
         for name, (ref, scale) in (pull or {}).items():
             f = f + self.PULL * ((v[SYMBOL[name]] - ref) / scale) ** 2
+        f = f + augment
         self.use_t = use_t
-        z = ca.vertcat(xs, t) if use_t else xs
-        self.n = n
+        aux = ca.SX(0, 1) if aux is None else aux
+        z = ca.vertcat(xs, t, aux) if use_t else ca.vertcat(xs, aux)
+        self.n, self.n_tail = n, int(use_t) + aux.shape[0]  # z = (x scaled, [t], aux)
         extra_p = ca.SX(0, 1) if params is None else params
         self.param_values = np.zeros(extra_p.shape[0])
         nlp = {"x": z, "p": ca.vertcat(p, x0_ref, extra_p), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
@@ -101,8 +106,8 @@ class SynthesisNLP:
         self._warm_solver = None
         self._warm_args = (nlp, opts | WARM)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        self.lbx = np.r_[np.zeros(n), -np.inf] if use_t else np.zeros(n)
-        self.ubx = np.r_[np.ones(n), np.inf] if use_t else np.ones(n)
+        self.lbx = np.r_[np.zeros(n), np.full(self.n_tail, -np.inf)]
+        self.ubx = np.r_[np.ones(n), np.full(self.n_tail, np.inf)]
         self.g_fun = ca.Function("g", [z, nlp["p"]], [nlp["g"]])
         self.g_jac = ca.Function("g_jac", [z, nlp["p"]], [ca.jacobian(nlp["g"], z)])  # for other solvers
 
@@ -120,7 +125,7 @@ class SynthesisNLP:
         data = self.data()
         keep = [i for i, n in enumerate(self.block_names) if n not in ("objective", "isotropy")]
         lb = self.lbg[keep]
-        zz = np.c_[cand, np.zeros(pool)] if self.use_t else cand
+        zz = np.c_[cand, np.zeros((pool, self.n_tail))]
         ps = np.c_[np.tile(data, (pool, 1)), cand, np.tile(self.param_values, (pool, 1))]
         g = np.array(self.g_fun.map(pool)(zz.T, ps.T))[keep]  # every candidate in one call
         score = np.where(np.isfinite(g), np.maximum(lb[:, None] - g, 0.0), 1e6).sum(axis=0)
@@ -157,7 +162,7 @@ class SynthesisNLP:
         t0 = time.perf_counter()
         iters = 0
         for x0 in x0s:
-            z0 = warm.duals[0] if kw else np.r_[x0, 0.0] if self.use_t else x0
+            z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(self.n_tail)]
             sol = solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg, **kw)
             st = solver.stats()
             iters += st.get("iter_count", 0)
@@ -173,15 +178,17 @@ class SynthesisNLP:
         x = self.lo + self.span * np.clip(z[: self.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
         return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
-                           starts=len(x0s), epigraph=float(z[-1]) if self.use_t else None, duals=duals)
+                           starts=len(x0s), epigraph=float(z[self.n]) if self.use_t else None, duals=duals)
+
+    def g_at(self, x_si, data=None) -> np.ndarray:
+        """The constraint values at the design x (SI), with t and aux at 0."""
+        xs = (np.asarray(x_si) - self.lo) / self.span
+        data = self.data() if data is None else data
+        return np.array(self.g_fun(np.r_[xs, np.zeros(self.n_tail)], np.r_[data, xs, self.param_values])).ravel()
 
     def violations(self, x_si, data=None) -> dict[str, float]:
         """Worst violation of each block at x (positive = violated)."""
-        data = self.data() if data is None else data
-        z = (np.asarray(x_si) - self.lo) / self.span
-        if self.use_t:
-            z = np.r_[z, 0.0]
-        gv = np.array(self.g_fun(z, np.r_[data, z[: self.n], self.param_values])).ravel()
+        gv = self.g_at(x_si, data)
         out: dict[str, float] = {}
         for name, val, lo_, hi_ in zip(self.block_names, gv, self.lbg, self.ubg):
             if name == "objective":
