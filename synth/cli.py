@@ -306,10 +306,21 @@ def _output_args(p, plot_help: str) -> None:
     p.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
 
 
+def _seed(text: str) -> int:
+    """--seed: a whole number numpy and scipy accept as a seed."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"{value} is not a whole number from 0 to {2**32 - 1}; e.g. --seed 1")
+    return value
+
+
 def _sim_args(p) -> None:
     p.add_argument("--fates", type=int, default=0, metavar="N",
                    help="also simulate N starts of the grasp-state plane and compare their fates")
-    p.add_argument("--seed", type=int, default=0, help="seed of the fate starts (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the fate starts (default 0)")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -353,7 +364,7 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("robust", help="a finger file's [tolerances]: Monte Carlo, worst case and sensitivities")
     r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
     r.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples (scrambled Sobol; default 2000)")
-    r.add_argument("--seed", type=int, default=12345, help="seed of the Sobol scrambling (default 12345)")
+    r.add_argument("--seed", type=_seed, default=12345, help="seed of the Sobol scrambling (default 12345)")
     _output_args(r, "histograms and a tornado chart of the sensitivities into DIR")
     r.set_defaults(run=_robust)
     q = sub.add_parser("pareto", help="requirements file -> the verified trade-off front of two or three objectives")

@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+from synth.cli import main
 from synth.files.requirements_file import load_requirements
 from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT, run
 
@@ -91,3 +92,14 @@ def test_a_free_pulley_ratio_keeps_r2_buildable(tmp_path, capsys):
                  .replace("max = 0.95", "max = 0.25"))
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and "parameters.pulley_ratio" in err and "[build] min_length" in err
+
+
+@pytest.mark.parametrize("command,path", [("robust", ROOT / "problems/robust_linkage.toml"),
+                                          ("simulate", ROOT / "problems/soft_gripper.toml")])
+@pytest.mark.parametrize("seed", ["-1", "4294967296"])
+def test_a_seed_numpy_refuses_is_bad_input(command, path, seed, capsys):
+    """numpy and scipy take seeds from 0 to 2^32 - 1; outside that they raised an internal error (exit 3)."""
+    with pytest.raises(SystemExit) as e:  # argparse's own exit, 2
+        main([command, str(path), f"--seed={seed}"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "--seed" in err and "0 to 4294967295" in err
