@@ -118,17 +118,31 @@ def test_robust_cli_json_text_and_plots(tmp_path, capsys):
     assert rc == 0 and "over the whole tolerance box" in text and "most sensitive" in text
 
 
-@pytest.mark.parametrize("line,field", [
+BAD_TOLERANCES = [
     ('crank_lenght = "0.1 mm"', "tolerances.crank_lenght"),
-    ('crank_length = "40 mm"', "tolerances.crank_length"),
     ('crank_length = "120 %"', "tolerances.crank_length"),
     ('crank_length = { band = "0.1 mm", distribution = "gauss" }', "tolerances.crank_length.distribution"),
-])
-def test_bad_tolerances_are_input_errors(line, field, tmp_path, capsys):
-    text = LINKAGE.read_text().replace('crank_length = "0.1 mm"', line)
+    ('crank_length = "-0.1 mm"', "tolerances.crank_length"),  # one-sided? refused, not read as ±0.1 mm
+    ('crank_length = "0 mm"', "tolerances.crank_length"),
+    ('output_angle = "200 deg"', "tolerances.output_angle"),
+]
+
+
+@pytest.mark.parametrize("line,field,command", [(*b, c) for b in BAD_TOLERANCES for c in ("robust", "design")]
+                         + [('crank_length = "40 mm"', "tolerances.crank_length", "robust")])  # the crank is 30 mm
+def test_bad_tolerances_are_input_errors(line, field, command, tmp_path, capsys):
+    """In a finger file (synth robust) and in a requirements file (robust synthesis) alike; a band
+    that reaches zero only in a finger file, whose values are known before any solve."""
+    if command == "robust":
+        head, tols = LINKAGE.read_text().split("[tolerances]")
+        key = line.split("=")[0].strip()
+        old = key if f"\n{key} = " in tols else "crank_length"
+        text = head + "[tolerances]" + re.sub(rf"^{old} = .*$", line, tols, count=1, flags=re.M)
+    else:
+        text = (ROOT / "problems/design_linkage_iop.toml").read_text() + "\n[tolerances]\n" + line + "\n"
     p = tmp_path / "r.toml"
     p.write_text(text)
-    rc, _, err = run(capsys, "robust", p)
+    rc, _, err = run(capsys, command, p)
     assert rc == 2 and field in err and err.count("\n") == 1
 
 

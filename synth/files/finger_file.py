@@ -116,9 +116,16 @@ def parse_tolerances(s: Section | None, kind: str, nominal=None) -> list[Toleran
             band = pct / 100
         else:
             with units.lengths_read():  # a band is small beside the parts by design: not a unit slip
-                band = abs(units.parse(raw, p.kind, where))
-        if band <= 0:
+                band = units.parse(raw, p.kind, where)
+        if band < 0:  # "-0.1 mm" may mean a one-sided tolerance: say what a band is rather than guess
+            raise InputError(where, raw, "is negative: a band is the half-width of a symmetric ± tolerance",
+                             "write it without a sign; for a one-sided tolerance shift the nominal value by half of it "
+                             "and give that half as the band")
+        if band == 0:
             raise InputError(where, raw, "must be a band > 0", f"e.g. {units.EXAMPLE[p.kind]}, or remove the line")
+        if p.kind == "angle" and not relative and band >= math.pi:
+            raise InputError(where, raw, "covers every angle (a band of 180 deg or more)",
+                             'give the manufacturing error, like "0.5 deg"')
         tol = Tolerance(name, band, dist, relative)
         x = None if nominal is None else nominal(name)
         if x is not None and p.kind in ("length", "stiffness") and abs(tol.delta(x, 1)) >= x > 0:
