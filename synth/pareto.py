@@ -132,8 +132,10 @@ class _Epsilon:
         import casadi as ca
 
         from .solvers.nlp import SynthesisNLP
+        from .synthesize import robust_extra
 
         self.req, self.names, self.terms = req, names, terms
+        robust = robust_extra(req)  # with [tolerances]: every hard requirement at every corner of the box
         self.solves = self.iters = 0
         self.nlps = {}
         for o in names:
@@ -141,7 +143,8 @@ class _Epsilon:
             eps = ca.SX.sym("eps", len(others))
             s = ca.SX.sym("s", len(others)) if len(names) > 2 else None
             bound = eps if s is None else s
-            extra = {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e for e in terms(o, x, v)])(o)}
+            extra = robust | {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e
+                                                                          for e in terms(o, x, v)])(o)}
             for j, n in enumerate(others):  # terms ≤ s_n ≤ ε_n (min), terms ≥ s_n ≥ ε_n (max); s_n = ε_n if two
                 extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (bound[j] - e)
                                                                              for e in terms(n, x, v)])(n, j)
@@ -183,10 +186,12 @@ class _Epsilon:
 def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list]:
     """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
     ordered by the first objective."""
+    from .robust import worst_case_checks
+
     pts = []
     for x in candidates:
         ver = verify(req, x, with_mu_star="mu_star" in names)
-        if ver.ok:
+        if ver.ok and (not req.tolerances or all(c.met for c in worst_case_checks(req, x).values())):
             pts.append((x, exact_values(req, x, ver)))
     F = np.array([[SENSE[o] * p[1].get(o, math.nan) for o in names] for p in pts]).reshape(-1, len(names))
     keep = np.all(np.isfinite(F), axis=1)
@@ -207,6 +212,7 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     others bounded by ε on a grid of ``points`` values each), verified; a JSON-ready dict (SI)."""
     from .parameters import design_dict
     from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
+    from .synthesize import describe_tolerances
 
     req = replace(req, objective="best_isotropy")
     sur = None
@@ -249,6 +255,10 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         "hypervolume": {"value": float(hypervolume(F, ref)),
                         "reference": {o: float(SENSE[o] * r) for o, r in zip(names, ref)},
                         "note": "in the objectives' own units (N, m, or none), maximised ones negated"},
+        **({"robust": {"tolerances": describe_tolerances(req), "scenarios": 2 ** len(req.tolerances),
+                       "note": "every hard requirement holds at every corner of the tolerance box, and every point "
+                               "passed the worst-case search over the box; the objectives are nominal values"}}
+           if req.tolerances else {}),
         "solves": eps.solves, "iterations": eps.iters, "epsilon_points": len(combos), "epsilon_failed": failed,
         "wall_time_s": time.perf_counter() - t0,
     }

@@ -341,5 +341,7 @@ def pareto_summary(r: dict, free: list[str]) -> str:
     hv = r["hypervolume"]
     ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in hv["reference"].items())
     L += ["", f"hypervolume {hv['value']:.6g} against the reference point ({ref}); {hv['note']}"]
+    if "robust" in r:
+        L.append(f"robust over the tolerance box ({r['robust']['tolerances']}): {r['robust']['note']}")
     return "\n".join(L)
 

@@ -52,7 +52,7 @@ def _fixed(req: Requirements, name: str) -> float | None:
     return float(req.values(req.bounds()[0])[SYMBOL[name]])
 
 
-def _robust_extra(req: Requirements) -> dict:
+def robust_extra(req: Requirements) -> dict:
     """The corner-scenario blocks of robust synthesis (problem.robust_blocks) as NLP extras, built once
     per NLP and shared by its blocks."""
     if not req.tolerances:
@@ -245,8 +245,7 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
 
     nominal = synthesize(replace(req, tolerances=()), progress)
     out = _solve(req, progress)
-    tol = ", ".join(f"{t.name} ±{f'{100 * t.band:g} %' if t.relative else quantity(t.band, _si_unit(t.name))}"
-                    for t in req.tolerances)
+    tol = describe_tolerances(req)
     out.robust = {"tolerances": tol, "scenarios": 2 ** len(req.tolerances),
                   "nominal_success": nominal.success,
                   "nominal_isotropy_error": nominal.verification.isotropy_error if nominal.success else None,
@@ -259,13 +258,19 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
         culprits = []
         for t in req.tolerances:
             rest = replace(req, tolerances=tuple(u for u in req.tolerances if u is not t))
-            r = SynthesisNLP(rest, objective="feasible", exact_isotropy=False, extra=_robust_extra(rest)).solve()
+            r = SynthesisNLP(rest, objective="feasible", exact_isotropy=False, extra=robust_extra(rest)).solve()
             if r.success:
                 culprits.append(t.name)
         if culprits:
             out.message += f"; it can be met without the tolerance on {' or '.join(culprits)}"
         out.message = f"over the tolerance box ({tol}): " + out.message
     return out
+
+
+def describe_tolerances(req: Requirements) -> str:
+    """The tolerance bands, e.g. "distal_pulley_radius ±0.15 mm, spring_stiffness ±10 %"."""
+    return ", ".join(f"{t.name} ±{f'{100 * t.band:g} %' if t.relative else quantity(t.band, _si_unit(t.name))}"
+                     for t in req.tolerances)
 
 
 def _si_unit(name: str) -> str:
@@ -283,7 +288,7 @@ class _Run:
         self.attempts: list[dict] = []
         self.notes: list[str] = list(req.notes)
         self.surrogate = None
-        self.extra: dict = _robust_extra(req)
+        self.extra: dict = robust_extra(req)
         self.margin = 0.0  # raised when the exact μ* of a surrogate-feasible design falls short
         if req.min_mu_star is not None or req.objective == "max_mu_star":
             self.surrogate = self._surrogate()

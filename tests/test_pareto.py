@@ -150,3 +150,23 @@ def test_warm_start_reaches_the_cold_optimum_in_fewer_iterations():
         assert warm.objective == pytest.approx(cold.objective, abs=1e-9) and warm.max_violation < 1e-9, e
         warm_iters, cold_iters, prev = warm_iters + warm.n_iter, cold_iters + cold.n_iter / cold.starts, warm
     assert warm_iters < 0.6 * cold_iters
+
+
+def test_a_front_with_tolerances_holds_over_the_box(tmp_path, capsys):
+    """[tolerances] r2 ± 0.1 mm (α ± 0.01 with r1 = 10 mm) and l2 ± 0.2 mm: every point keeps f1 > 0
+    at the second target at α + 0.01 (α ≤ 0.39) and is free of closing-ejection at the worst corner,
+    l2 − 0.2 mm ≥ (α + 0.01) l1/(1 − α − 0.01) (eq. 19, plus the NLP's fingertip margin); the shortest
+    finger sits exactly there at the smallest ratio, 0.3."""
+    p = tmp_path / "robust_front.toml"
+    p.write_text(PARETO.read_text() + '\n[tolerances]\ndistal_pulley_radius = "0.1 mm"\ndistal_length = "0.2 mm"\n')
+    res = front(load_requirements(p), ["isotropy_error", "length"], 5)
+    assert res["robust"]["scenarios"] == 4
+    for q in res["points"]:
+        a, l2 = q["design"]["pulley_ratio"], q["design"]["distal_length"]
+        assert a <= 0.39 + 1e-9
+        assert l2 - 0.0002 >= (a + 0.01 + TIP_MARGIN) * 0.06 / (1 - a - 0.01) - 1e-9, (a, l2)
+    shortest = min(res["points"], key=lambda q: q["objectives"]["length"])
+    assert shortest["design"]["pulley_ratio"] == pytest.approx(0.3, abs=1e-6)
+    assert shortest["design"]["distal_length"] == pytest.approx((0.31 + TIP_MARGIN) * 0.06 / 0.69 + 0.0002, rel=1e-5)
+    rc, text, _ = run(capsys, "pareto", p, "--objectives", "isotropy_error,length", "--points", "3")
+    assert rc == 0 and "robust over the tolerance box (distal_pulley_radius ±0.1 mm, distal_length ±0.2 mm)" in text
