@@ -291,6 +291,11 @@ def _pareto(args) -> int:
         raise InputError("--points", args.points, "must be a whole number from 2 to 101", "e.g. --points 11")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     res = front(req, names, args.points)
+    if not res["success"]:
+        if args.json:
+            print(dumps(res))
+        print(f"synth: infeasible: {res['message']}", file=sys.stderr)
+        return 1
     free = req.free_names()
     if plot_dir is not None:
         from .plots import pareto_figure, save

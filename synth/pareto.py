@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import InputError
 from .ops import CASADI
-from .problem import Requirements, target_forces
+from .problem import FromCatalogue, Requirements, target_forces
 from .verify import verify
 
 SENSE = {"isotropy_error": 1, "mu_star": -1, "min_force": -1, "max_force": 1, "length": 1}
@@ -165,15 +165,15 @@ class _Epsilon:
         self.solves, self.iters = self.solves + r.starts, self.iters + r.n_iter
         return r
 
-    def anchors(self) -> dict:
+    def anchors(self) -> dict | None:
         """Each objective alone, then (lexicographically) the next one at that optimum: each anchor is
-        a non-dominated end of the front, so the ε grid spans only the trade-off."""
+        a non-dominated end of the front, so the ε grid spans only the trade-off. None if no design
+        meets the hard requirements."""
         out = {}
         for i, o in enumerate(self.names):
             r = self.run(o, self.loose(o))
             if not r.success:
-                raise InputError("requirements", None, f"no design meets the hard requirements (optimising {o} "
-                                 "alone)", "run synth design on the file for the failing requirement")
+                return None
             best = _scaled(self.terms, o, self.req, r.x)
             nxt = self.names[(i + 1) % len(self.names)]
             p = self.loose(nxt)
@@ -215,6 +215,10 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     from .synthesize import describe_tolerances
 
     req = replace(req, objective="best_isotropy")
+    for name, spec in req.params.items():
+        if isinstance(spec, FromCatalogue):
+            raise InputError(f"parameters.{name}", "catalogue", "synth pareto traces continuous parameters",
+                             "give it a range (min and max) for the front, then pick the part with synth design")
     sur = None
     if "mu_star" in names:
         if not 1 <= len(req.free_names()) <= MAX_DIMS:
@@ -225,6 +229,14 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     t0 = time.perf_counter()
     eps = _Epsilon(req, names, terms)
     anchors = eps.anchors()
+    objectives = [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names]
+    if anchors is None:  # infeasible: say which requirement, by how much, as synth design does
+        from .synthesize import synthesize
+
+        out = synthesize(req)
+        why = out.message if not out.success else "the solver found no design that meets the hard requirements"
+        return {"success": False, "message": why, "objectives": objectives, "points": [],
+                "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
     primary, others = names[0], names[1:]
     grids = []
     for o in others:  # from the worst anchor's value to the objective's own best
@@ -246,7 +258,8 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     lo, hi = F.min(axis=0), F.max(axis=0)
     ref = hi + 0.1 * np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
     return {
-        "objectives": [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names],
+        "success": True,
+        "objectives": objectives,
         "method": f"{'augmented ' if others[1:] else ''}epsilon-constraint: {primary} optimised with "
                   f"{', '.join(others)} bounded on a grid of "
                   f"{points} value(s) each; one CasADi/IPOPT NLP re-solved with warm starts; every point verified",

@@ -170,3 +170,18 @@ def test_a_front_with_tolerances_holds_over_the_box(tmp_path, capsys):
     assert shortest["design"]["distal_length"] == pytest.approx((0.31 + TIP_MARGIN) * 0.06 / 0.69 + 0.0002, rel=1e-5)
     rc, text, _ = run(capsys, "pareto", p, "--objectives", "isotropy_error,length", "--points", "3")
     assert rc == 0 and "robust over the tolerance box (distal_pulley_radius ±0.1 mm, distal_length ±0.2 mm)" in text
+
+
+def test_infeasible_requirements_exit_1_naming_the_requirement(capsys):
+    """problems/design_infeasible.toml asks for forces ≥ 5 N that no design reaches."""
+    rc, out, err = run(capsys, "pareto", ROOT / "problems/design_infeasible.toml", "--objectives",
+                       "isotropy_error,length", "--json")
+    assert rc == 1 and "forces.min" in err and "best achievable" in err
+    res = json.loads(out)
+    assert res["success"] is False and res["points"] == [] and "forces.min" in res["message"]
+
+
+def test_catalogue_parts_are_refused(capsys):
+    rc, _, err = run(capsys, "pareto", ROOT / "problems/design_catalogue_tendon.toml", "--objectives",
+                     "isotropy_error,length")
+    assert rc == 2 and "parameters.proximal_pulley_radius" in err and "range" in err

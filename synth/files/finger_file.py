@@ -214,7 +214,8 @@ def wrong_kind(root: Section, expected: str) -> None:
                          "use synth design on it; analyze, atlas, export and simulate take a finger file")
     if expected == "requirements" and fin and not req:
         raise InputError("FILE", root.source, "is a finger file (a finished design)",
-                         "use synth analyze (or atlas, export, simulate) on it; synth design takes a requirements file")
+                         "use synth analyze (or atlas, export, simulate, robust) on it; synth design and synth pareto "
+                         "take a requirements file")
 
 
 def _analysis(root: Section) -> AnalysisInput:
