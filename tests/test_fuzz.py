@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from synth.cli import main
-from tests.test_cli import ANALYSIS, REQUIREMENTS
+from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT
 
 LIMIT_S = 60
 FAST_REQUIREMENTS = [p for p in REQUIREMENTS if "catalogue" not in p.name and "multi" not in p.name]
@@ -154,6 +154,23 @@ def test_fuzz_design(tmp_path, case):
                                                      "output_angle=60deg:120deg:2", "l2/l1=0.5:1:2"]))
 def test_fuzz_atlas(tmp_path, case, vary):
     check(tmp_path, ["--vary", vary, "--out", str(tmp_path / "atlas"), "--json", "--resolution", "8"], case[1], "atlas")
+
+
+TOLERANCED = [p for p in ANALYSIS if "[tolerances]" in p.read_text()]
+PARETO = [ROOT / "problems/pareto_tendon.toml", ROOT / "problems/design_robust_tendon.toml"]
+
+
+@settings(max_examples=10, **SETTINGS)
+@given(case=mutated(TOLERANCED))
+def test_fuzz_robust(tmp_path, case):
+    check(tmp_path, ["--json", "--samples", "64"], case[1], "robust")
+
+
+@settings(max_examples=10, **SETTINGS)
+@given(case=mutated(PARETO), objectives=st.sampled_from(["isotropy_error,length", "min_force,max_force",
+                                                         "isotropy_error,length,min_force"]))
+def test_fuzz_pareto(tmp_path, case, objectives):
+    check(tmp_path, ["--json", "--objectives", objectives, "--points", "3"], case[1], "pareto")
 
 
 @pytest.mark.slow
