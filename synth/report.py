@@ -248,6 +248,8 @@ def outcome_summary(res: dict) -> str:
     if rb:
         L.append(f"robust  every hard requirement at the {rb['scenarios']} corners of the tolerance box ({rb['tolerances']}),"
                  " checked by the worst-case search (robust.* above)")
+        if "mu_star" in rb:
+            L.append(f"        {rb['mu_star']}")
         if rb.get("both_isotropy_exact"):
             L.append("        both the robust and the nominal design are exactly isotropic: robustness costs no isotropy")
         elif "cost_isotropy_error" in rb:

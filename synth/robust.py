@@ -368,6 +368,12 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     return report, vals | {"mu_star": mu}
 
 
+def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
+    """The least μ* at the nominal design and the corners C (−inf if none can be built)."""
+    mu = tol.mu_star(np.vstack([tol.nominal[None, :], C]))
+    return float(np.nanmin(mu)) if np.isfinite(mu).any() else -math.inf
+
+
 def worst_case_checks(req: Requirements, x) -> dict:
     """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
     Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
@@ -395,6 +401,13 @@ def worst_case_checks(req: Requirements, x) -> dict:
         out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
                                                               detail={"value_is": "closing_ejection_margin",
                                                                       "method": [w.lo_method]})
+    if req.min_mu_star is not None and C is not None:
+        low = corner_mu_star(tol, C)
+        out["robust.stability.min_mu_star"] = Check(
+            bool(low >= req.min_mu_star), low, ">=", req.min_mu_star, "",
+            detail={"method": ["corners (circle quadrature)"], "certified": False,
+                    "value_is": "the least mu* at the nominal design and the corners of the box (mu* is only "
+                                "piecewise smooth: its minimum may lie inside the box)"})
     if "assembly_margin" in worst:
         w = worst["assembly_margin"]
         out["robust.linkage.assembly"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",

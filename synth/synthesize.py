@@ -215,12 +215,19 @@ def _iso_cap(cap: float):
 MU_RETRIES = 3  # re-solves with a raised surrogate bound when the exact μ* misses min_mu_star
 
 
-def _mu_shortfall(req: Requirements, ver: Verification) -> float | None:
-    """How far the exact μ* of a verified design falls below min_mu_star (None: met, or not the issue)."""
+def _mu_shortfall(req: Requirements, ver: Verification, x) -> float | None:
+    """How far the exact μ* of a verified design falls below min_mu_star, at the design or (with
+    tolerances) at the corners of its tolerance box (None: met, or not the issue)."""
     q = ver.requirements.get("stability.min_mu_star")
-    if q is None or q.met or q.value is None:
+    if q is None or q.value is None:
         return None
-    return req.min_mu_star - q.value
+    short = req.min_mu_star - q.value
+    if req.tolerances and short <= 0 and ver.ok:
+        from .robust import Toleranced, corner_mu_star
+
+        tol = Toleranced(req.design(x), req.targets, req.tolerances)
+        short = req.min_mu_star - corner_mu_star(tol, tol.corners())
+    return short if short > 0 else None
 
 
 def synthesize(req: Requirements, progress=None) -> Outcome:
@@ -247,6 +254,9 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
     out = _solve(req, progress)
     tol = describe_tolerances(req)
     out.robust = {"tolerances": tol, "scenarios": 2 ** len(req.tolerances),
+                  **({"mu_star": "min_mu_star is met at the nominal design and at every corner of the box, its "
+                                 "bound raised until they do (mu* is piecewise smooth: not certified inside the box)"}
+                     if req.min_mu_star is not None else {}),
                   "nominal_success": nominal.success,
                   "nominal_isotropy_error": nominal.verification.isotropy_error if nominal.success else None,
                   "robust_isotropy_error": out.verification.isotropy_error if out.success else None}
@@ -398,11 +408,12 @@ class _Run:
         r = self.record(self.nlp(objective).solve())
         ver = verify(req, r.x) if r.success else None
         for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
-            short = None if ver is None else _mu_shortfall(req, ver)
+            short = None if ver is None else _mu_shortfall(req, ver, r.x)
             if short is None:
                 break
             self.margin += short + 0.002
-            self.notes.append(f"exact mu* fell {short:.4f} short of the surrogate's: bound raised by {self.margin:.4f}")
+            where = "at a corner of the tolerance box" if req.tolerances else "of the surrogate's"
+            self.notes.append(f"exact mu* fell {short:.4f} short {where}: bound raised by {self.margin:.4f}")
             r = self.record(self.nlp(objective).solve())
             ver = verify(req, r.x) if r.success else None
         return self.done(r, ver=ver) if r.success else self.refuse(r)

@@ -231,3 +231,55 @@ def test_robust_requirements_with_catalogue_parts_are_refused(tmp_path, capsys):
                  + '\n[tolerances]\nproximal_length = "0.1 mm"\n')
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and "catalogue" in err and "synth robust" in err
+
+
+MU_ROBUST = """
+[transmission]
+type = "tendon"
+
+[parameters]
+proximal_length = "60 mm"
+distal_length = "20 mm"
+proximal_pulley_radius = "15 mm"
+pulley_ratio = { min = 0.2, max = 0.95 }
+actuation_torque = "0.5 N*m"
+
+[finger]
+theta2_min = "0 deg"
+theta2_max = "90 deg"
+
+[[targets]]
+k1 = "16.6 mm"
+k2 = "18 mm"
+theta2 = "80 deg"
+
+[stability]
+min_mu_star = 0.9
+
+[objective]
+type = "best_isotropy"
+"""
+
+
+def test_robust_synthesis_keeps_min_mu_star_at_the_corners(tmp_path, capsys):
+    """The target is isotropic at α = k2/(k1 + k2 + l1 cos θ2) = 0.40, where μ* = 0.81 (closing-ejection
+    on a 20 mm distal phalanx), so μ* ≥ 0.9 binds. μ* falls as α grows, and r2 ± 0.15 mm moves α by
+    ±0.01: the robust design must keep μ*(α + 0.01) ≥ 0.9, which the nominal one, at μ*(α) = 0.9,
+    cannot. Checked with the grid method (the loop uses the circle quadrature)."""
+    from synth.criteria.stability import mu_star
+    from synth.files.requirements_file import load_requirements
+
+    p = tmp_path / "mu.toml"
+    p.write_text(MU_ROBUST + '\n[tolerances]\ndistal_pulley_radius = "0.15 mm"\n')
+    rc, out, err = run(capsys, "design", p, "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    a = res["design"]["pulley_ratio"]
+    req = load_requirements(p)
+    mu = lambda alpha: mu_star(req.design(np.array([alpha]))).mu_star  # noqa: E731
+    assert mu(a + 0.01) >= 0.9 - 2e-4 and mu(a - 0.01) >= 0.9 - 2e-4
+    assert res["requirements"]["robust.stability.min_mu_star"]["met"] and "mu_star" in res["robust"]
+    p.write_text(MU_ROBUST)  # without tolerances: μ* = 0.9 at the design, below it at α + 0.01
+    rc, out, _ = run(capsys, "design", p, "--json")
+    a0 = json.loads(out)["design"]["pulley_ratio"]
+    assert rc == 0 and a0 > a + 0.005 and mu(a0 + 0.01) < 0.9 - 1e-3
