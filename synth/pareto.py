@@ -183,28 +183,33 @@ class _Epsilon:
         return out
 
 
-def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list]:
+def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list, str]:
     """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
-    ordered by the first objective."""
+    ordered by the first objective, and the first requirement a rejected candidate failed ("" if none)."""
     from .robust import worst_case_checks
 
-    pts = []
+    pts, failed = [], ""
     for x in candidates:
         ver = verify(req, x, with_mu_star="mu_star" in names)
-        if ver.ok and (not req.tolerances or all(c.met for c in worst_case_checks(req, x).values())):
+        bad = ver.failed()
+        if not bad and req.tolerances:
+            bad = [k for k, c in worst_case_checks(req, x).items() if not c.met]
+        if bad:
+            failed = failed or bad[0]
+        else:
             pts.append((x, exact_values(req, x, ver)))
     F = np.array([[SENSE[o] * p[1].get(o, math.nan) for o in names] for p in pts]).reshape(-1, len(names))
     keep = np.all(np.isfinite(F), axis=1)
     F, pts = F[keep], [p for p, k in zip(pts, keep) if k]
     if not pts:
-        raise InputError("requirements", None, "no point of the front passes verification", "check the requirements")
+        return F, pts, failed
     tol = 1e-7 * np.maximum(np.ptp(F, axis=0), 1e-300)
     first = [i for i in range(len(F)) if not np.all(np.abs(F[:i] - F[i]) <= tol, axis=1).any()]
     F, pts = F[first], [pts[i] for i in first]  # one of each set of coincident points
     nd = non_dominated(F)
     F, pts = F[nd], [p for p, k in zip(pts, nd) if k]
     order = np.argsort(F[:, 0])
-    return F[order], [pts[i] for i in order]
+    return F[order], [pts[i] for i in order], failed
 
 
 def front(req: Requirements, names: list[str], points: int = 11, progress=None) -> dict:
@@ -230,13 +235,15 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     eps = _Epsilon(req, names, terms)
     anchors = eps.anchors()
     objectives = [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names]
+    def failure(why: str) -> dict:
+        return {"success": False, "message": why, "objectives": objectives, "points": [],
+                "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
+
     if anchors is None:  # infeasible: say which requirement, by how much, as synth design does
         from .synthesize import synthesize
 
         out = synthesize(req)
-        why = out.message if not out.success else "the solver found no design that meets the hard requirements"
-        return {"success": False, "message": why, "objectives": objectives, "points": [],
-                "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
+        return failure(out.message if not out.success else "the solver found no design that meets the hard requirements")
     primary, others = names[0], names[1:]
     grids = []
     for o in others:  # from the worst anchor's value to the objective's own best
@@ -254,7 +261,9 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         failed += not r.success
         if progress:
             progress(k + 1, len(combos))
-    F, pts = _verified_front(req, names, results + list(anchors.values()))
+    F, pts, rejected = _verified_front(req, names, results + list(anchors.values()))
+    if not pts:
+        return failure(f"{rejected}: not met by the verified designs of the front (no point passes verification)")
     lo, hi = F.min(axis=0), F.max(axis=0)
     ref = hi + 0.1 * np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
     return {

@@ -185,3 +185,20 @@ def test_catalogue_parts_are_refused(capsys):
     rc, _, err = run(capsys, "pareto", ROOT / "problems/design_catalogue_tendon.toml", "--objectives",
                      "isotropy_error,length")
     assert rc == 2 and "parameters.proximal_pulley_radius" in err and "range" in err
+
+
+def test_a_front_whose_points_all_fail_verification_is_an_answer_not_a_crash(monkeypatch, capsys):
+    """If verification rejects every point (here forced by a stricter check), exit 1 names the
+    requirement, as for infeasible requirements."""
+    import synth.pareto as pareto
+    from synth.verify import Check, verify
+
+    def strict(req, x, **kw):
+        ver = verify(req, x, **kw)
+        ver.requirements["forces.min"] = Check(False, 0.0, ">=", 1e9, "N")
+        ver.ok = False
+        return ver
+
+    monkeypatch.setattr(pareto, "verify", strict)
+    rc, _, err = run(capsys, "pareto", PARETO, "--objectives", "isotropy_error,length", "--points", "3")
+    assert rc == 1 and "forces.min: not met by the verified designs of the front" in err
