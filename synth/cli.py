@@ -3,6 +3,7 @@ disagrees with the analysis), 2 bad input, 130 interrupted."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import json
 import sys
@@ -125,20 +126,29 @@ def _default_theta2(design) -> float:
     return reference_theta2(design)
 
 
+@contextlib.contextmanager
+def _progress(args, total: int, unit: str):
+    """A progress bar on a terminal's stderr (not with --json): yields update(done, total), or None."""
+    if not total or args.json or not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit=unit, file=sys.stderr)
+    try:
+        yield lambda i, n: bar.update(i - bar.n)
+    finally:
+        bar.close()
+
+
 def _simulation(design, contacts, args) -> dict:
     """Run the MuJoCo check; print progress for fates on a terminal."""
     from .sim.mujoco import simulate
 
     if not 0 <= args.fates <= 100_000:
         raise InputError("--fates", args.fates, "must be a whole number from 0 to 100000", "e.g. --fates 200")
-    bar = None
-    if args.fates and not args.json and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=args.fates, unit="start", file=sys.stderr)
-    rep = simulate(design, contacts, args.fates, args.seed, (lambda i, n: bar.update(i - bar.n)) if bar else None)
-    if bar:
-        bar.close()
+    with _progress(args, args.fates, "start") as bar:
+        rep = simulate(design, contacts, args.fates, args.seed, bar)
     if getattr(args, "video", None):
         from .sim.mujoco import video
 
@@ -217,16 +227,10 @@ def _atlas(args) -> int:
     executor = None
     if args.scheduler:
         executor = _dask_executor(args.scheduler)
-    bar = None
-    if not args.json and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=points, unit="design", file=sys.stderr)
     t = time.perf_counter()
-    Z = sweep(inp, axes, args.metric, executor, (lambda i, n: bar.update(i - bar.n)) if bar else None, args.resolution)
+    with _progress(args, points, "design") as bar:
+        Z = sweep(inp, axes, args.metric, executor, bar, args.resolution)
     wall = time.perf_counter() - t
-    if bar:
-        bar.close()
     names = [a.name for a in axes]
     _write_atlas(out, axes, Z, args.metric)
     mark = tuple(current_value(inp.design, n) for n in names)
@@ -269,7 +273,8 @@ def _robust(args) -> int:
     if not 16 <= args.samples <= 1_000_000:
         raise InputError("--samples", args.samples, "must be a whole number from 16 to 1000000", "e.g. --samples 2000")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
-    report, values = robust(inp, args.samples, args.seed)
+    with _progress(args, args.samples, "sample") as bar:
+        report, values = robust(inp, args.samples, args.seed, bar)
     if plot_dir is not None:
         from .plots import robust_figures, save
 
@@ -290,7 +295,8 @@ def _pareto(args) -> int:
     if not 2 <= args.points <= 101:
         raise InputError("--points", args.points, "must be a whole number from 2 to 101", "e.g. --points 11")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
-    res = front(req, names, args.points)
+    with _progress(args, args.points ** (len(names) - 1), "point") as bar:
+        res = front(req, names, args.points, bar)
     if not res["success"]:
         if args.json:
             print(dumps(res))

@@ -123,18 +123,22 @@ class Toleranced:
                     out[k][bad] = np.nan
         return out
 
-    def mu_star(self, P: np.ndarray) -> np.ndarray:
-        """μ* of each point (circle quadrature), NaN where the design cannot be built."""
-        designs, idx = [], []
-        for j, x in enumerate(P):
-            try:
-                designs.append(self.req.design(x))
-                idx.append(j)
-            except SynthError:
-                pass
+    def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250) -> np.ndarray:
+        """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of
+        ``chunk`` designs, each reported to ``progress(done, total)``."""
         out = np.full(len(P), np.nan)
-        if designs:
-            out[idx] = mu_star_circles_batch(designs)
+        for start in range(0, len(P), chunk):
+            designs, idx = [], []
+            for j in range(start, min(start + chunk, len(P))):
+                try:
+                    designs.append(self.req.design(P[j]))
+                    idx.append(j)
+                except SynthError:
+                    pass
+            if designs:
+                out[idx] = mu_star_circles_batch(designs)
+            if progress:
+                progress(min(start + chunk, len(P)), len(P))
         return out
 
     # -- sampling --------------------------------------------------------------------------------
@@ -326,14 +330,15 @@ def _verdicts(vals: dict, quantities: dict, n: int) -> tuple[dict, dict]:
 
 def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> tuple[dict, dict]:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file: a JSON-ready report (SI),
-    and each quantity's values at the samples (for the histograms)."""
+    and each quantity's values at the samples (for the histograms). ``progress(done, total)``: the
+    samples whose μ* is computed."""
     tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()
     P = tol.samples(samples, seed)
     vals = tol.evaluate(P)
     t_mc = time.perf_counter() - t0
     t0 = time.perf_counter()
-    mu = tol.mu_star(P)
+    mu = tol.mu_star(P, progress)  # the slow part: about 1-2 ms a sample
     t_mu = time.perf_counter() - t0
     nom = tol.evaluate(tol.nominal[None, :])
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
@@ -348,8 +353,6 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
                            "monotone_over_samples": w.monotone},
             "sensitivity": {n: float(x) for n, x in zip(tol.names, g)},  # ∂q/∂p × band at the nominal
         }
-        if progress:
-            progress(len(quantities), len(tol.names_q()) + 1)
     quantities["mu_star"] = _mu_report(tol, mu, C)
     probability, worst_ok = _verdicts(vals, quantities, len(P))
     ranking = sorted(((s, q, p) for q, d in quantities.items() for p, s in d["sensitivity"].items()),

@@ -1,5 +1,6 @@
 """Messages that help: the wrong kind of file, unit slips, missing units, buildable bounds."""
 import json
+import sys
 
 import pytest
 
@@ -103,3 +104,18 @@ def test_a_seed_numpy_refuses_is_bad_input(command, path, seed, capsys):
         main([command, str(path), f"--seed={seed}"])
     err = capsys.readouterr().err
     assert e.value.code == 2 and "--seed" in err and "0 to 4294967295" in err
+
+
+@pytest.mark.parametrize("args,done", [
+    (["robust", ROOT / "problems/robust_linkage.toml", "--samples", "500"], "500/500"),
+    (["pareto", ROOT / "problems/pareto_tendon.toml", "--objectives", "isotropy_error,length", "--points", "4"], "4/4"),
+])
+def test_long_jobs_show_progress_on_a_terminal_only(args, done, capsys, monkeypatch):
+    """A bar on a terminal's stderr (μ* samples, ε points); none with --json or off a terminal."""
+    rc, _, err = run(capsys, *args)
+    assert rc == 0 and err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    rc, _, err = run(capsys, *args)
+    assert rc == 0 and done in err
+    rc, _, err = run(capsys, *args, "--json")
+    assert rc == 0 and err == ""
