@@ -145,7 +145,7 @@ class _Epsilon:
             bound = eps if s is None else s
             extra = robust | {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e
                                                                           for e in terms(o, x, v)])(o)}
-            for j, n in enumerate(others):  # terms ≤ s_n ≤ ε_n (min), terms ≥ s_n ≥ ε_n (max); s_n = ε_n if two
+            for j, n in enumerate(others):  # terms ≤ s_n ≤ ε_n (min), ≥ when maximised; two objectives: s = ε
                 extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (bound[j] - e)
                                                                              for e in terms(n, x, v)])(n, j)
                 if s is not None:
@@ -243,7 +243,8 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         from .synthesize import synthesize
 
         out = synthesize(req)
-        return failure(out.message if not out.success else "the solver found no design that meets the hard requirements")
+        return failure(out.message if not out.success else
+                       "the solver found no design that meets the hard requirements")
     primary, others = names[0], names[1:]
     grids = []
     for o in others:  # from the worst anchor's value to the objective's own best

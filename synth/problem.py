@@ -309,7 +309,8 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
     t = np.asarray(req.theta2_grid() if grid is None else grid, float)
     if ops is not NUMPY:  # CasADi: the whole grid as one column
         ts = [t]
-    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()):  # one row per θ2, broadcast against v
+    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()):
+        # numpy: one row per θ2, broadcast against array-valued v
         ts = [t.reshape((-1,) + (1,) * len(np.broadcast_shapes(*(np.shape(val) for val in v.values()))))]
     else:  # another modelling tool's expressions (cvxpy): one θ2 at a time
         ts = list(t)

@@ -251,7 +251,8 @@ def outcome_summary(res: dict) -> str:
         if "mu_star" in rb:
             L.append(f"        {rb['mu_star']}")
         if rb.get("both_isotropy_exact"):
-            L.append("        both the robust and the nominal design are exactly isotropic: robustness costs no isotropy")
+            L.append("        both the robust and the nominal design are exactly isotropic: "
+                     "robustness costs no isotropy")
         elif "cost_isotropy_error" in rb:
             L.append(f"        max |f1 - f2| {rb['robust_isotropy_error']:.4g} N robust vs {rb['nominal_isotropy_error']:.4g} N "
                      f"nominal: robustness costs {rb['cost_isotropy_error']:.4g} N of isotropy")

@@ -163,7 +163,8 @@ class SynthesisNLP:
         iters = 0
         for x0 in x0s:
             z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(self.n_tail)]
-            sol = solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg, **kw)
+            sol = solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg,
+                         **kw)
             st = solver.stats()
             iters += st.get("iter_count", 0)
             gv = np.array(sol["g"]).ravel()
