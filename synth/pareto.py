@@ -183,6 +183,30 @@ class _Epsilon:
         return out
 
 
+    def sweep(self, anchors: dict, points: int, progress=None) -> tuple[list, int, int]:
+        """The first objective optimised on the grid of ε between the anchors, each solve warm-started
+        from the last success: (the designs found, the ε points, the failed solves)."""
+        primary, others = self.names[0], self.names[1:]
+        grids = []
+        for o in others:  # from the worst anchor's value to the objective's own best
+            vals = [_scaled(self.terms, o, self.req, x) for x in anchors.values()]
+            grids.append(np.linspace(max(vals) if SENSE[o] > 0 else min(vals),
+                                     _scaled(self.terms, o, self.req, anchors[o]), points))
+        results, prev, failed = [], None, 0
+        combos = list(itertools.product(*grids))
+        for k, e in enumerate(combos):
+            r = self.run(primary, np.array(e), [anchors[primary]] if prev is None else None, warm=prev)
+            if not r.success:  # then from the anchors, cold
+                r = self.run(primary, np.array(e), [anchors[o] for o in others])
+            if r.success:
+                prev = r  # the next ε starts from here, multipliers too
+                results.append(r.x)
+            failed += not r.success
+            if progress:
+                progress(k + 1, len(combos))
+        return results, len(combos), failed
+
+
 def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list, str]:
     """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
     ordered by the first objective, and the first requirement a rejected candidate failed ("" if none)."""
@@ -235,6 +259,7 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     eps = _Epsilon(req, names, terms)
     anchors = eps.anchors()
     objectives = [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names]
+
     def failure(why: str) -> dict:
         return {"success": False, "message": why, "objectives": objectives, "points": [],
                 "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
@@ -246,22 +271,7 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         return failure(out.message if not out.success else
                        "the solver found no design that meets the hard requirements")
     primary, others = names[0], names[1:]
-    grids = []
-    for o in others:  # from the worst anchor's value to the objective's own best
-        vals = [_scaled(terms, o, req, x) for x in anchors.values()]
-        grids.append(np.linspace(max(vals) if SENSE[o] > 0 else min(vals), _scaled(terms, o, req, anchors[o]), points))
-    results, prev, failed = [], None, 0
-    combos = list(itertools.product(*grids))
-    for k, e in enumerate(combos):
-        r = eps.run(primary, np.array(e), [anchors[primary]] if prev is None else None, warm=prev)
-        if not r.success:  # then from the anchors, cold
-            r = eps.run(primary, np.array(e), [anchors[o] for o in others])
-        if r.success:
-            prev = r  # the next ε starts from here, multipliers too
-            results.append(r.x)
-        failed += not r.success
-        if progress:
-            progress(k + 1, len(combos))
+    results, n_eps, failed = eps.sweep(anchors, points, progress)
     F, pts, rejected = _verified_front(req, names, results + list(anchors.values()))
     if not pts:
         return failure(f"{rejected}: not met by the verified designs of the front (no point passes verification)")
@@ -282,7 +292,7 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
                        "note": "every hard requirement holds at every corner of the tolerance box, and every point "
                                "passed the worst-case search over the box; the objectives are nominal values"}}
            if req.tolerances else {}),
-        "solves": eps.solves, "iterations": eps.iters, "epsilon_points": len(combos), "epsilon_failed": failed,
+        "solves": eps.solves, "iterations": eps.iters, "epsilon_points": n_eps, "epsilon_failed": failed,
         "wall_time_s": time.perf_counter() - t0,
     }
 
