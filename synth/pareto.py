@@ -131,8 +131,7 @@ class _Epsilon:
     def __init__(self, req: Requirements, names: list[str], terms: _Terms):
         import casadi as ca
 
-        from .solvers.nlp import SynthesisNLP
-        from .synthesize import robust_extra
+        from .solvers.nlp import SynthesisNLP, robust_extra
 
         self.req, self.names, self.terms = req, names, terms
         robust = robust_extra(req)  # with [tolerances]: every hard requirement at every corner of the box

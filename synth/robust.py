@@ -380,7 +380,7 @@ def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
 def worst_case_checks(req: Requirements, x) -> dict:
     """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
     Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
-    from .verify import Check
+    from .verify import FORCE_TOL, Check
 
     tol = Toleranced(req.design(x), req.targets, req.tolerances)
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
@@ -392,12 +392,13 @@ def worst_case_checks(req: Requirements, x) -> dict:
     if forces:
         low = min(w.lo for w in forces)
         need = req.force_min if req.force_min is not None else 0.0
-        out["robust.forces.min"] = Check(bool(low >= need - 1e-9 if req.force_min is not None else low > 0), low,
+        slack = FORCE_TOL * tol.design.torque / tol.design.l1  # as verify's nominal force checks
+        out["robust.forces.min"] = Check(bool(low >= need - slack if req.force_min is not None else low > 0), low,
                                          ">=" if req.force_min is not None else ">", need, "N",
                                          detail={"method": how(forces)})
         if req.force_max is not None:
             high = max(w.hi for w in forces)
-            out["robust.forces.max"] = Check(bool(high <= req.force_max + 1e-9), high, "<=", req.force_max, "N",
+            out["robust.forces.max"] = Check(bool(high <= req.force_max + slack), high, "<=", req.force_max, "N",
                                              detail={"method": how(forces)})
     if req.closing_ejection_free:
         w = worst["closing_ejection_margin"]

@@ -15,7 +15,7 @@ import numpy as np
 
 from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, ContactTarget, Fixed, Requirements, Tie, blocks
 from .solvers import SolveResult, closed_form, convex
-from .solvers.nlp import SynthesisNLP
+from .solvers.nlp import SynthesisNLP, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .units import fmt, quantity
 from .verify import Verification, verify
@@ -50,29 +50,6 @@ def _fixed(req: Requirements, name: str) -> float | None:
     if not isinstance(req.params.get(name), Fixed):
         return None
     return float(req.values(req.bounds()[0])[SYMBOL[name]])
-
-
-def robust_extra(req: Requirements) -> dict:
-    """The corner-scenario blocks of robust synthesis (problem.robust_blocks) as NLP extras, built once
-    per NLP and shared by its blocks."""
-    if not req.tolerances:
-        return {}
-    from .ops import CASADI
-    from .problem import robust_blocks
-
-    data = [np.asarray(t.data(), float) for t in req.targets]
-    lo, hi = req.bounds()
-    names = list(robust_blocks(req, req.values(0.5 * (lo + hi)), data))
-    cache: dict = {}
-
-    def block(k):
-        def f(x, v, iso):
-            if cache.get("v") is not v:
-                cache.update(v=v, b=robust_blocks(req, v, data, CASADI))
-            return cache["b"][k]
-        return f
-
-    return {k: block(k) for k in names}
 
 
 def _closed_form(req: Requirements) -> SolveResult | None:
@@ -230,11 +207,22 @@ def _mu_shortfall(req: Requirements, ver: Verification, x) -> float | None:
     return short if short > 0 else None
 
 
+def _over_box(req: Requirements, ver: Verification, x) -> Verification:
+    """With tolerances: ``ver`` with the robust.* checks over the whole tolerance box added."""
+    if req.tolerances and "buildable" not in ver.requirements:
+        from .robust import worst_case_checks
+
+        checks = worst_case_checks(req, x)
+        ver.requirements.update(checks)
+        ver.ok = ver.ok and all(c.met for c in checks.values())
+    return ver
+
+
 def synthesize(req: Requirements, progress=None) -> Outcome:
-    if req.catalogue_names():
-        return synthesize_catalogue(req, progress)
     if req.tolerances:
         return _robust_synthesis(req, progress)
+    if req.catalogue_names():
+        return synthesize_catalogue(req, progress)
     return _solve(req, progress)
 
 
@@ -251,7 +239,7 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
     from dataclasses import replace
 
     nominal = synthesize(replace(req, tolerances=()), progress)
-    out = _solve(req, progress)
+    out = synthesize_catalogue(req, progress) if req.catalogue_names() else _solve(req, progress)
     tol = describe_tolerances(req)
     out.robust = {"tolerances": tol, "scenarios": 2 ** len(req.tolerances),
                   **({"mu_star": "min_mu_star is met at the nominal design and at every corner of the box, its "
@@ -264,16 +252,17 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
         out.robust["cost_isotropy_error"] = out.verification.isotropy_error - nominal.verification.isotropy_error
         out.robust["both_isotropy_exact"] = nominal.verification.isotropy_exact and out.verification.isotropy_exact
     if not out.success and nominal.success:
-        # which tolerance breaks it: the ones without which the robust problem can be solved
+        # which tolerance breaks it: the ones without which the robust problem can be solved (continuous)
         culprits = []
-        for t in req.tolerances:
+        for t in req.tolerances if not req.catalogue_names() else ():
             rest = replace(req, tolerances=tuple(u for u in req.tolerances if u is not t))
             r = SynthesisNLP(rest, objective="feasible", exact_isotropy=False, extra=robust_extra(rest)).solve()
             if r.success:
                 culprits.append(t.name)
         if culprits:
             out.message += f"; it can be met without the tolerance on {' or '.join(culprits)}"
-        out.message = f"over the tolerance box ({tol}): " + out.message
+        if "over the tolerance box" not in out.message:  # a catalogue's continuous optimum may have said it
+            out.message = f"over the tolerance box ({tol}): " + out.message
     return out
 
 
@@ -319,13 +308,7 @@ class _Run:
         return _record(self.attempts, r)
 
     def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
-        ver = ver or verify(self.req, r.x)
-        if self.req.tolerances and "buildable" not in ver.requirements:  # over the whole tolerance box too
-            from .robust import worst_case_checks
-
-            checks = worst_case_checks(self.req, r.x)
-            ver.requirements.update(checks)
-            ver.ok = ver.ok and all(c.met for c in checks.values())
+        ver = _over_box(self.req, ver or verify(self.req, r.x), r.x)
         ok = bool(r.success and ver.ok)
         if not ok and not msg:
             failed = ver.failed()
@@ -470,6 +453,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         cont.message = "even with continuous parts: " + cont.message
         return cont
     x_cont = cont.result.x
+    tendon = cat.enumerable(req) or cat.milp_applicable(req)  # their choices carry the free vector (ks) only
     if cat.enumerable(req):
         vc = relaxed.values(np.asarray(x_cont, float))
         cs = cat.enumerate_tendon(req, ref=(float(vc["alpha"]), float(vc["ks"])))
@@ -479,7 +463,8 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         cs = cat.branch_and_bound(req, x_cont)
     nearest = _nearest_parts(req, x_cont)
     near_req = req.choose(nearest)
-    near_ver = verify(near_req, _restrict(x_cont, relaxed, near_req))
+    x_near = _restrict(x_cont, relaxed, near_req)
+    near_ver = _over_box(near_req, verify(near_req, x_near), x_near)
     near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver.ok,
             "closing_ejection_free": near_ver.closing_ejection_free, "failed": near_ver.failed()}
     report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
@@ -495,12 +480,13 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
                       cont.notes, {}, cont.attempts, near_req, report)
         return out
     chosen = req.choose(cs.best.values)
-    x = cs.best.x if cat.milp_applicable(req) else _restrict(cs.best.x, relaxed, chosen)
-    ver = verify(chosen, x)
+    x = cs.best.x if tendon else _restrict(cs.best.x, relaxed, chosen)
+    ver = _over_box(chosen, verify(chosen, x), x)
     runners = []
     for c in cs.runners_up:  # each verified like the winner; isotropy in N, not the solver's scaled units
         rq = req.choose(c.values)
-        v = verify(rq, c.x if cat.milp_applicable(req) else _restrict(c.x, relaxed, rq))
+        xc = c.x if tendon else _restrict(c.x, relaxed, rq)
+        v = _over_box(rq, verify(rq, xc), xc)
         runners.append({"parts": c.parts, "values": c.values, "isotropy_error": v.isotropy_error,
                         "meets_requirements": v.ok})
     report |= {"parts": cs.best.parts, "values": cs.best.values, "isotropy_error": ver.isotropy_error,

@@ -14,6 +14,7 @@ from .problem import CylinderTarget, Requirements, blocks
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
 VIOL_TOL = 1e-6  # margins are scaled (by Ta/l1 or l1), see problem.blocks
+FORCE_TOL = 1e-9  # a force bound counts as met within FORCE_TOL · Ta/l1 (solver round-off)
 
 
 def _uncovered(design, req: Requirements) -> float:
@@ -112,10 +113,10 @@ def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict
     if req.force_min is None:
         out["forces.min"] = Check(bool(low > 0), low, ">", 0.0, "N")
     else:
-        out["forces.min"] = Check(bool(low >= req.force_min - 1e-9 * fs), low, ">=", req.force_min, "N")
+        out["forces.min"] = Check(bool(low >= req.force_min - FORCE_TOL * fs), low, ">=", req.force_min, "N")
     if req.force_max is not None:
         high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
-        out["forces.max"] = Check(bool(high <= req.force_max + 1e-9 * fs), high, "<=", req.force_max, "N")
+        out["forces.max"] = Check(bool(high <= req.force_max + FORCE_TOL * fs), high, "<=", req.force_max, "N")
     return out
 
 

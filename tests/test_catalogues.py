@@ -181,3 +181,32 @@ def test_output_angle_in_whole_degrees(tmp_path):
     bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
     assert bb.best.parts == en.best.parts and bb.best.value == pytest.approx(en.best.value, abs=1e-12)
     assert bb.best.parts["output_angle"].endswith(" deg")
+
+
+def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys):
+    """Linkage parts from a short series with crank ± 0.2 mm and ψ ± 0.5 deg: branch and bound (its
+    relaxations carry the corner scenarios) agrees with trying every choice, and the chosen parts meet
+    every hard requirement by the analysis core at each of the four corners of the box."""
+    from dataclasses import replace
+
+    from synth.verify import verify
+
+    small_linkage(tmp_path, (10, 16, 31.5, 50, 63))
+    p = tmp_path / "robust.toml"
+    p.write_text((tmp_path / "r.toml").read_text() + '\n[tolerances]\ncrank_length = "0.2 mm"\n'
+                 'output_angle = "0.5 deg"\n')
+    req = load_requirements(p)
+    cont = synthesize(replace(req.relaxed(), objective="best_isotropy", norm="max"))
+    bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
+    assert bb.best.parts == en.best.parts and bb.best.value == pytest.approx(en.best.value, abs=1e-12)
+    rc, out, err = run(capsys, "design", p, "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["robust"]["scenarios"] == 4 and res["catalogue"]["parts"] == bb.best.parts
+    values_si, psi = res["catalogue"]["values"], res["design"]["output_angle"]
+    for da in (-2e-4, 2e-4):
+        for dpsi in (-math.radians(0.5), math.radians(0.5)):
+            corner = replace(req.choose(values_si | {"crank_length": values_si["crank_length"] + da}), tolerances=())
+            assert corner.free_names() == ["output_angle"]
+            ver = verify(corner, np.array([psi + dpsi]), with_mu_star=False)
+            assert ver.ok, (da, dpsi, ver.failed())

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from synth.files.finger_file import load_analysis
+from synth.files.requirements_file import load_requirements
 from synth.robust import Toleranced, robust
 from tests.test_cli import ROOT, run
 
@@ -225,12 +226,42 @@ def test_robust_requirements_refuse_what_they_cannot_do(extra, field, tmp_path, 
     assert rc == 2 and (f"{field} " in err or f"{field} =" in err)
 
 
-def test_robust_requirements_with_catalogue_parts_are_refused(tmp_path, capsys):
+def test_robust_catalogue_choice_against_brute_force(tmp_path, capsys):
+    """Stock pulleys (16, 18, 20, 60, 72 and 80 teeth) and the shipped springs, r2 ± 0.3 mm: the chosen
+    parts are the best of those that meet every hard requirement by the analysis core at the nominal
+    and at both edges of the band, found here by trying every choice with Design objects."""
+    from synth.verify import verify
+
+    teeth = (16, 18, 20, 60, 72, 80)
+    rows = "".join(f"T{t},{t / math.pi:.6f}\n" for t in teeth)
+    (tmp_path / "p.csv").write_text("part,pitch_radius [mm]\n" + rows)
+    text = (ROOT / "problems/design_catalogue_tendon.toml").read_text().replace(
+        '{ catalogue = "gt2_pulleys" }', '{ catalogue = "p.csv" }')
     p = tmp_path / "r.toml"
-    p.write_text((ROOT / "problems/design_catalogue_tendon.toml").read_text()
-                 + '\n[tolerances]\nproximal_length = "0.1 mm"\n')
-    rc, _, err = run(capsys, "design", p)
-    assert rc == 2 and "catalogue" in err and "synth robust" in err
+    p.write_text(text + '\n[tolerances]\ndistal_pulley_radius = "0.3 mm"\n')
+    rc, out, err = run(capsys, "design", p, "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["catalogue"]["method"] == "enumeration" and res["robust"]["scenarios"] == 2
+    req = load_requirements(p)
+    (n1, r1s), (n2, r2s), (ns, kss) = ((req.params[n].parts, req.params[n].values) for n in
+                                       ("proximal_pulley_radius", "distal_pulley_radius", "spring_stiffness"))
+    best = (math.inf, None)
+    for a, r1 in zip(n1, r1s):
+        for b, r2 in zip(n2, r2s):
+            for s, ks in zip(ns, kss):
+                ok, err0 = True, None
+                for d in (0.0, -3e-4, 3e-4):
+                    ver = verify(req.choose({"proximal_pulley_radius": r1, "distal_pulley_radius": r2 + d,
+                                             "spring_stiffness": ks}), np.zeros(0), with_mu_star=False)
+                    ok &= ver.ok
+                    err0 = ver.isotropy_error if d == 0.0 else err0
+                if ok and err0 < best[0]:
+                    best = (err0, (a, b, s))
+    parts = res["catalogue"]["parts"]
+    assert (parts["proximal_pulley_radius"], parts["distal_pulley_radius"], parts["spring_stiffness"]) == best[1]
+    assert res["catalogue"]["isotropy_error"] == pytest.approx(best[0], rel=1e-9)
+    assert res["robust"]["cost_isotropy_error"] > 0  # the nominal choice fails at an edge of the band
 
 
 MU_ROBUST = """

@@ -49,9 +49,6 @@ def _requirements(root: Section, path) -> Requirements:
     if len(tolerances) > ROBUST_MAX:
         raise InputError("tolerances", f"{len(tolerances)} bands", f"is more than robust synthesis takes ({ROBUST_MAX}: "
                          f"2^{ROBUST_MAX} corner scenarios)", "keep the tolerances that matter most (synth robust ranks them)")
-    if tolerances and any(isinstance(s, FromCatalogue) for s in params.values()):
-        raise InputError("tolerances", ", ".join(t.name for t in tolerances), "cannot be combined with catalogue parts "
-                         "yet", "design with continuous parameters, or check the chosen parts with synth robust")
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import Fixed, FromCatalogue, Requirements, blocks
+from ..problem import Fixed, FromCatalogue, Requirements, blocks, robust_blocks
 from . import SolveResult
-from .nlp import SynthesisNLP
+from .nlp import SynthesisNLP, robust_extra
 
 TOL = 1e-9
 
@@ -66,7 +66,9 @@ def _quiet_stdout():
 
 
 # -- tendon: MILP ---------------------------------------------------------------------------------
-def milp_applicable(req: Requirements) -> bool:
+def tendon_parts(req: Requirements) -> bool:
+    """A tendon finger whose catalogue parts are pulley pairs and springs, and nothing else free but
+    the spring: the MILP's and the enumeration's case (the free vector is at most ks)."""
     cats = set(req.catalogue_names())
     if req.transmission != "tendon" or not cats or req.min_mu_star is not None:
         return False
@@ -75,6 +77,11 @@ def milp_applicable(req: Requirements) -> bool:
     if ("proximal_pulley_radius" in cats) != ("distal_pulley_radius" in cats):
         return False
     return set(req.free_names()) <= {"spring_stiffness"}
+
+
+def milp_applicable(req: Requirements) -> bool:
+    """The MILP: tendon parts and no tolerances (their corner margins are not affine in the binaries)."""
+    return tendon_parts(req) and not req.tolerances
 
 
 def _tendon_choices(req: Requirements):
@@ -114,22 +121,26 @@ def _placeholders(req: Requirements) -> Requirements:
     return req.choose({n: req.params[n].lo for n in req.catalogue_names()})
 
 
-def _tendon_values(req: Requirements, alpha, ks, ks_free=None):
+def _tendon_values(req: Requirements, alpha, ks, ks_free=None, r=None):
     """Symbol → value with α and ks given (arrays or cvxpy expressions); every other parameter,
-    ties included, from Requirements.values. ``ks_free``: the variable of a free (not catalogue) ks."""
+    ties included, from Requirements.values. ``ks_free``: the variable of a free (not catalogue) ks.
+    ``r``: the pulley radii (r1, r2) behind α, which tolerances on them perturb."""
     base = _placeholders(req)
     free = base.free_names()
     v = base.values([ks_free] if ks_free is not None and free == ["spring_stiffness"] else np.zeros(len(free)))
     v["alpha"] = alpha
+    if r is not None:
+        v["r1"], v["r2"] = r
     if ks is not None:
         v["ks"] = ks
     return v
 
 
 def _scaled_blocks(req, v):
+    """The isotropy terms and the hard margins, and with tolerances the margins at every corner of the box."""
     data = [np.asarray(t.data(), float) for t in req.targets]
     b = blocks(req, v, data)
-    return b.isotropy, b.hard
+    return b.isotropy, b.hard | (robust_blocks(req, v, data) if req.tolerances else {})
 
 
 def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
@@ -187,7 +198,7 @@ CHUNK = 200_000  # choices evaluated at once (memory: a few arrays of this size 
 
 def enumerable(req: Requirements) -> bool:
     """Tendon parts and nothing continuous: few enough choices to try them all."""
-    if not milp_applicable(req) or req.free_names():
+    if not tendon_parts(req) or req.free_names():
         return False
     r1, _, _, ks, _ = _tendon_choices(req)
     return len(r1) * (1 if ks is None else len(ks)) <= ENUMERATE_MAX
@@ -206,10 +217,11 @@ def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | N
     spans = (np.ptp(alpha_all) or 1.0, (np.ptp(ks_vals) or 1.0) if ks_vals is not None else 1.0)
     best = []  # (rounded error, distance, pair, spring, error)
     for lo in range(0, len(alpha_all), max(1, CHUNK // n_s)):
-        alpha = alpha_all[lo:lo + max(1, CHUNK // n_s), None]
+        rows = slice(lo, lo + max(1, CHUNK // n_s))
+        alpha = alpha_all[rows, None]
         ks = ks_vals[None, :] if ks_vals is not None else None
         with np.errstate(all="ignore"):
-            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks))
+            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks, r=(r1[rows, None], r2[rows, None])))
         shape = (len(alpha), n_s)
         ok = np.ones(shape, bool)
         for exprs in b.values():
@@ -248,7 +260,7 @@ class Relaxation:
         lo, hi = self.relaxed.bounds()
         pull = {c: (float(x_cont[i]), float(max(hi[i] - lo[i], 1e-12))) for c, i in zip(self.cats, self.idx)}
         self.nlp = SynthesisNLP(self.relaxed, objective="isotropy_max", exact_isotropy=False, pull=pull,
-                                max_iter=150)
+                                max_iter=150, extra=robust_extra(self.relaxed))
         self.x_cont = np.asarray(x_cont, float)
         self.solves = 0
 

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from ..ops import CASADI
-from ..problem import SYMBOL, Requirements, blocks
+from ..problem import SYMBOL, Requirements, blocks, robust_blocks
 from . import SolveResult
 
 # mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
@@ -197,3 +197,22 @@ class SynthesisNLP:
             out[name] = max(out.get(name, 0.0), float(max(lo_ - val, val - hi_, 0.0)))
         return out
 
+
+def robust_extra(req: Requirements) -> dict:
+    """The corner-scenario blocks of robust synthesis (problem.robust_blocks) as NLP extras, built once
+    per NLP and shared by its blocks."""
+    if not req.tolerances:
+        return {}
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    lo, hi = req.bounds()
+    names = list(robust_blocks(req, req.values(0.5 * (lo + hi)), data))
+    cache: dict = {}
+
+    def block(k):
+        def f(x, v, iso):
+            if cache.get("v") is not v:
+                cache.update(v=v, b=robust_blocks(req, v, data, CASADI))
+            return cache["b"][k]
+        return f
+
+    return {k: block(k) for k in names}
