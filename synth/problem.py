@@ -26,6 +26,7 @@ from .transmissions.linkage import MODES
 DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away from the toggles)
 FORCE_FLOOR = 1e-6  # with no force bound, f1 and f2 ≥ this × Ta/l1: both strictly positive
 TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
+GRID_AT_ONCE = 256  # numpy batches of up to this many designs take the θ2 grid in one array
 
 # file name -> (symbol, unit kind), and the parameters of each transmission, from the one table
 PARAMS = {p.name: (p.symbol, p.kind) for p in PARAMETERS}
@@ -309,10 +310,10 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
     t = np.asarray(req.theta2_grid() if grid is None else grid, float)
     if ops is not NUMPY:  # CasADi: the whole grid as one column
         ts = [t]
-    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()):
-        # numpy: one row per θ2, broadcast against array-valued v
-        ts = [t.reshape((-1,) + (1,) * len(np.broadcast_shapes(*(np.shape(val) for val in v.values()))))]
-    else:  # another modelling tool's expressions (cvxpy): one θ2 at a time
+    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()) and \
+            math.prod(shape := np.broadcast_shapes(*(np.shape(val) for val in v.values()))) <= GRID_AT_ONCE:
+        ts = [t.reshape((-1,) + (1,) * len(shape))]  # numpy, few designs: one row per θ2, broadcast against v
+    else:  # a large batch (one θ2 at a time keeps the arrays in cache), or cvxpy expressions
         ts = list(t)
     for t in ts:
         R, disc, _ = ratio_and_disc(req, v, t, ops)

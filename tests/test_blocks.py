@@ -5,7 +5,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from synth.problem import DISC_MARGIN, TIP_MARGIN, ContactTarget, Fixed, Free, Requirements, blocks
+from synth.problem import DISC_MARGIN, GRID_AT_ONCE, TIP_MARGIN, ContactTarget, Fixed, Free, Requirements, blocks
 from synth.ops import CASADI
 
 PARAMS = {"proximal_length": Fixed(0.05), "distal_length": Fixed(0.035), "crank_length": Free(0.02, 0.04),
@@ -40,3 +40,13 @@ def test_grid_margins_agree_across_numpy_batch_casadi_and_the_design():
         delta = np.angle(B) - st.crank_angle
         disc = np.array(one["linkage.assembly"][len(REQ.targets):]) + DISC_MARGIN  # the targets' come first
         np.testing.assert_allclose(disc, np.sin(delta) ** 2, rtol=1e-9, atol=1e-12)
+
+
+def test_a_large_batch_takes_the_grid_one_angle_at_a_time_with_the_same_margins():
+    """Above GRID_AT_ONCE designs the grid is walked one θ2 at a time (the arrays stay in cache)."""
+    rng = np.random.default_rng(0)
+    X = np.c_[[0.025, 1.9], rng.uniform([0.02, 1.8], [0.04, 2.4], (GRID_AT_ONCE + 50, 2)).T]
+    big = blocks(REQ, REQ.values(X), DATA).hard
+    small = blocks(REQ, REQ.values(X[:, :3]), DATA).hard
+    for k in GRID_BLOCKS:
+        np.testing.assert_allclose(np.array(big[k])[:, :3], np.array(small[k]), rtol=1e-14, atol=1e-15)
