@@ -209,14 +209,12 @@ class _Epsilon:
 def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list, str]:
     """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
     ordered by the first objective, and the first requirement a rejected candidate failed ("" if none)."""
-    from .robust import worst_case_checks
+    from .synthesize import over_box
 
     pts, failed = [], ""
     for x in candidates:
-        ver = verify(req, x, with_mu_star="mu_star" in names)
+        ver = over_box(req, verify(req, x, with_mu_star="mu_star" in names), x)
         bad = ver.failed()
-        if not bad and req.tolerances:
-            bad = [k for k, c in worst_case_checks(req, x).items() if not c.met]
         if bad:
             failed = failed or bad[0]
         else:

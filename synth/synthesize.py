@@ -207,7 +207,7 @@ def _mu_shortfall(req: Requirements, ver: Verification, x) -> float | None:
     return short if short > 0 else None
 
 
-def _over_box(req: Requirements, ver: Verification, x) -> Verification:
+def over_box(req: Requirements, ver: Verification, x) -> Verification:
     """With tolerances: ``ver`` with the robust.* checks over the whole tolerance box added."""
     if req.tolerances and "buildable" not in ver.requirements:
         from .robust import worst_case_checks
@@ -308,7 +308,7 @@ class _Run:
         return _record(self.attempts, r)
 
     def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
-        ver = _over_box(self.req, ver or verify(self.req, r.x), r.x)
+        ver = over_box(self.req, ver or verify(self.req, r.x), r.x)
         ok = bool(r.success and ver.ok)
         if not ok and not msg:
             failed = ver.failed()
@@ -464,7 +464,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     nearest = _nearest_parts(req, x_cont)
     near_req = req.choose(nearest)
     x_near = _restrict(x_cont, relaxed, near_req)
-    near_ver = _over_box(near_req, verify(near_req, x_near), x_near)
+    near_ver = over_box(near_req, verify(near_req, x_near), x_near)
     near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver.ok,
             "closing_ejection_free": near_ver.closing_ejection_free, "failed": near_ver.failed()}
     report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
@@ -481,12 +481,12 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         return out
     chosen = req.choose(cs.best.values)
     x = cs.best.x if tendon else _restrict(cs.best.x, relaxed, chosen)
-    ver = _over_box(chosen, verify(chosen, x), x)
+    ver = over_box(chosen, verify(chosen, x), x)
     runners = []
     for c in cs.runners_up:  # each verified like the winner; isotropy in N, not the solver's scaled units
         rq = req.choose(c.values)
         xc = c.x if tendon else _restrict(c.x, relaxed, rq)
-        v = _over_box(rq, verify(rq, xc), xc)
+        v = over_box(rq, verify(rq, xc), xc)
         runners.append({"parts": c.parts, "values": c.values, "isotropy_error": v.isotropy_error,
                         "meets_requirements": v.ok})
     report |= {"parts": cs.best.parts, "values": cs.best.values, "isotropy_error": ver.isotropy_error,
