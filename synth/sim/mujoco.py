@@ -1,16 +1,14 @@
-"""Check a design in MuJoCo: static contact forces against eq. (2), and grasp-state fates against μ*.
+"""Check a design in MuJoCo: static contact forces against eq. (2), grasp-state fates against μ*,
+and the closing sequence on the finger file's cylinders.
 
 The model is the one `synth export --format mjcf` writes (:mod:`synth.export.mjcf`), loaded as it
-is; this module only adds probe objects (mocap bodies, fixed in space) and reads the results. MuJoCo
-is imported here alone, inside the functions (``pip install -e '.[sim]'``).
+is; this module only adds what each check needs and reads the results. MuJoCo is imported here
+alone, inside the functions (``pip install -e '.[sim]'``).
 
-Probes are capsules along z, frictionless (``condim = 1``), with a higher ``priority`` than the
-phalanges so that their contact parameters apply. A probe of radius ρ touching a face keeps its
-centre C, not its contact point, fixed in space, and C lies ρ off the phalanx line: left alone, that
-rolling term would move the contact on circles |OC| = const instead of the paper's |OP| = d. Force
-checks do not move, so they use the model as exported (ρ = 0.01 l1). Fate runs lower the distal
-geom's face by ρ (ρ = 0.02 l2), which puts C on the phalanx line: C is then the paper's P exactly,
-and the normal force acts through it.
+Force checks touch the phalanges with probes: capsules along z (mocap bodies, fixed in space),
+frictionless (``condim = 1``), with a higher ``priority`` than the phalanges so that their contact
+parameters apply, radius ρ = 0.01 l1. Fate runs hold the distal contact with a constraint instead
+(see "fates" below).
 """
 from __future__ import annotations
 
@@ -24,19 +22,16 @@ from ..criteria import stability
 from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane, grid_span
 from ..design import Design
 from ..errors import InputError
-from ..export.mjcf import SOLIMP, SOLREF, mjcf_string, pose, theta2_range
+from ..export.mjcf import DENSITY, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
 
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
-LEFT = 5  # a simulated start whose object came away from the distal phalanx before its tip
+LEFT = 5  # a simulated start that comes to rest where the contact would have to pull: the object leaves
 FATE_NAMES = stability.FATE_NAMES | {LEFT: "left_the_object"}
 CHECK_S = 0.002  # state checked every 2 ms of simulated time
-REST_TRAVEL = 2e-3  # rad: a decaying motion whose extrapolated remaining travel is below this has settled
+REST_TRAVEL = 2e-4  # rad: a decaying motion whose extrapolated remaining travel is below this has settled
 REST_WINDOW = 0.02  # s over which the decay is measured
-FATE_TIMESTEP = 2.5e-4  # s; fates need no 1e-9 forces, and MuJoCo keeps solref ≥ 2 timesteps
-FATE_DAMPING_RATIO = 1000.0  # θ1 damped this much more than the other joints (their armature removed),
-# so that the distal contact holds wherever eq. (2) gives f2 > 0 (the setting of the paper's rules)
-LOST_GAP = 0.01  # × l2: the probe has left the phalanx (a bounce at a limit stays far below)
+FATE_TIMESTEP = 2.5e-4  # s at most; fates need no 1e-9 forces, and MuJoCo keeps solref ≥ 2 timesteps
 
 
 def _mujoco():
@@ -56,43 +51,26 @@ class Sim:
     model: object
     data: object
     rho: float
-    distal_only: bool
     ids: dict = field(default_factory=dict)
 
 
-def build(design: Design, contacts=(), rho: float | None = None, distal_only: bool = False) -> Sim:
-    """The exported model plus two probes.
-
-    ``distal_only``: the probes touch the distal phalanx only, whose face is lowered by ρ, and the
-    model runs at FATE_TIMESTEP with θ1 damped FATE_DAMPING_RATIO times more than the other joints
-    (the fate runs); otherwise the exported settings are kept as they are.
-    """
+def build(design: Design, contacts=(), rho: float | None = None) -> Sim:
+    """The exported model (its objects switched off) plus two probes, with the exported settings."""
     mj = _mujoco()
     spec = mj.MjSpec.from_string(mjcf_string(design, contacts))
-    rho = (0.02 * design.l2 if distal_only else 0.01 * design.l1) if rho is None else rho
+    rho = 0.01 * design.l1 if rho is None else rho
     half = 0.15 * design.l1  # longer than the phalanx width (0.2 l1)
-    bits = 2 if distal_only else 1
     for name in ("probe_proximal", "probe_distal"):
         body = spec.worldbody.add_body(name=name, mocap=True, pos=[0, 0, 1.0])
         g = body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_CAPSULE, size=[rho, half, 0], priority=1, condim=1,
-                          contype=bits, conaffinity=bits, rgba=[0.9, 0.2, 0.2, 1])
+                          contype=1, conaffinity=1, rgba=[0.9, 0.2, 0.2, 1])
         g.solref = [float(x) for x in SOLREF.split()]
         g.solimp = [float(x) for x in SOLIMP.split()] + [0.5, 2.0]
-    if distal_only:
-        g = spec.geom("distal")
-        g.pos = [g.pos[0], g.pos[1] - rho, g.pos[2]]
-        for j in spec.joints:
-            if j.name != "theta1":
-                j.armature = 0.0
     model = spec.compile()
-    if distal_only:
-        model.opt.timestep = FATE_TIMESTEP
-        j1 = model.joint("theta1").dofadr[0]
-        model.dof_damping[np.arange(model.nv) != j1] = model.dof_damping[j1] / FATE_DAMPING_RATIO
     data = mj.MjData(model)
     ids = {n: model.geom(n).id for n in ("proximal", "distal", "probe_proximal", "probe_distal")}
     ids["theta2"] = model.joint("theta2").qposadr[0]
-    return Sim(design, model, data, rho, distal_only, ids)
+    return Sim(design, model, data, rho, ids)
 
 
 def _place(sim: Sim, theta2: float, k1: float | None, k2: float) -> None:
@@ -102,7 +80,7 @@ def _place(sim: Sim, theta2: float, k1: float | None, k2: float) -> None:
     d.qpos[:] = pose(sim.design, theta2).qpos()
     e2 = np.array([math.cos(theta2), math.sin(theta2)])
     n2 = np.array([-e2[1], e2[0]])
-    P2 = np.array([l1, 0.0]) + k2 * e2 + (0.0 if sim.distal_only else sim.rho) * n2
+    P2 = np.array([l1, 0.0]) + k2 * e2 + sim.rho * n2
     d.mocap_pos[m.body("probe_distal").mocapid[0]] = [P2[0], P2[1], 0.0]
     d.mocap_pos[m.body("probe_proximal").mocapid[0]] = [k1, sim.rho, 0.0] if k1 is not None else [0, 0, 10 * l1]
     _mujoco().mj_forward(m, d)
@@ -166,47 +144,151 @@ def contact_check(sim: Sim, contact) -> dict:
 
 
 # -- fates -------------------------------------------------------------------------------------------
+#
+# The paper's rules follow the finger along the one-degree-of-freedom path on which the distal
+# contact P stays where it is in space. The fate runs hold that contact with MuJoCo's constraint
+# solver: a point on the phalanx line (slide joint `k2` along the distal body's x axis) joined to a
+# world site at P by a `connect` equality. The path is then fixed by the kinematics alone; inertia and
+# damping set only how fast the finger runs along it, so no damping ratio or mass has to be chosen
+# to make a fate come out (benchmarks/simulation.py varies both tenfold either way). Where the finger
+# comes to rest, the force the constraint carries is the contact force: a pull (≤ 0) is a contact the
+# object cannot give, and the start counts as `left_the_object`, with the reason.
 
 
-def fate_run(sim: Sim, k2: float, theta2: float, t_max: float) -> tuple[int, float, float, float]:
-    """Simulated fate of one start (distal contact only, object fixed): (fate, time [s], θ2, k2 at the end).
+@dataclass(frozen=True)
+class FateSettings:
+    """The arbitrary settings of a fate run; fates must not depend on them.
+
+    Every joint gets the exported model's armature and damping (README "MuJoCo model"), divided by
+    ``SPEEDUP``; ``damping_ratio`` multiplies the damping of every joint but θ1, ``mass_scale`` the
+    armature and every body's mass. The timestep keeps 4 steps per damping time constant.
+    """
+
+    damping_ratio: float = 1.0
+    mass_scale: float = 1.0
+
+
+SPEEDUP = 10.0  # armature and damping ÷ 10: the same 1 ms time constant, ten times the speed Ta/damping
+T_MAX = 30.0  # s of simulated time (× damping_ratio when > 1) before a start is called never-settling
+SETTLE_TAUS = 30  # damping time constants run on after a rest is seen, before its force is read
+PULL = 1e-6  # × Ta/l1: a resting contact force below this is a pull the object cannot give
+RIGID_AT_LIMIT = "rigid_at_limit"
+PULLS_AT_EQUILIBRIUM = "pulls_at_equilibrium"
+LEFT_REASONS = {
+    RIGID_AT_LIMIT: "at a joint limit the finger is one rigid body, and Ta = (k2 + l1 cos theta2) f2 about O "
+                    "needs f2 <= 0 where k2 + l1 cos theta2 <= 0: the finger turns away from the object",
+    PULLS_AT_EQUILIBRIUM: "on the equilibrium curve f1 = 0, eq. (2) gives f2 = (-R Ta + T2)/k2 <= 0: the "
+                          "transmission and spring open the distal joint, so only a pulling contact holds it",
+}
+
+
+@dataclass
+class FateSim:
+    design: Design
+    model: object
+    data: object
+    settings: FateSettings
+    t_max: float
+    tau: float  # s: the slowest joint's damping time constant, armature / damping
+
+
+def fate_model(design: Design, settings: FateSettings = FateSettings()) -> FateSim:
+    """The exported model with the distal contact held: slide joint `k2`, site `C` on the phalanx line,
+    world site `P` (moved to each start's contact point), `connect` equality `hold` between them."""
+    mj = _mujoco()
+    spec = mj.MjSpec.from_string(mjcf_string(design))
+    arm, damp = (x / SPEEDUP for x in settling(design))
+    cb = spec.body("distal_body").add_body(name="contact_body", pos=[0.5 * design.l2, 0, 0])
+    cb.add_joint(name="k2", type=mj.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    cb.add_geom(name="contact_mark", type=mj.mjtGeom.mjGEOM_SPHERE, size=[0.01 * design.l1, 0, 0], contype=0,
+                conaffinity=0, rgba=[0.9, 0.2, 0.2, 1])
+    cb.add_site(name="C")
+    spec.worldbody.add_site(name="P", pos=[0, 0, 1])  # off the body frame, so that site_pos is used
+    tau0 = arm / damp * settings.mass_scale
+    step = min(FATE_TIMESTEP, tau0 * min(1.0, 1 / settings.damping_ratio) / 4)
+    spec.option.timestep = step
+    hold = spec.add_equality(name="hold", type=mj.mjtEq.mjEQ_CONNECT, objtype=mj.mjtObj.mjOBJ_SITE,
+                             name1="C", name2="P")
+    hold.solref = [2 * step, 1]
+    hold.solimp = [float(x) for x in SOLIMP.split()] + [0.5, 2.0]
+    for j in spec.joints:
+        per = 1 / design.l2 ** 2 if j.name == "k2" else 1.0  # a slide: kg and N·s/m on the phalanx's scale
+        j.armature = arm * settings.mass_scale * per
+        j.damping = [damp * (1.0 if j.name == "theta1" else settings.damping_ratio) * per, 0, 0]
+    for g in spec.geoms:
+        g.density = g.density * settings.mass_scale
+    spec.geom("contact_mark").mass = 1e-3 * DENSITY * design.l1 ** 3 * settings.mass_scale
+    model = spec.compile()
+    model.site_sameframe[model.site("P").id] = 0
+    t_max = T_MAX * max(1.0, settings.damping_ratio)
+    return FateSim(design, model, mj.MjData(model), settings, t_max, tau0 * max(1.0, 1 / settings.damping_ratio))
+
+
+def _hold_force(sim: FateSim) -> float:
+    """The force [N] the held contact presses on the object, along the distal phalanx's normal."""
+    m, d = sim.model, sim.data
+    eq = m.equality("hold").id
+    rows = np.flatnonzero((d.efc_type == _mujoco().mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == eq))
+    f = d.efc_force[rows]  # on C (the phalanx) in world axes
+    R = d.xmat[m.body("distal_body").id].reshape(3, 3)
+    return float(-R[:, 1] @ f)  # the phalanx line's normal +y points at the object
+
+
+def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, str | None]:
+    """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
     Settled: over the last REST_WINDOW the joint speed s fell from s0 to s, and the exponential
     through both, s·τ with τ = REST_WINDOW / ln(s0/s), leaves less than REST_TRAVEL to go (an
-    equilibrium or a joint limit). Ejected: the probe's centre reaches the fingertip; closing if θ2
-    rose over the REST_WINDOW before. Left: the object came away inside the phalanx. Neither within
-    t_max, or a full turn of θ2: never settles.
+    equilibrium or a joint limit), and stays so over SETTLE_TAUS more damping time constants; there the
+    held contact must press (> PULL), or the object leaves
+    (LEFT, with the reason). Ejected: the contact reaches the fingertip k2 = l2; closing if θ2 is rising
+    there. Neither within t_max, or a full turn of θ2: never settles.
     """
     mj = _mujoco()
     m, d, des = sim.model, sim.data, sim.design
-    _place(sim, theta2, None, k2)
+    mj.mj_resetData(m, d)
+    for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(des, theta2).qpos()):
+        d.qpos[m.joint(name).qposadr[0]] = q
+    jk, j2 = m.joint("k2").qposadr[0], m.joint("theta2").qposadr[0]
+    d.qpos[jk] = k2 - 0.5 * des.l2
+    mj.mj_kinematics(m, d)
+    m.site_pos[m.site("P").id] = d.site_xpos[m.site("C").id]
     d.ctrl[0] = des.torque
+    mj.mj_forward(m, d)
     n = max(1, round(CHECK_S / m.opt.timestep))
-    j2 = sim.ids["theta2"]
-    probe = d.mocap_pos[m.body("probe_distal").mocapid[0]]
-    dist_body = m.body("distal_body").id
-    start = float(d.qpos[j2])
-    history = [(0.0, 0.0, start)]  # (time, speed, θ2) at each check over the last REST_WINDOW
-    k2_now = k2
-    while d.time < t_max:
-        mj.mj_step(m, d, nstep=1 if k2_now > 0.9 * des.l2 else n)  # step by step near the tip
-        th2 = float(d.qpos[j2])
-        R = d.xmat[dist_body].reshape(3, 3)
-        k2_now = float(R[:, 0] @ (probe - d.xpos[dist_body]))
-        if k2_now >= des.l2:  # C, the paper's P, has reached the fingertip; θ2's direction from before
-            return (CLOSING if history[-1][2] > history[0][2] else OPENING), d.time, th2, k2_now  # the corner
-        if normal_forces(sim)[1] <= 0 and _gap(sim, "distal") > LOST_GAP * des.l2:
-            return LEFT, d.time, th2, k2_now  # came away from the object inside the phalanx
+    history = [(0.0, 0.0, theta2)]  # (time, speed, θ2) at each check over the last REST_WINDOW
+    th2, k2_now = theta2, k2
+    while d.time < sim.t_max:
+        mj.mj_step(m, d, nstep=n)
+        th2, k2_now = float(d.qpos[j2]), float(d.qpos[jk]) + 0.5 * des.l2
+        if k2_now >= des.l2:
+            fate = CLOSING if d.qvel[m.joint("theta2").dofadr[0]] > 0 else OPENING
+            return fate, d.time, th2, k2_now, _hold_force(sim), None
         s = float(np.abs(d.qvel).max())
         history.append((d.time, s, th2))
         while len(history) > 1 and history[1][0] <= d.time - REST_WINDOW:
             history.pop(0)
         t0, s0, _ = history[0]
         if d.time - t0 >= REST_WINDOW and (s == 0 or (s < s0 and s * REST_WINDOW / math.log(s0 / s) < REST_TRAVEL)):
-            return STABLE, d.time, th2, k2_now
-        if abs(th2 - start) > 2 * math.pi:
-            return NEVER, d.time, th2, k2_now
-    return NEVER, d.time, th2, k2_now
+            mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * sim.tau / m.opt.timestep)))  # let a bounce die out
+            if abs(float(d.qpos[j2]) - th2) > REST_TRAVEL:
+                history = [(d.time, float(np.abs(d.qvel).max()), float(d.qpos[j2]))]
+                continue
+            th2, k2_now = float(d.qpos[j2]), float(d.qpos[jk]) + 0.5 * des.l2
+            f2 = _hold_force(sim)
+            if f2 > PULL * des.torque / des.l1:
+                return STABLE, d.time, th2, k2_now, f2, None
+            why = RIGID_AT_LIMIT if at_limit(des, th2) else PULLS_AT_EQUILIBRIUM
+            return LEFT, d.time, th2, k2_now, f2, why
+        if abs(th2 - theta2) > 2 * math.pi:
+            break
+    return NEVER, d.time, th2, k2_now, _hold_force(sim), None
+
+
+def at_limit(design: Design, theta2: float) -> bool:
+    """θ2 [rad] within 2e-3 rad of an end of the model's range (a joint limit or a linkage stop)."""
+    rng = theta2_range(design)
+    return rng is not None and min(abs(theta2 - rng[0]), abs(theta2 - rng[1])) < 2e-3
 
 
 def fate_starts(design: Design, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -245,49 +327,44 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
     return out
 
 
-def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None, t_max: float = 10.0,
-                progress=None) -> dict:
+def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
+                settings: FateSettings = FateSettings(), progress=None) -> dict:
     """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`)."""
     from ..criteria.stability import DEFAULT_RESOLUTION
 
     res = resolution or DEFAULT_RESOLUTION
-    sim = build(design, distal_only=True)
+    sim = fate_model(design, settings)
     k2, th = fate_starts(design, n, seed)
     ana = classify(design, k2, th)
     edge = near_boundary(design, k2, th, res)
     simf = np.empty(n, dtype=np.int8)
-    end = np.empty((n, 2))
+    why = [None] * n
     for i in range(n):
-        simf[i], _, *end[i] = fate_run(sim, float(k2[i]), float(th[i]), t_max)
+        simf[i], *_, why[i] = fate_run(sim, float(k2[i]), float(th[i]))
         if progress:
             progress(i + 1, n)
-    rigid = rigid_leaves(design, end[:, 0], end[:, 1]) & (simf == LEFT) & (ana == STABLE)
-    names = [FATE_NAMES[k] for k in (STABLE, CLOSING, OPENING, NEVER, LEFT)]
-    conf = {FATE_NAMES[a]: {FATE_NAMES[b]: int(((ana == a) & (simf == b) & ~edge).sum()) for b in FATE_NAMES}
-            for a in (STABLE, CLOSING, OPENING, NEVER)}
     rest = ~edge
+    names = [FATE_NAMES[k] for k in (STABLE, CLOSING, OPENING, NEVER, LEFT)]
+    conf = {FATE_NAMES[a]: {FATE_NAMES[b]: int(((ana == a) & (simf == b) & rest).sum()) for b in FATE_NAMES}
+            for a in (STABLE, CLOSING, OPENING, NEVER)}
     agree = int((ana[rest] == simf[rest]).sum())
-    explained = int((rigid & rest).sum())
+    # the paper's rules count a rest as stable; where the contact would pull there, physics differs
+    differs = {r: int(sum(1 for i in np.flatnonzero(rest & (ana == STABLE) & (simf == LEFT)) if why[i] == r))
+               for r in LEFT_REASONS}
+    explained = sum(differs.values())
+    compared = int(rest.sum())
     return {"starts": n, "seed": seed, "fate_map_resolution": res, "boundary_starts": int(edge.sum()),
-            "compared": int(rest.sum()), "agreeing": agree,
-            "agreement": agree / int(rest.sum()) if rest.any() else None,
-            "rigid_at_limit_leaves": explained,
-            "agreement_rules_hold": (agree + explained) / int(rest.sum()) if rest.any() else None,
+            "compared": compared, "agreeing": agree, "agreement": agree / compared if compared else None,
+            "physics_differs": {r: {"starts": c, "reason": LEFT_REASONS[r]} for r, c in differs.items() if c},
+            "rigid_at_limit_leaves": differs[RIGID_AT_LIMIT],
+            "agreement_rules_hold": (agree + explained) / compared if compared else None,
             "boundary_agreement": float((ana[edge] == simf[edge]).mean()) if edge.any() else None,
             "confusion": conf, "fates": names,
+            "settings": {"damping_ratio": settings.damping_ratio, "mass_scale": settings.mass_scale,
+                         "timestep": float(sim.model.opt.timestep), "t_max_s": sim.t_max},
             "disagreements": [{"k2": float(k2[i]), "theta2": float(th[i]), "analysis": FATE_NAMES[int(ana[i])],
-                               "simulation": FATE_NAMES[int(simf[i])]} for i in np.flatnonzero(rest & (ana != simf))]}
-
-
-def rigid_leaves(design: Design, theta2, k2) -> np.ndarray:
-    """At a joint limit the finger is one rigid body, and Ta = (k2 + l1 cos θ2) f2 about O: where
-    k2 + l1 cos θ2 ≤ 0 no f2 ≥ 0 holds it, so the object comes away; the analysis counts a limit as
-    stable there (the paper's rule)."""
-    rng = theta2_range(design)
-    if rng is None:
-        return np.zeros(np.shape(theta2), bool)
-    at = (np.abs(theta2 - rng[0]) < 2e-3) | (np.abs(theta2 - rng[1]) < 2e-3)
-    return at & (k2 + design.l1 * np.cos(theta2) <= 0)
+                               "simulation": FATE_NAMES[int(simf[i])], "reason": why[i]}
+                              for i in np.flatnonzero(rest & (ana != simf))]}
 
 
 def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None) -> dict:
@@ -303,8 +380,7 @@ def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progres
     out["worst_rel_diff"] = max((max(r["rel_diff_f1"], r["rel_diff_f2"]) for r in held), default=None)
     if fates:
         t1 = time.perf_counter()
-        out["fates"] = fates_check(design, fates, seed, progress=progress) | {
-            "timestep": FATE_TIMESTEP, "wall_time_s": time.perf_counter() - t1}
+        out["fates"] = fates_check(design, fates, seed, progress=progress) | {"wall_time_s": time.perf_counter() - t1}
     out["wall_time_s"] = time.perf_counter() - t0
     return out
 

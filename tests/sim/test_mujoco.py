@@ -84,11 +84,43 @@ def test_fates_agree_with_the_fate_map():
     f = sm.fates_check(d, 40, seed=3)
     seen = {a for a, row in f["confusion"].items() if sum(row.values())}
     assert {"stable", "closing_ejection", "opening_ejection"} <= seen
-    assert f["agreement"] >= 0.9 and f["compared"] + f["boundary_starts"] == 40
+    assert f["agreement"] >= 0.98 and f["compared"] + f["boundary_starts"] == 40
+
+
+REPRODUCER = ROOT / "tests/data/fourbar_psi156.toml"
+
+
+def test_fourbar_with_a_large_output_angle_agrees():
+    """A four-bar with ψ = 156°: μ* = 1. Every simulated start rests on the equilibrium curve or at a
+    limit (the method that damped θ1 1000× sent 57 % away); the few that reach the upper limit with the
+    contact near O1 are the named rigid-at-limit case, and nothing else differs."""
+    from synth.criteria.stability import mu_star
+
+    d = load_analysis(REPRODUCER).design
+    assert mu_star(d).mu_star == 1.0
+    f = sm.fates_check(d, 60, seed=1)
+    assert f["agreement_rules_hold"] == 1.0 and f["agreement"] >= 0.9
+    assert all(x["reason"] == sm.RIGID_AT_LIMIT for x in f["disagreements"])
+
+
+@pytest.mark.parametrize("settings", [sm.FateSettings(damping_ratio=10), sm.FateSettings(damping_ratio=0.1),
+                                      sm.FateSettings(mass_scale=10), sm.FateSettings(mass_scale=0.1)])
+@pytest.mark.parametrize("path", ["tests/data/fourbar_psi156.toml", "problems/fig5_tendon.toml"])
+def test_fates_do_not_depend_on_damping_or_mass(path, settings):
+    """The same starts end the same way, at the same place, when the damping of the joints relative to θ1,
+    or every mass, changes tenfold: the contact-held path is fixed by the kinematics."""
+    d = load_analysis(ROOT / path).design
+    k2, th = sm.fate_starts(d, 6, seed=2)
+    base, other = sm.fate_model(d), sm.fate_model(d, settings)
+    for a, b in zip(k2, th):
+        r0, r1 = sm.fate_run(base, a, b), sm.fate_run(other, a, b)
+        assert r0[0] == r1[0]
+        if r0[0] == sm.STABLE:  # where it rests, and the resting contact force (static: no damping, no mass)
+            assert r1[2] == pytest.approx(r0[2], abs=5e-3) and r1[4] == pytest.approx(r0[4], rel=1e-2)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", ["fig5_tendon.toml", "soft_gripper.toml", "linkage_spring.toml"])
+@pytest.mark.parametrize("path", ["fig5_tendon.toml", "soft_gripper.toml", "linkage_spring.toml", "tendon_objects.toml"])
 def test_fates_agree_at_200_starts(path):
     d = load_analysis(ROOT / "problems" / path).design
     f = sm.fates_check(d, 200, seed=0)
@@ -96,12 +128,26 @@ def test_fates_agree_at_200_starts(path):
 
 
 def test_rigid_finger_at_a_limit_leaves_where_k2_plus_l1_cos_is_negative():
-    """At θ2 = 100° (its limit) with k2 = 2 mm, k2 + l1 cos θ2 < 0: the simulated object leaves."""
+    """A start that runs to θ2 = 100° (its limit) with the contact near O1: k2 + l1 cos θ2 < 0 there, so
+    the resting contact would have to pull; its force is Ta/(k2 + l1 cos θ2) from the moment about O."""
     d = FINGERS["linkage+spring"][0]
     th, k2 = math.radians(99.5), 0.002
     assert k2 + d.l1 * math.cos(th) < 0
-    fate, _, th_end, k2_end = sm.fate_run(sm.build(d, distal_only=True), k2, th, 5.0)
-    assert fate == sm.LEFT and sm.rigid_leaves(d, np.array([th_end]), np.array([k2_end]))[0]
+    fate, _, th_end, k2_end, f2, why = sm.fate_run(sm.fate_model(d), k2, th)
+    assert fate == sm.LEFT and why == sm.RIGID_AT_LIMIT and sm.at_limit(d, th_end)
+    assert f2 == pytest.approx(d.torque / (k2_end + d.l1 * math.cos(th_end)), rel=1e-3)
+
+
+def test_resting_force_on_the_equilibrium_curve_is_eq2():
+    """Where a start settles on f1 = 0, the held contact's force is eq. (2)'s f2 there."""
+    d = load_analysis(REPRODUCER).design
+    k2, th = sm.fate_starts(d, 20, seed=4)
+    rows = [sm.fate_run(sm.fate_model(d), a, b) for a, b in zip(k2, th)]
+    inner = [r for r in rows if r[0] == sm.STABLE and not sm.at_limit(d, r[2])]
+    assert inner
+    for _, _, th_end, k2_end, f2, _ in inner:
+        f1_eq, f2_eq = (float(x) for x in d.forces(0.5 * d.l1, k2_end, th_end))
+        assert abs(f1_eq) < 0.02 * d.torque / d.l1 and f2 == pytest.approx(f2_eq, rel=1e-2)
 
 
 def test_simulate_cli(capsys, monkeypatch):
