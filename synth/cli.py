@@ -108,7 +108,7 @@ def _export(args) -> int:
     if args.format == "mjcf":
         from .export.mjcf import mjcf_string
 
-        write_text(args.out, mjcf_string(inp.design, inp.contacts))
+        write_text(args.out, mjcf_string(inp.design, inp.contacts, inp.objects, inp.palm))
     else:
         from .export.drawing import write
 

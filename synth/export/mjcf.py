@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from ..design import Design
 from ..errors import InputError
-from ..finger import TWO_PI, in_arcs
+from ..finger import TWO_PI, cylinder_contact, in_arcs
 from ..transmissions.linkage import closure, describe_arcs
 
 THICKNESS = 0.05  # phalanx geom thickness (−y of the contact face), × l1
@@ -40,6 +40,8 @@ SOLREF, SOLIMP = "2e-4 1", "0.9999 0.9999 1e-3"
 # collision bits: proximal (1, 1), distal (1, 3); a default probe (1, 1) touches both, a probe with
 # contype = 2, conaffinity = 2 touches the distal phalanx only (the grasp-state plane's setting)
 PROXIMAL_BITS, DISTAL_BITS = ("1", "1"), ("1", "3")
+OBJECT_PREFIX = "object_"  # geoms object_0, object_1, …: the cylinders, fixed in the world, touching both phalanges
+PALM_DEPTH = 0.05  # × l1: the palm plate below its line (visual)
 
 
 def _f(x: float) -> str:
@@ -129,8 +131,13 @@ def _box(body, name, length, t, w, bits):
                 contype=bits[0], conaffinity=bits[1], rgba="0.55 0.55 0.6 1")
 
 
-def mjcf(design: Design, contacts=(), name: str = "synth_finger") -> ET.ElementTree:
-    """The MJCF tree of `design`; a keyframe ``contact_i`` (θ1 = 0, ctrl = Ta) per contact situation."""
+def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), palm: float | None = None) -> ET.ElementTree:
+    """The MJCF tree of `design`; a keyframe ``contact_i`` (θ1 = 0, ctrl = Ta) per contact situation.
+
+    ``objects``: cylinders (diameter, centre x, y [m] in the base frame), each a geom ``object_i`` fixed in
+    the world that both phalanges touch (a capsule along z: its side is the cylinder's, and capsule–box
+    contact is analytic). ``palm``: the palm line y = palm [m], a visual plate ``palm`` below it.
+    """
     l1, l2, Ta = design.l1, design.l2, design.torque
     t = design.transmission
     rng = theta2_range(design)
@@ -151,6 +158,13 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger") -> ET.ElementT
     _sub(default, "joint", armature=_f(arm), damping=_f(damp))
     world = _sub(root, "worldbody")
     _sub(world, "site", name="O", pos="0 0 0", size=_f(r))
+    if palm is not None:
+        span = 2 * (l1 + l2)
+        _sub(world, "geom", name="palm", type="box", pos=_v(0.25 * span, palm - PALM_DEPTH * l1 / 2, 0),
+             size=_v(0.75 * span, PALM_DEPTH * l1 / 2, w), contype="0", conaffinity="0", rgba="0.75 0.7 0.6 1")
+    for i, o in enumerate(objects):
+        _sub(world, "geom", name=f"{OBJECT_PREFIX}{i}", type="capsule", pos=_v(o.x, o.y, 0),
+             size=_v(o.diameter / 2, 0.75 * w), contype="1", conaffinity="1", priority="1", rgba="0.85 0.55 0.25 1")
 
     prox = _sub(world, "body", name="proximal_body", pos="0 0 0")
     _sub(prox, "joint", name="theta1", type="hinge", axis="0 0 1", pos="0 0 0")
@@ -172,10 +186,13 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger") -> ET.ElementT
     else:
         _linkage(root, act, world, dist, t, ref, Ta, r)
 
-    if contacts:
+    if contacts or objects:
         kf = _sub(root, "keyframe")
         for i, c in enumerate(contacts):
             _sub(kf, "key", name=f"contact_{i}", qpos=_v(*pose(design, c.theta2).qpos()), ctrl=_f(Ta))
+        for i, o in enumerate(objects):  # the finger wrapped around the object: θ1 from the tangent at O
+            _, _, th2, th1 = cylinder_contact(o.x, o.y, o.diameter / 2, l1)
+            _sub(kf, "key", name=f"{OBJECT_PREFIX}{i}", qpos=_v(*pose(design, float(th2)).qpos(float(th1))), ctrl=_f(Ta))
     ET.indent(root)
     return ET.ElementTree(root)
 
@@ -213,5 +230,5 @@ def _linkage(root, act, world, dist, t, ref: Pose, Ta, r) -> None:
     _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * Ta, 2 * Ta))
 
 
-def mjcf_string(design: Design, contacts=()) -> str:
-    return ET.tostring(mjcf(design, contacts).getroot(), encoding="unicode") + "\n"
+def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None) -> str:
+    return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm).getroot(), encoding="unicode") + "\n"

@@ -7,7 +7,7 @@ import pytest
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.export.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
-from tests.test_cli import ANALYSIS
+from tests.test_cli import ANALYSIS, ROOT
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -123,3 +123,32 @@ def test_several_arcs_cannot_be_one_joint_range():
     assert len(d.allowed_arcs()) == 2
     with pytest.raises(InputError, match="several separate arcs"):
         mjcf_string(d)
+
+
+def test_objects_and_palm_are_in_the_model():
+    """Each [[objects]] cylinder is a geom at its centre with its radius, the palm plate's top face is the palm
+    line, and at its keyframe object_i (the finger wrapped around it, θ1 ≠ 0) MuJoCo finds it tangent to both
+    phalanges (its own distance query, not our closed form)."""
+    inp = load_analysis(ROOT / "problems/tendon_objects.toml")
+    assert inp.objects and inp.palm is not None
+    m = mujoco.MjModel.from_xml_string(mjcf_string(inp.design, inp.contacts, inp.objects, inp.palm))
+    d = mujoco.MjData(m)
+    palm = m.geom("palm")
+    assert m.geom_pos[palm.id][1] + m.geom_size[palm.id][1] == pytest.approx(inp.palm, abs=1e-12)
+    assert m.geom_contype[palm.id] == 0 and m.geom_conaffinity[palm.id] == 0
+    for i, o in enumerate(inp.objects):
+        g = m.geom(f"object_{i}")
+        assert tuple(m.geom_pos[g.id][:2]) == pytest.approx((o.x, o.y), abs=1e-12)
+        assert m.geom_size[g.id][0] == pytest.approx(o.diameter / 2, abs=1e-12)
+        mujoco.mj_resetDataKeyframe(m, d, m.key(f"object_{i}").id)
+        mujoco.mj_forward(m, d)
+        for ph in ("proximal", "distal"):
+            gap = mujoco.mj_geomDistance(m, d, m.geom(ph).id, g.id, 0.01, None)
+            assert abs(gap) < 1e-9 * inp.design.l1, (i, ph, gap)
+
+
+def test_no_objects_no_palm_by_default():
+    inp = load_analysis(ROOT / "problems/tendon_objects.toml")
+    m = mujoco.MjModel.from_xml_string(mjcf_string(inp.design, inp.contacts))
+    names = {m.geom(i).name for i in range(m.ngeom)}
+    assert "palm" not in names and not any(n.startswith("object_") for n in names)
