@@ -74,7 +74,10 @@ def _design(args) -> int:
 
         contacts = [Contact(t["k1"], t["k2"], t["theta2"]) for t in res["verification"].get("targets", [])
                     if t["on_finger"]]
-        res["simulation"] = _simulation((out.req or req).design(out.result.x), contacts, args)
+        final = out.req or req
+        cylinders = [t for t in final.targets if isinstance(t, CylinderTarget)]
+        args.grasp = bool(cylinders)
+        res["simulation"] = _simulation(final.design(out.result.x), contacts, args, cylinders, req.palm)
         bad = failures(res["simulation"])
         res["simulation"]["agrees"] = not bad
     if d is not None:
@@ -95,7 +98,7 @@ def _design(args) -> int:
         print(f"synth: infeasible: {out.message}", file=sys.stderr)
         return 1
     for m in bad:
-        print(f"synth: simulation disagrees: {m}", file=sys.stderr)
+        print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)
     return 1 if bad else 0
 
 
@@ -141,18 +144,26 @@ def _progress(args, total: int, unit: str):
         bar.close()
 
 
-def _simulation(design, contacts, args) -> dict:
-    """Run the MuJoCo check; print progress for fates on a terminal."""
-    from .sim.mujoco import simulate
+def _simulation(design, contacts, args, objects=(), palm=None) -> dict:
+    """Run the MuJoCo checks (forces, fates, grasps); print progress for fates on a terminal; the video."""
+    from .sim.mujoco import check_renderer, simulate, video
 
     if not 0 <= args.fates <= 100_000:
         raise InputError("--fates", args.fates, "must be a whole number from 0 to 100000", "e.g. --fates 200")
+    want_video = getattr(args, "video", None)
+    if want_video:
+        if not objects:
+            raise InputError("--video", want_video, "shows the finger closing on a cylinder, and there is none",
+                             'add an [[objects]] table (diameter, center) to the finger file')
+        if not want_video.lower().endswith((".gif", ".mp4")):
+            raise InputError("--video", want_video, "must end in .gif or .mp4", "e.g. --video grasp.gif")
+        out_file(want_video, "--video")
+        check_renderer(want_video)
+    grasp = getattr(args, "grasp", False) or bool(want_video)
     with _progress(args, args.fates, "start") as bar:
-        rep = simulate(design, contacts, args.fates, args.seed, bar)
-    if getattr(args, "video", None):
-        from .sim.mujoco import video
-
-        rep["video"] = video(design, contacts, args.video)
+        rep, runs = simulate(design, contacts, args.fates, args.seed, bar, objects, palm, grasp)
+    if want_video:
+        rep["video"] = str(atomic(want_video, lambda tmp: video(design, runs[0], tmp)))
     return rep
 
 
@@ -162,7 +173,10 @@ def _simulate(args) -> int:
     from .sim.mujoco import failures
 
     inp = load_analysis(args.file)
-    rep = _simulation(inp.design, inp.contacts, args)
+    if args.grasp and not inp.objects:
+        raise InputError("--grasp", args.file, "has no [[objects]] to close on",
+                         "add a cylinder: [[objects]] diameter = ..., center = [x, y]")
+    rep = _simulation(inp.design, inp.contacts, args, inp.objects, inp.palm)
     bad = failures(rep)
     rep["agrees"] = not bad
     print(dumps(rep) if args.json else simulation_summary(rep))
@@ -388,8 +402,10 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
     m.add_argument("file", help="finger file (TOML)")
     m.add_argument("--json", action="store_true", help="print one JSON object in SI units")
-    m.add_argument("--video", metavar="PATH", help="a GIF of the grasp at the first contact (needs MUJOCO_GL=egl "
-                   "or osmesa)")
+    m.add_argument("--grasp", action="store_true", help="close the open finger on each [[objects]] cylinder and "
+                   "compare where it rests with the closed form and eq. (2)")
+    m.add_argument("--video", metavar="PATH", help="a GIF (or .mp4) of the finger closing on the first cylinder "
+                   "(needs an offscreen renderer: MUJOCO_GL=egl or osmesa)")
     _sim_args(m)
     m.set_defaults(run=_simulate)
     return ap

@@ -258,11 +258,15 @@ def outcome_summary(res: dict) -> str:
                      f"nominal: robustness costs {rb['cost_isotropy_error']:.4g} N of isotropy")
     for n in res["notes"]:
         L.append("note: " + n)
+    if res.get("simulation"):
+        verdict = "agrees with the design" if res["simulation"]["agrees"] else "CONTRADICTS the design (see stderr)"
+        L.append(f"simulation (MuJoCo): {verdict}")
+        L += ["  " + x for x in simulation_summary(res["simulation"]).splitlines()]
     return "\n".join(L)
 
 
 def simulation_summary(rep: dict) -> str:
-    """Text of `synth simulate`: each contact's simulated forces beside eq. (2), then the fates."""
+    """Text of `synth simulate`: each contact's simulated forces beside eq. (2), the fates, the grasps."""
     L = [f"MuJoCo {rep['version']}: timestep {rep['timestep']:g} s, {rep['integrator']}, "
          f"settled {1e3 * rep['settle_time_s']:.0f} ms per contact, probe radius {fmt(rep['probe_radius'], 'length')}"]
     if rep["contacts"]:
@@ -279,19 +283,47 @@ def simulation_summary(rep: dict) -> str:
         L.append(f"worst relative force difference {rep['worst_rel_diff']:.2g} (tolerance {rep['force_tolerance']:g})")
     f = rep.get("fates")
     if f:
-        agree = "-" if f["agreement"] is None else f"{100 * f['agreement']:.1f} %"
-        L.append(f"fates: {f['starts']} starts (seed {f['seed']}), {f['boundary_starts']} within one cell of a fate "
-                 f"boundary set apart; {f['agreeing']} of {f['compared']} others agree with the fate map: {agree}")
-        if f["rigid_at_limit_leaves"]:
-            L.append(f"  {f['rigid_at_limit_leaves']} more reach a joint limit where k2 + l1 cos(theta2) <= 0: the "
-                     f"rigid finger turns away and the object leaves, where the analysis counts the limit as stable; "
-                     f"with them {100 * f['agreement_rules_hold']:.1f} %")
-        L.append("  analysis \\ simulation  " + "  ".join(f"{n[:10]:>10}" for n in f["fates"]))
-        for a, row in f["confusion"].items():
-            L.append(f"  {a:22s}" + "  ".join(f"{row[n]:10d}" for n in f["fates"]))
+        L += _fates_lines(f)
+    for i, g in enumerate(rep.get("grasps", [])):
+        L += _grasp_lines(i, g)
     if rep.get("video"):
         L.append(f"video: {rep['video']}")
     return "\n".join(L)
+
+
+def _fates_lines(f: dict) -> list[str]:
+    agree = "-" if f["agreement"] is None else f"{100 * f['agreement']:.1f} %"
+    L = [f"fates: {f['starts']} starts (seed {f['seed']}), the distal contact held along its path; "
+         f"{f['boundary_starts']} within one cell of a fate boundary set apart; {f['agreeing']} of {f['compared']} "
+         f"others agree with the fate map: {agree}"]
+    for name, v in f["physics_differs"].items():
+        L.append(f"  {v['starts']} more stable by the paper's rule but left_the_object ({name}): {v['reason']}")
+    if f["physics_differs"]:
+        L.append(f"  agreement where the paper's rules hold: {100 * f['agreement_rules_hold']:.1f} %")
+    L.append("  analysis \\ simulation  " + "  ".join(f"{n[:10]:>10}" for n in f["fates"]))
+    for a, row in f["confusion"].items():
+        L.append(f"  {a:22s}" + "  ".join(f"{row[n]:10d}" for n in f["fates"]))
+    return L
+
+
+def _grasp_lines(i: int, g: dict) -> list[str]:
+    o = g["object"]
+    L = [f"grasp {i}: cylinder {fmt(o['diameter'], 'length')} at ({o['center'][0] * 1e3:.4g}, "
+         f"{o['center'][1] * 1e3:.4g}) mm: {g['outcome']} ({g['outcome_meaning']}); touches "
+         f"{' then '.join(g['contact_order']) or 'nothing'}" + ("" if g["agrees"] else "   DISAGREES")]
+    cf = g["closed_form"]
+    if g["outcome"] == "two_contacts":
+        L.append(f"  rests at k1 = {fmt(g['k1'], 'length')}, k2 = {fmt(g['k2'], 'length')}, theta2 = "
+                 f"{fmt(g['theta2'], 'angle')} (closed form {fmt(cf['k1'], 'length')}, {fmt(cf['k2'], 'length')}, "
+                 f"{fmt(cf['theta2'], 'angle')})")
+        L.append(f"  f1 = {g['f1']:.5g} N, f2 = {g['f2']:.5g} N simulated; eq. (2) there {g['f1_analysis']:.5g} N, "
+                 f"{g['f2_analysis']:.5g} N (relative difference {max(g['rel_diff_f1'], g['rel_diff_f2']):.2g})")
+    else:
+        L.append(f"  ends at theta2 = {fmt(g['theta2'], 'angle')}, f1 = {g['f1']:.4g} N, f2 = {g['f2']:.4g} N; where both "
+                 f"phalanges would touch eq. (2) gives f1 = {cf['f1']:.4g} N, f2 = {cf['f2']:.4g} N")
+        if g.get("reason"):
+            L.append(f"  why: {g['reason']}")
+    return L
 
 
 def _q(x, unit: str) -> str:

@@ -22,7 +22,8 @@ from ..criteria import stability
 from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane, grid_span
 from ..design import Design
 from ..errors import InputError
-from ..export.mjcf import DENSITY, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
+from ..export.mjcf import DENSITY, OBJECT_PREFIX, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
+from ..finger import cylinder_contact
 
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
@@ -367,8 +368,10 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
                               for i in np.flatnonzero(rest & (ana != simf))]}
 
 
-def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None) -> dict:
-    """The `synth simulate` report (SI): forces at each contact, and fates if ``fates`` > 0."""
+def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None, objects=(),
+             palm: float | None = None, grasp: bool = False) -> tuple[dict, list[Grasp]]:
+    """The `synth simulate` report (SI): forces at each contact, fates if ``fates`` > 0, and with ``grasp``
+    the closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
     mj = _mujoco()
     t0 = time.perf_counter()
     sim = build(design, contacts)
@@ -381,8 +384,16 @@ def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progres
     if fates:
         t1 = time.perf_counter()
         out["fates"] = fates_check(design, fates, seed, progress=progress) | {"wall_time_s": time.perf_counter() - t1}
+    runs = []
+    if grasp:
+        out["grasps"] = []
+        for o in objects:
+            row, g = grasp_check(design, o, palm)
+            out["grasps"].append(row)
+            runs.append(g)
+        out["grasp_tolerances"] = {"length": GRASP_LENGTH_TOL, "angle": GRASP_ANGLE_TOL, "force": GRASP_FORCE_TOL}
     out["wall_time_s"] = time.perf_counter() - t0
-    return out
+    return out, runs
 
 
 def failures(report: dict, fate_aim: float = 0.98) -> list[str]:
@@ -400,39 +411,258 @@ def failures(report: dict, fate_aim: float = 0.98) -> list[str]:
                         f"the simulated contact did not open (gap {r['gap']})")
     f = report.get("fates")
     if f and f["agreement_rules_hold"] is not None and f["agreement_rules_hold"] < fate_aim:
+        named = sum(v["starts"] for v in f["physics_differs"].values())
         msgs.append(f"fates: {100 * f['agreement_rules_hold']:.1f} % of {f['compared']} starts agree with the fate "
-                    f"map, counting {f['rigid_at_limit_leaves']} that leave a rigid finger at a limit "
-                    f"(aim {100 * fate_aim:g} %)")
+                    f"map (mu*), counting {named} where a named physical assumption fails (aim {100 * fate_aim:g} %)")
+    for i, g in enumerate(report.get("grasps", [])):
+        if g["agrees"]:
+            continue
+        if g["outcome"] == TWO_CONTACTS:
+            e = g["config_error"]
+            msgs.append(f"grasps[{i}]: the finger rests with k1 = {1e3 * g['k1']:.4g} mm, k2 = {1e3 * g['k2']:.4g} mm, "
+                        f"theta2 = {math.degrees(g['theta2']):.4g} deg and f1 = {g['f1']:.5g} N, f2 = {g['f2']:.5g} N; "
+                        f"the closed form is off by {1e3 * max(e['k1'], e['k2']):.3g} mm, "
+                        f"{math.degrees(e['theta2']):.3g} deg and eq. (2) by "
+                        f"{max(g['rel_diff_f1'], g['rel_diff_f2']):.2g} (tolerances 0.5 mm, 0.5 deg, 1e-3)")
+        else:
+            msgs.append(f"grasps[{i}]: the closing run ends '{g['outcome']}' ({g['outcome_meaning']}), but eq. (2) "
+                        f"gives f1 = {g['closed_form']['f1']:.4g} N, f2 = {g['closed_form']['f2']:.4g} N > 0 where "
+                        "both phalanges touch, and nothing in the analysis explains it")
     return msgs
 
 
-def video(design: Design, contacts, path, seconds: float = 0.5, fps: int = 30) -> str:
-    """A GIF of the grasp at the first contact (ctrl ramped 0 → Ta), or a sentence saying why not."""
+# -- grasp: the closing sequence on a cylinder (the paper's Fig. 1) ----------------------------------
+
+GRASP_RAMP_S = 0.05  # s: ctrl rises 0 → Ta
+GRASP_T_MAX = 5.0  # s of simulated time before the run stops, settled or not
+TWO_CONTACTS, DISTAL_ONLY, PROXIMAL_ONLY, EJECTED, MISSED = ("two_contacts", "distal_only", "proximal_only",
+                                                             "ejected", "missed")
+GRASP_OUTCOMES = {
+    TWO_CONTACTS: "both phalanges hold the object",
+    DISTAL_ONLY: "only the distal phalanx touches the object at rest (the proximal contact was lost or never made)",
+    PROXIMAL_ONLY: "only the proximal phalanx touches the object at rest",
+    EJECTED: "the finger touched the object, lost it and closed past it",
+    MISSED: "the finger closed without touching the object",
+}
+FRAMES = 90  # states kept for a video, evenly over the run
+
+
+@dataclass
+class Grasp:
+    """One closing run: events, the state at rest, and the states kept for a video."""
+
+    events: list  # (time [s], phalanx, "touch" | "release")
+    rest: dict
+    frames: list  # (time [s], qpos)
+    model: object
+
+
+def _open_pose(sim_model, sim_data, design: Design, geoms) -> np.ndarray:
+    """qpos of the open finger (θ1 = 0, θ2 = 0 or the range's nearest end), turned away (θ1 < 0) until no
+    phalanx touches the object."""
+    mj = _mujoco()
+    rng = theta2_range(design)
+    th2 = 0.0 if rng is None else min(max(0.0, rng[0]), rng[1])
+    for th1 in np.radians(np.arange(0.0, -181.0, -5.0)):
+        mj.mj_resetData(sim_model, sim_data)
+        for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(design, th2).qpos(float(th1))):
+            sim_data.qpos[sim_model.joint(name).qposadr[0]] = q
+        mj.mj_forward(sim_model, sim_data)
+        if all(mj.mj_geomDistance(sim_model, sim_data, sim_model.geom(ph).id, g, design.l1, None) > 1e-3 * design.l1
+               for ph in ("proximal", "distal") for g in geoms):
+            return sim_data.qpos.copy()
+    raise InputError("objects", "the object", "touches the finger however far it opens", "move the object away from O")
+
+
+def _touching(model, data, geoms) -> dict:
+    """Per phalanx: (normal force [N], force-weighted contact point [m, world]) against the object geoms."""
+    mj = _mujoco()
+    out = {}
+    f6 = np.zeros(6)
+    for ph in ("proximal", "distal"):
+        gid, total, point = model.geom(ph).id, 0.0, np.zeros(3)
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if (c.geom1 == gid and c.geom2 in geoms) or (c.geom2 == gid and c.geom1 in geoms):
+                mj.mj_contactForce(model, data, i, f6)
+                total += f6[0]
+                point += f6[0] * c.pos
+        out[ph] = (total, point / total if total > 0 else None)
+    return out
+
+
+def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
+    """Close the open finger on a fixed cylinder ``obj`` (diameter, x, y [m]): ctrl ramps 0 → Ta over
+    GRASP_RAMP_S, then holds until the finger rests (as for fates) or GRASP_T_MAX."""
+    mj = _mujoco()
+    spec = mj.MjSpec.from_string(mjcf_string(design, objects=[obj], palm=palm))
+    arm, damp = (x / SPEEDUP for x in settling(design))  # the exported time constant, ten times the speed
+    for j in spec.joints:
+        j.armature, j.damping = arm, [damp, 0, 0]
+    spec.add_texture(name="sky", type=mj.mjtTexture.mjTEXTURE_SKYBOX, builtin=mj.mjtBuiltin.mjBUILTIN_FLAT,
+                     rgb1=[0.97, 0.97, 0.95], rgb2=[0.97, 0.97, 0.95], width=8, height=8)  # a light background
+    m = spec.compile()
+    d = mj.MjData(m)
+    geoms = {m.geom(OBJECT_PREFIX + "0").id}
+    q0 = _open_pose(m, d, design, geoms)
+    mj.mj_resetData(m, d)
+    d.qpos[:] = q0
+    mj.mj_forward(m, d)
+    n = max(1, round(CHECK_S / m.opt.timestep))
+    ramp = round(GRASP_RAMP_S / m.opt.timestep)
+    events, frames, touching, history = [], [(0.0, d.qpos.copy())], set(), []
+    tau = arm / damp
+    while d.time < GRASP_T_MAX:
+        for _ in range(n):
+            d.ctrl[0] = design.torque * min(1.0, (round(d.time / m.opt.timestep) + 1) / ramp)
+            mj.mj_step(m, d)
+        now = {ph for ph, (f, _) in _touching(m, d, geoms).items() if f > 0}
+        events += [(d.time, ph, "touch") for ph in sorted(now - touching)]
+        events += [(d.time, ph, "release") for ph in sorted(touching - now)]
+        touching = now
+        frames.append((d.time, d.qpos.copy()))
+        s = float(np.abs(d.qvel).max())
+        history.append((d.time, s))
+        while len(history) > 1 and history[1][0] <= d.time - REST_WINDOW:
+            history.pop(0)
+        t0, s0 = history[0]
+        if d.time > GRASP_RAMP_S and d.time - t0 >= REST_WINDOW and (
+                s == 0 or (s < s0 and s * REST_WINDOW / math.log(s0 / s) < REST_TRAVEL)):
+            mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * tau / m.opt.timestep)))
+            frames.append((d.time, d.qpos.copy()))
+            break
+    keep = np.unique(np.linspace(0, len(frames) - 1, FRAMES).round().astype(int))
+    return Grasp(events, _rest(m, d, design, geoms, events), [frames[i] for i in keep], m)
+
+
+def _rest(m, d, design: Design, geoms, events) -> dict:
+    """The state at the end of a grasp run: contact distances, θ2, forces, and the outcome."""
+    tch = _touching(m, d, geoms)
+    th2 = float(d.qpos[m.joint("theta2").qposadr[0]])
+    o, o1 = d.xpos[m.body("proximal_body").id], d.xpos[m.body("distal_body").id]
+    e1 = d.xmat[m.body("proximal_body").id].reshape(3, 3)[:, 0]
+    e2 = d.xmat[m.body("distal_body").id].reshape(3, 3)[:, 0]
+    k1 = float((tch["proximal"][1] - o) @ e1) if tch["proximal"][1] is not None else None
+    k2 = float((tch["distal"][1] - o1) @ e2) if tch["distal"][1] is not None else None
+    f1, f2 = tch["proximal"][0], tch["distal"][0]
+    if f1 > 0 and f2 > 0:
+        outcome = TWO_CONTACTS
+    elif f2 > 0:
+        outcome = DISTAL_ONLY
+    elif f1 > 0:
+        outcome = PROXIMAL_ONLY
+    else:
+        outcome = EJECTED if events else MISSED
+    return {"k1": k1, "k2": k2, "theta2": th2, "theta1": float(d.qpos[m.joint("theta1").qposadr[0]]),
+            "f1": f1, "f2": f2, "outcome": outcome, "time_s": float(d.time),
+            "residual_speed": float(np.abs(d.qvel).max())}
+
+
+GRASP_LENGTH_TOL, GRASP_ANGLE_TOL, GRASP_FORCE_TOL = 5e-4, math.radians(0.5), 1e-3  # m, rad, relative
+
+
+def grasp_check(design: Design, obj, palm: float | None = None) -> tuple[dict, Grasp]:
+    """The `--grasp` row of one cylinder: the simulated rest beside the closed form (both phalanges
+    tangent, docs/conventions.md) and eq. (2) there, and the outcome the analysis predicts."""
+    g = grasp_run(design, obj, palm)
+    r = g.rest
+    k1c, k2c, th2c, _ = (float(x) for x in cylinder_contact(obj.x, obj.y, obj.diameter / 2, design.l1))
+    f1c, f2c = (float(x) for x in design.forces(k1c, k2c, th2c))
+    expected = TWO_CONTACTS if f1c > 0 and f2c > 0 else None  # without both forces > 0 eq. (2) holds no grasp
+    row = {"object": {"diameter": obj.diameter, "center": [obj.x, obj.y]},
+           "contact_order": list(dict.fromkeys(ph for _, ph, kind in g.events if kind == "touch")),
+           "events": [{"time_s": t, "phalanx": ph, "event": kind} for t, ph, kind in g.events],
+           **{k: r[k] for k in ("k1", "k2", "theta2", "f1", "f2", "outcome", "time_s")},
+           "outcome_meaning": GRASP_OUTCOMES[r["outcome"]],
+           "closed_form": {"k1": k1c, "k2": k2c, "theta2": th2c, "f1": f1c, "f2": f2c},
+           "expected_outcome": expected}
+    if r["outcome"] == TWO_CONTACTS:
+        f1a, f2a = (float(x) for x in design.forces(r["k1"], r["k2"], r["theta2"]))
+        scale = abs(f1a) + abs(f2a)
+        row |= {"f1_analysis": f1a, "f2_analysis": f2a,
+                "rel_diff_f1": _rel(r["f1"], f1a, scale), "rel_diff_f2": _rel(r["f2"], f2a, scale),
+                "config_error": {"k1": abs(r["k1"] - k1c), "k2": abs(r["k2"] - k2c), "theta2": abs(r["theta2"] - th2c)}}
+        row["agrees"] = bool(expected == TWO_CONTACTS and max(row["rel_diff_f1"], row["rel_diff_f2"]) <= GRASP_FORCE_TOL
+                             and row["config_error"]["k1"] <= GRASP_LENGTH_TOL
+                             and row["config_error"]["k2"] <= GRASP_LENGTH_TOL
+                             and row["config_error"]["theta2"] <= GRASP_ANGLE_TOL)
+    else:
+        row |= {"f1_analysis": None, "f2_analysis": None, "reason": _why_no_grasp(design, r, f1c, f2c)}
+        row["agrees"] = row["reason"] is not None
+    return row, g
+
+
+def _why_no_grasp(design: Design, rest: dict, f1c: float, f2c: float) -> str | None:
+    """The analysis's reason for a run that ends without the two-contact grasp, or None (unexplained)."""
+    if not (f1c > 0 and f2c > 0):
+        return (f"eq. (2) gives f1 = {f1c:.4g} N, f2 = {f2c:.4g} N where both phalanges touch: the two-contact grasp "
+                "cannot hold")
+    th2 = rest["theta2"]
+    tau2 = float(-design.R(th2) * design.torque + design.T2(th2))
+    if rest["outcome"] == PROXIMAL_ONLY and at_limit(design, th2) and tau2 <= 0:
+        return (f"the distal phalanx stays at its limit theta2 = {math.degrees(th2):.3g} deg: the transmission and "
+                f"spring give it -R Ta + T2 = {1e3 * tau2:.4g} N*mm <= 0 there, so it never closes on the object")
+    return None
+
+
+def _renderer(model, name: str, height: int = 480, width: int = 640):
+    """MuJoCo's offscreen renderer, or an InputError naming the fix (``name``: the --video path)."""
     import os
 
     mj = _mujoco()
     if not os.environ.get("MUJOCO_GL"):
-        return "no video: set MUJOCO_GL=egl or MUJOCO_GL=osmesa for an offscreen renderer"
-    if not contacts:
-        return "no video: the finger file has no [[contacts]] to grasp"
-    sim = build(design, contacts)
-    m, d = sim.model, sim.data
+        raise InputError("--video", name, "needs an offscreen OpenGL renderer, and MUJOCO_GL is not set",
+                         "run with MUJOCO_GL=egl (or MUJOCO_GL=osmesa)")
     try:
-        r = mj.Renderer(m, 480, 640)
+        return mj.Renderer(model, height, width)
     except Exception as e:  # no OpenGL context of the requested kind: MuJoCo raises several types
-        return f"no video: the offscreen renderer could not start ({e})"
-    from PIL import Image
+        raise InputError("--video", name, f"the offscreen renderer did not start ({type(e).__name__}: "
+                         f"{str(e)[:120]})", "check MUJOCO_GL=egl (libEGL) or MUJOCO_GL=osmesa (libOSMesa)") from None
 
-    c = contacts[0]
-    _place(sim, c.theta2, c.k1, c.k2)
+
+def check_renderer(name: str) -> None:
+    """Raise the renderer's InputError now, before any simulation runs."""
+    mj = _mujoco()
+    _renderer(mj.MjModel.from_xml_string("<mujoco/>"), name, 8, 8).close()
+
+
+def video(design: Design, grasp: Grasp, path, fps: int = 30) -> str:
+    """The frames of a grasp run as a GIF (or MP4 by the extension: imageio-ffmpeg), seen from +z, with the
+    simulated time on each frame. Raises InputError when no offscreen renderer starts."""
+    mj = _mujoco()
+    path = str(path)
+    m = grasp.model
+    m.vis.headlight.ambient[:] = [0.55, 0.55, 0.55]
+    m.vis.headlight.diffuse[:] = [0.5, 0.5, 0.5]
+    r = _renderer(m, path)
+    from PIL import Image, ImageDraw
+
+    d = mj.MjData(m)
     cam = mj.MjvCamera()
-    cam.lookat[:] = [0.5 * (design.l1 + design.l2), 0.3 * design.l2, 0]
-    cam.distance, cam.elevation, cam.azimuth = 2.5 * (design.l1 + design.l2), -90, 90
-    frames, per = [], max(1, round(1 / (fps * m.opt.timestep)))
-    for k in range(round(seconds * fps)):
-        d.ctrl[0] = design.torque * min(1.0, (k + 1) / (0.4 * seconds * fps))
-        mj.mj_step(m, d, nstep=per)
+    reach = design.l1 + design.l2
+    cam.lookat[:] = [0.4 * reach, 0.3 * reach, 0]
+    cam.distance, cam.elevation, cam.azimuth = 1.7 * reach, -90, 90
+    frames = []
+    for k, (t, q) in enumerate(grasp.frames):
+        d.qpos[:] = q
+        mj.mj_forward(m, d)
         r.update_scene(d, cam)
-        frames.append(Image.fromarray(r.render()))
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0)
-    return str(path)
+        img = Image.fromarray(r.render())
+        ImageDraw.Draw(img).text((12, 10), f"t = {1e3 * t:6.1f} ms   frame {k + 1}/{len(grasp.frames)}",
+                                 fill=(20, 20, 20))
+        frames.append(img)
+    r.close()
+    if path.lower().endswith(".mp4"):
+        try:
+            import imageio_ffmpeg
+        except ImportError:
+            raise InputError("--video", path, "MP4 needs imageio-ffmpeg, which is not installed",
+                             "pip install -e '.[sim]', or write a .gif") from None
+        w = imageio_ffmpeg.write_frames(path, frames[0].size, fps=fps, macro_block_size=1)
+        w.send(None)
+        for f in frames:
+            w.send(np.asarray(f.convert("RGB")).tobytes())
+        w.close()
+    else:
+        frames[0].save(path, save_all=True, append_images=frames[1:], duration=round(1000 / fps), loop=0)
+    return path

@@ -1,6 +1,7 @@
 """MuJoCo against the analysis: static contact forces against eq. (2), fates against the fate map."""
 import json
 import math
+import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -11,6 +12,7 @@ import pytest
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.export.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
+from synth.finger import cylinder_contact
 from tests.test_cli import ROOT, run
 
 mujoco = pytest.importorskip("mujoco")
@@ -163,10 +165,36 @@ def test_simulate_cli(capsys, monkeypatch):
     assert rc == 2 and "--fates" in err
 
 
-def test_video_without_renderer_says_so(capsys, monkeypatch, tmp_path):
+def test_video_without_renderer_is_bad_input(capsys, monkeypatch, tmp_path):
     monkeypatch.delenv("MUJOCO_GL", raising=False)
-    rc, out, _ = run(capsys, "simulate", ROOT / "problems/fig5_tendon.toml", "--video", tmp_path / "v.gif")
-    assert rc == 0 and "no video: set MUJOCO_GL" in out and not (tmp_path / "v.gif").exists()
+    rc, out, err = run(capsys, "simulate", ROOT / "problems/tendon_objects.toml", "--video", tmp_path / "v.gif")
+    assert rc == 2 and "MUJOCO_GL=egl" in err and len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
+
+
+def test_video_shows_the_finger_closing(tmp_path):
+    """A GIF of the closing run: many frames, a light background, and the finger moving between them."""
+    from PIL import Image
+
+    gif = tmp_path / "grasp.gif"
+    env = dict(os.environ, MUJOCO_GL="egl")
+    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(ROOT / "problems/tendon_objects.toml"),
+                        "--video", str(gif)], capture_output=True, text=True, env=env)
+    if r.returncode == 2 and "renderer did not start" in r.stderr:
+        pytest.skip("no EGL renderer on this machine: " + r.stderr.strip())
+    assert r.returncode == 0, r.stderr
+    im = Image.open(gif)
+    assert im.n_frames >= 30
+    frames = []
+    for i in (0, im.n_frames // 2, im.n_frames - 1):
+        im.seek(i)
+        frames.append(np.asarray(im.convert("L"), float))
+    assert frames[0][-5:, -5:].mean() > 200  # light background in a corner
+    assert np.abs(frames[0] - frames[1]).mean() > 0.1 and np.abs(frames[1] - frames[2]).mean() > 0.01
+    mp4 = tmp_path / "grasp.mp4"
+    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(ROOT / "problems/tendon_objects.toml"),
+                        "--video", str(mp4)], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and mp4.read_bytes()[4:8] == b"ftyp", r.stderr
 
 
 def test_design_simulate(capsys):
@@ -190,3 +218,73 @@ def test_cli_imports_no_solver_or_plotting_library():
     code = "import sys, synth.cli; print(sorted(m for m in ('cvxpy', 'casadi', 'matplotlib', 'scipy', 'pint') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
+
+
+def _wrapped(design, k1, theta2):
+    """The cylinder that both phalanges touch at (k1, l1 - k1, θ2) with θ1 = 0: tangent to the proximal
+    line at (k1, 0), so its centre is (k1, ρ) with ρ = k2 / tan(θ2/2)."""
+    from synth.problem import CylinderTarget
+
+    rho = (design.l1 - k1) / math.tan(theta2 / 2)
+    return CylinderTarget(2 * rho, k1, rho)
+
+
+GRASPING = FINGERS | {"linkage": (Design(Finger(0.05, 0.035, 0.0, math.radians(90)),
+                                         Linkage(0.04, 0.045, 0.012, math.radians(80), "right"), Spring(), 0.3), None)}
+
+
+@pytest.mark.parametrize("name", GRASPING)
+def test_grasp_closes_on_the_cylinder_where_the_closed_form_says(name):
+    """The open finger closes on a fixed cylinder and rests where both phalanges are tangent to it (the
+    closed form of docs/conventions.md, within 0.5 mm and 0.5 deg), with eq. (2)'s forces there (1e-3)."""
+    d = GRASPING[name][0]
+    obj = _wrapped(d, 0.6 * d.l1, math.radians(60))
+    k1c, k2c, thc, _ = cylinder_contact(obj.x, obj.y, obj.diameter / 2, d.l1)
+    assert (k1c, k2c, thc) == pytest.approx((0.6 * d.l1, 0.4 * d.l1, math.radians(60)))
+    row, g = sm.grasp_check(d, obj, palm=0.0)
+    assert row["outcome"] == sm.TWO_CONTACTS and row["agrees"], row
+    assert abs(row["k1"] - k1c) < 5e-4 and abs(row["k2"] - k2c) < 5e-4 and abs(row["theta2"] - thc) < math.radians(0.5)
+    f1, f2 = (float(x) for x in d.forces(row["k1"], row["k2"], row["theta2"]))
+    assert row["f1"] == pytest.approx(f1, rel=1e-3) and row["f2"] == pytest.approx(f2, rel=1e-3)
+    assert row["contact_order"][0] == "proximal" and len(g.frames) > 10
+
+
+def test_grasp_where_eq2_gives_a_negative_force_does_not_hold():
+    """A tendon finger with α = 1/3 wrapped low on a small cylinder: eq. (2) gives f1 < 0 there, so the
+    simulated finger cannot rest with both contacts, and the row says why."""
+    d = FINGERS["tendon"][0]
+    obj = _wrapped(d, 0.75 * d.l1, math.radians(30))
+    assert float(d.forces(0.75 * d.l1, 0.25 * d.l1, math.radians(30))[0]) < 0
+    row, _ = sm.grasp_check(d, obj)
+    assert row["outcome"] != sm.TWO_CONTACTS and row["agrees"] and "cannot hold" in row["reason"]
+
+
+def test_grasp_that_stalls_at_the_limit_says_why():
+    """A four-bar whose R(0) > 0: with the proximal phalanx stopped by the object, the transmission presses
+    the distal phalanx onto its lower limit (-R Ta < 0 there), so it never wraps; reported, with the reason."""
+    d = FINGERS["linkage"][0]
+    assert float(d.R(0.0)) > 0
+    row, _ = sm.grasp_check(d, _wrapped(d, 0.6 * d.l1, math.radians(60)))
+    assert row["outcome"] == sm.PROXIMAL_ONLY and abs(row["theta2"]) < 1e-3 and row["f2"] == 0
+    assert row["agrees"] and "never closes" in row["reason"]
+
+
+def test_simulate_grasp_cli(capsys):
+    rc, out, err = run(capsys, "simulate", ROOT / "problems/tendon_objects.toml", "--grasp", "--json")
+    r = json.loads(out)
+    assert rc == 0, err
+    assert len(r["grasps"]) == 2
+    for g in r["grasps"]:
+        assert {"k1", "k2", "theta2", "f1", "f2", "f1_analysis", "f2_analysis", "outcome"} <= set(g)
+        assert g["outcome"] == "two_contacts" and g["f1"] == pytest.approx(g["f1_analysis"], rel=1e-3)
+    rc, out, err = run(capsys, "simulate", ROOT / "problems/fig5_tendon.toml", "--grasp")
+    assert rc == 2 and "[[objects]]" in err
+
+
+def test_design_simulate_text_and_grasps(capsys):
+    """Plain-text `synth design --simulate` prints its simulation block: forces beside eq. (2), and a grasp
+    per cylinder target; a grasp that stalls for a reason the analysis gives is reported, not a failure."""
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_multi_object.toml", "--simulate")
+    assert rc == 0, err
+    assert "simulation (MuJoCo): agrees with the design" in out and "worst relative force difference" in out
+    assert out.count("grasp ") == 3
