@@ -12,6 +12,7 @@ import pytest
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.export.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
+from synth.criteria.stability import STABLE, classify
 from synth.finger import cylinder_contact
 from tests.test_cli import ROOT, run
 
@@ -138,6 +139,25 @@ def test_rigid_finger_at_a_limit_leaves_where_k2_plus_l1_cos_is_negative():
     fate, _, th_end, k2_end, f2, why = sm.fate_run(sm.fate_model(d), k2, th)
     assert fate == sm.LEFT and why == sm.RIGID_AT_LIMIT and sm.at_limit(d, th_end)
     assert f2 == pytest.approx(d.torque / (k2_end + d.l1 * math.cos(th_end)), rel=1e-3)
+
+
+def test_rest_on_the_equilibrium_curve_that_needs_a_pull_is_named():
+    """A stiff spring past 90°: some starts rest on f1 = 0 where eq. (2) gives f2 = (αTa + T2)/k2 < 0. The
+    paper's rule counts them stable; the held contact pulls there with eq. (2)'s force, so they are
+    left_the_object, pulls_at_equilibrium, and counted apart."""
+    d = Design(Finger(0.05, 0.04, 0.0, math.radians(150)), Tendon(0.01, 0.002), Spring(0.02, 0.0), 0.1)
+    k2, th = sm.fate_starts(d, 30, seed=0)
+    model = sm.fate_model(d)
+    pulls = [(a, b, sm.fate_run(model, a, b)) for a, b in zip(k2, th)]
+    pulls = [(a, b, r) for a, b, r in pulls if r[5] == sm.PULLS_AT_EQUILIBRIUM]
+    assert pulls
+    for _, _, (fate, _, th_end, k2_end, f2, _) in pulls:
+        f1_eq, f2_eq = (float(x) for x in d.forces(0.5 * d.l1, k2_end, th_end))
+        assert fate == sm.LEFT and not sm.at_limit(d, th_end) and f2_eq < 0
+        assert abs(f1_eq) < 0.02 * d.torque / d.l1 and f2 == pytest.approx(f2_eq, rel=1e-2)
+    assert set(classify(d, [a for a, _, _ in pulls], [b for _, b, _ in pulls])) == {STABLE}
+    f = sm.fates_check(d, 30, seed=0)
+    assert f["physics_differs"]["pulls_at_equilibrium"]["starts"] >= 1
 
 
 def test_resting_force_on_the_equilibrium_curve_is_eq2():
