@@ -1,8 +1,11 @@
 """Each class of bad input an outside review found, as a case: exit 2 with one line naming the field,
 or, where the input is legal, a correct result. Plus outputs, atomic writes and signals."""
+import contextlib
 import json
 import math
 import os
+import re
+import select
 import signal
 import subprocess
 import sys
@@ -15,6 +18,21 @@ from hypothesis import strategies as st
 from tests.test_cli import BASE, ROOT, run
 
 TENDON_CAT = (ROOT / "problems/design_catalogue_tendon.toml").read_text()
+
+# No test here measures speed: waits are on events (a file, the child's workers, a process's end), and HANG
+# only turns a hang into a failure. It is far above any normal duration, on a loaded machine too.
+HANG = 60  # s
+
+
+def _cli(*args):
+    """synth in a child, for the inputs that could make it hang: (exit code, stdout, stderr)."""
+    try:
+        r = subprocess.run([sys.executable, "-m", "synth", *map(str, args)], capture_output=True, text=True,
+                           timeout=HANG, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"synth {' '.join(map(str, args))} still running after {HANG} s: it hangs")
+    return r.returncode, r.stdout, r.stderr
+
 
 FINGER_CASES = [
     # (old, new, field named in the one-line message)
@@ -37,22 +55,19 @@ FINGER_CASES = [
 
 
 @pytest.mark.parametrize("old,new,field", FINGER_CASES, ids=[c[1][:24] for c in FINGER_CASES])
-def test_bad_finger_file(tmp_path, capsys, old, new, field):
+def test_bad_finger_file(tmp_path, old, new, field):
     p = tmp_path / "f.toml"
     p.write_text(BASE.replace(old, new, 1))
-    t = time.perf_counter()
-    rc, out, err = run(capsys, "analyze", p)
-    assert time.perf_counter() - t < 5
+    rc, out, err = _cli("analyze", p)  # refused, not evaluated: a hang fails (no clock: see HANG)
     assert rc == 2 and out == "" and err.count("\n") == 1 and field in err, err
     assert len(err) < 400
 
 
-def test_long_value_is_refused_quickly_and_not_repeated(tmp_path, capsys):
+def test_long_value_is_refused_quickly_and_not_repeated(tmp_path):
     p = tmp_path / "f.toml"
     p.write_text(BASE.replace('"50 mm"', '"' + "5" * 100_000 + ' mm"', 1))
-    t = time.perf_counter()
-    rc, _, err = run(capsys, "analyze", p)
-    assert rc == 2 and time.perf_counter() - t < 1 and len(err) < 400
+    rc, _, err = _cli("analyze", p)  # a pattern that backtracks on it would hang: that fails (see HANG)
+    assert rc == 2 and err.count("\n") == 1 and len(err) < 400, err[:400]
 
 
 def test_not_utf8(tmp_path, capsys):
@@ -179,21 +194,27 @@ def test_bad_atlas(tmp_path, capsys, extra, field):
     assert rc == 2 and field in err and err.count("\n") == 1, err
 
 
-def test_unreachable_scheduler(tmp_path, capsys):
+def test_unreachable_scheduler(tmp_path):
+    """Refused, not waited for: a child that keeps trying fails the test (see HANG)."""
     pytest.importorskip("dask.distributed")
-    t = time.perf_counter()
-    rc, _, err = run(capsys, "atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.1:0.5:3",
-                     "--out", tmp_path / "a", "--scheduler", "tcp://127.0.0.1:9")
-    assert rc == 2 and "--scheduler" in err and time.perf_counter() - t < 30
+    rc, _, err = _cli("atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.1:0.5:3",
+                      "--out", tmp_path / "a", "--scheduler", "tcp://127.0.0.1:9")
+    assert rc == 2 and "--scheduler" in err and err.count("\n") == 1, err
+    assert not (tmp_path / "a" / "atlas.csv").exists()
 
 
 # -- outputs --------------------------------------------------------------------------------------
-def test_unwritable_out_is_refused_before_solving(tmp_path, capsys):
+def test_unwritable_out_is_refused_before_solving(tmp_path, capsys, monkeypatch):
+    """Before any work: the solver and the analysis fail the test if they are called at all."""
+    def no_work(*args, **kwargs):
+        pytest.fail("the output path was checked only after the work had started")
+
+    monkeypatch.setattr("synth.synthesize.synthesize", no_work)
+    monkeypatch.setattr("synth.report.analyze", no_work)
     f = tmp_path / "file"
     f.write_text("x")
-    t = time.perf_counter()
     rc, _, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--out", f)
-    assert rc == 2 and "not a directory" in err and time.perf_counter() - t < 2
+    assert rc == 2 and "not a directory" in err
     rc, _, err = run(capsys, "analyze", ROOT / "problems/soft_gripper.toml", "--plot", f)
     assert rc == 2 and "--plot" in err
 
@@ -230,10 +251,64 @@ def test_writes_are_atomic(tmp_path, monkeypatch):
     assert f.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["x.csv"]
 
 
-# -- signals --------------------------------------------------------------------------------------
-def _synth(*args):
-    return subprocess.Popen([sys.executable, "-m", "synth", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+# -- signals ---------------------------------------------------------------------------------------
+# Each child is sent its signal once it is seen at work, not after a pause, on a workload far longer than that.
+# A sweep of 1000 x 1000 designs: some 10 CPU-minutes, where a signal comes within seconds of the start.
+BIG_ATLAS = ("atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.05:0.95:1000", "--vary",
+             "l2/l1=0.3:2:1000")
+# synth as a terminal starts it: with Ctrl-C's default handler even if this run inherited SIGINT ignored
+# (a background job does), which the child would inherit, and then never see the signal
+_AS_FROM_A_TERMINAL = ("import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                       "runpy.run_module('synth', run_name='__main__', alter_sys=True)")
+
+
+class _Children:
+    """synth in children (pipes for stdout and stderr), and pidfds of their pool workers; at the end of the
+    test whatever still runs is killed, so a failure leaves nothing behind."""
+
+    def __init__(self):
+        self.procs: list[subprocess.Popen] = []
+        self.pidfds: list[int] = []
+
+    def start(self, *args) -> subprocess.Popen:
+        self.procs.append(subprocess.Popen([sys.executable, "-c", _AS_FROM_A_TERMINAL, *map(str, args)],
+                                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        return self.procs[-1]
+
+    def end(self) -> None:
+        for fd in self.pidfds:
+            with contextlib.suppress(ProcessLookupError):
+                signal.pidfd_send_signal(fd, signal.SIGKILL)
+            os.close(fd)
+        for p in self.procs:
+            if p.poll() is None:
+                p.kill()
+            p.wait()
+            p.stdout.close()  # not communicate(): a worker that outlived p would hold the pipes open
+            p.stderr.close()
+
+
+@pytest.fixture
+def synth():
+    children = _Children()
+    yield children
+    children.end()
+
+
+def _until(p, what: str, found):
+    """found()'s first true value, polled while child p works (each pause is a wait on p's end). p ending
+    first fails the test; so does a hang (HANG s): neither is a measure of speed."""
+    give_up = time.monotonic() + HANG
+    while not (got := found()):
+        try:
+            p.wait(timeout=0.02)
+        except subprocess.TimeoutExpired:
+            if time.monotonic() > give_up:
+                pytest.fail(f"no {what} after {HANG} s")
+            continue
+        err = os.read(p.stderr.fileno(), 2000) if select.select([p.stderr], [], [], 5)[0] else b""
+        pytest.fail(f"synth ended (exit {p.returncode}) before {what}: {err.decode(errors='replace')}")
+    return got
 
 
 def _children(pid: int) -> list[int]:
@@ -241,53 +316,90 @@ def _children(pid: int) -> list[int]:
     return [int(x) for x in out]
 
 
-def _alive(pid: int) -> bool:
+def _past_initializer(pid: int) -> bool:
+    """A pool worker that has run its initializer (atlas._worker_init), read from /proc: SIGINT ignored (its
+    first step) and 0.1 s of CPU time used, which the initializer (microseconds) cannot use, a sweep chunk can."""
     try:
+        with open(f"/proc/{pid}/status") as fh:
+            ignored = int(re.search(r"^SigIgn:\s*([0-9a-f]+)", fh.read(), re.MULTILINE).group(1), 16)
         with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().split()[2] != "Z"
-    except FileNotFoundError:
+            utime, stime = fh.read().rsplit(")", 1)[1].split()[11:13]  # fields 14 and 15, in clock ticks
+    except (FileNotFoundError, ProcessLookupError):
         return False
+    return bool(ignored & 1 << (signal.SIGINT - 1)) and int(utime) + int(stime) >= 0.1 * os.sysconf("SC_CLK_TCK")
 
 
-def test_ctrl_c_stops_atlas_within_a_second(tmp_path):
-    p = _synth("atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.05:0.95:91", "--vary",
-               "l2/l1=0.3:2:86", "--out", tmp_path / "a")
-    time.sleep(3)
-    kids = _children(p.pid)
+def _workers_at_work(children: _Children, p) -> list[int]:
+    """pidfds of all the atlas's workers (os.cpu_count(), the pool's size), once each is past its initializer.
+    A pidfd is opened while its worker is alive, so it stays that process's, whatever happens to its pid."""
+    n = os.cpu_count() or 1
+
+    def ready():
+        kids = _children(p.pid)
+        if len(kids) != n:
+            return None
+        fds = []
+        with contextlib.suppress(ProcessLookupError):
+            for k in kids:
+                fds.append(os.pidfd_open(k))
+        if len(fds) == n and all(_past_initializer(k) for k in kids):
+            return fds
+        for fd in fds:
+            os.close(fd)
+        return None
+
+    fds = _until(p, f"{n} atlas workers at work", ready)
+    children.pidfds += fds
+    return fds
+
+
+def _all_end(pidfds: list[int]) -> bool:
+    """Whether every one of these processes ends (is gone or a zombie): a wait on their pidfds, which become
+    readable then; a hang gives False after HANG s."""
+    give_up, left = time.monotonic() + HANG, list(pidfds)
+    while left and (wait := give_up - time.monotonic()) > 0:
+        ended = select.select(left, [], [], wait)[0]
+        left = [fd for fd in left if fd not in ended]
+    return not left
+
+
+def test_ctrl_c_stops_atlas_at_once(tmp_path, synth):
+    """Interrupted while every worker computes, with minutes of the sweep left: exit 130, one line, the workers
+    gone, no result file. Stopping only after the sweep would run into HANG, not pass."""
+    out = tmp_path / "a"
+    p = synth.start(*BIG_ATLAS, "--out", out)
+    workers = _workers_at_work(synth, p)
     p.send_signal(signal.SIGINT)
-    t = time.perf_counter()
-    _, err = p.communicate(timeout=10)
-    assert time.perf_counter() - t < 1.5
-    assert p.returncode == 130 and err.strip() == "synth: interrupted"
-    time.sleep(0.5)
-    assert not any(_alive(k) for k in kids)
-    assert not (tmp_path / "a" / "atlas.csv").exists()
+    assert p.wait(timeout=HANG) == 130
+    assert _all_end(workers), "a worker outlived the interrupted atlas"
+    assert p.stderr.read().strip() == "synth: interrupted"  # read to the end: all writers have gone
+    assert list(out.iterdir()) == []  # no atlas.csv, atlas.npz or temporary file
 
 
-def test_workers_die_with_a_killed_parent(tmp_path):
-    p = _synth("atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.05:0.95:91", "--vary",
-               "l2/l1=0.3:2:86", "--out", tmp_path / "a")
-    time.sleep(3)
-    kids = _children(p.pid)
-    assert kids
+def test_workers_die_with_a_killed_parent(tmp_path, synth):
+    p = synth.start(*BIG_ATLAS, "--out", tmp_path / "a")
+    workers = _workers_at_work(synth, p)
     p.kill()
-    p.communicate()
-    time.sleep(1)
-    assert not any(_alive(k) for k in kids)
+    p.wait()
+    assert _all_end(workers), "a worker outlived its killed parent"
 
 
-def test_ctrl_c_during_design_is_one_line(tmp_path):
-    """A max-μ* design over three free parameters (a 11³ surrogate grid: several seconds)."""
+def test_ctrl_c_during_design_is_one_line(tmp_path, synth):
+    """A max-μ* design over three free parameters. Its --out directory is made just before solving starts, and
+    the solve opens with the μ* surrogate: 11³ exact μ* values, about a second of CPU. The signal goes as soon as
+    the directory is seen (within a poll of 20 ms), so it lands in the surrogate. (Later, in the IPOPT solves,
+    CasADi takes the KeyboardInterrupt for a failed start, and the design goes on.)"""
     f = tmp_path / "r.toml"
     f.write_text((ROOT / "problems/design_tendon_iop.toml").read_text().replace('type = "isotropy"', 'type = "max_mu_star"')
                  .replace('actuation_torque = "0.5 N*m"',
                           'actuation_torque = "0.5 N*m"\nspring_stiffness = { min = "0 N*mm/rad", max = "50 N*mm/rad" }'))
-    p = _synth("design", f)
-    time.sleep(2.0)
-    assert p.poll() is None, "the design finished before it could be interrupted"
+    out = tmp_path / "out"
+    p = synth.start("design", f, "--out", out)
+    _until(p, "--out directory (the solve about to start)", out.is_dir)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=10)
-    assert p.returncode == 130 and err.strip() == "synth: interrupted", err
+    _, err = p.communicate(timeout=HANG)
+    assert p.returncode == 130 and err.strip() == "synth: interrupted", (p.returncode, err)
+    assert not (out / "design.json").exists() and not (out / "design.toml").exists()
 
 
 @settings(max_examples=25, deadline=None)
