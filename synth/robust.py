@@ -24,6 +24,7 @@ from .errors import InputError, SynthError
 from .ops import CASADI, NUMPY
 from .parameters import PARAMETERS
 from .problem import ContactTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from .solvers import ipopt_stats
 from .statics import spring_torque
 
 SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
@@ -233,7 +234,7 @@ class Toleranced:
 
     def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
         """A refinement's point, its value checked on the full θ2 grid (not the NLP's)."""
-        if not solver.stats()["success"]:
+        if not ipopt_stats(solver)["success"]:
             return None
         xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:len(self.names)], 0, 1)
         val = float(self.evaluate(xs[None, :])[name][0])

@@ -25,3 +25,16 @@ class SolveResult:
     starts: int = 1  # multi-start runs behind this result
     epigraph: float | None = None  # t of a max-type objective: the worst margin or error at x
     duals: tuple | None = None  # IPOPT's (z, λ_x, λ_g) at x, to warm-start a nearby solve
+
+
+def ipopt_stats(solver) -> dict:
+    """``solver.stats()`` of a CasADi nlpsol after a call; raise KeyboardInterrupt if Ctrl-C stopped it.
+
+    CasADi catches the interrupt inside IPOPT and returns with status NonIpopt_Exception_Thrown (or
+    User_Requested_Stop when it lands in a Python callback; synth sets none), so without this a Ctrl-C
+    only ends one start of a multi-start solve and the command runs on.
+    """
+    st = solver.stats()
+    if st.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
+        raise KeyboardInterrupt
+    return st

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..ops import CASADI
 from ..problem import SYMBOL, Requirements, blocks, robust_blocks
-from . import SolveResult
+from . import SolveResult, ipopt_stats
 
 # mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
 IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "record_time": False,
@@ -165,7 +165,7 @@ class SynthesisNLP:
             z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(self.n_tail)]
             sol = solver(x0=z0, p=np.r_[data, x0, self.param_values], lbx=lbz, ubx=ubz, lbg=self.lbg, ubg=self.ubg,
                          **kw)
-            st = solver.stats()
+            st = ipopt_stats(solver)
             iters += st.get("iter_count", 0)
             gv = np.array(sol["g"]).ravel()
             viol = float(np.max(np.r_[0.0, self.lbg - gv, gv - self.ubg]))
