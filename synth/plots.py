@@ -11,23 +11,36 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import functools
+
 import matplotlib
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.patches import Arc, Circle, Patch
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
-from matplotlib.patches import Arc, Circle, Patch  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
+from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star
+from .finger import contact_point
+from .statics import proximal_moment
+from .transmissions.linkage import closure
+from .units import DISPLAY
 
-from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star  # noqa: E402
-from .finger import contact_point  # noqa: E402
-from .statics import proximal_moment  # noqa: E402
-from .transmissions.linkage import closure  # noqa: E402
-from .units import DISPLAY  # noqa: E402
+# The figures' style, applied inside each figure function (matplotlib.rc_context): importing this module
+# changes neither matplotlib's backend nor its global rcParams, and figures are plain Figure objects
+# (no pyplot state), so a notebook or a script keeps its own settings.
+STYLE = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fontsize": 8.5,
+         "xtick.labelsize": 9, "ytick.labelsize": 9, "svg.fonttype": "none"}
 
-matplotlib.rcParams.update({"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fontsize": 8.5,
-                            "xtick.labelsize": 9, "ytick.labelsize": 9, "svg.fonttype": "none"})
+
+def styled(fn):
+    """Run a figure function under STYLE."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return fn(*args, **kwargs)
+    return wrapper
+
 MM = 1e3
 FATE_COLOURS = ["white", "#cfe8cf", "#f4a582", "#92c5de", "#bbbbbb"]  # outside, stable, closing, opening, never
 FATE_LABELS = {STABLE: "stable", CLOSING: "closing-ejection", OPENING: "opening-ejection", NEVER: "never settles"}
@@ -168,8 +181,10 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
     return ax
 
 
+@styled
 def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
-    fig, ax = plt.subplots(figsize=(7.5, 5))
+    fig = Figure(figsize=(7.5, 5))
+    ax = fig.subplots()
     draw_finger(ax, design, contact, theta1, obj, palm)
     _outside_legend(ax)
     return fig
@@ -205,8 +220,10 @@ def draw_forces(ax, design, contacts, n: int = 361):
     return ax
 
 
+@styled
 def forces_figure(design, contacts):
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
     draw_forces(ax, design, contacts)
     ax.set_title("contact forces against θ2 at each contact's k1, k2")
     _outside_legend(ax)
@@ -255,8 +272,10 @@ def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int 
     return handles + ax.get_legend_handles_labels()[0]
 
 
+@styled
 def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
-    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    fig = Figure(figsize=(8.5, 4.8))
+    ax = fig.subplots()
     handles = draw_grasp_state_plane(ax, design, resolution, trajectories)
     if title:
         ax.set_title(title + "\n" + ax.get_title())
@@ -273,6 +292,7 @@ def axis_label(name: str, kind: str | None) -> tuple[str, float]:
     return f"{name.replace('_', ' ')} [{unit}]", k
 
 
+@styled
 def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra=None, metric: str = "mu_star",
                    xkind=None, ykind=None):
     """A map of Z[i, j] over (x[j], y[i]) with a labelled colourbar and valued contour lines, or a
@@ -281,7 +301,8 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
     xl, kx = axis_label(xlabel, xkind)
     yl, ky = axis_label(ylabel, ykind)
     x, y = np.asarray(x) * kx, np.asarray(y) * ky
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     if metric == "closing_ejection_free":
         cmap = ListedColormap(["#f4a582", "#cfe8cf"])
         ax.pcolormesh(x, y, Z, cmap=cmap, vmin=0, vmax=1, shading="nearest", gid="map")
@@ -310,11 +331,13 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
     return fig
 
 
+@styled
 def line_figure(x, z, xlabel, metric, title, mark=None, xkind=None):
     """An atlas along one axis."""
     name, unit = METRIC_LABELS.get(metric, (metric, ""))
     xl, kx = axis_label(xlabel, xkind)
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig = Figure(figsize=(7, 3.8))
+    ax = fig.subplots()
     ax.plot(np.asarray(x) * kx, z, "-", gid="map", label=name)
     if mark is not None:
         ax.axvline(mark * kx, color="r", ls="--", label="current design", gid="current_design")
@@ -326,9 +349,10 @@ def line_figure(x, z, xlabel, metric, title, mark=None, xkind=None):
     return fig
 
 
+@styled
 def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
     """The isotropic surface f1 = f2 in (k1, k2, θ2) (paper Fig. 5)."""
-    fig = plt.figure(figsize=(6, 5))
+    fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
     K2, TH = np.meshgrid(surface.k2 / l2, np.degrees(surface.theta2))
     K1 = np.where(surface.on_phalanx, surface.k1 / l1, np.nan)
@@ -340,6 +364,7 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
     return fig
 
 
+@styled
 def save(fig, path: str | Path, tight: bool = True) -> Path:
     """Write a figure atomically, in the format of the file's suffix (png, svg or pdf); ``tight``
     crops it to its content (a report page keeps its paper size)."""
@@ -348,10 +373,7 @@ def save(fig, path: str | Path, tight: bool = True) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     box = "tight" if tight else None
-    try:
-        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
-    finally:
-        plt.close(fig)
+    return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
 
 
 def _contacts_or_default(inp):
@@ -361,6 +383,7 @@ def _contacts_or_default(inp):
     return inp.contacts or [Contact(d.l1 / 2, d.l2 / 2, 0.0)]
 
 
+@styled
 def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
     """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2, and
     the grasp-state plane."""
@@ -377,11 +400,12 @@ def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
     return out
 
 
+@styled
 def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) -> Path:
     """`synth analyze --report FILE.pdf`: one A4 page with the drawing at the first contact, the key
     numbers, the forces against θ2 and the grasp-state plane."""
     d = inp.design
-    fig = plt.figure(figsize=(8.27, 11.69))  # A4; legends in the right margin, clear of the data
+    fig = Figure(figsize=(8.27, 11.69))  # A4; legends in the right margin, clear of the data
     fig.suptitle(title, fontsize=13, x=0.07, y=0.975, ha="left", gid="report_title")
     c = inp.contacts[0] if inp.contacts else None
     obj = inp.object_at(c) if c else None
@@ -409,6 +433,7 @@ def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) 
     return save(fig, path, tight=False)
 
 
+@styled
 def robust_figures(report: dict, values: dict):
     """(histograms, tornado) of `synth robust`: the key quantities over the samples with the nominal
     value and the worst-case interval marked, and the scaled sensitivities ranked per quantity."""
@@ -417,7 +442,8 @@ def robust_figures(report: dict, values: dict):
     keys += [k for k in qs if k.startswith(("f1[", "f2["))][:6 - len(keys)]
     cols = 3
     rows = -(-len(keys) // cols)
-    hist, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    hist = Figure(figsize=(4.2 * cols, 3.2 * rows))
+    axes = hist.subplots(rows, cols, squeeze=False)
     for ax, k in zip(axes.flat, keys):
         q, v = qs[k], np.asarray(values[k], float)
         v = v[np.isfinite(v)]
@@ -436,7 +462,8 @@ def robust_figures(report: dict, values: dict):
         ax.axis("off")
     hist.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False)
     hist.tight_layout(rect=(0, 0.06, 1, 1))
-    tor, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.6 * rows), squeeze=False)
+    tor = Figure(figsize=(4.2 * cols, 2.6 * rows))
+    axes = tor.subplots(rows, cols, squeeze=False)
     for ax, k in zip(axes.flat, keys):
         sens = sorted(qs[k]["sensitivity"].items(), key=lambda kv: abs(kv[1]))
         names, vals = [n.replace("_", " ") for n, _ in sens], [x for _, x in sens]
@@ -452,6 +479,7 @@ def robust_figures(report: dict, values: dict):
     return hist, tor
 
 
+@styled
 def pareto_figure(r: dict, free: list[str]):
     """The front (first two objectives; a third as colour), the knee marked, and a side table of
     each point's free parameters, numbered as the points."""
@@ -465,7 +493,7 @@ def pareto_figure(r: dict, free: list[str]):
         return np.array([p["objectives"][n] for p in r["points"]]) * k, u
 
     (x, ux), (y, uy) = col(names[0]), col(names[1])
-    fig = plt.figure(figsize=(11, 5))
+    fig = Figure(figsize=(11, 5))
     ax = fig.add_axes([0.07, 0.12, 0.5, 0.78])
     colour = {"c": col(names[2])[0], "cmap": "viridis"} if len(names) > 2 else {"color": "tab:blue"}
     sc = ax.scatter(x, y, s=30, zorder=3, gid="front", label="verified non-dominated points", **colour)

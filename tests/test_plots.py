@@ -1,7 +1,10 @@
+import json
 import math
+import os
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -188,3 +191,21 @@ def test_report_pdf_is_one_page_that_is_not_blank(tmp_path, capsys):
 def test_report_must_be_a_pdf(tmp_path, capsys):
     rc, _, err = run(capsys, "analyze", OBJECTS, "--report", tmp_path / "report.png")
     assert rc == 2 and "--report" in err and ".pdf" in err
+
+
+def test_importing_plots_leaves_matplotlib_alone():
+    """A notebook keeps its backend and rcParams: synth.plots styles each figure inside a context, and makes
+    plain Figure objects without pyplot. (dict.items reads rcParams raw: RcParams['backend'] itself would
+    resolve the backend by importing pyplot.)"""
+    code = ("import matplotlib, json, sys; raw = lambda: dict.__getitem__(matplotlib.rcParams, 'backend'); "
+            "b = raw(); rc = dict(dict.items(matplotlib.rcParams)); "
+            "import synth.plots as P; from synth.files.finger_file import load_analysis; "
+            "inp = load_analysis('problems/fig5_tendon.toml'); fig = P.finger_figure(inp.design); "
+            "changed = [k for k, v in dict.items(matplotlib.rcParams) if rc[k] != v]; "
+            "print(json.dumps([b == raw(), changed, type(fig).__name__, 'matplotlib.pyplot' in sys.modules, "
+            "fig.axes[0].xaxis.label.get_fontsize()]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT,
+                       env={k: v for k, v in os.environ.items() if k != "MPLBACKEND"})
+    same_backend, changed, kind, pyplot, title_size = json.loads(r.stdout)
+    assert same_backend and changed == [] and kind == "Figure" and not pyplot
+    assert title_size == 10  # the figure still has synth's style
