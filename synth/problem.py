@@ -6,6 +6,7 @@ infeasible set can be traced to the requirement that fails.
 """
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
 from dataclasses import dataclass, replace
@@ -15,6 +16,7 @@ import numpy as np
 from .criteria.ejection import tip_margin
 from .criteria.isotropy import isotropic_ratio
 from .design import Design, Spring
+from .errors import InputError
 from .finger import Finger, cylinder_contact
 from .ops import NUMPY
 from .parameters import PARAMETERS
@@ -116,8 +118,104 @@ class Tolerance:
         return sign * self.band * (value if self.relative else 1.0)
 
 
+EXAMPLE = {"length": '"50 mm"', "ratio": "0.3", "angle": '"90 deg"', "stiffness": '"10 N*mm/rad"',
+           "torque": '"0.2 N*m"'}
+REQUIRED = {"tendon": ("proximal_length", "distal_length"),
+            "linkage": ("proximal_length", "distal_length", "crank_length", "coupler_length", "output_length",
+                        "output_angle")}
+
+
+def parameter_kind(name: str, transmission: str, value=None) -> str:
+    """The unit kind of design parameter `name` of a `transmission` finger; InputError for an unknown or
+    inapplicable name (with the nearest known one)."""
+    if name not in PARAMS:
+        near = difflib.get_close_matches(name, list(PARAMS), n=1)
+        raise InputError(f"parameters.{name}", value, "is not a known parameter",
+                         f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
+    if name not in (TENDON if transmission == "tendon" else LINKAGE):
+        raise InputError(f"parameters.{name}", value, f"is not a parameter of a {transmission} finger",
+                         f"remove it, or use type = \"{'linkage' if transmission == 'tendon' else 'tendon'}\"")
+    return PARAMS[name][1]
+
+
+def check_sign(kind: str, x: float, where: str, value) -> None:
+    """Lengths, ratios and torques > 0; stiffness >= 0 (SI value x; `value` as the user wrote it)."""
+    if not math.isfinite(x):
+        raise InputError(where, value, "must be a finite number", f"give a value like {EXAMPLE[kind]}")
+    if kind in ("length", "ratio", "torque") and x <= 0:
+        raise InputError(where, value, "must be > 0", f"give a positive value like {EXAMPLE[kind]}")
+    if kind == "stiffness" and x < 0:
+        raise InputError(where, value, "must be >= 0", "a spring stiffness cannot be negative")
+
+
+def check_bounds(where: str, lo: float, hi: float, start=None, shown=None) -> None:
+    """A free parameter's bounds: min < max and start within them (`shown`: (min, max) as written)."""
+    lo_s, hi_s = shown or (lo, hi)
+    if not lo < hi:
+        raise InputError(f"{where}.min", lo_s, f"is not below {where}.max = {hi_s}",
+                         "give min < max (or a single value to fix it)")
+    if start is not None and not lo <= start <= hi:
+        raise InputError(f"{where}.start", start, "is outside [min, max]", "start within the bounds")
+
+
+def complete_params(transmission: str, params: dict[str, Spec]) -> dict[str, Spec]:
+    """The parameters of a `transmission` finger checked, with the defaults filled in: r1 = 10 mm and a free
+    pulley ratio in [0.01, 0.99] (tendon), no spring, Ta = 1 N·m. InputError names parameters.NAME."""
+    if transmission not in ("tendon", "linkage"):
+        raise InputError("transmission.type", transmission, "must be \"tendon\" or \"linkage\"")
+    out = dict(params)
+    for name, s in out.items():
+        kind = parameter_kind(name, transmission, s)
+        if isinstance(s, Fixed):
+            check_sign(kind, s.value, f"parameters.{name}", s.value)
+        elif isinstance(s, Free):
+            for v, side in ((s.lo, "min"), (s.hi, "max")):
+                check_sign(kind, v, f"parameters.{name}.{side}", v)
+            check_bounds(f"parameters.{name}", s.lo, s.hi, s.start)
+        elif not isinstance(s, (Tie, FromCatalogue)):
+            raise InputError(f"parameters.{name}", s, "is not a parameter spec",
+                             "use Fixed(value), Free(min, max) or Tie(other, times)")
+    for name in REQUIRED[transmission]:
+        if name not in out:
+            kind = PARAMS[name][1]
+            raise InputError(f"parameters.{name}", None, "is missing",
+                             f"give a value like {EXAMPLE[kind]} or {{min = ..., max = ...}}")
+    if transmission == "tendon":
+        if "pulley_ratio" in out and "distal_pulley_radius" in out:
+            raise InputError("parameters.distal_pulley_radius", out["distal_pulley_radius"],
+                             "contradicts parameters.pulley_ratio (r2 = ratio × r1)", "give one of the two")
+        out.setdefault("proximal_pulley_radius", Fixed(0.01))
+        if "pulley_ratio" in out and isinstance(out["proximal_pulley_radius"], FromCatalogue):
+            raise InputError("parameters.pulley_ratio", out["pulley_ratio"],
+                             "cannot be combined with pulleys from a catalogue",
+                             "give distal_pulley_radius = { catalogue = ... } instead")
+        if "distal_pulley_radius" not in out:
+            out.setdefault("pulley_ratio", Free(0.01, 0.99))
+    out.setdefault("spring_stiffness", Fixed(0.0))
+    out.setdefault("spring_neutral_angle", Fixed(0.0))
+    out.setdefault("actuation_torque", Fixed(1.0))
+    for name, s in out.items():
+        if isinstance(s, Tie):
+            o = out.get(s.other)
+            if s.other not in out or s.other == name or isinstance(o, Tie):
+                raise InputError(f"parameters.{name}.same_as", s.other, "must name another parameter that is not tied",
+                                 f"use one of {', '.join(n for n in out if n != name)}")
+            if PARAMS[s.other][1] != PARAMS[name][1]:
+                raise InputError(f"parameters.{name}.same_as", s.other, "is a different kind of quantity",
+                                 "tie lengths to lengths, angles to angles")
+    return out
+
+
 @dataclass(frozen=True)
 class Requirements:
+    """What a finger must do: the design parameters (fixed, free within bounds, tied, or from a catalogue)
+    and the hard requirements and objective of `synth design` (README "Requirement files"), SI units.
+
+    Validated on construction with the messages a requirements file gets: unknown or missing parameters,
+    min >= max, non-positive lengths, bad ties; the defaults (r1, the pulley ratio, the spring, Ta = 1 N·m)
+    are filled in.
+    """
+
     transmission: str  # "tendon" | "linkage"
     params: dict[str, Spec]
     targets: tuple[Target, ...]
@@ -135,13 +233,33 @@ class Requirements:
     notes: tuple[str, ...] = ()  # what the file's reading changed, e.g. a bound raised for buildability
     tolerances: tuple[Tolerance, ...] = ()  # robust synthesis: every hard requirement over the whole box
 
+    def __post_init__(self):
+        object.__setattr__(self, "params", complete_params(self.transmission, self.params))
+        object.__setattr__(self, "targets", tuple(self.targets))
+        if self.assembly_mode not in MODES:
+            raise InputError("transmission.assembly_mode", self.assembly_mode, "must be \"left\" or \"right\"")
+        if self.objective not in ("isotropy", "best_isotropy", "max_mu_star"):
+            raise InputError("objective.type", self.objective, "is not an objective",
+                             'use "isotropy", "best_isotropy" or "max_mu_star"')
+        if not self.targets and self.objective != "max_mu_star":
+            raise InputError("targets", None, f"objective {self.objective!r} needs at least one target",
+                             "add a [[targets]] table")
+        fmin, fmax = self.force_min, self.force_max
+        if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
+            raise InputError("forces.min", fmin, "must be >= 0", "a contact force pushes; give >= 0 N")
+        if fmin is not None and fmax is not None and fmin >= fmax:
+            raise InputError("forces.min", fmin, f"is not below forces.max = {fmax}", "give min < max")
+        if self.theta2_limits is not None:
+            Finger(1.0, 1.0, *self.theta2_limits)  # both given, in order, a span below a full turn
+
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:
         return [n for n, s in self.params.items() if isinstance(s, FromCatalogue)]
 
     def relaxed(self) -> "Requirements":
-        """Catalogue parameters made continuous over [smallest, largest] part."""
-        p = {n: Free(s.lo, s.hi) if isinstance(s, FromCatalogue) else s for n, s in self.params.items()}
+        """Catalogue parameters made continuous over [smallest, largest] part (fixed when there is one)."""
+        p = {n: (Free(s.lo, s.hi) if s.hi > s.lo else Fixed(s.lo)) if isinstance(s, FromCatalogue) else s
+             for n, s in self.params.items()}
         return replace(self, params=p)
 
     def choose(self, values: dict[str, float]) -> "Requirements":

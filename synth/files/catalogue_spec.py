@@ -9,14 +9,12 @@ import numpy as np
 
 from .. import units
 from ..errors import CatalogueError, InputError
-from ..problem import Fixed, Free, FromCatalogue, Tie
+from ..problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
 from .toml import Section
 
 
 _FREE_DEFAULTS = {"length": (1e-3, 0.5), "ratio": (0.01, 5.0), "angle": (-math.pi, math.pi),
                   "stiffness": (0.0, 10.0), "torque": (1e-3, 100.0)}
-_EXAMPLE = {"length": '"50 mm"', "ratio": "0.3", "angle": '"90 deg"', "stiffness": '"10 N*mm/rad"',
-            "torque": '"0.2 N*m"'}
 
 
 def _value(v, kind: str, field: str) -> float:
@@ -25,13 +23,6 @@ def _value(v, kind: str, field: str) -> float:
             raise InputError(field, v, "must be a plain finite number (a ratio has no unit)", "write it like 0.3")
         return float(v)
     return units.parse(v, kind, field)
-
-
-def _check_sign(kind: str, x: float, field: str, raw) -> None:
-    if kind in ("length", "ratio", "torque") and x <= 0:
-        raise InputError(field, raw, "must be > 0", f"give a positive value like {_EXAMPLE[kind]}")
-    if kind == "stiffness" and x < 0:
-        raise InputError(field, raw, "must be >= 0", "a spring stiffness cannot be negative")
 
 
 def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None):
@@ -63,7 +54,7 @@ def parse_step_spec(s: "Section", kind: str, field: str):
     hi = _value(s.raw("max"), kind, f"{field}.max")
     step = _value(s.raw("step"), kind, f"{field}.step")
     s.done()
-    _check_sign(kind, lo, f"{field}.min", s.data["min"])
+    check_sign(kind, lo, f"{field}.min", s.data["min"])
     if step <= 0 or lo >= hi:
         raise InputError(f"{field}.step", s.data["step"], "needs step > 0 and min < max", "e.g. step = \"1 deg\"")
     n = int(math.floor((hi - lo) / step + 1e-9)) + 1
@@ -81,7 +72,7 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None, min_length:
         return Free(*defaults)
     if not isinstance(raw, dict):
         x = _value(raw, kind, field)
-        _check_sign(kind, x, field, raw)
+        check_sign(kind, x, field, raw)
         return Fixed(x)
     s = Section(raw, field)
     if s.has("catalogue"):
@@ -102,11 +93,7 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None, min_length:
     s.done()
     lo = lo_d if lo is None else _value(lo, kind, f"{field}.min")
     hi = hi_d if hi is None else _value(hi, kind, f"{field}.max")
-    _check_sign(kind, lo, f"{field}.min", raw.get("min", lo))
-    if lo >= hi:
-        raise InputError(f"{field}.min", raw.get("min", lo), f"is not below {field}.max = {raw.get('max', hi)}",
-                         "give min < max (or a single value to fix it)")
+    check_sign(kind, lo, f"{field}.min", raw.get("min", lo))
     start = None if st is None else _value(st, kind, f"{field}.start")
-    if start is not None and not lo <= start <= hi:
-        raise InputError(f"{field}.start", st, "is outside [min, max]", "start within the bounds")
+    check_bounds(field, lo, hi, start, shown=(raw.get("min", lo), raw.get("max", hi)))
     return Free(lo, hi, start)

@@ -1,16 +1,15 @@
 """Requirement files (`synth design`): one parser per [section], assembled into :class:`Requirements`."""
 from __future__ import annotations
 
-import difflib
 import math
 from pathlib import Path
 
 from .. import units
 from ..errors import CatalogueError, InputError
 from ..finger import Finger, cylinder_contact
-from ..problem import (LINKAGE, PARAMS, TENDON, ContactTarget, Fixed, Free, FromCatalogue,
-                       Requirements, Tie)
-from .catalogue_spec import _EXAMPLE, parse_spec
+from ..problem import (ContactTarget, Fixed, Free, FromCatalogue, Requirements, Tie, complete_params,
+                       parameter_kind)
+from .catalogue_spec import parse_spec
 from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
@@ -42,8 +41,6 @@ def _requirements(root: Section, path) -> Requirements:
     fmin, fmax = _forces(root.section("forces", None))
     cef, mmu = _stability(root.section("stability", None))
     obj, norm = _objective(root.section("objective", None))
-    if not targets and obj != "max_mu_star":
-        raise InputError("targets", None, f"objective {obj!r} needs at least one target", "add a [[targets]] table")
     starts, grid = _solver(root.section("solver", None))
     tolerances = parse_tolerances(root.section("tolerances", None), kind)
     if len(tolerances) > ROBUST_MAX:
@@ -94,50 +91,13 @@ def _buildable_ratio(params: dict, min_length: float) -> tuple[str, ...]:
 
 
 def _parameters(ps: Section, kind: str, base: Path, min_length: float) -> dict:
-    """[parameters]: every spec parsed, defaults filled in, ties checked."""
-    allowed = TENDON if kind == "tendon" else LINKAGE
+    """[parameters]: every spec parsed, then checked and completed as Requirements does."""
     params: dict = {}
     for name in list(ps.data):
-        if name not in PARAMS:
-            near = difflib.get_close_matches(name, list(PARAMS), n=1)
-            raise InputError(f"parameters.{name}", ps.data[name], "is not a known parameter",
-                             f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
-        if name not in allowed:
-            raise InputError(f"parameters.{name}", ps.data[name], f"is not a parameter of a {kind} finger",
-                             f"remove it, or use type = \"{'linkage' if kind == 'tendon' else 'tendon'}\"")
-        params[name] = parse_spec(ps.raw(name), PARAMS[name][1], f"parameters.{name}", base, min_length)
+        kind_of = parameter_kind(name, kind, ps.data[name])
+        params[name] = parse_spec(ps.raw(name), kind_of, f"parameters.{name}", base, min_length)
     ps.done()
-    for name in ("proximal_length", "distal_length") + (() if kind == "tendon" else
-                                                        ("crank_length", "coupler_length", "output_length",
-                                                         "output_angle")):
-        if name not in params:
-            raise InputError(f"parameters.{name}", None, "is missing", f"give a value like {_EXAMPLE[PARAMS[name][1]]}"
-                             " or {min = ..., max = ...}")
-    if kind == "tendon":
-        if "pulley_ratio" in params and "distal_pulley_radius" in params:
-            raise InputError("parameters.distal_pulley_radius", ps.data["distal_pulley_radius"],
-                             "contradicts parameters.pulley_ratio (r2 = ratio × r1)", "give one of the two")
-        params.setdefault("proximal_pulley_radius", Fixed(0.01))
-        if "pulley_ratio" in params and isinstance(params.get("proximal_pulley_radius"), FromCatalogue):
-            raise InputError("parameters.pulley_ratio", ps.data["pulley_ratio"],
-                             "cannot be combined with pulleys from a catalogue",
-                             "give distal_pulley_radius = { catalogue = ... } instead")
-        if "distal_pulley_radius" not in params:
-            params.setdefault("pulley_ratio", Free(0.01, 0.99))
-    params.setdefault("spring_stiffness", Fixed(0.0))
-    params.setdefault("spring_neutral_angle", Fixed(0.0))
-    params.setdefault("actuation_torque", Fixed(1.0))
-    for name, s in params.items():
-        if isinstance(s, Tie):
-            o = params.get(s.other)
-            if s.other not in params or s.other == name or isinstance(o, Tie):
-                raise InputError(f"parameters.{name}.same_as", s.other, "must name another parameter that is not tied",
-                                 f"use one of {', '.join(n for n in params if n != name)}")
-            if PARAMS[s.other][1] != PARAMS[name][1]:
-                raise InputError(f"parameters.{name}.same_as", s.other, "is a different kind of quantity",
-                                 "tie lengths to lengths, angles to angles")
-
-    return params
+    return complete_params(kind, params)
 
 
 def _limits(fs: Section | None):
@@ -235,11 +195,6 @@ def _forces(fo: Section | None):
     if fo is not None:
         fmin, fmax = fo.quantity("min", "force", None), fo.quantity("max", "force", None)
         fo.done()
-        if fmin is not None and fmin < 0:
-            raise InputError("forces.min", fo.data["min"], "must be >= 0", "a contact force pushes; give >= 0 N")
-        if fmin is not None and fmax is not None and fmin >= fmax:
-            raise InputError("forces.min", fo.data["min"], f"is not below forces.max = {fo.data['max']}",
-                             "give min < max")
     return fmin, fmax
 
 
