@@ -1,12 +1,38 @@
 """synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
 
+The public API (see docs/python.md):
+- functions: :func:`load`, :func:`analyze`, :func:`design`, :func:`simulate`, :func:`export`;
+- model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
+- requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`ContactTarget`,
+  :class:`CylinderTarget`;
+- :class:`InputError` (a ValueError) for bad input, with the message the CLI prints.
+
+The functions load on first use (they bring in the solvers), so ``import synth`` stays light.
 Layout (imports run one way): errors, units, ops → finger, transmissions → statics → design
-→ parameters → criteria → export → sim (MuJoCo, optional) → problem, catalogues → solvers → verify
-→ synthesize → files → report, plots, atlas → cli.
+→ parameters → criteria → analysis → export → sim (MuJoCo, optional) → problem, catalogues → solvers
+→ verify → synthesize → files → report, plots, atlas, robust, pareto → api → cli.
 """
 from .design import Design, Spring
+from .errors import InputError
 from .finger import Finger
+from .problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
 from .transmissions import Linkage, Tendon
 
-__all__ = ["Design", "Finger", "Linkage", "Spring", "Tendon"]
+# `from .design import ...` above bound the submodule synth.design as an attribute; the public names
+# `design` and `export` are functions (the submodules stay importable through sys.modules).
+del design  # noqa: F821
+
+_API = ("load", "analyze", "design", "simulate", "export", "Analysis", "DesignResult", "Simulation")
+
+__all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",
+           "Requirements", "Spring", "Tendon", "Tie", *_API]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api  # loading it binds the subpackage synth.export here: the function replaces it
+
+        globals().update({n: getattr(api, n) for n in _API})
+        return globals()[name]
+    raise AttributeError(f"module 'synth' has no attribute {name!r}")

@@ -3,61 +3,17 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
-from .criteria.ejection import ejection_report
-from .criteria.isotropy import kappa, kappa_stats, sensitivity
-from .criteria.stability import mu_star
-from .design import Design
+from .analysis import analyze_design
 from .errors import SynthError
 from .files.finger_file import AnalysisInput
 from .parameters import design_dict
 from .units import SI, fmt, quantity
 
 
-def contact_rows(d: Design, contacts) -> list[dict]:
-    if not contacts:
-        return []
-    k1 = np.array([c.k1 for c in contacts])
-    k2 = np.array([c.k2 for c in contacts])
-    th = np.array([c.theta2 for c in contacts])
-    f1, f2 = d.forces(k1, k2, th)
-    R, T2 = d.R(th), d.T2(th)
-    sens = sensitivity(k1, k2, R, T2, d.torque)
-    rows = []
-    for i in range(len(contacts)):
-        rows.append({"k1": float(k1[i]), "k2": float(k2[i]), "theta2": float(th[i]), "f1": float(f1[i]),
-                     "f2": float(f2[i]), "f1_minus_f2": float(f1[i] - f2[i]),
-                     "kappa": float(kappa(f1[i], f2[i])) if f2[i] > 0 else None,
-                     "sensitivity": float(sens[i])})
-    return rows
-
-
 def analyze(inp: AnalysisInput) -> dict:
-    d = inp.design
-    mu = mu_star(d, inp.resolution)
-    ej = ejection_report(d)
-    ks = None if inp.box is None else kappa_stats(d, inp.box, inp.tolerance)
-    arcs = d.allowed_arcs()
-    return {
-        "design": design_dict(d),
-        "allowed_theta2": None if arcs is None else [list(a) for a in arcs],
-        **({"assemblable_theta2": (lambda a: None if a is None else [list(x) for x in a])(
-            d.transmission.arcs(d.l1))} if d.transmission.kind == "linkage" else {}),
-        "mu_star": mu.mu_star,
-        "mu_star_parts": mu.parts,
-        "mu_star_resolution": inp.resolution,
-        "closing_ejection_free": ej.closing_ejection_free,
-        "equilibrium_curve_max": ej.equilibrium_curve_max,
-        "equilibrium_curve_max_theta2": ej.equilibrium_curve_max_theta2,
-        "opening_ejection_prevented_by_limit": ej.opening_ejection_prevented_by_limit,
-        "kappa": None if ks is None else {
-            "max": ks.max, "min": ks.min, "mean": ks.mean, "negative_force_fraction": ks.negative_force_fraction,
-            "tolerance": ks.tolerance, "tolerance_band_fraction": ks.tolerance_band_fraction,
-            "box": {"k1": list(inp.box.k1), "k2": list(inp.box.k2), "theta2": list(inp.box.theta2),
-                    "points": inp.box.n}},
-        "contacts": contact_rows(d, inp.contacts),
-    }
+    """The JSON of `synth analyze` for a finger file (see :class:`synth.analysis.Analysis`)."""
+    return analyze_design(inp.design, inp.contacts, inp.box, inp.tolerance, inp.resolution).to_dict()
 
 
 def _transmission_line(d: dict) -> str:

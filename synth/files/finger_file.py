@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import units
+from ..analysis import default_box
 from ..criteria.isotropy import Box
 from ..criteria.stability import DEFAULT_RESOLUTION
 from ..design import Design, Spring
@@ -222,9 +223,7 @@ def _analysis(root: Section) -> AnalysisInput:
     design = parse_design(root)
     contacts = parse_contacts(root, design)
     bs = root.section("kappa_box", None)
-    box, tol = Box.paper(design.l1, design.l2), 0.1
-    if bs is None and not in_arcs(box.axes()[2], design.transmission.arcs(design.l1)).all():
-        box = None  # the default box (15) lies where this linkage cannot close: no κ statistics
+    box, tol = default_box(design), 0.1  # None where box (15) lies where this linkage cannot close
     if bs is not None:
         box = parse_box(bs, design)
         tol = bs.number("tolerance", 0.1, 1e-6, 10.0)

@@ -1,0 +1,155 @@
+"""What the paper can say about one design, as a typed result: contact forces (eq. 2), κ (eq. 16),
+the equilibrium curve and ejection (eqs. 19-20), μ* (eqs. 17-18). SI units throughout.
+
+:func:`analyze_design` computes it; :meth:`Analysis.to_dict` is the JSON of `synth analyze --json`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .criteria.ejection import ejection_report
+from .criteria.isotropy import Box, kappa, kappa_stats, sensitivity
+from .criteria.stability import DEFAULT_RESOLUTION, mu_star
+from .design import Design
+from .finger import in_arcs
+from .parameters import design_dict
+
+
+@dataclass(frozen=True)
+class ContactResult:
+    """One contact situation and its forces."""
+
+    k1: float  #: proximal contact distance from O [m]
+    k2: float  #: distal contact distance from O1 [m]
+    theta2: float  #: distal joint angle [rad]
+    f1: float  #: proximal contact force, eq. (2) [N] (> 0 pushes on the object)
+    f2: float  #: distal contact force, eq. (2) [N]
+    kappa: float | None  #: |f2 − f1| / f2, eq. (16) (None where f2 ≤ 0)
+    sensitivity: float  #: ∂(f1/f2)/∂(−R), eq. (13)
+
+    @property
+    def f1_minus_f2(self) -> float:
+        """Isotropy error f1 − f2 [N]."""
+        return self.f1 - self.f2
+
+    def to_dict(self) -> dict:
+        return {"k1": self.k1, "k2": self.k2, "theta2": self.theta2, "f1": self.f1, "f2": self.f2,
+                "f1_minus_f2": self.f1_minus_f2, "kappa": self.kappa, "sensitivity": self.sensitivity}
+
+
+@dataclass(frozen=True)
+class KappaResult:
+    """κ statistics over a box of contact situations (eq. 16)."""
+
+    max: float  #: largest κ where both forces are positive
+    min: float  #: smallest κ
+    mean: float  #: mean κ
+    negative_force_fraction: float  #: fraction of the box with f1 ≤ 0 or f2 ≤ 0
+    tolerance: float  #: the band |f1/f2 − 1| ≤ tolerance
+    tolerance_band_fraction: float  #: fraction of the box within that band
+    box: Box  #: the box (k1, k2 [m], θ2 [rad] ranges, points per axis)
+
+    def to_dict(self) -> dict:
+        return {"max": self.max, "min": self.min, "mean": self.mean,
+                "negative_force_fraction": self.negative_force_fraction, "tolerance": self.tolerance,
+                "tolerance_band_fraction": self.tolerance_band_fraction,
+                "box": {"k1": list(self.box.k1), "k2": list(self.box.k2), "theta2": list(self.box.theta2),
+                        "points": self.box.n}}
+
+
+def _arcs(arcs):
+    return None if arcs is None else tuple((float(a), float(b)) for a, b in arcs)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything `synth analyze` reports about one design (SI)."""
+
+    design: Design
+    allowed_theta2: tuple | None  #: θ2 arcs [rad] the finger reaches (None: the full circle)
+    assemblable_theta2: tuple | None  #: linkage: arcs [rad] where the four-bar closes (None: everywhere)
+    mu_star: float  #: stable fraction of the grasp-state plane W (eq. 17)
+    mu_star_closing_ejection: float  #: fraction of W ejected while closing
+    mu_star_opening_ejection: float  #: fraction of W ejected while opening
+    mu_star_never_settles: float  #: fraction of W that never settles
+    mu_star_resolution: int  #: k2 cells of the grasp-state grid behind μ*
+    closing_ejection_free: bool  #: f1 ≥ 0 at the fingertip over the whole range (max e(θ2) < l2)
+    equilibrium_curve_max: float | None  #: max e(θ2) [m] (None: f1 never vanishes on the phalanx)
+    equilibrium_curve_max_theta2: float | None  #: θ2 [rad] of that maximum
+    opening_ejection_prevented_by_limit: bool  #: θ2_min ≥ 0 (the paper's rule)
+    kappa: KappaResult | None  #: κ over the box, if one was given
+    contacts: tuple[ContactResult, ...]  #: each contact situation asked for
+
+    @property
+    def mu_star_parts(self) -> dict[str, float]:
+        """μ* and the other fates' fractions of W (they sum to 1)."""
+        return {"stable": self.mu_star, "closing_ejection": self.mu_star_closing_ejection,
+                "opening_ejection": self.mu_star_opening_ejection, "never_settles": self.mu_star_never_settles}
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth analyze --json` (SI)."""
+        arc = lambda a: None if a is None else [list(x) for x in a]  # noqa: E731
+        return {
+            "design": design_dict(self.design),
+            "allowed_theta2": arc(self.allowed_theta2),
+            **({"assemblable_theta2": arc(self.assemblable_theta2)} if self.design.transmission.kind == "linkage"
+               else {}),
+            "mu_star": self.mu_star, "mu_star_parts": self.mu_star_parts, "mu_star_resolution": self.mu_star_resolution,
+            "closing_ejection_free": self.closing_ejection_free,
+            "equilibrium_curve_max": self.equilibrium_curve_max,
+            "equilibrium_curve_max_theta2": self.equilibrium_curve_max_theta2,
+            "opening_ejection_prevented_by_limit": self.opening_ejection_prevented_by_limit,
+            "kappa": None if self.kappa is None else self.kappa.to_dict(),
+            "contacts": [c.to_dict() for c in self.contacts],
+        }
+
+    def _repr_markdown_(self) -> str:
+        d = self.design
+        rows = [f"**{d.transmission.kind} finger**, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm, "
+                f"Ta = {d.torque:.4g} N·m", "",
+                f"- μ* = {self.mu_star:.4f} (closing-ejection {self.mu_star_closing_ejection:.4f}, opening-ejection "
+                f"{self.mu_star_opening_ejection:.4f}, never settles {self.mu_star_never_settles:.4f})",
+                f"- closing-ejection free: {'yes' if self.closing_ejection_free else 'no'}"]
+        if self.contacts:
+            rows += ["", "| k1 [mm] | k2 [mm] | θ2 [deg] | f1 [N] | f2 [N] |", "|---|---|---|---|---|"]
+            rows += [f"| {1e3 * c.k1:.2f} | {1e3 * c.k2:.2f} | {math.degrees(c.theta2):.2f} | {c.f1:.4g} | {c.f2:.4g} |"
+                     for c in self.contacts]
+        return "\n".join(rows)
+
+
+def default_box(d: Design) -> Box | None:
+    """Box (15) of the κ statistics, or None where the linkage cannot close on all of it."""
+    box = Box.paper(d.l1, d.l2)
+    return box if in_arcs(box.axes()[2], d.transmission.arcs(d.l1)).all() else None
+
+
+def contact_results(d: Design, contacts) -> tuple[ContactResult, ...]:
+    """Eq. (2), κ and the sensitivity at each contact situation (objects with k1, k2, theta2)."""
+    if not contacts:
+        return ()
+    k1 = np.array([c.k1 for c in contacts], float)
+    k2 = np.array([c.k2 for c in contacts], float)
+    th = np.array([c.theta2 for c in contacts], float)
+    f1, f2 = d.forces(k1, k2, th)
+    sens = sensitivity(k1, k2, d.R(th), d.T2(th), d.torque)
+    return tuple(ContactResult(float(k1[i]), float(k2[i]), float(th[i]), float(f1[i]), float(f2[i]),
+                               float(kappa(f1[i], f2[i])) if f2[i] > 0 else None, float(sens[i]))
+                 for i in range(len(contacts)))
+
+
+def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0.1,
+                   resolution: int = DEFAULT_RESOLUTION) -> Analysis:
+    """The analysis of design `d` at `contacts`, κ over `box` (None: no κ statistics)."""
+    mu = mu_star(d, resolution)
+    ej = ejection_report(d)
+    ks = None if box is None else kappa_stats(d, box, tolerance)
+    kap = None if ks is None else KappaResult(ks.max, ks.min, ks.mean, ks.negative_force_fraction, ks.tolerance,
+                                              ks.tolerance_band_fraction, box)
+    return Analysis(d, _arcs(d.allowed_arcs()),
+                    _arcs(d.transmission.arcs(d.l1)) if d.transmission.kind == "linkage" else None,
+                    mu.mu_star, mu.closing_ejection, mu.opening_ejection, mu.never_settles, resolution,
+                    ej.closing_ejection_free, ej.equilibrium_curve_max, ej.equilibrium_curve_max_theta2,
+                    ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts))

@@ -1,0 +1,210 @@
+"""The public API: the commands of the `synth` CLI as Python functions with typed results.
+
+    import synth
+    req = synth.load("problems/design_tendon_iop.toml")     # a Requirements (or a FingerFile)
+    res = synth.design(req)                                 # a verified DesignResult
+    a = synth.analyze(res.design, contacts=[(0.03, 0.02, 0.79)])
+    a.contacts[0].f1                                        # N, eq. (2)
+
+Every result is a frozen dataclass in SI units whose ``to_dict()`` is the JSON the CLI prints. Bad
+input raises :class:`synth.InputError` (a ValueError) with the message the CLI prints.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .analysis import Analysis, analyze_design, default_box
+from .criteria.isotropy import Box
+from .design import Design
+from .errors import InputError
+from .export.drawing import write
+from .export.mjcf import mjcf_string, reference_theta2
+from .files.finger_file import AnalysisInput, Contact, load_analysis
+from .files.output import atomic, out_file, write_text
+from .files.requirements_file import load_requirements
+from .files.toml import read_toml
+from .problem import CylinderTarget, Requirements
+from .report import outcome_dict
+from .synthesize import synthesize
+
+FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
+
+
+def load(path: str | Path) -> FingerFile | Requirements:
+    """A finger file (→ :class:`FingerFile`) or a requirements file (→ :class:`Requirements`), by its tables."""
+    root = read_toml(path)
+    if root.has("parameters") or root.has("targets"):
+        return load_requirements(path)
+    return load_analysis(path)
+
+
+def _finger(x) -> FingerFile:
+    if isinstance(x, (str, Path)):
+        x = load(x)
+    if isinstance(x, Requirements):
+        raise InputError("design", "a requirements file", "is not a finger design", "call synth.design() on it first")
+    if isinstance(x, DesignResult):
+        if x.design is None:
+            raise InputError("design", "an infeasible result", "has no design", "relax the requirements")
+        return x.finger_file()
+    if isinstance(x, Design):
+        return AnalysisInput(x, box=default_box(x))
+    if isinstance(x, AnalysisInput):
+        return x
+    raise InputError("design", type(x).__name__, "is not a design", "give a Design, a finger file or its path")
+
+
+def _contacts(d: Design, contacts) -> list[Contact]:
+    out = []
+    for i, c in enumerate(contacts):
+        k1, k2, th = (c.k1, c.k2, c.theta2) if hasattr(c, "k1") else c
+        d.finger.check_contact(float(k1), float(k2), f"contacts[{i}]")
+        out.append(Contact(float(k1), float(k2), float(th)))
+    return out
+
+
+def analyze(design, contacts=None, box: Box | None = None, tolerance: float | None = None,
+            resolution: int | None = None) -> Analysis:
+    """What the paper says about one finger: a :class:`Design`, a finger file or its path, or a DesignResult.
+
+    ``contacts``: (k1 [m], k2 [m], θ2 [rad]) triples, or None for the file's own. ``box``, ``tolerance``:
+    the κ box and band (default: the file's, or box (15) and 0.1). ``resolution``: k2 cells of the
+    grasp-state grid (default: the file's, or 100).
+    """
+    f = _finger(design)
+    cs = f.contacts if contacts is None else _contacts(f.design, contacts)
+    res = f.resolution if resolution is None else resolution
+    if not (isinstance(res, int) and 8 <= res <= 2000):
+        raise InputError("resolution", res, "must be a whole number from 8 to 2000", "e.g. 100")
+    return analyze_design(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
+                          res)
+
+
+@dataclass(frozen=True)
+class RequirementResult:
+    """One requirement of a design: met or not, and ``value comparison required`` in ``unit`` (SI)."""
+
+    name: str  #: e.g. "forces.min"
+    met: bool
+    value: float | None  #: the verified value [unit]
+    comparison: str | None  #: ">=", ">", "<=", "<", "=="
+    required: float | None  #: the bound [unit]
+    unit: str  #: "N", "m", "rad" or "" (a pure number)
+    hard: bool = True  #: soft requirements are reported, never enforced
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """The outcome of `synth design`: a design verified by the analysis core, or why there is none."""
+
+    success: bool  #: a verified design meets every hard requirement
+    message: str  #: what was met, or the requirement that cannot be met and by how much
+    status: str  #: the solver's own status (e.g. Solve_Succeeded, closed_form)
+    solver: str  #: which solver gave the design
+    iterations: int  #: solver iterations
+    wall_time_s: float  #: solve time [s]
+    isotropy_error: float | None  #: max |f1 − f2| over the targets [N], verified
+    mu_star: float | None  #: verified μ*
+    design: Design | None  #: the design (None when none was found)
+    requirements: tuple[RequirementResult, ...]  #: each requirement as verified
+    requirements_in: Requirements = field(repr=False, default=None)  #: what was asked
+    _json: dict = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth design --json` (SI)."""
+        return copy.deepcopy(self._json)
+
+    def finger_file(self) -> FingerFile:
+        """The design with the targets it was verified at (contacts) and its cylinders and palm."""
+        req = self.requirements_in
+        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
+              if t["on_finger"]]
+        return AnalysisInput(self.design, cs, objects=cyl, palm=req.palm)
+
+    def _repr_markdown_(self) -> str:
+        head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
+        rows = [head, ""]
+        if self.design is not None:
+            rows.append(f"l1 = {1e3 * self.design.l1:.4g} mm, l2 = {1e3 * self.design.l2:.4g} mm, "
+                        f"{self.design.transmission.kind}; max |f1 − f2| = {self.isotropy_error:.4g} N")
+        rows += ["", "| requirement | met | value | bound |", "|---|---|---|---|"]
+        rows += [f"| {r.name} | {'yes' if r.met else 'no'} | {'' if r.value is None else f'{r.value:.4g}'} {r.unit} | "
+                 f"{r.comparison or ''} {'' if r.required is None else f'{r.required:.4g}'} {r.unit} |"
+                 for r in self.requirements]
+        return "\n".join(rows)
+
+
+def design(requirements) -> DesignResult:
+    """Requirements (or a requirements file's path) → a design verified by the analysis core."""
+    req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
+    if not isinstance(req, Requirements):
+        raise InputError("requirements", type(req).__name__, "is not a requirements set",
+                         "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
+    out = synthesize(req)
+    js = outcome_dict(req, out)
+    final = out.req or req
+    d = final.design(out.result.x) if js["design"] is not None else None
+    ver = js["verification"]
+    iso = ver.get("isotropy_error")
+    reqs = tuple(RequirementResult(k, v["met"], v.get("value"), v.get("comparison"), v.get("required"),
+                                   v.get("unit", ""), v.get("hard", True)) for k, v in js["requirements"].items())
+    return DesignResult(js["success"], js["message"], js["status"], js["solver"], js["iterations"], js["wall_time_s"],
+                        iso if iso is not None and math.isfinite(iso) else None, ver.get("mu_star"), d, reqs,
+                        final, js)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """`synth simulate`: MuJoCo against the analysis (needs the ``sim`` extra)."""
+
+    agrees: bool  #: nothing the simulation found contradicts the analysis
+    failures: tuple[str, ...]  #: one message per contradiction (contact, fate map or grasp)
+    worst_rel_diff: float | None  #: worst relative contact-force difference against eq. (2)
+    fate_agreement: float | None  #: fraction of fate starts agreeing where the paper's rules hold
+    grasp_outcomes: tuple[str, ...]  #: per cylinder: two_contacts, distal_only, proximal_only, ejected, missed
+    _json: dict = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth simulate --json` (SI)."""
+        return copy.deepcopy(self._json)
+
+
+def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
+    """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
+    ``grasp`` the closing sequence on each of its cylinders."""
+    from .sim.mujoco import failures, simulate as run  # MuJoCo: the optional `sim` extra
+
+    f = _finger(design)
+    cs = f.contacts if contacts is None else _contacts(f.design, contacts)
+    if not (isinstance(fates, int) and 0 <= fates <= 100_000):
+        raise InputError("fates", fates, "must be a whole number from 0 to 100000", "e.g. 200")
+    if grasp and not f.objects:
+        raise InputError("grasp", True, "needs a cylinder to close on", "give a finger file with [[objects]]")
+    rep, _ = run(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)
+    bad = failures(rep)
+    rep["agrees"] = not bad
+    fa = rep.get("fates", {}).get("agreement_rules_hold")
+    return Simulation(not bad, tuple(bad), rep["worst_rel_diff"], fa,
+                      tuple(g["outcome"] for g in rep.get("grasps", [])), rep)
+
+
+EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
+
+
+def export(design, path: str | Path, theta2: float | None = None) -> Path:
+    """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
+    ``dxf`` extra) at θ2 [rad] (default: the first contact's). The format follows the extension."""
+    f = _finger(design)
+    path = Path(path)
+    fmt = EXPORT_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError("path", str(path), "has no export format", "end it in .xml (MJCF), .svg or .dxf")
+    out_file(str(path), "path")
+    if fmt == "mjcf":
+        return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
+    th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
+    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp))

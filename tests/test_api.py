@@ -1,0 +1,109 @@
+"""The public Python API: the same answers as the CLI's JSON, typed results, InputError for bad input."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+import synth
+from tests.test_cli import ANALYSIS, ROOT, forces_by_jacobian, run
+
+REQUIREMENTS = sorted(p for p in (ROOT / "problems").glob("design_*.toml") if "infeasible" not in p.name
+                      and "catalogue_linkage" not in p.name)
+
+
+def _timeless(x):
+    """The JSON without wall times, which differ from run to run."""
+    if isinstance(x, dict):
+        return {k: _timeless(v) for k, v in x.items() if k != "wall_time_s"}
+    if isinstance(x, list):
+        return [_timeless(v) for v in x]
+    return x
+
+
+@pytest.mark.parametrize("path", ANALYSIS, ids=lambda p: p.name)
+def test_analyze_equals_the_cli_json(path, capsys):
+    rc, out, _ = run(capsys, "analyze", path, "--json")
+    assert rc == 0
+    assert json.loads(json.dumps(synth.analyze(path).to_dict())) == json.loads(out)
+
+
+@pytest.mark.parametrize("path", REQUIREMENTS[:4], ids=lambda p: p.name)
+def test_design_equals_the_cli_json(path, capsys):
+    rc, out, _ = run(capsys, "design", path, "--json")
+    res = synth.design(path)
+    assert rc == (0 if res.success else 1)
+    assert _timeless(json.loads(json.dumps(res.to_dict()))) == _timeless(json.loads(out))
+
+
+def test_design_a_finger_in_a_few_lines():
+    """The README's example: requirements in Python, a verified design, its analysis at the target."""
+    req = synth.Requirements("tendon", {"proximal_length": synth.Fixed(0.05), "distal_length": synth.Free(0.02, 0.05),
+                                        "actuation_torque": synth.Fixed(0.5)},
+                             (synth.ContactTarget(0.03, 0.02, math.radians(45)),))
+    res = synth.design(req)
+    assert res.success and isinstance(res.design, synth.Design) and res.isotropy_error < 1e-9
+    assert all(r.met for r in res.requirements if r.hard)
+    a = synth.analyze(res, contacts=[(0.03, 0.02, math.radians(45))])
+    f1, f2 = forces_by_jacobian(res.design, 0.03, 0.02, math.radians(45))  # an independent solve of Jᵀf = τ
+    assert a.contacts[0].f1 == pytest.approx(f1, rel=1e-12) and a.contacts[0].f2 == pytest.approx(f2, rel=1e-12)
+    assert a.contacts[0].f1 == pytest.approx(a.contacts[0].f2, rel=1e-9)  # isotropic, as designed
+    assert "μ*" in a._repr_markdown_() and "requirement" in res._repr_markdown_()
+    with pytest.raises(Exception):
+        a.mu_star = 0.5  # frozen
+
+
+def test_analyze_a_design_object(fig5):
+    a = synth.analyze(fig5, contacts=[(0.02, 0.01, 0.5)])
+    assert a.kappa is not None and a.kappa.box.n == 61  # box (15) by default
+    f1, f2 = forces_by_jacobian(fig5, 0.02, 0.01, 0.5)
+    assert a.contacts[0].f1 == pytest.approx(f1, rel=1e-12)
+    assert 0 <= a.mu_star <= 1 and sum(a.mu_star_parts.values()) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda d: synth.analyze(d, contacts=[(-0.01, 0.02, 0.5)]), "contacts[0]"),
+    (lambda d: synth.analyze(d, resolution=3), "resolution"),
+    (lambda d: synth.analyze("no/such/file.toml"), None),
+    (lambda d: synth.design(d), "requirements"),
+    (lambda d: synth.analyze(ROOT / "problems/design_tendon_iop.toml"), "design"),
+    (lambda d: synth.export(d, "finger.stl"), "path"),
+])
+def test_bad_python_input_raises_input_error(fig5, call, field):
+    with pytest.raises(synth.InputError) as e:
+        call(fig5)
+    assert isinstance(e.value, ValueError)
+    if field:
+        assert e.value.field.startswith(field)
+
+
+def test_load_tells_the_kinds_apart():
+    assert isinstance(synth.load(ROOT / "problems/design_tendon_iop.toml"), synth.Requirements)
+    assert isinstance(synth.load(ROOT / "problems/fig5_tendon.toml").design, synth.Design)
+
+
+def test_export_writes_what_the_cli_writes(tmp_path, capsys):
+    path = ROOT / "problems/tendon_objects.toml"
+    rc, _, _ = run(capsys, "export", path, "--format", "mjcf", "--out", tmp_path / "cli.xml")
+    assert rc == 0
+    assert synth.export(path, tmp_path / "api.xml").read_text() == (tmp_path / "cli.xml").read_text()
+    run(capsys, "export", path, "--format", "svg", "--out", tmp_path / "cli.svg")
+    assert synth.export(path, tmp_path / "api.svg").read_text() == (tmp_path / "cli.svg").read_text()
+
+
+def test_simulate_from_python():
+    pytest.importorskip("mujoco")
+    s = synth.simulate(ROOT / "problems/tendon_objects.toml", grasp=True)
+    assert s.agrees and s.grasp_outcomes == ("two_contacts", "two_contacts") and s.worst_rel_diff < 1e-4
+    assert s.to_dict()["grasps"][0]["f1"] == pytest.approx(s.to_dict()["grasps"][0]["f1_analysis"], rel=1e-3)
+
+
+def test_import_synth_is_light():
+    """`import synth` brings in no solver, plotting or optional engine; the API functions load on first use."""
+    code = ("import sys, synth; heavy = ('casadi', 'cvxpy', 'matplotlib', 'mujoco', 'dask', 'ezdxf', 'pymoo', "
+            "'scipy'); print(sorted(m for m in heavy if m in sys.modules)); "
+            "print(all(callable(getattr(synth, n)) for n in ('load', 'analyze', 'design', 'simulate', 'export')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    first, second = r.stdout.split("\n")[:2]
+    assert first == "[]" and second == "True"
