@@ -26,8 +26,10 @@ from .files.finger_file import AnalysisInput, Contact, load_analysis
 from .files.output import atomic, out_file, write_text
 from .files.requirements_file import load_requirements
 from .files.toml import read_toml
+from .pareto import front, parse_objectives
 from .problem import CylinderTarget, Requirements
 from .report import outcome_dict
+from .robust import robust as robust_report
 from .synthesize import synthesize
 
 FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
@@ -208,3 +210,64 @@ def export(design, path: str | Path, theta2: float | None = None) -> Path:
         return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
     th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
     return atomic(path, lambda tmp: write(f.design, th, fmt, tmp))
+
+
+@dataclass(frozen=True)
+class RobustResult:
+    """`synth robust`: a finger over its manufacturing tolerances (the file's ``[tolerances]``)."""
+
+    samples: int  #: Monte Carlo samples (scrambled Sobol)
+    probability: dict  #: property → {"estimate", "low", "high"}: the 95 % Wilson interval over the samples
+    survives_worst_case: dict  #: property → whether it holds over the whole tolerance box
+    most_sensitive: tuple  #: (quantity, parameter, ∂q/∂p × band) ranked, largest first
+    values: dict = field(repr=False, default=None)  #: each quantity at the samples (numpy arrays)
+    _json: dict = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth robust --json` (SI)."""
+        return copy.deepcopy(self._json)
+
+
+def robust(finger, samples: int = 2000, seed: int = 12345, progress=None) -> RobustResult:
+    """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table."""
+    if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
+        raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
+    rep, vals = robust_report(_finger(finger), samples, seed, progress)
+    return RobustResult(rep["samples"], rep["probability"], rep["survives_worst_case"],
+                        tuple((m["quantity"], m["parameter"], m["scaled_sensitivity"]) for m in rep["most_sensitive"]),
+                        vals, rep)
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    """`synth pareto`: the verified trade-off front between two or three objectives."""
+
+    success: bool  #: at least one verified point
+    message: str  #: why there is no front, when there is none
+    objectives: tuple[str, ...]  #: the objectives, the first optimised and the others bounded
+    values: tuple[dict, ...]  #: each point's exact objective values (N, m, or none)
+    designs: tuple[Design, ...]  #: each point's design
+    knee: int | None  #: index of the knee point
+    hypervolume: float | None  #: the volume the front dominates up to its reference point
+    _json: dict = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth pareto --json` (SI)."""
+        return copy.deepcopy(self._json)
+
+
+def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:
+    """The front of ``objectives`` (e.g. ``("isotropy_error", "length")`` or ``"isotropy_error,length"``)
+    under a requirements set's hard requirements, every point verified."""
+    req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
+    if not isinstance(req, Requirements):
+        raise InputError("requirements", type(req).__name__, "is not a requirements set",
+                         "give synth.Requirements(...) or a requirements file")
+    names = parse_objectives(objectives if isinstance(objectives, str) else ",".join(objectives))
+    if not (isinstance(points, int) and 2 <= points <= 101):
+        raise InputError("points", points, "must be a whole number from 2 to 101", "e.g. 11")
+    res = front(req, names, points, progress)
+    pts = res["points"]
+    designs = tuple(req.design([p["design"][n] for n in req.free_names()]) for p in pts)
+    return ParetoFront(res["success"], res.get("message", ""), tuple(names), tuple(p["objectives"] for p in pts),
+                       designs, res.get("knee"), res.get("hypervolume", {}).get("value"), res)

@@ -107,3 +107,29 @@ def test_import_synth_is_light():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     first, second = r.stdout.split("\n")[:2]
     assert first == "[]" and second == "True"
+
+
+def _untimed(x):
+    if isinstance(x, dict):
+        return {k: _untimed(v) for k, v in x.items() if k not in ("wall_time_s", "timing_s")}
+    if isinstance(x, list):
+        return [_untimed(v) for v in x]
+    return x
+
+
+def test_pareto_and_robust_equal_the_cli_json(capsys):
+    path = ROOT / "problems/pareto_tendon.toml"
+    rc, out, _ = run(capsys, "pareto", path, "--objectives", "isotropy_error,length", "--points", "4", "--json")
+    front = synth.pareto(path, ("isotropy_error", "length"), points=4)
+    assert rc == 0 and front.success and _untimed(json.loads(json.dumps(front.to_dict()))) == _untimed(json.loads(out))
+    for d, v in zip(front.designs, front.values):  # each point's design has the length it reports
+        assert d.l1 + d.l2 == pytest.approx(v["length"], rel=1e-12)
+    path = ROOT / "problems/robust_linkage.toml"
+    rc, out, _ = run(capsys, "robust", path, "--samples", "64", "--json")
+    res = synth.robust(path, samples=64)
+    assert rc == 0 and _untimed(json.loads(json.dumps(res.to_dict()))) == _untimed(json.loads(out))
+    assert len(res.values["mu_star"]) == 64
+    with pytest.raises(synth.InputError, match="from 16"):
+        synth.robust(path, samples=3)
+    with pytest.raises(synth.InputError, match="not an objective"):
+        synth.pareto(ROOT / "problems/pareto_tendon.toml", "isotropy_error,lenght")
