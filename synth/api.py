@@ -125,7 +125,7 @@ class DesignResult:
         cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
         cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
               if t["on_finger"]]
-        return AnalysisInput(self.design, cs, objects=cyl, palm=req.palm)
+        return AnalysisInput(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
