@@ -21,8 +21,18 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import (CLOSING, NEVER, OPENING, OUTSIDE, STABLE, ratio_where_closed, grasp_state_plane,
-                                     integrate_fates, mu_star, mu_star_circles)
+from synth.criteria.stability import (
+    CLOSING,
+    NEVER,
+    OPENING,
+    OUTSIDE,
+    STABLE,
+    grasp_state_plane,
+    integrate_fates,
+    mu_star,
+    mu_star_circles,
+    ratio_where_closed,
+)
 from synth.finger import TWO_PI
 from synth.statics import proximal_moment
 

@@ -33,7 +33,9 @@ __version__ = "0.1.0"
 
 def __getattr__(name: str):
     if name in _API:
-        from . import api  # loading it binds the subpackage synth.export here: the function replaces it
+        from . import (
+            api,  # loading it binds the subpackage synth.export here: the function replaces it
+        )
 
         globals().update({n: getattr(api, n) for n in _API})
         return globals()[name]

@@ -178,7 +178,8 @@ class Simulation:
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
     """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
     ``grasp`` the closing sequence on each of its cylinders."""
-    from .sim.mujoco import failures, simulate as run  # MuJoCo: the optional `sim` extra
+    from .sim.mujoco import failures  # MuJoCo: the optional `sim` extra
+    from .sim.mujoco import simulate as run
 
     f = _finger(design)
     cs = f.contacts if contacts is None else _contacts(f.design, contacts)

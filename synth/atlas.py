@@ -17,8 +17,8 @@ from .criteria.ejection import ejection_report
 from .criteria.isotropy import kappa_stats
 from .criteria.stability import mu_star, mu_star_circles, mu_star_circles_batch
 from .design import Design
-from .parameters import BY_NAME, PARAMETERS, RELATIVE
 from .errors import InputError, SynthError
+from .parameters import BY_NAME, PARAMETERS, RELATIVE
 
 # name -> unit kind of the values on the command line ("ratio" = plain number)
 VARY = {name: "ratio" for name in RELATIVE} | {p.name: p.kind for p in PARAMETERS if p.name != "pulley_ratio"}

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import json
+import math
 import sys
-
 from pathlib import Path
 
 from .errors import InputError
@@ -103,8 +102,8 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
-    from .files.finger_file import load_analysis
     from . import units
+    from .files.finger_file import load_analysis
 
     inp = load_analysis(args.file)
     out_file(args.out, "--out")
@@ -248,9 +247,8 @@ def _atlas(args) -> int:
     names = [a.name for a in axes]
     _write_atlas(out, axes, Z, args.metric)
     mark = tuple(current_value(inp.design, n) for n in names)
-    from .plots import contour_figure, line_figure, save
-
     from .atlas import VARY
+    from .plots import contour_figure, line_figure, save
 
     kinds = [VARY[n] for n in names]
     title = Path(args.file).name

@@ -142,13 +142,14 @@ class _Epsilon:
             eps = ca.SX.sym("eps", len(others))
             s = ca.SX.sym("s", len(others)) if len(names) > 2 else None
             bound = eps if s is None else s
-            extra = robust | {"pareto.primary": (lambda o: lambda x, v, iso: [-SENSE[o] * e
-                                                                          for e in terms(o, x, v)])(o)}
+            # each margin function binds its own objective and symbols (factories: no late binding)
+            extra = robust | {"pareto.primary": (lambda q: lambda x, v, iso: [-SENSE[q] * e
+                                                                          for e in terms(q, x, v)])(o)}
             for j, n in enumerate(others):  # terms ≤ s_n ≤ ε_n (min), ≥ when maximised; two objectives: s = ε
-                extra[f"pareto.eps.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (bound[j] - e)
-                                                                             for e in terms(n, x, v)])(n, j)
+                extra[f"pareto.eps.{n}"] = (lambda q, b: lambda x, v, iso: [SENSE[q] * (b - e)
+                                                                             for e in terms(q, x, v)])(n, bound[j])
                 if s is not None:
-                    extra[f"pareto.slack.{n}"] = (lambda n, j: lambda x, v, iso: [SENSE[n] * (eps[j] - s[j])])(n, j)
+                    extra[f"pareto.slack.{n}"] = (lambda q, gap: lambda x, v, iso: [SENSE[q] * gap])(n, eps[j] - s[j])
             self.nlps[o] = SynthesisNLP(req, objective="margin:pareto.primary", exact_isotropy=False, extra=extra,
                                         drop=("pareto.primary",), params=eps, aux=s,
                                         augment=0 if s is None else self.RHO * sum(SENSE[n] * s[j]

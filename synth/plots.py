@@ -8,10 +8,9 @@ tests look for them.
 """
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
-
-import functools
 
 import matplotlib
 import numpy as np

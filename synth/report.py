@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 
-
 from .analysis import analyze_design
 from .errors import SynthError
 from .files.finger_file import AnalysisInput

@@ -23,7 +23,14 @@ from .criteria.stability import grid_span, mu_star_circles_batch
 from .errors import InputError, SynthError
 from .ops import CASADI, NUMPY
 from .parameters import PARAMETERS
-from .problem import ContactTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from .problem import (
+    ContactTarget,
+    Fixed,
+    Free,
+    Requirements,
+    ratio_and_disc,
+    target_forces,
+)
 from .solvers import ipopt_stats
 from .statics import spring_torque
 

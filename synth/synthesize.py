@@ -13,7 +13,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, ContactTarget, Fixed, Requirements, Tie, blocks
+from .problem import (
+    DISC_MARGIN,
+    FORCE_FLOOR,
+    SYMBOL,
+    ContactTarget,
+    Fixed,
+    Requirements,
+    Tie,
+    blocks,
+)
 from .solvers import SolveResult, closed_form, convex
 from .solvers.nlp import SynthesisNLP, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate

@@ -1,4 +1,5 @@
 """The public Python API: the same answers as the CLI's JSON, typed results, InputError for bad input."""
+import dataclasses
 import json
 import math
 import subprocess
@@ -50,8 +51,8 @@ def test_design_a_finger_in_a_few_lines():
     assert a.contacts[0].f1 == pytest.approx(f1, rel=1e-12) and a.contacts[0].f2 == pytest.approx(f2, rel=1e-12)
     assert a.contacts[0].f1 == pytest.approx(a.contacts[0].f2, rel=1e-9)  # isotropic, as designed
     assert "μ*" in a._repr_markdown_() and "requirement" in res._repr_markdown_()
-    with pytest.raises(Exception):
-        a.mu_star = 0.5  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.mu_star = 0.5
 
 
 def test_analyze_a_design_object(fig5):

@@ -5,8 +5,17 @@ import math
 import casadi as ca
 import numpy as np
 
-from synth.problem import DISC_MARGIN, GRID_AT_ONCE, TIP_MARGIN, ContactTarget, Fixed, Free, Requirements, blocks
 from synth.ops import CASADI
+from synth.problem import (
+    DISC_MARGIN,
+    GRID_AT_ONCE,
+    TIP_MARGIN,
+    ContactTarget,
+    Fixed,
+    Free,
+    Requirements,
+    blocks,
+)
 
 PARAMS = {"proximal_length": Fixed(0.05), "distal_length": Fixed(0.035), "crank_length": Free(0.02, 0.04),
           "coupler_length": Fixed(0.05), "output_length": Fixed(0.01), "output_angle": Free(1.8, 2.4),

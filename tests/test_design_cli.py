@@ -1,8 +1,9 @@
 import json
-import re
 import math
+import re
 
 import pytest
+
 from synth.files.requirements_file import load_requirements
 from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run

@@ -190,8 +190,11 @@ def test_catalogue_parts_are_refused(capsys):
 def test_a_front_whose_points_all_fail_verification_is_an_answer_not_a_crash(monkeypatch, capsys):
     """If verification rejects every point (here forced by a stricter check), exit 1 names the
     requirement, as for infeasible requirements."""
-    import synth.pareto as pareto
+    import importlib
+
     from synth.verify import Check, verify
+
+    pareto = importlib.import_module("synth.pareto")  # the module: the attribute synth.pareto is the API function
 
     def strict(req, x, **kw):
         ver = verify(req, x, **kw)

@@ -21,10 +21,21 @@ import numpy as np
 from synth import Design, Finger, Linkage, Tendon
 from synth.atlas import Axis, apply, sweep
 from synth.criteria.ejection import tendon_closing_ejection_free
-from synth.criteria.isotropy import Box, box_forces, isotropic_surface, kappa_stats, sensitivity
+from synth.criteria.isotropy import (
+    Box,
+    box_forces,
+    isotropic_surface,
+    kappa_stats,
+    sensitivity,
+)
 from synth.criteria.stability import integrate_fate, mu_star
 from synth.files.finger_file import AnalysisInput
-from synth.plots import contour_figure, grasp_state_plane_figure, isotropic_surface_figure, save
+from synth.plots import (
+    contour_figure,
+    grasp_state_plane_figure,
+    isotropic_surface_figure,
+    save,
+)
 from synth.solvers.closed_form import tendon_alpha, two_step_distal_length
 
 HERE = Path(__file__).resolve().parent

@@ -111,7 +111,7 @@ def svg(design: Design, theta2: float) -> ET.ElementTree:
     for pl in dr.plates:
         v = outline(pl, dr)
         d = f"M {_mm(v[0][0])} {_mm(v[0][1])} "
-        for (x0, y0, b), (x1, y1, _) in zip(v, v[1:] + v[:1]):
+        for (_, _, b), (x1, y1, _) in zip(v, v[1:] + v[:1]):
             if b:
                 r = _mm(dr.half_width)
                 d += f"A {r} {r} 0 0 0 {_mm(x1)} {_mm(y1)} "

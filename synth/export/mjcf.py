@@ -16,7 +16,6 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-
 from ..design import Design
 from ..errors import InputError
 from ..finger import TWO_PI, cylinder_contact, in_arcs

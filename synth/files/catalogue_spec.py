@@ -12,7 +12,6 @@ from ..errors import CatalogueError, InputError
 from ..problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
 from .toml import Section
 
-
 _FREE_DEFAULTS = {"length": (1e-3, 0.5), "ratio": (0.01, 5.0), "angle": (-math.pi, math.pi),
                   "stiffness": (0.0, 10.0), "torque": (1e-3, 100.0)}
 

@@ -7,8 +7,16 @@ from pathlib import Path
 from .. import units
 from ..errors import CatalogueError, InputError
 from ..finger import Finger, cylinder_contact
-from ..problem import (ContactTarget, Fixed, Free, FromCatalogue, Requirements, Tie, complete_params,
-                       parameter_kind)
+from ..problem import (
+    ContactTarget,
+    Fixed,
+    Free,
+    FromCatalogue,
+    Requirements,
+    Tie,
+    complete_params,
+    parameter_kind,
+)
 from .catalogue_spec import parse_spec
 from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm

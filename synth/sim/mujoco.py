@@ -19,10 +19,27 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..criteria import stability
-from ..criteria.stability import CLOSING, NEVER, OPENING, STABLE, classify, grasp_state_plane, grid_span
+from ..criteria.stability import (
+    CLOSING,
+    NEVER,
+    OPENING,
+    STABLE,
+    classify,
+    grasp_state_plane,
+    grid_span,
+)
 from ..design import Design
 from ..errors import InputError
-from ..export.mjcf import DENSITY, OBJECT_PREFIX, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
+from ..export.mjcf import (
+    DENSITY,
+    OBJECT_PREFIX,
+    SOLIMP,
+    SOLREF,
+    mjcf_string,
+    pose,
+    settling,
+    theta2_range,
+)
 from ..finger import cylinder_contact
 
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement

@@ -104,7 +104,7 @@ def _tendon_choices(req: Requirements):
     return r1, r2, names, ks, snames
 
 
-def _tendon_choice(value, choices, i, j, x=np.zeros(0)) -> Choice:
+def _tendon_choice(value, choices, i, j, x=None) -> Choice:
     """Choice of pulley pair i and spring j from the arrays of `_tendon_choices`."""
     r1, r2, names, ks_vals, snames = choices
     parts, values = {}, {}
@@ -113,7 +113,7 @@ def _tendon_choice(value, choices, i, j, x=np.zeros(0)) -> Choice:
         values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
     if ks_vals is not None:
         parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
-    return Choice(float(value), parts, values, x)
+    return Choice(float(value), parts, values, np.zeros(0) if x is None else x)
 
 
 def _placeholders(req: Requirements) -> Requirements:

@@ -7,8 +7,15 @@ from hypothesis import strategies as st
 
 from synth import Design, Finger, Spring, Tendon
 from synth.criteria.ejection import tendon_closing_ejection_free
-from synth.criteria.stability import (CLOSING, OPENING, OUTSIDE, STABLE, grasp_state_plane, integrate_fate,
-                                      mu_star)
+from synth.criteria.stability import (
+    CLOSING,
+    OPENING,
+    OUTSIDE,
+    STABLE,
+    grasp_state_plane,
+    integrate_fate,
+    mu_star,
+)
 from synth.errors import InputError
 from tests.conftest import linkage_design, soft_gripper
 

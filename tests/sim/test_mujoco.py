@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
+from synth.criteria.stability import STABLE, classify
 from synth.export.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
-from synth.criteria.stability import STABLE, classify
 from synth.finger import cylinder_contact
 from tests.test_cli import ROOT, run
 
