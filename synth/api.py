@@ -30,6 +30,8 @@ from .pareto import front, parse_objectives
 from .problem import CylinderTarget, Requirements
 from .report import outcome_dict
 from .robust import robust as robust_report
+from .sim.mujoco import failures
+from .sim.mujoco import simulate as run_simulation  # imports MuJoCo (the `sim` extra) only when run
 from .synthesize import synthesize
 
 FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
@@ -178,16 +180,13 @@ class Simulation:
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
     """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
     ``grasp`` the closing sequence on each of its cylinders."""
-    from .sim.mujoco import failures  # MuJoCo: the optional `sim` extra
-    from .sim.mujoco import simulate as run
-
     f = _finger(design)
     cs = f.contacts if contacts is None else _contacts(f.design, contacts)
     if not (isinstance(fates, int) and 0 <= fates <= 100_000):
         raise InputError("fates", fates, "must be a whole number from 0 to 100000", "e.g. 200")
     if grasp and not f.objects:
         raise InputError("grasp", True, "needs a cylinder to close on", "give a finger file with [[objects]]")
-    rep, _ = run(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)
+    rep, _ = run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)
     bad = failures(rep)
     rep["agrees"] = not bad
     fa = rep.get("fates", {}).get("agreement_rules_hold")

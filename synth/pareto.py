@@ -21,7 +21,11 @@ import numpy as np
 
 from .errors import InputError
 from .ops import CASADI
+from .parameters import design_dict
 from .problem import FromCatalogue, Requirements, target_forces
+from .solvers.nlp import SynthesisNLP, robust_extra
+from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
+from .synthesize import describe_tolerances, over_box, synthesize
 from .verify import verify
 
 SENSE = {"isotropy_error": 1, "mu_star": -1, "min_force": -1, "max_force": 1, "length": 1}
@@ -131,7 +135,6 @@ class _Epsilon:
     def __init__(self, req: Requirements, names: list[str], terms: _Terms):
         import casadi as ca
 
-        from .solvers.nlp import SynthesisNLP, robust_extra
 
         self.req, self.names, self.terms = req, names, terms
         robust = robust_extra(req)  # with [tolerances]: every hard requirement at every corner of the box
@@ -210,7 +213,6 @@ class _Epsilon:
 def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np.ndarray, list, str]:
     """The verified, distinct, non-dominated candidates: (objectives to minimise, [(x, exact values)])
     ordered by the first objective, and the first requirement a rejected candidate failed ("" if none)."""
-    from .synthesize import over_box
 
     pts, failed = [], ""
     for x in candidates:
@@ -237,9 +239,6 @@ def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np
 def front(req: Requirements, names: list[str], points: int = 11, progress=None) -> dict:
     """The ε-constraint front of the objectives ``names`` (the first is minimised or maximised, the
     others bounded by ε on a grid of ``points`` values each), verified; a JSON-ready dict (SI)."""
-    from .parameters import design_dict
-    from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
-    from .synthesize import describe_tolerances
 
     req = replace(req, objective="best_isotropy")
     for name, spec in req.params.items():
@@ -263,7 +262,6 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
                 "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
 
     if anchors is None:  # infeasible: say which requirement, by how much, as synth design does
-        from .synthesize import synthesize
 
         out = synthesize(req)
         return failure(out.message if not out.success else

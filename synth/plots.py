@@ -19,8 +19,12 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Arc, Circle, Patch
 from matplotlib.ticker import MaxNLocator
 
+from .criteria.ejection import theta2_samples
 from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star
+from .files.finger_file import Contact
+from .files.output import atomic
 from .finger import contact_point
+from .parameters import BY_NAME
 from .statics import proximal_moment
 from .transmissions.linkage import closure
 from .units import DISPLAY
@@ -192,7 +196,6 @@ def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None
 def draw_forces(ax, design, contacts, n: int = 361):
     """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
     each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0."""
-    from .criteria.ejection import theta2_samples
 
     th = theta2_samples(design, n)
     deg = np.degrees(th)
@@ -367,7 +370,6 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
 def save(fig, path: str | Path, tight: bool = True) -> Path:
     """Write a figure atomically, in the format of the file's suffix (png, svg or pdf); ``tight``
     crops it to its content (a report page keeps its paper size)."""
-    from .files.output import atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -376,7 +378,6 @@ def save(fig, path: str | Path, tight: bool = True) -> Path:
 
 
 def _contacts_or_default(inp):
-    from .files.finger_file import Contact
 
     d = inp.design
     return inp.contacts or [Contact(d.l1 / 2, d.l2 / 2, 0.0)]
@@ -482,7 +483,6 @@ def robust_figures(report: dict, values: dict):
 def pareto_figure(r: dict, free: list[str]):
     """The front (first two objectives; a third as colour), the knee marked, and a side table of
     each point's free parameters, numbered as the points."""
-    from .parameters import BY_NAME
 
     names = [o["name"] for o in r["objectives"]]
     scale = {"length": (MM, "mm")}

@@ -6,7 +6,7 @@ import math
 from .analysis import analyze_design
 from .errors import SynthError
 from .files.finger_file import AnalysisInput
-from .parameters import design_dict
+from .parameters import BY_NAME, design_dict
 from .units import SI, fmt, quantity
 
 
@@ -287,7 +287,6 @@ def _q(x, unit: str) -> str:
 
 def robust_summary(r: dict) -> str:
     """Text of `synth robust`: probabilities, quantiles, the worst case and the sensitivities."""
-    from .parameters import BY_NAME
 
     tols = ", ".join(f"{t['parameter']} ±{fmt(t['band'], BY_NAME[t['parameter']].kind)}"
                      + (" (normal)" if t["distribution"] == "normal" else "") for t in r["tolerances"])
@@ -316,7 +315,6 @@ def robust_summary(r: dict) -> str:
 
 def pareto_summary(r: dict, free: list[str]) -> str:
     """Text of `synth pareto`: the verified non-dominated points, the knee and the hypervolume."""
-    from .parameters import BY_NAME
 
     unit = {o["name"]: o["unit"] for o in r["objectives"]}
     L = [r["method"], f"{len(r['points'])} non-dominated verified points ({r['solves']} NLP solves, "

@@ -32,7 +32,9 @@ from .problem import (
     target_forces,
 )
 from .solvers import ipopt_stats
+from .solvers.nlp import IPOPT
 from .statics import spring_torque
+from .verify import FORCE_TOL, Check
 
 SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
 DEFAULT_SAMPLES = 2000
@@ -208,7 +210,6 @@ class Toleranced:
         epigraph, max t with t ≤ q(x, θ2_j) on GRID_NLP samples."""
         import casadi as ca
 
-        from .solvers.nlp import IPOPT
 
         REFINE = IPOPT | {"ipopt.hessian_approximation": "limited-memory"}  # no Hessian to generate
         n = len(self.names)
@@ -388,7 +389,6 @@ def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
 def worst_case_checks(req: Requirements, x) -> dict:
     """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
     Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
-    from .verify import FORCE_TOL, Check
 
     tol = Toleranced(req.design(x), req.targets, req.tolerances)
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None

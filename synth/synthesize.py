@@ -13,6 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .criteria.ejection import ejection_report
+from .errors import InputError
+from .parameters import BY_NAME, design_dict
 from .problem import (
     DISC_MARGIN,
     FORCE_FLOOR,
@@ -23,10 +26,12 @@ from .problem import (
     Tie,
     blocks,
 )
+from .robust import Toleranced, corner_mu_star, worst_case_checks
 from .solvers import SolveResult, closed_form, convex
+from .solvers import catalogue as cat
 from .solvers.nlp import SynthesisNLP, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
-from .units import fmt, quantity
+from .units import SI, fmt, quantity
 from .verify import Verification, verify
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
@@ -122,7 +127,6 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         return (f"needs every target force <= {req.force_max:g} N; the best achievable largest force is "
                 f"{req.force_max - t * fs:.4g} N")
     if block == "stability.closing_ejection_free":
-        from .criteria.ejection import ejection_report
 
         ej = ejection_report(d)
         reach = "" if ej.equilibrium_curve_max is None else (
@@ -209,7 +213,6 @@ def _mu_shortfall(req: Requirements, ver: Verification, x) -> float | None:
         return None
     short = req.min_mu_star - q.value
     if req.tolerances and short <= 0 and ver.ok:
-        from .robust import Toleranced, corner_mu_star
 
         tol = Toleranced(req.design(x), req.targets, req.tolerances)
         short = req.min_mu_star - corner_mu_star(tol, tol.corners())
@@ -219,7 +222,6 @@ def _mu_shortfall(req: Requirements, ver: Verification, x) -> float | None:
 def over_box(req: Requirements, ver: Verification, x) -> Verification:
     """With tolerances: ``ver`` with the robust.* checks over the whole tolerance box added."""
     if req.tolerances and "buildable" not in ver.requirements:
-        from .robust import worst_case_checks
 
         checks = worst_case_checks(req, x)
         ver.requirements.update(checks)
@@ -282,8 +284,6 @@ def describe_tolerances(req: Requirements) -> str:
 
 
 def _si_unit(name: str) -> str:
-    from .parameters import BY_NAME
-    from .units import SI
 
     return SI.get(BY_NAME[name].kind, "")
 
@@ -449,8 +449,6 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     """Parts from catalogues: MILP (tendon) or branch and bound, against the continuous optimum."""
     from dataclasses import replace
 
-    from .errors import InputError
-    from .solvers import catalogue as cat
 
     if req.objective == "max_mu_star" or req.min_mu_star is not None:
         raise InputError("objective.type", req.objective, "catalogue design optimises isotropy (no mu* objective or bound)",
@@ -479,7 +477,6 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
               "wall_time_s": cs.wall_time_s, "nearest_parts": near,
               "continuous": {"design": None, "isotropy_error": cont.verification.isotropy_error}}
-    from .parameters import design_dict
 
     report["continuous"]["design"] = design_dict(relaxed.design(x_cont))
     if cs.best is None:

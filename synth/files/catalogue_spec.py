@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import units
+from .. import catalogues, units
 from ..errors import CatalogueError, InputError
 from ..problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
 from .toml import Section
@@ -26,7 +26,6 @@ def _value(v, kind: str, field: str) -> float:
 
 def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None):
     """{catalogue = "name or path", min = ..., max = ...}: the catalogue's parts within the bounds."""
-    from .. import catalogues
 
     ref = s.raw("catalogue")
     lo, hi = s.raw("min", None), s.raw("max", None)

@@ -21,6 +21,7 @@ import numpy as np
 from ..criteria import stability
 from ..criteria.stability import (
     CLOSING,
+    DEFAULT_RESOLUTION,
     NEVER,
     OPENING,
     STABLE,
@@ -348,7 +349,6 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
 def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
                 settings: FateSettings = FateSettings(), progress=None) -> dict:
     """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`)."""
-    from ..criteria.stability import DEFAULT_RESOLUTION
 
     res = resolution or DEFAULT_RESOLUTION
     sim = fate_model(design, settings)
