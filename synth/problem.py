@@ -39,11 +39,18 @@ LINKAGE = tuple(p.name for p in PARAMETERS if p.applies_to("linkage"))
 
 @dataclass(frozen=True)
 class Fixed:
+    """A design parameter held at ``value`` (SI: m, rad, N·m, N·m/rad, or a plain ratio)."""
+
     value: float
 
 
 @dataclass(frozen=True)
 class Free:
+    """A design parameter the solver chooses within [``lo``, ``hi``] (SI), optionally starting at ``start``.
+
+    Checked where it is used (:class:`Requirements`): lo < hi, start within them, lengths > 0.
+    """
+
     lo: float
     hi: float
     start: float | None = None
@@ -80,6 +87,9 @@ Spec = Fixed | Free | Tie | FromCatalogue
 
 @dataclass(frozen=True)
 class ContactTarget:
+    """A contact situation the design must grasp: k1 [m] from O on the proximal phalanx, k2 [m] from O1 on the
+    distal one, distal angle θ2 [rad]."""
+
     k1: float
     k2: float
     theta2: float

@@ -1,0 +1,25 @@
+site_name: synth
+site_description: Optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin)
+docs_dir: docs
+site_dir: site
+strict: true
+nav:
+  - Home: index.md
+  - Python API: python.md
+  - API reference: reference.md
+  - CLI reference: cli.md
+  - Conventions: conventions.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            show_source: false
+            members_order: source
+            docstring_style: sphinx
+            show_if_no_docstring: false
+            merge_init_into_class: true
+exclude_docs: |
+  cli_reference.py
