@@ -215,7 +215,7 @@ class Toleranced:
         n = len(self.names)
         span = self.hi - self.lo
         z0 = (x0 - self.lo) / span
-        q_at, _, q_grid = self._casadi(name)
+        _, _, q_grid = self._casadi(name)
         if q_grid is not None and sense == -1:  # the max of a min over θ2: an epigraph, per quantity
             z, t = ca.SX.sym("z", n), ca.SX.sym("t")
             q0 = float(np.nanmin(np.array(q_grid(x0))))

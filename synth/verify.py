@@ -13,7 +13,6 @@ from .finger import TWO_PI, cylinder_contact
 from .problem import CylinderTarget, Requirements, blocks
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
-VIOL_TOL = 1e-6  # margins are scaled (by Ta/l1 or l1), see problem.blocks
 FORCE_TOL = 1e-9  # a force bound counts as met within FORCE_TOL · Ta/l1 (solver round-off)
 
 

@@ -159,8 +159,12 @@ def test_missing_file(capsys):
 
 
 def test_python_m_and_console_script():
+    """Both entry points print the same JSON as the library's analysis of the file."""
+    import synth
+
     f = ROOT / "problems/soft_gripper.toml"
+    expected = json.loads(json.dumps(synth.analyze(f).to_dict()))
     for cmd in ([sys.executable, "-m", "synth"], [str(Path(sys.executable).with_name("synth"))]):
         r = subprocess.run(cmd + ["analyze", str(f), "--json"], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
-        assert json.loads(r.stdout)["mu_star"] == pytest.approx(0.289, abs=0.002)
+        assert json.loads(r.stdout) == expected

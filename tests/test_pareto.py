@@ -39,10 +39,33 @@ def front2d(G):
     return G[keep]
 
 
+def dominated(F) -> np.ndarray:
+    """Brute force: row i is dominated if another row is no worse everywhere and better somewhere."""
+    le = np.all(F[None, :, :] <= F[:, None, :], axis=2) & np.any(F[None, :, :] < F[:, None, :], axis=2)
+    return le.any(axis=1)
+
+
+def hv2d(F, ref) -> float:
+    """Area dominated by a 2-D set below ref: the staircase of its front, rectangle by rectangle."""
+    G = front2d(F)
+    xs = np.r_[G[:, 0], ref[0]]
+    return float(sum((xs[i + 1] - xs[i]) * (ref[1] - G[i, 1]) for i in range(len(G))))
+
+
+def test_non_dominated_against_brute_force():
+    rng = np.random.default_rng(5)
+    for n, m in ((30, 2), (40, 3), (25, 2)):
+        F = np.round(rng.uniform(0, 1, (n, m)), 1)  # coarse values: ties and duplicates occur
+        keep = non_dominated(F)
+        assert not dominated(F[keep]).any()
+        assert all(dominated(np.vstack([F[keep], F[i]]))[-1] or (F[keep] == F[i]).all(axis=1).any()
+                   for i in np.flatnonzero(~keep))
+
+
 def test_tendon_front_against_a_dense_grid():
     res = front(load_requirements(PARETO), ["isotropy_error", "length"], 11)
     ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"]] for p in res["points"]])
-    assert len(ours) >= 9 and non_dominated(ours).all()
+    assert len(ours) >= 9 and not dominated(ours).any()
     G = grid_objectives()
     Gf = front2d(G)
     span = np.ptp(Gf, axis=0)
@@ -50,7 +73,7 @@ def test_tendon_front_against_a_dense_grid():
         better = np.all(G <= q - 1e-3 * span, axis=1)
         assert not better.any(), q
     ref = np.array([res["hypervolume"]["reference"]["isotropy_error"], res["hypervolume"]["reference"]["length"]])
-    assert res["hypervolume"]["value"] == pytest.approx(hypervolume(ours, ref), rel=1e-12)
+    assert res["hypervolume"]["value"] == pytest.approx(hv2d(ours, ref), rel=1e-12)
     # each of our points lies on the grid's front (within its step), and 11 points of a near-straight
     # front give up about 1/(2 x 11) of the grid front's hypervolume between them, no more
     for q in ours:
@@ -79,7 +102,7 @@ def test_three_objective_points_are_pareto_optimal():
     res = front(load_requirements(PARETO), names, 6)
     ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"], -p["objectives"]["min_force"]]
                      for p in res["points"]])
-    assert len(ours) >= 10 and non_dominated(ours).all()
+    assert len(ours) >= 10 and not dominated(ours).any()
     for p in res["points"]:
         a = p["design"]["pulley_ratio"]
         shortest = max((a + TIP_MARGIN) * 0.06 / (1 - a), 0.025)  # eq. (19) with the NLP's fingertip margin
@@ -108,7 +131,7 @@ def test_mu_star_objective_is_verified_with_the_exact_mu_star():
         d = req.design([p["design"]["distal_length"], p["design"]["pulley_ratio"]])
         assert p["objectives"]["mu_star"] == pytest.approx(mu_star(d).mu_star, abs=1e-12)
     F = np.array([[p["objectives"]["isotropy_error"], -p["objectives"]["mu_star"]] for p in res["points"]])
-    assert non_dominated(F).all()
+    assert not dominated(F).any()
 
 
 def test_pareto_cli(tmp_path, capsys):

@@ -279,7 +279,7 @@ class Relaxation:
         names = ("crank_length", "coupler_length", "output_length")
         if not all(n in self.cats for n in names) or not isinstance(self.req.params["proximal_length"], Fixed):
             return True
-        (a0, a1), (b0, b1), (c0, c1) = ((self.values[self.cats.index(n)][node[self.cats.index(n)][0]],
+        (a0, a1), (b0, b1), (_, c1) = ((self.values[self.cats.index(n)][node[self.cats.index(n)][0]],
                                          self.values[self.cats.index(n)][node[self.cats.index(n)][1]]) for n in names)
         l1 = float(self.relaxed.values(self.nlp.lo)["l1"])
         ob_lo, ob_hi = max(l1 - c1, 0.0), l1 + c1

@@ -48,7 +48,6 @@ class MuStarSurrogate:
         self.f = ca.interpolant("mu_star", "bspline", self.axes, vals.ravel(order="F"))
         i = np.unravel_index(np.argmax(vals), vals.shape)
         self.best_x = np.array([ax[j] for ax, j in zip(self.axes, i)])
-        self.best_value = float(vals[i])
 
     def __call__(self, x):
         return self.f(x)

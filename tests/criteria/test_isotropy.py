@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -75,6 +76,25 @@ def test_tolerance_band_by_hand(fig5):
     assert math.isclose(kappa_stats(fig5, box, tol).tolerance_band_fraction, (np.abs(r - 1) <= tol).mean())
 
 
-def test_linkage_kappa_runs():
-    s = kappa_stats(linkage_design(spring=True), Box.paper(0.05, 0.035, 21))
-    assert 0 <= s.negative_force_fraction < 1 and s.mean > 0
+def test_linkage_kappa_against_a_loop_over_the_box():
+    """κ statistics of a spring-loaded four-bar over box (15) at 11 points a side, against a plain loop
+    that solves Jᵀf = τ at every point with R from h of eq. (4) (tests.test_cli.forces_by_jacobian)."""
+    from tests.test_cli import forces_by_jacobian
+
+    d = linkage_design(spring=True)
+    box = Box.paper(0.05, 0.035, 11)
+    s = kappa_stats(d, box, 0.1)
+    ks, neg, band = [], 0, 0
+    for k1 in np.linspace(*box.k1, 11):
+        for k2 in np.linspace(*box.k2, 11):
+            for th in np.linspace(*box.theta2, 11):
+                f1, f2 = forces_by_jacobian(d, k1, k2, th)
+                if f1 > 0 and f2 > 0:
+                    ks.append(abs(f2 - f1) / f2)
+                else:
+                    neg += 1
+                band += f2 > 0 and abs(f1 / f2 - 1) <= 0.1
+    assert 0 < neg < 11 ** 3  # the box has both kinds of point, so each statistic is exercised
+    assert s.negative_force_fraction == pytest.approx(neg / 11 ** 3, abs=1e-12)
+    assert s.tolerance_band_fraction == pytest.approx(band / 11 ** 3, abs=1e-12)
+    assert (s.max, s.min, s.mean) == pytest.approx((max(ks), min(ks), np.mean(ks)), rel=1e-9)

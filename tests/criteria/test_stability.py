@@ -46,9 +46,13 @@ CASES = {
 
 @pytest.mark.parametrize("name", CASES)
 def test_converges(name):
-    """The default resolution is within 0.002 of a converged value, and the error shrinks."""
+    """The grid's μ* at the default resolution is within 0.002 of the circle quadrature (another method:
+    elliptic integrals over the circles |OP| = d, within 1e-4 of its own converged value), and its
+    error shrinks with the resolution."""
+    from synth.criteria.stability import mu_star_circles
+
     d = CASES[name]
-    ref = mu_star(d, 800).mu_star
+    ref = mu_star_circles(d, nodes=32)
     errs = [abs(mu_star(d, n).mu_star - ref) for n in (25, 100, 400)]
     assert errs[1] < 0.002 and errs[2] < 0.001
     assert errs[2] <= errs[0] + 1e-4
@@ -95,10 +99,25 @@ def test_closing_ejection_free_design_has_no_closing_part(alpha, l2, hi):
 
 
 def test_plane_marks_outside_and_fates():
+    """The grid's fates at its cell centres against RK4 integration of the same starts (integrate_fates,
+    which steps the rule instead of finding events); cells next to another fate are left out."""
+    from synth.criteria.stability import integrate_fates
+
     p = grasp_state_plane(soft_gripper(0.55), 40)
     assert set(np.unique(p.fate)) <= {OUTSIDE, STABLE, CLOSING, OPENING}
     assert (p.fate == CLOSING).any() and (p.fate == OPENING).any() and (p.fate == STABLE).any()
     assert p.equilibrium_k2.size > 10
+    f = p.fate
+    same = np.ones_like(f, bool)  # a cell whose 8 neighbours share its fate
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            same &= np.roll(np.roll(f, di, 0), dj, 1) == f
+    same[:, [0, -1]] = False
+    i, j = np.nonzero(same & (f != OUTSIDE))
+    pick = np.random.default_rng(0).choice(len(i), 60, replace=False)
+    K2, TH = np.meshgrid(p.k2, p.theta2)
+    ref = integrate_fates(soft_gripper(0.55), K2[i[pick], j[pick]], TH[i[pick], j[pick]])
+    assert (ref == f[i[pick], j[pick]]).mean() >= 0.98
 
 
 def test_spring_without_limits_is_refused():
@@ -120,13 +139,17 @@ def test_circle_quadrature_equals_the_grid(name):
 
 
 def test_circle_quadrature_batch_keeps_designs_apart():
-    """Designs of different kinds, sizes and event counts in one batch: each gets its own μ*."""
-    from synth.criteria.stability import mu_star_circles, mu_star_circles_batch
+    """Designs of different kinds, sizes and event counts in one batch: each gets its own μ*, which the grid
+    at 400 cells (another method) confirms within 1e-3, and a batch in reverse order gives the same values."""
+    from synth.criteria.stability import mu_star_circles_batch
 
     designs = list(CASES.values())
     designs = designs + [d.scaled(0.3) for d in designs[::-1]]
-    batch = mu_star_circles_batch(designs)
-    assert batch == pytest.approx([mu_star_circles(d) for d in designs], abs=1e-12)
+    batch = np.asarray(mu_star_circles_batch(designs))
+    grid = np.array([mu_star(d, 400).mu_star for d in designs])
+    assert np.abs(batch - grid).max() < 1e-3
+    assert len(set(np.round(batch, 3))) >= 4  # the cases differ: a mix-up would show
+    assert np.asarray(mu_star_circles_batch(designs[::-1]))[::-1] == pytest.approx(batch, abs=1e-12)
 
 
 def test_circle_quadrature_reproduces_the_paper():
