@@ -22,7 +22,7 @@ from .design import Design
 from .errors import InputError
 from .export.drawing import write
 from .export.mjcf import mjcf_string, reference_theta2
-from .files.finger_file import AnalysisInput, Contact, load_analysis
+from .files.finger_file import AnalysisInput, Contact, finger_toml, load_analysis
 from .files.output import atomic, out_file, write_text
 from .files.requirements_file import load_requirements
 from .files.toml import read_toml
@@ -128,6 +128,14 @@ class DesignResult:
         cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
               if t["on_finger"]]
         return AnalysisInput(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
+
+    def toml(self) -> str:
+        """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
+        req = self.requirements_in
+        checked = zip(req.targets, self._json["verification"].get("targets", []))
+        cs = [Contact(v["k1"], v["k2"], v["theta2"]) for t, v in checked
+              if v["on_finger"] and not isinstance(t, CylinderTarget)]  # cylinders bring their own contacts
+        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, CylinderTarget)], req.palm)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"

@@ -55,46 +55,31 @@ def _analyze(args) -> int:
 
 
 def _design(args) -> int:
-    from .files.objects import cylinder_toml
+    from .api import design
     from .files.requirements_file import load_requirements
-    from .parameters import design_toml
-    from .problem import CylinderTarget
-    from .report import outcome_dict, outcome_summary
-    from .synthesize import synthesize
+    from .report import outcome_summary
+    from .sim.mujoco import failures
 
     req = load_requirements(args.file)
     d = out_dir(args.out, "--out") if args.out is not None else None
-    out = synthesize(req)
-    res = outcome_dict(req, out)
+    result = design(req)
+    res = result.to_dict()
     bad = []
-    if args.simulate and res["design"] is not None:
-        from .files.finger_file import Contact
-        from .sim.mujoco import failures
-
-        contacts = [Contact(t["k1"], t["k2"], t["theta2"]) for t in res["verification"].get("targets", [])
-                    if t["on_finger"]]
-        final = out.req or req
-        cylinders = [t for t in final.targets if isinstance(t, CylinderTarget)]
-        args.grasp = bool(cylinders)
-        res["simulation"] = _simulation(final.design(out.result.x), contacts, args, cylinders, req.palm)
+    if args.simulate and result.design is not None:
+        f = result.finger_file()
+        args.grasp = bool(f.objects)
+        res["simulation"] = _simulation(f.design, f.contacts, args, f.objects, f.palm)
         bad = failures(res["simulation"])
         res["simulation"]["agrees"] = not bad
     if d is not None:
         write_text(d / "design.json", dumps(res))
-        if out.success:
-            final = out.req or req
-            text = design_toml(final.design(out.result.x))
-            for t, v in zip(final.targets, res["verification"].get("targets", [])):
-                if v["on_finger"] and not isinstance(t, CylinderTarget):  # objects carry their own contacts
-                    text += (f'\n[[contacts]]\nk1 = "{v["k1"] * 1e3:.12g} mm"\nk2 = "{v["k2"] * 1e3:.12g} mm"\n'
-                             f'theta2 = "{math.degrees(v["theta2"]):.12g} deg"\n')
-            text += cylinder_toml([t for t in final.targets if isinstance(t, CylinderTarget)], req.palm)
-            write_text(d / "design.toml", text)
+        if result.success:
+            write_text(d / "design.toml", result.toml())
         else:  # no finger file for a design that does not meet the requirements; none left from before
             (d / "design.toml").unlink(missing_ok=True)
     print(dumps(res) if args.json else outcome_summary(res))
-    if not out.success:
-        print(f"synth: infeasible: {out.message}", file=sys.stderr)
+    if not result.success:
+        print(f"synth: infeasible: {result.message}", file=sys.stderr)
         return 1
     for m in bad:
         print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)

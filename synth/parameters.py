@@ -6,7 +6,6 @@ derive from :data:`PARAMETERS`.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 from .design import Design
@@ -72,24 +71,3 @@ def design_dict(d: Design) -> dict:
     out |= {p.name: p.get(d) for p in PARAMETERS if p.transmission is None and p.part != "finger"}
     return out
 
-
-_FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{math.degrees(x):.12g} deg"',
-           "stiffness": lambda x: f'"{x * 1e3:.12g} N*mm/rad"', "torque": lambda x: f'"{x:.12g} N*m"'}
-
-
-def design_toml(d: Design) -> str:
-    """A finger file for `d` that the finger-file reader turns back into the same design."""
-    f = d.finger
-    written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
-
-    def table(part):
-        return [f"{p.file_key} = {_FORMAT[p.kind](p.get(d))}" for p in written if p.part == part]
-
-    lines = ["[finger]", *table("finger")]
-    if f.limited:
-        lines += [f"theta2_min = {_FORMAT['angle'](f.theta2_min)}", f"theta2_max = {_FORMAT['angle'](f.theta2_max)}"]
-    lines += ["", "[transmission]", f'type = "{d.transmission.kind}"', *table("transmission")]
-    if d.transmission.kind == "linkage":
-        lines.append(f'assembly_mode = "{d.transmission.mode}"')
-    lines += ["", "[spring]", *table("spring"), "", "[actuation]", *table(None), ""]
-    return "\n".join(lines)

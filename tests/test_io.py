@@ -3,8 +3,7 @@ import math
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.files.finger_file import load_analysis
-from synth.parameters import design_toml
+from synth.files.finger_file import finger_toml, load_analysis
 
 
 @pytest.mark.parametrize("d", [
@@ -13,7 +12,7 @@ from synth.parameters import design_toml
 ])
 def test_design_file_round_trip(tmp_path, d):
     p = tmp_path / "d.toml"
-    p.write_text(design_toml(d))
+    p.write_text(finger_toml(d))
     back = load_analysis(p).design
     for a, b in ((back.finger, d.finger), (back.spring, d.spring), (back.transmission, d.transmission)):
         for k in vars(a):

@@ -1,7 +1,7 @@
 """Finger files (`synth analyze`, `atlas`, `export`, `simulate`): TOML with unit strings → SI objects.
 
-Every error names the field as the user wrote it, the value, and the fix (exit code 2). The writer
-is :func:`synth.parameters.design_toml`.
+Every error names the field as the user wrote it, the value, and the fix (exit code 2). The one
+writer of the format is :func:`finger_toml`.
 """
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ from ..criteria.stability import DEFAULT_RESOLUTION
 from ..design import Design, Spring
 from ..errors import CannotAssemble, InputError
 from ..finger import Finger, cylinder_contact, in_arcs
-from ..parameters import BY_NAME
+from ..parameters import BY_NAME, PARAMETERS
 from ..problem import CylinderTarget, Tolerance
 from ..transmissions import Linkage, Tendon
 from ..transmissions.linkage import describe_arcs
-from .objects import parse_cylinder, parse_palm
+from .objects import cylinder_toml, parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
 
@@ -242,3 +242,29 @@ def _analysis(root: Section) -> AnalysisInput:
                                   lambda n: BY_NAME[n].get(design))
     root.done()
     return AnalysisInput(design, contacts, box, tol, res, objects, palm, tolerances)
+
+
+_FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{math.degrees(x):.12g} deg"',
+           "stiffness": lambda x: f'"{x * 1e3:.12g} N*mm/rad"', "torque": lambda x: f'"{x:.12g} N*m"'}
+
+
+def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None) -> str:
+    """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
+    cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design."""
+    f = d.finger
+    written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
+
+    def table(part):
+        return [f"{p.file_key} = {_FORMAT[p.kind](p.get(d))}" for p in written if p.part == part]
+
+    lines = ["[finger]", *table("finger")]
+    if f.limited:
+        lines += [f"theta2_min = {_FORMAT['angle'](f.theta2_min)}", f"theta2_max = {_FORMAT['angle'](f.theta2_max)}"]
+    lines += ["", "[transmission]", f'type = "{d.transmission.kind}"', *table("transmission")]
+    if d.transmission.kind == "linkage":
+        lines.append(f'assembly_mode = "{d.transmission.mode}"')
+    lines += ["", "[spring]", *table("spring"), "", "[actuation]", *table(None), ""]
+    for c in contacts:
+        lines += ["[[contacts]]", f"k1 = {_FORMAT['length'](c.k1)}", f"k2 = {_FORMAT['length'](c.k2)}",
+                  f"theta2 = {_FORMAT['angle'](c.theta2)}", ""]
+    return "\n".join(lines) + cylinder_toml(objects, palm)
