@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from synth import Design, Finger, Tendon
-from synth.atlas import Axis, _worker_init, apply, sweep
+from synth.atlas import Axis, apply, sweep, worker_init
 from synth.criteria.isotropy import Box
 from synth.criteria.stability import OUTSIDE, STABLE, grasp_state_plane, integrate_fates
 from synth.files.finger_file import AnalysisInput
@@ -71,7 +71,7 @@ def main():
     ours = sweep(inp, coarse, "mu_star").ravel()
     t_ours = time.perf_counter() - t
     t = time.perf_counter()
-    with ProcessPoolExecutor(args.workers, initializer=_worker_init) as ex:
+    with ProcessPoolExecutor(args.workers, initializer=worker_init) as ex:
         base = np.array(list(ex.map(rk4_mu_star, designs)))
     t_base = time.perf_counter() - t
     print(f"\ncoarse atlas, {len(designs)} designs, {args.workers} processes each:")

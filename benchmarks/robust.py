@@ -20,7 +20,7 @@ import numpy as np
 from synth.criteria.ejection import ejection_report
 from synth.criteria.stability import mu_star
 from synth.files.finger_file import Tolerance, load_analysis
-from synth.robust import Toleranced, _worst
+from synth.robust import Toleranced, worst_of
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -73,7 +73,7 @@ def main():
     C = lk.corners()
     Cv = lk.evaluate(C)
     S = lk.samples(512)
-    ours = {q: _worst(lk, q, S, C, Cv) for q in names}
+    ours = {q: worst_of(lk, q, S, C, Cv) for q in names}
     t_ours = time.perf_counter() - t
     t = time.perf_counter()
     axes = [np.linspace(a, b, 5) for a, b in zip(lk.lo, lk.hi)]

@@ -157,7 +157,7 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
     own = executor is None
     if own and metric == "mu_star" and resolution is None:
         import scipy.special  # noqa: F401  (0.3 s: once here, not in every forked worker)
-    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
+    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=worker_init)
     done = False
     try:
         futures = [ex.submit(_chunk, t) for t in tasks]
@@ -176,7 +176,7 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
     return np.array(out).reshape(len(ys), len(axes[0].values))
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
     """Workers leave Ctrl-C to the parent, and die with it (Linux: PR_SET_PDEATHSIG)."""
     import signal
 

@@ -21,7 +21,7 @@ TWO_PI = 2.0 * math.pi
 Arcs = list[tuple[float, float]] | None
 
 
-def _positive(field: str, x: float) -> None:
+def check_positive(field: str, x: float) -> None:
     if not (isinstance(x, (int, float)) and math.isfinite(x)):
         raise InputError(field, x, "must be a finite number")
     if x <= 0:
@@ -38,8 +38,8 @@ class Finger:
     theta2_max: float | None = None
 
     def __post_init__(self):
-        _positive("finger.proximal_length", self.l1)
-        _positive("finger.distal_length", self.l2)
+        check_positive("finger.proximal_length", self.l1)
+        check_positive("finger.distal_length", self.l2)
         lo, hi = self.theta2_min, self.theta2_max
         if (lo is None) != (hi is None):
             missing = "finger.theta2_max" if hi is None else "finger.theta2_min"

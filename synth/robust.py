@@ -260,7 +260,7 @@ def _wilson(k: int, n: int) -> tuple[float, float]:
     return (0.0 if k == 0 else max(0.0, mid - half), 1.0 if k == n else min(1.0, mid + half))
 
 
-def _worst(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
+def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
     """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
     from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
     cand = {1: [], -1: []}  # sense → (value, method)
@@ -354,7 +354,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     Cv = tol.evaluate(C) if C is not None else None
     quantities = {}
     for name in tol.names_q():
-        w = _worst(tol, name, P, C, Cv)
+        w = worst_of(tol, name, P, C, Cv)
         g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2
         quantities[name] = {
             "unit": "N" if name.startswith("f") else "", "nominal": float(nom[name][0]), **_spread(vals[name]),
@@ -393,7 +393,7 @@ def worst_case_checks(req: Requirements, x) -> dict:
     tol = Toleranced(req.design(x), req.targets, req.tolerances)
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
     Cv = tol.evaluate(C) if C is not None else None
-    worst = {k: _worst(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
+    worst = {k: worst_of(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
     forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
     how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
     out = {}

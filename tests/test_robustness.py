@@ -317,7 +317,7 @@ def _children(pid: int) -> list[int]:
 
 
 def _past_initializer(pid: int) -> bool:
-    """A pool worker that has run its initializer (atlas._worker_init), read from /proc: SIGINT ignored (its
+    """A pool worker that has run its initializer (atlas.worker_init), read from /proc: SIGINT ignored (its
     first step) and 0.1 s of CPU time used, which the initializer (microseconds) cannot use, a sweep chunk can."""
     try:
         with open(f"/proc/{pid}/status") as fh:

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import CannotAssemble, InputError
-from ..finger import Arcs, _positive, merge_arcs
+from ..finger import Arcs, check_positive, merge_arcs
 from ..ops import NUMPY
 
 MODES = {"left": 1.0, "right": -1.0}
@@ -123,9 +123,9 @@ class Linkage:
     kind = "linkage"
 
     def __post_init__(self):
-        _positive("transmission.crank_length", self.a)
-        _positive("transmission.coupler_length", self.b)
-        _positive("transmission.output_length", self.c)
+        check_positive("transmission.crank_length", self.a)
+        check_positive("transmission.coupler_length", self.b)
+        check_positive("transmission.output_length", self.c)
         if not math.isfinite(self.psi):
             raise InputError("transmission.output_angle", self.psi, "must be finite")
         if self.mode not in MODES:

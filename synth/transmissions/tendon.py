@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..finger import Arcs, _positive
+from ..finger import Arcs, check_positive
 
 
 def ratio(r1, r2):
@@ -22,8 +22,8 @@ class Tendon:
     kind = "tendon"
 
     def __post_init__(self):
-        _positive("transmission.proximal_pulley_radius", self.r1)
-        _positive("transmission.distal_pulley_radius", self.r2)
+        check_positive("transmission.proximal_pulley_radius", self.r1)
+        check_positive("transmission.distal_pulley_radius", self.r2)
 
     @property
     def alpha(self) -> float:
