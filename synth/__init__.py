@@ -1,7 +1,7 @@
 """synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
 
 The public API (see docs/python.md):
-- functions: :func:`load`, :func:`analyze`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`simulate`,
+- functions: :func:`load`, :func:`analyze`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
   :func:`export`;
 - model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
 - requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`ContactTarget`,
@@ -23,8 +23,8 @@ from .transmissions import Linkage, Tendon
 # `design` and `export` are functions (the submodules stay importable through sys.modules).
 del design  # noqa: F821
 
-_API = ("load", "analyze", "design", "simulate", "export", "robust", "pareto", "Analysis", "DesignResult",
-        "Simulation", "RobustResult", "ParetoFront")
+_API = ("load", "analyze", "design", "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
+        "Simulation", "RobustResult", "ParetoFront", "Atlas")
 
 __all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",
            "Requirements", "Spring", "Tendon", "Tie", *_API]

@@ -13,10 +13,15 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .analysis import Analysis, analyze_design, default_box
+from .atlas import Axis, sweep
 from .criteria.isotropy import Box
 from .design import Design
 from .errors import InputError
@@ -279,3 +284,63 @@ def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoF
     designs = tuple(req.design([p["design"][n] for n in req.free_names()]) for p in pts)
     return ParetoFront(res["success"], res.get("message", ""), tuple(names), tuple(p["objectives"] for p in pts),
                        designs, res.get("knee"), res.get("hypervolume", {}).get("value"), res)
+
+
+MAX_ATLAS_POINTS = 1_000_000
+
+
+@dataclass(frozen=True)
+class Atlas:
+    """`synth atlas`: a metric over a sweep of one or two design parameters (the paper's Figs. 7 and 8)."""
+
+    metric: str  #: mu_star, closing_ejection_free, kappa_*, negative_force_fraction, isotropy_error, f1, f2
+    names: tuple[str, ...]  #: the swept parameters, x first
+    x: np.ndarray  #: values of the first (SI, or a plain ratio)
+    y: np.ndarray | None  #: values of the second, or None
+    values: np.ndarray  #: values[i, j] at (x[j], y[i]) (one row for one axis); NaN where it cannot be built
+    wall_time_s: float  #: time of the sweep [s]
+
+    @property
+    def invalid_points(self) -> int:
+        """Points where the design cannot be built (a linkage that closes nowhere): blank."""
+        return int((~np.isfinite(self.values)).sum())
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth atlas --json`, without the paths of the files it writes."""
+        finite = self.values[np.isfinite(self.values)]
+        return {"metric": self.metric, "vary": list(self.names), "shape": list(self.values.shape),
+                "wall_time_s": self.wall_time_s, "min": float(finite.min()) if finite.size else None,
+                "max": float(finite.max()) if finite.size else None, "invalid_points": self.invalid_points}
+
+
+def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, executor=None,
+          progress=None) -> Atlas:
+    """Sweep one or two parameters of a finger, e.g. ``vary=["r2/r1=0.05:0.95:91", "l2/l1=0.3:2:86"]`` (the
+    syntax of ``--vary``), and map ``metric``. μ* comes from the circle quadrature unless ``resolution``
+    (k2 cells of the grid) is given. ``executor``: a concurrent.futures executor (default: a process pool)."""
+    f = _finger(finger)
+    axes = [Axis.parse(v) for v in ([vary] if isinstance(vary, str) else vary)]
+    if not 1 <= len(axes) <= 2:
+        raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
+    points = math.prod(len(a.values) for a in axes)
+    if points > MAX_ATLAS_POINTS:
+        raise InputError("--vary", " ".join(map(str, vary)), f"asks for {points} designs (at most {MAX_ATLAS_POINTS})",
+                         "use fewer points per axis")
+    if resolution is not None and not (isinstance(resolution, int) and 8 <= resolution <= 2000):
+        raise InputError("--resolution", resolution, "must be a whole number from 8 to 2000",
+                         "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
+    t = time.perf_counter()
+    Z = sweep(f, axes, metric, executor, progress, resolution)
+    return Atlas(metric, tuple(a.name for a in axes), axes[0].values, axes[1].values if len(axes) == 2 else None, Z,
+                 time.perf_counter() - t)
+
+
+def _publish() -> None:
+    """Bind the API on the package, over the submodules that share a name (design, export, robust, pareto,
+    atlas): importing this module, by any path, loads them first and would leave them there."""
+    pkg = sys.modules[__package__]
+    for name in pkg._API:
+        setattr(pkg, name, globals()[name])
+
+
+_publish()

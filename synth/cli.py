@@ -114,16 +114,23 @@ def _default_theta2(design) -> float:
 
 
 @contextlib.contextmanager
-def _progress(args, total: int, unit: str):
-    """A progress bar on a terminal's stderr (not with --json): yields update(done, total), or None."""
-    if not total or args.json or not sys.stderr.isatty():
+def _progress(args, total: int | None, unit: str):
+    """A progress bar on a terminal's stderr (not with --json): yields update(done, total), or None.
+    ``total`` None: known at the first update."""
+    if total == 0 or args.json or not sys.stderr.isatty():
         yield None
         return
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit=unit, file=sys.stderr)
+
+    def update(i, n):
+        if bar.total != n:
+            bar.total = n
+        bar.update(i - bar.n)
+
     try:
-        yield lambda i, n: bar.update(i - bar.n)
+        yield update
     finally:
         bar.close()
 
@@ -169,7 +176,6 @@ def _simulate(args) -> int:
     return 1 if bad else 0
 
 
-MAX_ATLAS_POINTS = 1_000_000
 FORMATS = ("png", "svg", "pdf")  # as synth.plots.FORMATS, without importing matplotlib at start-up
 
 
@@ -186,78 +192,54 @@ def _dask_executor(address: str):
                          "start the scheduler or check the address") from None
 
 
-def _write_atlas(out, axes, Z, metric: str) -> None:
+def _write_atlas(out, names, values, Z, metric: str) -> None:
     """atlas.npz (the grid, axes and validity) and atlas.csv (one row per point), each written atomically."""
     import numpy as np
 
-    names = [a.name for a in axes]
-    grid = {"metric": metric, "x_name": names[0], "x": axes[0].values, "values": Z, "valid": np.isfinite(Z)}
-    grid |= {"y_name": names[1], "y": axes[1].values} if len(axes) == 2 else {}
+    grid = {"metric": metric, "x_name": names[0], "x": values[0], "values": Z, "valid": np.isfinite(Z)}
+    grid |= {"y_name": names[1], "y": values[1]} if len(names) == 2 else {}
     atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
-    lines = [",".join(names + [metric])]
+    lines = [",".join(list(names) + [metric])]
     for i, row in enumerate(Z):
         for j, z in enumerate(row):
-            ys = [f"{axes[1].values[i]:.10g}"] if len(axes) == 2 else []
-            lines.append(",".join([f"{axes[0].values[j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
+            ys = [f"{values[1][i]:.10g}"] if len(names) == 2 else []
+            lines.append(",".join([f"{values[0][j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
     write_text(out / "atlas.csv", "\n".join(lines) + "\n")
 
 
 def _atlas(args) -> int:
-    import time
-
-    import numpy as np
-
-    from .atlas import Axis, current_value, sweep
+    from .api import atlas
+    from .atlas import VARY, current_value
     from .files.finger_file import load_analysis
-
-    inp = load_analysis(args.file)
-    axes = [Axis.parse(v) for v in args.vary]
-    if not 1 <= len(axes) <= 2:
-        raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
-    points = math.prod(len(a.values) for a in axes)
-    if points > MAX_ATLAS_POINTS:
-        raise InputError("--vary", " ".join(args.vary), f"asks for {points} designs (at most {MAX_ATLAS_POINTS})",
-                         "use fewer points per axis")
-    if args.resolution is not None and not 8 <= args.resolution <= 2000:
-        raise InputError("--resolution", args.resolution, "must be a whole number from 8 to 2000",
-                         "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
-    out = out_dir(args.out, "--out")
-    executor = None
-    if args.scheduler:
-        executor = _dask_executor(args.scheduler)
-    t = time.perf_counter()
-    with _progress(args, points, "design") as bar:
-        Z = sweep(inp, axes, args.metric, executor, bar, args.resolution)
-    wall = time.perf_counter() - t
-    names = [a.name for a in axes]
-    _write_atlas(out, axes, Z, args.metric)
-    mark = tuple(current_value(inp.design, n) for n in names)
-    from .atlas import VARY
     from .plots import contour_figure, line_figure, save
 
-    kinds = [VARY[n] for n in names]
+    inp = load_analysis(args.file)
+    out = out_dir(args.out, "--out")
+    executor = _dask_executor(args.scheduler) if args.scheduler else None
+    with _progress(args, None, "design") as bar:  # the total comes with the first update
+        res = atlas(inp, args.vary, args.metric, args.resolution, executor, bar)
+    axes_values = [res.x] + ([res.y] if res.y is not None else [])
+    _write_atlas(out, res.names, axes_values, res.values, res.metric)
+    mark = tuple(current_value(inp.design, n) for n in res.names)
+    kinds = [VARY[n] for n in res.names]
     title = Path(args.file).name
-    if len(axes) == 2:
-        fig = contour_figure(axes[0].values, axes[1].values, Z, names[0], names[1], title,
-                             mark=mark if all(np.isfinite(mark)) else None, metric=args.metric, xkind=kinds[0],
-                             ykind=kinds[1])
+    if res.y is not None:
+        fig = contour_figure(res.x, res.y, res.values, res.names[0], res.names[1], title,
+                             mark=mark if all(math.isfinite(m) for m in mark) else None, metric=res.metric,
+                             xkind=kinds[0], ykind=kinds[1])
     else:
-        fig = line_figure(axes[0].values, Z[0], names[0], args.metric, title,
-                          mark=mark[0] if np.isfinite(mark[0]) else None, xkind=kinds[0])
+        fig = line_figure(res.x, res.values[0], res.names[0], res.metric, title,
+                          mark=mark[0] if math.isfinite(mark[0]) else None, xkind=kinds[0])
     plot = save(fig, out / f"atlas.{args.format}")
-    finite = Z[np.isfinite(Z)]
-    res = {"metric": args.metric, "vary": names, "shape": list(Z.shape), "wall_time_s": wall,
-           "min": float(finite.min()) if finite.size else None, "max": float(finite.max()) if finite.size else None,
-           "invalid_points": int((~np.isfinite(Z)).sum()), "grid": str(out / "atlas.npz"),
-           "csv": str(out / "atlas.csv"), "plot": str(plot)}
+    summary = res.to_dict() | {"grid": str(out / "atlas.npz"), "csv": str(out / "atlas.csv"), "plot": str(plot)}
     if args.json:
-        print(dumps(res))
+        print(dumps(summary))
     else:
-        unit = " N" if args.metric in ("isotropy_error", "f1", "f2") else ""
-        span = "no point" if res["min"] is None else f"{res['min']:.4g}{unit} .. {res['max']:.4g}{unit}"
-        print(f"{args.metric} over {' x '.join(f'{a.name} ({len(a.values)})' for a in axes)}: "
-              f"{span} in {wall:.1f} s; {res['invalid_points']} points could not be built")
-        print(f"wrote {res['grid']}, {res['csv']}, {res['plot']}")
+        unit = " N" if res.metric in ("isotropy_error", "f1", "f2") else ""
+        span = "no point" if summary["min"] is None else f"{summary['min']:.4g}{unit} .. {summary['max']:.4g}{unit}"
+        print(f"{res.metric} over {' x '.join(f'{n} ({len(v)})' for n, v in zip(res.names, axes_values))}: "
+              f"{span} in {res.wall_time_s:.1f} s; {res.invalid_points} points could not be built")
+        print(f"wrote {summary['grid']}, {summary['csv']}, {summary['plot']}")
     return 0
 
 

@@ -134,3 +134,26 @@ def test_pareto_and_robust_equal_the_cli_json(capsys):
         synth.robust(path, samples=3)
     with pytest.raises(synth.InputError, match="not an objective"):
         synth.pareto(ROOT / "problems/pareto_tendon.toml", "isotropy_error,lenght")
+
+
+def test_atlas_equals_the_cli(tmp_path, capsys):
+    import numpy as np
+
+    path = ROOT / "problems/soft_gripper.toml"
+    rc, out, _ = run(capsys, "atlas", path, "--vary", "r2/r1=0.1:0.9:9", "--vary", "l2/l1=0.5:1.5:3", "--out",
+                     tmp_path, "--json")
+    a = synth.atlas(path, ["r2/r1=0.1:0.9:9", "l2/l1=0.5:1.5:3"])
+    cli = json.loads(out)
+    assert rc == 0 and {k: v for k, v in cli.items() if k not in ("grid", "csv", "plot", "wall_time_s")} == \
+        {k: v for k, v in a.to_dict().items() if k != "wall_time_s"}
+    assert np.array_equal(np.load(tmp_path / "atlas.npz")["values"], a.values) and a.values.shape == (3, 9)
+    # the soft gripper's row at l2/l1 = 1 against μ* of each design on its own (circle quadrature)
+    from synth.atlas import apply
+    from synth.criteria.stability import mu_star_circles
+
+    d = synth.load(path).design
+    for j, ratio in enumerate(a.x):
+        one = apply(apply(d, "r2/r1", ratio), "l2/l1", 1.0)
+        assert a.values[1, j] == pytest.approx(mu_star_circles(one), abs=1e-12)
+    with pytest.raises(synth.InputError, match="at most"):
+        synth.atlas(path, ["r2/r1=0.1:0.9:1001", "l2/l1=0.5:1.5:1001"])
