@@ -34,7 +34,7 @@ from .problem import (
 from .solvers import ipopt_stats
 from .solvers.nlp import IPOPT
 from .statics import spring_torque
-from .verify import FORCE_TOL, Check
+from .verify import Check, force_checks
 
 SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
 DEFAULT_SAMPLES = 2000
@@ -398,16 +398,8 @@ def worst_case_checks(req: Requirements, x) -> dict:
     how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
     out = {}
     if forces:
-        low = min(w.lo for w in forces)
-        need = req.force_min if req.force_min is not None else 0.0
-        slack = FORCE_TOL * tol.design.torque / tol.design.l1  # as verify's nominal force checks
-        out["robust.forces.min"] = Check(bool(low >= need - slack if req.force_min is not None else low > 0), low,
-                                         ">=" if req.force_min is not None else ">", need, "N",
-                                         detail={"method": how(forces)})
-        if req.force_max is not None:
-            high = max(w.hi for w in forces)
-            out["robust.forces.max"] = Check(bool(high <= req.force_max + slack), high, "<=", req.force_max, "N",
-                                             detail={"method": how(forces)})
+        out |= force_checks(req, min(w.lo for w in forces), max(w.hi for w in forces),
+                            tol.design.torque / tol.design.l1, "robust.", {"method": how(forces)})
     if req.closing_ejection_free:
         w = worst["closing_ejection_margin"]
         out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",

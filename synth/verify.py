@@ -109,13 +109,23 @@ def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict
         return out
     on_all = out["contact"].met
     low = min(min(r.f1, r.f2) for r in rows) if on_all else -math.inf
-    if req.force_min is None:
-        out["forces.min"] = Check(bool(low > 0), low, ">", 0.0, "N")
+    high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
+    return out | force_checks(req, low, high, fs)
+
+
+def force_checks(req: Requirements, low: float, high: float, fs: float, prefix: str = "",
+                 detail: dict | None = None) -> dict[str, Check]:
+    """forces.min and forces.max for the least and greatest contact force [N] (nominal, or the worst over a
+    tolerance box with ``prefix`` "robust."); ``fs`` = Ta/l1 [N] scales the tolerance FORCE_TOL."""
+    out = {}
+    if req.force_min is None:  # no bound: both forces strictly positive
+        out[prefix + "forces.min"] = Check(bool(low > 0), low, ">", 0.0, "N", detail=dict(detail or {}))
     else:
-        out["forces.min"] = Check(bool(low >= req.force_min - FORCE_TOL * fs), low, ">=", req.force_min, "N")
+        out[prefix + "forces.min"] = Check(bool(low >= req.force_min - FORCE_TOL * fs), low, ">=", req.force_min,
+                                           "N", detail=dict(detail or {}))
     if req.force_max is not None:
-        high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
-        out["forces.max"] = Check(bool(high <= req.force_max + FORCE_TOL * fs), high, "<=", req.force_max, "N")
+        out[prefix + "forces.max"] = Check(bool(high <= req.force_max + FORCE_TOL * fs), high, "<=", req.force_max,
+                                           "N", detail=dict(detail or {}))
     return out
 
 
