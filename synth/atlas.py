@@ -29,6 +29,8 @@ CHUNK = 256  # designs per task: enough to batch, small enough to balance the wo
 
 @dataclass(frozen=True)
 class Axis:
+    """One swept parameter: its ``--vary`` name and its values (SI, or a plain ratio)."""
+
     name: str
     values: np.ndarray
 
@@ -65,6 +67,7 @@ def _target(name: str):
 
 
 def check_axis(d: Design, name: str) -> None:
+    """InputError unless parameter `name` can be swept on design `d` (e.g. a linkage length on a tendon finger)."""
     p = _target(name)[0]
     if not p.applies_to(d.transmission.kind):
         raise InputError("--vary", name, f"is a {p.transmission} parameter but the finger has a {d.transmission.kind}",
@@ -79,6 +82,7 @@ def apply(d: Design, name: str, value: float) -> Design:
 
 
 def current_value(d: Design, name: str) -> float:
+    """The value of swept parameter `name` in design `d` (SI, or a ratio); NaN if it does not apply."""
     p, ref = _target(name)
     if not p.applies_to(d.transmission.kind):
         return math.nan

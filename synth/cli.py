@@ -27,6 +27,7 @@ def _finite(obj):
 
 
 def dumps(obj) -> str:
+    """JSON text of a result, with NaN and infinity as null."""
     return json.dumps(_finite(obj), indent=2, allow_nan=False)
 
 
@@ -377,6 +378,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the `synth` command line; returns the exit code (0, 1, 2, 3 or 130)."""
     ap = _parser()
     args = ap.parse_args(argv)
     try:

@@ -22,6 +22,7 @@ Arcs = list[tuple[float, float]] | None
 
 
 def check_positive(field: str, x: float) -> None:
+    """InputError unless `x` is a finite number > 0 (``field`` names it)."""
     if not (isinstance(x, (int, float)) and math.isfinite(x)):
         raise InputError(field, x, "must be a finite number")
     if x <= 0:
@@ -95,6 +96,7 @@ def intersect_arcs(a: Arcs, b: Arcs) -> Arcs:
 
 
 def merge_arcs(arcs: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Sorted θ2 arcs [rad] with overlapping or touching ones merged."""
     arcs = sorted(arcs)
     out: list[tuple[float, float]] = []
     for lo, hi in arcs:

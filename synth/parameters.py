@@ -13,6 +13,8 @@ from .design import Design
 
 @dataclass(frozen=True)
 class Parameter:
+    """One design parameter: file name, paper symbol, unit kind, and where it lives in a Design."""
+
     name: str  # as in requirement files, JSON and --vary
     symbol: str  # the paper's symbol; the attribute of the Design part that holds it
     kind: str  # unit kind ("ratio": a plain number)

@@ -34,6 +34,7 @@ LOOSE = 1e3  # an ε that constrains nothing (scaled units)
 
 
 def parse_objectives(text: str) -> list[str]:
+    """The objectives of ``--objectives A,B[,C]``: two or three different names of SENSE."""
     names = [n.strip() for n in text.split(",") if n.strip()]
     for n in names:
         if n not in SENSE:

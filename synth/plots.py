@@ -186,6 +186,7 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
 
 @styled
 def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
+    """A Figure of the finger at a contact situation, in mm (see :func:`draw_finger`)."""
     fig = Figure(figsize=(7.5, 5))
     ax = fig.subplots()
     draw_finger(ax, design, contact, theta1, obj, palm)
@@ -224,6 +225,7 @@ def draw_forces(ax, design, contacts, n: int = 361):
 
 @styled
 def forces_figure(design, contacts):
+    """A Figure of f1 and f2 [N] against θ2 for each contact's (k1, k2)."""
     fig = Figure(figsize=(8, 4))
     ax = fig.subplots()
     draw_forces(ax, design, contacts)
@@ -276,6 +278,8 @@ def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int 
 
 @styled
 def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
+    """A Figure of the grasp-state plane (paper Fig. 6): the fates over W, the equilibrium curve and sample
+    trajectories, μ* in the title."""
     fig = Figure(figsize=(8.5, 4.8))
     ax = fig.subplots()
     handles = draw_grasp_state_plane(ax, design, resolution, trajectories)

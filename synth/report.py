@@ -32,6 +32,7 @@ def _spring_line(d: dict) -> str:
 
 
 def summary(r: dict) -> str:
+    """Text of `synth analyze` from its JSON."""
     d = r["design"]
     L = []
     lim = ("full circle" if d["theta2_min"] is None
@@ -151,6 +152,7 @@ def outcome_dict(req, out) -> dict:
 
 
 def outcome_summary(res: dict) -> str:
+    """Text of `synth design` from its JSON."""
     iso = res.get("isotropy", {})
     inexact = bool(iso) and not iso.get("exact", True)
     L = [("DESIGN MEETS EVERY HARD REQUIREMENT" + ("; f1 = f2 is NOT met exactly (see isotropy below)"

@@ -40,6 +40,9 @@ HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stabi
 
 @dataclass
 class Outcome:
+    """The result of :func:`synthesize`: success, the solver's result, the verification, the message and what the
+    search tried."""
+
     success: bool
     result: SolveResult
     verification: Verification
@@ -183,6 +186,7 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
 
 
 def bound_text(b: dict) -> str:
+    """A bound for a message, in display units."""
     return f"{b['value']:.4g}" if b["kind"] == "ratio" else fmt(b["value"], b["kind"])
 
 
@@ -230,6 +234,8 @@ def over_box(req: Requirements, ver: Verification, x) -> Verification:
 
 
 def synthesize(req: Requirements, progress=None) -> Outcome:
+    """Requirements → a design verified by the analysis core (README 'Requirement files'): closed forms, then convex
+    programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked."""
     if req.tolerances:
         return _robust_synthesis(req, progress)
     if req.catalogue_names():

@@ -36,6 +36,9 @@ def tendon_closing_ejection_free(l1, l2, alpha) -> bool:
 
 @dataclass(frozen=True)
 class EjectionReport:
+    """Closing- and opening-ejection of one design (eqs. 19-20): the equilibrium curve e(θ2) [m] at its maximum, and
+    the rules' verdicts."""
+
     closing_ejection_free: bool
     equilibrium_curve_max: float | None  # max e(θ2) over the allowed range [m], None if e ≤ 0 there
     equilibrium_curve_max_theta2: float | None
@@ -58,6 +61,7 @@ def equilibrium_curve(design, n: int = 721):
 
 
 def ejection_report(design, n: int = 4001) -> EjectionReport:
+    """The ejection verdicts of `design` from the equilibrium curve on `n` θ2 samples of its range."""
     th, e = equilibrium_curve(design, n)
     margin = tip_margin(th, design.l1, design.l2, design.R(th), design.T2(th), design.torque)
     i = int(np.argmin(margin))

@@ -93,6 +93,8 @@ def box_forces(design, box: Box):
 
 
 def kappa_stats(design, box: Box, tolerance: float = 0.1) -> KappaStats:
+    """κ = |f2 − f1|/f2 (eq. 16) over the box where both forces are positive, the fraction with a force ≤ 0, and the
+    fraction within |f1/f2 − 1| ≤ tolerance."""
     f1, f2 = box_forces(design, box)
     pos = (f1 > 0) & (f2 > 0)
     band = (f2 > 0) & (np.abs(f1 / np.where(f2 > 0, f2, 1.0) - 1) <= tolerance)
@@ -118,6 +120,7 @@ class IsotropicSurface:
 
 
 def isotropic_surface(design, box: Box) -> IsotropicSurface:
+    """The isotropic surface f1 = f2 (paper Fig. 5): k1 [m] as a function of (k2 [m], θ2 [rad]) over the box."""
     _, k2, th = _box_axes(design, box)
     R, T2 = design.R(th)[:, None], design.T2(th)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -230,4 +230,5 @@ def _linkage(root, act, world, dist, t, ref: Pose, Ta, r) -> None:
 
 
 def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None) -> str:
+    """The MJCF text of :func:`mjcf` (contacts, cylinders and palm as there)."""
     return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm).getroot(), encoding="unicode") + "\n"

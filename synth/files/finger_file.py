@@ -26,6 +26,7 @@ from .toml import Section, read_toml
 
 
 def parse_finger(s: Section) -> Finger:
+    """[finger]: l1, l2 [m] and the joint limits [rad]."""
     l1 = s.quantity("proximal_length", "length")
     l2 = s.quantity("distal_length", "length")
     lo = s.quantity("theta2_min", "angle", None)
@@ -35,6 +36,7 @@ def parse_finger(s: Section) -> Finger:
 
 
 def parse_transmission(s: Section) -> Tendon | Linkage:
+    """[transmission]: a Tendon (r1, r2 [m]) or a Linkage (a, b, c [m], ψ [rad], assembly mode)."""
     kind = s.choice("type", ("tendon", "linkage"))
     if kind == "tendon":
         t = Tendon(s.quantity("proximal_pulley_radius", "length"), s.quantity("distal_pulley_radius", "length"))
@@ -47,6 +49,7 @@ def parse_transmission(s: Section) -> Tendon | Linkage:
 
 
 def parse_design(root: Section) -> Design:
+    """[finger], [transmission], [spring] and [actuation] into a Design (SI)."""
     finger = parse_finger(root.section("finger"))
     trans = parse_transmission(root.section("transmission"))
     sp = root.section("spring", None)
@@ -64,6 +67,8 @@ def parse_design(root: Section) -> Design:
 
 @dataclass(frozen=True)
 class Contact:
+    """A contact situation: k1 [m] from O, k2 [m] from O1, θ2 [rad]."""
+
     k1: float
     k2: float
     theta2: float
@@ -71,6 +76,9 @@ class Contact:
 
 @dataclass(frozen=True)
 class AnalysisInput:
+    """A finger file read: the design, its contact situations (with those its objects add), the κ box and band, the
+    grasp-state resolution, objects, palm [m] and tolerances."""
+
     design: Design
     contacts: list[Contact] = field(default_factory=list)
     box: Box | None = None
@@ -155,6 +163,7 @@ def parse_objects(root: Section, design: Design, palm_h: float | None) -> list[C
 
 
 def parse_contacts(root: Section, design: Design) -> list[Contact]:
+    """[[contacts]]: contact situations, each checked to lie on the phalanges."""
     items = root.raw("contacts", [])
     if not isinstance(items, list):
         raise InputError("contacts", items, "must be a list of tables", "write each as [[contacts]]")
@@ -173,6 +182,7 @@ def parse_contacts(root: Section, design: Design) -> list[Contact]:
 
 
 def parse_box(s: Section, design: Design) -> Box:
+    """[kappa_box]: the box of contact situations for κ statistics (default: box (15))."""
     def rng(key: str, kind: str, default):
         v = s.raw(key, None)
         if v is None:
@@ -193,6 +203,7 @@ def parse_box(s: Section, design: Design) -> Box:
 
 
 def load_analysis(path: str | Path) -> AnalysisInput:
+    """Read a finger file (`synth analyze`, `atlas`, `export`, `simulate`, `robust`); InputError names any bad field."""
     root = read_toml(path)
     wrong_kind(root, "finger")
     with units.lengths_read() as lengths:

@@ -60,4 +60,5 @@ def atomic(path, write) -> Path:
 
 
 def write_text(path, text: str) -> Path:
+    """Write `text` to `path` atomically (a temporary file, then a rename)."""
     return atomic(path, lambda tmp: tmp.write_text(text))

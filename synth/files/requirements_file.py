@@ -24,6 +24,7 @@ from .toml import Section, read_toml
 
 
 def load_requirements(path: str | Path) -> Requirements:
+    """Read a requirements file (`synth design`, `pareto`) into Requirements; InputError names any bad field."""
     root = read_toml(path)
     wrong_kind(root, "requirements")
     with units.lengths_read() as lengths:

@@ -75,6 +75,7 @@ class Section:
 
 
 def read_toml(path: str | Path) -> Section:
+    """A TOML file (bounded, UTF-8) as a Section; InputError for anything that is not TOML."""
     text = read_text(path)
     try:
         return Section(tomllib.loads(text), "", str(path))

@@ -203,6 +203,9 @@ LEFT_REASONS = {
 
 @dataclass
 class FateSim:
+    """A compiled fate model (see :func:`fate_model`), its settings, the time limit [s] and the damping time constant
+    [s]."""
+
     design: Design
     model: object
     data: object

@@ -42,6 +42,8 @@ class Choice:
 
 @dataclass
 class CatalogueSolve:
+    """What a catalogue search found: the best choice of parts, the runners-up, the proof of optimality and its cost."""
+
     best: Choice | None
     runners_up: list[Choice]
     proof: str
@@ -144,6 +146,7 @@ def _scaled_blocks(req, v):
 
 
 def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
+    """A tendon finger's parts by MILP (cvxpy + HiGHS): one binary per pulley pair and per spring; the k best choices."""
     import cvxpy as cp
 
     t0 = time.perf_counter()
@@ -304,6 +307,8 @@ class Relaxation:
 
 
 def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
+    """Parts by best-first branch and bound on the IPOPT relaxation over each node's box, starting from the continuous
+    optimum x_cont (SI); the k best."""
     t0 = time.perf_counter()
     rel = Relaxation(req, x_cont)
     root = tuple((0, len(v) - 1) for v in rel.values)
@@ -367,6 +372,7 @@ def enumerate_all(req: Requirements, x_cont, k: int = 4, progress=None) -> Catal
 
 
 def as_result(cs: CatalogueSolve, x_full) -> SolveResult:
+    """The SolveResult of a catalogue search, with the full free vector x_full (SI)."""
     ok = cs.best is not None
     return SolveResult(cs.method, ok, "OPTIMAL" if ok else "INFEASIBLE", np.asarray(x_full, float),
                        objective=cs.best.value if ok else None, n_iter=cs.nodes or cs.leaves,

@@ -32,6 +32,8 @@ def applicable(req: Requirements) -> bool:
 
 
 def solve(req: Requirements) -> SolveResult:
+    """A tendon finger's best isotropy over its targets as an LP (max norm) or a QP (sum of squares) in (α, ks),
+    certified."""
     import cvxpy as cp  # ~1.7 s to import: only where a convex program is solved
 
     lo, hi = req.bounds()

@@ -18,6 +18,7 @@ MAX_DIMS = 3
 
 
 def points_per_axis(n_free: int) -> int:
+    """Grid points per free parameter of the μ* surrogate (1, 2 or 3 free parameters)."""
     return {1: 41, 2: 25, 3: 11}[n_free]
 
 

@@ -161,6 +161,7 @@ class Linkage:
 
 
 def describe_arcs(arcs: Arcs) -> str:
+    """θ2 arcs [rad] as text in degrees, e.g. '[0 deg, 100 deg]'."""
     if arcs is None:
         return "[full circle]"
     if not arcs:
