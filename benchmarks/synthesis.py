@@ -23,7 +23,7 @@ from scipy.optimize import minimize
 from synth.files.requirements_file import load_requirements
 from synth.problem import blocks
 from synth.solvers.closed_form import linkage_a_equals_b
-from synth.solvers.nlp import SynthesisNLP
+from synth.solvers.nlp import ipopt
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,14 +85,15 @@ def main():
     args = ap.parse_args()
     req = load_requirements(ROOT / "problems/design_linkage_iop.toml")
     t = time.perf_counter()
-    nlp = SynthesisNLP(req)
+    solver = ipopt(req)  # the NLP built once, IPOPT on it
+    nlp = solver.problem
     build = time.perf_counter() - t
     probs = targets(req, nlp, args.n, np.random.default_rng(0))
     x0 = nlp.starts(1)[0]
     ip_t, ip_ok, ip_err, sq_t, sq_ok, sq_err, ex_t, ex_ok = [], 0, [], [], 0, [], [], 0
     for (data, a) in probs:
         t = time.perf_counter()
-        r = nlp.solve(data=data, x0s=[x0])
+        r = solver.solve(data=data, x0s=[x0])
         ip_t.append(time.perf_counter() - t)
         e = abs(r.x[0] - a) / a
         ip_err.append(e)

@@ -1,6 +1,6 @@
 """`synth pareto`: the trade-off between design objectives, traced by the ε-constraint method.
 
-One CasADi NLP per primary objective is built once (:class:`synth.solvers.nlp.SynthesisNLP` with
+One CasADi NLP per primary objective is built once (:func:`synth.solvers.nlp.ipopt` with
 the ε values as NLP parameters; augmented with three objectives, see :class:`_Epsilon`) and
 re-solved with warm starts along a grid of ε; every point is
 verified by the analysis core like any design, and the front is the non-dominated set of the
@@ -23,7 +23,7 @@ from .errors import InputError
 from .ops import CASADI
 from .parameters import design_dict
 from .problem import FromCatalogue, Requirements, target_forces
-from .solvers.nlp import SynthesisNLP, robust_extra
+from .solvers.nlp import NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .synthesize import describe_tolerances, over_box, synthesize
 from .verify import verify
@@ -154,10 +154,9 @@ class _Epsilon:
                                                                              for e in terms(q, x, v)])(n, bound[j])
                 if s is not None:
                     extra[f"pareto.slack.{n}"] = (lambda q, gap: lambda x, v, iso: [SENSE[q] * gap])(n, eps[j] - s[j])
-            self.nlps[o] = SynthesisNLP(req, objective="margin:pareto.primary", exact_isotropy=False, extra=extra,
-                                        drop=("pareto.primary",), params=eps, aux=s,
-                                        augment=0 if s is None else self.RHO * sum(SENSE[n] * s[j]
-                                                                                   for j, n in enumerate(others)))
+            reward = 0 if s is None else self.RHO * sum(SENSE[n] * s[j] for j, n in enumerate(others))
+            self.nlps[o] = ipopt(req, NLPSpec("margin:pareto.primary", exact_isotropy=False, extra=extra,
+                                              drop=("pareto.primary",), params=eps, aux=s, augment=reward))
 
     def loose(self, o) -> np.ndarray:
         """ε values that constrain nothing, for the NLP whose primary objective is o."""
@@ -165,7 +164,7 @@ class _Epsilon:
 
     def run(self, o, params, x0s=None, warm=None):
         r = self.nlps[o].solve(params=params, warm=warm, x0s=None if x0s is None else
-                               [(x - self.nlps[o].lo) / self.nlps[o].span for x in x0s])
+                               [(x - self.nlps[o].problem.lo) / self.nlps[o].problem.span for x in x0s])
         self.solves, self.iters = self.solves + r.starts, self.iters + r.n_iter
         return r
 

@@ -158,10 +158,11 @@ def check_sign(kind: str, x: float, where: str, value) -> None:
         raise InputError(where, value, "must be >= 0", "a spring stiffness cannot be negative")
 
 
-def check_bounds(where: str, lo: float, hi: float, start=None, shown=None) -> None:
-    """A free parameter's bounds: min < max and start within them (`shown`: (min, max) as written)."""
+def check_bounds(where: str, lo: float, hi: float, start=None, shown=None, strict: bool = True) -> None:
+    """A free parameter's bounds: min < max (min <= max unless ``strict``: a one-part catalogue relaxed) and
+    start within them (`shown`: (min, max) as written)."""
     lo_s, hi_s = shown or (lo, hi)
-    if not lo < hi:
+    if not (lo < hi if strict else lo <= hi):
         raise InputError(f"{where}.min", lo_s, f"is not below {where}.max = {hi_s}",
                          "give min < max (or a single value to fix it)")
     if start is not None and not lo <= start <= hi:
@@ -181,7 +182,7 @@ def complete_params(transmission: str, params: dict[str, Spec]) -> dict[str, Spe
         elif isinstance(s, Free):
             for v, side in ((s.lo, "min"), (s.hi, "max")):
                 check_sign(kind, v, f"parameters.{name}.{side}", v)
-            check_bounds(f"parameters.{name}", s.lo, s.hi, s.start)
+            check_bounds(f"parameters.{name}", s.lo, s.hi, s.start, strict=False)
         elif not isinstance(s, (Tie, FromCatalogue)):
             raise InputError(f"parameters.{name}", s, "is not a parameter spec",
                              "use Fixed(value), Free(min, max) or Tie(other, times)")
@@ -267,9 +268,8 @@ class Requirements:
         return [n for n, s in self.params.items() if isinstance(s, FromCatalogue)]
 
     def relaxed(self) -> "Requirements":
-        """Catalogue parameters made continuous over [smallest, largest] part (fixed when there is one)."""
-        p = {n: (Free(s.lo, s.hi) if s.hi > s.lo else Fixed(s.lo)) if isinstance(s, FromCatalogue) else s
-             for n, s in self.params.items()}
+        """Catalogue parameters made continuous over [smallest, largest] part (a point for a one-part catalogue)."""
+        p = {n: Free(s.lo, s.hi) if isinstance(s, FromCatalogue) else s for n, s in self.params.items()}
         return replace(self, params=p)
 
     def choose(self, values: dict[str, float]) -> "Requirements":

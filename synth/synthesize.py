@@ -29,7 +29,7 @@ from .problem import (
 from .robust import Toleranced, corner_mu_star, worst_case_checks
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
-from .solvers.nlp import SynthesisNLP, robust_extra
+from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .units import SI, fmt, quantity
 from .verify import Verification, verify
@@ -160,8 +160,8 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
         """Feasibility of the blocks `keep`, or the best margin of `target` (dropped as a constraint)."""
         drop = [b for b in present if b not in keep]
         more = {k: v for k, v in extra.items() if k in keep or k == target}
-        return SynthesisNLP(req, objective=f"margin:{target}" if target else "feasible", exact_isotropy=False,
-                            drop=drop, extra=more).solve()
+        return ipopt(req, NLPSpec(f"margin:{target}" if target else "feasible", exact_isotropy=False, drop=tuple(drop),
+                                  extra=more)).solve()
 
     conflict = list(present)
     for blk in list(present):
@@ -190,7 +190,7 @@ def bound_text(b: dict) -> str:
     return f"{b['value']:.4g}" if b["kind"] == "ratio" else fmt(b["value"], b["kind"])
 
 
-def _active(req: Requirements, x, nlp: SynthesisNLP) -> list[str]:
+def _active(req: Requirements, x, nlp: NLPProblem) -> list[str]:
     """Bounds at their limit and constraint blocks that are tight at x."""
     out = [f"parameters.{b['parameter']} at its {'lower' if b['bound'] == 'min' else 'upper'} bound "
            f"{bound_text(b)}" for b in req.at_bounds(x)]
@@ -273,7 +273,7 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
         culprits = []
         for t in req.tolerances if not req.catalogue_names() else ():
             rest = replace(req, tolerances=tuple(u for u in req.tolerances if u is not t))
-            r = SynthesisNLP(rest, objective="feasible", exact_isotropy=False, extra=robust_extra(rest)).solve()
+            r = ipopt(rest, NLPSpec("feasible", exact_isotropy=False, extra=robust_extra(rest))).solve()
             if r.success:
                 culprits.append(t.name)
         if culprits:
@@ -316,8 +316,8 @@ class _Run:
                           f"{sur.values.size} exact mu* values")
         return sur
 
-    def nlp(self, objective, exact=False, more=None) -> SynthesisNLP:
-        return SynthesisNLP(self.req, objective=objective, exact_isotropy=exact, extra=self.extra | (more or {}))
+    def nlp(self, objective, exact=False, more=None) -> IpoptSolver:
+        return ipopt(self.req, NLPSpec(objective, exact_isotropy=exact, extra=self.extra | (more or {})))
 
     def record(self, r: SolveResult) -> SolveResult:
         return _record(self.attempts, r)
@@ -366,7 +366,7 @@ class _Run:
         best = self.record(best_nlp.solve())
         if not best.success:
             return self.refuse(best)
-        why = _active(req, best.x, best_nlp)
+        why = _active(req, best.x, best_nlp.problem)
         best_ver = verify(req, best.x)
         err = best_ver.isotropy_error
         iso = {"exact": False, "best_error": err, "unit": "N",
@@ -378,7 +378,8 @@ class _Run:
             self.surrogate = self.surrogate or self._surrogate()
             cap = best.objective * 1.05 + 1e-3
             fall = self.nlp(lambda x, v: -self.surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
-            x0s = [(best.x - fall.lo) / fall.span, (self.surrogate.best_x - fall.lo) / fall.span] + fall.starts(4)[1:]
+            pb = fall.problem
+            x0s = [(best.x - pb.lo) / pb.span, (self.surrogate.best_x - pb.lo) / pb.span] + pb.starts(4)[1:]
             r = self.record(fall.solve(x0s=x0s))
             if (ver := self.verified(r)) and ver.mu_star is not None and best_ver.ok and \
                     best_ver.mu_star is not None and ver.mu_star <= best_ver.mu_star + 1e-3:
@@ -418,7 +419,8 @@ class _Run:
 
     def max_mu_star(self) -> Outcome:
         m = self.nlp(lambda x, v: -self.surrogate(x))
-        r = self.record(m.solve(x0s=[(self.surrogate.best_x - m.lo) / m.span] + m.starts(self.req.starts)[1:]))
+        pb = m.problem
+        r = self.record(m.solve(x0s=[(self.surrogate.best_x - pb.lo) / pb.span] + pb.starts(self.req.starts)[1:]))
         return self.done(r) if r.success else self.refuse(r)
 
 

@@ -155,7 +155,7 @@ def test_bad_objectives(objectives, capsys):
 
 
 def test_warm_start_reaches_the_cold_optimum_in_fewer_iterations():
-    """SynthesisNLP.solve(warm=): from the previous ε point with its multipliers, the same optimum as a
+    """IpoptSolver.solve(warm=): from the previous ε point with its multipliers, the same optimum as a
     multi-start cold solve (its value to 1e-9; the design is not unique where ε does not bind), in
     fewer iterations, at every ε."""
     from dataclasses import replace

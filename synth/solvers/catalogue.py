@@ -25,7 +25,7 @@ import numpy as np
 
 from ..problem import Fixed, FromCatalogue, Requirements, blocks, robust_blocks
 from . import SolveResult
-from .nlp import SynthesisNLP, robust_extra
+from .nlp import NLPSpec, ipopt, robust_extra
 
 TOL = 1e-9
 
@@ -262,8 +262,9 @@ class Relaxation:
         self.parts = [req.params[c].parts for c in self.cats]
         lo, hi = self.relaxed.bounds()
         pull = {c: (float(x_cont[i]), float(max(hi[i] - lo[i], 1e-12))) for c, i in zip(self.cats, self.idx)}
-        self.nlp = SynthesisNLP(self.relaxed, objective="isotropy_max", exact_isotropy=False, pull=pull,
-                                max_iter=150, extra=robust_extra(self.relaxed))
+        self.solver = ipopt(self.relaxed, NLPSpec("isotropy_max", exact_isotropy=False, pull=pull,
+                                                  extra=robust_extra(self.relaxed)), max_iter=150)
+        self.nlp = self.solver.problem
         self.x_cont = np.asarray(x_cont, float)
         self.solves = 0
 
@@ -297,7 +298,7 @@ class Relaxation:
         z_cont = np.clip((self.x_cont - self.nlp.lo) / self.nlp.span, lb, ub)
         x0s = [z_cont]  # one start, the continuous optimum pulled into the box, for nodes and leaves alike
         self.solves += 1
-        r = self.nlp.solve(x0s=x0s, lbx=lb, ubx=ub)
+        r = self.solver.solve(x0s=x0s, lbx=lb, ubx=ub)
         return (r.objective if r.success else np.inf), r.x
 
     def choice(self, node, value, x) -> Choice:

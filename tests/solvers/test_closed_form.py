@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 from synth.criteria.isotropy import isotropic_ratio
 from synth.problem import ContactTarget, Fixed, Free, Requirements, Tie
 from synth.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
-from synth.solvers.nlp import SynthesisNLP
+from synth.solvers.nlp import ipopt
 from synth.transmissions import Linkage
 from synth.transmissions.linkage import MODES, closure, transmission_ratio
 
@@ -66,7 +66,7 @@ def test_eq9_against_numerical_solve_of_eq8(t):
 
 
 def test_nlp_matches_eq9_for_many_targets_without_rebuilding():
-    nlp = SynthesisNLP(linkage_req("right"))
+    nlp = ipopt(linkage_req("right"))
     rng = np.random.default_rng(3)
     checked = 0
     for _ in range(40):
@@ -96,7 +96,7 @@ def test_tendon_nlp_matches_eq6():
               "pulley_ratio": Free(0.01, 0.99), "spring_stiffness": Fixed(0.01), "spring_neutral_angle": Fixed(0.1),
               "actuation_torque": Fixed(0.5)}
     req = Requirements("tendon", params, (ContactTarget(0.03, 0.02, 0.8),), theta2_limits=(0.0, 1.6), grid=11)
-    nlp = SynthesisNLP(req)
+    nlp = ipopt(req)
     for t in [(0.03, 0.02, 0.8), (0.015, 0.035, 1.2), (0.05, 0.01, 0.3)]:
         r = nlp.solve(data=t, starts=1)
         assert r.success

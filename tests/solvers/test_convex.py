@@ -4,7 +4,7 @@ import pytest
 
 from synth.problem import ContactTarget, Fixed, Free, Requirements
 from synth.solvers import convex
-from synth.solvers.nlp import SynthesisNLP
+from synth.solvers.nlp import NLPSpec, ipopt
 from synth.verify import verify
 
 TARGETS = (ContactTarget(0.03, 0.02, 0.8), ContactTarget(0.02, 0.03, 1.2), ContactTarget(0.045, 0.012, 0.3),
@@ -24,8 +24,7 @@ def test_convex_matches_nlp(norm):
     r = req(norm)
     assert convex.applicable(r)
     c = convex.solve(r)
-    n = SynthesisNLP(r, objective="isotropy_max" if norm == "max" else "isotropy_sum_squares",
-                     exact_isotropy=False).solve()
+    n = ipopt(r, NLPSpec("isotropy_max" if norm == "max" else "isotropy_sum_squares", exact_isotropy=False)).solve()
     assert c.success and n.success
     assert c.objective == pytest.approx(n.objective, rel=1e-5, abs=1e-8)
     assert verify(r, c.x).ok and verify(r, n.x).ok
