@@ -10,6 +10,7 @@ import difflib
 import itertools
 import math
 from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from .finger import Finger, cylinder_contact
 from .ops import NUMPY
 from .parameters import PARAMETERS
 from .statics import contact_forces, spring_torque
-from .transmissions import Linkage, Tendon
+from .transmissions import AssemblyMode, Linkage, Tendon, TransmissionKind
 from .transmissions import linkage as lk
 from .transmissions.linkage import MODES
 
@@ -135,7 +136,11 @@ REQUIRED = {"tendon": ("proximal_length", "distal_length"),
                         "output_angle")}
 
 
-def parameter_kind(name: str, transmission: str, value=None) -> str:
+Objective = Literal["isotropy", "best_isotropy", "max_mu_star"]  # [objective] type
+Norm = Literal["max", "sum_squares"]  # [objective] norm of best_isotropy
+
+
+def parameter_kind(name: str, transmission: TransmissionKind, value=None) -> str:
     """The unit kind of design parameter `name` of a `transmission` finger; InputError for an unknown or
     inapplicable name (with the nearest known one)."""
     if name not in PARAMS:
@@ -169,7 +174,7 @@ def check_bounds(where: str, lo: float, hi: float, start=None, shown=None, stric
         raise InputError(f"{where}.start", start, "is outside [min, max]", "start within the bounds")
 
 
-def complete_params(transmission: str, params: dict[str, Spec]) -> dict[str, Spec]:
+def complete_params(transmission: TransmissionKind, params: dict[str, Spec]) -> dict[str, Spec]:
     """The parameters of a `transmission` finger checked, with the defaults filled in: r1 = 10 mm and a free
     pulley ratio in [0.01, 0.99] (tendon), no spring, Ta = 1 N·m. InputError names parameters.NAME."""
     if transmission not in ("tendon", "linkage"):
@@ -227,17 +232,17 @@ class Requirements:
     are filled in.
     """
 
-    transmission: str  # "tendon" | "linkage"
+    transmission: TransmissionKind
     params: dict[str, Spec]
     targets: tuple[Target, ...]
-    assembly_mode: str = "left"
+    assembly_mode: AssemblyMode = "left"
     theta2_limits: tuple[float, float] | None = None
     force_min: float | None = None
     force_max: float | None = None
     closing_ejection_free: bool = False
     min_mu_star: float | None = None
-    objective: str = "isotropy"  # isotropy | best_isotropy | max_mu_star
-    norm: str = "max"  # for best_isotropy: max | sum_squares
+    objective: Objective = "isotropy"
+    norm: Norm = "max"  # for best_isotropy
     starts: int = 8
     grid: int = 61  # θ2 grid for the semi-infinite constraints
     palm: float | None = None  # height of the palm line y = palm [m], if the file has one

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -22,6 +23,12 @@ def _uncovered(design, req: Requirements) -> float:
     arcs = design.allowed_arcs()
     have = TWO_PI if arcs is None else sum(b - a for a, b in arcs)
     return max(need - have, 0.0)
+
+
+# What verify() checks, by name (the keys of Verification.requirements and of the JSON "requirements");
+# robust synthesis adds "robust." + each hard one, checked over the tolerance box (robust.worst_case_checks).
+RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
+                          "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy"]
 
 
 @dataclass
@@ -67,7 +74,7 @@ class Verification:
     """Everything the analysis core says about a solver's design, computed afresh."""
 
     ok: bool  # every hard requirement met
-    requirements: dict[str, Check]
+    requirements: dict[str, Check]  # RequirementName (or robust.<name>) → Check
     targets: list[TargetCheck] = field(default_factory=list)
     isotropy_error: float = math.inf  # max |f1 − f2| over the targets [N]
     isotropy_exact: bool = False

@@ -157,3 +157,15 @@ def test_atlas_equals_the_cli(tmp_path, capsys):
         assert a.values[1, j] == pytest.approx(mu_star_circles(one), abs=1e-12)
     with pytest.raises(synth.InputError, match="at most"):
         synth.atlas(path, ["r2/r1=0.1:0.9:1001", "l2/l1=0.5:1.5:1001"])
+
+
+def test_requirement_names_are_the_typed_ones():
+    """Every requirement a design reports is one of verify.RequirementName (robust.* over a tolerance box)."""
+    from typing import get_args
+
+    from synth.verify import RequirementName
+
+    names = set()
+    for path in REQUIREMENTS + [ROOT / "problems/design_robust_tendon.toml", ROOT / "problems/design_infeasible.toml"]:
+        names |= {r.name.removeprefix("robust.") for r in synth.design(path).requirements}
+    assert names <= set(get_args(RequirementName)) and {"contact", "forces.min"} <= names

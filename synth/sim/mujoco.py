@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -191,8 +192,8 @@ SPEEDUP = 10.0  # armature and damping ÷ 10: the same 1 ms time constant, ten t
 T_MAX = 30.0  # s of simulated time (× damping_ratio when > 1) before a start is called never-settling
 SETTLE_TAUS = 30  # damping time constants run on after a rest is seen, before its force is read
 PULL = 1e-6  # × Ta/l1: a resting contact force below this is a pull the object cannot give
-RIGID_AT_LIMIT = "rigid_at_limit"
-PULLS_AT_EQUILIBRIUM = "pulls_at_equilibrium"
+LeftReason = Literal["rigid_at_limit", "pulls_at_equilibrium"]  # why a rest would need a pulling contact
+RIGID_AT_LIMIT, PULLS_AT_EQUILIBRIUM = get_args(LeftReason)
 LEFT_REASONS = {
     RIGID_AT_LIMIT: "at a joint limit the finger is one rigid body, and Ta = (k2 + l1 cos theta2) f2 about O "
                     "needs f2 <= 0 where k2 + l1 cos theta2 <= 0: the finger turns away from the object",
@@ -256,7 +257,7 @@ def _hold_force(sim: FateSim) -> float:
     return float(-R[:, 1] @ f)  # the phalanx line's normal +y points at the object
 
 
-def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, str | None]:
+def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, LeftReason | None]:
     """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
     Settled: over the last REST_WINDOW the joint speed s fell from s0 to s, and the exponential
@@ -455,8 +456,8 @@ def failures(report: dict, fate_aim: float = 0.98) -> list[str]:
 
 GRASP_RAMP_S = 0.05  # s: ctrl rises 0 → Ta
 GRASP_T_MAX = 5.0  # s of simulated time before the run stops, settled or not
-TWO_CONTACTS, DISTAL_ONLY, PROXIMAL_ONLY, EJECTED, MISSED = ("two_contacts", "distal_only", "proximal_only",
-                                                             "ejected", "missed")
+GraspOutcome = Literal["two_contacts", "distal_only", "proximal_only", "ejected", "missed"]
+TWO_CONTACTS, DISTAL_ONLY, PROXIMAL_ONLY, EJECTED, MISSED = get_args(GraspOutcome)
 GRASP_OUTCOMES = {
     TWO_CONTACTS: "both phalanges hold the object",
     DISTAL_ONLY: "only the distal phalanx touches the object at rest (the proximal contact was lost or never made)",

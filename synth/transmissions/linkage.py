@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 
@@ -120,7 +120,7 @@ class Linkage:
     c: float
     psi: float
     mode: str = "left"
-    kind = "linkage"
+    kind: ClassVar[Literal["linkage"]] = "linkage"
 
     def __post_init__(self):
         check_positive("transmission.crank_length", self.a)

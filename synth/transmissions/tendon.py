@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -19,7 +20,7 @@ class Tendon:
 
     r1: float
     r2: float
-    kind = "tendon"
+    kind: ClassVar[Literal["tendon"]] = "tendon"
 
     def __post_init__(self):
         check_positive("transmission.proximal_pulley_radius", self.r1)
