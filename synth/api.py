@@ -163,15 +163,13 @@ def design(requirements) -> DesignResult:
                          "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
     out = synthesize(req)
     js = outcome_dict(req, out)
-    final = out.req or req
-    d = final.design(out.result.x) if js["design"] is not None else None
-    ver = js["verification"]
-    iso = ver.get("isotropy_error")
-    reqs = tuple(RequirementResult(k, v["met"], v.get("value"), v.get("comparison"), v.get("required"),
-                                   v.get("unit", ""), v.get("hard", True)) for k, v in js["requirements"].items())
-    return DesignResult(js["success"], js["message"], js["status"], js["solver"], js["iterations"], js["wall_time_s"],
-                        iso if iso is not None and math.isfinite(iso) else None, ver.get("mu_star"), d, reqs,
-                        final, js)
+    final, r, ver = out.req or req, out.result, out.verification
+    d = final.design(r.x) if js["design"] is not None else None
+    reqs = tuple(RequirementResult(k, c.met, c.value, c.comparison, c.required, c.unit, c.hard)
+                 for k, c in ver.requirements.items())
+    iso = ver.isotropy_error if math.isfinite(ver.isotropy_error) else None
+    return DesignResult(out.success, js["message"], r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
+                        reqs, final, js)
 
 
 @dataclass(frozen=True)
