@@ -9,7 +9,7 @@ from pathlib import Path
 import synth
 from synth.plots import finger_figure, save
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else "example_out")
+out = Path(sys.argv[1] if len(sys.argv) > 1 else "example_out")  # written into the current directory
 
 # 1. What the finger must do: l1 = 50 mm, l2 free in 20..50 mm, Ta = 0.5 N·m, f1 = f2 at one grasp.
 req = synth.Requirements(

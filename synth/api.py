@@ -32,7 +32,7 @@ from .files.output import atomic, out_file, write_text
 from .files.requirements_file import load_requirements
 from .files.toml import read_toml
 from .pareto import front, parse_objectives
-from .problem import CylinderTarget, Requirements
+from .problem import CylinderTarget, Requirements, check_sign
 from .report import outcome_dict
 from .robust import robust as robust_report
 from .sim.mujoco import failures
@@ -67,9 +67,19 @@ def _finger(x) -> FingerFile:
 
 
 def _contacts(d: Design, contacts) -> list[Contact]:
+    """Contact situations from (k1 [m], k2 [m], θ2 [rad]) triples or objects with k1, k2, theta2."""
+    if not isinstance(contacts, (list, tuple)) or any(isinstance(c, (int, float)) for c in contacts):
+        raise InputError("contacts", contacts, "must be a list of (k1, k2, theta2) triples",
+                         "e.g. contacts=[(0.03, 0.02, math.radians(45))]")
     out = []
     for i, c in enumerate(contacts):
-        k1, k2, th = (c.k1, c.k2, c.theta2) if hasattr(c, "k1") else c
+        try:
+            k1, k2, th = (c.k1, c.k2, c.theta2) if hasattr(c, "k1") else (float(v) for v in c)
+        except (TypeError, ValueError):
+            raise InputError(f"contacts[{i}]", c, "is not a (k1, k2, theta2) triple of numbers",
+                             "give k1 and k2 in m and theta2 in rad") from None
+        for name, v, kind in (("k1", k1, "length"), ("k2", k2, "length"), ("theta2", th, "angle")):
+            check_sign(kind, float(v), f"contacts[{i}].{name}", v)
         d.finger.check_contact(float(k1), float(k2), f"contacts[{i}]")
         out.append(Contact(float(k1), float(k2), float(th)))
     return out

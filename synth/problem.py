@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import units
 from .criteria.ejection import tip_margin
 from .criteria.isotropy import isotropic_ratio
 from .design import Design, Spring
@@ -154,13 +155,20 @@ def parameter_kind(name: str, transmission: TransmissionKind, value=None) -> str
 
 
 def check_sign(kind: str, x: float, where: str, value) -> None:
-    """Lengths, ratios and torques > 0; stiffness >= 0 (SI value x; `value` as the user wrote it)."""
-    if not math.isfinite(x):
+    """Lengths, ratios and torques > 0; stiffness >= 0; each within the magnitudes files accept
+    (units.RANGE: 1 µm to 100 m, angles up to 720 deg, ...). SI value x; `value` as the user wrote it."""
+    if not (isinstance(x, (int, float, np.floating)) and math.isfinite(x)):
         raise InputError(where, value, "must be a finite number", f"give a value like {EXAMPLE[kind]}")
     if kind in ("length", "ratio", "torque") and x <= 0:
         raise InputError(where, value, "must be > 0", f"give a positive value like {EXAMPLE[kind]}")
     if kind == "stiffness" and x < 0:
         raise InputError(where, value, "must be >= 0", "a spring stiffness cannot be negative")
+    lo, hi = units.RANGE.get(kind, (0.0, math.inf))
+    if abs(x) > hi or (x != 0 and abs(x) < lo):
+        shown = f"up to {hi:g} rad (720 deg)" if kind == "angle" else f"{lo:g} to {hi:g} {units.SI[kind]}"
+        raise InputError(where, value, f"is outside the range synth accepts for {'an' if kind == 'angle' else 'a'} {kind} ({shown}; SI units)",
+                         "lengths in m, angles in rad (math.radians), torques in N*m" if kind in ("length", "angle")
+                         else "check the number and its unit")
 
 
 def check_bounds(where: str, lo: float, hi: float, start=None, shown=None, strict: bool = True) -> None:
@@ -267,6 +275,30 @@ class Requirements:
             raise InputError("forces.min", fmin, f"is not below forces.max = {fmax}", "give min < max")
         if self.theta2_limits is not None:
             Finger(1.0, 1.0, *self.theta2_limits)  # both given, in order, a span below a full turn
+        self._check_targets()
+
+    def _check_targets(self) -> None:
+        """Targets in SI with sane magnitudes, and no length a unit slip off the others (as files are checked)."""
+        seen = [(f"parameters.{n}", s.value, s.value, s.value) for n, s in self.params.items()
+                if isinstance(s, Fixed) and PARAMS[n][1] == "length"]
+        for i, t in enumerate(self.targets):
+            where = f"targets[{i}]"
+            if isinstance(t, ContactTarget):
+                for name, kind in (("k1", "length"), ("k2", "length"), ("theta2", "angle")):
+                    check_sign(kind, getattr(t, name), f"{where}.{name}", getattr(t, name))
+                seen += [(f"{where}.{n}", getattr(t, n), getattr(t, n), getattr(t, n)) for n in ("k1", "k2")]
+            elif isinstance(t, CylinderTarget):
+                check_sign("length", t.diameter, f"{where}.diameter", t.diameter)
+                for name in ("x", "y"):
+                    v = getattr(t, name)
+                    if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and abs(v) <= 100.0):
+                        raise InputError(f"{where}.center", (t.x, t.y), "must be finite and within 100 m (SI units)",
+                                         "give the centre in metres")
+                seen.append((f"{where}.diameter", t.diameter, t.diameter, t.diameter))
+            else:
+                raise InputError(where, t, "is not a target", "use ContactTarget(k1, k2, theta2) or "
+                                 "CylinderTarget(diameter, x, y)")
+        units.check_scale(seen, si=True)
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:

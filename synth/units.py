@@ -54,17 +54,19 @@ def lengths_read():
         _LENGTHS.reset(token)
 
 
-def check_scale(seen: list) -> None:
-    """Refuse a length ``SLIP`` times larger or smaller than the median of the file's other lengths,
-    with the unit that makes it fit ("did you mean 45 mm?")."""
+def check_scale(seen: list, si: bool = False) -> None:
+    """Refuse a length ``SLIP`` times larger or smaller than the median of the other lengths, with the unit
+    that makes it fit ("did you mean 45 mm?"; ``si``: values given in metres, as from Python)."""
     if len(seen) < 3:
         return
     for i, (field, text, x, num) in enumerate(seen):
         med = statistics.median(v for j, (_, _, v, _) in enumerate(seen) if j != i)
         if med > 0 and not med / SLIP <= x <= SLIP * med:
             unit = min(("m", "mm"), key=lambda u: abs(math.log(abs(num) * UNITS["length"][u] / med)))
-            raise InputError(field, text, f"is {x / med:.3g} times the median of the file's other lengths "
-                             f"({fmt(med, 'length')}): a unit slip?", f"did you mean {num:g} {unit}?")
+            fix = (f"lengths are in metres: did you mean {num * UNITS['length'][unit]:g}?" if si
+                   else f"did you mean {num:g} {unit}?")
+            raise InputError(field, text, f"is {x / med:.3g} times the median of the other lengths "
+                             f"({fmt(med, 'length')}): a unit slip?", fix)
 
 
 def number(text: str) -> float | None:

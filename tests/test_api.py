@@ -169,3 +169,13 @@ def test_requirement_names_are_the_typed_ones():
     for path in REQUIREMENTS + [ROOT / "problems/design_robust_tendon.toml", ROOT / "problems/design_infeasible.toml"]:
         names |= {r.name.removeprefix("robust.") for r in synth.design(path).requirements}
     assert names <= set(get_args(RequirementName)) and {"contact", "forces.min"} <= names
+
+
+@pytest.mark.parametrize("contacts, field", [
+    ([(0.03, 0.01)], "contacts[0]"), ((0.03, 0.01, 0.5), "contacts"), ([{"k1": 0.03}], "contacts[0]"),
+    ([(0.03, 0.01, 100.0)], "contacts[0].theta2"), ([(float("nan"), 0.01, 0.5)], "contacts[0].k1"),
+])
+def test_malformed_contacts_are_input_errors(fig5, contacts, field):
+    with pytest.raises(synth.InputError) as e:
+        synth.analyze(fig5, contacts=contacts)
+    assert e.value.field == field

@@ -23,3 +23,19 @@ def test_design_file_round_trip(tmp_path, d):
                 assert va == pytest.approx(vb, rel=1e-11)
     assert back.transmission.kind == d.transmission.kind
     assert back.torque == pytest.approx(d.torque)
+
+
+def test_written_files_follow_the_umask(tmp_path):
+    """Atomic writes go through a temporary file (mkstemp: mode 0600); the result follows the umask."""
+    import os
+
+    from synth.files.output import write_text
+
+    old = os.umask(0o022)
+    try:
+        p = write_text(tmp_path / "a.txt", "x")
+        assert p.stat().st_mode & 0o777 == 0o644
+        os.umask(0o077)
+        assert write_text(tmp_path / "b.txt", "x").stat().st_mode & 0o777 == 0o600
+    finally:
+        os.umask(old)

@@ -74,3 +74,20 @@ def test_file_and_python_name_the_same_field(tmp_path, capsys):
     with pytest.raises(InputError, match=r"is not below parameters\.distal_length\.max") as e:
         tendon(distal_length=Free(0.08, 0.02))
     assert e.value.field == "parameters.distal_length.min"
+
+
+@pytest.mark.parametrize("make, field, words", [
+    (lambda: tendon_t(ContactTarget(0.03, 0.02, 45.0)), "targets[0].theta2", "math.radians"),
+    (lambda: tendon(proximal_length=Fixed(50.0)), "parameters.proximal_length", "did you mean 0.05"),
+    (lambda: tendon(actuation_torque=Fixed(5e6)), "parameters.actuation_torque", "outside the range"),
+    (lambda: tendon_t(ContactTarget(float("nan"), 0.02, 0.5)), "targets[0].k1", "finite"),
+])
+def test_python_values_get_the_unit_checks_of_files(make, field, words):
+    """Degrees for radians, millimetres for metres, absurd magnitudes: refused as a file would refuse them."""
+    with pytest.raises(InputError, match=words) as e:
+        make()
+    assert e.value.field == field
+
+
+def tendon_t(target):
+    return Requirements("tendon", {"proximal_length": Fixed(0.05), "distal_length": Fixed(0.03)}, (target,))

@@ -39,12 +39,19 @@ def out_file(path, field: str) -> Path:
     return p
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic(path, write) -> Path:
     """Call write(tmp) for a temporary file beside `path`, then rename it onto `path`.
 
     A kill leaves either the old file or the new one, never a partial file."""
     p = Path(path)
     fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.", suffix=p.suffix)
+    os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes it 0600; the file written should follow the umask
     os.close(fd)
     try:
         write(Path(tmp))
