@@ -257,12 +257,28 @@ def _hold_force(sim: FateSim) -> float:
     return float(-R[:, 1] @ f)  # the phalanx line's normal +y points at the object
 
 
+class _Rest:
+    """Has the motion settled? Over the last REST_WINDOW the joint speed s fell from s0 to s, and the
+    exponential through both, s·τ with τ = REST_WINDOW / ln(s0/s), leaves less than REST_TRAVEL to go."""
+
+    def __init__(self):
+        self.history: list[tuple[float, float]] = []  # (time, speed) at each check over the last REST_WINDOW
+
+    def seen(self, t: float, speed: float) -> bool:
+        h = self.history
+        h.append((t, speed))
+        while len(h) > 1 and h[1][0] <= t - REST_WINDOW:
+            h.pop(0)
+        t0, s0 = h[0]
+        return t - t0 >= REST_WINDOW and (speed == 0 or (speed < s0 and
+                                                         speed * REST_WINDOW / math.log(s0 / speed) < REST_TRAVEL))
+
+
 def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, LeftReason | None]:
     """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
-    Settled: over the last REST_WINDOW the joint speed s fell from s0 to s, and the exponential
-    through both, s·τ with τ = REST_WINDOW / ln(s0/s), leaves less than REST_TRAVEL to go (an
-    equilibrium or a joint limit), and stays so over SETTLE_TAUS more damping time constants; there the
+    Settled (:class:`_Rest`: an equilibrium or a joint limit), and still so after SETTLE_TAUS more damping
+    time constants; there the
     held contact must press (> PULL), or the object leaves
     (LEFT, with the reason). Ejected: the contact reaches the fingertip k2 = l2; closing if θ2 is rising
     there. Neither within t_max, or a full turn of θ2: never settles.
@@ -279,7 +295,8 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
     d.ctrl[0] = des.torque
     mj.mj_forward(m, d)
     n = max(1, round(CHECK_S / m.opt.timestep))
-    history = [(0.0, 0.0, theta2)]  # (time, speed, θ2) at each check over the last REST_WINDOW
+    rest = _Rest()
+    rest.seen(0.0, 0.0)
     th2, k2_now = theta2, k2
     while d.time < sim.t_max:
         mj.mj_step(m, d, nstep=n)
@@ -287,15 +304,11 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
         if k2_now >= des.l2:
             fate = CLOSING if d.qvel[m.joint("theta2").dofadr[0]] > 0 else OPENING
             return fate, d.time, th2, k2_now, _hold_force(sim), None
-        s = float(np.abs(d.qvel).max())
-        history.append((d.time, s, th2))
-        while len(history) > 1 and history[1][0] <= d.time - REST_WINDOW:
-            history.pop(0)
-        t0, s0, _ = history[0]
-        if d.time - t0 >= REST_WINDOW and (s == 0 or (s < s0 and s * REST_WINDOW / math.log(s0 / s) < REST_TRAVEL)):
+        if rest.seen(d.time, float(np.abs(d.qvel).max())):
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * sim.tau / m.opt.timestep)))  # let a bounce die out
             if abs(float(d.qpos[j2]) - th2) > REST_TRAVEL:
-                history = [(d.time, float(np.abs(d.qvel).max()), float(d.qpos[j2]))]
+                rest = _Rest()
+                rest.seen(d.time, float(np.abs(d.qvel).max()))
                 continue
             th2, k2_now = float(d.qpos[j2]), float(d.qpos[jk]) + 0.5 * des.l2
             f2 = _hold_force(sim)
@@ -531,7 +544,7 @@ def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
     mj.mj_forward(m, d)
     n = max(1, round(CHECK_S / m.opt.timestep))
     ramp = round(GRASP_RAMP_S / m.opt.timestep)
-    events, frames, touching, history = [], [(0.0, d.qpos.copy())], set(), []
+    events, frames, touching, rest = [], [(0.0, d.qpos.copy())], set(), _Rest()
     tau = arm / damp
     while d.time < GRASP_T_MAX:
         for _ in range(n):
@@ -542,13 +555,7 @@ def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
         events += [(d.time, ph, "release") for ph in sorted(touching - now)]
         touching = now
         frames.append((d.time, d.qpos.copy()))
-        s = float(np.abs(d.qvel).max())
-        history.append((d.time, s))
-        while len(history) > 1 and history[1][0] <= d.time - REST_WINDOW:
-            history.pop(0)
-        t0, s0 = history[0]
-        if d.time > GRASP_RAMP_S and d.time - t0 >= REST_WINDOW and (
-                s == 0 or (s < s0 and s * REST_WINDOW / math.log(s0 / s) < REST_TRAVEL)):
+        if rest.seen(d.time, float(np.abs(d.qvel).max())) and d.time > GRASP_RAMP_S:
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * tau / m.opt.timestep)))
             frames.append((d.time, d.qpos.copy()))
             break
