@@ -254,12 +254,13 @@ def _fates_lines(f: dict) -> list[str]:
          f"{f['boundary_starts']} within one cell of a fate boundary set apart; {f['agreeing']} of {f['compared']} "
          f"others agree with the fate map: {agree}"]
     for name, v in f["physics_differs"].items():
-        L.append(f"  {v['starts']} more stable by the paper's rule but left_the_object ({name}): {v['reason']}")
+        L.append(f"  {v['starts']} more are stable by the paper's rule, but the object leaves ({name}): {v['reason']}")
     if f["physics_differs"]:
         L.append(f"  agreement where the paper's rules hold: {100 * f['agreement_rules_hold']:.1f} %")
-    L.append("  analysis \\ simulation  " + "  ".join(f"{n[:10]:>10}" for n in f["fates"]))
+    w = max(len(n) for n in f["fates"])
+    L.append("  analysis \\ simulation  " + "  ".join(f"{n:>{w}}" for n in f["fates"]))
     for a, row in f["confusion"].items():
-        L.append(f"  {a:22s}" + "  ".join(f"{row[n]:10d}" for n in f["fates"]))
+        L.append(f"  {a:22s}" + "  ".join(f"{row[n]:{w}d}" for n in f["fates"]))
     return L
 
 
