@@ -327,6 +327,15 @@ def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, 
     syntax of ``--vary``), and map ``metric``. μ* comes from the circle quadrature unless ``resolution``
     (k2 cells of the grid) is given. ``executor``: a concurrent.futures executor (default: a process pool)."""
     f = _finger(finger)
+    axes = atlas_axes(vary, resolution)
+    t = time.perf_counter()
+    Z = sweep(f, axes, metric, executor, progress, resolution)
+    return Atlas(metric, tuple(a.name for a in axes), axes[0].values, axes[1].values if len(axes) == 2 else None, Z,
+                 time.perf_counter() - t)
+
+
+def atlas_axes(vary, resolution: int | None = None) -> list[Axis]:
+    """The axes of ``vary`` (the ``--vary`` syntax), checked with ``resolution`` before any work."""
     axes = [Axis.parse(v) for v in ([vary] if isinstance(vary, str) else vary)]
     if not 1 <= len(axes) <= 2:
         raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
@@ -337,10 +346,7 @@ def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, 
     if resolution is not None and not (isinstance(resolution, int) and 8 <= resolution <= 2000):
         raise InputError("--resolution", resolution, "must be a whole number from 8 to 2000",
                          "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
-    t = time.perf_counter()
-    Z = sweep(f, axes, metric, executor, progress, resolution)
-    return Atlas(metric, tuple(a.name for a in axes), axes[0].values, axes[1].values if len(axes) == 2 else None, Z,
-                 time.perf_counter() - t)
+    return axes
 
 
 def _publish() -> None:

@@ -209,12 +209,13 @@ def _write_atlas(out, names, values, Z, metric: str) -> None:
 
 
 def _atlas(args) -> int:
-    from .api import atlas
+    from .api import atlas, atlas_axes
     from .atlas import VARY, current_value
     from .files.finger_file import load_analysis
     from .plots import contour_figure, line_figure, save
 
     inp = load_analysis(args.file)
+    atlas_axes(args.vary, args.resolution)  # bad input is refused before the output directory is made
     out = out_dir(args.out, "--out")
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     with _progress(args, None, "design") as bar:  # the total comes with the first update

@@ -10,7 +10,7 @@ import difflib
 import itertools
 import math
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -262,7 +262,7 @@ class Requirements:
         object.__setattr__(self, "targets", tuple(self.targets))
         if self.assembly_mode not in MODES:
             raise InputError("transmission.assembly_mode", self.assembly_mode, "must be \"left\" or \"right\"")
-        if self.objective not in ("isotropy", "best_isotropy", "max_mu_star"):
+        if self.objective not in get_args(Objective):
             raise InputError("objective.type", self.objective, "is not an objective",
                              'use "isotropy", "best_isotropy" or "max_mu_star"')
         if not self.targets and self.objective != "max_mu_star":

@@ -26,8 +26,13 @@ def proximal_moment(k2, theta2, l1, R, T2, Ta, ops=NUMPY):
     return (k2 * (1 + R) + R * l1 * c) * Ta - (k2 + l1 * c) * T2
 
 
+def distal_torque(R, T2, Ta):
+    """τ2 = −R·Ta + T2 [N·m]: the torque the transmission and the spring put on joint 2 (k2·f2 of eq. 2)."""
+    return -R * Ta + T2
+
+
 def contact_forces(k1, k2, theta2, l1, R, T2, Ta, ops=NUMPY):
     """(f1, f2) [N], eq. (2): f1 = proximal_moment/(k1 k2), f2 = (−R Ta + T2)/k2."""
     f1 = proximal_moment(k2, theta2, l1, R, T2, Ta, ops) / (k1 * k2)
-    f2 = (-R * Ta + T2) / k2
+    f2 = distal_torque(R, T2, Ta) / k2
     return f1, f2

@@ -43,6 +43,7 @@ from ..export.mjcf import (
     theta2_range,
 )
 from ..finger import cylinder_contact
+from ..statics import distal_torque
 
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
@@ -75,7 +76,7 @@ class Sim:
 
 
 def build(design: Design, contacts=(), rho: float | None = None) -> Sim:
-    """The exported model (its objects switched off) plus two probes, with the exported settings."""
+    """The exported model (without objects) plus two probes, with the exported settings."""
     mj = _mujoco()
     spec = mj.MjSpec.from_string(mjcf_string(design, contacts))
     rho = 0.01 * design.l1 if rho is None else rho
@@ -274,6 +275,12 @@ class _Rest:
                                                          speed * REST_WINDOW / math.log(s0 / speed) < REST_TRAVEL))
 
 
+def _set_pose(m, d, design: Design, theta2: float, theta1: float = 0.0) -> None:
+    """qpos of the named finger joints at (θ1, θ2), a four-bar's loop closed; other joints untouched."""
+    for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(design, theta2).qpos(theta1)):
+        d.qpos[m.joint(name).qposadr[0]] = q
+
+
 def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, LeftReason | None]:
     """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
@@ -286,8 +293,7 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
     mj = _mujoco()
     m, d, des = sim.model, sim.data, sim.design
     mj.mj_resetData(m, d)
-    for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(des, theta2).qpos()):
-        d.qpos[m.joint(name).qposadr[0]] = q
+    _set_pose(m, d, des, theta2)
     jk, j2 = m.joint("k2").qposadr[0], m.joint("theta2").qposadr[0]
     d.qpos[jk] = k2 - 0.5 * des.l2
     mj.mj_kinematics(m, d)
@@ -384,8 +390,8 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
             for a in (STABLE, CLOSING, OPENING, NEVER)}
     agree = int((ana[rest] == simf[rest]).sum())
     # the paper's rules count a rest as stable; where the contact would pull there, physics differs
-    differs = {r: int(sum(1 for i in np.flatnonzero(rest & (ana == STABLE) & (simf == LEFT)) if why[i] == r))
-               for r in LEFT_REASONS}
+    left = [why[i] for i in np.flatnonzero(rest & (ana == STABLE) & (simf == LEFT))]
+    differs = {r: left.count(r) for r in LEFT_REASONS}
     explained = sum(differs.values())
     compared = int(rest.sum())
     return {"starts": n, "seed": seed, "fate_map_resolution": res, "boundary_starts": int(edge.sum()),
@@ -499,8 +505,7 @@ def _open_pose(sim_model, sim_data, design: Design, geoms) -> np.ndarray:
     th2 = 0.0 if rng is None else min(max(0.0, rng[0]), rng[1])
     for th1 in np.radians(np.arange(0.0, -181.0, -5.0)):
         mj.mj_resetData(sim_model, sim_data)
-        for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(design, th2).qpos(float(th1))):
-            sim_data.qpos[sim_model.joint(name).qposadr[0]] = q
+        _set_pose(sim_model, sim_data, design, th2, float(th1))
         mj.mj_forward(sim_model, sim_data)
         if all(mj.mj_geomDistance(sim_model, sim_data, sim_model.geom(ph).id, g, design.l1, None) > 1e-3 * design.l1
                for ph in ("proximal", "distal") for g in geoms):
@@ -560,10 +565,10 @@ def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
             frames.append((d.time, d.qpos.copy()))
             break
     keep = np.unique(np.linspace(0, len(frames) - 1, FRAMES).round().astype(int))
-    return Grasp(events, _rest(m, d, design, geoms, events), [frames[i] for i in keep], m)
+    return Grasp(events, _end_state(m, d, design, geoms, events), [frames[i] for i in keep], m)
 
 
-def _rest(m, d, design: Design, geoms, events) -> dict:
+def _end_state(m, d, design: Design, geoms, events) -> dict:
     """The state at the end of a grasp run: contact distances, θ2, forces, and the outcome."""
     tch = _touching(m, d, geoms)
     th2 = float(d.qpos[m.joint("theta2").qposadr[0]])
@@ -626,7 +631,7 @@ def _why_no_grasp(design: Design, rest: dict, f1c: float, f2c: float) -> str | N
         return (f"eq. (2) gives f1 = {f1c:.4g} N, f2 = {f2c:.4g} N where both phalanges touch: the two-contact grasp "
                 "cannot hold")
     th2 = rest["theta2"]
-    tau2 = float(-design.R(th2) * design.torque + design.T2(th2))
+    tau2 = float(distal_torque(design.R(th2), design.T2(th2), design.torque))
     if rest["outcome"] == PROXIMAL_ONLY and at_limit(design, th2) and tau2 <= 0:
         return (f"the distal phalanx stays at its limit theta2 = {math.degrees(th2):.3g} deg: the transmission and "
                 f"spring give it -R Ta + T2 = {1e3 * tau2:.4g} N*mm <= 0 there, so it never closes on the object")
