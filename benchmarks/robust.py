@@ -20,7 +20,7 @@ import numpy as np
 from synth.criteria.ejection import ejection_report
 from synth.criteria.stability import mu_star
 from synth.files.finger_file import Tolerance, load_analysis
-from synth.robust import Toleranced, worst_of
+from synth.tolerance import Toleranced, worst_of
 
 ROOT = Path(__file__).resolve().parents[1]
 

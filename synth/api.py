@@ -34,6 +34,7 @@ from .files.toml import read_toml
 from .pareto import front, parse_objectives
 from .problem import CylinderTarget, Requirements, check_sign
 from .report import outcome_dict
+from .robust import RobustResult
 from .robust import robust as robust_report
 from .sim.mujoco import failures
 from .sim.mujoco import simulate as run_simulation  # imports MuJoCo (the `sim` extra) only when run
@@ -233,30 +234,12 @@ def export(design, path: str | Path, theta2: float | None = None) -> Path:
     return atomic(path, lambda tmp: write(f.design, th, fmt, tmp))
 
 
-@dataclass(frozen=True)
-class RobustResult:
-    """`synth robust`: a finger over its manufacturing tolerances (the file's ``[tolerances]``)."""
-
-    samples: int  #: Monte Carlo samples (scrambled Sobol)
-    probability: dict  #: property → {"estimate", "low", "high"}: the 95 % Wilson interval over the samples
-    survives_worst_case: dict  #: property → whether it holds over the whole tolerance box
-    most_sensitive: tuple  #: (quantity, parameter, ∂q/∂p × band) ranked, largest first
-    values: dict = field(repr=False, default=None)  #: each quantity at the samples (numpy arrays)
-    _json: dict = field(repr=False, default=None)
-
-    def to_dict(self) -> dict:
-        """The JSON of `synth robust --json` (SI)."""
-        return copy.deepcopy(self._json)
-
-
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None) -> RobustResult:
-    """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table."""
+    """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table.
+    ``progress(done, total)``: the samples whose μ* is computed."""
     if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
         raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
-    rep, vals = robust_report(_finger(finger), samples, seed, progress)
-    return RobustResult(rep["samples"], rep["probability"], rep["survives_worst_case"],
-                        tuple((m["quantity"], m["parameter"], m["scaled_sensitivity"]) for m in rep["most_sensitive"]),
-                        vals, rep)
+    return robust_report(_finger(finger), samples, seed, progress)
 
 
 @dataclass(frozen=True)

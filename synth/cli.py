@@ -246,23 +246,20 @@ def _atlas(args) -> int:
 
 
 def _robust(args) -> int:
-    from .files.finger_file import load_analysis
+    from .api import robust
     from .report import robust_summary
-    from .robust import robust
 
-    inp = load_analysis(args.file)
-    if not 16 <= args.samples <= 1_000_000:
-        raise InputError("--samples", args.samples, "must be a whole number from 16 to 1000000", "e.g. --samples 2000")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     with _progress(args, args.samples, "sample") as bar:
-        report, values = robust(inp, args.samples, args.seed, bar)
+        res = robust(args.file, args.samples, args.seed, bar)
+    report = res.to_dict()
     if plot_dir is not None:
         from .plots import robust_figures, save
 
-        hist, tor = robust_figures(report, values)
+        hist, tor = robust_figures(res)
         report["plots"] = [str(save(hist, plot_dir / f"histograms.{args.format}")),
                            str(save(tor, plot_dir / f"tornado.{args.format}"))]
-    print(dumps(report) if args.json else robust_summary(report))
+    print(dumps(report) if args.json else robust_summary(res))
     return 0
 
 
@@ -385,7 +382,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except InputError as e:
-        print(f"synth: error: {e}", file=sys.stderr)
+        opt = "--" + e.field.replace("_", "-")  # a keyword of the library call is an option here
+        msg = str(e)
+        if e.field in vars(args) and any(a.startswith(opt) for a in (argv if argv is not None else sys.argv)):
+            msg = opt + msg[len(e.field):]
+        print(f"synth: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("synth: interrupted", file=sys.stderr)

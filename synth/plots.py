@@ -438,10 +438,11 @@ def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) 
 
 
 @styled
-def robust_figures(report: dict, values: dict):
-    """(histograms, tornado) of `synth robust`: the key quantities over the samples with the nominal
-    value and the worst-case interval marked, and the scaled sensitivities ranked per quantity."""
-    qs = report["quantities"]
+def robust_figures(r):
+    """(histograms, tornado) of `synth robust` (a :class:`synth.robust.RobustResult`): the key quantities over
+    the samples with the nominal value and the worst-case interval marked, and the scaled sensitivities ranked
+    per quantity."""
+    qs = r.quantities
     keys = [k for k in ("mu_star", "closing_ejection_margin", "assembly_margin") if k in qs]
     keys += [k for k in qs if k.startswith(("f1[", "f2["))][:6 - len(keys)]
     cols = 3
@@ -449,15 +450,15 @@ def robust_figures(report: dict, values: dict):
     hist = Figure(figsize=(4.2 * cols, 3.2 * rows))
     axes = hist.subplots(rows, cols, squeeze=False)
     for ax, k in zip(axes.flat, keys):
-        q, v = qs[k], np.asarray(values[k], float)
+        q, v = qs[k], np.asarray(r.values[k], float)
         v = v[np.isfinite(v)]
-        unit = f" [{q['unit']}]" if q["unit"] else ""
+        unit = f" [{q.unit}]" if q.unit else ""
         ax.hist(v, bins=40, color="#9ecae1", gid=f"hist_{k}", label="samples")
-        ax.axvline(q["nominal"], color="k", lw=1.5, gid=f"nominal_{k}", label="nominal")
-        w = q["worst_case"]
-        if w["min"] is not None:
-            ax.axvspan(w["min"], w["max"], color="tab:red", alpha=0.12, gid=f"worst_{k}", label="worst-case interval")
-            for x in (w["min"], w["max"]):
+        ax.axvline(q.nominal, color="k", lw=1.5, gid=f"nominal_{k}", label="nominal")
+        w = q.worst_case
+        if w.lo is not None:
+            ax.axvspan(w.lo, w.hi, color="tab:red", alpha=0.12, gid=f"worst_{k}", label="worst-case interval")
+            for x in (w.lo, w.hi):
                 ax.axvline(x, color="tab:red", ls="--", lw=1)
         ax.set_title(METRIC_LABELS.get(k, (k,))[0] + unit, fontsize=9.5)
         ax.tick_params(labelsize=8)
@@ -469,11 +470,11 @@ def robust_figures(report: dict, values: dict):
     tor = Figure(figsize=(4.2 * cols, 2.6 * rows))
     axes = tor.subplots(rows, cols, squeeze=False)
     for ax, k in zip(axes.flat, keys):
-        sens = sorted(qs[k]["sensitivity"].items(), key=lambda kv: abs(kv[1]))
+        sens = sorted(qs[k].sensitivity.items(), key=lambda kv: abs(kv[1]))
         names, vals = [n.replace("_", " ") for n, _ in sens], [x for _, x in sens]
         ax.barh(names, vals, color=["tab:red" if x > 0 else "tab:blue" for x in vals], gid=f"tornado_{k}")
         ax.axvline(0, color="k", lw=0.6)
-        unit = f" [{qs[k]['unit']}]" if qs[k]["unit"] else ""
+        unit = f" [{qs[k].unit}]" if qs[k].unit else ""
         ax.set_title(f"{METRIC_LABELS.get(k, (k,))[0]}: change over one band{unit}", fontsize=9)
         ax.tick_params(labelsize=8)
         ax.xaxis.set_major_locator(MaxNLocator(5))

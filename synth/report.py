@@ -140,14 +140,16 @@ def outcome_dict(req, out) -> dict:
         "wall_time_s": r.wall_time_s,
         "objective": r.objective,
         "solver_max_violation": r.max_violation,
-        "attempts": out.attempts,
-        **({"isotropy": out.isotropy} if out.isotropy else {}),
+        "attempts": [{"solver": a.solver, "status": a.status, "success": a.success, "iterations": a.n_iter,
+                      "wall_time_s": a.wall_time_s, "objective": a.objective, "max_violation": a.max_violation}
+                     for a in out.attempts],
+        **({"isotropy": out.isotropy.to_dict()} if out.isotropy else {}),
         "active_bounds": [_bound_json(b) for b in req.at_bounds(r.x)] if design is not None else [],
         "verification": ver.to_dict(),
         "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
         **({"catalogue": out.catalogue} if out.catalogue else {}),
-        **({"robust": out.robust} if out.robust else {}),
+        **({"robust": out.robust.to_dict()} if out.robust else {}),
     }
 
 
@@ -288,31 +290,30 @@ def _q(x, unit: str) -> str:
     return "-" if x is None else quantity(x, unit)
 
 
-def robust_summary(r: dict) -> str:
-    """Text of `synth robust`: probabilities, quantiles, the worst case and the sensitivities."""
+def robust_summary(r) -> str:
+    """Text of `synth robust` (a :class:`synth.robust.RobustResult`): probabilities, quantiles, the worst case
+    and the sensitivities."""
 
-    tols = ", ".join(f"{t['parameter']} ±{fmt(t['band'], BY_NAME[t['parameter']].kind)}"
-                     + (" (normal)" if t["distribution"] == "normal" else "") for t in r["tolerances"])
-    L = [f"tolerances: {tols}", f"{r['samples']} samples, {r['sampler']}, seed {r['seed']}", "",
+    tols = ", ".join(f"{t.parameter} ±{fmt(t.band, BY_NAME[t.parameter].kind)}"
+                     + (" (normal)" if t.distribution == "normal" else "") for t in r.tolerances)
+    L = [f"tolerances: {tols}", f"{r.samples} samples, {r.sampler}, seed {r.seed}", "",
          "probability over the samples (95 % confidence interval):"]
-    for k, p in r["probability"].items():
-        L.append(f"  {k.replace('_', ' '):28s} {100 * p['probability']:6.2f} %  "
-                 f"[{100 * p['ci95'][0]:.2f}, {100 * p['ci95'][1]:.2f}]")
+    for k, p in r.probability.items():
+        L.append(f"  {k.replace('_', ' '):28s} {100 * p.probability:6.2f} %  "
+                 f"[{100 * p.ci95[0]:.2f}, {100 * p.ci95[1]:.2f}]")
     L += ["", f"{'quantity':26s} {'nominal':>10s} {'p1':>10s} {'p50':>10s} {'p99':>10s}   worst case (min .. max)"]
-    for name, q in r["quantities"].items():
-        u = q["unit"]
-        qs = q["quantiles"] or {}
-        w = q["worst_case"]
-        L.append(f"{name:26s} {_q(q['nominal'], u):>10s} {_q(qs.get('p01'), u):>10s} {_q(qs.get('p50'), u):>10s} "
-                 f"{_q(qs.get('p99'), u):>10s}   {_q(w['min'], u)} .. {_q(w['max'], u)}  ({w['min_method']}"
-                 + ("" if w["min_method"] == w["max_method"] else f" / {w['max_method']}") + ")")
-    ok = r["survives_worst_case"]
+    for name, q in r.quantities.items():
+        u, w = q.unit, q.worst_case
+        qs = q.quantiles or (None, None, None)
+        L.append(f"{name:26s} {_q(q.nominal, u):>10s} " + " ".join(f"{_q(x, u):>10s}" for x in qs)
+                 + f"   {_q(w.lo, u)} .. {_q(w.hi, u)}  ({w.lo_method}"
+                 + ("" if w.lo_method == w.hi_method else f" / {w.hi_method}") + ")")
     L += ["", "over the whole tolerance box: " + ", ".join(f"{k.replace('_', ' ')} {'yes' if v else 'NO'}"
-                                                       for k, v in ok.items())]
+                                                       for k, v in r.survives_worst_case.items())]
     L.append("most sensitive (dq/dp x band at the nominal):")
-    for m in r["most_sensitive"]:
-        u = r["quantities"][m["quantity"]]["unit"]
-        L.append(f"  {m['quantity']:24s} <- {m['parameter']:22s} {m['scaled_sensitivity']:+.4g}" + (f" {u}" if u else ""))
+    for m in r.most_sensitive:
+        u = r.quantities[m.quantity].unit
+        L.append(f"  {m.quantity:24s} <- {m.parameter:22s} {m.scaled_sensitivity:+.4g}" + (f" {u}" if u else ""))
     return "\n".join(L)
 
 

@@ -1,252 +1,103 @@
-"""`synth robust`: what a finger's claims become once its parts are made to tolerance.
-
-The toleranced finger is a :class:`synth.problem.Requirements` whose toleranced parameters are free
-in their bands and the rest fixed, so every quantity comes from the same expressions as the solvers
-(:func:`synth.problem.target_forces`, the fingertip margin, the linkage's closure), evaluated with
-numpy on all samples at once or with CasADi for derivatives and the worst-case NLPs.
-
-Quantities (SI): ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N]; ``closing_ejection_margin``,
-min over the range of k1·k2·f1 at the fingertip / (Ta·l1) (≥ 0 iff free of closing-ejection);
-``assembly_margin`` (linkages), min over the range of sin²δ of the loop (≥ 0 iff it closes); ``mu_star``.
-"""
+"""`synth robust`: what a finger's claims become once its parts are made to tolerance: Monte Carlo over the
+tolerance box (:class:`synth.tolerance.Toleranced`), its worst case and the ranked sensitivities."""
 from __future__ import annotations
 
 import math
 import time
-import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .criteria.ejection import tip_margin
-from .criteria.stability import grid_span, mu_star_circles_batch
-from .errors import InputError, SynthError
-from .ops import CASADI, NUMPY
-from .parameters import PARAMETERS
-from .problem import (
-    ContactTarget,
-    Fixed,
-    Free,
-    Requirements,
-    ratio_and_disc,
-    target_forces,
-)
-from .solvers import ipopt_stats
-from .solvers.nlp import IPOPT
-from .statics import spring_torque
-from .verify import Check, force_checks
+from .tolerance import CORNERS_MAX, SEED, Toleranced, Worst, worst_of
 
-SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
 DEFAULT_SAMPLES = 2000
-GRID = 241  # θ2 samples of the margins over the range (the NLPs use GRID_NLP)
-GRID_NLP = 61
-CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
 Z95 = 1.959963984540054
 
 
-@dataclass
-class Worst:
-    """min and max of one quantity over the tolerance box, and which method found each."""
+@dataclass(frozen=True)
+class Band:
+    """One toleranced parameter: its nominal value and half-band (SI, as the parameter) and its distribution."""
 
-    lo: float
-    hi: float
-    lo_method: str
-    hi_method: str
-    monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth, or not checked)
+    parameter: str
+    nominal: float
+    band: float
+    distribution: str  #: "uniform" on ±band, or "normal" with σ = band/3 truncated at ±band
 
-
-class Toleranced:
-    """A finger file's design with its [tolerances]: the box, the samples and the quantities."""
-
-    def __init__(self, design, targets, tolerances):
-        """The design with each toleranced parameter free in ±band and the rest fixed; targets are
-        ContactTargets and CylinderTargets as in a requirements file."""
-        if not tolerances:
-            raise InputError("tolerances", None, "the file has no [tolerances] table",
-                             'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
-        d = design
-        kind = d.transmission.kind
-        params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
-        self.tolerances = tolerances
-        for t in tolerances:
-            x = params[t.name].value
-            half = abs(t.delta(x, 1))
-            params[t.name] = Free(x - half, x + half)
-        lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
-        self.req = Requirements(kind, params, tuple(targets), getattr(d.transmission, "mode", "left"), lim,
-                                closing_ejection_free=True)
-        self.design = d
-        self.names = self.req.free_names()
-        self.lo, self.hi = self.req.bounds()
-        self.nominal = (self.lo + self.hi) / 2
-        self.dist = {t.name: t.distribution for t in tolerances}
-        self.range = grid_span(d)  # the nominal's range of motion, where the margins are required
-        self.grid = np.linspace(*self.range, GRID)
-        self.data = [np.asarray(t.data(), float) for t in targets]
-        self._solvers: dict = {}  # IPOPT solvers of the worst-case refinements, built once each
-
-    @classmethod
-    def of_file(cls, inp) -> "Toleranced":
-        """A finger file's design and [tolerances]; its contacts held, its objects wrapped."""
-        explicit = inp.contacts[:len(inp.contacts) - len(inp.objects)]
-        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
-        return cls(inp.design, targets, inp.tolerances)
-
-    # -- the quantities ------------------------------------------------------------------------
-    def names_q(self) -> list[str]:
-        out = []
-        for i in range(len(self.req.targets)):
-            out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
-        out.append("closing_ejection_margin")
-        if self.req.transmission == "linkage":
-            out.append("assembly_margin")
-        return out
-
-    def smooth(self, X, ops=NUMPY, grid=None) -> dict:
-        """Each quantity at the points X (free parameters × points, SI); grid quantities are
-        (θ2 samples × points) arrays, not yet reduced over θ2."""
-        v = self.req.values(X)
-        out = {}
-        for i in range(len(self.req.targets)):
-            f1, f2, *_ = target_forces(self.req, v, i, self.data[i], ops)
-            out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f1, f2, f1 - f2
-        th = self.grid[:, None] if grid is None else grid
-        R, disc, _ = ratio_and_disc(self.req, v, th, ops)
-        T2 = spring_torque(th, v["ks"], v["theta2_0"])
-        out["closing_ejection_margin"] = tip_margin(th, v["l1"], v["l2"], R, T2, v["Ta"], ops) / (v["Ta"] * v["l1"])
-        if self.req.transmission == "linkage":
-            out["assembly_margin"] = disc
-        return out
-
-    def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
-        """Every smooth quantity at the points P (points × free parameters), vectorised; grid ones
-        reduced by their min over θ2. A force where the linkage does not close is NaN."""
-        with np.errstate(all="ignore"):
-            q = self.smooth(P.T)
-        n = len(P)
-        out = {k: np.broadcast_to(np.asarray(v, float), (GRID, n)).min(axis=0) if k.endswith("margin")
-               else np.broadcast_to(np.asarray(v, float), (n,)).copy() for k, v in q.items()}
-        if "assembly_margin" in out:
-            bad = out["assembly_margin"] < 0
-            for k in out:
-                if k.startswith("f"):
-                    out[k][bad] = np.nan
-        return out
-
-    def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250) -> np.ndarray:
-        """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of
-        ``chunk`` designs, each reported to ``progress(done, total)``."""
-        out = np.full(len(P), np.nan)
-        for start in range(0, len(P), chunk):
-            designs, idx = [], []
-            for j in range(start, min(start + chunk, len(P))):
-                try:
-                    designs.append(self.req.design(P[j]))
-                    idx.append(j)
-                except SynthError:
-                    pass
-            if designs:
-                out[idx] = mu_star_circles_batch(designs)
-            if progress:
-                progress(min(start + chunk, len(P)), len(P))
-        return out
-
-    # -- sampling --------------------------------------------------------------------------------
-    def samples(self, n: int, seed: int = SEED) -> np.ndarray:
-        """n points of a scrambled Sobol sequence mapped onto the box: uniform on ±band, or normal with
-        σ = band/3 truncated at ±band."""
-        from scipy.special import ndtri
-        from scipy.stats import qmc  # ~2 s to import: only here
-
-        with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
-            warnings.simplefilter("ignore", UserWarning)
-            u = qmc.Sobol(len(self.names), scramble=True, seed=seed).random(n)
-        half = (self.hi - self.lo) / 2
-        z = np.empty_like(u)
-        for j, name in enumerate(self.names):
-            if self.dist[name] == "normal":
-                z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1)
-            else:
-                z[:, j] = 2 * u[:, j] - 1
-        return self.nominal + z * half
-
-    def corners(self) -> np.ndarray:
-        n = len(self.names)
-        bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
-        return self.lo + bits * (self.hi - self.lo)
-
-    # -- derivatives and the worst case -------------------------------------------------------------
-    def _casadi(self, name: str):
-        """CasADi Functions of one quantity, built once: q(x, θ2) and its gradient in x, and for a grid
-        quantity q at the GRID_NLP samples, q_grid(x)."""
-        import casadi as ca
-
-        if not hasattr(self, "_fun"):
-            x, th = ca.SX.sym("x", len(self.names)), ca.SX.sym("th")
-            at = self.smooth(x, CASADI, grid=th)
-            grid = self.smooth(x, CASADI, grid=ca.DM(np.linspace(*self.range, GRID_NLP)))
-            self._fun = {k: (ca.Function("q", [x, th], [q]), ca.Function("dq", [x, th], [ca.gradient(q, x)]),
-                             ca.Function("qg", [x], [grid[k]]) if k.endswith("margin") else None)
-                         for k, q in at.items()}
-        return self._fun[name]
-
-    def worst_theta(self, name: str, P: np.ndarray) -> np.ndarray:
-        """The θ2 of the grid where a grid quantity is least, at each point of P (0 for the others)."""
-        if not name.endswith("margin"):
-            return np.zeros(len(P))
-        with np.errstate(all="ignore"):
-            vals = np.broadcast_to(np.asarray(self.smooth(P.T)[name], float), (GRID, len(P)))
-        return self.grid[np.argmin(np.where(np.isnan(vals), np.inf, vals), axis=0)]
-
-    def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
-        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
-        ths = self.worst_theta(name, P)
-        return np.array(self._casadi(name)[1].map(len(P))(P.T, ths.reshape(1, -1))).T
-
-    def refine(self, name: str, x0: np.ndarray, sense: int) -> tuple[float, np.ndarray] | None:
-        """A local IPOPT solve of min (sense = 1) or max (sense = −1) of q over the box from x0.
-
-        Grid quantities: the min over θ2 is taken jointly, min over (x, θ2) of q; its max is an
-        epigraph, max t with t ≤ q(x, θ2_j) on GRID_NLP samples."""
-        import casadi as ca
+    def to_dict(self) -> dict:
+        return {"parameter": self.parameter, "nominal": self.nominal, "band": self.band,
+                "distribution": self.distribution}
 
 
-        REFINE = IPOPT | {"ipopt.hessian_approximation": "limited-memory"}  # no Hessian to generate
-        n = len(self.names)
-        span = self.hi - self.lo
-        z0 = (x0 - self.lo) / span
-        _, _, q_grid = self._casadi(name)
-        if q_grid is not None and sense == -1:  # the max of a min over θ2: an epigraph, per quantity
-            z, t = ca.SX.sym("z", n), ca.SX.sym("t")
-            q0 = float(np.nanmin(np.array(q_grid(x0))))
-            solver = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, t), "f": -t,
-                                                  "g": q_grid(self.lo + span * z) - t}, REFINE)
-            sol = solver(x0=np.r_[z0, q0], lbx=np.r_[np.zeros(n), -np.inf], ubx=np.r_[np.ones(n), np.inf],
-                         lbg=np.zeros(GRID_NLP), ubg=np.full(GRID_NLP, np.inf))
-            return self._checked(name, solver, sol, span)
-        # everything else: one NLP for every quantity and both senses, built once, over (x, θ2):
-        # min s·Σ w_k q_k(x, θ2) with w one-hot and s = ±1 as parameters (θ2 moves only grid quantities)
-        names = self.names_q()
-        if "all" not in self._solvers:
-            z, th = ca.SX.sym("z", n), ca.SX.sym("th")
-            w, sgn = ca.SX.sym("w", len(names)), ca.SX.sym("s")
-            x = self.lo + span * z
-            f = sgn * sum(w[k] * self._casadi(q)[0](x, th) for k, q in enumerate(names))
-            self._solvers["all"] = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, th), "p": ca.vertcat(w, sgn),
-                                                                "f": f}, REFINE)
-        t0 = float(self.worst_theta(name, x0[None, :])[0])  # start at the start's worst θ2
-        solver = self._solvers["all"]
-        sol = solver(x0=np.r_[z0, t0], p=np.r_[np.eye(len(names))[names.index(name)], sense],
-                     lbx=np.r_[np.zeros(n), self.range[0]], ubx=np.r_[np.ones(n), self.range[1]])
-        return self._checked(name, solver, sol, span)
+@dataclass(frozen=True)
+class Quantity:
+    """One quantity over the box (unit N for forces, "" for margins and μ*): nominal, sample quantiles
+    (p01, p50, p99; None if no sample is finite), sample extremes, worst case, and ∂q/∂p × band at the nominal."""
 
-    def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
-        """A refinement's point, its value checked on the full θ2 grid (not the NLP's)."""
-        if not ipopt_stats(solver)["success"]:
-            return None
-        xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:len(self.names)], 0, 1)
-        val = float(self.evaluate(xs[None, :])[name][0])
-        return (val, xs) if math.isfinite(val) else None
+    unit: str
+    nominal: float
+    quantiles: tuple[float, float, float] | None
+    samples_min: float | None
+    samples_max: float | None
+    worst_case: Worst
+    sensitivity: dict[str, float]
+
+    def to_dict(self) -> dict:
+        qs = None if self.quantiles is None else dict(zip(("p01", "p50", "p99"), self.quantiles))
+        return {"unit": self.unit, "nominal": self.nominal, "quantiles": qs, "samples_min": self.samples_min,
+                "samples_max": self.samples_max, "worst_case": self.worst_case.to_dict(),
+                "sensitivity": dict(self.sensitivity)}
+
+
+@dataclass(frozen=True)
+class Probability:
+    """A property's share of the samples, with its 95 % Wilson interval (low, high)."""
+
+    probability: float
+    ci95: tuple[float, float]
+    samples: int
+
+    def to_dict(self) -> dict:
+        return {"probability": self.probability, "ci95": list(self.ci95), "samples": self.samples}
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """∂q/∂p × band at the nominal: the change of ``quantity`` over one band of ``parameter`` (q's unit)."""
+
+    quantity: str
+    parameter: str
+    scaled_sensitivity: float
+
+
+@dataclass(frozen=True)
+class RobustResult:
+    """`synth robust`: a finger over its manufacturing tolerances (the file's ``[tolerances]``)."""
+
+    tolerances: tuple[Band, ...]  #: the toleranced parameters
+    samples: int  #: Monte Carlo samples
+    seed: int  #: of the scrambled Sobol sequence
+    sampler: str
+    probability: dict[str, Probability]  #: closing_ejection_free, forces_positive, assembles_over_the_range
+    survives_worst_case: dict[str, bool]  #: each property, over the whole box by the worst case
+    quantities: dict[str, Quantity]  #: f1[i], f2[i], f1-f2[i] [N], closing_ejection_margin, assembly_margin, mu_star
+    most_sensitive: tuple[Sensitivity, ...]  #: the eight largest |∂q/∂p × band|, largest first
+    timing_s: dict[str, float]  #: monte_carlo_smooth, monte_carlo_mu_star [s]
+    values: dict[str, np.ndarray] = field(repr=False, default_factory=dict)  #: each quantity at the samples
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth robust --json` (SI)."""
+        return {"tolerances": [t.to_dict() for t in self.tolerances], "samples": self.samples, "seed": self.seed,
+                "sampler": self.sampler, "probability": {k: p.to_dict() for k, p in self.probability.items()},
+                "survives_worst_case": dict(self.survives_worst_case),
+                "quantities": {k: q.to_dict() for k, q in self.quantities.items()},
+                "most_sensitive": [vars(s).copy() for s in self.most_sensitive], "timing_s": dict(self.timing_s)}
+
+    def _repr_markdown_(self) -> str:
+        rows = [f"**{self.samples} samples** over {', '.join(t.parameter for t in self.tolerances)}", "",
+                "| property | probability | 95 % interval | whole box |", "|---|---|---|---|"]
+        rows += [f"| {k} | {100 * p.probability:.2f} % | {100 * p.ci95[0]:.2f} – {100 * p.ci95[1]:.2f} % | "
+                 f"{'yes' if self.survives_worst_case.get(k) else 'no'} |" for k, p in self.probability.items()]
+        return "\n".join(rows)
 
 
 def _wilson(k: int, n: int) -> tuple[float, float]:
@@ -260,45 +111,16 @@ def _wilson(k: int, n: int) -> tuple[float, float]:
     return (0.0 if k == 0 else max(0.0, mid - half), 1.0 if k == n else min(1.0, mid + half))
 
 
-def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
-    """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
-    from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
-    cand = {1: [], -1: []}  # sense → (value, method)
-    if C is not None:
-        cv = Cv[name]
-        for sense in (1, -1):
-            j = int(np.nanargmin(sense * cv))
-            cand[sense].append((cv[j], "corners", C[j]))
-    else:  # too many corners: the gradient-sign corners of the nominal
-        g = tol.gradients(name, tol.nominal[None, :])[0]
-        for sense in (1, -1):
-            x = np.where(sense * g > 0, tol.lo, tol.hi)
-            cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
-    for sense in (1, -1):
-        start = cand[sense][0][2]
-        r = tol.refine(name, start, sense)
-        if r is not None:
-            cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
-    lo = min(cand[1], key=lambda c: c[0])
-    hi = max(cand[-1], key=lambda c: c[0])
-    mono = None
-    if P is not None:
-        signs = np.sign(tol.gradients(name, P[: min(len(P), 256)]))
-        mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
-    return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
-
-
-def _spread(v: np.ndarray) -> dict:
+def _spread(v: np.ndarray) -> tuple[tuple[float, float, float] | None, float | None, float | None]:
     """Quantiles (1, 50, 99 %) and extremes of the finite samples of one quantity."""
     v = v[np.isfinite(v)]
     if not v.size:
-        return {"quantiles": None, "samples_min": None, "samples_max": None}
+        return None, None, None
     q = np.quantile(v, [0.01, 0.5, 0.99])
-    return {"quantiles": {"p01": float(q[0]), "p50": float(q[1]), "p99": float(q[2])},
-            "samples_min": float(v.min()), "samples_max": float(v.max())}
+    return (float(q[0]), float(q[1]), float(q[2])), float(v.min()), float(v.max())
 
 
-def _mu_report(tol: Toleranced, mu: np.ndarray, C) -> dict:
+def _mu_quantity(tol: Toleranced, mu: np.ndarray, C) -> Quantity:
     """μ*: its spread, a range from the corners and samples (piecewise smooth: not certified), and
     sensitivities by central differences over half the band."""
     muc = tol.mu_star(C) if C is not None and len(C) <= 256 else None
@@ -312,14 +134,11 @@ def _mu_report(tol: Toleranced, mu: np.ndarray, C) -> dict:
         a, b = tol.mu_star(np.array([tol.nominal + e, tol.nominal - e]))
         sens[n] = float(a - b)  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
     how = ("corners and samples" if muc is not None else "samples") + ", not certified (mu* is piecewise smooth)"
-    return {"unit": "", "nominal": float(tol.mu_star(tol.nominal[None, :])[0]), **_spread(mu),
-            "worst_case": {"min": float(pool.min()) if pool.size else None,
-                           "max": float(pool.max()) if pool.size else None,
-                           "min_method": how, "max_method": how, "monotone_over_samples": None},
-            "sensitivity": sens}
+    lo, hi = (float(pool.min()), float(pool.max())) if pool.size else (None, None)
+    return Quantity("", float(tol.mu_star(tol.nominal[None, :])[0]), *_spread(mu), Worst(lo, hi, how, how, None), sens)
 
 
-def _verdicts(vals: dict, quantities: dict, n: int) -> tuple[dict, dict]:
+def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict, dict]:
     """(probability of each property over the samples with its 95 % interval, whether it holds over
     the whole box by the worst case)."""
     forces = [k for k in quantities if k.startswith(("f1[", "f2["))]
@@ -331,16 +150,15 @@ def _verdicts(vals: dict, quantities: dict, n: int) -> tuple[dict, dict]:
     probability, worst = {}, {}
     for k, (q, ok) in props.items():
         m = int(np.sum(ok))
-        probability[k] = {"probability": m / n, "ci95": list(_wilson(m, n)), "samples": n}
-        worst[k] = (all(quantities[f]["worst_case"]["min"] > 0 for f in forces) if q is None
-                    else quantities[q]["worst_case"]["min"] >= 0)
+        probability[k] = Probability(m / n, _wilson(m, n), n)
+        worst[k] = (all(quantities[f].worst_case.lo > 0 for f in forces) if q is None
+                    else quantities[q].worst_case.lo >= 0)
     return probability, worst
 
 
-def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> tuple[dict, dict]:
-    """Monte Carlo, worst case and sensitivities of a toleranced finger file: a JSON-ready report (SI),
-    and each quantity's values at the samples (for the histograms). ``progress(done, total)``: the
-    samples whose μ* is computed."""
+def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> RobustResult:
+    """Monte Carlo, worst case and sensitivities of a toleranced finger file (a
+    :class:`synth.files.finger_file.AnalysisInput`). ``progress(done, total)``: the samples whose μ* is computed."""
     tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()
     P = tol.samples(samples, seed)
@@ -354,67 +172,15 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None)
     Cv = tol.evaluate(C) if C is not None else None
     quantities = {}
     for name in tol.names_q():
-        w = worst_of(tol, name, P, C, Cv)
-        g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2
-        quantities[name] = {
-            "unit": "N" if name.startswith("f") else "", "nominal": float(nom[name][0]), **_spread(vals[name]),
-            "worst_case": {"min": w.lo, "max": w.hi, "min_method": w.lo_method, "max_method": w.hi_method,
-                           "monotone_over_samples": w.monotone},
-            "sensitivity": {n: float(x) for n, x in zip(tol.names, g)},  # ∂q/∂p × band at the nominal
-        }
-    quantities["mu_star"] = _mu_report(tol, mu, C)
+        g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2  # ∂q/∂p × band at the nominal
+        quantities[name] = Quantity("N" if name.startswith("f") else "", float(nom[name][0]), *_spread(vals[name]),
+                                    worst_of(tol, name, P, C, Cv), {n: float(x) for n, x in zip(tol.names, g)})
+    quantities["mu_star"] = _mu_quantity(tol, mu, C)
     probability, worst_ok = _verdicts(vals, quantities, len(P))
-    ranking = sorted(((s, q, p) for q, d in quantities.items() for p, s in d["sensitivity"].items()),
-                     key=lambda r: -abs(r[0]))
-    report = {
-        "tolerances": [{"parameter": t.name, "nominal": float(tol.nominal[tol.names.index(t.name)]),
-                        "band": float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2),
-                        "distribution": t.distribution} for t in tol.tolerances],
-        "samples": len(P), "seed": seed, "sampler": "scrambled Sobol (scipy.stats.qmc)",
-        "probability": probability,
-        "survives_worst_case": worst_ok,
-        "quantities": quantities,
-        "most_sensitive": [{"quantity": q, "parameter": p, "scaled_sensitivity": s} for s, q, p in ranking[:8]],
-        "timing_s": {"monte_carlo_smooth": t_mc, "monte_carlo_mu_star": t_mu},
-    }
-    return report, vals | {"mu_star": mu}
-
-
-def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
-    """The least μ* at the nominal design and the corners C (−inf if none can be built)."""
-    mu = tol.mu_star(np.vstack([tol.nominal[None, :], C]))
-    return float(np.nanmin(mu)) if np.isfinite(mu).any() else -math.inf
-
-
-def worst_case_checks(req: Requirements, x) -> dict:
-    """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
-    Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
-
-    tol = Toleranced(req.design(x), req.targets, req.tolerances)
-    C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
-    Cv = tol.evaluate(C) if C is not None else None
-    worst = {k: worst_of(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
-    forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
-    how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
-    out = {}
-    if forces:
-        out |= force_checks(req, min(w.lo for w in forces), max(w.hi for w in forces),
-                            tol.design.torque / tol.design.l1, "robust.", {"method": how(forces)})
-    if req.closing_ejection_free:
-        w = worst["closing_ejection_margin"]
-        out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
-                                                              detail={"value_is": "closing_ejection_margin",
-                                                                      "method": [w.lo_method]})
-    if req.min_mu_star is not None and C is not None:
-        low = corner_mu_star(tol, C)
-        out["robust.stability.min_mu_star"] = Check(
-            bool(low >= req.min_mu_star), low, ">=", req.min_mu_star, "",
-            detail={"method": ["corners (circle quadrature)"], "certified": False,
-                    "value_is": "the least mu* at the nominal design and the corners of the box (mu* is only "
-                                "piecewise smooth: its minimum may lie inside the box)"})
-    if "assembly_margin" in worst:
-        w = worst["assembly_margin"]
-        out["robust.linkage.assembly"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
-                                               detail={"value_is": "assembly_margin (sin^2 of the loop angle)",
-                                                       "method": [w.lo_method]})
-    return out
+    ranking = sorted((Sensitivity(q, p, s) for q, d in quantities.items() for p, s in d.sensitivity.items()),
+                     key=lambda r: -abs(r.scaled_sensitivity))
+    bands = tuple(Band(t.name, float(tol.nominal[tol.names.index(t.name)]),
+                       float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2), t.distribution) for t in tol.tolerances)
+    return RobustResult(bands, len(P), seed, "scrambled Sobol (scipy.stats.qmc)", probability, worst_ok, quantities,
+                        tuple(ranking[:8]), {"monte_carlo_smooth": t_mc, "monte_carlo_mu_star": t_mu},
+                        vals | {"mu_star": mu})

@@ -26,13 +26,13 @@ from .problem import (
     Tie,
     blocks,
 )
-from .robust import Toleranced, corner_mu_star, worst_case_checks
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
 from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
+from .tolerance import Toleranced, corner_mu_star
 from .units import SI, fmt, quantity
-from .verify import Verification, verify
+from .verify import Verification, verify, worst_case_checks
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
                "stability.min_mu_star")
@@ -48,16 +48,61 @@ class Outcome:
     verification: Verification
     message: str
     notes: list[str] = field(default_factory=list)
-    isotropy: dict = field(default_factory=dict)
-    attempts: list[dict] = field(default_factory=list)
+    isotropy: Isotropy | None = None  # how f1 = f2 was met, or why not (isotropy objective)
+    attempts: list[SolveResult] = field(default_factory=list)  # every solve, in order
     req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
     catalogue: dict = field(default_factory=dict)
-    robust: dict = field(default_factory=dict)  # robust synthesis: its isotropy beside the nominal design's
+    robust: RobustCost | None = None  # robust synthesis: its isotropy beside the nominal design's
+
+
+@dataclass
+class Isotropy:
+    """f1 = f2 met exactly, or the best achievable max |f1 − f2| [N], why, and which design was chosen
+    (``outcome``: "best_isotropy" or the μ* "fallback", described in ``fallback``)."""
+
+    exact: bool
+    best_error: float | None = None
+    reason: str = ""
+    outcome: str = ""
+    fallback: str = ""
+
+    def to_dict(self) -> dict:
+        if self.exact:
+            return {"exact": True}
+        return {"exact": False, "best_error": self.best_error, "unit": "N", "reason": self.reason,
+                "outcome": self.outcome, "fallback": self.fallback}
+
+
+@dataclass
+class RobustCost:
+    """Robust synthesis against the same requirements without tolerances: max |f1 − f2| [N] of each (None
+    when that one failed) and the difference (what robustness costs)."""
+
+    tolerances: str  # e.g. "distal_pulley_radius ±0.15 mm"
+    scenarios: int  # corners of the tolerance box
+    nominal_success: bool
+    nominal_isotropy_error: float | None
+    robust_isotropy_error: float | None
+    both_isotropy_exact: bool | None = None
+    mu_star: str = ""  # how min_mu_star is held over the box, when it is asked for
+
+    @property
+    def cost_isotropy_error(self) -> float | None:
+        if self.nominal_isotropy_error is None or self.robust_isotropy_error is None:
+            return None
+        return self.robust_isotropy_error - self.nominal_isotropy_error
+
+    def to_dict(self) -> dict:
+        out = {"tolerances": self.tolerances, "scenarios": self.scenarios,
+               **({"mu_star": self.mu_star} if self.mu_star else {}), "nominal_success": self.nominal_success,
+               "nominal_isotropy_error": self.nominal_isotropy_error, "robust_isotropy_error": self.robust_isotropy_error}
+        if self.cost_isotropy_error is not None:
+            out |= {"cost_isotropy_error": self.cost_isotropy_error, "both_isotropy_exact": self.both_isotropy_exact}
+        return out
 
 
 def _record(out: list, r: SolveResult) -> SolveResult:
-    out.append({"solver": r.solver, "status": r.status, "success": r.success, "iterations": r.n_iter,
-                "wall_time_s": r.wall_time_s, "objective": r.objective, "max_violation": r.max_violation})
+    out.append(r)
     return r
 
 
@@ -258,16 +303,13 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
     nominal = synthesize(replace(req, tolerances=()), progress)
     out = synthesize_catalogue(req, progress) if req.catalogue_names() else _solve(req, progress)
     tol = describe_tolerances(req)
-    out.robust = {"tolerances": tol, "scenarios": 2 ** len(req.tolerances),
-                  **({"mu_star": "min_mu_star is met at the nominal design and at every corner of the box, its "
-                                 "bound raised until they do (mu* is piecewise smooth: not certified inside the box)"}
-                     if req.min_mu_star is not None else {}),
-                  "nominal_success": nominal.success,
-                  "nominal_isotropy_error": nominal.verification.isotropy_error if nominal.success else None,
-                  "robust_isotropy_error": out.verification.isotropy_error if out.success else None}
-    if nominal.success and out.success:
-        out.robust["cost_isotropy_error"] = out.verification.isotropy_error - nominal.verification.isotropy_error
-        out.robust["both_isotropy_exact"] = nominal.verification.isotropy_exact and out.verification.isotropy_exact
+    out.robust = RobustCost(
+        tol, 2 ** len(req.tolerances), nominal.success,
+        nominal.verification.isotropy_error if nominal.success else None,
+        out.verification.isotropy_error if out.success else None,
+        nominal.verification.isotropy_exact and out.verification.isotropy_exact,
+        "min_mu_star is met at the nominal design and at every corner of the box, its bound raised until they do "
+        "(mu* is piecewise smooth: not certified inside the box)" if req.min_mu_star is not None else "")
     if not out.success and nominal.success:
         # which tolerance breaks it: the ones without which the robust problem can be solved (continuous)
         culprits = []
@@ -299,7 +341,7 @@ class _Run:
 
     def __init__(self, req: Requirements, progress=None):
         self.req, self.progress = req, progress
-        self.attempts: list[dict] = []
+        self.attempts: list[SolveResult] = []
         self.notes: list[str] = list(req.notes)
         self.surrogate = None
         self.extra: dict = robust_extra(req)
@@ -322,7 +364,7 @@ class _Run:
     def record(self, r: SolveResult) -> SolveResult:
         return _record(self.attempts, r)
 
-    def done(self, r: SolveResult, iso: dict | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
+    def done(self, r: SolveResult, iso: Isotropy | None = None, msg: str = "", ver: Verification | None = None) -> Outcome:
         ver = over_box(self.req, ver or verify(self.req, r.x), r.x)
         ok = bool(r.success and ver.ok)
         if not ok and not msg:
@@ -334,7 +376,7 @@ class _Run:
                 msg = f"{failed[0]}: not met by the verified design{val}"
             else:
                 msg = f"the solver did not converge ({r.status})"
-        return Outcome(ok, r, ver, msg, self.notes, iso or {}, self.attempts, self.req)
+        return Outcome(ok, r, ver, msg, self.notes, iso, self.attempts, self.req)
 
     def refuse(self, r: SolveResult) -> Outcome:
         """Infeasible: report the design that comes closest on the failing requirement."""
@@ -358,10 +400,10 @@ class _Run:
         req = self.req
         cf = _closed_form(req)
         if cf is not None and (ver := self.verified(self.record(cf))):
-            return self.done(cf, {"exact": True}, ver=ver)
+            return self.done(cf, Isotropy(True), ver=ver)
         r = self.record(self.nlp("feasible", exact=True).solve())
         if ver := self.verified(r):
-            return self.done(r, {"exact": True}, ver=ver)
+            return self.done(r, Isotropy(True), ver=ver)
         best_nlp = self.nlp("isotropy_max")
         best = self.record(best_nlp.solve())
         if not best.success:
@@ -369,11 +411,11 @@ class _Run:
         why = _active(req, best.x, best_nlp.problem)
         best_ver = verify(req, best.x)
         err = best_ver.isotropy_error
-        iso = {"exact": False, "best_error": err, "unit": "N",
-               "reason": (f"f1 = f2 cannot be met within the bounds and constraints (best achievable max |f1 - f2| "
-                          f"= {err:.4g} N); there these are active: " + "; ".join(why)) if why else
-               (f"the {len(req.targets)} targets cannot all be isotropic at once with these free parameters "
-                f"(best achievable max |f1 - f2| = {err:.4g} N; no bound or constraint is active there)")}
+        iso = Isotropy(False, err, (f"f1 = f2 cannot be met within the bounds and constraints (best achievable "
+                                    f"max |f1 - f2| = {err:.4g} N); there these are active: " + "; ".join(why)) if why
+                       else (f"the {len(req.targets)} targets cannot all be isotropic at once with these free "
+                             f"parameters (best achievable max |f1 - f2| = {err:.4g} N; no bound or constraint is "
+                             "active there)"))
         if len(req.free_names()) <= MAX_DIMS:
             self.surrogate = self.surrogate or self._surrogate()
             cap = best.objective * 1.05 + 1e-3
@@ -383,19 +425,18 @@ class _Run:
             r = self.record(fall.solve(x0s=x0s))
             if (ver := self.verified(r)) and ver.mu_star is not None and best_ver.ok and \
                     best_ver.mu_star is not None and ver.mu_star <= best_ver.mu_star + 1e-3:
-                iso["outcome"] = "best_isotropy"
-                iso["fallback"] = (f"the design with the best achievable isotropy (the mu* fallback would not raise "
+                iso.outcome = "best_isotropy"
+                iso.fallback = (f"the design with the best achievable isotropy (the mu* fallback would not raise "
                                    f"mu* above its {best_ver.mu_star:.4f})")
                 return self.done(best, iso, ver=best_ver)
             if ver:
-                iso["outcome"] = "fallback"
+                iso.outcome = "fallback"
                 d = req.design(r.x)
-                iso["fallback"] = (f"the most stable design (mu* surrogate) with max |f1 - f2| <= "
+                iso.fallback = (f"the most stable design (mu* surrogate) with max |f1 - f2| <= "
                                    f"{cap * d.torque / d.l1:.4g} N (5 % above the best): it has "
                                    f"{ver.isotropy_error:.4g} N and mu* = {ver.mu_star:.4f}")
                 return self.done(r, iso, ver=ver)
-        iso["outcome"] = "best_isotropy"
-        iso["fallback"] = "the design with the best achievable isotropy"
+        iso.outcome, iso.fallback = "best_isotropy", "the design with the best achievable isotropy"
         return self.done(best, iso, ver=best_ver)
 
     def best_isotropy(self) -> Outcome:
@@ -491,7 +532,7 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         r = cat.as_result(cs, x_cont)
         out = Outcome(False, r, near_ver, "no choice of parts meets every hard requirement"
                       + (f" (the nearest parts fail {', '.join(near['failed'])})" if near["failed"] else ""),
-                      cont.notes, {}, cont.attempts, near_req, report)
+                      cont.notes, None, cont.attempts, near_req, report)
         return out
     chosen = req.choose(cs.best.values)
     x = cs.best.x if tendon else _restrict(cs.best.x, relaxed, chosen)
@@ -509,4 +550,4 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     r = cat.as_result(cs, x)
     ok = ver.ok
     msg = "" if ok else "the chosen parts fail verification: " + ", ".join(ver.failed())
-    return Outcome(ok, r, ver, msg, cont.notes, {}, cont.attempts, chosen, report)
+    return Outcome(ok, r, ver, msg, cont.notes, None, cont.attempts, chosen, report)

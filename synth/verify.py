@@ -12,6 +12,7 @@ from .criteria.stability import mu_star
 from .errors import SynthError
 from .finger import TWO_PI, cylinder_contact
 from .problem import CylinderTarget, Requirements, blocks
+from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
 FORCE_TOL = 1e-9  # a force bound counts as met within FORCE_TOL · Ta/l1 (solver round-off)
@@ -26,7 +27,7 @@ def _uncovered(design, req: Requirements) -> float:
 
 
 # What verify() checks, by name (the keys of Verification.requirements and of the JSON "requirements");
-# robust synthesis adds "robust." + each hard one, checked over the tolerance box (robust.worst_case_checks).
+# robust synthesis adds "robust." + each hard one, checked over the tolerance box (worst_case_checks).
 RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
                           "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy"]
 
@@ -177,3 +178,36 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
                         worst)
+
+
+def worst_case_checks(req: Requirements, x) -> dict:
+    """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
+    Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
+    tol = Toleranced(req.design(x), req.targets, req.tolerances)
+    C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
+    Cv = tol.evaluate(C) if C is not None else None
+    worst = {k: worst_of(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
+    forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
+    how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
+    out = {}
+    if forces:
+        out |= force_checks(req, min(w.lo for w in forces), max(w.hi for w in forces),
+                            tol.design.torque / tol.design.l1, "robust.", {"method": how(forces)})
+    if req.closing_ejection_free:
+        w = worst["closing_ejection_margin"]
+        out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                                              detail={"value_is": "closing_ejection_margin",
+                                                                      "method": [w.lo_method]})
+    if req.min_mu_star is not None and C is not None:
+        low = corner_mu_star(tol, C)
+        out["robust.stability.min_mu_star"] = Check(
+            bool(low >= req.min_mu_star), low, ">=", req.min_mu_star, "",
+            detail={"method": ["corners (circle quadrature)"], "certified": False,
+                    "value_is": "the least mu* at the nominal design and the corners of the box (mu* is only "
+                                "piecewise smooth: its minimum may lie inside the box)"})
+    if "assembly_margin" in worst:
+        w = worst["assembly_margin"]
+        out["robust.linkage.assembly"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                               detail={"value_is": "assembly_margin (sin^2 of the loop angle)",
+                                                       "method": [w.lo_method]})
+    return out

@@ -161,8 +161,8 @@ def test_returned_designs_are_isotropic_linkages(tmp_path):
             assert d.transmission.a == d.transmission.b and d.transmission.psi == pytest.approx(math.pi / 2)
             f1, f2 = forces_by_jacobian(d, k1 * 1e-3, k2 * 1e-3, math.radians(th))
             assert min(f1, f2) > 0 and abs(f1 - f2) == pytest.approx(out.verification.isotropy_error, abs=1e-9)
-            ok += out.isotropy["exact"]  # exact: f1 = f2; else the reported best error is the true one
-            if out.isotropy["exact"]:
+            ok += out.isotropy.exact  # exact: f1 = f2; else the reported best error is the true one
+            if out.isotropy.exact:
                 assert f1 == pytest.approx(f2, rel=1e-7)
     assert ok >= 5
 

@@ -8,7 +8,8 @@ import pytest
 
 from synth.files.finger_file import load_analysis
 from synth.files.requirements_file import load_requirements
-from synth.robust import Toleranced, robust
+from synth.robust import robust
+from synth.tolerance import Toleranced
 from tests.test_cli import ROOT, run
 
 LINKAGE = ROOT / "problems/robust_linkage.toml"
@@ -47,50 +48,50 @@ def tendon(tmp_path, r2=3.0, band=0.2):
 def test_one_parameter_worst_case_is_the_closed_form(tmp_path):
     """Tendon, no spring, r2 = 3 ± 0.2 mm: f2 = α Ta/k2 rises with r2 and f1 = (Ta − (k2 + l1 cos θ2) f2)/k1
     falls; the fingertip margin (l2(1 − α) − α l1 cos θ2)/l1 is least at θ2 = 0 and largest α."""
-    rep, _ = robust(tendon(tmp_path), samples=256)
-    q = rep["quantities"]
+    q = robust(tendon(tmp_path), samples=256).quantities
     Ta, r1, l1, l2, k1, k2, th = 0.5, 0.01, 0.06, 0.04, 0.03, 0.02, math.radians(45)
-    for r2, side in ((0.0032, "max"), (0.0028, "min")):
+    for r2, side in ((0.0032, "hi"), (0.0028, "lo")):
         a = r2 / r1
         f2 = a * Ta / k2
         f1 = (Ta - (k2 + l1 * math.cos(th)) * f2) / k1
-        assert q["f2[0]"]["worst_case"][side] == pytest.approx(f2, rel=1e-9)
-        assert q["f1[0]"]["worst_case"]["min" if side == "max" else "max"] == pytest.approx(f1, rel=1e-9)
+        assert getattr(q["f2[0]"].worst_case, side) == pytest.approx(f2, rel=1e-9)
+        assert getattr(q["f1[0]"].worst_case, "lo" if side == "hi" else "hi") == pytest.approx(f1, rel=1e-9)
     a = 0.0032 / r1
-    assert q["closing_ejection_margin"]["worst_case"]["min"] == pytest.approx((l2 * (1 - a) - a * l1) / l1, rel=1e-9)
+    assert q["closing_ejection_margin"].worst_case.lo == pytest.approx((l2 * (1 - a) - a * l1) / l1, rel=1e-9)
     # scaled sensitivity = df2/dr2 x band = Ta/(r1 k2) x 0.2 mm
-    assert q["f2[0]"]["sensitivity"]["distal_pulley_radius"] == pytest.approx(Ta / (r1 * k2) * 2e-4, rel=1e-9)
-    assert q["f2[0]"]["worst_case"]["monotone_over_samples"] is True
+    assert q["f2[0]"].sensitivity["distal_pulley_radius"] == pytest.approx(Ta / (r1 * k2) * 2e-4, rel=1e-9)
+    assert q["f2[0]"].worst_case.monotone is True
 
 
 def test_probability_of_closing_ejection_matches_the_two_step_rule(tmp_path):
     """Free of closing-ejection iff α < l2/(l1 + l2) = 0.4 (eq. 19), i.e. r2 < 4 mm: with r2 = 3.9 ± 0.2 mm
     uniform, the probability is (4 − 3.7)/0.4 = 0.75, inside the reported 95 % interval."""
-    rep, values = robust(tendon(tmp_path, r2=3.9), samples=2000)
-    p = rep["probability"]["closing_ejection_free"]
-    assert p["ci95"][0] <= 0.75 <= p["ci95"][1]
-    assert p["probability"] == pytest.approx(0.75, abs=0.01)  # a Sobol sequence does better than chance
-    assert rep["survives_worst_case"]["closing_ejection_free"] is False
+    rep = robust(tendon(tmp_path, r2=3.9), samples=2000)
+    p = rep.probability["closing_ejection_free"]
+    assert p.ci95[0] <= 0.75 <= p.ci95[1]
+    assert p.probability == pytest.approx(0.75, abs=0.01)  # a Sobol sequence does better than chance
+    assert rep.survives_worst_case["closing_ejection_free"] is False
 
 
 def test_sample_extremes_lie_inside_the_worst_case_and_it_matches_brute_force():
     """4-parameter linkage: the worst case (corners, then IPOPT) holds every Sobol sample, and a 5^4 grid
     plus 20,000 random points of the box find nothing beyond it."""
     inp = load_analysis(LINKAGE)
-    rep, values = robust(inp, samples=1000)
+    rep = robust(inp, samples=1000)
     tol = Toleranced.of_file(inp)
     axes = [np.linspace(lo, hi, 5) for lo, hi in zip(tol.lo, tol.hi)]
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
     rand = tol.lo + np.random.default_rng(1).random((20000, len(axes))) * (tol.hi - tol.lo)
     brute = tol.evaluate(np.vstack([grid, rand]))
-    for name, q in rep["quantities"].items():
+    for name, q in rep.quantities.items():
         if name == "mu_star":
             continue
-        w, span = q["worst_case"], abs(q["worst_case"]["max"] - q["worst_case"]["min"]) + 1e-12
-        assert w["min"] - 1e-9 * span <= q["samples_min"] and q["samples_max"] <= w["max"] + 1e-9 * span, name
-        assert w["min"] <= np.nanmin(brute[name]) + 1e-9 * span and np.nanmax(brute[name]) <= w["max"] + 1e-9 * span
-        assert np.nanmin(brute[name]) == pytest.approx(w["min"], abs=1e-6 * span)  # the grid has the corners
-        assert np.nanmax(brute[name]) == pytest.approx(w["max"], abs=1e-6 * span)
+        w = q.worst_case
+        span = abs(w.hi - w.lo) + 1e-12
+        assert w.lo - 1e-9 * span <= q.samples_min and q.samples_max <= w.hi + 1e-9 * span, name
+        assert w.lo <= np.nanmin(brute[name]) + 1e-9 * span and np.nanmax(brute[name]) <= w.hi + 1e-9 * span
+        assert np.nanmin(brute[name]) == pytest.approx(w.lo, abs=1e-6 * span)  # the grid has the corners
+        assert np.nanmax(brute[name]) == pytest.approx(w.hi, abs=1e-6 * span)
 
 
 def test_normal_tolerances_stay_in_the_box_with_sigma_a_third_of_the_band(tmp_path):
