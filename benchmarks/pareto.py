@@ -72,14 +72,14 @@ def main():
         ours = front(req, NAMES, args.points)
         walls.append(time.perf_counter() - t)
     t_ours = max(walls)
-    F = np.array([[p["objectives"][n] for n in NAMES] for p in ours["points"]])
-    ref = np.array([ours["hypervolume"]["reference"][n] for n in NAMES])
+    F = np.array([[p.objectives[n] for n in NAMES] for p in ours.points])
+    ref = np.array([ours.reference[n] for n in NAMES])
     hv = hypervolume(F, ref)
     print(f"problems/pareto_tendon.toml, objectives {', '.join(NAMES)} (both minimised); reference point "
           f"({ref[0]:.4g} N, {1e3 * ref[1]:.4g} mm)")
     print(f"ours (epsilon-constraint, {args.points} epsilon values): {len(F)} verified points, hypervolume {hv:.6g}, "
-          f"{min(walls):.3f}-{t_ours:.3f} s over {len(walls)} runs, {ours['solves']} NLP solves, "
-          f"{ours['iterations']} IPOPT iterations")
+          f"{min(walls):.3f}-{t_ours:.3f} s over {len(walls)} runs, {ours.solves} NLP solves, "
+          f"{ours.iterations} IPOPT iterations")
     for budget in (int(b) for b in args.budgets.split(",")):
         rows = []
         for seed in range(args.seeds):

@@ -31,7 +31,7 @@ from .files.finger_file import AnalysisInput, Contact, finger_toml, load_analysi
 from .files.output import atomic, out_file, write_text
 from .files.requirements_file import load_requirements
 from .files.toml import read_toml
-from .pareto import front, parse_objectives
+from .pareto import ParetoFront, front, parse_objectives
 from .problem import CylinderTarget, Requirements, check_sign
 from .report import outcome_dict
 from .robust import RobustResult
@@ -242,24 +242,6 @@ def robust(finger, samples: int = 2000, seed: int = 12345, progress=None) -> Rob
     return robust_report(_finger(finger), samples, seed, progress)
 
 
-@dataclass(frozen=True)
-class ParetoFront:
-    """`synth pareto`: the verified trade-off front between two or three objectives."""
-
-    success: bool  #: at least one verified point
-    message: str  #: why there is no front, when there is none
-    objectives: tuple[str, ...]  #: the objectives, the first optimised and the others bounded
-    values: tuple[dict, ...]  #: each point's exact objective values (N, m, or none)
-    designs: tuple[Design, ...]  #: each point's design
-    knee: int | None  #: index of the knee point
-    hypervolume: float | None  #: the volume the front dominates up to its reference point
-    _json: dict = field(repr=False, default=None)
-
-    def to_dict(self) -> dict:
-        """The JSON of `synth pareto --json` (SI)."""
-        return copy.deepcopy(self._json)
-
-
 def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:
     """The front of ``objectives`` (e.g. ``("isotropy_error", "length")`` or ``"isotropy_error,length"``)
     under a requirements set's hard requirements, every point verified."""
@@ -270,11 +252,7 @@ def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoF
     names = parse_objectives(objectives if isinstance(objectives, str) else ",".join(objectives))
     if not (isinstance(points, int) and 2 <= points <= 101):
         raise InputError("points", points, "must be a whole number from 2 to 101", "e.g. 11")
-    res = front(req, names, points, progress)
-    pts = res["points"]
-    designs = tuple(req.design([p["design"][n] for n in req.free_names()]) for p in pts)
-    return ParetoFront(res["success"], res.get("message", ""), tuple(names), tuple(p["objectives"] for p in pts),
-                       designs, res.get("knee"), res.get("hypervolume", {}).get("value"), res)
+    return front(req, names, points, progress)
 
 
 MAX_ATLAS_POINTS = 1_000_000

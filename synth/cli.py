@@ -264,28 +264,26 @@ def _robust(args) -> int:
 
 
 def _pareto(args) -> int:
-    from .files.requirements_file import load_requirements
-    from .pareto import front, parse_objectives
+    from .api import load, pareto
     from .report import pareto_summary
 
-    req = load_requirements(args.file)
-    names = parse_objectives(args.objectives)
-    if not 2 <= args.points <= 101:
-        raise InputError("--points", args.points, "must be a whole number from 2 to 101", "e.g. --points 11")
+    req = load(args.file)  # a finger file is refused by pareto, with the fix
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
-    with _progress(args, args.points ** (len(names) - 1), "point") as bar:
-        res = front(req, names, args.points, bar)
-    if not res["success"]:
+    n = len([o for o in args.objectives.split(",") if o.strip()])
+    with _progress(args, args.points ** max(n - 1, 1), "point") as bar:
+        res = pareto(req, args.objectives, args.points, bar)
+    js = res.to_dict()
+    if not res.success:
         if args.json:
-            print(dumps(res))
-        print(f"synth: infeasible: {res['message']}", file=sys.stderr)
+            print(dumps(js))
+        print(f"synth: infeasible: {res.message}", file=sys.stderr)
         return 1
     free = req.free_names()
     if plot_dir is not None:
         from .plots import pareto_figure, save
 
-        res["plot"] = str(save(pareto_figure(res, free), plot_dir / f"pareto.{args.format}"))
-    print(dumps(res) if args.json else pareto_summary(res, free))
+        js["plot"] = str(save(pareto_figure(res, free), plot_dir / f"pareto.{args.format}"))
+    print(dumps(js) if args.json else pareto_summary(res, free))
     return 0
 
 

@@ -15,10 +15,12 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
 
+from .design import Design
 from .errors import InputError
 from .ops import CASADI
 from .parameters import design_dict
@@ -31,6 +33,91 @@ from .verify import verify
 SENSE = {"isotropy_error": 1, "mu_star": -1, "min_force": -1, "max_force": 1, "length": 1}
 UNIT = {"isotropy_error": "N", "mu_star": "", "min_force": "N", "max_force": "N", "length": "m"}
 LOOSE = 1e3  # an ε that constrains nothing (scaled units)
+
+
+@dataclass(frozen=True)
+class Objective:
+    """An objective of the front: its name (a key of SENSE), whether it is minimised, and its unit."""
+
+    name: str
+    sense: Literal["min", "max"]
+    unit: str  #: N, m, or "" (μ*)
+
+
+@dataclass(frozen=True)
+class ParetoPoint:
+    """A verified point: its exact objective values (each in its objective's unit) and its design."""
+
+    objectives: dict[str, float]
+    design: Design
+
+    @property
+    def parameters(self) -> dict:
+        """The design's parameters by finger-file name (SI), as in the JSON."""
+        return design_dict(self.design)
+
+    def to_dict(self) -> dict:
+        return {"objectives": dict(self.objectives), "design": self.parameters}
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    """`synth pareto`: the verified trade-off front between two or three objectives, ordered by the first."""
+
+    success: bool  #: at least one verified point
+    message: str  #: why there is no front, when there is none ("" otherwise)
+    objectives: tuple[Objective, ...]  #: the first optimised, the others bounded by ε
+    points: tuple[ParetoPoint, ...]  #: the verified non-dominated points
+    solves: int  #: NLP solves (every start counted)
+    iterations: int  #: IPOPT iterations, all solves
+    wall_time_s: float  #: [s]
+    method: str = ""
+    knee: int | None = None  #: index of the knee point
+    hypervolume: float | None = None  #: dominated volume up to ``reference`` (objectives' units, maxima negated)
+    reference: dict[str, float] = field(default_factory=dict)  #: the hypervolume's reference point
+    tolerances: str = ""  #: the tolerance bands every point holds over ("" without [tolerances])
+    scenarios: int = 0  #: corners of the tolerance box
+    epsilon_points: int = 0  #: ε grid points solved
+    epsilon_failed: int = 0  #: ε grid points with no solution
+
+    @property
+    def values(self) -> tuple[dict[str, float], ...]:
+        """Each point's exact objective values."""
+        return tuple(p.objectives for p in self.points)
+
+    @property
+    def designs(self) -> tuple[Design, ...]:
+        """Each point's design."""
+        return tuple(p.design for p in self.points)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth pareto --json` (SI)."""
+        objs = [{"name": o.name, "sense": o.sense, "unit": o.unit} for o in self.objectives]
+        head = {"success": self.success, **({"message": self.message} if not self.success else {}),
+                "objectives": objs}
+        count = {"solves": self.solves, "iterations": self.iterations}
+        if not self.success:
+            return head | {"points": []} | count | {"wall_time_s": self.wall_time_s}
+        robust = {"robust": {"tolerances": self.tolerances, "scenarios": self.scenarios,
+                             "note": "every hard requirement holds at every corner of the tolerance box, and every "
+                                     "point passed the worst-case search over the box; the objectives are nominal "
+                                     "values"}} if self.tolerances else {}
+        return head | {"method": self.method, "points": [p.to_dict() for p in self.points], "knee": self.knee,
+                       "hypervolume": {"value": self.hypervolume, "reference": dict(self.reference),
+                                       "note": "in the objectives' own units (N, m, or none), maximised ones negated"},
+                       **robust} | count | {"epsilon_points": self.epsilon_points,
+                                            "epsilon_failed": self.epsilon_failed, "wall_time_s": self.wall_time_s}
+
+    def _repr_markdown_(self) -> str:
+        if not self.success:
+            return f"**no front**: {self.message}"
+        names = [o.name for o in self.objectives]
+        rows = [f"**{len(self.points)} verified points**, knee: point {self.knee}, hypervolume {self.hypervolume:.4g}", "",
+                "| # | " + " | ".join(f"{o.name} [{o.unit}]" if o.unit else o.name for o in self.objectives) + " |",
+                "|---" * (len(names) + 1) + "|"]
+        rows += [f"| {i} | " + " | ".join(f"{p.objectives[n]:.4g}" for n in names) + " |"
+                 for i, p in enumerate(self.points)]
+        return "\n".join(rows)
 
 
 def parse_objectives(text: str) -> list[str]:
@@ -236,9 +323,9 @@ def _verified_front(req: Requirements, names: list[str], candidates) -> tuple[np
     return F[order], [pts[i] for i in order], failed
 
 
-def front(req: Requirements, names: list[str], points: int = 11, progress=None) -> dict:
+def front(req: Requirements, names: list[str], points: int = 11, progress=None) -> ParetoFront:
     """The ε-constraint front of the objectives ``names`` (the first is minimised or maximised, the
-    others bounded by ε on a grid of ``points`` values each), verified; a JSON-ready dict (SI)."""
+    others bounded by ε on a grid of ``points`` values each), every point verified."""
 
     req = replace(req, objective="best_isotropy")
     for name, spec in req.params.items():
@@ -255,14 +342,12 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
     t0 = time.perf_counter()
     eps = _Epsilon(req, names, terms)
     anchors = eps.anchors()
-    objectives = [{"name": o, "sense": "min" if SENSE[o] > 0 else "max", "unit": UNIT[o]} for o in names]
+    objectives = tuple(Objective(o, "min" if SENSE[o] > 0 else "max", UNIT[o]) for o in names)
 
-    def failure(why: str) -> dict:
-        return {"success": False, "message": why, "objectives": objectives, "points": [],
-                "solves": eps.solves, "iterations": eps.iters, "wall_time_s": time.perf_counter() - t0}
+    def failure(why: str) -> ParetoFront:
+        return ParetoFront(False, why, objectives, (), eps.solves, eps.iters, time.perf_counter() - t0)
 
     if anchors is None:  # infeasible: say which requirement, by how much, as synth design does
-
         out = synthesize(req)
         return failure(out.message if not out.success else
                        "the solver found no design that meets the hard requirements")
@@ -273,24 +358,14 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
         return failure(f"{rejected}: not met by the verified designs of the front (no point passes verification)")
     lo, hi = F.min(axis=0), F.max(axis=0)
     ref = hi + 0.1 * np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
-    return {
-        "success": True,
-        "objectives": objectives,
-        "method": f"{'augmented ' if others[1:] else ''}epsilon-constraint: {primary} optimised with "
-                  f"{', '.join(others)} bounded on a grid of "
-                  f"{points} value(s) each; one CasADi/IPOPT NLP re-solved with warm starts; every point verified",
-        "points": [{"objectives": v, "design": design_dict(req.design(x))} for x, v in pts],
-        "knee": knee(F),
-        "hypervolume": {"value": float(hypervolume(F, ref)),
-                        "reference": {o: float(SENSE[o] * r) for o, r in zip(names, ref)},
-                        "note": "in the objectives' own units (N, m, or none), maximised ones negated"},
-        **({"robust": {"tolerances": describe_tolerances(req), "scenarios": 2 ** len(req.tolerances),
-                       "note": "every hard requirement holds at every corner of the tolerance box, and every point "
-                               "passed the worst-case search over the box; the objectives are nominal values"}}
-           if req.tolerances else {}),
-        "solves": eps.solves, "iterations": eps.iters, "epsilon_points": n_eps, "epsilon_failed": failed,
-        "wall_time_s": time.perf_counter() - t0,
-    }
+    method = (f"{'augmented ' if others[1:] else ''}epsilon-constraint: {primary} optimised with "
+              f"{', '.join(others)} bounded on a grid of {points} value(s) each; one CasADi/IPOPT NLP re-solved "
+              "with warm starts; every point verified")
+    return ParetoFront(True, "", objectives, tuple(ParetoPoint(v, req.design(x)) for x, v in pts), eps.solves,
+                       eps.iters, time.perf_counter() - t0, method, knee(F), float(hypervolume(F, ref)),
+                       {o: float(SENSE[o] * r) for o, r in zip(names, ref)},
+                       describe_tolerances(req) if req.tolerances else "", 2 ** len(req.tolerances) if req.tolerances
+                       else 0, n_eps, failed)
 
 
 def _scaled(terms: _Terms, name: str, req: Requirements, x) -> float:

@@ -485,16 +485,16 @@ def robust_figures(r):
 
 
 @styled
-def pareto_figure(r: dict, free: list[str]):
-    """The front (first two objectives; a third as colour), the knee marked, and a side table of
-    each point's free parameters, numbered as the points."""
+def pareto_figure(r, free: list[str]):
+    """The front of a :class:`synth.pareto.ParetoFront` (first two objectives; a third as colour), the knee
+    marked, and a side table of each point's free parameters, numbered as the points."""
 
-    names = [o["name"] for o in r["objectives"]]
+    names = [o.name for o in r.objectives]
     scale = {"length": (MM, "mm")}
 
     def col(n):
-        k, u = scale.get(n, (1.0, r["objectives"][names.index(n)]["unit"]))
-        return np.array([p["objectives"][n] for p in r["points"]]) * k, u
+        k, u = scale.get(n, (1.0, r.objectives[names.index(n)].unit))
+        return np.array([p.objectives[n] for p in r.points]) * k, u
 
     (x, ux), (y, uy) = col(names[0]), col(names[1])
     fig = Figure(figsize=(11, 5))
@@ -505,19 +505,19 @@ def pareto_figure(r: dict, free: list[str]):
     if len(names) > 2:
         cb = fig.colorbar(sc, ax=ax, pad=0.02)
         cb.set_label(f"{names[2]} [{col(names[2])[1]}]" if col(names[2])[1] else names[2])
-    k = r["knee"]
+    k = r.knee
     ax.plot(x[k], y[k], "*", ms=16, color="tab:red", mec="w", zorder=4, gid="knee", label="knee")
     for i, (a, b) in enumerate(zip(x, y)):
         ax.annotate(str(i), (a, b), textcoords="offset points", xytext=(5, 4), fontsize=8)
-    ax.set_xlabel(f"{names[0]} ({r['objectives'][0]['sense']})" + (f" [{ux}]" if ux else ""))
-    ax.set_ylabel(f"{names[1]} ({r['objectives'][1]['sense']})" + (f" [{uy}]" if uy else ""))
+    ax.set_xlabel(f"{names[0]} ({r.objectives[0].sense})" + (f" [{ux}]" if ux else ""))
+    ax.set_ylabel(f"{names[1]} ({r.objectives[1].sense})" + (f" [{uy}]" if uy else ""))
     ax.grid(alpha=0.25)
-    ax.set_title(f"Pareto front, hypervolume {r['hypervolume']['value']:.4g}")
+    ax.set_title(f"Pareto front, hypervolume {r.hypervolume:.4g}")
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
     tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
     tab.axis("off")
     cols = [axis_label(f, BY_NAME[f].kind) for f in free]  # (label with its unit, factor from SI)
-    rows = [[str(i)] + [f"{p['design'][f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r["points"])]
+    rows = [[str(i)] + [f"{p.parameters[f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r.points)]
     heads = ["#"] + [label for label, _ in cols]
     t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
     t.auto_set_font_size(False)

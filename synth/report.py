@@ -317,23 +317,25 @@ def robust_summary(r) -> str:
     return "\n".join(L)
 
 
-def pareto_summary(r: dict, free: list[str]) -> str:
-    """Text of `synth pareto`: the verified non-dominated points, the knee and the hypervolume."""
+def pareto_summary(r, free: list[str]) -> str:
+    """Text of `synth pareto` (a :class:`synth.pareto.ParetoFront`): the verified non-dominated points, the knee
+    and the hypervolume."""
 
-    unit = {o["name"]: o["unit"] for o in r["objectives"]}
-    L = [r["method"], f"{len(r['points'])} non-dominated verified points ({r['solves']} NLP solves, "
-         f"{r['iterations']} iterations, {r['wall_time_s']:.2f} s); * = knee", ""]
-    head = [f"{o['name']} ({o['sense']})" for o in r["objectives"]] + free
+    L = [r.method, f"{len(r.points)} non-dominated verified points ({r.solves} NLP solves, "
+         f"{r.iterations} iterations, {r.wall_time_s:.2f} s); * = knee", ""]
+    head = [f"{o.name} ({o.sense})" for o in r.objectives] + free
     L.append("  " + "".join(f"{h:>24s}" for h in head))
-    for i, p in enumerate(r["points"]):
-        cells = [quantity(p["objectives"][n], u) for n, u in unit.items()]
-        cells += [f"{p['design'][f]:.4g}" if BY_NAME[f].kind == "ratio" else fmt(p["design"][f], BY_NAME[f].kind)
-                  for f in free]
-        L.append(("* " if i == r["knee"] else "  ") + "".join(f"{c:>24s}" for c in cells))
-    hv = r["hypervolume"]
-    ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in hv["reference"].items())
-    L += ["", f"hypervolume {hv['value']:.6g} against the reference point ({ref}); {hv['note']}"]
-    if "robust" in r:
-        L.append(f"robust over the tolerance box ({r['robust']['tolerances']}): {r['robust']['note']}")
+    for i, p in enumerate(r.points):
+        cells = [quantity(p.objectives[o.name], o.unit) for o in r.objectives]
+        par = p.parameters
+        cells += [f"{par[f]:.4g}" if BY_NAME[f].kind == "ratio" else fmt(par[f], BY_NAME[f].kind) for f in free]
+        L.append(("* " if i == r.knee else "  ") + "".join(f"{c:>24s}" for c in cells))
+    unit = {o.name: o.unit for o in r.objectives}
+    ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in r.reference.items())
+    L += ["", f"hypervolume {r.hypervolume:.6g} against the reference point ({ref}); in the objectives' own units "
+          "(N, m, or none), maximised ones negated"]
+    if r.tolerances:
+        L.append(f"robust over the tolerance box ({r.tolerances}): every hard requirement holds at every corner of "
+                 "the tolerance box, and every point passed the worst-case search over the box; the objectives are "
+                 "nominal values")
     return "\n".join(L)
-

@@ -125,11 +125,16 @@ def test_pareto_and_robust_equal_the_cli_json(capsys):
     assert rc == 0 and front.success and _untimed(json.loads(json.dumps(front.to_dict()))) == _untimed(json.loads(out))
     for d, v in zip(front.designs, front.values):  # each point's design has the length it reports
         assert d.l1 + d.l2 == pytest.approx(v["length"], rel=1e-12)
+    table = front._repr_markdown_().splitlines()[4:]  # one row per point, its length in m
+    assert [float(r.split("|")[3]) for r in table] == pytest.approx([v["length"] for v in front.values], rel=1e-3)
     path = ROOT / "problems/robust_linkage.toml"
     rc, out, _ = run(capsys, "robust", path, "--samples", "64", "--json")
     res = synth.robust(path, samples=64)
     assert rc == 0 and _untimed(json.loads(json.dumps(res.to_dict()))) == _untimed(json.loads(out))
     assert len(res.values["mu_star"]) == 64
+    w = res.quantities["mu_star"].worst_case  # the samples lie inside the reported worst case
+    assert w.lo <= res.values["mu_star"].min() and res.values["mu_star"].max() <= w.hi
+    assert "assembles_over_the_range" in res._repr_markdown_()
     with pytest.raises(synth.InputError, match="from 16"):
         synth.robust(path, samples=3)
     with pytest.raises(synth.InputError, match="not an objective"):

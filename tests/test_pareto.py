@@ -64,7 +64,7 @@ def test_non_dominated_against_brute_force():
 
 def test_tendon_front_against_a_dense_grid():
     res = front(load_requirements(PARETO), ["isotropy_error", "length"], 11)
-    ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"]] for p in res["points"]])
+    ours = np.array([[p.objectives["isotropy_error"], p.objectives["length"]] for p in res.points])
     assert len(ours) >= 9 and not dominated(ours).any()
     G = grid_objectives()
     Gf = front2d(G)
@@ -72,14 +72,14 @@ def test_tendon_front_against_a_dense_grid():
     for q in ours:  # no grid design beats one of ours by more than the grid's own step
         better = np.all(G <= q - 1e-3 * span, axis=1)
         assert not better.any(), q
-    ref = np.array([res["hypervolume"]["reference"]["isotropy_error"], res["hypervolume"]["reference"]["length"]])
-    assert res["hypervolume"]["value"] == pytest.approx(hv2d(ours, ref), rel=1e-12)
+    ref = np.array([res.reference["isotropy_error"], res.reference["length"]])
+    assert res.hypervolume == pytest.approx(hv2d(ours, ref), rel=1e-12)
     # each of our points lies on the grid's front (within its step), and 11 points of a near-straight
     # front give up about 1/(2 x 11) of the grid front's hypervolume between them, no more
     for q in ours:
         assert np.min(np.linalg.norm((Gf - q) / span, axis=1)) < 0.02, q  # two grid steps
     hv_grid = hypervolume(Gf, ref)
-    assert hv_grid * (1 - 1 / 11) <= res["hypervolume"]["value"] <= hv_grid * 1.0001
+    assert hv_grid * (1 - 1 / 11) <= res.hypervolume <= hv_grid * 1.0001
     # the shortest finger: the smallest ratio 0.3 and l2 = 0.3 l1/(1 - 0.3) (eq. 19 at its limit)
     assert ours[:, 1].min() == pytest.approx(0.06 + 0.3 * 0.06 / 0.7, rel=2e-4)  # + the NLP's TIP_MARGIN
     # the best isotropy: min over r2/r1 of the worse target's |f1 - f2| with both forces > 0 (here
@@ -100,14 +100,14 @@ def test_three_objective_points_are_pareto_optimal():
     up to 14 mm longer. And no design of a dense grid beats one of ours in all three objectives."""
     names = ["isotropy_error", "length", "min_force"]
     res = front(load_requirements(PARETO), names, 6)
-    ours = np.array([[p["objectives"]["isotropy_error"], p["objectives"]["length"], -p["objectives"]["min_force"]]
-                     for p in res["points"]])
+    ours = np.array([[p.objectives["isotropy_error"], p.objectives["length"], -p.objectives["min_force"]]
+                     for p in res.points])
     assert len(ours) >= 10 and not dominated(ours).any()
-    for p in res["points"]:
-        a = p["design"]["pulley_ratio"]
+    for p in res.points:
+        a = p.parameters["pulley_ratio"]
         shortest = max((a + TIP_MARGIN) * 0.06 / (1 - a), 0.025)  # eq. (19) with the NLP's fingertip margin
         # within 4 µm: IPOPT's barrier keeps the slack of a reward as small as RHO ~tol/RHO off its bound
-        assert p["design"]["distal_length"] == pytest.approx(shortest, rel=1e-4), a
+        assert p.parameters["distal_length"] == pytest.approx(shortest, rel=1e-4), a
     G = grid_objectives(400, min_force=True)
     span = np.ptp(G, axis=0)
     for q in ours:
@@ -127,10 +127,10 @@ def test_mu_star_objective_is_verified_with_the_exact_mu_star():
 
     req = load_requirements(PARETO)
     res = front(req, ["isotropy_error", "mu_star"], 5)
-    for p in res["points"]:
-        d = req.design([p["design"]["distal_length"], p["design"]["pulley_ratio"]])
-        assert p["objectives"]["mu_star"] == pytest.approx(mu_star(d).mu_star, abs=1e-12)
-    F = np.array([[p["objectives"]["isotropy_error"], -p["objectives"]["mu_star"]] for p in res["points"]])
+    for p in res.points:
+        d = req.design([p.parameters["distal_length"], p.parameters["pulley_ratio"]])
+        assert p.objectives["mu_star"] == pytest.approx(mu_star(d).mu_star, abs=1e-12)
+    F = np.array([[p.objectives["isotropy_error"], -p.objectives["mu_star"]] for p in res.points])
     assert not dominated(F).any()
 
 
@@ -183,14 +183,14 @@ def test_a_front_with_tolerances_holds_over_the_box(tmp_path, capsys):
     p = tmp_path / "robust_front.toml"
     p.write_text(PARETO.read_text() + '\n[tolerances]\ndistal_pulley_radius = "0.1 mm"\ndistal_length = "0.2 mm"\n')
     res = front(load_requirements(p), ["isotropy_error", "length"], 5)
-    assert res["robust"]["scenarios"] == 4
-    for q in res["points"]:
-        a, l2 = q["design"]["pulley_ratio"], q["design"]["distal_length"]
+    assert res.scenarios == 4
+    for q in res.points:
+        a, l2 = q.parameters["pulley_ratio"], q.parameters["distal_length"]
         assert a <= 0.39 + 1e-9
         assert l2 - 0.0002 >= (a + 0.01 + TIP_MARGIN) * 0.06 / (1 - a - 0.01) - 1e-9, (a, l2)
-    shortest = min(res["points"], key=lambda q: q["objectives"]["length"])
-    assert shortest["design"]["pulley_ratio"] == pytest.approx(0.3, abs=1e-6)
-    assert shortest["design"]["distal_length"] == pytest.approx((0.31 + TIP_MARGIN) * 0.06 / 0.69 + 0.0002, rel=1e-5)
+    shortest = min(res.points, key=lambda q: q.objectives["length"])
+    assert shortest.parameters["pulley_ratio"] == pytest.approx(0.3, abs=1e-6)
+    assert shortest.parameters["distal_length"] == pytest.approx((0.31 + TIP_MARGIN) * 0.06 / 0.69 + 0.0002, rel=1e-5)
     rc, text, _ = run(capsys, "pareto", p, "--objectives", "isotropy_error,length", "--points", "3")
     assert rc == 0 and "robust over the tolerance box (distal_pulley_radius ±0.1 mm, distal_length ±0.2 mm)" in text
 
