@@ -105,15 +105,15 @@ def forces_and_fates(args) -> None:
         t0 = time.perf_counter()
         sim = sm.build(d, cs)
         rows = [sm.contact_check(sim, c) for c in cs]
-        f = sm.fates_check(d, args.fates, args.seed)
+        f = sm.fates_check(d, args.fates, args.seed).to_dict()
         t_sim += (ts := time.perf_counter() - t0)
         t0 = time.perf_counter()
         for c in cs:
             d.forces(c.k1, c.k2, c.theta2)
         classify(d, *sm.fate_starts(d, args.fates, args.seed))
         t_ana += (ta := time.perf_counter() - t0)
-        worst = max(max(r["rel_diff_f1"], r["rel_diff_f2"]) for r in rows)
-        diffs += [max(r["rel_diff_f1"], r["rel_diff_f2"]) for r in rows]
+        worst = max(r.rel_diff for r in rows)
+        diffs += [r.rel_diff for r in rows]
         compared, agreeing, explained = (compared + f["compared"], agreeing + f["agreeing"], explained + _explained(f))
         print(f"{name:62s} {worst:10.2g} {f['agreeing']:5d}/{f['compared']:<3d} "
               f"({f['boundary_starts']} edge) {ts:7.1f} {ta:10.3f}")
@@ -177,7 +177,7 @@ SWEEP_HEAD = f"{'psi':>4s} {'mode':5s} {'spring':6s} {'linkage':9s} " + COLS
 
 def _sweep_row(label: str, d: Design, n: int, seed: int, note: str) -> dict:
     t0 = time.perf_counter()
-    f = sm.fates_check(d, n, seed)
+    f = sm.fates_check(d, n, seed).to_dict()
     ts = time.perf_counter() - t0
     t0 = time.perf_counter()
     classify(d, *sm.fate_starts(d, n, seed))
@@ -330,7 +330,7 @@ def sensitivity(args, unexplained=()) -> None:
             if base is None:
                 base, base_wall = rows, wall
                 # the same figures as fates_check's, computed start by start here
-                f = sm.fates_check(d, n, seed)
+                f = sm.fates_check(d, n, seed).to_dict()
                 assert (f["agreeing"], f["compared"]) == (agree, comp), (f["agreeing"], f["compared"], agree, comp)
                 changed, dth, df = 0, 0.0, 0.0
             else:

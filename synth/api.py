@@ -36,8 +36,8 @@ from .problem import CylinderTarget, Requirements, check_sign
 from .report import outcome_dict
 from .robust import RobustResult
 from .robust import robust as robust_report
-from .sim.mujoco import failures
 from .sim.mujoco import simulate as run_simulation  # imports MuJoCo (the `sim` extra) only when run
+from .sim.results import Simulation
 from .synthesize import synthesize
 
 FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
@@ -183,22 +183,6 @@ def design(requirements) -> DesignResult:
                         reqs, final, js)
 
 
-@dataclass(frozen=True)
-class Simulation:
-    """`synth simulate`: MuJoCo against the analysis (needs the ``sim`` extra)."""
-
-    agrees: bool  #: nothing the simulation found contradicts the analysis
-    failures: tuple[str, ...]  #: one message per contradiction (contact, fate map or grasp)
-    worst_rel_diff: float | None  #: worst relative contact-force difference against eq. (2)
-    fate_agreement: float | None  #: fraction of fate starts agreeing where the paper's rules hold
-    grasp_outcomes: tuple[str, ...]  #: per cylinder: two_contacts, distal_only, proximal_only, ejected, missed
-    _json: dict = field(repr=False, default=None)
-
-    def to_dict(self) -> dict:
-        """The JSON of `synth simulate --json` (SI)."""
-        return copy.deepcopy(self._json)
-
-
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
     """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
     ``grasp`` the closing sequence on each of its cylinders."""
@@ -208,12 +192,7 @@ def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool =
         raise InputError("fates", fates, "must be a whole number from 0 to 100000", "e.g. 200")
     if grasp and not f.objects:
         raise InputError("grasp", True, "needs a cylinder to close on", "give a finger file with [[objects]]")
-    rep, _ = run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)
-    bad = failures(rep)
-    rep["agrees"] = not bad
-    fa = rep.get("fates", {}).get("agreement_rules_hold")
-    return Simulation(not bad, tuple(bad), rep["worst_rel_diff"], fa,
-                      tuple(g["outcome"] for g in rep.get("grasps", [])), rep)
+    return run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)[0]
 
 
 EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}

@@ -7,6 +7,7 @@ import contextlib
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from .errors import InputError
@@ -59,26 +60,24 @@ def _design(args) -> int:
     from .api import design
     from .files.requirements_file import load_requirements
     from .report import outcome_summary
-    from .sim.mujoco import failures
 
     req = load_requirements(args.file)
     d = out_dir(args.out, "--out") if args.out is not None else None
     result = design(req)
     res = result.to_dict()
-    bad = []
+    bad, sim = [], None
     if args.simulate and result.design is not None:
         f = result.finger_file()
         args.grasp = bool(f.objects)
-        res["simulation"] = _simulation(f.design, f.contacts, args, f.objects, f.palm)
-        bad = failures(res["simulation"])
-        res["simulation"]["agrees"] = not bad
+        sim = _simulation(f.design, f.contacts, args, f.objects, f.palm)
+        res["simulation"], bad = sim.to_dict(), sim.failures()
     if d is not None:
         write_text(d / "design.json", dumps(res))
         if result.success:
             write_text(d / "design.toml", result.toml())
         else:  # no finger file for a design that does not meet the requirements; none left from before
             (d / "design.toml").unlink(missing_ok=True)
-    print(dumps(res) if args.json else outcome_summary(res))
+    print(dumps(res) if args.json else outcome_summary(res, sim))
     if not result.success:
         print(f"synth: infeasible: {result.message}", file=sys.stderr)
         return 1
@@ -136,7 +135,7 @@ def _progress(args, total: int | None, unit: str):
         bar.close()
 
 
-def _simulation(design, contacts, args, objects=(), palm=None) -> dict:
+def _simulation(design, contacts, args, objects=(), palm=None):
     """Run the MuJoCo checks (forces, fates, grasps); print progress for fates on a terminal; the video."""
     from .sim.mujoco import check_renderer, simulate, video
 
@@ -155,23 +154,21 @@ def _simulation(design, contacts, args, objects=(), palm=None) -> dict:
     with _progress(args, args.fates, "start") as bar:
         rep, runs = simulate(design, contacts, args.fates, args.seed, bar, objects, palm, grasp)
     if want_video:
-        rep["video"] = str(atomic(want_video, lambda tmp: video(design, runs[0], tmp)))
+        rep = replace(rep, video=str(atomic(want_video, lambda tmp: video(design, runs[0], tmp))))
     return rep
 
 
 def _simulate(args) -> int:
     from .files.finger_file import load_analysis
     from .report import simulation_summary
-    from .sim.mujoco import failures
 
     inp = load_analysis(args.file)
     if args.grasp and not inp.objects:
         raise InputError("--grasp", args.file, "has no [[objects]] to close on",
                          "add a cylinder: [[objects]] diameter = ..., center = [x, y]")
     rep = _simulation(inp.design, inp.contacts, args, inp.objects, inp.palm)
-    bad = failures(rep)
-    rep["agrees"] = not bad
-    print(dumps(rep) if args.json else simulation_summary(rep))
+    bad = rep.failures()
+    print(dumps(rep.to_dict()) if args.json else simulation_summary(rep))
     for m in bad:
         print(f"synth: simulation disagrees: {m}", file=sys.stderr)
     return 1 if bad else 0

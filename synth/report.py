@@ -7,6 +7,7 @@ from .analysis import analyze_design
 from .errors import SynthError
 from .files.finger_file import AnalysisInput
 from .parameters import BY_NAME, design_dict
+from .sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
 from .units import SI, fmt, quantity
 
 
@@ -148,13 +149,14 @@ def outcome_dict(req, out) -> dict:
         "verification": ver.to_dict(),
         "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
-        **({"catalogue": out.catalogue} if out.catalogue else {}),
+        **({"catalogue": out.catalogue.to_dict()} if out.catalogue else {}),
         **({"robust": out.robust.to_dict()} if out.robust else {}),
     }
 
 
-def outcome_summary(res: dict) -> str:
-    """Text of `synth design` from its JSON."""
+def outcome_summary(res: dict, sim=None) -> str:
+    """Text of `synth design` from its JSON, with the MuJoCo check ``sim`` (a :class:`synth.sim.results.Simulation`)
+    when it ran."""
     iso = res.get("isotropy", {})
     inexact = bool(iso) and not iso.get("exact", True)
     L = [("DESIGN MEETS EVERY HARD REQUIREMENT" + ("; f1 = f2 is NOT met exactly (see isotropy below)"
@@ -217,72 +219,68 @@ def outcome_summary(res: dict) -> str:
                      f"nominal: robustness costs {rb['cost_isotropy_error']:.4g} N of isotropy")
     for n in res["notes"]:
         L.append("note: " + n)
-    if res.get("simulation"):
-        verdict = "agrees with the design" if res["simulation"]["agrees"] else "CONTRADICTS the design (see stderr)"
-        L.append(f"simulation (MuJoCo): {verdict}")
-        L += ["  " + x for x in simulation_summary(res["simulation"]).splitlines()]
+    if sim is not None:
+        L.append(f"simulation (MuJoCo): {'agrees with the design' if sim.agrees else 'CONTRADICTS the design (see stderr)'}")
+        L += ["  " + x for x in simulation_summary(sim).splitlines()]
     return "\n".join(L)
 
 
-def simulation_summary(rep: dict) -> str:
-    """Text of `synth simulate`: each contact's simulated forces beside eq. (2), the fates, the grasps."""
-    L = [f"MuJoCo {rep['version']}: timestep {rep['timestep']:g} s, {rep['integrator']}, "
-         f"settled {1e3 * rep['settle_time_s']:.0f} ms per contact, probe radius {fmt(rep['probe_radius'], 'length')}"]
-    if rep["contacts"]:
+def simulation_summary(rep) -> str:
+    """Text of `synth simulate` (a :class:`synth.sim.results.Simulation`): each contact's simulated forces beside
+    eq. (2), the fates, the grasps."""
+    L = [f"MuJoCo {rep.version}: timestep {rep.timestep:g} s, {rep.integrator}, "
+         f"settled {1e3 * rep.settle_time_s:.0f} ms per contact, probe radius {fmt(rep.probe_radius, 'length')}"]
+    if rep.contacts:
         L.append("contacts        k1        k2    theta2   f1 sim   f1 eq.2   f2 sim   f2 eq.2   rel. diff")
-    for c in rep["contacts"]:
-        head = f"          {c['k1'] * 1e3:7.2f}mm {c['k2'] * 1e3:7.2f}mm {math.degrees(c['theta2']):7.2f}deg "
-        forces = f"{c['f1_sim']:8.4g}N {c['f1']:8.4g}N {c['f2_sim']:8.4g}N {c['f2']:8.4g}N "
-        if c["holds"]:
-            tail = f"{max(c['rel_diff_f1'], c['rel_diff_f2']):9.2g}"
-        else:
-            tail = "opens: " + ", ".join(f"{p} gap {fmt(g, 'length')}" for p, g in c["gap"].items())
-        L.append(head + forces + tail + ("" if c["agrees"] else "   DISAGREES"))
-    if rep["worst_rel_diff"] is not None:
-        L.append(f"worst relative force difference {rep['worst_rel_diff']:.2g} (tolerance {rep['force_tolerance']:g})")
-    f = rep.get("fates")
-    if f:
-        L += _fates_lines(f)
-    for i, g in enumerate(rep.get("grasps", [])):
+    for c in rep.contacts:
+        head = f"          {c.k1 * 1e3:7.2f}mm {c.k2 * 1e3:7.2f}mm {math.degrees(c.theta2):7.2f}deg "
+        forces = f"{c.f1_sim:8.4g}N {c.f1:8.4g}N {c.f2_sim:8.4g}N {c.f2:8.4g}N "
+        tail = (f"{c.rel_diff:9.2g}" if c.holds
+                else "opens: " + ", ".join(f"{p} gap {fmt(g, 'length')}" for p, g in c.gap.items()))
+        L.append(head + forces + tail + ("" if c.agrees else "   DISAGREES"))
+    if rep.worst_rel_diff is not None:
+        L.append(f"worst relative force difference {rep.worst_rel_diff:.2g} (tolerance {FORCE_TOL:g})")
+    if rep.fates:
+        L += _fates_lines(rep.fates)
+    for i, g in enumerate(rep.grasps or ()):
         L += _grasp_lines(i, g)
-    if rep.get("video"):
-        L.append(f"video: {rep['video']}")
+    if rep.video:
+        L.append(f"video: {rep.video}")
     return "\n".join(L)
 
 
-def _fates_lines(f: dict) -> list[str]:
-    agree = "-" if f["agreement"] is None else f"{100 * f['agreement']:.1f} %"
-    L = [f"fates: {f['starts']} starts (seed {f['seed']}), the distal contact held along its path; "
-         f"{f['boundary_starts']} within one cell of a fate boundary set apart; {f['agreeing']} of {f['compared']} "
+def _fates_lines(f) -> list[str]:
+    agree = "-" if f.agreement is None else f"{100 * f.agreement:.1f} %"
+    L = [f"fates: {f.starts} starts (seed {f.seed}), the distal contact held along its path; "
+         f"{f.boundary_starts} within one cell of a fate boundary set apart; {f.agreeing} of {f.compared} "
          f"others agree with the fate map: {agree}"]
-    for name, v in f["physics_differs"].items():
-        L.append(f"  {v['starts']} more are stable by the paper's rule, but the object leaves ({name}): {v['reason']}")
-    if f["physics_differs"]:
-        L.append(f"  agreement where the paper's rules hold: {100 * f['agreement_rules_hold']:.1f} %")
-    w = max(len(n) for n in f["fates"])
-    L.append("  analysis \\ simulation  " + "  ".join(f"{n:>{w}}" for n in f["fates"]))
-    for a, row in f["confusion"].items():
-        L.append(f"  {a:22s}" + "  ".join(f"{row[n]:{w}d}" for n in f["fates"]))
+    for name, n in f.physics_differs.items():
+        L.append(f"  {n} more are stable by the paper's rule, but the object leaves ({name}): {LEFT_REASONS[name]}")
+    if f.physics_differs:
+        L.append(f"  agreement where the paper's rules hold: {100 * f.agreement_rules_hold:.1f} %")
+    w = max(len(n) for n in f.fates)
+    L.append("  analysis \\ simulation  " + "  ".join(f"{n:>{w}}" for n in f.fates))
+    for a, row in f.confusion.items():
+        L.append(f"  {a:22s}" + "  ".join(f"{row[n]:{w}d}" for n in f.fates))
     return L
 
 
-def _grasp_lines(i: int, g: dict) -> list[str]:
-    o = g["object"]
-    L = [f"grasp {i}: cylinder {fmt(o['diameter'], 'length')} at ({o['center'][0] * 1e3:.4g}, "
-         f"{o['center'][1] * 1e3:.4g}) mm: {g['outcome']} ({g['outcome_meaning']}); touches "
-         f"{' then '.join(g['contact_order']) or 'nothing'}" + ("" if g["agrees"] else "   DISAGREES")]
-    cf = g["closed_form"]
-    if g["outcome"] == "two_contacts":
-        L.append(f"  rests at k1 = {fmt(g['k1'], 'length')}, k2 = {fmt(g['k2'], 'length')}, theta2 = "
-                 f"{fmt(g['theta2'], 'angle')} (closed form {fmt(cf['k1'], 'length')}, {fmt(cf['k2'], 'length')}, "
-                 f"{fmt(cf['theta2'], 'angle')})")
-        L.append(f"  f1 = {g['f1']:.5g} N, f2 = {g['f2']:.5g} N simulated; eq. (2) there {g['f1_analysis']:.5g} N, "
-                 f"{g['f2_analysis']:.5g} N (relative difference {max(g['rel_diff_f1'], g['rel_diff_f2']):.2g})")
+def _grasp_lines(i: int, g) -> list[str]:
+    L = [f"grasp {i}: cylinder {fmt(g.diameter, 'length')} at ({g.center[0] * 1e3:.4g}, {g.center[1] * 1e3:.4g}) mm: "
+         f"{g.outcome} ({GRASP_OUTCOMES[g.outcome]}); touches {' then '.join(g.contact_order) or 'nothing'}"
+         + ("" if g.agrees else "   DISAGREES")]
+    r, cf = g.rest, g.closed_form
+    if g.outcome == "two_contacts":
+        L.append(f"  rests at k1 = {fmt(r.k1, 'length')}, k2 = {fmt(r.k2, 'length')}, theta2 = "
+                 f"{fmt(r.theta2, 'angle')} (closed form {fmt(cf.k1, 'length')}, {fmt(cf.k2, 'length')}, "
+                 f"{fmt(cf.theta2, 'angle')})")
+        L.append(f"  f1 = {r.f1:.5g} N, f2 = {r.f2:.5g} N simulated; eq. (2) there {g.f1_analysis:.5g} N, "
+                 f"{g.f2_analysis:.5g} N (relative difference {max(g.rel_diff):.2g})")
     else:
-        L.append(f"  ends at theta2 = {fmt(g['theta2'], 'angle')}, f1 = {g['f1']:.4g} N, f2 = {g['f2']:.4g} N; where both "
-                 f"phalanges would touch eq. (2) gives f1 = {cf['f1']:.4g} N, f2 = {cf['f2']:.4g} N")
-        if g.get("reason"):
-            L.append(f"  why: {g['reason']}")
+        L.append(f"  ends at theta2 = {fmt(r.theta2, 'angle')}, f1 = {r.f1:.4g} N, f2 = {r.f2:.4g} N; where both "
+                 f"phalanges would touch eq. (2) gives f1 = {cf.f1:.4g} N, f2 = {cf.f2:.4g} N")
+        if g.reason:
+            L.append(f"  why: {g.reason}")
     return L
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .criteria.ejection import ejection_report
+from .design import Design
 from .errors import InputError
 from .parameters import BY_NAME, design_dict
 from .problem import (
@@ -51,7 +52,7 @@ class Outcome:
     isotropy: Isotropy | None = None  # how f1 = f2 was met, or why not (isotropy objective)
     attempts: list[SolveResult] = field(default_factory=list)  # every solve, in order
     req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
-    catalogue: dict = field(default_factory=dict)
+    catalogue: CatalogueReport | None = None  # design from catalogue parts: the choice beside the continuous optimum
     robust: RobustCost | None = None  # robust synthesis: its isotropy beside the nominal design's
 
 
@@ -99,6 +100,53 @@ class RobustCost:
         if self.cost_isotropy_error is not None:
             out |= {"cost_isotropy_error": self.cost_isotropy_error, "both_isotropy_exact": self.both_isotropy_exact}
         return out
+
+
+@dataclass
+class PartChoice:
+    """A choice of catalogue parts: part names and values (SI) by parameter, its verified max |f1 − f2| [N],
+    whether it meets every hard requirement, and (for the parts nearest the continuous optimum) what it fails."""
+
+    parts: dict[str, str]
+    values: dict[str, float]
+    isotropy_error: float
+    meets_requirements: bool
+    closing_ejection_free: bool | None = None
+    failed: tuple[str, ...] = ()
+
+
+@dataclass
+class CatalogueReport:
+    """How the parts were chosen (``method``, ``proof``, search ``nodes``/``leaves``, the final ``bound``), the
+    choice and its runners-up, and the continuous optimum with the parts nearest to it, for comparison."""
+
+    method: str
+    proof: str
+    nodes: int
+    leaves: int
+    bound: float | None
+    wall_time_s: float
+    nearest: PartChoice
+    continuous: Design
+    continuous_isotropy_error: float  # [N]
+    chosen: PartChoice | None = None  # None: no choice meets every hard requirement
+    runners_up: tuple[PartChoice, ...] = ()
+
+    def to_dict(self) -> dict:
+        n = self.nearest
+        out = {"method": self.method, "proof": self.proof, "nodes": self.nodes, "leaves": self.leaves,
+               "bound": self.bound, "wall_time_s": self.wall_time_s,
+               "nearest_parts": {"parts": n.parts, "values": n.values, "meets_requirements": n.meets_requirements,
+                                 "closing_ejection_free": n.closing_ejection_free, "failed": list(n.failed)},
+               "continuous": {"design": design_dict(self.continuous), "isotropy_error": self.continuous_isotropy_error}}
+        c = self.chosen
+        if c is None:
+            return out
+        return out | {"parts": c.parts, "values": c.values, "isotropy_error": c.isotropy_error,
+                      "gap_isotropy_error": c.isotropy_error - self.continuous_isotropy_error,
+                      "runners_up": [{"parts": r.parts, "values": r.values, "isotropy_error": r.isotropy_error,
+                                      "meets_requirements": r.meets_requirements} for r in self.runners_up],
+                      "differs_from_nearest": c.values != n.values}
 
 
 def _record(out: list, r: SolveResult) -> SolveResult:
@@ -521,19 +569,15 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     near_req = req.choose(nearest)
     x_near = _restrict(x_cont, relaxed, near_req)
     near_ver = over_box(near_req, verify(near_req, x_near), x_near)
-    near = {"parts": _part_names(req, nearest), "values": nearest, "meets_requirements": near_ver.ok,
-            "closing_ejection_free": near_ver.closing_ejection_free, "failed": near_ver.failed()}
-    report = {"method": cs.method, "proof": cs.proof, "nodes": cs.nodes, "leaves": cs.leaves, "bound": cs.bound,
-              "wall_time_s": cs.wall_time_s, "nearest_parts": near,
-              "continuous": {"design": None, "isotropy_error": cont.verification.isotropy_error}}
-
-    report["continuous"]["design"] = design_dict(relaxed.design(x_cont))
+    near = PartChoice(_part_names(req, nearest), nearest, near_ver.isotropy_error, near_ver.ok,
+                      near_ver.closing_ejection_free, tuple(near_ver.failed()))
+    report = CatalogueReport(cs.method, cs.proof, cs.nodes, cs.leaves, cs.bound, cs.wall_time_s, near,
+                             relaxed.design(x_cont), cont.verification.isotropy_error)
     if cs.best is None:
         r = cat.as_result(cs, x_cont)
-        out = Outcome(False, r, near_ver, "no choice of parts meets every hard requirement"
-                      + (f" (the nearest parts fail {', '.join(near['failed'])})" if near["failed"] else ""),
-                      cont.notes, None, cont.attempts, near_req, report)
-        return out
+        return Outcome(False, r, near_ver, "no choice of parts meets every hard requirement"
+                       + (f" (the nearest parts fail {', '.join(near.failed)})" if near.failed else ""),
+                       cont.notes, None, cont.attempts, near_req, report)
     chosen = req.choose(cs.best.values)
     x = cs.best.x if tendon else _restrict(cs.best.x, relaxed, chosen)
     ver = over_box(chosen, verify(chosen, x), x)
@@ -542,11 +586,9 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         rq = req.choose(c.values)
         xc = c.x if tendon else _restrict(c.x, relaxed, rq)
         v = over_box(rq, verify(rq, xc), xc)
-        runners.append({"parts": c.parts, "values": c.values, "isotropy_error": v.isotropy_error,
-                        "meets_requirements": v.ok})
-    report |= {"parts": cs.best.parts, "values": cs.best.values, "isotropy_error": ver.isotropy_error,
-               "gap_isotropy_error": ver.isotropy_error - cont.verification.isotropy_error,
-               "runners_up": runners, "differs_from_nearest": cs.best.values != nearest}
+        runners.append(PartChoice(c.parts, c.values, v.isotropy_error, v.ok))
+    report.chosen = PartChoice(cs.best.parts, cs.best.values, ver.isotropy_error, ver.ok)
+    report.runners_up = tuple(runners)
     r = cat.as_result(cs, x)
     ok = ver.ok
     msg = "" if ok else "the chosen parts fail verification: " + ", ".join(ver.failed())

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Literal, get_args
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -44,8 +43,29 @@ from ..export.mjcf import (
 )
 from ..finger import cylinder_contact
 from ..statics import distal_torque
+from .results import (
+    DISTAL_ONLY,
+    EJECTED,
+    FORCE_TOL,
+    GRASP_ANGLE_TOL,
+    GRASP_FORCE_TOL,
+    GRASP_LENGTH_TOL,
+    LEFT_REASONS,
+    MISSED,
+    PROXIMAL_ONLY,
+    PULLS_AT_EQUILIBRIUM,
+    RIGID_AT_LIMIT,
+    TWO_CONTACTS,
+    Config,
+    ContactSim,
+    Disagreement,
+    FateMap,
+    GraspSim,
+    LeftReason,
+    Simulation,
+    relative_difference,
+)
 
-FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 RAMP_S, HOLD_S = 0.02, 0.03  # ctrl ramps 0 → Ta, then holds; 5 + 30 settling time constants
 LEFT = 5  # a simulated start that comes to rest where the contact would have to pull: the object leaves
 FATE_NAMES = stability.FATE_NAMES | {LEFT: "left_the_object"}
@@ -130,11 +150,7 @@ def _gap(sim: Sim, phalanx: str) -> float:
                                     sim.design.l1, None))
 
 
-def _rel(sim: float, ref: float, scale: float) -> float:
-    return abs(sim - ref) / max(abs(ref), 0.01 * scale)
-
-
-def contact_check(sim: Sim, contact) -> dict:
+def contact_check(sim: Sim, contact) -> ContactSim:
     """Drive with Ta against probes at (k1, k2, θ2); compare the settled forces with eq. (2).
 
     A phalanx whose eq. (2) force is ≤ 0 must come away from its probe instead: force 0, gap > 0.
@@ -150,18 +166,15 @@ def contact_check(sim: Sim, contact) -> dict:
     f1s, f2s = normal_forces(sim)
     f1, f2 = (float(f) for f in sim.design.forces(contact.k1, contact.k2, contact.theta2))
     scale = abs(f1) + abs(f2)
-    row = {"k1": contact.k1, "k2": contact.k2, "theta2": contact.theta2, "f1": f1, "f2": f2,
-           "f1_sim": f1s, "f2_sim": f2s, "residual_speed": float(np.abs(d.qvel).max())}
+    row = (contact.k1, contact.k2, contact.theta2, f1, f2, f1s, f2s, float(np.abs(d.qvel).max()))
     if f1 > 0 and f2 > 0:
-        row |= {"holds": True, "rel_diff_f1": _rel(f1s, f1, scale), "rel_diff_f2": _rel(f2s, f2, scale)}
-        row["agrees"] = bool(max(row["rel_diff_f1"], row["rel_diff_f2"]) <= FORCE_TOL)
-    else:
-        opening = [p for p, f in (("proximal", f1), ("distal", f2)) if f <= 0]
-        gaps = {p: _gap(sim, p) for p in opening}
-        sims = {"proximal": f1s, "distal": f2s}
-        row |= {"holds": False, "opens": opening, "gap": gaps,
-                "agrees": bool(all(gaps[p] > 0 and sims[p] <= 1e-9 * scale for p in opening))}
-    return row
+        d1, d2 = relative_difference(f1s, f1, scale), relative_difference(f2s, f2, scale)
+        return ContactSim(*row, True, bool(max(d1, d2) <= FORCE_TOL), d1, d2)
+    opening = tuple(p for p, f in (("proximal", f1), ("distal", f2)) if f <= 0)
+    gaps = {p: _gap(sim, p) for p in opening}
+    sims = {"proximal": f1s, "distal": f2s}
+    return ContactSim(*row, False, bool(all(gaps[p] > 0 and sims[p] <= 1e-9 * scale for p in opening)),
+                      opens=opening, gap=gaps)
 
 
 # -- fates -------------------------------------------------------------------------------------------
@@ -193,14 +206,6 @@ SPEEDUP = 10.0  # armature and damping ÷ 10: the same 1 ms time constant, ten t
 T_MAX = 30.0  # s of simulated time (× damping_ratio when > 1) before a start is called never-settling
 SETTLE_TAUS = 30  # damping time constants run on after a rest is seen, before its force is read
 PULL = 1e-6  # × Ta/l1: a resting contact force below this is a pull the object cannot give
-LeftReason = Literal["rigid_at_limit", "pulls_at_equilibrium"]  # why a rest would need a pulling contact
-RIGID_AT_LIMIT, PULLS_AT_EQUILIBRIUM = get_args(LeftReason)
-LEFT_REASONS = {
-    RIGID_AT_LIMIT: "at a joint limit the finger is one rigid body, and Ta = (k2 + l1 cos theta2) f2 about O "
-                    "needs f2 <= 0 where k2 + l1 cos theta2 <= 0: the finger turns away from the object",
-    PULLS_AT_EQUILIBRIUM: "on the equilibrium curve f1 = 0, eq. (2) gives f2 = (-R Ta + T2)/k2 <= 0: the "
-                          "transmission and spring open the distal joint, so only a pulling contact holds it",
-}
 
 
 @dataclass
@@ -370,7 +375,7 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
 
 
 def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
-                settings: FateSettings = FateSettings(), progress=None) -> dict:
+                settings: FateSettings = FateSettings(), progress=None) -> FateMap:
     """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`)."""
 
     res = resolution or DEFAULT_RESOLUTION
@@ -391,99 +396,38 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
     agree = int((ana[rest] == simf[rest]).sum())
     # the paper's rules count a rest as stable; where the contact would pull there, physics differs
     left = [why[i] for i in np.flatnonzero(rest & (ana == STABLE) & (simf == LEFT))]
-    differs = {r: left.count(r) for r in LEFT_REASONS}
-    explained = sum(differs.values())
-    compared = int(rest.sum())
-    return {"starts": n, "seed": seed, "fate_map_resolution": res, "boundary_starts": int(edge.sum()),
-            "compared": compared, "agreeing": agree, "agreement": agree / compared if compared else None,
-            "physics_differs": {r: {"starts": c, "reason": LEFT_REASONS[r]} for r, c in differs.items() if c},
-            "rigid_at_limit_leaves": differs[RIGID_AT_LIMIT],
-            "agreement_rules_hold": (agree + explained) / compared if compared else None,
-            "boundary_agreement": float((ana[edge] == simf[edge]).mean()) if edge.any() else None,
-            "confusion": conf, "fates": names,
-            "settings": {"damping_ratio": settings.damping_ratio, "mass_scale": settings.mass_scale,
-                         "timestep": float(sim.model.opt.timestep), "t_max_s": sim.t_max},
-            "disagreements": [{"k2": float(k2[i]), "theta2": float(th[i]), "analysis": FATE_NAMES[int(ana[i])],
-                               "simulation": FATE_NAMES[int(simf[i])], "reason": why[i]}
-                              for i in np.flatnonzero(rest & (ana != simf))]}
+    differs = {r: left.count(r) for r in LEFT_REASONS if left.count(r)}
+    return FateMap(n, seed, res, int(edge.sum()), int(rest.sum()), agree, differs,
+                   float((ana[edge] == simf[edge]).mean()) if edge.any() else None, conf, tuple(names),
+                   {"damping_ratio": settings.damping_ratio, "mass_scale": settings.mass_scale,
+                    "timestep": float(sim.model.opt.timestep), "t_max_s": sim.t_max},
+                   tuple(Disagreement(float(k2[i]), float(th[i]), FATE_NAMES[int(ana[i])], FATE_NAMES[int(simf[i])],
+                                      why[i]) for i in np.flatnonzero(rest & (ana != simf))))
 
 
 def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None, objects=(),
-             palm: float | None = None, grasp: bool = False) -> tuple[dict, list[Grasp]]:
-    """The `synth simulate` report (SI): forces at each contact, fates if ``fates`` > 0, and with ``grasp``
-    the closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
+             palm: float | None = None, grasp: bool = False) -> tuple[Simulation, list[Grasp]]:
+    """The `synth simulate` checks: forces at each contact, fates if ``fates`` > 0, and with ``grasp`` the
+    closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
     mj = _mujoco()
     t0 = time.perf_counter()
     sim = build(design, contacts)
-    rows = [contact_check(sim, c) for c in contacts]
-    out = {"engine": "mujoco", "version": mj.__version__, "timestep": float(sim.model.opt.timestep),
-           "integrator": "implicitfast", "settle_time_s": RAMP_S + HOLD_S, "force_tolerance": FORCE_TOL,
-           "probe_radius": sim.rho, "contacts": rows}
-    held = [r for r in rows if r["holds"]]
-    out["worst_rel_diff"] = max((max(r["rel_diff_f1"], r["rel_diff_f2"]) for r in held), default=None)
+    rows = tuple(contact_check(sim, c) for c in contacts)
+    fate_map = None
     if fates:
         t1 = time.perf_counter()
-        out["fates"] = fates_check(design, fates, seed, progress=progress) | {"wall_time_s": time.perf_counter() - t1}
-    runs = []
-    if grasp:
-        out["grasps"] = []
-        for o in objects:
-            row, g = grasp_check(design, o, palm)
-            out["grasps"].append(row)
-            runs.append(g)
-        out["grasp_tolerances"] = {"length": GRASP_LENGTH_TOL, "angle": GRASP_ANGLE_TOL, "force": GRASP_FORCE_TOL}
-    out["wall_time_s"] = time.perf_counter() - t0
-    return out, runs
-
-
-def failures(report: dict, fate_aim: float = 0.98) -> list[str]:
-    """Messages naming each contact (or the fate map) where the simulation disagrees beyond tolerance."""
-    msgs = []
-    for i, r in enumerate(report["contacts"]):
-        if r["agrees"]:
-            continue
-        if r["holds"]:
-            msgs.append(f"contacts[{i}]: simulated f1 = {r['f1_sim']:.6g} N, f2 = {r['f2_sim']:.6g} N against eq. (2)'s "
-                        f"{r['f1']:.6g} N, {r['f2']:.6g} N (relative difference "
-                        f"{max(r['rel_diff_f1'], r['rel_diff_f2']):.2g} > {FORCE_TOL:g})")
-        else:
-            msgs.append(f"contacts[{i}]: eq. (2) gives a force <= 0 on the {' and '.join(r['opens'])} phalanx, but "
-                        f"the simulated contact did not open (gap {r['gap']})")
-    f = report.get("fates")
-    if f and f["agreement_rules_hold"] is not None and f["agreement_rules_hold"] < fate_aim:
-        named = sum(v["starts"] for v in f["physics_differs"].values())
-        msgs.append(f"fates: {100 * f['agreement_rules_hold']:.1f} % of {f['compared']} starts agree with the fate "
-                    f"map (mu*), counting {named} where a named physical assumption fails (aim {100 * fate_aim:g} %)")
-    for i, g in enumerate(report.get("grasps", [])):
-        if g["agrees"]:
-            continue
-        if g["outcome"] == TWO_CONTACTS:
-            e = g["config_error"]
-            msgs.append(f"grasps[{i}]: the finger rests with k1 = {1e3 * g['k1']:.4g} mm, k2 = {1e3 * g['k2']:.4g} mm, "
-                        f"theta2 = {math.degrees(g['theta2']):.4g} deg and f1 = {g['f1']:.5g} N, f2 = {g['f2']:.5g} N; "
-                        f"the closed form is off by {1e3 * max(e['k1'], e['k2']):.3g} mm, "
-                        f"{math.degrees(e['theta2']):.3g} deg and eq. (2) by "
-                        f"{max(g['rel_diff_f1'], g['rel_diff_f2']):.2g} (tolerances 0.5 mm, 0.5 deg, 1e-3)")
-        else:
-            msgs.append(f"grasps[{i}]: the closing run ends '{g['outcome']}' ({g['outcome_meaning']}), but eq. (2) "
-                        f"gives f1 = {g['closed_form']['f1']:.4g} N, f2 = {g['closed_form']['f2']:.4g} N > 0 where "
-                        "both phalanges touch, and nothing in the analysis explains it")
-    return msgs
+        fate_map = fates_check(design, fates, seed, progress=progress)
+        fate_map = replace(fate_map, wall_time_s=time.perf_counter() - t1)
+    checked = [grasp_check(design, o, palm) for o in objects] if grasp else []
+    return (Simulation(mj.__version__, float(sim.model.opt.timestep), "implicitfast", RAMP_S + HOLD_S, sim.rho, rows,
+                       fate_map, tuple(g for g, _ in checked) if grasp else None, time.perf_counter() - t0),
+            [run for _, run in checked])
 
 
 # -- grasp: the closing sequence on a cylinder (the paper's Fig. 1) ----------------------------------
 
 GRASP_RAMP_S = 0.05  # s: ctrl rises 0 → Ta
 GRASP_T_MAX = 5.0  # s of simulated time before the run stops, settled or not
-GraspOutcome = Literal["two_contacts", "distal_only", "proximal_only", "ejected", "missed"]
-TWO_CONTACTS, DISTAL_ONLY, PROXIMAL_ONLY, EJECTED, MISSED = get_args(GraspOutcome)
-GRASP_OUTCOMES = {
-    TWO_CONTACTS: "both phalanges hold the object",
-    DISTAL_ONLY: "only the distal phalanx touches the object at rest (the proximal contact was lost or never made)",
-    PROXIMAL_ONLY: "only the proximal phalanx touches the object at rest",
-    EJECTED: "the finger touched the object, lost it and closed past it",
-    MISSED: "the finger closed without touching the object",
-}
 FRAMES = 90  # states kept for a video, evenly over the run
 
 
@@ -591,38 +535,27 @@ def _end_state(m, d, design: Design, geoms, events) -> dict:
             "residual_speed": float(np.abs(d.qvel).max())}
 
 
-GRASP_LENGTH_TOL, GRASP_ANGLE_TOL, GRASP_FORCE_TOL = 5e-4, math.radians(0.5), 1e-3  # m, rad, relative
 
 
-def grasp_check(design: Design, obj, palm: float | None = None) -> tuple[dict, Grasp]:
-    """The `--grasp` row of one cylinder: the simulated rest beside the closed form (both phalanges
-    tangent, docs/conventions.md) and eq. (2) there, and the outcome the analysis predicts."""
+def grasp_check(design: Design, obj, palm: float | None = None) -> tuple[GraspSim, Grasp]:
+    """One cylinder closed on: the simulated rest beside the closed form (both phalanges tangent,
+    docs/conventions.md) and eq. (2) there, and the outcome the analysis predicts."""
     g = grasp_run(design, obj, palm)
     r = g.rest
     k1c, k2c, th2c, _ = (float(x) for x in cylinder_contact(obj.x, obj.y, obj.diameter / 2, design.l1))
     f1c, f2c = (float(x) for x in design.forces(k1c, k2c, th2c))
     expected = TWO_CONTACTS if f1c > 0 and f2c > 0 else None  # without both forces > 0 eq. (2) holds no grasp
-    row = {"object": {"diameter": obj.diameter, "center": [obj.x, obj.y]},
-           "contact_order": list(dict.fromkeys(ph for _, ph, kind in g.events if kind == "touch")),
-           "events": [{"time_s": t, "phalanx": ph, "event": kind} for t, ph, kind in g.events],
-           **{k: r[k] for k in ("k1", "k2", "theta2", "f1", "f2", "outcome", "time_s")},
-           "outcome_meaning": GRASP_OUTCOMES[r["outcome"]],
-           "closed_form": {"k1": k1c, "k2": k2c, "theta2": th2c, "f1": f1c, "f2": f2c},
-           "expected_outcome": expected}
-    if r["outcome"] == TWO_CONTACTS:
-        f1a, f2a = (float(x) for x in design.forces(r["k1"], r["k2"], r["theta2"]))
-        scale = abs(f1a) + abs(f2a)
-        row |= {"f1_analysis": f1a, "f2_analysis": f2a,
-                "rel_diff_f1": _rel(r["f1"], f1a, scale), "rel_diff_f2": _rel(r["f2"], f2a, scale),
-                "config_error": {"k1": abs(r["k1"] - k1c), "k2": abs(r["k2"] - k2c), "theta2": abs(r["theta2"] - th2c)}}
-        row["agrees"] = bool(expected == TWO_CONTACTS and max(row["rel_diff_f1"], row["rel_diff_f2"]) <= GRASP_FORCE_TOL
-                             and row["config_error"]["k1"] <= GRASP_LENGTH_TOL
-                             and row["config_error"]["k2"] <= GRASP_LENGTH_TOL
-                             and row["config_error"]["theta2"] <= GRASP_ANGLE_TOL)
-    else:
-        row |= {"f1_analysis": None, "f2_analysis": None, "reason": _why_no_grasp(design, r, f1c, f2c)}
-        row["agrees"] = row["reason"] is not None
-    return row, g
+    head = (obj.diameter, (obj.x, obj.y), tuple(g.events), Config(*(r[k] for k in ("k1", "k2", "theta2", "f1", "f2"))),
+            r["outcome"], r["time_s"], Config(k1c, k2c, th2c, f1c, f2c), expected)
+    if r["outcome"] != TWO_CONTACTS:
+        why = _why_no_grasp(design, r, f1c, f2c)
+        return GraspSim(*head, agrees=why is not None, reason=why), g
+    f1a, f2a = (float(x) for x in design.forces(r["k1"], r["k2"], r["theta2"]))
+    out = GraspSim(*head, agrees=False, f1_analysis=f1a, f2_analysis=f2a)
+    e = out.config_error
+    ok = (expected == TWO_CONTACTS and max(out.rel_diff) <= GRASP_FORCE_TOL and e["k1"] <= GRASP_LENGTH_TOL
+          and e["k2"] <= GRASP_LENGTH_TOL and e["theta2"] <= GRASP_ANGLE_TOL)
+    return replace(out, agrees=bool(ok)), g
 
 
 def _why_no_grasp(design: Design, rest: dict, f1c: float, f2c: float) -> str | None:

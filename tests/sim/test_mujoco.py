@@ -35,8 +35,8 @@ def test_static_forces_match_eq2(name):
     f1, f2 = (float(f) for f in d.forces(c.k1, c.k2, c.theta2))
     assert f1 > 0 and f2 > 0
     row = sm.contact_check(sm.build(d, [c]), c)
-    assert row["holds"] and row["agrees"]
-    assert row["f1_sim"] == pytest.approx(f1, rel=1e-4) and row["f2_sim"] == pytest.approx(f2, rel=1e-4)
+    assert row.holds and row.agrees
+    assert row.f1_sim == pytest.approx(f1, rel=1e-4) and row.f2_sim == pytest.approx(f2, rel=1e-4)
 
 
 def test_negative_f1_opens_the_proximal_contact():
@@ -44,8 +44,8 @@ def test_negative_f1_opens_the_proximal_contact():
     c = Contact(0.03, 0.02, math.radians(45))  # f1 < 0 by eq. (2): 2 k2 < l1 cos θ2 for α = 1/3
     assert float(d.forces(c.k1, c.k2, c.theta2)[0]) < 0
     row = sm.contact_check(sm.build(d, [c]), c)
-    assert not row["holds"] and row["opens"] == ["proximal"] and row["agrees"]
-    assert row["f1_sim"] == 0 and row["gap"]["proximal"] > 0
+    assert not row.holds and row.opens == ("proximal",) and row.agrees
+    assert row.f1_sim == 0 and row.gap["proximal"] > 0
 
 
 def test_exported_model_stands_alone(tmp_path):
@@ -85,9 +85,9 @@ def test_fates_agree_with_the_fate_map():
     """Full-range tendon finger of the paper's Fig. 6: all three fates occur."""
     d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
     f = sm.fates_check(d, 40, seed=3)
-    seen = {a for a, row in f["confusion"].items() if sum(row.values())}
+    seen = {a for a, row in f.confusion.items() if sum(row.values())}
     assert {"stable", "closing_ejection", "opening_ejection"} <= seen
-    assert f["agreement"] >= 0.98 and f["compared"] + f["boundary_starts"] == 40
+    assert f.agreement >= 0.98 and f.compared + f.boundary_starts == 40
 
 
 REPRODUCER = ROOT / "tests/data/fourbar_psi156.toml"
@@ -102,8 +102,8 @@ def test_fourbar_with_a_large_output_angle_agrees():
     d = load_analysis(REPRODUCER).design
     assert mu_star(d).mu_star == 1.0
     f = sm.fates_check(d, 60, seed=1)
-    assert f["agreement_rules_hold"] == 1.0 and f["agreement"] >= 0.9
-    assert all(x["reason"] == sm.RIGID_AT_LIMIT for x in f["disagreements"])
+    assert f.agreement_rules_hold == 1.0 and f.agreement >= 0.9
+    assert all(x.reason == sm.RIGID_AT_LIMIT for x in f.disagreements)
 
 
 @pytest.mark.parametrize("settings", [sm.FateSettings(damping_ratio=10), sm.FateSettings(damping_ratio=0.1),
@@ -127,7 +127,7 @@ def test_fates_do_not_depend_on_damping_or_mass(path, settings):
 def test_fates_agree_at_200_starts(path):
     d = load_analysis(ROOT / "problems" / path).design
     f = sm.fates_check(d, 200, seed=0)
-    assert f["agreement_rules_hold"] >= 0.98, f["disagreements"]
+    assert f.agreement_rules_hold >= 0.98, f.disagreements
 
 
 def test_rigid_finger_at_a_limit_leaves_where_k2_plus_l1_cos_is_negative():
@@ -157,7 +157,7 @@ def test_rest_on_the_equilibrium_curve_that_needs_a_pull_is_named():
         assert abs(f1_eq) < 0.02 * d.torque / d.l1 and f2 == pytest.approx(f2_eq, rel=1e-2)
     assert set(classify(d, [a for a, _, _ in pulls], [b for _, b, _ in pulls])) == {STABLE}
     f = sm.fates_check(d, 30, seed=0)
-    assert f["physics_differs"]["pulls_at_equilibrium"]["starts"] >= 1
+    assert f.physics_differs["pulls_at_equilibrium"] >= 1
 
 
 def test_resting_force_on_the_equilibrium_curve_is_eq2():
@@ -262,11 +262,12 @@ def test_grasp_closes_on_the_cylinder_where_the_closed_form_says(name):
     k1c, k2c, thc, _ = cylinder_contact(obj.x, obj.y, obj.diameter / 2, d.l1)
     assert (k1c, k2c, thc) == pytest.approx((0.6 * d.l1, 0.4 * d.l1, math.radians(60)))
     row, g = sm.grasp_check(d, obj, palm=0.0)
-    assert row["outcome"] == sm.TWO_CONTACTS and row["agrees"], row
-    assert abs(row["k1"] - k1c) < 5e-4 and abs(row["k2"] - k2c) < 5e-4 and abs(row["theta2"] - thc) < math.radians(0.5)
-    f1, f2 = (float(x) for x in d.forces(row["k1"], row["k2"], row["theta2"]))
-    assert row["f1"] == pytest.approx(f1, rel=1e-3) and row["f2"] == pytest.approx(f2, rel=1e-3)
-    assert row["contact_order"][0] == "proximal" and len(g.frames) > 10
+    r = row.rest
+    assert row.outcome == sm.TWO_CONTACTS and row.agrees, row
+    assert abs(r.k1 - k1c) < 5e-4 and abs(r.k2 - k2c) < 5e-4 and abs(r.theta2 - thc) < math.radians(0.5)
+    f1, f2 = (float(x) for x in d.forces(r.k1, r.k2, r.theta2))
+    assert r.f1 == pytest.approx(f1, rel=1e-3) and r.f2 == pytest.approx(f2, rel=1e-3)
+    assert row.contact_order[0] == "proximal" and len(g.frames) > 10
 
 
 def test_grasp_where_eq2_gives_a_negative_force_does_not_hold():
@@ -276,7 +277,7 @@ def test_grasp_where_eq2_gives_a_negative_force_does_not_hold():
     obj = _wrapped(d, 0.75 * d.l1, math.radians(30))
     assert float(d.forces(0.75 * d.l1, 0.25 * d.l1, math.radians(30))[0]) < 0
     row, _ = sm.grasp_check(d, obj)
-    assert row["outcome"] != sm.TWO_CONTACTS and row["agrees"] and "cannot hold" in row["reason"]
+    assert row.outcome != sm.TWO_CONTACTS and row.agrees and "cannot hold" in row.reason
 
 
 def test_grasp_that_stalls_at_the_limit_says_why():
@@ -285,8 +286,8 @@ def test_grasp_that_stalls_at_the_limit_says_why():
     d = FINGERS["linkage"][0]
     assert float(d.R(0.0)) > 0
     row, _ = sm.grasp_check(d, _wrapped(d, 0.6 * d.l1, math.radians(60)))
-    assert row["outcome"] == sm.PROXIMAL_ONLY and abs(row["theta2"]) < 1e-3 and row["f2"] == 0
-    assert row["agrees"] and "never closes" in row["reason"]
+    assert row.outcome == sm.PROXIMAL_ONLY and abs(row.rest.theta2) < 1e-3 and row.rest.f2 == 0
+    assert row.agrees and "never closes" in row.reason
 
 
 def test_simulate_grasp_cli(capsys):
