@@ -1,7 +1,7 @@
 """synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
 
 The public API (see docs/python.md):
-- functions: :func:`load`, :func:`analyze`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
+- functions: :func:`load`, :func:`loads`, :func:`analyze`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
   :func:`export`;
 - model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
 - requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`ContactTarget`,
@@ -9,9 +9,9 @@ The public API (see docs/python.md):
 - :class:`InputError` (a ValueError) for bad input, with the message the CLI prints.
 
 The functions load on first use (they bring in the solvers), so ``import synth`` stays light.
-Layout (imports run one way): errors, units, ops → finger, transmissions → statics → design
-→ parameters → criteria → analysis → export → sim (MuJoCo, optional) → problem, catalogues → solvers
-→ verify → synthesize → files → report, plots, atlas, robust, pareto → api → cli.
+Layers (imports run one way, tests/test_layers.py): model (units, finger, transmissions, statics, design)
+→ analysis (criteria, analysis) → synthesis (problem, solvers, tolerance, verify, robust, synthesize,
+pareto, atlas) → files, catalogues, export, sim, report, plots → app (api, cli, serve).
 """
 from .design import Design, Spring
 from .errors import InputError
@@ -23,7 +23,7 @@ from .transmissions import Linkage, Tendon
 # `design` and `export` are functions (the submodules stay importable through sys.modules).
 del design  # noqa: F821
 
-_API = ("load", "analyze", "design", "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
+_API = ("load", "loads", "analyze", "design", "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
         "Simulation", "RobustResult", "ParetoFront", "Atlas")
 
 __all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",

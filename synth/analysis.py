@@ -6,13 +6,13 @@ the equilibrium curve and ejection (eqs. 19-20), μ* (eqs. 17-18). SI units thro
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .criteria.ejection import ejection_report
 from .criteria.isotropy import Box, kappa, kappa_stats, sensitivity
-from .criteria.stability import DEFAULT_RESOLUTION, mu_star
+from .criteria.stability import DEFAULT_RESOLUTION, GraspStatePlane, mu_star
 from .design import Design
 from .finger import in_arcs
 from .parameters import design_dict
@@ -36,6 +36,8 @@ class ContactResult:
         return self.f1 - self.f2
 
     def to_dict(self) -> dict:
+        """The JSON of one contact situation (SI): k1, k2 [m], θ2 [rad], f1, f2 and f1 − f2 [N], κ and the
+        sensitivity."""
         return {"k1": self.k1, "k2": self.k2, "theta2": self.theta2, "f1": self.f1, "f2": self.f2,
                 "f1_minus_f2": self.f1_minus_f2, "kappa": self.kappa, "sensitivity": self.sensitivity}
 
@@ -53,6 +55,8 @@ class KappaResult:
     box: Box  #: the box (k1, k2 [m], θ2 [rad] ranges, points per axis)
 
     def to_dict(self) -> dict:
+        """The JSON 'kappa' block of `synth analyze --json`: the κ statistics and the box (k1, k2 [m] and θ2 [rad]
+        ranges, points per axis)."""
         return {"max": self.max, "min": self.min, "mean": self.mean,
                 "negative_force_fraction": self.negative_force_fraction, "tolerance": self.tolerance,
                 "tolerance_band_fraction": self.tolerance_band_fraction,
@@ -82,6 +86,37 @@ class Analysis:
     opening_ejection_prevented_by_limit: bool  #: θ2_min ≥ 0 (the paper's rule)
     kappa: KappaResult | None  #: κ over the box, if one was given
     contacts: tuple[ContactResult, ...]  #: each contact situation asked for
+    plane: GraspStatePlane | None = field(default=None, repr=False, compare=False)  #: the grid behind μ* (Fig. 6)
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What a designer should not miss, one sentence each: ejection, forces ≤ 0 at a contact, the κ box."""
+        out = []
+        if not self.closing_ejection_free:
+            out.append(f"not free of closing-ejection: f1 < 0 at the fingertip where the equilibrium curve reaches "
+                       f"{1e3 * self.equilibrium_curve_max:.4g} mm > l2 = {1e3 * self.design.l2:.4g} mm")
+        elif self.mu_star_closing_ejection > 0:
+            out.append(f"the fingertip test (eq. 19, max e(theta2) < l2) passes, but mu*'s trajectories end "
+                       f"{100 * self.mu_star_closing_ejection:.1f} % of the grasp-state plane in closing-ejection "
+                       "(see the grasp-state plane)")
+        if not self.opening_ejection_prevented_by_limit and self.mu_star_opening_ejection > 0:
+            out.append(f"{100 * self.mu_star_opening_ejection:.1f} % of the grasp-state plane ends in opening-ejection; "
+                       "a lower joint limit theta2_min >= 0 prevents it")
+        zero = 1e-9 * self.design.torque / self.design.l1  # [N]: round-off of eq. (2)
+        for i, c in enumerate(self.contacts):
+            low = [(n, f) for n, f in (("f1", c.f1), ("f2", c.f2)) if f <= zero]
+            if any(f < -zero for _, f in low):
+                out.append(f"contact {i}: {' and '.join(n for n, f in low if f < -zero)} < 0 (f1 = {c.f1:.4g} N, "
+                           f"f2 = {c.f2:.4g} N): that phalanx leaves the object, so the grasp cannot hold there")
+            elif low:
+                out.append(f"contact {i}: {' and '.join(n for n, _ in low)} = 0 within round-off: that phalanx "
+                           "carries no load there (f1 = 0 is the equilibrium curve)")
+        if self.kappa is None:
+            out.append("no kappa statistics: the default box (15) lies where the linkage cannot close; "
+                       "give a [kappa_box] within its arcs")
+        elif self.kappa.negative_force_fraction > 0:
+            out.append(f"some contact force is <= 0 in {100 * self.kappa.negative_force_fraction:.1f} % of the kappa box")
+        return tuple(out)
 
     @property
     def mu_star_parts(self) -> dict[str, float]:
@@ -104,6 +139,7 @@ class Analysis:
             "opening_ejection_prevented_by_limit": self.opening_ejection_prevented_by_limit,
             "kappa": None if self.kappa is None else self.kappa.to_dict(),
             "contacts": [c.to_dict() for c in self.contacts],
+            "warnings": list(self.warnings),
         }
 
     def _repr_markdown_(self) -> str:
@@ -152,4 +188,4 @@ def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: fl
                     _arcs(d.transmission.arcs(d.l1)) if d.transmission.kind == "linkage" else None,
                     mu.mu_star, mu.closing_ejection, mu.opening_ejection, mu.never_settles, resolution,
                     ej.closing_ejection_free, ej.equilibrium_curve_max, ej.equilibrium_curve_max_theta2,
-                    ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts))
+                    ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts), mu.plane)

@@ -27,10 +27,11 @@ from .design import Design
 from .errors import InputError
 from .export.drawing import write
 from .export.mjcf import mjcf_string, reference_theta2
-from .files.finger_file import AnalysisInput, Contact, finger_toml, load_analysis
+from .files import MAX_BYTES
+from .files.finger_file import AnalysisInput, Contact, finger_from, finger_toml
 from .files.output import atomic, out_file, write_text
-from .files.requirements_file import load_requirements
-from .files.toml import read_toml
+from .files.requirements_file import requirements_from
+from .files.toml import parse_toml, read_toml
 from .pareto import ParetoFront, front, parse_objectives
 from .problem import CylinderTarget, Requirements, check_sign
 from .report import outcome_dict
@@ -47,8 +48,23 @@ def load(path: str | Path) -> FingerFile | Requirements:
     """A finger file (→ :class:`FingerFile`) or a requirements file (→ :class:`Requirements`), by its tables."""
     root = read_toml(path)
     if root.has("parameters") or root.has("targets"):
-        return load_requirements(path)
-    return load_analysis(path)
+        return requirements_from(root, Path(path).parent)
+    return finger_from(root)
+
+
+def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
+    """:func:`load` for TOML text (e.g. from a web client): the same checks and messages, naming ``source``.
+    Text has no directory, so a requirements file may use only the shipped catalogues."""
+    if not isinstance(text, str):
+        raise InputError("toml", type(text).__name__, "must be the text of a finger or requirements file",
+                         "give the file's contents as a string")
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
+        raise InputError("toml", f"{len(text)} characters", f"is larger than {MAX_BYTES // 1024} KiB",
+                         "no finger or requirements file needs that much")
+    root = parse_toml(text, source)
+    if root.has("parameters") or root.has("targets"):
+        return requirements_from(root, None)
+    return finger_from(root)
 
 
 def _finger(x) -> FingerFile:

@@ -59,7 +59,7 @@ def summary(r: dict) -> str:
     L.append("")
     if k is None:
         L.append("kappa: the default box (15) lies where the linkage cannot close; give a [kappa_box] within its arcs")
-        return "\n".join(L + _contact_lines(r))
+        return "\n".join(L + _contact_lines(r) + _warning_lines(r))
     b = k["box"]
     L.append(f"kappa over box k1 {fmt(b['k1'][0], 'length')}..{fmt(b['k1'][1], 'length')}, "
              f"k2 {fmt(b['k2'][0], 'length')}..{fmt(b['k2'][1], 'length')}, "
@@ -70,7 +70,11 @@ def summary(r: dict) -> str:
         L.append(f"  max {k['max']:.4f}, min {k['min']:.4g}, mean {k['mean']:.4f} (where f1, f2 > 0)")
     L.append(f"  some force <= 0 in {100 * k['negative_force_fraction']:.2f}% of the box; "
              f"|f1/f2 - 1| <= {k['tolerance']:g} in {100 * k['tolerance_band_fraction']:.2f}%")
-    return "\n".join(L + _contact_lines(r))
+    return "\n".join(L + _contact_lines(r) + _warning_lines(r))
+
+
+def _warning_lines(r: dict) -> list[str]:
+    return ([""] + [f"warning: {w}" for w in r["warnings"]]) if r.get("warnings") else []
 
 
 def key_numbers(r: dict) -> list[tuple[str, str]]:

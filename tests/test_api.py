@@ -184,3 +184,43 @@ def test_malformed_contacts_are_input_errors(fig5, contacts, field):
     with pytest.raises(synth.InputError) as e:
         synth.analyze(fig5, contacts=contacts)
     assert e.value.field == field
+
+
+def test_loads_reads_text_as_load_reads_files():
+    for name in ("fig5_tendon.toml", "design_tendon_iop.toml"):
+        path = ROOT / "problems" / name
+        a, b = synth.load(path), synth.loads(path.read_text())
+        assert type(a) is type(b)
+        if isinstance(a, synth.Requirements):
+            assert a.bounds()[0].tolist() == b.bounds()[0].tolist()
+        else:
+            assert a.design == b.design and a.contacts == b.contacts
+    with pytest.raises(synth.InputError, match="proximal_lenght.*did you mean 'proximal_length'"):
+        synth.loads((ROOT / "problems/fig5_tendon.toml").read_text().replace("proximal_length", "proximal_lenght"))
+    with pytest.raises(synth.InputError, match="not valid TOML"):
+        synth.loads("[finger\n")
+
+
+def test_loads_names_no_server_file():
+    """Text has no directory: a catalogue given as a path is refused; the shipped ones are fine."""
+    text = (ROOT / "problems/design_catalogue_tendon.toml").read_text()
+    assert isinstance(synth.loads(text), synth.Requirements)
+    with pytest.raises(synth.InputError, match="not a shipped catalogue.*cannot name a file"):
+        synth.loads(text.replace('"gt2_pulleys"', '"/etc/passwd"', 1))
+
+
+def test_warnings_name_what_a_designer_should_not_miss():
+    """Fig. 5's finger (no joint limits): the tip test passes, yet μ* counts closing-ejection; opening-ejection
+    with no lower limit; contact 0 (k1 30, k2 20 mm, 45°) has f1 < 0. The soft gripper's contact sits on the
+    equilibrium curve (f1 = 0)."""
+    a = synth.analyze(ROOT / "problems/fig5_tendon.toml")
+    assert a.closing_ejection_free and a.mu_star_closing_ejection > 0 and a.contacts[0].f1 < 0
+    text = "\n".join(a.warnings)
+    assert "fingertip test" in text and "opening-ejection" in text and "contact 0: f1 < 0" in text
+    assert a.to_dict()["warnings"] == list(a.warnings)
+    soft = synth.analyze(ROOT / "problems/soft_gripper.toml")
+    assert abs(soft.contacts[0].f1) < 1e-9 and any("f1 = 0 within round-off" in w for w in soft.warnings)
+    limited = synth.Design(synth.Finger(0.06, 0.02, 0.0, math.pi / 2), synth.Tendon(0.01, 0.005), synth.Spring(0, 0), 0.5)
+    w = synth.analyze(limited).warnings  # α = 0.5: e(0) = α l1/(1 − α) = 60 mm > l2 = 20 mm
+    assert any("not free of closing-ejection" in x and "60 mm" in x for x in w)
+    assert not any("opening-ejection" in x for x in w)  # theta2_min = 0 prevents it

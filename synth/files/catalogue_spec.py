@@ -25,11 +25,15 @@ def _value(v, kind: str, field: str) -> float:
 
 
 def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None):
-    """{catalogue = "name or path", min = ..., max = ...}: the catalogue's parts within the bounds."""
+    """{catalogue = "name or path", min = ..., max = ...}: the catalogue's parts within the bounds. A path is
+    read relative to ``base``; with ``base`` None (text with no directory) only shipped catalogues are allowed."""
 
     ref = s.raw("catalogue")
     lo, hi = s.raw("min", None), s.raw("max", None)
     s.done()
+    if base is None and ref not in catalogues.SHIPPED:
+        raise InputError(f"{field}.catalogue", ref, "is not a shipped catalogue, and text sent here cannot name a file",
+                         f"use one of {', '.join(catalogues.SHIPPED)}, or run synth design on the file locally")
     cat = catalogues.load(ref, base)
     col = cat.column("stiffness" if kind == "stiffness" else kind)
     vals = cat.columns[col]

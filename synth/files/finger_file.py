@@ -204,7 +204,12 @@ def parse_box(s: Section, design: Design) -> Box:
 
 def load_analysis(path: str | Path) -> AnalysisInput:
     """Read a finger file (`synth analyze`, `atlas`, `export`, `simulate`, `robust`); InputError names any bad field."""
-    root = read_toml(path)
+    return finger_from(read_toml(path))
+
+
+def finger_from(root: Section) -> AnalysisInput:
+    """A finger file's tables (:func:`synth.files.toml.parse_toml`) as an AnalysisInput; InputError names any bad
+    field."""
     wrong_kind(root, "finger")
     with units.lengths_read() as lengths:
         try:

@@ -25,11 +25,16 @@ from .toml import Section, read_toml
 
 def load_requirements(path: str | Path) -> Requirements:
     """Read a requirements file (`synth design`, `pareto`) into Requirements; InputError names any bad field."""
-    root = read_toml(path)
+    return requirements_from(read_toml(path), Path(path).parent)
+
+
+def requirements_from(root: Section, base: Path | None) -> Requirements:
+    """A requirements file's tables as Requirements; catalogue files are read relative to ``base``, and with
+    ``base`` None only the shipped catalogues are allowed (text from a client must not name a server path)."""
     wrong_kind(root, "requirements")
     with units.lengths_read() as lengths:
         try:
-            req = _requirements(root, path)
+            req = _requirements(root, base)
         except InputError:  # a unit slip explains most later errors: report it first
             units.check_scale(lengths)
             raise
@@ -37,11 +42,11 @@ def load_requirements(path: str | Path) -> Requirements:
     return req
 
 
-def _requirements(root: Section, path) -> Requirements:
+def _requirements(root: Section, base: Path | None) -> Requirements:
     kind, mode = _transmission(root.section("transmission"))
     ps = root.section("parameters")
     min_length = _build(root.section("build", None))
-    params = _parameters(ps, kind, Path(path).parent, min_length)
+    params = _parameters(ps, kind, base, min_length)
     notes = _buildable_ratio(params, min_length)
     limits = _limits(root.section("finger", None))
     _spring_parts(params, ps, limits)

@@ -22,9 +22,12 @@ class Section:
         self.data, self.path, self.seen, self.source = data, path, set(), source  # source: the file's name
 
     def has(self, key: str) -> bool:
+        """Whether the table has `key` (without taking it)."""
         return key in self.data
 
     def raw(self, key: str, default=_MISSING):
+        """Take `key` and return its value as written; if it is missing, `default`, or InputError (naming a near key
+        not yet taken as the likely typo) when there is no default."""
         self.seen.add(key)
         if key not in self.data:
             if default is _MISSING:
@@ -40,22 +43,27 @@ class Section:
         return f"{self.path}.{key}" if self.path else key
 
     def quantity(self, key: str, kind: str, default=_MISSING):
+        """Take `key` as a quantity of unit kind `kind`, parsed to SI (units.parse); a missing key gives `default` as
+        it is."""
         v = self.raw(key, default)
         return v if v is default else units.parse(v, kind, f"{self.path}.{key}")
 
     def integer(self, key: str, default: int, lo: int, hi: int) -> int:
+        """Take `key` as a whole number within [lo, hi] (`default` when missing; booleans rejected)."""
         v = self.raw(key, default)
         if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
             raise InputError(f"{self.path}.{key}", v, f"must be a whole number from {lo} to {hi}")
         return v
 
     def number(self, key: str, default: float, lo: float, hi: float) -> float:
+        """Take `key` as a finite number within [lo, hi], as a float (`default` when missing; booleans rejected)."""
         v = self.raw(key, default)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or not lo <= v <= hi:
             raise InputError(f"{self.path}.{key}", v, f"must be a number from {lo:g} to {hi:g}")
         return float(v)
 
     def choice(self, key: str, options: tuple[str, ...], default=_MISSING) -> str:
+        """Take `key` as one of `options` (`default` when missing); InputError for anything else."""
         v = self.raw(key, default)
         if v not in options:
             raise InputError(f"{self.path}.{key}", v, "is not one of " + ", ".join(map(repr, options)),
@@ -63,10 +71,12 @@ class Section:
         return v
 
     def section(self, key: str, default=_MISSING) -> "Section | None":
+        """Take `key` as a sub-table Section; None when it is missing and `default` is None."""
         v = self.raw(key, default)
         return None if v is None else Section(v, self._where(key))
 
     def done(self) -> None:
+        """InputError for the first key never taken (a typo), with the nearest taken key or the known ones."""
         for key in self.data:
             if key not in self.seen:
                 near = difflib.get_close_matches(key, sorted(self.seen), n=1)
@@ -76,9 +86,14 @@ class Section:
 
 def read_toml(path: str | Path) -> Section:
     """A TOML file (bounded, UTF-8) as a Section; InputError for anything that is not TOML."""
-    text = read_text(path)
+    return parse_toml(read_text(path), str(path))
+
+
+def parse_toml(text: str, source: str) -> Section:
+    """TOML text as a Section (``source``: the name errors give it); InputError for anything that is not TOML."""
+    path = source
     try:
-        return Section(tomllib.loads(text), "", str(path))
+        return Section(tomllib.loads(text), "", source)
     except tomllib.TOMLDecodeError as e:
         raise InputError("FILE", str(path), f"is not valid TOML ({e})", "fix the syntax") from None
     except RecursionError:
