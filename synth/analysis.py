@@ -1,4 +1,4 @@
-"""What the paper can say about one design, as a typed result: contact forces (eq. 2), κ (eq. 16),
+"""What the paper can say about one design, as a typed result: contact forces (eq. 2), κ (eq. 14),
 the equilibrium curve and ejection (eqs. 19-20), μ* (eqs. 17-18). SI units throughout.
 
 :func:`analyze_design` computes it; :meth:`Analysis.to_dict` is the JSON of `synth analyze --json`.
@@ -27,7 +27,7 @@ class ContactResult:
     theta2: float  #: distal joint angle [rad]
     f1: float  #: proximal contact force, eq. (2) [N] (> 0 pushes on the object)
     f2: float  #: distal contact force, eq. (2) [N]
-    kappa: float | None  #: |f2 − f1| / f2, eq. (16) (None where f2 ≤ 0)
+    kappa: float | None  #: |f2 − f1| / f2, eq. (14) (None where f2 ≤ 0)
     sensitivity: float  #: ∂(f1/f2)/∂(−R), eq. (13)
 
     @property
@@ -44,11 +44,11 @@ class ContactResult:
 
 @dataclass(frozen=True)
 class KappaResult:
-    """κ statistics over a box of contact situations (eq. 16)."""
+    """κ statistics (eq. 14) over a box of contact situations, as the paper reports them in eq. (16)."""
 
-    max: float  #: largest κ where both forces are positive
-    min: float  #: smallest κ
-    mean: float  #: mean κ
+    max: float | None  #: largest κ where both forces are positive (None: nowhere in the box)
+    min: float | None  #: smallest κ
+    mean: float | None  #: mean κ
     negative_force_fraction: float  #: fraction of the box with f1 ≤ 0 or f2 ≤ 0
     tolerance: float  #: the band |f1/f2 − 1| ≤ tolerance
     tolerance_band_fraction: float  #: fraction of the box within that band

@@ -27,6 +27,7 @@ class Spring:
             raise InputError("spring.neutral_angle", self.theta2_0, "must be finite")
 
     def torque(self, theta2):
+        """T2 = −ks (θ2 − θ2₀) [N·m] at distal angle(s) θ2 [rad], positive in the direction of θ2."""
         return spring_torque(np.asarray(theta2, dtype=float), self.ks, self.theta2_0)
 
 
@@ -52,10 +53,12 @@ class Design:
 
     @property
     def l1(self) -> float:
+        """Proximal phalanx length l1 [m] (of ``finger``)."""
         return self.finger.l1
 
     @property
     def l2(self) -> float:
+        """Distal phalanx length l2 [m] (of ``finger``)."""
         return self.finger.l2
 
     def allowed_arcs(self) -> Arcs:
@@ -63,12 +66,16 @@ class Design:
         return intersect_arcs(self.transmission.arcs(self.l1), self.finger.limit_arcs())
 
     def allowed(self, theta2):
+        """Boolean mask: θ2 [rad] lies in ``allowed_arcs()`` (modulo 2π)."""
         return in_arcs(theta2, self.allowed_arcs())
 
     def R(self, theta2):
+        """Transmission ratio R(θ2) (eq. 3, dimensionless) at θ2 [rad]; a linkage raises CannotAssemble where its loop
+        does not close."""
         return self.transmission.R(theta2, self.l1)
 
     def T2(self, theta2):
+        """Spring torque T2(θ2) = −ks (θ2 − θ2₀) [N·m] at the distal joint, θ2 [rad]."""
         return self.spring.torque(theta2)
 
     def forces(self, k1, k2, theta2):

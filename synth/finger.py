@@ -58,9 +58,11 @@ class Finger:
 
     @property
     def limited(self) -> bool:
+        """True if the finger has distal joint limits (θ2_min, θ2_max); False: the full circle."""
         return self.theta2_min is not None
 
     def limit_arcs(self) -> Arcs:
+        """The joint limits as arcs: [(θ2_min, θ2_max)] [rad], or None (the full circle) without limits."""
         return None if not self.limited else [(self.theta2_min, self.theta2_max)]
 
     def span(self) -> tuple[float, float]:

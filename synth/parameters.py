@@ -23,6 +23,8 @@ class Parameter:
     file_key: str | None  # (table, key) in a finger file is (part or "actuation", file_key); None: not written
 
     def get(self, d: Design) -> float:
+        """This parameter's value in `d` (SI): α = r2/r1 for ``pulley_ratio``, Ta for ``actuation_torque``, else the
+        attribute ``symbol`` of its ``part``."""
         if self.symbol == "alpha":
             return d.transmission.alpha
         if self.symbol == "Ta":
@@ -38,6 +40,8 @@ class Parameter:
         return replace(d, **{self.part: replace(getattr(d, self.part), **{self.symbol: value})})
 
     def applies_to(self, transmission: str) -> bool:
+        """Whether a `transmission` ("tendon" or "linkage") finger has this parameter (True for those every finger
+        has)."""
         return self.transmission in (None, transmission)
 
 

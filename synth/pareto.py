@@ -57,6 +57,7 @@ class ParetoPoint:
         return design_dict(self.design)
 
     def to_dict(self) -> dict:
+        """The JSON of one point of `synth pareto --json`: its objective values and its design's parameters (SI)."""
         return {"objectives": dict(self.objectives), "design": self.parameters}
 
 

@@ -21,12 +21,12 @@ from matplotlib.ticker import MaxNLocator
 
 from .criteria.ejection import theta2_samples
 from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star
+from .export.sketch import finger_sketch
 from .files.finger_file import Contact
 from .files.output import atomic
 from .finger import contact_point
 from .parameters import BY_NAME
 from .statics import proximal_moment
-from .transmissions.linkage import closure
 from .units import DISPLAY
 
 # The figures' style, applied inside each figure function (matplotlib.rc_context): importing this module
@@ -61,122 +61,59 @@ def _outside_legend(ax, **kw):
     return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False, **kw)
 
 
-def _rot(v, a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-
-
-def _draw_transmission(ax, design, theta1: float, th2: float) -> list:
-    """Pulley pitch circles and the tendon, or the four-bar, in the base frame [mm]; the points drawn."""
-    l1 = design.l1 * MM
-    e1 = np.array([math.cos(theta1), math.sin(theta1)])
-    O, O1 = np.zeros(2), l1 * e1
-    pts = []
-    t = design.transmission
-    if t.kind == "tendon":
-        r1, r2 = t.r1 * MM, t.r2 * MM
-        for c, r, gid in ((O, r1, "pulley_proximal"), (O1, r2, "pulley_distal")):
-            ax.add_patch(Circle(tuple(c), r, fill=False, ls="--", lw=1, color="tab:olive", gid=gid, zorder=2,
-                                label="pulley pitch circles" if gid == "pulley_proximal" else None))
-        # the tendon: the common tangent on the flexion side, from the actuator round both pulleys
-        n1 = np.array([-e1[1], e1[0]])
-        cphi = np.clip((r1 - r2) / l1, -1, 1)
-        m = cphi * e1 + math.sqrt(1 - cphi * cphi) * n1
-        ang_m = math.degrees(math.atan2(m[1], m[0]))
-        arc1 = np.radians(np.linspace(math.degrees(theta1) + 180, ang_m, 30))  # round the back of pulley 1
-        arc2 = np.radians(np.linspace(ang_m, math.degrees(theta1 + th2) + 90, 30))  # to the anchor on pulley 2
-        path = np.vstack([O - r1 * e1 - 0.25 * l1 * n1, O + r1 * np.c_[np.cos(arc1), np.sin(arc1)],
-                          O1 + r2 * np.c_[np.cos(arc2), np.sin(arc2)]])
-        ax.plot(path[:, 0], path[:, 1], "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
-        pts += list(path) + [O + r1 * np.array(v) for v in ((1, 1), (-1, -1))] + \
-            [O1 + r2 * np.array(v) for v in ((1, 1), (-1, -1))]
-    else:
-        cl = closure(th2, design.l1, t.a, t.b, t.c, t.psi, t.sigma)
-        A, B = _rot((cl.Ax * MM, cl.Ay * MM), theta1), _rot((cl.Bx * MM, cl.By * MM), theta1)
-        ax.plot(*np.c_[O, A, B, O1], "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
-                label="crank a, coupler b, output c", zorder=2)
-        pts += [A, B]
-    return pts
-
-
-def _draw_forces(ax, design, contact, theta1: float, label_forces: bool) -> list:
-    """The contact forces as arrows to scale (names beside them, values in the legend); the points drawn."""
-    l1, th2 = design.l1 * MM, contact.theta2
-    e1 = np.array([math.cos(theta1), math.sin(theta1)])
-    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
-    O1 = l1 * e1
-    pts = []
-    f1, f2 = (float(f) for f in design.forces(contact.k1, contact.k2, th2))
-    big = max(abs(f1), abs(f2), 1e-12)
-    scale = 0.4 * l1 / big  # mm per N
-    n1, n2 = np.array([-e1[1], e1[0]]), np.array([-e2[1], e2[0]])
-    for P, e, n, f, name in ((contact.k1 * MM * e1, e1, n1, f1, "f1"), (O1 + contact.k2 * MM * e2, e2, n2, f2, "f2")):
-        end = P + scale * f * n
-        col = "tab:red" if f >= 0 else "tab:blue"
-        ax.annotate("", xy=end, xytext=P, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
-                    zorder=5).set_gid(f"force_{name}")
-        ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
-                label=f"{name} = {f:.4g} N" + ("" if f >= 0 else " (pulls: < 0)"))
-        ax.plot(*P, "o", color="k", ms=3.5, zorder=5)
-        if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
-            at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * l1), f) * n + 0.07 * l1 * e
-            ax.text(*at, name, fontsize=9, ha="center", va="center", color=col, zorder=6,
-                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
-            pts.append(at)
-        pts.append(end)
-    ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = {math.degrees(th2):.4g}°"
-                 f"  (arrows {scale:.3g} mm/N)")
-    return pts
-
-
 def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
                 label_forces: bool = True):
     """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
 
-    Draws the phalanges, the transmission (pulley pitch circles and the tendon, or the four-bar), the
-    joint limits as an arc at O1, the object ``obj`` (a cylinder) and the palm line y = ``palm``, and
-    the contact forces as arrows to scale (red: pushing on the object, blue: pulling)."""
-    l1, l2 = design.l1 * MM, design.l2 * MM
-    th2 = contact.theta2 if contact is not None else 0.0
-    e1 = np.array([math.cos(theta1), math.sin(theta1)])
-    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
-    O, O1 = np.zeros(2), l1 * e1
-    tip = O1 + l2 * e2
-    pts = [O, O1, tip]
+    Draws the :func:`synth.export.sketch.finger_sketch` of it: the phalanges, the transmission (pulley pitch
+    circles and the tendon, or the four-bar), the joint limits as an arc at O1, the object ``obj`` (a cylinder)
+    and the palm line y = ``palm``, and the contact forces as arrows to scale (red: pushing on the object,
+    blue: pulling)."""
+    sk = finger_sketch(design, contact, theta1, obj, palm)
+    O, O1, tip = (np.array(p) for p in (sk.O, sk.O1, sk.tip))
     ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
             label="proximal phalanx (l1)", zorder=3)
     ax.plot(*np.c_[O1, tip], "-", lw=7, color="#999", solid_capstyle="round", gid="distal_phalanx",
             label="distal phalanx (l2)", zorder=3)
     ax.plot(*np.c_[O, O1], "o", color="k", ms=5, zorder=4)
-    pts += _draw_transmission(ax, design, theta1, th2)
-    if design.finger.limited:
-        lo, hi = design.finger.theta2_min, design.finger.theta2_max
-        rr = 0.35 * l2
-        ax.add_patch(Arc(tuple(O1), 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
+    for (c, r), gid in zip(sk.pulleys, ("pulley_proximal", "pulley_distal")):
+        ax.add_patch(Circle(c, r, fill=False, ls="--", lw=1, color="tab:olive", gid=gid, zorder=2,
+                            label="pulley pitch circles" if gid == "pulley_proximal" else None))
+    if sk.tendon:
+        ax.plot(*np.array(sk.tendon).T, "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
+    if sk.linkage:
+        ax.plot(*np.array(sk.linkage).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
+                label="crank a, coupler b, output c", zorder=2)
+    if sk.limits is not None:
+        rr, lo, hi = sk.limits
+        ax.add_patch(Arc(sk.O1, 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
                          color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",
                          label=f"θ2 limits {math.degrees(lo):.4g}..{math.degrees(hi):.4g} deg"))
-        for a in np.r_[lo, hi, np.linspace(lo, hi, 9)]:
-            ray = O1 + rr * np.array([math.cos(theta1 + a), math.sin(theta1 + a)])
-            pts.append(ray)
-            if a in (lo, hi):
-                ax.plot(*np.c_[O1, ray], ":", color="tab:cyan", lw=1)
-    if obj is not None:
-        c, r = np.array([obj.x, obj.y]) * MM, obj.diameter / 2 * MM
-        ax.add_patch(Circle(tuple(c), r, color="#f2dca0", ec="#b08a2e", lw=1.2, gid="object", zorder=1,
+        for a in (lo, hi):
+            ax.plot(*np.c_[O1, O1 + rr * np.array([math.cos(theta1 + a), math.sin(theta1 + a)])], ":",
+                    color="tab:cyan", lw=1)
+    if sk.obj is not None:
+        ax.add_patch(Circle(sk.obj[0], sk.obj[1], color="#f2dca0", ec="#b08a2e", lw=1.2, gid="object", zorder=1,
                             label=f"object ⌀{obj.diameter * MM:.4g} mm"))
-        pts += [c - r, c + r]
+    for f in sk.forces:
+        col = "tab:red" if f.force >= 0 else "tab:blue"
+        ax.annotate("", xy=f.end, xytext=f.start, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
+                    zorder=5).set_gid(f"force_{f.name}")
+        ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
+                label=f"{f.name} = {f.force:.4g} N" + ("" if f.force >= 0 else " (pulls: < 0)"))
+        ax.plot(*f.start, "o", color="k", ms=3.5, zorder=5)
+        if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
+            ax.text(*f.label_at, f.name, fontsize=9, ha="center", va="center", color=col, zorder=6,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
     if contact is not None:
-        pts += _draw_forces(ax, design, contact, theta1, label_forces)
-    pts = np.array(pts)
-    lo_, hi_ = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.1 * max(hi_ - lo_)
-    if palm is not None:
-        ax.axhline(palm * MM, color="k", lw=2, gid="palm", label=f"palm y = {palm * MM:.4g} mm", zorder=1)
-        ax.axhspan(min(lo_[1], palm * MM) - pad, palm * MM, color="#dddddd", zorder=0)
-        lo_[1] = min(lo_[1], palm * MM)
-        hi_[1] = max(hi_[1], palm * MM)
-    ax.set_xlim(lo_[0] - pad, hi_[0] + pad)
-    ax.set_ylim(lo_[1] - pad, hi_[1] + pad)
+        ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = "
+                     f"{math.degrees(contact.theta2):.4g}°  (arrows {sk.scale:.3g} mm/N)")
+    x0, y0, x1, y1 = sk.bounds
+    if sk.palm is not None:
+        ax.axhline(sk.palm, color="k", lw=2, gid="palm", label=f"palm y = {sk.palm:.4g} mm", zorder=1)
+        ax.axhspan(y0, sk.palm, color="#dddddd", zorder=0)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm] (base frame, origin O)")
     ax.set_ylabel("y [mm]")
@@ -184,7 +121,6 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
     return ax
 
 
-@styled
 def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
     """A Figure of the finger at a contact situation, in mm (see :func:`draw_finger`)."""
     fig = Figure(figsize=(7.5, 5))

@@ -77,10 +77,12 @@ class FromCatalogue:
 
     @property
     def lo(self) -> float:
+        """The smallest catalogue value (SI)."""
         return self.values[0]
 
     @property
     def hi(self) -> float:
+        """The largest catalogue value (SI)."""
         return self.values[-1]
 
 
@@ -97,6 +99,7 @@ class ContactTarget:
     theta2: float
 
     def data(self):
+        """The target's data (k1, k2, θ2) [m, m, rad], as the solvers' expressions and NLP parameters take it."""
         return (self.k1, self.k2, self.theta2)
 
 
@@ -109,6 +112,7 @@ class CylinderTarget:
     y: float
 
     def data(self):
+        """The target's data (x, y, ρ) [m], ρ = diameter/2, as the solvers' expressions and NLP parameters take it."""
         return (self.x, self.y, self.diameter / 2)
 
 
@@ -302,6 +306,7 @@ class Requirements:
 
     # -- parameters -------------------------------------------------------------------------------
     def catalogue_names(self) -> list[str]:
+        """Names of the parameters chosen from a catalogue (FromCatalogue), in ``params`` order."""
         return [n for n, s in self.params.items() if isinstance(s, FromCatalogue)]
 
     def relaxed(self) -> "Requirements":
@@ -314,9 +319,11 @@ class Requirements:
         return replace(self, params={n: Fixed(values[n]) if n in values else s for n, s in self.params.items()})
 
     def free_names(self) -> list[str]:
+        """Names of the free parameters (Free), in the order of the free vector x."""
         return [n for n, s in self.params.items() if isinstance(s, Free)]
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi): the free parameters' bounds as arrays (SI), in ``free_names()`` order."""
         free = [self.params[n] for n in self.free_names()]
         return np.array([s.lo for s in free]), np.array([s.hi for s in free])
 
@@ -359,6 +366,7 @@ class Requirements:
 
     @property
     def sigma(self) -> float:
+        """The assembly mode as a sign σ: +1.0 for "left", −1.0 for "right"."""
         return MODES[self.assembly_mode]
 
     def design(self, x) -> Design:
@@ -373,6 +381,8 @@ class Requirements:
         return Design(finger, t, Spring(float(v["ks"]), float(v["theta2_0"])), float(v["Ta"]))
 
     def theta2_grid(self, n: int | None = None) -> np.ndarray:
+        """n values of θ2 [rad] (default ``grid``) evenly spaced over the joint limits, or over [−π, π] (both ends)
+        without limits."""
         lo, hi = self.theta2_limits or (-math.pi, math.pi)
         return np.linspace(lo, hi, n or self.grid)
 

@@ -24,6 +24,7 @@ class Band:
     distribution: str  #: "uniform" on ±band, or "normal" with σ = band/3 truncated at ±band
 
     def to_dict(self) -> dict:
+        """The JSON of one toleranced parameter (SI): parameter, nominal, band, distribution."""
         return {"parameter": self.parameter, "nominal": self.nominal, "band": self.band,
                 "distribution": self.distribution}
 
@@ -42,6 +43,8 @@ class Quantity:
     sensitivity: dict[str, float]
 
     def to_dict(self) -> dict:
+        """The JSON of one quantity (in its ``unit``): nominal, quantiles p01/p50/p99, sample extremes, worst case
+        and sensitivities."""
         qs = None if self.quantiles is None else dict(zip(("p01", "p50", "p99"), self.quantiles))
         return {"unit": self.unit, "nominal": self.nominal, "quantiles": qs, "samples_min": self.samples_min,
                 "samples_max": self.samples_max, "worst_case": self.worst_case.to_dict(),
@@ -57,6 +60,7 @@ class Probability:
     samples: int
 
     def to_dict(self) -> dict:
+        """The JSON of one property: probability, ci95 as (low, high), samples."""
         return {"probability": self.probability, "ci95": list(self.ci95), "samples": self.samples}
 
 

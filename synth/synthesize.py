@@ -68,6 +68,8 @@ class Isotropy:
     fallback: str = ""
 
     def to_dict(self) -> dict:
+        """The JSON 'isotropy' block of `synth design` (SI): ``exact`` alone when f1 = f2 is met, else also the best
+        error [N], reason, outcome and fallback."""
         if self.exact:
             return {"exact": True}
         return {"exact": False, "best_error": self.best_error, "unit": "N", "reason": self.reason,
@@ -89,11 +91,14 @@ class RobustCost:
 
     @property
     def cost_isotropy_error(self) -> float | None:
+        """What robustness costs: robust minus nominal max |f1 − f2| [N]; None when either synthesis failed."""
         if self.nominal_isotropy_error is None or self.robust_isotropy_error is None:
             return None
         return self.robust_isotropy_error - self.nominal_isotropy_error
 
     def to_dict(self) -> dict:
+        """The JSON 'robust' block of `synth design` (SI); the cost and ``both_isotropy_exact`` only when both isotropy
+        errors are known."""
         out = {"tolerances": self.tolerances, "scenarios": self.scenarios,
                **({"mu_star": self.mu_star} if self.mu_star else {}), "nominal_success": self.nominal_success,
                "nominal_isotropy_error": self.nominal_isotropy_error, "robust_isotropy_error": self.robust_isotropy_error}
@@ -133,6 +138,9 @@ class CatalogueReport:
     runners_up: tuple[PartChoice, ...] = ()
 
     def to_dict(self) -> dict:
+        """The JSON 'catalogue' block of `synth design` (SI): the search, the parts nearest the continuous optimum and
+        that optimum; then, if a choice meets every hard requirement, the choice, its gap [N] to the optimum and the
+        runners-up."""
         n = self.nearest
         out = {"method": self.method, "proof": self.proof, "nodes": self.nodes, "leaves": self.leaves,
                "bound": self.bound, "wall_time_s": self.wall_time_s,

@@ -42,6 +42,8 @@ class Worst:
     monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth, or not checked)
 
     def to_dict(self) -> dict:
+        """The JSON of one worst case (the quantity's unit): min, max, the method behind each, and
+        ``monotone_over_samples``."""
         return {"min": self.lo, "max": self.hi, "min_method": self.lo_method, "max_method": self.hi_method,
                 "monotone_over_samples": self.monotone}
 
@@ -85,6 +87,8 @@ class Toleranced:
 
     # -- the quantities ------------------------------------------------------------------------
     def names_q(self) -> list[str]:
+        """Names of the smooth quantities, in order: ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` per target,
+        ``closing_ejection_margin``, and ``assembly_margin`` for a linkage."""
         out = []
         for i in range(len(self.req.targets)):
             out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
@@ -162,6 +166,8 @@ class Toleranced:
         return self.nominal + z * half
 
     def corners(self) -> np.ndarray:
+        """Every corner of the tolerance box: 2ⁿ points × n free parameters (SI); corner i takes ``hi`` for parameter
+        j where bit j of i is set, else ``lo``."""
         n = len(self.names)
         bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
         return self.lo + bits * (self.hi - self.lo)

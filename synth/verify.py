@@ -47,6 +47,8 @@ class Check:
     detail: dict = field(default_factory=dict)  # anything else worth showing, e.g. each target's state
 
     def to_dict(self) -> dict:
+        """The JSON of one requirement (SI): met, value, comparison, required and unit (those not None), ``hard`` only
+        when False, the detail, and the message if there is one."""
         out = {"met": self.met, "value": self.value, "comparison": self.comparison, "required": self.required,
                "unit": self.unit}
         out = {k: v for k, v in out.items() if v is not None}

@@ -41,6 +41,8 @@ class Catalogue:
     columns: dict[str, np.ndarray]
 
     def column(self, kind: str) -> str:
+        """The name of the first column of unit kind `kind` ("length", "stiffness", "angle"); CatalogueError if there
+        is none."""
         for c in self.columns:
             if COLUMN_KIND[c] == kind:
                 return c
@@ -48,6 +50,7 @@ class Catalogue:
                              "add a column like 'length [mm]'")
 
     def subset(self, keep: np.ndarray) -> "Catalogue":
+        """The catalogue with only the parts where the boolean mask `keep` is True (order kept)."""
         return Catalogue(self.name, tuple(p for p, k in zip(self.parts, keep) if k),
                          {c: v[keep] for c, v in self.columns.items()})
 

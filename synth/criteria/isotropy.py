@@ -59,6 +59,7 @@ class Box:
         return cls((l1 / 4, 3 * l1 / 4), (l2 / 4, 3 * l2 / 4), (0.0, math.pi / 2), n)
 
     def axes(self):
+        """The grid axes (k1 [m], k2 [m], θ2 [rad]): ``n`` evenly spaced points each, ends included."""
         return tuple(np.linspace(lo, hi, self.n) for lo, hi in (self.k1, self.k2, self.theta2))
 
 
@@ -93,7 +94,7 @@ def box_forces(design, box: Box):
 
 
 def kappa_stats(design, box: Box, tolerance: float = 0.1) -> KappaStats:
-    """κ = |f2 − f1|/f2 (eq. 16) over the box where both forces are positive, the fraction with a force ≤ 0, and the
+    """κ = |f2 − f1|/f2 (eq. 14) over the box where both forces are positive, the fraction with a force ≤ 0, and the
     fraction within |f1/f2 − 1| ≤ tolerance."""
     f1, f2 = box_forces(design, box)
     pos = (f1 > 0) & (f2 > 0)

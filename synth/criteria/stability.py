@@ -62,6 +62,8 @@ class MuStar:
 
     @property
     def parts(self) -> dict[str, float]:
+        """μ* and the other fates' fractions of W by name (stable, closing_ejection, opening_ejection, never_settles;
+        they sum to 1)."""
         return {"stable": self.mu_star, "closing_ejection": self.closing_ejection,
                 "opening_ejection": self.opening_ejection, "never_settles": self.never_settles}
 

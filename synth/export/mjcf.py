@@ -60,6 +60,8 @@ class Pose:
     coupler: float | None = None  # angle of AB relative to OA
 
     def qpos(self, theta1: float = 0.0) -> list[float]:
+        """qpos [rad] in the model's joint order: θ1, θ2 and, for a linkage, the crank at θ1 + crank and the coupler
+        (relative to the crank)."""
         q = [theta1, self.theta2]
         if self.crank is not None:
             q += [theta1 + self.crank, self.coupler]

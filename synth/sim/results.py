@@ -62,9 +62,12 @@ class ContactSim:
 
     @property
     def rel_diff(self) -> float | None:
+        """The larger relative force difference against eq. (2) where the contact holds, else None."""
         return None if not self.holds else max(self.rel_diff_f1, self.rel_diff_f2)
 
     def to_dict(self) -> dict:
+        """The JSON of one contact check (SI): eq. (2)'s and the settled forces, then the relative differences if it
+        holds, else the phalanges that open and their gaps."""
         out = {k: getattr(self, k) for k in ("k1", "k2", "theta2", "f1", "f2", "f1_sim", "f2_sim", "residual_speed")}
         if self.holds:
             return out | {"holds": True, "rel_diff_f1": self.rel_diff_f1, "rel_diff_f2": self.rel_diff_f2,
@@ -104,6 +107,8 @@ class FateMap:
 
     @property
     def agreement(self) -> float | None:
+        """Share of the compared starts (away from a boundary) whose simulated fate is the analysis's; None if none
+        was compared."""
         return self.agreeing / self.compared if self.compared else None
 
     @property
@@ -112,6 +117,7 @@ class FateMap:
         return (self.agreeing + sum(self.physics_differs.values())) / self.compared if self.compared else None
 
     def to_dict(self) -> dict:
+        """The JSON 'fates' block of `synth simulate --json` (SI)."""
         return {"starts": self.starts, "seed": self.seed, "fate_map_resolution": self.fate_map_resolution,
                 "boundary_starts": self.boundary_starts, "compared": self.compared, "agreeing": self.agreeing,
                 "agreement": self.agreement,
@@ -154,10 +160,14 @@ class GraspSim:
 
     @property
     def contact_order(self) -> tuple[str, ...]:
+        """The phalanges in the order they first touched the object."""
         return tuple(dict.fromkeys(ph for _, ph, kind in self.events if kind == "touch"))
 
     @property
     def rel_diff(self) -> tuple[float, float] | None:
+        """Relative differences (f1, f2) of the simulated rest forces from eq. (2) at the rest
+        (``relative_difference`` with scale |f1| + |f2| of eq. 2); None without eq. (2)'s forces (not
+        two_contacts)."""
         if self.f1_analysis is None:
             return None
         scale = abs(self.f1_analysis) + abs(self.f2_analysis)
@@ -170,6 +180,7 @@ class GraspSim:
         return {k: abs(getattr(self.rest, k) - getattr(self.closed_form, k)) for k in ("k1", "k2", "theta2")}
 
     def to_dict(self) -> dict:
+        """The JSON of one grasp run in `synth simulate --json` (SI)."""
         out = {"object": {"diameter": self.diameter, "center": list(self.center)},
                "contact_order": list(self.contact_order),
                "events": [{"time_s": t, "phalanx": ph, "event": kind} for t, ph, kind in self.events],
@@ -208,10 +219,13 @@ class Simulation:
 
     @property
     def fate_agreement(self) -> float | None:
+        """The fate map's ``agreement_rules_hold`` (the starts where a named physical assumption fails counted as
+        agreeing); None without a fate map."""
         return None if self.fates is None else self.fates.agreement_rules_hold
 
     @property
     def grasp_outcomes(self) -> tuple[str, ...]:
+        """Each grasp run's outcome, in order (empty without grasp runs)."""
         return tuple(g.outcome for g in self.grasps or ())
 
     def failures(self, fate_aim: float = FATE_AIM) -> tuple[str, ...]:

@@ -269,6 +269,8 @@ class Relaxation:
         self.solves = 0
 
     def box(self, node):
+        """A node's box in the scaled coordinates [0, 1]: (lb, ub) of the free vector, each catalogue parameter
+        narrowed to its parts a..b (indices into its sorted values)."""
         lb, ub = np.zeros(self.nlp.n), np.ones(self.nlp.n)
         for (a, b), i, vals in zip(node, self.idx, self.values):
             lb[i] = (vals[a] - self.nlp.lo[i]) / self.nlp.span[i]
@@ -292,6 +294,9 @@ class Relaxation:
         return reach_hi >= ob_lo and gap_lo <= ob_hi
 
     def solve(self, node):
+        """The relaxation over a node's box, one IPOPT start from the continuous optimum clipped into it: (objective,
+        x [SI]); the objective is inf if the solve fails, and (inf, None) is returned where ``can_close`` rules
+        the box out."""
         if not self.can_close(node):
             return np.inf, None
         lb, ub = self.box(node)
@@ -302,6 +307,8 @@ class Relaxation:
         return (r.objective if r.success else np.inf), r.x
 
     def choice(self, node, value, x) -> Choice:
+        """The Choice of a leaf ``node`` (one part per catalogue parameter): its parts and values (SI), with
+        ``value`` and the free vector ``x`` (SI) of its solve."""
         parts = {c: self.parts[k][node[k][0]] for k, c in enumerate(self.cats)}
         values = {c: float(self.values[k][node[k][0]]) for k, c in enumerate(self.cats)}
         return Choice(value, parts, values, x)

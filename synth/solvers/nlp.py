@@ -150,6 +150,8 @@ class NLPProblem:
         return [np.array(first)] + [cand[i] for i in order]
 
     def data(self) -> np.ndarray:
+        """The targets' data, flattened: (k1, k2, θ2) or (x, y, ρ) per target (SI), the default values of the NLP's
+        target parameters."""
         return np.array([x for t in self.req.targets for x in t.data()], float)
 
     def g_at(self, x_si, data=None) -> np.ndarray:

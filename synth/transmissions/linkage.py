@@ -134,12 +134,16 @@ class Linkage:
 
     @property
     def sigma(self) -> float:
+        """The assembly mode as a sign σ: +1.0 for "left", −1.0 for "right"."""
         return MODES[self.mode]
 
     def arcs(self, l1) -> Arcs:
+        """θ2 arcs [rad] where the loop closes for proximal length l1 [m]: None if everywhere, [] if nowhere."""
         return assemblable_arcs(l1, self.a, self.b, self.c, self.psi)
 
     def state(self, theta2, l1) -> LinkageState:
+        """Loop closure at an array of θ2 [rad], proximal length l1 [m]: ``assembles`` (sin²δ > 1e-14), and there R
+        (eq. 3) and the crank angle [rad]; both 0 elsewhere."""
         theta2 = np.asarray(theta2, dtype=float)
         cl = closure(theta2, l1, self.a, self.b, self.c, self.psi, self.sigma)
         ok = cl.disc > 1e-14
@@ -157,6 +161,7 @@ class Linkage:
         return st.R
 
     def scaled(self, s: float) -> "Linkage":
+        """Lengths a, b, c times s; ψ and the assembly mode unchanged."""
         return Linkage(self.a * s, self.b * s, self.c * s, self.psi, self.mode)
 
 

@@ -28,9 +28,11 @@ class Tendon:
 
     @property
     def alpha(self) -> float:
+        """Pulley ratio α = r2/r1 (dimensionless)."""
         return self.r2 / self.r1
 
     def R(self, theta2, l1):
+        """R = −r2/r1 (eq. 3), the same at every θ2, in the shape of θ2; l1 is unused."""
         return ratio(self.r1, self.r2) + np.zeros_like(np.asarray(theta2, dtype=float))
 
     def arcs(self, l1) -> Arcs:
@@ -38,4 +40,5 @@ class Tendon:
         return None
 
     def scaled(self, s: float) -> "Tendon":
+        """Both pulley radii times s."""
         return Tendon(self.r1 * s, self.r2 * s)
