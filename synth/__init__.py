@@ -1,7 +1,8 @@
 """synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
 
 The public API (see docs/python.md):
-- functions: :func:`load`, :func:`loads`, :func:`analyze`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
+- functions: :func:`load`, :func:`loads`, :func:`to_toml`, :func:`with_parameters`, :func:`analyze`,
+  :func:`forces_vs_theta2`, :func:`sketch`, :func:`report_pdf`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
   :func:`export`;
 - model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
 - requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`ContactTarget`,
@@ -23,7 +24,8 @@ from .transmissions import Linkage, Tendon
 # `design` and `export` are functions (the submodules stay importable through sys.modules).
 del design  # noqa: F821
 
-_API = ("load", "loads", "analyze", "design", "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
+_API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_vs_theta2", "sketch", "report_pdf", "design",
+        "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
         "Simulation", "RobustResult", "ParetoFront", "Atlas")
 
 __all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",

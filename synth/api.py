@@ -12,6 +12,8 @@ input raises :class:`synth.InputError` (a ValueError) with the message the CLI p
 from __future__ import annotations
 
 import copy
+import dataclasses
+import difflib
 import math
 import sys
 import time
@@ -22,19 +24,23 @@ import numpy as np
 
 from .analysis import Analysis, analyze_design, default_box
 from .atlas import Axis, sweep
+from .criteria.ejection import theta2_samples
 from .criteria.isotropy import Box
 from .design import Design
 from .errors import InputError
 from .export.drawing import write
 from .export.mjcf import mjcf_string, reference_theta2
+from .export.sketch import Sketch, finger_sketch
 from .files import MAX_BYTES
 from .files.finger_file import AnalysisInput, Contact, finger_from, finger_toml
 from .files.output import atomic, out_file, write_text
 from .files.requirements_file import requirements_from
 from .files.toml import parse_toml, read_toml
+from .parameters import BY_NAME, PARAMETERS
 from .pareto import ParetoFront, front, parse_objectives
+from .plots import report_pdf as report_figure
 from .problem import CylinderTarget, Requirements, check_sign
-from .report import outcome_dict
+from .report import key_numbers, outcome_dict
 from .robust import RobustResult
 from .robust import robust as robust_report
 from .sim.mujoco import simulate as run_simulation  # imports MuJoCo (the `sim` extra) only when run
@@ -119,6 +125,80 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
                           res)
 
 
+def to_toml(finger) -> str:
+    """The finger-file text of a finger (a :class:`Design`, a finger file or its path, a DesignResult): its design,
+    its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default.
+    A ``[tolerances]`` table is not written."""
+    f = _finger(finger)
+    return _toml(f, f.design)
+
+
+def _toml(f: FingerFile, d: Design) -> str:
+    """The finger file of ``f`` with design ``d``; box (15) is left to follow d's lengths."""
+    explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
+    box = f.box if f.box is not None and f.box != default_box(f.design) else None
+    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution)
+
+
+_KEEP = object()
+
+
+def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> FingerFile:
+    """The finger with some parameters changed: ``values`` maps names of the finger file (e.g.
+    ``distal_pulley_radius`` [m], ``output_angle`` [rad], ``actuation_torque`` [N·m]) to SI values;
+    ``theta2_limits`` is (θ2_min, θ2_max) [rad] or None for the full circle. The result is checked as its
+    finger file would be (written and read back), so a bad value gets the file's message."""
+    f = _finger(finger)
+    d = f.design
+    kind = d.transmission.kind
+    for name, v in (values or {}).items():
+        p = BY_NAME.get(name)
+        if p is None or not p.applies_to(kind):
+            known = [q.name for q in PARAMETERS if q.applies_to(kind)]
+            near = difflib.get_close_matches(str(name), known, n=1)
+            raise InputError(str(name), v, f"is not a parameter of a {kind} finger",
+                             f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(known))
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(name, v, "must be a finite number in SI units", f"e.g. {p.get(d):.6g}")
+        if p.kind != "angle" and not (p.kind == "stiffness" and v == 0):
+            check_sign(p.kind, float(v), name, v)
+        d = p.set(d, float(v))
+    if theta2_limits is not _KEEP:
+        lo, hi = (None, None) if theta2_limits is None else (float(x) for x in theta2_limits)
+        d = dataclasses.replace(d, finger=dataclasses.replace(d.finger, theta2_min=lo, theta2_max=hi))
+    return loads(_toml(f, d), "the changed finger")
+
+
+def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(θ2 [rad], f1 [N], f2 [N]): eq. (2) at one contact situation's k1, k2 over the θ2 the finger can reach
+    (``contact``: its index in the finger file), as ``synth analyze --plot`` draws them."""
+    f = _finger(finger)
+    c = _contact(f, contact)
+    th = theta2_samples(f.design, n)
+    f1, f2 = f.design.forces(c.k1, c.k2, th)
+    return th, np.asarray(f1, float), np.broadcast_to(np.asarray(f2, float), th.shape).copy()
+
+
+def sketch(finger, contact: int | None = 0) -> Sketch:
+    """Where each part of the finger is [mm] at one of its contact situations (with the cylinder it wraps and the
+    palm), the geometry ``synth analyze --plot`` draws; ``.svg()`` gives it as SVG. None: θ2 = 0, no forces."""
+    f = _finger(finger)
+    if contact is None or not f.contacts:
+        return finger_sketch(f.design, None, 0.0, None, f.palm)
+    c = _contact(f, contact)
+    obj = f.object_at(c)
+    return finger_sketch(f.design, c, obj[1] if obj else 0.0, obj[0] if obj else None, f.palm)
+
+
+def _contact(f: FingerFile, i) -> Contact:
+    if not f.contacts:
+        return Contact(f.design.l1 / 2, f.design.l2 / 2, 0.0)  # as analyze --plot, for a file with none
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(f.contacts):
+        raise InputError("contact", i, f"is not the index of a contact situation (the file has {len(f.contacts)})",
+                         f"give 0 to {len(f.contacts) - 1}")
+    return f.contacts[i]
+
+
 @dataclass(frozen=True)
 class RequirementResult:
     """One requirement of a design: met or not, and ``value comparison required`` in ``unit`` (SI)."""
@@ -182,13 +262,14 @@ class DesignResult:
         return "\n".join(rows)
 
 
-def design(requirements) -> DesignResult:
-    """Requirements (or a requirements file's path) → a design verified by the analysis core."""
+def design(requirements, progress=None) -> DesignResult:
+    """Requirements (or a requirements file's path) → a design verified by the analysis core.
+    ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it."""
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
         raise InputError("requirements", type(req).__name__, "is not a requirements set",
                          "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
-    out = synthesize(req)
+    out = synthesize(req, progress)
     js = outcome_dict(req, out)
     final, r, ver = out.req or req, out.result, out.verification
     d = final.design(r.x) if js["design"] is not None else None
@@ -303,6 +384,18 @@ def atlas_axes(vary, resolution: int | None = None) -> list[Axis]:
         raise InputError("--resolution", resolution, "must be a whole number from 8 to 2000",
                          "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
     return axes
+
+
+def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
+    """`synth analyze --report`: one A4 page of a finger (drawing at its first contact, key numbers, forces
+    against θ2, grasp-state plane) written to ``path`` (.pdf); ``title`` defaults to the file's name."""
+    f = _finger(finger)
+    path = Path(path)
+    if path.suffix.lower() != ".pdf":
+        raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
+    out_file(str(path), "--report")
+    name = title or (Path(finger).name if isinstance(finger, (str, Path)) else "synth finger")
+    return report_figure(f, key_numbers(analyze(f).to_dict()), name, path)
 
 
 def _publish() -> None:

@@ -33,25 +33,22 @@ def dumps(obj) -> str:
 
 
 def _analyze(args) -> int:
-    from .files.finger_file import load_analysis
-    from .report import analyze, summary
+    from .api import analyze, load, report_pdf
+    from .report import summary
 
-    inp = load_analysis(args.file)
+    inp = load(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
         if not args.report.lower().endswith(".pdf"):
             raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
         out_file(args.report, "--report")
-    report = analyze(inp)
+    report = analyze(inp).to_dict()
     if plot_dir is not None:
         from .plots import analysis_plots
 
         report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
     if args.report is not None:
-        from .plots import report_pdf
-        from .report import key_numbers
-
-        report["report"] = str(report_pdf(inp, key_numbers(report), Path(args.file).name, args.report))
+        report["report"] = str(report_pdf(inp, args.report, Path(args.file).name))
     print(dumps(report) if args.json else summary(report))
     return 0
 

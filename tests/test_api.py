@@ -224,3 +224,48 @@ def test_warnings_name_what_a_designer_should_not_miss():
     w = synth.analyze(limited).warnings  # α = 0.5: e(0) = α l1/(1 − α) = 60 mm > l2 = 20 mm
     assert any("not free of closing-ejection" in x and "60 mm" in x for x in w)
     assert not any("opening-ejection" in x for x in w)  # theta2_min = 0 prevents it
+
+
+def test_to_toml_reads_back_the_same_finger():
+    for name in ("fig5_tendon.toml", "tendon_objects.toml", "linkage_spring.toml"):
+        a = synth.load(ROOT / "problems" / name)
+        b = synth.loads(synth.to_toml(a))
+        assert b.design == a.design and b.contacts == a.contacts and b.objects == a.objects and b.palm == a.palm
+
+
+def test_with_parameters_changes_the_design_and_checks_it_as_a_file():
+    f = synth.load(ROOT / "problems/tendon_objects.toml")
+    g = synth.with_parameters(f, {"distal_pulley_radius": 0.005}, theta2_limits=None)
+    assert g.design.transmission.r2 == 0.005 and not g.design.finger.limited and len(g.objects) == 2
+    c = g.contacts[0]  # the first cylinder's wrap, recomputed on the changed finger
+    f1, f2 = forces_by_jacobian(g.design, c.k1, c.k2, c.theta2)
+    a = synth.analyze(g).contacts[0]
+    assert (a.f1, a.f2) == pytest.approx((f1, f2), rel=1e-9)
+    with pytest.raises(synth.InputError, match="did you mean 'distal_pulley_radius'"):
+        synth.with_parameters(f, {"distal_pulley_radus": 0.004})
+    with pytest.raises(synth.InputError, match="must be > 0"):
+        synth.with_parameters(f, {"proximal_length": -0.05})
+    with pytest.raises(synth.InputError, match="objects\\[0\\].*cannot be wrapped"):
+        synth.with_parameters(f, {"proximal_length": 0.001})
+
+
+def test_forces_vs_theta2_and_the_sketch_follow_eq2_and_the_geometry():
+    f = synth.load(ROOT / "problems/fig5_tendon.toml")
+    th, f1, f2 = synth.forces_vs_theta2(f, 1)
+    c = f.contacts[1]
+    for i in (0, 100, 250):
+        assert (f1[i], f2[i]) == pytest.approx(forces_by_jacobian(f.design, c.k1, c.k2, th[i]), rel=1e-9)
+    sk = synth.sketch(f, 1)
+    l1, l2 = 1e3 * f.design.l1, 1e3 * f.design.l2
+    assert math.dist(sk.O, sk.O1) == pytest.approx(l1) and math.dist(sk.O1, sk.tip) == pytest.approx(l2)
+    assert math.degrees(math.atan2(sk.tip[1] - sk.O1[1], sk.tip[0] - sk.O1[0])) == pytest.approx(90)
+    a, b = sk.forces  # arrows to one scale: their lengths in the ratio of the forces
+    ff1, ff2 = forces_by_jacobian(f.design, c.k1, c.k2, c.theta2)
+    assert math.dist(a.start, a.end) / math.dist(b.start, b.end) == pytest.approx(abs(ff1 / ff2), rel=1e-9)
+    assert math.dist(a.start, sk.O) == pytest.approx(1e3 * c.k1)
+    svg = sk.svg()
+    for part in ('id="proximal_phalanx"', 'id="tendon"', 'id="pulley_distal"', 'id="force_f2"',
+                 'data-testid="finger-drawing"'):
+        assert part in svg
+    with pytest.raises(synth.InputError, match="not the index"):
+        synth.sketch(f, 2)

@@ -60,9 +60,9 @@ class Sketch:
         flip = f'transform="matrix(1 0 0 -1 0 {y0 + y1:.6g})"'  # y up
         pt = lambda p: f"{p[0]:.4f},{p[1]:.4f}"  # noqa: E731
         out = [f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0:.4f} {y0:.4f} {w:.4f} {h:.4f}" width="{width}" '
-               f'height="{width * h / w:.0f}" data-testid="finger-drawing" role="img" '
+               f'height="{width * h / w:.0f}" data-testid="finger-drawing" role="img" font-family="sans-serif" '
                f'aria-label="the finger at theta2 = {math.degrees(self.theta2):.4g} deg">',
-               '<defs><marker id="head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" '
+               '<defs><marker id="head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="3" markerHeight="3" '
                'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="context-stroke"/></marker></defs>',
                f'<g {flip}>']
         if self.palm is not None:
@@ -105,11 +105,11 @@ class Sketch:
         for f in self.forces:  # text outside the flipped group, so that it reads upright
             col = "#d62728" if f.force >= 0 else "#1f77b4"
             out.append(f'<text x="{f.label_at[0]:.4f}" y="{y0 + y1 - f.label_at[1]:.4f}" font-size="{fs:.4f}" '
-                       f'fill="{col}" text-anchor="middle" dominant-baseline="middle">'
-                       f'{escape(f.name)} = {f.force:.3g} N</text>')
+                       f'fill="{col}" text-anchor="middle" dominant-baseline="middle">{escape(f.name)}</text>')
         if self.scale is not None:
+            vals = ", ".join(f"{f.name} = {f.force:.4g} N" for f in self.forces)
             out.append(f'<text x="{x0 + 0.02 * w:.4f}" y="{y0 + 0.06 * h:.4f}" font-size="{0.8 * fs:.4f}" fill="#444">'
-                       f'arrows {self.scale:.3g} mm/N</text>')
+                       f'{vals}; arrows {self.scale:.3g} mm/N</text>')
         out.append("</svg>")
         return "".join(out)
 

@@ -264,9 +264,11 @@ _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{ma
            "stiffness": lambda x: f'"{x * 1e3:.12g} N*mm/rad"', "torque": lambda x: f'"{x:.12g} N*m"'}
 
 
-def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None) -> str:
+def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
+                tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION) -> str:
     """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
-    cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design."""
+    cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
+    when ``box`` is given, and ``[mu_star]`` when ``resolution`` is not the default."""
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -283,4 +285,10 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None) -
     for c in contacts:
         lines += ["[[contacts]]", f"k1 = {_FORMAT['length'](c.k1)}", f"k2 = {_FORMAT['length'](c.k2)}",
                   f"theta2 = {_FORMAT['angle'](c.theta2)}", ""]
+    if box is not None:
+        pair = lambda r, kind: f"[{_FORMAT[kind](r[0])}, {_FORMAT[kind](r[1])}]"  # noqa: E731
+        lines += ["[kappa_box]", f"k1 = {pair(box.k1, 'length')}", f"k2 = {pair(box.k2, 'length')}",
+                  f"theta2 = {pair(box.theta2, 'angle')}", f"points = {box.n}", f"tolerance = {tolerance!r}", ""]
+    if resolution != DEFAULT_RESOLUTION:
+        lines += ["[mu_star]", f"resolution = {resolution}", ""]
     return "\n".join(lines) + cylinder_toml(objects, palm)
