@@ -4,32 +4,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import sys
 from dataclasses import replace
 from pathlib import Path
 
 from .errors import InputError
-from .files.output import atomic, out_dir, out_file, write_text
-
-
-def _finite(obj):
-    """JSON has no NaN or infinity: they become null."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalars
-        return _finite(obj.item())
-    return obj
-
-
-def dumps(obj) -> str:
-    """JSON text of a result, with NaN and infinity as null."""
-    return json.dumps(_finite(obj), indent=2, allow_nan=False)
+from .files.output import atomic, dumps, out_dir, out_file, write_text
 
 
 def _analyze(args) -> int:
@@ -281,6 +262,44 @@ def _pareto(args) -> int:
     return 0
 
 
+def _serve(args) -> int:
+    import ipaddress
+    import socket
+
+    try:
+        import uvicorn
+
+        from .serve.app import create_app
+    except ImportError as e:
+        raise InputError("serve", e.name, "is not installed", "pip install -e '.[serve]'") from None
+    if not 0 <= args.port <= 65535:
+        raise InputError("--port", args.port, "is not a port", "give 1 to 65535, e.g. --port 8050")
+    try:
+        loopback = ipaddress.ip_address(socket.gethostbyname(args.host)).is_loopback
+    except (OSError, ValueError):
+        raise InputError("--host", args.host, "is not an address of this machine", "e.g. --host 127.0.0.1") from None
+    if args.file is not None:
+        from .api import load
+
+        load(args.file)  # a bad file is refused here, with its message
+    app = create_app(args.file)
+    if not loopback:
+        print(f"synth: warning: listening on {args.host}: anyone who can reach this machine can use the studio "
+              "(and its CPU); there is no login", file=sys.stderr)
+    sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((args.host, args.port))
+    except OSError as e:
+        raise InputError("--port", args.port, f"cannot be used ({e.strerror})", "choose another, e.g. --port 8051") from None
+    host, port = sock.getsockname()[:2]
+    print(f"synth studio: open http://{'[' + host + ']' if ':' in host else host}:{port}/  (Ctrl-C stops it)",
+          flush=True)
+    config = uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2)
+    uvicorn.Server(config).run(sockets=[sock])
+    return 0
+
+
 def _output_args(p, plot_help: str) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object in SI units")
     p.add_argument("--plot", metavar="DIR", help=plot_help)
@@ -355,6 +374,11 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--points", type=int, default=11, help="epsilon values per bounded objective (default 11)")
     _output_args(q, "the front with the knee and a table of the designs into DIR")
     q.set_defaults(run=_pareto)
+    v = sub.add_parser("serve", help="the design studio in the browser (needs the serve extra)")
+    v.add_argument("file", nargs="?", help="a finger or requirements file to open on (default: an example)")
+    v.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    v.add_argument("--port", type=int, default=8050, help="port (default 8050; 0: any free port)")
+    v.set_defaults(run=_serve)
     m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
     m.add_argument("file", help="finger file (TOML)")
     m.add_argument("--json", action="store_true", help="print one JSON object in SI units")

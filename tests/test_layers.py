@@ -12,7 +12,7 @@ LAYERS = [
                    "synth.pareto", "synth.atlas"]),
     ("files, export, sim, report, plots", ["synth.files", "synth.catalogues", "synth.export", "synth.sim",
                                            "synth.report", "synth.plots"]),
-    ("app", ["synth.api", "synth.cli", "synth"]),
+    ("app", ["synth.api", "synth.cli", "synth.serve", "synth"]),
 ]
 
 

@@ -1,6 +1,8 @@
 """Output paths: checked before any work is done, written atomically (a temporary file, then rename)."""
 from __future__ import annotations
 
+import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -69,3 +71,21 @@ def atomic(path, write) -> Path:
 def write_text(path, text: str) -> Path:
     """Write `text` to `path` atomically (a temporary file, then a rename)."""
     return atomic(path, lambda tmp: tmp.write_text(text))
+
+
+def finite(obj):
+    """JSON has no NaN or infinity: they become null."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalars
+        return finite(obj.item())
+    return obj
+
+
+def dumps(obj) -> str:
+    """JSON text of a result, with NaN and infinity as null."""
+    return json.dumps(finite(obj), indent=2, allow_nan=False)

@@ -1,0 +1,515 @@
+"""The studio's HTTP API and page (Starlette). Every number comes from the public API (:mod:`synth.api`):
+this module reads requests, bounds their work and writes JSON in SI units.
+
+Routes:
+
+- ``GET /`` the page; ``GET /static/...`` its files, from one fixed directory of the package;
+- ``POST /api/analyze`` ``{"toml"}`` → the JSON of ``synth analyze --json``;
+- ``POST /api/design`` ``{"toml"}`` → the JSON of ``synth design --json`` (waits for the result);
+- ``POST /api/export`` ``{"toml", "format"}`` → the file (``toml``, ``mjcf``, ``svg``, ``dxf`` or ``pdf``);
+- ``POST /api/view`` ``{"toml", "set", "theta2_limits", "contact"}`` → the studio's live view of a finger;
+- ``POST /api/requirements`` ``{"toml"}`` → a requirements file (or a finger's default one) as form fields;
+- ``POST /api/jobs`` ``{"toml"}`` → a synthesis job, ``GET /api/jobs/{id}`` its progress and result,
+  ``DELETE /api/jobs/{id}`` stops it;
+- ``GET /api/start`` the file the server was started on.
+
+Bad input is a 4xx with ``{"error": "<the CLI's message>"}``; work over its time limit a 503.
+"""
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import multiprocessing
+import secrets
+import tempfile
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import anyio
+import numpy as np
+from starlette.applications import Starlette
+from starlette.requests import ClientDisconnect, Request
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+from .. import api
+from ..errors import InputError
+from ..files.output import finite
+from ..parameters import PARAMETERS
+from ..problem import ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue, Requirements, Tie
+from ..units import DISPLAY
+
+STATIC = Path(__file__).parent / "static"
+EXAMPLE = "example_finger.toml"  # the page opens on it when no file is given
+EXPORTS = {"toml": ("design.toml", "application/toml"), "mjcf": ("finger.xml", "application/xml"),
+           "svg": ("finger.svg", "image/svg+xml"), "dxf": ("finger.dxf", "application/dxf"),
+           "pdf": ("report.pdf", "application/pdf")}
+FATE_CODES = "0123456789"
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one request may cost. Requests over a cap are refused (4xx) before any work."""
+
+    body_bytes: int = 1 << 20  #: request body [bytes]
+    analyze_s: float = 20.0  #: time limit of an analysis or export [s]
+    design_s: float = 600.0  #: time limit of a synthesis [s]
+    analyses: int = 4  #: analyses at once (threads)
+    designs: int = 2  #: syntheses at once (processes; the rest wait)
+    queued: int = 8  #: syntheses waiting or running; beyond, 503
+    kappa_points: int = 121  #: [kappa_box] points per axis
+    resolution: int = 400  #: [mu_star] resolution
+    kept_jobs: int = 64  #: finished jobs remembered for GET /api/jobs/{id}
+
+
+class Refused(Exception):
+    """A request the server answers with ``status`` and ``{"error": message}``."""
+
+    def __init__(self, status: int, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+def _error(status: int, message: str) -> JSONResponse:
+    return JSONResponse({"error": message}, status_code=status)
+
+
+def _json(obj, status: int = 200) -> Response:
+    return Response(json.dumps(finite(obj), allow_nan=False), status_code=status, media_type="application/json")
+
+
+async def _body(request: Request, limits: Limits) -> dict:
+    """The JSON object of a request body, read at most ``limits.body_bytes``."""
+    size = request.headers.get("content-length")
+    if size is not None and (not size.isdigit() or int(size) > limits.body_bytes):
+        raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
+    chunks, n = [], 0
+    async for chunk in request.stream():
+        n += len(chunk)
+        if n > limits.body_bytes:
+            raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
+        chunks.append(chunk)
+    try:
+        obj = json.loads(b"".join(chunks).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        raise Refused(400, 'the request body is not JSON; send {"toml": "<the file\'s text>"}') from None
+    if not isinstance(obj, dict):
+        raise Refused(400, 'the request body must be a JSON object, e.g. {"toml": "<the file\'s text>"}')
+    return obj
+
+
+def _load(body: dict, limits: Limits, kind: type | None = None):
+    """The finger file or requirements of ``body["toml"]``, within the caps."""
+    text = body.get("toml")
+    if not isinstance(text, str):
+        raise InputError("toml", type(text).__name__, "is missing or not a string",
+                         'send {"toml": "<the text of a finger or requirements file>"}')
+    f = api.loads(text, "toml")
+    if kind is api.FingerFile and isinstance(f, Requirements):
+        raise InputError("toml", "a requirements file", "is not a finger file",
+                         "design it first (POST /api/design), then analyze the design")
+    if kind is Requirements and not isinstance(f, Requirements):
+        raise InputError("toml", "a finger file", "is not a requirements file",
+                         "send a file with [parameters] and [[targets]]")
+    if isinstance(f, api.FingerFile):
+        if f.box is not None and f.box.n > limits.kappa_points:
+            raise InputError("kappa_box.points", f.box.n, f"is more than the studio computes ({limits.kappa_points})",
+                             "use fewer points here, or synth analyze on the command line")
+        if f.resolution > limits.resolution:
+            raise InputError("mu_star.resolution", f.resolution,
+                             f"is more than the studio computes ({limits.resolution})",
+                             "use a lower resolution here, or synth analyze on the command line")
+    return f
+
+
+# -- the live view --------------------------------------------------------------------------------
+def _parameters(f) -> list[dict]:
+    """Each design parameter of the finger file as a slider: name, unit, value and range in display units."""
+    d = f.design
+    out = []
+    for p in PARAMETERS:
+        if not (p.file_key and p.applies_to(d.transmission.kind)):
+            continue
+        unit, k = DISPLAY[p.kind]
+        v = p.get(d) * k
+        if p.kind == "angle":
+            lo, hi = -180.0, 180.0
+        elif p.kind == "stiffness":
+            lo, hi = 0.0, max(4 * v, 100.0)
+        else:
+            lo, hi = v / 4, 4 * v
+        out.append({"name": p.name, "kind": p.kind, "unit": unit, "factor": k, "value": v, "min": lo, "max": hi})
+    return out
+
+
+def _plane(a) -> dict:
+    """The grasp-state plane behind μ* for drawing: fates as digits, row by θ2, and the equilibrium curve."""
+    p, l2 = a.plane, a.design.l2
+    step = max(1, len(p.theta2) // 240)  # at most 240 rows on screen
+    fate = p.fate[::step]
+    eq = np.column_stack([np.degrees(p.equilibrium_theta2), p.equilibrium_k2 / l2])[:: max(1, len(p.equilibrium_k2) // 400)]
+    return {"theta2_deg": [float(np.degrees(p.theta2[0])), float(np.degrees(p.theta2[-1]))],
+            "rows": int(fate.shape[0]), "cols": int(fate.shape[1]),
+            "fate": "".join("".join(FATE_CODES[int(x)] for x in row) for row in fate),
+            "equilibrium": eq.tolist()}
+
+
+def view(body: dict, limits: Limits) -> dict:
+    """The studio's view of a finger with the requested changes: its text, sliders, drawing, curves and analysis."""
+    f = _load(body, limits, api.FingerFile)
+    values = body.get("set") or {}
+    if not isinstance(values, dict):
+        raise InputError("set", values, "must map parameter names to SI values", 'e.g. {"distal_pulley_radius": 0.004}')
+    if values or "theta2_limits" in body:
+        lim = body["theta2_limits"] if "theta2_limits" in body else f.design.finger
+        if isinstance(lim, list) and len(lim) == 2 and all(isinstance(x, (int, float)) for x in lim):
+            f = api.with_parameters(f, values, tuple(lim))
+        elif lim is None:
+            f = api.with_parameters(f, values, None)
+        elif lim is f.design.finger:
+            f = api.with_parameters(f, values)
+        else:
+            raise InputError("theta2_limits", lim, "must be [min, max] in rad, or null for the full circle",
+                             "e.g. [0, 1.745]")
+    i = body.get("contact", 0)
+    n = len(f.contacts)
+    if n and (isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < n):
+        raise InputError("contact", i, f"is not the index of a contact situation (the file has {n})",
+                         f"give 0 to {n - 1}")
+    a = api.analyze(f)
+    th, f1, f2 = api.forces_vs_theta2(f, i if n else 0)
+    cyl = [f.object_at(c) for c in f.contacts]
+    return {
+        "toml": api.to_toml(f),
+        "transmission": f.design.transmission.kind,
+        "parameters": _parameters(f),
+        "theta2_limits": None if not f.design.finger.limited else
+        [math.degrees(f.design.finger.theta2_min), math.degrees(f.design.finger.theta2_max)],
+        "contacts": [{"k1": c.k1, "k2": c.k2, "theta2": c.theta2,
+                      "cylinder": None if o is None else o[0].diameter} for c, o in zip(f.contacts, cyl)],
+        "contact": i if n else None,
+        "sketch": api.sketch(f, i if n else None).svg(),
+        "curves": {"theta2_deg": np.degrees(th).tolist(), "f1": f1.tolist(), "f2": f2.tolist()},
+        "plane": _plane(a),
+        "analysis": a.to_dict(),
+    }
+
+
+# -- requirements as form fields -------------------------------------------------------------------
+def _quantity(v: float, kind: str) -> float:
+    return v * DISPLAY[kind][1] if kind in DISPLAY else v
+
+
+def requirements_form(body: dict, limits: Limits) -> dict:
+    """A requirements file, or a default one for a finger (its targets, lengths and spring fixed, the
+    transmission free from half to twice its values), as the fields of the studio's form, in display units."""
+    f = _load(body, limits)
+    if isinstance(f, Requirements):
+        req = f
+    else:
+        d = f.design
+        params = {}
+        for p in PARAMETERS:
+            if p.file_key and p.applies_to(d.transmission.kind):
+                v = p.get(d)
+                free = p.part == "transmission" and p.kind == "length"
+                params[p.name] = Free(v / 2, 2 * v) if free else Fixed(v)
+        explicit = f.contacts[:len(f.contacts) - len(f.objects)]
+        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(f.objects)
+        lim = (d.finger.theta2_min, d.finger.theta2_max) if d.finger.limited else None
+        req = Requirements(d.transmission.kind, params, targets or (ContactTarget(d.l1 / 2, d.l2 / 2, 0.7),),
+                           getattr(d.transmission, "mode", "left"), lim, palm=f.palm, closing_ejection_free=True)
+    rows = []
+    for p in PARAMETERS:
+        spec = req.params.get(p.name)
+        if spec is None or p.file_key is None and p.name != "pulley_ratio":
+            continue
+        unit = DISPLAY[p.kind][0] if p.kind in DISPLAY else ""
+        row = {"name": p.name, "unit": unit, "kind": p.kind}
+        if isinstance(spec, Fixed):
+            row |= {"mode": "fixed", "value": _quantity(spec.value, p.kind)}
+        elif isinstance(spec, Free):
+            row |= {"mode": "free", "min": _quantity(spec.lo, p.kind), "max": _quantity(spec.hi, p.kind)}
+        elif isinstance(spec, FromCatalogue):
+            row |= {"mode": "catalogue", "catalogue": spec.name, "min": _quantity(spec.values[0], p.kind),
+                    "max": _quantity(spec.values[-1], p.kind), "parts": len(spec.values)}
+        elif isinstance(spec, Tie):
+            row |= {"mode": "tie", "other": spec.other, "times": spec.times}
+        rows.append(row)
+    targets = []
+    for t in req.targets:
+        if isinstance(t, CylinderTarget):
+            targets.append({"type": "cylinder", "diameter": t.diameter * 1e3, "x": t.x * 1e3, "y": t.y * 1e3})
+        else:
+            targets.append({"type": "contact", "k1": t.k1 * 1e3, "k2": t.k2 * 1e3, "theta2": math.degrees(t.theta2)})
+    lim = req.theta2_limits
+    return {"transmission": req.transmission, "assembly_mode": req.assembly_mode, "parameters": rows,
+            "targets": targets, "theta2_limits": None if lim is None else [math.degrees(x) for x in lim],
+            "palm": None if req.palm is None else req.palm * 1e3,
+            "forces": {"min": req.force_min, "max": req.force_max},
+            "stability": {"closing_ejection_free": req.closing_ejection_free, "min_mu_star": req.min_mu_star},
+            "objective": req.objective, "catalogue_only_shipped": True}
+
+
+# -- synthesis jobs ---------------------------------------------------------------------------------
+def _design_job(text: str, conn) -> None:
+    """In a child process: load, design, send ("progress", done, total) as it goes and ("done", json, toml),
+    ("refused", message) or ("failed", message) at the end."""
+    try:
+        req = api.loads(text, "toml")
+        if not isinstance(req, Requirements):
+            raise InputError("toml", "a finger file", "is not a requirements file",
+                             "send a file with [parameters] and [[targets]]")
+        res = api.design(req, progress=lambda done, total: conn.send(("progress", int(done), int(total))))
+        conn.send(("done", finite(res.to_dict()), res.toml() if res.success else None))
+    except InputError as e:
+        conn.send(("refused", str(e)))
+    except Exception as e:  # a bug: reported, and the server goes on
+        conn.send(("failed", f"internal error: {type(e).__name__}: {str(e)[:300]}"))
+    finally:
+        conn.close()
+
+
+@dataclass
+class Job:
+    """One synthesis: its state (queued, running, done, refused, failed, timeout, stopped) and what it sent."""
+
+    id: str
+    text: str
+    state: str = "queued"
+    created: float = field(default_factory=time.monotonic)
+    started: float | None = None
+    ended: float | None = None
+    progress: tuple[int, int] | None = None
+    result: dict | None = None
+    toml: str | None = None
+    error: str | None = None
+    process: object = None
+    finished: asyncio.Event = field(default_factory=asyncio.Event)
+
+    def to_dict(self) -> dict:
+        now = self.ended or time.monotonic()
+        out = {"id": self.id, "state": self.state, "elapsed_s": now - (self.started or self.created),
+               "progress": None if self.progress is None else {"done": self.progress[0], "total": self.progress[1]}}
+        if self.result is not None:
+            out |= {"result": self.result, "toml": self.toml}
+        if self.error is not None:
+            out["error"] = self.error
+        return out
+
+
+class Jobs:
+    """Syntheses in child processes, at most ``limits.designs`` at once and ``limits.queued`` in all; each stopped
+    at ``limits.design_s``. Children fork from a server process that has imported synth once (forkserver), so
+    none shares the web server's threads and none pays the imports again."""
+
+    def __init__(self, limits: Limits):
+        self.limits = limits
+        self.jobs: dict[str, Job] = {}
+        self.ctx = multiprocessing.get_context("forkserver")
+        self.ctx.set_forkserver_preload([__name__])
+        self._slots: asyncio.Semaphore | None = None
+
+    def active(self) -> int:
+        return sum(j.state in ("queued", "running") for j in self.jobs.values())
+
+    def submit(self, text: str) -> Job:
+        if self.active() >= self.limits.queued:
+            raise Refused(503, f"{self.limits.queued} syntheses are already queued or running; try again when one "
+                               "has finished")
+        job = Job(secrets.token_urlsafe(12), text)
+        self.jobs[job.id] = job
+        done = [j for j in self.jobs.values() if j.finished.is_set()]
+        for j in sorted(done, key=lambda j: j.ended)[: max(0, len(done) - self.limits.kept_jobs)]:
+            del self.jobs[j.id]
+        asyncio.get_running_loop().create_task(self._run(job))
+        return job
+
+    async def _run(self, job: Job) -> None:
+        if self._slots is None:
+            self._slots = asyncio.Semaphore(self.limits.designs)
+        async with self._slots:
+            if job.state != "queued":  # stopped while it waited
+                return
+            parent, child = self.ctx.Pipe(duplex=False)
+            proc = self.ctx.Process(target=_design_job, args=(job.text, child), daemon=True)
+            job.process, job.state, job.started = proc, "running", time.monotonic()
+            proc.start()
+            child.close()
+            try:
+                with anyio.fail_after(self.limits.design_s):
+                    while True:
+                        msg = await anyio.to_thread.run_sync(_receive, parent, abandon_on_cancel=True)
+                        if msg is None:
+                            job.state, job.error = "failed", "the synthesis process ended without an answer"
+                            break
+                        if msg[0] == "progress":
+                            job.progress = (msg[1], msg[2])
+                            continue
+                        if msg[0] == "done":
+                            job.state, job.result, job.toml = "done", msg[1], msg[2]
+                        else:
+                            job.state, job.error = msg[0], msg[1]
+                        break
+            except TimeoutError:
+                job.state = "timeout"
+                job.error = f"the synthesis took longer than the server's limit of {self.limits.design_s:g} s"
+            finally:
+                if job.state == "running":
+                    job.state = "stopped"
+                if proc.is_alive():
+                    proc.terminate()
+                await anyio.to_thread.run_sync(proc.join, 5)
+                parent.close()
+                job.ended = time.monotonic()
+                job.finished.set()
+
+    def stop(self, job: Job) -> None:
+        if job.state == "queued":
+            job.state, job.ended = "stopped", time.monotonic()
+            job.finished.set()
+        elif job.state == "running" and job.process is not None:
+            job.state = "stopped"
+            job.process.terminate()
+
+
+def _receive(conn):
+    """The next message of a job's pipe, or None once the child has closed it."""
+    try:
+        return conn.recv()
+    except (EOFError, OSError):
+        return None
+
+
+# -- the app --------------------------------------------------------------------------------------
+def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> Starlette:
+    """The studio as an ASGI app, opening on ``start`` (a finger or requirements file; None: the example)."""
+    if start is None:
+        start_text, start_name = resources.files(__package__).joinpath(EXAMPLE).read_text("utf-8"), EXAMPLE
+    else:
+        start_text, start_name = Path(start).read_text("utf-8"), Path(start).name
+    first = api.loads(start_text, start_name)  # a bad file fails here, before the server starts
+    start_kind = "requirements" if isinstance(first, Requirements) else "finger"
+    jobs = Jobs(limits)
+    analyses = anyio.CapacityLimiter(limits.analyses)
+
+    async def compute(fn, *args):
+        """fn(*args) in a worker thread, bounded in number and time; its InputError answered 400."""
+        try:
+            with anyio.fail_after(limits.analyze_s):
+                return await anyio.to_thread.run_sync(fn, *args, abandon_on_cancel=True, limiter=analyses)
+        except TimeoutError:
+            raise Refused(503, f"the computation took longer than the server's limit of {limits.analyze_s:g} s; "
+                               "ask for less (fewer kappa box points, a lower resolution)") from None
+
+    def handler(fn):
+        async def run(request: Request) -> Response:
+            try:
+                return await fn(request)
+            except Refused as e:
+                return _error(e.status, str(e))
+            except InputError as e:
+                return _error(400, str(e))
+            except ClientDisconnect:
+                return Response(status_code=499)
+        return run
+
+    async def index(request: Request) -> Response:
+        return FileResponse(STATIC / "index.html", media_type="text/html")
+
+    async def start_file(request: Request) -> Response:
+        return _json({"kind": start_kind, "name": start_name, "toml": start_text})
+
+    async def analyze(request: Request) -> Response:
+        body = await _body(request, limits)
+        return _json(await compute(lambda: api.analyze(_load(body, limits, api.FingerFile)).to_dict()))
+
+    async def live(request: Request) -> Response:
+        body = await _body(request, limits)
+        return _json(await compute(view, body, limits))
+
+    async def form(request: Request) -> Response:
+        body = await _body(request, limits)
+        return _json(await compute(requirements_form, body, limits))
+
+    async def export(request: Request) -> Response:
+        body = await _body(request, limits)
+        fmt = body.get("format")
+        if fmt not in EXPORTS:
+            raise InputError("format", fmt, "is not an export format", "use one of " + ", ".join(EXPORTS))
+        data = await compute(_export, body, fmt, limits)
+        name, media = EXPORTS[fmt]
+        return Response(data, media_type=media, headers={"content-disposition": f'attachment; filename="{name}"'})
+
+    async def design(request: Request) -> Response:
+        body = await _body(request, limits)
+        _load(body, limits, Requirements)  # refuse bad input at once, before a process starts
+        job = jobs.submit(body["toml"])
+        await job.finished.wait()
+        return _job_answer(job)
+
+    async def submit(request: Request) -> Response:
+        body = await _body(request, limits)
+        _load(body, limits, Requirements)
+        return _json(jobs.submit(body["toml"]).to_dict(), 202)
+
+    async def job(request: Request) -> Response:
+        j = jobs.jobs.get(request.path_params["id"])
+        if j is None:
+            return _error(404, "no such job (finished jobs are kept for a while, then forgotten)")
+        if request.method == "DELETE":
+            jobs.stop(j)
+        return _json(j.to_dict())
+
+    routes = [
+        Route("/", index),
+        Route("/api/start", handler(start_file)),
+        Route("/api/analyze", handler(analyze), methods=["POST"]),
+        Route("/api/view", handler(live), methods=["POST"]),
+        Route("/api/requirements", handler(form), methods=["POST"]),
+        Route("/api/export", handler(export), methods=["POST"]),
+        Route("/api/design", handler(design), methods=["POST"]),
+        Route("/api/jobs", handler(submit), methods=["POST"]),
+        Route("/api/jobs/{id}", handler(job), methods=["GET", "DELETE"]),
+        Mount("/static", StaticFiles(directory=STATIC), name="static"),
+    ]
+
+    async def not_found(request: Request, exc) -> Response:
+        return _error(404, f"nothing at {request.url.path}")
+
+    async def not_allowed(request: Request, exc) -> Response:
+        return _error(405, f"{request.method} is not allowed on {request.url.path}")
+
+    async def internal(request: Request, exc) -> Response:  # a bug: one line, and the server goes on
+        return _error(500, f"internal error: {type(exc).__name__}: {str(exc)[:300]} (please report it)")
+
+    return Starlette(routes=routes, exception_handlers={404: not_found, 405: not_allowed, Exception: internal})
+
+
+def _job_answer(job: Job) -> Response:
+    if job.state == "done":
+        return _json(job.result)
+    if job.state == "refused":
+        return _error(400, job.error)
+    if job.state == "timeout":
+        return _error(503, job.error)
+    return _error(500 if job.state == "failed" else 409, job.error or f"the synthesis was {job.state}")
+
+
+def _export(body: dict, fmt: str, limits: Limits) -> bytes:
+    """The bytes of one export of the finger in ``body["toml"]``, made by the library as the CLI makes it."""
+    f = _load(body, limits, api.FingerFile)
+    if fmt == "toml":
+        return api.to_toml(f).encode("utf-8")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / EXPORTS[fmt][0]
+        if fmt == "pdf":
+            api.report_pdf(f, path, "synth studio")
+        else:
+            api.export(f, path)
+        return path.read_bytes()
+

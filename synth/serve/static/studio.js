@@ -1,0 +1,471 @@
+// synth studio: the page. Every number shown comes from the server (the synth library); this file only
+// draws it and sends what the designer changes. Values travel in SI; the page shows display units.
+
+const $ = (id) => document.getElementById(id);
+const FATE_COLOURS = ["#ffffff", "#cfe8cf", "#f4a582", "#92c5de", "#bbbbbb"]; // outside, stable, closing, opening, never
+const FATE_NAMES = ["outside W", "stable", "closing-ejection", "opening-ejection", "never settles"];
+const state = { toml: "", view: null, contact: 0, busy: false, pending: null, job: null, designToml: null,
+                form: null };
+window.synthRedraws = []; // ms from a change to the redrawn view, for benchmarks/serve.py
+
+// -- talking to the server ---------------------------------------------------------------------------
+async function post(path, body) {
+  const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json" },
+                                body: JSON.stringify(body) });
+  const text = await r.text();
+  let data;
+  try { data = JSON.parse(text); } catch { data = { error: text || r.statusText }; }
+  if (!r.ok) throw new Error(data.error || `${r.status} ${r.statusText}`);
+  return data;
+}
+
+function showError(message) {
+  const e = $("error");
+  e.textContent = message || "";
+  e.hidden = !message;
+}
+
+function status(text) { $("status").textContent = text; }
+
+// -- the analysis view ---------------------------------------------------------------------------
+function request(change) {
+  // Coalesce: while one view is being computed, keep only the latest change.
+  const t0 = performance.now();
+  if (state.busy) { state.pending = { change, t0 }; return; }
+  run(change, t0);
+}
+
+async function run(change, t0) {
+  state.busy = true;
+  try {
+    const v = await post("/api/view", { toml: state.toml, contact: state.contact, ...change });
+    render(v);
+    showError("");
+    const ms = performance.now() - t0;
+    window.synthRedraws.push(ms);
+    document.body.dataset.redrawMs = ms.toFixed(1);
+    status(`redrawn in ${ms.toFixed(0)} ms`);
+  } catch (err) {
+    showError(err.message);
+    if (state.view) render(state.view); // put the controls back to the last good finger
+  } finally {
+    state.busy = false;
+    if (state.pending) { const p = state.pending; state.pending = null; run(p.change, p.t0); }
+  }
+}
+
+function render(v) {
+  state.view = v;
+  state.toml = v.toml;
+  state.contact = v.contact ?? 0;
+  $("finger-toml").value = v.toml;
+  renderSliders(v);
+  renderLimits(v);
+  renderContacts(v);
+  $("drawing").innerHTML = v.sketch;
+  renderForces(v);
+  renderPlane(v);
+  renderNumbers(v.analysis);
+  document.body.dataset.ready = "1";
+}
+
+function fmt(x, digits = 4) {
+  if (x === null || x === undefined) return "–";
+  const [m, e] = Number(x).toPrecision(digits).split("e");
+  const mant = m.includes(".") ? m.replace(/0+$/, "").replace(/\.$/, "") : m;
+  return e === undefined ? mant : `${mant}e${e}`;
+}
+
+function renderSliders(v) {
+  const box = $("sliders");
+  const names = v.parameters.map((p) => p.name).join();
+  if (box.dataset.names !== names) { // build once per set of parameters
+    box.innerHTML = "";
+    for (const p of v.parameters) {
+      const row = document.createElement("div");
+      row.className = "slider";
+      row.innerHTML = `<label for="s-${p.name}">${p.name.replaceAll("_", " ")}</label>
+        <input type="range" id="s-${p.name}" name="${p.name}" step="any" data-testid="slider-${p.name}">
+        <input type="number" id="n-${p.name}" name="${p.name}-value" step="any" data-testid="value-${p.name}">
+        <span class="small">${p.unit}</span>`;
+      box.appendChild(row);
+      const range = row.querySelector("input[type=range]");
+      const num = row.querySelector("input[type=number]");
+      const send = (x) => {
+        if (!Number.isFinite(x)) return;
+        request({ set: { [p.name]: x / p.factor } });
+      };
+      range.addEventListener("input", () => { num.value = fmt(range.value, 5); send(Number(range.value)); });
+      num.addEventListener("change", () => send(Number(num.value)));
+    }
+    box.dataset.names = names;
+  }
+  for (const p of v.parameters) {
+    const range = $(`s-${p.name}`), num = $(`n-${p.name}`);
+    const keepRange = document.activeElement === range && range.dataset.min !== undefined;
+    if (!keepRange) { // a range that moves under the pointer would fight it
+      const lo = Math.min(p.min, p.value), hi = Math.max(p.max, p.value);
+      range.min = lo; range.max = hi; range.step = (hi - lo) / 400 || "any";
+      range.dataset.min = lo;
+    }
+    range.value = p.value;
+    if (document.activeElement !== num) num.value = fmt(p.value, 5);
+  }
+}
+
+function renderLimits(v) {
+  const lim = v.theta2_limits;
+  $("limited").checked = lim !== null;
+  $("theta2-min").disabled = $("theta2-max").disabled = lim === null;
+  if (lim !== null) {
+    if (document.activeElement !== $("theta2-min")) $("theta2-min").value = fmt(lim[0], 5);
+    if (document.activeElement !== $("theta2-max")) $("theta2-max").value = fmt(lim[1], 5);
+  }
+}
+
+function sendLimits() {
+  if (!$("limited").checked) return request({ theta2_limits: null });
+  const lo = Number($("theta2-min").value || 0), hi = Number($("theta2-max").value || 90);
+  request({ theta2_limits: [lo * Math.PI / 180, hi * Math.PI / 180] });
+}
+
+function renderContacts(v) {
+  const sel = $("contact");
+  sel.innerHTML = "";
+  v.contacts.forEach((c, i) => {
+    const o = document.createElement("option");
+    o.value = i;
+    const what = c.cylinder ? `cylinder ⌀${fmt(c.cylinder * 1e3)} mm: ` : "";
+    o.textContent = `${i}: ${what}k1 ${fmt(c.k1 * 1e3)} mm, k2 ${fmt(c.k2 * 1e3)} mm, θ2 ${fmt(c.theta2 * 180 / Math.PI)}°`;
+    sel.appendChild(o);
+  });
+  if (!v.contacts.length) sel.innerHTML = "<option>none: drawn at θ2 = 0</option>";
+  sel.value = v.contact ?? 0;
+}
+
+// a small line chart: f1 (solid) and f2 (dashed) against θ2 [deg]
+function niceTicks(lo, hi, n = 6) {
+  const span = hi - lo || 1, step0 = span / n, mag = 10 ** Math.floor(Math.log10(step0));
+  const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= step0);
+  const out = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + 1e-9 * span; t += step) out.push(+t.toFixed(10));
+  return out;
+}
+
+function renderForces(v) {
+  const { theta2_deg: x, f1, f2 } = v.curves;
+  const W = 560, H = 230, L = 52, R = 12, T = 12, B = 36;
+  if (!x.length) { $("forces").innerHTML = "<p class='small'>the finger reaches no θ2</p>"; return; }
+  const ys = f1.concat(f2).filter(Number.isFinite);
+  let ylo = Math.min(0, ...ys), yhi = Math.max(0, ...ys);
+  const pad = 0.05 * (yhi - ylo || 1); ylo -= pad; yhi += pad;
+  const xlo = x[0], xhi = x[x.length - 1];
+  const X = (t) => L + (t - xlo) / (xhi - xlo || 1) * (W - L - R);
+  const Y = (f) => T + (yhi - f) / (yhi - ylo) * (H - T - B);
+  const path = (ys_) => x.map((t, i) => `${i ? "L" : "M"}${X(t).toFixed(1)},${Y(ys_[i]).toFixed(1)}`).join("");
+  let s = `<svg viewBox="0 0 ${W} ${H}" xmlns="http://www.w3.org/2000/svg" font-size="11" font-family="sans-serif">`;
+  for (const t of niceTicks(xlo, xhi)) s += `<line x1="${X(t)}" x2="${X(t)}" y1="${T}" y2="${H - B}" stroke="#eee"/>` +
+    `<text x="${X(t)}" y="${H - B + 14}" text-anchor="middle">${t}</text>`;
+  for (const f of niceTicks(ylo, yhi, 5)) s += `<line x1="${L}" x2="${W - R}" y1="${Y(f)}" y2="${Y(f)}" stroke="#eee"/>` +
+    `<text x="${L - 5}" y="${Y(f) + 4}" text-anchor="end">${f}</text>`;
+  s += `<line x1="${L}" x2="${W - R}" y1="${Y(0)}" y2="${Y(0)}" stroke="#888"/>`;
+  const lim = v.theta2_limits;
+  if (lim) for (const a of lim) s += `<line x1="${X(a)}" x2="${X(a)}" y1="${T}" y2="${H - B}" stroke="#000" stroke-dasharray="6 3 1 3"/>`;
+  const c = v.contact !== null ? v.contacts[v.contact] : null;
+  if (c) s += `<line x1="${X(c.theta2 * 180 / Math.PI)}" x2="${X(c.theta2 * 180 / Math.PI)}" y1="${T}" y2="${H - B}" stroke="#d62728" stroke-dasharray="2 3"/>`;
+  s += `<path id="curve-f1" d="${path(f1)}" fill="none" stroke="#d62728" stroke-width="1.8"/>`;
+  s += `<path id="curve-f2" d="${path(f2)}" fill="none" stroke="#1f77b4" stroke-width="1.8" stroke-dasharray="7 4"/>`;
+  s += `<text x="${(L + W - R) / 2}" y="${H - 4}" text-anchor="middle">θ2 [deg]</text>`;
+  s += `<text x="12" y="${(T + H - B) / 2}" transform="rotate(-90 12 ${(T + H - B) / 2})" text-anchor="middle">force [N]</text>`;
+  s += `<text x="${W - R - 4}" y="${T + 12}" text-anchor="end"><tspan fill="#d62728">— f1</tspan>  <tspan fill="#1f77b4">- - f2</tspan>` +
+       (c ? `  at k1 ${fmt(c.k1 * 1e3)} mm, k2 ${fmt(c.k2 * 1e3)} mm` : "") + `</text></svg>`;
+  $("forces").innerHTML = s;
+}
+
+function renderPlane(v) {
+  const p = v.plane, cv = $("plane");
+  const w = p.rows, h = p.cols; // x: θ2 rows, y: k2/l2 columns (k2 = 0 at the bottom)
+  const img = new ImageData(w, h);
+  const rgb = FATE_COLOURS.map((c) => [1, 3, 5].map((i) => parseInt(c.slice(i, i + 2), 16)));
+  for (let i = 0; i < w; i++) for (let j = 0; j < h; j++) {
+    const f = rgb[p.fate.charCodeAt(i * h + j) - 48] || rgb[0];
+    const o = ((h - 1 - j) * w + i) * 4;
+    img.data[o] = f[0]; img.data[o + 1] = f[1]; img.data[o + 2] = f[2]; img.data[o + 3] = 255;
+  }
+  const off = new OffscreenCanvas(w, h);
+  off.getContext("2d").putImageData(img, 0, 0);
+  const ctx = cv.getContext("2d");
+  ctx.imageSmoothingEnabled = false;
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  ctx.drawImage(off, 0, 0, cv.width, cv.height);
+  const [a, b] = p.theta2_deg;
+  ctx.fillStyle = "#001f5c";
+  for (const [t, k] of p.equilibrium) ctx.fillRect((t - a) / (b - a) * cv.width - 1, (1 - k) * cv.height - 1, 2, 2);
+  ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
+  ctx.fillText(`θ2 ${fmt(a, 3)}° … ${fmt(b, 3)}°  →`, 6, cv.height - 6);
+  ctx.fillText("k2/l2 ↑ (0 … 1)", 6, 14);
+  const seen = new Set(p.fate);
+  $("plane-legend").innerHTML = FATE_NAMES.map((n, i) => seen.has(String(i)) && i > 0 ?
+    `<span><i style="background:${FATE_COLOURS[i]}"></i>${n}</span>` : "").join("") +
+    `<span><i style="background:#001f5c"></i>equilibrium curve f1 = 0</span>`;
+}
+
+function yesno(ok, yes = "yes", no = "no") { return `<span class="${ok ? "yes" : "no"}">${ok ? yes : no}</span>`; }
+
+function renderNumbers(a) {
+  $("mu-star").textContent = a.mu_star.toFixed(4);
+  const q = a.mu_star_parts;
+  $("mu-parts").textContent = `stable ${q.stable.toFixed(3)}, closing-ejection ${q.closing_ejection.toFixed(3)}, ` +
+    `opening-ejection ${q.opening_ejection.toFixed(3)}, never settles ${q.never_settles.toFixed(3)} ` +
+    `(grid of ${a.mu_star_resolution} k2 cells)`;
+  const e = a.equilibrium_curve_max;
+  $("closing-ejection").innerHTML = `Free of closing-ejection: ${yesno(a.closing_ejection_free)} ` +
+    `<span class="small">(max e(θ2) = ${e === null ? "none on the phalanx" : fmt(e * 1e3) + " mm"}, ` +
+    `l2 = ${fmt(a.design.distal_length * 1e3)} mm)</span>`;
+  $("opening-ejection").innerHTML = `Opening-ejection prevented by a lower limit ≥ 0: ${yesno(a.opening_ejection_prevented_by_limit)}`;
+  const rows = a.contacts.map((c, i) => `<tr><td>${i}</td><td>${fmt(c.f1)}</td><td>${fmt(c.f2)}</td>` +
+    `<td>${fmt(c.f1_minus_f2)}</td><td>${c.kappa === null ? "–" : fmt(c.kappa)}</td></tr>`).join("");
+  $("contact-table").innerHTML = `<tr><th>#</th><th>f1 [N]</th><th>f2 [N]</th><th>f1 − f2 [N]</th><th>κ</th></tr>${rows}`;
+  const k = a.kappa;
+  $("kappa").textContent = k === null ? "κ: the default box (15) lies where the linkage cannot close" :
+    (k.max === null ? "κ over the box: no situation with both forces positive" :
+      `κ over the box: max ${fmt(k.max)}, min ${fmt(k.min)}, mean ${fmt(k.mean)}; some force ≤ 0 in ` +
+      `${(100 * k.negative_force_fraction).toFixed(1)} %; |f1/f2 − 1| ≤ ${k.tolerance} in ` +
+      `${(100 * k.tolerance_band_fraction).toFixed(1)} %`);
+  $("warnings").innerHTML = a.warnings.length ? a.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") :
+    "<li class='small' style='color:inherit'>none</li>";
+}
+
+function escapeHtml(s) {
+  return String(s).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
+}
+
+// -- downloads: the server makes every file with the library, as the CLI does ----------------------
+async function download(format, toml, base) {
+  try {
+    const r = await fetch("/api/export", { method: "POST", headers: { "content-type": "application/json" },
+                                           body: JSON.stringify({ toml, format }) });
+    if (!r.ok) { const e = await r.json().catch(() => ({})); throw new Error(e.error || r.statusText); }
+    const name = (r.headers.get("content-disposition") || "").match(/filename="([^"]+)"/)?.[1] || `${base}.${format}`;
+    const url = URL.createObjectURL(await r.blob());
+    const a = document.createElement("a");
+    a.href = url; a.download = name; document.body.appendChild(a); a.click(); a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+  } catch (err) { showError(err.message); }
+}
+
+// -- the design view -----------------------------------------------------------------------------
+const UNIT_TEXT = { length: "mm", angle: "deg", torque: "N*mm", stiffness: "N*mm/rad", ratio: "" };
+
+function q(value, kind) { return kind === "ratio" ? String(Number(value)) : `"${Number(value)} ${UNIT_TEXT[kind]}"`; }
+
+function renderForm(f) {
+  state.form = f;
+  $("req-transmission").textContent = f.transmission + (f.transmission === "linkage" ? ` (${f.assembly_mode} assembly)` : "");
+  const rows = f.parameters.map((p, i) => {
+    const unit = p.unit || "";
+    let cells;
+    if (p.mode === "catalogue") cells = `<td colspan="3">catalogue ${escapeHtml(p.catalogue)}: ${p.parts} parts from ${fmt(p.min)} to ${fmt(p.max)} ${unit}</td>`;
+    else if (p.mode === "tie") cells = `<td colspan="3">${p.times} × ${escapeHtml(p.other)}</td>`;
+    else cells = `<td><select data-i="${i}" class="mode"><option value="fixed">fixed</option><option value="free">free</option></select></td>` +
+      `<td><input type="number" step="any" data-i="${i}" class="a" data-testid="req-${p.name}-a"></td>` +
+      `<td><input type="number" step="any" data-i="${i}" class="b" data-testid="req-${p.name}-b"></td>`;
+    return `<tr><td>${p.name.replaceAll("_", " ")}</td>${cells}<td class="small">${unit}</td></tr>`;
+  }).join("");
+  $("req-parameters").innerHTML = `<tr><th>parameter</th><th></th><th>value / min</th><th>max</th><th></th></tr>${rows}`;
+  for (const [i, p] of f.parameters.entries()) {
+    if (p.mode !== "fixed" && p.mode !== "free") continue;
+    const row = $("req-parameters").querySelectorAll("tr")[i + 1];
+    const mode = row.querySelector(".mode"), a = row.querySelector(".a"), b = row.querySelector(".b");
+    const show = () => { b.disabled = mode.value === "fixed"; };
+    mode.value = p.mode; a.value = fmt(p.mode === "fixed" ? p.value : p.min, 6); b.value = p.mode === "free" ? fmt(p.max, 6) : "";
+    mode.addEventListener("change", () => {
+      if (mode.value === "free" && !b.value) { const x = Number(a.value); a.value = fmt(x / 2, 6); b.value = fmt(2 * x, 6); }
+      if (mode.value === "fixed" && b.value) a.value = fmt((Number(a.value) + Number(b.value)) / 2, 6);
+      show(); formChanged();
+    });
+    a.addEventListener("change", formChanged); b.addEventListener("change", formChanged);
+    show();
+  }
+  renderTargets(f);
+  $("req-limited").checked = f.theta2_limits !== null;
+  $("req-theta2-min").value = f.theta2_limits ? fmt(f.theta2_limits[0], 6) : 0;
+  $("req-theta2-max").value = f.theta2_limits ? fmt(f.theta2_limits[1], 6) : 90;
+  $("req-has-palm").checked = f.palm !== null;
+  $("req-palm").value = f.palm ?? 0;
+  $("req-force-min").value = f.forces.min ?? "";
+  $("req-force-max").value = f.forces.max ?? "";
+  $("req-cef").checked = f.stability.closing_ejection_free;
+  $("req-mu").value = f.stability.min_mu_star ?? "";
+  $("req-objective").value = f.objective;
+  $("req-toml").value = formToml();
+}
+
+function renderTargets(f) {
+  const rows = f.targets.map((t, i) => t.type === "cylinder" ?
+    `<tr><td>cylinder</td><td>⌀ <input type="number" step="any" data-k="diameter" data-i="${i}" value="${fmt(t.diameter, 6)}"> mm</td>` +
+    `<td>x <input type="number" step="any" data-k="x" data-i="${i}" value="${fmt(t.x, 6)}"> mm</td>` +
+    `<td>y <input type="number" step="any" data-k="y" data-i="${i}" value="${fmt(t.y, 6)}"> mm</td>` :
+    `<tr><td>contact</td><td>k1 <input type="number" step="any" data-k="k1" data-i="${i}" value="${fmt(t.k1, 6)}"> mm</td>` +
+    `<td>k2 <input type="number" step="any" data-k="k2" data-i="${i}" value="${fmt(t.k2, 6)}"> mm</td>` +
+    `<td>θ2 <input type="number" step="any" data-k="theta2" data-i="${i}" value="${fmt(t.theta2, 6)}"> deg</td>`)
+    .map((r, i) => r + `<td><button data-remove="${i}" title="remove">×</button></td></tr>`).join("");
+  $("req-targets").innerHTML = rows || "<tr><td class='small'>no target: add one</td></tr>";
+  for (const inp of $("req-targets").querySelectorAll("input")) inp.addEventListener("change", () => {
+    f.targets[inp.dataset.i][inp.dataset.k] = Number(inp.value); formChanged();
+  });
+  for (const btn of $("req-targets").querySelectorAll("button[data-remove]")) btn.addEventListener("click", () => {
+    f.targets.splice(Number(btn.dataset.remove), 1); renderTargets(f); formChanged();
+  });
+}
+
+function readForm() {
+  const f = state.form;
+  for (const [i, p] of f.parameters.entries()) {
+    if (p.mode !== "fixed" && p.mode !== "free") continue;
+    const row = $("req-parameters").querySelectorAll("tr")[i + 1];
+    p.mode = row.querySelector(".mode").value;
+    const a = Number(row.querySelector(".a").value), b = Number(row.querySelector(".b").value);
+    if (p.mode === "fixed") p.value = a; else { p.min = a; p.max = b; }
+  }
+  f.theta2_limits = $("req-limited").checked ? [Number($("req-theta2-min").value), Number($("req-theta2-max").value)] : null;
+  f.palm = $("req-has-palm").checked ? Number($("req-palm").value) : null;
+  const num = (id) => $(id).value === "" ? null : Number($(id).value);
+  f.forces = { min: num("req-force-min"), max: num("req-force-max") };
+  f.stability = { closing_ejection_free: $("req-cef").checked, min_mu_star: num("req-mu") };
+  f.objective = $("req-objective").value;
+  return f;
+}
+
+// The form as a requirements file; the server reads it with the library's reader, which checks every field.
+function formToml() {
+  const f = readForm();
+  const L = ["# written by synth studio", "[transmission]", `type = "${f.transmission}"`];
+  if (f.transmission === "linkage") L.push(`assembly_mode = "${f.assembly_mode}"`);
+  L.push("", "[parameters]");
+  for (const p of f.parameters) {
+    if (p.mode === "fixed") L.push(`${p.name} = ${q(p.value, p.kind)}`);
+    else if (p.mode === "free") L.push(`${p.name} = { min = ${q(p.min, p.kind)}, max = ${q(p.max, p.kind)} }`);
+    else if (p.mode === "catalogue") L.push(`${p.name} = { catalogue = "${p.catalogue}", min = ${q(p.min, p.kind)}, max = ${q(p.max, p.kind)} }`);
+    else if (p.mode === "tie") L.push(`${p.name} = { same_as = "${p.other}", times = ${p.times} }`);
+  }
+  if (f.theta2_limits) L.push("", "[finger]", `theta2_min = "${f.theta2_limits[0]} deg"`, `theta2_max = "${f.theta2_limits[1]} deg"`);
+  if (f.palm !== null) L.push("", "[palm]", `height = "${f.palm} mm"`);
+  for (const t of f.targets) {
+    L.push("", "[[targets]]");
+    if (t.type === "cylinder") L.push(`diameter = "${t.diameter} mm"`, `center = ["${t.x} mm", "${t.y} mm"]`);
+    else L.push(`k1 = "${t.k1} mm"`, `k2 = "${t.k2} mm"`, `theta2 = "${t.theta2} deg"`);
+  }
+  if (f.forces.min !== null || f.forces.max !== null) {
+    L.push("", "[forces]");
+    if (f.forces.min !== null) L.push(`min = "${f.forces.min} N"`);
+    if (f.forces.max !== null) L.push(`max = "${f.forces.max} N"`);
+  }
+  L.push("", "[stability]", `closing_ejection_free = ${f.stability.closing_ejection_free}`);
+  if (f.stability.min_mu_star !== null) L.push(`min_mu_star = ${f.stability.min_mu_star}`);
+  L.push("", "[objective]", `type = "${f.objective}"`, "");
+  return L.join("\n");
+}
+
+function formChanged() { $("req-toml").value = formToml(); }
+
+async function loadForm(toml) {
+  try { renderForm(await post("/api/requirements", { toml })); showError(""); } catch (err) { showError(err.message); }
+}
+
+async function startDesign() {
+  showError("");
+  $("design-result").innerHTML = "";
+  document.querySelector('.downloads[data-for="design"]').hidden = true;
+  try {
+    const job = await post("/api/jobs", { toml: $("req-toml").value });
+    state.job = job.id;
+    $("design-button").disabled = true; $("stop-button").disabled = false;
+    poll(job.id);
+  } catch (err) { showError(err.message); }
+}
+
+async function poll(id) {
+  if (state.job !== id) return;
+  let j;
+  try { j = await (await fetch(`/api/jobs/${id}`)).json(); } catch (err) { showError(err.message); return; }
+  const pr = j.progress ? ` <progress max="${j.progress.total}" value="${j.progress.done}"></progress> ` +
+    `${j.progress.done}/${j.progress.total} exact μ* values for the μ* surrogate` : "";
+  $("design-progress").innerHTML = `<p>${j.state === "running" || j.state === "queued" ? j.state + " for" : j.state + " in"} ${j.elapsed_s.toFixed(1)} s${pr}</p>`;
+  if (j.state === "queued" || j.state === "running") { setTimeout(() => poll(id), 200); return; }
+  $("design-button").disabled = false; $("stop-button").disabled = true;
+  state.job = null;
+  if (j.state === "done") showResult(j.result, j.toml);
+  else showError(j.error || `the synthesis was ${j.state}`);
+}
+
+function showResult(r, toml) {
+  state.designToml = toml;
+  const head = r.success ? `<p class="yes" data-testid="verdict">A verified design: it meets every hard requirement.</p>` :
+    `<p class="no" data-testid="verdict">No design: ${escapeHtml(r.message)}</p>`;
+  const reqs = Object.entries(r.requirements).map(([name, c]) => `<tr><td>${name}</td><td>${c.met ? "<span class='yes'>met</span>" :
+    (c.hard === false ? "not met (soft)" : "<span class='no'>NOT met</span>")}</td>` +
+    `<td>${c.value === undefined ? "" : fmt(c.value)} ${c.unit || ""}</td><td>${c.comparison || ""} ${c.required === undefined ? "" : fmt(c.required)} ${c.unit || ""}</td></tr>`).join("");
+  const d = r.design ? Object.entries(r.design).filter(([k, v]) => typeof v === "number")
+    .map(([k, v]) => `${k.replaceAll("_", " ")} = ${fmt(k.includes("angle") || k.startsWith("theta2") ? v * 180 / Math.PI :
+      k.includes("stiffness") || k.includes("torque") ? v * 1e3 : k.includes("ratio") ? v : v * 1e3)} ` +
+      (k.includes("angle") || k.startsWith("theta2") ? "deg" : k.includes("stiffness") ? "N·mm/rad" : k.includes("torque") ? "N·mm" : k.includes("ratio") ? "" : "mm"))
+    .join("; ") : "";
+  const iso = r.isotropy && !r.isotropy.exact ? `<p class="small">isotropy: ${escapeHtml(r.isotropy.reason)}; chosen: ${escapeHtml(r.isotropy.fallback)}</p>` : "";
+  $("design-result").innerHTML = head + iso +
+    `<p class="small">solver ${escapeHtml(r.solver)}: ${escapeHtml(r.status)}, ${r.iterations} iterations, ${(1e3 * r.wall_time_s).toFixed(0)} ms; ` +
+    `verified max |f1 − f2| = ${fmt(r.verification.isotropy_error)} N, μ* = ${fmt(r.verification.mu_star)}</p>` +
+    `<table data-testid="requirements-table"><tr><th>requirement</th><th></th><th>value</th><th>required</th></tr>${reqs}</table>` +
+    (d ? `<p class="small" data-testid="design-values">${d}</p>` : "");
+  document.querySelector('.downloads[data-for="design"]').hidden = !toml;
+}
+
+// -- start -------------------------------------------------------------------------------------------
+function showView(name) {
+  for (const v of ["analysis", "design"]) { $(v).hidden = v !== name; $(`tab-${v}`).classList.toggle("active", v === name); }
+}
+
+async function main() {
+  for (const b of document.querySelectorAll(".tab")) b.addEventListener("click", () => showView(b.dataset.view));
+  $("limited").addEventListener("change", sendLimits);
+  $("theta2-min").addEventListener("change", sendLimits);
+  $("theta2-max").addEventListener("change", sendLimits);
+  $("contact").addEventListener("change", () => { state.contact = Number($("contact").value); request({}); });
+  $("apply-toml").addEventListener("click", () => { state.toml = $("finger-toml").value; state.contact = 0; request({}); });
+  for (const b of document.querySelectorAll('.downloads[data-for="finger"] button'))
+    b.addEventListener("click", () => download(b.dataset.format, state.toml, "finger"));
+  for (const b of document.querySelectorAll('.downloads[data-for="design"] button[data-format]'))
+    b.addEventListener("click", () => download(b.dataset.format, state.designToml, "design"));
+  $("open-design").addEventListener("click", () => {
+    state.toml = state.designToml; state.contact = 0; showView("analysis"); request({});
+  });
+  for (const id of ["req-limited", "req-theta2-min", "req-theta2-max", "req-has-palm", "req-palm", "req-force-min",
+                    "req-force-max", "req-cef", "req-mu", "req-objective"]) $(id).addEventListener("change", formChanged);
+  $("add-contact").addEventListener("click", () => { readForm(); state.form.targets.push({ type: "contact", k1: 20, k2: 15, theta2: 45 }); renderTargets(state.form); formChanged(); });
+  $("add-cylinder").addEventListener("click", () => { readForm(); state.form.targets.push({ type: "cylinder", diameter: 30, x: 30, y: 25 }); renderTargets(state.form); formChanged(); });
+  $("req-apply").addEventListener("click", () => loadForm($("req-toml").value));
+  $("design-button").addEventListener("click", startDesign);
+  $("stop-button").addEventListener("click", async () => {
+    if (state.job) await fetch(`/api/jobs/${state.job}`, { method: "DELETE" });
+  });
+
+  const start = await (await fetch("/api/start")).json();
+  $("file-name").textContent = start.name;
+  if (start.kind === "finger") {
+    state.toml = start.toml;
+    request({});
+    loadForm(start.toml);
+  } else { // a requirements file: the design is shown once found
+    await loadForm(start.toml);
+    showView("design");
+    await startDesign();
+    const wait = setInterval(() => {
+      if (state.job === null) {
+        clearInterval(wait);
+        if (state.designToml) { state.toml = state.designToml; request({}); }
+      }
+    }, 200);
+  }
+}
+
+main().catch((err) => showError(err.message));
