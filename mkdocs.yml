@@ -8,6 +8,7 @@ nav:
   - Python API: python.md
   - API reference: reference.md
   - CLI reference: cli.md
+  - Studio: studio.md
   - Conventions: conventions.md
 plugins:
   - search

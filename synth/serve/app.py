@@ -10,7 +10,7 @@ Routes:
 - ``POST /api/view`` ``{"toml", "set", "theta2_limits", "contact"}`` → the studio's live view of a finger;
 - ``POST /api/requirements`` ``{"toml"}`` → a requirements file (or a finger's default one) as form fields;
 - ``POST /api/jobs`` ``{"toml"}`` → a synthesis job, ``GET /api/jobs/{id}`` its progress and result,
-  ``DELETE /api/jobs/{id}`` stops it;
+  ``DELETE /api/jobs/{id}`` stops it (``?wait=S``: answer when it ends, or after S ≤ 30 s);
 - ``GET /api/start`` the file the server was started on.
 
 Bad input is a 4xx with ``{"error": "<the CLI's message>"}``; work over its time limit a 503.
@@ -463,6 +463,14 @@ def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> St
             return _error(404, "no such job (finished jobs are kept for a while, then forgotten)")
         if request.method == "DELETE":
             jobs.stop(j)
+        wait = request.query_params.get("wait")  # long poll: answer when the job ends, or after `wait` s (<= 30)
+        if wait is not None:
+            try:
+                seconds = min(max(float(wait), 0.0), 30.0)
+            except ValueError:
+                raise InputError("wait", wait, "must be a number of seconds", "e.g. ?wait=10") from None
+            with anyio.move_on_after(seconds):
+                await j.finished.wait()
         return _json(j.to_dict())
 
     routes = [

@@ -154,7 +154,7 @@ function niceTicks(lo, hi, n = 6) {
 
 function renderForces(v) {
   const { theta2_deg: x, f1, f2 } = v.curves;
-  const W = 560, H = 230, L = 52, R = 12, T = 12, B = 36;
+  const W = 560, H = 240, L = 52, R = 12, T = 24, B = 36;
   if (!x.length) { $("forces").innerHTML = "<p class='small'>the finger reaches no θ2</p>"; return; }
   const ys = f1.concat(f2).filter(Number.isFinite);
   let ylo = Math.min(0, ...ys), yhi = Math.max(0, ...ys);
@@ -177,7 +177,7 @@ function renderForces(v) {
   s += `<path id="curve-f2" d="${path(f2)}" fill="none" stroke="#1f77b4" stroke-width="1.8" stroke-dasharray="7 4"/>`;
   s += `<text x="${(L + W - R) / 2}" y="${H - 4}" text-anchor="middle">θ2 [deg]</text>`;
   s += `<text x="12" y="${(T + H - B) / 2}" transform="rotate(-90 12 ${(T + H - B) / 2})" text-anchor="middle">force [N]</text>`;
-  s += `<text x="${W - R - 4}" y="${T + 12}" text-anchor="end"><tspan fill="#d62728">— f1</tspan>  <tspan fill="#1f77b4">- - f2</tspan>` +
+  s += `<text x="${L}" y="14"><tspan fill="#d62728">— f1</tspan>  <tspan fill="#1f77b4">- - f2</tspan>` +
        (c ? `  at k1 ${fmt(c.k1 * 1e3)} mm, k2 ${fmt(c.k2 * 1e3)} mm` : "") + `</text></svg>`;
   $("forces").innerHTML = s;
 }
@@ -201,13 +201,11 @@ function renderPlane(v) {
   const [a, b] = p.theta2_deg;
   ctx.fillStyle = "#001f5c";
   for (const [t, k] of p.equilibrium) ctx.fillRect((t - a) / (b - a) * cv.width - 1, (1 - k) * cv.height - 1, 2, 2);
-  ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
-  ctx.fillText(`θ2 ${fmt(a, 3)}° … ${fmt(b, 3)}°  →`, 6, cv.height - 6);
-  ctx.fillText("k2/l2 ↑ (0 … 1)", 6, 14);
   const seen = new Set(p.fate);
   $("plane-legend").innerHTML = FATE_NAMES.map((n, i) => seen.has(String(i)) && i > 0 ?
     `<span><i style="background:${FATE_COLOURS[i]}"></i>${n}</span>` : "").join("") +
-    `<span><i style="background:#001f5c"></i>equilibrium curve f1 = 0</span>`;
+    `<span><i style="background:#001f5c"></i>equilibrium curve f1 = 0</span>` +
+    `<br><span>across: θ2 from ${fmt(a, 3)}° to ${fmt(b, 3)}°; up: k2/l2 from 0 to 1</span>`;
 }
 
 function yesno(ok, yes = "yes", no = "no") { return `<span class="${ok ? "yes" : "no"}">${ok ? yes : no}</span>`; }
