@@ -75,7 +75,7 @@ def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
 
 def _finger(x) -> FingerFile:
     if isinstance(x, (str, Path)):
-        x = load(x)
+        return finger_from(read_toml(x))  # a requirements file is refused with the file's message
     if isinstance(x, Requirements):
         raise InputError("design", "a requirements file", "is not a finger design", "call synth.design() on it first")
     if isinstance(x, DesignResult):

@@ -14,10 +14,11 @@ from .files.output import atomic, dumps, out_dir, out_file, write_text
 
 
 def _analyze(args) -> int:
-    from .api import analyze, load, report_pdf
+    from .api import analyze, report_pdf
+    from .files.finger_file import load_analysis
     from .report import summary
 
-    inp = load(args.file)
+    inp = load_analysis(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
         if not args.report.lower().endswith(".pdf"):
