@@ -292,6 +292,7 @@ class Job:
     finished: asyncio.Event = field(default_factory=asyncio.Event)
 
     def to_dict(self) -> dict:
+        """The job as GET /api/jobs/{id} answers it: state, elapsed time [s], progress, and the result when done."""
         now = self.ended or time.monotonic()
         out = {"id": self.id, "state": self.state, "elapsed_s": now - (self.started or self.created),
                "progress": None if self.progress is None else {"done": self.progress[0], "total": self.progress[1]}}
@@ -315,9 +316,11 @@ class Jobs:
         self._slots: asyncio.Semaphore | None = None
 
     def active(self) -> int:
+        """Jobs queued or running."""
         return sum(j.state in ("queued", "running") for j in self.jobs.values())
 
     def submit(self, text: str) -> Job:
+        """A new job for the requirements file ``text``, started as soon as a slot is free (503 when full)."""
         if self.active() >= self.limits.queued:
             raise Refused(503, f"{self.limits.queued} syntheses are already queued or running; try again when one "
                                "has finished")
@@ -369,6 +372,7 @@ class Jobs:
                 job.finished.set()
 
     def stop(self, job: Job) -> None:
+        """Stop a job: a queued one never starts, a running one's process is terminated."""
         if job.state == "queued":
             job.state, job.ended = "stopped", time.monotonic()
             job.finished.set()
@@ -386,83 +390,73 @@ def _receive(conn):
 
 
 # -- the app --------------------------------------------------------------------------------------
-def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> Starlette:
-    """The studio as an ASGI app, opening on ``start`` (a finger or requirements file; None: the example)."""
-    if start is None:
-        start_text, start_name = resources.files(__package__).joinpath(EXAMPLE).read_text("utf-8"), EXAMPLE
-    else:
-        start_text, start_name = Path(start).read_text("utf-8"), Path(start).name
-    first = api.loads(start_text, start_name)  # a bad file fails here, before the server starts
-    start_kind = "requirements" if isinstance(first, Requirements) else "finger"
-    jobs = Jobs(limits)
-    analyses = anyio.CapacityLimiter(limits.analyses)
+class Studio:
+    """The route handlers, sharing the start file, the limits, the analysis threads and the synthesis jobs."""
 
-    async def compute(fn, *args):
-        """fn(*args) in a worker thread, bounded in number and time; its InputError answered 400."""
+    def __init__(self, start: str | Path | None, limits: Limits):
+        if start is None:
+            self.text, self.name = resources.files(__package__).joinpath(EXAMPLE).read_text("utf-8"), EXAMPLE
+        else:
+            self.text, self.name = Path(start).read_text("utf-8"), Path(start).name
+        first = api.loads(self.text, self.name)  # a bad file fails here, before the server starts
+        self.kind = "requirements" if isinstance(first, Requirements) else "finger"
+        self.limits = limits
+        self.jobs = Jobs(limits)
+        self.analyses = anyio.CapacityLimiter(limits.analyses)
+
+    async def compute(self, fn, *args):
+        """fn(*args) in a worker thread, bounded in number and in time (503 past the limit)."""
         try:
-            with anyio.fail_after(limits.analyze_s):
-                return await anyio.to_thread.run_sync(fn, *args, abandon_on_cancel=True, limiter=analyses)
+            with anyio.fail_after(self.limits.analyze_s):
+                return await anyio.to_thread.run_sync(fn, *args, abandon_on_cancel=True, limiter=self.analyses)
         except TimeoutError:
-            raise Refused(503, f"the computation took longer than the server's limit of {limits.analyze_s:g} s; "
-                               "ask for less (fewer kappa box points, a lower resolution)") from None
+            raise Refused(503, f"the computation took longer than the server's limit of {self.limits.analyze_s:g} "
+                               "s; ask for less (fewer kappa box points, a lower resolution)") from None
 
-    def handler(fn):
-        async def run(request: Request) -> Response:
-            try:
-                return await fn(request)
-            except Refused as e:
-                return _error(e.status, str(e))
-            except InputError as e:
-                return _error(400, str(e))
-            except ClientDisconnect:
-                return Response(status_code=499)
-        return run
-
-    async def index(request: Request) -> Response:
+    async def index(self, request: Request) -> Response:
         return FileResponse(STATIC / "index.html", media_type="text/html")
 
-    async def start_file(request: Request) -> Response:
-        return _json({"kind": start_kind, "name": start_name, "toml": start_text})
+    async def start(self, request: Request) -> Response:
+        return _json({"kind": self.kind, "name": self.name, "toml": self.text})
 
-    async def analyze(request: Request) -> Response:
-        body = await _body(request, limits)
-        return _json(await compute(lambda: api.analyze(_load(body, limits, api.FingerFile)).to_dict()))
+    async def analyze(self, request: Request) -> Response:
+        body = await _body(request, self.limits)
+        return _json(await self.compute(lambda: api.analyze(_load(body, self.limits, api.FingerFile)).to_dict()))
 
-    async def live(request: Request) -> Response:
-        body = await _body(request, limits)
-        return _json(await compute(view, body, limits))
+    async def view(self, request: Request) -> Response:
+        return _json(await self.compute(view, await _body(request, self.limits), self.limits))
 
-    async def form(request: Request) -> Response:
-        body = await _body(request, limits)
-        return _json(await compute(requirements_form, body, limits))
+    async def requirements(self, request: Request) -> Response:
+        return _json(await self.compute(requirements_form, await _body(request, self.limits), self.limits))
 
-    async def export(request: Request) -> Response:
-        body = await _body(request, limits)
+    async def export(self, request: Request) -> Response:
+        body = await _body(request, self.limits)
         fmt = body.get("format")
         if fmt not in EXPORTS:
             raise InputError("format", fmt, "is not an export format", "use one of " + ", ".join(EXPORTS))
-        data = await compute(_export, body, fmt, limits)
+        data = await self.compute(_export, body, fmt, self.limits)
         name, media = EXPORTS[fmt]
         return Response(data, media_type=media, headers={"content-disposition": f'attachment; filename="{name}"'})
 
-    async def design(request: Request) -> Response:
-        body = await _body(request, limits)
-        _load(body, limits, Requirements)  # refuse bad input at once, before a process starts
-        job = jobs.submit(body["toml"])
+    async def _submit(self, request: Request) -> Job:
+        body = await _body(request, self.limits)
+        _load(body, self.limits, Requirements)  # refuse bad input at once, before a process starts
+        return self.jobs.submit(body["toml"])
+
+    async def design(self, request: Request) -> Response:
+        job = await self._submit(request)
         await job.finished.wait()
         return _job_answer(job)
 
-    async def submit(request: Request) -> Response:
-        body = await _body(request, limits)
-        _load(body, limits, Requirements)
-        return _json(jobs.submit(body["toml"]).to_dict(), 202)
+    async def submit(self, request: Request) -> Response:
+        return _json((await self._submit(request)).to_dict(), 202)
 
-    async def job(request: Request) -> Response:
-        j = jobs.jobs.get(request.path_params["id"])
+    async def job(self, request: Request) -> Response:
+        j = self.jobs.jobs.get(request.path_params["id"])
         if j is None:
             return _error(404, "no such job (finished jobs are kept for a while, then forgotten)")
         if request.method == "DELETE":
-            jobs.stop(j)
+            self.jobs.stop(j)
         wait = request.query_params.get("wait")  # long poll: answer when the job ends, or after `wait` s (<= 30)
         if wait is not None:
             try:
@@ -473,29 +467,50 @@ def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> St
                 await j.finished.wait()
         return _json(j.to_dict())
 
+
+def _answered(fn):
+    """A handler whose refusals and bad input become a 4xx (or 503) with {"error": message}."""
+    async def run(request: Request) -> Response:
+        try:
+            return await fn(request)
+        except Refused as e:
+            return _error(e.status, str(e))
+        except InputError as e:
+            return _error(400, str(e))
+        except ClientDisconnect:
+            return Response(status_code=499)
+    return run
+
+
+async def _not_found(request: Request, exc) -> Response:
+    return _error(404, f"nothing at {request.url.path}")
+
+
+async def _not_allowed(request: Request, exc) -> Response:
+    return _error(405, f"{request.method} is not allowed on {request.url.path}")
+
+
+async def _internal(request: Request, exc) -> Response:  # a bug: one line, and the server goes on
+    return _error(500, f"internal error: {type(exc).__name__}: {str(exc)[:300]} (please report it)")
+
+
+def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> Starlette:
+    """The studio as an ASGI app, opening on ``start`` (a finger or requirements file; None: the example)."""
+    s = Studio(start, limits)
+    post = ["POST"]
     routes = [
-        Route("/", index),
-        Route("/api/start", handler(start_file)),
-        Route("/api/analyze", handler(analyze), methods=["POST"]),
-        Route("/api/view", handler(live), methods=["POST"]),
-        Route("/api/requirements", handler(form), methods=["POST"]),
-        Route("/api/export", handler(export), methods=["POST"]),
-        Route("/api/design", handler(design), methods=["POST"]),
-        Route("/api/jobs", handler(submit), methods=["POST"]),
-        Route("/api/jobs/{id}", handler(job), methods=["GET", "DELETE"]),
+        Route("/", s.index),
+        Route("/api/start", _answered(s.start)),
+        Route("/api/analyze", _answered(s.analyze), methods=post),
+        Route("/api/view", _answered(s.view), methods=post),
+        Route("/api/requirements", _answered(s.requirements), methods=post),
+        Route("/api/export", _answered(s.export), methods=post),
+        Route("/api/design", _answered(s.design), methods=post),
+        Route("/api/jobs", _answered(s.submit), methods=post),
+        Route("/api/jobs/{id}", _answered(s.job), methods=["GET", "DELETE"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
-
-    async def not_found(request: Request, exc) -> Response:
-        return _error(404, f"nothing at {request.url.path}")
-
-    async def not_allowed(request: Request, exc) -> Response:
-        return _error(405, f"{request.method} is not allowed on {request.url.path}")
-
-    async def internal(request: Request, exc) -> Response:  # a bug: one line, and the server goes on
-        return _error(500, f"internal error: {type(exc).__name__}: {str(exc)[:300]} (please report it)")
-
-    return Starlette(routes=routes, exception_handlers={404: not_found, 405: not_allowed, Exception: internal})
+    return Starlette(routes=routes, exception_handlers={404: _not_found, 405: _not_allowed, Exception: _internal})
 
 
 def _job_answer(job: Job) -> Response:
