@@ -38,7 +38,6 @@ from .files.requirements_file import requirements_from
 from .files.toml import parse_toml, read_toml
 from .parameters import BY_NAME, PARAMETERS
 from .pareto import ParetoFront, front, parse_objectives
-from .plots import report_pdf as report_figure
 from .problem import CylinderTarget, Requirements, check_sign
 from .report import key_numbers, outcome_dict
 from .robust import RobustResult
@@ -395,6 +394,8 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
         raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
     out_file(str(path), "--report")
     name = title or (Path(finger).name if isinstance(finger, (str, Path)) else "synth finger")
+    from .plots import report_pdf as report_figure  # matplotlib: 0.3 s to import, only for figures
+
     return report_figure(f, key_numbers(analyze(f).to_dict()), name, path)
 
 

@@ -307,6 +307,27 @@ def _iso_cap(cap: float):
     return lambda x, v, iso: [cap - e for e in iso] + [cap + e for e in iso]
 
 
+COMPACT_TOL = 1e-6  # designs whose isotropy error is within this (relative) of the optimum count as equally good
+PART_WEIGHT = 1e-3  # after l1 + l2, the other free lengths: a lexicographic tie-break by weight
+
+
+def _compact_objective(req: Requirements):
+    """(l1 + l2 + PART_WEIGHT × the other free lengths) / L, L = l1 + l2 at the upper bounds; None if no
+    length is free (nothing to make smaller)."""
+    free = [n for n in req.free_names() if BY_NAME[n].kind == "length"]
+    if not free:
+        return None
+    parts = [BY_NAME[n].symbol for n in free if n not in ("proximal_length", "distal_length")]
+    v_hi = req.values(req.bounds()[1])
+    L = float(v_hi["l1"] + v_hi["l2"])
+    return lambda x, v: (v["l1"] + v["l2"] + PART_WEIGHT * sum(v[s] for s in parts)) / L
+
+
+def _hold_isotropy(cap_n: float, fs0: float):
+    """Block: max |f1 − f2| ≤ cap_n [N] at every target, scaled by fs0 = Ta/l1 of the design found [N]."""
+    return lambda x, v, iso: [(cap_n - s * e * v["Ta"] / v["l1"]) / fs0 for e in iso for s in (1, -1)]
+
+
 MU_RETRIES = 3  # re-solves with a raised surrogate bound when the exact μ* misses min_mu_star
 
 
@@ -444,6 +465,37 @@ class _Run:
         out.success = False
         return out
 
+    def compact(self, r: SolveResult, ver: Verification, exact: bool) -> tuple[SolveResult, Verification]:
+        """The most compact design as good as ``r`` on isotropy (exact, or its max |f1 − f2| within COMPACT_TOL):
+        least l1 + l2, then the smallest other free lengths; ``r`` itself if none is smaller."""
+        objective = _compact_objective(self.req)
+        if objective is None or not ver.ok:
+            return r, ver
+        d = self.req.design(r.x)
+        fs0 = d.torque / d.l1
+        cap = ver.isotropy_error * (1 + COMPACT_TOL) + 1e-9 * fs0
+        more = {} if exact else {"objective.hold": _hold_isotropy(cap, fs0)}
+        solver = self.nlp(objective, exact=exact, more=more)
+        pb = solver.problem
+        c = self.record(solver.solve(x0s=[(r.x - pb.lo) / pb.span]))
+        if not c.success:
+            return r, ver
+        cv = over_box(self.req, verify(self.req, c.x), c.x)
+        cd = self.req.design(c.x)
+        as_good = cv.isotropy_exact if exact else cv.isotropy_error <= cap
+        if not (cv.ok and as_good) or objective(None, self.req.values(c.x)) >= objective(None, self.req.values(r.x)) - 1e-12:
+            return r, ver
+        self.notes.append(f"the most compact of the equally good designs: l1 + l2 = {1e3 * (cd.l1 + cd.l2):.4g} mm "
+                          f"(the solver's first was {1e3 * (d.l1 + d.l2):.4g} mm), max |f1 - f2| "
+                          f"{cv.isotropy_error:.4g} N (was {ver.isotropy_error:.4g} N)")
+        c.solver += " (most compact)"
+        return c, cv
+
+    def finish(self, r: SolveResult, ver: Verification, exact: bool, iso: Isotropy | None = None) -> Outcome:
+        """The outcome of the most compact design as good as ``r`` (see :meth:`compact`)."""
+        c, cv = self.compact(r, ver, exact)
+        return self.done(c, iso, ver=cv)
+
     def verified(self, r: SolveResult) -> Verification | None:
         """The verification of a successful solve that meets every hard requirement, else None."""
         if not r.success:
@@ -456,10 +508,10 @@ class _Run:
         req = self.req
         cf = _closed_form(req)
         if cf is not None and (ver := self.verified(self.record(cf))):
-            return self.done(cf, Isotropy(True), ver=ver)
+            return self.finish(cf, ver, True, Isotropy(True))
         r = self.record(self.nlp("feasible", exact=True).solve())
         if ver := self.verified(r):
-            return self.done(r, Isotropy(True), ver=ver)
+            return self.finish(r, ver, True, Isotropy(True))
         best_nlp = self.nlp("isotropy_max")
         best = self.record(best_nlp.solve())
         if not best.success:
@@ -493,13 +545,13 @@ class _Run:
                                    f"{ver.isotropy_error:.4g} N and mu* = {ver.mu_star:.4f}")
                 return self.done(r, iso, ver=ver)
         iso.outcome, iso.fallback = "best_isotropy", "the design with the best achievable isotropy"
-        return self.done(best, iso, ver=best_ver)
+        return self.finish(best, best_ver, False, iso)
 
     def best_isotropy(self) -> Outcome:
         req = self.req
         if convex.applicable(req):
             r = self.record(convex.solve(req))
-            return self.done(r) if r.success else self.refuse(r)
+            return self.finish(r, verify(req, r.x), False) if r.success else self.refuse(r)
         objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
         r = self.record(self.nlp(objective).solve())
         ver = verify(req, r.x) if r.success else None
@@ -512,7 +564,9 @@ class _Run:
             self.notes.append(f"exact mu* fell {short:.4f} short {where}: bound raised by {self.margin:.4f}")
             r = self.record(self.nlp(objective).solve())
             ver = verify(req, r.x) if r.success else None
-        return self.done(r, ver=ver) if r.success else self.refuse(r)
+        if not r.success:
+            return self.refuse(r)
+        return self.finish(r, ver, False) if req.min_mu_star is None else self.done(r, ver=ver)
 
     def max_mu_star(self) -> Outcome:
         m = self.nlp(lambda x, v: -self.surrogate(x))

@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import math
 import re
@@ -5,6 +6,7 @@ import re
 import pytest
 
 from synth.files.requirements_file import load_requirements
+from synth.problem import Fixed
 from synth.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
 
@@ -229,7 +231,7 @@ def test_exact_isotropy_by_the_nlp(tmp_path, capsys):
     rc, out, err = run(capsys, "design", p, "--json")
     res = json.loads(out)
     assert rc == 0, err
-    assert res["solver"] == "casadi-ipopt" and res["isotropy"]["exact"]
+    assert res["solver"].startswith("casadi-ipopt") and res["isotropy"]["exact"]
     from synth.files.finger_file import load_analysis
 
     run(capsys, "design", p, "--out", tmp_path)
@@ -341,3 +343,29 @@ def test_infeasible_pair_is_named_with_each_best_value(tmp_path, capsys):
     for drop in ("[forces]\nmin = \"10 N\"\n", "[stability]\nclosing_ejection_free = true\n"):
         p.write_text(CONFLICT.replace(drop, ""))
         assert run(capsys, "design", p)[0] == 0  # each alone can be met
+
+
+COMPACT = (ROOT / "tests/data/compact_tendon.toml")
+
+
+@pytest.mark.parametrize("r2", [("2 mm", "8 mm"), ("3.5 mm", "5 mm")])  # the second: targets at 60, 70, 75 deg
+def test_the_most_compact_of_equally_good_tendon_designs(r2, tmp_path):
+    """A tendon finger's forces do not depend on l2, so every l2 that keeps the targets on the phalanx and
+    the finger free of closing-ejection is equally good: the shortest is max(its lower bound, the targets'
+    k2, (α + TIP_MARGIN) l1/(1 − α)), the fingertip condition at θ2 = 0 (problem.TIP_MARGIN). With
+    r2 ≥ 3.5 mm the fingertip bound wins (α ≥ 0.35: 32 mm > 25 mm); with r2 free from 2 mm the targets' k2."""
+    from synth.problem import TIP_MARGIN
+
+    p = tmp_path / "r.toml"
+    text = COMPACT.read_text().replace('{ min = "2 mm", max = "8 mm" }', f'{{ min = "{r2[0]}", max = "{r2[1]}" }}')
+    if r2[0] != "2 mm":  # f1 > 0 needs k2 > α l1 cos θ2/(1 − α): steeper targets for the larger α
+        text = text.replace('theta2 = "45 deg"', 'theta2 = "60 deg"').replace('theta2 = "30 deg"', 'theta2 = "75 deg"')
+    p.write_text(text)
+    req = load_requirements(p)
+    out = synthesize(req)
+    d = out.req.design(out.result.x)
+    a, l1 = d.transmission.alpha, d.l1
+    expect = max(0.015, 0.025, (a + TIP_MARGIN) * l1 / (1 - a))
+    assert out.success and d.l2 == pytest.approx(expect, rel=1e-6), (d.l2, expect)
+    long = synthesize(dataclasses.replace(req, params={**req.params, "distal_length": Fixed(0.07)}))
+    assert out.verification.isotropy_error == pytest.approx(long.verification.isotropy_error, rel=1e-6)
