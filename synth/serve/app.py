@@ -414,22 +414,28 @@ class Studio:
                                "s; ask for less (fewer kappa box points, a lower resolution)") from None
 
     async def index(self, request: Request) -> Response:
+        """GET /: the page."""
         return FileResponse(STATIC / "index.html", media_type="text/html")
 
     async def start(self, request: Request) -> Response:
+        """GET /api/start: the file the server opened on, its kind and its text."""
         return _json({"kind": self.kind, "name": self.name, "toml": self.text})
 
     async def analyze(self, request: Request) -> Response:
+        """POST /api/analyze {"toml"}: the JSON of synth analyze --json."""
         body = await _body(request, self.limits)
         return _json(await self.compute(lambda: api.analyze(_load(body, self.limits, api.FingerFile)).to_dict()))
 
     async def view(self, request: Request) -> Response:
+        """POST /api/view: the live view of a finger with the requested changes (:func:`view`)."""
         return _json(await self.compute(view, await _body(request, self.limits), self.limits))
 
     async def requirements(self, request: Request) -> Response:
+        """POST /api/requirements {"toml"}: the form fields of a requirements file (:func:`requirements_form`)."""
         return _json(await self.compute(requirements_form, await _body(request, self.limits), self.limits))
 
     async def export(self, request: Request) -> Response:
+        """POST /api/export {"toml", "format"}: the file, as a download."""
         body = await _body(request, self.limits)
         fmt = body.get("format")
         if fmt not in EXPORTS:
@@ -444,14 +450,17 @@ class Studio:
         return self.jobs.submit(body["toml"])
 
     async def design(self, request: Request) -> Response:
+        """POST /api/design {"toml"}: the JSON of synth design --json, once the synthesis has ended."""
         job = await self._submit(request)
         await job.finished.wait()
         return _job_answer(job)
 
     async def submit(self, request: Request) -> Response:
+        """POST /api/jobs {"toml"}: a synthesis job (202), to follow with GET /api/jobs/{id}."""
         return _json((await self._submit(request)).to_dict(), 202)
 
     async def job(self, request: Request) -> Response:
+        """GET (or DELETE: stop) /api/jobs/{id}[?wait=S]: a job's state, progress and result."""
         j = self.jobs.jobs.get(request.path_params["id"])
         if j is None:
             return _error(404, "no such job (finished jobs are kept for a while, then forgotten)")
