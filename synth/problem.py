@@ -9,7 +9,7 @@ from __future__ import annotations
 import difflib
 import itertools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
 import numpy as np
@@ -235,6 +235,31 @@ def complete_params(transmission: TransmissionKind, params: dict[str, Spec]) -> 
 
 
 @dataclass(frozen=True)
+class Build:
+    """What the workshop can make ([build]): the grid free lengths [m] and free angles [rad] are rounded to
+    (None: not rounded), the least clearance [m] of every link to the palm and the objects, and the least
+    transmission angle [rad] of a four-bar (None: not required)."""
+
+    precision: float | None = None
+    angle_precision: float | None = None
+    clearance: float | None = None
+    min_transmission_angle: float | None = None
+
+    def __post_init__(self):
+        for name, v in (("build.precision", self.precision), ("build.angle_precision", self.angle_precision),
+                        ("build.clearance", self.clearance),
+                        ("build.min_transmission_angle", self.min_transmission_angle)):
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InputError(name, v, "must be a finite value >= 0", 'e.g. precision = "0.5 mm"')
+        for name, v in (("build.precision", self.precision), ("build.angle_precision", self.angle_precision)):
+            if v == 0:
+                raise InputError(name, v, "must be > 0 (a grid step)", "leave it out to keep the continuous design")
+        if self.min_transmission_angle is not None and self.min_transmission_angle >= math.pi / 2:
+            raise InputError("build.min_transmission_angle", f"{math.degrees(self.min_transmission_angle):g} deg",
+                             "must be below 90 deg (the best a transmission angle can be)", 'e.g. "40 deg"')
+
+
+@dataclass(frozen=True)
 class Requirements:
     """What a finger must do: the design parameters (fixed, free within bounds, tied, or from a catalogue)
     and the hard requirements and objective of `synth design` (README "Requirement files"), SI units.
@@ -260,6 +285,7 @@ class Requirements:
     palm: float | None = None  # height of the palm line y = palm [m], if the file has one
     notes: tuple[str, ...] = ()  # what the file's reading changed, e.g. a bound raised for buildability
     tolerances: tuple[Tolerance, ...] = ()  # robust synthesis: every hard requirement over the whole box
+    build: Build = field(default_factory=lambda: Build())  # what the workshop makes: grid, clearance, linkage quality
 
     def __post_init__(self):
         object.__setattr__(self, "params", complete_params(self.transmission, self.params))

@@ -155,6 +155,7 @@ def outcome_dict(req, out) -> dict:
         "notes": out.notes,
         **({"catalogue": out.catalogue.to_dict()} if out.catalogue else {}),
         **({"robust": out.robust.to_dict()} if out.robust else {}),
+        **({"rounding": out.rounding.to_dict()} if out.rounding else {}),
     }
 
 
@@ -209,6 +210,17 @@ def outcome_summary(res: dict, sim=None) -> str:
                  + ("meet every requirement" if n["meets_requirements"] else f"fail {', '.join(n['failed'])}")
                  + f"; closing-ejection free: {'yes' if n['closing_ejection_free'] else 'no'}")
         L.append(f"        proof: {c['proof']}")
+    rd = res.get("rounding")
+    if rd:
+        grid = " / ".join(fmt(v, k) for v, k in ((rd["precision"], "length"), (rd["angle_precision"], "angle"))
+                          if v is not None)
+        if rd["met"]:
+            moved = ", ".join(f"{n} {fmt(m['continuous'], BY_NAME[n].kind)} -> {fmt(m['rounded'], BY_NAME[n].kind)}"
+                              for n, m in rd["moved"].items() if BY_NAME[n].kind != "ratio")
+            L.append(f"rounded to the {grid} grid ({rd['searched']} grid points verified): {moved}; max |f1 - f2| "
+                     f"{rd['continuous_isotropy_error']:.4g} N continuous, {rd['rounded_isotropy_error']:.4g} N rounded")
+        else:
+            L.append(f"rounding to the {grid} grid: {rd['why']} ({rd['searched']} grid points verified)")
     rb = res.get("robust")
     if rb:
         L.append(f"robust  every hard requirement at the {rb['scenarios']} corners of the tolerance box ({rb['tolerances']}),"

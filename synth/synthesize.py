@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from .criteria.ejection import ejection_report
 from .design import Design
 from .errors import InputError
 from .parameters import BY_NAME, design_dict
+from .precision import Rounding, round_design
 from .problem import (
     DISC_MARGIN,
     FORCE_FLOOR,
@@ -54,6 +55,7 @@ class Outcome:
     req: Requirements | None = None  # the requirement set the design is built from (parts chosen)
     catalogue: CatalogueReport | None = None  # design from catalogue parts: the choice beside the continuous optimum
     robust: RobustCost | None = None  # robust synthesis: its isotropy beside the nominal design's
+    rounding: Rounding | None = None  # [build] precision: the continuous design beside the rounded one
 
 
 @dataclass
@@ -357,7 +359,28 @@ def over_box(req: Requirements, ver: Verification, x) -> Verification:
 
 def synthesize(req: Requirements, progress=None) -> Outcome:
     """Requirements → a design verified by the analysis core (README 'Requirement files'): closed forms, then convex
-    programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked."""
+    programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked; rounded to ``[build]
+    precision`` when the file gives one."""
+    out = _synthesize(req, progress)
+    b = req.build
+    if not out.success or (b.precision is None and b.angle_precision is None):
+        return out
+    final = out.req or req
+    z, ver, rounding = round_design(final, out.result.x, out.verification,
+                                    lambda q, x: over_box(q, verify(q, x), x))
+    out.rounding = rounding
+    if z is None:
+        out.success = False
+        out.message = (f"build.precision: no design on the grid near the optimum meets every hard requirement "
+                       f"({rounding.searched} grid points verified; {rounding.why}); the continuous design meets "
+                       "them all: a finer precision or wider bounds may help")
+        return out
+    out.result = replace(out.result, x=z, solver=out.result.solver + " (rounded to the grid)")
+    out.verification = ver
+    return out
+
+
+def _synthesize(req: Requirements, progress=None) -> Outcome:
     if req.tolerances:
         return _robust_synthesis(req, progress)
     if req.catalogue_names():
@@ -375,7 +398,6 @@ def _solve(req: Requirements, progress=None) -> Outcome:
 def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
     """Every hard requirement at every corner of the tolerance box (problem.robust_blocks), checked
     afterwards by the worst-case search; the nominal design alongside, for the cost of robustness."""
-    from dataclasses import replace
 
     nominal = synthesize(replace(req, tolerances=()), progress)
     out = synthesize_catalogue(req, progress) if req.catalogue_names() else _solve(req, progress)
@@ -606,7 +628,6 @@ def _part_names(req: Requirements, values: dict[str, float]) -> dict[str, str]:
 
 def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
     """Parts from catalogues: MILP (tendon) or branch and bound, against the continuous optimum."""
-    from dataclasses import replace
 
 
     if req.objective == "max_mu_star" or req.min_mu_star is not None:

@@ -8,6 +8,7 @@ from .. import units
 from ..errors import CatalogueError, InputError
 from ..finger import Finger, cylinder_contact
 from ..problem import (
+    Build,
     ContactTarget,
     Fixed,
     Free,
@@ -45,7 +46,7 @@ def requirements_from(root: Section, base: Path | None) -> Requirements:
 def _requirements(root: Section, base: Path | None) -> Requirements:
     kind, mode = _transmission(root.section("transmission"))
     ps = root.section("parameters")
-    min_length = _build(root.section("build", None))
+    min_length, build = _build(root.section("build", None))
     params = _parameters(ps, kind, base, min_length)
     notes = _buildable_ratio(params, min_length)
     limits = _limits(root.section("finger", None))
@@ -63,7 +64,7 @@ def _requirements(root: Section, base: Path | None) -> Requirements:
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
-                        starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances))
+                        starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances), build=build)
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -77,15 +78,18 @@ ROBUST_MAX = 6  # tolerances in robust synthesis (each doubles the corner scenar
 MIN_LENGTH = 3e-3  # [m] the smallest pulley radius or link a workshop makes, unless [build] says otherwise
 
 
-def _build(bs: Section | None) -> float:
-    """[build] min_length: the default lower bound of every free length (and of r2 = ratio × r1)."""
+def _build(bs: Section | None) -> tuple[float, Build]:
+    """[build]: min_length, the default lower bound of every free length (and of r2 = ratio × r1); the grid
+    (precision, angle_precision), the clearance to the palm and objects, a four-bar's min_transmission_angle."""
     if bs is None:
-        return MIN_LENGTH
+        return MIN_LENGTH, Build()
     v = bs.quantity("min_length", "length", MIN_LENGTH)
-    bs.done()
     if v < 0:
         raise InputError("build.min_length", bs.data["min_length"], "must be >= 0", 'e.g. min_length = "3 mm"')
-    return v
+    b = Build(bs.quantity("precision", "length", None), bs.quantity("angle_precision", "angle", None),
+              bs.quantity("clearance", "length", None), bs.quantity("min_transmission_angle", "angle", None))
+    bs.done()
+    return v, b
 
 
 def _buildable_ratio(params: dict, min_length: float) -> tuple[str, ...]:

@@ -1,0 +1,63 @@
+"""[build] precision: free lengths and angles on the workshop's grid, the rounded design verified again."""
+import json
+import math
+
+import pytest
+
+from synth.files.requirements_file import load_requirements
+from synth.precision import on_grid
+from synth.synthesize import synthesize
+from synth.verify import verify
+from tests.test_cli import ROOT, run
+from tests.test_design_cli import COMPACT
+
+LINKAGE = ROOT / "tests/data/precision_linkage.toml"
+
+
+def test_a_linkage_lands_on_the_grid_and_is_verified_again(capsys):
+    rc, out, err = run(capsys, "design", LINKAGE, "--json")
+    res = json.loads(out)
+    assert rc == 0, err
+    req = load_requirements(LINKAGE)
+    d = res["design"]
+    for name in ("crank_length", "coupler_length", "output_length"):
+        assert d[name] / 5e-4 == pytest.approx(round(d[name] / 5e-4), abs=1e-9), name
+    assert math.degrees(d["output_angle"]) / 0.5 == pytest.approx(round(math.degrees(d["output_angle"]) / 0.5), abs=1e-9)
+    x = [d[n] for n in req.free_names()]
+    assert verify(req, x).ok and res["success"]  # the analysis core, afresh, on the rounded design
+    rd = res["rounding"]
+    assert rd["met"] and rd["rounded"] == d and rd["continuous"] != d and rd["searched"] >= 1
+    assert rd["rounded_isotropy_error"] == pytest.approx(res["verification"]["isotropy_error"])
+    for name, m in rd["moved"].items():  # each rounded value is a grid point next to the continuous one
+        step = 5e-4 if name != "output_angle" else math.radians(0.5)
+        assert abs(m["rounded"] - m["continuous"]) < step + 1e-12
+
+
+def test_a_free_pulley_ratio_rounds_r2(tmp_path):
+    p = tmp_path / "r.toml"
+    p.write_text(COMPACT.read_text().replace("[finger]", '[build]\nprecision = "0.25 mm"\n\n[finger]'))
+    req = load_requirements(p)
+    out = synthesize(req)
+    d = out.req.design(out.result.x)
+    assert out.success and on_grid(req, d) == []
+    assert d.transmission.r2 / 2.5e-4 == pytest.approx(round(d.transmission.r2 / 2.5e-4), abs=1e-9)
+    assert out.verification.ok and out.rounding.met
+
+
+def test_a_grid_too_coarse_is_refused_naming_it(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text(LINKAGE.read_text().replace('precision = "0.5 mm"', 'precision = "20 mm"'))
+    rc, out, err = run(capsys, "design", p)
+    assert rc == 1 and "build.precision" in err and "grid points verified" in err
+
+
+@pytest.mark.parametrize("line,message", [('precision = "0 mm"', "must be > 0"), ('precision = "-1 mm"', ">= 0"),
+                                          ('precison = "1 mm"', "did you mean 'precision'"),
+                                          ('angle_precision = "1 mm"', "build.angle_precision"),
+                                          ('min_transmission_angle = "95 deg"', "below 90 deg")])
+def test_bad_build_keys(line, message, tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    old = 'angle_precision = "0.5 deg"' if line.startswith("angle") else 'precision = "0.5 mm"'
+    p.write_text(LINKAGE.read_text().replace(old, line, 1))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and message in err, err
