@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .criteria.ejection import ejection_report
+from .criteria.interference import RULE, Clearance, clearance, transmission_range
 from .criteria.isotropy import Box, kappa, kappa_stats, sensitivity
 from .criteria.stability import DEFAULT_RESOLUTION, GraspStatePlane, mu_star
 from .design import Design
@@ -86,6 +87,9 @@ class Analysis:
     opening_ejection_prevented_by_limit: bool  #: θ2_min ≥ 0 (the paper's rule)
     kappa: KappaResult | None  #: κ over the box, if one was given
     contacts: tuple[ContactResult, ...]  #: each contact situation asked for
+    transmission_angle: tuple[float, float] | None = None  #: four-bar: (min, max) γ at B over the range [rad]
+    actuator_force: float | None = None  #: tendon tension Ta/r1, or the force at a four-bar's crank pin Ta/a [N]
+    clearance: Clearance | None = None  #: links to the palm and objects [m] (None: neither in the file)
     plane: GraspStatePlane | None = field(default=None, repr=False, compare=False)  #: the grid behind μ* (Fig. 6)
 
     @property
@@ -111,6 +115,18 @@ class Analysis:
             elif low:
                 out.append(f"contact {i}: {' and '.join(n for n, _ in low)} = 0 within round-off: that phalanx "
                            "carries no load there (f1 = 0 is the equilibrium curve)")
+        c = self.clearance
+        if c is not None and c.palm is not None and c.palm < 0:
+            out.append(f"the {c.palm_link} goes {-1e3 * c.palm:.3g} mm below the palm line (into the palm) over the "
+                       "closing range")
+        for i, (d, link) in enumerate(zip(c.objects if c else (), c.object_links if c else ())):
+            if d is not None and d < 0:
+                out.append(f"object {i}: the {link} crosses it by {-1e3 * d:.3g} mm when the finger wraps it")
+        g = self.transmission_angle
+        if g is not None and (g[0] < RULE or g[1] > math.pi - RULE):
+            out.append(f"transmission angle {math.degrees(g[0]):.3g}..{math.degrees(g[1]):.3g} deg leaves the usual "
+                       f"{math.degrees(RULE):.0f}..{180 - math.degrees(RULE):.0f} deg: near a dead point the "
+                       "coupler pushes the output link along itself")
         if self.kappa is None:
             out.append("no kappa statistics: the default box (15) lies where the linkage cannot close; "
                        "give a [kappa_box] within its arcs")
@@ -139,6 +155,11 @@ class Analysis:
             "opening_ejection_prevented_by_limit": self.opening_ejection_prevented_by_limit,
             "kappa": None if self.kappa is None else self.kappa.to_dict(),
             "contacts": [c.to_dict() for c in self.contacts],
+            "transmission_angle": None if self.transmission_angle is None else
+            {"min": self.transmission_angle[0], "max": self.transmission_angle[1]},
+            **({"tendon_tension": self.actuator_force} if self.design.transmission.kind == "tendon" else {}),
+            "actuator_force": self.actuator_force,
+            "clearance": None if self.clearance is None else self.clearance.to_dict(),
             "warnings": list(self.warnings),
         }
 
@@ -176,9 +197,16 @@ def contact_results(d: Design, contacts) -> tuple[ContactResult, ...]:
                  for i in range(len(contacts)))
 
 
+def actuator_force(d: Design) -> float:
+    """The force the actuator gives [N]: the tendon's tension Ta/r1, or a four-bar crank's Ta/a at its pin."""
+    t = d.transmission
+    return d.torque / (t.r1 if t.kind == "tendon" else t.a)
+
+
 def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0.1,
-                   resolution: int = DEFAULT_RESOLUTION) -> Analysis:
-    """The analysis of design `d` at `contacts`, κ over `box` (None: no κ statistics)."""
+                   resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None) -> Analysis:
+    """The analysis of design `d` at `contacts`, κ over `box` (None: no κ statistics), and the clearance of its
+    links to the cylinders ``objects`` and the palm line y = ``palm`` [m]."""
     mu = mu_star(d, resolution)
     ej = ejection_report(d)
     ks = None if box is None else kappa_stats(d, box, tolerance)
@@ -188,4 +216,5 @@ def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: fl
                     _arcs(d.transmission.arcs(d.l1)) if d.transmission.kind == "linkage" else None,
                     mu.mu_star, mu.closing_ejection, mu.opening_ejection, mu.never_settles, resolution,
                     ej.closing_ejection_free, ej.equilibrium_curve_max, ej.equilibrium_curve_max_theta2,
-                    ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts), mu.plane)
+                    ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts),
+                    transmission_range(d), actuator_force(d), clearance(d, objects, palm), mu.plane)

@@ -121,7 +121,7 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
     if not (isinstance(res, int) and 8 <= res <= 2000):
         raise InputError("resolution", res, "must be a whole number from 8 to 2000", "e.g. 100")
     return analyze_design(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
-                          res)
+                          res, f.objects, f.palm)
 
 
 def to_toml(finger) -> str:

@@ -298,6 +298,13 @@ class Requirements:
         if not self.targets and self.objective != "max_mu_star":
             raise InputError("targets", None, f"objective {self.objective!r} needs at least one target",
                              "add a [[targets]] table")
+        if self.build.min_transmission_angle is not None and self.transmission != "linkage":
+            raise InputError("build.min_transmission_angle", f"{math.degrees(self.build.min_transmission_angle):g} deg",
+                             "is a four-bar's requirement; this finger has a tendon", "leave it out")
+        if self.build.clearance is not None and self.palm is None and \
+                not any(isinstance(t, CylinderTarget) for t in self.targets):
+            raise InputError("build.clearance", f"{self.build.clearance * 1e3:g} mm", "has nothing to clear",
+                             "add a [palm] or cylinder targets, or leave it out")
         fmin, fmax = self.force_min, self.force_max
         if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
             raise InputError("forces.min", fmin, "must be >= 0", "a contact force pushes; give >= 0 N")
@@ -524,7 +531,64 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
             T2 = spring_torque(t, v["ks"], v["theta2_0"])
             m = tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN
             out["stability.closing_ejection_free"] += _rows(m, t, ops)
+    out |= _build_blocks(req, v, data, ts, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
+
+
+CLEARANCE_SAMPLES = 9  # points along each four-bar link checked against each object
+
+
+def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, list]:
+    """[build] min_transmission_angle (|cos γ| ≤ cos γ_min on the θ2 grid) and clearance (every link above the
+    palm line by ``clearance`` with θ1 = 0 over the grid and at each cylinder's wrap, and away from each
+    cylinder by it at its wrap), in units of l1 (criteria.interference computes the same for the analysis)."""
+    b, l1, l2 = req.build, v["l1"], v["l2"]
+    out: dict[str, list] = {"build.min_transmission_angle": [], "build.clearance": []}
+    link = req.transmission == "linkage"
+    if b.min_transmission_angle is not None and link:
+        for t in ts:
+            cg = lk.transmission_cos(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops)
+            out["build.min_transmission_angle"] += _rows(math.cos(b.min_transmission_angle) ** 2 - cg * cg, t, ops)
+    if b.clearance is None:
+        return out
+    c = b.clearance
+
+    def points(t, th1=0.0):
+        """(x, y) of the link points that can reach down or out: A, B and the tip (linkage), or the tip and the
+        distal pulley's lowest point (tendon); rotated by θ1."""
+        pts = [(l1 + l2 * ops.cos(t), l2 * ops.sin(t))]
+        if link:
+            cl = lk.closure(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+            pts += [(cl.Ax, cl.Ay), (cl.Bx, cl.By)]
+        rot = [(ops.cos(th1) * x - ops.sin(th1) * y, ops.sin(th1) * x + ops.cos(th1) * y) for x, y in pts]
+        if not link:
+            rot.append((l1 * ops.cos(th1), l1 * ops.sin(th1) - v["r2"]))
+        return rot
+
+    if req.palm is not None:
+        for t in ts:
+            for _, y in points(t):
+                out["build.clearance"] += _rows((y - req.palm - c) / l1, t, ops)
+    for i, tgt in enumerate(req.targets):
+        if not isinstance(tgt, CylinderTarget):
+            continue
+        cx, cy, rho = data[i][0], data[i][1], data[i][2]
+        k1, k2, th, th1 = cylinder_contact(cx, cy, rho, l1, ops)
+        if req.palm is not None:
+            out["build.clearance"] += [(y - req.palm - c) / l1 for _, y in points(th, th1)]
+        if link:
+            cl = lk.closure(th, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+            ends = [((0.0, 0.0), (cl.Ax, cl.Ay)), ((cl.Ax, cl.Ay), (cl.Bx, cl.By)), ((cl.Bx, cl.By), (l1, 0.0))]
+            for (x0, y0), (x1, y1) in ends:
+                for s in np.linspace(0.0, 1.0, CLEARANCE_SAMPLES):
+                    px, py = x0 + s * (x1 - x0), y0 + s * (y1 - y0)
+                    qx = ops.cos(th1) * px - ops.sin(th1) * py - cx
+                    qy = ops.sin(th1) * px + ops.cos(th1) * py - cy
+                    out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - rho - c) / l1)
+        else:
+            qx, qy = l1 * ops.cos(th1) - cx, l1 * ops.sin(th1) - cy
+            out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - v["r2"] - rho - c) / l1)
+    return out
 
 
 def _rows(m, t, ops) -> list:

@@ -3,17 +3,10 @@ from __future__ import annotations
 
 import math
 
-from .analysis import analyze_design
 from .errors import SynthError
-from .files.finger_file import AnalysisInput
 from .parameters import BY_NAME, design_dict
 from .sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
 from .units import SI, fmt, quantity
-
-
-def analyze(inp: AnalysisInput) -> dict:
-    """The JSON of `synth analyze` for a finger file (see :class:`synth.analysis.Analysis`)."""
-    return analyze_design(inp.design, inp.contacts, inp.box, inp.tolerance, inp.resolution).to_dict()
 
 
 def _transmission_line(d: dict) -> str:
@@ -55,6 +48,7 @@ def summary(r: dict) -> str:
              f"l2 = {fmt(d['distal_length'], 'length')})")
     L.append(f"opening-ejection prevented by a lower limit >= 0: "
              f"{'yes' if r['opening_ejection_prevented_by_limit'] else 'no'}")
+    L += _build_lines(r)
     k = r["kappa"]
     L.append("")
     if k is None:
@@ -71,6 +65,26 @@ def summary(r: dict) -> str:
     L.append(f"  some force <= 0 in {100 * k['negative_force_fraction']:.2f}% of the box; "
              f"|f1/f2 - 1| <= {k['tolerance']:g} in {100 * k['tolerance_band_fraction']:.2f}%")
     return "\n".join(L + _contact_lines(r) + _warning_lines(r))
+
+
+def _build_lines(r: dict) -> list[str]:
+    """Transmission angle, actuator force and clearance, as `synth analyze` prints them."""
+    L = []
+    g = r.get("transmission_angle")
+    if g is not None:
+        L.append(f"transmission angle at B {fmt(g['min'], 'angle')} .. {fmt(g['max'], 'angle')} over the range "
+                 "(four-bar; 40 .. 140 deg is the usual rule, 90 deg best)")
+    if "tendon_tension" in r:
+        L.append(f"tendon tension Ta/r1 = {r['tendon_tension']:.4g} N (the actuator's pull)")
+    elif r.get("actuator_force") is not None:
+        L.append(f"crank pin force Ta/a = {r['actuator_force']:.4g} N")
+    c = r.get("clearance")
+    if c is not None:
+        parts = [] if c["palm"] is None else [f"palm {fmt(c['palm'], 'length')} ({c['palm_link']})"]
+        parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({link})"
+                  for i, (d, link) in enumerate(zip(c["objects"], c["object_links"]))]
+        L.append("clearance " + ", ".join(parts) + " (least distance of a link; < 0 crosses)")
+    return L
 
 
 def _warning_lines(r: dict) -> list[str]:

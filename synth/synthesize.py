@@ -37,7 +37,7 @@ from .units import SI, fmt, quantity
 from .verify import Verification, verify, worst_case_checks
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
-               "stability.min_mu_star")
+               "stability.min_mu_star", "build.clearance", "build.min_transmission_angle")
 
 
 @dataclass
@@ -245,6 +245,14 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         return f"needs every target on the phalanges and within the limits; the best achievable margin is {t:.3g} l1"
     if block == "stability.min_mu_star":
         return f"needs mu* >= {req.min_mu_star:g}; the best achievable (surrogate) mu* is {req.min_mu_star + t:.3f}"
+    if block == "build.clearance":
+        return (f"needs every link {fmt(req.build.clearance, 'length')} clear of the palm and the cylinders; the best "
+                f"achievable is {fmt(req.build.clearance + t * d.l1, 'length')}")
+    if block == "build.min_transmission_angle":
+        g = req.build.min_transmission_angle
+        best = math.degrees(math.acos(min(1.0, math.sqrt(max(0.0, math.cos(g) ** 2 - t)))))
+        return (f"needs the transmission angle within {fmt(g, 'angle')} .. {180 - math.degrees(g):.4g} deg over the "
+                f"range; the best achievable least angle is {best:.3g} deg")
     return f"best achievable margin {t:.3g}"
 
 
@@ -505,10 +513,12 @@ class _Run:
         cv = over_box(self.req, verify(self.req, c.x), c.x)
         cd = self.req.design(c.x)
         as_good = cv.isotropy_exact if exact else cv.isotropy_error <= cap
-        if not (cv.ok and as_good) or objective(None, self.req.values(c.x)) >= objective(None, self.req.values(r.x)) - 1e-12:
+        if not (cv.ok and as_good) or objective(None, self.req.values(c.x)) >= objective(None, self.req.values(r.x)) - 1e-6:
             return r, ver
-        self.notes.append(f"the most compact of the equally good designs: l1 + l2 = {1e3 * (cd.l1 + cd.l2):.4g} mm "
-                          f"(the solver's first was {1e3 * (d.l1 + d.l2):.4g} mm), max |f1 - f2| "
+        moved = [f"{n} {fmt(BY_NAME[n].get(d), 'length')} -> {fmt(BY_NAME[n].get(cd), 'length')}"
+                 for n in self.req.free_names() if BY_NAME[n].kind == "length"
+                 and abs(BY_NAME[n].get(cd) - BY_NAME[n].get(d)) > 1e-6]
+        self.notes.append(f"the most compact of the equally good designs: {', '.join(moved)}; max |f1 - f2| "
                           f"{cv.isotropy_error:.4g} N (was {ver.isotropy_error:.4g} N)")
         c.solver += " (most compact)"
         return c, cv

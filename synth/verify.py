@@ -8,6 +8,7 @@ from typing import Literal
 import numpy as np
 
 from .criteria.ejection import ejection_report
+from .criteria.interference import clearance, transmission_range
 from .criteria.stability import mu_star
 from .errors import SynthError
 from .finger import TWO_PI, cylinder_contact
@@ -29,7 +30,8 @@ def _uncovered(design, req: Requirements) -> float:
 # What verify() checks, by name (the keys of Verification.requirements and of the JSON "requirements");
 # robust synthesis adds "robust." + each hard one, checked over the tolerance box (worst_case_checks).
 RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
-                          "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy"]
+                          "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy",
+                          "build.clearance", "build.min_transmission_angle"]
 
 
 @dataclass
@@ -139,6 +141,29 @@ def force_checks(req: Requirements, low: float, high: float, fs: float, prefix: 
     return out
 
 
+def _build_checks(req: Requirements, d) -> dict[str, Check]:
+    """[build] clearance and min_transmission_angle, by the analysis (criteria.interference)."""
+    out = {}
+    b = req.build
+    if b.clearance is not None:
+        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        c = clearance(d, cyl, req.palm)
+        least = c.least if c is not None else None
+        where = [] if c is None else ([f"palm: {c.palm_link}"] if c.palm is not None else []) + \
+            [f"object {i}: {n}" for i, n in enumerate(c.object_links)]
+        out["build.clearance"] = Check(least is not None and least >= b.clearance - 1e-9 * d.l1, least, ">=",
+                                       b.clearance, "m", detail={"value_is": "the least distance of a link to the "
+                                                                 "palm line and the cylinders", "closest": where})
+    if b.min_transmission_angle is not None:
+        g = transmission_range(d)
+        worst = None if g is None else min(g[0], math.pi - g[1])
+        out["build.min_transmission_angle"] = Check(worst is not None and worst >= b.min_transmission_angle - 1e-9,
+                                                    worst, ">=", b.min_transmission_angle, "rad",
+                                                    detail={"value_is": "min(gamma_min, 180 deg - gamma_max) over the "
+                                                            "range, gamma the transmission angle at B"})
+    return out
+
+
 def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met.
     ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it."""
@@ -167,6 +192,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     if req.min_mu_star is not None:
         reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
                                               req.min_mu_star)
+    reqs |= _build_checks(req, d)
     iso = max((abs(r.f1_minus_f2) for r in rows), default=0.0) if reqs["contact"].met else math.inf
     exact = iso <= ISO_TOL * d.torque / d.l1
     if req.objective == "isotropy":

@@ -209,8 +209,8 @@ def test_unwritable_out_is_refused_before_solving(tmp_path, capsys, monkeypatch)
     def no_work(*args, **kwargs):
         pytest.fail("the output path was checked only after the work had started")
 
-    monkeypatch.setattr("synth.synthesize.synthesize", no_work)
-    monkeypatch.setattr("synth.report.analyze", no_work)
+    monkeypatch.setattr("synth.api.synthesize", no_work)  # the names the API calls
+    monkeypatch.setattr("synth.api.analyze_design", no_work)
     f = tmp_path / "file"
     f.write_text("x")
     rc, _, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--out", f)

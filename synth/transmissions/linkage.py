@@ -55,6 +55,13 @@ def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0) -> Closure:
     return Closure(Ax, Ay, Bx, By, disc)
 
 
+def transmission_cos(theta2, l1, a, b, c, psi, sigma, ops=NUMPY):
+    """cos γ of the transmission angle γ at B, between the coupler (B→A) and the output link (B→O1), at θ2 [rad]
+    (|cos γ| = 1 at a dead point; 0 is best). The linkage must close there."""
+    cl = closure(theta2, l1, a, b, c, psi, sigma, ops)
+    return ((cl.Ax - cl.Bx) * (l1 - cl.Bx) - (cl.Ay - cl.By) * cl.By) / (b * c)
+
+
 def ratio_parts(cl: Closure, l1):
     """(num, den) with R = −1 + num/den: num = l1 (By − Ay), den = Ax·By − Bx·Ay = cross(A, B).
 
