@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .criteria.ejection import ejection_report
-from .criteria.interference import RULE, Clearance, clearance, transmission_range
+from .criteria.interference import LINK_NAMES, RULE, Clearance, clearance, transmission_range
 from .criteria.isotropy import Box, kappa, kappa_stats, sensitivity
 from .criteria.stability import DEFAULT_RESOLUTION, GraspStatePlane, mu_star
 from .design import Design
@@ -115,13 +115,17 @@ class Analysis:
             elif low:
                 out.append(f"contact {i}: {' and '.join(n for n, _ in low)} = 0 within round-off: that phalanx "
                            "carries no load there (f1 = 0 is the equilibrium curve)")
+            elif min(c.f1, c.f2) < 0.01 * max(c.f1, c.f2):
+                n = "f1" if c.f1 < c.f2 else "f2"
+                out.append(f"contact {i}: {n} = {min(c.f1, c.f2):.3g} N is under 1 % of the other force: that "
+                           "phalanx barely presses on the object")
         c = self.clearance
         if c is not None and c.palm is not None and c.palm < 0:
-            out.append(f"the {c.palm_link} goes {-1e3 * c.palm:.3g} mm below the palm line (into the palm) over the "
-                       "closing range")
+            out.append(f"the {LINK_NAMES[c.palm_link]} goes {-1e3 * c.palm:.3g} mm below the palm line (into the "
+                       "palm) over the closing range")
         for i, (d, link) in enumerate(zip(c.objects if c else (), c.object_links if c else ())):
             if d is not None and d < 0:
-                out.append(f"object {i}: the {link} crosses it by {-1e3 * d:.3g} mm when the finger wraps it")
+                out.append(f"object {i}: the {LINK_NAMES[link]} crosses it by {-1e3 * d:.3g} mm when the finger wraps it")
         g = self.transmission_angle
         if g is not None and (g[0] < RULE or g[1] > math.pi - RULE):
             out.append(f"transmission angle {math.degrees(g[0]):.3g}..{math.degrees(g[1]):.3g} deg leaves the usual "

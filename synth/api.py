@@ -126,8 +126,8 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
 
 def to_toml(finger) -> str:
     """The finger-file text of a finger (a :class:`Design`, a finger file or its path, a DesignResult): its design,
-    its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default.
-    A ``[tolerances]`` table is not written."""
+    its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default,
+    and its ``[tolerances]``."""
     f = _finger(finger)
     return _toml(f, f.design)
 
@@ -136,7 +136,7 @@ def _toml(f: FingerFile, d: Design) -> str:
     """The finger file of ``f`` with design ``d``; box (15) is left to follow d's lengths."""
     explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
     box = f.box if f.box is not None and f.box != default_box(f.design) else None
-    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution)
+    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances)
 
 
 _KEEP = object()

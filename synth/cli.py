@@ -294,10 +294,16 @@ def _serve(args) -> int:
     except OSError as e:
         raise InputError("--port", args.port, f"cannot be used ({e.strerror})", "choose another, e.g. --port 8051") from None
     host, port = sock.getsockname()[:2]
-    print(f"synth studio: open http://{'[' + host + ']' if ':' in host else host}:{port}/  (Ctrl-C stops it)",
+    shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)  # listening everywhere: this machine's address
+    print(f"synth studio: open http://{'[' + shown + ']' if ':' in shown else shown}:{port}/  (Ctrl-C stops it)",
           flush=True)
-    config = uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2)
-    uvicorn.Server(config).run(sockets=[sock])
+
+    class Server(uvicorn.Server):
+        def handle_exit(self, sig, frame):  # Ctrl-C: end the syntheses first, so that their waiters get a 503
+            app.state.studio.jobs.shutdown()
+            super().handle_exit(sig, frame)
+
+    Server(uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2)).run(sockets=[sock])
     return 0
 
 

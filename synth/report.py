@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+from .criteria.interference import LINK_NAMES
 from .errors import SynthError
 from .parameters import BY_NAME, design_dict
 from .sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
@@ -80,8 +81,8 @@ def _build_lines(r: dict) -> list[str]:
         L.append(f"crank pin force Ta/a = {r['actuator_force']:.4g} N")
     c = r.get("clearance")
     if c is not None:
-        parts = [] if c["palm"] is None else [f"palm {fmt(c['palm'], 'length')} ({c['palm_link']})"]
-        parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({link})"
+        parts = [] if c["palm"] is None else [f"palm {fmt(c['palm'], 'length')} ({LINK_NAMES[c['palm_link']]})"]
+        parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({LINK_NAMES.get(link, link)})"
                   for i, (d, link) in enumerate(zip(c["objects"], c["object_links"]))]
         L.append("clearance " + ", ".join(parts) + " (least distance of a link; < 0 crosses)")
     return L

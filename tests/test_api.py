@@ -227,10 +227,11 @@ def test_warnings_name_what_a_designer_should_not_miss():
 
 
 def test_to_toml_reads_back_the_same_finger():
-    for name in ("fig5_tendon.toml", "tendon_objects.toml", "linkage_spring.toml"):
+    for name in ("fig5_tendon.toml", "tendon_objects.toml", "linkage_spring.toml", "robust_linkage.toml"):
         a = synth.load(ROOT / "problems" / name)
         b = synth.loads(synth.to_toml(a))
         assert b.design == a.design and b.contacts == a.contacts and b.objects == a.objects and b.palm == a.palm
+        assert b.tolerances == a.tolerances and b.box == a.box
 
 
 def test_with_parameters_changes_the_design_and_checks_it_as_a_file():

@@ -22,6 +22,8 @@ from ..ops import NUMPY
 from ..transmissions.linkage import closure, transmission_cos
 
 RULE = math.radians(40)  # the usual least transmission angle (and 180° − it, the most)
+LINK_NAMES = {"proximal": "proximal phalanx", "distal": "distal phalanx", "crank": "crank", "coupler": "coupler",
+              "output": "output link", "pulley_distal": "distal pulley"}  # for messages
 
 
 def _rot(x, y, a, ops=NUMPY):

@@ -265,10 +265,10 @@ _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{ma
 
 
 def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
-                tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION) -> str:
+                tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
     """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
     cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
-    when ``box`` is given, and ``[mu_star]`` when ``resolution`` is not the default."""
+    when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and the ``[tolerances]``."""
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -291,4 +291,11 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
                   f"theta2 = {pair(box.theta2, 'angle')}", f"points = {box.n}", f"tolerance = {tolerance!r}", ""]
     if resolution != DEFAULT_RESOLUTION:
         lines += ["[mu_star]", f"resolution = {resolution}", ""]
+    if tolerances:
+        lines.append("[tolerances]")
+        for t in tolerances:
+            band = f'"{100 * t.band:.12g} %"' if t.relative else _FORMAT[BY_NAME[t.name].kind](t.band)
+            lines.append(f"{t.name} = " + (band if t.distribution == "uniform"
+                                          else f'{{ band = {band}, distribution = "{t.distribution}" }}'))
+        lines.append("")
     return "\n".join(lines) + cylinder_toml(objects, palm)

@@ -18,10 +18,12 @@ Bad input is a 4xx with ``{"error": "<the CLI's message>"}``; work over its time
 from __future__ import annotations
 
 import asyncio
+import difflib
 import json
 import math
 import multiprocessing
 import secrets
+import signal
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -82,8 +84,22 @@ def _json(obj, status: int = 200) -> Response:
     return Response(json.dumps(finite(obj), allow_nan=False), status_code=status, media_type="application/json")
 
 
-async def _body(request: Request, limits: Limits) -> dict:
-    """The JSON object of a request body, read at most ``limits.body_bytes``."""
+JSON_TYPES = {dict: "an object", list: "an array", str: "a string", int: "a number", float: "a number", bool: "a boolean",
+              type(None): "null"}
+
+
+def _keys(body: dict, allowed: tuple[str, ...]) -> dict:
+    """``body`` if it has no key outside ``allowed``, as a file's tables have none outside theirs."""
+    for k in body:
+        if k not in allowed:
+            near = difflib.get_close_matches(str(k), allowed, n=1)
+            raise InputError(str(k), body[k], "is not a key of this request",
+                             f"did you mean {near[0]!r}?" if near else "use " + ", ".join(allowed))
+    return body
+
+
+async def _body(request: Request, limits: Limits, allowed: tuple[str, ...] = ("toml",)) -> dict:
+    """The JSON object of a request body, read at most ``limits.body_bytes``, with keys from ``allowed`` only."""
     size = request.headers.get("content-length")
     if size is not None and (not size.isdigit() or int(size) > limits.body_bytes):
         raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
@@ -99,19 +115,21 @@ async def _body(request: Request, limits: Limits) -> dict:
         raise Refused(400, 'the request body is not JSON; send {"toml": "<the file\'s text>"}') from None
     if not isinstance(obj, dict):
         raise Refused(400, 'the request body must be a JSON object, e.g. {"toml": "<the file\'s text>"}')
-    return obj
+    return _keys(obj, allowed)
 
 
 def _load(body: dict, limits: Limits, kind: type | None = None):
     """The finger file or requirements of ``body["toml"]``, within the caps."""
-    text = body.get("toml")
+    if "toml" not in body:
+        raise InputError("toml", None, "is missing", 'send {"toml": "<the text of a finger or requirements file>"}')
+    text = body["toml"]
     if not isinstance(text, str):
-        raise InputError("toml", type(text).__name__, "is missing or not a string",
+        raise InputError("toml", JSON_TYPES.get(type(text), "a value"), "must be a string: the text of the file",
                          'send {"toml": "<the text of a finger or requirements file>"}')
-    f = api.loads(text, "toml")
+    f = api.loads(text, "the toml text")
     if kind is api.FingerFile and isinstance(f, Requirements):
         raise InputError("toml", "a requirements file", "is not a finger file",
-                         "design it first (POST /api/design), then analyze the design")
+                         "design it first (POST /api/design); analyze and export take the design's finger file")
     if kind is Requirements and not isinstance(f, Requirements):
         raise InputError("toml", "a finger file", "is not a requirements file",
                          "send a file with [parameters] and [[targets]]")
@@ -252,15 +270,27 @@ def requirements_form(body: dict, limits: Limits) -> dict:
             "palm": None if req.palm is None else req.palm * 1e3,
             "forces": {"min": req.force_min, "max": req.force_max},
             "stability": {"closing_ejection_free": req.closing_ejection_free, "min_mu_star": req.min_mu_star},
-            "objective": req.objective, "catalogue_only_shipped": True}
+            "objective": req.objective, "solver": {"starts": req.starts, "grid": req.grid},
+            "build": {"precision": _mm(req.build.precision), "angle_precision": _deg(req.build.angle_precision),
+                      "clearance": _mm(req.build.clearance),
+                      "min_transmission_angle": _deg(req.build.min_transmission_angle)}}
+
+
+def _mm(x):
+    return None if x is None else x * 1e3
+
+
+def _deg(x):
+    return None if x is None else math.degrees(x)
 
 
 # -- synthesis jobs ---------------------------------------------------------------------------------
 def _design_job(text: str, conn) -> None:
     """In a child process: load, design, send ("progress", done, total) as it goes and ("done", json, toml),
     ("refused", message) or ("failed", message) at the end."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle: it stops the children
     try:
-        req = api.loads(text, "toml")
+        req = api.loads(text, "the toml text")
         if not isinstance(req, Requirements):
             raise InputError("toml", "a finger file", "is not a requirements file",
                              "send a file with [parameters] and [[targets]]")
@@ -276,7 +306,8 @@ def _design_job(text: str, conn) -> None:
 
 @dataclass
 class Job:
-    """One synthesis: its state (queued, running, done, refused, failed, timeout, stopped) and what it sent."""
+    """One synthesis: its state (queued, running, done, refused, failed, timeout, stopped, killed) and what it
+    sent."""
 
     id: str
     text: str
@@ -348,7 +379,9 @@ class Jobs:
                     while True:
                         msg = await anyio.to_thread.run_sync(_receive, parent, abandon_on_cancel=True)
                         if msg is None:
-                            job.state, job.error = "failed", "the synthesis process ended without an answer"
+                            if job.state not in ("stopped", "shutdown"):
+                                job.state = "killed"
+                                job.error = "the synthesis process was ended before it answered (killed, or out of memory)"
                             break
                         if msg[0] == "progress":
                             job.progress = (msg[1], msg[2])
@@ -370,6 +403,13 @@ class Jobs:
                 parent.close()
                 job.ended = time.monotonic()
                 job.finished.set()
+
+    def shutdown(self) -> None:
+        """The server is stopping: every queued or running job ends (a 503 to whoever waits for it)."""
+        for j in list(self.jobs.values()):
+            if j.state in ("queued", "running"):
+                self.stop(j)
+                j.state, j.error = "shutdown", "the server is stopping; submit it again once it runs"
 
     def stop(self, job: Job) -> None:
         """Stop a job: a queued one never starts, a running one's process is terminated."""
@@ -428,15 +468,16 @@ class Studio:
 
     async def view(self, request: Request) -> Response:
         """POST /api/view: the live view of a finger with the requested changes (:func:`view`)."""
-        return _json(await self.compute(view, await _body(request, self.limits), self.limits))
+        body = await _body(request, self.limits, ("toml", "set", "theta2_limits", "contact"))
+        return _json(await self.compute(view, body, self.limits))
 
     async def requirements(self, request: Request) -> Response:
         """POST /api/requirements {"toml"}: the form fields of a requirements file (:func:`requirements_form`)."""
         return _json(await self.compute(requirements_form, await _body(request, self.limits), self.limits))
 
     async def export(self, request: Request) -> Response:
-        """POST /api/export {"toml", "format"}: the file, as a download."""
-        body = await _body(request, self.limits)
+        """POST /api/export {"toml", "format", "name"}: the file, as a download (``name``: the report's title)."""
+        body = await _body(request, self.limits, ("toml", "format", "name"))
         fmt = body.get("format")
         if fmt not in EXPORTS:
             raise InputError("format", fmt, "is not an export format", "use one of " + ", ".join(EXPORTS))
@@ -492,11 +533,15 @@ def _answered(fn):
 
 
 async def _not_found(request: Request, exc) -> Response:
-    return _error(404, f"nothing at {request.url.path}")
+    return _error(404, f"nothing at {request.url.path}; the page is at /, the API under /api/ (README: The studio)")
 
 
 async def _not_allowed(request: Request, exc) -> Response:
-    return _error(405, f"{request.method} is not allowed on {request.url.path}")
+    allow = getattr(exc, "headers", None) or {}
+    r = _error(405, f"{request.method} is not allowed on {request.url.path}"
+               + (f"; use {allow['Allow']}" if "Allow" in allow else ""))
+    r.headers.update(allow)
+    return r
 
 
 async def _internal(request: Request, exc) -> Response:  # a bug: one line, and the server goes on
@@ -519,7 +564,9 @@ def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> St
         Route("/api/jobs/{id}", _answered(s.job), methods=["GET", "DELETE"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
-    return Starlette(routes=routes, exception_handlers={404: _not_found, 405: _not_allowed, Exception: _internal})
+    app = Starlette(routes=routes, exception_handlers={404: _not_found, 405: _not_allowed, Exception: _internal})
+    app.state.studio = s  # the CLI stops its jobs when the server is asked to stop
+    return app
 
 
 def _job_answer(job: Job) -> Response:
@@ -527,9 +574,11 @@ def _job_answer(job: Job) -> Response:
         return _json(job.result)
     if job.state == "refused":
         return _error(400, job.error)
-    if job.state == "timeout":
+    if job.state in ("timeout", "killed", "shutdown"):
         return _error(503, job.error)
-    return _error(500 if job.state == "failed" else 409, job.error or f"the synthesis was {job.state}")
+    if job.state == "stopped":
+        return _error(409, "the synthesis was stopped (DELETE /api/jobs/ID) before it ended")
+    return _error(500, job.error)
 
 
 def _export(body: dict, fmt: str, limits: Limits) -> bytes:
@@ -540,7 +589,8 @@ def _export(body: dict, fmt: str, limits: Limits) -> bytes:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / EXPORTS[fmt][0]
         if fmt == "pdf":
-            api.report_pdf(f, path, "synth studio")
+            name = body.get("name")
+            api.report_pdf(f, path, name[:80] if isinstance(name, str) and name.strip() else "synth studio")
         else:
             api.export(f, path)
         return path.read_bytes()

@@ -107,12 +107,18 @@ def test_jobs_report_progress_and_their_result(client):
     assert done["state"] == "done" and done["result"]["success"]
     assert synth.loads(done["toml"]).design is not None
     assert client.get("/api/jobs/nope").status_code == 404
+    slow = client.post("/api/jobs", json={"toml": (ROOT / "problems/design_multi_object.toml").read_text()}).json()
+    stopped = client.delete(f"/api/jobs/{slow['id']}").json()
+    assert stopped["state"] == "stopped"
+    assert client.get(f"/api/jobs/{slow['id']}?wait=30").json()["state"] == "stopped"  # not "failed" once it ends
 
 
 BAD = [
     ("not json", b"{toml:", 400, "not JSON"),
     ("array", b"[]", 400, "JSON object"),
-    ("no toml", b"{}", 400, "toml"),
+    ("no toml", b"{}", 400, "toml = None: is missing"),
+    ("toml a number", b'{"toml": 3}', 400, "toml = 'a number': must be a string"),
+    ("a typo in a key", b'{"tom": ""}', 400, "did you mean 'toml'"),
     ("typo", json.dumps({"toml": FIG5.replace("proximal_length", "proximal_lenght")}).encode(), 400,
      "did you mean 'proximal_length'"),
     ("negative", json.dumps({"toml": FIG5.replace('"60 mm"', '"-60 mm"')}).encode(), 400, "finger.proximal_length"),
@@ -140,7 +146,8 @@ def test_bad_requests_of_every_kind_get_a_4xx(client):
     assert "cannot name a file" in client.post("/api/jobs", json={"toml": cat}).json()["error"]
     r = client.post("/api/analyze", content=b"x" * (1 << 20 | 1), headers={"content-type": "application/json"})
     assert r.status_code == 413 and "1024 KiB" in r.json()["error"]
-    assert client.get("/api/analyze").status_code == 405
+    r = client.get("/api/analyze")
+    assert r.status_code == 405 and r.headers["allow"] == "POST" and "use POST" in r.json()["error"]
     assert client.get("/nothing").status_code == 404 and "error" in client.get("/nothing").json()
 
 

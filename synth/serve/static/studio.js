@@ -41,13 +41,15 @@ async function run(change, t0) {
     const v = await post("/api/view", { toml: state.toml, contact: state.contact, ...change });
     render(v);
     showError("");
+    $("analysis").classList.remove("stale");
     const ms = performance.now() - t0;
     window.synthRedraws.push(ms);
     document.body.dataset.redrawMs = ms.toFixed(1);
     status(`redrawn in ${ms.toFixed(0)} ms`);
   } catch (err) {
-    showError(err.message);
+    showError(err.message + " (the view shows the last finger that could be analysed)");
     if (state.view) render(state.view); // put the controls back to the last good finger
+    $("analysis").classList.add("stale");
   } finally {
     state.busy = false;
     if (state.pending) { const p = state.pending; state.pending = null; run(p.change, p.t0); }
@@ -62,11 +64,23 @@ function render(v) {
   renderSliders(v);
   renderLimits(v);
   renderContacts(v);
-  $("drawing").innerHTML = v.sketch;
+  $("drawing").innerHTML = v.sketch + drawingLegend(v);
   renderForces(v);
   renderPlane(v);
   renderNumbers(v.analysis);
   document.body.dataset.ready = "1";
+}
+
+function drawingLegend(v) {
+  const item = (style, text) => `<span><i style="${style}"></i>${text}</span>`;
+  const parts = [item("background:#555", "proximal phalanx (l1)"), item("background:#999", "distal phalanx (l2)")];
+  if (v.transmission === "tendon") parts.push(item("border:2px dashed #808000;background:none", "pulley pitch circles"),
+                                              item("background:#808000", "tendon"));
+  else parts.push(item("background:#9467bd", "crank a, coupler b, output link c"));
+  if (v.theta2_limits) parts.push(item("border:2px dashed #17becf;background:none", "θ2 limits"));
+  parts.push(item("background:#d62728", "force pushing the object"), item("background:#1f77b4", "force pulling (< 0)"));
+  if (v.contacts.some((c) => c.cylinder)) parts.push(item("background:#f2dca0", "object"));
+  return `<div class="legend">${parts.join("")}</div>`;
 }
 
 function fmt(x, digits = 4) {
@@ -105,7 +119,8 @@ function renderSliders(v) {
     const keepRange = document.activeElement === range && range.dataset.min !== undefined;
     if (!keepRange) { // a range that moves under the pointer would fight it
       const lo = Math.min(p.min, p.value), hi = Math.max(p.max, p.value);
-      range.min = lo; range.max = hi; range.step = (hi - lo) / 400 || "any";
+      const step = 10 ** Math.floor(Math.log10((hi - lo) / 200 || 1)); // a round step: 0.1 mm, 1 deg, ...
+      range.min = Math.floor(lo / step) * step; range.max = Math.ceil(hi / step) * step; range.step = step;
       range.dataset.min = lo;
     }
     range.value = p.value;
@@ -163,10 +178,10 @@ function renderForces(v) {
   const X = (t) => L + (t - xlo) / (xhi - xlo || 1) * (W - L - R);
   const Y = (f) => T + (yhi - f) / (yhi - ylo) * (H - T - B);
   const path = (ys_) => x.map((t, i) => `${i ? "L" : "M"}${X(t).toFixed(1)},${Y(ys_[i]).toFixed(1)}`).join("");
-  let s = `<svg viewBox="0 0 ${W} ${H}" xmlns="http://www.w3.org/2000/svg" font-size="11" font-family="sans-serif">`;
+  let s = `<svg viewBox="0 0 ${W} ${H}" xmlns="http://www.w3.org/2000/svg" font-size="13" font-family="sans-serif">`;
   for (const t of niceTicks(xlo, xhi)) s += `<line x1="${X(t)}" x2="${X(t)}" y1="${T}" y2="${H - B}" stroke="#eee"/>` +
     `<text x="${X(t)}" y="${H - B + 14}" text-anchor="middle">${t}</text>`;
-  for (const f of niceTicks(ylo, yhi, 5)) s += `<line x1="${L}" x2="${W - R}" y1="${Y(f)}" y2="${Y(f)}" stroke="#eee"/>` +
+  for (const f of niceTicks(ylo, yhi, 8)) s += `<line x1="${L}" x2="${W - R}" y1="${Y(f)}" y2="${Y(f)}" stroke="#eee"/>` +
     `<text x="${L - 5}" y="${Y(f) + 4}" text-anchor="end">${f}</text>`;
   s += `<line x1="${L}" x2="${W - R}" y1="${Y(0)}" y2="${Y(0)}" stroke="#888"/>`;
   const lim = v.theta2_limits;
@@ -198,14 +213,16 @@ function renderPlane(v) {
   ctx.imageSmoothingEnabled = false;
   ctx.clearRect(0, 0, cv.width, cv.height);
   ctx.drawImage(off, 0, 0, cv.width, cv.height);
-  const [a, b] = p.theta2_deg;
+  const [a, b] = p.theta2_deg; // the grid's cell centres
+  const d = v.analysis.design;
+  const span = d.theta2_min === null ? [-180, 180] : [d.theta2_min * 180 / Math.PI, d.theta2_max * 180 / Math.PI];
   ctx.fillStyle = "#001f5c";
   for (const [t, k] of p.equilibrium) ctx.fillRect((t - a) / (b - a) * cv.width - 1, (1 - k) * cv.height - 1, 2, 2);
   const seen = new Set(p.fate);
   $("plane-legend").innerHTML = FATE_NAMES.map((n, i) => seen.has(String(i)) && i > 0 ?
     `<span><i style="background:${FATE_COLOURS[i]}"></i>${n}</span>` : "").join("") +
     `<span><i style="background:#001f5c"></i>equilibrium curve f1 = 0</span>` +
-    `<br><span>across: θ2 from ${fmt(a, 3)}° to ${fmt(b, 3)}°; up: k2/l2 from 0 to 1</span>`;
+    `<br><span>across: θ2 from ${fmt(span[0], 4)}° to ${fmt(span[1], 4)}°; up: k2/l2 from 0 (bottom) to 1</span>`;
 }
 
 function yesno(ok, yes = "yes", no = "no") { return `<span class="${ok ? "yes" : "no"}">${ok ? yes : no}</span>`; }
@@ -239,12 +256,13 @@ function escapeHtml(s) {
 }
 
 // -- downloads: the server makes every file with the library, as the CLI does ----------------------
+const EXT = { toml: "toml", mjcf: "xml", svg: "svg", dxf: "dxf", pdf: "pdf" };
 async function download(format, toml, base) {
   try {
     const r = await fetch("/api/export", { method: "POST", headers: { "content-type": "application/json" },
-                                           body: JSON.stringify({ toml, format }) });
+                                           body: JSON.stringify({ toml, format, name: $("file-name").textContent }) });
     if (!r.ok) { const e = await r.json().catch(() => ({})); throw new Error(e.error || r.statusText); }
-    const name = (r.headers.get("content-disposition") || "").match(/filename="([^"]+)"/)?.[1] || `${base}.${format}`;
+    const name = format === "pdf" ? `${base}_report.pdf` : `${base}.${EXT[format]}`;
     const url = URL.createObjectURL(await r.blob());
     const a = document.createElement("a");
     a.href = url; a.download = name; document.body.appendChild(a); a.click(); a.remove();
@@ -255,7 +273,8 @@ async function download(format, toml, base) {
 // -- the design view -----------------------------------------------------------------------------
 const UNIT_TEXT = { length: "mm", angle: "deg", torque: "N*mm", stiffness: "N*mm/rad", ratio: "" };
 
-function q(value, kind) { return kind === "ratio" ? String(Number(value)) : `"${Number(value)} ${UNIT_TEXT[kind]}"`; }
+const tidy = (x) => Number(Number(x).toPrecision(12)); // 29.999999999999996 → 30
+function q(value, kind) { return kind === "ratio" ? String(tidy(value)) : `"${tidy(value)} ${UNIT_TEXT[kind]}"`; }
 
 function renderForm(f) {
   state.form = f;
@@ -347,21 +366,28 @@ function formToml() {
     else if (p.mode === "catalogue") L.push(`${p.name} = { catalogue = "${p.catalogue}", min = ${q(p.min, p.kind)}, max = ${q(p.max, p.kind)} }`);
     else if (p.mode === "tie") L.push(`${p.name} = { same_as = "${p.other}", times = ${p.times} }`);
   }
-  if (f.theta2_limits) L.push("", "[finger]", `theta2_min = "${f.theta2_limits[0]} deg"`, `theta2_max = "${f.theta2_limits[1]} deg"`);
-  if (f.palm !== null) L.push("", "[palm]", `height = "${f.palm} mm"`);
+  const b = f.build || {};
+  const build = [["precision", b.precision, "length"], ["angle_precision", b.angle_precision, "angle"],
+                 ["clearance", b.clearance, "length"], ["min_transmission_angle", b.min_transmission_angle, "angle"]]
+    .filter(([, v]) => v !== null && v !== undefined).map(([k, v, kind]) => `${k} = ${q(v, kind)}`);
+  if (build.length) L.push("", "[build]", ...build);
+  if (f.theta2_limits) L.push("", "[finger]", `theta2_min = ${q(f.theta2_limits[0], "angle")}`, `theta2_max = ${q(f.theta2_limits[1], "angle")}`);
+  if (f.palm !== null) L.push("", "[palm]", `height = ${q(f.palm, "length")}`);
   for (const t of f.targets) {
     L.push("", "[[targets]]");
-    if (t.type === "cylinder") L.push(`diameter = "${t.diameter} mm"`, `center = ["${t.x} mm", "${t.y} mm"]`);
-    else L.push(`k1 = "${t.k1} mm"`, `k2 = "${t.k2} mm"`, `theta2 = "${t.theta2} deg"`);
+    if (t.type === "cylinder") L.push(`diameter = ${q(t.diameter, "length")}`, `center = [${q(t.x, "length")}, ${q(t.y, "length")}]`);
+    else L.push(`k1 = ${q(t.k1, "length")}`, `k2 = ${q(t.k2, "length")}`, `theta2 = ${q(t.theta2, "angle")}`);
   }
   if (f.forces.min !== null || f.forces.max !== null) {
     L.push("", "[forces]");
-    if (f.forces.min !== null) L.push(`min = "${f.forces.min} N"`);
-    if (f.forces.max !== null) L.push(`max = "${f.forces.max} N"`);
+    if (f.forces.min !== null) L.push(`min = "${tidy(f.forces.min)} N"`);
+    if (f.forces.max !== null) L.push(`max = "${tidy(f.forces.max)} N"`);
   }
   L.push("", "[stability]", `closing_ejection_free = ${f.stability.closing_ejection_free}`);
   if (f.stability.min_mu_star !== null) L.push(`min_mu_star = ${f.stability.min_mu_star}`);
-  L.push("", "[objective]", `type = "${f.objective}"`, "");
+  L.push("", "[objective]", `type = "${f.objective}"`);
+  if (f.solver && (f.solver.starts !== 8 || f.solver.grid !== 61)) L.push("", "[solver]", `starts = ${f.solver.starts}`, `grid = ${f.solver.grid}`);
+  L.push("");
   return L.join("\n");
 }
 
@@ -380,7 +406,7 @@ async function startDesign() {
     state.job = job.id;
     $("design-button").disabled = true; $("stop-button").disabled = false;
     poll(job.id);
-  } catch (err) { showError(err.message); }
+  } catch (err) { $("design-progress").innerHTML = ""; showError(err.message); }
 }
 
 async function poll(id) {
@@ -394,16 +420,34 @@ async function poll(id) {
   $("design-button").disabled = false; $("stop-button").disabled = true;
   state.job = null;
   if (j.state === "done") showResult(j.result, j.toml);
-  else showError(j.error || `the synthesis was ${j.state}`);
+  else if (j.state === "stopped") $("design-progress").innerHTML = `<p>stopped after ${j.elapsed_s.toFixed(1)} s</p>`;
+  else { $("design-progress").innerHTML = ""; showError(j.error || `the synthesis was ${j.state}`); }
+}
+
+const SHOW = { m: [1e3, "mm"], rad: [180 / Math.PI, "deg"], "N*m": [1e3, "N·mm"], "N*m/rad": [1e3, "N·mm/rad"] };
+function shown(x, unit) { // a value of the JSON (SI) in the units the page shows
+  if (x === undefined || x === null) return "";
+  const [k, u] = SHOW[unit] || [1, unit || ""];
+  return `${fmt(x * k)} ${u}`;
+}
+
+async function showWarnings(toml) {
+  try {
+    const a = await post("/api/analyze", { toml });
+    $("design-warnings").innerHTML = a.warnings.length ?
+      "<p class='small'>The analysis of this design warns:</p><ul>" + a.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") + "</ul>" : "";
+  } catch (err) { $("design-warnings").textContent = ""; }
 }
 
 function showResult(r, toml) {
   state.designToml = toml;
-  const head = r.success ? `<p class="yes" data-testid="verdict">A verified design: it meets every hard requirement.</p>` :
+  const inexact = r.isotropy && r.isotropy.exact === false;
+  const head = r.success ? `<p class="yes" data-testid="verdict">A verified design: it meets every hard requirement.</p>` +
+    (inexact ? `<p class="warn">f1 = f2 is not met exactly: max |f1 − f2| = ${fmt(r.verification.isotropy_error)} N is the best achievable.</p>` : "") :
     `<p class="no" data-testid="verdict">No design: ${escapeHtml(r.message)}</p>`;
   const reqs = Object.entries(r.requirements).map(([name, c]) => `<tr><td>${name}</td><td>${c.met ? "<span class='yes'>met</span>" :
     (c.hard === false ? "not met (soft)" : "<span class='no'>NOT met</span>")}</td>` +
-    `<td>${c.value === undefined ? "" : fmt(c.value)} ${c.unit || ""}</td><td>${c.comparison || ""} ${c.required === undefined ? "" : fmt(c.required)} ${c.unit || ""}</td></tr>`).join("");
+    `<td>${shown(c.value, c.unit)}</td><td>${c.comparison || ""} ${shown(c.required, c.unit)}</td></tr>`).join("");
   const d = r.design ? Object.entries(r.design).filter(([k, v]) => typeof v === "number")
     .map(([k, v]) => `${k.replaceAll("_", " ")} = ${fmt(k.includes("angle") || k.startsWith("theta2") ? v * 180 / Math.PI :
       k.includes("stiffness") || k.includes("torque") ? v * 1e3 : k.includes("ratio") ? v : v * 1e3)} ` +
@@ -414,8 +458,9 @@ function showResult(r, toml) {
     `<p class="small">solver ${escapeHtml(r.solver)}: ${escapeHtml(r.status)}, ${r.iterations} iterations, ${(1e3 * r.wall_time_s).toFixed(0)} ms; ` +
     `verified max |f1 − f2| = ${fmt(r.verification.isotropy_error)} N, μ* = ${fmt(r.verification.mu_star)}</p>` +
     `<table data-testid="requirements-table"><tr><th>requirement</th><th></th><th>value</th><th>required</th></tr>${reqs}</table>` +
-    (d ? `<p class="small" data-testid="design-values">${d}</p>` : "");
+    (d ? `<p class="small" data-testid="design-values">${d}</p>` : "") + `<div id="design-warnings"></div>`;
   document.querySelector('.downloads[data-for="design"]').hidden = !toml;
+  if (toml) showWarnings(toml);
 }
 
 // -- start -------------------------------------------------------------------------------------------
@@ -429,13 +474,16 @@ async function main() {
   $("theta2-min").addEventListener("change", sendLimits);
   $("theta2-max").addEventListener("change", sendLimits);
   $("contact").addEventListener("change", () => { state.contact = Number($("contact").value); request({}); });
-  $("apply-toml").addEventListener("click", () => { state.toml = $("finger-toml").value; state.contact = 0; request({}); });
+  $("apply-toml").addEventListener("click", () => {
+    state.toml = $("finger-toml").value; state.contact = 0; $("file-name").textContent = "edited finger"; request({});
+  });
   for (const b of document.querySelectorAll('.downloads[data-for="finger"] button'))
     b.addEventListener("click", () => download(b.dataset.format, state.toml, "finger"));
   for (const b of document.querySelectorAll('.downloads[data-for="design"] button[data-format]'))
     b.addEventListener("click", () => download(b.dataset.format, state.designToml, "design"));
   $("open-design").addEventListener("click", () => {
-    state.toml = state.designToml; state.contact = 0; showView("analysis"); request({});
+    state.toml = state.designToml; state.contact = 0; $("file-name").textContent = "the design found";
+    showView("analysis"); request({});
   });
   for (const id of ["req-limited", "req-theta2-min", "req-theta2-max", "req-has-palm", "req-palm", "req-force-min",
                     "req-force-max", "req-cef", "req-mu", "req-objective"]) $(id).addEventListener("change", formChanged);
@@ -454,6 +502,8 @@ async function main() {
     request({});
     loadForm(start.toml);
   } else { // a requirements file: the design is shown once found
+    $("drawing").innerHTML = "<p class='small'>No finger yet: the studio opened on a requirements file. The design " +
+      "appears here once the synthesis (Design tab) finds one.</p>";
     await loadForm(start.toml);
     showView("design");
     await startDesign();
