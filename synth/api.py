@@ -294,18 +294,29 @@ def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool =
 EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
 
 
-def export(design, path: str | Path, theta2: float | None = None) -> Path:
+def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None) -> Path:
     """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
-    ``dxf`` extra) at θ2 [rad] (default: the first contact's). The format follows the extension."""
+    ``dxf`` extra) at θ2 [rad] (default: the first contact's; it must be one the finger reaches). The format
+    follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it."""
     f = _finger(design)
     path = Path(path)
-    fmt = EXPORT_FORMATS.get(path.suffix.lower())
+    by_ext = EXPORT_FORMATS.get(path.suffix.lower())
+    if fmt is not None and by_ext is not None and fmt != by_ext:
+        ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
+        raise InputError("--out", str(path), f"is a {path.suffix} file but the format is {fmt}",
+                         f"use --format {by_ext}, or --out {path.with_suffix(ext).name}")
+    fmt = fmt or by_ext
     if fmt is None:
         raise InputError("path", str(path), "has no export format", "end it in .xml (MJCF), .svg or .dxf")
     out_file(str(path), "path")
     if fmt == "mjcf":
         return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
     th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
+    if not f.design.allowed(th):
+        lim = f.design.finger
+        where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
+                 if lim.limited and not lim.theta2_min <= th <= lim.theta2_max else "where the linkage cannot close")
+        raise InputError("--theta2", f"{math.degrees(th):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
     return atomic(path, lambda tmp: write(f.design, th, fmt, tmp))
 
 

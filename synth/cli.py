@@ -67,22 +67,16 @@ def _design(args) -> int:
 
 def _export(args) -> int:
     from . import units
+    from .api import export
     from .files.finger_file import load_analysis
 
     inp = load_analysis(args.file)
-    out_file(args.out, "--out")
-    if args.format == "mjcf":
-        from .export.mjcf import mjcf_string
-
-        write_text(args.out, mjcf_string(inp.design, inp.contacts, inp.objects, inp.palm))
-    else:
-        from .export.drawing import write
-
-        th = (units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None
-              else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design))
-        atomic(args.out, lambda tmp: write(inp.design, th, args.format, tmp))
-        print(f"drawing at theta2 = {math.degrees(th):.4g} deg", file=sys.stderr)
-    print(f"wrote {args.out}", file=sys.stderr)
+    th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
+    path = export(inp, args.out, th, args.format)
+    if args.format != "mjcf":
+        shown = th if th is not None else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design)
+        print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)
+    print(f"wrote {path}", file=sys.stderr)
     return 0
 
 

@@ -141,6 +141,15 @@ def _bound_json(b: dict) -> dict:
             "unit": "" if b["kind"] == "ratio" else SI[b["kind"]]}
 
 
+def _objective_si(req, ver) -> dict | None:
+    """The objective as verified, in SI, beside the solver's scaled value (``objective``)."""
+    if req.objective == "max_mu_star":
+        return None if ver.mu_star is None else {"name": "mu*", "value": ver.mu_star, "unit": ""}
+    if not math.isfinite(ver.isotropy_error):
+        return None
+    return {"name": "max |f1 - f2| over the targets", "value": ver.isotropy_error, "unit": "N"}
+
+
 def outcome_dict(req, out) -> dict:
     """The JSON of `synth design` (SI)."""
     r = out.result
@@ -159,6 +168,7 @@ def outcome_dict(req, out) -> dict:
         "iterations": r.n_iter,
         "wall_time_s": r.wall_time_s,
         "objective": r.objective,
+        "objective_si": _objective_si(req, ver),
         "solver_max_violation": r.max_violation,
         "attempts": [{"solver": a.solver, "status": a.status, "success": a.success, "iterations": a.n_iter,
                       "wall_time_s": a.wall_time_s, "objective": a.objective, "max_violation": a.max_violation}
@@ -174,6 +184,43 @@ def outcome_dict(req, out) -> dict:
     }
 
 
+def _bound_advice(b: dict) -> str:
+    """What a designer can do about a parameter at its bound; never past a physical limit."""
+    if b["bound"] == "min" and b["value"] <= 0:
+        return "it cannot go lower: no spring is the softest"
+    if b["bound"] == "min" and b["parameter"] != "spring_neutral_angle" and b["unit"] == "m":
+        return "the optimum would be smaller: lower its min if the part can be smaller"
+    return "the optimum would go further: widen it if the part allows"
+
+
+def check_text(name: str, c: dict) -> str:
+    """One requirement of `synth design` in words, e.g. "3 target contacts, all on the phalanges"."""
+    met = c["met"]
+    if name == "contact":
+        n, on = int(c["required"]), int(c["value"])
+        return (f"{n} target contact{'s' * (n != 1)}, all on the phalanges and within the limits" if met else
+                f"{on} of {n} target contacts on the phalanges and within the limits")
+    if name.endswith("linkage.assembly"):
+        return ("the linkage closes over the whole range" if met else
+                f"the linkage cannot close over {fmt(c['value'], 'angle')} of the range")
+    if name.endswith("forces.min") and c["comparison"] == ">":
+        return f"every contact force > 0: the least is {quantity(c['value'], 'N')}"
+    if name.endswith("forces.min"):
+        return f"every contact force >= {quantity(c['required'], 'N')}: the least is {quantity(c['value'], 'N')}"
+    if name.endswith("forces.max"):
+        return f"every contact force <= {quantity(c['required'], 'N')}: the largest is {quantity(c['value'], 'N')}"
+    if name.endswith("stability.closing_ejection_free") and c.get("value_is") == "max e(theta2) on the phalanx":
+        return (f"free of closing-ejection: the equilibrium curve reaches {quantity(c['value'], 'm')}, below the "
+                f"fingertip at l2 = {quantity(c['required'], 'm')}")
+    if name == "objective.isotropy":
+        return (f"f1 = f2 at every target (max |f1 - f2| = {c['value']:.3g} N)" if met else
+                f"f1 = f2 not met exactly: max |f1 - f2| = {quantity(c['value'], 'N')} (soft: reported, not enforced)")
+    if "comparison" not in c:
+        return c.get("message", "")
+    val = "-" if c.get("value") is None else quantity(c["value"], c["unit"])
+    return f"{val} {c['comparison']} {quantity(c['required'], c['unit'])}"
+
+
 def outcome_summary(res: dict, sim=None) -> str:
     """Text of `synth design` from its JSON, with the MuJoCo check ``sim`` (a :class:`synth.sim.results.Simulation`)
     when it ran."""
@@ -187,8 +234,8 @@ def outcome_summary(res: dict, sim=None) -> str:
         L.append(_transmission_line(d))
         L.append(_spring_line(d))
     for b in res["active_bounds"]:
-        L.append(f"at a bound: {b['parameter']} = {quantity(b['value'], b['unit'])} (its {b['bound']}; the optimum "
-                 "would go further: widen it if the part allows)")
+        L.append(f"at a bound: {b['parameter']} = {quantity(b['value'], b['unit'])} (its {b['bound']}; "
+                 + _bound_advice(b) + ")")
     L.append(f"solver  {res['solver']}: {res['status']}, {res['iterations']} iterations, "
              f"{1e3 * res['wall_time_s']:.1f} ms")
     v = res["verification"]
@@ -206,11 +253,9 @@ def outcome_summary(res: dict, sim=None) -> str:
         L.append("          chosen: " + iso["fallback"])
     for name, q in res["requirements"].items():
         mark = "ok " if q["met"] else ("-- " if not q.get("hard", True) else "NO ")
-        line = f"  [{mark}] {name}"
-        if "comparison" in q:
-            val = "-" if q.get("value") is None else quantity(q["value"], q["unit"])
-            line += f": {val} {q['comparison']} {quantity(q['required'], q['unit'])}"
-        L.append(line + (f"  ({q['message']})" if "message" in q else ""))
+        text = check_text(name, q)
+        L.append(f"  [{mark}] {name}: {text}" + (f"  ({q['message']})" if "message" in q and q["message"] not in text
+                                                  else ""))
     c = res.get("catalogue")
     if c:
         L.append(f"parts   {', '.join(f'{k} = {v}' for k, v in c.get('parts', {}).items())}")

@@ -228,10 +228,17 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
     if block == "forces.min":
         fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
         need = f">= {fmin:g} N" if req.force_min is not None else "> 0"
-        return f"needs every target force {need}; the best achievable smallest force is {fmin + t * fs:.4g} N"
+        lever = ""
+        if req.force_min is not None and isinstance(req.params.get("actuation_torque"), Fixed) and fmin + t * fs > 0:
+            lever = (f"; every force scales with the actuation torque: about {fmt(d.torque * fmin / (fmin + t * fs), 'torque')}"
+                     f" instead of {fmt(d.torque, 'torque')} would reach it (actuation_torque)")
+        return f"needs every target force {need}; the best achievable smallest force is {fmin + t * fs:.4g} N" + lever
     if block == "forces.max":
-        return (f"needs every target force <= {req.force_max:g} N; the best achievable largest force is "
-                f"{req.force_max - t * fs:.4g} N")
+        high = req.force_max - t * fs
+        lever = (f"; every force scales with the actuation torque: about {fmt(d.torque * req.force_max / high, 'torque')}"
+                 f" instead of {fmt(d.torque, 'torque')} would meet it (actuation_torque)"
+                 if isinstance(req.params.get("actuation_torque"), Fixed) and high > 0 else "")
+        return f"needs every target force <= {req.force_max:g} N; the best achievable largest force is {high:.4g} N" + lever
     if block == "stability.closing_ejection_free":
 
         ej = ejection_report(d)

@@ -69,6 +69,21 @@ def check_scale(seen: list, si: bool = False) -> None:
                              f"({fmt(med, 'length')}): a unit slip?", fix)
 
 
+TORQUE_FORCE = (1e-2, 2e3)  # [N]: Ta/l1 outside this for a robot finger is a unit slip, not a design
+
+
+def check_torque(ta: float, l1: float, field: str, text) -> None:
+    """Refuse an actuation torque whose force scale Ta/l1 [N] no finger has ("500 N*m" on a 60 mm finger gives
+    8 kN), with the unit that makes it plausible."""
+    f = ta / l1
+    if TORQUE_FORCE[0] <= f <= TORQUE_FORCE[1]:
+        return
+    num = ta  # in N*m; a slip of N*mm for N*m (or the reverse) is a factor 1000
+    fix = f"did you mean {num:g} N*mm?" if f > TORQUE_FORCE[1] else f"did you mean {num * 1e3:g} N*m?"
+    raise InputError(field, text, f"gives contact forces of order Ta/l1 = {f:.3g} N on a {l1 * 1e3:.3g} mm phalanx "
+                     f"(a finger gives {TORQUE_FORCE[0]:g} to {TORQUE_FORCE[1]:g} N): a unit slip?", fix)
+
+
 def number(text: str) -> float | None:
     """A plain decimal number written as text (as in a CSV field), or None: no '5_0', 'nan', '0x10'."""
     m = _PLAIN.fullmatch(text) if isinstance(text, str) and len(text) <= MAX_CHARS else None

@@ -119,3 +119,54 @@ def test_long_jobs_show_progress_on_a_terminal_only(args, done, capsys, monkeypa
     assert rc == 0 and done in err
     rc, _, err = run(capsys, *args, "--json")
     assert rc == 0 and err == ""
+
+
+def test_files_of_other_kinds_given_as_toml_are_named(tmp_path, capsys):
+    rc, _, _ = run(capsys, "design", ROOT / "problems/design_tendon_iop.toml", "--out", tmp_path)
+    for path, what in ((tmp_path / "design.json", "is JSON"), (ROOT / "docs/studio.png", "is a PNG image")):
+        rc, _, err = run(capsys, "analyze", path)
+        assert rc == 2 and what in err and err.count("\n") == 1, err
+    pdf = tmp_path / "r.toml"
+    pdf.write_bytes(b"%PDF-1.4\n...")
+    rc, _, err = run(capsys, "design", pdf)
+    assert rc == 2 and "is a PDF document" in err
+
+
+def test_a_torque_of_the_wrong_unit_is_caught(tmp_path, capsys):
+    p = tmp_path / "f.toml"
+    p.write_text((ROOT / "problems/fig5_tendon.toml").read_text().replace('"0.5 N*m"', '"500 N*m"'))
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and "actuation.torque" in err and "did you mean 500 N*mm?" in err
+    p.write_text((ROOT / "problems/fig5_tendon.toml").read_text().replace('"0.5 N*m"', '"0.5 N*mm"'))
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and "did you mean 0.5 N*m?" in err
+
+
+def test_export_refuses_a_theta2_the_finger_does_not_reach_and_a_contradicting_format(tmp_path, capsys):
+    f = ROOT / "problems/tendon_objects.toml"  # theta2 limits 0 .. 110 deg
+    rc, _, err = run(capsys, "export", f, "--format", "svg", "--out", tmp_path / "t.svg", "--theta2", "150 deg")
+    assert rc == 2 and "outside the joint limits 0 .. 110 deg" in err and not (tmp_path / "t.svg").exists()
+    rc, _, err = run(capsys, "export", f, "--format", "svg", "--out", tmp_path / "t.dxf")
+    assert rc == 2 and "use --format dxf" in err and not (tmp_path / "t.dxf").exists()
+
+
+def test_checks_read_as_sentences_and_the_objective_is_also_in_si(capsys):
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_multi_object.toml")
+    assert "[ok ] contact: 3 target contacts, all on the phalanges" in out
+    assert "[ok ] linkage.assembly: the linkage closes over the whole range" in out
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_multi_object.toml", "--json")
+    res = json.loads(out)
+    assert res["objective_si"] == {"name": "max |f1 - f2| over the targets",
+                                   "value": res["verification"]["isotropy_error"], "unit": "N"}
+
+
+def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp_path, capsys):
+    from synth.report import _bound_advice
+
+    assert "cannot go lower" in _bound_advice({"parameter": "spring_stiffness", "bound": "min", "value": 0.0,
+                                               "unit": "N*m/rad"})
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_multi_object.toml").read_text().replace('min = "1 N"', 'min = "50 N"')
+                 .replace('max = "15 N"', 'max = "150 N"'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 1 and "scales with the actuation torque" in err and "actuation_torque" in err

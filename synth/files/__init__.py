@@ -8,6 +8,10 @@ from ..errors import InputError
 MAX_BYTES = 1 << 20  # no finger, requirement or catalogue file needs more than 1 MiB
 
 
+MAGIC = ((b"\x89PNG", "a PNG image"), (b"%PDF", "a PDF document"), (b"\xff\xd8\xff", "a JPEG image"),
+         (b"GIF8", "a GIF image"), (b"PK\x03\x04", "a ZIP archive"), (b"\x7fELF", "a program"))
+
+
 def read_text(path: str | Path, field: str = "FILE", limit: int = MAX_BYTES) -> str:
     """The UTF-8 text of a file, read at most `limit` bytes; every failure an :class:`InputError`."""
     p = Path(path)
@@ -16,6 +20,9 @@ def read_text(path: str | Path, field: str = "FILE", limit: int = MAX_BYTES) -> 
             data = fh.read(limit + 1)
     except OSError as e:
         raise InputError(field, str(p), f"cannot be read ({e.strerror or e})", "check the path") from None
+    for magic, what in MAGIC:
+        if data.startswith(magic):
+            raise InputError(field, str(p), f"is {what}, not a text file", "give the TOML file (e.g. design.toml)")
     if len(data) > limit:
         raise InputError(field, str(p), f"is larger than {limit // 1024} KiB", "give the file itself, not a device "
                          "or a data dump")

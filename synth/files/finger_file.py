@@ -62,6 +62,7 @@ def parse_design(root: Section) -> Design:
     if act is not None:
         torque = act.quantity("torque", "torque", 1.0)
         act.done()
+        units.check_torque(torque, finger.l1, "actuation.torque", act.data.get("torque"))
     return Design(finger, trans, spring, torque)
 
 

@@ -48,6 +48,10 @@ def _requirements(root: Section, base: Path | None) -> Requirements:
     ps = root.section("parameters")
     min_length, build = _build(root.section("build", None))
     params = _parameters(ps, kind, base, min_length)
+    ta, l1 = params.get("actuation_torque"), params.get("proximal_length")
+    if isinstance(ta, Fixed) and isinstance(l1, (Fixed, Free)):
+        units.check_torque(ta.value, l1.value if isinstance(l1, Fixed) else l1.hi, "parameters.actuation_torque",
+                           ps.data.get("actuation_torque"))
     notes = _buildable_ratio(params, min_length)
     limits = _limits(root.section("finger", None))
     _spring_parts(params, ps, limits)

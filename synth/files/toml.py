@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -89,12 +90,22 @@ def read_toml(path: str | Path) -> Section:
     return parse_toml(read_text(path), str(path))
 
 
+def _is_json(text: str) -> bool:
+    try:
+        return isinstance(json.loads(text), (dict, list))
+    except (ValueError, RecursionError):
+        return False
+
+
 def parse_toml(text: str, source: str) -> Section:
     """TOML text as a Section (``source``: the name errors give it); InputError for anything that is not TOML."""
     path = source
     try:
         return Section(tomllib.loads(text), "", source)
     except tomllib.TOMLDecodeError as e:
+        if _is_json(text):
+            raise InputError("FILE", str(path), "is JSON (e.g. the design.json of synth design --out), not TOML",
+                             "give the finger file design.toml written beside it, or a TOML file") from None
         raise InputError("FILE", str(path), f"is not valid TOML ({e})", "fix the syntax") from None
     except RecursionError:
         raise InputError("FILE", str(path), "nests arrays or tables too deeply to read", "flatten it") from None
