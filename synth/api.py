@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import datetime
 import difflib
 import math
 import sys
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .analysis import Analysis, analyze_design, default_box
 from .atlas import Axis, sweep
 from .criteria.ejection import theta2_samples
@@ -294,10 +296,12 @@ def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool =
 EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
 
 
-def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None) -> Path:
+def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None,
+           source: str | None = None) -> Path:
     """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
     ``dxf`` extra) at θ2 [rad] (default: the first contact's; it must be one the finger reaches). The format
-    follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it."""
+    follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
+    file in the drawing's title block (default: the path given as ``design``)."""
     f = _finger(design)
     path = Path(path)
     by_ext = EXPORT_FORMATS.get(path.suffix.lower())
@@ -317,7 +321,9 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
         where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
                  if lim.limited and not lim.theta2_min <= th <= lim.theta2_max else "where the linkage cannot close")
         raise InputError("--theta2", f"{math.degrees(th):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
-    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp))
+    title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
+             "date": datetime.date.today().isoformat(), "version": __version__}
+    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp, title))
 
 
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None) -> RobustResult:

@@ -72,7 +72,7 @@ def _export(args) -> int:
 
     inp = load_analysis(args.file)
     th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
-    path = export(inp, args.out, th, args.format)
+    path = export(inp, args.out, th, args.format, source=Path(args.file).name)
     if args.format != "mjcf":
         shown = th if th is not None else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design)
         print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)

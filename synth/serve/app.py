@@ -586,12 +586,13 @@ def _export(body: dict, fmt: str, limits: Limits) -> bytes:
     f = _load(body, limits, api.FingerFile)
     if fmt == "toml":
         return api.to_toml(f).encode("utf-8")
+    name = body.get("name")
+    name = name[:80] if isinstance(name, str) and name.strip() else "synth studio"
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / EXPORTS[fmt][0]
         if fmt == "pdf":
-            name = body.get("name")
-            api.report_pdf(f, path, name[:80] if isinstance(name, str) and name.strip() else "synth studio")
+            api.report_pdf(f, path, name)
         else:
-            api.export(f, path)
+            api.export(f, path, source=name)
         return path.read_bytes()
 

@@ -43,7 +43,7 @@ def test_exports_are_the_cli_files(client, tmp_path, capsys):
     f = ROOT / "problems/tendon_objects.toml"
     for fmt, ext in (("mjcf", "xml"), ("svg", "svg"), ("dxf", "dxf")):
         rc, _, err = run(capsys, "export", f, "--format", fmt, "--out", tmp_path / f"cli.{ext}")
-        r = client.post("/api/export", json={"toml": f.read_text(), "format": fmt})
+        r = client.post("/api/export", json={"toml": f.read_text(), "format": fmt, "name": f.name})  # the title block
         assert rc == 0 and r.status_code == 200, err
         assert r.headers["content-disposition"].startswith("attachment")
         if fmt == "dxf":  # the same entities; the header's creation time and GUIDs differ
