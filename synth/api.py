@@ -41,7 +41,7 @@ from .files.toml import parse_toml, read_toml
 from .parameters import BY_NAME, PARAMETERS
 from .pareto import ParetoFront, front, parse_objectives
 from .problem import CylinderTarget, Requirements, check_sign
-from .report import key_numbers, outcome_dict
+from .report import analysis_checks, design_checks, key_numbers, outcome_dict
 from .robust import RobustResult
 from .robust import robust as robust_report
 from .sim.mujoco import simulate as run_simulation  # imports MuJoCo (the `sim` extra) only when run
@@ -403,17 +403,32 @@ def atlas_axes(vary, resolution: int | None = None) -> list[Axis]:
 
 
 def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
-    """`synth analyze --report`: one A4 page of a finger (drawing at its first contact, key numbers, forces
-    against θ2, grasp-state plane) written to ``path`` (.pdf); ``title`` defaults to the file's name."""
+    """`synth analyze --report` / `synth design --report`: a design-review PDF of a finger (a finger file, its path,
+    or a :class:`DesignResult`) written to ``path``: key numbers with what each means, the checks met or not (a
+    design's requirements, or the analysis's own checks), the warnings, the finger at every contact and object,
+    the forces against θ2 with the force bounds, the grasp-state plane; the title (default: the file's name or
+    the design), the version and the date."""
     f = _finger(finger)
     path = Path(path)
     if path.suffix.lower() != ".pdf":
         raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
     out_file(str(path), "--report")
-    name = title or (Path(finger).name if isinstance(finger, (str, Path)) else "synth finger")
+    a = analyze(f).to_dict()
+    d = f.design
+    kind = f"{d.transmission.kind} finger, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm"
+    if isinstance(finger, DesignResult):
+        req = finger.requirements_in
+        checks, bounds = design_checks(finger.to_dict()), (req.force_min, req.force_max)
+        name = title or f"design: {kind}"
+        verdict = "meets every hard requirement" if finger.success else f"NO DESIGN: {finger.message}"
+    else:
+        checks, bounds = analysis_checks(a), (None, None)
+        name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
+        verdict = kind
+    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
     from .plots import report_pdf as report_figure  # matplotlib: 0.3 s to import, only for figures
 
-    return report_figure(f, key_numbers(analyze(f).to_dict()), name, path)
+    return report_figure(f, key_numbers(a), name, path, checks, a["warnings"], meta, bounds)
 
 
 def _publish() -> None:

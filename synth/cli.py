@@ -42,8 +42,21 @@ def _design(args) -> int:
 
     req = load_requirements(args.file)
     d = out_dir(args.out, "--out") if args.out is not None else None
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    if args.report is not None:
+        if not args.report.lower().endswith(".pdf"):
+            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
+        out_file(args.report, "--report")
     result = design(req)
     res = result.to_dict()
+    if result.design is not None and (plot_dir is not None or args.report is not None):
+        from .api import report_pdf
+        from .plots import analysis_plots
+
+        if plot_dir is not None:
+            res["plots"] = [str(p) for p in analysis_plots(result.finger_file(), plot_dir, args.format)]
+        if args.report is not None:
+            res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: the design found"))
     bad, sim = [], None
     if args.simulate and result.design is not None:
         f = result.finger_file()
@@ -353,6 +366,10 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true", help="print one JSON object in SI units")
     d.add_argument("--out", metavar="DIR", help="write DIR/design.json and DIR/design.toml (for synth analyze)")
     d.add_argument("--simulate", action="store_true", help="check the design in MuJoCo (pip install -e '.[sim]')")
+    d.add_argument("--report", metavar="FILE.pdf", help="a design-review PDF of the design found: its requirements "
+                   "met or not, key numbers, the finger at every target, forces and the grasp-state plane")
+    d.add_argument("--plot", metavar="DIR", help="the figures of synth analyze --plot for the design found, into DIR")
+    d.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
     _sim_args(d)
     d.set_defaults(run=_design)
     e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf) or a dimensioned drawing (svg, dxf)")

@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 
 import matplotlib
+import matplotlib.lines
 import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
@@ -340,37 +341,96 @@ def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
     return out
 
 
+def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=None) -> float:
+    """Rows of text in columns (figure fraction ``widths``, starting at x = 0.07) from ``top`` down, each cell wrapped
+    to its column so that no text runs into another; returns the y below the last row."""
+    import textwrap
+
+    line = fs * 1.45 / 72 / fig.get_figheight()  # one text line, as a fraction of the figure's height
+    x0 = [0.07 + sum(widths[:i]) for i in range(len(widths))]
+    chars = [max(8, int(w * fig.get_figwidth() * 72 / (0.55 * fs))) for w in widths]
+    y = top
+    table = [heads, *rows] if heads else list(rows)
+    for r, row in enumerate(table):
+        cells = [textwrap.wrap(str(c), n) or [""] for c, n in zip(row, chars)]
+        for j, lines in enumerate(cells):
+            head = bool(heads) and r == 0
+            colour = "k" if colours is None or head else colours[r - bool(heads)][j]
+            fig.text(x0[j], y, "\n".join(lines), fontsize=fs, va="top", ha="left", color=colour,
+                     fontweight="bold" if head else "normal", linespacing=1.25)
+        y -= line * max(len(c) for c in cells) + 0.35 * line
+        if head:
+            fig.add_artist(matplotlib.lines.Line2D([0.07, 0.07 + sum(widths)], [y + 0.2 * line] * 2, lw=0.6, color="0.4"))
+    return y
+
+
 @styled
-def report_pdf(inp, lines: list[tuple[str, str]], title: str, path: str | Path) -> Path:
-    """`synth analyze --report FILE.pdf`: one A4 page with the drawing at the first contact, the key
-    numbers, the forces against θ2 and the grasp-state plane."""
+def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), meta: str = "",
+               bounds: tuple[float | None, float | None] = (None, None)) -> Path:
+    """A design-review report (A4, several pages): the key numbers with what each means, the checks (the
+    requirements of a design, or the analysis's own checks) met or not, the warnings; the finger at every contact
+    and object; f1 and f2 against θ2 with the force ``bounds`` [N]; the grasp-state plane."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
     d = inp.design
-    fig = Figure(figsize=(8.27, 11.69))  # A4; legends in the right margin, clear of the data
-    fig.suptitle(title, fontsize=13, x=0.07, y=0.975, ha="left", gid="report_title")
-    c = inp.contacts[0] if inp.contacts else None
-    obj = inp.object_at(c) if c else None
-    ax = fig.add_axes([0.08, 0.665, 0.48, 0.27], gid="drawing")
-    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False, fontsize=6.5)
-    ax.title.set_fontsize(8)
-    tab = fig.add_axes([0.62, 0.665, 0.36, 0.27], gid="numbers")
-    tab.axis("off")
-    t = tab.table(cellText=[[k, v] for k, v in lines], colWidths=[0.52, 0.48], loc="upper center", cellLoc="left",
-                  edges="horizontal")
-    t.auto_set_font_size(False)
-    t.set_fontsize(7.5)
-    t.scale(1, 1.2)
-    tab.set_title("key numbers", loc="left", fontsize=9)
-    ax = fig.add_axes([0.08, 0.36, 0.6, 0.17], gid="forces")
-    draw_forces(ax, d, _contacts_or_default(inp))
-    ax.set_title("contact forces against θ2")
-    _outside_legend(ax, fontsize=6.5)
-    ax = fig.add_axes([0.08, 0.08, 0.6, 0.2], gid="grasp_state_plane")
-    handles = draw_grasp_state_plane(ax, d)
-    ax.title.set_fontsize(8.5)
-    _outside_legend(ax, handles=handles, fontsize=6.5)
-    ax.text(0.0, -0.2, CAPTION, transform=ax.transAxes, fontsize=7, va="top")
-    return save(fig, path, tight=False)
+    contacts = _contacts_or_default(inp)
+
+    def write(tmp):
+        with PdfPages(tmp) as pdf:
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
+            fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
+            y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, (0.22, 0.2, 0.45))
+            fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
+            ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
+            y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
+                            [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
+                            colours=[("k", c, "k", "k") for c in ok])
+            if warnings:
+                fig.text(0.07, y - 0.012, "warnings", fontsize=10, va="top", fontweight="bold")
+                _rows_block(fig, y - 0.035, None, [(w,) for w in warnings], (0.87,))
+            pdf.savefig(fig)
+            for start in range(0, len(contacts) or 1, 6):  # the finger at every contact and object, six a page
+                fig = Figure(figsize=(8.27, 11.69))
+                fig.text(0.07, 0.965, f"{title}: the finger at each contact", fontsize=11, va="top")
+                chunk = contacts[start:start + 6] if inp.contacts else [None]
+                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
+                                                       "hspace": 0.35, "wspace": 0.25})
+                for k, ax in enumerate(axes.flat):
+                    if k >= len(chunk):
+                        ax.axis("off")
+                        continue
+                    c = chunk[k]
+                    obj = inp.object_at(c) if c is not None else None
+                    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True)
+                    i = start + k
+                    f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2)) if c is not None else (0, 0)
+                    ax.set_title(f"contact {i}" + (" (object)" if obj else "") +
+                                 f": θ2 = {math.degrees(c.theta2):.4g}°\nf1 = {f1:.4g} N, f2 = {f2:.4g} N"
+                                 if c is not None else "θ2 = 0", fontsize=8)
+                    ax.tick_params(labelsize=6.5)
+                    ax.xaxis.label.set_fontsize(7)
+                    ax.yaxis.label.set_fontsize(7)
+                pdf.savefig(fig)
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
+            ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
+            draw_forces(ax, d, contacts)
+            for b, name in zip(bounds, ("min", "max")):
+                if b is not None:
+                    ax.axhline(b, color="tab:red", lw=1, ls="--", gid=f"force_bound_{name}",
+                               label=f"force bound ({name}) {b:g} N")
+            ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
+            _outside_legend(ax, fontsize=6.5)
+            ax = fig.add_axes([0.1, 0.12, 0.55, 0.33], gid="grasp_state_plane")
+            handles = draw_grasp_state_plane(ax, d)
+            ax.title.set_fontsize(8)
+            _outside_legend(ax, handles=handles, fontsize=6.5)
+            fig.text(0.1, 0.06, CAPTION, fontsize=7, va="top")
+            pdf.savefig(fig)
+
+    path = Path(path)
+    return atomic(path, write)
 
 
 @styled

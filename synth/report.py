@@ -92,36 +92,81 @@ def _warning_lines(r: dict) -> list[str]:
     return ([""] + [f"warning: {w}" for w in r["warnings"]]) if r.get("warnings") else []
 
 
-def key_numbers(r: dict) -> list[tuple[str, str]]:
-    """(name, value) rows of the report's table, in display units."""
+def key_numbers(r: dict) -> list[tuple[str, str, str]]:
+    """(name, value, what it means) rows of the report's table, in display units, from `synth analyze`'s JSON."""
     d = r["design"]
-    rows = [("proximal length l1", fmt(d["proximal_length"], "length")),
-            ("distal length l2", fmt(d["distal_length"], "length"))]
+    rows = [("proximal length l1", fmt(d["proximal_length"], "length"), ""),
+            ("distal length l2", fmt(d["distal_length"], "length"), "")]
     if d["transmission"] == "tendon":
         rows += [("pulley radii r1, r2", f"{fmt(d['proximal_pulley_radius'], 'length')}, "
-                                         f"{fmt(d['distal_pulley_radius'], 'length')}"),
-                 ("pulley ratio r2/r1", f"{d['pulley_ratio']:.4g}")]
+                                         f"{fmt(d['distal_pulley_radius'], 'length')}", "pitch radii"),
+                 ("pulley ratio r2/r1", f"{d['pulley_ratio']:.4g}", "alpha; the transmission ratio is R = -alpha")]
     else:
-        rows += [("crank a, coupler b", f"{fmt(d['crank_length'], 'length')}, {fmt(d['coupler_length'], 'length')}"),
-                 ("output c, angle psi", f"{fmt(d['output_length'], 'length')}, {fmt(d['output_angle'], 'angle')}"),
-                 ("assembly mode", d["assembly_mode"])]
+        rows += [("crank a, coupler b", f"{fmt(d['crank_length'], 'length')}, {fmt(d['coupler_length'], 'length')}", ""),
+                 ("output c, angle psi", f"{fmt(d['output_length'], 'length')}, {fmt(d['output_angle'], 'angle')}", ""),
+                 ("assembly mode", d["assembly_mode"], "the side of O->B that A lies on")]
     if d["spring_stiffness"] > 0:
         rows.append(("spring ks, neutral", f"{fmt(d['spring_stiffness'], 'stiffness')}, "
-                                           f"{fmt(d['spring_neutral_angle'], 'angle')}"))
-    rows.append(("actuation torque Ta", fmt(d["actuation_torque"], "torque")))
+                                           f"{fmt(d['spring_neutral_angle'], 'angle')}", "torsion spring at O1"))
+    rows.append(("actuation torque Ta", fmt(d["actuation_torque"], "torque"), "at the proximal joint O"))
+    if "tendon_tension" in r:
+        rows.append(("tendon tension", f"{r['tendon_tension']:.4g} N", "Ta/r1: what the actuator pulls"))
+    elif r.get("actuator_force") is not None:
+        rows.append(("crank pin force", f"{r['actuator_force']:.4g} N", "Ta/a at the crank pin A"))
+    g = r.get("transmission_angle")
+    if g is not None:
+        rows.append(("transmission angle", f"{fmt(g['min'], 'angle')} .. {fmt(g['max'], 'angle')}",
+                     "at B over the range; 90 deg best, 40..140 deg usual"))
     rows.append(("theta2 range", "full circle" if d["theta2_min"] is None else
-                 f"{fmt(d['theta2_min'], 'angle')} .. {fmt(d['theta2_max'], 'angle')}"))
+                 f"{fmt(d['theta2_min'], 'angle')} .. {fmt(d['theta2_max'], 'angle')}", "distal joint limits"))
     p = r["mu_star_parts"]
-    rows += [("mu*", f"{r['mu_star']:.4f}"),
-             ("  closing / opening", f"{p['closing_ejection']:.4f} / {p['opening_ejection']:.4f}"),
-             ("  never settles", f"{p['never_settles']:.4f}"),
-             ("closing-ejection free", "yes" if r["closing_ejection_free"] else "NO")]
+    rows += [("mu*", f"{r['mu_star']:.4f}", "stable share of the grasp-state plane (eq. 17); 1 is best"),
+             ("  closing / opening", f"{p['closing_ejection']:.4f} / {p['opening_ejection']:.4f}",
+              "shares ejected while closing / opening"),
+             ("closing-ejection free", "yes" if r["closing_ejection_free"] else "NO",
+              "f1 >= 0 at the fingertip over the range (eq. 19)")]
     k = r["kappa"]
     if k is not None and k["max"] is not None:
-        rows.append(("kappa max / mean (box)", f"{k['max']:.4f} / {k['mean']:.4f}"))
-    for i, c in enumerate(r["contacts"]):
-        rows.append((f"contact {i}: f1, f2", f"{c['f1']:.4g} N, {c['f2']:.4g} N"))
+        rows.append(("kappa max / mean", f"{k['max']:.3g} / {k['mean']:.3g}",
+                     "|f2 - f1|/f2 (eq. 14) over box (15) where f1, f2 > 0; 0 = isotropic"))
+    if r["contacts"]:
+        iso = max(abs(c["f1_minus_f2"]) for c in r["contacts"])
+        rows.append(("isotropy error", f"{iso:.4g} N", "max |f1 - f2| over the contacts; 0 = isotropic"))
+    c = r.get("clearance")
+    if c is not None:
+        least = min(v for v in [c["palm"], *c["objects"]] if v is not None)
+        rows.append(("clearance", fmt(least, "length"), "least distance of a link to the palm or an object; < 0 crosses"))
     return rows
+
+
+def analysis_checks(r: dict) -> list[tuple[str, bool, str, str]]:
+    """(check, met, value, bound) of a finger file's analysis, for a report without a requirements file: each
+    contact held (both forces > 0), closing-ejection, clearance and the transmission-angle rule."""
+    out = [(f"contact {i}: f1, f2 > 0", c["f1"] > 0 and c["f2"] > 0, f"{c['f1']:.4g} N, {c['f2']:.4g} N", "> 0 N")
+           for i, c in enumerate(r["contacts"])]
+    e = r["equilibrium_curve_max"]
+    out.append(("closing-ejection free", r["closing_ejection_free"], "-" if e is None else fmt(e, "length"),
+                f"< l2 = {fmt(r['design']['distal_length'], 'length')}"))
+    c = r.get("clearance")
+    if c is not None:
+        least = min(v for v in [c["palm"], *c["objects"]] if v is not None)
+        out.append(("links clear of palm and objects", least >= 0, fmt(least, "length"), ">= 0 mm"))
+    g = r.get("transmission_angle")
+    if g is not None:
+        out.append(("transmission angle 40..140 deg", g["min"] >= math.radians(40) and g["max"] <= math.radians(140),
+                    f"{fmt(g['min'], 'angle')} .. {fmt(g['max'], 'angle')}", "40 .. 140 deg"))
+    return out
+
+
+def design_checks(res: dict) -> list[tuple[str, bool, str, str]]:
+    """(requirement, met, value, bound) of `synth design`'s JSON, in words and display units."""
+    out = []
+    for name, q in res["requirements"].items():
+        value = "-" if q.get("value") is None else quantity(q["value"], q.get("unit", ""))
+        bound = "" if "comparison" not in q else f"{q['comparison']} {quantity(q['required'], q.get('unit', ''))}"
+        out.append((f"{name}" + ("" if q.get("hard", True) else " (soft)") + f": {check_text(name, q)}", bool(q["met"]),
+                    value, bound))
+    return out
 
 
 def _contact_lines(r: dict) -> list[str]:

@@ -172,20 +172,62 @@ def render_pdf(path, out_prefix):
     return pages
 
 
-def test_report_pdf_is_one_page_that_is_not_blank(tmp_path, capsys):
+def _pdf_text(path):
+    """Per page: the text, and the boxes of its text runs [pt] (pypdfium2)."""
+    pdfium = pytest.importorskip("pypdfium2")
+    pages = []
+    for page in pdfium.PdfDocument(str(path)):
+        tp = page.get_textpage()
+        rects = [tp.get_rect(i) for i in range(tp.count_rects())]
+        pages.append((tp.get_text_range(), rects))
+    return pages
+
+
+def _overlapping(rects, pad=0.3):
+    """Pairs of text boxes (left, bottom, right, top) that overlap by more than ``pad`` pt."""
+    out = []
+    for i, a in enumerate(rects):
+        for b in rects[i + 1:]:
+            if a[0] + pad < b[2] and b[0] + pad < a[2] and a[1] + pad < b[3] and b[1] + pad < a[3]:
+                out.append((a, b))
+    return out
+
+
+def test_analyze_report_shows_every_contact_the_checks_and_explains_its_numbers(tmp_path, capsys):
     import matplotlib.image as mpimg
 
     rc, out, err = run(capsys, "analyze", OBJECTS, "--report", tmp_path / "report.pdf", "--json")
     assert rc == 0, err
-    pages = render_pdf(tmp_path / "report.pdf", tmp_path / "page")
-    assert len(pages) == 1
-    img = mpimg.imread(pages[0])[..., :3]
+    pages = _pdf_text(tmp_path / "report.pdf")
+    first = pages[0][0]
+    for word in ("tendon_objects.toml", "synth 0.1.0", "tendon tension", "Ta/r1", "isotropy error", "clearance",
+                 "kappa max / mean", "|f2 - f1|/f2", "checks", "contact 0: f1, f2 > 0", "closing-ejection free",
+                 "warnings"):
+        assert word in first, word
+    drawings = pages[1][0]
+    assert "contact 0 (object)" in drawings and "contact 1 (object)" in drawings  # both cylinders drawn
+    assert not _overlapping(pages[0][1]), _overlapping(pages[0][1])[:3]  # no run of text over another
+    png = render_pdf(tmp_path / "report.pdf", tmp_path / "page")
+    img = mpimg.imread(png[2])[..., :3]
+    assert (img.mean(axis=2) < 0.9).mean() > 0.02  # forces and the grasp-state plane drawn
     h, w = img.shape[:2]
-    assert h / w == pytest.approx(297 / 210, rel=0.02)  # one A4 page, portrait
-    ink = img.mean(axis=2) < 0.9
-    for band in (ink[: h // 3], ink[h // 3: 2 * h // 3], ink[2 * h // 3:]):  # drawing+table, forces, plane
-        assert band.mean() > 0.02
-    assert ink[: h // 3, w // 2:].mean() > 0.01  # the numbers table beside the drawing
+    assert h / w == pytest.approx(297 / 210, rel=0.02)  # A4, portrait
+
+
+def test_design_report_gives_the_requirements_met_or_not_and_the_plots(tmp_path, capsys):
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_multi_object.toml", "--report",
+                       tmp_path / "r.pdf", "--plot", tmp_path / "plots", "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["report"] == str(tmp_path / "r.pdf") and len(res["plots"]) == 5  # 3 cylinders, forces, plane
+    pages = _pdf_text(tmp_path / "r.pdf")
+    first = pages[0][0]
+    assert "design_multi_object.toml: the design found" in first and "meets every hard requirement" in first
+    for name in res["requirements"]:
+        assert name in first, name
+    assert "3 target contacts, all on the phalanges" in first and "the crank goes" in first  # the warning
+    assert "contact 2 (object)" in pages[1][0]
+    assert not _overlapping(pages[0][1])
 
 
 def test_report_must_be_a_pdf(tmp_path, capsys):
