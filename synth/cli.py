@@ -54,7 +54,8 @@ def _design(args) -> int:
         from .plots import analysis_plots
 
         if plot_dir is not None:
-            res["plots"] = [str(p) for p in analysis_plots(result.finger_file(), plot_dir, args.format)]
+            res["plots"] = [str(p) for p in analysis_plots(result.finger_file(), plot_dir, args.format,
+                                                           (req.force_min, req.force_max))]
         if args.report is not None:
             res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: the design found"))
     bad, sim = [], None
@@ -183,7 +184,12 @@ def _write_atlas(out, names, values, Z, metric: str) -> None:
     grid = {"metric": metric, "x_name": names[0], "x": values[0], "values": Z, "valid": np.isfinite(Z)}
     grid |= {"y_name": names[1], "y": values[1]} if len(names) == 2 else {}
     atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
-    lines = [",".join(list(names) + [metric])]
+    from .atlas import VARY
+    from .units import SI
+
+    unit = {"isotropy_error": "N", "f1": "N", "f2": "N"}.get(metric, "")
+    head = [f"{n} [{SI[VARY[n]]}]" if VARY.get(n, "ratio") != "ratio" else f"{n} [ratio]" for n in names]
+    lines = [",".join(head + [f"{metric} [{unit or '1'}]"])]  # SI units; [1] a plain number
     for i, row in enumerate(Z):
         for j, z in enumerate(row):
             ys = [f"{values[1][i]:.10g}"] if len(names) == 2 else []

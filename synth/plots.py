@@ -131,17 +131,26 @@ def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None
     return fig
 
 
-def draw_forces(ax, design, contacts, n: int = 361):
+def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
     """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
-    each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0."""
+    each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0. A contact whose
+    curves lie on another's is marked with dots and said so; the force ``bounds`` (min, max) [N] are drawn."""
 
     th = theta2_samples(design, n)
     deg = np.degrees(th)
+    drawn = []  # (f1, f2) of the contacts drawn so far: a curve on top of another is marked, not hidden
     for i, c in enumerate(contacts):
         col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
         f1, f2 = design.forces(c.k1, c.k2, th)
-        ax.plot(deg, f1, "-", color=col, label=f"f1, contact {i}", gid=f"f1_contact_{i}")
-        ax.plot(deg, np.broadcast_to(f2, th.shape), "--", color=col, label=f"f2, contact {i}", gid=f"f2_contact_{i}")
+        f2 = np.broadcast_to(f2, th.shape)
+        scale = max(float(np.nanmax(np.abs(f1))), float(np.nanmax(np.abs(f2))), 1e-12)
+        same = [j for j, (g1, g2) in enumerate(drawn) if np.nanmax(np.abs(g1 - f1)) < 2e-3 * scale
+                and np.nanmax(np.abs(g2 - f2)) < 2e-3 * scale]
+        note = f" (on contact {same[0]}'s)" if same else ""
+        style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if same else {}
+        ax.plot(deg, f1, "-", color=col, label=f"f1, contact {i}{note}", gid=f"f1_contact_{i}", **style)
+        ax.plot(deg, f2, "--", color=col, label=f"f2, contact {i}{note}", gid=f"f2_contact_{i}", **style)
+        drawn.append((f1, f2))
         if np.any(f1 < 0):
             ax.fill_between(deg, 0, 1, where=f1 < 0, transform=ax.get_xaxis_transform(), color=col, alpha=0.1, lw=0,
                             label=f"f1 < 0 at contact {i} (closing-ejection side)", gid=f"f1_negative_{i}")
@@ -153,6 +162,9 @@ def draw_forces(ax, design, contacts, n: int = 361):
         for j, a in enumerate((design.finger.theta2_min, design.finger.theta2_max)):
             ax.axvline(math.degrees(a), color="k", ls="-.", lw=1, gid=f"joint_limit_{j}",
                        label="joint limits" if j == 0 else None)
+    for b, name in zip(bounds, ("min", "max")):
+        if b is not None:
+            ax.axhline(b, color="tab:red", lw=1, ls="--", gid=f"force_bound_{name}", label=f"force bound ({name}) {b:g} N")
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("θ2 [deg]")
     ax.set_ylabel("contact force [N]")
@@ -161,11 +173,11 @@ def draw_forces(ax, design, contacts, n: int = 361):
 
 
 @styled
-def forces_figure(design, contacts):
-    """A Figure of f1 and f2 [N] against θ2 for each contact's (k1, k2)."""
+def forces_figure(design, contacts, bounds=(None, None)):
+    """A Figure of f1 and f2 [N] against θ2 for each contact's (k1, k2), with the force ``bounds`` [N]."""
     fig = Figure(figsize=(8, 4))
     ax = fig.subplots()
-    draw_forces(ax, design, contacts)
+    draw_forces(ax, design, contacts, bounds=bounds)
     ax.set_title("contact forces against θ2 at each contact's k1, k2")
     _outside_legend(ax)
     return fig
@@ -252,13 +264,24 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
         handles = [Patch(color="#cfe8cf", label="free of closing-ejection"),
                    Patch(color="#f4a582", label="closing-ejection possible")]
     else:
-        cs = ax.contourf(x, y, Z, levels=levels or 20, cmap="viridis")
-        cs.set_gid("map")
-        cb = fig.colorbar(cs, ax=ax, pad=0.02)
-        cb.set_label(name + (f" [{unit}]" if unit else " (dimensionless)"))
-        lines = ax.contour(x, y, Z, levels=cs.levels[::4], colors="k", linewidths=0.5)
-        ax.clabel(lines, fmt="%.3g", fontsize=8)
-        handles = []
+        finite = Z[np.isfinite(Z)]
+        span = float(np.ptp(finite)) if finite.size else 0.0
+        if finite.size and span <= 1e-9 * max(1.0, float(np.abs(finite).max())):  # a constant map: say so
+            v = float(finite.mean())
+            ax.pcolormesh(x, y, np.where(np.isfinite(Z), 0.0, np.nan), cmap=ListedColormap(["#9ecae1"]),
+                          shading="nearest", gid="map")
+            handles = [Patch(color="#9ecae1", label=f"{name} = {v:.4g}{' ' + unit if unit else ''} everywhere "
+                                                    "(constant over this sweep)")]
+        else:
+            cs = ax.contourf(x, y, Z, levels=levels or 20, cmap="viridis")
+            cs.set_gid("map")
+            cb = fig.colorbar(cs, ax=ax, pad=0.02)
+            cb.formatter.set_useOffset(False)
+            cb.update_ticks()
+            cb.set_label(name + (f" [{unit}]" if unit else " (dimensionless)"))
+            lines = ax.contour(x, y, Z, levels=cs.levels[::4], colors="k", linewidths=0.5)
+            ax.clabel(lines, fmt="%.3g", fontsize=8)
+            handles = []
     if np.isnan(Z).any():
         handles.append(Patch(fc="white", ec="0.5", label="cannot be built (blank)"))
     if extra:
@@ -325,9 +348,9 @@ def _contacts_or_default(inp):
 
 
 @styled
-def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
-    """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2, and
-    the grasp-state plane."""
+def analysis_plots(inp, out_dir: str | Path, fmt: str = "png", bounds=(None, None)) -> list[Path]:
+    """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2 (with the force
+    ``bounds`` [N] of a design's requirements), and the grasp-state plane."""
     d = inp.design
     out = []
     for i, c in enumerate(inp.contacts):
@@ -336,7 +359,7 @@ def analysis_plots(inp, out_dir: str | Path, fmt: str = "png") -> list[Path]:
                         Path(out_dir) / f"finger_contact_{i}.{fmt}"))
     if not inp.contacts:
         out.append(save(finger_figure(d, None, 0.0, None, inp.palm), Path(out_dir) / f"finger.{fmt}"))
-    out.append(save(forces_figure(d, _contacts_or_default(inp)), Path(out_dir) / f"forces_vs_theta2.{fmt}"))
+    out.append(save(forces_figure(d, _contacts_or_default(inp), bounds), Path(out_dir) / f"forces_vs_theta2.{fmt}"))
     out.append(save(grasp_state_plane_figure(d), Path(out_dir) / f"grasp_state_plane.{fmt}"))
     return out
 
@@ -415,11 +438,7 @@ def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), 
             fig = Figure(figsize=(8.27, 11.69))
             fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
             ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
-            draw_forces(ax, d, contacts)
-            for b, name in zip(bounds, ("min", "max")):
-                if b is not None:
-                    ax.axhline(b, color="tab:red", lw=1, ls="--", gid=f"force_bound_{name}",
-                               label=f"force bound ({name}) {b:g} N")
+            draw_forces(ax, d, contacts, bounds=bounds)
             ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
             _outside_legend(ax, fontsize=6.5)
             ax = fig.add_axes([0.1, 0.12, 0.55, 0.33], gid="grasp_state_plane")
@@ -440,7 +459,7 @@ def robust_figures(r):
     per quantity."""
     qs = r.quantities
     keys = [k for k in ("mu_star", "closing_ejection_margin", "assembly_margin") if k in qs]
-    keys += [k for k in qs if k.startswith(("f1[", "f2["))][:6 - len(keys)]
+    keys += [k for k in qs if k not in keys]  # every quantity the table reports, f1 − f2 included
     cols = 3
     rows = -(-len(keys) // cols)
     hist = Figure(figsize=(4.2 * cols, 3.2 * rows))
@@ -470,13 +489,21 @@ def robust_figures(r):
         names, vals = [n.replace("_", " ") for n, _ in sens], [x for _, x in sens]
         ax.barh(names, vals, color=["tab:red" if x > 0 else "tab:blue" for x in vals], gid=f"tornado_{k}")
         ax.axvline(0, color="k", lw=0.6)
+        if not any(abs(x) > 1e-12 for x in vals):  # say why the panel is empty
+            ax.text(0.5, 0.5, "no change over any band\n(" + ("mu* is piecewise constant here: the bands move no "
+                    "fate boundary" if k == "mu_star" else "this quantity does not depend on the toleranced "
+                    "parameters") + ")", transform=ax.transAxes, ha="center", va="center", fontsize=7.5,
+                    color="0.3", gid=f"tornado_{k}_empty")
         unit = f" [{qs[k].unit}]" if qs[k].unit else ""
         ax.set_title(f"{METRIC_LABELS.get(k, (k,))[0]}: change over one band{unit}", fontsize=9)
         ax.tick_params(labelsize=8)
         ax.xaxis.set_major_locator(MaxNLocator(5))
     for ax in list(axes.flat)[len(keys):]:
         ax.axis("off")
-    tor.tight_layout()
+    tor.legend(handles=[Patch(color="tab:red", label="the quantity rises with the parameter"),
+                        Patch(color="tab:blue", label="the quantity falls as the parameter rises")],
+               loc="lower center", ncol=2, frameon=False, fontsize=8)
+    tor.tight_layout(rect=(0, 0.05, 1, 1))
     return hist, tor
 
 
@@ -508,15 +535,33 @@ def pareto_figure(r, free: list[str]):
     ax.set_xlabel(f"{names[0]} ({r.objectives[0].sense})" + (f" [{ux}]" if ux else ""))
     ax.set_ylabel(f"{names[1]} ({r.objectives[1].sense})" + (f" [{uy}]" if uy else ""))
     ax.grid(alpha=0.25)
-    ax.set_title(f"Pareto front, hypervolume {r.hypervolume:.4g}")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.get_major_formatter().set_useOffset(False)  # no "1e-12+4.7269": the values themselves
+    if no_trade_off(x, y):
+        ax.set_title(f"no trade-off between {names[0]} and {names[1]}: one design is best on both", fontsize=9)
+        ax.text(0.5, 0.5, f"{len(x)} verified point{'s' * (len(x) != 1)}, all the same design\n"
+                f"{names[0]} = {x[0]:.4g} {ux}, {names[1]} = {y[0]:.4g} {uy}", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9, gid="no_trade_off")
+    else:
+        ax.set_title(f"Pareto front, hypervolume {r.hypervolume:.4g}")
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
     tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
     tab.axis("off")
     cols = [axis_label(f, BY_NAME[f].kind) for f in free]  # (label with its unit, factor from SI)
     rows = [[str(i)] + [f"{p.parameters[f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r.points)]
-    heads = ["#"] + [label for label, _ in cols]
+    heads = ["#"] + ["\n".join(label.replace(" [", "\n[").split("\n")) for label, _ in cols]  # unit on its own line
     t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
     t.auto_set_font_size(False)
-    t.set_fontsize(8)
+    t.set_fontsize(7.5)
+    for (row, _), cell in t.get_celld().items():
+        if row == 0:
+            cell.set_height(cell.get_height() * 2.2)  # two-line headers
     tab.set_title("design parameters of each point", fontsize=9)
     return fig
+
+
+def no_trade_off(x, y) -> bool:
+    """The front's points are one point: their spread is round-off of the values."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    tol = lambda v: 1e-7 * max(1.0, float(np.abs(v).max()))  # noqa: E731
+    return len(x) < 2 or (np.ptp(x) <= tol(x) and np.ptp(y) <= tol(y))

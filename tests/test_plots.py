@@ -251,3 +251,65 @@ def test_importing_plots_leaves_matplotlib_alone():
     same_backend, changed, kind, pyplot, title_size = json.loads(r.stdout)
     assert same_backend and changed == [] and kind == "Figure" and not pyplot
     assert title_size == 10  # the figure still has synth's style
+
+
+def _svg(fig, tmp_path, name="f.svg"):
+    from synth.plots import save
+
+    return save(fig, tmp_path / name).read_text()
+
+
+def test_a_constant_map_says_so_instead_of_an_offset_colourbar(tmp_path):
+    from synth.plots import contour_figure
+
+    Z = np.ones((4, 5))
+    svg = _svg(contour_figure(np.linspace(0.1, 0.5, 5), np.linspace(0.3, 2, 4), Z, "r2/r1", "l2/l1", "flat"), tmp_path)
+    assert "everywhere (constant over this sweep)" in svg and "1e" not in svg.split("everywhere")[0][-40:]
+
+
+def test_a_front_of_one_design_says_there_is_no_trade_off(tmp_path):
+    from synth.pareto import Objective, ParetoFront, ParetoPoint
+    from synth.plots import pareto_figure
+    from synth.report import pareto_summary
+
+    d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
+    pt = ParetoPoint({"isotropy_error": 4.726904547, "length": 0.1}, d)
+    front = ParetoFront(True, "", (Objective("isotropy_error", "min", "N"), Objective("length", "min", "m")),
+                        (pt, pt), 2, 10, 0.1, "eps", 0, 2.8e-39, {"isotropy_error": 5.0, "length": 0.11})
+    svg = _svg(pareto_figure(front, ["distal_pulley_radius"]), tmp_path)
+    assert "no trade-off between isotropy_error and length" in svg and "1e-12" not in svg
+    assert "no trade-off" in pareto_summary(front, ["distal_pulley_radius"])
+
+
+def test_robust_figures_show_every_quantity_and_explain_the_tornado(tmp_path):
+    from synth.plots import robust_figures
+    from synth.robust import robust
+
+    res = robust(load_analysis(ROOT / "problems/robust_linkage.toml"), samples=64)
+    hist, tor = robust_figures(res)
+    hsvg, tsvg = _svg(hist, tmp_path, "h.svg"), _svg(tor, tmp_path, "t.svg")
+    for k in res.quantities:  # f1 − f2 and every contact included
+        assert f'id="hist_{k}' in hsvg, k
+    assert "rises with the parameter" in tsvg and "falls as the parameter rises" in tsvg
+    flat = [k for k, q in res.quantities.items() if not any(abs(v) > 1e-12 for v in q.sensitivity.values())]
+    for k in flat:  # an empty panel says why
+        assert f'id="tornado_{k}_empty' in tsvg
+
+
+def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
+    from synth.files.finger_file import Contact
+    from synth.plots import forces_figure
+
+    d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
+    c = Contact(0.03, 0.02, 0.5)
+    svg = _svg(forces_figure(d, [c, Contact(0.03, 0.02, 0.9)], bounds=(1.0, 15.0)), tmp_path)
+    assert "f1, contact 1 (on contact 0" in svg  # the same k1, k2: the same curves
+    assert 'id="force_bound_min' in svg and 'id="force_bound_max' in svg
+
+
+def test_atlas_csv_headers_have_units(tmp_path, capsys):
+    rc, _, err = run(capsys, "atlas", ROOT / "problems/soft_gripper.toml", "--vary", "r2/r1=0.1:0.5:3",
+                     "--vary", "distal_length=20mm:40mm:3", "--metric", "isotropy_error", "--out", tmp_path)
+    assert rc == 0, err
+    head = (tmp_path / "atlas.csv").read_text().splitlines()[0]
+    assert head == "r2/r1 [ratio],distal_length [m],isotropy_error [N]"
