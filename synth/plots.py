@@ -266,7 +266,12 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
     else:
         finite = Z[np.isfinite(Z)]
         span = float(np.ptp(finite)) if finite.size else 0.0
-        if finite.size and span <= 1e-9 * max(1.0, float(np.abs(finite).max())):  # a constant map: say so
+        if not finite.size:  # nothing can be built: a blank map that says so
+            ax.pcolormesh(x, y, np.zeros_like(Z), cmap=ListedColormap(["white"]), shading="nearest", gid="map")
+            ax.text(0.5, 0.5, "no design in this sweep can be built", transform=ax.transAxes, ha="center",
+                    va="center", gid="no_design")
+            handles = []
+        elif span <= 1e-9 * max(1.0, float(np.abs(finite).max())):  # a constant map: say so
             v = float(finite.mean())
             ax.pcolormesh(x, y, np.where(np.isfinite(Z), 0.0, np.nan), cmap=ListedColormap(["#9ecae1"]),
                           shading="nearest", gid="map")

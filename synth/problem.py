@@ -169,7 +169,7 @@ def check_sign(kind: str, x: float, where: str, value) -> None:
         raise InputError(where, value, "must be >= 0", "a spring stiffness cannot be negative")
     lo, hi = units.RANGE.get(kind, (0.0, math.inf))
     if abs(x) > hi or (x != 0 and abs(x) < lo):
-        shown = f"up to {hi:g} rad (720 deg)" if kind == "angle" else f"{lo:g} to {hi:g} {units.SI[kind]}"
+        shown = f"up to {hi:g} rad (720 deg)" if kind == "angle" else f"{lo:g} to {hi:g} {units.SI.get(kind, '')}".rstrip()
         raise InputError(where, value, f"is outside the range synth accepts for {'an' if kind == 'angle' else 'a'} {kind} ({shown}; SI units)",
                          "lengths in m, angles in rad (math.radians), torques in N*m" if kind in ("length", "angle")
                          else "check the number and its unit")

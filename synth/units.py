@@ -29,7 +29,7 @@ UNITS = {
     "force": {"N": 1.0, "mN": 1e-3, "kN": 1e3},
 }
 RANGE = {"length": (1e-6, 100.0), "angle": (0.0, 4 * math.pi), "torque": (1e-6, 1e4), "stiffness": (1e-9, 1e4),
-         "force": (1e-6, 1e6)}
+         "force": (1e-6, 1e6), "ratio": (1e-6, 1e3)}  # a pulley ratio r2/r1 beyond 1000 is no finger's
 SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N"}
 EXAMPLE = {"length": '"50 mm"', "angle": '"30 deg"', "torque": '"0.1 N*m"', "stiffness": '"10 N*mm/rad"',
            "force": '"5 N"'}

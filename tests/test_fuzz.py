@@ -179,3 +179,62 @@ def test_fuzz_pareto(tmp_path, case, objectives):
 def test_fuzz_many(tmp_path, case):
     cmd = "design" if "[parameters]" in case[1].decode("utf-8", "replace") else "analyze"
     check(tmp_path, ["--json"], case[1], cmd)
+
+
+# -- the classes of issue: sweeps over invalid and extreme ranges, extreme bounds on every free parameter ---------
+EXTREMES = ["-1", "0", "1e-300", "5e-324", "1e300", "-1e300", "1e-12", "1e3"]
+
+
+def _sweep(name: str, lo: str, hi: str) -> str:
+    from synth.atlas import VARY
+
+    unit = {"length": " mm", "angle": " deg", "stiffness": " N*mm/rad", "torque": " N*m"}.get(VARY[name], "")
+    return f"{name}={lo}{unit}:{hi}{unit}:3"
+
+
+def _atlas_cases():
+    from synth.atlas import VARY
+
+    for name in VARY:
+        for lo, hi in (("-1", "1"), ("-2", "-1"), ("1e300", "1e301"), ("5e-324", "1e-300"), ("0", "0.5")):
+            yield name, lo, hi
+
+
+@pytest.mark.parametrize("name,lo,hi", list(_atlas_cases()), ids=lambda v: str(v))
+def test_atlas_over_invalid_and_extreme_ranges(name, lo, hi, tmp_path):
+    """Every sweepable parameter over negative, zero, denormal and huge ranges: exit 0 with the invalid
+    points blank and counted, or exit 2 with one line; never an internal error."""
+    path = ROOT / ("problems/linkage_spring.toml" if name in ("crank_length", "coupler_length", "output_length",
+                                                              "output_angle", "a/l1", "b/l1", "c/l1")
+                   else "problems/soft_gripper.toml")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["atlas", str(path), "--vary", _sweep(name, lo, hi), "--out", str(tmp_path / "a"), "--json",
+                   "--resolution", "8"])
+    assert rc in (0, 2), err.getvalue()
+    if rc == 2:
+        assert err.getvalue().count("\n") == 1
+    else:
+        res = json.loads(out.getvalue(), parse_constant=lambda c: pytest.fail(c))
+        assert res["invalid_points"] <= 3 and (res["min"] is None) == (res["invalid_points"] == 3)
+
+
+def _free_parameters():
+    for p in REQUIREMENTS:
+        doc = tomllib.loads(p.read_text())
+        for name, spec in doc.get("parameters", {}).items():
+            if isinstance(spec, dict) and ("min" in spec or "max" in spec):
+                yield p, name
+
+
+@pytest.mark.parametrize("path,name", list(_free_parameters()), ids=lambda v: getattr(v, "name", v))
+def test_extreme_bounds_on_every_free_parameter(path, name, tmp_path):
+    """min or max at 1e±300 and denormals, on every free parameter of every requirements example: exit 1 or 2
+    with one line (or a design), never an internal error."""
+    doc = tomllib.loads(path.read_text())
+    spec = doc["parameters"][name]
+    unit = next((u for u in (" mm", " deg", " N*mm/rad", " N*m") if isinstance(spec.get("min", spec.get("max")), str)
+                 and spec.get("min", spec.get("max")).endswith(u.strip())), "")
+    for side, v in (("max", "1e300"), ("min", "5e-324"), ("min", "1e-300"), ("max", "1e-300")):
+        doc["parameters"][name] = {**spec, side: f"{v}{unit}" if unit else float(v)}
+        check(tmp_path, ["--json"], dumps(doc).encode(), "design")

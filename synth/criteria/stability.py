@@ -341,6 +341,8 @@ def mu_star_circles(design, nodes: int = 8) -> float:
 
 def mu_star_circles_batch(designs, nodes: int = 8) -> np.ndarray:
     """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass)."""
+    if not len(designs):
+        return np.zeros(0)
     parts = [_circles(d, nodes) for d in designs]
     m = max(p[2].shape[1] for p in parts)
     d = np.concatenate([p[0] for p in parts])

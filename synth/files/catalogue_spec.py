@@ -96,6 +96,7 @@ def parse_spec(raw, kind: str, field: str, base: Path | None = None, min_length:
     lo = lo_d if lo is None else _value(lo, kind, f"{field}.min")
     hi = hi_d if hi is None else _value(hi, kind, f"{field}.max")
     check_sign(kind, lo, f"{field}.min", raw.get("min", lo))
+    check_sign(kind, hi, f"{field}.max", raw.get("max", hi))
     start = None if st is None else _value(st, kind, f"{field}.start")
     check_bounds(field, lo, hi, start, shown=(raw.get("min", lo), raw.get("max", hi)))
     return Free(lo, hi, start)

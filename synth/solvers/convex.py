@@ -55,7 +55,11 @@ def solve(req: Requirements) -> SolveResult:
     prob = cp.Problem(obj, cons)
     solver = "CLARABEL"  # interior point, LP and QP alike; HiGHS prints a banner on stdout
     t0 = time.perf_counter()
-    prob.solve(solver=solver)
+    try:
+        prob.solve(solver=solver)
+    except cp.error.SolverError as e:  # numerically hopeless data: a failed solve, the NLP path takes over
+        return SolveResult(f"cvxpy-{solver}", False, "SOLVER_ERROR", lo + 0.5 * span, message=str(e)[:200],
+                           wall_time_s=time.perf_counter() - t0)
     wall = time.perf_counter() - t0
     ok = prob.status == cp.OPTIMAL
     zv = np.asarray(z.value if z.value is not None else np.full(len(lo), 0.5)).ravel()
