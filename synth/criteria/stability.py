@@ -307,7 +307,9 @@ def _gauss(n: int):
 def _breakpoints(design, runs) -> np.ndarray:
     """Radii d where the events on the circle change their structure (exits, rays, curve ends)."""
     l1, l2 = design.l1, design.l2
-    out = [abs(l1 - l2), l1, l1 + l2]
+    # d² = l1² − l2²: where an exit turns from closing- to opening-ejection (θ2 rises at the exit iff
+    # σ (d² − l1² + l2²) > 0); not a break of μ*, but of the split, which Gauss-Legendre must not straddle
+    out = [abs(l1 - l2), l1, l1 + l2, math.sqrt(max(l1 * l1 - l2 * l2, 0.0))]
     arcs = design.allowed_arcs()
     for tl in _rays(arcs):
         out += [abs(l1 * math.sin(tl)), math.sqrt(max(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(tl), 0.0))]
@@ -339,17 +341,18 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     return float(mu_star_circles_batch([design], nodes)[0])
 
 
-def mu_star_circles_batch(designs, nodes: int = 8) -> np.ndarray:
-    """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass)."""
+def mu_star_circles_batch(designs, nodes: int = 8, parts: bool = False) -> np.ndarray:
+    """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
+    an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles."""
     if not len(designs):
-        return np.zeros(0)
-    parts = [_circles(d, nodes) for d in designs]
-    m = max(p[2].shape[1] for p in parts)
-    d = np.concatenate([p[0] for p in parts])
-    wd = np.concatenate([p[1] for p in parts])
-    sizes = [len(p[0]) for p in parts]
+        return np.zeros((0, 4) if parts else 0)
+    circ = [_circles(d, nodes) for d in designs]
+    m = max(p[2].shape[1] for p in circ)
+    d = np.concatenate([p[0] for p in circ])
+    wd = np.concatenate([p[1] for p in circ])
+    sizes = [len(p[0]) for p in circ]
     E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
-    for (_, _, e, k), i in zip(parts, np.cumsum([0] + sizes)):
+    for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
         E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
     l1 = np.repeat([q.l1 for q in designs], sizes)[:, None]
     l2 = np.repeat([q.l2 for q in designs], sizes)[:, None]
@@ -379,9 +382,18 @@ def mu_star_circles_batch(designs, nodes: int = 8) -> np.ndarray:
     stable = (sigma != 0) & (dest != EXIT)
     G, G_pi = _circle_measure(np.nan_to_num(E), dd * dd + l1 * l1, 2 * dd * l1)
     meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
-    per_circle = wd * np.where(stable, meas, 0.0).sum(axis=1)
-    out = np.bincount(np.repeat(np.arange(len(designs)), sizes), per_circle, minlength=len(designs))
-    return np.clip(out, 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 1e-4)
+    owner = np.repeat(np.arange(len(designs)), sizes)
+
+    def total(mask):
+        return np.bincount(owner, wd * np.where(mask, meas, 0.0).sum(axis=1), minlength=len(designs))
+
+    if not parts:
+        return np.clip(total(stable), 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 1e-4)
+    # ejected: θ2 rises at the exit (closing) iff σ (d² − l1² + l2²) > 0, as the grid's rule
+    closing_exit = sigma * (dd * dd - l1 * l1 + l2 * l2) > 0
+    ejected = (sigma != 0) & (dest == EXIT)
+    out = np.stack([total(stable), total(ejected & closing_exit), total(ejected & ~closing_exit)], axis=1)
+    return np.column_stack([out, np.clip(1.0 - out.sum(axis=1), 0.0, 1.0)])  # the rest never settles
 
 
 def _circles(design, nodes: int):
@@ -390,7 +402,9 @@ def _circles(design, nodes: int):
     _check_periodic(design)
     l1, l2 = design.l1, design.l2
     arcs = design.allowed_arcs()
-    _, _, runs = _equilibrium_runs(design, 2049)  # 1025 samples miss thin slivers by ~3e-4
+    # as the grid: 4097 samples over the full circle, 2049 within limits (2049 over the full circle missed a
+    # sliver of a four-bar's curve by 7e-4 of μ*; 1025 within limits miss ~3e-4; benchmarks/RESULTS.md)
+    _, _, runs = _equilibrium_runs(design, 4097 if arcs is None else 2049)
     br = _breakpoints(design, runs)
     x, w = _gauss(nodes)
     a, b = br[:-1, None], br[1:, None]

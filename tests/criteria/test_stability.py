@@ -167,3 +167,18 @@ def test_circle_quadrature_on_random_tendons(alpha, l2):
     d = Design(Finger(1.0, l2), Tendon(1.0, alpha))
     assert mu_star_circles(d) == pytest.approx(mu_star(d, 400).mu_star, abs=3e-3)
     assert mu_star_circles(d) == pytest.approx(mu_star_circles(d.scaled(0.05)), abs=1e-9)
+
+
+def test_circles_split_closing_and_opening_as_the_converged_grid():
+    """Fig. 6's finger: the circles' closing- and opening-ejection shares against the grid at 1600 cells.
+    They disagreed by 0.003 while d² = l1² − l2², where an exit turns from closing to opening, was not a
+    breakpoint of the d quadrature (Gauss-Legendre straddled the jump)."""
+    from synth.criteria.stability import mu_star, mu_star_circles_batch
+    from synth.files.finger_file import load_analysis
+    from tests.test_cli import ROOT
+
+    d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
+    c = mu_star_circles_batch([d], parts=True)[0]
+    g = mu_star(d, 1600)
+    assert c == pytest.approx([g.mu_star, g.closing_ejection, g.opening_ejection, g.never_settles], abs=5e-5)
+    assert c.sum() == pytest.approx(1.0, abs=1e-4)
