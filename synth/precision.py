@@ -16,7 +16,7 @@ import numpy as np
 from .design import Design
 from .errors import SynthError
 from .parameters import BY_NAME, design_dict
-from .problem import Fixed, Requirements
+from .problem import Requirements
 from .verify import Verification, verify
 
 MAX_COMBINATIONS = 256  # neighbouring grid points verified at most (2^8: eight rounded parameters)
@@ -133,15 +133,3 @@ def round_design(req: Requirements, x, ver: Verification, check=verify) -> tuple
     if "pulley_ratio" in names:  # shown as the part the workshop makes
         r.moved["distal_pulley_radius"] = (float(fixed["r2"]), float(req.values(z)["r2"]))
     return z, v, r
-
-
-def on_grid(req: Requirements, d: Design) -> list[str]:
-    """Free parameters of ``d`` that are off the grid (for the tests and the text)."""
-    off = []
-    for n in req.free_names():
-        p = BY_NAME[n]
-        step = _step(req, n) if n != "pulley_ratio" else req.build.precision
-        v = p.get(d) if n != "pulley_ratio" else d.transmission.r2
-        if step is not None and not isinstance(req.params[n], Fixed) and abs(v / step - round(v / step)) > 1e-6:
-            off.append(n)
-    return off

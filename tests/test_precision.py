@@ -5,7 +5,7 @@ import math
 import pytest
 
 from synth.files.requirements_file import load_requirements
-from synth.precision import on_grid
+from synth.parameters import BY_NAME
 from synth.synthesize import synthesize
 from synth.verify import verify
 from tests.test_cli import ROOT, run
@@ -39,7 +39,10 @@ def test_a_free_pulley_ratio_rounds_r2(tmp_path):
     req = load_requirements(p)
     out = synthesize(req)
     d = out.req.design(out.result.x)
-    assert out.success and on_grid(req, d) == []
+    assert out.success
+    for name in req.free_names():  # every free length on the 0.25 mm grid; the ratio through r2
+        v = d.transmission.r2 if name == "pulley_ratio" else BY_NAME[name].get(d)
+        assert v / 2.5e-4 == pytest.approx(round(v / 2.5e-4), abs=1e-6), name
     assert d.transmission.r2 / 2.5e-4 == pytest.approx(round(d.transmission.r2 / 2.5e-4), abs=1e-9)
     assert out.verification.ok and out.rounding.met
 

@@ -182,17 +182,15 @@ def view(body: dict, limits: Limits) -> dict:
     values = body.get("set") or {}
     if not isinstance(values, dict):
         raise InputError("set", values, "must map parameter names to SI values", 'e.g. {"distal_pulley_radius": 0.004}')
-    if values or "theta2_limits" in body:
-        lim = body["theta2_limits"] if "theta2_limits" in body else f.design.finger
-        if isinstance(lim, list) and len(lim) == 2 and all(isinstance(x, (int, float)) for x in lim):
-            f = api.with_parameters(f, values, tuple(lim))
-        elif lim is None:
-            f = api.with_parameters(f, values, None)
-        elif lim is f.design.finger:
-            f = api.with_parameters(f, values)
-        else:
+    if "theta2_limits" in body:
+        lim = body["theta2_limits"]
+        if not (lim is None or isinstance(lim, list) and len(lim) == 2
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in lim)):
             raise InputError("theta2_limits", lim, "must be [min, max] in rad, or null for the full circle",
                              "e.g. [0, 1.745]")
+        f = api.with_parameters(f, values, None if lim is None else tuple(lim))
+    elif values:
+        f = api.with_parameters(f, values)
     i = body.get("contact", 0)
     n = len(f.contacts)
     if n and (isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < n):
