@@ -326,12 +326,13 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     return atomic(path, lambda tmp: write(f.design, th, fmt, tmp, title))
 
 
-def robust(finger, samples: int = 2000, seed: int = 12345, progress=None) -> RobustResult:
+def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table.
-    ``progress(done, total)``: the samples whose μ* is computed."""
+    ``progress(done, total)``: the samples whose μ* is computed; ``executor``: a concurrent.futures executor for
+    their μ* (e.g. a dask.distributed ``Client.get_executor()``); the results do not depend on it."""
     if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
         raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
-    return robust_report(_finger(finger), samples, seed, progress)
+    return robust_report(_finger(finger), samples, seed, progress, executor)
 
 
 def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:

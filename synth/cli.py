@@ -239,8 +239,9 @@ def _robust(args) -> int:
     from .report import robust_summary
 
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    executor = _dask_executor(args.scheduler) if args.scheduler else None
     with _progress(args, args.samples, "sample") as bar:
-        res = robust(args.file, args.samples, args.seed, bar)
+        res = robust(args.file, args.samples, args.seed, bar, executor)
     report = res.to_dict()
     if plot_dir is not None:
         from .plots import robust_figures, save
@@ -388,6 +389,8 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("robust", help="a finger file's [tolerances]: Monte Carlo, worst case and sensitivities")
     r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
     r.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples (scrambled Sobol; default 2000)")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="compute the samples' mu* on a dask.distributed cluster "
+                   "(pip install dask[distributed]); the results are the same")
     r.add_argument("--seed", type=_seed, default=12345, help="seed of the Sobol scrambling (default 12345)")
     _output_args(r, "histograms and a tornado chart of the sensitivities into DIR")
     r.set_defaults(run=_robust)

@@ -160,16 +160,17 @@ def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict
     return probability, worst
 
 
-def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None) -> RobustResult:
+def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file (a
-    :class:`synth.files.finger_file.AnalysisInput`). ``progress(done, total)``: the samples whose μ* is computed."""
+    :class:`synth.files.finger_file.AnalysisInput`). ``progress(done, total)``: the samples whose μ* is computed;
+    ``executor``: where their μ* batches run (e.g. a dask.distributed cluster; default here)."""
     tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()
     P = tol.samples(samples, seed)
     vals = tol.evaluate(P)
     t_mc = time.perf_counter() - t0
     t0 = time.perf_counter()
-    mu = tol.mu_star(P, progress)  # the slow part: about 1-2 ms a sample
+    mu = tol.mu_star(P, progress, executor=executor)  # the slow part: about 1 ms a sample
     t_mu = time.perf_counter() - t0
     nom = tol.evaluate(tol.nominal[None, :])
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None

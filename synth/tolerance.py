@@ -27,6 +27,7 @@ from .statics import spring_torque
 SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
 GRID = 241  # θ2 samples of the margins over the range (the NLPs use GRID_NLP)
 GRID_NLP = 61
+IN_FLIGHT = 16  # μ* batches submitted to an executor and not yet collected
 CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
 
 
@@ -128,22 +129,37 @@ class Toleranced:
                     out[k][bad] = np.nan
         return out
 
-    def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250) -> np.ndarray:
-        """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of
-        ``chunk`` designs, each reported to ``progress(done, total)``."""
+    def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250, executor=None) -> np.ndarray:
+        """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of ``chunk``
+        designs, each reported to ``progress(done, total)``. ``executor`` (e.g. a dask.distributed
+        ``Client.get_executor()``) computes the batches, at most IN_FLIGHT at a time: memory stays bounded, and
+        the batches, and so the results, are the same whatever the number of workers."""
         out = np.full(len(P), np.nan)
+        pending = []  # (indices, end of the batch, future), in submission order
+
+        def collect(idx, end, values):
+            out[idx] = values
+            if progress:
+                progress(end, len(P))
+
         for start in range(0, len(P), chunk):
+            end = min(start + chunk, len(P))
             designs, idx = [], []
-            for j in range(start, min(start + chunk, len(P))):
+            for j in range(start, end):
                 try:
                     designs.append(self.req.design(P[j]))
                     idx.append(j)
                 except SynthError:
                     pass
-            if designs:
-                out[idx] = mu_star_circles_batch(designs)
-            if progress:
-                progress(min(start + chunk, len(P)), len(P))
+            if executor is None:
+                collect(idx, end, mu_star_circles_batch(designs))
+                continue
+            pending.append((idx, end, executor.submit(mu_star_circles_batch, designs)))
+            while len(pending) >= IN_FLIGHT:
+                i, e, fu = pending.pop(0)
+                collect(i, e, fu.result())
+        for i, e, fu in pending:
+            collect(i, e, fu.result())
         return out
 
     # -- sampling --------------------------------------------------------------------------------

@@ -315,3 +315,19 @@ def test_robust_synthesis_keeps_min_mu_star_at_the_corners(tmp_path, capsys):
     rc, out, _ = run(capsys, "design", p, "--json")
     a0 = json.loads(out)["design"]["pulley_ratio"]
     assert rc == 0 and a0 > a + 0.005 and mu(a0 + 0.01) < 0.9 - 1e-3
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_monte_carlo_on_dask_gives_the_local_result(workers):
+    """μ* of the samples on a dask.distributed cluster, batches at most IN_FLIGHT ahead: the same numbers as here,
+    whatever the number of workers."""
+    distributed = pytest.importorskip("dask.distributed")
+    inp = load_analysis(LINKAGE)
+    local = robust(inp, samples=600)
+    seen = []
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = robust(inp, samples=600, executor=client.get_executor(), progress=lambda d, n: seen.append(d))
+    assert np.array_equal(local.values["mu_star"], remote.values["mu_star"], equal_nan=True)
+    assert local.to_dict()["quantities"] == remote.to_dict()["quantities"]
+    assert seen == sorted(seen) and seen[-1] == 600  # progress as the batches come back, in order
