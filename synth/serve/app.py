@@ -102,7 +102,8 @@ async def _body(request: Request, limits: Limits, allowed: tuple[str, ...] = ("t
     """The JSON object of a request body, read at most ``limits.body_bytes``, with keys from ``allowed`` only."""
     size = request.headers.get("content-length")
     if size is not None and (not size.isdigit() or int(size) > limits.body_bytes):
-        raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
+        raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB; send the file's text "
+                           "alone (no file needs that much)")
     chunks, n = [], 0
     async for chunk in request.stream():
         n += len(chunk)
