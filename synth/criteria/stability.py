@@ -94,7 +94,8 @@ def _equilibrium_runs(design, m: int):
     key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
     edge = np.flatnonzero(np.diff(np.r_[0.0, key, 0.0]))  # where the direction (or validity) changes
     runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
-    beyond = ok & np.isfinite(e) & (e > design.l2)  # samples where the curve has left the phalanx
+    beyond = ok & np.isfinite(e) & (e > design.l2)  # samples where the curve has left the phalanx at its tip
+    below = ok & np.isfinite(e) & (e <= 0)  # ... or at O1, through k2 = 0
 
     def tip(i_in, i_out):
         """Where the curve crosses k2 = l2 between two samples (e linear between them): (d, λ)."""
@@ -102,11 +103,20 @@ def _equilibrium_runs(design, m: int):
         x, y = contact_point(design.l2, th[i_in] + t * (th[i_out] - th[i_in]), design.l1)
         return math.hypot(x, y), math.atan2(y, x)
 
+    def end(i_in, i_out):
+        """Where the curve leaves the phalanx between two samples: at the tip, or at O1 (k2 = 0: d = l1, λ = 0;
+        without this end, the circles just off d = l1, which the quadrature weights most, miss their crossing)."""
+        if 0 <= i_out < m and beyond[i_out]:
+            return [tip(i_in, i_out)]
+        if 0 <= i_out < m and below[i_out]:
+            return [(design.l1, 0.0)]
+        return []
+
     out = []
     for i, j in runs:
         d_run, l_run = D[i:j + 1], lam[i:j + 1]
-        head = [tip(i, i - 1)] if i > 0 and beyond[i - 1] else []  # end the run on the exit circle,
-        tail = [tip(j, j + 1)] if j + 1 < m and beyond[j + 1] else []  # not at the last sample inside
+        head = end(i, i - 1)  # end the run where the curve leaves the phalanx,
+        tail = end(j, j + 1)  # not at the last sample on it
         if head or tail:
             ends = np.array(head + tail).reshape(-1, 2)
             d_full = np.concatenate([ends[:len(head), 0], d_run, ends[len(head):, 0]])

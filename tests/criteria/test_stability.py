@@ -182,3 +182,23 @@ def test_circles_split_closing_and_opening_as_the_converged_grid():
     g = mu_star(d, 1600)
     assert c == pytest.approx([g.mu_star, g.closing_ejection, g.opening_ejection, g.never_settles], abs=5e-5)
     assert c.sum() == pytest.approx(1.0, abs=1e-4)
+
+
+def test_a_curve_that_leaves_through_o1_is_followed_to_it():
+    """A full-circle four-bar whose equilibrium curve leaves the phalanx at O1 (k2 = 0): its runs must end at O1
+    (d = l1, λ = 0), else the circles just off d = l1, where the quadrature puts most nodes, miss their crossing.
+    Circles against the grid at 1600 cells were 5.4e-4 apart before; they now agree to 1.5e-4 in every share."""
+    from synth.criteria.stability import _equilibrium_runs, mu_star, mu_star_circles_batch
+    from synth.design import Design, Spring
+    from synth.finger import Finger
+    from synth.transmissions import Linkage
+
+    d = Design(Finger(0.05, 0.06908725825825462), Linkage(0.03108213233275043, 0.05210446042085149,
+                                                          0.01512709041935802, 2.5277450112086743, "right"),
+               Spring(0, 0), 0.3)
+    _, _, runs = _equilibrium_runs(d, 4097)
+    assert any(np.isclose(r[0][0], d.l1, rtol=0, atol=1e-15) or np.isclose(r[0][-1], d.l1, rtol=0, atol=1e-15)
+               for r in runs)
+    c = mu_star_circles_batch([d], parts=True)[0]
+    g = mu_star(d, 1600)
+    assert c == pytest.approx([g.mu_star, g.closing_ejection, g.opening_ejection, g.never_settles], abs=1.5e-4)
