@@ -13,7 +13,7 @@ import numpy as np
 from .criteria.ejection import ejection_report
 from .criteria.interference import LINK_NAMES, RULE, Clearance, clearance, transmission_range
 from .criteria.isotropy import Box, kappa, kappa_stats, sensitivity
-from .criteria.stability import DEFAULT_RESOLUTION, GraspStatePlane, mu_star
+from .criteria.stability import DEFAULT_RESOLUTION, GraspStatePlane, grasp_state_plane, mu_star_shares
 from .design import Design
 from .finger import in_arcs
 from .parameters import design_dict
@@ -80,7 +80,7 @@ class Analysis:
     mu_star_closing_ejection: float  #: fraction of W ejected while closing
     mu_star_opening_ejection: float  #: fraction of W ejected while opening
     mu_star_never_settles: float  #: fraction of W that never settles
-    mu_star_resolution: int  #: k2 cells of the grasp-state grid behind μ*
+    mu_star_resolution: int  #: k2 cells of the grasp-state picture (μ* and its parts come from the circles)
     closing_ejection_free: bool  #: f1 ≥ 0 at the fingertip over the whole range (max e(θ2) < l2)
     equilibrium_curve_max: float | None  #: max e(θ2) [m] (None: f1 never vanishes on the phalanx)
     equilibrium_curve_max_theta2: float | None  #: θ2 [rad] of that maximum
@@ -90,7 +90,7 @@ class Analysis:
     transmission_angle: tuple[float, float] | None = None  #: four-bar: (min, max) γ at B over the range [rad]
     actuator_force: float | None = None  #: tendon tension Ta/r1, or the force at a four-bar's crank pin Ta/a [N]
     clearance: Clearance | None = None  #: links to the palm and objects [m] (None: neither in the file)
-    plane: GraspStatePlane | None = field(default=None, repr=False, compare=False)  #: the grid behind μ* (Fig. 6)
+    plane: GraspStatePlane | None = field(default=None, repr=False, compare=False)  #: the grasp-state picture (Fig. 6), on the grid
 
     @property
     def warnings(self) -> tuple[str, ...]:
@@ -211,7 +211,7 @@ def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: fl
                    resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None) -> Analysis:
     """The analysis of design `d` at `contacts`, κ over `box` (None: no κ statistics), and the clearance of its
     links to the cylinders ``objects`` and the palm line y = ``palm`` [m]."""
-    mu = mu_star(d, resolution)
+    mu = mu_star_shares(d)
     ej = ejection_report(d)
     ks = None if box is None else kappa_stats(d, box, tolerance)
     kap = None if ks is None else KappaResult(ks.max, ks.min, ks.mean, ks.negative_force_fraction, ks.tolerance,
@@ -221,4 +221,5 @@ def analyze_design(d: Design, contacts=(), box: Box | None = None, tolerance: fl
                     mu.mu_star, mu.closing_ejection, mu.opening_ejection, mu.never_settles, resolution,
                     ej.closing_ejection_free, ej.equilibrium_curve_max, ej.equilibrium_curve_max_theta2,
                     ej.opening_ejection_prevented_by_limit, kap, contact_results(d, contacts),
-                    transmission_range(d), actuator_force(d), clearance(d, objects, palm), mu.plane)
+                    transmission_range(d), actuator_force(d), clearance(d, objects, palm),
+                    grasp_state_plane(d, resolution))

@@ -21,7 +21,7 @@ from matplotlib.patches import Arc, Circle, Patch
 from matplotlib.ticker import MaxNLocator
 
 from .criteria.ejection import theta2_samples
-from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, mu_star
+from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane, mu_star_shares
 from .export.sketch import finger_sketch
 from .files.finger_file import Contact
 from .files.output import atomic
@@ -190,8 +190,8 @@ CAPTION = ("Arrows: the way the contact point slides once the proximal contact i
 def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int = 7):
     """Regions by fate, the equilibrium curve, and contact trajectories (level sets of d) with arrows.
     Returns the legend handles of the fates present."""
-    m = mu_star(design, resolution)
-    p = m.plane
+    m = mu_star_shares(design)  # the numbers: the circles; the picture: the grid
+    p = grasp_state_plane(design, resolution)
     th, k2 = np.degrees(p.theta2), p.k2 / design.l2
     ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest",
                   gid="fates")

@@ -9,7 +9,7 @@ import numpy as np
 
 from .criteria.ejection import ejection_report
 from .criteria.interference import clearance, transmission_range
-from .criteria.stability import mu_star
+from .criteria.stability import mu_star_shares
 from .errors import SynthError
 from .finger import TWO_PI, cylinder_contact
 from .problem import CylinderTarget, Requirements, blocks
@@ -185,7 +185,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     mu_val, parts = None, None
     if with_mu_star or req.min_mu_star is not None:
         try:
-            mu = mu_star(d)
+            mu = mu_star_shares(d)
             mu_val, parts = mu.mu_star, mu.parts
         except SynthError:
             pass

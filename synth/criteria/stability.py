@@ -337,6 +337,16 @@ def _breakpoints(design, runs) -> np.ndarray:
     return np.unique(np.clip(out + [lo, hi], lo, hi))
 
 
+def mu_star_shares(design, nodes: int = 8) -> MuStar:
+    """μ* and the other fates' shares of W by the circle quadrature (the one μ* every command reports), with the
+    grid's plane left out (``plane`` None: draw it with :func:`grasp_state_plane`)."""
+    s, c, o, _ = (max(float(x), 0.0) for x in mu_star_circles_batch([design], nodes, parts=True)[0])
+    total = s + c + o
+    if total > 1.0:  # the quadrature's error (< 1e-4): the shares of W are shares, summing to 1
+        s, c, o = s / total, c / total, o / total
+    return MuStar(s, c, o, max(0.0, 1.0 - (s + c + o)), None)
+
+
 def mu_star_circles(design, nodes: int = 8) -> float:
     """μ* (eq. 17) as ∫ over d of the stable measure of each circle |OP| = d, divided by |W|.
 
@@ -345,8 +355,7 @@ def mu_star_circles(design, nodes: int = 8) -> float:
     dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
     integrals. The d integral is Gauss–Legendre with `nodes` points between structural breakpoints
     (graded towards d = l1, where d/k2 is singular). At 8 nodes it is within 1e-4 of its converged
-    value (tests/criteria/test_stability.py). Only μ* itself: the split of the rest into closing- and
-    opening-ejection still comes from the grid (:func:`mu_star`).
+    value (tests/criteria/test_stability.py); :func:`mu_star_shares` gives the split of the rest too.
     """
     return float(mu_star_circles_batch([design], nodes)[0])
 

@@ -2,7 +2,8 @@
 
 μ* (eq. 17) is an area fraction with no useful derivative, so the NLP maximises (or bounds) a
 B-spline interpolant of it over the free parameters instead, and the result is re-checked with the
-exact μ*. Grids are built with the fast event method, up to three free parameters.
+exact μ*. Grids are built with the circle quadrature (the μ* every command reports), up to three free
+parameters.
 """
 from __future__ import annotations
 
@@ -10,11 +11,12 @@ import itertools
 
 import numpy as np
 
-from ..criteria.stability import mu_star
+from ..criteria.stability import mu_star_circles_batch
 from ..errors import InputError, SynthError
 from ..problem import Requirements
 
 MAX_DIMS = 3
+BATCH = 128  # designs whose μ* the circles compute in one array pass
 
 
 def points_per_axis(n_free: int) -> int:
@@ -25,7 +27,7 @@ def points_per_axis(n_free: int) -> int:
 class MuStarSurrogate:
     """μ~(x) ≈ μ*(design(x)) on the box of the free parameters (SI)."""
 
-    def __init__(self, req: Requirements, resolution: int = 40, progress=None):
+    def __init__(self, req: Requirements, progress=None):
         names = req.free_names()
         if not 1 <= len(names) <= MAX_DIMS:
             raise InputError("objective", req.objective,
@@ -35,14 +37,19 @@ class MuStarSurrogate:
         n = points_per_axis(len(names))
         self.axes = [np.linspace(a, b, n) for a, b in zip(lo, hi)]
         vals = np.zeros([n] * len(names))
-        for k, idx in enumerate(itertools.product(range(n), repeat=len(names))):
-            x = np.array([ax[i] for ax, i in zip(self.axes, idx)])
-            try:
-                vals[idx] = mu_star(req.design(x), resolution).mu_star
-            except SynthError:
-                vals[idx] = 0.0  # cannot be built there (e.g. the linkage does not close)
+        cells = list(itertools.product(range(n), repeat=len(names)))
+        for start in range(0, len(cells), BATCH):  # μ* by the circles, a batch of designs at a time
+            designs, where = [], []
+            for idx in cells[start:start + BATCH]:
+                try:
+                    designs.append(req.design(np.array([ax[i] for ax, i in zip(self.axes, idx)])))
+                    where.append(idx)
+                except SynthError:
+                    vals[idx] = 0.0  # cannot be built there (e.g. the linkage does not close)
+            for idx, v in zip(where, mu_star_circles_batch(designs)):
+                vals[idx] = v
             if progress:
-                progress(k + 1, n ** len(names))
+                progress(min(start + BATCH, len(cells)), len(cells))
         self.values = vals
         import casadi as ca
 
