@@ -87,6 +87,14 @@ class ParetoFront:
         return tuple(p.objectives for p in self.points)
 
     @property
+    def trade_off(self) -> bool:
+        """The points differ on the first two objectives by more than round-off (else: one design is best on both)."""
+        def spread(v):
+            return max(v) - min(v) > 1e-7 * max(1.0, max(map(abs, v)))
+        xs, ys = ([p.objectives[o.name] for p in self.points] for o in self.objectives[:2])
+        return len(self.points) > 1 and (spread(xs) or spread(ys))
+
+    @property
     def designs(self) -> tuple[Design, ...]:
         """Each point's design."""
         return tuple(p.design for p in self.points)

@@ -542,7 +542,7 @@ def pareto_figure(r, free: list[str]):
     ax.grid(alpha=0.25)
     for axis in (ax.xaxis, ax.yaxis):
         axis.get_major_formatter().set_useOffset(False)  # no "1e-12+4.7269": the values themselves
-    if no_trade_off(x, y):
+    if not r.trade_off:
         ax.set_title(f"no trade-off between {names[0]} and {names[1]}: one design is best on both", fontsize=9)
         ax.text(0.5, 0.5, f"{len(x)} verified point{'s' * (len(x) != 1)}, all the same design\n"
                 f"{names[0]} = {x[0]:.4g} {ux}, {names[1]} = {y[0]:.4g} {uy}", transform=ax.transAxes,
@@ -563,10 +563,3 @@ def pareto_figure(r, free: list[str]):
             cell.set_height(cell.get_height() * 2.2)  # two-line headers
     tab.set_title("design parameters of each point", fontsize=9)
     return fig
-
-
-def no_trade_off(x, y) -> bool:
-    """The front's points are one point: their spread is round-off of the values."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    tol = lambda v: 1e-7 * max(1.0, float(np.abs(v).max()))  # noqa: E731
-    return len(x) < 2 or (np.ptp(x) <= tol(x) and np.ptp(y) <= tol(y))

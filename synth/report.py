@@ -451,9 +451,7 @@ def pareto_summary(r, free: list[str]) -> str:
         L.append(("* " if i == r.knee else "  ") + "".join(f"{c:>24s}" for c in cells))
     unit = {o.name: o.unit for o in r.objectives}
     ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in r.reference.items())
-    xs = [p.objectives[r.objectives[0].name] for p in r.points]
-    ys = [p.objectives[r.objectives[1].name] for p in r.points]
-    if max(xs) - min(xs) <= 1e-7 * max(1.0, max(map(abs, xs))) and max(ys) - min(ys) <= 1e-7 * max(1.0, max(map(abs, ys))):
+    if not r.trade_off:
         L += ["", f"no trade-off between {r.objectives[0].name} and {r.objectives[1].name}: one design is best on both "
               "(the hypervolume of a single point means nothing)"]
     else:

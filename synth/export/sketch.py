@@ -12,7 +12,7 @@ from html import escape
 
 import numpy as np
 
-from ..transmissions.linkage import closure
+from ..criteria.interference import link_points
 
 MM = 1e3
 ARROW_SHARE = 0.4  # the larger contact force is drawn 0.4 l1 long
@@ -114,11 +114,6 @@ class Sketch:
         return "".join(out)
 
 
-def _rot(v, a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-
-
 def _tuple(p) -> tuple[float, float]:
     return (float(p[0]), float(p[1]))
 
@@ -130,8 +125,10 @@ def finger_sketch(design, contact=None, theta1: float = 0.0, obj=None, palm: flo
     th2 = contact.theta2 if contact is not None else 0.0
     e1 = np.array([math.cos(theta1), math.sin(theta1)])
     e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
-    O, O1 = np.zeros(2), l1 * e1
-    tip = O1 + l2 * e2
+    links = {k: (MM * np.array(p, float), MM * np.array(q, float) if not k.startswith("pulley") else q)
+             for k, (p, q) in link_points(design, theta1, th2).items()}  # where each link is, in mm
+    O, O1 = links["proximal"]
+    tip = links["distal"][1]
     pts = [O, O1, tip]
     t = design.transmission
     pulleys, tendon, linkage = (), (), ()
@@ -151,8 +148,7 @@ def finger_sketch(design, contact=None, theta1: float = 0.0, obj=None, palm: flo
         pts += list(path) + [O + r1 * np.array(v) for v in ((1, 1), (-1, -1))] + \
             [O1 + r2 * np.array(v) for v in ((1, 1), (-1, -1))]
     else:
-        cl = closure(th2, design.l1, t.a, t.b, t.c, t.psi, t.sigma)
-        A, B = _rot((cl.Ax * MM, cl.Ay * MM), theta1), _rot((cl.Bx * MM, cl.By * MM), theta1)
+        A, B = links["coupler"]
         linkage = tuple(_tuple(p) for p in (O, A, B, O1))
         pts += [A, B]
     limits = None
