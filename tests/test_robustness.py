@@ -142,7 +142,7 @@ def test_max_mu_star_without_targets(tmp_path, capsys):
     rc, out, err = run(capsys, "design", p, "--json")
     r = json.loads(out)
     assert rc == 0, err
-    assert r["verification"]["mu_star"] == pytest.approx(1.0) and "forces.min" not in r["requirements"]
+    assert r["verification"]["mu_star"] == pytest.approx(1.0, abs=5e-5) and "forces.min" not in r["requirements"]
 
 
 @pytest.mark.parametrize("old,new,field", [

@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import InputError
 from ..finger import TWO_PI, contact_point, in_arcs
 from ..statics import proximal_moment
+from ..transmissions.tendon import ratio
 from .ejection import equilibrium_k2
 
 OUTSIDE, STABLE, CLOSING, OPENING, NEVER = 0, 1, 2, 3, 4
@@ -115,14 +116,14 @@ def _equilibrium_runs(design, m: int):
     out = []
     for i, j in runs:
         d_run, l_run = D[i:j + 1], lam[i:j + 1]
-        head = end(i, i - 1)  # end the run where the curve leaves the phalanx,
-        tail = end(j, j + 1)  # not at the last sample on it
+        s = np.sign(d_run[-1] - d_run[0])
+        # end the run where the curve leaves the phalanx, not at the last sample on it; an end that does not carry
+        # on the run's direction (a tangency, or a sample already at O1) is left off, the other end kept
+        head = [p for p in end(i, i - 1) if s * (d_run[0] - p[0]) > 0]
+        tail = [p for p in end(j, j + 1) if s * (p[0] - d_run[-1]) > 0]
         if head or tail:
-            ends = np.array(head + tail).reshape(-1, 2)
-            d_full = np.concatenate([ends[:len(head), 0], d_run, ends[len(head):, 0]])
-            l_full = np.concatenate([ends[:len(head), 1], l_run, ends[len(head):, 1]])
-            if np.all(np.diff(d_full) > 0) or np.all(np.diff(d_full) < 0):  # else a tangency: drop the ends
-                d_run, l_run = d_full, l_full
+            d_run = np.concatenate([[p[0] for p in head], d_run, [p[0] for p in tail]])
+            l_run = np.concatenate([[p[1] for p in head], l_run, [p[1] for p in tail]])
         l_run = _unwrap(l_run)
         if d_run[-1] < d_run[0]:
             d_run, l_run = d_run[::-1], l_run[::-1]
@@ -296,22 +297,42 @@ def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
 
 # -- μ* by quadrature over the circles |OP| = d ------------------------------------------------------
 EXIT, STOP, EQUILIBRIUM = 1, 2, 3  # kinds of event on a circle
-GRADING = 8  # intervals graded towards d = l1 (4^-1 .. 4^-8 of l1 away)
+GRADING = 4  # intervals graded towards d = l1 (4^-1 .. 4^-4 of l1 away)
+_GRADED = 1 + np.array([s * 4.0 ** -k for k in range(1, GRADING + 1) for s in (-1, 1)])  # × l1
+NODES = 6  # Gauss nodes per interval: within 5e-5 of converged, 1e-4 on a tabulated curve (tests/criteria)
 
 
-def _circle_measure(lam, A, B):
-    """G(λ) = ∫₀^λ dλ'/√(A − B cos λ') for λ in [−π, π] (incomplete elliptic integral of the 1st kind),
-    and G(π). A − B cos λ = (A + B)(1 − m cos²(λ/2)), m = 2B/(A + B); ψ = π/2 − |λ|/2 gives F(ψ|m)."""
+def _circle_measure(E, A, B, pairs: int):
+    """G(λ) = ∫₀^λ dλ'/√(A − B cos λ') at each event λ in [−π, π] of E (0 where NaN), and G(π), per row.
+
+    An incomplete elliptic integral of the 1st kind: A − B cos λ = (A + B)(1 − m cos²(λ/2)),
+    m = 2B/(A + B), and ψ = π/2 − |λ|/2 gives F(ψ|m). G is odd: the first ``pairs`` column pairs of E
+    are events ±λ, and only their first column is integrated."""
     from scipy.special import ellipk, ellipkinc
 
     m = np.minimum(2 * B / (A + B), 1 - 1e-16)
     c = 2 / np.sqrt(A + B)
-    return np.sign(lam) * c * (ellipk(m) - ellipkinc(np.pi / 2 - np.abs(lam) / 2, m)), c * ellipk(m)
+    K = ellipk(m)
+    own = np.r_[np.arange(0, 2 * pairs, 2), np.arange(2 * pairs, E.shape[1])]  # columns integrated
+    X = E[:, own]
+    ok = ~np.isnan(X)
+    r, k = np.nonzero(ok)
+    g = np.zeros(X.shape)
+    x = X[r, k]
+    g[r, k] = np.sign(x) * c[r, 0] * (K[r, 0] - ellipkinc(np.pi / 2 - np.abs(x) / 2, m[r, 0]))
+    G = np.empty(E.shape)
+    G[:, own] = g
+    G[:, 1:2 * pairs:2] = -g[:, :pairs]
+    return G, c * K
 
 
 @functools.lru_cache(maxsize=8)
 def _gauss(n: int):
-    return np.polynomial.legendre.leggauss(n)
+    """Gauss–Legendre on [−1, 1] through t ↦ sin(πt/2): nodes crowd both ends, where events appear or vanish as
+    √(d − d0) (a circle meets an end of the curve, the exit circle, a ray tangentially), so that the integrand is
+    smooth in t."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return np.sin(np.pi / 2 * x), w * (np.pi / 2) * np.cos(np.pi / 2 * x)
 
 
 def _breakpoints(design, runs) -> np.ndarray:
@@ -332,87 +353,183 @@ def _breakpoints(design, runs) -> np.ndarray:
         if 0 < e <= l2:
             out.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
     # d/k2 is singular at O1 (d = l1): grade the intervals geometrically towards it
-    out += [l1 * (1 + s * 4.0 ** -k) for k in range(1, GRADING + 1) for s in (-1, 1)]
+    out += list(l1 * _GRADED)
     lo, hi = max(l1 - l2, 0.0), l1 + l2  # the radii W spans
     return np.unique(np.clip(out + [lo, hi], lo, hi))
 
 
-def mu_star_shares(design, nodes: int = 8) -> MuStar:
+def mu_star_shares(design, nodes: int = NODES) -> MuStar:
     """μ* and the other fates' shares of W by the circle quadrature (the one μ* every command reports), with the
     grid's plane left out (``plane`` None: draw it with :func:`grasp_state_plane`)."""
     s, c, o, _ = (max(float(x), 0.0) for x in mu_star_circles_batch([design], nodes, parts=True)[0])
     total = s + c + o
-    if total > 1.0:  # the quadrature's error (< 1e-4): the shares of W are shares, summing to 1
+    if total > 1.0:  # the quadrature's error (< 5e-5): the shares of W are shares, summing to 1
         s, c, o = s / total, c / total, o / total
     return MuStar(s, c, o, max(0.0, 1.0 - (s + c + o)), None)
 
 
-def mu_star_circles(design, nodes: int = 8) -> float:
+def mu_star_circles(design, nodes: int = NODES) -> float:
     """μ* (eq. 17) as ∫ over d of the stable measure of each circle |OP| = d, divided by |W|.
 
     On a circle the fate is piecewise constant between events (the exits k2 = l2, the limit rays
     and linkage stops, the crossings of the equilibrium curve), and the area element is
     dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
-    integrals. The d integral is Gauss–Legendre with `nodes` points between structural breakpoints
-    (graded towards d = l1, where d/k2 is singular). At 8 nodes it is within 1e-4 of its converged
-    value (tests/criteria/test_stability.py); :func:`mu_star_shares` gives the split of the rest too.
+    integrals. The d integral is Gauss–Legendre with `nodes` points (through sin(πt/2), :func:`_gauss`) between
+    structural breakpoints, graded towards d = l1, where d/k2 is singular. At the default 6 nodes it is within
+    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs) (tests/criteria/test_stability.py); :func:`mu_star_shares` gives the split of the
+    rest too.
     """
     return float(mu_star_circles_batch([design], nodes)[0])
 
 
-def mu_star_circles_batch(designs, nodes: int = 8, parts: bool = False) -> np.ndarray:
+def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> np.ndarray:
     """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
-    an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles."""
-    if not len(designs):
-        return np.zeros((0, 4) if parts else 0)
-    circ = [_circles(d, nodes) for d in designs]
-    m = max(p[2].shape[1] for p in circ)
-    d = np.concatenate([p[0] for p in circ])
-    wd = np.concatenate([p[1] for p in circ])
-    sizes = [len(p[0]) for p in circ]
-    E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
-    for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
-        E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
+    an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles.
+
+    Tendons without a spring take the closed-form path (their equilibrium curve is a circle, :func:`_round_circles`),
+    all at once; the others tabulate their curve one by one (:func:`_circles`)."""
+    out = np.zeros((len(designs), 4))
+    groups = {True: [], False: []}
+    for i, q in enumerate(designs):
+        groups[_curve_is_round(q)].append(i)
+    for round_, idx in groups.items():
+        if idx:
+            out[idx] = _shares([designs[i] for i in idx], nodes, round_)
+    return out if parts else out[:, 0]
+
+
+def _shares(designs, nodes: int, round_: bool) -> np.ndarray:
+    """(n, 4) fractions of W (stable, closing-ejection, opening-ejection, never settles) of designs of one path.
+
+    On each circle the events split it into arcs; an arc's fate is that of the event its motion runs into (σ, the
+    sign of λ̇, at its midpoint), and its measure is d (G(end) − G(start)) (:func:`_circle_measure`)."""
+    if round_:
+        d, wd, E, K, sizes = _round_circles(designs, nodes)
+        pairs = 2  # exits and crossings of the curve: ±λ
+    else:
+        circ = [_circles(q, nodes) for q in designs]
+        m = max(p[2].shape[1] for p in circ)
+        d = np.concatenate([p[0] for p in circ])
+        wd = np.concatenate([p[1] for p in circ])
+        sizes = [len(p[0]) for p in circ]
+        E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
+        for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
+            E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
+        pairs = 1  # exits
+    m = E.shape[1]
+    dd = d[:, None]
     l1 = np.repeat([q.l1 for q in designs], sizes)[:, None]
     l2 = np.repeat([q.l2 for q in designs], sizes)[:, None]
+    G, G_pi = _circle_measure(E, dd * dd + l1 * l1, 2 * dd * l1, pairs)
     order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
     rows = np.arange(E.shape[0])[:, None]
-    E, K = E[rows, order], K[rows, order]
+    E, K, G = E[rows, order], K[rows, order], G[rows, order]
     n = (~np.isnan(E)).sum(axis=1)[:, None]
     # arcs between consecutive events, the last one wrapping round to the first (+2π)
     j = np.arange(m)[None, :]
     wraps = j + 1 >= n
     nxt = np.where(wraps, 0, j + 1)
-    hi_ = E[rows, nxt] + np.where(wraps, TWO_PI, 0.0)
-    valid = j < n
-    dd = d[:, None]
-    mid = (E + hi_) / 2
-    px, py = dd * np.cos(mid), dd * np.sin(mid)
-    k2 = np.hypot(px - l1, py)
-    th = np.arctan2(py, px - l1)
-    inside = valid & (k2 < l2) & (k2 > 0)
-    sigma = np.zeros(E.shape)
-    for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
-        ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
-        thc = np.where(ins, th[sl], 0.0)
-        R, T2 = ratio_where_closed(q, thc), q.T2(thc)
-        sigma[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2, q.torque)), 0)
+    mid = (E + E[rows, nxt] + np.where(wraps, TWO_PI, 0.0)) / 2
+    px = dd * np.cos(mid)
+    k2sq = dd * dd + l1 * l1 - 2 * l1 * px  # k2² at the midpoint
+    inside = (j < n) & (k2sq < l2 * l2) & (k2sq > 0)
+    if round_:  # T2 = 0, Ta > 0: f1 has the sign of k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)
+        R = np.repeat([ratio(q.transmission.r1, q.transmission.r2) for q in designs], sizes)[:, None]
+        if any(q.finger.limited for q in designs):  # joint limits: one arc each
+            lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (0.0, 4 * np.pi)
+                            for q in designs])
+            lo, span = (np.repeat(v, sizes)[:, None] for v in (lim[:, 0], lim[:, 1] - lim[:, 0]))
+            th = np.arctan2(dd * np.sin(mid), px - l1)
+            inside &= np.mod(th - lo, TWO_PI) <= span + 1e-12
+        sigma = np.where(inside, -np.sign((1 + R) * k2sq + R * l1 * (px - l1)), 0.0)
+    else:
+        k2 = np.sqrt(np.maximum(k2sq, 0.0))
+        th = np.arctan2(dd * np.sin(mid), px - l1)
+        sigma = np.zeros(E.shape)
+        for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
+            ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
+            thc = np.where(ins, th[sl], 0.0)
+            R, T2 = ratio_where_closed(q, thc), q.T2(thc)
+            sigma[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2,
+                                                               q.torque)), 0)
     dest = np.where(sigma > 0, K[rows, nxt], K)
-    stable = (sigma != 0) & (dest != EXIT)
-    G, G_pi = _circle_measure(np.nan_to_num(E), dd * dd + l1 * l1, 2 * dd * l1)
     meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
     owner = np.repeat(np.arange(len(designs)), sizes)
 
     def total(mask):
         return np.bincount(owner, wd * np.where(mask, meas, 0.0).sum(axis=1), minlength=len(designs))
 
-    if not parts:
-        return np.clip(total(stable), 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 1e-4)
     # ejected: θ2 rises at the exit (closing) iff σ (d² − l1² + l2²) > 0, as the grid's rule
-    closing_exit = sigma * (dd * dd - l1 * l1 + l2 * l2) > 0
     ejected = (sigma != 0) & (dest == EXIT)
-    out = np.stack([total(stable), total(ejected & closing_exit), total(ejected & ~closing_exit)], axis=1)
+    closing = ejected & (sigma * (dd * dd - l1 * l1 + l2 * l2) > 0)
+    out = np.stack([total((sigma != 0) & (dest != EXIT)), total(closing), total(ejected & ~closing)], axis=1)
+    out[:, 0] = np.clip(out[:, 0], 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 5e-5)
     return np.column_stack([out, np.clip(1.0 - out.sum(axis=1), 0.0, 1.0)])  # the rest never settles
+
+
+def _curve_is_round(design) -> bool:
+    """True for a tendon without spring (R constant, T2 ≡ 0, R ≠ −1): e(θ2) = c cos θ2 is then a circle."""
+    tr = design.transmission
+    return tr.kind == "tendon" and design.spring.ks == 0 and tr.r1 != tr.r2
+
+
+def _round_circles(designs, nodes: int):
+    """:func:`_circles` of tendons without spring, all designs at once, with every event in closed form.
+
+    Their equilibrium curve e(θ2) = c cos θ2, c = −R l1/(1 + R) (eq. 2 with T2 = 0), is in the proximal
+    frame the circle through O1 with centre C = (l1 + c/2, 0) and radius |c|/2; every point of it but O1 is a
+    point of the curve with e > 0. It meets |OP| = d at x = (d² + l1² + l1 c)/(2 l1 + c), λ = ±arccos(x/d).
+    Returns (d, weights, events, kinds, circles per design); every design has the same number of circles
+    (breakpoints that do not apply repeat an end of [lo, hi] and weigh nothing)."""
+    l1 = np.array([q.l1 for q in designs])[:, None]
+    l2 = np.array([q.l2 for q in designs])[:, None]
+    R = np.array([ratio(q.transmission.r1, q.transmission.r2) for q in designs])[:, None]
+    lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (np.nan, np.nan)
+                    for q in designs])
+    c = -R * l1 / (1 + R)
+    cx, rho = l1 + c / 2, np.abs(c) / 2
+    lo, hi = np.maximum(l1 - l2, 0.0), l1 + l2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        qx = l1 + l2 * l2 / c  # the curve at the tip, k2 = l2 (when l2 <= |c|)
+        qy2 = l2 * l2 - (qx - l1) ** 2
+        tip = np.where(qy2 >= 0, np.sqrt(qx * qx + qy2), np.nan)
+        cols = [np.abs(l1 - l2), l1, hi, np.sqrt(np.maximum(l1 * l1 - l2 * l2, 0.0)), np.abs(np.abs(cx) - rho),
+                np.abs(cx) + rho, tip, lo]
+        cols.append(l1 * _GRADED)
+        if not np.isnan(lim).all():
+            for tl in lim.T:
+                tl = tl[:, None]
+                e = c * np.cos(tl)
+                cols += [np.abs(l1 * np.sin(tl)), np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * np.cos(tl)),
+                         np.where((e > 0) & (e <= l2), np.sqrt(l1 * l1 + e * e + 2 * l1 * e * np.cos(tl)), np.nan)]
+    br = np.hstack(cols)
+    br = np.sort(np.clip(np.where(np.isfinite(br), br, lo), lo, hi), axis=1)
+    x, w = _gauss(nodes)
+    a, b = br[:, :-1, None], br[:, 1:, None]
+    n_c = (br.shape[1] - 1) * nodes
+    d = ((b - a) / 2 * x + (a + b) / 2).reshape(len(designs), n_c)
+    area = l2 * np.where(np.isnan(lim[:, :1]), TWO_PI, lim[:, 1:] - lim[:, :1])
+    wd = ((b - a) / 2 * w).reshape(len(designs), n_c) / area
+    d2 = d * d
+    with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
+        cxe = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)  # exits
+        lx = np.where(np.abs(cxe) <= 1, np.arccos(np.clip(cxe, -1, 1)), np.nan)
+        xq = (d2 + l1 * l1 + l1 * c) / (2 * l1 + c)  # crossings of the curve
+        k2q = d2 + l1 * l1 - 2 * l1 * xq  # k2² there
+        lq = np.where((np.abs(xq) <= d) & (k2q > 0) & (k2q <= l2 * l2), np.arccos(np.clip(xq / d, -1, 1)), np.nan)
+    ev, kind = [lx, -lx, lq, -lq], [EXIT, EXIT, EQUILIBRIUM, EQUILIBRIUM]  # ± pairs first (_circle_measure)
+    if not np.isnan(lim).all():
+        for tl in lim.T:
+            tl = tl[:, None]
+            cl, sl = np.cos(tl), np.sin(tl)
+            disc = d2 - (l1 * sl) ** 2
+            root = np.sqrt(np.maximum(disc, 0))
+            for k in (-l1 * cl + root, -l1 * cl - root):
+                ev.append(np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan))
+                kind.append(STOP)
+    E = np.stack(ev, axis=2).reshape(-1, len(ev))
+    K = np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
+    return d.ravel(), wd.ravel(), E, K, [n_c] * len(designs)
 
 
 def _circles(design, nodes: int):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from synth import Design, Finger, Spring, Tendon
+from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.criteria.ejection import tendon_closing_ejection_free
 from synth.criteria.stability import (
     CLOSING,
@@ -129,12 +129,12 @@ def test_spring_without_limits_is_refused():
 @pytest.mark.parametrize("name", CASES)
 def test_circle_quadrature_equals_the_grid(name):
     """μ* by quadrature over the circles |OP| = d against the grid method at 800 cells (error < 1e-3),
-    and converged in its own nodes to 1e-4 at the default 8."""
+    and converged in its own nodes to 5e-5 at the default."""
     from synth.criteria.stability import mu_star_circles
 
     d = CASES[name]
-    c8, c64 = mu_star_circles(d, 8), mu_star_circles(d, 64)
-    assert abs(c8 - c64) < 1e-4
+    c8, c64 = mu_star_circles(d), mu_star_circles(d, 64)
+    assert abs(c8 - c64) < 5e-5
     assert c64 == pytest.approx(mu_star(d, 800).mu_star, abs=1e-3)
 
 
@@ -202,3 +202,81 @@ def test_a_curve_that_leaves_through_o1_is_followed_to_it():
     c = mu_star_circles_batch([d], parts=True)[0]
     g = mu_star(d, 1600)
     assert c == pytest.approx([g.mu_star, g.closing_ejection, g.opening_ejection, g.never_settles], abs=1.5e-4)
+
+
+def _converged_shares(designs, round_):
+    """The circles' shares with 24 nodes and 12 grading levels: converged to ~1e-6."""
+    from synth.criteria import stability as S
+
+    saved = S.GRADING, S._GRADED
+    S.GRADING = 12
+    S._GRADED = 1 + np.array([s * 4.0 ** -k for k in range(1, 13) for s in (-1, 1)])
+    try:
+        return S._shares(designs, 24, round_)
+    finally:
+        S.GRADING, S._GRADED = saved
+
+
+def _random_designs(seed, n, tendon_only=False):
+    from synth.errors import SynthError
+
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        lim = rng.random() < 0.5
+        lo = rng.uniform(-1.0, 0.8)
+        f = Finger(1.0, rng.uniform(0.4, 1.5), *((lo, lo + rng.uniform(0.5, 2.5)) if lim else ()))
+        try:
+            tr = Tendon(1.0, rng.uniform(0.05, 1.6)) if tendon_only or rng.random() < 0.5 else Linkage(
+                rng.uniform(0.3, 0.9), rng.uniform(0.5, 1.2), rng.uniform(0.1, 0.3), np.radians(rng.uniform(90, 170)),
+                "right")
+            sp = Spring(rng.uniform(0, 0.3), rng.uniform(-0.5, 0.5)) if lim and not tendon_only and rng.random() < 0.7 \
+                else Spring()
+            out.append(Design(f, tr, sp, 1.0))
+        except SynthError:
+            pass
+    return out
+
+
+@pytest.mark.parametrize("round_", [True, False])
+def test_default_quadrature_is_converged(round_):
+    """Every share at the default nodes and grading is within 5e-5 (closed-form path: tendons without spring) or
+    1e-4 (tabulated path: four-bars, springs, limits; 7.4e-5 seen) of the quadrature at 24 nodes and 12 levels,
+    on 40 random designs each. The tabulated curve is piecewise linear in d, so it converges more slowly."""
+    from synth.criteria.stability import _curve_is_round, _shares
+
+    designs = [d for d in _random_designs(3, 80, tendon_only=round_) if _curve_is_round(d) == round_][:40]
+    assert len(designs) == 40
+    assert np.abs(_shares(designs, 6, round_) - _converged_shares(designs, round_)).max() < (5e-5 if round_ else 1e-4)
+
+
+def test_closed_form_curve_equals_the_tabulated_curve():
+    """A tendon without spring has a round equilibrium curve, whose crossings are closed-form; the same designs
+    through the tabulated curve (np.interp of 4097 samples, the path of four-bars and springs) agree to 2e-4 in
+    every share where the curve is not a sliver (α ≤ 0.95)."""
+    from synth.criteria.stability import _curve_is_round, _shares, mu_star_circles_batch
+
+    designs = [d for d in _random_designs(5, 60, tendon_only=True) if d.transmission.alpha <= 0.95]
+    assert all(_curve_is_round(d) for d in designs)
+    fast = mu_star_circles_batch(designs, parts=True)
+    assert np.abs(fast - _shares(designs, 6, False)).max() < 2e-4
+
+
+def test_a_sliver_of_a_curve_is_followed_to_the_tip():
+    """α = 0.9955: e(θ2) = 221 l1 cos θ2 lies on the phalanx only within 0.0035 rad of ±π/2, 4 samples of 4097.
+    Each run starts at O1 on a sample and must still end on the exit circle (d = √(l1² + l2²)); before, the
+    duplicated O1 end made the run 'non-monotone' and both ends were dropped (μ* 0.2375 against 0.290). Checked
+    against RK4 on 3000 random starts (an independent integrator, ±0.008 at 1σ)."""
+    from synth.criteria.stability import _equilibrium_runs, classify, integrate_fates, mu_star_circles_batch
+
+    d = Design(Finger(0.06475585435021888, 0.05035107000913171), Tendon(0.01974082388501596, 0.019652978553974684))
+    _, _, runs = _equilibrium_runs(d, 4097)
+    assert len(runs) == 2
+    for d_run, _ in runs:
+        assert d_run[0] == pytest.approx(d.l1) and d_run[-1] == pytest.approx(np.hypot(d.l1, d.l2), rel=3e-3)
+    rng = np.random.default_rng(0)
+    k2, th = rng.uniform(0, d.l2, 3000), rng.uniform(-np.pi, np.pi, 3000)
+    rk4 = np.mean(integrate_fates(d, k2, th, 1e-3) == STABLE)
+    closed = mu_star_circles_batch([d])[0]
+    assert closed == pytest.approx(rk4, abs=0.025)
+    assert np.mean(classify(d, k2, th) == STABLE) == pytest.approx(rk4, abs=0.01)
