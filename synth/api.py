@@ -263,14 +263,16 @@ class DesignResult:
         return "\n".join(rows)
 
 
-def design(requirements, progress=None) -> DesignResult:
+def design(requirements, progress=None, executor=None) -> DesignResult:
     """Requirements (or a requirements file's path) → a design verified by the analysis core.
-    ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it."""
+    ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it.
+    ``executor``: a concurrent.futures executor (e.g. a dask.distributed ``Client.get_executor()``) that enumerates
+    a tendon catalogue of any size; the result does not depend on it."""
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
         raise InputError("requirements", type(req).__name__, "is not a requirements set",
                          "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
-    out = synthesize(req, progress)
+    out = synthesize(req, progress, executor)
     js = outcome_dict(req, out)
     final, r, ver = out.req or req, out.result, out.verification
     d = final.design(r.x) if js["design"] is not None else None

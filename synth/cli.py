@@ -47,7 +47,7 @@ def _design(args) -> int:
         if not args.report.lower().endswith(".pdf"):
             raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
         out_file(args.report, "--report")
-    result = design(req)
+    result = design(req, executor=_dask_executor(args.scheduler) if args.scheduler else None)
     res = result.to_dict()
     if result.design is not None and (plot_dir is not None or args.report is not None):
         from .api import report_pdf
@@ -377,6 +377,8 @@ def _parser() -> argparse.ArgumentParser:
                    "met or not, key numbers, the finger at every target, forces and the grasp-state plane")
     d.add_argument("--plot", metavar="DIR", help="the figures of synth analyze --plot for the design found, into DIR")
     d.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+    d.add_argument("--scheduler", metavar="ADDRESS", help="enumerate a tendon catalogue on a dask.distributed cluster, "
+                   "at any number of choices (pip install dask[distributed])")
     _sim_args(d)
     d.set_defaults(run=_design)
     e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf) or a dimensioned drawing (svg, dxf)")

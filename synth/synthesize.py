@@ -372,11 +372,12 @@ def over_box(req: Requirements, ver: Verification, x) -> Verification:
     return ver
 
 
-def synthesize(req: Requirements, progress=None) -> Outcome:
+def synthesize(req: Requirements, progress=None, executor=None) -> Outcome:
     """Requirements → a design verified by the analysis core (README 'Requirement files'): closed forms, then convex
     programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked; rounded to ``[build]
-    precision`` when the file gives one."""
-    out = _synthesize(req, progress)
+    precision`` when the file gives one. ``executor`` (e.g. a dask.distributed ``Client.get_executor()``): where a
+    tendon catalogue is enumerated, at any number of choices (without one, up to ENUMERATE_MAX)."""
+    out = _synthesize(req, progress, executor)
     b = req.build
     if not out.success or (b.precision is None and b.angle_precision is None):
         return out
@@ -395,11 +396,11 @@ def synthesize(req: Requirements, progress=None) -> Outcome:
     return out
 
 
-def _synthesize(req: Requirements, progress=None) -> Outcome:
+def _synthesize(req: Requirements, progress=None, executor=None) -> Outcome:
     if req.tolerances:
         return _robust_synthesis(req, progress)
     if req.catalogue_names():
-        return synthesize_catalogue(req, progress)
+        return synthesize_catalogue(req, progress, executor)
     return _solve(req, progress)
 
 
@@ -643,8 +644,9 @@ def _part_names(req: Requirements, values: dict[str, float]) -> dict[str, str]:
     return {c: req.params[c].parts[req.params[c].values.index(values[c])] for c in values}
 
 
-def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
-    """Parts from catalogues: MILP (tendon) or branch and bound, against the continuous optimum."""
+def synthesize_catalogue(req: Requirements, progress=None, executor=None) -> Outcome:
+    """Parts from catalogues: enumeration or MILP (tendon) or branch and bound, against the continuous optimum;
+    the enumeration on ``executor`` when one is given."""
 
 
     if req.objective == "max_mu_star" or req.min_mu_star is not None:
@@ -657,10 +659,11 @@ def synthesize_catalogue(req: Requirements, progress=None) -> Outcome:
         cont.message = "even with continuous parts: " + cont.message
         return cont
     x_cont = cont.result.x
-    tendon = cat.enumerable(req) or cat.milp_applicable(req)  # their choices carry the free vector (ks) only
-    if cat.enumerable(req):
+    limit = None if executor is not None else cat.ENUMERATE_MAX
+    tendon = cat.enumerable(req, limit) or cat.milp_applicable(req)  # their choices carry the free vector (ks) only
+    if cat.enumerable(req, limit):
         vc = relaxed.values(np.asarray(x_cont, float))
-        cs = cat.enumerate_tendon(req, ref=(float(vc["alpha"]), float(vc["ks"])))
+        cs = cat.enumerate_tendon(req, ref=(float(vc["alpha"]), float(vc["ks"])), executor=executor)
     elif cat.milp_applicable(req):
         cs = cat.solve_milp(req)
     else:

@@ -210,3 +210,32 @@ def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys
             assert corner.free_names() == ["output_angle"]
             ver = verify(corner, np.array([psi + dpsi]), with_mu_star=False)
             assert ver.ok, (da, dpsi, ver.failed())
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_enumeration_on_dask_gives_the_local_result(capsys, monkeypatch, workers):
+    """problems/design_catalogue_tendon.toml on a dask.distributed cluster in 22 tasks of ≤ 3300 choices, at most
+    IN_FLIGHT = 8 ahead: the same parts and runners-up as here, whatever the number of workers. With the one-machine
+    limit lowered below its 71,825 choices, `synth design` alone falls back to the MILP (a second method) and
+    `synth design --scheduler` still enumerates, on the cluster, to the same parts."""
+    distributed = pytest.importorskip("dask.distributed")
+    req = load_requirements(ROOT / "problems/design_catalogue_tendon.toml")
+    local = cat.enumerate_tendon(req, k=4)
+    monkeypatch.setattr(cat, "TASK", 3300)
+    monkeypatch.setattr(cat, "ENUMERATE_MAX", 1000)
+    seen = []
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = cat.enumerate_tendon(req, k=4, executor=client.get_executor(), progress=lambda d, n: seen.append(d))
+        rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--json",
+                           "--scheduler", cluster.scheduler_address)
+    assert [c.parts for c in [remote.best, *remote.runners_up]] == [c.parts for c in [local.best, *local.runners_up]]
+    assert [c.value for c in remote.runners_up] == [c.value for c in local.runners_up]
+    assert len(seen) == 22 and seen == sorted(seen) and seen[-1] == 71825
+    assert rc == 0, err
+    on_cluster = json.loads(out)["catalogue"]
+    assert on_cluster["method"] == "enumeration" and "dask" in on_cluster["proof"]
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--json")
+    alone = json.loads(out)["catalogue"]
+    assert rc == 0 and "MILP" in alone["method"]
+    assert on_cluster["parts"] == alone["parts"] == local.best.parts

@@ -87,17 +87,23 @@ def milp_applicable(req: Requirements) -> bool:
 
 
 def _tendon_choices(req: Requirements):
-    """Pulley pairs (r1, r2) and springs as arrays, with part names."""
+    """Pulley pairs (r1, r2) as arrays (pair i = proximal part i // n2, distal part i % n2), a function giving pair i's
+    part names (None without pulley catalogues), and the springs' ks array (None if not a catalogue) and names."""
     p = req.params
     if "proximal_pulley_radius" in req.catalogue_names():
         c1, c2 = p["proximal_pulley_radius"], p["distal_pulley_radius"]
-        pairs = [(a, b) for a in range(len(c1.values)) for b in range(len(c2.values))]
-        r1 = np.array([c1.values[a] for a, _ in pairs])
-        r2 = np.array([c2.values[b] for _, b in pairs])
-        names = [(c1.parts[a], c2.parts[b]) for a, b in pairs]
+        n2 = len(c2.values)
+        r1 = np.repeat(np.asarray(c1.values, float), n2)
+        r2 = np.tile(np.asarray(c2.values, float), len(c1.values))
+
+        def names(i):
+            return c1.parts[i // n2], c2.parts[i % n2]
     else:
         v = _placeholders(req).values(np.zeros(len(req.free_names())))
-        r1, r2, names = np.array([float(v["r1"])]), np.array([float(v["r2"])]), [None]
+        r1, r2 = np.array([float(v["r1"])]), np.array([float(v["r2"])])
+
+        def names(i):
+            return None
     sp = p["spring_stiffness"]
     if isinstance(sp, FromCatalogue):
         ks, snames = np.array(sp.values), list(sp.parts)
@@ -107,11 +113,11 @@ def _tendon_choices(req: Requirements):
 
 
 def _tendon_choice(value, choices, i, j, x=None) -> Choice:
-    """Choice of pulley pair i and spring j from the arrays of `_tendon_choices`."""
+    """Choice of pulley pair i and spring j from `_tendon_choices`."""
     r1, r2, names, ks_vals, snames = choices
     parts, values = {}, {}
-    if names[i] is not None:
-        parts |= {"proximal_pulley_radius": names[i][0], "distal_pulley_radius": names[i][1]}
+    if (pair := names(i)) is not None:
+        parts |= {"proximal_pulley_radius": pair[0], "distal_pulley_radius": pair[1]}
         values |= {"proximal_pulley_radius": float(r1[i]), "distal_pulley_radius": float(r2[i])}
     if ks_vals is not None:
         parts["spring_stiffness"], values["spring_stiffness"] = snames[j], float(ks_vals[j])
@@ -195,36 +201,79 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
                           " certified optimum", "cvxpy-HIGHS MILP", first_time or 0.0, leaves=len(found))
 
 
-ENUMERATE_MAX = 10_000_000  # tendon choices (pulley pairs × springs) enumerated exactly
+ENUMERATE_MAX = 10_000_000  # tendon choices (pulley pairs × springs) enumerated exactly on one machine
 CHUNK = 200_000  # choices evaluated at once (memory: a few arrays of this size per margin)
+TASK = 20_000_000  # choices in one task sent to an executor (a few seconds of one core)
+IN_FLIGHT = 8  # tasks submitted to an executor and not yet collected: bounded memory on the client
 
 
-def enumerable(req: Requirements) -> bool:
-    """Tendon parts and nothing continuous: few enough choices to try them all."""
+def n_choices(req: Requirements) -> int:
+    """Pulley pairs × springs of a tendon catalogue."""
+    r1, _, _, ks, _ = _tendon_choices(req)
+    return len(r1) * (1 if ks is None else len(ks))
+
+
+def enumerable(req: Requirements, limit: int | None = ENUMERATE_MAX) -> bool:
+    """Tendon parts and nothing continuous: few enough choices (≤ ``limit``; None: any number) to try them all."""
     if not tendon_parts(req) or req.free_names():
         return False
-    r1, _, _, ks, _ = _tendon_choices(req)
-    return len(r1) * (1 if ks is None else len(ks)) <= ENUMERATE_MAX
+    return limit is None or n_choices(req) <= limit
 
 
-def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | None = None) -> CatalogueSolve:
+def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | None = None, executor=None,
+                     progress=None) -> CatalogueSolve:
     """Every pulley pair × spring on the same margins, vectorised in chunks: the exact best k.
 
     Ties (isotropy errors equal to 1e-12) go to the choice nearest ``ref`` = (α, ks) of the
-    continuous optimum, measured in units of each catalogue's span."""
+    continuous optimum, measured in units of each catalogue's span, then to the lower index. ``executor`` (e.g. a
+    dask.distributed ``Client.get_executor()``) runs the tasks of TASK choices, at most IN_FLIGHT at a time; the
+    tasks, and so the result, are the same whatever the number of workers. ``progress(done, total)``: choices."""
     t0 = time.perf_counter()
     choices = _tendon_choices(req)
     r1, r2, _, ks_vals, _ = choices
     alpha_all = r2 / r1
     n_s = 1 if ks_vals is None else len(ks_vals)
-    spans = (np.ptp(alpha_all) or 1.0, (np.ptp(ks_vals) or 1.0) if ks_vals is not None else 1.0)
-    best = []  # (rounded error, distance, pair, spring, error)
-    for lo in range(0, len(alpha_all), max(1, CHUNK // n_s)):
-        rows = slice(lo, lo + max(1, CHUNK // n_s))
-        alpha = alpha_all[rows, None]
+    spans = (float(np.ptp(alpha_all)) or 1.0, (float(np.ptp(ks_vals)) or 1.0) if ks_vals is not None else 1.0)
+    step = max(1, TASK // n_s)
+    tasks = [(lo, min(lo + step, len(r1))) for lo in range(0, len(r1), step)]
+    best, pending = [], []
+
+    def collect(hi, found):
+        best.extend(found)
+        if progress:
+            progress(hi * n_s, len(r1) * n_s)
+
+    for lo, hi in tasks:
+        if executor is None:
+            collect(hi, _enumerate_pairs(req, lo, hi, k, ref, spans))
+            continue
+        pending.append((hi, executor.submit(_enumerate_pairs, req, lo, hi, k, ref, spans)))
+        while len(pending) >= IN_FLIGHT:
+            h, fu = pending.pop(0)
+            collect(h, fu.result())
+    for h, fu in pending:
+        collect(h, fu.result())
+    best.sort()
+    out = [_tendon_choice(e, choices, i, j) for _, _, i, j, e in best[:k]]
+    n = len(r1) * n_s
+    where = "on a dask cluster" if executor is not None else "vectorised"
+    return CatalogueSolve(out[0] if out else None, out[1:],
+                          f"exhaustive enumeration of {n} choices ({len(r1)} pulley pair(s) x {n_s} spring(s)), "
+                          f"{where}: exact optimum and runners-up", "enumeration", time.perf_counter() - t0, leaves=n)
+
+
+def _enumerate_pairs(req: Requirements, lo: int, hi: int, k: int, ref, spans):
+    """The best k choices among pulley pairs lo..hi−1 × every spring: [(rounded error, distance, pair, spring, error)]."""
+    r1_all, r2_all, _, ks_vals, _ = _tendon_choices(req)
+    n_s = 1 if ks_vals is None else len(ks_vals)
+    best = []
+    for a in range(lo, hi, max(1, CHUNK // n_s)):
+        rows = slice(a, min(a + max(1, CHUNK // n_s), hi))
+        r1, r2 = r1_all[rows, None], r2_all[rows, None]
+        alpha = r2 / r1
         ks = ks_vals[None, :] if ks_vals is not None else None
         with np.errstate(all="ignore"):
-            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks, r=(r1[rows, None], r2[rows, None])))
+            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks, r=(r1, r2)))
         shape = (len(alpha), n_s)
         ok = np.ones(shape, bool)
         for exprs in b.values():
@@ -235,17 +284,14 @@ def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | N
         dist = np.zeros(shape)
         if ref is not None:
             dist = np.abs(alpha - ref[0]) / spans[0] + (np.abs(ks - ref[1]) / spans[1] if ks is not None else 0.0)
+        dist = np.broadcast_to(dist, shape)
         key = np.round(err / 1e-12)
-        for flat in np.lexsort((np.broadcast_to(dist, shape).ravel(), key.ravel()))[:k]:
+        for flat in np.lexsort((dist.ravel(), key.ravel()))[:k]:
             i, j = np.unravel_index(flat, shape)
             if np.isfinite(err[i, j]):
-                best.append((key[i, j], float(np.broadcast_to(dist, shape)[i, j]), lo + int(i), int(j), float(err[i, j])))
+                best.append((key[i, j], float(dist[i, j]), a + int(i), int(j), float(err[i, j])))
     best.sort()
-    out = [_tendon_choice(e, choices, i, j) for _, _, i, j, e in best[:k]]
-    n = len(alpha_all) * n_s
-    return CatalogueSolve(out[0] if out else None, out[1:],
-                          f"exhaustive enumeration of {n} choices ({len(alpha_all)} pulley pair(s) x {n_s} spring(s)), "
-                          "vectorised: exact optimum and runners-up", "enumeration", time.perf_counter() - t0, leaves=n)
+    return best[:k]
 
 
 # -- general: branch and bound on IPOPT relaxations ------------------------------------------------
