@@ -6,8 +6,10 @@ event (f1 changes sign, a joint limit or linkage stop, k2 = l2, or a full turn).
 not extrapolated, at a resolution it finishes in well under a minute. Both methods classify the same
 grid, so their fates are compared start by start.
 
-Then μ* itself: the quadrature over the circles |OP| = d (`mu_star_circles`) and the grid at its
-default resolution, both against the grid at 1600 cells, a second method converged to ~1e-5.
+Then μ* itself: the quadrature over the circles |OP| = d (`mu_star_circles`, what every command reports) and the
+grid at its default resolution, both against the grid at 1600 cells, a second method converged to ~1e-5, and
+against the RK4 baseline's μ* (the stable share of its grid above, timed there): the ratio is RK4's time over the
+circles'. The baseline's μ* is the less accurate by far (its grid's error), so the ratio understates the gain.
 
     python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N] [--converged N]
 """
@@ -96,11 +98,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=30, help="timed runs of the event method")
     ap.add_argument("--ivp", type=int, default=100, help="starts per design for the solve_ivp baseline")
     ap.add_argument("--converged", type=int, default=1600, help="grid cells of the converged reference")
+    ap.add_argument("--matched", type=int, default=240, help="grid cells of the RK4 baseline run for accuracy")
     args = ap.parse_args()
     print(f"grid: {args.resolution} k2 cells; RK4 step {args.step} l1, all starts together, run in full\n")
     print(f"{'design':30s} {'starts':>7s} {'mu*':>7s} {'event ms':>9s} {'RK4 s':>7s} {'ratio':>7s} {'agree':>7s}"
           f" {'mu* RK4':>8s} {'ivp ms/start':>12s} {'ivp agree':>9s}")
     rng = np.random.default_rng(0)
+    rk4 = {}
     for name, d in DESIGNS.items():
         grasp_state_plane(d, args.resolution)  # warm-up
         times = []
@@ -115,6 +119,7 @@ def main() -> None:
         base = integrate_fates(d, k2, th, args.step)
         slow = time.perf_counter() - t
         ours = p.fate[cells[:, 0], cells[:, 1]]
+        rk4[name] = (slow, float(np.mean(base == STABLE)))
         mu = float(np.mean(ours == STABLE))
         pick = rng.choice(len(cells), size=min(args.ivp, len(cells)), replace=False)
         t = time.perf_counter()
@@ -123,9 +128,10 @@ def main() -> None:
         print(f"{name:30s} {len(cells):7d} {mu:7.4f} {fast * 1e3:9.2f} {slow:7.2f} {slow / fast:7.0f} "
               f"{100 * np.mean(base == ours):6.2f}% {np.mean(base == STABLE):8.4f} {per * 1e3:12.2f} "
               f"{100 * np.mean(ivp == ours[pick]):8.1f}%")
-    print(f"\nmu* itself: the circle quadrature (8 nodes) and the grid at its default 100 cells, against the "
+    print(f"\nmu* itself: the circle quadrature (6 nodes) and the grid at its default 100 cells, against the "
           f"grid at {args.converged} cells (converged to ~1e-5)")
-    print(f"{'design':30s} {'circles ms':>10s} {'|err|':>9s} {'grid ms':>8s} {'|err|':>9s} {'reference':>10s}")
+    print(f"{'design':30s} {'circles ms':>10s} {'|err|':>9s} {'grid ms':>8s} {'|err|':>9s} {'reference':>10s} "
+          f"{'RK4 s':>6s} {'|err|':>8s} {'RK4/circles':>11s}")
     for name, d in DESIGNS.items():
         ref = mu_star(d, args.converged).mu_star
         tc, tg = [], []
@@ -136,8 +142,21 @@ def main() -> None:
             t = time.perf_counter()
             g = mu_star(d).mu_star
             tg.append(time.perf_counter() - t)
-        print(f"{name:30s} {1e3 * statistics.median(tc):10.2f} {abs(c - ref):9.1e} {1e3 * statistics.median(tg):8.2f} "
-              f"{abs(g - ref):9.1e} {ref:10.5f}")
+        t_rk4, mu_rk4 = rk4[name]
+        print(f"{name:30s} {1e3 * statistics.median(tc):10.3f} {abs(c - ref):9.1e} {1e3 * statistics.median(tg):8.2f} "
+              f"{abs(g - ref):9.1e} {ref:10.5f} {t_rk4:6.2f} {abs(mu_rk4 - ref):8.1e} "
+              f"{t_rk4 / statistics.median(tc):11.0f}")
+        rk4[name] = (statistics.median(tc), ref)
+    print(f"\nthe RK4 baseline on a {args.matched}-cell grid (every start, run in full), nearer the circles' accuracy")
+    print(f"{'design':30s} {'starts':>8s} {'RK4 s':>7s} {'|err|':>8s} {'RK4/circles':>11s}")
+    for name, d in DESIGNS.items():
+        p = grasp_state_plane(d, args.matched)
+        cells = np.argwhere(p.fate != OUTSIDE)
+        t = time.perf_counter()
+        base = integrate_fates(d, p.k2[cells[:, 1]], p.theta2[cells[:, 0]], args.step)
+        slow = time.perf_counter() - t
+        tc, ref = rk4[name]
+        print(f"{name:30s} {len(cells):8d} {slow:7.2f} {abs(np.mean(base == STABLE) - ref):8.1e} {slow / tc:11.0f}")
 
 
 if __name__ == "__main__":

@@ -91,8 +91,8 @@ def main():
             print(f"NSGA-II, {budget} evaluations, seed {seed}: {len(G)}/{n} final points verified, hypervolume "
                   f"{hv_g:.6g} ({100 * hv_g / hv:.2f} % of ours), {wall:.2f} s ({wall / t_ours:.1f}x our slowest run); "
                   f"ours dominates {dominated} of them")
-        met = all(hv >= h and t_ours <= w / 10 for h, w in rows)
-        print(f"  goal at {budget} evaluations (hypervolume >= NSGA-II's in <= 1/10 of its time, every seed): "
+        met = all(hv >= h and t_ours <= w / 20 for h, w in rows)
+        print(f"  goal at {budget} evaluations (hypervolume >= NSGA-II's in <= 1/20 of its time (issue 21), every seed): "
               f"{'met' if met else 'not met'}; our slowest run takes 1/{min(w for _, w in rows) / t_ours:.1f} "
               "of NSGA-II's fastest")
 

@@ -56,16 +56,18 @@ def main():
           f"{args.loop / slow:,.0f} samples/s; ratio {args.loop / slow and (args.samples / fast) / (args.loop / slow):.0f}x; "
           f"closing-ejection verdicts agree on {100 * agree:.1f} %, max |f1 difference| {f_err:.1e} N")
 
-    n_mu = 200
+    n_mu, n_grid = min(len(P), 5000), 200
+    tol.mu_star(P[:250])  # warm-up: scipy.special's import
     t = time.perf_counter()
     tol.mu_star(P[:n_mu])
     fast_mu = time.perf_counter() - t
     t = time.perf_counter()
-    for x in P[:n_mu]:
+    for x in P[:n_grid]:
         mu_star(tol.req.design(x))
     slow_mu = time.perf_counter() - t
-    print(f"2. mu*: batched circles {n_mu / fast_mu:,.0f} samples/s, grid per design {n_mu / slow_mu:,.0f} samples/s "
-          f"({slow_mu / fast_mu:.1f}x)")
+    print(f"2. mu*: batched circles (closed-form curve, batches of 250), {n_mu} samples: {n_mu / fast_mu:,.0f} samples/s "
+          f"(aim >= 10^4); the grid per design, {n_grid} samples: {n_grid / slow_mu:,.0f} samples/s "
+          f"({(n_mu / fast_mu) / (n_grid / slow_mu):.0f}x)")
 
     lk = Toleranced.of_file(load_analysis(ROOT / "problems/robust_linkage.toml"))
     names = lk.names_q()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .criteria.ejection import tip_margin
-from .criteria.stability import grid_span, mu_star_circles_batch
+from .criteria.stability import grid_span, mu_star_circles_batch, mu_star_round
 from .errors import InputError, SynthError
 from .ops import CASADI, NUMPY
 from .parameters import PARAMETERS
@@ -142,25 +142,46 @@ class Toleranced:
             if progress:
                 progress(end, len(P))
 
+        fast = self._round(P)
         for start in range(0, len(P), chunk):
             end = min(start + chunk, len(P))
-            designs, idx = [], []
-            for j in range(start, end):
-                try:
-                    designs.append(self.req.design(P[j]))
-                    idx.append(j)
-                except SynthError:
-                    pass
+            if fast is not None:  # a tendon without spring: from the parameter arrays, no Design objects
+                l1, l2, alpha, ok = (v[start:end] for v in fast)
+                idx = list(start + np.flatnonzero(ok))
+                lim = np.broadcast_to(np.array(self.req.theta2_limits or (np.nan, np.nan), float), (len(idx), 2))
+                job = (mu_star_round, l1[ok], l2[ok], alpha[ok], lim)
+            else:
+                designs, idx = [], []
+                for j in range(start, end):
+                    try:
+                        designs.append(self.req.design(P[j]))
+                        idx.append(j)
+                    except SynthError:
+                        pass
+                job = (mu_star_circles_batch, designs)
             if executor is None:
-                collect(idx, end, mu_star_circles_batch(designs))
+                collect(idx, end, job[0](*job[1:]))
                 continue
-            pending.append((idx, end, executor.submit(mu_star_circles_batch, designs)))
+            pending.append((idx, end, executor.submit(*job)))
             while len(pending) >= IN_FLIGHT:
                 i, e, fu = pending.pop(0)
                 collect(i, e, fu.result())
         for i, e, fu in pending:
             collect(i, e, fu.result())
         return out
+
+    def _round(self, P: np.ndarray):
+        """(l1, l2, α, buildable) arrays of the points P when every one is a tendon finger without spring, whose μ*
+        needs no Design (:func:`mu_star_round`); None otherwise (or where some point has α = 1)."""
+        sp = self.req.params.get("spring_stiffness")
+        if self.req.transmission != "tendon" or not isinstance(sp, Fixed) or sp.value != 0:
+            return None
+        with np.errstate(all="ignore"):
+            v = self.req.values(np.asarray(P, float).T)
+        l1, l2, r1, r2 = (np.broadcast_to(np.asarray(v[k], float), (len(P),)) for k in ("l1", "l2", "r1", "r2"))
+        alpha = r2 / r1
+        ok = np.isfinite(l1 + l2 + r1 + r2) & (l1 > 0) & (l2 > 0) & (r1 > 0) & (r2 > 0) & (v["Ta"] > 0)
+        return None if np.any(ok & (alpha == 1)) else (l1, l2, alpha, ok)
 
     # -- sampling --------------------------------------------------------------------------------
     def samples(self, n: int, seed: int = SEED) -> np.ndarray:

@@ -331,3 +331,23 @@ def test_monte_carlo_on_dask_gives_the_local_result(workers):
     assert np.array_equal(local.values["mu_star"], remote.values["mu_star"], equal_nan=True)
     assert local.to_dict()["quantities"] == remote.to_dict()["quantities"]
     assert seen == sorted(seen) and seen[-1] == 600  # progress as the batches come back, in order
+
+
+def test_tendon_mu_star_from_arrays_equals_the_designs():
+    """A tendon finger without spring: `Toleranced.mu_star` computes μ* from the sampled parameter arrays (no Design
+    objects). Each value equals μ* of the Design built from the same sample, and a sample that cannot be built
+    (a length pushed below zero) is NaN, as on the Design path."""
+    from synth.criteria.stability import mu_star_circles_batch
+    from synth.problem import Tolerance
+
+    inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
+    inp = type(inp)(**{**inp.__dict__, "tolerances": [Tolerance("distal_length", 0.002),
+                                                      Tolerance("distal_pulley_radius", 5e-4)]})
+    tol = Toleranced.of_file(inp)
+    P = tol.samples(300)
+    P[7, 0] = -0.01  # distal length < 0
+    fast = tol.mu_star(P, chunk=64)
+    assert np.isnan(fast[7]) and np.isfinite(np.delete(fast, 7)).all()
+    slow = mu_star_circles_batch([tol.req.design(x) for x in np.delete(P, 7, axis=0)])
+    assert np.delete(fast, 7) == pytest.approx(slow, abs=1e-14)
+    assert np.ptp(slow) > 1e-3  # the samples differ: a mix-up would show

@@ -28,7 +28,6 @@ import numpy as np
 from ..errors import InputError
 from ..finger import TWO_PI, contact_point, in_arcs
 from ..statics import proximal_moment
-from ..transmissions.tendon import ratio
 from .ejection import equilibrium_k2
 
 OUTSIDE, STABLE, CLOSING, OPENING, NEVER = 0, 1, 2, 3, 4
@@ -386,40 +385,83 @@ def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> n
     """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
     an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles.
 
-    Tendons without a spring take the closed-form path (their equilibrium curve is a circle, :func:`_round_circles`),
-    all at once; the others tabulate their curve one by one (:func:`_circles`)."""
+    Tendons without a spring take the closed-form path (:func:`mu_star_round`), all at once; the others tabulate
+    their curve one by one (:func:`_circles`)."""
     out = np.zeros((len(designs), 4))
-    groups = {True: [], False: []}
-    for i, q in enumerate(designs):
-        groups[_curve_is_round(q)].append(i)
-    for round_, idx in groups.items():
-        if idx:
-            out[idx] = _shares([designs[i] for i in idx], nodes, round_)
+    round_ = [i for i, q in enumerate(designs) if _curve_is_round(q)]
+    other = [i for i, q in enumerate(designs) if not _curve_is_round(q)]
+    if round_:
+        qs = [designs[i] for i in round_]
+        lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (np.nan, np.nan)
+                        for q in qs])
+        out[round_] = mu_star_round(np.array([q.l1 for q in qs]), np.array([q.l2 for q in qs]),
+                                    np.array([q.transmission.alpha for q in qs]), lim, nodes, parts=True)
+    if other:
+        out[other] = _tabulated_shares([designs[i] for i in other], nodes)
     return out if parts else out[:, 0]
 
 
-def _shares(designs, nodes: int, round_: bool) -> np.ndarray:
-    """(n, 4) fractions of W (stable, closing-ejection, opening-ejection, never settles) of designs of one path.
+def mu_star_round(l1, l2, alpha, limits=None, nodes: int = NODES, parts: bool = False) -> np.ndarray:
+    """μ* of tendon fingers without spring from arrays: l1, l2 [m], α = r2/r1 ≠ 1, and ``limits`` (n, 2) θ2 limits
+    [rad] (NaN rows: the full circle; None: all full). As :func:`mu_star_circles_batch`, without Design objects
+    (`synth robust` samples them by the thousand)."""
+    l1, l2, alpha = (np.asarray(v, float) for v in (l1, l2, alpha))
+    lim = np.full((len(l1), 2), np.nan) if limits is None else np.asarray(limits, float)
+    R = -alpha
+    d, wd, E, K, sizes = _round_circles(l1[:, None], l2[:, None], R[:, None], lim, nodes)
+    rows = np.repeat(np.arange(len(l1)), sizes)
+    limited = ~np.isnan(lim[:, 0])
 
-    On each circle the events split it into arcs; an arc's fate is that of the event its motion runs into (σ, the
-    sign of λ̇, at its midpoint), and its measure is d (G(end) − G(start)) (:func:`_circle_measure`)."""
-    if round_:
-        d, wd, E, K, sizes = _round_circles(designs, nodes)
-        pairs = 2  # exits and crossings of the curve: ±λ
-    else:
-        circ = [_circles(q, nodes) for q in designs]
-        m = max(p[2].shape[1] for p in circ)
-        d = np.concatenate([p[0] for p in circ])
-        wd = np.concatenate([p[1] for p in circ])
-        sizes = [len(p[0]) for p in circ]
-        E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
-        for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
-            E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
-        pairs = 1  # exits
+    def sigma(px, k2sq, th_of, inside):
+        # T2 = 0, Ta > 0: f1 has the sign of k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)
+        r, L1 = R[rows][:, None], l1[rows][:, None]
+        if limited.any():  # joint limits: one arc each
+            lo = np.where(limited, lim[:, 0], 0.0)[rows][:, None]
+            span = np.where(limited, lim[:, 1] - lim[:, 0], 2 * TWO_PI)[rows][:, None]
+            inside = inside & (np.mod(th_of() - lo, TWO_PI) <= span + 1e-12)
+        return np.where(inside, -np.sign((1 + r) * k2sq + r * L1 * (px - L1)), 0.0)
+
+    out = _fates(d, wd, E, K, l1[rows][:, None], l2[rows][:, None], rows, len(l1), 2, sigma)
+    return out if parts else out[:, 0]
+
+
+def _tabulated_shares(designs, nodes: int) -> np.ndarray:
+    """(n, 4) shares of designs whose equilibrium curve is tabulated (:func:`_circles`)."""
+    circ = [_circles(q, nodes) for q in designs]
+    m = max(p[2].shape[1] for p in circ)
+    d = np.concatenate([p[0] for p in circ])
+    wd = np.concatenate([p[1] for p in circ])
+    sizes = [len(p[0]) for p in circ]
+    E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
+    for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
+        E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
+    rows = np.repeat(np.arange(len(designs)), sizes)
+
+    def sigma(px, k2sq, th_of, inside):
+        k2, th = np.sqrt(np.maximum(k2sq, 0.0)), th_of()
+        out = np.zeros(px.shape)
+        for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
+            ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
+            thc = np.where(ins, th[sl], 0.0)
+            R, T2 = ratio_where_closed(q, thc), q.T2(thc)
+            out[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2,
+                                                             q.torque)), 0)
+        return out
+
+    l1 = np.array([q.l1 for q in designs])[rows][:, None]
+    l2 = np.array([q.l2 for q in designs])[rows][:, None]
+    return _fates(d, wd, E, K, l1, l2, rows, len(designs), 1, sigma)
+
+
+def _fates(d, wd, E, K, l1, l2, owner, n_designs: int, pairs: int, sigma_of) -> np.ndarray:
+    """(n, 4) fractions of W (stable, closing-ejection, opening-ejection, never settles) from the circles.
+
+    Circle r has radius d[r], weight wd[r] and its events E[r] (λ, NaN where absent) of kinds K[r]; its design is
+    owner[r], with l1, l2 per circle (column arrays). On each circle the events split it into arcs; an arc's fate is
+    that of the event its motion runs into (σ, the sign of λ̇, at its midpoint: ``sigma_of(x, k2², θ2(), inside)``),
+    and its measure is d (G(end) − G(start)) (:func:`_circle_measure`; ``pairs``: E's leading ± column pairs)."""
     m = E.shape[1]
     dd = d[:, None]
-    l1 = np.repeat([q.l1 for q in designs], sizes)[:, None]
-    l2 = np.repeat([q.l2 for q in designs], sizes)[:, None]
     G, G_pi = _circle_measure(E, dd * dd + l1 * l1, 2 * dd * l1, pairs)
     order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
     rows = np.arange(E.shape[0])[:, None]
@@ -433,31 +475,12 @@ def _shares(designs, nodes: int, round_: bool) -> np.ndarray:
     px = dd * np.cos(mid)
     k2sq = dd * dd + l1 * l1 - 2 * l1 * px  # k2² at the midpoint
     inside = (j < n) & (k2sq < l2 * l2) & (k2sq > 0)
-    if round_:  # T2 = 0, Ta > 0: f1 has the sign of k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)
-        R = np.repeat([ratio(q.transmission.r1, q.transmission.r2) for q in designs], sizes)[:, None]
-        if any(q.finger.limited for q in designs):  # joint limits: one arc each
-            lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (0.0, 4 * np.pi)
-                            for q in designs])
-            lo, span = (np.repeat(v, sizes)[:, None] for v in (lim[:, 0], lim[:, 1] - lim[:, 0]))
-            th = np.arctan2(dd * np.sin(mid), px - l1)
-            inside &= np.mod(th - lo, TWO_PI) <= span + 1e-12
-        sigma = np.where(inside, -np.sign((1 + R) * k2sq + R * l1 * (px - l1)), 0.0)
-    else:
-        k2 = np.sqrt(np.maximum(k2sq, 0.0))
-        th = np.arctan2(dd * np.sin(mid), px - l1)
-        sigma = np.zeros(E.shape)
-        for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
-            ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
-            thc = np.where(ins, th[sl], 0.0)
-            R, T2 = ratio_where_closed(q, thc), q.T2(thc)
-            sigma[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2,
-                                                               q.torque)), 0)
+    sigma = sigma_of(px, k2sq, lambda: np.arctan2(dd * np.sin(mid), px - l1), inside)
     dest = np.where(sigma > 0, K[rows, nxt], K)
     meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
-    owner = np.repeat(np.arange(len(designs)), sizes)
 
     def total(mask):
-        return np.bincount(owner, wd * np.where(mask, meas, 0.0).sum(axis=1), minlength=len(designs))
+        return np.bincount(owner, wd * np.where(mask, meas, 0.0).sum(axis=1), minlength=n_designs)
 
     # ejected: θ2 rises at the exit (closing) iff σ (d² − l1² + l2²) > 0, as the grid's rule
     ejected = (sigma != 0) & (dest == EXIT)
@@ -473,19 +496,15 @@ def _curve_is_round(design) -> bool:
     return tr.kind == "tendon" and design.spring.ks == 0 and tr.r1 != tr.r2
 
 
-def _round_circles(designs, nodes: int):
-    """:func:`_circles` of tendons without spring, all designs at once, with every event in closed form.
+def _round_circles(l1, l2, R, lim, nodes: int):
+    """:func:`_circles` of tendons without spring, all designs at once, with every event in closed form: l1, l2, R
+    (n, 1) arrays, lim (n, 2) θ2 limits (NaN: the full circle).
 
     Their equilibrium curve e(θ2) = c cos θ2, c = −R l1/(1 + R) (eq. 2 with T2 = 0), is in the proximal
     frame the circle through O1 with centre C = (l1 + c/2, 0) and radius |c|/2; every point of it but O1 is a
     point of the curve with e > 0. It meets |OP| = d at x = (d² + l1² + l1 c)/(2 l1 + c), λ = ±arccos(x/d).
     Returns (d, weights, events, kinds, circles per design); every design has the same number of circles
     (breakpoints that do not apply repeat an end of [lo, hi] and weigh nothing)."""
-    l1 = np.array([q.l1 for q in designs])[:, None]
-    l2 = np.array([q.l2 for q in designs])[:, None]
-    R = np.array([ratio(q.transmission.r1, q.transmission.r2) for q in designs])[:, None]
-    lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (np.nan, np.nan)
-                    for q in designs])
     c = -R * l1 / (1 + R)
     cx, rho = l1 + c / 2, np.abs(c) / 2
     lo, hi = np.maximum(l1 - l2, 0.0), l1 + l2
@@ -507,9 +526,9 @@ def _round_circles(designs, nodes: int):
     x, w = _gauss(nodes)
     a, b = br[:, :-1, None], br[:, 1:, None]
     n_c = (br.shape[1] - 1) * nodes
-    d = ((b - a) / 2 * x + (a + b) / 2).reshape(len(designs), n_c)
+    d = ((b - a) / 2 * x + (a + b) / 2).reshape(len(l1), n_c)
     area = l2 * np.where(np.isnan(lim[:, :1]), TWO_PI, lim[:, 1:] - lim[:, :1])
-    wd = ((b - a) / 2 * w).reshape(len(designs), n_c) / area
+    wd = ((b - a) / 2 * w).reshape(len(l1), n_c) / area
     d2 = d * d
     with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
         cxe = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)  # exits
@@ -529,7 +548,7 @@ def _round_circles(designs, nodes: int):
                 kind.append(STOP)
     E = np.stack(ev, axis=2).reshape(-1, len(ev))
     K = np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
-    return d.ravel(), wd.ravel(), E, K, [n_c] * len(designs)
+    return d.ravel(), wd.ravel(), E, K, [n_c] * len(l1)
 
 
 def _circles(design, nodes: int):

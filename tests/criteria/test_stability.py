@@ -204,6 +204,13 @@ def test_a_curve_that_leaves_through_o1_is_followed_to_it():
     assert c == pytest.approx([g.mu_star, g.closing_ejection, g.opening_ejection, g.never_settles], abs=1.5e-4)
 
 
+def _shares(designs, nodes, round_):
+    """The shares by the closed-form path (round_: tendons without spring only) or the tabulated one (any design)."""
+    from synth.criteria.stability import _tabulated_shares, mu_star_circles_batch
+
+    return mu_star_circles_batch(designs, nodes, parts=True) if round_ else _tabulated_shares(designs, nodes)
+
+
 def _converged_shares(designs, round_):
     """The circles' shares with 24 nodes and 12 grading levels: converged to ~1e-6."""
     from synth.criteria import stability as S
@@ -212,7 +219,7 @@ def _converged_shares(designs, round_):
     S.GRADING = 12
     S._GRADED = 1 + np.array([s * 4.0 ** -k for k in range(1, 13) for s in (-1, 1)])
     try:
-        return S._shares(designs, 24, round_)
+        return _shares(designs, 24, round_)
     finally:
         S.GRADING, S._GRADED = saved
 
@@ -243,7 +250,7 @@ def test_default_quadrature_is_converged(round_):
     """Every share at the default nodes and grading is within 5e-5 (closed-form path: tendons without spring) or
     1e-4 (tabulated path: four-bars, springs, limits; 7.4e-5 seen) of the quadrature at 24 nodes and 12 levels,
     on 40 random designs each. The tabulated curve is piecewise linear in d, so it converges more slowly."""
-    from synth.criteria.stability import _curve_is_round, _shares
+    from synth.criteria.stability import _curve_is_round
 
     designs = [d for d in _random_designs(3, 80, tendon_only=round_) if _curve_is_round(d) == round_][:40]
     assert len(designs) == 40
@@ -254,11 +261,14 @@ def test_closed_form_curve_equals_the_tabulated_curve():
     """A tendon without spring has a round equilibrium curve, whose crossings are closed-form; the same designs
     through the tabulated curve (np.interp of 4097 samples, the path of four-bars and springs) agree to 2e-4 in
     every share where the curve is not a sliver (α ≤ 0.95)."""
-    from synth.criteria.stability import _curve_is_round, _shares, mu_star_circles_batch
+    from synth.criteria.stability import _curve_is_round, mu_star_circles_batch, mu_star_round
 
     designs = [d for d in _random_designs(5, 60, tendon_only=True) if d.transmission.alpha <= 0.95]
     assert all(_curve_is_round(d) for d in designs)
     fast = mu_star_circles_batch(designs, parts=True)
+    lim = [(d.finger.theta2_min, d.finger.theta2_max) if d.finger.limited else (np.nan, np.nan) for d in designs]
+    assert mu_star_round([d.l1 for d in designs], [d.l2 for d in designs], [d.transmission.alpha for d in designs],
+                         lim, parts=True) == pytest.approx(fast, abs=1e-15)
     assert np.abs(fast - _shares(designs, 6, False)).max() < 2e-4
 
 
