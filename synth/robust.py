@@ -170,7 +170,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     vals = tol.evaluate(P)
     t_mc = time.perf_counter() - t0
     t0 = time.perf_counter()
-    mu = tol.mu_star(P, progress, executor=executor)  # the slow part: about 1 ms a sample
+    mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~1.5 ms (four-bar, spring)
     t_mu = time.perf_counter() - t0
     nom = tol.evaluate(tol.nominal[None, :])
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
