@@ -1,0 +1,241 @@
+"""Fingers of n ≥ 2 phalanges: geometry, transmissions and the kinetostatic model f = J⁻ᵀ Tᵀ t.
+
+Symbols (SI), generalising the 2-phalanx finger (synth/finger.py):
+  l_i      length of phalanx i [m], i = 1..n; joint i is at the base of phalanx i (joint 1: the palm)
+  θ_i      angle of joint i: θ1 of phalanx 1 in the palm frame, θ_i (i ≥ 2) of phalanx i relative to
+           phalanx i−1 [rad]; flexion > 0, 0 = straight
+  k_i      contact position on phalanx i from joint i [m]
+  f_i      normal contact force on phalanx i [N], positive when it pushes on the object
+
+Statics (the kinetostatic model of Birglen and Gosselin, the seed paper's ref. [16]): τ = Jᵀ f, with J the
+lower-triangular contact Jacobian
+    J_ii = k_i,   J_ij = k_i + Σ_{m=j}^{i−1} l_m cos(θ_{m+1} + … + θ_i)   (j < i),
+and τ = Tᵀ t the joint torques from t = (Ta, T2, …, Tn): the actuation torque Ta at joint 1 and the springs
+T_i = −ks_i (θ_i − θ_i0) at joints 2..n. T's first row is (1, c2, …, cn), the rest the identity, so
+τ_1 = Ta, τ_i = c_i Ta + T_i. For n = 2, c2 = −R and this is eq. (2).
+  - tendon: a pulley of radius r_i at joint i, one tendon: c_i = r_i/r_1;
+  - linkage: a cascade of four-bars, stage i (i = 2..n) on phalanx i−1 (the ground, length l_{i−1}) as the
+    2-phalanx four-bar (synth/transmissions/linkage.py): its crank at joint i−1, its output link at joint i.
+    The last stage's output link is fixed to phalanx n at ψ_n; an earlier stage's output link is one body with
+    the next stage's crank, at the angle ψ_i behind it. With R_i the ratio of stage i (eq. 3) at
+    θ_eff,i = θ_i + (crank angle of stage i+1, in phalanx i's frame; 0 for i = n), virtual work gives
+    c_i = (−1)^{i−1} R_2 ⋯ R_i.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import numpy as np
+
+from ..errors import CannotAssemble, InputError
+from ..finger import TWO_PI, check_positive
+from ..transmissions.linkage import Linkage
+
+MIN_PHALANGES = 2
+
+
+def _count(name: str, seq, n: int, what: str) -> None:
+    if len(seq) != n:
+        raise InputError(name, list(seq), f"has {len(seq)} values for {n} {what}",
+                         f"give one value per {what[:-1] if what.endswith('s') else what}")
+
+
+@dataclass(frozen=True)
+class Chain:
+    """Phalanx lengths l_1..l_n [m] and optional limits of joints 2..n [rad] (a (lo, hi) pair per joint, or None)."""
+
+    lengths: tuple[float, ...]
+    limits: tuple[tuple[float, float] | None, ...] | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "lengths", tuple(float(x) if isinstance(x, (int, float)) else x for x in self.lengths))
+        if len(self.lengths) < MIN_PHALANGES:
+            raise InputError("finger.lengths", list(self.lengths), f"gives {len(self.lengths)} phalanx",
+                             "give at least 2 lengths (a finger of one phalanx is not underactuated)")
+        for i, x in enumerate(self.lengths):
+            check_positive(f"finger.lengths[{i}]", x)
+        if self.limits is not None:
+            object.__setattr__(self, "limits", tuple(self.limits))
+            _count("finger.limits", self.limits, self.n - 1, "joints 2..n")
+            for i, lim in enumerate(self.limits):
+                if lim is None:
+                    continue
+                lo, hi = lim
+                name = f"finger.limits[{i}]"
+                if not (math.isfinite(lo) and math.isfinite(hi)):
+                    raise InputError(name, lim, "must be finite")
+                if lo >= hi:
+                    raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
+                                     "has min >= max", "swap or widen the limits")
+                if hi - lo > TWO_PI + 1e-12:
+                    raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
+                                     "is wider than 360 deg", "keep max - min <= 360 deg")
+
+    @property
+    def n(self) -> int:
+        """Number of phalanges n."""
+        return len(self.lengths)
+
+    def check_contact(self, k, field_name: str = "contacts") -> None:
+        """InputError unless 0 < k_i ≤ l_i for every phalanx (k: (n,) or (..., n))."""
+        k = np.asarray(k, float)
+        if k.shape[-1] != self.n:
+            raise InputError(f"{field_name}.k", k.tolist(), f"has {k.shape[-1]} values for {self.n} phalanges",
+                             "give one contact position per phalanx")
+        L = np.asarray(self.lengths)
+        bad = ~((k > 0) & (k <= L * (1 + 1e-12)))
+        if bad.any():
+            i = int(np.argwhere(bad)[0][-1])
+            raise InputError(f"{field_name}.k[{i}]", float(k[..., i].flat[0]),
+                             f"must lie on phalanx {i + 1}: 0 < k <= {self.lengths[i]:g} m", "move the contact")
+
+
+@dataclass(frozen=True)
+class ChainTendon:
+    """One tendon over a pulley of radius r_i [m] at each joint i = 1..n: c_i = r_i/r_1."""
+
+    radii: tuple[float, ...]
+    kind: ClassVar[Literal["tendon"]] = "tendon"
+
+    def __post_init__(self):
+        object.__setattr__(self, "radii", tuple(self.radii))
+        for i, r in enumerate(self.radii):
+            check_positive(f"transmission.pulley_radii[{i}]", r)
+
+    def check(self, chain: Chain) -> None:
+        _count("transmission.pulley_radii", self.radii, chain.n, "joints")
+
+    def coefficients(self, chain: Chain, theta) -> np.ndarray:
+        """c = (1, c2, …, cn), T's first row, at joint angles θ (..., n) [rad]: (..., n)."""
+        theta = np.asarray(theta, float)
+        c = np.asarray(self.radii) / self.radii[0]
+        return np.broadcast_to(c, theta.shape).copy()
+
+
+@dataclass(frozen=True)
+class ChainLinkage:
+    """A cascade of four-bars, ``stages[i]`` driving joint i + 2 (synth/transmissions/linkage.py's Linkage, ψ as
+    described in the module docstring)."""
+
+    stages: tuple[Linkage, ...]
+    kind: ClassVar[Literal["linkage"]] = "linkage"
+
+    def __post_init__(self):
+        object.__setattr__(self, "stages", tuple(self.stages))
+
+    def check(self, chain: Chain) -> None:
+        _count("transmission.stages", self.stages, chain.n - 1, "joints 2..n")
+
+    def states(self, chain: Chain, theta):
+        """Per stage i = 2..n, from the tip down: (assembles, R_i, crank angle in phalanx i−1's frame) at θ (..., n)."""
+        theta = np.asarray(theta, float)
+        n = chain.n
+        out = [None] * (n - 1)
+        ahead = np.zeros(theta.shape[:-1])  # crank angle of the stage above, in this stage's output frame
+        for i in range(n, 1, -1):  # joint i, stage index i − 2
+            st = self.stages[i - 2].state(theta[..., i - 1] + ahead, chain.lengths[i - 2])
+            out[i - 2] = st
+            ahead = st.crank_angle
+        return out
+
+    def coefficients(self, chain: Chain, theta) -> np.ndarray:
+        """c = (1, c2, …, cn) at θ (..., n); raises CannotAssemble where a stage does not close."""
+        theta = np.asarray(theta, float)
+        sts = self.states(chain, theta)
+        for i, st in enumerate(sts):
+            if not np.all(st.assembles):
+                raise CannotAssemble(f"transmission.stages[{i}]", "four-bar",
+                                     f"the stage driving joint {i + 2} does not close at a configuration asked for",
+                                     "change its a, b, c or psi, or the joint angles")
+        c = np.ones(theta.shape)
+        prod = np.ones(theta.shape[:-1])
+        for i in range(2, chain.n + 1):
+            prod = -prod * sts[i - 2].R
+            c[..., i - 1] = prod
+        return c
+
+
+@dataclass(frozen=True)
+class ChainSprings:
+    """Torsion springs at joints 2..n: stiffness ks_i ≥ 0 [N·m/rad], neutral angle θ_i0 [rad]."""
+
+    stiffness: tuple[float, ...]
+    neutral: tuple[float, ...]
+
+    def __post_init__(self):
+        object.__setattr__(self, "stiffness", tuple(self.stiffness))
+        object.__setattr__(self, "neutral", tuple(self.neutral))
+        _count("springs.neutral_angle", self.neutral, len(self.stiffness), "springs")
+        for i, (k, t) in enumerate(zip(self.stiffness, self.neutral)):
+            if not (math.isfinite(k) and k >= 0):
+                raise InputError(f"springs.stiffness[{i}]", k, "must be >= 0 and finite")
+            if not math.isfinite(t):
+                raise InputError(f"springs.neutral_angle[{i}]", t, "must be finite")
+
+    def torques(self, theta) -> np.ndarray:
+        """T_i = −ks_i (θ_i − θ_i0) for joints 2..n [N·m], from θ (..., n): (..., n − 1)."""
+        theta = np.asarray(theta, float)
+        return -np.asarray(self.stiffness) * (theta[..., 1:] - np.asarray(self.neutral))
+
+
+@dataclass(frozen=True)
+class ChainDesign:
+    """An n-phalanx finger: chain, transmission, springs and actuation torque Ta > 0 [N·m]."""
+
+    chain: Chain
+    transmission: ChainTendon | ChainLinkage
+    springs: ChainSprings | None = field(default=None)
+    torque: float = 1.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.torque) and self.torque > 0):
+            raise InputError("actuation.torque", self.torque, "must be > 0", 'give a torque like "0.1 N*m"')
+        self.transmission.check(self.chain)
+        if self.springs is None:
+            object.__setattr__(self, "springs", ChainSprings((0.0,) * (self.chain.n - 1), (0.0,) * (self.chain.n - 1)))
+        _count("springs.stiffness", self.springs.stiffness, self.chain.n - 1, "joints 2..n")
+
+    @property
+    def n(self) -> int:
+        return self.chain.n
+
+    def joint_torques(self, theta) -> np.ndarray:
+        """τ = Tᵀ t [N·m] at joint angles θ (..., n): τ_1 = Ta, τ_i = c_i Ta + T_i."""
+        theta = np.asarray(theta, float)
+        tau = self.transmission.coefficients(self.chain, theta) * self.torque
+        tau[..., 1:] += self.springs.torques(theta)
+        return tau
+
+    def forces(self, k, theta) -> np.ndarray:
+        """f = J⁻ᵀ τ [N] at contacts k (..., n) [m] and joint angles θ (..., n) [rad]."""
+        k, theta = np.broadcast_arrays(np.asarray(k, float), np.asarray(theta, float))
+        return solve_upper(contact_jacobian(k, theta, self.chain.lengths), self.joint_torques(theta))
+
+
+def contact_jacobian(k, theta, lengths) -> np.ndarray:
+    """J (..., n, n), lower-triangular: J_ij = k_i + Σ_{m=j}^{i−1} l_m cos(θ_{m+1} + … + θ_i) for j ≤ i (θ1 drops
+    out: only relative angles enter)."""
+    k, theta = np.broadcast_arrays(np.asarray(k, float), np.asarray(theta, float))
+    n = k.shape[-1]
+    J = np.zeros(k.shape + (n,))
+    for i in range(n):
+        J[..., i, i] = k[..., i]
+        acc = k[..., i]
+        rel = np.zeros(k.shape[:-1])  # θ_{m+1} + … + θ_i, growing as m goes down
+        for m in range(i - 1, -1, -1):
+            rel = rel + theta[..., m + 1]
+            acc = acc + lengths[m] * np.cos(rel)
+            J[..., i, m] = acc
+    return J
+
+
+def solve_upper(J, tau) -> np.ndarray:
+    """f with Jᵀ f = τ, J lower-triangular (..., n, n), by back-substitution from the tip."""
+    n = tau.shape[-1]
+    f = np.zeros(np.broadcast_shapes(J.shape[:-1], tau.shape))
+    for i in range(n - 1, -1, -1):
+        s = tau[..., i] - np.einsum("...j,...j->...", J[..., i + 1:, i], f[..., i + 1:])
+        f[..., i] = s / J[..., i, i]
+    return f

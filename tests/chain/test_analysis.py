@@ -1,0 +1,87 @@
+"""n-phalanx analysis: n = 2 against the 2-phalanx analysis and the paper's closed forms; the isotropic radii."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from synth import Design, Finger, Spring, Tendon
+from synth.chain.analysis import ChainBox, analyze_chain, box_stats, isotropic_coefficients, isotropic_radii
+from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
+from synth.criteria.isotropy import Box, kappa_stats
+from synth.errors import InputError
+from synth.solvers.closed_form import tendon_alpha
+
+
+def test_two_phalanx_box_statistics_equal_the_two_phalanx_analysis():
+    """Box (15) at 21 points per axis: κ max/min/mean and the share with a force ≤ 0 equal synth.criteria.isotropy's
+    (eq. 14–16) for the same finger."""
+    two = Design(Finger(0.06, 0.04), Tendon(0.009, 0.003), Spring(0.004, -0.2), 0.5)
+    chain = ChainDesign(Chain((0.06, 0.04)), ChainTendon((0.009, 0.003)), ChainSprings((0.004,), (-0.2,)), 0.5)
+    ref = kappa_stats(two, Box.paper(0.06, 0.04, 21))
+    got = box_stats(chain, ChainBox.paper(chain.chain, 21))
+    assert (got.kappa_max, got.kappa_min, got.kappa_mean) == pytest.approx((ref.max, ref.min, ref.mean), rel=1e-12)
+    assert 1 - got.all_positive == pytest.approx(ref.negative_force_fraction, abs=1e-15)
+
+
+def test_two_phalanx_isotropic_ratio_is_eq6():
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        l1, l2 = rng.uniform(0.03, 0.08, 2)
+        k = np.array([rng.uniform(0.1, 1) * l1, rng.uniform(0.1, 1) * l2])
+        th = rng.uniform(0, 1.5)
+        ks, t0, Ta = rng.uniform(0, 0.02), rng.uniform(-0.3, 0.3), rng.uniform(0.1, 1)
+        c, _ = isotropic_coefficients(Chain((l1, l2)), k, [0.0, th], ChainSprings((ks,), (t0,)), Ta)
+        assert c[1] == pytest.approx(tendon_alpha(k[0], k[1], th, l1, ks, t0, Ta), rel=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 7), seed=st.integers(0, 10_000))
+def test_isotropic_radii_give_equal_forces(n, seed):
+    """The closed-form radii, solved joint by joint, make every phalanx force equal at their contact (the model's
+    forces, by back-substitution), or are refused when some radius would be ≤ 0."""
+    rng = np.random.default_rng(seed)
+    L = tuple(rng.uniform(0.02, 0.05, n))
+    chain = Chain(L)
+    k = np.array(L) * rng.uniform(0.2, 0.8, n)
+    theta = np.r_[0.0, rng.uniform(0.0, 1.2, n - 1)]
+    springs = ChainSprings(tuple(rng.uniform(0, 0.01, n - 1)), tuple(rng.uniform(-0.3, 0.0, n - 1)))
+    try:
+        radii = isotropic_radii(chain, k, theta, 0.01, springs, 0.3)
+    except InputError as e:
+        assert "<= 0" in str(e)
+        return
+    f = ChainDesign(chain, ChainTendon(radii), springs, 0.3).forces(k, theta)
+    assert f == pytest.approx(np.full(n, f[0]), rel=1e-10)
+
+
+def test_soft_gripper_isotropic_radii_are_quadratic():
+    """At eq. (1)'s configuration the closed-form radii are r_i = r_1 (n − i + 1)²/n²: the quadratic law."""
+    for n in (2, 3, 5, 10):
+        chain = Chain((0.02,) * n)
+        radii = isotropic_radii(chain, np.full(n, 0.01), np.zeros(n), 1.0)
+        N = np.arange(n, 0, -1)
+        assert radii == pytest.approx(N ** 2 / n ** 2, rel=1e-12)
+
+
+def test_analysis_reports_each_phalanx_and_what_is_not_covered():
+    d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.01, 0.006, 0.003)), None, 0.3)
+    a = analyze_chain(d, [([0.02, 0.015, 0.01], [0.0, 0.5, 0.4]), ([0.01, 0.015, 0.01], [0.0, 1.4, 1.4])])
+    js = a.to_dict()
+    assert len(js["contacts"][0]["forces"]) == 3 and js["design"]["phalanges"] == 3
+    assert any("mu*" in s for s in js["not_covered"])
+    c0 = a.contacts[0]
+    assert c0.isotropy_error == pytest.approx(max(c0.forces) - min(c0.forces))
+    assert sum(js["box"]["first_to_lose"]) == pytest.approx(1 - js["box"]["all_positive"])
+    r = js["contacts"][0]["isotropic_pulley_radii"]
+    f = ChainDesign(d.chain, ChainTendon(tuple(r)), None, 0.3).forces(c0.k, c0.theta)
+    assert np.ptp(f) < 1e-9 * f[0]
+    # sensitivity: ∂f/∂c_j by finite differences of the radii (c_j = r_j / r_1)
+    h = 1e-7
+    for j in (1, 2):
+        rr = list(d.transmission.radii)
+        rr[j] += h * rr[0]
+        fd = (ChainDesign(d.chain, ChainTendon(tuple(rr)), None, 0.3).forces(c0.k, c0.theta) - np.array(c0.forces)) / h
+        assert fd == pytest.approx([row[j - 1] for row in c0.sensitivity], rel=1e-5, abs=1e-6)
+    assert math.isfinite(js["box"]["kappa_mean"])
