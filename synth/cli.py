@@ -15,9 +15,14 @@ from .files.output import atomic, dumps, out_dir, out_file, write_text
 
 def _analyze(args) -> int:
     from .api import analyze, report_pdf
+    from .files.chain_file import is_chain
     from .files.finger_file import load_analysis
+    from .files.toml import read_toml
     from .report import summary
 
+    root = read_toml(args.file)
+    if is_chain(root):
+        return _analyze_chain(args, root)
     inp = load_analysis(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
@@ -35,11 +40,30 @@ def _analyze(args) -> int:
     return 0
 
 
+def _analyze_chain(args, root) -> int:
+    from .chain.analysis import analyze_chain
+    from .files.chain_file import chain_from
+    from .report import chain_summary
+
+    for flag in ("plot", "report"):
+        if getattr(args, flag) is not None:
+            raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
+                             "run synth analyze FILE or --json (README \"Fingers of n phalanges\")")
+    inp = chain_from(root)
+    report = analyze_chain(inp.design, inp.contacts, inp.box).to_dict()
+    print(dumps(report) if args.json else chain_summary(report))
+    return 0
+
+
 def _design(args) -> int:
     from .api import design
+    from .files.chain_file import is_chain_requirements
     from .files.requirements_file import load_requirements
+    from .files.toml import read_toml
     from .report import outcome_summary
 
+    if is_chain_requirements(read_toml(args.file)):
+        return _design_chain(args)
     req = load_requirements(args.file)
     d = out_dir(args.out, "--out") if args.out is not None else None
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
@@ -84,6 +108,8 @@ def _export(args) -> int:
     from .api import export
     from .files.finger_file import load_analysis
 
+    if (chain := _chain_input(args.file)) is not None:
+        return _export_chain(args, chain)
     inp = load_analysis(args.file)
     th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
     path = export(inp, args.out, th, args.format, source=Path(args.file).name)
@@ -92,6 +118,69 @@ def _export(args) -> int:
         print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)
     print(f"wrote {path}", file=sys.stderr)
     return 0
+
+
+def _design_chain(args) -> int:
+    from .chain.synthesis import synthesize_chain
+    from .files.chain_file import load_chain_requirements
+    from .report import chain_design_summary
+
+    for flag in ("out", "report", "plot", "scheduler"):
+        if getattr(args, flag, None) is not None:
+            raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
+                             "run synth design FILE or --json (README \"Fingers of n phalanges\")")
+    if args.simulate:
+        raise InputError("--simulate", True, "is not available yet for a finger of n phalanges",
+                         "write the design found into a finger file and run synth simulate on it")
+    out = synthesize_chain(load_chain_requirements(args.file))
+    print(dumps(out.to_dict()) if args.json else chain_design_summary(out.to_dict()))
+    if not out.success:
+        print(f"synth: {out.message}", file=sys.stderr)
+    return 0 if out.success else 1
+
+
+def _chain_input(path):
+    """The n-phalanx file at `path` read (files/chain_file.py), or None for a 2-phalanx finger file."""
+    from .files.chain_file import chain_from, is_chain
+    from .files.toml import read_toml
+
+    root = read_toml(path)
+    return chain_from(root) if is_chain(root) else None
+
+
+def _export_chain(args, chain) -> int:
+    from .export.chain_mjcf import chain_mjcf_string
+    from .files.output import atomic, out_file
+
+    if args.format != "mjcf" or args.theta2 is not None:
+        raise InputError("--format" if args.format != "mjcf" else "--theta2", args.format if args.format != "mjcf"
+                         else args.theta2, "is not available yet for a finger of n phalanges",
+                         "use --format mjcf (drawings are for 2 phalanges)")
+    out = out_file(args.out, "--out")
+    text = chain_mjcf_string(chain.design, chain.contacts)
+    atomic(out, lambda tmp: tmp.write_text(text))
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
+def _simulate_chain(args, chain) -> int:
+    from .report import chain_simulation_summary
+    from .sim.chain import chain_simulate
+
+    for flag, bad in (("--fates", args.fates), ("--grasp", args.grasp), ("--video", args.video)):
+        if bad:
+            raise InputError(flag, bad, "is not available yet for a finger of n phalanges",
+                             "synth simulate FILE checks the contact forces (README \"Fingers of n phalanges\")")
+    if not chain.contacts:
+        raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
+    res = chain_simulate(chain.design, chain.contacts)
+    js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
+    print(dumps(js) if args.json else chain_simulation_summary(js))
+    for i, r in enumerate(res):
+        if not r.agrees:
+            print(f"synth: simulation disagrees at contact {i}: forces {list(r.forces_sim)} against the model's "
+                  f"{list(r.forces)}", file=sys.stderr)
+    return 0 if js["agrees"] else 1
 
 
 def _default_theta2(design) -> float:
@@ -149,6 +238,8 @@ def _simulate(args) -> int:
     from .files.finger_file import load_analysis
     from .report import simulation_summary
 
+    if (chain := _chain_input(args.file)) is not None:
+        return _simulate_chain(args, chain)
     inp = load_analysis(args.file)
     if args.grasp and not inp.objects:
         raise InputError("--grasp", args.file, "has no [[objects]] to close on",

@@ -26,6 +26,80 @@ def _spring_line(d: dict) -> str:
     return spring + f"Ta = {fmt(d['actuation_torque'], 'torque')}"
 
 
+def chain_summary(r: dict) -> str:
+    """Text of `synth analyze` for a finger of n phalanges, from its JSON."""
+    d = r["design"]
+    n = d["phalanges"]
+    L = [f"finger   {n} phalanges, l = " + ", ".join(fmt(x, "length") for x in d["lengths"])
+         + ("" if d["limits"] is None else "; joints 2..n within " + ", ".join(
+             "free" if x is None else f"{fmt(x[0], 'angle')}..{fmt(x[1], 'angle')}" for x in d["limits"]))]
+    if d["transmission"] == "tendon":
+        L.append("tendon   pulley radii r = " + ", ".join(fmt(x, "length") for x in d["pulley_radii"]))
+    else:
+        L.append(f"linkage  a cascade of {n - 1} four-bars: " + "; ".join(
+            f"a {fmt(s['crank_length'], 'length')}, b {fmt(s['coupler_length'], 'length')}, "
+            f"c {fmt(s['output_length'], 'length')}, psi {fmt(s['output_angle'], 'angle')}, {s['assembly_mode']}"
+            for s in d["stages"]))
+    if any(d["spring_stiffness"]):
+        L.append("springs  ks = " + ", ".join(fmt(x, "stiffness") for x in d["spring_stiffness"]) + "; neutral "
+                 + ", ".join(fmt(x, "angle") for x in d["spring_neutral_angle"]))
+    L.append(f"actuation torque {fmt(d['actuation_torque'], 'torque')}")
+    for i, c in enumerate(r["contacts"]):
+        L.append("")
+        L.append(f"contact {i}: k = " + ", ".join(fmt(x, "length") for x in c["k"]) + "; theta = "
+                 + ", ".join(fmt(x, "angle") for x in c["theta"][1:]))
+        L.append("  forces  " + ", ".join(f"f{j + 1} = {f:.4g} N" for j, f in enumerate(c["forces"])))
+        kap = "-" if c["kappa"] is None else f"{c['kappa']:.4g}"
+        L.append(f"  isotropy error {c['isotropy_error']:.4g} N, kappa {kap}"
+                 + (f"; loses contact on phalanx {', '.join(map(str, c['loses_contact']))}" if c["loses_contact"] else ""))
+        if c["isotropic_pulley_radii"] is not None:
+            L.append("  isotropic here with r = " + ", ".join(fmt(x, "length") for x in c["isotropic_pulley_radii"]))
+    b = r.get("box")
+    if b is not None:
+        L.append("")
+        L.append(f"box (15) for {n} phalanges, {b['points']} situations: every force > 0 on "
+                 f"{100 * b['all_positive']:.1f} %; kappa max {b['kappa_max']:.4g}, min {b['kappa_min']:.4g}, "
+                 f"mean {b['kappa_mean']:.4g}")
+        L.append("  force <= 0 on " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
+                                                 for j, x in enumerate(b["loses_contact"])))
+        L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
+                                                        for j, x in enumerate(b["first_to_lose"])))
+    L.append("")
+    L.append("not covered for n phalanges: " + "; ".join(r["not_covered"]))
+    return "\n".join(L)
+
+
+def chain_design_summary(r: dict) -> str:
+    """Text of `synth design` for a finger of n phalanges, from its JSON."""
+    L = [f"{'found' if r['success'] else 'NOT FOUND'}: {r['solver']}, status {r['status']}, {r['wall_time_s']:.3f} s"]
+    if r["message"]:
+        L.append(r["message"])
+    d = r["design"]
+    if d is None:
+        return "\n".join(L)
+    L.append("pulley radii " + ", ".join(fmt(x, "length") for x in d["pulley_radii"])
+             + (" (" + ", ".join(f"{k} {v}" for k, v in r["parts"].items()) + ")" if r["parts"] else ""))
+    v = r["verification"]
+    for i, f in enumerate(v["forces"]):
+        L.append(f"target {i}: " + ", ".join(f"f{j + 1} = {x:.4g} N" for j, x in enumerate(f)))
+    L.append(f"isotropy error (worst target) {v['isotropy_error']:.4g} N")
+    for k, c in v["requirements"].items():
+        L.append(f"  {'met ' if c['met'] else 'FAIL'} {k}: {c['value']:.6g} {c['comparison']} {c['bound']:g}")
+    return "\n".join(L)
+
+
+def chain_simulation_summary(r: dict) -> str:
+    """Text of `synth simulate` for a finger of n phalanges, from its JSON."""
+    L = []
+    for i, c in enumerate(r["contacts"]):
+        verdict = "agrees" if c["agrees"] else "DISAGREES"
+        L.append(f"contact {i}: model " + ", ".join(f"{f:.6g}" for f in c["forces"]) + " N; MuJoCo "
+                 + ", ".join(f"{f:.6g}" for f in c["forces_sim"]) + f" N: {verdict}"
+                 + (f" (largest relative difference {c['rel_diff']:.1e})" if c["holds"] else
+                    f" (phalanges {', '.join(map(str, c['opens']))} must come away)"))
+    return "\n".join(L)
+
+
 def summary(r: dict) -> str:
     """Text of `synth analyze` from its JSON."""
     d = r["design"]

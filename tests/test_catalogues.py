@@ -212,7 +212,7 @@ def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys
             assert ver.ok, (da, dpsi, ver.failed())
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
 def test_enumeration_on_dask_gives_the_local_result(capsys, monkeypatch, workers):
     """problems/design_catalogue_tendon.toml on a dask.distributed cluster in 22 tasks of ≤ 3300 choices, at most
     IN_FLIGHT = 8 ahead: the same parts and runners-up as here, whatever the number of workers. With the one-machine

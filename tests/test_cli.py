@@ -12,8 +12,9 @@ from synth.files.finger_file import load_analysis
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
-ANALYSIS = [p for p in PROBLEMS if "[parameters]" not in p.read_text()]
-REQUIREMENTS = [p for p in PROBLEMS if "[parameters]" in p.read_text()]
+CHAINS = [p for p in PROBLEMS if "lengths = [" in p.read_text()]  # n phalanges: tests/chain
+ANALYSIS = [p for p in PROBLEMS if "[parameters]" not in p.read_text() and p not in CHAINS]
+REQUIREMENTS = [p for p in PROBLEMS if "[parameters]" in p.read_text() and p not in CHAINS]
 
 BASE = """
 [finger]

@@ -25,6 +25,10 @@ def run(tmp_path, quick):
     assert status["Eq. (16): mean κ over bo"] == "differs" and status["10 % band 0.9 f2 ≤ f1 ≤ "] == "differs"
     assert status["r2/r1 = 0.55, 0 ≤ θ2 ≤ π"] == "differs" and status["Eq. (16): max κ over box"] == "differs"
     assert all(r["reason"] for r in rows if r["status"] == "differs")
+    # the n-phalanx Soft Gripper (synth.chain): quadratic radii and "one in two" hold; "one and only one" and
+    # Fig. 4's 20 to 1 do not, under the stated assumptions
+    assert status["Soft Gripper, n = 10 (as"] == "reproduced" and status["Same, with the integer a"] == "reproduced"
+    assert status["Same: isotropic only at "] == "differs" and status["Fig. 4: area under the e"] == "differs"
     text = (tmp_path / "RESULTS.md").read_text()
     assert text.count("\n| ") == len(rows) + 2  # header, rule, one line per row
     for name in ("fig5_isotropic_surface", "fig6_grasp_state_plane", "fig7_mu_star_tendon", "fig8_mu_star_linkage"):

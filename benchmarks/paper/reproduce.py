@@ -67,7 +67,87 @@ def reproduce(quick: bool, out: Path) -> list[dict]:
     res = 40 if quick else 200
     fig5 = Design(Finger(1.0, 2 / 3), Tendon(1.0, 1 / 3))
     rows = _isotropy_rows(fig5, n_box, quick, out) + _sensitivity_rows() + _mu_star_rows(fig5, res, quick, out)
-    return rows + _fig7_rows(res, quick, out) + _fig8_rows(res, quick, out) + _two_step_rows(res)
+    return rows + _fig7_rows(res, quick, out) + _fig8_rows(res, quick, out) + _two_step_rows(res) + _soft_gripper_rows()
+
+
+SOFT_N = 10  # phalanges of the n-phalanx Soft Gripper rows: the seed gives no number (assumed, as Hirose's SG-I)
+
+
+def _soft_gripper_rows() -> list[dict]:
+    """Section 2's claims on Hirose's n-phalanx Soft Gripper, with the n-phalanx model (synth.chain).
+
+    Assumed where the seed gives no numbers: n = 10 equal phalanges, no springs; the exact law r_i ∝ N_i²
+    (N_i = n − i + 1, phalanges from joint i to the tip), the integer approximation N² − N + 1 (3:1 at n = 2,
+    the reading that reproduces μ* = 0.28)."""
+    from scipy.optimize import least_squares
+
+    from synth.chain.analysis import isotropic_radii, isotropy_error
+    from synth.chain.model import Chain, ChainDesign, ChainTendon, contact_jacobian
+
+    n, l = SOFT_N, 1.0
+    chain = Chain((l,) * n)
+    N = np.arange(n, 0, -1, dtype=float)
+    straight, mid = np.zeros(n), np.full(n, l / 2)
+    radii = np.array(isotropic_radii(chain, mid, straight, 1.0))
+    quad = float(np.abs(radii - N ** 2 / n ** 2).max())
+    exact = ChainDesign(chain, ChainTendon(tuple(N ** 2)))
+    f = exact.forces(mid, straight)
+    # a second computation of the same forces: the moment of each sub-chain about its joint, by hand (θ = 0:
+    # the moment arm of f_j about joint i is (j − i + 1/2) l)
+    arms = np.array([[(j - i + 0.5) * l if j >= i else 0.0 for j in range(n)] for i in range(n)])
+    f_hand = np.linalg.solve(arms, N ** 2 / N[0] ** 2)
+    rows = [row(f"Soft Gripper, n = {n} (assumed): the isotropic pulley radii at eq. (1) (θ_i = 0, k_i = l_i/2) vary "
+                "quadratically", "quadratic", f"r_i/r_1 = (N_i/n)², max deviation {quad:.1e}", holds=quad < 1e-12,
+                check="forces of r ∝ N² by J⁻ᵀTᵀt against the moment arms (j − i + 1/2) l solved by hand",
+                check_ok=bool(np.allclose(f, f_hand * f[0] / f_hand[0], rtol=1e-12)
+                              and np.ptp(f) < 1e-12 * f[0]),
+                reason="closed form joint by joint (synth.chain.analysis.isotropic_radii): τ_i = f Σ_{j≥i} J_ji = "
+                       "f l N_i²/2")]
+    # isotropic only at eq. (1): among straight fingers with one k on every phalanx, only k = l/2; in general not
+    ks = np.linspace(0.05, 0.95, 91)
+    errs = np.array([float(isotropy_error(exact.forces(np.full(n, k), straight))) for k in ks])
+    only = bool(np.all((errs < 1e-9 * f[0]) == np.isclose(ks, 0.5)))
+
+    def residual(z):  # another isotropic situation: every f_i equal, θ_i > 0 free, k_i free
+        k, th = z[:n], np.r_[0.0, z[n:]]
+        g = exact.forces(k, th)
+        return g[1:] - g[0]
+
+    z0 = np.r_[np.full(n, 0.45), np.full(n - 1, 0.15)]
+    sol = least_squares(residual, z0, bounds=(np.r_[np.full(n, 0.05), np.zeros(n - 1)],
+                                              np.r_[np.full(n, 0.95), np.full(n - 1, 1.2)]),
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    g = exact.forces(sol.x[:n], np.r_[0.0, sol.x[n:]])
+    other = bool(np.ptp(g) < 1e-9 * abs(g[0]) and g[0] > 0 and np.abs(sol.x[n:]).max() > 0.05)
+    J = contact_jacobian(sol.x[:n], np.r_[0.0, sol.x[n:]], chain.lengths)
+    rows.append(row("Same: isotropic only at eq. (1)", "one and only one configuration",
+                    f"the only straight one with equal k_i: {'yes' if only else 'no'}; another, bent: "
+                    f"{'found' if other else 'none found'}", holds=only and not other,
+                    check="the bent situation's forces re-solved from J (cond. " f"{np.linalg.cond(J):.0f})",
+                    check_ok=bool(not other or np.ptp(np.linalg.solve(J.T, ChainDesign(
+                        chain, ChainTendon(tuple(N ** 2))).joint_torques(np.r_[0.0, sol.x[n:]]))) < 1e-9 * abs(g[0])),
+                    reason=f"among straight fingers with one k on all {n} phalanges only k = l/2 is isotropic; but "
+                           f"f = J⁻ᵀTᵀt gives n − 1 = {n - 1} equations in 2n − 1 = {2 * n - 1} unknowns, and a bent "
+                           f"isotropic situation exists (max θ_i = {np.degrees(sol.x[n:]).max():.1f}°, "
+                           f"f_i = {g[0]:.4g} Ta/l): the claim holds for the straight finger only"))
+    approx = ChainDesign(chain, ChainTendon(tuple(N ** 2 - N + 1)))
+    fa = approx.forces(mid, straight)
+    fa = fa / fa[-1]
+    alt = bool(np.allclose(fa[-1::-2], [1] + [2] * (len(fa[-1::-2]) - 1), atol=1e-12)
+               and np.allclose(fa[-2::-2], 0, atol=1e-12))
+    rows.append(row("Same, with the integer approximation of the radii: equal forces on one phalanx in two",
+                    "one in two", "forces from the tip: " + ", ".join(f"{x:.3g}" for x in fa[::-1][:6]) + ", …",
+                    holds=alt, reason="assumed approximation N² − N + 1 (3:1 at n = 2, as the 2-phalanx row above); "
+                    "every second phalanx below the tip gets no force, the others twice the tip's: 2.0 throughout, "
+                    "equal to each other but not to the tip's"))
+    area_under = float(np.sum(N ** 2))
+    area_between = float(np.sum(np.abs(N ** 2 - (N ** 2 - N + 1))))
+    rows.append(row("Fig. 4: area under the exact and approximated curves over the area between them",
+                    "more than 20 to 1", f"{area_under / area_between:.1f} to 1 (n = {n})",
+                    holds=area_under / area_between > 20,
+                    reason="Fig. 4 is not in the seed's text; read as pulley radius against joint, exact N² against "
+                           "N² − N + 1: the ratio is (n + 1)(2n + 1)/(3(n − 1)), over 20 only from n = 28"))
+    return rows
 
 
 def _isotropy_rows(fig5, n_box, quick, out) -> list[dict]:

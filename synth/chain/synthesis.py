@@ -1,0 +1,238 @@
+"""Synthesis of n-phalanx tendon fingers: pulley radii from requirements, each design verified by the analysis.
+
+With the lengths, springs and contact situations fixed, every force is affine in the transmission coefficients
+c_i = r_i/r_1 (i = 2..n): f = J⁻ᵀ (Ta e_1 + Σ_i c_i Ta e_i + T). So the best isotropy under force bounds,
+min_c max_targets (max_i f_i − min_i f_i), is a linear program (cvxpy + HiGHS); catalogue radii are enumerated.
+r_1 is fixed: the forces depend on the ratios only.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..problem import Fixed, Free, FromCatalogue
+from ..solvers.catalogue import _quiet_stdout
+from .analysis import isotropy_error
+from .model import Chain, ChainDesign, ChainSprings, ChainTendon, contact_jacobian, solve_upper
+
+ENUMERATE_MAX = 10_000_000  # catalogue choices tried exhaustively
+FORCE_RTOL = 1e-9  # a verified force may miss its bound by this × the bound
+
+
+@dataclass(frozen=True)
+class ChainRequirements:
+    """An n-phalanx tendon requirements file: the chain, r_1 and each r_i (Fixed, Free or FromCatalogue) [m], the
+    springs, Ta [N·m], the target contact situations (k (n,) [m], θ (n,) [rad]) and the force bounds [N]."""
+
+    chain: Chain
+    radii: tuple
+    springs: ChainSprings | None
+    torque: float
+    targets: tuple[tuple[np.ndarray, np.ndarray], ...]
+    force_min: float | None = None
+    force_max: float | None = None
+
+    def __post_init__(self):
+        n = self.chain.n
+        if len(self.radii) != n:
+            raise InputError("parameters.pulley_radii", len(self.radii), f"has {len(self.radii)} entries for {n} joints",
+                             "give one per joint, r1 first")
+        if not isinstance(self.radii[0], Fixed):
+            raise InputError("parameters.pulley_radii[0]", "not fixed", "must be fixed: the forces depend only on "
+                             "r_i/r_1", 'give r1 a value, e.g. "12 mm", and bound the others')
+        if not self.targets:
+            raise InputError("targets", None, "there is no [[targets]] table", "add k = [...] and theta = [...]")
+        kinds = {type(s) for s in self.radii[1:]} - {Fixed}
+        if kinds == {Free, FromCatalogue}:
+            raise InputError("parameters.pulley_radii", "free and catalogue", "mixes free and catalogue radii",
+                             "make every radius from 2 to n a catalogue part (or fixed), or every one free (or fixed)")
+        if self.force_min is not None and self.force_max is not None and self.force_min >= self.force_max:
+            raise InputError("forces.min", self.force_min, f"must be < forces.max = {self.force_max:g} N",
+                             "swap or widen the bounds")
+
+    @property
+    def r1(self) -> float:
+        return self.radii[0].value
+
+    def affine(self):
+        """(A, b) with f_t = A[t] @ c + b[t] [N] at each target t, c = (c_2..c_n): shapes (T, n, n−1), (T, n)."""
+        A, b = [], []
+        n, Ta = self.chain.n, self.torque
+        for k, th in self.targets:
+            J = contact_jacobian(k, th, self.chain.lengths)
+            t = np.zeros(n)
+            t[0] = Ta
+            if self.springs is not None:
+                t[1:] += self.springs.torques(th)
+            b.append(solve_upper(J, t))
+            A.append(np.column_stack([solve_upper(J, Ta * e) for e in np.eye(n)[1:]]))
+        return np.array(A), np.array(b)
+
+
+@dataclass(frozen=True)
+class ChainCheck:
+    """One requirement checked on the final design: met, value, comparison and bound (SI)."""
+
+    met: bool
+    value: float
+    comparison: str
+    bound: float
+
+
+@dataclass(frozen=True)
+class ChainOutcome:
+    """What `synth design` found for an n-phalanx finger: the verified design or why there is none."""
+
+    success: bool
+    message: str
+    solver: str
+    status: str
+    wall_time_s: float
+    design: ChainDesign | None
+    forces: tuple[tuple[float, ...], ...]  # per target, verified by the analysis
+    isotropy_error: float | None  # max over targets [N]
+    checks: dict[str, ChainCheck]
+    parts: dict[str, str]
+
+    def to_dict(self) -> dict:
+        d = self.design
+        return {"success": self.success, "message": self.message, "solver": self.solver, "status": self.status,
+                "wall_time_s": self.wall_time_s, "phalanges": None if d is None else d.n,
+                "design": None if d is None else {"lengths": list(d.chain.lengths), "pulley_radii": list(d.transmission.radii),
+                                                  "spring_stiffness": list(d.springs.stiffness),
+                                                  "spring_neutral_angle": list(d.springs.neutral),
+                                                  "actuation_torque": d.torque},
+                "verification": {"forces": [list(f) for f in self.forces], "isotropy_error": self.isotropy_error,
+                                 "requirements": {k: {"met": c.met, "value": c.value, "comparison": c.comparison,
+                                                      "bound": c.bound} for k, c in self.checks.items()}},
+                "parts": self.parts}
+
+
+def verify_chain(req: ChainRequirements, radii) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
+    """The design with these radii, its forces at every target by the analysis model, and each requirement checked."""
+    d = ChainDesign(req.chain, ChainTendon(tuple(float(r) for r in radii)), req.springs, req.torque)
+    forces = [d.forces(k, th) for k, th in req.targets]
+    F = np.array(forces)
+    checks = {}
+    if req.force_min is not None:
+        checks["forces.min"] = ChainCheck(bool(F.min() >= req.force_min * (1 - FORCE_RTOL)), float(F.min()), ">=",
+                                          req.force_min)
+    if req.force_max is not None:
+        checks["forces.max"] = ChainCheck(bool(F.max() <= req.force_max * (1 + FORCE_RTOL)), float(F.max()), "<=",
+                                          req.force_max)
+    checks["forces.positive"] = ChainCheck(bool(F.min() > 0), float(F.min()), ">", 0.0)
+    return d, forces, float(isotropy_error(F).max()), checks
+
+
+def _bounds(req: ChainRequirements):
+    lo, hi = [], []
+    for s in req.radii[1:]:
+        a, b = (s.value, s.value) if isinstance(s, Fixed) else (s.lo, s.hi)
+        lo.append(a / req.r1)
+        hi.append(b / req.r1)
+    return np.array(lo), np.array(hi)
+
+
+def synthesize_chain(req: ChainRequirements) -> ChainOutcome:
+    """The radii of best isotropy under the force bounds: an LP (free radii) or exhaustive enumeration (catalogue
+    radii); the result is verified with the analysis model before it is called a success."""
+    t0 = time.perf_counter()
+    A, b = req.affine()
+    if any(isinstance(s, FromCatalogue) for s in req.radii[1:]):
+        radii, solver, status, parts, why = _enumerate(req, A, b)
+    else:
+        radii, solver, status, why = _lp(req, A, b)
+        parts = {}
+    wall = time.perf_counter() - t0
+    if radii is None:
+        return ChainOutcome(False, why, solver, status, wall, None, (), None, {}, {})
+    d, forces, iso, checks = verify_chain(req, radii)
+    failed = [k for k, c in checks.items() if not c.met]
+    msg = "" if not failed else "the design found fails verification: " + ", ".join(
+        f"{k} ({checks[k].value:.6g} {checks[k].comparison} {checks[k].bound:g})" for k in failed)
+    return ChainOutcome(not failed, msg, solver, status, wall, d, tuple(tuple(float(x) for x in f) for f in forces),
+                        iso, checks, parts)
+
+
+def _lp(req: ChainRequirements, A, b):
+    import cvxpy as cp
+
+    n1 = A.shape[2]
+    lo, hi = _bounds(req)
+    c, t = cp.Variable(n1), cp.Variable()
+    cons = [c >= lo, c <= hi]
+    for At, bt in zip(A, b):
+        f = At @ c + bt
+        u, w = cp.Variable(), cp.Variable()
+        cons += [f <= u, f >= w, u - w <= t]
+        if req.force_min is not None:
+            cons.append(f >= req.force_min)
+        if req.force_max is not None:
+            cons.append(f <= req.force_max)
+        cons.append(f >= 0)
+    prob = cp.Problem(cp.Minimize(t), cons)
+    with _quiet_stdout():
+        prob.solve(solver="HIGHS")
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        return None, "cvxpy-HIGHS LP", prob.status, _why_infeasible(req, A, b, lo, hi)
+    return np.r_[1.0, np.clip(c.value, lo, hi)] * req.r1, "cvxpy-HIGHS LP", prob.status, ""
+
+
+def _why_infeasible(req: ChainRequirements, A, b, lo, hi) -> str:
+    """Which force bound cannot be met, and by how much: the LP that lowers the min bound / raises the max bound."""
+    import cvxpy as cp
+
+    out = []
+    for name, sense in (("forces.min", 1), ("forces.max", -1)):
+        bound = req.force_min if sense > 0 else req.force_max
+        if bound is None:
+            continue
+        c, s = cp.Variable(A.shape[2]), cp.Variable()
+        cons = [c >= lo, c <= hi]
+        other = req.force_max if sense > 0 else req.force_min
+        for At, bt in zip(A, b):
+            f = At @ c + bt
+            cons.append(sense * (f - bound) >= -s)
+            if other is not None:
+                cons.append(f <= other if sense > 0 else f >= other)
+        prob = cp.Problem(cp.Minimize(s), cons)
+        with _quiet_stdout():
+            prob.solve(solver="HIGHS")
+        if prob.status == cp.OPTIMAL and s.value > 1e-9:
+            best = bound - s.value if sense > 0 else bound + s.value
+            out.append(f"{name}: needs every force {'>=' if sense > 0 else '<='} {bound:g} N; the best the radii's "
+                       f"bounds allow is {best:.4g} N (short by {s.value:.3g} N)")
+    return "; ".join(out) or ("no radii within their bounds give every phalanx a positive force at every target: "
+                              "widen parameters.pulley_radii")
+
+
+def _enumerate(req: ChainRequirements, A, b):
+    specs = req.radii[1:]
+    values = [np.array([s.value]) if isinstance(s, Fixed) else np.asarray(s.values, float) for s in specs]
+    total = math.prod(len(v) for v in values)
+    if total > ENUMERATE_MAX:
+        raise InputError("parameters.pulley_radii", f"{total:.3g} choices", f"is more than {ENUMERATE_MAX:.0e} choices",
+                         "narrow the catalogues with min and max")
+    C = np.array(list(itertools.product(*values))) / req.r1  # (m, n−1)
+    F = np.einsum("tij,mj->mti", A, C) + b[None]  # (m, T, n)
+    ok = (F > 0).all(axis=(1, 2))
+    if req.force_min is not None:
+        ok &= (F >= req.force_min).all(axis=(1, 2))
+    if req.force_max is not None:
+        ok &= (F <= req.force_max).all(axis=(1, 2))
+    err = np.where(ok, isotropy_error(F).max(axis=1), np.inf)
+    solver = f"enumeration of {total} catalogue choices"
+    if not ok.any():
+        return None, solver, "infeasible", {}, ("no choice of catalogue radii meets every force bound "
+                                                f"(of {total} tried): widen the catalogues' min and max or the bounds")
+    i = int(np.argmin(err))  # ties: the first in catalogue order
+    pick = np.unravel_index(i, [len(v) for v in values])
+    radii = np.r_[req.r1, [v[p] for v, p in zip(values, pick)]]
+    parts = {f"pulley_radii[{j + 1}]": s.parts[p] for j, (s, p) in enumerate(zip(specs, pick))
+             if isinstance(s, FromCatalogue)}
+    return radii, solver, "optimal", parts, ""

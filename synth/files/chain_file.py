@@ -1,0 +1,243 @@
+"""Finger files of n ≥ 2 phalanges (README "Fingers of n phalanges"): [finger] lengths = [...] instead of
+proximal_length / distal_length. Every error names the field, the value and the fix (exit code 2)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import units
+from ..chain.analysis import ChainBox
+from ..chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
+from ..errors import CannotAssemble, InputError
+from ..finger import in_arcs
+from ..transmissions import Linkage
+from .toml import Section, read_toml
+
+
+def is_chain(root: Section) -> bool:
+    """Whether a finger file describes n phalanges ([finger] lengths)."""
+    f = root.data.get("finger")
+    return isinstance(f, dict) and "lengths" in f
+
+
+def _list(s: Section, key: str, kind: str, n: int | None = None, default=None, per: str = "joint 2..n") -> list:
+    """`key` as a list of quantities of `kind` (n of them, one ``per`` item, if given), in SI."""
+    v = s.raw(key, default)
+    if v is default:
+        return v
+    where = f"{s.path}.{key}"
+    if not isinstance(v, list):
+        raise InputError(where, v, "must be a list", f'write it as [{", ".join([units.EXAMPLE[kind]] * 2)}, ...]')
+    if n is not None and len(v) != n:
+        raise InputError(where, v, f"has {len(v)} values, not {n}", f"give {n}, one per {per}")
+    return [units.parse(x, kind, f"{where}[{i}]") for i, x in enumerate(v)]
+
+
+def _ranges(s: Section, key: str, kind: str, n: int, default=None, per: str = "joint 2..n"):
+    v = s.raw(key, default)
+    if v is default:
+        return v
+    where = f"{s.path}.{key}"
+    if not isinstance(v, list) or len(v) != n:
+        raise InputError(where, v, f"must be a list of {n} [min, max] pairs", f"one pair per {per}")
+    out = []
+    for i, pair in enumerate(v):
+        if pair is None or (isinstance(pair, list) and not pair):
+            out.append(None)
+            continue
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise InputError(f"{where}[{i}]", pair, "must be a [min, max] pair", f"like [{units.EXAMPLE[kind]}, ...]")
+        lo, hi = (units.parse(x, kind, f"{where}[{i}]") for x in pair)
+        if lo >= hi:
+            raise InputError(f"{where}[{i}]", pair, "has min >= max", "swap or widen the range")
+        out.append((lo, hi))
+    return out
+
+
+@dataclass(frozen=True)
+class ChainInput:
+    """An n-phalanx finger file read: the design, its contact situations (k (n,) [m], θ (n,) [rad] with θ_1 = 0) and
+    the κ box."""
+
+    design: ChainDesign
+    contacts: list[tuple[np.ndarray, np.ndarray]]
+    box: ChainBox
+
+
+def load_chain(path) -> ChainInput:
+    """Read an n-phalanx finger file; InputError names any bad field."""
+    return chain_from(read_toml(path))
+
+
+def chain_from(root: Section) -> ChainInput:
+    with units.lengths_read() as lengths:
+        try:
+            inp = _chain(root)
+        except InputError:
+            units.check_scale(lengths)
+            raise
+    units.check_scale(lengths)
+    return inp
+
+
+def _chain(root: Section) -> ChainInput:
+    f = root.section("finger")
+    L = _list(f, "lengths", "length")
+    n = len(L)
+    if n < 2:
+        raise InputError("finger.lengths", f.data["lengths"], f"gives {n} phalanx", "give at least 2 lengths")
+    limits = _ranges(f, "limits", "angle", n - 1)
+    f.done()
+    chain = Chain(tuple(L), None if limits is None else tuple(limits))
+    t = root.section("transmission")
+    kind = t.choice("type", ("tendon", "linkage"))
+    if kind == "tendon":
+        trans = ChainTendon(tuple(_list(t, "pulley_radii", "length", n, per="joint (1..n)")))
+    else:
+        raw = t.raw("stages")
+        if not isinstance(raw, list) or len(raw) != n - 1:
+            raise InputError("transmission.stages", raw, f"must be {n - 1} [[transmission.stages]] tables",
+                             "one four-bar per joint 2..n, from the palm out")
+        stages = []
+        for i, st in enumerate(raw):
+            s = Section(st, f"transmission.stages[{i}]")
+            stages.append(Linkage(s.quantity("crank_length", "length"), s.quantity("coupler_length", "length"),
+                                  s.quantity("output_length", "length"), s.quantity("output_angle", "angle"),
+                                  s.choice("assembly_mode", ("left", "right"))))
+            s.done()
+        trans = ChainLinkage(tuple(stages))
+    t.done()
+    sp = root.section("springs", None)
+    springs = None
+    if sp is not None:
+        zeros = [0.0] * (n - 1)
+        springs = ChainSprings(tuple(_list(sp, "stiffness", "stiffness", n - 1, zeros)),
+                               tuple(_list(sp, "neutral_angle", "angle", n - 1, zeros)))
+        sp.done()
+    act = root.section("actuation", None)
+    torque = 1.0
+    if act is not None:
+        torque = act.quantity("torque", "torque", 1.0)
+        act.done()
+        units.check_torque(torque, L[0], "actuation.torque", act.data.get("torque"))
+    design = ChainDesign(chain, trans, springs, torque)
+    contacts = []
+    for i, c in enumerate(root.raw("contacts", [])):
+        s = Section(c, f"contacts[{i}]")
+        k = np.array(_list(s, "k", "length", n, per="phalanx"))
+        th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
+        s.done()
+        chain.check_contact(k, f"contacts[{i}]")
+        _check_angles(design, th, f"contacts[{i}].theta")
+        contacts.append((k, th))
+    b = root.section("kappa_box", None)
+    box = ChainBox.paper(chain)
+    if b is not None:
+        box = ChainBox(tuple(_ranges(b, "k", "length", n, per="phalanx") or box.k), tuple(_ranges(b, "theta", "angle", n - 1)
+                                                                          or box.theta),
+                       b.integer("points", box.points, 2, 15))
+        b.done()
+        if any(r is None for r in box.k + box.theta):
+            raise InputError("kappa_box", b.data, "has an empty range", "give a [min, max] pair for every axis")
+        if box.points ** (2 * n - 1) > 5_000_000:
+            raise InputError("kappa_box.points", box.points, f"makes {box.points ** (2 * n - 1):.3g} situations on "
+                             f"{2 * n - 1} axes", "use fewer points (at most 5e6 situations)")
+        for i, (lo, hi) in enumerate(box.k):
+            if lo <= 0 or hi > chain.lengths[i] * (1 + 1e-12):
+                raise InputError(f"kappa_box.k[{i}]", [lo, hi], f"must lie on phalanx {i + 1}: 0 < k <= "
+                                 f"{units.fmt(chain.lengths[i], 'length')}", "narrow the range")
+    root.done()
+    return ChainInput(design, contacts, box)
+
+
+def _check_angles(design: ChainDesign, theta, field: str) -> None:
+    """Joint angles within their limits and, for a cascade, where every stage closes."""
+    lim = design.chain.limits
+    for j in range(1, design.n):
+        if lim is not None and lim[j - 1] is not None and not in_arcs(theta[j], [lim[j - 1]]):
+            lo, hi = lim[j - 1]
+            raise InputError(f"{field}[{j - 1}]", f"{math.degrees(theta[j]):g} deg",
+                             f"is outside joint {j + 1}'s limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
+                             "move the contact or widen finger.limits")
+    try:
+        design.joint_torques(theta)
+    except CannotAssemble as e:
+        raise InputError(field, [f"{math.degrees(x):g} deg" for x in theta[1:]], e.problem, e.fix) from None
+
+
+def is_chain_requirements(root: Section) -> bool:
+    """Whether a requirements file describes n phalanges ([parameters] lengths)."""
+    p = root.data.get("parameters")
+    return isinstance(p, dict) and "lengths" in p
+
+
+def load_chain_requirements(path):
+    """Read an n-phalanx requirements file (tendon); InputError names any bad field."""
+    from pathlib import Path
+
+    return chain_requirements_from(read_toml(path), Path(path).parent)
+
+
+def chain_requirements_from(root: Section, base=None):
+    from ..chain.synthesis import ChainRequirements
+    from .catalogue_spec import parse_spec
+
+    with units.lengths_read() as lengths:
+        try:
+            t = root.section("transmission")
+            if t.choice("type", ("tendon", "linkage")) != "tendon":
+                raise InputError("transmission.type", "linkage", "synth design takes n-phalanx tendon fingers only, "
+                                 "for now", "analyze a four-bar cascade with synth analyze (README \"Fingers of n "
+                                 "phalanges\")")
+            t.done()
+            p = root.section("parameters")
+            L = _list(p, "lengths", "length", per="phalanx")
+            n = len(L)
+            f = root.section("finger", None)
+            limits = None
+            if f is not None:
+                limits = _ranges(f, "limits", "angle", n - 1)
+                f.done()
+            chain = Chain(tuple(L), None if limits is None else tuple(limits))
+            raw = p.raw("pulley_radii")
+            if not isinstance(raw, list) or len(raw) != n:
+                raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
+                                 'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
+            radii = tuple(parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base) for i, x in enumerate(raw))
+            zeros = [0.0] * (n - 1)
+            ks = _list(p, "spring_stiffness", "stiffness", n - 1, zeros)
+            t0 = _list(p, "spring_neutral_angle", "angle", n - 1, zeros)
+            torque = p.quantity("actuation_torque", "torque", 1.0)
+            p.done()
+            springs = ChainSprings(tuple(ks), tuple(t0)) if any(ks) else None
+            targets = []
+            for i, c in enumerate(root.raw("targets", [])):
+                s = Section(c, f"targets[{i}]")
+                k = np.array(_list(s, "k", "length", n, per="phalanx"))
+                th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
+                s.done()
+                chain.check_contact(k, f"targets[{i}]")
+                lim = chain.limits
+                for j in range(1, n):
+                    if lim is not None and lim[j - 1] is not None and not in_arcs(th[j], [lim[j - 1]]):
+                        raise InputError(f"targets[{i}].theta[{j - 1}]", f"{math.degrees(th[j]):g} deg",
+                                         f"is outside joint {j + 1}'s limits", "move the target or widen finger.limits")
+                targets.append((k, th))
+            fo = root.section("forces", None)
+            fmin = fmax = None
+            if fo is not None:
+                fmin = fo.quantity("min", "force", None)
+                fmax = fo.quantity("max", "force", None)
+                fo.done()
+            ob = root.section("objective", None)
+            if ob is not None:
+                ob.choice("type", ("best_isotropy",), "best_isotropy")
+                ob.done()
+            root.done()
+        except InputError:
+            units.check_scale(lengths)
+            raise
+    units.check_scale(lengths)
+    return ChainRequirements(chain, radii, springs, torque, tuple(targets), fmin, fmax)

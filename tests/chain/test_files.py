@@ -1,0 +1,106 @@
+"""n-phalanx finger files through `synth analyze`, `export` and `simulate`, and their bad input (exit 2)."""
+import json
+
+import numpy as np
+import pytest
+
+from tests.chain.test_model import moment_matrix, torques_by_virtual_work
+from tests.test_cli import ROOT, run
+
+TENDON = ROOT / "problems/three_phalanx_tendon.toml"
+LINKAGE = ROOT / "problems/three_phalanx_linkage.toml"
+
+
+@pytest.mark.parametrize("path", [TENDON, LINKAGE], ids=["tendon", "linkage"])
+def test_analyze_json_forces_balance_the_phalanges(path, capsys):
+    """Every contact's forces in the JSON solve the moment balance of each sub-chain (cross products) with the
+    torques of virtual work (pulley law, or the cascade's loops solved by brentq): an independent computation."""
+    from synth.files.chain_file import load_chain
+
+    rc, out, err = run(capsys, "analyze", path, "--json")
+    assert rc == 0, err
+    r = json.loads(out)
+    design = load_chain(path).design
+    assert r["design"]["phalanges"] == 3 and len(r["contacts"]) == 2
+    for c in r["contacts"]:
+        tau = torques_by_virtual_work(design, np.array(c["theta"]))
+        ref = np.linalg.solve(moment_matrix(np.array(c["k"]), np.array(c["theta"]), r["design"]["lengths"]), tau)
+        assert c["forces"] == pytest.approx(ref, rel=1e-6)
+    assert r["not_covered"] and r["box"]["points"] == 7 ** 5
+    rc, out, _ = run(capsys, "analyze", path)
+    assert rc == 0 and "f3 = " in out and "not covered for n phalanges" in out
+
+
+def test_tendon_example_is_near_isotropic_at_its_first_contact(capsys):
+    rc, out, _ = run(capsys, "analyze", TENDON, "--json")
+    c = json.loads(out)["contacts"][0]
+    assert c["kappa"] < 0.05 and c["isotropic_pulley_radii"] == pytest.approx([0.012, 0.005, 0.001], abs=5e-5)
+
+
+BASE = """[finger]
+lengths = ["45 mm", "30 mm", "22 mm"]
+[transmission]
+type = "tendon"
+pulley_radii = ["12 mm", "5 mm", "1 mm"]
+[[contacts]]
+k = ["22 mm", "15 mm", "10 mm"]
+theta = ["40 deg", "30 deg"]
+"""
+
+
+@pytest.mark.parametrize("old,new,field", [
+    ('lengths = ["45 mm", "30 mm", "22 mm"]', 'lengths = ["45 mm"]', "finger.lengths"),
+    ('lengths = ["45 mm", "30 mm", "22 mm"]', 'lengths = ["45 mm", "-30 mm", "22 mm"]', "finger.lengths[1]"),
+    ('pulley_radii = ["12 mm", "5 mm", "1 mm"]', 'pulley_radii = ["12 mm", "5 mm"]', "transmission.pulley_radii"),
+    ('k = ["22 mm", "15 mm", "10 mm"]', 'k = ["22 mm", "15 mm"]', "contacts[0].k"),
+    ('k = ["22 mm", "15 mm", "10 mm"]', 'k = ["22 mm", "15 mm", "30 mm"]', "contacts[0].k[2]"),
+    ('theta = ["40 deg", "30 deg"]', 'theta = ["40 deg"]', "contacts[0].theta"),
+    ('theta = ["40 deg", "30 deg"]', 'theta = ["40 mm", "30 deg"]', "contacts[0].theta[0]"),
+    ('lengths = ["45 mm", "30 mm", "22 mm"]', 'lengths = ["45 mm", "30 mm", "22 mm"]\nlimits = [["0 deg", "90 deg"]]',
+     "finger.limits"),
+    ('lengths = ["45 mm", "30 mm", "22 mm"]',
+     'lengths = ["45 mm", "30 mm", "22 mm"]\nlimits = [["0 deg", "30 deg"], ["0 deg", "90 deg"]]', "contacts[0].theta[0]"),
+    ('type = "tendon"', 'type = "tendon"\npuley_radii = 1', "transmission.puley_radii"),
+    ('[[contacts]]', '[springs]\nstiffness = ["1 N*mm/rad"]\n[[contacts]]', "springs.stiffness"),
+])
+def test_bad_input_exits_2_naming_the_field(tmp_path, capsys, old, new, field):
+    p = tmp_path / "f.toml"
+    p.write_text(BASE.replace(old, new, 1))
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and err.startswith(f"synth: error: {field}"), err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
+    text = LINKAGE.read_text()
+    p = tmp_path / "f.toml"
+    p.write_text(text.replace('coupler_length = "52 mm"', 'coupler_length = "90 mm"'))  # |a - b| > |OB| at 34.4 deg
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and err.startswith("synth: error: contacts[0].theta") and "does not close" in err
+    a, b = text.index("[[transmission.stages]]    # drives joint 3"), text.index("[actuation]")
+    p.write_text(text[:a] + text[b:])
+    rc, _, err = run(capsys, "analyze", p)
+    assert rc == 2 and err.startswith("synth: error: transmission.stages"), err
+
+
+def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
+    for args in (["export", TENDON, "--format", "svg", "--out", tmp_path / "a.svg"],
+                 ["analyze", TENDON, "--plot", tmp_path], ["simulate", TENDON, "--fates", "10"],
+                 ["atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at"]):
+        rc, _, err = run(capsys, *args)
+        assert rc == 2 and "n phalanges" in err, (args, err)
+
+
+def test_export_mjcf_and_simulate(capsys, tmp_path):
+    """The exported model loads in MuJoCo with one keyframe per contact; `synth simulate` checks every contact's
+    forces against the model to FORCE_TOL (exit 0)."""
+    mujoco = pytest.importorskip("mujoco")
+    out = tmp_path / "f.xml"
+    rc, _, err = run(capsys, "export", LINKAGE, "--format", "mjcf", "--out", out)
+    assert rc == 0, err
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.nkey == 2 and m.neq == 2 and m.njnt == 3 + 2 * 2
+    rc, out, err = run(capsys, "simulate", TENDON, "--json")
+    assert rc == 0, err
+    r = json.loads(out)
+    assert r["agrees"] and all(c["rel_diff"] < 1e-4 for c in r["contacts"])

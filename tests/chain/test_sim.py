@@ -1,0 +1,74 @@
+"""MuJoCo against the n-phalanx model: forces within 1e-4, and a phalanx whose force is ≤ 0 comes away."""
+import math
+
+import numpy as np
+import pytest
+
+from synth.chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
+from synth.errors import SynthError
+from synth.transmissions import Linkage
+
+pytest.importorskip("mujoco")
+
+
+def test_four_phalanx_tendon_with_springs_and_limits():
+    """Four phalanges, springs, joint limits; radii within 10 % of the isotropic ones at each sampled contact so that
+    every phalanx pushes: MuJoCo's forces equal the model's within 1e-4."""
+    from synth.chain.analysis import isotropic_radii
+    from synth.sim.chain import chain_contact_check
+
+    chain = Chain((0.04, 0.03, 0.025, 0.02), ((-0.2, 1.6),) * 3)
+    springs = ChainSprings((0.002, 0.001, 0.001), (0.0, 0.1, 0.0))
+    rng = np.random.default_rng(4)
+    held = 0
+    for _ in range(20):
+        k = np.array(chain.lengths) * rng.uniform(0.3, 0.8, 4)
+        th = np.r_[0.0, rng.uniform(0.1, 0.8, 3)]
+        try:
+            radii = np.array(isotropic_radii(chain, k, th, 0.012, springs, 0.3)) * rng.uniform(0.9, 1.1, 4)
+        except SynthError:
+            continue
+        d = ChainDesign(chain, ChainTendon(tuple(radii)), springs, 0.3)
+        r = chain_contact_check(d, k, th)
+        assert r.agrees, r
+        held += r.holds
+        if held == 3:
+            break
+    assert held == 3
+
+
+def test_cascade_of_three_four_bars():
+    """A 4-phalanx cascade: MuJoCo's forces equal the model's (c_i = (−1)^(i−1) R_2 ⋯ R_i) within 1e-4."""
+    from synth.sim.chain import chain_contact_check
+
+    rng = np.random.default_rng(7)
+    L = (0.05, 0.04, 0.03, 0.025)
+    checked = 0
+    while checked < 3:
+        stages = tuple(Linkage(rng.uniform(0.4, 0.9) * L[i], rng.uniform(0.6, 1.2) * L[i],
+                               rng.uniform(0.15, 0.3) * L[i], math.radians(rng.uniform(100, 150)), "right")
+                       for i in range(3))
+        d = ChainDesign(Chain(L), ChainLinkage(stages), None, 0.3)
+        th = np.r_[0.0, rng.uniform(0.2, 0.9, 3)]
+        k = np.array(L) * rng.uniform(0.3, 0.8, 4)
+        try:
+            f = d.forces(k, th)
+        except SynthError:
+            continue
+        if not np.all(f > 0):
+            continue
+        r = chain_contact_check(d, k, th)
+        assert r.holds and r.rel_diff < 1e-4, r
+        checked += 1
+
+
+def test_a_pulling_phalanx_comes_away():
+    """Radii far from isotropic: the model gives f2 < 0, and in MuJoCo phalanx 2 leaves its probe."""
+    from synth.sim.chain import chain_contact_check
+
+    d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.004, 0.006)), None, 0.3)
+    k, th = np.array([0.022, 0.015, 0.01]), np.array([0.0, 0.7, 0.5])
+    f = d.forces(k, th)
+    assert f[1] < 0
+    r = chain_contact_check(d, k, th)
+    assert not r.holds and 2 in r.opens and r.agrees and r.gaps[1] > 0

@@ -1,0 +1,105 @@
+"""`synth design` for n-phalanx tendon fingers: the LP against a brute-force search, the closed form and the
+enumeration; infeasible bounds (exit 1) and bad input (exit 2)."""
+import json
+
+import numpy as np
+import pytest
+
+from synth.chain.analysis import isotropic_radii, isotropy_error
+from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
+from synth.chain.synthesis import ChainRequirements, synthesize_chain
+from synth.errors import InputError
+from synth.problem import Fixed, Free, FromCatalogue
+from tests.test_cli import ROOT, run
+
+EXAMPLE = ROOT / "problems/three_phalanx_design.toml"
+
+
+def test_lp_beats_a_brute_force_search():
+    """The LP's verified design against a 121 × 121 grid of (r2, r3) evaluated with the model's forces: none of the
+    grid's designs that meet the bounds is more isotropic, and the best is within the grid's resolution."""
+    from synth.files.chain_file import load_chain_requirements
+
+    req = load_chain_requirements(EXAMPLE)
+    out = synthesize_chain(req)
+    assert out.success and all(c.met for c in out.checks.values())
+    r2 = np.linspace(0.001, 0.012, 121)
+    r3 = np.linspace(0.0005, 0.012, 121)
+    best = np.inf
+    for a in r2:
+        radii = np.column_stack([np.full(len(r3), 0.012), np.full(len(r3), a), r3])
+        F = np.stack([ChainDesign(req.chain, ChainTendon(tuple(r)), req.springs, req.torque).forces(k, th)
+                      for k, th in req.targets for r in radii]).reshape(len(req.targets), len(r3), 3)
+        ok = (F >= 1.0).all(axis=(0, 2)) & (F <= 10.0).all(axis=(0, 2))
+        if ok.any():
+            best = min(best, isotropy_error(F).max(axis=0)[ok].min())
+    assert out.isotropy_error <= best + 1e-9
+    assert out.isotropy_error >= best - 0.1  # the grid's step is 92 µm in r2 and 96 µm in r3
+
+
+def test_one_target_without_bounds_is_the_closed_form():
+    chain = Chain((0.045, 0.03, 0.022, 0.018))
+    k, th = np.array([0.02, 0.015, 0.01, 0.008]), np.array([0.0, 0.5, 0.4, 0.3])
+    springs = ChainSprings((0.002, 0.001, 0.001), (0.0, 0.0, 0.0))
+    req = ChainRequirements(chain, (Fixed(0.012),) + (Free(1e-4, 0.05),) * 3, springs, 0.3, ((k, th),))
+    out = synthesize_chain(req)
+    assert out.success and out.isotropy_error < 1e-9
+    assert out.design.transmission.radii == pytest.approx(isotropic_radii(chain, k, th, 0.012, springs, 0.3), rel=1e-7)
+
+
+def test_catalogue_enumeration_equals_a_loop_over_the_choices():
+    from synth.files.chain_file import load_chain_requirements
+
+    req = load_chain_requirements(EXAMPLE)
+    vals = tuple(np.round(np.linspace(0.0008, 0.009, 12), 6))
+    cat = FromCatalogue("t", tuple(f"P{i}" for i in range(12)), vals)
+    req = ChainRequirements(req.chain, (req.radii[0], cat, cat), req.springs, req.torque, req.targets, 1.0, 10.0)
+    out = synthesize_chain(req)
+    best, arg = np.inf, None
+    for i, a in enumerate(vals):
+        for j, b in enumerate(vals):
+            F = np.array([ChainDesign(req.chain, ChainTendon((0.012, a, b)), req.springs, req.torque).forces(k, th)
+                          for k, th in req.targets])
+            if (F >= 1.0).all() and (F <= 10.0).all() and isotropy_error(F).max() < best:
+                best, arg = isotropy_error(F).max(), (f"P{i}", f"P{j}")
+    assert out.success and out.isotropy_error == pytest.approx(best, rel=1e-12)
+    assert (out.parts["pulley_radii[1]"], out.parts["pulley_radii[2]"]) == arg
+    lp = synthesize_chain(ChainRequirements(req.chain, (req.radii[0], Free(0.0008, 0.009), Free(0.0008, 0.009)),
+                                            req.springs, req.torque, req.targets, 1.0, 10.0))
+    assert lp.isotropy_error <= out.isotropy_error + 1e-12  # the relaxation bounds the catalogue's best
+
+
+def test_infeasible_bound_exits_1_with_the_shortfall(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text(EXAMPLE.read_text().replace('min = "1 N"', 'min = "3 N"'))
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 1 and not r["success"] and "forces.min" in r["message"] and "short by" in r["message"]
+    best = float(r["message"].split("allow is ")[1].split(" N")[0])
+    p.write_text(EXAMPLE.read_text().replace('min = "1 N"', f'min = "{best - 0.001} N"'))
+    rc, out, err = run(capsys, "design", p, "--json")
+    assert rc == 0, err  # the reported best is achievable
+    assert json.loads(out)["verification"]["requirements"]["forces.min"]["value"] >= best - 0.001 - 1e-9
+
+
+@pytest.mark.parametrize("old,new,field", [
+    ('pulley_radii = ["12 mm",', 'pulley_radii = [{ min = "5 mm", max = "12 mm" },', "parameters.pulley_radii[0]"),
+    ('{ min = "0.5 mm", max = "12 mm" }]', '{ min = "0.5 mm", max = "12 mm" }, "1 mm"]', "parameters.pulley_radii"),
+    ('type = "tendon"', 'type = "linkage"', "transmission.type"),
+    ('{ min = "0.5 mm", max = "12 mm" }]', '{ catalogue = "gt2_pulleys" }]', "parameters.pulley_radii"),
+    ('k = ["22 mm", "15 mm", "10 mm"]', 'k = ["22 mm", "15 mm"]', "targets[0].k"),
+    ('max = "10 N"', 'max = "0.5 N"', "forces.min"),
+    ('lengths = ["45 mm", "30 mm", "22 mm"]', 'lengths = ["45 mm", "30 mm", "22 mm"]\nlenghts = 1', "parameters.lenghts"),
+])
+def test_bad_requirements_exit_2(tmp_path, capsys, old, new, field):
+    p = tmp_path / "r.toml"
+    p.write_text(EXAMPLE.read_text().replace(old, new, 1))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and err.startswith(f"synth: error: {field}"), err
+
+
+def test_design_text_and_json(capsys):
+    rc, out, _ = run(capsys, "design", EXAMPLE)
+    assert rc == 0 and "pulley radii 12 mm" in out and "met  forces.min" in out
+    with pytest.raises(InputError):
+        ChainRequirements(Chain((0.04, 0.03)), (Fixed(0.01), Free(0.001, 0.01)), None, 0.3, ())
