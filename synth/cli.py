@@ -45,12 +45,19 @@ def _analyze_chain(args, root) -> int:
     from .files.chain_file import chain_from
     from .report import chain_summary
 
-    for flag in ("plot", "report"):
-        if getattr(args, flag) is not None:
-            raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
-                             "run synth analyze FILE or --json (README \"Fingers of n phalanges\")")
+    if args.report is not None:
+        raise InputError("--report", args.report, "is not available yet for a finger of n phalanges",
+                         "use --plot DIR for the figures, or --json (README \"Fingers of n phalanges\")")
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     inp = chain_from(root)
-    report = analyze_chain(inp.design, inp.contacts, inp.box).to_dict()
+    res = analyze_chain(inp.design, inp.contacts, inp.box)
+    report = res.to_dict()
+    if plot_dir is not None:
+        from .plots import chain_figures, save
+
+        contacts, box = chain_figures(res)
+        report["plots"] = [str(save(contacts, plot_dir / f"chain_contacts.{args.format}")),
+                           str(save(box, plot_dir / f"chain_box.{args.format}"))]
     print(dumps(report) if args.json else chain_summary(report))
     return 0
 
@@ -167,14 +174,28 @@ def _simulate_chain(args, chain) -> int:
     from .report import chain_simulation_summary
     from .sim.chain import chain_simulate
 
-    for flag, bad in (("--fates", args.fates), ("--grasp", args.grasp), ("--video", args.video)):
+    from .chain.analysis import distal_pair_design
+
+    for flag, bad in (("--grasp", args.grasp), ("--video", args.video)):
         if bad:
             raise InputError(flag, bad, "is not available yet for a finger of n phalanges",
                              "synth simulate FILE checks the contact forces (README \"Fingers of n phalanges\")")
-    if not chain.contacts:
+    pair, why = distal_pair_design(chain.design)
+    if args.fates and pair is None:
+        raise InputError("--fates", args.fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
+                         "drop --fates, or see README \"Fingers of n phalanges\"")
+    if not chain.contacts and not args.fates:
         raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
     res = chain_simulate(chain.design, chain.contacts)
     js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
+    if args.fates:
+        from .sim.mujoco import fates_check
+        from .sim.results import FATE_AIM
+
+        fm = fates_check(pair, args.fates, args.seed)
+        js["distal_pair_fates"] = fm.to_dict()
+        ok = fm.agreement_rules_hold is None or fm.agreement_rules_hold >= FATE_AIM
+        js["agrees"] = js["agrees"] and ok
     print(dumps(js) if args.json else chain_simulation_summary(js))
     for i, r in enumerate(res):
         if not r.agrees:

@@ -563,3 +563,54 @@ def pareto_figure(r, free: list[str]):
             cell.set_height(cell.get_height() * 2.2)  # two-line headers
     tab.set_title("design parameters of each point", fontsize=9)
     return fig
+
+
+@styled
+def chain_figures(analysis) -> tuple:
+    """An n-phalanx finger (a ChainAnalysis): the chain at each contact with every phalanx force drawn as an arrow
+    along its normal (red where it would pull), and the box's loss of contact per phalanx."""
+    d = analysis.design
+    L = np.asarray(d.chain.lengths)
+    m = max(1, len(analysis.contacts))
+    fig = Figure(figsize=(4.2 * min(m, 3), 4.0 * ((m + 2) // 3)))
+    fmax = max([abs(f) for c in analysis.contacts for f in c.forces] or [1.0])
+    scale = 0.22 * L.sum() / fmax  # the longest arrow: 22 % of the finger's length
+    for j, c in enumerate(analysis.contacts):
+        ax = fig.add_subplot((m + 2) // 3, min(m, 3), j + 1)
+        phi = np.cumsum(c.theta)
+        u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        O = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * u, axis=0)])
+        ax.plot(MM * O[:, 0], MM * O[:, 1], "-", color="0.35", lw=4, solid_capstyle="round", zorder=1)
+        ax.plot(MM * O[:-1, 0], MM * O[:-1, 1], "o", ms=6, mfc="white", mec="0.2", zorder=2)
+        for i, (k, f) in enumerate(zip(c.k, c.forces)):
+            P = O[i] + k * u[i]
+            nrm = np.array([-u[i][1], u[i][0]])
+            start = P + nrm * scale * abs(f)
+            col = "tab:blue" if f > 0 else "tab:red"
+            ax.annotate("", xy=MM * P, xytext=MM * start,
+                        arrowprops={"arrowstyle": "-|>", "color": col, "lw": 1.6, "shrinkA": 0, "shrinkB": 0})
+            ax.annotate(f"f{i + 1} = {f:.3g} N", MM * start, textcoords="offset points", xytext=tuple(6 * nrm),
+                        fontsize=8, color=col, ha="center", va="bottom" if nrm[1] >= 0 else "top")
+        ax.set_aspect("equal")
+        ax.margins(0.25)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+        ax.set_title(f"contact {j}: isotropy error {c.isotropy_error:.3g} N")
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{d.n}-phalanx {d.transmission.kind} finger at its contacts (blue: pushes; red: would pull)",
+                 fontsize=10)
+    fig.tight_layout()
+    box = Figure(figsize=(6.0, 3.4))
+    ax = box.add_subplot(1, 1, 1)
+    b = analysis.box
+    x = np.arange(1, d.n + 1)
+    ax.bar(x - 0.2, 100 * np.asarray(b.loses_contact), 0.4, label="force ≤ 0", color="tab:red")
+    ax.bar(x + 0.2, 100 * np.asarray(b.first_to_lose), 0.4, label="first (nearest the palm) with force ≤ 0",
+           color="tab:orange")
+    ax.set_xticks(x, [f"phalanx {i}" for i in x])
+    ax.set_ylabel("share of the box [%]")
+    ax.set_title(f"box (15), {b.points} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
+                 f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}", fontsize=9)
+    _outside_legend(ax)
+    ax.grid(axis="y", alpha=0.3)
+    return fig, box

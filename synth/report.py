@@ -64,7 +64,15 @@ def chain_summary(r: dict) -> str:
                                                  for j, x in enumerate(b["loses_contact"])))
         L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
                                                         for j, x in enumerate(b["first_to_lose"])))
+    pair = r["distal_pair"]
     L.append("")
+    if "mu_star" in pair:
+        q = pair["mu_star_parts"]
+        L.append(f"distal pair (phalanges 1..{n - 2} held, the object on phalanx {n} only): mu* {pair['mu_star']:.4f} "
+                 f"(closing-ejection {q['closing_ejection']:.4f}, opening-ejection {q['opening_ejection']:.4f}, "
+                 f"never settles {q['never_settles']:.4f})")
+    else:
+        L.append(f"distal pair mu*: not defined ({pair['not_defined']})")
     L.append("not covered for n phalanges: " + "; ".join(r["not_covered"]))
     return "\n".join(L)
 
@@ -97,6 +105,11 @@ def chain_simulation_summary(r: dict) -> str:
                  + ", ".join(f"{f:.6g}" for f in c["forces_sim"]) + f" N: {verdict}"
                  + (f" (largest relative difference {c['rel_diff']:.1e})" if c["holds"] else
                     f" (phalanges {', '.join(map(str, c['opens']))} must come away)"))
+    f = r.get("distal_pair_fates")
+    if f is not None:
+        share = "-" if f["agreement_rules_hold"] is None else f"{100 * f['agreement_rules_hold']:.1f} %"
+        L.append(f"distal pair fates: {f['agreeing']} of {f['compared']} starts away from a boundary agree with the "
+                 f"fate map ({share} counting named physical limits); {f['boundary_starts']} boundary starts")
     return "\n".join(L)
 
 

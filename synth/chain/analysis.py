@@ -18,12 +18,13 @@ from ..errors import InputError
 from .model import Chain, ChainDesign, ChainSprings, contact_jacobian, solve_upper
 
 NOT_COVERED = (
-    "mu* and the grasp-state plane: defined here for 2 phalanges only (for n >= 3 the object's contact with the "
-    "distal phalanx leaves n - 1 joints free, and the paper's plane has no n-phalanx counterpart)",
+    "mu* and the grasp-state plane of the whole finger (with the object on the distal phalanx only, n - 1 joints "
+    "are free: no one-degree-of-freedom path); given instead for the distal pair with phalanges 1..n-2 held "
+    "(distal_pair), for tendon fingers without a spring at joint n-1",
     "closing- and opening-ejection rules (paper section 4.2)",
-    "synthesis by NLP (synth design), catalogues and tolerances",
-    "drawings, plots and the design-review report",
-    "MuJoCo fates (synth simulate --fates) and grasps of cylinders",
+    "synth design of four-bar cascades, cylinder targets and tolerances (tendon radii are designed)",
+    "drawings (SVG, DXF) and the design-review report (synth analyze --plot draws the figures)",
+    "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only",
 )
 
 
@@ -99,6 +100,64 @@ class BoxStats:
 
 
 @dataclass(frozen=True)
+class DistalPair:
+    """The last two phalanges as a 2-phalanx finger: phalanges 1..n−2 held where they are by their contacts, the
+    object on phalanx n only. Joint n−1 is its base, tension F = Ta/r_1 its actuation (Ta' = F r_{n−1}), so the
+    grasp-state plane and μ* of synth.criteria.stability apply (eq. 2 is exactly the chain's statics there)."""
+
+    design: object  # synth.design.Design
+    mu_star: float
+    closing_ejection: float
+    opening_ejection: float
+    never_settles: float
+
+    def to_dict(self) -> dict:
+        d = self.design
+        return {"assumes": "phalanges 1..n-2 held in place (their contacts keep pushing); the object on phalanx n only",
+                "proximal_length": d.l1, "distal_length": d.l2, "proximal_pulley_radius": d.transmission.r1,
+                "distal_pulley_radius": d.transmission.r2, "actuation_torque": d.torque,
+                "theta_limits": None if not d.finger.limited else [d.finger.theta2_min, d.finger.theta2_max],
+                "mu_star": self.mu_star, "mu_star_parts": {"stable": self.mu_star,
+                                                           "closing_ejection": self.closing_ejection,
+                                                           "opening_ejection": self.opening_ejection,
+                                                           "never_settles": self.never_settles}}
+
+
+def distal_pair_design(design: ChainDesign):
+    """The 2-phalanx Design of the distal pair (:class:`DistalPair`), or None with the reason: n ≥ 3, a tendon, no
+    spring at joint n−1 (its torque would change along the path, which a 2-phalanx Ta cannot)."""
+    from ..design import Design, Spring
+    from ..finger import Finger
+    from ..transmissions import Tendon
+
+    n = design.n
+    if n < 3:
+        return None, "n = 2: the finger's own grasp-state plane (synth analyze on a 2-phalanx file)"
+    if design.transmission.kind != "tendon":
+        return None, "a four-bar cascade: stage n-1's ratio depends on joint n as well"
+    if n >= 3 and design.springs.stiffness[n - 3] > 0:
+        return None, f"a spring at joint {n - 1}: its torque changes along the path"
+    r = design.transmission.radii
+    lim = design.chain.limits[n - 2] if design.chain.limits is not None else None
+    finger = Finger(design.chain.lengths[n - 2], design.chain.lengths[n - 1], *(lim or (None, None)))
+    spring = Spring(design.springs.stiffness[n - 2], design.springs.neutral[n - 2])
+    return Design(finger, Tendon(r[n - 2], r[n - 1]), spring, design.torque * r[n - 2] / r[0]), ""
+
+
+def distal_pair(design: ChainDesign) -> tuple[DistalPair | None, str]:
+    """μ* of the distal pair by the circle quadrature, or None and why it is not defined."""
+    from ..criteria.stability import mu_star_shares
+
+    d, why = distal_pair_design(design)
+    if d is None:
+        return None, why
+    if not d.finger.limited and d.spring.ks > 0:
+        return None, f"a spring at joint {design.n} needs that joint's limits"
+    m = mu_star_shares(d)
+    return DistalPair(d, m.mu_star, m.closing_ejection, m.opening_ejection, m.never_settles), ""
+
+
+@dataclass(frozen=True)
 class ChainAnalysis:
     """The analysis of an n-phalanx finger file (`synth analyze`); ``to_dict`` is its JSON (SI)."""
 
@@ -106,6 +165,8 @@ class ChainAnalysis:
     contacts: tuple[ContactResult, ...]
     box: BoxStats | None
     isotropic_radii: tuple[tuple[float, ...] | None, ...]  # per contact, tendon only: radii making it isotropic
+    distal_pair: DistalPair | None = None
+    distal_pair_why_not: str = ""
 
     def to_dict(self) -> dict:
         d = self.design
@@ -119,7 +180,9 @@ class ChainAnalysis:
         else:
             design["stages"] = [{"crank_length": s.a, "coupler_length": s.b, "output_length": s.c, "output_angle": s.psi,
                                  "assembly_mode": s.mode} for s in tr.stages]
-        out = {"design": design, "contacts": [], "not_covered": list(NOT_COVERED)}
+        out = {"design": design, "contacts": [], "not_covered": list(NOT_COVERED),
+               "distal_pair": self.distal_pair.to_dict() if self.distal_pair is not None
+               else {"not_defined": self.distal_pair_why_not}}
         for c, radii in zip(self.contacts, self.isotropic_radii):
             out["contacts"].append({"k": list(c.k), "theta": list(c.theta), "forces": list(c.forces),
                                     "isotropy_error": c.isotropy_error, "kappa": _num(c.kappa),
@@ -204,4 +267,5 @@ def analyze_chain(design: ChainDesign, contacts, box: ChainBox | None = None) ->
             except InputError:
                 r = None
         radii.append(r)
-    return ChainAnalysis(design, tuple(results), box_stats(design, box), tuple(radii))
+    pair, why = distal_pair(design)
+    return ChainAnalysis(design, tuple(results), box_stats(design, box), tuple(radii), pair, why)

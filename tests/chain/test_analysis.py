@@ -85,3 +85,49 @@ def test_analysis_reports_each_phalanx_and_what_is_not_covered():
         fd = (ChainDesign(d.chain, ChainTendon(tuple(rr)), None, 0.3).forces(c0.k, c0.theta) - np.array(c0.forces)) / h
         assert fd == pytest.approx([row[j - 1] for row in c0.sensitivity], rel=1e-5, abs=1e-6)
     assert math.isfinite(js["box"]["kappa_mean"])
+
+
+def test_distal_pair_statics_are_eq2_of_the_pair():
+    """With phalanges 1..n−2 anywhere, the chain's forces on the last two phalanges equal eq. (2) of the pair's
+    2-phalanx design (l_{n−1}, l_n, r_{n−1}, r_n, Ta' = Ta r_{n−1}/r_1) at every (k, θ): the reduction is exact."""
+    from synth.chain.analysis import distal_pair_design
+
+    rng = np.random.default_rng(5)
+    for n in (3, 4, 5):
+        L = tuple(rng.uniform(0.02, 0.05, n))
+        radii = tuple(rng.uniform(0.002, 0.015, n))
+        ks = (0.0,) * (n - 2) + (0.003,)
+        d = ChainDesign(Chain(L), ChainTendon(radii), ChainSprings(ks[: n - 1], tuple(rng.uniform(-0.2, 0.2, n - 1))),
+                        0.4)
+        pair, why = distal_pair_design(d)
+        assert pair is not None, why
+        for _ in range(20):
+            k = np.array(L) * rng.uniform(0.1, 1.0, n)
+            th = np.r_[0.0, rng.uniform(-0.5, 1.5, n - 1)]
+            f = d.forces(k, th)
+            f1, f2 = pair.forces(k[-2], k[-1], th[-1])
+            assert f[-2:] == pytest.approx([float(f1), float(f2)], rel=1e-12, abs=1e-12)
+
+
+def test_distal_pair_is_refused_where_it_is_not_defined():
+    from synth.chain.analysis import distal_pair_design
+
+    spring2 = ChainDesign(Chain((0.04, 0.03, 0.02)), ChainTendon((0.01, 0.005, 0.002)),
+                          ChainSprings((0.001, 0.0), (0.0, 0.0)), 0.3)
+    assert distal_pair_design(spring2)[0] is None and "joint 2" in distal_pair_design(spring2)[1]
+    two = ChainDesign(Chain((0.04, 0.03)), ChainTendon((0.01, 0.005)), None, 0.3)
+    assert distal_pair_design(two)[0] is None
+
+
+def test_plots_draw_each_contact_and_the_box(capsys, tmp_path):
+    from tests.test_cli import ROOT, run
+
+    rc, out, err = run(capsys, "analyze", ROOT / "problems/three_phalanx_linkage.toml", "--plot", tmp_path, "--json")
+    assert rc == 0, err
+    import json
+
+    paths = json.loads(out)["plots"]
+    assert [p.rsplit("/", 1)[1] for p in paths] == ["chain_contacts.png", "chain_box.png"]
+    for p in paths:
+        with open(p, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"

@@ -72,3 +72,23 @@ def test_a_pulling_phalanx_comes_away():
     assert f[1] < 0
     r = chain_contact_check(d, k, th)
     assert not r.holds and 2 in r.opens and r.agrees and r.gaps[1] > 0
+
+
+def test_distal_pair_fates_in_mujoco(tmp_path, capsys):
+    """A full-circle three-phalanx tendon finger: its distal pair has all four fates; MuJoCo, with phalanges 1..n−2
+    as the palm and the distal contact held, reaches the fate map's fate on ≥ 98 % of 40 starts."""
+    import json
+
+    from tests.test_cli import run
+
+    p = tmp_path / "f.toml"
+    p.write_text('[finger]\nlengths = ["45 mm", "30 mm", "22 mm"]\n[transmission]\ntype = "tendon"\n'
+                 'pulley_radii = ["12 mm", "6 mm", "2 mm"]\n[actuation]\ntorque = "0.3 N*m"\n')
+    rc, out, err = run(capsys, "analyze", p, "--json")
+    pair = json.loads(out)["distal_pair"]
+    assert rc == 0 and 0.05 < pair["mu_star"] < 0.95 and pair["mu_star_parts"]["opening_ejection"] > 0.05
+    rc, out, err = run(capsys, "simulate", p, "--fates", "40", "--json")
+    r = json.loads(out)
+    assert rc == 0, err
+    f = r["distal_pair_fates"]
+    assert f["compared"] >= 30 and f["agreement_rules_hold"] >= 0.98
