@@ -171,10 +171,9 @@ def _export_chain(args, chain) -> int:
 
 
 def _simulate_chain(args, chain) -> int:
+    from .chain.analysis import distal_pair_design
     from .report import chain_simulation_summary
     from .sim.chain import chain_simulate
-
-    from .chain.analysis import distal_pair_design
 
     for flag, bad in (("--grasp", args.grasp), ("--video", args.video)):
         if bad:

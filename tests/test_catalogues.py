@@ -105,6 +105,7 @@ def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
         assert [c.value for c in m.runners_up] == pytest.approx([c.value for c in e.runners_up], abs=2e-6)
 
 
+@pytest.mark.slow  # > 8 s; .ci/run runs it with -m slow
 def test_example_is_enumerated_and_matches_the_milp(capsys, monkeypatch):
     """problems/design_catalogue_tendon.toml (71,825 choices): enumeration, in chunks of any size, finds
     the MILP's optimum and runners-up."""
@@ -183,6 +184,7 @@ def test_output_angle_in_whole_degrees(tmp_path):
     assert bb.best.parts["output_angle"].endswith(" deg")
 
 
+@pytest.mark.slow  # > 8 s; .ci/run runs it with -m slow
 def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys):
     """Linkage parts from a short series with crank ± 0.2 mm and ψ ± 0.5 deg: branch and bound (its
     relaxations carry the corner scenarios) agrees with trying every choice, and the chosen parts meet

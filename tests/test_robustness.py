@@ -194,6 +194,7 @@ def test_bad_atlas(tmp_path, capsys, extra, field):
     assert rc == 2 and field in err and err.count("\n") == 1, err
 
 
+@pytest.mark.slow  # > 8 s; .ci/run runs it with -m slow
 def test_unreachable_scheduler(tmp_path):
     """Refused, not waited for: a child that keeps trying fails the test (see HANG)."""
     pytest.importorskip("dask.distributed")

@@ -22,7 +22,7 @@ NOT_COVERED = (
     "are free: no one-degree-of-freedom path); given instead for the distal pair with phalanges 1..n-2 held "
     "(distal_pair), for tendon fingers without a spring at joint n-1",
     "closing- and opening-ejection rules (paper section 4.2)",
-    "synth design of four-bar cascades, cylinder targets and tolerances (tendon radii are designed)",
+    "synth design of four-bar cascades, of lengths and with tolerances (tendon pulley radii are designed)",
     "drawings (SVG, DXF) and the design-review report (synth analyze --plot draws the figures)",
     "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only",
 )

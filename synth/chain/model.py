@@ -239,3 +239,26 @@ def solve_upper(J, tau) -> np.ndarray:
         s = tau[..., i] - np.einsum("...j,...j->...", J[..., i + 1:, i], f[..., i + 1:])
         f[..., i] = s / J[..., i, i]
     return f
+
+
+def cylinder_situation(chain: Chain, cx: float, cy: float, rho: float, field: str = "objects"):
+    """The contact situation (k (n,) [m], θ (n,) [rad], θ_1 included) of the finger wrapped round a cylinder of
+    radius ρ [m] and centre (cx, cy) [m] in the base frame, every phalanx tangent to it.
+
+    The two tangents from a joint to a circle are equally long: k_1 = √(D² − ρ²) from O, then
+    k_{i+1} = l_i − k_i and tan(θ_{i+1}/2) = k_{i+1}/ρ; θ_1 = atan2(cy, cx) − atan2(ρ, k_1). InputError unless
+    every contact lies on its phalanx (0 < k_i ≤ l_i)."""
+    D2 = cx * cx + cy * cy
+    if D2 <= rho * rho:
+        raise InputError(f"{field}.center", [cx, cy], "puts the finger's base O inside the object",
+                         "move the object away from the base")
+    k = [math.sqrt(D2 - rho * rho)]
+    for i in range(1, chain.n):
+        k.append(chain.lengths[i - 1] - k[-1])
+    for i, ki in enumerate(k):
+        if not 0 < ki <= chain.lengths[i] * (1 + 1e-12):
+            raise InputError(f"{field}.center", [cx, cy], f"leaves phalanx {i + 1} off the object: its tangent point "
+                             f"is {1e3 * ki:.4g} mm from joint {i + 1}, outside 0..{1e3 * chain.lengths[i]:.4g} mm",
+                             "move or resize the object so that it touches every phalanx")
+    theta = [math.atan2(cy, cx) - math.atan2(rho, k[0])] + [2 * math.atan2(ki, rho) for ki in k[1:]]
+    return np.array(k), np.array(theta)

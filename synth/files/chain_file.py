@@ -9,10 +9,12 @@ import numpy as np
 
 from .. import units
 from ..chain.analysis import ChainBox
-from ..chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
+from ..chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, cylinder_situation
 from ..errors import CannotAssemble, InputError
 from ..finger import in_arcs
 from ..transmissions import Linkage
+from .finger_file import parse_actuation
+from .objects import parse_cylinder
 from .toml import Section, read_toml
 
 
@@ -116,22 +118,8 @@ def _chain(root: Section) -> ChainInput:
         springs = ChainSprings(tuple(_list(sp, "stiffness", "stiffness", n - 1, zeros)),
                                tuple(_list(sp, "neutral_angle", "angle", n - 1, zeros)))
         sp.done()
-    act = root.section("actuation", None)
-    torque = 1.0
-    if act is not None:
-        torque = act.quantity("torque", "torque", 1.0)
-        act.done()
-        units.check_torque(torque, L[0], "actuation.torque", act.data.get("torque"))
-    design = ChainDesign(chain, trans, springs, torque)
-    contacts = []
-    for i, c in enumerate(root.raw("contacts", [])):
-        s = Section(c, f"contacts[{i}]")
-        k = np.array(_list(s, "k", "length", n, per="phalanx"))
-        th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
-        s.done()
-        chain.check_contact(k, f"contacts[{i}]")
-        _check_angles(design, th, f"contacts[{i}].theta")
-        contacts.append((k, th))
+    design = ChainDesign(chain, trans, springs, parse_actuation(root, L[0]))
+    contacts = _situations(root, "contacts", design)
     b = root.section("kappa_box", None)
     box = ChainBox.paper(chain)
     if b is not None:
@@ -150,6 +138,28 @@ def _chain(root: Section) -> ChainInput:
                                  f"{units.fmt(chain.lengths[i], 'length')}", "narrow the range")
     root.done()
     return ChainInput(design, contacts, box)
+
+
+def _situations(root: Section, key: str, design: ChainDesign) -> list:
+    """[[contacts]] or [[targets]]: k (one per phalanx) and theta (one per joint 2..n), as (k, θ) with θ_1 = 0, or a
+    cylinder every phalanx touches (diameter, center = [x, y] in the base frame), as its wrapped situation; each on
+    its phalanges, within the joint limits and where every stage closes."""
+    n, out = design.n, []
+    for i, c in enumerate(root.raw(key, [])):
+        s = Section(c, f"{key}[{i}]")
+        if s.has("diameter"):  # a cylinder every phalanx touches
+            o = parse_cylinder(s, f"{key}[{i}]", None)
+            k, th = cylinder_situation(design.chain, o.x, o.y, o.diameter / 2, f"{key}[{i}]")
+            _check_angles(design, th, f"{key}[{i}].center")
+            out.append((k, th))
+            continue
+        k = np.array(_list(s, "k", "length", n, per="phalanx"))
+        th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
+        s.done()
+        design.chain.check_contact(k, f"{key}[{i}]")
+        _check_angles(design, th, f"{key}[{i}].theta")
+        out.append((k, th))
+    return out
 
 
 def _check_angles(design: ChainDesign, theta, field: str) -> None:
@@ -210,21 +220,10 @@ def chain_requirements_from(root: Section, base=None):
             ks = _list(p, "spring_stiffness", "stiffness", n - 1, zeros)
             t0 = _list(p, "spring_neutral_angle", "angle", n - 1, zeros)
             torque = p.quantity("actuation_torque", "torque", 1.0)
+            units.check_torque(torque, L[0], "parameters.actuation_torque", p.data.get("actuation_torque"))
             p.done()
             springs = ChainSprings(tuple(ks), tuple(t0)) if any(ks) else None
-            targets = []
-            for i, c in enumerate(root.raw("targets", [])):
-                s = Section(c, f"targets[{i}]")
-                k = np.array(_list(s, "k", "length", n, per="phalanx"))
-                th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
-                s.done()
-                chain.check_contact(k, f"targets[{i}]")
-                lim = chain.limits
-                for j in range(1, n):
-                    if lim is not None and lim[j - 1] is not None and not in_arcs(th[j], [lim[j - 1]]):
-                        raise InputError(f"targets[{i}].theta[{j - 1}]", f"{math.degrees(th[j]):g} deg",
-                                         f"is outside joint {j + 1}'s limits", "move the target or widen finger.limits")
-                targets.append((k, th))
+            targets = _situations(root, "targets", ChainDesign(chain, ChainTendon((1.0,) * n), springs, torque))
             fo = root.section("forces", None)
             fmin = fmax = None
             if fo is not None:

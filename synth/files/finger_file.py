@@ -57,13 +57,18 @@ def parse_design(root: Section) -> Design:
     if sp is not None:
         spring = Spring(sp.quantity("stiffness", "stiffness", 0.0), sp.quantity("neutral_angle", "angle", 0.0))
         sp.done()
+    return Design(finger, trans, spring, parse_actuation(root, finger.l1))
+
+
+def parse_actuation(root: Section, l1: float) -> float:
+    """[actuation] torque = ... (default 1 N·m) [N·m], checked against the proximal length l1 [m] for a unit slip."""
     act = root.section("actuation", None)
-    torque = 1.0
-    if act is not None:
-        torque = act.quantity("torque", "torque", 1.0)
-        act.done()
-        units.check_torque(torque, finger.l1, "actuation.torque", act.data.get("torque"))
-    return Design(finger, trans, spring, torque)
+    if act is None:
+        return 1.0
+    torque = act.quantity("torque", "torque", 1.0)
+    act.done()
+    units.check_torque(torque, l1, "actuation.torque", act.data.get("torque"))
+    return torque
 
 
 @dataclass(frozen=True)

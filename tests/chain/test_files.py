@@ -104,3 +104,35 @@ def test_export_mjcf_and_simulate(capsys, tmp_path):
     assert rc == 0, err
     r = json.loads(out)
     assert r["agrees"] and all(c["rel_diff"] < 1e-4 for c in r["contacts"])
+
+
+def test_a_cylinder_contact_and_target(tmp_path, capsys):
+    """A [[contacts]] or [[targets]] table with diameter and center wraps the finger round the cylinder (every
+    phalanx tangent): analyze and simulate use that situation, and design holds its forces."""
+    mujoco = pytest.importorskip("mujoco")  # noqa: F841
+    from synth.chain.model import Chain, cylinder_situation
+
+    p = tmp_path / "f.toml"
+    head = TENDON.read_text().split("[[contacts]]")[0]
+    p.write_text(head + '[[contacts]]\ndiameter = "10 mm"\ncenter = ["100 mm", "10 mm"]\n')
+    rc, out, err = run(capsys, "analyze", p, "--json")
+    assert rc == 2 and err.startswith("synth: error: contacts[0].center") and "phalanx 1" in err, err
+    p.write_text(head + '[[contacts]]\ndiameter = "60 mm"\ncenter = ["25 mm", "34 mm"]\n')
+    rc, out, err = run(capsys, "analyze", p, "--json")
+    assert rc == 0, err
+    c = json.loads(out)["contacts"][0]
+    k, th = cylinder_situation(Chain((0.045, 0.03, 0.022)), 0.025, 0.034, 0.03)
+    assert c["k"] == pytest.approx(list(k)) and c["theta"] == pytest.approx(list(th))
+    rc, out, err = run(capsys, "simulate", p, "--json")
+    assert rc == 0 and json.loads(out)["agrees"], err
+    req = (ROOT / "problems/three_phalanx_design.toml").read_text().replace(
+        'k = ["22 mm", "15 mm", "10 mm"]\ntheta = ["40 deg", "30 deg"]', 'diameter = "60 mm"\ncenter = ["25 mm", "34 mm"]')
+    p.write_text(req)
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["success"], err
+    from synth.chain.model import ChainDesign, ChainSprings, ChainTendon
+
+    d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon(tuple(r["design"]["pulley_radii"])),
+                    ChainSprings((0.002, 0.002), (0.0, 0.0)), 0.3)
+    assert r["verification"]["forces"][0] == pytest.approx(list(d.forces(k, th)), rel=1e-12)

@@ -122,7 +122,7 @@ def test_tendon_forces_balance_every_subchain(n, seed):
     k = np.array(L) * rng.uniform(0.1, 1.0, n)
     theta = np.r_[rng.uniform(-1, 1), rng.uniform(-0.5, 1.8, n - 1)]
     tau = d.joint_torques(theta)
-    assert tau == pytest.approx(torques_by_virtual_work(d, theta), rel=1e-8, abs=1e-12)
+    assert tau == pytest.approx(torques_by_virtual_work(d, theta), rel=1e-8, abs=1e-9)  # FD round-off ~1e-10 Ta
     assert d.forces(k, theta) == pytest.approx(np.linalg.solve(moment_matrix(k, theta, L), tau), rel=1e-9, abs=1e-9)
 
 
@@ -202,3 +202,24 @@ def test_soft_gripper_radii():
     g = approx.forces(mid, straight)
     g = g / g[-1]  # in units of its tip force
     assert g == pytest.approx([0, 2, 0, 2, 0, 1] if n % 2 == 0 else [2, 0, 2, 0, 1], abs=1e-12)
+
+
+def test_cylinder_situation_is_tangent_to_every_phalanx():
+    """The wrapped situation puts every phalanx line at distance ρ from the centre, the contact point at the foot of
+    that distance; for n = 2 it is the 2-phalanx cylinder_contact."""
+    from synth.chain.model import cylinder_situation
+    from synth.finger import cylinder_contact
+
+    chain = Chain((0.04, 0.045, 0.04, 0.05))
+    C, rho = np.array([0.025, 0.034]), 0.03
+    k, th = cylinder_situation(chain, *C, rho)
+    O, u, v = frames(th, chain.lengths)
+    for i in range(4):
+        P = O[i] + k[i] * u[i]
+        assert np.dot(C - O[i], v[i]) == pytest.approx(rho, rel=1e-12)  # tangent, object on the flexion side
+        assert np.linalg.norm(C - P) == pytest.approx(rho, rel=1e-12)
+    two = cylinder_situation(Chain((0.04, 0.045)), *C, rho)
+    k1, k2, th2, th1 = cylinder_contact(C[0], C[1], rho, 0.04)
+    assert np.r_[two[0], two[1]] == pytest.approx([k1, k2, th1, th2], rel=1e-12)
+    with pytest.raises(InputError, match="phalanx 1"):
+        cylinder_situation(chain, 0.1, 0.01, 0.005)  # tangent point 100 mm out on a 40 mm phalanx

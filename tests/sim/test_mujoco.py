@@ -192,6 +192,7 @@ def test_video_without_renderer_is_bad_input(capsys, monkeypatch, tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow  # > 8 s; .ci/run runs it with -m slow
 def test_video_shows_the_finger_closing(tmp_path):
     """A GIF of the closing run: many frames, a light background, and the finger moving between them."""
     from PIL import Image
