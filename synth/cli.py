@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import datetime
 import math
 import sys
 from dataclasses import replace
@@ -159,13 +160,21 @@ def _export_chain(args, chain) -> int:
     from .export.chain_mjcf import chain_mjcf_string
     from .files.output import atomic, out_file
 
-    if args.format != "mjcf" or args.theta2 is not None:
-        raise InputError("--format" if args.format != "mjcf" else "--theta2", args.format if args.format != "mjcf"
-                         else args.theta2, "is not available yet for a finger of n phalanges",
-                         "use --format mjcf (drawings are for 2 phalanges)")
+    if args.theta2 is not None:
+        raise InputError("--theta2", args.theta2, "does not give the pose of n phalanges",
+                         "the drawing shows the first contact (or the straight finger)")
     out = out_file(args.out, "--out")
-    text = chain_mjcf_string(chain.design, chain.contacts)
-    atomic(out, lambda tmp: tmp.write_text(text))
+    if args.format == "mjcf":
+        text = chain_mjcf_string(chain.design, chain.contacts)
+        atomic(out, lambda tmp: tmp.write_text(text))
+    else:
+        from . import __version__
+        from .export.drawing import write_chain
+
+        th = chain.contacts[0][1] if chain.contacts else [0.0] * chain.design.n
+        title = {"file": Path(args.file).name, "date": datetime.date.today().isoformat(), "version": __version__}
+        atomic(out, lambda tmp: write_chain(chain.design, th, args.format, tmp, title))
+        print("drawing at theta = " + ", ".join(f"{math.degrees(t):.4g}" for t in th[1:]) + " deg", file=sys.stderr)
     print(f"wrote {out}", file=sys.stderr)
     return 0
 

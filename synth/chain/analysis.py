@@ -23,7 +23,7 @@ NOT_COVERED = (
     "(distal_pair), for tendon fingers without a spring at joint n-1",
     "closing- and opening-ejection rules (paper section 4.2)",
     "synth design of four-bar cascades, of lengths and with tolerances (tendon pulley radii are designed)",
-    "drawings (SVG, DXF) and the design-review report (synth analyze --plot draws the figures)",
+    "the design-review report (synth analyze --plot draws the figures, synth export the drawings)",
     "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only",
 )
 

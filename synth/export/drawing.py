@@ -170,7 +170,19 @@ def svg(design: Design, theta2: float, title: dict | None = None) -> ET.ElementT
     dimensions with extension lines and arrowheads, radius leaders, the θ2 (and ψ) angle dimensions and a
     title block (``title``: file, date, version), no text touching another text or a line."""
     dr = geometry(design, theta2)
-    l1 = 1e3 * design.l1
+    specs = [] if abs(theta2) < math.radians(2) else [  # θ2 ≈ 0: no arc to draw (the title block gives θ2)
+        ("theta2", f"θ2 = {math.degrees(theta2):.4g}°", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
+    if design.transmission.kind == "linkage":  # angles first: the aligned dimensions have more room to move
+        t = design.transmission
+        specs.append(("psi", f"ψ = {math.degrees(t.psi):.4g}°", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
+    return svg_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+
+
+def svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.ElementTree:
+    """The SVG of a Drawing: ``l_ref`` [m] sets the font and the strokes; ``angle_specs`` (name, text, centre [m],
+    from [rad], to [rad], radius [m]) are drawn first, then the aligned dimensions, the leaders and the pin labels;
+    ``rows`` fill the title block."""
+    l1 = 1e3 * l_ref
     sh = Sheet(fs=0.045 * l1)
     P = lambda pt: (1e3 * pt[0], 1e3 * pt[1])  # noqa: E731  metres → mm
     items = []  # (kind, attributes) in drawing order, mm, y up
@@ -190,16 +202,11 @@ def svg(design: Design, theta2: float, title: dict | None = None) -> ET.ElementT
     for _, c, r in dr.pitch_circles:
         sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
     centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
-    angles = [] if abs(theta2) < math.radians(2) else [  # θ2 ≈ 0: no arc to draw (the title block gives θ2)
-        _angle(sh, "theta2", f"θ2 = {math.degrees(theta2):.4g}°", pins["O1"], 0.0, theta2, 0.45 * 1e3 * design.l2)]
-    if design.transmission.kind == "linkage":  # angles first: the aligned dimensions have more room to move
-        t = design.transmission
-        angles.append(_angle(sh, "psi", f"ψ = {math.degrees(t.psi):.4g}°", pins["O1"], theta2 - t.psi, theta2,
-                             0.7 * 1e3 * t.c))
+    angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
     dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in dr.dims]
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
     pin_labels = [_pin_label(sh, name, at, 1e3 * dr.hole) for name, at in pins.items()]
-    return _svg_tree(design, dr, sh, items, pins, dims, leaders, angles, pin_labels, title or {})
+    return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
 
 
 def _aligned(sh: Sheet, name, p, q, w, centroid):
@@ -332,11 +339,10 @@ def _pin_label(sh: Sheet, name, at, hole):
     raise RuntimeError(f"no room for the pin label {name}")
 
 
-def _svg_tree(design, dr, sh, items, pins, dims, leaders, angles, pin_labels, title):
+def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels):
     fs = sh.fs
     ys = [y for s in sh.segments for _, y in s] + [b[1] for b in sh.boxes] + [b[3] for b in sh.boxes]
     xs = [x for s in sh.segments for x, _ in s] + [b[0] for b in sh.boxes] + [b[2] for b in sh.boxes]
-    rows = _title_rows(design, dr.theta2, title)
     tw = max(CHAR * fs * len(r) for r in rows) + 2 * fs
     th_ = 1.35 * fs * len(rows) + fs
     x1, y0 = max(xs), min(ys) - 2 * fs  # below the drawing, flush right
@@ -353,7 +359,7 @@ def _svg_tree(design, dr, sh, items, pins, dims, leaders, angles, pin_labels, ti
                        orient="auto-start-reverse")
     ET.SubElement(mk, "path", d="M0,1 L10,5 L0,9 z", fill="green")
     g = ET.SubElement(root, "g", id="finger", transform="scale(1,-1)")
-    sw = f"{0.004 * 1e3 * design.l1:.4f}"
+    sw = f"{0.004 * 1e3 * l_ref:.4f}"
     stroke = {"fill": "none", "stroke": "black", "stroke-width": sw}
     thin = stroke | {"stroke": "green", "stroke-width": f"{0.5 * float(sw):.4f}"}
     lay = {name: ET.SubElement(g, "g", id=name) for name in (*LAYERS, "title")}
@@ -425,12 +431,24 @@ def dxf(design: Design, theta2: float, title: dict | None = None):
     """The drawing as an ezdxf document in mm (``pip install -e '.[dxf]'``): aligned and radius dimensions
     (ezdxf draws their extension lines, arrows and leaders), angular dimensions for θ2 (and ψ), and a title
     block on its own layer."""
+    dr = geometry(design, theta2)
+    specs = [("θ2", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
+    if design.transmission.kind == "linkage":
+        t = design.transmission
+        specs.append(("ψ", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
+    return dxf_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+
+
+def dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
+    """The ezdxf document of a Drawing: ``angle_specs`` (symbol, centre [m], from, to [rad], radius [m]); ``rows``
+    fill the title block."""
     try:
         import ezdxf
+        from ezdxf import bbox
     except ImportError:
         raise InputError("--format", "dxf", "needs ezdxf, which is not installed",
                          "install the extra: pip install -e '.[dxf]'") from None
-    dr = geometry(design, theta2)
+
     doc = ezdxf.new("R2010", setup=True)
     doc.units = ezdxf.units.MM
     for name, colour in LAYERS.items():
@@ -445,7 +463,7 @@ def dxf(design: Design, theta2: float, title: dict | None = None):
                            close=True, dxfattribs={"layer": "outline"})
         for x, y in pl.pins.values():
             msp.add_circle(mm((x, y)), 1e3 * dr.hole, dxfattribs={"layer": "outline"})
-    text_h = 0.04e3 * design.l1
+    text_h = 0.04e3 * l_ref
     for name, p in {k: v for pl in dr.plates for k, v in pl.pins.items()}.items():
         msp.add_point(mm(p), dxfattribs={"layer": "centres"})
         msp.add_text(name, height=text_h, dxfattribs={"layer": "centres", "insert": mm(p)})
@@ -458,21 +476,15 @@ def dxf(design: Design, theta2: float, title: dict | None = None):
         msp.add_aligned_dim(p1=mm(p), p2=mm(q), distance=(1.8 + 1.2 * (i % 2)) * 1e3 * dr.half_width, dimstyle="EZDXF",
                             override={"dimtxt": text_h, "dimpost": f"{name} = <> mm", "dimdec": 2, "dimlfac": 1},
                             dxfattribs={"layer": "dimensions"}).render()
-    angles = [("theta2", 0.0, theta2, 0.45 * design.l2)]
-    if design.transmission.kind == "linkage":
-        t = design.transmission
-        angles.append(("psi", theta2 - t.psi, theta2, 0.7 * t.c))
-    for name, a0, a1, r in angles:
+    for symbol, c, a0, a1, r in angle_specs:
         lo, hi = sorted((a0, a1))
-        msp.add_angular_dim_cra(center=mm((design.l1, 0.0)), radius=1e3 * r, start_angle=math.degrees(lo),
+        msp.add_angular_dim_cra(center=mm(c), radius=1e3 * r, start_angle=math.degrees(lo),
                                 end_angle=math.degrees(hi), distance=0.2 * 1e3 * r, dimstyle="EZ_CURVED",
-                                override={"dimtxt": text_h, "dimpost": f"{'θ2' if name == 'theta2' else 'ψ'} = <>°",
+                                override={"dimtxt": text_h, "dimpost": f"{symbol} = <>°",
                                           "dimadec": 1}, dxfattribs={"layer": "dimensions"}).render()
-    from ezdxf import bbox
 
     doc.layers.add("title", color=7)
     ext = bbox.extents(msp)
-    rows = _title_rows(design, theta2, title or {})
     w = max(len(r) for r in rows) * 0.75 * text_h + 2 * text_h
     x0, top = ext.extmax.x - w, ext.extmin.y - 2 * text_h
     h = (1.6 * len(rows) + 1) * text_h
@@ -497,4 +509,73 @@ def write(design: Design, theta2: float, fmt: str, path: str | Path, title: dict
         path.write_text(ET.tostring(svg(design, theta2, title).getroot(), encoding="unicode") + "\n")
     else:
         dxf(design, theta2, title).saveas(path)
+    return path
+
+
+# -- n phalanges -------------------------------------------------------------------------------------
+def chain_geometry(design, theta) -> Drawing:
+    """The parts of an n-phalanx finger (synth.chain.model.ChainDesign) at joint angles θ (θ_1 = 0): phalanges with
+    pins J1…Jn at the joints, pitch circles r_i (tendon) or, per four-bar stage i, its crank, coupler and output
+    link with pins A_i, B_i; dimensions l_i (and a_i, b_i, c_i)."""
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    L, n = design.chain.lengths, design.n
+    phi = np.cumsum(theta)
+    J = [(0.0, 0.0)]
+    for i in range(n):
+        J.append((J[-1][0] + L[i] * math.cos(phi[i]), J[-1][1] + L[i] * math.sin(phi[i])))
+    plates = [Plate(f"phalanx{i + 1}", J[i], J[i + 1], {f"J{i + 1}": J[i]} | ({f"J{i + 2}": J[i + 1]} if i < n - 1 else {}),
+                    True) for i in range(n)]
+    dims = [(f"l{i + 1}", J[i], J[i + 1]) for i in range(n)]
+    circles = []
+    tr = design.transmission
+    if tr.kind == "tendon":
+        circles = [(f"r{i + 1}", J[i], r) for i, r in enumerate(tr.radii)]
+    else:
+        sts = tr.states(design.chain, theta[None, :])
+        for i in range(2, n + 1):  # stage i on phalanx i−1: crank at joint i−1 (J[i−2]), output link at joint i
+            s, kap = tr.stages[i - 2], float(sts[i - 2].crank_angle[0])
+            ahead = float(sts[i - 1].crank_angle[0]) if i < n else 0.0
+            base, out = J[i - 2], J[i - 1]
+            A = (base[0] + s.a * math.cos(phi[i - 2] + kap), base[1] + s.a * math.sin(phi[i - 2] + kap))
+            ang = phi[i - 2] + theta[i - 1] + ahead - s.psi
+            B = (out[0] + s.c * math.cos(ang), out[1] + s.c * math.sin(ang))
+            plates += [Plate(f"crank{i}", base, A, {f"A{i}": A}, False), Plate(f"coupler{i}", A, B, {f"B{i}": B}, False),
+                       Plate(f"output{i}", out, B, {}, False)]
+            dims += [(f"a{i}", base, A), (f"b{i}", A, B), (f"c{i}", out, B)]
+    return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
+
+
+def _chain_specs(design, theta, with_text: bool):
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    phi = np.cumsum(theta)
+    L = design.chain.lengths
+    J = np.vstack([[0.0, 0.0], np.cumsum(np.asarray(L)[:, None] * np.stack([np.cos(phi), np.sin(phi)], 1), 0)])
+    out = []
+    for i in range(1, design.n):
+        if abs(theta[i]) < math.radians(2):
+            continue
+        sym = f"θ{i + 1}"
+        spec = (f"theta{i + 1}", f"{sym} = {math.degrees(theta[i]):.4g}°") if with_text else (sym,)
+        out.append((*spec, tuple(J[i]), float(phi[i - 1]), float(phi[i]), 0.45 * L[i]))
+    return out
+
+
+def _chain_rows(design, theta, title: dict) -> list[str]:
+    th = ", ".join(f"{math.degrees(t):.4g}" for t in np.asarray(theta, float)[1:])
+    return ["synth: finger drawing", f"file: {title.get('file', '-')}", f"date: {title.get('date', '-')}",
+            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1",
+            f"{design.n} phalanges, {design.transmission.kind}; theta2..n = {th} deg, theta1 = 0"]
+
+
+def write_chain(design, theta, fmt: str, path: str | Path, title: dict | None = None) -> Path:
+    """The drawing of an n-phalanx finger at θ (``svg`` or ``dxf``)."""
+    dr = chain_geometry(design, theta)
+    rows = _chain_rows(design, theta, title or {})
+    path = Path(path)
+    L1 = design.chain.lengths[0]
+    if fmt == "svg":
+        tree = svg_of(dr, L1, _chain_specs(design, theta, True), rows)
+        path.write_text(ET.tostring(tree.getroot(), encoding="unicode") + "\n")
+    else:
+        dxf_of(dr, L1, _chain_specs(design, theta, False), rows).saveas(path)
     return path

@@ -84,7 +84,7 @@ def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
 
 
 def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
-    for args in (["export", TENDON, "--format", "svg", "--out", tmp_path / "a.svg"],
+    for args in (["robust", TENDON],
                  ["analyze", TENDON, "--report", tmp_path / "r.pdf"], ["simulate", TENDON, "--grasp"],
                  ["atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at"]):
         rc, _, err = run(capsys, *args)
