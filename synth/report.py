@@ -59,7 +59,8 @@ def chain_summary(r: dict) -> str:
         L.append("")
         L.append(f"box (15) for {n} phalanges, {b['points']} situations: every force > 0 on "
                  f"{100 * b['all_positive']:.1f} %; kappa max {b['kappa_max']:.4g}, min {b['kappa_min']:.4g}, "
-                 f"mean {b['kappa_mean']:.4g}")
+                 f"mean {b['kappa_mean']:.4g}"
+                 + ("" if b["closes"] == 1 else f" (of the {100 * b['closes']:.1f} % where every four-bar stage closes)"))
         L.append("  force <= 0 on " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
                                                  for j, x in enumerate(b["loses_contact"])))
         L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"

@@ -97,6 +97,7 @@ class BoxStats:
     all_positive: float  # share of the box where every phalanx pushes
     loses_contact: tuple[float, ...]  # share where f_i ≤ 0, per phalanx
     first_to_lose: tuple[float, ...]  # share where phalanx i is the lowest one with f_i ≤ 0
+    closes: float = 1.0  # share of the box's grid where every four-bar stage closes (the shares above are of those)
 
 
 @dataclass(frozen=True)
@@ -194,7 +195,7 @@ class ChainAnalysis:
             out["box"] = {"points": b.points, "kappa_max": _num(b.kappa_max), "kappa_min": _num(b.kappa_min),
                           "kappa_mean": _num(b.kappa_mean), "force_ratio_median": _num(b.ratio_median),
                           "all_positive": b.all_positive, "loses_contact": list(b.loses_contact),
-                          "first_to_lose": list(b.first_to_lose)}
+                          "first_to_lose": list(b.first_to_lose), "closes": b.closes}
         return out
 
 
@@ -214,8 +215,18 @@ def contact_result(design: ChainDesign, k, theta) -> ContactResult:
 
 
 def box_stats(design: ChainDesign, box: ChainBox) -> BoxStats:
-    """κ, the force ratio and loss of contact over every point of the box (vectorised)."""
+    """κ, the force ratio and loss of contact over every point of the box (vectorised). A four-bar cascade's box
+    keeps only the points where every stage closes (``closes``: their share); InputError if none does."""
     k, theta = box.grid()
+    closes = 1.0
+    if design.transmission.kind == "linkage":
+        ok = np.all([st.assembles for st in design.transmission.states(design.chain, theta)], axis=0)
+        closes = float(ok.mean())
+        if not ok.any():
+            raise InputError("kappa_box", "box (15)" if box == ChainBox.paper(design.chain, box.points) else "given",
+                             "lies where some four-bar stage cannot close",
+                             "give a [kappa_box] theta range where every stage closes")
+        k, theta = k[ok], theta[ok]
     f = design.forces(k, theta)
     pos = (f > 0).all(axis=1)
     kap = kappa(f[pos]) if pos.any() else np.array([np.nan])
@@ -225,7 +236,7 @@ def box_stats(design: ChainDesign, box: ChainBox) -> BoxStats:
     return BoxStats(m, float(np.max(kap)), float(np.min(kap)), float(np.mean(kap)),
                     float(np.median(force_ratio(f[pos]))) if pos.any() else math.inf, float(pos.mean()),
                     tuple(float(x) for x in lost.mean(axis=0)),
-                    tuple(float((first == i).sum() / m) for i in range(design.n)))
+                    tuple(float((first == i).sum() / m) for i in range(design.n)), closes)
 
 
 def isotropic_coefficients(chain: Chain, k, theta, springs: ChainSprings | None = None, torque: float = 1.0):

@@ -131,3 +131,25 @@ def test_plots_draw_each_contact_and_the_box(capsys, tmp_path):
     for p in paths:
         with open(p, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_cascade_box_keeps_the_points_where_every_stage_closes():
+    """A stage that closes on part of box (15) only: the statistics cover those points, and say what share they are
+    (counted here by checking each point's loops one by one)."""
+    from synth.chain.model import ChainLinkage
+    from synth.transmissions import Linkage
+
+    d = ChainDesign(Chain((0.05, 0.035, 0.025)), ChainLinkage((Linkage(0.031, 0.09, 0.013, math.radians(98), "right"),
+                                                               Linkage(0.034, 0.024, 0.007, math.radians(101), "right"))),
+                    None, 0.3)
+    box = ChainBox.paper(d.chain, 5)
+    b = box_stats(d, box)
+    k, th = box.grid()
+    n_ok = 0
+    for t in th:
+        try:
+            d.transmission.coefficients(d.chain, t)
+            n_ok += 1
+        except InputError:
+            pass
+    assert 0 < n_ok < len(th) and b.closes == pytest.approx(n_ok / len(th)) and b.points == n_ok
