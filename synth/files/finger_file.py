@@ -220,7 +220,7 @@ def finger_from(root: Section) -> AnalysisInput:
     if isinstance(root.data.get("finger"), dict) and "lengths" in root.data["finger"]:
         raise InputError("finger.lengths", root.data["finger"]["lengths"],
                          "describes a finger of n phalanges, which this command does not take yet",
-                         "synth analyze and synth simulate take it (README \"Fingers of n phalanges\")")
+                         "synth analyze, export and simulate take it (README \"Fingers of n phalanges\")")
     with units.lengths_read() as lengths:
         try:
             inp = _analysis(root)

@@ -33,6 +33,10 @@ def requirements_from(root: Section, base: Path | None) -> Requirements:
     """A requirements file's tables as Requirements; catalogue files are read relative to ``base``, and with
     ``base`` None only the shipped catalogues are allowed (text from a client must not name a server path)."""
     wrong_kind(root, "requirements")
+    if isinstance(root.data.get("parameters"), dict) and "lengths" in root.data["parameters"]:
+        raise InputError("parameters.lengths", root.data["parameters"]["lengths"],
+                         "describes a finger of n phalanges, which this command does not take yet",
+                         "synth design takes it (README \"Fingers of n phalanges\")")
     with units.lengths_read() as lengths:
         try:
             req = _requirements(root, base)

@@ -136,3 +136,11 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon(tuple(r["design"]["pulley_radii"])),
                     ChainSprings((0.002, 0.002), (0.0, 0.0)), 0.3)
     assert r["verification"]["forces"][0] == pytest.approx(list(d.forces(k, th)), rel=1e-12)
+
+
+def test_requirement_commands_that_do_not_take_n_phalanges_say_so(capsys):
+    from tests.test_cli import ROOT
+
+    design = ROOT / "problems/three_phalanx_design.toml"
+    rc, _, err = run(capsys, "pareto", design, "--objectives", "isotropy_error,length")
+    assert rc == 2 and err.startswith("synth: error: parameters.lengths") and "n phalanges" in err
