@@ -140,7 +140,10 @@ def _design_chain(args) -> int:
     if args.simulate:
         raise InputError("--simulate", True, "is not available yet for a finger of n phalanges",
                          "write the design found into a finger file and run synth simulate on it")
-    out = synthesize_chain(load_chain_requirements(args.file))
+    from .chain.synthesis import CascadeRequirements, synthesize_cascade
+
+    req = load_chain_requirements(args.file)
+    out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
     print(dumps(out.to_dict()) if args.json else chain_design_summary(out.to_dict()))
     if not out.success:
         print(f"synth: {out.message}", file=sys.stderr)

@@ -86,8 +86,14 @@ def chain_design_summary(r: dict) -> str:
     d = r["design"]
     if d is None:
         return "\n".join(L)
-    L.append("pulley radii " + ", ".join(fmt(x, "length") for x in d["pulley_radii"])
-             + (" (" + ", ".join(f"{k} {v}" for k, v in r["parts"].items()) + ")" if r["parts"] else ""))
+    if d["transmission"] == "tendon":
+        L.append("pulley radii " + ", ".join(fmt(x, "length") for x in d["pulley_radii"])
+                 + (" (" + ", ".join(f"{k} {v}" for k, v in r["parts"].items()) + ")" if r["parts"] else ""))
+    else:
+        for i, s in enumerate(d["stages"]):
+            L.append(f"stage {i + 1} (joint {i + 2}): a {fmt(s['crank_length'], 'length')}, b "
+                     f"{fmt(s['coupler_length'], 'length')}, c {fmt(s['output_length'], 'length')}, psi "
+                     f"{fmt(s['output_angle'], 'angle')}, {s['assembly_mode']}")
     v = r["verification"]
     for i, f in enumerate(v["forces"]):
         L.append(f"target {i}: " + ", ".join(f"f{j + 1} = {x:.4g} N" for j, x in enumerate(f)))

@@ -262,3 +262,23 @@ def cylinder_situation(chain: Chain, cx: float, cy: float, rho: float, field: st
                              "move or resize the object so that it touches every phalanx")
     theta = [math.atan2(cy, cx) - math.atan2(rho, k[0])] + [2 * math.atan2(ki, rho) for ki in k[1:]]
     return np.array(k), np.array(theta)
+
+
+def cascade_symbolic(stages, lengths, theta, ops, eps: float = 1e-9):
+    """A four-bar cascade's coefficients c = (1, c_2, …, c_n) and each stage's closure discriminant at the joint
+    angles θ (n numbers), with stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols: the same closure and
+    ratio (eq. 3) as ChainLinkage.states, from the tip down, for an NLP. disc_i > 0 where stage i closes."""
+    from ..transmissions.linkage import closure, transmission_ratio
+
+    n = len(lengths)
+    R, disc, ahead = [None] * (n - 1), [None] * (n - 1), 0.0
+    for i in range(n, 1, -1):
+        a, b, c, psi, sigma = stages[i - 2]
+        cl = closure(theta[i - 1] + ahead, lengths[i - 2], a, b, c, psi, sigma, ops, eps)
+        R[i - 2], disc[i - 2] = transmission_ratio(cl, lengths[i - 2]), cl.disc
+        ahead = ops.atan2(cl.Ay, cl.Ax)
+    coef, prod = [1.0], 1.0
+    for r in R:
+        prod = -prod * r
+        coef.append(prod)
+    return coef, disc

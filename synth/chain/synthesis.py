@@ -103,19 +103,28 @@ class ChainOutcome:
         d = self.design
         return {"success": self.success, "message": self.message, "solver": self.solver, "status": self.status,
                 "wall_time_s": self.wall_time_s, "phalanges": None if d is None else d.n,
-                "design": None if d is None else {"lengths": list(d.chain.lengths), "pulley_radii": list(d.transmission.radii),
-                                                  "spring_stiffness": list(d.springs.stiffness),
-                                                  "spring_neutral_angle": list(d.springs.neutral),
-                                                  "actuation_torque": d.torque},
+                "design": None if d is None else _design_dict(d),
                 "verification": {"forces": [list(f) for f in self.forces], "isotropy_error": self.isotropy_error,
                                  "requirements": {k: {"met": c.met, "value": c.value, "comparison": c.comparison,
                                                       "bound": c.bound} for k, c in self.checks.items()}},
                 "parts": self.parts}
 
 
-def verify_chain(req: ChainRequirements, radii) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
-    """The design with these radii, its forces at every target by the analysis model, and each requirement checked."""
-    d = ChainDesign(req.chain, ChainTendon(tuple(float(r) for r in radii)), req.springs, req.torque)
+def _design_dict(d: ChainDesign) -> dict:
+    out = {"lengths": list(d.chain.lengths), "transmission": d.transmission.kind,
+           "spring_stiffness": list(d.springs.stiffness), "spring_neutral_angle": list(d.springs.neutral),
+           "actuation_torque": d.torque}
+    if d.transmission.kind == "tendon":
+        return out | {"pulley_radii": list(d.transmission.radii)}
+    return out | {"stages": [{"crank_length": s.a, "coupler_length": s.b, "output_length": s.c, "output_angle": s.psi,
+                              "assembly_mode": s.mode} for s in d.transmission.stages]}
+
+
+def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
+    """The design (or a tendon's radii), its forces at every target by the analysis model, and each requirement
+    checked; CannotAssemble (an InputError) where a stage does not close at a target."""
+    d = design if isinstance(design, ChainDesign) else \
+        ChainDesign(req.chain, ChainTendon(tuple(float(r) for r in design)), req.springs, req.torque)
     forces = [d.forces(k, th) for k, th in req.targets]
     F = np.array(forces)
     checks = {}
@@ -236,3 +245,126 @@ def _enumerate(req: ChainRequirements, A, b):
     parts = {f"pulley_radii[{j + 1}]": s.parts[p] for j, (s, p) in enumerate(zip(specs, pick))
              if isinstance(s, FromCatalogue)}
     return radii, solver, "optimal", parts, ""
+
+
+# -- four-bar cascades: an NLP -------------------------------------------------------------------------
+DISC_MIN = 1e-3  # every stage closes with sin²δ ≥ this at every target (as the 2-phalanx NLP's margin)
+STARTS = 8  # IPOPT starts: the file's starts (or mid-bounds), then seeded random points in the bounds
+
+
+@dataclass(frozen=True)
+class CascadeRequirements:
+    """An n-phalanx four-bar cascade to design: per stage (a, b, c, ψ) specs (Fixed or Free) and its assembly mode;
+    the chain, springs, Ta, targets and force bounds as :class:`ChainRequirements`."""
+
+    chain: Chain
+    stages: tuple  # ((a, b, c, psi) specs, mode) per stage
+    springs: ChainSprings | None
+    torque: float
+    targets: tuple[tuple[np.ndarray, np.ndarray], ...]
+    force_min: float | None = None
+    force_max: float | None = None
+
+    def __post_init__(self):
+        if len(self.stages) != self.chain.n - 1:
+            raise InputError("transmission.stages", len(self.stages), f"has {len(self.stages)} stages for "
+                             f"{self.chain.n} phalanges", "give one [[transmission.stages]] per joint 2..n")
+        if not self.targets:
+            raise InputError("targets", None, "there is no [[targets]] table", "add k = [...] and theta = [...]")
+        if self.force_min is not None and self.force_max is not None and self.force_min >= self.force_max:
+            raise InputError("forces.min", self.force_min, f"must be < forces.max = {self.force_max:g} N",
+                             "swap or widen the bounds")
+
+    def free(self) -> list[tuple[int, int]]:
+        """(stage, parameter) of every free parameter, in the order of the NLP's x."""
+        return [(i, j) for i, (specs, _) in enumerate(self.stages) for j, s in enumerate(specs) if isinstance(s, Free)]
+
+    def linkage(self, x):
+        """The numeric cascade for the free vector x."""
+        from ..transmissions import Linkage
+        from .model import ChainLinkage
+
+        vals = [[s.value if isinstance(s, Fixed) else None for s in specs] for specs, _ in self.stages]
+        for (i, j), v in zip(self.free(), x):
+            vals[i][j] = float(v)
+        return ChainLinkage(tuple(Linkage(*v, mode) for v, (_, mode) in zip(vals, self.stages)))
+
+
+def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
+    """The stage lengths and angles of best isotropy under the force bounds, every stage closing at every target
+    (CasADi/IPOPT from STARTS starts); the best result that the analysis model verifies is reported."""
+    import casadi as ca
+
+    from ..ops import CASADI
+    from ..transmissions.linkage import MODES
+    from .model import cascade_symbolic
+
+    t0 = time.perf_counter()
+    free = req.free()
+    opti = ca.Opti()
+    x = opti.variable(len(free)) if free else None
+    t = opti.variable()
+    params, k = [], 0
+    for specs, mode in req.stages:
+        row = []
+        for s in specs:
+            if isinstance(s, Free):
+                row.append(x[k])
+                opti.subject_to(opti.bounded(s.lo, x[k], s.hi))
+                k += 1
+            else:
+                row.append(s.value)
+        params.append((*row, MODES[mode]))
+    n, Ta = req.chain.n, req.torque
+    for kk, th in req.targets:
+        coef, disc = cascade_symbolic(params, req.chain.lengths, th, CASADI)
+        for dsc in disc:
+            opti.subject_to(dsc >= DISC_MIN)
+        B = np.linalg.inv(contact_jacobian(kk, th, req.chain.lengths).T)
+        T = np.zeros(n) if req.springs is None else np.r_[0.0, req.springs.torques(th)]
+        tau = ca.vertcat(*[coef[i] * Ta + T[i] for i in range(n)])
+        f = ca.mtimes(ca.DM(B), tau)
+        u, w = opti.variable(), opti.variable()
+        opti.subject_to(f <= u)
+        opti.subject_to(f >= w)
+        opti.subject_to(u - w <= t)
+        opti.subject_to(f >= (req.force_min if req.force_min is not None else 0.0))
+        if req.force_max is not None:
+            opti.subject_to(f <= req.force_max)
+    opti.minimize(t)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "max_iter": 1000, "tol": 1e-10,
+                                                 "sb": "yes"})
+    rng = np.random.default_rng(0)
+    lo = np.array([req.stages[i][0][j].lo for i, j in free])
+    hi = np.array([req.stages[i][0][j].hi for i, j in free])
+    first = np.array([req.stages[i][0][j].start if req.stages[i][0][j].start is not None
+                      else (req.stages[i][0][j].lo + req.stages[i][0][j].hi) / 2 for i, j in free])
+    best, tried, iters = None, 0, 0
+    for s in range(STARTS if free else 1):
+        if free:
+            opti.set_initial(x, first if s == 0 else rng.uniform(lo, hi))
+        opti.set_initial(t, 1.0)
+        tried += 1
+        try:
+            sol = opti.solve()
+            xs = np.atleast_1d(sol.value(x)) if free else np.zeros(0)
+        except RuntimeError:
+            continue
+        finally:
+            iters += int(opti.stats().get("iter_count", 0))
+        try:
+            d = ChainDesign(req.chain, req.linkage(xs), req.springs, req.torque)
+            res = verify_chain(req, d)
+        except InputError:
+            continue
+        if all(c.met for c in res[3].values()) and (best is None or res[2] < best[1][2]):
+            best = (xs, res)
+    wall = time.perf_counter() - t0
+    solver = f"CasADi/IPOPT, {tried} start(s), {iters} iterations"
+    if best is None:
+        return ChainOutcome(False, "no start reached a design that meets every force bound with every stage closing "
+                            "at every target: widen the stages' bounds or the force bounds", solver, "infeasible",
+                            wall, None, (), None, {}, {})
+    d, forces, iso, checks = best[1]
+    return ChainOutcome(True, "", solver, "optimal", wall, d, tuple(tuple(float(v) for v in f) for f in forces), iso,
+                        checks, {})

@@ -197,10 +197,8 @@ def chain_requirements_from(root: Section, base=None):
     with units.lengths_read() as lengths:
         try:
             t = root.section("transmission")
-            if t.choice("type", ("tendon", "linkage")) != "tendon":
-                raise InputError("transmission.type", "linkage", "synth design takes n-phalanx tendon fingers only, "
-                                 "for now", "analyze a four-bar cascade with synth analyze (README \"Fingers of n "
-                                 "phalanges\")")
+            kind = t.choice("type", ("tendon", "linkage"))
+            raw_stages = t.raw("stages", None) if kind == "linkage" else None
             t.done()
             p = root.section("parameters")
             L = _list(p, "lengths", "length", per="phalanx")
@@ -211,11 +209,15 @@ def chain_requirements_from(root: Section, base=None):
                 limits = _ranges(f, "limits", "angle", n - 1)
                 f.done()
             chain = Chain(tuple(L), None if limits is None else tuple(limits))
-            raw = p.raw("pulley_radii")
-            if not isinstance(raw, list) or len(raw) != n:
-                raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
-                                 'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
-            radii = tuple(parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base) for i, x in enumerate(raw))
+            if kind == "tendon":
+                raw = p.raw("pulley_radii")
+                if not isinstance(raw, list) or len(raw) != n:
+                    raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
+                                     'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
+                radii = tuple(parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base)
+                              for i, x in enumerate(raw))
+            else:
+                stages = _stage_specs(raw_stages, n, base)
             zeros = [0.0] * (n - 1)
             ks = _list(p, "spring_stiffness", "stiffness", n - 1, zeros)
             t0 = _list(p, "spring_neutral_angle", "angle", n - 1, zeros)
@@ -239,4 +241,34 @@ def chain_requirements_from(root: Section, base=None):
             units.check_scale(lengths)
             raise
     units.check_scale(lengths)
+    if kind == "linkage":
+        from ..chain.synthesis import CascadeRequirements
+
+        return CascadeRequirements(chain, stages, springs, torque, tuple(targets), fmin, fmax)
     return ChainRequirements(chain, radii, springs, torque, tuple(targets), fmin, fmax)
+
+
+STAGE_KEYS = (("crank_length", "length"), ("coupler_length", "length"), ("output_length", "length"),
+              ("output_angle", "angle"))
+
+
+def _stage_specs(raw, n: int, base):
+    """[[transmission.stages]] of a requirements file: per stage the (a, b, c, ψ) specs (a value or { min, max,
+    start }) and the assembly mode."""
+    from ..problem import Fixed, Free
+    from .catalogue_spec import parse_spec
+
+    if not isinstance(raw, list) or len(raw) != n - 1:
+        raise InputError("transmission.stages", raw, f"must be {n - 1} [[transmission.stages]] tables",
+                         "one four-bar per joint 2..n, from the palm out")
+    out = []
+    for i, st in enumerate(raw):
+        s = Section(st, f"transmission.stages[{i}]")
+        specs = tuple(parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base) for key, kind in STAGE_KEYS)
+        for (key, _), sp in zip(STAGE_KEYS, specs):
+            if type(sp) not in (Fixed, Free):
+                raise InputError(f"transmission.stages[{i}].{key}", s.data[key], "must be a value or { min, max }",
+                                 "catalogue parts and ties are for 2-phalanx fingers")
+        out.append((specs, s.choice("assembly_mode", ("left", "right"))))
+        s.done()
+    return tuple(out)

@@ -103,3 +103,50 @@ def test_design_text_and_json(capsys):
     assert rc == 0 and "pulley radii 12 mm" in out and "met  forces.min" in out
     with pytest.raises(InputError):
         ChainRequirements(Chain((0.04, 0.03)), (Fixed(0.01), Free(0.001, 0.01)), None, 0.3, ())
+
+
+def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
+    """problems/three_phalanx_linkage_design.toml: the NLP's cascade is more isotropic than the best of 300 random
+    designs in the same bounds (each checked with the analysis model, closing at both targets and meeting the
+    bounds), and MuJoCo, driving the exported chain against probes, finds the same forces within 1e-4."""
+    from synth.chain.model import ChainDesign
+    from synth.errors import SynthError
+    from synth.files.chain_file import load_chain_requirements
+
+    path = ROOT / "problems/three_phalanx_linkage_design.toml"
+    rc, out, err = run(capsys, "design", path, "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["success"], err
+    req = load_chain_requirements(path)
+    lo = np.array([req.stages[i][0][j].lo for i, j in req.free()])
+    hi = np.array([req.stages[i][0][j].hi for i, j in req.free()])
+    rng = np.random.default_rng(1)
+    best = np.inf
+    for _ in range(300):
+        try:
+            d = ChainDesign(req.chain, req.linkage(rng.uniform(lo, hi)), None, req.torque)
+            F = np.array([d.forces(k, th) for k, th in req.targets])
+        except SynthError:
+            continue
+        if (F >= 1.0).all():
+            best = min(best, isotropy_error(F).max())
+    assert r["verification"]["isotropy_error"] <= best
+    pytest.importorskip("mujoco")
+    from synth.chain.model import ChainLinkage
+    from synth.sim.chain import chain_contact_check
+    from synth.transmissions import Linkage
+
+    st = r["design"]["stages"]
+    d = ChainDesign(req.chain, ChainLinkage(tuple(Linkage(s["crank_length"], s["coupler_length"], s["output_length"],
+                                                          s["output_angle"], s["assembly_mode"]) for s in st)),
+                    None, req.torque)
+    for (k, th), f in zip(req.targets, r["verification"]["forces"]):
+        sim = chain_contact_check(d, k, th)
+        assert sim.holds and sim.rel_diff < 1e-4 and list(sim.forces) == pytest.approx(f, rel=1e-12)
+
+
+def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/three_phalanx_linkage_design.toml").read_text().replace('min = "1 N"', 'min = "50 N"'))
+    rc, out, err = run(capsys, "design", p, "--json")
+    assert rc == 1 and not json.loads(out)["success"] and "force bound" in err
