@@ -85,7 +85,7 @@ def test_infeasible_bound_exits_1_with_the_shortfall(tmp_path, capsys):
 @pytest.mark.parametrize("old,new,field", [
     ('pulley_radii = ["12 mm",', 'pulley_radii = [{ min = "5 mm", max = "12 mm" },', "parameters.pulley_radii[0]"),
     ('{ min = "0.5 mm", max = "12 mm" }]', '{ min = "0.5 mm", max = "12 mm" }, "1 mm"]', "parameters.pulley_radii"),
-    ('type = "tendon"', 'type = "linkage"', "transmission.type"),
+    ('type = "tendon"', 'type = "linkage"', "transmission.stages"),  # a cascade needs its stages
     ('{ min = "0.5 mm", max = "12 mm" }]', '{ catalogue = "gt2_pulleys" }]', "parameters.pulley_radii"),
     ('k = ["22 mm", "15 mm", "10 mm"]', 'k = ["22 mm", "15 mm"]', "targets[0].k"),
     ('max = "10 N"', 'max = "0.5 N"', "forces.min"),
