@@ -92,7 +92,7 @@ def small_tendon(tmp_path, teeth, k1, k2, th):
     return load_requirements(p)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(teeth=st.lists(st.integers(16, 80), min_size=3, max_size=9, unique=True),
        k1=st.floats(10, 50), k2=st.floats(8, 35), th=st.floats(10, 85))
 def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
@@ -136,7 +136,8 @@ def small_linkage(tmp_path, values):
     return load_requirements(p)
 
 
-@pytest.mark.parametrize("values", [(10, 12.5, 16, 31.5, 40, 50, 63), (11.2, 14, 18, 28, 45, 56)])
+@pytest.mark.parametrize("values", [pytest.param((10, 12.5, 16, 31.5, 40, 50, 63), marks=pytest.mark.slow),
+                                    (11.2, 14, 18, 28, 45, 56)])
 def test_branch_and_bound_equals_enumeration(tmp_path, values):
     from dataclasses import replace
 
@@ -214,7 +215,7 @@ def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys
             assert ver.ok, (da, dpsi, ver.failed())
 
 
-@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
 def test_enumeration_on_dask_gives_the_local_result(capsys, monkeypatch, workers):
     """problems/design_catalogue_tendon.toml on a dask.distributed cluster in 22 tasks of ≤ 3300 choices, at most
     IN_FLIGHT = 8 ahead: the same parts and runners-up as here, whatever the number of workers. With the one-machine

@@ -175,6 +175,7 @@ def test_warm_start_reaches_the_cold_optimum_in_fewer_iterations():
     assert warm_iters < 0.6 * cold_iters
 
 
+@pytest.mark.slow  # > 3 s; .ci/run runs it with -m slow
 def test_a_front_with_tolerances_holds_over_the_box(tmp_path, capsys):
     """[tolerances] r2 ± 0.1 mm (α ± 0.01 with r1 = 10 mm) and l2 ± 0.2 mm: every point keeps f1 > 0
     at the second target at α + 0.01 (α ≤ 0.39) and is free of closing-ejection at the worst corner,

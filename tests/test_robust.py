@@ -73,6 +73,7 @@ def test_probability_of_closing_ejection_matches_the_two_step_rule(tmp_path):
     assert rep.survives_worst_case["closing_ejection_free"] is False
 
 
+@pytest.mark.slow  # > 3 s; .ci/run runs it with -m slow
 def test_sample_extremes_lie_inside_the_worst_case_and_it_matches_brute_force():
     """4-parameter linkage: the worst case (corners, then IPOPT) holds every Sobol sample, and a 5^4 grid
     plus 20,000 random points of the box find nothing beyond it."""
@@ -227,6 +228,7 @@ def test_robust_requirements_refuse_what_they_cannot_do(extra, field, tmp_path, 
     assert rc == 2 and (f"{field} " in err or f"{field} =" in err)
 
 
+@pytest.mark.slow  # > 3 s; .ci/run runs it with -m slow
 def test_robust_catalogue_choice_against_brute_force(tmp_path, capsys):
     """Stock pulleys (16, 18, 20, 60, 72 and 80 teeth) and the shipped springs, r2 ± 0.3 mm: the chosen
     parts are the best of those that meet every hard requirement by the analysis core at the nominal
@@ -317,7 +319,7 @@ def test_robust_synthesis_keeps_min_mu_star_at_the_corners(tmp_path, capsys):
     assert rc == 0 and a0 > a + 0.005 and mu(a0 + 0.01) < 0.9 - 1e-3
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
 def test_monte_carlo_on_dask_gives_the_local_result(workers):
     """μ* of the samples on a dask.distributed cluster, batches at most IN_FLIGHT ahead: the same numbers as here,
     whatever the number of workers."""

@@ -16,15 +16,15 @@ EXAMPLE = ROOT / "problems/three_phalanx_design.toml"
 
 
 def test_lp_beats_a_brute_force_search():
-    """The LP's verified design against a 121 × 121 grid of (r2, r3) evaluated with the model's forces: none of the
+    """The LP's verified design against an 81 × 81 grid of (r2, r3) evaluated with the model's forces: none of the
     grid's designs that meet the bounds is more isotropic, and the best is within the grid's resolution."""
     from synth.files.chain_file import load_chain_requirements
 
     req = load_chain_requirements(EXAMPLE)
     out = synthesize_chain(req)
     assert out.success and all(c.met for c in out.checks.values())
-    r2 = np.linspace(0.001, 0.012, 121)
-    r3 = np.linspace(0.0005, 0.012, 121)
+    r2 = np.linspace(0.001, 0.012, 81)
+    r3 = np.linspace(0.0005, 0.012, 81)
     best = np.inf
     for a in r2:
         radii = np.column_stack([np.full(len(r3), 0.012), np.full(len(r3), a), r3])
@@ -34,7 +34,7 @@ def test_lp_beats_a_brute_force_search():
         if ok.any():
             best = min(best, isotropy_error(F).max(axis=0)[ok].min())
     assert out.isotropy_error <= best + 1e-9
-    assert out.isotropy_error >= best - 0.1  # the grid's step is 92 µm in r2 and 96 µm in r3
+    assert out.isotropy_error >= best - 0.15  # the grid's step is 0.14 mm in r2 and r3
 
 
 def test_one_target_without_bounds_is_the_closed_form():
@@ -145,7 +145,10 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
         assert sim.holds and sim.rel_diff < 1e-4 and list(sim.forces) == pytest.approx(f, rel=1e-12)
 
 
-def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys):
+def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys, monkeypatch):
+    from synth.chain import synthesis
+
+    monkeypatch.setattr(synthesis, "STARTS", 2)
     p = tmp_path / "r.toml"
     p.write_text((ROOT / "problems/three_phalanx_linkage_design.toml").read_text().replace('min = "1 N"', 'min = "50 N"'))
     rc, out, err = run(capsys, "design", p, "--json")

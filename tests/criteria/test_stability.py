@@ -169,6 +169,7 @@ def test_circle_quadrature_on_random_tendons(alpha, l2):
     assert mu_star_circles(d) == pytest.approx(mu_star_circles(d.scaled(0.05)), abs=1e-9)
 
 
+@pytest.mark.slow  # > 3 s; .ci/run runs it with -m slow
 def test_circles_split_closing_and_opening_as_the_converged_grid():
     """Fig. 6's finger: the circles' closing- and opening-ejection shares against the grid at 1600 cells.
     They disagreed by 0.003 while d² = l1² − l2², where an exit turns from closing to opening, was not a
@@ -184,6 +185,7 @@ def test_circles_split_closing_and_opening_as_the_converged_grid():
     assert c.sum() == pytest.approx(1.0, abs=1e-4)
 
 
+@pytest.mark.slow  # > 3 s; .ci/run runs it with -m slow
 def test_a_curve_that_leaves_through_o1_is_followed_to_it():
     """A full-circle four-bar whose equilibrium curve leaves the phalanx at O1 (k2 = 0): its runs must end at O1
     (d = l1, λ = 0), else the circles just off d = l1, where the quadrature puts most nodes, miss their crossing.

@@ -10,6 +10,7 @@ from synth.files.finger_file import load_analysis
 from tests.test_cli import ANALYSIS, ROOT, run
 
 ezdxf = pytest.importorskip("ezdxf")
+SLOW_DRAWINGS = {"fourbar_psi156.toml", "linkage_spring.toml", "robust_linkage.toml"}  # > 3 s each: CI's slow pass
 
 
 def lengths(design):
@@ -148,7 +149,8 @@ def _seg_in_box(p, q, b):
     return False
 
 
-@pytest.mark.parametrize("path", ANALYSIS + [ROOT / "tests/data/fourbar_psi156.toml"], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW_DRAWINGS else p
+                                  for p in ANALYSIS + [ROOT / "tests/data/fourbar_psi156.toml"]], ids=lambda p: p.name)
 def test_no_text_touches_another_text_or_a_line(path, tmp_path):
     inp = load_analysis(path)
     lo, hi = inp.design.finger.span()

@@ -108,7 +108,8 @@ def test_fourbar_with_a_large_output_angle_agrees():
 
 @pytest.mark.parametrize("settings", [sm.FateSettings(damping_ratio=10), sm.FateSettings(damping_ratio=0.1),
                                       sm.FateSettings(mass_scale=10), sm.FateSettings(mass_scale=0.1)])
-@pytest.mark.parametrize("path", ["tests/data/fourbar_psi156.toml", "problems/fig5_tendon.toml"])
+@pytest.mark.parametrize("path", [pytest.param("tests/data/fourbar_psi156.toml", marks=pytest.mark.slow),
+                                  "problems/fig5_tendon.toml"])  # the four-bar in CI's slow pass
 def test_fates_do_not_depend_on_damping_or_mass(path, settings):
     """The same starts end the same way, at the same place, when the damping of the joints relative to θ1,
     or every mass, changes tenfold: the contact-held path is fixed by the kinematics."""
