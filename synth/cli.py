@@ -129,7 +129,7 @@ def _export(args) -> int:
 
 
 def _design_chain(args) -> int:
-    from .chain.synthesis import synthesize_chain
+    from .chain.synthesis import CascadeRequirements, synthesize_cascade, synthesize_chain
     from .files.chain_file import load_chain_requirements
     from .report import chain_design_summary
 
@@ -140,8 +140,6 @@ def _design_chain(args) -> int:
     if args.simulate:
         raise InputError("--simulate", True, "is not available yet for a finger of n phalanges",
                          "write the design found into a finger file and run synth simulate on it")
-    from .chain.synthesis import CascadeRequirements, synthesize_cascade
-
     req = load_chain_requirements(args.file)
     out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
     print(dumps(out.to_dict()) if args.json else chain_design_summary(out.to_dict()))
@@ -161,7 +159,6 @@ def _chain_input(path):
 
 def _export_chain(args, chain) -> int:
     from .export.chain_mjcf import chain_mjcf_string
-    from .files.output import atomic, out_file
 
     if args.theta2 is not None:
         raise InputError("--theta2", args.theta2, "does not give the pose of n phalanges",

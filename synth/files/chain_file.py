@@ -98,13 +98,8 @@ def _chain(root: Section) -> ChainInput:
     if kind == "tendon":
         trans = ChainTendon(tuple(_list(t, "pulley_radii", "length", n, per="joint (1..n)")))
     else:
-        raw = t.raw("stages")
-        if not isinstance(raw, list) or len(raw) != n - 1:
-            raise InputError("transmission.stages", raw, f"must be {n - 1} [[transmission.stages]] tables",
-                             "one four-bar per joint 2..n, from the palm out")
         stages = []
-        for i, st in enumerate(raw):
-            s = Section(st, f"transmission.stages[{i}]")
+        for s in _stage_sections(t.raw("stages"), n):
             stages.append(Linkage(s.quantity("crank_length", "length"), s.quantity("coupler_length", "length"),
                                   s.quantity("output_length", "length"), s.quantity("output_angle", "angle"),
                                   s.choice("assembly_mode", ("left", "right"))))
@@ -160,6 +155,14 @@ def _situations(root: Section, key: str, design: ChainDesign) -> list:
         _check_angles(design, th, f"{key}[{i}].theta")
         out.append((k, th))
     return out
+
+
+def _stage_sections(raw, n: int) -> list[Section]:
+    """The n − 1 [[transmission.stages]] tables, one per joint 2..n."""
+    if not isinstance(raw, list) or len(raw) != n - 1:
+        raise InputError("transmission.stages", raw, f"must be {n - 1} [[transmission.stages]] tables",
+                         "one four-bar per joint 2..n, from the palm out")
+    return [Section(st, f"transmission.stages[{i}]") for i, st in enumerate(raw)]
 
 
 def _check_angles(design: ChainDesign, theta, field: str) -> None:
@@ -258,12 +261,8 @@ def _stage_specs(raw, n: int, base):
     from ..problem import Fixed, Free
     from .catalogue_spec import parse_spec
 
-    if not isinstance(raw, list) or len(raw) != n - 1:
-        raise InputError("transmission.stages", raw, f"must be {n - 1} [[transmission.stages]] tables",
-                         "one four-bar per joint 2..n, from the palm out")
     out = []
-    for i, st in enumerate(raw):
-        s = Section(st, f"transmission.stages[{i}]")
+    for i, s in enumerate(_stage_sections(raw, n)):
         specs = tuple(parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base) for key, kind in STAGE_KEYS)
         for (key, _), sp in zip(STAGE_KEYS, specs):
             if type(sp) not in (Fixed, Free):
