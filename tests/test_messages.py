@@ -107,7 +107,7 @@ def test_a_seed_numpy_refuses_is_bad_input(command, path, seed, capsys):
 
 
 @pytest.mark.parametrize("args,done", [
-    (["robust", ROOT / "problems/robust_linkage.toml", "--samples", "500"], "500/500"),
+    pytest.param(["robust", ROOT / "problems/robust_linkage.toml", "--samples", "500"], "500/500", marks=pytest.mark.slow),
     (["pareto", ROOT / "problems/pareto_tendon.toml", "--objectives", "isotropy_error,length", "--points", "4"], "4/4"),
 ])
 def test_long_jobs_show_progress_on_a_terminal_only(args, done, capsys, monkeypatch):

@@ -144,7 +144,7 @@ def test_atlas_figures_name_the_metric_with_units(tmp_path, capsys):
     assert fig.axes[1].get_ylabel() == "f2 [N]" and fig.axes[0].get_xlabel() == "spring stiffness [N·mm/rad]"
 
 
-@pytest.mark.parametrize("fmt", ["svg", pytest.param("pdf", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("fmt", [pytest.param("svg", marks=pytest.mark.slow), pytest.param("pdf", marks=pytest.mark.slow)])
 def test_analysis_plots_in_other_formats(fmt, tmp_path, capsys):
     rc, _, err = run(capsys, "analyze", OBJECTS, "--plot", tmp_path, "--format", fmt)
     assert rc == 0, err

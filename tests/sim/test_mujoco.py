@@ -106,7 +106,8 @@ def test_fourbar_with_a_large_output_angle_agrees():
     assert all(x.reason == sm.RIGID_AT_LIMIT for x in f.disagreements)
 
 
-@pytest.mark.parametrize("settings", [sm.FateSettings(damping_ratio=10), sm.FateSettings(damping_ratio=0.1),
+@pytest.mark.parametrize("settings", [pytest.param(sm.FateSettings(damping_ratio=10), marks=pytest.mark.slow),  # 7 s
+                                      sm.FateSettings(damping_ratio=0.1),
                                       sm.FateSettings(mass_scale=10), sm.FateSettings(mass_scale=0.1)])
 @pytest.mark.parametrize("path", [pytest.param("tests/data/fourbar_psi156.toml", marks=pytest.mark.slow),
                                   "problems/fig5_tendon.toml"])  # the four-bar in CI's slow pass
