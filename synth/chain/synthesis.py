@@ -24,6 +24,15 @@ ENUMERATE_MAX = 10_000_000  # catalogue choices tried exhaustively
 FORCE_RTOL = 1e-9  # a verified force may miss its bound by this × the bound
 
 
+def _check_targets_and_bounds(req) -> None:
+    """A requirements set of n phalanges has targets, and force bounds that leave room."""
+    if not req.targets:
+        raise InputError("targets", None, "there is no [[targets]] table", "add k = [...] and theta = [...]")
+    if req.force_min is not None and req.force_max is not None and req.force_min >= req.force_max:
+        raise InputError("forces.min", req.force_min, f"must be < forces.max = {req.force_max:g} N",
+                         "swap or widen the bounds")
+
+
 @dataclass(frozen=True)
 class ChainRequirements:
     """An n-phalanx tendon requirements file: the chain, r_1 and each r_i (Fixed, Free or FromCatalogue) [m], the
@@ -38,6 +47,7 @@ class ChainRequirements:
     force_max: float | None = None
 
     def __post_init__(self):
+        _check_targets_and_bounds(self)
         n = self.chain.n
         if len(self.radii) != n:
             raise InputError("parameters.pulley_radii", len(self.radii), f"has {len(self.radii)} entries for {n} joints",
@@ -45,15 +55,10 @@ class ChainRequirements:
         if not isinstance(self.radii[0], Fixed):
             raise InputError("parameters.pulley_radii[0]", "not fixed", "must be fixed: the forces depend only on "
                              "r_i/r_1", 'give r1 a value, e.g. "12 mm", and bound the others')
-        if not self.targets:
-            raise InputError("targets", None, "there is no [[targets]] table", "add k = [...] and theta = [...]")
         kinds = {type(s) for s in self.radii[1:]} - {Fixed}
         if kinds == {Free, FromCatalogue}:
             raise InputError("parameters.pulley_radii", "free and catalogue", "mixes free and catalogue radii",
                              "make every radius from 2 to n a catalogue part (or fixed), or every one free (or fixed)")
-        if self.force_min is not None and self.force_max is not None and self.force_min >= self.force_max:
-            raise InputError("forces.min", self.force_min, f"must be < forces.max = {self.force_max:g} N",
-                             "swap or widen the bounds")
 
     @property
     def r1(self) -> float:
@@ -266,14 +271,10 @@ class CascadeRequirements:
     force_max: float | None = None
 
     def __post_init__(self):
+        _check_targets_and_bounds(self)
         if len(self.stages) != self.chain.n - 1:
             raise InputError("transmission.stages", len(self.stages), f"has {len(self.stages)} stages for "
                              f"{self.chain.n} phalanges", "give one [[transmission.stages]] per joint 2..n")
-        if not self.targets:
-            raise InputError("targets", None, "there is no [[targets]] table", "add k = [...] and theta = [...]")
-        if self.force_min is not None and self.force_max is not None and self.force_min >= self.force_max:
-            raise InputError("forces.min", self.force_min, f"must be < forces.max = {self.force_max:g} N",
-                             "swap or widen the bounds")
 
     def free(self) -> list[tuple[int, int]]:
         """(stage, parameter) of every free parameter, in the order of the NLP's x."""

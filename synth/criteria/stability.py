@@ -531,24 +531,35 @@ def _round_circles(l1, l2, R, lim, nodes: int):
     wd = ((b - a) / 2 * w).reshape(len(l1), n_c) / area
     d2 = d * d
     with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
-        cxe = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)  # exits
-        lx = np.where(np.abs(cxe) <= 1, np.arccos(np.clip(cxe, -1, 1)), np.nan)
+        lx = _exit_events(d, l1, l2)
         xq = (d2 + l1 * l1 + l1 * c) / (2 * l1 + c)  # crossings of the curve
         k2q = d2 + l1 * l1 - 2 * l1 * xq  # k2² there
         lq = np.where((np.abs(xq) <= d) & (k2q > 0) & (k2q <= l2 * l2), np.arccos(np.clip(xq / d, -1, 1)), np.nan)
     ev, kind = [lx, -lx, lq, -lq], [EXIT, EXIT, EQUILIBRIUM, EQUILIBRIUM]  # ± pairs first (_circle_measure)
     if not np.isnan(lim).all():
         for tl in lim.T:
-            tl = tl[:, None]
-            cl, sl = np.cos(tl), np.sin(tl)
-            disc = d2 - (l1 * sl) ** 2
-            root = np.sqrt(np.maximum(disc, 0))
-            for k in (-l1 * cl + root, -l1 * cl - root):
-                ev.append(np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan))
-                kind.append(STOP)
+            ev += _ray_events(d2, l1, tl[:, None])
+            kind += [STOP, STOP]
     E = np.stack(ev, axis=2).reshape(-1, len(ev))
     K = np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
     return d.ravel(), wd.ravel(), E, K, [n_c] * len(l1)
+
+
+def _exit_events(d, l1, l2):
+    """λ ≥ 0 where the circle |OP| = d meets the exit circle k2 = l2 (−λ is the other): cos λ = (d² + l1² − l2²)/(2 d l1);
+    NaN where they do not meet."""
+    cx = (d * d + l1 * l1 - l2 * l2) / (2 * d * l1)
+    return np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
+
+
+def _ray_events(d2, l1, tl):
+    """The two λ where the ray θ2 = tl from O1 (a joint limit or a linkage stop) meets |OP|² = d2 (NaN where it does
+    not): P = O1 + k (cos tl, sin tl) with k > 0 the roots of k² + 2 l1 k cos tl + l1² = d²."""
+    cl, sl = np.cos(tl), np.sin(tl)
+    disc = d2 - (l1 * sl) ** 2
+    root = np.sqrt(np.maximum(disc, 0))
+    return [np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan)
+            for k in (-l1 * cl + root, -l1 * cl - root)]
 
 
 def _circles(design, nodes: int):
@@ -568,18 +579,12 @@ def _circles(design, nodes: int):
     wd = ((b - a) / 2 * w).ravel() / area
     d2 = d * d
     ev, kind = [], []
-    # exits: cos λ = (d² + l1² − l2²)/(2 d l1)
-    cx = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)
-    lx = np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
+    lx = _exit_events(d, l1, l2)
     ev += [lx, -lx]
     kind += [EXIT, EXIT]
     for tl in _rays(arcs):
-        cl, sl = math.cos(tl), math.sin(tl)
-        disc = d2 - (l1 * sl) ** 2
-        root = np.sqrt(np.maximum(disc, 0))
-        for k in (-l1 * cl + root, -l1 * cl - root):
-            ev.append(np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan))
-            kind.append(STOP)
+        ev += _ray_events(d2, l1, tl)
+        kind += [STOP, STOP]
     for d_run, l_run in runs:
         lam = np.interp(d, d_run, l_run)
         ev.append(np.where((d >= d_run[0]) & (d <= d_run[-1]), np.remainder(lam + np.pi, TWO_PI) - np.pi, np.nan))
