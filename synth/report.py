@@ -33,6 +33,9 @@ def chain_summary(r: dict) -> str:
     L = [f"finger   {n} phalanges, l = " + ", ".join(fmt(x, "length") for x in d["lengths"])
          + ("" if d["limits"] is None else "; joints 2..n within " + ", ".join(
              "free" if x is None else f"{fmt(x[0], 'angle')}..{fmt(x[1], 'angle')}" for x in d["limits"]))]
+    j1 = d["joint1"]
+    if j1["limits"] is not None:
+        L[-1] += f"; joint 1 within {fmt(j1['limits'][0], 'angle')}..{fmt(j1['limits'][1], 'angle')}"
     if d["transmission"] == "tendon":
         L.append("tendon   pulley radii r = " + ", ".join(fmt(x, "length") for x in d["pulley_radii"]))
     else:
@@ -43,11 +46,14 @@ def chain_summary(r: dict) -> str:
     if any(d["spring_stiffness"]):
         L.append("springs  ks = " + ", ".join(fmt(x, "stiffness") for x in d["spring_stiffness"]) + "; neutral "
                  + ", ".join(fmt(x, "angle") for x in d["spring_neutral_angle"]))
+    if j1["spring_stiffness"] > 0:
+        L.append(f"joint 1  spring ks = {fmt(j1['spring_stiffness'], 'stiffness')}, neutral "
+                 f"{fmt(j1['spring_neutral_angle'], 'angle')} (theta1 enters the forces)")
     L.append(f"actuation torque {fmt(d['actuation_torque'], 'torque')}")
     for i, c in enumerate(r["contacts"]):
         L.append("")
         L.append(f"contact {i}: k = " + ", ".join(fmt(x, "length") for x in c["k"]) + "; theta = "
-                 + ", ".join(fmt(x, "angle") for x in c["theta"][1:]))
+                 + ", ".join(fmt(x, "angle") for x in c["theta"][0 if j1["spring_stiffness"] > 0 else 1:]))
         L.append("  forces  " + ", ".join(f"f{j + 1} = {f:.4g} N" for j, f in enumerate(c["forces"])))
         kap = "-" if c["kappa"] is None else f"{c['kappa']:.4g}"
         L.append(f"  isotropy error {c['isotropy_error']:.4g} N, kappa {kap}"

@@ -51,24 +51,39 @@ def force_ratio(f) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ChainBox:
-    """Contact situations on a grid: k_i in [lo, hi] [m] per phalanx, θ_i in [lo, hi] [rad] per joint 2..n,
-    ``points`` values on each of the 2n − 1 axes (faces included)."""
+    """Contact situations on a grid: k_i in [lo, hi] [m] per phalanx, θ_i in [lo, hi] [rad] per joint 2..n, and θ_1
+    in ``theta1`` [rad] when a spring at joint 1 makes the forces depend on it (else θ_1 = 0); ``points`` values on
+    each axis (faces included)."""
 
     k: tuple[tuple[float, float], ...]
     theta: tuple[tuple[float, float], ...]
     points: int = 7
+    theta1: tuple[float, float] | None = None
 
     @classmethod
-    def paper(cls, chain: Chain, points: int = 7) -> "ChainBox":
-        """Box (15) for n phalanges: l_i/4 ≤ k_i ≤ 3 l_i/4, 0 ≤ θ_i ≤ π/2."""
-        return cls(tuple((L / 4, 3 * L / 4) for L in chain.lengths), ((0.0, math.pi / 2),) * (chain.n - 1), points)
+    def paper(cls, chain: Chain, points: int = 7, springs: ChainSprings | None = None) -> "ChainBox":
+        """Box (15) for n phalanges: l_i/4 ≤ k_i ≤ 3 l_i/4, 0 ≤ θ_i ≤ π/2; with a spring at joint 1, θ_1 over its
+        limits (or 0..π/2)."""
+        t1 = None
+        if springs is not None and springs.at_base:
+            t1 = chain.base_limits or (0.0, math.pi / 2)
+        return cls(tuple((L / 4, 3 * L / 4) for L in chain.lengths), ((0.0, math.pi / 2),) * (chain.n - 1), points,
+                   t1)
+
+    @property
+    def axes(self) -> int:
+        """Number of grid axes: 2n − 1, or 2n with θ_1."""
+        return len(self.k) + len(self.theta) + (self.theta1 is not None)
 
     def grid(self):
-        """(k, θ) arrays (m, n) over every grid point; θ_1 = 0 (it does not enter the forces)."""
-        axes = [np.linspace(a, b, self.points) for a, b in self.k + self.theta]
+        """(k, θ) arrays (m, n) over every grid point."""
+        t1 = () if self.theta1 is None else (self.theta1,)
+        axes = [np.linspace(a, b, self.points) for a, b in self.k + t1 + self.theta]
         pts = np.array(list(itertools.product(*axes)))
         n = len(self.k)
-        return pts[:, :n], np.column_stack([np.zeros(len(pts)), pts[:, n:]])
+        if self.theta1 is None:
+            return pts[:, :n], np.column_stack([np.zeros(len(pts)), pts[:, n:]])
+        return pts[:, :n], pts[:, n:]
 
 
 @dataclass(frozen=True)
@@ -171,18 +186,7 @@ class ChainAnalysis:
     distal_pair_why_not: str = ""
 
     def to_dict(self) -> dict:
-        d = self.design
-        tr = d.transmission
-        design = {"phalanges": d.n, "lengths": list(d.chain.lengths), "transmission": tr.kind,
-                  "limits": None if d.chain.limits is None else [list(x) if x else None for x in d.chain.limits],
-                  "spring_stiffness": list(d.springs.stiffness), "spring_neutral_angle": list(d.springs.neutral),
-                  "actuation_torque": d.torque}
-        if tr.kind == "tendon":
-            design["pulley_radii"] = list(tr.radii)
-        else:
-            design["stages"] = [{"crank_length": s.a, "coupler_length": s.b, "output_length": s.c, "output_angle": s.psi,
-                                 "assembly_mode": s.mode} for s in tr.stages]
-        out = {"design": design, "contacts": [], "not_covered": list(NOT_COVERED),
+        out = {"design": self.design.to_dict(), "contacts": [], "not_covered": list(NOT_COVERED),
                "distal_pair": self.distal_pair.to_dict() if self.distal_pair is not None
                else {"not_defined": self.distal_pair_why_not}}
         for c, radii in zip(self.contacts, self.isotropic_radii):
@@ -224,7 +228,7 @@ def box_stats(design: ChainDesign, box: ChainBox) -> BoxStats:
         ok = np.all([st.assembles for st in design.transmission.states(design.chain, theta)], axis=0)
         closes = float(ok.mean())
         if not ok.any():
-            raise InputError("kappa_box", "box (15)" if box == ChainBox.paper(design.chain, box.points) else "given",
+            raise InputError("kappa_box", "box (15)" if box == ChainBox.paper(design.chain, box.points, design.springs) else "given",
                              "lies where some four-bar stage cannot close",
                              "give a [kappa_box] theta range where every stage closes")
         k, theta = k[ok], theta[ok]
@@ -242,14 +246,12 @@ def box_stats(design: ChainDesign, box: ChainBox) -> BoxStats:
 
 def isotropic_coefficients(chain: Chain, k, theta, springs: ChainSprings | None = None, torque: float = 1.0):
     """The transmission coefficients c (c_1 = 1) and the force f [N] that make every phalanx force equal at (k, θ):
-    Jᵀ (f 1) = τ, so f = Ta / Σ_j J_j1 and c_i = (f Σ_{j≥i} J_ji − T_i) / Ta, joint by joint."""
+    Jᵀ (f 1) = τ, so f = (Ta + T_1) / Σ_j J_j1 and c_i = (f Σ_{j≥i} J_ji − T_i) / Ta, joint by joint."""
     k, theta = np.asarray(k, float), np.asarray(theta, float)
     J = contact_jacobian(k, theta, chain.lengths)
     col = J.sum(axis=-2)  # Σ_j J_ji, per joint i
-    f = torque / col[..., 0]
-    T = np.zeros(theta.shape)
-    if springs is not None:
-        T[..., 1:] = springs.torques(theta)
+    T = np.zeros(theta.shape) if springs is None else springs.torques(theta)
+    f = (torque + T[..., 0]) / col[..., 0]
     return (f[..., None] * col - T) / torque, f
 
 
@@ -268,7 +270,7 @@ def isotropic_radii(chain: Chain, k, theta, r1: float, springs: ChainSprings | N
 
 def analyze_chain(design: ChainDesign, contacts, box: ChainBox | None = None) -> ChainAnalysis:
     """Forces and criteria at each contact (k, θ) and over the box (default: box (15) for n phalanges)."""
-    box = ChainBox.paper(design.chain) if box is None else box
+    box = ChainBox.paper(design.chain, springs=design.springs) if box is None else box
     results, radii = [], []
     for k, theta in contacts:
         results.append(contact_result(design, k, theta))

@@ -12,7 +12,8 @@ lower-triangular contact Jacobian
     J_ii = k_i,   J_ij = k_i + Σ_{m=j}^{i−1} l_m cos(θ_{m+1} + … + θ_i)   (j < i),
 and τ = Tᵀ t the joint torques from t = (Ta, T2, …, Tn): the actuation torque Ta at joint 1 and the springs
 T_i = −ks_i (θ_i − θ_i0) at joints 2..n. T's first row is (1, c2, …, cn), the rest the identity, so
-τ_1 = Ta, τ_i = c_i Ta + T_i. For n = 2, c2 = −R and this is eq. (2).
+τ_1 = Ta, τ_i = c_i Ta + T_i. For n = 2, c2 = −R and this is eq. (2). An optional spring at joint 1 (palm to
+phalanx 1) adds T_1 = −ks_1 (θ_1 − θ_10) to τ_1; only then does θ_1 enter the forces.
   - tendon: a pulley of radius r_i at joint i, one tendon: c_i = r_i/r_1;
   - linkage: a cascade of four-bars, stage i (i = 2..n) on phalanx i−1 (the ground, length l_{i−1}) as the
     2-phalanx four-bar (synth/transmissions/linkage.py): its crank at joint i−1, its output link at joint i.
@@ -42,12 +43,26 @@ def _count(name: str, seq, n: int, what: str) -> None:
                          f"give one value per {what[:-1] if what.endswith('s') else what}")
 
 
+def _check_limit(name: str, lim) -> None:
+    lo, hi = lim
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InputError(name, lim, "must be finite")
+    if lo >= hi:
+        raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg", "has min >= max",
+                         "swap or widen the limits")
+    if hi - lo > TWO_PI + 1e-12:
+        raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg", "is wider than 360 deg",
+                         "keep max - min <= 360 deg")
+
+
 @dataclass(frozen=True)
 class Chain:
-    """Phalanx lengths l_1..l_n [m] and optional limits of joints 2..n [rad] (a (lo, hi) pair per joint, or None)."""
+    """Phalanx lengths l_1..l_n [m], optional limits of joints 2..n [rad] (a (lo, hi) pair per joint, or None) and of
+    joint 1 (θ_1 of phalanx 1 in the palm frame)."""
 
     lengths: tuple[float, ...]
     limits: tuple[tuple[float, float] | None, ...] | None = None
+    base_limits: tuple[float, float] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "lengths", tuple(float(x) if isinstance(x, (int, float)) else x for x in self.lengths))
@@ -60,18 +75,16 @@ class Chain:
             object.__setattr__(self, "limits", tuple(self.limits))
             _count("finger.limits", self.limits, self.n - 1, "joints 2..n")
             for i, lim in enumerate(self.limits):
-                if lim is None:
-                    continue
-                lo, hi = lim
-                name = f"finger.limits[{i}]"
-                if not (math.isfinite(lo) and math.isfinite(hi)):
-                    raise InputError(name, lim, "must be finite")
-                if lo >= hi:
-                    raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
-                                     "has min >= max", "swap or widen the limits")
-                if hi - lo > TWO_PI + 1e-12:
-                    raise InputError(name, f"[{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
-                                     "is wider than 360 deg", "keep max - min <= 360 deg")
+                if lim is not None:
+                    _check_limit(f"finger.limits[{i}]", lim)
+        if self.base_limits is not None:
+            _check_limit("finger.limits (joint 1)", self.base_limits)
+
+    def joint_limits(self, j: int):
+        """The (lo, hi) limits of joint j (1-based) [rad], or None."""
+        if j == 1:
+            return self.base_limits
+        return None if self.limits is None else self.limits[j - 2]
 
     @property
     def n(self) -> int:
@@ -159,10 +172,13 @@ class ChainLinkage:
 
 @dataclass(frozen=True)
 class ChainSprings:
-    """Torsion springs at joints 2..n: stiffness ks_i ≥ 0 [N·m/rad], neutral angle θ_i0 [rad]."""
+    """Torsion springs at joints 2..n: stiffness ks_i ≥ 0 [N·m/rad], neutral angle θ_i0 [rad]; and optionally at
+    joint 1, ks_1 (``base_stiffness``) and θ_10 (``base_neutral``)."""
 
     stiffness: tuple[float, ...]
     neutral: tuple[float, ...]
+    base_stiffness: float = 0.0
+    base_neutral: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "stiffness", tuple(self.stiffness))
@@ -173,11 +189,23 @@ class ChainSprings:
                 raise InputError(f"springs.stiffness[{i}]", k, "must be >= 0 and finite")
             if not math.isfinite(t):
                 raise InputError(f"springs.neutral_angle[{i}]", t, "must be finite")
+        if not (math.isfinite(self.base_stiffness) and self.base_stiffness >= 0):
+            raise InputError("springs.stiffness (joint 1)", self.base_stiffness, "must be >= 0 and finite")
+        if not math.isfinite(self.base_neutral):
+            raise InputError("springs.neutral_angle (joint 1)", self.base_neutral, "must be finite")
+
+    @property
+    def at_base(self) -> bool:
+        """Whether there is a spring at joint 1 (then θ_1 enters the forces)."""
+        return self.base_stiffness > 0
 
     def torques(self, theta) -> np.ndarray:
-        """T_i = −ks_i (θ_i − θ_i0) for joints 2..n [N·m], from θ (..., n): (..., n − 1)."""
+        """T_i = −ks_i (θ_i − θ_i0) for joints 1..n [N·m] (T_1 = 0 without a spring at joint 1), from θ (..., n):
+        (..., n)."""
         theta = np.asarray(theta, float)
-        return -np.asarray(self.stiffness) * (theta[..., 1:] - np.asarray(self.neutral))
+        base = -self.base_stiffness * (theta[..., :1] - self.base_neutral)
+        return np.concatenate([base, -np.asarray(self.stiffness) * (theta[..., 1:] - np.asarray(self.neutral))],
+                              axis=-1)
 
 
 @dataclass(frozen=True)
@@ -202,11 +230,24 @@ class ChainDesign:
         return self.chain.n
 
     def joint_torques(self, theta) -> np.ndarray:
-        """τ = Tᵀ t [N·m] at joint angles θ (..., n): τ_1 = Ta, τ_i = c_i Ta + T_i."""
+        """τ = Tᵀ t [N·m] at joint angles θ (..., n): τ_i = c_i Ta + T_i (c_1 = 1)."""
         theta = np.asarray(theta, float)
-        tau = self.transmission.coefficients(self.chain, theta) * self.torque
-        tau[..., 1:] += self.springs.torques(theta)
-        return tau
+        return self.transmission.coefficients(self.chain, theta) * self.torque + self.springs.torques(theta)
+
+    def to_dict(self) -> dict:
+        """The design in SI units, as the JSON of `synth analyze` and `synth design` give it."""
+        c, sp = self.chain, self.springs
+        out = {"phalanges": self.n, "lengths": list(c.lengths), "transmission": self.transmission.kind,
+               "limits": None if c.limits is None else [list(x) if x else None for x in c.limits],
+               "spring_stiffness": list(sp.stiffness), "spring_neutral_angle": list(sp.neutral),
+               "joint1": {"limits": None if c.base_limits is None else list(c.base_limits),
+                          "spring_stiffness": sp.base_stiffness, "spring_neutral_angle": sp.base_neutral},
+               "actuation_torque": self.torque}
+        tr = self.transmission
+        if tr.kind == "tendon":
+            return out | {"pulley_radii": list(tr.radii)}
+        return out | {"stages": [{"crank_length": s.a, "coupler_length": s.b, "output_length": s.c,
+                                  "output_angle": s.psi, "assembly_mode": s.mode} for s in tr.stages]}
 
     def forces(self, k, theta) -> np.ndarray:
         """f = J⁻ᵀ τ [N] at contacts k (..., n) [m] and joint angles θ (..., n) [rad]."""

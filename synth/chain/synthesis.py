@@ -70,10 +70,8 @@ class ChainRequirements:
         n, Ta = self.chain.n, self.torque
         for k, th in self.targets:
             J = contact_jacobian(k, th, self.chain.lengths)
-            t = np.zeros(n)
-            t[0] = Ta
-            if self.springs is not None:
-                t[1:] += self.springs.torques(th)
+            t = np.zeros(n) if self.springs is None else self.springs.torques(th)
+            t[0] += Ta
             b.append(solve_upper(J, t))
             A.append(np.column_stack([solve_upper(J, Ta * e) for e in np.eye(n)[1:]]))
         return np.array(A), np.array(b)
@@ -108,21 +106,11 @@ class ChainOutcome:
         d = self.design
         return {"success": self.success, "message": self.message, "solver": self.solver, "status": self.status,
                 "wall_time_s": self.wall_time_s, "phalanges": None if d is None else d.n,
-                "design": None if d is None else _design_dict(d),
+                "design": None if d is None else d.to_dict(),
                 "verification": {"forces": [list(f) for f in self.forces], "isotropy_error": self.isotropy_error,
                                  "requirements": {k: {"met": c.met, "value": c.value, "comparison": c.comparison,
                                                       "bound": c.bound} for k, c in self.checks.items()}},
                 "parts": self.parts}
-
-
-def _design_dict(d: ChainDesign) -> dict:
-    out = {"lengths": list(d.chain.lengths), "transmission": d.transmission.kind,
-           "spring_stiffness": list(d.springs.stiffness), "spring_neutral_angle": list(d.springs.neutral),
-           "actuation_torque": d.torque}
-    if d.transmission.kind == "tendon":
-        return out | {"pulley_radii": list(d.transmission.radii)}
-    return out | {"stages": [{"crank_length": s.a, "coupler_length": s.b, "output_length": s.c, "output_angle": s.psi,
-                              "assembly_mode": s.mode} for s in d.transmission.stages]}
 
 
 def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
@@ -322,7 +310,7 @@ def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
         for dsc in disc:
             opti.subject_to(dsc >= DISC_MIN)
         B = np.linalg.inv(contact_jacobian(kk, th, req.chain.lengths).T)
-        T = np.zeros(n) if req.springs is None else np.r_[0.0, req.springs.torques(th)]
+        T = np.zeros(n) if req.springs is None else req.springs.torques(th)
         tau = ca.vertcat(*[coef[i] * Ta + T[i] for i in range(n)])
         f = ca.mtimes(ca.DM(B), tau)
         u, w = opti.variable(), opti.variable()

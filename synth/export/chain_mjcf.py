@@ -55,7 +55,7 @@ def chain_pose(design: ChainDesign, theta) -> dict[str, float]:
 
 
 def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger") -> ET.ElementTree:
-    """The MJCF tree; a keyframe ``contact_i`` (θ_1 = 0, ctrl = Ta) per contact situation (k, θ)."""
+    """The MJCF tree; a keyframe ``contact_i`` (θ as given, ctrl = Ta) per contact situation (k, θ)."""
     L, Ta, n = design.chain.lengths, design.torque, design.n
     th_ref = np.asarray(contacts[0][1], float) if contacts else np.zeros(n)
     ref = chain_pose(design, th_ref)
@@ -73,9 +73,11 @@ def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger") -> 
         b = _sub(parent, "body", name=f"phalanx{i + 1}_body", pos=_v(0 if i == 0 else L[i - 1], 0, 0),
                  euler=_v(0, 0, th_ref[i]))
         j = {"name": f"theta{i + 1}", "type": "hinge", "axis": "0 0 1", "pos": "0 0 0", "ref": _f(th_ref[i])}
-        if i > 0 and design.springs.stiffness[i - 1] > 0:
-            j |= {"stiffness": _f(design.springs.stiffness[i - 1]), "springref": _f(design.springs.neutral[i - 1])}
-        lim = design.chain.limits[i - 1] if i > 0 and design.chain.limits is not None else None
+        sp = design.springs
+        ks, t0 = (sp.base_stiffness, sp.base_neutral) if i == 0 else (sp.stiffness[i - 1], sp.neutral[i - 1])
+        if ks > 0:
+            j |= {"stiffness": _f(ks), "springref": _f(t0)}
+        lim = design.chain.joint_limits(i + 1)
         if lim is not None:
             j |= {"limited": "true", "range": _v(*lim), "solreflimit": SOLREF, "solimplimit": SOLIMP}
         _sub(b, "joint", **j)

@@ -24,26 +24,40 @@ def is_chain(root: Section) -> bool:
     return isinstance(f, dict) and "lengths" in f
 
 
-def _list(s: Section, key: str, kind: str, n: int | None = None, default=None, per: str = "joint 2..n") -> list:
-    """`key` as a list of quantities of `kind` (n of them, one ``per`` item, if given), in SI."""
+JOINTS = "joint 2..n (or n values: joint 1 first)"
+
+
+def _counts(n) -> tuple[int, ...]:
+    """The allowed list lengths: n, or (n − 1, n) for a per-joint list that may include joint 1."""
+    return n if isinstance(n, tuple) else (n,)
+
+
+def _joints(n: int) -> tuple[int, int]:
+    return (n - 1, n)
+
+
+def _list(s: Section, key: str, kind: str, n=None, default=None, per: str = "joint 2..n") -> list:
+    """`key` as a list of quantities of `kind` (n of them, or any count in the tuple n, one ``per`` item), in SI."""
     v = s.raw(key, default)
     if v is default:
         return v
     where = f"{s.path}.{key}"
     if not isinstance(v, list):
         raise InputError(where, v, "must be a list", f'write it as [{", ".join([units.EXAMPLE[kind]] * 2)}, ...]')
-    if n is not None and len(v) != n:
-        raise InputError(where, v, f"has {len(v)} values, not {n}", f"give {n}, one per {per}")
+    if n is not None and len(v) not in _counts(n):
+        want = " or ".join(str(x) for x in _counts(n))
+        raise InputError(where, v, f"has {len(v)} values, not {want}", f"give {want}, one per {per}")
     return [units.parse(x, kind, f"{where}[{i}]") for i, x in enumerate(v)]
 
 
-def _ranges(s: Section, key: str, kind: str, n: int, default=None, per: str = "joint 2..n"):
+def _ranges(s: Section, key: str, kind: str, n, default=None, per: str = "joint 2..n"):
     v = s.raw(key, default)
     if v is default:
         return v
     where = f"{s.path}.{key}"
-    if not isinstance(v, list) or len(v) != n:
-        raise InputError(where, v, f"must be a list of {n} [min, max] pairs", f"one pair per {per}")
+    if not isinstance(v, list) or len(v) not in _counts(n):
+        want = " or ".join(str(x) for x in _counts(n))
+        raise InputError(where, v, f"must be a list of {want} [min, max] pairs", f"one pair per {per}")
     out = []
     for i, pair in enumerate(v):
         if pair is None or (isinstance(pair, list) and not pair):
@@ -60,7 +74,7 @@ def _ranges(s: Section, key: str, kind: str, n: int, default=None, per: str = "j
 
 @dataclass(frozen=True)
 class ChainInput:
-    """An n-phalanx finger file read: the design, its contact situations (k (n,) [m], θ (n,) [rad] with θ_1 = 0) and
+    """An n-phalanx finger file read: the design, its contact situations (k (n,) [m], θ (n,) [rad], θ_1 = 0 unless given) and
     the κ box."""
 
     design: ChainDesign
@@ -90,9 +104,8 @@ def _chain(root: Section) -> ChainInput:
     n = len(L)
     if n < 2:
         raise InputError("finger.lengths", f.data["lengths"], f"gives {n} phalanx", "give at least 2 lengths")
-    limits = _ranges(f, "limits", "angle", n - 1)
+    chain = _chain_of(L, _ranges(f, "limits", "angle", _joints(n), per=JOINTS))
     f.done()
-    chain = Chain(tuple(L), None if limits is None else tuple(limits))
     t = root.section("transmission")
     kind = t.choice("type", ("tendon", "linkage"))
     if kind == "tendon":
@@ -109,24 +122,26 @@ def _chain(root: Section) -> ChainInput:
     sp = root.section("springs", None)
     springs = None
     if sp is not None:
-        zeros = [0.0] * (n - 1)
-        springs = ChainSprings(tuple(_list(sp, "stiffness", "stiffness", n - 1, zeros)),
-                               tuple(_list(sp, "neutral_angle", "angle", n - 1, zeros)))
+        springs = _springs_of(_list(sp, "stiffness", "stiffness", _joints(n), per=JOINTS),
+                              _list(sp, "neutral_angle", "angle", _joints(n), per=JOINTS), n, "springs.")
         sp.done()
     design = ChainDesign(chain, trans, springs, parse_actuation(root, L[0]))
     contacts = _situations(root, "contacts", design)
     b = root.section("kappa_box", None)
-    box = ChainBox.paper(chain)
+    box = ChainBox.paper(chain, springs=design.springs)
     if b is not None:
-        box = ChainBox(tuple(_ranges(b, "k", "length", n, per="phalanx") or box.k), tuple(_ranges(b, "theta", "angle", n - 1)
-                                                                          or box.theta),
-                       b.integer("points", box.points, 2, 15))
+        th = _ranges(b, "theta", "angle", _joints(n), per=JOINTS)
+        t1 = box.theta1
+        if th is not None and len(th) == n:
+            t1, th = th[0], th[1:]
+        box = ChainBox(tuple(_ranges(b, "k", "length", n, per="phalanx") or box.k), tuple(th or box.theta),
+                       b.integer("points", box.points, 2, 15), t1 if design.springs.at_base else None)
         b.done()
-        if any(r is None for r in box.k + box.theta):
+        if any(r is None for r in box.k + box.theta) or (design.springs.at_base and box.theta1 is None):
             raise InputError("kappa_box", b.data, "has an empty range", "give a [min, max] pair for every axis")
-        if box.points ** (2 * n - 1) > 5_000_000:
-            raise InputError("kappa_box.points", box.points, f"makes {box.points ** (2 * n - 1):.3g} situations on "
-                             f"{2 * n - 1} axes", "use fewer points (at most 5e6 situations)")
+        if box.points ** box.axes > 5_000_000:
+            raise InputError("kappa_box.points", box.points, f"makes {box.points ** box.axes:.3g} situations on "
+                             f"{box.axes} axes", "use fewer points (at most 5e6 situations)")
         for i, (lo, hi) in enumerate(box.k):
             if lo <= 0 or hi > chain.lengths[i] * (1 + 1e-12):
                 raise InputError(f"kappa_box.k[{i}]", [lo, hi], f"must lie on phalanx {i + 1}: 0 < k <= "
@@ -135,8 +150,30 @@ def _chain(root: Section) -> ChainInput:
     return ChainInput(design, contacts, box)
 
 
+def _chain_of(L, limits) -> Chain:
+    """The Chain from lengths and the limits of joints 2..n (or 1..n)."""
+    if limits is None:
+        return Chain(tuple(L))
+    base = limits[0] if len(limits) == len(L) else None
+    return Chain(tuple(L), tuple(limits[-(len(L) - 1):]), base)
+
+
+def _springs_of(ks, t0, n: int, prefix: str) -> ChainSprings:
+    """Springs from stiffness and neutral-angle lists of n − 1 (joints 2..n) or n (joint 1 first) values."""
+    m = len(ks if ks is not None else t0 if t0 is not None else [0] * (n - 1))
+    ks = [0.0] * m if ks is None else ks
+    t0 = [0.0] * m if t0 is None else t0
+    if len(ks) != len(t0):
+        raise InputError(f"{prefix}neutral_angle", len(t0), f"has {len(t0)} values for {len(ks)} stiffnesses",
+                         "give one neutral angle per spring")
+    if len(ks) == n:
+        return ChainSprings(tuple(ks[1:]), tuple(t0[1:]), ks[0], t0[0])
+    return ChainSprings(tuple(ks), tuple(t0))
+
+
 def _situations(root: Section, key: str, design: ChainDesign) -> list:
-    """[[contacts]] or [[targets]]: k (one per phalanx) and theta (one per joint 2..n), as (k, θ) with θ_1 = 0, or a
+    """[[contacts]] or [[targets]]: k (one per phalanx) and theta (one per joint 2..n, θ_1 = 0; or n values, θ_1
+    first, which a spring at joint 1 needs), or a
     cylinder every phalanx touches (diameter, center = [x, y] in the base frame), as its wrapped situation; each on
     its phalanges, within the joint limits and where every stage closes."""
     n, out = design.n, []
@@ -149,10 +186,18 @@ def _situations(root: Section, key: str, design: ChainDesign) -> list:
             out.append((k, th))
             continue
         k = np.array(_list(s, "k", "length", n, per="phalanx"))
-        th = np.r_[0.0, _list(s, "theta", "angle", n - 1)]
+        th = _list(s, "theta", "angle", _joints(n), per=JOINTS)
+        first = int(len(th) == n - 1)
+        if first:
+            if design.springs.at_base:
+                raise InputError(f"{key}[{i}].theta", s.data["theta"], f"has {n - 1} angles, but the spring at "
+                                 "joint 1 makes the forces depend on theta1", f"give {n}, theta1 (phalanx 1 in the "
+                                 "palm frame) first")
+            th = [0.0] + th
+        th = np.array(th)
         s.done()
         design.chain.check_contact(k, f"{key}[{i}]")
-        _check_angles(design, th, f"{key}[{i}].theta")
+        _check_angles(design, th, f"{key}[{i}].theta", first)
         out.append((k, th))
     return out
 
@@ -165,13 +210,16 @@ def _stage_sections(raw, n: int) -> list[Section]:
     return [Section(st, f"transmission.stages[{i}]") for i, st in enumerate(raw)]
 
 
-def _check_angles(design: ChainDesign, theta, field: str) -> None:
-    """Joint angles within their limits and, for a cascade, where every stage closes."""
-    lim = design.chain.limits
-    for j in range(1, design.n):
-        if lim is not None and lim[j - 1] is not None and not in_arcs(theta[j], [lim[j - 1]]):
-            lo, hi = lim[j - 1]
-            raise InputError(f"{field}[{j - 1}]", f"{math.degrees(theta[j]):g} deg",
+def _check_angles(design: ChainDesign, theta, field: str, first: int = 0) -> None:
+    """Joint angles θ (n,) within their limits from joint ``first`` + 1 on (θ_1 = 0 stands for any θ_1 when a file
+    gives joints 2..n only) and, for a cascade, where every stage closes. A list field's index counts from joint
+    ``first`` + 1."""
+    for j in range(first, design.n):
+        lim = design.chain.joint_limits(j + 1)
+        if lim is not None and not in_arcs(theta[j], [lim]):
+            lo, hi = lim
+            raise InputError(f"{field}[{j - first}]" if field.endswith("theta") else field,
+                             f"{math.degrees(theta[j]):g} deg",
                              f"is outside joint {j + 1}'s limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
                              "move the contact or widen finger.limits")
     try:
@@ -209,9 +257,9 @@ def chain_requirements_from(root: Section, base=None):
             f = root.section("finger", None)
             limits = None
             if f is not None:
-                limits = _ranges(f, "limits", "angle", n - 1)
+                limits = _ranges(f, "limits", "angle", _joints(n), per=JOINTS)
                 f.done()
-            chain = Chain(tuple(L), None if limits is None else tuple(limits))
+            chain = _chain_of(L, limits)
             if kind == "tendon":
                 raw = p.raw("pulley_radii")
                 if not isinstance(raw, list) or len(raw) != n:
@@ -221,13 +269,14 @@ def chain_requirements_from(root: Section, base=None):
                               for i, x in enumerate(raw))
             else:
                 stages = _stage_specs(raw_stages, n, base)
-            zeros = [0.0] * (n - 1)
-            ks = _list(p, "spring_stiffness", "stiffness", n - 1, zeros)
-            t0 = _list(p, "spring_neutral_angle", "angle", n - 1, zeros)
+            springs = _springs_of(_list(p, "spring_stiffness", "stiffness", _joints(n), per=JOINTS),
+                                  _list(p, "spring_neutral_angle", "angle", _joints(n), per=JOINTS), n,
+                                  "parameters.spring_")
             torque = p.quantity("actuation_torque", "torque", 1.0)
             units.check_torque(torque, L[0], "parameters.actuation_torque", p.data.get("actuation_torque"))
             p.done()
-            springs = ChainSprings(tuple(ks), tuple(t0)) if any(ks) else None
+            if not (any(springs.stiffness) or springs.at_base):
+                springs = None
             targets = _situations(root, "targets", ChainDesign(chain, ChainTendon((1.0,) * n), springs, torque))
             fo = root.section("forces", None)
             fmin = fmax = None

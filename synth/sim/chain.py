@@ -40,7 +40,7 @@ class ChainContactSim:
 
 
 def chain_contact_check(design: ChainDesign, k, theta, rho: float | None = None) -> ChainContactSim:
-    """Drive with Ta against probes touching phalanx i at k_i (θ as given, θ_1 = 0); compare with the model."""
+    """Drive with Ta against probes touching phalanx i at k_i (θ as given, θ_1 included); compare with the model."""
     mj = _mujoco()
     k, theta = np.asarray(k, float), np.asarray(theta, float)
     n, L = design.n, design.chain.lengths

@@ -45,8 +45,9 @@ def test_isotropic_radii_give_equal_forces(n, seed):
     L = tuple(rng.uniform(0.02, 0.05, n))
     chain = Chain(L)
     k = np.array(L) * rng.uniform(0.2, 0.8, n)
-    theta = np.r_[0.0, rng.uniform(0.0, 1.2, n - 1)]
-    springs = ChainSprings(tuple(rng.uniform(0, 0.01, n - 1)), tuple(rng.uniform(-0.3, 0.0, n - 1)))
+    theta = np.r_[rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.2, n - 1)]
+    base = (rng.uniform(0, 0.05), rng.uniform(-0.3, 0.0)) if seed % 2 else (0.0, 0.0)  # a spring at joint 1
+    springs = ChainSprings(tuple(rng.uniform(0, 0.01, n - 1)), tuple(rng.uniform(-0.3, 0.0, n - 1)), *base)
     try:
         radii = isotropic_radii(chain, k, theta, 0.01, springs, 0.3)
     except InputError as e:

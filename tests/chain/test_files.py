@@ -1,4 +1,5 @@
 """n-phalanx finger files through `synth analyze`, `export` and `simulate`, and their bad input (exit 2)."""
+import importlib.util
 import json
 
 import numpy as np
@@ -69,6 +70,46 @@ def test_bad_input_exits_2_naming_the_field(tmp_path, capsys, old, new, field):
     rc, _, err = run(capsys, "analyze", p)
     assert rc == 2 and err.startswith(f"synth: error: {field}"), err
     assert len(err.strip().splitlines()) == 1
+
+
+JOINT1 = BASE.replace('lengths = ["45 mm", "30 mm", "22 mm"]', 'lengths = ["45 mm", "30 mm", "22 mm"]\n'
+                      'limits = [["-10 deg", "80 deg"], ["0 deg", "90 deg"], ["0 deg", "90 deg"]]').replace(
+    "[[contacts]]", '[springs]\nstiffness = ["40 N*mm/rad", "0 N*mm/rad", "2 N*mm/rad"]\n'
+    'neutral_angle = ["-10 deg", "0 deg", "0 deg"]\n[[contacts]]').replace(
+    'theta = ["40 deg", "30 deg"]', 'theta = ["35 deg", "40 deg", "30 deg"]')
+
+
+def test_a_spring_and_limits_at_joint_1(tmp_path, capsys):
+    """Three stiffnesses and three limit pairs put the first at joint 1: θ_1 then enters τ_1 (virtual work on the
+    springs' energy, independent of the model), the box gains a θ_1 axis, MuJoCo's joint-1 spring agrees; two
+    angles, or θ_1 outside joint 1's limits, exit 2 naming the field."""
+    from synth.files.chain_file import load_chain
+
+    p = tmp_path / "f.toml"
+    p.write_text(JOINT1)
+    rc, out, err = run(capsys, "analyze", p, "--json")
+    assert rc == 0, err
+    r = json.loads(out)
+    assert r["design"]["joint1"]["spring_stiffness"] == pytest.approx(0.04)
+    assert r["design"]["joint1"]["limits"] == pytest.approx(np.radians([-10, 80]).tolist())
+    c = r["contacts"][0]
+    assert c["theta"][0] == pytest.approx(np.radians(35))
+    design = load_chain(p).design
+    tau = torques_by_virtual_work(design, np.array(c["theta"]))
+    assert tau[0] == pytest.approx(design.torque - 0.04 * np.radians(45), rel=1e-6)
+    ref = np.linalg.solve(moment_matrix(np.array(c["k"]), np.array(c["theta"]), r["design"]["lengths"]), tau)
+    assert c["forces"] == pytest.approx(ref, rel=1e-6)
+    assert r["box"]["points"] == 7 ** 6
+    if importlib.util.find_spec("mujoco"):
+        rc, out, err = run(capsys, "simulate", p, "--json")
+        assert rc == 0, err
+        (sim,) = json.loads(out)["contacts"]
+        assert sim["holds"] and sim["rel_diff"] < 1e-4
+    for old, new, field, says in (('"35 deg", ', "", "contacts[0].theta", "theta1"),
+                                  ('"35 deg"', '"85 deg"', "contacts[0].theta[0]", "joint 1's limits")):
+        p.write_text(JOINT1.replace(old, new))
+        rc, _, err = run(capsys, "analyze", p)
+        assert rc == 2 and err.startswith(f"synth: error: {field}") and says in err, err
 
 
 def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):

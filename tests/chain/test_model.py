@@ -60,8 +60,9 @@ def crank_angle(stages, theta, lengths):
 
 
 def torques_by_virtual_work(design: ChainDesign, theta, h=1e-6):
-    """τ_i = Ta ∂θa/∂θ_i + T_i by central differences of the actuator's angle: the pulley law for a tendon (θa =
-    Σ r_i θ_i / r_1), the brentq cascade for a linkage."""
+    """τ_i = ∂(Ta θa − V)/∂θ_i by central differences of the actuator's angle θa (the pulley law for a tendon,
+    θa = Σ r_i θ_i / r_1; the brentq cascade for a linkage) and of the springs' energy V = Σ ks_i (θ_i − θ_i0)² / 2,
+    joint 1's spring included."""
     tr = design.transmission
     theta = np.asarray(theta, float)
 
@@ -70,12 +71,18 @@ def torques_by_virtual_work(design: ChainDesign, theta, h=1e-6):
             return float(np.dot(tr.radii, t) / tr.radii[0])
         return crank_angle(tr.stages, t, design.chain.lengths)
 
+    sp = design.springs
+    ks = np.r_[sp.base_stiffness, sp.stiffness]
+    t0 = np.r_[sp.base_neutral, sp.neutral]
+
+    def work(t):
+        return design.torque * theta_a(t) - 0.5 * float(np.sum(ks * (t - t0) ** 2))
+
     tau = np.zeros(design.n)
     for i in range(design.n):
         e = np.zeros(design.n)
         e[i] = h
-        tau[i] = design.torque * (theta_a(theta + e) - theta_a(theta - e)) / (2 * h)
-    tau[1:] += -np.asarray(design.springs.stiffness) * (theta[1:] - np.asarray(design.springs.neutral))
+        tau[i] = (work(theta + e) - work(theta - e)) / (2 * h)
     return tau
 
 
@@ -116,8 +123,9 @@ def test_tendon_forces_balance_every_subchain(n, seed):
     with the joint torques of virtual work on the pulley law."""
     rng = np.random.default_rng(seed)
     L = tuple(rng.uniform(0.02, 0.06, n))
+    base = (rng.uniform(0, 0.05), rng.uniform(-0.3, 0.3)) if seed % 2 else (0.0, 0.0)  # a spring at joint 1
     d = ChainDesign(Chain(L), ChainTendon(tuple(rng.uniform(0.003, 0.02, n))),
-                    ChainSprings(tuple(rng.uniform(0, 0.05, n - 1)), tuple(rng.uniform(-0.3, 0.3, n - 1))),
+                    ChainSprings(tuple(rng.uniform(0, 0.05, n - 1)), tuple(rng.uniform(-0.3, 0.3, n - 1)), *base),
                     rng.uniform(0.1, 1.0))
     k = np.array(L) * rng.uniform(0.1, 1.0, n)
     theta = np.r_[rng.uniform(-1, 1), rng.uniform(-0.5, 1.8, n - 1)]
@@ -136,7 +144,8 @@ def test_linkage_cascade_by_virtual_work():
         L = tuple(rng.uniform(0.03, 0.06, n))
         stages = tuple(Linkage(rng.uniform(0.3, 0.9) * L[i], rng.uniform(0.5, 1.2) * L[i], rng.uniform(0.15, 0.3) * L[i],
                                math.radians(rng.uniform(100, 160)), "right") for i in range(n - 1))
-        d = ChainDesign(Chain(L), ChainLinkage(stages), None, 0.4)
+        springs = ChainSprings((0.01,) * (n - 1), (0.0,) * (n - 1), 0.02, -0.1) if checked % 2 else None
+        d = ChainDesign(Chain(L), ChainLinkage(stages), springs, 0.4)
         theta = np.r_[0.2, rng.uniform(0.0, 1.2, n - 1)]
         try:
             tau = d.joint_torques(theta)

@@ -37,14 +37,18 @@ def test_lp_beats_a_brute_force_search():
     assert out.isotropy_error >= best - 0.15  # the grid's step is 0.14 mm in r2 and r3
 
 
-def test_one_target_without_bounds_is_the_closed_form():
+@pytest.mark.parametrize("base", [(0.0, 0.0), (0.05, -0.2)], ids=["springs 2..n", "and at joint 1"])
+def test_one_target_without_bounds_is_the_closed_form(base):
     chain = Chain((0.045, 0.03, 0.022, 0.018))
-    k, th = np.array([0.02, 0.015, 0.01, 0.008]), np.array([0.0, 0.5, 0.4, 0.3])
-    springs = ChainSprings((0.002, 0.001, 0.001), (0.0, 0.0, 0.0))
+    k, th = np.array([0.02, 0.015, 0.01, 0.008]), np.array([0.3, 0.5, 0.4, 0.3])
+    springs = ChainSprings((0.002, 0.001, 0.001), (0.0, 0.0, 0.0), *base)
     req = ChainRequirements(chain, (Fixed(0.012),) + (Free(1e-4, 0.05),) * 3, springs, 0.3, ((k, th),))
     out = synthesize_chain(req)
     assert out.success and out.isotropy_error < 1e-9
     assert out.design.transmission.radii == pytest.approx(isotropic_radii(chain, k, th, 0.012, springs, 0.3), rel=1e-7)
+    if base[0]:  # τ_1 = Ta − ks_1 (θ_1 − θ_10): other radii than without the joint-1 spring
+        free = isotropic_radii(chain, k, th, 0.012, ChainSprings(springs.stiffness, springs.neutral), 0.3)
+        assert out.design.transmission.radii != pytest.approx(free, rel=1e-3)
 
 
 def test_catalogue_enumeration_equals_a_loop_over_the_choices():
