@@ -24,6 +24,7 @@ phalanx 1) adds T_1 = −ks_1 (θ_1 − θ_10) to τ_1; only then does θ_1 ente
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
@@ -35,6 +36,7 @@ from ..finger import TWO_PI, check_positive
 from ..transmissions.linkage import Linkage
 
 MIN_PHALANGES = 2
+FREE_RANGE = (0.0, math.pi / 2)  # the range of a joint without limits: box (15)'s θ range [rad]
 
 
 def _count(name: str, seq, n: int, what: str) -> None:
@@ -153,6 +155,13 @@ class ChainLinkage:
             ahead = st.crank_angle
         return out
 
+    def closure_margin(self, chain: Chain, theta) -> np.ndarray:
+        """sin²δ of each stage at θ (m, n): (n − 1, m); > 0 where the stage closes."""
+        from ..ops import NUMPY
+
+        params = [(s.a, s.b, s.c, s.psi, s.sigma) for s in self.stages]
+        return np.array(cascade_symbolic(params, chain.lengths, list(np.asarray(theta, float).T), NUMPY)[1])
+
     def coefficients(self, chain: Chain, theta) -> np.ndarray:
         """c = (1, c2, …, cn) at θ (..., n); raises CannotAssemble where a stage does not close."""
         theta = np.asarray(theta, float)
@@ -253,6 +262,14 @@ class ChainDesign:
         """f = J⁻ᵀ τ [N] at contacts k (..., n) [m] and joint angles θ (..., n) [rad]."""
         k, theta = np.broadcast_arrays(np.asarray(k, float), np.asarray(theta, float))
         return solve_upper(contact_jacobian(k, theta, self.chain.lengths), self.joint_torques(theta))
+
+
+def range_grid(chain: Chain, points: int) -> np.ndarray:
+    """Joint angles θ (m, n) [rad] on a grid of ``points`` values per joint 2..n over its limits (or FREE_RANGE),
+    θ_1 = 0 (no stage depends on it)."""
+    axes = [np.linspace(*(chain.joint_limits(j) or FREE_RANGE), points) for j in range(2, chain.n + 1)]
+    g = np.array(list(itertools.product(*axes)))
+    return np.column_stack([np.zeros(len(g)), g])
 
 
 def contact_jacobian(k, theta, lengths) -> np.ndarray:

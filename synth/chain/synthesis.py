@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..problem import Fixed, Free, FromCatalogue
 from ..solvers.catalogue import _quiet_stdout
 from .analysis import isotropy_error
-from .model import Chain, ChainDesign, ChainSprings, ChainTendon, contact_jacobian, solve_upper
+from .model import Chain, ChainDesign, ChainSprings, ChainTendon, contact_jacobian, range_grid, solve_upper
 
 ENUMERATE_MAX = 10_000_000  # catalogue choices tried exhaustively
 FORCE_RTOL = 1e-9  # a verified force may miss its bound by this × the bound
@@ -128,7 +128,16 @@ def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, Chain
         checks["forces.max"] = ChainCheck(bool(F.max() <= req.force_max * (1 + FORCE_RTOL)), float(F.max()), "<=",
                                           req.force_max)
     checks["forces.positive"] = ChainCheck(bool(F.min() > 0), float(F.min()), ">", 0.0)
+    if d.transmission.kind == "linkage":
+        grid = range_grid(d.chain, _per_joint(RANGE_CHECK, d.n - 1))
+        low = float(d.transmission.closure_margin(d.chain, grid).min())
+        checks["closure.range"] = ChainCheck(low > 0, low, ">", 0.0)
     return d, forces, float(isotropy_error(F).max()), checks
+
+
+def _per_joint(total: int, joints: int) -> int:
+    """Grid values per joint for about ``total`` points on ``joints`` axes."""
+    return max(2, int(round(total ** (1 / joints))))
 
 
 def _bounds(req: ChainRequirements):
@@ -242,6 +251,8 @@ def _enumerate(req: ChainRequirements, A, b):
 
 # -- four-bar cascades: an NLP -------------------------------------------------------------------------
 DISC_MIN = 1e-3  # every stage closes with sin²δ ≥ this at every target (as the 2-phalanx NLP's margin)
+RANGE_NLP = 36  # points of the joint range (limits, or 0..π/2) where the NLP keeps sin²δ ≥ DISC_MIN
+RANGE_CHECK = 100_000  # points of the joint range where the verified design must close (sin²δ > 0)
 STARTS = 8  # IPOPT starts: the file's starts (or mid-bounds), then seeded random points in the bounds
 
 
@@ -320,8 +331,11 @@ def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
         opti.subject_to(f >= (req.force_min if req.force_min is not None else 0.0))
         if req.force_max is not None:
             opti.subject_to(f <= req.force_max)
+    for th in range_grid(req.chain, _per_joint(RANGE_NLP, n - 1)):
+        for dsc in cascade_symbolic(params, req.chain.lengths, th, CASADI)[1]:
+            opti.subject_to(dsc >= DISC_MIN)
     opti.minimize(t)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "max_iter": 1000, "tol": 1e-10,
+    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": 500, "tol": 1e-10,
                                                  "sb": "yes"})
     rng = np.random.default_rng(0)
     lo = np.array([req.stages[i][0][j].lo for i, j in free])
@@ -352,7 +366,8 @@ def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
     solver = f"CasADi/IPOPT, {tried} start(s), {iters} iterations"
     if best is None:
         return ChainOutcome(False, "no start reached a design that meets every force bound with every stage closing "
-                            "at every target: widen the stages' bounds or the force bounds", solver, "infeasible",
+                            "at every target and over the joint range ([finger] limits, or 0..90 deg): widen the "
+                            "stages' bounds, the force bounds or narrow the limits", solver, "infeasible",
                             wall, None, (), None, {}, {})
     d, forces, iso, checks = best[1]
     return ChainOutcome(True, "", solver, "optimal", wall, d, tuple(tuple(float(v) for v in f) for f in forces), iso,

@@ -157,3 +157,42 @@ def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys, monkeypatch)
     p.write_text((ROOT / "problems/three_phalanx_linkage_design.toml").read_text().replace('min = "1 N"', 'min = "50 N"'))
     rc, out, err = run(capsys, "design", p, "--json")
     assert rc == 1 and not json.loads(out)["success"] and "force bound" in err
+
+
+def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys, monkeypatch):
+    """With [finger] limits the NLP keeps every stage closed over the joint range, and the design is verified on a
+    fine grid. Independently, each loop of the cascade solved with brentq (tests/chain/test_model.py) closes on a
+    grid of the range; limits no four-bar in the bounds can cover exit 1."""
+    from synth.chain import synthesis
+    from synth.transmissions import Linkage
+    from synth.transmissions.linkage import closure
+    from tests.chain.test_model import crank_angle
+
+    monkeypatch.setattr(synthesis, "STARTS", 2)
+    text = (ROOT / "problems/three_phalanx_linkage_design.toml").read_text()
+    p = tmp_path / "r.toml"
+    p.write_text(text.replace("[parameters]", '[finger]\nlimits = [["0 deg", "100 deg"], ["-10 deg", "90 deg"]]\n\n'
+                              "[parameters]"))
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 0, err
+    check = r["verification"]["requirements"]["closure.range"]
+    assert check["met"] and check["value"] > 0
+    st = tuple(Linkage(s["crank_length"], s["coupler_length"], s["output_length"], s["output_angle"],
+                       s["assembly_mode"]) for s in r["design"]["stages"])
+    L = r["design"]["lengths"]
+    for t2 in np.radians(np.linspace(0, 100, 21)):
+        for t3 in np.radians(np.linspace(-10, 90, 21)):
+            assert np.isfinite(crank_angle(st, np.array([0.0, t2, t3]), L))  # brentq raises where a loop is open
+    fixed = text.replace('crank_length = { min = "15 mm", max = "45 mm", start = "31 mm" }', 'crank_length = "15 mm"')
+    fixed = fixed.replace('coupler_length = { min = "30 mm", max = "70 mm", start = "52 mm" }', 'coupler_length = "44 mm"')
+    fixed = fixed.replace('output_angle = { min = "60 deg", max = "170 deg", start = "98 deg" }',
+                          'output_angle = "165 deg"').replace('min = "1 N"', 'min = "0.01 N"')
+    # stage 1 fixed: it closes over joint 2's 0..90 deg, not over -90..179 deg
+    disc = [closure(np.radians(np.linspace(lo, hi, 200)), 0.05, 0.015, 0.044, 0.013, np.radians(165), -1.0).disc.min()
+            for lo, hi in ((0, 90), (-90, 179))]
+    assert disc[0] > 0 > disc[1]
+    for joint2, rc_want in (('["0 deg", "90 deg"]', 0), ('["-90 deg", "179 deg"]', 1)):
+        p.write_text(fixed.replace("[parameters]", f'[finger]\nlimits = [{joint2}, ["0 deg", "90 deg"]]\n\n[parameters]'))
+        rc, out, err = run(capsys, "design", p, "--json")
+        assert rc == rc_want and (rc == 0 or "joint range" in err), err
