@@ -100,6 +100,8 @@ def chain_design_summary(r: dict) -> str:
             L.append(f"stage {i + 1} (joint {i + 2}): a {fmt(s['crank_length'], 'length')}, b "
                      f"{fmt(s['coupler_length'], 'length')}, c {fmt(s['output_length'], 'length')}, psi "
                      f"{fmt(s['output_angle'], 'angle')}, {s['assembly_mode']}")
+        if r["parts"]:
+            L.append("parts   " + ", ".join(f"{k.removeprefix('transmission.')} {v}" for k, v in r["parts"].items()))
     v = r["verification"]
     for i, f in enumerate(v["forces"]):
         L.append(f"target {i}: " + ", ".join(f"f{j + 1} = {x:.4g} N" for j, x in enumerate(f)))

@@ -22,7 +22,7 @@ NOT_COVERED = (
     "are free: no one-degree-of-freedom path); given instead for the distal pair with phalanges 1..n-2 held "
     "(distal_pair), for tendon fingers without a spring at joint n-1",
     "closing- and opening-ejection rules (paper section 4.2)",
-    "synth design of catalogue lengths and with tolerances",
+    "synth design with tolerances (synth robust)",
     "the design-review report (synth analyze --plot draws the figures, synth export the drawings)",
     "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only",
 )

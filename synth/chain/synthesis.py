@@ -7,6 +7,7 @@ r_1 is fixed: the forces depend on the ratios only.
 """
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
 import time
@@ -253,6 +254,7 @@ def _enumerate(req: ChainRequirements, A, b):
 DISC_MIN = 1e-3  # every stage closes with sin²δ ≥ this at every target (as the 2-phalanx NLP's margin)
 RANGE_NLP = 36  # points of the joint range (limits, or 0..π/2) where the NLP keeps sin²δ ≥ DISC_MIN
 RANGE_CHECK = 100_000  # points of the joint range where the verified design must close (sin²δ > 0)
+BOX_STARTS = 2  # random IPOPT starts per branch-and-bound box, besides its middle and the given starts
 STARTS = 8  # IPOPT starts: the file's starts (or mid-bounds), then seeded random points in the bounds
 
 
@@ -276,11 +278,15 @@ class CascadeRequirements:
                              f"{self.chain.n} phalanges", "give one [[transmission.stages]] per joint 2..n")
 
     def free(self) -> list[tuple[int, int]]:
-        """(stage, parameter) of every free parameter, in the order of the NLP's x."""
-        return [(i, j) for i, (specs, _) in enumerate(self.stages) for j, s in enumerate(specs) if isinstance(s, Free)]
+        """(stage, parameter) of every parameter the NLP chooses (free or from a catalogue), in the order of its x."""
+        return [(i, j) for i, (specs, _) in enumerate(self.stages) for j, s in enumerate(specs)
+                if isinstance(s, (Free, FromCatalogue))]
+
+    def spec(self, i: int, j: int):
+        return self.stages[i][0][j]
 
     def linkage(self, x):
-        """The numeric cascade for the free vector x."""
+        """The numeric cascade for the vector x of :meth:`free`."""
         from ..transmissions import Linkage
         from .model import ChainLinkage
 
@@ -290,85 +296,194 @@ class CascadeRequirements:
         return ChainLinkage(tuple(Linkage(*v, mode) for v, (_, mode) in zip(vals, self.stages)))
 
 
-def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
-    """The stage lengths and angles of best isotropy under the force bounds, every stage closing at every target
-    (CasADi/IPOPT from STARTS starts); the best result that the analysis model verifies is reported."""
-    import casadi as ca
+class _CascadeNLP:
+    """The cascade NLP, built once: min t with max_i f_i − min_i f_i ≤ t at every target, the force bounds, every
+    stage closing (sin²δ ≥ DISC_MIN) at every target and on a grid of the joint range; x's box is a parameter, so
+    a branch and bound solves the same problem over narrower boxes."""
 
-    from ..ops import CASADI
-    from ..transmissions.linkage import MODES
-    from .model import cascade_symbolic
+    def __init__(self, req: CascadeRequirements):
+        import casadi as ca
 
-    t0 = time.perf_counter()
-    free = req.free()
-    opti = ca.Opti()
-    x = opti.variable(len(free)) if free else None
-    t = opti.variable()
-    params, k = [], 0
-    for specs, mode in req.stages:
-        row = []
-        for s in specs:
-            if isinstance(s, Free):
-                row.append(x[k])
-                opti.subject_to(opti.bounded(s.lo, x[k], s.hi))
-                k += 1
-            else:
-                row.append(s.value)
-        params.append((*row, MODES[mode]))
-    n, Ta = req.chain.n, req.torque
-    for kk, th in req.targets:
-        coef, disc = cascade_symbolic(params, req.chain.lengths, th, CASADI)
-        for dsc in disc:
-            opti.subject_to(dsc >= DISC_MIN)
-        B = np.linalg.inv(contact_jacobian(kk, th, req.chain.lengths).T)
-        T = np.zeros(n) if req.springs is None else req.springs.torques(th)
-        tau = ca.vertcat(*[coef[i] * Ta + T[i] for i in range(n)])
-        f = ca.mtimes(ca.DM(B), tau)
-        u, w = opti.variable(), opti.variable()
-        opti.subject_to(f <= u)
-        opti.subject_to(f >= w)
-        opti.subject_to(u - w <= t)
-        opti.subject_to(f >= (req.force_min if req.force_min is not None else 0.0))
-        if req.force_max is not None:
-            opti.subject_to(f <= req.force_max)
-    for th in range_grid(req.chain, _per_joint(RANGE_NLP, n - 1)):
-        for dsc in cascade_symbolic(params, req.chain.lengths, th, CASADI)[1]:
-            opti.subject_to(dsc >= DISC_MIN)
-    opti.minimize(t)
-    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": 500, "tol": 1e-10,
-                                                 "sb": "yes"})
-    rng = np.random.default_rng(0)
-    lo = np.array([req.stages[i][0][j].lo for i, j in free])
-    hi = np.array([req.stages[i][0][j].hi for i, j in free])
-    first = np.array([req.stages[i][0][j].start if req.stages[i][0][j].start is not None
-                      else (req.stages[i][0][j].lo + req.stages[i][0][j].hi) / 2 for i, j in free])
-    best, tried, iters = None, 0, 0
-    for s in range(STARTS if free else 1):
-        if free:
-            opti.set_initial(x, first if s == 0 else rng.uniform(lo, hi))
-        opti.set_initial(t, 1.0)
-        tried += 1
+        from ..ops import CASADI
+        from ..transmissions.linkage import MODES
+        from .model import cascade_symbolic
+
+        self.req, free = req, req.free()
+        opti = ca.Opti()
+        nx = len(free)
+        x = opti.variable(nx) if nx else None
+        lb, ub = (opti.parameter(nx), opti.parameter(nx)) if nx else (None, None)
+        if nx:
+            opti.subject_to(opti.bounded(lb, x, ub))
+        t = opti.variable()
+        at = {f: x[m] for m, f in enumerate(free)}
+        params = [tuple(at.get((i, j), s.value if isinstance(s, Fixed) else None) for j, s in enumerate(specs))
+                  + (MODES[mode],) for i, (specs, mode) in enumerate(req.stages)]
+        n, Ta = req.chain.n, req.torque
+        for kk, th in req.targets:
+            coef, disc = cascade_symbolic(params, req.chain.lengths, th, CASADI)
+            for dsc in disc:
+                opti.subject_to(dsc >= DISC_MIN)
+            B = np.linalg.inv(contact_jacobian(kk, th, req.chain.lengths).T)
+            T = np.zeros(n) if req.springs is None else req.springs.torques(th)
+            f = ca.mtimes(ca.DM(B), ca.vertcat(*[coef[i] * Ta + T[i] for i in range(n)]))
+            u, w = opti.variable(), opti.variable()
+            opti.subject_to(f <= u)
+            opti.subject_to(f >= w)
+            opti.subject_to(u - w <= t)
+            opti.subject_to(f >= (req.force_min if req.force_min is not None else 0.0))
+            if req.force_max is not None:
+                opti.subject_to(f <= req.force_max)
+        for th in range_grid(req.chain, _per_joint(RANGE_NLP, n - 1)):
+            for dsc in cascade_symbolic(params, req.chain.lengths, th, CASADI)[1]:
+                opti.subject_to(dsc >= DISC_MIN)
+        opti.minimize(t)
+        opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "max_iter": 500, "tol": 1e-10,
+                                                                     "sb": "yes"})
+        self.opti, self.x, self.t, self.lb, self.ub = opti, x, t, lb, ub
+        self.lo = np.array([req.spec(i, j).lo for i, j in free])
+        self.hi = np.array([req.spec(i, j).hi for i, j in free])
+        self.solves = self.iterations = 0
+
+    def catalogued(self) -> list[int]:
+        """Indices into x of the catalogue parameters."""
+        return [m for m, f in enumerate(self.req.free()) if isinstance(self.req.spec(*f), FromCatalogue)]
+
+    def solve(self, x0, lo=None, hi=None):
+        """One IPOPT solve from x0 in the box [lo, hi] (default: the specs' bounds): (t, x) or (inf, None)."""
+        lo, hi = (self.lo, self.hi) if lo is None else (lo, hi)
+        if self.x is not None:
+            self.opti.set_value(self.lb, lo)
+            self.opti.set_value(self.ub, hi)
+            self.opti.set_initial(self.x, np.clip(x0, lo, hi))
+        self.opti.set_initial(self.t, 1.0)
+        self.solves += 1
         try:
-            sol = opti.solve()
-            xs = np.atleast_1d(sol.value(x)) if free else np.zeros(0)
+            sol = self.opti.solve()
+            return float(sol.value(self.t)), (np.atleast_1d(sol.value(self.x)) if self.x is not None else np.zeros(0))
         except RuntimeError:
-            continue
+            return math.inf, None
         finally:
-            iters += int(opti.stats().get("iter_count", 0))
+            self.iterations += int(self.opti.stats().get("iter_count", 0))
+
+    def solve_box(self, lo, hi, starts):
+        """The lowest (t, x) of solves in the box [lo, hi] from each start (clipped into it), its middle and BOX_STARTS
+        random points in it (seeded by the box)."""
+        rng = np.random.default_rng(abs(hash((tuple(lo), tuple(hi)))) % 2**32)
+        best = (math.inf, None)
+        for x0 in list(starts) + [(lo + hi) / 2] + list(rng.uniform(lo, hi, (BOX_STARTS, len(lo)))):
+            v, x = self.solve(x0, lo, hi)
+            if v < best[0]:
+                best = (v, x)
+        return best
+
+    def verified(self, x):
+        """verify_chain's result for x, or None where a stage does not close or a requirement fails."""
+        if x is None:
+            return None
         try:
-            d = ChainDesign(req.chain, req.linkage(xs), req.springs, req.torque)
-            res = verify_chain(req, d)
+            res = verify_chain(self.req, ChainDesign(self.req.chain, self.req.linkage(x), self.req.springs,
+                                                     self.req.torque))
         except InputError:
-            continue
-        if all(c.met for c in res[3].values()) and (best is None or res[2] < best[1][2]):
-            best = (xs, res)
+            return None
+        return res if all(c.met for c in res[3].values()) else None
+
+
+def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
+    """The stage parameters of best isotropy under the force bounds, every stage closing at every target and over
+    the joint range (CasADi/IPOPT from STARTS starts). Catalogue lengths: best-first branch and bound on the NLP
+    relaxed over each box of parts, from the continuous optimum. Only a design the analysis model verifies is
+    reported."""
+    t0 = time.perf_counter()
+    nlp = _CascadeNLP(req)
+    cats = nlp.catalogued()
+    best, relaxed = _starts(nlp, verify=not cats)  # with catalogue parts, x is only the relaxation's
+    parts, how = {}, f"CasADi/IPOPT, {nlp.solves} start(s)"
+    if cats:
+        best, parts, how = _branch_and_bound(nlp, cats, relaxed[1])
     wall = time.perf_counter() - t0
-    solver = f"CasADi/IPOPT, {tried} start(s), {iters} iterations"
+    solver = f"{how}, {nlp.iterations} iterations"
     if best is None:
-        return ChainOutcome(False, "no start reached a design that meets every force bound with every stage closing "
+        what = "choice of catalogue parts" if cats else "start"
+        return ChainOutcome(False, f"no {what} reached a design that meets every force bound with every stage closing "
                             "at every target and over the joint range ([finger] limits, or 0..90 deg): widen the "
-                            "stages' bounds, the force bounds or narrow the limits", solver, "infeasible",
+                            "stages' bounds or catalogues, the force bounds, or narrow the limits", solver, "infeasible",
                             wall, None, (), None, {}, {})
     d, forces, iso, checks = best[1]
     return ChainOutcome(True, "", solver, "optimal", wall, d, tuple(tuple(float(v) for v in f) for f in forces), iso,
-                        checks, {})
+                        checks, parts)
+
+
+def _starts(nlp: _CascadeNLP, verify: bool):
+    """STARTS solves over the specs' bounds, from the file's starts (or mid-bounds) then seeded random points: the
+    best verified (x, verify_chain result) or None, and the best relaxed (t, x)."""
+    req, free = nlp.req, nlp.req.free()
+    rng = np.random.default_rng(0)
+    first = np.array([req.spec(i, j).start if getattr(req.spec(i, j), "start", None) is not None
+                      else (req.spec(i, j).lo + req.spec(i, j).hi) / 2 for i, j in free])
+    best, relaxed = None, (math.inf, None)
+    for s in range(STARTS if free else 1):
+        v, xs = nlp.solve(first if s == 0 else rng.uniform(nlp.lo, nlp.hi))
+        if v < relaxed[0]:
+            relaxed = (v, xs)
+        res = nlp.verified(xs) if verify else None
+        if res is not None and (best is None or res[2] < best[1][2]):
+            best = (xs, res)
+    return best, relaxed
+
+
+def _branch_and_bound(nlp: _CascadeNLP, cats: list[int], x_cont):
+    """Best-first branch and bound over the catalogue parameters ``cats`` (indices into x): a node narrows each to a
+    run of its parts, its bound is the NLP over that box (the parts made continuous, the lowest of starts from the
+    continuous optimum, the parent's solution and the box's middle); a leaf fixes one part each and its design must pass
+    verification. Relaxations are local solves, so
+    the proof assumes each is solved globally (tests check it against enumerating every choice)."""
+    req, free = nlp.req, nlp.req.free()
+    values = [np.asarray(req.spec(*free[m]).values) for m in cats]
+    x_cont = (nlp.lo + nlp.hi) / 2 if x_cont is None else x_cont
+
+    def box(node):
+        lo, hi = nlp.lo.copy(), nlp.hi.copy()
+        for m, v, (a, b) in zip(cats, values, node):
+            lo[m], hi[m] = v[a], v[b]
+        return lo, hi
+
+    def solve(node, parent=None):
+        lo, hi = box(node)
+        v, x = nlp.solve_box(lo, hi, [x_cont] + ([] if parent is None else [parent]))
+        if all(a == b for a, b in node) and x is not None:
+            res = nlp.verified(x)
+            return (math.inf, None) if res is None else (res[2], (x, res))
+        return v, x
+
+    root = tuple((0, len(v) - 1) for v in values)
+    tick = itertools.count()
+    v, x = solve(root)
+    heap, best, nodes = [(v, next(tick), root, x)], None, 1
+    while heap:
+        bound, _, node, x = heapq.heappop(heap)
+        if best is not None and bound >= best[1][2] - 1e-12 or not math.isfinite(bound):
+            break
+        if all(a == b for a, b in node):
+            best = x
+            continue
+        j = max(range(len(node)), key=lambda q: node[q][1] - node[q][0])  # the widest run, split at the relaxed value
+        a, b = node[j]
+        split = min(max(int(np.searchsorted(values[j], x[cats[j]])), a + 1), b)
+        for run in ((a, split - 1), (split, b)):
+            child = node[:j] + (run,) + node[j + 1:]
+            cv, cx = solve(child, x)
+            nodes += 1
+            if math.isfinite(cv) and (best is None or cv < best[1][2] - 1e-12):
+                heapq.heappush(heap, (cv, next(tick), child, cx))
+    parts = {}
+    if best is not None:
+        for m in cats:
+            i, j = free[m]
+            sp = req.spec(i, j)
+            parts[f"transmission.stages[{i}].{STAGE_NAMES[j]}"] = sp.parts[int(np.argmin(np.abs(np.asarray(sp.values)
+                                                                                           - best[0][m])))]
+    return best, parts, f"branch and bound over catalogue parts: {nodes} nodes, {nlp.solves} IPOPT solves"
+
+
+STAGE_NAMES = ("crank_length", "coupler_length", "output_length", "output_angle")

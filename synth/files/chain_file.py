@@ -307,16 +307,16 @@ STAGE_KEYS = (("crank_length", "length"), ("coupler_length", "length"), ("output
 def _stage_specs(raw, n: int, base):
     """[[transmission.stages]] of a requirements file: per stage the (a, b, c, ψ) specs (a value or { min, max,
     start }) and the assembly mode."""
-    from ..problem import Fixed, Free
+    from ..problem import Fixed, Free, FromCatalogue
     from .catalogue_spec import parse_spec
 
     out = []
     for i, s in enumerate(_stage_sections(raw, n)):
         specs = tuple(parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base) for key, kind in STAGE_KEYS)
-        for (key, _), sp in zip(STAGE_KEYS, specs):
-            if type(sp) not in (Fixed, Free):
-                raise InputError(f"transmission.stages[{i}].{key}", s.data[key], "must be a value or { min, max }",
-                                 "catalogue parts and ties are for 2-phalanx fingers")
+        for (key, kind), sp in zip(STAGE_KEYS, specs):
+            if type(sp) not in (Fixed, Free, FromCatalogue) or (kind == "angle" and isinstance(sp, FromCatalogue)):
+                raise InputError(f"transmission.stages[{i}].{key}", s.data[key], "must be a value, { min, max } or, "
+                                 "for a length, { catalogue = ... }", "steps and ties are for 2-phalanx fingers")
         out.append((specs, s.choice("assembly_mode", ("left", "right"))))
         s.done()
     return tuple(out)

@@ -196,3 +196,78 @@ def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys, monkey
         p.write_text(fixed.replace("[parameters]", f'[finger]\nlimits = [{joint2}, ["0 deg", "90 deg"]]\n\n[parameters]'))
         rc, out, err = run(capsys, "design", p, "--json")
         assert rc == rc_want and (rc == 0 or "joint range" in err), err
+
+
+def _small_catalogue(tmp_path):
+    text = (ROOT / "problems/three_phalanx_catalogue_design.toml").read_text()
+    p = tmp_path / "r.toml"
+    p.write_text(text.replace('min = "15 mm", max = "45 mm"', 'min = "16 mm", max = "25 mm"')
+                 .replace('min = "30 mm", max = "70 mm"', 'min = "40 mm", max = "50 mm"')
+                 .replace('min = "10 mm", max = "35 mm"', 'min = "28 mm", max = "32 mm"')
+                 .replace('min = "15 mm", max = "50 mm"', 'min = "20 mm", max = "30 mm"'))
+    return p
+
+
+def test_catalogue_cascade_picks_verified_parts(tmp_path, capsys, monkeypatch):
+    """Catalogue lengths in a cascade: every picked length is a part of its catalogue (R20, within its min and max),
+    named in the output, and the design meets every requirement by the analysis."""
+    from synth.chain import synthesis
+    from synth.files.chain_file import load_chain_requirements
+
+    monkeypatch.setattr(synthesis, "STARTS", 2)
+    p = _small_catalogue(tmp_path)
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["success"], err
+    req = load_chain_requirements(p)
+    free = req.free()
+    for m in synthesis._CascadeNLP(req).catalogued():
+        i, j = free[m]
+        sp = req.spec(i, j)
+        v = r["design"]["stages"][i][synthesis.STAGE_NAMES[j]]
+        assert v in sp.values and r["parts"][f"transmission.stages[{i}].{synthesis.STAGE_NAMES[j]}"] == \
+            sp.parts[sp.values.index(v)]
+    assert len(r["parts"]) == 4 and all(c["met"] for c in r["verification"]["requirements"].values())
+    from synth.report import chain_design_summary
+
+    assert "parts   stages[0].crank_length R20-" in chain_design_summary(r)
+
+
+@pytest.mark.slow
+def test_catalogue_cascade_branch_and_bound_equals_every_choice(tmp_path, capsys, monkeypatch):
+    """The branch and bound's pick is at least as good as the best of every choice of parts, each solved as its
+    leaves are (ψ continuous, from the same continuous optimum, the box's middle and random points), so its pruning
+    lost nothing."""
+    import itertools
+
+    from synth.chain import synthesis
+    from synth.files.chain_file import load_chain_requirements
+
+    monkeypatch.setattr(synthesis, "STARTS", 2)
+    p = _small_catalogue(tmp_path)
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["success"], err
+    req = load_chain_requirements(p)
+    nlp = synthesis._CascadeNLP(req)
+    cats, free = nlp.catalogued(), req.free()
+    values = [req.spec(*free[m]).values for m in cats]
+    assert 100 <= np.prod([len(v) for v in values]) <= 200
+    x_cont = synthesis._starts(nlp, verify=False)[1][1]
+    best = np.inf
+    for combo in itertools.product(*values):
+        lo, hi = nlp.lo.copy(), nlp.hi.copy()
+        lo[cats], hi[cats] = combo, combo
+        res = nlp.verified(nlp.solve_box(lo, hi, [x_cont])[1])
+        if res is not None:
+            best = min(best, res[2])
+    assert np.isfinite(best)
+    assert r["verification"]["isotropy_error"] <= best + 1e-9  # its leaves also start from their parent's solution
+
+
+def test_a_catalogue_angle_exits_2(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/three_phalanx_catalogue_design.toml").read_text().replace(
+        'output_angle = { min = "60 deg", max = "170 deg", start = "98 deg" }', 'output_angle = { catalogue = "r20_lengths" }'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and err.startswith("synth: error: transmission.stages[0].output_angle") and "for a length" in err, err
