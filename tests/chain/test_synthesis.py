@@ -270,4 +270,4 @@ def test_a_catalogue_angle_exits_2(tmp_path, capsys):
     p.write_text((ROOT / "problems/three_phalanx_catalogue_design.toml").read_text().replace(
         'output_angle = { min = "60 deg", max = "170 deg", start = "98 deg" }', 'output_angle = { catalogue = "r20_lengths" }'))
     rc, _, err = run(capsys, "design", p)
-    assert rc == 2 and err.startswith("synth: error: transmission.stages[0].output_angle") and "for a length" in err, err
+    assert rc == 2 and "r20_lengths" in err and "has no angle column" in err, err
