@@ -197,10 +197,11 @@ def _simulate_chain(args, chain) -> int:
     res = chain_simulate(chain.design, chain.contacts)
     js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
     if args.fates:
+        from .sim.chain import chain_fate_model
         from .sim.mujoco import fates_check
         from .sim.results import FATE_AIM
 
-        fm = fates_check(pair, args.fates, args.seed)
+        fm = fates_check(pair, args.fates, args.seed, model=lambda s: chain_fate_model(chain.design, s))
         js["distal_pair_fates"] = fm.to_dict()
         ok = fm.agreement_rules_hold is None or fm.agreement_rules_hold >= FATE_AIM
         js["agrees"] = js["agrees"] and ok

@@ -24,7 +24,8 @@ NOT_COVERED = (
     "closing- and opening-ejection rules (paper section 4.2)",
     "synth design with tolerances (synth robust)",
     "the design-review report (synth analyze --plot draws the figures, synth export the drawings)",
-    "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only",
+    "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only (on the whole chain, "
+    "phalanges 1..n-2 fixed)",
 )
 
 

@@ -54,10 +54,14 @@ def chain_pose(design: ChainDesign, theta) -> dict[str, float]:
     return q
 
 
-def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger") -> ET.ElementTree:
-    """The MJCF tree; a keyframe ``contact_i`` (θ as given, ctrl = Ta) per contact situation (k, θ)."""
+def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger", held: int = 0, at=None) -> ET.ElementTree:
+    """The MJCF tree; a keyframe ``contact_i`` (θ as given, ctrl = Ta) per contact situation (k, θ). With ``held`` =
+    h > 0 (a tendon finger, no contacts), joints 1..h have no hinge: phalanges 1..h are fixed at the angles ``at``
+    (n,) [rad] (default 0), as a palm."""
     L, Ta, n = design.chain.lengths, design.torque, design.n
-    th_ref = np.asarray(contacts[0][1], float) if contacts else np.zeros(n)
+    if held and (contacts or design.transmission.kind != "tendon"):
+        raise ValueError("held joints are for a tendon finger's model without contacts")
+    th_ref = np.asarray(contacts[0][1], float) if contacts else np.zeros(n) if at is None else np.asarray(at, float)
     ref = chain_pose(design, th_ref)
     t, w, r = THICKNESS * L[0], WIDTH * L[0], LINK_RADIUS * L[0]
     root = ET.Element("mujoco", model=name)
@@ -80,7 +84,8 @@ def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger") -> 
         lim = design.chain.joint_limits(i + 1)
         if lim is not None:
             j |= {"limited": "true", "range": _v(*lim), "solreflimit": SOLREF, "solimplimit": SOLIMP}
-        _sub(b, "joint", **j)
+        if i >= held:
+            _sub(b, "joint", **j)
         bits = _bits(i)
         _sub(b, "geom", name=f"phalanx{i + 1}", type="box", pos=_v(L[i] / 2, -t / 2, 0),
              size=_v(L[i] / 2, t / 2, w / 2), contype=bits[0], conaffinity=bits[1], rgba="0.55 0.55 0.6 1")
@@ -90,7 +95,7 @@ def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger") -> 
     tr = design.transmission
     if tr.kind == "tendon":
         ten = _sub(_sub(root, "tendon"), "fixed", name="transmission")
-        for i, radius in enumerate(tr.radii):
+        for i, radius in enumerate(tr.radii[held:], held):
             _sub(ten, "joint", joint=f"theta{i + 1}", coef=_f(radius))
         _sub(act, "motor", name="drive", tendon="transmission", gear=_f(1 / tr.radii[0]), ctrlrange=_v(0, 2 * Ta))
     else:
@@ -136,6 +141,6 @@ def _link(body, name, length, angle, r):
          contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
 
 
-def chain_mjcf_string(design: ChainDesign, contacts=()) -> str:
+def chain_mjcf_string(design: ChainDesign, contacts=(), held: int = 0, at=None) -> str:
     """The MJCF text of :func:`chain_mjcf`."""
-    return ET.tostring(chain_mjcf(design, contacts).getroot(), encoding="unicode") + "\n"
+    return ET.tostring(chain_mjcf(design, contacts, held=held, at=at).getroot(), encoding="unicode") + "\n"

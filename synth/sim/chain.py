@@ -106,3 +106,26 @@ def max_rel_diff(results) -> float:
     """The largest relative force difference where contacts hold (NaN if none)."""
     v = [r.rel_diff for r in results if r.rel_diff is not None]
     return max(v) if v else math.nan
+
+
+def chain_fate_model(design: ChainDesign, settings=None, at=None):
+    """The fate model (synth.sim.mujoco.fate_model) of the distal pair on the whole chain's MuJoCo model: joints
+    1..n−2 without hinges, so phalanges 1..n−2 are a palm fixed at the angles ``at`` (n,) [rad] (default 0); the
+    tendon over all n pulleys, pulled with Ta; joint n−1 free of limits (the pair's θ1, as for 2 phalanges)."""
+    from ..chain.analysis import distal_pair_design
+    from .mujoco import FateSettings, fate_model
+
+    pair, why = distal_pair_design(design)
+    if pair is None:
+        raise ValueError(f"no distal pair: {why}")
+    mj = _mujoco()
+    n = design.n
+    spec = mj.MjSpec.from_string(chain_mjcf_string(design, held=n - 2, at=at))
+    prox, dist = f"theta{n - 1}", f"theta{n}"
+    spec.joint(prox).limited = mj.mjtLimited.mjLIMITED_FALSE
+
+    def pose(m, d, theta2):
+        d.qpos[m.joint(prox).qposadr[0]] = 0.0
+        d.qpos[m.joint(dist).qposadr[0]] = theta2
+
+    return fate_model(pair, settings or FateSettings(), spec, (prox, dist), f"phalanx{n}_body", design.torque, pose)

@@ -219,15 +219,22 @@ class FateSim:
     settings: FateSettings
     t_max: float
     tau: float  # s: the slowest joint's damping time constant, armature / damping
+    theta2_joint: str = "theta2"  # the distal joint's hinge
+    distal_body: str = "distal_body"
+    ctrl: float | None = None  # the actuator's control (default: the design's Ta)
+    pose: object = None  # pose(m, d, θ2): the start's qpos (default: the 2-phalanx finger at θ1 = 0)
 
 
-def fate_model(design: Design, settings: FateSettings = FateSettings()) -> FateSim:
+def fate_model(design: Design, settings: FateSettings = FateSettings(), spec=None, joints=("theta1", "theta2"),
+               distal_body: str = "distal_body", ctrl: float | None = None, pose=None) -> FateSim:
     """The exported model with the distal contact held: slide joint `k2`, site `C` on the phalanx line,
-    world site `P` (moved to each start's contact point), `connect` equality `hold` between them."""
+    world site `P` (moved to each start's contact point), `connect` equality `hold` between them. ``spec`` (an
+    MjSpec with hinges ``joints`` = (proximal, distal) and body ``distal_body``) replaces the 2-phalanx export,
+    e.g. the distal pair of an n-phalanx chain; ``ctrl`` and ``pose`` as :class:`FateSim`."""
     mj = _mujoco()
-    spec = mj.MjSpec.from_string(mjcf_string(design))
+    spec = mj.MjSpec.from_string(mjcf_string(design)) if spec is None else spec
     arm, damp = (x / SPEEDUP for x in settling(design))
-    cb = spec.body("distal_body").add_body(name="contact_body", pos=[0.5 * design.l2, 0, 0])
+    cb = spec.body(distal_body).add_body(name="contact_body", pos=[0.5 * design.l2, 0, 0])
     cb.add_joint(name="k2", type=mj.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
     cb.add_geom(name="contact_mark", type=mj.mjtGeom.mjGEOM_SPHERE, size=[0.01 * design.l1, 0, 0], contype=0,
                 conaffinity=0, rgba=[0.9, 0.2, 0.2, 1])
@@ -243,14 +250,15 @@ def fate_model(design: Design, settings: FateSettings = FateSettings()) -> FateS
     for j in spec.joints:
         per = 1 / design.l2 ** 2 if j.name == "k2" else 1.0  # a slide: kg and N·s/m on the phalanx's scale
         j.armature = arm * settings.mass_scale * per
-        j.damping = [damp * (1.0 if j.name == "theta1" else settings.damping_ratio) * per, 0, 0]
+        j.damping = [damp * (1.0 if j.name == joints[0] else settings.damping_ratio) * per, 0, 0]
     for g in spec.geoms:
         g.density = g.density * settings.mass_scale
     spec.geom("contact_mark").mass = 1e-3 * DENSITY * design.l1 ** 3 * settings.mass_scale
     model = spec.compile()
     model.site_sameframe[model.site("P").id] = 0
     t_max = T_MAX * max(1.0, settings.damping_ratio)
-    return FateSim(design, model, mj.MjData(model), settings, t_max, tau0 * max(1.0, 1 / settings.damping_ratio))
+    return FateSim(design, model, mj.MjData(model), settings, t_max, tau0 * max(1.0, 1 / settings.damping_ratio),
+                   joints[1], distal_body, ctrl, pose)
 
 
 def _hold_force(sim: FateSim) -> float:
@@ -259,7 +267,7 @@ def _hold_force(sim: FateSim) -> float:
     eq = m.equality("hold").id
     rows = np.flatnonzero((d.efc_type == _mujoco().mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == eq))
     f = d.efc_force[rows]  # on C (the phalanx) in world axes
-    R = d.xmat[m.body("distal_body").id].reshape(3, 3)
+    R = d.xmat[m.body(sim.distal_body).id].reshape(3, 3)
     return float(-R[:, 1] @ f)  # the phalanx line's normal +y points at the object
 
 
@@ -298,12 +306,12 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
     mj = _mujoco()
     m, d, des = sim.model, sim.data, sim.design
     mj.mj_resetData(m, d)
-    _set_pose(m, d, des, theta2)
-    jk, j2 = m.joint("k2").qposadr[0], m.joint("theta2").qposadr[0]
+    (sim.pose or (lambda m_, d_, t: _set_pose(m_, d_, des, t)))(m, d, theta2)
+    jk, j2 = m.joint("k2").qposadr[0], m.joint(sim.theta2_joint).qposadr[0]
     d.qpos[jk] = k2 - 0.5 * des.l2
     mj.mj_kinematics(m, d)
     m.site_pos[m.site("P").id] = d.site_xpos[m.site("C").id]
-    d.ctrl[0] = des.torque
+    d.ctrl[0] = des.torque if sim.ctrl is None else sim.ctrl
     mj.mj_forward(m, d)
     n = max(1, round(CHECK_S / m.opt.timestep))
     rest = _Rest()
@@ -313,7 +321,7 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
         mj.mj_step(m, d, nstep=n)
         th2, k2_now = float(d.qpos[j2]), float(d.qpos[jk]) + 0.5 * des.l2
         if k2_now >= des.l2:
-            fate = CLOSING if d.qvel[m.joint("theta2").dofadr[0]] > 0 else OPENING
+            fate = CLOSING if d.qvel[m.joint(sim.theta2_joint).dofadr[0]] > 0 else OPENING
             return fate, d.time, th2, k2_now, _hold_force(sim), None
         if rest.seen(d.time, float(np.abs(d.qvel).max())):
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * sim.tau / m.opt.timestep)))  # let a bounce die out
@@ -375,11 +383,12 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
 
 
 def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
-                settings: FateSettings = FateSettings(), progress=None) -> FateMap:
-    """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`)."""
+                settings: FateSettings = FateSettings(), progress=None, model=None) -> FateMap:
+    """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`); ``model``
+    (settings → FateSim) replaces :func:`fate_model`."""
 
     res = resolution or DEFAULT_RESOLUTION
-    sim = fate_model(design, settings)
+    sim = fate_model(design, settings) if model is None else model(settings)
     k2, th = fate_starts(design, n, seed)
     ana = classify(design, k2, th)
     edge = near_boundary(design, k2, th, res)

@@ -75,8 +75,9 @@ def test_a_pulling_phalanx_comes_away():
 
 
 def test_distal_pair_fates_in_mujoco(tmp_path, capsys):
-    """A full-circle three-phalanx tendon finger: its distal pair has all four fates; MuJoCo, with phalanges 1..n−2
-    as the palm and the distal contact held, reaches the fate map's fate on ≥ 98 % of 40 starts."""
+    """A full-circle three-phalanx tendon finger: its distal pair has three fates; MuJoCo, on the whole chain with
+    phalanges 1..n−2 fixed as the palm and the distal contact held, reaches the fate map's fate on ≥ 98 % of 40
+    starts."""
     import json
 
     from tests.test_cli import run
@@ -92,3 +93,27 @@ def test_distal_pair_fates_in_mujoco(tmp_path, capsys):
     assert rc == 0, err
     f = r["distal_pair_fates"]
     assert f["compared"] >= 30 and f["agreement_rules_hold"] >= 0.98
+
+
+def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
+    """The chain's fates against the pair's map, for n = 3 and 4: the same fate of every start (away from the map's
+    boundaries) whatever the held phalanges' angles, the damping ratio (×0.5) and the masses (×4), and the same as the pair's own 2-phalanx model;
+    every fate that occurs is reached."""
+    from synth.chain.analysis import distal_pair_design
+    from synth.sim.chain import chain_fate_model
+    from synth.sim.mujoco import FateSettings, fates_check
+
+    for d, at in ((ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.006, 0.002)), None, 0.3),
+                   [0.7, 0.9, 0.0]),
+                  (ChainDesign(Chain((0.05, 0.04, 0.03, 0.022)), ChainTendon((0.012, 0.01, 0.006, 0.002)), None, 0.3),
+                   [0.3, 0.5, 0.6, 0.0])):
+        pair, _ = distal_pair_design(d)
+        runs = [fates_check(pair, 24, 0, model=lambda s, a=a: chain_fate_model(d, s, at=a), settings=st)
+                for a, st in ((None, FateSettings()), (at, FateSettings()), (None, FateSettings(0.5, 1.0)),
+                              (None, FateSettings(1.0, 4.0)))]
+        runs.append(fates_check(pair, 24, 0))
+        seen = [r.to_dict()["confusion"] for r in runs]
+        assert all(c == seen[0] for c in seen), seen
+        assert all(r.agreement_rules_hold == 1.0 for r in runs)
+        reached = {a for a, row in seen[0].items() if row[a]}
+        assert {"stable", "closing_ejection", "opening_ejection"} <= reached
