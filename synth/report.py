@@ -78,6 +78,12 @@ def chain_summary(r: dict) -> str:
         L.append(f"distal pair (phalanges 1..{n - 2} held, the object on phalanx {n} only): mu* {pair['mu_star']:.4f} "
                  f"(closing-ejection {q['closing_ejection']:.4f}, opening-ejection {q['opening_ejection']:.4f}, "
                  f"never settles {q['never_settles']:.4f})")
+        e = pair["equilibrium_curve_max"]
+        L.append(f"  closing-ejection {'free' if pair['closing_ejection_free'] else 'possible'} (max e = "
+                 + ("-" if e is None else f"{fmt(e, 'length')} at theta{n} {fmt(pair['equilibrium_curve_max_theta'], 'angle')}")
+                 + f", l{n} = {fmt(pair['distal_length'], 'length')}); opening-ejection "
+                 + ("prevented by the limit" if pair["opening_ejection_prevented_by_limit"] else
+                    f"not prevented by a limit (theta{n}_min < 0 or none)"))
     else:
         L.append(f"distal pair mu*: not defined ({pair['not_defined']})")
     L.append("not covered for n phalanges: " + "; ".join(r["not_covered"]))

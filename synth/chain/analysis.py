@@ -21,7 +21,8 @@ NOT_COVERED = (
     "mu* and the grasp-state plane of the whole finger (with the object on the distal phalanx only, n - 1 joints "
     "are free: no one-degree-of-freedom path); given instead for the distal pair with phalanges 1..n-2 held "
     "(distal_pair), for tendon fingers without a spring at joint n-1",
-    "closing- and opening-ejection rules (paper section 4.2)",
+    "closing- and opening-ejection rules (paper section 4.2) of the whole finger; given for the distal pair "
+    "(e(theta_n) where f_(n-1) = 0)",
     "synth design with tolerances (synth robust)",
     "the design-review report (synth analyze --plot draws the figures, synth export the drawings)",
     "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only (on the whole chain, "
@@ -127,6 +128,7 @@ class DistalPair:
     closing_ejection: float
     opening_ejection: float
     never_settles: float
+    ejection: object = None  # synth.criteria.ejection.EjectionReport: the rules of paper section 4.2 for the pair
 
     def to_dict(self) -> dict:
         d = self.design
@@ -137,7 +139,11 @@ class DistalPair:
                 "mu_star": self.mu_star, "mu_star_parts": {"stable": self.mu_star,
                                                            "closing_ejection": self.closing_ejection,
                                                            "opening_ejection": self.opening_ejection,
-                                                           "never_settles": self.never_settles}}
+                                                           "never_settles": self.never_settles},
+                "closing_ejection_free": self.ejection.closing_ejection_free,
+                "equilibrium_curve_max": self.ejection.equilibrium_curve_max,
+                "equilibrium_curve_max_theta": self.ejection.equilibrium_curve_max_theta2,
+                "opening_ejection_prevented_by_limit": self.ejection.opening_ejection_prevented_by_limit}
 
 
 def distal_pair_design(design: ChainDesign):
@@ -163,6 +169,7 @@ def distal_pair_design(design: ChainDesign):
 
 def distal_pair(design: ChainDesign) -> tuple[DistalPair | None, str]:
     """μ* of the distal pair by the circle quadrature, or None and why it is not defined."""
+    from ..criteria.ejection import ejection_report
     from ..criteria.stability import mu_star_shares
 
     d, why = distal_pair_design(design)
@@ -171,7 +178,7 @@ def distal_pair(design: ChainDesign) -> tuple[DistalPair | None, str]:
     if not d.finger.limited and d.spring.ks > 0:
         return None, f"a spring at joint {design.n} needs that joint's limits"
     m = mu_star_shares(d)
-    return DistalPair(d, m.mu_star, m.closing_ejection, m.opening_ejection, m.never_settles), ""
+    return DistalPair(d, m.mu_star, m.closing_ejection, m.opening_ejection, m.never_settles, ejection_report(d)), ""
 
 
 @dataclass(frozen=True)

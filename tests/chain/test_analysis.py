@@ -110,6 +110,31 @@ def test_distal_pair_statics_are_eq2_of_the_pair():
             assert f[-2:] == pytest.approx([float(f1), float(f2)], rel=1e-12, abs=1e-12)
 
 
+def test_distal_pair_ejection_rules_from_the_chains_own_forces():
+    """The distal pair's equilibrium curve: at each θ_n, the k_n where the chain's f_{n−1} = 0, found with brentq on
+    the chain's forces (no 2-phalanx code), peaks at the reported max e; closing-ejection is free iff that peak is
+    below l_n, and opening-ejection is prevented iff joint n's limit starts at ≥ 0."""
+    from scipy.optimize import brentq
+
+    from synth.chain.analysis import distal_pair
+
+    for r, lim, free in (((0.012, 0.006, 0.002), ((0.0, 1.5), (0.0, 1.5)), True),
+                         ((0.012, 0.008, 0.006), ((0.0, 1.5), (-0.3, 1.5)), False)):
+        d = ChainDesign(Chain((0.045, 0.03, 0.022), lim), ChainTendon(r), None, 0.3)
+        pair, why = distal_pair(d)
+        assert pair is not None, why
+        peak = 0.0
+        for t in np.linspace(lim[1][0], lim[1][1], 301):
+            def f_prox(kn, t=t):
+                return d.forces(np.array([0.02, 0.015, kn]), np.array([0.0, 0.4, t]))[1]
+            if f_prox(1e-6) * f_prox(1.0) < 0:
+                peak = max(peak, brentq(f_prox, 1e-6, 1.0, xtol=1e-12))
+        out = pair.to_dict()
+        assert out["equilibrium_curve_max"] == pytest.approx(peak, rel=1e-4)
+        assert out["closing_ejection_free"] is free is (peak < 0.022)
+        assert out["opening_ejection_prevented_by_limit"] is (lim[1][0] >= 0)
+
+
 def test_distal_pair_is_refused_where_it_is_not_defined():
     from synth.chain.analysis import distal_pair_design
 
