@@ -47,12 +47,18 @@ def _analyze_chain(args, root) -> int:
     from .report import chain_summary
 
     if args.report is not None:
-        raise InputError("--report", args.report, "is not available yet for a finger of n phalanges",
-                         "use --plot DIR for the figures, or --json (README \"Fingers of n phalanges\")")
+        if not args.report.lower().endswith(".pdf"):
+            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
+        out_file(args.report, "--report")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     inp = chain_from(root)
     res = analyze_chain(inp.design, inp.contacts, inp.box)
     report = res.to_dict()
+    if args.report is not None:
+        from .report import chain_checks
+
+        report["report"] = _chain_report(res, report, Path(args.file).name, args.report, chain_checks(report),
+                                         f"{inp.design.n}-phalanx {inp.design.transmission.kind} finger")
     if plot_dir is not None:
         from .plots import chain_figures, save
 
@@ -61,6 +67,18 @@ def _analyze_chain(args, root) -> int:
                            str(save(box, plot_dir / f"chain_box.{args.format}"))]
     print(dumps(report) if args.json else chain_summary(report))
     return 0
+
+
+def _chain_report(analysis, js: dict, title: str, path, checks, verdict: str) -> str:
+    """The design-review PDF of an n-phalanx finger (plots.chain_report_pdf) from its analysis and JSON."""
+    import datetime
+
+    from . import __version__
+    from .plots import chain_report_pdf
+    from .report import chain_key_numbers
+
+    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
+    return str(chain_report_pdf(analysis, chain_key_numbers(js), title, path, checks, js["not_covered"], meta))
 
 
 def _design(args) -> int:
@@ -133,16 +151,28 @@ def _design_chain(args) -> int:
     from .files.chain_file import load_chain_requirements
     from .report import chain_design_summary
 
-    for flag in ("out", "report", "plot", "scheduler"):
+    for flag in ("out", "plot", "scheduler"):
         if getattr(args, flag, None) is not None:
             raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
                              "run synth design FILE or --json (README \"Fingers of n phalanges\")")
     if args.simulate:
         raise InputError("--simulate", True, "is not available yet for a finger of n phalanges",
                          "write the design found into a finger file and run synth simulate on it")
+    if args.report is not None:
+        if not args.report.lower().endswith(".pdf"):
+            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
+        out_file(args.report, "--report")
     req = load_chain_requirements(args.file)
     out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
-    print(dumps(out.to_dict()) if args.json else chain_design_summary(out.to_dict()))
+    js = out.to_dict()
+    if args.report is not None and out.design is not None:
+        from .chain.analysis import analyze_chain
+
+        a = analyze_chain(out.design, req.targets)
+        checks = [(k, c.met, f"{c.value:.4g}", f"{c.comparison} {c.bound:g}") for k, c in out.checks.items()]
+        js["report"] = _chain_report(a, a.to_dict(), f"{Path(args.file).name}: the design found", args.report,
+                                     checks, "meets every requirement" if out.success else f"FAILS: {out.message}")
+    print(dumps(js) if args.json else chain_design_summary(js))
     if not out.success:
         print(f"synth: {out.message}", file=sys.stderr)
     return 0 if out.success else 1

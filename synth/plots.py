@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Arc, Circle, Patch
 from matplotlib.ticker import MaxNLocator
 
+from .chain.analysis import held_phalanges
 from .criteria.ejection import theta2_samples
 from .criteria.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane, mu_star_shares
 from .export.sketch import finger_sketch
@@ -194,7 +195,7 @@ def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int 
     p = grasp_state_plane(design, resolution)
     th, k2 = np.degrees(p.theta2), p.k2 / design.l2
     ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest",
-                  gid="fates")
+                  gid="fates", rasterized=True)  # a vector mesh of 14,400 cells takes 3 s to write to a PDF
     ax.plot(np.degrees(p.equilibrium_theta2), p.equilibrium_k2 / design.l2, ".", ms=1.5, color="navy",
             gid="equilibrium_curve")
     ax.plot([], [], "-", color="navy", lw=2, label="equilibrium curve f1 = 0")
@@ -570,39 +571,55 @@ def chain_figures(analysis) -> tuple:
     """An n-phalanx finger (a ChainAnalysis): the chain at each contact with every phalanx force drawn as an arrow
     along its normal (red where it would pull), and the box's loss of contact per phalanx."""
     d = analysis.design
-    L = np.asarray(d.chain.lengths)
     m = max(1, len(analysis.contacts))
     fig = Figure(figsize=(4.2 * min(m, 3), 4.0 * ((m + 2) // 3)))
-    fmax = max([abs(f) for c in analysis.contacts for f in c.forces] or [1.0])
-    scale = 0.22 * L.sum() / fmax  # the longest arrow: 22 % of the finger's length
+    scale = _arrow_scale(analysis)
     for j, c in enumerate(analysis.contacts):
-        ax = fig.add_subplot((m + 2) // 3, min(m, 3), j + 1)
-        phi = np.cumsum(c.theta)
-        u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        O = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * u, axis=0)])
-        ax.plot(MM * O[:, 0], MM * O[:, 1], "-", color="0.35", lw=4, solid_capstyle="round", zorder=1)
-        ax.plot(MM * O[:-1, 0], MM * O[:-1, 1], "o", ms=6, mfc="white", mec="0.2", zorder=2)
-        for i, (k, f) in enumerate(zip(c.k, c.forces)):
-            P = O[i] + k * u[i]
-            nrm = np.array([-u[i][1], u[i][0]])
-            start = P + nrm * scale * abs(f)
-            col = "tab:blue" if f > 0 else "tab:red"
-            ax.annotate("", xy=MM * P, xytext=MM * start,
-                        arrowprops={"arrowstyle": "-|>", "color": col, "lw": 1.6, "shrinkA": 0, "shrinkB": 0})
-            ax.annotate(f"f{i + 1} = {f:.3g} N", MM * start, textcoords="offset points", xytext=tuple(6 * nrm),
-                        fontsize=8, color=col, ha="center", va="bottom" if nrm[1] >= 0 else "top")
-        ax.set_aspect("equal")
-        ax.margins(0.25)
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
-        ax.set_title(f"contact {j}: isotropy error {c.isotropy_error:.3g} N")
-        ax.grid(alpha=0.3)
+        draw_chain_contact(fig.add_subplot((m + 2) // 3, min(m, 3), j + 1), d, c, scale, j)
     fig.suptitle(f"{d.n}-phalanx {d.transmission.kind} finger at its contacts (blue: pushes; red: would pull)",
                  fontsize=10)
     fig.tight_layout()
     box = Figure(figsize=(6.0, 3.4))
-    ax = box.add_subplot(1, 1, 1)
-    b = analysis.box
+    draw_chain_box(box.add_subplot(1, 1, 1), analysis)
+    return fig, box
+
+
+def _arrow_scale(analysis) -> float:
+    """[m/N]: the longest force arrow is 22 % of the finger's length."""
+    fmax = max([abs(f) for c in analysis.contacts for f in c.forces] or [1.0])
+    return 0.22 * sum(analysis.design.chain.lengths) / fmax
+
+
+def draw_chain_contact(ax, d, c, scale: float, j: int) -> None:
+    """The chain at contact ``j`` (a ContactResult), each force f_i as an arrow along phalanx i's normal, ``scale``
+    [m/N] long (blue: pushes; red: would pull), the forces in the title."""
+    L = np.asarray(d.chain.lengths)
+    phi = np.cumsum(c.theta)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    O = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * u, axis=0)])
+    ax.plot(MM * O[:, 0], MM * O[:, 1], "-", color="0.35", lw=4, solid_capstyle="round", zorder=1)
+    ax.plot(MM * O[:-1, 0], MM * O[:-1, 1], "o", ms=6, mfc="white", mec="0.2", zorder=2)
+    for i, (k, f) in enumerate(zip(c.k, c.forces)):
+        P = O[i] + k * u[i]
+        nrm = np.array([-u[i][1], u[i][0]])
+        start = P + nrm * scale * abs(f)
+        col = "tab:blue" if f > 0 else "tab:red"
+        ax.annotate("", xy=MM * P, xytext=MM * start,
+                    arrowprops={"arrowstyle": "-|>", "color": col, "lw": 1.6, "shrinkA": 0, "shrinkB": 0})
+        ax.annotate(f"f{i + 1}", MM * start, textcoords="offset points", xytext=tuple(6 * nrm), fontsize=8,
+                    color=col, ha="center", va="bottom" if nrm[1] >= 0 else "top")
+    ax.set_aspect("equal")
+    ax.margins(0.25)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(f"contact {j}: " + ", ".join(f"f{i + 1} = {f:.3g}" for i, f in enumerate(c.forces)) + " N\n"
+                 f"isotropy error {c.isotropy_error:.3g} N", fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def draw_chain_box(ax, analysis) -> None:
+    """Bars per phalanx: the share of the κ box where its force is ≤ 0, and where it is the first to lose contact."""
+    d, b = analysis.design, analysis.box
     x = np.arange(1, d.n + 1)
     ax.bar(x - 0.2, 100 * np.asarray(b.loses_contact), 0.4, label="force ≤ 0", color="tab:red")
     ax.bar(x + 0.2, 100 * np.asarray(b.first_to_lose), 0.4, label="first (nearest the palm) with force ≤ 0",
@@ -613,4 +630,60 @@ def chain_figures(analysis) -> tuple:
                  f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}", fontsize=9)
     _outside_legend(ax)
     ax.grid(axis="y", alpha=0.3)
-    return fig, box
+
+
+@styled
+def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "") -> Path:
+    """A design-review report of an n-phalanx finger (a ChainAnalysis; A4): the key numbers with what each means,
+    the checks met or not, what is not covered for n phalanges; the chain at each contact with its forces; the
+    box's loss of contact; the distal pair's grasp-state plane where it is defined."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    def write(tmp):
+        with PdfPages(tmp) as pdf:
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
+            fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
+            y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, (0.25, 0.22, 0.4))
+            fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
+            ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
+            y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
+                            [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
+                            colours=[("k", c, "k", "k") for c in ok])
+            if notes:
+                fig.text(0.07, y - 0.012, "not covered for n phalanges", fontsize=10, va="top", fontweight="bold")
+                _rows_block(fig, y - 0.035, None, [(f"- {w}",) for w in notes], (0.87,))
+            pdf.savefig(fig)
+            scale, cs = _arrow_scale(analysis), analysis.contacts
+            for start in range(0, len(cs), 6):  # the chain at every contact, six a page
+                fig = Figure(figsize=(8.27, 11.69))
+                fig.text(0.07, 0.965, f"{title}: the finger at each contact (blue: pushes; red: would pull)",
+                         fontsize=11, va="top")
+                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
+                                                       "hspace": 0.35, "wspace": 0.25})
+                for k, ax in enumerate(axes.flat):
+                    if start + k < len(cs):
+                        draw_chain_contact(ax, analysis.design, cs[start + k], scale, start + k)
+                        ax.tick_params(labelsize=6.5)
+                    else:
+                        ax.axis("off")
+                pdf.savefig(fig)
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
+            if analysis.box is not None:
+                draw_chain_box(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="chain_box"), analysis)
+            pair = analysis.distal_pair
+            if pair is not None:
+                ax = fig.add_axes([0.1, 0.15, 0.55, 0.33], gid="grasp_state_plane")
+                handles = draw_grasp_state_plane(ax, pair.design)
+                n = analysis.design.n
+                ax.set_title(f"distal pair: phalanges {n - 1} and {n}, {held_phalanges(n)} held\n" + ax.get_title(),
+                             fontsize=8)
+                ax.set_xlabel(f"θ{n} [deg] (the pair's θ2)")
+                ax.set_ylabel(f"k{n} / l{n} (the pair's k2/l2)")
+                _outside_legend(ax, handles=handles, fontsize=6.5)
+                fig.text(0.1, 0.08, CAPTION, fontsize=7, va="top")
+            pdf.savefig(fig)
+
+    path = Path(path)
+    return atomic(path, write)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+from .chain.analysis import held_phalanges
 from .criteria.interference import LINK_NAMES
 from .errors import SynthError
 from .parameters import BY_NAME, design_dict
@@ -75,7 +76,7 @@ def chain_summary(r: dict) -> str:
     L.append("")
     if "mu_star" in pair:
         q = pair["mu_star_parts"]
-        L.append(f"distal pair (phalanges 1..{n - 2} held, the object on phalanx {n} only): mu* {pair['mu_star']:.4f} "
+        L.append(f"distal pair ({held_phalanges(n)} held, the object on phalanx {n} only): mu* {pair['mu_star']:.4f} "
                  f"(closing-ejection {q['closing_ejection']:.4f}, opening-ejection {q['opening_ejection']:.4f}, "
                  f"never settles {q['never_settles']:.4f})")
         e = pair["equilibrium_curve_max"]
@@ -88,6 +89,57 @@ def chain_summary(r: dict) -> str:
         L.append(f"distal pair mu*: not defined ({pair['not_defined']})")
     L.append("not covered for n phalanges: " + "; ".join(r["not_covered"]))
     return "\n".join(L)
+
+
+def chain_key_numbers(r: dict) -> list[tuple[str, str, str]]:
+    """(name, value, what it means) rows of an n-phalanx finger's report, in display units, from its JSON."""
+    d = r["design"]
+    n = d["phalanges"]
+    rows = [("phalanges n", str(n), "joint 1 at the palm"),
+            ("lengths l1..ln", ", ".join(fmt(x, "length") for x in d["lengths"]), "palm side first")]
+    if d["transmission"] == "tendon":
+        rows.append(("pulley radii r1..rn", ", ".join(fmt(x, "length") for x in d["pulley_radii"]),
+                     "one tendon; c_i = r_i/r1"))
+    else:
+        for i, s in enumerate(d["stages"]):
+            rows.append((f"stage {i + 1} a, b, c, psi", f"{fmt(s['crank_length'], 'length')}, "
+                         f"{fmt(s['coupler_length'], 'length')}, {fmt(s['output_length'], 'length')}, "
+                         f"{fmt(s['output_angle'], 'angle')}", f"four-bar on phalanx {i + 1}, drives joint {i + 2}, "
+                         f"{s['assembly_mode']}"))
+    if any(d["spring_stiffness"]) or d["joint1"]["spring_stiffness"] > 0:
+        ks = [d["joint1"]["spring_stiffness"], *d["spring_stiffness"]]
+        rows.append(("springs ks1..ksn", ", ".join(fmt(x, "stiffness") for x in ks), "torsion springs, per joint"))
+    rows.append(("actuation torque Ta", fmt(d["actuation_torque"], "torque"), "at joint 1"))
+    for i, c in enumerate(r["contacts"]):
+        kap = "-" if c["kappa"] is None else f"{c['kappa']:.3g}"
+        rows.append((f"contact {i}", ", ".join(f"{f:.4g}" for f in c["forces"]) + " N",
+                     f"f1..fn; isotropy error {c['isotropy_error']:.3g} N, kappa {kap}"))
+    b = r.get("box")
+    if b is not None:
+        rows.append(("box (15): every force > 0", f"{100 * b['all_positive']:.1f} %", f"of {b['points']} situations"))
+        if b["kappa_mean"] is not None:
+            rows.append(("kappa max / mean", f"{b['kappa_max']:.3g} / {b['kappa_mean']:.3g}",
+                         "(max f - min f)/f_n where every force > 0; 0 = isotropic"))
+    p = r["distal_pair"]
+    if "mu_star" in p:
+        rows.append(("distal pair mu*", f"{p['mu_star']:.4f}", f"{held_phalanges(n)} held, the object on phalanx "
+                     f"{n} only: stable share of its grasp-state plane"))
+    return rows
+
+
+def chain_checks(r: dict) -> list[tuple[str, bool, str, str]]:
+    """(check, met, value, bound) of an n-phalanx finger's analysis: each contact held (every force > 0) and the
+    distal pair's ejection rules."""
+    out = [(f"contact {i}: every force > 0", min(c["forces"]) > 0, f"min {min(c['forces']):.4g} N", "> 0 N")
+           for i, c in enumerate(r["contacts"])]
+    p, n = r["distal_pair"], r["design"]["phalanges"]
+    if "mu_star" in p:
+        e = p["equilibrium_curve_max"]
+        out.append(("distal pair closing-ejection free", p["closing_ejection_free"], "-" if e is None else
+                    fmt(e, "length"), f"< l{n} = {fmt(p['distal_length'], 'length')}"))
+        out.append(("distal pair opening-ejection prevented", p["opening_ejection_prevented_by_limit"],
+                    "-" if p["theta_limits"] is None else fmt(p["theta_limits"][0], "angle"), f"theta{n}_min >= 0"))
+    return out
 
 
 def chain_design_summary(r: dict) -> str:

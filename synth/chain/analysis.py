@@ -24,7 +24,6 @@ NOT_COVERED = (
     "closing- and opening-ejection rules (paper section 4.2) of the whole finger; given for the distal pair "
     "(e(theta_n) where f_(n-1) = 0)",
     "synth design with tolerances (synth robust)",
-    "the design-review report (synth analyze --plot draws the figures, synth export the drawings)",
     "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only (on the whole chain, "
     "phalanges 1..n-2 fixed)",
 )
@@ -144,6 +143,11 @@ class DistalPair:
                 "equilibrium_curve_max": self.ejection.equilibrium_curve_max,
                 "equilibrium_curve_max_theta": self.ejection.equilibrium_curve_max_theta2,
                 "opening_ejection_prevented_by_limit": self.ejection.opening_ejection_prevented_by_limit}
+
+
+def held_phalanges(n: int) -> str:
+    """Phalanges 1..n−2, which the distal pair holds, in words."""
+    return "phalanx 1" if n == 3 else f"phalanges 1..{n - 2}"
 
 
 def distal_pair_design(design: ChainDesign):

@@ -125,8 +125,7 @@ def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
 
 
 def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
-    for args in (["robust", TENDON],
-                 ["analyze", TENDON, "--report", tmp_path / "r.pdf"], ["simulate", TENDON, "--grasp"],
+    for args in (["robust", TENDON], ["simulate", TENDON, "--grasp"],
                  ["atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at"]):
         rc, _, err = run(capsys, *args)
         assert rc == 2 and "n phalanges" in err, (args, err)
@@ -185,3 +184,41 @@ def test_requirement_commands_that_do_not_take_n_phalanges_say_so(capsys):
     design = ROOT / "problems/three_phalanx_design.toml"
     rc, _, err = run(capsys, "pareto", design, "--objectives", "isotropy_error,length")
     assert rc == 2 and err.startswith("synth: error: parameters.lengths") and "n phalanges" in err
+
+
+def test_a_design_review_report_of_n_phalanges(tmp_path, capsys):
+    """`synth analyze --report` on a 3-phalanx file: A4 pages with the key numbers (each contact's forces as in the
+    JSON), the checks, what is not covered, the chain at each contact, the box and the distal pair's plane; no run
+    of text over another. A phalanx that would pull fails its check."""
+    from tests.test_plots import _overlapping, _pdf_text
+
+    rc, out, err = run(capsys, "analyze", TENDON, "--report", tmp_path / "r.pdf", "--json")
+    assert rc == 0, err
+    r = json.loads(out)
+    pages = _pdf_text(tmp_path / "r.pdf")
+    assert len(pages) == 3
+    first = pages[0][0]
+    for word in ("three_phalanx_tendon.toml", "pulley radii r1..rn", "distal pair mu*", "checks",
+                 "contact 0: every force > 0", "distal pair closing-ejection free", "not covered for n phalanges"):
+        assert word in first, word
+    assert ", ".join(f"{f:.4g}" for f in r["contacts"][1]["forces"]) + " N" in first
+    assert "contact 1: f1 = " in pages[1][0] and "distal pair: phalanges 2 and 3, phalanx 1 held" in pages[2][0]
+    assert not _overlapping(pages[0][1]), _overlapping(pages[0][1])[:3]
+    p = tmp_path / "pull.toml"
+    p.write_text(BASE.replace('pulley_radii = ["12 mm", "5 mm", "1 mm"]', 'pulley_radii = ["12 mm", "4 mm", "6 mm"]'))
+    rc, out, err = run(capsys, "analyze", p, "--report", tmp_path / "p.pdf", "--json")
+    r = json.loads(out)
+    assert rc == 0 and min(r["contacts"][0]["forces"]) <= 0
+    assert "contact 0: every force > 0 NO" in _pdf_text(tmp_path / "p.pdf")[0][0].replace("\r\n", " ")
+
+
+def test_design_report_of_n_phalanges(tmp_path, capsys):
+    from tests.test_plots import _pdf_text
+
+    rc, out, err = run(capsys, "design", ROOT / "problems/three_phalanx_design.toml", "--report", tmp_path / "d.pdf",
+                       "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["report"] == str(tmp_path / "d.pdf"), err
+    first = _pdf_text(tmp_path / "d.pdf")[0][0]
+    assert "the design found" in first and "meets every requirement" in first
+    assert all(k in first for k in r["verification"]["requirements"])
