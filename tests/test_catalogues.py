@@ -92,6 +92,7 @@ def small_tendon(tmp_path, teeth, k1, k2, th):
     return load_requirements(p)
 
 
+@pytest.mark.slow
 @settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(teeth=st.lists(st.integers(16, 80), min_size=3, max_size=9, unique=True),
        k1=st.floats(10, 50), k2=st.floats(8, 35), th=st.floats(10, 85))
@@ -165,6 +166,7 @@ def test_rounding_example_avoids_closing_ejection(capsys):
     assert l2 <= a_near * l1 / (1 - a_near)  # and fails for the nearest pair
 
 
+@pytest.mark.slow
 def test_output_angle_in_whole_degrees(tmp_path):
     """ψ discrete (step = 1 deg): branch and bound equals enumeration over a, c and ψ."""
     from dataclasses import replace

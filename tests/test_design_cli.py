@@ -199,6 +199,7 @@ def verify_ok(req, x):
     return verify(req, x).ok
 
 
+@pytest.mark.slow
 def test_min_mu_star_is_met_by_the_exact_mu_star(tmp_path, capsys):
     """A tendon finger over the full circle, μ* ≥ 0.4 required (the paper's Fig. 7 reaches ~0.46)."""
     from synth.criteria.stability import mu_star

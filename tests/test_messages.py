@@ -160,6 +160,7 @@ def test_checks_read_as_sentences_and_the_objective_is_also_in_si(capsys):
                                    "value": res["verification"]["isotropy_error"], "unit": "N"}
 
 
+@pytest.mark.slow
 def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp_path, capsys):
     from synth.report import _bound_advice
 

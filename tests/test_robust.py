@@ -106,6 +106,7 @@ def test_normal_tolerances_stay_in_the_box_with_sigma_a_third_of_the_band(tmp_pa
     assert np.mean(x) == pytest.approx(3e-3, abs=5e-6)
 
 
+@pytest.mark.slow
 def test_robust_cli_json_text_and_plots(tmp_path, capsys):
     rc, out, err = run(capsys, "robust", LINKAGE, "--samples", "256", "--json", "--plot", tmp_path, "--format", "svg")
     assert rc == 0, err
@@ -319,7 +320,7 @@ def test_robust_synthesis_keeps_min_mu_star_at_the_corners(tmp_path, capsys):
     assert rc == 0 and a0 > a + 0.005 and mu(a0 + 0.01) < 0.9 - 1e-3
 
 
-@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), 2])
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
 def test_monte_carlo_on_dask_gives_the_local_result(workers):
     """μ* of the samples on a dask.distributed cluster, batches at most IN_FLIGHT ahead: the same numbers as here,
     whatever the number of workers."""

@@ -125,7 +125,7 @@ def test_distal_pair_ejection_rules_from_the_chains_own_forces():
         assert pair is not None, why
         peak = 0.0
         for t in np.linspace(lim[1][0], lim[1][1], 301):
-            def f_prox(kn, t=t):
+            def f_prox(kn, t=t, d=d):
                 return d.forces(np.array([0.02, 0.015, kn]), np.array([0.0, 0.4, t]))[1]
             if f_prox(1e-6) * f_prox(1.0) < 0:
                 peak = max(peak, brentq(f_prox, 1e-6, 1.0, xtol=1e-12))

@@ -108,7 +108,7 @@ def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
                   (ChainDesign(Chain((0.05, 0.04, 0.03, 0.022)), ChainTendon((0.012, 0.01, 0.006, 0.002)), None, 0.3),
                    [0.3, 0.5, 0.6, 0.0])):
         pair, _ = distal_pair_design(d)
-        runs = [fates_check(pair, 24, 0, model=lambda s, a=a: chain_fate_model(d, s, at=a), settings=st)
+        runs = [fates_check(pair, 24, 0, model=lambda s, a=a, d=d: chain_fate_model(d, s, at=a), settings=st)
                 for a, st in ((None, FateSettings()), (at, FateSettings()), (None, FateSettings(0.5, 1.0)),
                               (None, FateSettings(1.0, 4.0)))]
         runs.append(fates_check(pair, 24, 0))

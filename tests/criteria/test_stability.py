@@ -58,7 +58,8 @@ def test_converges(name):
     assert errs[2] <= errs[0] + 1e-4
 
 
-@pytest.mark.parametrize("name", CASES)
+@pytest.mark.parametrize("name", [pytest.param(c, marks=pytest.mark.slow) if c in ("soft", "linkage_full") else c
+                                  for c in CASES])
 def test_fates_match_step_by_step_integration(name):
     """Independent check: RK4 integration of every start of a coarse grid reaches the same fate."""
     d = CASES[name]
