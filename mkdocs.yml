@@ -1,5 +1,5 @@
 site_name: synth
-site_description: Optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin)
+site_description: Optimal design of underactuated fingers of 2 or more phalanges (Birglen & Gosselin)
 docs_dir: docs
 site_dir: site
 strict: true
@@ -8,6 +8,7 @@ nav:
   - Python API: python.md
   - API reference: reference.md
   - CLI reference: cli.md
+  - Fingers of n phalanges: chain.md
   - Studio: studio.md
   - Conventions: conventions.md
 plugins:
