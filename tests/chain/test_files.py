@@ -63,6 +63,8 @@ theta = ["40 deg", "30 deg"]
      'lengths = ["45 mm", "30 mm", "22 mm"]\nlimits = [["0 deg", "30 deg"], ["0 deg", "90 deg"]]', "contacts[0].theta[0]"),
     ('type = "tendon"', 'type = "tendon"\npuley_radii = 1', "transmission.puley_radii"),
     ('[[contacts]]', '[springs]\nstiffness = ["1 N*mm/rad"]\n[[contacts]]', "springs.stiffness"),
+    ('[[contacts]]', '[springs]\nstiffness = ["1 N*mm/rad", "0 N*mm/rad", "1 N*mm/rad"]\nneutral_angle = ["0 deg", '
+     '"0 deg"]\n[[contacts]]', "springs.neutral_angle"),
 ])
 def test_bad_input_exits_2_naming_the_field(tmp_path, capsys, old, new, field):
     p = tmp_path / "f.toml"
