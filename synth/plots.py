@@ -393,6 +393,24 @@ def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=N
     return y
 
 
+def _summary_page(title: str, meta: str, rows, widths, checks, heading: str, lines) -> Figure:
+    """A report's first page (A4): the title, ``meta``, the key numbers (name, value, what it means) in columns of
+    ``widths``, the checks met (green) or not (red), and ``lines`` under ``heading`` if any."""
+    fig = Figure(figsize=(8.27, 11.69))
+    fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
+    fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
+    y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, widths)
+    fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
+    ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
+    y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
+                    [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
+                    colours=[("k", c, "k", "k") for c in ok])
+    if lines:
+        fig.text(0.07, y - 0.012, heading, fontsize=10, va="top", fontweight="bold")
+        _rows_block(fig, y - 0.035, None, [(w,) for w in lines], (0.87,))
+    return fig
+
+
 @styled
 def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), meta: str = "",
                bounds: tuple[float | None, float | None] = (None, None)) -> Path:
@@ -406,19 +424,7 @@ def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), 
 
     def write(tmp):
         with PdfPages(tmp) as pdf:
-            fig = Figure(figsize=(8.27, 11.69))
-            fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
-            fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
-            y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, (0.22, 0.2, 0.45))
-            fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
-            ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
-            y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
-                            [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
-                            colours=[("k", c, "k", "k") for c in ok])
-            if warnings:
-                fig.text(0.07, y - 0.012, "warnings", fontsize=10, va="top", fontweight="bold")
-                _rows_block(fig, y - 0.035, None, [(w,) for w in warnings], (0.87,))
-            pdf.savefig(fig)
+            pdf.savefig(_summary_page(title, meta, rows, (0.22, 0.2, 0.45), checks, "warnings", warnings))
             for start in range(0, len(contacts) or 1, 6):  # the finger at every contact and object, six a page
                 fig = Figure(figsize=(8.27, 11.69))
                 fig.text(0.07, 0.965, f"{title}: the finger at each contact", fontsize=11, va="top")
@@ -641,19 +647,8 @@ def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), no
 
     def write(tmp):
         with PdfPages(tmp) as pdf:
-            fig = Figure(figsize=(8.27, 11.69))
-            fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
-            fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
-            y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, (0.25, 0.22, 0.4))
-            fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
-            ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
-            y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
-                            [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
-                            colours=[("k", c, "k", "k") for c in ok])
-            if notes:
-                fig.text(0.07, y - 0.012, "not covered for n phalanges", fontsize=10, va="top", fontweight="bold")
-                _rows_block(fig, y - 0.035, None, [(f"- {w}",) for w in notes], (0.87,))
-            pdf.savefig(fig)
+            pdf.savefig(_summary_page(title, meta, rows, (0.25, 0.22, 0.4), checks, "not covered for n phalanges",
+                                      [f"- {w}" for w in notes]))
             scale, cs = _arrow_scale(analysis), analysis.contacts
             for start in range(0, len(cs), 6):  # the chain at every contact, six a page
                 fig = Figure(figsize=(8.27, 11.69))

@@ -198,28 +198,32 @@ def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys, monkey
         assert rc == rc_want and (rc == 0 or "joint range" in err), err
 
 
-def _small_catalogue(tmp_path):
+def _small_catalogue_design(tmp_path, capsys, monkeypatch):
+    """`synth design --json` on the catalogue example narrowed to 5·3·2·4 = 120 choices (2 starts): its JSON and
+    requirements."""
+    from synth.chain import synthesis
+    from synth.files.chain_file import load_chain_requirements
+
     text = (ROOT / "problems/three_phalanx_catalogue_design.toml").read_text()
     p = tmp_path / "r.toml"
     p.write_text(text.replace('min = "15 mm", max = "45 mm"', 'min = "16 mm", max = "25 mm"')
                  .replace('min = "30 mm", max = "70 mm"', 'min = "40 mm", max = "50 mm"')
                  .replace('min = "10 mm", max = "35 mm"', 'min = "28 mm", max = "32 mm"')
                  .replace('min = "15 mm", max = "50 mm"', 'min = "20 mm", max = "30 mm"'))
-    return p
+    monkeypatch.setattr(synthesis, "STARTS", 2)
+    rc, out, err = run(capsys, "design", p, "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["success"], err
+    return r, load_chain_requirements(p)
 
 
 def test_catalogue_cascade_picks_verified_parts(tmp_path, capsys, monkeypatch):
     """Catalogue lengths in a cascade: every picked length is a part of its catalogue (R20, within its min and max),
     named in the output, and the design meets every requirement by the analysis."""
     from synth.chain import synthesis
-    from synth.files.chain_file import load_chain_requirements
+    from synth.report import chain_design_summary
 
-    monkeypatch.setattr(synthesis, "STARTS", 2)
-    p = _small_catalogue(tmp_path)
-    rc, out, err = run(capsys, "design", p, "--json")
-    r = json.loads(out)
-    assert rc == 0 and r["success"], err
-    req = load_chain_requirements(p)
+    r, req = _small_catalogue_design(tmp_path, capsys, monkeypatch)
     free = req.free()
     for m in synthesis._CascadeNLP(req).catalogued():
         i, j = free[m]
@@ -228,8 +232,6 @@ def test_catalogue_cascade_picks_verified_parts(tmp_path, capsys, monkeypatch):
         assert v in sp.values and r["parts"][f"transmission.stages[{i}].{synthesis.STAGE_NAMES[j]}"] == \
             sp.parts[sp.values.index(v)]
     assert len(r["parts"]) == 4 and all(c["met"] for c in r["verification"]["requirements"].values())
-    from synth.report import chain_design_summary
-
     assert "parts   stages[0].crank_length R20-" in chain_design_summary(r)
 
 
@@ -241,14 +243,8 @@ def test_catalogue_cascade_branch_and_bound_equals_every_choice(tmp_path, capsys
     import itertools
 
     from synth.chain import synthesis
-    from synth.files.chain_file import load_chain_requirements
 
-    monkeypatch.setattr(synthesis, "STARTS", 2)
-    p = _small_catalogue(tmp_path)
-    rc, out, err = run(capsys, "design", p, "--json")
-    r = json.loads(out)
-    assert rc == 0 and r["success"], err
-    req = load_chain_requirements(p)
+    r, req = _small_catalogue_design(tmp_path, capsys, monkeypatch)
     nlp = synthesis._CascadeNLP(req)
     cats, free = nlp.catalogued(), req.free()
     values = [req.spec(*free[m]).values for m in cats]
