@@ -24,7 +24,7 @@ class InputError(SynthError, ValueError):
     def __init__(self, field: str, value, problem: str, fix: str = ""):
         self.field, self.value, self.problem, self.fix = field, value, problem, fix
         field = field if len(field) <= 120 else field[:100] + "..."
-        msg = f"{field} = {_SHORT.repr(value)}: {problem}"
+        msg = f"{field}: {problem}" if value is None else f"{field} = {_SHORT.repr(value)}: {problem}"  # None: absent
         super().__init__(msg + (f"; {fix}" if fix else ""))
 
 

@@ -103,8 +103,8 @@ class Chain:
         bad = ~((k > 0) & (k <= L * (1 + 1e-12)))
         if bad.any():
             i = int(np.argwhere(bad)[0][-1])
-            raise InputError(f"{field_name}.k[{i}]", float(k[..., i].flat[0]),
-                             f"must lie on phalanx {i + 1}: 0 < k <= {self.lengths[i]:g} m", "move the contact")
+            raise InputError(f"{field_name}.k[{i}]", f"{1e3 * float(k[..., i].flat[0]):.4g} mm",
+                             f"must lie on phalanx {i + 1}: 0 < k <= {1e3 * self.lengths[i]:.4g} mm", "move the contact")
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 proximal_length / distal_length. Every error names the field, the value and the fix (exit code 2)."""
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 
@@ -15,13 +16,15 @@ from ..finger import in_arcs
 from ..transmissions import Linkage
 from .finger_file import parse_actuation
 from .objects import parse_cylinder
-from .toml import Section, read_toml
+from .toml import _MISSING, Section, read_toml
 
 
 def is_chain(root: Section) -> bool:
-    """Whether a finger file describes n phalanges ([finger] lengths)."""
+    """Whether a finger file describes n phalanges: [finger] lengths, or a key like it (a typo the n-phalanx reader
+    then names) and no proximal_length."""
     f = root.data.get("finger")
-    return isinstance(f, dict) and "lengths" in f
+    return isinstance(f, dict) and ("lengths" in f or ("proximal_length" not in f and
+                                                       bool(difflib.get_close_matches("lengths", list(f), n=1))))
 
 
 JOINTS = "joint 2..n (or n values: joint 1 first)"
@@ -36,8 +39,9 @@ def _joints(n: int) -> tuple[int, int]:
     return (n - 1, n)
 
 
-def _list(s: Section, key: str, kind: str, n=None, default=None, per: str = "joint 2..n") -> list:
-    """`key` as a list of quantities of `kind` (n of them, or any count in the tuple n, one ``per`` item), in SI."""
+def _list(s: Section, key: str, kind: str, n=None, default=_MISSING, per: str = "joint 2..n") -> list:
+    """`key` as a list of quantities of `kind` (n of them, or any count in the tuple n, one ``per`` item), in SI;
+    InputError if it is missing and there is no default."""
     v = s.raw(key, default)
     if v is default:
         return v
@@ -122,8 +126,8 @@ def _chain(root: Section) -> ChainInput:
     sp = root.section("springs", None)
     springs = None
     if sp is not None:
-        springs = _springs_of(_list(sp, "stiffness", "stiffness", _joints(n), per=JOINTS),
-                              _list(sp, "neutral_angle", "angle", _joints(n), per=JOINTS), n, "springs.")
+        springs = _springs_of(_list(sp, "stiffness", "stiffness", _joints(n), None, JOINTS),
+                              _list(sp, "neutral_angle", "angle", _joints(n), None, JOINTS), n, "springs.")
         sp.done()
     design = ChainDesign(chain, trans, springs, parse_actuation(root, L[0]))
     contacts = _situations(root, "contacts", design)
@@ -269,8 +273,8 @@ def chain_requirements_from(root: Section, base=None):
                               for i, x in enumerate(raw))
             else:
                 stages = _stage_specs(raw_stages, n, base)
-            springs = _springs_of(_list(p, "spring_stiffness", "stiffness", _joints(n), per=JOINTS),
-                                  _list(p, "spring_neutral_angle", "angle", _joints(n), per=JOINTS), n,
+            springs = _springs_of(_list(p, "spring_stiffness", "stiffness", _joints(n), None, JOINTS),
+                                  _list(p, "spring_neutral_angle", "angle", _joints(n), None, JOINTS), n,
                                   "parameters.spring_")
             torque = p.quantity("actuation_torque", "torque", 1.0)
             units.check_torque(torque, L[0], "parameters.actuation_torque", p.data.get("actuation_torque"))

@@ -62,6 +62,10 @@ theta = ["40 deg", "30 deg"]
     ('lengths = ["45 mm", "30 mm", "22 mm"]',
      'lengths = ["45 mm", "30 mm", "22 mm"]\nlimits = [["0 deg", "30 deg"], ["0 deg", "90 deg"]]', "contacts[0].theta[0]"),
     ('type = "tendon"', 'type = "tendon"\npuley_radii = 1', "transmission.puley_radii"),
+    ('pulley_radii = [', 'pully_radii = [', "transmission.pully_radii"),  # a typo of a required key
+    ('pulley_radii = ["12 mm", "5 mm", "1 mm"]', '', "transmission.pulley_radii"),  # missing
+    ('theta = ["40 deg", "30 deg"]', 'thetas = ["40 deg", "30 deg"]', "contacts[0].thetas"),
+    ('lengths = ["45 mm", "30 mm", "22 mm"]', 'length = ["45 mm", "30 mm", "22 mm"]', "finger.length"),
     ('[[contacts]]', '[springs]\nstiffness = ["1 N*mm/rad"]\n[[contacts]]', "springs.stiffness"),
     ('[[contacts]]', '[springs]\nstiffness = ["1 N*mm/rad", "0 N*mm/rad", "1 N*mm/rad"]\nneutral_angle = ["0 deg", '
      '"0 deg"]\n[[contacts]]', "springs.neutral_angle"),

@@ -116,7 +116,7 @@ def test_jobs_report_progress_and_their_result(client):
 BAD = [
     ("not json", b"{toml:", 400, "not JSON"),
     ("array", b"[]", 400, "JSON object"),
-    ("no toml", b"{}", 400, "toml = None: is missing"),
+    ("no toml", b"{}", 400, "toml: is missing"),
     ("toml a number", b'{"toml": 3}', 400, "toml = 'a number': must be a string"),
     ("a typo in a key", b'{"tom": ""}', 400, "did you mean 'toml'"),
     ("typo", json.dumps({"toml": FIG5.replace("proximal_length", "proximal_lenght")}).encode(), 400,
