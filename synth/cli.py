@@ -151,17 +151,15 @@ def _design_chain(args) -> int:
     from .files.chain_file import load_chain_requirements
     from .report import chain_design_summary
 
-    for flag in ("out", "plot", "scheduler"):
+    for flag in ("plot", "scheduler"):
         if getattr(args, flag, None) is not None:
             raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
                              "run synth design FILE or --json (README \"Fingers of n phalanges\")")
-    if args.simulate:
-        raise InputError("--simulate", True, "is not available yet for a finger of n phalanges",
-                         "write the design found into a finger file and run synth simulate on it")
     if args.report is not None:
         if not args.report.lower().endswith(".pdf"):
             raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
         out_file(args.report, "--report")
+    d = out_dir(args.out, "--out") if args.out is not None else None
     req = load_chain_requirements(args.file)
     out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
     js = out.to_dict()
@@ -172,10 +170,29 @@ def _design_chain(args) -> int:
         checks = [(k, c.met, f"{c.value:.4g}", f"{c.comparison} {c.bound:g}") for k, c in out.checks.items()]
         js["report"] = _chain_report(a, a.to_dict(), f"{Path(args.file).name}: the design found", args.report,
                                      checks, "meets every requirement" if out.success else f"FAILS: {out.message}")
+    bad = []
+    if args.simulate and out.design is not None:  # MuJoCo at every target, as synth simulate on design.toml
+        from .sim.chain import chain_simulate
+
+        sims = chain_simulate(out.design, req.targets)
+        js["simulation"] = {"contacts": [r.to_dict() for r in sims], "agrees": all(r.agrees for r in sims)}
+        bad = [f"target {i}: MuJoCo {list(r.forces_sim)} N against the model's {list(r.forces)} N"
+               for i, r in enumerate(sims) if not r.agrees]
+    if d is not None:
+        from .files.chain_file import chain_toml
+
+        write_text(d / "design.json", dumps(js))
+        if out.success:  # the design as an n-phalanx finger file, its targets as contacts
+            write_text(d / "design.toml", chain_toml(out.design, req.targets))
+        else:
+            (d / "design.toml").unlink(missing_ok=True)
     print(dumps(js) if args.json else chain_design_summary(js))
     if not out.success:
         print(f"synth: {out.message}", file=sys.stderr)
-    return 0 if out.success else 1
+        return 1
+    for m in bad:
+        print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)
+    return 1 if bad else 0
 
 
 def _chain_input(path):

@@ -166,15 +166,17 @@ def chain_design_summary(r: dict) -> str:
     L.append(f"isotropy error (worst target) {v['isotropy_error']:.4g} N")
     for k, c in v["requirements"].items():
         L.append(f"  {'met ' if c['met'] else 'FAIL'} {k}: {c['value']:.6g} {c['comparison']} {c['bound']:g}")
+    if "simulation" in r:
+        L.append(chain_simulation_summary(r["simulation"], "MuJoCo at target"))
     return "\n".join(L)
 
 
-def chain_simulation_summary(r: dict) -> str:
-    """Text of `synth simulate` for a finger of n phalanges, from its JSON."""
+def chain_simulation_summary(r: dict, label: str = "contact") -> str:
+    """Text of `synth simulate` for a finger of n phalanges, from its JSON; each situation named ``label`` i."""
     L = []
     for i, c in enumerate(r["contacts"]):
         verdict = "agrees" if c["agrees"] else "DISAGREES"
-        L.append(f"contact {i}: model " + ", ".join(f"{f:.6g}" for f in c["forces"]) + " N; MuJoCo "
+        L.append(f"{label} {i}: model " + ", ".join(f"{f:.6g}" for f in c["forces"]) + " N; MuJoCo "
                  + ", ".join(f"{f:.6g}" for f in c["forces_sim"]) + f" N: {verdict}"
                  + (f" (largest relative difference {c['rel_diff']:.1e})" if c["holds"] else
                     f" (phalanges {', '.join(map(str, c['opens']))} must come away)"))

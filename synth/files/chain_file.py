@@ -324,3 +324,38 @@ def _stage_specs(raw, n: int, base):
         out.append((specs, s.choice("assembly_mode", ("left", "right"))))
         s.done()
     return tuple(out)
+
+
+def chain_toml(design: ChainDesign, contacts=()) -> str:
+    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` (k (n,) [m], θ (n,) [rad]), which
+    :func:`load_chain` reads back into the same design (θ_1 written only where a spring at joint 1 needs it)."""
+    from .finger_file import _FORMAT
+
+    def q(kind, xs):
+        return "[" + ", ".join(_FORMAT[kind](x) for x in xs) + "]"
+
+    c, sp, tr = design.chain, design.springs, design.transmission
+    lines = ["[finger]", f"lengths = {q('length', c.lengths)}"]
+    lims = ([c.base_limits] if c.base_limits is not None else []) + list(c.limits or ())
+    if lims:
+        if any(x is None for x in lims):
+            lines.append("limits = [" + ", ".join("[]" if x is None else q("angle", x) for x in lims) + "]")
+        else:
+            lines.append("limits = [" + ", ".join(q("angle", x) for x in lims) + "]")
+    lines += ["", "[transmission]", f'type = "{tr.kind}"']
+    if tr.kind == "tendon":
+        lines.append(f"pulley_radii = {q('length', tr.radii)}")
+    else:
+        for s in tr.stages:
+            lines += ["", "[[transmission.stages]]", f"crank_length = {_FORMAT['length'](s.a)}",
+                      f"coupler_length = {_FORMAT['length'](s.b)}", f"output_length = {_FORMAT['length'](s.c)}",
+                      f"output_angle = {_FORMAT['angle'](s.psi)}", f'assembly_mode = "{s.mode}"']
+    base = sp.at_base or c.base_limits is not None
+    if any(sp.stiffness) or sp.at_base:
+        ks = ([sp.base_stiffness] if base else []) + list(sp.stiffness)
+        t0 = ([sp.base_neutral] if base else []) + list(sp.neutral)
+        lines += ["", "[springs]", f"stiffness = {q('stiffness', ks)}", f"neutral_angle = {q('angle', t0)}"]
+    lines += ["", "[actuation]", f"torque = {_FORMAT['torque'](design.torque)}"]
+    for k, th in contacts:
+        lines += ["", "[[contacts]]", f"k = {q('length', k)}", f"theta = {q('angle', th if sp.at_base else th[1:])}"]
+    return "\n".join(lines) + "\n"

@@ -228,3 +228,23 @@ def test_design_report_of_n_phalanges(tmp_path, capsys):
     first = _pdf_text(tmp_path / "d.pdf")[0][0]
     assert "the design found" in first and "meets every requirement" in first
     assert all(k in first for k in r["verification"]["requirements"])
+
+
+def test_a_finger_file_written_reads_back_to_the_same_forces(tmp_path):
+    """chain_toml then load_chain: the same forces at every contact, for a tendon with a spring and limits at joint 1
+    (θ_1 written) and for a cascade."""
+    import tomllib
+
+    from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
+    from synth.files.chain_file import chain_from, chain_toml, load_chain
+    from synth.files.toml import Section
+
+    tendon = ChainDesign(Chain((0.045, 0.03, 0.022), ((0.0, 1.5), None), (-0.2, 1.4)),
+                         ChainTendon((0.012, 0.005, 0.001)), ChainSprings((0.0, 0.002), (0.0, 0.1), 0.04, -0.17), 0.3)
+    cascade = load_chain(LINKAGE).design
+    for d, contacts in ((tendon, [(np.array([0.022, 0.015, 0.01]), np.radians([35.0, 40.0, 30.0]))]),
+                        (cascade, load_chain(LINKAGE).contacts)):
+        back = chain_from(Section(tomllib.loads(chain_toml(d, contacts)), ""))
+        assert len(back.contacts) == len(contacts)
+        for (k, th), (k2, th2) in zip(contacts, back.contacts):
+            assert back.design.forces(k2, th2) == pytest.approx(d.forces(k, th), rel=1e-10)

@@ -267,3 +267,19 @@ def test_a_catalogue_angle_exits_2(tmp_path, capsys):
         'output_angle = { min = "60 deg", max = "170 deg", start = "98 deg" }', 'output_angle = { catalogue = "r20_lengths" }'))
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and "r20_lengths" in err and "has no angle column" in err, err
+
+
+def test_design_out_writes_a_finger_file_that_reads_back(tmp_path, capsys):
+    """`synth design --out DIR --simulate` on an n-phalanx requirements file: design.toml is an n-phalanx finger file
+    whose analysis gives the verified forces at the targets (written to 12 digits), and MuJoCo agrees at each."""
+    for name in ("three_phalanx_design.toml", "three_phalanx_linkage_design.toml"):
+        rc, out, err = run(capsys, "design", ROOT / "problems" / name, "--out", tmp_path / name, "--simulate",
+                           "--json")
+        r = json.loads(out)
+        assert rc == 0 and r["simulation"]["agrees"], err
+        assert json.loads((tmp_path / name / "design.json").read_text())["verification"] == r["verification"]
+        rc, out, err = run(capsys, "analyze", tmp_path / name / "design.toml", "--json")
+        assert rc == 0, err
+        a = json.loads(out)
+        for c, f in zip(a["contacts"], r["verification"]["forces"], strict=True):
+            assert c["forces"] == pytest.approx(f, rel=1e-9)
