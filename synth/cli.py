@@ -231,10 +231,13 @@ def _simulate_chain(args, chain) -> int:
     from .report import chain_simulation_summary
     from .sim.chain import chain_simulate
 
-    for flag, bad in (("--grasp", args.grasp), ("--video", args.video)):
-        if bad:
-            raise InputError(flag, bad, "is not available yet for a finger of n phalanges",
-                             "synth simulate FILE checks the contact forces (README \"Fingers of n phalanges\")")
+    if args.video:
+        raise InputError("--video", args.video, "is not available yet for a finger of n phalanges",
+                         "synth simulate FILE --grasp closes the finger on each cylinder (README \"Fingers of n "
+                         "phalanges\")")
+    if args.grasp and not chain.cylinders:
+        raise InputError("--grasp", True, "needs a cylinder to close on: the file has no [[contacts]] with diameter "
+                         "and center", 'add one, e.g. diameter = "40 mm", center = ["28 mm", "20 mm"]')
     pair, why = distal_pair_design(chain.design)
     if args.fates and pair is None:
         raise InputError("--fates", args.fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
@@ -243,6 +246,12 @@ def _simulate_chain(args, chain) -> int:
         raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
     res = chain_simulate(chain.design, chain.contacts)
     js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
+    if args.grasp:
+        from .sim.chain import chain_grasp_check
+
+        grasps = [chain_grasp_check(chain.design, o) for o in chain.cylinders]
+        js["grasps"] = [g.to_dict() for g in grasps]
+        js["agrees"] = js["agrees"] and all(g.agrees for g in grasps)
     if args.fates:
         from .sim.chain import chain_fate_model
         from .sim.mujoco import fates_check

@@ -180,6 +180,14 @@ def chain_simulation_summary(r: dict, label: str = "contact") -> str:
                  + ", ".join(f"{f:.6g}" for f in c["forces_sim"]) + f" N: {verdict}"
                  + (f" (largest relative difference {c['rel_diff']:.1e})" if c["holds"] else
                     f" (phalanges {', '.join(map(str, c['opens']))} must come away)"))
+    for i, g in enumerate(r.get("grasps", [])):
+        sim = ", ".join("-" if k is None else fmt(k, "length") for k in g["k_sim"])
+        L.append(f"grasp {i}: cylinder {fmt(g['diameter'], 'length')} at ({fmt(g['center'][0], 'length')}, "
+                 f"{fmt(g['center'][1], 'length')}): closed from open, at rest after {g['time_s']:.3g} s touching "
+                 f"phalanges {', '.join(map(str, g['touching'])) or 'none'} at k = {sim}; forces "
+                 + ", ".join(f"{f:.4g}" for f in g["forces_sim"]) + " N ("
+                 + ("the model's wrap: " + ", ".join(f"{f:.4g}" for f in g["forces"]) + " N" if g["holds"]
+                    else g["reason"]) + f"): {'agrees' if g['agrees'] else 'DISAGREES'}")
     f = r.get("distal_pair_fates")
     if f is not None:
         share = "-" if f["agreement_rules_hold"] is None else f"{100 * f['agreement_rules_hold']:.1f} %"

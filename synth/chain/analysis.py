@@ -24,8 +24,8 @@ NOT_COVERED = (
     "closing- and opening-ejection rules (paper section 4.2) of the whole finger; given for the distal pair "
     "(e(theta_n) where f_(n-1) = 0)",
     "tolerances: synth robust (Monte Carlo and worst case) and robust synthesis",
-    "MuJoCo grasps of cylinders; fates (synth simulate --fates) for the distal pair only (on the whole chain, "
-    "phalanges 1..n-2 fixed)",
+    "fates (synth simulate --fates) for the distal pair only (on the whole chain, phalanges 1..n-2 fixed); "
+    "no --video",
 )
 
 

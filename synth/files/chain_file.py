@@ -84,6 +84,7 @@ class ChainInput:
     design: ChainDesign
     contacts: list[tuple[np.ndarray, np.ndarray]]
     box: ChainBox
+    cylinders: tuple = ()  # the CylinderTarget of each contact given as a cylinder, in file order
 
 
 def load_chain(path) -> ChainInput:
@@ -130,7 +131,8 @@ def _chain(root: Section) -> ChainInput:
                               _list(sp, "neutral_angle", "angle", _joints(n), None, JOINTS), n, "springs.")
         sp.done()
     design = ChainDesign(chain, trans, springs, parse_actuation(root, L[0]))
-    contacts = _situations(root, "contacts", design)
+    cylinders = []
+    contacts = _situations(root, "contacts", design, cylinders)
     b = root.section("kappa_box", None)
     box = ChainBox.paper(chain, springs=design.springs)
     if b is not None:
@@ -151,7 +153,7 @@ def _chain(root: Section) -> ChainInput:
                 raise InputError(f"kappa_box.k[{i}]", [lo, hi], f"must lie on phalanx {i + 1}: 0 < k <= "
                                  f"{units.fmt(chain.lengths[i], 'length')}", "narrow the range")
     root.done()
-    return ChainInput(design, contacts, box)
+    return ChainInput(design, contacts, box, tuple(cylinders))
 
 
 def _chain_of(L, limits) -> Chain:
@@ -175,11 +177,11 @@ def _springs_of(ks, t0, n: int, prefix: str) -> ChainSprings:
     return ChainSprings(tuple(ks), tuple(t0))
 
 
-def _situations(root: Section, key: str, design: ChainDesign) -> list:
+def _situations(root: Section, key: str, design: ChainDesign, cylinders: list | None = None) -> list:
     """[[contacts]] or [[targets]]: k (one per phalanx) and theta (one per joint 2..n, θ_1 = 0; or n values, θ_1
     first, which a spring at joint 1 needs), or a
     cylinder every phalanx touches (diameter, center = [x, y] in the base frame), as its wrapped situation; each on
-    its phalanges, within the joint limits and where every stage closes."""
+    its phalanges, within the joint limits and where every stage closes; each cylinder also goes to ``cylinders``."""
     n, out = design.n, []
     for i, c in enumerate(root.raw(key, [])):
         s = Section(c, f"{key}[{i}]")
@@ -188,6 +190,8 @@ def _situations(root: Section, key: str, design: ChainDesign) -> list:
             k, th = cylinder_situation(design.chain, o.x, o.y, o.diameter / 2, f"{key}[{i}]")
             _check_angles(design, th, f"{key}[{i}].center")
             out.append((k, th))
+            if cylinders is not None:
+                cylinders.append(o)
             continue
         k = np.array(_list(s, "k", "length", n, per="phalanx"))
         th = _list(s, "theta", "angle", _joints(n), per=JOINTS)

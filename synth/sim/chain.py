@@ -1,5 +1,6 @@
-"""MuJoCo against the n-phalanx model: the finger of synth/export/chain_mjcf.py driven with Ta against one probe
-per phalanx, its settled contact forces beside f = J⁻ᵀ Tᵀ t (`synth simulate` on an n-phalanx file)."""
+"""MuJoCo against the n-phalanx model (`synth simulate` on an n-phalanx file): the finger of
+synth/export/chain_mjcf.py driven with Ta against one probe per phalanx, its settled contact forces beside
+f = J⁻ᵀ Tᵀ t; closed from open on fixed cylinders; and the distal pair's fates on the whole chain."""
 from __future__ import annotations
 
 import math
@@ -7,11 +8,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..chain.model import ChainDesign
+from ..chain.model import ChainDesign, cylinder_situation
+from ..errors import CannotAssemble, InputError
 from ..export.chain_mjcf import chain_mjcf_string, chain_pose
 from ..export.mjcf import SOLIMP, SOLREF
-from .mujoco import HOLD_S, RAMP_S, _mujoco
-from .results import FORCE_TOL, relative_difference
+from ..finger import in_arcs
+from .mujoco import CHECK_S, GRASP_RAMP_S, GRASP_T_MAX, HOLD_S, RAMP_S, SETTLE_TAUS, SPEEDUP, _mujoco, _Rest
+from .results import FORCE_TOL, GRASP_ANGLE_TOL, GRASP_FORCE_TOL, GRASP_LENGTH_TOL, relative_difference
 
 
 @dataclass(frozen=True)
@@ -129,3 +132,132 @@ def chain_fate_model(design: ChainDesign, settings=None, at=None):
         d.qpos[m.joint(dist).qposadr[0]] = theta2
 
     return fate_model(pair, settings or FateSettings(), spec, (prox, dist), f"phalanx{n}_body", design.torque, pose)
+
+
+@dataclass(frozen=True)
+class ChainGraspSim:
+    """The finger closed on a fixed cylinder in MuJoCo from open, against the model. The wrapped situation (every
+    phalanx tangent: k (n,) [m], θ (n,) [rad]) and the model's forces there come from the closed form
+    (synth.chain.model.cylinder_situation). Where every one of those forces is > 0 the run must rest there, every
+    phalanx touching, within GRASP_LENGTH_TOL [m] and GRASP_ANGLE_TOL [rad], and MuJoCo's forces must equal the
+    model's at MuJoCo's own rest within GRASP_FORCE_TOL; elsewhere (or where the wrap lies beyond a joint limit) no
+    wrapped grasp holds and some phalanx must end off the object."""
+
+    diameter: float
+    center: tuple[float, float]
+    k: tuple[float, ...]
+    theta: tuple[float, ...]
+    forces: tuple[float, ...]
+    holds: bool
+    touching: tuple[int, ...]  # phalanges (1-based) touching the object at rest
+    k_sim: tuple[float | None, ...]
+    theta_sim: tuple[float, ...]
+    forces_sim: tuple[float, ...]
+    forces_at_rest: tuple[float, ...]  # the model's forces at MuJoCo's rest (k_sim, θ_sim), where all touch
+    time_s: float
+    residual_speed: float
+    agrees: bool
+    reason: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"diameter": self.diameter, "center": list(self.center), "k": list(self.k), "theta": list(self.theta),
+                "forces": list(self.forces), "holds": self.holds, "touching": list(self.touching),
+                "k_sim": list(self.k_sim), "theta_sim": list(self.theta_sim), "forces_sim": list(self.forces_sim),
+                "forces_at_rest": list(self.forces_at_rest), "time_s": self.time_s,
+                "residual_speed": self.residual_speed, "agrees": self.agrees, "reason": self.reason}
+
+
+def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass_scale: float = 1.0) -> ChainGraspSim:
+    """Close the open finger on the fixed cylinder ``obj`` (diameter, x, y [m]): ctrl ramps 0 → Ta over GRASP_RAMP_S,
+    then holds until the finger rests (as for fates) or GRASP_T_MAX; compare with the model. ``damping_ratio`` and
+    ``mass_scale`` multiply every joint's damping, and the armature and masses: the rest must not depend on them."""
+    mj = _mujoco()
+    n, L = design.n, design.chain.lengths
+    k_c, th_c = cylinder_situation(design.chain, obj.x, obj.y, obj.diameter / 2)
+    f_c = design.forces(k_c, th_c)
+    spec = mj.MjSpec.from_string(chain_mjcf_string(design))
+    bits = sum(1 << (i + 1) for i in range(n))
+    g = spec.worldbody.add_geom(name="object", type=mj.mjtGeom.mjGEOM_CAPSULE, size=[obj.diameter / 2, 0.1 * L[0], 0],
+                                pos=[obj.x, obj.y, 0], priority=1, condim=1, contype=bits, conaffinity=bits,
+                                rgba=[0.85, 0.55, 0.25, 1])
+    g.solref = [float(x) for x in SOLREF.split()]
+    g.solimp = [float(x) for x in SOLIMP.split()] + [0.5, 2.0]
+    for j in spec.joints:
+        j.armature = j.armature / SPEEDUP * mass_scale
+        j.damping = [j.damping[0] / SPEEDUP * damping_ratio, 0, 0]
+    for geom in spec.geoms:
+        geom.density = geom.density * mass_scale
+    m = spec.compile()
+    d = mj.MjData(m)
+    obj_id = m.geom("object").id
+    ph = [m.geom(f"phalanx{i + 1}").id for i in range(n)]
+    # open: joints 2..n straight (or at their nearest limit), the finger turned away until it clears the object
+    th = np.zeros(n)
+    for j in range(2, n + 1):
+        lim = design.chain.joint_limits(j)
+        th[j - 1] = 0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
+    lim1 = design.chain.joint_limits(1)
+    for t1 in np.radians(np.arange(0.0, -181.0, -5.0)):
+        th[0] = t1 if lim1 is None else max(t1, lim1[0])
+        mj.mj_resetData(m, d)
+        try:
+            q = chain_pose(design, th)
+        except CannotAssemble:
+            raise InputError("objects", obj.diameter, "the cascade does not close with the finger open (joints 2..n "
+                             "at 0 or their limits)", "check the stages or the limits") from None
+        for name, v in q.items():
+            d.qpos[m.joint(name).qposadr[0]] = v
+        mj.mj_forward(m, d)
+        if all(mj.mj_geomDistance(m, d, p, obj_id, L[0], None) > 1e-3 * L[0] for p in ph):
+            break
+    else:
+        raise InputError("contacts", [obj.x, obj.y], "the cylinder touches the finger however far it opens",
+                         "move the object away from the base")
+    steps, ramp = max(1, round(CHECK_S / m.opt.timestep)), round(GRASP_RAMP_S / m.opt.timestep)
+    rest = _Rest()
+    tau = float(max(m.dof_armature / np.maximum(m.dof_damping, 1e-300)))
+    while d.time < GRASP_T_MAX:
+        for _ in range(steps):
+            d.ctrl[0] = design.torque * min(1.0, (round(d.time / m.opt.timestep) + 1) / ramp)
+            mj.mj_step(m, d)
+        if rest.seen(d.time, float(np.abs(d.qvel).max())) and d.time > GRASP_RAMP_S:
+            mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * tau / m.opt.timestep)))
+            break
+    f6 = np.zeros(6)
+    force, point = np.zeros(n), np.zeros((n, 3))
+    for c in range(d.ncon):
+        con = d.contact[c]
+        for i in range(n):
+            if {con.geom1, con.geom2} == {ph[i], obj_id}:
+                mj.mj_contactForce(m, d, c, f6)
+                force[i] += f6[0]
+                point[i] += f6[0] * con.pos
+    k_sim = []
+    for i in range(n):
+        b = m.body(f"phalanx{i + 1}_body").id
+        k_sim.append(float((point[i] / force[i] - d.xpos[b]) @ d.xmat[b].reshape(3, 3)[:, 0]) if force[i] > 0 else None)
+    th_sim = np.array([float(d.qpos[m.joint(f"theta{i + 1}").qposadr[0]]) for i in range(n)])
+    touching = tuple(i + 1 for i in range(n) if force[i] > 0)
+    beyond = [j for j in range(1, n + 1) if (lim := design.chain.joint_limits(j)) is not None
+              and not in_arcs(th_c[j - 1], [lim])]
+    holds = bool(np.all(f_c > 0)) and not beyond
+    at_rest, reason = (), None
+    if len(touching) == n:
+        at_rest = tuple(float(x) for x in design.forces(np.array(k_sim), th_sim))
+    if holds:
+        ok = len(touching) == n
+        if ok:
+            scale = float(np.abs(at_rest).sum())
+            ok = (max(abs(a - b) for a, b in zip(force, at_rest)) <= GRASP_FORCE_TOL * scale
+                  and max(abs(a - b) for a, b in zip(k_sim, k_c)) <= GRASP_LENGTH_TOL
+                  and float(np.max(np.abs(th_sim - th_c))) <= GRASP_ANGLE_TOL)
+    else:
+        ok = len(touching) < n
+        lost = [i + 1 for i in range(n) if f_c[i] <= 0]
+        reason = (f"the wrap needs theta{beyond[0]} = {math.degrees(th_c[beyond[0] - 1]):.4g} deg, outside joint "
+                  f"{beyond[0]}'s limits" if beyond else
+                  f"the model gives f{lost[0]} = {f_c[lost[0] - 1]:.4g} N <= 0 with every phalanx on the cylinder: "
+                  "the wrapped grasp cannot hold")
+    return ChainGraspSim(obj.diameter, (obj.x, obj.y), tuple(k_c), tuple(th_c), tuple(float(x) for x in f_c), holds,
+                         touching, tuple(k_sim), tuple(float(x) for x in th_sim), tuple(float(x) for x in force),
+                         at_rest, float(d.time), float(np.abs(d.qvel).max()), bool(ok), reason)

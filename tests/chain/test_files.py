@@ -131,7 +131,9 @@ def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
 
 
 def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
-    for args in (["robust", TENDON], ["simulate", TENDON, "--grasp"],
+    rc, _, err = run(capsys, "simulate", TENDON, "--grasp")
+    assert rc == 2 and err.startswith("synth: error: --grasp") and "diameter" in err
+    for args in (["robust", TENDON],
                  ["atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at"]):
         rc, _, err = run(capsys, *args)
         assert rc == 2 and "n phalanges" in err, (args, err)

@@ -117,3 +117,38 @@ def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
         assert all(r.agreement_rules_hold == 1.0 for r in runs)
         reached = {a for a, row in seen[0].items() if row[a]}
         assert {"stable", "closing_ejection", "opening_ejection"} <= reached
+
+
+def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
+    """`synth simulate --grasp`: a tendon and a cascade finger closed from open on fixed cylinders rest with every
+    phalanx tangent where the closed form puts it, with the model's forces there; the rest does not move with the
+    damping (×0.5, ×2) or the masses (×4). A tendon whose wrap would need a pulling phalanx ends off it."""
+    import json
+
+    from synth.chain.model import cylinder_situation
+    from synth.files.chain_file import load_chain
+    from synth.problem import CylinderTarget
+    from synth.sim.chain import chain_grasp_check
+    from tests.test_cli import ROOT, run
+
+    p = tmp_path / "g.toml"
+    p.write_text('[finger]\nlengths = ["45 mm", "30 mm", "22 mm"]\nlimits = [["0 deg", "90 deg"], ["0 deg", "90 deg"]]\n'
+                 '[transmission]\ntype = "tendon"\npulley_radii = ["12 mm", "4.98 mm", "1.02 mm"]\n[actuation]\n'
+                 'torque = "0.3 N*m"\n[[contacts]]\ndiameter = "40 mm"\ncenter = ["28 mm", "20 mm"]\n')
+    rc, out, err = run(capsys, "simulate", p, "--grasp", "--json")
+    (g,) = json.loads(out)["grasps"]
+    assert rc == 0 and g["agrees"] and g["holds"] and g["touching"] == [1, 2, 3], err
+    k, th = cylinder_situation(load_chain(p).design.chain, 0.028, 0.02, 0.02)
+    assert g["k_sim"] == pytest.approx(k, abs=5e-4) and g["theta_sim"] == pytest.approx(th, abs=np.radians(0.5))
+    assert g["forces_sim"] == pytest.approx(g["forces"], rel=1e-3)
+    cascade = load_chain(ROOT / "problems/three_phalanx_linkage.toml").design
+    obj = CylinderTarget(0.044, 0.027, 0.023)
+    rests = [chain_grasp_check(cascade, obj, *s) for s in ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 4.0))]
+    assert all(r.agrees and r.touching == (1, 2, 3) for r in rests)
+    for r in rests[1:]:  # the same rest; MuJoCo's forces carry the residual creep's damping (≤ 3.4e-4 seen)
+        assert r.k_sim == pytest.approx(rests[0].k_sim, abs=1e-8)
+        assert r.theta_sim == pytest.approx(rests[0].theta_sim, abs=1e-7)
+        assert r.forces_sim == pytest.approx(rests[0].forces_sim, rel=1e-3)  # GRASP_FORCE_TOL
+    pull = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.002, 0.006)), None, 0.3)
+    r = chain_grasp_check(pull, CylinderTarget(0.04, 0.028, 0.02))
+    assert not r.holds and min(r.forces) <= 0 and r.agrees and len(r.touching) < 3 and "<= 0" in r.reason
