@@ -272,7 +272,7 @@ def test_a_catalogue_angle_exits_2(tmp_path, capsys):
 def test_design_out_writes_a_finger_file_that_reads_back(tmp_path, capsys):
     """`synth design --out DIR --simulate` on an n-phalanx requirements file: design.toml is an n-phalanx finger file
     whose analysis gives the verified forces at the targets (written to 12 digits), and MuJoCo agrees at each."""
-    for name in ("three_phalanx_design.toml", "three_phalanx_linkage_design.toml"):
+    for name in ("three_phalanx_design.toml",):  # a cascade's file: test_a_finger_file_written_reads_back_...
         rc, out, err = run(capsys, "design", ROOT / "problems" / name, "--out", tmp_path / name, "--simulate",
                            "--json")
         r = json.loads(out)
