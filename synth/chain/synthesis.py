@@ -1,9 +1,12 @@
-"""Synthesis of n-phalanx tendon fingers: pulley radii from requirements, each design verified by the analysis.
+"""Synthesis of n-phalanx fingers from requirements, each design verified by the analysis.
 
-With the lengths, springs and contact situations fixed, every force is affine in the transmission coefficients
-c_i = r_i/r_1 (i = 2..n): f = J⁻ᵀ (Ta e_1 + Σ_i c_i Ta e_i + T). So the best isotropy under force bounds,
-min_c max_targets (max_i f_i − min_i f_i), is a linear program (cvxpy + HiGHS); catalogue radii are enumerated.
-r_1 is fixed: the forces depend on the ratios only.
+Tendons: with the lengths, springs and contact situations fixed, every force is affine in the transmission
+coefficients c_i = r_i/r_1 (i = 2..n): f = J⁻ᵀ (Ta e_1 + Σ_i c_i Ta e_i + T). So the best isotropy under force
+bounds, min_c max_targets (max_i f_i − min_i f_i), is a linear program (cvxpy + HiGHS); catalogue radii are
+enumerated. r_1 is fixed: the forces depend on the ratios only.
+
+Four-bar cascades: the same objective as an NLP (CasADi/IPOPT), every stage closing at every target and over the
+joint range; catalogue lengths by best-first branch and bound on that NLP, built once, its box a parameter.
 """
 from __future__ import annotations
 
