@@ -166,6 +166,9 @@ def chain_design_summary(r: dict) -> str:
     L.append(f"isotropy error (worst target) {v['isotropy_error']:.4g} N")
     for k, c in v["requirements"].items():
         L.append(f"  {'met ' if c['met'] else 'FAIL'} {k}: {c['value']:.6g} {c['comparison']} {c['bound']:g}")
+    for b in r.get("active_bounds", []):
+        L.append(f"  at its {b['bound']}: {b['parameter']} = {fmt(b['value'], b['kind'])}; the optimum would go "
+                 "further: widen the bound if the part allows")
     if "simulation" in r:
         L.append(chain_simulation_summary(r["simulation"], "MuJoCo at target"))
     return "\n".join(L)

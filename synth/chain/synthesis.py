@@ -105,6 +105,7 @@ class ChainOutcome:
     isotropy_error: float | None  # max over targets [N]
     checks: dict[str, ChainCheck]
     parts: dict[str, str]
+    active_bounds: tuple = ()  # (field, "min" | "max", value [SI], kind) of each free parameter at its bound
 
     def to_dict(self) -> dict:
         d = self.design
@@ -114,7 +115,9 @@ class ChainOutcome:
                 "verification": {"forces": [list(f) for f in self.forces], "isotropy_error": self.isotropy_error,
                                  "requirements": {k: {"met": c.met, "value": c.value, "comparison": c.comparison,
                                                       "bound": c.bound} for k, c in self.checks.items()}},
-                "parts": self.parts}
+                "parts": self.parts,
+                "active_bounds": [{"parameter": f, "bound": b, "value": v, "kind": kind}
+                                  for f, b, v, kind in self.active_bounds]}
 
 
 def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
@@ -137,6 +140,18 @@ def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, Chain
         low = float(d.transmission.closure_margin(d.chain, grid).min())
         checks["closure.range"] = ChainCheck(low > 0, low, ">", 0.0)
     return d, forces, float(isotropy_error(F).max()), checks
+
+
+def _at_bounds(specs, values, rel: float = 1e-6) -> tuple:
+    """(field, "min" | "max", value, kind) for each (field, kind, spec) whose Free spec has its value at a bound."""
+    out = []
+    for (field, kind, sp), v in zip(specs, values):
+        if isinstance(sp, Free):
+            tol = rel * max(abs(sp.hi - sp.lo), 1e-12)
+            for name, b in (("min", sp.lo), ("max", sp.hi)):
+                if abs(v - b) <= tol:
+                    out.append((field, name, float(v), kind))
+    return tuple(out)
 
 
 def _per_joint(total: int, joints: int) -> int:
@@ -170,8 +185,9 @@ def synthesize_chain(req: ChainRequirements) -> ChainOutcome:
     failed = [k for k, c in checks.items() if not c.met]
     msg = "" if not failed else "the design found fails verification: " + ", ".join(
         f"{k} ({checks[k].value:.6g} {checks[k].comparison} {checks[k].bound:g})" for k in failed)
+    specs = [(f"parameters.pulley_radii[{i}]", "length", sp) for i, sp in enumerate(req.radii)]
     return ChainOutcome(not failed, msg, solver, status, wall, d, tuple(tuple(float(x) for x in f) for f in forces),
-                        iso, checks, parts)
+                        iso, checks, parts, _at_bounds(specs, radii))
 
 
 def _lp(req: ChainRequirements, A, b):
@@ -413,8 +429,10 @@ def synthesize_cascade(req: CascadeRequirements) -> ChainOutcome:
                             "stages' bounds or catalogues, the force bounds, or narrow the limits", solver, "infeasible",
                             wall, None, (), None, {}, {})
     d, forces, iso, checks = best[1]
+    specs = [(f"transmission.stages[{i}].{STAGE_NAMES[j]}", "angle" if j == 3 else "length", req.spec(i, j))
+             for i, j in req.free()]
     return ChainOutcome(True, "", solver, "optimal", wall, d, tuple(tuple(float(v) for v in f) for f in forces), iso,
-                        checks, parts)
+                        checks, parts, _at_bounds(specs, best[0]))
 
 
 def _starts(nlp: _CascadeNLP, verify: bool):

@@ -283,3 +283,16 @@ def test_design_out_writes_a_finger_file_that_reads_back(tmp_path, capsys):
         a = json.loads(out)
         for c, f in zip(a["contacts"], r["verification"]["forces"], strict=True):
             assert c["forces"] == pytest.approx(f, rel=1e-9)
+
+
+def test_a_radius_at_its_bound_is_named_and_widening_it_helps():
+    chain = Chain((0.045, 0.03, 0.022))
+    k, th = np.array([0.022, 0.015, 0.01]), np.radians([0.0, 40.0, 30.0])
+    r3 = isotropic_radii(chain, k, th, 0.012, None, 0.3)[2]
+    tight = ChainRequirements(chain, (Fixed(0.012), Free(1e-4, 0.05), Free(1.5 * r3, 0.05)), None, 0.3, ((k, th),))
+    out = synthesize_chain(tight)
+    assert out.success and [b["parameter"] for b in out.to_dict()["active_bounds"]] == ["parameters.pulley_radii[2]"]
+    assert out.to_dict()["active_bounds"][0]["bound"] == "min"
+    wide = synthesize_chain(ChainRequirements(chain, (Fixed(0.012), Free(1e-4, 0.05), Free(1e-4, 0.05)), None, 0.3,
+                                              ((k, th),)))
+    assert wide.isotropy_error < out.isotropy_error - 1e-3 and not wide.to_dict()["active_bounds"]
