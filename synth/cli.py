@@ -415,10 +415,22 @@ def _robust(args) -> int:
     from .api import robust
     from .report import robust_summary
 
+    chain = _chain_input(args.file)
+    if chain is not None and not chain.tolerances:
+        raise InputError("tolerances", None, "the file has no [tolerances] table to sample",
+                         'add one, e.g. [tolerances] lengths = "0.1 mm" (README "Fingers of n phalanges")')
+    if chain is not None and args.scheduler:
+        raise InputError("--scheduler", args.scheduler, "is not available yet for a finger of n phalanges",
+                         "drop it: the samples of n phalanges are fast (no mu*)")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     with _progress(args, args.samples, "sample") as bar:
-        res = robust(args.file, args.samples, args.seed, bar, executor)
+        if chain is not None:
+            from .chain.robust import chain_robust
+
+            res = chain_robust(chain.design, chain.contacts, chain.tolerances, args.samples, args.seed, bar)
+        else:
+            res = robust(args.file, args.samples, args.seed, bar, executor)
     report = res.to_dict()
     if plot_dir is not None:
         from .plots import robust_figures, save

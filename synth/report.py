@@ -586,7 +586,7 @@ def robust_summary(r) -> str:
     """Text of `synth robust` (a :class:`synth.robust.RobustResult`): probabilities, quantiles, the worst case
     and the sensitivities."""
 
-    tols = ", ".join(f"{t.parameter} ±{fmt(t.band, BY_NAME[t.parameter].kind)}"
+    tols = ", ".join(f"{t.parameter} ±{fmt(t.band, t.kind or BY_NAME[t.parameter].kind)}"
                      + (" (normal)" if t.distribution == "normal" else "") for t in r.tolerances)
     L = [f"tolerances: {tols}", f"{r.samples} samples, {r.sampler}, seed {r.seed}", "",
          "probability over the samples (95 % confidence interval):"]

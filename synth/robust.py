@@ -22,6 +22,7 @@ class Band:
     nominal: float
     band: float
     distribution: str  #: "uniform" on ±band, or "normal" with σ = band/3 truncated at ±band
+    kind: str | None = None  #: the unit kind ("length", ...); None: the 2-phalanx parameter's own
 
     def to_dict(self) -> dict:
         """The JSON of one toleranced parameter (SI): parameter, nominal, band, distribution."""

@@ -185,29 +185,12 @@ class Toleranced:
 
     # -- sampling --------------------------------------------------------------------------------
     def samples(self, n: int, seed: int = SEED) -> np.ndarray:
-        """n points of a scrambled Sobol sequence mapped onto the box: uniform on ±band, or normal with
-        σ = band/3 truncated at ±band."""
-        from scipy.special import ndtri
-        from scipy.stats import qmc  # ~2 s to import: only here
-
-        with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
-            warnings.simplefilter("ignore", UserWarning)
-            u = qmc.Sobol(len(self.names), scramble=True, seed=seed).random(n)
-        half = (self.hi - self.lo) / 2
-        z = np.empty_like(u)
-        for j, name in enumerate(self.names):
-            if self.dist[name] == "normal":
-                z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1)
-            else:
-                z[:, j] = 2 * u[:, j] - 1
-        return self.nominal + z * half
+        """:func:`box_samples` of this box."""
+        return box_samples(self.nominal, self.lo, self.hi, [self.dist[k] for k in self.names], n, seed)
 
     def corners(self) -> np.ndarray:
-        """Every corner of the tolerance box: 2ⁿ points × n free parameters (SI); corner i takes ``hi`` for parameter
-        j where bit j of i is set, else ``lo``."""
-        n = len(self.names)
-        bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
-        return self.lo + bits * (self.hi - self.lo)
+        """:func:`box_corners` of this box."""
+        return box_corners(self.lo, self.hi)
 
     # -- derivatives and the worst case -------------------------------------------------------------
     def _casadi(self, name: str):
@@ -281,6 +264,29 @@ class Toleranced:
         xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:len(self.names)], 0, 1)
         val = float(self.evaluate(xs[None, :])[name][0])
         return (val, xs) if math.isfinite(val) else None
+
+
+def box_samples(nominal, lo, hi, dists, n: int, seed: int = SEED) -> np.ndarray:
+    """n points of a scrambled Sobol sequence mapped onto the box [lo, hi] about ``nominal``: per parameter uniform
+    on ±band, or "normal" with σ = band/3 truncated at ±band."""
+    from scipy.special import ndtri
+    from scipy.stats import qmc  # ~2 s to import: only here
+
+    with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
+        warnings.simplefilter("ignore", UserWarning)
+        u = qmc.Sobol(len(dists), scramble=True, seed=seed).random(n)
+    z = np.empty_like(u)
+    for j, dist in enumerate(dists):
+        z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1) if dist == "normal" else 2 * u[:, j] - 1
+    return nominal + z * (hi - lo) / 2
+
+
+def box_corners(lo, hi) -> np.ndarray:
+    """Every corner of the box [lo, hi]: 2ⁿ points × n parameters (SI); corner i takes ``hi`` for parameter j where
+    bit j of i is set, else ``lo``."""
+    n = len(lo)
+    bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
+    return lo + bits * (hi - lo)
 
 
 def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:

@@ -8,7 +8,7 @@ LAYERS = [
     ("model", ["synth.errors", "synth.units", "synth.ops", "synth.finger", "synth.transmissions", "synth.statics",
                "synth.design", "synth.parameters", "synth.chain", "synth.chain.model"]),
     ("analysis", ["synth.criteria", "synth.analysis", "synth.chain.analysis"]),
-    ("synthesis", ["synth.chain.synthesis", "synth.problem", "synth.solvers", "synth.verify", "synth.tolerance", "synth.precision", "synth.robust", "synth.synthesize",
+    ("synthesis", ["synth.chain.synthesis", "synth.chain.robust", "synth.problem", "synth.solvers", "synth.verify", "synth.tolerance", "synth.precision", "synth.robust", "synth.synthesize",
                    "synth.pareto", "synth.atlas"]),
     ("files, export, sim, report, plots", ["synth.files", "synth.catalogues", "synth.export", "synth.sim",
                                            "synth.report", "synth.plots"]),

@@ -23,7 +23,7 @@ NOT_COVERED = (
     "(distal_pair), for tendon fingers without a spring at joint n-1",
     "closing- and opening-ejection rules (paper section 4.2) of the whole finger; given for the distal pair "
     "(e(theta_n) where f_(n-1) = 0)",
-    "tolerances: synth robust (Monte Carlo and worst case) and robust synthesis",
+    "robust synthesis (synth design with [tolerances]); synth robust gives no mu* of the distal pair",
     "fates (synth simulate --fates) for the distal pair only (on the whole chain, phalanges 1..n-2 fixed); "
     "no --video",
 )

@@ -85,6 +85,7 @@ class ChainInput:
     contacts: list[tuple[np.ndarray, np.ndarray]]
     box: ChainBox
     cylinders: tuple = ()  # the CylinderTarget of each contact given as a cylinder, in file order
+    tolerances: tuple = ()  # synth.chain.robust.ChainTolerance of each toleranced value ([tolerances])
 
 
 def load_chain(path) -> ChainInput:
@@ -152,8 +153,42 @@ def _chain(root: Section) -> ChainInput:
             if lo <= 0 or hi > chain.lengths[i] * (1 + 1e-12):
                 raise InputError(f"kappa_box.k[{i}]", [lo, hi], f"must lie on phalanx {i + 1}: 0 < k <= "
                                  f"{units.fmt(chain.lengths[i], 'length')}", "narrow the range")
+    tols = _tolerances(root.section("tolerances", None), design)
     root.done()
-    return ChainInput(design, contacts, box, tuple(cylinders))
+    return ChainInput(design, contacts, box, tuple(cylinders), tols)
+
+
+def _tolerances(s: Section | None, design: ChainDesign) -> tuple:
+    """[tolerances] KEY = a band for every entry, or a list of bands, one per entry (KEY: lengths, pulley_radii,
+    spring_stiffness (joints 2..n), crank_length, coupler_length, output_length, output_angle (per stage)); a band
+    as for 2 phalanges ("0.1 mm", "10 %", { band, distribution })."""
+    from ..chain.robust import KINDS, ChainTolerance, nominal
+    from .finger_file import parse_band
+
+    if s is None:
+        return ()
+    out = []
+    for key in list(s.data):
+        where = f"tolerances.{key}"
+        vals = nominal(design, key) if key in KINDS else None
+        if not vals:
+            known = [k for k in KINDS if nominal(design, k)]
+            near = difflib.get_close_matches(key, known, n=1)
+            raise InputError(where, s.data[key], f"is not a toleranced value of this {design.transmission.kind} "
+                             "finger", f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(known))
+        raw = s.raw(key)
+        bands = raw if isinstance(raw, list) else [raw] * len(vals)
+        if len(bands) != len(vals):
+            raise InputError(where, raw, f"has {len(bands)} bands for {len(vals)} values",
+                             f"give one band for all, or {len(vals)}, one per entry")
+        for i, (b, x) in enumerate(zip(bands, vals)):
+            if b is None or b == "0" or (isinstance(b, str) and not b.strip()):
+                continue  # no tolerance on this entry
+            t = parse_band(b, f"{key}[{i}]", KINDS[key], f"{where}[{i}]" if isinstance(raw, list) else where,
+                           x if x > 0 else None)
+            out.append(ChainTolerance(key, i, t.band, t.distribution, t.relative))
+    s.done()
+    return tuple(out)
 
 
 def _chain_of(L, limits) -> Chain:

@@ -103,6 +103,39 @@ class AnalysisInput:
         return None
 
 
+def parse_band(raw, name: str, kind: str, where: str, nominal: float | None = None) -> Tolerance:
+    """One band "0.1 mm" | "10 %" | { band = ..., distribution = "normal" } on parameter ``name`` of unit kind
+    ``kind``, refused where it reaches zero from the ``nominal`` value (SI) when that is known."""
+    dist = "uniform"
+    if isinstance(raw, dict):
+        t = Section(raw, where)
+        raw, dist = t.raw("band"), t.choice("distribution", ("uniform", "normal"), "uniform")
+        t.done()
+    relative = isinstance(raw, str) and raw.strip().endswith("%")
+    if relative:
+        pct = units.number(raw.strip()[:-1])
+        if pct is None or not 0 < pct < 100:
+            raise InputError(where, raw, "is not a percentage from 0 to 100", 'write it like "10 %"')
+        band = pct / 100
+    else:
+        with units.lengths_read():  # a band is small beside the parts by design: not a unit slip
+            band = units.parse(raw, kind, where)
+    if band < 0:  # "-0.1 mm" may mean a one-sided tolerance: say what a band is rather than guess
+        raise InputError(where, raw, "is negative: a band is the half-width of a symmetric ± tolerance",
+                         "write it without a sign; for a one-sided tolerance shift the nominal value by half of it "
+                         "and give that half as the band")
+    if band == 0:
+        raise InputError(where, raw, "must be a band > 0", f"e.g. {units.EXAMPLE[kind]}, or remove the line")
+    if kind == "angle" and not relative and band >= math.pi:
+        raise InputError(where, raw, "covers every angle (a band of 180 deg or more)",
+                         'give the manufacturing error, like "0.5 deg"')
+    tol = Tolerance(name, band, dist, relative)
+    if nominal is not None and kind in ("length", "stiffness") and abs(tol.delta(nominal, 1)) >= nominal > 0:
+        raise InputError(where, raw, f"reaches zero ({name} is {units.fmt(nominal, kind)})",
+                         "give a band smaller than the value")
+    return tol
+
+
 def parse_tolerances(s: Section | None, kind: str, nominal=None) -> list[Tolerance]:
     """[tolerances] NAME = "0.1 mm" | "10 %" | { band = ..., distribution = "normal" } for a `kind`
     ("tendon"/"linkage") finger. ``nominal(name)``: the parameter's value where it is known (a finger
@@ -117,36 +150,8 @@ def parse_tolerances(s: Section | None, kind: str, nominal=None) -> list[Toleran
             near = difflib.get_close_matches(name, names, n=1)
             raise InputError(where, s.data[name], f"is not a parameter of a {kind} finger",
                              f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(names))
-        raw, dist = s.raw(name), "uniform"
-        if isinstance(raw, dict):
-            t = Section(raw, where)
-            raw, dist = t.raw("band"), t.choice("distribution", ("uniform", "normal"), "uniform")
-            t.done()
-        p = BY_NAME[name]
-        relative = isinstance(raw, str) and raw.strip().endswith("%")
-        if relative:
-            pct = units.number(raw.strip()[:-1])
-            if pct is None or not 0 < pct < 100:
-                raise InputError(where, raw, "is not a percentage from 0 to 100", 'write it like "10 %"')
-            band = pct / 100
-        else:
-            with units.lengths_read():  # a band is small beside the parts by design: not a unit slip
-                band = units.parse(raw, p.kind, where)
-        if band < 0:  # "-0.1 mm" may mean a one-sided tolerance: say what a band is rather than guess
-            raise InputError(where, raw, "is negative: a band is the half-width of a symmetric ± tolerance",
-                             "write it without a sign; for a one-sided tolerance shift the nominal value by half of it "
-                             "and give that half as the band")
-        if band == 0:
-            raise InputError(where, raw, "must be a band > 0", f"e.g. {units.EXAMPLE[p.kind]}, or remove the line")
-        if p.kind == "angle" and not relative and band >= math.pi:
-            raise InputError(where, raw, "covers every angle (a band of 180 deg or more)",
-                             'give the manufacturing error, like "0.5 deg"')
-        tol = Tolerance(name, band, dist, relative)
-        x = None if nominal is None else nominal(name)
-        if x is not None and p.kind in ("length", "stiffness") and abs(tol.delta(x, 1)) >= x > 0:
-            raise InputError(where, raw, f"reaches zero ({p.name} is {units.fmt(x, p.kind)})",
-                             "give a band smaller than the value")
-        out.append(tol)
+        out.append(parse_band(s.raw(name), name, BY_NAME[name].kind, where,
+                              None if nominal is None else nominal(name)))
     s.done()
     return out
 

@@ -133,10 +133,8 @@ def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
 def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
     rc, _, err = run(capsys, "simulate", TENDON, "--grasp")
     assert rc == 2 and err.startswith("synth: error: --grasp") and "diameter" in err
-    for args in (["robust", TENDON],
-                 ["atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at"]):
-        rc, _, err = run(capsys, *args)
-        assert rc == 2 and "n phalanges" in err, (args, err)
+    rc, _, err = run(capsys, "atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at")
+    assert rc == 2 and "n phalanges" in err, err
 
 
 def test_export_mjcf_and_simulate(capsys, tmp_path):

@@ -1,0 +1,64 @@
+"""`synth robust` on n-phalanx finger files: the samples' forces against designs built by hand, the sensitivities
+against the analysis's own ∂f/∂c, the worst case bounding every sample, and bad [tolerances]."""
+import json
+
+import numpy as np
+import pytest
+
+from synth.chain.analysis import contact_result
+from synth.chain.model import Chain, ChainDesign, ChainTendon
+from synth.chain.robust import ChainTolerance, ChainToleranced, chain_robust
+from tests.test_cli import ROOT, run
+
+TENDON = ROOT / "problems/three_phalanx_tendon.toml"
+
+
+def test_samples_probabilities_worst_case_and_sensitivities():
+    from synth.files.chain_file import load_chain
+
+    inp = load_chain(TENDON)
+    d, contacts = inp.design, inp.contacts
+    tols = [ChainTolerance("lengths", 1, 0.5e-3), ChainTolerance("pulley_radii", 1, 0.6e-3),
+            ChainTolerance("pulley_radii", 2, 0.4e-3, "normal")]
+    r = chain_robust(d, contacts, tols, samples=400, seed=3)
+    P = ChainToleranced(d, contacts, tols).samples(400, 3)
+    ok = 0
+    for i, (l2, r2, r3) in enumerate(P):  # each sample as a design built by hand
+        by_hand = ChainDesign(Chain((d.chain.lengths[0], l2, d.chain.lengths[2]), d.chain.limits),
+                              ChainTendon((d.transmission.radii[0], r2, r3)), d.springs, d.torque)
+        f = [by_hand.forces(k, th) for k, th in contacts]
+        assert [r.values[f"f{j + 1}[{c}]"][i] for c in range(2) for j in range(3)] == pytest.approx(
+            np.ravel(f), rel=1e-12)
+        ok += all((x > 0).all() for x in f)
+    assert r.probability["forces_positive"].probability == ok / 400 < 1  # the bands are wide enough to lose some
+    lo, hi = r.probability["forces_positive"].ci95
+    assert lo < ok / 400 < hi
+    for name, q in r.quantities.items():
+        v = r.values[name]
+        assert q.worst_case.lo <= v.min() and q.worst_case.hi >= v.max()
+    for c, (k, th) in enumerate(contacts):  # f is affine in c_3 = r_3/r_1: the central difference is exact
+        dfdc = np.array(contact_result(d, k, th).sensitivity)[:, 1]  # ∂f_i/∂c_3
+        for j in range(3):
+            assert r.quantities[f"f{j + 1}[{c}]"].sensitivity["pulley_radii[2]"] == pytest.approx(
+                dfdc[j] * 0.4e-3 / d.transmission.radii[0], rel=1e-6)
+
+
+def test_robust_from_the_command_line_and_bad_tolerances(tmp_path, capsys):
+    text = TENDON.read_text()
+    p = tmp_path / "t.toml"
+    p.write_text(text + '\n[tolerances]\nlengths = "0.2 mm"\npulley_radii = ["0", "0.02 mm", "0.02 mm"]\n')
+    rc, out, err = run(capsys, "robust", p, "--samples", "200", "--json")
+    r = json.loads(out)
+    assert rc == 0, err
+    assert [t["parameter"] for t in r["tolerances"]] == ["lengths[0]", "lengths[1]", "lengths[2]", "pulley_radii[1]",
+                                                         "pulley_radii[2]"]
+    assert "f3[1]" in r["quantities"] and r["probability"]["forces_positive"]["samples"] == 200
+    for bad, field in (('lenghts = "0.2 mm"', "tolerances.lenghts"),
+                       ('pulley_radii = ["0.02 mm"]', "tolerances.pulley_radii"),
+                       ('lengths = "30 mm"', "tolerances.lengths"),  # reaches zero on the 22 mm phalanx
+                       ('crank_length = "0.1 mm"', "tolerances.crank_length")):  # a tendon has no crank
+        p.write_text(text + f"\n[tolerances]\n{bad}\n")
+        rc, _, err = run(capsys, "robust", p)
+        assert rc == 2 and err.startswith(f"synth: error: {field}"), err
+    rc, _, err = run(capsys, "robust", TENDON)
+    assert rc == 2 and "[tolerances]" in err
