@@ -27,9 +27,7 @@ def _analyze(args) -> int:
     inp = load_analysis(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
-        if not args.report.lower().endswith(".pdf"):
-            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
-        out_file(args.report, "--report")
+        _report_path(args.report)
     report = analyze(inp).to_dict()
     if plot_dir is not None:
         from .plots import analysis_plots
@@ -47,9 +45,7 @@ def _analyze_chain(args, root) -> int:
     from .report import chain_summary
 
     if args.report is not None:
-        if not args.report.lower().endswith(".pdf"):
-            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
-        out_file(args.report, "--report")
+        _report_path(args.report)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     inp = chain_from(root)
     res = analyze_chain(inp.design, inp.contacts, inp.box)
@@ -67,6 +63,13 @@ def _analyze_chain(args, root) -> int:
                            str(save(box, plot_dir / f"chain_box.{args.format}"))]
     print(dumps(report) if args.json else chain_summary(report))
     return 0
+
+
+def _report_path(path: str) -> None:
+    """InputError unless ``path`` (--report) is a .pdf file that can be written."""
+    if not path.lower().endswith(".pdf"):
+        raise InputError("--report", path, "must be a .pdf file", "e.g. --report report.pdf")
+    out_file(path, "--report")
 
 
 def _chain_report(analysis, js: dict, title: str, path, checks, verdict: str) -> str:
@@ -94,9 +97,7 @@ def _design(args) -> int:
     d = out_dir(args.out, "--out") if args.out is not None else None
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
-        if not args.report.lower().endswith(".pdf"):
-            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
-        out_file(args.report, "--report")
+        _report_path(args.report)
     result = design(req, executor=_dask_executor(args.scheduler) if args.scheduler else None)
     res = result.to_dict()
     if result.design is not None and (plot_dir is not None or args.report is not None):
@@ -156,9 +157,7 @@ def _design_chain(args) -> int:
             raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
                              "run synth design FILE or --json (README \"Fingers of n phalanges\")")
     if args.report is not None:
-        if not args.report.lower().endswith(".pdf"):
-            raise InputError("--report", args.report, "must be a .pdf file", "e.g. --report report.pdf")
-        out_file(args.report, "--report")
+        _report_path(args.report)
     d = out_dir(args.out, "--out") if args.out is not None else None
     req = load_chain_requirements(args.file)
     out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
