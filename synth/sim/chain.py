@@ -191,28 +191,7 @@ def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass
     d = mj.MjData(m)
     obj_id = m.geom("object").id
     ph = [m.geom(f"phalanx{i + 1}").id for i in range(n)]
-    # open: joints 2..n straight (or at their nearest limit), the finger turned away until it clears the object
-    th = np.zeros(n)
-    for j in range(2, n + 1):
-        lim = design.chain.joint_limits(j)
-        th[j - 1] = 0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
-    lim1 = design.chain.joint_limits(1)
-    for t1 in np.radians(np.arange(0.0, -181.0, -5.0)):
-        th[0] = t1 if lim1 is None else max(t1, lim1[0])
-        mj.mj_resetData(m, d)
-        try:
-            q = chain_pose(design, th)
-        except CannotAssemble:
-            raise InputError("objects", obj.diameter, "the cascade does not close with the finger open (joints 2..n "
-                             "at 0 or their limits)", "check the stages or the limits") from None
-        for name, v in q.items():
-            d.qpos[m.joint(name).qposadr[0]] = v
-        mj.mj_forward(m, d)
-        if all(mj.mj_geomDistance(m, d, p, obj_id, L[0], None) > 1e-3 * L[0] for p in ph):
-            break
-    else:
-        raise InputError("contacts", [obj.x, obj.y], "the cylinder touches the finger however far it opens",
-                         "move the object away from the base")
+    _open_pose(m, d, design, ph, obj_id, obj)
     steps, ramp = max(1, round(CHECK_S / m.opt.timestep)), round(GRASP_RAMP_S / m.opt.timestep)
     rest = _Rest()
     tau = float(max(m.dof_armature / np.maximum(m.dof_damping, 1e-300)))
@@ -223,19 +202,7 @@ def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass
         if rest.seen(d.time, float(np.abs(d.qvel).max())) and d.time > GRASP_RAMP_S:
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * tau / m.opt.timestep)))
             break
-    f6 = np.zeros(6)
-    force, point = np.zeros(n), np.zeros((n, 3))
-    for c in range(d.ncon):
-        con = d.contact[c]
-        for i in range(n):
-            if {con.geom1, con.geom2} == {ph[i], obj_id}:
-                mj.mj_contactForce(m, d, c, f6)
-                force[i] += f6[0]
-                point[i] += f6[0] * con.pos
-    k_sim = []
-    for i in range(n):
-        b = m.body(f"phalanx{i + 1}_body").id
-        k_sim.append(float((point[i] / force[i] - d.xpos[b]) @ d.xmat[b].reshape(3, 3)[:, 0]) if force[i] > 0 else None)
+    force, k_sim = _touching(m, d, ph, obj_id)
     th_sim = np.array([float(d.qpos[m.joint(f"theta{i + 1}").qposadr[0]]) for i in range(n)])
     touching = tuple(i + 1 for i in range(n) if force[i] > 0)
     beyond = [j for j in range(1, n + 1) if (lim := design.chain.joint_limits(j)) is not None
@@ -261,3 +228,50 @@ def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass
     return ChainGraspSim(obj.diameter, (obj.x, obj.y), tuple(k_c), tuple(th_c), tuple(float(x) for x in f_c), holds,
                          touching, tuple(k_sim), tuple(float(x) for x in th_sim), tuple(float(x) for x in force),
                          at_rest, float(d.time), float(np.abs(d.qvel).max()), bool(ok), reason)
+
+
+def _open_pose(m, d, design: ChainDesign, ph, obj_id: int, obj) -> None:
+    """qpos of the open finger: joints 2..n straight (or at their nearest limit), turned away at joint 1 (5° steps,
+    within its limits) until no phalanx geom ``ph`` is within 1e-3 l_1 of the object ``obj_id``."""
+    mj = _mujoco()
+    n, L = design.n, design.chain.lengths
+    th = np.zeros(n)
+    for j in range(2, n + 1):
+        lim = design.chain.joint_limits(j)
+        th[j - 1] = 0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
+    lim1 = design.chain.joint_limits(1)
+    for t1 in np.radians(np.arange(0.0, -181.0, -5.0)):
+        th[0] = t1 if lim1 is None else max(t1, lim1[0])
+        mj.mj_resetData(m, d)
+        try:
+            q = chain_pose(design, th)
+        except CannotAssemble:
+            raise InputError("objects", obj.diameter, "the cascade does not close with the finger open (joints 2..n "
+                             "at 0 or their limits)", "check the stages or the limits") from None
+        for name, v in q.items():
+            d.qpos[m.joint(name).qposadr[0]] = v
+        mj.mj_forward(m, d)
+        if all(mj.mj_geomDistance(m, d, p, obj_id, L[0], None) > 1e-3 * L[0] for p in ph):
+            return
+    raise InputError("contacts", [obj.x, obj.y], "the cylinder touches the finger however far it opens",
+                     "move the object away from the base")
+
+
+def _touching(m, d, ph, obj_id: int):
+    """Per phalanx: the normal force [N] of its contacts with the object, and where along it they act, k_i [m] from
+    joint i (force-weighted; None where it does not touch)."""
+    mj = _mujoco()
+    f6 = np.zeros(6)
+    force, point = np.zeros(len(ph)), np.zeros((len(ph), 3))
+    for c in range(d.ncon):
+        con = d.contact[c]
+        for i, g in enumerate(ph):
+            if {con.geom1, con.geom2} == {g, obj_id}:
+                mj.mj_contactForce(m, d, c, f6)
+                force[i] += f6[0]
+                point[i] += f6[0] * con.pos
+    k = []
+    for i in range(len(ph)):
+        b = m.body(f"phalanx{i + 1}_body").id
+        k.append(float((point[i] / force[i] - d.xpos[b]) @ d.xmat[b].reshape(3, 3)[:, 0]) if force[i] > 0 else None)
+    return force, k
