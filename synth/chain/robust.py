@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SynthError
 from ..robust import DEFAULT_SAMPLES, Band, Probability, Quantity, RobustResult, Sensitivity, _spread, _wilson
 from ..tolerance import SEED, Worst, box_corners, box_samples
 from .analysis import isotropy_error
-from .model import ChainDesign, ChainSprings, range_grid
+from .model import ChainDesign, range_grid
 
 KINDS = {"lengths": "length", "pulley_radii": "length", "spring_stiffness": "stiffness", "crank_length": "length",
          "coupler_length": "length", "output_length": "length", "output_angle": "angle"}
@@ -62,23 +61,6 @@ def nominal(design: ChainDesign, key: str) -> list[float]:
                         "output_angle": "psi"}[key]) for s in tr.stages]
 
 
-def with_values(design: ChainDesign, tols, x) -> ChainDesign:
-    """The design with each toleranced value set to x (SI)."""
-    vals = {key: nominal(design, key) for key in KINDS}
-    for t, v in zip(tols, x):
-        vals[t.key][t.index] = float(v)
-    chain = replace(design.chain, lengths=tuple(vals["lengths"]))
-    tr = design.transmission
-    if tr.kind == "tendon":
-        tr = replace(tr, radii=tuple(vals["pulley_radii"]))
-    else:
-        tr = replace(tr, stages=tuple(replace(s, a=a, b=b, c=c, psi=p) for s, a, b, c, p in
-                                      zip(tr.stages, *(vals[k] for k in STAGE))))
-    sp = design.springs
-    springs = ChainSprings(tuple(vals["spring_stiffness"]), sp.neutral, sp.base_stiffness, sp.base_neutral)
-    return ChainDesign(chain, tr, springs, design.torque)
-
-
 class ChainToleranced:
     """An n-phalanx finger, its contacts (k, θ) and its bands: the box, its samples and corners, and each quantity
     at any points of it."""
@@ -99,24 +81,48 @@ class ChainToleranced:
         out += [f"isotropy_error[{c}]" for c in range(len(self.contacts))]
         return out + (["assembly_margin"] if self.linkage else [])
 
-    def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
-        """Every quantity at each row of P (m, values) [SI]; NaN where a stage does not close at a contact."""
-        names = self.quantity_names()
-        out = {k: np.full(len(P), np.nan) for k in names}
-        n = self.design.n
-        for r, x in enumerate(P):
-            d = with_values(self.design, self.tols, x)
-            for c, (k, th) in enumerate(self.contacts):
-                try:
-                    f = d.forces(k, th)
-                except SynthError:  # a stage that does not close there
-                    continue
-                for i in range(n):
-                    out[f"f{i + 1}[{c}]"][r] = f[i]
-                out[f"isotropy_error[{c}]"][r] = float(isotropy_error(f))
-            if self.linkage:
-                out["assembly_margin"][r] = float(d.transmission.closure_margin(d.chain, self.grid).min())
+    def values(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """Each KINDS key's values at the rows of P (m, bands) [SI]: (m, entries), the nominal where not toleranced."""
+        out = {key: np.tile(np.asarray(nominal(self.design, key), float), (len(P), 1)) for key in KINDS}
+        for j, t in enumerate(self.tols):
+            out[t.key][:, t.index] = P[:, j]
         return out
+
+    def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """Every quantity at each row of P (m, bands) [SI], all rows at once (the model's J, τ and back-substitution
+        on arrays); NaN where a stage does not close at a contact."""
+        from ..ops import NUMPY
+        from .model import cascade_symbolic, contact_jacobian, solve_upper
+
+        d, n, m = self.design, self.design.n, len(P)
+        v = self.values(P)
+        L = list(v["lengths"].T)  # per phalanx, (m,)
+        sp = d.springs
+        out = {}
+        if self.linkage:
+            params = [tuple(v[k][:, i] for k in STAGE) + (s.sigma,) for i, s in enumerate(d.transmission.stages)]
+        for c, (k, th) in enumerate(self.contacts):
+            T = np.column_stack([-sp.base_stiffness * (th[0] - sp.base_neutral) * np.ones(m)]
+                                + [-v["spring_stiffness"][:, j] * (th[j + 1] - sp.neutral[j]) for j in range(n - 1)])
+            if self.linkage:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    coef, disc = cascade_symbolic(params, L, list(th), NUMPY, eps=0.0)
+                C = np.column_stack([np.broadcast_to(x, (m,)) for x in coef])
+                closes = np.all([x > 1e-14 for x in disc], axis=0)
+            else:
+                C, closes = v["pulley_radii"] / v["pulley_radii"][:, :1], np.ones(m, bool)
+            J = contact_jacobian(np.broadcast_to(k, (m, n)), np.broadcast_to(th, (m, n)), L)
+            f = solve_upper(J, C * d.torque + T)
+            f[~closes] = np.nan
+            for i in range(n):
+                out[f"f{i + 1}[{c}]"] = f[:, i]
+            out[f"isotropy_error[{c}]"] = isotropy_error(f)
+        if self.linkage:
+            grid = [self.grid[:, j][None, :] for j in range(n)]
+            wide = [tuple(x[:, None] if isinstance(x, np.ndarray) else x for x in p) for p in params]
+            disc = cascade_symbolic(wide, [x[:, None] for x in L], grid, NUMPY)[1]
+            out["assembly_margin"] = np.min([np.broadcast_to(x, (m, len(self.grid))).min(axis=1) for x in disc], axis=0)
+        return {k: out[k] for k in self.quantity_names()}
 
     def samples(self, n: int, seed: int = SEED) -> np.ndarray:
         """n scrambled Sobol points on the box (synth.tolerance.box_samples)."""

@@ -62,3 +62,29 @@ def test_robust_from_the_command_line_and_bad_tolerances(tmp_path, capsys):
         assert rc == 2 and err.startswith(f"synth: error: {field}"), err
     rc, _, err = run(capsys, "robust", TENDON)
     assert rc == 2 and "[tolerances]" in err
+
+
+def test_a_cascade_sample_equals_its_design_built_by_hand():
+    """A four-bar cascade's samples (all rows at once): every force, and the least sin²δ over the joint range, as
+    the analysis gives them for each sample's design built by hand."""
+    from dataclasses import replace
+
+    from synth.chain.model import ChainLinkage
+    from synth.files.chain_file import load_chain
+
+    inp = load_chain(ROOT / "problems/three_phalanx_linkage.toml")
+    d, contacts = inp.design, inp.contacts
+    tols = [ChainTolerance("lengths", 0, 0.5e-3), ChainTolerance("crank_length", 0, 0.3e-3),
+            ChainTolerance("coupler_length", 1, 0.3e-3), ChainTolerance("output_angle", 1, np.radians(1.0))]
+    tol = ChainToleranced(d, contacts, tols)
+    P = tol.samples(50, 1)
+    vals = tol.evaluate(P)
+    st = d.transmission.stages
+    for i, (l1, a1, b2, psi2) in enumerate(P):
+        by_hand = ChainDesign(replace(d.chain, lengths=(l1, *d.chain.lengths[1:])),
+                              ChainLinkage((replace(st[0], a=a1), replace(st[1], b=b2, psi=psi2))), d.springs, d.torque)
+        for c, (k, th) in enumerate(contacts):
+            f = by_hand.forces(k, th)
+            assert [vals[f"f{j + 1}[{c}]"][i] for j in range(3)] == pytest.approx(f, rel=1e-10)
+        margin = by_hand.transmission.closure_margin(by_hand.chain, tol.grid).min()
+        assert vals["assembly_margin"][i] == pytest.approx(margin, rel=1e-12, abs=1e-15)
