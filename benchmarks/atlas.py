@@ -1,6 +1,6 @@
 """Atlas speed: the paper's Fig. 7 grid (91 × 86 = 7826 tendon designs, full θ2 range).
 
-1. Our atlas (`synth.atlas.sweep`, μ* by the circle quadrature, batched) on the whole grid, on a
+1. Our atlas (`synth.synthesis.atlas.sweep`, μ* by the circle quadrature, batched) on the whole grid, on a
    local process pool, and the same grid on a local dask cluster: identical results required.
 2. The baseline a competent engineer would write instead, run in full, not extrapolated: for every
    design, every start of a 20-cell grid of W integrated together by numpy RK4 (`integrate_fates`),
@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from synth import Design, Finger, Tendon
-from synth.atlas import Axis, apply, sweep, worker_init
-from synth.criteria.isotropy import Box
-from synth.criteria.stability import OUTSIDE, STABLE, grasp_state_plane, integrate_fates
+from synth.analysis.isotropy import Box
+from synth.analysis.stability import OUTSIDE, STABLE, grasp_state_plane, integrate_fates
 from synth.files.finger_file import AnalysisInput
+from synth.synthesis.atlas import Axis, apply, sweep, worker_init
 
 sys.path.insert(0, str(Path(__file__).parent))
 from mu_star import ivp_fate  # noqa: E402

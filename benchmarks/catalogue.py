@@ -18,15 +18,15 @@ from dataclasses import replace
 from pathlib import Path
 
 from synth.files.requirements_file import load_requirements
-from synth.problem import ContactTarget, FromCatalogue
-from synth.solvers import catalogue as cat
-from synth.synthesize import synthesize
+from synth.synthesis.problem import ContactTarget, FromCatalogue
+from synth.synthesis.solvers import catalogue as cat
+from synth.synthesis.synthesize import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def widened(req, name):
-    from synth import catalogues
+    from synth.files import catalogues
 
     c = catalogues.load(name)
     col = c.column("length")
@@ -66,7 +66,7 @@ def tendon():
     # all 20 springs must be allowed: limit the range of motion to 60 deg from the neutral angle
     req = load_requirements(ROOT / "problems/design_catalogue_tendon.toml")
     base = req
-    from synth import catalogues
+    from synth.files import catalogues
 
     s = catalogues.load("torsion_springs")
     springs = FromCatalogue(s.name, s.parts, tuple(float(v) for v in s.columns["stiffness"]),

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from synth.files.requirements_file import load_requirements
-from synth.solvers import catalogue as cat
-from synth.synthesize import synthesize
+from synth.synthesis.solvers import catalogue as cat
+from synth.synthesis.synthesize import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from synth.chain import synthesis as S
 from synth.files.chain_file import chain_requirements_from
 from synth.files.toml import Section
+from synth.synthesis import chain as S
 
 ROOT = Path(__file__).resolve().parents[1]
 NARROW = (('min = "15 mm", max = "45 mm"', 'min = "16 mm", max = "25 mm"'),

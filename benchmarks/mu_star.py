@@ -1,4 +1,4 @@
-"""μ* speed: the event method of synth.criteria.stability against a vectorised RK4 integrator.
+"""μ* speed: the event method of synth.analysis.stability against a vectorised RK4 integrator.
 
 The baseline is what a competent engineer would write instead: every start of the same midpoint
 grid integrated together with numpy (RK4, unit speed of P, fixed step), each stopped at its first
@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import (
+from synth.analysis.stability import (
     CLOSING,
     NEVER,
     OPENING,
@@ -35,8 +35,8 @@ from synth.criteria.stability import (
     mu_star_circles,
     ratio_where_closed,
 )
-from synth.finger import TWO_PI
-from synth.statics import proximal_moment
+from synth.model.finger import TWO_PI
+from synth.model.statics import proximal_moment
 
 DESIGNS = {
     "tendon, full range (Fig. 6)": Design(Finger(0.06, 0.04), Tendon(0.009, 0.003)),

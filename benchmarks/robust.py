@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from synth.criteria.ejection import ejection_report
-from synth.criteria.stability import mu_star
+from synth.analysis.ejection import ejection_report
+from synth.analysis.stability import mu_star
 from synth.files.finger_file import Tolerance, load_analysis
-from synth.tolerance import Toleranced, worst_of
+from synth.synthesis.tolerance import Toleranced, worst_of
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -25,7 +25,7 @@ from urllib.request import Request, urlopen
 import numpy as np
 
 import synth
-from synth.plots import finger_figure, forces_figure, grasp_state_plane_figure
+from synth.plots.figures import finger_figure, forces_figure, grasp_state_plane_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 FINGER = ROOT / "synth/serve/example_finger.toml"  # the studio's example: a tendon finger and two cylinders

@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from synth import Design, Finger, Linkage, Spring
-from synth.criteria.stability import DEFAULT_RESOLUTION, classify, mu_star
-from synth.errors import CannotAssemble, InputError
+from synth.analysis.stability import DEFAULT_RESOLUTION, classify, mu_star
 from synth.files.finger_file import Contact, load_analysis
 from synth.files.requirements_file import load_requirements
+from synth.model.errors import CannotAssemble, InputError
+from synth.model.transmissions.linkage import describe_arcs
 from synth.sim import mujoco as sm
-from synth.synthesize import synthesize
-from synth.transmissions.linkage import describe_arcs
+from synth.synthesis.synthesize import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
 DEG = math.pi / 180

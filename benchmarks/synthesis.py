@@ -21,9 +21,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from synth.files.requirements_file import load_requirements
-from synth.problem import blocks
-from synth.solvers.closed_form import linkage_a_equals_b
-from synth.solvers.nlp import ipopt
+from synth.synthesis.problem import blocks
+from synth.synthesis.solvers.closed_form import linkage_a_equals_b
+from synth.synthesis.solvers.nlp import ipopt
 
 ROOT = Path(__file__).resolve().parents[1]
 

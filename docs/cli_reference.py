@@ -1,7 +1,7 @@
 """Write docs/cli.md from the CLI's own argument parser: python docs/cli_reference.py > docs/cli.md"""
 import os
 
-from synth.cli import _parser
+from synth.app.cli import _parser
 
 
 def markdown() -> str:

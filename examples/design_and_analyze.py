@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import synth
-from synth.plots import finger_figure, save
+from synth.plots.figures import finger_figure, save
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "example_out")  # written into the current directory
 

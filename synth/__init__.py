@@ -14,15 +14,12 @@ Layers (imports run one way, tests/test_layers.py): model (units, finger, transm
 → analysis (criteria, analysis) → synthesis (problem, solvers, tolerance, verify, robust, synthesize,
 pareto, atlas) → files, catalogues, export, sim, report, plots → app (api, cli, serve).
 """
-from .design import Design, Spring
-from .errors import InputError
-from .finger import Finger
-from .problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
-from .transmissions import Linkage, Tendon
-
-# `from .design import ...` above bound the submodule synth.design as an attribute; the public names
-# `design` and `export` are functions (the submodules stay importable through sys.modules).
-del design  # noqa: F821
+from .model.design import Design, Spring
+from .model.errors import InputError
+from .model.finger import Finger
+from .model.transmissions import Linkage, Tendon
+from .synthesis.problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
+from .version import __version__ as __version__
 
 _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_vs_theta2", "sketch", "report_pdf", "design",
         "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
@@ -30,14 +27,11 @@ _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_vs_the
 
 __all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",
            "Requirements", "Spring", "Tendon", "Tie", *_API]
-__version__ = "0.1.0"
 
 
 def __getattr__(name: str):
     if name in _API:
-        from . import (
-            api,  # loading it binds the subpackage synth.export here: the function replaces it
-        )
+        from .app import api
 
         globals().update({n: getattr(api, n) for n in _API})
         return globals()[name]

@@ -5,7 +5,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from synth import Design, Finger, Linkage, Spring, Tendon  # noqa: E402
+from synth import Design, Finger, Linkage, Spring, Tendon
 
 
 @pytest.fixture

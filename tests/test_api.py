@@ -153,8 +153,8 @@ def test_atlas_equals_the_cli(tmp_path, capsys):
         {k: v for k, v in a.to_dict().items() if k != "wall_time_s"}
     assert np.array_equal(np.load(tmp_path / "atlas.npz")["values"], a.values) and a.values.shape == (3, 9)
     # the soft gripper's row at l2/l1 = 1 against μ* of each design on its own (circle quadrature)
-    from synth.atlas import apply
-    from synth.criteria.stability import mu_star_circles
+    from synth.analysis.stability import mu_star_circles
+    from synth.synthesis.atlas import apply
 
     d = synth.load(path).design
     for j, ratio in enumerate(a.x):
@@ -168,7 +168,7 @@ def test_requirement_names_are_the_typed_ones():
     """Every requirement a design reports is one of verify.RequirementName (robust.* over a tolerance box)."""
     from typing import get_args
 
-    from synth.verify import RequirementName
+    from synth.synthesis.verify import RequirementName
 
     names = set()
     for path in REQUIREMENTS + [ROOT / "problems/design_robust_tendon.toml", ROOT / "problems/design_infeasible.toml"]:

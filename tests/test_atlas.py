@@ -3,8 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from synth.atlas import Axis, apply, evaluate, sweep
 from synth.files.finger_file import load_analysis
+from synth.synthesis.atlas import Axis, apply, evaluate, sweep
 from tests.test_cli import ROOT, run
 
 SOFT = ROOT / "problems/soft_gripper.toml"
@@ -27,7 +27,7 @@ def test_sweep_plumbing_matches_direct_evaluation():
 
 def test_default_mu_star_is_the_circle_quadrature_of_each_design():
     """The batched chunks give each design its own μ*, and it agrees with a fine grid (a second method)."""
-    from synth.criteria.stability import mu_star, mu_star_circles
+    from synth.analysis.stability import mu_star, mu_star_circles
 
     inp = load_analysis(SOFT)
     axes = small_axes()

@@ -5,8 +5,8 @@ import math
 import casadi as ca
 import numpy as np
 
-from synth.ops import CASADI
-from synth.problem import (
+from synth.model.ops import CASADI
+from synth.synthesis.problem import (
     DISC_MARGIN,
     GRID_AT_ONCE,
     TIP_MARGIN,

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from synth import catalogues
-from synth.errors import CatalogueError
+from synth.files import catalogues
 from synth.files.requirements_file import load_requirements
-from synth.solvers import catalogue as cat
-from synth.synthesize import synthesize
+from synth.model.errors import CatalogueError
+from synth.synthesis.solvers import catalogue as cat
+from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 
 
@@ -194,7 +194,7 @@ def test_branch_and_bound_with_tolerances_holds_at_every_corner(tmp_path, capsys
     every hard requirement by the analysis core at each of the four corners of the box."""
     from dataclasses import replace
 
-    from synth.verify import verify
+    from synth.synthesis.verify import verify
 
     small_linkage(tmp_path, (10, 16, 31.5, 50, 63))
     p = tmp_path / "robust.toml"

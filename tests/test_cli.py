@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synth.cli import main
+from synth.app.cli import main
 from synth.files.finger_file import load_analysis
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,7 +54,7 @@ def forces_by_jacobian(d, k1, k2, th):
     closed form of eq. (2), nor its R)."""
     import numpy as np
 
-    from synth.transmissions.linkage import closure, h_eq4
+    from synth.model.transmissions.linkage import closure, h_eq4
 
     t = d.transmission
     if t.kind == "tendon":

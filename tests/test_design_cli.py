@@ -6,8 +6,8 @@ import re
 import pytest
 
 from synth.files.requirements_file import load_requirements
-from synth.problem import Fixed
-from synth.synthesize import synthesize
+from synth.synthesis.problem import Fixed
+from synth.synthesis.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
 
 EXPECT = {"design_infeasible.toml": 1}
@@ -173,7 +173,7 @@ def test_max_mu_star_beats_a_brute_force_grid(tmp_path):
     """The surrogate optimum, re-checked with the exact μ*, is at least as good as a 15×15 grid search."""
     import numpy as np
 
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
 
     text = (ROOT / "problems/design_tendon_iop.toml").read_text().replace('type = "isotropy"', 'type = "max_mu_star"') \
         .replace('theta2_min = "0 deg"', 'theta2_min = "-180 deg"').replace('theta2_max = "90 deg"',
@@ -194,7 +194,7 @@ def test_max_mu_star_beats_a_brute_force_grid(tmp_path):
 
 
 def verify_ok(req, x):
-    from synth.verify import verify
+    from synth.synthesis.verify import verify
 
     return verify(req, x).ok
 
@@ -202,7 +202,7 @@ def verify_ok(req, x):
 @pytest.mark.slow
 def test_min_mu_star_is_met_by_the_exact_mu_star(tmp_path, capsys):
     """A tendon finger over the full circle, μ* ≥ 0.4 required (the paper's Fig. 7 reaches ~0.46)."""
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
 
     text = (ROOT / "problems/design_tendon_iop.toml").read_text() \
         .replace('theta2_min = "0 deg"\n', "").replace('theta2_max = "90 deg"\n', "").replace("[finger]\n", "") \
@@ -355,7 +355,7 @@ def test_the_most_compact_of_equally_good_tendon_designs(r2, tmp_path):
     the finger free of closing-ejection is equally good: the shortest is max(its lower bound, the targets'
     k2, (α + TIP_MARGIN) l1/(1 − α)), the fingertip condition at θ2 = 0 (problem.TIP_MARGIN). With
     r2 ≥ 3.5 mm the fingertip bound wins (α ≥ 0.35: 32 mm > 25 mm); with r2 free from 2 mm the targets' k2."""
-    from synth.problem import TIP_MARGIN
+    from synth.synthesis.problem import TIP_MARGIN
 
     p = tmp_path / "r.toml"
     text = COMPACT.read_text().replace('{ min = "2 mm", max = "8 mm" }', f'{{ min = "{r2[0]}", max = "{r2[1]}" }}')

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from synth.finger import cylinder_contact, intersect_arcs
+from synth.model.finger import cylinder_contact, intersect_arcs
 
 
 @given(cx=st.floats(0.0, 0.08), cy=st.floats(0.005, 0.08), rho=st.floats(0.002, 0.04), l1=st.floats(0.02, 0.1))

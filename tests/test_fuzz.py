@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from synth.cli import main
+from synth.app.cli import main
 from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT
 
 LIMIT_S = 60
@@ -186,14 +186,14 @@ EXTREMES = ["-1", "0", "1e-300", "5e-324", "1e300", "-1e300", "1e-12", "1e3"]
 
 
 def _sweep(name: str, lo: str, hi: str) -> str:
-    from synth.atlas import VARY
+    from synth.synthesis.atlas import VARY
 
     unit = {"length": " mm", "angle": " deg", "stiffness": " N*mm/rad", "torque": " N*m"}.get(VARY[name], "")
     return f"{name}={lo}{unit}:{hi}{unit}:3"
 
 
 def _atlas_cases():
-    from synth.atlas import VARY
+    from synth.synthesis.atlas import VARY
 
     for name in VARY:
         for lo, hi in (("-1", "1"), ("-2", "-1"), ("1e300", "1e301"), ("5e-324", "1e-300"), ("0", "0.5")):

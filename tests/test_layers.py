@@ -1,18 +1,15 @@
-"""Imports between synth's modules run one way: model → analysis → synthesis → files, export, sim,
-report, plots → app. Checked on the source (every import, at the top or inside a function)."""
+"""Imports between synth's packages run one way: model → analysis → synthesis → files, exports, sim,
+plots → app. Checked on the source (every import, at the top or inside a function)."""
 import ast
 
 from tests.test_cli import ROOT
 
 LAYERS = [
-    ("model", ["synth.errors", "synth.units", "synth.ops", "synth.finger", "synth.transmissions", "synth.statics",
-               "synth.design", "synth.parameters", "synth.chain", "synth.chain.model"]),
-    ("analysis", ["synth.criteria", "synth.analysis", "synth.chain.analysis"]),
-    ("synthesis", ["synth.chain.synthesis", "synth.chain.robust", "synth.problem", "synth.solvers", "synth.verify", "synth.tolerance", "synth.precision", "synth.robust", "synth.synthesize",
-                   "synth.pareto", "synth.atlas"]),
-    ("files, export, sim, report, plots", ["synth.files", "synth.catalogues", "synth.export", "synth.sim",
-                                           "synth.report", "synth.plots"]),
-    ("app", ["synth.api", "synth.cli", "synth.serve", "synth"]),
+    ("model", ["synth.model", "synth.version"]),
+    ("analysis", ["synth.analysis"]),
+    ("synthesis", ["synth.synthesis"]),
+    ("files, exports, sim, plots", ["synth.files", "synth.exports", "synth.sim", "synth.plots"]),
+    ("app", ["synth.app", "synth"]),
 ]
 
 
@@ -60,8 +57,8 @@ def test_every_module_has_a_layer_and_imports_run_one_way():
 
 def test_the_checker_sees_an_upward_import(tmp_path):
     """The check itself: a relative import from the model into synthesis is resolved and caught."""
-    mods = {"synth.design": tmp_path / "design.py", "synth.synthesize": tmp_path / "synthesize.py"}
-    mods["synth.design"].write_text("def f():\n    from .synthesize import synthesize\n")
-    mods["synth.synthesize"].write_text("")
+    mods = {"synth.model.design": tmp_path / "design.py", "synth.synthesis.synthesize": tmp_path / "synthesize.py"}
+    mods["synth.model.design"].write_text("def f():\n    from ..synthesis.synthesize import synthesize\n")
+    mods["synth.synthesis.synthesize"].write_text("")
     edges = _imports(mods)
-    assert ("synth.design", "synth.synthesize") in edges and _layer("synth.synthesize") > _layer("synth.design")
+    assert ("synth.model.design", "synth.synthesis.synthesize") in edges and _layer("synth.synthesis.synthesize") > _layer("synth.model.design")

@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from synth.cli import main
+from synth.app.cli import main
 from synth.files.requirements_file import load_requirements
 from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT, run
 
@@ -162,7 +162,7 @@ def test_checks_read_as_sentences_and_the_objective_is_also_in_si(capsys):
 
 @pytest.mark.slow
 def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp_path, capsys):
-    from synth.report import _bound_advice
+    from synth.exports.report import _bound_advice
 
     assert "cannot go lower" in _bound_advice({"parameter": "spring_stiffness", "bound": "min", "value": 0.0,
                                                "unit": "N*m/rad"})

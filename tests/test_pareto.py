@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from synth.files.requirements_file import load_requirements
-from synth.pareto import front, hypervolume, non_dominated
-from synth.problem import TIP_MARGIN
+from synth.synthesis.pareto import front, hypervolume, non_dominated
+from synth.synthesis.problem import TIP_MARGIN
 from tests.test_cli import ROOT, run
 
 PARETO = ROOT / "problems/pareto_tendon.toml"
@@ -123,7 +123,7 @@ def test_hypervolume_of_known_sets():
 
 
 def test_mu_star_objective_is_verified_with_the_exact_mu_star():
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
 
     req = load_requirements(PARETO)
     res = front(req, ["isotropy_error", "mu_star"], 5)
@@ -160,7 +160,7 @@ def test_warm_start_reaches_the_cold_optimum_in_fewer_iterations():
     fewer iterations, at every ε."""
     from dataclasses import replace
 
-    from synth.pareto import _Epsilon, _Terms
+    from synth.synthesis.pareto import _Epsilon, _Terms
 
     req = replace(load_requirements(PARETO), objective="best_isotropy")
     eps = _Epsilon(req, ["isotropy_error", "length"], _Terms(req))
@@ -216,9 +216,9 @@ def test_a_front_whose_points_all_fail_verification_is_an_answer_not_a_crash(mon
     requirement, as for infeasible requirements."""
     import importlib
 
-    from synth.verify import Check, verify
+    from synth.synthesis.verify import Check, verify
 
-    pareto = importlib.import_module("synth.pareto")  # the module: the attribute synth.pareto is the API function
+    pareto = importlib.import_module("synth.synthesis.pareto")  # the module: the attribute synth.synthesis.pareto is the API function
 
     def strict(req, x, **kw):
         ver = verify(req, x, **kw)

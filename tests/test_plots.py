@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from synth.criteria.stability import mu_star
+from synth.analysis.stability import mu_star
 from synth.files.finger_file import load_analysis
 from tests.test_cli import ANALYSIS, ROOT, forces_by_jacobian, run
 
@@ -43,7 +43,7 @@ def test_analyze_plots_render(path, tmp_path, capsys):
 
 
 def test_finger_drawing_has_object_palm_pulleys_tendon_and_limits_in_mm():
-    from synth.plots import finger_figure
+    from synth.plots.figures import finger_figure
 
     inp = load_analysis(OBJECTS)
     c = inp.contacts[1]
@@ -77,7 +77,7 @@ def test_finger_drawing_has_object_palm_pulleys_tendon_and_limits_in_mm():
 
 
 def test_linkage_drawing_shows_the_four_bar():
-    from synth.plots import finger_figure
+    from synth.plots.figures import finger_figure
 
     inp = load_analysis(ROOT / "problems/linkage_spring.toml")
     fig = finger_figure(inp.design, inp.contacts[0])
@@ -86,7 +86,7 @@ def test_linkage_drawing_shows_the_four_bar():
 
 
 def test_forces_figure_has_a_curve_pair_per_contact_targets_limits_and_negative_f1_shading():
-    from synth.plots import forces_figure
+    from synth.plots.figures import forces_figure
 
     inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
     d = inp.design
@@ -107,7 +107,7 @@ def test_forces_figure_has_a_curve_pair_per_contact_targets_limits_and_negative_
 @pytest.mark.parametrize("name,present", [("fig5_tendon.toml", {"stable", "closing-ejection", "opening-ejection"}),
                                           ("linkage_spring.toml", {"stable"})])
 def test_grasp_state_plane_title_legend_and_caption(name, present):
-    from synth.plots import grasp_state_plane_figure
+    from synth.plots.figures import grasp_state_plane_figure
 
     d = load_analysis(ROOT / "problems" / name).design
     fig = grasp_state_plane_figure(d)
@@ -131,7 +131,7 @@ def test_atlas_figures_name_the_metric_with_units(tmp_path, capsys):
     assert "free of closing-ejection" in svg and "closing-ejection possible" in svg
     assert "crank length [mm]" in svg and "output angle [deg]" in svg
 
-    from synth.plots import contour_figure
+    from synth.plots.figures import contour_figure
 
     x, y = np.linspace(0.1, 0.9, 9), np.linspace(0.3, 2, 8)
     Z = np.add.outer(y, x)
@@ -236,12 +236,12 @@ def test_report_must_be_a_pdf(tmp_path, capsys):
 
 
 def test_importing_plots_leaves_matplotlib_alone():
-    """A notebook keeps its backend and rcParams: synth.plots styles each figure inside a context, and makes
+    """A notebook keeps its backend and rcParams: synth.plots.figures styles each figure inside a context, and makes
     plain Figure objects without pyplot. (dict.items reads rcParams raw: RcParams['backend'] itself would
     resolve the backend by importing pyplot.)"""
     code = ("import matplotlib, json, sys; raw = lambda: dict.__getitem__(matplotlib.rcParams, 'backend'); "
             "b = raw(); rc = dict(dict.items(matplotlib.rcParams)); "
-            "import synth.plots as P; from synth.files.finger_file import load_analysis; "
+            "import synth.plots.figures as P; from synth.files.finger_file import load_analysis; "
             "inp = load_analysis('problems/fig5_tendon.toml'); fig = P.finger_figure(inp.design); "
             "changed = [k for k, v in dict.items(matplotlib.rcParams) if rc[k] != v]; "
             "print(json.dumps([b == raw(), changed, type(fig).__name__, 'matplotlib.pyplot' in sys.modules, "
@@ -254,13 +254,13 @@ def test_importing_plots_leaves_matplotlib_alone():
 
 
 def _svg(fig, tmp_path, name="f.svg"):
-    from synth.plots import save
+    from synth.plots.figures import save
 
     return save(fig, tmp_path / name).read_text()
 
 
 def test_a_constant_map_says_so_instead_of_an_offset_colourbar(tmp_path):
-    from synth.plots import contour_figure
+    from synth.plots.figures import contour_figure
 
     Z = np.ones((4, 5))
     svg = _svg(contour_figure(np.linspace(0.1, 0.5, 5), np.linspace(0.3, 2, 4), Z, "r2/r1", "l2/l1", "flat"), tmp_path)
@@ -268,9 +268,9 @@ def test_a_constant_map_says_so_instead_of_an_offset_colourbar(tmp_path):
 
 
 def test_a_front_of_one_design_says_there_is_no_trade_off(tmp_path):
-    from synth.pareto import Objective, ParetoFront, ParetoPoint
-    from synth.plots import pareto_figure
-    from synth.report import pareto_summary
+    from synth.exports.report import pareto_summary
+    from synth.plots.figures import pareto_figure
+    from synth.synthesis.pareto import Objective, ParetoFront, ParetoPoint
 
     d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
     pt = ParetoPoint({"isotropy_error": 4.726904547, "length": 0.1}, d)
@@ -282,8 +282,8 @@ def test_a_front_of_one_design_says_there_is_no_trade_off(tmp_path):
 
 
 def test_robust_figures_show_every_quantity_and_explain_the_tornado(tmp_path):
-    from synth.plots import robust_figures
-    from synth.robust import robust
+    from synth.plots.figures import robust_figures
+    from synth.synthesis.robust import robust
 
     res = robust(load_analysis(ROOT / "problems/robust_linkage.toml"), samples=64)
     hist, tor = robust_figures(res)
@@ -298,7 +298,7 @@ def test_robust_figures_show_every_quantity_and_explain_the_tornado(tmp_path):
 
 def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
     from synth.files.finger_file import Contact
-    from synth.plots import forces_figure
+    from synth.plots.figures import forces_figure
 
     d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
     c = Contact(0.03, 0.02, 0.5)

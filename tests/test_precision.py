@@ -5,9 +5,9 @@ import math
 import pytest
 
 from synth.files.requirements_file import load_requirements
-from synth.parameters import BY_NAME
-from synth.synthesize import synthesize
-from synth.verify import verify
+from synth.model.parameters import BY_NAME
+from synth.synthesis.synthesize import synthesize
+from synth.synthesis.verify import verify
 from tests.test_cli import ROOT, run
 from tests.test_design_cli import COMPACT
 

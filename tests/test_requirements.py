@@ -3,9 +3,9 @@ import math
 
 import pytest
 
-from synth.errors import InputError
-from synth.problem import ContactTarget, Fixed, Free, Requirements, Tie
-from synth.synthesize import synthesize
+from synth.model.errors import InputError
+from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 
 TARGET = (ContactTarget(0.03, 0.02, math.radians(45)),)

@@ -8,8 +8,8 @@ import pytest
 
 from synth.files.finger_file import load_analysis
 from synth.files.requirements_file import load_requirements
-from synth.robust import robust
-from synth.tolerance import Toleranced
+from synth.synthesis.robust import robust
+from synth.synthesis.tolerance import Toleranced
 from tests.test_cli import ROOT, run
 
 LINKAGE = ROOT / "problems/robust_linkage.toml"
@@ -234,7 +234,7 @@ def test_robust_catalogue_choice_against_brute_force(tmp_path, capsys):
     """Stock pulleys (16, 18, 20, 60, 72 and 80 teeth) and the shipped springs, r2 ± 0.3 mm: the chosen
     parts are the best of those that meet every hard requirement by the analysis core at the nominal
     and at both edges of the band, found here by trying every choice with Design objects."""
-    from synth.verify import verify
+    from synth.synthesis.verify import verify
 
     teeth = (16, 18, 20, 60, 72, 80)
     rows = "".join(f"T{t},{t / math.pi:.6f}\n" for t in teeth)
@@ -301,7 +301,7 @@ def test_robust_synthesis_keeps_min_mu_star_at_the_corners(tmp_path, capsys):
     on a 20 mm distal phalanx), so μ* ≥ 0.9 binds. μ* falls as α grows, and r2 ± 0.15 mm moves α by
     ±0.01: the robust design must keep μ*(α + 0.01) ≥ 0.9, which the nominal one, at μ*(α) = 0.9,
     cannot. Checked with the grid method (the loop uses the circle quadrature)."""
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
     from synth.files.requirements_file import load_requirements
 
     p = tmp_path / "mu.toml"
@@ -340,8 +340,8 @@ def test_tendon_mu_star_from_arrays_equals_the_designs():
     """A tendon finger without spring: `Toleranced.mu_star` computes μ* from the sampled parameter arrays (no Design
     objects). Each value equals μ* of the Design built from the same sample, and a sample that cannot be built
     (a length pushed below zero) is NaN, as on the Design path."""
-    from synth.criteria.stability import mu_star_circles_batch
-    from synth.problem import Tolerance
+    from synth.analysis.stability import mu_star_circles_batch
+    from synth.synthesis.problem import Tolerance
 
     inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
     inp = type(inp)(**{**inp.__dict__, "tolerances": [Tolerance("distal_length", 0.002),

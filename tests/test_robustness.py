@@ -164,7 +164,7 @@ def test_narrow_arc_linkage_has_a_mu_star(tmp_path, capsys):
     """Closes only on 179.8..180.2 deg, between the rows of the default grid: μ* is still defined, and
     every start reaches an arc end (a stop) at once, so μ* = 1 (checked by RK4 below)."""
     from synth import Design, Finger, Linkage
-    from synth.criteria.stability import STABLE, integrate_fate, mu_star
+    from synth.analysis.stability import STABLE, integrate_fate, mu_star
 
     d = Design(Finger(0.05, 0.035), Linkage(0.01, 0.0300001, 0.01, 0.0))
     assert len(d.allowed_arcs()) == 1 and d.allowed_arcs()[0][1] - d.allowed_arcs()[0][0] < math.radians(0.5)
@@ -210,8 +210,8 @@ def test_unwritable_out_is_refused_before_solving(tmp_path, capsys, monkeypatch)
     def no_work(*args, **kwargs):
         pytest.fail("the output path was checked only after the work had started")
 
-    monkeypatch.setattr("synth.api.synthesize", no_work)  # the names the API calls
-    monkeypatch.setattr("synth.api.analyze_design", no_work)
+    monkeypatch.setattr("synth.app.api.synthesize", no_work)  # the names the API calls
+    monkeypatch.setattr("synth.app.api.analyze_design", no_work)
     f = tmp_path / "file"
     f.write_text("x")
     rc, _, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--out", f)
@@ -408,7 +408,7 @@ def test_ctrl_c_during_design_is_one_line(tmp_path, synth):
 def test_narrow_arc_linkages_have_a_mu_star(eps, psi, a):
     """A four-bar that closes on a sliver around θ2 − ψ = π (a + b just above l1 − c): μ* is a number."""
     from synth import Design, Finger, Linkage
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
 
     l1, c = 0.05, 0.01
     d = Design(Finger(l1, 0.035), Linkage(a, l1 - c - a + eps * l1, c, psi))

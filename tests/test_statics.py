@@ -5,8 +5,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.ops import CASADI
-from synth.statics import contact_forces, spring_torque
+from synth.model.ops import CASADI
+from synth.model.statics import contact_forces, spring_torque
 
 pos = st.floats(0.05, 1.0)
 ang = st.floats(-3.0, 3.0)

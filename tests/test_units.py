@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from synth import units
-from synth.errors import InputError
+from synth.model import units
+from synth.model.errors import InputError
 
 pint = pytest.importorskip("pint")
 UREG = pint.UnitRegistry()

@@ -19,24 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from synth import Design, Finger, Linkage, Tendon
-from synth.atlas import Axis, apply, sweep
-from synth.criteria.ejection import tendon_closing_ejection_free
-from synth.criteria.isotropy import (
-    Box,
-    box_forces,
-    isotropic_surface,
-    kappa_stats,
-    sensitivity,
-)
-from synth.criteria.stability import integrate_fate, mu_star
+from synth.analysis.ejection import tendon_closing_ejection_free
+from synth.analysis.isotropy import Box, box_forces, isotropic_surface, kappa_stats, sensitivity
+from synth.analysis.stability import integrate_fate, mu_star
 from synth.files.finger_file import AnalysisInput
-from synth.plots import (
-    contour_figure,
-    grasp_state_plane_figure,
-    isotropic_surface_figure,
-    save,
-)
-from synth.solvers.closed_form import tendon_alpha, two_step_distal_length
+from synth.plots.figures import contour_figure, grasp_state_plane_figure, isotropic_surface_figure, save
+from synth.synthesis.atlas import Axis, apply, sweep
+from synth.synthesis.solvers.closed_form import tendon_alpha, two_step_distal_length
 
 HERE = Path(__file__).resolve().parent
 
@@ -81,8 +70,8 @@ def _soft_gripper_rows() -> list[dict]:
     the reading that reproduces μ* = 0.28)."""
     from scipy.optimize import least_squares
 
-    from synth.chain.analysis import isotropic_radii, isotropy_error
-    from synth.chain.model import Chain, ChainDesign, ChainTendon, contact_jacobian
+    from synth.analysis.chain import isotropic_radii, isotropy_error
+    from synth.model.chain import Chain, ChainDesign, ChainTendon, contact_jacobian
 
     n, l = SOFT_N, 1.0
     chain = Chain((l,) * n)
@@ -101,7 +90,7 @@ def _soft_gripper_rows() -> list[dict]:
                 check="forces of r ∝ N² by J⁻ᵀTᵀt against the moment arms (j − i + 1/2) l solved by hand",
                 check_ok=bool(np.allclose(f, f_hand * f[0] / f_hand[0], rtol=1e-12)
                               and np.ptp(f) < 1e-12 * f[0]),
-                reason="closed form joint by joint (synth.chain.analysis.isotropic_radii): τ_i = f Σ_{j≥i} J_ji = "
+                reason="closed form joint by joint (synth.analysis.chain.isotropic_radii): τ_i = f Σ_{j≥i} J_ji = "
                        "f l N_i²/2")]
     # isotropic only at eq. (1): among straight fingers with one k on every phalanx, only k = l/2; in general not
     ks = np.linspace(0.05, 0.95, 91)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import InputError
+from ..model.errors import InputError
 
 MAX_BYTES = 1 << 20  # no finger, requirement or catalogue file needs more than 1 MiB
 

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import catalogues, units
-from ..errors import CatalogueError, InputError
-from ..problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
+from ..model import units
+from ..model.errors import CatalogueError, InputError
+from ..synthesis.problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
+from . import catalogues
 from .toml import Section
 
 _FREE_DEFAULTS = {"length": (1e-3, 0.5), "ratio": (0.01, 5.0), "angle": (-math.pi, math.pi),

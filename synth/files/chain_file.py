@@ -8,12 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import units
-from ..chain.analysis import ChainBox
-from ..chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, cylinder_situation
-from ..errors import CannotAssemble, InputError
-from ..finger import in_arcs
-from ..transmissions import Linkage
+from ..analysis.chain import ChainBox
+from ..model import units
+from ..model.chain import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, cylinder_situation
+from ..model.errors import CannotAssemble, InputError
+from ..model.finger import in_arcs
+from ..model.transmissions import Linkage
 from .finger_file import parse_actuation
 from .objects import parse_cylinder
 from .toml import _MISSING, Section, read_toml
@@ -85,7 +85,7 @@ class ChainInput:
     contacts: list[tuple[np.ndarray, np.ndarray]]
     box: ChainBox
     cylinders: tuple = ()  # the CylinderTarget of each contact given as a cylinder, in file order
-    tolerances: tuple = ()  # synth.chain.robust.ChainTolerance of each toleranced value ([tolerances])
+    tolerances: tuple = ()  # synth.synthesis.chain_robust.ChainTolerance of each toleranced value ([tolerances])
 
 
 def load_chain(path) -> ChainInput:
@@ -162,7 +162,7 @@ def _tolerances(s: Section | None, design: ChainDesign) -> tuple:
     """[tolerances] KEY = a band for every entry, or a list of bands, one per entry (KEY: lengths, pulley_radii,
     spring_stiffness (joints 2..n), crank_length, coupler_length, output_length, output_angle (per stage)); a band
     as for 2 phalanges ("0.1 mm", "10 %", { band, distribution })."""
-    from ..chain.robust import KINDS, ChainTolerance, nominal
+    from ..synthesis.chain_robust import KINDS, ChainTolerance, nominal
     from .finger_file import parse_band
 
     if s is None:
@@ -285,7 +285,7 @@ def load_chain_requirements(path):
 
 
 def chain_requirements_from(root: Section, base=None):
-    from ..chain.synthesis import ChainRequirements
+    from ..synthesis.chain import ChainRequirements
     from .catalogue_spec import parse_spec
 
     with units.lengths_read() as lengths:
@@ -337,7 +337,7 @@ def chain_requirements_from(root: Section, base=None):
             raise
     units.check_scale(lengths)
     if kind == "linkage":
-        from ..chain.synthesis import CascadeRequirements
+        from ..synthesis.chain import CascadeRequirements
 
         return CascadeRequirements(chain, stages, springs, torque, tuple(targets), fmin, fmax)
     return ChainRequirements(chain, radii, springs, torque, tuple(targets), fmin, fmax)
@@ -350,7 +350,7 @@ STAGE_KEYS = (("crank_length", "length"), ("coupler_length", "length"), ("output
 def _stage_specs(raw, n: int, base):
     """[[transmission.stages]] of a requirements file: per stage the (a, b, c, ψ) specs (a value or { min, max,
     start }) and the assembly mode."""
-    from ..problem import Fixed, Free, FromCatalogue
+    from ..synthesis.problem import Fixed, Free, FromCatalogue
     from .catalogue_spec import parse_spec
 
     out = []

@@ -10,17 +10,17 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import units
-from ..analysis import default_box
-from ..criteria.isotropy import Box
-from ..criteria.stability import DEFAULT_RESOLUTION
-from ..design import Design, Spring
-from ..errors import CannotAssemble, InputError
-from ..finger import Finger, cylinder_contact, in_arcs
-from ..parameters import BY_NAME, PARAMETERS
-from ..problem import CylinderTarget, Tolerance
-from ..transmissions import Linkage, Tendon
-from ..transmissions.linkage import describe_arcs
+from ..analysis.analysis import default_box
+from ..analysis.isotropy import Box
+from ..analysis.stability import DEFAULT_RESOLUTION
+from ..model import units
+from ..model.design import Design, Spring
+from ..model.errors import CannotAssemble, InputError
+from ..model.finger import Finger, cylinder_contact, in_arcs
+from ..model.parameters import BY_NAME, PARAMETERS
+from ..model.transmissions import Linkage, Tendon
+from ..model.transmissions.linkage import describe_arcs
+from ..synthesis.problem import CylinderTarget, Tolerance
 from .objects import cylinder_toml, parse_cylinder, parse_palm
 from .toml import Section, read_toml
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import math
 
-from .. import units
-from ..errors import InputError
-from ..problem import CylinderTarget
+from ..model import units
+from ..model.errors import InputError
+from ..synthesis.problem import CylinderTarget
 from .toml import Section
 
 

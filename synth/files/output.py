@@ -7,7 +7,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..errors import InputError
+from ..model.errors import InputError
 
 
 def out_dir(path, field: str) -> Path:

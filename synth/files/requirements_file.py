@@ -4,10 +4,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .. import units
-from ..errors import CatalogueError, InputError
-from ..finger import Finger, cylinder_contact
-from ..problem import (
+from ..model import units
+from ..model.errors import CatalogueError, InputError
+from ..model.finger import Finger, cylinder_contact
+from ..synthesis.problem import (
     Build,
     ContactTarget,
     Fixed,

@@ -7,8 +7,8 @@ import math
 import tomllib
 from pathlib import Path
 
-from .. import units
-from ..errors import InputError
+from ..model import units
+from ..model.errors import InputError
 from . import read_text
 
 _MISSING = object()

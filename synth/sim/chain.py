@@ -8,11 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..chain.model import ChainDesign, cylinder_situation
-from ..errors import CannotAssemble, InputError
-from ..export.chain_mjcf import chain_mjcf_string, chain_pose
-from ..export.mjcf import SOLIMP, SOLREF
-from ..finger import in_arcs
+from ..exports.chain_mjcf import chain_mjcf_string, chain_pose
+from ..exports.mjcf import SOLIMP, SOLREF
+from ..model.chain import ChainDesign, cylinder_situation
+from ..model.errors import CannotAssemble, InputError
+from ..model.finger import in_arcs
 from .mujoco import CHECK_S, GRASP_RAMP_S, GRASP_T_MAX, HOLD_S, RAMP_S, SETTLE_TAUS, SPEEDUP, _mujoco, _Rest
 from .results import FORCE_TOL, GRASP_ANGLE_TOL, GRASP_FORCE_TOL, GRASP_LENGTH_TOL, relative_difference
 
@@ -115,7 +115,7 @@ def chain_fate_model(design: ChainDesign, settings=None, at=None):
     """The fate model (synth.sim.mujoco.fate_model) of the distal pair on the whole chain's MuJoCo model: joints
     1..n−2 without hinges, so phalanges 1..n−2 are a palm fixed at the angles ``at`` (n,) [rad] (default 0); the
     tendon over all n pulleys, pulled with Ta; joint n−1 free of limits (the pair's θ1, as for 2 phalanges)."""
-    from ..chain.analysis import distal_pair_design
+    from ..analysis.chain import distal_pair_design
     from .mujoco import FateSettings, fate_model
 
     pair, why = distal_pair_design(design)
@@ -138,7 +138,7 @@ def chain_fate_model(design: ChainDesign, settings=None, at=None):
 class ChainGraspSim:
     """The finger closed on a fixed cylinder in MuJoCo from open, against the model. The wrapped situation (every
     phalanx tangent: k (n,) [m], θ (n,) [rad]) and the model's forces there come from the closed form
-    (synth.chain.model.cylinder_situation). Where every one of those forces is > 0 the run must rest there, every
+    (synth.model.chain.cylinder_situation). Where every one of those forces is > 0 the run must rest there, every
     phalanx touching, within GRASP_LENGTH_TOL [m] and GRASP_ANGLE_TOL [rad], and MuJoCo's forces must equal the
     model's at MuJoCo's own rest within GRASP_FORCE_TOL; elsewhere (or where the wrap lies beyond a joint limit) no
     wrapped grasp holds and some phalanx must end off the object."""

@@ -1,7 +1,7 @@
 """Check a design in MuJoCo: static contact forces against eq. (2), grasp-state fates against μ*,
 and the closing sequence on the finger file's cylinders.
 
-The model is the one `synth export --format mjcf` writes (:mod:`synth.export.mjcf`), loaded as it
+The model is the one `synth export --format mjcf` writes (:mod:`synth.exports.mjcf`), loaded as it
 is; this module only adds what each check needs and reads the results. MuJoCo is imported here
 alone, inside the functions (``pip install -e '.[sim]'``).
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..criteria import stability
-from ..criteria.stability import (
+from ..analysis import stability
+from ..analysis.stability import (
     CLOSING,
     DEFAULT_RESOLUTION,
     NEVER,
@@ -29,20 +29,11 @@ from ..criteria.stability import (
     grasp_state_plane,
     grid_span,
 )
-from ..design import Design
-from ..errors import InputError
-from ..export.mjcf import (
-    DENSITY,
-    OBJECT_PREFIX,
-    SOLIMP,
-    SOLREF,
-    mjcf_string,
-    pose,
-    settling,
-    theta2_range,
-)
-from ..finger import cylinder_contact
-from ..statics import distal_torque
+from ..exports.mjcf import DENSITY, OBJECT_PREFIX, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
+from ..model.design import Design
+from ..model.errors import InputError
+from ..model.finger import cylinder_contact
+from ..model.statics import distal_torque
 from .results import (
     DISTAL_ONLY,
     EJECTED,

@@ -7,15 +7,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Spring, Tendon
-from synth.chain.analysis import ChainBox, analyze_chain, box_stats, isotropic_coefficients, isotropic_radii
-from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
-from synth.criteria.isotropy import Box, kappa_stats
-from synth.errors import InputError
-from synth.solvers.closed_form import tendon_alpha
+from synth.analysis.chain import ChainBox, analyze_chain, box_stats, isotropic_coefficients, isotropic_radii
+from synth.analysis.isotropy import Box, kappa_stats
+from synth.model.chain import Chain, ChainDesign, ChainSprings, ChainTendon
+from synth.model.errors import InputError
+from synth.synthesis.solvers.closed_form import tendon_alpha
 
 
 def test_two_phalanx_box_statistics_equal_the_two_phalanx_analysis():
-    """Box (15) at 21 points per axis: κ max/min/mean and the share with a force ≤ 0 equal synth.criteria.isotropy's
+    """Box (15) at 21 points per axis: κ max/min/mean and the share with a force ≤ 0 equal synth.analysis.isotropy's
     (eq. 14–16) for the same finger."""
     two = Design(Finger(0.06, 0.04), Tendon(0.009, 0.003), Spring(0.004, -0.2), 0.5)
     chain = ChainDesign(Chain((0.06, 0.04)), ChainTendon((0.009, 0.003)), ChainSprings((0.004,), (-0.2,)), 0.5)
@@ -91,7 +91,7 @@ def test_analysis_reports_each_phalanx_and_what_is_not_covered():
 def test_distal_pair_statics_are_eq2_of_the_pair():
     """With phalanges 1..n−2 anywhere, the chain's forces on the last two phalanges equal eq. (2) of the pair's
     2-phalanx design (l_{n−1}, l_n, r_{n−1}, r_n, Ta' = Ta r_{n−1}/r_1) at every (k, θ): the reduction is exact."""
-    from synth.chain.analysis import distal_pair_design
+    from synth.analysis.chain import distal_pair_design
 
     rng = np.random.default_rng(5)
     for n in (3, 4, 5):
@@ -116,7 +116,7 @@ def test_distal_pair_ejection_rules_from_the_chains_own_forces():
     below l_n, and opening-ejection is prevented iff joint n's limit starts at ≥ 0."""
     from scipy.optimize import brentq
 
-    from synth.chain.analysis import distal_pair
+    from synth.analysis.chain import distal_pair
 
     for r, lim, free in (((0.012, 0.006, 0.002), ((0.0, 1.5), (0.0, 1.5)), True),
                          ((0.012, 0.008, 0.006), ((0.0, 1.5), (-0.3, 1.5)), False)):
@@ -136,7 +136,7 @@ def test_distal_pair_ejection_rules_from_the_chains_own_forces():
 
 
 def test_distal_pair_is_refused_where_it_is_not_defined():
-    from synth.chain.analysis import distal_pair_design
+    from synth.analysis.chain import distal_pair_design
 
     spring2 = ChainDesign(Chain((0.04, 0.03, 0.02)), ChainTendon((0.01, 0.005, 0.002)),
                           ChainSprings((0.001, 0.0), (0.0, 0.0)), 0.3)
@@ -162,8 +162,8 @@ def test_plots_draw_each_contact_and_the_box(capsys, tmp_path):
 def test_a_cascade_box_keeps_the_points_where_every_stage_closes():
     """A stage that closes on part of box (15) only: the statistics cover those points, and say what share they are
     (counted here by checking each point's loops one by one)."""
-    from synth.chain.model import ChainLinkage
-    from synth.transmissions import Linkage
+    from synth.model.chain import ChainLinkage
+    from synth.model.transmissions import Linkage
 
     d = ChainDesign(Chain((0.05, 0.035, 0.025)), ChainLinkage((Linkage(0.031, 0.09, 0.013, math.radians(98), "right"),
                                                                Linkage(0.034, 0.024, 0.007, math.radians(101), "right"))),

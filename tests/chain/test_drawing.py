@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from synth.export.drawing import write_chain
+from synth.exports.drawing import write_chain
 from synth.files.chain_file import load_chain
 from tests.export.test_drawing import _seg_in_box, _svg_geometry
 from tests.test_cli import CHAINS, run

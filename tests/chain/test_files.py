@@ -156,7 +156,7 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     """A [[contacts]] or [[targets]] table with diameter and center wraps the finger round the cylinder (every
     phalanx tangent): analyze and simulate use that situation, and design holds its forces."""
     mujoco = pytest.importorskip("mujoco")  # noqa: F841
-    from synth.chain.model import Chain, cylinder_situation
+    from synth.model.chain import Chain, cylinder_situation
 
     p = tmp_path / "f.toml"
     head = TENDON.read_text().split("[[contacts]]")[0]
@@ -177,7 +177,7 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     rc, out, err = run(capsys, "design", p, "--json")
     r = json.loads(out)
     assert rc == 0 and r["success"], err
-    from synth.chain.model import ChainDesign, ChainSprings, ChainTendon
+    from synth.model.chain import ChainDesign, ChainSprings, ChainTendon
 
     d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon(tuple(r["design"]["pulley_radii"])),
                     ChainSprings((0.002, 0.002), (0.0, 0.0)), 0.3)
@@ -235,9 +235,9 @@ def test_a_finger_file_written_reads_back_to_the_same_forces(tmp_path):
     (θ_1 written) and for a cascade."""
     import tomllib
 
-    from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
     from synth.files.chain_file import chain_from, chain_toml, load_chain
     from synth.files.toml import Section
+    from synth.model.chain import Chain, ChainDesign, ChainSprings, ChainTendon
 
     tendon = ChainDesign(Chain((0.045, 0.03, 0.022), ((0.0, 1.5), None), (-0.2, 1.4)),
                          ChainTendon((0.012, 0.005, 0.001)), ChainSprings((0.0, 0.002), (0.0, 0.1), 0.04, -0.17), 0.3)

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, contact_jacobian
-from synth.errors import InputError, SynthError
+from synth.model.chain import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, contact_jacobian
+from synth.model.errors import InputError, SynthError
 
 
 def frames(theta, lengths):
@@ -87,7 +87,7 @@ def torques_by_virtual_work(design: ChainDesign, theta, h=1e-6):
 
 
 def test_two_phalanges_reduce_to_eq2():
-    """n = 2: tendons, four-bars and springs give eq. (2)'s forces (synth.statics) to 1e-12."""
+    """n = 2: tendons, four-bars and springs give eq. (2)'s forces (synth.model.statics) to 1e-12."""
     rng = np.random.default_rng(0)
     checked = 0
     for _ in range(200):
@@ -216,8 +216,8 @@ def test_soft_gripper_radii():
 def test_cylinder_situation_is_tangent_to_every_phalanx():
     """The wrapped situation puts every phalanx line at distance ρ from the centre, the contact point at the foot of
     that distance; for n = 2 it is the 2-phalanx cylinder_contact."""
-    from synth.chain.model import cylinder_situation
-    from synth.finger import cylinder_contact
+    from synth.model.chain import cylinder_situation
+    from synth.model.finger import cylinder_contact
 
     chain = Chain((0.04, 0.045, 0.04, 0.05))
     C, rho = np.array([0.025, 0.034]), 0.03

@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from synth.chain.analysis import contact_result
-from synth.chain.model import Chain, ChainDesign, ChainTendon
-from synth.chain.robust import ChainTolerance, ChainToleranced, chain_robust
+from synth.analysis.chain import contact_result
+from synth.model.chain import Chain, ChainDesign, ChainTendon
+from synth.synthesis.chain_robust import ChainTolerance, ChainToleranced, chain_robust
 from tests.test_cli import ROOT, run
 
 TENDON = ROOT / "problems/three_phalanx_tendon.toml"
@@ -69,8 +69,8 @@ def test_a_cascade_sample_equals_its_design_built_by_hand():
     the analysis gives them for each sample's design built by hand."""
     from dataclasses import replace
 
-    from synth.chain.model import ChainLinkage
     from synth.files.chain_file import load_chain
+    from synth.model.chain import ChainLinkage
 
     inp = load_chain(ROOT / "problems/three_phalanx_linkage.toml")
     d, contacts = inp.design, inp.contacts

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from synth.chain.model import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
-from synth.errors import SynthError
-from synth.transmissions import Linkage
+from synth.model.chain import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
+from synth.model.errors import SynthError
+from synth.model.transmissions import Linkage
 
 pytest.importorskip("mujoco")
 
@@ -14,7 +14,7 @@ pytest.importorskip("mujoco")
 def test_four_phalanx_tendon_with_springs_and_limits():
     """Four phalanges, springs, joint limits; radii within 10 % of the isotropic ones at each sampled contact so that
     every phalanx pushes: MuJoCo's forces equal the model's within 1e-4."""
-    from synth.chain.analysis import isotropic_radii
+    from synth.analysis.chain import isotropic_radii
     from synth.sim.chain import chain_contact_check
 
     chain = Chain((0.04, 0.03, 0.025, 0.02), ((-0.2, 1.6),) * 3)
@@ -99,7 +99,7 @@ def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
     """The chain's fates against the pair's map, for n = 3 and 4: the same fate of every start (away from the map's
     boundaries) whatever the held phalanges' angles, the damping ratio (×0.5) and the masses (×4), and the same as the pair's own 2-phalanx model;
     every fate that occurs is reached."""
-    from synth.chain.analysis import distal_pair_design
+    from synth.analysis.chain import distal_pair_design
     from synth.sim.chain import chain_fate_model
     from synth.sim.mujoco import FateSettings, fates_check
 
@@ -125,10 +125,10 @@ def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
     damping (×0.5, ×2) or the masses (×4). A tendon whose wrap would need a pulling phalanx ends off it."""
     import json
 
-    from synth.chain.model import cylinder_situation
     from synth.files.chain_file import load_chain
-    from synth.problem import CylinderTarget
+    from synth.model.chain import cylinder_situation
     from synth.sim.chain import chain_grasp_check
+    from synth.synthesis.problem import CylinderTarget
     from tests.test_cli import ROOT, run
 
     p = tmp_path / "g.toml"

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from synth.chain.analysis import isotropic_radii, isotropy_error
-from synth.chain.model import Chain, ChainDesign, ChainSprings, ChainTendon
-from synth.chain.synthesis import ChainRequirements, synthesize_chain
-from synth.errors import InputError
-from synth.problem import Fixed, Free, FromCatalogue
+from synth.analysis.chain import isotropic_radii, isotropy_error
+from synth.model.chain import Chain, ChainDesign, ChainSprings, ChainTendon
+from synth.model.errors import InputError
+from synth.synthesis.chain import ChainRequirements, synthesize_chain
+from synth.synthesis.problem import Fixed, Free, FromCatalogue
 from tests.test_cli import ROOT, run
 
 EXAMPLE = ROOT / "problems/three_phalanx_design.toml"
@@ -113,9 +113,9 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
     """problems/three_phalanx_linkage_design.toml: the NLP's cascade is more isotropic than the best of 300 random
     designs in the same bounds (each checked with the analysis model, closing at both targets and meeting the
     bounds), and MuJoCo, driving the exported chain against probes, finds the same forces within 1e-4."""
-    from synth.chain.model import ChainDesign
-    from synth.errors import SynthError
     from synth.files.chain_file import load_chain_requirements
+    from synth.model.chain import ChainDesign
+    from synth.model.errors import SynthError
 
     path = ROOT / "problems/three_phalanx_linkage_design.toml"
     rc, out, err = run(capsys, "design", path, "--json")
@@ -136,9 +136,9 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
             best = min(best, isotropy_error(F).max())
     assert r["verification"]["isotropy_error"] <= best
     pytest.importorskip("mujoco")
-    from synth.chain.model import ChainLinkage
+    from synth.model.chain import ChainLinkage
+    from synth.model.transmissions import Linkage
     from synth.sim.chain import chain_contact_check
-    from synth.transmissions import Linkage
 
     st = r["design"]["stages"]
     d = ChainDesign(req.chain, ChainLinkage(tuple(Linkage(s["crank_length"], s["coupler_length"], s["output_length"],
@@ -150,7 +150,7 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
 
 
 def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys, monkeypatch):
-    from synth.chain import synthesis
+    from synth.synthesis import chain as synthesis
 
     monkeypatch.setattr(synthesis, "STARTS", 2)
     p = tmp_path / "r.toml"
@@ -163,9 +163,9 @@ def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys, monkey
     """With [finger] limits the NLP keeps every stage closed over the joint range, and the design is verified on a
     fine grid. Independently, each loop of the cascade solved with brentq (tests/chain/test_model.py) closes on a
     grid of the range; limits no four-bar in the bounds can cover exit 1."""
-    from synth.chain import synthesis
-    from synth.transmissions import Linkage
-    from synth.transmissions.linkage import closure
+    from synth.model.transmissions import Linkage
+    from synth.model.transmissions.linkage import closure
+    from synth.synthesis import chain as synthesis
     from tests.chain.test_model import crank_angle
 
     monkeypatch.setattr(synthesis, "STARTS", 2)
@@ -201,8 +201,8 @@ def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys, monkey
 def _small_catalogue_design(tmp_path, capsys, monkeypatch):
     """`synth design --json` on the catalogue example narrowed to 5·3·2·4 = 120 choices (2 starts): its JSON and
     requirements."""
-    from synth.chain import synthesis
     from synth.files.chain_file import load_chain_requirements
+    from synth.synthesis import chain as synthesis
 
     text = (ROOT / "problems/three_phalanx_catalogue_design.toml").read_text()
     p = tmp_path / "r.toml"
@@ -220,8 +220,8 @@ def _small_catalogue_design(tmp_path, capsys, monkeypatch):
 def test_catalogue_cascade_picks_verified_parts(tmp_path, capsys, monkeypatch):
     """Catalogue lengths in a cascade: every picked length is a part of its catalogue (R20, within its min and max),
     named in the output, and the design meets every requirement by the analysis."""
-    from synth.chain import synthesis
-    from synth.report import chain_design_summary
+    from synth.exports.report import chain_design_summary
+    from synth.synthesis import chain as synthesis
 
     r, req = _small_catalogue_design(tmp_path, capsys, monkeypatch)
     free = req.free()
@@ -242,7 +242,7 @@ def test_catalogue_cascade_branch_and_bound_equals_every_choice(tmp_path, capsys
     lost nothing."""
     import itertools
 
-    from synth.chain import synthesis
+    from synth.synthesis import chain as synthesis
 
     r, req = _small_catalogue_design(tmp_path, capsys, monkeypatch)
     nlp = synthesis._CascadeNLP(req)

@@ -5,11 +5,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Spring, Tendon
-from synth.criteria.ejection import (
-    ejection_report,
-    equilibrium_curve,
-    tendon_closing_ejection_free,
-)
+from synth.analysis.ejection import ejection_report, equilibrium_curve, tendon_closing_ejection_free
 from tests.conftest import linkage_design
 
 

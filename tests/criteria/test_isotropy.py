@@ -6,13 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Spring, Tendon
-from synth.criteria.isotropy import (
-    Box,
-    isotropic_ratio,
-    isotropic_surface,
-    kappa_stats,
-    sensitivity,
-)
+from synth.analysis.isotropy import Box, isotropic_ratio, isotropic_surface, kappa_stats, sensitivity
 from tests.conftest import linkage_design
 
 

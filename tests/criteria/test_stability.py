@@ -6,17 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.ejection import tendon_closing_ejection_free
-from synth.criteria.stability import (
-    CLOSING,
-    OPENING,
-    OUTSIDE,
-    STABLE,
-    grasp_state_plane,
-    integrate_fate,
-    mu_star,
-)
-from synth.errors import InputError
+from synth.analysis.ejection import tendon_closing_ejection_free
+from synth.analysis.stability import CLOSING, OPENING, OUTSIDE, STABLE, grasp_state_plane, integrate_fate, mu_star
+from synth.model.errors import InputError
 from tests.conftest import linkage_design, soft_gripper
 
 
@@ -49,7 +41,7 @@ def test_converges(name):
     """The grid's μ* at the default resolution is within 0.002 of the circle quadrature (another method:
     elliptic integrals over the circles |OP| = d, within 1e-4 of its own converged value), and its
     error shrinks with the resolution."""
-    from synth.criteria.stability import mu_star_circles
+    from synth.analysis.stability import mu_star_circles
 
     d = CASES[name]
     ref = mu_star_circles(d, nodes=32)
@@ -102,7 +94,7 @@ def test_closing_ejection_free_design_has_no_closing_part(alpha, l2, hi):
 def test_plane_marks_outside_and_fates():
     """The grid's fates at its cell centres against RK4 integration of the same starts (integrate_fates,
     which steps the rule instead of finding events); cells next to another fate are left out."""
-    from synth.criteria.stability import integrate_fates
+    from synth.analysis.stability import integrate_fates
 
     p = grasp_state_plane(soft_gripper(0.55), 40)
     assert set(np.unique(p.fate)) <= {OUTSIDE, STABLE, CLOSING, OPENING}
@@ -131,7 +123,7 @@ def test_spring_without_limits_is_refused():
 def test_circle_quadrature_equals_the_grid(name):
     """μ* by quadrature over the circles |OP| = d against the grid method at 800 cells (error < 1e-3),
     and converged in its own nodes to 5e-5 at the default."""
-    from synth.criteria.stability import mu_star_circles
+    from synth.analysis.stability import mu_star_circles
 
     d = CASES[name]
     c8, c64 = mu_star_circles(d), mu_star_circles(d, 64)
@@ -142,7 +134,7 @@ def test_circle_quadrature_equals_the_grid(name):
 def test_circle_quadrature_batch_keeps_designs_apart():
     """Designs of different kinds, sizes and event counts in one batch: each gets its own μ*, which the grid
     at 400 cells (another method) confirms within 1e-3, and a batch in reverse order gives the same values."""
-    from synth.criteria.stability import mu_star_circles_batch
+    from synth.analysis.stability import mu_star_circles_batch
 
     designs = list(CASES.values())
     designs = designs + [d.scaled(0.3) for d in designs[::-1]]
@@ -154,7 +146,7 @@ def test_circle_quadrature_batch_keeps_designs_apart():
 
 
 def test_circle_quadrature_reproduces_the_paper():
-    from synth.criteria.stability import mu_star_circles
+    from synth.analysis.stability import mu_star_circles
 
     assert mu_star_circles(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3))) == pytest.approx(0.28, abs=0.01)
     assert mu_star_circles(Design(Finger(1.0, 1.0), Tendon(1.0, 0.55))) == pytest.approx(0.45, abs=0.01)
@@ -163,7 +155,7 @@ def test_circle_quadrature_reproduces_the_paper():
 @settings(max_examples=20, deadline=None)
 @given(alpha=st.floats(0.05, 0.95), l2=st.floats(0.3, 2.0))
 def test_circle_quadrature_on_random_tendons(alpha, l2):
-    from synth.criteria.stability import mu_star_circles
+    from synth.analysis.stability import mu_star_circles
 
     d = Design(Finger(1.0, l2), Tendon(1.0, alpha))
     assert mu_star_circles(d) == pytest.approx(mu_star(d, 400).mu_star, abs=3e-3)
@@ -175,7 +167,7 @@ def test_circles_split_closing_and_opening_as_the_converged_grid():
     """Fig. 6's finger: the circles' closing- and opening-ejection shares against the grid at 1600 cells.
     They disagreed by 0.003 while d² = l1² − l2², where an exit turns from closing to opening, was not a
     breakpoint of the d quadrature (Gauss-Legendre straddled the jump)."""
-    from synth.criteria.stability import mu_star, mu_star_circles_batch
+    from synth.analysis.stability import mu_star, mu_star_circles_batch
     from synth.files.finger_file import load_analysis
     from tests.test_cli import ROOT
 
@@ -191,10 +183,10 @@ def test_a_curve_that_leaves_through_o1_is_followed_to_it():
     """A full-circle four-bar whose equilibrium curve leaves the phalanx at O1 (k2 = 0): its runs must end at O1
     (d = l1, λ = 0), else the circles just off d = l1, where the quadrature puts most nodes, miss their crossing.
     Circles against the grid at 1600 cells were 5.4e-4 apart before; they now agree to 1.5e-4 in every share."""
-    from synth.criteria.stability import _equilibrium_runs, mu_star, mu_star_circles_batch
-    from synth.design import Design, Spring
-    from synth.finger import Finger
-    from synth.transmissions import Linkage
+    from synth.analysis.stability import _equilibrium_runs, mu_star, mu_star_circles_batch
+    from synth.model.design import Design, Spring
+    from synth.model.finger import Finger
+    from synth.model.transmissions import Linkage
 
     d = Design(Finger(0.05, 0.06908725825825462), Linkage(0.03108213233275043, 0.05210446042085149,
                                                           0.01512709041935802, 2.5277450112086743, "right"),
@@ -209,14 +201,14 @@ def test_a_curve_that_leaves_through_o1_is_followed_to_it():
 
 def _shares(designs, nodes, round_):
     """The shares by the closed-form path (round_: tendons without spring only) or the tabulated one (any design)."""
-    from synth.criteria.stability import _tabulated_shares, mu_star_circles_batch
+    from synth.analysis.stability import _tabulated_shares, mu_star_circles_batch
 
     return mu_star_circles_batch(designs, nodes, parts=True) if round_ else _tabulated_shares(designs, nodes)
 
 
 def _converged_shares(designs, round_):
     """The circles' shares with 24 nodes and 12 grading levels: converged to ~1e-6."""
-    from synth.criteria import stability as S
+    from synth.analysis import stability as S
 
     saved = S.GRADING, S._GRADED
     S.GRADING = 12
@@ -228,7 +220,7 @@ def _converged_shares(designs, round_):
 
 
 def _random_designs(seed, n, tendon_only=False):
-    from synth.errors import SynthError
+    from synth.model.errors import SynthError
 
     rng = np.random.default_rng(seed)
     out = []
@@ -253,7 +245,7 @@ def test_default_quadrature_is_converged(round_):
     """Every share at the default nodes and grading is within 5e-5 (closed-form path: tendons without spring) or
     1e-4 (tabulated path: four-bars, springs, limits; 7.4e-5 seen) of the quadrature at 24 nodes and 12 levels,
     on 40 random designs each. The tabulated curve is piecewise linear in d, so it converges more slowly."""
-    from synth.criteria.stability import _curve_is_round
+    from synth.analysis.stability import _curve_is_round
 
     designs = [d for d in _random_designs(3, 80, tendon_only=round_) if _curve_is_round(d) == round_][:40]
     assert len(designs) == 40
@@ -264,7 +256,7 @@ def test_closed_form_curve_equals_the_tabulated_curve():
     """A tendon without spring has a round equilibrium curve, whose crossings are closed-form; the same designs
     through the tabulated curve (np.interp of 4097 samples, the path of four-bars and springs) agree to 2e-4 in
     every share where the curve is not a sliver (α ≤ 0.95)."""
-    from synth.criteria.stability import _curve_is_round, mu_star_circles_batch, mu_star_round
+    from synth.analysis.stability import _curve_is_round, mu_star_circles_batch, mu_star_round
 
     designs = [d for d in _random_designs(5, 60, tendon_only=True) if d.transmission.alpha <= 0.95]
     assert all(_curve_is_round(d) for d in designs)
@@ -280,7 +272,7 @@ def test_a_sliver_of_a_curve_is_followed_to_the_tip():
     Each run starts at O1 on a sample and must still end on the exit circle (d = √(l1² + l2²)); before, the
     duplicated O1 end made the run 'non-monotone' and both ends were dropped (μ* 0.2375 against 0.290). Checked
     against RK4 on 3000 random starts (an independent integrator, ±0.008 at 1σ)."""
-    from synth.criteria.stability import _equilibrium_runs, classify, integrate_fates, mu_star_circles_batch
+    from synth.analysis.stability import _equilibrium_runs, classify, integrate_fates, mu_star_circles_batch
 
     d = Design(Finger(0.06475585435021888, 0.05035107000913171), Tendon(0.01974082388501596, 0.019652978553974684))
     _, _, runs = _equilibrium_runs(d, 4097)

@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from synth.export.drawing import write
+from synth.exports.drawing import write
 from synth.files.finger_file import load_analysis
 from tests.test_cli import ANALYSIS, ROOT, run
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.export.mjcf import mjcf_string
+from synth.exports.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
 from tests.test_cli import ANALYSIS, ROOT
 
@@ -117,7 +117,7 @@ def test_default_pose_already_closes_the_loop():
 
 
 def test_several_arcs_cannot_be_one_joint_range():
-    from synth.errors import InputError
+    from synth.model.errors import InputError
 
     d = Design(Finger(0.05, 0.035), Linkage(0.05, 0.005, 0.01, 0.0))  # closes where 45 <= |OB| <= 55 mm
     assert len(d.allowed_arcs()) == 2

@@ -9,7 +9,7 @@ import pytest
 @pytest.fixture(scope="module")
 def live():
     uvicorn = pytest.importorskip("uvicorn")
-    from synth.serve.app import create_app
+    from synth.app.serve.app import create_app
 
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))

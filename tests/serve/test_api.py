@@ -10,7 +10,7 @@ pytest.importorskip("httpx2")
 from starlette.testclient import TestClient  # noqa: E402
 
 import synth  # noqa: E402
-from synth.serve.app import Limits, create_app  # noqa: E402
+from synth.app.serve.app import Limits, create_app
 from tests.test_api import _timeless  # noqa: E402
 from tests.test_cli import ANALYSIS, ROOT, run  # noqa: E402
 

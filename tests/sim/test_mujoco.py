@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.criteria.stability import STABLE, classify
-from synth.export.mjcf import mjcf_string
+from synth.analysis.stability import STABLE, classify
+from synth.exports.mjcf import mjcf_string
 from synth.files.finger_file import Contact, load_analysis
-from synth.finger import cylinder_contact
+from synth.model.finger import cylinder_contact
 from tests.test_cli import ROOT, run
 
 mujoco = pytest.importorskip("mujoco")
-from synth.sim import mujoco as sm  # noqa: E402
+from synth.sim import mujoco as sm
 
 FINGERS = {
     "tendon": (Design(Finger(0.06, 0.04), Tendon(0.009, 0.003), torque=0.5), Contact(0.015, 0.03, math.pi / 2)),
@@ -97,7 +97,7 @@ def test_fourbar_with_a_large_output_angle_agrees():
     """A four-bar with ψ = 156°: μ* = 1. Every simulated start rests on the equilibrium curve or at a
     limit (the method that damped θ1 1000× sent 57 % away); the few that reach the upper limit with the
     contact near O1 are the named rigid-at-limit case, and nothing else differs."""
-    from synth.criteria.stability import mu_star
+    from synth.analysis.stability import mu_star
 
     d = load_analysis(REPRODUCER).design
     assert mu_star(d).mu_star == 1.0
@@ -231,14 +231,14 @@ def test_design_simulate(capsys):
 
 
 def test_core_never_imports_mujoco_or_ezdxf():
-    code = ("import sys, synth.cli, synth.export.mjcf, synth.export.drawing, synth.report, synth.synthesize; "
+    code = ("import sys, synth.app.cli, synth.exports.mjcf, synth.exports.drawing, synth.exports.report, synth.synthesis.synthesize; "
             "print(sorted(m for m in ('mujoco', 'ezdxf') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
 
 
 def test_cli_imports_no_solver_or_plotting_library():
-    code = "import sys, synth.cli; print(sorted(m for m in ('cvxpy', 'casadi', 'matplotlib', 'scipy', 'pint') if m in sys.modules))"
+    code = "import sys, synth.app.cli; print(sorted(m for m in ('cvxpy', 'casadi', 'matplotlib', 'scipy', 'pint') if m in sys.modules))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
 
@@ -246,7 +246,7 @@ def test_cli_imports_no_solver_or_plotting_library():
 def _wrapped(design, k1, theta2):
     """The cylinder that both phalanges touch at (k1, l1 - k1, θ2) with θ1 = 0: tangent to the proximal
     line at (k1, 0), so its centre is (k1, ρ) with ρ = k2 / tan(θ2/2)."""
-    from synth.problem import CylinderTarget
+    from synth.synthesis.problem import CylinderTarget
 
     rho = (design.l1 - k1) / math.tan(theta2 / 2)
     return CylinderTarget(2 * rho, k1, rho)

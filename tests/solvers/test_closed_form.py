@@ -6,12 +6,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from synth.criteria.isotropy import isotropic_ratio
-from synth.problem import ContactTarget, Fixed, Free, Requirements, Tie
-from synth.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
-from synth.solvers.nlp import ipopt
-from synth.transmissions import Linkage
-from synth.transmissions.linkage import MODES, closure, transmission_ratio
+from synth.analysis.isotropy import isotropic_ratio
+from synth.model.transmissions import Linkage
+from synth.model.transmissions.linkage import MODES, closure, transmission_ratio
+from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
+from synth.synthesis.solvers.nlp import ipopt
 
 L1, C = 0.05, 0.01
 targets = st.tuples(st.floats(0.005, 0.05), st.floats(0.005, 0.035), st.floats(0.0, 1.5))

@@ -2,10 +2,10 @@ import math
 
 import pytest
 
-from synth.problem import ContactTarget, Fixed, Free, Requirements
-from synth.solvers import convex
-from synth.solvers.nlp import NLPSpec, ipopt
-from synth.verify import verify
+from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements
+from synth.synthesis.solvers import convex
+from synth.synthesis.solvers.nlp import NLPSpec, ipopt
+from synth.synthesis.verify import verify
 
 TARGETS = (ContactTarget(0.03, 0.02, 0.8), ContactTarget(0.02, 0.03, 1.2), ContactTarget(0.045, 0.012, 0.3),
            ContactTarget(0.025, 0.025, 0.1))

@@ -6,7 +6,7 @@ import threading
 import casadi as ca
 import pytest
 
-from synth.solvers import ipopt_stats
+from synth.synthesis.solvers import ipopt_stats
 
 
 class _FirstIterate(ca.Callback):

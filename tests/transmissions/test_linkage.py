@@ -6,17 +6,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from synth.errors import CannotAssemble
-from synth.finger import in_arcs
-from synth.ops import CASADI
-from synth.transmissions import Linkage
-from synth.transmissions.linkage import (
-    assemblable_arcs,
-    closure,
-    h_eq4,
-    h_intersection,
-    transmission_ratio,
-)
+from synth.model.errors import CannotAssemble
+from synth.model.finger import in_arcs
+from synth.model.ops import CASADI
+from synth.model.transmissions import Linkage
+from synth.model.transmissions.linkage import assemblable_arcs, closure, h_eq4, h_intersection, transmission_ratio
 
 lengths = st.floats(0.2, 2.0)
 linkages = st.builds(Linkage, lengths, lengths, lengths, st.floats(0, 2 * math.pi), st.sampled_from(["left", "right"]))

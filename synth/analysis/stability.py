@@ -1,0 +1,599 @@
+"""Grasp-state plane and the stability index μ* (paper eqs. 17–18, rules in docs/conventions.md).
+
+Once the proximal contact is lost, the object touches the distal phalanx at one point P, fixed in
+space. In the proximal frame P = O1 + k2 (cos θ2, sin θ2), and the motion keeps |OP| = d constant,
+d² = l1² + k2² + 2 l1 k2 cos θ2. So every contact trajectory is an arc of the circle |OP| = d, run
+through at angular rate  λ̇ ∝ −k2 f1  (λ = angle of OP). That is the rule θ̇2 ∝ −(k2 + l1 cos θ2) f1,
+k̇2 ∝ −l1 k2 sin θ2 f1 rewritten in polar coordinates about O, and the area element is
+dk2 dθ2 = (d/k2) dd dλ.
+
+A start's fate is the first event on its circle in its direction of motion:
+  - crossing the equilibrium curve (f1 = 0)             → stable
+  - reaching a joint limit or an end of the linkage's assemblable arc → stable
+  - reaching k2 = l2                                       → closing-ejection if θ2 increases there,
+                                                            opening-ejection if it decreases
+  - none, all the way round                                → never settles (not stable)
+Each event's position on the circle is known in closed form (exit, limits) or by interpolating the
+tabulated equilibrium curve, so no trajectory is integrated. `benchmarks/mu_star.py` compares with
+step-by-step integration.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.errors import InputError
+from ..model.finger import TWO_PI, contact_point, in_arcs
+from ..model.statics import proximal_moment
+from .ejection import equilibrium_k2
+
+OUTSIDE, STABLE, CLOSING, OPENING, NEVER = 0, 1, 2, 3, 4
+FATE_NAMES = {STABLE: "stable", CLOSING: "closing_ejection", OPENING: "opening_ejection", NEVER: "never_settles"}
+DEFAULT_RESOLUTION = 100  # k2 cells; see tests/criteria/test_stability.py::test_converges
+
+
+@dataclass(frozen=True)
+class GraspStatePlane:
+    """Fate of every start of a midpoint grid over W (paper Fig. 6).
+
+    ``fate[i, j]`` is the fate of (k2[j], theta2[i]): OUTSIDE, STABLE, CLOSING, OPENING or NEVER.
+    ``equilibrium_theta2`` / ``equilibrium_k2`` trace e(θ2) where it lies on the phalanx.
+    """
+
+    k2: np.ndarray
+    theta2: np.ndarray
+    fate: np.ndarray
+    equilibrium_theta2: np.ndarray
+    equilibrium_k2: np.ndarray
+
+
+@dataclass(frozen=True)
+class MuStar:
+    """μ* (eq. 17) and the area fractions of W by fate; the four fractions sum to 1."""
+
+    mu_star: float
+    closing_ejection: float
+    opening_ejection: float
+    never_settles: float
+    plane: GraspStatePlane
+
+    @property
+    def parts(self) -> dict[str, float]:
+        """μ* and the other fates' fractions of W by name (stable, closing_ejection, opening_ejection, never_settles;
+        they sum to 1)."""
+        return {"stable": self.mu_star, "closing_ejection": self.closing_ejection,
+                "opening_ejection": self.opening_ejection, "never_settles": self.never_settles}
+
+
+def _check_periodic(design) -> None:
+    if not design.finger.limited and design.spring.ks > 0:
+        raise InputError("finger.theta2_min", None,
+                         "a spring needs joint limits: T2 = -ks (theta2 - theta2_0) is not periodic",
+                         "give theta2_min and theta2_max")
+
+
+def _equilibrium_runs(design, m: int):
+    """The equilibrium curve on the phalanx as pieces on which d = |OP| is monotone.
+
+    Returns (theta2, e, runs) with runs a list of (d increasing, λ) arrays for np.interp.
+    """
+    lo, hi = design.finger.span()
+    th = np.linspace(lo, hi, m)
+    ok = in_arcs(th, design.allowed_arcs())
+    e = np.full(m, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e[ok] = equilibrium_k2(th[ok], design.l1, design.R(th[ok]), design.T2(th[ok]), design.torque)
+    valid = ok & np.isfinite(e) & (e > 0) & (e <= design.l2)
+    ev = np.where(valid, e, 0.0)
+    px, py = contact_point(ev, th, design.l1)
+    D, lam = np.hypot(px, py), np.arctan2(py, px)
+    # runs: maximal stretches of segments between valid samples along which d keeps one direction
+    key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
+    edge = np.flatnonzero(np.diff(np.r_[0.0, key, 0.0]))  # where the direction (or validity) changes
+    runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
+    beyond = ok & np.isfinite(e) & (e > design.l2)  # samples where the curve has left the phalanx at its tip
+    below = ok & np.isfinite(e) & (e <= 0)  # ... or at O1, through k2 = 0
+
+    def tip(i_in, i_out):
+        """Where the curve crosses k2 = l2 between two samples (e linear between them): (d, λ)."""
+        t = (design.l2 - e[i_in]) / (e[i_out] - e[i_in])
+        x, y = contact_point(design.l2, th[i_in] + t * (th[i_out] - th[i_in]), design.l1)
+        return math.hypot(x, y), math.atan2(y, x)
+
+    def end(i_in, i_out):
+        """Where the curve leaves the phalanx between two samples: at the tip, or at O1 (k2 = 0: d = l1, λ = 0;
+        without this end, the circles just off d = l1, which the quadrature weights most, miss their crossing)."""
+        if 0 <= i_out < m and beyond[i_out]:
+            return [tip(i_in, i_out)]
+        if 0 <= i_out < m and below[i_out]:
+            return [(design.l1, 0.0)]
+        return []
+
+    out = []
+    for i, j in runs:
+        d_run, l_run = D[i:j + 1], lam[i:j + 1]
+        s = np.sign(d_run[-1] - d_run[0])
+        # end the run where the curve leaves the phalanx, not at the last sample on it; an end that does not carry
+        # on the run's direction (a tangency, or a sample already at O1) is left off, the other end kept
+        head = [p for p in end(i, i - 1) if s * (d_run[0] - p[0]) > 0]
+        tail = [p for p in end(j, j + 1) if s * (p[0] - d_run[-1]) > 0]
+        if head or tail:
+            d_run = np.concatenate([[p[0] for p in head], d_run, [p[0] for p in tail]])
+            l_run = np.concatenate([[p[1] for p in head], l_run, [p[1] for p in tail]])
+        l_run = _unwrap(l_run)
+        if d_run[-1] < d_run[0]:
+            d_run, l_run = d_run[::-1], l_run[::-1]
+        out.append((d_run, l_run))
+    return th[valid], e[valid], out
+
+
+def _unwrap(x):
+    """np.unwrap for angles (jumps > π removed), at a fifth of its cost on a few thousand samples."""
+    dx = np.diff(x)
+    dx -= TWO_PI * np.rint(dx * (1 / TWO_PI))
+    return np.concatenate((x[:1], x[0] + np.cumsum(dx)))
+
+
+def _rays(arcs) -> set[float]:
+    """θ2 of the joint limits and linkage stops, each once, in (−π, π]: the rays from O1 that stop a start."""
+    return set() if arcs is None else {round(math.remainder(a, TWO_PI), 12) for arc in arcs for a in arc}
+
+
+def _ahead(lam_event, lam0, sigma):
+    """Angle to travel from λ0 to an event in direction σ, in [0, 2π] (floor is ~3× np.mod)."""
+    x = lam_event - lam0
+    x *= sigma
+    x -= TWO_PI * np.floor(x * (1 / TWO_PI))
+    return x
+
+
+def grid_span(design) -> tuple[float, float]:
+    """The θ2 interval the grid covers: the hull of the allowed arcs (a four-bar may close on a
+    sliver only), or the finger's span when it can be anywhere."""
+    arcs = design.allowed_arcs()
+    return design.finger.span() if arcs is None else (min(a for a, _ in arcs), max(b for _, b in arcs))
+
+
+def grasp_state_plane(design, resolution: int = DEFAULT_RESOLUTION) -> GraspStatePlane:
+    """Classify a midpoint grid of `resolution` k2 cells × proportionally many θ2 cells (at least 8)."""
+    _check_periodic(design)
+    lo, hi = grid_span(design)
+    n_k = int(resolution)
+    n_t = max(8, int(round(n_k * (hi - lo) / (math.pi / 2))))
+    k2 = (np.arange(n_k) + 0.5) * (design.l2 / n_k)
+    th = lo + (np.arange(n_t) + 0.5) * ((hi - lo) / n_t)
+    row_ok = in_arcs(th, design.allowed_arcs())
+    K2, TH = np.meshgrid(k2, th[row_ok])
+    fate = np.zeros((n_t, n_k), dtype=np.int8)
+    fate[row_ok], (e_th, e_k2) = _classify(design, K2, TH)
+    return GraspStatePlane(k2, th, fate, e_th, e_k2)
+
+
+def classify(design, k2, theta2) -> np.ndarray:
+    """Fate (STABLE, CLOSING, OPENING or NEVER) of starts (k2, θ2) in W; OUTSIDE where θ2 is not allowed."""
+    _check_periodic(design)
+    k2, theta2 = np.broadcast_arrays(np.asarray(k2, float), np.asarray(theta2, float))
+    ok = in_arcs(theta2, design.allowed_arcs()) & (k2 > 0) & (k2 <= design.l2)
+    out = np.zeros(k2.shape, dtype=np.int8)
+    out[ok] = _classify(design, k2[ok], theta2[ok])[0]
+    return out
+
+
+def _classify(design, K2, TH):
+    """Fates of starts (K2, TH), all in W, and the equilibrium curve samples (θ2, e) used."""
+    l1, l2, Ta = design.l1, design.l2, design.torque
+    arcs = design.allowed_arcs()
+    R, T2 = design.R(TH), design.T2(TH)
+    sigma = -np.sign(proximal_moment(K2, TH, l1, R, T2, Ta))  # sign of λ̇
+    sigma[sigma == 0] = 1.0
+    px, py = contact_point(K2, TH, l1)
+    d2 = px * px + py * py
+    d = np.sqrt(d2)
+    lam0 = np.arctan2(py, px)
+
+    INF = np.inf
+    best = np.full(K2.shape, INF)
+    kind = np.full(K2.shape, NEVER, dtype=np.int8)
+
+    def offer(lam_event, valid, k):
+        dist = np.where(valid, _ahead(lam_event, lam0, sigma), INF)
+        better = dist < best
+        best[better] = dist[better]
+        kind[better] = k if np.ndim(k) == 0 else k[better]
+
+    # exit circle k2 = l2: cos λ = (d² + l1² − l2²)/(2 d l1); θ2 rises there iff σ(d² − l1² + l2²) > 0
+    cx = (d2 + l1 * l1 - l2 * l2) / (2 * d * l1)
+    ok = np.abs(cx) <= 1
+    lx = np.arccos(np.clip(cx, -1, 1))
+    exit_kind = np.where(sigma * (d2 - l1 * l1 + l2 * l2) > 0, CLOSING, OPENING).astype(np.int8)
+    for lam_e in (lx, -lx):
+        offer(lam_e, ok, exit_kind)
+
+    # joint limits and ends of assemblable arcs: rays from O1 at θL
+    if arcs is not None:
+        for tl in _rays(arcs):
+            cl, sl = math.cos(tl), math.sin(tl)
+            disc = d2 - (l1 * sl) ** 2
+            root = np.sqrt(np.maximum(disc, 0))
+            for k in (-l1 * cl + root, -l1 * cl - root):
+                offer(np.arctan2(k * sl, l1 + k * cl), (disc >= 0) & (k > 0), STABLE)
+
+    # equilibrium curve crossings
+    e_th, e_k2, runs = _equilibrium_runs(design, 4097 if arcs is None else 2049)
+    for d_run, l_run in runs:
+        offer(np.interp(d, d_run, l_run), (d >= d_run[0]) & (d <= d_run[-1]), STABLE)
+    return kind, (e_th, e_k2)
+
+
+def mu_star(design, resolution: int = DEFAULT_RESOLUTION) -> MuStar:
+    """μ* = stable area / area of W (eq. 17) on a midpoint grid; within 0.002 of converged at the default."""
+    plane = grasp_state_plane(design, resolution)
+    inside = plane.fate != OUTSIDE
+    n = inside.sum()
+    frac = {k: float((plane.fate == k).sum() / n) for k in (STABLE, CLOSING, OPENING, NEVER)}
+    return MuStar(frac[STABLE], frac[CLOSING], frac[OPENING], frac[NEVER], plane)
+
+
+def integrate_fates(design, k2, theta2, step: float = 2e-3) -> np.ndarray:
+    """Reference fates of starts (k2, θ2) by RK4 integration of their contact trajectories, all together.
+
+    Slow and independent of the closed-form events above: it integrates the rule of
+    docs/conventions.md, (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2), scaled to unit speed of P,
+    with ``step`` × l1 per step, and stops each start at its first event: f1 changes sign, θ2 leaves
+    the allowed range, k2 reaches l2, or P has gone once round its circle. Used by the tests, the
+    reproduction and as the baseline in `benchmarks/mu_star.py`.
+    """
+    _check_periodic(design)
+    l1, l2, Ta = design.l1, design.l2, design.torque
+    arcs = design.allowed_arcs()
+
+    def sign_f1(k, t):
+        return np.sign(proximal_moment(k, t, l1, ratio_where_closed(design, t), design.T2(t), Ta))
+
+    def rate(k, t, s):
+        dd = np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))
+        return -s * (k + l1 * np.cos(t)) / (k * dd), -s * l1 * np.sin(t) / dd
+
+    k, t = (np.atleast_1d(np.asarray(v, float)).copy() for v in (k2, theta2))
+    fate = np.full(k.shape, NEVER, dtype=np.int8)
+    idx = np.arange(k.size)
+    s0 = sign_f1(k, t)
+    s0[s0 == 0] = 1.0
+    budget = TWO_PI * np.sqrt(l1 * l1 + k * k + 2 * l1 * k * np.cos(t))  # one full turn of the circle
+    h, travelled = step * l1, 0.0
+    while idx.size and travelled < budget.max():
+        a1 = rate(k, t, s0)
+        a2 = rate(k + h / 2 * a1[1], t + h / 2 * a1[0], s0)
+        a3 = rate(k + h / 2 * a2[1], t + h / 2 * a2[0], s0)
+        a4 = rate(k + h * a3[1], t + h * a3[0], s0)
+        t_new = t + h / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
+        k_new = k + h / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
+        travelled += h
+        out = k_new >= l2
+        ended = np.where(out, np.where(t_new > t, CLOSING, OPENING), 0).astype(np.int8)
+        if arcs is None:
+            t_new = np.remainder(t_new + math.pi, TWO_PI) - math.pi
+        else:
+            ended[~out & ~in_arcs(t_new, arcs)] = STABLE
+        live = ended == 0
+        flip = np.zeros(live.shape, bool)
+        flip[live] = sign_f1(k_new[live], t_new[live]) != s0[live]
+        ended[flip] = STABLE
+        ended[(ended == 0) & (travelled >= budget)] = NEVER
+        done = ended != 0
+        fate[idx[done]] = ended[done]
+        idx, k, t, s0, budget = idx[~done], k_new[~done], t_new[~done], s0[~done], budget[~done]
+    return fate
+
+
+def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
+    """The reference fate of one start (:func:`integrate_fates`)."""
+    return int(integrate_fates(design, k2, theta2, step)[0])
+
+
+# -- μ* by quadrature over the circles |OP| = d ------------------------------------------------------
+EXIT, STOP, EQUILIBRIUM = 1, 2, 3  # kinds of event on a circle
+GRADING = 4  # intervals graded towards d = l1 (4^-1 .. 4^-4 of l1 away)
+_GRADED = 1 + np.array([s * 4.0 ** -k for k in range(1, GRADING + 1) for s in (-1, 1)])  # × l1
+NODES = 6  # Gauss nodes per interval: within 5e-5 of converged, 1e-4 on a tabulated curve (tests/criteria)
+
+
+def _circle_measure(E, A, B, pairs: int):
+    """G(λ) = ∫₀^λ dλ'/√(A − B cos λ') at each event λ in [−π, π] of E (0 where NaN), and G(π), per row.
+
+    An incomplete elliptic integral of the 1st kind: A − B cos λ = (A + B)(1 − m cos²(λ/2)),
+    m = 2B/(A + B), and ψ = π/2 − |λ|/2 gives F(ψ|m). G is odd: the first ``pairs`` column pairs of E
+    are events ±λ, and only their first column is integrated."""
+    from scipy.special import ellipk, ellipkinc
+
+    m = np.minimum(2 * B / (A + B), 1 - 1e-16)
+    c = 2 / np.sqrt(A + B)
+    K = ellipk(m)
+    own = np.r_[np.arange(0, 2 * pairs, 2), np.arange(2 * pairs, E.shape[1])]  # columns integrated
+    X = E[:, own]
+    ok = ~np.isnan(X)
+    r, k = np.nonzero(ok)
+    g = np.zeros(X.shape)
+    x = X[r, k]
+    g[r, k] = np.sign(x) * c[r, 0] * (K[r, 0] - ellipkinc(np.pi / 2 - np.abs(x) / 2, m[r, 0]))
+    G = np.empty(E.shape)
+    G[:, own] = g
+    G[:, 1:2 * pairs:2] = -g[:, :pairs]
+    return G, c * K
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss(n: int):
+    """Gauss–Legendre on [−1, 1] through t ↦ sin(πt/2): nodes crowd both ends, where events appear or vanish as
+    √(d − d0) (a circle meets an end of the curve, the exit circle, a ray tangentially), so that the integrand is
+    smooth in t."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return np.sin(np.pi / 2 * x), w * (np.pi / 2) * np.cos(np.pi / 2 * x)
+
+
+def _breakpoints(design, runs) -> np.ndarray:
+    """Radii d where the events on the circle change their structure (exits, rays, curve ends)."""
+    l1, l2 = design.l1, design.l2
+    # d² = l1² − l2²: where an exit turns from closing- to opening-ejection (θ2 rises at the exit iff
+    # σ (d² − l1² + l2²) > 0); not a break of μ*, but of the split, which Gauss-Legendre must not straddle
+    out = [abs(l1 - l2), l1, l1 + l2, math.sqrt(max(l1 * l1 - l2 * l2, 0.0))]
+    arcs = design.allowed_arcs()
+    for tl in _rays(arcs):
+        out += [abs(l1 * math.sin(tl)), math.sqrt(max(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(tl), 0.0))]
+    for d_run, _ in runs:
+        out += [d_run[0], d_run[-1]]
+    for tl in _rays(arcs):  # the curve meets a ray
+        th = np.array([tl])
+        with np.errstate(all="ignore"):
+            e = float(equilibrium_k2(th, l1, ratio_where_closed(design, th), design.T2(th), design.torque)[0])
+        if 0 < e <= l2:
+            out.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
+    # d/k2 is singular at O1 (d = l1): grade the intervals geometrically towards it
+    out += list(l1 * _GRADED)
+    lo, hi = max(l1 - l2, 0.0), l1 + l2  # the radii W spans
+    return np.unique(np.clip(out + [lo, hi], lo, hi))
+
+
+def mu_star_shares(design, nodes: int = NODES) -> MuStar:
+    """μ* and the other fates' shares of W by the circle quadrature (the one μ* every command reports), with the
+    grid's plane left out (``plane`` None: draw it with :func:`grasp_state_plane`)."""
+    s, c, o, _ = (max(float(x), 0.0) for x in mu_star_circles_batch([design], nodes, parts=True)[0])
+    total = s + c + o
+    if total > 1.0:  # the quadrature's error (< 5e-5): the shares of W are shares, summing to 1
+        s, c, o = s / total, c / total, o / total
+    return MuStar(s, c, o, max(0.0, 1.0 - (s + c + o)), None)
+
+
+def mu_star_circles(design, nodes: int = NODES) -> float:
+    """μ* (eq. 17) as ∫ over d of the stable measure of each circle |OP| = d, divided by |W|.
+
+    On a circle the fate is piecewise constant between events (the exits k2 = l2, the limit rays
+    and linkage stops, the crossings of the equilibrium curve), and the area element is
+    dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
+    integrals. The d integral is Gauss–Legendre with `nodes` points (through sin(πt/2), :func:`_gauss`) between
+    structural breakpoints, graded towards d = l1, where d/k2 is singular. At the default 6 nodes it is within
+    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs) (tests/criteria/test_stability.py); :func:`mu_star_shares` gives the split of the
+    rest too.
+    """
+    return float(mu_star_circles_batch([design], nodes)[0])
+
+
+def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> np.ndarray:
+    """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
+    an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles.
+
+    Tendons without a spring take the closed-form path (:func:`mu_star_round`), all at once; the others tabulate
+    their curve one by one (:func:`_circles`)."""
+    out = np.zeros((len(designs), 4))
+    round_ = [i for i, q in enumerate(designs) if _curve_is_round(q)]
+    other = [i for i, q in enumerate(designs) if not _curve_is_round(q)]
+    if round_:
+        qs = [designs[i] for i in round_]
+        lim = np.array([(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (np.nan, np.nan)
+                        for q in qs])
+        out[round_] = mu_star_round(np.array([q.l1 for q in qs]), np.array([q.l2 for q in qs]),
+                                    np.array([q.transmission.alpha for q in qs]), lim, nodes, parts=True)
+    if other:
+        out[other] = _tabulated_shares([designs[i] for i in other], nodes)
+    return out if parts else out[:, 0]
+
+
+def mu_star_round(l1, l2, alpha, limits=None, nodes: int = NODES, parts: bool = False) -> np.ndarray:
+    """μ* of tendon fingers without spring from arrays: l1, l2 [m], α = r2/r1 ≠ 1, and ``limits`` (n, 2) θ2 limits
+    [rad] (NaN rows: the full circle; None: all full). As :func:`mu_star_circles_batch`, without Design objects
+    (`synth robust` samples them by the thousand)."""
+    l1, l2, alpha = (np.asarray(v, float) for v in (l1, l2, alpha))
+    lim = np.full((len(l1), 2), np.nan) if limits is None else np.asarray(limits, float)
+    R = -alpha
+    d, wd, E, K, sizes = _round_circles(l1[:, None], l2[:, None], R[:, None], lim, nodes)
+    rows = np.repeat(np.arange(len(l1)), sizes)
+    limited = ~np.isnan(lim[:, 0])
+
+    def sigma(px, k2sq, th_of, inside):
+        # T2 = 0, Ta > 0: f1 has the sign of k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)
+        r, L1 = R[rows][:, None], l1[rows][:, None]
+        if limited.any():  # joint limits: one arc each
+            lo = np.where(limited, lim[:, 0], 0.0)[rows][:, None]
+            span = np.where(limited, lim[:, 1] - lim[:, 0], 2 * TWO_PI)[rows][:, None]
+            inside = inside & (np.mod(th_of() - lo, TWO_PI) <= span + 1e-12)
+        return np.where(inside, -np.sign((1 + r) * k2sq + r * L1 * (px - L1)), 0.0)
+
+    out = _fates(d, wd, E, K, l1[rows][:, None], l2[rows][:, None], rows, len(l1), 2, sigma)
+    return out if parts else out[:, 0]
+
+
+def _tabulated_shares(designs, nodes: int) -> np.ndarray:
+    """(n, 4) shares of designs whose equilibrium curve is tabulated (:func:`_circles`)."""
+    circ = [_circles(q, nodes) for q in designs]
+    m = max(p[2].shape[1] for p in circ)
+    d = np.concatenate([p[0] for p in circ])
+    wd = np.concatenate([p[1] for p in circ])
+    sizes = [len(p[0]) for p in circ]
+    E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
+    for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
+        E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
+    rows = np.repeat(np.arange(len(designs)), sizes)
+
+    def sigma(px, k2sq, th_of, inside):
+        k2, th = np.sqrt(np.maximum(k2sq, 0.0)), th_of()
+        out = np.zeros(px.shape)
+        for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
+            ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
+            thc = np.where(ins, th[sl], 0.0)
+            R, T2 = ratio_where_closed(q, thc), q.T2(thc)
+            out[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2,
+                                                             q.torque)), 0)
+        return out
+
+    l1 = np.array([q.l1 for q in designs])[rows][:, None]
+    l2 = np.array([q.l2 for q in designs])[rows][:, None]
+    return _fates(d, wd, E, K, l1, l2, rows, len(designs), 1, sigma)
+
+
+def _fates(d, wd, E, K, l1, l2, owner, n_designs: int, pairs: int, sigma_of) -> np.ndarray:
+    """(n, 4) fractions of W (stable, closing-ejection, opening-ejection, never settles) from the circles.
+
+    Circle r has radius d[r], weight wd[r] and its events E[r] (λ, NaN where absent) of kinds K[r]; its design is
+    owner[r], with l1, l2 per circle (column arrays). On each circle the events split it into arcs; an arc's fate is
+    that of the event its motion runs into (σ, the sign of λ̇, at its midpoint: ``sigma_of(x, k2², θ2(), inside)``),
+    and its measure is d (G(end) − G(start)) (:func:`_circle_measure`; ``pairs``: E's leading ± column pairs)."""
+    m = E.shape[1]
+    dd = d[:, None]
+    G, G_pi = _circle_measure(E, dd * dd + l1 * l1, 2 * dd * l1, pairs)
+    order = np.argsort(np.where(np.isnan(E), np.inf, E), axis=1)
+    rows = np.arange(E.shape[0])[:, None]
+    E, K, G = E[rows, order], K[rows, order], G[rows, order]
+    n = (~np.isnan(E)).sum(axis=1)[:, None]
+    # arcs between consecutive events, the last one wrapping round to the first (+2π)
+    j = np.arange(m)[None, :]
+    wraps = j + 1 >= n
+    nxt = np.where(wraps, 0, j + 1)
+    mid = (E + E[rows, nxt] + np.where(wraps, TWO_PI, 0.0)) / 2
+    px = dd * np.cos(mid)
+    k2sq = dd * dd + l1 * l1 - 2 * l1 * px  # k2² at the midpoint
+    inside = (j < n) & (k2sq < l2 * l2) & (k2sq > 0)
+    sigma = sigma_of(px, k2sq, lambda: np.arctan2(dd * np.sin(mid), px - l1), inside)
+    dest = np.where(sigma > 0, K[rows, nxt], K)
+    meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
+
+    def total(mask):
+        return np.bincount(owner, wd * np.where(mask, meas, 0.0).sum(axis=1), minlength=n_designs)
+
+    # ejected: θ2 rises at the exit (closing) iff σ (d² − l1² + l2²) > 0, as the grid's rule
+    ejected = (sigma != 0) & (dest == EXIT)
+    closing = ejected & (sigma * (dd * dd - l1 * l1 + l2 * l2) > 0)
+    out = np.stack([total((sigma != 0) & (dest != EXIT)), total(closing), total(ejected & ~closing)], axis=1)
+    out[:, 0] = np.clip(out[:, 0], 0.0, 1.0)  # a fraction; the quadrature can pass 1 by its error (< 5e-5)
+    return np.column_stack([out, np.clip(1.0 - out.sum(axis=1), 0.0, 1.0)])  # the rest never settles
+
+
+def _curve_is_round(design) -> bool:
+    """True for a tendon without spring (R constant, T2 ≡ 0, R ≠ −1): e(θ2) = c cos θ2 is then a circle."""
+    tr = design.transmission
+    return tr.kind == "tendon" and design.spring.ks == 0 and tr.r1 != tr.r2
+
+
+def _round_circles(l1, l2, R, lim, nodes: int):
+    """:func:`_circles` of tendons without spring, all designs at once, with every event in closed form: l1, l2, R
+    (n, 1) arrays, lim (n, 2) θ2 limits (NaN: the full circle).
+
+    Their equilibrium curve e(θ2) = c cos θ2, c = −R l1/(1 + R) (eq. 2 with T2 = 0), is in the proximal
+    frame the circle through O1 with centre C = (l1 + c/2, 0) and radius |c|/2; every point of it but O1 is a
+    point of the curve with e > 0. It meets |OP| = d at x = (d² + l1² + l1 c)/(2 l1 + c), λ = ±arccos(x/d).
+    Returns (d, weights, events, kinds, circles per design); every design has the same number of circles
+    (breakpoints that do not apply repeat an end of [lo, hi] and weigh nothing)."""
+    c = -R * l1 / (1 + R)
+    cx, rho = l1 + c / 2, np.abs(c) / 2
+    lo, hi = np.maximum(l1 - l2, 0.0), l1 + l2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        qx = l1 + l2 * l2 / c  # the curve at the tip, k2 = l2 (when l2 <= |c|)
+        qy2 = l2 * l2 - (qx - l1) ** 2
+        tip = np.where(qy2 >= 0, np.sqrt(qx * qx + qy2), np.nan)
+        cols = [np.abs(l1 - l2), l1, hi, np.sqrt(np.maximum(l1 * l1 - l2 * l2, 0.0)), np.abs(np.abs(cx) - rho),
+                np.abs(cx) + rho, tip, lo]
+        cols.append(l1 * _GRADED)
+        if not np.isnan(lim).all():
+            for tl in lim.T:
+                tl = tl[:, None]
+                e = c * np.cos(tl)
+                cols += [np.abs(l1 * np.sin(tl)), np.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * np.cos(tl)),
+                         np.where((e > 0) & (e <= l2), np.sqrt(l1 * l1 + e * e + 2 * l1 * e * np.cos(tl)), np.nan)]
+    br = np.hstack(cols)
+    br = np.sort(np.clip(np.where(np.isfinite(br), br, lo), lo, hi), axis=1)
+    x, w = _gauss(nodes)
+    a, b = br[:, :-1, None], br[:, 1:, None]
+    n_c = (br.shape[1] - 1) * nodes
+    d = ((b - a) / 2 * x + (a + b) / 2).reshape(len(l1), n_c)
+    area = l2 * np.where(np.isnan(lim[:, :1]), TWO_PI, lim[:, 1:] - lim[:, :1])
+    wd = ((b - a) / 2 * w).reshape(len(l1), n_c) / area
+    d2 = d * d
+    with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
+        lx = _exit_events(d, l1, l2)
+        xq = (d2 + l1 * l1 + l1 * c) / (2 * l1 + c)  # crossings of the curve
+        k2q = d2 + l1 * l1 - 2 * l1 * xq  # k2² there
+        lq = np.where((np.abs(xq) <= d) & (k2q > 0) & (k2q <= l2 * l2), np.arccos(np.clip(xq / d, -1, 1)), np.nan)
+    ev, kind = [lx, -lx, lq, -lq], [EXIT, EXIT, EQUILIBRIUM, EQUILIBRIUM]  # ± pairs first (_circle_measure)
+    if not np.isnan(lim).all():
+        for tl in lim.T:
+            ev += _ray_events(d2, l1, tl[:, None])
+            kind += [STOP, STOP]
+    E = np.stack(ev, axis=2).reshape(-1, len(ev))
+    K = np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
+    return d.ravel(), wd.ravel(), E, K, [n_c] * len(l1)
+
+
+def _exit_events(d, l1, l2):
+    """λ ≥ 0 where the circle |OP| = d meets the exit circle k2 = l2 (−λ is the other): cos λ = (d² + l1² − l2²)/(2 d l1);
+    NaN where they do not meet."""
+    cx = (d * d + l1 * l1 - l2 * l2) / (2 * d * l1)
+    return np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
+
+
+def _ray_events(d2, l1, tl):
+    """The two λ where the ray θ2 = tl from O1 (a joint limit or a linkage stop) meets |OP|² = d2 (NaN where it does
+    not): P = O1 + k (cos tl, sin tl) with k > 0 the roots of k² + 2 l1 k cos tl + l1² = d²."""
+    cl, sl = np.cos(tl), np.sin(tl)
+    disc = d2 - (l1 * sl) ** 2
+    root = np.sqrt(np.maximum(disc, 0))
+    return [np.where((disc >= 0) & (k > 0), np.arctan2(k * sl, l1 + k * cl), np.nan)
+            for k in (-l1 * cl + root, -l1 * cl - root)]
+
+
+def _circles(design, nodes: int):
+    """One design's quadrature circles: radii d, weights (Gauss weight / |W|), and the events on
+    each circle, λ in (−π, π] (NaN where absent) with their kinds (EXIT, STOP, EQUILIBRIUM)."""
+    _check_periodic(design)
+    l1, l2 = design.l1, design.l2
+    arcs = design.allowed_arcs()
+    # as the grid: 4097 samples over the full circle, 2049 within limits (2049 over the full circle missed a
+    # sliver of a four-bar's curve by 7e-4 of μ*; 1025 within limits miss ~3e-4; benchmarks/RESULTS.md)
+    _, _, runs = _equilibrium_runs(design, 4097 if arcs is None else 2049)
+    br = _breakpoints(design, runs)
+    x, w = _gauss(nodes)
+    a, b = br[:-1, None], br[1:, None]
+    d = ((b - a) / 2 * x + (a + b) / 2).ravel()
+    area = l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs))
+    wd = ((b - a) / 2 * w).ravel() / area
+    d2 = d * d
+    ev, kind = [], []
+    lx = _exit_events(d, l1, l2)
+    ev += [lx, -lx]
+    kind += [EXIT, EXIT]
+    for tl in _rays(arcs):
+        ev += _ray_events(d2, l1, tl)
+        kind += [STOP, STOP]
+    for d_run, l_run in runs:
+        lam = np.interp(d, d_run, l_run)
+        ev.append(np.where((d >= d_run[0]) & (d <= d_run[-1]), np.remainder(lam + np.pi, TWO_PI) - np.pi, np.nan))
+        kind.append(EQUILIBRIUM)
+    E = np.stack(ev, axis=1)
+    return d, wd, E, np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
+
+
+def ratio_where_closed(design, th):
+    """R(θ2), and 0 where a four-bar does not close (an integrator may step just past a stop)."""
+    st = design.transmission.state(th, design.l1) if design.transmission.kind == "linkage" else None
+    return design.R(th) if st is None else st.R

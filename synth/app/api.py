@@ -1,0 +1,433 @@
+"""The public API: the commands of the `synth` CLI as Python functions with typed results.
+
+    import synth
+    req = synth.load("problems/design_tendon_iop.toml")     # a Requirements (or a FingerFile)
+    res = synth.design(req)                                 # a verified DesignResult
+    a = synth.analyze(res.design, contacts=[(0.03, 0.02, 0.79)])
+    a.contacts[0].f1                                        # N, eq. (2)
+
+Every result is a frozen dataclass in SI units whose ``to_dict()`` is the JSON the CLI prints. Bad
+input raises :class:`synth.InputError` (a ValueError) with the message the CLI prints.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import datetime
+import difflib
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.analysis import Analysis, analyze_design, default_box
+from ..analysis.ejection import theta2_samples
+from ..analysis.isotropy import Box
+from ..exports.drawing import write
+from ..exports.mjcf import mjcf_string, reference_theta2
+from ..exports.report import analysis_checks, design_checks, key_numbers, outcome_dict
+from ..exports.sketch import Sketch, finger_sketch
+from ..files import MAX_BYTES
+from ..files.finger_file import AnalysisInput, Contact, finger_from, finger_toml
+from ..files.output import atomic, out_file, write_text
+from ..files.requirements_file import requirements_from
+from ..files.toml import parse_toml, read_toml
+from ..model.design import Design
+from ..model.errors import InputError
+from ..model.parameters import BY_NAME, PARAMETERS
+from ..sim.mujoco import simulate as run_simulation
+from ..sim.results import Simulation
+from ..synthesis.atlas import Axis, sweep
+from ..synthesis.pareto import ParetoFront, front, parse_objectives
+from ..synthesis.problem import CylinderTarget, Requirements, check_sign
+from ..synthesis.robust import RobustResult
+from ..synthesis.robust import robust as robust_report
+from ..synthesis.synthesize import synthesize
+from ..version import __version__
+
+FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
+
+
+def load(path: str | Path) -> FingerFile | Requirements:
+    """A finger file (→ :class:`FingerFile`) or a requirements file (→ :class:`Requirements`), by its tables."""
+    root = read_toml(path)
+    if root.has("parameters") or root.has("targets"):
+        return requirements_from(root, Path(path).parent)
+    return finger_from(root)
+
+
+def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
+    """:func:`load` for TOML text (e.g. from a web client): the same checks and messages, naming ``source``.
+    Text has no directory, so a requirements file may use only the shipped catalogues."""
+    if not isinstance(text, str):
+        raise InputError("toml", type(text).__name__, "must be the text of a finger or requirements file",
+                         "give the file's contents as a string")
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
+        raise InputError("toml", f"{len(text)} characters", f"is larger than {MAX_BYTES // 1024} KiB",
+                         "no finger or requirements file needs that much")
+    root = parse_toml(text, source)
+    if root.has("parameters") or root.has("targets"):
+        return requirements_from(root, None)
+    return finger_from(root)
+
+
+def _finger(x) -> FingerFile:
+    if isinstance(x, (str, Path)):
+        return finger_from(read_toml(x))  # a requirements file is refused with the file's message
+    if isinstance(x, Requirements):
+        raise InputError("design", "a requirements file", "is not a finger design", "call synth.design() on it first")
+    if isinstance(x, DesignResult):
+        if x.design is None:
+            raise InputError("design", "an infeasible result", "has no design", "relax the requirements")
+        return x.finger_file()
+    if isinstance(x, Design):
+        return AnalysisInput(x, box=default_box(x))
+    if isinstance(x, AnalysisInput):
+        return x
+    raise InputError("design", type(x).__name__, "is not a design", "give a Design, a finger file or its path")
+
+
+def _contacts(d: Design, contacts) -> list[Contact]:
+    """Contact situations from (k1 [m], k2 [m], θ2 [rad]) triples or objects with k1, k2, theta2."""
+    if not isinstance(contacts, (list, tuple)) or any(isinstance(c, (int, float)) for c in contacts):
+        raise InputError("contacts", contacts, "must be a list of (k1, k2, theta2) triples",
+                         "e.g. contacts=[(0.03, 0.02, math.radians(45))]")
+    out = []
+    for i, c in enumerate(contacts):
+        try:
+            k1, k2, th = (c.k1, c.k2, c.theta2) if hasattr(c, "k1") else (float(v) for v in c)
+        except (TypeError, ValueError):
+            raise InputError(f"contacts[{i}]", c, "is not a (k1, k2, theta2) triple of numbers",
+                             "give k1 and k2 in m and theta2 in rad") from None
+        for name, v, kind in (("k1", k1, "length"), ("k2", k2, "length"), ("theta2", th, "angle")):
+            check_sign(kind, float(v), f"contacts[{i}].{name}", v)
+        d.finger.check_contact(float(k1), float(k2), f"contacts[{i}]")
+        out.append(Contact(float(k1), float(k2), float(th)))
+    return out
+
+
+def analyze(design, contacts=None, box: Box | None = None, tolerance: float | None = None,
+            resolution: int | None = None) -> Analysis:
+    """What the paper says about one finger: a :class:`Design`, a finger file or its path, or a DesignResult.
+
+    ``contacts``: (k1 [m], k2 [m], θ2 [rad]) triples, or None for the file's own. ``box``, ``tolerance``:
+    the κ box and band (default: the file's, or box (15) and 0.1). ``resolution``: k2 cells of the
+    grasp-state grid (default: the file's, or 100).
+    """
+    f = _finger(design)
+    cs = f.contacts if contacts is None else _contacts(f.design, contacts)
+    res = f.resolution if resolution is None else resolution
+    if not (isinstance(res, int) and 8 <= res <= 2000):
+        raise InputError("resolution", res, "must be a whole number from 8 to 2000", "e.g. 100")
+    return analyze_design(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
+                          res, f.objects, f.palm)
+
+
+def to_toml(finger) -> str:
+    """The finger-file text of a finger (a :class:`Design`, a finger file or its path, a DesignResult): its design,
+    its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default,
+    and its ``[tolerances]``."""
+    f = _finger(finger)
+    return _toml(f, f.design)
+
+
+def _toml(f: FingerFile, d: Design) -> str:
+    """The finger file of ``f`` with design ``d``; box (15) is left to follow d's lengths."""
+    explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
+    box = f.box if f.box is not None and f.box != default_box(f.design) else None
+    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances)
+
+
+_KEEP = object()
+
+
+def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> FingerFile:
+    """The finger with some parameters changed: ``values`` maps names of the finger file (e.g.
+    ``distal_pulley_radius`` [m], ``output_angle`` [rad], ``actuation_torque`` [N·m]) to SI values;
+    ``theta2_limits`` is (θ2_min, θ2_max) [rad] or None for the full circle. The result is checked as its
+    finger file would be (written and read back), so a bad value gets the file's message."""
+    f = _finger(finger)
+    d = f.design
+    kind = d.transmission.kind
+    for name, v in (values or {}).items():
+        p = BY_NAME.get(name)
+        if p is None or not p.applies_to(kind):
+            known = [q.name for q in PARAMETERS if q.applies_to(kind)]
+            near = difflib.get_close_matches(str(name), known, n=1)
+            raise InputError(str(name), v, f"is not a parameter of a {kind} finger",
+                             f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(known))
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(name, v, "must be a finite number in SI units", f"e.g. {p.get(d):.6g}")
+        if p.kind != "angle" and not (p.kind == "stiffness" and v == 0):
+            check_sign(p.kind, float(v), name, v)
+        d = p.set(d, float(v))
+    if theta2_limits is not _KEEP:
+        lo, hi = (None, None) if theta2_limits is None else (float(x) for x in theta2_limits)
+        d = dataclasses.replace(d, finger=dataclasses.replace(d.finger, theta2_min=lo, theta2_max=hi))
+    return loads(_toml(f, d), "the changed finger")
+
+
+def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(θ2 [rad], f1 [N], f2 [N]): eq. (2) at one contact situation's k1, k2 over the θ2 the finger can reach
+    (``contact``: its index in the finger file), as ``synth analyze --plot`` draws them."""
+    f = _finger(finger)
+    c = _contact(f, contact)
+    th = theta2_samples(f.design, n)
+    f1, f2 = f.design.forces(c.k1, c.k2, th)
+    return th, np.asarray(f1, float), np.broadcast_to(np.asarray(f2, float), th.shape).copy()
+
+
+def sketch(finger, contact: int | None = 0) -> Sketch:
+    """Where each part of the finger is [mm] at one of its contact situations (with the cylinder it wraps and the
+    palm), the geometry ``synth analyze --plot`` draws; ``.svg()`` gives it as SVG. None: θ2 = 0, no forces."""
+    f = _finger(finger)
+    if contact is None or not f.contacts:
+        return finger_sketch(f.design, None, 0.0, None, f.palm)
+    c = _contact(f, contact)
+    obj = f.object_at(c)
+    return finger_sketch(f.design, c, obj[1] if obj else 0.0, obj[0] if obj else None, f.palm)
+
+
+def _contact(f: FingerFile, i) -> Contact:
+    if not f.contacts:
+        return Contact(f.design.l1 / 2, f.design.l2 / 2, 0.0)  # as analyze --plot, for a file with none
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(f.contacts):
+        raise InputError("contact", i, f"is not the index of a contact situation (the file has {len(f.contacts)})",
+                         f"give 0 to {len(f.contacts) - 1}")
+    return f.contacts[i]
+
+
+@dataclass(frozen=True)
+class RequirementResult:
+    """One requirement of a design: met or not, and ``value comparison required`` in ``unit`` (SI)."""
+
+    name: str  #: e.g. "forces.min"
+    met: bool
+    value: float | None  #: the verified value [unit]
+    comparison: str | None  #: ">=", ">", "<=", "<", "=="
+    required: float | None  #: the bound [unit]
+    unit: str  #: "N", "m", "rad" or "" (a pure number)
+    hard: bool = True  #: soft requirements are reported, never enforced
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """The outcome of `synth design`: a design verified by the analysis core, or why there is none."""
+
+    success: bool  #: a verified design meets every hard requirement
+    message: str  #: what was met, or the requirement that cannot be met and by how much
+    status: str  #: the solver's own status (e.g. Solve_Succeeded, closed_form)
+    solver: str  #: which solver gave the design
+    iterations: int  #: solver iterations
+    wall_time_s: float  #: solve time [s]
+    isotropy_error: float | None  #: max |f1 − f2| over the targets [N], verified
+    mu_star: float | None  #: verified μ*
+    design: Design | None  #: the design (None when none was found)
+    requirements: tuple[RequirementResult, ...]  #: each requirement as verified
+    requirements_in: Requirements = field(repr=False, default=None)  #: what was asked
+    _json: dict = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth design --json` (SI)."""
+        return copy.deepcopy(self._json)
+
+    def finger_file(self) -> FingerFile:
+        """The design with the targets it was verified at (contacts) and its cylinders and palm."""
+        req = self.requirements_in
+        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
+              if t["on_finger"]]
+        return AnalysisInput(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
+
+    def toml(self) -> str:
+        """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
+        req = self.requirements_in
+        checked = zip(req.targets, self._json["verification"].get("targets", []))
+        cs = [Contact(v["k1"], v["k2"], v["theta2"]) for t, v in checked
+              if v["on_finger"] and not isinstance(t, CylinderTarget)]  # cylinders bring their own contacts
+        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, CylinderTarget)], req.palm)
+
+    def _repr_markdown_(self) -> str:
+        head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
+        rows = [head, ""]
+        if self.design is not None:
+            rows.append(f"l1 = {1e3 * self.design.l1:.4g} mm, l2 = {1e3 * self.design.l2:.4g} mm, "
+                        f"{self.design.transmission.kind}; max |f1 − f2| = {self.isotropy_error:.4g} N")
+        rows += ["", "| requirement | met | value | bound |", "|---|---|---|---|"]
+        rows += [f"| {r.name} | {'yes' if r.met else 'no'} | {'' if r.value is None else f'{r.value:.4g}'} {r.unit} | "
+                 f"{r.comparison or ''} {'' if r.required is None else f'{r.required:.4g}'} {r.unit} |"
+                 for r in self.requirements]
+        return "\n".join(rows)
+
+
+def design(requirements, progress=None, executor=None) -> DesignResult:
+    """Requirements (or a requirements file's path) → a design verified by the analysis core.
+    ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it.
+    ``executor``: a concurrent.futures executor (e.g. a dask.distributed ``Client.get_executor()``) that enumerates
+    a tendon catalogue of any size; the result does not depend on it."""
+    req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
+    if not isinstance(req, Requirements):
+        raise InputError("requirements", type(req).__name__, "is not a requirements set",
+                         "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
+    out = synthesize(req, progress, executor)
+    js = outcome_dict(req, out)
+    final, r, ver = out.req or req, out.result, out.verification
+    d = final.design(r.x) if js["design"] is not None else None
+    reqs = tuple(RequirementResult(k, c.met, c.value, c.comparison, c.required, c.unit, c.hard)
+                 for k, c in ver.requirements.items())
+    iso = ver.isotropy_error if math.isfinite(ver.isotropy_error) else None
+    return DesignResult(out.success, js["message"], r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
+                        reqs, final, js)
+
+
+def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
+    """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
+    ``grasp`` the closing sequence on each of its cylinders."""
+    f = _finger(design)
+    cs = f.contacts if contacts is None else _contacts(f.design, contacts)
+    if not (isinstance(fates, int) and 0 <= fates <= 100_000):
+        raise InputError("fates", fates, "must be a whole number from 0 to 100000", "e.g. 200")
+    if grasp and not f.objects:
+        raise InputError("grasp", True, "needs a cylinder to close on", "give a finger file with [[objects]]")
+    return run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)[0]
+
+
+EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
+
+
+def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None,
+           source: str | None = None) -> Path:
+    """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
+    ``dxf`` extra) at θ2 [rad] (default: the first contact's; it must be one the finger reaches). The format
+    follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
+    file in the drawing's title block (default: the path given as ``design``)."""
+    f = _finger(design)
+    path = Path(path)
+    by_ext = EXPORT_FORMATS.get(path.suffix.lower())
+    if fmt is not None and by_ext is not None and fmt != by_ext:
+        ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
+        raise InputError("--out", str(path), f"is a {path.suffix} file but the format is {fmt}",
+                         f"use --format {by_ext}, or --out {path.with_suffix(ext).name}")
+    fmt = fmt or by_ext
+    if fmt is None:
+        raise InputError("path", str(path), "has no export format", "end it in .xml (MJCF), .svg or .dxf")
+    out_file(str(path), "path")
+    if fmt == "mjcf":
+        return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
+    th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
+    if not f.design.allowed(th):
+        lim = f.design.finger
+        where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
+                 if lim.limited and not lim.theta2_min <= th <= lim.theta2_max else "where the linkage cannot close")
+        raise InputError("--theta2", f"{math.degrees(th):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
+    title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
+             "date": datetime.date.today().isoformat(), "version": __version__}
+    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp, title))
+
+
+def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:
+    """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table.
+    ``progress(done, total)``: the samples whose μ* is computed; ``executor``: a concurrent.futures executor for
+    their μ* (e.g. a dask.distributed ``Client.get_executor()``); the results do not depend on it."""
+    if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
+        raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
+    return robust_report(_finger(finger), samples, seed, progress, executor)
+
+
+def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:
+    """The front of ``objectives`` (e.g. ``("isotropy_error", "length")`` or ``"isotropy_error,length"``)
+    under a requirements set's hard requirements, every point verified."""
+    req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
+    if not isinstance(req, Requirements):
+        raise InputError("requirements", type(req).__name__, "is not a requirements set",
+                         "give synth.Requirements(...) or a requirements file")
+    names = parse_objectives(objectives if isinstance(objectives, str) else ",".join(objectives))
+    if not (isinstance(points, int) and 2 <= points <= 101):
+        raise InputError("points", points, "must be a whole number from 2 to 101", "e.g. 11")
+    return front(req, names, points, progress)
+
+
+MAX_ATLAS_POINTS = 1_000_000
+
+
+@dataclass(frozen=True)
+class Atlas:
+    """`synth atlas`: a metric over a sweep of one or two design parameters (the paper's Figs. 7 and 8)."""
+
+    metric: str  #: mu_star, closing_ejection_free, kappa_*, negative_force_fraction, isotropy_error, f1, f2
+    names: tuple[str, ...]  #: the swept parameters, x first
+    x: np.ndarray  #: values of the first (SI, or a plain ratio)
+    y: np.ndarray | None  #: values of the second, or None
+    values: np.ndarray  #: values[i, j] at (x[j], y[i]) (one row for one axis); NaN where it cannot be built
+    wall_time_s: float  #: time of the sweep [s]
+
+    @property
+    def invalid_points(self) -> int:
+        """Points where the design cannot be built (a linkage that closes nowhere): blank."""
+        return int((~np.isfinite(self.values)).sum())
+
+    def to_dict(self) -> dict:
+        """The JSON of `synth atlas --json`, without the paths of the files it writes."""
+        finite = self.values[np.isfinite(self.values)]
+        return {"metric": self.metric, "vary": list(self.names), "shape": list(self.values.shape),
+                "wall_time_s": self.wall_time_s, "min": float(finite.min()) if finite.size else None,
+                "max": float(finite.max()) if finite.size else None, "invalid_points": self.invalid_points}
+
+
+def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, executor=None,
+          progress=None) -> Atlas:
+    """Sweep one or two parameters of a finger, e.g. ``vary=["r2/r1=0.05:0.95:91", "l2/l1=0.3:2:86"]`` (the
+    syntax of ``--vary``), and map ``metric``. μ* comes from the circle quadrature unless ``resolution``
+    (k2 cells of the grid) is given. ``executor``: a concurrent.futures executor (default: a process pool)."""
+    f = _finger(finger)
+    axes = atlas_axes(vary, resolution)
+    t = time.perf_counter()
+    Z = sweep(f, axes, metric, executor, progress, resolution)
+    return Atlas(metric, tuple(a.name for a in axes), axes[0].values, axes[1].values if len(axes) == 2 else None, Z,
+                 time.perf_counter() - t)
+
+
+def atlas_axes(vary, resolution: int | None = None) -> list[Axis]:
+    """The axes of ``vary`` (the ``--vary`` syntax), checked with ``resolution`` before any work."""
+    axes = [Axis.parse(v) for v in ([vary] if isinstance(vary, str) else vary)]
+    if not 1 <= len(axes) <= 2:
+        raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
+    points = math.prod(len(a.values) for a in axes)
+    if points > MAX_ATLAS_POINTS:
+        raise InputError("--vary", " ".join(map(str, vary)), f"asks for {points} designs (at most {MAX_ATLAS_POINTS})",
+                         "use fewer points per axis")
+    if resolution is not None and not (isinstance(resolution, int) and 8 <= resolution <= 2000):
+        raise InputError("--resolution", resolution, "must be a whole number from 8 to 2000",
+                         "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
+    return axes
+
+
+def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
+    """`synth analyze --report` / `synth design --report`: a design-review PDF of a finger (a finger file, its path,
+    or a :class:`DesignResult`) written to ``path``: key numbers with what each means, the checks met or not (a
+    design's requirements, or the analysis's own checks), the warnings, the finger at every contact and object,
+    the forces against θ2 with the force bounds, the grasp-state plane; the title (default: the file's name or
+    the design), the version and the date."""
+    f = _finger(finger)
+    path = Path(path)
+    if path.suffix.lower() != ".pdf":
+        raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
+    out_file(str(path), "--report")
+    a = analyze(f).to_dict()
+    d = f.design
+    kind = f"{d.transmission.kind} finger, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm"
+    if isinstance(finger, DesignResult):
+        req = finger.requirements_in
+        checks, bounds = design_checks(finger.to_dict()), (req.force_min, req.force_max)
+        name = title or f"design: {kind}"
+        verdict = "meets every hard requirement" if finger.success else f"NO DESIGN: {finger.message}"
+    else:
+        checks, bounds = analysis_checks(a), (None, None)
+        name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
+        verdict = kind
+    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
+    from ..plots.figures import report_pdf as report_figure
+
+    return report_figure(f, key_numbers(a), name, path, checks, a["warnings"], meta, bounds)

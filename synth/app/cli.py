@@ -1,0 +1,642 @@
+"""`synth` command line. Exit codes: 0 result, 1 infeasible or unmet requirement (or a simulation that
+disagrees with the analysis), 2 bad input, 130 interrupted."""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import datetime
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from ..files.output import atomic, dumps, out_dir, out_file, write_text
+from ..model.errors import InputError
+
+
+def _analyze(args) -> int:
+    from ..exports.report import summary
+    from ..files.chain_file import is_chain
+    from ..files.finger_file import load_analysis
+    from ..files.toml import read_toml
+    from .api import analyze, report_pdf
+
+    root = read_toml(args.file)
+    if is_chain(root):
+        return _analyze_chain(args, root)
+    inp = load_analysis(args.file)
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    if args.report is not None:
+        _report_path(args.report)
+    report = analyze(inp).to_dict()
+    if plot_dir is not None:
+        from ..plots.figures import analysis_plots
+
+        report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
+    if args.report is not None:
+        report["report"] = str(report_pdf(inp, args.report, Path(args.file).name))
+    print(dumps(report) if args.json else summary(report))
+    return 0
+
+
+def _analyze_chain(args, root) -> int:
+    from ..analysis.chain import analyze_chain
+    from ..exports.report import chain_summary
+    from ..files.chain_file import chain_from
+
+    if args.report is not None:
+        _report_path(args.report)
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    inp = chain_from(root)
+    res = analyze_chain(inp.design, inp.contacts, inp.box)
+    report = res.to_dict()
+    if args.report is not None:
+        from ..exports.report import chain_checks
+
+        report["report"] = _chain_report(res, report, Path(args.file).name, args.report, chain_checks(report),
+                                         f"{inp.design.n}-phalanx {inp.design.transmission.kind} finger")
+    if plot_dir is not None:
+        from ..plots.figures import chain_figures, save
+
+        contacts, box = chain_figures(res)
+        report["plots"] = [str(save(contacts, plot_dir / f"chain_contacts.{args.format}")),
+                           str(save(box, plot_dir / f"chain_box.{args.format}"))]
+    print(dumps(report) if args.json else chain_summary(report))
+    return 0
+
+
+def _report_path(path: str) -> None:
+    """InputError unless ``path`` (--report) is a .pdf file that can be written."""
+    if not path.lower().endswith(".pdf"):
+        raise InputError("--report", path, "must be a .pdf file", "e.g. --report report.pdf")
+    out_file(path, "--report")
+
+
+def _chain_report(analysis, js: dict, title: str, path, checks, verdict: str) -> str:
+    """The design-review PDF of an n-phalanx finger (plots.chain_report_pdf) from its analysis and JSON."""
+    import datetime
+
+    from ..exports.report import chain_key_numbers
+    from ..plots.figures import chain_report_pdf
+    from ..version import __version__
+
+    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
+    return str(chain_report_pdf(analysis, chain_key_numbers(js), title, path, checks, js["not_covered"], meta))
+
+
+def _design(args) -> int:
+    from ..exports.report import outcome_summary
+    from ..files.chain_file import is_chain_requirements
+    from ..files.requirements_file import load_requirements
+    from ..files.toml import read_toml
+    from .api import design
+
+    if is_chain_requirements(read_toml(args.file)):
+        return _design_chain(args)
+    req = load_requirements(args.file)
+    d = out_dir(args.out, "--out") if args.out is not None else None
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    if args.report is not None:
+        _report_path(args.report)
+    result = design(req, executor=_dask_executor(args.scheduler) if args.scheduler else None)
+    res = result.to_dict()
+    if result.design is not None and (plot_dir is not None or args.report is not None):
+        from ..plots.figures import analysis_plots
+        from .api import report_pdf
+
+        if plot_dir is not None:
+            res["plots"] = [str(p) for p in analysis_plots(result.finger_file(), plot_dir, args.format,
+                                                           (req.force_min, req.force_max))]
+        if args.report is not None:
+            res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: the design found"))
+    bad, sim = [], None
+    if args.simulate and result.design is not None:
+        f = result.finger_file()
+        args.grasp = bool(f.objects)
+        sim = _simulation(f.design, f.contacts, args, f.objects, f.palm)
+        res["simulation"], bad = sim.to_dict(), sim.failures()
+    if d is not None:
+        write_text(d / "design.json", dumps(res))
+        if result.success:
+            write_text(d / "design.toml", result.toml())
+        else:  # no finger file for a design that does not meet the requirements; none left from before
+            (d / "design.toml").unlink(missing_ok=True)
+    print(dumps(res) if args.json else outcome_summary(res, sim))
+    if not result.success:
+        print(f"synth: infeasible: {result.message}", file=sys.stderr)
+        return 1
+    for m in bad:
+        print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def _export(args) -> int:
+    from ..files.finger_file import load_analysis
+    from ..model import units
+    from .api import export
+
+    if (chain := _chain_input(args.file)) is not None:
+        return _export_chain(args, chain)
+    inp = load_analysis(args.file)
+    th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
+    path = export(inp, args.out, th, args.format, source=Path(args.file).name)
+    if args.format != "mjcf":
+        shown = th if th is not None else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design)
+        print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)
+    print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _design_chain(args) -> int:
+    from ..exports.report import chain_design_summary
+    from ..files.chain_file import load_chain_requirements
+    from ..synthesis.chain import CascadeRequirements, synthesize_cascade, synthesize_chain
+
+    for flag in ("plot", "scheduler"):
+        if getattr(args, flag, None) is not None:
+            raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
+                             "run synth design FILE or --json (README \"Fingers of n phalanges\")")
+    if args.report is not None:
+        _report_path(args.report)
+    d = out_dir(args.out, "--out") if args.out is not None else None
+    req = load_chain_requirements(args.file)
+    out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
+    js = out.to_dict()
+    if args.report is not None and out.design is not None:
+        from ..analysis.chain import analyze_chain
+
+        a = analyze_chain(out.design, req.targets)
+        checks = [(k, c.met, f"{c.value:.4g}", f"{c.comparison} {c.bound:g}") for k, c in out.checks.items()]
+        js["report"] = _chain_report(a, a.to_dict(), f"{Path(args.file).name}: the design found", args.report,
+                                     checks, "meets every requirement" if out.success else f"FAILS: {out.message}")
+    bad = []
+    if args.simulate and out.design is not None:  # MuJoCo at every target, as synth simulate on design.toml
+        from ..sim.chain import chain_simulate
+
+        sims = chain_simulate(out.design, req.targets)
+        js["simulation"] = {"contacts": [r.to_dict() for r in sims], "agrees": all(r.agrees for r in sims)}
+        bad = [f"target {i}: MuJoCo {list(r.forces_sim)} N against the model's {list(r.forces)} N"
+               for i, r in enumerate(sims) if not r.agrees]
+    if d is not None:
+        from ..files.chain_file import chain_toml
+
+        write_text(d / "design.json", dumps(js))
+        if out.success:  # the design as an n-phalanx finger file, its targets as contacts
+            write_text(d / "design.toml", chain_toml(out.design, req.targets))
+        else:
+            (d / "design.toml").unlink(missing_ok=True)
+    print(dumps(js) if args.json else chain_design_summary(js))
+    if not out.success:
+        print(f"synth: {out.message}", file=sys.stderr)
+        return 1
+    for m in bad:
+        print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def _chain_input(path):
+    """The n-phalanx file at `path` read (files/chain_file.py), or None for a 2-phalanx finger file."""
+    from ..files.chain_file import chain_from, is_chain
+    from ..files.toml import read_toml
+
+    root = read_toml(path)
+    return chain_from(root) if is_chain(root) else None
+
+
+def _export_chain(args, chain) -> int:
+    from ..exports.chain_mjcf import chain_mjcf_string
+
+    if args.theta2 is not None:
+        raise InputError("--theta2", args.theta2, "does not give the pose of n phalanges",
+                         "the drawing shows the first contact (or the straight finger)")
+    out = out_file(args.out, "--out")
+    if args.format == "mjcf":
+        text = chain_mjcf_string(chain.design, chain.contacts)
+        atomic(out, lambda tmp: tmp.write_text(text))
+    else:
+        from ..exports.drawing import write_chain
+        from ..version import __version__
+
+        th = chain.contacts[0][1] if chain.contacts else [0.0] * chain.design.n
+        title = {"file": Path(args.file).name, "date": datetime.date.today().isoformat(), "version": __version__}
+        atomic(out, lambda tmp: write_chain(chain.design, th, args.format, tmp, title))
+        print("drawing at theta = " + ", ".join(f"{math.degrees(t):.4g}" for t in th[1:]) + " deg", file=sys.stderr)
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
+def _simulate_chain(args, chain) -> int:
+    from ..analysis.chain import distal_pair_design
+    from ..exports.report import chain_simulation_summary
+    from ..sim.chain import chain_simulate
+
+    if args.video:
+        raise InputError("--video", args.video, "is not available yet for a finger of n phalanges",
+                         "synth simulate FILE --grasp closes the finger on each cylinder (README \"Fingers of n "
+                         "phalanges\")")
+    if args.grasp and not chain.cylinders:
+        raise InputError("--grasp", True, "needs a cylinder to close on: the file has no [[contacts]] with diameter "
+                         "and center", 'add one, e.g. diameter = "40 mm", center = ["28 mm", "20 mm"]')
+    pair, why = distal_pair_design(chain.design)
+    if args.fates and pair is None:
+        raise InputError("--fates", args.fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
+                         "drop --fates, or see README \"Fingers of n phalanges\"")
+    if not chain.contacts and not args.fates:
+        raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
+    res = chain_simulate(chain.design, chain.contacts)
+    js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
+    if args.grasp:
+        from ..sim.chain import chain_grasp_check
+
+        grasps = [chain_grasp_check(chain.design, o) for o in chain.cylinders]
+        js["grasps"] = [g.to_dict() for g in grasps]
+        js["agrees"] = js["agrees"] and all(g.agrees for g in grasps)
+    if args.fates:
+        from ..sim.chain import chain_fate_model
+        from ..sim.mujoco import fates_check
+        from ..sim.results import FATE_AIM
+
+        fm = fates_check(pair, args.fates, args.seed, model=lambda s: chain_fate_model(chain.design, s))
+        js["distal_pair_fates"] = fm.to_dict()
+        ok = fm.agreement_rules_hold is None or fm.agreement_rules_hold >= FATE_AIM
+        js["agrees"] = js["agrees"] and ok
+    print(dumps(js) if args.json else chain_simulation_summary(js))
+    for i, r in enumerate(res):
+        if not r.agrees:
+            print(f"synth: simulation disagrees at contact {i}: forces {list(r.forces_sim)} against the model's "
+                  f"{list(r.forces)}", file=sys.stderr)
+    return 0 if js["agrees"] else 1
+
+
+def _default_theta2(design) -> float:
+    from ..exports.mjcf import reference_theta2
+
+    return reference_theta2(design)
+
+
+@contextlib.contextmanager
+def _progress(args, total: int | None, unit: str):
+    """A progress bar on a terminal's stderr (not with --json): yields update(done, total), or None.
+    ``total`` None: known at the first update."""
+    if total == 0 or args.json or not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit=unit, file=sys.stderr)
+
+    def update(i, n):
+        if bar.total != n:
+            bar.total = n
+        bar.update(i - bar.n)
+
+    try:
+        yield update
+    finally:
+        bar.close()
+
+
+def _simulation(design, contacts, args, objects=(), palm=None):
+    """Run the MuJoCo checks (forces, fates, grasps); print progress for fates on a terminal; the video."""
+    from ..sim.mujoco import check_renderer, simulate, video
+
+    if not 0 <= args.fates <= 100_000:
+        raise InputError("--fates", args.fates, "must be a whole number from 0 to 100000", "e.g. --fates 200")
+    want_video = getattr(args, "video", None)
+    if want_video:
+        if not objects:
+            raise InputError("--video", want_video, "shows the finger closing on a cylinder, and there is none",
+                             'add an [[objects]] table (diameter, center) to the finger file')
+        if not want_video.lower().endswith((".gif", ".mp4")):
+            raise InputError("--video", want_video, "must end in .gif or .mp4", "e.g. --video grasp.gif")
+        out_file(want_video, "--video")
+        check_renderer(want_video)
+    grasp = getattr(args, "grasp", False) or bool(want_video)
+    with _progress(args, args.fates, "start") as bar:
+        rep, runs = simulate(design, contacts, args.fates, args.seed, bar, objects, palm, grasp)
+    if want_video:
+        rep = replace(rep, video=str(atomic(want_video, lambda tmp: video(design, runs[0], tmp))))
+    return rep
+
+
+def _simulate(args) -> int:
+    from ..exports.report import simulation_summary
+    from ..files.finger_file import load_analysis
+
+    if (chain := _chain_input(args.file)) is not None:
+        return _simulate_chain(args, chain)
+    inp = load_analysis(args.file)
+    if args.grasp and not inp.objects:
+        raise InputError("--grasp", args.file, "has no [[objects]] to close on",
+                         "add a cylinder: [[objects]] diameter = ..., center = [x, y]")
+    rep = _simulation(inp.design, inp.contacts, args, inp.objects, inp.palm)
+    bad = rep.failures()
+    print(dumps(rep.to_dict()) if args.json else simulation_summary(rep))
+    for m in bad:
+        print(f"synth: simulation disagrees: {m}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+FORMATS = ("png", "svg", "pdf")  # as synth.plots.figures.FORMATS, without importing matplotlib at start-up
+
+
+def _dask_executor(address: str):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError("--scheduler", address, "needs dask.distributed, which is not installed",
+                         "pip install -e '.[dask]'") from None
+    try:
+        return Client(address, timeout=10).get_executor()
+    except (OSError, TimeoutError, ValueError) as e:
+        raise InputError("--scheduler", address, f"cannot be reached ({type(e).__name__}: {str(e)[:100]})",
+                         "start the scheduler or check the address") from None
+
+
+def _write_atlas(out, names, values, Z, metric: str) -> None:
+    """atlas.npz (the grid, axes and validity) and atlas.csv (one row per point), each written atomically."""
+    import numpy as np
+
+    grid = {"metric": metric, "x_name": names[0], "x": values[0], "values": Z, "valid": np.isfinite(Z)}
+    grid |= {"y_name": names[1], "y": values[1]} if len(names) == 2 else {}
+    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
+    from ..model.units import SI
+    from ..synthesis.atlas import VARY
+
+    unit = {"isotropy_error": "N", "f1": "N", "f2": "N"}.get(metric, "")
+    head = [f"{n} [{SI[VARY[n]]}]" if VARY.get(n, "ratio") != "ratio" else f"{n} [ratio]" for n in names]
+    lines = [",".join(head + [f"{metric} [{unit or '1'}]"])]  # SI units; [1] a plain number
+    for i, row in enumerate(Z):
+        for j, z in enumerate(row):
+            ys = [f"{values[1][i]:.10g}"] if len(names) == 2 else []
+            lines.append(",".join([f"{values[0][j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
+    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
+
+
+def _atlas(args) -> int:
+    from ..files.finger_file import load_analysis
+    from ..plots.figures import contour_figure, line_figure, save
+    from ..synthesis.atlas import VARY, current_value
+    from .api import atlas, atlas_axes
+
+    inp = load_analysis(args.file)
+    atlas_axes(args.vary, args.resolution)  # bad input is refused before the output directory is made
+    out = out_dir(args.out, "--out")
+    executor = _dask_executor(args.scheduler) if args.scheduler else None
+    with _progress(args, None, "design") as bar:  # the total comes with the first update
+        res = atlas(inp, args.vary, args.metric, args.resolution, executor, bar)
+    axes_values = [res.x] + ([res.y] if res.y is not None else [])
+    _write_atlas(out, res.names, axes_values, res.values, res.metric)
+    mark = tuple(current_value(inp.design, n) for n in res.names)
+    kinds = [VARY[n] for n in res.names]
+    title = Path(args.file).name
+    if res.y is not None:
+        fig = contour_figure(res.x, res.y, res.values, res.names[0], res.names[1], title,
+                             mark=mark if all(math.isfinite(m) for m in mark) else None, metric=res.metric,
+                             xkind=kinds[0], ykind=kinds[1])
+    else:
+        fig = line_figure(res.x, res.values[0], res.names[0], res.metric, title,
+                          mark=mark[0] if math.isfinite(mark[0]) else None, xkind=kinds[0])
+    plot = save(fig, out / f"atlas.{args.format}")
+    summary = res.to_dict() | {"grid": str(out / "atlas.npz"), "csv": str(out / "atlas.csv"), "plot": str(plot)}
+    if args.json:
+        print(dumps(summary))
+    else:
+        unit = " N" if res.metric in ("isotropy_error", "f1", "f2") else ""
+        span = "no point" if summary["min"] is None else f"{summary['min']:.4g}{unit} .. {summary['max']:.4g}{unit}"
+        print(f"{res.metric} over {' x '.join(f'{n} ({len(v)})' for n, v in zip(res.names, axes_values))}: "
+              f"{span} in {res.wall_time_s:.1f} s; {res.invalid_points} points could not be built")
+        print(f"wrote {summary['grid']}, {summary['csv']}, {summary['plot']}")
+    return 0
+
+
+def _robust(args) -> int:
+    from ..exports.report import robust_summary
+    from .api import robust
+
+    chain = _chain_input(args.file)
+    if chain is not None and not chain.tolerances:
+        raise InputError("tolerances", None, "the file has no [tolerances] table to sample",
+                         'add one, e.g. [tolerances] lengths = "0.1 mm" (README "Fingers of n phalanges")')
+    if chain is not None and args.scheduler:
+        raise InputError("--scheduler", args.scheduler, "is not available yet for a finger of n phalanges",
+                         "drop it: the samples of n phalanges are fast (no mu*)")
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    executor = _dask_executor(args.scheduler) if args.scheduler else None
+    with _progress(args, args.samples, "sample") as bar:
+        if chain is not None:
+            from ..synthesis.chain_robust import chain_robust
+
+            res = chain_robust(chain.design, chain.contacts, chain.tolerances, args.samples, args.seed, bar)
+        else:
+            res = robust(args.file, args.samples, args.seed, bar, executor)
+    report = res.to_dict()
+    if plot_dir is not None:
+        from ..plots.figures import robust_figures, save
+
+        hist, tor = robust_figures(res)
+        report["plots"] = [str(save(hist, plot_dir / f"histograms.{args.format}")),
+                           str(save(tor, plot_dir / f"tornado.{args.format}"))]
+    print(dumps(report) if args.json else robust_summary(res))
+    return 0
+
+
+def _pareto(args) -> int:
+    from ..exports.report import pareto_summary
+    from .api import load, pareto
+
+    req = load(args.file)  # a finger file is refused by pareto, with the fix
+    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
+    n = len([o for o in args.objectives.split(",") if o.strip()])
+    with _progress(args, args.points ** max(n - 1, 1), "point") as bar:
+        res = pareto(req, args.objectives, args.points, bar)
+    js = res.to_dict()
+    if not res.success:
+        if args.json:
+            print(dumps(js))
+        print(f"synth: infeasible: {res.message}", file=sys.stderr)
+        return 1
+    free = req.free_names()
+    if plot_dir is not None:
+        from ..plots.figures import pareto_figure, save
+
+        js["plot"] = str(save(pareto_figure(res, free), plot_dir / f"pareto.{args.format}"))
+    print(dumps(js) if args.json else pareto_summary(res, free))
+    return 0
+
+
+def _serve(args) -> int:
+    import ipaddress
+    import socket
+
+    try:
+        import uvicorn
+
+        from .serve.app import create_app
+    except ImportError as e:
+        raise InputError("serve", e.name, "is not installed", "pip install -e '.[serve]'") from None
+    if not 0 <= args.port <= 65535:
+        raise InputError("--port", args.port, "is not a port", "give 1 to 65535, e.g. --port 8050")
+    try:
+        loopback = ipaddress.ip_address(socket.gethostbyname(args.host)).is_loopback
+    except (OSError, ValueError):
+        raise InputError("--host", args.host, "is not an address of this machine", "e.g. --host 127.0.0.1") from None
+    if args.file is not None:
+        from .api import load
+
+        load(args.file)  # a bad file is refused here, with its message
+    app = create_app(args.file)
+    if not loopback:
+        print(f"synth: warning: listening on {args.host}: anyone who can reach this machine can use the studio "
+              "(and its CPU); there is no login", file=sys.stderr)
+    sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((args.host, args.port))
+    except OSError as e:
+        raise InputError("--port", args.port, f"cannot be used ({e.strerror})", "choose another, e.g. --port 8051") from None
+    host, port = sock.getsockname()[:2]
+    shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)  # listening everywhere: this machine's address
+    print(f"synth studio: open http://{'[' + shown + ']' if ':' in shown else shown}:{port}/  (Ctrl-C stops it)",
+          flush=True)
+
+    class Server(uvicorn.Server):
+        def handle_exit(self, sig, frame):  # Ctrl-C: end the syntheses first, so that their waiters get a 503
+            app.state.studio.jobs.shutdown()
+            super().handle_exit(sig, frame)
+
+    Server(uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2)).run(sockets=[sock])
+    return 0
+
+
+def _output_args(p, plot_help: str) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    p.add_argument("--plot", metavar="DIR", help=plot_help)
+    p.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+
+
+def _seed(text: str) -> int:
+    """--seed: a whole number numpy and scipy accept as a seed."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"{value} is not a whole number from 0 to {2**32 - 1}; e.g. --seed 1")
+    return value
+
+
+def _sim_args(p) -> None:
+    p.add_argument("--fates", type=int, default=0, metavar="N",
+                   help="also simulate N starts of the grasp-state plane and compare their fates")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the fate starts (default 0)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from ..version import __version__
+
+    ap = argparse.ArgumentParser(prog="synth", description="Design and analyse 2-phalanx underactuated fingers.")
+    ap.add_argument("--version", action="version", version=f"synth {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    a = sub.add_parser("analyze", help="everything the paper can say about one finger file")
+    a.add_argument("file", help="finger file (TOML), see README")
+    _output_args(a, "draw the finger at each contact, its grasp-state plane, and f1, f2 against theta2 into DIR")
+    a.add_argument("--report", metavar="FILE.pdf", help="a one-page PDF report: drawing, forces, grasp-state "
+                   "plane and the key numbers")
+    a.set_defaults(run=_analyze)
+    t = sub.add_parser("atlas", help="sweep one or two parameters of a finger file and map a metric")
+    t.add_argument("file", help="finger file (TOML), as for analyze")
+    t.add_argument("--vary", action="append", required=True, metavar="NAME=LOW:HIGH:N",
+                   help="parameter to sweep, e.g. r2/r1=0.05:0.95:91 (give once or twice)")
+    t.add_argument("--metric", default="mu_star", help="mu_star, closing_ejection_free, kappa_max, kappa_min, "
+                   "kappa_mean, negative_force_fraction, isotropy_error, f1, f2 (the last three at the first contact)")
+    t.add_argument("--out", required=True, metavar="DIR", help="writes atlas.npz, atlas.csv and atlas.png")
+    t.add_argument("--resolution", type=int, default=None, help="mu* on the grid at N k2 cells (default: the circle quadrature, within 1e-4)")
+    t.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed cluster (pip install dask[distributed])")
+    t.add_argument("--json", action="store_true", help="print a JSON summary; no progress bar")
+    t.add_argument("--format", choices=FORMATS, default="png", help="of the plot (default png)")
+    t.set_defaults(run=_atlas)
+    d = sub.add_parser("design", help="requirements file -> a verified finger design (the main job)")
+    d.add_argument("file", help="requirements file (TOML), see README")
+    d.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    d.add_argument("--out", metavar="DIR", help="write DIR/design.json and DIR/design.toml (for synth analyze)")
+    d.add_argument("--simulate", action="store_true", help="check the design in MuJoCo (pip install -e '.[sim]')")
+    d.add_argument("--report", metavar="FILE.pdf", help="a design-review PDF of the design found: its requirements "
+                   "met or not, key numbers, the finger at every target, forces and the grasp-state plane")
+    d.add_argument("--plot", metavar="DIR", help="the figures of synth analyze --plot for the design found, into DIR")
+    d.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")
+    d.add_argument("--scheduler", metavar="ADDRESS", help="enumerate a tendon catalogue on a dask.distributed cluster, "
+                   "at any number of choices (pip install dask[distributed])")
+    _sim_args(d)
+    d.set_defaults(run=_design)
+    e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf) or a dimensioned drawing (svg, dxf)")
+    e.add_argument("file", help="finger file (TOML), e.g. the design.toml of synth design --out")
+    e.add_argument("--format", required=True, choices=("mjcf", "svg", "dxf"))
+    e.add_argument("--out", required=True, metavar="PATH", help="file to write")
+    e.add_argument("--theta2", metavar="ANGLE", help='drawings: the distal angle, e.g. "30 deg" (default: the '
+                   "first contact's)")
+    e.set_defaults(run=_export)
+    r = sub.add_parser("robust", help="a finger file's [tolerances]: Monte Carlo, worst case and sensitivities")
+    r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
+    r.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples (scrambled Sobol; default 2000)")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="compute the samples' mu* on a dask.distributed cluster "
+                   "(pip install dask[distributed]); the results are the same")
+    r.add_argument("--seed", type=_seed, default=12345, help="seed of the Sobol scrambling (default 12345)")
+    _output_args(r, "histograms and a tornado chart of the sensitivities into DIR")
+    r.set_defaults(run=_robust)
+    q = sub.add_parser("pareto", help="requirements file -> the verified trade-off front of two or three objectives")
+    q.add_argument("file", help="requirements file (TOML); its [objective] is replaced by --objectives")
+    q.add_argument("--objectives", required=True, metavar="A,B[,C]", help="two or three of isotropy_error, mu_star, "
+                   "min_force, max_force, length (the first is optimised, the others bounded by epsilon)")
+    q.add_argument("--points", type=int, default=11, help="epsilon values per bounded objective (default 11)")
+    _output_args(q, "the front with the knee and a table of the designs into DIR")
+    q.set_defaults(run=_pareto)
+    v = sub.add_parser("serve", help="the design studio in the browser (needs the serve extra)")
+    v.add_argument("file", nargs="?", help="a finger or requirements file to open on (default: an example)")
+    v.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    v.add_argument("--port", type=int, default=8050, help="port (default 8050; 0: any free port)")
+    v.set_defaults(run=_serve)
+    m = sub.add_parser("simulate", help="check a finger file in MuJoCo: forces at its contacts, fates of W")
+    m.add_argument("file", help="finger file (TOML)")
+    m.add_argument("--json", action="store_true", help="print one JSON object in SI units")
+    m.add_argument("--grasp", action="store_true", help="close the open finger on each [[objects]] cylinder and "
+                   "compare where it rests with the closed form and eq. (2)")
+    m.add_argument("--video", metavar="PATH", help="a GIF (or .mp4) of the finger closing on the first cylinder "
+                   "(needs an offscreen renderer: MUJOCO_GL=egl or osmesa)")
+    _sim_args(m)
+    m.set_defaults(run=_simulate)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the `synth` command line; returns the exit code (0, 1, 2, 3 or 130)."""
+    ap = _parser()
+    args = ap.parse_args(argv)
+    try:
+        return args.run(args)
+    except InputError as e:
+        opt = "--" + e.field.replace("_", "-")  # a keyword of the library call is an option here
+        msg = str(e)
+        if e.field in vars(args) and any(a.startswith(opt) for a in (argv if argv is not None else sys.argv)):
+            msg = opt + msg[len(e.field):]
+        print(f"synth: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("synth: interrupted", file=sys.stderr)
+        return 130
+    except RecursionError:
+        print("synth: error: the input nests too deeply to process", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `synth analyze FILE | head`: the reader has gone, so stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as e:  # a bug, not the user's input: one line, and a code the tests refuse
+        print(f"synth: internal error: {type(e).__name__}: {str(e)[:300]} (please report it with the input file)",
+              file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

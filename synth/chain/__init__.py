@@ -1,1 +1,0 @@
-"""Fingers of n ≥ 2 phalanges (README "Fingers of n phalanges"): the model, its analysis and the isotropic radii."""

@@ -1,0 +1,581 @@
+"""Dimensioned 2-D drawings of a design at one θ2: SVG (``xml.etree``) and DXF (``ezdxf``, mm).
+
+The finger is drawn assembled, θ1 = 0, in the base frame (O at the origin, x along the proximal
+phalanx), every length in mm:
+  - phalanges: plates from their joint to their end, their contact face on the phalanx line (as in
+    the MuJoCo model), a pin hole at each joint;
+  - a tendon's pulleys as pitch circles r1 at O and r2 at O1;
+  - a four-bar's crank OA, coupler AB and output link O1B as slotted plates around their pins.
+DXF layers: ``outline`` (what a laser cuts: plate contours and pin holes), ``centres`` (a POINT and
+its name at every pin centre, pitch circles), ``dimensions`` (aligned and radius dimensions).
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model.design import Design
+from ..model.errors import InputError
+from .mjcf import THICKNESS, pose
+
+PLATE = 0.06  # half-width of a link plate, × l1
+HOLE = 0.015  # pin hole radius, × l1
+LAYERS = {"outline": 7, "centres": 1, "dimensions": 3}  # DXF colour index per layer
+
+
+@dataclass(frozen=True)
+class Plate:
+    """One part: a straight plate from `start` to `end` [m] with pin holes at `pins` (name → point)."""
+
+    name: str
+    start: tuple[float, float]
+    end: tuple[float, float]
+    pins: dict[str, tuple[float, float]]
+    phalanx: bool  # a phalanx (rectangle below its contact face) or a link (stadium around its pins)
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """Everything drawn, in metres; ``dims`` are (label, p, q) aligned dimensions."""
+
+    plates: list[Plate]
+    pitch_circles: list[tuple[str, tuple[float, float], float]]  # (name, centre, radius)
+    dims: list[tuple[str, tuple[float, float], tuple[float, float]]]
+    theta2: float
+    thickness: float
+    half_width: float
+    hole: float
+
+
+def geometry(design: Design, theta2: float) -> Drawing:
+    """The parts of `design` at θ2 (θ1 = 0): pins, plates, pitch circles and dimensions."""
+    l1, l2, t = design.l1, design.l2, design.transmission
+    O, O1 = (0.0, 0.0), (l1, 0.0)
+    tip = (l1 + l2 * math.cos(theta2), l2 * math.sin(theta2))
+    plates = [Plate("proximal", O, O1, {"O": O, "O1": O1}, True),
+              Plate("distal", O1, tip, {"O1": O1}, True)]
+    circles, dims = [], [("l1", O, O1), ("l2", O1, tip)]
+    if t.kind == "tendon":
+        circles = [("r1", O, t.r1), ("r2", O1, t.r2)]
+    else:
+        p = pose(design, theta2)
+        A = (t.a * math.cos(p.crank), t.a * math.sin(p.crank))
+        B = (l1 + t.c * math.cos(theta2 - t.psi), t.c * math.sin(theta2 - t.psi))
+        plates += [Plate("crank", O, A, {"O": O, "A": A}, False), Plate("coupler", A, B, {"A": A, "B": B}, False),
+                   Plate("output", O1, B, {"O1": O1, "B": B}, False)]
+        dims += [("a", O, A), ("b", A, B), ("c", O1, B)]
+    return Drawing(plates, circles, dims, float(theta2), THICKNESS * l1, PLATE * l1, HOLE * l1)
+
+
+def _normal(p, q):
+    d = np.subtract(q, p)
+    d = d / np.hypot(*d)
+    return np.array([-d[1], d[0]])
+
+
+def outline(plate: Plate, dr: Drawing) -> list[tuple[float, float, float]]:
+    """Closed contour of a plate as (x, y, bulge) vertices [m]; bulge −1 is a clockwise half circle (DXF)."""
+    p, q = np.array(plate.start), np.array(plate.end)
+    n = _normal(p, q)
+    if plate.phalanx:  # the contact face on the phalanx line, the plate behind it
+        pts = [p, q, q - dr.thickness * n, p - dr.thickness * n]
+        return [(float(x), float(y), 0.0) for x, y in pts]
+    w = dr.half_width
+    return [(*(p + w * n), 0.0), (*(q + w * n), -1.0), (*(q - w * n), 0.0), (*(p - w * n), -1.0)]
+
+
+# -- SVG ---------------------------------------------------------------------------------------------
+def _mm(x: float) -> str:
+    return f"{1e3 * x:.6f}"
+
+
+CHAR = 0.6  # text width per character, × font size (sans-serif)
+LINE_H = 1.25  # text box height, × font size
+
+
+@dataclass
+class Sheet:
+    """The drawing's layout in mm (y up): every line drawn as segments and every text box placed so far,
+    so that each new label is put where it touches neither."""
+
+    fs: float  # font size [mm]
+    segments: list = None
+    boxes: list = None
+
+    def __post_init__(self):
+        self.segments, self.boxes = [], []
+
+    def box(self, text: str, at, fs: float | None = None) -> tuple[float, float, float, float]:
+        f = fs or self.fs
+        w, h = CHAR * f * len(text), LINE_H * f
+        return (at[0] - w / 2, at[1] - h / 2, at[0] + w / 2, at[1] + h / 2)
+
+    def free(self, box, segments=()) -> bool:
+        """The box touches no box placed and no segment drawn; the new segments cross no box placed."""
+        m = 0.15 * self.fs
+        grown = (box[0] - m, box[1] - m, box[2] + m, box[3] + m)
+        if any(_overlap(grown, b) for b in self.boxes):
+            return False
+        if any(_crosses(p, q, grown) for p, q in (*self.segments, *segments)):
+            return False
+        return not any(_crosses(p, q, (b[0] - m, b[1] - m, b[2] + m, b[3] + m)) for p, q in segments for b in self.boxes)
+
+    def clear(self, segments) -> bool:
+        """The segments cross no box placed."""
+        m = 0.15 * self.fs
+        return not any(_crosses(p, q, (b[0] - m, b[1] - m, b[2] + m, b[3] + m)) for p, q in segments for b in self.boxes)
+
+    def line(self, p, q):
+        self.segments.append((tuple(map(float, p)), tuple(map(float, q))))
+
+    def polyline(self, pts):
+        for p, q in zip(pts, pts[1:]):
+            self.line(p, q)
+
+
+def _overlap(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _crosses(p, q, box) -> bool:
+    """The segment p→q enters the box (Liang–Barsky clipping)."""
+    x0, y0, x1, y1 = box
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    lo, hi = 0.0, 1.0
+    for d, e in ((-dx, p[0] - x0), (dx, x1 - p[0]), (-dy, p[1] - y0), (dy, y1 - p[1])):
+        if d == 0:
+            if e < 0:
+                return False
+        else:
+            t = e / d
+            if d < 0:
+                lo = max(lo, t)
+            else:
+                hi = min(hi, t)
+            if lo > hi:
+                return False
+    return True
+
+
+def _arc(c, r, a0, a1, n=24):
+    return [(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for a in np.linspace(a0, a1, n)]
+
+
+def svg(design: Design, theta2: float, title: dict | None = None) -> ET.ElementTree:
+    """The drawing as SVG in mm (y up in the design, down in SVG): outlines, pins, pitch circles, aligned
+    dimensions with extension lines and arrowheads, radius leaders, the θ2 (and ψ) angle dimensions and a
+    title block (``title``: file, date, version), no text touching another text or a line."""
+    dr = geometry(design, theta2)
+    specs = [] if abs(theta2) < math.radians(2) else [  # θ2 ≈ 0: no arc to draw (the title block gives θ2)
+        ("theta2", f"θ2 = {math.degrees(theta2):.4g}°", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
+    if design.transmission.kind == "linkage":  # angles first: the aligned dimensions have more room to move
+        t = design.transmission
+        specs.append(("psi", f"ψ = {math.degrees(t.psi):.4g}°", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
+    return svg_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+
+
+def svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.ElementTree:
+    """The SVG of a Drawing: ``l_ref`` [m] sets the font and the strokes; ``angle_specs`` (name, text, centre [m],
+    from [rad], to [rad], radius [m]) are drawn first, then the aligned dimensions, the leaders and the pin labels;
+    ``rows`` fill the title block."""
+    l1 = 1e3 * l_ref
+    sh = Sheet(fs=0.045 * l1)
+    P = lambda pt: (1e3 * pt[0], 1e3 * pt[1])  # noqa: E731  metres → mm
+    items = []  # (kind, attributes) in drawing order, mm, y up
+    for pl in dr.plates:
+        v = [(1e3 * x, 1e3 * y, b) for x, y, b in outline(pl, dr)]
+        pts = []
+        for (x0, y0, bulge), (x1, y1, _) in zip(v, v[1:] + v[:1]):
+            if bulge:  # a half circle around the pin between these two corners
+                c = ((x0 + x1) / 2, (y0 + y1) / 2)
+                a0 = math.atan2(y0 - c[1], x0 - c[0])
+                pts += _arc(c, math.hypot(x0 - c[0], y0 - c[1]), a0, a0 - math.pi, 12)
+            else:
+                pts += [(x0, y0), (x1, y1)]
+        sh.polyline(pts)
+        items.append(("outline", pl.name, v))
+    pins = {k: P(v) for pl in dr.plates for k, v in pl.pins.items()}
+    for _, c, r in dr.pitch_circles:
+        sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
+    centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
+    angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
+    dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in dr.dims]
+    leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
+    pin_labels = [_pin_label(sh, name, at, 1e3 * dr.hole) for name, at in pins.items()]
+    return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
+
+
+def _aligned(sh: Sheet, name, p, q, w, centroid):
+    """An aligned dimension of p→q: its offset, extension lines and label, placed on the free side first."""
+    p, q = np.array(p), np.array(q)
+    n = _normal(p, q)
+    out = 1.0 if np.dot((p + q) / 2 - centroid, n) >= 0 else -1.0
+    text = f"{name} = {math.dist(p, q):.2f} mm"
+    fits = None
+    for k in (1.8, 3.0, 4.4, 6.0, 8.0, 10.0, 13.0, 17.0):
+        for side in (out, -out):
+            off = side * k * w * n
+            a, b = p + off, q + off
+            g = 0.25 * w * side * n  # extension lines: a gap from the part, an overshoot past the dimension line
+            ext = [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)]
+            if fits is None and sh.clear([(tuple(a), tuple(b))] + ext):
+                fits = (a, b, ext)
+            for t in (0.5, 0.3, 0.7):
+                mid = a + t * (b - a)
+                box0 = sh.box(text, (0, 0))
+                reach = abs((box0[2] - box0[0]) / 2 * n[0]) + abs((box0[3] - box0[1]) / 2 * n[1]) + 0.4 * sh.fs
+                at = mid + side * reach * n
+                box = sh.box(text, at)
+                if sh.free(box, [(tuple(a), tuple(b))] + ext):
+                    sh.boxes.append(box)
+                    sh.line(a, b)
+                    for e in ext:
+                        sh.line(*e)
+                    return name, tuple(a), tuple(b), ext, text, tuple(at), None
+    if fits is not None:  # crowded: the label on the nearest free spot, with a leader to the dimension line
+        a, b, ext = fits
+        mid, gap = tuple((a + b) / 2), 0.4 * sh.fs
+        for at in _spiral(mid, sh.fs):
+            box = sh.box(text, at)
+            lead = (mid, (min(max(mid[0], box[0] - gap), box[2] + gap), min(max(mid[1], box[1] - gap), box[3] + gap)))
+            if sh.free(box, [(tuple(a), tuple(b)), *ext, lead]):
+                sh.boxes.append(box)
+                for seg in ((tuple(a), tuple(b)), *ext, lead):
+                    sh.line(*seg)
+                return name, tuple(a), tuple(b), ext, text, tuple(at), lead
+    raise RuntimeError(f"no room for the dimension {name}")
+
+
+def _leader(sh: Sheet, name, c, r):
+    """A radius leader: an arrow from outside onto the circle at some angle, a shoulder, the label."""
+    text = f"{name} = {r:.2f} mm"
+    for length in (1.0, 1.8, 2.8, 4.0):
+        for deg in (45, 135, -45, -135, 90, -90, 0, 180, 22, 158, -22, -158):
+            u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+            tip = np.array(c) + r * u
+            knee = tip + length * 2 * sh.fs * u
+            shoulder = knee + np.array([math.copysign(1.5 * sh.fs, u[0] or 1), 0.0])
+            w = CHAR * sh.fs * len(text)
+            at = shoulder + np.array([math.copysign(w / 2 + 0.3 * sh.fs, u[0] or 1), 0.0])
+            box = sh.box(text, at)
+            segs = [(tuple(knee), tuple(tip)), (tuple(knee), tuple(shoulder))]
+            if sh.free(box, segs):
+                sh.boxes.append(box)
+                for s in segs:
+                    sh.line(*s)
+                return name, tuple(tip), tuple(knee), tuple(shoulder), text, tuple(at)
+    raise RuntimeError(f"no room for the radius {name}")
+
+
+def _angle(sh: Sheet, name, text, c, a0, a1, r):
+    """An angle dimension at c from direction a0 to a1 [rad]: reference lines, an arc with arrowheads, the
+    label beyond its middle (or, where that is crowded, on the nearest free spot with a leader to the arc)."""
+    lo, hi = min(a0, a1), max(a0, a1)
+    mid = (lo + hi) / 2
+    w = CHAR * sh.fs * len(text)
+    fits = None
+    for k in (1.0, 1.3, 1.7, 2.2, 3.0, 0.75, 4.0, 0.5, 5.5):
+        rr = k * r
+        arc = _arc(c, rr, lo, hi, 24)
+        ref = [(tuple(c), (c[0] + 1.15 * rr * math.cos(a), c[1] + 1.15 * rr * math.sin(a))) for a in (a0, a1)]
+        segs = list(zip(arc, arc[1:])) + ref
+        if fits is None and sh.clear(segs):
+            fits = (arc, ref, segs)
+        for extra in (1.0, 1.6, 2.4, 3.5):
+            d = rr + extra * sh.fs + abs(w / 2 * math.cos(mid))
+            at = (c[0] + d * math.cos(mid), c[1] + d * math.sin(mid))
+            box = sh.box(text, at)
+            if sh.free(box, segs):
+                sh.boxes.append(box)
+                sh.polyline(arc)
+                for s in ref:
+                    sh.line(*s)
+                return name, arc, ref, text, at, None
+    arc, ref, segs = fits or (_arc(c, r, lo, hi, 24), [], [])
+    m = arc[len(arc) // 2]
+    g = 0.4 * sh.fs  # the leader stops short of the label
+    for at in _spiral(m, sh.fs):
+        box = sh.box(text, at)
+        lead = (m, (min(max(m[0], box[0] - g), box[2] + g), min(max(m[1], box[1] - g), box[3] + g)))
+        if sh.free(box, segs + [lead]):
+            sh.boxes.append(box)
+            sh.polyline(arc)
+            for s in ref + [lead]:
+                sh.line(*s)
+            return name, arc, ref, text, at, lead
+    raise RuntimeError(f"no room for the angle {name}")
+
+
+def _spiral(c, step, turns: int = 400):
+    """Points on a spiral around c, outwards: candidate spots for a label where the usual ones are taken."""
+    for i in range(1, turns):
+        a, rr = 0.5 * i, step * (1.0 + 0.12 * i)
+        yield (c[0] + rr * math.cos(a), c[1] + rr * math.sin(a))
+
+
+def _pin_label(sh: Sheet, name, at, hole):
+    """A pin's name beside it, on the first free spot of a growing ring around it; farther out, with a leader."""
+    w = CHAR * sh.fs * len(name)
+    for ring in (1.0, 1.8, 2.8):
+        for deg in (45, 135, -45, -135, 90, -90, 0, 180):
+            u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
+            c = (at[0] + u[0] * (hole + ring * (w / 2 + 0.4 * sh.fs)), at[1] + u[1] * (hole + ring * 0.9 * sh.fs))
+            box = sh.box(name, c)
+            if sh.free(box):
+                sh.boxes.append(box)
+                return name, c, None
+    g = 0.4 * sh.fs
+    for c in _spiral(at, sh.fs):
+        box = sh.box(name, c)
+        lead = ((at[0], at[1]), (min(max(at[0], box[0] - g), box[2] + g), min(max(at[1], box[1] - g), box[3] + g)))
+        if sh.free(box, [lead]):
+            sh.boxes.append(box)
+            sh.line(*lead)
+            return name, c, lead
+    raise RuntimeError(f"no room for the pin label {name}")
+
+
+def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels):
+    fs = sh.fs
+    ys = [y for s in sh.segments for _, y in s] + [b[1] for b in sh.boxes] + [b[3] for b in sh.boxes]
+    xs = [x for s in sh.segments for x, _ in s] + [b[0] for b in sh.boxes] + [b[2] for b in sh.boxes]
+    tw = max(CHAR * fs * len(r) for r in rows) + 2 * fs
+    th_ = 1.35 * fs * len(rows) + fs
+    x1, y0 = max(xs), min(ys) - 2 * fs  # below the drawing, flush right
+    tb = (x1 - tw, y0 - th_, x1, y0)
+    lo = (min(min(xs), tb[0]) - 2 * fs, tb[1] - 2 * fs)
+    hi = (max(xs) + 2 * fs, max(ys) + 2 * fs)
+    size = (hi[0] - lo[0], hi[1] - lo[1])
+    root = ET.Element("svg", xmlns="http://www.w3.org/2000/svg", width=f"{size[0]:.3f}mm", height=f"{size[1]:.3f}mm",
+                      viewBox=f"{lo[0]:.4f} {-hi[1]:.4f} {size[0]:.4f} {size[1]:.4f}")
+    ET.SubElement(root, "title").text = f"synth finger at theta2 = {math.degrees(dr.theta2):.4g} deg, lengths in mm"
+    defs = ET.SubElement(root, "defs")
+    mk = ET.SubElement(defs, "marker", id="arrow", viewBox="0 0 10 10", refX="10", refY="5",
+                       markerWidth=f"{0.9 * fs:.4f}", markerHeight=f"{0.9 * fs:.4f}", markerUnits="userSpaceOnUse",
+                       orient="auto-start-reverse")
+    ET.SubElement(mk, "path", d="M0,1 L10,5 L0,9 z", fill="green")
+    g = ET.SubElement(root, "g", id="finger", transform="scale(1,-1)")
+    sw = f"{0.004 * 1e3 * l_ref:.4f}"
+    stroke = {"fill": "none", "stroke": "black", "stroke-width": sw}
+    thin = stroke | {"stroke": "green", "stroke-width": f"{0.5 * float(sw):.4f}"}
+    lay = {name: ET.SubElement(g, "g", id=name) for name in (*LAYERS, "title")}
+    for _, name, v in items:
+        d = f"M {v[0][0]:.6f} {v[0][1]:.6f} "
+        for (_, _, b), (x, y, _) in zip(v, v[1:] + v[:1]):
+            r = f"{1e3 * dr.half_width:.6f}"
+            d += f"A {r} {r} 0 0 0 {x:.6f} {y:.6f} " if b else f"L {x:.6f} {y:.6f} "
+        ET.SubElement(lay["outline"], "path", id=name, d=d + "Z", **stroke)
+    for pl in dr.plates:
+        for name, (x, y) in pl.pins.items():
+            ET.SubElement(lay["outline"], "circle", id=f"{pl.name}-hole-{name}", cx=_mm(x), cy=_mm(y), r=_mm(dr.hole),
+                          **stroke)
+    for name, (x, y) in pins.items():
+        ET.SubElement(lay["centres"], "circle", id=f"pin-{name}", cx=f"{x:.6f}", cy=f"{y:.6f}",
+                      r=f"{1e3 * dr.hole / 4:.6f}", fill="red")
+    for name, at, lead in pin_labels:
+        _svg_text(lay["centres"], f"label-{name}", name, at, fs)
+        if lead is not None:
+            (p, q) = lead
+            ET.SubElement(lay["centres"], "line", id=f"label-{name}-leader", x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}",
+                          x2=f"{q[0]:.6f}", y2=f"{q[1]:.6f}", **(thin | {"stroke": "red"}))
+    for name, (x, y), r in dr.pitch_circles:
+        ET.SubElement(lay["centres"], "circle", id=f"pitch-{name}", cx=_mm(x), cy=_mm(y), r=_mm(r),
+                      **(stroke | {"stroke": "blue", "stroke-dasharray": "2 1"}))
+    for name, a, b, ext, text, at, lead in dims:
+        ET.SubElement(lay["dimensions"], "line", id=f"dimline-{name}", x1=f"{a[0]:.6f}", y1=f"{a[1]:.6f}",
+                      x2=f"{b[0]:.6f}", y2=f"{b[1]:.6f}", **thin, **{"marker-start": "url(#arrow)",
+                                                                   "marker-end": "url(#arrow)"})
+        for i, (p, q) in enumerate(ext + ([lead] if lead else [])):
+            ET.SubElement(lay["dimensions"], "line", id=f"ext-{name}-{i}" if i < 2 else f"leader-{name}",
+                          x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}", x2=f"{q[0]:.6f}", y2=f"{q[1]:.6f}", **thin)
+        _svg_text(lay["dimensions"], f"dim-{name}", text, at, fs)
+    for name, tip, knee, shoulder, text, at in leaders:
+        ET.SubElement(lay["dimensions"], "polyline", id=f"leader-{name}",
+                      points=" ".join(f"{x:.6f},{y:.6f}" for x, y in (shoulder, knee, tip)),
+                      **thin, **{"marker-end": "url(#arrow)"})
+        _svg_text(lay["dimensions"], f"dim-{name}", text, at, fs)
+    for name, arc, ref, text, at, lead in angles:
+        ET.SubElement(lay["dimensions"], "polyline", id=f"angle-{name}",
+                      points=" ".join(f"{x:.6f},{y:.6f}" for x, y in arc),
+                      **thin, **{"marker-start": "url(#arrow)", "marker-end": "url(#arrow)"})
+        for i, (p, q) in enumerate(ref):
+            ET.SubElement(lay["dimensions"], "line", id=f"angle-{name}-ref-{i}", x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}",
+                          x2=f"{q[0]:.6f}", y2=f"{q[1]:.6f}", **(thin | {"stroke-dasharray": "3 1.5"}))
+        if lead is not None:
+            (p, q) = lead
+            ET.SubElement(lay["dimensions"], "line", id=f"angle-{name}-leader", x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}",
+                          x2=f"{q[0]:.6f}", y2=f"{q[1]:.6f}", **thin)
+        _svg_text(lay["dimensions"], f"dim-{name}", text, at, fs)
+    ET.SubElement(lay["title"], "rect", id="title-block", x=f"{tb[0]:.4f}", y=f"{tb[1]:.4f}", width=f"{tw:.4f}",
+                  height=f"{th_:.4f}", **stroke)
+    for i, row in enumerate(rows):
+        y = tb[3] - (i + 0.5) * 1.35 * fs - 0.5 * fs
+        _svg_text(lay["title"], f"title-{i}", row, (tb[0] + fs, y), fs, anchor="start")
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def _svg_text(parent, id_, text, at, fs, anchor="middle"):
+    """Text centred on ``at`` [mm, y up] (or starting there), upright (the group's flip undone around it)."""
+    el = ET.SubElement(parent, "text", id=id_, x=f"{at[0]:.4f}", y=f"{-at[1] + 0.35 * fs:.4f}", transform="scale(1,-1)",
+                       **{"font-size": f"{fs:.4f}", "font-family": "sans-serif", "text-anchor": anchor})
+    el.text = text
+
+
+# -- DXF ---------------------------------------------------------------------------------------------
+def dxf(design: Design, theta2: float, title: dict | None = None):
+    """The drawing as an ezdxf document in mm (``pip install -e '.[dxf]'``): aligned and radius dimensions
+    (ezdxf draws their extension lines, arrows and leaders), angular dimensions for θ2 (and ψ), and a title
+    block on its own layer."""
+    dr = geometry(design, theta2)
+    specs = [("θ2", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
+    if design.transmission.kind == "linkage":
+        t = design.transmission
+        specs.append(("ψ", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
+    return dxf_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+
+
+def dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
+    """The ezdxf document of a Drawing: ``angle_specs`` (symbol, centre [m], from, to [rad], radius [m]); ``rows``
+    fill the title block."""
+    try:
+        import ezdxf
+        from ezdxf import bbox
+    except ImportError:
+        raise InputError("--format", "dxf", "needs ezdxf, which is not installed",
+                         "install the extra: pip install -e '.[dxf]'") from None
+
+    doc = ezdxf.new("R2010", setup=True)
+    doc.units = ezdxf.units.MM
+    for name, colour in LAYERS.items():
+        doc.layers.add(name, color=colour)
+    msp = doc.modelspace()
+
+    def mm(p):
+        return (1e3 * p[0], 1e3 * p[1])
+
+    for pl in dr.plates:
+        msp.add_lwpolyline([(1e3 * x, 1e3 * y, 0, 0, b) for x, y, b in outline(pl, dr)], format="xyseb",
+                           close=True, dxfattribs={"layer": "outline"})
+        for x, y in pl.pins.values():
+            msp.add_circle(mm((x, y)), 1e3 * dr.hole, dxfattribs={"layer": "outline"})
+    text_h = 0.04e3 * l_ref
+    for name, p in {k: v for pl in dr.plates for k, v in pl.pins.items()}.items():
+        msp.add_point(mm(p), dxfattribs={"layer": "centres"})
+        msp.add_text(name, height=text_h, dxfattribs={"layer": "centres", "insert": mm(p)})
+    for name, c, r in dr.pitch_circles:
+        msp.add_circle(mm(c), 1e3 * r, dxfattribs={"layer": "centres", "linetype": "DASHED"})
+        msp.add_radius_dim(center=mm(c), radius=1e3 * r, angle=45, dimstyle="EZ_RADIUS",
+                           override={"dimtxt": text_h, "dimpost": f"<> mm ({name})", "dimdec": 2, "dimlfac": 1},
+                           dxfattribs={"layer": "dimensions"}).render()
+    for i, (name, p, q) in enumerate(dr.dims):
+        msp.add_aligned_dim(p1=mm(p), p2=mm(q), distance=(1.8 + 1.2 * (i % 2)) * 1e3 * dr.half_width, dimstyle="EZDXF",
+                            override={"dimtxt": text_h, "dimpost": f"{name} = <> mm", "dimdec": 2, "dimlfac": 1},
+                            dxfattribs={"layer": "dimensions"}).render()
+    for symbol, c, a0, a1, r in angle_specs:
+        lo, hi = sorted((a0, a1))
+        msp.add_angular_dim_cra(center=mm(c), radius=1e3 * r, start_angle=math.degrees(lo),
+                                end_angle=math.degrees(hi), distance=0.2 * 1e3 * r, dimstyle="EZ_CURVED",
+                                override={"dimtxt": text_h, "dimpost": f"{symbol} = <>°",
+                                          "dimadec": 1}, dxfattribs={"layer": "dimensions"}).render()
+
+    doc.layers.add("title", color=7)
+    ext = bbox.extents(msp)
+    w = max(len(r) for r in rows) * 0.75 * text_h + 2 * text_h
+    x0, top = ext.extmax.x - w, ext.extmin.y - 2 * text_h
+    h = (1.6 * len(rows) + 1) * text_h
+    msp.add_lwpolyline([(x0, top), (x0 + w, top), (x0 + w, top - h), (x0, top - h)], close=True,
+                       dxfattribs={"layer": "title"})
+    for i, row in enumerate(rows):
+        msp.add_text(row, height=text_h, dxfattribs={"layer": "title", "insert": (x0 + text_h, top - 1.6 * (i + 1) * text_h)})
+    return doc
+
+
+def _title_rows(design: Design, theta2: float, title: dict) -> list[str]:
+    """The title block: file, date, version, units and scale, the pose."""
+    return ["synth: finger drawing", f"file: {title.get('file', '-')}", f"date: {title.get('date', '-')}",
+            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1",
+            f"theta2 = {math.degrees(theta2):.4g} deg, theta1 = 0; {design.transmission.kind}"]
+
+
+def write(design: Design, theta2: float, fmt: str, path: str | Path, title: dict | None = None) -> Path:
+    """Write the drawing as ``svg`` or ``dxf`` to path; ``title``: the title block's file, date and version."""
+    path = Path(path)
+    if fmt == "svg":
+        path.write_text(ET.tostring(svg(design, theta2, title).getroot(), encoding="unicode") + "\n")
+    else:
+        dxf(design, theta2, title).saveas(path)
+    return path
+
+
+# -- n phalanges -------------------------------------------------------------------------------------
+def chain_geometry(design, theta) -> Drawing:
+    """The parts of an n-phalanx finger (synth.model.chain.ChainDesign) at joint angles θ (θ_1 = 0): phalanges with
+    pins J1…Jn at the joints, pitch circles r_i (tendon) or, per four-bar stage i, its crank, coupler and output
+    link with pins A_i, B_i; dimensions l_i (and a_i, b_i, c_i)."""
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    L, n = design.chain.lengths, design.n
+    phi = np.cumsum(theta)
+    J = [(0.0, 0.0)]
+    for i in range(n):
+        J.append((J[-1][0] + L[i] * math.cos(phi[i]), J[-1][1] + L[i] * math.sin(phi[i])))
+    plates = [Plate(f"phalanx{i + 1}", J[i], J[i + 1], {f"J{i + 1}": J[i]} | ({f"J{i + 2}": J[i + 1]} if i < n - 1 else {}),
+                    True) for i in range(n)]
+    dims = [(f"l{i + 1}", J[i], J[i + 1]) for i in range(n)]
+    circles = []
+    tr = design.transmission
+    if tr.kind == "tendon":
+        circles = [(f"r{i + 1}", J[i], r) for i, r in enumerate(tr.radii)]
+    else:
+        sts = tr.states(design.chain, theta[None, :])
+        for i in range(2, n + 1):  # stage i on phalanx i−1: crank at joint i−1 (J[i−2]), output link at joint i
+            s, kap = tr.stages[i - 2], float(sts[i - 2].crank_angle[0])
+            ahead = float(sts[i - 1].crank_angle[0]) if i < n else 0.0
+            base, out = J[i - 2], J[i - 1]
+            A = (base[0] + s.a * math.cos(phi[i - 2] + kap), base[1] + s.a * math.sin(phi[i - 2] + kap))
+            ang = phi[i - 2] + theta[i - 1] + ahead - s.psi
+            B = (out[0] + s.c * math.cos(ang), out[1] + s.c * math.sin(ang))
+            plates += [Plate(f"crank{i}", base, A, {f"A{i}": A}, False), Plate(f"coupler{i}", A, B, {f"B{i}": B}, False),
+                       Plate(f"output{i}", out, B, {}, False)]
+            dims += [(f"a{i}", base, A), (f"b{i}", A, B), (f"c{i}", out, B)]
+    return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
+
+
+def _chain_specs(design, theta, with_text: bool):
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    phi = np.cumsum(theta)
+    L = design.chain.lengths
+    J = np.vstack([[0.0, 0.0], np.cumsum(np.asarray(L)[:, None] * np.stack([np.cos(phi), np.sin(phi)], 1), 0)])
+    out = []
+    for i in range(1, design.n):
+        if abs(theta[i]) < math.radians(2):
+            continue
+        sym = f"θ{i + 1}"
+        spec = (f"theta{i + 1}", f"{sym} = {math.degrees(theta[i]):.4g}°") if with_text else (sym,)
+        out.append((*spec, tuple(J[i]), float(phi[i - 1]), float(phi[i]), 0.45 * L[i]))
+    return out
+
+
+def _chain_rows(design, theta, title: dict) -> list[str]:
+    th = ", ".join(f"{math.degrees(t):.4g}" for t in np.asarray(theta, float)[1:])
+    return ["synth: finger drawing", f"file: {title.get('file', '-')}", f"date: {title.get('date', '-')}",
+            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1",
+            f"{design.n} phalanges, {design.transmission.kind}; theta2..n = {th} deg, theta1 = 0"]
+
+
+def write_chain(design, theta, fmt: str, path: str | Path, title: dict | None = None) -> Path:
+    """The drawing of an n-phalanx finger at θ (``svg`` or ``dxf``)."""
+    dr = chain_geometry(design, theta)
+    rows = _chain_rows(design, theta, title or {})
+    path = Path(path)
+    L1 = design.chain.lengths[0]
+    if fmt == "svg":
+        tree = svg_of(dr, L1, _chain_specs(design, theta, True), rows)
+        path.write_text(ET.tostring(tree.getroot(), encoding="unicode") + "\n")
+    else:
+        dxf_of(dr, L1, _chain_specs(design, theta, False), rows).saveas(path)
+    return path

@@ -1,0 +1,684 @@
+"""Figures: the finger with its objects and forces, forces against θ2, the grasp-state plane (paper
+Fig. 6), contour maps (Figs. 7–8), the isotropic surface (Fig. 5) and the one-page report.
+Matplotlib, Agg backend; lengths in mm and angles in deg on every axis.
+
+Every element a reader looks for carries a label (legend entry) and an SVG id (``gid``), e.g.
+``object_0``, ``palm``, ``pulley_proximal``, ``tendon``, ``joint_limits``, ``f1_contact_0``; the
+tests look for them.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+
+import matplotlib
+import matplotlib.lines
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.patches import Arc, Circle, Patch
+from matplotlib.ticker import MaxNLocator
+
+from ..analysis.chain import held_phalanges
+from ..analysis.ejection import theta2_samples
+from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane, mu_star_shares
+from ..exports.sketch import finger_sketch
+from ..files.finger_file import Contact
+from ..files.output import atomic
+from ..model.finger import contact_point
+from ..model.parameters import BY_NAME
+from ..model.statics import proximal_moment
+from ..model.units import DISPLAY
+
+# The figures' style, applied inside each figure function (matplotlib.rc_context): importing this module
+# changes neither matplotlib's backend nor its global rcParams, and figures are plain Figure objects
+# (no pyplot state), so a notebook or a script keeps its own settings.
+STYLE = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fontsize": 8.5,
+         "xtick.labelsize": 9, "ytick.labelsize": 9, "svg.fonttype": "none"}
+
+
+def styled(fn):
+    """Run a figure function under STYLE."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return fn(*args, **kwargs)
+    return wrapper
+
+MM = 1e3
+FATE_COLOURS = ["white", "#cfe8cf", "#f4a582", "#92c5de", "#bbbbbb"]  # outside, stable, closing, opening, never
+FATE_LABELS = {STABLE: "stable", CLOSING: "closing-ejection", OPENING: "opening-ejection", NEVER: "never settles"}
+CONTACT_COLOURS = ["tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown"]
+# metric → (name on the figure, unit, kind or None); kinds are shown in their display units
+METRIC_LABELS = {"mu_star": ("μ*", ""), "closing_ejection_free": ("free of closing-ejection", ""),
+                 "kappa_max": ("max κ over the box", ""), "kappa_min": ("min κ over the box", ""),
+                 "kappa_mean": ("mean κ over the box", ""),
+                 "negative_force_fraction": ("fraction of the box with a force ≤ 0", ""),
+                 "isotropy_error": ("f1 − f2", "N"), "f1": ("f1", "N"), "f2": ("f2", "N")}
+
+
+def _outside_legend(ax, **kw):
+    """A legend to the right of the axes, clear of the data."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False, **kw)
+
+
+def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
+                label_forces: bool = True):
+    """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
+
+    Draws the :func:`synth.exports.sketch.finger_sketch` of it: the phalanges, the transmission (pulley pitch
+    circles and the tendon, or the four-bar), the joint limits as an arc at O1, the object ``obj`` (a cylinder)
+    and the palm line y = ``palm``, and the contact forces as arrows to scale (red: pushing on the object,
+    blue: pulling)."""
+    sk = finger_sketch(design, contact, theta1, obj, palm)
+    O, O1, tip = (np.array(p) for p in (sk.O, sk.O1, sk.tip))
+    ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
+            label="proximal phalanx (l1)", zorder=3)
+    ax.plot(*np.c_[O1, tip], "-", lw=7, color="#999", solid_capstyle="round", gid="distal_phalanx",
+            label="distal phalanx (l2)", zorder=3)
+    ax.plot(*np.c_[O, O1], "o", color="k", ms=5, zorder=4)
+    for (c, r), gid in zip(sk.pulleys, ("pulley_proximal", "pulley_distal")):
+        ax.add_patch(Circle(c, r, fill=False, ls="--", lw=1, color="tab:olive", gid=gid, zorder=2,
+                            label="pulley pitch circles" if gid == "pulley_proximal" else None))
+    if sk.tendon:
+        ax.plot(*np.array(sk.tendon).T, "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
+    if sk.linkage:
+        ax.plot(*np.array(sk.linkage).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
+                label="crank a, coupler b, output c", zorder=2)
+    if sk.limits is not None:
+        rr, lo, hi = sk.limits
+        ax.add_patch(Arc(sk.O1, 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
+                         color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",
+                         label=f"θ2 limits {math.degrees(lo):.4g}..{math.degrees(hi):.4g} deg"))
+        for a in (lo, hi):
+            ax.plot(*np.c_[O1, O1 + rr * np.array([math.cos(theta1 + a), math.sin(theta1 + a)])], ":",
+                    color="tab:cyan", lw=1)
+    if sk.obj is not None:
+        ax.add_patch(Circle(sk.obj[0], sk.obj[1], color="#f2dca0", ec="#b08a2e", lw=1.2, gid="object", zorder=1,
+                            label=f"object ⌀{obj.diameter * MM:.4g} mm"))
+    for f in sk.forces:
+        col = "tab:red" if f.force >= 0 else "tab:blue"
+        ax.annotate("", xy=f.end, xytext=f.start, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
+                    zorder=5).set_gid(f"force_{f.name}")
+        ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
+                label=f"{f.name} = {f.force:.4g} N" + ("" if f.force >= 0 else " (pulls: < 0)"))
+        ax.plot(*f.start, "o", color="k", ms=3.5, zorder=5)
+        if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
+            ax.text(*f.label_at, f.name, fontsize=9, ha="center", va="center", color=col, zorder=6,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+    if contact is not None:
+        ax.set_title(f"k1 = {contact.k1 * MM:.4g} mm, k2 = {contact.k2 * MM:.4g} mm, θ2 = "
+                     f"{math.degrees(contact.theta2):.4g}°  (arrows {sk.scale:.3g} mm/N)")
+    x0, y0, x1, y1 = sk.bounds
+    if sk.palm is not None:
+        ax.axhline(sk.palm, color="k", lw=2, gid="palm", label=f"palm y = {sk.palm:.4g} mm", zorder=1)
+        ax.axhspan(y0, sk.palm, color="#dddddd", zorder=0)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm] (base frame, origin O)")
+    ax.set_ylabel("y [mm]")
+    ax.grid(alpha=0.25)
+    return ax
+
+
+def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
+    """A Figure of the finger at a contact situation, in mm (see :func:`draw_finger`)."""
+    fig = Figure(figsize=(7.5, 5))
+    ax = fig.subplots()
+    draw_finger(ax, design, contact, theta1, obj, palm)
+    _outside_legend(ax)
+    return fig
+
+
+def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
+    """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
+    each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0. A contact whose
+    curves lie on another's is marked with dots and said so; the force ``bounds`` (min, max) [N] are drawn."""
+
+    th = theta2_samples(design, n)
+    deg = np.degrees(th)
+    drawn = []  # (f1, f2) of the contacts drawn so far: a curve on top of another is marked, not hidden
+    for i, c in enumerate(contacts):
+        col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
+        f1, f2 = design.forces(c.k1, c.k2, th)
+        f2 = np.broadcast_to(f2, th.shape)
+        scale = max(float(np.nanmax(np.abs(f1))), float(np.nanmax(np.abs(f2))), 1e-12)
+        same = [j for j, (g1, g2) in enumerate(drawn) if np.nanmax(np.abs(g1 - f1)) < 2e-3 * scale
+                and np.nanmax(np.abs(g2 - f2)) < 2e-3 * scale]
+        note = f" (on contact {same[0]}'s)" if same else ""
+        style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if same else {}
+        ax.plot(deg, f1, "-", color=col, label=f"f1, contact {i}{note}", gid=f"f1_contact_{i}", **style)
+        ax.plot(deg, f2, "--", color=col, label=f"f2, contact {i}{note}", gid=f"f2_contact_{i}", **style)
+        drawn.append((f1, f2))
+        if np.any(f1 < 0):
+            ax.fill_between(deg, 0, 1, where=f1 < 0, transform=ax.get_xaxis_transform(), color=col, alpha=0.1, lw=0,
+                            label=f"f1 < 0 at contact {i} (closing-ejection side)", gid=f"f1_negative_{i}")
+        ax.axvline(math.degrees(c.theta2), color=col, ls=":", lw=1, gid=f"target_{i}")
+        a, b = (float(f) for f in design.forces(c.k1, c.k2, c.theta2))
+        ax.plot([math.degrees(c.theta2)] * 2, [a, b], "o", color=col, ms=4,
+                label=f"contact {i}: θ2 = {math.degrees(c.theta2):.4g}°")
+    if design.finger.limited:
+        for j, a in enumerate((design.finger.theta2_min, design.finger.theta2_max)):
+            ax.axvline(math.degrees(a), color="k", ls="-.", lw=1, gid=f"joint_limit_{j}",
+                       label="joint limits" if j == 0 else None)
+    for b, name in zip(bounds, ("min", "max")):
+        if b is not None:
+            ax.axhline(b, color="tab:red", lw=1, ls="--", gid=f"force_bound_{name}", label=f"force bound ({name}) {b:g} N")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("θ2 [deg]")
+    ax.set_ylabel("contact force [N]")
+    ax.grid(alpha=0.25)
+    return ax
+
+
+@styled
+def forces_figure(design, contacts, bounds=(None, None)):
+    """A Figure of f1 and f2 [N] against θ2 for each contact's (k1, k2), with the force ``bounds`` [N]."""
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
+    draw_forces(ax, design, contacts, bounds=bounds)
+    ax.set_title("contact forces against θ2 at each contact's k1, k2")
+    _outside_legend(ax)
+    return fig
+
+
+CAPTION = ("Arrows: the way the contact point slides once the proximal contact is lost.  "
+           "Dotted lines: trajectories, the circles |OP| = d.")
+
+
+def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int = 7):
+    """Regions by fate, the equilibrium curve, and contact trajectories (level sets of d) with arrows.
+    Returns the legend handles of the fates present."""
+    m = mu_star_shares(design)  # the numbers: the circles; the picture: the grid
+    p = grasp_state_plane(design, resolution)
+    th, k2 = np.degrees(p.theta2), p.k2 / design.l2
+    ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest",
+                  gid="fates", rasterized=True)  # a vector mesh of 14,400 cells takes 3 s to write to a PDF
+    ax.plot(np.degrees(p.equilibrium_theta2), p.equilibrium_k2 / design.l2, ".", ms=1.5, color="navy",
+            gid="equilibrium_curve")
+    ax.plot([], [], "-", color="navy", lw=2, label="equilibrium curve f1 = 0")
+    TH, K2 = np.meshgrid(p.theta2, p.k2, indexing="ij")
+    px, py = contact_point(K2, TH, design.l1)
+    d = np.hypot(px, py)
+    levels = np.linspace(d[p.fate != 0].min(), d[p.fate != 0].max(), trajectories + 2)[1:-1]
+    cs = ax.contour(th, k2, d.T, levels=levels, colors="k", linestyles="dotted", linewidths=0.8)
+    cs.set_gid("trajectories")
+    # arrows: the direction of motion on each trajectory, (θ̇2, k̇2) ∝ −f1 (k2 + l1 cos θ2, l1 k2 sin θ2)
+    sel = (slice(None, None, max(1, len(p.theta2) // 18)), slice(None, None, max(1, len(p.k2) // 9)))
+    t, k = TH[sel], K2[sel]
+    ok = p.fate[sel] != 0
+    R, T2 = design.R(t[:, 0])[:, None], design.T2(t[:, 0])[:, None]
+    s = -np.sign(proximal_moment(k, t, design.l1, R, T2, design.torque))
+    u, v = s * (k + design.l1 * np.cos(t)), s * design.l1 * k * np.sin(t)
+    u, v = np.degrees(u) / 360, v / design.l2  # plot units (deg, k2/l2), then normalised
+    n = np.hypot(u, v) + 1e-300
+    ax.quiver(np.degrees(t)[ok], (k / design.l2)[ok], (u / n)[ok], (v / n)[ok], angles="uv", pivot="mid",
+              scale=40, width=0.003, color="k", gid="directions")
+    present = sorted(set(np.unique(p.fate).tolist()) - {0})
+    handles = [Patch(color=FATE_COLOURS[c], label=FATE_LABELS[c]) for c in present]
+    ax.set_xlabel("θ2 [deg]")
+    ax.set_ylabel("k2 / l2")
+    ax.set_ylim(0, 1)
+    ax.set_title(f"μ* = {m.mu_star:.3f}  (closing-ejection {m.closing_ejection:.3f}, opening-ejection "
+                 f"{m.opening_ejection:.3f}, never settles {m.never_settles:.3f})")
+    return handles + ax.get_legend_handles_labels()[0]
+
+
+@styled
+def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
+    """A Figure of the grasp-state plane (paper Fig. 6): the fates over W, the equilibrium curve and sample
+    trajectories, μ* in the title."""
+    fig = Figure(figsize=(8.5, 4.8))
+    ax = fig.subplots()
+    handles = draw_grasp_state_plane(ax, design, resolution, trajectories)
+    if title:
+        ax.set_title(title + "\n" + ax.get_title())
+    _outside_legend(ax, handles=handles)
+    fig.text(0.01, -0.02, CAPTION, fontsize=8.5, ha="left", va="top", gid="caption")
+    return fig
+
+
+def axis_label(name: str, kind: str | None) -> tuple[str, float]:
+    """The label of an atlas axis with its unit, and the factor from SI to that unit."""
+    if kind in (None, "ratio"):
+        return name.replace("_", " "), 1.0
+    unit, k = DISPLAY[kind]
+    return f"{name.replace('_', ' ')} [{unit}]", k
+
+
+@styled
+def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra=None, metric: str = "mu_star",
+                   xkind=None, ykind=None):
+    """A map of Z[i, j] over (x[j], y[i]) with a labelled colourbar and valued contour lines, or a
+    two-colour map for a boolean metric. ``mark`` = (x, y) of the current design (SI)."""
+    name, unit = METRIC_LABELS.get(metric, (metric, ""))
+    xl, kx = axis_label(xlabel, xkind)
+    yl, ky = axis_label(ylabel, ykind)
+    x, y = np.asarray(x) * kx, np.asarray(y) * ky
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
+    if metric == "closing_ejection_free":
+        cmap = ListedColormap(["#f4a582", "#cfe8cf"])
+        ax.pcolormesh(x, y, Z, cmap=cmap, vmin=0, vmax=1, shading="nearest", gid="map")
+        handles = [Patch(color="#cfe8cf", label="free of closing-ejection"),
+                   Patch(color="#f4a582", label="closing-ejection possible")]
+    else:
+        finite = Z[np.isfinite(Z)]
+        span = float(np.ptp(finite)) if finite.size else 0.0
+        if not finite.size:  # nothing can be built: a blank map that says so
+            ax.pcolormesh(x, y, np.zeros_like(Z), cmap=ListedColormap(["white"]), shading="nearest", gid="map")
+            ax.text(0.5, 0.5, "no design in this sweep can be built", transform=ax.transAxes, ha="center",
+                    va="center", gid="no_design")
+            handles = []
+        elif span <= 1e-9 * max(1.0, float(np.abs(finite).max())):  # a constant map: say so
+            v = float(finite.mean())
+            ax.pcolormesh(x, y, np.where(np.isfinite(Z), 0.0, np.nan), cmap=ListedColormap(["#9ecae1"]),
+                          shading="nearest", gid="map")
+            handles = [Patch(color="#9ecae1", label=f"{name} = {v:.4g}{' ' + unit if unit else ''} everywhere "
+                                                    "(constant over this sweep)")]
+        else:
+            cs = ax.contourf(x, y, Z, levels=levels or 20, cmap="viridis")
+            cs.set_gid("map")
+            cb = fig.colorbar(cs, ax=ax, pad=0.02)
+            cb.formatter.set_useOffset(False)
+            cb.update_ticks()
+            cb.set_label(name + (f" [{unit}]" if unit else " (dimensionless)"))
+            lines = ax.contour(x, y, Z, levels=cs.levels[::4], colors="k", linewidths=0.5)
+            ax.clabel(lines, fmt="%.3g", fontsize=8)
+            handles = []
+    if np.isnan(Z).any():
+        handles.append(Patch(fc="white", ec="0.5", label="cannot be built (blank)"))
+    if extra:
+        extra(ax)
+    if mark is not None:
+        ax.plot(mark[0] * kx, mark[1] * ky, "r*", ms=13, mec="w", label="current design", gid="current_design")
+    handles += ax.get_legend_handles_labels()[0]
+    if handles:
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    ax.set_title(f"{name}: {title}" if metric else title)
+    return fig
+
+
+@styled
+def line_figure(x, z, xlabel, metric, title, mark=None, xkind=None):
+    """An atlas along one axis."""
+    name, unit = METRIC_LABELS.get(metric, (metric, ""))
+    xl, kx = axis_label(xlabel, xkind)
+    fig = Figure(figsize=(7, 3.8))
+    ax = fig.subplots()
+    ax.plot(np.asarray(x) * kx, z, "-", gid="map", label=name)
+    if mark is not None:
+        ax.axvline(mark * kx, color="r", ls="--", label="current design", gid="current_design")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(name + (f" [{unit}]" if unit else " (dimensionless)"))
+    ax.set_title(f"{name}: {title}")
+    ax.grid(alpha=0.25)
+    _outside_legend(ax)
+    return fig
+
+
+@styled
+def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
+    """The isotropic surface f1 = f2 in (k1, k2, θ2) (paper Fig. 5)."""
+    fig = Figure(figsize=(6, 5))
+    ax = fig.add_subplot(projection="3d")
+    K2, TH = np.meshgrid(surface.k2 / l2, np.degrees(surface.theta2))
+    K1 = np.where(surface.on_phalanx, surface.k1 / l1, np.nan)
+    ax.plot_surface(K1, K2, TH, cmap="viridis", edgecolor="none")
+    ax.set_xlabel("k1 / l1")
+    ax.set_ylabel("k2 / l2")
+    ax.set_zlabel("θ2 [deg]")
+    ax.set_title(title)
+    return fig
+
+
+@styled
+def save(fig, path: str | Path, tight: bool = True) -> Path:
+    """Write a figure atomically, in the format of the file's suffix (png, svg or pdf); ``tight``
+    crops it to its content (a report page keeps its paper size)."""
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    box = "tight" if tight else None
+    return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
+
+
+def _contacts_or_default(inp):
+
+    d = inp.design
+    return inp.contacts or [Contact(d.l1 / 2, d.l2 / 2, 0.0)]
+
+
+@styled
+def analysis_plots(inp, out_dir: str | Path, fmt: str = "png", bounds=(None, None)) -> list[Path]:
+    """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2 (with the force
+    ``bounds`` [N] of a design's requirements), and the grasp-state plane."""
+    d = inp.design
+    out = []
+    for i, c in enumerate(inp.contacts):
+        obj = inp.object_at(c)
+        out.append(save(finger_figure(d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm),
+                        Path(out_dir) / f"finger_contact_{i}.{fmt}"))
+    if not inp.contacts:
+        out.append(save(finger_figure(d, None, 0.0, None, inp.palm), Path(out_dir) / f"finger.{fmt}"))
+    out.append(save(forces_figure(d, _contacts_or_default(inp), bounds), Path(out_dir) / f"forces_vs_theta2.{fmt}"))
+    out.append(save(grasp_state_plane_figure(d), Path(out_dir) / f"grasp_state_plane.{fmt}"))
+    return out
+
+
+def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=None) -> float:
+    """Rows of text in columns (figure fraction ``widths``, starting at x = 0.07) from ``top`` down, each cell wrapped
+    to its column so that no text runs into another; returns the y below the last row."""
+    import textwrap
+
+    line = fs * 1.45 / 72 / fig.get_figheight()  # one text line, as a fraction of the figure's height
+    x0 = [0.07 + sum(widths[:i]) for i in range(len(widths))]
+    chars = [max(8, int(w * fig.get_figwidth() * 72 / (0.55 * fs))) for w in widths]
+    y = top
+    table = [heads, *rows] if heads else list(rows)
+    for r, row in enumerate(table):
+        cells = [textwrap.wrap(str(c), n) or [""] for c, n in zip(row, chars)]
+        for j, lines in enumerate(cells):
+            head = bool(heads) and r == 0
+            colour = "k" if colours is None or head else colours[r - bool(heads)][j]
+            fig.text(x0[j], y, "\n".join(lines), fontsize=fs, va="top", ha="left", color=colour,
+                     fontweight="bold" if head else "normal", linespacing=1.25)
+        y -= line * max(len(c) for c in cells) + 0.35 * line
+        if head:
+            fig.add_artist(matplotlib.lines.Line2D([0.07, 0.07 + sum(widths)], [y + 0.2 * line] * 2, lw=0.6, color="0.4"))
+    return y
+
+
+def _summary_page(title: str, meta: str, rows, widths, checks, heading: str, lines) -> Figure:
+    """A report's first page (A4): the title, ``meta``, the key numbers (name, value, what it means) in columns of
+    ``widths``, the checks met (green) or not (red), and ``lines`` under ``heading`` if any."""
+    fig = Figure(figsize=(8.27, 11.69))
+    fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
+    fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
+    y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, widths)
+    fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
+    ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
+    y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
+                    [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
+                    colours=[("k", c, "k", "k") for c in ok])
+    if lines:
+        fig.text(0.07, y - 0.012, heading, fontsize=10, va="top", fontweight="bold")
+        _rows_block(fig, y - 0.035, None, [(w,) for w in lines], (0.87,))
+    return fig
+
+
+@styled
+def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), meta: str = "",
+               bounds: tuple[float | None, float | None] = (None, None)) -> Path:
+    """A design-review report (A4, several pages): the key numbers with what each means, the checks (the
+    requirements of a design, or the analysis's own checks) met or not, the warnings; the finger at every contact
+    and object; f1 and f2 against θ2 with the force ``bounds`` [N]; the grasp-state plane."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    d = inp.design
+    contacts = _contacts_or_default(inp)
+
+    def write(tmp):
+        with PdfPages(tmp) as pdf:
+            pdf.savefig(_summary_page(title, meta, rows, (0.22, 0.2, 0.45), checks, "warnings", warnings))
+            for start in range(0, len(contacts) or 1, 6):  # the finger at every contact and object, six a page
+                fig = Figure(figsize=(8.27, 11.69))
+                fig.text(0.07, 0.965, f"{title}: the finger at each contact", fontsize=11, va="top")
+                chunk = contacts[start:start + 6] if inp.contacts else [None]
+                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
+                                                       "hspace": 0.35, "wspace": 0.25})
+                for k, ax in enumerate(axes.flat):
+                    if k >= len(chunk):
+                        ax.axis("off")
+                        continue
+                    c = chunk[k]
+                    obj = inp.object_at(c) if c is not None else None
+                    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True)
+                    i = start + k
+                    f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2)) if c is not None else (0, 0)
+                    ax.set_title(f"contact {i}" + (" (object)" if obj else "") +
+                                 f": θ2 = {math.degrees(c.theta2):.4g}°\nf1 = {f1:.4g} N, f2 = {f2:.4g} N"
+                                 if c is not None else "θ2 = 0", fontsize=8)
+                    ax.tick_params(labelsize=6.5)
+                    ax.xaxis.label.set_fontsize(7)
+                    ax.yaxis.label.set_fontsize(7)
+                pdf.savefig(fig)
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
+            ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
+            draw_forces(ax, d, contacts, bounds=bounds)
+            ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
+            _outside_legend(ax, fontsize=6.5)
+            ax = fig.add_axes([0.1, 0.12, 0.55, 0.33], gid="grasp_state_plane")
+            handles = draw_grasp_state_plane(ax, d)
+            ax.title.set_fontsize(8)
+            _outside_legend(ax, handles=handles, fontsize=6.5)
+            fig.text(0.1, 0.06, CAPTION, fontsize=7, va="top")
+            pdf.savefig(fig)
+
+    path = Path(path)
+    return atomic(path, write)
+
+
+@styled
+def robust_figures(r):
+    """(histograms, tornado) of `synth robust` (a :class:`synth.synthesis.robust.RobustResult`): the key quantities over
+    the samples with the nominal value and the worst-case interval marked, and the scaled sensitivities ranked
+    per quantity."""
+    qs = r.quantities
+    keys = [k for k in ("mu_star", "closing_ejection_margin", "assembly_margin") if k in qs]
+    keys += [k for k in qs if k not in keys]  # every quantity the table reports, f1 − f2 included
+    cols = 3
+    rows = -(-len(keys) // cols)
+    hist = Figure(figsize=(4.2 * cols, 3.2 * rows))
+    axes = hist.subplots(rows, cols, squeeze=False)
+    for ax, k in zip(axes.flat, keys):
+        q, v = qs[k], np.asarray(r.values[k], float)
+        v = v[np.isfinite(v)]
+        unit = f" [{q.unit}]" if q.unit else ""
+        ax.hist(v, bins=40, color="#9ecae1", gid=f"hist_{k}", label="samples")
+        ax.axvline(q.nominal, color="k", lw=1.5, gid=f"nominal_{k}", label="nominal")
+        w = q.worst_case
+        if w.lo is not None:
+            ax.axvspan(w.lo, w.hi, color="tab:red", alpha=0.12, gid=f"worst_{k}", label="worst-case interval")
+            for x in (w.lo, w.hi):
+                ax.axvline(x, color="tab:red", ls="--", lw=1)
+        ax.set_title(METRIC_LABELS.get(k, (k,))[0] + unit, fontsize=9.5)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    hist.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=3, frameon=False)
+    hist.tight_layout(rect=(0, 0.06, 1, 1))
+    tor = Figure(figsize=(4.2 * cols, 2.6 * rows))
+    axes = tor.subplots(rows, cols, squeeze=False)
+    for ax, k in zip(axes.flat, keys):
+        sens = sorted(qs[k].sensitivity.items(), key=lambda kv: abs(kv[1]))
+        names, vals = [n.replace("_", " ") for n, _ in sens], [x for _, x in sens]
+        ax.barh(names, vals, color=["tab:red" if x > 0 else "tab:blue" for x in vals], gid=f"tornado_{k}")
+        ax.axvline(0, color="k", lw=0.6)
+        if not any(abs(x) > 1e-12 for x in vals):  # say why the panel is empty
+            ax.text(0.5, 0.5, "no change over any band\n(" + ("mu* is piecewise constant here: the bands move no "
+                    "fate boundary" if k == "mu_star" else "this quantity does not depend on the toleranced "
+                    "parameters") + ")", transform=ax.transAxes, ha="center", va="center", fontsize=7.5,
+                    color="0.3", gid=f"tornado_{k}_empty")
+        unit = f" [{qs[k].unit}]" if qs[k].unit else ""
+        ax.set_title(f"{METRIC_LABELS.get(k, (k,))[0]}: change over one band{unit}", fontsize=9)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    tor.legend(handles=[Patch(color="tab:red", label="the quantity rises with the parameter"),
+                        Patch(color="tab:blue", label="the quantity falls as the parameter rises")],
+               loc="lower center", ncol=2, frameon=False, fontsize=8)
+    tor.tight_layout(rect=(0, 0.05, 1, 1))
+    return hist, tor
+
+
+@styled
+def pareto_figure(r, free: list[str]):
+    """The front of a :class:`synth.synthesis.pareto.ParetoFront` (first two objectives; a third as colour), the knee
+    marked, and a side table of each point's free parameters, numbered as the points."""
+
+    names = [o.name for o in r.objectives]
+    scale = {"length": (MM, "mm")}
+
+    def col(n):
+        k, u = scale.get(n, (1.0, r.objectives[names.index(n)].unit))
+        return np.array([p.objectives[n] for p in r.points]) * k, u
+
+    (x, ux), (y, uy) = col(names[0]), col(names[1])
+    fig = Figure(figsize=(11, 5))
+    ax = fig.add_axes([0.07, 0.12, 0.5, 0.78])
+    colour = {"c": col(names[2])[0], "cmap": "viridis"} if len(names) > 2 else {"color": "tab:blue"}
+    sc = ax.scatter(x, y, s=30, zorder=3, gid="front", label="verified non-dominated points", **colour)
+    ax.plot(x, y, "-", color="0.7", lw=1, zorder=2)
+    if len(names) > 2:
+        cb = fig.colorbar(sc, ax=ax, pad=0.02)
+        cb.set_label(f"{names[2]} [{col(names[2])[1]}]" if col(names[2])[1] else names[2])
+    k = r.knee
+    ax.plot(x[k], y[k], "*", ms=16, color="tab:red", mec="w", zorder=4, gid="knee", label="knee")
+    for i, (a, b) in enumerate(zip(x, y)):
+        ax.annotate(str(i), (a, b), textcoords="offset points", xytext=(5, 4), fontsize=8)
+    ax.set_xlabel(f"{names[0]} ({r.objectives[0].sense})" + (f" [{ux}]" if ux else ""))
+    ax.set_ylabel(f"{names[1]} ({r.objectives[1].sense})" + (f" [{uy}]" if uy else ""))
+    ax.grid(alpha=0.25)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.get_major_formatter().set_useOffset(False)  # no "1e-12+4.7269": the values themselves
+    if not r.trade_off:
+        ax.set_title(f"no trade-off between {names[0]} and {names[1]}: one design is best on both", fontsize=9)
+        ax.text(0.5, 0.5, f"{len(x)} verified point{'s' * (len(x) != 1)}, all the same design\n"
+                f"{names[0]} = {x[0]:.4g} {ux}, {names[1]} = {y[0]:.4g} {uy}", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9, gid="no_trade_off")
+    else:
+        ax.set_title(f"Pareto front, hypervolume {r.hypervolume:.4g}")
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
+    tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
+    tab.axis("off")
+    cols = [axis_label(f, BY_NAME[f].kind) for f in free]  # (label with its unit, factor from SI)
+    rows = [[str(i)] + [f"{p.parameters[f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r.points)]
+    heads = ["#"] + ["\n".join(label.replace(" [", "\n[").split("\n")) for label, _ in cols]  # unit on its own line
+    t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
+    t.auto_set_font_size(False)
+    t.set_fontsize(7.5)
+    for (row, _), cell in t.get_celld().items():
+        if row == 0:
+            cell.set_height(cell.get_height() * 2.2)  # two-line headers
+    tab.set_title("design parameters of each point", fontsize=9)
+    return fig
+
+
+@styled
+def chain_figures(analysis) -> tuple:
+    """An n-phalanx finger (a ChainAnalysis): the chain at each contact with every phalanx force drawn as an arrow
+    along its normal (red where it would pull), and the box's loss of contact per phalanx."""
+    d = analysis.design
+    m = max(1, len(analysis.contacts))
+    fig = Figure(figsize=(4.2 * min(m, 3), 4.0 * ((m + 2) // 3)))
+    scale = _arrow_scale(analysis)
+    for j, c in enumerate(analysis.contacts):
+        draw_chain_contact(fig.add_subplot((m + 2) // 3, min(m, 3), j + 1), d, c, scale, j)
+    fig.suptitle(f"{d.n}-phalanx {d.transmission.kind} finger at its contacts (blue: pushes; red: would pull)",
+                 fontsize=10)
+    fig.tight_layout()
+    box = Figure(figsize=(6.0, 3.4))
+    draw_chain_box(box.add_subplot(1, 1, 1), analysis)
+    return fig, box
+
+
+def _arrow_scale(analysis) -> float:
+    """[m/N]: the longest force arrow is 22 % of the finger's length."""
+    fmax = max([abs(f) for c in analysis.contacts for f in c.forces] or [1.0])
+    return 0.22 * sum(analysis.design.chain.lengths) / fmax
+
+
+def draw_chain_contact(ax, d, c, scale: float, j: int) -> None:
+    """The chain at contact ``j`` (a ContactResult), each force f_i as an arrow along phalanx i's normal, ``scale``
+    [m/N] long (blue: pushes; red: would pull), the forces in the title."""
+    L = np.asarray(d.chain.lengths)
+    phi = np.cumsum(c.theta)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    O = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * u, axis=0)])
+    ax.plot(MM * O[:, 0], MM * O[:, 1], "-", color="0.35", lw=4, solid_capstyle="round", zorder=1)
+    ax.plot(MM * O[:-1, 0], MM * O[:-1, 1], "o", ms=6, mfc="white", mec="0.2", zorder=2)
+    for i, (k, f) in enumerate(zip(c.k, c.forces)):
+        P = O[i] + k * u[i]
+        nrm = np.array([-u[i][1], u[i][0]])
+        start = P + nrm * scale * abs(f)
+        col = "tab:blue" if f > 0 else "tab:red"
+        ax.annotate("", xy=MM * P, xytext=MM * start,
+                    arrowprops={"arrowstyle": "-|>", "color": col, "lw": 1.6, "shrinkA": 0, "shrinkB": 0})
+        ax.annotate(f"f{i + 1}", MM * start, textcoords="offset points", xytext=tuple(6 * nrm), fontsize=8,
+                    color=col, ha="center", va="bottom" if nrm[1] >= 0 else "top")
+    ax.set_aspect("equal")
+    ax.margins(0.25)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(f"contact {j}: " + ", ".join(f"f{i + 1} = {f:.3g}" for i, f in enumerate(c.forces)) + " N\n"
+                 f"isotropy error {c.isotropy_error:.3g} N", fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def draw_chain_box(ax, analysis) -> None:
+    """Bars per phalanx: the share of the κ box where its force is ≤ 0, and where it is the first to lose contact."""
+    d, b = analysis.design, analysis.box
+    x = np.arange(1, d.n + 1)
+    ax.bar(x - 0.2, 100 * np.asarray(b.loses_contact), 0.4, label="force ≤ 0", color="tab:red")
+    ax.bar(x + 0.2, 100 * np.asarray(b.first_to_lose), 0.4, label="first (nearest the palm) with force ≤ 0",
+           color="tab:orange")
+    ax.set_xticks(x, [f"phalanx {i}" for i in x])
+    ax.set_ylabel("share of the box [%]")
+    ax.set_title(f"box (15), {b.points} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
+                 f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}", fontsize=9)
+    _outside_legend(ax)
+    ax.grid(axis="y", alpha=0.3)
+
+
+@styled
+def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "") -> Path:
+    """A design-review report of an n-phalanx finger (a ChainAnalysis; A4): the key numbers with what each means,
+    the checks met or not, what is not covered for n phalanges; the chain at each contact with its forces; the
+    box's loss of contact; the distal pair's grasp-state plane where it is defined."""
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    def write(tmp):
+        with PdfPages(tmp) as pdf:
+            pdf.savefig(_summary_page(title, meta, rows, (0.25, 0.22, 0.4), checks, "not covered for n phalanges",
+                                      [f"- {w}" for w in notes]))
+            scale, cs = _arrow_scale(analysis), analysis.contacts
+            for start in range(0, len(cs), 6):  # the chain at every contact, six a page
+                fig = Figure(figsize=(8.27, 11.69))
+                fig.text(0.07, 0.965, f"{title}: the finger at each contact (blue: pushes; red: would pull)",
+                         fontsize=11, va="top")
+                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
+                                                       "hspace": 0.35, "wspace": 0.25})
+                for k, ax in enumerate(axes.flat):
+                    if start + k < len(cs):
+                        draw_chain_contact(ax, analysis.design, cs[start + k], scale, start + k)
+                        ax.tick_params(labelsize=6.5)
+                    else:
+                        ax.axis("off")
+                pdf.savefig(fig)
+            fig = Figure(figsize=(8.27, 11.69))
+            fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
+            if analysis.box is not None:
+                draw_chain_box(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="chain_box"), analysis)
+            pair = analysis.distal_pair
+            if pair is not None:
+                ax = fig.add_axes([0.1, 0.15, 0.55, 0.33], gid="grasp_state_plane")
+                handles = draw_grasp_state_plane(ax, pair.design)
+                n = analysis.design.n
+                ax.set_title(f"distal pair: phalanges {n - 1} and {n}, {held_phalanges(n)} held\n" + ax.get_title(),
+                             fontsize=8)
+                ax.set_xlabel(f"θ{n} [deg] (the pair's θ2)")
+                ax.set_ylabel(f"k{n} / l{n} (the pair's k2/l2)")
+                _outside_legend(ax, handles=handles, fontsize=6.5)
+                fig.text(0.1, 0.08, CAPTION, fontsize=7, va="top")
+            pdf.savefig(fig)
+
+    path = Path(path)
+    return atomic(path, write)

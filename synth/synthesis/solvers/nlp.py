@@ -1,0 +1,256 @@
+"""CasADi + IPOPT NLPs built once per requirement set, re-solved for new targets without rebuilding.
+
+:class:`NLPProblem` is the problem (variables, blocks, objective; no solver), :class:`IpoptSolver` the
+solver on it (options, multi-start, warm starts), as pymoo separates Problem and Algorithm.
+
+Variables are the free parameters scaled to [0, 1] by their bounds; the target data (k1, k2, θ2)
+or (x, y, ρ) per target are NLP parameters. Constraints are the margin blocks of
+:func:`synth.synthesis.problem.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model.ops import CASADI
+from ..problem import SYMBOL, Requirements, blocks, robust_blocks
+from . import SolveResult, ipopt_stats
+
+# mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
+IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "record_time": False,
+         "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500, "ipopt.mu_init": 1e-3,
+         "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "show_eval_warnings": False}
+# re-solving from a nearby optimum with its multipliers: 3 instead of 10 iterations per ε-front point
+WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8, "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9}
+
+
+@dataclass(frozen=True)
+class NLPSpec:
+    """What an :class:`NLPProblem` builds beyond the requirement set's own blocks.
+
+    ``objective``:
+      - "feasible": stay near the start (a regulariser) — used with exact isotropy as a constraint
+      - "isotropy_max" / "isotropy_sum_squares": best isotropy over the targets
+      - "margin:<block>": maximise the smallest margin of one block (best achievable value)
+      - a callable(x_si, v) → CasADi expression to minimise (the μ* surrogate)
+    ``exact_isotropy``: impose f1 = f2 at every target. ``drop``: blocks left out.
+    ``extra``: more blocks, name → callable(x_si, v, isotropy_errors) → list of margins ≥ 0.
+    ``pull``: names → (reference value, scale) (SI); adds PULL·Σ((value − ref)/scale)² to the objective, a
+    tie-break towards a reference design (the catalogue search uses the continuous optimum).
+    ``params``: a CasADi SX column of further NLP parameters that ``objective`` and ``extra`` may use
+    (e.g. the ε of an ε-constraint front); their values go to :meth:`IpoptSolver.solve` (default 0).
+    ``aux``: an SX column of further free variables (unbounded, started at 0) that ``extra`` may use,
+    and ``augment`` an expression of them and ``params`` added to the objective (e.g. the slack
+    reward of an augmented ε-constraint).
+    """
+
+    objective: object = "feasible"
+    exact_isotropy: bool = True
+    drop: tuple = ()
+    extra: dict | None = None
+    pull: dict | None = None
+    params: object = None
+    aux: object = None
+    augment: object = 0
+
+
+class NLPProblem:
+    """min f(x) s.t. margins ≥ 0, isotropy (optionally) = 0, lo ≤ x ≤ hi, built once in CasADi; no solver.
+
+    Variables z = (x scaled to [0, 1], [t], aux); parameters (target data, x0, ``spec.params``).
+    """
+
+    PULL = 1e-6
+
+    def __init__(self, req: Requirements, spec: NLPSpec = NLPSpec()):
+        import casadi as ca  # here, not at import: commands that solve no NLP start faster
+
+        self.req, self.spec = req, spec
+        lo, hi = req.bounds()
+        self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)  # lo = hi: a one-part catalogue relaxed
+        n, m = len(lo), len(req.targets)
+        xs = ca.SX.sym("x", n)
+        t = ca.SX.sym("t")  # epigraph variable for max-type objectives
+        p = ca.SX.sym("p", 3 * m)
+        x_si = self.lo + self.span * xs
+        v = req.values(x_si)
+        data = [p[3 * i:3 * i + 3] for i in range(m)]
+        blk = blocks(req, v, data, CASADI)
+        iso, iso_exact, b = blk.isotropy, blk.isotropy_exact, dict(blk.hard)
+        for name, fn in (spec.extra or {}).items():
+            b[name] = fn(x_si, v, iso)
+        self.block_names = []
+        g, lbg, ubg = [], [], []
+
+        def add(name, exprs, lower, upper):
+            for e in exprs:
+                g.append(e)
+                lbg.append(lower)
+                ubg.append(upper)
+                self.block_names.append(name)
+
+        for name, exprs in b.items():
+            if name not in spec.drop:
+                add(name, exprs, 0.0, ca.inf)
+        if spec.exact_isotropy:
+            add("isotropy", iso_exact, 0.0, 0.0)
+        use_t = False
+        x0_ref = ca.SX.sym("x0", n)
+        objective = spec.objective
+        if objective == "feasible":
+            f = 1e-3 * ca.sumsqr(xs - x0_ref)
+        elif objective == "isotropy_max":
+            add("objective", [t - e for e in iso] + [t + e for e in iso], 0.0, ca.inf)
+            f, use_t = t, True
+        elif objective == "isotropy_sum_squares":
+            f = ca.sumsqr(ca.vertcat(*iso))
+        elif isinstance(objective, str) and objective.startswith("margin:"):
+            add("objective", [e - t for e in b[objective[7:]]], 0.0, ca.inf)
+            f, use_t = -t, True
+        else:
+            f = objective(x_si, v)
+        for name, (ref, scale) in (spec.pull or {}).items():
+            f = f + self.PULL * ((v[SYMBOL[name]] - ref) / scale) ** 2
+        f = f + spec.augment
+        self.use_t = use_t
+        aux = ca.SX(0, 1) if spec.aux is None else spec.aux
+        z = ca.vertcat(xs, t, aux) if use_t else ca.vertcat(xs, aux)
+        self.n, self.n_tail = n, int(use_t) + aux.shape[0]  # z = (x scaled, [t], aux)
+        extra_p = ca.SX(0, 1) if spec.params is None else spec.params
+        self.param_values = np.zeros(extra_p.shape[0])
+        self.nlp = {"x": z, "p": ca.vertcat(p, x0_ref, extra_p), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        self.lbx = np.r_[np.zeros(n), np.full(self.n_tail, -np.inf)]
+        self.ubx = np.r_[np.ones(n), np.full(self.n_tail, np.inf)]
+        self.g_fun = ca.Function("g", [z, self.nlp["p"]], [self.nlp["g"]])
+        self.g_jac = ca.Function("g_jac", [z, self.nlp["p"]], [ca.jacobian(self.nlp["g"], z)])  # for other solvers
+
+    def starts(self, k: int, seed: int = 0, pool: int = 200) -> list[np.ndarray]:
+        """The user's starts (or mid-bounds) first, then the k − 1 least-violating of `pool` seeded
+        random points in the box (a linkage that does not close at a start stalls IPOPT)."""
+        first = []
+        for name in self.req.free_names():
+            s = self.req.params[name]
+            first.append(0.5 if s.start is None else (s.start - s.lo) / max(s.hi - s.lo, 1e-300))
+        if k <= 1:
+            return [np.array(first)]
+        rng = np.random.default_rng(seed)
+        cand = rng.uniform(0.02, 0.98, (pool, self.n))
+        data = self.data()
+        keep = [i for i, n in enumerate(self.block_names) if n not in ("objective", "isotropy")]
+        lb = self.lbg[keep]
+        zz = np.c_[cand, np.zeros((pool, self.n_tail))]
+        ps = np.c_[np.tile(data, (pool, 1)), cand, np.tile(self.param_values, (pool, 1))]
+        g = np.array(self.g_fun.map(pool)(zz.T, ps.T))[keep]  # every candidate in one call
+        score = np.where(np.isfinite(g), np.maximum(lb[:, None] - g, 0.0), 1e6).sum(axis=0)
+        order = np.argsort(score, kind="stable")[: k - 1]
+        return [np.array(first)] + [cand[i] for i in order]
+
+    def data(self) -> np.ndarray:
+        """The targets' data, flattened: (k1, k2, θ2) or (x, y, ρ) per target (SI), the default values of the NLP's
+        target parameters."""
+        return np.array([x for t in self.req.targets for x in t.data()], float)
+
+    def g_at(self, x_si, data=None) -> np.ndarray:
+        """The constraint values at the design x (SI), with t and aux at 0."""
+        xs = (np.asarray(x_si) - self.lo) / self.span
+        data = self.data() if data is None else data
+        return np.array(self.g_fun(np.r_[xs, np.zeros(self.n_tail)], np.r_[data, xs, self.param_values])).ravel()
+
+    def violations(self, x_si, data=None) -> dict[str, float]:
+        """Worst violation of each block at x (positive = violated)."""
+        gv = self.g_at(x_si, data)
+        out: dict[str, float] = {}
+        for name, val, lo_, hi_ in zip(self.block_names, gv, self.lbg, self.ubg):
+            if name == "objective":
+                continue
+            out[name] = max(out.get(name, 0.0), float(max(lo_ - val, val - hi_, 0.0)))
+        return out
+
+
+class IpoptSolver:
+    """IPOPT on an :class:`NLPProblem`: its options, multi-start, and warm starts from an earlier result."""
+
+    def __init__(self, problem: NLPProblem, max_iter: int | None = None):
+        import casadi as ca
+
+        self.problem = problem
+        opts = IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {})
+        self.solver = ca.nlpsol("synth", "ipopt", problem.nlp, opts)
+        self._warm_solver = None
+        self._warm_opts = opts | WARM
+
+    def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None,
+              warm: SolveResult | None = None) -> SolveResult:
+        """Multi-start solve; the best feasible point wins (else the least violating).
+
+        ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
+        ``params`` are the values of the constructor's ``params``. ``warm``: one start from that
+        earlier result of this NLP, with its multipliers (for a sequence of nearby problems).
+        """
+        pb = self.problem
+        if params is not None:
+            pb.param_values = np.asarray(params, float).ravel()
+        data = pb.data() if data is None else np.asarray(data, float)
+        lbz, ubz = pb.lbx.copy(), pb.ubx.copy()
+        if lbx is not None:
+            lbz[: pb.n], ubz[: pb.n] = lbx, ubx
+        solver, kw = self.solver, {}
+        if warm is not None and warm.duals is not None:
+            if self._warm_solver is None:
+                import casadi as ca
+
+                self._warm_solver = ca.nlpsol("synth_warm", "ipopt", pb.nlp, self._warm_opts)
+            solver, (z0, kw["lam_x0"], kw["lam_g0"]) = self._warm_solver, warm.duals
+            x0s = [z0[: pb.n]]
+        x0s = pb.starts(starts or pb.req.starts) if x0s is None else x0s
+        best = None
+        t0 = time.perf_counter()
+        iters = 0
+        for x0 in x0s:
+            z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(pb.n_tail)]
+            sol = solver(x0=z0, p=np.r_[data, x0, pb.param_values], lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg,
+                         **kw)
+            st = ipopt_stats(solver)
+            iters += st.get("iter_count", 0)
+            gv = np.array(sol["g"]).ravel()
+            viol = float(np.max(np.r_[0.0, pb.lbg - gv, gv - pb.ubg]))
+            f = float(sol["f"])
+            key = (viol > 1e-7, f if viol <= 1e-7 else viol)
+            if best is None or key < best[0]:
+                z = np.array(sol["x"]).ravel()
+                best = (key, z, st["return_status"], viol, f, (z, np.array(sol["lam_x"]).ravel(),
+                                                               np.array(sol["lam_g"]).ravel()))
+        (infeasible, _), z, status, viol, f, duals = best
+        x = pb.lo + pb.span * np.clip(z[: pb.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
+        return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
+                           n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
+                           starts=len(x0s), epigraph=float(z[pb.n]) if pb.use_t else None, duals=duals)
+
+
+def ipopt(req: Requirements, spec: NLPSpec = NLPSpec(), max_iter: int | None = None) -> IpoptSolver:
+    """The NLP of `req` under `spec`, ready to solve with IPOPT."""
+    return IpoptSolver(NLPProblem(req, spec), max_iter)
+
+
+def robust_extra(req: Requirements) -> dict:
+    """The corner-scenario blocks of robust synthesis (problem.robust_blocks) as NLP extras, built once
+    per NLP and shared by its blocks."""
+    if not req.tolerances:
+        return {}
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    lo, hi = req.bounds()
+    names = list(robust_blocks(req, req.values(0.5 * (lo + hi)), data))
+    cache: dict = {}
+
+    def block(k):
+        def f(x, v, iso):
+            if cache.get("v") is not v:
+                cache.update(v=v, b=robust_blocks(req, v, data, CASADI))
+            return cache["b"][k]
+        return f
+
+    return {k: block(k) for k in names}

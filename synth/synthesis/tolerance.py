@@ -1,0 +1,323 @@
+"""A finger's tolerance box: its toleranced parameters free in their bands, the rest fixed.
+
+Every quantity comes from the same expressions as the solvers (:func:`synth.synthesis.problem.target_forces`, the
+fingertip margin, the linkage's closure), evaluated with numpy on all samples at once or with CasADi for
+derivatives and the worst-case NLPs. Quantities (SI): ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N];
+``closing_ejection_margin``, min over the range of k1·k2·f1 at the fingertip / (Ta·l1) (≥ 0 iff free of
+closing-ejection); ``assembly_margin`` (linkages), min over the range of sin²δ of the loop (≥ 0 iff it closes).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.ejection import tip_margin
+from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round
+from ..model.errors import InputError, SynthError
+from ..model.ops import CASADI, NUMPY
+from ..model.parameters import PARAMETERS
+from ..model.statics import spring_torque
+from .problem import ContactTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from .solvers import ipopt_stats
+from .solvers.nlp import IPOPT
+
+SEED = 12345  # of the scrambled Sobol sequence: the same samples on every run
+GRID = 241  # θ2 samples of the margins over the range (the NLPs use GRID_NLP)
+GRID_NLP = 61
+IN_FLIGHT = 16  # μ* batches submitted to an executor and not yet collected
+CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
+
+
+@dataclass(frozen=True)
+class Worst:
+    """min and max of one quantity over the tolerance box (its unit; None if nowhere finite), and which
+    method found each."""
+
+    lo: float | None
+    hi: float | None
+    lo_method: str
+    hi_method: str
+    monotone: bool | None  # ∂q/∂p kept its sign in every parameter over the samples (None: not smooth, or not checked)
+
+    def to_dict(self) -> dict:
+        """The JSON of one worst case (the quantity's unit): min, max, the method behind each, and
+        ``monotone_over_samples``."""
+        return {"min": self.lo, "max": self.hi, "min_method": self.lo_method, "max_method": self.hi_method,
+                "monotone_over_samples": self.monotone}
+
+
+class Toleranced:
+    """A finger file's design with its [tolerances]: the box, the samples and the quantities."""
+
+    def __init__(self, design, targets, tolerances):
+        """The design with each toleranced parameter free in ±band and the rest fixed; targets are
+        ContactTargets and CylinderTargets as in a requirements file."""
+        if not tolerances:
+            raise InputError("tolerances", None, "the file has no [tolerances] table",
+                             'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
+        d = design
+        kind = d.transmission.kind
+        params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
+        self.tolerances = tolerances
+        for t in tolerances:
+            x = params[t.name].value
+            half = abs(t.delta(x, 1))
+            params[t.name] = Free(x - half, x + half)
+        lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
+        self.req = Requirements(kind, params, tuple(targets), getattr(d.transmission, "mode", "left"), lim,
+                                closing_ejection_free=True)
+        self.design = d
+        self.names = self.req.free_names()
+        self.lo, self.hi = self.req.bounds()
+        self.nominal = (self.lo + self.hi) / 2
+        self.dist = {t.name: t.distribution for t in tolerances}
+        self.range = grid_span(d)  # the nominal's range of motion, where the margins are required
+        self.grid = np.linspace(*self.range, GRID)
+        self.data = [np.asarray(t.data(), float) for t in targets]
+        self._solvers: dict = {}  # IPOPT solvers of the worst-case refinements, built once each
+
+    @classmethod
+    def of_file(cls, inp) -> "Toleranced":
+        """A finger file's design and [tolerances]; its contacts held, its objects wrapped."""
+        explicit = inp.contacts[:len(inp.contacts) - len(inp.objects)]
+        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
+        return cls(inp.design, targets, inp.tolerances)
+
+    # -- the quantities ------------------------------------------------------------------------
+    def names_q(self) -> list[str]:
+        """Names of the smooth quantities, in order: ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` per target,
+        ``closing_ejection_margin``, and ``assembly_margin`` for a linkage."""
+        out = []
+        for i in range(len(self.req.targets)):
+            out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
+        out.append("closing_ejection_margin")
+        if self.req.transmission == "linkage":
+            out.append("assembly_margin")
+        return out
+
+    def smooth(self, X, ops=NUMPY, grid=None) -> dict:
+        """Each quantity at the points X (free parameters × points, SI); grid quantities are
+        (θ2 samples × points) arrays, not yet reduced over θ2."""
+        v = self.req.values(X)
+        out = {}
+        for i in range(len(self.req.targets)):
+            f1, f2, *_ = target_forces(self.req, v, i, self.data[i], ops)
+            out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f1, f2, f1 - f2
+        th = self.grid[:, None] if grid is None else grid
+        R, disc, _ = ratio_and_disc(self.req, v, th, ops)
+        T2 = spring_torque(th, v["ks"], v["theta2_0"])
+        out["closing_ejection_margin"] = tip_margin(th, v["l1"], v["l2"], R, T2, v["Ta"], ops) / (v["Ta"] * v["l1"])
+        if self.req.transmission == "linkage":
+            out["assembly_margin"] = disc
+        return out
+
+    def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """Every smooth quantity at the points P (points × free parameters), vectorised; grid ones
+        reduced by their min over θ2. A force where the linkage does not close is NaN."""
+        with np.errstate(all="ignore"):
+            q = self.smooth(P.T)
+        n = len(P)
+        out = {k: np.broadcast_to(np.asarray(v, float), (GRID, n)).min(axis=0) if k.endswith("margin")
+               else np.broadcast_to(np.asarray(v, float), (n,)).copy() for k, v in q.items()}
+        if "assembly_margin" in out:
+            bad = out["assembly_margin"] < 0
+            for k in out:
+                if k.startswith("f"):
+                    out[k][bad] = np.nan
+        return out
+
+    def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250, executor=None) -> np.ndarray:
+        """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of ``chunk``
+        designs, each reported to ``progress(done, total)``. ``executor`` (e.g. a dask.distributed
+        ``Client.get_executor()``) computes the batches, at most IN_FLIGHT at a time: memory stays bounded, and
+        the batches, and so the results, are the same whatever the number of workers."""
+        out = np.full(len(P), np.nan)
+        pending = []  # (indices, end of the batch, future), in submission order
+
+        def collect(idx, end, values):
+            out[idx] = values
+            if progress:
+                progress(end, len(P))
+
+        fast = self._round(P)
+        for start in range(0, len(P), chunk):
+            end = min(start + chunk, len(P))
+            if fast is not None:  # a tendon without spring: from the parameter arrays, no Design objects
+                l1, l2, alpha, ok = (v[start:end] for v in fast)
+                idx = list(start + np.flatnonzero(ok))
+                lim = np.broadcast_to(np.array(self.req.theta2_limits or (np.nan, np.nan), float), (len(idx), 2))
+                job = (mu_star_round, l1[ok], l2[ok], alpha[ok], lim)
+            else:
+                designs, idx = [], []
+                for j in range(start, end):
+                    try:
+                        designs.append(self.req.design(P[j]))
+                        idx.append(j)
+                    except SynthError:
+                        pass
+                job = (mu_star_circles_batch, designs)
+            if executor is None:
+                collect(idx, end, job[0](*job[1:]))
+                continue
+            pending.append((idx, end, executor.submit(*job)))
+            while len(pending) >= IN_FLIGHT:
+                i, e, fu = pending.pop(0)
+                collect(i, e, fu.result())
+        for i, e, fu in pending:
+            collect(i, e, fu.result())
+        return out
+
+    def _round(self, P: np.ndarray):
+        """(l1, l2, α, buildable) arrays of the points P when every one is a tendon finger without spring, whose μ*
+        needs no Design (:func:`mu_star_round`); None otherwise (or where some point has α = 1)."""
+        sp = self.req.params.get("spring_stiffness")
+        if self.req.transmission != "tendon" or not isinstance(sp, Fixed) or sp.value != 0:
+            return None
+        with np.errstate(all="ignore"):
+            v = self.req.values(np.asarray(P, float).T)
+        l1, l2, r1, r2 = (np.broadcast_to(np.asarray(v[k], float), (len(P),)) for k in ("l1", "l2", "r1", "r2"))
+        alpha = r2 / r1
+        ok = np.isfinite(l1 + l2 + r1 + r2) & (l1 > 0) & (l2 > 0) & (r1 > 0) & (r2 > 0) & (v["Ta"] > 0)
+        return None if np.any(ok & (alpha == 1)) else (l1, l2, alpha, ok)
+
+    # -- sampling --------------------------------------------------------------------------------
+    def samples(self, n: int, seed: int = SEED) -> np.ndarray:
+        """:func:`box_samples` of this box."""
+        return box_samples(self.nominal, self.lo, self.hi, [self.dist[k] for k in self.names], n, seed)
+
+    def corners(self) -> np.ndarray:
+        """:func:`box_corners` of this box."""
+        return box_corners(self.lo, self.hi)
+
+    # -- derivatives and the worst case -------------------------------------------------------------
+    def _casadi(self, name: str):
+        """CasADi Functions of one quantity, built once: q(x, θ2) and its gradient in x, and for a grid
+        quantity q at the GRID_NLP samples, q_grid(x)."""
+        import casadi as ca
+
+        if not hasattr(self, "_fun"):
+            x, th = ca.SX.sym("x", len(self.names)), ca.SX.sym("th")
+            at = self.smooth(x, CASADI, grid=th)
+            grid = self.smooth(x, CASADI, grid=ca.DM(np.linspace(*self.range, GRID_NLP)))
+            self._fun = {k: (ca.Function("q", [x, th], [q]), ca.Function("dq", [x, th], [ca.gradient(q, x)]),
+                             ca.Function("qg", [x], [grid[k]]) if k.endswith("margin") else None)
+                         for k, q in at.items()}
+        return self._fun[name]
+
+    def worst_theta(self, name: str, P: np.ndarray) -> np.ndarray:
+        """The θ2 of the grid where a grid quantity is least, at each point of P (0 for the others)."""
+        if not name.endswith("margin"):
+            return np.zeros(len(P))
+        with np.errstate(all="ignore"):
+            vals = np.broadcast_to(np.asarray(self.smooth(P.T)[name], float), (GRID, len(P)))
+        return self.grid[np.argmin(np.where(np.isnan(vals), np.inf, vals), axis=0)]
+
+    def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
+        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
+        ths = self.worst_theta(name, P)
+        return np.array(self._casadi(name)[1].map(len(P))(P.T, ths.reshape(1, -1))).T
+
+    def refine(self, name: str, x0: np.ndarray, sense: int) -> tuple[float, np.ndarray] | None:
+        """A local IPOPT solve of min (sense = 1) or max (sense = −1) of q over the box from x0.
+
+        Grid quantities: the min over θ2 is taken jointly, min over (x, θ2) of q; its max is an
+        epigraph, max t with t ≤ q(x, θ2_j) on GRID_NLP samples."""
+        import casadi as ca
+
+
+        REFINE = IPOPT | {"ipopt.hessian_approximation": "limited-memory"}  # no Hessian to generate
+        n = len(self.names)
+        span = self.hi - self.lo
+        z0 = (x0 - self.lo) / span
+        _, _, q_grid = self._casadi(name)
+        if q_grid is not None and sense == -1:  # the max of a min over θ2: an epigraph, per quantity
+            z, t = ca.SX.sym("z", n), ca.SX.sym("t")
+            q0 = float(np.nanmin(np.array(q_grid(x0))))
+            solver = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, t), "f": -t,
+                                                  "g": q_grid(self.lo + span * z) - t}, REFINE)
+            sol = solver(x0=np.r_[z0, q0], lbx=np.r_[np.zeros(n), -np.inf], ubx=np.r_[np.ones(n), np.inf],
+                         lbg=np.zeros(GRID_NLP), ubg=np.full(GRID_NLP, np.inf))
+            return self._checked(name, solver, sol, span)
+        # everything else: one NLP for every quantity and both senses, built once, over (x, θ2):
+        # min s·Σ w_k q_k(x, θ2) with w one-hot and s = ±1 as parameters (θ2 moves only grid quantities)
+        names = self.names_q()
+        if "all" not in self._solvers:
+            z, th = ca.SX.sym("z", n), ca.SX.sym("th")
+            w, sgn = ca.SX.sym("w", len(names)), ca.SX.sym("s")
+            x = self.lo + span * z
+            f = sgn * sum(w[k] * self._casadi(q)[0](x, th) for k, q in enumerate(names))
+            self._solvers["all"] = ca.nlpsol("worst", "ipopt", {"x": ca.vertcat(z, th), "p": ca.vertcat(w, sgn),
+                                                                "f": f}, REFINE)
+        t0 = float(self.worst_theta(name, x0[None, :])[0])  # start at the start's worst θ2
+        solver = self._solvers["all"]
+        sol = solver(x0=np.r_[z0, t0], p=np.r_[np.eye(len(names))[names.index(name)], sense],
+                     lbx=np.r_[np.zeros(n), self.range[0]], ubx=np.r_[np.ones(n), self.range[1]])
+        return self._checked(name, solver, sol, span)
+
+    def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
+        """A refinement's point, its value checked on the full θ2 grid (not the NLP's)."""
+        if not ipopt_stats(solver)["success"]:
+            return None
+        xs = self.lo + span * np.clip(np.array(sol["x"]).ravel()[:len(self.names)], 0, 1)
+        val = float(self.evaluate(xs[None, :])[name][0])
+        return (val, xs) if math.isfinite(val) else None
+
+
+def box_samples(nominal, lo, hi, dists, n: int, seed: int = SEED) -> np.ndarray:
+    """n points of a scrambled Sobol sequence mapped onto the box [lo, hi] about ``nominal``: per parameter uniform
+    on ±band, or "normal" with σ = band/3 truncated at ±band."""
+    from scipy.special import ndtri
+    from scipy.stats import qmc  # ~2 s to import: only here
+
+    with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
+        warnings.simplefilter("ignore", UserWarning)
+        u = qmc.Sobol(len(dists), scramble=True, seed=seed).random(n)
+    z = np.empty_like(u)
+    for j, dist in enumerate(dists):
+        z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1) if dist == "normal" else 2 * u[:, j] - 1
+    return nominal + z * (hi - lo) / 2
+
+
+def box_corners(lo, hi) -> np.ndarray:
+    """Every corner of the box [lo, hi]: 2ⁿ points × n parameters (SI); corner i takes ``hi`` for parameter j where
+    bit j of i is set, else ``lo``."""
+    n = len(lo)
+    bits = ((np.arange(2 ** n)[:, None] >> np.arange(n)) & 1).astype(float)
+    return lo + bits * (hi - lo)
+
+
+def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
+    """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
+    from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
+    cand = {1: [], -1: []}  # sense → (value, method)
+    if C is not None:
+        cv = Cv[name]
+        for sense in (1, -1):
+            j = int(np.nanargmin(sense * cv))
+            cand[sense].append((cv[j], "corners", C[j]))
+    else:  # too many corners: the gradient-sign corners of the nominal
+        g = tol.gradients(name, tol.nominal[None, :])[0]
+        for sense in (1, -1):
+            x = np.where(sense * g > 0, tol.lo, tol.hi)
+            cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
+    for sense in (1, -1):
+        start = cand[sense][0][2]
+        r = tol.refine(name, start, sense)
+        if r is not None:
+            cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
+    lo = min(cand[1], key=lambda c: c[0])
+    hi = max(cand[-1], key=lambda c: c[0])
+    mono = None
+    if P is not None:
+        signs = np.sign(tol.gradients(name, P[: min(len(P), 256)]))
+        mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
+    return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
+
+
+def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
+    """The least μ* at the nominal design and the corners C (−inf if none can be built)."""
+    mu = tol.mu_star(np.vstack([tol.nominal[None, :], C]))
+    return float(np.nanmin(mu)) if np.isfinite(mu).any() else -math.inf

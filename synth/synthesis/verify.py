@@ -1,0 +1,241 @@
+"""Re-check a solver's design with the analysis core, independently of how it was found."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..analysis.ejection import ejection_report
+from ..analysis.interference import clearance, transmission_range
+from ..analysis.stability import mu_star_shares
+from ..model.errors import SynthError
+from ..model.finger import TWO_PI, cylinder_contact
+from .problem import CylinderTarget, Requirements, blocks
+from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
+
+ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
+FORCE_TOL = 1e-9  # a force bound counts as met within FORCE_TOL · Ta/l1 (solver round-off)
+
+
+def _uncovered(design, req: Requirements) -> float:
+    """Length [rad] of the range of motion where the finger cannot be (0 = assembles everywhere)."""
+    need = TWO_PI if req.theta2_limits is None else req.theta2_limits[1] - req.theta2_limits[0]
+    arcs = design.allowed_arcs()
+    have = TWO_PI if arcs is None else sum(b - a for a, b in arcs)
+    return max(need - have, 0.0)
+
+
+# What verify() checks, by name (the keys of Verification.requirements and of the JSON "requirements");
+# robust synthesis adds "robust." + each hard one, checked over the tolerance box (worst_case_checks).
+RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
+                          "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy",
+                          "build.clearance", "build.min_transmission_angle"]
+
+
+@dataclass
+class Check:
+    """One requirement: met or not, and ``value comparison required`` in ``unit`` (SI; "" for a pure
+    number), e.g. 0.8 N ">=" 1 N. Soft ones (``hard`` False) are reported, never enforced."""
+
+    met: bool
+    value: float | None = None
+    comparison: str | None = None  # ">=", ">", "<=", "<", "=="
+    required: float | None = None
+    unit: str = ""
+    hard: bool = True
+    message: str | None = None
+    detail: dict = field(default_factory=dict)  # anything else worth showing, e.g. each target's state
+
+    def to_dict(self) -> dict:
+        """The JSON of one requirement (SI): met, value, comparison, required and unit (those not None), ``hard`` only
+        when False, the detail, and the message if there is one."""
+        out = {"met": self.met, "value": self.value, "comparison": self.comparison, "required": self.required,
+               "unit": self.unit}
+        out = {k: v for k, v in out.items() if v is not None}
+        out |= {"hard": False} if not self.hard else {}
+        out |= self.detail
+        return out | ({"message": self.message} if self.message else {})
+
+
+@dataclass
+class TargetCheck:
+    """A target's contact situation on the design [m, rad], θ1 for a cylinder, and eq. (2)'s forces [N]."""
+
+    k1: float
+    k2: float
+    theta2: float
+    theta1: float | None
+    on_finger: bool
+    f1: float
+    f2: float
+    f1_minus_f2: float
+    kappa: float | None
+
+
+@dataclass
+class Verification:
+    """Everything the analysis core says about a solver's design, computed afresh."""
+
+    ok: bool  # every hard requirement met
+    requirements: dict[str, Check]  # RequirementName (or robust.<name>) → Check
+    targets: list[TargetCheck] = field(default_factory=list)
+    isotropy_error: float = math.inf  # max |f1 − f2| over the targets [N]
+    isotropy_exact: bool = False
+    mu_star: float | None = None
+    mu_star_parts: dict | None = None
+    closing_ejection_free: bool | None = None
+    equilibrium_curve_max: float | None = None
+    opening_ejection_prevented_by_limit: bool | None = None
+    max_violation: float = math.inf  # worst margin of any hard block, scaled (see problem.blocks)
+
+    def failed(self) -> list[str]:
+        """Names of the hard requirements not met."""
+        return [k for k, c in self.requirements.items() if not c.met and c.hard]
+
+    def to_dict(self) -> dict:
+        """The JSON 'verification' block (SI); the requirements go in their own block."""
+        out = asdict(self)
+        del out["ok"], out["requirements"]
+        return out
+
+
+def _target_check(req: Requirements, d, t) -> TargetCheck:
+    l1 = d.l1
+    if isinstance(t, CylinderTarget):
+        k1, k2, th, th1 = cylinder_contact(t.x, t.y, t.diameter / 2, l1)
+    else:
+        k1, k2, th, th1 = t.k1, t.k2, t.theta2, None
+    on = 0 < k1 <= l1 * (1 + 1e-9) and 0 < k2 <= d.l2 * (1 + 1e-9) and bool(d.allowed(th))
+    f1, f2 = (float(f) for f in d.forces(k1, k2, th)) if on else (math.nan, math.nan)
+    return TargetCheck(float(k1), float(k2), float(th), th1, on, f1, f2, f1 - f2,
+                       abs(f2 - f1) / f2 if on and f2 > 0 else None)
+
+
+def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict[str, Check]:
+    on = [r.on_finger for r in rows]
+    out = {"contact": Check(all(on), float(sum(on)), "==", float(len(on)),
+                            detail={"value_is": "targets on the finger", "on_finger": on})}
+    if not rows:  # no targets (a pure μ* objective): no force requirement to check
+        return out
+    on_all = out["contact"].met
+    low = min(min(r.f1, r.f2) for r in rows) if on_all else -math.inf
+    high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
+    return out | force_checks(req, low, high, fs)
+
+
+def force_checks(req: Requirements, low: float, high: float, fs: float, prefix: str = "",
+                 detail: dict | None = None) -> dict[str, Check]:
+    """forces.min and forces.max for the least and greatest contact force [N] (nominal, or the worst over a
+    tolerance box with ``prefix`` "robust."); ``fs`` = Ta/l1 [N] scales the tolerance FORCE_TOL."""
+    out = {}
+    if req.force_min is None:  # no bound: both forces strictly positive
+        out[prefix + "forces.min"] = Check(bool(low > 0), low, ">", 0.0, "N", detail=dict(detail or {}))
+    else:
+        out[prefix + "forces.min"] = Check(bool(low >= req.force_min - FORCE_TOL * fs), low, ">=", req.force_min,
+                                           "N", detail=dict(detail or {}))
+    if req.force_max is not None:
+        out[prefix + "forces.max"] = Check(bool(high <= req.force_max + FORCE_TOL * fs), high, "<=", req.force_max,
+                                           "N", detail=dict(detail or {}))
+    return out
+
+
+def _build_checks(req: Requirements, d) -> dict[str, Check]:
+    """[build] clearance and min_transmission_angle, by the analysis (criteria.interference)."""
+    out = {}
+    b = req.build
+    if b.clearance is not None:
+        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        c = clearance(d, cyl, req.palm)
+        least = c.least if c is not None else None
+        where = [] if c is None else ([f"palm: {c.palm_link}"] if c.palm is not None else []) + \
+            [f"object {i}: {n}" for i, n in enumerate(c.object_links)]
+        out["build.clearance"] = Check(least is not None and least >= b.clearance - 1e-9 * d.l1, least, ">=",
+                                       b.clearance, "m", detail={"value_is": "the least distance of a link to the "
+                                                                 "palm line and the cylinders", "closest": where})
+    if b.min_transmission_angle is not None:
+        g = transmission_range(d)
+        worst = None if g is None else min(g[0], math.pi - g[1])
+        out["build.min_transmission_angle"] = Check(worst is not None and worst >= b.min_transmission_angle - 1e-9,
+                                                    worst, ">=", b.min_transmission_angle, "rad",
+                                                    detail={"value_is": "min(gamma_min, 180 deg - gamma_max) over the "
+                                                            "range, gamma the transmission angle at B"})
+    return out
+
+
+def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
+    """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met.
+    ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it."""
+    try:
+        d = req.design(x)
+    except SynthError as e:
+        return Verification(False, {"buildable": Check(False, message=str(e))})
+    rows = [_target_check(req, d, t) for t in req.targets]
+    reqs = _force_checks(req, rows, d.torque / d.l1)
+    if req.transmission == "linkage":
+        gap = _uncovered(d, req)
+        reqs["linkage.assembly"] = Check(gap <= 1e-9, gap, "<=", 0.0, "rad",
+                                         message=None if gap <= 1e-9 else "part of the range cannot be reached")
+    ej = ejection_report(d, 4001)
+    if req.closing_ejection_free:
+        reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
+                                                        d.l2, "m", detail={"value_is": "max e(theta2) on the phalanx",
+                                                                           "required_is": "l2"})
+    mu_val, parts = None, None
+    if with_mu_star or req.min_mu_star is not None:
+        try:
+            mu = mu_star_shares(d)
+            mu_val, parts = mu.mu_star, mu.parts
+        except SynthError:
+            pass
+    if req.min_mu_star is not None:
+        reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
+                                              req.min_mu_star)
+    reqs |= _build_checks(req, d)
+    iso = max((abs(r.f1_minus_f2) for r in rows), default=0.0) if reqs["contact"].met else math.inf
+    exact = iso <= ISO_TOL * d.torque / d.l1
+    if req.objective == "isotropy":
+        reqs["objective.isotropy"] = Check(exact, iso, "<=", ISO_TOL * d.torque / d.l1, "N", hard=False,
+                                           detail={"value_is": "max |f1 - f2| over the targets"})
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    with np.errstate(all="ignore"):
+        b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
+    margins = np.array([m for ms in b.hard.values() for m in ms], float)
+    worst = float(np.fmax(0.0, -margins).max(initial=0.0))  # NaN margins (no design there) ignored
+    return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
+                        ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
+                        worst)
+
+
+def worst_case_checks(req: Requirements, x) -> dict:
+    """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
+    Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
+    tol = Toleranced(req.design(x), req.targets, req.tolerances)
+    C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
+    Cv = tol.evaluate(C) if C is not None else None
+    worst = {k: worst_of(tol, k, None, C, Cv) for k in tol.names_q() if not k.startswith("f1-f2")}
+    forces = [w for k, w in worst.items() if k.startswith(("f1[", "f2["))]
+    how = lambda ws: sorted({w.lo_method for w in ws} | {w.hi_method for w in ws})  # noqa: E731
+    out = {}
+    if forces:
+        out |= force_checks(req, min(w.lo for w in forces), max(w.hi for w in forces),
+                            tol.design.torque / tol.design.l1, "robust.", {"method": how(forces)})
+    if req.closing_ejection_free:
+        w = worst["closing_ejection_margin"]
+        out["robust.stability.closing_ejection_free"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                                              detail={"value_is": "closing_ejection_margin",
+                                                                      "method": [w.lo_method]})
+    if req.min_mu_star is not None and C is not None:
+        low = corner_mu_star(tol, C)
+        out["robust.stability.min_mu_star"] = Check(
+            bool(low >= req.min_mu_star), low, ">=", req.min_mu_star, "",
+            detail={"method": ["corners (circle quadrature)"], "certified": False,
+                    "value_is": "the least mu* at the nominal design and the corners of the box (mu* is only "
+                                "piecewise smooth: its minimum may lie inside the box)"})
+    if "assembly_margin" in worst:
+        w = worst["assembly_margin"]
+        out["robust.linkage.assembly"] = Check(bool(w.lo >= 0), w.lo, ">=", 0.0, "",
+                                               detail={"value_is": "assembly_margin (sin^2 of the loop angle)",
+                                                       "method": [w.lo_method]})
+    return out
