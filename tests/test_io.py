@@ -4,6 +4,7 @@ import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.files.finger_file import finger_toml, load_analysis
+from synth.model.parameters import design_dict
 
 
 @pytest.mark.parametrize("d", [
@@ -14,13 +15,13 @@ def test_design_file_round_trip(tmp_path, d):
     p = tmp_path / "d.toml"
     p.write_text(finger_toml(d))
     back = load_analysis(p).design
-    for a, b in ((back.finger, d.finger), (back.spring, d.spring), (back.transmission, d.transmission)):
-        for k in vars(a):
-            va, vb = getattr(a, k), getattr(b, k)
-            if isinstance(vb, str) or vb is None:
-                assert va == vb
-            else:
-                assert va == pytest.approx(vb, rel=1e-11)
+    got, want = design_dict(back), design_dict(d)
+    assert got.keys() == want.keys()
+    for k, vb in want.items():
+        if isinstance(vb, str) or vb is None:
+            assert got[k] == vb, k
+        else:
+            assert got[k] == pytest.approx(vb, rel=1e-11), k
     assert back.transmission.kind == d.transmission.kind
     assert back.torque == pytest.approx(d.torque)
 

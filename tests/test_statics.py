@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.model.ops import CASADI
-from synth.model.statics import contact_forces, spring_torque
+from synth.model.statics import pair_forces, spring_torque
 
 pos = st.floats(0.05, 1.0)
 ang = st.floats(-3.0, 3.0)
@@ -18,7 +18,7 @@ def test_eq2_is_jacobian_transpose_solve(k1, k2, th, l1, R, T2):
     Ta = 0.7
     JT = np.array([[k1, k2 + l1 * np.cos(th)], [0.0, k2]])
     f = np.linalg.solve(JT, [Ta, -R * Ta + T2])
-    assert np.allclose(contact_forces(k1, k2, th, l1, R, T2, Ta), f, rtol=1e-9, atol=1e-9)
+    assert np.allclose(pair_forces(k1, k2, th, l1, R, T2, Ta), f, rtol=1e-9, atol=1e-9)
 
 
 def test_spring_sign_matches_paper_K():
@@ -62,6 +62,6 @@ def test_forces_scale_inversely_with_lengths(s, k1, k2, th):
 @given(k1=pos, k2=pos, th=ang, l1=st.floats(0.2, 2.0), R=st.floats(-2, 1), T2=st.floats(-1, 1))
 def test_numpy_and_casadi_agree(k1, k2, th, l1, R, T2):
     x = ca.SX.sym("x", 6)
-    f = ca.Function("f", [x], [ca.vertcat(*contact_forces(x[0], x[1], x[2], x[3], x[4], x[5], 0.7, CASADI))])
+    f = ca.Function("f", [x], [ca.vertcat(*pair_forces(x[0], x[1], x[2], x[3], x[4], x[5], 0.7, CASADI))])
     got = np.array(f([k1, k2, th, l1, R, T2])).ravel()
-    assert np.allclose(got, contact_forces(k1, k2, th, l1, R, T2, 0.7), rtol=1e-12, atol=1e-12)
+    assert np.allclose(got, pair_forces(k1, k2, th, l1, R, T2, 0.7), rtol=1e-12, atol=1e-12)

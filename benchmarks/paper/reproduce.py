@@ -80,7 +80,7 @@ def _soft_gripper_rows() -> list[dict]:
     radii = np.array(isotropic_radii(chain, mid, straight, 1.0))
     quad = float(np.abs(radii - N ** 2 / n ** 2).max())
     exact = ChainDesign(chain, ChainTendon(tuple(N ** 2)))
-    f = exact.forces(mid, straight)
+    f = exact.contact_forces(mid, straight)
     # a second computation of the same forces: the moment of each sub-chain about its joint, by hand (θ = 0:
     # the moment arm of f_j about joint i is (j − i + 1/2) l)
     arms = np.array([[(j - i + 0.5) * l if j >= i else 0.0 for j in range(n)] for i in range(n)])
@@ -94,19 +94,19 @@ def _soft_gripper_rows() -> list[dict]:
                        "f l N_i²/2")]
     # isotropic only at eq. (1): among straight fingers with one k on every phalanx, only k = l/2; in general not
     ks = np.linspace(0.05, 0.95, 91)
-    errs = np.array([float(isotropy_error(exact.forces(np.full(n, k), straight))) for k in ks])
+    errs = np.array([float(isotropy_error(exact.contact_forces(np.full(n, k), straight))) for k in ks])
     only = bool(np.all((errs < 1e-9 * f[0]) == np.isclose(ks, 0.5)))
 
     def residual(z):  # another isotropic situation: every f_i equal, θ_i > 0 free, k_i free
         k, th = z[:n], np.r_[0.0, z[n:]]
-        g = exact.forces(k, th)
+        g = exact.contact_forces(k, th)
         return g[1:] - g[0]
 
     z0 = np.r_[np.full(n, 0.45), np.full(n - 1, 0.15)]
     sol = least_squares(residual, z0, bounds=(np.r_[np.full(n, 0.05), np.zeros(n - 1)],
                                               np.r_[np.full(n, 0.95), np.full(n - 1, 1.2)]),
                         xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    g = exact.forces(sol.x[:n], np.r_[0.0, sol.x[n:]])
+    g = exact.contact_forces(sol.x[:n], np.r_[0.0, sol.x[n:]])
     other = bool(np.ptp(g) < 1e-9 * abs(g[0]) and g[0] > 0 and np.abs(sol.x[n:]).max() > 0.05)
     J = contact_jacobian(sol.x[:n], np.r_[0.0, sol.x[n:]], chain.lengths)
     rows.append(row("Same: isotropic only at eq. (1)", "one and only one configuration",
@@ -120,7 +120,7 @@ def _soft_gripper_rows() -> list[dict]:
                            f"isotropic situation exists (max θ_i = {np.degrees(sol.x[n:]).max():.1f}°, "
                            f"f_i = {g[0]:.4g} Ta/l): the claim holds for the straight finger only"))
     approx = ChainDesign(chain, ChainTendon(tuple(N ** 2 - N + 1)))
-    fa = approx.forces(mid, straight)
+    fa = approx.contact_forces(mid, straight)
     fa = fa / fa[-1]
     alt = bool(np.allclose(fa[-1::-2], [1] + [2] * (len(fa[-1::-2]) - 1), atol=1e-12)
                and np.allclose(fa[-2::-2], 0, atol=1e-12))

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..model.chain import Chain, ChainDesign, ChainSprings, contact_jacobian, solve_upper
 from ..model.errors import InputError
+from ..model.parameters import design_dict
 
 NOT_COVERED = (
     "mu* and the grasp-state plane of the whole finger (with the object on the distal phalanx only, n - 1 joints "
@@ -162,12 +163,12 @@ def distal_pair_design(design: ChainDesign):
         return None, "n = 2: the finger's own grasp-state plane (synth analyze on a 2-phalanx file)"
     if design.transmission.kind != "tendon":
         return None, "a four-bar cascade: stage n-1's ratio depends on joint n as well"
-    if n >= 3 and design.springs.stiffness[n - 3] > 0:
+    if n >= 3 and design.spring.stiffness[n - 3] > 0:
         return None, f"a spring at joint {n - 1}: its torque changes along the path"
     r = design.transmission.radii
-    lim = design.chain.limits[n - 2] if design.chain.limits is not None else None
-    finger = Finger(design.chain.lengths[n - 2], design.chain.lengths[n - 1], *(lim or (None, None)))
-    spring = Spring(design.springs.stiffness[n - 2], design.springs.neutral[n - 2])
+    lim = design.finger.limits[n - 2] if design.finger.limits is not None else None
+    finger = Finger(design.finger.lengths[n - 2], design.finger.lengths[n - 1], *(lim or (None, None)))
+    spring = Spring(design.spring.stiffness[n - 2], design.spring.neutral_angle[n - 2])
     return Design(finger, Tendon(r[n - 2], r[n - 1]), spring, design.torque * r[n - 2] / r[0]), ""
 
 
@@ -197,7 +198,7 @@ class ChainAnalysis:
     distal_pair_why_not: str = ""
 
     def to_dict(self) -> dict:
-        out = {"design": self.design.to_dict(), "contacts": [], "not_covered": list(NOT_COVERED),
+        out = {"design": design_dict(self.design), "contacts": [], "not_covered": list(NOT_COVERED),
                "distal_pair": self.distal_pair.to_dict() if self.distal_pair is not None
                else {"not_defined": self.distal_pair_why_not}}
         for c, radii in zip(self.contacts, self.isotropic_radii):
@@ -222,8 +223,8 @@ def _num(x: float):
 def contact_result(design: ChainDesign, k, theta) -> ContactResult:
     """Forces and the criteria at one contact situation (k (n,) [m], θ (n,) [rad], θ_1 free)."""
     k, theta = np.asarray(k, float), np.asarray(theta, float)
-    f = design.forces(k, theta)
-    J = contact_jacobian(k, theta, design.chain.lengths)
+    f = design.contact_forces(k, theta)
+    J = contact_jacobian(k, theta, design.finger.lengths)
     S = np.column_stack([solve_upper(J, e * design.torque) for e in np.eye(design.n)[1:]])
     return ContactResult(tuple(k), tuple(theta), tuple(f), float(isotropy_error(f)), float(kappa(f)),
                          float(force_ratio(f)), tuple(int(i) + 1 for i in np.flatnonzero(f <= 0)),
@@ -236,14 +237,14 @@ def box_stats(design: ChainDesign, box: ChainBox) -> BoxStats:
     k, theta = box.grid()
     closes = 1.0
     if design.transmission.kind == "linkage":
-        ok = np.all([st.assembles for st in design.transmission.states(design.chain, theta)], axis=0)
+        ok = np.all([st.assembles for st in design.transmission.states(design.finger, theta)], axis=0)
         closes = float(ok.mean())
         if not ok.any():
-            raise InputError("kappa_box", "box (15)" if box == ChainBox.paper(design.chain, box.points, design.springs) else "given",
+            raise InputError("kappa_box", "box (15)" if box == ChainBox.paper(design.finger, box.points, design.spring) else "given",
                              "lies where some four-bar stage cannot close",
                              "give a [kappa_box] theta range where every stage closes")
         k, theta = k[ok], theta[ok]
-    f = design.forces(k, theta)
+    f = design.contact_forces(k, theta)
     pos = (f > 0).all(axis=1)
     kap = kappa(f[pos]) if pos.any() else np.array([np.nan])
     lost = f <= 0
@@ -281,14 +282,14 @@ def isotropic_radii(chain: Chain, k, theta, r1: float, springs: ChainSprings | N
 
 def analyze_chain(design: ChainDesign, contacts, box: ChainBox | None = None) -> ChainAnalysis:
     """Forces and criteria at each contact (k, θ) and over the box (default: box (15) for n phalanges)."""
-    box = ChainBox.paper(design.chain, springs=design.springs) if box is None else box
+    box = ChainBox.paper(design.finger, springs=design.spring) if box is None else box
     results, radii = [], []
     for k, theta in contacts:
         results.append(contact_result(design, k, theta))
         r = None
         if design.transmission.kind == "tendon":
             try:
-                r = isotropic_radii(design.chain, k, theta, design.transmission.radii[0], design.springs, design.torque)
+                r = isotropic_radii(design.finger, k, theta, design.transmission.radii[0], design.spring, design.torque)
             except InputError:
                 r = None
         radii.append(r)

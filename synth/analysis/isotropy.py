@@ -16,7 +16,7 @@ import numpy as np
 from ..model.errors import CannotAssemble
 from ..model.finger import in_arcs
 from ..model.ops import NUMPY
-from ..model.statics import contact_forces
+from ..model.statics import pair_forces
 from ..model.transmissions.linkage import describe_arcs
 
 
@@ -89,7 +89,7 @@ def box_forces(design, box: Box):
     """f1, f2 on the box grid, shape (n_θ2, n_k2, n_k1) [N]."""
     k1, k2, th = _box_axes(design, box)
     R, T2 = design.R(th)[:, None, None], design.T2(th)[:, None, None]
-    f1, f2 = contact_forces(k1[None, None, :], k2[None, :, None], th[:, None, None], design.l1, R, T2, design.torque)
+    f1, f2 = pair_forces(k1[None, None, :], k2[None, :, None], th[:, None, None], design.l1, R, T2, design.torque)
     return np.broadcast_arrays(f1, f2)
 
 
@@ -126,5 +126,5 @@ def isotropic_surface(design, box: Box) -> IsotropicSurface:
     R, T2 = design.R(th)[:, None], design.T2(th)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
         k1 = isotropic_k1(k2[None, :], th[:, None], design.l1, R, T2, design.torque)
-    ok = np.isfinite(k1) & (k1 > 0) & (k1 <= design.l1) & ((T2 / design.torque - R) > 0)
+    ok = np.isfinite(k1) & (k1 > 1e-9 * design.l1) & (k1 <= design.l1) & ((T2 / design.torque - R) > 0)  # k1 ~ 0: at O
     return IsotropicSurface(k2, th, np.where(ok, k1, 0.0), ok)

@@ -36,6 +36,7 @@ from ..files.requirements_file import requirements_from
 from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
 from ..model.errors import InputError
+from ..model.finger import Finger
 from ..model.parameters import BY_NAME, PARAMETERS
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
@@ -165,7 +166,7 @@ def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> 
         d = p.set(d, float(v))
     if theta2_limits is not _KEEP:
         lo, hi = (None, None) if theta2_limits is None else (float(x) for x in theta2_limits)
-        d = dataclasses.replace(d, finger=dataclasses.replace(d.finger, theta2_min=lo, theta2_max=hi))
+        d = dataclasses.replace(d, finger=Finger(d.l1, d.l2, lo, hi))
     return loads(_toml(f, d), "the changed finger")
 
 

@@ -42,8 +42,8 @@ def chain_pose(design: ChainDesign, theta) -> dict[str, float]:
     q = {f"theta{i + 1}": float(theta[i]) for i in range(design.n)}
     tr = design.transmission
     if tr.kind == "linkage":
-        L = design.chain.lengths
-        sts = tr.states(design.chain, theta[None, :])
+        L = design.finger.lengths
+        sts = tr.states(design.finger, theta[None, :])
         for i in range(2, design.n + 1):
             s, kap = tr.stages[i - 2], float(sts[i - 2].crank_angle[0])
             ahead = float(sts[i - 1].crank_angle[0]) if i < design.n else 0.0
@@ -58,7 +58,7 @@ def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger", hel
     """The MJCF tree; a keyframe ``contact_i`` (θ as given, ctrl = Ta) per contact situation (k, θ). With ``held`` =
     h > 0 (a tendon finger, no contacts), joints 1..h have no hinge: phalanges 1..h are fixed at the angles ``at``
     (n,) [rad] (default 0), as a palm."""
-    L, Ta, n = design.chain.lengths, design.torque, design.n
+    L, Ta, n = design.finger.lengths, design.torque, design.n
     if held and (contacts or design.transmission.kind != "tendon"):
         raise ValueError("held joints are for a tendon finger's model without contacts")
     th_ref = np.asarray(contacts[0][1], float) if contacts else np.zeros(n) if at is None else np.asarray(at, float)
@@ -77,11 +77,11 @@ def chain_mjcf(design: ChainDesign, contacts=(), name: str = "synth_finger", hel
         b = _sub(parent, "body", name=f"phalanx{i + 1}_body", pos=_v(0 if i == 0 else L[i - 1], 0, 0),
                  euler=_v(0, 0, th_ref[i]))
         j = {"name": f"theta{i + 1}", "type": "hinge", "axis": "0 0 1", "pos": "0 0 0", "ref": _f(th_ref[i])}
-        sp = design.springs
-        ks, t0 = (sp.base_stiffness, sp.base_neutral) if i == 0 else (sp.stiffness[i - 1], sp.neutral[i - 1])
+        sp = design.spring
+        ks, t0 = (sp.base_stiffness, sp.base_neutral_angle) if i == 0 else (sp.stiffness[i - 1], sp.neutral_angle[i - 1])
         if ks > 0:
             j |= {"stiffness": _f(ks), "springref": _f(t0)}
-        lim = design.chain.joint_limits(i + 1)
+        lim = design.finger.joint_limits(i + 1)
         if lim is not None:
             j |= {"limited": "true", "range": _v(*lim), "solreflimit": SOLREF, "solimplimit": SOLIMP}
         if i >= held:

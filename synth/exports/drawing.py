@@ -518,7 +518,7 @@ def chain_geometry(design, theta) -> Drawing:
     pins J1…Jn at the joints, pitch circles r_i (tendon) or, per four-bar stage i, its crank, coupler and output
     link with pins A_i, B_i; dimensions l_i (and a_i, b_i, c_i)."""
     theta = np.r_[0.0, np.asarray(theta, float)[1:]]
-    L, n = design.chain.lengths, design.n
+    L, n = design.finger.lengths, design.n
     phi = np.cumsum(theta)
     J = [(0.0, 0.0)]
     for i in range(n):
@@ -531,7 +531,7 @@ def chain_geometry(design, theta) -> Drawing:
     if tr.kind == "tendon":
         circles = [(f"r{i + 1}", J[i], r) for i, r in enumerate(tr.radii)]
     else:
-        sts = tr.states(design.chain, theta[None, :])
+        sts = tr.states(design.finger, theta[None, :])
         for i in range(2, n + 1):  # stage i on phalanx i−1: crank at joint i−1 (J[i−2]), output link at joint i
             s, kap = tr.stages[i - 2], float(sts[i - 2].crank_angle[0])
             ahead = float(sts[i - 1].crank_angle[0]) if i < n else 0.0
@@ -548,7 +548,7 @@ def chain_geometry(design, theta) -> Drawing:
 def _chain_specs(design, theta, with_text: bool):
     theta = np.r_[0.0, np.asarray(theta, float)[1:]]
     phi = np.cumsum(theta)
-    L = design.chain.lengths
+    L = design.finger.lengths
     J = np.vstack([[0.0, 0.0], np.cumsum(np.asarray(L)[:, None] * np.stack([np.cos(phi), np.sin(phi)], 1), 0)])
     out = []
     for i in range(1, design.n):
@@ -572,7 +572,7 @@ def write_chain(design, theta, fmt: str, path: str | Path, title: dict | None = 
     dr = chain_geometry(design, theta)
     rows = _chain_rows(design, theta, title or {})
     path = Path(path)
-    L1 = design.chain.lengths[0]
+    L1 = design.finger.lengths[0]
     if fmt == "svg":
         tree = svg_of(dr, L1, _chain_specs(design, theta, True), rows)
         path.write_text(ET.tostring(tree.getroot(), encoding="unicode") + "\n")

@@ -135,16 +135,16 @@ def _chain(root: Section) -> ChainInput:
     cylinders = []
     contacts = _situations(root, "contacts", design, cylinders)
     b = root.section("kappa_box", None)
-    box = ChainBox.paper(chain, springs=design.springs)
+    box = ChainBox.paper(chain, springs=design.spring)
     if b is not None:
         th = _ranges(b, "theta", "angle", _joints(n), per=JOINTS)
         t1 = box.theta1
         if th is not None and len(th) == n:
             t1, th = th[0], th[1:]
         box = ChainBox(tuple(_ranges(b, "k", "length", n, per="phalanx") or box.k), tuple(th or box.theta),
-                       b.integer("points", box.points, 2, 15), t1 if design.springs.at_base else None)
+                       b.integer("points", box.points, 2, 15), t1 if design.spring.at_base else None)
         b.done()
-        if any(r is None for r in box.k + box.theta) or (design.springs.at_base and box.theta1 is None):
+        if any(r is None for r in box.k + box.theta) or (design.spring.at_base and box.theta1 is None):
             raise InputError("kappa_box", b.data, "has an empty range", "give a [min, max] pair for every axis")
         if box.points ** box.axes > 5_000_000:
             raise InputError("kappa_box.points", box.points, f"makes {box.points ** box.axes:.3g} situations on "
@@ -222,7 +222,7 @@ def _situations(root: Section, key: str, design: ChainDesign, cylinders: list | 
         s = Section(c, f"{key}[{i}]")
         if s.has("diameter"):  # a cylinder every phalanx touches
             o = parse_cylinder(s, f"{key}[{i}]", None)
-            k, th = cylinder_situation(design.chain, o.x, o.y, o.diameter / 2, f"{key}[{i}]")
+            k, th = cylinder_situation(design.finger, o.x, o.y, o.diameter / 2, f"{key}[{i}]")
             _check_angles(design, th, f"{key}[{i}].center")
             out.append((k, th))
             if cylinders is not None:
@@ -232,14 +232,14 @@ def _situations(root: Section, key: str, design: ChainDesign, cylinders: list | 
         th = _list(s, "theta", "angle", _joints(n), per=JOINTS)
         first = int(len(th) == n - 1)
         if first:
-            if design.springs.at_base:
+            if design.spring.at_base:
                 raise InputError(f"{key}[{i}].theta", s.data["theta"], f"has {n - 1} angles, but the spring at "
                                  "joint 1 makes the forces depend on theta1", f"give {n}, theta1 (phalanx 1 in the "
                                  "palm frame) first")
             th = [0.0] + th
         th = np.array(th)
         s.done()
-        design.chain.check_contact(k, f"{key}[{i}]")
+        design.finger.check_contacts(k, f"{key}[{i}]")
         _check_angles(design, th, f"{key}[{i}].theta", first)
         out.append((k, th))
     return out
@@ -258,7 +258,7 @@ def _check_angles(design: ChainDesign, theta, field: str, first: int = 0) -> Non
     gives joints 2..n only) and, for a cascade, where every stage closes. A list field's index counts from joint
     ``first`` + 1."""
     for j in range(first, design.n):
-        lim = design.chain.joint_limits(j + 1)
+        lim = design.finger.joint_limits(j + 1)
         if lim is not None and not in_arcs(theta[j], [lim]):
             lo, hi = lim
             raise InputError(f"{field}[{j - first}]" if field.endswith("theta") else field,
@@ -373,7 +373,7 @@ def chain_toml(design: ChainDesign, contacts=()) -> str:
     def q(kind, xs):
         return "[" + ", ".join(_FORMAT[kind](x) for x in xs) + "]"
 
-    c, sp, tr = design.chain, design.springs, design.transmission
+    c, sp, tr = design.finger, design.spring, design.transmission
     lines = ["[finger]", f"lengths = {q('length', c.lengths)}"]
     lims = ([c.base_limits] if c.base_limits is not None else []) + list(c.limits or ())
     if lims:
@@ -392,7 +392,7 @@ def chain_toml(design: ChainDesign, contacts=()) -> str:
     base = sp.at_base or c.base_limits is not None
     if any(sp.stiffness) or sp.at_base:
         ks = ([sp.base_stiffness] if base else []) + list(sp.stiffness)
-        t0 = ([sp.base_neutral] if base else []) + list(sp.neutral)
+        t0 = ([sp.base_neutral_angle] if base else []) + list(sp.neutral_angle)
         lines += ["", "[springs]", f"stiffness = {q('stiffness', ks)}", f"neutral_angle = {q('angle', t0)}"]
     lines += ["", "[actuation]", f"torque = {_FORMAT['torque'](design.torque)}"]
     for k, th in contacts:

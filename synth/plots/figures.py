@@ -593,13 +593,13 @@ def chain_figures(analysis) -> tuple:
 def _arrow_scale(analysis) -> float:
     """[m/N]: the longest force arrow is 22 % of the finger's length."""
     fmax = max([abs(f) for c in analysis.contacts for f in c.forces] or [1.0])
-    return 0.22 * sum(analysis.design.chain.lengths) / fmax
+    return 0.22 * sum(analysis.design.finger.lengths) / fmax
 
 
 def draw_chain_contact(ax, d, c, scale: float, j: int) -> None:
     """The chain at contact ``j`` (a ContactResult), each force f_i as an arrow along phalanx i's normal, ``scale``
     [m/N] long (blue: pushes; red: would pull), the forces in the title."""
-    L = np.asarray(d.chain.lengths)
+    L = np.asarray(d.finger.lengths)
     phi = np.cumsum(c.theta)
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     O = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * u, axis=0)])

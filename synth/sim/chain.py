@@ -46,7 +46,7 @@ def chain_contact_check(design: ChainDesign, k, theta, rho: float | None = None)
     """Drive with Ta against probes touching phalanx i at k_i (θ as given, θ_1 included); compare with the model."""
     mj = _mujoco()
     k, theta = np.asarray(k, float), np.asarray(theta, float)
-    n, L = design.n, design.chain.lengths
+    n, L = design.n, design.finger.lengths
     spec = mj.MjSpec.from_string(chain_mjcf_string(design, [(k, theta)]))
     rho = 0.01 * L[0] if rho is None else rho
     half = 0.15 * L[0]
@@ -85,7 +85,7 @@ def chain_contact_check(design: ChainDesign, k, theta, rho: float | None = None)
             if {con.geom1, con.geom2} == {ph[i], pr[i]}:
                 mj.mj_contactForce(m, d, c, f6)
                 sim[i] += f6[0]
-    f = design.forces(k, theta)
+    f = design.contact_forces(k, theta)
     scale = float(np.abs(f).sum())
     speed = float(np.abs(d.qvel).max())
     gaps = tuple(float(mj.mj_geomDistance(m, d, ph[i], pr[i], L[0], None)) for i in range(n))
@@ -172,9 +172,9 @@ def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass
     then holds until the finger rests (as for fates) or GRASP_T_MAX; compare with the model. ``damping_ratio`` and
     ``mass_scale`` multiply every joint's damping, and the armature and masses: the rest must not depend on them."""
     mj = _mujoco()
-    n, L = design.n, design.chain.lengths
-    k_c, th_c = cylinder_situation(design.chain, obj.x, obj.y, obj.diameter / 2)
-    f_c = design.forces(k_c, th_c)
+    n, L = design.n, design.finger.lengths
+    k_c, th_c = cylinder_situation(design.finger, obj.x, obj.y, obj.diameter / 2)
+    f_c = design.contact_forces(k_c, th_c)
     spec = mj.MjSpec.from_string(chain_mjcf_string(design))
     bits = sum(1 << (i + 1) for i in range(n))
     g = spec.worldbody.add_geom(name="object", type=mj.mjtGeom.mjGEOM_CAPSULE, size=[obj.diameter / 2, 0.1 * L[0], 0],
@@ -205,12 +205,12 @@ def chain_grasp_check(design: ChainDesign, obj, damping_ratio: float = 1.0, mass
     force, k_sim = _touching(m, d, ph, obj_id)
     th_sim = np.array([float(d.qpos[m.joint(f"theta{i + 1}").qposadr[0]]) for i in range(n)])
     touching = tuple(i + 1 for i in range(n) if force[i] > 0)
-    beyond = [j for j in range(1, n + 1) if (lim := design.chain.joint_limits(j)) is not None
+    beyond = [j for j in range(1, n + 1) if (lim := design.finger.joint_limits(j)) is not None
               and not in_arcs(th_c[j - 1], [lim])]
     holds = bool(np.all(f_c > 0)) and not beyond
     at_rest, reason = (), None
     if len(touching) == n:
-        at_rest = tuple(float(x) for x in design.forces(np.array(k_sim), th_sim))
+        at_rest = tuple(float(x) for x in design.contact_forces(np.array(k_sim), th_sim))
     if holds:
         ok = len(touching) == n
         if ok:
@@ -234,12 +234,12 @@ def _open_pose(m, d, design: ChainDesign, ph, obj_id: int, obj) -> None:
     """qpos of the open finger: joints 2..n straight (or at their nearest limit), turned away at joint 1 (5° steps,
     within its limits) until no phalanx geom ``ph`` is within 1e-3 l_1 of the object ``obj_id``."""
     mj = _mujoco()
-    n, L = design.n, design.chain.lengths
+    n, L = design.n, design.finger.lengths
     th = np.zeros(n)
     for j in range(2, n + 1):
-        lim = design.chain.joint_limits(j)
+        lim = design.finger.joint_limits(j)
         th[j - 1] = 0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
-    lim1 = design.chain.joint_limits(1)
+    lim1 = design.finger.joint_limits(1)
     for t1 in np.radians(np.arange(0.0, -181.0, -5.0)):
         th[0] = t1 if lim1 is None else max(t1, lim1[0])
         mj.mj_resetData(m, d)

@@ -20,7 +20,9 @@ import numpy as np
 
 from ..analysis.chain import isotropy_error
 from ..model.chain import Chain, ChainDesign, ChainSprings, ChainTendon, contact_jacobian, range_grid, solve_upper
+from ..model.design import Design
 from ..model.errors import InputError
+from ..model.parameters import design_dict
 from .problem import Fixed, Free, FromCatalogue
 from .solvers.catalogue import _quiet_stdout
 
@@ -111,7 +113,7 @@ class ChainOutcome:
         d = self.design
         return {"success": self.success, "message": self.message, "solver": self.solver, "status": self.status,
                 "wall_time_s": self.wall_time_s, "phalanges": None if d is None else d.n,
-                "design": None if d is None else d.to_dict(),
+                "design": None if d is None else design_dict(d),
                 "verification": {"forces": [list(f) for f in self.forces], "isotropy_error": self.isotropy_error,
                                  "requirements": {k: {"met": c.met, "value": c.value, "comparison": c.comparison,
                                                       "bound": c.bound} for k, c in self.checks.items()}},
@@ -123,9 +125,9 @@ class ChainOutcome:
 def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, ChainCheck]]:
     """The design (or a tendon's radii), its forces at every target by the analysis model, and each requirement
     checked; CannotAssemble (an InputError) where a stage does not close at a target."""
-    d = design if isinstance(design, ChainDesign) else \
+    d = design if isinstance(design, Design) else \
         ChainDesign(req.chain, ChainTendon(tuple(float(r) for r in design)), req.springs, req.torque)
-    forces = [d.forces(k, th) for k, th in req.targets]
+    forces = [d.contact_forces(k, th) for k, th in req.targets]
     F = np.array(forces)
     checks = {}
     if req.force_min is not None:
@@ -136,8 +138,8 @@ def verify_chain(req, design) -> tuple[ChainDesign, list, float, dict[str, Chain
                                           req.force_max)
     checks["forces.positive"] = ChainCheck(bool(F.min() > 0), float(F.min()), ">", 0.0)
     if d.transmission.kind == "linkage":
-        grid = range_grid(d.chain, _per_joint(RANGE_CHECK, d.n - 1))
-        low = float(d.transmission.closure_margin(d.chain, grid).min())
+        grid = range_grid(d.finger, _per_joint(RANGE_CHECK, d.n - 1))
+        low = float(d.transmission.closure_margin(d.finger, grid).min())
         checks["closure.range"] = ChainCheck(low > 0, low, ">", 0.0)
     return d, forces, float(isotropy_error(F).max()), checks
 

@@ -50,11 +50,11 @@ def nominal(design: ChainDesign, key: str) -> list[float]:
     """The design's values under ``key`` (SI), one per entry; [] where the design has none (a tendon's stages)."""
     tr = design.transmission
     if key == "lengths":
-        return list(design.chain.lengths)
+        return list(design.finger.lengths)
     if key == "pulley_radii":
         return list(tr.radii) if tr.kind == "tendon" else []
     if key == "spring_stiffness":
-        return list(design.springs.stiffness)
+        return list(design.spring.stiffness)
     if tr.kind != "linkage":
         return []
     return [getattr(s, {"crank_length": "a", "coupler_length": "b", "output_length": "c",
@@ -74,7 +74,7 @@ class ChainToleranced:
         self.linkage = design.transmission.kind == "linkage"
         if self.linkage:
             m = max(2, round(RANGE_POINTS ** (1 / (design.n - 1))))
-            self.grid = range_grid(design.chain, m)
+            self.grid = range_grid(design.finger, m)
 
     def quantity_names(self) -> list[str]:
         out = [f"f{i + 1}[{c}]" for c in range(len(self.contacts)) for i in range(self.design.n)]
@@ -97,13 +97,13 @@ class ChainToleranced:
         d, n, m = self.design, self.design.n, len(P)
         v = self.values(P)
         L = list(v["lengths"].T)  # per phalanx, (m,)
-        sp = d.springs
+        sp = d.spring
         out = {}
         if self.linkage:
             params = [tuple(v[k][:, i] for k in STAGE) + (s.sigma,) for i, s in enumerate(d.transmission.stages)]
         for c, (k, th) in enumerate(self.contacts):
-            T = np.column_stack([-sp.base_stiffness * (th[0] - sp.base_neutral) * np.ones(m)]
-                                + [-v["spring_stiffness"][:, j] * (th[j + 1] - sp.neutral[j]) for j in range(n - 1)])
+            T = np.column_stack([-sp.base_stiffness * (th[0] - sp.base_neutral_angle) * np.ones(m)]
+                                + [-v["spring_stiffness"][:, j] * (th[j + 1] - sp.neutral_angle[j]) for j in range(n - 1)])
             if self.linkage:
                 with np.errstate(divide="ignore", invalid="ignore"):
                     coef, disc = cascade_symbolic(params, L, list(th), NUMPY, eps=0.0)

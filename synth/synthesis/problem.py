@@ -22,7 +22,7 @@ from ..model.errors import InputError
 from ..model.finger import Finger, cylinder_contact
 from ..model.ops import NUMPY
 from ..model.parameters import PARAMETERS
-from ..model.statics import contact_forces, spring_torque
+from ..model.statics import pair_forces, spring_torque
 from ..model.transmissions import AssemblyMode, Linkage, Tendon, TransmissionKind
 from ..model.transmissions import linkage as lk
 from ..model.transmissions.linkage import MODES
@@ -476,7 +476,7 @@ def target_forces(req: Requirements, v: dict, i: int, data, ops=NUMPY):
     k1, k2, th = target_contact(req, v, i, data, ops)
     R, disc, cl = ratio_and_disc(req, v, th, ops)
     T2 = spring_torque(th, v["ks"], v["theta2_0"])
-    f1, f2 = contact_forces(k1, k2, th, v["l1"], R, T2, v["Ta"], ops)
+    f1, f2 = pair_forces(k1, k2, th, v["l1"], R, T2, v["Ta"], ops)
     return f1, f2, (k1, k2, th), disc, cl
 
 

@@ -20,7 +20,7 @@ def test_two_phalanx_box_statistics_equal_the_two_phalanx_analysis():
     two = Design(Finger(0.06, 0.04), Tendon(0.009, 0.003), Spring(0.004, -0.2), 0.5)
     chain = ChainDesign(Chain((0.06, 0.04)), ChainTendon((0.009, 0.003)), ChainSprings((0.004,), (-0.2,)), 0.5)
     ref = kappa_stats(two, Box.paper(0.06, 0.04, 21))
-    got = box_stats(chain, ChainBox.paper(chain.chain, 21))
+    got = box_stats(chain, ChainBox.paper(chain.finger, 21))
     assert (got.kappa_max, got.kappa_min, got.kappa_mean) == pytest.approx((ref.max, ref.min, ref.mean), rel=1e-12)
     assert 1 - got.all_positive == pytest.approx(ref.negative_force_fraction, abs=1e-15)
 
@@ -53,7 +53,7 @@ def test_isotropic_radii_give_equal_forces(n, seed):
     except InputError as e:
         assert "<= 0" in str(e)
         return
-    f = ChainDesign(chain, ChainTendon(radii), springs, 0.3).forces(k, theta)
+    f = ChainDesign(chain, ChainTendon(radii), springs, 0.3).contact_forces(k, theta)
     assert f == pytest.approx(np.full(n, f[0]), rel=1e-10)
 
 
@@ -76,14 +76,14 @@ def test_analysis_reports_each_phalanx_and_what_is_not_covered():
     assert c0.isotropy_error == pytest.approx(max(c0.forces) - min(c0.forces))
     assert sum(js["box"]["first_to_lose"]) == pytest.approx(1 - js["box"]["all_positive"])
     r = js["contacts"][0]["isotropic_pulley_radii"]
-    f = ChainDesign(d.chain, ChainTendon(tuple(r)), None, 0.3).forces(c0.k, c0.theta)
+    f = ChainDesign(d.finger, ChainTendon(tuple(r)), None, 0.3).contact_forces(c0.k, c0.theta)
     assert np.ptp(f) < 1e-9 * f[0]
     # sensitivity: ∂f/∂c_j by finite differences of the radii (c_j = r_j / r_1)
     h = 1e-7
     for j in (1, 2):
         rr = list(d.transmission.radii)
         rr[j] += h * rr[0]
-        fd = (ChainDesign(d.chain, ChainTendon(tuple(rr)), None, 0.3).forces(c0.k, c0.theta) - np.array(c0.forces)) / h
+        fd = (ChainDesign(d.finger, ChainTendon(tuple(rr)), None, 0.3).contact_forces(c0.k, c0.theta) - np.array(c0.forces)) / h
         assert fd == pytest.approx([row[j - 1] for row in c0.sensitivity], rel=1e-5, abs=1e-6)
     assert math.isfinite(js["box"]["kappa_mean"])
 
@@ -105,7 +105,7 @@ def test_distal_pair_statics_are_eq2_of_the_pair():
         for _ in range(20):
             k = np.array(L) * rng.uniform(0.1, 1.0, n)
             th = np.r_[0.0, rng.uniform(-0.5, 1.5, n - 1)]
-            f = d.forces(k, th)
+            f = d.contact_forces(k, th)
             f1, f2 = pair.forces(k[-2], k[-1], th[-1])
             assert f[-2:] == pytest.approx([float(f1), float(f2)], rel=1e-12, abs=1e-12)
 
@@ -126,7 +126,7 @@ def test_distal_pair_ejection_rules_from_the_chains_own_forces():
         peak = 0.0
         for t in np.linspace(lim[1][0], lim[1][1], 301):
             def f_prox(kn, t=t, d=d):
-                return d.forces(np.array([0.02, 0.015, kn]), np.array([0.0, 0.4, t]))[1]
+                return d.contact_forces(np.array([0.02, 0.015, kn]), np.array([0.0, 0.4, t]))[1]
             if f_prox(1e-6) * f_prox(1.0) < 0:
                 peak = max(peak, brentq(f_prox, 1e-6, 1.0, xtol=1e-12))
         out = pair.to_dict()
@@ -168,13 +168,13 @@ def test_a_cascade_box_keeps_the_points_where_every_stage_closes():
     d = ChainDesign(Chain((0.05, 0.035, 0.025)), ChainLinkage((Linkage(0.031, 0.09, 0.013, math.radians(98), "right"),
                                                                Linkage(0.034, 0.024, 0.007, math.radians(101), "right"))),
                     None, 0.3)
-    box = ChainBox.paper(d.chain, 5)
+    box = ChainBox.paper(d.finger, 5)
     b = box_stats(d, box)
     k, th = box.grid()
     n_ok = 0
     for t in th:
         try:
-            d.transmission.coefficients(d.chain, t)
+            d.transmission.coefficients(d.finger, t)
             n_ok += 1
         except InputError:
             pass

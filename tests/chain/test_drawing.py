@@ -14,7 +14,7 @@ ezdxf = pytest.importorskip("ezdxf")
 
 
 def lengths(design):
-    L = design.chain.lengths
+    L = design.finger.lengths
     out = {(f"J{i + 1}", f"J{i + 2}"): L[i] for i in range(design.n - 1)}
     if design.transmission.kind == "linkage":
         for i, s in enumerate(design.transmission.stages, start=2):
@@ -44,7 +44,7 @@ def test_svg_and_dxf_pins_measure_the_design(path, tmp_path):
     want = sorted(np.degrees(th[1:]))
     assert angular == pytest.approx(want, abs=1e-6) or angular == pytest.approx(sorted(th[1:]), abs=1e-9)
     shown = sorted(d.get_measurement() * 1e-3 for d in dims if d.dimtype not in (2, 5))
-    want = list(inp.design.chain.lengths) + [v for (p, q), v in lengths(inp.design).items() if not p.startswith("J")
+    want = list(inp.design.finger.lengths) + [v for (p, q), v in lengths(inp.design).items() if not p.startswith("J")
                                              or not q.startswith("J")]
     if inp.design.transmission.kind == "tendon":
         want += list(inp.design.transmission.radii)

@@ -181,7 +181,7 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
 
     d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon(tuple(r["design"]["pulley_radii"])),
                     ChainSprings((0.002, 0.002), (0.0, 0.0)), 0.3)
-    assert r["verification"]["forces"][0] == pytest.approx(list(d.forces(k, th)), rel=1e-12)
+    assert r["verification"]["forces"][0] == pytest.approx(list(d.contact_forces(k, th)), rel=1e-12)
 
 
 def test_requirement_commands_that_do_not_take_n_phalanges_say_so(capsys):
@@ -247,4 +247,4 @@ def test_a_finger_file_written_reads_back_to_the_same_forces(tmp_path):
         back = chain_from(Section(tomllib.loads(chain_toml(d, contacts)), ""))
         assert len(back.contacts) == len(contacts)
         for (k, th), (k2, th2) in zip(contacts, back.contacts):
-            assert back.design.forces(k2, th2) == pytest.approx(d.forces(k, th), rel=1e-10)
+            assert back.design.contact_forces(k2, th2) == pytest.approx(d.contact_forces(k, th), rel=1e-10)

@@ -69,11 +69,11 @@ def torques_by_virtual_work(design: ChainDesign, theta, h=1e-6):
     def theta_a(t):
         if tr.kind == "tendon":
             return float(np.dot(tr.radii, t) / tr.radii[0])
-        return crank_angle(tr.stages, t, design.chain.lengths)
+        return crank_angle(tr.stages, t, design.finger.lengths)
 
-    sp = design.springs
+    sp = design.spring
     ks = np.r_[sp.base_stiffness, sp.stiffness]
-    t0 = np.r_[sp.base_neutral, sp.neutral]
+    t0 = np.r_[sp.base_neutral_angle, sp.neutral_angle]
 
     def work(t):
         return design.torque * theta_a(t) - 0.5 * float(np.sum(ks * (t - t0) ** 2))
@@ -110,7 +110,7 @@ def test_two_phalanges_reduce_to_eq2():
                 continue
             chain = ChainDesign(Chain((l1, l2)), ChainLinkage((lk,)), ChainSprings((ks,), (t0,)), Ta)
         f1, f2 = two.forces(k[0], k[1], th2)
-        f = chain.forces(k, np.array([0.3, th2]))
+        f = chain.contact_forces(k, np.array([0.3, th2]))
         assert f == pytest.approx([float(f1), float(f2)], rel=1e-12, abs=1e-12)
         checked += 1
     assert checked > 150
@@ -131,7 +131,7 @@ def test_tendon_forces_balance_every_subchain(n, seed):
     theta = np.r_[rng.uniform(-1, 1), rng.uniform(-0.5, 1.8, n - 1)]
     tau = d.joint_torques(theta)
     assert tau == pytest.approx(torques_by_virtual_work(d, theta), rel=1e-8, abs=1e-9)  # FD round-off ~1e-10 Ta
-    assert d.forces(k, theta) == pytest.approx(np.linalg.solve(moment_matrix(k, theta, L), tau), rel=1e-9, abs=1e-9)
+    assert d.contact_forces(k, theta) == pytest.approx(np.linalg.solve(moment_matrix(k, theta, L), tau), rel=1e-9, abs=1e-9)
 
 
 def test_linkage_cascade_by_virtual_work():
@@ -154,7 +154,7 @@ def test_linkage_cascade_by_virtual_work():
             continue  # a stage that does not close there
         assert tau == pytest.approx(ref, rel=1e-6, abs=1e-9)
         k = np.array(L) * rng.uniform(0.2, 0.9, n)
-        f = d.forces(k, theta)
+        f = d.contact_forces(k, theta)
         assert f == pytest.approx(np.linalg.solve(moment_matrix(k, theta, L), tau), rel=1e-9, abs=1e-9)
         checked += 1
 
@@ -205,10 +205,10 @@ def test_soft_gripper_radii():
     straight = np.zeros(n)
     mid = np.full(n, l / 2)
     exact = ChainDesign(Chain((l,) * n), ChainTendon(tuple(1e-3 * N ** 2)))
-    f = exact.forces(mid, straight)
+    f = exact.contact_forces(mid, straight)
     assert f == pytest.approx(np.full(n, f[0]), rel=1e-12)
     approx = ChainDesign(Chain((l,) * n), ChainTendon(tuple(1e-3 * (N ** 2 - N + 1))))
-    g = approx.forces(mid, straight)
+    g = approx.contact_forces(mid, straight)
     g = g / g[-1]  # in units of its tip force
     assert g == pytest.approx([0, 2, 0, 2, 0, 1] if n % 2 == 0 else [2, 0, 2, 0, 1], abs=1e-12)
 

@@ -24,9 +24,9 @@ def test_samples_probabilities_worst_case_and_sensitivities():
     P = ChainToleranced(d, contacts, tols).samples(400, 3)
     ok = 0
     for i, (l2, r2, r3) in enumerate(P):  # each sample as a design built by hand
-        by_hand = ChainDesign(Chain((d.chain.lengths[0], l2, d.chain.lengths[2]), d.chain.limits),
-                              ChainTendon((d.transmission.radii[0], r2, r3)), d.springs, d.torque)
-        f = [by_hand.forces(k, th) for k, th in contacts]
+        by_hand = ChainDesign(Chain((d.finger.lengths[0], l2, d.finger.lengths[2]), d.finger.limits),
+                              ChainTendon((d.transmission.radii[0], r2, r3)), d.spring, d.torque)
+        f = [by_hand.contact_forces(k, th) for k, th in contacts]
         assert [r.values[f"f{j + 1}[{c}]"][i] for c in range(2) for j in range(3)] == pytest.approx(
             np.ravel(f), rel=1e-12)
         ok += all((x > 0).all() for x in f)
@@ -81,10 +81,10 @@ def test_a_cascade_sample_equals_its_design_built_by_hand():
     vals = tol.evaluate(P)
     st = d.transmission.stages
     for i, (l1, a1, b2, psi2) in enumerate(P):
-        by_hand = ChainDesign(replace(d.chain, lengths=(l1, *d.chain.lengths[1:])),
-                              ChainLinkage((replace(st[0], a=a1), replace(st[1], b=b2, psi=psi2))), d.springs, d.torque)
+        by_hand = ChainDesign(Chain((l1, *d.finger.lengths[1:]), d.finger.limits, d.finger.base_limits),
+                              ChainLinkage((replace(st[0], a=a1), replace(st[1], b=b2, psi=psi2))), d.spring, d.torque)
         for c, (k, th) in enumerate(contacts):
-            f = by_hand.forces(k, th)
+            f = by_hand.contact_forces(k, th)
             assert [vals[f"f{j + 1}[{c}]"][i] for j in range(3)] == pytest.approx(f, rel=1e-10)
-        margin = by_hand.transmission.closure_margin(by_hand.chain, tol.grid).min()
+        margin = by_hand.transmission.closure_margin(by_hand.finger, tol.grid).min()
         assert vals["assembly_margin"][i] == pytest.approx(margin, rel=1e-12, abs=1e-15)

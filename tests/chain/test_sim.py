@@ -52,7 +52,7 @@ def test_cascade_of_three_four_bars():
         th = np.r_[0.0, rng.uniform(0.2, 0.9, 3)]
         k = np.array(L) * rng.uniform(0.3, 0.8, 4)
         try:
-            f = d.forces(k, th)
+            f = d.contact_forces(k, th)
         except SynthError:
             continue
         if not np.all(f > 0):
@@ -68,7 +68,7 @@ def test_a_pulling_phalanx_comes_away():
 
     d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.004, 0.006)), None, 0.3)
     k, th = np.array([0.022, 0.015, 0.01]), np.array([0.0, 0.7, 0.5])
-    f = d.forces(k, th)
+    f = d.contact_forces(k, th)
     assert f[1] < 0
     r = chain_contact_check(d, k, th)
     assert not r.holds and 2 in r.opens and r.agrees and r.gaps[1] > 0
@@ -138,7 +138,7 @@ def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
     rc, out, err = run(capsys, "simulate", p, "--grasp", "--json")
     (g,) = json.loads(out)["grasps"]
     assert rc == 0 and g["agrees"] and g["holds"] and g["touching"] == [1, 2, 3], err
-    k, th = cylinder_situation(load_chain(p).design.chain, 0.028, 0.02, 0.02)
+    k, th = cylinder_situation(load_chain(p).design.finger, 0.028, 0.02, 0.02)
     assert g["k_sim"] == pytest.approx(k, abs=5e-4) and g["theta_sim"] == pytest.approx(th, abs=np.radians(0.5))
     assert g["forces_sim"] == pytest.approx(g["forces"], rel=1e-3)
     cascade = load_chain(ROOT / "problems/three_phalanx_linkage.toml").design

@@ -28,7 +28,7 @@ def test_lp_beats_a_brute_force_search():
     best = np.inf
     for a in r2:
         radii = np.column_stack([np.full(len(r3), 0.012), np.full(len(r3), a), r3])
-        F = np.stack([ChainDesign(req.chain, ChainTendon(tuple(r)), req.springs, req.torque).forces(k, th)
+        F = np.stack([ChainDesign(req.chain, ChainTendon(tuple(r)), req.springs, req.torque).contact_forces(k, th)
                       for k, th in req.targets for r in radii]).reshape(len(req.targets), len(r3), 3)
         ok = (F >= 1.0).all(axis=(0, 2)) & (F <= 10.0).all(axis=(0, 2))
         if ok.any():
@@ -47,7 +47,7 @@ def test_one_target_without_bounds_is_the_closed_form(base):
     assert out.success and out.isotropy_error < 1e-9
     assert out.design.transmission.radii == pytest.approx(isotropic_radii(chain, k, th, 0.012, springs, 0.3), rel=1e-7)
     if base[0]:  # τ_1 = Ta − ks_1 (θ_1 − θ_10): other radii than without the joint-1 spring
-        free = isotropic_radii(chain, k, th, 0.012, ChainSprings(springs.stiffness, springs.neutral), 0.3)
+        free = isotropic_radii(chain, k, th, 0.012, ChainSprings(springs.stiffness, springs.neutral_angle), 0.3)
         assert out.design.transmission.radii != pytest.approx(free, rel=1e-3)
 
 
@@ -62,7 +62,7 @@ def test_catalogue_enumeration_equals_a_loop_over_the_choices():
     best, arg = np.inf, None
     for i, a in enumerate(vals):
         for j, b in enumerate(vals):
-            F = np.array([ChainDesign(req.chain, ChainTendon((0.012, a, b)), req.springs, req.torque).forces(k, th)
+            F = np.array([ChainDesign(req.chain, ChainTendon((0.012, a, b)), req.springs, req.torque).contact_forces(k, th)
                           for k, th in req.targets])
             if (F >= 1.0).all() and (F <= 10.0).all() and isotropy_error(F).max() < best:
                 best, arg = isotropy_error(F).max(), (f"P{i}", f"P{j}")
@@ -129,7 +129,7 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys):
     for _ in range(300):
         try:
             d = ChainDesign(req.chain, req.linkage(rng.uniform(lo, hi)), None, req.torque)
-            F = np.array([d.forces(k, th) for k, th in req.targets])
+            F = np.array([d.contact_forces(k, th) for k, th in req.targets])
         except SynthError:
             continue
         if (F >= 1.0).all():

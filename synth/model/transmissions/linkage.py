@@ -1,4 +1,6 @@
-"""Four-bar linkage transmission (paper eqs. 3–4), in the proximal frame O = (0,0), O1 = (l1,0).
+"""Four-bar linkage transmission (paper eqs. 3–4): one four-bar per joint 2..n, a cascade for n ≥ 3.
+
+One stage (:class:`FourBar`), in the frame of its ground phalanx, O = (0,0) its crank pivot, O1 = (l1,0):
 
   a    crank OA, driven by Ta [m]          b    coupler AB [m]
   c    output link O1B, rigid with the distal phalanx, at angle θ2 − ψ [m]
@@ -10,6 +12,12 @@ Assembly mode: the side of the directed line O→B on which A lies. ``"left"`` (
 cross(B, A) > 0, i.e. A is counter-clockwise of O→B. The mode cannot change inside an
 assemblable arc; at an arc's end O, A and B are collinear (a toggle) and R has a pole, so the
 arc ends are mechanical stops.
+
+A cascade (:class:`Linkage` with n − 1 stages): stage i (i = 2..n) sits on phalanx i−1, its crank at joint i−1
+and its output link at joint i. The last stage's output link is fixed to phalanx n at ψ_n; an earlier stage's
+output link is one body with the next stage's crank, at the angle ψ_i behind it. With R_i the ratio of stage i
+(eq. 3) at θ_eff,i = θ_i + (crank angle of stage i+1, in phalanx i's frame; 0 for i = n), virtual work gives
+the coefficients of τ = Tᵀ t: c_1 = 1, c_i = (−1)^{i−1} R_2 ⋯ R_i. For n = 2, c_2 = −R.
 """
 from __future__ import annotations
 
@@ -20,7 +28,7 @@ from typing import ClassVar, Literal, NamedTuple
 import numpy as np
 
 from ..errors import CannotAssemble, InputError
-from ..finger import Arcs, check_positive, merge_arcs
+from ..finger import Arcs, check_count, check_positive, merge_arcs
 from ..ops import NUMPY
 
 MODES = {"left": 1.0, "right": -1.0}
@@ -119,24 +127,27 @@ class LinkageState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class Linkage:
-    """Four-bar transmission: lengths a, b, c [m], angle ψ [rad], assembly mode left/right."""
+class FourBar:
+    """One four-bar: crank a, coupler b, output link c [m], angle ψ [rad], assembly mode left/right."""
 
     a: float
     b: float
     c: float
     psi: float
     mode: str = "left"
-    kind: ClassVar[Literal["linkage"]] = "linkage"
 
     def __post_init__(self):
-        check_positive("transmission.crank_length", self.a)
-        check_positive("transmission.coupler_length", self.b)
-        check_positive("transmission.output_length", self.c)
+        self.check("transmission")
+
+    def check(self, where: str) -> None:
+        """InputError naming ``where``.crank_length etc. unless the lengths are > 0, ψ finite and the mode known."""
+        check_positive(f"{where}.crank_length", self.a)
+        check_positive(f"{where}.coupler_length", self.b)
+        check_positive(f"{where}.output_length", self.c)
         if not math.isfinite(self.psi):
-            raise InputError("transmission.output_angle", self.psi, "must be finite")
+            raise InputError(f"{where}.output_angle", self.psi, "must be finite")
         if self.mode not in MODES:
-            raise InputError("transmission.assembly_mode", self.mode, "is not a mode",
+            raise InputError(f"{where}.assembly_mode", self.mode, "is not a mode",
                              'use "left" or "right" (the side of line O->B on which A lies)')
 
     @property
@@ -167,9 +178,125 @@ class Linkage:
                                  f"stay within its assemblable arcs {describe_arcs(self.arcs(l1))}")
         return st.R
 
-    def scaled(self, s: float) -> "Linkage":
+    def scaled(self, s: float) -> "FourBar":
         """Lengths a, b, c times s; ψ and the assembly mode unchanged."""
-        return Linkage(self.a * s, self.b * s, self.c * s, self.psi, self.mode)
+        return FourBar(self.a * s, self.b * s, self.c * s, self.psi, self.mode)
+
+
+def cascade(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9):
+    """The coefficients c = (1, c_2, …, c_n) of a cascade and each stage's closure discriminant sin²δ at the joint
+    angles θ (n numbers or arrays), stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols; from the tip down
+    (module docstring). disc_i > 0 where stage i closes; ``eps`` as in :func:`closure`."""
+    n = len(lengths)
+    R, disc, ahead = [None] * (n - 1), [None] * (n - 1), 0.0
+    for i in range(n, 1, -1):
+        a, b, c, psi, sigma = stages[i - 2]
+        cl = closure(theta[i - 1] + ahead, lengths[i - 2], a, b, c, psi, sigma, ops, eps)
+        R[i - 2], disc[i - 2] = transmission_ratio(cl, lengths[i - 2]), cl.disc
+        ahead = ops.atan2(cl.Ay, cl.Ax)
+    coef, prod = [1.0], 1.0
+    for r in R:
+        prod = -prod * r
+        coef.append(prod)
+    return coef, disc
+
+
+@dataclass(frozen=True, init=False)
+class Linkage:
+    """Four-bar transmission: ``stages[i]`` drives joint i + 2. ``Linkage(a, b, c, psi, mode)`` is the 2-phalanx
+    finger's one four-bar; ``Linkage(stages=[FourBar(...), ...])`` a cascade for any n."""
+
+    stages: tuple[FourBar, ...]
+    kind: ClassVar[Literal["linkage"]] = "linkage"
+
+    def __init__(self, a=None, b=None, c=None, psi=None, mode="left", *, stages=None):
+        if stages is None:
+            stages = (FourBar(a, b, c, psi, mode),)
+        else:
+            if not (a is None and b is None and c is None and psi is None):
+                raise TypeError("give either a, b, c, psi (and mode) or stages=[...], not both")
+            stages = tuple(stages)
+            for i, s in enumerate(stages):
+                if not isinstance(s, FourBar):
+                    raise InputError(f"transmission.stages[{i}]", s, "is not a four-bar", "give FourBar(a, b, c, psi, mode)")
+        object.__setattr__(self, "stages", stages)
+
+    def _one(self) -> FourBar:
+        return self.stages[0]
+
+    a = property(lambda self: self._one().a, doc="Crank length a [m] of the stage driving joint 2.")
+    b = property(lambda self: self._one().b, doc="Coupler length b [m] of the stage driving joint 2.")
+    c = property(lambda self: self._one().c, doc="Output link length c [m] of the stage driving joint 2.")
+    psi = property(lambda self: self._one().psi, doc="Output angle ψ [rad] of the stage driving joint 2.")
+    mode = property(lambda self: self._one().mode, doc="Assembly mode of the stage driving joint 2.")
+    sigma = property(lambda self: self._one().sigma, doc="The assembly mode of the stage driving joint 2 as σ = ±1.")
+
+    def _pair(self, what: str) -> FourBar:
+        if len(self.stages) != 1:
+            raise TypeError(f"{what} is a function of theta2 alone only for one four-bar (2 phalanges); "
+                            "a cascade's stages depend on the joints above them")
+        return self.stages[0]
+
+    def check(self, finger) -> None:
+        """InputError unless there is one stage per joint 2..n of ``finger``."""
+        check_count("transmission.stages", self.stages, finger.n - 1, "joints 2..n")
+
+    def params(self) -> list[tuple]:
+        """(a, b, c, ψ, σ) of each stage, as :func:`cascade` takes them."""
+        return [(s.a, s.b, s.c, s.psi, s.sigma) for s in self.stages]
+
+    def states(self, finger, theta) -> list[LinkageState]:
+        """Per stage i = 2..n: its :class:`LinkageState` at joint angles θ (..., n) [rad], from the tip down."""
+        theta = np.asarray(theta, float)
+        n = finger.n
+        out = [None] * (n - 1)
+        ahead = np.zeros(theta.shape[:-1])  # crank angle of the stage above, in this stage's output frame
+        for i in range(n, 1, -1):
+            st = self.stages[i - 2].state(theta[..., i - 1] + ahead, finger.lengths[i - 2])
+            out[i - 2] = st
+            ahead = st.crank_angle
+        return out
+
+    def closure_margin(self, finger, theta) -> np.ndarray:
+        """sin²δ of each stage at joint angles θ (m, n) [rad]: (n − 1, m); > 0 where the stage closes."""
+        return np.array(cascade(self.params(), finger.lengths, list(np.asarray(theta, float).T), NUMPY)[1])
+
+    def coefficients(self, finger, theta) -> np.ndarray:
+        """c = (1, c_2, …, c_n) at joint angles θ (..., n) [rad]; CannotAssemble where a stage does not close."""
+        theta = np.asarray(theta, float)
+        sts = self.states(finger, theta)
+        for i, st in enumerate(sts):
+            if not np.all(st.assembles):
+                if len(self.stages) == 1:
+                    bad = float(theta[..., 1][~st.assembles].flat[0])
+                    raise CannotAssemble("theta2", f"{math.degrees(bad):.4g} deg", "the linkage cannot assemble there",
+                                         f"stay within its assemblable arcs {describe_arcs(self.arcs(finger.l1))}")
+                raise CannotAssemble(f"transmission.stages[{i}]", "four-bar",
+                                     f"the stage driving joint {i + 2} does not close at a configuration asked for",
+                                     "change its a, b, c or psi, or the joint angles")
+        c = np.ones(theta.shape)
+        prod = np.ones(theta.shape[:-1])
+        for i in range(2, finger.n + 1):
+            prod = -prod * sts[i - 2].R
+            c[..., i - 1] = prod
+        return c
+
+    def state(self, theta2, l1) -> LinkageState:
+        """The one four-bar's closure at θ2 [rad] (2 phalanges): :meth:`FourBar.state`."""
+        return self._pair("the linkage state").state(theta2, l1)
+
+    def arcs(self, l1) -> Arcs:
+        """θ2 arcs [rad] where the one four-bar closes (2 phalanges): None if everywhere, [] if nowhere."""
+        return self._pair("the assemblable arc").arcs(l1)
+
+    def R(self, theta2, l1):
+        """R(θ2) of the one four-bar (2 phalanges); raises CannotAssemble at any θ2 where the loop does not close."""
+        return self._pair("R").R(theta2, l1)
+
+    def scaled(self, s: float) -> "Linkage":
+        """Every stage's lengths times s; angles and modes unchanged."""
+        return Linkage(stages=tuple(st.scaled(s) for st in self.stages))
+
 
 
 def describe_arcs(arcs: Arcs) -> str:
