@@ -24,7 +24,7 @@ import numpy as np
 from synth import Design, Finger, Tendon
 from synth.analysis.isotropy import Box
 from synth.analysis.stability import OUTSIDE, STABLE, grasp_state_plane, integrate_fates
-from synth.files.finger_file import AnalysisInput
+from synth.files.finger_file import FingerFile
 from synth.synthesis.atlas import Axis, apply, sweep, worker_init
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -46,7 +46,7 @@ def main():
     ap.add_argument("--ivp", type=int, default=200, help="starts solved by solve_ivp")
     ap.add_argument("--no-dask", action="store_true")
     args = ap.parse_args()
-    inp = AnalysisInput(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3)), [], Box.paper(1.0, 1.0))
+    inp = FingerFile(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3)), [], Box.paper(1.0, 1.0))
     axes = [Axis("r2/r1", np.linspace(0.05, 0.95, 91)), Axis("l2/l1", np.linspace(0.3, 2.0, 86))]
     t = time.perf_counter()
     Z = sweep(inp, axes, "mu_star")

@@ -297,7 +297,7 @@ def test_robust_figures_show_every_quantity_and_explain_the_tornado(tmp_path):
 
 
 def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
-    from synth.files.finger_file import Contact
+    from synth.model.finger import Contact
     from synth.plots.figures import forces_figure
 
     d = load_analysis(ROOT / "problems/fig5_tendon.toml").design

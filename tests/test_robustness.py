@@ -211,7 +211,7 @@ def test_unwritable_out_is_refused_before_solving(tmp_path, capsys, monkeypatch)
         pytest.fail("the output path was checked only after the work had started")
 
     monkeypatch.setattr("synth.app.api.synthesize", no_work)  # the names the API calls
-    monkeypatch.setattr("synth.app.api.analyze_design", no_work)
+    monkeypatch.setattr("synth.analysis.analysis.analyze", no_work)
     f = tmp_path / "file"
     f.write_text("x")
     rc, _, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--out", f)

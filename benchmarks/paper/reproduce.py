@@ -22,7 +22,7 @@ from synth import Design, Finger, Linkage, Tendon
 from synth.analysis.ejection import tendon_closing_ejection_free
 from synth.analysis.isotropy import Box, box_forces, isotropic_surface, kappa_stats, sensitivity
 from synth.analysis.stability import integrate_fate, mu_star
-from synth.files.finger_file import AnalysisInput
+from synth.files.finger_file import FingerFile
 from synth.plots.figures import contour_figure, grasp_state_plane_figure, isotropic_surface_figure, save
 from synth.synthesis.atlas import Axis, apply, sweep
 from synth.synthesis.solvers.closed_form import tendon_alpha, two_step_distal_length
@@ -231,7 +231,7 @@ def _mu_star_rows(fig5, res, quick, out) -> list[dict]:
 def _fig7_rows(res, quick, out) -> list[dict]:
     rows = []
     nx, ny = (16, 12) if quick else (91, 86)
-    inp = AnalysisInput(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3)), [], Box.paper(1.0, 1.0), 0.1, res // 2)
+    inp = FingerFile(Design(Finger(1.0, 1.0), Tendon(1.0, 1 / 3)), [], Box.paper(1.0, 1.0), 0.1, res // 2)
     ax7 = [Axis("r2/r1", np.linspace(0.05, 0.95, nx)), Axis("l2/l1", np.linspace(0.3, 2.0, ny))]
     t = time.perf_counter()
     Z7 = sweep(inp, ax7, "mu_star", resolution=40 if quick else None)
@@ -267,7 +267,7 @@ def _fig7_rows(res, quick, out) -> list[dict]:
 
 def _fig8_rows(res, quick, out) -> list[dict]:
     # linkage, b = l1, ψ = π/2; axes a/l1 and c/l1 (l2 = l1)
-    lk = AnalysisInput(Design(Finger(1.0, 1.0), Linkage(0.6, 1.0, 0.3, math.pi / 2, "right")), [],
+    lk = FingerFile(Design(Finger(1.0, 1.0), Linkage(0.6, 1.0, 0.3, math.pi / 2, "right")), [],
                        Box.paper(1.0, 1.0), 0.1, res // 2)
     nx8, ny8 = (12, 10) if quick else (61, 56)
     ax8 = [Axis("a/l1", np.linspace(0.1, 1.5, nx8)), Axis("c/l1", np.linspace(0.05, 1.0, ny8))]

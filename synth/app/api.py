@@ -22,21 +22,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.analysis import Analysis, analyze_design, default_box
+from ..analysis import analysis as analysis_of
+from ..analysis.analysis import Analysis, default_box
 from ..analysis.ejection import theta2_samples
 from ..analysis.isotropy import Box
 from ..exports.drawing import write
 from ..exports.mjcf import mjcf_string, reference_theta2
-from ..exports.report import analysis_checks, design_checks, key_numbers, outcome_dict
+from ..exports.report import analysis_checks, chain_checks, chain_key_numbers, design_checks, key_numbers, outcome_dict
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
-from ..files.finger_file import AnalysisInput, Contact, finger_from, finger_toml
+from ..files.finger_file import FingerFile, finger_from, finger_toml
 from ..files.output import atomic, out_file, write_text
 from ..files.requirements_file import requirements_from
 from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
 from ..model.errors import InputError
-from ..model.finger import Finger
+from ..model.finger import Contact, Finger
 from ..model.parameters import BY_NAME, PARAMETERS
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
@@ -48,7 +49,6 @@ from ..synthesis.robust import robust as robust_report
 from ..synthesis.synthesize import synthesize
 from ..version import __version__
 
-FingerFile = AnalysisInput  # a finger file read: design, contacts, κ box, objects, palm, tolerances
 
 
 def load(path: str | Path) -> FingerFile | Requirements:
@@ -57,6 +57,16 @@ def load(path: str | Path) -> FingerFile | Requirements:
     if root.has("parameters") or root.has("targets"):
         return requirements_from(root, Path(path).parent)
     return finger_from(root)
+
+
+def load_finger(path: str | Path) -> FingerFile:
+    """A finger file, of 2 or n phalanges (a requirements file is refused with the fix)."""
+    return finger_from(read_toml(path))
+
+
+def load_requirements(path: str | Path) -> Requirements:
+    """A requirements file, of 2 or n phalanges (a finger file is refused with the fix)."""
+    return requirements_from(read_toml(path), Path(path).parent)
 
 
 def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
@@ -84,8 +94,8 @@ def _finger(x) -> FingerFile:
             raise InputError("design", "an infeasible result", "has no design", "relax the requirements")
         return x.finger_file()
     if isinstance(x, Design):
-        return AnalysisInput(x, box=default_box(x))
-    if isinstance(x, AnalysisInput):
+        return FingerFile(x, box=default_box(x))
+    if isinstance(x, FingerFile):
         return x
     raise InputError("design", type(x).__name__, "is not a design", "give a Design, a finger file or its path")
 
@@ -122,7 +132,7 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
     res = f.resolution if resolution is None else resolution
     if not (isinstance(res, int) and 8 <= res <= 2000):
         raise InputError("resolution", res, "must be a whole number from 8 to 2000", "e.g. 100")
-    return analyze_design(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
+    return analysis_of.analyze(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
                           res, f.objects, f.palm)
 
 
@@ -240,7 +250,7 @@ class DesignResult:
         cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
         cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
               if t["on_finger"]]
-        return AnalysisInput(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
+        return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
 
     def toml(self) -> str:
         """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
@@ -416,19 +426,34 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     if path.suffix.lower() != ".pdf":
         raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
     out_file(str(path), "--report")
-    a = analyze(f).to_dict()
+    res = analyze(f)
+    a = res.to_dict()
     d = f.design
-    kind = f"{d.transmission.kind} finger, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm"
+    if d.n > 2:
+        kind = f"{d.n}-phalanx {d.transmission.kind} finger"
+    else:
+        kind = f"{d.transmission.kind} finger, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm"
     if isinstance(finger, DesignResult):
         req = finger.requirements_in
         checks, bounds = design_checks(finger.to_dict()), (req.force_min, req.force_max)
         name = title or f"design: {kind}"
         verdict = "meets every hard requirement" if finger.success else f"NO DESIGN: {finger.message}"
     else:
-        checks, bounds = analysis_checks(a), (None, None)
+        checks, bounds = (analysis_checks(a) if d.n == 2 else chain_checks(a)), (None, None)
         name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
         verdict = kind
     meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
-    from ..plots.figures import report_pdf as report_figure
+    from ..plots import figures  # matplotlib: 0.3 s to import, only for figures
 
-    return report_figure(f, key_numbers(a), name, path, checks, a["warnings"], meta, bounds)
+    if d.n > 2:
+        return figures.chain_report_pdf(res, chain_key_numbers(a), name, path, checks, a["not_covered"], meta)
+    return figures.report_pdf(f, key_numbers(a), name, path, checks, a["warnings"], meta, bounds)
+
+
+def analysis_plots(finger, out_dir, fmt: str = "png", bounds=(None, None)) -> list[Path]:
+    """`synth analyze --plot DIR`: the figures of a finger (a finger file, its path, a Design or a DesignResult) into
+    ``out_dir`` in ``fmt`` (png, svg, pdf); the paths written."""
+    from ..plots import figures
+
+    f = _finger(finger)
+    return figures.analysis_plots(f, analyze(f), out_dir, fmt, bounds)

@@ -16,52 +16,18 @@ from ..model.errors import InputError
 
 def _analyze(args) -> int:
     from ..exports.report import summary
-    from ..files.chain_file import is_chain
-    from ..files.finger_file import load_analysis
-    from ..files.toml import read_toml
-    from .api import analyze, report_pdf
+    from .api import analysis_plots, analyze, load_finger, report_pdf
 
-    root = read_toml(args.file)
-    if is_chain(root):
-        return _analyze_chain(args, root)
-    inp = load_analysis(args.file)
+    inp = load_finger(args.file)
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
         _report_path(args.report)
     report = analyze(inp).to_dict()
     if plot_dir is not None:
-        from ..plots.figures import analysis_plots
-
         report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
     if args.report is not None:
         report["report"] = str(report_pdf(inp, args.report, Path(args.file).name))
     print(dumps(report) if args.json else summary(report))
-    return 0
-
-
-def _analyze_chain(args, root) -> int:
-    from ..analysis.chain import analyze_chain
-    from ..exports.report import chain_summary
-    from ..files.chain_file import chain_from
-
-    if args.report is not None:
-        _report_path(args.report)
-    plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
-    inp = chain_from(root)
-    res = analyze_chain(inp.design, inp.contacts, inp.box)
-    report = res.to_dict()
-    if args.report is not None:
-        from ..exports.report import chain_checks
-
-        report["report"] = _chain_report(res, report, Path(args.file).name, args.report, chain_checks(report),
-                                         f"{inp.design.n}-phalanx {inp.design.transmission.kind} finger")
-    if plot_dir is not None:
-        from ..plots.figures import chain_figures, save
-
-        contacts, box = chain_figures(res)
-        report["plots"] = [str(save(contacts, plot_dir / f"chain_contacts.{args.format}")),
-                           str(save(box, plot_dir / f"chain_box.{args.format}"))]
-    print(dumps(report) if args.json else chain_summary(report))
     return 0
 
 
@@ -70,18 +36,6 @@ def _report_path(path: str) -> None:
     if not path.lower().endswith(".pdf"):
         raise InputError("--report", path, "must be a .pdf file", "e.g. --report report.pdf")
     out_file(path, "--report")
-
-
-def _chain_report(analysis, js: dict, title: str, path, checks, verdict: str) -> str:
-    """The design-review PDF of an n-phalanx finger (plots.chain_report_pdf) from its analysis and JSON."""
-    import datetime
-
-    from ..exports.report import chain_key_numbers
-    from ..plots.figures import chain_report_pdf
-    from ..version import __version__
-
-    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
-    return str(chain_report_pdf(analysis, chain_key_numbers(js), title, path, checks, js["not_covered"], meta))
 
 
 def _design(args) -> int:

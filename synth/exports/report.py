@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from ..analysis.chain import held_phalanges
+from ..analysis.analysis import held_phalanges
 from ..analysis.interference import LINK_NAMES
 from ..model.errors import SynthError
 from ..model.parameters import BY_NAME, design_dict
@@ -200,6 +200,11 @@ def chain_simulation_summary(r: dict, label: str = "contact") -> str:
 
 
 def summary(r: dict) -> str:
+    """Text of `synth analyze` from its JSON: :func:`pair_summary` (2 phalanges) or :func:`chain_summary`."""
+    return chain_summary(r) if "not_covered" in r else pair_summary(r)
+
+
+def pair_summary(r: dict) -> str:
     """Text of `synth analyze` from its JSON."""
     d = r["design"]
     L = []

@@ -1,7 +1,11 @@
-"""Finger files (`synth analyze`, `atlas`, `export`, `simulate`): TOML with unit strings → SI objects.
+"""Finger files (`synth analyze`, `atlas`, `export`, `simulate`, `robust`): TOML with unit strings → SI objects.
 
-Every error names the field as the user wrote it, the value, and the fix (exit code 2). The one
-writer of the format is :func:`finger_toml`.
+A 2-phalanx finger names its parameters as the paper does ([finger] proximal_length, distal_length, theta2_min,
+theta2_max; [transmission] the radii or the four-bar; [spring]; [[contacts]] k1, k2, theta2; [[objects]]); a finger
+of n phalanges lists them ([finger] lengths = [...], limits; [transmission] pulley_radii or [[transmission.stages]];
+[springs]; [[contacts]] k, theta or a cylinder). A finger of 2 phalanges written with lists is the same finger.
+Every error names the field as the user wrote it, the value, and the fix (exit code 2). The one writer of the
+format is :func:`finger_toml`.
 """
 from __future__ import annotations
 
@@ -16,11 +20,12 @@ from ..analysis.stability import DEFAULT_RESOLUTION
 from ..model import units
 from ..model.design import Design, Spring
 from ..model.errors import CannotAssemble, InputError
-from ..model.finger import Finger, cylinder_contact, in_arcs
-from ..model.parameters import BY_NAME, PARAMETERS
-from ..model.transmissions import Linkage, Tendon
+from ..model.finger import Contact, Cylinder, Finger, cylinder_contact, cylinder_situation, in_arcs
+from ..model.parameters import BY_NAME, PARAMETERS, STAGE_KEYS, lookup
+from ..model.transmissions import FourBar, Linkage, Tendon
 from ..model.transmissions.linkage import describe_arcs
-from ..synthesis.problem import CylinderTarget, Tolerance
+from ..synthesis.problem import Tolerance
+from . import indexed
 from .objects import cylinder_toml, parse_cylinder, parse_palm
 from .toml import Section, read_toml
 
@@ -72,16 +77,7 @@ def parse_actuation(root: Section, l1: float) -> float:
 
 
 @dataclass(frozen=True)
-class Contact:
-    """A contact situation: k1 [m] from O, k2 [m] from O1, θ2 [rad]."""
-
-    k1: float
-    k2: float
-    theta2: float
-
-
-@dataclass(frozen=True)
-class AnalysisInput:
+class FingerFile:
     """A finger file read: the design, its contact situations (with those its objects add), the κ box and band, the
     grasp-state resolution, objects, palm [m] and tolerances."""
 
@@ -90,17 +86,28 @@ class AnalysisInput:
     box: Box | None = None
     tolerance: float = 0.1
     resolution: int = DEFAULT_RESOLUTION
-    objects: list[CylinderTarget] = field(default_factory=list)  # drawn with the finger; see files/objects.py
+    objects: list[Cylinder] = field(default_factory=list)  # cylinders the finger wraps; see files/objects.py
     palm: float | None = None  # palm line y = palm [m]
     tolerances: list[Tolerance] = field(default_factory=list)  # [tolerances]: for `synth robust`
 
-    def object_at(self, c: Contact) -> tuple[CylinderTarget, float] | None:
+    def object_at(self, c: Contact) -> tuple[Cylinder, float] | None:
         """The object this contact situation wraps, and θ1 [rad], if the file has it."""
         for o in self.objects:
-            k1, k2, th, th1 = cylinder_contact(o.x, o.y, o.diameter / 2, self.design.l1)
-            if max(abs(k1 - c.k1), abs(k2 - c.k2)) <= 1e-9 * self.design.l1 and abs(th - c.theta2) <= 1e-9:
-                return o, float(th1)
+            k, th = cylinder_situation(self.design.finger, o.x, o.y, o.diameter / 2) if self.design.n > 2 else \
+                _pair_wrap(o, self.design.l1)
+            if max(abs(a - b) for a, b in zip(k, c.k)) <= 1e-9 * self.design.l1 and \
+                    max(abs(a - b) for a, b in zip(th[1:], c.theta[1:])) <= 1e-9:
+                return o, float(th[0])
         return None
+
+    def explicit_contacts(self) -> list[Contact]:
+        """The contact situations the file gives itself (not those its objects add)."""
+        return [c for c in self.contacts if self.object_at(c) is None]
+
+
+def _pair_wrap(o: Cylinder, l1: float):
+    k1, k2, th2, th1 = cylinder_contact(o.x, o.y, o.diameter / 2, l1)
+    return (k1, k2), (th1, th2)
 
 
 def parse_band(raw, name: str, kind: str, where: str, nominal: float | None = None) -> Tolerance:
@@ -156,7 +163,7 @@ def parse_tolerances(s: Section | None, kind: str, nominal=None) -> list[Toleran
     return out
 
 
-def parse_objects(root: Section, design: Design, palm_h: float | None) -> list[CylinderTarget]:
+def parse_objects(root: Section, design: Design, palm_h: float | None) -> list[Cylinder]:
     """[[objects]]: cylinders the finger wraps (both phalanges tangent), each checked to be graspable."""
     items = root.raw("objects", [])
     if not isinstance(items, list):
@@ -213,22 +220,18 @@ def parse_box(s: Section, design: Design) -> Box:
     return box
 
 
-def load_analysis(path: str | Path) -> AnalysisInput:
+def load_analysis(path: str | Path) -> FingerFile:
     """Read a finger file (`synth analyze`, `atlas`, `export`, `simulate`, `robust`); InputError names any bad field."""
     return finger_from(read_toml(path))
 
 
-def finger_from(root: Section) -> AnalysisInput:
-    """A finger file's tables (:func:`synth.files.toml.parse_toml`) as an AnalysisInput; InputError names any bad
-    field."""
+def finger_from(root: Section) -> FingerFile:
+    """A finger file's tables (:func:`synth.files.toml.parse_toml`), 2-phalanx or indexed, as a FingerFile;
+    InputError names any bad field."""
     wrong_kind(root, "finger")
-    if isinstance(root.data.get("finger"), dict) and "lengths" in root.data["finger"]:
-        raise InputError("finger.lengths", root.data["finger"]["lengths"],
-                         "describes a finger of n phalanges, which this command does not take yet",
-                         "synth analyze, export and simulate take it (README \"Fingers of n phalanges\")")
     with units.lengths_read() as lengths:
         try:
-            inp = _analysis(root)
+            inp = _indexed(root) if is_indexed(root) else _analysis(root)
         except InputError:  # a unit slip explains most later errors: report it first
             units.check_scale(lengths)
             raise
@@ -240,7 +243,8 @@ def wrong_kind(root: Section, expected: str) -> None:
     """One line for a file of the other kind: a requirements file given to analyze, or the reverse."""
     req = root.has("parameters") or root.has("targets")
     fin = root.has("contacts") or root.has("objects") or (isinstance(root.data.get("finger"), dict) and
-                                                          "proximal_length" in root.data["finger"])
+                                                          ("proximal_length" in root.data["finger"] or
+                                                           "lengths" in root.data["finger"]))
     if expected == "finger" and req and not fin:
         raise InputError("FILE", root.source, "is a requirements file ([parameters], [[targets]])",
                          "use synth design on it; analyze, atlas, export and simulate take a finger file")
@@ -250,7 +254,7 @@ def wrong_kind(root: Section, expected: str) -> None:
                          "take a requirements file")
 
 
-def _analysis(root: Section) -> AnalysisInput:
+def _analysis(root: Section) -> FingerFile:
     design = parse_design(root)
     contacts = parse_contacts(root, design)
     bs = root.section("kappa_box", None)
@@ -259,11 +263,7 @@ def _analysis(root: Section) -> AnalysisInput:
         box = parse_box(bs, design)
         tol = bs.number("tolerance", 0.1, 1e-6, 10.0)
         bs.done()
-    ms = root.section("mu_star", None)
-    res = DEFAULT_RESOLUTION
-    if ms is not None:
-        res = ms.integer("resolution", DEFAULT_RESOLUTION, 8, 2000)
-        ms.done()
+    res = _resolution(root.section("mu_star", None))
     palm = parse_palm(root.section("palm", None))
     objects = parse_objects(root, design, palm)
     for o in objects:  # each object adds the contact situation that wraps it
@@ -272,7 +272,16 @@ def _analysis(root: Section) -> AnalysisInput:
     tolerances = parse_tolerances(root.section("tolerances", None), design.transmission.kind,
                                   lambda n: BY_NAME[n].get(design))
     root.done()
-    return AnalysisInput(design, contacts, box, tol, res, objects, palm, tolerances)
+    return FingerFile(design, contacts, box, tol, res, objects, palm, tolerances)
+
+
+def _resolution(ms: Section | None) -> int:
+    """[mu_star] resolution: k2 cells of the grasp-state picture."""
+    if ms is None:
+        return DEFAULT_RESOLUTION
+    res = ms.integer("resolution", DEFAULT_RESOLUTION, 8, 2000)
+    ms.done()
+    return res
 
 
 _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{math.degrees(x):.12g} deg"',
@@ -284,6 +293,8 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
     """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
     cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
     when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and the ``[tolerances]``."""
+    if d.n > 2:
+        return indexed_toml(d, contacts, objects)
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -314,3 +325,162 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
                                           else f'{{ band = {band}, distribution = "{t.distribution}" }}'))
         lines.append("")
     return "\n".join(lines) + cylinder_toml(objects, palm)
+
+
+# -- n phalanges: the indexed format ------------------------------------------------------------------
+def is_indexed(root: Section) -> bool:
+    """Whether a finger file lists its phalanges ([finger] lengths), or has a key like it (a typo the indexed reader
+    then names) and no proximal_length."""
+    f = root.data.get("finger")
+    return isinstance(f, dict) and ("lengths" in f or ("proximal_length" not in f and
+                                                       bool(difflib.get_close_matches("lengths", list(f), n=1))))
+
+
+def parse_indexed_design(root: Section) -> Design:
+    """[finger] lengths, limits; [transmission] pulley_radii or [[transmission.stages]]; [springs]; [actuation]."""
+    f = root.section("finger")
+    L = indexed.quantities(f, "lengths", "length")
+    n = len(L)
+    if n < 2:
+        raise InputError("finger.lengths", f.data["lengths"], f"gives {n} phalanx", "give at least 2 lengths")
+    finger = indexed.finger_of(L, indexed.ranges(f, "limits", "angle", indexed.joints(n), per=indexed.JOINTS))
+    f.done()
+    t = root.section("transmission")
+    kind = t.choice("type", ("tendon", "linkage"))
+    if kind == "tendon":
+        trans = Tendon(radii=tuple(indexed.quantities(t, "pulley_radii", "length", n, per="joint (1..n)")))
+    else:
+        stages = []
+        for s in indexed.stage_sections(t.raw("stages"), n):
+            stages.append(FourBar(s.quantity("crank_length", "length"), s.quantity("coupler_length", "length"),
+                                  s.quantity("output_length", "length"), s.quantity("output_angle", "angle"),
+                                  s.choice("assembly_mode", ("left", "right"))))
+            s.done()
+        trans = Linkage(stages=stages)
+    t.done()
+    sp = root.section("springs", None)
+    spring = Spring()
+    if sp is not None:
+        spring = indexed.spring_of(indexed.quantities(sp, "stiffness", "stiffness", indexed.joints(n), None,
+                                                      indexed.JOINTS),
+                                   indexed.quantities(sp, "neutral_angle", "angle", indexed.joints(n), None,
+                                                      indexed.JOINTS), n, "springs.")
+        sp.done()
+    return Design(finger, trans, spring, parse_actuation(root, L[0]))
+
+
+def _indexed(root: Section) -> FingerFile:
+    design = parse_indexed_design(root)
+    cylinders: list = []
+    contacts = indexed.situations(root, "contacts", design, cylinders)
+    b = root.section("kappa_box", None)
+    box, tol = default_box(design), 0.1
+    if b is not None:
+        box = _indexed_box(b, design, box)
+        tol = b.number("tolerance", 0.1, 1e-6, 10.0)
+        b.done()
+    res = _resolution(root.section("mu_star", None))
+    palm = parse_palm(root.section("palm", None))
+    tols = _indexed_tolerances(root.section("tolerances", None), design)
+    root.done()
+    return FingerFile(design, contacts, box, tol, res, cylinders, palm, tols)
+
+
+def _indexed_box(b: Section, design: Design, paper: Box) -> Box:
+    """[kappa_box] of an n-phalanx file: k (a range per phalanx), theta (per joint 2..n, or n with joint 1 first),
+    points per axis."""
+    n = design.n
+    th = indexed.ranges(b, "theta", "angle", indexed.joints(n), per=indexed.JOINTS)
+    t1 = paper.theta1
+    if th is not None and len(th) == n:
+        t1, th = th[0], th[1:]
+    box = Box(k=tuple(indexed.ranges(b, "k", "length", n, per="phalanx") or paper.k), theta=tuple(th or paper.theta),
+              points=b.integer("points", paper.points, 2, 401), theta1=t1 if design.spring.at_base else None)
+    if any(r is None for r in box.k + box.theta) or (design.spring.at_base and box.theta1 is None):
+        raise InputError("kappa_box", b.data, "has an empty range", "give a [min, max] pair for every axis")
+    for i, (lo, hi) in enumerate(box.k):
+        if lo <= 0 or hi > design.finger.lengths[i] * (1 + 1e-12):
+            raise InputError(f"kappa_box.k[{i}]", [lo, hi], f"must lie on phalanx {i + 1}: 0 < k <= "
+                             f"{units.fmt(design.finger.lengths[i], 'length')}", "narrow the range")
+    return box
+
+
+# [tolerances] keys of an n-phalanx file: a band for every entry, or a list of bands, one per entry
+TOLERANCE_KEYS = {"lengths": "length", "pulley_radii": "length", "spring_stiffness": "stiffness",
+                  **{k: "angle" if k == "output_angle" else "length" for k in STAGE_KEYS}}
+
+
+def _entry_names(design: Design, key: str) -> list[str]:
+    """The parameter names of a [tolerances] key's entries (``lengths[0]``, ``stages[1].crank_length``, …); [] where
+    the design has none (a tendon's stages)."""
+    n, kind = design.n, design.transmission.kind
+    if key in STAGE_KEYS:
+        names = [f"stages[{i}].{key}" for i in range(n - 1)]
+    else:
+        count = {"lengths": n, "pulley_radii": n, "spring_stiffness": n - 1}[key]
+        names = [f"{key}[{i}]" for i in range(count)]
+    return [m for m in names if lookup(m, n, kind) is not None]
+
+
+def _indexed_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
+    """[tolerances] KEY = a band for every entry, or a list of bands, one per entry (KEY: lengths, pulley_radii,
+    spring_stiffness (joints 2..n), crank_length, coupler_length, output_length, output_angle (per stage)); a band
+    as for 2 phalanges ("0.1 mm", "10 %", { band, distribution }); "0" for none."""
+    if s is None:
+        return []
+    out = []
+    for key in list(s.data):
+        where = f"tolerances.{key}"
+        names = _entry_names(design, key) if key in TOLERANCE_KEYS else []
+        if not names:
+            known = [k for k in TOLERANCE_KEYS if _entry_names(design, k)]
+            near = difflib.get_close_matches(key, known, n=1)
+            raise InputError(where, s.data[key], f"is not a toleranced value of this {design.transmission.kind} "
+                             "finger", f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(known))
+        raw = s.raw(key)
+        bands = raw if isinstance(raw, list) else [raw] * len(names)
+        if len(bands) != len(names):
+            raise InputError(where, raw, f"has {len(bands)} bands for {len(names)} values",
+                             f"give one band for all, or {len(names)}, one per entry")
+        for i, (b, name) in enumerate(zip(bands, names)):
+            if b is None or b == "0" or (isinstance(b, str) and not b.strip()):
+                continue  # no tolerance on this entry
+            x = lookup(name, design.n, design.transmission.kind).get(design)
+            out.append(parse_band(b, name, TOLERANCE_KEYS[key], f"{where}[{i}]" if isinstance(raw, list) else where,
+                                  x if x > 0 else None))
+    s.done()
+    return out
+
+
+def indexed_toml(design: Design, contacts=(), objects=()) -> str:
+    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` (:class:`Contact`; a cylinder of ``objects``
+    for the contacts that wrap one), which :func:`load_analysis` reads back into the same design (θ1 written only
+    where a spring at joint 1 needs it)."""
+    def q(kind, xs):
+        return "[" + ", ".join(_FORMAT[kind](x) for x in xs) + "]"
+
+    f, sp, tr = design.finger, design.spring, design.transmission
+    lines = ["[finger]", f"lengths = {q('length', f.lengths)}"]
+    lims = ([f.base_limits] if f.base_limits is not None else []) + list(f.limits)
+    if any(x is not None for x in lims):
+        lines.append("limits = [" + ", ".join("[]" if x is None else q("angle", x) for x in lims) + "]")
+    lines += ["", "[transmission]", f'type = "{tr.kind}"']
+    if tr.kind == "tendon":
+        lines.append(f"pulley_radii = {q('length', tr.radii)}")
+    else:
+        for s in tr.stages:
+            lines += ["", "[[transmission.stages]]", f"crank_length = {_FORMAT['length'](s.a)}",
+                      f"coupler_length = {_FORMAT['length'](s.b)}", f"output_length = {_FORMAT['length'](s.c)}",
+                      f"output_angle = {_FORMAT['angle'](s.psi)}", f'assembly_mode = "{s.mode}"']
+    base = sp.at_base or f.base_limits is not None
+    if any(sp.stiffness) or sp.at_base:
+        ks = ([sp.base_stiffness] if base else []) + list(sp.stiffness)
+        t0 = ([sp.base_neutral_angle] if base else []) + list(sp.neutral_angle)
+        lines += ["", "[springs]", f"stiffness = {q('stiffness', ks)}", f"neutral_angle = {q('angle', t0)}"]
+    lines += ["", "[actuation]", f"torque = {_FORMAT['torque'](design.torque)}"]
+    for c in contacts:
+        lines += ["", "[[contacts]]", f"k = {q('length', c.k)}", f"theta = {q('angle', c.theta if sp.at_base else c.theta[1:])}"]
+    for o in objects:
+        lines += ["", "[[contacts]]", f"diameter = {_FORMAT['length'](o.diameter)}",
+                  f"center = [{_FORMAT['length'](o.x)}, {_FORMAT['length'](o.y)}]"]
+    return "\n".join(lines) + "\n"

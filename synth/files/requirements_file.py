@@ -2,11 +2,15 @@
 from __future__ import annotations
 
 import math
+
+import numpy as np
 from pathlib import Path
 
 from ..model import units
 from ..model.errors import CatalogueError, InputError
+from ..model.design import Design, Spring
 from ..model.finger import Finger, cylinder_contact
+from ..model.transmissions import Tendon
 from ..synthesis.problem import (
     Build,
     ContactTarget,
@@ -18,6 +22,7 @@ from ..synthesis.problem import (
     complete_params,
     parameter_kind,
 )
+from . import indexed
 from .catalogue_spec import parse_spec
 from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm
@@ -33,10 +38,8 @@ def requirements_from(root: Section, base: Path | None) -> Requirements:
     """A requirements file's tables as Requirements; catalogue files are read relative to ``base``, and with
     ``base`` None only the shipped catalogues are allowed (text from a client must not name a server path)."""
     wrong_kind(root, "requirements")
-    if isinstance(root.data.get("parameters"), dict) and "lengths" in root.data["parameters"]:
-        raise InputError("parameters.lengths", root.data["parameters"]["lengths"],
-                         "describes a finger of n phalanges, which this command does not take yet",
-                         "synth design takes it (README \"Fingers of n phalanges\")")
+    if is_indexed_requirements(root):
+        return indexed_requirements_from(root, base)
     with units.lengths_read() as lengths:
         try:
             req = _requirements(root, base)
@@ -253,3 +256,92 @@ def _solver(so: Section | None):
         grid = so.integer("grid", 61, 5, 2001)
         so.done()
     return starts, grid
+
+
+# -- n phalanges: [parameters] lengths = [...] ---------------------------------------------------------
+def is_indexed_requirements(root: Section) -> bool:
+    """Whether a requirements file describes n phalanges ([parameters] lengths)."""
+    p = root.data.get("parameters")
+    return isinstance(p, dict) and "lengths" in p
+
+
+def indexed_requirements_from(root: Section, base=None):
+    """An n-phalanx requirements file's tables ([parameters] lengths = [...]); InputError names any bad field."""
+    from ..synthesis.chain import ChainRequirements
+
+    with units.lengths_read() as lengths:
+        try:
+            t = root.section("transmission")
+            kind = t.choice("type", ("tendon", "linkage"))
+            raw_stages = t.raw("stages", None) if kind == "linkage" else None
+            t.done()
+            p = root.section("parameters")
+            L = indexed.quantities(p, "lengths", "length", per="phalanx")
+            n = len(L)
+            f = root.section("finger", None)
+            limits = None
+            if f is not None:
+                limits = indexed.ranges(f, "limits", "angle", indexed.joints(n), per=indexed.JOINTS)
+                f.done()
+            chain = indexed.finger_of(L, limits)
+            if kind == "tendon":
+                raw = p.raw("pulley_radii")
+                if not isinstance(raw, list) or len(raw) != n:
+                    raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
+                                     'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
+                radii = tuple(parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base)
+                              for i, x in enumerate(raw))
+            else:
+                stages = _stage_specs(raw_stages, n, base)
+            springs = indexed.spring_of(indexed.quantities(p, "spring_stiffness", "stiffness", indexed.joints(n), None, indexed.JOINTS),
+                                  indexed.quantities(p, "spring_neutral_angle", "angle", indexed.joints(n), None, indexed.JOINTS), n,
+                                  "parameters.spring_")
+            torque = p.quantity("actuation_torque", "torque", 1.0)
+            units.check_torque(torque, L[0], "parameters.actuation_torque", p.data.get("actuation_torque"))
+            p.done()
+            if not (any(springs.stiffness) or springs.at_base):
+                springs = None
+            targets = indexed.situations(root, "targets", Design(chain, Tendon(radii=(1.0,) * n), springs or Spring(), torque))
+            fo = root.section("forces", None)
+            fmin = fmax = None
+            if fo is not None:
+                fmin = fo.quantity("min", "force", None)
+                fmax = fo.quantity("max", "force", None)
+                fo.done()
+            ob = root.section("objective", None)
+            if ob is not None:
+                ob.choice("type", ("best_isotropy",), "best_isotropy")
+                ob.done()
+            root.done()
+        except InputError:
+            units.check_scale(lengths)
+            raise
+    units.check_scale(lengths)
+    targets = [(np.array(c.k), np.array(c.theta)) for c in targets]
+    if kind == "linkage":
+        from ..synthesis.chain import CascadeRequirements
+
+        return CascadeRequirements(chain, stages, springs, torque, tuple(targets), fmin, fmax)
+    return ChainRequirements(chain, radii, springs, torque, tuple(targets), fmin, fmax)
+
+
+STAGE_KEYS = (("crank_length", "length"), ("coupler_length", "length"), ("output_length", "length"),
+              ("output_angle", "angle"))
+
+
+def _stage_specs(raw, n: int, base):
+    """[[transmission.stages]] of a requirements file: per stage the (a, b, c, ψ) specs (a value or { min, max,
+    start }) and the assembly mode."""
+    from ..synthesis.problem import Fixed, Free, FromCatalogue
+    from .catalogue_spec import parse_spec
+
+    out = []
+    for i, s in enumerate(indexed.stage_sections(raw, n)):
+        specs = tuple(parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base) for key, kind in STAGE_KEYS)
+        for (key, kind), sp in zip(STAGE_KEYS, specs):
+            if type(sp) not in (Fixed, Free, FromCatalogue) or (kind == "angle" and isinstance(sp, FromCatalogue)):
+                raise InputError(f"transmission.stages[{i}].{key}", s.data[key], "must be a value, { min, max } or, "
+                                 "for a length, { catalogue = ... }", "steps and ties are for 2-phalanx fingers")
+        out.append((specs, s.choice("assembly_mode", ("left", "right"))))
+        s.done()
+    return tuple(out)

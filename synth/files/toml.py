@@ -11,7 +11,7 @@ from ..model import units
 from ..model.errors import InputError
 from . import read_text
 
-_MISSING = object()
+MISSING = object()
 
 
 class Section:
@@ -26,12 +26,12 @@ class Section:
         """Whether the table has `key` (without taking it)."""
         return key in self.data
 
-    def raw(self, key: str, default=_MISSING):
+    def raw(self, key: str, default=MISSING):
         """Take `key` and return its value as written; if it is missing, `default`, or InputError (naming a near key
         not yet taken as the likely typo) when there is no default."""
         self.seen.add(key)
         if key not in self.data:
-            if default is _MISSING:
+            if default is MISSING:
                 typo = difflib.get_close_matches(key, [k for k in self.data if k not in self.seen], n=1)
                 if typo:
                     raise InputError(self._where(typo[0]), self.data[typo[0]], "is not a known key",
@@ -43,7 +43,7 @@ class Section:
     def _where(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
 
-    def quantity(self, key: str, kind: str, default=_MISSING):
+    def quantity(self, key: str, kind: str, default=MISSING):
         """Take `key` as a quantity of unit kind `kind`, parsed to SI (units.parse); a missing key gives `default` as
         it is."""
         v = self.raw(key, default)
@@ -63,7 +63,7 @@ class Section:
             raise InputError(f"{self.path}.{key}", v, f"must be a number from {lo:g} to {hi:g}")
         return float(v)
 
-    def choice(self, key: str, options: tuple[str, ...], default=_MISSING) -> str:
+    def choice(self, key: str, options: tuple[str, ...], default=MISSING) -> str:
         """Take `key` as one of `options` (`default` when missing); InputError for anything else."""
         v = self.raw(key, default)
         if v not in options:
@@ -71,7 +71,7 @@ class Section:
                              f"use one of {', '.join(options)}")
         return v
 
-    def section(self, key: str, default=_MISSING) -> "Section | None":
+    def section(self, key: str, default=MISSING) -> "Section | None":
         """Take `key` as a sub-table Section; None when it is missing and `default` is None."""
         v = self.raw(key, default)
         return None if v is None else Section(v, self._where(key))

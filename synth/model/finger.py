@@ -267,3 +267,67 @@ def cylinder_situation(finger: Finger, cx: float, cy: float, rho: float, field: 
                              f"is {1e3 * ki:.4g} mm from joint {i + 1}, outside 0..{1e3 * finger.lengths[i]:.4g} mm",
                              "move or resize the object so that it touches every phalanx")
     return np.array(k, float), np.array(theta, float)
+
+
+@dataclass(frozen=True, init=False)
+class Contact:
+    """A contact situation: contacts k_1..k_n [m] (k_i from joint i along phalanx i) and joint angles θ_1..θ_n [rad]
+    (θ1 enters the forces only through a spring at joint 1).
+
+    ``Contact(k1, k2, theta2)`` is the paper's (k1, k2, θ2) with θ1 = 0; ``Contact(k=[...], theta=[...])`` any n.
+    """
+
+    k: tuple[float, ...]
+    theta: tuple[float, ...]
+
+    def __init__(self, k1=None, k2=None, theta2=None, *, k=None, theta=None):
+        if k is None:
+            k, theta = (k1, k2), (0.0, theta2)
+        elif k1 is not None or k2 is not None or theta2 is not None:
+            raise TypeError("give either k1, k2, theta2 or k=[...], theta=[...], not both")
+        object.__setattr__(self, "k", tuple(float(x) if isinstance(x, (int, np.floating)) else x for x in k))
+        object.__setattr__(self, "theta", tuple(float(x) if isinstance(x, (int, np.floating)) else x for x in theta))
+
+    @property
+    def n(self) -> int:
+        """Number of phalanges."""
+        return len(self.k)
+
+    @property
+    def k1(self) -> float:
+        """Contact on phalanx 1 from O [m]."""
+        return self.k[0]
+
+    @property
+    def k2(self) -> float:
+        """Contact on phalanx 2 from O1 [m]."""
+        return self.k[1]
+
+    @property
+    def theta1(self) -> float:
+        """θ1 [rad], phalanx 1 in the base frame."""
+        return self.theta[0]
+
+    @property
+    def theta2(self) -> float:
+        """θ2 [rad], joint 2."""
+        return self.theta[1]
+
+    def data(self):
+        """The situation as the solvers' expressions and NLP parameters take it: (k1, k2, θ2) for 2 phalanges, else
+        k_1..k_n, θ_1..θ_n."""
+        return (self.k1, self.k2, self.theta2) if self.n == 2 else self.k + self.theta
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylinder of diameter [m] with centre (x, y) [m] in the base frame (origin O, θ1 = 0): an object the finger
+    wraps, every phalanx tangent to it."""
+
+    diameter: float
+    x: float
+    y: float
+
+    def data(self):
+        """The cylinder's data (x, y, ρ) [m], ρ = diameter/2, as the solvers' expressions and NLP parameters take it."""
+        return (self.x, self.y, self.diameter / 2)

@@ -20,13 +20,12 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Arc, Circle, Patch
 from matplotlib.ticker import MaxNLocator
 
-from ..analysis.chain import held_phalanges
+from ..analysis.analysis import held_phalanges
 from ..analysis.ejection import theta2_samples
 from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane, mu_star_shares
 from ..exports.sketch import finger_sketch
-from ..files.finger_file import Contact
 from ..files.output import atomic
-from ..model.finger import contact_point
+from ..model.finger import Contact, contact_point
 from ..model.parameters import BY_NAME
 from ..model.statics import proximal_moment
 from ..model.units import DISPLAY
@@ -354,10 +353,14 @@ def _contacts_or_default(inp):
 
 
 @styled
-def analysis_plots(inp, out_dir: str | Path, fmt: str = "png", bounds=(None, None)) -> list[Path]:
+def analysis_plots(inp, analysis, out_dir: str | Path, fmt: str = "png", bounds=(None, None)) -> list[Path]:
     """`synth analyze --plot DIR`: the finger at each contact (with its object), f1 and f2 vs θ2 (with the force
-    ``bounds`` [N] of a design's requirements), and the grasp-state plane."""
+    ``bounds`` [N] of a design's requirements), and the grasp-state plane; for n phalanges, the chain at each contact
+    with its forces and the box's loss of contact."""
     d = inp.design
+    if d.n > 2:
+        contacts, box = chain_figures(analysis)
+        return [save(contacts, Path(out_dir) / f"chain_contacts.{fmt}"), save(box, Path(out_dir) / f"chain_box.{fmt}")]
     out = []
     for i, c in enumerate(inp.contacts):
         obj = inp.object_at(c)
@@ -574,7 +577,7 @@ def pareto_figure(r, free: list[str]):
 
 @styled
 def chain_figures(analysis) -> tuple:
-    """An n-phalanx finger (a ChainAnalysis): the chain at each contact with every phalanx force drawn as an arrow
+    """An n-phalanx finger (its Analysis): the chain at each contact with every phalanx force drawn as an arrow
     along its normal (red where it would pull), and the box's loss of contact per phalanx."""
     d = analysis.design
     m = max(1, len(analysis.contacts))
@@ -632,7 +635,7 @@ def draw_chain_box(ax, analysis) -> None:
            color="tab:orange")
     ax.set_xticks(x, [f"phalanx {i}" for i in x])
     ax.set_ylabel("share of the box [%]")
-    ax.set_title(f"box (15), {b.points} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
+    ax.set_title(f"box (15), {b.situations} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
                  f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}", fontsize=9)
     _outside_legend(ax)
     ax.grid(axis="y", alpha=0.3)
@@ -640,7 +643,7 @@ def draw_chain_box(ax, analysis) -> None:
 
 @styled
 def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "") -> Path:
-    """A design-review report of an n-phalanx finger (a ChainAnalysis; A4): the key numbers with what each means,
+    """A design-review report of an n-phalanx finger (its Analysis; A4): the key numbers with what each means,
     the checks met or not, what is not covered for n phalanges; the chain at each contact with its forces; the
     box's loss of contact; the distal pair's grasp-state plane where it is defined."""
     from matplotlib.backends.backend_pdf import PdfPages
@@ -667,7 +670,7 @@ def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), no
             fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
             if analysis.box is not None:
                 draw_chain_box(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="chain_box"), analysis)
-            pair = analysis.distal_pair
+            pair = analysis.stability
             if pair is not None:
                 ax = fig.add_axes([0.1, 0.15, 0.55, 0.33], gid="grasp_state_plane")
                 handles = draw_grasp_state_plane(ax, pair.design)

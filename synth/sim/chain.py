@@ -115,10 +115,10 @@ def chain_fate_model(design: ChainDesign, settings=None, at=None):
     """The fate model (synth.sim.mujoco.fate_model) of the distal pair on the whole chain's MuJoCo model: joints
     1..n−2 without hinges, so phalanges 1..n−2 are a palm fixed at the angles ``at`` (n,) [rad] (default 0); the
     tendon over all n pulleys, pulled with Ta; joint n−1 free of limits (the pair's θ1, as for 2 phalanges)."""
-    from ..analysis.chain import distal_pair_design
+    from ..analysis.analysis import stability_design
     from .mujoco import FateSettings, fate_model
 
-    pair, why = distal_pair_design(design)
+    pair, why = stability_design(design)
     if pair is None:
         raise ValueError(f"no distal pair: {why}")
     mj = _mujoco()

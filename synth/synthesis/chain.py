@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.chain import isotropy_error
+from ..analysis.isotropy import isotropy_error
 from ..model.chain import Chain, ChainDesign, ChainSprings, ChainTendon, contact_jacobian, range_grid, solve_upper
 from ..model.design import Design
 from ..model.errors import InputError

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.chain import isotropy_error
+from ..analysis.isotropy import isotropy_error
 from ..model.chain import ChainDesign, range_grid
 from .robust import DEFAULT_SAMPLES, Band, Probability, Quantity, RobustResult, Sensitivity, _spread, _wilson
 from .tolerance import SEED, Worst, box_corners, box_samples

@@ -19,7 +19,7 @@ from ..analysis.isotropy import isotropic_ratio
 from ..model import units
 from ..model.design import Design, Spring
 from ..model.errors import InputError
-from ..model.finger import Finger, cylinder_contact
+from ..model.finger import Contact, Cylinder, Finger, cylinder_contact
 from ..model.ops import NUMPY
 from ..model.parameters import PARAMETERS
 from ..model.statics import pair_forces, spring_torque
@@ -89,33 +89,8 @@ class FromCatalogue:
 Spec = Fixed | Free | Tie | FromCatalogue
 
 
-@dataclass(frozen=True)
-class ContactTarget:
-    """A contact situation the design must grasp: k1 [m] from O on the proximal phalanx, k2 [m] from O1 on the
-    distal one, distal angle θ2 [rad]."""
-
-    k1: float
-    k2: float
-    theta2: float
-
-    def data(self):
-        """The target's data (k1, k2, θ2) [m, m, rad], as the solvers' expressions and NLP parameters take it."""
-        return (self.k1, self.k2, self.theta2)
-
-
-@dataclass(frozen=True)
-class CylinderTarget:
-    """A cylinder of diameter [m] with centre (x, y) [m] in the base frame (origin O)."""
-
-    diameter: float
-    x: float
-    y: float
-
-    def data(self):
-        """The target's data (x, y, ρ) [m], ρ = diameter/2, as the solvers' expressions and NLP parameters take it."""
-        return (self.x, self.y, self.diameter / 2)
-
-
+ContactTarget = Contact  # a contact situation a requirement set targets
+CylinderTarget = Cylinder  # a cylinder it wraps
 Target = ContactTarget | CylinderTarget
 
 

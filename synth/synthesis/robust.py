@@ -163,7 +163,7 @@ def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict
 
 def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file (a
-    :class:`synth.files.finger_file.AnalysisInput`). ``progress(done, total)``: the samples whose μ* is computed;
+    :class:`synth.files.finger_file.FingerFile`). ``progress(done, total)``: the samples whose μ* is computed;
     ``executor``: where their μ* batches run (e.g. a dask.distributed cluster; default here)."""
     tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()

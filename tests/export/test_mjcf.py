@@ -6,7 +6,8 @@ import pytest
 
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.exports.mjcf import mjcf_string
-from synth.files.finger_file import Contact, load_analysis
+from synth.files.finger_file import load_analysis
+from synth.model.finger import Contact
 from tests.test_cli import ANALYSIS, ROOT
 
 mujoco = pytest.importorskip("mujoco")

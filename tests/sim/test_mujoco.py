@@ -12,8 +12,8 @@ import pytest
 from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.analysis.stability import STABLE, classify
 from synth.exports.mjcf import mjcf_string
-from synth.files.finger_file import Contact, load_analysis
-from synth.model.finger import cylinder_contact
+from synth.files.finger_file import load_analysis
+from synth.model.finger import Contact, cylinder_contact
 from tests.test_cli import ROOT, run
 
 mujoco = pytest.importorskip("mujoco")
