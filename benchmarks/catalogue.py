@@ -18,7 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.problem import ContactTarget, FromCatalogue
+from synth.synthesis.requirements import ContactTarget, FromCatalogue
 from synth.synthesis.solvers import catalogue as cat
 from synth.synthesis.synthesize import synthesize
 

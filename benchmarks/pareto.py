@@ -1,7 +1,7 @@
 """Pareto fronts: our ε-constraint front (`synth pareto`) against pymoo's NSGA-II, same problem.
 
 problems/pareto_tendon.toml, objectives isotropy_error and length. NSGA-II evaluates the same hard
-margins and objectives as the NLPs (synth.synthesis.problem.blocks, vectorised over the population), with a
+margins and objectives as the NLPs (synth.synthesis.blocks.blocks, vectorised over the population), with a
 budget of evaluations stated below; its final non-dominated points are verified like ours. Both
 hypervolumes use our front's reference point.
 
@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from synth.files.requirements_file import load_requirements
+from synth.synthesis.blocks import blocks
 from synth.synthesis.pareto import exact_values, front, hypervolume
-from synth.synthesis.problem import blocks
 from synth.synthesis.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]

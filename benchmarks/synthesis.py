@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.problem import blocks
+from synth.synthesis.blocks import blocks
 from synth.synthesis.solvers.closed_form import linkage_a_equals_b
 from synth.synthesis.solvers.nlp import ipopt
 

@@ -18,7 +18,7 @@ from .model.design import Design, Spring
 from .model.errors import InputError
 from .model.finger import Finger
 from .model.transmissions import Linkage, Tendon
-from .synthesis.problem import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
+from .synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
 from .version import __version__ as __version__
 
 _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_vs_theta2", "sketch", "report_pdf", "design",

@@ -6,16 +6,8 @@ import casadi as ca
 import numpy as np
 
 from synth.model.ops import CASADI
-from synth.synthesis.problem import (
-    DISC_MARGIN,
-    GRID_AT_ONCE,
-    TIP_MARGIN,
-    ContactTarget,
-    Fixed,
-    Free,
-    Requirements,
-    blocks,
-)
+from synth.synthesis.blocks import DISC_MARGIN, GRID_AT_ONCE, TIP_MARGIN, blocks
+from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements
 
 PARAMS = {"proximal_length": Fixed(0.05), "distal_length": Fixed(0.035), "crank_length": Free(0.02, 0.04),
           "coupler_length": Fixed(0.05), "output_length": Fixed(0.01), "output_angle": Free(1.8, 2.4),

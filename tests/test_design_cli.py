@@ -6,7 +6,7 @@ import re
 import pytest
 
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.problem import Fixed
+from synth.synthesis.requirements import Fixed
 from synth.synthesis.synthesize import synthesize
 from tests.test_cli import REQUIREMENTS, ROOT, run
 
@@ -355,7 +355,7 @@ def test_the_most_compact_of_equally_good_tendon_designs(r2, tmp_path):
     the finger free of closing-ejection is equally good: the shortest is max(its lower bound, the targets'
     k2, (α + TIP_MARGIN) l1/(1 − α)), the fingertip condition at θ2 = 0 (problem.TIP_MARGIN). With
     r2 ≥ 3.5 mm the fingertip bound wins (α ≥ 0.35: 32 mm > 25 mm); with r2 free from 2 mm the targets' k2."""
-    from synth.synthesis.problem import TIP_MARGIN
+    from synth.synthesis.blocks import TIP_MARGIN
 
     p = tmp_path / "r.toml"
     text = COMPACT.read_text().replace('{ min = "2 mm", max = "8 mm" }', f'{{ min = "{r2[0]}", max = "{r2[1]}" }}')

@@ -33,9 +33,9 @@ def test_the_n_phalanx_page_example_runs_and_says_what_it_prints():
     code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
     ns = {}
     exec(code, ns)
-    f = ns["finger"].contact_forces(ns["k"], ns["theta"])
+    f = ns["design"].contact_forces(ns["k"], ns["theta"])
     assert np.ptp(f) < 1e-12 * f[0]
     assert f"f1 = f2 = f3 = {f[0]:.4g} N" in text
     a = ns["a"]
-    assert f"{a.box.all_positive:.3g}, {a.distal_pair.mu_star:.1f}" in text
+    assert f"{a.box.all_positive:.3g}, {a.stability.mu_star:.1f}" in text
     assert ", ".join(f"{r:.4g}" for r in ns["radii"]) in text

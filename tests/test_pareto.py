@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from synth.files.requirements_file import load_requirements
+from synth.synthesis.blocks import TIP_MARGIN
 from synth.synthesis.pareto import front, hypervolume, non_dominated
-from synth.synthesis.problem import TIP_MARGIN
 from tests.test_cli import ROOT, run
 
 PARETO = ROOT / "problems/pareto_tendon.toml"

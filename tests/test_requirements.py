@@ -4,7 +4,7 @@ import math
 import pytest
 
 from synth.model.errors import InputError
-from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements, Tie
 from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 

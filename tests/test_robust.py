@@ -341,7 +341,7 @@ def test_tendon_mu_star_from_arrays_equals_the_designs():
     objects). Each value equals μ* of the Design built from the same sample, and a sample that cannot be built
     (a length pushed below zero) is NaN, as on the Design path."""
     from synth.analysis.stability import mu_star_circles_batch
-    from synth.synthesis.problem import Tolerance
+    from synth.synthesis.requirements import Tolerance
 
     inp = load_analysis(ROOT / "problems/fig5_tendon.toml")
     inp = type(inp)(**{**inp.__dict__, "tolerances": [Tolerance("distal_length", 0.002),

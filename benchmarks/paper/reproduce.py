@@ -63,23 +63,24 @@ SOFT_N = 10  # phalanges of the n-phalanx Soft Gripper rows: the seed gives no n
 
 
 def _soft_gripper_rows() -> list[dict]:
-    """Section 2's claims on Hirose's n-phalanx Soft Gripper, with the n-phalanx model (synth.chain).
+    """Section 2's claims on Hirose's n-phalanx Soft Gripper, with the model of n phalanges.
 
     Assumed where the seed gives no numbers: n = 10 equal phalanges, no springs; the exact law r_i ∝ N_i²
     (N_i = n − i + 1, phalanges from joint i to the tip), the integer approximation N² − N + 1 (3:1 at n = 2,
     the reading that reproduces μ* = 0.28)."""
     from scipy.optimize import least_squares
 
-    from synth.analysis.chain import isotropic_radii, isotropy_error
-    from synth.model.chain import Chain, ChainDesign, ChainTendon, contact_jacobian
+    from synth import Design, Finger, Tendon
+    from synth.analysis.isotropy import isotropic_radii, isotropy_error
+    from synth.model.statics import contact_jacobian
 
     n, l = SOFT_N, 1.0
-    chain = Chain((l,) * n)
+    chain = Finger(lengths=(l,) * n)
     N = np.arange(n, 0, -1, dtype=float)
     straight, mid = np.zeros(n), np.full(n, l / 2)
     radii = np.array(isotropic_radii(chain, mid, straight, 1.0))
     quad = float(np.abs(radii - N ** 2 / n ** 2).max())
-    exact = ChainDesign(chain, ChainTendon(tuple(N ** 2)))
+    exact = Design(chain, Tendon(radii=tuple(N ** 2)))
     f = exact.contact_forces(mid, straight)
     # a second computation of the same forces: the moment of each sub-chain about its joint, by hand (θ = 0:
     # the moment arm of f_j about joint i is (j − i + 1/2) l)
@@ -90,7 +91,7 @@ def _soft_gripper_rows() -> list[dict]:
                 check="forces of r ∝ N² by J⁻ᵀTᵀt against the moment arms (j − i + 1/2) l solved by hand",
                 check_ok=bool(np.allclose(f, f_hand * f[0] / f_hand[0], rtol=1e-12)
                               and np.ptp(f) < 1e-12 * f[0]),
-                reason="closed form joint by joint (synth.analysis.chain.isotropic_radii): τ_i = f Σ_{j≥i} J_ji = "
+                reason="closed form joint by joint (synth.analysis.isotropy.isotropic_radii): τ_i = f Σ_{j≥i} J_ji = "
                        "f l N_i²/2")]
     # isotropic only at eq. (1): among straight fingers with one k on every phalanx, only k = l/2; in general not
     ks = np.linspace(0.05, 0.95, 91)
@@ -108,18 +109,19 @@ def _soft_gripper_rows() -> list[dict]:
                         xtol=1e-15, ftol=1e-15, gtol=1e-15)
     g = exact.contact_forces(sol.x[:n], np.r_[0.0, sol.x[n:]])
     other = bool(np.ptp(g) < 1e-9 * abs(g[0]) and g[0] > 0 and np.abs(sol.x[n:]).max() > 0.05)
-    J = contact_jacobian(sol.x[:n], np.r_[0.0, sol.x[n:]], chain.lengths)
+    rows_J = contact_jacobian(list(sol.x[:n]), list(np.r_[0.0, sol.x[n:]]), chain.lengths)
+    J = np.array([[rows_J[i][j] if j <= i else 0.0 for j in range(n)] for i in range(n)])
     rows.append(row("Same: isotropic only at eq. (1)", "one and only one configuration",
                     f"the only straight one with equal k_i: {'yes' if only else 'no'}; another, bent: "
                     f"{'found' if other else 'none found'}", holds=only and not other,
                     check="the bent situation's forces re-solved from J (cond. " f"{np.linalg.cond(J):.0f})",
-                    check_ok=bool(not other or np.ptp(np.linalg.solve(J.T, ChainDesign(
-                        chain, ChainTendon(tuple(N ** 2))).joint_torques(np.r_[0.0, sol.x[n:]]))) < 1e-9 * abs(g[0])),
+                    check_ok=bool(not other or np.ptp(np.linalg.solve(J.T, Design(
+                        chain, Tendon(radii=tuple(N ** 2))).joint_torques(np.r_[0.0, sol.x[n:]]))) < 1e-9 * abs(g[0])),
                     reason=f"among straight fingers with one k on all {n} phalanges only k = l/2 is isotropic; but "
                            f"f = J⁻ᵀTᵀt gives n − 1 = {n - 1} equations in 2n − 1 = {2 * n - 1} unknowns, and a bent "
                            f"isotropic situation exists (max θ_i = {np.degrees(sol.x[n:]).max():.1f}°, "
                            f"f_i = {g[0]:.4g} Ta/l): the claim holds for the straight finger only"))
-    approx = ChainDesign(chain, ChainTendon(tuple(N ** 2 - N + 1)))
+    approx = Design(chain, Tendon(radii=tuple(N ** 2 - N + 1)))
     fa = approx.contact_forces(mid, straight)
     fa = fa / fa[-1]
     alt = bool(np.allclose(fa[-1::-2], [1] + [2] * (len(fa[-1::-2]) - 1), atol=1e-12)
@@ -170,7 +172,8 @@ def _isotropy_rows(fig5, n_box, quick, out) -> list[dict]:
                     check_ok=lo <= ks.negative_force_fraction <= hi))
     full = Box((1e-6, 1.0), (1e-6, 2 / 3), (0.0, math.pi / 2), n_box)
     with np.errstate(all="ignore"):
-        f1b, f2b = box_forces(fig5, full)
+        f = box_forces(fig5, full)[0]
+        f1b, f2b = f[..., 0], f[..., 1]
         band_full = float(np.mean(np.abs(f1b / f2b - 1) <= 0.1))
     rows.append(row("10 % band 0.9 f2 ≤ f1 ≤ 1.1 f2: volume fraction of box (15)", 0.003,
                     ks.tolerance_band_fraction, 0.0005, reason="plotting space assumed = box (15); the paper's 0.3 % does not come out of eq. (2) in any space "

@@ -16,7 +16,6 @@ import dataclasses
 import datetime
 import difflib
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,14 +40,15 @@ from ..model.finger import Contact, Finger
 from ..model.parameters import BY_NAME, PARAMETERS
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
-from ..synthesis.atlas import Axis, sweep
+from ..synthesis.atlas import Atlas, atlas_axes
+from ..synthesis.atlas import atlas as run_atlas
 from ..synthesis.pareto import ParetoFront, front, parse_objectives
-from ..synthesis.problem import CylinderTarget, Requirements, check_sign
+from ..synthesis.requirements import CylinderTarget, Requirements, check_sign
 from ..synthesis.robust import RobustResult
 from ..synthesis.robust import robust as robust_report
 from ..synthesis.synthesize import synthesize
+from ..synthesis.verify import Verification
 from ..version import __version__
-
 
 
 def load(path: str | Path) -> FingerFile | Requirements:
@@ -238,6 +238,7 @@ class DesignResult:
     design: Design | None  #: the design (None when none was found)
     requirements: tuple[RequirementResult, ...]  #: each requirement as verified
     requirements_in: Requirements = field(repr=False, default=None)  #: what was asked
+    verification: Verification | None = field(repr=False, default=None)  #: everything the analysis says of it
     _json: dict = field(repr=False, default=None)
 
     def to_dict(self) -> dict:
@@ -248,24 +249,22 @@ class DesignResult:
         """The design with the targets it was verified at (contacts) and its cylinders and palm."""
         req = self.requirements_in
         cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
-        cs = [Contact(t["k1"], t["k2"], t["theta2"]) for t in self._json["verification"].get("targets", [])
-              if t["on_finger"]]
+        cs = [Contact(k=t.k, theta=t.theta) for t in self.verification.targets if t.on_finger]
         return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
 
     def toml(self) -> str:
         """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
         req = self.requirements_in
-        checked = zip(req.targets, self._json["verification"].get("targets", []))
-        cs = [Contact(v["k1"], v["k2"], v["theta2"]) for t, v in checked
-              if v["on_finger"] and not isinstance(t, CylinderTarget)]  # cylinders bring their own contacts
+        cs = [Contact(k=v.k, theta=v.theta) for t, v in zip(req.targets, self.verification.targets)
+              if v.on_finger and not isinstance(t, CylinderTarget)]  # cylinders bring their own contacts
         return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, CylinderTarget)], req.palm)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
         rows = [head, ""]
         if self.design is not None:
-            rows.append(f"l1 = {1e3 * self.design.l1:.4g} mm, l2 = {1e3 * self.design.l2:.4g} mm, "
-                        f"{self.design.transmission.kind}; max |f1 − f2| = {self.isotropy_error:.4g} N")
+            rows.append("lengths " + ", ".join(f"{1e3 * x:.4g}" for x in self.design.finger.lengths) + " mm, "
+                        f"{self.design.transmission.kind}; isotropy error {self.isotropy_error:.4g} N")
         rows += ["", "| requirement | met | value | bound |", "|---|---|---|---|"]
         rows += [f"| {r.name} | {'yes' if r.met else 'no'} | {'' if r.value is None else f'{r.value:.4g}'} {r.unit} | "
                  f"{r.comparison or ''} {'' if r.required is None else f'{r.required:.4g}'} {r.unit} |"
@@ -290,7 +289,7 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
                  for k, c in ver.requirements.items())
     iso = ver.isotropy_error if math.isfinite(ver.isotropy_error) else None
     return DesignResult(out.success, js["message"], r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
-                        reqs, final, js)
+                        reqs, final, ver, js)
 
 
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
@@ -360,59 +359,14 @@ def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoF
     return front(req, names, points, progress)
 
 
-MAX_ATLAS_POINTS = 1_000_000
-
-
-@dataclass(frozen=True)
-class Atlas:
-    """`synth atlas`: a metric over a sweep of one or two design parameters (the paper's Figs. 7 and 8)."""
-
-    metric: str  #: mu_star, closing_ejection_free, kappa_*, negative_force_fraction, isotropy_error, f1, f2
-    names: tuple[str, ...]  #: the swept parameters, x first
-    x: np.ndarray  #: values of the first (SI, or a plain ratio)
-    y: np.ndarray | None  #: values of the second, or None
-    values: np.ndarray  #: values[i, j] at (x[j], y[i]) (one row for one axis); NaN where it cannot be built
-    wall_time_s: float  #: time of the sweep [s]
-
-    @property
-    def invalid_points(self) -> int:
-        """Points where the design cannot be built (a linkage that closes nowhere): blank."""
-        return int((~np.isfinite(self.values)).sum())
-
-    def to_dict(self) -> dict:
-        """The JSON of `synth atlas --json`, without the paths of the files it writes."""
-        finite = self.values[np.isfinite(self.values)]
-        return {"metric": self.metric, "vary": list(self.names), "shape": list(self.values.shape),
-                "wall_time_s": self.wall_time_s, "min": float(finite.min()) if finite.size else None,
-                "max": float(finite.max()) if finite.size else None, "invalid_points": self.invalid_points}
-
-
 def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, executor=None,
           progress=None) -> Atlas:
-    """Sweep one or two parameters of a finger, e.g. ``vary=["r2/r1=0.05:0.95:91", "l2/l1=0.3:2:86"]`` (the
-    syntax of ``--vary``), and map ``metric``. μ* comes from the circle quadrature unless ``resolution``
-    (k2 cells of the grid) is given. ``executor``: a concurrent.futures executor (default: a process pool)."""
+    """Sweep one or two parameters of a finger, e.g. ``vary=["r2/r1=0.05:0.95:91", "l2/l1=0.3:2:86"]`` or
+    ``"lengths[1]=25mm:35mm:3"`` (the syntax of ``--vary``), and map ``metric``. μ* (2 phalanges) comes from the
+    circle quadrature unless ``resolution`` (k2 cells of the grid) is given. ``executor``: a concurrent.futures
+    executor (default: a process pool)."""
     f = _finger(finger)
-    axes = atlas_axes(vary, resolution)
-    t = time.perf_counter()
-    Z = sweep(f, axes, metric, executor, progress, resolution)
-    return Atlas(metric, tuple(a.name for a in axes), axes[0].values, axes[1].values if len(axes) == 2 else None, Z,
-                 time.perf_counter() - t)
-
-
-def atlas_axes(vary, resolution: int | None = None) -> list[Axis]:
-    """The axes of ``vary`` (the ``--vary`` syntax), checked with ``resolution`` before any work."""
-    axes = [Axis.parse(v) for v in ([vary] if isinstance(vary, str) else vary)]
-    if not 1 <= len(axes) <= 2:
-        raise InputError("--vary", len(axes), "must be given once or twice", "vary one or two parameters")
-    points = math.prod(len(a.values) for a in axes)
-    if points > MAX_ATLAS_POINTS:
-        raise InputError("--vary", " ".join(map(str, vary)), f"asks for {points} designs (at most {MAX_ATLAS_POINTS})",
-                         "use fewer points per axis")
-    if resolution is not None and not (isinstance(resolution, int) and 8 <= resolution <= 2000):
-        raise InputError("--resolution", resolution, "must be a whole number from 8 to 2000",
-                         "e.g. --resolution 100 (k2 cells of the grasp-state grid)")
-    return axes
+    return run_atlas(f, atlas_axes(vary, resolution, f.design), metric, resolution, executor, progress)
 
 
 def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:

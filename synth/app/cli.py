@@ -40,13 +40,8 @@ def _report_path(path: str) -> None:
 
 def _design(args) -> int:
     from ..exports.report import outcome_summary
-    from ..files.chain_file import is_chain_requirements
-    from ..files.requirements_file import load_requirements
-    from ..files.toml import read_toml
-    from .api import design
+    from .api import analysis_plots, design, load_requirements, report_pdf
 
-    if is_chain_requirements(read_toml(args.file)):
-        return _design_chain(args)
     req = load_requirements(args.file)
     d = out_dir(args.out, "--out") if args.out is not None else None
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
@@ -54,12 +49,9 @@ def _design(args) -> int:
         _report_path(args.report)
     result = design(req, executor=_dask_executor(args.scheduler) if args.scheduler else None)
     res = result.to_dict()
-    if result.design is not None and (plot_dir is not None or args.report is not None):
-        from ..plots.figures import analysis_plots
-        from .api import report_pdf
-
+    if result.design is not None:
         if plot_dir is not None:
-            res["plots"] = [str(p) for p in analysis_plots(result.finger_file(), plot_dir, args.format,
+            res["plots"] = [str(p) for p in analysis_plots(result, plot_dir, args.format,
                                                            (req.force_min, req.force_max))]
         if args.report is not None:
             res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: the design found"))
@@ -99,53 +91,6 @@ def _export(args) -> int:
         print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)
     print(f"wrote {path}", file=sys.stderr)
     return 0
-
-
-def _design_chain(args) -> int:
-    from ..exports.report import chain_design_summary
-    from ..files.chain_file import load_chain_requirements
-    from ..synthesis.chain import CascadeRequirements, synthesize_cascade, synthesize_chain
-
-    for flag in ("plot", "scheduler"):
-        if getattr(args, flag, None) is not None:
-            raise InputError(f"--{flag}", getattr(args, flag), "is not available yet for a finger of n phalanges",
-                             "run synth design FILE or --json (README \"Fingers of n phalanges\")")
-    if args.report is not None:
-        _report_path(args.report)
-    d = out_dir(args.out, "--out") if args.out is not None else None
-    req = load_chain_requirements(args.file)
-    out = synthesize_cascade(req) if isinstance(req, CascadeRequirements) else synthesize_chain(req)
-    js = out.to_dict()
-    if args.report is not None and out.design is not None:
-        from ..analysis.chain import analyze_chain
-
-        a = analyze_chain(out.design, req.targets)
-        checks = [(k, c.met, f"{c.value:.4g}", f"{c.comparison} {c.bound:g}") for k, c in out.checks.items()]
-        js["report"] = _chain_report(a, a.to_dict(), f"{Path(args.file).name}: the design found", args.report,
-                                     checks, "meets every requirement" if out.success else f"FAILS: {out.message}")
-    bad = []
-    if args.simulate and out.design is not None:  # MuJoCo at every target, as synth simulate on design.toml
-        from ..sim.chain import chain_simulate
-
-        sims = chain_simulate(out.design, req.targets)
-        js["simulation"] = {"contacts": [r.to_dict() for r in sims], "agrees": all(r.agrees for r in sims)}
-        bad = [f"target {i}: MuJoCo {list(r.forces_sim)} N against the model's {list(r.forces)} N"
-               for i, r in enumerate(sims) if not r.agrees]
-    if d is not None:
-        from ..files.chain_file import chain_toml
-
-        write_text(d / "design.json", dumps(js))
-        if out.success:  # the design as an n-phalanx finger file, its targets as contacts
-            write_text(d / "design.toml", chain_toml(out.design, req.targets))
-        else:
-            (d / "design.toml").unlink(missing_ok=True)
-    print(dumps(js) if args.json else chain_design_summary(js))
-    if not out.success:
-        print(f"synth: {out.message}", file=sys.stderr)
-        return 1
-    for m in bad:
-        print(f"synth: simulation contradicts the design: {m}", file=sys.stderr)
-    return 1 if bad else 0
 
 
 def _chain_input(path):
@@ -307,42 +252,20 @@ def _dask_executor(address: str):
                          "start the scheduler or check the address") from None
 
 
-def _write_atlas(out, names, values, Z, metric: str) -> None:
-    """atlas.npz (the grid, axes and validity) and atlas.csv (one row per point), each written atomically."""
-    import numpy as np
-
-    grid = {"metric": metric, "x_name": names[0], "x": values[0], "values": Z, "valid": np.isfinite(Z)}
-    grid |= {"y_name": names[1], "y": values[1]} if len(names) == 2 else {}
-    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
-    from ..model.units import SI
-    from ..synthesis.atlas import VARY
-
-    unit = {"isotropy_error": "N", "f1": "N", "f2": "N"}.get(metric, "")
-    head = [f"{n} [{SI[VARY[n]]}]" if VARY.get(n, "ratio") != "ratio" else f"{n} [ratio]" for n in names]
-    lines = [",".join(head + [f"{metric} [{unit or '1'}]"])]  # SI units; [1] a plain number
-    for i, row in enumerate(Z):
-        for j, z in enumerate(row):
-            ys = [f"{values[1][i]:.10g}"] if len(names) == 2 else []
-            lines.append(",".join([f"{values[0][j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
-    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
-
-
 def _atlas(args) -> int:
-    from ..files.finger_file import load_analysis
+    from ..files.output import write_atlas
     from ..plots.figures import contour_figure, line_figure, save
-    from ..synthesis.atlas import VARY, current_value
-    from .api import atlas, atlas_axes
+    from ..synthesis.atlas import atlas_axes
+    from .api import atlas, load_finger
 
-    inp = load_analysis(args.file)
-    atlas_axes(args.vary, args.resolution)  # bad input is refused before the output directory is made
+    inp = load_finger(args.file)
+    atlas_axes(args.vary, args.resolution, inp.design)  # bad input is refused before the output directory is made
     out = out_dir(args.out, "--out")
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     with _progress(args, None, "design") as bar:  # the total comes with the first update
         res = atlas(inp, args.vary, args.metric, args.resolution, executor, bar)
-    axes_values = [res.x] + ([res.y] if res.y is not None else [])
-    _write_atlas(out, res.names, axes_values, res.values, res.metric)
-    mark = tuple(current_value(inp.design, n) for n in res.names)
-    kinds = [VARY[n] for n in res.names]
+    grid, csv = write_atlas(out, res)
+    mark, kinds = res.current, res.kinds
     title = Path(args.file).name
     if res.y is not None:
         fig = contour_figure(res.x, res.y, res.values, res.names[0], res.names[1], title,
@@ -352,11 +275,12 @@ def _atlas(args) -> int:
         fig = line_figure(res.x, res.values[0], res.names[0], res.metric, title,
                           mark=mark[0] if math.isfinite(mark[0]) else None, xkind=kinds[0])
     plot = save(fig, out / f"atlas.{args.format}")
-    summary = res.to_dict() | {"grid": str(out / "atlas.npz"), "csv": str(out / "atlas.csv"), "plot": str(plot)}
+    summary = res.to_dict() | {"grid": str(grid), "csv": str(csv), "plot": str(plot)}
     if args.json:
         print(dumps(summary))
     else:
-        unit = " N" if res.metric in ("isotropy_error", "f1", "f2") else ""
+        unit = f" {res.unit}" if res.unit else ""
+        axes_values = [res.x] + ([res.y] if res.y is not None else [])
         span = "no point" if summary["min"] is None else f"{summary['min']:.4g}{unit} .. {summary['max']:.4g}{unit}"
         print(f"{res.metric} over {' x '.join(f'{n} ({len(v)})' for n, v in zip(res.names, axes_values))}: "
               f"{span} in {res.wall_time_s:.1f} s; {res.invalid_points} points could not be built")
@@ -366,24 +290,16 @@ def _atlas(args) -> int:
 
 def _robust(args) -> int:
     from ..exports.report import robust_summary
-    from .api import robust
+    from .api import load_finger, robust
 
-    chain = _chain_input(args.file)
-    if chain is not None and not chain.tolerances:
-        raise InputError("tolerances", None, "the file has no [tolerances] table to sample",
-                         'add one, e.g. [tolerances] lengths = "0.1 mm" (README "Fingers of n phalanges")')
-    if chain is not None and args.scheduler:
-        raise InputError("--scheduler", args.scheduler, "is not available yet for a finger of n phalanges",
-                         "drop it: the samples of n phalanges are fast (no mu*)")
+    f = load_finger(args.file)
+    if f.design.n > 2 and args.scheduler:
+        raise InputError("--scheduler", args.scheduler, f"computes mu* batches, and mu* is not defined for "
+                         f"{f.design.n} phalanges", "drop it: the samples of n phalanges are fast (no mu*)")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     executor = _dask_executor(args.scheduler) if args.scheduler else None
     with _progress(args, args.samples, "sample") as bar:
-        if chain is not None:
-            from ..synthesis.chain_robust import chain_robust
-
-            res = chain_robust(chain.design, chain.contacts, chain.tolerances, args.samples, args.seed, bar)
-        else:
-            res = robust(args.file, args.samples, args.seed, bar, executor)
+        res = robust(f, args.samples, args.seed, bar, executor)
     report = res.to_dict()
     if plot_dir is not None:
         from ..plots.figures import robust_figures, save

@@ -6,7 +6,7 @@ import math
 from ..analysis.analysis import held_phalanges
 from ..analysis.interference import LINK_NAMES
 from ..model.errors import SynthError
-from ..model.parameters import BY_NAME, design_dict
+from ..model.parameters import BY_NAME, design_dict, lookup
 from ..model.units import SI, fmt, quantity
 from ..sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
 
@@ -27,9 +27,8 @@ def _spring_line(d: dict) -> str:
     return spring + f"Ta = {fmt(d['actuation_torque'], 'torque')}"
 
 
-def chain_summary(r: dict) -> str:
-    """Text of `synth analyze` for a finger of n phalanges, from its JSON."""
-    d = r["design"]
+def chain_design_lines(d: dict) -> list[str]:
+    """The lines of an n-phalanx design (its JSON): lengths and limits, transmission, springs."""
     n = d["phalanges"]
     L = [f"finger   {n} phalanges, l = " + ", ".join(fmt(x, "length") for x in d["lengths"])
          + ("" if d["limits"] is None else "; joints 2..n within " + ", ".join(
@@ -50,6 +49,15 @@ def chain_summary(r: dict) -> str:
     if j1["spring_stiffness"] > 0:
         L.append(f"joint 1  spring ks = {fmt(j1['spring_stiffness'], 'stiffness')}, neutral "
                  f"{fmt(j1['spring_neutral_angle'], 'angle')} (theta1 enters the forces)")
+    return L
+
+
+def chain_summary(r: dict) -> str:
+    """Text of `synth analyze` for a finger of n phalanges, from its JSON."""
+    d = r["design"]
+    n = d["phalanges"]
+    j1 = d["joint1"]
+    L = chain_design_lines(d)
     L.append(f"actuation torque {fmt(d['actuation_torque'], 'torque')}")
     for i, c in enumerate(r["contacts"]):
         L.append("")
@@ -65,8 +73,9 @@ def chain_summary(r: dict) -> str:
     if b is not None:
         L.append("")
         L.append(f"box (15) for {n} phalanges, {b['points']} situations: every force > 0 on "
-                 f"{100 * b['all_positive']:.1f} %; kappa max {b['kappa_max']:.4g}, min {b['kappa_min']:.4g}, "
-                 f"mean {b['kappa_mean']:.4g}"
+                 f"{100 * b['all_positive']:.1f} %; "
+                 + ("no situation has every force > 0, so no kappa" if b["kappa_mean"] is None else
+                    f"kappa max {b['kappa_max']:.4g}, min {b['kappa_min']:.4g}, mean {b['kappa_mean']:.4g}")
                  + ("" if b["closes"] == 1 else f" (of the {100 * b['closes']:.1f} % where every four-bar stage closes)"))
         L.append("  force <= 0 on " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
                                                  for j, x in enumerate(b["loses_contact"])))
@@ -140,38 +149,6 @@ def chain_checks(r: dict) -> list[tuple[str, bool, str, str]]:
         out.append(("distal pair opening-ejection prevented", p["opening_ejection_prevented_by_limit"],
                     "-" if p["theta_limits"] is None else fmt(p["theta_limits"][0], "angle"), f"theta{n}_min >= 0"))
     return out
-
-
-def chain_design_summary(r: dict) -> str:
-    """Text of `synth design` for a finger of n phalanges, from its JSON."""
-    L = [f"{'found' if r['success'] else 'NOT FOUND'}: {r['solver']}, status {r['status']}, {r['wall_time_s']:.3f} s"]
-    if r["message"]:
-        L.append(r["message"])
-    d = r["design"]
-    if d is None:
-        return "\n".join(L)
-    if d["transmission"] == "tendon":
-        L.append("pulley radii " + ", ".join(fmt(x, "length") for x in d["pulley_radii"])
-                 + (" (" + ", ".join(f"{k} {v}" for k, v in r["parts"].items()) + ")" if r["parts"] else ""))
-    else:
-        for i, s in enumerate(d["stages"]):
-            L.append(f"stage {i + 1} (joint {i + 2}): a {fmt(s['crank_length'], 'length')}, b "
-                     f"{fmt(s['coupler_length'], 'length')}, c {fmt(s['output_length'], 'length')}, psi "
-                     f"{fmt(s['output_angle'], 'angle')}, {s['assembly_mode']}")
-        if r["parts"]:
-            L.append("parts   " + ", ".join(f"{k.removeprefix('transmission.')} {v}" for k, v in r["parts"].items()))
-    v = r["verification"]
-    for i, f in enumerate(v["forces"]):
-        L.append(f"target {i}: " + ", ".join(f"f{j + 1} = {x:.4g} N" for j, x in enumerate(f)))
-    L.append(f"isotropy error (worst target) {v['isotropy_error']:.4g} N")
-    for k, c in v["requirements"].items():
-        L.append(f"  {'met ' if c['met'] else 'FAIL'} {k}: {c['value']:.6g} {c['comparison']} {c['bound']:g}")
-    for b in r.get("active_bounds", []):
-        L.append(f"  at its {b['bound']}: {b['parameter']} = {fmt(b['value'], b['kind'])}; the optimum would go "
-                 "further: widen the bound if the part allows")
-    if "simulation" in r:
-        L.append(chain_simulation_summary(r["simulation"], "MuJoCo at target"))
-    return "\n".join(L)
 
 
 def chain_simulation_summary(r: dict, label: str = "contact") -> str:
@@ -452,7 +429,9 @@ def outcome_summary(res: dict, sim=None) -> str:
     L = [("DESIGN MEETS EVERY HARD REQUIREMENT" + ("; f1 = f2 is NOT met exactly (see isotropy below)"
                                                   if inexact else "") if res["success"] else "NO DESIGN: " + res["message"])]
     d = res["design"]
-    if d is not None:
+    if d is not None and "phalanges" in d:
+        L += chain_design_lines(d) + [f"actuation torque {fmt(d['actuation_torque'], 'torque')}"]
+    elif d is not None:
         L.append(f"l1 = {fmt(d['proximal_length'], 'length')}, l2 = {fmt(d['distal_length'], 'length')}")
         L.append(_transmission_line(d))
         L.append(_spring_line(d))
@@ -465,12 +444,21 @@ def outcome_summary(res: dict, sim=None) -> str:
     if "targets" in v:
         L.append("verified by the analysis core:")
         for i, t in enumerate(v["targets"]):
-            L.append(f"  target {i}: k1 = {fmt(t['k1'], 'length')}, k2 = {fmt(t['k2'], 'length')}, "
-                     f"theta2 = {fmt(t['theta2'], 'angle')}: f1 = {t['f1']:.5g} N, f2 = {t['f2']:.5g} N")
+            if "forces" in t:
+                L.append(f"  target {i}: k = " + ", ".join(fmt(x, "length") for x in t["k"]) + "; theta = "
+                         + ", ".join(fmt(x, "angle") for x in t["theta"][1:]) + ": "
+                         + ", ".join(f"f{j + 1} = {x:.5g} N" for j, x in enumerate(t["forces"])))
+            else:
+                L.append(f"  target {i}: k1 = {fmt(t['k1'], 'length')}, k2 = {fmt(t['k2'], 'length')}, "
+                         f"theta2 = {fmt(t['theta2'], 'angle')}: f1 = {t['f1']:.5g} N, f2 = {t['f2']:.5g} N")
         mu = v["mu_star"]
-        L.append(f"  max |f1 - f2| = {v['isotropy_error']:.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
-                 f"closing-ejection free: {'yes' if v['closing_ejection_free'] else 'no'}; "
-                 f"worst constraint violation {v['max_violation']:.2g}")
+        if d is not None and "phalanges" in d:
+            L.append(f"  isotropy error (worst target, max f - min f) = {v['isotropy_error']:.3g} N; "
+                     f"worst constraint violation {v['max_violation']:.2g}")
+        else:
+            L.append(f"  max |f1 - f2| = {v['isotropy_error']:.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
+                     f"closing-ejection free: {'yes' if v['closing_ejection_free'] else 'no'}; "
+                     f"worst constraint violation {v['max_violation']:.2g}")
     if inexact:
         L.append("isotropy: " + iso["reason"])
         L.append("          chosen: " + iso["fallback"])
@@ -624,8 +612,8 @@ def pareto_summary(r, free: list[str]) -> str:
     L.append("  " + "".join(f"{h:>24s}" for h in head))
     for i, p in enumerate(r.points):
         cells = [quantity(p.objectives[o.name], o.unit) for o in r.objectives]
-        par = p.parameters
-        cells += [f"{par[f]:.4g}" if BY_NAME[f].kind == "ratio" else fmt(par[f], BY_NAME[f].kind) for f in free]
+        kinds = [lookup(f, p.design.n, p.design.transmission.kind).kind for f in free]
+        cells += [f"{p.value(f):.4g}" if k == "ratio" else fmt(p.value(f), k) for f, k in zip(free, kinds)]
         L.append(("* " if i == r.knee else "  ") + "".join(f"{c:>24s}" for c in cells))
     unit = {o.name: o.unit for o in r.objectives}
     ref = ", ".join(f"{k} {quantity(v, unit[k])}" for k, v in r.reference.items())

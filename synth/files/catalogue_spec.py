@@ -9,7 +9,7 @@ import numpy as np
 
 from ..model import units
 from ..model.errors import CatalogueError, InputError
-from ..synthesis.problem import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
+from ..synthesis.requirements import Fixed, Free, FromCatalogue, Tie, check_bounds, check_sign
 from . import catalogues
 from .toml import Section
 

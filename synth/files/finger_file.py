@@ -24,7 +24,7 @@ from ..model.finger import Contact, Cylinder, Finger, cylinder_contact, cylinder
 from ..model.parameters import BY_NAME, PARAMETERS, STAGE_KEYS, lookup
 from ..model.transmissions import FourBar, Linkage, Tendon
 from ..model.transmissions.linkage import describe_arcs
-from ..synthesis.problem import Tolerance
+from ..synthesis.requirements import Tolerance
 from . import indexed
 from .objects import cylinder_toml, parse_cylinder, parse_palm
 from .toml import Section, read_toml
@@ -332,8 +332,14 @@ def is_indexed(root: Section) -> bool:
     """Whether a finger file lists its phalanges ([finger] lengths), or has a key like it (a typo the indexed reader
     then names) and no proximal_length."""
     f = root.data.get("finger")
-    return isinstance(f, dict) and ("lengths" in f or ("proximal_length" not in f and
-                                                       bool(difflib.get_close_matches("lengths", list(f), n=1))))
+    if not isinstance(f, dict):
+        return False
+    if "lengths" in f:
+        return True
+    pair = ("proximal_length", "distal_length", "theta2_min", "theta2_max")
+    if any(difflib.get_close_matches(k, pair, n=1, cutoff=0.8) for k in f):  # the paper's names, or a typo of one
+        return False
+    return bool(difflib.get_close_matches("lengths", list(f), n=1))
 
 
 def parse_indexed_design(root: Section) -> Design:

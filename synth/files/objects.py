@@ -11,7 +11,7 @@ import math
 
 from ..model import units
 from ..model.errors import InputError
-from ..synthesis.problem import CylinderTarget
+from ..synthesis.requirements import CylinderTarget
 from .toml import Section
 
 

@@ -89,3 +89,25 @@ def finite(obj):
 def dumps(obj) -> str:
     """JSON text of a result, with NaN and infinity as null."""
     return json.dumps(finite(obj), indent=2, allow_nan=False)
+
+
+def write_atlas(out: Path, atlas) -> list[Path]:
+    """A :class:`synth.synthesis.atlas.Atlas` as ``out``/atlas.npz (the grid, axes and validity) and atlas.csv (one
+    row per point, SI units), each written atomically; the paths written."""
+    import numpy as np
+
+    from ..model.units import SI
+
+    names, values = atlas.names, [atlas.x] + ([atlas.y] if atlas.y is not None else [])
+    Z = atlas.values
+    grid = {"metric": atlas.metric, "x_name": names[0], "x": values[0], "values": Z, "valid": np.isfinite(Z)}
+    grid |= {"y_name": names[1], "y": values[1]} if len(names) == 2 else {}
+    atomic(out / "atlas.npz", lambda tmp: np.savez(tmp, **grid))
+    head = [f"{n} [{SI[k]}]" if k != "ratio" else f"{n} [ratio]" for n, k in zip(names, atlas.kinds)]
+    lines = [",".join(head + [f"{atlas.metric} [{atlas.unit or '1'}]"])]  # SI units; [1] a plain number
+    for i, row in enumerate(Z):
+        for j, z in enumerate(row):
+            ys = [f"{values[1][i]:.10g}"] if len(names) == 2 else []
+            lines.append(",".join([f"{values[0][j]:.10g}"] + ys + ["" if not np.isfinite(z) else f"{z:.10g}"]))
+    write_text(out / "atlas.csv", "\n".join(lines) + "\n")
+    return [out / "atlas.npz", out / "atlas.csv"]

@@ -2,16 +2,15 @@
 from __future__ import annotations
 
 import math
-
-import numpy as np
 from pathlib import Path
 
 from ..model import units
+from ..model.design import Design
 from ..model.errors import CatalogueError, InputError
-from ..model.design import Design, Spring
 from ..model.finger import Finger, cylinder_contact
+from ..model.parameters import STAGE_KEYS
 from ..model.transmissions import Tendon
-from ..synthesis.problem import (
+from ..synthesis.requirements import (
     Build,
     ContactTarget,
     Fixed,
@@ -265,83 +264,109 @@ def is_indexed_requirements(root: Section) -> bool:
     return isinstance(p, dict) and "lengths" in p
 
 
-def indexed_requirements_from(root: Section, base=None):
-    """An n-phalanx requirements file's tables ([parameters] lengths = [...]); InputError names any bad field."""
-    from ..synthesis.chain import ChainRequirements
-
+def indexed_requirements_from(root: Section, base=None) -> Requirements:
+    """An n-phalanx requirements file's tables ([parameters] lengths = [...], pulley_radii = [...] or
+    [[transmission.stages]], springs, actuation_torque; [finger] limits; [[targets]] k and theta, or cylinders;
+    [forces]; [objective]) as the one Requirements; InputError names any bad field."""
     with units.lengths_read() as lengths:
         try:
-            t = root.section("transmission")
-            kind = t.choice("type", ("tendon", "linkage"))
-            raw_stages = t.raw("stages", None) if kind == "linkage" else None
-            t.done()
-            p = root.section("parameters")
-            L = indexed.quantities(p, "lengths", "length", per="phalanx")
-            n = len(L)
-            f = root.section("finger", None)
-            limits = None
-            if f is not None:
-                limits = indexed.ranges(f, "limits", "angle", indexed.joints(n), per=indexed.JOINTS)
-                f.done()
-            chain = indexed.finger_of(L, limits)
-            if kind == "tendon":
-                raw = p.raw("pulley_radii")
-                if not isinstance(raw, list) or len(raw) != n:
-                    raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
-                                     'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
-                radii = tuple(parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base)
-                              for i, x in enumerate(raw))
-            else:
-                stages = _stage_specs(raw_stages, n, base)
-            springs = indexed.spring_of(indexed.quantities(p, "spring_stiffness", "stiffness", indexed.joints(n), None, indexed.JOINTS),
-                                  indexed.quantities(p, "spring_neutral_angle", "angle", indexed.joints(n), None, indexed.JOINTS), n,
-                                  "parameters.spring_")
-            torque = p.quantity("actuation_torque", "torque", 1.0)
-            units.check_torque(torque, L[0], "parameters.actuation_torque", p.data.get("actuation_torque"))
-            p.done()
-            if not (any(springs.stiffness) or springs.at_base):
-                springs = None
-            targets = indexed.situations(root, "targets", Design(chain, Tendon(radii=(1.0,) * n), springs or Spring(), torque))
-            fo = root.section("forces", None)
-            fmin = fmax = None
-            if fo is not None:
-                fmin = fo.quantity("min", "force", None)
-                fmax = fo.quantity("max", "force", None)
-                fo.done()
-            ob = root.section("objective", None)
-            if ob is not None:
-                ob.choice("type", ("best_isotropy",), "best_isotropy")
-                ob.done()
-            root.done()
+            req = _indexed_requirements(root, base)
         except InputError:
             units.check_scale(lengths)
             raise
     units.check_scale(lengths)
-    targets = [(np.array(c.k), np.array(c.theta)) for c in targets]
-    if kind == "linkage":
-        from ..synthesis.chain import CascadeRequirements
-
-        return CascadeRequirements(chain, stages, springs, torque, tuple(targets), fmin, fmax)
-    return ChainRequirements(chain, radii, springs, torque, tuple(targets), fmin, fmax)
+    return req
 
 
-STAGE_KEYS = (("crank_length", "length"), ("coupler_length", "length"), ("output_length", "length"),
-              ("output_angle", "angle"))
+def _indexed_requirements(root: Section, base) -> Requirements:
+    t = root.section("transmission")
+    kind = t.choice("type", ("tendon", "linkage"))
+    raw_stages = t.raw("stages", None) if kind == "linkage" else None
+    t.done()
+    p = root.section("parameters")
+    raw_L = p.raw("lengths")
+    if not isinstance(raw_L, list):
+        raise InputError("parameters.lengths", raw_L, "must be a list", 'write it as ["45 mm", "30 mm", ...]')
+    n = len(raw_L)
+    if n < 2:
+        raise InputError("parameters.lengths", raw_L, f"gives {n} phalanx", "give at least 2 lengths")
+    params = {f"lengths[{i}]": parse_spec(x, "length", f"parameters.lengths[{i}]", base) for i, x in enumerate(raw_L)}
+    f = root.section("finger", None)
+    limits = None
+    if f is not None:
+        limits = indexed.ranges(f, "limits", "angle", indexed.joints(n), per=indexed.JOINTS)
+        f.done()
+    base_limits = limits[0] if limits is not None and len(limits) == n else None
+    joint_limits = None if limits is None else tuple(limits[-(n - 1):])
+    modes = "left"
+    if kind == "tendon":
+        raw = p.raw("pulley_radii")
+        if not isinstance(raw, list) or len(raw) != n:
+            raise InputError("parameters.pulley_radii", raw, f"must be a list of {n} radius specs",
+                             'one per joint, r1 fixed: ["12 mm", { min = "1 mm", max = "12 mm" }, ...]')
+        params |= {f"pulley_radii[{i}]": parse_spec(x, "length", f"parameters.pulley_radii[{i}]", base)
+                   for i, x in enumerate(raw)}
+    else:
+        stages, modes = _stage_specs(raw_stages, n, base)
+        params |= stages
+    spring = indexed.spring_of(indexed.quantities(p, "spring_stiffness", "stiffness", indexed.joints(n), None,
+                                                  indexed.JOINTS),
+                               indexed.quantities(p, "spring_neutral_angle", "angle", indexed.joints(n), None,
+                                                  indexed.JOINTS), n, "parameters.spring_")
+    params |= {f"spring_stiffness[{j}]": Fixed(k) for j, k in enumerate(spring.stiffness)}
+    params |= {f"spring_neutral_angle[{j}]": Fixed(x) for j, x in enumerate(spring.neutral_angle)}
+    params |= {"joint1.spring_stiffness": Fixed(spring.base_stiffness),
+               "joint1.spring_neutral_angle": Fixed(spring.base_neutral_angle)}
+    torque = p.quantity("actuation_torque", "torque", 1.0)
+    params["actuation_torque"] = Fixed(torque)
+    first = params["lengths[0]"]
+    units.check_torque(torque, first.value if isinstance(first, Fixed) else first.hi, "parameters.actuation_torque",
+                       p.data.get("actuation_torque"))
+    p.done()
+    targets = _indexed_targets(root, params, kind, n, joint_limits, base_limits, spring, torque)
+    fmin, fmax = _forces(root.section("forces", None))
+    ob = root.section("objective", None)
+    obj = "best_isotropy"
+    if ob is not None:
+        obj = ob.choice("type", ("best_isotropy", "isotropy"), "best_isotropy")
+        ob.done()
+    root.done()
+    return Requirements(kind, params, tuple(targets), assembly_mode=modes, force_min=fmin, force_max=fmax,
+                        objective=obj, limits=joint_limits, base_limits=base_limits)
 
 
-def _stage_specs(raw, n: int, base):
-    """[[transmission.stages]] of a requirements file: per stage the (a, b, c, ψ) specs (a value or { min, max,
-    start }) and the assembly mode."""
-    from ..synthesis.problem import Fixed, Free, FromCatalogue
-    from .catalogue_spec import parse_spec
-
+def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, base_limits, spring, torque) -> list:
+    """[[targets]] of an n-phalanx file: contact situations (k, theta) checked on a finger of the fixed (or largest)
+    lengths, or cylinders (diameter, center), kept as cylinders (their wrap follows the lengths)."""
+    L = [s.value if isinstance(s, Fixed) else s.hi for s in (params[f"lengths[{i}]"] for i in range(n))]
+    finger = indexed.finger_of(L, None if limits is None else ([base_limits] if base_limits else []) + list(limits))
+    probe = Design(finger, Tendon(radii=(1.0,) * n), spring, torque)  # where the situations must lie
+    items = root.raw("targets", [])
+    if not isinstance(items, list):
+        raise InputError("targets", items, "must be a list of tables", "write each as [[targets]]")
     out = []
+    for i, item in enumerate(items):
+        s = Section(item, f"targets[{i}]")
+        if s.has("diameter"):
+            out.append(parse_cylinder(s, f"targets[{i}]", None))
+            continue
+        one = Section({"targets": [item]}, "")
+        out += indexed.situations(one, "targets", probe)
+    return out
+
+
+def _stage_specs(raw, n: int, base) -> tuple[dict, tuple[str, ...]]:
+    """[[transmission.stages]] of a requirements file: each stage's specs (a value, { min, max, start } or, for a
+    length, { catalogue = ... }) by parameter name, and the assembly modes."""
+    out, modes = {}, []
     for i, s in enumerate(indexed.stage_sections(raw, n)):
-        specs = tuple(parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base) for key, kind in STAGE_KEYS)
-        for (key, kind), sp in zip(STAGE_KEYS, specs):
+        for key in STAGE_KEYS:
+            kind = "angle" if key == "output_angle" else "length"
+            sp = parse_spec(s.raw(key), kind, f"transmission.stages[{i}].{key}", base)
             if type(sp) not in (Fixed, Free, FromCatalogue) or (kind == "angle" and isinstance(sp, FromCatalogue)):
                 raise InputError(f"transmission.stages[{i}].{key}", s.data[key], "must be a value, { min, max } or, "
                                  "for a length, { catalogue = ... }", "steps and ties are for 2-phalanx fingers")
-        out.append((specs, s.choice("assembly_mode", ("left", "right"))))
+            out[f"stages[{i}].{key}"] = sp
+        modes.append(s.choice("assembly_mode", ("left", "right")))
         s.done()
-    return tuple(out)
+    return out, tuple(modes)

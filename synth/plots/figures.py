@@ -26,7 +26,7 @@ from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_pl
 from ..exports.sketch import finger_sketch
 from ..files.output import atomic
 from ..model.finger import Contact, contact_point
-from ..model.parameters import BY_NAME
+from ..model.parameters import lookup
 from ..model.statics import proximal_moment
 from ..model.units import DISPLAY
 
@@ -562,8 +562,9 @@ def pareto_figure(r, free: list[str]):
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2, frameon=False)
     tab = fig.add_axes([0.62, 0.05, 0.36, 0.85], gid="designs")
     tab.axis("off")
-    cols = [axis_label(f, BY_NAME[f].kind) for f in free]  # (label with its unit, factor from SI)
-    rows = [[str(i)] + [f"{p.parameters[f] * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r.points)]
+    d0 = r.points[0].design
+    cols = [axis_label(f, lookup(f, d0.n, d0.transmission.kind).kind) for f in free]  # (label with unit, factor)
+    rows = [[str(i)] + [f"{p.value(f) * k:.4g}" for f, (_, k) in zip(free, cols)] for i, p in enumerate(r.points)]
     heads = ["#"] + ["\n".join(label.replace(" [", "\n[").split("\n")) for label, _ in cols]  # unit on its own line
     t = tab.table(cellText=rows, colLabels=heads, loc="upper center", cellLoc="right")
     t.auto_set_font_size(False)
@@ -636,7 +637,8 @@ def draw_chain_box(ax, analysis) -> None:
     ax.set_xticks(x, [f"phalanx {i}" for i in x])
     ax.set_ylabel("share of the box [%]")
     ax.set_title(f"box (15), {b.situations} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
-                 f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}", fontsize=9)
+                 + ("no situation with every force > 0" if b.kappa_mean is None else
+                    f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}"), fontsize=9)
     _outside_legend(ax)
     ax.grid(axis="y", alpha=0.3)
 

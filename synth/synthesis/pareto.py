@@ -7,8 +7,9 @@ verified by the analysis core like any design, and the front is the non-dominate
 verified points, by their exact values.
 
 Objectives (``SENSE`` +1 minimise, −1 maximise): ``isotropy_error`` max |f1 − f2| over the
-targets [N]; ``mu_star`` (through the μ* surrogate, verified with the exact μ*); ``min_force`` the
-smallest contact force over the targets [N]; ``max_force`` the largest [N]; ``length`` l1 + l2 [m].
+targets (max f − min f for n phalanges) [N]; ``mu_star`` (2 phalanges: through the μ* surrogate, verified with the
+exact μ*); ``min_force`` the smallest contact force over the targets [N]; ``max_force`` the largest [N]; ``length``
+the sum of the phalanx lengths, l1 + l2 [m].
 """
 from __future__ import annotations
 
@@ -23,8 +24,9 @@ import numpy as np
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.ops import CASADI
-from ..model.parameters import design_dict
-from .problem import FromCatalogue, Requirements, target_forces
+from ..model.parameters import design_dict, lookup
+from .blocks import target_forces
+from .requirements import FromCatalogue, Requirements
 from .solvers.nlp import NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .synthesize import describe_tolerances, over_box, synthesize
@@ -55,6 +57,10 @@ class ParetoPoint:
     def parameters(self) -> dict:
         """The design's parameters by finger-file name (SI), as in the JSON."""
         return design_dict(self.design)
+
+    def value(self, name: str) -> float:
+        """One design parameter's value (SI), by its name (``distal_length``, ``pulley_radii[1]``, …)."""
+        return lookup(name, self.design.n, self.design.transmission.kind).get(self.design)
 
     def to_dict(self) -> dict:
         """The JSON of one point of `synth pareto --json`: its objective values and its design's parameters (SI)."""
@@ -150,18 +156,22 @@ class _Terms:
         self.data = [np.asarray(t.data(), float) for t in req.targets]
         lo, hi = req.bounds()
         v = req.values(hi)
-        self.L = float(v["l1"] + v["l2"])  # the longest finger the bounds allow: the length scale
+        self.lengths = req.symbols()["lengths"]
+        self.L = float(sum(v[s] for s in self.lengths))  # the longest finger the bounds allow: the length scale
 
     def __call__(self, name: str, x_si, v) -> list:
         fs = v["Ta"] / v["l1"]
         if name == "length":
-            return [(v["l1"] + v["l2"]) / self.L]
+            return [sum(v[s] for s in self.lengths) / self.L]
         if name == "mu_star":
             return [self.surrogate(x_si)]
         out = []
         for i in range(len(self.req.targets)):
-            f1, f2, *_ = target_forces(self.req, v, i, self.data[i], CASADI)
-            out += [(f1 - f2) / fs, (f2 - f1) / fs] if name == "isotropy_error" else [f1 / fs, f2 / fs]
+            f = target_forces(self.req, v, i, self.data[i], CASADI).forces
+            if name == "isotropy_error":  # every f_i − f_j, both signs: the worst is max f − min f
+                out += [(f[a] - f[b]) / fs for a in range(len(f)) for b in range(len(f)) if a != b]
+            else:
+                out += [fi / fs for fi in f]
         return out
 
 
@@ -169,9 +179,9 @@ def exact_values(req: Requirements, x, ver=None) -> dict[str, float]:
     """Every objective of the design x by the analysis core (SI); μ* only if ``ver`` has it."""
     ver = ver or verify(req, x)
     d = req.design(x)
-    fs = [f for t in ver.targets for f in (t.f1, t.f2)]
+    fs = [f for t in ver.targets for f in t.forces]
     out = {"isotropy_error": ver.isotropy_error, "min_force": min(fs) if fs else math.nan,
-           "max_force": max(fs) if fs else math.nan, "length": d.l1 + d.l2}
+           "max_force": max(fs) if fs else math.nan, "length": sum(d.finger.lengths)}
     return out | ({"mu_star": ver.mu_star} if ver.mu_star is not None else {})
 
 
@@ -343,6 +353,10 @@ def front(req: Requirements, names: list[str], points: int = 11, progress=None) 
                              "give it a range (min and max) for the front, then pick the part with synth design")
     sur = None
     if "mu_star" in names:
+        if req.n > 2:
+            raise InputError("--objectives", "mu_star", f"is defined for 2 phalanges: with the object on the distal "
+                             f"phalanx only, n - 1 joints of a finger of {req.n} are free (no one-degree-of-freedom "
+                             "path)", "use isotropy_error, min_force, max_force or length")
         if not 1 <= len(req.free_names()) <= MAX_DIMS:
             raise InputError("--objectives", "mu_star", f"needs 1 to {MAX_DIMS} free parameters for the mu* surrogate",
                              "fix some parameters or drop mu_star")

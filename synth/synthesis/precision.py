@@ -16,7 +16,7 @@ import numpy as np
 from ..model.design import Design
 from ..model.errors import SynthError
 from ..model.parameters import BY_NAME, design_dict
-from .problem import Requirements
+from .requirements import Requirements
 from .verify import Verification, verify
 
 MAX_COMBINATIONS = 256  # neighbouring grid points verified at most (2^8: eight rounded parameters)

@@ -3,6 +3,7 @@ tolerance box (:class:`synth.synthesis.tolerance.Toleranced`), its worst case an
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import dataclass, field
 
@@ -146,8 +147,10 @@ def _mu_quantity(tol: Toleranced, mu: np.ndarray, C) -> Quantity:
 def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict, dict]:
     """(probability of each property over the samples with its 95 % interval, whether it holds over
     the whole box by the worst case)."""
-    forces = [k for k in quantities if k.startswith(("f1[", "f2["))]
-    props = {"closing_ejection_free": ("closing_ejection_margin", vals["closing_ejection_margin"] >= 0)}
+    forces = [k for k in quantities if re.match(r"f\d+\[", k)]
+    props = {}
+    if "closing_ejection_margin" in vals:
+        props["closing_ejection_free"] = ("closing_ejection_margin", vals["closing_ejection_margin"] >= 0)
     if forces:
         props["forces_positive"] = (None, np.all([np.nan_to_num(vals[k], nan=-1.0) > 0 for k in forces], axis=0))
     if "assembly_margin" in vals:
@@ -156,8 +159,8 @@ def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict
     for k, (q, ok) in props.items():
         m = int(np.sum(ok))
         probability[k] = Probability(m / n, _wilson(m, n), n)
-        worst[k] = (all(quantities[f].worst_case.lo > 0 for f in forces) if q is None
-                    else quantities[q].worst_case.lo >= 0)
+        worst[k] = (all(quantities[f].worst_case.lo is not None and quantities[f].worst_case.lo > 0 for f in forces)
+                    if q is None else quantities[q].worst_case.lo is not None and quantities[q].worst_case.lo >= 0)
     return probability, worst
 
 
@@ -170,23 +173,30 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     P = tol.samples(samples, seed)
     vals = tol.evaluate(P)
     t_mc = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~1.5 ms (four-bar, spring)
-    t_mu = time.perf_counter() - t0
+    timing = {"monte_carlo_smooth": t_mc}
+    if tol.n == 2:
+        t0 = time.perf_counter()
+        mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~1.5 ms (four-bar)
+        timing["monte_carlo_mu_star"] = time.perf_counter() - t0
+    elif progress:
+        progress(len(P), len(P))
     nom = tol.evaluate(tol.nominal[None, :])
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
     Cv = tol.evaluate(C) if C is not None else None
     quantities = {}
     for name in tol.names_q():
         g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2  # ∂q/∂p × band at the nominal
-        quantities[name] = Quantity("N" if name.startswith("f") else "", float(nom[name][0]), *_spread(vals[name]),
-                                    worst_of(tol, name, P, C, Cv), {n: float(x) for n, x in zip(tol.names, g)})
-    quantities["mu_star"] = _mu_quantity(tol, mu, C)
+        quantities[name] = Quantity("N" if name.startswith(("f", "isotropy")) else "", float(nom[name][0]),
+                                    *_spread(vals[name]), worst_of(tol, name, P, C, Cv),
+                                    {n: float(x) for n, x in zip(tol.names, g)})
+    if tol.n == 2:
+        quantities["mu_star"] = _mu_quantity(tol, mu, C)
+        vals = vals | {"mu_star": mu}
     probability, worst_ok = _verdicts(vals, quantities, len(P))
-    ranking = sorted((Sensitivity(q, p, s) for q, d in quantities.items() for p, s in d.sensitivity.items()),
-                     key=lambda r: -abs(r.scaled_sensitivity))
+    ranking = sorted((Sensitivity(q, p, s) for q, d in quantities.items() for p, s in d.sensitivity.items()
+                      if math.isfinite(s)), key=lambda r: -abs(r.scaled_sensitivity))
     bands = tuple(Band(t.name, float(tol.nominal[tol.names.index(t.name)]),
-                       float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2), t.distribution) for t in tol.tolerances)
+                       float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2), t.distribution,
+                       tol.req.parameter(t.name).kind) for t in tol.tolerances)
     return RobustResult(bands, len(P), seed, "scrambled Sobol (scipy.stats.qmc)", probability, worst_ok, quantities,
-                        tuple(ranking[:8]), {"monte_carlo_smooth": t_mc, "monte_carlo_mu_star": t_mu},
-                        vals | {"mu_star": mu})
+                        tuple(ranking[:8]), timing, vals)

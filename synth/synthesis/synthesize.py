@@ -16,10 +16,11 @@ import numpy as np
 from ..analysis.ejection import ejection_report
 from ..model.design import Design
 from ..model.errors import InputError
-from ..model.parameters import BY_NAME, design_dict
+from ..model.parameters import design_dict
 from ..model.units import SI, fmt, quantity
+from .blocks import DISC_MARGIN, FORCE_FLOOR, blocks
 from .precision import Rounding, round_design
-from .problem import DISC_MARGIN, FORCE_FLOOR, SYMBOL, ContactTarget, Fixed, Requirements, Tie, blocks
+from .requirements import ContactTarget, Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
 from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
@@ -160,12 +161,13 @@ def _fixed(req: Requirements, name: str) -> float | None:
     """The value of a fixed parameter, through Requirements.values; None if it is free or tied."""
     if not isinstance(req.params.get(name), Fixed):
         return None
-    return float(req.values(req.bounds()[0])[SYMBOL[name]])
+    return float(req.values(req.bounds()[0])[req.parameter(name).symbol])
 
 
 def _closed_form(req: Requirements) -> SolveResult | None:
     """The paper's closed forms, when the requirement set is exactly their case."""
-    if req.objective != "isotropy" or len(req.targets) != 1 or not isinstance(req.targets[0], ContactTarget) \
+    if req.n != 2 or req.objective != "isotropy" or len(req.targets) != 1 or \
+            not isinstance(req.targets[0], ContactTarget) \
             or req.tolerances:
         return None
     if req.min_mu_star is not None:
@@ -322,13 +324,14 @@ PART_WEIGHT = 1e-3  # after l1 + l2, the other free lengths: a lexicographic tie
 def _compact_objective(req: Requirements):
     """(l1 + l2 + PART_WEIGHT × the other free lengths) / L, L = l1 + l2 at the upper bounds; None if no
     length is free (nothing to make smaller)."""
-    free = [n for n in req.free_names() if BY_NAME[n].kind == "length"]
+    free = [n for n in req.free_names() if req.parameter(n).kind == "length"]
     if not free:
         return None
-    parts = [BY_NAME[n].symbol for n in free if n not in ("proximal_length", "distal_length")]
+    lengths = req.symbols()["lengths"]
+    parts = [req.parameter(n).symbol for n in free if req.parameter(n).slot[0] != "lengths"]
     v_hi = req.values(req.bounds()[1])
-    L = float(v_hi["l1"] + v_hi["l2"])
-    return lambda x, v: (v["l1"] + v["l2"] + PART_WEIGHT * sum(v[s] for s in parts)) / L
+    L = float(sum(v_hi[s] for s in lengths))
+    return lambda x, v: (sum(v[s] for s in lengths) + PART_WEIGHT * sum(v[s] for s in parts)) / L
 
 
 def _hold_isotropy(cap_n: float, fs0: float):
@@ -433,13 +436,8 @@ def _robust_synthesis(req: Requirements, progress=None) -> Outcome:
 
 def describe_tolerances(req: Requirements) -> str:
     """The tolerance bands, e.g. "distal_pulley_radius ±0.15 mm, spring_stiffness ±10 %"."""
-    return ", ".join(f"{t.name} ±{f'{100 * t.band:g} %' if t.relative else quantity(t.band, _si_unit(t.name))}"
+    return ", ".join(f"{t.name} ±{f'{100 * t.band:g} %' if t.relative else quantity(t.band, SI.get(req.parameter(t.name).kind, ''))}"
                      for t in req.tolerances)
-
-
-def _si_unit(name: str) -> str:
-
-    return SI.get(BY_NAME[name].kind, "")
 
 
 class _Run:
@@ -514,9 +512,9 @@ class _Run:
         as_good = cv.isotropy_exact if exact else cv.isotropy_error <= cap
         if not (cv.ok and as_good) or objective(None, self.req.values(c.x)) >= objective(None, self.req.values(r.x)) - 1e-6:
             return r, ver
-        moved = [f"{n} {fmt(BY_NAME[n].get(d), 'length')} -> {fmt(BY_NAME[n].get(cd), 'length')}"
-                 for n in self.req.free_names() if BY_NAME[n].kind == "length"
-                 and abs(BY_NAME[n].get(cd) - BY_NAME[n].get(d)) > 1e-6]
+        par = self.req.parameter
+        moved = [f"{n} {fmt(par(n).get(d), 'length')} -> {fmt(par(n).get(cd), 'length')}"
+                 for n in self.req.free_names() if par(n).kind == "length" and abs(par(n).get(cd) - par(n).get(d)) > 1e-6]
         self.notes.append(f"the most compact of the equally good designs: {', '.join(moved)}; max |f1 - f2| "
                           f"{cv.isotropy_error:.4g} N (was {ver.isotropy_error:.4g} N)")
         c.solver += " (most compact)"
@@ -555,7 +553,7 @@ class _Run:
                        else (f"the {len(req.targets)} targets cannot all be isotropic at once with these free "
                              f"parameters (best achievable max |f1 - f2| = {err:.4g} N; no bound or constraint is "
                              "active there)"))
-        if len(req.free_names()) <= MAX_DIMS:
+        if req.n == 2 and len(req.free_names()) <= MAX_DIMS:  # μ* exists for 2 phalanges
             self.surrogate = self.surrogate or self._surrogate()
             cap = best.objective * 1.05 + 1e-3
             fall = self.nlp(lambda x, v: -self.surrogate(x), more={"isotropy.near_best": _iso_cap(cap)})
@@ -653,8 +651,7 @@ def synthesize_catalogue(req: Requirements, progress=None, executor=None) -> Out
     limit = None if executor is not None else cat.ENUMERATE_MAX
     tendon = cat.enumerable(req, limit) or cat.milp_applicable(req)  # their choices carry the free vector (ks) only
     if cat.enumerable(req, limit):
-        vc = relaxed.values(np.asarray(x_cont, float))
-        cs = cat.enumerate_tendon(req, ref=(float(vc["alpha"]), float(vc["ks"])), executor=executor)
+        cs = cat.enumerate_parts(req, ref=relaxed.values(np.asarray(x_cont, float)), executor=executor)
     elif cat.milp_applicable(req):
         cs = cat.solve_milp(req)
     else:

@@ -1,10 +1,13 @@
-"""A finger's tolerance box: its toleranced parameters free in their bands, the rest fixed.
+"""A finger's tolerance box: its toleranced parameters free in their bands, the rest fixed; any number of phalanges.
 
-Every quantity comes from the same expressions as the solvers (:func:`synth.synthesis.problem.target_forces`, the
+Every quantity comes from the same expressions as the solvers (:func:`synth.synthesis.blocks.target_forces`, the
 fingertip margin, the linkage's closure), evaluated with numpy on all samples at once or with CasADi for
-derivatives and the worst-case NLPs. Quantities (SI): ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N];
-``closing_ejection_margin``, min over the range of k1·k2·f1 at the fingertip / (Ta·l1) (≥ 0 iff free of
-closing-ejection); ``assembly_margin`` (linkages), min over the range of sin²δ of the loop (≥ 0 iff it closes).
+derivatives and the worst-case NLPs. Quantities (SI):
+  - 2 phalanges: ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N]; ``closing_ejection_margin``, min over the
+    range of k1·k2·f1 at the fingertip / (Ta·l1) (≥ 0 iff free of closing-ejection);
+  - n phalanges: ``f1[i]`` … ``fn[i]`` and ``isotropy_error[i]`` (max f − min f) at each contact [N];
+  - a four-bar: ``assembly_margin``, min over the range (θ2, or the joint range of n phalanges) of sin²δ of every
+    loop (≥ 0 iff it closes).
 """
 from __future__ import annotations
 
@@ -16,11 +19,14 @@ import numpy as np
 
 from ..analysis.ejection import tip_margin
 from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round
-from ..model.errors import InputError, SynthError
+from ..model.errors import InputError
+from ..model.finger import Contact
 from ..model.ops import CASADI, NUMPY
-from ..model.parameters import PARAMETERS
+from ..model.parameters import parameters
 from ..model.statics import spring_torque
-from .problem import ContactTarget, Fixed, Free, Requirements, ratio_and_disc, target_forces
+from ..model.transmissions.linkage import MODES, cascade
+from .blocks import ratio_and_disc, target_forces
+from .requirements import Fixed, Free, Requirements
 from .solvers import ipopt_stats
 from .solvers.nlp import IPOPT
 
@@ -29,6 +35,7 @@ GRID = 241  # θ2 samples of the margins over the range (the NLPs use GRID_NLP)
 GRID_NLP = 61
 IN_FLIGHT = 16  # μ* batches submitted to an executor and not yet collected
 CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
+RANGE_POINTS = 400  # joint configurations of an n-phalanx range where a sample's cascade must close
 
 
 @dataclass(frozen=True)
@@ -59,53 +66,79 @@ class Toleranced:
             raise InputError("tolerances", None, "the file has no [tolerances] table",
                              'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
         d = design
-        kind = d.transmission.kind
-        params = {p.name: Fixed(p.get(d)) for p in PARAMETERS if p.file_key and p.applies_to(kind)}
+        kind, n = d.transmission.kind, d.n
+        params = {p.name: Fixed(p.get(d)) for p in parameters(n, kind) if p.slot[0] != "ratio"}
         self.tolerances = tolerances
         for t in tolerances:
             x = params[t.name].value
             half = abs(t.delta(x, 1))
             params[t.name] = Free(x - half, x + half)
-        lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
-        self.req = Requirements(kind, params, tuple(targets), getattr(d.transmission, "mode", "left"), lim,
-                                closing_ejection_free=True)
-        self.design = d
+        modes = getattr(d.transmission, "stages", None)
+        modes = "left" if modes is None else tuple(st.mode for st in modes)
+        if n == 2:
+            lim = None if not d.finger.limited else (d.finger.theta2_min, d.finger.theta2_max)
+            self.req = Requirements(kind, params, tuple(targets), modes, lim, closing_ejection_free=True)
+        else:
+            self.req = Requirements(kind, params, tuple(targets), modes, limits=d.finger.limits,
+                                    base_limits=d.finger.base_limits, objective="best_isotropy")
+        self.design, self.n = d, n
         self.names = self.req.free_names()
         self.lo, self.hi = self.req.bounds()
         self.nominal = (self.lo + self.hi) / 2
         self.dist = {t.name: t.distribution for t in tolerances}
-        self.range = grid_span(d)  # the nominal's range of motion, where the margins are required
-        self.grid = np.linspace(*self.range, GRID)
+        if n == 2:
+            self.range = grid_span(d)  # the nominal's range of motion, where the margins are required
+            self.grid = np.linspace(*self.range, GRID)
+        else:  # joint configurations where a cascade must close
+            self.grid = self.req.range_grid(RANGE_POINTS)
         self.data = [np.asarray(t.data(), float) for t in targets]
         self._solvers: dict = {}  # IPOPT solvers of the worst-case refinements, built once each
 
     @classmethod
     def of_file(cls, inp) -> "Toleranced":
         """A finger file's design and [tolerances]; its contacts held, its objects wrapped."""
-        explicit = inp.contacts[:len(inp.contacts) - len(inp.objects)]
-        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(inp.objects)
+        explicit = inp.explicit_contacts()
+        targets = tuple(Contact(k=c.k, theta=c.theta) for c in explicit) + tuple(inp.objects)
         return cls(inp.design, targets, inp.tolerances)
 
     # -- the quantities ------------------------------------------------------------------------
     def names_q(self) -> list[str]:
-        """Names of the smooth quantities, in order: ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` per target,
-        ``closing_ejection_margin``, and ``assembly_margin`` for a linkage."""
+        """Names of the quantities, in order (module docstring)."""
         out = []
         for i in range(len(self.req.targets)):
-            out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
-        out.append("closing_ejection_margin")
+            if self.n == 2:
+                out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
+            else:
+                out += [f"f{j + 1}[{i}]" for j in range(self.n)] + [f"isotropy_error[{i}]"]
+        if self.n == 2:
+            out.append("closing_ejection_margin")
         if self.req.transmission == "linkage":
             out.append("assembly_margin")
         return out
 
     def smooth(self, X, ops=NUMPY, grid=None) -> dict:
-        """Each quantity at the points X (free parameters × points, SI); grid quantities are
-        (θ2 samples × points) arrays, not yet reduced over θ2."""
+        """Each quantity at the points X (free parameters × points, SI); grid quantities are (grid × points) arrays,
+        not yet reduced over the grid. ``isotropy_error`` (n phalanges) only with numpy: a max − min."""
         v = self.req.values(X)
         out = {}
         for i in range(len(self.req.targets)):
-            f1, f2, *_ = target_forces(self.req, v, i, self.data[i], ops)
-            out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f1, f2, f1 - f2
+            f = target_forces(self.req, v, i, self.data[i], ops).forces
+            if self.n == 2:
+                out[f"f1[{i}]"], out[f"f2[{i}]"], out[f"f1-f2[{i}]"] = f[0], f[1], f[0] - f[1]
+            else:
+                for j, fj in enumerate(f):
+                    out[f"f{j + 1}[{i}]"] = fj
+                if ops is NUMPY:
+                    F = np.broadcast_arrays(*f)
+                    out[f"isotropy_error[{i}]"] = np.max(F, axis=0) - np.min(F, axis=0)
+        if self.n > 2:
+            if self.req.transmission == "linkage" and ops is NUMPY:
+                sy = self.req.symbols()
+                stages = [tuple(v[s] for s in st) + (MODES[m],) for st, m in zip(sy["stages"], self.req.modes)]
+                g = np.asarray(self.grid if grid is None else grid)
+                disc = cascade(stages, [v[s] for s in sy["lengths"]], [g[:, j][:, None] for j in range(self.n)])[1]
+                out["assembly_margin"] = np.min(np.broadcast_arrays(*disc), axis=0)  # (grid, points)
+            return out
         th = self.grid[:, None] if grid is None else grid
         R, disc, _ = ratio_and_disc(self.req, v, th, ops)
         T2 = spring_torque(th, v["ks"], v["theta2_0"])
@@ -114,22 +147,48 @@ class Toleranced:
             out["assembly_margin"] = disc
         return out
 
+    def smooth_names(self) -> list[str]:
+        """The quantities with CasADi derivatives and worst-case refinements: every one of 2 phalanges, the forces of
+        n (an isotropy error is a max − min, a cascade's margin a min over its range: corners and samples only)."""
+        return self.names_q() if self.n == 2 else [k for k in self.names_q() if k.startswith("f")]
+
     def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
-        """Every smooth quantity at the points P (points × free parameters), vectorised; grid ones
-        reduced by their min over θ2. A force where the linkage does not close is NaN."""
+        """Every quantity at the points P (points × free parameters), vectorised; grid ones reduced by their min over
+        the grid. A force where the linkage does not close is NaN."""
         with np.errstate(all="ignore"):
             q = self.smooth(P.T)
         n = len(P)
-        out = {k: np.broadcast_to(np.asarray(v, float), (GRID, n)).min(axis=0) if k.endswith("margin")
+        m = len(self.grid)
+        out = {k: np.broadcast_to(np.asarray(v, float), (m, n)).min(axis=0) if k.endswith("margin")
                else np.broadcast_to(np.asarray(v, float), (n,)).copy() for k, v in q.items()}
         if "assembly_margin" in out:
             bad = out["assembly_margin"] < 0
+            if self.n > 2:  # a sample whose cascade does not close at a contact has no forces there
+                bad = bad | ~self._closes_at_targets(P)
             for k in out:
-                if k.startswith("f"):
+                if k.startswith(("f", "isotropy_error")):
                     out[k][bad] = np.nan
         return out
 
+    def _closes_at_targets(self, P: np.ndarray) -> np.ndarray:
+        """Whether every stage closes at every target, per point of P (n-phalanx cascade)."""
+        v = self.req.values(P.T)
+        ok = np.ones(len(P), bool)
+        with np.errstate(all="ignore"):
+            for i in range(len(self.req.targets)):
+                ts = target_forces(self.req, v, i, self.data[i])
+                for d in ts.disc:
+                    ok &= np.broadcast_to(np.asarray(d) > 1e-14, ok.shape)
+        return ok
+
     def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250, executor=None) -> np.ndarray:
+        """μ* of each point (2 phalanges; :meth:`_mu_star`)."""
+        if self.n > 2:
+            raise InputError("mu_star", None, f"is defined for 2 phalanges; this finger has {self.n}",
+                             "synth robust reports the forces and the closure for n phalanges")
+        return self._mu_star(P, progress, chunk, executor)
+
+    def _mu_star(self, P: np.ndarray, progress=None, chunk: int = 250, executor=None) -> np.ndarray:
         """μ* of each point (circle quadrature), NaN where the design cannot be built; in batches of ``chunk``
         designs, each reported to ``progress(done, total)``. ``executor`` (e.g. a dask.distributed
         ``Client.get_executor()``) computes the batches, at most IN_FLIGHT at a time: memory stays bounded, and
@@ -200,8 +259,11 @@ class Toleranced:
 
         if not hasattr(self, "_fun"):
             x, th = ca.SX.sym("x", len(self.names)), ca.SX.sym("th")
-            at = self.smooth(x, CASADI, grid=th)
-            grid = self.smooth(x, CASADI, grid=ca.DM(np.linspace(*self.range, GRID_NLP)))
+            if self.n == 2:
+                at = self.smooth(x, CASADI, grid=th)
+                grid = self.smooth(x, CASADI, grid=ca.DM(np.linspace(*self.range, GRID_NLP)))
+            else:  # the forces: no grid (θ stands unused)
+                at = grid = self.smooth(x, CASADI)
             self._fun = {k: (ca.Function("q", [x, th], [q]), ca.Function("dq", [x, th], [ca.gradient(q, x)]),
                              ca.Function("qg", [x], [grid[k]]) if k.endswith("margin") else None)
                          for k, q in at.items()}
@@ -209,14 +271,24 @@ class Toleranced:
 
     def worst_theta(self, name: str, P: np.ndarray) -> np.ndarray:
         """The θ2 of the grid where a grid quantity is least, at each point of P (0 for the others)."""
-        if not name.endswith("margin"):
+        if not name.endswith("margin") or self.n > 2:
             return np.zeros(len(P))
         with np.errstate(all="ignore"):
             vals = np.broadcast_to(np.asarray(self.smooth(P.T)[name], float), (GRID, len(P)))
         return self.grid[np.argmin(np.where(np.isnan(vals), np.inf, vals), axis=0)]
 
     def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
-        """∂q/∂p at the points P (points × parameters) by CasADi; a grid quantity at its argmin θ2."""
+        """∂q/∂p at the points P (points × parameters) by CasADi, a grid quantity at its argmin θ2; by central
+        differences over half a band for the others (:meth:`smooth_names`)."""
+        if name not in self.smooth_names():
+            half = (self.hi - self.lo) / 2
+            out = np.empty((len(P), len(self.names)))
+            for j in range(len(self.names)):
+                e = np.zeros(len(self.names))
+                e[j] = half[j] / 2
+                up, down = self.evaluate(P + e)[name], self.evaluate(P - e)[name]
+                out[:, j] = (up - down) / half[j]  # (q(+band/2) − q(−band/2)) / band
+            return out
         ths = self.worst_theta(name, P)
         return np.array(self._casadi(name)[1].map(len(P))(P.T, ths.reshape(1, -1))).T
 
@@ -243,7 +315,7 @@ class Toleranced:
             return self._checked(name, solver, sol, span)
         # everything else: one NLP for every quantity and both senses, built once, over (x, θ2):
         # min s·Σ w_k q_k(x, θ2) with w one-hot and s = ±1 as parameters (θ2 moves only grid quantities)
-        names = self.names_q()
+        names = self.smooth_names()
         if "all" not in self._solvers:
             z, th = ca.SX.sym("z", n), ca.SX.sym("th")
             w, sgn = ca.SX.sym("w", len(names)), ca.SX.sym("s")
@@ -253,8 +325,9 @@ class Toleranced:
                                                                 "f": f}, REFINE)
         t0 = float(self.worst_theta(name, x0[None, :])[0])  # start at the start's worst θ2
         solver = self._solvers["all"]
+        t_lo, t_hi = self.range if self.n == 2 else (0.0, 0.0)
         sol = solver(x0=np.r_[z0, t0], p=np.r_[np.eye(len(names))[names.index(name)], sense],
-                     lbx=np.r_[np.zeros(n), self.range[0]], ubx=np.r_[np.ones(n), self.range[1]])
+                     lbx=np.r_[np.zeros(n), t_lo], ubx=np.r_[np.ones(n), t_hi])
         return self._checked(name, solver, sol, span)
 
     def _checked(self, name: str, solver, sol, span) -> tuple[float, np.ndarray] | None:
@@ -293,25 +366,31 @@ def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | N
     """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
     from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
     cand = {1: [], -1: []}  # sense → (value, method)
+    smooth = name in tol.smooth_names()
     if C is not None:
         cv = Cv[name]
         for sense in (1, -1):
             j = int(np.nanargmin(sense * cv))
             cand[sense].append((cv[j], "corners", C[j]))
-    else:  # too many corners: the gradient-sign corners of the nominal
+    elif smooth:  # too many corners: the gradient-sign corners of the nominal
         g = tol.gradients(name, tol.nominal[None, :])[0]
         for sense in (1, -1):
             x = np.where(sense * g > 0, tol.lo, tol.hi)
             cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
     for sense in (1, -1):
-        start = cand[sense][0][2]
-        r = tol.refine(name, start, sense)
+        start = cand[sense][0][2] if cand[sense] else None
+        r = tol.refine(name, start, sense) if smooth and start is not None else None
         if r is not None:
             cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
+        if not smooth and P is not None:  # a max − min or a min over the range: the samples too
+            pv = tol.evaluate(P)[name]
+            if np.isfinite(pv).any():
+                j = int(np.nanargmin(sense * pv))
+                cand[sense].append((pv[j], "samples", P[j]))
     lo = min(cand[1], key=lambda c: c[0])
     hi = max(cand[-1], key=lambda c: c[0])
     mono = None
-    if P is not None:
+    if P is not None and smooth:
         signs = np.sign(tol.gradients(name, P[: min(len(P), 256)]))
         mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
     return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)

@@ -1,8 +1,8 @@
-"""Re-check a solver's design with the analysis core, independently of how it was found."""
+"""Re-check a solver's design with the analysis core, independently of how it was found, for any n."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Literal
 
 import numpy as np
@@ -11,8 +11,9 @@ from ..analysis.ejection import ejection_report
 from ..analysis.interference import clearance, transmission_range
 from ..analysis.stability import mu_star_shares
 from ..model.errors import SynthError
-from ..model.finger import TWO_PI, cylinder_contact
-from .problem import CylinderTarget, Requirements, blocks
+from ..model.finger import TWO_PI, cylinder_wrap
+from .blocks import blocks
+from .requirements import RANGE_CHECK, Cylinder, Requirements, range_grid
 from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
@@ -61,17 +62,48 @@ class Check:
 
 @dataclass
 class TargetCheck:
-    """A target's contact situation on the design [m, rad], θ1 for a cylinder, and eq. (2)'s forces [N]."""
+    """A target's contact situation on the design (k [m], θ [rad], θ1 first; θ1 of a cylinder's wrap, else 0),
+    whether it lies on the finger, and the model's forces f [N] there (eq. 2 for 2 phalanges)."""
 
-    k1: float
-    k2: float
-    theta2: float
-    theta1: float | None
+    k: tuple
+    theta: tuple
     on_finger: bool
-    f1: float
-    f2: float
-    f1_minus_f2: float
-    kappa: float | None
+    forces: tuple
+    cylinder: bool = False
+
+    @property
+    def n(self) -> int:
+        return len(self.k)
+
+    k1 = property(lambda self: self.k[0])
+    k2 = property(lambda self: self.k[1])
+    theta2 = property(lambda self: self.theta[1])
+    f1 = property(lambda self: self.forces[0])
+    f2 = property(lambda self: self.forces[1])
+
+    @property
+    def f1_minus_f2(self) -> float:
+        return self.f1 - self.f2
+
+    @property
+    def isotropy_error(self) -> float:
+        """max f − min f [N] (NaN off the finger)."""
+        return max(self.forces) - min(self.forces) if self.on_finger else math.nan
+
+    @property
+    def kappa(self) -> float | None:
+        """(max f − min f) / f_n, eq. (14) for 2 phalanges (None off the finger or where f_n ≤ 0)."""
+        return abs(self.isotropy_error) / self.forces[-1] if self.on_finger and self.forces[-1] > 0 else None
+
+    def to_dict(self) -> dict:
+        """The JSON of one target (SI): k1, k2, θ2, θ1 (a cylinder's, else null), f1, f2 for 2 phalanges; the lists k,
+        theta, forces for n."""
+        if self.n == 2:
+            return {"k1": self.k1, "k2": self.k2, "theta2": self.theta2,
+                    "theta1": self.theta[0] if self.cylinder else None, "on_finger": self.on_finger, "f1": self.f1,
+                    "f2": self.f2, "f1_minus_f2": self.f1_minus_f2, "kappa": self.kappa}
+        return {"k": list(self.k), "theta": list(self.theta), "on_finger": self.on_finger, "forces": list(self.forces),
+                "isotropy_error": self.isotropy_error, "kappa": self.kappa}
 
 
 @dataclass
@@ -96,21 +128,30 @@ class Verification:
 
     def to_dict(self) -> dict:
         """The JSON 'verification' block (SI); the requirements go in their own block."""
-        out = asdict(self)
-        del out["ok"], out["requirements"]
-        return out
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("ok", "requirements")}
+        return out | {"targets": [t.to_dict() for t in self.targets]}
 
 
 def _target_check(req: Requirements, d, t) -> TargetCheck:
-    l1 = d.l1
-    if isinstance(t, CylinderTarget):
-        k1, k2, th, th1 = cylinder_contact(t.x, t.y, t.diameter / 2, l1)
+    n = d.n
+    if isinstance(t, Cylinder):
+        k, th = cylinder_wrap(t.x, t.y, t.diameter / 2, d.finger.lengths)
+        k, th = tuple(float(x) for x in k), tuple(float(x) for x in th)
     else:
-        k1, k2, th, th1 = t.k1, t.k2, t.theta2, None
-    on = 0 < k1 <= l1 * (1 + 1e-9) and 0 < k2 <= d.l2 * (1 + 1e-9) and bool(d.allowed(th))
-    f1, f2 = (float(f) for f in d.forces(k1, k2, th)) if on else (math.nan, math.nan)
-    return TargetCheck(float(k1), float(k2), float(th), th1, on, f1, f2, f1 - f2,
-                       abs(f2 - f1) / f2 if on and f2 > 0 else None)
+        k, th = tuple(float(x) for x in t.k), tuple(float(x) for x in t.theta)
+    L = d.finger.lengths
+    on = all(0 < ki <= li * (1 + 1e-9) for ki, li in zip(k, L))
+    if on and n == 2:
+        on = bool(d.allowed(th[1]))
+    elif on:
+        on = all(lim is None or lim[0] - 1e-9 <= th[j + 1] <= lim[1] + 1e-9 for j, lim in enumerate(d.finger.limits))
+        if on and d.transmission.kind == "linkage":
+            on = bool(np.all(d.transmission.closure_margin(d.finger, np.array([th]))[:, 0] > 0))
+    if on:
+        f = tuple(float(x) for x in (d.forces(k[0], k[1], th[1]) if n == 2 else d.contact_forces(k, th)))
+    else:
+        f = (math.nan,) * n
+    return TargetCheck(k, th, on, f, isinstance(t, Cylinder))
 
 
 def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict[str, Check]:
@@ -120,8 +161,8 @@ def _force_checks(req: Requirements, rows: list[TargetCheck], fs: float) -> dict
     if not rows:  # no targets (a pure μ* objective): no force requirement to check
         return out
     on_all = out["contact"].met
-    low = min(min(r.f1, r.f2) for r in rows) if on_all else -math.inf
-    high = max(max(r.f1, r.f2) for r in rows) if on_all else math.inf
+    low = min(min(r.forces) for r in rows) if on_all else -math.inf
+    high = max(max(r.forces) for r in rows) if on_all else math.inf
     return out | force_checks(req, low, high, fs)
 
 
@@ -146,7 +187,7 @@ def _build_checks(req: Requirements, d) -> dict[str, Check]:
     out = {}
     b = req.build
     if b.clearance is not None:
-        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        cyl = [t for t in req.targets if isinstance(t, Cylinder)]
         c = clearance(d, cyl, req.palm)
         least = c.least if c is not None else None
         where = [] if c is None else ([f"palm: {c.palm_link}"] if c.palm is not None else []) + \
@@ -166,7 +207,7 @@ def _build_checks(req: Requirements, d) -> dict[str, Check]:
 
 def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met.
-    ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it."""
+    ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it (2 phalanges)."""
     try:
         d = req.design(x)
     except SynthError as e:
@@ -174,9 +215,16 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     rows = [_target_check(req, d, t) for t in req.targets]
     reqs = _force_checks(req, rows, d.torque / d.l1)
     if req.transmission == "linkage":
-        gap = _uncovered(d, req)
-        reqs["linkage.assembly"] = Check(gap <= 1e-9, gap, "<=", 0.0, "rad",
-                                         message=None if gap <= 1e-9 else "part of the range cannot be reached")
+        reqs["linkage.assembly"] = _assembly_check(req, d)
+    iso = max((r.isotropy_error for r in rows), default=0.0) if reqs["contact"].met else math.inf
+    exact = iso <= ISO_TOL * d.torque / d.l1
+    data = [np.asarray(t.data(), float) for t in req.targets]
+    if d.n > 2:
+        reqs |= _isotropy_check(req, d, iso, exact)
+        with np.errstate(all="ignore"):
+            b = blocks(req, req.values(np.asarray(x, float)), data, grid=_range(req))
+        return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact,
+                            max_violation=_worst(b))
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
         reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
@@ -192,20 +240,44 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     if req.min_mu_star is not None:
         reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
                                               req.min_mu_star)
-    reqs |= _build_checks(req, d)
-    iso = max((abs(r.f1_minus_f2) for r in rows), default=0.0) if reqs["contact"].met else math.inf
-    exact = iso <= ISO_TOL * d.torque / d.l1
-    if req.objective == "isotropy":
-        reqs["objective.isotropy"] = Check(exact, iso, "<=", ISO_TOL * d.torque / d.l1, "N", hard=False,
-                                           detail={"value_is": "max |f1 - f2| over the targets"})
-    data = [np.asarray(t.data(), float) for t in req.targets]
+    reqs |= _build_checks(req, d) | _isotropy_check(req, d, iso, exact)
     with np.errstate(all="ignore"):
         b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
-    margins = np.array([m for ms in b.hard.values() for m in ms], float)
-    worst = float(np.fmax(0.0, -margins).max(initial=0.0))  # NaN margins (no design there) ignored
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
-                        worst)
+                        _worst(b))
+
+
+def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, Check]:
+    """objective.isotropy (soft): every force equal at every target, within ISO_TOL · Ta/l1."""
+    if req.objective != "isotropy":
+        return {}
+    what = "max |f1 - f2| over the targets" if d.n == 2 else "max over the targets of max f - min f"
+    return {"objective.isotropy": Check(exact, iso, "<=", ISO_TOL * d.torque / d.l1, "N", hard=False,
+                                        detail={"value_is": what})}
+
+
+def _worst(b) -> float:
+    """The worst violation of any hard margin, scaled (NaN margins, where there is no design, ignored)."""
+    margins = np.array([m for ms in b.hard.values() for m in ms], float)
+    return float(np.fmax(0.0, -margins).max(initial=0.0))
+
+
+def _range(req: Requirements) -> np.ndarray:
+    """The joint configurations where an n-phalanx design's four-bars must close: about RANGE_CHECK of its range."""
+    return range_grid(req.joint_limits, RANGE_CHECK) if req.transmission == "linkage" else np.zeros((0, req.n))
+
+
+def _assembly_check(req: Requirements, d) -> Check:
+    """linkage.assembly: a 2-phalanx four-bar closes over the whole θ2 range (the length it cannot reach, rad); an
+    n-phalanx cascade closes at about RANGE_CHECK configurations of its joint range (the least sin²δ there)."""
+    if d.n == 2:
+        gap = _uncovered(d, req)
+        return Check(gap <= 1e-9, gap, "<=", 0.0, "rad", message=None if gap <= 1e-9 else "part of the range cannot be "
+                     "reached")
+    low = float(d.transmission.closure_margin(d.finger, _range(req)).min())
+    return Check(low > 0, low, ">", 0.0, "", detail={"value_is": "the least sin^2(delta) of every stage over the "
+                                                     f"joint range ({len(_range(req))} configurations)"})
 
 
 def worst_case_checks(req: Requirements, x) -> dict:

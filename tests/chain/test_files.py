@@ -16,7 +16,7 @@ LINKAGE = ROOT / "problems/three_phalanx_linkage.toml"
 def test_analyze_json_forces_balance_the_phalanges(path, capsys):
     """Every contact's forces in the JSON solve the moment balance of each sub-chain (cross products) with the
     torques of virtual work (pulley law, or the cascade's loops solved by brentq): an independent computation."""
-    from synth.files.chain_file import load_chain
+    from synth.files.finger_file import load_analysis as load_chain
 
     rc, out, err = run(capsys, "analyze", path, "--json")
     assert rc == 0, err
@@ -89,7 +89,7 @@ def test_a_spring_and_limits_at_joint_1(tmp_path, capsys):
     """Three stiffnesses and three limit pairs put the first at joint 1: θ_1 then enters τ_1 (virtual work on the
     springs' energy, independent of the model), the box gains a θ_1 axis, MuJoCo's joint-1 spring agrees; two
     angles, or θ_1 outside joint 1's limits, exit 2 naming the field."""
-    from synth.files.chain_file import load_chain
+    from synth.files.finger_file import load_analysis as load_chain
 
     p = tmp_path / "f.toml"
     p.write_text(JOINT1)
@@ -130,11 +130,30 @@ def test_a_stage_that_cannot_close_and_a_wrong_stage_count(tmp_path, capsys):
     assert rc == 2 and err.startswith("synth: error: transmission.stages"), err
 
 
-def test_commands_that_do_not_take_n_phalanges_say_so(capsys, tmp_path):
+def test_commands_on_n_phalanges_vary_indexed_parameters_or_say_why_not(capsys, tmp_path):
+    """`synth atlas` sweeps an indexed parameter of a 3-phalanx file: each point's isotropy error is the one of the
+    design built by hand; μ* of the whole finger does not exist, and is refused with the reason."""
+    from synth.files.finger_file import load_analysis
+    from synth.model.parameters import lookup
+
+    rc, out, err = run(capsys, "atlas", TENDON, "--vary", "lengths[1]=25mm:35mm:3", "--metric", "isotropy_error",
+                       "--out", tmp_path / "at", "--json")
+    assert rc == 0, err
+    rows = (tmp_path / "at" / "atlas.csv").read_text().splitlines()
+    assert rows[0] == "lengths[1] [m],isotropy_error [N]" and len(rows) == 4
+    f = load_analysis(TENDON)
+    c = f.contacts[0]
+    for row in rows[1:]:
+        l2, err_ = (float(x) for x in row.split(","))
+        d = lookup("lengths[1]", 3, "tendon").set(f.design, l2)
+        forces = d.contact_forces(c.k, c.theta)
+        assert err_ == pytest.approx(forces.max() - forces.min(), rel=1e-9)
+    rc, _, err = run(capsys, "atlas", TENDON, "--vary", "lengths[1]=25mm:35mm:3", "--out", tmp_path / "at2")
+    assert rc == 2 and "--metric" in err and "2 phalanges" in err, err
+    rc, _, err = run(capsys, "atlas", TENDON, "--vary", "distal_length=25mm:35mm:3", "--out", tmp_path / "at3")
+    assert rc == 2 and "lengths[1]" in err, err  # the indexed names are offered
     rc, _, err = run(capsys, "simulate", TENDON, "--grasp")
     assert rc == 2 and err.startswith("synth: error: --grasp") and "diameter" in err
-    rc, _, err = run(capsys, "atlas", TENDON, "--vary", "distal_length=30mm:40mm:3", "--out", tmp_path / "at")
-    assert rc == 2 and "n phalanges" in err, err
 
 
 def test_export_mjcf_and_simulate(capsys, tmp_path):
@@ -156,7 +175,8 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     """A [[contacts]] or [[targets]] table with diameter and center wraps the finger round the cylinder (every
     phalanx tangent): analyze and simulate use that situation, and design holds its forces."""
     mujoco = pytest.importorskip("mujoco")  # noqa: F841
-    from synth.model.chain import Chain, cylinder_situation
+    from synth import Design, Finger, Spring, Tendon
+    from synth.model.finger import cylinder_situation
 
     p = tmp_path / "f.toml"
     head = TENDON.read_text().split("[[contacts]]")[0]
@@ -167,7 +187,7 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     rc, out, err = run(capsys, "analyze", p, "--json")
     assert rc == 0, err
     c = json.loads(out)["contacts"][0]
-    k, th = cylinder_situation(Chain((0.045, 0.03, 0.022)), 0.025, 0.034, 0.03)
+    k, th = cylinder_situation(Finger(lengths=(0.045, 0.03, 0.022)), 0.025, 0.034, 0.03)
     assert c["k"] == pytest.approx(list(k)) and c["theta"] == pytest.approx(list(th))
     rc, out, err = run(capsys, "simulate", p, "--json")
     assert rc == 0 and json.loads(out)["agrees"], err
@@ -177,19 +197,29 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     rc, out, err = run(capsys, "design", p, "--json")
     r = json.loads(out)
     assert rc == 0 and r["success"], err
-    from synth.model.chain import ChainDesign, ChainSprings, ChainTendon
-
-    d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon(tuple(r["design"]["pulley_radii"])),
-                    ChainSprings((0.002, 0.002), (0.0, 0.0)), 0.3)
-    assert r["verification"]["forces"][0] == pytest.approx(list(d.contact_forces(k, th)), rel=1e-12)
+    d = Design(Finger(lengths=(0.045, 0.03, 0.022), limits=((0.0, np.pi / 2),) * 2),
+               Tendon(radii=r["design"]["pulley_radii"]), Spring(stiffness=(0.002, 0.002)), 0.3)
+    assert r["verification"]["targets"][0]["forces"] == pytest.approx(list(d.contact_forces(k, th)), rel=1e-12)
 
 
-def test_requirement_commands_that_do_not_take_n_phalanges_say_so(capsys):
-    from tests.test_cli import ROOT
+def test_a_pareto_front_of_n_phalanges(capsys):
+    """`synth pareto` on a 3-phalanx requirements file: every point's objectives are those of its design's forces
+    computed here, no point dominates another, and μ* is refused with the reason."""
+    from synth.files.requirements_file import load_requirements
+    from synth.synthesis.pareto import front
 
-    design = ROOT / "problems/three_phalanx_design.toml"
-    rc, _, err = run(capsys, "pareto", design, "--objectives", "isotropy_error,length")
-    assert rc == 2 and err.startswith("synth: error: parameters.lengths") and "n phalanges" in err
+    path = ROOT / "problems/three_phalanx_design.toml"
+    req = load_requirements(path)
+    r = front(req, ["isotropy_error", "min_force"], 4)
+    assert r.success and len(r.points) >= 2
+    for p in r.points:
+        F = np.array([p.design.contact_forces(t.k, t.theta) for t in req.targets])
+        assert p.objectives["min_force"] == pytest.approx(F.min(), rel=1e-9)
+        assert p.objectives["isotropy_error"] == pytest.approx((F.max(axis=1) - F.min(axis=1)).max(), rel=1e-9)
+    pts = [(p.objectives["isotropy_error"], -p.objectives["min_force"]) for p in r.points]
+    assert not any(a[0] <= b[0] and a[1] <= b[1] and a != b for a in pts for b in pts)
+    rc, _, err = run(capsys, "pareto", path, "--objectives", "isotropy_error,mu_star")
+    assert rc == 2 and "2 phalanges" in err, err
 
 
 def test_a_design_review_report_of_n_phalanges(tmp_path, capsys):
@@ -226,25 +256,29 @@ def test_design_report_of_n_phalanges(tmp_path, capsys):
     r = json.loads(out)
     assert rc == 0 and r["report"] == str(tmp_path / "d.pdf"), err
     first = _pdf_text(tmp_path / "d.pdf")[0][0]
-    assert "the design found" in first and "meets every requirement" in first
-    assert all(k in first for k in r["verification"]["requirements"])
+    assert "the design found" in first and "meets every hard requirement" in first
+    assert all(k in first for k in r["requirements"])
 
 
 def test_a_finger_file_written_reads_back_to_the_same_forces(tmp_path):
-    """chain_toml then load_chain: the same forces at every contact, for a tendon with a spring and limits at joint 1
+    """finger_toml then the reader: the same forces at every contact, for a tendon with a spring and limits at joint 1
     (θ_1 written) and for a cascade."""
     import tomllib
 
-    from synth.files.chain_file import chain_from, chain_toml, load_chain
+    from synth import Design, Finger, Spring, Tendon
+    from synth.files.finger_file import finger_from, finger_toml, load_analysis
     from synth.files.toml import Section
-    from synth.model.chain import Chain, ChainDesign, ChainSprings, ChainTendon
+    from synth.model.finger import Contact
 
-    tendon = ChainDesign(Chain((0.045, 0.03, 0.022), ((0.0, 1.5), None), (-0.2, 1.4)),
-                         ChainTendon((0.012, 0.005, 0.001)), ChainSprings((0.0, 0.002), (0.0, 0.1), 0.04, -0.17), 0.3)
-    cascade = load_chain(LINKAGE).design
-    for d, contacts in ((tendon, [(np.array([0.022, 0.015, 0.01]), np.radians([35.0, 40.0, 30.0]))]),
-                        (cascade, load_chain(LINKAGE).contacts)):
-        back = chain_from(Section(tomllib.loads(chain_toml(d, contacts)), ""))
+    tendon = Design(Finger(lengths=(0.045, 0.03, 0.022), limits=((0.0, 1.5), None), base_limits=(-0.2, 1.4)),
+                    Tendon(radii=(0.012, 0.005, 0.001)),
+                    Spring(stiffness=(0.0, 0.002), neutral_angle=(0.0, 0.1), base_stiffness=0.04,
+                           base_neutral_angle=-0.17), 0.3)
+    cascade = load_analysis(LINKAGE)
+    for d, contacts in ((tendon, [Contact(k=(0.022, 0.015, 0.01), theta=tuple(np.radians([35.0, 40.0, 30.0])))]),
+                        (cascade.design, cascade.contacts)):
+        back = finger_from(Section(tomllib.loads(finger_toml(d, contacts)), ""))
         assert len(back.contacts) == len(contacts)
-        for (k, th), (k2, th2) in zip(contacts, back.contacts):
-            assert back.design.contact_forces(k2, th2) == pytest.approx(d.contact_forces(k, th), rel=1e-10)
+        for c, c2 in zip(contacts, back.contacts):
+            assert back.design.contact_forces(c2.k, c2.theta) == pytest.approx(d.contact_forces(c.k, c.theta),
+                                                                               rel=1e-10)

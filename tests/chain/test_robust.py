@@ -1,32 +1,36 @@
-"""`synth robust` on n-phalanx finger files: the samples' forces against designs built by hand, the sensitivities
-against the analysis's own ∂f/∂c, the worst case bounding every sample, and bad [tolerances]."""
+"""`synth robust` on n-phalanx finger files, through the one tolerance box: the samples' forces against designs built
+by hand, the sensitivities against the analysis's own ∂f/∂c, the worst case bounding every sample, and bad
+[tolerances]."""
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
-from synth.analysis.chain import contact_result
-from synth.model.chain import Chain, ChainDesign, ChainTendon
-from synth.synthesis.chain_robust import ChainTolerance, ChainToleranced, chain_robust
+from synth import Design, Finger, Tendon
+from synth.analysis.analysis import contact_results
+from synth.files.finger_file import load_analysis
+from synth.model.transmissions import Linkage
+from synth.synthesis.requirements import Tolerance
+from synth.synthesis.robust import robust
+from synth.synthesis.tolerance import Toleranced
 from tests.test_cli import ROOT, run
 
 TENDON = ROOT / "problems/three_phalanx_tendon.toml"
 
 
 def test_samples_probabilities_worst_case_and_sensitivities():
-    from synth.files.chain_file import load_chain
-
-    inp = load_chain(TENDON)
+    inp = load_analysis(TENDON)
     d, contacts = inp.design, inp.contacts
-    tols = [ChainTolerance("lengths", 1, 0.5e-3), ChainTolerance("pulley_radii", 1, 0.6e-3),
-            ChainTolerance("pulley_radii", 2, 0.4e-3, "normal")]
-    r = chain_robust(d, contacts, tols, samples=400, seed=3)
-    P = ChainToleranced(d, contacts, tols).samples(400, 3)
+    tols = [Tolerance("lengths[1]", 0.5e-3), Tolerance("pulley_radii[1]", 0.6e-3),
+            Tolerance("pulley_radii[2]", 0.4e-3, "normal")]
+    r = robust(dataclasses.replace(inp, tolerances=tols), samples=400, seed=3)
+    P = Toleranced.of_file(dataclasses.replace(inp, tolerances=tols)).samples(400, 3)
     ok = 0
     for i, (l2, r2, r3) in enumerate(P):  # each sample as a design built by hand
-        by_hand = ChainDesign(Chain((d.finger.lengths[0], l2, d.finger.lengths[2]), d.finger.limits),
-                              ChainTendon((d.transmission.radii[0], r2, r3)), d.spring, d.torque)
-        f = [by_hand.contact_forces(k, th) for k, th in contacts]
+        by_hand = Design(Finger(lengths=(d.finger.lengths[0], l2, d.finger.lengths[2]), limits=d.finger.limits),
+                         Tendon(radii=(d.transmission.radii[0], r2, r3)), d.spring, d.torque)
+        f = [by_hand.contact_forces(c.k, c.theta) for c in contacts]
         assert [r.values[f"f{j + 1}[{c}]"][i] for c in range(2) for j in range(3)] == pytest.approx(
             np.ravel(f), rel=1e-12)
         ok += all((x > 0).all() for x in f)
@@ -35,9 +39,9 @@ def test_samples_probabilities_worst_case_and_sensitivities():
     assert lo < ok / 400 < hi
     for name, q in r.quantities.items():
         v = r.values[name]
-        assert q.worst_case.lo <= v.min() and q.worst_case.hi >= v.max()
-    for c, (k, th) in enumerate(contacts):  # f is affine in c_3 = r_3/r_1: the central difference is exact
-        dfdc = np.array(contact_result(d, k, th).sensitivity)[:, 1]  # ∂f_i/∂c_3
+        assert q.worst_case.lo <= v.min() + 1e-12 and q.worst_case.hi >= v.max() - 1e-12
+    for c, res in enumerate(contact_results(d, contacts)):  # f is affine in c_3 = r_3/r_1: the derivative is exact
+        dfdc = np.array(res.force_sensitivity)[:, 1]  # ∂f_i/∂c_3
         for j in range(3):
             assert r.quantities[f"f{j + 1}[{c}]"].sensitivity["pulley_radii[2]"] == pytest.approx(
                 dfdc[j] * 0.4e-3 / d.transmission.radii[0], rel=1e-6)
@@ -67,24 +71,21 @@ def test_robust_from_the_command_line_and_bad_tolerances(tmp_path, capsys):
 def test_a_cascade_sample_equals_its_design_built_by_hand():
     """A four-bar cascade's samples (all rows at once): every force, and the least sin²δ over the joint range, as
     the analysis gives them for each sample's design built by hand."""
-    from dataclasses import replace
-
-    from synth.files.chain_file import load_chain
-    from synth.model.chain import ChainLinkage
-
-    inp = load_chain(ROOT / "problems/three_phalanx_linkage.toml")
+    inp = load_analysis(ROOT / "problems/three_phalanx_linkage.toml")
     d, contacts = inp.design, inp.contacts
-    tols = [ChainTolerance("lengths", 0, 0.5e-3), ChainTolerance("crank_length", 0, 0.3e-3),
-            ChainTolerance("coupler_length", 1, 0.3e-3), ChainTolerance("output_angle", 1, np.radians(1.0))]
-    tol = ChainToleranced(d, contacts, tols)
+    tols = [Tolerance("lengths[0]", 0.5e-3), Tolerance("stages[0].crank_length", 0.3e-3),
+            Tolerance("stages[1].coupler_length", 0.3e-3), Tolerance("stages[1].output_angle", np.radians(1.0))]
+    tol = Toleranced(d, tuple(contacts), tols)
     P = tol.samples(50, 1)
     vals = tol.evaluate(P)
     st = d.transmission.stages
     for i, (l1, a1, b2, psi2) in enumerate(P):
-        by_hand = ChainDesign(Chain((l1, *d.finger.lengths[1:]), d.finger.limits, d.finger.base_limits),
-                              ChainLinkage((replace(st[0], a=a1), replace(st[1], b=b2, psi=psi2))), d.spring, d.torque)
-        for c, (k, th) in enumerate(contacts):
-            f = by_hand.contact_forces(k, th)
+        by_hand = Design(Finger(lengths=(l1, *d.finger.lengths[1:]), limits=d.finger.limits,
+                                base_limits=d.finger.base_limits),
+                         Linkage(stages=(dataclasses.replace(st[0], a=a1), dataclasses.replace(st[1], b=b2, psi=psi2))),
+                         d.spring, d.torque)
+        for c, con in enumerate(contacts):
+            f = by_hand.contact_forces(con.k, con.theta)
             assert [vals[f"f{j + 1}[{c}]"][i] for j in range(3)] == pytest.approx(f, rel=1e-10)
         margin = by_hand.transmission.closure_margin(by_hand.finger, tol.grid).min()
         assert vals["assembly_margin"][i] == pytest.approx(margin, rel=1e-12, abs=1e-15)

@@ -15,6 +15,7 @@ def test_four_phalanx_tendon_with_springs_and_limits():
     """Four phalanges, springs, joint limits; radii within 10 % of the isotropic ones at each sampled contact so that
     every phalanx pushes: MuJoCo's forces equal the model's within 1e-4."""
     from synth.analysis.chain import isotropic_radii
+
     from synth.sim.chain import chain_contact_check
 
     chain = Chain((0.04, 0.03, 0.025, 0.02), ((-0.2, 1.6),) * 3)
@@ -100,6 +101,7 @@ def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
     boundaries) whatever the held phalanges' angles, the damping ratio (×0.5) and the masses (×4), and the same as the pair's own 2-phalanx model;
     every fate that occurs is reached."""
     from synth.analysis.chain import distal_pair_design
+
     from synth.sim.chain import chain_fate_model
     from synth.sim.mujoco import FateSettings, fates_check
 
@@ -126,9 +128,10 @@ def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
     import json
 
     from synth.files.chain_file import load_chain
+
     from synth.model.chain import cylinder_situation
     from synth.sim.chain import chain_grasp_check
-    from synth.synthesis.problem import CylinderTarget
+    from synth.synthesis.requirements import CylinderTarget
     from tests.test_cli import ROOT, run
 
     p = tmp_path / "g.toml"

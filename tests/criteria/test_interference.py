@@ -8,7 +8,7 @@ import pytest
 import synth
 from synth.analysis.interference import clearance, link_points, transmission_angle, transmission_range
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.problem import CylinderTarget
+from synth.synthesis.requirements import CylinderTarget
 from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 
@@ -66,7 +66,7 @@ def test_build_clearance_and_transmission_angle_are_enforced_and_verified():
     assert out.verification.requirements["build.clearance"].value == pytest.approx(least)
     import dataclasses
 
-    free = synthesize(dataclasses.replace(req, build=synth.synthesis.problem.Build()))  # the same without [build]
+    free = synthesize(dataclasses.replace(req, build=synth.synthesis.requirements.Build()))  # the same without [build]
     fd = free.req.design(free.result.x)
     flo, fhi = transmission_range(fd)
     assert clearance(fd, cyl, req.palm).least < 0.002 or min(flo, math.pi - fhi) < math.radians(35)

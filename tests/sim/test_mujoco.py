@@ -246,7 +246,7 @@ def test_cli_imports_no_solver_or_plotting_library():
 def _wrapped(design, k1, theta2):
     """The cylinder that both phalanges touch at (k1, l1 - k1, θ2) with θ1 = 0: tangent to the proximal
     line at (k1, 0), so its centre is (k1, ρ) with ρ = k2 / tan(θ2/2)."""
-    from synth.synthesis.problem import CylinderTarget
+    from synth.synthesis.requirements import CylinderTarget
 
     rho = (design.l1 - k1) / math.tan(theta2 / 2)
     return CylinderTarget(2 * rho, k1, rho)

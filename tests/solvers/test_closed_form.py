@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 from synth.analysis.isotropy import isotropic_ratio
 from synth.model.transmissions import Linkage
 from synth.model.transmissions.linkage import MODES, closure, transmission_ratio
-from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements, Tie
 from synth.synthesis.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
 from synth.synthesis.solvers.nlp import ipopt
 

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from synth.synthesis.problem import ContactTarget, Fixed, Free, Requirements
+from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements
 from synth.synthesis.solvers import convex
 from synth.synthesis.solvers.nlp import NLPSpec, ipopt
 from synth.synthesis.verify import verify

@@ -42,7 +42,7 @@ from ...files.output import finite
 from ...model.errors import InputError
 from ...model.parameters import PARAMETERS
 from ...model.units import DISPLAY
-from ...synthesis.problem import ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue, Requirements, Tie
+from ...synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue, Requirements, Tie
 from .. import api
 
 STATIC = Path(__file__).parent / "static"

@@ -4,6 +4,8 @@ Every solver returns a :class:`SolveResult`; none re-derives an equation.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,3 +40,16 @@ def ipopt_stats(solver) -> dict:
     if st.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
         raise KeyboardInterrupt
     return st
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """HiGHS prints a banner on file descriptor 1; keep stdout clean for --json."""
+    fd = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(fd, 1)
+        os.close(fd)

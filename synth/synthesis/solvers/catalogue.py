@@ -14,17 +14,16 @@ hard requirement; ties are broken towards the continuous optimum x_c by PULL·Σ
 """
 from __future__ import annotations
 
-import contextlib
 import heapq
 import itertools
-import os
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import Fixed, FromCatalogue, Requirements, blocks, robust_blocks
-from . import SolveResult
+from ..blocks import blocks, robust_blocks
+from ..requirements import Fixed, FromCatalogue, Requirements
+from . import SolveResult, quiet_stdout
 from .nlp import NLPSpec, ipopt, robust_extra
 
 TOL = 1e-9
@@ -54,19 +53,6 @@ class CatalogueSolve:
     bound: float | None = None
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """HiGHS prints a banner on file descriptor 1; keep stdout clean for --json."""
-    fd = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            yield
-    finally:
-        os.dup2(fd, 1)
-        os.close(fd)
-
-
 # -- tendon: MILP ---------------------------------------------------------------------------------
 def tendon_parts(req: Requirements) -> bool:
     """A tendon finger whose catalogue parts are pulley pairs and springs, and nothing else free but
@@ -74,7 +60,7 @@ def tendon_parts(req: Requirements) -> bool:
     cats = set(req.catalogue_names())
     if req.transmission != "tendon" or not cats or req.min_mu_star is not None:
         return False
-    if not cats <= {"proximal_pulley_radius", "distal_pulley_radius", "spring_stiffness"}:
+    if req.n != 2 or not cats <= {"proximal_pulley_radius", "distal_pulley_radius", "spring_stiffness"}:
         return False
     if ("proximal_pulley_radius" in cats) != ("distal_pulley_radius" in cats):
         return False
@@ -183,7 +169,7 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
     found: list[Choice] = []
     first_time = None
     for _ in range(k):
-        with _quiet_stdout():
+        with quiet_stdout():
             prob.solve(solver="HIGHS", mip_rel_gap=0.0, mip_abs_gap=0.0)
         if first_time is None:
             first_time = time.perf_counter() - t0
@@ -201,80 +187,128 @@ def solve_milp(req: Requirements, k: int = 4) -> CatalogueSolve:
                           " certified optimum", "cvxpy-HIGHS MILP", first_time or 0.0, leaves=len(found))
 
 
-ENUMERATE_MAX = 10_000_000  # tendon choices (pulley pairs × springs) enumerated exactly on one machine
+ENUMERATE_MAX = 10_000_000  # catalogue choices enumerated exactly on one machine
 CHUNK = 200_000  # choices evaluated at once (memory: a few arrays of this size per margin)
 TASK = 20_000_000  # choices in one task sent to an executor (a few seconds of one core)
 IN_FLIGHT = 8  # tasks submitted to an executor and not yet collected: bounded memory on the client
 
 
+def axes(req: Requirements) -> list[tuple[str, np.ndarray]]:
+    """The catalogue parameters and their values (SI), in the parameter table's order: the choices are their product,
+    the first varying slowest (for 2 phalanges: pulley r1 × r2 × spring)."""
+    order = [p.name for p in req.parameters()]
+    return [(n, np.asarray(req.params[n].values, float)) for n in sorted(req.catalogue_names(), key=order.index)]
+
+
 def n_choices(req: Requirements) -> int:
-    """Pulley pairs × springs of a tendon catalogue."""
-    r1, _, _, ks, _ = _tendon_choices(req)
-    return len(r1) * (1 if ks is None else len(ks))
+    """Choices of parts: the product of the catalogues' sizes."""
+    return int(np.prod([len(v) for _, v in axes(req)]))
 
 
 def enumerable(req: Requirements, limit: int | None = ENUMERATE_MAX) -> bool:
-    """Tendon parts and nothing continuous: few enough choices (≤ ``limit``; None: any number) to try them all."""
-    if not tendon_parts(req) or req.free_names():
+    """Parts from catalogues and nothing continuous: few enough choices (≤ ``limit``; None: any number) to try them
+    all."""
+    if not req.catalogue_names() or req.free_names() or req.min_mu_star is not None:
         return False
     return limit is None or n_choices(req) <= limit
 
 
-def enumerate_tendon(req: Requirements, k: int = 4, ref: tuple[float, float] | None = None, executor=None,
-                     progress=None) -> CatalogueSolve:
-    """Every pulley pair × spring on the same margins, vectorised in chunks: the exact best k.
+def _coefficients_of(req: Requirements, v: dict) -> list:
+    """What a choice's isotropy depends on, for the tie-break: a tendon's ratios r_i/r_1 (α for 2 phalanges) and its
+    springs; else the parts themselves."""
+    sy = req.symbols()
+    if req.transmission == "tendon":
+        ratio = [v["alpha"]] if req.n == 2 else [v[r] / v[sy["radii"][0]] for r in sy["radii"][1:]]
+        return ratio + [v[s] for s in sy["stiffness"]]
+    return [v[req.parameter(n).symbol] for n, _ in axes(req)]
 
-    Ties (isotropy errors equal to 1e-12) go to the choice nearest ``ref`` = (α, ks) of the
-    continuous optimum, measured in units of each catalogue's span, then to the lower index. ``executor`` (e.g. a
-    dask.distributed ``Client.get_executor()``) runs the tasks of TASK choices, at most IN_FLIGHT at a time; the
-    tasks, and so the result, are the same whatever the number of workers. ``progress(done, total)``: choices."""
+
+def enumerate_parts(req: Requirements, k: int = 4, ref: dict | None = None, executor=None,
+                    progress=None) -> CatalogueSolve:
+    """Every choice of catalogue parts on the same margins, vectorised in chunks: the exact best k.
+
+    Ties (isotropy errors equal to 1e-12) go to the choice nearest ``ref`` (the values of the continuous optimum),
+    measured by what the isotropy depends on (:func:`_coefficients_of`) in units of its span over the choices, then to
+    the lower index. ``executor`` (e.g. a dask.distributed ``Client.get_executor()``) runs the tasks of TASK choices,
+    at most IN_FLIGHT at a time; the tasks, and so the result, are the same whatever the number of workers.
+    ``progress(done, total)``: choices."""
     t0 = time.perf_counter()
-    choices = _tendon_choices(req)
-    r1, r2, _, ks_vals, _ = choices
-    alpha_all = r2 / r1
-    n_s = 1 if ks_vals is None else len(ks_vals)
-    spans = (float(np.ptp(alpha_all)) or 1.0, (float(np.ptp(ks_vals)) or 1.0) if ks_vals is not None else 1.0)
-    step = max(1, TASK // n_s)
-    tasks = [(lo, min(lo + step, len(r1))) for lo in range(0, len(r1), step)]
+    ax = axes(req)
+    total = n_choices(req)
+    spans = _spans(req, ax)
+    tasks = [(lo, min(lo + TASK, total)) for lo in range(0, total, TASK)]
     best, pending = [], []
 
     def collect(hi, found):
         best.extend(found)
         if progress:
-            progress(hi * n_s, len(r1) * n_s)
+            progress(hi, total)
 
     for lo, hi in tasks:
         if executor is None:
-            collect(hi, _enumerate_pairs(req, lo, hi, k, ref, spans))
+            collect(hi, _enumerate_range(req, lo, hi, k, ref, spans))
             continue
-        pending.append((hi, executor.submit(_enumerate_pairs, req, lo, hi, k, ref, spans)))
+        pending.append((hi, executor.submit(_enumerate_range, req, lo, hi, k, ref, spans)))
         while len(pending) >= IN_FLIGHT:
             h, fu = pending.pop(0)
             collect(h, fu.result())
     for h, fu in pending:
         collect(h, fu.result())
     best.sort()
-    out = [_tendon_choice(e, choices, i, j) for _, _, i, j, e in best[:k]]
-    n = len(r1) * n_s
+    out = [_choice(req, ax, flat, e) for _, _, flat, e in best[:k]]
+    sizes = " x ".join(f"{len(v)} {n}" for n, v in ax)
     where = "on a dask cluster" if executor is not None else "vectorised"
     return CatalogueSolve(out[0] if out else None, out[1:],
-                          f"exhaustive enumeration of {n} choices ({len(r1)} pulley pair(s) x {n_s} spring(s)), "
-                          f"{where}: exact optimum and runners-up", "enumeration", time.perf_counter() - t0, leaves=n)
+                          f"exhaustive enumeration of {total} choices ({sizes}), {where}: exact optimum and runners-up",
+                          "enumeration", time.perf_counter() - t0, leaves=total)
 
 
-def _enumerate_pairs(req: Requirements, lo: int, hi: int, k: int, ref, spans):
-    """The best k choices among pulley pairs lo..hi−1 × every spring: [(rounded error, distance, pair, spring, error)]."""
-    r1_all, r2_all, _, ks_vals, _ = _tendon_choices(req)
-    n_s = 1 if ks_vals is None else len(ks_vals)
+def _spans(req: Requirements, ax) -> list[float]:
+    """The span of each tie-break coordinate (:func:`_coefficients_of`) over the choices (1 where it does not vary):
+    a ratio r_i/r_1 over the pairs of r_1's and r_i's parts, anything else over its own parts."""
+    cat = dict(ax)
+    v0 = req.values(np.zeros(0), {n: vals[0] for n, vals in ax})
+
+    def parts(name):
+        return cat[name] if name in cat else np.array([float(v0[req.parameter(name).symbol])])
+
+    out = []
+    if req.transmission == "tendon":
+        radii = [p.name for p in req.parameters() if p.slot[0] == "radii"]
+        r1 = parts(radii[0])
+        for r in radii[1:]:
+            out.append(float(np.ptp(parts(r)[None, :] / r1[:, None])))
+        out += [float(np.ptp(parts(p.name))) for p in req.parameters() if p.slot[0] == "stiffness"]
+    else:
+        out = [float(np.ptp(vals)) for _, vals in ax]
+    return [x or 1.0 for x in out]
+
+
+def _choice_values(req: Requirements, ax, flat: np.ndarray) -> dict:
+    """The values of the choices at flat indices ``flat`` (arrays), every other parameter (ties included) as the
+    requirements give it."""
+    idx = np.unravel_index(flat, [len(v) for _, v in ax])
+    return req.values(np.zeros(0), {n: vals[i] for (n, vals), i in zip(ax, idx)})
+
+
+def _choice(req: Requirements, ax, flat: int, value: float) -> Choice:
+    idx = np.unravel_index(flat, [len(v) for _, v in ax])
+    parts = {n: req.params[n].parts[int(i)] for (n, _), i in zip(ax, idx)}
+    values = {n: float(vals[int(i)]) for (n, vals), i in zip(ax, idx)}
+    return Choice(float(value), parts, values, np.zeros(0))
+
+
+def _enumerate_range(req: Requirements, lo: int, hi: int, k: int, ref, spans):
+    """The best k choices among flat indices lo..hi−1: [(rounded error, distance, flat index, error)]."""
+    ax = axes(req)
     best = []
-    for a in range(lo, hi, max(1, CHUNK // n_s)):
-        rows = slice(a, min(a + max(1, CHUNK // n_s), hi))
-        r1, r2 = r1_all[rows, None], r2_all[rows, None]
-        alpha = r2 / r1
-        ks = ks_vals[None, :] if ks_vals is not None else None
+    ref_c = None if ref is None else [float(x) for x in _coefficients_of(req, ref)]
+    for a in range(lo, hi, CHUNK):
+        flat = np.arange(a, min(a + CHUNK, hi))
+        v = _choice_values(req, ax, flat)
         with np.errstate(all="ignore"):
-            iso, b = _scaled_blocks(req, _tendon_values(req, alpha, ks, r=(r1, r2)))
-        shape = (len(alpha), n_s)
+            iso, b = _scaled_blocks(req, v)
+        shape = flat.shape
         ok = np.ones(shape, bool)
         for exprs in b.values():
             for e in exprs:
@@ -282,14 +316,13 @@ def _enumerate_pairs(req: Requirements, lo: int, hi: int, k: int, ref, spans):
         err = np.max([np.broadcast_to(np.abs(e), shape) for e in iso], axis=0) if iso else np.zeros(shape)
         err = np.where(ok, err, np.inf)
         dist = np.zeros(shape)
-        if ref is not None:
-            dist = np.abs(alpha - ref[0]) / spans[0] + (np.abs(ks - ref[1]) / spans[1] if ks is not None else 0.0)
-        dist = np.broadcast_to(dist, shape)
+        if ref_c is not None:
+            for c, r, sp in zip(_coefficients_of(req, v), ref_c, spans):
+                dist = dist + np.abs(np.asarray(c, float) - r) / sp
         key = np.round(err / 1e-12)
-        for flat in np.lexsort((dist.ravel(), key.ravel()))[:k]:
-            i, j = np.unravel_index(flat, shape)
-            if np.isfinite(err[i, j]):
-                best.append((key[i, j], float(dist[i, j]), a + int(i), int(j), float(err[i, j])))
+        for i in np.lexsort((np.broadcast_to(dist, shape), key))[:k]:
+            if np.isfinite(err[i]):
+                best.append((key[i], float(np.broadcast_to(dist, shape)[i]), int(flat[i]), float(err[i])))
     best.sort()
     return best[:k]
 
@@ -329,7 +362,8 @@ class Relaxation:
         Applied when a, b, c all come from catalogues and l1 is fixed; otherwise always True.
         """
         names = ("crank_length", "coupler_length", "output_length")
-        if not all(n in self.cats for n in names) or not isinstance(self.req.params["proximal_length"], Fixed):
+        if self.req.n != 2 or not all(n in self.cats for n in names) or \
+                not isinstance(self.req.params["proximal_length"], Fixed):
             return True
         (a0, a1), (b0, b1), (_, c1) = ((self.values[self.cats.index(n)][node[self.cats.index(n)][0]],
                                          self.values[self.cats.index(n)][node[self.cats.index(n)][1]]) for n in names)
@@ -339,16 +373,17 @@ class Relaxation:
         gap_lo = max(a0 - b1, b0 - a1, 0.0)  # smallest |a − b| in the box
         return reach_hi >= ob_lo and gap_lo <= ob_hi
 
-    def solve(self, node):
-        """The relaxation over a node's box, one IPOPT start from the continuous optimum clipped into it: (objective,
-        x [SI]); the objective is inf if the solve fails, and (inf, None) is returned where ``can_close`` rules
-        the box out."""
+    def solve(self, node, parent=None):
+        """The relaxation over a node's box from the continuous optimum and (for a child) its parent's solution, each
+        clipped into the box: (objective, x [SI]) of the better; the objective is inf if both fail, and (inf, None)
+        is returned where ``can_close`` rules the box out."""
         if not self.can_close(node):
             return np.inf, None
         lb, ub = self.box(node)
-        z_cont = np.clip((self.x_cont - self.nlp.lo) / self.nlp.span, lb, ub)
-        x0s = [z_cont]  # one start, the continuous optimum pulled into the box, for nodes and leaves alike
-        self.solves += 1
+        x0s = [np.clip((self.x_cont - self.nlp.lo) / self.nlp.span, lb, ub)]
+        if parent is not None:
+            x0s.append(np.clip((np.asarray(parent, float) - self.nlp.lo) / self.nlp.span, lb, ub))
+        self.solves += len(x0s)
         r = self.solver.solve(x0s=x0s, lbx=lb, ubx=ub)
         return (r.objective if r.success else np.inf), r.x
 
@@ -394,7 +429,7 @@ def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
         split = min(max(split, a + 1), b)
         for lo_, hi_ in ((a, split - 1), (split, b)):
             child = node[:j] + ((lo_, hi_),) + node[j + 1:]
-            v, xc = rel.solve(child)
+            v, xc = rel.solve(child, x)
             nodes += 1
             if v < cutoff() - TOL:
                 heapq.heappush(heap, (v, next(counter), child, xc))

@@ -1,11 +1,11 @@
-"""Convex programs (cvxpy): the tendon finger's best isotropy over several targets.
+"""Convex programs (cvxpy): a tendon finger's best isotropy over several targets.
 
-Convex because, at fixed contact situations, f1, f2 and f1 − f2 (eq. 2) are affine in (α, ks) when
-l1, l2, Ta and θ2₀ are fixed: R = −α and T2 = −ks(θ2 − θ2₀) enter linearly. So are the force
-bounds and the fingertip margin of closing-ejection freedom. The minimax isotropy error is then an
-LP and the least-squares error a QP; either is solved to a certified global optimum. The
-expressions are the same :func:`synth.synthesis.problem.blocks` every other solver uses, applied to cvxpy
-variables.
+Convex because, at fixed contact situations, every force f = J⁻ᵀ τ is affine in the transmission coefficients
+c_i = r_i/r_1 (r_1 fixed) and in the spring stiffnesses when the lengths, Ta and the neutral angles are fixed:
+τ_i = c_i Ta − ks_i (θ_i − θ_i0) (for 2 phalanges c_2 = α, eq. 2). So are the force bounds and the fingertip
+margin of closing-ejection freedom. The minimax isotropy error (max_i f_i − min_i f_i, |f1 − f2| for 2) is then an
+LP and the least-squares error a QP; either is solved to a certified global optimum. The expressions are the same
+:func:`synth.synthesis.blocks.blocks` every other solver uses, applied to cvxpy variables.
 """
 from __future__ import annotations
 
@@ -13,22 +13,30 @@ import time
 
 import numpy as np
 
-from ..problem import Fixed, Requirements, blocks
-from . import SolveResult
+from ..blocks import blocks
+from ..requirements import Fixed, Requirements
+from . import SolveResult, quiet_stdout
 
-AFFINE_FREE = {"pulley_ratio", "distal_pulley_radius", "spring_stiffness"}
+
+def affine_free(req: Requirements) -> set[str]:
+    """The parameters every force is affine in, the others fixed: α (or r2) and ks for 2 phalanges; r_2..r_n and the
+    spring stiffnesses of joints 2..n for n."""
+    if req.n == 2:
+        return {"pulley_ratio", "distal_pulley_radius", "spring_stiffness"}
+    return {p.name for p in req.parameters() if p.slot[0] in ("radii", "stiffness") and p.slot[1:] != (0,)
+            or p.slot[0] == "stiffness"}
 
 
 def applicable(req: Requirements) -> bool:
-    """Tendon, best isotropy, no μ* requirement, and only α (or r2 with r1 fixed) and ks free."""
+    """Tendon, best isotropy, no μ* requirement, and only the affine parameters free (the rest fixed)."""
     if req.transmission != "tendon" or req.objective != "best_isotropy" or req.min_mu_star is not None \
             or req.tolerances:
         return False
     free = set(req.free_names())
-    if not free or not free <= AFFINE_FREE:
+    affine = affine_free(req)
+    if not free or not free <= affine:
         return False
-    fixed = ("proximal_length", "distal_length", "proximal_pulley_radius", "actuation_torque", "spring_neutral_angle")
-    return all(isinstance(req.params.get(n, Fixed(0.0)), Fixed) for n in fixed)
+    return all(isinstance(s, Fixed) for n, s in req.params.items() if n not in affine)
 
 
 def solve(req: Requirements) -> SolveResult:
@@ -53,17 +61,18 @@ def solve(req: Requirements) -> SolveResult:
     lp = req.norm == "max"
     obj = cp.Minimize(cp.max(cp.abs(err)) if lp else cp.sum_squares(err))
     prob = cp.Problem(obj, cons)
-    solver = "CLARABEL"  # interior point, LP and QP alike; HiGHS prints a banner on stdout
+    solver = "HIGHS" if lp else "CLARABEL"  # the LP at a vertex (exact), the QP by interior point
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=solver)
+        with quiet_stdout():
+            prob.solve(solver=solver)
     except cp.error.SolverError as e:  # numerically hopeless data: a failed solve, the NLP path takes over
         return SolveResult(f"cvxpy-{solver}", False, "SOLVER_ERROR", lo + 0.5 * span, message=str(e)[:200],
                            wall_time_s=time.perf_counter() - t0)
     wall = time.perf_counter() - t0
     ok = prob.status == cp.OPTIMAL
     zv = np.asarray(z.value if z.value is not None else np.full(len(lo), 0.5)).ravel()
-    xs = lo + span * np.clip(zv, 0.0, 1.0)  # interior-point round-off can leave the box by ~1e-12
+    xs = lo + span * np.clip(zv, 0.0, 1.0)  # round-off can leave the box by ~1e-12
     stats = prob.solver_stats
     return SolveResult(f"cvxpy-{solver} ({'LP' if lp else 'QP'})", ok, prob.status.upper(), xs,
                        objective=float(prob.value) if ok else None,

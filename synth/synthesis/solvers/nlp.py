@@ -3,9 +3,9 @@
 :class:`NLPProblem` is the problem (variables, blocks, objective; no solver), :class:`IpoptSolver` the
 solver on it (options, multi-start, warm starts), as pymoo separates Problem and Algorithm.
 
-Variables are the free parameters scaled to [0, 1] by their bounds; the target data (k1, k2, θ2)
-or (x, y, ρ) per target are NLP parameters. Constraints are the margin blocks of
-:func:`synth.synthesis.problem.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid.
+Variables are the free parameters scaled to [0, 1] by their bounds; the target data ((k1, k2, θ2), k and θ of n
+phalanges, or (x, y, ρ)) per target are NLP parameters. Constraints are the margin blocks of
+:func:`synth.synthesis.blocks.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid.
 """
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...model.ops import CASADI
-from ..problem import SYMBOL, Requirements, blocks, robust_blocks
+from ..blocks import blocks, robust_blocks
+from ..requirements import Requirements
 from . import SolveResult, ipopt_stats
 
 # mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
@@ -71,13 +72,15 @@ class NLPProblem:
         self.req, self.spec = req, spec
         lo, hi = req.bounds()
         self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)  # lo = hi: a one-part catalogue relaxed
-        n, m = len(lo), len(req.targets)
+        n = len(lo)
         xs = ca.SX.sym("x", n)
         t = ca.SX.sym("t")  # epigraph variable for max-type objectives
-        p = ca.SX.sym("p", 3 * m)
+        sizes = [len(t.data()) for t in req.targets]  # (k1, k2, θ2), k and θ of n phalanges, or (x, y, ρ)
+        p = ca.SX.sym("p", sum(sizes))
         x_si = self.lo + self.span * xs
         v = req.values(x_si)
-        data = [p[3 * i:3 * i + 3] for i in range(m)]
+        ends = np.cumsum([0] + sizes)
+        data = [p[int(a):int(b)] for a, b in zip(ends[:-1], ends[1:])]
         blk = blocks(req, v, data, CASADI)
         iso, iso_exact, b = blk.isotropy, blk.isotropy_exact, dict(blk.hard)
         for name, fn in (spec.extra or {}).items():
@@ -113,7 +116,7 @@ class NLPProblem:
         else:
             f = objective(x_si, v)
         for name, (ref, scale) in (spec.pull or {}).items():
-            f = f + self.PULL * ((v[SYMBOL[name]] - ref) / scale) ** 2
+            f = f + self.PULL * ((v[req.parameter(name).symbol] - ref) / scale) ** 2
         f = f + spec.augment
         self.use_t = use_t
         aux = ca.SX(0, 1) if spec.aux is None else spec.aux

@@ -13,7 +13,7 @@ import numpy as np
 
 from ...analysis.stability import mu_star_circles_batch
 from ...model.errors import InputError, SynthError
-from ..problem import Requirements
+from ..requirements import Requirements
 
 MAX_DIMS = 3
 BATCH = 128  # designs whose μ* the circles compute in one array pass

@@ -1,0 +1,295 @@
+"""A requirement set's expressions: the hard margins, the isotropy terms and the exact-isotropy residuals, as
+named blocks, at given values of its parameters (numbers, numpy arrays, CasADi or cvxpy expressions).
+
+Every solver (closed forms aside) states its problem with :func:`blocks`; the verification computes the same margins
+again. Margins are m(x) ≥ 0, dimensionless: one Ta/l1 of force, one l1 of length. A block is named after the
+requirement it enforces ("forces.min", "linkage.assembly", …), so an infeasible set can be traced to it. The forces
+are the model's (:func:`synth.model.statics.contact_forces`) for any n.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ..analysis.ejection import tip_margin
+from ..analysis.isotropy import isotropic_ratio
+from ..model.finger import cylinder_contact, cylinder_wrap
+from ..model.ops import NUMPY
+from ..model.statics import contact_forces, joint_torques, spring_torque
+from ..model.transmissions import linkage as lk
+from ..model.transmissions.linkage import MODES
+from ..model.transmissions.tendon import coefficients as tendon_coefficients
+from .requirements import Cylinder, Requirements
+
+DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away from the toggles)
+FORCE_FLOOR = 1e-6  # with no force bound, every force ≥ this × Ta/l1: strictly positive
+TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
+GRID_AT_ONCE = 256  # numpy batches of up to this many designs take the θ2 grid in one array
+
+
+def perturbed(req: Requirements, v: dict, signs) -> dict:
+    """The values v with each tolerance of `req` at the edge of its band on the side signs[j] (±1)."""
+    out = dict(v)
+    for t, s in zip(req.tolerances, signs):
+        sym = req.parameter(t.name).symbol
+        out[sym] = v[sym] + t.delta(v[sym], s)
+    if req.transmission == "tendon":  # the pulleys are what is made: the ratio follows them
+        out["alpha"] = out["r2"] / out["r1"]
+    return out
+
+
+def robust_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
+    """The hard margins at every corner of the tolerance box, as blocks "robust.<name>" (exact where
+    each margin is monotone in each toleranced parameter; `synth.synthesis.robust` checks the result)."""
+    out: dict[str, list] = {}
+    for signs in itertools.product((-1.0, 1.0), repeat=len(req.tolerances)):
+        for k, ms in blocks(req, perturbed(req, v, signs), data, ops).hard.items():
+            out.setdefault(f"robust.{k}", []).extend(ms)
+    return out
+
+
+def ratio_and_disc(req: Requirements, v: dict, theta2, ops=NUMPY):
+    """R(θ2), the linkage's closure discriminant (≥ 0 iff it assembles; 1 for a tendon), the closure."""
+    if req.transmission == "tendon":
+        return -v["alpha"] + 0 * theta2, 1.0 + 0 * theta2, None
+    cl = lk.closure(theta2, v["l1"], v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+    return lk.transmission_ratio(cl, v["l1"]), cl.disc, cl
+
+
+def isotropy_residual(req: Requirements, v: dict, C, cl=None):
+    """Zero iff −R(θ2) = C (eq. 6 for a tendon, eq. 8 for a linkage), without R's pole.
+
+    Tendon: C − α. Linkage: (num + den (C − 1))/l1², from R = −1 + num/den (den ≠ 0 off the toggles),
+    with ``cl`` the linkage's closure at the target. Used as the exact-isotropy equality; the
+    solvers' objectives use f1 − f2 itself.
+    """
+    if req.transmission == "tendon":
+        return C - v["alpha"]
+    num, den = lk.ratio_parts(cl, v["l1"])
+    return (num + den * (C - 1)) / (v["l1"] * v["l1"])
+
+
+def target_contact(req: Requirements, v: dict, i: int, data, ops=NUMPY):
+    """(k, θ) of target i, lists of n [m] and [rad] (θ1 first): its data are (k1, k2, θ2) (2 phalanges), k_1..k_n and
+    θ_1..θ_n, or (x, y, ρ) for a cylinder, wrapped with the lengths of ``v``."""
+    if isinstance(req.targets[i], Cylinder):
+        lengths = [v[s] for s in req.symbols()["lengths"]]
+        return cylinder_wrap(data[0], data[1], data[2], lengths, ops)
+    if req.n == 2:
+        return [data[0], data[1]], [0.0, data[2]]
+    n = req.n
+    return [data[j] for j in range(n)], [data[n + j] for j in range(n)]
+
+
+class TargetState(NamedTuple):
+    """The forces [N] at one target, its contact situation, each four-bar stage's closure discriminant there (None
+    for a tendon), and (2-phalanx four-bar) its loop closure."""
+
+    forces: list
+    k: list
+    theta: list
+    disc: list | None
+    closure: object
+
+
+def coefficients(req: Requirements, v: dict, theta, ops=NUMPY):
+    """(c, disc, closure): T's first row c = (1, c_2, …, c_n) at joint angles θ (a list of n), each stage's sin²δ,
+    and for a 2-phalanx four-bar its loop closure (the pole-free isotropy residual needs it)."""
+    sy = req.symbols()
+    if req.n == 2:
+        R, disc, cl = ratio_and_disc(req, v, theta[1], ops)
+        return [1.0, -R], (None if cl is None else [disc]), cl
+    if req.transmission == "tendon":
+        return tendon_coefficients([v[s] for s in sy["radii"]]), None, None
+    stages = [tuple(v[s] for s in st) + (MODES[m],) for st, m in zip(sy["stages"], req.modes)]
+    c, disc = lk.cascade(stages, [v[s] for s in sy["lengths"]], theta, ops)
+    return c, disc, None
+
+
+def spring_torques(req: Requirements, v: dict, theta) -> list:
+    """T_i = −ks_i (θ_i − θ_i0) [N·m] for joints 1..n (a list), from the values ``v``."""
+    sy = req.symbols()
+    if req.n == 2:
+        return [0.0, spring_torque(theta[1], v["ks"], v["theta2_0"])]
+    ks1, t01 = sy["base"]
+    return [spring_torque(theta[0], v[ks1], v[t01])] + [spring_torque(theta[j + 1], v[k], v[t])
+                                                          for j, (k, t) in enumerate(zip(sy["stiffness"], sy["neutral"]))]
+
+
+def target_forces(req: Requirements, v: dict, i: int, data, ops=NUMPY) -> TargetState:
+    """The model's forces f = J⁻ᵀ τ at target i, with its contact situation and the closure there."""
+    k, th = target_contact(req, v, i, data, ops)
+    c, disc, cl = coefficients(req, v, th, ops)
+    lengths = [v[s] for s in req.symbols()["lengths"]]
+    f = contact_forces(k, th, lengths, joint_torques(c, v["Ta"], spring_torques(req, v, th)), ops)
+    return TargetState(f, k, th, disc, cl)
+
+
+@dataclass
+class Blocks:
+    """The problem's expressions at one point, dimensionless (1 = one Ta/l1 of force or one l1 of length).
+
+    ``hard``: margins, each required ≥ 0, named after the requirement they enforce ("forces.min", …).
+    ``isotropy``: (f1 − f2) per target. ``isotropy_exact``: the pole-free residual of f1 = f2 per target.
+    """
+
+    hard: dict[str, list]
+    isotropy: list
+    isotropy_exact: list
+
+
+def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Blocks:
+    """The hard margins and isotropy expressions of `req` at the values `v`, with ``ops`` numpy or CasADi."""
+    if req.n > 2:
+        return _blocks_n(req, v, data, ops, grid)
+    l1, l2, Ta = v["l1"], v["l2"], v["Ta"]
+    fs = Ta / l1
+    out: dict[str, list] = {"contact": [], "forces.min": [], "forces.max": [], "linkage.assembly": [],
+                            "stability.closing_ejection_free": []}
+    iso, exact = [], []
+    lo, hi = req.theta2_limits or (-math.pi, math.pi)
+    for i in range(len(req.targets)):
+        ts = target_forces(req, v, i, data[i], ops)
+        (f1, f2), (k1, k2), th = ts.forces, ts.k, ts.theta[1]
+        out["contact"] += [(l1 - k1) / l1, (l2 - k2) / l1, k1 / l1, k2 / l1]
+        if req.theta2_limits is not None:
+            out["contact"] += [th - lo, hi - th]
+        fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs  # no bound: f1, f2 > 0
+        out["forces.min"] += [(f1 - fmin) / fs, (f2 - fmin) / fs]
+        if req.force_max is not None:
+            out["forces.max"] += [(req.force_max - f1) / fs, (req.force_max - f2) / fs]
+        if req.transmission == "linkage":
+            out["linkage.assembly"].append(ts.disc[0] - DISC_MARGIN)
+        iso.append((f1 - f2) / fs)
+        C = isotropic_ratio(k1, k2, th, l1, spring_torque(th, v["ks"], v["theta2_0"]), Ta, ops)
+        exact.append(isotropy_residual(req, v, C, ts.closure))
+    t = np.asarray(req.theta2_grid() if grid is None else grid, float)
+    if ops is not NUMPY:  # CasADi: the whole grid as one column
+        ts = [t]
+    elif all(isinstance(val, (int, float, np.ndarray, np.generic)) for val in v.values()) and \
+            math.prod(shape := np.broadcast_shapes(*(np.shape(val) for val in v.values()))) <= GRID_AT_ONCE:
+        ts = [t.reshape((-1,) + (1,) * len(shape))]  # numpy, few designs: one row per θ2, broadcast against v
+    else:  # a large batch (one θ2 at a time keeps the arrays in cache), or cvxpy expressions
+        ts = list(t)
+    for t in ts:
+        R, disc, _ = ratio_and_disc(req, v, t, ops)
+        if req.transmission == "linkage":
+            out["linkage.assembly"] += _rows(disc - DISC_MARGIN, t, ops)
+        if req.closing_ejection_free:
+            T2 = spring_torque(t, v["ks"], v["theta2_0"])
+            m = tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN
+            out["stability.closing_ejection_free"] += _rows(m, t, ops)
+    out |= _build_blocks(req, v, data, ts, ops)
+    return Blocks({k: g for k, g in out.items() if g}, iso, exact)
+
+
+def _blocks_n(req: Requirements, v: dict, data: list, ops, grid) -> Blocks:
+    """:func:`blocks` of n ≥ 3 phalanges: every contact on its phalanx and within the limits, every force within the
+    bounds, every four-bar stage closed at each target and over the joint range (``grid``: joint configurations,
+    default :meth:`Requirements.range_grid`); isotropy as every pairwise difference f_i − f_j, exact isotropy as
+    f_i − f_n = 0."""
+    sy = req.symbols()
+    L = [v[s] for s in sy["lengths"]]
+    fs = v["Ta"] / L[0]
+    out: dict[str, list] = {"contact": [], "forces.min": [], "forces.max": [], "linkage.assembly": []}
+    iso, exact = [], []
+    fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
+    for i in range(len(req.targets)):
+        ts = target_forces(req, v, i, data[i], ops)
+        f = ts.forces
+        for kj, lj in zip(ts.k, L):
+            out["contact"] += [(lj - kj) / L[0], kj / L[0]]
+        for j, lim in enumerate(req.joint_limits):
+            if lim is not None:
+                out["contact"] += [ts.theta[j + 1] - lim[0], lim[1] - ts.theta[j + 1]]
+        out["forces.min"] += [(fi - fmin) / fs for fi in f]
+        if req.force_max is not None:
+            out["forces.max"] += [(req.force_max - fi) / fs for fi in f]
+        if ts.disc is not None:
+            out["linkage.assembly"] += [d - DISC_MARGIN for d in ts.disc]
+        iso += [(f[a] - f[b]) / fs for a in range(len(f)) for b in range(a + 1, len(f))]
+        exact += [(fi - f[-1]) / fs for fi in f[:-1]]
+    if req.transmission == "linkage":
+        stages = [tuple(v[s] for s in st) + (MODES[m],) for st, m in zip(sy["stages"], req.modes)]
+        grid = req.range_grid() if grid is None else np.asarray(grid, float)
+        if ops is NUMPY and all(np.ndim(x) == 0 for x in v.values()):  # one design: the whole grid at once
+            disc = lk.cascade(stages, L, list(grid.T), ops)[1]
+            out["linkage.assembly"] += [float(m) for d in disc for m in (np.asarray(d) - DISC_MARGIN)]
+        else:
+            for th in grid:
+                out["linkage.assembly"] += [d - DISC_MARGIN for d in lk.cascade(stages, L, list(th), ops)[1]]
+    return Blocks({k: g for k, g in out.items() if g}, iso, exact)
+
+
+CLEARANCE_SAMPLES = 9  # points along each four-bar link checked against each object
+
+
+def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, list]:
+    """[build] min_transmission_angle (|cos γ| ≤ cos γ_min on the θ2 grid) and clearance (every link above the
+    palm line by ``clearance`` with θ1 = 0 over the grid and at each cylinder's wrap, and away from each
+    cylinder by it at its wrap), in units of l1 (criteria.interference computes the same for the analysis)."""
+    b, l1, l2 = req.build, v["l1"], v["l2"]
+    out: dict[str, list] = {"build.min_transmission_angle": [], "build.clearance": []}
+    link = req.transmission == "linkage"
+    if b.min_transmission_angle is not None and link:
+        for t in ts:
+            cg = lk.transmission_cos(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops)
+            out["build.min_transmission_angle"] += _rows(math.cos(b.min_transmission_angle) ** 2 - cg * cg, t, ops)
+    if b.clearance is None:
+        return out
+    c = b.clearance
+
+    def points(t, th1=0.0):
+        """(x, y) of the link points that can reach down or out: A, B and the tip (linkage), or the tip and the
+        distal pulley's lowest point (tendon); rotated by θ1."""
+        pts = [(l1 + l2 * ops.cos(t), l2 * ops.sin(t))]
+        if link:
+            cl = lk.closure(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+            pts += [(cl.Ax, cl.Ay), (cl.Bx, cl.By)]
+        rot = [(ops.cos(th1) * x - ops.sin(th1) * y, ops.sin(th1) * x + ops.cos(th1) * y) for x, y in pts]
+        if not link:
+            rot.append((l1 * ops.cos(th1), l1 * ops.sin(th1) - v["r2"]))
+        return rot
+
+    if req.palm is not None:
+        for t in ts:
+            for _, y in points(t):
+                out["build.clearance"] += _rows((y - req.palm - c) / l1, t, ops)
+    for i, tgt in enumerate(req.targets):
+        if not isinstance(tgt, Cylinder):
+            continue
+        cx, cy, rho = data[i][0], data[i][1], data[i][2]
+        k1, k2, th, th1 = cylinder_contact(cx, cy, rho, l1, ops)
+        if req.palm is not None:
+            out["build.clearance"] += [(y - req.palm - c) / l1 for _, y in points(th, th1)]
+        if link:
+            cl = lk.closure(th, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
+            ends = [((0.0, 0.0), (cl.Ax, cl.Ay)), ((cl.Ax, cl.Ay), (cl.Bx, cl.By)), ((cl.Bx, cl.By), (l1, 0.0))]
+            for (x0, y0), (x1, y1) in ends:
+                for s in np.linspace(0.0, 1.0, CLEARANCE_SAMPLES):
+                    px, py = x0 + s * (x1 - x0), y0 + s * (y1 - y0)
+                    qx = ops.cos(th1) * px - ops.sin(th1) * py - cx
+                    qy = ops.sin(th1) * px + ops.cos(th1) * py - cy
+                    out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - rho - c) / l1)
+        else:
+            qx, qy = l1 * ops.cos(th1) - cx, l1 * ops.sin(th1) - cy
+            out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - v["r2"] - rho - c) / l1)
+    return out
+
+
+def _rows(m, t, ops) -> list:
+    """A margin computed on θ2 values t (one, or the whole grid at once) as one entry per θ2."""
+    if np.ndim(t) == 0:
+        return [m]
+    if ops is NUMPY:  # floats for one design (tolist is 7x faster than list), rows for a batch
+        m = np.broadcast_to(m, np.broadcast_shapes(np.shape(m), t.shape))
+        return m.tolist() if m.ndim == 1 else list(m)
+    import casadi as ca
+
+    m = ca.SX(m)
+    return ca.vertsplit(m) if m.numel() == len(t) else [m] * len(t)
+
