@@ -11,7 +11,6 @@ input raises :class:`synth.InputError` (a ValueError) with the message the CLI p
 """
 from __future__ import annotations
 
-import copy
 import dataclasses
 import datetime
 import difflib
@@ -27,7 +26,7 @@ from ..analysis.ejection import theta2_samples
 from ..analysis.isotropy import Box
 from ..exports.drawing import write
 from ..exports.mjcf import mjcf_string, reference_theta2
-from ..exports.report import analysis_checks, chain_checks, chain_key_numbers, design_checks, key_numbers, outcome_dict
+from ..exports.report import analysis_checks, design_checks, key_numbers
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
 from ..files.finger_file import FingerFile, finger_from, finger_toml
@@ -46,7 +45,7 @@ from ..synthesis.pareto import ParetoFront, front, parse_objectives
 from ..synthesis.requirements import CylinderTarget, Requirements, check_sign
 from ..synthesis.robust import RobustResult
 from ..synthesis.robust import robust as robust_report
-from ..synthesis.synthesize import synthesize
+from ..synthesis.synthesize import Outcome, synthesize
 from ..synthesis.verify import Verification
 from ..version import __version__
 
@@ -239,11 +238,11 @@ class DesignResult:
     requirements: tuple[RequirementResult, ...]  #: each requirement as verified
     requirements_in: Requirements = field(repr=False, default=None)  #: what was asked
     verification: Verification | None = field(repr=False, default=None)  #: everything the analysis says of it
-    _json: dict = field(repr=False, default=None)
+    outcome: Outcome | None = field(repr=False, default=None)  #: the synthesis: every solve, notes, parts, rounding
 
     def to_dict(self) -> dict:
         """The JSON of `synth design --json` (SI)."""
-        return copy.deepcopy(self._json)
+        return self.outcome.to_dict(self.requirements_in)
 
     def finger_file(self) -> FingerFile:
         """The design with the targets it was verified at (contacts) and its cylinders and palm."""
@@ -282,14 +281,14 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
         raise InputError("requirements", type(req).__name__, "is not a requirements set",
                          "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
     out = synthesize(req, progress, executor)
-    js = outcome_dict(req, out)
     final, r, ver = out.req or req, out.result, out.verification
-    d = final.design(r.x) if js["design"] is not None else None
+    d = None if "buildable" in ver.requirements else final.design(r.x)  # "buildable": no design at x
     reqs = tuple(RequirementResult(k, c.met, c.value, c.comparison, c.required, c.unit, c.hard)
                  for k, c in ver.requirements.items())
     iso = ver.isotropy_error if math.isfinite(ver.isotropy_error) else None
-    return DesignResult(out.success, js["message"], r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
-                        reqs, final, ver, js)
+    message = out.message or ("every hard requirement is met" if out.success else "")
+    return DesignResult(out.success, message, r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
+                        reqs, final, ver, out)
 
 
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
@@ -380,8 +379,7 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     if path.suffix.lower() != ".pdf":
         raise InputError("--report", str(path), "must be a .pdf file", "e.g. --report report.pdf")
     out_file(str(path), "--report")
-    res = analyze(f)
-    a = res.to_dict()
+    a = analyze(f)
     d = f.design
     if d.n > 2:
         kind = f"{d.n}-phalanx {d.transmission.kind} finger"
@@ -389,19 +387,21 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
         kind = f"{d.transmission.kind} finger, l1 = {1e3 * d.l1:.4g} mm, l2 = {1e3 * d.l2:.4g} mm"
     if isinstance(finger, DesignResult):
         req = finger.requirements_in
-        checks, bounds = design_checks(finger.to_dict()), (req.force_min, req.force_max)
+        checks, bounds = design_checks(finger), (req.force_min, req.force_max)
         name = title or f"design: {kind}"
         verdict = "meets every hard requirement" if finger.success else f"NO DESIGN: {finger.message}"
     else:
-        checks, bounds = (analysis_checks(a) if d.n == 2 else chain_checks(a)), (None, None)
+        checks, bounds = analysis_checks(a), (None, None)
         name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
         verdict = kind
     meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
     from ..plots import figures  # matplotlib: 0.3 s to import, only for figures
 
     if d.n > 2:
-        return figures.chain_report_pdf(res, chain_key_numbers(a), name, path, checks, a["not_covered"], meta)
-    return figures.report_pdf(f, key_numbers(a), name, path, checks, a["warnings"], meta, bounds)
+        from ..analysis.analysis import NOT_COVERED
+
+        return figures.chain_report_pdf(a, key_numbers(a), name, path, checks, NOT_COVERED, meta)
+    return figures.report_pdf(f, key_numbers(a), name, path, checks, a.warnings, meta, bounds)
 
 
 def analysis_plots(finger, out_dir, fmt: str = "png", bounds=(None, None)) -> list[Path]:

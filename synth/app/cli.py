@@ -22,12 +22,13 @@ def _analyze(args) -> int:
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     if args.report is not None:
         _report_path(args.report)
-    report = analyze(inp).to_dict()
+    a = analyze(inp)
+    report = a.to_dict()
     if plot_dir is not None:
         report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
     if args.report is not None:
         report["report"] = str(report_pdf(inp, args.report, Path(args.file).name))
-    print(dumps(report) if args.json else summary(report))
+    print(dumps(report) if args.json else summary(a))
     return 0
 
 
@@ -67,7 +68,7 @@ def _design(args) -> int:
             write_text(d / "design.toml", result.toml())
         else:  # no finger file for a design that does not meet the requirements; none left from before
             (d / "design.toml").unlink(missing_ok=True)
-    print(dumps(res) if args.json else outcome_summary(res, sim))
+    print(dumps(res) if args.json else outcome_summary(result, sim))
     if not result.success:
         print(f"synth: infeasible: {result.message}", file=sys.stderr)
         return 1

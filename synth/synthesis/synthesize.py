@@ -15,7 +15,7 @@ import numpy as np
 
 from ..analysis.ejection import ejection_report
 from ..model.design import Design
-from ..model.errors import InputError
+from ..model.errors import InputError, SynthError
 from ..model.parameters import design_dict
 from ..model.units import SI, fmt, quantity
 from .blocks import DISC_MARGIN, FORCE_FLOOR, blocks
@@ -48,6 +48,10 @@ class Outcome:
     catalogue: CatalogueReport | None = None  # design from catalogue parts: the choice beside the continuous optimum
     robust: RobustCost | None = None  # robust synthesis: its isotropy beside the nominal design's
     rounding: Rounding | None = None  # [build] precision: the continuous design beside the rounded one
+
+    def to_dict(self, req: Requirements | None = None) -> dict:
+        """The JSON of `synth design` (SI); ``req``: the requirement set asked, when the outcome does not hold one."""
+        return outcome_dict(req, self)
 
 
 @dataclass
@@ -684,3 +688,53 @@ def synthesize_catalogue(req: Requirements, progress=None, executor=None) -> Out
     ok = ver.ok
     msg = "" if ok else "the chosen parts fail verification: " + ", ".join(ver.failed())
     return Outcome(ok, r, ver, msg, cont.notes, None, cont.attempts, chosen, report)
+
+
+# -- the JSON of an outcome -------------------------------------------------------------------------
+def _bound_json(b: dict) -> dict:
+    return {"parameter": b["parameter"], "bound": b["bound"], "value": b["value"],
+            "unit": "" if b["kind"] == "ratio" else SI[b["kind"]]}
+
+
+def _objective_si(req, ver) -> dict | None:
+    """The objective as verified, in SI, beside the solver's scaled value (``objective``)."""
+    if req.objective == "max_mu_star":
+        return None if ver.mu_star is None else {"name": "mu*", "value": ver.mu_star, "unit": ""}
+    if not math.isfinite(ver.isotropy_error):
+        return None
+    name = "max |f1 - f2| over the targets" if req.n == 2 else "max over the targets of max f - min f"
+    return {"name": name, "value": ver.isotropy_error, "unit": "N"}
+
+
+def outcome_dict(req: Requirements, out: Outcome) -> dict:
+    """The JSON of `synth design` (SI) of the outcome ``out`` of ``req``."""
+    r = out.result
+    ver = out.verification
+    req = out.req or req
+    try:
+        design = design_dict(req.design(r.x))
+    except SynthError:  # an unbuildable point is reported by verification
+        design = None
+    return {
+        "success": out.success,
+        "message": out.message or ("every hard requirement is met" if out.success else ""),
+        "design": design,
+        "solver": r.solver,
+        "status": r.status,
+        "iterations": r.n_iter,
+        "wall_time_s": r.wall_time_s,
+        "objective": r.objective,
+        "objective_si": _objective_si(req, ver),
+        "solver_max_violation": r.max_violation,
+        "attempts": [{"solver": a.solver, "status": a.status, "success": a.success, "iterations": a.n_iter,
+                      "wall_time_s": a.wall_time_s, "objective": a.objective, "max_violation": a.max_violation}
+                     for a in out.attempts],
+        **({"isotropy": out.isotropy.to_dict()} if out.isotropy else {}),
+        "active_bounds": [_bound_json(b) for b in req.at_bounds(r.x)] if design is not None else [],
+        "verification": ver.to_dict(),
+        "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
+        "notes": out.notes,
+        **({"catalogue": out.catalogue.to_dict()} if out.catalogue else {}),
+        **({"robust": out.robust.to_dict()} if out.robust else {}),
+        **({"rounding": out.rounding.to_dict()} if out.rounding else {}),
+    }

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..analysis.ejection import tip_margin
 from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round
-from ..model.errors import InputError
+from ..model.errors import InputError, SynthError
 from ..model.finger import Contact
 from ..model.ops import CASADI, NUMPY
 from ..model.parameters import parameters

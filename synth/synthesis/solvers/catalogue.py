@@ -374,16 +374,15 @@ class Relaxation:
         return reach_hi >= ob_lo and gap_lo <= ob_hi
 
     def solve(self, node, parent=None):
-        """The relaxation over a node's box from the continuous optimum and (for a child) its parent's solution, each
-        clipped into the box: (objective, x [SI]) of the better; the objective is inf if both fail, and (inf, None)
+        """The relaxation over a node's box from one start, its parent's solution (the root's: the continuous
+        optimum) clipped into the box: (objective, x [SI]); the objective is inf if the solve fails, and (inf, None)
         is returned where ``can_close`` rules the box out."""
         if not self.can_close(node):
             return np.inf, None
         lb, ub = self.box(node)
-        x0s = [np.clip((self.x_cont - self.nlp.lo) / self.nlp.span, lb, ub)]
-        if parent is not None:
-            x0s.append(np.clip((np.asarray(parent, float) - self.nlp.lo) / self.nlp.span, lb, ub))
-        self.solves += len(x0s)
+        start = self.x_cont if parent is None else np.asarray(parent, float)
+        x0s = [np.clip((start - self.nlp.lo) / self.nlp.span, lb, ub)]
+        self.solves += 1
         r = self.solver.solve(x0s=x0s, lbx=lb, ubx=ub)
         return (r.objective if r.success else np.inf), r.x
 
