@@ -21,7 +21,8 @@ from .model.transmissions import Linkage, Tendon
 from .synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
 from .version import __version__ as __version__
 
-_API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_vs_theta2", "sketch", "report_pdf", "design",
+_API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_along", "forces_vs_theta2", "sketch",
+        "report_pdf", "design",
         "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
         "Simulation", "RobustResult", "ParetoFront", "Atlas")
 

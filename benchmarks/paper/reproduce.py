@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from synth import Design, Finger, Linkage, Tendon
+from synth.analysis.analysis import stability
 from synth.analysis.ejection import tendon_closing_ejection_free
 from synth.analysis.isotropy import Box, box_forces, isotropic_surface, kappa_stats, sensitivity
 from synth.analysis.stability import integrate_fate, mu_star
@@ -204,7 +205,7 @@ def _sensitivity_rows() -> list[dict]:
 
 def _mu_star_rows(fig5, res, quick, out) -> list[dict]:
     rows = []
-    save(grasp_state_plane_figure(fig5, 80 if quick else 160, title="Fig. 6: l2/l1 = 2/3, r2/r1 = 1/3"),
+    save(grasp_state_plane_figure(stability(fig5, 80 if quick else 160)[0], title="Fig. 6: l2/l1 = 2/3, r2/r1 = 1/3"),
          out / "fig6_grasp_state_plane.png")
     m6 = mu_star(fig5, res)
     p = m6.plane

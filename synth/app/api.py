@@ -36,7 +36,7 @@ from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.finger import Contact, Finger
-from ..model.parameters import BY_NAME, PARAMETERS
+from ..model.parameters import lookup, parameters
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
 from ..synthesis.atlas import Atlas, atlas_axes
@@ -154,17 +154,18 @@ _KEEP = object()
 
 
 def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> FingerFile:
-    """The finger with some parameters changed: ``values`` maps names of the finger file (e.g.
-    ``distal_pulley_radius`` [m], ``output_angle`` [rad], ``actuation_torque`` [N·m]) to SI values;
-    ``theta2_limits`` is (θ2_min, θ2_max) [rad] or None for the full circle. The result is checked as its
-    finger file would be (written and read back), so a bad value gets the file's message."""
+    """The finger with some parameters changed: ``values`` maps parameter names (e.g. ``distal_pulley_radius``
+    [m], ``output_angle`` [rad], ``actuation_torque`` [N·m]; for n phalanges ``lengths[1]``,
+    ``stages[0].crank_length``, …) to SI values; ``theta2_limits`` (2 phalanges) is (θ2_min, θ2_max) [rad] or None
+    for the full circle. The result is checked as its finger file would be (written and read back), so a bad value
+    gets the file's message."""
     f = _finger(finger)
     d = f.design
     kind = d.transmission.kind
     for name, v in (values or {}).items():
-        p = BY_NAME.get(name)
-        if p is None or not p.applies_to(kind):
-            known = [q.name for q in PARAMETERS if q.applies_to(kind)]
+        p = lookup(str(name), d.n, kind)
+        if p is None or p.slot == ("ratio",):
+            known = [q.name for q in parameters(d.n, kind) if q.slot != ("ratio",)]
             near = difflib.get_close_matches(str(name), known, n=1)
             raise InputError(str(name), v, f"is not a parameter of a {kind} finger",
                              f"did you mean {near[0]!r}?" if near else "use one of " + ", ".join(known))
@@ -174,19 +175,47 @@ def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> 
             check_sign(p.kind, float(v), name, v)
         d = p.set(d, float(v))
     if theta2_limits is not _KEEP:
+        if d.n > 2:
+            raise InputError("theta2_limits", theta2_limits, f"sets joint 2 of a 2-phalanx finger; this one has {d.n}",
+                             "give the limits of every joint in the file's [finger] limits")
         lo, hi = (None, None) if theta2_limits is None else (float(x) for x in theta2_limits)
         d = dataclasses.replace(d, finger=Finger(d.l1, d.l2, lo, hi))
     return loads(_toml(f, d), "the changed finger")
 
 
-def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(θ2 [rad], f1 [N], f2 [N]): eq. (2) at one contact situation's k1, k2 over the θ2 the finger can reach
-    (``contact``: its index in the finger file), as ``synth analyze --plot`` draws them."""
+def forces_along(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray]:
+    """(θ [rad], F [N]): every phalanx force (F (n, phalanges)) at one contact situation's k (``contact``: its index
+    in the finger file) as the distal joint turns: θ2 over the range a 2-phalanx finger reaches, θ_n over joint n's
+    limits (or 0..90°) for n phalanges, the other joints held at the contact's angles; NaN where a four-bar does
+    not close."""
     f = _finger(finger)
     c = _contact(f, contact)
-    th = theta2_samples(f.design, n)
-    f1, f2 = f.design.forces(c.k1, c.k2, th)
-    return th, np.asarray(f1, float), np.broadcast_to(np.asarray(f2, float), th.shape).copy()
+    d = f.design
+    if d.n == 2:
+        th = theta2_samples(d, n)
+        f1, f2 = d.forces(c.k1, c.k2, th)
+        return th, np.column_stack([np.asarray(f1, float), np.broadcast_to(np.asarray(f2, float), th.shape)])
+    th = np.linspace(*d.finger.joint_range(d.n), n)
+    angles = np.tile(np.asarray(c.theta, float), (n, 1))
+    angles[:, -1] = th
+    if d.transmission.kind == "linkage":
+        ok = np.all(d.transmission.closure_margin(d.finger, angles) > 1e-14, axis=0)
+    else:
+        ok = np.ones(n, bool)
+    F = np.full((n, d.n), np.nan)
+    if ok.any():
+        F[ok] = d.contact_forces(np.tile(c.k, (int(ok.sum()), 1)), angles[ok])
+    return th, F
+
+
+def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(θ2 [rad], f1 [N], f2 [N]) of a 2-phalanx finger: :func:`forces_along`, as ``synth analyze --plot`` draws
+    them."""
+    th, F = forces_along(finger, contact, n)
+    if F.shape[1] != 2:
+        raise InputError("finger", f"{F.shape[1]} phalanges", "has more forces than f1 and f2",
+                         "use synth.forces_along (every phalanx force against the distal joint)")
+    return th, F[:, 0].copy(), F[:, 1].copy()
 
 
 def sketch(finger, contact: int | None = 0) -> Sketch:
@@ -201,8 +230,10 @@ def sketch(finger, contact: int | None = 0) -> Sketch:
 
 
 def _contact(f: FingerFile, i) -> Contact:
-    if not f.contacts:
-        return Contact(f.design.l1 / 2, f.design.l2 / 2, 0.0)  # as analyze --plot, for a file with none
+    if not f.contacts:  # as analyze --plot, for a file with none: mid-phalanx, straight
+        d = f.design
+        return Contact(d.l1 / 2, d.l2 / 2, 0.0) if d.n == 2 else \
+            Contact(k=tuple(x / 2 for x in d.finger.lengths), theta=(0.0,) * d.n)
     if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(f.contacts):
         raise InputError("contact", i, f"is not the index of a contact situation (the file has {len(f.contacts)})",
                          f"give 0 to {len(f.contacts) - 1}")
@@ -395,13 +426,11 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
         name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
         verdict = kind
     meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
+    from ..analysis.analysis import NOT_COVERED
     from ..plots import figures  # matplotlib: 0.3 s to import, only for figures
 
-    if d.n > 2:
-        from ..analysis.analysis import NOT_COVERED
-
-        return figures.chain_report_pdf(a, key_numbers(a), name, path, checks, NOT_COVERED, meta)
-    return figures.report_pdf(f, key_numbers(a), name, path, checks, a.warnings, meta, bounds)
+    notes = a.warnings if d.n == 2 else NOT_COVERED
+    return figures.report_pdf(f, a, key_numbers(a), name, path, checks, notes, meta, bounds)
 
 
 def analysis_plots(finger, out_dir, fmt: str = "png", bounds=(None, None)) -> list[Path]:

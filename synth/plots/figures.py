@@ -22,9 +22,10 @@ from matplotlib.ticker import MaxNLocator
 
 from ..analysis.analysis import held_phalanges
 from ..analysis.ejection import theta2_samples
-from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE, grasp_state_plane, mu_star_shares
+from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE
 from ..exports.sketch import finger_sketch
 from ..files.output import atomic
+from ..model.errors import InputError
 from ..model.finger import Contact, contact_point
 from ..model.parameters import lookup
 from ..model.statics import proximal_moment
@@ -187,11 +188,25 @@ CAPTION = ("Arrows: the way the contact point slides once the proximal contact i
            "Dotted lines: trajectories, the circles |OP| = d.")
 
 
-def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int = 7):
-    """Regions by fate, the equilibrium curve, and contact trajectories (level sets of d) with arrows.
-    Returns the legend handles of the fates present."""
-    m = mu_star_shares(design)  # the numbers: the circles; the picture: the grid
-    p = grasp_state_plane(design, resolution)
+def _stability_of(x):
+    """The Stability a grasp-state picture draws: of an Analysis, of a Stability, or (a convenience) of a Design,
+    analysed here; InputError where it is not defined."""
+    from ..analysis.analysis import Analysis, Stability, stability
+
+    if isinstance(x, Stability):
+        return x
+    st, why = (x.stability, x.stability_why_not) if isinstance(x, Analysis) else stability(x)
+    if st is None:
+        raise InputError("stability", None, f"is not defined for this finger ({why})", "draw its forces instead")
+    return st
+
+
+def draw_grasp_state_plane(ax, stability, trajectories: int = 7):
+    """The grasp-state plane the analysis computed (``stability``: a Stability, or the Analysis holding it): regions
+    by fate, the equilibrium curve, and contact trajectories (level sets of d) with arrows; μ* and its parts in the
+    title. Returns the legend handles of the fates present."""
+    m = _stability_of(stability)
+    design, p = m.design, m.plane
     th, k2 = np.degrees(p.theta2), p.k2 / design.l2
     ax.pcolormesh(th, k2, p.fate.T, cmap=ListedColormap(FATE_COLOURS), vmin=-0.5, vmax=4.5, shading="nearest",
                   gid="fates", rasterized=True)  # a vector mesh of 14,400 cells takes 3 s to write to a PDF
@@ -226,12 +241,12 @@ def draw_grasp_state_plane(ax, design, resolution: int = 120, trajectories: int 
 
 
 @styled
-def grasp_state_plane_figure(design, resolution: int = 120, trajectories: int = 7, title: str | None = None):
-    """A Figure of the grasp-state plane (paper Fig. 6): the fates over W, the equilibrium curve and sample
-    trajectories, μ* in the title."""
+def grasp_state_plane_figure(stability, trajectories: int = 7, title: str | None = None):
+    """A Figure of the grasp-state plane (paper Fig. 6) of ``stability`` (a Stability, an Analysis, or a 2-phalanx
+    Design analysed here): the fates over W, the equilibrium curve and sample trajectories, μ* in the title."""
     fig = Figure(figsize=(8.5, 4.8))
     ax = fig.subplots()
-    handles = draw_grasp_state_plane(ax, design, resolution, trajectories)
+    handles = draw_grasp_state_plane(ax, stability, trajectories)
     if title:
         ax.set_title(title + "\n" + ax.get_title())
     _outside_legend(ax, handles=handles)
@@ -359,8 +374,13 @@ def analysis_plots(inp, analysis, out_dir: str | Path, fmt: str = "png", bounds=
     with its forces and the box's loss of contact."""
     d = inp.design
     if d.n > 2:
-        contacts, box = chain_figures(analysis)
-        return [save(contacts, Path(out_dir) / f"chain_contacts.{fmt}"), save(box, Path(out_dir) / f"chain_box.{fmt}")]
+        contacts, box = phalanx_figures(analysis)
+        out = [save(contacts, Path(out_dir) / f"phalanges_contacts.{fmt}"),
+               save(box, Path(out_dir) / f"phalanges_box.{fmt}")]
+        if analysis.stability is not None:
+            out.append(save(grasp_state_plane_figure(analysis.stability, title=_pair_title(d.n)),
+                            Path(out_dir) / f"distal_pair_grasp_state_plane.{fmt}"))
+        return out
     out = []
     for i, c in enumerate(inp.contacts):
         obj = inp.object_at(c)
@@ -369,8 +389,12 @@ def analysis_plots(inp, analysis, out_dir: str | Path, fmt: str = "png", bounds=
     if not inp.contacts:
         out.append(save(finger_figure(d, None, 0.0, None, inp.palm), Path(out_dir) / f"finger.{fmt}"))
     out.append(save(forces_figure(d, _contacts_or_default(inp), bounds), Path(out_dir) / f"forces_vs_theta2.{fmt}"))
-    out.append(save(grasp_state_plane_figure(d), Path(out_dir) / f"grasp_state_plane.{fmt}"))
+    out.append(save(grasp_state_plane_figure(analysis), Path(out_dir) / f"grasp_state_plane.{fmt}"))
     return out
+
+
+def _pair_title(n: int) -> str:
+    return f"distal pair: phalanges {n - 1} and {n}, {held_phalanges(n)} held"
 
 
 def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=None) -> float:
@@ -415,56 +439,82 @@ def _summary_page(title: str, meta: str, rows, widths, checks, heading: str, lin
 
 
 @styled
-def report_pdf(inp, rows, title: str, path: str | Path, checks=(), warnings=(), meta: str = "",
+def report_pdf(inp, analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "",
                bounds: tuple[float | None, float | None] = (None, None)) -> Path:
-    """A design-review report (A4, several pages): the key numbers with what each means, the checks (the
-    requirements of a design, or the analysis's own checks) met or not, the warnings; the finger at every contact
-    and object; f1 and f2 against θ2 with the force ``bounds`` [N]; the grasp-state plane."""
+    """A design-review report (A4, several pages) of a finger file ``inp`` and its ``analysis``: the key numbers with
+    what each means, the checks (the requirements of a design, or the analysis's own checks) met or not, and
+    ``notes`` (the warnings, or what is not covered for n phalanges); the finger at every contact and object; for 2
+    phalanges f1 and f2 against θ2 with the force ``bounds`` [N] and the grasp-state plane, for n the box's loss of
+    contact and the distal pair's plane where it is defined."""
     from matplotlib.backends.backend_pdf import PdfPages
 
     d = inp.design
-    contacts = _contacts_or_default(inp)
+    contacts = _contacts_or_default(inp) if d.n == 2 else list(analysis.contacts)
+    heading = "warnings" if d.n == 2 else "not covered for n phalanges"
+
+    def contact_page(pdf, start):
+        fig = Figure(figsize=(8.27, 11.69))
+        fig.text(0.07, 0.965, f"{title}: the finger at each contact" + ("" if d.n == 2 else
+                 " (blue: pushes; red: would pull)"), fontsize=11, va="top")
+        chunk = contacts[start:start + 6] if contacts else [None]
+        axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
+                                               "hspace": 0.35, "wspace": 0.25})
+        for k, ax in enumerate(axes.flat):
+            if k >= len(chunk):
+                ax.axis("off")
+                continue
+            if d.n > 2:
+                draw_phalanges(ax, d, chunk[k], _arrow_scale(analysis), start + k)
+            else:
+                _draw_pair_contact(ax, inp, chunk[k], start + k)
+            ax.tick_params(labelsize=6.5)
+            ax.xaxis.label.set_fontsize(7)
+            ax.yaxis.label.set_fontsize(7)
+        pdf.savefig(fig)
 
     def write(tmp):
         with PdfPages(tmp) as pdf:
-            pdf.savefig(_summary_page(title, meta, rows, (0.22, 0.2, 0.45), checks, "warnings", warnings))
+            widths = (0.22, 0.2, 0.45) if d.n == 2 else (0.25, 0.22, 0.4)
+            pdf.savefig(_summary_page(title, meta, rows, widths, checks, heading, [f"- {w}" if d.n > 2 else w
+                                                                                   for w in notes]))
             for start in range(0, len(contacts) or 1, 6):  # the finger at every contact and object, six a page
-                fig = Figure(figsize=(8.27, 11.69))
-                fig.text(0.07, 0.965, f"{title}: the finger at each contact", fontsize=11, va="top")
-                chunk = contacts[start:start + 6] if inp.contacts else [None]
-                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
-                                                       "hspace": 0.35, "wspace": 0.25})
-                for k, ax in enumerate(axes.flat):
-                    if k >= len(chunk):
-                        ax.axis("off")
-                        continue
-                    c = chunk[k]
-                    obj = inp.object_at(c) if c is not None else None
-                    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True)
-                    i = start + k
-                    f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2)) if c is not None else (0, 0)
-                    ax.set_title(f"contact {i}" + (" (object)" if obj else "") +
-                                 f": θ2 = {math.degrees(c.theta2):.4g}°\nf1 = {f1:.4g} N, f2 = {f2:.4g} N"
-                                 if c is not None else "θ2 = 0", fontsize=8)
-                    ax.tick_params(labelsize=6.5)
-                    ax.xaxis.label.set_fontsize(7)
-                    ax.yaxis.label.set_fontsize(7)
-                pdf.savefig(fig)
+                contact_page(pdf, start)
             fig = Figure(figsize=(8.27, 11.69))
-            fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
-            ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
-            draw_forces(ax, d, contacts, bounds=bounds)
-            ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
-            _outside_legend(ax, fontsize=6.5)
-            ax = fig.add_axes([0.1, 0.12, 0.55, 0.33], gid="grasp_state_plane")
-            handles = draw_grasp_state_plane(ax, d)
-            ax.title.set_fontsize(8)
-            _outside_legend(ax, handles=handles, fontsize=6.5)
-            fig.text(0.1, 0.06, CAPTION, fontsize=7, va="top")
+            if d.n == 2:
+                fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
+                ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
+                draw_forces(ax, d, contacts, bounds=bounds)
+                ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
+                _outside_legend(ax, fontsize=6.5)
+            else:
+                fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
+                if analysis.box is not None:
+                    draw_loss_of_contact(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="box"), analysis)
+            if analysis.stability is not None:
+                ax = fig.add_axes([0.1, 0.12 if d.n == 2 else 0.15, 0.55, 0.33], gid="grasp_state_plane")
+                handles = draw_grasp_state_plane(ax, analysis.stability)
+                if d.n > 2:
+                    ax.set_title(_pair_title(d.n) + "\n" + ax.get_title(), fontsize=8)
+                    ax.set_xlabel(f"θ{d.n} [deg] (the pair's θ2)")
+                    ax.set_ylabel(f"k{d.n} / l{d.n} (the pair's k2/l2)")
+                ax.title.set_fontsize(8)
+                _outside_legend(ax, handles=handles, fontsize=6.5)
+                fig.text(0.1, 0.06 if d.n == 2 else 0.08, CAPTION, fontsize=7, va="top")
             pdf.savefig(fig)
 
     path = Path(path)
     return atomic(path, write)
+
+
+def _draw_pair_contact(ax, inp, c, i: int) -> None:
+    """A 2-phalanx finger at contact ``c`` (its object, the palm, the forces) titled with θ2, f1 and f2."""
+    d = inp.design
+    obj = inp.object_at(c) if c is not None else None
+    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True)
+    f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2)) if c is not None else (0, 0)
+    ax.set_title(f"contact {i}" + (" (object)" if obj else "") +
+                 f": θ2 = {math.degrees(c.theta2):.4g}°\nf1 = {f1:.4g} N, f2 = {f2:.4g} N"
+                 if c is not None else "θ2 = 0", fontsize=8)
 
 
 @styled
@@ -577,20 +627,20 @@ def pareto_figure(r, free: list[str]):
 
 
 @styled
-def chain_figures(analysis) -> tuple:
-    """An n-phalanx finger (its Analysis): the chain at each contact with every phalanx force drawn as an arrow
+def phalanx_figures(analysis) -> tuple:
+    """An n-phalanx finger (its Analysis): the finger at each contact with every phalanx force drawn as an arrow
     along its normal (red where it would pull), and the box's loss of contact per phalanx."""
     d = analysis.design
     m = max(1, len(analysis.contacts))
     fig = Figure(figsize=(4.2 * min(m, 3), 4.0 * ((m + 2) // 3)))
     scale = _arrow_scale(analysis)
     for j, c in enumerate(analysis.contacts):
-        draw_chain_contact(fig.add_subplot((m + 2) // 3, min(m, 3), j + 1), d, c, scale, j)
+        draw_phalanges(fig.add_subplot((m + 2) // 3, min(m, 3), j + 1), d, c, scale, j)
     fig.suptitle(f"{d.n}-phalanx {d.transmission.kind} finger at its contacts (blue: pushes; red: would pull)",
                  fontsize=10)
     fig.tight_layout()
     box = Figure(figsize=(6.0, 3.4))
-    draw_chain_box(box.add_subplot(1, 1, 1), analysis)
+    draw_loss_of_contact(box.add_subplot(1, 1, 1), analysis)
     return fig, box
 
 
@@ -600,8 +650,8 @@ def _arrow_scale(analysis) -> float:
     return 0.22 * sum(analysis.design.finger.lengths) / fmax
 
 
-def draw_chain_contact(ax, d, c, scale: float, j: int) -> None:
-    """The chain at contact ``j`` (a ContactResult), each force f_i as an arrow along phalanx i's normal, ``scale``
+def draw_phalanges(ax, d, c, scale: float, j: int) -> None:
+    """An n-phalanx finger at contact ``j`` (a ContactResult), each force f_i as an arrow along phalanx i's normal, ``scale``
     [m/N] long (blue: pushes; red: would pull), the forces in the title."""
     L = np.asarray(d.finger.lengths)
     phi = np.cumsum(c.theta)
@@ -627,7 +677,7 @@ def draw_chain_contact(ax, d, c, scale: float, j: int) -> None:
     ax.grid(alpha=0.3)
 
 
-def draw_chain_box(ax, analysis) -> None:
+def draw_loss_of_contact(ax, analysis) -> None:
     """Bars per phalanx: the share of the κ box where its force is ≤ 0, and where it is the first to lose contact."""
     d, b = analysis.design, analysis.box
     x = np.arange(1, d.n + 1)
@@ -641,49 +691,3 @@ def draw_chain_box(ax, analysis) -> None:
                     f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}"), fontsize=9)
     _outside_legend(ax)
     ax.grid(axis="y", alpha=0.3)
-
-
-@styled
-def chain_report_pdf(analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "") -> Path:
-    """A design-review report of an n-phalanx finger (its Analysis; A4): the key numbers with what each means,
-    the checks met or not, what is not covered for n phalanges; the chain at each contact with its forces; the
-    box's loss of contact; the distal pair's grasp-state plane where it is defined."""
-    from matplotlib.backends.backend_pdf import PdfPages
-
-    def write(tmp):
-        with PdfPages(tmp) as pdf:
-            pdf.savefig(_summary_page(title, meta, rows, (0.25, 0.22, 0.4), checks, "not covered for n phalanges",
-                                      [f"- {w}" for w in notes]))
-            scale, cs = _arrow_scale(analysis), analysis.contacts
-            for start in range(0, len(cs), 6):  # the chain at every contact, six a page
-                fig = Figure(figsize=(8.27, 11.69))
-                fig.text(0.07, 0.965, f"{title}: the finger at each contact (blue: pushes; red: would pull)",
-                         fontsize=11, va="top")
-                axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
-                                                       "hspace": 0.35, "wspace": 0.25})
-                for k, ax in enumerate(axes.flat):
-                    if start + k < len(cs):
-                        draw_chain_contact(ax, analysis.design, cs[start + k], scale, start + k)
-                        ax.tick_params(labelsize=6.5)
-                    else:
-                        ax.axis("off")
-                pdf.savefig(fig)
-            fig = Figure(figsize=(8.27, 11.69))
-            fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
-            if analysis.box is not None:
-                draw_chain_box(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="chain_box"), analysis)
-            pair = analysis.stability
-            if pair is not None:
-                ax = fig.add_axes([0.1, 0.15, 0.55, 0.33], gid="grasp_state_plane")
-                handles = draw_grasp_state_plane(ax, pair.design)
-                n = analysis.design.n
-                ax.set_title(f"distal pair: phalanges {n - 1} and {n}, {held_phalanges(n)} held\n" + ax.get_title(),
-                             fontsize=8)
-                ax.set_xlabel(f"θ{n} [deg] (the pair's θ2)")
-                ax.set_ylabel(f"k{n} / l{n} (the pair's k2/l2)")
-                _outside_legend(ax, handles=handles, fontsize=6.5)
-                fig.text(0.1, 0.08, CAPTION, fontsize=7, va="top")
-            pdf.savefig(fig)
-
-    path = Path(path)
-    return atomic(path, write)

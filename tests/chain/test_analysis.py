@@ -204,7 +204,7 @@ def test_plots_draw_each_contact_and_the_box(capsys, tmp_path):
     rc, out, err = run(capsys, "analyze", ROOT / "problems/three_phalanx_linkage.toml", "--plot", tmp_path, "--json")
     assert rc == 0, err
     paths = json.loads(out)["plots"]
-    assert [p.rsplit("/", 1)[1] for p in paths] == ["chain_contacts.png", "chain_box.png"]
+    assert [p.rsplit("/", 1)[1] for p in paths] == ["phalanges_contacts.png", "phalanges_box.png"]
     for p in paths:
         with open(p, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
