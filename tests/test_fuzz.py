@@ -15,6 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from synth.app.cli import main
+from tests.oracle import eq2
 from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT
 
 LIMIT_S = 60
@@ -130,7 +131,27 @@ def check(tmp_path, argv_tail, data, cmd):
     if rc == 2:
         assert e.count("\n") == 1, e
     if "--json" in argv_tail and out.getvalue().strip():
-        json.loads(out.getvalue(), parse_constant=lambda c: pytest.fail(f"{c} in JSON on:\n{data[:2000]!r}"))
+        js = json.loads(out.getvalue(), parse_constant=lambda c: pytest.fail(f"{c} in JSON on:\n{data[:2000]!r}"))
+        if rc == 0:
+            agree_with_eq2(js, cmd)
+        return js
+    return None
+
+
+def agree_with_eq2(js: dict, cmd: str) -> None:
+    """A 2-phalanx result's forces are eq. (2)'s for its own design: analyze's contacts, design's verified targets,
+    each pareto point's least and greatest force bound by its own design (an independent computation)."""
+    if cmd == "analyze" and "proximal_length" in js.get("design", {}):
+        rows = js["contacts"]
+    elif cmd == "design" and js.get("design") and "proximal_length" in js["design"]:
+        rows = [t for t in js["verification"]["targets"] if t["on_finger"]]
+    else:
+        return
+    d = js["design"]
+    for r in rows:
+        f1, f2 = eq2(d, r["k1"], r["k2"], r["theta2"])
+        scale = abs(f1) + abs(f2) + d["actuation_torque"] / d["proximal_length"]
+        assert abs(r["f1"] - f1) <= 1e-7 * scale and abs(r["f2"] - f2) <= 1e-7 * scale, (r, f1, f2)
 
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
@@ -170,7 +191,29 @@ def test_fuzz_robust(tmp_path, case):
 @given(case=mutated(PARETO), objectives=st.sampled_from(["isotropy_error,length", "min_force,max_force",
                                                          "isotropy_error,length,min_force"]))
 def test_fuzz_pareto(tmp_path, case, objectives):
-    check(tmp_path, ["--json", "--objectives", objectives, "--points", "3"], case[1], "pareto")
+    """Every front is non-dominated and each point's objectives are its own design's: the length is l1 + l2, the
+    forces are eq. (2)'s at the file's targets (computed here), and no point is beaten on every objective."""
+    js = check(tmp_path, ["--json", "--objectives", objectives, "--points", "3"], case[1], "pareto")
+    if not js or not js.get("success"):
+        return
+    targets = [t for t in tomllib.loads(case[1].decode()).get("targets", []) if "k1" in t]
+    sense = {o["name"]: 1 if o["sense"] == "min" else -1 for o in js["objectives"]}
+    pts = []
+    for p in js["points"]:
+        d, obj = p["design"], p["objectives"]
+        if "length" in obj:
+            assert obj["length"] == pytest.approx(d["proximal_length"] + d["distal_length"], rel=1e-12)
+        if targets and len(targets) == len(tomllib.loads(case[1].decode())["targets"]):
+            from synth.model.units import parse
+
+            F = [f for t in targets for f in eq2(d, parse(t["k1"], "length", "k1"), parse(t["k2"], "length", "k2"),
+                                                  parse(t["theta2"], "angle", "theta2"))]
+            for name, want in (("min_force", min(F)), ("max_force", max(F))):
+                if name in obj:
+                    assert obj[name] == pytest.approx(want, rel=1e-7, abs=1e-9)
+        pts.append([sense[k] * v for k, v in obj.items() if k in sense])
+    for a in pts:
+        assert not any(all(x <= y - 1e-9 * max(1.0, abs(y)) for x, y in zip(b, a)) for b in pts), pts
 
 
 @pytest.mark.slow

@@ -1,5 +1,6 @@
 """Messages that help: the wrong kind of file, unit slips, missing units, buildable bounds."""
 import json
+import math
 import sys
 
 import pytest
@@ -46,12 +47,24 @@ def test_a_unit_slip_in_a_requirements_file_gets_a_hint(tmp_path, capsys):
 
 
 def test_lengths_within_the_slip_factor_pass(tmp_path, capsys):
-    """A 3 mm pulley on a 300 mm phalanx (100x) is a real design, not a slip."""
+    """A 3 mm pulley on a 300 mm phalanx (100x) is a real design, not a slip: it is analysed as written, and its
+    forces are eq. (2)'s with R = -r2/r1 = -1/3 and l1 = 300 mm (computed here by hand)."""
     p = tmp_path / "f.toml"
     p.write_text(FIG5.replace('proximal_length = "60 mm"', 'proximal_length = "300 mm"')
                  .replace('proximal_pulley_radius = "9 mm"', 'proximal_pulley_radius = "3 mm"')
                  .replace('distal_pulley_radius = "3 mm"', 'distal_pulley_radius = "1 mm"'))
-    assert run(capsys, "analyze", p)[0] == 0
+    rc, out, _ = run(capsys, "analyze", p, "--json")
+    assert rc == 0
+    js = json.loads(out)
+    d = js["design"]
+    assert d["proximal_length"] == pytest.approx(0.3) and d["proximal_pulley_radius"] == pytest.approx(3e-3)
+    R, l1, Ta = -1 / 3, 0.3, d["actuation_torque"]
+    for c in js["contacts"]:
+        k1, k2, t2 = c["k1"], c["k2"], c["theta2"]
+        T2 = -d["spring_stiffness"] * (t2 - d["spring_neutral_angle"])
+        f1 = ((k2 * (1 + R) + R * l1 * math.cos(t2)) * Ta - (k2 + l1 * math.cos(t2)) * T2) / (k1 * k2)
+        f2 = (-R * Ta + T2) / k2
+        assert (c["f1"], c["f2"]) == pytest.approx((f1, f2), rel=1e-9)
 
 
 def test_vary_without_a_unit_says_the_unit_is_missing(capsys, tmp_path):
@@ -162,10 +175,17 @@ def test_checks_read_as_sentences_and_the_objective_is_also_in_si(capsys):
 
 @pytest.mark.slow
 def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp_path, capsys):
-    from synth.exports.report import _bound_advice
-
-    assert "cannot go lower" in _bound_advice({"parameter": "spring_stiffness", "bound": "min", "value": 0.0,
-                                               "unit": "N*m/rad"})
+    # r2/r1 = 0.18 is below the spring-free isotropic ratio at this contact (0.2165), so isotropy would need a
+    # negative spring: the best design sits at ks = 0, and the advice must not ask for a softer one.
+    p = tmp_path / "r.toml"
+    p.write_text(IOP.replace("pulley_ratio = { min = 0.05, max = 0.95 }", "pulley_ratio = 0.18")
+                 .replace('actuation_torque = "0.5 N*m"', 'actuation_torque = "0.5 N*m"\n'
+                          'spring_stiffness = { min = "0 N*mm/rad", max = "100 N*mm/rad" }\n'
+                          'spring_neutral_angle = "0 deg"')
+                 .replace('type = "isotropy"', 'type = "best_isotropy"'))
+    rc, out, _ = run(capsys, "design", p)
+    line = next(x for x in out.splitlines() if x.startswith("at a bound: spring_stiffness"))
+    assert rc == 0 and "its min" in line and "cannot go lower" in line and "lower its min" not in line
     p = tmp_path / "r.toml"
     p.write_text((ROOT / "problems/design_multi_object.toml").read_text().replace('min = "1 N"', 'min = "50 N"')
                  .replace('max = "15 N"', 'max = "150 N"'))

@@ -7,7 +7,7 @@ import pytest
 from synth.files.requirements_file import load_requirements
 from synth.model.parameters import BY_NAME
 from synth.synthesis.synthesize import synthesize
-from synth.synthesis.verify import verify
+from tests.oracle import coupler_point, eq2
 from tests.test_cli import ROOT, run
 from tests.test_design_cli import COMPACT
 
@@ -23,8 +23,15 @@ def test_a_linkage_lands_on_the_grid_and_is_verified_again(capsys):
     for name in ("crank_length", "coupler_length", "output_length"):
         assert d[name] / 5e-4 == pytest.approx(round(d[name] / 5e-4), abs=1e-9), name
     assert math.degrees(d["output_angle"]) / 0.5 == pytest.approx(round(math.degrees(d["output_angle"]) / 0.5), abs=1e-9)
-    x = [d[n] for n in req.free_names()]
-    assert verify(req, x).ok and res["success"]  # the analysis core, afresh, on the rounded design
+    # the rounded design, checked by hand: the four-bar closes over 0..100 deg, and eq. (2) at both targets gives
+    # forces >= 1 N that agree with the reported ones
+    assert all(coupler_point(d, math.radians(t)) is not None for t in range(0, 101))
+    gaps = []
+    for t, r in zip(req.targets, res["verification"]["targets"]):
+        f1, f2 = eq2(d, t.k1, t.k2, t.theta2)
+        assert (r["f1"], r["f2"]) == pytest.approx((f1, f2), rel=1e-9) and min(f1, f2) >= 1.0
+        gaps.append(abs(f1 - f2))  # the best_isotropy objective: max |f1 − f2|, N
+    assert res["success"] and res["verification"]["isotropy_error"] == pytest.approx(max(gaps), rel=1e-9)
     rd = res["rounding"]
     assert rd["met"] and rd["rounded"] == d and rd["continuous"] != d and rd["searched"] >= 1
     assert rd["rounded_isotropy_error"] == pytest.approx(res["verification"]["isotropy_error"])

@@ -66,8 +66,11 @@ def test_bad_finger_file(tmp_path, old, new, field):
 def test_long_value_is_refused_quickly_and_not_repeated(tmp_path):
     p = tmp_path / "f.toml"
     p.write_text(BASE.replace('"50 mm"', '"' + "5" * 100_000 + ' mm"', 1))
-    rc, _, err = _cli("analyze", p)  # a pattern that backtracks on it would hang: that fails (see HANG)
-    assert rc == 2 and err.count("\n") == 1 and len(err) < 400, err[:400]
+    rc, out, err = _cli("analyze", p)  # a pattern that backtracks on it would hang: that fails (see HANG)
+    assert rc == 2 and out == "" and err.count("\n") == 1 and len(err) < 400, err[:400]
+    # the message names the field, says how long the value is and how to write one, and shows only its ends
+    assert "finger.proximal_length" in err and "100003 characters" in err and 'like "50 mm"' in err
+    assert "5" * 100 not in err and "..." in err
 
 
 def test_not_utf8(tmp_path, capsys):

@@ -1,4 +1,5 @@
-"""The n-phalanx kinetostatic model f = J⁻ᵀ Tᵀ t against eq. (2), a direct moment balance and virtual work."""
+"""The kinetostatic model f = J⁻ᵀ Tᵀ t of n phalanges against eq. (2) as printed, a direct moment balance and virtual
+work."""
 import math
 
 import numpy as np
@@ -7,8 +8,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from synth import Design, Finger, Linkage, Spring, Tendon
-from synth.model.chain import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon, contact_jacobian
 from synth.model.errors import InputError, SynthError
+from synth.model.finger import cylinder_contact, cylinder_situation
+from synth.model.statics import contact_jacobian
+from synth.model.transmissions import FourBar
+
+
+def finger(lengths, limits=None, base=None):
+    return Finger(lengths=tuple(lengths), limits=limits, base_limits=base)
+
+
+def springs(ks, t0, base_ks=0.0, base_t0=0.0):
+    return Spring(stiffness=tuple(ks), neutral_angle=tuple(t0), base_stiffness=base_ks, base_neutral_angle=base_t0)
+
+
+def cascade(stages):
+    return Linkage(stages=tuple(FourBar(s.a, s.b, s.c, s.psi, s.mode) for s in stages))
 
 
 def frames(theta, lengths):
@@ -59,7 +74,7 @@ def crank_angle(stages, theta, lengths):
     return theta[0] + ahead
 
 
-def torques_by_virtual_work(design: ChainDesign, theta, h=1e-6):
+def torques_by_virtual_work(design: Design, theta, h=1e-6):
     """τ_i = ∂(Ta θa − V)/∂θ_i by central differences of the actuator's angle θa (the pulley law for a tendon,
     θa = Σ r_i θ_i / r_1; the brentq cascade for a linkage) and of the springs' energy V = Σ ks_i (θ_i − θ_i0)² / 2,
     joint 1's spring included."""
@@ -98,7 +113,7 @@ def test_two_phalanges_reduce_to_eq2():
         if rng.random() < 0.5:
             r1, r2 = rng.uniform(0.005, 0.02, 2)
             two = Design(Finger(l1, l2), Tendon(r1, r2), Spring(ks, t0), Ta)
-            chain = ChainDesign(Chain((l1, l2)), ChainTendon((r1, r2)), ChainSprings((ks,), (t0,)), Ta)
+            chain = Design(finger((l1, l2)), Tendon(radii=(r1, r2)), springs((ks,), (t0,)), Ta)
         else:
             lk = Linkage(rng.uniform(0.3, 0.9) * l1, rng.uniform(0.5, 1.2) * l1, rng.uniform(0.1, 0.3) * l1,
                          math.radians(rng.uniform(90, 170)), "right")
@@ -108,10 +123,15 @@ def test_two_phalanges_reduce_to_eq2():
                     continue
             except SynthError:
                 continue
-            chain = ChainDesign(Chain((l1, l2)), ChainLinkage((lk,)), ChainSprings((ks,), (t0,)), Ta)
+            chain = Design(finger((l1, l2)), cascade((lk,)), springs((ks,), (t0,)), Ta)
         f1, f2 = two.forces(k[0], k[1], th2)
         f = chain.contact_forces(k, np.array([0.3, th2]))
         assert f == pytest.approx([float(f1), float(f2)], rel=1e-12, abs=1e-12)
+        # eq. (2) as printed, with R from the design and our spring sign
+        R, T2, c = float(two.R(th2)), float(two.T2(th2)), math.cos(th2)
+        e1 = ((k[1] * (1 + R) + R * l1 * c) * Ta - (k[1] + l1 * c) * T2) / (k[0] * k[1])
+        e2 = (-R * Ta + T2) / k[1]
+        assert f == pytest.approx([e1, e2], rel=1e-9, abs=1e-9 * Ta / k.min())
         checked += 1
     assert checked > 150
 
@@ -124,9 +144,9 @@ def test_tendon_forces_balance_every_subchain(n, seed):
     rng = np.random.default_rng(seed)
     L = tuple(rng.uniform(0.02, 0.06, n))
     base = (rng.uniform(0, 0.05), rng.uniform(-0.3, 0.3)) if seed % 2 else (0.0, 0.0)  # a spring at joint 1
-    d = ChainDesign(Chain(L), ChainTendon(tuple(rng.uniform(0.003, 0.02, n))),
-                    ChainSprings(tuple(rng.uniform(0, 0.05, n - 1)), tuple(rng.uniform(-0.3, 0.3, n - 1)), *base),
-                    rng.uniform(0.1, 1.0))
+    d = Design(finger(L), Tendon(radii=tuple(rng.uniform(0.003, 0.02, n))),
+               springs(tuple(rng.uniform(0, 0.05, n - 1)), tuple(rng.uniform(-0.3, 0.3, n - 1)), *base),
+               rng.uniform(0.1, 1.0))
     k = np.array(L) * rng.uniform(0.1, 1.0, n)
     theta = np.r_[rng.uniform(-1, 1), rng.uniform(-0.5, 1.8, n - 1)]
     tau = d.joint_torques(theta)
@@ -144,8 +164,8 @@ def test_linkage_cascade_by_virtual_work():
         L = tuple(rng.uniform(0.03, 0.06, n))
         stages = tuple(Linkage(rng.uniform(0.3, 0.9) * L[i], rng.uniform(0.5, 1.2) * L[i], rng.uniform(0.15, 0.3) * L[i],
                                math.radians(rng.uniform(100, 160)), "right") for i in range(n - 1))
-        springs = ChainSprings((0.01,) * (n - 1), (0.0,) * (n - 1), 0.02, -0.1) if checked % 2 else None
-        d = ChainDesign(Chain(L), ChainLinkage(stages), springs, 0.4)
+        sp = springs((0.01,) * (n - 1), (0.0,) * (n - 1), 0.02, -0.1) if checked % 2 else Spring()
+        d = Design(finger(L), cascade(stages), sp, 0.4)
         theta = np.r_[0.2, rng.uniform(0.0, 1.2, n - 1)]
         try:
             tau = d.joint_torques(theta)
@@ -165,7 +185,8 @@ def test_jacobian_against_finite_differences_of_the_contact_points():
     L = (0.05, 0.04, 0.03, 0.02)
     k = np.array(L) * rng.uniform(0.2, 0.9, 4)
     theta = rng.uniform(-0.3, 1.2, 4)
-    J = contact_jacobian(k, theta, L)
+    rows = contact_jacobian(list(k), list(theta), L)
+    J = np.array([[rows[i][j] if j <= i else 0.0 for j in range(4)] for i in range(4)])
     O, u, v = frames(theta, L)
     h = 1e-7
     for j in range(4):
@@ -178,17 +199,17 @@ def test_jacobian_against_finite_differences_of_the_contact_points():
 
 
 @pytest.mark.parametrize("make,field", [
-    (lambda: Chain((0.05,)), "finger.lengths"),
-    (lambda: Chain((0.05, -0.02)), "finger.lengths[1]"),
-    (lambda: Chain((0.05, 0.03, 0.02), ((0.0, 1.0),)), "finger.limits"),
-    (lambda: Chain((0.05, 0.03), ((1.0, 0.5),)), "finger.limits[0]"),
-    (lambda: ChainDesign(Chain((0.05, 0.03, 0.02)), ChainTendon((0.01, 0.005))), "transmission.pulley_radii"),
-    (lambda: ChainDesign(Chain((0.05, 0.03, 0.02)), ChainLinkage((Linkage(0.03, 0.05, 0.01, 2.0, "right"),))),
+    (lambda: finger((0.05,)), "finger.lengths"),
+    (lambda: finger((0.05, -0.02)), "finger.lengths[1]"),
+    (lambda: finger((0.05, 0.03, 0.02), ((0.0, 1.0),)), "finger.limits"),
+    (lambda: finger((0.05, 0.03), ((1.0, 0.5),)), "finger.limits[0]"),
+    (lambda: Design(finger((0.05, 0.03, 0.02)), Tendon(radii=(0.01, 0.005))), "transmission.pulley_radii"),
+    (lambda: Design(finger((0.05, 0.03, 0.02)), cascade((Linkage(0.03, 0.05, 0.01, 2.0, "right"),))),
      "transmission.stages"),
-    (lambda: ChainDesign(Chain((0.05, 0.03, 0.02)), ChainTendon((0.01, 0.005, 0.003)), ChainSprings((0.01,), (0.0,))),
+    (lambda: Design(finger((0.05, 0.03, 0.02)), Tendon(radii=(0.01, 0.005, 0.003)), springs((0.01,), (0.0,))),
      "springs.stiffness"),
-    (lambda: ChainSprings((0.01, 0.02), (0.0,)), "springs.neutral_angle"),
-    (lambda: ChainTendon((0.01, 0.0)), "transmission.pulley_radii[1]"),
+    (lambda: springs((0.01, 0.02), (0.0,)), "springs.neutral_angle"),
+    (lambda: Tendon(radii=(0.01, 0.0)), "transmission.pulley_radii[1]"),
 ])
 def test_bad_input_names_the_field(make, field):
     with pytest.raises(InputError) as e:
@@ -204,10 +225,10 @@ def test_soft_gripper_radii():
     N = np.arange(n, 0, -1)
     straight = np.zeros(n)
     mid = np.full(n, l / 2)
-    exact = ChainDesign(Chain((l,) * n), ChainTendon(tuple(1e-3 * N ** 2)))
+    exact = Design(finger((l,) * n), Tendon(radii=tuple(1e-3 * N ** 2)))
     f = exact.contact_forces(mid, straight)
     assert f == pytest.approx(np.full(n, f[0]), rel=1e-12)
-    approx = ChainDesign(Chain((l,) * n), ChainTendon(tuple(1e-3 * (N ** 2 - N + 1))))
+    approx = Design(finger((l,) * n), Tendon(radii=tuple(1e-3 * (N ** 2 - N + 1))))
     g = approx.contact_forces(mid, straight)
     g = g / g[-1]  # in units of its tip force
     assert g == pytest.approx([0, 2, 0, 2, 0, 1] if n % 2 == 0 else [2, 0, 2, 0, 1], abs=1e-12)
@@ -216,10 +237,7 @@ def test_soft_gripper_radii():
 def test_cylinder_situation_is_tangent_to_every_phalanx():
     """The wrapped situation puts every phalanx line at distance ρ from the centre, the contact point at the foot of
     that distance; for n = 2 it is the 2-phalanx cylinder_contact."""
-    from synth.model.chain import cylinder_situation
-    from synth.model.finger import cylinder_contact
-
-    chain = Chain((0.04, 0.045, 0.04, 0.05))
+    chain = finger((0.04, 0.045, 0.04, 0.05))
     C, rho = np.array([0.025, 0.034]), 0.03
     k, th = cylinder_situation(chain, *C, rho)
     O, u, v = frames(th, chain.lengths)
@@ -227,7 +245,7 @@ def test_cylinder_situation_is_tangent_to_every_phalanx():
         P = O[i] + k[i] * u[i]
         assert np.dot(C - O[i], v[i]) == pytest.approx(rho, rel=1e-12)  # tangent, object on the flexion side
         assert np.linalg.norm(C - P) == pytest.approx(rho, rel=1e-12)
-    two = cylinder_situation(Chain((0.04, 0.045)), *C, rho)
+    two = cylinder_situation(finger((0.04, 0.045)), *C, rho)
     k1, k2, th2, th1 = cylinder_contact(C[0], C[1], rho, 0.04)
     assert np.r_[two[0], two[1]] == pytest.approx([k1, k2, th1, th2], rel=1e-12)
     with pytest.raises(InputError, match="phalanx 1"):
