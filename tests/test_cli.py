@@ -108,6 +108,23 @@ def test_soft_gripper_file_reproduces_paper(capsys):
     assert r["mu_star"] == pytest.approx(0.28, abs=0.01)
 
 
+def test_ten_phalanx_soft_gripper_is_analysed_from_a_sample_with_its_radii_near_the_cosine_law(capsys):
+    """problems/soft_gripper_10.toml: its 7^19-point box is sampled (2^17 Sobol points, seed 0), and its radii are
+    within the 0.01 mm rounding of the isotropic ones the analysis reports, which for equal links and equal joint
+    angles φ follow r_i = r1 (1 + cos((i − 1) φ)) / 2 to 0.01 r1 (a check by hand, not by the package)."""
+    rc, out, _ = run(capsys, "analyze", ROOT / "problems/soft_gripper_10.toml", "--json")
+    r = json.loads(out)
+    assert rc == 0 and r["box"]["grid_points"] == 7 ** 19 and r["box"]["samples"] == 2 ** 17 and r["box"]["seed"] == 0
+    lo, hi = r["box"]["ci95"]["all_positive"]
+    assert lo <= r["box"]["all_positive"] <= hi
+    radii = r["design"]["pulley_radii"]
+    iso = r["contacts"][0]["isotropic_pulley_radii"]
+    assert all(abs(a - b) <= 0.005e-3 + 1e-12 for a, b in zip(radii, iso))
+    cos_law = [radii[0] * (1 + math.cos(i * math.radians(18))) / 2 for i in range(10)]
+    assert all(abs(a - b) <= 0.01 * radii[0] for a, b in zip(iso, cos_law))
+    assert all(f > 0 for f in r["contacts"][0]["forces"])
+
+
 BAD = [
     # (replace this, with this, field named in the message)
     ('proximal_length = "50 mm"', 'proximal_length = "0 mm"', "finger.proximal_length"),
