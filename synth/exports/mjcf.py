@@ -1,14 +1,16 @@
 """A design as a planar MuJoCo model (MJCF), written with ``xml.etree``; MuJoCo is not imported.
 
 Frame: the xy plane of the world is the base frame of the finger file; every hinge turns about +z.
-``theta1`` sits at O (world origin) and ``theta2`` at O1 = (l1, 0, 0) of the proximal body, flexion
-positive, θ1 = θ2 = 0 a straight finger along +x. The phalanx line lies on the +y face of the geoms
-``proximal`` and ``distal`` (the face that touches the object), so a contact at x = k1 on that face
-is the paper's k1, and likewise k2 from O1. Names, units and what the model assumes: README
-"MuJoCo model".
+Joint ``theta1`` sits at O (world origin), ``theta<i>`` at the end of phalanx i−1 and relative to it, flexion
+positive; all zero is a straight finger along +x. Each phalanx's line lies on the +y face of its geom (the face
+that touches the object), so a contact at x = k_i on that face is the paper's k_i. A tendon is one fixed tendon
+Σ r_i θ_i pulled by ``drive`` with gear 1/r_1. A four-bar per joint i = 2..n: its crank pivots at joint i−1 (the
+actuated ``crank`` at O, a later one on the ``rocker<i>`` body), its output link is on phalanx i (for a cascade
+also on the next stage's crank), and a ``connect`` equality closes its loop. :class:`Names` names the parts.
+Names, units and what the model assumes: README "MuJoCo model".
 
-Each joint's ``ref`` is the angle its body is drawn at, so qpos is the true angle (θ2 relative to the
-proximal phalanx) and the default pose qpos0 already closes a four-bar's loop.
+Each joint's ``ref`` is the angle its body is drawn at, so qpos is the true angle and the default pose qpos0
+already closes every loop.
 """
 from __future__ import annotations
 
@@ -16,9 +18,11 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..model.design import Design
-from ..model.errors import InputError
-from ..model.finger import TWO_PI, cylinder_contact, in_arcs
+from ..model.errors import CannotAssemble, InputError
+from ..model.finger import TWO_PI, cylinder_wrap, in_arcs, intersect_arcs
 from ..model.transmissions.linkage import closure, describe_arcs
 
 THICKNESS = 0.05  # phalanx geom thickness (−y of the contact face), × l1
@@ -36,10 +40,7 @@ OPTION = {"timestep": "1e-4", "integrator": "implicitfast", "solver": "Newton", 
           "ccd_tolerance": "1e-12", "ccd_iterations": "200",  # cylinders: MuJoCo's default leaves ~1e-3
           "iterations": "200", "ls_iterations": "50", "gravity": "0 0 0"}
 SOLREF, SOLIMP = "2e-4 1", "0.9999 0.9999 1e-3"
-# collision bits: proximal (1, 1), distal (1, 3); a default probe (1, 1) touches both, a probe with
-# contype = 2, conaffinity = 2 touches the distal phalanx only (the grasp-state plane's setting)
-PROXIMAL_BITS, DISTAL_BITS = ("1", "1"), ("1", "3")
-OBJECT_PREFIX = "object_"  # geoms object_0, object_1, …: the cylinders, fixed in the world, touching both phalanges
+OBJECT_PREFIX = "object_"  # geoms object_0, object_1, …: the cylinders, fixed in the world, touching every phalanx
 PALM_DEPTH = 0.05  # × l1: the palm plate below its line (visual)
 
 
@@ -52,67 +53,124 @@ def _v(*xs) -> str:
 
 
 @dataclass(frozen=True)
-class Pose:
-    """Joint angles [rad] of one configuration with θ1 = 0: qpos in the model's joint order."""
+class Names:
+    """The names of an n-phalanx model's parts. Two phalanges keep the paper's: geoms ``proximal`` and ``distal``
+    (bodies ``proximal_body``, ``distal_body``), sites O, O1 and tip, the pitch circles, one four-bar ``crank``,
+    ``coupler``, ``output`` (in ``output_body``) with sites ``B_coupler``, ``B_output`` and the ``loop``. n ≥ 3
+    number them: ``phalanx<i>``, and stage i's ``crank<i>`` geom, ``coupler<i>``, ``output<i>`` (on its holder),
+    ``B<i>_coupler``, ``B<i>_output``, ``loop<i>``.
 
-    theta2: float
-    crank: float | None = None  # angle of OA from +x (world = proximal frame at θ1 = 0)
-    coupler: float | None = None  # angle of AB relative to OA
-
-    def qpos(self, theta1: float = 0.0) -> list[float]:
-        """qpos [rad] in the model's joint order: θ1, θ2 and, for a linkage, the crank at θ1 + crank and the coupler
-        (relative to the crank)."""
-        q = [theta1, self.theta2]
-        if self.crank is not None:
-            q += [theta1 + self.crank, self.coupler]
-        return q
-
-
-def pose(design: Design, theta2: float) -> Pose:
-    """The configuration at θ2 (θ1 = 0); a linkage's loop closed in its assembly mode."""
-    t = design.transmission
-    if t.kind == "tendon":
-        return Pose(float(theta2))
-    cl = closure(float(theta2), design.l1, t.a, t.b, t.c, t.psi, t.sigma)
-    if cl.disc < 0:
-        raise InputError("theta2", f"{math.degrees(theta2):.6g} deg", "is where the linkage cannot close",
-                         f"stay within {describe_arcs(t.arcs(design.l1))}")
-    phi = math.atan2(cl.Ay, cl.Ax)
-    gamma = math.atan2(cl.By - cl.Ay, cl.Bx - cl.Ax) - phi
-    return Pose(float(theta2), phi, math.remainder(gamma, TWO_PI))
-
-
-def theta2_range(design: Design) -> tuple[float, float] | None:
-    """The range of joint theta2: the one arc the finger can be in (limits ∩ where the loop closes).
-
-    A four-bar's toggle that bounds the arc is kept TOGGLE_MARGIN inside, where the loop still closes.
-    None: no limit (the full circle). Several arcs cannot be one joint range: an input error.
+    Collision bits: for two phalanges proximal (1, 1) and distal (1, 3), so that contype 2, conaffinity 2 touches
+    the distal phalanx alone; for n, phalanx i has (2^i, 2^i), so that a probe with those bits touches it alone.
     """
-    arcs = design.allowed_arcs()
+
+    n: int
+
+    @property
+    def paper(self) -> bool:
+        """The paper's finger of two phalanges, with its names and its drawn sites and pitch circles."""
+        return self.n == 2
+
+    def phalanx(self, i: int) -> str:
+        """Geom of phalanx i (1..n); its body is this name + ``_body``."""
+        return ("proximal", "distal")[i - 1] if self.paper else f"phalanx{i}"
+
+    def body(self, i: int) -> str:
+        """Body of phalanx i (1..n)."""
+        return f"{self.phalanx(i)}_body"
+
+    def stage(self, i: int) -> str:
+        """The suffix of four-bar stage i's (2..n) parts: none for two phalanges, else i."""
+        return "" if self.paper else str(i)
+
+    @staticmethod
+    def crank(i: int) -> str:
+        """Joint of stage i's crank (2..n): ``crank`` at O, ``rocker<i>`` at joint i − 1; its body is + ``_body``."""
+        return "crank" if i == 2 else f"rocker{i}"
+
+    def bits(self, i: int) -> tuple[str, str]:
+        """(contype, conaffinity) of phalanx i's geom (1..n)."""
+        if self.paper:
+            return ("1", "1") if i == 1 else ("1", "3")
+        b = str(1 << i)
+        return b, b
+
+    def object_bits(self) -> str:
+        """contype = conaffinity of an object that touches every phalanx: the phalanges' contypes or-ed."""
+        out = 0
+        for i in range(1, self.n + 1):
+            out |= int(self.bits(i)[0])
+        return str(out)
+
+
+def joint_range(design: Design, j: int) -> tuple[float, float] | None:
+    """The range [rad] of joint j (1..n) in the model: its limits, and for joint n of a four-bar finger also where
+    the last four-bar closes (it depends on θ_n alone), kept TOGGLE_MARGIN inside a toggle that bounds it. None: no
+    limit (the full circle). Several arcs cannot be one joint range: an input error."""
+    f, t = design.finger, design.transmission
+    lim = f.joint_limits(j)
+    if j < design.n or t.kind != "linkage":
+        return lim
+    arcs = intersect_arcs(t.stages[-1].arcs(f.lengths[-2]), None if lim is None else [lim])
     if arcs is None:
         return None
-    if len(arcs) > 1:
-        raise InputError("transmission", design.transmission.kind,
-                         f"reaches theta2 on several separate arcs {describe_arcs(arcs)}; one model holds one",
-                         "change the joint limits so that one arc remains")
+    if len(arcs) != 1:
+        raise InputError("transmission", t.kind, f"reaches theta{j} on {'no' if not arcs else 'several separate'} "
+                         f"arcs {describe_arcs(arcs)}; one model holds one", "change the joint limits so that one arc "
+                         "remains")
     lo, hi = arcs[0]
-    f = design.finger
-    if design.transmission.kind == "linkage":
-        if not (f.limited and abs(lo - f.theta2_min) < 1e-12):
-            lo += TOGGLE_MARGIN
-        if not (f.limited and abs(hi - f.theta2_max) < 1e-12):
-            hi -= TOGGLE_MARGIN
+    if not (lim is not None and abs(lo - lim[0]) < 1e-12):
+        lo += TOGGLE_MARGIN
+    if not (lim is not None and abs(hi - lim[1]) < 1e-12):
+        hi -= TOGGLE_MARGIN
     return lo, hi
 
 
-def reference_theta2(design: Design, contacts=()) -> float:
-    """θ2 the bodies are drawn at: the first contact's, else 0 if reachable, else mid-range."""
+def reference_pose(design: Design, contacts=()) -> np.ndarray:
+    """Joint angles θ (n,) [rad] the bodies are drawn at: the first contact's; else each joint at 0 where its
+    range allows, else mid-range."""
     if contacts:
-        return float(contacts[0].theta2)
-    rng = theta2_range(design)
-    if rng is None or (rng[0] <= 0 <= rng[1]):
-        return 0.0
-    return 0.5 * (rng[0] + rng[1])
+        return np.asarray(contacts[0].theta, float)
+    out = []
+    for j in range(1, design.n + 1):
+        rng = joint_range(design, j)
+        out.append(0.0 if rng is None or rng[0] <= 0 <= rng[1] else 0.5 * (rng[0] + rng[1]))
+    return np.array(out)
+
+
+def loop_angles(design: Design, theta) -> dict[int, tuple[float, float]]:
+    """Each four-bar stage i = 2..n at joint angles θ (n,) [rad]: (κ_i, γ_i) [rad], the angle of its crank in the
+    frame of phalanx i − 1 and of its coupler relative to the crank, the loop closed in its assembly mode
+    (:meth:`synth.model.transmissions.Linkage.states`); CannotAssemble where a stage does not close."""
+    theta = np.asarray(theta, float)
+    n, L, tr = design.n, design.finger.lengths, design.transmission
+    states = tr.states(design.finger, theta[None, :])
+    out = {}
+    for i in range(2, n + 1):
+        s, st = tr.stages[i - 2], states[i - 2]
+        if not st.assembles[0]:
+            fix = (f"stay within {describe_arcs(s.arcs(L[i - 2]))}" if i == n else
+                   "move the joints to where every stage closes")
+            raise CannotAssemble(f"theta{i}", f"{math.degrees(theta[i - 1]):.6g} deg",
+                                 "is where the linkage cannot close", fix)
+        kappa = float(st.crank_angle[0])
+        ahead = float(states[i - 1].crank_angle[0]) if i < n else 0.0
+        cl = closure(theta[i - 1] + ahead, L[i - 2], s.a, s.b, s.c, s.psi, s.sigma)
+        out[i] = kappa, math.remainder(math.atan2(float(cl.By - cl.Ay), float(cl.Bx - cl.Ax)) - kappa, TWO_PI)
+    return out
+
+
+def joint_qpos(design: Design, theta) -> dict[str, float]:
+    """Joint name → qpos [rad] at joint angles θ (n,) [rad], every loop closed: θ_i, and per stage the crank's
+    angle relative to its body's parent and the coupler's relative to the crank."""
+    theta = [float(x) for x in theta]
+    nm = Names(design.n)
+    q = {f"theta{i + 1}": theta[i] for i in range(design.n)}
+    if design.transmission.kind == "linkage":
+        for i, (kappa, gamma) in loop_angles(design, theta).items():
+            q[nm.crank(i)] = theta[0 if i == 2 else i - 2] + kappa
+            q[f"coupler{nm.stage(i)}"] = gamma
+    return q
 
 
 def settling(design: Design) -> tuple[float, float]:
@@ -126,29 +184,36 @@ def _sub(parent, tag, **attrs):
     return ET.SubElement(parent, tag, {k: v for k, v in attrs.items() if v is not None})
 
 
-def _box(body, name, length, t, w, bits):
-    """A phalanx of `length` along +x with its contact face (+y) on the phalanx line y = 0."""
-    return _sub(body, "geom", name=name, type="box", pos=_v(length / 2, -t / 2, 0), size=_v(length / 2, t / 2, w / 2),
-                contype=bits[0], conaffinity=bits[1], rgba="0.55 0.55 0.6 1")
+def _capsule(body, name, end, r):
+    """A visual link from the body's origin to ``end`` (x, y) [m]."""
+    _sub(body, "geom", name=name, type="capsule", fromto=_v(0, 0, 0, *end, 0), size=_f(r), contype="0",
+         conaffinity="0", rgba="0.5 0.3 0.7 1")
 
 
-def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), palm: float | None = None) -> ET.ElementTree:
-    """The MJCF tree of `design`; a keyframe ``contact_i`` (θ1 = 0, ctrl = Ta) per contact situation.
+def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), palm: float | None = None,
+         held: int = 0, at=None) -> ET.ElementTree:
+    """The MJCF tree of ``design``; a keyframe ``contact_i`` (the contact's joint angles, ctrl = Ta) per
+    :class:`synth.model.finger.Contact`.
 
-    ``objects``: cylinders (diameter, centre x, y [m] in the base frame), each a geom ``object_i`` fixed in
-    the world that both phalanges touch (a capsule along z: its side is the cylinder's, and capsule–box
-    contact is analytic). ``palm``: the palm line y = palm [m], a visual plate ``palm`` below it.
+    ``objects``: cylinders (:class:`synth.model.finger.Cylinder`), each a geom ``object_i`` fixed in the world that
+    every phalanx touches (a capsule along z: its side is the cylinder's, and capsule–box contact is analytic), and
+    a keyframe ``object_i`` of the finger wrapped round it. ``palm``: the palm line y = palm [m], a visual plate
+    ``palm`` below it. ``held`` = h > 0 (a tendon finger, no contacts): joints 1..h have no hinge, so phalanges
+    1..h are fixed at the angles ``at`` (n,) [rad] (default: the reference pose), as a palm.
     """
-    l1, l2, Ta = design.l1, design.l2, design.torque
-    t = design.transmission
-    rng = theta2_range(design)
+    L, Ta, n, tr = design.finger.lengths, design.torque, design.n, design.transmission
+    nm = Names(n)
+    if held and (contacts or tr.kind != "tendon"):
+        raise ValueError("held joints are for a tendon finger's model without contacts")
+    ranges = [joint_range(design, j) for j in range(1, n + 1)]
     for i, c in enumerate(contacts):
-        if not in_arcs(c.theta2, None if rng is None else [rng]):
-            raise InputError(f"contacts[{i}].theta2", f"{math.degrees(c.theta2):.6g} deg",
-                             "is outside the model's range of theta2", "keep contacts where the finger can be")
-    th_ref = reference_theta2(design, contacts)
-    ref = pose(design, th_ref)
-    th, w, r = THICKNESS * l1, WIDTH * l1, LINK_RADIUS * l1
+        for j in range(2, n + 1):
+            if not in_arcs(c.theta[j - 1], None if ranges[j - 1] is None else [ranges[j - 1]]):
+                raise InputError(f"contacts[{i}].theta{j}", f"{math.degrees(c.theta[j - 1]):.6g} deg",
+                                 f"is outside the model's range of theta{j}", "keep contacts where the finger can be")
+    th_ref = reference_pose(design, contacts) if at is None else np.asarray(at, float)
+    ref = joint_qpos(design, th_ref)
+    th, w, r = THICKNESS * L[0], WIDTH * L[0], LINK_RADIUS * L[0]
 
     root = ET.Element("mujoco", model=name)
     _sub(root, "compiler", angle="radian", autolimits="true")
@@ -158,79 +223,97 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     arm, damp = settling(design)
     _sub(default, "joint", armature=_f(arm), damping=_f(damp))
     world = _sub(root, "worldbody")
-    _sub(world, "site", name="O", pos="0 0 0", size=_f(r))
+    if nm.paper:
+        _sub(world, "site", name="O", pos="0 0 0", size=_f(r))
     if palm is not None:
-        span = 2 * (l1 + l2)
-        _sub(world, "geom", name="palm", type="box", pos=_v(0.25 * span, palm - PALM_DEPTH * l1 / 2, 0),
-             size=_v(0.75 * span, PALM_DEPTH * l1 / 2, w), contype="0", conaffinity="0", rgba="0.75 0.7 0.6 1")
+        span = 2 * sum(L)
+        _sub(world, "geom", name="palm", type="box", pos=_v(0.25 * span, palm - PALM_DEPTH * L[0] / 2, 0),
+             size=_v(0.75 * span, PALM_DEPTH * L[0] / 2, w), contype="0", conaffinity="0", rgba="0.75 0.7 0.6 1")
+    bits = nm.object_bits()
     for i, o in enumerate(objects):
         _sub(world, "geom", name=f"{OBJECT_PREFIX}{i}", type="capsule", pos=_v(o.x, o.y, 0),
-             size=_v(o.diameter / 2, 0.75 * w), contype="1", conaffinity="1", priority="1", rgba="0.85 0.55 0.25 1")
+             size=_v(o.diameter / 2, 0.75 * w), contype=bits, conaffinity=bits, priority="1",
+             rgba="0.85 0.55 0.25 1")
 
-    prox = _sub(world, "body", name="proximal_body", pos="0 0 0")
-    _sub(prox, "joint", name="theta1", type="hinge", axis="0 0 1", pos="0 0 0")
-    _box(prox, "proximal", l1, th, w, PROXIMAL_BITS)
-    _sub(prox, "site", name="O1", pos=_v(l1, 0, 0), size=_f(r))
-    dist = _sub(prox, "body", name="distal_body", pos=_v(l1, 0, 0), euler=_v(0, 0, th_ref))
-    j2 = {"name": "theta2", "type": "hinge", "axis": "0 0 1", "pos": "0 0 0", "ref": _f(th_ref)}
-    if design.spring.ks > 0:
-        j2 |= {"stiffness": _f(design.spring.ks), "springref": _f(design.spring.theta2_0)}
-    if rng is not None:  # a stop as stiff as the contacts: MuJoCo's default limit gives way under Ta
-        j2 |= {"limited": "true", "range": _v(*rng), "solreflimit": SOLREF, "solimplimit": SOLIMP}
-    _sub(dist, "joint", **j2)
-    _box(dist, "distal", l2, th, w, DISTAL_BITS)
-    _sub(dist, "site", name="tip", pos=_v(l2, 0, 0), size=_f(r))
+    sp, bodies, parent = design.spring, [], world
+    for i in range(1, n + 1):
+        first = nm.paper and i == 1  # the paper's proximal phalanx is drawn at θ1 = 0
+        b = _sub(parent, "body", name=nm.body(i), pos=_v(0 if i == 1 else L[i - 2], 0, 0),
+                 euler=None if first else _v(0, 0, th_ref[i - 1]))
+        j = {"name": f"theta{i}", "type": "hinge", "axis": "0 0 1", "pos": "0 0 0",
+             "ref": None if first else _f(th_ref[i - 1])}
+        ks, t0 = (sp.base_stiffness, sp.base_neutral_angle) if i == 1 else (sp.stiffness[i - 2], sp.neutral_angle[i - 2])
+        if ks > 0:
+            j |= {"stiffness": _f(ks), "springref": _f(t0)}
+        if ranges[i - 1] is not None:  # a stop as stiff as the contacts: MuJoCo's default limit gives way under Ta
+            j |= {"limited": "true", "range": _v(*ranges[i - 1]), "solreflimit": SOLREF, "solimplimit": SOLIMP}
+        if i > held:
+            _sub(b, "joint", **j)
+        ct, ca = nm.bits(i)
+        _sub(b, "geom", name=nm.phalanx(i), type="box", pos=_v(L[i - 1] / 2, -th / 2, 0),
+             size=_v(L[i - 1] / 2, th / 2, w / 2), contype=ct, conaffinity=ca, rgba="0.55 0.55 0.6 1")
+        if nm.paper:
+            _sub(b, "site", name="O1" if i == 1 else "tip", pos=_v(L[i - 1], 0, 0), size=_f(r))
+        bodies.append(b)
+        parent = b
 
     act = _sub(root, "actuator")
-    if t.kind == "tendon":
-        _tendon(root, act, prox, dist, t, Ta, w)
+    if tr.kind == "tendon":
+        if nm.paper:  # pitch circles (visual)
+            for b, radius, i in zip(bodies, tr.radii, (1, 2)):
+                _sub(b, "geom", name=f"{nm.phalanx(i)}_pulley", type="cylinder", size=_v(radius, w / 2),
+                     contype="0", conaffinity="0", group="2", rgba="0.2 0.4 0.8 0.4", mass="0")
+        ten = _sub(_sub(root, "tendon"), "fixed", name="transmission")
+        for i, radius in enumerate(tr.radii[held:], held + 1):
+            _sub(ten, "joint", joint=f"theta{i}", coef=_f(radius))
+        # tension Ta/r1 along the tendon: τ_i = r_i Ta/r1
+        _sub(act, "motor", name="drive", tendon="transmission", gear=_f(1 / tr.radii[0]), ctrlrange=_v(0, 2 * Ta))
     else:
-        _linkage(root, act, world, dist, t, ref, Ta, r)
+        _cascade(root, act, world, bodies, design, ref, nm, r)
 
     if contacts or objects:
+        order = [j.get("name") for j in world.iter("joint")]
         kf = _sub(root, "keyframe")
-        for i, c in enumerate(contacts):
-            _sub(kf, "key", name=f"contact_{i}", qpos=_v(*pose(design, c.theta2).qpos()), ctrl=_f(Ta))
-        for i, o in enumerate(objects):  # the finger wrapped around the object: θ1 from the tangent at O
-            _, _, th2, th1 = cylinder_contact(o.x, o.y, o.diameter / 2, l1)
-            _sub(kf, "key", name=f"{OBJECT_PREFIX}{i}", qpos=_v(*pose(design, float(th2)).qpos(float(th1))), ctrl=_f(Ta))
+        poses = [(f"contact_{i}", c.theta) for i, c in enumerate(contacts)]
+        # the finger wrapped round each object: θ1 from the tangent at O
+        poses += [(f"{OBJECT_PREFIX}{i}", cylinder_wrap(o.x, o.y, o.diameter / 2, L)[1]) for i, o in enumerate(objects)]
+        for key, theta in poses:
+            q = joint_qpos(design, theta)
+            _sub(kf, "key", name=key, qpos=_v(*(q[jn] for jn in order)), ctrl=_f(Ta))
     ET.indent(root)
     return ET.ElementTree(root)
 
 
-def _tendon(root, act, prox, dist, t, Ta, w) -> None:
-    """Pitch circles (visual), the fixed tendon r1·θ1 + r2·θ2, and `drive` pulling it with gear 1/r1."""
-    for body, radius, nm in ((prox, t.r1, "proximal_pulley"), (dist, t.r2, "distal_pulley")):
-        _sub(body, "geom", name=nm, type="cylinder", size=_v(radius, w / 2), contype="0", conaffinity="0",
-             group="2", rgba="0.2 0.4 0.8 0.4", mass="0")
-    ten = _sub(_sub(root, "tendon"), "fixed", name="transmission")
-    _sub(ten, "joint", joint="theta1", coef=_f(t.r1))
-    _sub(ten, "joint", joint="theta2", coef=_f(t.r2))
-    # tension Ta/r1 along the tendon: τ = (r1, r2)·Ta/r1 = (Ta, α Ta)
-    _sub(act, "motor", name="drive", tendon="transmission", gear=_f(1 / t.r1), ctrlrange=_v(0, 2 * Ta))
+def _cascade(root, act, world, bodies, design: Design, ref: dict, nm: Names, r) -> None:
+    """Per stage i = 2..n: the crank (at O, else a rocker on phalanx i − 2's body at joint i − 1) and the coupler,
+    the output link (on phalanx i, or on the next stage's crank), the loop closed by a connect at B_i; the crank
+    at O driven."""
+    L, eq, cranks = design.finger.lengths, _sub(root, "equality"), {}
+    for i, s in enumerate(design.transmission.stages, start=2):
+        jn, sfx = nm.crank(i), nm.stage(i)
+        crank = _sub(world if i == 2 else bodies[i - 3], "body", name=f"{jn}_body",
+                     pos=_v(0 if i == 2 else L[i - 3], 0, 0), euler=_v(0, 0, ref[jn]))
+        _sub(crank, "joint", name=jn, type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref[jn]))
+        _capsule(crank, f"crank{sfx}", (s.a, 0.0), r)
+        cranks[i] = crank
+        coup = _sub(crank, "body", name=f"coupler{sfx}_body", pos=_v(s.a, 0, 0), euler=_v(0, 0, ref[f"coupler{sfx}"]))
+        _sub(coup, "joint", name=f"coupler{sfx}", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref[f"coupler{sfx}"]))
+        _capsule(coup, f"coupler{sfx}", (s.b, 0.0), r)
+        _sub(coup, "site", name=f"B{sfx}_coupler", pos=_v(s.b, 0, 0), size=_f(r))
+    for i, s in enumerate(design.transmission.stages, start=2):
+        sfx = nm.stage(i)
+        holder = cranks[i + 1] if i < design.n else bodies[-1]
+        if nm.paper:
+            holder = _sub(holder, "body", name="output_body")
+        B = (s.c * math.cos(s.psi), -s.c * math.sin(s.psi))  # O_iB at θ_i − ψ: at −ψ in the output link's frame
+        _capsule(holder, f"output{sfx}", B, r)
+        _sub(holder, "site", name=f"B{sfx}_output", pos=_v(*B, 0), size=_f(r))
+        _sub(eq, "connect", name=f"loop{sfx}", site1=f"B{sfx}_coupler", site2=f"B{sfx}_output", solref=SOLREF,
+             solimp=SOLIMP)
+    _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * design.torque, 2 * design.torque))
 
 
-def _linkage(root, act, world, dist, t, ref: Pose, Ta, r) -> None:
-    """Output link on the distal body, crank and coupler from O, the loop closed by a connect at B."""
-    B = (t.c * math.cos(t.psi), -t.c * math.sin(t.psi))  # O1B at θ2 − ψ: at −ψ in the distal frame
-    out = _sub(dist, "body", name="output_body")
-    _sub(out, "geom", name="output", type="capsule", fromto=_v(0, 0, 0, *B, 0), size=_f(r),
-         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-    _sub(out, "site", name="B_output", pos=_v(*B, 0), size=_f(r))
-    crank = _sub(world, "body", name="crank_body", pos="0 0 0", euler=_v(0, 0, ref.crank))
-    _sub(crank, "joint", name="crank", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.crank))
-    _sub(crank, "geom", name="crank", type="capsule", fromto=_v(0, 0, 0, t.a, 0, 0), size=_f(r),
-         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-    coup = _sub(crank, "body", name="coupler_body", pos=_v(t.a, 0, 0), euler=_v(0, 0, ref.coupler))
-    _sub(coup, "joint", name="coupler", type="hinge", axis="0 0 1", pos="0 0 0", ref=_f(ref.coupler))
-    _sub(coup, "geom", name="coupler", type="capsule", fromto=_v(0, 0, 0, t.b, 0, 0), size=_f(r),
-         contype="0", conaffinity="0", rgba="0.5 0.3 0.7 1")
-    _sub(coup, "site", name="B_coupler", pos=_v(t.b, 0, 0), size=_f(r))
-    _sub(_sub(root, "equality"), "connect", name="loop", site1="B_coupler", site2="B_output",
-         solref=SOLREF, solimp=SOLIMP)
-    _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * Ta, 2 * Ta))
-
-
-def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None) -> str:
-    """The MJCF text of :func:`mjcf` (contacts, cylinders and palm as there)."""
-    return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm).getroot(), encoding="unicode") + "\n"
+def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None, held: int = 0, at=None) -> str:
+    """The MJCF text of :func:`mjcf` (contacts, cylinders, palm and held joints as there)."""
+    return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm, held=held, at=at).getroot(),
+                       encoding="unicode") + "\n"
