@@ -26,8 +26,8 @@ from ..analysis import analysis as analysis_of
 from ..analysis.analysis import Analysis, default_box
 from ..analysis.ejection import theta2_samples
 from ..analysis.isotropy import Box
-from ..exports.drawing import write
-from ..exports.mjcf import mjcf_string, reference_theta2
+from ..exports.drawing import drawn_pose, write
+from ..exports.mjcf import mjcf_string
 from ..exports.report import analysis_checks, chain_checks, chain_key_numbers, design_checks, key_numbers, outcome_dict
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
@@ -311,11 +311,13 @@ EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
 def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None,
            source: str | None = None) -> Path:
     """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
-    ``dxf`` extra) at θ2 [rad] (default: the first contact's; it must be one the finger reaches). The format
+    ``dxf`` extra) at its first contact's pose, or at θ2 [rad] (2 phalanges; one the finger reaches). The format
     follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
     file in the drawing's title block (default: the path given as ``design``)."""
     f = _finger(design)
     path = Path(path)
+    if theta2 is not None and f.design.n > 2:
+        drawn_pose(f.design, theta2=theta2)  # refused whatever the format: θ2 is no pose of n phalanges
     by_ext = EXPORT_FORMATS.get(path.suffix.lower())
     if fmt is not None and by_ext is not None and fmt != by_ext:
         ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
@@ -327,15 +329,10 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     out_file(str(path), "path")
     if fmt == "mjcf":
         return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
-    th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
-    if not f.design.allowed(th):
-        lim = f.design.finger
-        where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
-                 if lim.limited and not lim.theta2_min <= th <= lim.theta2_max else "where the linkage cannot close")
-        raise InputError("--theta2", f"{math.degrees(th):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
+    theta = drawn_pose(f.design, f.contacts, theta2)
     title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
              "date": datetime.date.today().isoformat(), "version": __version__}
-    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp, title))
+    return atomic(path, lambda tmp: write(f.design, theta, fmt, tmp, title))
 
 
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:

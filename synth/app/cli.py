@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import datetime
 import math
 import sys
 from dataclasses import replace
@@ -85,18 +84,16 @@ def _design(args) -> int:
 
 
 def _export(args) -> int:
-    from ..files.finger_file import load_analysis
+    from ..exports.drawing import drawn_pose
     from ..model import units
-    from .api import export
+    from .api import export, load_finger
 
-    if (chain := _chain_input(args.file)) is not None:
-        return _export_chain(args, chain)
-    inp = load_analysis(args.file)
+    f = load_finger(args.file)
     th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
-    path = export(inp, args.out, th, args.format, source=Path(args.file).name)
+    path = export(f, args.out, th, args.format, source=Path(args.file).name)
     if args.format != "mjcf":
-        shown = th if th is not None else inp.contacts[0].theta2 if inp.contacts else _default_theta2(inp.design)
-        print(f"drawing at theta2 = {math.degrees(shown):.4g} deg", file=sys.stderr)
+        shown = [f"{math.degrees(t):.4g}" for t in drawn_pose(f.design, f.contacts, th)[1:]]
+        print(f"drawing at theta{'2' if f.design.n == 2 else ''} = {', '.join(shown)} deg", file=sys.stderr)
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -148,86 +145,6 @@ def _design_chain(args) -> int:
     return 1 if bad else 0
 
 
-def _chain_input(path):
-    """The n-phalanx file at `path` read (files/chain_file.py), or None for a 2-phalanx finger file."""
-    from ..files.chain_file import chain_from, is_chain
-    from ..files.toml import read_toml
-
-    root = read_toml(path)
-    return chain_from(root) if is_chain(root) else None
-
-
-def _export_chain(args, chain) -> int:
-    from ..exports.chain_mjcf import chain_mjcf_string
-
-    if args.theta2 is not None:
-        raise InputError("--theta2", args.theta2, "does not give the pose of n phalanges",
-                         "the drawing shows the first contact (or the straight finger)")
-    out = out_file(args.out, "--out")
-    if args.format == "mjcf":
-        text = chain_mjcf_string(chain.design, chain.contacts)
-        atomic(out, lambda tmp: tmp.write_text(text))
-    else:
-        from ..exports.drawing import write_chain
-        from ..version import __version__
-
-        th = chain.contacts[0][1] if chain.contacts else [0.0] * chain.design.n
-        title = {"file": Path(args.file).name, "date": datetime.date.today().isoformat(), "version": __version__}
-        atomic(out, lambda tmp: write_chain(chain.design, th, args.format, tmp, title))
-        print("drawing at theta = " + ", ".join(f"{math.degrees(t):.4g}" for t in th[1:]) + " deg", file=sys.stderr)
-    print(f"wrote {out}", file=sys.stderr)
-    return 0
-
-
-def _simulate_chain(args, chain) -> int:
-    from ..analysis.chain import distal_pair_design
-    from ..exports.report import chain_simulation_summary
-    from ..sim.chain import chain_simulate
-
-    if args.video:
-        raise InputError("--video", args.video, "is not available yet for a finger of n phalanges",
-                         "synth simulate FILE --grasp closes the finger on each cylinder (README \"Fingers of n "
-                         "phalanges\")")
-    if args.grasp and not chain.cylinders:
-        raise InputError("--grasp", True, "needs a cylinder to close on: the file has no [[contacts]] with diameter "
-                         "and center", 'add one, e.g. diameter = "40 mm", center = ["28 mm", "20 mm"]')
-    pair, why = distal_pair_design(chain.design)
-    if args.fates and pair is None:
-        raise InputError("--fates", args.fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
-                         "drop --fates, or see README \"Fingers of n phalanges\"")
-    if not chain.contacts and not args.fates:
-        raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
-    res = chain_simulate(chain.design, chain.contacts)
-    js = {"contacts": [r.to_dict() for r in res], "agrees": all(r.agrees for r in res)}
-    if args.grasp:
-        from ..sim.chain import chain_grasp_check
-
-        grasps = [chain_grasp_check(chain.design, o) for o in chain.cylinders]
-        js["grasps"] = [g.to_dict() for g in grasps]
-        js["agrees"] = js["agrees"] and all(g.agrees for g in grasps)
-    if args.fates:
-        from ..sim.chain import chain_fate_model
-        from ..sim.mujoco import fates_check
-        from ..sim.results import FATE_AIM
-
-        fm = fates_check(pair, args.fates, args.seed, model=lambda s: chain_fate_model(chain.design, s))
-        js["distal_pair_fates"] = fm.to_dict()
-        ok = fm.agreement_rules_hold is None or fm.agreement_rules_hold >= FATE_AIM
-        js["agrees"] = js["agrees"] and ok
-    print(dumps(js) if args.json else chain_simulation_summary(js))
-    for i, r in enumerate(res):
-        if not r.agrees:
-            print(f"synth: simulation disagrees at contact {i}: forces {list(r.forces_sim)} against the model's "
-                  f"{list(r.forces)}", file=sys.stderr)
-    return 0 if js["agrees"] else 1
-
-
-def _default_theta2(design) -> float:
-    from ..exports.mjcf import reference_theta2
-
-    return reference_theta2(design)
-
-
 @contextlib.contextmanager
 def _progress(args, total: int | None, unit: str):
     """A progress bar on a terminal's stderr (not with --json): yields update(done, total), or None.
@@ -274,18 +191,27 @@ def _simulation(design, contacts, args, objects=(), palm=None):
 
 
 def _simulate(args) -> int:
-    from ..exports.report import simulation_summary
-    from ..files.finger_file import load_analysis
+    from ..exports.report import chain_simulation_summary, simulation_summary
+    from .api import load_finger
 
-    if (chain := _chain_input(args.file)) is not None:
-        return _simulate_chain(args, chain)
-    inp = load_analysis(args.file)
-    if args.grasp and not inp.objects:
-        raise InputError("--grasp", args.file, "has no [[objects]] to close on",
-                         "add a cylinder: [[objects]] diameter = ..., center = [x, y]")
-    rep = _simulation(inp.design, inp.contacts, args, inp.objects, inp.palm)
+    f = load_finger(args.file)
+    n = f.design.n
+    if args.video and n > 2:
+        raise InputError("--video", args.video, "is not available yet for a finger of n phalanges",
+                         "synth simulate FILE --grasp closes the finger on each cylinder (README \"Fingers of n "
+                         "phalanges\")")
+    if args.grasp and not f.objects:  # each format's table of cylinders
+        if n == 2:
+            raise InputError("--grasp", args.file, "has no [[objects]] to close on",
+                             "add a cylinder: [[objects]] diameter = ..., center = [x, y]")
+        raise InputError("--grasp", True, "needs a cylinder to close on: the file has no [[contacts]] with diameter "
+                         "and center", 'add one, e.g. diameter = "40 mm", center = ["28 mm", "20 mm"]')
+    if n > 2 and not f.contacts and not args.fates:
+        raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
+    rep = _simulation(f.design, f.contacts, args, f.objects, f.palm)
     bad = rep.failures()
-    print(dumps(rep.to_dict()) if args.json else simulation_summary(rep))
+    print(dumps(rep.to_dict()) if args.json else simulation_summary(rep) if n == 2 else
+          chain_simulation_summary(rep.to_dict()))
     for m in bad:
         print(f"synth: simulation disagrees: {m}", file=sys.stderr)
     return 1 if bad else 0

@@ -1,13 +1,14 @@
-"""Dimensioned 2-D drawings of a design at one θ2: SVG (``xml.etree``) and DXF (``ezdxf``, mm).
+"""Dimensioned 2-D drawings of a design at one pose: SVG (``xml.etree``) and DXF (``ezdxf``, mm).
 
-The finger is drawn assembled, θ1 = 0, in the base frame (O at the origin, x along the proximal
-phalanx), every length in mm:
+The finger is drawn assembled, θ1 = 0, in the base frame (O at the origin, x along phalanx 1), every length in mm:
   - phalanges: plates from their joint to their end, their contact face on the phalanx line (as in
     the MuJoCo model), a pin hole at each joint;
-  - a tendon's pulleys as pitch circles r1 at O and r2 at O1;
-  - a four-bar's crank OA, coupler AB and output link O1B as slotted plates around their pins.
+  - a tendon's pulleys as pitch circles r_i at joint i;
+  - each four-bar's crank, coupler and output link as slotted plates around their pins.
+Pins and parts keep the paper's names for two phalanges (O, O1, A, B; proximal, distal, crank, coupler, output;
+a, b, c), numbered ones for n (J1…Jn, A_i, B_i; phalanx_i, crank_i, …; a_i, b_i, c_i).
 DXF layers: ``outline`` (what a laser cuts: plate contours and pin holes), ``centres`` (a POINT and
-its name at every pin centre, pitch circles), ``dimensions`` (aligned and radius dimensions).
+its name at every pin centre, pitch circles), ``dimensions`` (aligned, radius and angular dimensions).
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from ..model.design import Design
 from ..model.errors import InputError
-from .mjcf import THICKNESS, pose
+from .mjcf import THICKNESS, Names, loop_angles, reference_pose
 
 PLATE = 0.06  # half-width of a link plate, × l1
 HOLE = 0.015  # pin hole radius, × l1
@@ -45,30 +46,56 @@ class Drawing:
     plates: list[Plate]
     pitch_circles: list[tuple[str, tuple[float, float], float]]  # (name, centre, radius)
     dims: list[tuple[str, tuple[float, float], tuple[float, float]]]
-    theta2: float
+    theta2: float  # θ_n [rad], the last joint (the paper's θ2), named in the SVG title
     thickness: float
     half_width: float
     hole: float
 
 
-def geometry(design: Design, theta2: float) -> Drawing:
-    """The parts of `design` at θ2 (θ1 = 0): pins, plates, pitch circles and dimensions."""
-    l1, l2, t = design.l1, design.l2, design.transmission
-    O, O1 = (0.0, 0.0), (l1, 0.0)
-    tip = (l1 + l2 * math.cos(theta2), l2 * math.sin(theta2))
-    plates = [Plate("proximal", O, O1, {"O": O, "O1": O1}, True),
-              Plate("distal", O1, tip, {"O1": O1}, True)]
-    circles, dims = [], [("l1", O, O1), ("l2", O1, tip)]
-    if t.kind == "tendon":
-        circles = [("r1", O, t.r1), ("r2", O1, t.r2)]
+def _pin(nm: Names, i: int) -> str:
+    """The pin at joint i (1..n): O, O1 for the paper's two phalanges, else J<i>."""
+    return ("O", "O1")[i - 1] if nm.paper else f"J{i}"
+
+
+def _joints(design: Design, theta) -> list[tuple[float, float]]:
+    """Joints 1..n and the fingertip [m] at joint angles θ (n,) [rad], drawn with θ1 = 0."""
+    phi = np.cumsum(np.r_[0.0, np.asarray(theta, float)[1:]])
+    J = [(0.0, 0.0)]
+    for length, a in zip(design.finger.lengths, phi):
+        J.append((J[-1][0] + length * math.cos(a), J[-1][1] + length * math.sin(a)))
+    return J
+
+
+def geometry(design: Design, theta) -> Drawing:
+    """The parts of ``design`` at joint angles θ (n,) [rad] (θ1 first, drawn at 0): pins, plates, pitch circles and
+    dimensions l_i, r_i (tendon) or, per four-bar stage i, its crank from joint i − 1 to A, coupler A to B and
+    output link from joint i to B, with a, b, c. The paper's link plates have a hole at both pins, a cascade's at
+    A_i, B_i only."""
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    L, n, nm, tr = design.finger.lengths, design.n, Names(design.n), design.transmission
+    J, phi = _joints(design, theta), np.cumsum(theta)
+    pin = [_pin(nm, i) for i in range(1, n + 1)]
+    plates = [Plate(nm.phalanx(i + 1), J[i], J[i + 1], {pin[i]: J[i]} | ({pin[i + 1]: J[i + 1]} if i < n - 1 else {}),
+                    True) for i in range(n)]
+    dims = [(f"l{i + 1}", J[i], J[i + 1]) for i in range(n)]
+    circles = []
+    if tr.kind == "tendon":
+        circles = [(f"r{i + 1}", J[i], r) for i, r in enumerate(tr.radii)]
     else:
-        p = pose(design, theta2)
-        A = (t.a * math.cos(p.crank), t.a * math.sin(p.crank))
-        B = (l1 + t.c * math.cos(theta2 - t.psi), t.c * math.sin(theta2 - t.psi))
-        plates += [Plate("crank", O, A, {"O": O, "A": A}, False), Plate("coupler", A, B, {"A": A, "B": B}, False),
-                   Plate("output", O1, B, {"O1": O1, "B": B}, False)]
-        dims += [("a", O, A), ("b", A, B), ("c", O1, B)]
-    return Drawing(plates, circles, dims, float(theta2), THICKNESS * l1, PLATE * l1, HOLE * l1)
+        loops = loop_angles(design, theta)
+        for i, (kappa, _) in loops.items():  # stage i on phalanx i − 1, its output link at joint i
+            s, sfx, base, out = tr.stages[i - 2], nm.stage(i), J[i - 2], J[i - 1]
+            ahead = loops[i + 1][0] if i < n else 0.0  # the next stage's crank, one body with this output link
+            A = (base[0] + s.a * math.cos(phi[i - 2] + kappa), base[1] + s.a * math.sin(phi[i - 2] + kappa))
+            ang = phi[i - 2] + theta[i - 1] + ahead - s.psi
+            B = (out[0] + s.c * math.cos(ang), out[1] + s.c * math.sin(ang))
+            a_, b_ = f"A{sfx}", f"B{sfx}"
+            ends = nm.paper  # the paper's plates: a hole at each end
+            plates += [Plate(f"crank{sfx}", base, A, ({pin[i - 2]: base} if ends else {}) | {a_: A}, False),
+                       Plate(f"coupler{sfx}", A, B, ({a_: A} if ends else {}) | {b_: B}, False),
+                       Plate(f"output{sfx}", out, B, {pin[i - 1]: out, b_: B} if ends else {}, False)]
+            dims += [(f"a{sfx}", base, A), (f"b{sfx}", A, B), (f"c{sfx}", out, B)]
+    return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
 
 
 def _normal(p, q):
@@ -165,20 +192,37 @@ def _arc(c, r, a0, a1, n=24):
     return [(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for a in np.linspace(a0, a1, n)]
 
 
-def svg(design: Design, theta2: float, title: dict | None = None) -> ET.ElementTree:
-    """The drawing as SVG in mm (y up in the design, down in SVG): outlines, pins, pitch circles, aligned
-    dimensions with extension lines and arrowheads, radius leaders, the θ2 (and ψ) angle dimensions and a
-    title block (``title``: file, date, version), no text touching another text or a line."""
-    dr = geometry(design, theta2)
-    specs = [] if abs(theta2) < math.radians(2) else [  # θ2 ≈ 0: no arc to draw (the title block gives θ2)
-        ("theta2", f"θ2 = {math.degrees(theta2):.4g}°", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
-    if design.transmission.kind == "linkage":  # angles first: the aligned dimensions have more room to move
-        t = design.transmission
-        specs.append(("psi", f"ψ = {math.degrees(t.psi):.4g}°", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
-    return svg_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+def svg(design: Design, theta, title: dict | None = None) -> ET.ElementTree:
+    """The drawing at joint angles θ (n,) [rad] as SVG in mm (y up in the design, down in SVG): outlines, pins,
+    pitch circles, aligned dimensions with extension lines and arrowheads, radius leaders, the joint angle (and
+    the paper's ψ) dimensions and a title block (``title``: file, date, version), no text touching another text
+    or a line."""
+    return _svg_of(geometry(design, theta), design.l1, angle_specs(design, theta, True),
+                   _title_rows(design, theta, title or {}))
 
 
-def svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.ElementTree:
+def angle_specs(design: Design, theta, labelled: bool) -> list[tuple]:
+    """The angle dimensions at joint angles θ (n,) [rad]: θ_i at joint i from phalanx i − 1 to phalanx i (with
+    ``labelled``, the SVG's, only where |θ_i| ≥ 2°: there is no arc to draw, and the title block gives θ), and the
+    paper's ψ at O1 from the output link to the distal phalanx. Each (name, text, centre [m], from, to [rad],
+    radius [m]) with ``labelled``, else (symbol, centre, from, to, radius) for ezdxf."""
+    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
+    L, phi, J = design.finger.lengths, np.cumsum(theta), _joints(design, theta)
+    out = []
+    for i in range(1, design.n):
+        if labelled and abs(theta[i]) < math.radians(2):
+            continue
+        sym = f"θ{i + 1}"
+        head = (f"theta{i + 1}", f"{sym} = {math.degrees(theta[i]):.4g}°") if labelled else (sym,)
+        out.append((*head, J[i], float(phi[i - 1]), float(phi[i]), 0.45 * L[i]))
+    t = design.transmission
+    if Names(design.n).paper and t.kind == "linkage":
+        head = ("psi", f"ψ = {math.degrees(t.psi):.4g}°") if labelled else ("ψ",)
+        out.append((*head, J[1], theta[1] - t.psi, theta[1], 0.7 * t.c))
+    return out
+
+
+def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.ElementTree:
     """The SVG of a Drawing: ``l_ref`` [m] sets the font and the strokes; ``angle_specs`` (name, text, centre [m],
     from [rad], to [rad], radius [m]) are drawn first, then the aligned dimensions, the leaders and the pin labels;
     ``rows`` fill the title block."""
@@ -427,19 +471,15 @@ def _svg_text(parent, id_, text, at, fs, anchor="middle"):
 
 
 # -- DXF ---------------------------------------------------------------------------------------------
-def dxf(design: Design, theta2: float, title: dict | None = None):
-    """The drawing as an ezdxf document in mm (``pip install -e '.[dxf]'``): aligned and radius dimensions
-    (ezdxf draws their extension lines, arrows and leaders), angular dimensions for θ2 (and ψ), and a title
-    block on its own layer."""
-    dr = geometry(design, theta2)
-    specs = [("θ2", (design.l1, 0.0), 0.0, theta2, 0.45 * design.l2)]
-    if design.transmission.kind == "linkage":
-        t = design.transmission
-        specs.append(("ψ", (design.l1, 0.0), theta2 - t.psi, theta2, 0.7 * t.c))
-    return dxf_of(dr, design.l1, specs, _title_rows(design, theta2, title or {}))
+def dxf(design: Design, theta, title: dict | None = None):
+    """The drawing at joint angles θ (n,) [rad] as an ezdxf document in mm (``pip install -e '.[dxf]'``): aligned and
+    radius dimensions (ezdxf draws their extension lines, arrows and leaders), angular dimensions of every joint
+    angle (and the paper's ψ), and a title block on its own layer."""
+    return _dxf_of(geometry(design, theta), design.l1, angle_specs(design, theta, False),
+                   _title_rows(design, theta, title or {}))
 
 
-def dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
+def _dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
     """The ezdxf document of a Drawing: ``angle_specs`` (symbol, centre [m], from, to [rad], radius [m]); ``rows``
     fill the title block."""
     try:
@@ -495,87 +535,39 @@ def dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
     return doc
 
 
-def _title_rows(design: Design, theta2: float, title: dict) -> list[str]:
+def _title_rows(design: Design, theta, title: dict) -> list[str]:
     """The title block: file, date, version, units and scale, the pose."""
+    th = np.asarray(theta, float)[1:]
+    kind = design.transmission.kind
+    pose = (f"theta2 = {math.degrees(th[0]):.4g} deg, theta1 = 0; {kind}" if Names(design.n).paper else
+            f"{design.n} phalanges, {kind}; theta2..n = {', '.join(f'{math.degrees(t):.4g}' for t in th)} deg, theta1 = 0")
     return ["synth: finger drawing", f"file: {title.get('file', '-')}", f"date: {title.get('date', '-')}",
-            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1",
-            f"theta2 = {math.degrees(theta2):.4g} deg, theta1 = 0; {design.transmission.kind}"]
+            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1", pose]
 
 
-def write(design: Design, theta2: float, fmt: str, path: str | Path, title: dict | None = None) -> Path:
-    """Write the drawing as ``svg`` or ``dxf`` to path; ``title``: the title block's file, date and version."""
+def drawn_pose(design: Design, contacts=(), theta2: float | None = None) -> np.ndarray:
+    """The joint angles θ (n,) [rad] a finger is drawn at: (0, θ2) when ``theta2`` [rad] is given (two phalanges
+    only: it does not give the pose of n), else the first contact's, else the reference pose
+    (:func:`synth.exports.mjcf.reference_pose`)."""
+    if theta2 is None:
+        return reference_pose(design, contacts[:1])
+    if design.n > 2:
+        raise InputError("--theta2", f"{math.degrees(theta2):.4g} deg", "does not give the pose of n phalanges",
+                         "the drawing shows the first contact (or the straight finger)")
+    if not design.allowed(theta2):
+        lim = design.finger
+        where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
+                 if lim.limited and not lim.theta2_min <= theta2 <= lim.theta2_max else "where the linkage cannot close")
+        raise InputError("--theta2", f"{math.degrees(theta2):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
+    return np.array([0.0, float(theta2)])
+
+
+def write(design: Design, theta, fmt: str, path: str | Path, title: dict | None = None) -> Path:
+    """Write the drawing at joint angles θ (n,) [rad] (θ1 first; drawn at 0) as ``svg`` or ``dxf`` to path;
+    ``title``: the title block's file, date and version."""
     path = Path(path)
     if fmt == "svg":
-        path.write_text(ET.tostring(svg(design, theta2, title).getroot(), encoding="unicode") + "\n")
+        path.write_text(ET.tostring(svg(design, theta, title).getroot(), encoding="unicode") + "\n")
     else:
-        dxf(design, theta2, title).saveas(path)
-    return path
-
-
-# -- n phalanges -------------------------------------------------------------------------------------
-def chain_geometry(design, theta) -> Drawing:
-    """The parts of an n-phalanx finger (synth.model.chain.ChainDesign) at joint angles θ (θ_1 = 0): phalanges with
-    pins J1…Jn at the joints, pitch circles r_i (tendon) or, per four-bar stage i, its crank, coupler and output
-    link with pins A_i, B_i; dimensions l_i (and a_i, b_i, c_i)."""
-    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
-    L, n = design.finger.lengths, design.n
-    phi = np.cumsum(theta)
-    J = [(0.0, 0.0)]
-    for i in range(n):
-        J.append((J[-1][0] + L[i] * math.cos(phi[i]), J[-1][1] + L[i] * math.sin(phi[i])))
-    plates = [Plate(f"phalanx{i + 1}", J[i], J[i + 1], {f"J{i + 1}": J[i]} | ({f"J{i + 2}": J[i + 1]} if i < n - 1 else {}),
-                    True) for i in range(n)]
-    dims = [(f"l{i + 1}", J[i], J[i + 1]) for i in range(n)]
-    circles = []
-    tr = design.transmission
-    if tr.kind == "tendon":
-        circles = [(f"r{i + 1}", J[i], r) for i, r in enumerate(tr.radii)]
-    else:
-        sts = tr.states(design.finger, theta[None, :])
-        for i in range(2, n + 1):  # stage i on phalanx i−1: crank at joint i−1 (J[i−2]), output link at joint i
-            s, kap = tr.stages[i - 2], float(sts[i - 2].crank_angle[0])
-            ahead = float(sts[i - 1].crank_angle[0]) if i < n else 0.0
-            base, out = J[i - 2], J[i - 1]
-            A = (base[0] + s.a * math.cos(phi[i - 2] + kap), base[1] + s.a * math.sin(phi[i - 2] + kap))
-            ang = phi[i - 2] + theta[i - 1] + ahead - s.psi
-            B = (out[0] + s.c * math.cos(ang), out[1] + s.c * math.sin(ang))
-            plates += [Plate(f"crank{i}", base, A, {f"A{i}": A}, False), Plate(f"coupler{i}", A, B, {f"B{i}": B}, False),
-                       Plate(f"output{i}", out, B, {}, False)]
-            dims += [(f"a{i}", base, A), (f"b{i}", A, B), (f"c{i}", out, B)]
-    return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
-
-
-def _chain_specs(design, theta, with_text: bool):
-    theta = np.r_[0.0, np.asarray(theta, float)[1:]]
-    phi = np.cumsum(theta)
-    L = design.finger.lengths
-    J = np.vstack([[0.0, 0.0], np.cumsum(np.asarray(L)[:, None] * np.stack([np.cos(phi), np.sin(phi)], 1), 0)])
-    out = []
-    for i in range(1, design.n):
-        if abs(theta[i]) < math.radians(2):
-            continue
-        sym = f"θ{i + 1}"
-        spec = (f"theta{i + 1}", f"{sym} = {math.degrees(theta[i]):.4g}°") if with_text else (sym,)
-        out.append((*spec, tuple(J[i]), float(phi[i - 1]), float(phi[i]), 0.45 * L[i]))
-    return out
-
-
-def _chain_rows(design, theta, title: dict) -> list[str]:
-    th = ", ".join(f"{math.degrees(t):.4g}" for t in np.asarray(theta, float)[1:])
-    return ["synth: finger drawing", f"file: {title.get('file', '-')}", f"date: {title.get('date', '-')}",
-            f"synth {title.get('version', '')}".rstrip(), "units: mm, deg", "scale 1:1",
-            f"{design.n} phalanges, {design.transmission.kind}; theta2..n = {th} deg, theta1 = 0"]
-
-
-def write_chain(design, theta, fmt: str, path: str | Path, title: dict | None = None) -> Path:
-    """The drawing of an n-phalanx finger at θ (``svg`` or ``dxf``)."""
-    dr = chain_geometry(design, theta)
-    rows = _chain_rows(design, theta, title or {})
-    path = Path(path)
-    L1 = design.finger.lengths[0]
-    if fmt == "svg":
-        tree = svg_of(dr, L1, _chain_specs(design, theta, True), rows)
-        path.write_text(ET.tostring(tree.getroot(), encoding="unicode") + "\n")
-    else:
-        dxf_of(dr, L1, _chain_specs(design, theta, False), rows).saveas(path)
+        dxf(design, theta, title).saveas(path)
     return path

@@ -1,11 +1,12 @@
-"""Check a design in MuJoCo: static contact forces against eq. (2), grasp-state fates against μ*,
-and the closing sequence on the finger file's cylinders.
+"""Check a design of any number of phalanges in MuJoCo: static contact forces against the model's
+f = J⁻ᵀ τ (eq. 2 for two phalanges), grasp-state fates against μ* (the distal pair's for n ≥ 3), and the
+closing sequence on the finger file's cylinders.
 
 The model is the one `synth export --format mjcf` writes (:mod:`synth.exports.mjcf`), loaded as it
 is; this module only adds what each check needs and reads the results. MuJoCo is imported here
 alone, inside the functions (``pip install -e '.[sim]'``).
 
-Force checks touch the phalanges with probes: capsules along z (mocap bodies, fixed in space),
+Force checks touch the phalanges with probes, one per phalanx: capsules along z (mocap bodies, fixed in space),
 frictionless (``condim = 1``), with a higher ``priority`` than the phalanges so that their contact
 parameters apply, radius ρ = 0.01 l1. Fate runs hold the distal contact with a constraint instead
 (see "fates" below).
@@ -19,6 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..analysis import stability
+from ..analysis.analysis import stability_design
 from ..analysis.stability import (
     CLOSING,
     DEFAULT_RESOLUTION,
@@ -29,25 +31,28 @@ from ..analysis.stability import (
     grasp_state_plane,
     grid_span,
 )
-from ..exports.mjcf import DENSITY, OBJECT_PREFIX, SOLIMP, SOLREF, mjcf_string, pose, settling, theta2_range
+from ..exports.mjcf import (
+    DENSITY,
+    OBJECT_PREFIX,
+    SOLIMP,
+    SOLREF,
+    Names,
+    joint_qpos,
+    joint_range,
+    mjcf_string,
+    settling,
+)
 from ..model.design import Design
 from ..model.errors import InputError
-from ..model.finger import cylinder_contact
-from ..model.statics import distal_torque
+from ..model.finger import cylinder_situation, in_arcs
 from .results import (
-    DISTAL_ONLY,
-    EJECTED,
     FORCE_TOL,
     GRASP_ANGLE_TOL,
     GRASP_FORCE_TOL,
     GRASP_LENGTH_TOL,
     LEFT_REASONS,
-    MISSED,
-    PROXIMAL_ONLY,
     PULLS_AT_EQUILIBRIUM,
     RIGID_AT_LIMIT,
-    TWO_CONTACTS,
-    Config,
     ContactSim,
     Disagreement,
     FateMap,
@@ -75,9 +80,26 @@ def _mujoco():
     return mujoco
 
 
+def _set_pose(m, d, design: Design, theta) -> None:
+    """qpos of the finger's joints at joint angles θ (n,) [rad], every loop closed; a joint the model does not
+    have (a held one) and other joints untouched."""
+    mj = _mujoco()
+    for name, q in joint_qpos(design, theta).items():
+        j = mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, name)
+        if j >= 0:
+            d.qpos[m.jnt_qposadr[j]] = q
+
+
+def _frames(m, d, design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """Each phalanx body's origin (n, 3) [m] and x axis (n, 3), the phalanx line, in the world."""
+    nm = Names(design.n)
+    ids = [m.body(nm.body(i)).id for i in range(1, design.n + 1)]
+    return d.xpos[ids], d.xmat[ids].reshape(-1, 3, 3)[:, :, 0]
+
+
 @dataclass
 class Sim:
-    """A compiled model with probes ``probe_proximal`` and ``probe_distal`` (mocap) added."""
+    """A compiled model with a probe (mocap) per phalanx added: ``ids`` holds the phalanx and probe geoms."""
 
     design: Design
     model: object
@@ -87,90 +109,92 @@ class Sim:
 
 
 def build(design: Design, contacts=(), rho: float | None = None) -> Sim:
-    """The exported model (without objects) plus two probes, with the exported settings."""
+    """The exported model (without objects) plus a probe per phalanx with that phalanx's collision bits, with the
+    exported settings."""
     mj = _mujoco()
     spec = mj.MjSpec.from_string(mjcf_string(design, contacts))
     rho = 0.01 * design.l1 if rho is None else rho
     half = 0.15 * design.l1  # longer than the phalanx width (0.2 l1)
-    for name in ("probe_proximal", "probe_distal"):
-        body = spec.worldbody.add_body(name=name, mocap=True, pos=[0, 0, 1.0])
-        g = body.add_geom(name=name, type=mj.mjtGeom.mjGEOM_CAPSULE, size=[rho, half, 0], priority=1, condim=1,
-                          contype=1, conaffinity=1, rgba=[0.9, 0.2, 0.2, 1])
+    nm = Names(design.n)
+    for i in range(1, design.n + 1):
+        ct, ca = nm.bits(i)
+        body = spec.worldbody.add_body(name=f"probe_{nm.phalanx(i)}", mocap=True, pos=[0, 0, 1.0])
+        g = body.add_geom(name=f"probe_{nm.phalanx(i)}", type=mj.mjtGeom.mjGEOM_CAPSULE, size=[rho, half, 0],
+                          priority=1, condim=1, contype=int(ct), conaffinity=int(ca), rgba=[0.9, 0.2, 0.2, 1])
         g.solref = [float(x) for x in SOLREF.split()]
         g.solimp = [float(x) for x in SOLIMP.split()] + [0.5, 2.0]
     model = spec.compile()
-    data = mj.MjData(model)
-    ids = {n: model.geom(n).id for n in ("proximal", "distal", "probe_proximal", "probe_distal")}
-    ids["theta2"] = model.joint("theta2").qposadr[0]
-    return Sim(design, model, data, rho, ids)
+    phalanges = [nm.phalanx(i) for i in range(1, design.n + 1)]
+    ids = {"phalanges": [model.geom(p).id for p in phalanges], "probes": [model.geom(f"probe_{p}").id for p in phalanges]}
+    return Sim(design, model, mj.MjData(model), rho, ids)
 
 
-def _place(sim: Sim, theta2: float, k1: float | None, k2: float) -> None:
-    """Pose θ1 = 0, θ2 (loop closed), probes touching at k1 (None: far away) and k2, velocities 0."""
-    d, m, l1 = sim.data, sim.model, sim.design.l1
+def _place(sim: Sim, contact) -> None:
+    """Pose at the contact's joint angles (loops closed), each probe touching its phalanx at k_i, velocities 0."""
+    d, m, L = sim.data, sim.model, sim.design.finger.lengths
     _mujoco().mj_resetData(m, d)  # also clears the solver's warm start left by the previous run
-    d.qpos[:] = pose(sim.design, theta2).qpos()
-    e2 = np.array([math.cos(theta2), math.sin(theta2)])
-    n2 = np.array([-e2[1], e2[0]])
-    P2 = np.array([l1, 0.0]) + k2 * e2 + sim.rho * n2
-    d.mocap_pos[m.body("probe_distal").mocapid[0]] = [P2[0], P2[1], 0.0]
-    d.mocap_pos[m.body("probe_proximal").mocapid[0]] = [k1, sim.rho, 0.0] if k1 is not None else [0, 0, 10 * l1]
+    _set_pose(m, d, sim.design, contact.theta)
+    phi = np.cumsum(np.asarray(contact.theta, float))
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    O = np.vstack([[0.0, 0.0], np.cumsum(np.asarray(L)[:, None] * u, axis=0)[:-1]])  # joint i
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    for i, probe in enumerate(sim.ids["probes"]):
+        P = O[i] + contact.k[i] * u[i] + sim.rho * nrm[i]
+        d.mocap_pos[m.body_mocapid[m.geom_bodyid[probe]]] = [P[0], P[1], 0.0]
     _mujoco().mj_forward(m, d)
 
 
-def normal_forces(sim: Sim) -> tuple[float, float]:
-    """Sum of the normal contact forces [N] between each probe and its phalanx (mj_contactForce)."""
+def normal_forces(sim: Sim) -> np.ndarray:
+    """Sum of the normal contact forces [N] between each probe and its phalanx (mj_contactForce): (n,)."""
     mj = _mujoco()
-    m, d, ids = sim.model, sim.data, sim.ids
+    m, d = sim.model, sim.data
     f6 = np.zeros(6)
-    out = {"proximal": 0.0, "distal": 0.0}
-    for i in range(d.ncon):
-        c = d.contact[i]
-        pair = {c.geom1, c.geom2}
-        for ph in out:
-            if pair == {ids[ph], ids["probe_" + ph]}:
-                mj.mj_contactForce(m, d, i, f6)
-                out[ph] += f6[0]
-    return out["proximal"], out["distal"]
-
-
-def _gap(sim: Sim, phalanx: str) -> float:
-    """Distance [m] between a probe's surface and its phalanx (> 0: apart)."""
-    mj = _mujoco()
-    return float(mj.mj_geomDistance(sim.model, sim.data, sim.ids[phalanx], sim.ids["probe_" + phalanx],
-                                    sim.design.l1, None))
+    out = np.zeros(sim.design.n)
+    pairs = [{g, p} for g, p in zip(sim.ids["phalanges"], sim.ids["probes"])]
+    for c in range(d.ncon):
+        con = d.contact[c]
+        for i, pair in enumerate(pairs):
+            if {con.geom1, con.geom2} == pair:
+                mj.mj_contactForce(m, d, c, f6)
+                out[i] += f6[0]
+    return out
 
 
 def contact_check(sim: Sim, contact) -> ContactSim:
-    """Drive with Ta against probes at (k1, k2, θ2); compare the settled forces with eq. (2).
+    """Drive with Ta against the probes at a :class:`synth.model.finger.Contact`; compare the settled forces with
+    the model's f = J⁻ᵀ τ.
 
-    A phalanx whose eq. (2) force is ≤ 0 must come away from its probe instead: force 0, gap > 0.
+    Where a force of the model is ≤ 0 no equilibrium holds every contact: one of those phalanges must come away from
+    its probe instead (force 0, gap > 0), and the rest of the finger moves on.
     """
     mj = _mujoco()
     d, m, Ta = sim.data, sim.model, sim.design.torque
-    _place(sim, contact.theta2, contact.k1, contact.k2)
+    _place(sim, contact)
     n_ramp, n_hold = round(RAMP_S / m.opt.timestep), round(HOLD_S / m.opt.timestep)
     for k in range(n_ramp):
         d.ctrl[0] = Ta * (k + 1) / n_ramp
         mj.mj_step(m, d)
     mj.mj_step(m, d, nstep=n_hold)
-    f1s, f2s = normal_forces(sim)
-    f1, f2 = (float(f) for f in sim.design.forces(contact.k1, contact.k2, contact.theta2))
-    scale = abs(f1) + abs(f2)
-    row = (contact.k1, contact.k2, contact.theta2, f1, f2, f1s, f2s, float(np.abs(d.qvel).max()))
-    if f1 > 0 and f2 > 0:
-        d1, d2 = relative_difference(f1s, f1, scale), relative_difference(f2s, f2, scale)
-        return ContactSim(*row, True, bool(max(d1, d2) <= FORCE_TOL), d1, d2)
-    opening = tuple(p for p, f in (("proximal", f1), ("distal", f2)) if f <= 0)
-    gaps = {p: _gap(sim, p) for p in opening}
-    sims = {"proximal": f1s, "distal": f2s}
-    return ContactSim(*row, False, bool(all(gaps[p] > 0 and sims[p] <= 1e-9 * scale for p in opening)),
-                      opens=opening, gap=gaps)
+    sim_f = normal_forces(sim)
+    f = sim.design.contact_forces(contact.k, contact.theta)
+    scale = float(np.abs(f).sum())
+    gaps = tuple(float(mj.mj_geomDistance(m, d, g, p, sim.design.l1, None))
+                 for g, p in zip(sim.ids["phalanges"], sim.ids["probes"]))
+    head = (tuple(contact.k), tuple(contact.theta), tuple(float(x) for x in f), tuple(float(x) for x in sim_f),
+            float(np.abs(d.qvel).max()))
+    if np.all(f > 0):
+        rel = tuple(relative_difference(a, b, scale) for a, b in zip(sim_f, f))
+        return ContactSim(*head, True, bool(max(rel) <= FORCE_TOL), rel, (), gaps)
+    opens = tuple(int(i) + 1 for i in np.flatnonzero(f <= 0))
+    ok = any(gaps[i - 1] > 0 and sim_f[i - 1] <= 1e-9 * scale for i in opens)
+    return ContactSim(*head, False, bool(ok), None, opens, gaps)
 
 
 # -- fates -------------------------------------------------------------------------------------------
 #
-# The paper's rules follow the finger along the one-degree-of-freedom path on which the distal
+# The fates are those of the grasp-state plane of a 2-phalanx finger: the finger itself, or for n ≥ 3 the distal
+# pair (synth.analysis.analysis.stability_design), run on the whole finger's model with phalanges 1..n−2 held
+# fixed as the palm. The paper's rules follow the finger along the one-degree-of-freedom path on which the distal
 # contact P stays where it is in space. The fate runs hold that contact with MuJoCo's constraint
 # solver: a point on the phalanx line (slide joint `k2` along the distal body's x axis) joined to a
 # world site at P by a `connect` equality. The path is then fixed by the kinematics alone; inertia and
@@ -201,33 +225,47 @@ PULL = 1e-6  # × Ta/l1: a resting contact force below this is a pull the object
 
 @dataclass
 class FateSim:
-    """A compiled fate model (see :func:`fate_model`), its settings, the time limit [s] and the damping time constant
+    """A compiled fate model (see :func:`fate_model`): the 2-phalanx design whose plane it runs (``design``; the
+    distal pair for n ≥ 3) and the whole ``finger``, its settings, the time limit [s] and the damping time constant
     [s]."""
 
     design: Design
+    finger: Design
     model: object
     data: object
     settings: FateSettings
     t_max: float
     tau: float  # s: the slowest joint's damping time constant, armature / damping
-    theta2_joint: str = "theta2"  # the distal joint's hinge
-    distal_body: str = "distal_body"
-    ctrl: float | None = None  # the actuator's control (default: the design's Ta)
-    pose: object = None  # pose(m, d, θ2): the start's qpos (default: the 2-phalanx finger at θ1 = 0)
+    joints: tuple[str, str]  # the pair's hinges (θ1, θ2): joints n − 1 and n
+    distal_body: str
 
 
-def fate_model(design: Design, settings: FateSettings = FateSettings(), spec=None, joints=("theta1", "theta2"),
-               distal_body: str = "distal_body", ctrl: float | None = None, pose=None) -> FateSim:
+def distal_pair(design: Design, fates=None) -> Design:
+    """The 2-phalanx design whose grasp-state plane gives the fates (the finger, or its distal pair for n ≥ 3);
+    an InputError naming ``fates`` (the count asked for) where there is none."""
+    pair, why = stability_design(design)
+    if pair is None:
+        raise InputError("fates", fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
+                         'drop --fates, or see README "Fingers of n phalanges"')
+    return pair
+
+
+def fate_model(design: Design, settings: FateSettings = FateSettings(), at=None) -> FateSim:
     """The exported model with the distal contact held: slide joint `k2`, site `C` on the phalanx line,
-    world site `P` (moved to each start's contact point), `connect` equality `hold` between them. ``spec`` (an
-    MjSpec with hinges ``joints`` = (proximal, distal) and body ``distal_body``) replaces the 2-phalanx export,
-    e.g. the distal pair of an n-phalanx chain; ``ctrl`` and ``pose`` as :class:`FateSim`."""
+    world site `P` (moved to each start's contact point), `connect` equality `hold` between them. For n ≥ 3
+    joints 1..n−2 have no hinge, so phalanges 1..n−2 are a palm fixed at the angles ``at`` (n,) [rad] (default:
+    the reference pose); the tendon runs over all n pulleys, pulled with Ta; joint n − 1 is free of limits (the
+    pair's θ1, as for 2 phalanges)."""
     mj = _mujoco()
-    spec = mj.MjSpec.from_string(mjcf_string(design)) if spec is None else spec
-    arm, damp = (x / SPEEDUP for x in settling(design))
-    cb = spec.body(distal_body).add_body(name="contact_body", pos=[0.5 * design.l2, 0, 0])
+    pair, n = distal_pair(design), design.n
+    spec = mj.MjSpec.from_string(mjcf_string(design, held=n - 2, at=at))
+    joints = (f"theta{n - 1}", f"theta{n}")
+    spec.joint(joints[0]).limited = mj.mjtLimited.mjLIMITED_FALSE
+    distal_body = Names(n).body(n)
+    arm, damp = (x / SPEEDUP for x in settling(pair))
+    cb = spec.body(distal_body).add_body(name="contact_body", pos=[0.5 * pair.l2, 0, 0])
     cb.add_joint(name="k2", type=mj.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
-    cb.add_geom(name="contact_mark", type=mj.mjtGeom.mjGEOM_SPHERE, size=[0.01 * design.l1, 0, 0], contype=0,
+    cb.add_geom(name="contact_mark", type=mj.mjtGeom.mjGEOM_SPHERE, size=[0.01 * pair.l1, 0, 0], contype=0,
                 conaffinity=0, rgba=[0.9, 0.2, 0.2, 1])
     cb.add_site(name="C")
     spec.worldbody.add_site(name="P", pos=[0, 0, 1])  # off the body frame, so that site_pos is used
@@ -239,17 +277,17 @@ def fate_model(design: Design, settings: FateSettings = FateSettings(), spec=Non
     hold.solref = [2 * step, 1]
     hold.solimp = [float(x) for x in SOLIMP.split()] + [0.5, 2.0]
     for j in spec.joints:
-        per = 1 / design.l2 ** 2 if j.name == "k2" else 1.0  # a slide: kg and N·s/m on the phalanx's scale
+        per = 1 / pair.l2 ** 2 if j.name == "k2" else 1.0  # a slide: kg and N·s/m on the phalanx's scale
         j.armature = arm * settings.mass_scale * per
         j.damping = [damp * (1.0 if j.name == joints[0] else settings.damping_ratio) * per, 0, 0]
     for g in spec.geoms:
         g.density = g.density * settings.mass_scale
-    spec.geom("contact_mark").mass = 1e-3 * DENSITY * design.l1 ** 3 * settings.mass_scale
+    spec.geom("contact_mark").mass = 1e-3 * DENSITY * pair.l1 ** 3 * settings.mass_scale
     model = spec.compile()
     model.site_sameframe[model.site("P").id] = 0
     t_max = T_MAX * max(1.0, settings.damping_ratio)
-    return FateSim(design, model, mj.MjData(model), settings, t_max, tau0 * max(1.0, 1 / settings.damping_ratio),
-                   joints[1], distal_body, ctrl, pose)
+    return FateSim(pair, design, model, mj.MjData(model), settings, t_max,
+                   tau0 * max(1.0, 1 / settings.damping_ratio), joints, distal_body)
 
 
 def _hold_force(sim: FateSim) -> float:
@@ -279,12 +317,6 @@ class _Rest:
                                                          speed * REST_WINDOW / math.log(s0 / speed) < REST_TRAVEL))
 
 
-def _set_pose(m, d, design: Design, theta2: float, theta1: float = 0.0) -> None:
-    """qpos of the named finger joints at (θ1, θ2), a four-bar's loop closed; other joints untouched."""
-    for name, q in zip(("theta1", "theta2", "crank", "coupler"), pose(design, theta2).qpos(theta1)):
-        d.qpos[m.joint(name).qposadr[0]] = q
-
-
 def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, LeftReason | None]:
     """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
@@ -297,12 +329,14 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
     mj = _mujoco()
     m, d, des = sim.model, sim.data, sim.design
     mj.mj_resetData(m, d)
-    (sim.pose or (lambda m_, d_, t: _set_pose(m_, d_, des, t)))(m, d, theta2)
-    jk, j2 = m.joint("k2").qposadr[0], m.joint(sim.theta2_joint).qposadr[0]
+    theta = np.zeros(sim.finger.n)
+    theta[-1] = theta2  # the pair's θ1 = 0; held joints are not in the model
+    _set_pose(m, d, sim.finger, theta)
+    jk, j2 = m.joint("k2").qposadr[0], m.joint(sim.joints[1]).qposadr[0]
     d.qpos[jk] = k2 - 0.5 * des.l2
     mj.mj_kinematics(m, d)
     m.site_pos[m.site("P").id] = d.site_xpos[m.site("C").id]
-    d.ctrl[0] = des.torque if sim.ctrl is None else sim.ctrl
+    d.ctrl[0] = sim.finger.torque
     mj.mj_forward(m, d)
     n = max(1, round(CHECK_S / m.opt.timestep))
     rest = _Rest()
@@ -312,7 +346,7 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
         mj.mj_step(m, d, nstep=n)
         th2, k2_now = float(d.qpos[j2]), float(d.qpos[jk]) + 0.5 * des.l2
         if k2_now >= des.l2:
-            fate = CLOSING if d.qvel[m.joint(sim.theta2_joint).dofadr[0]] > 0 else OPENING
+            fate = CLOSING if d.qvel[m.joint(sim.joints[1]).dofadr[0]] > 0 else OPENING
             return fate, d.time, th2, k2_now, _hold_force(sim), None
         if rest.seen(d.time, float(np.abs(d.qvel).max())):
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * sim.tau / m.opt.timestep)))  # let a bounce die out
@@ -331,10 +365,11 @@ def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float,
     return NEVER, d.time, th2, k2_now, _hold_force(sim), None
 
 
-def at_limit(design: Design, theta2: float) -> bool:
-    """θ2 [rad] within 2e-3 rad of an end of the model's range (a joint limit or a linkage stop)."""
-    rng = theta2_range(design)
-    return rng is not None and min(abs(theta2 - rng[0]), abs(theta2 - rng[1])) < 2e-3
+def at_limit(design: Design, angle: float, j: int | None = None) -> bool:
+    """Joint j's angle [rad] (default: the last joint, θ2 of two phalanges) within 2e-3 rad of an end of its range
+    in the model (a joint limit or a linkage stop)."""
+    rng = joint_range(design, design.n if j is None else j)
+    return rng is not None and min(abs(angle - rng[0]), abs(angle - rng[1])) < 2e-3
 
 
 def fate_starts(design: Design, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -374,15 +409,16 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
 
 
 def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
-                settings: FateSettings = FateSettings(), progress=None, model=None) -> FateMap:
-    """Simulate n seeded starts of W and compare with the analysis's fate map (:func:`classify`); ``model``
-    (settings → FateSim) replaces :func:`fate_model`."""
-
+                settings: FateSettings = FateSettings(), progress=None, at=None) -> FateMap:
+    """Simulate n seeded starts of the grasp-state plane (the distal pair's for n ≥ 3, on the whole finger's model
+    with the held phalanges at ``at``, see :func:`fate_model`) and compare with the analysis's fate map
+    (:func:`classify`)."""
     res = resolution or DEFAULT_RESOLUTION
-    sim = fate_model(design, settings) if model is None else model(settings)
-    k2, th = fate_starts(design, n, seed)
-    ana = classify(design, k2, th)
-    edge = near_boundary(design, k2, th, res)
+    pair = distal_pair(design, n)
+    sim = fate_model(design, settings, at)
+    k2, th = fate_starts(pair, n, seed)
+    ana = classify(pair, k2, th)
+    edge = near_boundary(pair, k2, th, res)
     simf = np.empty(n, dtype=np.int8)
     why = [None] * n
     for i in range(n):
@@ -407,10 +443,13 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
 
 def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None, objects=(),
              palm: float | None = None, grasp: bool = False) -> tuple[Simulation, list[Grasp]]:
-    """The `synth simulate` checks: forces at each contact, fates if ``fates`` > 0, and with ``grasp`` the
-    closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
+    """The `synth simulate` checks of a finger of any n: forces at each contact (:class:`synth.model.finger.Contact`),
+    ``fates`` starts of the grasp-state plane (the distal pair's for n ≥ 3; refused where there is none), and with
+    ``grasp`` the closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
     mj = _mujoco()
     t0 = time.perf_counter()
+    if fates:
+        distal_pair(design, fates)
     sim = build(design, contacts)
     rows = tuple(contact_check(sim, c) for c in contacts)
     fate_map = None
@@ -420,8 +459,8 @@ def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progres
         fate_map = replace(fate_map, wall_time_s=time.perf_counter() - t1)
     checked = [grasp_check(design, o, palm) for o in objects] if grasp else []
     return (Simulation(mj.__version__, float(sim.model.opt.timestep), "implicitfast", RAMP_S + HOLD_S, sim.rho, rows,
-                       fate_map, tuple(g for g, _ in checked) if grasp else None, time.perf_counter() - t0),
-            [run for _, run in checked])
+                       fate_map, tuple(g for g, _ in checked) if grasp else None, time.perf_counter() - t0,
+                       phalanges=design.n), [run for _, run in checked])
 
 
 # -- grasp: the closing sequence on a cylinder (the paper's Fig. 1) ----------------------------------
@@ -435,71 +474,83 @@ FRAMES = 90  # states kept for a video, evenly over the run
 class Grasp:
     """One closing run: events, the state at rest, and the states kept for a video."""
 
-    events: list  # (time [s], phalanx, "touch" | "release")
-    rest: dict
+    events: list  # (time [s], phalanx (1-based), "touch" | "release")
+    touching: tuple  # (forces (n,) [N], k (n,) [m] or None) on each phalanx at rest, from _touching
+    theta: np.ndarray  # joint angles (n,) at rest [rad]
+    time_s: float
+    residual_speed: float  # largest joint speed at rest
     frames: list  # (time [s], qpos)
     model: object
 
 
-def _open_pose(sim_model, sim_data, design: Design, geoms) -> np.ndarray:
-    """qpos of the open finger (θ1 = 0, θ2 = 0 or the range's nearest end), turned away (θ1 < 0) until no
-    phalanx touches the object."""
+def _open_pose(m, d, design: Design, geoms) -> None:
+    """The open finger in ``d``: joints 2..n at 0 (or the nearest end of their range), turned away at joint 1 (5°
+    steps, within its limits) until no phalanx is within 1e-3 l1 of the object ``geoms``."""
     mj = _mujoco()
-    rng = theta2_range(design)
-    th2 = 0.0 if rng is None else min(max(0.0, rng[0]), rng[1])
-    for th1 in np.radians(np.arange(0.0, -181.0, -5.0)):
-        mj.mj_resetData(sim_model, sim_data)
-        _set_pose(sim_model, sim_data, design, th2, float(th1))
-        mj.mj_forward(sim_model, sim_data)
-        if all(mj.mj_geomDistance(sim_model, sim_data, sim_model.geom(ph).id, g, design.l1, None) > 1e-3 * design.l1
-               for ph in ("proximal", "distal") for g in geoms):
-            return sim_data.qpos.copy()
+    nm, th = Names(design.n), np.zeros(design.n)
+    for j in range(2, design.n + 1):
+        rng = joint_range(design, j)
+        th[j - 1] = 0.0 if rng is None else min(max(0.0, rng[0]), rng[1])
+    lim1 = design.finger.joint_limits(1)
+    phalanges = [m.geom(nm.phalanx(i)).id for i in range(1, design.n + 1)]
+    for t1 in np.radians(np.arange(0.0, -181.0, -5.0)):
+        th[0] = t1 if lim1 is None else max(t1, lim1[0])
+        mj.mj_resetData(m, d)
+        _set_pose(m, d, design, th)
+        mj.mj_forward(m, d)
+        if all(mj.mj_geomDistance(m, d, p, g, design.l1, None) > 1e-3 * design.l1 for p in phalanges for g in geoms):
+            return
     raise InputError("objects", "the object", "touches the finger however far it opens", "move the object away from O")
 
 
-def _touching(model, data, geoms) -> dict:
-    """Per phalanx: (normal force [N], force-weighted contact point [m, world]) against the object geoms."""
+def _touching(m, d, design: Design, geoms) -> tuple[np.ndarray, list]:
+    """Per phalanx: the normal force [N] of its contacts with the object ``geoms``, and where along it they act,
+    k_i [m] from joint i (force-weighted; None where it does not touch)."""
     mj = _mujoco()
-    out = {}
+    nm, n = Names(design.n), design.n
+    phalanges = [m.geom(nm.phalanx(i)).id for i in range(1, n + 1)]
     f6 = np.zeros(6)
-    for ph in ("proximal", "distal"):
-        gid, total, point = model.geom(ph).id, 0.0, np.zeros(3)
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if (c.geom1 == gid and c.geom2 in geoms) or (c.geom2 == gid and c.geom1 in geoms):
-                mj.mj_contactForce(model, data, i, f6)
-                total += f6[0]
-                point += f6[0] * c.pos
-        out[ph] = (total, point / total if total > 0 else None)
-    return out
+    force, point = np.zeros(n), np.zeros((n, 3))
+    for c in range(d.ncon):
+        con = d.contact[c]
+        for i, g in enumerate(phalanges):
+            if (con.geom1 == g and con.geom2 in geoms) or (con.geom2 == g and con.geom1 in geoms):
+                mj.mj_contactForce(m, d, c, f6)
+                force[i] += f6[0]
+                point[i] += f6[0] * con.pos
+    origin, axis = _frames(m, d, design)
+    k = [float((point[i] / force[i] - origin[i]) @ axis[i]) if force[i] > 0 else None for i in range(n)]
+    return force, k
 
 
-def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
-    """Close the open finger on a fixed cylinder ``obj`` (diameter, x, y [m]): ctrl ramps 0 → Ta over
-    GRASP_RAMP_S, then holds until the finger rests (as for fates) or GRASP_T_MAX."""
+def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
+              mass_scale: float = 1.0) -> Grasp:
+    """Close the open finger on a fixed cylinder ``obj`` (:class:`synth.model.finger.Cylinder`): ctrl ramps 0 → Ta
+    over GRASP_RAMP_S, then holds until the finger rests (as for fates) or GRASP_T_MAX. Every joint has the
+    exported armature and damping ÷ SPEEDUP; ``damping_ratio`` multiplies the damping, ``mass_scale`` the armature
+    and masses (the rest must not depend on them)."""
     mj = _mujoco()
     spec = mj.MjSpec.from_string(mjcf_string(design, objects=[obj], palm=palm))
     arm, damp = (x / SPEEDUP for x in settling(design))  # the exported time constant, ten times the speed
     for j in spec.joints:
-        j.armature, j.damping = arm, [damp, 0, 0]
+        j.armature, j.damping = arm * mass_scale, [damp * damping_ratio, 0, 0]
+    for g in spec.geoms:
+        g.density = g.density * mass_scale
     spec.add_texture(name="sky", type=mj.mjtTexture.mjTEXTURE_SKYBOX, builtin=mj.mjtBuiltin.mjBUILTIN_FLAT,
                      rgb1=[0.97, 0.97, 0.95], rgb2=[0.97, 0.97, 0.95], width=8, height=8)  # a light background
     m = spec.compile()
     d = mj.MjData(m)
     geoms = {m.geom(OBJECT_PREFIX + "0").id}
-    q0 = _open_pose(m, d, design, geoms)
-    mj.mj_resetData(m, d)
-    d.qpos[:] = q0
-    mj.mj_forward(m, d)
+    _open_pose(m, d, design, geoms)
     n = max(1, round(CHECK_S / m.opt.timestep))
     ramp = round(GRASP_RAMP_S / m.opt.timestep)
     events, frames, touching, rest = [], [(0.0, d.qpos.copy())], set(), _Rest()
-    tau = arm / damp
+    tau = float(np.max(m.dof_armature / m.dof_damping))
     while d.time < GRASP_T_MAX:
         for _ in range(n):
             d.ctrl[0] = design.torque * min(1.0, (round(d.time / m.opt.timestep) + 1) / ramp)
             mj.mj_step(m, d)
-        now = {ph for ph, (f, _) in _touching(m, d, geoms).items() if f > 0}
+        now = {i + 1 for i, f in enumerate(_touching(m, d, design, geoms)[0]) if f > 0}
         events += [(d.time, ph, "touch") for ph in sorted(now - touching)]
         events += [(d.time, ph, "release") for ph in sorted(touching - now)]
         touching = now
@@ -509,66 +560,65 @@ def grasp_run(design: Design, obj, palm: float | None = None) -> Grasp:
             frames.append((d.time, d.qpos.copy()))
             break
     keep = np.unique(np.linspace(0, len(frames) - 1, FRAMES).round().astype(int))
-    return Grasp(events, _end_state(m, d, design, geoms, events), [frames[i] for i in keep], m)
+    theta = np.array([d.qpos[m.joint(f"theta{i}").qposadr[0]] for i in range(1, design.n + 1)], float)
+    return Grasp(events, _touching(m, d, design, geoms), theta, float(d.time), float(np.abs(d.qvel).max()),
+                 [frames[i] for i in keep], m)
 
 
-def _end_state(m, d, design: Design, geoms, events) -> dict:
-    """The state at the end of a grasp run: contact distances, θ2, forces, and the outcome."""
-    tch = _touching(m, d, geoms)
-    th2 = float(d.qpos[m.joint("theta2").qposadr[0]])
-    o, o1 = d.xpos[m.body("proximal_body").id], d.xpos[m.body("distal_body").id]
-    e1 = d.xmat[m.body("proximal_body").id].reshape(3, 3)[:, 0]
-    e2 = d.xmat[m.body("distal_body").id].reshape(3, 3)[:, 0]
-    k1 = float((tch["proximal"][1] - o) @ e1) if tch["proximal"][1] is not None else None
-    k2 = float((tch["distal"][1] - o1) @ e2) if tch["distal"][1] is not None else None
-    f1, f2 = tch["proximal"][0], tch["distal"][0]
-    if f1 > 0 and f2 > 0:
-        outcome = TWO_CONTACTS
-    elif f2 > 0:
-        outcome = DISTAL_ONLY
-    elif f1 > 0:
-        outcome = PROXIMAL_ONLY
-    else:
-        outcome = EJECTED if events else MISSED
-    return {"k1": k1, "k2": k2, "theta2": th2, "theta1": float(d.qpos[m.joint("theta1").qposadr[0]]),
-            "f1": f1, "f2": f2, "outcome": outcome, "time_s": float(d.time),
-            "residual_speed": float(np.abs(d.qvel).max())}
+def grasp_check(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
+                mass_scale: float = 1.0) -> tuple[GraspSim, Grasp]:
+    """One cylinder closed on (:func:`grasp_run`): the simulated rest beside the closed-form wrap (every phalanx
+    tangent, :func:`synth.model.finger.cylinder_situation`) and the model's forces there and at MuJoCo's own rest."""
+    g = grasp_run(design, obj, palm, damping_ratio, mass_scale)
+    n = design.n
+    k_c, th_c = cylinder_situation(design.finger, obj.x, obj.y, obj.diameter / 2)
+    f_c = design.contact_forces(k_c, th_c)
+    beyond = [j for j in range(1, n + 1) if (lim := design.finger.joint_limits(j)) is not None
+              and not in_arcs(th_c[j - 1], [lim])]
+    holds = bool(np.all(f_c > 0)) and not beyond
+    force, k_sim = g.touching
+    touching = tuple(i + 1 for i in range(n) if force[i] > 0)
+    at_rest = ()
+    if len(touching) == n:
+        at_rest = tuple(float(x) for x in design.contact_forces(np.array(k_sim), g.theta))
+    out = GraspSim(obj.diameter, (obj.x, obj.y), tuple(g.events), tuple(float(x) for x in k_c),
+                   tuple(float(x) for x in th_c), tuple(float(x) for x in f_c), holds, touching, tuple(k_sim),
+                   tuple(float(x) for x in g.theta), tuple(float(x) for x in force), at_rest, g.time_s,
+                   g.residual_speed, False)
+    if len(touching) == n:
+        ok = holds and max(out.rel_diff) <= GRASP_FORCE_TOL and all(
+            v <= (GRASP_LENGTH_TOL if name.startswith("k") else GRASP_ANGLE_TOL) for name, v in out.config_error.items())
+        return replace(out, agrees=bool(ok), reason=None if holds else _why_no_wrap(design, f_c, th_c, beyond)), g
+    why = _why_no_wrap(design, f_c, th_c, beyond) if not holds else _why_stalled(design, touching, g.theta)
+    return replace(out, agrees=why is not None, reason=why), g
 
 
+def _why_no_wrap(design: Design, f_c, th_c, beyond) -> str:
+    """Why the model holds no wrapped grasp: a joint beyond its limits, or a force ≤ 0 with every phalanx on the
+    cylinder."""
+    if beyond:
+        j = beyond[0]
+        return f"the wrap needs theta{j} = {math.degrees(th_c[j - 1]):.4g} deg, outside joint {j}'s limits"
+    if Names(design.n).paper:
+        return (f"eq. (2) gives f1 = {f_c[0]:.4g} N, f2 = {f_c[1]:.4g} N where both phalanges touch: the two-contact "
+                "grasp cannot hold")
+    j = int(np.flatnonzero(f_c <= 0)[0]) + 1
+    return (f"the model gives f{j} = {f_c[j - 1]:.4g} N <= 0 with every phalanx on the cylinder: the wrapped grasp "
+            "cannot hold")
 
 
-def grasp_check(design: Design, obj, palm: float | None = None) -> tuple[GraspSim, Grasp]:
-    """One cylinder closed on: the simulated rest beside the closed form (both phalanges tangent,
-    docs/conventions.md) and eq. (2) there, and the outcome the analysis predicts."""
-    g = grasp_run(design, obj, palm)
-    r = g.rest
-    k1c, k2c, th2c, _ = (float(x) for x in cylinder_contact(obj.x, obj.y, obj.diameter / 2, design.l1))
-    f1c, f2c = (float(x) for x in design.forces(k1c, k2c, th2c))
-    expected = TWO_CONTACTS if f1c > 0 and f2c > 0 else None  # without both forces > 0 eq. (2) holds no grasp
-    head = (obj.diameter, (obj.x, obj.y), tuple(g.events), Config(*(r[k] for k in ("k1", "k2", "theta2", "f1", "f2"))),
-            r["outcome"], r["time_s"], Config(k1c, k2c, th2c, f1c, f2c), expected)
-    if r["outcome"] != TWO_CONTACTS:
-        why = _why_no_grasp(design, r, f1c, f2c)
-        return GraspSim(*head, agrees=why is not None, reason=why), g
-    f1a, f2a = (float(x) for x in design.forces(r["k1"], r["k2"], r["theta2"]))
-    out = GraspSim(*head, agrees=False, f1_analysis=f1a, f2_analysis=f2a)
-    e = out.config_error
-    ok = (expected == TWO_CONTACTS and max(out.rel_diff) <= GRASP_FORCE_TOL and e["k1"] <= GRASP_LENGTH_TOL
-          and e["k2"] <= GRASP_LENGTH_TOL and e["theta2"] <= GRASP_ANGLE_TOL)
-    return replace(out, agrees=bool(ok)), g
-
-
-def _why_no_grasp(design: Design, rest: dict, f1c: float, f2c: float) -> str | None:
-    """The analysis's reason for a run that ends without the two-contact grasp, or None (unexplained)."""
-    if not (f1c > 0 and f2c > 0):
-        return (f"eq. (2) gives f1 = {f1c:.4g} N, f2 = {f2c:.4g} N where both phalanges touch: the two-contact grasp "
-                "cannot hold")
-    th2 = rest["theta2"]
-    tau2 = float(distal_torque(design.R(th2), design.T2(th2), design.torque))
-    if rest["outcome"] == PROXIMAL_ONLY and at_limit(design, th2) and tau2 <= 0:
-        return (f"the distal phalanx stays at its limit theta2 = {math.degrees(th2):.3g} deg: the transmission and "
-                f"spring give it -R Ta + T2 = {1e3 * tau2:.4g} N*mm <= 0 there, so it never closes on the object")
-    return None
+def _why_stalled(design: Design, touching, theta) -> str | None:
+    """The analysis's reason for a run that ends with phalanges 1..n−1 on the object and the distal one off it, at
+    an end of its range where the transmission and spring give it τ_n ≤ 0; else None (unexplained)."""
+    n = design.n
+    if touching != tuple(range(1, n)) or not at_limit(design, theta[-1]):
+        return None
+    tau = float(design.joint_torques(theta)[-1])
+    if tau > 0:
+        return None
+    sym = "-R Ta + T2" if Names(n).paper else f"c{n} Ta + T{n}"
+    return (f"the distal phalanx stays at its limit theta{n} = {math.degrees(theta[-1]):.3g} deg: the transmission "
+            f"and spring give it {sym} = {1e3 * tau:.4g} N*mm <= 0 there, so it never closes on the object")
 
 
 def _renderer(model, name: str, height: int = 480, width: int = 640):
@@ -605,7 +655,7 @@ def video(design: Design, grasp: Grasp, path, fps: int = 30) -> str:
 
     d = mj.MjData(m)
     cam = mj.MjvCamera()
-    reach = design.l1 + design.l2
+    reach = sum(design.finger.lengths)
     cam.lookat[:] = [0.4 * reach, 0.3 * reach, 0]
     cam.distance, cam.elevation, cam.azimuth = 1.7 * reach, -90, 90
     frames = []

@@ -1,15 +1,18 @@
 """What `synth simulate` finds, as typed results (SI); no MuJoCo needed to read them.
 
-:class:`Simulation` holds a :class:`ContactSim` per contact (probes against eq. 2), a :class:`FateMap` of seeded
-starts of the grasp-state plane against μ*'s fate map, and a :class:`GraspSim` per cylinder (the closing run
-against the closed form). ``to_dict()`` gives the JSON of `synth simulate --json`; ``failures()`` the messages
-for each contradiction of the analysis.
+:class:`Simulation` holds a :class:`ContactSim` per contact (a probe per phalanx against the model's forces
+f = J⁻ᵀ τ, eq. (2) for two phalanges), a :class:`FateMap` of seeded starts of the grasp-state plane (the distal
+pair's for n ≥ 3) against μ*'s fate map, and a :class:`GraspSim` per cylinder (the closing run against the
+closed-form wrap). ``to_dict()`` gives the JSON of `synth simulate --json`: the paper's names (k1, f1, …) for two
+phalanges, lists (k, forces, …) for n; ``failures()`` the messages for each contradiction of the analysis.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, get_args
+
+from ..exports.mjcf import Names
 
 FORCE_TOL = 1e-4  # relative force difference that counts as agreement
 GRASP_LENGTH_TOL, GRASP_ANGLE_TOL, GRASP_FORCE_TOL = 5e-4, math.radians(0.5), 1e-3  # m, rad, relative
@@ -39,40 +42,67 @@ def relative_difference(sim: float, ref: float, scale: float) -> float:
     return abs(sim - ref) / max(abs(ref), 0.01 * scale)
 
 
+def _named(symbol: str, values, fmt: str, unit: str, first: int = 1) -> str:
+    """``f1 = 1.2 N, f2 = 3.4 N``: each value with its symbol and index (from ``first``)."""
+    return ", ".join(f"{symbol}{i} = {format(v, fmt)}{unit}" for i, v in enumerate(values, first))
+
+
+def _model(n: int) -> str:
+    """What the simulation is compared with, as the messages name it."""
+    return "eq. (2)" if Names(n).paper else "the model"
+
+
 @dataclass(frozen=True)
 class ContactSim:
-    """One contact situation (k1, k2 [m], θ2 [rad]) driven with Ta against probes: the settled forces [N]
-    beside eq. (2)'s. Where eq. (2) gives both forces > 0 the contact ``holds`` and the relative differences
-    are compared with FORCE_TOL; elsewhere the phalanges in ``opens`` must come away (``gap`` [m] > 0)."""
+    """One contact situation (k (n,) [m], θ (n,) [rad]) driven with Ta against a probe per phalanx: the settled forces
+    [N] beside the model's f = J⁻ᵀ τ. Where every force of the model is > 0 the contact ``holds`` and each relative
+    difference is compared with FORCE_TOL; elsewhere no equilibrium holds every contact, and a phalanx of ``opens``
+    must come away from its probe (gap > 0, no force)."""
 
-    k1: float
-    k2: float
-    theta2: float
-    f1: float
-    f2: float
-    f1_sim: float
-    f2_sim: float
+    k: tuple[float, ...]
+    theta: tuple[float, ...]
+    forces: tuple[float, ...]  #: the model's [N]
+    forces_sim: tuple[float, ...]  #: MuJoCo's, summed per phalanx [N]
     residual_speed: float  #: largest joint speed at the end [rad/s or m/s]
     holds: bool
     agrees: bool
-    rel_diff_f1: float | None = None
-    rel_diff_f2: float | None = None
-    opens: tuple[str, ...] = ()  #: "proximal", "distal"
-    gap: dict[str, float] = field(default_factory=dict)  #: phalanx → gap to its probe [m]
+    rel_diffs: tuple[float, ...] | None = None  #: per phalanx, where the contact holds
+    opens: tuple[int, ...] = ()  #: phalanges (1-based) whose force of the model is ≤ 0
+    gaps: tuple[float, ...] = ()  #: each phalanx's gap to its probe [m]
 
     @property
     def rel_diff(self) -> float | None:
-        """The larger relative force difference against eq. (2) where the contact holds, else None."""
-        return None if not self.holds else max(self.rel_diff_f1, self.rel_diff_f2)
+        """The largest relative force difference against the model where the contact holds, else None."""
+        return max(self.rel_diffs) if self.holds else None
+
+    k1 = property(lambda self: self.k[0], doc="k1 [m]")
+    k2 = property(lambda self: self.k[1], doc="k2 [m]")
+    theta2 = property(lambda self: self.theta[1], doc="θ2 [rad]")
+    f1 = property(lambda self: self.forces[0], doc="The model's f1 [N] (eq. 2 for two phalanges).")
+    f2 = property(lambda self: self.forces[1], doc="The model's f2 [N].")
+    f1_sim = property(lambda self: self.forces_sim[0], doc="MuJoCo's f1 [N].")
+    f2_sim = property(lambda self: self.forces_sim[1], doc="MuJoCo's f2 [N].")
+
+    @property
+    def gap(self) -> dict[str, float]:
+        """Phalanx name → gap to its probe [m], of the phalanges in ``opens``."""
+        nm = Names(len(self.k))
+        return {nm.phalanx(i): self.gaps[i - 1] for i in self.opens}
 
     def to_dict(self) -> dict:
-        """The JSON of one contact check (SI): eq. (2)'s and the settled forces, then the relative differences if it
-        holds, else the phalanges that open and their gaps."""
+        """The JSON of one contact check (SI). Two phalanges: eq. (2)'s and the settled forces, then the relative
+        differences if it holds, else the phalanges that open and their gaps. n: k, theta, both forces, the verdict,
+        the largest relative difference, the phalanges that must open and every gap."""
+        if len(self.k) > 2:
+            return {"k": list(self.k), "theta": list(self.theta), "forces": list(self.forces),
+                    "forces_sim": list(self.forces_sim), "holds": self.holds, "agrees": self.agrees,
+                    "rel_diff": self.rel_diff, "opens": list(self.opens), "gaps": list(self.gaps),
+                    "residual_speed": self.residual_speed}
         out = {k: getattr(self, k) for k in ("k1", "k2", "theta2", "f1", "f2", "f1_sim", "f2_sim", "residual_speed")}
         if self.holds:
-            return out | {"holds": True, "rel_diff_f1": self.rel_diff_f1, "rel_diff_f2": self.rel_diff_f2,
+            return out | {"holds": True, "rel_diff_f1": self.rel_diffs[0], "rel_diff_f2": self.rel_diffs[1],
                           "agrees": self.agrees}
-        return out | {"holds": False, "opens": list(self.opens), "gap": dict(self.gap), "agrees": self.agrees}
+        return out | {"holds": False, "opens": list(self.gap), "gap": self.gap, "agrees": self.agrees}
 
 
 @dataclass(frozen=True)
@@ -142,52 +172,97 @@ class Config:
 
 @dataclass(frozen=True)
 class GraspSim:
-    """The open finger closed on one cylinder (diameter [m], center [m]) until it rests: where and how it
-    rests, beside the closed form (both phalanges tangent) and eq. (2)."""
+    """The open finger closed on one cylinder (diameter [m], center [m]) until it rests, beside the closed-form wrap
+    (every phalanx tangent: k (n,) [m], θ (n,) [rad]) and the model's forces there. The wrap ``holds`` where every
+    one of those forces is > 0 and it lies within the joint limits; there the run must rest touching every phalanx
+    within GRASP_LENGTH_TOL and GRASP_ANGLE_TOL (of k and θ_2..θ_n), with MuJoCo's forces within GRASP_FORCE_TOL
+    (:func:`relative_difference`) of the model's at MuJoCo's own rest. Elsewhere some phalanx must end off the
+    object; any other end needs the analysis's ``reason``."""
 
     diameter: float
     center: tuple[float, float]
-    events: tuple[tuple[float, str, str], ...]  #: (time [s], phalanx, "touch" | "release")
-    rest: Config  #: the simulated rest (forces simulated)
-    outcome: GraspOutcome
+    events: tuple[tuple[float, int, str], ...]  #: (time [s], phalanx (1-based), "touch" | "release")
+    k: tuple[float, ...]  #: the wrap's [m]
+    theta: tuple[float, ...]  #: the wrap's [rad]
+    forces: tuple[float, ...]  #: the model's at the wrap [N]
+    holds: bool
+    touching: tuple[int, ...]  #: phalanges (1-based) touching the object at rest
+    k_sim: tuple[float | None, ...]  #: where each touches, from its joint [m] (None: not touching)
+    theta_sim: tuple[float, ...]  #: [rad]
+    forces_sim: tuple[float, ...]  #: [N]
+    forces_at_rest: tuple[float, ...]  #: the model's at MuJoCo's rest (k_sim, θ_sim), where every phalanx touches
     time_s: float  #: simulated time to rest [s]
-    closed_form: Config
-    expected_outcome: GraspOutcome | None  #: two_contacts where eq. (2) holds the grasp, else None
+    residual_speed: float
     agrees: bool
-    f1_analysis: float | None = None  #: eq. (2) at the simulated rest [N] (two_contacts only)
-    f2_analysis: float | None = None
-    reason: str | None = None  #: the analysis's reason for a run that ends otherwise
+    reason: str | None = None  #: the analysis's reason for a run that ends off the wrap
 
     @property
-    def contact_order(self) -> tuple[str, ...]:
-        """The phalanges in the order they first touched the object."""
-        return tuple(dict.fromkeys(ph for _, ph, kind in self.events if kind == "touch"))
+    def n(self) -> int:
+        """Number of phalanges."""
+        return len(self.k)
 
     @property
-    def rel_diff(self) -> tuple[float, float] | None:
-        """Relative differences (f1, f2) of the simulated rest forces from eq. (2) at the rest
-        (``relative_difference`` with scale |f1| + |f2| of eq. 2); None without eq. (2)'s forces (not
-        two_contacts)."""
-        if self.f1_analysis is None:
+    def rel_diff(self) -> tuple[float, ...] | None:
+        """Relative differences of MuJoCo's forces from the model's at MuJoCo's rest (``relative_difference`` with
+        scale Σ|f|); None unless every phalanx touches."""
+        if not self.forces_at_rest:
             return None
-        scale = abs(self.f1_analysis) + abs(self.f2_analysis)
-        return (relative_difference(self.rest.f1, self.f1_analysis, scale),
-                relative_difference(self.rest.f2, self.f2_analysis, scale))
+        scale = sum(abs(f) for f in self.forces_at_rest)
+        return tuple(relative_difference(a, b, scale) for a, b in zip(self.forces_sim, self.forces_at_rest))
 
     @property
     def config_error(self) -> dict[str, float]:
-        """|rest − closed form| of k1, k2 [m] and θ2 [rad]."""
-        return {k: abs(getattr(self.rest, k) - getattr(self.closed_form, k)) for k in ("k1", "k2", "theta2")}
+        """|rest − wrap| of each k_i [m] and θ_2..θ_n [rad] (θ1 follows from k1); the rest must touch everywhere."""
+        return ({f"k{i}": abs(a - b) for i, (a, b) in enumerate(zip(self.k_sim, self.k), 1)}
+                | {f"theta{i}": abs(a - b) for i, (a, b) in enumerate(zip(self.theta_sim, self.theta), 1) if i > 1})
+
+    # -- two phalanges: the paper's vocabulary ------------------------------------------------------
+    @property
+    def outcome(self) -> GraspOutcome | None:
+        """How a 2-phalanx run ends (GRASP_OUTCOMES); None for n ≥ 3."""
+        if self.n > 2:
+            return None
+        return {(1, 2): TWO_CONTACTS, (2,): DISTAL_ONLY, (1,): PROXIMAL_ONLY}.get(
+            self.touching, EJECTED if self.events else MISSED)
+
+    @property
+    def contact_order(self) -> tuple[str, ...]:
+        """The phalanges' names in the order they first touched the object."""
+        nm = Names(self.n)
+        return tuple(dict.fromkeys(nm.phalanx(ph) for _, ph, kind in self.events if kind == "touch"))
+
+    @property
+    def rest(self) -> Config:
+        """The simulated rest of a 2-phalanx run (forces simulated)."""
+        return Config(self.k_sim[0], self.k_sim[1], self.theta_sim[1], self.forces_sim[0], self.forces_sim[1])
+
+    @property
+    def closed_form(self) -> Config:
+        """The wrap of a 2-phalanx finger and eq. (2) there."""
+        return Config(self.k[0], self.k[1], self.theta[1], self.forces[0], self.forces[1])
+
+    f1_analysis = property(lambda self: self.forces_at_rest[0] if self.forces_at_rest else None,
+                           doc="eq. (2)'s f1 at the simulated rest [N] (two_contacts only).")
+    f2_analysis = property(lambda self: self.forces_at_rest[1] if self.forces_at_rest else None,
+                           doc="eq. (2)'s f2 at the simulated rest [N] (two_contacts only).")
 
     def to_dict(self) -> dict:
         """The JSON of one grasp run in `synth simulate --json` (SI)."""
+        if self.n > 2:
+            return {"diameter": self.diameter, "center": list(self.center), "k": list(self.k),
+                    "theta": list(self.theta), "forces": list(self.forces), "holds": self.holds,
+                    "touching": list(self.touching), "k_sim": list(self.k_sim), "theta_sim": list(self.theta_sim),
+                    "forces_sim": list(self.forces_sim), "forces_at_rest": list(self.forces_at_rest),
+                    "time_s": self.time_s, "residual_speed": self.residual_speed, "agrees": self.agrees,
+                    "reason": self.reason}
+        nm, r = Names(2), self.rest
         out = {"object": {"diameter": self.diameter, "center": list(self.center)},
                "contact_order": list(self.contact_order),
-               "events": [{"time_s": t, "phalanx": ph, "event": kind} for t, ph, kind in self.events],
-               "k1": self.rest.k1, "k2": self.rest.k2, "theta2": self.rest.theta2, "f1": self.rest.f1,
-               "f2": self.rest.f2, "outcome": self.outcome, "time_s": self.time_s,
-               "outcome_meaning": GRASP_OUTCOMES[self.outcome], "closed_form": vars(self.closed_form).copy(),
-               "expected_outcome": self.expected_outcome}
+               "events": [{"time_s": t, "phalanx": nm.phalanx(ph), "event": kind} for t, ph, kind in self.events],
+               "k1": r.k1, "k2": r.k2, "theta2": r.theta2, "f1": r.f1, "f2": r.f2, "outcome": self.outcome,
+               "time_s": self.time_s, "outcome_meaning": GRASP_OUTCOMES[self.outcome],
+               "closed_form": vars(self.closed_form).copy(),
+               "expected_outcome": TWO_CONTACTS if self.holds else None}
         if self.outcome == TWO_CONTACTS:
             d1, d2 = self.rel_diff
             out |= {"f1_analysis": self.f1_analysis, "f2_analysis": self.f2_analysis, "rel_diff_f1": d1,
@@ -207,14 +282,15 @@ class Simulation:
     settle_time_s: float  #: ramp and hold of each force check [s]
     probe_radius: float  #: [m]
     contacts: tuple[ContactSim, ...]
-    fates: FateMap | None = None
+    fates: FateMap | None = None  #: the grasp-state plane's (the distal pair's for n ≥ 3)
     grasps: tuple[GraspSim, ...] | None = None  #: None unless the grasp runs were asked for
     wall_time_s: float = 0.0
     video: str | None = None  #: the path of the video written, if any
+    phalanges: int = 2  #: n
 
     @property
     def worst_rel_diff(self) -> float | None:
-        """Worst relative contact-force difference against eq. (2), over the contacts that hold."""
+        """Worst relative contact-force difference against the model, over the contacts that hold."""
         return max((c.rel_diff for c in self.contacts if c.holds), default=None)
 
     @property
@@ -224,22 +300,26 @@ class Simulation:
         return None if self.fates is None else self.fates.agreement_rules_hold
 
     @property
-    def grasp_outcomes(self) -> tuple[str, ...]:
-        """Each grasp run's outcome, in order (empty without grasp runs)."""
+    def grasp_outcomes(self) -> tuple[str | None, ...]:
+        """Each grasp run's outcome (two phalanges; None for n), in order (empty without grasp runs)."""
         return tuple(g.outcome for g in self.grasps or ())
 
     def failures(self, fate_aim: float = FATE_AIM) -> tuple[str, ...]:
         """One message per contact, fate map or grasp where the simulation contradicts the analysis."""
-        msgs = []
+        n, msgs = self.phalanges, []
+        model, paper = _model(n), Names(n).paper
         for i, r in enumerate(self.contacts):
             if r.agrees:
                 continue
             if r.holds:
-                msgs.append(f"contacts[{i}]: simulated f1 = {r.f1_sim:.6g} N, f2 = {r.f2_sim:.6g} N against eq. (2)'s "
-                            f"{r.f1:.6g} N, {r.f2:.6g} N (relative difference {r.rel_diff:.2g} > {FORCE_TOL:g})")
+                msgs.append(f"contacts[{i}]: simulated {_named('f', r.forces_sim, '.6g', ' N')} against {model}'s "
+                            + ", ".join(f"{f:.6g} N" for f in r.forces)
+                            + f" (relative difference {r.rel_diff:.2g} > {FORCE_TOL:g})")
             else:
-                msgs.append(f"contacts[{i}]: eq. (2) gives a force <= 0 on the {' and '.join(r.opens)} phalanx, but "
-                            f"the simulated contact did not open (gap {r.gap})")
+                which = (f"the {' and '.join(r.gap)} phalanx" if paper else
+                         f"phalanges {', '.join(map(str, r.opens))}")
+                msgs.append(f"contacts[{i}]: {model} gives a force <= 0 on {which}, but the simulated contact did not "
+                            f"open (gap {r.gap})")
         f = self.fates
         if f and f.agreement_rules_hold is not None and f.agreement_rules_hold < fate_aim:
             msgs.append(f"fates: {100 * f.agreement_rules_hold:.1f} % of {f.compared} starts agree with the fate map "
@@ -248,18 +328,22 @@ class Simulation:
         for i, g in enumerate(self.grasps or ()):
             if g.agrees:
                 continue
-            r, c = g.rest, g.closed_form
-            if g.outcome == TWO_CONTACTS:
+            if g.forces_at_rest:  # every phalanx touches at rest
                 e = g.config_error
-                msgs.append(f"grasps[{i}]: the finger rests with k1 = {1e3 * r.k1:.4g} mm, k2 = {1e3 * r.k2:.4g} mm, "
-                            f"theta2 = {math.degrees(r.theta2):.4g} deg and f1 = {r.f1:.5g} N, f2 = {r.f2:.5g} N; "
-                            f"the closed form is off by {1e3 * max(e['k1'], e['k2']):.3g} mm, "
-                            f"{math.degrees(e['theta2']):.3g} deg and eq. (2) by {max(g.rel_diff):.2g} "
+                k_off = max(v for name, v in e.items() if name.startswith("k"))
+                th_off = max(v for name, v in e.items() if name.startswith("theta"))
+                msgs.append(f"grasps[{i}]: the finger rests with {_named('k', [1e3 * k for k in g.k_sim], '.4g', ' mm')}, "
+                            f"{_named('theta', [math.degrees(t) for t in g.theta_sim[1:]], '.4g', ' deg', 2)} and "
+                            f"{_named('f', g.forces_sim, '.5g', ' N')}; the closed form is off by {1e3 * k_off:.3g} mm, "
+                            f"{math.degrees(th_off):.3g} deg and {model} by {max(g.rel_diff):.2g} "
                             "(tolerances 0.5 mm, 0.5 deg, 1e-3)")
             else:
-                msgs.append(f"grasps[{i}]: the closing run ends '{g.outcome}' ({GRASP_OUTCOMES[g.outcome]}), but eq. "
-                            f"(2) gives f1 = {c.f1:.4g} N, f2 = {c.f2:.4g} N > 0 where both phalanges touch, and "
-                            "nothing in the analysis explains it")
+                ends = (f"'{g.outcome}' ({GRASP_OUTCOMES[g.outcome]})" if paper else
+                        f"touching phalanges {', '.join(map(str, g.touching)) or 'none'}")
+                msgs.append(f"grasps[{i}]: the closing run ends {ends}, but {model} gives "
+                            f"{_named('f', g.forces, '.4g', ' N')} > 0 where "
+                            f"{'both phalanges touch' if paper else 'every phalanx touches'}, and nothing in the "
+                            "analysis explains it")
         return tuple(msgs)
 
     @property
@@ -268,7 +352,15 @@ class Simulation:
         return not self.failures()
 
     def to_dict(self) -> dict:
-        """The JSON of `synth simulate --json` (SI)."""
+        """The JSON of `synth simulate --json` (SI). n ≥ 3: ``contacts``, ``agrees``, ``grasps`` and
+        ``distal_pair_fates``."""
+        if self.phalanges > 2:
+            out = {"contacts": [c.to_dict() for c in self.contacts], "agrees": self.agrees}
+            if self.grasps is not None:
+                out["grasps"] = [g.to_dict() for g in self.grasps]
+            if self.fates is not None:
+                out["distal_pair_fates"] = self.fates.to_dict()
+            return out
         out = {"engine": "mujoco", "version": self.version, "timestep": self.timestep, "integrator": self.integrator,
                "settle_time_s": self.settle_time_s, "force_tolerance": FORCE_TOL, "probe_radius": self.probe_radius,
                "contacts": [c.to_dict() for c in self.contacts], "worst_rel_diff": self.worst_rel_diff}
