@@ -4,32 +4,39 @@ import math
 import numpy as np
 import pytest
 
-from synth.model.chain import Chain, ChainDesign, ChainLinkage, ChainSprings, ChainTendon
+from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.model.errors import SynthError
-from synth.model.transmissions import Linkage
+from synth.model.finger import Contact, Cylinder
+from synth.model.transmissions import FourBar
 
 pytest.importorskip("mujoco")
+from synth.sim import mujoco as sm
+
+
+def check(design, k, theta):
+    """:func:`synth.sim.mujoco.contact_check` of one contact situation on the design's exported model."""
+    c = Contact(k=tuple(k), theta=tuple(theta))
+    return sm.contact_check(sm.build(design, [c]), c)
 
 
 def test_four_phalanx_tendon_with_springs_and_limits():
     """Four phalanges, springs, joint limits; radii within 10 % of the isotropic ones at each sampled contact so that
     every phalanx pushes: MuJoCo's forces equal the model's within 1e-4."""
-    from synth.analysis.chain import isotropic_radii
-    from synth.sim.chain import chain_contact_check
+    from synth.analysis.isotropy import isotropic_radii
 
-    chain = Chain((0.04, 0.03, 0.025, 0.02), ((-0.2, 1.6),) * 3)
-    springs = ChainSprings((0.002, 0.001, 0.001), (0.0, 0.1, 0.0))
+    finger = Finger(lengths=(0.04, 0.03, 0.025, 0.02), limits=((-0.2, 1.6),) * 3)
+    springs = Spring(stiffness=(0.002, 0.001, 0.001), neutral_angle=(0.0, 0.1, 0.0))
     rng = np.random.default_rng(4)
     held = 0
     for _ in range(20):
-        k = np.array(chain.lengths) * rng.uniform(0.3, 0.8, 4)
+        k = np.array(finger.lengths) * rng.uniform(0.3, 0.8, 4)
         th = np.r_[0.0, rng.uniform(0.1, 0.8, 3)]
         try:
-            radii = np.array(isotropic_radii(chain, k, th, 0.012, springs, 0.3)) * rng.uniform(0.9, 1.1, 4)
+            radii = np.array(isotropic_radii(finger, k, th, 0.012, springs, 0.3)) * rng.uniform(0.9, 1.1, 4)
         except SynthError:
             continue
-        d = ChainDesign(chain, ChainTendon(tuple(radii)), springs, 0.3)
-        r = chain_contact_check(d, k, th)
+        d = Design(finger, Tendon(radii=tuple(radii)), springs, 0.3)
+        r = check(d, k, th)
         assert r.agrees, r
         held += r.holds
         if held == 3:
@@ -39,16 +46,14 @@ def test_four_phalanx_tendon_with_springs_and_limits():
 
 def test_cascade_of_three_four_bars():
     """A 4-phalanx cascade: MuJoCo's forces equal the model's (c_i = (−1)^(i−1) R_2 ⋯ R_i) within 1e-4."""
-    from synth.sim.chain import chain_contact_check
-
     rng = np.random.default_rng(7)
     L = (0.05, 0.04, 0.03, 0.025)
     checked = 0
     while checked < 3:
-        stages = tuple(Linkage(rng.uniform(0.4, 0.9) * L[i], rng.uniform(0.6, 1.2) * L[i],
+        stages = tuple(FourBar(rng.uniform(0.4, 0.9) * L[i], rng.uniform(0.6, 1.2) * L[i],
                                rng.uniform(0.15, 0.3) * L[i], math.radians(rng.uniform(100, 150)), "right")
                        for i in range(3))
-        d = ChainDesign(Chain(L), ChainLinkage(stages), None, 0.3)
+        d = Design(Finger(lengths=L), Linkage(stages=stages), torque=0.3)
         th = np.r_[0.0, rng.uniform(0.2, 0.9, 3)]
         k = np.array(L) * rng.uniform(0.3, 0.8, 4)
         try:
@@ -57,20 +62,18 @@ def test_cascade_of_three_four_bars():
             continue
         if not np.all(f > 0):
             continue
-        r = chain_contact_check(d, k, th)
+        r = check(d, k, th)
         assert r.holds and r.rel_diff < 1e-4, r
         checked += 1
 
 
 def test_a_pulling_phalanx_comes_away():
     """Radii far from isotropic: the model gives f2 < 0, and in MuJoCo phalanx 2 leaves its probe."""
-    from synth.sim.chain import chain_contact_check
-
-    d = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.004, 0.006)), None, 0.3)
+    d = Design(Finger(lengths=(0.045, 0.03, 0.022)), Tendon(radii=(0.012, 0.004, 0.006)), torque=0.3)
     k, th = np.array([0.022, 0.015, 0.01]), np.array([0.0, 0.7, 0.5])
     f = d.contact_forces(k, th)
     assert f[1] < 0
-    r = chain_contact_check(d, k, th)
+    r = check(d, k, th)
     assert not r.holds and 2 in r.opens and r.agrees and r.gaps[1] > 0
 
 
@@ -97,26 +100,38 @@ def test_distal_pair_fates_in_mujoco(tmp_path, capsys):
 
 def test_distal_pair_fates_do_not_depend_on_the_arbitrary_settings():
     """The chain's fates against the pair's map, for n = 3 and 4: the same fate of every start (away from the map's
-    boundaries) whatever the held phalanges' angles, the damping ratio (×0.5) and the masses (×4), and the same as the pair's own 2-phalanx model;
-    every fate that occurs is reached."""
-    from synth.analysis.chain import distal_pair_design
-    from synth.sim.chain import chain_fate_model
-    from synth.sim.mujoco import FateSettings, fates_check
+    boundaries) whatever the held phalanges' angles, the damping ratio (×0.5) and the masses (×4), and the same as
+    the pair's own 2-phalanx model; every fate that occurs is reached."""
+    from synth.analysis.analysis import stability_design
 
-    for d, at in ((ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.006, 0.002)), None, 0.3),
+    for d, at in ((Design(Finger(lengths=(0.045, 0.03, 0.022)), Tendon(radii=(0.012, 0.006, 0.002)), torque=0.3),
                    [0.7, 0.9, 0.0]),
-                  (ChainDesign(Chain((0.05, 0.04, 0.03, 0.022)), ChainTendon((0.012, 0.01, 0.006, 0.002)), None, 0.3),
-                   [0.3, 0.5, 0.6, 0.0])):
-        pair, _ = distal_pair_design(d)
-        runs = [fates_check(pair, 24, 0, model=lambda s, a=a, d=d: chain_fate_model(d, s, at=a), settings=st)
-                for a, st in ((None, FateSettings()), (at, FateSettings()), (None, FateSettings(0.5, 1.0)),
-                              (None, FateSettings(1.0, 4.0)))]
-        runs.append(fates_check(pair, 24, 0))
+                  (Design(Finger(lengths=(0.05, 0.04, 0.03, 0.022)), Tendon(radii=(0.012, 0.01, 0.006, 0.002)),
+                          torque=0.3), [0.3, 0.5, 0.6, 0.0])):
+        pair, _ = stability_design(d)
+        runs = [sm.fates_check(d, 24, 0, settings=st, at=a)
+                for a, st in ((None, sm.FateSettings()), (at, sm.FateSettings()), (None, sm.FateSettings(0.5, 1.0)),
+                              (None, sm.FateSettings(1.0, 4.0)))]
+        runs.append(sm.fates_check(pair, 24, 0))
         seen = [r.to_dict()["confusion"] for r in runs]
         assert all(c == seen[0] for c in seen), seen
         assert all(r.agreement_rules_hold == 1.0 for r in runs)
         reached = {a for a, row in seen[0].items() if row[a]}
         assert {"stable", "closing_ejection", "opening_ejection"} <= reached
+
+
+def test_fates_without_a_distal_pair_are_refused(capsys):
+    """A cascade has no distal pair (stage n−1's ratio depends on joint n): --fates exits 2 with that reason, and
+    the library refuses it the same way."""
+    from tests.test_cli import ROOT, run
+
+    path = ROOT / "problems/three_phalanx_linkage.toml"
+    rc, out, err = run(capsys, "simulate", path, "--fates", "5")
+    assert rc == 2 and err.startswith("synth: error: --fates = 5: needs the distal pair's") and "cascade" in err, err
+    from synth.files.finger_file import load_analysis
+
+    with pytest.raises(SynthError, match="distal pair"):
+        sm.fates_check(load_analysis(path).design, 5)
 
 
 def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
@@ -125,10 +140,8 @@ def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
     damping (×0.5, ×2) or the masses (×4). A tendon whose wrap would need a pulling phalanx ends off it."""
     import json
 
-    from synth.files.chain_file import load_chain
-    from synth.model.chain import cylinder_situation
-    from synth.sim.chain import chain_grasp_check
-    from synth.synthesis.problem import CylinderTarget
+    from synth.files.finger_file import load_analysis
+    from synth.model.finger import cylinder_situation
     from tests.test_cli import ROOT, run
 
     p = tmp_path / "g.toml"
@@ -138,17 +151,36 @@ def test_grasps_of_cylinders_rest_on_the_closed_form_wrap(tmp_path, capsys):
     rc, out, err = run(capsys, "simulate", p, "--grasp", "--json")
     (g,) = json.loads(out)["grasps"]
     assert rc == 0 and g["agrees"] and g["holds"] and g["touching"] == [1, 2, 3], err
-    k, th = cylinder_situation(load_chain(p).design.finger, 0.028, 0.02, 0.02)
+    k, th = cylinder_situation(load_analysis(p).design.finger, 0.028, 0.02, 0.02)
     assert g["k_sim"] == pytest.approx(k, abs=5e-4) and g["theta_sim"] == pytest.approx(th, abs=np.radians(0.5))
     assert g["forces_sim"] == pytest.approx(g["forces"], rel=1e-3)
-    cascade = load_chain(ROOT / "problems/three_phalanx_linkage.toml").design
-    obj = CylinderTarget(0.044, 0.027, 0.023)
-    rests = [chain_grasp_check(cascade, obj, *s) for s in ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 4.0))]
+    cascade = load_analysis(ROOT / "problems/three_phalanx_linkage.toml").design
+    obj = Cylinder(0.044, 0.027, 0.023)
+    rests = [sm.grasp_check(cascade, obj, None, *s)[0] for s in ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 4.0))]
     assert all(r.agrees and r.touching == (1, 2, 3) for r in rests)
     for r in rests[1:]:  # the same rest; MuJoCo's forces carry the residual creep's damping (≤ 3.4e-4 seen)
         assert r.k_sim == pytest.approx(rests[0].k_sim, abs=1e-8)
         assert r.theta_sim == pytest.approx(rests[0].theta_sim, abs=1e-7)
         assert r.forces_sim == pytest.approx(rests[0].forces_sim, rel=1e-3)  # GRASP_FORCE_TOL
-    pull = ChainDesign(Chain((0.045, 0.03, 0.022)), ChainTendon((0.012, 0.002, 0.006)), None, 0.3)
-    r = chain_grasp_check(pull, CylinderTarget(0.04, 0.028, 0.02))
+    pull = Design(Finger(lengths=(0.045, 0.03, 0.022)), Tendon(radii=(0.012, 0.002, 0.006)), torque=0.3)
+    r, _ = sm.grasp_check(pull, Cylinder(0.04, 0.028, 0.02))
     assert not r.holds and min(r.forces) <= 0 and r.agrees and len(r.touching) < 3 and "<= 0" in r.reason
+
+
+def test_a_disagreement_exits_1_naming_the_contact(capsys, monkeypatch):
+    """With a force tolerance no simulation meets, `synth simulate` on an n-phalanx file says which contact
+    disagrees (stderr), its JSON says agrees = false, and it exits 1; `synth.simulate` gives the same result."""
+    import json
+
+    import synth
+    from tests.test_cli import ROOT, run
+
+    path = ROOT / "problems/three_phalanx_tendon.toml"
+    ok = synth.simulate(path)
+    assert ok.agrees and [c["agrees"] for c in ok.to_dict()["contacts"]] == [True, True]
+    monkeypatch.setattr(sm, "FORCE_TOL", 1e-15)
+    rc, out, err = run(capsys, "simulate", path, "--json")
+    r = json.loads(out)
+    assert rc == 1 and r["agrees"] is False and not r["contacts"][0]["agrees"]
+    assert "synth: simulation disagrees: contacts[0]: simulated f1 = " in err and "against the model's" in err
+    assert synth.simulate(path).failures()[0].startswith("contacts[0]: simulated f1 = ")

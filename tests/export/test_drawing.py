@@ -26,7 +26,7 @@ def lengths(design):
 def test_dxf_pins_measure_the_design(path, tmp_path):
     inp = load_analysis(path)
     th = inp.contacts[0].theta2
-    f = write(inp.design, th, "dxf", tmp_path / "finger.dxf")
+    f = write(inp.design, inp.contacts[0].theta, "dxf", tmp_path / "finger.dxf")
     doc = ezdxf.readfile(f)
     assert doc.units == ezdxf.units.MM
     assert {"outline", "centres", "dimensions"} <= {la.dxf.name for la in doc.layers}
@@ -64,7 +64,7 @@ def test_dxf_pins_measure_the_design(path, tmp_path):
 @pytest.mark.parametrize("path", ANALYSIS, ids=lambda p: p.name)
 def test_svg_pins_measure_the_design(path, tmp_path):
     inp = load_analysis(path)
-    f = write(inp.design, inp.contacts[0].theta2, "svg", tmp_path / "finger.svg")
+    f = write(inp.design, inp.contacts[0].theta, "svg", tmp_path / "finger.svg")
     root = ET.parse(f).getroot()
     ns = {"s": "http://www.w3.org/2000/svg"}
     pins = {c.get("id")[4:]: np.array([float(c.get("cx")), float(c.get("cy"))]) * 1e-3
@@ -79,7 +79,7 @@ def test_linkage_pins_sit_where_the_loop_closes(tmp_path):
     """B is the output link's end at θ2 − ψ from O1, and A on the crank circle: geometry by hand."""
     inp = load_analysis(ROOT / "problems/linkage_spring.toml")
     d, th = inp.design, math.radians(45)
-    doc = ezdxf.readfile(write(d, th, "dxf", tmp_path / "f.dxf"))
+    doc = ezdxf.readfile(write(d, (0.0, th), "dxf", tmp_path / "f.dxf"))
     pins = {e.dxf.text: np.array(e.dxf.insert)[:2] * 1e-3 for e in doc.modelspace().query("TEXT[layer=='centres']")}
     t = d.transmission
     assert pins["B"] == pytest.approx([d.l1 + t.c * math.cos(th - t.psi), t.c * math.sin(th - t.psi)], abs=1e-12)
@@ -101,7 +101,7 @@ def test_export_cli(tmp_path, capsys):
     assert rc == 2 and "cannot be written" in err
 
 
-def _svg_geometry(root):
+def svg_geometry(root):
     """(text boxes, line segments) of a drawing, read from the SVG itself [mm, y up]: a text box is
     0.6 × font size per character wide and 1.25 × font size high, centred (or starting) at its anchor."""
     ns = "{http://www.w3.org/2000/svg}"
@@ -140,7 +140,7 @@ def _svg_geometry(root):
     return boxes, segs
 
 
-def _seg_in_box(p, q, b):
+def seg_in_box(p, q, b):
     """Does the segment p→q pass through the open box b? (sampled finely: an independent test)"""
     for s in np.linspace(0, 1, 200):
         x, y = p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])
@@ -157,20 +157,20 @@ def test_no_text_touches_another_text_or_a_line(path, tmp_path):
     for th in [c.theta2 for c in inp.contacts] + list(np.linspace(lo, hi, 7)[1:-1]):
         if not inp.design.allowed(th):
             continue
-        root = ET.parse(write(inp.design, th, "svg", tmp_path / "f.svg", {"file": path.name, "date": "2026-12-15",
-                                                                            "version": "0.1.0"})).getroot()
-        boxes, segs = _svg_geometry(root)
+        root = ET.parse(write(inp.design, (0.0, th), "svg", tmp_path / "f.svg",
+                              {"file": path.name, "date": "2026-12-15", "version": "0.1.0"})).getroot()
+        boxes, segs = svg_geometry(root)
         for i, (a, ba) in enumerate(boxes):
             for b, bb in boxes[i + 1:]:
                 assert not (ba[0] < bb[2] and bb[0] < ba[2] and ba[1] < bb[3] and bb[1] < ba[3]), (a, b, th)
-            crossing = [s for s in segs if _seg_in_box(*s, ba)]
+            crossing = [s for s in segs if seg_in_box(*s, ba)]
             assert not crossing, (a, th, crossing[:2])
 
 
 def test_the_drawing_has_arrows_extension_lines_angles_leaders_and_a_title_block(tmp_path):
     ns = {"s": "http://www.w3.org/2000/svg"}
     link = load_analysis(ROOT / "problems/linkage_spring.toml")
-    root = ET.parse(write(link.design, math.radians(45), "svg", tmp_path / "l.svg",
+    root = ET.parse(write(link.design, (0.0, math.radians(45)), "svg", tmp_path / "l.svg",
                           {"file": "linkage_spring.toml", "date": "2026-12-15", "version": "0.1.0"})).getroot()
     ids = {e.get("id"): e for e in root.iter() if e.get("id")}
     for name in ("l1", "l2", "a", "b", "c"):
@@ -182,7 +182,7 @@ def test_the_drawing_has_arrows_extension_lines_angles_leaders_and_a_title_block
     title = " ".join(v for k, v in texts.items() if k.startswith("title-"))
     assert "linkage_spring.toml" in title and "2026-12-15" in title and "0.1.0" in title and "scale 1:1" in title
     tendon = load_analysis(ROOT / "problems/fig5_tendon.toml")
-    root = ET.parse(write(tendon.design, 0.7, "svg", tmp_path / "t.svg")).getroot()
+    root = ET.parse(write(tendon.design, (0.0, 0.7), "svg", tmp_path / "t.svg")).getroot()
     ids = {e.get("id"): e for e in root.iter() if e.get("id")}
     assert ids["leader-r1"].get("marker-end") == "url(#arrow)" and "leader-r2" in ids
     texts = {t.get("id"): t.text for t in root.iterfind(".//s:text", ns)}

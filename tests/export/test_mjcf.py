@@ -153,3 +153,50 @@ def test_no_objects_no_palm_by_default():
     m = mujoco.MjModel.from_xml_string(mjcf_string(inp.design, inp.contacts))
     names = {m.geom(i).name for i in range(m.ngeom)}
     assert "palm" not in names and not any(n.startswith("object_") for n in names)
+
+
+def test_an_n_phalanx_cylinder_is_in_the_model(tmp_path):
+    """A 3-phalanx file's cylinder contact is a geom that every phalanx touches (their collision bits), and at its
+    keyframe object_0 MuJoCo finds it tangent to all three phalanges (its own distance query); the contact
+    keyframe of the same wrap is the same pose."""
+    text = (ROOT / "problems/three_phalanx_linkage.toml").read_text().split("[[contacts]]")[0]
+    p = tmp_path / "f.toml"
+    p.write_text(text + '[[contacts]]\ndiameter = "44 mm"\ncenter = ["27 mm", "23 mm"]\n')
+    inp = load_analysis(p)
+    assert len(inp.objects) == 1 and inp.design.n == 3
+    m = mujoco.MjModel.from_xml_string(mjcf_string(inp.design, inp.contacts, inp.objects, inp.palm))
+    d = mujoco.MjData(m)
+    g = m.geom("object_0")
+    assert tuple(m.geom_pos[g.id][:2]) == pytest.approx((0.027, 0.023), abs=1e-12)
+    assert np.allclose(m.key("object_0").qpos, m.key("contact_0").qpos, atol=1e-12, rtol=0)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("object_0").id)
+    mujoco.mj_forward(m, d)
+    assert np.linalg.norm(d.site("B2_coupler").xpos - d.site("B2_output").xpos) < 1e-12  # the loops are closed
+    assert np.linalg.norm(d.site("B3_coupler").xpos - d.site("B3_output").xpos) < 1e-12
+    for i in (1, 2, 3):
+        ph = m.geom(f"phalanx{i}")
+        touches = (m.geom_contype[ph.id] & m.geom_conaffinity[g.id]) or (m.geom_contype[g.id] & m.geom_conaffinity[ph.id])
+        assert touches, i
+        gap = mujoco.mj_geomDistance(m, d, ph.id, g.id, 0.01, None)
+        assert abs(gap) < 1e-9 * inp.design.l1, (i, gap)
+
+
+def test_the_last_four_bar_of_a_cascade_bounds_its_joint():
+    """Stage n of a cascade closes on θ_n alone: where |a − b| ≤ |OB| ≤ a + b, |OB|² = l² + c² + 2 l c cos(θ − ψ)
+    (sampled here, not the model's arcs). Joint n's range in the model is that one arc, TOGGLE_MARGIN inside
+    its toggles; joint 2 (whose stage depends on θ3 too) has no range."""
+    from synth.exports.mjcf import TOGGLE_MARGIN
+    from synth.model.transmissions import FourBar
+
+    L = (0.05, 0.04, 0.03)
+    last = FourBar(0.025, 0.02, 0.01, math.radians(-150), "right")  # closes where |OB| <= 45 mm
+    d = Design(Finger(lengths=L), Linkage(stages=[FourBar(0.03, 0.045, 0.012, math.radians(110), "right"), last]),
+               torque=0.3)
+    th = np.linspace(-math.pi, math.pi, 2_000_001)
+    OB = np.sqrt(L[1] ** 2 + last.c ** 2 + 2 * L[1] * last.c * np.cos(th - last.psi))
+    closes = th[(OB >= abs(last.a - last.b)) & (OB <= last.a + last.b)]
+    assert 0 < len(closes) < len(th) - 2 and np.all(np.diff(closes) < 1e-5)  # one arc inside (-pi, pi)
+    m = mujoco.MjModel.from_xml_string(mjcf_string(d))
+    j3, j2 = m.joint("theta3"), m.joint("theta2")
+    assert j3.limited[0] and not j2.limited[0]
+    assert j3.range == pytest.approx([closes[0] + TOGGLE_MARGIN, closes[-1] - TOGGLE_MARGIN], abs=1e-5)

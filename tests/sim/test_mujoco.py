@@ -13,7 +13,8 @@ from synth import Design, Finger, Linkage, Spring, Tendon
 from synth.analysis.stability import STABLE, classify
 from synth.exports.mjcf import mjcf_string
 from synth.files.finger_file import load_analysis
-from synth.model.finger import Contact, cylinder_contact
+from synth.model.finger import Contact, Cylinder, cylinder_contact
+from synth.sim.results import PROXIMAL_ONLY, PULLS_AT_EQUILIBRIUM, RIGID_AT_LIMIT, TWO_CONTACTS
 from tests.test_cli import ROOT, run
 
 mujoco = pytest.importorskip("mujoco")
@@ -44,7 +45,7 @@ def test_negative_f1_opens_the_proximal_contact():
     c = Contact(0.03, 0.02, math.radians(45))  # f1 < 0 by eq. (2): 2 k2 < l1 cos θ2 for α = 1/3
     assert float(d.forces(c.k1, c.k2, c.theta2)[0]) < 0
     row = sm.contact_check(sm.build(d, [c]), c)
-    assert not row.holds and row.opens == ("proximal",) and row.agrees
+    assert not row.holds and row.opens == (1,) and row.agrees
     assert row.f1_sim == 0 and row.gap["proximal"] > 0
 
 
@@ -103,7 +104,7 @@ def test_fourbar_with_a_large_output_angle_agrees():
     assert mu_star(d).mu_star == 1.0
     f = sm.fates_check(d, 60, seed=1)
     assert f.agreement_rules_hold == 1.0 and f.agreement >= 0.9
-    assert all(x.reason == sm.RIGID_AT_LIMIT for x in f.disagreements)
+    assert all(x.reason == RIGID_AT_LIMIT for x in f.disagreements)
 
 
 @pytest.mark.parametrize("settings", [pytest.param(sm.FateSettings(damping_ratio=10), marks=pytest.mark.slow),  # 7 s
@@ -139,7 +140,7 @@ def test_rigid_finger_at_a_limit_leaves_where_k2_plus_l1_cos_is_negative():
     th, k2 = math.radians(99.5), 0.002
     assert k2 + d.l1 * math.cos(th) < 0
     fate, _, th_end, k2_end, f2, why = sm.fate_run(sm.fate_model(d), k2, th)
-    assert fate == sm.LEFT and why == sm.RIGID_AT_LIMIT and sm.at_limit(d, th_end)
+    assert fate == sm.LEFT and why == RIGID_AT_LIMIT and sm.at_limit(d, th_end)
     assert f2 == pytest.approx(d.torque / (k2_end + d.l1 * math.cos(th_end)), rel=1e-3)
 
 
@@ -151,7 +152,7 @@ def test_rest_on_the_equilibrium_curve_that_needs_a_pull_is_named():
     k2, th = sm.fate_starts(d, 30, seed=0)
     model = sm.fate_model(d)
     pulls = [(a, b, sm.fate_run(model, a, b)) for a, b in zip(k2, th)]
-    pulls = [(a, b, r) for a, b, r in pulls if r[5] == sm.PULLS_AT_EQUILIBRIUM]
+    pulls = [(a, b, r) for a, b, r in pulls if r[5] == PULLS_AT_EQUILIBRIUM]
     assert pulls
     for _, _, (fate, _, th_end, k2_end, f2, _) in pulls:
         f1_eq, f2_eq = (float(x) for x in d.forces(0.5 * d.l1, k2_end, th_end))
@@ -246,10 +247,8 @@ def test_cli_imports_no_solver_or_plotting_library():
 def _wrapped(design, k1, theta2):
     """The cylinder that both phalanges touch at (k1, l1 - k1, θ2) with θ1 = 0: tangent to the proximal
     line at (k1, 0), so its centre is (k1, ρ) with ρ = k2 / tan(θ2/2)."""
-    from synth.synthesis.problem import CylinderTarget
-
     rho = (design.l1 - k1) / math.tan(theta2 / 2)
-    return CylinderTarget(2 * rho, k1, rho)
+    return Cylinder(2 * rho, k1, rho)
 
 
 GRASPING = FINGERS | {"linkage": (Design(Finger(0.05, 0.035, 0.0, math.radians(90)),
@@ -266,7 +265,7 @@ def test_grasp_closes_on_the_cylinder_where_the_closed_form_says(name):
     assert (k1c, k2c, thc) == pytest.approx((0.6 * d.l1, 0.4 * d.l1, math.radians(60)))
     row, g = sm.grasp_check(d, obj, palm=0.0)
     r = row.rest
-    assert row.outcome == sm.TWO_CONTACTS and row.agrees, row
+    assert row.outcome == TWO_CONTACTS and row.agrees, row
     assert abs(r.k1 - k1c) < 5e-4 and abs(r.k2 - k2c) < 5e-4 and abs(r.theta2 - thc) < math.radians(0.5)
     f1, f2 = (float(x) for x in d.forces(r.k1, r.k2, r.theta2))
     assert r.f1 == pytest.approx(f1, rel=1e-3) and r.f2 == pytest.approx(f2, rel=1e-3)
@@ -280,7 +279,7 @@ def test_grasp_where_eq2_gives_a_negative_force_does_not_hold():
     obj = _wrapped(d, 0.75 * d.l1, math.radians(30))
     assert float(d.forces(0.75 * d.l1, 0.25 * d.l1, math.radians(30))[0]) < 0
     row, _ = sm.grasp_check(d, obj)
-    assert row.outcome != sm.TWO_CONTACTS and row.agrees and "cannot hold" in row.reason
+    assert row.outcome != TWO_CONTACTS and row.agrees and "cannot hold" in row.reason
 
 
 def test_grasp_that_stalls_at_the_limit_says_why():
@@ -289,7 +288,7 @@ def test_grasp_that_stalls_at_the_limit_says_why():
     d = FINGERS["linkage"][0]
     assert float(d.R(0.0)) > 0
     row, _ = sm.grasp_check(d, _wrapped(d, 0.6 * d.l1, math.radians(60)))
-    assert row.outcome == sm.PROXIMAL_ONLY and abs(row.rest.theta2) < 1e-3 and row.rest.f2 == 0
+    assert row.outcome == PROXIMAL_ONLY and abs(row.rest.theta2) < 1e-3 and row.rest.f2 == 0
     assert row.agrees and "never closes" in row.reason
 
 
