@@ -52,11 +52,6 @@ class Drawing:
     hole: float
 
 
-def _pin(nm: Names, i: int) -> str:
-    """The pin at joint i (1..n): O, O1 for the paper's two phalanges, else J<i>."""
-    return ("O", "O1")[i - 1] if nm.paper else f"J{i}"
-
-
 def _joints(design: Design, theta) -> list[tuple[float, float]]:
     """Joints 1..n and the fingertip [m] at joint angles θ (n,) [rad], drawn with θ1 = 0."""
     phi = np.cumsum(np.r_[0.0, np.asarray(theta, float)[1:]])
@@ -74,7 +69,7 @@ def geometry(design: Design, theta) -> Drawing:
     theta = np.r_[0.0, np.asarray(theta, float)[1:]]
     L, n, nm, tr = design.finger.lengths, design.n, Names(design.n), design.transmission
     J, phi = _joints(design, theta), np.cumsum(theta)
-    pin = [_pin(nm, i) for i in range(1, n + 1)]
+    pin = [nm.joint(i) for i in range(1, n + 1)]
     plates = [Plate(nm.phalanx(i + 1), J[i], J[i + 1], {pin[i]: J[i]} | ({pin[i + 1]: J[i + 1]} if i < n - 1 else {}),
                     True) for i in range(n)]
     dims = [(f"l{i + 1}", J[i], J[i + 1]) for i in range(n)]

@@ -75,6 +75,10 @@ class Names:
         """Geom of phalanx i (1..n); its body is this name + ``_body``."""
         return ("proximal", "distal")[i - 1] if self.paper else f"phalanx{i}"
 
+    def joint(self, i: int) -> str:
+        """The point of joint i (1..n): the paper's O, O1 (its sites and drawing pins), else J<i> (drawing pins)."""
+        return ("O", "O1")[i - 1] if self.paper else f"J{i}"
+
     def body(self, i: int) -> str:
         """Body of phalanx i (1..n)."""
         return f"{self.phalanx(i)}_body"
@@ -114,10 +118,12 @@ def joint_range(design: Design, j: int) -> tuple[float, float] | None:
     arcs = intersect_arcs(t.stages[-1].arcs(f.lengths[-2]), None if lim is None else [lim])
     if arcs is None:
         return None
-    if len(arcs) != 1:
-        raise InputError("transmission", t.kind, f"reaches theta{j} on {'no' if not arcs else 'several separate'} "
-                         f"arcs {describe_arcs(arcs)}; one model holds one", "change the joint limits so that one arc "
-                         "remains")
+    if not arcs:
+        raise CannotAssemble(f"transmission.stages[{j - 2}]", "four-bar", f"closes nowhere within joint {j}'s limits",
+                             "change its a, b, c or psi, or the limits")
+    if len(arcs) > 1:
+        raise InputError("transmission", t.kind, f"reaches theta{j} on several separate arcs {describe_arcs(arcs)}; "
+                         "one model holds one", "change the joint limits so that one arc remains")
     lo, hi = arcs[0]
     if not (lim is not None and abs(lo - lim[0]) < 1e-12):
         lo += TOGGLE_MARGIN
@@ -224,7 +230,7 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     _sub(default, "joint", armature=_f(arm), damping=_f(damp))
     world = _sub(root, "worldbody")
     if nm.paper:
-        _sub(world, "site", name="O", pos="0 0 0", size=_f(r))
+        _sub(world, "site", name=nm.joint(1), pos="0 0 0", size=_f(r))
     if palm is not None:
         span = 2 * sum(L)
         _sub(world, "geom", name="palm", type="box", pos=_v(0.25 * span, palm - PALM_DEPTH * L[0] / 2, 0),
@@ -253,7 +259,7 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
         _sub(b, "geom", name=nm.phalanx(i), type="box", pos=_v(L[i - 1] / 2, -th / 2, 0),
              size=_v(L[i - 1] / 2, th / 2, w / 2), contype=ct, conaffinity=ca, rgba="0.55 0.55 0.6 1")
         if nm.paper:
-            _sub(b, "site", name="O1" if i == 1 else "tip", pos=_v(L[i - 1], 0, 0), size=_f(r))
+            _sub(b, "site", name=nm.joint(2) if i == 1 else "tip", pos=_v(L[i - 1], 0, 0), size=_f(r))
         bodies.append(b)
         parent = b
 
