@@ -18,7 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.requirements import ContactTarget, FromCatalogue
+from synth.synthesis.requirements import Contact, FromCatalogue
 from synth.synthesis.solvers import catalogue as cat
 from synth.synthesis.synthesize import synthesize
 
@@ -74,7 +74,7 @@ def tendon():
     p = dict(base.params) | {"spring_stiffness": springs}
     p["spring_neutral_angle"] = type(p["spring_neutral_angle"])(0.0)
     req = replace(base, params=p, theta2_limits=(0.0, math.radians(60)),
-                  targets=tuple(t for t in base.targets if isinstance(t, ContactTarget) and t.theta2 <= math.radians(60)))
+                  targets=tuple(t for t in base.targets if isinstance(t, Contact) and t.theta2 <= math.radians(60)))
     n_pairs = len(req.params["proximal_pulley_radius"].values) * len(req.params["distal_pulley_radius"].values)
     t = time.perf_counter()
     m = cat.solve_milp(req, k=1)

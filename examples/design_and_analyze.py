@@ -16,7 +16,7 @@ req = synth.Requirements(
     "tendon",
     {"proximal_length": synth.Fixed(0.050), "distal_length": synth.Free(0.020, 0.050),
      "actuation_torque": synth.Fixed(0.5)},
-    targets=(synth.ContactTarget(k1=0.030, k2=0.020, theta2=math.radians(45)),),
+    targets=(synth.Contact(k1=0.030, k2=0.020, theta2=math.radians(45)),),
     closing_ejection_free=True,
 )
 

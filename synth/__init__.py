@@ -1,24 +1,23 @@
-"""synth: optimal design of 2-phalanx underactuated fingers (Birglen & Gosselin).
+"""synth: optimal design of underactuated fingers of n ≥ 2 phalanges (Birglen & Gosselin).
 
 The public API (see docs/python.md):
 - functions: :func:`load`, :func:`loads`, :func:`to_toml`, :func:`with_parameters`, :func:`analyze`,
-  :func:`forces_vs_theta2`, :func:`sketch`, :func:`report_pdf`, :func:`design`, :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`,
-  :func:`export`;
+  :func:`forces_along`, :func:`forces_vs_theta2`, :func:`sketch`, :func:`report_pdf`, :func:`design`,
+  :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`, :func:`export`;
 - model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
-- requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`ContactTarget`,
-  :class:`CylinderTarget`;
+- requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`Contact` (a
+  :class:`synth.model.finger.Contact`), :class:`Cylinder` (a :class:`synth.model.finger.Cylinder`);
 - :class:`InputError` (a ValueError) for bad input, with the message the CLI prints.
 
 The functions load on first use (they bring in the solvers), so ``import synth`` stays light.
-Layers (imports run one way, tests/test_layers.py): model (units, finger, transmissions, statics, design)
-→ analysis (criteria, analysis) → synthesis (problem, solvers, tolerance, verify, robust, synthesize,
-pareto, atlas) → files, catalogues, export, sim, report, plots → app (api, cli, serve).
+Layers (imports run one way, tests/test_layers.py): model → analysis → synthesis → files → exports, plots, sim
+→ app (api, cli, serve).
 """
 from .model.design import Design, Spring
 from .model.errors import InputError
-from .model.finger import Finger
+from .model.finger import Contact, Cylinder, Finger
 from .model.transmissions import Linkage, Tendon
-from .synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, Requirements, Tie
+from .synthesis.requirements import Fixed, Free, Requirements, Tie
 from .version import __version__ as __version__
 
 _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_along", "forces_vs_theta2", "sketch",
@@ -26,7 +25,7 @@ _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_along"
         "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
         "Simulation", "RobustResult", "ParetoFront", "Atlas")
 
-__all__ = ["ContactTarget", "CylinderTarget", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",
+__all__ = ["Contact", "Cylinder", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",
            "Requirements", "Spring", "Tendon", "Tie", *_API]
 
 

@@ -42,7 +42,7 @@ def test_design_a_finger_in_a_few_lines():
     """The README's example: requirements in Python, a verified design, its analysis at the target."""
     req = synth.Requirements("tendon", {"proximal_length": synth.Fixed(0.05), "distal_length": synth.Free(0.02, 0.05),
                                         "actuation_torque": synth.Fixed(0.5)},
-                             (synth.ContactTarget(0.03, 0.02, math.radians(45)),))
+                             (synth.Contact(0.03, 0.02, math.radians(45)),))
     res = synth.design(req)
     assert res.success and isinstance(res.design, synth.Design) and res.isotropy_error < 1e-9
     assert all(r.met for r in res.requirements if r.hard)

@@ -7,12 +7,12 @@ import numpy as np
 
 from synth.model.ops import CASADI
 from synth.synthesis.blocks import DISC_MARGIN, GRID_AT_ONCE, TIP_MARGIN, blocks
-from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements
+from synth.synthesis.requirements import Contact, Fixed, Free, Requirements
 
 PARAMS = {"proximal_length": Fixed(0.05), "distal_length": Fixed(0.035), "crank_length": Free(0.02, 0.04),
           "coupler_length": Fixed(0.05), "output_length": Fixed(0.01), "output_angle": Free(1.8, 2.4),
           "spring_stiffness": Fixed(0.02), "spring_neutral_angle": Fixed(-0.1), "actuation_torque": Fixed(0.2)}
-REQ = Requirements("linkage", PARAMS, (ContactTarget(0.025, 0.0175, 0.5),), assembly_mode="right",
+REQ = Requirements("linkage", PARAMS, (Contact(0.025, 0.0175, 0.5),), assembly_mode="right",
                    theta2_limits=(0.0, math.radians(100)), closing_ejection_free=True, grid=41)
 DATA = [np.asarray(t.data(), float) for t in REQ.targets]
 GRID_BLOCKS = ("linkage.assembly", "stability.closing_ejection_free")

@@ -4,11 +4,11 @@ import math
 import pytest
 
 from synth.model.errors import InputError
-from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.requirements import Contact, Fixed, Free, Requirements, Tie
 from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 
-TARGET = (ContactTarget(0.03, 0.02, math.radians(45)),)
+TARGET = (Contact(0.03, 0.02, math.radians(45)),)
 
 
 def tendon(**params):
@@ -77,10 +77,10 @@ def test_file_and_python_name_the_same_field(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("make, field, words", [
-    (lambda: tendon_t(ContactTarget(0.03, 0.02, 45.0)), "targets[0].theta2", "math.radians"),
+    (lambda: tendon_t(Contact(0.03, 0.02, 45.0)), "targets[0].theta2", "math.radians"),
     (lambda: tendon(proximal_length=Fixed(50.0)), "parameters.proximal_length", "did you mean 0.05"),
     (lambda: tendon(actuation_torque=Fixed(5e6)), "parameters.actuation_torque", "outside the range"),
-    (lambda: tendon_t(ContactTarget(float("nan"), 0.02, 0.5)), "targets[0].k1", "finite"),
+    (lambda: tendon_t(Contact(float("nan"), 0.02, 0.5)), "targets[0].k1", "finite"),
 ])
 def test_python_values_get_the_unit_checks_of_files(make, field, words):
     """Degrees for radians, millimetres for metres, absurd magnitudes: refused as a file would refuse them."""

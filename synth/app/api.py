@@ -24,8 +24,8 @@ from ..analysis import analysis as analysis_of
 from ..analysis.analysis import Analysis, default_box
 from ..analysis.ejection import theta2_samples
 from ..analysis.isotropy import Box
-from ..exports.drawing import write
-from ..exports.mjcf import mjcf_string, reference_theta2
+from ..exports.drawing import drawn_pose, write
+from ..exports.mjcf import mjcf_string
 from ..exports.report import analysis_checks, design_checks, key_numbers
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
@@ -35,14 +35,14 @@ from ..files.requirements_file import requirements_from
 from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
 from ..model.errors import InputError
-from ..model.finger import Contact, Finger
+from ..model.finger import Contact, Cylinder, Finger
 from ..model.parameters import lookup, parameters
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
 from ..synthesis.atlas import Atlas, atlas_axes
 from ..synthesis.atlas import atlas as run_atlas
 from ..synthesis.pareto import ParetoFront, front, parse_objectives
-from ..synthesis.requirements import CylinderTarget, Requirements, check_sign
+from ..synthesis.requirements import Requirements, check_sign
 from ..synthesis.robust import RobustResult
 from ..synthesis.robust import robust as robust_report
 from ..synthesis.synthesize import Outcome, synthesize
@@ -278,7 +278,7 @@ class DesignResult:
     def finger_file(self) -> FingerFile:
         """The design with the targets it was verified at (contacts) and its cylinders and palm."""
         req = self.requirements_in
-        cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+        cyl = [t for t in req.targets if isinstance(t, Cylinder)]
         cs = [Contact(k=t.k, theta=t.theta) for t in self.verification.targets if t.on_finger]
         return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
 
@@ -286,8 +286,8 @@ class DesignResult:
         """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
         req = self.requirements_in
         cs = [Contact(k=v.k, theta=v.theta) for t, v in zip(req.targets, self.verification.targets)
-              if v.on_finger and not isinstance(t, CylinderTarget)]  # cylinders bring their own contacts
-        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, CylinderTarget)], req.palm)
+              if v.on_finger and not isinstance(t, Cylinder)]  # cylinders bring their own contacts
+        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, Cylinder)], req.palm)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
@@ -340,11 +340,13 @@ EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
 def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None,
            source: str | None = None) -> Path:
     """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
-    ``dxf`` extra) at θ2 [rad] (default: the first contact's; it must be one the finger reaches). The format
+    ``dxf`` extra) at its first contact's pose, or at θ2 [rad] (2 phalanges; one the finger reaches). The format
     follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
     file in the drawing's title block (default: the path given as ``design``)."""
     f = _finger(design)
     path = Path(path)
+    if theta2 is not None and f.design.n > 2:
+        drawn_pose(f.design, theta2=theta2)  # refused whatever the format: θ2 is no pose of n phalanges
     by_ext = EXPORT_FORMATS.get(path.suffix.lower())
     if fmt is not None and by_ext is not None and fmt != by_ext:
         ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
@@ -356,15 +358,10 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     out_file(str(path), "path")
     if fmt == "mjcf":
         return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
-    th = theta2 if theta2 is not None else f.contacts[0].theta2 if f.contacts else reference_theta2(f.design)
-    if not f.design.allowed(th):
-        lim = f.design.finger
-        where = (f"outside the joint limits {math.degrees(lim.theta2_min):.4g} .. {math.degrees(lim.theta2_max):.4g} deg"
-                 if lim.limited and not lim.theta2_min <= th <= lim.theta2_max else "where the linkage cannot close")
-        raise InputError("--theta2", f"{math.degrees(th):.4g} deg", f"is {where}", "give a theta2 the finger reaches")
+    theta = drawn_pose(f.design, f.contacts, theta2)
     title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
              "date": datetime.date.today().isoformat(), "version": __version__}
-    return atomic(path, lambda tmp: write(f.design, th, fmt, tmp, title))
+    return atomic(path, lambda tmp: write(f.design, theta, fmt, tmp, title))
 
 
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:

@@ -446,39 +446,16 @@ def outcome_summary(result, sim=None) -> str:
     return "\n".join(L)
 
 
-def chain_simulation_summary(r: dict, label: str = "contact") -> str:
-    """Text of `synth simulate` for a finger of n phalanges, from its JSON; each situation named ``label`` i."""
-    L = []
-    for i, c in enumerate(r["contacts"]):
-        verdict = "agrees" if c["agrees"] else "DISAGREES"
-        L.append(f"{label} {i}: model " + ", ".join(f"{f:.6g}" for f in c["forces"]) + " N; MuJoCo "
-                 + ", ".join(f"{f:.6g}" for f in c["forces_sim"]) + f" N: {verdict}"
-                 + (f" (largest relative difference {c['rel_diff']:.1e})" if c["holds"] else
-                    f" (phalanges {', '.join(map(str, c['opens']))} must come away)"))
-    for i, g in enumerate(r.get("grasps", [])):
-        sim = ", ".join("-" if k is None else fmt(k, "length") for k in g["k_sim"])
-        L.append(f"grasp {i}: cylinder {fmt(g['diameter'], 'length')} at ({fmt(g['center'][0], 'length')}, "
-                 f"{fmt(g['center'][1], 'length')}): closed from open, at rest after {g['time_s']:.3g} s touching "
-                 f"phalanges {', '.join(map(str, g['touching'])) or 'none'} at k = {sim}; forces "
-                 + ", ".join(f"{f:.4g}" for f in g["forces_sim"]) + " N ("
-                 + ("the model's wrap: " + ", ".join(f"{f:.4g}" for f in g["forces"]) + " N" if g["holds"]
-                    else g["reason"]) + f"): {'agrees' if g['agrees'] else 'DISAGREES'}")
-    f = r.get("distal_pair_fates")
-    if f is not None:
-        share = "-" if f["agreement_rules_hold"] is None else f"{100 * f['agreement_rules_hold']:.1f} %"
-        L.append(f"distal pair fates: {f['agreeing']} of {f['compared']} starts away from a boundary agree with the "
-                 f"fate map ({share} counting named physical limits); {f['boundary_starts']} boundary starts")
-    return "\n".join(L)
-
-
 def simulation_summary(rep) -> str:
     """Text of `synth simulate` (a :class:`synth.sim.results.Simulation`): each contact's simulated forces beside
-    eq. (2), the fates, the grasps."""
+    the model's (eq. (2) for two phalanges), the fates (the distal pair's for n ≥ 3), the grasps."""
     L = [f"MuJoCo {rep.version}: timestep {rep.timestep:g} s, {rep.integrator}, "
          f"settled {1e3 * rep.settle_time_s:.0f} ms per contact, probe radius {fmt(rep.probe_radius, 'length')}"]
-    if rep.contacts:
+    if rep.phalanges > 2:
+        L += [_contact_sim_line(i, c) for i, c in enumerate(rep.contacts)]
+    elif rep.contacts:
         L.append("contacts        k1        k2    theta2   f1 sim   f1 eq.2   f2 sim   f2 eq.2   rel. diff")
-    for c in rep.contacts:
+    for c in rep.contacts if rep.phalanges == 2 else ():
         head = f"          {c.k1 * 1e3:7.2f}mm {c.k2 * 1e3:7.2f}mm {math.degrees(c.theta2):7.2f}deg "
         forces = f"{c.f1_sim:8.4g}N {c.f1:8.4g}N {c.f2_sim:8.4g}N {c.f2:8.4g}N "
         tail = (f"{c.rel_diff:9.2g}" if c.holds
@@ -487,17 +464,36 @@ def simulation_summary(rep) -> str:
     if rep.worst_rel_diff is not None:
         L.append(f"worst relative force difference {rep.worst_rel_diff:.2g} (tolerance {FORCE_TOL:g})")
     if rep.fates:
-        L += _fates_lines(rep.fates)
+        L += _fates_lines(rep.fates, "distal pair fates" if rep.phalanges > 2 else "fates")
     for i, g in enumerate(rep.grasps or ()):
-        L += _grasp_lines(i, g)
+        L += _grasp_lines(i, g) if g.n == 2 else [_chain_grasp_line(i, g)]
     if rep.video:
         L.append(f"video: {rep.video}")
     return "\n".join(L)
 
 
-def _fates_lines(f) -> list[str]:
+def _contact_sim_line(i: int, c) -> str:
+    """One n-phalanx contact check (a :class:`synth.sim.results.ContactSim`) on a line."""
+    return (f"contact {i}: model " + ", ".join(f"{f:.6g}" for f in c.forces) + " N; MuJoCo "
+            + ", ".join(f"{f:.6g}" for f in c.forces_sim) + f" N: {'agrees' if c.agrees else 'DISAGREES'}"
+            + (f" (largest relative difference {c.rel_diff:.1e})" if c.holds else
+               f" (phalanges {', '.join(map(str, c.opens))} must come away)"))
+
+
+def _chain_grasp_line(i: int, g) -> str:
+    """One n-phalanx grasp run (a :class:`synth.sim.results.GraspSim`) on a line."""
+    at = ", ".join("-" if k is None else fmt(k, "length") for k in g.k_sim)
+    return (f"grasp {i}: cylinder {fmt(g.diameter, 'length')} at ({fmt(g.center[0], 'length')}, "
+            f"{fmt(g.center[1], 'length')}): closed from open, at rest after {g.time_s:.3g} s touching "
+            f"phalanges {', '.join(map(str, g.touching)) or 'none'} at k = {at}; forces "
+            + ", ".join(f"{f:.4g}" for f in g.forces_sim) + " N ("
+            + ("the model's wrap: " + ", ".join(f"{f:.4g}" for f in g.forces) + " N" if g.holds else g.reason)
+            + f"): {'agrees' if g.agrees else 'DISAGREES'}")
+
+
+def _fates_lines(f, label: str = "fates") -> list[str]:
     agree = "-" if f.agreement is None else f"{100 * f.agreement:.1f} %"
-    L = [f"fates: {f.starts} starts (seed {f.seed}), the distal contact held along its path; "
+    L = [f"{label}: {f.starts} starts (seed {f.seed}), the distal contact held along its path; "
          f"{f.boundary_starts} within one cell of a fate boundary set apart; {f.agreeing} of {f.compared} "
          f"others agree with the fate map: {agree}"]
     for name, n in f.physics_differs.items():

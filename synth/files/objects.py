@@ -11,7 +11,7 @@ import math
 
 from ..model import units
 from ..model.errors import InputError
-from ..synthesis.requirements import CylinderTarget
+from ..model.finger import Cylinder
 from .toml import Section
 
 
@@ -24,7 +24,7 @@ def parse_palm(palm: Section | None) -> float | None:
     return h
 
 
-def parse_cylinder(s: Section, where: str, palm_h: float | None) -> CylinderTarget:
+def parse_cylinder(s: Section, where: str, palm_h: float | None) -> Cylinder:
     """One cylinder table (diameter, center), checked against the base O and the palm."""
     dia = s.quantity("diameter", "length")
     c = s.raw("center")
@@ -42,7 +42,7 @@ def parse_cylinder(s: Section, where: str, palm_h: float | None) -> CylinderTarg
     if palm_h is not None and cy - rho < palm_h - 1e-12:
         raise InputError(f"{where}.center", c, f"puts the object {1e3 * (palm_h - cy + rho):.3g} mm into the palm",
                          "raise the object above the palm line")
-    return CylinderTarget(dia, cx, cy)
+    return Cylinder(dia, cx, cy)
 
 
 def cylinder_toml(objects, palm_h: float | None) -> str:

@@ -12,7 +12,7 @@ from ..model.parameters import STAGE_KEYS
 from ..model.transmissions import Tendon
 from ..synthesis.requirements import (
     Build,
-    ContactTarget,
+    Contact,
     Fixed,
     Free,
     FromCatalogue,
@@ -204,7 +204,7 @@ def _targets(items, params: dict, limits, palm_h) -> list:
                                      "widen finger.theta2_min/theta2_max or change the object")
             targets.append(cyl)
         else:
-            t = ContactTarget(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
+            t = Contact(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
             s.done()
             for nm, k, l in (("k1", t.k1, bound("proximal_length", "hi")), ("k2", t.k2, bound("distal_length", "hi"))):
                 if not 0 < k <= l:

@@ -134,7 +134,7 @@ class Finger:
         return self.limits[0] is not None
 
     def limit_arcs(self) -> Arcs:
-        """Joint 2's limits as arcs: [(θ2_min, θ2_max)] [rad], or None (the full circle) without limits."""
+        """Joint 2's limits as arcs: a list of one pair (θ2_min, θ2_max), rad; None (the full circle) without limits."""
         return None if not self.limited else [self.limits[0]]
 
     def span(self) -> tuple[float, float]:

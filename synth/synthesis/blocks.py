@@ -17,13 +17,13 @@ import numpy as np
 
 from ..analysis.ejection import tip_margin
 from ..analysis.isotropy import isotropic_ratio
-from ..model.finger import cylinder_contact, cylinder_wrap
+from ..model.finger import Cylinder, cylinder_contact, cylinder_wrap
 from ..model.ops import NUMPY
 from ..model.statics import contact_forces, joint_torques, spring_torque
 from ..model.transmissions import linkage as lk
 from ..model.transmissions.linkage import MODES
 from ..model.transmissions.tendon import coefficients as tendon_coefficients
-from .requirements import Cylinder, Requirements
+from .requirements import Requirements
 
 DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away from the toggles)
 FORCE_FLOOR = 1e-6  # with no force bound, every force ≥ this × Ta/l1: strictly positive

@@ -73,8 +73,6 @@ class FromCatalogue:
 
 
 Spec = Fixed | Free | Tie | FromCatalogue
-ContactTarget = Contact  # a contact situation a requirement set targets: (k1, k2, θ2), or k and θ of n phalanges
-CylinderTarget = Cylinder  # a cylinder it wraps, every phalanx tangent
 Target = Contact | Cylinder
 
 
@@ -281,7 +279,7 @@ class Requirements:
     min >= max, non-positive lengths, bad ties; the defaults (r1, the pulley ratio, the spring, Ta = 1 N·m)
     are filled in. n phalanges: give the parameters by index (``lengths[0]``, or ``{"lengths": [...]}``), the
     joint limits as ``limits`` (one (lo, hi) or None per joint 2..n), a four-bar's modes as ``assembly_mode``
-    (one per stage, or one for all), and targets ``ContactTarget(k=[...], theta=[...])`` or cylinders.
+    (one per stage, or one for all), and targets ``Contact(k=[...], theta=[...])`` or cylinders.
     """
 
     transmission: TransmissionKind
@@ -395,8 +393,8 @@ class Requirements:
                                          "give the centre in metres")
                 seen.append((f"{where}.diameter", t.diameter, t.diameter, t.diameter))
             else:
-                raise InputError(where, t, "is not a target", "use ContactTarget(k1, k2, theta2) or "
-                                 "CylinderTarget(diameter, x, y)")
+                raise InputError(where, t, "is not a target", "use Contact(k1, k2, theta2) or "
+                                 "Cylinder(diameter, x, y)")
         units.check_scale(seen, si=True)
 
     # -- the finger ---------------------------------------------------------------------------------

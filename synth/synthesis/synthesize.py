@@ -16,11 +16,12 @@ import numpy as np
 from ..analysis.ejection import ejection_report
 from ..model.design import Design
 from ..model.errors import InputError, SynthError
+from ..model.finger import Contact
 from ..model.parameters import design_dict
 from ..model.units import SI, fmt, quantity
 from .blocks import DISC_MARGIN, FORCE_FLOOR, blocks
 from .precision import Rounding, round_design
-from .requirements import ContactTarget, Fixed, Requirements, Tie
+from .requirements import Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
 from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
@@ -171,7 +172,7 @@ def _fixed(req: Requirements, name: str) -> float | None:
 def _closed_form(req: Requirements) -> SolveResult | None:
     """The paper's closed forms, when the requirement set is exactly their case."""
     if req.n != 2 or req.objective != "isotropy" or len(req.targets) != 1 or \
-            not isinstance(req.targets[0], ContactTarget) \
+            not isinstance(req.targets[0], Contact) \
             or req.tolerances:
         return None
     if req.min_mu_star is not None:

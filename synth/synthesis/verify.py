@@ -11,9 +11,9 @@ from ..analysis.ejection import ejection_report
 from ..analysis.interference import clearance, transmission_range
 from ..analysis.stability import mu_star_shares
 from ..model.errors import SynthError
-from ..model.finger import TWO_PI, cylinder_wrap
+from ..model.finger import TWO_PI, Cylinder, cylinder_wrap
 from .blocks import blocks
-from .requirements import RANGE_CHECK, Cylinder, Requirements, range_grid
+from .requirements import RANGE_CHECK, Requirements, range_grid
 from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy

@@ -8,7 +8,7 @@ import pytest
 import synth
 from synth.analysis.interference import clearance, link_points, transmission_angle, transmission_range
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.requirements import CylinderTarget
+from synth.synthesis.requirements import Cylinder
 from synth.synthesis.synthesize import synthesize
 from tests.test_cli import ROOT, run
 
@@ -34,7 +34,7 @@ def test_tendon_clearance_is_the_tangent_geometry():
     """Tendon finger, limits 0..90 deg, palm at y = −10 mm: the distal pulley is the lowest part, 10 mm − r2
     above the palm at θ1 = 0. At a cylinder's wrap |O1C|² = (l1 − k1)² + ρ² with k1 = √(D² − ρ²)."""
     d = synth.Design(synth.Finger(0.05, 0.035, 0.0, math.pi / 2), synth.Tendon(0.01, 0.004), synth.Spring(0, 0), 0.2)
-    o = CylinderTarget(0.03, 0.03, 0.022)
+    o = Cylinder(0.03, 0.03, 0.022)
     c = clearance(d, [o], -0.01)
     assert c.palm == pytest.approx(0.01 - 0.004, abs=1e-12) and c.palm_link == "pulley_distal"
     rho, D = 0.015, math.hypot(0.03, 0.022)
@@ -59,7 +59,7 @@ def test_build_clearance_and_transmission_angle_are_enforced_and_verified():
     out = synthesize(req)
     assert out.success
     d = out.req.design(out.result.x)
-    cyl = [t for t in req.targets if isinstance(t, CylinderTarget)]
+    cyl = [t for t in req.targets if isinstance(t, Cylinder)]
     least = clearance(d, cyl, req.palm).least
     lo, hi = transmission_range(d)
     assert least >= 0.002 - 1e-6 and min(lo, math.pi - hi) >= math.radians(35) - 1e-6

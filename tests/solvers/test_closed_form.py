@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 from synth.analysis.isotropy import isotropic_ratio
 from synth.model.transmissions import Linkage
 from synth.model.transmissions.linkage import MODES, closure, transmission_ratio
-from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements, Tie
+from synth.synthesis.requirements import Contact, Fixed, Free, Requirements, Tie
 from synth.synthesis.solvers.closed_form import eq9_corrected, linkage_a_equals_b, tendon_alpha
 from synth.synthesis.solvers.nlp import ipopt
 
@@ -21,7 +21,7 @@ def linkage_req(mode="right", ks=0.0):
     params = {"proximal_length": Fixed(L1), "distal_length": Fixed(0.035), "crank_length": Free(0.002, 0.5),
               "coupler_length": Tie("crank_length"), "output_length": Fixed(C), "output_angle": Fixed(math.pi / 2),
               "spring_stiffness": Fixed(ks), "spring_neutral_angle": Fixed(0.0), "actuation_torque": Fixed(0.1)}
-    return Requirements("linkage", params, (ContactTarget(0.025, 0.017, 0.5),), assembly_mode=mode, grid=5)
+    return Requirements("linkage", params, (Contact(0.025, 0.017, 0.5),), assembly_mode=mode, grid=5)
 
 
 @settings(max_examples=200)
@@ -95,7 +95,7 @@ def test_tendon_nlp_matches_eq6():
     params = {"proximal_length": Fixed(0.06), "distal_length": Fixed(0.04), "proximal_pulley_radius": Fixed(0.009),
               "pulley_ratio": Free(0.01, 0.99), "spring_stiffness": Fixed(0.01), "spring_neutral_angle": Fixed(0.1),
               "actuation_torque": Fixed(0.5)}
-    req = Requirements("tendon", params, (ContactTarget(0.03, 0.02, 0.8),), theta2_limits=(0.0, 1.6), grid=11)
+    req = Requirements("tendon", params, (Contact(0.03, 0.02, 0.8),), theta2_limits=(0.0, 1.6), grid=11)
     nlp = ipopt(req)
     for t in [(0.03, 0.02, 0.8), (0.015, 0.035, 1.2), (0.05, 0.01, 0.3)]:
         r = nlp.solve(data=t, starts=1)

@@ -2,13 +2,13 @@ import math
 
 import pytest
 
-from synth.synthesis.requirements import ContactTarget, Fixed, Free, Requirements
+from synth.synthesis.requirements import Contact, Fixed, Free, Requirements
 from synth.synthesis.solvers import convex
 from synth.synthesis.solvers.nlp import NLPSpec, ipopt
 from synth.synthesis.verify import verify
 
-TARGETS = (ContactTarget(0.03, 0.02, 0.8), ContactTarget(0.02, 0.03, 1.2), ContactTarget(0.045, 0.012, 0.3),
-           ContactTarget(0.025, 0.025, 0.1))
+TARGETS = (Contact(0.03, 0.02, 0.8), Contact(0.02, 0.03, 1.2), Contact(0.045, 0.012, 0.3),
+           Contact(0.025, 0.025, 0.1))
 
 
 def req(norm="max", force_min=0.4, force_max=20.0, cef=True):

@@ -40,9 +40,10 @@ from starlette.staticfiles import StaticFiles
 
 from ...files.output import finite
 from ...model.errors import InputError
+from ...model.finger import Contact, Cylinder
 from ...model.parameters import PARAMETERS
 from ...model.units import DISPLAY
-from ...synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue, Requirements, Tie
+from ...synthesis.requirements import Fixed, Free, FromCatalogue, Requirements, Tie
 from .. import api
 
 STATIC = Path(__file__).parent / "static"
@@ -236,9 +237,9 @@ def requirements_form(body: dict, limits: Limits) -> dict:
                 free = p.part == "transmission" and p.kind == "length"
                 params[p.name] = Free(v / 2, 2 * v) if free else Fixed(v)
         explicit = f.contacts[:len(f.contacts) - len(f.objects)]
-        targets = tuple(ContactTarget(c.k1, c.k2, c.theta2) for c in explicit) + tuple(f.objects)
+        targets = tuple(Contact(c.k1, c.k2, c.theta2) for c in explicit) + tuple(f.objects)
         lim = (d.finger.theta2_min, d.finger.theta2_max) if d.finger.limited else None
-        req = Requirements(d.transmission.kind, params, targets or (ContactTarget(d.l1 / 2, d.l2 / 2, 0.7),),
+        req = Requirements(d.transmission.kind, params, targets or (Contact(d.l1 / 2, d.l2 / 2, 0.7),),
                            getattr(d.transmission, "mode", "left"), lim, palm=f.palm, closing_ejection_free=True)
     rows = []
     for p in PARAMETERS:
@@ -259,7 +260,7 @@ def requirements_form(body: dict, limits: Limits) -> dict:
         rows.append(row)
     targets = []
     for t in req.targets:
-        if isinstance(t, CylinderTarget):
+        if isinstance(t, Cylinder):
             targets.append({"type": "cylinder", "diameter": t.diameter * 1e3, "x": t.x * 1e3, "y": t.y * 1e3})
         else:
             targets.append({"type": "contact", "k1": t.k1 * 1e3, "k2": t.k2 * 1e3, "theta2": math.degrees(t.theta2)})
