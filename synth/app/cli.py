@@ -142,10 +142,6 @@ def _simulate(args) -> int:
 
     f = load_finger(args.file)
     n = f.design.n
-    if args.video and n > 2:
-        raise InputError("--video", args.video, "is not available yet for a finger of n phalanges",
-                         "synth simulate FILE --grasp closes the finger on each cylinder (README \"Fingers of n "
-                         "phalanges\")")
     if args.grasp and not f.objects:  # each format's table of cylinders
         if n == 2:
             raise InputError("--grasp", args.file, "has no [[objects]] to close on",

@@ -466,7 +466,7 @@ def simulation_summary(rep) -> str:
     if rep.fates:
         L += _fates_lines(rep.fates, "distal pair fates" if rep.phalanges > 2 else "fates")
     for i, g in enumerate(rep.grasps or ()):
-        L += _grasp_lines(i, g) if g.n == 2 else [_chain_grasp_line(i, g)]
+        L += _grasp_lines(i, g) if g.n == 2 else [_indexed_grasp_line(i, g)]
     if rep.video:
         L.append(f"video: {rep.video}")
     return "\n".join(L)
@@ -480,7 +480,7 @@ def _contact_sim_line(i: int, c) -> str:
                f" (phalanges {', '.join(map(str, c.opens))} must come away)"))
 
 
-def _chain_grasp_line(i: int, g) -> str:
+def _indexed_grasp_line(i: int, g) -> str:
     """One n-phalanx grasp run (a :class:`synth.sim.results.GraspSim`) on a line."""
     at = ", ".join("-" if k is None else fmt(k, "length") for k in g.k_sim)
     return (f"grasp {i}: cylinder {fmt(g.diameter, 'length')} at ({fmt(g.center[0], 'length')}, "

@@ -177,7 +177,7 @@ def design_dict(d: Design) -> dict:
     2-phalanx names for n = 2, by lists (lengths, pulley_radii or stages, springs of joints 2..n, joint 1) for
     n ≥ 3."""
     if d.n > 2:
-        return _chain_dict(d)
+        return _indexed_dict(d)
     kind = d.transmission.kind
     out = {"proximal_length": d.l1, "distal_length": d.l2, "theta2_min": d.finger.theta2_min,
            "theta2_max": d.finger.theta2_max, "transmission": kind}
@@ -188,7 +188,7 @@ def design_dict(d: Design) -> dict:
     return out
 
 
-def _chain_dict(d: Design) -> dict:
+def _indexed_dict(d: Design) -> dict:
     f, sp, tr = d.finger, d.spring, d.transmission
     out = {"phalanges": d.n, "lengths": list(f.lengths), "transmission": tr.kind,
            "limits": None if all(x is None for x in f.limits) else [list(x) if x else None for x in f.limits],

@@ -352,20 +352,13 @@ class Simulation:
         return not self.failures()
 
     def to_dict(self) -> dict:
-        """The JSON of `synth simulate --json` (SI). n ≥ 3: ``contacts``, ``agrees``, ``grasps`` and
-        ``distal_pair_fates``."""
-        if self.phalanges > 2:
-            out = {"contacts": [c.to_dict() for c in self.contacts], "agrees": self.agrees}
-            if self.grasps is not None:
-                out["grasps"] = [g.to_dict() for g in self.grasps]
-            if self.fates is not None:
-                out["distal_pair_fates"] = self.fates.to_dict()
-            return out
+        """The JSON of `synth simulate --json` (SI), one schema for any n; the fates of n ≥ 3 phalanges are the
+        distal pair's, under ``distal_pair_fates``."""
         out = {"engine": "mujoco", "version": self.version, "timestep": self.timestep, "integrator": self.integrator,
                "settle_time_s": self.settle_time_s, "force_tolerance": FORCE_TOL, "probe_radius": self.probe_radius,
                "contacts": [c.to_dict() for c in self.contacts], "worst_rel_diff": self.worst_rel_diff}
         if self.fates is not None:
-            out["fates"] = self.fates.to_dict()
+            out["fates" if self.phalanges == 2 else "distal_pair_fates"] = self.fates.to_dict()
         if self.grasps is not None:
             out["grasps"] = [g.to_dict() for g in self.grasps]
             out["grasp_tolerances"] = {"length": GRASP_LENGTH_TOL, "angle": GRASP_ANGLE_TOL, "force": GRASP_FORCE_TOL}

@@ -196,17 +196,24 @@ def test_video_without_renderer_is_bad_input(capsys, monkeypatch, tmp_path):
 
 
 @pytest.mark.slow  # > 8 s; .ci/run runs it with -m slow
-def test_video_shows_the_finger_closing(tmp_path):
-    """A GIF of the closing run: many frames, a light background, and the finger moving between them."""
+@pytest.mark.parametrize("path", [ROOT / "problems/tendon_objects.toml", ROOT / "tests/data/three_phalanx_cylinder.toml"],
+                         ids=["two", "three"])
+def test_video_shows_the_finger_closing(tmp_path, path):
+    """A GIF of the closing run, for 2 and 3 phalanges: many frames, a light background, the finger moving between
+    them, and the run it shows is the grasp reported (every phalanx touching at rest)."""
     from PIL import Image
 
     gif = tmp_path / "grasp.gif"
     env = dict(os.environ, MUJOCO_GL="egl")
-    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(ROOT / "problems/tendon_objects.toml"),
-                        "--video", str(gif)], capture_output=True, text=True, env=env)
+    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(path), "--json", "--video", str(gif)],
+                       capture_output=True, text=True, env=env)
     if r.returncode == 2 and "renderer did not start" in r.stderr:
         pytest.skip("no EGL renderer on this machine: " + r.stderr.strip())
     assert r.returncode == 0, r.stderr
+    js = json.loads(r.stdout)
+    assert js["video"] == str(gif)
+    g = js["grasps"][0]
+    assert g["agrees"] and (g["outcome"] == "two_contacts" if "outcome" in g else g["touching"] == [1, 2, 3])
     im = Image.open(gif)
     assert im.n_frames >= 30
     frames = []
@@ -216,7 +223,7 @@ def test_video_shows_the_finger_closing(tmp_path):
     assert frames[0][-5:, -5:].mean() > 200  # light background in a corner
     assert np.abs(frames[0] - frames[1]).mean() > 0.1 and np.abs(frames[1] - frames[2]).mean() > 0.01
     mp4 = tmp_path / "grasp.mp4"
-    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(ROOT / "problems/tendon_objects.toml"),
+    r = subprocess.run([sys.executable, "-m", "synth", "simulate", str(path),
                         "--video", str(mp4)], capture_output=True, text=True, env=env)
     assert r.returncode == 0 and mp4.read_bytes()[4:8] == b"ftyp", r.stderr
 
