@@ -61,10 +61,12 @@ class Toleranced:
 
     def __init__(self, design, targets, tolerances):
         """The design with each toleranced parameter free in ±band and the rest fixed; targets are
-        ContactTargets and CylinderTargets as in a requirements file."""
+        :class:`Contact` and :class:`Cylinder` as in a requirements file."""
         if not tolerances:
+            key = ("lengths" if design.n > 2 else "proximal_length" if design.transmission.kind == "tendon"
+                   else "crank_length")
             raise InputError("tolerances", None, "the file has no [tolerances] table",
-                             'add one, e.g. [tolerances] crank_length = "0.1 mm" (see README "Tolerances")')
+                             f'add one, e.g. [tolerances] {key} = "0.1 mm" (see README "Tolerances")')
         d = design
         kind, n = d.transmission.kind, d.n
         params = {p.name: Fixed(p.get(d)) for p in parameters(n, kind) if p.slot[0] != "ratio"}
