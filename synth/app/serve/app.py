@@ -7,8 +7,11 @@ Routes:
 - ``POST /api/analyze`` ``{"toml"}`` → the JSON of ``synth analyze --json``;
 - ``POST /api/design`` ``{"toml"}`` → the JSON of ``synth design --json`` (waits for the result);
 - ``POST /api/export`` ``{"toml", "format"}`` → the file (``toml``, ``mjcf``, ``svg``, ``dxf`` or ``pdf``);
-- ``POST /api/view`` ``{"toml", "set", "theta2_limits", "contact"}`` → the studio's live view of a finger;
-- ``POST /api/requirements`` ``{"toml"}`` → a requirements file (or a finger's default one) as form fields;
+- ``POST /api/view`` ``{"toml", "set", "theta2_limits", "contact"}`` → the studio's live view of a finger of 2 or
+  n phalanges (``set``: parameters by the names of :func:`synth.model.parameters.parameters`; ``theta2_limits``: 2
+  phalanges; a view of n phalanges says so with ``"phalanges": n``);
+- ``POST /api/requirements`` ``{"toml"}`` → a requirements file (or a finger's default one) of 2 or n phalanges as
+  form fields;
 - ``POST /api/jobs`` ``{"toml"}`` → a synthesis job, ``GET /api/jobs/{id}`` its progress and result,
   ``DELETE /api/jobs/{id}`` stops it (``?wait=S``: answer when it ends, or after S ≤ 30 s);
 - ``GET /api/start`` the file the server was started on.
@@ -38,9 +41,11 @@ from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
+from ...analysis.analysis import held_phalanges
+from ...files import catalogues
 from ...files.output import finite
 from ...model.errors import InputError
-from ...model.parameters import PARAMETERS
+from ...model.parameters import PARAMETERS, parameters
 from ...model.units import DISPLAY
 from ...synthesis.requirements import ContactTarget, CylinderTarget, Fixed, Free, FromCatalogue, Requirements, Tie
 from .. import api
@@ -146,28 +151,53 @@ def _load(body: dict, limits: Limits, kind: type | None = None):
 
 
 # -- the live view --------------------------------------------------------------------------------
+STAGE_PARTS = {"a": "crank a", "b": "coupler b", "c": "output link c", "psi": "output angle ψ"}
+
+
+def _what(p) -> tuple[str, str]:
+    """(group, what it is) of an n-phalanx parameter, for the page: e.g. ("phalanges", "phalanx 2")."""
+    kind, *at = p.slot
+    if kind == "lengths":
+        return "phalanges", f"phalanx {at[0] + 1}"
+    if kind == "radii":
+        return "pulleys", f"pulley at joint {at[0] + 1}"
+    if kind == "stage":
+        return f"four-bar driving joint {at[0] + 2}", STAGE_PARTS[at[1]]
+    if kind in ("stiffness", "neutral"):
+        return "springs", f"{'stiffness' if kind == 'stiffness' else 'neutral angle'} at joint {at[0] + 2}"
+    if kind in ("base_stiffness", "base_neutral"):
+        return "springs", f"{'stiffness' if kind == 'base_stiffness' else 'neutral angle'} at joint 1 (palm)"
+    return "actuation", "torque Ta at joint 1"
+
+
+def _slider(p, d) -> dict:
+    """One design parameter of design ``d`` as a slider: name, unit, value and range in display units (angles over
+    ±180°, a stiffness from 0 to 4 times its value or 100, anything else from a quarter to 4 times its value)."""
+    unit, k = DISPLAY[p.kind]
+    v = p.get(d) * k
+    if p.kind == "angle":
+        lo, hi = -180.0, 180.0
+    elif p.kind == "stiffness":
+        lo, hi = 0.0, max(4 * v, 100.0)
+    else:
+        lo, hi = v / 4, 4 * v
+    return {"name": p.name, "kind": p.kind, "unit": unit, "factor": k, "value": v, "min": lo, "max": hi}
+
+
 def _parameters(f) -> list[dict]:
-    """Each design parameter of the finger file as a slider: name, unit, value and range in display units."""
+    """Each design parameter of the finger file as a slider (:func:`_slider`): the paper's names for 2 phalanges, the
+    names of :func:`synth.model.parameters.parameters` for n, each with its group and what it is."""
     d = f.design
-    out = []
-    for p in PARAMETERS:
-        if not (p.file_key and p.applies_to(d.transmission.kind)):
-            continue
-        unit, k = DISPLAY[p.kind]
-        v = p.get(d) * k
-        if p.kind == "angle":
-            lo, hi = -180.0, 180.0
-        elif p.kind == "stiffness":
-            lo, hi = 0.0, max(4 * v, 100.0)
-        else:
-            lo, hi = v / 4, 4 * v
-        out.append({"name": p.name, "kind": p.kind, "unit": unit, "factor": k, "value": v, "min": lo, "max": hi})
-    return out
+    if d.n > 2:
+        return [_slider(p, d) | dict(zip(("group", "what"), _what(p)))
+                for p in parameters(d.n, d.transmission.kind)]
+    return [_slider(p, d) for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
 
-def _plane(a) -> dict:
-    """The grasp-state plane behind μ* for drawing: fates as digits, row by θ2, and the equilibrium curve."""
-    p, l2 = a.plane, a.design.l2
+def _plane(st) -> dict:
+    """The grasp-state plane behind μ* (a :class:`synth.analysis.analysis.Stability`'s) for drawing: fates as
+    digits, row by θ2 (the pair's θ2, θ_n, for the distal pair of n phalanges), and the equilibrium curve."""
+    p, l2 = st.plane, st.design.l2
     step = max(1, len(p.theta2) // 240)  # at most 240 rows on screen
     fate = p.fate[::step]
     eq = np.column_stack([np.degrees(p.equilibrium_theta2), p.equilibrium_k2 / l2])[:: max(1, len(p.equilibrium_k2) // 400)]
@@ -175,6 +205,10 @@ def _plane(a) -> dict:
             "rows": int(fate.shape[0]), "cols": int(fate.shape[1]),
             "fate": "".join("".join(FATE_CODES[int(x)] for x in row) for row in fate),
             "equilibrium": eq.tolist()}
+
+
+def _deg_pair(lim):
+    return None if lim is None else [math.degrees(lim[0]), math.degrees(lim[1])]
 
 
 def view(body: dict, limits: Limits) -> dict:
@@ -198,6 +232,8 @@ def view(body: dict, limits: Limits) -> dict:
         raise InputError("contact", i, f"is not the index of a contact situation (the file has {n})",
                          f"give 0 to {n - 1}")
     a = api.analyze(f)
+    if f.design.n > 2:
+        return _chain_view(f, a, i if n else None)
     th, f1, f2 = api.forces_vs_theta2(f, i if n else 0)
     cyl = [f.object_at(c) for c in f.contacts]
     return {
@@ -211,7 +247,35 @@ def view(body: dict, limits: Limits) -> dict:
         "contact": i if n else None,
         "sketch": api.sketch(f, i if n else None).svg(),
         "curves": {"theta2_deg": np.degrees(th).tolist(), "f1": f1.tolist(), "f2": f2.tolist()},
-        "plane": _plane(a),
+        "plane": _plane(a.stability),
+        "analysis": a.to_dict(),
+    }
+
+
+def _chain_view(f, a, i: int | None) -> dict:
+    """:func:`view` of an n-phalanx finger at contact ``i`` (None: the file has none): every phalanx force against
+    the distal joint's angle, the distal pair's grasp-state plane where it is defined (else why not)."""
+    d = f.design
+    th, F = api.forces_along(f, i or 0)
+    st = a.stability
+    plane = None
+    if st is not None:
+        plane = _plane(st) | {"of": "distal pair", "joint": d.n, "phalanges": [d.n - 1, d.n],
+                              "held": held_phalanges(d.n), "span_deg": [math.degrees(x) for x in st.design.finger.span()]}
+    return {
+        "toml": api.to_toml(f),
+        "transmission": d.transmission.kind,
+        "phalanges": d.n,
+        "parameters": _parameters(f),
+        "joint_limits": [_deg_pair(x) for x in d.finger.limits],
+        "joint1_limits": _deg_pair(d.finger.base_limits),
+        "contacts": [{"k": list(c.k), "theta": list(c.theta), "cylinder": None if o is None else o[0].diameter}
+                     for c, o in zip(f.contacts, (f.object_at(c) for c in f.contacts))],
+        "contact": i,
+        "sketch": api.sketch(f, i).svg(),
+        "curves": {"joint": d.n, "theta_deg": np.degrees(th).tolist(), "forces": F.T.tolist()},
+        "plane": plane,
+        "stability_why_not": None if st is not None else a.stability_why_not,
         "analysis": a.to_dict(),
     }
 
@@ -227,6 +291,8 @@ def requirements_form(body: dict, limits: Limits) -> dict:
     f = _load(body, limits)
     if isinstance(f, Requirements):
         req = f
+    elif f.design.n > 2:
+        req = _chain_default(f)
     else:
         d = f.design
         params = {}
@@ -240,6 +306,8 @@ def requirements_form(body: dict, limits: Limits) -> dict:
         lim = (d.finger.theta2_min, d.finger.theta2_max) if d.finger.limited else None
         req = Requirements(d.transmission.kind, params, targets or (ContactTarget(d.l1 / 2, d.l2 / 2, 0.7),),
                            getattr(d.transmission, "mode", "left"), lim, palm=f.palm, closing_ejection_free=True)
+    if req.n > 2:
+        return _chain_form(req)
     rows = []
     for p in PARAMETERS:
         spec = req.params.get(p.name)
@@ -273,6 +341,67 @@ def requirements_form(body: dict, limits: Limits) -> dict:
             "build": {"precision": _mm(req.build.precision), "angle_precision": _deg(req.build.angle_precision),
                       "clearance": _mm(req.build.clearance),
                       "min_transmission_angle": _deg(req.build.min_transmission_angle)}}
+
+
+def _chain_default(f) -> Requirements:
+    """The default requirements of an n-phalanx finger file: its own contacts and cylinders as targets, the lengths,
+    springs, torque, joint 1's pulley and the four-bars' angles fixed, the other pulleys and the four-bars' lengths
+    free from half to twice their values; the best isotropy (the n-phalanx default)."""
+    d = f.design
+    kind = d.transmission.kind
+    params = {}
+    for p in parameters(d.n, kind):
+        v = p.get(d)
+        free = p.slot[0] == "radii" and p.slot[1] > 0 or p.slot[0] == "stage" and p.kind == "length"
+        params[p.name] = Free(v / 2, 2 * v) if free else Fixed(v)
+    targets = tuple(ContactTarget(k=c.k, theta=c.theta) for c in f.explicit_contacts()) + tuple(f.objects)
+    if not targets:  # as a 2-phalanx finger without contacts: mid-phalanx, each joint mid-range
+        targets = (ContactTarget(k=tuple(x / 2 for x in d.finger.lengths),
+                                 theta=(0.0,) + tuple(sum(d.finger.joint_range(j)) / 2 for j in range(2, d.n + 1))),)
+    modes = tuple(s.mode for s in d.transmission.stages) if kind == "linkage" else "left"
+    return Requirements(kind, params, targets, assembly_mode=modes, objective="best_isotropy", limits=d.finger.limits,
+                        base_limits=d.finger.base_limits)
+
+
+def _spec_row(spec, kind: str) -> dict:
+    """One parameter spec of an n-phalanx requirements set as the form's fields, in display units."""
+    if isinstance(spec, Fixed):
+        return {"mode": "fixed", "value": _quantity(spec.value, kind)}
+    if isinstance(spec, Free):
+        return {"mode": "free", "min": _quantity(spec.lo, kind), "max": _quantity(spec.hi, kind),
+                "start": None if spec.start is None else _quantity(spec.start, kind)}
+    if isinstance(spec, FromCatalogue):
+        out = {"min": _quantity(spec.values[0], kind), "max": _quantity(spec.values[-1], kind),
+               "parts": len(spec.values)}
+        if spec.name.startswith("step ") and spec.name not in catalogues.SHIPPED:  # { min, max, step }
+            return out | {"mode": "step", "step": spec.name.removeprefix("step ")}
+        return out | {"mode": "catalogue", "catalogue": spec.name}
+    return {"mode": "tie", "other": spec.other, "times": spec.times}
+
+
+def _chain_form(req: Requirements) -> dict:
+    """:func:`requirements_form` of an n-phalanx requirements set: each parameter of
+    :func:`synth.model.parameters.parameters` (its group, what it is, and whether the file takes only a value),
+    the targets (k [mm] per phalanx and θ [deg] per joint, θ1 first, or cylinders), the limits of each joint, the
+    force bounds and the objective."""
+    rows = []
+    for p in req.parameters():
+        spec = req.params.get(p.name)
+        if spec is None:
+            continue
+        group, what = _what(p)
+        rows.append({"name": p.name, "unit": DISPLAY[p.kind][0], "kind": p.kind, "group": group, "what": what,
+                     "fixed_only": p.slot[0] not in ("lengths", "radii", "stage")} | _spec_row(spec, p.kind))
+    targets = []
+    for t in req.targets:
+        if isinstance(t, CylinderTarget):
+            targets.append({"type": "cylinder", "diameter": t.diameter * 1e3, "x": t.x * 1e3, "y": t.y * 1e3})
+        else:
+            targets.append({"type": "contact", "k": [x * 1e3 for x in t.k], "theta": [math.degrees(x) for x in t.theta]})
+    return {"transmission": req.transmission, "phalanges": req.n,
+            "assembly_mode": list(req.modes) if req.transmission == "linkage" else None, "parameters": rows,
+            "targets": targets, "limits": [_deg_pair(x) for x in req.limits], "base_limits": _deg_pair(req.base_limits),
+            "forces": {"min": req.force_min, "max": req.force_max}, "objective": req.objective}
 
 
 def _mm(x):
