@@ -3,6 +3,7 @@ bad input, never a 5xx. Through Starlette's test client (in-process HTTP)."""
 import json
 import math
 
+import numpy as np
 import pytest
 
 pytest.importorskip("starlette")
@@ -184,3 +185,139 @@ def test_start_on_a_requirements_file(tmp_path):
     with TestClient(create_app(ROOT / "problems/design_tendon_iop.toml")) as c:
         s = c.get("/api/start").json()
         assert s["kind"] == "requirements" and s["name"] == "design_tendon_iop.toml" and s["toml"] == REQ
+
+
+# -- n phalanges ------------------------------------------------------------------------------------
+LINKAGE3 = ROOT / "problems/three_phalanx_linkage.toml"
+TENDON3 = ROOT / "problems/three_phalanx_tendon.toml"
+CHAIN_REQUIREMENTS = [ROOT / f"problems/{n}.toml" for n in ("three_phalanx_design", "three_phalanx_linkage_design",
+                                                            "three_phalanx_catalogue_design")]
+
+
+def _cascade(l2: float) -> synth.Design:
+    """problems/three_phalanx_linkage.toml built by hand, with phalanx 2 of length l2 [m]."""
+    from synth.model.design import Design
+    from synth.model.finger import Finger
+    from synth.model.transmissions import FourBar, Linkage
+
+    stages = [FourBar(0.031, 0.052, 0.013, math.radians(98), "right"),
+              FourBar(0.034, 0.024, 0.007, math.radians(101), "right")]
+    return Design(Finger(lengths=[0.050, l2, 0.025]), Linkage(stages=stages), torque=0.3)
+
+
+CASCADE_CONTACTS = [([0.025, 0.018, 0.012], [0.0, math.radians(34.4), math.radians(28.6)]),
+                    ([0.020, 0.020, 0.010], [0.0, math.radians(60), math.radians(45)])]
+
+
+@pytest.mark.parametrize("path", [LINKAGE3, TENDON3], ids=lambda p: p.name)
+def test_view_of_n_phalanges_has_a_slider_per_indexed_parameter(path, client):
+    from synth.model.parameters import parameters
+
+    f = synth.load(path)
+    v = client.post("/api/view", json={"toml": path.read_text()}).json()
+    assert v["phalanges"] == 3 and v["transmission"] == f.design.transmission.kind
+    assert [s["name"] for s in v["parameters"]] == [p.name for p in parameters(3, f.design.transmission.kind)]
+    s = {s["name"]: s for s in v["parameters"]}
+    assert s["lengths[1]"]["value"] == pytest.approx(1e3 * f.design.finger.lengths[1]) and s["lengths[1]"]["unit"] == "mm"
+    assert s["actuation_torque"]["value"] == pytest.approx(300) and s["actuation_torque"]["unit"] == "N·mm"
+    assert all(x["min"] <= x["value"] <= x["max"] for x in v["parameters"])
+    assert v["joint_limits"] == [None if x is None else pytest.approx([math.degrees(a) for a in x])
+                                 for x in f.design.finger.limits]
+    assert [c["k"] for c in v["contacts"]] == [list(c.k) for c in f.contacts]
+    assert len(v["curves"]["forces"]) == 3 and v["curves"]["joint"] == 3
+    assert v["analysis"] == json.loads(json.dumps(synth.analyze(f).to_dict()))
+
+
+def test_a_set_of_an_indexed_length_changes_the_forces_as_the_design_built_by_hand(client):
+    text = LINKAGE3.read_text()
+    before = client.post("/api/view", json={"toml": text}).json()
+    v = client.post("/api/view", json={"toml": text, "set": {"lengths[1]": 0.032}, "contact": 1}).json()
+    d = _cascade(0.032)
+    for (k, th), c, old in zip(CASCADE_CONTACTS, v["analysis"]["contacts"], before["analysis"]["contacts"]):
+        assert c["forces"] == pytest.approx(d.contact_forces(k, th).tolist(), rel=1e-12)
+        assert c["forces"] != pytest.approx(old["forces"], rel=1e-3)  # the change took effect
+    assert synth.loads(v["toml"]).design.finger.lengths[1] == pytest.approx(0.032, rel=1e-12)
+    # the curves: every phalanx force against theta3 with theta2 at contact 1's, as the hand-built design gives them
+    k, th = CASCADE_CONTACTS[1]
+    t = np.radians(v["curves"]["theta_deg"])
+    F = d.contact_forces(np.tile(k, (len(t), 1)), np.column_stack([np.zeros_like(t), np.full_like(t, th[1]), t]))
+    assert np.array(v["curves"]["forces"]) == pytest.approx(F.T, rel=1e-9)
+    at = [np.interp(th[2], t, f) for f in v["curves"]["forces"]]  # at the contact's own angle: its forces
+    assert at == pytest.approx(v["analysis"]["contacts"][1]["forces"], rel=2e-4)
+    assert v["sketch"] == synth.sketch(synth.loads(v["toml"]), 1).svg()
+    assert 'id="stage_2"' in v["sketch"] and 'id="stage_3"' in v["sketch"] and 'id="force_f3"' in v["sketch"]
+
+
+def test_the_distal_pairs_plane_or_why_there_is_none(client):
+    v = client.post("/api/view", json={"toml": TENDON3.read_text()}).json()
+    p = v["plane"]
+    assert p["of"] == "distal pair" and p["joint"] == 3 and p["phalanges"] == [2, 3] and p["held"] == "phalanx 1"
+    assert len(p["fate"]) == p["rows"] * p["cols"] and set(p["fate"]) <= set("01234")
+    assert v["analysis"]["distal_pair"]["mu_star"] == synth.analyze(synth.load(TENDON3)).stability.mu_star
+    w = client.post("/api/view", json={"toml": LINKAGE3.read_text()}).json()
+    assert w["plane"] is None and w["stability_why_not"] == synth.analyze(synth.load(LINKAGE3)).stability_why_not
+    assert w["stability_why_not"] == w["analysis"]["distal_pair"]["not_defined"]
+
+
+def test_bad_requests_for_n_phalanges_get_a_4xx_with_the_fix(client):
+    text = LINKAGE3.read_text()
+    r = client.post("/api/view", json={"toml": text, "set": {"stages[0].crank_lenght": 0.03}})
+    assert r.status_code == 400 and "did you mean 'stages[0].crank_length'" in r.json()["error"]
+    r = client.post("/api/view", json={"toml": text, "theta2_limits": [0, 1.5]})
+    assert r.status_code == 400 and "[finger] limits" in r.json()["error"]
+    r = client.post("/api/view", json={"toml": text, "set": {"lengths[1]": 0.015}})  # contact k2 = 18 mm is off it
+    assert r.status_code == 400 and "phalanx 2" in r.json()["error"]
+
+
+@pytest.mark.parametrize("path", CHAIN_REQUIREMENTS, ids=lambda p: p.name)
+def test_requirements_form_of_an_n_phalanx_file(path, client):
+    from synth.model.parameters import lookup
+    from synth.synthesis.requirements import Fixed, Free, FromCatalogue
+
+    req = synth.load(path)
+    f = client.post("/api/requirements", json={"toml": path.read_text()}).json()
+    assert f["phalanges"] == 3 and f["transmission"] == req.transmission and f["objective"] == req.objective
+    rows = {p["name"]: p for p in f["parameters"]}
+    assert list(rows) == [p.name for p in req.parameters()]
+    for name, spec in req.params.items():
+        r, k = rows[name], lookup(name, 3, req.transmission).kind
+        scale = {"length": 1e3, "angle": 180 / math.pi, "stiffness": 1e3, "torque": 1e3}[k]
+        if isinstance(spec, Fixed):
+            assert r["mode"] == "fixed" and r["value"] == pytest.approx(spec.value * scale)
+        elif isinstance(spec, Free):
+            assert r["mode"] == "free" and [r["min"], r["max"]] == pytest.approx([spec.lo * scale, spec.hi * scale])
+            assert r["start"] == (None if spec.start is None else pytest.approx(spec.start * scale))
+        else:
+            assert isinstance(spec, FromCatalogue) and r["mode"] == "catalogue" and r["catalogue"] == spec.name
+            assert r["parts"] == len(spec.values) and r["min"] == pytest.approx(spec.values[0] * 1e3)
+        assert r["fixed_only"] == (name.startswith(("spring", "joint1")) or name == "actuation_torque")
+    assert [t["k"] for t in f["targets"]] == [pytest.approx([1e3 * x for x in t.k]) for t in req.targets]
+    assert [t["theta"] for t in f["targets"]] == [pytest.approx([math.degrees(x) for x in t.theta]) for t in req.targets]
+    assert f["limits"] == [None if x is None else pytest.approx([math.degrees(a) for a in x]) for x in req.limits]
+    assert f["forces"] == {"min": req.force_min, "max": req.force_max}
+    assert f["assembly_mode"] == (list(req.modes) if req.transmission == "linkage" else None)
+
+
+def test_requirements_form_of_an_n_phalanx_finger(client):
+    g = client.post("/api/requirements", json={"toml": LINKAGE3.read_text()}).json()
+    rows = {p["name"]: p for p in g["parameters"]}
+    assert rows["lengths[1]"]["mode"] == "fixed" and rows["lengths[1]"]["value"] == pytest.approx(35)
+    assert rows["stages[1].coupler_length"] | {"min": 0, "max": 0} == {
+        "name": "stages[1].coupler_length", "unit": "mm", "kind": "length", "group": "four-bar driving joint 3",
+        "what": "coupler b", "fixed_only": False, "mode": "free", "min": 0, "max": 0, "start": None}
+    assert [rows["stages[1].coupler_length"][x] for x in ("min", "max")] == pytest.approx([12, 48])
+    assert rows["stages[0].output_angle"]["mode"] == "fixed" and g["assembly_mode"] == ["right", "right"]
+    assert [t["k"] for t in g["targets"]] == [pytest.approx([1e3 * x for x in k]) for k, _ in CASCADE_CONTACTS]
+    assert g["objective"] == "best_isotropy" and g["limits"] == [None, None]
+    t = client.post("/api/requirements", json={"toml": TENDON3.read_text()}).json()
+    rows = {p["name"]: p for p in t["parameters"]}
+    assert rows["pulley_radii[0]"]["mode"] == "fixed"  # the forces depend on r_i / r_1 only
+    assert [rows["pulley_radii[2]"][x] for x in ("min", "max")] == pytest.approx([0.51, 2.04])
+    assert t["limits"] == [pytest.approx([0, 90])] * 2
+
+
+@pytest.mark.parametrize("path", [LINKAGE3, TENDON3], ids=lambda p: p.name)
+def test_analyze_of_n_phalanges_is_the_cli_json(path, client, capsys):
+    rc, out, _ = run(capsys, "analyze", path, "--json")
+    r = client.post("/api/analyze", json={"toml": path.read_text()})
+    assert rc == 0 and r.status_code == 200 and r.json() == json.loads(out)
