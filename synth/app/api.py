@@ -144,9 +144,13 @@ def to_toml(finger) -> str:
 
 
 def _toml(f: FingerFile, d: Design) -> str:
-    """The finger file of ``f`` with design ``d``; box (15) is left to follow d's lengths."""
-    explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
+    """The finger file of ``f`` with design ``d``; box (15) is left to follow d's lengths. For n phalanges the
+    contacts stay in the file's order, each cylinder where the file lists it."""
     box = f.box if f.box is not None and f.box != default_box(f.design) else None
+    if d.n > 2:
+        in_order = [o[0] if (o := f.object_at(c)) else c for c in f.contacts]
+        return finger_toml(d, in_order, (), f.palm, box, f.tolerance, f.resolution, f.tolerances)
+    explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
     return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances)
 
 

@@ -294,7 +294,7 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
     cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
     when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and the ``[tolerances]``."""
     if d.n > 2:
-        return indexed_toml(d, contacts, objects)
+        return indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances)
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -458,10 +458,13 @@ def _indexed_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
     return out
 
 
-def indexed_toml(design: Design, contacts=(), objects=()) -> str:
-    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` (:class:`Contact`; a cylinder of ``objects``
-    for the contacts that wrap one), which :func:`load_analysis` reads back into the same design (θ1 written only
-    where a spring at joint 1 needs it)."""
+def indexed_toml(design: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
+                 tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
+    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` in order (a :class:`Contact`, or a
+    :class:`Cylinder` it wraps), then a ``[[contacts]]`` cylinder for each of ``objects``, which
+    :func:`load_analysis` reads back into the same design (θ1 written only where a spring at joint 1 needs it); the
+    ``[palm]``, a ``[kappa_box]`` when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and
+    the ``[tolerances]`` (one list of bands per key, "0" for an entry without)."""
     def q(kind, xs):
         return "[" + ", ".join(_FORMAT[kind](x) for x in xs) + "]"
 
@@ -484,9 +487,33 @@ def indexed_toml(design: Design, contacts=(), objects=()) -> str:
         t0 = ([sp.base_neutral_angle] if base else []) + list(sp.neutral_angle)
         lines += ["", "[springs]", f"stiffness = {q('stiffness', ks)}", f"neutral_angle = {q('angle', t0)}"]
     lines += ["", "[actuation]", f"torque = {_FORMAT['torque'](design.torque)}"]
-    for c in contacts:
-        lines += ["", "[[contacts]]", f"k = {q('length', c.k)}", f"theta = {q('angle', c.theta if sp.at_base else c.theta[1:])}"]
-    for o in objects:
-        lines += ["", "[[contacts]]", f"diameter = {_FORMAT['length'](o.diameter)}",
-                  f"center = [{_FORMAT['length'](o.x)}, {_FORMAT['length'](o.y)}]"]
+    if palm is not None:
+        lines += ["", "[palm]", f"height = {_FORMAT['length'](palm)}"]
+    for c in [*contacts, *objects]:
+        if isinstance(c, Cylinder):
+            lines += ["", "[[contacts]]", f"diameter = {_FORMAT['length'](c.diameter)}",
+                      f"center = [{_FORMAT['length'](c.x)}, {_FORMAT['length'](c.y)}]"]
+        else:
+            lines += ["", "[[contacts]]", f"k = {q('length', c.k)}",
+                      f"theta = {q('angle', c.theta if sp.at_base else c.theta[1:])}"]
+    if box is not None:
+        pairs = lambda kind, rs: "[" + ", ".join(q(kind, r) for r in rs) + "]"  # noqa: E731
+        th = ((box.theta1,) if box.theta1 is not None else ()) + tuple(box.theta)
+        lines += ["", "[kappa_box]", f"k = {pairs('length', box.k)}", f"theta = {pairs('angle', th)}",
+                  f"points = {box.points}", f"tolerance = {tolerance!r}"]
+    if resolution != DEFAULT_RESOLUTION:
+        lines += ["", "[mu_star]", f"resolution = {resolution}"]
+    bands = {t.name: t for t in tolerances}
+    keys = [(key, _entry_names(design, key)) for key in TOLERANCE_KEYS]
+    rows = [(key, [_band(bands[m], TOLERANCE_KEYS[key]) if m in bands else '"0"' for m in names]) for key, names in keys
+            if any(m in bands for m in names)]
+    if rows:
+        lines += ["", "[tolerances]", *(f"{key} = [{', '.join(b)}]" for key, b in rows)]
     return "\n".join(lines) + "\n"
+
+
+def _band(t: Tolerance, kind: str) -> str:
+    """One [tolerances] band of a ``kind`` quantity as an n-phalanx file writes it: "0.1 mm", "2 %" or
+    { band = ..., distribution = "normal" }."""
+    band = f'"{100 * t.band:.12g} %"' if t.relative else _FORMAT[kind](t.band)
+    return band if t.distribution == "uniform" else f'{{ band = {band}, distribution = "{t.distribution}" }}'

@@ -282,3 +282,65 @@ def test_a_finger_file_written_reads_back_to_the_same_forces(tmp_path):
         for c, c2 in zip(contacts, back.contacts):
             assert back.design.contact_forces(c2.k, c2.theta) == pytest.approx(d.contact_forces(c.k, c.theta),
                                                                                rel=1e-10)
+
+
+RICH = """
+[finger]
+lengths = ["45 mm", "30 mm", "22 mm"]
+limits = [["-10 deg", "80 deg"], ["0 deg", "90 deg"], ["0 deg", "90 deg"]]
+
+[transmission]
+type = "tendon"
+pulley_radii = ["12 mm", "4.98 mm", "1.02 mm"]
+
+[springs]
+stiffness = ["40 N*mm/rad", "0 N*mm/rad", "2 N*mm/rad"]
+neutral_angle = ["-5 deg", "0 deg", "0 deg"]
+
+[actuation]
+torque = "0.3 N*m"
+
+[palm]
+height = "-2 mm"
+
+[[contacts]]
+diameter = "40 mm"
+center = ["25 mm", "30 mm"]
+
+[[contacts]]
+k = ["22 mm", "15 mm", "10 mm"]
+theta = ["10 deg", "40 deg", "30 deg"]
+
+[kappa_box]
+k = [["10 mm", "30 mm"], ["5 mm", "20 mm"], ["5 mm", "15 mm"]]
+theta = [["0 deg", "30 deg"], ["0 deg", "80 deg"], ["0 deg", "80 deg"]]
+points = 4
+tolerance = 0.2
+
+[mu_star]
+resolution = 60
+
+[tolerances]
+lengths = "0.1 mm"
+pulley_radii = ["0", "2 %", { band = "0.05 mm", distribution = "normal" }]
+spring_stiffness = ["0", "10 %"]
+"""
+
+
+def test_an_n_phalanx_finger_file_written_keeps_its_tables_and_contact_order():
+    """synth.to_toml and with_parameters of an n-phalanx file keep the palm, the kappa box (theta1 first, for the
+    spring at joint 1), the mu* resolution, the tolerances, and the contacts in the file's order (a cylinder first)."""
+    import synth
+    from synth.app.api import with_parameters
+
+    f = synth.loads(RICH)
+    back = synth.loads(synth.to_toml(f))
+    for name in ("design", "contacts", "objects", "palm", "box", "tolerance", "resolution", "tolerances"):
+        assert getattr(back, name) == getattr(f, name), name
+    assert f.object_at(f.contacts[0]) is not None and f.object_at(f.contacts[1]) is None  # the file's order
+    g = with_parameters(f, {"pulley_radii[1]": 0.005})
+    assert g.design.transmission.radii[1] == 0.005 and (g.palm, g.box, g.tolerances) == (f.palm, f.box, f.tolerances)
+    cascade = synth.loads(LINKAGE.read_text() + '\n[tolerances]\ncrank_length = ["0.05 mm", "0"]\noutput_angle = "0.5 deg"\n')
+    again = synth.loads(synth.to_toml(cascade))
+    assert again.tolerances == cascade.tolerances and [t.name for t in again.tolerances] == [
+        "stages[0].crank_length", "stages[0].output_angle", "stages[1].output_angle"]
