@@ -172,8 +172,8 @@ function renderContacts(v) {
       `${i}: ${what}k1 ${fmt(c.k1 * 1e3)} mm, k2 ${fmt(c.k2 * 1e3)} mm, θ2 ${fmt(c.theta2 * 180 / Math.PI)}°`;
     sel.appendChild(o);
   });
-  if (!v.contacts.length) sel.innerHTML = phalanges(v) > 2 ? "<option>none: drawn with every joint at 0</option>" :
-    "<option>none: drawn at θ2 = 0</option>";
+  if (!v.contacts.length) sel.innerHTML = phalanges(v) > 2 ? "<option value='0'>none: drawn with every joint at 0</option>" :
+    "<option value='0'>none: drawn at θ2 = 0</option>";
   sel.value = v.contact ?? 0;
 }
 
