@@ -208,6 +208,7 @@ def _plane(st) -> dict:
 
 
 def _deg_pair(lim):
+    """Joint limits (lo, hi) [rad] as [lo, hi] [deg], or None."""
     return None if lim is None else [math.degrees(lim[0]), math.degrees(lim[1])]
 
 
