@@ -12,6 +12,7 @@ from starlette.testclient import TestClient  # noqa: E402
 
 import synth  # noqa: E402
 from synth.app.serve.app import Limits, create_app
+from tests.oracle import eq2  # noqa: E402
 from tests.test_api import _timeless  # noqa: E402
 from tests.test_cli import ANALYSIS, ROOT, run  # noqa: E402
 
@@ -33,9 +34,19 @@ def test_analyze_is_the_cli_json(path, client, capsys):
 
 
 def test_design_is_the_cli_json_and_infeasible_is_an_answer(client, capsys):
+    """The server's design of the paper's tendon IOP is eq. (6)'s: r2/r1 = k2/(k1 + k2 + l1 cos θ2) with no spring
+    (solved by hand from eq. (2) with f1 = f2), and eq. (2) by hand gives f1 = f2 on it; the CLI prints the same."""
     rc, out, _ = run(capsys, "design", ROOT / "problems/design_tendon_iop.toml", "--json")
     r = client.post("/api/design", json={"toml": REQ})
     assert rc == 0 and r.status_code == 200 and _timeless(r.json()) == _timeless(json.loads(out))
+    js = r.json()
+    d = js["design"]
+    k1, k2, th, l1 = 0.030, 0.020, math.radians(45), 0.060
+    assert js["success"] and d["proximal_length"] == pytest.approx(l1)
+    assert d["distal_pulley_radius"] / d["proximal_pulley_radius"] == pytest.approx(k2 / (k1 + k2 + l1 * math.cos(th)),
+                                                                                    rel=1e-6)
+    f1, f2 = eq2(d, k1, k2, th)
+    assert f1 == pytest.approx(f2, rel=1e-6) and 0.020 <= d["distal_length"] <= 0.080
     r = client.post("/api/design", json={"toml": (ROOT / "problems/design_infeasible.toml").read_text()})
     assert r.status_code == 200 and r.json()["success"] is False and "forces.min" in r.json()["message"]
 
