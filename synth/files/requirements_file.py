@@ -338,7 +338,7 @@ def _indexed_requirements(root: Section, base) -> Requirements:
 def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, base_limits, spring, torque) -> list:
     """[[targets]] of an n-phalanx file: contact situations (k, theta) checked on a finger of the fixed (or largest)
     lengths, or cylinders (diameter, center), kept as cylinders (their wrap follows the lengths)."""
-    L = [s.value if isinstance(s, Fixed) else s.hi for s in (params[f"lengths[{i}]"] for i in range(n))]
+    L = [_largest(params, f"lengths[{i}]") for i in range(n)]
     finger = indexed.finger_of(L, None if limits is None else ([base_limits] if base_limits else []) + list(limits))
     probe = Design(finger, Tendon(radii=(1.0,) * n), spring, torque)  # where the situations must lie
     items = root.raw("targets", [])
@@ -353,6 +353,17 @@ def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, bas
         one = Section({"targets": [item]}, "")
         out += indexed.situations(one, "targets", probe)
     return out
+
+
+def _largest(params: dict, name: str, seen: tuple = ()) -> float:
+    """The largest value a parameter spec allows [SI]: a tie's through the parameter it follows."""
+    s = params.get(name)
+    if isinstance(s, Tie) and s.other not in seen + (name,) and s.other in params:
+        return abs(s.times) * _largest(params, s.other, seen + (name,))
+    if isinstance(s, Tie):
+        raise InputError(f"parameters.{name}", f"same_as {s.other!r}", "does not name another parameter of the file "
+                         "(or the ties form a loop)", "tie it to a parameter given a value or bounds")
+    return s.value if isinstance(s, Fixed) else max(s.values) if isinstance(s, FromCatalogue) else s.hi
 
 
 def _stage_specs(raw, n: int, base) -> tuple[dict, tuple[str, ...]]:

@@ -304,3 +304,21 @@ def test_a_radius_at_its_bound_is_named_and_widening_it_helps():
     wide = synthesize(wide_req)
     assert wide.verification.isotropy_error < out.verification.isotropy_error - 1e-3
     assert not wide_req.at_bounds(wide.result.x)
+
+
+@pytest.mark.parametrize("spec,ok", [('{ same_as = "lengths[1]" }', True), ('{ same_as = "lengths[2]" }', False),
+                                     ('{ same_as = "lengths[7]" }', False)])
+def test_a_tied_length_is_designed_with_its_twin_or_refused_by_name(tmp_path, capsys, spec, ok):
+    """lengths[2] = { same_as = "lengths[1]" } gives l3 = l2 = 30 mm in the design (its targets checked on it); a tie
+    to itself or to no parameter exits 2 naming the field, not a traceback."""
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/three_phalanx_design.toml").read_text()
+                 .replace('lengths = ["45 mm", "30 mm", "22 mm"]', f'lengths = ["45 mm", "30 mm", {spec}]'))
+    rc, out, err = run(capsys, "design", p, "--json")
+    if not ok:
+        assert rc == 2 and "parameters.lengths[2]" in err and err.count("\n") == 1
+        return
+    js = json.loads(out)
+    assert rc == 0 and js["design"]["lengths"] == pytest.approx([0.045, 0.030, 0.030])
+    for t in js["verification"]["targets"]:
+        assert all(0 < k <= L for k, L in zip(t["k"], js["design"]["lengths"]))
