@@ -311,11 +311,12 @@ def design_checks(result) -> list[tuple[str, bool, str, str]]:
     return out
 
 
-def _bound_advice(b: dict) -> str:
-    """What a designer can do about a parameter at its bound; never past a physical limit."""
-    if b["bound"] == "min" and b["value"] <= 0:
+def _bound_advice(b) -> str:
+    """What a designer can do about a parameter at its bound (a :class:`synth.synthesis.requirements.AtBound`);
+    never past a physical limit."""
+    if b.bound == "min" and b.value <= 0:
         return "it cannot go lower: no spring is the softest"
-    if b["bound"] == "min" and "neutral_angle" not in b["parameter"] and b["kind"] == "length":
+    if b.bound == "min" and "neutral_angle" not in b.parameter and b.kind == "length":
         return "the optimum would be smaller: lower its min if the part can be smaller"
     return "the optimum would go further: widen it if the part allows"
 
@@ -369,8 +370,8 @@ def outcome_summary(result, sim=None) -> str:
             L.append(f"l1 = {fmt(d.l1, 'length')}, l2 = {fmt(d.l2, 'length')}")
         L += design_lines(d)
         for b in req.at_bounds(out.result.x):
-            L.append(f"at a bound: {b['parameter']} = {quantity(b['value'], '' if b['kind'] == 'ratio' else SI[b['kind']])}"
-                     f" (its {b['bound']}; " + _bound_advice(b) + ")")
+            L.append(f"at a bound: {b.parameter} = {quantity(b.value, '' if b.kind == 'ratio' else SI[b.kind])}"
+                     f" (its {b.bound}; " + _bound_advice(b) + ")")
     r = out.result
     L.append(f"solver  {r.solver}: {r.status}, {r.n_iter} iterations, {1e3 * r.wall_time_s:.1f} ms")
     if ver.targets:

@@ -53,6 +53,25 @@ class Tie:
 
 
 @dataclass(frozen=True)
+class AtBound:
+    """A free parameter of a solution that sits on one of its bounds: ``value`` is the bound (SI)."""
+
+    parameter: str
+    bound: str  #: "min" or "max"
+    value: float
+    kind: str  #: "length", "angle", "ratio", ...
+
+    def text(self) -> str:
+        """The bound in display units, e.g. "20 mm"."""
+        return f"{self.value:.4g}" if self.kind == "ratio" else units.fmt(self.value, self.kind)
+
+    def to_dict(self) -> dict:
+        """``active_bounds`` in the design JSON (SI)."""
+        return {"parameter": self.parameter, "bound": self.bound, "value": self.value,
+                "unit": "" if self.kind == "ratio" else units.SI[self.kind]}
+
+
+@dataclass(frozen=True)
 class FromCatalogue:
     """One of a catalogue's values (SI), sorted. ``limit`` is the spring catalogue's max deflection [rad]."""
 
@@ -454,16 +473,15 @@ class Requirements:
         free = [self.params[n] for n in self.free_names()]
         return np.array([s.lo for s in free]), np.array([s.hi for s in free])
 
-    def at_bounds(self, x, rel: float = 1e-6) -> list[dict]:
-        """The free parameters of x (SI) that sit on a bound: name, "min" or "max", the value and its kind."""
+    def at_bounds(self, x, rel: float = 1e-6) -> list[AtBound]:
+        """The free parameters of x (SI) that sit on a bound."""
         out = []
         for name, xi in zip(self.free_names(), np.asarray(x, float)):
             s = self.params[name]
             tol = rel * max(s.hi - s.lo, 1e-12)
             side = "min" if xi <= s.lo + tol else "max" if xi >= s.hi - tol else None
             if side:
-                out.append({"parameter": name, "bound": side, "value": float(s.lo if side == "min" else s.hi),
-                            "kind": self.parameter(name).kind})
+                out.append(AtBound(name, side, float(s.lo if side == "min" else s.hi), self.parameter(name).kind))
         return out
 
     def values(self, x, parts: dict | None = None) -> dict:

@@ -295,21 +295,16 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
     if len(conflict) > 1:
         why = (f"cannot hold together with {', '.join(b for b in conflict if b != blk)} (dropping any one of "
                f"these makes the rest feasible): " + "; ".join(f"{b}: {w}" for b, w, _ in best))
-    at = [f"{b['parameter']} at its {b['bound']} {bound_text(b)}" for b in req.at_bounds(r.x)]
+    at = [f"{b.parameter} at its {b.bound} {b.text()}" for b in req.at_bounds(r.x)]
     if at:
         why += "; at the closest design " + ", ".join(at) + " (widen these bounds if the parts allow)"
     return blk, why, r
 
 
-def bound_text(b: dict) -> str:
-    """A bound for a message, in display units."""
-    return f"{b['value']:.4g}" if b["kind"] == "ratio" else fmt(b["value"], b["kind"])
-
-
 def _active(req: Requirements, x, nlp: NLPProblem) -> list[str]:
     """Bounds at their limit and constraint blocks that are tight at x."""
-    out = [f"parameters.{b['parameter']} at its {'lower' if b['bound'] == 'min' else 'upper'} bound "
-           f"{bound_text(b)}" for b in req.at_bounds(x)]
+    out = [f"parameters.{b.parameter} at its {'lower' if b.bound == 'min' else 'upper'} bound {b.text()}"
+           for b in req.at_bounds(x)]
     g = nlp.g_at(x)
     tight = {n for n, gv, lb in zip(nlp.block_names, g, nlp.lbg) if n not in ("objective", "isotropy")
              and abs(gv - lb) < 1e-6}
@@ -692,11 +687,6 @@ def synthesize_catalogue(req: Requirements, progress=None, executor=None) -> Out
 
 
 # -- the JSON of an outcome -------------------------------------------------------------------------
-def _bound_json(b: dict) -> dict:
-    return {"parameter": b["parameter"], "bound": b["bound"], "value": b["value"],
-            "unit": "" if b["kind"] == "ratio" else SI[b["kind"]]}
-
-
 def _objective_si(req, ver) -> dict | None:
     """The objective as verified, in SI, beside the solver's scaled value (``objective``)."""
     if req.objective == "max_mu_star":
@@ -731,7 +721,7 @@ def outcome_dict(req: Requirements, out: Outcome) -> dict:
                       "wall_time_s": a.wall_time_s, "objective": a.objective, "max_violation": a.max_violation}
                      for a in out.attempts],
         **({"isotropy": out.isotropy.to_dict()} if out.isotropy else {}),
-        "active_bounds": [_bound_json(b) for b in req.at_bounds(r.x)] if design is not None else [],
+        "active_bounds": [b.to_dict() for b in req.at_bounds(r.x)] if design is not None else [],
         "verification": ver.to_dict(),
         "requirements": {k: c.to_dict() for k, c in ver.requirements.items()},
         "notes": out.notes,
