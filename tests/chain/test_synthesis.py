@@ -298,8 +298,8 @@ def test_a_radius_at_its_bound_is_named_and_widening_it_helps():
     r3 = isotropic_radii(Finger(lengths=L), k, th, 0.012, None, 0.3)[2]
     tight = tendon_req(L, (Fixed(0.012), Free(1e-4, 0.05), Free(1.5 * r3, 0.05)), targets=(Contact(k=k, theta=th),))
     out = synthesize(tight)
-    assert out.success and [b["parameter"] for b in tight.at_bounds(out.result.x)] == ["pulley_radii[2]"]
-    assert tight.at_bounds(out.result.x)[0]["bound"] == "min"
+    assert out.success and [b.parameter for b in tight.at_bounds(out.result.x)] == ["pulley_radii[2]"]
+    assert tight.at_bounds(out.result.x)[0].bound == "min"
     wide_req = tendon_req(L, (Fixed(0.012), Free(1e-4, 0.05), Free(1e-4, 0.05)), targets=(Contact(k=k, theta=th),))
     wide = synthesize(wide_req)
     assert wide.verification.isotropy_error < out.verification.isotropy_error - 1e-3
