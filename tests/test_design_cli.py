@@ -33,7 +33,7 @@ def check_requirements_schema(reqs: dict):
         if "comparison" not in q:
             assert not q["met"] and q.get("message"), name  # e.g. an unbuildable design
             continue
-        assert q["comparison"] in COMPARE and q["unit"] in ("", "N", "m", "rad"), name
+        assert q["comparison"] in COMPARE and q["unit"] in ("", "N", "m", "rad", "N*m"), name
         assert isinstance(q["required"], float), name
         assert q["value"] is None or isinstance(q["value"], float), name
         if q.get("hard", True) and q["value"] is not None:

@@ -22,6 +22,7 @@ from ..model.errors import InputError
 from ..model.finger import Finger, in_arcs
 from ..model.parameters import design_dict
 from ..model.transmissions import Tendon
+from .closing import Closing, Drive, closing, drive
 from .ejection import EjectionReport, ejection_report
 from .interference import LINK_NAMES, RULE, Clearance, clearance, transmission_range
 from .isotropy import Box, BoxStats, box_stats, force_ratio, force_sensitivity, isotropic_radii, sensitivity
@@ -238,6 +239,8 @@ class Analysis:
     transmission_angle: tuple[float, float] | None = None  #: 2-phalanx four-bar: (min, max) γ at B over the range [rad]
     actuator_force: float | None = None  #: tendon tension Ta/r1, or the force at a four-bar's crank pin Ta/a [N]
     clearance: Clearance | None = None  #: links to the palm and objects [m] (None: neither in the file)
+    drive: Drive | None = None  #: the transmission turns every joint in flexion over the range
+    closing: tuple[Closing, ...] = ()  #: per contact: each phalanx closes onto the object in turn
 
     # -- the 2-phalanx names -----------------------------------------------------------------------
     @property
@@ -272,12 +275,20 @@ class Analysis:
     opening_ejection_prevented_by_limit = property(lambda self: self._ej("opening_ejection_prevented_by_limit"),
                                                    doc="θ2_min ≥ 0 (the paper's rule).")
 
+    def closing_warnings(self) -> list[str]:
+        """The drive's and each contact's closing failures, one sentence each (any n)."""
+        out = [f"the transmission does not drive its range: {w}" for w in (self.drive.failures() if self.drive else [])]
+        for i, c in enumerate(self.closing):
+            out += [f"contact {i}: the finger does not close onto it: {w}" for w in c.failures()]
+        return out
+
     @property
     def warnings(self) -> tuple[str, ...]:
-        """What a designer should not miss, one sentence each: ejection, forces ≤ 0 at a contact, the κ box."""
+        """What a designer should not miss, one sentence each: the closing sequence, ejection, forces ≤ 0 at a
+        contact, clearance, the κ box."""
         if self.design.n > 2:
-            return ()
-        out = []
+            return tuple(self.closing_warnings())
+        out = self.closing_warnings()
         if not self.closing_ejection_free:
             out.append(f"not free of closing-ejection: f1 < 0 at the fingertip where the equilibrium curve reaches "
                        f"{1e3 * self.equilibrium_curve_max:.4g} mm > l2 = {1e3 * self.design.l2:.4g} mm")
@@ -326,6 +337,8 @@ class Analysis:
         if self.design.n > 2:
             st = self.stability
             out = {"design": design_dict(self.design), "contacts": [c.to_dict() for c in self.contacts],
+                   "drive": None if self.drive is None else self.drive.to_dict(),
+                   "closing": [c.to_dict() for c in self.closing], "warnings": list(self.warnings),
                    "not_covered": list(NOT_COVERED),
                    "distal_pair": st.pair_dict() if st is not None else {"not_defined": self.stability_why_not}}
             if self.box is not None:
@@ -349,6 +362,8 @@ class Analysis:
             **({"tendon_tension": self.actuator_force} if self.design.transmission.kind == "tendon" else {}),
             "actuator_force": self.actuator_force,
             "clearance": None if self.clearance is None else self.clearance.to_dict(),
+            "drive": None if self.drive is None else self.drive.to_dict(),
+            "closing": [c.to_dict() for c in self.closing],
             "warnings": list(self.warnings),
         }
 
@@ -422,10 +437,11 @@ def analyze(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0
     the palm line y = ``palm`` [m]."""
     st, why = stability(d, resolution)
     stats = None if box is None else box_stats(d, box, tolerance)
+    seq = dict(drive=drive(d), closing=tuple(closing(d, c.theta) for c in contacts))
     if d.n > 2:
-        return Analysis(d, contact_results(d, contacts), stats, st, why, actuator_force=actuator_force(d))
+        return Analysis(d, contact_results(d, contacts), stats, st, why, actuator_force=actuator_force(d), **seq)
     return Analysis(d, contact_results(d, contacts), stats, st, why, _arcs(d.allowed_arcs()),
                     _arcs(d.transmission.arcs(d.l1)) if d.transmission.kind == "linkage" else None,
-                    transmission_range(d), actuator_force(d), clearance(d, objects, palm))
+                    transmission_range(d), actuator_force(d), clearance(d, objects, palm), **seq)
 
 

@@ -85,6 +85,7 @@ def _lists_summary(a: Analysis) -> str:
         L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
                                                         for j, x in enumerate(b.first_to_lose)))
     L.append("")
+    L += closing_lines(a)
     st = a.stability
     if st is not None:
         e = st.ejection
@@ -102,7 +103,7 @@ def _lists_summary(a: Analysis) -> str:
     from ..analysis.analysis import NOT_COVERED
 
     L.append("not covered for n phalanges: " + "; ".join(NOT_COVERED))
-    return "\n".join(L)
+    return "\n".join(L + _warning_lines(a))
 
 
 def _pair_summary(a: Analysis) -> str:
@@ -127,6 +128,7 @@ def _pair_summary(a: Analysis) -> str:
     L.append(f"opening-ejection prevented by a lower limit >= 0: "
              f"{'yes' if e.opening_ejection_prevented_by_limit else 'no'}")
     L += _build_lines(a)
+    L += closing_lines(a)
     k = a.box
     L.append("")
     if k is None:
@@ -164,6 +166,26 @@ def _build_lines(a: Analysis) -> list[str]:
         parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({LINK_NAMES.get(link, link)})"
                   for i, (d, link) in enumerate(zip(c.objects, c.object_links))]
         L.append("clearance " + ", ".join(parts) + " (least distance of a link; < 0 crosses)")
+    return L
+
+
+def closing_lines(a: Analysis) -> list[str]:
+    """The closing sequence as `synth analyze` prints it: the drive over the range, and the least closing torque of
+    each contact (analysis/closing.py)."""
+    L, dr = [], a.drive
+    if dr is not None and dr.joints:
+        least = min(dr.joints, key=lambda j: j.least)
+        gam = [j.gamma for j in dr.joints if j.gamma is not None]
+        band = (f"; transmission angle {fmt(min(g[0] for g in gam), 'angle')} .. {fmt(max(g[1] for g in gam), 'angle')}"
+                f" (band {fmt(dr.min_transmission_angle, 'angle')} .. {fmt(math.pi - dr.min_transmission_angle, 'angle')})"
+                if gam else "")
+        L.append(f"drive    {'yes: the transmission turns' if dr.ok else 'NO: the transmission does not turn'} every "
+                 f"joint in flexion over the range (least c{least.joint} = {least.least:.3g}{band})")
+    for i, c in enumerate(a.closing):
+        j = min(c.joints, key=lambda x: x.least if math.isfinite(x.least) else -math.inf)
+        where = j.reason or (f"least torque {quantity(j.least, 'N*m')} at theta{j.joint} = {fmt(j.at, 'angle')} on "
+                             f"its way from {fmt(j.start, 'angle')} to {fmt(j.end, 'angle')}")
+        L.append(f"closes   onto contact {i}: {'yes' if c.ok else 'NO'} ({where})")
     return L
 
 
@@ -270,9 +292,10 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     contact held (every force > 0), closing-ejection (the distal pair's for n), clearance and the transmission-angle
     rule."""
     d = a.design
+    seq = _closing_checks(a)
     if d.n > 2:
-        out = [(f"contact {i}: every force > 0", min(c.forces) > 0, f"min {min(c.forces):.4g} N", "> 0 N")
-               for i, c in enumerate(a.contacts)]
+        out = seq + [(f"contact {i}: every force > 0", min(c.forces) > 0, f"min {min(c.forces):.4g} N", "> 0 N")
+                     for i, c in enumerate(a.contacts)]
         st = a.stability
         if st is not None:
             e, n = st.ejection, d.n
@@ -283,8 +306,8 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
                         "-" if not st.design.finger.limited else fmt(st.design.finger.theta2_min, "angle"),
                         f"theta{n}_min >= 0"))
         return out
-    out = [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{c.f1:.4g} N, {c.f2:.4g} N", "> 0 N")
-           for i, c in enumerate(a.contacts)]
+    out = seq + [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{c.f1:.4g} N, {c.f2:.4g} N", "> 0 N")
+                 for i, c in enumerate(a.contacts)]
     e = a.stability.ejection
     m = e.equilibrium_curve_max
     out.append(("closing-ejection free", e.closing_ejection_free, "-" if m is None else fmt(m, "length"),
@@ -296,6 +319,19 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     if g is not None:
         out.append(("transmission angle 40..140 deg", g[0] >= math.radians(40) and g[1] <= math.radians(140),
                     f"{fmt(g[0], 'angle')} .. {fmt(g[1], 'angle')}", "40 .. 140 deg"))
+    return out
+
+
+def _closing_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
+    """The drive and each contact's closing as report checks."""
+    out = []
+    if a.drive is not None and a.drive.joints:
+        least = min(j.least for j in a.drive.joints)
+        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least c = {least:.3g}",
+                    "c > 0, no dead point"))
+    for i, c in enumerate(a.closing):
+        out.append((f"contact {i}: each phalanx closes onto it in turn", c.ok,
+                    "-" if not math.isfinite(c.least) else quantity(c.least, "N*m"), "> 0 N*mm"))
     return out
 
 
@@ -344,6 +380,13 @@ def check_text(name: str, c, design=None) -> str:
     if name.endswith("stability.closing_ejection_free") and c.detail.get("value_is") == "max e(theta2) on the phalanx":
         return (f"free of closing-ejection: the equilibrium curve reaches {quantity(c.value, 'm')}, below the "
                 f"fingertip at l2 = {quantity(c.required, 'm')}")
+    if name.endswith("closing.drive"):
+        return ("the transmission turns every joint in flexion over the range, away from its dead points "
+                f"(least c = {c.value:.3g})" if met else "the transmission does not drive its range: "
+                + "; ".join(c.detail.get("failures", [])))
+    if name.endswith("closing.targets"):
+        return (f"each phalanx closes onto every cylinder target (least closing torque {quantity(c.value, 'N*m')})"
+                if met else "the finger does not close onto every target: " + "; ".join(c.detail.get("failures", [])))
     if name == "objective.isotropy":
         equal = "f1 = f2" if design is None or design.n == 2 else "every force equal"
         err = "max |f1 - f2|" if design is None or design.n == 2 else "max f - min f"

@@ -65,6 +65,7 @@ def _requirements(root: Section, base: Path | None) -> Requirements:
     targets = _targets(root.raw("targets", []), params, limits, palm_h)
     fmin, fmax = _forces(root.section("forces", None))
     cef, mmu = _stability(root.section("stability", None))
+    drive, close = parse_closing(root.section("closing", None))
     obj, norm = _objective(root.section("objective", None))
     starts, grid = _solver(root.section("solver", None))
     tolerances = parse_tolerances(root.section("tolerances", None), kind)
@@ -74,7 +75,8 @@ def _requirements(root: Section, base: Path | None) -> Requirements:
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
-                        starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances), build=build)
+                        starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances), build=build,
+                        drive=drive, close_on_targets=close)
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -239,6 +241,21 @@ def _stability(st: Section | None):
     return cef, mmu
 
 
+def parse_closing(cs: Section | None) -> tuple[bool | None, bool | None]:
+    """[closing]: ``drive`` (the transmission turns every joint in flexion over the range; default on with targets)
+    and ``targets`` (each phalanx closes onto each cylinder target; default on with cylinders); None: the default."""
+    if cs is None:
+        return None, None
+    out = []
+    for key in ("drive", "targets"):
+        v = cs.raw(key, None)
+        if v is not None and not isinstance(v, bool):
+            raise InputError(f"closing.{key}", v, "must be true or false", f"e.g. {key} = false to turn it off")
+        out.append(v)
+    cs.done()
+    return out[0], out[1]
+
+
 def _objective(ob: Section | None):
     obj, norm = "isotropy", "max"
     if ob is not None:
@@ -325,6 +342,7 @@ def _indexed_requirements(root: Section, base) -> Requirements:
     p.done()
     targets = _indexed_targets(root, params, kind, n, joint_limits, base_limits, spring, torque)
     fmin, fmax = _forces(root.section("forces", None))
+    drive, close = parse_closing(root.section("closing", None))
     ob = root.section("objective", None)
     obj = "best_isotropy"
     if ob is not None:
@@ -332,7 +350,7 @@ def _indexed_requirements(root: Section, base) -> Requirements:
         ob.done()
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=modes, force_min=fmin, force_max=fmax,
-                        objective=obj, limits=joint_limits, base_limits=base_limits)
+                        objective=obj, limits=joint_limits, base_limits=base_limits, drive=drive, close_on_targets=close)
 
 
 def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, base_limits, spring, torque) -> list:

@@ -11,6 +11,7 @@ An *arc* is an interval (lo, hi) of one joint angle with hi − lo ≤ 2π; ``No
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -225,6 +226,15 @@ def in_arcs(theta, arcs: Arcs):
     for lo, hi in arcs:
         m |= np.mod(theta - lo, TWO_PI) <= (hi - lo) + 1e-12
     return m
+
+
+def range_grid(limits, points: int) -> np.ndarray:
+    """Joint angles θ (m, n) [rad] on a grid of about ``points`` configurations over joints 2..n's limits (one
+    (lo, hi) or None per joint: FREE_RANGE), θ1 = 0."""
+    per = max(2, int(round(points ** (1 / len(limits)))))
+    axes = [np.linspace(*(lim or FREE_RANGE), per) for lim in limits]
+    g = np.array(list(itertools.product(*axes)))
+    return np.column_stack([np.zeros(len(g)), g])
 
 
 def contact_point(k2, theta2, l1, ops=np):

@@ -29,6 +29,10 @@ DISC_MARGIN = 1e-3  # linkages must keep sin²δ ≥ this over the range (away f
 FORCE_FLOOR = 1e-6  # with no force bound, every force ≥ this × Ta/l1: strictly positive
 TIP_MARGIN = 1e-4  # closing-ejection freedom: fingertip k1·k2·f1 ≥ this × Ta·l1 on the θ2 grid
 GRID_AT_ONCE = 256  # numpy batches of up to this many designs take the θ2 grid in one array
+DRIVE_MARGIN = 0.01  # the drive: every c_j (joint j's torque per unit Ta) ≥ this over the range
+CLOSE_MARGIN = 0.01  # closing: every joint's torque ≥ this × Ta along its path onto each cylinder target
+CLOSE_POINTS = 16  # points of each joint's closing path in the NLP (the verification takes 181)
+BAND_MARGIN = 1e-4  # the NLP keeps cos²γ this far inside the transmission-angle band (about 0.01°)
 
 
 def perturbed(req: Requirements, v: dict, signs) -> dict:
@@ -175,15 +179,22 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
         ts = [t.reshape((-1,) + (1,) * len(shape))]  # numpy, few designs: one row per θ2, broadcast against v
     else:  # a large batch (one θ2 at a time keeps the arrays in cache), or cvxpy expressions
         ts = list(t)
+    band = req.transmission_band if req.drive else None
     for t in ts:
         R, disc, _ = ratio_and_disc(req, v, t, ops)
         if req.transmission == "linkage":
             out["linkage.assembly"] += _rows(disc - DISC_MARGIN, t, ops)
+            if req.drive:
+                out["closing.drive"] = out.get("closing.drive", []) + _rows(-R - DRIVE_MARGIN, t, ops)
+            if band is not None:
+                cg = lk.transmission_cos(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops)
+                out["closing.drive"] += _rows(math.cos(band) ** 2 - BAND_MARGIN - cg * cg, t, ops)
         if req.closing_ejection_free:
             T2 = spring_torque(t, v["ks"], v["theta2_0"])
             m = tip_margin(t, l1, l2, R, T2, Ta, ops) / (Ta * l1) - TIP_MARGIN
             out["stability.closing_ejection_free"] += _rows(m, t, ops)
     out |= _build_blocks(req, v, data, ts, ops)
+    out |= closing_blocks(req, v, data, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
 
 
@@ -216,13 +227,51 @@ def _blocks_n(req: Requirements, v: dict, data: list, ops, grid) -> Blocks:
     if req.transmission == "linkage":
         stages = [tuple(v[s] for s in st) + (MODES[m],) for st, m in zip(sy["stages"], req.modes)]
         grid = req.range_grid() if grid is None else np.asarray(grid, float)
-        if ops is NUMPY and all(np.ndim(x) == 0 for x in v.values()):  # one design: the whole grid at once
-            disc = lk.cascade(stages, L, list(grid.T), ops)[1]
-            out["linkage.assembly"] += [float(m) for d in disc for m in (np.asarray(d) - DISC_MARGIN)]
-        else:
-            for th in grid:
-                out["linkage.assembly"] += [d - DISC_MARGIN for d in lk.cascade(stages, L, list(th), ops)[1]]
+        one = ops is NUMPY and all(np.ndim(x) == 0 for x in v.values())  # one design: the whole grid at once
+        for th in [list(grid.T)] if one else list(grid):
+            for name, ms in _cascade_range(req, stages, L, th, ops).items():
+                out[name] = out.get(name, []) + ([float(m) for x in ms for m in np.atleast_1d(x)] if one else ms)
+    out |= closing_blocks(req, v, data, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
+
+
+def _cascade_range(req: Requirements, stages, L, th, ops) -> dict[str, list]:
+    """A cascade's margins at one joint configuration θ (or a grid of them as arrays): every stage closed
+    (sin²δ ≥ DISC_MARGIN) and, with the drive, every c_j ≥ DRIVE_MARGIN and every γ in the band."""
+    cls = lk.stage_closures(stages, L, th, ops)
+    out = {"linkage.assembly": [cl.disc - DISC_MARGIN for cl in cls]}
+    if req.drive:
+        c = [1.0]
+        for cl, l in zip(cls, L):
+            c.append(-c[-1] * lk.transmission_ratio(cl, l))
+        out["closing.drive"] = [cj - DRIVE_MARGIN for cj in c[1:]]
+        band = req.transmission_band
+        if band is not None:
+            cgs = [lk.closure_cos(cl, l, st[1], st[2]) for cl, l, st in zip(cls, L, stages)]
+            out["closing.drive"] += [math.cos(band) ** 2 - BAND_MARGIN - cg * cg for cg in cgs]
+    return out
+
+
+def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
+    """"closing.targets": with phalanges 1..j−1 on a cylinder target (its wrap θʷ), joint j turning from its start
+    (:meth:`Requirements.closing_start`) to θʷ_j with the joints beyond at their starts keeps τ_j ≥ CLOSE_MARGIN·Ta
+    at CLOSE_POINTS points of the way (analysis/closing.py checks the same on a finer path)."""
+    out: dict[str, list] = {"closing.targets": []}
+    if not req.close_on_targets:
+        return out
+    n, Ta = req.n, v["Ta"]
+    rest = [0.0] + [req.closing_start(j) for j in range(2, n + 1)]
+    for i, tgt in enumerate(req.targets):
+        if not isinstance(tgt, Cylinder):
+            continue
+        _, th = target_contact(req, v, i, data[i], ops)
+        for j in range(2, n + 1):
+            for u in np.linspace(0.0, 1.0, CLOSE_POINTS):
+                cfg = list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
+                c = coefficients(req, v, cfg, ops)[0]
+                tau = c[j - 1] * Ta + spring_torques(req, v, cfg)[j - 1]
+                out["closing.targets"].append(tau / Ta - CLOSE_MARGIN)
+    return out
 
 
 CLEARANCE_SAMPLES = 9  # points along each four-bar link checked against each object

@@ -16,10 +16,11 @@ from typing import Literal, get_args
 
 import numpy as np
 
+from ..analysis.closing import MIN_TRANSMISSION_ANGLE
 from ..model import units
 from ..model.design import Design, Spring
 from ..model.errors import InputError
-from ..model.finger import FREE_RANGE, Contact, Cylinder, Finger, check_limit
+from ..model.finger import Contact, Cylinder, Finger, check_limit, range_grid
 from ..model.parameters import Parameter, lookup, parameters, symbols
 from ..model.transmissions import AssemblyMode, FourBar, Linkage, Tendon, TransmissionKind
 from ..model.transmissions.linkage import MODES
@@ -320,6 +321,8 @@ class Requirements:
     build: Build = field(default_factory=lambda: Build())  # what the workshop makes: grid, clearance, linkage quality
     limits: tuple | None = None  # n phalanges: (lo, hi) or None per joint 2..n [rad]
     base_limits: tuple[float, float] | None = None  # n phalanges: joint 1
+    drive: bool | None = None  # the transmission turns every joint in flexion over the range (None: with targets)
+    close_on_targets: bool | None = None  # each phalanx closes onto each cylinder target (None: with cylinders)
 
     def __post_init__(self):
         flat = flatten(self.params)
@@ -368,6 +371,30 @@ class Requirements:
         if self.theta2_limits is not None and n == 2:
             Finger(1.0, 1.0, *self.theta2_limits)  # both given, in order, a span below a full turn
         self._check_targets()
+        for name, default in (("drive", bool(self.targets)),
+                              ("close_on_targets", any(isinstance(t, Cylinder) for t in self.targets))):
+            v = getattr(self, name)
+            if v is None:
+                object.__setattr__(self, name, default)
+            elif not isinstance(v, bool):
+                raise InputError(f"closing.{'targets' if name == 'close_on_targets' else name}", v,
+                                 "must be true or false")
+
+    def closing_start(self, j: int) -> float:
+        """Where joint j (2..n) starts closing [rad]: its lower limit, or 0 (straight) without limits
+        (:func:`synth.analysis.closing.closing_start`)."""
+        lim = self.theta2_limits if self.n == 2 else self.joint_limits[j - 2]
+        return lim[0] if lim is not None else 0.0
+
+    @property
+    def transmission_band(self) -> float | None:
+        """γ_min [rad] of a four-bar's transmission angle, which must stay in [γ_min, π − γ_min]: [build]'s, else
+        the drive's default (analysis/closing.py); None for a tendon or without the drive."""
+        if self.transmission != "linkage":
+            return None
+        if self.build.min_transmission_angle is not None:
+            return self.build.min_transmission_angle
+        return MIN_TRANSMISSION_ANGLE if self.drive else None
 
     def _check_n(self, n: int) -> None:
         """What n ≥ 3 phalanges do not have: μ* and ejection of the whole finger, robust synthesis, [build] checks of
@@ -549,13 +576,3 @@ class Requirements:
         joint 2..n's limits (or FREE_RANGE), θ1 = 0 (no four-bar stage depends on it)."""
         return range_grid(self.joint_limits, points)
 
-
-def range_grid(limits, points: int) -> np.ndarray:
-    """Joint angles θ (m, n) [rad] on a grid of about ``points`` configurations over joints 2..n's limits (one
-    (lo, hi) or None per joint: FREE_RANGE), θ1 = 0."""
-    import itertools
-
-    per = max(2, int(round(points ** (1 / len(limits)))))
-    axes = [np.linspace(*(lim or FREE_RANGE), per) for lim in limits]
-    g = np.array(list(itertools.product(*axes)))
-    return np.column_stack([np.zeros(len(g)), g])

@@ -13,13 +13,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..analysis.closing import MIN_TRANSMISSION_ANGLE, closing, drive
 from ..analysis.ejection import ejection_report
 from ..model.design import Design
 from ..model.errors import InputError, SynthError
-from ..model.finger import Contact
+from ..model.finger import Contact, Cylinder, cylinder_wrap
 from ..model.parameters import design_dict
 from ..model.units import SI, fmt, quantity
-from .blocks import DISC_MARGIN, FORCE_FLOOR, blocks
+from .blocks import CLOSE_MARGIN, DISC_MARGIN, FORCE_FLOOR, blocks
 from .precision import Rounding, round_design
 from .requirements import Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
@@ -30,7 +31,8 @@ from .tolerance import Toleranced, corner_mu_star
 from .verify import Verification, verify, worst_case_checks
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
-               "stability.min_mu_star", "build.clearance", "build.min_transmission_angle")
+               "stability.min_mu_star", "build.clearance", "build.min_transmission_angle", "closing.drive",
+               "closing.targets")
 
 
 @dataclass
@@ -258,6 +260,16 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         best = math.degrees(math.acos(min(1.0, math.sqrt(max(0.0, math.cos(g) ** 2 - t)))))
         return (f"needs the transmission angle within {fmt(g, 'angle')} .. {180 - math.degrees(g):.4g} deg over the "
                 f"range; the best achievable least angle is {best:.3g} deg")
+    if block == "closing.drive":
+        dr = drive(d, req.transmission_band or MIN_TRANSMISSION_ANGLE)
+        why = "; ".join(dr.failures()) or f"the best achievable margin is {t:.3g}"
+        return ("needs the transmission to turn every joint in flexion over the whole range, away from its dead "
+                f"points; at the closest design {why}")
+    if block == "closing.targets":
+        fails = [w for tg in req.targets if isinstance(tg, Cylinder)
+                 for w in closing(d, cylinder_wrap(tg.x, tg.y, tg.diameter / 2, d.finger.lengths)[1]).failures()]
+        return (f"needs each phalanx to close onto every cylinder target; the best achievable least closing torque is "
+                f"{fmt((t + CLOSE_MARGIN) * d.torque, 'torque')}" + (f" ({fails[0]})" if fails else ""))
     return f"best achievable margin {t:.3g}"
 
 
@@ -477,6 +489,8 @@ class _Run:
                 q = ver.requirements[failed[0]]
                 val = "" if q.value is None else f" (value {quantity(q.value, q.unit)}, required {q.comparison} " \
                                                  f"{quantity(q.required, q.unit)})"
+                if q.detail.get("failures"):  # the analysis says what fails better than one number
+                    val = f" ({q.detail['failures'][0]})"
                 msg = f"{failed[0]}: not met by the verified design{val}"
             else:
                 msg = f"the solver did not converge ({r.status})"

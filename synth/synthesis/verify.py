@@ -7,13 +7,14 @@ from typing import Literal
 
 import numpy as np
 
+from ..analysis.closing import MIN_TRANSMISSION_ANGLE, closing, drive
 from ..analysis.ejection import ejection_report
 from ..analysis.interference import clearance, transmission_range
 from ..analysis.stability import mu_star_shares
 from ..model.errors import SynthError
-from ..model.finger import TWO_PI, Cylinder, cylinder_wrap
+from ..model.finger import TWO_PI, Cylinder, cylinder_wrap, range_grid
 from .blocks import blocks
-from .requirements import RANGE_CHECK, Requirements, range_grid
+from .requirements import RANGE_CHECK, Requirements
 from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
@@ -32,7 +33,7 @@ def _uncovered(design, req: Requirements) -> float:
 # robust synthesis adds "robust." + each hard one, checked over the tolerance box (worst_case_checks).
 RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
                           "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy",
-                          "build.clearance", "build.min_transmission_angle"]
+                          "build.clearance", "build.min_transmission_angle", "closing.drive", "closing.targets"]
 
 
 @dataclass
@@ -205,6 +206,27 @@ def _build_checks(req: Requirements, d) -> dict[str, Check]:
     return out
 
 
+def _closing_checks(req: Requirements, d, rows: list[TargetCheck]) -> dict[str, Check]:
+    """closing.drive and closing.targets, by the analysis (analysis/closing.py)."""
+    out = {}
+    if req.drive:
+        dr = drive(d, req.transmission_band or MIN_TRANSMISSION_ANGLE)
+        least = min((j.least for j in dr.joints), default=None)
+        out["closing.drive"] = Check(dr.ok and least is not None, least, ">", 0.0, detail={
+            "value_is": "the least c_j (joint j's torque per unit Ta, phalanges before it held) over the range",
+            "min_transmission_angle": dr.min_transmission_angle if d.transmission.kind == "linkage" else None,
+            "failures": dr.failures()})
+    if req.close_on_targets:
+        cs = [(i, closing(d, r.theta)) for i, r in enumerate(rows) if r.cylinder and r.on_finger]
+        least = min((c.least for _, c in cs), default=None)
+        fails = [f"target {i}: {w}" for i, c in cs for w in c.failures()]
+        fails += [f"target {i}: off the finger" for i, r in enumerate(rows) if r.cylinder and not r.on_finger]
+        out["closing.targets"] = Check(not fails, least, ">", 0.0, "N*m", detail={
+            "value_is": "the least torque on a joint closing onto a cylinder target, from its start to the wrap",
+            "per_target": [{"target": i, **c.to_dict()} for i, c in cs], "failures": fails})
+    return out
+
+
 def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     """Every requirement, met or not, computed afresh. ``ok`` is True iff all hard ones are met.
     ``with_mu_star`` False skips μ* (``mu_star`` None) unless a requirement bounds it (2 phalanges)."""
@@ -216,6 +238,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     reqs = _force_checks(req, rows, d.torque / d.l1)
     if req.transmission == "linkage":
         reqs["linkage.assembly"] = _assembly_check(req, d)
+    reqs |= _closing_checks(req, d, rows)
     iso = max((r.isotropy_error for r in rows), default=0.0) if reqs["contact"].met else math.inf
     exact = iso <= ISO_TOL * d.torque / d.l1
     data = [np.asarray(t.data(), float) for t in req.targets]

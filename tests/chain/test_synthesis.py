@@ -215,6 +215,7 @@ def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys):
     fixed = fixed.replace('coupler_length = { min = "30 mm", max = "70 mm", start = "52 mm" }', 'coupler_length = "44 mm"')
     fixed = fixed.replace('output_angle = { min = "60 deg", max = "170 deg", start = "98 deg" }',
                           'output_angle = "165 deg"').replace('min = "1 N"', 'min = "0.01 N"')
+    fixed += "\n[closing]\ndrive = false\n"  # this stage 1 has a dead point: the test is about closure alone
     # stage 1 fixed: it closes over joint 2's 0..90 deg, not over -90..179 deg
     disc = [closure(np.radians(np.linspace(lo, hi, 200)), 0.05, 0.015, 0.044, 0.013, np.radians(165), -1.0).disc.min()
             for lo, hi in ((0, 90), (-90, 179))]

@@ -21,7 +21,8 @@ def linkage_req(mode="right", ks=0.0):
     params = {"proximal_length": Fixed(L1), "distal_length": Fixed(0.035), "crank_length": Free(0.002, 0.5),
               "coupler_length": Tie("crank_length"), "output_length": Fixed(C), "output_angle": Fixed(math.pi / 2),
               "spring_stiffness": Fixed(ks), "spring_neutral_angle": Fixed(0.0), "actuation_torque": Fixed(0.1)}
-    return Requirements("linkage", params, (Contact(0.025, 0.017, 0.5),), assembly_mode=mode, grid=5)
+    return Requirements("linkage", params, (Contact(0.025, 0.017, 0.5),), assembly_mode=mode, grid=5,
+                        drive=False)  # eq. (9) is the paper's IOP: f1 = f2 at one contact, nothing of the drive
 
 
 @settings(max_examples=200)

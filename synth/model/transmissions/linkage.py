@@ -66,7 +66,11 @@ def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0) -> Closure:
 def transmission_cos(theta2, l1, a, b, c, psi, sigma, ops=NUMPY):
     """cos γ of the transmission angle γ at B, between the coupler (B→A) and the output link (B→O1), at θ2 [rad]
     (|cos γ| = 1 at a dead point; 0 is best). The linkage must close there."""
-    cl = closure(theta2, l1, a, b, c, psi, sigma, ops)
+    return closure_cos(closure(theta2, l1, a, b, c, psi, sigma, ops), l1, b, c)
+
+
+def closure_cos(cl: Closure, l1, b, c):
+    """cos γ at B of a solved loop (:func:`transmission_cos`)."""
     return ((cl.Ax - cl.Bx) * (l1 - cl.Bx) - (cl.Ay - cl.By) * cl.By) / (b * c)
 
 
@@ -183,22 +187,28 @@ class FourBar:
         return FourBar(self.a * s, self.b * s, self.c * s, self.psi, self.mode)
 
 
-def cascade(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9):
-    """The coefficients c = (1, c_2, …, c_n) of a cascade and each stage's closure discriminant sin²δ at the joint
-    angles θ (n numbers or arrays), stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols; from the tip down
-    (module docstring). disc_i > 0 where stage i closes; ``eps`` as in :func:`closure`."""
+def stage_closures(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9) -> list[Closure]:
+    """Each stage's loop closure at the joint angles θ (n numbers or arrays), stage i = 2..n at index i − 2, in the
+    frame of its ground phalanx i − 1; solved from the tip down, stage i at θ_i + the crank angle of stage i + 1
+    (module docstring). Stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols; ``eps`` as in :func:`closure`."""
     n = len(lengths)
-    R, disc, ahead = [None] * (n - 1), [None] * (n - 1), 0.0
+    out, ahead = [None] * (n - 1), 0.0
     for i in range(n, 1, -1):
         a, b, c, psi, sigma = stages[i - 2]
         cl = closure(theta[i - 1] + ahead, lengths[i - 2], a, b, c, psi, sigma, ops, eps)
-        R[i - 2], disc[i - 2] = transmission_ratio(cl, lengths[i - 2]), cl.disc
-        ahead = ops.atan2(cl.Ay, cl.Ax)
+        out[i - 2], ahead = cl, ops.atan2(cl.Ay, cl.Ax)
+    return out
+
+
+def cascade(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9):
+    """The coefficients c = (1, c_2, …, c_n) of a cascade and each stage's closure discriminant sin²δ at the joint
+    angles θ (:func:`stage_closures`). disc_i > 0 where stage i closes."""
+    cls = stage_closures(stages, lengths, theta, ops, eps)
     coef, prod = [1.0], 1.0
-    for r in R:
-        prod = -prod * r
+    for cl, l in zip(cls, lengths):
+        prod = -prod * transmission_ratio(cl, l)
         coef.append(prod)
-    return coef, disc
+    return coef, [cl.disc for cl in cls]
 
 
 @dataclass(frozen=True, init=False)
@@ -256,6 +266,17 @@ class Linkage:
             out[i - 2] = st
             ahead = st.crank_angle
         return out
+
+    def transmission_angles(self, finger, theta) -> np.ndarray:
+        """γ of each stage at joint angles θ (..., n) [rad]: (n − 1, ...), the angle at B between the coupler and the
+        output link (:func:`closure_cos`); NaN where the stage does not close."""
+        theta = np.asarray(theta, float)
+        cls = stage_closures(self.params(), finger.lengths, list(np.moveaxis(theta, -1, 0)), NUMPY, 0.0)
+        out = []
+        for cl, s, l in zip(cls, self.stages, finger.lengths):
+            g = np.arccos(np.clip(closure_cos(cl, l, s.b, s.c), -1.0, 1.0))
+            out.append(np.where(np.asarray(cl.disc) > 1e-14, g, np.nan))
+        return np.array(np.broadcast_arrays(*out))
 
     def closure_margin(self, finger, theta) -> np.ndarray:
         """sin²δ of each stage at joint angles θ (m, n) [rad]: (n − 1, m); > 0 where the stage closes."""

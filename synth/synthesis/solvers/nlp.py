@@ -129,6 +129,7 @@ class NLPProblem:
         self.lbx = np.r_[np.zeros(n), np.full(self.n_tail, -np.inf)]
         self.ubx = np.r_[np.ones(n), np.full(self.n_tail, np.inf)]
         self.g_fun = ca.Function("g", [z, self.nlp["p"]], [self.nlp["g"]])
+        self.f_fun = ca.Function("f", [z, self.nlp["p"]], [self.nlp["f"]])
         self.g_jac = ca.Function("g_jac", [z, self.nlp["p"]], [ca.jacobian(self.nlp["g"], z)])  # for other solvers
 
     def starts(self, k: int, seed: int = 0, pool: int = 200) -> list[np.ndarray]:
@@ -215,13 +216,17 @@ class IpoptSolver:
         iters = 0
         for x0 in x0s:
             z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(pb.n_tail)]
-            sol = solver(x0=z0, p=np.r_[data, x0, pb.param_values], lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg,
-                         **kw)
+            p = np.r_[data, x0, pb.param_values]
+            sol = solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg, **kw)
             st = ipopt_stats(solver)
             iters += st.get("iter_count", 0)
-            gv = np.array(sol["g"]).ravel()
+            # g and f afresh at the point returned: after an error (Invalid_Number_Detected) IPOPT hands back zeros
+            zr = np.array(sol["x"]).ravel()
+            gv = np.array(pb.g_fun(zr, p)).ravel()
             viol = float(np.max(np.r_[0.0, pb.lbg - gv, gv - pb.ubg]))
-            f = float(sol["f"])
+            f = float(pb.f_fun(zr, p))
+            if not (np.isfinite(viol) and np.isfinite(f)):  # NaN compares False: never count it as feasible
+                viol = np.inf
             key = (viol > 1e-7, f if viol <= 1e-7 else viol)
             if best is None or key < best[0]:
                 z = np.array(sol["x"]).ravel()
