@@ -27,7 +27,7 @@ from ..analysis.isotropy import Box
 from ..exports.drawing import drawn_pose, write
 from ..exports.mjcf import mjcf_string
 from ..exports.report import analysis_checks, design_checks, key_numbers
-from ..exports.sketch import ChainSketch, Sketch, sketch_of
+from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
 from ..files.finger_file import FingerFile, finger_from, finger_toml
 from ..files.output import atomic, out_file, write_text
@@ -222,16 +222,16 @@ def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray
     return th, F[:, 0].copy(), F[:, 1].copy()
 
 
-def sketch(finger, contact: int | None = 0) -> Sketch | ChainSketch:
-    """Where each part of the finger is [mm] at one of its contact situations (with the cylinder it wraps and the
-    palm): for 2 phalanges the geometry ``synth analyze --plot`` draws (a Sketch), for n a ChainSketch; ``.svg()``
-    gives it as SVG. None: every joint at 0, no forces."""
+def sketch(finger, contact: int | None = 0) -> Sketch:
+    """Where each part of a finger of any n is [mm] at one of its contact situations (with the cylinder it wraps and
+    the palm), for 2 phalanges the geometry ``synth analyze --plot`` draws; ``.svg()`` gives it as SVG. None: every
+    joint at 0, no forces."""
     f = _finger(finger)
     if contact is None or not f.contacts:
-        return sketch_of(f.design, None, 0.0, None, f.palm)
+        return finger_sketch(f.design, None, None, None, f.palm)
     c = _contact(f, contact)
     obj = f.object_at(c)
-    return sketch_of(f.design, c, obj[1] if obj else 0.0, obj[0] if obj else None, f.palm)
+    return finger_sketch(f.design, c, obj[1] if obj else None, obj[0] if obj else None, f.palm)
 
 
 def _contact(f: FingerFile, i) -> Contact:

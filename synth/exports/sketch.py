@@ -1,10 +1,10 @@
 """The finger as a sketch: where each part is, in mm in the base frame, at one contact situation.
 
-One home for the drawing's geometry: :func:`synth.plots.figures.draw_finger` (``synth analyze --plot``, the PDF
-report) draws a :class:`Sketch` with matplotlib, and :meth:`Sketch.svg` writes the same sketch as plain SVG
-for the studio (``synth serve``), fast enough to redraw as a slider moves. A finger of n ≥ 3 phalanges is a
-:class:`ChainSketch` (:func:`chain_sketch`), its forces coloured as the n-phalanx figures colour them;
-:func:`sketch_of` chooses by n.
+One type, :class:`Sketch`, and one builder, :func:`finger_sketch`, for a finger of any n ≥ 2 phalanges:
+:func:`synth.plots.figures.draw_finger` (``synth analyze --plot``, the PDF report) draws a 2-phalanx sketch with
+matplotlib, and :meth:`Sketch.svg` writes any as plain SVG for the studio (``synth serve``), fast enough to redraw as
+a slider moves. The forces are drawn as each n's figures draw them (:func:`finger_sketch`), in one colour rule
+(:func:`force_colour`).
 """
 from __future__ import annotations
 
@@ -14,197 +14,52 @@ from html import escape
 
 import numpy as np
 
-from ..analysis.interference import link_points
 from ..model.transmissions.linkage import closure
 
 MM = 1e3
-ARROW_SHARE = 0.4  # the larger contact force is drawn 0.4 l1 long
+ARROW_SHARE = 0.4  # 2 phalanges: the larger force is drawn 0.4 l1 long (the paper's figures, draw_finger)
+FINGER_ARROW_SHARE = 0.22  # n ≥ 3: the largest 0.22 of the finger's length (the n-phalanx figures)
+RED, BLUE = "#d62728", "#1f77b4"  # matplotlib's tab:red and tab:blue
+STAGE_COLOURS = ("#9467bd", "#5b3a8c")  # successive four-bar stages, alternating
+
+
+def force_colour(force: float, on: str) -> str:
+    """The colour of a contact force f [N] (> 0 pushes) drawn as acting ``on`` the "object" (2 phalanges, the
+    paper's figures: red where f ≥ 0, blue where it pulls) or on the "phalanx" (n ≥ 3: blue where f > 0, red where it
+    would pull); every drawing of a force takes its colour from here."""
+    return RED if (force >= 0 if on == "object" else not force > 0) else BLUE
 
 
 @dataclass(frozen=True)
 class Arrow:
-    """A contact force drawn to scale: from its contact point along the phalanx normal, ``force`` [N]
-    (> 0 pushes on the object); ``label_at`` is where its name goes, off the phalanx."""
+    """A contact force f_i drawn to scale along phalanx i's normal, from ``start`` to ``end``: ``on`` "object", the
+    phalanx's force on the object, from the contact; ``on`` "phalanx", the object's force on the phalanx, its head at
+    the contact. ``label_at`` is where its name goes, off the phalanx."""
 
-    name: str  #: "f1" or "f2"
+    name: str  #: "f1" .. "fn"
     start: tuple[float, float]  #: [mm]
     end: tuple[float, float]  #: [mm]
-    force: float  #: [N]
+    force: float  #: f_i [N], > 0 pushes
     label_at: tuple[float, float]  #: [mm]
+    on: str  #: "object" or "phalanx"
+
+    @property
+    def contact(self) -> tuple[float, float]:
+        """The contact point [mm]."""
+        return self.start if self.on == "object" else self.end
+
+    @property
+    def colour(self) -> str:
+        """:func:`force_colour` of this arrow."""
+        return force_colour(self.force, self.on)
 
 
 @dataclass(frozen=True)
 class Sketch:
-    """Every part of the finger in the base frame [mm] (origin O, x along the proximal phalanx at θ1 = 0)."""
-
-    theta1: float  #: rotation of the whole finger [rad]
-    theta2: float  #: distal joint angle [rad]
-    O: tuple[float, float]
-    O1: tuple[float, float]  #: the distal joint
-    tip: tuple[float, float]
-    kind: str  #: "tendon" or "linkage"
-    pulleys: tuple[tuple[tuple[float, float], float], ...]  #: (center, pitch radius) at O and O1 (tendon)
-    tendon: tuple[tuple[float, float], ...]  #: the tendon's path (tendon)
-    linkage: tuple[tuple[float, float], ...]  #: O, A, B, O1 (linkage)
-    limits: tuple[float, float, float] | None  #: (radius [mm], θ2_min, θ2_max [rad]) drawn at O1
-    obj: tuple[tuple[float, float], float] | None  #: a cylinder's center and radius [mm]
-    palm: float | None  #: palm line y [mm]
-    forces: tuple[Arrow, ...]
-    scale: float | None  #: arrows [mm per N]
-    contact: tuple[float, float, float] | None  #: (k1, k2 [m], θ2 [rad])
-    bounds: tuple[float, float, float, float]  #: (x_min, y_min, x_max, y_max) of everything, padded [mm]
-
-    def svg(self, width: int = 560) -> str:
-        """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id``, e.g.
-        ``proximal_phalanx``, ``pulley_distal``, ``tendon``, ``linkage``, ``force_f1``, ``object``, ``palm``."""
-        x0, y0, x1, y1 = self.bounds
-        w, h = x1 - x0, y1 - y0
-        lw = 0.006 * max(w, h)
-        flip = f'transform="matrix(1 0 0 -1 0 {y0 + y1:.6g})"'  # y up
-        pt = lambda p: f"{p[0]:.4f},{p[1]:.4f}"  # noqa: E731
-        out = [f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0:.4f} {y0:.4f} {w:.4f} {h:.4f}" width="{width}" '
-               f'height="{width * h / w:.0f}" data-testid="finger-drawing" role="img" font-family="sans-serif" '
-               f'aria-label="the finger at theta2 = {math.degrees(self.theta2):.4g} deg">',
-               '<defs><marker id="head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="3" markerHeight="3" '
-               'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="context-stroke"/></marker></defs>',
-               f'<g {flip}>']
-        if self.palm is not None:
-            out.append(f'<rect x="{x0:.4f}" y="{y0:.4f}" width="{w:.4f}" height="{max(self.palm - y0, 0):.4f}" '
-                       f'fill="#e4e4e4"/><line id="palm" x1="{x0:.4f}" y1="{self.palm:.4f}" x2="{x1:.4f}" '
-                       f'y2="{self.palm:.4f}" stroke="#222" stroke-width="{2 * lw:.4f}"/>')
-        if self.obj is not None:
-            (cx, cy), r = self.obj
-            out.append(f'<circle id="object" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" fill="#f2dca0" stroke="#b08a2e" '
-                       f'stroke-width="{lw:.4f}"/>')
-        for ((cx, cy), r), gid in zip(self.pulleys, ("pulley_proximal", "pulley_distal")):
-            out.append(f'<circle id="{gid}" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" fill="none" stroke="#808000" '
-                       f'stroke-dasharray="{3 * lw:.4f}" stroke-width="{lw:.4f}"/>')
-        if self.tendon:
-            out.append(f'<polyline id="tendon" points="{" ".join(map(pt, self.tendon))}" fill="none" stroke="#808000" '
-                       f'stroke-width="{1.3 * lw:.4f}"/>')
-        if self.linkage:
-            out.append(f'<polyline id="linkage" points="{" ".join(map(pt, self.linkage))}" fill="none" '
-                       f'stroke="#9467bd" stroke-width="{1.5 * lw:.4f}"/>')
-        for a, b, gid, col in ((self.O, self.O1, "proximal_phalanx", "#555"), (self.O1, self.tip, "distal_phalanx", "#999")):
-            out.append(f'<line id="{gid}" x1="{a[0]:.4f}" y1="{a[1]:.4f}" x2="{b[0]:.4f}" y2="{b[1]:.4f}" stroke="{col}" '
-                       f'stroke-width="{7 * lw:.4f}" stroke-linecap="round"/>')
-        for p in (self.O, self.O1):
-            out.append(f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{2.5 * lw:.4f}" fill="#000"/>')
-        if self.limits is not None:
-            rr, lo, hi = self.limits
-            a, b = self.theta1 + lo, self.theta1 + hi
-            p, q = (self.O1[0] + rr * math.cos(a), self.O1[1] + rr * math.sin(a)), \
-                (self.O1[0] + rr * math.cos(b), self.O1[1] + rr * math.sin(b))
-            large = 1 if hi - lo > math.pi else 0
-            out.append(f'<path id="joint_limits" d="M{pt(p)} A{rr:.4f},{rr:.4f} 0 {large} 1 {pt(q)}" fill="none" '
-                       f'stroke="#17becf" stroke-dasharray="{4 * lw:.4f} {1.5 * lw:.4f}" stroke-width="{lw:.4f}"/>')
-        for f in self.forces:
-            col = "#d62728" if f.force >= 0 else "#1f77b4"
-            out.append(f'<line id="force_{f.name}" x1="{f.start[0]:.4f}" y1="{f.start[1]:.4f}" x2="{f.end[0]:.4f}" '
-                       f'y2="{f.end[1]:.4f}" stroke="{col}" stroke-width="{2 * lw:.4f}" marker-end="url(#head)"/>')
-            out.append(f'<circle cx="{f.start[0]:.4f}" cy="{f.start[1]:.4f}" r="{1.8 * lw:.4f}" fill="#000"/>')
-        out.append("</g>")
-        fs = 0.045 * max(w, h)
-        for f in self.forces:  # text outside the flipped group, so that it reads upright
-            col = "#d62728" if f.force >= 0 else "#1f77b4"
-            out.append(f'<text x="{f.label_at[0]:.4f}" y="{y0 + y1 - f.label_at[1]:.4f}" font-size="{fs:.4f}" '
-                       f'fill="{col}" text-anchor="middle" dominant-baseline="middle">{escape(f.name)}</text>')
-        if self.scale is not None:
-            vals = ", ".join(f"{f.name} = {f.force:.4g} N" for f in self.forces)
-            out.append(f'<text x="{x0 + 0.02 * w:.4f}" y="{y0 + 0.06 * h:.4f}" font-size="{0.8 * fs:.4f}" fill="#444">'
-                       f'{vals}; arrows {self.scale:.3g} mm/N</text>')
-        out.append("</svg>")
-        return "".join(out)
-
-
-def _tuple(p) -> tuple[float, float]:
-    return (float(p[0]), float(p[1]))
-
-
-def finger_sketch(design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None) -> Sketch:
-    """The finger at one contact situation (an object with k1, k2 [m], theta2 [rad]; θ2 = 0 without one),
-    rotated by θ1 [rad], with a cylinder ``obj`` (x, y, diameter [m]) and the palm line y = ``palm`` [m]."""
-    l1, l2 = design.l1 * MM, design.l2 * MM
-    th2 = contact.theta2 if contact is not None else 0.0
-    e1 = np.array([math.cos(theta1), math.sin(theta1)])
-    e2 = np.array([math.cos(theta1 + th2), math.sin(theta1 + th2)])
-    links = {k: (MM * np.array(p, float), MM * np.array(q, float) if not k.startswith("pulley") else q)
-             for k, (p, q) in link_points(design, theta1, th2).items()}  # where each link is, in mm
-    O, O1 = links["proximal"]
-    tip = links["distal"][1]
-    pts = [O, O1, tip]
-    t = design.transmission
-    pulleys, tendon, linkage = (), (), ()
-    if t.kind == "tendon":
-        r1, r2 = t.r1 * MM, t.r2 * MM
-        pulleys = ((_tuple(O), r1), (_tuple(O1), r2))
-        # the tendon: the common tangent on the flexion side, from the actuator round both pulleys
-        n1 = np.array([-e1[1], e1[0]])
-        cphi = np.clip((r1 - r2) / l1, -1, 1)
-        m = cphi * e1 + math.sqrt(1 - cphi * cphi) * n1
-        ang_m = math.atan2(m[1], m[0])
-        arc1 = np.linspace(theta1 + math.pi, ang_m, 30)  # round the back of pulley 1
-        arc2 = np.linspace(ang_m, theta1 + th2 + math.pi / 2, 30)  # to the anchor on pulley 2
-        path = np.vstack([O - r1 * e1 - 0.25 * l1 * n1, O + r1 * np.c_[np.cos(arc1), np.sin(arc1)],
-                          O1 + r2 * np.c_[np.cos(arc2), np.sin(arc2)]])
-        tendon = tuple(_tuple(p) for p in path)
-        pts += list(path) + [O + r1 * np.array(v) for v in ((1, 1), (-1, -1))] + \
-            [O1 + r2 * np.array(v) for v in ((1, 1), (-1, -1))]
-    else:
-        A, B = links["coupler"]
-        linkage = tuple(_tuple(p) for p in (O, A, B, O1))
-        pts += [A, B]
-    limits = None
-    if design.finger.limited:
-        lo, hi = design.finger.theta2_min, design.finger.theta2_max
-        limits = (0.35 * l2, lo, hi)
-        pts += [O1 + 0.35 * l2 * np.array([math.cos(theta1 + a), math.sin(theta1 + a)])
-                for a in np.r_[lo, hi, np.linspace(lo, hi, 9)]]
-    cyl = None
-    if obj is not None:
-        c, r = np.array([obj.x, obj.y]) * MM, obj.diameter / 2 * MM
-        cyl = (_tuple(c), float(r))
-        pts += [c - r, c + r]
-    arrows, scale = (), None
-    if contact is not None:
-        arrows, scale, more = _arrows(design, contact, e1, e2, O1, l1)
-        pts += more
-    P = np.array(pts)
-    lo_, hi_ = P.min(axis=0), P.max(axis=0)
-    if palm is not None:
-        lo_[1], hi_[1] = min(lo_[1], palm * MM), max(hi_[1], palm * MM)
-    pad = 0.1 * max(hi_ - lo_)
-    return Sketch(theta1, th2, _tuple(O), _tuple(O1), _tuple(tip), t.kind, pulleys, tendon, linkage, limits, cyl,
-                  None if palm is None else palm * MM, arrows, scale,
-                  None if contact is None else (contact.k1, contact.k2, contact.theta2),
-                  (float(lo_[0] - pad), float(lo_[1] - pad), float(hi_[0] + pad), float(hi_[1] + pad)))
-
-
-def _arrows(design, contact, e1, e2, O1, l1):
-    """The contact forces of eq. (2) as arrows, the scale [mm/N] and the points they reach."""
-    f1, f2 = (float(f) for f in design.forces(contact.k1, contact.k2, contact.theta2))
-    scale = ARROW_SHARE * l1 / max(abs(f1), abs(f2), 1e-12)
-    n1, n2 = np.array([-e1[1], e1[0]]), np.array([-e2[1], e2[0]])
-    arrows, pts = [], []
-    for P, e, n, f, name in ((contact.k1 * MM * e1, e1, n1, f1, "f1"), (O1 + contact.k2 * MM * e2, e2, n2, f2, "f2")):
-        end = P + scale * f * n
-        at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * l1), f) * n + 0.07 * l1 * e
-        arrows.append(Arrow(name, _tuple(P), _tuple(end), f, _tuple(at)))
-        pts += [end, at]
-    return tuple(arrows), scale, pts
-
-
-# -- n phalanges ------------------------------------------------------------------------------------
-CHAIN_ARROW_SHARE = 0.22  # the largest force is drawn 0.22 of the finger's length long (as the n-phalanx figures)
-PUSHES, PULLS = "#1f77b4", "#d62728"  # as synth.plots.figures.draw_phalanges: blue pushes, red would pull
-STAGE_COLOURS = ("#9467bd", "#5b3a8c")  # successive four-bar stages, alternating
-
-
-@dataclass(frozen=True)
-class ChainSketch:
-    """A finger of n ≥ 3 phalanges at one contact situation, every part in the base frame [mm] (origin O at joint 1,
+    """A finger of n ≥ 2 phalanges at one contact situation, every part in the base frame [mm] (origin O at joint 1,
     x along phalanx 1 at θ1 = 0). Parts are numbered as the paper numbers them: phalanx i and force f_i from 1 at
-    the palm, joint i at the proximal end of phalanx i, the four-bar stage j driving joint j (2..n)."""
+    the palm, joint i at the proximal end of phalanx i, the four-bar stage j driving joint j (2..n); ``O``, ``O1``,
+    ``tip``, ``theta1``, ``theta2`` are the paper's names of a 2-phalanx finger's."""
 
     theta: tuple[float, ...]  #: joint angles θ1..θn [rad], θ1 the angle of phalanx 1 in the base frame
     joints: tuple[tuple[float, float], ...]  #: joints 1..n, then the tip: n + 1 points
@@ -215,9 +70,9 @@ class ChainSketch:
     limits: tuple[tuple[int, float, float, float], ...]  #: (joint j, radius [mm], lo, hi [rad] from phalanx j − 1)
     obj: tuple[tuple[float, float], float] | None  #: a cylinder's centre and radius [mm]
     palm: float | None  #: palm line y [mm]
-    forces: tuple[Arrow, ...]  #: f1..fn, each the object's force on its phalanx, head at the contact
+    forces: tuple[Arrow, ...]  #: f1..fn
     scale: float | None  #: arrows [mm per N]
-    contact: tuple[tuple[float, ...], tuple[float, ...]] | None  #: (k [m], θ [rad]) of the situation drawn
+    contact: tuple[tuple[float, ...], tuple[float, ...]] | None  #: (k [m], θ [rad]) of the contact situation
     bounds: tuple[float, float, float, float]  #: (x_min, y_min, x_max, y_max) of everything, padded [mm]
 
     @property
@@ -225,19 +80,46 @@ class ChainSketch:
         """Number of phalanges."""
         return len(self.joints) - 1
 
+    @property
+    def theta1(self) -> float:
+        """θ1 [rad]: phalanx 1 in the base frame, the rotation of the whole finger."""
+        return self.theta[0]
+
+    @property
+    def theta2(self) -> float:
+        """θ2 [rad]: joint 2."""
+        return self.theta[1]
+
+    @property
+    def O(self) -> tuple[float, float]:
+        """Joint 1, the origin [mm]."""
+        return self.joints[0]
+
+    @property
+    def O1(self) -> tuple[float, float]:
+        """Joint 2 [mm] (the distal joint of 2 phalanges)."""
+        return self.joints[1]
+
+    @property
+    def tip(self) -> tuple[float, float]:
+        """The tip of phalanx n [mm]."""
+        return self.joints[-1]
+
     def svg(self, width: int = 560) -> str:
-        """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id``: ``phalanx_1`` ..
-        ``phalanx_n``, ``pulley_1`` .., ``tendon``, ``stage_2`` .. ``stage_n``, ``joint_limits_2`` .., ``force_f1``
-        .., ``object``, ``palm``."""
+        """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id`` (:func:`part_id`):
+        ``phalanx_1`` .., ``pulley_1`` .., ``tendon``, ``stage_2`` .., ``joint_limits_2`` .., ``force_f1`` ..,
+        ``object``, ``palm``; for 2 phalanges ``proximal_phalanx``, ``pulley_distal``, ``linkage``, ``joint_limits``."""
+        pair = self.n == 2  # drawn as the 2-phalanx studio always drew it (its tests and screenshots)
         x0, y0, x1, y1 = self.bounds
         w, h = x1 - x0, y1 - y0
         lw = 0.006 * max(w, h)
         flip = f'transform="matrix(1 0 0 -1 0 {y0 + y1:.6g})"'  # y up
         pt = lambda p: f"{p[0]:.4f},{p[1]:.4f}"  # noqa: E731
-        shown = ", ".join(f"{math.degrees(t):.4g}" for t in self.theta[1:])
+        label = f"finger at theta2 = {math.degrees(self.theta2):.4g}" if pair else \
+            f"{self.n}-phalanx finger at joint angles {', '.join(f'{math.degrees(t):.4g}' for t in self.theta[1:])}"
         out = [f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0:.4f} {y0:.4f} {w:.4f} {h:.4f}" width="{width}" '
                f'height="{width * h / w:.0f}" data-testid="finger-drawing" role="img" font-family="sans-serif" '
-               f'aria-label="the {self.n}-phalanx finger at joint angles {shown} deg">',
+               f'aria-label="the {label} deg">',
                '<defs><marker id="head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="3" markerHeight="3" '
                'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="context-stroke"/></marker></defs>',
                f'<g {flip}>']
@@ -250,71 +132,108 @@ class ChainSketch:
             out.append(f'<circle id="object" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" fill="#f2dca0" stroke="#b08a2e" '
                        f'stroke-width="{lw:.4f}"/>')
         for j, ((cx, cy), r) in enumerate(self.pulleys, start=1):
-            out.append(f'<circle id="pulley_{j}" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" fill="none" stroke="#808000" '
-                       f'stroke-dasharray="{3 * lw:.4f}" stroke-width="{lw:.4f}"/>')
+            out.append(f'<circle id="{part_id("pulley", j, self.n)}" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" '
+                       f'fill="none" stroke="#808000" stroke-dasharray="{3 * lw:.4f}" stroke-width="{lw:.4f}"/>')
         if self.tendon:
             out.append(f'<polyline id="tendon" points="{" ".join(map(pt, self.tendon))}" fill="none" stroke="#808000" '
                        f'stroke-width="{1.3 * lw:.4f}"/>')
         for j, pts in enumerate(self.stages, start=2):
             if pts:
-                out.append(f'<polyline id="stage_{j}" points="{" ".join(map(pt, pts))}" fill="none" '
-                           f'stroke="{STAGE_COLOURS[j % 2]}" stroke-width="{1.5 * lw:.4f}"/>')
-                out += [f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{1.4 * lw:.4f}" fill="{STAGE_COLOURS[j % 2]}"/>'
-                        for p in pts[1:3]]
-        for i in range(self.n):
-            a, b = self.joints[i], self.joints[i + 1]
-            grey = round(0x55 + (0x99 - 0x55) * i / (self.n - 1))
-            out.append(f'<line id="phalanx_{i + 1}" x1="{a[0]:.4f}" y1="{a[1]:.4f}" x2="{b[0]:.4f}" y2="{b[1]:.4f}" '
-                       f'stroke="#{grey:02x}{grey:02x}{grey:02x}" stroke-width="{7 * lw:.4f}" stroke-linecap="round"/>')
+                out.append(f'<polyline id="{part_id("stage", j, self.n)}" points="{" ".join(map(pt, pts))}" '
+                           f'fill="none" stroke="{STAGE_COLOURS[j % 2]}" stroke-width="{1.5 * lw:.4f}"/>')
+                out += [] if pair else [f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{1.4 * lw:.4f}" '
+                                        f'fill="{STAGE_COLOURS[j % 2]}"/>' for p in pts[1:3]]
+        for i in range(1, self.n + 1):
+            a, b = self.joints[i - 1], self.joints[i]
+            out.append(f'<line id="{part_id("phalanx", i, self.n)}" x1="{a[0]:.4f}" y1="{a[1]:.4f}" x2="{b[0]:.4f}" '
+                       f'y2="{b[1]:.4f}" stroke="{_grey(i, self.n)}" stroke-width="{7 * lw:.4f}" '
+                       f'stroke-linecap="round"/>')
         for p in self.joints[:-1]:
             out.append(f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{2.5 * lw:.4f}" fill="#000"/>')
         for j, rr, lo, hi in self.limits:
             c, base = self.joints[j - 1], sum(self.theta[:j - 1])
             p = (c[0] + rr * math.cos(base + lo), c[1] + rr * math.sin(base + lo))
             q = (c[0] + rr * math.cos(base + hi), c[1] + rr * math.sin(base + hi))
-            out.append(f'<path id="joint_limits_{j}" d="M{pt(p)} A{rr:.4f},{rr:.4f} 0 {1 if hi - lo > math.pi else 0} 1 '
-                       f'{pt(q)}" fill="none" stroke="#17becf" stroke-dasharray="{4 * lw:.4f} {1.5 * lw:.4f}" '
-                       f'stroke-width="{lw:.4f}"/>')
+            out.append(f'<path id="{part_id("joint_limits", j, self.n)}" d="M{pt(p)} A{rr:.4f},{rr:.4f} 0 '
+                       f'{1 if hi - lo > math.pi else 0} 1 {pt(q)}" fill="none" stroke="#17becf" '
+                       f'stroke-dasharray="{4 * lw:.4f} {1.5 * lw:.4f}" stroke-width="{lw:.4f}"/>')
         for f in self.forces:
-            col = PUSHES if f.force > 0 else PULLS
             out.append(f'<line id="force_{f.name}" x1="{f.start[0]:.4f}" y1="{f.start[1]:.4f}" x2="{f.end[0]:.4f}" '
-                       f'y2="{f.end[1]:.4f}" stroke="{col}" stroke-width="{2 * lw:.4f}" marker-end="url(#head)"/>')
-            out.append(f'<circle cx="{f.end[0]:.4f}" cy="{f.end[1]:.4f}" r="{1.8 * lw:.4f}" fill="#000"/>')
+                       f'y2="{f.end[1]:.4f}" stroke="{f.colour}" stroke-width="{2 * lw:.4f}" marker-end="url(#head)"/>')
+            out.append(f'<circle cx="{f.contact[0]:.4f}" cy="{f.contact[1]:.4f}" r="{1.8 * lw:.4f}" fill="#000"/>')
         out.append("</g>")
         fs = 0.045 * max(w, h)
+        halo = "" if pair else f' stroke="#fff" stroke-width="{0.2 * fs:.4f}" stroke-linejoin="round" paint-order="stroke"'
         for f in self.forces:  # text outside the flipped group, so that it reads upright
             out.append(f'<text x="{f.label_at[0]:.4f}" y="{y0 + y1 - f.label_at[1]:.4f}" font-size="{fs:.4f}" '
-                       f'fill="{PUSHES if f.force > 0 else PULLS}" text-anchor="middle" dominant-baseline="middle" '
-                       f'stroke="#fff" stroke-width="{0.2 * fs:.4f}" stroke-linejoin="round" paint-order="stroke">'
-                       f'{escape(f.name)}</text>')
+                       f'fill="{f.colour}" text-anchor="middle" dominant-baseline="middle"{halo}>{escape(f.name)}</text>')
         if self.scale is not None:
-            lines = [", ".join(f"{f.name} = {f.force:.4g} N" for f in self.forces), f"arrows {self.scale:.3g} mm/N"]
-            small = min(0.8 * fs, 0.96 * w / (0.56 * max(len(s) for s in lines)))  # each line within the width
-            for k, s in enumerate(lines):
-                out.append(f'<text x="{x0 + 0.02 * w:.4f}" y="{y0 + 0.02 * h + (k + 1) * 1.25 * small:.4f}" '
-                           f'font-size="{small:.4f}" fill="#444">{escape(s)}</text>')
+            vals = ", ".join(f"{f.name} = {f.force:.4g} N" for f in self.forces)
+            if pair:  # one line
+                lines, small = [f"{vals}; arrows {self.scale:.3g} mm/N"], 0.8 * fs
+                ys = [y0 + 0.06 * h]
+            else:  # two, each within the width
+                lines = [vals, f"arrows {self.scale:.3g} mm/N"]
+                small = min(0.8 * fs, 0.96 * w / (0.56 * max(len(s) for s in lines)))
+                ys = [y0 + 0.02 * h + (k + 1) * 1.25 * small for k in range(2)]
+            for s, y in zip(lines, ys):
+                out.append(f'<text x="{x0 + 0.02 * w:.4f}" y="{y:.4f}" font-size="{small:.4f}" fill="#444">'
+                           f'{escape(s)}</text>')
         out.append("</svg>")
         return "".join(out)
 
 
+def part_id(part: str, i: int, n: int) -> str:
+    """The SVG id of part i (1-based) of an n-phalanx finger: ``phalanx``, ``pulley``, ``stage`` or ``joint_limits``
+    and its number, e.g. ``phalanx_3``; a 2-phalanx finger's parts keep their names, e.g. ``proximal_phalanx``,
+    ``pulley_distal``, ``linkage``, ``joint_limits``."""
+    if n != 2:
+        return f"{part}_{i}"
+    name = ("proximal", "distal")[i - 1]
+    return {"phalanx": f"{name}_phalanx", "pulley": f"pulley_{name}", "stage": "linkage"}.get(part, part)
+
+
+def _grey(i: int, n: int) -> str:
+    """Phalanx i's colour: from #555 at the palm to #999 at the tip."""
+    if n == 2:
+        return ("#555", "#999")[i - 1]
+    g = round(0x55 + (0x99 - 0x55) * (i - 1) / (n - 1))
+    return f"#{g:02x}{g:02x}{g:02x}"
+
+
+def _tuple(p) -> tuple[float, float]:
+    return (float(p[0]), float(p[1]))
+
+
+def _turned(x, y, a):
+    """(x, y) turned by a [rad]."""
+    c, s = np.cos(a), np.sin(a)
+    return c * x - s * y, s * x + c * y
+
+
 def _wrapped(a: float, to: float) -> float:
-    """The angle equal to ``to`` modulo 2π within π of ``a`` [rad]."""
-    return a + (to - a + math.pi) % (2 * math.pi) - math.pi
+    """The angle equal to ``to`` modulo 2π within π of ``a`` [rad]: ``to`` itself if it is."""
+    return to if abs(to - a) <= math.pi else a + (to - a + math.pi) % (2 * math.pi) - math.pi
 
 
-def chain_sketch(design, contact=None, obj=None, palm: float | None = None) -> ChainSketch:
-    """An n-phalanx finger at one contact situation (a :class:`synth.model.finger.Contact` of n, θ1 first; every
-    joint at 0 without one), with the cylinder ``obj`` it wraps (x, y, diameter [m]) and the palm line y = ``palm``
-    [m]: the phalanges, the pulleys and the tendon, or each stage's crank, coupler and output link (the loop closure
-    of :mod:`synth.model.transmissions.linkage`), the joint limits, and every force f_i to scale along phalanx i's
-    normal."""
+def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, palm: float | None = None) -> Sketch:
+    """A finger of n ≥ 2 phalanges at one contact situation (a :class:`synth.model.finger.Contact`; every joint at
+    0 without one), phalanx 1 at θ1 = ``theta1`` [rad] in the base frame (None: the contact's own θ1), with the
+    cylinder ``obj`` it wraps (x, y, diameter [m]) and the palm line y = ``palm`` [m]: the phalanges, the pulleys and
+    the tendon, or each stage's crank, coupler and output link (the loop closure of
+    :mod:`synth.model.transmissions.linkage`), the joint limits, and every force f_i to scale along phalanx i's
+    normal, drawn as each n's figures draw it (:class:`Arrow`)."""
     n = design.n
-    L = np.asarray(design.finger.lengths, float) * MM
-    theta = np.asarray(contact.theta if contact is not None else (0.0,) * n, float)
+    lengths = np.asarray(design.finger.lengths, float)  # [m]
+    L = lengths * MM
+    own = contact.theta if contact is not None else (0.0,) * n
+    theta = np.array([own[0] if theta1 is None else theta1, *own[1:]], float)
     phi = np.cumsum(theta)
     e = np.column_stack([np.cos(phi), np.sin(phi)])  # along each phalanx
     nrm = np.column_stack([-e[:, 1], e[:, 0]])  # its normal, towards the object
-    J = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * e, axis=0)])  # joints 1..n and the tip [mm]
+    psi = np.concatenate([[0.0], np.cumsum(theta[1:])])  # each phalanx's angle to phalanx 1
+    local = np.cumsum(lengths[:, None] * np.column_stack([np.cos(psi), np.sin(psi)]), axis=0)  # in its frame [m]
+    J = np.vstack([[0.0, 0.0], MM * np.column_stack(_turned(local[:, 0], local[:, 1], theta[0]))])  # joints, tip [mm]
     pts = list(J)
     t = design.transmission
     pulleys, tendon, stages = (), (), ()
@@ -322,7 +241,7 @@ def chain_sketch(design, contact=None, obj=None, palm: float | None = None) -> C
         r = np.asarray(t.radii, float) * MM
         pulleys = tuple((_tuple(J[i]), float(r[i])) for i in range(n))
         # along each phalanx the common tangent on the flexion side, from the actuator round every pulley
-        out = [J[0] - r[0] * e[0] - 0.25 * L[0] * nrm[0]]
+        path = [J[0] - r[0] * e[0] - 0.25 * L[0] * nrm[0]]
         a = phi[0] + math.pi
         for i in range(n):
             if i < n - 1:
@@ -332,10 +251,10 @@ def chain_sketch(design, contact=None, obj=None, palm: float | None = None) -> C
             else:
                 b = _wrapped(a, phi[i] + math.pi / 2)  # the anchor on the last pulley
             arc = np.linspace(a, b, 30)
-            out += list(J[i] + r[i] * np.column_stack([np.cos(arc), np.sin(arc)]))
+            path += list(J[i] + r[i] * np.column_stack([np.cos(arc), np.sin(arc)]))
             a = b
-        tendon = tuple(_tuple(p) for p in out)
-        pts += list(out) + [J[i] + r[i] * np.array(v) for i in range(n) for v in ((1, 1), (-1, -1))]
+        tendon = tuple(_tuple(p) for p in path)
+        pts += list(path) + [J[i] + r[i] * np.array(v) for i in range(n) for v in ((1, 1), (-1, -1))]
     else:
         states = t.states(design.finger, theta)
         drawn = []
@@ -345,9 +264,9 @@ def chain_sketch(design, contact=None, obj=None, palm: float | None = None) -> C
             if not states[j - 2].assembles:
                 drawn.append(())
                 continue
-            cl = closure(theta[j - 1] + ahead, L[j - 2] / MM, s.a, s.b, s.c, s.psi, s.sigma)
-            rot = np.array([[math.cos(phi[j - 2]), -math.sin(phi[j - 2])], [math.sin(phi[j - 2]), math.cos(phi[j - 2])]])
-            A, B = (J[j - 2] + MM * rot @ np.array([x, y], float) for x, y in ((cl.Ax, cl.Ay), (cl.Bx, cl.By)))
+            cl = closure(theta[j - 1] + ahead, lengths[j - 2], s.a, s.b, s.c, s.psi, s.sigma)
+            A, B = (J[j - 2] + MM * np.array(_turned(px, py, phi[j - 2]), float)
+                    for px, py in ((cl.Ax, cl.Ay), (cl.Bx, cl.By)))
             drawn.append(tuple(_tuple(p) for p in (J[j - 2], A, B, J[j - 1])))
             pts += [A, B]
         stages = tuple(drawn)
@@ -366,30 +285,36 @@ def chain_sketch(design, contact=None, obj=None, palm: float | None = None) -> C
         pts += [c - rho, c + rho]
     arrows, scale = (), None
     if contact is not None:
-        F = np.asarray(design.contact_forces(np.asarray(contact.k, float), theta), float)
-        scale = CHAIN_ARROW_SHARE * float(L.sum()) / max(float(np.abs(F).max()), 1e-12)
-        made = []
-        for i in range(n):
-            P = J[i] + contact.k[i] * MM * e[i]
-            tail = P + scale * F[i] * nrm[i]  # the object's force −f_i n on the phalanx, its head at P
-            at = tail + math.copysign(0.06 * L.sum(), F[i]) * nrm[i]
-            made.append(Arrow(f"f{i + 1}", _tuple(tail), _tuple(P), float(F[i]), _tuple(at)))
-            pts += [tail, at]
-        arrows = tuple(made)
+        arrows, scale, more = _arrows(design, contact, J, e, nrm, L)
+        pts += more
     P = np.array(pts)
     lo_, hi_ = P.min(axis=0), P.max(axis=0)
     if palm is not None:
         lo_[1], hi_[1] = min(lo_[1], palm * MM), max(hi_[1], palm * MM)
     pad = 0.1 * max(hi_ - lo_)
-    return ChainSketch(tuple(float(x) for x in theta), tuple(_tuple(p) for p in J), t.kind, pulleys, tendon, stages,
-                       tuple(limits), cyl, None if palm is None else palm * MM, arrows, scale,
-                       None if contact is None else (tuple(contact.k), tuple(contact.theta)),
-                       (float(lo_[0] - pad), float(lo_[1] - pad), float(hi_[0] + pad), float(hi_[1] + pad)))
+    return Sketch(tuple(float(x) for x in theta), tuple(_tuple(p) for p in J), t.kind, pulleys, tendon, stages,
+                  tuple(limits), cyl, None if palm is None else palm * MM, arrows, scale,
+                  None if contact is None else (tuple(contact.k), tuple(contact.theta)),
+                  (float(lo_[0] - pad), float(lo_[1] - pad), float(hi_[0] + pad), float(hi_[1] + pad)))
 
 
-def sketch_of(design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None) -> Sketch | ChainSketch:
-    """The studio's drawing of a finger of any n at one contact situation: :func:`finger_sketch` for 2 phalanges
-    (rotated by θ1 [rad]), :func:`chain_sketch` for more (θ1 is the contact's own)."""
-    if design.n == 2:
-        return finger_sketch(design, contact, theta1, obj, palm)
-    return chain_sketch(design, contact, obj, palm)
+def _arrows(design, contact, J, e, nrm, L):
+    """The contact forces f = J⁻ᵀ τ [N] at the contact as arrows to one scale, the scale [mm/N] and the points they
+    reach, as each n's figures draw them: for 2 phalanges the phalanx's force on the object, from the contact, the
+    larger ARROW_SHARE l1 long; for n ≥ 3 the object's force on the phalanx, its head at the contact, the largest
+    FINGER_ARROW_SHARE of the finger's length."""
+    F = np.asarray(design.contact_forces(np.asarray(contact.k, float), np.asarray(contact.theta, float)), float)
+    pair = design.n == 2
+    scale = (ARROW_SHARE * L[0] if pair else FINGER_ARROW_SHARE * float(L.sum())) / max(float(np.abs(F).max()), 1e-12)
+    arrows, pts = [], []
+    for i, f in enumerate(float(x) for x in F):
+        P = J[i] + contact.k[i] * MM * e[i]
+        far = P + scale * f * nrm[i]
+        if pair:
+            at = P + math.copysign(max(0.55 * scale * abs(f), 0.08 * L[0]), f) * nrm[i] + 0.07 * L[0] * e[i]
+            arrows.append(Arrow(f"f{i + 1}", _tuple(P), _tuple(far), f, _tuple(at), "object"))
+        else:
+            at = far + math.copysign(0.06 * L.sum(), f) * nrm[i]
+            arrows.append(Arrow(f"f{i + 1}", _tuple(far), _tuple(P), f, _tuple(at), "phalanx"))
+        pts += [far, at]
+    return tuple(arrows), float(scale), pts

@@ -83,11 +83,10 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
                             label="pulley pitch circles" if gid == "pulley_proximal" else None))
     if sk.tendon:
         ax.plot(*np.array(sk.tendon).T, "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
-    if sk.linkage:
-        ax.plot(*np.array(sk.linkage).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
+    for pts in sk.stages:
+        ax.plot(*np.array(pts).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
                 label="crank a, coupler b, output c", zorder=2)
-    if sk.limits is not None:
-        rr, lo, hi = sk.limits
+    for _, rr, lo, hi in sk.limits:
         ax.add_patch(Arc(sk.O1, 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
                          color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",
                          label=f"θ2 limits {math.degrees(lo):.4g}..{math.degrees(hi):.4g} deg"))
@@ -98,12 +97,12 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
         ax.add_patch(Circle(sk.obj[0], sk.obj[1], color="#f2dca0", ec="#b08a2e", lw=1.2, gid="object", zorder=1,
                             label=f"object ⌀{obj.diameter * MM:.4g} mm"))
     for f in sk.forces:
-        col = "tab:red" if f.force >= 0 else "tab:blue"
+        col = f.colour
         ax.annotate("", xy=f.end, xytext=f.start, arrowprops=dict(arrowstyle="-|>", color=col, lw=2),
                     zorder=5).set_gid(f"force_{f.name}")
         ax.plot([], [], ls="none", marker=r"$\rightarrow$", ms=12, color=col,
                 label=f"{f.name} = {f.force:.4g} N" + ("" if f.force >= 0 else " (pulls: < 0)"))
-        ax.plot(*f.start, "o", color="k", ms=3.5, zorder=5)
+        ax.plot(*f.contact, "o", color="k", ms=3.5, zorder=5)
         if label_forces:  # the name beside the arrow, off the phalanx; the value is in the legend
             ax.text(*f.label_at, f.name, fontsize=9, ha="center", va="center", color=col, zorder=6,
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
