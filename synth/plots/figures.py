@@ -23,7 +23,7 @@ from matplotlib.ticker import MaxNLocator
 from ..analysis.analysis import held_phalanges
 from ..analysis.ejection import theta2_samples
 from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE
-from ..exports.sketch import finger_sketch
+from ..exports.sketch import finger_sketch, force_colour
 from ..files.output import atomic
 from ..model.errors import InputError
 from ..model.finger import Contact, contact_point
@@ -662,7 +662,7 @@ def draw_phalanges(ax, d, c, scale: float, j: int) -> None:
         P = O[i] + k * u[i]
         nrm = np.array([-u[i][1], u[i][0]])
         start = P + nrm * scale * abs(f)
-        col = "tab:blue" if f > 0 else "tab:red"
+        col = force_colour(f, "phalanx")
         ax.annotate("", xy=MM * P, xytext=MM * start,
                     arrowprops={"arrowstyle": "-|>", "color": col, "lw": 1.6, "shrinkA": 0, "shrinkB": 0})
         ax.annotate(f"f{i + 1}", MM * start, textcoords="offset points", xytext=tuple(6 * nrm), fontsize=8,
