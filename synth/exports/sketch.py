@@ -58,8 +58,8 @@ class Arrow:
 class Sketch:
     """A finger of n ≥ 2 phalanges at one contact situation, every part in the base frame [mm] (origin O at joint 1,
     x along phalanx 1 at θ1 = 0). Parts are numbered as the paper numbers them: phalanx i and force f_i from 1 at
-    the palm, joint i at the proximal end of phalanx i, the four-bar stage j driving joint j (2..n); ``O``, ``O1``,
-    ``tip``, ``theta1``, ``theta2`` are the paper's names of a 2-phalanx finger's."""
+    the palm, joint i at the proximal end of phalanx i, the four-bar stage j driving joint j (2..n). ``O``, ``O1``,
+    ``tip``, ``theta1`` and ``theta2`` name them as the paper does for 2 phalanges."""
 
     theta: tuple[float, ...]  #: joint angles θ1..θn [rad], θ1 the angle of phalanx 1 in the base frame
     joints: tuple[tuple[float, float], ...]  #: joints 1..n, then the tip: n + 1 points
