@@ -225,7 +225,8 @@ def test_design_report_gives_the_requirements_met_or_not_and_the_plots(tmp_path,
     assert "design_multi_object.toml: the design found" in first and "meets every hard requirement" in first
     for name in res["requirements"]:
         assert name in first, name
-    assert "3 target contacts, all on the phalanges" in first and "the crank goes" in first  # the warning
+    assert "3 target contacts, all on the phalanges" in first
+    assert "each phalanx closes onto every cylinder target" in first and "the usual 40..140 deg" in first  # a warning
     assert "contact 2 (object)" in pages[1][0]
     assert not _overlapping(pages[0][1])
 

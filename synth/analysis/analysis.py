@@ -24,7 +24,7 @@ from ..model.parameters import design_dict
 from ..model.transmissions import Tendon
 from .closing import Closing, Drive, closing, drive
 from .ejection import EjectionReport, ejection_report
-from .interference import LINK_NAMES, RULE, Clearance, clearance, transmission_range
+from .interference import RULE, Clearance, clearance, transmission_range
 from .isotropy import Box, BoxStats, box_stats, force_ratio, force_sensitivity, isotropic_radii, sensitivity
 from .stability import DEFAULT_RESOLUTION, GraspStatePlane, grasp_state_plane, mu_star_shares
 
@@ -276,11 +276,12 @@ class Analysis:
                                                    doc="θ2_min ≥ 0 (the paper's rule).")
 
     def closing_warnings(self) -> list[str]:
-        """The drive's and each contact's closing failures, one sentence each (any n)."""
+        """The drive's and each contact's closing failures, and each part crossing the palm or an object, one
+        sentence each (any n)."""
         out = [f"the transmission does not drive its range: {w}" for w in (self.drive.failures() if self.drive else [])]
         for i, c in enumerate(self.closing):
             out += [f"contact {i}: the finger does not close onto it: {w}" for w in c.failures()]
-        return out
+        return out + (self.clearance.failures() if self.clearance is not None else [])
 
     @property
     def warnings(self) -> tuple[str, ...]:
@@ -312,13 +313,6 @@ class Analysis:
                 n = "f1" if c.f1 < c.f2 else "f2"
                 out.append(f"contact {i}: {n} = {min(c.f1, c.f2):.3g} N is under 1 % of the other force: that "
                            "phalanx barely presses on the object")
-        c = self.clearance
-        if c is not None and c.palm is not None and c.palm < 0:
-            out.append(f"the {LINK_NAMES[c.palm_link]} goes {-1e3 * c.palm:.3g} mm below the palm line (into the "
-                       "palm) over the closing range")
-        for i, (d, link) in enumerate(zip(c.objects if c else (), c.object_links if c else ())):
-            if d is not None and d < 0:
-                out.append(f"object {i}: the {LINK_NAMES[link]} crosses it by {-1e3 * d:.3g} mm when the finger wraps it")
         g = self.transmission_angle
         if g is not None and (g[0] < RULE or g[1] > math.pi - RULE):
             out.append(f"transmission angle {math.degrees(g[0]):.3g}..{math.degrees(g[1]):.3g} deg leaves the usual "
@@ -337,6 +331,10 @@ class Analysis:
         if self.design.n > 2:
             st = self.stability
             out = {"design": design_dict(self.design), "contacts": [c.to_dict() for c in self.contacts],
+                   "transmission_angle": None if self.transmission_angle is None else
+                   {"min": self.transmission_angle[0], "max": self.transmission_angle[1]},
+                   "actuator_force": self.actuator_force,
+                   "clearance": None if self.clearance is None else self.clearance.to_dict(),
                    "drive": None if self.drive is None else self.drive.to_dict(),
                    "closing": [c.to_dict() for c in self.closing], "warnings": list(self.warnings),
                    "not_covered": list(NOT_COVERED),
@@ -437,11 +435,13 @@ def analyze(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0
     the palm line y = ``palm`` [m]."""
     st, why = stability(d, resolution)
     stats = None if box is None else box_stats(d, box, tolerance)
-    seq = dict(drive=drive(d), closing=tuple(closing(d, c.theta) for c in contacts))
+    seq = dict(drive=drive(d), closing=tuple(closing(d, c.theta) for c in contacts),
+               clearance=clearance(d, objects, palm))
     if d.n > 2:
-        return Analysis(d, contact_results(d, contacts), stats, st, why, actuator_force=actuator_force(d), **seq)
+        return Analysis(d, contact_results(d, contacts), stats, st, why, transmission_angle=transmission_range(d),
+                        actuator_force=actuator_force(d), **seq)
     return Analysis(d, contact_results(d, contacts), stats, st, why, _arcs(d.allowed_arcs()),
                     _arcs(d.transmission.arcs(d.l1)) if d.transmission.kind == "linkage" else None,
-                    transmission_range(d), actuator_force(d), clearance(d, objects, palm), **seq)
+                    transmission_range(d), actuator_force(d), **seq)
 
 

@@ -183,26 +183,35 @@ def closing_start(design, j: int) -> float:
     return lim[0] if lim is not None else 0.0
 
 
+def closing_path(design, theta, j: int, sweep: int = SWEEP) -> np.ndarray:
+    """Joint angles (sweep, n) [rad] of joint j's closing onto the grasp θ (n): joints 1..j−1 at θ, joint j from
+    :func:`closing_start` to θ_j, the joints beyond at their starts (empty where θ_j is below its start)."""
+    theta = np.asarray(theta, float)
+    n, start = design.n, closing_start(design, j)
+    if theta[j - 1] < start - 1e-12:
+        return np.zeros((0, n))
+    rest = [closing_start(design, i) for i in range(j + 1, n + 1)]
+    cfg = np.broadcast_to(np.r_[theta[: j - 1], 0.0, rest], (sweep, n)).copy()
+    cfg[:, j - 1] = np.linspace(start, theta[j - 1], sweep)
+    return cfg
+
+
 def closing(design, theta, sweep: int = SWEEP) -> Closing:
     """:class:`Closing` onto the grasp at joint angles θ (n) [rad] (a wrap, or a contact situation's angles)."""
     theta = np.asarray(theta, float)
-    n = design.n
-    rest = np.array([closing_start(design, j) for j in range(1, n + 1)])
     joints = []
-    for j in range(2, n + 1):
+    for j in range(2, design.n + 1):
         start, end = closing_start(design, j), float(theta[j - 1])
-        if end < start - 1e-12:
+        cfg = closing_path(design, theta, j, sweep)
+        if not len(cfg):
             joints.append(JointClosing(j, start, end, math.nan, end, f"the grasp puts it at {math.degrees(end):.4g} "
                                        f"deg, below where it starts closing ({math.degrees(start):.4g} deg)"))
             continue
-        path = np.linspace(start, end, sweep)
-        cfg = np.broadcast_to(np.r_[theta[: j - 1], 0.0, rest[j:]], (sweep, n)).copy()
-        cfg[:, j - 1] = path
         try:
             tau = design.joint_torques(cfg)[:, j - 1]
         except CannotAssemble:
             joints.append(JointClosing(j, start, end, math.nan, end, "a four-bar stage does not close on the way"))
             continue
         i = int(np.argmin(tau))
-        joints.append(JointClosing(j, start, end, float(tau[i]), float(path[i])))
+        joints.append(JointClosing(j, start, end, float(tau[i]), float(cfg[i, j - 1])))
     return Closing(tuple(map(float, theta)), tuple(joints))

@@ -40,6 +40,7 @@ def _report_path(path: str) -> None:
 
 def _design(args) -> int:
     from ..exports.report import outcome_summary
+    from ..model.finger import Cylinder
     from .api import analysis_plots, design, load_requirements, report_pdf
 
     req = load_requirements(args.file)
@@ -60,7 +61,9 @@ def _design(args) -> int:
         f = result.finger_file()
         args.grasp = bool(f.objects)
         sim = _simulation(f.design, f.contacts, args, f.objects, f.palm)
-        res["simulation"], bad = sim.to_dict(), sim.failures()
+        names = [f"targets[{i}]" for i, t in enumerate(req.targets) if isinstance(t, Cylinder)]
+        res["simulation"], bad = sim.to_dict(), list(sim.failures()) + list(sim.unheld(names))
+        res["simulation"]["unheld"] = list(sim.unheld(names))
     if d is not None:
         write_text(d / "design.json", dumps(res))
         if result.success:

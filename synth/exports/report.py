@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 from ..analysis.analysis import Analysis, held_phalanges
-from ..analysis.interference import LINK_NAMES
 from ..model.parameters import BY_NAME, lookup
 from ..model.units import SI, fmt, quantity
 from ..sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
@@ -85,7 +84,7 @@ def _lists_summary(a: Analysis) -> str:
         L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
                                                         for j, x in enumerate(b.first_to_lose)))
     L.append("")
-    L += closing_lines(a)
+    L += _build_lines(a) + closing_lines(a)
     st = a.stability
     if st is not None:
         e = st.ejection
@@ -155,17 +154,17 @@ def _build_lines(a: Analysis) -> list[str]:
     g = a.transmission_angle
     if g is not None:
         L.append(f"transmission angle at B {fmt(g[0], 'angle')} .. {fmt(g[1], 'angle')} over the range "
-                 "(four-bar; 40 .. 140 deg is the usual rule, 90 deg best)")
+                 f"({'four-bar' if a.design.n == 2 else 'every stage'}; 40 .. 140 deg is the usual rule, 90 deg best)")
     if a.design.transmission.kind == "tendon":
         L.append(f"tendon tension Ta/r1 = {a.actuator_force:.4g} N (the actuator's pull)")
     elif a.actuator_force is not None:
         L.append(f"crank pin force Ta/a = {a.actuator_force:.4g} N")
     c = a.clearance
     if c is not None:
-        parts = [] if c.palm is None else [f"palm {fmt(c.palm, 'length')} ({LINK_NAMES[c.palm_link]})"]
-        parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({LINK_NAMES.get(link, link)})"
+        parts = [] if c.palm is None else [f"palm {'-' if c.palm is None else fmt(c.palm, 'length')} ({c.palm_link})"]
+        parts += [f"object {i} {'-' if d is None else fmt(d, 'length')} ({link})"
                   for i, (d, link) in enumerate(zip(c.objects, c.object_links))]
-        L.append("clearance " + ", ".join(parts) + " (least distance of a link; < 0 crosses)")
+        L.append("clearance " + ", ".join(parts) + " (least distance of a part; < 0 crosses)")
     return L
 
 
@@ -384,6 +383,11 @@ def check_text(name: str, c, design=None) -> str:
         return ("the transmission turns every joint in flexion over the range, away from its dead points "
                 f"(least c = {c.value:.3g})" if met else "the transmission does not drive its range: "
                 + "; ".join(c.detail.get("failures", [])))
+    if name.endswith("clearance.objects") or name.endswith("clearance.palm"):
+        what = "the cylinder targets at their wraps" if name.endswith("objects") else "the palm at each grasp and on the way"
+        if met:
+            return f"every part clear of {what}: the least distance is {quantity(c.value, 'm')}"
+        return "; ".join(c.detail.get("failures", [])) or f"a part comes {quantity(c.value, 'm')} from {what}"
     if name.endswith("closing.targets"):
         return (f"each phalanx closes onto every cylinder target (least closing torque {quantity(c.value, 'N*m')})"
                 if met else "the finger does not close onto every target: " + "; ".join(c.detail.get("failures", [])))

@@ -304,6 +304,20 @@ class Simulation:
         """Each grasp run's outcome (two phalanges; None for n), in order (empty without grasp runs)."""
         return tuple(g.outcome for g in self.grasps or ())
 
+    def unheld(self, names=None) -> tuple[str, ...]:
+        """One message per grasp run that does not end with every phalanx on the object, whatever the analysis
+        says of it: the judge of a design that must hold its cylinders. ``names[i]`` names grasp i (default
+        "grasps[i]")."""
+        out = []
+        for i, g in enumerate(self.grasps or ()):
+            if len(g.touching) == g.n:
+                continue
+            ends = f"touching phalanges {', '.join(map(str, g.touching))}" if g.touching else "touching nothing"
+            why = f": {g.reason}" if g.reason else ""
+            out.append(f"{names[i] if names else f'grasps[{i}]'}: not held in MuJoCo: the closing run ends {ends} "
+                       f"after {g.time_s:.3g} s{why}")
+        return tuple(out)
+
     def failures(self, fate_aim: float = FATE_AIM) -> tuple[str, ...]:
         """One message per contact, fate map or grasp where the simulation contradicts the analysis."""
         n, msgs = self.phalanges, []

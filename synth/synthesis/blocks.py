@@ -16,8 +16,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..analysis.ejection import tip_margin
+from ..analysis.interference import palm_margins, parts
 from ..analysis.isotropy import isotropic_ratio
-from ..model.finger import Cylinder, cylinder_contact, cylinder_wrap
+from ..model.finger import Cylinder, cylinder_wrap
 from ..model.ops import NUMPY
 from ..model.statics import contact_forces, joint_torques, spring_torque
 from ..model.transmissions import linkage as lk
@@ -231,7 +232,7 @@ def _blocks_n(req: Requirements, v: dict, data: list, ops, grid) -> Blocks:
         for th in [list(grid.T)] if one else list(grid):
             for name, ms in _cascade_range(req, stages, L, th, ops).items():
                 out[name] = out.get(name, []) + ([float(m) for x in ms for m in np.atleast_1d(x)] if one else ms)
-    out |= closing_blocks(req, v, data, ops)
+    out |= closing_blocks(req, v, data, ops) | clearance_blocks(req, v, data, None, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
 
 
@@ -274,59 +275,86 @@ def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[st
     return out
 
 
-CLEARANCE_SAMPLES = 9  # points along each four-bar link checked against each object
+CLEARANCE_SAMPLES = 9  # points along each link checked against each object and the palm
+PALM_PATH = 6  # points of each joint's closing path where the NLP keeps the parts above the palm
 
 
 def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, list]:
-    """[build] min_transmission_angle (|cos γ| ≤ cos γ_min on the θ2 grid) and clearance (every link above the
-    palm line by ``clearance`` with θ1 = 0 over the grid and at each cylinder's wrap, and away from each
-    cylinder by it at its wrap), in units of l1 (criteria.interference computes the same for the analysis)."""
-    b, l1, l2 = req.build, v["l1"], v["l2"]
-    out: dict[str, list] = {"build.min_transmission_angle": [], "build.clearance": []}
-    link = req.transmission == "linkage"
-    if b.min_transmission_angle is not None and link:
+    """[build] min_transmission_angle of a 2-phalanx four-bar (|cos γ| ≤ cos γ_min on the θ2 grid), and the
+    clearances (:func:`clearance_blocks`)."""
+    b, l1 = req.build, v["l1"]
+    out: dict[str, list] = {"build.min_transmission_angle": []}
+    if b.min_transmission_angle is not None and req.transmission == "linkage" and req.n == 2:
         for t in ts:
             cg = lk.transmission_cos(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops)
             out["build.min_transmission_angle"] += _rows(math.cos(b.min_transmission_angle) ** 2 - cg * cg, t, ops)
-    if b.clearance is None:
-        return out
-    c = b.clearance
+    return out | clearance_blocks(req, v, data, ts, ops)
 
-    def points(t, th1=0.0):
-        """(x, y) of the link points that can reach down or out: A, B and the tip (linkage), or the tip and the
-        distal pulley's lowest point (tendon); rotated by θ1."""
-        pts = [(l1 + l2 * ops.cos(t), l2 * ops.sin(t))]
-        if link:
-            cl = lk.closure(t, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
-            pts += [(cl.Ax, cl.Ay), (cl.Bx, cl.By)]
-        rot = [(ops.cos(th1) * x - ops.sin(th1) * y, ops.sin(th1) * x + ops.cos(th1) * y) for x, y in pts]
-        if not link:
-            rot.append((l1 * ops.cos(th1), l1 * ops.sin(th1) - v["r2"]))
-        return rot
 
-    if req.palm is not None:
-        for t in ts:
-            for _, y in points(t):
-                out["build.clearance"] += _rows((y - req.palm - c) / l1, t, ops)
-    for i, tgt in enumerate(req.targets):
-        if not isinstance(tgt, Cylinder):
-            continue
+def _parts_at(req: Requirements, v: dict, theta, ops) -> dict:
+    """:func:`synth.analysis.interference.parts` at joint angles θ from the values ``v``."""
+    sy = req.symbols()
+    lengths = [v[s] for s in sy["lengths"]]
+    if req.transmission == "tendon":
+        radii = [v["r1"], v["r2"]] if req.n == 2 else [v[s] for s in sy["radii"]]
+        return parts(lengths, theta, "tendon", radii=radii, ops=ops)
+    if req.n == 2:
+        stages = [(v["a"], v["b"], v["c"], v["psi"], req.sigma)]
+    else:
+        stages = [tuple(v[s] for s in st) + (MODES[m],) for st, m in zip(sy["stages"], req.modes)]
+    return parts(lengths, theta, "linkage", stages=stages, ops=ops)
+
+
+def _points(shape, p, q):
+    """Points of a part: CLEARANCE_SAMPLES along a segment, the lowest point of a disc."""
+    if shape == "disc":
+        return [(p[0], p[1] - q)]
+    return [(p[0] + u * (q[0] - p[0]), p[1] + u * (q[1] - p[1])) for u in np.linspace(0.0, 1.0, CLEARANCE_SAMPLES)]
+
+
+def clearance_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, list]:
+    """"clearance.objects": every transmission part ([build] clearance, default 0) away from each cylinder target at
+    its wrap; "clearance.palm" (with a [palm]): every part outside the base disc above the palm at each cylinder's
+    wrap and along each joint's closing path, or over the θ2 grid ``ts`` with θ1 = 0 without cylinders (the model of
+    synth.analysis.interference, in units of l1)."""
+    c = req.build.clearance or 0.0
+    L = [v[s] for s in req.symbols()["lengths"]]
+    out: dict[str, list] = {"clearance.objects": [], "clearance.palm": []}
+    sy = req.symbols()
+    rb = (v["r1"] if req.n == 2 else v[sy["radii"][0]]) if req.transmission == "tendon" else \
+        (v["a"] if req.n == 2 else v[sy["stages"][0][0]])
+    base = {("phalanx", 1), ("pulley", 1), ("crank", 2)}
+
+    def palm_rows(theta):
+        return [m / L[0] for key, (shape, p, q) in _parts_at(req, v, theta, ops).items() if key not in base
+                for m in palm_margins(shape, p, q, rb, req.palm + c, ops)]
+
+    cyl = [i for i, t in enumerate(req.targets) if isinstance(t, Cylinder)]
+    for i in cyl:
         cx, cy, rho = data[i][0], data[i][1], data[i][2]
-        k1, k2, th, th1 = cylinder_contact(cx, cy, rho, l1, ops)
+        _, th = target_contact(req, v, i, data[i], ops)
+        for key, (shape, p, q) in _parts_at(req, v, th, ops).items():
+            if key[0] == "phalanx":
+                continue
+            if shape == "disc":
+                dx, dy = p[0] - cx, p[1] - cy
+                out["clearance.objects"].append((ops.sqrt(dx * dx + dy * dy) - q - rho - c) / L[0])
+            else:
+                for x, y in _points(shape, p, q):
+                    dx, dy = x - cx, y - cy
+                    out["clearance.objects"].append((ops.sqrt(dx * dx + dy * dy) - rho - c) / L[0])
         if req.palm is not None:
-            out["build.clearance"] += [(y - req.palm - c) / l1 for _, y in points(th, th1)]
-        if link:
-            cl = lk.closure(th, l1, v["a"], v["b"], v["c"], v["psi"], req.sigma, ops, eps=1e-9)
-            ends = [((0.0, 0.0), (cl.Ax, cl.Ay)), ((cl.Ax, cl.Ay), (cl.Bx, cl.By)), ((cl.Bx, cl.By), (l1, 0.0))]
-            for (x0, y0), (x1, y1) in ends:
-                for s in np.linspace(0.0, 1.0, CLEARANCE_SAMPLES):
-                    px, py = x0 + s * (x1 - x0), y0 + s * (y1 - y0)
-                    qx = ops.cos(th1) * px - ops.sin(th1) * py - cx
-                    qy = ops.sin(th1) * px + ops.cos(th1) * py - cy
-                    out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - rho - c) / l1)
-        else:
-            qx, qy = l1 * ops.cos(th1) - cx, l1 * ops.sin(th1) - cy
-            out["build.clearance"].append((ops.sqrt(qx * qx + qy * qy) - v["r2"] - rho - c) / l1)
+            out["clearance.palm"] += palm_rows(th)
+            for j in range(2, req.n + 1):
+                s0 = req.closing_start(j)
+                for u in np.linspace(0.0, 1.0, PALM_PATH):
+                    cfg = list(th[: j - 1]) + [s0 + u * (th[j - 1] - s0)] + \
+                        [req.closing_start(m) for m in range(j + 1, req.n + 1)]
+                    out["clearance.palm"] += palm_rows(cfg)
+    if req.palm is not None and not cyl:
+        for t in ts if req.n == 2 else list(req.range_grid(PALM_PATH ** (req.n - 1))):
+            cfg = [0.0 * t, t] if req.n == 2 else list(t)
+            out["clearance.palm"] += [r for m in palm_rows(cfg) for r in _rows(m, t if req.n == 2 else 0.0, ops)]
     return out
 
 

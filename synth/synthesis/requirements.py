@@ -397,8 +397,7 @@ class Requirements:
         return MIN_TRANSMISSION_ANGLE if self.drive else None
 
     def _check_n(self, n: int) -> None:
-        """What n ≥ 3 phalanges do not have: μ* and ejection of the whole finger, robust synthesis, [build] checks of
-        the links."""
+        """What n ≥ 3 phalanges do not have: μ* and ejection of the whole finger, and robust synthesis."""
         why = ("is defined for 2 phalanges: with the object on the distal phalanx only, n - 1 joints of a finger of "
                f"{n} are free (no one-degree-of-freedom path)")
         for name, asked in (("stability.closing_ejection_free", self.closing_ejection_free),
@@ -410,10 +409,6 @@ class Requirements:
         if self.tolerances:
             raise InputError("tolerances", f"{len(self.tolerances)} bands", f"robust synthesis is not covered for {n} "
                              "phalanges", "design without [tolerances], then run synth robust on design.toml")
-        for name, v in (("build.clearance", self.build.clearance),
-                        ("build.min_transmission_angle", self.build.min_transmission_angle)):
-            if v is not None:
-                raise InputError(name, v, "is checked for 2 phalanges only", "leave it out")
 
     def _check_targets(self) -> None:
         """Targets in SI with sane magnitudes, and no length a unit slip off the others (as files are checked)."""

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..analysis.closing import MIN_TRANSMISSION_ANGLE, closing, drive
 from ..analysis.ejection import ejection_report
+from ..analysis.interference import clearance
 from ..model.design import Design
 from ..model.errors import InputError, SynthError
 from ..model.finger import Contact, Cylinder, cylinder_wrap
@@ -31,7 +32,8 @@ from .tolerance import Toleranced, corner_mu_star
 from .verify import Verification, verify, worst_case_checks
 
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
-               "stability.min_mu_star", "build.clearance", "build.min_transmission_angle", "closing.drive",
+               "stability.min_mu_star", "clearance.objects", "clearance.palm", "build.min_transmission_angle",
+               "closing.drive",
                "closing.targets")
 
 
@@ -252,9 +254,15 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         return f"needs every target on the phalanges and within the limits; the best achievable margin is {t:.3g} l1"
     if block == "stability.min_mu_star":
         return f"needs mu* >= {req.min_mu_star:g}; the best achievable (surrogate) mu* is {req.min_mu_star + t:.3f}"
-    if block == "build.clearance":
-        return (f"needs every link {fmt(req.build.clearance, 'length')} clear of the palm and the cylinders; the best "
-                f"achievable is {fmt(req.build.clearance + t * d.l1, 'length')}")
+    if block in ("clearance.objects", "clearance.palm"):
+        margin = req.build.clearance or 0.0
+        what = "the cylinder targets at their wraps" if block == "clearance.objects" else \
+            "the palm (outside the base) at each grasp and on the way to it"
+        cyl = [tg for tg in req.targets if isinstance(tg, Cylinder)]
+        fails = [f for f in (clearance(d, cyl, req.palm).failures(margin))
+                 if f.startswith("object") == (block == "clearance.objects")]
+        return (f"needs every part {fmt(margin, 'length')} clear of {what}; the best achievable is "
+                f"{fmt(margin + t * d.l1, 'length')}" + (f" ({fails[0]})" if fails else ""))
     if block == "build.min_transmission_angle":
         g = req.build.min_transmission_angle
         best = math.degrees(math.acos(min(1.0, math.sqrt(max(0.0, math.cos(g) ** 2 - t)))))

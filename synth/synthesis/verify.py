@@ -33,7 +33,8 @@ def _uncovered(design, req: Requirements) -> float:
 # robust synthesis adds "robust." + each hard one, checked over the tolerance box (worst_case_checks).
 RequirementName = Literal["buildable", "contact", "forces.min", "forces.max", "linkage.assembly",
                           "stability.closing_ejection_free", "stability.min_mu_star", "objective.isotropy",
-                          "build.clearance", "build.min_transmission_angle", "closing.drive", "closing.targets"]
+                          "clearance.objects", "clearance.palm", "build.min_transmission_angle", "closing.drive",
+                          "closing.targets"]
 
 
 @dataclass
@@ -184,18 +185,24 @@ def force_checks(req: Requirements, low: float, high: float, fs: float, prefix: 
 
 
 def _build_checks(req: Requirements, d) -> dict[str, Check]:
-    """[build] clearance and min_transmission_angle, by the analysis (criteria.interference)."""
+    """The clearances ([build] clearance, default 0) and [build] min_transmission_angle, by the analysis
+    (analysis/interference.py)."""
     out = {}
-    b = req.build
-    if b.clearance is not None:
-        cyl = [t for t in req.targets if isinstance(t, Cylinder)]
-        c = clearance(d, cyl, req.palm)
-        least = c.least if c is not None else None
-        where = [] if c is None else ([f"palm: {c.palm_link}"] if c.palm is not None else []) + \
-            [f"object {i}: {n}" for i, n in enumerate(c.object_links)]
-        out["build.clearance"] = Check(least is not None and least >= b.clearance - 1e-9 * d.l1, least, ">=",
-                                       b.clearance, "m", detail={"value_is": "the least distance of a link to the "
-                                                                 "palm line and the cylinders", "closest": where})
+    b, margin = req.build, req.build.clearance or 0.0
+    cyl = [t for t in req.targets if isinstance(t, Cylinder)]
+    c = clearance(d, cyl, req.palm)
+    if c is not None and cyl:
+        least = min((x for x in c.objects if x is not None), default=None)
+        closest = [f"object {i}: {n}" for i, n in enumerate(c.object_links)]
+        out["clearance.objects"] = Check(least is not None and least >= margin - 1e-9 * d.l1, least, ">=", margin, "m",
+                                         detail={"value_is": "the least distance of a transmission part to a cylinder "
+                                                 "target at its wrap", "closest": closest,
+                                                 "failures": [f for f in c.failures(margin) if f.startswith("object")]})
+    if c is not None and req.palm is not None:
+        out["clearance.palm"] = Check(c.palm is not None and c.palm >= margin - 1e-9 * d.l1, c.palm, ">=", margin, "m",
+                                      detail={"value_is": "the least height of a part above the palm, outside the "
+                                              "base, at each target's wrap and on the way to it", "closest": c.palm_link,
+                                              "failures": [f for f in c.failures(margin) if not f.startswith("object")]})
     if b.min_transmission_angle is not None:
         g = transmission_range(d)
         worst = None if g is None else min(g[0], math.pi - g[1])
@@ -243,7 +250,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     exact = iso <= ISO_TOL * d.torque / d.l1
     data = [np.asarray(t.data(), float) for t in req.targets]
     if d.n > 2:
-        reqs |= _isotropy_check(req, d, iso, exact)
+        reqs |= _build_checks(req, d) | _isotropy_check(req, d, iso, exact)
         with np.errstate(all="ignore"):
             b = blocks(req, req.values(np.asarray(x, float)), data, grid=_range(req))
         return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact,

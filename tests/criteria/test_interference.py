@@ -31,45 +31,36 @@ def test_transmission_angle_is_the_law_of_cosines(path):
 
 
 def test_tendon_clearance_is_the_tangent_geometry():
-    """Tendon finger, limits 0..90 deg, palm at y = −10 mm: the distal pulley is the lowest part, 10 mm − r2
-    above the palm at θ1 = 0. At a cylinder's wrap |O1C|² = (l1 − k1)² + ρ² with k1 = √(D² − ρ²)."""
+    """Tendon finger, limits 0..90 deg, palm at y = −10 mm, one cylinder: at its wrap θ1 = atan2(cy, cx) −
+    atan2(ρ, k1), k1 = √(D² − ρ²); the distal phalanx closes from θ2 = 0 with θ1 held, so O1 stays at height
+    l1 sin θ1 and the distal pulley's bottom, l1 sin θ1 − r2, is the lowest part (the tip rises as θ2 grows; the
+    pulley at O is the base). To the object: |O1C|² = (l1 − k1)² + ρ²."""
     d = synth.Design(synth.Finger(0.05, 0.035, 0.0, math.pi / 2), synth.Tendon(0.01, 0.004), synth.Spring(0, 0), 0.2)
     o = Cylinder(0.03, 0.03, 0.022)
     c = clearance(d, [o], -0.01)
-    assert c.palm == pytest.approx(0.01 - 0.004, abs=1e-12) and c.palm_link == "pulley_distal"
     rho, D = 0.015, math.hypot(0.03, 0.022)
     k1 = math.sqrt(D * D - rho * rho)
+    th1 = math.atan2(0.022, 0.03) - math.atan2(rho, k1)
+    assert c.palm == pytest.approx(0.05 * math.sin(th1) - 0.004 + 0.01, abs=1e-12) and c.palm_link == "distal pulley"
     assert c.objects[0] == pytest.approx(math.hypot(0.05 - k1, rho) - 0.004 - rho, abs=1e-12)
-
-
-def test_the_readme_finger_s_crank_goes_into_the_palm(capsys):
-    """problems/design_multi_object.toml (palm at 0): the crank hangs below the palm line; analyze says so."""
-    res = synth.design(ROOT / "problems/design_multi_object.toml")
-    a = synth.analyze(res)
-    assert a.clearance.palm < 0 and a.clearance.palm_link == "crank"
-    A = link_points(res.design, 0.0, np.linspace(0, math.radians(100), 1001))["crank"][1]
-    assert a.clearance.palm == pytest.approx(A[1].min(), abs=2e-5)  # the crank pin's lowest point, finer grid
-    assert any("below the palm line" in w for w in a.warnings)
-    js = a.to_dict()
-    assert js["clearance"]["palm"] == a.clearance.palm and js["transmission_angle"]["min"] > 0
+    # without an object the palm is checked over the range with θ1 = 0: the distal pulley's bottom at −r2
+    assert clearance(d, [], -0.01).palm == pytest.approx(0.01 - 0.004, abs=1e-12)
 
 
 def test_build_clearance_and_transmission_angle_are_enforced_and_verified():
+    """[build] clearance = 2 mm and min_transmission_angle = 35 deg: the design keeps both, and its verification
+    reports the analysis's least distances, palm and objects apart."""
     req = load_requirements(CLEAR)
     out = synthesize(req)
-    assert out.success
+    assert out.success, out.message
     d = out.req.design(out.result.x)
     cyl = [t for t in req.targets if isinstance(t, Cylinder)]
-    least = clearance(d, cyl, req.palm).least
+    c = clearance(d, cyl, req.palm)
     lo, hi = transmission_range(d)
-    assert least >= 0.002 - 1e-6 and min(lo, math.pi - hi) >= math.radians(35) - 1e-6
-    assert out.verification.requirements["build.clearance"].value == pytest.approx(least)
-    import dataclasses
-
-    free = synthesize(dataclasses.replace(req, build=synth.synthesis.requirements.Build()))  # the same without [build]
-    fd = free.req.design(free.result.x)
-    flo, fhi = transmission_range(fd)
-    assert clearance(fd, cyl, req.palm).least < 0.002 or min(flo, math.pi - fhi) < math.radians(35)
+    assert c.least >= 0.002 - 1e-6 and min(lo, math.pi - hi) >= math.radians(35) - 1e-6
+    reqs = out.verification.requirements
+    assert reqs["clearance.palm"].value == pytest.approx(c.palm) and reqs["clearance.palm"].required == 0.002
+    assert reqs["clearance.objects"].value == pytest.approx(min(c.objects))
 
 
 TENDON = """

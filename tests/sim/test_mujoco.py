@@ -312,9 +312,25 @@ def test_simulate_grasp_cli(capsys):
 
 
 def test_design_simulate_text_and_grasps(capsys):
-    """Plain-text `synth design --simulate` prints its simulation block: forces beside eq. (2), and a grasp
-    per cylinder target; a grasp that stalls for a reason the analysis gives is reported, not a failure."""
+    """The README's design, closed from open on each of its three cylinders in MuJoCo, holds every one with both
+    phalanges, resting on the closed-form wrap: plain-text `synth design --simulate` exits 0 and prints a grasp
+    per cylinder target."""
     rc, out, err = run(capsys, "design", ROOT / "problems/design_multi_object.toml", "--simulate")
     assert rc == 0, err
     assert "simulation (MuJoCo): agrees with the design" in out and "worst relative force difference" in out
-    assert out.count("grasp ") == 3
+    grasps = [line for line in out.splitlines() if line.lstrip().startswith("grasp ")]
+    assert len(grasps) == 3 and all("two_contacts" in g for g in grasps), grasps
+
+
+def test_design_simulate_fails_a_design_that_holds_nothing(tmp_path, capsys):
+    """With the closing sequence turned off ([closing] drive = targets = false) and no palm, the README's file gives its
+    old four-bar, which never closes its distal phalanx (−R Ta + T2 < 0 at theta2 = 0): `synth design
+    --simulate` exits 1 and names each target that MuJoCo's closing run does not hold, with the analysis's reason."""
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_multi_object.toml").read_text().replace('[palm]\nheight = "-10 mm"', "")
+                 .replace('clearance = "1 mm"', "") + "\n[closing]\ndrive = false\ntargets = false\n")
+    rc, out, err = run(capsys, "design", p, "--simulate", "--json")
+    js = json.loads(out)
+    assert rc == 1 and js["success"], err  # the design meets what the file asks, but holds nothing
+    assert [m.split(":")[0] for m in js["simulation"]["unheld"]] == ["targets[0]", "targets[1]", "targets[2]"]
+    assert "targets[0]: not held in MuJoCo" in err and "never closes on the object" in err
