@@ -286,9 +286,17 @@ class Analysis:
     @property
     def warnings(self) -> tuple[str, ...]:
         """What a designer should not miss, one sentence each: the closing sequence, ejection, forces ≤ 0 at a
-        contact, clearance, the κ box."""
+        contact, clearance, the transmission angle, the κ box."""
+        return self.design_warnings(box=True)
+
+    def design_warnings(self, box: bool = False) -> tuple[str, ...]:
+        """:attr:`warnings`, with the κ box's only when ``box`` (a design's targets have no box)."""
         if self.design.n > 2:
-            return tuple(self.closing_warnings())
+            g = self.transmission_angle
+            rule = [] if g is None or (g[0] >= RULE and g[1] <= math.pi - RULE) else [
+                f"transmission angle {math.degrees(g[0]):.3g}..{math.degrees(g[1]):.3g} deg leaves the usual "
+                f"{math.degrees(RULE):.0f}..{180 - math.degrees(RULE):.0f} deg in some stage"]
+            return tuple(self.closing_warnings() + rule)
         out = self.closing_warnings()
         if not self.closing_ejection_free:
             out.append(f"not free of closing-ejection: f1 < 0 at the fingertip where the equilibrium curve reaches "
@@ -318,6 +326,8 @@ class Analysis:
             out.append(f"transmission angle {math.degrees(g[0]):.3g}..{math.degrees(g[1]):.3g} deg leaves the usual "
                        f"{math.degrees(RULE):.0f}..{180 - math.degrees(RULE):.0f} deg: near a dead point the "
                        "coupler pushes the output link along itself")
+        if not box or self.stability is None:
+            return tuple(out)
         if self.box is None:
             out.append("no kappa statistics: the default box (15) lies where the linkage cannot close; "
                        "give a [kappa_box] within its arcs")
@@ -429,11 +439,11 @@ def actuator_force(d: Design) -> float:
 
 
 def analyze(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0.1,
-            resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None) -> Analysis:
+            resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None, plane: bool = True) -> Analysis:
     """The analysis of design `d` (any n) at `contacts`, κ over `box` (None: no κ statistics), its stability and,
     for 2 phalanges, the range, transmission angle and the clearance of its links to the cylinders ``objects`` and
-    the palm line y = ``palm`` [m]."""
-    st, why = stability(d, resolution)
+    the palm line y = ``palm`` [m]; the grasp-state picture unless ``plane`` is False."""
+    st, why = stability(d, resolution, plane)
     stats = None if box is None else box_stats(d, box, tolerance)
     seq = dict(drive=drive(d), closing=tuple(closing(d, c.theta) for c in contacts),
                clearance=clearance(d, objects, palm))

@@ -15,7 +15,7 @@ import dataclasses
 import datetime
 import difflib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -275,10 +275,11 @@ class DesignResult:
     requirements_in: Requirements = field(repr=False, default=None)  #: what was asked
     verification: Verification | None = field(repr=False, default=None)  #: everything the analysis says of it
     outcome: Outcome | None = field(repr=False, default=None)  #: the synthesis: every solve, notes, parts, rounding
+    warnings: tuple[str, ...] = ()  #: what the analysis of the design at its targets says a designer should not miss
 
     def to_dict(self) -> dict:
-        """The JSON of `synth design --json` (SI)."""
-        return self.outcome.to_dict(self.requirements_in)
+        """The JSON of `synth design --json` (SI), with the analysis's ``warnings``."""
+        return self.outcome.to_dict(self.requirements_in) | {"warnings": list(self.warnings)}
 
     def finger_file(self) -> FingerFile:
         """The design with the targets it was verified at (contacts) and its cylinders and palm."""
@@ -323,8 +324,13 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
                  for k, c in ver.requirements.items())
     iso = ver.isotropy_error if math.isfinite(ver.isotropy_error) else None
     message = out.message or ("every hard requirement is met" if out.success else "")
-    return DesignResult(out.success, message, r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
-                        reqs, final, ver, out)
+    res = DesignResult(out.success, message, r.status, r.solver, r.n_iter, r.wall_time_s, iso, ver.mu_star, d,
+                       reqs, final, ver, out)
+    if d is None:
+        return res
+    f = res.finger_file()  # the closing sequence, clearance, ejection and the transmission angle at the targets
+    a = analysis_of.analyze(d, f.contacts, None, objects=f.objects, palm=f.palm, plane=False)
+    return replace(res, warnings=a.design_warnings())
 
 
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:

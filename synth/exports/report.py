@@ -488,6 +488,7 @@ def outcome_summary(result, sim=None) -> str:
                      f"nominal: robustness costs {rb.cost_isotropy_error:.4g} N of isotropy")
     for note in out.notes:
         L.append("note: " + note)
+    L += ["warning: " + w for w in result.warnings]
     if sim is not None:
         L.append(f"simulation (MuJoCo): {'agrees with the design' if sim.agrees else 'CONTRADICTS the design (see stderr)'}")
         L += ["  " + x for x in simulation_summary(sim).splitlines()]

@@ -466,7 +466,8 @@ def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progres
 # -- grasp: the closing sequence on a cylinder (the paper's Fig. 1) ----------------------------------
 
 GRASP_RAMP_S = 0.05  # s: ctrl rises 0 → Ta
-GRASP_T_MAX = 5.0  # s of simulated time before the run stops, settled or not
+GRASP_T_MAX = 30.0  # s of simulated time a closing run may take to come to rest
+GRASP_REST_SPEED = 1e-6  # rad/s (m/s): a closing run is at rest once every joint is slower than this for REST_WINDOW
 FRAMES = 90  # states kept for a video, evenly over the run
 
 
@@ -481,6 +482,7 @@ class Grasp:
     residual_speed: float  # largest joint speed at rest
     frames: list  # (time [s], qpos)
     model: object
+    settled: bool = True  # at rest (GRASP_REST_SPEED) before GRASP_T_MAX
 
 
 def _open_pose(m, d, design: Design, geoms) -> None:
@@ -526,7 +528,8 @@ def _touching(m, d, design: Design, geoms) -> tuple[np.ndarray, list]:
 def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
               mass_scale: float = 1.0) -> Grasp:
     """Close the open finger on a fixed cylinder ``obj`` (:class:`synth.model.finger.Cylinder`): ctrl ramps 0 → Ta
-    over GRASP_RAMP_S, then holds until the finger rests (as for fates) or GRASP_T_MAX. Every joint has the
+    over GRASP_RAMP_S, then holds until every joint is slower than GRASP_REST_SPEED for REST_WINDOW (``settled``)
+    or GRASP_T_MAX passes (not settled: the run says so). Every joint has the
     exported armature and damping ÷ SPEEDUP; ``damping_ratio`` multiplies the damping, ``mass_scale`` the armature
     and masses (the rest must not depend on them)."""
     mj = _mujoco()
@@ -544,8 +547,8 @@ def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: flo
     _open_pose(m, d, design, geoms)
     n = max(1, round(CHECK_S / m.opt.timestep))
     ramp = round(GRASP_RAMP_S / m.opt.timestep)
-    events, frames, touching, rest = [], [(0.0, d.qpos.copy())], set(), _Rest()
-    tau = float(np.max(m.dof_armature / m.dof_damping))
+    events, frames, touching, slow_since = [], [(0.0, d.qpos.copy())], set(), None
+    settled = False
     while d.time < GRASP_T_MAX:
         for _ in range(n):
             d.ctrl[0] = design.torque * min(1.0, (round(d.time / m.opt.timestep) + 1) / ramp)
@@ -555,14 +558,15 @@ def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: flo
         events += [(d.time, ph, "release") for ph in sorted(touching - now)]
         touching = now
         frames.append((d.time, d.qpos.copy()))
-        if rest.seen(d.time, float(np.abs(d.qvel).max())) and d.time > GRASP_RAMP_S:
-            mj.mj_step(m, d, nstep=max(1, round(SETTLE_TAUS * tau / m.opt.timestep)))
-            frames.append((d.time, d.qpos.copy()))
+        slow = d.time > GRASP_RAMP_S and float(np.abs(d.qvel).max()) < GRASP_REST_SPEED
+        slow_since = (slow_since if slow_since is not None else d.time) if slow else None
+        if slow_since is not None and d.time - slow_since >= REST_WINDOW:
+            settled = True
             break
     keep = np.unique(np.linspace(0, len(frames) - 1, FRAMES).round().astype(int))
     theta = np.array([d.qpos[m.joint(f"theta{i}").qposadr[0]] for i in range(1, design.n + 1)], float)
     return Grasp(events, _touching(m, d, design, geoms), theta, float(d.time), float(np.abs(d.qvel).max()),
-                 [frames[i] for i in keep], m)
+                 [frames[i] for i in keep], m, settled)
 
 
 def grasp_check(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
@@ -585,6 +589,11 @@ def grasp_check(design: Design, obj, palm: float | None = None, damping_ratio: f
                    tuple(float(x) for x in th_c), tuple(float(x) for x in f_c), holds, touching, tuple(k_sim),
                    tuple(float(x) for x in g.theta), tuple(float(x) for x in force), at_rest, g.time_s,
                    g.residual_speed, False)
+    if not g.settled:  # no rest: expected where the model holds no wrap, else say so (no forces off a moving finger)
+        moving = f"the finger is still moving ({g.residual_speed:.2g} rad/s) after {GRASP_T_MAX:g} s of simulated time"
+        if not holds:
+            return replace(out, agrees=True, reason=f"{_why_no_wrap(design, f_c, th_c, beyond)}; {moving}"), g
+        return replace(out, agrees=False, reason=f"{moving}: no rest to compare"), g
     if len(touching) == n:
         ok = holds and max(out.rel_diff) <= GRASP_FORCE_TOL and all(
             v <= (GRASP_LENGTH_TOL if name.startswith("k") else GRASP_ANGLE_TOL) for name, v in out.config_error.items())

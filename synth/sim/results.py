@@ -342,6 +342,9 @@ class Simulation:
         for i, g in enumerate(self.grasps or ()):
             if g.agrees:
                 continue
+            if g.reason and "still moving" in g.reason:
+                msgs.append(f"grasps[{i}]: {g.reason}")
+                continue
             if g.forces_at_rest:  # every phalanx touches at rest
                 e = g.config_error
                 k_off = max(v for name, v in e.items() if name.startswith("k"))

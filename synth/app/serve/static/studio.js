@@ -405,8 +405,9 @@ function renderChainNumbers(v) {
     "; " + (b.kappa_max === null ? "no situation with every force > 0" :
       `κ max ${fmt(b.kappa_max)}, mean ${fmt(b.kappa_mean)} where every force > 0`) +
     (b.closes < 1 ? `; every four-bar closes in ${pct(b.closes)}` : "");
-  $("warnings-title").textContent = `Not covered for ${n} phalanges`;
-  $("warnings").innerHTML = a.not_covered.map((w) => `<li class="small" style="color:inherit">${escapeHtml(w)}</li>`).join("");
+  $("warnings-title").textContent = `Warnings, and what is not covered for ${n} phalanges`;
+  $("warnings").innerHTML = a.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") +
+    a.not_covered.map((w) => `<li class="small" style="color:inherit">not covered: ${escapeHtml(w)}</li>`).join("");
 }
 
 function escapeHtml(s) {
@@ -760,14 +761,6 @@ function shown(x, unit) { // a value of the JSON (SI) in the units the page show
   return `${fmt(x * k)} ${u}`;
 }
 
-async function showWarnings(toml) {
-  try {
-    const a = await post("/api/analyze", { toml });
-    $("design-warnings").innerHTML = a.warnings.length ?
-      "<p class='small'>The analysis of this design warns:</p><ul>" + a.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") + "</ul>" : "";
-  } catch (err) { $("design-warnings").textContent = ""; }
-}
-
 function showResult(r, toml) {
   state.designToml = toml;
   const inexact = r.isotropy && r.isotropy.exact === false;
@@ -789,9 +782,10 @@ function showResult(r, toml) {
     (chain ? `verified max f − min f over the targets = ${fmt(r.verification.isotropy_error)} N</p>` :
       `verified max |f1 − f2| = ${fmt(r.verification.isotropy_error)} N, μ* = ${fmt(r.verification.mu_star)}</p>`) +
     `<table data-testid="requirements-table"><tr><th>requirement</th><th></th><th>value</th><th>required</th></tr>${reqs}</table>` +
-    (d ? `<p class="small" data-testid="design-values">${d}</p>` : "") + `<div id="design-warnings"></div>`;
+    (d ? `<p class="small" data-testid="design-values">${d}</p>` : "") +
+    `<div id="design-warnings">${(r.warnings || []).length ? "<p class='small'>The analysis of this design warns:</p><ul>" +
+      r.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") + "</ul>" : ""}</div>`;
   document.querySelector('.downloads[data-for="design"]').hidden = !toml;
-  if (toml && !chain) showWarnings(toml); // an n-phalanx analysis has no warnings
 }
 
 function chainDesignText(d) { // an n-phalanx design (SI lists) in the page's units
