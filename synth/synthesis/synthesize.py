@@ -307,10 +307,12 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
     best = []
     for blk in conflict:
         r = solve([b for b in present if b != blk], blk)  # the best of blk, all else met
+        if not r.success:  # some other requirement cannot be met either: the best with the rest of the set met
+            r = solve([b for b in conflict if b != blk], blk)
         if r.success and r.epigraph is not None and r.epigraph < -1e-7:
             best.append((blk, _describe_best(req, blk, r.epigraph, r.x), r))
     if not best:
-        return "requirements", "no design satisfies all requirements together (each alone can be met)", None
+        return "requirements", "no design was found that meets all the requirements together (each alone can be met)", None
     blk, why, r = best[0]
     if len(conflict) > 1:
         why = (f"cannot hold together with {', '.join(b for b in conflict if b != blk)} (dropping any one of "
