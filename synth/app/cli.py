@@ -344,7 +344,8 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--vary", action="append", required=True, metavar="NAME=LOW:HIGH:N",
                    help="parameter to sweep, e.g. r2/r1=0.05:0.95:91 (give once or twice)")
     t.add_argument("--metric", default="mu_star", help="mu_star, closing_ejection_free, kappa_max, kappa_min, "
-                   "kappa_mean, negative_force_fraction, isotropy_error, f1, f2 (the last three at the first contact)")
+                   "kappa_mean, negative_force_fraction, isotropy_error, closing_margin, drive_margin, f1, f2 "
+                   "(isotropy_error, closing_margin and the forces at the first contact)")
     t.add_argument("--out", required=True, metavar="DIR", help="writes atlas.npz, atlas.csv and atlas.png")
     t.add_argument("--resolution", type=int, default=None, help="mu* on the grid at N k2 cells (default: the circle quadrature, within 1e-4)")
     t.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask.distributed cluster (pip install dask[distributed])")
@@ -382,7 +383,8 @@ def _parser() -> argparse.ArgumentParser:
     q = sub.add_parser("pareto", help="requirements file -> the verified trade-off front of two or three objectives")
     q.add_argument("file", help="requirements file (TOML); its [objective] is replaced by --objectives")
     q.add_argument("--objectives", required=True, metavar="A,B[,C]", help="two or three of isotropy_error, mu_star, "
-                   "min_force, max_force, length (the first is optimised, the others bounded by epsilon)")
+                   "min_force, max_force, length, closing_margin (the first is optimised, the others bounded by "
+                   "epsilon)")
     q.add_argument("--points", type=int, default=11, help="epsilon values per bounded objective (default 11)")
     _output_args(q, "the front with the knee and a table of the designs into DIR")
     q.set_defaults(run=_pareto)

@@ -626,7 +626,7 @@ def pareto_summary(r, free: list[str]) -> str:
               "(the hypervolume of a single point means nothing)"]
     else:
         L += ["", f"hypervolume {r.hypervolume:.6g} against the reference point ({ref}); in the objectives' own units "
-              "(N, m, or none), maximised ones negated"]
+              "(N, N·m, m, or none), maximised ones negated"]
     if r.tolerances:
         L.append(f"robust over the tolerance box ({r.tolerances}): every hard requirement holds at every corner of "
                  "the tolerance box, and every point passed the worst-case search over the box; the objectives are "

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis.closing import closing, drive
 from ..analysis.ejection import ejection_report
 from ..analysis.isotropy import kappa_stats
 from ..analysis.stability import mu_star, mu_star_circles, mu_star_circles_batch
@@ -24,7 +25,8 @@ from ..model.parameters import BY_NAME, PARAMETERS, RELATIVE, lookup, parameters
 # name -> unit kind of the values on the command line ("ratio" = plain number), 2 phalanges
 VARY = {name: "ratio" for name in RELATIVE} | {p.name: p.kind for p in PARAMETERS if p.name != "pulley_ratio"}
 METRICS = ("mu_star", "closing_ejection_free", "kappa_max", "kappa_min", "kappa_mean", "negative_force_fraction",
-           "isotropy_error", "f1", "f2")  # and f3 … fn for n phalanges
+           "isotropy_error", "closing_margin", "drive_margin", "f1", "f2")  # and f3 … fn for n phalanges
+GENERAL = METRICS[:9]  # every metric but the forces, whose names depend on n
 PAIR_ONLY = ("mu_star", "closing_ejection_free")  # the paper's quantities of a 2-phalanx finger
 CHUNK = 256  # designs per task: enough to batch, small enough to balance the workers and show progress
 
@@ -128,6 +130,11 @@ def evaluate(d: Design, metric: str, contact, box, resolution: int | None) -> fl
         v = {"kappa_max": s.max, "kappa_min": s.min, "kappa_mean": s.mean,
              "negative_force_fraction": s.negative_force_fraction}[metric]
         return math.nan if v is None else v
+    if metric == "closing_margin":  # the least torque closing onto the first contact [N·m]
+        return closing(d, contact.theta).least
+    if metric == "drive_margin":  # the least c_j over the range (< 0: some joint is not driven)
+        dr = drive(d)
+        return min((j.least for j in dr.joints), default=math.nan)
     f = [float(x) for x in d.contact_forces(contact.k, contact.theta)]
     if metric == "isotropy_error":  # f1 − f2 for 2 phalanges, max f − min f for n
         return f[0] - f[1] if d.n == 2 else max(f) - min(f)
@@ -170,9 +177,9 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
     """Z[i, j] = metric at (axes[0][j], axes[1][i]) (one row for a single axis)."""
     n = inp.design.n
     forces = [f"f{i + 1}" for i in range(n)]
-    if metric not in METRICS[:7] + tuple(forces):
+    if metric not in GENERAL + tuple(forces):
         raise InputError("--metric", metric, "is not a metric",
-                         "use one of " + ", ".join(METRICS[:7] + tuple(forces)))
+                         "use one of " + ", ".join(GENERAL + tuple(forces)))
     if metric in PAIR_ONLY and n > 2:
         raise InputError("--metric", metric, f"is defined for 2 phalanges: with the object on the distal phalanx only, "
                          f"n - 1 joints of a finger of {n} are free (no one-degree-of-freedom path)",
@@ -183,7 +190,7 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
         raise InputError("--metric", metric, "needs a kappa box, and the default box (15) lies where this linkage "
                          "cannot close", "add a [kappa_box] within its assemblable arcs to the file")
     contact = inp.contacts[0] if inp.contacts else None
-    if (metric == "isotropy_error" or metric in forces) and contact is None:
+    if (metric in ("isotropy_error", "closing_margin") or metric in forces) and contact is None:
         raise InputError("--metric", metric, "needs a contact situation", "add a [[contacts]] table to the file")
     if metric == "mu_star" and not inp.design.finger.limited and (
             inp.design.spring.ks > 0 or any(a.name == "spring_stiffness" and a.values.max() > 0 for a in axes)):
@@ -252,7 +259,9 @@ class Atlas:
 
     @property
     def unit(self) -> str:
-        """The metric's unit: N for a force or the isotropy error, else a plain number ("")."""
+        """The metric's unit: N for a force or the isotropy error, N*m for the closing margin, else a plain number."""
+        if self.metric == "closing_margin":
+            return "N*m"
         return "N" if self.metric == "isotropy_error" or (self.metric[0] == "f" and self.metric[1:].isdigit()) else ""
 
     def to_dict(self) -> dict:

@@ -253,25 +253,28 @@ def _cascade_range(req: Requirements, stages, L, th, ops) -> dict[str, list]:
     return out
 
 
-def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
-    """"closing.targets": with phalanges 1..j−1 on a cylinder target (its wrap θʷ), joint j turning from its start
-    (:meth:`Requirements.closing_start`) to θʷ_j with the joints beyond at their starts keeps τ_j ≥ CLOSE_MARGIN·Ta
-    at CLOSE_POINTS points of the way (analysis/closing.py checks the same on a finer path)."""
-    out: dict[str, list] = {"closing.targets": []}
-    if not req.close_on_targets:
-        return out
-    n, Ta = req.n, v["Ta"]
+def closing_torques(req: Requirements, v: dict, i: int, data, ops=NUMPY, points: int = CLOSE_POINTS) -> list:
+    """τ_j / Ta along each joint's closing path onto target i: with phalanges 1..j−1 at the target's joint angles θʷ,
+    joint j turning from its start (:meth:`Requirements.closing_start`) to θʷ_j at ``points`` points, the joints
+    beyond at their starts (analysis/closing.py for one design)."""
+    n, out = req.n, []
     rest = [0.0] + [req.closing_start(j) for j in range(2, n + 1)]
-    for i, tgt in enumerate(req.targets):
-        if not isinstance(tgt, Cylinder):
-            continue
-        _, th = target_contact(req, v, i, data[i], ops)
-        for j in range(2, n + 1):
-            for u in np.linspace(0.0, 1.0, CLOSE_POINTS):
-                cfg = list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
-                c = coefficients(req, v, cfg, ops)[0]
-                tau = c[j - 1] * Ta + spring_torques(req, v, cfg)[j - 1]
-                out["closing.targets"].append(tau / Ta - CLOSE_MARGIN)
+    _, th = target_contact(req, v, i, data, ops)
+    for j in range(2, n + 1):
+        for u in np.linspace(0.0, 1.0, points):
+            cfg = list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
+            c = coefficients(req, v, cfg, ops)[0]
+            out.append(c[j - 1] + spring_torques(req, v, cfg)[j - 1] / v["Ta"])
+    return out
+
+
+def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
+    """"closing.targets": every cylinder target's :func:`closing_torques` ≥ CLOSE_MARGIN (a share of Ta)."""
+    out: dict[str, list] = {"closing.targets": []}
+    if req.close_on_targets:
+        for i, tgt in enumerate(req.targets):
+            if isinstance(tgt, Cylinder):
+                out["closing.targets"] += [x - CLOSE_MARGIN for x in closing_torques(req, v, i, data[i], ops)]
     return out
 
 

@@ -9,7 +9,8 @@ verified points, by their exact values.
 Objectives (``SENSE`` +1 minimise, −1 maximise): ``isotropy_error`` max |f1 − f2| over the
 targets (max f − min f for n phalanges) [N]; ``mu_star`` (2 phalanges: through the μ* surrogate, verified with the
 exact μ*); ``min_force`` the smallest contact force over the targets [N]; ``max_force`` the largest [N]; ``length``
-the sum of the phalanx lengths, l1 + l2 [m].
+the sum of the phalanx lengths, l1 + l2 [m]; ``closing_margin`` the least torque on a joint closing onto a target,
+over every target (analysis/closing.py) [N·m].
 """
 from __future__ import annotations
 
@@ -21,19 +22,20 @@ from typing import Literal
 
 import numpy as np
 
+from ..analysis.closing import closing
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.ops import CASADI
 from ..model.parameters import design_dict, lookup
-from .blocks import target_forces
+from .blocks import closing_torques, target_forces
 from .requirements import FromCatalogue, Requirements
 from .solvers.nlp import NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .synthesize import describe_tolerances, over_box, synthesize
 from .verify import verify
 
-SENSE = {"isotropy_error": 1, "mu_star": -1, "min_force": -1, "max_force": 1, "length": 1}
-UNIT = {"isotropy_error": "N", "mu_star": "", "min_force": "N", "max_force": "N", "length": "m"}
+SENSE = {"isotropy_error": 1, "mu_star": -1, "min_force": -1, "max_force": 1, "length": 1, "closing_margin": -1}
+UNIT = {"isotropy_error": "N", "mu_star": "", "min_force": "N", "max_force": "N", "length": "m", "closing_margin": "N*m"}
 LOOSE = 1e3  # an ε that constrains nothing (scaled units)
 
 
@@ -119,7 +121,7 @@ class ParetoFront:
                                      "values"}} if self.tolerances else {}
         return head | {"method": self.method, "points": [p.to_dict() for p in self.points], "knee": self.knee,
                        "hypervolume": {"value": self.hypervolume, "reference": dict(self.reference),
-                                       "note": "in the objectives' own units (N, m, or none), maximised ones negated"},
+                                       "note": "in the objectives' own units (N, N*m, m, or none), maximised ones negated"},
                        **robust} | count | {"epsilon_points": self.epsilon_points,
                                             "epsilon_failed": self.epsilon_failed, "wall_time_s": self.wall_time_s}
 
@@ -165,6 +167,9 @@ class _Terms:
             return [sum(v[s] for s in self.lengths) / self.L]
         if name == "mu_star":
             return [self.surrogate(x_si)]
+        if name == "closing_margin":  # τ_j / Ta along every joint's path onto every target
+            return [t for i in range(len(self.req.targets))
+                    for t in closing_torques(self.req, v, i, self.data[i], CASADI)]
         out = []
         for i in range(len(self.req.targets)):
             f = target_forces(self.req, v, i, self.data[i], CASADI).forces
@@ -180,8 +185,10 @@ def exact_values(req: Requirements, x, ver=None) -> dict[str, float]:
     ver = ver or verify(req, x)
     d = req.design(x)
     fs = [f for t in ver.targets for f in t.forces]
+    close = [closing(d, t.theta).least for t in ver.targets if t.on_finger]
     out = {"isotropy_error": ver.isotropy_error, "min_force": min(fs) if fs else math.nan,
-           "max_force": max(fs) if fs else math.nan, "length": sum(d.finger.lengths)}
+           "max_force": max(fs) if fs else math.nan, "length": sum(d.finger.lengths),
+           "closing_margin": min(close) if close else math.nan}
     return out | ({"mu_star": ver.mu_star} if ver.mu_star is not None else {})
 
 

@@ -83,7 +83,8 @@ class RobustResult:
     samples: int  #: Monte Carlo samples
     seed: int  #: of the scrambled Sobol sequence
     sampler: str
-    probability: dict[str, Probability]  #: closing_ejection_free, forces_positive, assembles_over_the_range
+    probability: dict[str, Probability]  #: closing_ejection_free, forces_positive, assembles_over_the_range,
+    #: closes_onto_every_target
     survives_worst_case: dict[str, bool]  #: each property, over the whole box by the worst case
     quantities: dict[str, Quantity]  #: f1[i], f2[i], f1-f2[i] [N], closing_ejection_margin, assembly_margin, mu_star
     most_sensitive: tuple[Sensitivity, ...]  #: the eight largest |∂q/∂p × band|, largest first
@@ -155,12 +156,18 @@ def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict
         props["forces_positive"] = (None, np.all([np.nan_to_num(vals[k], nan=-1.0) > 0 for k in forces], axis=0))
     if "assembly_margin" in vals:
         props["assembles_over_the_range"] = ("assembly_margin", vals["assembly_margin"] >= 0)
+    closes = [k for k in quantities if k.startswith("closing_margin[")]
+    if closes:  # every phalanx closes onto every target, each from its start to the target's angle
+        props["closes_onto_every_target"] = (closes, np.all([np.nan_to_num(vals[k], nan=-1.0) > 0 for k in closes], axis=0))
     probability, worst = {}, {}
     for k, (q, ok) in props.items():
         m = int(np.sum(ok))
         probability[k] = Probability(m / n, _wilson(m, n), n)
-        worst[k] = (all(quantities[f].worst_case.lo is not None and quantities[f].worst_case.lo > 0 for f in forces)
-                    if q is None else quantities[q].worst_case.lo is not None and quantities[q].worst_case.lo >= 0)
+        if q is None or isinstance(q, list):
+            worst[k] = all(quantities[f].worst_case.lo is not None and quantities[f].worst_case.lo > 0
+                           for f in (forces if q is None else q))
+        else:
+            worst[k] = quantities[q].worst_case.lo is not None and quantities[q].worst_case.lo >= 0
     return probability, worst
 
 
@@ -186,7 +193,8 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     quantities = {}
     for name in tol.names_q():
         g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2  # ∂q/∂p × band at the nominal
-        quantities[name] = Quantity("N" if name.startswith(("f", "isotropy")) else "", float(nom[name][0]),
+        unit = "N" if name.startswith(("f", "isotropy")) else "N*m" if name.startswith("closing_margin") else ""
+        quantities[name] = Quantity(unit, float(nom[name][0]),
                                     *_spread(vals[name]), worst_of(tol, name, P, C, Cv),
                                     {n: float(x) for n, x in zip(tol.names, g)})
     if tol.n == 2:

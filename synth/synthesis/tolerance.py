@@ -25,7 +25,7 @@ from ..model.ops import CASADI, NUMPY
 from ..model.parameters import parameters
 from ..model.statics import spring_torque
 from ..model.transmissions.linkage import MODES, cascade
-from .blocks import ratio_and_disc, target_forces
+from .blocks import closing_torques, ratio_and_disc, target_forces
 from .requirements import Fixed, Free, Requirements
 from .solvers import ipopt_stats
 from .solvers.nlp import IPOPT
@@ -36,6 +36,7 @@ GRID_NLP = 61
 IN_FLIGHT = 16  # μ* batches submitted to an executor and not yet collected
 CORNERS_MAX = 12  # every corner of the box up to 2^12; beyond, the gradient-sign corners only
 RANGE_POINTS = 400  # joint configurations of an n-phalanx range where a sample's cascade must close
+CLOSING_POINTS = 61  # points of each joint's closing path where a sample's closing torque is checked
 
 
 @dataclass(frozen=True)
@@ -112,6 +113,7 @@ class Toleranced:
                 out += [f"f1[{i}]", f"f2[{i}]", f"f1-f2[{i}]"]
             else:
                 out += [f"f{j + 1}[{i}]" for j in range(self.n)] + [f"isotropy_error[{i}]"]
+            out.append(f"closing_margin[{i}]")
         if self.n == 2:
             out.append("closing_ejection_margin")
         if self.req.transmission == "linkage":
@@ -133,6 +135,9 @@ class Toleranced:
                 if ops is NUMPY:
                     F = np.broadcast_arrays(*f)
                     out[f"isotropy_error[{i}]"] = np.max(F, axis=0) - np.min(F, axis=0)
+            if ops is NUMPY:  # the least torque closing onto it [N·m] (a min over the path: no derivative)
+                tau = np.broadcast_arrays(*closing_torques(self.req, v, i, self.data[i], ops, CLOSING_POINTS))
+                out[f"closing_margin[{i}]"] = np.min(tau, axis=0) * v["Ta"]
         if self.n > 2:
             if self.req.transmission == "linkage" and ops is NUMPY:
                 sy = self.req.symbols()
@@ -150,9 +155,11 @@ class Toleranced:
         return out
 
     def smooth_names(self) -> list[str]:
-        """The quantities with CasADi derivatives and worst-case refinements: every one of 2 phalanges, the forces of
-        n (an isotropy error is a max − min, a cascade's margin a min over its range: corners and samples only)."""
-        return self.names_q() if self.n == 2 else [k for k in self.names_q() if k.startswith("f")]
+        """The quantities with CasADi derivatives and worst-case refinements: every one of 2 phalanges but the closing
+        margins, the forces of n (an isotropy error is a max − min, a margin a min over a path or a range: corners and
+        samples only)."""
+        return [k for k in self.names_q() if not k.startswith("closing_margin")] if self.n == 2 else \
+            [k for k in self.names_q() if k.startswith("f")]
 
     def evaluate(self, P: np.ndarray) -> dict[str, np.ndarray]:
         """Every quantity at the points P (points × free parameters), vectorised; grid ones reduced by their min over

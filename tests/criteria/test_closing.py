@@ -166,3 +166,58 @@ type = "best_isotropy"
     assert got, err
     value = float(got.group(1)) * (1e-3 if got.group(2) == "N·mm" else 1.0)
     assert value == pytest.approx(best, rel=2e-2), (err, best)
+
+
+def test_atlas_robust_and_pareto_see_the_closing_margin(tmp_path, capsys):
+    """The closing margin as a chart, a tolerance verdict and an objective, each against the tendon's closed form
+    (r2/r1) Ta − ks (θ2 − θ0) at the contact's θ2: the atlas over r2/r1, the robust share of samples above 0 (the
+    ks band chosen to put the margin's zero inside it), and every Pareto point's value."""
+    f = tmp_path / "f.toml"
+    f.write_text("""[finger]
+proximal_length = "60 mm"
+distal_length = "40 mm"
+theta2_min = "0 deg"
+theta2_max = "90 deg"
+[transmission]
+type = "tendon"
+proximal_pulley_radius = "9 mm"
+distal_pulley_radius = "3 mm"
+[spring]
+stiffness = "100 N*mm/rad"
+neutral_angle = "0 deg"
+[actuation]
+torque = "0.5 N*m"
+[[contacts]]
+k1 = "30 mm"
+k2 = "20 mm"
+theta2 = "45 deg"
+[[contacts]]
+k1 = "15 mm"
+k2 = "30 mm"
+theta2 = "90 deg"
+""")
+    rc, out, err = run(capsys, "atlas", f, "--vary", "r2/r1=0.2:0.6:5", "--metric", "closing_margin", "--out",
+                       tmp_path / "a", "--json")
+    assert rc == 0, err
+    Z = np.load(tmp_path / "a/atlas.npz")["values"].ravel()
+    th = math.radians(45)  # the first contact
+    np.testing.assert_allclose(Z, [a * 0.5 - 0.1 * th for a in np.linspace(0.2, 0.6, 5)], rtol=1e-9)
+    # robust: ks ± 60 % around 0.1 N·m/rad; the margin r Ta − ks θ2 at the second contact (θ2 = 90 deg) is
+    # (1/3)(0.5) − ks (π/2) > 0 iff ks < 0.1061: a uniform band gives P = (0.1061 − 0.04)/0.12
+    f.write_text(f.read_text() + '\n[tolerances]\nspring_stiffness = "60 %"\n')
+    rc, out, err = run(capsys, "robust", f, "--json", "--samples", "4096")
+    js = json.loads(out)
+    assert rc == 0, err
+    p = js["probability"]["closes_onto_every_target"]
+    want = (0.5 / 3 / (math.pi / 2) - 0.04) / 0.12
+    assert p["ci95"][0] <= want <= p["ci95"][1] and abs(p["probability"] - want) < 0.02
+    rc, out, err = run(capsys, "pareto", ROOT / "problems/pareto_tendon.toml", "--objectives",
+                       "isotropy_error,closing_margin", "--points", "3", "--json")
+    js = json.loads(out)
+    assert rc == 0, err
+    for pt in js["points"]:
+        d = pt["design"]
+        a = d["distal_pulley_radius"] / d["proximal_pulley_radius"]
+        want = min(a * d["actuation_torque"] - d["spring_stiffness"] * (t - d["spring_neutral_angle"])
+                   for t in (math.radians(80), math.radians(60)))  # the file's two targets, no spring: a Ta
+        assert pt["objectives"]["closing_margin"] == pytest.approx(want, rel=1e-9)
