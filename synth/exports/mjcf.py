@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis.interference import base_radius
 from ..model.design import Design
 from ..model.errors import CannotAssemble, InputError
 from ..model.finger import TWO_PI, cylinder_wrap, in_arcs, intersect_arcs
@@ -204,7 +205,7 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     ``objects``: cylinders (:class:`synth.model.finger.Cylinder`), each a geom ``object_i`` fixed in the world that
     every phalanx touches (a capsule along z: its side is the cylinder's, and capsule–box contact is analytic), and
     a keyframe ``object_i`` of the finger wrapped round it. ``palm``: the palm line y = palm [m], a visual plate
-    ``palm`` below it. ``held`` = h > 0 (a tendon finger, no contacts): joints 1..h have no hinge, so phalanges
+    ``palm`` below it, open where the finger's base (a disc about joint 1, analysis/interference.py) meets it. ``held`` = h > 0 (a tendon finger, no contacts): joints 1..h have no hinge, so phalanges
     1..h are fixed at the angles ``at`` (n,) [rad] (default: the reference pose), as a palm.
     """
     L, Ta, n, tr = design.finger.lengths, design.torque, design.n, design.transmission
@@ -231,10 +232,14 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     world = _sub(root, "worldbody")
     if nm.paper:
         _sub(world, "site", name=nm.joint(1), pos="0 0 0", size=_f(r))
-    if palm is not None:
-        span = 2 * sum(L)
-        _sub(world, "geom", name="palm", type="box", pos=_v(0.25 * span, palm - PALM_DEPTH * L[0] / 2, 0),
-             size=_v(0.75 * span, PALM_DEPTH * L[0] / 2, w), contype="0", conaffinity="0", rgba="0.75 0.7 0.6 1")
+    if palm is not None:  # the plate, open where the base (the disc the first crank or pulley turns in) meets it
+        span, rb = 2 * sum(L), base_radius(design)
+        gap = math.sqrt(max(rb * rb - palm * palm, 0.0))
+        y, hy = palm - PALM_DEPTH * L[0] / 2, PALM_DEPTH * L[0] / 2
+        for name, x0, x1 in (("palm", gap, 1.0 * span), ("palm_back", -0.5 * span, -gap)):
+            _sub(world, "geom", name=name, type="box", pos=_v((x0 + x1) / 2, y, 0), size=_v((x1 - x0) / 2, hy, w),
+                 contype="0", conaffinity="0", rgba="0.75 0.7 0.6 1")
+
     bits = nm.object_bits()
     for i, o in enumerate(objects):
         _sub(world, "geom", name=f"{OBJECT_PREFIX}{i}", type="capsule", pos=_v(o.x, o.y, 0),
