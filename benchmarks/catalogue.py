@@ -79,7 +79,7 @@ def tendon():
     t = time.perf_counter()
     m = cat.solve_milp(req, k=1)
     t_milp = time.perf_counter() - t
-    en = cat.enumerate_tendon(req, k=1)
+    en = cat.enumerate_parts(req, k=1)
     same = m.best.parts == en.best.parts and abs(m.best.value - en.best.value) <= 1e-9
     print(f"tendon: {n_pairs} GT2 pulley pairs x {len(springs.values)} springs = {n_pairs * len(springs.values)} choices")
     print(f"  MILP (cvxpy + HiGHS, including the model build): {t_milp:.3f} s (target < 1 s) -> "

@@ -84,8 +84,7 @@ def main():
                     last[0] = time.perf_counter()
                     print(f"  {done / total:6.1%} of {total:.3g} choices", file=sys.stderr, flush=True)
 
-            en = cat.enumerate_tendon(req, k=1, ref=(float(vc["alpha"]), float(vc["ks"])),
-                                      executor=client.get_executor(), progress=progress)
+            en = cat.enumerate_parts(req, k=1, ref=vc, executor=client.get_executor(), progress=progress)
             peaks = client.run(peak_rss_mib)
         print(f"enumeration on {args.workers} dask workers: {en.wall_time_s:.1f} s ({n / en.wall_time_s:.3g} choices/s) "
               f"-> {list(en.best.parts.values())}, objective {en.best.value:.9g}")

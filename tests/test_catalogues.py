@@ -98,7 +98,7 @@ def small_tendon(tmp_path, teeth, k1, k2, th):
        k1=st.floats(10, 50), k2=st.floats(8, 35), th=st.floats(10, 85))
 def test_milp_equals_enumeration(tmp_path, teeth, k1, k2, th):
     req = small_tendon(tmp_path, teeth, k1, k2, th)
-    m, e = cat.solve_milp(req, k=3), cat.enumerate_tendon(req, k=3)
+    m, e = cat.solve_milp(req, k=3), cat.enumerate_parts(req, k=3)
     assert (m.best is None) == (e.best is None)
     if m.best is not None:
         # HiGHS solves to its feasibility tolerance (1e-6 absolute); enumeration is exact
@@ -114,7 +114,7 @@ def test_example_is_enumerated_and_matches_the_milp(capsys, monkeypatch):
     assert cat.enumerable(req)
     m = cat.solve_milp(req, k=4)
     monkeypatch.setattr(cat, "CHUNK", 1000)  # 58 pulley pairs per chunk
-    e = cat.enumerate_tendon(req, k=4)
+    e = cat.enumerate_parts(req, k=4)
     assert e.best.value == pytest.approx(m.best.value, abs=1e-9)
     assert [c.value for c in e.runners_up] == pytest.approx([c.value for c in m.runners_up], abs=1e-9)
     monkeypatch.undo()
@@ -225,13 +225,13 @@ def test_enumeration_on_dask_gives_the_local_result(capsys, monkeypatch, workers
     `synth design --scheduler` still enumerates, on the cluster, to the same parts."""
     distributed = pytest.importorskip("dask.distributed")
     req = load_requirements(ROOT / "problems/design_catalogue_tendon.toml")
-    local = cat.enumerate_tendon(req, k=4)
+    local = cat.enumerate_parts(req, k=4)
     monkeypatch.setattr(cat, "TASK", 3300)
     monkeypatch.setattr(cat, "ENUMERATE_MAX", 1000)
     seen = []
     with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = cat.enumerate_tendon(req, k=4, executor=client.get_executor(), progress=lambda d, n: seen.append(d))
+        remote = cat.enumerate_parts(req, k=4, executor=client.get_executor(), progress=lambda d, n: seen.append(d))
         rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_tendon.toml", "--json",
                            "--scheduler", cluster.scheduler_address)
     assert [c.parts for c in [remote.best, *remote.runners_up]] == [c.parts for c in [local.best, *local.runners_up]]

@@ -8,8 +8,9 @@
   ∂(f1/f2)/∂(−R) = −k2 / (k1 (−R + T2/Ta)²)                       (eq. 13 with α → −R, Kθ2 → T2/Ta)
   ∂f_i/∂c_j = Ta (J⁻ᵀ)_ij                                          (how each force moves with each coefficient)
 
-The κ statistics cover a box of contact situations: every point of a grid when it has at most GRID_MAX points,
-else a scrambled Sobol sample of SOBOL_SAMPLES points (fixed seed), with a 95 % interval on every share.
+The κ statistics cover a box of contact situations: every point of its grid for two phalanges (eq. 16) or where it
+has at most GRID_MAX points, else a scrambled Sobol sample of SOBOL_SAMPLES points (fixed seed), with a 95 % interval
+on every share.
 """
 from __future__ import annotations
 
@@ -175,12 +176,12 @@ class Box:
 
     def sample(self, samples: int = SOBOL_SAMPLES, seed: int = SOBOL_SEED) -> tuple[list, list, str]:
         """(k, θ, method): lists of n arrays that broadcast together, over the full grid (method "grid", axes ordered
-        θ_n … θ_2 [θ1] k_n … k_1, as a 2-phalanx box's (θ2, k2, k1)) when it has at most GRID_MAX points, else
+        θ_n … θ_2 [θ1] k_n … k_1, as a 2-phalanx box's (θ2, k2, k1)) for two phalanges or at most GRID_MAX points, else
         ``samples`` points of a scrambled Sobol sequence (method "sobol")."""
         n = len(self.k)
         ranges = list(reversed(self.theta)) + ([self.theta1] if self.theta1 is not None else []) + \
             list(reversed(self.k))
-        if self.situations <= GRID_MAX:
+        if self.situations <= GRID_MAX or n == 2:  # two phalanges: always the paper's grid (eq. 16)
             method = "grid"
             axes = [np.linspace(lo, hi, self.points) for lo, hi in ranges]
             m = len(axes)

@@ -184,3 +184,25 @@ def test_a_disagreement_exits_1_naming_the_contact(capsys, monkeypatch):
     assert rc == 1 and r["agrees"] is False and not r["contacts"][0]["agrees"]
     assert "synth: simulation disagrees: contacts[0]: simulated f1 = " in err and "against the model's" in err
     assert synth.simulate(path).failures()[0].startswith("contacts[0]: simulated f1 = ")
+
+
+def test_a_four_phalanx_finger_rests_on_its_wrap_whatever_the_damping_and_masses():
+    """Four phalanges, radii the isotropic ones of the wrap (each force 4.06 N): closed from open on the cylinder,
+    the run comes to rest (every joint < 1e-6 rad/s) with every phalanx tangent where the closed form puts it and
+    MuJoCo's forces within 1e-3 of the model's; halving the damping or quadrupling the masses moves neither."""
+    from synth.analysis.isotropy import isotropic_radii
+    from synth.model.finger import cylinder_situation
+
+    f = Finger(lengths=(0.04, 0.03, 0.025, 0.02), limits=((0, 1.6),) * 3)
+    k, th = cylinder_situation(f, 0.025, 0.032, 0.024)
+    sp = Spring(stiffness=(0.0, 0.0, 0.0), neutral_angle=(0.0, 0.0, 0.0))
+    d = Design(f, Tendon(radii=[round(x, 6) for x in isotropic_radii(f, k, th, 0.012, sp, 0.3)]), sp, 0.3)
+    forces = d.contact_forces(k, th)
+    assert np.ptp(forces) < 0.01 * forces.min() and forces.min() > 0
+    rests = [sm.grasp_check(d, Cylinder(0.048, 0.025, 0.032), None, *s)[0] for s in ((1.0, 1.0), (0.5, 1.0), (1.0, 4.0))]
+    for r in rests:
+        assert r.agrees and r.touching == (1, 2, 3, 4) and r.residual_speed < 1e-6
+        assert r.k_sim == pytest.approx(k, abs=5e-4) and r.theta_sim[1:] == pytest.approx(th[1:], abs=np.radians(0.5))
+        assert r.forces_sim == pytest.approx(forces, rel=1e-3)
+        assert r.k_sim == pytest.approx(rests[0].k_sim, abs=1e-7)
+        assert r.forces_sim == pytest.approx(rests[0].forces_sim, rel=1e-4)  # 4e-6 seen: the residual creep

@@ -132,7 +132,7 @@ class NLPProblem:
         self.f_fun = ca.Function("f", [z, self.nlp["p"]], [self.nlp["f"]])
         self.g_jac = ca.Function("g_jac", [z, self.nlp["p"]], [ca.jacobian(self.nlp["g"], z)])  # for other solvers
 
-    def starts(self, k: int, seed: int = 0, pool: int = 200) -> list[np.ndarray]:
+    def starts(self, k: int, seed: int = 0, pool: int = 1000) -> list[np.ndarray]:
         """The user's starts (or mid-bounds) first, then the k − 1 least-violating of `pool` seeded
         random points in the box (a linkage that does not close at a start stalls IPOPT)."""
         first = []
