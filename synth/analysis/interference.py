@@ -225,9 +225,9 @@ def _lowest_outside(P, Q, rb):
     out = rb * rb * (1 + RIM) ** 2  # on the base's rim (the first crank's pin A) is in the base
     best = np.full(px.shape, np.inf)
     for s, ok in ((0.0, px * px + py * py > out), (1.0, qx * qx + qy * qy > out),
-                  (s1, (disc >= -1e-12) & (s1 > TINY) & (s1 <= 1)),  # entering the base: outside before it
+                  (s1, (disc >= -1e-12) & (s1 > TINY) & (s1 <= 1 + TINY)),  # entering the base: outside before it
                   (s2, (disc >= -1e-12) & (s2 >= -TINY) & (s2 < 1 - TINY))):  # leaving it (at the start too)
-        y = py + np.where(ok, s, 0.0) * (qy - py)
+        y = py + np.where(ok, np.clip(s, 0.0, 1.0), 0.0) * (qy - py)  # a root at 1 + 1 ulp is the end
         best = np.where(ok, np.minimum(best, y), best)
     return best
 
