@@ -112,7 +112,7 @@ def test_robust_cli_json_text_and_plots(tmp_path, capsys):
     assert rc == 0, err
     res = json.loads(out)
     assert set(res["probability"]) == {"closing_ejection_free", "forces_positive", "assembles_over_the_range",
-                                       "closes_onto_every_target"}  # the file has cylinders
+                                       "closes_onto_every_target"}  # each contact reached from open
     assert all(0 <= p["ci95"][0] <= p["probability"] <= p["ci95"][1] <= 1 for p in res["probability"].values())
     assert res["quantities"]["f1[0]"]["unit"] == "N" and res["seed"] == 12345
     hist = (tmp_path / "histograms.svg").read_text()
