@@ -149,9 +149,9 @@ def _toml(f: FingerFile, d: Design) -> str:
     box = f.box if f.box is not None and f.box != default_box(f.design) else None
     if d.n > 2:
         in_order = [o[0] if (o := f.object_at(c)) else c for c in f.contacts]
-        return finger_toml(d, in_order, (), f.palm, box, f.tolerance, f.resolution, f.tolerances)
+        return finger_toml(d, in_order, (), f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop)
     explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
-    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances)
+    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop)
 
 
 _KEEP = object()

@@ -28,6 +28,7 @@ from ..synthesis.requirements import Tolerance
 from . import indexed
 from .objects import cylinder_toml, parse_cylinder, parse_palm
 from .toml import Section, read_toml
+from .workshop import Workshop, take_workshop, workshop_toml
 
 
 def parse_finger(s: Section) -> Finger:
@@ -89,6 +90,7 @@ class FingerFile:
     objects: list[Cylinder] = field(default_factory=list)  # cylinders the finger wraps; see files/objects.py
     palm: float | None = None  # palm line y = palm [m]
     tolerances: list[Tolerance] = field(default_factory=list)  # [tolerances]: for `synth robust`
+    workshop: Workshop = field(default_factory=Workshop)  # [build]: how the parts are made (synth export step|stl)
 
     def object_at(self, c: Contact) -> tuple[Cylinder, float] | None:
         """The object this contact situation wraps, and θ1 [rad], if the file has it."""
@@ -271,8 +273,17 @@ def _analysis(root: Section) -> FingerFile:
         contacts.append(Contact(float(k1), float(k2), float(th)))
     tolerances = parse_tolerances(root.section("tolerances", None), design.transmission.kind,
                                   lambda n: BY_NAME[n].get(design))
+    workshop = parse_build(root.section("build", None))
     root.done()
-    return FingerFile(design, contacts, box, tol, res, objects, palm, tolerances)
+    return FingerFile(design, contacts, box, tol, res, objects, palm, tolerances, workshop)
+
+
+def parse_build(s: Section | None) -> Workshop:
+    """A finger file's [build]: the workshop data of its parts."""
+    w = take_workshop(s)
+    if s is not None:
+        s.done()
+    return w
 
 
 def _resolution(ms: Section | None) -> int:
@@ -289,12 +300,14 @@ _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{ma
 
 
 def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
-                tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
+                tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=(),
+                workshop: Workshop | None = None) -> str:
     """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
     cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
-    when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and the ``[tolerances]``."""
+    when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, the ``[tolerances]`` and the
+    ``[build]`` workshop data when it is not the default."""
     if d.n > 2:
-        return indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances)
+        return indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances, workshop)
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -324,6 +337,7 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
             lines.append(f"{t.name} = " + (band if t.distribution == "uniform"
                                           else f'{{ band = {band}, distribution = "{t.distribution}" }}'))
         lines.append("")
+    lines += workshop_toml(workshop or Workshop())
     return "\n".join(lines) + cylinder_toml(objects, palm)
 
 
@@ -388,8 +402,9 @@ def _indexed(root: Section) -> FingerFile:
     res = _resolution(root.section("mu_star", None))
     palm = parse_palm(root.section("palm", None))
     tols = _indexed_tolerances(root.section("tolerances", None), design)
+    workshop = parse_build(root.section("build", None))
     root.done()
-    return FingerFile(design, contacts, box, tol, res, cylinders, palm, tols)
+    return FingerFile(design, contacts, box, tol, res, cylinders, palm, tols, workshop)
 
 
 def _indexed_box(b: Section, design: Design, paper: Box) -> Box:
@@ -459,7 +474,8 @@ def _indexed_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
 
 
 def indexed_toml(design: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
-                 tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
+                 tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=(),
+                 workshop: Workshop | None = None) -> str:
     """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` in order (a :class:`Contact`, or a
     :class:`Cylinder` it wraps), then a ``[[contacts]]`` cylinder for each of ``objects``, which
     :func:`load_analysis` reads back into the same design (θ1 written only where a spring at joint 1 needs it); the
@@ -509,6 +525,8 @@ def indexed_toml(design: Design, contacts=(), objects=(), palm: float | None = N
             if any(m in bands for m in names)]
     if rows:
         lines += ["", "[tolerances]", *(f"{key} = [{', '.join(b)}]" for key, b in rows)]
+    if workshop is not None and not workshop.is_default():
+        lines += ["", *workshop_toml(workshop)[:-1]]
     return "\n".join(lines) + "\n"
 
 

@@ -9,6 +9,7 @@ unit from the table below, nothing else. Nothing is evaluated. Kinds and the mag
   torque     N*m, N*mm, mN*m (also N·m, Nm, Nmm)      1e-6 to 1e4 N·m
   stiffness  a torque unit per rad or per deg          1e-9 to 1e4 N·m/rad
   force      N, mN, kN                                1e-6 to 1e6 N
+  density    kg/m^3, g/cm^3                           1 to 1e5 kg/m³
 """
 from __future__ import annotations
 
@@ -27,12 +28,13 @@ UNITS = {
     "torque": _TORQUE,
     "stiffness": {f"{u}/{a}": f / s for u, f in _TORQUE.items() for a, s in (("rad", 1.0), ("deg", math.pi / 180))},
     "force": {"N": 1.0, "mN": 1e-3, "kN": 1e3},
+    "density": {"kg/m^3": 1.0, "kg/m3": 1.0, "g/cm^3": 1e3, "g/cm3": 1e3},
 }
 RANGE = {"length": (1e-6, 100.0), "angle": (0.0, 4 * math.pi), "torque": (1e-6, 1e4), "stiffness": (1e-9, 1e4),
-         "force": (1e-6, 1e6), "ratio": (1e-6, 1e3)}  # a pulley ratio r2/r1 beyond 1000 is no finger's
-SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N"}
+         "force": (1e-6, 1e6), "ratio": (1e-6, 1e3), "density": (1.0, 1e5)}  # a pulley ratio r2/r1 beyond 1000 is no finger's
+SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N", "density": "kg/m^3"}
 EXAMPLE = {"length": '"50 mm"', "angle": '"30 deg"', "torque": '"0.1 N*m"', "stiffness": '"10 N*mm/rad"',
-           "force": '"5 N"'}
+           "force": '"5 N"', "density": '"1240 kg/m^3"'}
 MAX_CHARS = 64
 _NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,4})?"
 _QUANTITY = re.compile(rf"\s*({_NUMBER})\s*(.*?)\s*")
@@ -132,7 +134,7 @@ def parse(value, kind: str, field: str) -> float:
 
 # the units `synth` shows to people: kind → (unit, factor from SI)
 DISPLAY = {"length": ("mm", 1e3), "angle": ("deg", 180 / math.pi), "torque": ("N·mm", 1e3),
-           "stiffness": ("N·mm/rad", 1e3), "force": ("N", 1.0)}
+           "stiffness": ("N·mm/rad", 1e3), "force": ("N", 1.0), "density": ("kg/m³", 1.0)}
 
 
 def fmt(x: float, kind: str) -> str:
