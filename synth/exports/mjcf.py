@@ -197,7 +197,7 @@ def _capsule(body, name, end, r):
 
 
 def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), palm: float | None = None,
-         held: int = 0, at=None) -> ET.ElementTree:
+         held: int = 0, at=None, meshes=None, mesh_base: str | None = None) -> ET.ElementTree:
     """The MJCF tree of ``design``; a keyframe ``contact_i`` (the contact's joint angles, ctrl = Ta) per
     :class:`synth.model.finger.Contact`.
 
@@ -206,6 +206,12 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     a keyframe ``object_i`` of the finger wrapped round it. ``palm``: the palm line y = palm [m], a visual plate
     ``palm`` below it. ``held`` = h > 0 (a tendon finger, no contacts): joints 1..h have no hinge, so phalanges
     1..h are fixed at the angles ``at`` (n,) [rad] (default: the reference pose), as a palm.
+
+    ``meshes`` (:class:`synth.exports.parts.Meshes`, from an STL export's parts.json): each body also carries the
+    printed parts fixed to it as mesh geoms (visual: group 1, no collision; the contacts stay on the boxes, whose
+    +y face is the solids' contact face) and its ``inertial`` is the mass, centre of mass and inertia of those
+    parts and their pins, from the solids. The STL paths are written relative to ``mesh_base`` (the model's
+    directory), else absolute.
     """
     L, Ta, n, tr = design.finger.lengths, design.torque, design.n, design.transmission
     nm = Names(n)
@@ -277,6 +283,8 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
     else:
         _cascade(root, act, world, bodies, design, ref, nm, r)
 
+    if meshes is not None:
+        _meshes(root, world, meshes, mesh_base)
     if contacts or objects:
         order = [j.get("name") for j in world.iter("joint")]
         kf = _sub(root, "keyframe")
@@ -288,6 +296,30 @@ def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), pa
             _sub(kf, "key", name=key, qpos=_v(*(q[jn] for jn in order)), ctrl=_f(Ta))
     ET.indent(root)
     return ET.ElementTree(root)
+
+
+def _meshes(root, world, meshes, base: str | None) -> None:
+    """Mesh geoms of the printed parts on their bodies, and each body's inertial from the solids."""
+    import os
+
+    asset = ET.Element("asset")
+    root.insert(list(root).index(world), asset)
+    by_name = {b.get("name"): b for b in world.iter("body")}
+    for m in meshes.items:
+        if m.file is None:
+            continue
+        f = os.path.relpath(m.file, base) if base is not None else m.file
+        _sub(asset, "mesh", name=f"mesh_{m.name}", file=f, scale="0.001 0.001 0.001")
+        host = world if m.body == "world" else by_name[m.body]
+        _sub(host, "geom", name=f"mesh_{m.name}", type="mesh", mesh=f"mesh_{m.name}", contype="0", conaffinity="0",
+             group="1", mass="0", rgba="0.9 0.9 0.85 1" if m.body == "world" else "0.35 0.55 0.8 1")
+    for body, (mass, com, inertia) in meshes.bodies().items():
+        if body == "world":
+            continue
+        el = ET.Element("inertial", pos=_v(*com), mass=_f(mass),
+                        fullinertia=_v(inertia[0][0], inertia[1][1], inertia[2][2], inertia[0][1], inertia[0][2],
+                                       inertia[1][2]))
+        by_name[body].insert(0, el)
 
 
 def _cascade(root, act, world, bodies, design: Design, ref: dict, nm: Names, r) -> None:
@@ -319,7 +351,8 @@ def _cascade(root, act, world, bodies, design: Design, ref: dict, nm: Names, r) 
     _sub(act, "motor", name="drive", joint="crank", gear="1", ctrlrange=_v(-2 * design.torque, 2 * design.torque))
 
 
-def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None, held: int = 0, at=None) -> str:
-    """The MJCF text of :func:`mjcf` (contacts, cylinders, palm and held joints as there)."""
-    return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm, held=held, at=at).getroot(),
-                       encoding="unicode") + "\n"
+def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None, held: int = 0, at=None,
+                meshes=None, mesh_base: str | None = None) -> str:
+    """The MJCF text of :func:`mjcf` (contacts, cylinders, palm, held joints and meshes as there)."""
+    return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm, held=held, at=at, meshes=meshes,
+                            mesh_base=mesh_base).getroot(), encoding="unicode") + "\n"

@@ -619,7 +619,7 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
     if palm is not None:
         reach_x = max([L[0]] + [o.x + o.diameter / 2 for o in objects]) + 5e-3
         plate = Rect(xb, reach_x, palm - t, palm)
-        zall = (-z_top, z_top)
+        zall = (-z_top - g - t, z_top + g + t)  # rails of one plate beside the finger and its links
         cuts = []
         if palm > -D - g:  # phalanx 1 at θ1 = 0 lies below the palm line: it runs in a slot of the palm
             cuts.append(("slot", Rect(-s, reach_x + 1e-3, -D - g, palm + 1e-3)))
@@ -871,3 +871,83 @@ def describe(lay: Layout) -> list[str]:
                     f"{s.coils:g} coils, {fmt(s.rate, 'stiffness')}, legs {math.degrees(s.free_leg_angle):.1f} deg "
                     f"apart when free")
     return rows + list(lay.notes)
+
+
+# -- parts.json read back (the MuJoCo model's meshes) ------------------------------------------------------------
+@dataclass(frozen=True)
+class Mesh:
+    """One solid of ``parts.json`` for the MuJoCo model: its STL (None for hardware, which has mass alone), the
+    body it is fixed to, mass [kg], centre of mass [m] and inertia about it [kg·m²] in the body's frame."""
+
+    name: str
+    file: str | None
+    body: str
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[tuple[float, float, float], ...]
+
+
+@dataclass(frozen=True)
+class Meshes:
+    """The meshes of an STL export directory (``synth export --format stl --out DIR``)."""
+
+    directory: str
+    items: tuple[Mesh, ...]
+
+    def bodies(self) -> dict[str, tuple[float, tuple, tuple]]:
+        """Body → (mass [kg], centre of mass [m], inertia about it [kg·m²]) of everything fixed to it."""
+        out = {}
+        for body in {m.body for m in self.items}:
+            ms = [m for m in self.items if m.body == body]
+            M = sum(m.mass for m in ms)
+            c = sum(m.mass * np.asarray(m.com) for m in ms) / M
+            inertia = np.zeros((3, 3))
+            for m in ms:
+                d = np.asarray(m.com) - c
+                inertia += np.asarray(m.inertia) + m.mass * (d @ d * np.eye(3) - np.outer(d, d))
+            out[body] = (M, tuple(float(x) for x in c), tuple(tuple(float(x) for x in r) for r in inertia))
+        return out
+
+
+def read_meshes(directory, design: Design) -> Meshes:
+    """``DIR/parts.json`` and its STLs for the MuJoCo model of ``design``; InputError (naming ``--meshes``) when it is
+    missing, unreadable, or was made for another design (its phalanges' pins are not the design's lengths to
+    0.01 mm)."""
+    import json
+    from pathlib import Path
+
+    from ..files import read_text
+
+    d = Path(directory)
+    js_path = d / "parts.json"
+    fix = f"write it first: synth export FILE --format stl --out {d}"
+    if not js_path.is_file():
+        raise InputError("--meshes", str(d), "has no parts.json", fix)
+    try:
+        js = json.loads(read_text(js_path))
+        parts, hardware = js["parts"], js["hardware"]
+    except (ValueError, KeyError, TypeError, OSError) as e:
+        raise InputError("--meshes", str(js_path), f"is not a parts.json synth wrote ({type(e).__name__})", fix) from None
+    nm = Names(design.n)
+    by = {p.get("name"): p for p in parts}
+    for i, li in enumerate(design.finger.lengths, 1):
+        p = by.get(nm.phalanx(i))
+        pins = {q["name"]: q["center_m"] for q in (p or {}).get("pins", [])}
+        a, b = pins.get(nm.joint(i)), pins.get(nm.joint(i + 1)) if i < design.n else None
+        ok = p is not None and a is not None and (i == design.n or (b is not None and abs(math.dist(a[:2], b[:2]) - li)
+                                                                   <= 1e-5))
+        if not ok:
+            raise InputError("--meshes", str(js_path), f"was made for another design (phalanx {i} is not "
+                             f"{mm(li)} between its pins)", fix)
+    items = []
+    for p in parts:
+        f = d / p["file"]
+        if not f.is_file():
+            raise InputError("--meshes", str(f), "is missing", fix)
+        items.append(Mesh(p["name"], str(f.resolve()), p["body"], float(p["mass_kg"]), tuple(p["com_m"]),
+                          tuple(tuple(r) for r in p["inertia_kg_m2"])))
+    host = {p["name"]: p["body"] for p in parts}
+    for h in hardware:
+        items.append(Mesh(h["name"], None, host[h["host"]], float(h["mass_kg"]), tuple(h["com_m"]),
+                          tuple(tuple(r) for r in h["inertia_kg_m2"])))
+    return Meshes(str(d.resolve()), tuple(items))

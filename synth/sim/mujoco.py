@@ -108,11 +108,11 @@ class Sim:
     ids: dict = field(default_factory=dict)
 
 
-def build(design: Design, contacts=(), rho: float | None = None) -> Sim:
-    """The exported model (without objects) plus a probe per phalanx with that phalanx's collision bits, with the
-    exported settings."""
+def build(design: Design, contacts=(), rho: float | None = None, meshes=None) -> Sim:
+    """The exported model (without objects; with the solids' ``meshes`` when given) plus a probe per phalanx with
+    that phalanx's collision bits, with the exported settings."""
     mj = _mujoco()
-    spec = mj.MjSpec.from_string(mjcf_string(design, contacts))
+    spec = mj.MjSpec.from_string(mjcf_string(design, contacts, meshes=meshes))
     rho = 0.01 * design.l1 if rho is None else rho
     half = 0.15 * design.l1  # longer than the phalanx width (0.2 l1)
     nm = Names(design.n)
@@ -442,22 +442,24 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
 
 
 def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None, objects=(),
-             palm: float | None = None, grasp: bool = False) -> tuple[Simulation, list[Grasp]]:
+             palm: float | None = None, grasp: bool = False, meshes=None) -> tuple[Simulation, list[Grasp]]:
     """The `synth simulate` checks of a finger of any n: forces at each contact (:class:`synth.model.finger.Contact`),
     ``fates`` starts of the grasp-state plane (the distal pair's for n ≥ 3; refused where there is none), and with
-    ``grasp`` the closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
+    ``grasp`` the closing sequence on each of ``objects``; and the grasp runs themselves (for a video). ``meshes``
+    (:class:`synth.exports.parts.Meshes`): the model carries the solids' masses and inertias (contact forces and
+    grasps; the fate runs keep the boxes)."""
     mj = _mujoco()
     t0 = time.perf_counter()
     if fates:
         distal_pair(design, fates)
-    sim = build(design, contacts)
+    sim = build(design, contacts, meshes=meshes)
     rows = tuple(contact_check(sim, c) for c in contacts)
     fate_map = None
     if fates:
         t1 = time.perf_counter()
         fate_map = fates_check(design, fates, seed, progress=progress)
         fate_map = replace(fate_map, wall_time_s=time.perf_counter() - t1)
-    checked = [grasp_check(design, o, palm) for o in objects] if grasp else []
+    checked = [grasp_check(design, o, palm, meshes=meshes) for o in objects] if grasp else []
     return (Simulation(mj.__version__, float(sim.model.opt.timestep), "implicitfast", RAMP_S + HOLD_S, sim.rho, rows,
                        fate_map, tuple(g for g, _ in checked) if grasp else None, time.perf_counter() - t0,
                        phalanges=design.n), [run for _, run in checked])
@@ -526,14 +528,14 @@ def _touching(m, d, design: Design, geoms) -> tuple[np.ndarray, list]:
 
 
 def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
-              mass_scale: float = 1.0) -> Grasp:
+              mass_scale: float = 1.0, meshes=None) -> Grasp:
     """Close the open finger on a fixed cylinder ``obj`` (:class:`synth.model.finger.Cylinder`): ctrl ramps 0 → Ta
     over GRASP_RAMP_S, then holds until every joint is slower than GRASP_REST_SPEED for REST_WINDOW (``settled``)
     or GRASP_T_MAX passes (not settled: the run says so). Every joint has the
     exported armature and damping ÷ SPEEDUP; ``damping_ratio`` multiplies the damping, ``mass_scale`` the armature
     and masses (the rest must not depend on them)."""
     mj = _mujoco()
-    spec = mj.MjSpec.from_string(mjcf_string(design, objects=[obj], palm=palm))
+    spec = mj.MjSpec.from_string(mjcf_string(design, objects=[obj], palm=palm, meshes=meshes))
     arm, damp = (x / SPEEDUP for x in settling(design))  # the exported time constant, ten times the speed
     for j in spec.joints:
         j.armature, j.damping = arm * mass_scale, [damp * damping_ratio, 0, 0]
@@ -570,10 +572,10 @@ def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: flo
 
 
 def grasp_check(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
-                mass_scale: float = 1.0) -> tuple[GraspSim, Grasp]:
+                mass_scale: float = 1.0, meshes=None) -> tuple[GraspSim, Grasp]:
     """One cylinder closed on (:func:`grasp_run`): the simulated rest beside the closed-form wrap (every phalanx
     tangent, :func:`synth.model.finger.cylinder_situation`) and the model's forces there and at MuJoCo's own rest."""
-    g = grasp_run(design, obj, palm, damping_ratio, mass_scale)
+    g = grasp_run(design, obj, palm, damping_ratio, mass_scale, meshes)
     n = design.n
     k_c, th_c = cylinder_situation(design.finger, obj.x, obj.y, obj.diameter / 2)
     f_c = design.contact_forces(k_c, th_c)
