@@ -12,6 +12,7 @@ its name at every pin centre, pitch circles), ``dimensions`` (aligned, radius an
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -50,6 +51,12 @@ class Drawing:
     thickness: float
     half_width: float
     hole: float
+    holes: dict | None = None  # pin name → bore radius [m] (the workshop's); None: ``hole`` everywhere
+    notes: tuple[str, ...] = ()  # title-block rows: plate thickness, bores
+
+    def hole_at(self, name: str) -> float:
+        """The radius [m] of the hole at pin ``name``."""
+        return (self.holes or {}).get(name, self.hole)
 
 
 def _joints(design: Design, theta) -> list[tuple[float, float]]:
@@ -61,11 +68,13 @@ def _joints(design: Design, theta) -> list[tuple[float, float]]:
     return J
 
 
-def geometry(design: Design, theta) -> Drawing:
+def geometry(design: Design, theta, lay=None) -> Drawing:
     """The parts of ``design`` at joint angles θ (n,) [rad] (θ1 first, drawn at 0): pins, plates, pitch circles and
     dimensions l_i, r_i (tendon) or, per four-bar stage i, its crank from joint i − 1 to A, coupler A to B and
     output link from joint i to B, with a, b, c. The paper's link plates have a hole at both pins, a cascade's at
-    A_i, B_i only."""
+    A_i, B_i only. ``lay`` (:func:`synth.exports.parts.layout`): the workshop's sizes, the phalanges as deep as the
+    parts, the links as wide, each hole its bore, and the plate thickness and bores in the title block; without it
+    the plates are drawn to a schematic scale of l1."""
     theta = np.r_[0.0, np.asarray(theta, float)[1:]]
     L, n, nm, tr = design.finger.lengths, design.n, Names(design.n), design.transmission
     J, phi = _joints(design, theta), np.cumsum(theta)
@@ -90,7 +99,20 @@ def geometry(design: Design, theta) -> Drawing:
                        Plate(f"coupler{sfx}", A, B, ({a_: A} if ends else {}) | {b_: B}, False),
                        Plate(f"output{sfx}", out, B, {pin[i - 1]: out, b_: B} if ends else {}, False)]
             dims += [(f"a{sfx}", base, A), (f"b{sfx}", A, B), (f"c{sfx}", out, B)]
-    return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
+    if lay is None:
+        return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
+    holes = {q.name: q.bore / 2 for p in lay.parts for q in p.pins}
+    links = [c.r for p in lay.parts if p.kind in ("crank", "coupler", "rocker", "output") for c in p.slabs[0].add]
+    w = lay.workshop
+    by = {}
+    for pl in plates:
+        for name in pl.pins:
+            by.setdefault(round(2e3 * holes.get(name, HOLE * L[0]), 4), []).append(name)
+    notes = (f"plates {1e3 * w.thickness:.4g} mm thick; phalanges {1e3 * lay.width:.4g} mm wide, "
+             f"{1e3 * lay.depth:.4g} mm deep", *(f"bores {DIA}{d:.2f} mm at {', '.join(dict.fromkeys(ns))}"
+                                                 for d, ns in sorted(by.items())))
+    return Drawing(plates, circles, dims, float(theta[-1]), lay.depth, max(links) if links else PLATE * L[0],
+                   min(holes.values()), holes, notes)
 
 
 def _normal(p, q):
@@ -117,6 +139,7 @@ def _mm(x: float) -> str:
 
 CHAR = 0.6  # text width per character, × font size (sans-serif)
 LINE_H = 1.25  # text box height, × font size
+DIA = "\u00d8"  # the diameter sign before a hole's size (Ø)
 
 
 @dataclass
@@ -187,13 +210,15 @@ def _arc(c, r, a0, a1, n=24):
     return [(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for a in np.linspace(a0, a1, n)]
 
 
-def svg(design: Design, theta, title: dict | None = None) -> ET.ElementTree:
+def svg(design: Design, theta, title: dict | None = None, lay=None) -> ET.ElementTree:
     """The drawing at joint angles θ (n,) [rad] as SVG in mm (y up in the design, down in SVG): outlines, pins,
     pitch circles, aligned dimensions with extension lines and arrowheads, radius leaders, the joint angle (and
     the paper's ψ) dimensions and a title block (``title``: file, date, version), no text touching another text
-    or a line."""
-    return _svg_of(geometry(design, theta), design.l1, angle_specs(design, theta, True),
-                   _title_rows(design, theta, title or {}))
+    or a line; with ``lay`` (:func:`synth.exports.parts.layout`) at the workshop's sizes, each hole's diameter
+    beside it."""
+    dr = geometry(design, theta, lay)
+    return _svg_of(dr, design.l1, angle_specs(design, theta, True), _title_rows(design, theta, title or {}) +
+                   list(dr.notes))
 
 
 def angle_specs(design: Design, theta, labelled: bool) -> list[tuple]:
@@ -244,7 +269,9 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
     angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
     dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in dr.dims]
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
-    pin_labels = [_pin_label(sh, name, at, 1e3 * dr.hole) for name, at in pins.items()]
+    # each pin's name, and with the workshop's sizes its hole's diameter beside it ("J2 Ø3.20")
+    pin_labels = [_pin_label(sh, name if dr.holes is None else f"{name} {DIA}{2e3 * dr.hole_at(name):.2f}", at,
+                             1e3 * dr.hole_at(name)) for name, at in pins.items()]
     return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
 
 
@@ -410,16 +437,17 @@ def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_label
         ET.SubElement(lay["outline"], "path", id=name, d=d + "Z", **stroke)
     for pl in dr.plates:
         for name, (x, y) in pl.pins.items():
-            ET.SubElement(lay["outline"], "circle", id=f"{pl.name}-hole-{name}", cx=_mm(x), cy=_mm(y), r=_mm(dr.hole),
+            ET.SubElement(lay["outline"], "circle", id=f"{pl.name}-hole-{name}", cx=_mm(x), cy=_mm(y),
+                          r=_mm(dr.hole_at(name)),
                           **stroke)
     for name, (x, y) in pins.items():
         ET.SubElement(lay["centres"], "circle", id=f"pin-{name}", cx=f"{x:.6f}", cy=f"{y:.6f}",
                       r=f"{1e3 * dr.hole / 4:.6f}", fill="red")
     for name, at, lead in pin_labels:
-        _svg_text(lay["centres"], f"label-{name}", name, at, fs)
+        _svg_text(lay["centres"], f"label-{name.split()[0]}", name, at, fs)
         if lead is not None:
             (p, q) = lead
-            ET.SubElement(lay["centres"], "line", id=f"label-{name}-leader", x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}",
+            ET.SubElement(lay["centres"], "line", id=f"label-{name.split()[0]}-leader", x1=f"{p[0]:.6f}", y1=f"{p[1]:.6f}",
                           x2=f"{q[0]:.6f}", y2=f"{q[1]:.6f}", **(thin | {"stroke": "red"}))
     for name, (x, y), r in dr.pitch_circles:
         ET.SubElement(lay["centres"], "circle", id=f"pitch-{name}", cx=_mm(x), cy=_mm(y), r=_mm(r),
@@ -466,12 +494,14 @@ def _svg_text(parent, id_, text, at, fs, anchor="middle"):
 
 
 # -- DXF ---------------------------------------------------------------------------------------------
-def dxf(design: Design, theta, title: dict | None = None):
+def dxf(design: Design, theta, title: dict | None = None, lay=None):
     """The drawing at joint angles θ (n,) [rad] as an ezdxf document in mm (``pip install -e '.[dxf]'``): aligned and
     radius dimensions (ezdxf draws their extension lines, arrows and leaders), angular dimensions of every joint
-    angle (and the paper's ψ), and a title block on its own layer."""
-    return _dxf_of(geometry(design, theta), design.l1, angle_specs(design, theta, False),
-                   _title_rows(design, theta, title or {}))
+    angle (and the paper's ψ), and a title block on its own layer; with ``lay`` at the workshop's sizes, each
+    hole's diameter on the layer ``holes``."""
+    dr = geometry(design, theta, lay)
+    return _dxf_of(dr, design.l1, angle_specs(design, theta, False), _title_rows(design, theta, title or {}) +
+                   list(dr.notes))
 
 
 def _dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
@@ -496,9 +526,16 @@ def _dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
     for pl in dr.plates:
         msp.add_lwpolyline([(1e3 * x, 1e3 * y, 0, 0, b) for x, y, b in outline(pl, dr)], format="xyseb",
                            close=True, dxfattribs={"layer": "outline"})
-        for x, y in pl.pins.values():
-            msp.add_circle(mm((x, y)), 1e3 * dr.hole, dxfattribs={"layer": "outline"})
+        for name, (x, y) in pl.pins.items():
+            msp.add_circle(mm((x, y)), 1e3 * dr.hole_at(name), dxfattribs={"layer": "outline"})
     text_h = 0.04e3 * l_ref
+    if dr.holes is not None:
+        doc.layers.add("holes", color=3)
+        for name, p in {k: v for pl in dr.plates for k, v in pl.pins.items()}.items():
+            r = dr.hole_at(name)
+            msp.add_text(f"%%c{2e3 * r:.2f}", height=0.6 * text_h,
+                         dxfattribs={"layer": "holes", "insert": (1e3 * (p[0] + r) + 0.3 * text_h, 1e3 * (p[1] - r)
+                                                                  - 0.9 * text_h)})
     for name, p in {k: v for pl in dr.plates for k, v in pl.pins.items()}.items():
         msp.add_point(mm(p), dxfattribs={"layer": "centres"})
         msp.add_text(name, height=text_h, dxfattribs={"layer": "centres", "insert": mm(p)})
@@ -557,12 +594,417 @@ def drawn_pose(design: Design, contacts=(), theta2: float | None = None) -> np.n
     return np.array([0.0, float(theta2)])
 
 
-def write(design: Design, theta, fmt: str, path: str | Path, title: dict | None = None) -> Path:
-    """Write the drawing at joint angles θ (n,) [rad] (θ1 first; drawn at 0) as ``svg`` or ``dxf`` to path;
-    ``title``: the title block's file, date and version."""
+def write(design: Design, theta, fmt: str, path: str | Path, title: dict | None = None, lay=None) -> Path:
+    """Write the drawing at joint angles θ (n,) [rad] (θ1 first; drawn at 0) as ``svg``, ``dxf`` or ``pdf`` to path;
+    ``title``: the title block's file, date and version; ``lay``: the workshop's sizes
+    (:func:`synth.exports.parts.layout`)."""
     path = Path(path)
     if fmt == "svg":
-        path.write_text(ET.tostring(svg(design, theta, title).getroot(), encoding="unicode") + "\n")
+        path.write_text(ET.tostring(svg(design, theta, title, lay).getroot(), encoding="unicode") + "\n")
+    elif fmt == "pdf":
+        pdf_of_svg(svg(design, theta, title, lay), path)
     else:
-        dxf(design, theta, title).saveas(path)
+        dxf(design, theta, title, lay).saveas(path)
     return path
+
+
+# -- PDF ---------------------------------------------------------------------------------------------
+PT = 72 / 25.4  # points per mm
+
+
+def pdf_of_svg(tree: ET.ElementTree, path: str | Path) -> Path:
+    """The SVG drawings this module writes, drawn again with matplotlib into a vector PDF at 1:1 (mm): paths of
+    lines and half circles, circles, lines, polylines with arrowheads, the title block and the text."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle as MCircle
+    from matplotlib.patches import Polygon as MPolygon
+    from matplotlib.patches import Rectangle
+
+    root = tree.getroot()
+    x0, ny1, w, h = (float(v) for v in root.get("viewBox").split())
+    y1 = -ny1
+    fig = Figure(figsize=(w / 25.4, h / 25.4))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(x0, x0 + w)
+    ax.set_ylim(y1 - h, y1)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    arrow = None
+    for el in root.iter():
+        if el.tag.endswith("marker"):
+            arrow = float(el.get("markerWidth"))
+    defs = {id(e) for d in root.iter() if d.tag.endswith("defs") for e in d.iter()}  # the arrowhead: drawn below
+
+    def style(el):
+        lw = float(el.get("stroke-width", "0.2")) * PT
+        dash = el.get("stroke-dasharray")
+        ls = (0, tuple(float(x) * PT / lw for x in dash.split())) if dash else "-"
+        return {"color": el.get("stroke", "black"), "lw": lw, "ls": ls}
+
+    def heads(el, pts):
+        if arrow is None:
+            return
+        for end, which in ((0, "marker-start"), (-1, "marker-end")):
+            if el.get(which) and len(pts) > 1:
+                tip, prev = np.array(pts[end]), np.array(pts[1 if end == 0 else -2])
+                u = tip - prev
+                u = u / (np.hypot(*u) or 1.0)
+                nrm = np.array([-u[1], u[0]])
+                base = tip - arrow * u
+                ax.add_patch(MPolygon([tip, base + 0.4 * arrow * nrm, base - 0.4 * arrow * nrm], closed=True,
+                                      color=el.get("stroke", "green"), lw=0))
+
+    for el in root.iter():
+        tag = el.tag.rsplit("}", 1)[-1]
+        if id(el) in defs:
+            continue
+        if tag == "path":
+            tok = el.get("d").replace(",", " ").split()
+            pts, k, cur = [], 0, None
+            while k < len(tok):
+                c = tok[k]
+                if c in "ML":
+                    cur = (float(tok[k + 1]), float(tok[k + 2]))
+                    pts.append(cur)
+                    k += 3
+                elif c == "A":
+                    r, sweep = float(tok[k + 1]), tok[k + 5]
+                    end = (float(tok[k + 6]), float(tok[k + 7]))
+                    mid = ((cur[0] + end[0]) / 2, (cur[1] + end[1]) / 2)  # half circles: the chord is a diameter
+                    a0 = math.atan2(cur[1] - mid[1], cur[0] - mid[0])
+                    pts += _arc(mid, r, a0, a0 + (math.pi if sweep == "1" else -math.pi), 16)[1:]
+                    cur = end
+                    k += 8
+                else:  # Z
+                    pts.append(pts[0])
+                    k += 1
+            xs, ys = zip(*pts)
+            ax.plot(xs, ys, **style(el))
+        elif tag == "circle":
+            cx, cy, r = float(el.get("cx")), float(el.get("cy")), float(el.get("r"))
+            if el.get("fill") not in (None, "none"):
+                ax.add_patch(MCircle((cx, cy), r, color=el.get("fill"), lw=0))
+            else:
+                st = style(el)
+                ax.add_patch(MCircle((cx, cy), r, fill=False, edgecolor=st["color"], lw=st["lw"], ls=st["ls"]))
+        elif tag in ("line", "polyline"):
+            if tag == "line":
+                pts = [(float(el.get("x1")), float(el.get("y1"))), (float(el.get("x2")), float(el.get("y2")))]
+            else:
+                pts = [tuple(float(v) for v in p.split(",")) for p in el.get("points").split()]
+            xs, ys = zip(*pts)
+            ax.plot(xs, ys, **style(el))
+            heads(el, pts)
+        elif tag == "rect":
+            st = style(el)
+            ax.add_patch(Rectangle((float(el.get("x")), float(el.get("y"))), float(el.get("width")),
+                                   float(el.get("height")), fill=False, edgecolor=st["color"], lw=st["lw"]))
+        elif tag == "text":
+            fs = float(el.get("font-size"))
+            ax.text(float(el.get("x")), -float(el.get("y")), el.text, fontsize=fs * PT,
+                    ha="center" if el.get("text-anchor") == "middle" else "left", va="baseline",
+                    family="sans-serif")
+    fig.savefig(str(path), format="pdf")
+    return Path(path)
+
+
+# -- part drawings -------------------------------------------------------------------------------------
+def _inside(shape, x, y) -> np.ndarray:
+    """Whether the points (x, y) [m] (arrays) lie inside a profile of :mod:`synth.exports.parts`."""
+    kind = type(shape).__name__
+    if kind == "Circle":
+        return np.hypot(x - shape.c[0], y - shape.c[1]) < shape.r
+    if kind == "Rect":
+        return (x > shape.x0) & (x < shape.x1) & (y > shape.y0) & (y < shape.y1)
+    if kind == "Capsule":
+        p, q = np.array(shape.p), np.array(shape.q)
+        d = q - p
+        L2 = float(d @ d) or 1.0
+        t = np.clip(((x - p[0]) * d[0] + (y - p[1]) * d[1]) / L2, 0, 1)
+        return np.hypot(x - p[0] - t * d[0], y - p[1] - t * d[1]) < shape.r
+    if kind in ("Sector", "ArcSlot"):
+        r = np.hypot(x - shape.c[0], y - shape.c[1])
+        a = np.arctan2(y - shape.c[1], x - shape.c[0])
+        a = shape.a0 + np.mod(a - shape.a0, 2 * math.pi)
+        within = a < shape.a1
+        if kind == "Sector":
+            return within & (r > shape.r0) & (r < shape.r1)
+        band = within & (np.abs(r - shape.rho) < shape.w / 2)
+        ends = [np.hypot(x - shape.c[0] - shape.rho * math.cos(b), y - shape.c[1] - shape.rho * math.sin(b)) < shape.w / 2
+                for b in (shape.a0, shape.a1)]
+        return band | ends[0] | ends[1]
+    raise TypeError(shape)
+
+
+def _boundary(shape, step: float):
+    """Points along a profile's boundary [m] with their outward normals, as runs (one per closed or open curve)."""
+    kind = type(shape).__name__
+
+    def circle(c, r, a0=0.0, a1=2 * math.pi):
+        k = max(8, int(abs(a1 - a0) * r / step))
+        a = np.linspace(a0, a1, k + 1)
+        return np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a)]), np.column_stack([np.cos(a), np.sin(a)])
+
+    def line(p, q):
+        p, q = np.array(p, float), np.array(q, float)
+        k = max(2, int(np.hypot(*(q - p)) / step))
+        d = (q - p) / (np.hypot(*(q - p)) or 1.0)
+        pts = p + np.linspace(0, 1, k + 1)[:, None] * (q - p)
+        return pts, np.repeat([[d[1], -d[0]]], len(pts), axis=0)
+
+    if kind == "Circle":
+        return [circle(shape.c, shape.r)]
+    if kind == "Rect":
+        c = [(shape.x0, shape.y0), (shape.x1, shape.y0), (shape.x1, shape.y1), (shape.x0, shape.y1)]
+        return [line(c[i], c[(i + 1) % 4]) for i in range(4)]
+    if kind == "Capsule":
+        p, q = np.array(shape.p), np.array(shape.q)
+        d = q - p
+        L = np.hypot(*d)
+        if L < 1e-12:
+            return [circle(p, shape.r)]
+        a = math.atan2(d[1], d[0])
+        nrm = np.array([-d[1], d[0]]) / L
+        return [line(q + shape.r * nrm, p + shape.r * nrm), line(p - shape.r * nrm, q - shape.r * nrm),
+                circle(p, shape.r, a + math.pi / 2, a + 3 * math.pi / 2), circle(q, shape.r, a - math.pi / 2,
+                                                                                 a + math.pi / 2)]
+    if kind == "Sector":
+        out = [circle(shape.c, shape.r1, shape.a0, shape.a1)]
+        if shape.r0 > 0:
+            pts, nr = circle(shape.c, shape.r0, shape.a0, shape.a1)
+            out.append((pts, -nr))
+        for a, sgn in ((shape.a0, -1), (shape.a1, 1)):
+            u = np.array([math.cos(a), math.sin(a)])
+            pts, _ = line(np.array(shape.c) + shape.r0 * u, np.array(shape.c) + shape.r1 * u)
+            out.append((pts, np.repeat([sgn * np.array([-u[1], u[0]])], len(pts), axis=0)))
+        return out
+    if kind == "ArcSlot":
+        out = [circle(shape.c, shape.rho + shape.w / 2, shape.a0, shape.a1)]
+        pts, nr = circle(shape.c, shape.rho - shape.w / 2, shape.a0, shape.a1)
+        out.append((pts, -nr))
+        for a in (shape.a0, shape.a1):
+            e = (shape.c[0] + shape.rho * math.cos(a), shape.c[1] + shape.rho * math.sin(a))
+            out.append(circle(e, shape.w / 2))
+        return out
+    raise TypeError(shape)
+
+
+def part_lines(part, step: float = 0.1e-3) -> tuple[list, list]:
+    """A printed part seen along its pins (+z): its outline (edges where material of some layer meets none, holes
+    through it included) and its hidden edges (cuts of some layers only: slots, counterbores, the middle layer's
+    pulley pockets), each a list of polylines [m]."""
+    def material(x, y):
+        out = np.zeros(x.shape, bool)
+        for sl in part.slabs:
+            m = np.zeros(x.shape, bool)
+            for a in sl.add:
+                m |= _inside(a, x, y)
+            for c in sl.cut:
+                m &= ~_inside(c, x, y)
+            out |= m
+        return out
+
+    eps = 0.02e-3
+    shapes = {(id(a), a) for sl in part.slabs for a in sl.add + sl.cut}
+    seen_cuts = {id(c) for sl in part.slabs for c in sl.cut}
+    outline, hidden = [], []
+    for key, shp in shapes:
+        for pts, nrm in _boundary(shp, step):
+            out_m = material(pts[:, 0] + eps * nrm[:, 0], pts[:, 1] + eps * nrm[:, 1])
+            in_m = material(pts[:, 0] - eps * nrm[:, 0], pts[:, 1] - eps * nrm[:, 1])
+            edge = out_m != in_m
+            hid = np.zeros(len(pts), bool)
+            if key in seen_cuts:
+                hid = out_m & in_m & np.any([_inside(shp, pts[:, 0] - eps * nrm[:, 0], pts[:, 1] - eps * nrm[:, 1])
+                                            for _ in (0,)], axis=0)
+            for flags, into in ((edge, outline), (hid, hidden)):
+                run = []
+                for k in range(len(pts)):
+                    if flags[k]:
+                        run.append((float(pts[k, 0]), float(pts[k, 1])))
+                    elif run:
+                        if len(run) > 1:
+                            into.append(run)
+                        run = []
+                if len(run) > 1:
+                    into.append(run)
+    return outline, hidden
+
+
+def _label_anywhere(sh: Sheet, text, at, hole):
+    """A pin label as :func:`_pin_label` places it; where every spot touches a line, the first spot of the spiral
+    that touches no other text, with a leader (a part's outline is dense: a label may then cross it)."""
+    try:
+        return _pin_label(sh, text, at, hole)
+    except RuntimeError:
+        g = 0.4 * sh.fs
+        for c in _spiral(at, sh.fs):
+            box = sh.box(text, c)
+            if not any(_overlap(box, b) for b in sh.boxes):
+                sh.boxes.append(box)
+                lead = ((at[0], at[1]), (min(max(at[0], box[0] - g), box[2] + g), min(max(at[1], box[1] - g),
+                                                                                       box[3] + g)))
+                sh.line(*lead)
+                return text, c, lead
+        raise
+
+
+def part_svg(part, workshop, title: dict | None = None) -> ET.ElementTree:
+    """A printed part's drawing in its own frame (mm, 1:1): its outline and hidden edges, every bore with its
+    diameter, the distance from its first pin to each other pin, its overall length and depth, and a title block
+    (the part, its layers along z, the plate thickness, the fit)."""
+    outline, hidden = part_lines(part)
+    pts = np.array([p for run in outline for p in run])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    size = float(max(hi - lo))
+    sh = Sheet(fs=max(0.04 * 1e3 * size, 2.0))
+    P = lambda q: (1e3 * q[0], 1e3 * q[1])  # noqa: E731
+    for run in outline + hidden:
+        sh.polyline([P(q) for q in run])
+    centroid = np.array(P((lo + hi) / 2))
+    w = 0.04 * 1e3 * size
+    pins = [(q.name, (q.at[0], q.at[1]), q.bore / 2) for q in part.pins]
+    labels = [_label_anywhere(sh, f"{name} {DIA}{2e3 * r:.2f}", P(at), 1e3 * r) for name, at, r in pins]
+    dims = []
+    first = pins[0]
+    for name, at, _ in pins[1:]:  # first pin to each other pin where there is room: the hole table has them all
+        if math.dist(first[1], at) > 1e-6:
+            with contextlib.suppress(RuntimeError):
+                dims.append(_aligned(sh, f"{first[0]}-{name}", P(first[1]), P(at), w, centroid))
+    for name, p, q in (("length", (lo[0], lo[1]), (hi[0], lo[1])), ("depth", (hi[0], lo[1]), (hi[0], hi[1]))):
+        with contextlib.suppress(RuntimeError):
+            dims.append(_aligned(sh, name, P(p), P(q), w, centroid))
+    z0, z1 = min(s.z0 for s in part.slabs), max(s.z1 for s in part.slabs)
+    t = title or {}
+    rows = [f"synth: part {part.name}", part.what, f"file: {t.get('file', '-')}", f"date: {t.get('date', '-')}",
+            f"synth {t.get('version', '')}".rstrip(), "units: mm; scale 1:1; seen from +z (along the pins)",
+            f"outline {1e3 * (hi[0] - lo[0]):.2f} x {1e3 * (hi[1] - lo[1]):.2f}, x = {1e3 * lo[0]:.2f} .. "
+            f"{1e3 * hi[0]:.2f}, y = {1e3 * lo[1]:.2f} .. {1e3 * hi[1]:.2f}",
+            f"layers of {1e3 * workshop.thickness:.4g} mm, z = {1e3 * z0:.4g} .. {1e3 * z1:.4g} mm "
+            f"({len({(s.z0, s.z1) for s in part.slabs})} slabs)",
+            f"bores = pin + {1e3 * workshop.fit_clearance:.3g} mm; dashed: features of some layers only",
+            "holes (centre x, y; bore; pin):",
+            *(f"  {q.name}: {1e3 * q.at[0]:.2f}, {1e3 * q.at[1]:.2f}; {DIA}{1e3 * q.bore:.2f}; pin {DIA}"
+              f"{1e3 * q.diameter:.2f}" for q in part.pins)]
+    fs = sh.fs
+    ys = [y for sg in sh.segments for _, y in sg] + [b[1] for b in sh.boxes] + [b[3] for b in sh.boxes]
+    xs = [x for sg in sh.segments for x, _ in sg] + [b[0] for b in sh.boxes] + [b[2] for b in sh.boxes]
+    tw = max(CHAR * fs * len(r) for r in rows) + 2 * fs
+    th_ = 1.35 * fs * len(rows) + fs
+    tb = (max(xs) - tw, min(ys) - 2 * fs - th_, max(xs), min(ys) - 2 * fs)
+    lo_v = (min(min(xs), tb[0]) - 2 * fs, tb[1] - 2 * fs)
+    hi_v = (max(xs) + 2 * fs, max(ys) + 2 * fs)
+    W, H = hi_v[0] - lo_v[0], hi_v[1] - lo_v[1]
+    root = ET.Element("svg", xmlns="http://www.w3.org/2000/svg", width=f"{W:.3f}mm", height=f"{H:.3f}mm",
+                      viewBox=f"{lo_v[0]:.4f} {-hi_v[1]:.4f} {W:.4f} {H:.4f}")
+    ET.SubElement(root, "title").text = f"synth part {part.name}, lengths in mm"
+    defs = ET.SubElement(root, "defs")
+    mk = ET.SubElement(defs, "marker", id="arrow", viewBox="0 0 10 10", refX="10", refY="5",
+                       markerWidth=f"{0.9 * fs:.4f}", markerHeight=f"{0.9 * fs:.4f}", markerUnits="userSpaceOnUse",
+                       orient="auto-start-reverse")
+    ET.SubElement(mk, "path", d="M0,1 L10,5 L0,9 z", fill="green")
+    g = ET.SubElement(root, "g", id="part", transform="scale(1,-1)")
+    sw = f"{max(0.1 * fs, 0.05):.4f}"
+    stroke = {"fill": "none", "stroke": "black", "stroke-width": sw}
+    thin = stroke | {"stroke": "green", "stroke-width": f"{0.5 * float(sw):.4f}"}
+    lay = {name: ET.SubElement(g, "g", id=name) for name in ("outline", "hidden", "centres", "dimensions", "title")}
+    for i, run in enumerate(outline):
+        ET.SubElement(lay["outline"], "polyline", id=f"outline-{i}", points=" ".join(f"{x:.4f},{y:.4f}" for x, y in
+                                                                                    (P(q) for q in run)), **stroke)
+    for i, run in enumerate(hidden):
+        ET.SubElement(lay["hidden"], "polyline", id=f"hidden-{i}", points=" ".join(f"{x:.4f},{y:.4f}" for x, y in
+                                                                                  (P(q) for q in run)),
+                      **(stroke | {"stroke-dasharray": f"{fs / 2:.3f} {fs / 4:.3f}", "stroke": "gray"}))
+    for name, at, r in pins:
+        ET.SubElement(lay["centres"], "circle", id=f"pin-{name}", cx=_mm(at[0]), cy=_mm(at[1]), r=_mm(r / 4),
+                      fill="red")
+    for text, at, lead in labels:
+        _svg_text(lay["centres"], f"label-{text.split()[0]}", text, at, fs)
+        if lead is not None:
+            (p, q) = lead
+            ET.SubElement(lay["centres"], "line", x1=f"{p[0]:.4f}", y1=f"{p[1]:.4f}", x2=f"{q[0]:.4f}",
+                          y2=f"{q[1]:.4f}", **(thin | {"stroke": "red"}))
+    for name, a, b, ext, text, at, lead in dims:
+        ET.SubElement(lay["dimensions"], "line", id=f"dimline-{name}", x1=f"{a[0]:.4f}", y1=f"{a[1]:.4f}",
+                      x2=f"{b[0]:.4f}", y2=f"{b[1]:.4f}", **thin, **{"marker-start": "url(#arrow)",
+                                                                   "marker-end": "url(#arrow)"})
+        for p, q in ext + ([lead] if lead else []):
+            ET.SubElement(lay["dimensions"], "line", x1=f"{p[0]:.4f}", y1=f"{p[1]:.4f}", x2=f"{q[0]:.4f}",
+                          y2=f"{q[1]:.4f}", **thin)
+        _svg_text(lay["dimensions"], f"dim-{name}", text, at, fs)
+    ET.SubElement(lay["title"], "rect", id="title-block", x=f"{tb[0]:.4f}", y=f"{tb[1]:.4f}", width=f"{tw:.4f}",
+                  height=f"{th_:.4f}", **stroke)
+    for i, row in enumerate(rows):
+        _svg_text(lay["title"], f"title-{i}", row, (tb[0] + fs, tb[3] - (i + 0.5) * 1.35 * fs - 0.5 * fs), fs,
+                  anchor="start")
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def part_dxf(part, workshop, title: dict | None = None):
+    """A printed part's drawing as an ezdxf document (mm): ``outline`` (what a laser or a slicer's contour is),
+    ``hidden`` (DASHED), ``centres`` (a POINT and its name at each pin), ``holes`` (each bore's diameter),
+    ``dimensions`` (first pin to each other pin)."""
+    try:
+        import ezdxf
+    except ImportError:
+        raise InputError("--format", "dxf", "needs ezdxf, which is not installed",
+                         "install the extra: pip install -e '.[dxf]'") from None
+    outline, hidden = part_lines(part)
+    doc = ezdxf.new("R2010", setup=True)
+    doc.units = ezdxf.units.MM
+    for name, colour in (("outline", 7), ("hidden", 8), ("centres", 1), ("holes", 3), ("dimensions", 3),
+                         ("title", 7)):
+        doc.layers.add(name, color=colour)
+    msp = doc.modelspace()
+    for run in outline:
+        msp.add_lwpolyline([(1e3 * x, 1e3 * y) for x, y in run], dxfattribs={"layer": "outline"})
+    for run in hidden:
+        msp.add_lwpolyline([(1e3 * x, 1e3 * y) for x, y in run], dxfattribs={"layer": "hidden", "linetype": "DASHED"})
+    pts = np.array([p for run in outline for p in run])
+    text_h = max(0.03 * 1e3 * float(max(pts.max(axis=0) - pts.min(axis=0))), 1.5)
+    first = part.pins[0]
+    for q in part.pins:
+        at = (1e3 * q.at[0], 1e3 * q.at[1])
+        msp.add_point(at, dxfattribs={"layer": "centres"})
+        msp.add_text(q.name, height=text_h, dxfattribs={"layer": "centres", "insert": at})
+        msp.add_text(f"%%c{1e3 * q.bore:.2f}", height=0.6 * text_h,
+                     dxfattribs={"layer": "holes", "insert": (at[0] + 1e3 * q.bore / 2, at[1] - 1e3 * q.bore / 2 - text_h)})
+        if q is not first and math.dist(q.at[:2], first.at[:2]) > 1e-6:
+            msp.add_aligned_dim(p1=(1e3 * first.at[0], 1e3 * first.at[1]), p2=at, distance=2 * text_h,
+                                dimstyle="EZDXF", override={"dimtxt": text_h, "dimdec": 2, "dimlfac": 1},
+                                dxfattribs={"layer": "dimensions"}).render()
+    t = title or {}
+    rows = [f"synth: part {part.name}", f"file: {t.get('file', '-')}", f"date: {t.get('date', '-')}", "units: mm",
+            f"plates {1e3 * workshop.thickness:.4g} mm; bores = pin + {1e3 * workshop.fit_clearance:.3g} mm",
+            f"outline {float(np.ptp(pts[:, 0])) * 1e3:.2f} x {float(np.ptp(pts[:, 1])) * 1e3:.2f}",
+            *(f"{q.name}: {1e3 * q.at[0]:.2f}, {1e3 * q.at[1]:.2f}; %%c{1e3 * q.bore:.2f}; pin %%c{1e3 * q.diameter:.2f}"
+              for q in part.pins)]
+    y = 1e3 * float(pts[:, 1].min()) - 3 * text_h
+    for i, row in enumerate(rows):
+        msp.add_text(row, height=text_h, dxfattribs={"layer": "title", "insert": (1e3 * float(pts[:, 0].min()),
+                                                                                  y - 1.6 * i * text_h)})
+    return doc
+
+
+def write_part_drawings(lay, fmt: str, directory: str | Path, title: dict | None = None) -> Path:
+    """A drawing of every printed part of a layout (:func:`synth.exports.parts.layout`) into ``directory`` as
+    ``<part>.svg``, ``.dxf`` or ``.pdf``, and the assembly beside them as ``assembly.<fmt>``; returns the
+    directory."""
+    from ..files.output import atomic
+
+    d = Path(directory)
+    for p in lay.parts:
+        if fmt == "dxf":
+            atomic(d / f"{p.name}.dxf", lambda tmp, p=p: part_dxf(p, lay.workshop, title).saveas(tmp))
+        elif fmt == "pdf":
+            atomic(d / f"{p.name}.pdf", lambda tmp, p=p: pdf_of_svg(part_svg(p, lay.workshop, title), tmp))
+        else:
+            atomic(d / f"{p.name}.svg", lambda tmp, p=p: Path(tmp).write_text(
+                ET.tostring(part_svg(p, lay.workshop, title).getroot(), encoding="unicode") + "\n"))
+    theta = np.asarray(lay.reference, float)
+    atomic(d / f"assembly.{fmt}", lambda tmp: write(lay.design, theta, fmt, tmp, title, lay))
+    return d
