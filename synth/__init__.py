@@ -3,7 +3,7 @@
 The public API (see docs/python.md):
 - functions: :func:`load`, :func:`loads`, :func:`to_toml`, :func:`with_parameters`, :func:`analyze`,
   :func:`forces_along`, :func:`forces_vs_theta2`, :func:`sketch`, :func:`report_pdf`, :func:`design`,
-  :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`, :func:`export`;
+  :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`, :func:`export`, :func:`parts_layout`;
 - model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
 - requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`Contact` (a
   :class:`synth.model.finger.Contact`), :class:`Cylinder` (a :class:`synth.model.finger.Cylinder`);
@@ -22,7 +22,7 @@ from .version import __version__ as __version__
 
 _API = ("load", "loads", "to_toml", "with_parameters", "analyze", "forces_along", "forces_vs_theta2", "sketch",
         "report_pdf", "design",
-        "simulate", "export", "robust", "pareto", "atlas", "Analysis", "DesignResult",
+        "simulate", "export", "parts_layout", "robust", "pareto", "atlas", "Analysis", "DesignResult",
         "Simulation", "RobustResult", "ParetoFront", "Atlas")
 
 __all__ = ["Contact", "Cylinder", "Design", "Finger", "Fixed", "Free", "InputError", "Linkage",

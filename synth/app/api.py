@@ -24,13 +24,14 @@ from ..analysis import analysis as analysis_of
 from ..analysis.analysis import Analysis, default_box
 from ..analysis.ejection import theta2_samples
 from ..analysis.isotropy import Box
-from ..exports.drawing import drawn_pose, write
-from ..exports.mjcf import mjcf_string
+from ..exports.drawing import drawn_pose, write, write_part_drawings
+from ..exports.mjcf import mjcf_string, reference_pose
+from ..exports.parts import layout, read_meshes
 from ..exports.report import analysis_checks, design_checks, key_numbers
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
 from ..files.finger_file import FingerFile, finger_from, finger_toml
-from ..files.output import atomic, out_file, write_text
+from ..files.output import atomic, out_dir, out_file, write_text
 from ..files.requirements_file import requirements_from
 from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
@@ -333,46 +334,125 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     return replace(res, warnings=a.design_warnings())
 
 
-def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
+def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False,
+             meshes: str | Path | None = None) -> Simulation:
     """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
-    ``grasp`` the closing sequence on each of its cylinders."""
+    ``grasp`` the closing sequence on each of its cylinders; ``meshes``: an STL export's directory, whose solids'
+    masses and inertias the model carries."""
     f = _finger(design)
     cs = f.contacts if contacts is None else _contacts(f.design, contacts)
     if not (isinstance(fates, int) and 0 <= fates <= 100_000):
         raise InputError("fates", fates, "must be a whole number from 0 to 100000", "e.g. 200")
     if grasp and not f.objects:
         raise InputError("grasp", True, "needs a cylinder to close on", "give a finger file with [[objects]]")
-    return run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp)[0]
+    ms = read_meshes(meshes, f.design) if meshes is not None else None
+    return run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp, meshes=ms)[0]
 
 
-EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf"}
+EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf", ".pdf": "pdf", ".step": "step", ".stp": "step"}
+DIRECTORY_FORMATS = ("stl",)  # --out is a directory
 
 
 def export(design, path: str | Path, theta2: float | None = None, fmt: str | None = None,
-           source: str | None = None) -> Path:
-    """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
-    ``dxf`` extra) at its first contact's pose, or at θ2 [rad] (2 phalanges; one the finger reaches). The format
-    follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
-    file in the drawing's title block (default: the path given as ``design``)."""
+           source: str | None = None, pose: str | None = None, meshes: str | Path | None = None,
+           parts: bool = False, progress=None) -> Path:
+    """Write a finger as a MuJoCo model (``.xml``), a dimensioned drawing (``.svg``, ``.dxf``, ``.pdf``; DXF needs the
+    ``dxf`` extra) at its first contact's pose or at θ2 [rad] (2 phalanges; one the finger reaches), a STEP assembly
+    (``.step``) or one STL per printed part and ``parts.json`` into the directory ``path`` (``fmt="stl"``); STEP and
+    STL need the ``cad`` extra. The format follows the extension, or ``fmt`` ("mjcf", "svg", "dxf", "pdf", "step",
+    "stl"), which must not contradict it. ``source`` names the file in the drawing's title block (default: the path
+    given as ``design``). ``pose``: the STEP assembly's, "open" (every joint at the reference pose without contacts)
+    or "contact" / "contact N" (default: the first contact, else open). ``meshes``: an STL export's directory,
+    whose solids the MuJoCo model carries (mesh geoms, masses and inertias). ``parts``: drawings of every printed
+    part, one file each, into the directory ``path``. ``progress(text)`` hears what a STEP or STL export is
+    doing. Returns the file written (``parts.json`` for STL, the directory for part drawings)."""
     f = _finger(design)
     path = Path(path)
     if theta2 is not None and f.design.n > 2:
         drawn_pose(f.design, theta2=theta2)  # refused whatever the format: θ2 is no pose of n phalanges
     by_ext = EXPORT_FORMATS.get(path.suffix.lower())
+    if fmt in DIRECTORY_FORMATS or parts:
+        if path.suffix and by_ext is not None:
+            raise InputError("--out", str(path), f"is a {path.suffix} file; {'part drawings' if parts else fmt} go "
+                             "into a directory", f"give a directory, e.g. --out {path.stem}")
+        by_ext = None
     if fmt is not None and by_ext is not None and fmt != by_ext:
         ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
         raise InputError("--out", str(path), f"is a {path.suffix} file but the format is {fmt}",
                          f"use --format {by_ext}, or --out {path.with_suffix(ext).name}")
     fmt = fmt or by_ext
     if fmt is None:
-        raise InputError("path", str(path), "has no export format", "end it in .xml (MJCF), .svg or .dxf")
-    out_file(str(path), "path")
+        raise InputError("path", str(path), "has no export format",
+                         "end it in .xml (MJCF), .svg, .dxf, .pdf or .step, or give fmt='stl' and a directory")
+    if meshes is not None and fmt != "mjcf":
+        raise InputError("--meshes", str(meshes), "belongs to the MuJoCo model", "use it with --format mjcf")
+    if pose is not None and fmt not in ("step", "stl"):
+        raise InputError("--pose", pose, "poses the STEP assembly", "use it with --format step")
+    if parts and fmt not in ("svg", "dxf", "pdf"):
+        raise InputError("--parts", True, "draws the printed parts", "use it with --format svg, dxf or pdf")
+    if fmt in DIRECTORY_FORMATS or parts:
+        target = out_dir(str(path), "--out")
+    else:
+        target = out_file(str(path), "path")
     if fmt == "mjcf":
-        return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
-    theta = drawn_pose(f.design, f.contacts, theta2)
+        ms = read_meshes(meshes, f.design) if meshes is not None else None
+        return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm, meshes=ms,
+                                            mesh_base=str(path.resolve().parent)))
     title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
              "date": datetime.date.today().isoformat(), "version": __version__}
-    return atomic(path, lambda tmp: write(f.design, theta, fmt, tmp, title))
+    if fmt in ("step", "stl"):
+        return _solids(f, target, fmt, pose, progress)
+    lay = layout(f.design, f.workshop, f.contacts, f.objects, f.palm)
+    if parts:
+        return write_part_drawings(lay, fmt, target, title)
+    theta = drawn_pose(f.design, f.contacts, theta2)
+    return atomic(path, lambda tmp: write(f.design, theta, fmt, tmp, title, lay))
+
+
+def solid_pose(f: FingerFile, pose: str | None) -> dict:
+    """The joint angles a STEP assembly is posed at: ``{"name", "theta"}`` for "open", "contact" or "contact N"
+    (default: the first contact, else open)."""
+    if pose is None:
+        pose = "contact" if f.contacts else "open"
+    words = str(pose).split()
+    if words == ["open"]:
+        return {"name": "open", "theta": reference_pose(f.design)}
+    if words and words[0] == "contact" and len(words) <= 2:
+        if not f.contacts:
+            raise InputError("--pose", pose, "needs a contact, and the file has none", 'use --pose open')
+        try:
+            i = int(words[1]) if len(words) == 2 else 0
+        except ValueError:
+            i = -1
+        if not 0 <= i < len(f.contacts):
+            raise InputError("--pose", pose, f"is not a contact of the file (it has {len(f.contacts)})",
+                             f'give "contact 0" to "contact {len(f.contacts) - 1}", or "open"')
+        return {"name": f"contact {i}", "theta": np.asarray(f.contacts[i].theta, float)}
+    raise InputError("--pose", pose, "is not a pose", 'give "open", "contact" or "contact N"')
+
+
+def _solids(f: FingerFile, target: Path, fmt: str, pose: str | None, progress) -> Path:
+    """STEP or STL export: the layout (workshop data checked first), then the solids (build123d)."""
+    p = solid_pose(f, pose)
+    lay = layout(f.design, f.workshop, f.contacts, f.objects, f.palm)
+    say = progress or (lambda text: None)
+    say("loading build123d (OpenCascade)")
+    from ..exports import cad
+
+    cad.load()
+    b = cad.build(lay, say)
+    if fmt == "step":
+        say(f"writing the assembly at {p['name']}")
+        return atomic(target, lambda tmp: cad.step(b, p["theta"], tmp))
+    return cad.write_stl_dir(b, target, p, say)
+
+
+def parts_layout(finger):
+    """The printed parts of a finger (a finger file, its path, a Design or a DesignResult) at its ``[build]``
+    workshop data: :class:`synth.exports.parts.Layout` (part profiles, pins, springs, the tendon), without
+    build123d."""
+    f = _finger(finger)
+    return layout(f.design, f.workshop, f.contacts, f.objects, f.palm)
 
 
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import math
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -86,11 +87,18 @@ def _export(args) -> int:
 
     f = load_finger(args.file)
     th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
-    path = export(f, args.out, th, args.format, source=Path(args.file).name)
-    if args.format != "mjcf":
+    t0 = time.perf_counter()
+
+    def say(text: str) -> None:
+        print(f"synth: {time.perf_counter() - t0:5.1f} s  {text}", file=sys.stderr, flush=True)
+
+    path = export(f, args.out, th, args.format, source=Path(args.file).name, pose=args.pose, meshes=args.meshes,
+                  parts=args.parts, progress=say)
+    if args.format in ("svg", "dxf", "pdf") and not args.parts:
         shown = [f"{math.degrees(t):.4g}" for t in drawn_pose(f.design, f.contacts, th)[1:]]
         print(f"drawing at theta{'2' if f.design.n == 2 else ''} = {', '.join(shown)} deg", file=sys.stderr)
-    print(f"wrote {path}", file=sys.stderr)
+    done = f" in {time.perf_counter() - t0:.1f} s" if args.format in ("step", "stl") else ""
+    print(f"wrote {path}{done}", file=sys.stderr)
     return 0
 
 
@@ -116,10 +124,13 @@ def _progress(args, total: int | None, unit: str):
         bar.close()
 
 
-def _simulation(design, contacts, args, objects=(), palm=None):
-    """Run the MuJoCo checks (forces, fates, grasps); print progress for fates on a terminal; the video."""
+def _simulation(design, contacts, args, objects=(), palm=None, meshes=None):
+    """Run the MuJoCo checks (forces, fates, grasps); print progress for fates on a terminal; the video. ``meshes``:
+    an STL export's directory whose solids the model carries."""
+    from ..exports.parts import read_meshes
     from ..sim.mujoco import check_renderer, simulate, video
 
+    ms = read_meshes(meshes, design) if meshes is not None else None
     if not 0 <= args.fates <= 100_000:
         raise InputError("--fates", args.fates, "must be a whole number from 0 to 100000", "e.g. --fates 200")
     want_video = getattr(args, "video", None)
@@ -133,7 +144,7 @@ def _simulation(design, contacts, args, objects=(), palm=None):
         check_renderer(want_video)
     grasp = getattr(args, "grasp", False) or bool(want_video)
     with _progress(args, args.fates, "start") as bar:
-        rep, runs = simulate(design, contacts, args.fates, args.seed, bar, objects, palm, grasp)
+        rep, runs = simulate(design, contacts, args.fates, args.seed, bar, objects, palm, grasp, meshes=ms)
     if want_video:
         rep = replace(rep, video=str(atomic(want_video, lambda tmp: video(design, runs[0], tmp))))
     return rep
@@ -153,7 +164,7 @@ def _simulate(args) -> int:
                          "and center", 'add one, e.g. diameter = "40 mm", center = ["28 mm", "20 mm"]')
     if n > 2 and not f.contacts and not args.fates:
         raise InputError("contacts", None, "the file has no [[contacts]] to check", "add k = [...] and theta = [...]")
-    rep = _simulation(f.design, f.contacts, args, f.objects, f.palm)
+    rep = _simulation(f.design, f.contacts, args, f.objects, f.palm, meshes=args.meshes)
     bad = rep.failures()
     print(dumps(rep.to_dict()) if args.json else simulation_summary(rep))
     for m in bad:
@@ -364,12 +375,19 @@ def _parser() -> argparse.ArgumentParser:
                    "at any number of choices (pip install dask[distributed])")
     _sim_args(d)
     d.set_defaults(run=_design)
-    e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf) or a dimensioned drawing (svg, dxf)")
+    e = sub.add_parser("export", help="a finger file as a MuJoCo model (mjcf), a dimensioned drawing (svg, dxf, pdf), "
+                       "a STEP assembly (step) or printable STL parts with a bill of materials (stl)")
     e.add_argument("file", help="finger file (TOML), e.g. the design.toml of synth design --out")
-    e.add_argument("--format", required=True, choices=("mjcf", "svg", "dxf"))
-    e.add_argument("--out", required=True, metavar="PATH", help="file to write")
+    e.add_argument("--format", required=True, choices=("mjcf", "svg", "dxf", "pdf", "step", "stl"))
+    e.add_argument("--out", required=True, metavar="PATH", help="file to write (a directory for stl and --parts)")
     e.add_argument("--theta2", metavar="ANGLE", help='drawings: the distal angle, e.g. "30 deg" (default: the '
                    "first contact's)")
+    e.add_argument("--pose", metavar="POSE", help='step: "open", "contact" or "contact N" (default: the first '
+                   "contact, else open)")
+    e.add_argument("--meshes", metavar="DIR", help="mjcf: carry the solids of an stl export in DIR (mesh geoms, "
+                   "masses and inertias)")
+    e.add_argument("--parts", action="store_true", help="svg, dxf, pdf: a drawing of every printed part into the "
+                   "directory --out")
     e.set_defaults(run=_export)
     r = sub.add_parser("robust", help="a finger file's [tolerances]: Monte Carlo, worst case and sensitivities")
     r.add_argument("file", help="finger file (TOML) with a [tolerances] table")
@@ -398,6 +416,8 @@ def _parser() -> argparse.ArgumentParser:
                    "compare where it rests with the closed form and eq. (2)")
     m.add_argument("--video", metavar="PATH", help="a GIF (or .mp4) of the finger closing on the first cylinder "
                    "(needs an offscreen renderer: MUJOCO_GL=egl or osmesa)")
+    m.add_argument("--meshes", metavar="DIR", help="simulate the model that carries the solids of an stl export in "
+                   "DIR (their masses and inertias)")
     _sim_args(m)
     m.set_defaults(run=_simulate)
     return ap

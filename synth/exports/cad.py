@@ -43,6 +43,11 @@ def _bd():
     return build123d
 
 
+def load():
+    """Import build123d (a few seconds, OpenCascade's libraries); InputError naming the extra when it is missing."""
+    return _bd()
+
+
 def _sketch(shape):
     """One planar profile (m) as a build123d sketch (mm)."""
     bd = _bd()
