@@ -619,7 +619,9 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
     if palm is not None:
         reach_x = max([L[0]] + [o.x + o.diameter / 2 for o in objects]) + 5e-3
         plate = Rect(xb, reach_x, palm - t, palm)
-        zall = (-z_top - g - t, z_top + g + t)  # rails of one plate beside the finger and its links
+        # one plate under the finger and beside it on −z; a four-bar's links turn on +z, where the palm is left
+        # open (they reach below the palm line inside the base disc, and a plate is as wide as its bosses)
+        zall = (-z_top - g - t, W2 + g + t if tendon else W2 + g)
         cuts = []
         if palm > -D - g:  # phalanx 1 at θ1 = 0 lies below the palm line: it runs in a slot of the palm
             cuts.append(("slot", Rect(-s, reach_x + 1e-3, -D - g, palm + 1e-3)))
@@ -632,16 +634,12 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
             if tendon and zP[0] <= mid <= zP[1]:
                 cut.append(Circle((0.0, 0.0), base_turn))
             slabs.append(Slab(z0, z1, (plate,), tuple(cut)))
-        if not tendon:  # the crank turns about O inside the base: its disc is cut from the palm
-            cr = next(p for p in link_parts if p.kind == "crank")
-            a = math.hypot(*cr.pins[1].at[:2])
-            zc0 = W2
-            zc1 = cr.slabs[0].z1 + g
-            slabs = _split(slabs, zc0, zc1, Circle((0.0, 0.0), a + Rl + g))
         base_slabs += slabs
     parts.insert(0, Part("base", "base", "world", tuple(base_slabs), tuple(base_rods), tuple(base_pins),
                          "the base: joint 1's cheeks, a block with mounting holes" +
                          (f", the palm (its top face at y = {mm(palm)})" if palm is not None else "")))
+    if objects:
+        parts = _clear_objects(design, parts, objects, wall, g, notes)
     if tendon:
         tendon_info |= {"straight_m": channel_m - yb, "base_bottom_m": yb}
         tendon_info["length_open_m"] = tendon_length(design, np.zeros(n), tendon_info)
@@ -649,15 +647,80 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
                   tuple(notes), tuple(float(x) for x in ref))
 
 
-def _split(slabs, z0, z1, cut) -> list:
-    """The slabs with ``cut`` added where they lie between z0 and z1 (split at those heights)."""
-    out = []
-    for sl in slabs:
-        cuts = sorted({sl.z0, sl.z1, *(z for z in (z0, z1) if sl.z0 < z < sl.z1)})
-        for a, b in zip(cuts, cuts[1:]):
-            inside = z0 <= (a + b) / 2 <= z1
-            out.append(Slab(a, b, sl.add, sl.cut + ((cut,) if inside else ())))
+def _reach(shape, c) -> float:
+    """The least distance [m] from the point c to a profile's material (its boundary sampled every 3°, or ~0.1 mm
+    along straight edges; 0 inside)."""
+    if isinstance(shape, Circle):
+        return max(math.dist(shape.c, c) - shape.r, 0.0)
+    if isinstance(shape, Capsule):
+        return max(_seg_dist(shape.p, shape.q, c, c) - shape.r, 0.0)
+    if isinstance(shape, Rect):
+        return math.hypot(max(shape.x0 - c[0], 0.0, c[0] - shape.x1), max(shape.y0 - c[1], 0.0, c[1] - shape.y1))
+    # Sector: inside when c is between its radii and angles; else its arcs and radial edges
+    r = math.dist(shape.c, c)
+    a = math.atan2(c[1] - shape.c[1], c[0] - shape.c[0])
+    a = shape.a0 + (a - shape.a0) % (2 * math.pi)
+    if shape.r0 <= r <= shape.r1 and a <= shape.a1:
+        return 0.0
+    angles = np.linspace(shape.a0, shape.a1, max(2, math.ceil((shape.a1 - shape.a0) / math.radians(3)) + 1))
+    radii = np.linspace(shape.r0, shape.r1, 30)
+    pts = [(shape.c[0] + rr * math.cos(t), shape.c[1] + rr * math.sin(t)) for rr in (shape.r0, shape.r1)
+           for t in angles] + [(shape.c[0] + rr * math.cos(t), shape.c[1] + rr * math.sin(t)) for t in
+                               (shape.a0, shape.a1) for rr in radii]
+    return min(math.dist(q, c) for q in pts)
+
+
+def _clear_objects(design: Design, parts: list, objects, wall: float, g: float, notes: list) -> list:
+    """The parts clear of each cylinder at its wrap (every phalanx tangent to it): where a fixed part (a phalanx's
+    knuckle, a stop sector, the base's cheeks) would reach into it, that part is trimmed to the cylinder, keeping
+    the wall round each of its bores and stop slots; a part that turns (a pulley, a link) must clear it as it is.
+    InputError naming the part and the cylinder where neither holds."""
+    out = list(parts)
+    for k, o in enumerate(objects):
+        R = o.diameter / 2
+        th = cylinder_situation(design.finger, o.x, o.y, R)[1]
+        fr = part_frames(design, th)
+        what = f"the {1e3 * o.diameter:.4g} mm cylinder (objects[{k}]) at its wrap"
+        for idx, p in enumerate(out):
+            c = _local(fr.get(p.name, (0.0, 0.0, 0.0)), (o.x, o.y))
+            shapes = [a for sl in p.slabs for a in sl.add]
+            depth = R - min(_reach(a, c) for a in shapes)  # how far the part reaches into the cylinder
+            if depth <= 1e-7:
+                continue
+            if p.kind not in ("phalanx", "base"):
+                raise InputError("build.wall", mm(wall), f"leaves the {p.name} ({p.what}) reaching {mm(depth)} into "
+                                 f"{what}; it turns, so it cannot be trimmed", "give a thinner wall, pin or tendon, "
+                                 "or design with more clearance ([build] clearance in the requirements)")
+            for q in p.pins:
+                room = math.dist(q.at[:2], c) - R
+                if room < q.bore / 2 + wall - 1e-9:
+                    raise InputError("build.wall", mm(wall), f"cannot be kept round the {q.name} bore of the "
+                                     f"{p.name}: {what} comes within {mm(room)} of its centre (the bore and its wall "
+                                     f"need {mm(q.bore / 2 + wall)})", "give a thinner pin or wall, or design with "
+                                     "more clearance ([build] clearance in the requirements)")
+            for sl in p.slabs:
+                for cut in sl.cut:
+                    if isinstance(cut, ArcSlot):
+                        for a in (cut.a0, cut.a1):
+                            end = (cut.c[0] + cut.rho * math.cos(a), cut.c[1] + cut.rho * math.sin(a))
+                            if math.dist(end, c) - R < cut.w / 2 + wall - 1e-9:
+                                raise InputError("build.wall", mm(wall), f"cannot be kept round the stop slot of the "
+                                                 f"{p.name}: {what} comes within {mm(math.dist(end, c) - R)} of its "
+                                                 "end", "give a thinner pin or wall, or design with more clearance")
+            # the trim: the cylinder grown by the fit clearance g and moved g − 1 µm off the contact face it is
+            # tangent to, so it leaves that face whole and keeps up to g from the cylinder beside it
+            u = np.array(c) - np.array(_nearest_on(p, c))
+            u = u / (np.linalg.norm(u) or 1.0)
+            trim = Circle((c[0] + (g - 1e-6) * u[0], c[1] + (g - 1e-6) * u[1]), R + g)
+            out[idx] = Part(p.name, p.kind, p.body, tuple(Slab(sl.z0, sl.z1, sl.add, sl.cut + (trim,))
+                                                          for sl in p.slabs), p.rods, p.pins, p.what)
+            notes.append(f"the {p.name} is trimmed {mm(depth)} deep where {what} would meet it")
     return out
+
+
+def _nearest_on(p: Part, c) -> tuple[float, float]:
+    """A point of the part's phalanx line nearest to c (its contact face, y = 0), for the direction to move a trim."""
+    return (c[0], 0.0) if p.kind == "phalanx" else (0.0, 0.0)
 
 
 def tendon_length(design: Design, theta, info: dict) -> float:
