@@ -34,6 +34,7 @@ from ..files.finger_file import FingerFile, finger_from, finger_toml
 from ..files.output import atomic, out_dir, out_file, write_text
 from ..files.requirements_file import requirements_from
 from ..files.toml import parse_toml, read_toml
+from ..files.workshop import Workshop
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.finger import Contact, Cylinder, Finger
@@ -287,14 +288,16 @@ class DesignResult:
         req = self.requirements_in
         cyl = [t for t in req.targets if isinstance(t, Cylinder)]
         cs = [Contact(k=t.k, theta=t.theta) for t in self.verification.targets if t.on_finger]
-        return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm)
+        return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm,
+                          workshop=req.build.workshop or Workshop())
 
     def toml(self) -> str:
         """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
         req = self.requirements_in
         cs = [Contact(k=v.k, theta=v.theta) for t, v in zip(req.targets, self.verification.targets)
               if v.on_finger and not isinstance(t, Cylinder)]  # cylinders bring their own contacts
-        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, Cylinder)], req.palm)
+        return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, Cylinder)], req.palm,
+                           workshop=req.build.workshop)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"

@@ -26,6 +26,7 @@ from .catalogue_spec import parse_spec
 from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml
+from .workshop import take_workshop
 
 
 def load_requirements(path: str | Path) -> Requirements:
@@ -92,14 +93,16 @@ MIN_LENGTH = 3e-3  # [m] the smallest pulley radius or link a workshop makes, un
 
 def _build(bs: Section | None) -> tuple[float, Build]:
     """[build]: min_length, the default lower bound of every free length (and of r2 = ratio × r1); the grid
-    (precision, angle_precision), the clearance to the palm and objects, a four-bar's min_transmission_angle."""
+    (precision, angle_precision), the clearance to the palm and objects, a four-bar's min_transmission_angle; the
+    workshop's sizes of the parts (thickness, pin_diameter, wall, fit_clearance, tendon_diameter, density)."""
     if bs is None:
         return MIN_LENGTH, Build()
     v = bs.quantity("min_length", "length", MIN_LENGTH)
     if v < 0:
         raise InputError("build.min_length", bs.data["min_length"], "must be >= 0", 'e.g. min_length = "3 mm"')
     b = Build(bs.quantity("precision", "length", None), bs.quantity("angle_precision", "angle", None),
-              bs.quantity("clearance", "length", None), bs.quantity("min_transmission_angle", "angle", None))
+              bs.quantity("clearance", "length", None), bs.quantity("min_transmission_angle", "angle", None),
+              take_workshop(bs))  # thickness, pin_diameter, ...: the parts' sizes, passed on to design.toml
     bs.done()
     return v, b
 

@@ -271,6 +271,7 @@ class Build:
     angle_precision: float | None = None
     clearance: float | None = None
     min_transmission_angle: float | None = None
+    workshop: object = None  # the parts' sizes (:class:`synth.files.workshop.Workshop`), written to design.toml
 
     def __post_init__(self):
         for name, v in (("build.precision", self.precision), ("build.angle_precision", self.angle_precision),
