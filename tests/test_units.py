@@ -11,8 +11,8 @@ from synth.model.errors import InputError
 pint = pytest.importorskip("pint")
 UREG = pint.UnitRegistry()
 PINT_NAME = {"um": "micrometer", "µm": "micrometer", "μm": "micrometer", "°": "degree", "Nm": "N*m", "Nmm": "N*mm",
-             "mNm": "mN*m"}
-SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N"}
+             "mNm": "mN*m", "m3": "m**3"}
+SI = {"length": "m", "angle": "rad", "torque": "N*m", "stiffness": "N*m/rad", "force": "N", "density": "kg/m**3"}
 
 
 @pytest.mark.parametrize("kind,unit", [(k, u) for k, t in units.UNITS.items() for u in t])
