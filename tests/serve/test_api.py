@@ -332,3 +332,30 @@ def test_analyze_of_n_phalanges_is_the_cli_json(path, client, capsys):
     rc, out, _ = run(capsys, "analyze", path, "--json")
     r = client.post("/api/analyze", json={"toml": path.read_text()})
     assert rc == 0 and r.status_code == 200 and r.json() == json.loads(out)
+
+
+def test_the_3d_parts_download_is_the_cli_export(client, tmp_path, capsys):
+    """POST /api/export format "parts": a zip of one STL per printed part with parts.json (the CLI's, file for
+    file), the STEP assembly and the MuJoCo model on those meshes, which loads with its mesh geoms."""
+    pytest.importorskip("build123d")
+    mujoco = pytest.importorskip("mujoco")
+    import io
+    import zipfile
+
+    f = ROOT / "problems/linkage_spring.toml"
+    r = client.post("/api/export", json={"toml": f.read_text(), "format": "parts", "name": f.name})
+    assert r.status_code == 200 and r.headers["content-disposition"].endswith('"finger_parts.zip"')
+    z = zipfile.ZipFile(io.BytesIO(r.content))
+    z.extractall(tmp_path / "web")
+    web = tmp_path / "web/finger_parts"
+    rc, _, err = run(capsys, "export", f, "--format", "stl", "--out", tmp_path / "cli")
+    assert rc == 0, err
+    cli = sorted(p.name for p in (tmp_path / "cli").iterdir())
+    assert sorted(p.name for p in web.iterdir()) == sorted(cli + ["finger.step", "finger.xml"])
+    for name in cli:
+        if name.endswith(".stl"):
+            assert (web / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    assert json.loads((web / "parts.json").read_text())["parts"] == \
+        json.loads((tmp_path / "cli/parts.json").read_text())["parts"]
+    m = mujoco.MjModel.from_xml_path(str(web / "finger.xml"))
+    assert sum(m.geom_type == mujoco.mjtGeom.mjGEOM_MESH) == sum(name.endswith(".stl") for name in cli)

@@ -105,6 +105,24 @@ def test_a_download_is_a_file_synth_analyze_reads(page, tmp_path):
     assert pdf.read_bytes().startswith(b"%PDF")
 
 
+def test_the_3d_parts_download_is_a_zip_of_stl_step_and_parts_json(page, tmp_path):
+    """The "3D parts" button: a zip named after the finger with an STL per part of its parts.json and the STEP."""
+    pytest.importorskip("build123d")
+    import json
+    import zipfile
+
+    with page.expect_download(timeout=120_000) as d:
+        page.click("[data-testid=download-parts]")
+    assert d.value.suggested_filename == "finger_parts.zip"
+    path = tmp_path / "parts.zip"
+    d.value.save_as(path)
+    z = zipfile.ZipFile(path)
+    js = json.loads(z.read("finger_parts/parts.json"))
+    names = set(z.namelist())
+    assert {f"finger_parts/{p['file']}" for p in js["parts"]} <= names and "finger_parts/finger.step" in names
+    assert page.problems == []
+
+
 # -- n phalanges ------------------------------------------------------------------------------------
 ROOT = Path(__file__).resolve().parents[2]
 CURVES = "els => els.map(e => e.getAttribute('d'))"

@@ -6,7 +6,8 @@ Routes:
 - ``GET /`` the page; ``GET /static/...`` its files, from one fixed directory of the package;
 - ``POST /api/analyze`` ``{"toml"}`` → the JSON of ``synth analyze --json``;
 - ``POST /api/design`` ``{"toml"}`` → the JSON of ``synth design --json`` (waits for the result);
-- ``POST /api/export`` ``{"toml", "format"}`` → the file (``toml``, ``mjcf``, ``svg``, ``dxf`` or ``pdf``);
+- ``POST /api/export`` ``{"toml", "format"}`` → the file (``toml``, ``mjcf``, ``svg``, ``dxf``, ``pdf``, or ``parts``:
+  a zip of the 3D parts, STL, parts.json, STEP and the mesh MJCF);
 - ``POST /api/view`` ``{"toml", "set", "theta2_limits", "contact"}`` → the studio's live view of a finger of 2 or
   n phalanges (``set``: parameters by the names of :func:`synth.model.parameters.parameters`; ``theta2_limits``: 2
   phalanges; a view of n phalanges says so with ``"phalanges": n``);
@@ -55,7 +56,8 @@ STATIC = Path(__file__).parent / "static"
 EXAMPLE = "example_finger.toml"  # the page opens on it when no file is given
 EXPORTS = {"toml": ("design.toml", "application/toml"), "mjcf": ("finger.xml", "application/xml"),
            "svg": ("finger.svg", "image/svg+xml"), "dxf": ("finger.dxf", "application/dxf"),
-           "pdf": ("report.pdf", "application/pdf")}
+           "pdf": ("report.pdf", "application/pdf"),
+           "parts": ("finger_parts.zip", "application/zip")}  # the 3D parts: STL, parts.json, STEP, mesh MJCF
 FATE_CODES = "0123456789"
 
 
@@ -711,6 +713,23 @@ def _job_answer(job: Job) -> Response:
     return _error(500, job.error)
 
 
+def _parts_zip(f, tmp: Path, name: str) -> bytes:
+    """The 3D parts as ``synth export`` makes them, zipped: one STL per printed part and parts.json, the STEP
+    assembly and the MuJoCo model on those meshes (needs the cad extra)."""
+    import zipfile
+
+    d = tmp / "parts"
+    d.mkdir()
+    api.export(f, d, fmt="stl", source=name)
+    api.export(f, d / "finger.step", source=name)
+    api.export(f, d / "finger.xml", meshes=d)
+    out = tmp / "parts.zip"
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(d.iterdir()):
+            z.write(p, f"finger_parts/{p.name}")
+    return out.read_bytes()
+
+
 def _export(body: dict, fmt: str, limits: Limits) -> bytes:
     """The bytes of one export of the finger in ``body["toml"]``, made by the library as the CLI makes it."""
     f = _load(body, limits, api.FingerFile)
@@ -722,6 +741,8 @@ def _export(body: dict, fmt: str, limits: Limits) -> bytes:
         path = Path(tmp) / EXPORTS[fmt][0]
         if fmt == "pdf":
             api.report_pdf(f, path, name)
+        elif fmt == "parts":
+            return _parts_zip(f, Path(tmp), name)
         else:
             api.export(f, path, source=name)
         return path.read_bytes()

@@ -415,18 +415,23 @@ function escapeHtml(s) {
 }
 
 // -- downloads: the server makes every file with the library, as the CLI does ----------------------
-const EXT = { toml: "toml", mjcf: "xml", svg: "svg", dxf: "dxf", pdf: "pdf" };
+const EXT = { toml: "toml", mjcf: "xml", svg: "svg", dxf: "dxf", pdf: "pdf", parts: "zip" };
 async function download(format, toml, base) {
+  const btn = document.activeElement && document.activeElement.tagName === "BUTTON" ? document.activeElement : null;
+  const label = btn ? btn.textContent : "";
+  if (btn && format === "parts") { btn.disabled = true; btn.textContent = "building the 3D parts…"; }  // seconds
   try {
     const r = await fetch("/api/export", { method: "POST", headers: { "content-type": "application/json" },
                                            body: JSON.stringify({ toml, format, name: $("file-name").textContent }) });
     if (!r.ok) { const e = await r.json().catch(() => ({})); throw new Error(e.error || r.statusText); }
-    const name = format === "pdf" ? `${base}_report.pdf` : `${base}.${EXT[format]}`;
+    const name = format === "pdf" ? `${base}_report.pdf` : format === "parts" ? `${base}_parts.zip`
+      : `${base}.${EXT[format]}`;
     const url = URL.createObjectURL(await r.blob());
     const a = document.createElement("a");
     a.href = url; a.download = name; document.body.appendChild(a); a.click(); a.remove();
     setTimeout(() => URL.revokeObjectURL(url), 10000);
   } catch (err) { showError(err.message); }
+  finally { if (btn && format === "parts") { btn.disabled = false; btn.textContent = label; } }
 }
 
 // -- the design view -----------------------------------------------------------------------------
