@@ -9,6 +9,7 @@ nav:
   - API reference: reference.md
   - CLI reference: cli.md
   - Fingers of n phalanges: chain.md
+  - Printable parts: parts.md
   - Studio: studio.md
   - Conventions: conventions.md
 plugins:
