@@ -101,7 +101,8 @@ def solid(part: Part):
         body = bd.Pos(0, 0, sl.z0 * MM) * bd.extrude(sk, (sl.z1 - sl.z0) * MM)
         out = body if out is None else out + body
     for r in part.rods:
-        out = out - _rod(r.p, r.q, r.d)
+        if math.dist(r.p, r.q) > 1e-9:  # a channel run of no length cuts nothing
+            out = out - _rod(r.p, r.q, r.d)
     out = _one_solid(out, part.name)
     out.label = part.name
     return out

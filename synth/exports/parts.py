@@ -49,6 +49,7 @@ WIRES = (0.2e-3, 0.25e-3, 0.3e-3, 0.35e-3, 0.4e-3, 0.45e-3, 0.5e-3, 0.55e-3, 0.6
          1.2e-3, 1.5e-3, 2e-3)  # music-wire diameters [m] a spring is designed from
 BASE_LENGTH = 20e-3  # [m] the base block behind the first joint's cheeks
 MOUNT_HOLE = 3.4e-3  # [m] M3 clearance holes through the base
+MIN_BLIND = 0.5e-3  # [m] the least depth of a blind hole or a spring's seat
 PIN_TOL = 1e-5  # [m] a tendon runs on its pin where the pulley radius is pin/2 + tendon/2 to this
 
 
@@ -345,6 +346,13 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
     n, L, nm, tr = design.n, design.finger.lengths, Names(design.n), design.transmission
     t, g, wall = w.thickness, w.fit_clearance, w.wall
     pins = w.pins(n)
+    blind = t - wall  # a blind hole or counterbore in a plate keeps a wall below it: the dowel's, a spring's seat
+    sp0 = design.spring
+    if (tr.kind == "linkage" or sp0.base_stiffness > 0 or any(k > 0 for k in np.atleast_1d(sp0.stiffness))) \
+            and blind < MIN_BLIND:
+        what = "the dowel's blind hole in the distal phalanx" if tr.kind == "linkage" else "each spring's seat"
+        _fail("thickness", mm(t), f"leaves {what} {mm(max(blind, 0.0))} deep under the {mm(wall)} wall",
+              f"give thickness >= {mm(wall + MIN_BLIND)}, or a thinner wall")
     if g >= min(pins):
         _fail("fit_clearance", mm(g), f"is as large as the pin ({mm(min(pins))})", 'e.g. fit_clearance = "0.2 mm"')
     bore = [d + g for d in pins]
@@ -566,7 +574,8 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
     r1 = tr.radii[0] if tendon else 0.0
     Lb = max(BASE_LENGTH, r1 + 8e-3 - s)
     xb = -s - Lb
-    yb = -D if palm is None else min(-D, palm - t)
+    yb = min(-D, -(MOUNT_HOLE + 2 * wall))  # deep enough for the mounting holes and their walls
+    yb = yb if palm is None else min(yb, palm - t)
     add, cut = outer_cheek(1, (0.0, 0.0))
     add.append(Rect(-s - 1e-3, 0.0, -D, 0.0))
     block = Rect(xb, -s + 1e-4, yb, 0.0)

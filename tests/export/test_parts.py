@@ -5,6 +5,8 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import synth
 from synth.files.workshop import DEFAULTS, Workshop
@@ -38,7 +40,8 @@ def test_workshop_defaults_are_the_documented_ones():
     ('fit_clearance = "1.9 mm"\npin_diameter = "1 mm"', "build.fit_clearance", "the pin"),
     ('pin_diameter = ["3 mm", "3 mm", "3 mm"]', "build.pin_diameter", "3 pins for 2 joints"),
     ('thickness = "0.1 mm"', "build.thickness", "outside"),
-    ('wall = "9 mm"', "build.pin_diameter", "phalanx 1"),  # the joints' cheeks leave phalanx 1 no room
+    ('wall = "9 mm"\nthickness = "10 mm"', "build.pin_diameter", "phalanx 1"),  # the joints' cheeks leave phalanx 1 no room
+    ('thickness = "1 mm"\nwall = "2 mm"', "build.thickness", "dowel"),  # a blind hole needs plate below it
 ])
 def test_sizes_a_part_cannot_be_made_at_are_input_errors(tmp_path, capsys, build, field, words):
     """A pin, a wall or a plate that the four-bar finger cannot be made with: exit 2, one line naming the [build]
@@ -159,3 +162,22 @@ def test_the_finger_drawing_gives_holes_and_thickness(tmp_path, capsys):
                                           svg)]
     assert holes and np.allclose(holes, r, atol=1e-6)
     assert f"\u00d8{2 * r:.2f}" in svg and f"plates {w.thickness * 1e3:g} mm thick" in svg
+
+
+@settings(max_examples=40, deadline=None)
+@given(t=st.sampled_from([0.5, 1, 2, 3, 6, 12]), wall=st.sampled_from([0.2, 0.5, 1, 3]),
+       g=st.sampled_from([0, 0.05, 0.2, 1]), pin=st.sampled_from([0.5, 1, 2, 3, 6]),
+       tendon=st.sampled_from([0.1, 0.5, 2]), path=st.sampled_from([LINKAGE2, TENDON3, ROOT / "problems/fig5_tendon.toml",
+                                                                  ROOT / "problems/three_phalanx_linkage.toml"]))
+def test_any_sizes_lay_out_or_are_an_input_error(t, wall, g, pin, tendon, path):
+    """Whatever the [build] sizes, the layout is made or refused with an input error naming a [build] key (the CLI's
+    exit 2), never another exception."""
+    text = re.sub(r"\n\[build\].*?(?=\n\[|\Z)", "\n", path.read_text(), flags=re.S)
+    f = synth.loads(text + f'\n[build]\nthickness = "{t} mm"\nwall = "{wall} mm"\nfit_clearance = "{g} mm"\n'
+                    f'pin_diameter = "{pin} mm"\ntendon_diameter = "{tendon} mm"\n')
+    try:
+        lay = synth.parts_layout(f)
+    except InputError as e:
+        assert str(e).startswith("build."), e
+        return
+    assert all(h.z1 > h.z0 for h in lay.hardware)  # every pin, spacer and spring has a length

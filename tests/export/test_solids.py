@@ -342,6 +342,18 @@ def test_export_says_what_it_does_and_poses_the_step(tmp_path, capsys):
     assert near((f.design.finger.lengths[0], 0.0), bores(solids["distal"], r))
 
 
+def test_small_pins_in_thick_plates_make_one_solid_per_part(tmp_path, capsys):
+    """0.5 mm pins in 5 mm plates: shallow phalanges, the base still deep enough for its mounting holes; every part
+    one watertight STL."""
+    text = FOURBAR2.read_text() + '\n[build]\npin_diameter = "0.5 mm"\nwall = "0.5 mm"\nthickness = "5 mm"\n'
+    (tmp_path / "f.toml").write_text(text)
+    rc, _, err = run(capsys, "export", tmp_path / "f.toml", "--format", "stl", "--out", tmp_path / "out")
+    assert rc == 0, err
+    for p in json.loads((tmp_path / "out/parts.json").read_text())["parts"]:
+        tris = read_stl(tmp_path / "out" / p["file"])
+        assert edge_defects(tris) == 0 and stl_volume(tris) > 0, p["name"]
+
+
 def test_analyze_and_import_do_not_load_build123d():
     """build123d (seconds of OpenCascade) is loaded by the STEP and STL exports alone."""
     import subprocess
