@@ -352,7 +352,8 @@ def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool =
     return run_simulation(f.design, cs, fates, seed, objects=f.objects, palm=f.palm, grasp=grasp, meshes=ms)[0]
 
 
-EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf", ".pdf": "pdf", ".step": "step", ".stp": "step"}
+EXPORT_FORMATS = {".xml": "mjcf", ".svg": "svg", ".dxf": "dxf", ".pdf": "pdf", ".step": "step", ".stp": "step",
+                  ".stl": "stl"}
 DIRECTORY_FORMATS = ("stl",)  # --out is a directory
 
 
@@ -376,14 +377,18 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     by_ext = EXPORT_FORMATS.get(path.suffix.lower())
     if fmt in DIRECTORY_FORMATS or parts:
         if path.suffix and by_ext is not None:
-            raise InputError("--out", str(path), f"is a {path.suffix} file; {'part drawings' if parts else fmt} go "
-                             "into a directory", f"give a directory, e.g. --out {path.stem}")
+            raise InputError("--out", str(path), f"is a {path.suffix} file; "
+                             f"{'part drawings' if parts else 'the ' + fmt + ' parts (one file each and parts.json)'} "
+                             "go into a directory", f"give a directory, e.g. --out {path.stem}")
         by_ext = None
     if fmt is not None and by_ext is not None and fmt != by_ext:
         ext = next(e for e, k in EXPORT_FORMATS.items() if k == fmt)
         raise InputError("--out", str(path), f"is a {path.suffix} file but the format is {fmt}",
                          f"use --format {by_ext}, or --out {path.with_suffix(ext).name}")
     fmt = fmt or by_ext
+    if fmt in DIRECTORY_FORMATS and path.suffix.lower() in EXPORT_FORMATS:
+        raise InputError("--out", str(path), f"is a {path.suffix} file; the {fmt} parts (one file each and parts.json) "
+                         "go into a directory", f"give a directory, e.g. --out {path.stem}")
     if fmt is None:
         raise InputError("path", str(path), "has no export format",
                          "end it in .xml (MJCF), .svg, .dxf, .pdf or .step, or give fmt='stl' and a directory")

@@ -27,6 +27,7 @@ from .parts import (
     bom_hardware,
     describe,
     tendon_length,
+    transmission_dict,
 )
 
 MM = 1e3
@@ -258,20 +259,12 @@ def parts_json(b: Built, files: dict, pose: dict) -> dict:
             "frames": "each part in the frame of its MuJoCo body (docs/parts.md)",
             "workshop": lay.workshop.to_dict(), "depth_m": lay.depth, "width_m": lay.width,
             "design": {"lengths_m": list(d.finger.lengths), "kind": d.transmission.kind,
-                       "transmission": _transmission(d)},
+                       "transmission": transmission_dict(d)},
             "pose": {"name": pose["name"], "theta_rad": [float(x) for x in pose["theta"]]},
             "reference_theta_rad": list(lay.reference),
             "link_layers": lay.link_layers, "parts": parts, "hardware": hw,
             "springs": [s.to_dict() for s in lay.springs], "pulleys": pulleys, "tendon": tendon,
             "notes": describe(lay), "files": sorted(v for v in files.values() if v)}
-
-
-def _transmission(d) -> dict:
-    t = d.transmission
-    if t.kind == "tendon":
-        return {"pulley_radii_m": list(t.radii)}
-    return {"stages": [{"crank_length_m": s.a, "coupler_length_m": s.b, "output_length_m": s.c,
-                        "output_angle_rad": s.psi, "assembly_mode": s.mode} for s in t.stages]}
 
 
 def write_stl_dir(b: Built, out_dir: Path, pose: dict, say=None) -> Path:

@@ -1000,6 +1000,14 @@ def read_meshes(directory, design: Design) -> Meshes:
         parts, hardware = js["parts"], js["hardware"]
     except (ValueError, KeyError, TypeError, OSError) as e:
         raise InputError("--meshes", str(js_path), f"is not a parts.json synth wrote ({type(e).__name__})", fix) from None
+    made = js.get("design", {})
+    want = {"kind": design.transmission.kind, "transmission": transmission_dict(design)}
+    same = made.get("kind") == want["kind"] and len(made.get("lengths_m", [])) == design.n and np.allclose(
+        made.get("lengths_m", []), design.finger.lengths, rtol=0, atol=1e-8) and _close(made.get("transmission"),
+                                                                                      want["transmission"])
+    if not same:
+        raise InputError("--meshes", str(js_path), "was made for another design (its lengths or transmission differ "
+                         "from this file's)", fix)
     nm = Names(design.n)
     by = {p.get("name"): p for p in parts}
     for i, li in enumerate(design.finger.lengths, 1):
@@ -1023,3 +1031,23 @@ def read_meshes(directory, design: Design) -> Meshes:
         items.append(Mesh(h["name"], None, host[h["host"]], float(h["mass_kg"]), tuple(h["com_m"]),
                           tuple(tuple(r) for r in h["inertia_kg_m2"])))
     return Meshes(str(d.resolve()), tuple(items))
+
+
+def transmission_dict(design: Design) -> dict:
+    """The transmission's lengths [m] and angles [rad], as parts.json's ``design`` gives them."""
+    t = design.transmission
+    if t.kind == "tendon":
+        return {"pulley_radii_m": list(t.radii)}
+    return {"stages": [{"crank_length_m": s.a, "coupler_length_m": s.b, "output_length_m": s.c,
+                        "output_angle_rad": s.psi, "assembly_mode": s.mode} for s in t.stages]}
+
+
+def _close(a, b) -> bool:
+    """JSON values equal, numbers to 1e-8 (m or rad)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return abs(a - b) <= 1e-8
+    return a == b

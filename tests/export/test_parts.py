@@ -181,3 +181,18 @@ def test_any_sizes_lay_out_or_are_an_input_error(t, wall, g, pin, tendon, path):
         assert str(e).startswith("build."), e
         return
     assert all(h.z1 > h.z0 for h in lay.hardware)  # every pin, spacer and spring has a length
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--format", "stl", "--out", "finger.stl"), "go into a directory"),
+    (("--format", "step", "--out", "finger.stl"), "use --format stl, or --out finger.step"),
+    (("--format", "svg", "--pose", "open", "--out", "f.svg"), "use it with --format step"),
+    (("--format", "step", "--pose", "contact 7", "--out", "f.step"), 'give "contact 0" to "contact 1"'),
+    (("--format", "mjcf", "--meshes", "nothing", "--out", "f.xml"), "has no parts.json"),
+    (("--format", "dxf", "--parts", "--out", "f.dxf"), "go into a directory"),
+])
+def test_export_options_that_do_not_fit_are_input_errors(tmp_path, capsys, monkeypatch, args, words):
+    """Options that contradict each other or the path: exit 2 with the fix, before any solid is built."""
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run(capsys, "export", LINKAGE2, *args)
+    assert rc == 2 and words in err and "loading build123d" not in err, err

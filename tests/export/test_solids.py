@@ -308,6 +308,16 @@ def test_mesh_model_carries_the_solids_and_agrees_with_the_statics(ex):
         assert np.max(np.abs(f_mj - f_model) / np.abs(f_model)) < 1e-4
 
 
+def test_meshes_of_another_design_are_refused(tmp_path_factory, capsys):
+    """--meshes DIR made for the three-phalanx tendon finger, given with the cascade (also three phalanges): exit 2,
+    naming the parts.json, for the model and for simulate."""
+    other = export_of(TENDON3, tmp_path_factory)
+    for args in (("export", CASCADE3, "--format", "mjcf", "--meshes", other.dir, "--out", other.dir / "x.xml"),
+                 ("simulate", CASCADE3, "--meshes", other.dir)):
+        rc, _, err = run(capsys, *args)
+        assert rc == 2 and "was made for another design" in err, err
+
+
 def test_simulate_grasp_on_the_mesh_model(tmp_path, capsys):
     """`synth simulate --grasp --meshes DIR` closes the tendon finger on each of its cylinders and rests where the
     closed-form wrap says, with eq. (2)'s forces."""
