@@ -69,7 +69,7 @@ def test_analyze_a_design_object(fig5):
     (lambda d: synth.analyze("no/such/file.toml"), None),
     (lambda d: synth.design(d), "requirements"),
     (lambda d: synth.analyze(ROOT / "problems/design_tendon_iop.toml"), "FILE"),  # the CLI's message
-    (lambda d: synth.export(d, "finger.stl"), "path"),
+    (lambda d: synth.export(d, "finger.obj"), "path"),  # .stl is a format now (a directory of parts)
 ])
 def test_bad_python_input_raises_input_error(fig5, call, field):
     with pytest.raises(synth.InputError) as e:
