@@ -197,18 +197,14 @@ def placed(b: Built, theta):
     fr = b.layout.frames(theta)
     out = {}
     for name, s in b.solids.items():
-        x, y, a = fr[name] if name in fr else fr[_frame_of(b.layout, name)]
+        x, y, a = fr[name]
         out[name] = bd.Pos(x * MM, y * MM, 0) * bd.Rot(0, 0, math.degrees(a)) * s
         out[name].label = name
     for h in b.layout.hardware:
-        x, y, a = fr[h.host] if h.host in fr else fr[_frame_of(b.layout, h.host)]
+        x, y, a = fr[h.host]
         out[h.name] = bd.Pos(x * MM, y * MM, 0) * bd.Rot(0, 0, math.degrees(a)) * b.hardware[h.name]
         out[h.name].label = h.name
     return out
-
-
-def _frame_of(lay: Layout, name: str) -> str:
-    return name
 
 
 def step(b: Built, theta, path: str | Path) -> Path:
