@@ -221,7 +221,7 @@ def _lowest_outside(P, Q, rb):
     Q = tuple(np.asarray(c, float) for c in Q)
     px, py, qx, qy = np.broadcast_arrays(P[0], P[1], Q[0], Q[1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        s1, s2, disc = _rim_roots((px, py), (qx, qy), rb)
+        s1, s2, disc = _rim_roots((px, py), (qx, qy), rb * (1 + RIM))  # the rim as `out` draws it
     out = rb * rb * (1 + RIM) ** 2  # on the base's rim (the first crank's pin A) is in the base
     best = np.full(px.shape, np.inf)
     for s, ok in ((0.0, px * px + py * py > out), (1.0, qx * qx + qy * qy > out),

@@ -72,6 +72,7 @@ def test_three_phalanx_tendon_closes_joint_by_joint():
 
 @settings(max_examples=200, deadline=None)
 @example(px=0.0, py=0.05523268917520799, qx=0.0, qy=0.03125, rb=0.03125)  # ends on the rim (root 1 + 1 ulp)
+@example(px=0.03125, py=0.03125, qx=0.03125, qy=1e-7, rb=0.03125)  # tangent to the rim, ending inside its band
 @given(px=st.floats(-0.06, 0.06), py=st.floats(-0.06, 0.06), qx=st.floats(-0.06, 0.06), qy=st.floats(-0.06, 0.06),
        rb=st.floats(0.005, 0.05))
 def test_lowest_point_outside_the_base_is_the_brute_force_one(px, py, qx, qy, rb):
