@@ -275,18 +275,39 @@ def _aligned(sh: Sheet, name, p, q, w, centroid):
                     for e in ext:
                         sh.line(*e)
                     return name, tuple(a), tuple(b), ext, text, tuple(at), None
-    if fits is not None:  # crowded: the label on the nearest free spot, with a leader to the dimension line
-        a, b, ext = fits
-        mid, gap = tuple((a + b) / 2), 0.4 * sh.fs
-        for at in _spiral(mid, sh.fs):
-            box = sh.box(text, at)
-            lead = (mid, (min(max(mid[0], box[0] - gap), box[2] + gap), min(max(mid[1], box[1] - gap), box[3] + gap)))
-            if sh.free(box, [(tuple(a), tuple(b)), *ext, lead]):
-                sh.boxes.append(box)
-                for seg in ((tuple(a), tuple(b)), *ext, lead):
-                    sh.line(*seg)
-                return name, tuple(a), tuple(b), ext, text, tuple(at), lead
-    raise RuntimeError(f"no room for the dimension {name}")
+    if fits is None:  # every offset crosses a label: the farthest one, whose lines cross it
+        a, b = p + out * k * w * n, q + out * k * w * n
+        g = 0.25 * w * out * n
+        fits = (a, b, [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)])
+    a, b, ext = fits  # crowded: the label on the nearest free spot, with a leader to the dimension line
+    mid = tuple((a + b) / 2)
+    at, box, lead = _free_spot(sh, text, mid, [(tuple(a), tuple(b)), *ext])
+    sh.boxes.append(box)
+    for seg in ((tuple(a), tuple(b)), *ext, lead):
+        sh.line(*seg)
+    return name, tuple(a), tuple(b), ext, text, tuple(at), lead
+
+
+def _leader_to(sh: Sheet, m, box):
+    """A leader from m to the edge of a label's box, stopping short of it."""
+    g = 0.4 * sh.fs
+    return (tuple(m), (min(max(m[0], box[0] - g), box[2] + g), min(max(m[1], box[1] - g), box[3] + g)))
+
+
+def _free_spot(sh: Sheet, text, m, segments=()):
+    """(at, box, leader) of a label for the point m where nothing else is: the nearest free spot of a spiral around
+    m, else beyond everything drawn (a crowded drawing gets a long leader, never a failure)."""
+    for at in _spiral(m, sh.fs):
+        box = sh.box(text, at)
+        lead = _leader_to(sh, m, box)
+        if sh.free(box, [*segments, lead]):
+            return at, box, lead
+    xs = [x for s in sh.segments for x, _ in s] + [b[2] for b in sh.boxes] + [m[0]]
+    ys = [y for s in sh.segments for _, y in s] + [b[3] for b in sh.boxes] + [m[1]]
+    w = CHAR * sh.fs * len(text)
+    at = (max(xs) + w / 2 + sh.fs, max(ys) + LINE_H * sh.fs)  # above and right of every line and label
+    box = sh.box(text, at)
+    return at, box, _leader_to(sh, m, box)
 
 
 def _leader(sh: Sheet, name, c, r):
@@ -307,7 +328,14 @@ def _leader(sh: Sheet, name, c, r):
                 for s in segs:
                     sh.line(*s)
                 return name, tuple(tip), tuple(knee), tuple(shoulder), text, tuple(at)
-    raise RuntimeError(f"no room for the radius {name}")
+    u = np.array([math.sqrt(0.5), math.sqrt(0.5)])  # crowded: from 45 deg to the nearest free spot
+    tip = np.array(c) + r * u
+    knee = tip + 2 * sh.fs * u
+    at, box, lead = _free_spot(sh, text, tuple(knee), [(tuple(knee), tuple(tip))])
+    sh.boxes.append(box)
+    sh.line(tuple(knee), tuple(tip))
+    sh.line(*lead)
+    return name, tuple(tip), tuple(knee), lead[1], text, tuple(at)
 
 
 def _angle(sh: Sheet, name, text, c, a0, a1, r):
@@ -336,17 +364,12 @@ def _angle(sh: Sheet, name, text, c, a0, a1, r):
                 return name, arc, ref, text, at, None
     arc, ref, segs = fits or (_arc(c, r, lo, hi, 24), [], [])
     m = arc[len(arc) // 2]
-    g = 0.4 * sh.fs  # the leader stops short of the label
-    for at in _spiral(m, sh.fs):
-        box = sh.box(text, at)
-        lead = (m, (min(max(m[0], box[0] - g), box[2] + g), min(max(m[1], box[1] - g), box[3] + g)))
-        if sh.free(box, segs + [lead]):
-            sh.boxes.append(box)
-            sh.polyline(arc)
-            for s in ref + [lead]:
-                sh.line(*s)
-            return name, arc, ref, text, at, lead
-    raise RuntimeError(f"no room for the angle {name}")
+    at, box, lead = _free_spot(sh, text, m, segs)  # the leader stops short of the label
+    sh.boxes.append(box)
+    sh.polyline(arc)
+    for s in ref + [lead]:
+        sh.line(*s)
+    return name, arc, ref, text, at, lead
 
 
 def _spiral(c, step, turns: int = 400):
@@ -367,15 +390,10 @@ def _pin_label(sh: Sheet, name, at, hole):
             if sh.free(box):
                 sh.boxes.append(box)
                 return name, c, None
-    g = 0.4 * sh.fs
-    for c in _spiral(at, sh.fs):
-        box = sh.box(name, c)
-        lead = ((at[0], at[1]), (min(max(at[0], box[0] - g), box[2] + g), min(max(at[1], box[1] - g), box[3] + g)))
-        if sh.free(box, [lead]):
-            sh.boxes.append(box)
-            sh.line(*lead)
-            return name, c, lead
-    raise RuntimeError(f"no room for the pin label {name}")
+    c, box, lead = _free_spot(sh, name, at)
+    sh.boxes.append(box)
+    sh.line(*lead)
+    return name, c, lead
 
 
 def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels):
