@@ -298,7 +298,10 @@ class Analysis:
                 f"{math.degrees(RULE):.0f}..{180 - math.degrees(RULE):.0f} deg in some stage"]
             return tuple(self.closing_warnings() + rule)
         out = self.closing_warnings()
-        if not self.closing_ejection_free:
+        if not self.closing_ejection_free and self.equilibrium_curve_max is None:  # e.g. r2 = r1: f1 one sign
+            out.append("not free of closing-ejection: f1 < 0 at the fingertip, and the equilibrium curve does not "
+                       "cross the distal phalanx ((1 + R) Ta = T2 there, e.g. a pulley ratio of 1)")
+        elif not self.closing_ejection_free:
             out.append(f"not free of closing-ejection: f1 < 0 at the fingertip where the equilibrium curve reaches "
                        f"{1e3 * self.equilibrium_curve_max:.4g} mm > l2 = {1e3 * self.design.l2:.4g} mm")
         elif self.mu_star_closing_ejection > 0:

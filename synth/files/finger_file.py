@@ -21,6 +21,7 @@ from ..model import units
 from ..model.design import Design, Spring
 from ..model.errors import CannotAssemble, InputError
 from ..model.finger import Contact, Cylinder, Finger, cylinder_contact, cylinder_situation, in_arcs
+from ..model.limits import check_contacts, check_phalanges
 from ..model.parameters import BY_NAME, PARAMETERS, STAGE_KEYS, lookup
 from ..model.transmissions import FourBar, Linkage, Tendon
 from ..model.transmissions.linkage import describe_arcs
@@ -191,6 +192,14 @@ def parse_contacts(root: Section, design: Design) -> list[Contact]:
         c = Contact(s.quantity("k1", "length"), s.quantity("k2", "length"), s.quantity("theta2", "angle"))
         s.done()
         design.finger.check_contact(c.k1, c.k2, f"contacts[{i}]")
+        f = design.finger
+        if f.limited and not f.theta2_min - 1e-12 <= c.theta2 <= f.theta2_max + 1e-12:
+            # as written, not modulo 360 deg: the spring's torque follows the angle itself
+            turn = f"; write {math.degrees(c.theta2 - 2 * math.pi * math.floor((c.theta2 - f.theta2_min) / (2 * math.pi))):g}" \
+                   " deg (an angle is not taken modulo 360 deg)" if in_arcs(c.theta2, [(f.theta2_min, f.theta2_max)]) else ""
+            raise InputError(f"contacts[{i}].theta2", f"{math.degrees(c.theta2):g} deg",
+                             f"is outside the joint limits [{math.degrees(f.theta2_min):g}, "
+                             f"{math.degrees(f.theta2_max):g}] deg", "move the contact or widen the limits" + turn)
         if not in_arcs(c.theta2, design.allowed_arcs()):
             raise CannotAssemble(f"contacts[{i}].theta2", f"{math.degrees(c.theta2):g} deg",
                                  "is outside where the finger can be",
@@ -229,6 +238,9 @@ def finger_from(root: Section) -> FingerFile:
     """A finger file's tables (:func:`synth.files.toml.parse_toml`), 2-phalanx or indexed, as a FingerFile;
     InputError names any bad field."""
     wrong_kind(root, "finger")
+    # counted before any is read: each costs a closing sequence, a clearance check and a drawing
+    check_contacts(sum(len(v) for k in ("contacts", "objects") if isinstance(v := root.data.get(k), list)),
+                   "contacts" if not isinstance(root.data.get("objects"), list) else "contacts and objects")
     with units.lengths_read() as lengths:
         try:
             inp = _indexed(root) if is_indexed(root) else _analysis(root)
@@ -349,6 +361,7 @@ def parse_indexed_design(root: Section) -> Design:
     n = len(L)
     if n < 2:
         raise InputError("finger.lengths", f.data["lengths"], f"gives {n} phalanx", "give at least 2 lengths")
+    check_phalanges(n, "finger.lengths")
     finger = indexed.finger_of(L, indexed.ranges(f, "limits", "angle", indexed.joints(n), per=indexed.JOINTS))
     f.done()
     t = root.section("transmission")

@@ -94,18 +94,26 @@ def stage_sections(raw, n: int) -> list[Section]:
     return [Section(st, f"transmission.stages[{i}]") for i, st in enumerate(raw)]
 
 
-def check_angles(design: Design, theta, field: str, first: int = 0) -> None:
+def check_angles(design: Design, theta, field: str, first: int = 0, literal: bool = True) -> None:
     """Joint angles θ (n,) within their limits from joint ``first`` + 1 on (θ1 = 0 stands for any θ1 when a file
     gives joints 2..n only) and, for a cascade, where every stage closes. A list field's index counts from joint
-    ``first`` + 1."""
+    ``first`` + 1. An angle written in the file (``literal``) must lie within the limits as written, not a turn
+    away: a spring's torque follows the angle itself, so 720 deg is not 0 deg; a cylinder's wrap angle (not
+    ``literal``) may be a turn away."""
     for j in range(first, design.n):
         lim = design.finger.joint_limits(j + 1)
-        if lim is not None and not in_arcs(theta[j], [lim]):
-            lo, hi = lim
+        if lim is None:
+            continue
+        lo, hi = lim
+        inside = lo - 1e-12 <= theta[j] <= hi + 1e-12 if literal else in_arcs(theta[j], [lim])
+        if not inside:
+            turns = math.floor((theta[j] - lo) / (2 * math.pi))
+            fix = "move the contact or widen finger.limits"
+            if literal and in_arcs(theta[j], [lim]):  # within the limits a whole number of turns away
+                fix = f"write {math.degrees(theta[j] - 2 * math.pi * turns):g} deg: an angle is not taken modulo 360 deg"
             raise InputError(f"{field}[{j - first}]" if field.endswith("theta") else field,
                              f"{math.degrees(theta[j]):g} deg",
-                             f"is outside joint {j + 1}'s limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg",
-                             "move the contact or widen finger.limits")
+                             f"is outside joint {j + 1}'s limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg", fix)
     try:
         design.joint_torques(theta)
     except CannotAssemble as e:
@@ -126,7 +134,7 @@ def situations(root: Section, key: str, design: Design, cylinders: list | None =
         if s.has("diameter"):  # a cylinder every phalanx touches
             o = parse_cylinder(s, f"{key}[{i}]", None)
             k, th = cylinder_situation(design.finger, o.x, o.y, o.diameter / 2, f"{key}[{i}]")
-            check_angles(design, th, f"{key}[{i}].center")
+            check_angles(design, th, f"{key}[{i}].center", literal=False)
             out.append(Contact(k=tuple(k), theta=tuple(th)))
             if cylinders is not None:
                 cylinders.append(o)

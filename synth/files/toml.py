@@ -4,6 +4,8 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import re
+import sys
 import tomllib
 from pathlib import Path
 
@@ -12,6 +14,7 @@ from ..model.errors import InputError
 from . import read_text
 
 MISSING = object()
+MAX_DIGITS = sys.get_int_max_str_digits() or 4300  # longer integers cannot be read
 
 
 class Section:
@@ -109,3 +112,9 @@ def parse_toml(text: str, source: str) -> Section:
         raise InputError("FILE", str(path), f"is not valid TOML ({e})", "fix the syntax") from None
     except RecursionError:
         raise InputError("FILE", str(path), "nests arrays or tables too deeply to read", "flatten it") from None
+    except ValueError:  # Python refuses to read an integer of more than sys.get_int_max_str_digits() digits
+        long = re.search(r"[0-9_]{%d,}" % MAX_DIGITS, text)
+        line = f"line {text.count(chr(10), 0, long.start()) + 1}" if long else "a number"
+        raise InputError("FILE", str(path), f"has a number of more than {MAX_DIGITS} digits ({line}), which "
+                         "cannot be read", "no dimension needs that many digits; write it with "
+                         "units, e.g. \"50 mm\"") from None
