@@ -36,6 +36,7 @@ from ..files.toml import parse_toml, read_toml
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.finger import Contact, Cylinder, Finger
+from ..model.limits import MAX_SAMPLES, MIN_SAMPLES, check_cost, grid_rows
 from ..model.parameters import lookup, parameters
 from ..sim.mujoco import simulate as run_simulation
 from ..sim.results import Simulation
@@ -317,6 +318,7 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     if not isinstance(req, Requirements):
         raise InputError("requirements", type(req).__name__, "is not a requirements set",
                          "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
+    nlp_rows(req)  # a cascade NLP too large to build stops here, before any work
     out = synthesize(req, progress, executor)
     final, r, ver = out.req or req, out.result, out.verification
     d = None if "buildable" in ver.requirements else final.design(r.x)  # "buildable": no design at x
@@ -331,6 +333,32 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     f = res.finger_file()  # the closing sequence, clearance, ejection and the transmission angle at the targets
     a = analysis_of.analyze(d, f.contacts, None, objects=f.objects, palm=f.palm, plane=False)
     return replace(res, warnings=a.design_warnings())
+
+
+def nlp_rows(req: Requirements) -> int:
+    """About the constraint rows of the NLP of an n-phalanx requirements set, counted without building it: the
+    targets' forces, contacts and closing paths, the cascade's closure (and drive) over the range grid, and with a
+    palm and no cylinder target the palm over a 6^(n−1) grid; :class:`synth.model.errors.CapReached` over
+    :data:`synth.model.limits.NLP_ROWS`. A 2-phalanx NLP is small (its θ2 grid)."""
+    n = req.n
+    if n == 2:
+        return 0
+    from ..synthesis.blocks import CLEARANCE_SAMPLES, CLOSE_POINTS, PALM_PATH
+    from ..synthesis.requirements import RANGE_NLP
+
+    t = len(req.targets)
+    rows = t * (4 * n + n * n + (n - 1) * CLOSE_POINTS)
+    if req.transmission == "linkage":
+        rows += grid_rows(n - 1, RANGE_NLP) * (n - 1) * (3 if req.drive else 1)
+    if req.palm is not None:
+        rows += t * (n - 1) * PALM_PATH * n * CLEARANCE_SAMPLES
+        if not any(isinstance(x, Cylinder) for x in req.targets):
+            rows += grid_rows(n - 1, PALM_PATH ** (n - 1)) * n * CLEARANCE_SAMPLES
+    check_cost("NLP_ROWS", rows, f"the NLP of {n} phalanges ({t} targets"
+               + (", a palm over the whole range" if req.palm is not None else "") + ") would have about this many "
+               "constraint rows", "design fewer phalanges, or with cylinder targets instead of the palm's whole "
+               "range" if req.palm is not None else "design fewer phalanges or fewer targets")
+    return rows
 
 
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
@@ -370,18 +398,48 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     if fmt == "mjcf":
         return write_text(path, mjcf_string(f.design, f.contacts, f.objects, f.palm))
     theta = drawn_pose(f.design, f.contacts, theta2)
-    title = {"file": source or (Path(design).name if isinstance(design, (str, Path)) else "-"),
+    title = {"file": _printable(source or (Path(design).name if isinstance(design, (str, Path)) else "-")),
              "date": datetime.date.today().isoformat(), "version": __version__}
     return atomic(path, lambda tmp: write(f.design, theta, fmt, tmp, title))
+
+
+def _printable(text: str) -> str:
+    """Text for a title block: control characters and lone surrogates (which XML cannot hold) as U+FFFD."""
+    import unicodedata
+
+    return "".join("\ufffd" if unicodedata.category(c) in ("Cc", "Cs") else c for c in str(text))
 
 
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table.
     ``progress(done, total)``: the samples whose μ* is computed; ``executor``: a concurrent.futures executor for
     their μ* (e.g. a dask.distributed ``Client.get_executor()``); the results do not depend on it."""
-    if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
-        raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
-    return robust_report(_finger(finger), samples, seed, progress, executor)
+    if isinstance(samples, bool) or not (isinstance(samples, int) and MIN_SAMPLES <= samples <= MAX_SAMPLES):
+        raise InputError("samples", samples, f"must be a whole number from {MIN_SAMPLES} to {MAX_SAMPLES}", "e.g. 2000")
+    f = _finger(finger)
+    if not f.contacts:
+        raise InputError("contacts", None, "the file has none: robust samples the forces at each contact situation",
+                         "add a [[contacts]] table (or an [[objects]] cylinder)")
+    robust_cost(f, samples)
+    return robust_report(f, samples, seed, progress, executor)
+
+
+def robust_cost(f: FingerFile, samples: int) -> int:
+    """The cells :func:`robust` of a cascade would fill: (samples + corners + 1) × range-grid configurations ×
+    stages; :class:`synth.model.errors.CapReached` over :data:`synth.model.limits.ROBUST_CELLS` (before any
+    work). Tendon fingers and 2-phalanx four-bars have no range grid: their cost is the samples."""
+    d = f.design
+    if d.n == 2 or d.transmission.kind != "linkage":
+        return samples
+    from ..synthesis.tolerance import CORNERS_MAX, Toleranced
+
+    tol = Toleranced.of_file(f)
+    q = len(tol.names)
+    cells = (samples + (2 ** q if q <= CORNERS_MAX else 2 * q) + 1) * len(tol.grid) * (d.n - 1)
+    check_cost("ROBUST_CELLS", cells, f"synth robust of {d.n} phalanges: (samples + {q} values' corners) x "
+               f"{len(tol.grid)} range configurations x {d.n - 1} stages",
+               "give fewer --samples or fewer toleranced values, or fewer phalanges")
+    return cells
 
 
 def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:

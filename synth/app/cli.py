@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..files.output import atomic, dumps, out_dir, out_file, write_text
-from ..model.errors import InputError
+from ..model.errors import CapReached, InputError
 
 
 def _analyze(args) -> int:
@@ -267,7 +267,7 @@ def _serve(args) -> int:
     try:
         import uvicorn
 
-        from .serve.app import create_app
+        from .serve.app import LOOPBACK, Limits, create_app
     except ImportError as e:
         raise InputError("serve", e.name, "is not installed", "pip install -e '.[serve]'") from None
     if not 0 <= args.port <= 65535:
@@ -280,10 +280,22 @@ def _serve(args) -> int:
         from .api import load
 
         load(args.file)  # a bad file is refused here, with its message
-    app = create_app(args.file)
+    hosts = list(LOOPBACK) + [args.host]
+    token = None
+    if not loopback:  # beyond this machine: a token, as Jupyter has; the names this machine answers to
+        import secrets
+
+        token = secrets.token_urlsafe(24)
+        if args.host in ("0.0.0.0", "::"):
+            name = socket.gethostname()
+            hosts += [name, socket.getfqdn()]
+            with contextlib.suppress(OSError):
+                hosts += socket.gethostbyname_ex(name)[2]
+    limits = Limits()
+    app = create_app(args.file, limits, hosts, token)
     if not loopback:
-        print(f"synth: warning: listening on {args.host}: anyone who can reach this machine can use the studio "
-              "(and its CPU); there is no login", file=sys.stderr)
+        print(f"synth: warning: listening on {args.host}: anyone who can reach it and has the token can use the "
+              "studio (and its CPU); keep the URL below to yourself", file=sys.stderr)
     sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
@@ -292,15 +304,17 @@ def _serve(args) -> int:
         raise InputError("--port", args.port, f"cannot be used ({e.strerror})", "choose another, e.g. --port 8051") from None
     host, port = sock.getsockname()[:2]
     shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)  # listening everywhere: this machine's address
-    print(f"synth studio: open http://{'[' + shown + ']' if ':' in shown else shown}:{port}/  (Ctrl-C stops it)",
-          flush=True)
+    query = f"?token={token}" if token else ""
+    print(f"synth studio: open http://{'[' + shown + ']' if ':' in shown else shown}:{port}/{query}  (Ctrl-C stops "
+          "it)", flush=True)
 
     class Server(uvicorn.Server):
         def handle_exit(self, sig, frame):  # Ctrl-C: end the syntheses first, so that their waiters get a 503
             app.state.studio.jobs.shutdown()
             super().handle_exit(sig, frame)
 
-    Server(uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2)).run(sockets=[sock])
+    Server(uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2, limit_concurrency=limits.connections,
+                          timeout_keep_alive=5)).run(sockets=[sock])
     return 0
 
 
@@ -418,6 +432,9 @@ def main(argv: list[str] | None = None) -> int:
             msg = opt + msg[len(e.field):]
         print(f"synth: error: {msg}", file=sys.stderr)
         return 2
+    except CapReached as e:  # a valid request over a cost cap (synth.model.limits), refused before its work
+        print(f"synth: cap reached: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("synth: interrupted", file=sys.stderr)
         return 130

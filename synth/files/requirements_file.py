@@ -8,6 +8,7 @@ from ..model import units
 from ..model.design import Design
 from ..model.errors import CatalogueError, InputError
 from ..model.finger import Finger, cylinder_contact
+from ..model.limits import check_contacts, check_phalanges
 from ..model.parameters import STAGE_KEYS
 from ..model.transmissions import Tendon
 from ..synthesis.requirements import (
@@ -37,6 +38,8 @@ def requirements_from(root: Section, base: Path | None) -> Requirements:
     """A requirements file's tables as Requirements; catalogue files are read relative to ``base``, and with
     ``base`` None only the shipped catalogues are allowed (text from a client must not name a server path)."""
     wrong_kind(root, "requirements")
+    if isinstance(root.data.get("targets"), list):  # counted before any is read: each costs a solve and checks
+        check_contacts(len(root.data["targets"]), "targets")
     if is_indexed_requirements(root):
         return indexed_requirements_from(root, base)
     with units.lengths_read() as lengths:
@@ -307,6 +310,7 @@ def _indexed_requirements(root: Section, base) -> Requirements:
     n = len(raw_L)
     if n < 2:
         raise InputError("parameters.lengths", raw_L, f"gives {n} phalanx", "give at least 2 lengths")
+    check_phalanges(n, "parameters.lengths")
     params = {f"lengths[{i}]": parse_spec(x, "length", f"parameters.lengths[{i}]", base) for i, x in enumerate(raw_L)}
     f = root.section("finger", None)
     limits = None

@@ -1,7 +1,8 @@
 """Errors a person can act on. Each names the field, the value and the fix.
 
 The CLI maps :class:`InputError` (and its children) to exit code 2; an infeasible requirement set is an
-answer (a result with ``success`` false, exit code 1), not an exception.
+answer (a result with ``success`` false, exit code 1), not an exception. :class:`CapReached` (exit code 1) is a run
+that would pass one of the caps of :mod:`synth.model.limits` before its work starts.
 """
 from __future__ import annotations
 
@@ -34,3 +35,16 @@ class CannotAssemble(InputError):
 
 class CatalogueError(InputError):
     """A catalogue file with a bad row or column."""
+
+
+class CapReached(Exception):
+    """A valid request whose cost passes one of the caps of :mod:`synth.model.limits`, refused before the work starts
+    (a catalogue search: when it meets its cap). Not a :class:`SynthError`: nothing that skips one bad design may
+    swallow it.
+
+    ``cap`` is the constant's name (e.g. ``ROBUST_CELLS``), ``value`` the cost this run would have, ``limit`` the cap.
+    """
+
+    def __init__(self, cap: str, value, limit, what: str, fix: str = ""):
+        self.cap, self.value, self.limit, self.what, self.fix = cap, value, limit, what, fix
+        super().__init__(f"{what} would be {value:,}, over the cap {cap} = {limit:,}" + (f"; {fix}" if fix else ""))

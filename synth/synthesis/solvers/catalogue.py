@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...model.limits import check_cost
 from ..blocks import blocks, robust_blocks
 from ..requirements import Fixed, FromCatalogue, Requirements
 from . import SolveResult, quiet_stdout
@@ -430,6 +431,8 @@ def branch_and_bound(req: Requirements, x_cont, k: int = 4) -> CatalogueSolve:
             child = node[:j] + ((lo_, hi_),) + node[j + 1:]
             v, xc = rel.solve(child, x)
             nodes += 1
+            check_cost("CATALOGUE_NODES", nodes, "the catalogue search's branch-and-bound nodes (IPOPT solves)",
+                       "fix some parts, narrow the catalogues' ranges (min/max), or add targets that bound the search")
             if v < cutoff() - TOL:
                 heapq.heappush(heap, (v, next(counter), child, xc))
     final_bound = heap[0][0] if heap else np.inf
