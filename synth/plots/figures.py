@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
+import unicodedata
 from pathlib import Path
 
 import matplotlib
@@ -38,13 +40,25 @@ STYLE = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fo
          "xtick.labelsize": 9, "ytick.labelsize": 9, "svg.fonttype": "none"}
 
 
+# Matplotlib is not thread-safe: rc_context changes the global rcParams, and text is measured and drawn with font
+# objects every figure shares. Every figure function of this module (and save) holds FIGURE_LOCK while it runs, so
+# figures made from several threads of one process are drawn one at a time and come out as if made alone.
+FIGURE_LOCK = threading.RLock()
+
+
 def styled(fn):
-    """Run a figure function under STYLE."""
+    """Run a figure function under STYLE, holding FIGURE_LOCK."""
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        with matplotlib.rc_context(STYLE):
+        with FIGURE_LOCK, matplotlib.rc_context(STYLE):
             return fn(*args, **kwargs)
     return wrapper
+
+
+def plain(text) -> str:
+    """A title as matplotlib should draw it, literally: ``$`` escaped (no mathtext: a file named ``$\\frac{$.toml``
+    is drawn as named), control characters and lone surrogates as U+FFFD."""
+    return "".join("\ufffd" if unicodedata.category(c) in ("Cc", "Cs") else c for c in str(text)).replace("$", r"\$")
 
 MM = 1e3
 FATE_COLOURS = ["white", "#cfe8cf", "#f4a582", "#92c5de", "#bbbbbb"]  # outside, stable, closing, opening, never
@@ -248,7 +262,7 @@ def grasp_state_plane_figure(stability, trajectories: int = 7, title: str | None
     ax = fig.subplots()
     handles = draw_grasp_state_plane(ax, stability, trajectories)
     if title:
-        ax.set_title(title + "\n" + ax.get_title())
+        ax.set_title(plain(title) + "\n" + ax.get_title())
     _outside_legend(ax, handles=handles)
     fig.text(0.01, -0.02, CAPTION, fontsize=8.5, ha="left", va="top", gid="caption")
     return fig
@@ -313,7 +327,7 @@ def contour_figure(x, y, Z, xlabel, ylabel, title, mark=None, levels=None, extra
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
-    ax.set_title(f"{name}: {title}" if metric else title)
+    ax.set_title(f"{name}: {plain(title)}" if metric else plain(title))
     return fig
 
 
@@ -329,7 +343,7 @@ def line_figure(x, z, xlabel, metric, title, mark=None, xkind=None):
         ax.axvline(mark * kx, color="r", ls="--", label="current design", gid="current_design")
     ax.set_xlabel(xl)
     ax.set_ylabel(name + (f" [{unit}]" if unit else " (dimensionless)"))
-    ax.set_title(f"{name}: {title}")
+    ax.set_title(f"{name}: {plain(title)}")
     ax.grid(alpha=0.25)
     _outside_legend(ax)
     return fig
@@ -346,7 +360,7 @@ def isotropic_surface_figure(surface, l1: float, l2: float, title: str):
     ax.set_xlabel("k1 / l1")
     ax.set_ylabel("k2 / l2")
     ax.set_zlabel("θ2 [deg]")
-    ax.set_title(title)
+    ax.set_title(plain(title))
     return fig
 
 
@@ -358,7 +372,8 @@ def save(fig, path: str | Path, tight: bool = True) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     box = "tight" if tight else None
-    return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
+    with FIGURE_LOCK:
+        return atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches=box, format=path.suffix[1:]))
 
 
 def _contacts_or_default(inp):
@@ -448,6 +463,7 @@ def report_pdf(inp, analysis, rows, title: str, path: str | Path, checks=(), not
     contact and the distal pair's plane where it is defined."""
     from matplotlib.backends.backend_pdf import PdfPages
 
+    title, meta = plain(title), plain(meta)
     d = inp.design
     contacts = _contacts_or_default(inp) if d.n == 2 else list(analysis.contacts)
     heading = "warnings" if d.n == 2 else "not covered for n phalanges"
