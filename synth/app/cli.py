@@ -302,6 +302,7 @@ def _serve(args) -> int:
         sock.bind((args.host, args.port))
     except OSError as e:
         raise InputError("--port", args.port, f"cannot be used ({e.strerror})", "choose another, e.g. --port 8051") from None
+    sock.listen(128)  # connections wait from now on, while the workers start
     host, port = sock.getsockname()[:2]
     shown = {"0.0.0.0": "127.0.0.1", "::": "::1"}.get(host, host)  # listening everywhere: this machine's address
     query = f"?token={token}" if token else ""

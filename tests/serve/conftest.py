@@ -11,15 +11,16 @@ PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 
 @contextmanager
-def _studio(start=None):
-    """The URL of a studio opened on ``start`` (a finger or requirements file; None: the example), while it runs."""
+def _studio(start=None, app=None):
+    """The URL of a studio opened on ``start`` (a finger or requirements file; None: the example), or of ``app``,
+    while it runs."""
     uvicorn = pytest.importorskip("uvicorn")
     from synth.app.serve.app import create_app
 
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))
     sock.listen(128)
-    server = uvicorn.Server(uvicorn.Config(create_app(start), log_level="warning"))
+    server = uvicorn.Server(uvicorn.Config(app or create_app(start), log_level="warning"))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     try:

@@ -17,12 +17,13 @@ from tests.test_api import _timeless  # noqa: E402
 from tests.test_cli import ANALYSIS, ROOT, run  # noqa: E402
 
 FIG5 = (ROOT / "problems/fig5_tendon.toml").read_text()
+LOCAL = "http://127.0.0.1:8050"  # the Host the studio answers (loopback only)
 REQ = (ROOT / "problems/design_tendon_iop.toml").read_text()
 
 
 @pytest.fixture(scope="module")
 def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
+    with TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False) as c:
         yield c
 
 
@@ -179,7 +180,7 @@ def test_static_files_and_the_page(client):
 
 
 def test_work_over_its_time_limit_is_a_503():
-    with TestClient(create_app(limits=Limits(analyze_s=0.0, design_s=0.0))) as c:
+    with TestClient(create_app(limits=Limits(analyze_s=0.0, design_s=0.0)), base_url=LOCAL) as c:
         r = c.post("/api/analyze", json={"toml": FIG5})
         assert r.status_code == 503 and "limit" in r.json()["error"]
         r = c.post("/api/design", json={"toml": REQ})
@@ -187,13 +188,13 @@ def test_work_over_its_time_limit_is_a_503():
 
 
 def test_a_full_queue_is_a_503():
-    with TestClient(create_app(limits=Limits(queued=0))) as c:
+    with TestClient(create_app(limits=Limits(queued=0)), base_url=LOCAL) as c:
         r = c.post("/api/jobs", json={"toml": REQ})
         assert r.status_code == 503 and "already queued" in r.json()["error"]
 
 
 def test_start_on_a_requirements_file(tmp_path):
-    with TestClient(create_app(ROOT / "problems/design_tendon_iop.toml")) as c:
+    with TestClient(create_app(ROOT / "problems/design_tendon_iop.toml"), base_url=LOCAL) as c:
         s = c.get("/api/start").json()
         assert s["kind"] == "requirements" and s["name"] == "design_tendon_iop.toml" and s["toml"] == REQ
 

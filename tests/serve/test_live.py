@@ -23,7 +23,7 @@ def _raw(live: str, data: bytes) -> socket.socket:
 
 def test_clients_that_go_away_leave_the_server_serving(live):
     body = json.dumps({"toml": FIG5}).encode()
-    head = (f"POST /api/analyze HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+    head = (f"POST /api/analyze HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
             f"Content-Length: {len(body)}\r\n\r\n").encode()
     _raw(live, head + body[: len(body) // 2]).close()  # half a body, then gone
     _raw(live, b"GET / HTT").close()  # half a request line
@@ -31,7 +31,7 @@ def test_clients_that_go_away_leave_the_server_serving(live):
     s.shutdown(socket.SHUT_RDWR)
     s.close()
     req = (ROOT / "problems/design_tendon_iop.toml").read_text()
-    s = _raw(live, (f"POST /api/design HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: "
+    s = _raw(live, (f"POST /api/design HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: "
                     f"{len(json.dumps({'toml': req}))}\r\n\r\n{json.dumps({'toml': req})}").encode())
     s.close()  # gone while its synthesis runs
     status, a = _post(live + "/api/analyze", {"toml": FIG5})

@@ -21,14 +21,18 @@ Bad input is a 4xx with ``{"error": "<the CLI's message>"}``; work over its time
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import difflib
+import errno
 import json
 import math
 import multiprocessing
 import secrets
 import signal
 import tempfile
+import threading
 import time
+import unicodedata
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -44,8 +48,9 @@ from starlette.staticfiles import StaticFiles
 from ...analysis.analysis import held_phalanges
 from ...files import catalogues
 from ...files.output import finite
-from ...model.errors import InputError
+from ...model.errors import CapReached, InputError
 from ...model.finger import Contact, Cylinder
+from ...model.limits import MAX_CONTACTS
 from ...model.parameters import PARAMETERS, parameters
 from ...model.units import DISPLAY
 from ...synthesis.requirements import Fixed, Free, FromCatalogue, Requirements, Tie
@@ -61,16 +66,22 @@ FATE_CODES = "0123456789"
 
 @dataclass(frozen=True)
 class Limits:
-    """What one request may cost. Requests over a cap are refused (4xx) before any work."""
+    """What one request may cost. Requests over a cap are refused (4xx) before any work; work past its time is
+    stopped (its process killed), not abandoned."""
 
     body_bytes: int = 1 << 20  #: request body [bytes]
+    body_s: float = 10.0  #: time for a request body to arrive [s]; slower clients get a 408
     analyze_s: float = 20.0  #: time limit of an analysis or export [s]
     design_s: float = 600.0  #: time limit of a synthesis [s]
-    analyses: int = 4  #: analyses at once (threads)
+    analyses: int = 4  #: analyses, views and exports at once (one worker process each; the rest wait)
     designs: int = 2  #: syntheses at once (processes; the rest wait)
     queued: int = 8  #: syntheses waiting or running; beyond, 503
     kappa_points: int = 121  #: [kappa_box] points per axis
     resolution: int = 400  #: [mu_star] resolution
+    contacts: int = 64  #: [[contacts]] and [[objects]] (or [[targets]]) together
+    work: float = 1.5  #: contacts/contacts + (points/kappa_points)³ + (resolution/resolution)², at most
+    worker_memory: int = 4 << 30  #: address space of each worker and synthesis process [bytes] (RLIMIT_AS)
+    connections: int = 64  #: open connections (uvicorn's limit_concurrency; beyond, 503)
     kept_jobs: int = 64  #: finished jobs remembered for GET /api/jobs/{id}
 
 
@@ -94,6 +105,28 @@ JSON_TYPES = {dict: "an object", list: "an array", str: "a string", int: "a numb
               type(None): "null"}
 
 
+JSON_DIGITS = 30  # a JSON number in a request has at most this many digits
+
+
+def _json_int(text: str) -> int:
+    if len(text.lstrip("-")) > JSON_DIGITS:
+        raise Refused(400, f"the request body has a number of {len(text.lstrip('-'))} digits; no value needs more "
+                           f"than {JSON_DIGITS}")
+    return int(text)
+
+
+def _json_float(text: str) -> float:
+    x = float(text)
+    if not math.isfinite(x):
+        raise Refused(400, f"the request body has the number {text[:40]}, which is not finite (beyond ±1.8e308); "
+                           "give a finite number")
+    return x
+
+
+def _json_constant(text: str):
+    raise Refused(400, f"the request body has {text}, which is not JSON; give a finite number")
+
+
 def _keys(body: dict, allowed: tuple[str, ...]) -> dict:
     """``body`` if it has no key outside ``allowed``, as a file's tables have none outside theirs."""
     for k in body:
@@ -111,13 +144,20 @@ async def _body(request: Request, limits: Limits, allowed: tuple[str, ...] = ("t
         raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB; send the file's text "
                            "alone (no file needs that much)")
     chunks, n = [], 0
-    async for chunk in request.stream():
-        n += len(chunk)
-        if n > limits.body_bytes:
-            raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
-        chunks.append(chunk)
     try:
-        obj = json.loads(b"".join(chunks).decode("utf-8"))
+        with anyio.fail_after(limits.body_s):
+            async for chunk in request.stream():
+                n += len(chunk)
+                if n > limits.body_bytes:
+                    raise Refused(413, f"the request body is larger than {limits.body_bytes // 1024} KiB")
+                chunks.append(chunk)
+    except TimeoutError:
+        raise Refused(408, f"the request body took longer than {limits.body_s:g} s to arrive; send it at once") from None
+    try:
+        obj = json.loads(b"".join(chunks).decode("utf-8"), parse_int=_json_int, parse_float=_json_float,
+                         parse_constant=_json_constant)
+    except Refused:
+        raise
     except (UnicodeDecodeError, ValueError, RecursionError):
         raise Refused(400, 'the request body is not JSON; send {"toml": "<the file\'s text>"}') from None
     if not isinstance(obj, dict):
@@ -148,7 +188,33 @@ def _load(body: dict, limits: Limits, kind: type | None = None):
             raise InputError("mu_star.resolution", f.resolution,
                              f"is more than the studio computes ({limits.resolution})",
                              "use a lower resolution here, or synth analyze on the command line")
+    check_work(f, limits)
     return f
+
+
+def check_work(f, limits: Limits) -> float:
+    """The work of a finger file or requirements set for the studio, counted before any is done: its contact
+    situations and objects (or targets), its κ box's points³ and its μ* resolution², each as a share of its cap;
+    a 4xx over any one cap or over ``limits.work`` together."""
+    if isinstance(f, Requirements):
+        count, what = len(f.targets), "targets"
+        cube = square = 0.0
+    else:
+        count, what = len(f.contacts), "contact situations and objects"
+        points = 0 if f.box is None else f.box.points
+        cube, square = (points / limits.kappa_points) ** 3, (f.resolution / limits.resolution) ** 2
+    if count > limits.contacts:
+        raise InputError("contacts" if what != "targets" else "targets", f"{count} {what}",
+                         f"is more than the studio computes ({limits.contacts})",
+                         "keep the ones that matter here, or use the command line (up to "
+                         f"{MAX_CONTACTS})")
+    work = count / limits.contacts + cube + square
+    if work > limits.work:
+        raise InputError("toml", f"work {work:.2f}", f"is more than the studio's {limits.work:g}: {count} {what} "
+                         f"({count / limits.contacts:.2f} of the cap), the kappa box ({cube:.2f}) and the mu* "
+                         f"resolution ({square:.2f}) together",
+                         "ask for fewer contacts, kappa box points or a lower mu* resolution, or use the command line")
+    return work
 
 
 # -- the live view --------------------------------------------------------------------------------
@@ -414,11 +480,176 @@ def _deg(x):
     return None if x is None else math.degrees(x)
 
 
+# -- worker processes -------------------------------------------------------------------------------
+def _die_with(lifeline, memory: int | None) -> None:
+    """In a child process: end when the server ends, even by SIGKILL (PR_SET_PDEATHSIG for the forkserver that
+    forked it; a thread that waits on ``lifeline``, a pipe whose only writer is the server, for the server
+    itself), and cap its address space at ``memory`` bytes (a MemoryError, not the machine's swap)."""
+    import ctypes
+    import os
+
+    try:  # Linux: SIGKILL when the parent (the forkserver) ends
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+    def watch():
+        try:
+            lifeline.recv()  # the server never sends: this returns (EOFError) when the server is gone
+        except (EOFError, OSError):
+            pass
+        os._exit(70)
+
+    threading.Thread(target=watch, daemon=True, name="lifeline").start()
+    if memory:  # after the thread: its stack is reserved already
+        try:
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+        except (ImportError, ValueError, OSError):
+            pass
+
+
+TASKS = {}  # name -> function(*args) run in a worker process; filled below
+
+
+def _worker(conn, lifeline, memory: int | None) -> None:
+    """A worker process: run one task at a time (``(name, args)`` from ``conn``) and answer ("ok", value),
+    ("input", message), ("refused", status, message) or ("failed", message). Matplotlib's global state is this
+    process's own, so figures drawn here never meet another request's."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle: it ends the workers
+    _die_with(lifeline, memory)
+    while True:
+        try:
+            name, args = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            out = ("ok", TASKS[name](*args))
+        except InputError as e:
+            out = ("input", str(e))
+        except CapReached as e:
+            out = ("refused", 422, str(e))
+        except Refused as e:
+            out = ("refused", e.status, str(e))
+        except MemoryError:
+            out = ("refused", 503, "the computation ran out of the server's memory per request; ask for less")
+        except Exception as e:  # a bug (or no memory left for a file): one line, and the worker goes on
+            out = ("refused", 503, "the computation ran out of the server's memory per request; ask for less") \
+                if isinstance(e, OSError) and e.errno == errno.ENOMEM else \
+                ("failed", f"internal error: {type(e).__name__}: {str(e)[:300]} (please report it)")
+        try:
+            conn.send(out)
+        except (OSError, ValueError):
+            return
+
+
+class Worker:
+    """One worker process and its pipe."""
+
+    def __init__(self, ctx, lifeline, memory):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker, args=(child, lifeline, memory), daemon=True)
+        self.process.start()
+        child.close()
+
+    def kill(self) -> None:
+        """SIGKILL: the work stops now, whatever it was doing."""
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(5)
+        self.conn.close()
+
+
+class Workers:
+    """At most ``limits.analyses`` tasks at once, each in a worker process of its own: one that passes its time
+    limit, or whose client has gone, is killed (its slot comes back only once it has stopped) and replaced on
+    the next request. Children fork from a server process that has imported synth once (forkserver)."""
+
+    def __init__(self, ctx, lifeline, limits: Limits):
+        self.ctx, self.lifeline, self.limits = ctx, lifeline, limits
+        self.idle: list[Worker] = []
+        self.busy: dict[int, Worker] = {}  #: pid -> the worker running a task
+        self._slots: asyncio.Semaphore | None = None
+        self.kills: list[tuple[int, float]] = []  #: (pid, seconds from the decision to the process gone) of each
+        self.killed = threading.Event()  #: set at each kill (at a limit, or for a client that went away)
+
+    def warm(self) -> None:
+        """Start one worker (and the forkserver) before the first request needs it."""
+        if not self.idle:
+            self.idle.append(Worker(self.ctx, self.lifeline, self.limits.worker_memory))
+
+    async def run(self, name: str, args: tuple, gone=None):
+        """TASKS[name](*args) in a worker within ``limits.analyze_s``; ``gone``: an awaitable that completes when
+        the client has gone (the work then stops). Refused(503) past the limit, Refused(499) for a gone client."""
+        if self._slots is None:
+            self._slots = asyncio.Semaphore(self.limits.analyses)
+        loop = asyncio.get_running_loop()
+        async with self._slots:
+            w = self.idle.pop() if self.idle else await anyio.to_thread.run_sync(
+                Worker, self.ctx, self.lifeline, self.limits.worker_memory)
+            answered = False
+            self.busy[w.process.pid] = w
+            ready = loop.create_future()
+            fd = w.conn.fileno()
+            loop.add_reader(fd, lambda: ready.done() or ready.set_result(None))
+            waiting = {ready} | ({gone} if gone is not None else set())
+            try:
+                w.conn.send((name, args))
+                done, _ = await asyncio.wait(waiting, timeout=self.limits.analyze_s,
+                                             return_when=asyncio.FIRST_COMPLETED)
+                if ready not in done:
+                    if gone is not None and gone in done:
+                        raise Refused(499, "the client went away; its computation was stopped")
+                    raise Refused(503, f"the computation took longer than the server's limit of "
+                                       f"{self.limits.analyze_s:g} s and was stopped; ask for less (fewer contacts, "
+                                       "kappa box points or a lower resolution)")
+                try:
+                    msg = w.conn.recv()
+                except (EOFError, OSError):
+                    raise Refused(503, "the computation's process ended before it answered (out of memory?); "
+                                       "ask for less") from None
+                answered = True
+            finally:
+                loop.remove_reader(fd)
+                del self.busy[w.process.pid]
+                if answered:
+                    self.idle.append(w)
+                else:  # stopped: the slot is free only once the process is gone
+                    t0 = time.monotonic()
+                    await anyio.to_thread.run_sync(w.kill)
+                    self.kills.append((w.process.pid, time.monotonic() - t0))
+                    self.killed.set()
+        if msg[0] == "ok":
+            return msg[1]
+        if msg[0] == "input":
+            raise Refused(400, msg[1])
+        if msg[0] == "refused":
+            raise Refused(msg[1], msg[2])
+        raise Refused(500, msg[1])
+
+    def shutdown(self) -> None:
+        """The server is stopping: every worker ends, idle or busy."""
+        for w in self.idle + list(self.busy.values()):
+            w.kill()
+        self.idle.clear()
+
+
+async def _gone(request: Request) -> None:
+    """Returns once the client has hung up (after its body has been read)."""
+    while True:
+        msg = await request.receive()
+        if msg["type"] == "http.disconnect":
+            return
+
+
 # -- synthesis jobs ---------------------------------------------------------------------------------
-def _design_job(text: str, conn) -> None:
+def _design_job(text: str, conn, lifeline=None, memory: int | None = None) -> None:
     """In a child process: load, design, send ("progress", done, total) as it goes and ("done", json, toml),
     ("refused", message) or ("failed", message) at the end."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the server's to handle: it stops the children
+    if lifeline is not None:
+        _die_with(lifeline, memory)
     try:
         req = api.loads(text, "the toml text")
         if not isinstance(req, Requirements):
@@ -428,6 +659,10 @@ def _design_job(text: str, conn) -> None:
         conn.send(("done", finite(res.to_dict()), res.toml() if res.success else None))
     except InputError as e:
         conn.send(("refused", str(e)))
+    except CapReached as e:
+        conn.send(("cap", str(e)))
+    except MemoryError:
+        conn.send(("killed", "the synthesis ran out of the server's memory per process"))
     except Exception as e:  # a bug: reported, and the server goes on
         conn.send(("failed", f"internal error: {type(e).__name__}: {str(e)[:300]}"))
     finally:
@@ -469,11 +704,10 @@ class Jobs:
     at ``limits.design_s``. Children fork from a server process that has imported synth once (forkserver), so
     none shares the web server's threads and none pays the imports again."""
 
-    def __init__(self, limits: Limits):
+    def __init__(self, limits: Limits, ctx=None, lifeline=None):
         self.limits = limits
         self.jobs: dict[str, Job] = {}
-        self.ctx = multiprocessing.get_context("forkserver")
-        self.ctx.set_forkserver_preload([__name__])
+        self.ctx, self.lifeline = ctx or _context(), lifeline
         self._slots: asyncio.Semaphore | None = None
 
     def active(self) -> int:
@@ -500,7 +734,8 @@ class Jobs:
             if job.state != "queued":  # stopped while it waited
                 return
             parent, child = self.ctx.Pipe(duplex=False)
-            proc = self.ctx.Process(target=_design_job, args=(job.text, child), daemon=True)
+            proc = self.ctx.Process(target=_design_job, args=(job.text, child, self.lifeline,
+                                                              self.limits.worker_memory), daemon=True)
             job.process, job.state, job.started = proc, "running", time.monotonic()
             proc.start()
             child.close()
@@ -528,7 +763,7 @@ class Jobs:
                 if job.state == "running":
                     job.state = "stopped"
                 if proc.is_alive():
-                    proc.terminate()
+                    proc.kill()
                 await anyio.to_thread.run_sync(proc.join, 5)
                 parent.close()
                 job.ended = time.monotonic()
@@ -548,7 +783,14 @@ class Jobs:
             job.finished.set()
         elif job.state == "running" and job.process is not None:
             job.state = "stopped"
-            job.process.terminate()
+            job.process.kill()
+
+
+def _context():
+    """The forkserver context every child forks from, with synth, its figures and matplotlib imported once."""
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload([__name__, "synth.plots.figures", "matplotlib.backends.backend_pdf"])
+    return ctx
 
 
 def _receive(conn):
@@ -561,7 +803,7 @@ def _receive(conn):
 
 # -- the app --------------------------------------------------------------------------------------
 class Studio:
-    """The route handlers, sharing the start file, the limits, the analysis threads and the synthesis jobs."""
+    """The route handlers, sharing the start file, the limits, the worker processes and the synthesis jobs."""
 
     def __init__(self, start: str | Path | None, limits: Limits):
         if start is None:
@@ -571,17 +813,25 @@ class Studio:
         first = api.loads(self.text, self.name)  # a bad file fails here, before the server starts
         self.kind = "requirements" if isinstance(first, Requirements) else "finger"
         self.limits = limits
-        self.jobs = Jobs(limits)
-        self.analyses = anyio.CapacityLimiter(limits.analyses)
+        ctx = _context()
+        self._lifeline, lifeline_w = ctx.Pipe(duplex=False)
+        self._lifeline_w = lifeline_w  # never written: children see EOF on their end when the server is gone
+        self.jobs = Jobs(limits, ctx, self._lifeline)
+        self.workers = Workers(ctx, self._lifeline, limits)
 
-    async def compute(self, fn, *args):
-        """fn(*args) in a worker thread, bounded in number and in time (503 past the limit)."""
+    def close(self) -> None:
+        """The server is stopping: every synthesis and worker ends."""
+        self.jobs.shutdown()
+        self.workers.shutdown()
+
+    async def compute(self, request: Request, name: str, *args):
+        """TASKS[name](*args) in a worker process, bounded in number and in time; stopped (the process killed) past
+        the limit (503) or when the client hangs up."""
+        gone = asyncio.ensure_future(_gone(request))
         try:
-            with anyio.fail_after(self.limits.analyze_s):
-                return await anyio.to_thread.run_sync(fn, *args, abandon_on_cancel=True, limiter=self.analyses)
-        except TimeoutError:
-            raise Refused(503, f"the computation took longer than the server's limit of {self.limits.analyze_s:g} "
-                               "s; ask for less (fewer kappa box points, a lower resolution)") from None
+            return await self.workers.run(name, args, gone)
+        finally:
+            gone.cancel()
 
     async def index(self, request: Request) -> Response:
         """GET /: the page."""
@@ -594,36 +844,48 @@ class Studio:
     async def analyze(self, request: Request) -> Response:
         """POST /api/analyze {"toml"}: the JSON of synth analyze --json."""
         body = await _body(request, self.limits)
-        return _json(await self.compute(lambda: api.analyze(_load(body, self.limits, api.FingerFile)).to_dict()))
+        return _json(await self.compute(request, "analyze", body, self.limits))
 
     async def view(self, request: Request) -> Response:
         """POST /api/view: the live view of a finger with the requested changes (:func:`view`)."""
         body = await _body(request, self.limits, ("toml", "set", "theta2_limits", "contact"))
-        return _json(await self.compute(view, body, self.limits))
+        return _json(await self.compute(request, "view", body, self.limits))
 
     async def requirements(self, request: Request) -> Response:
         """POST /api/requirements {"toml"}: the form fields of a requirements file (:func:`requirements_form`)."""
-        return _json(await self.compute(requirements_form, await _body(request, self.limits), self.limits))
+        return _json(await self.compute(request, "requirements", await _body(request, self.limits), self.limits))
 
     async def export(self, request: Request) -> Response:
         """POST /api/export {"toml", "format", "name"}: the file, as a download (``name``: the report's title)."""
         body = await _body(request, self.limits, ("toml", "format", "name"))
         fmt = body.get("format")
-        if fmt not in EXPORTS:
-            raise InputError("format", fmt, "is not an export format", "use one of " + ", ".join(EXPORTS))
-        data = await self.compute(_export, body, fmt, self.limits)
+        if not isinstance(fmt, str) or fmt not in EXPORTS:
+            raise InputError("format", fmt if isinstance(fmt, str) else JSON_TYPES.get(type(fmt), "a value"),
+                             "is not an export format", "use one of " + ", ".join(EXPORTS))
+        title(body.get("name"))  # a bad name is refused here, before a process is asked
+        data = await self.compute(request, "export", body, fmt, self.limits)
         name, media = EXPORTS[fmt]
         return Response(data, media_type=media, headers={"content-disposition": f'attachment; filename="{name}"'})
 
     async def _submit(self, request: Request) -> Job:
         body = await _body(request, self.limits)
-        _load(body, self.limits, Requirements)  # refuse bad input at once, before a process starts
+        await self.compute(request, "check", body, self.limits)  # bad input refused at once, in a worker
         return self.jobs.submit(body["toml"])
 
     async def design(self, request: Request) -> Response:
-        """POST /api/design {"toml"}: the JSON of synth design --json, once the synthesis has ended."""
+        """POST /api/design {"toml"}: the JSON of synth design --json, once the synthesis has ended (stopped if the
+        client hangs up first)."""
         job = await self._submit(request)
-        await job.finished.wait()
+        gone = asyncio.ensure_future(_gone(request))
+        ended = asyncio.ensure_future(job.finished.wait())
+        try:
+            await asyncio.wait({gone, ended}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            gone.cancel()
+            ended.cancel()
+        if not job.finished.is_set():
+            self.jobs.stop(job)
+            return _error(499, "the client went away; its synthesis was stopped")
         return _job_answer(job)
 
     async def submit(self, request: Request) -> Response:
@@ -640,10 +902,12 @@ class Studio:
         wait = request.query_params.get("wait")  # long poll: answer when the job ends, or after `wait` s (<= 30)
         if wait is not None:
             try:
-                seconds = min(max(float(wait), 0.0), 30.0)
+                seconds = float(wait)
             except ValueError:
-                raise InputError("wait", wait, "must be a number of seconds", "e.g. ?wait=10") from None
-            with anyio.move_on_after(seconds):
+                seconds = math.nan
+            if not math.isfinite(seconds) or len(wait) > 20:
+                raise InputError("wait", wait[:40], "must be a finite number of seconds", "e.g. ?wait=10 (at most 30)")
+            with anyio.move_on_after(min(max(seconds, 0.0), 30.0)):
                 await j.finished.wait()
         return _json(j.to_dict())
 
@@ -654,12 +918,31 @@ def _answered(fn):
         try:
             return await fn(request)
         except Refused as e:
-            return _error(e.status, str(e))
+            r = _error(e.status, str(e))
+            if e.status in (408, 413):  # the rest of the body is not read: the connection ends with the answer
+                r.headers["connection"] = "close"
+            return r
         except InputError as e:
             return _error(400, str(e))
         except ClientDisconnect:
             return Response(status_code=499)
     return run
+
+
+def title(name) -> str:
+    """The title a client gives an export (``name``): text of at most 80 characters without control characters or
+    lone surrogates (None or blank: "synth studio"); InputError otherwise. Drawn as written ($ is no mathtext)."""
+    if name is None or isinstance(name, str) and not name.strip():
+        return "synth studio"
+    if not isinstance(name, str):
+        raise InputError("name", JSON_TYPES.get(type(name), "a value"), "must be a string: the report's title",
+                         'e.g. "name": "my_finger.toml"')
+    bad = next((c for c in name if unicodedata.category(c) in ("Cc", "Cs") and c not in "\t"), None)
+    if bad is not None:
+        raise InputError("name", name[:40].encode("utf-8", "backslashreplace").decode("ascii", "backslashreplace"),
+                         f"has the character U+{ord(bad):04X}, which no title can show (a control character or a "
+                         "lone surrogate)", "remove it")
+    return name[:80]
 
 
 async def _not_found(request: Request, exc) -> Response:
@@ -678,8 +961,93 @@ async def _internal(request: Request, exc) -> Response:  # a bug: one line, and 
     return _error(500, f"internal error: {type(exc).__name__}: {str(exc)[:300]} (please report it)")
 
 
-def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> Starlette:
-    """The studio as an ASGI app, opening on ``start`` (a finger or requirements file; None: the example)."""
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+SECURITY_HEADERS = [(b"x-frame-options", b"DENY"),
+                    (b"content-security-policy", b"frame-ancestors 'none'; base-uri 'none'; form-action 'self'"),
+                    (b"x-content-type-options", b"nosniff"), (b"referrer-policy", b"no-referrer"),
+                    (b"cache-control", b"no-store")]
+TOKEN_COOKIE = "synth_token"
+
+
+def _hostname(host: str) -> str:
+    """The name of a Host header or an Origin's authority, without its port: "[::1]:8050" → "::1"."""
+    host = host.strip().lower()
+    if host.startswith("["):
+        return host[1:host.find("]")] if "]" in host else host
+    return host.rsplit(":", 1)[0] if host.count(":") == 1 else host
+
+
+class Guard:
+    """Only the studio's own pages may use it (pure ASGI middleware, before any route):
+
+    - a ``Host`` not among ``hosts`` is refused (421): a DNS-rebinding name resolving to 127.0.0.1 reads nothing;
+    - a POST or DELETE whose ``Origin`` is not this server's own (``Sec-Fetch-Site`` cross-site included) is refused
+      (403), and a POST whose content type is not ``application/json`` (415): another site's form or text/plain
+      post starts nothing;
+    - with a ``token`` (``--host`` beyond loopback), every request needs it: the ``synth_token`` cookie that
+      ``/?token=...`` sets, or ``Authorization: Bearer ...`` (401 otherwise);
+    - every answer says ``X-Frame-Options: DENY`` and ``Content-Security-Policy: frame-ancestors 'none'``."""
+
+    def __init__(self, app, hosts, token: str | None = None):
+        self.app, self.hosts, self.token = app, {h.lower().strip("[]") for h in hosts}, token
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
+        refusal = self._refusal(scope, headers)
+
+        async def secured(message):
+            if message["type"] == "http.response.start":
+                message = dict(message)
+                message["headers"] = list(message.get("headers", [])) + SECURITY_HEADERS
+            await send(message)
+
+        if refusal is not None:
+            status, text = refusal
+            return await JSONResponse({"error": text}, status_code=status)(scope, receive, secured)
+        if self.token and scope["path"] == "/" and "token=" in scope.get("query_string", b"").decode("latin-1"):
+            # the URL printed at start-up: keep the token in a cookie of this origin only, and drop it from the URL
+            r = Response(status_code=303, headers={"location": "/"})
+            r.set_cookie(TOKEN_COOKIE, self.token, httponly=True, samesite="strict")
+            return await r(scope, receive, secured)
+        return await self.app(scope, receive, secured)
+
+    def _refusal(self, scope, headers) -> tuple[int, str] | None:
+        host = headers.get("host", "")
+        if _hostname(host) not in self.hosts:
+            return 421, (f"Host {host[:60]!r} is not this server's address; open it as http://127.0.0.1:PORT/ (or the "
+                         "address synth serve printed)")
+        method = scope["method"]
+        if method not in ("GET", "HEAD", "OPTIONS"):
+            origin = headers.get("origin")
+            if origin is not None and origin.lower() not in (f"http://{host.lower()}", f"https://{host.lower()}"):
+                return 403, f"a request from the page {origin[:60]!r} may not use this studio; open the studio itself"
+            if headers.get("sec-fetch-site", "same-origin") not in ("same-origin", "none"):
+                return 403, "a request from another site may not use this studio; open the studio itself"
+            ctype = headers.get("content-type", "").split(";")[0].strip().lower()
+            if method == "POST" and ctype != "application/json":
+                return 415, (f"the content type must be application/json, not {ctype[:40] or 'none'!r}; send "
+                             '{"toml": "<the file\'s text>"} as JSON')
+        if self.token:
+            query = scope.get("query_string", b"").decode("latin-1")
+            if scope["path"] == "/" and "token=" in query:
+                given = query.split("token=", 1)[1].split("&")[0]
+            else:
+                cookies = dict(c.strip().split("=", 1) for c in headers.get("cookie", "").split(";") if "=" in c)
+                auth = headers.get("authorization", "")
+                given = cookies.get(TOKEN_COOKIE) or (auth[7:] if auth.lower().startswith("bearer ") else "")
+            if not secrets.compare_digest(given.encode(), self.token.encode()):
+                return 401, ("this studio needs its token: open the URL synth serve printed (…/?token=…), or send "
+                             "Authorization: Bearer <token>")
+        return None
+
+
+def create_app(start: str | Path | None = None, limits: Limits = Limits(), hosts=LOOPBACK,
+               token: str | None = None):
+    """The studio as an ASGI app, opening on ``start`` (a finger or requirements file; None: the example), answering
+    only requests whose Host is one of ``hosts`` (by name, any port), and with ``token`` only those that carry it
+    (:class:`Guard`)."""
     s = Studio(start, limits)
     post = ["POST"]
     routes = [
@@ -694,9 +1062,21 @@ def create_app(start: str | Path | None = None, limits: Limits = Limits()) -> St
         Route("/api/jobs/{id}", _answered(s.job), methods=["GET", "DELETE"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
-    app = Starlette(routes=routes, exception_handlers={404: _not_found, 405: _not_allowed, Exception: _internal})
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app):
+        await anyio.to_thread.run_sync(s.workers.warm)  # the forkserver and one worker, before the first request
+        try:
+            yield
+        finally:
+            s.close()
+
+    app = Starlette(routes=routes, exception_handlers={404: _not_found, 405: _not_allowed, Exception: _internal},
+                    lifespan=lifespan)
     app.state.studio = s  # the CLI stops its jobs when the server is asked to stop
-    return app
+    guarded = Guard(app, hosts, token)
+    guarded.state = app.state
+    return guarded
 
 
 def _job_answer(job: Job) -> Response:
@@ -704,6 +1084,8 @@ def _job_answer(job: Job) -> Response:
         return _json(job.result)
     if job.state == "refused":
         return _error(400, job.error)
+    if job.state == "cap":
+        return _error(422, job.error)
     if job.state in ("timeout", "killed", "shutdown"):
         return _error(503, job.error)
     if job.state == "stopped":
@@ -716,8 +1098,7 @@ def _export(body: dict, fmt: str, limits: Limits) -> bytes:
     f = _load(body, limits, api.FingerFile)
     if fmt == "toml":
         return api.to_toml(f).encode("utf-8")
-    name = body.get("name")
-    name = name[:80] if isinstance(name, str) and name.strip() else "synth studio"
+    name = title(body.get("name"))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / EXPORTS[fmt][0]
         if fmt == "pdf":
@@ -726,3 +1107,17 @@ def _export(body: dict, fmt: str, limits: Limits) -> bytes:
             api.export(f, path, source=name)
         return path.read_bytes()
 
+
+
+def _analyze(body: dict, limits: Limits) -> dict:
+    """The JSON of synth analyze --json of the finger in ``body["toml"]``."""
+    return api.analyze(_load(body, limits, api.FingerFile)).to_dict()
+
+
+def _check(body: dict, limits: Limits) -> None:
+    """Refuse a bad requirements file before its synthesis is queued."""
+    req = _load(body, limits, Requirements)
+    api.nlp_rows(req)
+
+
+TASKS |= {"analyze": _analyze, "view": view, "requirements": requirements_form, "export": _export, "check": _check}
