@@ -4,6 +4,7 @@ Every generated case must end with exit code 0, 1 or 2, print no traceback, emit
 numbers only, and finish within a time limit. The default run is small; `-m slow` runs a larger one.
 """
 import contextlib
+import datetime
 import io
 import json
 import math
@@ -16,7 +17,7 @@ from hypothesis import strategies as st
 
 from synth.app.cli import main
 from tests.oracle import eq2
-from tests.test_cli import ANALYSIS, REQUIREMENTS, ROOT
+from tests.test_cli import ANALYSIS, CHAINS, REQUIREMENTS, ROOT
 
 LIMIT_S = 60
 FAST_REQUIREMENTS = [p for p in REQUIREMENTS if "catalogue" not in p.name and "multi" not in p.name]
@@ -25,7 +26,12 @@ NASTY = ["", "mm", "50", "50 count", "50 sr", "50 deg deg", "10**400 mm", "9**9*
          "1e-300 mm", "1e300 deg", "nan mm", "inf mm", "-0 mm", "50 mm\x00", "5_0 mm", "x" * 100_000, "50 µm",
          "free", "10 N*mm/rad", "0 N*m", "-20 mm", "1e9 N", "0.0001 mm", "50 m", "45 m", "0.045 mm", "30 deg",
          "-400 deg", "90", "0x10 mm", "５０ mm", "50 mm mm", "50 N", "1 rad"]
-VALUES = st.one_of(st.sampled_from(NASTY), st.text(max_size=20), st.integers(-10**20, 10**20),
+BIG = type("Big", (), {})()  # a TOML integer of 4400 digits (Python refuses to read more than 4300)
+# the classes of issue 30's n-phalanx run: angles a turn outside the limits, negative forces, ties, dates, big integers
+CHAIN_NASTY = ["720 deg", "-360 deg", "179 deg", "-179 deg", "-5 N", "0 N", "5 mm", "1e-9 mm"]
+VALUES = st.one_of(st.sampled_from(NASTY), st.sampled_from(CHAIN_NASTY), st.just(BIG),
+                   st.just(datetime.date(1979, 5, 27)), st.just({"same_as": "pulley_radii[1]"}),
+                   st.just({"same_as": "lengths[0]"}), st.just({"same_as": "nothing"}), st.text(max_size=20), st.integers(-10**20, 10**20),
                    st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
                    st.lists(st.sampled_from(NASTY), max_size=3), st.dictionaries(st.sampled_from(["x", "min", "catalogue", "same_as", "step"]),
                                                                                  st.sampled_from(NASTY + [5, True]), max_size=3),
@@ -34,6 +40,10 @@ VALUES = st.one_of(st.sampled_from(NASTY), st.text(max_size=20), st.integers(-10
 
 
 def _toml_value(v) -> str:
+    if v is BIG:
+        return "9" * 4400
+    if isinstance(v, datetime.date):
+        return v.isoformat()
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -214,6 +224,35 @@ def test_fuzz_pareto(tmp_path, case, objectives):
         pts.append([sense[k] * v for k, v in obj.items() if k in sense])
     for a in pts:
         assert not any(all(x <= y - 1e-9 * max(1.0, abs(y)) for x, y in zip(b, a)) for b in pts), pts
+
+
+CHAIN_FINGERS = [p for p in CHAINS if "[parameters]" not in p.read_text()]
+CHAIN_REQUIREMENTS = [ROOT / "problems/three_phalanx_design.toml"]
+
+
+def _with_tolerances(data: bytes) -> bytes:
+    return data + b'\n[tolerances]\nlengths = "0.1 mm"\n' if b"[tolerances]" not in data else data
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(case=mutated(CHAIN_FINGERS))
+def test_fuzz_chain_analyze(tmp_path, case):
+    """n-phalanx finger files with the classes of issue 30 (non-table contacts, angles a turn away, big integers,
+    dates): exit 0, 1 or 2, one line, never exit 3."""
+    check(tmp_path, ["--json"], case[1], "analyze")
+
+
+@settings(max_examples=15, **SETTINGS)
+@given(case=mutated(CHAIN_FINGERS), cmd=st.sampled_from(["export", "robust"]))
+def test_fuzz_chain_export_and_robust(tmp_path, case, cmd):
+    tail = ["--format", "svg", "--out", str(tmp_path / "x.svg")] if cmd == "export" else ["--json", "--samples", "16"]
+    check(tmp_path, tail, _with_tolerances(case[1]) if cmd == "robust" else case[1], cmd)
+
+
+@settings(max_examples=10, **SETTINGS)
+@given(case=mutated(CHAIN_REQUIREMENTS))
+def test_fuzz_chain_design(tmp_path, case):
+    check(tmp_path, ["--json"], case[1], "design")
 
 
 @pytest.mark.slow

@@ -333,3 +333,18 @@ def test_analyze_of_n_phalanges_is_the_cli_json(path, client, capsys):
     rc, out, _ = run(capsys, "analyze", path, "--json")
     r = client.post("/api/analyze", json={"toml": path.read_text()})
     assert rc == 0 and r.status_code == 200 and r.json() == json.loads(out)
+
+
+def test_analyze_answers_eq2_by_hand_and_the_same_json_content_as_the_cli(client, capsys):
+    """The API's forces of the paper's Fig. 5 finger are eq. (2) computed here from the file's own numbers (l1 = 60
+    mm, r2/r1 = 3/9, Ta = 0.5 N·m, no spring), not from the CLI that shares the code; and its JSON is the CLI's
+    content, compact where the CLI indents (README: the same JSON content)."""
+    d = {"transmission": "tendon", "proximal_length": 0.060, "distal_length": 0.040, "proximal_pulley_radius": 0.009,
+         "distal_pulley_radius": 0.003, "actuation_torque": 0.5, "spring_stiffness": 0.0, "spring_neutral_angle": 0.0}
+    r = client.post("/api/analyze", json={"toml": FIG5})
+    js = r.json()
+    for c, (k1, k2, th) in zip(js["contacts"], [(0.030, 0.020, math.radians(45)), (0.015, 0.030, math.radians(90))]):
+        f1, f2 = eq2(d, k1, k2, th)
+        assert c["f1"] == pytest.approx(f1, rel=1e-12, abs=1e-12) and c["f2"] == pytest.approx(f2, rel=1e-12)
+    rc, out, _ = run(capsys, "analyze", ROOT / "problems/fig5_tendon.toml", "--json")
+    assert json.loads(out) == js and b"\n" not in r.content and "\n  " in out
