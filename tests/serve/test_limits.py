@@ -164,3 +164,22 @@ def test_a_worker_over_its_memory_cap_is_a_503_not_the_machines_swap():
         assert status == 503 and b"memory" in body, body
         status, _ = _post(url + "/api/export", {"toml": FILE.read_text(), "format": "pdf"})
         assert status == 503  # again: a fresh worker, the same cap
+
+
+def test_beyond_loopback_synth_serve_prints_a_token_url_and_requires_it():
+    proc = subprocess.Popen([sys.executable, "-m", "synth", "serve", "--host", "0.0.0.0", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=os.environ | {"PYTHONUNBUFFERED": "1"})
+    try:
+        m = re.search(r"open (http://\S+)/\?token=(\S+)", proc.stdout.readline())
+        assert m, "no token in the URL"
+        url, token = m.groups()
+        with pytest.raises(HTTPError) as e:
+            urlopen(url + "/api/start", timeout=60)
+        assert e.value.code == 401
+        req = Request(url + "/api/start", headers={"authorization": f"Bearer {token}"})
+        with urlopen(req, timeout=60) as r:
+            assert r.status == 200 and json.loads(r.read())["kind"] == "finger"
+    finally:
+        proc.terminate()
+        proc.wait(30)
