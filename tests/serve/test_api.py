@@ -17,12 +17,13 @@ from tests.test_api import _timeless  # noqa: E402
 from tests.test_cli import ANALYSIS, ROOT, run  # noqa: E402
 
 FIG5 = (ROOT / "problems/fig5_tendon.toml").read_text()
+LOCAL = "http://127.0.0.1:8050"  # the Host the studio answers (loopback only)
 REQ = (ROOT / "problems/design_tendon_iop.toml").read_text()
 
 
 @pytest.fixture(scope="module")
 def client():
-    with TestClient(create_app(), raise_server_exceptions=False) as c:
+    with TestClient(create_app(), base_url=LOCAL, raise_server_exceptions=False) as c:
         yield c
 
 
@@ -179,7 +180,7 @@ def test_static_files_and_the_page(client):
 
 
 def test_work_over_its_time_limit_is_a_503():
-    with TestClient(create_app(limits=Limits(analyze_s=0.0, design_s=0.0))) as c:
+    with TestClient(create_app(limits=Limits(analyze_s=0.0, design_s=0.0)), base_url=LOCAL) as c:
         r = c.post("/api/analyze", json={"toml": FIG5})
         assert r.status_code == 503 and "limit" in r.json()["error"]
         r = c.post("/api/design", json={"toml": REQ})
@@ -187,13 +188,13 @@ def test_work_over_its_time_limit_is_a_503():
 
 
 def test_a_full_queue_is_a_503():
-    with TestClient(create_app(limits=Limits(queued=0))) as c:
+    with TestClient(create_app(limits=Limits(queued=0)), base_url=LOCAL) as c:
         r = c.post("/api/jobs", json={"toml": REQ})
         assert r.status_code == 503 and "already queued" in r.json()["error"]
 
 
 def test_start_on_a_requirements_file(tmp_path):
-    with TestClient(create_app(ROOT / "problems/design_tendon_iop.toml")) as c:
+    with TestClient(create_app(ROOT / "problems/design_tendon_iop.toml"), base_url=LOCAL) as c:
         s = c.get("/api/start").json()
         assert s["kind"] == "requirements" and s["name"] == "design_tendon_iop.toml" and s["toml"] == REQ
 
@@ -359,3 +360,18 @@ def test_the_3d_parts_download_is_the_cli_export(client, tmp_path, capsys):
         json.loads((tmp_path / "cli/parts.json").read_text())["parts"]
     m = mujoco.MjModel.from_xml_path(str(web / "finger.xml"))
     assert sum(m.geom_type == mujoco.mjtGeom.mjGEOM_MESH) == sum(name.endswith(".stl") for name in cli)
+
+
+def test_analyze_answers_eq2_by_hand_and_the_same_json_content_as_the_cli(client, capsys):
+    """The API's forces of the paper's Fig. 5 finger are eq. (2) computed here from the file's own numbers (l1 = 60
+    mm, r2/r1 = 3/9, Ta = 0.5 N·m, no spring), not from the CLI that shares the code; and its JSON is the CLI's
+    content, compact where the CLI indents (README: the same JSON content)."""
+    d = {"transmission": "tendon", "proximal_length": 0.060, "distal_length": 0.040, "proximal_pulley_radius": 0.009,
+         "distal_pulley_radius": 0.003, "actuation_torque": 0.5, "spring_stiffness": 0.0, "spring_neutral_angle": 0.0}
+    r = client.post("/api/analyze", json={"toml": FIG5})
+    js = r.json()
+    for c, (k1, k2, th) in zip(js["contacts"], [(0.030, 0.020, math.radians(45)), (0.015, 0.030, math.radians(90))]):
+        f1, f2 = eq2(d, k1, k2, th)
+        assert c["f1"] == pytest.approx(f1, rel=1e-12, abs=1e-12) and c["f2"] == pytest.approx(f2, rel=1e-12)
+    rc, out, _ = run(capsys, "analyze", ROOT / "problems/fig5_tendon.toml", "--json")
+    assert json.loads(out) == js and b"\n" not in r.content and "\n  " in out
