@@ -570,7 +570,7 @@ def _dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
         lo, hi = sorted((a0, a1))
         msp.add_angular_dim_cra(center=mm(c), radius=1e3 * r, start_angle=math.degrees(lo),
                                 end_angle=math.degrees(hi), distance=0.2 * 1e3 * r, dimstyle="EZ_CURVED",
-                                override={"dimtxt": text_h, "dimpost": f"{symbol} = <>°",
+                                override={"dimtxt": text_h, "dimpost": f"{symbol} = <>",  # ezdxf writes the ° itself
                                           "dimadec": 1}, dxfattribs={"layer": "dimensions"}).render()
 
     doc.layers.add("title", color=7)

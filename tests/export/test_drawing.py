@@ -48,6 +48,10 @@ def test_dxf_pins_measure_the_design(path, tmp_path):
     got = sorted(float(d.get_measurement()) for d in angular)  # degrees, or radians: compare both ways
     assert got == pytest.approx(sorted(math.degrees(a) for a in want_angles), abs=1e-6) or \
         got == pytest.approx(sorted(want_angles), abs=1e-9)
+    rendered = [e.plain_text() if e.dxftype() == "MTEXT" else e.dxf.text  # the dimensions' text, as drawn
+                for b in doc.blocks for e in b if e.dxftype() in ("TEXT", "MTEXT")]
+    angle_texts = [t for t in rendered if t.startswith(("θ", "ψ"))]
+    assert len(angle_texts) == len(want_angles) and all(t.count("°") == 1 and t.endswith("°") for t in angle_texts)
     titles = " ".join(e.dxf.text for e in msp.query("TEXT[layer=='title']"))
     assert "units: mm, deg" in titles and "scale 1:1" in titles
     want = list(lengths(inp.design).values()) + [inp.design.l2]
