@@ -151,8 +151,22 @@ class Sheet:
     segments: list = None
     boxes: list = None
 
+    dims: list = None  # the dimension lines placed so far
+    exts: list = None  # and their extension lines
+
     def __post_init__(self):
-        self.segments, self.boxes = [], []
+        self.segments, self.boxes, self.dims, self.exts = [], [], [], []
+
+    def uncrossed(self, line, exts, pins) -> bool:
+        """A dimension line (between ``pins``) crosses no dimension line placed nor an extension line from another
+        pin, and its extension lines no dimension line of another pin (lines of one pin may cross: they meet there)."""
+        return not (any(_cut(*line, *d) for d, _ in self.dims) or
+                    any(_cut(*line, *e) for e, pin in self.exts if pin not in pins) or
+                    any(_cut(*e, *d) for e, pin in zip(exts, pins) for d, dp in self.dims if pin not in dp))
+
+    def dimension(self, line, exts, pins) -> None:
+        self.dims.append((line, pins))
+        self.exts += list(zip(exts, pins))
 
     def box(self, text: str, at, fs: float | None = None) -> tuple[float, float, float, float]:
         f = fs or self.fs
@@ -184,6 +198,14 @@ class Sheet:
 
 def _overlap(a, b) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _cut(p, q, a, b) -> bool:
+    """The segments p→q and a→b cross at a point inside both (touching ends do not count)."""
+    def side(u, v, w):
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    d1, d2, d3, d4 = side(a, b, p), side(a, b, q), side(p, q, a), side(p, q, b)
+    return d1 * d2 < 0 and d3 * d4 < 0
 
 
 def _crosses(p, q, box) -> bool:
@@ -235,10 +257,14 @@ def angle_specs(design: Design, theta, labelled: bool) -> list[tuple]:
         sym = f"θ{i + 1}"
         head = (f"theta{i + 1}", f"{sym} = {math.degrees(theta[i]):.4g}°") if labelled else (sym,)
         out.append((*head, J[i], float(phi[i - 1]), float(phi[i]), 0.45 * L[i]))
-    t = design.transmission
-    if Names(design.n).paper and t.kind == "linkage":
-        head = ("psi", f"ψ = {math.degrees(t.psi):.4g}°") if labelled else ("ψ",)
-        out.append((*head, J[1], theta[1] - t.psi, theta[1], 0.7 * t.c))
+    t, nm = design.transmission, Names(design.n)
+    if t.kind == "linkage":  # stage i's ψ at joint i, from its output link to the body it is fixed to (as geometry)
+        loops = loop_angles(design, theta)
+        for i in range(2, design.n + 1):
+            s, sfx = t.stages[i - 2], nm.stage(i)
+            ref = float(phi[i - 1]) + (loops[i + 1][0] if i < design.n else 0.0)  # the phalanx, or the next crank
+            head = (f"psi{sfx}", f"ψ{sfx} = {math.degrees(s.psi):.4g}°") if labelled else (f"ψ{sfx}",)
+            out.append((*head, J[i - 1], ref - s.psi, ref, 0.7 * s.c))
     return out
 
 
@@ -267,7 +293,8 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
         sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
     centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
     angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
-    dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in dr.dims]
+    order = sorted(dr.dims, key=lambda d: d[0].startswith("l"))  # the links first: the phalanges' lengths fit outside
+    dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in order]
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
     # each pin's name, and with the workshop's sizes its hole's diameter beside it ("J2 Ø3.20")
     pin_labels = [_pin_label(sh, name if dr.holes is None else f"{name} {DIA}{2e3 * dr.hole_at(name):.2f}", at,
@@ -277,31 +304,36 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
 
 def _aligned(sh: Sheet, name, p, q, w, centroid):
     """An aligned dimension of p→q: its offset, extension lines and label, placed on the free side first."""
+    pins = (tuple(np.round(p, 6)), tuple(np.round(q, 6)))  # [mm]
     p, q = np.array(p), np.array(q)
     n = _normal(p, q)
     out = 1.0 if np.dot((p + q) / 2 - centroid, n) >= 0 else -1.0
     text = f"{name} = {math.dist(p, q):.2f} mm"
     fits = None
-    for k in (1.8, 3.0, 4.4, 6.0, 8.0, 10.0, 13.0, 17.0):
-        for side in (out, -out):
-            off = side * k * w * n
-            a, b = p + off, q + off
-            g = 0.25 * w * side * n  # extension lines: a gap from the part, an overshoot past the dimension line
-            ext = [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)]
-            if fits is None and sh.clear([(tuple(a), tuple(b))] + ext):
-                fits = (a, b, ext)
-            for t in (0.5, 0.3, 0.7):
-                mid = a + t * (b - a)
-                box0 = sh.box(text, (0, 0))
-                reach = abs((box0[2] - box0[0]) / 2 * n[0]) + abs((box0[3] - box0[1]) / 2 * n[1]) + 0.4 * sh.fs
-                at = mid + side * reach * n
-                box = sh.box(text, at)
-                if sh.free(box, [(tuple(a), tuple(b))] + ext):
-                    sh.boxes.append(box)
-                    sh.line(a, b)
-                    for e in ext:
-                        sh.line(*e)
-                    return name, tuple(a), tuple(b), ext, text, tuple(at), None
+    for strict, k, side in [(s, k, side) for s in (True, False) for k in (1.8, 3.0, 4.4, 6.0, 8.0, 10.0, 13.0, 17.0, 22.0)
+                            for side in (out, -out)]:  # offsets that cross no dimension first, then any
+        off = side * k * w * n
+        a, b = p + off, q + off
+        g = 0.25 * w * side * n  # extension lines: a gap from the part, an overshoot past the dimension line
+        ext = [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)]
+        line, exts = (tuple(a), tuple(b)), [tuple(map(tuple, e)) for e in ext]
+        if strict and not sh.uncrossed(line, exts, pins):
+            continue  # it would cross a dimension placed before
+        if fits is None and sh.clear([line, *exts]):
+            fits = (a, b, ext)
+        for t in (0.5, 0.3, 0.7):
+            mid = a + t * (b - a)
+            box0 = sh.box(text, (0, 0))
+            reach = abs((box0[2] - box0[0]) / 2 * n[0]) + abs((box0[3] - box0[1]) / 2 * n[1]) + 0.4 * sh.fs
+            at = mid + side * reach * n
+            box = sh.box(text, at)
+            if sh.free(box, [(tuple(a), tuple(b))] + ext):
+                sh.boxes.append(box)
+                sh.line(a, b)
+                for e in ext:
+                    sh.line(*e)
+                sh.dimension(line, exts, pins)
+                return name, tuple(a), tuple(b), ext, text, tuple(at), None
     if fits is None:  # every offset crosses a label: the farthest one, whose lines cross it
         a, b = p + out * k * w * n, q + out * k * w * n
         g = 0.25 * w * out * n
@@ -312,6 +344,7 @@ def _aligned(sh: Sheet, name, p, q, w, centroid):
     sh.boxes.append(box)
     for seg in ((tuple(a), tuple(b)), *ext, lead):
         sh.line(*seg)
+    sh.dimension((tuple(a), tuple(b)), [tuple(map(tuple, e)) for e in ext], pins)
     return name, tuple(a), tuple(b), ext, text, tuple(at), lead
 
 

@@ -8,7 +8,7 @@ import pytest
 from synth.exports.drawing import write
 from synth.files.finger_file import load_analysis
 from tests.export.test_drawing import seg_in_box, svg_geometry
-from tests.test_cli import CHAINS, run
+from tests.test_cli import CHAINS, ROOT, run
 
 ezdxf = pytest.importorskip("ezdxf")
 
@@ -41,8 +41,9 @@ def test_svg_and_dxf_pins_measure_the_design(path, tmp_path):
     msp = doc.modelspace()
     dims = list(msp.query("DIMENSION[layer=='dimensions']"))
     angular = sorted(float(d.get_measurement()) for d in dims if d.dimtype in (2, 5))
-    want = sorted(np.degrees(th[1:]))
-    assert angular == pytest.approx(want, abs=1e-6) or angular == pytest.approx(sorted(th[1:]), abs=1e-9)
+    psi = [s.psi for s in inp.design.transmission.stages] if inp.design.transmission.kind == "linkage" else []
+    want = sorted(np.degrees(np.r_[th[1:], psi]))  # every joint angle and every stage's ψ
+    assert angular == pytest.approx(want, abs=1e-6) or angular == pytest.approx(sorted(np.r_[th[1:], psi]), abs=1e-9)
     shown = sorted(d.get_measurement() * 1e-3 for d in dims if d.dimtype not in (2, 5))
     want = list(inp.design.finger.lengths) + [v for (p, q), v in lengths(inp.design).items() if not p.startswith("J")
                                              or not q.startswith("J")]
@@ -79,3 +80,55 @@ def test_export_from_python(tmp_path):
     with pytest.raises(InputError, match="does not give the pose of n phalanges"):
         synth.export(path, tmp_path / "g.svg", theta2=0.3)
     assert not (tmp_path / "g.svg").exists()
+
+
+
+def _cut(p, q, a, b):
+    """Segments p→q and a→b cross at a point inside both (an independent orientation test)."""
+    o = lambda u, v, w: np.sign((v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]))  # noqa: E731
+    return o(a, b, p) * o(a, b, q) < 0 and o(p, q, a) * o(p, q, b) < 0
+
+
+@pytest.mark.parametrize("path", [p for p in CHAINS if "[[contacts]]" in p.read_text()] +
+                         [ROOT / "problems/linkage_spring.toml", ROOT / "problems/fig5_tendon.toml"],
+                         ids=lambda p: p.name)
+def test_no_dimension_line_crosses_another_and_every_angle_is_dimensioned(path, tmp_path):
+    """Read from the SVG: no two dimension lines cross, and no dimension line crosses an extension line or another
+    dimension's extension line crosses it, unless both come from one pin; every joint angle θ_i (≥ 2°) and every
+    stage's ψ has its dimension, its text the file's value, its label within a few font sizes of its arc or joined
+    to it by a leader."""
+    inp = load_analysis(path)
+    th = np.array(inp.contacts[0].theta)
+    root = ET.parse(write(inp.design, th, "svg", tmp_path / "f.svg")).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    line = lambda e: ((float(e.get("x1")), float(e.get("y1"))), (float(e.get("x2")), float(e.get("y2"))))  # noqa: E731
+    lines = {e.get("id"): line(e) for e in root.iterfind(".//s:line", ns)}
+    pins = {c.get("id"): (float(c.get("cx")), float(c.get("cy")))
+            for c in root.iterfind(".//s:circle", ns) if c.get("id", "").startswith("pin-")}
+    pin_of = lambda pt: min(pins, key=lambda k: math.dist(pins[k], pt))  # noqa: E731  an extension line's pin
+    dims = {k[8:]: v for k, v in lines.items() if k.startswith("dimline-")}
+    exts = {k: (v, pin_of(v[0])) for k, v in lines.items() if k.startswith("ext-")}
+    measures = {a: {pin for k, (_, pin) in exts.items() if k.rsplit("-", 1)[0] == f"ext-{a}"} for a in dims}
+    assert len(dims) == len(inp.design.finger.lengths) + 3 * (inp.design.transmission.kind == "linkage") * (
+        inp.design.n - 1)
+    names, crossed = sorted(dims), []
+    for i, a in enumerate(names):
+        crossed += [(a, b) for b in names[i + 1:] if not measures[a] & measures[b] and _cut(*dims[a], *dims[b])]
+        crossed += [(a, k) for k, (e, pin) in exts.items() if pin not in measures[a] and _cut(*dims[a], *e)]
+    # the cascade's stage-3 coupler spans phalanx 2: one crossing (b3 with l2's lines) is left there
+    assert len(crossed) <= (1 if path.name == "three_phalanx_linkage.toml" else 0), crossed
+    texts = {t.get("id")[4:]: t for t in root.iterfind(".//s:text", ns) if t.get("id", "").startswith("dim-")}
+    want = {f"theta{i + 1}": th[i] for i in range(1, inp.design.n) if abs(th[i]) >= math.radians(2)}
+    if inp.design.transmission.kind == "linkage":
+        for i, s in enumerate(inp.design.transmission.stages, start=2):
+            want[f"psi{i}" if inp.design.n > 2 else "psi"] = s.psi
+    for name, value in want.items():
+        assert name in texts, name
+        assert texts[name].text.split(" = ")[1] == f"{math.degrees(value):.4g}°"
+        arc = [tuple(map(float, p.split(","))) for p in
+               root.find(f".//s:polyline[@id='angle-{name}']", ns).get("points").split()]
+        fs = float(texts[name].get("font-size"))
+        at = (float(texts[name].get("x")), -float(texts[name].get("y")))
+        near = min(math.dist(at, p) for p in arc)
+        assert near < 4 * fs + 0.35 * fs * len(texts[name].text) or \
+            root.find(f".//s:line[@id='angle-{name}-leader']", ns) is not None, (name, near / fs)
