@@ -191,3 +191,28 @@ def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp
                  .replace('max = "15 N"', 'max = "150 N"'))
     rc, _, err = run(capsys, "design", p)
     assert rc == 1 and "scales with the actuation torque" in err and "actuation_torque" in err
+
+
+THREE = (ROOT / "problems/three_phalanx_design.toml").read_text()
+THREE_LINKAGE = (ROOT / "problems/three_phalanx_linkage_design.toml").read_text()
+OBJECTS = (ROOT / "problems/design_multi_object.toml").read_text()
+
+
+@pytest.mark.parametrize("command,text,field,meant", [
+    # the paper's key misspelt beside distal_length: not read as an n-phalanx file (no "did you mean 'lengths'")
+    ("analyze", FIG5.replace("proximal_length =", "proximal_lenght ="), "finger.proximal_lenght", "proximal_length"),
+    ("design", IOP.replace("proximal_length =", "proximal_lenght ="), "parameters.proximal_lenght", "proximal_length"),
+    # a key of the table's other form: a cylinder target's diameter, not "k1 is missing"
+    ("design", OBJECTS.replace("diameter =", "diameetr =", 1), "targets[0].diameetr", "diameter"),
+    # a table read with a default only: the key it knows, not an empty "known keys:"
+    ("design", OBJECTS.replace("height =", "heihgt =", 1), "palm.heihgt", "height"),
+    # an n-phalanx requirements file: its own table's key, not an error somewhere else in the file
+    ("design", THREE.replace("lengths =", "lenghts =", 1), "parameters.lenghts", "lengths"),
+    ("design", THREE_LINKAGE.replace("lengths =", "lenghts =", 1), "parameters.lenghts", "lengths"),
+], ids=["finger", "requirements", "cylinder", "palm", "n-tendon", "n-linkage"])
+def test_a_typo_gets_the_nearest_key_of_its_own_table(command, text, field, meant, tmp_path, capsys):
+    p = tmp_path / "f.toml"
+    p.write_text(text)
+    rc, _, err = run(capsys, command, p)
+    assert rc == 2 and err.count("\n") == 1
+    assert f"{field} = " in err and f"did you mean {meant!r}?" in err, err

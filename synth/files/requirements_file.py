@@ -1,6 +1,8 @@
 """Requirement files (`synth design`): one parser per [section], assembled into :class:`Requirements`."""
 from __future__ import annotations
 
+import difflib
+
 import math
 from pathlib import Path
 
@@ -278,7 +280,14 @@ def _solver(so: Section | None):
 def is_indexed_requirements(root: Section) -> bool:
     """Whether a requirements file describes n phalanges ([parameters] lengths)."""
     p = root.data.get("parameters")
-    return isinstance(p, dict) and "lengths" in p
+    if not isinstance(p, dict):
+        return False
+    if "lengths" in p:
+        return True
+    pair = ("proximal_length", "distal_length")  # the paper's names, or a typo of one: 2 phalanges
+    if any(difflib.get_close_matches(k, pair, n=1, cutoff=0.8) for k in p):
+        return False
+    return bool(difflib.get_close_matches("lengths", list(p), n=1))  # a typo of lengths: the n-phalanx reader names it
 
 
 def indexed_requirements_from(root: Section, base=None) -> Requirements:

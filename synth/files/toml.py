@@ -21,10 +21,22 @@ class Section:
         if not isinstance(data, dict):
             raise InputError(path, data, "must be a table", f"write it as [{path}]")
         self.data, self.path, self.seen, self.source = data, path, set(), source  # source: the file's name
+        self.asked: set[str] = set()  # keys asked about with `has`: known to this table even when absent
 
     def has(self, key: str) -> bool:
-        """Whether the table has `key` (without taking it)."""
+        """Whether the table has `key` (without taking it); the key counts as known for the typo suggestions."""
+        self.asked.add(key)
         return key in self.data
+
+    def _typo(self, key: str):
+        """(written, meant): a key of the table that no reader took and that is nearest to a key this table knows
+        (`key`, asked first, or one already asked about or taken), or None."""
+        unseen = [k for k in self.data if k not in self.seen and k not in self.asked]
+        for written in unseen:
+            meant = difflib.get_close_matches(written, [key, *sorted((self.seen | self.asked) - {key})], n=1)
+            if meant and meant[0] not in self.data:
+                return written, meant[0]
+        return None
 
     def raw(self, key: str, default=MISSING):
         """Take `key` and return its value as written; if it is missing, `default`, or InputError (naming a near key
@@ -36,6 +48,10 @@ class Section:
                 if typo:
                     raise InputError(self._where(typo[0]), self.data[typo[0]], "is not a known key",
                                      f"did you mean {key!r}?")
+                near = self._typo(key)  # e.g. diameetr: the table's other form (a cylinder), not the missing k1
+                if near:
+                    raise InputError(self._where(near[0]), self.data[near[0]], "is not a known key",
+                                     f"did you mean {near[1]!r}?")
                 raise InputError(self._where(key), None, "is missing", "add it to the file")
             return default
         return self.data[key]
@@ -78,10 +94,12 @@ class Section:
 
     def done(self) -> None:
         """InputError for the first key never taken (a typo), with the nearest taken key or the known ones."""
+        known = sorted(self.seen | self.asked)
+        absent = [k for k in known if k not in self.data]  # a typo most likely stands for a key not written
         for key in self.data:
             if key not in self.seen:
-                near = difflib.get_close_matches(key, sorted(self.seen), n=1)
-                fix = f"did you mean {near[0]!r}?" if near else "known keys: " + ", ".join(sorted(self.seen))
+                near = difflib.get_close_matches(key, absent, n=1) or difflib.get_close_matches(key, known, n=1)
+                fix = f"did you mean {near[0]!r}?" if near else "known keys: " + ", ".join(known)
                 raise InputError(self._where(key), self.data[key], "is not a known key", fix)
 
 

@@ -152,10 +152,13 @@ def parameter_kind(name: str, transmission: TransmissionKind, value=None, n: int
     if lookup(name, n, other) is not None:
         raise InputError(f"parameters.{name}", value, f"is not a parameter of a {transmission} finger",
                          f"remove it, or use type = \"{other}\"")
-    known = [q.name for q in parameters(n, transmission)] + ([q.name for q in parameters(n, other)] if n == 2 else [])
-    near = difflib.get_close_matches(name, known, n=1)
+    own = [q.name for q in parameters(n, transmission)]
+    own += sorted({q.split("[")[0] for q in own if "[" in q} - set(own))  # lengths, pulley_radii, ... as written
+    near = (difflib.get_close_matches(name, own, n=1)  # this finger's own names first
+            or difflib.get_close_matches(name, [q.name for q in parameters(n, other)] if n == 2 else [], n=1))
     raise InputError(f"parameters.{name}", value, "is not a known parameter",
-                     f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
+                     f"did you mean {near[0]!r}?" if near else
+                     "use one of " + ", ".join(q.name for q in parameters(n, transmission)))
 
 
 def check_sign(kind: str, x: float, where: str, value) -> None:
