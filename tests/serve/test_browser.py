@@ -105,6 +105,25 @@ def test_a_download_is_a_file_synth_analyze_reads(page, tmp_path):
     assert pdf.read_bytes().startswith(b"%PDF")
 
 
+def test_the_arrow_keys_move_a_slider_by_a_step_a_workshop_makes(page):
+    """A length slider steps by 0.1 mm at least and an angle by 0.5 deg at least (not 0.005 mm), and a step sends a
+    value without float noise: the finger file gets the key's value to the step's digits."""
+    steps = dict(page.eval_on_selector_all("input[type=range]", "els => els.map(e => [e.name, Number(e.step)])"))
+    assert steps["distal_pulley_radius"] >= 0.1 and steps["proximal_length"] >= 0.1
+    assert steps["spring_neutral_angle"] >= 0.5
+    before = float(page.input_value("[data-testid=value-distal_pulley_radius]"))
+    page.focus("input[type=range][name=distal_pulley_radius]")
+    page.keyboard.press("ArrowRight")
+    page.wait_for_function("document.querySelector('[data-testid=finger-toml]').value"
+                           f".indexOf('distal_pulley_radius = \"{before:g} mm\"') < 0")
+    text = page.input_value("[data-testid=finger-toml]")
+    line = next(t for t in text.splitlines() if t.startswith("distal_pulley_radius"))
+    value = float(line.split('"')[1].split()[0])
+    assert value == pytest.approx(before + steps["distal_pulley_radius"], abs=1e-9)
+    assert len(line.split('"')[1].split()[0].replace(".", "").strip("0")) <= 4, line  # 4.1 mm, not 4.100000000001
+    assert page.problems == []
+
+
 # -- n phalanges ------------------------------------------------------------------------------------
 ROOT = Path(__file__).resolve().parents[2]
 CURVES = "els => els.map(e => e.getAttribute('d'))"

@@ -124,7 +124,10 @@ function renderSliders(v) {
         if (!Number.isFinite(x)) return;
         request({ set: { [p.name]: x / p.factor } });
       };
-      range.addEventListener("input", () => { num.value = fmt(range.value, 5); send(Number(range.value)); });
+      range.addEventListener("input", () => { // to the step's digits: the finger file gets 6 mm, not 6.000000000000001 mm
+        const x = +Number(range.value).toFixed(Math.max(0, -Math.floor(Math.log10(Number(range.step) || 1))) + 1);
+        num.value = fmt(x, 5); send(x);
+      });
       num.addEventListener("change", () => send(Number(num.value)));
     }
     box.dataset.names = names;
@@ -134,13 +137,23 @@ function renderSliders(v) {
     const keepRange = document.activeElement === range && range.dataset.min !== undefined;
     if (!keepRange) { // a range that moves under the pointer would fight it
       const lo = Math.min(p.min, p.value), hi = Math.max(p.max, p.value);
-      const step = 10 ** Math.floor(Math.log10((hi - lo) / 200 || 1)); // a round step: 0.1 mm, 1 deg, ...
-      range.min = Math.floor(lo / step) * step; range.max = Math.ceil(hi / step) * step; range.step = step;
+      const step = sliderStep(p.kind, hi - lo); // the arrow keys' step: 0.1 mm, 1 deg, ...
+      const snap = (x) => +x.toFixed(Math.max(0, -Math.floor(Math.log10(step))) + 1); // no float noise (0.30000000000000004)
+      range.min = snap(Math.floor(lo / step) * step); range.max = snap(Math.ceil(hi / step) * step); range.step = step;
       range.dataset.min = lo;
     }
     range.value = p.value;
     if (document.activeElement !== num) num.value = fmt(p.value, 5);
   }
+}
+
+// The slider's step (its arrow keys move by it): a round value near 1/200 of the range, but never finer than a
+// workshop makes a part (0.1 mm, 0.5 deg; 1 N·mm, 0.1 N·mm/rad). The number field beside it takes any value.
+const FINEST_STEP = { length: 0.1, angle: 0.5, torque: 1, stiffness: 0.1 };
+function sliderStep(kind, span) {
+  const raw = span / 200 || 1, mag = 10 ** Math.floor(Math.log10(raw));
+  const round = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw);
+  return Math.max(round, FINEST_STEP[kind] || 0);
 }
 
 function renderLimits(v) {
