@@ -8,7 +8,7 @@
   without limits) to θʷ_j, the phalanges beyond it at their lower limits: τ_j = c_j Ta + T_j(θ_j) > 0 all along
   (for two phalanges −R Ta + T2 > 0 over [θ2_min, θʷ_2]). The least τ_j [N·m] and where it occurs are reported.
 
-Both use the model's τ = Tᵀ t (:meth:`synth.model.design.Design.joint_torques`).
+Both use the model's τ = Tᵀ t (`synth.model.design.Design.joint_torques`).
 """
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ class Closing:
                 out.append(f"joint {j.joint}: {j.reason}")
             elif not j.least > 0:
                 out.append(f"joint {j.joint} does not close: the transmission and springs give it "
-                           f"{1e3 * j.least:.4g} N*mm <= 0 at theta{j.joint} = {math.degrees(j.at):.4g} deg, on the "
+                           f"{1e3 * j.least:.4g} N·mm <= 0 at theta{j.joint} = {math.degrees(j.at):.4g} deg, on the "
                            f"way from {math.degrees(j.start):.4g} to {math.degrees(j.end):.4g} deg")
         return out
 
@@ -136,7 +136,8 @@ class Closing:
 
 
 def _angles(theta) -> str:
-    return "theta = " + ", ".join(f"{math.degrees(t):.4g}" for t in theta[1:]) + " deg"
+    """Joints 2..n by name, each with its unit: "theta2 = 14.14 deg, theta3 = 9 deg"."""
+    return ", ".join(f"theta{j} = {math.degrees(t):.4g} deg" for j, t in enumerate(theta[1:], 2))
 
 
 def drive_grid(design, points: int | None = None) -> np.ndarray:
@@ -153,7 +154,7 @@ def drive_grid(design, points: int | None = None) -> np.ndarray:
 
 
 def drive(design, min_transmission_angle: float = MIN_TRANSMISSION_ANGLE, points: int | None = None) -> Drive:
-    """:class:`Drive` of ``design`` over :func:`drive_grid`; configurations where a four-bar does not close are left
+    """`Drive` of ``design`` over `drive_grid`; configurations where a four-bar does not close are left
     out (the assembly check reports them)."""
     g = drive_grid(design, points)
     t = design.transmission
@@ -185,7 +186,7 @@ def closing_start(design, j: int) -> float:
 
 def closing_path(design, theta, j: int, sweep: int = SWEEP) -> np.ndarray:
     """Joint angles (sweep, n) [rad] of joint j's closing onto the grasp θ (n): joints 1..j−1 at θ, joint j from
-    :func:`closing_start` to θ_j, the joints beyond at their starts (empty where θ_j is below its start)."""
+    `closing_start` to θ_j, the joints beyond at their starts (empty where θ_j is below its start)."""
     theta = np.asarray(theta, float)
     n, start = design.n, closing_start(design, j)
     if theta[j - 1] < start - 1e-12:
@@ -197,7 +198,7 @@ def closing_path(design, theta, j: int, sweep: int = SWEEP) -> np.ndarray:
 
 
 def closing(design, theta, sweep: int = SWEEP) -> Closing:
-    """:class:`Closing` onto the grasp at joint angles θ (n) [rad] (a wrap, or a contact situation's angles)."""
+    """`Closing` onto the grasp at joint angles θ (n) [rad] (a wrap, or a contact situation's angles)."""
     theta = np.asarray(theta, float)
     joints = []
     for j in range(2, design.n + 1):

@@ -1,11 +1,11 @@
 """Where the parts are, and whether they run into the palm or an object; a four-bar's transmission angle.
 
 Frames as in docs/conventions.md: base frame with origin O (joint 1), phalanx i at the angle φ_i = θ_1 + … + θ_i,
-joint i + 1 at its end. Parts (:func:`parts`) are segments — the phalanges, and per four-bar stage i (on phalanx
+joint i + 1 at its end. Parts (`parts`) are segments — the phalanges, and per four-bar stage i (on phalanx
 i − 1, driving joint i) its crank from joint i − 1 to A_i, coupler A_i→B_i and output link B_i→joint i — or discs:
 a tendon finger's pulley of radius r_i at joint i.
 
-Clearance (:func:`clearance`), the model a designer can check by hand:
+Clearance (`clearance`), the model a designer can check by hand:
 
 - **Objects**: at an object's wrap (every phalanx tangent), every transmission part — the links of each stage, or
   each pulley's disc — keeps its distance to the cylinder. The phalanges touch it by construction. The tendon runs
@@ -39,8 +39,8 @@ PAIR_NAMES = {("phalanx", 1): "proximal phalanx", ("phalanx", 2): "distal phalan
 
 
 def part_name(key: tuple[str, int], n: int) -> str:
-    """A part in words: the paper's names for two phalanges; "phalanx 3", "crank of stage 2" (stage i drives joint
-    i + 1), "pulley at joint 3" for n."""
+    """A part in words: the paper's names for two phalanges; "phalanx 3", "crank of stages[1]" (named as the file's
+    list, stages[k] drives joint k + 2), "pulley at joint 3" for n."""
     if n == 2:
         return PAIR_NAMES[key]
     kind, i = key
@@ -48,7 +48,7 @@ def part_name(key: tuple[str, int], n: int) -> str:
         return f"phalanx {i}"
     if kind == "pulley":
         return f"pulley at joint {i}"
-    return f"{'output link' if kind == 'output' else kind} of stage {i - 1}"
+    return f"{'output link' if kind == 'output' else kind} of stages[{i - 2}]"
 
 
 def _rot(x, y, a, ops=NUMPY):
@@ -60,7 +60,7 @@ def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float =
     """(kind, i) → ("segment", P, Q) or ("disc", centre, r) of every part in the base frame [m], at joint angles θ
     (n numbers, arrays or CasADi expressions; θ1 first): phalanx i, and per stage i (2..n) its crank, coupler and
     output link (``stages``: (a, b, c, ψ, σ) each), or pulley i (``radii``); ``eps`` as in
-    :func:`synth.model.transmissions.linkage.closure` (0: the exact loop)."""
+    `synth.model.transmissions.linkage.closure` (0: the exact loop)."""
     n = len(lengths)
     J, phi, acc = [(0 * theta[0], 0 * theta[0])], [], 0
     for i in range(n):
@@ -81,7 +81,7 @@ def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float =
 
 
 def design_parts(design, theta) -> dict:
-    """:func:`parts` of ``design`` at joint angles θ (..., n) [rad] (numpy)."""
+    """`parts` of ``design`` at joint angles θ (..., n) [rad] (numpy)."""
     theta = np.asarray(theta, float)
     t = design.transmission
     return parts(design.finger.lengths, list(np.moveaxis(theta, -1, 0)), t.kind,
@@ -130,7 +130,7 @@ def transmission_range(design, points: int | None = None) -> tuple[float, float]
 @dataclass(frozen=True)
 class Clearance:
     """Signed least distances [m] (negative: crossing) of the parts to the palm and to each object, and the part
-    that comes closest to each (in words, :func:`part_name`)."""
+    that comes closest to each (in words, `part_name`)."""
 
     palm: float | None  #: least height of a part above the palm (None: no palm)
     palm_link: str | None

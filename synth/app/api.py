@@ -7,7 +7,7 @@
     a.contacts[0].f1                                        # N, eq. (2)
 
 Every result is a frozen dataclass in SI units whose ``to_dict()`` is the JSON the CLI prints. Bad
-input raises :class:`synth.InputError` (a ValueError) with the message the CLI prints.
+input raises `synth.InputError` (a ValueError) with the message the CLI prints.
 """
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ from ..version import __version__
 
 
 def load(path: str | Path) -> FingerFile | Requirements:
-    """A finger file (→ :class:`FingerFile`) or a requirements file (→ :class:`Requirements`), by its tables."""
+    """A finger file (→ `FingerFile`) or a requirements file (→ `Requirements`), by its tables."""
     root = read_toml(path)
     if root.has("parameters") or root.has("targets"):
         return requirements_from(root, Path(path).parent)
@@ -69,7 +69,7 @@ def load_requirements(path: str | Path) -> Requirements:
 
 
 def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
-    """:func:`load` for TOML text (e.g. from a web client): the same checks and messages, naming ``source``.
+    """`load` for TOML text (e.g. from a web client): the same checks and messages, naming ``source``.
     Text has no directory, so a requirements file may use only the shipped catalogues."""
     if not isinstance(text, str):
         raise InputError("toml", type(text).__name__, "must be the text of a finger or requirements file",
@@ -120,7 +120,7 @@ def _contacts(d: Design, contacts) -> list[Contact]:
 
 def analyze(design, contacts=None, box: Box | None = None, tolerance: float | None = None,
             resolution: int | None = None) -> Analysis:
-    """What the paper says about one finger: a :class:`Design`, a finger file or its path, or a DesignResult.
+    """What the paper says about one finger: a `Design`, a finger file or its path, or a DesignResult.
 
     ``contacts``: (k1 [m], k2 [m], θ2 [rad]) triples, or None for the file's own. ``box``, ``tolerance``:
     the κ box and band (default: the file's, or box (15) and 0.1). ``resolution``: k2 cells of the
@@ -136,7 +136,7 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
 
 
 def to_toml(finger) -> str:
-    """The finger-file text of a finger (a :class:`Design`, a finger file or its path, a DesignResult): its design,
+    """The finger-file text of a finger (a `Design`, a finger file or its path, a DesignResult): its design,
     its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default,
     and its ``[tolerances]``."""
     f = _finger(finger)
@@ -213,7 +213,7 @@ def forces_along(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np
 
 
 def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(θ2 [rad], f1 [N], f2 [N]) of a 2-phalanx finger: :func:`forces_along`, as ``synth analyze --plot`` draws
+    """(θ2 [rad], f1 [N], f2 [N]) of a 2-phalanx finger: `forces_along`, as ``synth analyze --plot`` draws
     them."""
     th, F = forces_along(finger, contact, n)
     if F.shape[1] != 2:
@@ -308,6 +308,20 @@ class DesignResult:
         return "\n".join(rows)
 
 
+def _not_requirements(given, req, command: str) -> InputError:
+    """The error for something that is not a requirements set, in the user's words (a finger file, a Design), never
+    an internal type's name."""
+    if isinstance(req, FingerFile):
+        return InputError("FILE" if isinstance(given, (str, Path)) else "requirements",
+                          str(given) if isinstance(given, (str, Path)) else "a finger file",
+                          "is a finger file (a finished design)",
+                          f"use synth analyze (or robust, atlas, export, simulate) on it; synth {command} takes a "
+                          "requirements file ([parameters], [[targets]]) or synth.Requirements(...)")
+    what = "a Design (a finished design)" if isinstance(req, Design) else f"a {type(req).__name__} value"
+    return InputError("requirements", what, "is not a requirements set",
+                      "give synth.Requirements(...) or a requirements file's path; synth.analyze takes designs")
+
+
 def design(requirements, progress=None, executor=None) -> DesignResult:
     """Requirements (or a requirements file's path) → a design verified by the analysis core.
     ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it.
@@ -315,8 +329,7 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     a tendon catalogue of any size; the result does not depend on it."""
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
-        raise InputError("requirements", type(req).__name__, "is not a requirements set",
-                         "give synth.Requirements(...) or a requirements file (synth.analyze takes finger files)")
+        raise _not_requirements(requirements, req, "design")
     out = synthesize(req, progress, executor)
     final, r, ver = out.req or req, out.result, out.verification
     d = None if "buildable" in ver.requirements else final.design(r.x)  # "buildable": no design at x
@@ -389,8 +402,7 @@ def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoF
     under a requirements set's hard requirements, every point verified."""
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
-        raise InputError("requirements", type(req).__name__, "is not a requirements set",
-                         "give synth.Requirements(...) or a requirements file")
+        raise _not_requirements(requirements, req, "pareto")
     names = parse_objectives(objectives if isinstance(objectives, str) else ",".join(objectives))
     if not (isinstance(points, int) and 2 <= points <= 101):
         raise InputError("points", points, "must be a whole number from 2 to 101", "e.g. 11")
@@ -409,7 +421,7 @@ def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, 
 
 def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     """`synth analyze --report` / `synth design --report`: a design-review PDF of a finger (a finger file, its path,
-    or a :class:`DesignResult`) written to ``path``: key numbers with what each means, the checks met or not (a
+    or a `DesignResult`) written to ``path``: key numbers with what each means, the checks met or not (a
     design's requirements, or the analysis's own checks), the warnings, the finger at every contact and object,
     the forces against θ2 with the force bounds, the grasp-state plane; the title (default: the file's name or
     the design), the version and the date."""
@@ -427,18 +439,19 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     if isinstance(finger, DesignResult):
         req = finger.requirements_in
         checks, bounds = design_checks(finger), (req.force_min, req.force_max)
-        name = title or f"design: {kind}"
-        verdict = "meets every hard requirement" if finger.success else f"NO DESIGN: {finger.message}"
+        name = title or (f"design: {kind}" if finger.success else f"no design; the closest: {kind}")
+        verdict = (f"A design that meets every hard requirement: {kind}." if finger.success else
+                   f"NO DESIGN: {finger.message}. Below: the closest design found, {kind}.")
     else:
         checks, bounds = analysis_checks(a), (None, None)
         name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
-        verdict = kind
-    meta = f"{verdict}.  synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
+        verdict = kind[0].upper() + kind[1:] + "."
+    meta = f"synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
     from ..analysis.analysis import NOT_COVERED
     from ..plots import figures  # matplotlib: 0.3 s to import, only for figures
 
     notes = a.warnings if d.n == 2 else NOT_COVERED
-    return figures.report_pdf(f, a, key_numbers(a), name, path, checks, notes, meta, bounds)
+    return figures.report_pdf(f, a, key_numbers(a), name, path, checks, notes, meta, bounds, verdict)
 
 
 def analysis_plots(finger, out_dir, fmt: str = "png", bounds=(None, None)) -> list[Path]:

@@ -55,7 +55,8 @@ def _design(args) -> int:
             res["plots"] = [str(p) for p in analysis_plots(result, plot_dir, args.format,
                                                            (req.force_min, req.force_max))]
         if args.report is not None:
-            res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: the design found"))
+            res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: " +
+                                           ("the design found" if result.success else "no design; the closest one")))
     bad, sim = [], None
     if args.simulate and result.design is not None:
         f = result.finger_file()
@@ -88,8 +89,8 @@ def _export(args) -> int:
     th = units.parse(args.theta2, "angle", "--theta2") if args.theta2 is not None else None
     path = export(f, args.out, th, args.format, source=Path(args.file).name)
     if args.format != "mjcf":
-        shown = [f"{math.degrees(t):.4g}" for t in drawn_pose(f.design, f.contacts, th)[1:]]
-        print(f"drawing at theta{'2' if f.design.n == 2 else ''} = {', '.join(shown)} deg", file=sys.stderr)
+        shown = [f"theta{j} = {math.degrees(t):.4g} deg" for j, t in enumerate(drawn_pose(f.design, f.contacts, th)[1:], 2)]
+        print(f"drawing at {', '.join(shown)}", file=sys.stderr)
     print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -238,9 +239,12 @@ def _robust(args) -> int:
 
 def _pareto(args) -> int:
     from ..exports.report import pareto_summary
-    from .api import load, pareto
+    from ..synthesis.requirements import Requirements
+    from .api import _not_requirements, load, pareto
 
-    req = load(args.file)  # a finger file is refused by pareto, with the fix
+    req = load(args.file)
+    if not isinstance(req, Requirements):  # a finger file: say which commands take it
+        raise _not_requirements(args.file, req, "pareto")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     n = len([o for o in args.objectives.split(",") if o.strip()])
     with _progress(args, args.points ** max(n - 1, 1), "point") as bar:
@@ -334,10 +338,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     a = sub.add_parser("analyze", help="everything the paper can say about one finger file")
-    a.add_argument("file", help="finger file (TOML), see README")
+    a.add_argument("file", help="finger file (TOML), see the docs: File formats")
     _output_args(a, "draw the finger at each contact, its grasp-state plane, and f1, f2 against theta2 into DIR")
-    a.add_argument("--report", metavar="FILE.pdf", help="a one-page PDF report: drawing, forces, grasp-state "
-                   "plane and the key numbers")
+    a.add_argument("--report", metavar="FILE.pdf", help="a design-review PDF (A4, a few pages): the key numbers and "
+                   "checks, the finger at each contact, the forces and the grasp-state plane")
     a.set_defaults(run=_analyze)
     t = sub.add_parser("atlas", help="sweep one or two parameters of a finger file and map a metric")
     t.add_argument("file", help="finger file (TOML), as for analyze")
@@ -353,11 +357,11 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--format", choices=FORMATS, default="png", help="of the plot (default png)")
     t.set_defaults(run=_atlas)
     d = sub.add_parser("design", help="requirements file -> a verified finger design (the main job)")
-    d.add_argument("file", help="requirements file (TOML), see README")
+    d.add_argument("file", help="requirements file (TOML), see the docs: File formats")
     d.add_argument("--json", action="store_true", help="print one JSON object in SI units")
     d.add_argument("--out", metavar="DIR", help="write DIR/design.json and DIR/design.toml (for synth analyze)")
     d.add_argument("--simulate", action="store_true", help="check the design in MuJoCo (pip install -e '.[sim]')")
-    d.add_argument("--report", metavar="FILE.pdf", help="a design-review PDF of the design found: its requirements "
+    d.add_argument("--report", metavar="FILE.pdf", help="a design-review PDF of the design found (or the closest one): its requirements "
                    "met or not, key numbers, the finger at every target, forces and the grasp-state plane")
     d.add_argument("--plot", metavar="DIR", help="the figures of synth analyze --plot for the design found, into DIR")
     d.add_argument("--format", choices=FORMATS, default="png", help="of the plots (default png)")

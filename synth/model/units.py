@@ -45,7 +45,7 @@ SLIP = 200  # a length this many times off the median of the file's others is ta
 
 @contextmanager
 def lengths_read():
-    """Collect every nonzero length :func:`parse` reads inside the block: (field, text, |SI value|, number)."""
+    """Collect every nonzero length `parse` reads inside the block: (field, text, |SI value|, number)."""
     seen: list = []
     token = _LENGTHS.set(seen)
     try:
@@ -100,7 +100,7 @@ def _kind_of(unit: str) -> str | None:
 
 
 def parse(value, kind: str, field: str) -> float:
-    """A quantity string of the given kind, in SI. Raises :class:`InputError` naming ``field``."""
+    """A quantity string of the given kind, in SI. Raises `InputError` naming ``field``."""
     example = EXAMPLE[kind]
     a = "an" if kind[0] in "aeiou" else "a"
     if not isinstance(value, str):
@@ -145,3 +145,17 @@ def quantity(x: float, unit: str) -> str:
     """A value in the SI unit of the JSON ("m", "rad", "N", ...; "" for a pure number) as display text."""
     kind = next((k for k, u in SI.items() if u == unit), None)
     return fmt(x, kind) if kind else f"{x:.4g}"
+
+
+ROUND_OFF = 1e-8  # relative to a quantity's scale: below it a value is the solvers' and floating point's noise
+ISOTROPY_ROUND_OFF = 1e-6  # an isotropy error within 1e-6 Ta/l1 is exact isotropy (synthesis.verify.ISO_TOL)
+
+
+def clean(x: float, scale: float = 1.0, rel: float = ROUND_OFF) -> float:
+    """``x`` as a person should read it: 0 where |x| is within ``rel`` of ``scale`` (e.g. κ = 1.3e-16, or with
+    ``rel`` ISOTROPY_ROUND_OFF an isotropy error of 2.96e-12 N beside Ta/l1 = 4 N), else x. For printing only; the
+    JSON keeps the computed value."""
+    try:
+        return 0.0 if abs(x) <= rel * abs(scale) else x
+    except TypeError:
+        return x

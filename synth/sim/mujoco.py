@@ -2,7 +2,7 @@
 f = J⁻ᵀ τ (eq. 2 for two phalanges), grasp-state fates against μ* (the distal pair's for n ≥ 3), and the
 closing sequence on the finger file's cylinders.
 
-The model is the one `synth export --format mjcf` writes (:mod:`synth.exports.mjcf`), loaded as it
+The model is the one `synth export --format mjcf` writes (`synth.exports.mjcf`), loaded as it
 is; this module only adds what each check needs and reads the results. MuJoCo is imported here
 alone, inside the functions (``pip install -e '.[sim]'``).
 
@@ -161,7 +161,7 @@ def normal_forces(sim: Sim) -> np.ndarray:
 
 
 def contact_check(sim: Sim, contact) -> ContactSim:
-    """Drive with Ta against the probes at a :class:`synth.model.finger.Contact`; compare the settled forces with
+    """Drive with Ta against the probes at a `synth.model.finger.Contact`; compare the settled forces with
     the model's f = J⁻ᵀ τ.
 
     Where a force of the model is ≤ 0 no equilibrium holds every contact: one of those phalanges must come away from
@@ -208,7 +208,7 @@ def contact_check(sim: Sim, contact) -> ContactSim:
 class FateSettings:
     """The arbitrary settings of a fate run; fates must not depend on them.
 
-    Every joint gets the exported model's armature and damping (README "MuJoCo model"), divided by
+    Every joint gets the exported model's armature and damping (docs: How-to, MuJoCo checks), divided by
     ``SPEEDUP``; ``damping_ratio`` multiplies the damping of every joint but θ1, ``mass_scale`` the
     armature and every body's mass. The timestep keeps 4 steps per damping time constant.
     """
@@ -225,7 +225,7 @@ PULL = 1e-6  # × Ta/l1: a resting contact force below this is a pull the object
 
 @dataclass
 class FateSim:
-    """A compiled fate model (see :func:`fate_model`): the 2-phalanx design whose plane it runs (``design``; the
+    """A compiled fate model (see `fate_model`): the 2-phalanx design whose plane it runs (``design``; the
     distal pair for n ≥ 3) and the whole ``finger``, its settings, the time limit [s] and the damping time constant
     [s]."""
 
@@ -246,7 +246,7 @@ def distal_pair(design: Design, fates=None) -> Design:
     pair, why = stability_design(design)
     if pair is None:
         raise InputError("fates", fates, f"needs the distal pair's grasp-state plane, not defined here ({why})",
-                         'drop --fates, or see README "Fingers of n phalanges"')
+                         'drop --fates, or see the docs: How-to, n phalanges')
     return pair
 
 
@@ -320,7 +320,7 @@ class _Rest:
 def fate_run(sim: FateSim, k2: float, theta2: float) -> tuple[int, float, float, float, float, LeftReason | None]:
     """Simulated fate of one start: (fate, time [s], θ2 [rad], k2 [m], contact force [N], reason).
 
-    Settled (:class:`_Rest`: an equilibrium or a joint limit), and still so after SETTLE_TAUS more damping
+    Settled (`_Rest`: an equilibrium or a joint limit), and still so after SETTLE_TAUS more damping
     time constants; there the
     held contact must press (> PULL), or the object leaves
     (LEFT, with the reason). Ejected: the contact reaches the fingertip k2 = l2; closing if θ2 is rising
@@ -411,8 +411,8 @@ def near_boundary(design: Design, k2, theta2, resolution: int) -> np.ndarray:
 def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = None,
                 settings: FateSettings = FateSettings(), progress=None, at=None) -> FateMap:
     """Simulate n seeded starts of the grasp-state plane (the distal pair's for n ≥ 3, on the whole finger's model
-    with the held phalanges at ``at``, see :func:`fate_model`) and compare with the analysis's fate map
-    (:func:`classify`)."""
+    with the held phalanges at ``at``, see `fate_model`) and compare with the analysis's fate map
+    (`classify`)."""
     res = resolution or DEFAULT_RESOLUTION
     pair = distal_pair(design, n)
     sim = fate_model(design, settings, at)
@@ -443,7 +443,7 @@ def fates_check(design: Design, n: int, seed: int = 0, resolution: int | None = 
 
 def simulate(design: Design, contacts=(), fates: int = 0, seed: int = 0, progress=None, objects=(),
              palm: float | None = None, grasp: bool = False) -> tuple[Simulation, list[Grasp]]:
-    """The `synth simulate` checks of a finger of any n: forces at each contact (:class:`synth.model.finger.Contact`),
+    """The `synth simulate` checks of a finger of any n: forces at each contact (`synth.model.finger.Contact`),
     ``fates`` starts of the grasp-state plane (the distal pair's for n ≥ 3; refused where there is none), and with
     ``grasp`` the closing sequence on each of ``objects``; and the grasp runs themselves (for a video)."""
     mj = _mujoco()
@@ -527,7 +527,7 @@ def _touching(m, d, design: Design, geoms) -> tuple[np.ndarray, list]:
 
 def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
               mass_scale: float = 1.0) -> Grasp:
-    """Close the open finger on a fixed cylinder ``obj`` (:class:`synth.model.finger.Cylinder`): ctrl ramps 0 → Ta
+    """Close the open finger on a fixed cylinder ``obj`` (`synth.model.finger.Cylinder`): ctrl ramps 0 → Ta
     over GRASP_RAMP_S, then holds until every joint is slower than GRASP_REST_SPEED for REST_WINDOW (``settled``)
     or GRASP_T_MAX passes (not settled: the run says so). Every joint has the
     exported armature and damping ÷ SPEEDUP; ``damping_ratio`` multiplies the damping, ``mass_scale`` the armature
@@ -571,8 +571,8 @@ def grasp_run(design: Design, obj, palm: float | None = None, damping_ratio: flo
 
 def grasp_check(design: Design, obj, palm: float | None = None, damping_ratio: float = 1.0,
                 mass_scale: float = 1.0) -> tuple[GraspSim, Grasp]:
-    """One cylinder closed on (:func:`grasp_run`): the simulated rest beside the closed-form wrap (every phalanx
-    tangent, :func:`synth.model.finger.cylinder_situation`) and the model's forces there and at MuJoCo's own rest."""
+    """One cylinder closed on (`grasp_run`): the simulated rest beside the closed-form wrap (every phalanx
+    tangent, `synth.model.finger.cylinder_situation`) and the model's forces there and at MuJoCo's own rest."""
     g = grasp_run(design, obj, palm, damping_ratio, mass_scale)
     n = design.n
     k_c, th_c = cylinder_situation(design.finger, obj.x, obj.y, obj.diameter / 2)
@@ -627,7 +627,7 @@ def _why_stalled(design: Design, touching, theta) -> str | None:
         return None
     sym = "-R Ta + T2" if Names(n).paper else f"c{n} Ta + T{n}"
     return (f"the distal phalanx stays at its limit theta{n} = {math.degrees(theta[-1]):.3g} deg: the transmission "
-            f"and spring give it {sym} = {1e3 * tau:.4g} N*mm <= 0 there, so it never closes on the object")
+            f"and spring give it {sym} = {1e3 * tau:.4g} N·mm <= 0 there, so it never closes on the object")
 
 
 def _renderer(model, name: str, height: int = 480, width: int = 640):

@@ -104,7 +104,7 @@ def round_design(req: Requirements, x, ver: Verification, check=verify) -> tuple
                                                                                Rounding]:
     """The best grid point near the verified design x: (its free vector, its verification, the Rounding); the
     vector and verification are None when no grid point near x meets every hard requirement. ``check(req, z)``
-    verifies a point (default :func:`synth.synthesis.verify.verify`; robust synthesis adds the tolerance box)."""
+    verifies a point (default `synth.synthesis.verify.verify`; robust synthesis adds the tolerance box)."""
     x = np.asarray(x, float)
     r = Rounding(req.build.precision, req.build.angle_precision, req.design(x), ver.isotropy_error)
     cands, names, why = _candidates(req, x)
@@ -133,3 +133,88 @@ def round_design(req: Requirements, x, ver: Verification, check=verify) -> tuple
     if "pulley_ratio" in names:  # shown as the part the workshop makes
         r.moved["distal_pulley_radius"] = (float(fixed["r2"]), float(req.values(z)["r2"]))
     return z, v, r
+
+
+# -- without [build] precision: solver noise off the design ----------------------------------------------------------
+NOISE = 1e-7  # relative: a free value this close to a short decimal or to its bound is that value plus solver noise
+
+
+def _round_sig(v: float, digits: int) -> float:
+    return float(f"{v:.{digits}g}") if v and math.isfinite(v) else v
+
+
+def _snap(v: float, lo: float, hi: float) -> float:
+    """v (display units) without the solver's noise: its bound, or the shortest decimal of at most 6 significant
+    digits, when within NOISE of it (44.9999998736 → 45, 149.99999997 → 150); else v as it is."""
+    span = max(abs(hi - lo), 1e-300)
+    for b in (lo, hi):
+        if abs(v - b) <= NOISE * span:
+            return b
+    for digits in range(1, 7):
+        r = _round_sig(v, digits)
+        if abs(r - v) <= NOISE * max(abs(v), 1e-300):
+            return r
+    return v
+
+
+def _snapped(req: Requirements, x: np.ndarray) -> np.ndarray:
+    """x with each free value snapped in the unit a person reads (mm, deg, N·mm, ...; a free pulley ratio through
+    r2 = ratio × r1 in mm), within its bounds (see `_snap`)."""
+    from ..model.units import DISPLAY
+
+    names, (lo, hi) = req.free_names(), req.bounds()
+    z = np.array(x, float)
+    for i, n in enumerate(names):
+        if n == "pulley_ratio":
+            continue
+        k = DISPLAY.get(req.parameter(n).kind, (None, 1.0))[1]
+        z[i] = min(max(_snap(x[i] * k, lo[i] * k, hi[i] * k) / k, lo[i]), hi[i])
+    if "pulley_ratio" in names:
+        i = names.index("pulley_ratio")
+        r1 = float(req.values(z)["r1"])
+        r2 = float(req.values(x)["r2"])
+        snapped = _snap(r2 * 1e3, lo[i] * r1 * 1e3, hi[i] * r1 * 1e3) / 1e3
+        z[i] = min(max(snapped / r1, lo[i]), hi[i]) if snapped != r2 else x[i]
+    return z
+
+
+def tidy(req: Requirements, x, ver: Verification, check=verify) -> tuple[np.ndarray, Verification]:
+    """The verified design x without the solver's noise: each free value that lies within 1e-7 (relative) of its
+    bound or of a decimal of at most 6 significant digits takes that value (44.9999998736 mm → 45 mm, 60.0000003507
+    deg → 60 deg); every other digit is the optimum's and stays. A snapped value is kept only if the design still
+    meets every requirement it met (soft ones too), the solver's own margins hold within 1e-6 (scaled), and its
+    objective is no worse than round-off (1e-7 of itself plus 1e-10 of the largest target force, or 1e-6 of μ*):
+    all values at once, else one by one. ``check(req, z)`` verifies a point as for :func:`round_design`."""
+    x = np.asarray(x, float)
+    if not ver.ok or not req.free_names():
+        return x, ver
+    target = _snapped(req, x)
+    if np.array_equal(target, x):
+        return x, ver
+    scale = max((max(abs(f) for f in t.forces) for t in ver.targets if t.on_finger), default=1.0)
+    met = [k for k, c in ver.requirements.items() if c.met]
+
+    def kept(z):
+        try:
+            v = check(req, z)
+        except SynthError:
+            return None
+        ok = v.ok and all(k in v.requirements and v.requirements[k].met for k in met)
+        ok = ok and v.max_violation <= max(ver.max_violation, 1e-6)
+        if req.objective == "max_mu_star":
+            ok = ok and (v.mu_star or 0.0) >= (ver.mu_star or 0.0) - 1e-6
+        else:
+            ok = ok and v.isotropy_error <= ver.isotropy_error * (1 + 1e-7) + 1e-10 * scale
+        return v if ok else None
+
+    v = kept(target)
+    if v is not None:
+        return target, v
+    z, best = x.copy(), ver
+    for i in np.flatnonzero(target != x):  # one by one: a value on an active bound may have to keep its digits
+        trial = z.copy()
+        trial[i] = target[i]
+        v = kept(trial)
+        if v is not None:
+            z, best = trial, v
+    return z, best

@@ -3,7 +3,7 @@
 Order: closed form (eq. 6, eq. 9) → cvxpy (convex tendon cases) → CasADi/IPOPT NLP. When exact
 isotropy is infeasible, the best achievable isotropy is found, the bounds and constraints that
 block it are named, and the μ* surrogate picks the most stable design near that isotropy.
-Every answer is re-checked by :func:`synth.synthesis.verify.verify`; only a verified design is a success.
+Every answer is re-checked by `synth.synthesis.verify.verify`; only a verified design is a success.
 """
 from __future__ import annotations
 
@@ -20,9 +20,9 @@ from ..model.design import Design
 from ..model.errors import InputError, SynthError
 from ..model.finger import Contact, Cylinder, cylinder_wrap
 from ..model.parameters import design_dict
-from ..model.units import SI, fmt, quantity
+from ..model.units import ISOTROPY_ROUND_OFF, SI, clean, fmt, quantity
 from .blocks import CLOSE_MARGIN, DISC_MARGIN, FORCE_FLOOR, blocks
-from .precision import Rounding, round_design
+from .precision import Rounding, round_design, tidy
 from .requirements import Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
@@ -39,7 +39,7 @@ HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stabi
 
 @dataclass
 class Outcome:
-    """The result of :func:`synthesize`: success, the solver's result, the verification, the message and what the
+    """The result of `synthesize`: success, the solver's result, the verification, the message and what the
     search tried."""
 
     success: bool
@@ -389,12 +389,18 @@ def over_box(req: Requirements, ver: Verification, x) -> Verification:
 
 
 def synthesize(req: Requirements, progress=None, executor=None) -> Outcome:
-    """Requirements → a design verified by the analysis core (README 'Requirement files'): closed forms, then convex
+    """Requirements → a design verified by the analysis core (docs: File formats, requirements files): closed forms, then convex
     programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked; rounded to ``[build]
     precision`` when the file gives one. ``executor`` (e.g. a dask.distributed ``Client.get_executor()``): where a
     tendon catalogue is enumerated, at any number of choices (without one, up to ENUMERATE_MAX)."""
     out = _synthesize(req, progress, executor)
     b = req.build
+    if out.success and b.precision is None and b.angle_precision is None:  # no grid: round off the solver's noise
+        z, out.verification = tidy(out.req or req, out.result.x, out.verification,
+                                   lambda q, x: over_box(q, verify(q, x), x))
+        out.result = replace(out.result, x=z)
+        if out.catalogue is not None and out.catalogue.chosen is not None:  # the parts' own error, as written
+            out.catalogue.chosen.isotropy_error = out.verification.isotropy_error
     if not out.success or (b.precision is None and b.angle_precision is None):
         return out
     final = out.req or req
@@ -539,13 +545,15 @@ class _Run:
         par = self.req.parameter
         moved = [f"{n} {fmt(par(n).get(d), 'length')} -> {fmt(par(n).get(cd), 'length')}"
                  for n in self.req.free_names() if par(n).kind == "length" and abs(par(n).get(cd) - par(n).get(d)) > 1e-6]
+        fs = cd.torque / cd.finger.lengths[0]  # round-off prints as 0 (units.clean)
         self.notes.append(f"the most compact of the equally good designs: {', '.join(moved)}; max |f1 - f2| "
-                          f"{cv.isotropy_error:.4g} N (was {ver.isotropy_error:.4g} N)")
+                          f"{clean(cv.isotropy_error, fs, ISOTROPY_ROUND_OFF):.4g} N (was "
+                          f"{clean(ver.isotropy_error, fs, ISOTROPY_ROUND_OFF):.4g} N)")
         c.solver += " (most compact)"
         return c, cv
 
     def finish(self, r: SolveResult, ver: Verification, exact: bool, iso: Isotropy | None = None) -> Outcome:
-        """The outcome of the most compact design as good as ``r`` (see :meth:`compact`)."""
+        """The outcome of the most compact design as good as ``r`` (see `compact`)."""
         c, cv = self.compact(r, ver, exact)
         return self.done(c, iso, ver=cv)
 

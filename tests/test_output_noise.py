@@ -1,0 +1,163 @@
+"""What every command prints over the examples in problems/ carries no noise: no value at round-off shown as if it
+meant something (2.96e-12 N, "kappa min 1.295e-16"), no dimension with solver digits ("44.9999998736 mm"), no
+"None", no internal type name, no doubled unit, no list of angles with one unit ("theta = 14.14, 9 deg"), and a
+catalogue runner-up is never shown better than the pick.
+
+The designs of every requirements file run with -m slow; the default run takes the quick ones."""
+import re
+
+import pytest
+
+from tests.test_cli import ROOT, run
+
+PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
+FINGERS = [p for p in PROBLEMS if "[parameters]" not in p.read_text()]
+REQUIREMENTS = [p for p in PROBLEMS if "[parameters]" in p.read_text()]
+QUICK = {"design_tendon_iop.toml", "design_infeasible.toml", "design_catalogue_linkage.toml",
+         "design_catalogue_rounding.toml", "design_robust_tendon.toml", "three_phalanx_design.toml"}
+
+NOISE = [
+    (r"°°", "a doubled degree sign"),
+    (r"\d(\.\d+)?e-(1\d|0[89])\b", "a value at round-off printed as a number"),
+    (r"\bNone\b", "None"),
+    (r"\b(AnalysisInput|FingerFile|SolveResult|Verification|Outcome|TargetCheck|CatalogueReport|PartChoice|"
+     r"Toleranced|NLPProblem|Section)\b|object at 0x", "an internal type name"),
+    (r"theta = [-\d.]+, [-\d.]+", "several joint angles under one unit"),
+    (r"\bstage \d", "a stage named otherwise than stages[k]"),
+]
+DIMENSION = re.compile(r"(-?\d+\.\d+)\s?(mm|deg|N·mm|N)\b")
+# a written value that is a short decimal or a bound plus solver noise: 44.9999998736, 30.00000003
+AROUND_ROUND = re.compile(r"\d\.\d*?(0{5,}|9{5,})\d+\s?(mm|deg|N\*mm|N\*m|N\*mm/rad)\b")
+
+
+def _catalogue_values() -> set[str]:
+    """The values of the shipped catalogues as they are written there: a part's value is shown as its catalogue
+    gives it."""
+    out = set()
+    for csv in (ROOT / "synth/files/catalogues").glob("*.csv"):
+        for line in csv.read_text().splitlines():
+            if line and not line.startswith(("#", "part")):
+                out.update(line.split(",")[1:])
+    return out
+
+
+CATALOGUE = _catalogue_values()
+
+
+def noise(text: str, written: bool = False) -> list[str]:
+    """Each noisy piece of ``text``, with what it is; ``written``: a file (design.toml), whose values keep the
+    optimum's digits, but no noise around a round value."""
+    out = [f"{why}: {m.group(0)!r} in {text[max(0, m.start() - 40):m.end() + 20]!r}"
+           for pattern, why in NOISE for m in re.finditer(pattern, text)]
+    out += [f"solver noise around a round value: {m.group(0)!r}" for m in AROUND_ROUND.finditer(text)]
+    for m in DIMENSION.finditer(text) if not written else ():
+        digits = len(m.group(1).lstrip("-").replace(".", "").lstrip("0"))
+        if digits >= 8 and m.group(1) not in CATALOGUE:
+            out.append(f"solver digits in a dimension: {m.group(0)!r}")
+    return out
+
+
+def test_the_noise_rules_catch_what_the_issue_saw():
+    """The rules themselves: each example of issue 32 is caught, and clean text passes."""
+    assert noise('crank_length = "44.9999998736 mm"', written=True) and noise('l = "30.00000003 mm"', written=True)
+    assert not noise('coupler_length = "59.9825885067 mm"', written=True)
+    for bad in ('crank_length = "44.9999998736 mm"', "max 2.15, min 1.295e-16, mean 0.5", "θ2 = 87.8°°",
+                "requirements = 'AnalysisInput': is not a requirements set", "at theta = 14.14, 9 deg",
+                "four-bar on stage 1", "value None"):
+        assert noise(bad), bad
+    assert not noise('crank_length = "45 mm"; coupler_length = "59.9826 mm"; r = 5.092958 mm; kappa min 0; '
+                     "theta2 = 14.14 deg, theta3 = 9 deg; stages[0].crank_length; f1 = 8.3326e-06 N")
+
+
+@pytest.mark.parametrize("path", FINGERS, ids=lambda p: p.name)
+def test_analyze_and_robust_print_no_noise(path, capsys):
+    rc, out, err = run(capsys, "analyze", path)
+    assert rc == 0, err
+    assert not noise(out + err), noise(out + err)[:3]
+    if "[tolerances]" in path.read_text():
+        rc, out, err = run(capsys, "robust", path, "--samples", "64")
+        assert rc == 0, err
+        assert not noise(out + err), noise(out + err)[:3]
+
+
+@pytest.mark.parametrize("path", [p for p in FINGERS if "[tolerances]" not in p.read_text()][:3] +
+                         [ROOT / "problems/three_phalanx_linkage.toml"], ids=lambda p: p.name)
+def test_export_says_where_it_drew_in_words(path, tmp_path, capsys):
+    rc, out, err = run(capsys, "export", path, "--format", "svg", "--out", tmp_path / "f.svg")
+    assert rc == 0, err
+    assert not noise(out + err), noise(out + err)
+    assert not noise((tmp_path / "f.svg").read_text())
+
+
+@pytest.mark.xfail(strict=True, reason="synth/exports/drawing.py writes the DXF angle dimensions as '<>°', and "
+                   "ezdxf adds its own degree sign: 'θ2 = 87.8°°' (left to issue 31, which rewrites drawing.py)")
+def test_the_dxf_drawing_has_one_degree_sign(tmp_path, capsys):
+    pytest.importorskip("ezdxf")
+    rc, _, err = run(capsys, "export", ROOT / "problems/linkage_spring.toml", "--format", "dxf", "--out",
+                     tmp_path / "f.dxf")
+    assert rc == 0, err
+    assert "°°" not in (tmp_path / "f.dxf").read_text(errors="replace")
+
+
+# a value where a hard requirement is active keeps the solver's digits (synthesis.precision.tidy keeps only what
+# still verifies): three_phalanx_linkage_design's crank of stages[1] at its max, where 35 mm exactly gives
+# f1 = 1 N - 1e-6 N < forces.min; pareto_tendon's r2 = 3.99999866679 mm, where 4 mm puts target 1 on the
+# equilibrium curve (f1 = 0, and forces.min needs f1 > 0)
+ACTIVE_AT_BOUND = {"three_phalanx_linkage_design.toml", "pareto_tendon.toml"}
+
+
+def _design_params():
+    out = []
+    for p in REQUIREMENTS:
+        marks = [] if p.name in QUICK else [pytest.mark.slow]
+        if p.name in ACTIVE_AT_BOUND:
+            marks.append(pytest.mark.xfail(reason="a value on an active bound keeps its solver digits", strict=True))
+        out.append(pytest.param(p, id=p.name, marks=marks))
+    return out
+
+
+@pytest.mark.parametrize("path", _design_params())
+def test_design_prints_and_writes_no_noise(path, tmp_path, capsys):
+    rc, out, err = run(capsys, "design", path, "--out", tmp_path / "d")
+    assert rc in (0, 1), err
+    assert not noise(out + err), noise(out + err)[:3]
+    toml = tmp_path / "d/design.toml"
+    if rc == 0:
+        assert not noise(toml.read_text(), written=True), noise(toml.read_text(), written=True)[:3]
+    _runners_up_never_better(out)
+
+
+def _runners_up_never_better(text: str) -> None:
+    pick = re.search(r"isotropy error (\S+) N with parts", text)
+    if pick:
+        for m in re.finditer(r"runner-up \d+: .*: isotropy error (\S+) N", text):
+            assert float(m.group(1)) >= float(pick.group(1)), m.group(0)
+
+
+def test_pareto_prints_no_noise_and_names_no_internal_type(capsys):
+    rc, out, err = run(capsys, "pareto", ROOT / "problems/pareto_tendon.toml", "--objectives",
+                       "isotropy_error,length", "--points", "4")
+    assert rc == 0, err
+    assert not noise(out + err), noise(out + err)[:3]
+    rc, _, err = run(capsys, "pareto", ROOT / "problems/fig5_tendon.toml", "--objectives", "isotropy_error,length")
+    assert rc == 2 and "is a finger file" in err and "synth analyze" in err and err.count("\n") == 1
+    assert not noise(err), noise(err)
+
+
+def test_a_catalogue_tie_is_a_tie_not_a_better_runner_up(capsys):
+    """design_catalogue_linkage.toml's parts are exactly isotropic, and so are its runners-up (round-off apart):
+    every one prints 0 N, the runners-up as ties of the pick."""
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_linkage.toml")
+    assert rc == 0, err
+    assert "isotropy error 0 N with parts" in out
+    runners = re.findall(r"runner-up \d+: .*", out)
+    assert runners and all("isotropy error 0 N (ties the pick)" in r for r in runners), runners
+
+
+def test_exact_isotropy_prints_as_0_by_the_verifiers_own_rule():
+    """What the text shows as 0 N of isotropy error is what the verification counts as exact isotropy."""
+    from synth.model.units import ISOTROPY_ROUND_OFF, clean
+    from synth.synthesis.verify import ISO_TOL
+
+    assert ISOTROPY_ROUND_OFF == ISO_TOL
+    assert clean(0.9e-6 * 4.0, 4.0, ISOTROPY_ROUND_OFF) == 0 and clean(1.1e-6 * 4.0, 4.0, ISOTROPY_ROUND_OFF) > 0
