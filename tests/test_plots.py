@@ -204,11 +204,12 @@ def test_analyze_report_shows_every_contact_the_checks_and_explains_its_numbers(
                  "kappa max / mean", "|f2 - f1|/f2", "checks", "contact 0: f1, f2 > 0", "closing-ejection free",
                  "warnings"):
         assert word in first, word
-    drawings = pages[1][0]
-    assert "contact 0 (object)" in drawings and "contact 1 (object)" in drawings  # both cylinders drawn
+    everything = "".join(t for t, _ in pages)
+    assert "contact 0 (object)" in everything and "contact 1 (object)" in everything  # both cylinders drawn
+    assert "contact forces against θ2" in everything and "equilibrium curve f1 = 0" in everything
     assert not _overlapping(pages[0][1]), _overlapping(pages[0][1])[:3]  # no run of text over another
     png = render_pdf(tmp_path / "report.pdf", tmp_path / "page")
-    img = mpimg.imread(png[2])[..., :3]
+    img = mpimg.imread(png[-1])[..., :3]
     assert (img.mean(axis=2) < 0.9).mean() > 0.02  # forces and the grasp-state plane drawn
     h, w = img.shape[:2]
     assert h / w == pytest.approx(297 / 210, rel=0.02)  # A4, portrait
@@ -227,7 +228,7 @@ def test_design_report_gives_the_requirements_met_or_not_and_the_plots(tmp_path,
         assert name in first, name
     assert "3 target contacts, all on the phalanges" in first
     assert "each phalanx closes onto every cylinder target" in first and "the usual 40..140 deg" in first  # a warning
-    assert "contact 2 (object)" in pages[1][0]
+    assert "contact 2 (object)" in "".join(t for t, _ in pages)
     assert not _overlapping(pages[0][1])
 
 

@@ -7,11 +7,21 @@ import math
 
 from ..analysis.analysis import Analysis, held_phalanges
 from ..model.parameters import BY_NAME, lookup
-from ..model.units import SI, fmt, quantity
+from ..model.units import ISOTROPY_ROUND_OFF, SI, clean, fmt, quantity
 from ..sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
 
 
 # -- a design --------------------------------------------------------------------------------------
+def _force_scale(d) -> float:
+    """Ta/l1 [N], the scale of a design's forces: what is within units.ROUND_OFF of it prints as 0."""
+    return d.torque / d.finger.lengths[0] if d is not None else 1.0
+
+
+def _iso(x: float, d) -> float:
+    """An isotropy error (or a difference of two) [N] as printed: 0 within exact isotropy (1e-6 Ta/l1)."""
+    return clean(x, _force_scale(d), ISOTROPY_ROUND_OFF)
+
+
 def design_lines(d) -> list[str]:
     """The lines of a design (2 phalanges: its lengths, transmission, spring and Ta; n: its lists)."""
     if d.n > 2:
@@ -64,9 +74,10 @@ def _lists_summary(a: Analysis) -> str:
         L.append("")
         L.append(f"contact {i}: k = " + ", ".join(fmt(x, "length") for x in c.k) + "; theta = "
                  + ", ".join(fmt(x, "angle") for x in c.theta[0 if d.spring.at_base else 1:]))
-        L.append("  forces  " + ", ".join(f"f{j + 1} = {f:.4g} N" for j, f in enumerate(c.forces)))
-        kap = "-" if c.kappa is None else f"{c.kappa:.4g}"
-        L.append(f"  isotropy error {c.isotropy_error:.4g} N, kappa {kap}"
+        fs = _force_scale(d)
+        L.append("  forces  " + ", ".join(f"f{j + 1} = {clean(f, fs):.4g} N" for j, f in enumerate(c.forces)))
+        kap = "-" if c.kappa is None else f"{clean(c.kappa):.4g}"
+        L.append(f"  isotropy error {_iso(c.isotropy_error, d):.4g} N, kappa {kap}"
                  + (f"; loses contact on phalanx {', '.join(map(str, c.loses_contact))}" if c.loses_contact else ""))
         if c.isotropic_radii is not None:
             L.append("  isotropic here with r = " + ", ".join(fmt(x, "length") for x in c.isotropic_radii))
@@ -78,7 +89,7 @@ def _lists_summary(a: Analysis) -> str:
         L.append(f"box (15) for {n} phalanges, {b.situations} situations{how}: every force > 0 on "
                  f"{100 * b.all_positive:.1f} %; "
                  + ("no situation has every force > 0, so no kappa" if b.kappa_mean is None else
-                    f"kappa max {b.kappa_max:.4g}, min {b.kappa_min:.4g}, mean {b.kappa_mean:.4g}")
+                    f"kappa max {b.kappa_max:.4g}, min {clean(b.kappa_min):.4g}, mean {b.kappa_mean:.4g}")
                  + ("" if b.closes == 1 else f" (of the {100 * b.closes:.1f} % where every four-bar stage closes)"))
         L.append("  force <= 0 on " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %" for j, x in enumerate(b.loses_contact)))
         L.append("  first to lose contact " + ", ".join(f"phalanx {j + 1}: {100 * x:.1f} %"
@@ -142,7 +153,7 @@ def _pair_summary(a: Analysis) -> str:
     if k.kappa_max is None:
         L.append("  no situation in the box has both forces positive")
     else:
-        L.append(f"  max {k.kappa_max:.4f}, min {k.kappa_min:.4g}, mean {k.kappa_mean:.4f} (where f1, f2 > 0)")
+        L.append(f"  max {k.kappa_max:.4f}, min {clean(k.kappa_min):.4g}, mean {k.kappa_mean:.4f} (where f1, f2 > 0)")
     L.append(f"  some force <= 0 in {100 * k.negative_force_fraction:.2f}% of the box; "
              f"|f1/f2 - 1| <= {k.tolerance:g} in {100 * k.tolerance_band_fraction:.2f}%")
     return "\n".join(L + _contact_lines(a) + _warning_lines(a))
@@ -198,10 +209,11 @@ def _contact_lines(a: Analysis) -> list[str]:
     if a.contacts:
         L.append("")
         L.append("contacts        k1        k2    theta2        f1        f2     kappa")
+        fs = _force_scale(a.design)
         for c in a.contacts:
-            kap = "-" if c.kappa is None else f"{c.kappa:.4f}"
+            kap = "-" if c.kappa is None else f"{clean(c.kappa):.4f}"
             L.append(f"          {c.k1 * 1e3:7.2f}mm {c.k2 * 1e3:7.2f}mm {math.degrees(c.theta2):7.2f}deg "
-                     f"{c.f1:8.4g}N {c.f2:8.4g}N {kap:>9}")
+                     f"{clean(c.f1, fs):8.4g}N {clean(c.f2, fs):8.4g}N {kap:>9}")
     return L
 
 
@@ -246,7 +258,7 @@ def _pair_numbers(a: Analysis) -> list[tuple[str, str, str]]:
         rows.append(("kappa max / mean", f"{k.kappa_max:.3g} / {k.kappa_mean:.3g}",
                      "|f2 - f1|/f2 (eq. 14) over box (15) where f1, f2 > 0; 0 = isotropic"))
     if a.contacts:
-        iso = max(abs(c.f1_minus_f2) for c in a.contacts)
+        iso = _iso(max(abs(c.f1_minus_f2) for c in a.contacts), d)
         rows.append(("isotropy error", f"{iso:.4g} N", "max |f1 - f2| over the contacts; 0 = isotropic"))
     c = a.clearance
     if c is not None and c.least is not None:
@@ -263,17 +275,18 @@ def _lists_numbers(a: Analysis) -> list[tuple[str, str, str]]:
         rows.append(("pulley radii r1..rn", ", ".join(fmt(x, "length") for x in t.radii), "one tendon; c_i = r_i/r1"))
     else:
         for i, s in enumerate(t.stages):
-            rows.append((f"stage {i + 1} a, b, c, psi", f"{fmt(s.a, 'length')}, {fmt(s.b, 'length')}, "
+            rows.append((f"stages[{i}] a, b, c, psi", f"{fmt(s.a, 'length')}, {fmt(s.b, 'length')}, "
                          f"{fmt(s.c, 'length')}, {fmt(s.psi, 'angle')}", f"four-bar on phalanx {i + 1}, drives joint "
                          f"{i + 2}, {s.mode}"))
     if any(sp.stiffness) or sp.at_base:
         ks = [sp.base_stiffness, *sp.stiffness]
         rows.append(("springs ks1..ksn", ", ".join(fmt(x, "stiffness") for x in ks), "torsion springs, per joint"))
     rows.append(("actuation torque Ta", fmt(d.torque, "torque"), "at joint 1"))
+    fs = _force_scale(d)
     for i, c in enumerate(a.contacts):
-        kap = "-" if c.kappa is None else f"{c.kappa:.3g}"
-        rows.append((f"contact {i}", ", ".join(f"{f:.4g}" for f in c.forces) + " N",
-                     f"f1..fn; isotropy error {c.isotropy_error:.3g} N, kappa {kap}"))
+        kap = "-" if c.kappa is None else f"{clean(c.kappa):.3g}"
+        rows.append((f"contact {i}", ", ".join(f"{clean(f, fs):.4g}" for f in c.forces) + " N",
+                     f"f1..fn; isotropy error {_iso(c.isotropy_error, d):.3g} N, kappa {kap}"))
     b = a.box
     if b is not None:
         rows.append(("box (15): every force > 0", f"{100 * b.all_positive:.1f} %", f"of {b.situations} situations"))
@@ -330,24 +343,40 @@ def _closing_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
                     "c > 0, no dead point"))
     for i, c in enumerate(a.closing):
         out.append((f"contact {i}: each phalanx closes onto it in turn", c.ok,
-                    "-" if not math.isfinite(c.least) else quantity(c.least, "N*m"), "> 0 N*mm"))
+                    "-" if not math.isfinite(c.least) else quantity(c.least, "N*m"), "> 0 N·mm"))
     return out
 
 
 # -- a design result -------------------------------------------------------------------------------
 def design_checks(result) -> list[tuple[str, bool, str, str]]:
-    """(requirement, met, value, bound) of a :class:`synth.app.api.DesignResult`, in words and display units."""
+    """(requirement, met, value, bound) of a `synth.app.api.DesignResult`, in words and display units."""
     out = []
+    d = result.design
     for name, q in result.verification.requirements.items():
-        value = "-" if q.value is None else quantity(q.value, q.unit)
-        bound = "" if q.comparison is None else f"{q.comparison} {quantity(q.required, q.unit)}"
-        out.append((f"{name}" + ("" if q.hard else " (soft)") + f": {check_text(name, q, result.design)}",
+        value, bound = _value_and_bound(name, q, d)
+        out.append((f"{name}" + ("" if q.hard else " (soft)") + f": {check_text(name, q, d)}",
                     bool(q.met), value, bound))
     return out
 
 
+def _value_and_bound(name: str, q, d) -> tuple[str, str]:
+    """A requirement's value and bound columns, each with its unit, and in words where the number alone would read
+    as a tautology ("0 deg <= 0 deg", "1 == 1")."""
+    if name == "contact":
+        return f"{int(q.value)} of {int(q.required)}", "all"
+    if name.endswith("linkage.assembly") and q.unit == "rad":  # the part of the range it cannot close over
+        return ("the whole range" if q.met else f"not over {fmt(q.value, 'angle')}"), "closes over the range"
+    if q.value is None:
+        return "-", "" if q.comparison is None else f"{q.comparison} {quantity(q.required, q.unit)}"
+    unitless = q.unit == ""
+    value = f"{clean(q.value):.4g}" if unitless else quantity(clean(q.value, _force_scale(d) if q.unit == "N"
+                                                                     else 1e-3), q.unit)
+    bound = "" if q.comparison is None else f"{q.comparison} {quantity(q.required, q.unit)}"
+    return value, bound
+
+
 def _bound_advice(b) -> str:
-    """What a designer can do about a parameter at its bound (a :class:`synth.synthesis.requirements.AtBound`);
+    """What a designer can do about a parameter at its bound (a `synth.synthesis.requirements.AtBound`);
     never past a physical limit."""
     if b.bound == "min" and b.value <= 0:
         return "it cannot go lower: no spring is the softest"
@@ -357,7 +386,7 @@ def _bound_advice(b) -> str:
 
 
 def check_text(name: str, c, design=None) -> str:
-    """One requirement (a :class:`synth.synthesis.verify.Check`) in words, e.g. "3 target contacts, all on the
+    """One requirement (a `synth.synthesis.verify.Check`) in words, e.g. "3 target contacts, all on the
     phalanges"."""
     met = c.met
     if name == "contact":
@@ -394,8 +423,16 @@ def check_text(name: str, c, design=None) -> str:
     if name == "objective.isotropy":
         equal = "f1 = f2" if design is None or design.n == 2 else "every force equal"
         err = "max |f1 - f2|" if design is None or design.n == 2 else "max f - min f"
-        return (f"{equal} at every target ({err} = {c.value:.3g} N)" if met else
+        return (f"{equal} at every target ({err} = {_iso(c.value, design):.3g} N)" if met else
                 f"{equal} not met exactly: {err} = {quantity(c.value, 'N')} (soft: reported, not enforced)")
+    if name.endswith("stability.closing_ejection_free") and c.detail.get("value_is") == "closing_ejection_margin":
+        return (f"free of closing-ejection over the tolerance box: the least fingertip margin k1 k2 f1/(Ta l1) over "
+                f"the range is {clean(c.value):.4g} ({'>=' if met else '<'} 0)")
+    if name.endswith("linkage.assembly") and c.detail.get("value_is", "").startswith("assembly_margin"):
+        return (f"the loop closes over the tolerance box: the least sin^2 of its angle at the crank pivot is "
+                f"{clean(c.value):.4g} ({'>=' if met else '<'} 0)")
+    if name.endswith("min_mu_star"):
+        return f"mu* >= {c.required:.4g}: the least is {c.value:.4f}" if c.value is not None else f"mu* >= {c.required:.4g}"
     if c.comparison is None:
         return c.message or ""
     val = "-" if c.value is None else quantity(c.value, c.unit)
@@ -403,13 +440,18 @@ def check_text(name: str, c, design=None) -> str:
 
 
 def outcome_summary(result, sim=None) -> str:
-    """Text of `synth design` (a :class:`synth.app.api.DesignResult`), with the MuJoCo check ``sim`` (a
-    :class:`synth.sim.results.Simulation`) when it ran."""
+    """Text of `synth design` (a `synth.app.api.DesignResult`), with the MuJoCo check ``sim`` (a
+    `synth.sim.results.Simulation`) when it ran."""
     out, ver, d, req = result.outcome, result.verification, result.design, result.requirements_in
     iso = out.isotropy
     inexact = iso is not None and not iso.exact
     pair = d is None or d.n == 2
     equal = "f1 = f2" if pair else "every force equal"
+    fs = _force_scale(d if d is not None else None)
+
+    def N(x) -> str:  # an isotropy error [N], 0 within exact isotropy
+        return f"{_iso(x, d):.4g} N"
+
     L = [("DESIGN MEETS EVERY HARD REQUIREMENT" + (f"; {equal} is NOT met exactly (see isotropy below)"
                                                   if inexact else "") if result.success else "NO DESIGN: " + result.message)]
     if d is not None:
@@ -427,18 +469,18 @@ def outcome_summary(result, sim=None) -> str:
             if t.n > 2:
                 L.append(f"  target {i}: k = " + ", ".join(fmt(x, "length") for x in t.k) + "; theta = "
                          + ", ".join(fmt(x, "angle") for x in t.theta[1:]) + ": "
-                         + ", ".join(f"f{j + 1} = {x:.5g} N" for j, x in enumerate(t.forces)))
+                         + ", ".join(f"f{j + 1} = {clean(x, fs):.5g} N" for j, x in enumerate(t.forces)))
             else:
                 L.append(f"  target {i}: k1 = {fmt(t.k1, 'length')}, k2 = {fmt(t.k2, 'length')}, "
-                         f"theta2 = {fmt(t.theta2, 'angle')}: f1 = {t.f1:.5g} N, f2 = {t.f2:.5g} N")
+                         f"theta2 = {fmt(t.theta2, 'angle')}: f1 = {clean(t.f1, fs):.5g} N, f2 = {clean(t.f2, fs):.5g} N")
         if pair:
             mu = ver.mu_star
-            L.append(f"  max |f1 - f2| = {ver.isotropy_error:.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
+            L.append(f"  max |f1 - f2| = {_iso(ver.isotropy_error, d):.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
                      f"closing-ejection free: {'yes' if ver.closing_ejection_free else 'no'}; "
-                     f"worst constraint violation {ver.max_violation:.2g}")
+                     f"worst constraint violation {clean(ver.max_violation):.2g}")
         else:
-            L.append(f"  isotropy error (worst target, max f - min f) = {ver.isotropy_error:.3g} N; "
-                     f"worst constraint violation {ver.max_violation:.2g}")
+            L.append(f"  isotropy error (worst target, max f - min f) = {_iso(ver.isotropy_error, d):.3g} N; "
+                     f"worst constraint violation {clean(ver.max_violation):.2g}")
     if inexact:
         L.append("isotropy: " + iso.reason)
         L.append("          chosen: " + iso.fallback)
@@ -450,11 +492,14 @@ def outcome_summary(result, sim=None) -> str:
     if c:
         if c.chosen is not None:
             L.append(f"parts   {', '.join(f'{k} = {v}' for k, v in c.chosen.parts.items())}")
-            L.append(f"        isotropy error {ver.isotropy_error:.4g} N with parts vs {c.continuous_isotropy_error:.4g}"
-                     f" N continuous (gap {c.chosen.isotropy_error - c.continuous_isotropy_error:.4g} N)")
-            for i, ru in enumerate(c.runners_up, 1):
-                L.append(f"        runner-up {i}: {', '.join(ru.parts.values())}: isotropy error "
-                         f"{ru.isotropy_error:.4g} N" + ("" if ru.meets_requirements else " (fails verification)"))
+            pick = _iso(ver.isotropy_error, d)
+            L.append(f"        isotropy error {N(ver.isotropy_error)} with parts vs {N(c.continuous_isotropy_error)}"
+                     f" continuous (gap {N(c.chosen.isotropy_error - c.continuous_isotropy_error)})")
+            for i, ru in enumerate(c.runners_up, 1):  # never shown better than the pick: a tie within round-off is one
+                err = max(_iso(ru.isotropy_error, d), pick)
+                L.append(f"        runner-up {i}: {', '.join(ru.parts.values())}: isotropy error {err:.4g} N"
+                         + (" (ties the pick)" if err == pick else "")
+                         + ("" if ru.meets_requirements else " (fails verification)"))
         else:
             L.append("parts   ")
         n = c.nearest
@@ -471,7 +516,7 @@ def outcome_summary(result, sim=None) -> str:
             moved = ", ".join(f"{m} {fmt(a, kind[m])} -> {fmt(b, kind[m])}" for m, (a, b) in rd.moved.items()
                               if kind[m] != "ratio")
             L.append(f"rounded to the {grid} grid ({rd.searched} grid points verified): {moved}; max |f1 - f2| "
-                     f"{rd.continuous_isotropy_error:.4g} N continuous, {rd.rounded_isotropy_error:.4g} N rounded")
+                     f"{N(rd.continuous_isotropy_error)} continuous, {N(rd.rounded_isotropy_error)} rounded")
         else:
             L.append(f"rounding to the {grid} grid: {rd.why} ({rd.searched} grid points verified)")
     rb = out.robust
@@ -484,8 +529,8 @@ def outcome_summary(result, sim=None) -> str:
             L.append("        both the robust and the nominal design are exactly isotropic: "
                      "robustness costs no isotropy")
         elif rb.cost_isotropy_error is not None:
-            L.append(f"        max |f1 - f2| {rb.robust_isotropy_error:.4g} N robust vs {rb.nominal_isotropy_error:.4g} N "
-                     f"nominal: robustness costs {rb.cost_isotropy_error:.4g} N of isotropy")
+            L.append(f"        max |f1 - f2| {N(rb.robust_isotropy_error)} robust vs {N(rb.nominal_isotropy_error)} "
+                     f"nominal: robustness costs {N(rb.cost_isotropy_error)} of isotropy")
     for note in out.notes:
         L.append("note: " + note)
     L += ["warning: " + w for w in result.warnings]
@@ -496,7 +541,7 @@ def outcome_summary(result, sim=None) -> str:
 
 
 def simulation_summary(rep) -> str:
-    """Text of `synth simulate` (a :class:`synth.sim.results.Simulation`): each contact's simulated forces beside
+    """Text of `synth simulate` (a `synth.sim.results.Simulation`): each contact's simulated forces beside
     the model's (eq. (2) for two phalanges), the fates (the distal pair's for n ≥ 3), the grasps."""
     L = [f"MuJoCo {rep.version}: timestep {rep.timestep:g} s, {rep.integrator}, "
          f"settled {1e3 * rep.settle_time_s:.0f} ms per contact, probe radius {fmt(rep.probe_radius, 'length')}"]
@@ -522,7 +567,7 @@ def simulation_summary(rep) -> str:
 
 
 def _contact_sim_line(i: int, c) -> str:
-    """One n-phalanx contact check (a :class:`synth.sim.results.ContactSim`) on a line."""
+    """One n-phalanx contact check (a `synth.sim.results.ContactSim`) on a line."""
     return (f"contact {i}: model " + ", ".join(f"{f:.6g}" for f in c.forces) + " N; MuJoCo "
             + ", ".join(f"{f:.6g}" for f in c.forces_sim) + f" N: {'agrees' if c.agrees else 'DISAGREES'}"
             + (f" (largest relative difference {c.rel_diff:.1e})" if c.holds else
@@ -530,7 +575,7 @@ def _contact_sim_line(i: int, c) -> str:
 
 
 def _indexed_grasp_line(i: int, g) -> str:
-    """One n-phalanx grasp run (a :class:`synth.sim.results.GraspSim`) on a line."""
+    """One n-phalanx grasp run (a `synth.sim.results.GraspSim`) on a line."""
     at = ", ".join("-" if k is None else fmt(k, "length") for k in g.k_sim)
     return (f"grasp {i}: cylinder {fmt(g.diameter, 'length')} at ({fmt(g.center[0], 'length')}, "
             f"{fmt(g.center[1], 'length')}): closed from open, at rest after {g.time_s:.3g} s touching "
@@ -580,7 +625,7 @@ def _q(x, unit: str) -> str:
 
 
 def robust_summary(r) -> str:
-    """Text of `synth robust` (a :class:`synth.synthesis.robust.RobustResult`): probabilities, quantiles, the worst case
+    """Text of `synth robust` (a `synth.synthesis.robust.RobustResult`): probabilities, quantiles, the worst case
     and the sensitivities."""
 
     tols = ", ".join(f"{t.parameter} ±{fmt(t.band, t.kind or BY_NAME[t.parameter].kind)}"
@@ -607,7 +652,7 @@ def robust_summary(r) -> str:
 
 
 def pareto_summary(r, free: list[str]) -> str:
-    """Text of `synth pareto` (a :class:`synth.synthesis.pareto.ParetoFront`): the verified non-dominated points, the knee
+    """Text of `synth pareto` (a `synth.synthesis.pareto.ParetoFront`): the verified non-dominated points, the knee
     and the hypervolume."""
 
     L = [r.method, f"{len(r.points)} non-dominated verified points ({r.solves} NLP solves, "

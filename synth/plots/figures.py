@@ -1,5 +1,5 @@
 """Figures: the finger with its objects and forces, forces against θ2, the grasp-state plane (paper
-Fig. 6), contour maps (Figs. 7–8), the isotropic surface (Fig. 5) and the one-page report.
+Fig. 6), contour maps (Figs. 7–8), the isotropic surface (Fig. 5) and the design-review report.
 Matplotlib, Agg backend; lengths in mm and angles in deg on every axis.
 
 Every element a reader looks for carries a label (legend entry) and an SVG id (``gid``), e.g.
@@ -68,7 +68,7 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
                 label_forces: bool = True):
     """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
 
-    Draws the :func:`synth.exports.sketch.finger_sketch` of it: the phalanges, the transmission (pulley pitch
+    Draws the `synth.exports.sketch.finger_sketch` of it: the phalanges, the transmission (pulley pitch
     circles and the tendon, or the four-bar), the joint limits as an arc at O1, the object ``obj`` (a cylinder)
     and the palm line y = ``palm``, and the contact forces as arrows to scale (red: pushing on the object,
     blue: pulling)."""
@@ -124,7 +124,7 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
 
 
 def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None):
-    """A Figure of the finger at a contact situation, in mm (see :func:`draw_finger`)."""
+    """A Figure of the finger at a contact situation, in mm (see `draw_finger`)."""
     fig = Figure(figsize=(7.5, 5))
     ax = fig.subplots()
     draw_finger(ax, design, contact, theta1, obj, palm)
@@ -420,87 +420,164 @@ def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=N
     return y
 
 
-def _summary_page(title: str, meta: str, rows, widths, checks, heading: str, lines) -> Figure:
-    """A report's first page (A4): the title, ``meta``, the key numbers (name, value, what it means) in columns of
-    ``widths``, the checks met (green) or not (red), and ``lines`` under ``heading`` if any."""
-    fig = Figure(figsize=(8.27, 11.69))
-    fig.text(0.07, 0.965, title, fontsize=13, va="top", gid="report_title")
-    fig.text(0.07, 0.94, meta, fontsize=8, va="top", color="0.3")
-    y = _rows_block(fig, 0.91, ("quantity", "value", "what it means"), rows, widths)
-    fig.text(0.07, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
+PAGE = (8.27, 11.69)  # A4 portrait [in]
+LEFT, RIGHT, TOP, BOTTOM = 0.07, 0.95, 0.965, 0.04  # the text area, as fractions of the page
+REPORT_LEGEND_PT = 8.0  # legends of the report's figures: no smaller
+
+
+def _wrapped(fig, y: float, text: str, fs: float, **kw) -> float:
+    """``text`` from ``y`` down, wrapped to the page's text width at ``fs`` pt; returns the y below it."""
+    import textwrap
+
+    chars = max(20, int((RIGHT - LEFT) * PAGE[0] * 72 / (0.55 * fs)))
+    lines = textwrap.wrap(text, chars) or [""]
+    fig.text(LEFT, y, "\n".join(lines), fontsize=fs, va="top", ha="left", linespacing=1.25, **kw)
+    return y - len(lines) * fs * 1.25 * 1.15 / 72 / PAGE[1]
+
+
+def _summary(fig, title: str, verdict: str, meta: str, rows, widths, checks, heading: str, lines) -> float:
+    """A report's first page (A4), from the top: the title and the verdict (each wrapped to the page), ``meta``, the
+    key numbers (name, value, what it means) in columns of ``widths``, the checks met (green) or not (red), and
+    ``lines`` under ``heading`` if any; returns the y below it."""
+    y = _wrapped(fig, TOP, title, 13, gid="report_title")
+    y = _wrapped(fig, y - 0.006, verdict, 9, gid="verdict", color="tab:red" if verdict.startswith("NO DESIGN") else "k")
+    y = _wrapped(fig, y - 0.002, meta, 8, color="0.3")
+    y = _rows_block(fig, y - 0.012, ("quantity", "value", "what it means"), rows, widths)
+    fig.text(LEFT, y - 0.012, "checks", fontsize=10, va="top", fontweight="bold")
     ok = [("tab:green" if met else "tab:red") for _, met, _, _ in checks]
     y = _rows_block(fig, y - 0.035, ("check", "met", "value", "bound"),
-                    [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.15),
+                    [(n, "yes" if m else "NO", v, b) for n, m, v, b in checks], (0.5, 0.06, 0.16, 0.16),
                     colours=[("k", c, "k", "k") for c in ok])
     if lines:
-        fig.text(0.07, y - 0.012, heading, fontsize=10, va="top", fontweight="bold")
-        _rows_block(fig, y - 0.035, None, [(w,) for w in lines], (0.87,))
-    return fig
+        fig.text(LEFT, y - 0.012, heading, fontsize=10, va="top", fontweight="bold")
+        y = _rows_block(fig, y - 0.035, None, [(w,) for w in lines], (RIGHT - LEFT,))
+    return y
+
+
+def _report_legend(ax, **kw):
+    return _outside_legend(ax, fontsize=REPORT_LEGEND_PT, **kw)
+
+
+def _panels(inp, analysis, contacts, bounds) -> list[tuple[str, float, object]]:
+    """The report's figures after its summary, in order: (heading, height as a fraction of the page, draw(fig, top,
+    height)). Two drawings of the finger a row; for 2 phalanges the forces against θ2 and the grasp-state plane, for
+    n the box's loss of contact and the distal pair's plane where it is defined."""
+    d = inp.design
+    out = []
+    per_row = 3 if len(contacts) >= 3 else 2  # three or more: smaller drawings, so the rest fits on fewer pages
+    width, row_h = (0.25, 0.22) if per_row == 3 else (0.38, 0.25)
+    rows = [contacts[i:i + per_row] for i in range(0, len(contacts), per_row)] if contacts else [[None]]
+    for r, row in enumerate(rows):
+        def draw(fig, top, h, row=row, first=r * per_row):
+            for k, c in enumerate(row):
+                ax = fig.add_axes([LEFT + 0.04 + k * (RIGHT - LEFT) / per_row, top - h + 0.035, width, h - 0.07],
+                                  gid=f"contact_{first + k}")
+                if d.n > 2:
+                    draw_phalanges(ax, d, c, _arrow_scale(analysis), first + k)
+                else:
+                    _draw_pair_contact(ax, inp, c, first + k)
+                ax.tick_params(labelsize=7)
+                ax.xaxis.label.set_fontsize(7.5)
+                ax.yaxis.label.set_fontsize(7.5)
+                ax.title.set_fontsize(8)
+        head = ("the finger at each contact" + ("" if d.n == 2 else " (blue: pushes; red: would pull)")) if r == 0 \
+            else ""
+        out.append((head, row_h, draw))
+    if d.n == 2:
+        def forces(fig, top, h):
+            ax = fig.add_axes([LEFT + 0.05, top - h + 0.045, 0.5, h - 0.075], gid="forces")
+            draw_forces(ax, d, contacts, bounds=bounds)
+            ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
+            _report_legend(ax)
+        entries = 2 * max(1, len(contacts)) + 3 + sum(b is not None for b in bounds)
+        out.append(("forces", max(0.25, entries * REPORT_LEGEND_PT * 1.5 / 72 / PAGE[1] + 0.08), forces))
+    elif analysis.box is not None:
+        def box(fig, top, h):
+            ax = fig.add_axes([LEFT + 0.05, top - h + 0.04, 0.5, h - 0.07], gid="box")
+            draw_loss_of_contact(ax, analysis)
+            ax.title.set_fontsize(8)
+            _report_legend(ax)
+        out.append(("loss of contact over the kappa box", 0.26, box))
+    if analysis.stability is not None:
+        def plane(fig, top, h):
+            ax = fig.add_axes([LEFT + 0.05, top - h + 0.07, 0.5, h - 0.1], gid="grasp_state_plane")
+            handles = draw_grasp_state_plane(ax, analysis.stability)
+            if d.n > 2:
+                ax.set_title(_pair_title(d.n) + "\n" + ax.get_title(), fontsize=8)
+                ax.set_xlabel(f"θ{d.n} [deg] (the pair's θ2)")
+                ax.set_ylabel(f"k{d.n} / l{d.n} (the pair's k2/l2)")
+            ax.title.set_fontsize(8)
+            _report_legend(ax, handles=handles)
+            _caption(fig, top - h + 0.03, CAPTION)
+        out.append(("stability: the grasp-state plane", 0.31, plane))
+    return out
+
+
+def _caption(fig, y: float, text: str) -> None:
+    import textwrap
+
+    fig.text(LEFT + 0.02, y, "\n".join(textwrap.wrap(text, 120)), fontsize=7.5, va="top", ha="left")
+
+
+def _layout(first_free: float, panels) -> list[list[tuple[int, float, float]]]:
+    """Pages of (panel index, top, height), the panels placed top down (the first page below its summary, at
+    ``first_free``); a last page that would be less than half full has its panels enlarged (up to 1.3×, a figure
+    alone on it up to 2×)."""
+    pages, page, y, first = [], [], first_free, True
+    for i, (_, h, _) in enumerate(panels):
+        need = h + 0.03  # with its heading
+        if y - need < BOTTOM and (page or first):
+            pages.append(page)
+            page, y, first = [], TOP - 0.03, False
+        page.append((i, y - 0.03, h))
+        y -= need
+    pages.append(page)
+    if len(pages) > 1 and pages[-1]:
+        used = sum(h + 0.03 for _, _, h in pages[-1])
+        avail = TOP - 0.03 - BOTTOM
+        if used < 0.5 * avail:
+            k = min(1.3 if len(pages[-1]) > 1 else 2.0, 0.9 * avail / used)  # one figure alone may grow more
+            y, scaled = TOP - 0.03, []
+            for i, _, h in pages[-1]:
+                scaled.append((i, y - 0.03, h * k))
+                y -= h * k + 0.03
+            pages[-1] = scaled
+    return pages
 
 
 @styled
 def report_pdf(inp, analysis, rows, title: str, path: str | Path, checks=(), notes=(), meta: str = "",
-               bounds: tuple[float | None, float | None] = (None, None)) -> Path:
-    """A design-review report (A4, several pages) of a finger file ``inp`` and its ``analysis``: the key numbers with
-    what each means, the checks (the requirements of a design, or the analysis's own checks) met or not, and
-    ``notes`` (the warnings, or what is not covered for n phalanges); the finger at every contact and object; for 2
-    phalanges f1 and f2 against θ2 with the force ``bounds`` [N] and the grasp-state plane, for n the box's loss of
-    contact and the distal pair's plane where it is defined."""
+               bounds: tuple[float | None, float | None] = (None, None), verdict: str = "") -> Path:
+    """A design-review report (A4, several pages) of a finger file ``inp`` and its ``analysis``: the title, the
+    ``verdict`` (e.g. "NO DESIGN: ..."), the key numbers with what each means, the checks (the requirements of a
+    design, or the analysis's own checks) met or not, and ``notes`` (the warnings, or what is not covered for n
+    phalanges); then, flowing on from the first page, the finger at every contact and object, for 2 phalanges f1
+    and f2 against θ2 with the force ``bounds`` [N] and the grasp-state plane, for n the box's loss of contact and
+    the distal pair's plane where it is defined. Every text stays on its page; legends are 8 pt."""
     from matplotlib.backends.backend_pdf import PdfPages
 
     d = inp.design
     contacts = _contacts_or_default(inp) if d.n == 2 else list(analysis.contacts)
     heading = "warnings" if d.n == 2 else "not covered for n phalanges"
-
-    def contact_page(pdf, start):
-        fig = Figure(figsize=(8.27, 11.69))
-        fig.text(0.07, 0.965, f"{title}: the finger at each contact" + ("" if d.n == 2 else
-                 " (blue: pushes; red: would pull)"), fontsize=11, va="top")
-        chunk = contacts[start:start + 6] if contacts else [None]
-        axes = fig.subplots(3, 2, gridspec_kw={"left": 0.08, "right": 0.97, "top": 0.92, "bottom": 0.05,
-                                               "hspace": 0.35, "wspace": 0.25})
-        for k, ax in enumerate(axes.flat):
-            if k >= len(chunk):
-                ax.axis("off")
-                continue
-            if d.n > 2:
-                draw_phalanges(ax, d, chunk[k], _arrow_scale(analysis), start + k)
-            else:
-                _draw_pair_contact(ax, inp, chunk[k], start + k)
-            ax.tick_params(labelsize=6.5)
-            ax.xaxis.label.set_fontsize(7)
-            ax.yaxis.label.set_fontsize(7)
-        pdf.savefig(fig)
+    widths = (0.22, 0.2, 0.46) if d.n == 2 else (0.25, 0.22, 0.41)
+    panels = _panels(inp, analysis, contacts, bounds)
 
     def write(tmp):
+        first = Figure(figsize=PAGE)
+        y = _summary(first, title, verdict, meta, rows, widths, checks, heading,
+                     [f"- {w}" if d.n > 2 else w for w in notes])
+        pages = _layout(y - 0.02, panels)
         with PdfPages(tmp) as pdf:
-            widths = (0.22, 0.2, 0.45) if d.n == 2 else (0.25, 0.22, 0.4)
-            pdf.savefig(_summary_page(title, meta, rows, widths, checks, heading, [f"- {w}" if d.n > 2 else w
-                                                                                   for w in notes]))
-            for start in range(0, len(contacts) or 1, 6):  # the finger at every contact and object, six a page
-                contact_page(pdf, start)
-            fig = Figure(figsize=(8.27, 11.69))
-            if d.n == 2:
-                fig.text(0.07, 0.965, f"{title}: forces and stability", fontsize=11, va="top")
-                ax = fig.add_axes([0.1, 0.58, 0.55, 0.33], gid="forces")
-                draw_forces(ax, d, contacts, bounds=bounds)
-                ax.set_title("contact forces against θ2 at each contact's k1, k2", fontsize=9)
-                _outside_legend(ax, fontsize=6.5)
-            else:
-                fig.text(0.07, 0.965, f"{title}: loss of contact and stability", fontsize=11, va="top")
-                if analysis.box is not None:
-                    draw_loss_of_contact(fig.add_axes([0.1, 0.6, 0.55, 0.3], gid="box"), analysis)
-            if analysis.stability is not None:
-                ax = fig.add_axes([0.1, 0.12 if d.n == 2 else 0.15, 0.55, 0.33], gid="grasp_state_plane")
-                handles = draw_grasp_state_plane(ax, analysis.stability)
-                if d.n > 2:
-                    ax.set_title(_pair_title(d.n) + "\n" + ax.get_title(), fontsize=8)
-                    ax.set_xlabel(f"θ{d.n} [deg] (the pair's θ2)")
-                    ax.set_ylabel(f"k{d.n} / l{d.n} (the pair's k2/l2)")
-                ax.title.set_fontsize(8)
-                _outside_legend(ax, handles=handles, fontsize=6.5)
-                fig.text(0.1, 0.06 if d.n == 2 else 0.08, CAPTION, fontsize=7, va="top")
-            pdf.savefig(fig)
+            for p, placed in enumerate(pages):
+                fig = first if p == 0 else Figure(figsize=PAGE)
+                if p > 0:
+                    _wrapped(fig, TOP, f"{title} (page {p + 1})", 9, color="0.3")
+                for i, top, h in placed:
+                    head, _, draw = panels[i]
+                    if head:
+                        fig.text(LEFT, top + 0.025, head, fontsize=10, va="top", fontweight="bold")
+                    draw(fig, top, h)
+                pdf.savefig(fig)
 
     path = Path(path)
     return atomic(path, write)
@@ -519,7 +596,7 @@ def _draw_pair_contact(ax, inp, c, i: int) -> None:
 
 @styled
 def robust_figures(r):
-    """(histograms, tornado) of `synth robust` (a :class:`synth.synthesis.robust.RobustResult`): the key quantities over
+    """(histograms, tornado) of `synth robust` (a `synth.synthesis.robust.RobustResult`): the key quantities over
     the samples with the nominal value and the worst-case interval marked, and the scaled sensitivities ranked
     per quantity."""
     qs = r.quantities
@@ -574,7 +651,7 @@ def robust_figures(r):
 
 @styled
 def pareto_figure(r, free: list[str]):
-    """The front of a :class:`synth.synthesis.pareto.ParetoFront` (first two objectives; a third as colour), the knee
+    """The front of a `synth.synthesis.pareto.ParetoFront` (first two objectives; a third as colour), the knee
     marked, and a side table of each point's free parameters, numbered as the points."""
 
     names = [o.name for o in r.objectives]
