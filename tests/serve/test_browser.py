@@ -271,3 +271,13 @@ def test_a_pasted_three_phalanx_requirements_file_designs(page):
     assert "linkage.assembly" in page.inner_text("[data-testid=requirements-table]")
     assert "four-bar driving joint 3: crank" in page.inner_text("[data-testid=design-values]")
     assert page.problems == []
+
+
+def test_round_off_shows_as_0_in_the_studio(browser, live_on):
+    """tendon_objects.toml's κ box reaches an isotropic situation: κ min is 1.3e-16 by round-off, and the page says
+    0 (as synth analyze does), not "1.295e-16"."""
+    page = _open(browser, live_on("tendon_objects.toml"))
+    text = page.inner_text("body")
+    assert "e-16" not in text and "e-15" not in text
+    assert "min 0," in text
+    assert page.problems == []

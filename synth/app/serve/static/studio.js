@@ -88,6 +88,11 @@ function drawingLegend(v) {
   return `<div class="legend">${parts.join("")}</div>`;
 }
 
+// 0 where |x| is within 1e-8 of ``scale``: round-off (κ = 1.3e-16) shown as what it means (as units.clean)
+function clean(x, scale = 1) {
+  return x === null || x === undefined || Math.abs(x) > 1e-8 * Math.abs(scale) ? x : 0;
+}
+
 function fmt(x, digits = 4) {
   if (x === null || x === undefined) return "–";
   const [m, e] = Number(x).toPrecision(digits).split("e");
@@ -276,13 +281,13 @@ function renderNumbers(a) {
     `<span class="small">(max e(θ2) = ${e === null ? "none on the phalanx" : fmt(e * 1e3) + " mm"}, ` +
     `l2 = ${fmt(a.design.distal_length * 1e3)} mm)</span>`;
   $("opening-ejection").innerHTML = `Opening-ejection prevented by a lower limit ≥ 0: ${yesno(a.opening_ejection_prevented_by_limit)}`;
-  const rows = a.contacts.map((c, i) => `<tr><td>${i}</td><td>${fmt(c.f1)}</td><td>${fmt(c.f2)}</td>` +
-    `<td>${fmt(c.f1_minus_f2)}</td><td>${c.kappa === null ? "–" : fmt(c.kappa)}</td></tr>`).join("");
+  const rows = a.contacts.map((c, i) => `<tr><td>${i}</td><td>${fmt(clean(c.f1, Math.abs(c.f2)))}</td><td>${fmt(clean(c.f2, Math.abs(c.f1)))}</td>` +
+    `<td>${fmt(clean(c.f1_minus_f2, Math.max(Math.abs(c.f1), Math.abs(c.f2))))}</td><td>${c.kappa === null ? "–" : fmt(clean(c.kappa))}</td></tr>`).join("");
   $("contact-table").innerHTML = `<tr><th>#</th><th>f1 [N]</th><th>f2 [N]</th><th>f1 − f2 [N]</th><th>κ</th></tr>${rows}`;
   const k = a.kappa;
   $("kappa").textContent = k === null ? "κ: the default box (15) lies where the linkage cannot close" :
     (k.max === null ? "κ over the box: no situation with both forces positive" :
-      `κ over the box: max ${fmt(k.max)}, min ${fmt(k.min)}, mean ${fmt(k.mean)}; some force ≤ 0 in ` +
+      `κ over the box: max ${fmt(k.max)}, min ${fmt(clean(k.min))}, mean ${fmt(k.mean)}; some force ≤ 0 in ` +
       `${(100 * k.negative_force_fraction).toFixed(1)} %; |f1/f2 − 1| ≤ ${k.tolerance} in ` +
       `${(100 * k.tolerance_band_fraction).toFixed(1)} %`);
   $("warnings").innerHTML = a.warnings.length ? a.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") :
@@ -409,7 +414,7 @@ function renderChainNumbers(v) {
   }
   const heads = Array.from({ length: n }, (_, i) => `<th>f${i + 1} [N]</th>`).join("");
   const rows = a.contacts.map((c, i) => `<tr><td>${i}</td>${c.forces.map((f) => `<td class="${f > 0 ? "" : "no"}">${fmt(f)}</td>`).join("")}` +
-    `<td>${fmt(c.isotropy_error)}</td><td>${c.kappa === null ? "–" : fmt(c.kappa)}</td></tr>`).join("");
+    `<td>${fmt(clean(c.isotropy_error, Math.max(...c.forces.map(Math.abs))))}</td><td>${c.kappa === null ? "–" : fmt(clean(c.kappa))}</td></tr>`).join("");
   $("contact-table").innerHTML = `<tr><th>#</th>${heads}<th>max f − min f [N]</th><th>κ</th></tr>${rows}`;
   const b = a.box;
   $("kappa").textContent = !b ? "κ: no box" :
