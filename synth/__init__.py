@@ -1,13 +1,13 @@
 """synth: optimal design of underactuated fingers of n ≥ 2 phalanges (Birglen & Gosselin).
 
 The public API (see docs/python.md):
-- functions: :func:`load`, :func:`loads`, :func:`to_toml`, :func:`with_parameters`, :func:`analyze`,
-  :func:`forces_along`, :func:`forces_vs_theta2`, :func:`sketch`, :func:`report_pdf`, :func:`design`,
-  :func:`robust`, :func:`pareto`, :func:`atlas`, :func:`simulate`, :func:`export`;
-- model types: :class:`Design`, :class:`Finger`, :class:`Tendon`, :class:`Linkage`, :class:`Spring`;
-- requirements: :class:`Requirements`, :class:`Free`, :class:`Fixed`, :class:`Tie`, :class:`Contact` (a
-  :class:`synth.model.finger.Contact`), :class:`Cylinder` (a :class:`synth.model.finger.Cylinder`);
-- :class:`InputError` (a ValueError) for bad input, with the message the CLI prints.
+- functions: `load`, `loads`, `to_toml`, `with_parameters`, `analyze`,
+  `forces_along`, `forces_vs_theta2`, `sketch`, `report_pdf`, `design`,
+  `robust`, `pareto`, `atlas`, `simulate`, `export`;
+- model types: `Design`, `Finger`, `Tendon`, `Linkage`, `Spring`;
+- requirements: `Requirements`, `Free`, `Fixed`, `Tie`, `Contact` (a
+  `synth.model.finger.Contact`), `Cylinder` (a `synth.model.finger.Cylinder`);
+- `InputError` (a ValueError) for bad input, with the message the CLI prints.
 
 The functions load on first use (they bring in the solvers), so ``import synth`` stays light.
 Layers (imports run one way, tests/test_layers.py): model → analysis → synthesis → files → exports, plots, sim

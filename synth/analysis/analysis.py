@@ -8,7 +8,7 @@ by their contacts and the object on phalanx n only (a tendon finger without a sp
 a 2-phalanx finger driven by the tendon's tension). Elsewhere ``Analysis.stability`` is None and
 ``stability_why_not`` says why.
 
-:func:`analyze` computes it; :meth:`Analysis.to_dict` is the JSON of `synth analyze --json`.
+`analyze` computes it; `Analysis.to_dict` is the JSON of `synth analyze --json`.
 """
 from __future__ import annotations
 
@@ -204,7 +204,7 @@ def stability_design(design: Design) -> tuple[Design | None, str]:
 
 
 def stability(design: Design, resolution: int = DEFAULT_RESOLUTION, plane: bool = True) -> tuple[Stability | None, str]:
-    """The :class:`Stability` of the finger (its distal pair for n ≥ 3), or None and why it is not defined. μ* by
+    """The `Stability` of the finger (its distal pair for n ≥ 3), or None and why it is not defined. μ* by
     the circle quadrature; the grid plane (for pictures) at ``resolution`` k2 cells when ``plane``."""
     d, why = stability_design(design)
     if d is None:
@@ -290,7 +290,7 @@ class Analysis:
         return self.design_warnings(box=True)
 
     def design_warnings(self, box: bool = False) -> tuple[str, ...]:
-        """:attr:`warnings`, with the κ box's only when ``box`` (a design's targets have no box)."""
+        """`warnings`, with the κ box's only when ``box`` (a design's targets have no box)."""
         if self.design.n > 2:
             g = self.transmission_angle
             rule = [] if g is None or (g[0] >= RULE and g[1] <= math.pi - RULE) else [
@@ -407,7 +407,7 @@ def default_box(d: Design) -> Box | None:
 
 
 def contact_results(d: Design, contacts) -> tuple[ContactResult, ...]:
-    """The forces and the criteria at each contact situation (:class:`synth.model.finger.Contact`)."""
+    """The forces and the criteria at each contact situation (`synth.model.finger.Contact`)."""
     if not contacts:
         return ()
     K = np.array([c.k for c in contacts], float)

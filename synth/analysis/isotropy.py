@@ -310,7 +310,7 @@ def box_stats(design, box: Box, tolerance: float = 0.1) -> BoxStats:
 
 
 def kappa_stats(design, box: Box, tolerance: float = 0.1) -> BoxStats:
-    """:func:`box_stats` (the paper's κ statistics, eqs. 15–16)."""
+    """`box_stats` (the paper's κ statistics, eqs. 15–16)."""
     return box_stats(design, box, tolerance)
 
 

@@ -290,7 +290,7 @@ def integrate_fates(design, k2, theta2, step: float = 2e-3) -> np.ndarray:
 
 
 def integrate_fate(design, k2: float, theta2: float, step: float = 2e-3) -> int:
-    """The reference fate of one start (:func:`integrate_fates`)."""
+    """The reference fate of one start (`integrate_fates`)."""
     return int(integrate_fates(design, k2, theta2, step)[0])
 
 
@@ -359,7 +359,7 @@ def _breakpoints(design, runs) -> np.ndarray:
 
 def mu_star_shares(design, nodes: int = NODES) -> MuStar:
     """μ* and the other fates' shares of W by the circle quadrature (the one μ* every command reports), with the
-    grid's plane left out (``plane`` None: draw it with :func:`grasp_state_plane`)."""
+    grid's plane left out (``plane`` None: draw it with `grasp_state_plane`)."""
     s, c, o, _ = (max(float(x), 0.0) for x in mu_star_circles_batch([design], nodes, parts=True)[0])
     total = s + c + o
     if total > 1.0:  # the quadrature's error (< 5e-5): the shares of W are shares, summing to 1
@@ -373,20 +373,20 @@ def mu_star_circles(design, nodes: int = NODES) -> float:
     On a circle the fate is piecewise constant between events (the exits k2 = l2, the limit rays
     and linkage stops, the crossings of the equilibrium curve), and the area element is
     dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
-    integrals. The d integral is Gauss–Legendre with `nodes` points (through sin(πt/2), :func:`_gauss`) between
+    integrals. The d integral is Gauss–Legendre with `nodes` points (through sin(πt/2), `_gauss`) between
     structural breakpoints, graded towards d = l1, where d/k2 is singular. At the default 6 nodes it is within
-    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs) (tests/criteria/test_stability.py); :func:`mu_star_shares` gives the split of the
+    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs) (tests/criteria/test_stability.py); `mu_star_shares` gives the split of the
     rest too.
     """
     return float(mu_star_circles_batch([design], nodes)[0])
 
 
 def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> np.ndarray:
-    """:func:`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
+    """`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
     an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles.
 
-    Tendons without a spring take the closed-form path (:func:`mu_star_round`), all at once; the others tabulate
-    their curve one by one (:func:`_circles`)."""
+    Tendons without a spring take the closed-form path (`mu_star_round`), all at once; the others tabulate
+    their curve one by one (`_circles`)."""
     out = np.zeros((len(designs), 4))
     round_ = [i for i, q in enumerate(designs) if _curve_is_round(q)]
     other = [i for i, q in enumerate(designs) if not _curve_is_round(q)]
@@ -403,7 +403,7 @@ def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> n
 
 def mu_star_round(l1, l2, alpha, limits=None, nodes: int = NODES, parts: bool = False) -> np.ndarray:
     """μ* of tendon fingers without spring from arrays: l1, l2 [m], α = r2/r1 ≠ 1, and ``limits`` (n, 2) θ2 limits
-    [rad] (NaN rows: the full circle; None: all full). As :func:`mu_star_circles_batch`, without Design objects
+    [rad] (NaN rows: the full circle; None: all full). As `mu_star_circles_batch`, without Design objects
     (`synth robust` samples them by the thousand)."""
     l1, l2, alpha = (np.asarray(v, float) for v in (l1, l2, alpha))
     lim = np.full((len(l1), 2), np.nan) if limits is None else np.asarray(limits, float)
@@ -426,7 +426,7 @@ def mu_star_round(l1, l2, alpha, limits=None, nodes: int = NODES, parts: bool = 
 
 
 def _tabulated_shares(designs, nodes: int) -> np.ndarray:
-    """(n, 4) shares of designs whose equilibrium curve is tabulated (:func:`_circles`)."""
+    """(n, 4) shares of designs whose equilibrium curve is tabulated (`_circles`)."""
     circ = [_circles(q, nodes) for q in designs]
     m = max(p[2].shape[1] for p in circ)
     d = np.concatenate([p[0] for p in circ])
@@ -459,7 +459,7 @@ def _fates(d, wd, E, K, l1, l2, owner, n_designs: int, pairs: int, sigma_of) -> 
     Circle r has radius d[r], weight wd[r] and its events E[r] (λ, NaN where absent) of kinds K[r]; its design is
     owner[r], with l1, l2 per circle (column arrays). On each circle the events split it into arcs; an arc's fate is
     that of the event its motion runs into (σ, the sign of λ̇, at its midpoint: ``sigma_of(x, k2², θ2(), inside)``),
-    and its measure is d (G(end) − G(start)) (:func:`_circle_measure`; ``pairs``: E's leading ± column pairs)."""
+    and its measure is d (G(end) − G(start)) (`_circle_measure`; ``pairs``: E's leading ± column pairs)."""
     m = E.shape[1]
     dd = d[:, None]
     G, G_pi = _circle_measure(E, dd * dd + l1 * l1, 2 * dd * l1, pairs)
@@ -497,7 +497,7 @@ def _curve_is_round(design) -> bool:
 
 
 def _round_circles(l1, l2, R, lim, nodes: int):
-    """:func:`_circles` of tendons without spring, all designs at once, with every event in closed form: l1, l2, R
+    """`_circles` of tendons without spring, all designs at once, with every event in closed form: l1, l2, R
     (n, 1) arrays, lim (n, 2) θ2 limits (NaN: the full circle).
 
     Their equilibrium curve e(θ2) = c cos θ2, c = −R l1/(1 + R) (eq. 2 with T2 = 0), is in the proximal

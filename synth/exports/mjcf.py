@@ -6,8 +6,8 @@ positive; all zero is a straight finger along +x. Each phalanx's line lies on th
 that touches the object), so a contact at x = k_i on that face is the paper's k_i. A tendon is one fixed tendon
 Σ r_i θ_i pulled by ``drive`` with gear 1/r_1. A four-bar per joint i = 2..n: its crank pivots at joint i−1 (the
 actuated ``crank`` at O, a later one on the ``rocker<i>`` body), its output link is on phalanx i (for a cascade
-also on the next stage's crank), and a ``connect`` equality closes its loop. :class:`Names` names the parts.
-Names, units and what the model assumes: README "MuJoCo model".
+also on the next stage's crank), and a ``connect`` equality closes its loop. `Names` names the parts.
+Names, units and what the model assumes: docs: How-to, MuJoCo checks.
 
 Each joint's ``ref`` is the angle its body is drawn at, so qpos is the true angle and the default pose qpos0
 already closes every loop.
@@ -148,7 +148,7 @@ def reference_pose(design: Design, contacts=()) -> np.ndarray:
 def loop_angles(design: Design, theta) -> dict[int, tuple[float, float]]:
     """Each four-bar stage i = 2..n at joint angles θ (n,) [rad]: (κ_i, γ_i) [rad], the angle of its crank in the
     frame of phalanx i − 1 and of its coupler relative to the crank, the loop closed in its assembly mode
-    (:meth:`synth.model.transmissions.Linkage.states`); CannotAssemble where a stage does not close."""
+    (`synth.model.transmissions.Linkage.states`); CannotAssemble where a stage does not close."""
     theta = np.asarray(theta, float)
     n, L, tr = design.n, design.finger.lengths, design.transmission
     states = tr.states(design.finger, theta[None, :])
@@ -200,9 +200,9 @@ def _capsule(body, name, end, r):
 def mjcf(design: Design, contacts=(), name: str = "synth_finger", objects=(), palm: float | None = None,
          held: int = 0, at=None) -> ET.ElementTree:
     """The MJCF tree of ``design``; a keyframe ``contact_i`` (the contact's joint angles, ctrl = Ta) per
-    :class:`synth.model.finger.Contact`.
+    `synth.model.finger.Contact`.
 
-    ``objects``: cylinders (:class:`synth.model.finger.Cylinder`), each a geom ``object_i`` fixed in the world that
+    ``objects``: cylinders (`synth.model.finger.Cylinder`), each a geom ``object_i`` fixed in the world that
     every phalanx touches (a capsule along z: its side is the cylinder's, and capsule–box contact is analytic), and
     a keyframe ``object_i`` of the finger wrapped round it. ``palm``: the palm line y = palm [m], a visual plate
     ``palm`` below it, open where the finger's base (a disc about joint 1, analysis/interference.py) meets it. ``held`` = h > 0 (a tendon finger, no contacts): joints 1..h have no hinge, so phalanges
@@ -325,6 +325,6 @@ def _cascade(root, act, world, bodies, design: Design, ref: dict, nm: Names, r) 
 
 
 def mjcf_string(design: Design, contacts=(), objects=(), palm: float | None = None, held: int = 0, at=None) -> str:
-    """The MJCF text of :func:`mjcf` (contacts, cylinders, palm and held joints as there)."""
+    """The MJCF text of `mjcf` (contacts, cylinders, palm and held joints as there)."""
     return ET.tostring(mjcf(design, contacts, objects=objects, palm=palm, held=held, at=at).getroot(),
                        encoding="unicode") + "\n"

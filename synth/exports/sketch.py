@@ -1,10 +1,10 @@
 """The finger as a sketch: where each part is, in mm in the base frame, at one contact situation.
 
-One type, :class:`Sketch`, and one builder, :func:`finger_sketch`, for a finger of any n ≥ 2 phalanges:
-:func:`synth.plots.figures.draw_finger` (``synth analyze --plot``, the PDF report) draws a 2-phalanx sketch with
-matplotlib, and :meth:`Sketch.svg` writes any as plain SVG for the studio (``synth serve``), fast enough to redraw as
-a slider moves. The forces are drawn as each n's figures draw them (:func:`finger_sketch`), in one colour rule
-(:func:`force_colour`).
+One type, `Sketch`, and one builder, `finger_sketch`, for a finger of any n ≥ 2 phalanges:
+`synth.plots.figures.draw_finger` (``synth analyze --plot``, the PDF report) draws a 2-phalanx sketch with
+matplotlib, and `Sketch.svg` writes any as plain SVG for the studio (``synth serve``), fast enough to redraw as
+a slider moves. The forces are drawn as each n's figures draw them (`finger_sketch`), in one colour rule
+(`force_colour`).
 """
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ class Arrow:
 
     @property
     def colour(self) -> str:
-        """:func:`force_colour` of this arrow."""
+        """`force_colour` of this arrow."""
         return force_colour(self.force, self.on)
 
 
@@ -106,7 +106,7 @@ class Sketch:
         return self.joints[-1]
 
     def svg(self, width: int = 560) -> str:
-        """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id`` (:func:`part_id`):
+        """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id`` (`part_id`):
         ``phalanx_1`` .., ``pulley_1`` .., ``tendon``, ``stage_2`` .., ``joint_limits_2`` .., ``force_f1`` ..,
         ``object``, ``palm``; for 2 phalanges ``proximal_phalanx``, ``pulley_distal``, ``linkage``, ``joint_limits``."""
         pair = self.n == 2  # drawn as the 2-phalanx studio always drew it (its tests and screenshots)
@@ -217,12 +217,12 @@ def _wrapped(a: float, to: float) -> float:
 
 
 def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, palm: float | None = None) -> Sketch:
-    """A finger of n ≥ 2 phalanges at one contact situation (a :class:`synth.model.finger.Contact`; every joint at
+    """A finger of n ≥ 2 phalanges at one contact situation (a `synth.model.finger.Contact`; every joint at
     0 without one), phalanx 1 at θ1 = ``theta1`` [rad] in the base frame (None: the contact's own θ1), with the
     cylinder ``obj`` it wraps (x, y, diameter [m]) and the palm line y = ``palm`` [m]: the phalanges, the pulleys and
     the tendon, or each stage's crank, coupler and output link (the loop closure of
-    :mod:`synth.model.transmissions.linkage`), the joint limits, and every force f_i to scale along phalanx i's
-    normal, drawn as each n's figures draw it (:class:`Arrow`)."""
+    `synth.model.transmissions.linkage`), the joint limits, and every force f_i to scale along phalanx i's
+    normal, drawn as each n's figures draw it (`Arrow`)."""
     n = design.n
     lengths = np.asarray(design.finger.lengths, float)  # [m]
     L = lengths * MM

@@ -13,7 +13,7 @@ MAGIC = ((b"\x89PNG", "a PNG image"), (b"%PDF", "a PDF document"), (b"\xff\xd8\x
 
 
 def read_text(path: str | Path, field: str = "FILE", limit: int = MAX_BYTES) -> str:
-    """The UTF-8 text of a file, read at most `limit` bytes; every failure an :class:`InputError`."""
+    """The UTF-8 text of a file, read at most `limit` bytes; every failure an `InputError`."""
     p = Path(path)
     try:
         with open(p, "rb") as fh:

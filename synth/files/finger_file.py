@@ -5,7 +5,7 @@ theta2_max; [transmission] the radii or the four-bar; [spring]; [[contacts]] k1,
 of n phalanges lists them ([finger] lengths = [...], limits; [transmission] pulley_radii or [[transmission.stages]];
 [springs]; [[contacts]] k, theta or a cylinder). A finger of 2 phalanges written with lists is the same finger.
 Every error names the field as the user wrote it, the value, and the fix (exit code 2). The one writer of the
-format is :func:`finger_toml`.
+format is `finger_toml`.
 """
 from __future__ import annotations
 
@@ -226,7 +226,7 @@ def load_analysis(path: str | Path) -> FingerFile:
 
 
 def finger_from(root: Section) -> FingerFile:
-    """A finger file's tables (:func:`synth.files.toml.parse_toml`), 2-phalanx or indexed, as a FingerFile;
+    """A finger file's tables (`synth.files.toml.parse_toml`), 2-phalanx or indexed, as a FingerFile;
     InputError names any bad field."""
     wrong_kind(root, "finger")
     with units.lengths_read() as lengths:
@@ -291,7 +291,7 @@ _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{ma
 def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
                 tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
     """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
-    cylinders and ``[palm]``, which :func:`load_analysis` reads back into the same design; a ``[kappa_box]``
+    cylinders and ``[palm]``, which `load_analysis` reads back into the same design; a ``[kappa_box]``
     when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and the ``[tolerances]``."""
     if d.n > 2:
         return indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances)
@@ -460,9 +460,9 @@ def _indexed_tolerances(s: Section | None, design: Design) -> list[Tolerance]:
 
 def indexed_toml(design: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
                  tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=()) -> str:
-    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` in order (a :class:`Contact`, or a
-    :class:`Cylinder` it wraps), then a ``[[contacts]]`` cylinder for each of ``objects``, which
-    :func:`load_analysis` reads back into the same design (θ1 written only where a spring at joint 1 needs it); the
+    """An n-phalanx finger file of ``design`` with its ``[[contacts]]`` in order (a `Contact`, or a
+    `Cylinder` it wraps), then a ``[[contacts]]`` cylinder for each of ``objects``, which
+    `load_analysis` reads back into the same design (θ1 written only where a spring at joint 1 needs it); the
     ``[palm]``, a ``[kappa_box]`` when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, and
     the ``[tolerances]`` (one list of bands per key, "0" for an entry without)."""
     def q(kind, xs):

@@ -92,7 +92,7 @@ def dumps(obj) -> str:
 
 
 def write_atlas(out: Path, atlas) -> list[Path]:
-    """A :class:`synth.synthesis.atlas.Atlas` as ``out``/atlas.npz (the grid, axes and validity) and atlas.csv (one
+    """A `synth.synthesis.atlas.Atlas` as ``out``/atlas.npz (the grid, axes and validity) and atlas.csv (one
     row per point, SI units), each written atomically; the paths written."""
     import numpy as np
 

@@ -1,8 +1,7 @@
-"""Requirement files (`synth design`): one parser per [section], assembled into :class:`Requirements`."""
+"""Requirement files (`synth design`): one parser per [section], assembled into `Requirements`."""
 from __future__ import annotations
 
 import difflib
-
 import math
 from pathlib import Path
 

@@ -1,6 +1,6 @@
 """Errors a person can act on. Each names the field, the value and the fix.
 
-The CLI maps :class:`InputError` (and its children) to exit code 2; an infeasible requirement set is an
+The CLI maps `InputError` (and its children) to exit code 2; an infeasible requirement set is an
 answer (a result with ``success`` false, exit code 1), not an exception.
 """
 from __future__ import annotations

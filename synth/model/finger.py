@@ -259,13 +259,13 @@ def cylinder_wrap(cx, cy, rho, lengths, ops=np):
 
 
 def cylinder_contact(cx, cy, rho, l1, ops=np):
-    """(k1, k2, θ2, θ1) of a 2-phalanx finger wrapped round a cylinder (:func:`cylinder_wrap` with n = 2)."""
+    """(k1, k2, θ2, θ1) of a 2-phalanx finger wrapped round a cylinder (`cylinder_wrap` with n = 2)."""
     (k1, k2), (theta1, theta2) = cylinder_wrap(cx, cy, rho, (l1, None), ops)
     return k1, k2, theta2, theta1
 
 
 def cylinder_situation(finger: Finger, cx: float, cy: float, rho: float, field: str = "objects"):
-    """The wrap of :func:`cylinder_wrap` as arrays (k (n,) [m], θ (n,) [rad]), InputError unless |OC| > ρ and every
+    """The wrap of `cylinder_wrap` as arrays (k (n,) [m], θ (n,) [rad]), InputError unless |OC| > ρ and every
     contact lies on its phalanx (0 < k_i ≤ l_i)."""
     if cx * cx + cy * cy <= rho * rho:
         raise InputError(f"{field}.center", [cx, cy], "puts the finger's base O inside the object",

@@ -1,7 +1,7 @@
 """The few math operations the equations need, as a namespace for numpy or CasADi.
 
 Every equation in `synth` takes ``ops`` as an argument, so that one source evaluates on numpy
-arrays (sweeps) and on CasADi symbols (NLPs). Use :data:`NUMPY` or :data:`CASADI`.
+arrays (sweeps) and on CasADi symbols (NLPs). Use `NUMPY` or `CASADI`.
 """
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
 """Every design parameter once: its name (files, JSON, `--vary`), the paper's symbol, its unit kind, which
-transmission has it, and where it lives in a :class:`Design` (its *slot*) and in a 2-phalanx finger file.
+transmission has it, and where it lives in a `Design` (its *slot*) and in a 2-phalanx finger file.
 
 A finger of 2 phalanges names its parameters as the paper's finger: ``proximal_length``, ``distal_pulley_radius``,
-``crank_length``, ``spring_stiffness`` (:data:`PARAMETERS`). A finger of n phalanges names them by index, as its
+``crank_length``, ``spring_stiffness`` (`PARAMETERS`). A finger of n phalanges names them by index, as its
 file lists them: ``lengths[i]`` (phalanx i + 1), ``pulley_radii[i]`` (joint i + 1), ``stages[i].crank_length``
 (the four-bar driving joint i + 2), ``spring_stiffness[i]`` and ``spring_neutral_angle[i]`` (joint i + 2),
-``joint1.spring_stiffness``, ``actuation_torque`` (:func:`parameters`). The indexed names are also accepted for
+``joint1.spring_stiffness``, ``actuation_torque`` (`parameters`). The indexed names are also accepted for
 2 phalanges (``lengths[1]`` is ``distal_length``).
 
 Symbols (the keys of a requirement set's values): l1..ln, r1..rn, per stage a, b, c, psi (2 phalanges) or a2, b2,
@@ -124,7 +124,7 @@ RELATIVE = {"l2/l1": ("distal_length", "proximal_length"), "r2/r1": ("pulley_rat
 
 @functools.cache
 def parameters(n: int, kind: str) -> tuple[Parameter, ...]:
-    """The design parameters of an n-phalanx `kind` ("tendon" or "linkage") finger: :data:`PARAMETERS` for n = 2,
+    """The design parameters of an n-phalanx `kind` ("tendon" or "linkage") finger: `PARAMETERS` for n = 2,
     the indexed names for n ≥ 3 (module docstring)."""
     if n == 2:
         return tuple(p for p in PARAMETERS if p.applies_to(kind))

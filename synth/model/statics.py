@@ -75,6 +75,6 @@ def distal_torque(R, T2, Ta):
 
 
 def pair_forces(k1, k2, theta2, l1, R, T2, Ta, ops=NUMPY):
-    """(f1, f2) [N] of a 2-phalanx finger: :func:`contact_forces` with c = (1, −R), T = (0, T2)."""
+    """(f1, f2) [N] of a 2-phalanx finger: `contact_forces` with c = (1, −R), T = (0, T2)."""
     f1, f2 = contact_forces([k1, k2], [0.0, theta2], [l1, None], joint_torques([1.0, -R], Ta, [0.0, T2]), ops)
     return f1, f2

@@ -1,2 +1,2 @@
-"""MuJoCo checks of a design (:mod:`synth.sim.mujoco`, the ``sim`` extra) and their typed results
-(:mod:`synth.sim.results`, readable without MuJoCo)."""
+"""MuJoCo checks of a design (`synth.sim.mujoco`, the ``sim`` extra) and their typed results
+(`synth.sim.results`, readable without MuJoCo)."""

@@ -1,8 +1,8 @@
 """What `synth simulate` finds, as typed results (SI); no MuJoCo needed to read them.
 
-:class:`Simulation` holds a :class:`ContactSim` per contact (a probe per phalanx against the model's forces
-f = J⁻ᵀ τ, eq. (2) for two phalanges), a :class:`FateMap` of seeded starts of the grasp-state plane (the distal
-pair's for n ≥ 3) against μ*'s fate map, and a :class:`GraspSim` per cylinder (the closing run against the
+`Simulation` holds a `ContactSim` per contact (a probe per phalanx against the model's forces
+f = J⁻ᵀ τ, eq. (2) for two phalanges), a `FateMap` of seeded starts of the grasp-state plane (the distal
+pair's for n ≥ 3) against μ*'s fate map, and a `GraspSim` per cylinder (the closing run against the
 closed-form wrap). ``to_dict()`` gives the JSON of `synth simulate --json`: the paper's names (k1, f1, …) for two
 phalanges, lists (k, forces, …) for n; ``failures()`` the messages for each contradiction of the analysis.
 """
@@ -176,7 +176,7 @@ class GraspSim:
     (every phalanx tangent: k (n,) [m], θ (n,) [rad]) and the model's forces there. The wrap ``holds`` where every
     one of those forces is > 0 and it lies within the joint limits; there the run must rest touching every phalanx
     within GRASP_LENGTH_TOL and GRASP_ANGLE_TOL (of k and θ_2..θ_n), with MuJoCo's forces within GRASP_FORCE_TOL
-    (:func:`relative_difference`) of the model's at MuJoCo's own rest. Elsewhere some phalanx must end off the
+    (`relative_difference`) of the model's at MuJoCo's own rest. Elsewhere some phalanx must end off the
     object; any other end needs the analysis's ``reason``."""
 
     diameter: float

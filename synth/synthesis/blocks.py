@@ -1,10 +1,10 @@
 """A requirement set's expressions: the hard margins, the isotropy terms and the exact-isotropy residuals, as
 named blocks, at given values of its parameters (numbers, numpy arrays, CasADi or cvxpy expressions).
 
-Every solver (closed forms aside) states its problem with :func:`blocks`; the verification computes the same margins
+Every solver (closed forms aside) states its problem with `blocks`; the verification computes the same margins
 again. Margins are m(x) ≥ 0, dimensionless: one Ta/l1 of force, one l1 of length. A block is named after the
 requirement it enforces ("forces.min", "linkage.assembly", …), so an infeasible set can be traced to it. The forces
-are the model's (:func:`synth.model.statics.contact_forces`) for any n.
+are the model's (`synth.model.statics.contact_forces`) for any n.
 """
 from __future__ import annotations
 
@@ -200,9 +200,9 @@ def blocks(req: Requirements, v: dict, data: list, ops=NUMPY, grid=None) -> Bloc
 
 
 def _blocks_n(req: Requirements, v: dict, data: list, ops, grid) -> Blocks:
-    """:func:`blocks` of n ≥ 3 phalanges: every contact on its phalanx and within the limits, every force within the
+    """`blocks` of n ≥ 3 phalanges: every contact on its phalanx and within the limits, every force within the
     bounds, every four-bar stage closed at each target and over the joint range (``grid``: joint configurations,
-    default :meth:`Requirements.range_grid`); isotropy as every pairwise difference f_i − f_j, exact isotropy as
+    default `Requirements.range_grid`); isotropy as every pairwise difference f_i − f_j, exact isotropy as
     f_i − f_n = 0."""
     sy = req.symbols()
     L = [v[s] for s in sy["lengths"]]
@@ -255,7 +255,7 @@ def _cascade_range(req: Requirements, stages, L, th, ops) -> dict[str, list]:
 
 def closing_torques(req: Requirements, v: dict, i: int, data, ops=NUMPY, points: int = CLOSE_POINTS) -> list:
     """τ_j / Ta along each joint's closing path onto target i: with phalanges 1..j−1 at the target's joint angles θʷ,
-    joint j turning from its start (:meth:`Requirements.closing_start`) to θʷ_j at ``points`` points, the joints
+    joint j turning from its start (`Requirements.closing_start`) to θʷ_j at ``points`` points, the joints
     beyond at their starts (analysis/closing.py for one design)."""
     n, out = req.n, []
     rest = [0.0] + [req.closing_start(j) for j in range(2, n + 1)]
@@ -269,7 +269,7 @@ def closing_torques(req: Requirements, v: dict, i: int, data, ops=NUMPY, points:
 
 
 def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
-    """"closing.targets": every cylinder target's :func:`closing_torques` ≥ CLOSE_MARGIN (a share of Ta)."""
+    """"closing.targets": every cylinder target's `closing_torques` ≥ CLOSE_MARGIN (a share of Ta)."""
     out: dict[str, list] = {"closing.targets": []}
     if req.close_on_targets:
         for i, tgt in enumerate(req.targets):
@@ -284,7 +284,7 @@ PALM_PATH = 6  # points of each joint's closing path where the NLP keeps the par
 
 def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, list]:
     """[build] min_transmission_angle of a 2-phalanx four-bar (|cos γ| ≤ cos γ_min on the θ2 grid), and the
-    clearances (:func:`clearance_blocks`)."""
+    clearances (`clearance_blocks`)."""
     b, l1 = req.build, v["l1"]
     out: dict[str, list] = {"build.min_transmission_angle": []}
     if b.min_transmission_angle is not None and req.transmission == "linkage" and req.n == 2:
@@ -295,7 +295,7 @@ def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, 
 
 
 def _parts_at(req: Requirements, v: dict, theta, ops) -> dict:
-    """:func:`synth.analysis.interference.parts` at joint angles θ from the values ``v``."""
+    """`synth.analysis.interference.parts` at joint angles θ from the values ``v``."""
     sy = req.symbols()
     lengths = [v[s] for s in sy["lengths"]]
     if req.transmission == "tendon":

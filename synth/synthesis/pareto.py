@@ -1,7 +1,7 @@
 """`synth pareto`: the trade-off between design objectives, traced by the ε-constraint method.
 
-One CasADi NLP per primary objective is built once (:func:`synth.synthesis.solvers.nlp.ipopt` with
-the ε values as NLP parameters; augmented with three objectives, see :class:`_Epsilon`) and
+One CasADi NLP per primary objective is built once (`synth.synthesis.solvers.nlp.ipopt` with
+the ε values as NLP parameters; augmented with three objectives, see `_Epsilon`) and
 re-solved with warm starts along a grid of ε; every point is
 verified by the analysis core like any design, and the front is the non-dominated set of the
 verified points, by their exact values.

@@ -3,9 +3,9 @@
 A parameter is Fixed, Free within bounds, Tied to another, or chosen From a Catalogue; targets are contact
 situations or cylinders; the hard requirements are the force bounds, stability (2 phalanges), what the workshop can
 build, and the objective (exact or best isotropy, or μ* for 2 phalanges). Parameters are named as in
-:mod:`synth.model.parameters`: the paper's names for 2 phalanges, indexed names (``lengths[0]``,
+`synth.model.parameters`: the paper's names for 2 phalanges, indexed names (``lengths[0]``,
 ``pulley_radii[1]``, ``stages[0].crank_length``) for n. This module states the problem; it calls no solver
-(:mod:`synth.synthesis.blocks` turns it into margins).
+(`synth.synthesis.blocks` turns it into margins).
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ class Fixed:
 class Free:
     """A design parameter the solver chooses within [``lo``, ``hi``] (SI), optionally starting at ``start``.
 
-    Checked where it is used (:class:`Requirements`): lo < hi, start within them, lengths > 0.
+    Checked where it is used (`Requirements`): lo < hi, start within them, lengths > 0.
     """
 
     lo: float
@@ -296,7 +296,7 @@ RANGE_CHECK = 100_000  # points of that range where a verified design must close
 @dataclass(frozen=True)
 class Requirements:
     """What a finger must do: the design parameters (fixed, free within bounds, tied, or from a catalogue)
-    and the hard requirements and objective of `synth design` (README "Requirement files"), SI units.
+    and the hard requirements and objective of `synth design` (docs: File formats, requirements files), SI units.
 
     Validated on construction with the messages a requirements file gets: unknown or missing parameters,
     min >= max, non-positive lengths, bad ties; the defaults (r1, the pulley ratio, the spring, Ta = 1 N·m)
@@ -385,7 +385,7 @@ class Requirements:
 
     def closing_start(self, j: int) -> float:
         """Where joint j (2..n) starts closing [rad]: its lower limit, or 0 (straight) without limits
-        (:func:`synth.analysis.closing.closing_start`)."""
+        (`synth.analysis.closing.closing_start`)."""
         lim = self.theta2_limits if self.n == 2 else self.joint_limits[j - 2]
         return lim[0] if lim is not None else 0.0
 
@@ -468,11 +468,11 @@ class Requirements:
         return lookup(name, self.n, self.transmission)
 
     def parameters(self) -> tuple[Parameter, ...]:
-        """Every design parameter of this finger (:func:`synth.model.parameters.parameters`)."""
+        """Every design parameter of this finger (`synth.model.parameters.parameters`)."""
         return parameters(self.n, self.transmission)
 
     def symbols(self) -> dict:
-        """The symbols of each list of this finger's values (:func:`synth.model.parameters.symbols`)."""
+        """The symbols of each list of this finger's values (`synth.model.parameters.symbols`)."""
         return symbols(self.n)
 
     # -- parameters -------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 """`synth robust`: what a finger's claims become once its parts are made to tolerance: Monte Carlo over the
-tolerance box (:class:`synth.synthesis.tolerance.Toleranced`), its worst case and the ranked sensitivities."""
+tolerance box (`synth.synthesis.tolerance.Toleranced`), its worst case and the ranked sensitivities."""
 from __future__ import annotations
 
 import math
@@ -173,7 +173,7 @@ def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict
 
 def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and sensitivities of a toleranced finger file (a
-    :class:`synth.files.finger_file.FingerFile`). ``progress(done, total)``: the samples whose μ* is computed;
+    `synth.files.finger_file.FingerFile`). ``progress(done, total)``: the samples whose μ* is computed;
     ``executor``: where their μ* batches run (e.g. a dask.distributed cluster; default here)."""
     tol = Toleranced.of_file(inp)
     t0 = time.perf_counter()

@@ -1,6 +1,6 @@
 """A finger's tolerance box: its toleranced parameters free in their bands, the rest fixed; any number of phalanges.
 
-Every quantity comes from the same expressions as the solvers (:func:`synth.synthesis.blocks.target_forces`, the
+Every quantity comes from the same expressions as the solvers (`synth.synthesis.blocks.target_forces`, the
 fingertip margin, the linkage's closure), evaluated with numpy on all samples at once or with CasADi for
 derivatives and the worst-case NLPs. Quantities (SI):
   - 2 phalanges: ``f1[i]``, ``f2[i]``, ``f1-f2[i]`` at each contact [N]; ``closing_ejection_margin``, min over the
@@ -62,12 +62,12 @@ class Toleranced:
 
     def __init__(self, design, targets, tolerances):
         """The design with each toleranced parameter free in ±band and the rest fixed; targets are
-        :class:`Contact` and :class:`Cylinder` as in a requirements file."""
+        `Contact` and `Cylinder` as in a requirements file."""
         if not tolerances:
             key = ("lengths" if design.n > 2 else "proximal_length" if design.transmission.kind == "tendon"
                    else "crank_length")
             raise InputError("tolerances", None, "the file has no [tolerances] table",
-                             f'add one, e.g. [tolerances] {key} = "0.1 mm" (see README "Tolerances")')
+                             f'add one, e.g. [tolerances] {key} = "0.1 mm" (see the docs: How-to, Tolerances)')
         d = design
         kind, n = d.transmission.kind, d.n
         params = {p.name: Fixed(p.get(d)) for p in parameters(n, kind) if p.slot[0] != "ratio"}
@@ -191,7 +191,7 @@ class Toleranced:
         return ok
 
     def mu_star(self, P: np.ndarray, progress=None, chunk: int = 250, executor=None) -> np.ndarray:
-        """μ* of each point (2 phalanges; :meth:`_mu_star`)."""
+        """μ* of each point (2 phalanges; `_mu_star`)."""
         if self.n > 2:
             raise InputError("mu_star", None, f"is defined for 2 phalanges; this finger has {self.n}",
                              "synth robust reports the forces and the closure for n phalanges")
@@ -240,7 +240,7 @@ class Toleranced:
 
     def _round(self, P: np.ndarray):
         """(l1, l2, α, buildable) arrays of the points P when every one is a tendon finger without spring, whose μ*
-        needs no Design (:func:`mu_star_round`); None otherwise (or where some point has α = 1)."""
+        needs no Design (`mu_star_round`); None otherwise (or where some point has α = 1)."""
         sp = self.req.params.get("spring_stiffness")
         if self.req.transmission != "tendon" or not isinstance(sp, Fixed) or sp.value != 0:
             return None
@@ -253,11 +253,11 @@ class Toleranced:
 
     # -- sampling --------------------------------------------------------------------------------
     def samples(self, n: int, seed: int = SEED) -> np.ndarray:
-        """:func:`box_samples` of this box."""
+        """`box_samples` of this box."""
         return box_samples(self.nominal, self.lo, self.hi, [self.dist[k] for k in self.names], n, seed)
 
     def corners(self) -> np.ndarray:
-        """:func:`box_corners` of this box."""
+        """`box_corners` of this box."""
         return box_corners(self.lo, self.hi)
 
     # -- derivatives and the worst case -------------------------------------------------------------
@@ -288,7 +288,7 @@ class Toleranced:
 
     def gradients(self, name: str, P: np.ndarray) -> np.ndarray:
         """∂q/∂p at the points P (points × parameters) by CasADi, a grid quantity at its argmin θ2; by central
-        differences over half a band for the others (:meth:`smooth_names`)."""
+        differences over half a band for the others (`smooth_names`)."""
         if name not in self.smooth_names():
             half = (self.hi - self.lo) / 2
             out = np.empty((len(P), len(self.names)))

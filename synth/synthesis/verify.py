@@ -312,7 +312,7 @@ def _assembly_check(req: Requirements, d) -> Check:
 
 def worst_case_checks(req: Requirements, x) -> dict:
     """Every hard requirement of `req` over its tolerance box at the design x: name "robust.<req>" →
-    Check with the worst value (corners, then IPOPT, as :func:`robust`)."""
+    Check with the worst value (corners, then IPOPT, as `robust`)."""
     tol = Toleranced(req.design(x), req.targets, req.tolerances)
     C = tol.corners() if len(tol.names) <= CORNERS_MAX else None
     Cv = tol.evaluate(C) if C is not None else None

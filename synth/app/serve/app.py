@@ -663,7 +663,7 @@ def _answered(fn):
 
 
 async def _not_found(request: Request, exc) -> Response:
-    return _error(404, f"nothing at {request.url.path}; the page is at /, the API under /api/ (README: The studio)")
+    return _error(404, f"nothing at {request.url.path}; the page is at /, the API under /api/ (docs: How-to, The studio)")
 
 
 async def _not_allowed(request: Request, exc) -> Response:

@@ -1,6 +1,6 @@
 """Four-bar linkage transmission (paper eqs. 3–4): one four-bar per joint 2..n, a cascade for n ≥ 3.
 
-One stage (:class:`FourBar`), in the frame of its ground phalanx, O = (0,0) its crank pivot, O1 = (l1,0):
+One stage (`FourBar`), in the frame of its ground phalanx, O = (0,0) its crank pivot, O1 = (l1,0):
 
   a    crank OA, driven by Ta [m]          b    coupler AB [m]
   c    output link O1B, rigid with the distal phalanx, at angle θ2 − ψ [m]
@@ -13,7 +13,7 @@ cross(B, A) > 0, i.e. A is counter-clockwise of O→B. The mode cannot change in
 assemblable arc; at an arc's end O, A and B are collinear (a toggle) and R has a pole, so the
 arc ends are mechanical stops.
 
-A cascade (:class:`Linkage` with n − 1 stages): stage i (i = 2..n) sits on phalanx i−1, its crank at joint i−1
+A cascade (`Linkage` with n − 1 stages): stage i (i = 2..n) sits on phalanx i−1, its crank at joint i−1
 and its output link at joint i. The last stage's output link is fixed to phalanx n at ψ_n; an earlier stage's
 output link is one body with the next stage's crank, at the angle ψ_i behind it. With R_i the ratio of stage i
 (eq. 3) at θ_eff,i = θ_i + (crank angle of stage i+1, in phalanx i's frame; 0 for i = n), virtual work gives
@@ -70,7 +70,7 @@ def transmission_cos(theta2, l1, a, b, c, psi, sigma, ops=NUMPY):
 
 
 def closure_cos(cl: Closure, l1, b, c):
-    """cos γ at B of a solved loop (:func:`transmission_cos`)."""
+    """cos γ at B of a solved loop (`transmission_cos`)."""
     return ((cl.Ax - cl.Bx) * (l1 - cl.Bx) - (cl.Ay - cl.By) * cl.By) / (b * c)
 
 
@@ -174,7 +174,7 @@ class FourBar:
         return LinkageState(ok, R, np.where(ok, np.arctan2(cl.Ay, cl.Ax), 0.0))
 
     def R(self, theta2, l1):
-        """R(θ2); raises :class:`CannotAssemble` at any θ2 where the loop does not close."""
+        """R(θ2); raises `CannotAssemble` at any θ2 where the loop does not close."""
         st = self.state(theta2, l1)
         if not np.all(st.assembles):
             bad = float(np.asarray(theta2, dtype=float)[~st.assembles].flat[0])
@@ -190,7 +190,7 @@ class FourBar:
 def stage_closures(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9) -> list[Closure]:
     """Each stage's loop closure at the joint angles θ (n numbers or arrays), stage i = 2..n at index i − 2, in the
     frame of its ground phalanx i − 1; solved from the tip down, stage i at θ_i + the crank angle of stage i + 1
-    (module docstring). Stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols; ``eps`` as in :func:`closure`."""
+    (module docstring). Stage parameters (a, b, c, ψ, σ) numbers or CasADi symbols; ``eps`` as in `closure`."""
     n = len(lengths)
     out, ahead = [None] * (n - 1), 0.0
     for i in range(n, 1, -1):
@@ -202,7 +202,7 @@ def stage_closures(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9) -> list
 
 def cascade(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9):
     """The coefficients c = (1, c_2, …, c_n) of a cascade and each stage's closure discriminant sin²δ at the joint
-    angles θ (:func:`stage_closures`). disc_i > 0 where stage i closes."""
+    angles θ (`stage_closures`). disc_i > 0 where stage i closes."""
     cls = stage_closures(stages, lengths, theta, ops, eps)
     coef, prod = [1.0], 1.0
     for cl, l in zip(cls, lengths):
@@ -252,11 +252,11 @@ class Linkage:
         check_count("transmission.stages", self.stages, finger.n - 1, "joints 2..n")
 
     def params(self) -> list[tuple]:
-        """(a, b, c, ψ, σ) of each stage, as :func:`cascade` takes them."""
+        """(a, b, c, ψ, σ) of each stage, as `cascade` takes them."""
         return [(s.a, s.b, s.c, s.psi, s.sigma) for s in self.stages]
 
     def states(self, finger, theta) -> list[LinkageState]:
-        """Per stage i = 2..n: its :class:`LinkageState` at joint angles θ (..., n) [rad], from the tip down."""
+        """Per stage i = 2..n: its `LinkageState` at joint angles θ (..., n) [rad], from the tip down."""
         theta = np.asarray(theta, float)
         n = finger.n
         out = [None] * (n - 1)
@@ -269,7 +269,7 @@ class Linkage:
 
     def transmission_angles(self, finger, theta) -> np.ndarray:
         """γ of each stage at joint angles θ (..., n) [rad]: (n − 1, ...), the angle at B between the coupler and the
-        output link (:func:`closure_cos`); NaN where the stage does not close."""
+        output link (`closure_cos`); NaN where the stage does not close."""
         theta = np.asarray(theta, float)
         cls = stage_closures(self.params(), finger.lengths, list(np.moveaxis(theta, -1, 0)), NUMPY, 0.0)
         out = []
@@ -303,7 +303,7 @@ class Linkage:
         return c
 
     def state(self, theta2, l1) -> LinkageState:
-        """The one four-bar's closure at θ2 [rad] (2 phalanges): :meth:`FourBar.state`."""
+        """The one four-bar's closure at θ2 [rad] (2 phalanges): `FourBar.state`."""
         return self._pair("the linkage state").state(theta2, l1)
 
     def arcs(self, l1) -> Arcs:
