@@ -118,3 +118,29 @@ def test_the_n_phalanx_page_example_runs_and_says_what_it_prints():
     a = ns["a"]
     assert f"{a.box.all_positive:.3g}, {a.stability.mu_star:.1f}" in text
     assert ", ".join(f"{r:.4g}" for r in ns["radii"]) in text
+
+
+def _public():
+    import synth
+
+    return [n for n in synth.__all__]
+
+
+@pytest.mark.parametrize("name", _public())
+def test_every_public_name_has_an_example_that_runs(name, monkeypatch):
+    """The API reference shows each public name with an example (its docstring's Examples section); the example
+    runs from the repository's root and prints what it says."""
+    import doctest
+    import math
+
+    import synth
+
+    obj = getattr(synth, name)
+    assert "Examples:" in (obj.__doc__ or ""), f"{name} has no Examples section"
+    if name in ("simulate", "Simulation"):
+        pytest.importorskip("mujoco")
+    monkeypatch.chdir(ROOT)
+    finder, runner = doctest.DocTestFinder(recurse=False), doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    for test in finder.find(obj, name, globs={"synth": synth, "math": math}):
+        runner.run(test)
+    assert runner.failures == 0 and runner.tries > 0, f"{name}: {runner.failures} of {runner.tries} lines failed"

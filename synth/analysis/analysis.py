@@ -227,7 +227,13 @@ def _arcs(arcs):
 
 @dataclass(frozen=True)
 class Analysis:
-    """Everything `synth analyze` reports about one design (SI), for any number of phalanges."""
+    """Everything `synth analyze` reports about one design (SI), for any number of phalanges.
+
+    Examples:
+        >>> a = synth.analyze("problems/soft_gripper.toml")
+        >>> a.to_dict()["mu_star"] == a.mu_star               # the JSON of synth analyze --json
+        True
+    """
 
     design: Design
     contacts: tuple[ContactResult, ...]  #: each contact situation asked for

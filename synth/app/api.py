@@ -51,7 +51,15 @@ from ..version import __version__
 
 
 def load(path: str | Path) -> FingerFile | Requirements:
-    """A finger file (→ `FingerFile`) or a requirements file (→ `Requirements`), by its tables."""
+    """A finger file (→ `FingerFile`) or a requirements file (→ `Requirements`), by its tables.
+
+    Examples:
+        >>> f = synth.load("problems/fig5_tendon.toml")     # a finger file
+        >>> f.design.l1, f.design.l2                          # m
+        (0.06, 0.04)
+        >>> type(synth.load("problems/design_tendon_iop.toml")).__name__
+        'Requirements'
+    """
     root = read_toml(path)
     if root.has("parameters") or root.has("targets"):
         return requirements_from(root, Path(path).parent)
@@ -70,7 +78,13 @@ def load_requirements(path: str | Path) -> Requirements:
 
 def loads(text: str, source: str = "<text>") -> FingerFile | Requirements:
     """`load` for TOML text (e.g. from a web client): the same checks and messages, naming ``source``.
-    Text has no directory, so a requirements file may use only the shipped catalogues."""
+    Text has no directory, so a requirements file may use only the shipped catalogues.
+
+    Examples:
+        >>> text = open("problems/fig5_tendon.toml").read()
+        >>> synth.loads(text).design.transmission.r2         # m: "3 mm" in the file
+        0.003
+    """
     if not isinstance(text, str):
         raise InputError("toml", type(text).__name__, "must be the text of a finger or requirements file",
                          "give the file's contents as a string")
@@ -125,6 +139,14 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
     ``contacts``: (k1 [m], k2 [m], θ2 [rad]) triples, or None for the file's own. ``box``, ``tolerance``:
     the κ box and band (default: the file's, or box (15) and 0.1). ``resolution``: k2 cells of the
     grasp-state grid (default: the file's, or 100).
+
+    Examples:
+        >>> a = synth.analyze("problems/fig5_tendon.toml")
+        >>> c = a.contacts[0]                                 # the file's first contact: k1 30 mm, k2 20 mm, 45 deg
+        >>> c.f1 < 0 < c.f2                                   # N: the proximal phalanx would leave the object
+        True
+        >>> 0 <= a.mu_star <= 1
+        True
     """
     f = _finger(design)
     cs = f.contacts if contacts is None else _contacts(f.design, contacts)
@@ -138,7 +160,13 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
 def to_toml(finger) -> str:
     """The finger-file text of a finger (a `Design`, a finger file or its path, a DesignResult): its design,
     its own contacts, objects and palm, its κ box when it is not box (15), its μ* resolution when not the default,
-    and its ``[tolerances]``."""
+    and its ``[tolerances]``.
+
+    Examples:
+        >>> text = synth.to_toml("problems/fig5_tendon.toml")
+        >>> 'proximal_length = "60 mm"' in text
+        True
+    """
     f = _finger(finger)
     return _toml(f, f.design)
 
@@ -162,7 +190,13 @@ def with_parameters(finger, values: dict | None = None, theta2_limits=_KEEP) -> 
     [m], ``output_angle`` [rad], ``actuation_torque`` [N·m]; for n phalanges ``lengths[1]``,
     ``stages[0].crank_length``, …) to SI values; ``theta2_limits`` (2 phalanges) is (θ2_min, θ2_max) [rad] or None
     for the full circle. The result is checked as its finger file would be (written and read back), so a bad value
-    gets the file's message."""
+    gets the file's message.
+
+    Examples:
+        >>> g = synth.with_parameters("problems/fig5_tendon.toml", {"distal_pulley_radius": 0.004})   # SI: 4 mm
+        >>> g.design.transmission.r2
+        0.004
+    """
     f = _finger(finger)
     d = f.design
     kind = d.transmission.kind
@@ -191,7 +225,13 @@ def forces_along(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np
     """(θ [rad], F [N]): every phalanx force (F (n, phalanges)) at one contact situation's k (``contact``: its index
     in the finger file) as the distal joint turns: θ2 over the range a 2-phalanx finger reaches, θ_n over joint n's
     limits (or 0..90°) for n phalanges, the other joints held at the contact's angles; NaN where a four-bar does
-    not close."""
+    not close.
+
+    Examples:
+        >>> theta, F = synth.forces_along("problems/fig5_tendon.toml")   # rad, N
+        >>> F.shape == (theta.size, 2)                        # f1, f2 at each angle
+        True
+    """
     f = _finger(finger)
     c = _contact(f, contact)
     d = f.design
@@ -214,7 +254,13 @@ def forces_along(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np
 
 def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(θ2 [rad], f1 [N], f2 [N]) of a 2-phalanx finger: `forces_along`, as ``synth analyze --plot`` draws
-    them."""
+    them.
+
+    Examples:
+        >>> th2, f1, f2 = synth.forces_vs_theta2("problems/fig5_tendon.toml")   # rad, N, N
+        >>> th2.shape == f1.shape == f2.shape
+        True
+    """
     th, F = forces_along(finger, contact, n)
     if F.shape[1] != 2:
         raise InputError("finger", f"{F.shape[1]} phalanges", "has more forces than f1 and f2",
@@ -225,7 +271,13 @@ def forces_vs_theta2(finger, contact: int = 0, n: int = 361) -> tuple[np.ndarray
 def sketch(finger, contact: int | None = 0) -> Sketch:
     """Where each part of a finger of any n is [mm] at one of its contact situations (with the cylinder it wraps and
     the palm), for 2 phalanges the geometry ``synth analyze --plot`` draws; ``.svg()`` gives it as SVG. None: every
-    joint at 0, no forces."""
+    joint at 0, no forces.
+
+    Examples:
+        >>> s = synth.sketch("problems/tendon_objects.toml")   # mm, at contact 0
+        >>> s.svg().lstrip().startswith("<svg")
+        True
+    """
     f = _finger(finger)
     if contact is None or not f.contacts:
         return finger_sketch(f.design, None, None, None, f.palm)
@@ -260,7 +312,13 @@ class RequirementResult:
 
 @dataclass(frozen=True)
 class DesignResult:
-    """The outcome of `synth design`: a design verified by the analysis core, or why there is none."""
+    """The outcome of `synth design`: a design verified by the analysis core, or why there is none.
+
+    Examples:
+        >>> res = synth.design("problems/design_infeasible.toml")
+        >>> res.success, res.message.split(":")[0]           # the requirement that fails
+        (False, 'forces.min')
+    """
 
     success: bool  #: a verified design meets every hard requirement
     message: str  #: what was met, or the requirement that cannot be met and by how much
@@ -326,7 +384,15 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     """Requirements (or a requirements file's path) → a design verified by the analysis core.
     ``progress(done, total)``: exact μ* values computed for the μ* surrogate, when a requirement needs it.
     ``executor``: a concurrent.futures executor (e.g. a dask.distributed ``Client.get_executor()``) that enumerates
-    a tendon catalogue of any size; the result does not depend on it."""
+    a tendon catalogue of any size; the result does not depend on it.
+
+    Examples:
+        >>> res = synth.design("problems/design_tendon_iop.toml")   # the paper's tendon IOP, eq. (6)
+        >>> res.success, res.isotropy_error < 1e-9           # N: f1 = f2 at the target
+        (True, True)
+        >>> [r.name for r in res.requirements if not r.met]
+        []
+    """
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
         raise _not_requirements(requirements, req, "design")
@@ -348,7 +414,13 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
 
 def simulate(design, contacts=None, fates: int = 0, seed: int = 0, grasp: bool = False) -> Simulation:
     """Check a finger in MuJoCo: forces at its contacts, ``fates`` starts of the grasp-state plane, and with
-    ``grasp`` the closing sequence on each of its cylinders."""
+    ``grasp`` the closing sequence on each of its cylinders.
+
+    Examples:
+        >>> sim = synth.simulate("problems/fig5_tendon.toml")   # MuJoCo (the sim extra): its contacts
+        >>> sim.agrees                                        # within 1e-4 of eq. (2)
+        True
+    """
     f = _finger(design)
     cs = f.contacts if contacts is None else _contacts(f.design, contacts)
     if not (isinstance(fates, int) and 0 <= fates <= 100_000):
@@ -366,7 +438,16 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
     """Write a finger as a MuJoCo model (``.xml``) or a dimensioned drawing (``.svg``, ``.dxf``; DXF needs the
     ``dxf`` extra) at its first contact's pose, or at θ2 [rad] (2 phalanges; one the finger reaches). The format
     follows the extension, or ``fmt`` ("mjcf", "svg", "dxf"), which must not contradict it. ``source`` names the
-    file in the drawing's title block (default: the path given as ``design``)."""
+    file in the drawing's title block (default: the path given as ``design``).
+
+    Examples:
+        >>> import pathlib, tempfile
+        >>> out = pathlib.Path(tempfile.mkdtemp())
+        >>> synth.export("problems/linkage_spring.toml", out / "finger.svg").suffix    # a drawing in mm
+        '.svg'
+        >>> synth.export("problems/linkage_spring.toml", out / "finger.xml").suffix    # a MuJoCo model
+        '.xml'
+    """
     f = _finger(design)
     path = Path(path)
     if theta2 is not None and f.design.n > 2:
@@ -391,7 +472,14 @@ def export(design, path: str | Path, theta2: float | None = None, fmt: str | Non
 def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, executor=None) -> RobustResult:
     """Monte Carlo, worst case and ranked sensitivities of a finger file with a ``[tolerances]`` table.
     ``progress(done, total)``: the samples whose μ* is computed; ``executor``: a concurrent.futures executor for
-    their μ* (e.g. a dask.distributed ``Client.get_executor()``); the results do not depend on it."""
+    their μ* (e.g. a dask.distributed ``Client.get_executor()``); the results do not depend on it.
+
+    Examples:
+        >>> r = synth.robust("problems/robust_linkage.toml", samples=64)   # its [tolerances]: ±0.1 mm, ±0.5 deg
+        >>> p = r.probability["forces_positive"]
+        >>> 0 <= p.ci95[0] <= p.probability <= p.ci95[1] <= 1
+        True
+    """
     if not (isinstance(samples, int) and 16 <= samples <= 1_000_000):
         raise InputError("samples", samples, "must be a whole number from 16 to 1000000", "e.g. 2000")
     return robust_report(_finger(finger), samples, seed, progress, executor)
@@ -399,7 +487,13 @@ def robust(finger, samples: int = 2000, seed: int = 12345, progress=None, execut
 
 def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoFront:
     """The front of ``objectives`` (e.g. ``("isotropy_error", "length")`` or ``"isotropy_error,length"``)
-    under a requirements set's hard requirements, every point verified."""
+    under a requirements set's hard requirements, every point verified.
+
+    Examples:
+        >>> front = synth.pareto("problems/pareto_tendon.toml", "isotropy_error,length", points=3)
+        >>> len(front.points) >= 2 and front.success
+        True
+    """
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
         raise _not_requirements(requirements, req, "pareto")
@@ -414,7 +508,13 @@ def atlas(finger, vary, metric: str = "mu_star", resolution: int | None = None, 
     """Sweep one or two parameters of a finger, e.g. ``vary=["r2/r1=0.05:0.95:91", "l2/l1=0.3:2:86"]`` or
     ``"lengths[1]=25mm:35mm:3"`` (the syntax of ``--vary``), and map ``metric``. μ* (2 phalanges) comes from the
     circle quadrature unless ``resolution`` (k2 cells of the grid) is given. ``executor``: a concurrent.futures
-    executor (default: a process pool)."""
+    executor (default: a process pool).
+
+    Examples:
+        >>> at = synth.atlas("problems/fig5_tendon.toml", ["l2/l1=0.5:1:3"], metric="closing_ejection_free")
+        >>> at.x.tolist(), at.values.shape
+        ([0.5, 0.75, 1.0], (1, 3))
+    """
     f = _finger(finger)
     return run_atlas(f, atlas_axes(vary, resolution, f.design), metric, resolution, executor, progress)
 
@@ -424,7 +524,14 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     or a `DesignResult`) written to ``path``: key numbers with what each means, the checks met or not (a
     design's requirements, or the analysis's own checks), the warnings, the finger at every contact and object,
     the forces against θ2 with the force bounds, the grasp-state plane; the title (default: the file's name or
-    the design), the version and the date."""
+    the design), the version and the date.
+
+    Examples:
+        >>> import pathlib, tempfile
+        >>> p = synth.report_pdf("problems/fig5_tendon.toml", pathlib.Path(tempfile.mkdtemp()) / "review.pdf")
+        >>> p.read_bytes()[:4]
+        b'%PDF'
+    """
     f = _finger(finger)
     path = Path(path)
     if path.suffix.lower() != ".pdf":

@@ -20,6 +20,11 @@ class Spring:
 
     ``Spring(ks, theta2_0)`` is the 2-phalanx finger's spring at joint 2; ``Spring()`` none;
     ``Spring(stiffness=[...], neutral_angle=[...])`` one per joint 2..n.
+
+    Examples:
+        >>> s = synth.Spring(0.02, -0.0873)                 # ks [N·m/rad], neutral angle θ2₀ [rad]
+        >>> s.ks
+        0.02
     """
 
     stiffness: tuple[float, ...]
@@ -93,7 +98,15 @@ class Spring:
 class Design:
     """A finger of n ≥ 2 phalanges and everything its statics need: the finger, its transmission (a Tendon with a
     radius per joint, or a Linkage with a four-bar per joint 2..n), the springs and the actuation torque Ta > 0
-    [N·m] at joint 1."""
+    [N·m] at joint 1.
+
+    Examples:
+        >>> import math
+        >>> d = synth.Design(synth.Finger(0.06, 0.04), synth.Tendon(0.009, 0.003), torque=0.5)   # m, N·m
+        >>> f1, f2 = d.forces(0.03, 0.02, math.radians(45))   # eq. (2): f2 = (r2/r1) Ta / k2
+        >>> round(float(f2), 3)                               # N: (1/3 × 0.5 N·m) / 0.02 m
+        8.333
+    """
 
     finger: Finger
     transmission: Tendon | Linkage

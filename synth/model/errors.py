@@ -19,6 +19,13 @@ class InputError(SynthError, ValueError):
     """Bad input: a field has a value that cannot be used.
 
     ``field`` is the dotted path as the user wrote it (``finger.distal_length``).
+
+    Examples:
+        >>> try:
+        ...     synth.Spring(-0.01, 0.0)                    # a negative stiffness [N·m/rad]
+        ... except synth.InputError as e:
+        ...     print(isinstance(e, ValueError), e.field)
+        True spring.stiffness
     """
 
     def __init__(self, field: str, value, problem: str, fix: str = ""):

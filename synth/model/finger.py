@@ -60,6 +60,13 @@ class Finger:
 
     ``Finger(l1, l2, theta2_min, theta2_max)`` is the paper's 2-phalanx finger (limits both or neither);
     ``Finger(lengths=[...], limits=[...])`` any n ≥ 2.
+
+    Examples:
+        >>> f = synth.Finger(0.05, 0.035, 0.0, 1.57)        # l1, l2 [m], θ2 limits [rad]
+        >>> f.lengths
+        (0.05, 0.035)
+        >>> synth.Finger(lengths=(0.045, 0.03, 0.022)).n     # three phalanges
+        3
     """
 
     lengths: tuple[float, ...]
@@ -285,6 +292,12 @@ class Contact:
     (θ1 enters the forces only through a spring at joint 1).
 
     ``Contact(k1, k2, theta2)`` is the paper's (k1, k2, θ2) with θ1 = 0; ``Contact(k=[...], theta=[...])`` any n.
+
+    Examples:
+        >>> import math
+        >>> c = synth.Contact(0.03, 0.02, math.radians(45))   # k1, k2 [m], θ2 [rad]
+        >>> c.k, len(c.theta)
+        ((0.03, 0.02), 2)
     """
 
     k: tuple[float, ...]
@@ -332,7 +345,12 @@ class Contact:
 @dataclass(frozen=True)
 class Cylinder:
     """A cylinder of diameter [m] with centre (x, y) [m] in the base frame (origin O, θ1 = 0): an object the finger
-    wraps, every phalanx tangent to it."""
+    wraps, every phalanx tangent to it.
+
+    Examples:
+        >>> synth.Cylinder(0.04, 0.03, 0.03).diameter        # ⌀ 40 mm at (30 mm, 30 mm)
+        0.04
+    """
 
     diameter: float
     x: float

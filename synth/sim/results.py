@@ -274,7 +274,13 @@ class GraspSim:
 
 @dataclass(frozen=True)
 class Simulation:
-    """`synth simulate`: MuJoCo against the analysis (the ``sim`` extra runs it; reading needs nothing)."""
+    """`synth simulate`: MuJoCo against the analysis (the ``sim`` extra runs it; reading needs nothing).
+
+    Examples:
+        >>> sim = synth.simulate("problems/tendon_objects.toml")
+        >>> all(c.agrees for c in sim.contacts)
+        True
+    """
 
     version: str  #: MuJoCo's
     timestep: float  #: of the force checks [s]

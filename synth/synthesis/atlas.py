@@ -241,7 +241,13 @@ MAX_ATLAS_POINTS = 1_000_000
 
 @dataclass(frozen=True)
 class Atlas:
-    """`synth atlas`: a metric over a sweep of one or two design parameters (the paper's Figs. 7 and 8)."""
+    """`synth atlas`: a metric over a sweep of one or two design parameters (the paper's Figs. 7 and 8).
+
+    Examples:
+        >>> at = synth.atlas("problems/fig5_tendon.toml", ["r2/r1=0.2:0.6:3"])
+        >>> at.metric, at.invalid_points
+        ('mu_star', 0)
+    """
 
     metric: str  #: mu_star, closing_ejection_free, kappa_*, negative_force_fraction, isotropy_error, f1 … fn
     names: tuple[str, ...]  #: the swept parameters, x first

@@ -71,7 +71,13 @@ class ParetoPoint:
 
 @dataclass(frozen=True)
 class ParetoFront:
-    """`synth pareto`: the verified trade-off front between two or three objectives, ordered by the first."""
+    """`synth pareto`: the verified trade-off front between two or three objectives, ordered by the first.
+
+    Examples:
+        >>> front = synth.pareto("problems/pareto_tendon.toml", ["isotropy_error", "length"], points=3)
+        >>> [o.name for o in front.objectives]
+        ['isotropy_error', 'length']
+    """
 
     success: bool  #: at least one verified point
     message: str  #: why there is no front, when there is none ("" otherwise)

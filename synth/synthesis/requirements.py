@@ -28,7 +28,12 @@ from ..model.transmissions.linkage import MODES
 
 @dataclass(frozen=True)
 class Fixed:
-    """A design parameter held at ``value`` (SI: m, rad, N·m, N·m/rad, or a plain ratio)."""
+    """A design parameter held at ``value`` (SI: m, rad, N·m, N·m/rad, or a plain ratio).
+
+    Examples:
+        >>> synth.Fixed(0.05).value                          # SI: 50 mm
+        0.05
+    """
 
     value: float
 
@@ -38,6 +43,11 @@ class Free:
     """A design parameter the solver chooses within [``lo``, ``hi``] (SI), optionally starting at ``start``.
 
     Checked where it is used (`Requirements`): lo < hi, start within them, lengths > 0.
+
+    Examples:
+        >>> b = synth.Free(0.02, 0.05)                       # free within [20 mm, 50 mm]
+        >>> b.lo, b.hi
+        (0.02, 0.05)
     """
 
     lo: float
@@ -47,7 +57,12 @@ class Free:
 
 @dataclass(frozen=True)
 class Tie:
-    """value = times × (the named parameter)."""
+    """value = times × (the named parameter).
+
+    Examples:
+        >>> synth.Tie("crank_length", times=1.0)            # e.g. coupler_length = crank_length (a = b)
+        Tie(other='crank_length', times=1.0)
+    """
 
     other: str
     times: float = 1.0
@@ -303,6 +318,13 @@ class Requirements:
     are filled in. n phalanges: give the parameters by index (``lengths[0]``, or ``{"lengths": [...]}``), the
     joint limits as ``limits`` (one (lo, hi) or None per joint 2..n), a four-bar's modes as ``assembly_mode``
     (one per stage, or one for all), and targets ``Contact(k=[...], theta=[...])`` or cylinders.
+
+    Examples:
+        >>> import math
+        >>> req = synth.Requirements("tendon", {"proximal_length": synth.Fixed(0.05), "distal_length": synth.Free(0.02, 0.05)},
+        ...                          targets=(synth.Contact(0.03, 0.02, math.radians(45)),))
+        >>> req.free_names()                                  # the defaults fill in r1 = 10 mm and a free pulley ratio
+        ['distal_length', 'pulley_ratio']
     """
 
     transmission: TransmissionKind

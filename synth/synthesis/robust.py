@@ -77,7 +77,13 @@ class Sensitivity:
 
 @dataclass(frozen=True)
 class RobustResult:
-    """`synth robust`: a finger over its manufacturing tolerances (the file's ``[tolerances]``)."""
+    """`synth robust`: a finger over its manufacturing tolerances (the file's ``[tolerances]``).
+
+    Examples:
+        >>> r = synth.robust("problems/robust_linkage.toml", samples=64)
+        >>> sorted(r.to_dict())[:3]
+        ['most_sensitive', 'probability', 'quantities']
+    """
 
     tolerances: tuple[Band, ...]  #: the toleranced parameters
     samples: int  #: Monte Carlo samples

@@ -214,7 +214,14 @@ def cascade(stages, lengths, theta, ops=NUMPY, eps: float = 1e-9):
 @dataclass(frozen=True, init=False)
 class Linkage:
     """Four-bar transmission: ``stages[i]`` drives joint i + 2. ``Linkage(a, b, c, psi, mode)`` is the 2-phalanx
-    finger's one four-bar; ``Linkage(stages=[FourBar(...), ...])`` a cascade for any n."""
+    finger's one four-bar; ``Linkage(stages=[FourBar(...), ...])`` a cascade for any n.
+
+    Examples:
+        >>> import math
+        >>> k = synth.Linkage(0.03, 0.05, 0.01, math.radians(120), "right")   # a, b, c [m], ψ [rad], assembly mode
+        >>> k.kind
+        'linkage'
+    """
 
     stages: tuple[FourBar, ...]
     kind: ClassVar[Literal["linkage"]] = "linkage"

@@ -26,7 +26,13 @@ def coefficients(radii) -> list:
 @dataclass(frozen=True, init=False)
 class Tendon:
     """Pulley radii r_1..r_n [m], joint 1 first. ``Tendon(r1, r2)`` is the 2-phalanx finger's pair;
-    ``Tendon(radii=[...])`` any n."""
+    ``Tendon(radii=[...])`` any n.
+
+    Examples:
+        >>> t = synth.Tendon(0.01, 0.004)                   # r1, r2 [m]
+        >>> t.alpha                                           # r2/r1: R = −alpha
+        0.4
+    """
 
     radii: tuple[float, ...]
     kind: ClassVar[Literal["tendon"]] = "tendon"
