@@ -31,7 +31,7 @@ def synth(*args) -> None:
         raise SystemExit(f"synth {' '.join(map(str, args))}: exit code {rc}")
 
 
-def small(src: Path, name: str, width: int = WIDTH, colours: int = 128) -> Path:
+def small(src: Path, name: str, width: int = WIDTH, colours: int = 256) -> Path:
     """src downscaled to ``width`` px and reduced to a palette, as docs/gallery/NAME.png."""
     from PIL import Image
 
@@ -39,7 +39,7 @@ def small(src: Path, name: str, width: int = WIDTH, colours: int = 128) -> Path:
     if img.width > width:
         img = img.resize((width, round(img.height * width / img.width)), Image.LANCZOS)
     out = OUT / f"{name}.png"
-    img.quantize(colors=colours, method=Image.Quantize.MEDIANCUT).save(out, optimize=True)
+    img.quantize(colors=colours, method=Image.Quantize.FASTOCTREE).save(out, optimize=True)
     return out
 
 
