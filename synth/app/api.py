@@ -366,7 +366,7 @@ class DesignResult:
         return "\n".join(rows)
 
 
-def _not_requirements(given, req, command: str) -> InputError:
+def not_requirements(given, req, command: str) -> InputError:
     """The error for something that is not a requirements set, in the user's words (a finger file, a Design), never
     an internal type's name."""
     if isinstance(req, FingerFile):
@@ -395,7 +395,7 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     """
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
-        raise _not_requirements(requirements, req, "design")
+        raise not_requirements(requirements, req, "design")
     out = synthesize(req, progress, executor)
     final, r, ver = out.req or req, out.result, out.verification
     d = None if "buildable" in ver.requirements else final.design(r.x)  # "buildable": no design at x
@@ -496,7 +496,7 @@ def pareto(requirements, objectives, points: int = 11, progress=None) -> ParetoF
     """
     req = load(requirements) if isinstance(requirements, (str, Path)) else requirements
     if not isinstance(req, Requirements):
-        raise _not_requirements(requirements, req, "pareto")
+        raise not_requirements(requirements, req, "pareto")
     names = parse_objectives(objectives if isinstance(objectives, str) else ",".join(objectives))
     if not (isinstance(points, int) and 2 <= points <= 101):
         raise InputError("points", points, "must be a whole number from 2 to 101", "e.g. 11")

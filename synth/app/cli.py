@@ -240,11 +240,11 @@ def _robust(args) -> int:
 def _pareto(args) -> int:
     from ..exports.report import pareto_summary
     from ..synthesis.requirements import Requirements
-    from .api import _not_requirements, load, pareto
+    from .api import not_requirements, load, pareto
 
     req = load(args.file)
     if not isinstance(req, Requirements):  # a finger file: say which commands take it
-        raise _not_requirements(args.file, req, "pareto")
+        raise not_requirements(args.file, req, "pareto")
     plot_dir = out_dir(args.plot, "--plot") if args.plot is not None else None
     n = len([o for o in args.objectives.split(",") if o.strip()])
     with _progress(args, args.points ** max(n - 1, 1), "point") as bar:

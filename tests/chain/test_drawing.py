@@ -56,7 +56,7 @@ def test_export_svg_from_the_command_line(tmp_path, capsys):
 
     rc, _, err = run(capsys, "export", ROOT / "problems/three_phalanx_linkage.toml", "--format", "svg", "--out",
                      tmp_path / "f.svg")
-    assert rc == 0 and "theta = 34.4, 28.6 deg" in err, err
+    assert rc == 0 and "theta2 = 34.4 deg, theta3 = 28.6 deg" in err, err  # each joint named, with its unit
     rc, _, err = run(capsys, "export", ROOT / "problems/three_phalanx_linkage.toml", "--format", "svg", "--out",
                      tmp_path / "f.svg", "--theta2", "10 deg")
     assert rc == 2 and err.startswith("synth: error: --theta2")

@@ -232,13 +232,14 @@ def test_a_design_review_report_of_n_phalanges(tmp_path, capsys):
     assert rc == 0, err
     r = json.loads(out)
     pages = _pdf_text(tmp_path / "r.pdf")
-    assert len(pages) == 3
+    assert len(pages) == 2  # the figures flow on from the summary: no page left mostly empty
     first = pages[0][0]
     for word in ("three_phalanx_tendon.toml", "pulley radii r1..rn", "distal pair mu*", "checks",
                  "contact 0: every force > 0", "distal pair closing-ejection free", "not covered for n phalanges"):
         assert word in first, word
     assert ", ".join(f"{f:.4g}" for f in r["contacts"][1]["forces"]) + " N" in first
-    assert "contact 1: f1 = " in pages[1][0] and "distal pair: phalanges 2 and 3, phalanx 1 held" in pages[2][0]
+    everything = "".join(t for t, _ in pages)
+    assert "contact 1: f1 = " in everything and "distal pair: phalanges 2 and 3, phalanx 1 held" in everything
     assert not _overlapping(pages[0][1]), _overlapping(pages[0][1])[:3]
     p = tmp_path / "pull.toml"
     p.write_text(BASE.replace('pulley_radii = ["12 mm", "5 mm", "1 mm"]', 'pulley_radii = ["12 mm", "4 mm", "6 mm"]'))
