@@ -240,7 +240,7 @@ def _robust(args) -> int:
 def _pareto(args) -> int:
     from ..exports.report import pareto_summary
     from ..synthesis.requirements import Requirements
-    from .api import not_requirements, load, pareto
+    from .api import load, not_requirements, pareto
 
     req = load(args.file)
     if not isinstance(req, Requirements):  # a finger file: say which commands take it
