@@ -1,8 +1,8 @@
 """Errors a person can act on. Each names the field, the value and the fix.
 
-The CLI maps :class:`InputError` (and its children) to exit code 2; an infeasible requirement set is an
-answer (a result with ``success`` false, exit code 1), not an exception. :class:`CapReached` (exit code 1) is a run
-that would pass one of the caps of :mod:`synth.model.limits` before its work starts.
+The CLI maps `InputError` (and its children) to exit code 2; an infeasible requirement set is an
+answer (a result with ``success`` false, exit code 1), not an exception. `CapReached` (exit code 1) is a run
+that would pass one of the caps of `synth.model.limits` before its work starts.
 """
 from __future__ import annotations
 
@@ -20,6 +20,13 @@ class InputError(SynthError, ValueError):
     """Bad input: a field has a value that cannot be used.
 
     ``field`` is the dotted path as the user wrote it (``finger.distal_length``).
+
+    Examples:
+        >>> try:
+        ...     synth.Spring(-0.01, 0.0)                    # a negative stiffness [N·m/rad]
+        ... except synth.InputError as e:
+        ...     print(isinstance(e, ValueError), e.field)
+        True spring.stiffness
     """
 
     def __init__(self, field: str, value, problem: str, fix: str = ""):

@@ -3,9 +3,9 @@
 A parameter is Fixed, Free within bounds, Tied to another, or chosen From a Catalogue; targets are contact
 situations or cylinders; the hard requirements are the force bounds, stability (2 phalanges), what the workshop can
 build, and the objective (exact or best isotropy, or μ* for 2 phalanges). Parameters are named as in
-:mod:`synth.model.parameters`: the paper's names for 2 phalanges, indexed names (``lengths[0]``,
+`synth.model.parameters`: the paper's names for 2 phalanges, indexed names (``lengths[0]``,
 ``pulley_radii[1]``, ``stages[0].crank_length``) for n. This module states the problem; it calls no solver
-(:mod:`synth.synthesis.blocks` turns it into margins).
+(`synth.synthesis.blocks` turns it into margins).
 """
 from __future__ import annotations
 
@@ -28,7 +28,12 @@ from ..model.transmissions.linkage import MODES
 
 @dataclass(frozen=True)
 class Fixed:
-    """A design parameter held at ``value`` (SI: m, rad, N·m, N·m/rad, or a plain ratio)."""
+    """A design parameter held at ``value`` (SI: m, rad, N·m, N·m/rad, or a plain ratio).
+
+    Examples:
+        >>> synth.Fixed(0.05).value                          # SI: 50 mm
+        0.05
+    """
 
     value: float
 
@@ -37,7 +42,12 @@ class Fixed:
 class Free:
     """A design parameter the solver chooses within [``lo``, ``hi``] (SI), optionally starting at ``start``.
 
-    Checked where it is used (:class:`Requirements`): lo < hi, start within them, lengths > 0.
+    Checked where it is used (`Requirements`): lo < hi, start within them, lengths > 0.
+
+    Examples:
+        >>> b = synth.Free(0.02, 0.05)                       # free within [20 mm, 50 mm]
+        >>> b.lo, b.hi
+        (0.02, 0.05)
     """
 
     lo: float
@@ -47,7 +57,12 @@ class Free:
 
 @dataclass(frozen=True)
 class Tie:
-    """value = times × (the named parameter)."""
+    """value = times × (the named parameter).
+
+    Examples:
+        >>> synth.Tie("crank_length", times=1.0)            # e.g. coupler_length = crank_length (a = b)
+        Tie(other='crank_length', times=1.0)
+    """
 
     other: str
     times: float = 1.0
@@ -152,10 +167,13 @@ def parameter_kind(name: str, transmission: TransmissionKind, value=None, n: int
     if lookup(name, n, other) is not None:
         raise InputError(f"parameters.{name}", value, f"is not a parameter of a {transmission} finger",
                          f"remove it, or use type = \"{other}\"")
-    known = [q.name for q in parameters(n, transmission)] + ([q.name for q in parameters(n, other)] if n == 2 else [])
-    near = difflib.get_close_matches(name, known, n=1)
+    own = [q.name for q in parameters(n, transmission)]
+    own += sorted({q.split("[")[0] for q in own if "[" in q} - set(own))  # lengths, pulley_radii, ... as written
+    near = (difflib.get_close_matches(name, own, n=1)  # this finger's own names first
+            or difflib.get_close_matches(name, [q.name for q in parameters(n, other)] if n == 2 else [], n=1))
     raise InputError(f"parameters.{name}", value, "is not a known parameter",
-                     f"did you mean {near[0]!r}?" if near else "see the README for the parameter names")
+                     f"did you mean {near[0]!r}?" if near else
+                     "use one of " + ", ".join(q.name for q in parameters(n, transmission)))
 
 
 def check_sign(kind: str, x: float, where: str, value) -> None:
@@ -294,13 +312,20 @@ RANGE_CHECK = 100_000  # points of that range where a verified design must close
 @dataclass(frozen=True)
 class Requirements:
     """What a finger must do: the design parameters (fixed, free within bounds, tied, or from a catalogue)
-    and the hard requirements and objective of `synth design` (README "Requirement files"), SI units.
+    and the hard requirements and objective of `synth design` (docs: File formats, requirements files), SI units.
 
     Validated on construction with the messages a requirements file gets: unknown or missing parameters,
     min >= max, non-positive lengths, bad ties; the defaults (r1, the pulley ratio, the spring, Ta = 1 N·m)
     are filled in. n phalanges: give the parameters by index (``lengths[0]``, or ``{"lengths": [...]}``), the
     joint limits as ``limits`` (one (lo, hi) or None per joint 2..n), a four-bar's modes as ``assembly_mode``
     (one per stage, or one for all), and targets ``Contact(k=[...], theta=[...])`` or cylinders.
+
+    Examples:
+        >>> import math
+        >>> req = synth.Requirements("tendon", {"proximal_length": synth.Fixed(0.05), "distal_length": synth.Free(0.02, 0.05)},
+        ...                          targets=(synth.Contact(0.03, 0.02, math.radians(45)),))
+        >>> req.free_names()                                  # the defaults fill in r1 = 10 mm and a free pulley ratio
+        ['distal_length', 'pulley_ratio']
     """
 
     transmission: TransmissionKind
@@ -383,7 +408,7 @@ class Requirements:
 
     def closing_start(self, j: int) -> float:
         """Where joint j (2..n) starts closing [rad]: its lower limit, or 0 (straight) without limits
-        (:func:`synth.analysis.closing.closing_start`)."""
+        (`synth.analysis.closing.closing_start`)."""
         lim = self.theta2_limits if self.n == 2 else self.joint_limits[j - 2]
         return lim[0] if lim is not None else 0.0
 
@@ -466,11 +491,11 @@ class Requirements:
         return lookup(name, self.n, self.transmission)
 
     def parameters(self) -> tuple[Parameter, ...]:
-        """Every design parameter of this finger (:func:`synth.model.parameters.parameters`)."""
+        """Every design parameter of this finger (`synth.model.parameters.parameters`)."""
         return parameters(self.n, self.transmission)
 
     def symbols(self) -> dict:
-        """The symbols of each list of this finger's values (:func:`synth.model.parameters.symbols`)."""
+        """The symbols of each list of this finger's values (`synth.model.parameters.symbols`)."""
         return symbols(self.n)
 
     # -- parameters -------------------------------------------------------------------------------

@@ -123,6 +123,25 @@ def test_the_3d_parts_download_is_a_zip_of_stl_step_and_parts_json(page, tmp_pat
     assert page.problems == []
 
 
+def test_the_arrow_keys_move_a_slider_by_a_step_a_workshop_makes(page):
+    """A length slider steps by 0.1 mm at least and an angle by 0.5 deg at least (not 0.005 mm), and a step sends a
+    value without float noise: the finger file gets the key's value to the step's digits."""
+    steps = dict(page.eval_on_selector_all("input[type=range]", "els => els.map(e => [e.name, Number(e.step)])"))
+    assert steps["distal_pulley_radius"] >= 0.1 and steps["proximal_length"] >= 0.1
+    assert steps["spring_neutral_angle"] >= 0.5
+    before = float(page.input_value("[data-testid=value-distal_pulley_radius]"))
+    page.focus("input[type=range][name=distal_pulley_radius]")
+    page.keyboard.press("ArrowRight")
+    page.wait_for_function("document.querySelector('[data-testid=finger-toml]').value"
+                           f".indexOf('distal_pulley_radius = \"{before:g} mm\"') < 0")
+    text = page.input_value("[data-testid=finger-toml]")
+    line = next(t for t in text.splitlines() if t.startswith("distal_pulley_radius"))
+    value = float(line.split('"')[1].split()[0])
+    assert value == pytest.approx(before + steps["distal_pulley_radius"], abs=1e-9)
+    assert len(line.split('"')[1].split()[0].replace(".", "").strip("0")) <= 4, line  # 4.1 mm, not 4.100000000001
+    assert page.problems == []
+
+
 # -- n phalanges ------------------------------------------------------------------------------------
 ROOT = Path(__file__).resolve().parents[2]
 CURVES = "els => els.map(e => e.getAttribute('d'))"
@@ -269,4 +288,14 @@ def test_a_pasted_three_phalanx_requirements_file_designs(page):
     assert page.inner_text("[data-testid=verdict]").startswith("A verified design")
     assert "linkage.assembly" in page.inner_text("[data-testid=requirements-table]")
     assert "four-bar driving joint 3: crank" in page.inner_text("[data-testid=design-values]")
+    assert page.problems == []
+
+
+def test_round_off_shows_as_0_in_the_studio(browser, live_on):
+    """tendon_objects.toml's κ box reaches an isotropic situation: κ min is 1.3e-16 by round-off, and the page says
+    0 (as synth analyze does), not "1.295e-16"."""
+    page = _open(browser, live_on("tendon_objects.toml"))
+    text = page.inner_text("body")
+    assert "e-16" not in text and "e-15" not in text
+    assert "min 0," in text
     assert page.problems == []
