@@ -24,7 +24,7 @@ from ..model.parameters import design_dict
 from ..model.transmissions import Tendon
 from .closing import Closing, Drive, closing, drive
 from .ejection import EjectionReport, ejection_report
-from .interference import RULE, Clearance, clearance, transmission_range
+from .interference import PULLEY_FLANGE, RULE, Clearance, clearance, transmission_range
 from .isotropy import Box, BoxStats, box_stats, force_ratio, force_sensitivity, isotropic_radii, sensitivity
 from .stability import DEFAULT_RESOLUTION, GraspStatePlane, grasp_state_plane, mu_star_shares
 
@@ -448,14 +448,16 @@ def actuator_force(d: Design) -> float:
 
 
 def analyze(d: Design, contacts=(), box: Box | None = None, tolerance: float = 0.1,
-            resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None, plane: bool = True) -> Analysis:
+            resolution: int = DEFAULT_RESOLUTION, objects=(), palm: float | None = None, plane: bool = True,
+            flange: float = PULLEY_FLANGE) -> Analysis:
     """The analysis of design `d` (any n) at `contacts`, κ over `box` (None: no κ statistics), its stability and,
     for 2 phalanges, the range, transmission angle and the clearance of its links to the cylinders ``objects`` and
-    the palm line y = ``palm`` [m]; the grasp-state picture unless ``plane`` is False."""
+    the palm line y = ``palm`` [m] (pulleys ``flange`` [m] beyond their radii, as printed); the grasp-state picture
+    unless ``plane`` is False."""
     st, why = stability(d, resolution, plane)
     stats = None if box is None else box_stats(d, box, tolerance)
     seq = dict(drive=drive(d), closing=tuple(closing(d, c.theta) for c in contacts),
-               clearance=clearance(d, objects, palm))
+               clearance=clearance(d, objects, palm, flange))
     if d.n > 2:
         return Analysis(d, contact_results(d, contacts), stats, st, why, transmission_angle=transmission_range(d),
                         actuator_force=actuator_force(d), **seq)

@@ -3,7 +3,8 @@
 Frames as in docs/conventions.md: base frame with origin O (joint 1), phalanx i at the angle φ_i = θ_1 + … + θ_i,
 joint i + 1 at its end. Parts (`parts`) are segments — the phalanges, and per four-bar stage i (on phalanx
 i − 1, driving joint i) its crank from joint i − 1 to A_i, coupler A_i→B_i and output link B_i→joint i — or discs:
-a tendon finger's pulley of radius r_i at joint i.
+a tendon finger's pulley at joint i, of radius r_i plus its printed flange (`flange_of`: tendon_diameter/2 + wall
+of the [build] sizes, 1.25 mm by default, as synth.exports.parts makes it).
 
 Clearance (`clearance`), the model a designer can check by hand:
 
@@ -32,6 +33,7 @@ from ..model.transmissions.linkage import transmission_cos
 from .closing import closing_path, drive_grid
 
 RULE = math.radians(40)  # the usual least transmission angle (and 180° − it, the most)
+PULLEY_FLANGE = 1.25e-3  # a printed pulley beyond its pitch radius: tendon_diameter/2 + wall at the [build] defaults
 RIM = 1e-6  # points within this relative distance of the base's rim belong to the base (the first crank's pin)
 PAIR_NAMES = {("phalanx", 1): "proximal phalanx", ("phalanx", 2): "distal phalanx", ("crank", 2): "crank",
               ("coupler", 2): "coupler", ("output", 2): "output link", ("pulley", 1): "proximal pulley",
@@ -56,11 +58,11 @@ def _rot(x, y, a, ops=NUMPY):
     return c * x - s * y, s * x + c * y
 
 
-def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float = 1e-9) -> dict:
+def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float = 1e-9, flange: float = 0.0) -> dict:
     """(kind, i) → ("segment", P, Q) or ("disc", centre, r) of every part in the base frame [m], at joint angles θ
     (n numbers, arrays or CasADi expressions; θ1 first): phalanx i, and per stage i (2..n) its crank, coupler and
-    output link (``stages``: (a, b, c, ψ, σ) each), or pulley i (``radii``); ``eps`` as in
-    `synth.model.transmissions.linkage.closure` (0: the exact loop)."""
+    output link (``stages``: (a, b, c, ψ, σ) each), or pulley i (``radii``, each disc ``flange`` [m] beyond its
+    pitch radius); ``eps`` as in `synth.model.transmissions.linkage.closure` (0: the exact loop)."""
     n = len(lengths)
     J, phi, acc = [(0 * theta[0], 0 * theta[0])], [], 0
     for i in range(n):
@@ -69,7 +71,7 @@ def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float =
         J.append((J[-1][0] + lengths[i] * ops.cos(acc), J[-1][1] + lengths[i] * ops.sin(acc)))
     out = {("phalanx", i + 1): ("segment", J[i], J[i + 1]) for i in range(n)}
     if kind == "tendon":
-        out |= {("pulley", i + 1): ("disc", J[i], radii[i]) for i in range(n)}
+        out |= {("pulley", i + 1): ("disc", J[i], radii[i] + flange) for i in range(n)}
         return out
     for i, cl in enumerate(lk.stage_closures(stages, lengths, theta, ops, eps), start=2):
         base, rot = J[i - 2], phi[i - 2]
@@ -80,12 +82,18 @@ def parts(lengths, theta, kind, radii=None, stages=None, ops=NUMPY, eps: float =
     return out
 
 
-def design_parts(design, theta) -> dict:
-    """`parts` of ``design`` at joint angles θ (..., n) [rad] (numpy)."""
+def flange_of(workshop) -> float:
+    """How far [m] a printed pulley reaches beyond its pitch radius: tendon_diameter/2 + wall of ``workshop`` (the
+    [build] sizes, `synth.files.workshop.Workshop`), or PULLEY_FLANGE for None."""
+    return PULLEY_FLANGE if workshop is None else workshop.tendon_diameter / 2 + workshop.wall
+
+
+def design_parts(design, theta, flange: float = 0.0) -> dict:
+    """`parts` of ``design`` at joint angles θ (..., n) [rad] (numpy), pulleys ``flange`` [m] beyond their radii."""
     theta = np.asarray(theta, float)
     t = design.transmission
     return parts(design.finger.lengths, list(np.moveaxis(theta, -1, 0)), t.kind,
-                 radii=getattr(t, "radii", None), stages=t.params() if t.kind == "linkage" else None, eps=0.0)
+                 radii=getattr(t, "radii", None), stages=t.params() if t.kind == "linkage" else None, eps=0.0, flange=flange)
 
 
 def base_radius(design) -> float:
@@ -244,11 +252,11 @@ def palm_poses(design, objects=(), points: int = 361) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _palm(design, poses, palm):
+def _palm(design, poses, palm, flange: float):
     """(least height above the palm [m], the part) over ``poses``."""
     rb, n = base_radius(design), design.n
     best, link = math.inf, None
-    for key, (shape, p, q) in design_parts(design, poses).items():
+    for key, (shape, p, q) in design_parts(design, poses, flange).items():
         if key in (("phalanx", 1), ("pulley", 1), ("crank", 2)):
             continue  # phalanx 1 starts at O on the palm; the pulley at joint 1 and the first crank are the base
         if shape == "disc":
@@ -263,11 +271,11 @@ def _palm(design, poses, palm):
     return best if math.isfinite(best) else None, link
 
 
-def _object(design, o):
+def _object(design, o, flange: float):
     """(least distance of a transmission part to cylinder ``o`` at its wrap [m], the part)."""
     _, th = cylinder_situation(design.finger, o.x, o.y, o.diameter / 2)
     best, link = math.inf, None
-    for key, (shape, p, q) in design_parts(design, th).items():
+    for key, (shape, p, q) in design_parts(design, th, flange).items():
         if key[0] == "phalanx":
             continue  # tangent to the object by construction: the contacts
         if shape == "disc":
@@ -279,11 +287,11 @@ def _object(design, o):
     return (best if math.isfinite(best) else None), link
 
 
-def clearance(design, objects=(), palm: float | None = None) -> Clearance | None:
-    """The parts' clearance to the palm y = ``palm`` [m] and to each cylinder of ``objects`` (module docstring); None
-    when there is neither."""
+def clearance(design, objects=(), palm: float | None = None, flange: float = PULLEY_FLANGE) -> Clearance | None:
+    """The parts' clearance to the palm y = ``palm`` [m] and to each cylinder of ``objects`` (module docstring), a
+    pulley's printed flange ``flange`` [m] beyond its pitch radius; None when there is neither."""
     if palm is None and not objects:
         return None
-    pal, pal_link = _palm(design, palm_poses(design, objects), palm) if palm is not None else (None, None)
-    objs = [_object(design, o) for o in objects]
+    pal, pal_link = _palm(design, palm_poses(design, objects), palm, flange) if palm is not None else (None, None)
+    objs = [_object(design, o, flange) for o in objects]
     return Clearance(pal, pal_link, tuple(d for d, _ in objs), tuple(k for _, k in objs))

@@ -23,6 +23,7 @@ import numpy as np
 from ..analysis import analysis as analysis_of
 from ..analysis.analysis import Analysis, default_box
 from ..analysis.ejection import theta2_samples
+from ..analysis.interference import flange_of
 from ..analysis.isotropy import Box
 from ..exports.drawing import drawn_pose, write, write_part_drawings
 from ..exports.mjcf import mjcf_string, reference_pose
@@ -157,7 +158,7 @@ def analyze(design, contacts=None, box: Box | None = None, tolerance: float | No
     if not (isinstance(res, int) and 8 <= res <= 2000):
         raise InputError("resolution", res, "must be a whole number from 8 to 2000", "e.g. 100")
     return analysis_of.analyze(f.design, cs, f.box if box is None else box, f.tolerance if tolerance is None else tolerance,
-                          res, f.objects, f.palm)
+                          res, f.objects, f.palm, flange=flange_of(f.workshop))
 
 
 def to_toml(finger) -> str:
@@ -414,7 +415,8 @@ def design(requirements, progress=None, executor=None) -> DesignResult:
     if d is None:
         return res
     f = res.finger_file()  # the closing sequence, clearance, ejection and the transmission angle at the targets
-    a = analysis_of.analyze(d, f.contacts, None, objects=f.objects, palm=f.palm, plane=False)
+    a = analysis_of.analyze(d, f.contacts, None, objects=f.objects, palm=f.palm, plane=False,
+                            flange=flange_of(f.workshop))
     return replace(res, warnings=a.design_warnings())
 
 
@@ -579,8 +581,13 @@ def _solids(f: FingerFile, target: Path, fmt: str, pose: str | None, progress) -
 
 def parts_layout(finger):
     """The printed parts of a finger (a finger file, its path, a Design or a DesignResult) at its ``[build]``
-    workshop data: :class:`synth.exports.parts.Layout` (part profiles, pins, springs, the tendon), without
-    build123d."""
+    workshop data: `synth.exports.parts.Layout` (part profiles, pins, springs, the tendon), without build123d.
+
+    Examples:
+        >>> lay = synth.parts_layout("problems/linkage_spring.toml")   # default [build]: 3 mm plates and pins
+        >>> [p.name for p in lay.parts]
+        ['base', 'proximal', 'distal', 'crank', 'coupler', 'output']
+    """
     f = _finger(finger)
     return layout(f.design, f.workshop, f.contacts, f.objects, f.palm)
 

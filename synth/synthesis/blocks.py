@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..analysis.ejection import tip_margin
-from ..analysis.interference import palm_margins, parts
+from ..analysis.interference import flange_of, palm_margins, parts
 from ..analysis.isotropy import isotropic_ratio
 from ..model.finger import Cylinder, cylinder_wrap
 from ..model.ops import NUMPY
@@ -294,13 +294,18 @@ def _build_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[str, 
     return out | clearance_blocks(req, v, data, ts, ops)
 
 
+def pulley_flange(req: Requirements) -> float:
+    """`synth.analysis.interference.flange_of` the requirements' [build] sizes."""
+    return flange_of(req.build.workshop)
+
+
 def _parts_at(req: Requirements, v: dict, theta, ops) -> dict:
     """`synth.analysis.interference.parts` at joint angles θ from the values ``v``."""
     sy = req.symbols()
     lengths = [v[s] for s in sy["lengths"]]
     if req.transmission == "tendon":
         radii = [v["r1"], v["r2"]] if req.n == 2 else [v[s] for s in sy["radii"]]
-        return parts(lengths, theta, "tendon", radii=radii, ops=ops)
+        return parts(lengths, theta, "tendon", radii=radii, ops=ops, flange=pulley_flange(req))
     if req.n == 2:
         stages = [(v["a"], v["b"], v["c"], v["psi"], req.sigma)]
     else:

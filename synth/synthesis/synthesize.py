@@ -21,7 +21,7 @@ from ..model.errors import InputError, SynthError
 from ..model.finger import Contact, Cylinder, cylinder_wrap
 from ..model.parameters import design_dict
 from ..model.units import ISOTROPY_ROUND_OFF, SI, clean, fmt, quantity
-from .blocks import CLOSE_MARGIN, DISC_MARGIN, FORCE_FLOOR, blocks
+from .blocks import CLOSE_MARGIN, DISC_MARGIN, FORCE_FLOOR, blocks, pulley_flange
 from .precision import Rounding, round_design, tidy
 from .requirements import Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
@@ -259,7 +259,7 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         what = "the cylinder targets at their wraps" if block == "clearance.objects" else \
             "the palm (outside the base) at each grasp and on the way to it"
         cyl = [tg for tg in req.targets if isinstance(tg, Cylinder)]
-        fails = [f for f in (clearance(d, cyl, req.palm).failures(margin))
+        fails = [f for f in (clearance(d, cyl, req.palm, pulley_flange(req)).failures(margin))
                  if f.startswith("object") == (block == "clearance.objects")]
         return (f"needs every part {fmt(margin, 'length')} clear of {what}; the best achievable is "
                 f"{fmt(margin + t * d.l1, 'length')}" + (f" ({fails[0]})" if fails else ""))

@@ -13,7 +13,7 @@ from ..analysis.interference import clearance, transmission_range
 from ..analysis.stability import mu_star_shares
 from ..model.errors import SynthError
 from ..model.finger import TWO_PI, Cylinder, cylinder_wrap, range_grid
-from .blocks import blocks
+from .blocks import blocks, pulley_flange
 from .requirements import RANGE_CHECK, Requirements
 from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
@@ -190,7 +190,7 @@ def _build_checks(req: Requirements, d) -> dict[str, Check]:
     out = {}
     b, margin = req.build, req.build.clearance or 0.0
     cyl = [t for t in req.targets if isinstance(t, Cylinder)]
-    c = clearance(d, cyl, req.palm)
+    c = clearance(d, cyl, req.palm, pulley_flange(req))
     if c is not None and cyl:
         least = min((x for x in c.objects if x is not None), default=None)
         closest = [f"object {i}: {n}" for i, n in enumerate(c.object_links)]

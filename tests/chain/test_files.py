@@ -192,13 +192,14 @@ def test_a_cylinder_contact_and_target(tmp_path, capsys):
     rc, out, err = run(capsys, "simulate", p, "--json")
     assert rc == 0 and json.loads(out)["agrees"], err
     req = (ROOT / "problems/three_phalanx_design.toml").read_text().replace(
-        'k = ["22 mm", "15 mm", "10 mm"]\ntheta = ["40 deg", "30 deg"]', 'diameter = "60 mm"\ncenter = ["25 mm", "34 mm"]')
-    p.write_text(req)
+        'k = ["22 mm", "15 mm", "10 mm"]\ntheta = ["40 deg", "30 deg"]', 'diameter = "50 mm"\ncenter = ["25 mm", "30 mm"]')
+    p.write_text(req)  # (a 60 mm cylinder at (25, 34) mm would meet the printed pulley at joint 1)
     rc, out, err = run(capsys, "design", p, "--json")
     r = json.loads(out)
     assert rc == 0 and r["success"], err
     d = Design(Finger(lengths=(0.045, 0.03, 0.022), limits=((0.0, np.pi / 2),) * 2),
                Tendon(radii=r["design"]["pulley_radii"]), Spring(stiffness=(0.002, 0.002)), 0.3)
+    k, th = cylinder_situation(d.finger, 0.025, 0.030, 0.025)
     assert r["verification"]["targets"][0]["forces"] == pytest.approx(list(d.contact_forces(k, th)), rel=1e-12)
 
 

@@ -34,17 +34,21 @@ def test_tendon_clearance_is_the_tangent_geometry():
     """Tendon finger, limits 0..90 deg, palm at y = −10 mm, one cylinder: at its wrap θ1 = atan2(cy, cx) −
     atan2(ρ, k1), k1 = √(D² − ρ²); the distal phalanx closes from θ2 = 0 with θ1 held, so O1 stays at height
     l1 sin θ1 and the distal pulley's bottom, l1 sin θ1 − r2, is the lowest part (the tip rises as θ2 grows; the
-    pulley at O is the base). To the object: |O1C|² = (l1 − k1)² + ρ²."""
+    pulley at O is the base). To the object: |O1C|² = (l1 − k1)² + ρ². A pulley reaches its printed flange F =
+    tendon_diameter/2 + wall (the [build] defaults) beyond r."""
+    from synth.files.workshop import DEFAULTS
+
+    F = DEFAULTS["tendon_diameter"] / 2 + DEFAULTS["wall"]
     d = synth.Design(synth.Finger(0.05, 0.035, 0.0, math.pi / 2), synth.Tendon(0.01, 0.004), synth.Spring(0, 0), 0.2)
     o = Cylinder(0.03, 0.03, 0.022)
     c = clearance(d, [o], -0.01)
     rho, D = 0.015, math.hypot(0.03, 0.022)
     k1 = math.sqrt(D * D - rho * rho)
     th1 = math.atan2(0.022, 0.03) - math.atan2(rho, k1)
-    assert c.palm == pytest.approx(0.05 * math.sin(th1) - 0.004 + 0.01, abs=1e-12) and c.palm_link == "distal pulley"
-    assert c.objects[0] == pytest.approx(math.hypot(0.05 - k1, rho) - 0.004 - rho, abs=1e-12)
-    # without an object the palm is checked over the range with θ1 = 0: the distal pulley's bottom at −r2
-    assert clearance(d, [], -0.01).palm == pytest.approx(0.01 - 0.004, abs=1e-12)
+    assert c.palm == pytest.approx(0.05 * math.sin(th1) - 0.004 - F + 0.01, abs=1e-12) and c.palm_link == "distal pulley"
+    assert c.objects[0] == pytest.approx(math.hypot(0.05 - k1, rho) - 0.004 - F - rho, abs=1e-12)
+    # without an object the palm is checked over the range with θ1 = 0: the distal pulley's bottom at −(r2 + F)
+    assert clearance(d, [], -0.01).palm == pytest.approx(0.01 - 0.004 - F, abs=1e-12)
 
 
 def test_build_clearance_and_transmission_angle_are_enforced_and_verified():
@@ -86,3 +90,30 @@ def test_build_requirements_that_cannot_apply_are_refused(build, message, tmp_pa
     p.write_text(TENDON.replace("BUILD", build))
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and f"build.{build.split()[0]}" in err and message in err, err
+
+
+def test_the_pulleys_clearance_is_the_printed_pulleys():
+    """A tendon pulley counts with its printed flange (tendon_diameter/2 + wall beyond r): the clearance model and
+    the parts layout, which builds the idler pulley, find the same crossing of a cylinder at its wrap."""
+    import re
+
+    from synth.analysis.interference import PULLEY_FLANGE, clearance, flange_of
+    from synth.exports.parts import layout
+    from synth.files.workshop import DEFAULTS, Workshop
+    from synth.model.errors import InputError
+    from synth.model.finger import cylinder_situation
+
+    Design, Finger, Tendon = synth.Design, synth.Finger, synth.Tendon
+    assert PULLEY_FLANGE == DEFAULTS["tendon_diameter"] / 2 + DEFAULTS["wall"] == flange_of(Workshop())
+    d = Design(Finger(0.050, 0.04694), Tendon(0.015, 0.003), torque=0.3)
+    cyl = Cylinder(0.040, 0.030, 0.030)
+    c = clearance(d, [cyl])
+    # by hand: joint 2 is l1 - k1 from the contact along phalanx 1, the cylinder's centre ρ off it
+    k, _ = cylinder_situation(d.finger, cyl.x, cyl.y, cyl.diameter / 2)
+    gap = math.hypot(d.l1 - k[0], cyl.diameter / 2) - cyl.diameter / 2 - 0.003
+    assert c.objects[0] == pytest.approx(gap - PULLEY_FLANGE, abs=1e-12) and c.object_links[0] == "distal pulley"
+    with pytest.raises(InputError) as e:
+        layout(d, Workshop(), (), [cyl], None)
+    depth = float(re.search(r"reaching ([0-9.]+) mm into", str(e.value)).group(1)) * 1e-3
+    assert -c.objects[0] == pytest.approx(depth, abs=1e-7)
+    assert clearance(d, [cyl], flange=0.0).objects[0] == pytest.approx(gap, abs=1e-12)  # the pitch circle alone
