@@ -157,12 +157,16 @@ class Sheet:
     def __post_init__(self):
         self.segments, self.boxes, self.dims, self.exts = [], [], [], []
 
-    def uncrossed(self, line, exts, pins) -> bool:
-        """A dimension line (between ``pins``) crosses no dimension line placed nor an extension line from another
-        pin, and its extension lines no dimension line of another pin (lines of one pin may cross: they meet there)."""
-        return not (any(_cut(*line, *d) for d, _ in self.dims) or
-                    any(_cut(*line, *e) for e, pin in self.exts if pin not in pins) or
-                    any(_cut(*e, *d) for e, pin in zip(exts, pins) for d, dp in self.dims if pin not in dp))
+    def uncrossed(self, line, exts, pins, level: int = 0) -> bool:
+        """A dimension line (between ``pins``) crosses no dimension line placed (levels 0 and 1) nor, at level 0,
+        an extension line from another pin, and its extension lines no dimension line of another pin (lines of one
+        pin may cross: they meet there)."""
+        if level >= 2:
+            return True
+        if any(_cut(*line, *d) for d, dp in self.dims if not set(pins) & set(dp)):
+            return False
+        return level == 1 or not (any(_cut(*line, *e) for e, pin in self.exts if pin not in pins) or
+                                  any(_cut(*e, *d) for e, pin in zip(exts, pins) for d, dp in self.dims if pin not in dp))
 
     def dimension(self, line, exts, pins) -> None:
         self.dims.append((line, pins))
@@ -293,7 +297,7 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
         sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
     centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
     angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
-    order = sorted(dr.dims, key=lambda d: d[0].startswith("l"))  # the links first: the phalanges' lengths fit outside
+    order = sorted(dr.dims, key=lambda d: -math.dist(d[1], d[2]))  # the longest first: the most constrained
     dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in order]
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
     # each pin's name, and with the workshop's sizes its hole's diameter beside it ("J2 Ø3.20")
@@ -310,14 +314,14 @@ def _aligned(sh: Sheet, name, p, q, w, centroid):
     out = 1.0 if np.dot((p + q) / 2 - centroid, n) >= 0 else -1.0
     text = f"{name} = {math.dist(p, q):.2f} mm"
     fits = None
-    for strict, k, side in [(s, k, side) for s in (True, False) for k in (1.8, 3.0, 4.4, 6.0, 8.0, 10.0, 13.0, 17.0, 22.0)
-                            for side in (out, -out)]:  # offsets that cross no dimension first, then any
+    for level, k, side in [(lv, k, side) for lv in (0, 1, 2) for k in (1.8, 3.0, 4.4, 6.0, 8.0, 10.0, 13.0, 17.0)
+                           for side in (out, -out)]:  # offsets that cross no dimension first, then no dimension line
         off = side * k * w * n
         a, b = p + off, q + off
         g = 0.25 * w * side * n  # extension lines: a gap from the part, an overshoot past the dimension line
         ext = [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)]
         line, exts = (tuple(a), tuple(b)), [tuple(map(tuple, e)) for e in ext]
-        if strict and not sh.uncrossed(line, exts, pins):
+        if not sh.uncrossed(line, exts, pins, level):
             continue  # it would cross a dimension placed before
         if fits is None and sh.clear([line, *exts]):
             fits = (a, b, ext)
