@@ -168,7 +168,12 @@ def test_rounding_example_avoids_closing_ejection(capsys):
 
 @pytest.mark.slow
 def test_output_angle_in_whole_degrees(tmp_path):
-    """ψ discrete (step = 1 deg): branch and bound equals enumeration over a, c and ψ."""
+    """ψ discrete (step = 1 deg): branch and bound equals enumeration over a, c and ψ.
+
+    With the drive on by default (transmission angle in 20..160 deg over the range), no choice of these parts meets
+    forces.min = 1 N: the continuous relaxation itself is infeasible (forces.min against closing.drive, best
+    0.737 N), so both searches find nothing. At 0.5 N three choices (ψ = 120..122 deg) drive their range, and the
+    two searches must pick the same one; the drive stays on, as a designer gets it."""
     from dataclasses import replace
 
     (tmp_path / "l.csv").write_text("part,length [mm]\n" + "".join(f"L{v:g},{v:g}\n" for v in (12.5, 16, 40, 45)))
@@ -180,9 +185,17 @@ def test_output_angle_in_whole_degrees(tmp_path):
     p = tmp_path / "psi.toml"
     p.write_text(body)
     req = load_requirements(p)
-    assert len(req.params["output_angle"].values) == 16
+    assert len(req.params["output_angle"].values) == 16 and req.drive
     cont = synthesize(replace(req.relaxed(), objective="best_isotropy", norm="max"))
+    assert not cont.success and "closing.drive" in cont.message
     bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
+    assert bb.best is None and en.best is None
+    p.write_text(body.replace('[forces]\nmin = "1 N"', '[forces]\nmin = "0.5 N"'))
+    req = load_requirements(p)
+    cont = synthesize(replace(req.relaxed(), objective="best_isotropy", norm="max"))
+    assert cont.success
+    bb, en = cat.branch_and_bound(req, cont.result.x), cat.enumerate_all(req, cont.result.x)
+    assert en.best is not None and len(en.runners_up) >= 2
     assert bb.best.parts == en.best.parts and bb.best.value == pytest.approx(en.best.value, abs=1e-12)
     assert bb.best.parts["output_angle"].endswith(" deg")
 
