@@ -31,6 +31,7 @@ from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .tolerance import Toleranced, corner_mu_star
 from .verify import Verification, verify, worst_case_checks
 
+DIAGNOSIS = "elastic"  # or "deletion": the straightforward diagnosis, the fast one's oracle (benchmarks/diagnosis.py)
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
                "stability.min_mu_star", "clearance.objects", "clearance.palm", "build.min_transmission_angle",
                "closing.drive",
@@ -281,16 +282,18 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
     return f"best achievable margin {t:.3g}"
 
 
-def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | None]:
-    """Name the smallest set of hard requirements found that cannot hold together, each one's best
-    achievable value with every other requirement met, and the design closest on the first.
-
-    The set comes from a deletion filter: drop each requirement in turn and keep it out if the rest
-    stays infeasible (each test a multi-start NLP, so "cannot" means none was found)."""
+def _present(req: Requirements, extra: dict) -> list[str]:
+    """The hard blocks of ``req`` (HARD_BLOCKS order), then the extras (e.g. robust.*, every corner of the box)."""
     lo, hi = req.bounds()
     data = [np.asarray(t.data(), float) for t in req.targets]
     present = [b for b in HARD_BLOCKS if b in set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)]
-    present += [b for b in extra if b not in HARD_BLOCKS]  # e.g. robust.* (every corner of the tolerance box)
+    return present + [b for b in extra if b not in HARD_BLOCKS]
+
+
+def _deletion_filter(req: Requirements, extra: dict, present: list[str]):
+    """The straightforward diagnosis (kept as the fast one's oracle): drop each requirement in turn and keep it out
+    if the rest stays infeasible, each test a new multi-start NLP; then each remaining block's best margin with
+    every other requirement met (else with the rest of the set met). (conflict, {block: SolveResult})."""
 
     def solve(keep, target=None):
         """Feasibility of the blocks `keep`, or the best margin of `target` (dropped as a constraint)."""
@@ -304,11 +307,33 @@ def _diagnose(req: Requirements, extra: dict) -> tuple[str, str, SolveResult | N
         rest = [b for b in conflict if b != blk]
         if rest and not solve(rest).success:
             conflict = rest
-    best = []
+    best = {}
     for blk in conflict:
         r = solve([b for b in present if b != blk], blk)  # the best of blk, all else met
         if not r.success:  # some other requirement cannot be met either: the best with the rest of the set met
             r = solve([b for b in conflict if b != blk], blk)
+        best[blk] = r
+    return conflict, best
+
+
+def _diagnose(req: Requirements, extra: dict, method: str = "elastic", flt=None) -> tuple[str, str, SolveResult | None]:
+    """Name the smallest set of hard requirements found that cannot hold together, each one's best
+    achievable value with every other requirement met, and the design closest on the first.
+
+    The set is a deletion filter's: drop each requirement in turn and keep it out if the rest stays infeasible
+    ("cannot" means no design was found). ``method`` "elastic" (:mod:`synth.synthesis.diagnosis`) asks it of one NLP
+    in a few phase-one solves (``flt``: its :class:`synth.synthesis.diagnosis.Filter` so far, if one was started);
+    "deletion" builds and solves a new NLP for every test (:func:`_deletion_filter`)."""
+    present = _present(req, extra)
+    if method == "deletion":
+        conflict, results = _deletion_filter(req, extra, present)
+    else:
+        from .diagnosis import conflict_and_best
+
+        conflict, results, _ = conflict_and_best(req, extra, present, flt)
+    best = []
+    for blk in conflict:
+        r = results[blk]
         if r.success and r.epigraph is not None and r.epigraph < -1e-7:
             best.append((blk, _describe_best(req, blk, r.epigraph, r.x), r))
     if not best:
@@ -472,6 +497,8 @@ class _Run:
         self.surrogate = None
         self.extra: dict = robust_extra(req)
         self.margin = 0.0  # raised when the exact μ* of a surrogate-feasible design falls short
+        self._diagnosis = None  # the diagnosis's NLP and what it has found (built when a main solve fails)
+        self._main = None  # a main multi-start cut short by its phase one: (solver, keywords)
         if req.min_mu_star is not None or req.objective == "max_mu_star":
             self.surrogate = self._surrogate()
             if req.min_mu_star is not None:
@@ -506,12 +533,37 @@ class _Run:
                 msg = f"the solver did not converge ({r.status})"
         return Outcome(ok, r, ver, msg, self.notes, iso, self.attempts, self.req)
 
+    def diagnosis(self):
+        """The one NLP of the infeasibility diagnosis (synth.synthesis.diagnosis), built when first needed."""
+        if self._diagnosis is None:
+            from .diagnosis import DiagnosisNLP, Filter
+
+            nlp = DiagnosisNLP(self.req, self.extra, _present(self.req, self.extra))
+            self._diagnosis = Filter(nlp, self.req.starts)
+        return self._diagnosis
+
+    def main(self, solver: IpoptSolver, **kw) -> SolveResult:
+        """``solver.solve(**kw)``, the multi-start of the requirement set's own NLP. After a start that finds no
+        feasible point, the diagnosis's deletion filter runs (phase-one solves, synth.synthesis.diagnosis): if the
+        set of every hard requirement holds a set it proves infeasible, the other starts are not run, since they
+        could only fail too, and the diagnosis's answer follows."""
+        def give_up():
+            return self.diagnosis().none_feasible()
+
+        r = solver.solve(give_up=give_up if DIAGNOSIS == "elastic" else None, **kw)
+        planned = len(kw["x0s"]) if kw.get("x0s") is not None else max(1, self.req.starts)
+        self._main = (solver, kw) if r.starts < planned else None
+        return r
+
     def refuse(self, r: SolveResult) -> Outcome:
         """Infeasible: report the design that comes closest on the failing requirement."""
-        blk, why, closest = _diagnose(self.req, self.extra)
+        blk, why, closest = _diagnose(self.req, self.extra, DIAGNOSIS, flt=self._diagnosis)
         if closest is not None:
             r = self.record(closest)
             r.solver += f" (closest on {blk})"
+        elif self._main is not None:  # the main multi-start was cut short: its own best point, as before
+            solver, kw = self._main
+            r = self.record(solver.solve(**kw))
         out = self.done(r, msg=f"{blk}: {why}")
         out.success = False
         return out
@@ -566,7 +618,7 @@ class _Run:
         if ver := self.verified(r):
             return self.finish(r, ver, True, Isotropy(True))
         best_nlp = self.nlp("isotropy_max")
-        best = self.record(best_nlp.solve())
+        best = self.record(self.main(best_nlp))
         if not best.success:
             return self.refuse(best)
         why = _active(req, best.x, best_nlp.problem)
@@ -606,7 +658,7 @@ class _Run:
             r = self.record(convex.solve(req))
             return self.finish(r, verify(req, r.x), False) if r.success else self.refuse(r)
         objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
-        r = self.record(self.nlp(objective).solve())
+        r = self.record(self.main(self.nlp(objective)))
         ver = verify(req, r.x) if r.success else None
         for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
             short = None if ver is None else _mu_shortfall(req, ver, r.x)
@@ -615,7 +667,8 @@ class _Run:
             self.margin += short + 0.002
             where = "at a corner of the tolerance box" if req.tolerances else "of the surrogate's"
             self.notes.append(f"exact mu* fell {short:.4f} short {where}: bound raised by {self.margin:.4f}")
-            r = self.record(self.nlp(objective).solve())
+            self._diagnosis = None  # the surrogate's bound moved: a new diagnosis NLP
+            r = self.record(self.main(self.nlp(objective)))
             ver = verify(req, r.x) if r.success else None
         if not r.success:
             return self.refuse(r)
@@ -624,7 +677,7 @@ class _Run:
     def max_mu_star(self) -> Outcome:
         m = self.nlp(lambda x, v: -self.surrogate(x))
         pb = m.problem
-        r = self.record(m.solve(x0s=[(self.surrogate.best_x - pb.lo) / pb.span] + pb.starts(self.req.starts)[1:]))
+        r = self.record(self.main(m, x0s=[(self.surrogate.best_x - pb.lo) / pb.span] + pb.starts(self.req.starts)[1:]))
         return self.done(r) if r.success else self.refuse(r)
 
 

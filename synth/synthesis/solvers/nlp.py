@@ -188,12 +188,14 @@ class IpoptSolver:
         self._warm_opts = opts | WARM
 
     def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None,
-              warm: SolveResult | None = None) -> SolveResult:
+              warm: SolveResult | None = None, give_up=None) -> SolveResult:
         """Multi-start solve; the best feasible point wins (else the least violating).
 
         ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
         ``params`` are the values of the constructor's ``params``. ``warm``: one start from that
         earlier result of this NLP, with its multipliers (for a sequence of nearby problems).
+        ``give_up``: called after each start while none has found a feasible point; True ends the
+        multi-start there (``starts`` of the result says how many ran).
         """
         pb = self.problem
         if params is not None:
@@ -214,7 +216,11 @@ class IpoptSolver:
         best = None
         t0 = time.perf_counter()
         iters = 0
+        ran = 0
         for x0 in x0s:
+            if best is not None and best[0][0] and give_up is not None and give_up():
+                break
+            ran += 1
             z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(pb.n_tail)]
             p = np.r_[data, x0, pb.param_values]
             sol = solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg, **kw)
@@ -236,7 +242,7 @@ class IpoptSolver:
         x = pb.lo + pb.span * np.clip(z[: pb.n], 0.0, 1.0)  # IPOPT relaxes bounds by ~1e-8
         return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
-                           starts=len(x0s), epigraph=float(z[pb.n]) if pb.use_t else None, duals=duals)
+                           starts=ran, epigraph=float(z[pb.n]) if pb.use_t else None, duals=duals)
 
 
 def ipopt(req: Requirements, spec: NLPSpec = NLPSpec(), max_iter: int | None = None) -> IpoptSolver:

@@ -1,0 +1,309 @@
+"""Why a requirement set is infeasible, in a few solves: one NLP for every question the diagnosis asks.
+
+The answer is the deletion filter's (:func:`synth.synthesis.synthesize._diagnose_deletion`): drop each hard
+requirement in turn and keep it out if the rest stays infeasible, then each remaining requirement's best achievable
+margin with the others met. That filter built a new NLP for every test and proved each "still infeasible" by a
+multi-start that failed slowly. Here:
+
+- One NLP, built once, asks every question. Each block b of rows m_i(x) ≥ 0 becomes m_i − w_b t + s_b ≥ 0, with
+  its slack s_b and weight w_b; a block is dropped by freeing its rows (bounds −∞..∞), made elastic by letting s_b
+  ≥ 0 cost c_b, made the objective by w_b = 1 and maximising t. Only bounds and NLP parameters change between
+  questions.
+- A feasibility test is an elastic (phase-one) solve: min Σ s_b over the kept blocks. It always has a solution, so
+  IPOPT converges instead of failing in restoration, and a test stops at the first start that reaches zero.
+- One elastic solve over every requirement gives the candidate conflict: the blocks whose slack or multipliers are
+  not zero at the least violation. Once that set is confirmed infeasible, every larger set is too (a design that
+  meets more requirements meets fewer), so the deletion filter drops every other requirement without a solve and
+  only tests the candidates, one at a time, to confirm each is needed.
+
+The starts of every solve are the deletion filter's: the user's start, then the least violating of the same seeded
+pool, scored on the rows that question keeps.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..model.ops import CASADI
+from .blocks import blocks
+from .requirements import Requirements
+from .solvers import SolveResult, ipopt_stats
+from .solvers.nlp import IPOPT
+
+FEAS_TOL = 1e-7  # as IpoptSolver: a point is feasible when no kept row is violated by more than this
+SUPPORT_TOL = 1e-6  # a block is in the candidate conflict when its slack or its multipliers exceed this
+HEAVY = 1e3  # the slack cost of the candidate's blocks while the elastic filter looks for what else conflicts
+SUPPORT_STARTS = 3  # starts of the phase one over every requirement that proposes the candidate conflict
+
+
+class DiagnosisNLP:
+    """The requirement set's rows, by block, with a slack and a weight per block (module docstring); no solve yet."""
+
+    def __init__(self, req: Requirements, extra: dict, present: list[str]):
+        import casadi as ca
+
+        self.req, self.present = req, list(present)
+        lo, hi = req.bounds()
+        self.lo, self.span = lo, np.where(hi > lo, hi - lo, 1.0)
+        n = self.n = len(lo)
+        xs = ca.SX.sym("x", n)
+        t = ca.SX.sym("t")
+        sizes = [len(tg.data()) for tg in req.targets]
+        p = ca.SX.sym("p", sum(sizes))
+        x_si = self.lo + self.span * xs
+        v = req.values(x_si)
+        ends = np.cumsum([0] + sizes)
+        data = [p[int(a):int(b)] for a, b in zip(ends[:-1], ends[1:])]
+        blk = blocks(req, v, data, CASADI)
+        b = dict(blk.hard)
+        for name, fn in (extra or {}).items():
+            b[name] = fn(x_si, v, blk.isotropy)
+        self.names = [k for k, rows in b.items() if len(rows)]
+        nb = len(self.names)
+        s = ca.SX.sym("s", nb)
+        w = ca.SX.sym("w", nb)  # 1: this block is the objective (its rows ≥ t)
+        c = ca.SX.sym("c", nb)  # the cost of each block's slack (elastic tests)
+        rho, tau = ca.SX.sym("rho"), ca.SX.sym("tau")
+        x0 = ca.SX.sym("x0", n)
+        raw, rows, self.row_block = [], [], []
+        for j, name in enumerate(self.names):
+            for e in b[name]:
+                raw.append(e)
+                rows.append(e - w[j] * t + s[j])
+                self.row_block.append(j)
+        self.row_block = np.array(self.row_block, int)
+        f = -tau * t + ca.dot(c, s) + rho * 1e-3 * ca.sumsqr(xs - x0)
+        z = ca.vertcat(xs, t, s)
+        self.p_all = ca.vertcat(p, x0, w, c, rho, tau)
+        self.nlp = {"x": z, "p": self.p_all, "f": f, "g": ca.vertcat(*rows)}
+        self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT)
+        self.raw_fun = ca.Function("raw", [xs, p], [ca.vertcat(*raw)])
+        self.data = np.array([x for tg in req.targets for x in tg.data()], float)
+        self.nb = nb
+        self._pool = None
+        self.solves = 0
+        self.iterations = 0
+
+    # -- rows and starts ----------------------------------------------------------------------------
+    def kept_rows(self, keep) -> np.ndarray:
+        """Rows of the blocks in ``keep`` and of every block outside ``present`` (the filter never drops those)."""
+        on = np.array([nm in keep or nm not in self.present for nm in self.names])
+        return on[self.row_block]
+
+    def raw(self, xs) -> np.ndarray:
+        return np.array(self.raw_fun(xs, self.data)).ravel()
+
+    def pool(self, pool: int = 1000, seed: int = 0):
+        """The seeded candidates of NLPProblem.starts and every row at each (computed once)."""
+        if self._pool is None:
+            rng = np.random.default_rng(seed)
+            cand = rng.uniform(0.02, 0.98, (pool, self.n))
+            g = np.array(self.raw_fun.map(pool)(cand.T, np.tile(self.data, (pool, 1)).T))
+            self._pool = cand, g
+        return self._pool
+
+    def starts(self, rows: np.ndarray, k: int) -> list[np.ndarray]:
+        """NLPProblem.starts on the rows ``rows`` (a mask): the user's starts first, then the k − 1 least violating."""
+        first = []
+        for name in self.req.free_names():
+            sp = self.req.params[name]
+            first.append(0.5 if sp.start is None else (sp.start - sp.lo) / max(sp.hi - sp.lo, 1e-300))
+        if k <= 1:
+            return [np.array(first)]
+        cand, g = self.pool()
+        g = g[rows]
+        score = np.where(np.isfinite(g), np.maximum(-g, 0.0), 1e6).sum(axis=0)
+        order = np.argsort(score, kind="stable")[: k - 1]
+        return [np.array(first)] + [cand[i] for i in order]
+
+    # -- solves ---------------------------------------------------------------------------------------
+    def _run(self, rows, x0, w, c, rho, tau, t_free, elastic):
+        nb, n = self.nb, self.n
+        lbg = np.where(rows, 0.0, -np.inf)
+        ubg = np.full(rows.shape, np.inf)
+        lbx = np.r_[np.zeros(n), -np.inf if t_free else 0.0, np.zeros(nb)]
+        ubx = np.r_[np.ones(n), np.inf if t_free else 0.0, np.where(elastic, np.inf, 0.0)]
+        p = np.r_[self.data, x0, w, c, rho, tau]
+        z0 = np.r_[x0, 0.0, np.zeros(nb)]
+        if elastic.any():  # start each elastic slack at its block's violation there
+            viol = np.maximum(-self.raw(x0), 0.0)
+            for j in np.flatnonzero(elastic):
+                sel = (self.row_block == j) & rows
+                if sel.any():
+                    z0[n + 1 + j] = float(np.nan_to_num(viol[sel], nan=1.0, posinf=1.0).max())
+        sol = self.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        st = ipopt_stats(self.solver)
+        self.solves += 1
+        self.iterations += st.get("iter_count", 0)
+        return np.array(sol["x"]).ravel(), np.array(sol["lam_g"]).ravel(), st
+
+    def violation(self, xs, rows, t=0.0, target=None) -> float:
+        """The worst violation of the kept rows at xs (the target block's rows against t), inf if not finite."""
+        g = self.raw(xs)
+        if target is not None:
+            g = g - t * (self.row_block == self.names.index(target))
+        gv = g[rows]
+        v = float(np.max(np.r_[0.0, -gv]))
+        return v if np.isfinite(v) and np.all(np.isfinite(gv)) else np.inf
+
+    def elastic(self, keep, k: int, heavy=(), x0s=None):
+        """Phase one over the blocks ``keep`` (those in ``heavy`` weighted HEAVY), from ``x0s`` (scaled) and then
+        the k usual starts: (a point in SI that meets every kept row within FEAS_TOL, or None; the best start's
+        slacks and largest row multiplier per block). Stops at the first start that meets every kept row."""
+        rows = self.kept_rows(keep)
+        elastic = np.array([nm in keep or nm not in self.present for nm in self.names])
+        c = elastic * np.array([HEAVY if nm in heavy else 1.0 for nm in self.names])
+        best = None
+        for x0 in list(x0s or []) + self.starts(rows, k):
+            z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic)
+            xs = np.clip(z[: self.n], 0.0, 1.0)
+            if self.violation(xs, rows) <= FEAS_TOL:
+                return self.lo + self.span * xs, None
+            total = float(np.dot(c, z[self.n + 1:]))
+            if best is None or (np.isfinite(total) and total < best[0]):
+                best = (total if np.isfinite(total) else np.inf, z, lam)
+        _, z, lam = best
+        mult = np.zeros(self.nb)
+        np.maximum.at(mult, self.row_block, np.abs(np.nan_to_num(lam)))
+        return None, (z[self.n + 1:], mult)
+
+    def satisfied(self, x_si) -> set[str]:
+        """The present blocks that every row of meets within FEAS_TOL at x (SI)."""
+        g = self.raw((np.asarray(x_si) - self.lo) / self.span)
+        bad = ~(np.nan_to_num(g, nan=-np.inf) >= -FEAS_TOL)
+        return {nm for j, nm in enumerate(self.names) if nm in self.present and not bad[self.row_block == j].any()}
+
+    def margin(self, keep, target: str, k: int) -> SolveResult:
+        """max t s.t. the target's rows ≥ t and every kept row ≥ 0 (the filter's "margin:<target>" NLP), from the
+        same starts; the best start wins as in IpoptSolver.solve."""
+        t0 = time.perf_counter()
+        keep = [b for b in keep if b != target]
+        rows = self.kept_rows(keep)
+        score_rows = rows.copy()
+        jt = self.names.index(target)
+        rows = rows | (self.row_block == jt)
+        w = np.zeros(self.nb)
+        w[jt] = 1.0
+        x0s = self.starts(score_rows, k)
+        best, iters = None, 0
+        for x0 in x0s:
+            before = self.iterations
+            z, lam, st = self._run(rows, x0, w, np.zeros(self.nb), 0.0, 1.0, True, np.zeros(self.nb, bool))
+            iters += self.iterations - before
+            xs = np.clip(z[: self.n], 0.0, 1.0)
+            tv = float(z[self.n])
+            viol = self.violation(z[: self.n], rows, tv, target)
+            f = -tv
+            if not np.isfinite(f):
+                viol = np.inf
+            key = (viol > FEAS_TOL, f if viol <= FEAS_TOL else viol)
+            if best is None or key < best[0]:
+                best = (key, xs, st["return_status"], viol, f, tv)
+        (infeasible, _), xs, status, viol, f, tv = best
+        return SolveResult("casadi-ipopt", not infeasible, status, self.lo + self.span * xs, objective=f,
+                           n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
+                           starts=len(x0s), epigraph=tv)
+
+
+class Filter:
+    """The deletion filter's feasibility tests, answered by implication where a known set decides them, and its
+    conflict set once found."""
+
+    def __init__(self, nlp: DiagnosisNLP, k: int):
+        self.nlp, self.k = nlp, k
+        self.infeasible_sets: list[frozenset] = []
+        self.feasible_sets: list[frozenset] = []
+        self.tests = 0
+        self._conflict = None
+
+    def conflict(self) -> list[str]:
+        """The deletion filter's conflict set over every present block (computed once)."""
+        if self._conflict is None:
+            self._conflict = deletion_filter(self.nlp.present, self.infeasible)
+        return self._conflict
+
+    def none_feasible(self) -> bool:
+        """Whether no design meets every present block: the filter's own tests usually prove it (a set it finds
+        infeasible is inside them all); else one phase one over them all."""
+        self.conflict()
+        return self.infeasible(self.nlp.present)
+
+    def known(self, keep) -> bool | None:
+        """True: infeasible (it holds a set proven infeasible); False: feasible (inside a set met by a point found);
+        None: not known."""
+        s = frozenset(keep)
+        if any(i <= s for i in self.infeasible_sets):
+            return True
+        if any(s <= f for f in self.feasible_sets):
+            return False
+        return None
+
+    def infeasible(self, keep) -> bool:
+        got = self.known(keep)
+        if got is not None:
+            return got
+        self.tests += 1
+        x, _ = self.nlp.elastic(list(keep), self.k)
+        if x is None:
+            self.infeasible_sets.append(frozenset(keep))
+            return True
+        self.feasible_sets.append(frozenset(self.nlp.satisfied(x)) | frozenset(keep))
+        return False
+
+
+def deletion_filter(present: list[str], infeasible) -> list[str]:
+    """The deletion filter's conflict set, with its tests in another order.
+
+    The filter drops b_i iff K ∪ {b_i+1, …, b_n} is infeasible, K the blocks it kept before b_i. Before that test it
+    asks, from the end, for the longest tail {b_j, …, b_n} that K with it is still feasible: each such question is
+    a feasible phase one that stops at its first start. The first j where K ∪ tail is infeasible answers every test
+    from b_i to b_j−1 at once (each holds that set, so each is infeasible: those blocks are dropped), and b_j−1's…
+    (the tail one longer) is feasible, so b_j is kept. Each block of the conflict costs one infeasible solve; the
+    answers are the filter's, provided the tests are monotone (a set that holds an infeasible set is infeasible),
+    which they are for any method that reports a design only when it meets the set."""
+    n = len(present)
+    kept: list[str] = []
+    i = 0
+    while i < n:
+        # the filter's test at b_i is kept ∪ present[i+1:]; find the first j > i whose kept ∪ present[j:] is
+        # infeasible, scanning from the shortest tail (each feasible answer is cheap)
+        j_star = None
+        for j in range(n, i, -1):
+            rest = kept + present[j:]
+            if rest and infeasible(rest):
+                j_star = j
+                break
+        if j_star is None:  # even kept ∪ present[i+1:] is feasible: b_i stays, and so on
+            kept.append(present[i])
+            i += 1
+            continue
+        # b_i .. b_{j*-1} are dropped (each test holds kept ∪ present[j*:]); b_{j*} stays if the tail after it with
+        # kept is feasible, which the scan found, unless j* = n (then kept alone is infeasible: all the rest go)
+        if j_star == n:
+            break
+        kept.append(present[j_star])
+        i = j_star + 1
+    return kept or list(present)
+
+
+def conflict_and_best(req: Requirements, extra: dict, present: list[str], flt: Filter | None = None):
+    """The deletion filter's conflict set and, for each of its blocks, the result of its best-margin solve, with the
+    diagnosis NLP's statistics. ``flt``: a :class:`Filter` already started on these blocks (its NLP and verdicts
+    are reused)."""
+    k = req.starts
+    if flt is None or flt.nlp.present != list(present):
+        flt = Filter(DiagnosisNLP(req, extra, present), k)
+    nlp = flt.nlp
+    conflict = flt.conflict()
+    best = {}
+    for blk in conflict:
+        others = [b for b in present if b != blk]
+        r = None
+        if not flt.infeasible(others):  # a margin solve on an infeasible set fails slowly: ask phase one first
+            r = nlp.margin(others, blk, k)
+        if r is None or not r.success:  # some other requirement cannot be met either: the rest of the set met
+            r = nlp.margin([b for b in conflict if b != blk], blk, k)
+        best[blk] = r
+    stats = {"solves": nlp.solves, "iterations": nlp.iterations, "tests": flt.tests}
+    return conflict, best, stats
