@@ -1,0 +1,146 @@
+"""The infeasibility diagnosis in a few phase-one solves (synth/synthesis/diagnosis.py) against the straightforward
+deletion filter it replaces (synthesize._deletion_filter: a new multi-start NLP for every test), as the oracle: the
+same conflict, the same message (best achievable values and blocking bounds), the same closest design."""
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import synth.synthesis.synthesize as S
+from synth.files.requirements_file import load_requirements
+from synth.synthesis.diagnosis import deletion_filter
+from synth.synthesis.solvers.nlp import robust_extra
+from tests.test_cli import ROOT
+from tests.test_design_cli import CONFLICT
+
+SPRING = """[transmission]
+type = "tendon"
+[parameters]
+proximal_length = "50 mm"
+distal_length = "35 mm"
+proximal_pulley_radius = "10 mm"
+pulley_ratio = { min = 0.1, max = 0.5 }
+spring_stiffness = "2000 N*mm/rad"
+spring_neutral_angle = "0 deg"
+actuation_torque = "0.5 N*m"
+[finger]
+theta2_min = "0 deg"
+theta2_max = "110 deg"
+[[targets]]
+diameter = "30 mm"
+center = ["30 mm", "22 mm"]
+[objective]
+type = "best_isotropy"
+"""
+
+
+def _plain_filter(present, infeasible):
+    """The deletion filter as written in synthesize._deletion_filter, on an oracle ``infeasible(set)``."""
+    conflict = list(present)
+    for blk in list(present):
+        rest = [b for b in conflict if b != blk]
+        if rest and infeasible(rest):
+            conflict = rest
+    return conflict
+
+
+@settings(max_examples=300, deadline=None)
+@given(n=st.integers(1, 9), data=st.data())
+def test_the_reordered_filter_is_the_deletion_filter(n, data):
+    """On any monotone oracle (a set is infeasible iff it holds one of some random minimal conflicts), the filter with
+    its tests from the shortest tail keeps exactly the blocks the plain filter keeps, and asks at most one question
+    answered "infeasible" per block it keeps, plus one."""
+    present = [f"b{i}" for i in range(n)]
+    conflicts = data.draw(st.lists(st.sets(st.sampled_from(present), min_size=1), max_size=4))
+    asked = []
+
+    def infeasible(keep):
+        got = any(c <= set(keep) for c in conflicts)
+        asked.append(got)
+        return got
+
+    want = _plain_filter(present, lambda keep: any(c <= set(keep) for c in conflicts))
+    got = deletion_filter(present, infeasible)
+    assert got == want
+    assert sum(asked) <= len(got) + 1
+
+
+def test_the_reordered_filter_on_every_pair_of_conflicts():
+    """Exhaustively for 5 blocks and up to two conflicts of up to 3 blocks: the same conflict as the plain filter."""
+    present = [f"b{i}" for i in range(5)]
+    sets = [set(c) for k in (1, 2, 3) for c in itertools.combinations(present, k)]
+    for a, b in itertools.combinations_with_replacement(sets, 2):
+        def oracle(keep, a=a, b=b):
+            return a <= set(keep) or b <= set(keep)
+        assert deletion_filter(present, oracle) == _plain_filter(present, oracle), (a, b)
+
+
+def _req(tmp_path, text, name="r.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return load_requirements(p)
+
+
+CASES = {
+    "force beyond the actuator": lambda: (ROOT / "problems/design_infeasible.toml").read_text(),
+    "forces against closing-ejection": lambda: CONFLICT,
+    "a spring too strong to close": lambda: SPRING,
+    "a band no four-bar keeps": lambda: (ROOT / "problems/design_linkage_iop.toml").read_text()
+    + '\n[build]\nmin_transmission_angle = "70 deg"\n',
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_phase_one_gives_the_deletion_filters_answer(tmp_path, case):
+    """Each infeasible set: the same block, message and closest design from both diagnoses."""
+    req = _req(tmp_path, CASES[case]())
+    extra = robust_extra(req)
+    fast = S._diagnose(req, extra, "elastic")
+    slow = S._diagnose(req, extra, "deletion")
+    assert fast[0] == slow[0] and fast[1] == slow[1]
+    assert (fast[2] is None) == (slow[2] is None)
+    if fast[2] is not None:
+        lo, hi = req.bounds()
+        assert np.allclose(fast[2].x, slow[2].x, atol=1e-6 * np.max(hi - lo))
+        assert fast[2].epigraph == pytest.approx(slow[2].epigraph, rel=1e-6, abs=1e-9)
+
+
+def test_a_cut_short_main_solve_gives_the_same_outcome(tmp_path, monkeypatch):
+    """synthesize: the main multi-start stops once the filter proves the set infeasible; the outcome (success,
+    message, reported design) is the one of the full multi-start followed by the deletion filter."""
+    req = _req(tmp_path, CASES["a band no four-bar keeps"]())
+    fast = S.synthesize(req)
+    monkeypatch.setattr(S, "DIAGNOSIS", "deletion")
+    slow = S.synthesize(req)
+    assert not fast.success and not slow.success
+    assert fast.message == slow.message
+    assert np.allclose(fast.result.x, slow.result.x, rtol=1e-6)
+    assert any(a.solver == "casadi-ipopt" and a.starts < req.starts for a in fast.attempts)  # cut short
+    assert all(a.starts == req.starts for a in slow.attempts if a.solver == "casadi-ipopt")
+
+
+def test_a_feasible_set_is_solved_as_before(tmp_path, monkeypatch):
+    """A feasible requirement set never meets the phase one: the same design, the same number of starts."""
+    req = _req(tmp_path, (ROOT / "problems/design_linkage_iop.toml").read_text())
+    fast = S.synthesize(req)
+    monkeypatch.setattr(S, "DIAGNOSIS", "deletion")
+    slow = S.synthesize(req)
+    assert fast.success and slow.success
+    assert np.array_equal(fast.result.x, slow.result.x)
+    assert [a.starts for a in fast.attempts] == [a.starts for a in slow.attempts]
+
+
+@pytest.mark.slow  # the deletion filter takes about a minute here
+def test_the_clearance_file_gets_the_deletion_filters_answer(monkeypatch):
+    """Issue 33's clearance file (benchmarks/data/clearance_infeasible.toml): the same message through synthesize,
+    naming clearance.palm against closing.drive with the best achievable clearance and the bounds that block it."""
+    req = load_requirements(ROOT / "benchmarks/data/clearance_infeasible.toml")
+    fast = S.synthesize(req)
+    monkeypatch.setattr(S, "DIAGNOSIS", "deletion")
+    slow = S.synthesize(replace(req))
+    assert not fast.success and fast.message == slow.message
+    assert fast.message.startswith("clearance.palm: cannot hold together with closing.drive")
+    assert np.allclose(fast.result.x, slow.result.x, rtol=1e-6)
