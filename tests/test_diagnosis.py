@@ -144,3 +144,17 @@ def test_the_clearance_file_gets_the_deletion_filters_answer(monkeypatch):
     assert not fast.success and fast.message == slow.message
     assert fast.message.startswith("clearance.palm: cannot hold together with closing.drive")
     assert np.allclose(fast.result.x, slow.result.x, rtol=1e-6)
+
+
+@pytest.mark.parametrize("limits", [[(0.0, 1.5), (0.0, 1.5)], [(0.0, 1.0), None, (0.2, 0.9)], [None], [(0.1, 1.0)]])
+@pytest.mark.parametrize("points", [100_000, 36, 7])
+def test_range_grid_is_the_product_of_the_axes(limits, points):
+    """The joint-range grid built by numpy (verify checks a cascade on 10^5 configurations of it) is exactly
+    itertools.product over the axes, in its order, with θ1 = 0."""
+    from synth.model.finger import FREE_RANGE, range_grid
+
+    per = max(2, int(round(points ** (1 / len(limits)))))
+    axes = [np.linspace(*(lim or FREE_RANGE), per) for lim in limits]
+    want = np.column_stack([np.zeros(per ** len(limits)), np.array(list(itertools.product(*axes)))])
+    got = range_grid(limits, points)
+    assert got.shape == want.shape and np.array_equal(got, want)
