@@ -103,8 +103,9 @@ def mutated(draw, files):
     return path.name, data
 
 
-class Timeout(Exception):
-    pass
+class Timeout(BaseException):
+    """The hang alarm: a BaseException, so that main()'s handler of internal errors (any Exception: exit 3) does not
+    swallow it and report the alarm as a bug of synth."""
 
 
 def _alarm(signum, frame):

@@ -1,23 +1,25 @@
 """Why a requirement set is infeasible, in a few solves: one NLP for every question the diagnosis asks.
 
-The answer is the deletion filter's (:func:`synth.synthesis.synthesize._diagnose_deletion`): drop each hard
-requirement in turn and keep it out if the rest stays infeasible, then each remaining requirement's best achievable
-margin with the others met. That filter built a new NLP for every test and proved each "still infeasible" by a
-multi-start that failed slowly. Here:
+The answer is the deletion filter's (:func:`synth.synthesis.synthesize._deletion_filter`, kept as the oracle): drop
+each hard requirement in turn and keep it out if the rest stays infeasible, then each remaining requirement's best
+achievable margin with the others met. That filter built a new NLP for every test and proved each "still
+infeasible" by a multi-start that failed slowly, in IPOPT's restoration phase. Here:
 
 - One NLP, built once, asks every question. Each block b of rows m_i(x) ≥ 0 becomes m_i − w_b t + s_b ≥ 0, with
   its slack s_b and weight w_b; a block is dropped by freeing its rows (bounds −∞..∞), made elastic by letting s_b
-  ≥ 0 cost c_b, made the objective by w_b = 1 and maximising t. Only bounds and NLP parameters change between
+  ≥ 0 cost 1, made the objective by w_b = 1 and maximising t. Only bounds and NLP parameters change between
   questions.
-- A feasibility test is an elastic (phase-one) solve: min Σ s_b over the kept blocks. It always has a solution, so
-  IPOPT converges instead of failing in restoration, and a test stops at the first start that reaches zero.
-- One elastic solve over every requirement gives the candidate conflict: the blocks whose slack or multipliers are
-  not zero at the least violation. Once that set is confirmed infeasible, every larger set is too (a design that
-  meets more requirements meets fewer), so the deletion filter drops every other requirement without a solve and
-  only tests the candidates, one at a time, to confirm each is needed.
+- A feasibility test is an elastic (phase-one) solve, min Σ s_b over the kept blocks, from the filter's own starts.
+  It always has a solution, so IPOPT converges instead of failing in restoration, and a test stops at the first
+  start that meets every kept row.
+- A guess first: the blocks whose slack is not zero at the least violation of everything at once. Once a set is
+  proven infeasible, every set that holds it is too, and once a point meets a set, every part of it is feasible:
+  most of the filter's tests are answered without a solve.
+- The filter's tests are asked in another order (:func:`deletion_filter`): from the shortest tail of the block
+  list, where the answers are "feasible" and cheap, so that each block of the conflict costs one infeasible solve.
 
-The starts of every solve are the deletion filter's: the user's start, then the least violating of the same seeded
-pool, scored on the rows that question keeps.
+The margin solves are the filter's, on the same NLP: the same starts (the user's start, then the least violating of
+the same seeded pool, scored on the rows the question keeps) and the same objective.
 """
 from __future__ import annotations
 
@@ -32,9 +34,8 @@ from .solvers import SolveResult, ipopt_stats
 from .solvers.nlp import IPOPT
 
 FEAS_TOL = 1e-7  # as IpoptSolver: a point is feasible when no kept row is violated by more than this
-SUPPORT_TOL = 1e-6  # a block is in the candidate conflict when its slack or its multipliers exceed this
-HEAVY = 1e3  # the slack cost of the candidate's blocks while the elastic filter looks for what else conflicts
-SUPPORT_STARTS = 3  # starts of the phase one over every requirement that proposes the candidate conflict
+SUPPORT_TOL = 1e-6  # a block is in the guessed conflict when its slack at the least violation exceeds this
+SUPPORT_STARTS = 3  # starts of the phase one over every requirement that guesses the conflict
 
 
 class DiagnosisNLP:
@@ -147,15 +148,15 @@ class DiagnosisNLP:
         v = float(np.max(np.r_[0.0, -gv]))
         return v if np.isfinite(v) and np.all(np.isfinite(gv)) else np.inf
 
-    def elastic(self, keep, k: int, heavy=(), x0s=None):
-        """Phase one over the blocks ``keep`` (those in ``heavy`` weighted HEAVY), from ``x0s`` (scaled) and then
-        the k usual starts: (a point in SI that meets every kept row within FEAS_TOL, or None; the best start's
-        slacks and largest row multiplier per block). Stops at the first start that meets every kept row."""
+    def elastic(self, keep, k: int):
+        """Phase one over the blocks ``keep``, min Σ s_b from the k starts scored on their rows: (a point in SI that
+        meets every kept row within FEAS_TOL, or None; the best start's slacks and largest row multiplier per
+        block). Stops at the first start that meets every kept row."""
         rows = self.kept_rows(keep)
         elastic = np.array([nm in keep or nm not in self.present for nm in self.names])
-        c = elastic * np.array([HEAVY if nm in heavy else 1.0 for nm in self.names])
+        c = elastic.astype(float)
         best = None
-        for x0 in list(x0s or []) + self.starts(rows, k):
+        for x0 in self.starts(rows, k):
             z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic)
             xs = np.clip(z[: self.n], 0.0, 1.0)
             if self.violation(xs, rows) <= FEAS_TOL:
@@ -218,9 +219,22 @@ class Filter:
         self._conflict = None
 
     def conflict(self) -> list[str]:
-        """The deletion filter's conflict set over every present block (computed once)."""
+        """The deletion filter's conflict set over every present block (computed once).
+
+        First a guess: the blocks whose slack is not zero at the least violation of all of them (a phase one
+        from SUPPORT_STARTS starts). If that set is infeasible, every test of the filter that holds it is answered
+        without a solve; if not, the point found that meets it answers others. Either way the filter's tests decide."""
         if self._conflict is None:
-            self._conflict = deletion_filter(self.nlp.present, self.infeasible)
+            present = self.nlp.present
+            x, support = self.nlp.elastic(list(present), min(self.k, SUPPORT_STARTS))
+            if x is not None:
+                self.feasible_sets.append(frozenset(present))
+            else:
+                slack = support[0]
+                guess = [b for b in present if b in self.nlp.names and slack[self.nlp.names.index(b)] > SUPPORT_TOL]
+                if guess and len(guess) < len(present):
+                    self.infeasible(guess)
+            self._conflict = deletion_filter(present, self.infeasible)
         return self._conflict
 
     def none_feasible(self) -> bool:
