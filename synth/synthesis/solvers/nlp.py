@@ -130,7 +130,18 @@ class NLPProblem:
         self.ubx = np.r_[np.ones(n), np.full(self.n_tail, np.inf)]
         self.g_fun = ca.Function("g", [z, self.nlp["p"]], [self.nlp["g"]])
         self.f_fun = ca.Function("f", [z, self.nlp["p"]], [self.nlp["f"]])
-        self.g_jac = ca.Function("g_jac", [z, self.nlp["p"]], [ca.jacobian(self.nlp["g"], z)])  # for other solvers
+        self._g_jac = None
+
+    @property
+    def g_jac(self):
+        """∂g/∂z as a CasADi Function of (z, p), for other solvers (benchmarks/synthesis.py's SLSQP); built when first
+        asked for (it took 15 % of building the README's main NLP)."""
+        if self._g_jac is None:
+            import casadi as ca
+
+            z, p = self.nlp["x"], self.nlp["p"]
+            self._g_jac = ca.Function("g_jac", [z, p], [ca.jacobian(self.nlp["g"], z)])
+        return self._g_jac
 
     def starts(self, k: int, seed: int = 0, pool: int = 1000) -> list[np.ndarray]:
         """The user's starts (or mid-bounds) first, then the k − 1 least-violating of `pool` seeded
