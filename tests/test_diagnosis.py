@@ -158,3 +158,14 @@ def test_range_grid_is_the_product_of_the_axes(limits, points):
     want = np.column_stack([np.zeros(per ** len(limits)), np.array(list(itertools.product(*axes)))])
     got = range_grid(limits, points)
     assert got.shape == want.shape and np.array_equal(got, want)
+
+
+@pytest.mark.slow
+def test_the_fuzz_case_with_the_palm_at_the_base_exits_1(capsys):
+    """tests/data/fuzz_palm_at_base.toml (found by test_fuzz_many, which it made time out): exit 1, naming the palm's
+    clearance against the drive, with the best achievable clearance."""
+    from tests.test_cli import run
+
+    rc, out, err = run(capsys, "design", ROOT / "tests/data/fuzz_palm_at_base.toml")
+    assert rc == 1 and err.count("\n") == 1, err
+    assert "clearance.palm: cannot hold together with closing.drive" in err and "best achievable is" in err

@@ -108,7 +108,11 @@ class Timeout(BaseException):
     swallow it and report the alarm as a bug of synth."""
 
 
+FIRED = []  # the alarm went off: inside IPOPT, CasADi turns the exception into an interrupt (synth exits 130)
+
+
 def _alarm(signum, frame):
+    FIRED.append(True)
     raise Timeout
 
 
@@ -117,6 +121,7 @@ def check(tmp_path, argv_tail, data, cmd):
     f.write_bytes(data)
     out, err = io.StringIO(), io.StringIO()
     old = signal.signal(signal.SIGALRM, _alarm)
+    FIRED.clear()
     signal.alarm(LIMIT_S)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -126,6 +131,8 @@ def check(tmp_path, argv_tail, data, cmd):
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
+    if FIRED:  # the alarm landed in IPOPT, which reported it as an interrupt: still a hang, not an exit code
+        pytest.fail(f"{cmd} took over {LIMIT_S} s on:\n{data[:2000]!r}")
     e = err.getvalue()
     assert rc in (0, 1, 2), f"exit {rc}: {e}\n{data[:2000]!r}"
     assert "Traceback" not in e
