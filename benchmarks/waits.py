@@ -2,7 +2,10 @@
 imports numpy, scipy.special and casadi. Runs are interleaved (start-up, then each command, repeated), so that a
 loaded machine slows all of them alike; the medians and their ratio to the start-up's median are printed.
 
-    python benchmarks/waits.py [--runs 3]
+    python benchmarks/waits.py [--runs 3] [--before DIR]
+
+``--before DIR``: also run each synth command from another checkout (e.g. `git archive 236a0d7 | tar -x -C DIR`, the
+code before issue 33), interleaved with this one's, and print the ratio of the two.
 
 The clearance file is benchmarks/data/clearance_infeasible.toml (benchmarks/diagnosis.py also times it with the
 deletion filter it replaced).
@@ -19,7 +22,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
-ENV = os.environ | {"PYTHONPATH": str(ROOT)}
 COMMANDS = {
     "start-up (import numpy, scipy.special, casadi)": [PY, "-c", "import numpy, scipy.special, casadi"],
     "synth design benchmarks/data/clearance_infeasible.toml (exit 1)":
@@ -36,18 +38,31 @@ COMMANDS = {
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--before", type=Path, default=None, help="a checkout of the code to compare with")
     args = ap.parse_args()
-    times: dict[str, list[float]] = {k: [] for k in COMMANDS}
+    trees = {"now": ROOT} | ({"before": args.before.resolve()} if args.before else {})
+    times: dict[tuple[str, str], list[float]] = {}
     for _ in range(args.runs):
         for name, cmd in COMMANDS.items():
-            t = time.perf_counter()
-            subprocess.run(cmd, env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            times[name].append(time.perf_counter() - t)
-    base = statistics.median(next(iter(times.values())))
-    print(f"{'command':78} {'median s':>8} {'range s':>13} {'x start-up':>10}")
-    for name, ts in times.items():
+            for tree, root in trees.items():
+                if tree != "now" and cmd[1] != "-m":
+                    continue  # the start-up process is the same for both
+                env = os.environ | {"PYTHONPATH": str(root)}
+                path = root / "benchmarks/data/clearance_infeasible.toml"
+                if tree != "now" and not path.exists():
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    path.write_text((ROOT / "benchmarks/data/clearance_infeasible.toml").read_text())
+                t = time.perf_counter()
+                subprocess.run(cmd, env=env, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                times.setdefault((name, tree), []).append(time.perf_counter() - t)
+    base = statistics.median(times[(next(iter(COMMANDS)), "now")])
+    print(f"{'command':78} {'code':6} {'median s':>8} {'range s':>13} {'x start-up':>10}")
+    for (name, tree), ts in times.items():
         m = statistics.median(ts)
-        print(f"{name:78} {m:8.2f} {min(ts):6.2f}-{max(ts):<6.2f} {m / base:10.1f}")
+        ratio = ""
+        if tree == "before":
+            ratio = f"  before/now {m / statistics.median(times[(name, 'now')]):.1f}x"
+        print(f"{name:78} {tree:6} {m:8.2f} {min(ts):6.2f}-{max(ts):<6.2f} {m / base:10.1f}{ratio}")
 
 
 if __name__ == "__main__":
