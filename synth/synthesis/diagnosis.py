@@ -5,13 +5,16 @@ each hard requirement in turn and keep it out if the rest stays infeasible, then
 achievable margin with the others met. That filter built a new NLP for every test and proved each "still
 infeasible" by a multi-start that failed slowly, in IPOPT's restoration phase. Here:
 
-- One NLP, built once, asks every question. Each block b of rows m_i(x) ≥ 0 becomes m_i − w_b t + s_b ≥ 0, with
-  its slack s_b and weight w_b; a block is dropped by freeing its rows (bounds −∞..∞), made elastic by letting s_b
-  ≥ 0 cost 1, made the objective by w_b = 1 and maximising t. Only bounds and NLP parameters change between
-  questions.
-- A feasibility test is an elastic (phase-one) solve, min Σ s_b over the kept blocks, from the filter's own starts.
-  It always has a solution, so IPOPT converges instead of failing in restoration, and a test stops at the first
-  start that meets every kept row.
+- One NLP, built once, asks every question. Each row m_i(x) ≥ 0 of a requirement's block b becomes
+  m_i − w_b t + s_i ≥ 0, with its slack s_i and the block's weight w_b; a block is dropped by a parameter that
+  makes its rows 0 (so that no NaN of a dropped row reaches IPOPT, which would change its path) with free bounds,
+  made elastic by letting its slacks ≥ 0 cost 1, made the objective by w_b = 1 and maximising t. Only bounds and
+  NLP parameters change between questions.
+- A feasibility test is an elastic (phase-one) solve, min Σ s_i over the kept rows, from the filter's own starts:
+  the ℓ1 violation IPOPT's restoration phase minimises, without the failed solve around it. It converges instead
+  of failing slowly, and stops at the first start that meets every kept row. (One slack per block, the largest
+  violation of its rows, was tried first: from the same starts it stopped at positive local minima where the
+  plain solve finds a design, and 2 of 12 answers of the corpus changed.)
 - A guess first: the blocks whose slack is not zero at the least violation of everything at once. Once a set is
   proven infeasible, every set that holds it is too, and once a point meets a set, every part of it is feasible:
   most of the filter's tests are answered without a solve.
@@ -62,21 +65,25 @@ class DiagnosisNLP:
             b[name] = fn(x_si, v, blk.isotropy)
         self.names = [k for k, rows in b.items() if len(rows)]
         nb = len(self.names)
-        s = ca.SX.sym("s", nb)
+        nrows = sum(len(b[k]) for k in self.names)
+        s = ca.SX.sym("s", nrows)  # one slack per row, as IPOPT's own restoration phase (ℓ1 of the violation)
         w = ca.SX.sym("w", nb)  # 1: this block is the objective (its rows ≥ t)
         c = ca.SX.sym("c", nb)  # the cost of each block's slack (elastic tests)
         rho, tau = ca.SX.sym("rho"), ca.SX.sym("tau")
+        on = ca.SX.sym("on", nb)  # 0: the block is dropped, its rows are 0 (no NaN of theirs reaches IPOPT)
         x0 = ca.SX.sym("x0", n)
-        raw, rows, self.row_block = [], [], []
+        raw, rows, self.row_block, cost = [], [], [], []
         for j, name in enumerate(self.names):
             for e in b[name]:
+                i = len(rows)
                 raw.append(e)
-                rows.append(e - w[j] * t + s[j])
+                rows.append(ca.if_else(on[j], e - w[j] * t + s[i], 0.0))
+                cost.append(c[j] * s[i])
                 self.row_block.append(j)
         self.row_block = np.array(self.row_block, int)
-        f = -tau * t + ca.dot(c, s) + rho * 1e-3 * ca.sumsqr(xs - x0)
+        f = -tau * t + ca.sum1(ca.vertcat(*cost)) + rho * 1e-3 * ca.sumsqr(xs - x0)
         z = ca.vertcat(xs, t, s)
-        self.p_all = ca.vertcat(p, x0, w, c, rho, tau)
+        self.p_all = ca.vertcat(p, x0, w, c, rho, tau, on)
         self.nlp = {"x": z, "p": self.p_all, "f": f, "g": ca.vertcat(*rows)}
         self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT)
         self.raw_fun = ca.Function("raw", [xs, p], [ca.vertcat(*raw)])
@@ -123,16 +130,16 @@ class DiagnosisNLP:
         nb, n = self.nb, self.n
         lbg = np.where(rows, 0.0, -np.inf)
         ubg = np.full(rows.shape, np.inf)
-        lbx = np.r_[np.zeros(n), -np.inf if t_free else 0.0, np.zeros(nb)]
-        ubx = np.r_[np.ones(n), np.inf if t_free else 0.0, np.where(elastic, np.inf, 0.0)]
-        p = np.r_[self.data, x0, w, c, rho, tau]
-        z0 = np.r_[x0, 0.0, np.zeros(nb)]
-        if elastic.any():  # start each elastic slack at its block's violation there
-            viol = np.maximum(-self.raw(x0), 0.0)
-            for j in np.flatnonzero(elastic):
-                sel = (self.row_block == j) & rows
-                if sel.any():
-                    z0[n + 1 + j] = float(np.nan_to_num(viol[sel], nan=1.0, posinf=1.0).max())
+        nr = len(self.row_block)
+        lbx = np.r_[np.zeros(n), -np.inf if t_free else 0.0, np.zeros(nr)]
+        ubx = np.r_[np.ones(n), np.inf if t_free else 0.0, np.where(elastic[self.row_block] & rows, np.inf, 0.0)]
+        on = np.zeros(nb)
+        np.maximum.at(on, self.row_block, rows.astype(float))
+        p = np.r_[self.data, x0, w, c, rho, tau, on]
+        z0 = np.r_[x0, 0.0, np.zeros(nr)]
+        if elastic.any():  # start each elastic slack at its row's violation there
+            viol = np.nan_to_num(np.maximum(-self.raw(x0), 0.0), nan=1.0, posinf=1.0)
+            z0[n + 1:] = np.where(elastic[self.row_block] & rows, viol, 0.0)
         sol = self.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         st = ipopt_stats(self.solver)
         self.solves += 1
@@ -161,13 +168,14 @@ class DiagnosisNLP:
             xs = np.clip(z[: self.n], 0.0, 1.0)
             if self.violation(xs, rows) <= FEAS_TOL:
                 return self.lo + self.span * xs, None
-            total = float(np.dot(c, z[self.n + 1:]))
+            total = float(np.dot(c[self.row_block], z[self.n + 1:]))
             if best is None or (np.isfinite(total) and total < best[0]):
                 best = (total if np.isfinite(total) else np.inf, z, lam)
         _, z, lam = best
-        mult = np.zeros(self.nb)
+        mult, slack = np.zeros(self.nb), np.zeros(self.nb)
         np.maximum.at(mult, self.row_block, np.abs(np.nan_to_num(lam)))
-        return None, (z[self.n + 1:], mult)
+        np.maximum.at(slack, self.row_block, np.nan_to_num(z[self.n + 1:]))
+        return None, (slack, mult)
 
     def satisfied(self, x_si) -> set[str]:
         """The present blocks that every row of meets within FEAS_TOL at x (SI)."""
@@ -258,6 +266,8 @@ class Filter:
         if got is not None:
             return got
         self.tests += 1
+        # the filter's own test (a plain multi-start), not phase one: from the same starts phase one can stop at a
+        # positive local minimum of the violation where the plain solve finds a design, and the answer would change
         x, _ = self.nlp.elastic(list(keep), self.k)
         if x is None:
             self.infeasible_sets.append(frozenset(keep))
