@@ -169,3 +169,17 @@ def test_the_fuzz_case_with_the_palm_at_the_base_exits_1(capsys):
     rc, out, err = run(capsys, "design", ROOT / "tests/data/fuzz_palm_at_base.toml")
     assert rc == 1 and err.count("\n") == 1, err
     assert "clearance.palm: cannot hold together with closing.drive" in err and "best achievable is" in err
+
+
+@pytest.mark.slow  # each diagnosis of a cascade takes 10-20 s
+def test_a_cascade_whose_forces_cannot_be_that_small_gets_the_deletion_filters_answer(tmp_path, monkeypatch):
+    """problems/three_phalanx_linkage_design.toml with forces.max = 0.2 N: both diagnoses name forces.max with the
+    same best value and bounds. (With one slack per requirement, phase one missed designs that drive the range from
+    the filter's starts and blamed closing.drive instead: this case is why each row has its own slack.)"""
+    text = (ROOT / "problems/three_phalanx_linkage_design.toml").read_text()
+    assert '[forces]\nmin = "1 N"' in text
+    req = _req(tmp_path, text.replace('[forces]\nmin = "1 N"', '[forces]\nmax = "0.2 N"'))
+    fast = S.synthesize(req)
+    monkeypatch.setattr(S, "DIAGNOSIS", "deletion")
+    slow = S.synthesize(req)
+    assert not fast.success and fast.message == slow.message and fast.message.startswith("forces.max")
