@@ -182,6 +182,7 @@ def test_cascade_design_beats_random_search_and_holds_in_mujoco(capsys, tmp_path
         assert c["rel_diff"] < 1e-4 and c["forces"] == pytest.approx(t["forces"], rel=1e-9)
 
 
+@pytest.mark.slow  # 25-60 s on 2 cores: keeps the default run under 5 minutes
 def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys):
     p = tmp_path / "r.toml"
     p.write_text((ROOT / "problems/three_phalanx_linkage_design.toml").read_text().replace('min = "1 N"', 'min = "50 N"'))
@@ -237,6 +238,7 @@ def _small_catalogue_requirements(tmp_path):
     return p
 
 
+@pytest.mark.slow  # 25-60 s on 2 cores: keeps the default run under 5 minutes
 def test_catalogue_cascade_picks_verified_parts(tmp_path, capsys):
     """Catalogue lengths in a cascade: every picked length is a part of its catalogue (R20, within its min and max),
     named in the output, and the design meets every requirement by the analysis."""
