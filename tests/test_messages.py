@@ -216,3 +216,14 @@ def test_a_typo_gets_the_nearest_key_of_its_own_table(command, text, field, mean
     rc, _, err = run(capsys, command, p)
     assert rc == 2 and err.count("\n") == 1
     assert f"{field} = " in err and f"did you mean {meant!r}?" in err, err
+
+
+def test_a_clearance_at_round_off_reads_0_mm():
+    """A clearance the solver left at −4.2e-12 m (met: verification allows 1e-9 l1) reads "0 mm", not
+    "-4.237e-09 mm"; a real one keeps its digits."""
+    from synth.exports.report import check_text
+    from synth.synthesis.verify import Check
+
+    noise = Check(True, -4.237e-12, ">=", 0.0, "m")
+    assert check_text("clearance.objects", noise).endswith("the least distance is 0 mm")
+    assert check_text("clearance.palm", Check(True, 1.054e-3, ">=", 0.0, "m")).endswith("is 1.054 mm")

@@ -415,7 +415,8 @@ def check_text(name: str, c, design=None) -> str:
     if name.endswith("clearance.objects") or name.endswith("clearance.palm"):
         what = "the cylinder targets at their wraps" if name.endswith("objects") else "the palm at each grasp and on the way"
         if met:
-            return f"every part clear of {what}: the least distance is {quantity(c.value, 'm')}"
+            least = clean(c.value, 0.1)  # within 1e-9 m of 0 (verification's 1e-9 l1): the solver's round-off
+            return f"every part clear of {what}: the least distance is {quantity(least, 'm')}"
         return "; ".join(c.detail.get("failures", [])) or f"a part comes {quantity(c.value, 'm')} from {what}"
     if name.endswith("closing.targets"):
         return (f"each phalanx closes onto every cylinder target (least closing torque {quantity(c.value, 'N*m')})"
