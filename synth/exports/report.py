@@ -262,7 +262,7 @@ def _pair_numbers(a: Analysis) -> list[tuple[str, str, str]]:
         rows.append(("isotropy error", f"{iso:.4g} N", "max |f1 - f2| over the contacts; 0 = isotropic"))
     c = a.clearance
     if c is not None and c.least is not None:
-        rows.append(("clearance", fmt(c.least, "length"), "least distance of a link to the palm or an object; < 0 crosses"))
+        rows.append(("clearance", fmt(c.least, "length"), "least distance of a part (link or pulley) to the palm or an object; < 0 crosses"))
     return rows
 
 
@@ -326,7 +326,7 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
                 f"< l2 = {fmt(d.l2, 'length')}"))
     c = a.clearance
     if c is not None and c.least is not None:
-        out.append(("links clear of palm and objects", c.least >= 0, fmt(c.least, "length"), ">= 0 mm"))
+        out.append(("parts clear of palm and objects", c.least >= 0, fmt(c.least, "length"), ">= 0 mm"))
     g = a.transmission_angle
     if g is not None:
         out.append(("transmission angle 40..140 deg", g[0] >= math.radians(40) and g[1] <= math.radians(140),
