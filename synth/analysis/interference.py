@@ -9,8 +9,10 @@ of the [build] sizes, 1.25 mm by default, as synth.exports.parts makes it).
 Clearance (`clearance`), the model a designer can check by hand:
 
 - **Objects**: at an object's wrap (every phalanx tangent), every transmission part — the links of each stage, or
-  each pulley's disc — keeps its distance to the cylinder. The phalanges touch it by construction. The tendon runs
-  inside the phalanges between the pulleys and is not checked (in this model the phalanx line is the contact face).
+  each pulley's disc — keeps its distance to the cylinder. The phalanges touch it by construction. The tendon wraps each
+  pulley (checked, flange included) and between pulleys runs inside the phalanx behind its contact face (the parts
+  route it in a channel D/2 deep, synth.exports.parts), where a cylinder tangent to that face cannot reach; the
+  figures draw it schematically, as the common tangent of the pulleys.
 - **The palm** is the surface y = palm where the objects rest. The parts that turn about joint 1 inside the
   finger's base — a tendon's pulley at joint 1, or the crank of the stage driving joint 2 — sweep a disc of radius
   r1 (or that crank's length a) about O; that disc is the base, and what lies inside it does not cross the palm.
