@@ -314,7 +314,8 @@ def _free_parameters():
         doc = tomllib.loads(p.read_text())
         for name, spec in doc.get("parameters", {}).items():
             if isinstance(spec, dict) and ("min" in spec or "max" in spec):
-                yield p, name
+                # the README's file: 5-10 s a case with its closing and clearance requirements, in the slow pass
+                yield pytest.param(p, name, marks=pytest.mark.slow) if p.name == "design_multi_object.toml" else (p, name)
 
 
 @pytest.mark.parametrize("path,name", list(_free_parameters()), ids=lambda v: getattr(v, "name", v))
