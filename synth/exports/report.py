@@ -339,7 +339,7 @@ def _closing_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     out = []
     if a.drive is not None and a.drive.joints:
         least = min(j.least for j in a.drive.joints)
-        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least c = {least:.3g}",
+        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least c_j = {least:.3g}",
                     "c > 0, no dead point"))
     for i, c in enumerate(a.closing):
         out.append((f"contact {i}: each phalanx closes onto it in turn", c.ok,
@@ -410,7 +410,7 @@ def check_text(name: str, c, design=None) -> str:
                 f"fingertip at l2 = {quantity(c.required, 'm')}")
     if name.endswith("closing.drive"):
         return ("the transmission turns every joint in flexion over the range, away from its dead points "
-                f"(least c = {c.value:.3g})" if met else "the transmission does not drive its range: "
+                f"(least torque per unit Ta, c_j = {c.value:.3g})" if met else "the transmission does not drive its range: "
                 + "; ".join(c.detail.get("failures", [])))
     if name.endswith("clearance.objects") or name.endswith("clearance.palm"):
         what = "the cylinder targets at their wraps" if name.endswith("objects") else "the palm at each grasp and on the way"
