@@ -190,6 +190,7 @@ def test_cascade_bounds_that_cannot_be_met_exit_1(tmp_path, capsys):
     assert rc == 1 and not json.loads(out)["success"] and "forces.min" in err, err
 
 
+@pytest.mark.slow  # 7-14 s: keeps the default run under 5 minutes
 def test_a_designed_cascade_closes_over_the_joint_range(tmp_path, capsys):
     """With [finger] limits the NLP keeps every stage closed over the joint range, and the design is verified on a
     fine grid. Independently, each loop of the cascade solved with brentq (tests/chain/test_model.py) closes on a

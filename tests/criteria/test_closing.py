@@ -104,6 +104,7 @@ def _req(tmp_path, extra=""):
     return p
 
 
+@pytest.mark.slow  # 7-14 s: keeps the default run under 5 minutes
 def test_the_closing_sequence_and_clearance_are_requirements_by_default(tmp_path, capsys):
     """With cylinder targets and a palm, the verification holds closing.drive, closing.targets, clearance.objects and
     clearance.palm, each met, and the design's analysis agrees; [closing] turns the first two off."""
@@ -170,6 +171,7 @@ type = "best_isotropy"
     assert value == pytest.approx(best, rel=2e-2), (err, best)
 
 
+@pytest.mark.slow  # 7-14 s: keeps the default run under 5 minutes
 def test_atlas_robust_and_pareto_see_the_closing_margin(tmp_path, capsys):
     """The closing margin as a chart, a tolerance verdict and an objective, each against the tendon's closed form
     (r2/r1) Ta − ks (θ2 − θ0) at the contact's θ2: the atlas over r2/r1, the robust share of samples above 0 (the

@@ -219,6 +219,7 @@ def _poses(f, per: int):
     return th
 
 
+@pytest.mark.slow  # 7-14 s: keeps the default run under 5 minutes
 @pytest.mark.parametrize("path", FAST, ids=lambda p: p.stem)
 def test_no_two_parts_intersect_at_the_ends_of_the_range(path):
     """Every pair of solids (parts, pins, spacers, springs) shares no volume at the ends of each joint's range and
