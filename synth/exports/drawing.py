@@ -670,10 +670,7 @@ PT = 72 / 25.4  # points per mm
 def pdf_of_svg(tree: ET.ElementTree, path: str | Path) -> Path:
     """The SVG drawings this module writes, drawn again with matplotlib into a vector PDF at 1:1 (mm): paths of
     lines and half circles, circles, lines, polylines with arrowheads, the title block and the text."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # a Figure of its own: the user's backend is left alone
     from matplotlib.patches import Circle as MCircle
     from matplotlib.patches import Polygon as MPolygon
     from matplotlib.patches import Rectangle
