@@ -381,6 +381,13 @@ def _compact_objective(req: Requirements):
     return lambda x, v: (sum(v[s] for s in lengths) + PART_WEIGHT * sum(v[s] for s in parts)) / L
 
 
+def _fs_fixed(req: Requirements) -> bool:
+    """Whether Ta/l1 is the same for every design of ``req`` (neither free nor tied to a free parameter)."""
+    lo, hi = req.bounds()
+    a, b = req.values(lo), req.values(hi)
+    return all(float(a[s]) == float(b[s]) for s in ("Ta", "l1"))
+
+
 def _hold_isotropy(cap_n: float, fs0: float):
     """Block: max |f1 − f2| ≤ cap_n [N] at every target, scaled by fs0 = Ta/l1 of the design found [N]."""
     return lambda x, v, iso: [(cap_n - s * e * v["Ta"] / v["l1"]) / fs0 for e in iso for s in (1, -1)]
@@ -517,8 +524,17 @@ class _Run:
                           f"{sur.values.size} exact mu* values")
         return sur
 
-    def nlp(self, objective, exact=False, more=None) -> IpoptSolver:
-        return ipopt(self.req, NLPSpec(objective, exact_isotropy=exact, extra=self.extra | (more or {})))
+    def nlp(self, objective, exact=False, more=None, alt=None) -> IpoptSolver:
+        return ipopt(self.req, NLPSpec(objective, exact_isotropy=exact, extra=self.extra | (more or {}), alt=alt))
+
+    def main_nlp(self, objective, exact=False) -> IpoptSolver:
+        """`nlp` with the most compact design's objective built in (NLPSpec.alt), when `compact` can solve on the same
+        NLP: with exact isotropy, or on the max-norm epigraph t when Ta/l1 is fixed (there max |f1 − f2| ≤ cap is
+        t ≤ cap·l1/Ta)."""
+        alt = _compact_objective(self.req)
+        if not exact and not (objective == "isotropy_max" and _fs_fixed(self.req)):
+            alt = None
+        return self.nlp(objective, exact=exact, alt=alt)
 
     def record(self, r: SolveResult) -> SolveResult:
         return _record(self.attempts, r)
@@ -574,19 +590,29 @@ class _Run:
         out.success = False
         return out
 
-    def compact(self, r: SolveResult, ver: Verification, exact: bool) -> tuple[SolveResult, Verification]:
+    def compact(self, r: SolveResult, ver: Verification, exact: bool,
+                main: IpoptSolver | None = None) -> tuple[SolveResult, Verification]:
         """The most compact design as good as ``r`` on isotropy (exact, or its max |f1 − f2| within COMPACT_TOL):
-        least l1 + l2, then the smallest other free lengths; ``r`` itself if none is smaller."""
+        least l1 + l2, then the smallest other free lengths; ``r`` itself if none is smaller. Solved on ``main`` (the
+        NLP that found ``r``) when it was built with that objective (`main_nlp`), else on an NLP of its own."""
         objective = _compact_objective(self.req)
         if objective is None or not ver.ok:
             return r, ver
         d = self.req.design(r.x)
         fs0 = d.torque / d.l1
         cap = ver.isotropy_error * (1 + COMPACT_TOL) + 1e-9 * fs0
-        more = {} if exact else {"objective.hold": _hold_isotropy(cap, fs0)}
-        solver = self.nlp(objective, exact=exact, more=more)
-        pb = solver.problem
-        c = self.record(solver.solve(x0s=[(r.x - pb.lo) / pb.span]))
+        if main is not None and main.problem.spec.alt is not None:
+            pb = main.problem
+            try:
+                c = self.record(main.solve(x0s=[(r.x - pb.lo) / pb.span], params=[1.0],
+                                           t_max=None if exact else cap / fs0))
+            finally:
+                pb.param_values = np.zeros(1)
+        else:
+            more = {} if exact else {"objective.hold": _hold_isotropy(cap, fs0)}
+            solver = self.nlp(objective, exact=exact, more=more)
+            pb = solver.problem
+            c = self.record(solver.solve(x0s=[(r.x - pb.lo) / pb.span]))
         if not c.success:
             return r, ver
         cv = over_box(self.req, verify(self.req, c.x), c.x)
@@ -604,9 +630,10 @@ class _Run:
         c.solver += " (most compact)"
         return c, cv
 
-    def finish(self, r: SolveResult, ver: Verification, exact: bool, iso: Isotropy | None = None) -> Outcome:
+    def finish(self, r: SolveResult, ver: Verification, exact: bool, iso: Isotropy | None = None,
+               main: IpoptSolver | None = None) -> Outcome:
         """The outcome of the most compact design as good as ``r`` (see `compact`)."""
-        c, cv = self.compact(r, ver, exact)
+        c, cv = self.compact(r, ver, exact, main)
         return self.done(c, iso, ver=cv)
 
     def verified(self, r: SolveResult) -> Verification | None:
@@ -622,10 +649,11 @@ class _Run:
         cf = _closed_form(req)
         if cf is not None and (ver := self.verified(self.record(cf))):
             return self.finish(cf, ver, True, Isotropy(True))
-        r = self.record(self.nlp("feasible", exact=True).solve())
+        feas = self.main_nlp("feasible", exact=True)
+        r = self.record(feas.solve())
         if ver := self.verified(r):
-            return self.finish(r, ver, True, Isotropy(True))
-        best_nlp = self.nlp("isotropy_max")
+            return self.finish(r, ver, True, Isotropy(True), feas)
+        best_nlp = self.main_nlp("isotropy_max")
         best = self.record(self.main(best_nlp))
         if not best.success:
             return self.refuse(best)
@@ -658,7 +686,7 @@ class _Run:
                                    f"{ver.isotropy_error:.4g} N and mu* = {ver.mu_star:.4f}")
                 return self.done(r, iso, ver=ver)
         iso.outcome, iso.fallback = "best_isotropy", "the design with the best achievable isotropy"
-        return self.finish(best, best_ver, False, iso)
+        return self.finish(best, best_ver, False, iso, best_nlp)
 
     def best_isotropy(self) -> Outcome:
         req = self.req
@@ -666,7 +694,8 @@ class _Run:
             r = self.record(convex.solve(req))
             return self.finish(r, verify(req, r.x), False) if r.success else self.refuse(r)
         objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
-        r = self.record(self.main(self.nlp(objective)))
+        solver = self.main_nlp(objective) if req.min_mu_star is None else self.nlp(objective)
+        r = self.record(self.main(solver))
         ver = verify(req, r.x) if r.success else None
         for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
             short = None if ver is None else _mu_shortfall(req, ver, r.x)
@@ -680,7 +709,7 @@ class _Run:
             ver = verify(req, r.x) if r.success else None
         if not r.success:
             return self.refuse(r)
-        return self.finish(r, ver, False) if req.min_mu_star is None else self.done(r, ver=ver)
+        return self.finish(r, ver, False, main=solver) if req.min_mu_star is None else self.done(r, ver=ver)
 
     def max_mu_star(self) -> Outcome:
         m = self.nlp(lambda x, v: -self.surrogate(x))

@@ -46,6 +46,10 @@ class NLPSpec:
     ``aux``: an SX column of further free variables (unbounded, started at 0) that ``extra`` may use,
     and ``augment`` an expression of them and ``params`` added to the objective (e.g. the slack
     reward of an augmented ε-constraint).
+    ``alt``: a second objective, callable(x_si, v) → CasADi expression, on the same constraints: the NLP gets one more
+    parameter w (last, after ``params``) and minimises f + w (alt − f), f the objective above; w = 0 (the default)
+    leaves f exactly as without ``alt`` (alt must be finite), w = 1 minimises alt (the most compact design beside the
+    best isotropy, without a second NLP).
     """
 
     objective: object = "feasible"
@@ -56,6 +60,7 @@ class NLPSpec:
     params: object = None
     aux: object = None
     augment: object = 0
+    alt: object = None
 
 
 class NLPProblem:
@@ -118,11 +123,15 @@ class NLPProblem:
         for name, (ref, scale) in (spec.pull or {}).items():
             f = f + self.PULL * ((v[req.parameter(name).symbol] - ref) / scale) ** 2
         f = f + spec.augment
+        extra_p = ca.SX(0, 1) if spec.params is None else spec.params
+        if spec.alt is not None:
+            w = ca.SX.sym("w")
+            f = f + w * (spec.alt(x_si, v) - f)
+            extra_p = ca.vertcat(extra_p, w)
         self.use_t = use_t
         aux = ca.SX(0, 1) if spec.aux is None else spec.aux
         z = ca.vertcat(xs, t, aux) if use_t else ca.vertcat(xs, aux)
         self.n, self.n_tail = n, int(use_t) + aux.shape[0]  # z = (x scaled, [t], aux)
-        extra_p = ca.SX(0, 1) if spec.params is None else spec.params
         self.param_values = np.zeros(extra_p.shape[0])
         self.nlp = {"x": z, "p": ca.vertcat(p, x0_ref, extra_p), "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
@@ -199,14 +208,15 @@ class IpoptSolver:
         self._warm_opts = opts | WARM
 
     def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None,
-              warm: SolveResult | None = None, give_up=None) -> SolveResult:
+              warm: SolveResult | None = None, give_up=None, t_max: float | None = None) -> SolveResult:
         """Multi-start solve; the best feasible point wins (else the least violating).
 
         ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
         ``params`` are the values of the constructor's ``params``. ``warm``: one start from that
         earlier result of this NLP, with its multipliers (for a sequence of nearby problems).
         ``give_up``: called after each start while none has found a feasible point; True ends the
-        multi-start there (``starts`` of the result says how many ran).
+        multi-start there (``starts`` of the result says how many ran). ``t_max``: an upper bound on the epigraph
+        variable t of a max-type objective.
         """
         pb = self.problem
         if params is not None:
@@ -215,6 +225,8 @@ class IpoptSolver:
         lbz, ubz = pb.lbx.copy(), pb.ubx.copy()
         if lbx is not None:
             lbz[: pb.n], ubz[: pb.n] = lbx, ubx
+        if t_max is not None:
+            ubz[pb.n] = t_max
         solver, kw = self.solver, {}
         if warm is not None and warm.duals is not None:
             if self._warm_solver is None:
