@@ -29,7 +29,7 @@ from .solvers import catalogue as cat
 from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .tolerance import Toleranced, corner_mu_star
-from .verify import Verification, verify, worst_case_checks
+from .verify import Verification, complete, verify, worst_case_checks
 
 DIAGNOSIS = "elastic"  # or "deletion": the straightforward diagnosis, the fast one's oracle (benchmarks/diagnosis.py)
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
@@ -425,6 +425,13 @@ def synthesize(req: Requirements, progress=None, executor=None) -> Outcome:
     programs, then IPOPT, with catalogues, tolerances and the μ* surrogate as asked; rounded to ``[build]
     precision`` when the file gives one. ``executor`` (e.g. a dask.distributed ``Client.get_executor()``): where a
     tendon catalogue is enumerated, at any number of choices (without one, up to ENUMERATE_MAX)."""
+    out = _rounded(req, progress, executor)
+    out.verification = complete(out.req or req, out.verification, out.result.x)  # μ* of the design returned
+    return out
+
+
+def _rounded(req: Requirements, progress=None, executor=None) -> Outcome:
+    """`_synthesize`, its design rounded to [build] precision or tidied of the solver's noise (re-verified)."""
     out = _synthesize(req, progress, executor)
     b = req.build
     if out.success and b.precision is None and b.angle_precision is None:  # no grid: round off the solver's noise
@@ -615,7 +622,7 @@ class _Run:
             c = self.record(solver.solve(x0s=[(r.x - pb.lo) / pb.span]))
         if not c.success:
             return r, ver
-        cv = over_box(self.req, verify(self.req, c.x), c.x)
+        cv = over_box(self.req, verify(self.req, c.x, with_mu_star=False), c.x)  # μ* only for the design kept (done)
         cd = self.req.design(c.x)
         as_good = cv.isotropy_exact if exact else cv.isotropy_error <= cap
         if not (cv.ok and as_good) or objective(None, self.req.values(c.x)) >= objective(None, self.req.values(r.x)) - 1e-6:
@@ -696,7 +703,7 @@ class _Run:
         objective = "isotropy_max" if req.norm == "max" else "isotropy_sum_squares"
         solver = self.main_nlp(objective) if req.min_mu_star is None else self.nlp(objective)
         r = self.record(self.main(solver))
-        ver = verify(req, r.x) if r.success else None
+        ver = verify(req, r.x, with_mu_star=False) if r.success else None  # μ* only for the design kept (done)
         for _ in range(MU_RETRIES if req.min_mu_star is not None else 0):
             short = None if ver is None else _mu_shortfall(req, ver, r.x)
             if short is None:

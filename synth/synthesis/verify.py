@@ -123,6 +123,7 @@ class Verification:
     equilibrium_curve_max: float | None = None
     opening_ejection_prevented_by_limit: bool | None = None
     max_violation: float = math.inf  # worst margin of any hard block, scaled (see problem.blocks)
+    mu_star_pending: bool = False  # verify(with_mu_star=False) skipped μ*: `complete` computes it
 
     def failed(self) -> list[str]:
         """Names of the hard requirements not met."""
@@ -130,7 +131,8 @@ class Verification:
 
     def to_dict(self) -> dict:
         """The JSON 'verification' block (SI); the requirements go in their own block."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("ok", "requirements")}
+        out = {f.name: getattr(self, f.name) for f in fields(self)
+               if f.name not in ("ok", "requirements", "mu_star_pending")}
         return out | {"targets": [t.to_dict() for t in self.targets]}
 
 
@@ -260,13 +262,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
         reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
                                                         d.l2, "m", detail={"value_is": "max e(theta2) on the phalanx",
                                                                            "required_is": "l2"})
-    mu_val, parts = None, None
-    if with_mu_star or req.min_mu_star is not None:
-        try:
-            mu = mu_star_shares(d)
-            mu_val, parts = mu.mu_star, mu.parts
-        except SynthError:
-            pass
+    mu_val, parts = _mu_star(d) if with_mu_star or req.min_mu_star is not None else (None, None)
     if req.min_mu_star is not None:
         reqs["stability.min_mu_star"] = Check(mu_val is not None and mu_val >= req.min_mu_star, mu_val, ">=",
                                               req.min_mu_star)
@@ -275,7 +271,24 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
         b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
-                        _worst(b))
+                        _worst(b), not (with_mu_star or req.min_mu_star is not None))
+
+
+def _mu_star(d) -> tuple[float | None, dict | None]:
+    """(μ*, its parts) of a 2-phalanx design by the default method; (None, None) where it cannot be computed."""
+    try:
+        mu = mu_star_shares(d)
+    except SynthError:
+        return None, None
+    return mu.mu_star, mu.parts
+
+
+def complete(req: Requirements, ver: Verification, x) -> Verification:
+    """``ver`` with μ* computed, if `verify` skipped it (``with_mu_star`` False), else ``ver`` as it is."""
+    if ver.mu_star_pending:
+        ver.mu_star, ver.mu_star_parts = _mu_star(req.design(x))
+        ver.mu_star_pending = False
+    return ver
 
 
 def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, Check]:
