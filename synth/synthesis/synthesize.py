@@ -26,7 +26,7 @@ from .precision import Rounding, round_design, tidy
 from .requirements import Fixed, Requirements, Tie
 from .solvers import SolveResult, closed_form, convex
 from .solvers import catalogue as cat
-from .solvers.nlp import IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
+from .solvers.nlp import LAZY_BLOCKS, IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .tolerance import Toleranced, corner_mu_star
 from .verify import Verification, complete, verify, worst_case_checks
@@ -531,17 +531,18 @@ class _Run:
                           f"{sur.values.size} exact mu* values")
         return sur
 
-    def nlp(self, objective, exact=False, more=None, alt=None) -> IpoptSolver:
-        return ipopt(self.req, NLPSpec(objective, exact_isotropy=exact, extra=self.extra | (more or {}), alt=alt))
+    def nlp(self, objective, exact=False, more=None, alt=None, lazy=()) -> IpoptSolver:
+        return ipopt(self.req, NLPSpec(objective, exact_isotropy=exact, extra=self.extra | (more or {}), alt=alt),
+                     lazy=lazy)
 
     def main_nlp(self, objective, exact=False) -> IpoptSolver:
         """`nlp` with the most compact design's objective built in (NLPSpec.alt), when `compact` can solve on the same
         NLP: with exact isotropy, or on the max-norm epigraph t when Ta/l1 is fixed (there max |f1 − f2| ≤ cap is
-        t ≤ cap·l1/Ta)."""
+        t ≤ cap·l1/Ta); the sampled blocks left to IPOPT's working set (IpoptSolver's ``lazy``, LAZY_BLOCKS)."""
         alt = _compact_objective(self.req)
         if not exact and not (objective == "isotropy_max" and _fs_fixed(self.req)):
             alt = None
-        return self.nlp(objective, exact=exact, alt=alt)
+        return self.nlp(objective, exact=exact, alt=alt, lazy=LAZY_BLOCKS)
 
     def record(self, r: SolveResult) -> SolveResult:
         return _record(self.attempts, r)

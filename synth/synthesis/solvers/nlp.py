@@ -195,17 +195,76 @@ class NLPProblem:
         return out
 
 
+LAZY_BLOCKS = ("linkage.assembly", "stability.closing_ejection_free", "closing.targets", "clearance.objects",
+               "clearance.palm")  # the sampled blocks `main_nlp` leaves to the working set (IpoptSolver's lazy)
+LAZY_NEAR = 0.05  # when a solution violates a lazy row, every lazy row within this margin (scaled) of it joins too
+LAZY_TOL = 1e-10  # a row outside the working set counts as met down to −this (IPOPT's constr_viol_tol)
+LAZY_ROUNDS = 4  # working sets tried per start before the full NLP
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
 class IpoptSolver:
-    """IPOPT on an :class:`NLPProblem`: its options, multi-start, and warm starts from an earlier result."""
+    """IPOPT on an :class:`NLPProblem`: its options, multi-start, and warm starts from an earlier result.
 
-    def __init__(self, problem: NLPProblem, max_iter: int | None = None):
-        import casadi as ca
+    ``lazy``: blocks whose rows IPOPT sees only once needed (a working set, as an exchange method for semi-infinite
+    constraints): each start is solved without them, every row is checked at the solution, and the rows it violates
+    (with the lazy rows within LAZY_NEAR of it) join the set for a re-solve from there. A solution meeting every row
+    is a KKT point of the whole NLP (the rows left out have zero multipliers). A start whose working-set solve fails,
+    or that needs more than LAZY_ROUNDS sets, is solved on the whole NLP from its own start, as without ``lazy``.
+    """
 
+    def __init__(self, problem: NLPProblem, max_iter: int | None = None, lazy: tuple = ()):
         self.problem = problem
-        opts = IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {})
-        self.solver = ca.nlpsol("synth", "ipopt", problem.nlp, opts)
-        self._warm_solver = None
-        self._warm_opts = opts | WARM
+        self._opts = IPOPT | ({"ipopt.max_iter": max_iter} if max_iter else {})
+        self._warm_opts = self._opts | WARM
+        self._solver = self._warm_solver = self._working = None
+        self._left = np.isin(np.array(problem.block_names, dtype=object), list(lazy))
+        self.rows = np.flatnonzero(~self._left) if self._left.any() else None  # the working set (None: every row)
+        if self.rows is None:
+            self._solver = self.solver
+
+    @property
+    def solver(self):
+        """IPOPT on the whole NLP (built when first needed)."""
+        if self._solver is None:
+            import casadi as ca
+
+            self._solver = ca.nlpsol("synth", "ipopt", self.problem.nlp, self._opts)
+        return self._solver
+
+    def _on_rows(self):
+        """IPOPT on the working set's rows (rebuilt when the set grows)."""
+        if self._working is None or self._working[0] is not self.rows:
+            import casadi as ca
+
+            pb = self.problem
+            nlp = pb.nlp | {"g": pb.nlp["g"][self.rows.tolist()]}
+            self._working = (self.rows, ca.nlpsol("synth_rows", "ipopt", nlp, self._opts))
+        return self._working[1]
+
+    def _lazy(self, z0, p, lbz, ubz):
+        """One start on working sets (class docstring): (solution with lam_g over every row, stats, iterations)."""
+        pb, iters, z = self.problem, 0, z0
+        for _ in range(LAZY_ROUNDS):
+            rows, solver = self.rows, self._on_rows()
+            sol = solver(x0=z, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg[rows], ubg=pb.ubg[rows])
+            st = ipopt_stats(solver)
+            iters += st.get("iter_count", 0)
+            if st["return_status"] not in SOLVED:
+                break
+            z = np.array(sol["x"]).ravel()
+            gv = np.array(pb.g_fun(z, p)).ravel()
+            bad = ~(np.fmax(pb.lbg - gv, gv - pb.ubg) <= LAZY_TOL)  # NaN counts as violated
+            bad[rows] = False
+            if not bad.any():
+                lam = np.zeros(len(pb.lbg))
+                lam[rows] = np.array(sol["lam_g"]).ravel()
+                return {"x": sol["x"], "lam_x": sol["lam_x"], "lam_g": lam}, st, iters
+            near = self._left & (gv - pb.lbg < LAZY_NEAR)
+            self.rows = np.union1d(rows, np.flatnonzero(bad | near))
+        sol = self.solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg)
+        st = ipopt_stats(self.solver)
+        return sol, st, iters + st.get("iter_count", 0)
 
     def solve(self, data=None, starts: int | None = None, x0s=None, lbx=None, ubx=None, params=None,
               warm: SolveResult | None = None, give_up=None, t_max: float | None = None) -> SolveResult:
@@ -227,13 +286,13 @@ class IpoptSolver:
             lbz[: pb.n], ubz[: pb.n] = lbx, ubx
         if t_max is not None:
             ubz[pb.n] = t_max
-        solver, kw = self.solver, {}
+        kw = {}
         if warm is not None and warm.duals is not None:
             if self._warm_solver is None:
                 import casadi as ca
 
                 self._warm_solver = ca.nlpsol("synth_warm", "ipopt", pb.nlp, self._warm_opts)
-            solver, (z0, kw["lam_x0"], kw["lam_g0"]) = self._warm_solver, warm.duals
+            z0, kw["lam_x0"], kw["lam_g0"] = warm.duals
             x0s = [z0[: pb.n]]
         x0s = pb.starts(starts or pb.req.starts) if x0s is None else x0s
         best = None
@@ -246,9 +305,17 @@ class IpoptSolver:
             ran += 1
             z0 = warm.duals[0] if kw else np.r_[x0, np.zeros(pb.n_tail)]
             p = np.r_[data, x0, pb.param_values]
-            sol = solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg, **kw)
-            st = ipopt_stats(solver)
-            iters += st.get("iter_count", 0)
+            if kw:
+                sol = self._warm_solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg, **kw)
+                st = ipopt_stats(self._warm_solver)
+                iters += st.get("iter_count", 0)
+            elif self.rows is None:
+                sol = self.solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg)
+                st = ipopt_stats(self.solver)
+                iters += st.get("iter_count", 0)
+            else:
+                sol, st, n = self._lazy(z0, p, lbz, ubz)
+                iters += n
             # g and f afresh at the point returned: after an error (Invalid_Number_Detected) IPOPT hands back zeros
             zr = np.array(sol["x"]).ravel()
             gv = np.array(pb.g_fun(zr, p)).ravel()
@@ -268,9 +335,9 @@ class IpoptSolver:
                            starts=ran, epigraph=float(z[pb.n]) if pb.use_t else None, duals=duals)
 
 
-def ipopt(req: Requirements, spec: NLPSpec = NLPSpec(), max_iter: int | None = None) -> IpoptSolver:
-    """The NLP of `req` under `spec`, ready to solve with IPOPT."""
-    return IpoptSolver(NLPProblem(req, spec), max_iter)
+def ipopt(req: Requirements, spec: NLPSpec = NLPSpec(), max_iter: int | None = None, lazy: tuple = ()) -> IpoptSolver:
+    """The NLP of `req` under `spec`, ready to solve with IPOPT (``lazy``: as IpoptSolver's)."""
+    return IpoptSolver(NLPProblem(req, spec), max_iter, lazy)
 
 
 def robust_extra(req: Requirements) -> dict:
