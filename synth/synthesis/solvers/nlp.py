@@ -28,6 +28,14 @@ WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8, "ipopt.warm
         "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9}
 
 
+LAZY_BLOCKS = ("linkage.assembly", "stability.closing_ejection_free", "closing.targets", "clearance.objects",
+               "clearance.palm")  # the sampled blocks `main_nlp` leaves to the working set (IpoptSolver's lazy)
+LAZY_NEAR = 0.05  # when a solution violates a lazy row, every lazy row within this margin (scaled) of it joins too
+LAZY_TOL = 1e-10  # a row outside the working set counts as met down to −this (IPOPT's constr_viol_tol)
+LAZY_ROUNDS = 4  # working sets tried per start before the full NLP
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
 @dataclass(frozen=True)
 class NLPSpec:
     """What an :class:`NLPProblem` builds beyond the requirement set's own blocks.
@@ -164,12 +172,34 @@ class NLPProblem:
         rng = np.random.default_rng(seed)
         cand = rng.uniform(0.02, 0.98, (pool, self.n))
         data = self.data()
-        keep = [i for i, n in enumerate(self.block_names) if n not in ("objective", "isotropy")]
-        lb = self.lbg[keep]
+        names = np.array(self.block_names, dtype=object)
+        keep = ~np.isin(names, ["objective", "isotropy"])
         zz = np.c_[cand, np.zeros((pool, self.n_tail))]
         ps = np.c_[np.tile(data, (pool, 1)), cand, np.tile(self.param_values, (pool, 1))]
-        g = np.array(self.g_fun.map(pool)(zz.T, ps.T))[keep]  # every candidate in one call
-        score = np.where(np.isfinite(g), np.maximum(lb[:, None] - g, 0.0), 1e6).sum(axis=0)
+
+        def violation(rows, idx):  # Σ over the rows of each candidate's violation (NaN: 1e6), every candidate in one call
+            import casadi as ca
+
+            z, p = self.nlp["x"], self.nlp["p"]
+            f = ca.Function("g_rows", [z, p], [self.nlp["g"][np.flatnonzero(rows).tolist()]])
+            g = np.array(f.map(len(idx))(zz[idx].T, ps[idx].T))
+            return np.where(np.isfinite(g), np.maximum(self.lbg[rows][:, None] - g, 0.0), 1e6).sum(axis=0)
+
+        # the score on the rows outside LAZY_BLOCKS is a lower bound of the whole one: only candidates whose bound is
+        # within the (k − 1)-th best whole score so far need the whole rows, and the order found is the same
+        cheap = keep & ~np.isin(names, LAZY_BLOCKS)
+        everything = np.arange(pool)
+        score = np.full(pool, np.inf)
+        if cheap.sum() == keep.sum():
+            score = violation(keep, everything)
+        else:
+            bound = violation(cheap, everything)
+            by_bound = np.argsort(bound, kind="stable")
+            first_few = by_bound[: 4 * k]
+            score[first_few] = violation(keep, first_few)
+            rest = by_bound[4 * k:][bound[by_bound[4 * k:]] <= np.sort(score)[k - 2]]
+            if rest.size:
+                score[rest] = violation(keep, rest)
         order = np.argsort(score, kind="stable")[: k - 1]
         return [np.array(first)] + [cand[i] for i in order]
 
@@ -195,12 +225,6 @@ class NLPProblem:
         return out
 
 
-LAZY_BLOCKS = ("linkage.assembly", "stability.closing_ejection_free", "closing.targets", "clearance.objects",
-               "clearance.palm")  # the sampled blocks `main_nlp` leaves to the working set (IpoptSolver's lazy)
-LAZY_NEAR = 0.05  # when a solution violates a lazy row, every lazy row within this margin (scaled) of it joins too
-LAZY_TOL = 1e-10  # a row outside the working set counts as met down to −this (IPOPT's constr_viol_tol)
-LAZY_ROUNDS = 4  # working sets tried per start before the full NLP
-SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 class IpoptSolver:
