@@ -262,11 +262,25 @@ def closing_torques(req: Requirements, v: dict, i: int, data, ops=NUMPY, points:
     rest = [0.0] + [req.closing_start(j) for j in range(2, n + 1)]
     _, th = target_contact(req, v, i, data, ops)
     for j in range(2, n + 1):
-        for u in np.linspace(0.0, 1.0, points):
-            cfg = list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
-            c = coefficients(req, v, cfg, ops)[0]
-            out.append(c[j - 1] + spring_torques(req, v, cfg)[j - 1] / v["Ta"])
+        cfgs = [list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
+                for u in np.linspace(0.0, 1.0, points)]
+        out += _at_configs(lambda cfg, j=j: [coefficients(req, v, cfg, ops)[0][j - 1]
+                                             + spring_torques(req, v, cfg)[j - 1] / v["Ta"]], cfgs, ops)
     return out
+
+
+def _at_configs(rows_of, cfgs: list, ops) -> list:
+    """``rows_of(θ)`` (a list of margins) at each joint configuration of ``cfgs`` (lists of n angles), configuration
+    by configuration. On CasADi the configurations go in at once, each angle a column: the same rows, built with far
+    fewer Python calls."""
+    if ops is NUMPY or len(cfgs) == 1:
+        return [r for cfg in cfgs for r in rows_of(cfg)]
+    import casadi as ca
+
+    m = len(cfgs)
+    cols = [ca.vertcat(*[cfg[k] for cfg in cfgs]) for k in range(len(cfgs[0]))]
+    split = [ca.vertsplit(r) if r.numel() == m else [r] * m for r in map(ca.SX, rows_of(cols))]
+    return [rows[c] for c in range(m) for rows in split]
 
 
 def closing_blocks(req: Requirements, v: dict, data: list, ops=NUMPY) -> dict[str, list]:
@@ -353,13 +367,12 @@ def clearance_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[st
                     dx, dy = x - cx, y - cy
                     out["clearance.objects"].append((ops.sqrt(dx * dx + dy * dy) - rho - c) / L[0])
         if req.palm is not None:
-            out["clearance.palm"] += palm_rows(th)
+            cfgs = [list(th)]
             for j in range(2, req.n + 1):
                 s0 = req.closing_start(j)
-                for u in np.linspace(0.0, 1.0, PALM_PATH):
-                    cfg = list(th[: j - 1]) + [s0 + u * (th[j - 1] - s0)] + \
-                        [req.closing_start(m) for m in range(j + 1, req.n + 1)]
-                    out["clearance.palm"] += palm_rows(cfg)
+                cfgs += [list(th[: j - 1]) + [s0 + u * (th[j - 1] - s0)] +
+                         [req.closing_start(m) for m in range(j + 1, req.n + 1)] for u in np.linspace(0.0, 1.0, PALM_PATH)]
+            out["clearance.palm"] += _at_configs(palm_rows, cfgs, ops)
     if req.palm is not None and not cyl:
         for t in ts if req.n == 2 else list(req.range_grid(PALM_PATH ** (req.n - 1))):
             cfg = [0.0 * t, t] if req.n == 2 else list(t)
