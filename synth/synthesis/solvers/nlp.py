@@ -182,7 +182,7 @@ class NLPProblem:
 
             z, p = self.nlp["x"], self.nlp["p"]
             f = ca.Function("g_rows", [z, p], [self.nlp["g"][np.flatnonzero(rows).tolist()]])
-            g = np.array(f.map(len(idx))(zz[idx].T, ps[idx].T))
+            g = f.map(len(idx))(zz[idx].T, ps[idx].T).full()
             return np.where(np.isfinite(g), np.maximum(self.lbg[rows][:, None] - g, 0.0), 1e6).sum(axis=0)
 
         # the score on the rows outside LAZY_BLOCKS is a lower bound of the whole one: only candidates whose bound is
@@ -195,9 +195,9 @@ class NLPProblem:
         else:
             bound = violation(cheap, everything)
             by_bound = np.argsort(bound, kind="stable")
-            first_few = by_bound[: 4 * k]
+            first_few = by_bound[: 16 * k]
             score[first_few] = violation(keep, first_few)
-            rest = by_bound[4 * k:][bound[by_bound[4 * k:]] <= np.sort(score)[k - 2]]
+            rest = by_bound[16 * k:][bound[by_bound[16 * k:]] <= np.sort(score)[k - 2]]
             if rest.size:
                 score[rest] = violation(keep, rest)
         order = np.argsort(score, kind="stable")[: k - 1]
