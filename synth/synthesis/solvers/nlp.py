@@ -5,7 +5,10 @@ solver on it (options, multi-start, warm starts), as pymoo separates Problem and
 
 Variables are the free parameters scaled to [0, 1] by their bounds; the target data ((k1, k2, θ2), k and θ of n
 phalanges, or (x, y, ρ)) per target are NLP parameters. Constraints are the margin blocks of
-:func:`synth.synthesis.blocks.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid.
+:func:`synth.synthesis.blocks.blocks`; the semi-infinite ones are enforced on the requirement's θ2 grid. A synthesis's
+main NLP hands IPOPT the sampled blocks (LAZY_BLOCKS) only where a solution needs them (:class:`IpoptSolver`'s
+``lazy``): most of those rows are far from binding, and their kinks (the palm rows' max of two branches) cost IPOPT
+more iterations than the rows that decide the design.
 """
 from __future__ import annotations
 
