@@ -615,7 +615,7 @@ class _Run:
                 c = self.record(main.solve(x0s=[(r.x - pb.lo) / pb.span], params=[1.0],
                                            t_max=None if exact else cap / fs0))
             finally:
-                pb.param_values = np.zeros(1)
+                pb.param_values = np.zeros_like(pb.param_values)  # w = 0: the main objective again
         else:
             more = {} if exact else {"objective.hold": _hold_isotropy(cap, fs0)}
             solver = self.nlp(objective, exact=exact, more=more)

@@ -228,8 +228,6 @@ class NLPProblem:
         return out
 
 
-
-
 class IpoptSolver:
     """IPOPT on an :class:`NLPProblem`: its options, multi-start, and warm starts from an earlier result.
 
