@@ -478,10 +478,10 @@ def outcome_summary(result, sim=None) -> str:
             mu = ver.mu_star
             L.append(f"  max |f1 - f2| = {_iso(ver.isotropy_error, d):.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
                      f"closing-ejection free: {'yes' if ver.closing_ejection_free else 'no'}; "
-                     f"worst constraint violation {clean(ver.max_violation):.2g}")
+                     f"worst constraint violation {ver.violation.text()}")
         else:
             L.append(f"  isotropy error (worst target, max f - min f) = {_iso(ver.isotropy_error, d):.3g} N; "
-                     f"worst constraint violation {clean(ver.max_violation):.2g}")
+                     f"worst constraint violation {ver.violation.text()}")
     if inexact:
         L.append("isotropy: " + iso.reason)
         L.append("          chosen: " + iso.fallback)

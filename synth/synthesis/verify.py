@@ -19,6 +19,14 @@ from .tolerance import CORNERS_MAX, Toleranced, corner_mu_star, worst_of
 
 ISO_TOL = 1e-6  # |f1 − f2| ≤ ISO_TOL · Ta/l1 counts as exact isotropy
 FORCE_TOL = 1e-9  # a force bound counts as met within FORCE_TOL · Ta/l1 (solver round-off)
+MARGIN_TOL = 1e-6  # a solver margin (scaled) short by at most this is held: writing values at 1e-7 moves them so much
+# the SI of a hard block's margins (synthesis.blocks scales forces by Ta/l1, lengths by l1, torques by Ta), and what
+# the others, plain numbers, measure
+_SI = {"forces.min": "N", "forces.max": "N", "clearance.objects": "m", "clearance.palm": "m", "closing.targets": "N*m"}
+_PLAIN = {"contact": "a share of l1 (a k within its phalanx) or rad (theta2 within its limits)",
+          "linkage.assembly": "sin^2 delta", "closing.drive": "c_j (torque per unit Ta) or cos^2 gamma",
+          "build.min_transmission_angle": "cos^2 gamma",
+          "stability.closing_ejection_free": "k1 k2 f1 / (Ta l1) at the fingertip"}
 
 
 def _uncovered(design, req: Requirements) -> float:
@@ -109,6 +117,31 @@ class TargetCheck:
 
 
 @dataclass
+class Violation:
+    """The solver's worst hard margin at a design (synthesis.blocks): how far it falls short of >= 0 (0: every margin
+    held), in SI ``unit`` ("" for a plain number, which ``value_is`` names), and the requirement it enforces."""
+
+    requirement: str | None
+    value: float
+    unit: str
+    scaled: float  # as the solver states it: one Ta/l1 of force, one l1 of length, one Ta of torque
+    value_is: str = ""
+
+    def text(self) -> str:
+        """The violation as a person reads it: 0 within MARGIN_TOL, else its value in mm, N, N·mm or as what it is."""
+        from ..model.units import clean, quantity
+
+        if clean(self.scaled, 1.0, MARGIN_TOL) == 0:
+            return "0"
+        return f"{quantity(self.value, self.unit)} ({self.requirement}" + (f": {self.value_is})" if self.value_is else ")")
+
+    def to_dict(self) -> dict:
+        """The JSON ``worst_violation`` (SI)."""
+        return {"requirement": self.requirement, "value": self.value, "unit": self.unit} | (
+            {"value_is": self.value_is} if self.value_is else {})
+
+
+@dataclass
 class Verification:
     """Everything the analysis core says about a solver's design, computed afresh."""
 
@@ -123,6 +156,7 @@ class Verification:
     equilibrium_curve_max: float | None = None
     opening_ejection_prevented_by_limit: bool | None = None
     max_violation: float = math.inf  # worst margin of any hard block, scaled (see problem.blocks)
+    violation: Violation | None = None  # the same in SI, with its block
 
     def failed(self) -> list[str]:
         """Names of the hard requirements not met."""
@@ -130,8 +164,10 @@ class Verification:
 
     def to_dict(self) -> dict:
         """The JSON 'verification' block (SI); the requirements go in their own block."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("ok", "requirements")}
-        return out | {"targets": [t.to_dict() for t in self.targets]}
+        skip = ("ok", "requirements", "max_violation", "violation")
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        return out | {"targets": [t.to_dict() for t in self.targets],
+                      "worst_violation": None if self.violation is None else self.violation.to_dict()}
 
 
 def _target_check(req: Requirements, d, t) -> TargetCheck:
@@ -253,8 +289,9 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
         reqs |= _build_checks(req, d) | _isotropy_check(req, d, iso, exact)
         with np.errstate(all="ignore"):
             b = blocks(req, req.values(np.asarray(x, float)), data, grid=_range(req))
+        w = _worst(b, d)
         return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact,
-                            max_violation=_worst(b))
+                            max_violation=w.scaled, violation=w)
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
         reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
@@ -273,9 +310,10 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     reqs |= _build_checks(req, d) | _isotropy_check(req, d, iso, exact)
     with np.errstate(all="ignore"):
         b = blocks(req, req.values(np.asarray(x, float)), data, grid=req.theta2_grid(4001))
+    w = _worst(b, d)
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
-                        _worst(b))
+                        w.scaled, w)
 
 
 def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, Check]:
@@ -287,10 +325,15 @@ def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, 
                                         detail={"value_is": what})}
 
 
-def _worst(b) -> float:
-    """The worst violation of any hard margin, scaled (NaN margins, where there is no design, ignored)."""
-    margins = np.array([m for ms in b.hard.values() for m in ms], float)
-    return float(np.fmax(0.0, -margins).max(initial=0.0))
+def _worst(b, d) -> Violation:
+    """The worst violation of any hard margin of the design d (NaN margins, where there is no design, ignored)."""
+    short = {k: float(np.fmax(0.0, -np.array(ms, float)).max(initial=0.0)) for k, ms in b.hard.items()}
+    name = max(short, key=short.get, default=None)
+    if name is None or short[name] == 0:
+        return Violation(None, 0.0, "", 0.0)
+    unit = _SI.get(name, "")
+    scale = {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(unit, 1.0)
+    return Violation(name, short[name] * scale, unit, short[name], "" if unit else _PLAIN.get(name, "a plain number"))
 
 
 def _range(req: Requirements) -> np.ndarray:
