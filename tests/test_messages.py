@@ -163,14 +163,31 @@ def test_export_refuses_a_theta2_the_finger_does_not_reach_and_a_contradicting_f
     assert rc == 2 and "use --format dxf" in err and not (tmp_path / "t.dxf").exists()
 
 
-def test_checks_read_as_sentences_and_the_objective_is_also_in_si(capsys):
+def test_checks_read_as_sentences_and_the_objective_is_in_si(capsys):
     rc, out, _ = run(capsys, "design", ROOT / "problems/design_multi_object.toml")
     assert "[ok ] contact: 3 target contacts, all on the phalanges" in out
     assert "[ok ] linkage.assembly: the linkage closes over the whole range" in out
     rc, out, _ = run(capsys, "design", ROOT / "problems/design_multi_object.toml", "--json")
     res = json.loads(out)
-    assert res["objective_si"] == {"name": "max |f1 - f2| over the targets",
-                                   "value": res["verification"]["isotropy_error"], "unit": "N"}
+    assert res["objective"] == {"name": "max |f1 - f2| over the targets",
+                                "value": res["verification"]["isotropy_error"], "unit": "N"}
+    assert "objective_si" not in res and all("objective" not in a for a in res["attempts"])
+
+
+def test_the_worst_violation_says_in_newtons_which_requirement_it_is(capsys):
+    """design_infeasible.toml asks 5 N of every force from Ta = 0.05 N·m: the best design's least force falls short
+    of it by 5 N - min f, in N, in the text and the JSON; a feasible design reads 0."""
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_infeasible.toml", "--json")
+    assert rc == 1
+    ver = json.loads(out)["verification"]
+    least = min(min(t["f1"], t["f2"]) for t in ver["targets"])
+    w = ver["worst_violation"]
+    assert w["requirement"] == "forces.min" and w["unit"] == "N" and w["value"] == pytest.approx(5.0 - least)
+    assert "max_violation" not in ver
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_infeasible.toml")
+    assert f"worst constraint violation {5.0 - least:.4g} N (forces.min)" in out
+    rc, out, _ = run(capsys, "design", ROOT / "problems/design_tendon_iop.toml")
+    assert rc == 0 and "worst constraint violation 0\n" in out
 
 
 @pytest.mark.slow

@@ -772,8 +772,8 @@ def synthesize_catalogue(req: Requirements, progress=None, executor=None) -> Out
 
 
 # -- the JSON of an outcome -------------------------------------------------------------------------
-def _objective_si(req, ver) -> dict | None:
-    """The objective as verified, in SI, beside the solver's scaled value (``objective``)."""
+def _objective(req, ver) -> dict | None:
+    """The objective as verified, in SI: its name, value and unit (the solver's scaled value is in ``attempts``)."""
     if req.objective == "max_mu_star":
         return None if ver.mu_star is None else {"name": "mu*", "value": ver.mu_star, "unit": ""}
     if not math.isfinite(ver.isotropy_error):
@@ -799,11 +799,10 @@ def outcome_dict(req: Requirements, out: Outcome) -> dict:
         "status": r.status,
         "iterations": r.n_iter,
         "wall_time_s": r.wall_time_s,
-        "objective": r.objective,
-        "objective_si": _objective_si(req, ver),
-        "solver_max_violation": r.max_violation,
+        "objective": _objective(req, ver),
         "attempts": [{"solver": a.solver, "status": a.status, "success": a.success, "iterations": a.n_iter,
-                      "wall_time_s": a.wall_time_s, "objective": a.objective, "max_violation": a.max_violation}
+                      "wall_time_s": a.wall_time_s, "objective_scaled": a.objective,
+                      "max_violation_scaled": a.max_violation}
                      for a in out.attempts],
         **({"isotropy": out.isotropy.to_dict()} if out.isotropy else {}),
         "active_bounds": [b.to_dict() for b in req.at_bounds(r.x)] if design is not None else [],
