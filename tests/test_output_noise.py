@@ -4,8 +4,11 @@ meant something (2.96e-12 N, "kappa min 1.295e-16"), no dimension with solver di
 catalogue runner-up is never shown better than the pick.
 
 The designs of every requirements file run with -m slow; the default run takes the quick ones."""
+import json
 import re
+from decimal import Decimal
 
+import numpy as np
 import pytest
 
 from tests.test_cli import ROOT, run
@@ -26,8 +29,11 @@ NOISE = [
     (r"\bstage \d", "a stage named otherwise than stages[k]"),
 ]
 DIMENSION = re.compile(r"(-?\d+\.\d+)\s?(mm|deg|N·mm|N)\b")
-# a written value that is a short decimal or a bound plus solver noise: 44.9999998736, 30.00000003
-AROUND_ROUND = re.compile(r"\d\.\d*?(0{5,}|9{5,})\d+\s?(mm|deg|N\*mm|N\*m|N\*mm/rad)\b")
+# a value as a finger file writes it, and the tolerance it is written to (relative): the shortest decimal within
+# it, so at most 8 significant digits, and never a bound or short decimal plus noise (44.9999998736, 30.00000003);
+# a value that sets f1 = f2 exactly keeps the digits that exactness needs
+WRITTEN = re.compile(r'"(-?\d+(?:\.\d+)?) (mm|deg|N\*mm/rad|N\*mm|N\*m)"')
+TOLERANCE = 1e-7
 
 
 def _catalogue_values() -> set[str]:
@@ -44,12 +50,27 @@ def _catalogue_values() -> set[str]:
 CATALOGUE = _catalogue_values()
 
 
-def noise(text: str, written: bool = False) -> list[str]:
-    """Each noisy piece of ``text``, with what it is; ``written``: a file (design.toml), whose values keep the
-    optimum's digits, but no noise around a round value."""
+def _written_noise(text: str, exact: bool = False) -> list[str]:
+    """Each written value of a finger file with more digits than the tolerance needs (a catalogue's part aside;
+    ``exact``: an exactly isotropic design, whose values may keep more)."""
+    out = []
+    for m in WRITTEN.finditer(text):
+        v, n = float(m.group(1)), len(Decimal(m.group(1)).normalize().as_tuple().digits)
+        if m.group(1) in CATALOGUE:
+            continue
+        if n > 8 and not exact:
+            out.append(f"solver digits in a written value: {m.group(0)}")
+        elif any(abs(float(f"{v:.{k}g}") - v) <= TOLERANCE * abs(v) for k in range(1, n if n <= 8 else 7)):
+            out.append(f"solver noise around a round value: {m.group(0)}")
+    return out
+
+
+def noise(text: str, written: bool = False, exact: bool = False) -> list[str]:
+    """Each noisy piece of ``text``, with what it is; ``written``: a file (design.toml), whose values are written
+    to TOLERANCE (``exact``: of an exactly isotropic design)."""
     out = [f"{why}: {m.group(0)!r} in {text[max(0, m.start() - 40):m.end() + 20]!r}"
            for pattern, why in NOISE for m in re.finditer(pattern, text)]
-    out += [f"solver noise around a round value: {m.group(0)!r}" for m in AROUND_ROUND.finditer(text)]
+    out += _written_noise(text, exact) if written else []
     for m in DIMENSION.finditer(text) if not written else ():
         digits = len(m.group(1).lstrip("-").replace(".", "").lstrip("0"))
         if digits >= 8 and m.group(1) not in CATALOGUE:
@@ -59,8 +80,11 @@ def noise(text: str, written: bool = False) -> list[str]:
 
 def test_the_noise_rules_catch_what_the_issue_saw():
     """The rules themselves: each example of issue 32 is caught, and clean text passes."""
-    assert noise('crank_length = "44.9999998736 mm"', written=True) and noise('l = "30.00000003 mm"', written=True)
-    assert not noise('coupler_length = "59.9825885067 mm"', written=True)
+    for bad in ('crank_length = "44.9999998736 mm"', 'l = "30.00000003 mm"', 'a = "34.9999995 mm"',
+                'coupler_length = "59.9825885067 mm"', 'psi = "60.0000003507 deg"'):
+        assert noise(bad, written=True), bad
+    assert not noise('coupler_length = "59.98259 mm"; r2 = "3.999999 mm"; r = "5.092958 mm"', written=True)
+    assert noise('r2 = "3.24582562663 mm"', written=True) and not noise('r2 = "3.24582562663 mm"', True, exact=True)
     for bad in ('crank_length = "44.9999998736 mm"', "max 2.15, min 1.295e-16, mean 0.5", "θ2 = 87.8°°",
                 "requirements = 'AnalysisInput': is not a requirements set", "at theta = 14.14, 9 deg",
                 "four-bar on stage 1", "value None"):
@@ -97,31 +121,49 @@ def test_the_dxf_drawing_has_one_degree_sign(tmp_path, capsys):
     assert "°°" not in (tmp_path / "f.dxf").read_text(errors="replace")
 
 
-# a value where a hard requirement is active keeps the solver's digits (synthesis.precision.tidy keeps only what
-# still verifies): three_phalanx_linkage_design's crank of stages[1] at its max, where 35 mm exactly gives
-# f1 = 1 N - 1e-6 N < forces.min; pareto_tendon's r2 = 3.99999866679 mm, where 4 mm puts target 1 on the
-# equilibrium curve (f1 = 0, and forces.min needs f1 > 0)
-ACTIVE_AT_BOUND = {"three_phalanx_linkage_design.toml", "pareto_tendon.toml"}
+# the designs whose optimum sits on an active requirement: three_phalanx_linkage_design's crank of stages[1] at its
+# max, where 35 mm gives f1 = 1 N - 1e-6 N < forces.min unless the other values are rounded the other way; and
+# pareto_tendon's r2 = 4 mm - 1.3e-6 mm, where 4 mm puts target 1 on the equilibrium curve (f1 = 0, forces.min
+# needs f1 > 0), and 4 mm is 3.3e-7 away: beyond the tolerance, it is written 3.999999 mm
+ACTIVE = {"three_phalanx_linkage_design.toml": ['crank_length = "35 mm"', 'output_angle = "60 deg"'],
+          "pareto_tendon.toml": ['distal_pulley_radius = "3.999999 mm"']}
 
 
 def _design_params():
-    out = []
-    for p in REQUIREMENTS:
-        marks = [] if p.name in QUICK else [pytest.mark.slow]
-        if p.name in ACTIVE_AT_BOUND:
-            marks.append(pytest.mark.xfail(reason="a value on an active bound keeps its solver digits", strict=True))
-        out.append(pytest.param(p, id=p.name, marks=marks))
-    return out
+    return [pytest.param(p, id=p.name, marks=[] if p.name in QUICK or p.name in ACTIVE else [pytest.mark.slow])
+            for p in REQUIREMENTS]
+
+
+def _reread(path, toml):
+    """The design written to ``toml``, read back and verified against the requirements file ``path`` again (its
+    tolerance box too)."""
+    from synth.app import api
+    from synth.synthesis.synthesize import over_box
+    from synth.synthesis.verify import verify
+
+    req, d = api.load_requirements(path), api.load_finger(toml).design
+    if req.catalogue_names():
+        req = req.choose({n: req.parameter(n).get(d) for n in req.catalogue_names()})
+    x = np.array([req.parameter(n).get(d) for n in req.free_names()])
+    return over_box(req, verify(req, x), x)
 
 
 @pytest.mark.parametrize("path", _design_params())
 def test_design_prints_and_writes_no_noise(path, tmp_path, capsys):
+    """Every written value at the tolerance, a value on its bound as the bound, and the written design, read back,
+    meets every requirement the design met."""
     rc, out, err = run(capsys, "design", path, "--out", tmp_path / "d")
     assert rc in (0, 1), err
     assert not noise(out + err), noise(out + err)[:3]
     toml = tmp_path / "d/design.toml"
     if rc == 0:
-        assert not noise(toml.read_text(), written=True), noise(toml.read_text(), written=True)[:3]
+        text, res = toml.read_text(), json.loads((tmp_path / "d/design.json").read_text())
+        exact = res["verification"]["isotropy_exact"]
+        assert not noise(text, True, exact), noise(text, True, exact)[:3]
+        assert all(w in text for w in ACTIVE.get(path.name, [])), text
+        met = {k for k, c in res["requirements"].items() if c["met"]}
+        again = _reread(path, toml)
+        assert again.ok and met <= {k for k, c in again.requirements.items() if c.met}, again.failed()
     _runners_up_never_better(out)
 
 

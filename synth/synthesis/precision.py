@@ -17,7 +17,7 @@ from ..model.design import Design
 from ..model.errors import SynthError
 from ..model.parameters import BY_NAME, design_dict
 from .requirements import Requirements
-from .verify import Verification, verify
+from .verify import MARGIN_TOL, Verification, verify
 
 MAX_COMBINATIONS = 256  # neighbouring grid points verified at most (2^8: eight rounded parameters)
 
@@ -135,62 +135,93 @@ def round_design(req: Requirements, x, ver: Verification, check=verify) -> tuple
     return z, v, r
 
 
-# -- without [build] precision: solver noise off the design ----------------------------------------------------------
-NOISE = 1e-7  # relative: a free value this close to a short decimal or to its bound is that value plus solver noise
+# -- without [build] precision: every free value written at the solver's tolerance ---------------------------------
+NOISE = 1e-7  # relative: the tolerance a free value is written to (a bound within NOISE of its span is the bound)
+OBJECTIVE_SLACK = 1e-6  # relative: how much worse the objective may get when every value moves by up to NOISE
+MAX_FLIPS = 2  # values rounded to their other side at once, at most (1 + k + k(k - 1)/2 points for k free values)
 
 
 def _round_sig(v: float, digits: int) -> float:
     return float(f"{v:.{digits}g}") if v and math.isfinite(v) else v
 
 
-def _snap(v: float, lo: float, hi: float) -> float:
-    """v (display units) without the solver's noise: its bound, or the shortest decimal of at most 6 significant
-    digits, when within NOISE of it (44.9999998736 → 45, 149.99999997 → 150); else v as it is."""
+def _shortest(v: float, tol: float) -> float:
+    """The decimal of fewest significant digits within tol of v."""
+    return next(r for r in (_round_sig(v, d) for d in range(1, 18)) if abs(r - v) <= tol)
+
+
+def _choices(v: float, lo: float, hi: float) -> list[float]:
+    """How v (display units) may be written, the first preferred: its bound when within NOISE of the span (the only
+    choice); else the shortest decimal within NOISE·|v| of v, then the shortest on v's other side within that
+    tolerance, when it lies within the bounds and is itself the shortest decimal near it."""
     span = max(abs(hi - lo), 1e-300)
     for b in (lo, hi):
         if abs(v - b) <= NOISE * span:
-            return b
-    for digits in range(1, 7):
-        r = _round_sig(v, digits)
-        if abs(r - v) <= NOISE * max(abs(v), 1e-300):
-            return r
-    return v
+            return [b]
+    if not v or not math.isfinite(v):
+        return [v]
+    first = _shortest(v, NOISE * abs(v))
+    if first == v:
+        return [v]
+    side = math.floor if first > v else math.ceil
+    for digits in range(1, 18):
+        step = 10.0 ** (math.floor(math.log10(abs(v))) - digits + 1)
+        other = _round_sig(side(v / step) * step, digits + 1)
+        if (other - v) * (first - v) < 0 and abs(other - v) <= NOISE * abs(v):
+            ok = lo <= other <= hi and _shortest(other, NOISE * abs(other)) == other
+            return [first, other] if ok else [first]
+    return [first]
 
 
-def _snapped(req: Requirements, x: np.ndarray) -> np.ndarray:
-    """x with each free value snapped in the unit a person reads (mm, deg, N·mm, ...; a free pulley ratio through
-    r2 = ratio × r1 in mm), within its bounds (see `_snap`)."""
+def _written(req: Requirements, x: np.ndarray) -> list[list[float]]:
+    """Each free value's `_choices`, in SI (a free pulley ratio through r2 = ratio × r1 in mm: its entries are r2)."""
     from ..model.units import DISPLAY
 
     names, (lo, hi) = req.free_names(), req.bounds()
-    z = np.array(x, float)
+    out = []
     for i, n in enumerate(names):
         if n == "pulley_ratio":
+            r1, r2 = float(req.values(x)["r1"]), float(req.values(x)["r2"])
+            out.append([c / 1e3 for c in _choices(r2 * 1e3, lo[i] * r1 * 1e3, hi[i] * r1 * 1e3)])
             continue
         k = DISPLAY.get(req.parameter(n).kind, (None, 1.0))[1]
-        z[i] = min(max(_snap(x[i] * k, lo[i] * k, hi[i] * k) / k, lo[i]), hi[i])
+        out.append([min(max(c / k, lo[i]), hi[i]) for c in _choices(x[i] * k, lo[i] * k, hi[i] * k)])
+    return out
+
+
+def _as_written(req: Requirements, x: np.ndarray) -> list[float]:
+    """x in the terms of `_written` (SI; r2 in place of a free pulley ratio)."""
+    names = req.free_names()
+    return [float(req.values(x)["r2"]) if n == "pulley_ratio" else float(x[i]) for i, n in enumerate(names)]
+
+
+def _point(req: Requirements, x: np.ndarray, values) -> np.ndarray:
+    """The free vector with these written values (r2 for a free pulley ratio, divided by the point's own r1)."""
+    names = req.free_names()
+    z = np.array(values, float)
     if "pulley_ratio" in names:
         i = names.index("pulley_ratio")
-        r1 = float(req.values(z)["r1"])
-        r2 = float(req.values(x)["r2"])
-        snapped = _snap(r2 * 1e3, lo[i] * r1 * 1e3, hi[i] * r1 * 1e3) / 1e3
-        z[i] = min(max(snapped / r1, lo[i]), hi[i]) if snapped != r2 else x[i]
+        z[i] = x[i]
+        z[i] = min(max(values[i] / float(req.values(z)["r1"]), req.bounds()[0][i]), req.bounds()[1][i])
     return z
 
 
 def tidy(req: Requirements, x, ver: Verification, check=verify) -> tuple[np.ndarray, Verification]:
-    """The verified design x without the solver's noise: each free value that lies within 1e-7 (relative) of its
-    bound or of a decimal of at most 6 significant digits takes that value (44.9999998736 mm → 45 mm, 60.0000003507
-    deg → 60 deg); every other digit is the optimum's and stays. A snapped value is kept only if the design still
-    meets every requirement it met (soft ones too), the solver's own margins hold within 1e-6 (scaled), and its
-    objective is no worse than round-off (1e-7 of itself plus 1e-10 of the largest target force, or 1e-6 of μ*):
-    all values at once, else one by one. ``check(req, z)`` verifies a point as for :func:`round_design`."""
+    """The verified design x written at the solver's tolerance: each free value becomes its bound when within 1e-7
+    of its span, else the shortest decimal within 1e-7 of itself (44.9999998736 mm → 45 mm, 28.889794497 mm →
+    28.889794 mm). A rounded design is kept only if it still meets every requirement x met (soft ones too), the
+    solver's own margins hold within MARGIN_TOL (scaled), and its objective is no worse than OBJECTIVE_SLACK of
+    itself plus 1e-10 of the largest target force (f1 = f2 found to round-off stays so), or 1e-6 of μ*.
+
+    Where a value sits on an active requirement, rounding it may break one: then up to MAX_FLIPS other values are
+    rounded to their other side (`_choices`), the fewest first, so that a bound stays the bound. If none of those
+    holds, the values are rounded one at a time, and a value whose rounding breaks a requirement or the objective
+    (one that sets f1 = f2 exactly) keeps the solver's digits. ``check(req, z)`` verifies a point as for
+    :func:`round_design`."""
     x = np.asarray(x, float)
     if not ver.ok or not req.free_names():
         return x, ver
-    target = _snapped(req, x)
-    if np.array_equal(target, x):
-        return x, ver
+    choices = _written(req, x)
     scale = max((max(abs(f) for f in t.forces) for t in ver.targets if t.on_finger), default=1.0)
     met = [k for k, c in ver.requirements.items() if c.met]
 
@@ -200,21 +231,28 @@ def tidy(req: Requirements, x, ver: Verification, check=verify) -> tuple[np.ndar
         except SynthError:
             return None
         ok = v.ok and all(k in v.requirements and v.requirements[k].met for k in met)
-        ok = ok and v.max_violation <= max(ver.max_violation, 1e-6)
+        ok = ok and v.max_violation <= max(ver.max_violation, MARGIN_TOL)
         if req.objective == "max_mu_star":
             ok = ok and (v.mu_star or 0.0) >= (ver.mu_star or 0.0) - 1e-6
         else:
-            ok = ok and v.isotropy_error <= ver.isotropy_error * (1 + 1e-7) + 1e-10 * scale
+            ok = ok and v.isotropy_error <= ver.isotropy_error * (1 + OBJECTIVE_SLACK) + 1e-10 * scale
         return v if ok else None
 
-    v = kept(target)
-    if v is not None:
-        return target, v
-    z, best = x.copy(), ver
-    for i in np.flatnonzero(target != x):  # one by one: a value on an active bound may have to keep its digits
-        trial = z.copy()
-        trial[i] = target[i]
-        v = kept(trial)
+    first = [c[0] for c in choices]
+    if np.array_equal(_point(req, x, first), x):
+        return x, ver
+    two = [i for i, c in enumerate(choices) if len(c) == 2]
+    for flips in range(min(len(two), MAX_FLIPS) + 1):  # the fewest values on their other side first
+        for idx in itertools.combinations(two, flips):
+            z = _point(req, x, [c[1] if i in idx else c[0] for i, c in enumerate(choices)])
+            v = kept(z)
+            if v is not None:
+                return z, v
+    w, best = _as_written(req, x), ver
+    for i, c in enumerate(choices):  # one by one: a value whose rounding breaks a requirement keeps its digits
+        trial = list(w)
+        trial[i] = c[0]
+        v = kept(_point(req, x, trial))
         if v is not None:
-            z, best = trial, v
-    return z, best
+            w, best = trial, v
+    return _point(req, x, w), best
