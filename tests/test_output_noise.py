@@ -27,6 +27,8 @@ NOISE = [
      r"Toleranced|NLPProblem|Section)\b|object at 0x", "an internal type name"),
     (r"theta = [-\d.]+, [-\d.]+", "several joint angles under one unit"),
     (r"\bstage \d", "a stage named otherwise than stages[k]"),
+    (r"\bc_j\b|least c_?\d|\bc > 0", "the drive's torque per unit Ta called c, the output link's length"),
+    (r"\bfrom (-?[\d.]+ \w+) to \1(?![\d.])|\b(-?[\d.]+ \w+) <= \2(?![\d.])", "a tautology: from 0 deg to 0 deg"),
 ]
 DIMENSION = re.compile(r"(-?\d+\.\d+)\s?(mm|deg|N·mm|N)\b")
 # a value as a finger file writes it, and the tolerance it is written to (relative): the shortest decimal within
@@ -87,7 +89,8 @@ def test_the_noise_rules_catch_what_the_issue_saw():
     assert noise('r2 = "3.24582562663 mm"', written=True) and not noise('r2 = "3.24582562663 mm"', True, exact=True)
     for bad in ('crank_length = "44.9999998736 mm"', "max 2.15, min 1.295e-16, mean 0.5", "θ2 = 87.8°°",
                 "requirements = 'AnalysisInput': is not a requirements set", "at theta = 14.14, 9 deg",
-                "four-bar on stage 1", "value None"):
+                "four-bar on stage 1", "value None", "(least c3 = 0.00181)", "least torque, c_j = 0.03", "on its way from 0 deg to 0 deg",
+                "gap 0 deg <= 0 deg"):
         assert noise(bad), bad
     assert not noise('crank_length = "45 mm"; coupler_length = "59.9826 mm"; r = 5.092958 mm; kappa min 0; '
                      "theta2 = 14.14 deg, theta3 = 9 deg; stages[0].crank_length; f1 = 8.3326e-06 N")
@@ -201,3 +204,22 @@ def test_exact_isotropy_prints_as_0_by_the_verifiers_own_rule():
 
     assert ISOTROPY_ROUND_OFF == ISO_TOL
     assert clean(0.9e-6 * 4.0, 4.0, ISOTROPY_ROUND_OFF) == 0 and clean(1.1e-6 * 4.0, 4.0, ISOTROPY_ROUND_OFF) > 0
+
+
+def test_no_output_calls_the_drive_coefficient_c_beside_the_output_link_c(capsys):
+    """A linkage's output link is c (c2, c3 by stage in a drawing): the drive's least joint torque per unit Ta is
+    not called c, in the text, the JSON or the report's checks."""
+    from synth.app import api
+    from synth.exports.report import analysis_checks
+
+    drive = re.compile(r"\bc_j\b|least c_?\d|\bc > 0|c_\{?j")
+    for path in (ROOT / "problems/three_phalanx_linkage.toml", ROOT / "problems/linkage_spring.toml"):
+        for args in ((), ("--json",)):
+            rc, out, err = run(capsys, "analyze", path, *args)
+            assert rc == 0, err
+            assert re.search(r'\bc (= )?\d|"output_length"', out)  # the output link is there
+            assert not drive.search(out), drive.search(out)
+        rows = analysis_checks(api.analyze(path))
+        assert not [r for r in rows if any(drive.search(str(x)) for x in r)]
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_catalogue_linkage.toml", "--json")
+    assert rc == 0 and '"closing.drive"' in out and not drive.search(out), drive.search(out)

@@ -190,11 +190,13 @@ def closing_lines(a: Analysis) -> list[str]:
                 f" (band {fmt(dr.min_transmission_angle, 'angle')} .. {fmt(math.pi - dr.min_transmission_angle, 'angle')})"
                 if gam else "")
         L.append(f"drive    {'yes: the transmission turns' if dr.ok else 'NO: the transmission does not turn'} every "
-                 f"joint in flexion over the range (least c{least.joint} = {least.least:.3g}{band})")
+                 f"joint in flexion over the range (least joint torque per unit Ta {least.least:.3g}, at joint "
+                 f"{least.joint}{band})")
     for i, c in enumerate(a.closing):
         j = min(c.joints, key=lambda x: x.least if math.isfinite(x.least) else -math.inf)
-        where = j.reason or (f"least torque {quantity(j.least, 'N*m')} at theta{j.joint} = {fmt(j.at, 'angle')} on "
-                             f"its way from {fmt(j.start, 'angle')} to {fmt(j.end, 'angle')}")
+        way = (f" on its way from {fmt(j.start, 'angle')} to {fmt(j.end, 'angle')}" if fmt(j.start, 'angle') !=
+               fmt(j.end, 'angle') else ", where its closing starts")  # not "from 0 deg to 0 deg"
+        where = j.reason or f"least torque {quantity(j.least, 'N*m')} at theta{j.joint} = {fmt(j.at, 'angle')}{way}"
         L.append(f"closes   onto contact {i}: {'yes' if c.ok else 'NO'} ({where})")
     return L
 
@@ -339,8 +341,8 @@ def _closing_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     out = []
     if a.drive is not None and a.drive.joints:
         least = min(j.least for j in a.drive.joints)
-        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least c_j = {least:.3g}",
-                    "c > 0, no dead point"))
+        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least torque/Ta {least:.3g}",
+                    "> 0, no dead point"))
     for i, c in enumerate(a.closing):
         out.append((f"contact {i}: each phalanx closes onto it in turn", c.ok,
                     "-" if not math.isfinite(c.least) else quantity(c.least, "N*m"), "> 0 N·mm"))
@@ -410,7 +412,7 @@ def check_text(name: str, c, design=None) -> str:
                 f"fingertip at l2 = {quantity(c.required, 'm')}")
     if name.endswith("closing.drive"):
         return ("the transmission turns every joint in flexion over the range, away from its dead points "
-                f"(least torque per unit Ta, c_j = {c.value:.3g})" if met else "the transmission does not drive its range: "
+                f"(least joint torque per unit Ta {c.value:.3g})" if met else "the transmission does not drive its range: "
                 + "; ".join(c.detail.get("failures", [])))
     if name.endswith("clearance.objects") or name.endswith("clearance.palm"):
         what = "the cylinder targets at their wraps" if name.endswith("objects") else "the palm at each grasp and on the way"

@@ -70,7 +70,7 @@ METRIC_LABELS = {"mu_star": ("μ*", ""), "closing_ejection_free": ("free of clos
                  "kappa_mean": ("mean κ over the box", ""),
                  "negative_force_fraction": ("fraction of the box with a force ≤ 0", ""),
                  "isotropy_error": ("f1 − f2", "N"), "f1": ("f1", "N"), "f2": ("f2", "N"),
-                 "closing_margin": ("least closing torque", "N·m"), "drive_margin": ("least c_j over the range", "")}
+                 "closing_margin": ("least closing torque", "N·m"), "drive_margin": ("least joint torque per unit Ta over the range", "")}
 
 
 def _outside_legend(ax, **kw):

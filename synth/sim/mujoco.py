@@ -627,7 +627,7 @@ def _why_stalled(design: Design, touching, theta) -> str | None:
     tau = float(design.joint_torques(theta)[-1])
     if tau > 0:
         return None
-    sym = "-R Ta + T2" if Names(n).paper else f"c{n} Ta + T{n}"
+    sym = "-R Ta + T2" if Names(n).paper else f"tau{n}"  # not c{n}: the output link of stage n is c{n}
     return (f"the distal phalanx stays at its limit theta{n} = {math.degrees(theta[-1]):.3g} deg: the transmission "
             f"and spring give it {sym} = {1e3 * tau:.4g} N·mm <= 0 there, so it never closes on the object")
 

@@ -24,7 +24,7 @@ MARGIN_TOL = 1e-6  # a solver margin (scaled) short by at most this is held: wri
 # the others, plain numbers, measure
 _SI = {"forces.min": "N", "forces.max": "N", "clearance.objects": "m", "clearance.palm": "m", "closing.targets": "N*m"}
 _PLAIN = {"contact": "a share of l1 (a k within its phalanx) or rad (theta2 within its limits)",
-          "linkage.assembly": "sin^2 delta", "closing.drive": "c_j (torque per unit Ta) or cos^2 gamma",
+          "linkage.assembly": "sin^2 delta", "closing.drive": "a joint torque per unit Ta or cos^2 gamma",
           "build.min_transmission_angle": "cos^2 gamma",
           "stability.closing_ejection_free": "k1 k2 f1 / (Ta l1) at the fingertip"}
 
@@ -256,7 +256,7 @@ def _closing_checks(req: Requirements, d, rows: list[TargetCheck]) -> dict[str, 
         dr = drive(d, req.transmission_band or MIN_TRANSMISSION_ANGLE)
         least = min((j.least for j in dr.joints), default=None)
         out["closing.drive"] = Check(dr.ok and least is not None, least, ">", 0.0, detail={
-            "value_is": "the least c_j (joint j's torque per unit Ta, phalanges before it held) over the range",
+            "value_is": "the least joint torque per unit Ta (each joint, the phalanges before it held) over the range",
             "min_transmission_angle": dr.min_transmission_angle if d.transmission.kind == "linkage" else None,
             "failures": dr.failures()})
     if req.close_on_targets:
