@@ -98,9 +98,17 @@ def test_the_noise_rules_catch_what_the_issue_saw():
 
 @pytest.mark.parametrize("path", FINGERS, ids=lambda p: p.name)
 def test_analyze_and_robust_print_no_noise(path, capsys):
+    """analyze's text and the report's rows (soft_gripper's f1 at round-off read -8.882e-15 N in the report, 0 N in
+    the text), and robust's text."""
+    from synth.app import api
+    from synth.exports.report import analysis_checks, key_numbers
+
     rc, out, err = run(capsys, "analyze", path)
     assert rc == 0, err
     assert not noise(out + err), noise(out + err)[:3]
+    a = api.analyze(path)
+    rows = "\n".join(" | ".join(map(str, r)) for r in analysis_checks(a) + key_numbers(a))
+    assert not noise(rows), noise(rows)[:3]
     if "[tolerances]" in path.read_text():
         rc, out, err = run(capsys, "robust", path, "--samples", "64")
         assert rc == 0, err
@@ -195,6 +203,10 @@ def test_a_catalogue_tie_is_a_tie_not_a_better_runner_up(capsys):
     assert "isotropy error 0 N with parts" in out
     runners = re.findall(r"runner-up \d+: .*", out)
     assert runners and all("isotropy error 0 N (ties the pick)" in r for r in runners), runners
+    # its nearest parts are the pick's, which fail at the continuous optimum's psi: said so, not as a contradiction
+    pick = [p.split(" = ")[1] for p in re.search(r"parts   (.*)", out).group(1).split(", ")]
+    near = re.search(r"nearest parts to the continuous optimum: ([^:]*): (.*)", out)
+    assert near.group(1).split(", ") == pick and "fail closing.drive at the continuous optimum's other values" in out
 
 
 def test_exact_isotropy_prints_as_0_by_the_verifiers_own_rule():

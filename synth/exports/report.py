@@ -308,7 +308,8 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     d = a.design
     seq = _closing_checks(a)
     if d.n > 2:
-        out = seq + [(f"contact {i}: every force > 0", min(c.forces) > 0, f"min {min(c.forces):.4g} N", "> 0 N")
+        out = seq + [(f"contact {i}: every force > 0", min(c.forces) > 0,
+                      f"min {clean(min(c.forces), _force_scale(d)):.4g} N", "> 0 N")
                      for i, c in enumerate(a.contacts)]
         st = a.stability
         if st is not None:
@@ -320,7 +321,9 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
                         "-" if not st.design.finger.limited else fmt(st.design.finger.theta2_min, "angle"),
                         f"theta{n}_min >= 0"))
         return out
-    out = seq + [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{c.f1:.4g} N, {c.f2:.4g} N", "> 0 N")
+    fs = _force_scale(d)  # a force at round-off reads 0 N, as analyze prints it
+    out = seq + [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{clean(c.f1, fs):.4g} N, {clean(c.f2, fs):.4g} N",
+                  "> 0 N")
                  for i, c in enumerate(a.contacts)]
     e = a.stability.ejection
     m = e.equilibrium_curve_max
@@ -508,6 +511,7 @@ def outcome_summary(result, sim=None) -> str:
         n = c.nearest
         L.append(f"        nearest parts to the continuous optimum: {', '.join(n.parts.values())}: "
                  + ("meet every requirement" if n.meets_requirements else f"fail {', '.join(n.failed)}")
+                 + " at the continuous optimum's other values"  # the pick may be these parts with others
                  + (f"; closing-ejection free: {'yes' if n.closing_ejection_free else 'no'}" if pair else ""))
         L.append(f"        proof: {c.proof}")
     rd = out.rounding
