@@ -250,6 +250,8 @@ def tidy(req: Requirements, x, ver: Verification, check=verify) -> tuple[np.ndar
                 return z, v
     w, best = _as_written(req, x), ver
     for i, c in enumerate(choices):  # one by one: a value whose rounding breaks a requirement keeps its digits
+        if c[0] == w[i]:
+            continue
         trial = list(w)
         trial[i] = c[0]
         v = kept(_point(req, x, trial))
