@@ -73,8 +73,7 @@ def test_work_for_a_client_that_hung_up_is_stopped():
         s = socket.create_connection((host, int(port)))
         s.sendall(f"POST /api/export HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
                   f"Content-Length: {len(body)}\r\n\r\n".encode() + body)
-        while not workers.busy:  # the export has started (its worker is busy): then hang up
-            time.sleep(0.01)
+        assert workers.started.wait(60), "the export never reached a worker"  # it has started: then hang up
         s.close()
         assert workers.killed.wait(60), "the work went on after the client hung up"
         [(pid, _)] = workers.kills
@@ -141,8 +140,9 @@ def test_the_children_of_synth_serve_die_with_it_even_by_sigkill():
         slow = (ROOT / "problems/design_multi_object.toml").read_text()
         status, job = _post(url + "/api/jobs", {"toml": slow})
         job = json.loads(job)
+        deadline = time.monotonic() + 60  # a safety net: the job runs as soon as a process is forked for it
         while json.loads(urlopen(f"{url}/api/jobs/{job['id']}?wait=0", timeout=60).read())["state"] != "running":
-            pass
+            assert time.monotonic() < deadline, "the job never started"
         kids = _children(proc.pid)
         assert len(kids) >= 3, kids  # the forkserver, a worker, the synthesis
         proc.send_signal(signal.SIGKILL)

@@ -575,6 +575,7 @@ class Workers:
         self._slots: asyncio.Semaphore | None = None
         self.kills: list[tuple[int, float]] = []  #: (pid, seconds from the decision to the process gone) of each
         self.killed = threading.Event()  #: set at each kill (at a limit, or for a client that went away)
+        self.started = threading.Event()  #: set each time a task is handed to a worker
 
     def warm(self) -> None:
         """Start one worker (and the forkserver) before the first request needs it."""
@@ -598,6 +599,7 @@ class Workers:
             waiting = {ready} | ({gone} if gone is not None else set())
             try:
                 w.conn.send((name, args))
+                self.started.set()
                 done, _ = await asyncio.wait(waiting, timeout=self.limits.analyze_s,
                                              return_when=asyncio.FIRST_COMPLETED)
                 if ready not in done:
