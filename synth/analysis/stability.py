@@ -80,54 +80,73 @@ def _equilibrium_runs(design, m: int):
 
     Returns (theta2, e, runs) with runs a list of (d increasing, λ) arrays for np.interp.
     """
+    l1, l2 = design.l1, design.l2
     lo, hi = design.finger.span()
     th = np.linspace(lo, hi, m)
-    ok = in_arcs(th, design.allowed_arcs())
-    e = np.full(m, np.nan)
+    arcs = design.allowed_arcs()
     with np.errstate(divide="ignore", invalid="ignore"):
-        e[ok] = equilibrium_k2(th[ok], design.l1, design.R(th[ok]), design.T2(th[ok]), design.torque)
-    valid = ok & np.isfinite(e) & (e > 0) & (e <= design.l2)
+        if arcs is None:
+            e = equilibrium_k2(th, l1, design.R(th), design.T2(th), design.torque)
+        else:
+            ok = in_arcs(th, arcs)
+            e = np.full(m, np.nan)
+            e[ok] = equilibrium_k2(th[ok], l1, design.R(th[ok]), design.T2(th[ok]), design.torque)
+    valid = (e > 0) & (e <= l2)  # on the phalanx (NaN where not allowed, ±inf where f1 has one sign: neither)
+    cth, sth = _cos_sin_linspace(lo, hi, m)
     ev = np.where(valid, e, 0.0)
-    px, py = contact_point(ev, th, design.l1)
-    D, lam = np.hypot(px, py), np.arctan2(py, px)
+    px, py = l1 + ev * cth, ev * sth  # contact_point(ev, th, l1), cos and sin of the grid taken once
+    D = np.sqrt(px * px + py * py)
+    lam = _unwrap(np.arctan2(py, px))  # one unwrap for every run (a run is continuous in λ; offsets of 2π are moot)
     # runs: maximal stretches of segments between valid samples along which d keeps one direction
     key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
-    edge = np.flatnonzero(np.diff(np.r_[0.0, key, 0.0]))  # where the direction (or validity) changes
-    runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
-    beyond = ok & np.isfinite(e) & (e > design.l2)  # samples where the curve has left the phalanx at its tip
-    below = ok & np.isfinite(e) & (e <= 0)  # ... or at O1, through k2 = 0
+    edge = np.flatnonzero(np.diff(np.concatenate(([0.0], key, [0.0]))))  # where the direction (or validity) changes
+    runs = [(a, b) for a, b in zip(edge[:-1].tolist(), edge[1:].tolist()) if key[a] != 0]  # segments a..b-1
 
     def tip(i_in, i_out):
         """Where the curve crosses k2 = l2 between two samples (e linear between them): (d, λ)."""
-        t = (design.l2 - e[i_in]) / (e[i_out] - e[i_in])
-        x, y = contact_point(design.l2, th[i_in] + t * (th[i_out] - th[i_in]), design.l1)
+        t = (l2 - e[i_in]) / (e[i_out] - e[i_in])
+        x, y = contact_point(l2, th[i_in] + t * (th[i_out] - th[i_in]), l1)
         return math.hypot(x, y), math.atan2(y, x)
 
     def end(i_in, i_out):
         """Where the curve leaves the phalanx between two samples: at the tip, or at O1 (k2 = 0: d = l1, λ = 0;
         without this end, the circles just off d = l1, which the quadrature weights most, miss their crossing)."""
-        if 0 <= i_out < m and beyond[i_out]:
-            return [tip(i_in, i_out)]
-        if 0 <= i_out < m and below[i_out]:
-            return [(design.l1, 0.0)]
-        return []
+        if not 0 <= i_out < m:
+            return None
+        if l2 < e[i_out] < math.inf:  # the curve has left the phalanx at its tip
+            return tip(i_in, i_out)
+        if -math.inf < e[i_out] <= 0:  # ... or at O1, through k2 = 0
+            return l1, 0.0
+        return None
 
     out = []
     for i, j in runs:
         d_run, l_run = D[i:j + 1], lam[i:j + 1]
-        s = np.sign(d_run[-1] - d_run[0])
+        s = d_run[-1] - d_run[0]
         # end the run where the curve leaves the phalanx, not at the last sample on it; an end that does not carry
         # on the run's direction (a tangency, or a sample already at O1) is left off, the other end kept
-        head = [p for p in end(i, i - 1) if s * (d_run[0] - p[0]) > 0]
-        tail = [p for p in end(j, j + 1) if s * (p[0] - d_run[-1]) > 0]
-        if head or tail:
-            d_run = np.concatenate([[p[0] for p in head], d_run, [p[0] for p in tail]])
-            l_run = np.concatenate([[p[1] for p in head], l_run, [p[1] for p in tail]])
-        l_run = _unwrap(l_run)
-        if d_run[-1] < d_run[0]:
+        head, tail = end(i, i - 1), end(j, j + 1)
+        head = () if head is None or s * (d_run[0] - head[0]) <= 0 else (head,)
+        tail = () if tail is None or s * (tail[0] - d_run[-1]) <= 0 else (tail,)
+        if head or tail:  # their λ in (−π, π], moved by 2π to the run's branch
+            ends = [(p, q + TWO_PI * round((r - q) / TWO_PI)) for (p, q), r in
+                    [(h, l_run[0]) for h in head] + [(t, l_run[-1]) for t in tail]]
+            d_run = np.concatenate([[p for p, _ in ends[:len(head)]], d_run, [p for p, _ in ends[len(head):]]])
+            l_run = np.concatenate([[q for _, q in ends[:len(head)]], l_run, [q for _, q in ends[len(head):]]])
+        if s < 0:
             d_run, l_run = d_run[::-1], l_run[::-1]
         out.append((d_run, l_run))
     return th[valid], e[valid], out
+
+
+def _cos_sin_linspace(lo, hi, m: int):
+    """cos and sin of np.linspace(lo, hi, m) as exp(iθ) = exp(i(lo + q n h)) exp(i r h), k = q n + r: two tables of
+    ~√m entries and one product, within a few ulp and ~10× cheaper than np.cos and np.sin of the grid."""
+    h = (hi - lo) / (m - 1)
+    n = math.isqrt(m - 1) + 1
+    k = np.arange(n)
+    z = (np.exp(1j * (lo + (n * h) * k))[:, None] * np.exp(1j * (h * k))).ravel()[:m]
+    return z.real, z.imag
 
 
 def _unwrap(x):
@@ -312,17 +331,20 @@ def _circle_measure(E, A, B, pairs: int):
     m = np.minimum(2 * B / (A + B), 1 - 1e-16)
     c = 2 / np.sqrt(A + B)
     K = ellipk(m)
-    own = np.r_[np.arange(0, 2 * pairs, 2), np.arange(2 * pairs, E.shape[1])]  # columns integrated
-    X = E[:, own]
-    ok = ~np.isnan(X)
-    r, k = np.nonzero(ok)
-    g = np.zeros(X.shape)
-    x = X[r, k]
-    g[r, k] = np.sign(x) * c[r, 0] * (K[r, 0] - ellipkinc(np.pi / 2 - np.abs(x) / 2, m[r, 0]))
+    X = E[:, _own_columns(pairs, E.shape[1])]
+    g = np.sign(X) * c * (K - ellipkinc(np.pi / 2 - np.abs(X) / 2, m))  # NaN where X is: F(NaN|m) costs nothing
+    g[np.isnan(g)] = 0.0
     G = np.empty(E.shape)
-    G[:, own] = g
+    G[:, _own_columns(pairs, E.shape[1])] = g
     G[:, 1:2 * pairs:2] = -g[:, :pairs]
     return G, c * K
+
+
+@functools.lru_cache(maxsize=32)
+def _own_columns(pairs: int, m: int) -> np.ndarray:
+    """The columns of E that `_circle_measure` integrates: the first of each ± pair, and every column after them."""
+    return np.r_[np.arange(0, 2 * pairs, 2), np.arange(2 * pairs, m)]
+
 
 
 @functools.lru_cache(maxsize=8)
@@ -337,30 +359,41 @@ def _gauss(n: int):
 def _breakpoints(design, runs) -> np.ndarray:
     """Radii d where the events on the circle change their structure (exits, rays, curve ends)."""
     l1, l2 = design.l1, design.l2
+    rays = sorted(_rays(design.allowed_arcs()))
+    out = [x for d_run, _ in runs for x in (float(d_run[0]), float(d_run[-1]))]
+    if rays:  # the curve meets a ray
+        th = np.array(rays)
+        with np.errstate(all="ignore"):
+            e = equilibrium_k2(th, l1, ratio_where_closed(design, th), design.T2(th), design.torque).tolist()
+        out += [math.sqrt(l1 * l1 + k * k + 2 * l1 * k * math.cos(tl)) for tl, k in zip(rays, e) if 0 < k <= l2]
+    return _sorted_breakpoints(l1, l2, rays, out)
+
+
+def _sorted_breakpoints(l1: float, l2: float, rays, curve) -> np.ndarray:
+    """One design's breakpoints: those of the exits and the rays at θ2 = ``rays``, the radii ``curve`` where the
+    equilibrium curve's events begin or end, and the grading towards d = l1; in [lo, hi], sorted, each once."""
     # d² = l1² − l2²: where an exit turns from closing- to opening-ejection (θ2 rises at the exit iff
     # σ (d² − l1² + l2²) > 0); not a break of μ*, but of the split, which Gauss-Legendre must not straddle
-    out = [abs(l1 - l2), l1, l1 + l2, math.sqrt(max(l1 * l1 - l2 * l2, 0.0))]
-    arcs = design.allowed_arcs()
-    for tl in _rays(arcs):
+    out = [abs(l1 - l2), l1, l1 + l2, math.sqrt(max(l1 * l1 - l2 * l2, 0.0))] + list(curve)
+    for tl in rays:
         out += [abs(l1 * math.sin(tl)), math.sqrt(max(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(tl), 0.0))]
-    for d_run, _ in runs:
-        out += [d_run[0], d_run[-1]]
-    for tl in _rays(arcs):  # the curve meets a ray
-        th = np.array([tl])
-        with np.errstate(all="ignore"):
-            e = float(equilibrium_k2(th, l1, ratio_where_closed(design, th), design.T2(th), design.torque)[0])
-        if 0 < e <= l2:
-            out.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
     # d/k2 is singular at O1 (d = l1): grade the intervals geometrically towards it
-    out += list(l1 * _GRADED)
+    out += (l1 * _GRADED).tolist()
     lo, hi = max(l1 - l2, 0.0), l1 + l2  # the radii W spans
-    return np.unique(np.clip(out + [lo, hi], lo, hi))
+    return np.array(sorted({min(max(x, lo), hi) for x in out + [lo, hi]}))
+
+
+def _nodes(br, nodes: int, area: float):
+    """Gauss nodes d between the breakpoints br and their weights / |W| (``area``)."""
+    x, w = _gauss(nodes)
+    a, b = br[:-1, None], br[1:, None]
+    return ((b - a) / 2 * x + (a + b) / 2).ravel(), ((b - a) / 2 * w).ravel() / area
 
 
 def mu_star_shares(design, nodes: int = NODES) -> MuStar:
     """μ* and the other fates' shares of W by the circle quadrature (the one μ* every command reports), with the
     grid's plane left out (``plane`` None: draw it with `grasp_state_plane`)."""
-    s, c, o, _ = (max(float(x), 0.0) for x in mu_star_circles_batch([design], nodes, parts=True)[0])
+    s, c, o, _ = (max(float(x), 0.0) for x in _shares(design, nodes))
     total = s + c + o
     if total > 1.0:  # the quadrature's error (< 5e-5): the shares of W are shares, summing to 1
         s, c, o = s / total, c / total, o / total
@@ -375,10 +408,75 @@ def mu_star_circles(design, nodes: int = NODES) -> float:
     dk2 dθ2 = (d/k2) dd dλ, so each circle's stable measure is a sum of closed-form elliptic
     integrals. The d integral is Gauss–Legendre with `nodes` points (through sin(πt/2), `_gauss`) between
     structural breakpoints, graded towards d = l1, where d/k2 is singular. At the default 6 nodes it is within
-    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs) (tests/criteria/test_stability.py); `mu_star_shares` gives the split of the
-    rest too.
+    5e-5 of its converged value (1e-4 where the curve is tabulated: four-bars and springs)
+    (tests/criteria/test_stability.py); `mu_star_shares` gives the split of the rest too.
     """
-    return float(mu_star_circles_batch([design], nodes)[0])
+    return float(_shares(design, nodes)[0])
+
+
+def _shares(design, nodes: int) -> np.ndarray:
+    """One design's (stable, closing-ejection, opening-ejection, never settles): `mu_star_circles_batch` of
+    [design], by the same circles and events, its arcs taken as one flat array (`_flat_shares`)."""
+    l1, l2 = design.l1, design.l2
+    if _curve_is_round(design):
+        R = -design.transmission.alpha
+        d, wd, E, K = _round_one(design, nodes)
+        arcs, pairs = design.finger.limit_arcs(), 2
+
+        def f1_sign(px, k2sq, th):
+            return _round_f1_sign(R, l1, px, k2sq)
+    else:
+        d, wd, E, K = _circles(design, nodes)
+        arcs, pairs = design.allowed_arcs(), 1
+
+        def f1_sign(px, k2sq, th):
+            return np.sign(proximal_moment(np.sqrt(k2sq), th, l1, ratio_where_closed(design, th), design.T2(th),
+                                           design.torque))
+
+    def sigma(px, py, k2sq):  # σ = −sign f1 at arcs' midpoints in W; 0 where θ2 is not allowed
+        if arcs is None:
+            return -f1_sign(px, k2sq, np.arctan2(py, px - l1))
+        th = np.arctan2(py, px - l1)
+        out = np.zeros(len(th))
+        ok = in_arcs(th, arcs)
+        out[ok] = -f1_sign(px[ok], k2sq[ok], th[ok])
+        return out
+
+    return _flat_shares(d, wd, E, K, l1, l2, pairs, sigma)
+
+
+def _flat_shares(d, wd, E, K, l1: float, l2: float, pairs: int, sigma_of) -> np.ndarray:
+    """`_fates` of one design's circles on its arcs alone: every event of every circle in one flat array (no NaN
+    padding), sorted by circle and λ; each arc runs from an event to the next on its circle, the last wrapping
+    round to the first (+2π). ``sigma_of(x, y, k2²)``: σ at the midpoints of the arcs inside W."""
+    dd = d[:, None]
+    G, G_pi = _circle_measure(E, dd * dd + l1 * l1, 2 * dd * l1, pairs)
+    ok = ~np.isnan(E)
+    r = np.nonzero(ok)[0]  # each event's circle, ascending
+    lam, kind, g = E[ok], K[ok], G[ok]
+    order = np.lexsort((lam, r))
+    lam, kind, g = lam[order], kind[order], g[order]
+    wraps = np.append(r[1:] != r[:-1], True)  # the last event of its circle
+    nxt = np.arange(1, len(r) + 1)
+    nxt[wraps] = np.searchsorted(r, r[wraps])  # ... whose arc ends at the circle's first event
+    lam_n, g_n = lam[nxt], g[nxt]
+    lam_n[wraps] += TWO_PI
+    g_n[wraps] += 2 * G_pi[r[wraps], 0]
+    mid = (lam + lam_n) / 2
+    dr = d[r]
+    px, py = dr * np.cos(mid), dr * np.sin(mid)
+    k2sq = dr * dr + l1 * l1 - 2 * l1 * px  # k2² at the midpoint
+    inside = (k2sq < l2 * l2) & (k2sq > 0)
+    sigma = np.zeros(len(r))
+    sigma[inside] = sigma_of(px[inside], py[inside], k2sq[inside])
+    dest = np.where(sigma > 0, kind[nxt], kind)
+    meas = wd[r] * dr * (g_n - g)
+    # ejected: θ2 rises at the exit (closing) iff σ (d² − l1² + l2²) > 0, as the grid's rule
+    ejected = (sigma != 0) & (dest == EXIT)
+    closing = ejected & (sigma * (dr * dr - l1 * l1 + l2 * l2) > 0)
+    s = min(max(meas[(sigma != 0) & ~ejected].sum(), 0.0), 1.0)  # a fraction; can pass 1 by the error (< 5e-5)
+    c, o = meas[closing].sum(), meas[ejected & ~closing].sum()
+    return np.array([s, c, o, min(max(1.0 - (s + c + o), 0.0), 1.0)])
 
 
 def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> np.ndarray:
@@ -413,16 +511,21 @@ def mu_star_round(l1, l2, alpha, limits=None, nodes: int = NODES, parts: bool = 
     limited = ~np.isnan(lim[:, 0])
 
     def sigma(px, k2sq, th_of, inside):
-        # T2 = 0, Ta > 0: f1 has the sign of k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)
         r, L1 = R[rows][:, None], l1[rows][:, None]
         if limited.any():  # joint limits: one arc each
             lo = np.where(limited, lim[:, 0], 0.0)[rows][:, None]
             span = np.where(limited, lim[:, 1] - lim[:, 0], 2 * TWO_PI)[rows][:, None]
             inside = inside & (np.mod(th_of() - lo, TWO_PI) <= span + 1e-12)
-        return np.where(inside, -np.sign((1 + r) * k2sq + r * L1 * (px - L1)), 0.0)
+        return np.where(inside, -_round_f1_sign(r, L1, px, k2sq), 0.0)
 
     out = _fates(d, wd, E, K, l1[rows][:, None], l2[rows][:, None], rows, len(l1), 2, sigma)
     return out if parts else out[:, 0]
+
+
+def _round_f1_sign(R, l1, px, k2sq):
+    """sign f1 of a tendon without spring at P = (x, ·), k2² from O1: T2 = 0 and Ta > 0, so f1 has the sign of
+    k2 (k2 (1 + R) + R l1 cos θ2) = (1 + R) k2² + R l1 (x − l1)."""
+    return np.sign((1 + R) * k2sq + R * l1 * (px - l1))
 
 
 def _tabulated_shares(designs, nodes: int) -> np.ndarray:
@@ -532,9 +635,7 @@ def _round_circles(l1, l2, R, lim, nodes: int):
     d2 = d * d
     with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
         lx = _exit_events(d, l1, l2)
-        xq = (d2 + l1 * l1 + l1 * c) / (2 * l1 + c)  # crossings of the curve
-        k2q = d2 + l1 * l1 - 2 * l1 * xq  # k2² there
-        lq = np.where((np.abs(xq) <= d) & (k2q > 0) & (k2q <= l2 * l2), np.arccos(np.clip(xq / d, -1, 1)), np.nan)
+        lq = _round_crossings(d, d2, l1, l2, c)
     ev, kind = [lx, -lx, lq, -lq], [EXIT, EXIT, EQUILIBRIUM, EQUILIBRIUM]  # ± pairs first (_circle_measure)
     if not np.isnan(lim).all():
         for tl in lim.T:
@@ -543,6 +644,41 @@ def _round_circles(l1, l2, R, lim, nodes: int):
     E = np.stack(ev, axis=2).reshape(-1, len(ev))
     K = np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
     return d.ravel(), wd.ravel(), E, K, [n_c] * len(l1)
+
+
+def _round_crossings(d, d2, l1, l2, c):
+    """λ ≥ 0 where the round curve (`_round_circles`) meets |OP| = d (−λ is the other), NaN where it does not:
+    x = (d² + l1² + l1 c)/(2 l1 + c), λ = arccos(x/d), with 0 < k2² ≤ l2² there."""
+    xq = (d2 + l1 * l1 + l1 * c) / (2 * l1 + c)
+    k2q = d2 + l1 * l1 - 2 * l1 * xq  # k2² there
+    return np.where((np.abs(xq) <= d) & (k2q > 0) & (k2q <= l2 * l2), np.arccos(np.clip(xq / d, -1, 1)), np.nan)
+
+
+def _round_one(design, nodes: int):
+    """`_round_circles` of one design, its breakpoints in floats: (d, weights, events, kinds), the events' leading
+    two ± pairs as there."""
+    f, l1, l2 = design.finger, design.l1, design.l2
+    R = -design.transmission.alpha
+    c = -R * l1 / (1 + R)
+    cx, rho = l1 + c / 2, abs(c) / 2
+    qx = l1 + l2 * l2 / c  # the curve at the tip, k2 = l2 (when l2 <= |c|)
+    qy2 = l2 * l2 - (qx - l1) ** 2
+    curve = [abs(abs(cx) - rho), abs(cx) + rho] + ([math.sqrt(qx * qx + qy2)] if qy2 >= 0 else [])
+    rays = list(f.limits[0]) if f.limited else []
+    for tl in rays:
+        e = c * math.cos(tl)
+        if 0 < e <= l2:
+            curve.append(math.sqrt(l1 * l1 + e * e + 2 * l1 * e * math.cos(tl)))
+    d, wd = _nodes(_sorted_breakpoints(l1, l2, rays, curve), nodes, l2 * (rays[1] - rays[0] if rays else TWO_PI))
+    d2 = d * d
+    with np.errstate(invalid="ignore", divide="ignore"):  # d = 0 where l1 = l2: no exit, no crossing
+        lx, lq = _exit_events(d, l1, l2), _round_crossings(d, d2, l1, l2, c)
+    ev, kind = [lx, -lx, lq, -lq], [EXIT, EXIT, EQUILIBRIUM, EQUILIBRIUM]
+    if rays:
+        ev += _ray_events(d2[:, None], l1, np.array(rays))
+        kind += [STOP] * 4
+    E = np.column_stack(ev)
+    return d, wd, E, np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
 
 
 def _exit_events(d, l1, l2):
@@ -571,26 +707,20 @@ def _circles(design, nodes: int):
     # as the grid: 4097 samples over the full circle, 2049 within limits (2049 over the full circle missed a
     # sliver of a four-bar's curve by 7e-4 of μ*; 1025 within limits miss ~3e-4; benchmarks/RESULTS.md)
     _, _, runs = _equilibrium_runs(design, 4097 if arcs is None else 2049)
-    br = _breakpoints(design, runs)
-    x, w = _gauss(nodes)
-    a, b = br[:-1, None], br[1:, None]
-    d = ((b - a) / 2 * x + (a + b) / 2).ravel()
-    area = l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs))
-    wd = ((b - a) / 2 * w).ravel() / area
-    d2 = d * d
-    ev, kind = [], []
+    d, wd = _nodes(_breakpoints(design, runs), nodes, l2 * (TWO_PI if arcs is None else sum(q - p for p, q in arcs)))
     lx = _exit_events(d, l1, l2)
-    ev += [lx, -lx]
-    kind += [EXIT, EXIT]
-    for tl in _rays(arcs):
-        ev += _ray_events(d2, l1, tl)
-        kind += [STOP, STOP]
-    for d_run, l_run in runs:
-        lam = np.interp(d, d_run, l_run)
-        ev.append(np.where((d >= d_run[0]) & (d <= d_run[-1]), np.remainder(lam + np.pi, TWO_PI) - np.pi, np.nan))
-        kind.append(EQUILIBRIUM)
-    E = np.stack(ev, axis=1)
-    return d, wd, E, np.broadcast_to(np.array(kind, dtype=np.int8), E.shape)
+    ev = [lx, -lx]
+    rays = sorted(_rays(arcs))
+    if rays:
+        ev += _ray_events((d * d)[:, None], l1, np.array(rays))
+    # crossings of the curve: NaN off a run's radii; λ brought into [−π, π)
+    ev += [np.interp(d, d_run, l_run, left=np.nan, right=np.nan) for d_run, l_run in runs]
+    E = np.column_stack(ev)
+    n_stop = E.shape[1] - 2 - len(runs)
+    E[:, 2 + n_stop:] = np.remainder(E[:, 2 + n_stop:] + np.pi, TWO_PI) - np.pi
+    kind = np.array([EXIT, EXIT] + [STOP] * n_stop + [EQUILIBRIUM] * len(runs), dtype=np.int8)
+    return d, wd, E, np.broadcast_to(kind, E.shape)
+
 
 
 def ratio_where_closed(design, th):
