@@ -11,14 +11,23 @@ grid at its default resolution, both against the grid at 1600 cells, a second me
 against the RK4 baseline's μ* (the stable share of its grid above, timed there): the ratio is RK4's time over the
 circles'. The baseline's μ* is the less accurate by far (its grid's error), so the ratio understates the gain.
 
-    python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N] [--converged N]
+Last, the circles against the code of commit --today (issue 33 item 4 started from 463bf33), loaded from git into
+this process beside the current one and timed interleaved with it: its time per design and the ratio, and the
+largest difference in any share (stable, closing, opening, never) over --agree random designs of every kind.
+--today-only prints that part alone (with the RK4 baseline at --resolution cells for its ratio).
+
+    python benchmarks/mu_star.py [--resolution N] [--step H] [--repeat N] [--converged N] [--today-only]
 """
 from __future__ import annotations
 
 import argparse
 import math
+import pathlib
 import statistics
+import subprocess
+import sys
 import time
+import types
 
 import numpy as np
 
@@ -33,10 +42,14 @@ from synth.analysis.stability import (
     integrate_fates,
     mu_star,
     mu_star_circles,
+    mu_star_shares,
     ratio_where_closed,
 )
+from synth.model.errors import SynthError
 from synth.model.finger import TWO_PI
 from synth.model.statics import proximal_moment
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 DESIGNS = {
     "tendon, full range (Fig. 6)": Design(Finger(0.06, 0.04), Tendon(0.009, 0.003)),
@@ -91,6 +104,76 @@ def ivp_fate(d: Design, k2: float, th: float) -> int:
     return STABLE
 
 
+def load_stability(commit: str):
+    """synth.analysis.stability as of ``commit`` (git show), as a module of its own on the current model."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:synth/analysis/stability.py"],
+                         capture_output=True, text=True, check=True).stdout
+    name = f"synth.analysis._stability_{commit}"
+    mod = types.ModuleType(name)
+    mod.__package__ = "synth.analysis"
+    sys.modules[name] = mod
+    exec(compile(src, f"synth/analysis/stability.py@{commit}", "exec"), mod.__dict__)
+    return mod
+
+
+def random_designs(seed: int, n: int) -> list:
+    """n random designs of every kind μ* takes: tendons (full circle or limits), tendons with a spring and limits,
+    four-bars (full circle where they assemble everywhere, or limits), four-bars with a spring and limits."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        lim = rng.random() < 0.5
+        lo = rng.uniform(-1.0, 0.8)
+        f = Finger(1.0, rng.uniform(0.4, 1.5), *((lo, lo + rng.uniform(0.5, 2.5)) if lim else ()))
+        try:
+            tr = Tendon(1.0, rng.uniform(0.05, 1.6)) if rng.random() < 0.5 else Linkage(
+                rng.uniform(0.3, 0.9), rng.uniform(0.5, 1.2), rng.uniform(0.1, 0.3), math.radians(rng.uniform(90, 170)),
+                "right")
+            sp = Spring(rng.uniform(0, 0.3), rng.uniform(-0.5, 0.5)) if lim and rng.random() < 0.6 else Spring()
+            out.append(Design(f, tr, sp, 1.0))
+        except SynthError:
+            pass
+    return out
+
+
+def versus_today(args, rk4) -> None:
+    """The circles now against the code of --today, in this process: time per design, ratio, agreement."""
+    old = load_stability(args.today)
+    print(f"\nmu* by the circles now and by the code of {args.today} (same process, interleaved, median of "
+          f"{args.repeat}); RK4 s: the {args.resolution}-cell baseline above")
+    print(f"{'design':30s} {'now ms':>7s} {f'{args.today} ms':>11s} {'ratio':>6s} {'|diff|':>8s} {'RK4 s':>6s} "
+          f"{'RK4/now':>8s}")
+    for name, d in DESIGNS.items():
+        mu_star_circles(d), old.mu_star_circles(d)  # warm-up
+        tn, to = [], []
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            c = mu_star_circles(d)
+            tn.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            c_old = old.mu_star_circles(d)
+            to.append(time.perf_counter() - t)
+        now, then = statistics.median(tn), statistics.median(to)
+        print(f"{name:30s} {1e3 * now:7.3f} {1e3 * then:11.3f} {then / now:6.2f} {abs(c - c_old):8.1e} "
+              f"{rk4[name][0]:6.2f} {rk4[name][0] / now:8.0f}")
+    designs = random_designs(1, args.agree)
+    worst, where = 0.0, None
+    for d in designs:
+        diff = np.abs(np.array(list(mu_star_shares(d).parts.values()))
+                      - np.array(list(old.mu_star_shares(d).parts.values()))).max()
+        if diff > worst:
+            worst, where = diff, d
+    kinds = {k: sum(1 for d in designs if k(d)) for k in (
+        lambda d: d.transmission.kind == "tendon" and d.spring.ks == 0,
+        lambda d: d.transmission.kind == "tendon" and d.spring.ks > 0,
+        lambda d: d.transmission.kind == "linkage" and d.allowed_arcs() is None,
+        lambda d: d.transmission.kind == "linkage" and d.allowed_arcs() is not None)}
+    print(f"{len(designs)} random designs (tendons {list(kinds.values())[0]}, tendons with a spring "
+          f"{list(kinds.values())[1]}, four-bars on the full circle {list(kinds.values())[2]}, on arcs "
+          f"{list(kinds.values())[3]}): largest difference in any share from {args.today}: {worst:.1e}"
+          + (f" ({where})" if worst > 1e-9 else ""))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=60, help="k2 cells of the grid both methods classify")
@@ -99,7 +182,20 @@ def main() -> None:
     ap.add_argument("--ivp", type=int, default=100, help="starts per design for the solve_ivp baseline")
     ap.add_argument("--converged", type=int, default=1600, help="grid cells of the converged reference")
     ap.add_argument("--matched", type=int, default=240, help="grid cells of the RK4 baseline run for accuracy")
+    ap.add_argument("--today", default="463bf33", help="git commit whose mu_star_circles is timed beside today's")
+    ap.add_argument("--agree", type=int, default=400, help="random designs compared with --today's code")
+    ap.add_argument("--today-only", action="store_true", help="only the comparison with --today (and RK4's time)")
     args = ap.parse_args()
+    if args.today_only:
+        rk4 = {}
+        for name, d in DESIGNS.items():
+            p = grasp_state_plane(d, args.resolution)
+            cells = np.argwhere(p.fate != OUTSIDE)
+            t = time.perf_counter()
+            integrate_fates(d, p.k2[cells[:, 1]], p.theta2[cells[:, 0]], args.step)
+            rk4[name] = (time.perf_counter() - t, None)
+        versus_today(args, rk4)
+        return
     print(f"grid: {args.resolution} k2 cells; RK4 step {args.step} l1, all starts together, run in full\n")
     print(f"{'design':30s} {'starts':>7s} {'mu*':>7s} {'event ms':>9s} {'RK4 s':>7s} {'ratio':>7s} {'agree':>7s}"
           f" {'mu* RK4':>8s} {'ivp ms/start':>12s} {'ivp agree':>9s}")
@@ -132,6 +228,7 @@ def main() -> None:
           f"grid at {args.converged} cells (converged to ~1e-5)")
     print(f"{'design':30s} {'circles ms':>10s} {'|err|':>9s} {'grid ms':>8s} {'|err|':>9s} {'reference':>10s} "
           f"{'RK4 s':>6s} {'|err|':>8s} {'RK4/circles':>11s}")
+    base60 = {}
     for name, d in DESIGNS.items():
         ref = mu_star(d, args.converged).mu_star
         tc, tg = [], []
@@ -143,6 +240,7 @@ def main() -> None:
             g = mu_star(d).mu_star
             tg.append(time.perf_counter() - t)
         t_rk4, mu_rk4 = rk4[name]
+        base60[name] = (t_rk4, mu_rk4)
         print(f"{name:30s} {1e3 * statistics.median(tc):10.3f} {abs(c - ref):9.1e} {1e3 * statistics.median(tg):8.2f} "
               f"{abs(g - ref):9.1e} {ref:10.5f} {t_rk4:6.2f} {abs(mu_rk4 - ref):8.1e} "
               f"{t_rk4 / statistics.median(tc):11.0f}")
@@ -157,6 +255,7 @@ def main() -> None:
         slow = time.perf_counter() - t
         tc, ref = rk4[name]
         print(f"{name:30s} {len(cells):8d} {slow:7.2f} {abs(np.mean(base == STABLE) - ref):8.1e} {slow / tc:11.0f}")
+    versus_today(args, base60)
 
 
 if __name__ == "__main__":

@@ -22,11 +22,13 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
 from ..model.errors import InputError
 from ..model.finger import TWO_PI, contact_point, in_arcs
+from ..model.ops import NUMPY
 from ..model.statics import proximal_moment
 from .ejection import equilibrium_k2
 
@@ -82,25 +84,30 @@ def _equilibrium_runs(design, m: int):
     """
     l1, l2 = design.l1, design.l2
     lo, hi = design.finger.span()
-    th = np.linspace(lo, hi, m)
-    arcs = design.allowed_arcs()
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if arcs is None:
-            e = equilibrium_k2(th, l1, design.R(th), design.T2(th), design.torque)
-        else:
-            ok = in_arcs(th, arcs)
-            e = np.full(m, np.nan)
-            e[ok] = equilibrium_k2(th[ok], l1, design.R(th[ok]), design.T2(th[ok]), design.torque)
-    valid = (e > 0) & (e <= l2)  # on the phalanx (NaN where not allowed, ±inf where f1 has one sign: neither)
+    th = np.arange(m) * ((hi - lo) / (m - 1)) + lo  # np.linspace(lo, hi, m), bit for bit
+    th[-1] = hi
     cth, sth = _cos_sin_linspace(lo, hi, m)
+    ok = in_arcs(th, design.allowed_arcs())
+    t, ct = (th, cth) if ok.all() else (th[ok], cth[ok])
+    ops = SimpleNamespace(**{**vars(NUMPY), "cos": lambda x: ct if x is t else np.cos(x)})  # cos θ2 known
+    with np.errstate(divide="ignore", invalid="ignore"):
+        et = equilibrium_k2(t, l1, design.R(t), design.T2(t), design.torque, ops)
+    if t is th:
+        e = et
+    else:
+        e = np.full(m, np.nan)
+        e[ok] = et
+    valid = (e > 0) & (e <= l2)  # on the phalanx (NaN where not allowed, ±inf where f1 has one sign: neither)
     ev = np.where(valid, e, 0.0)
     px, py = l1 + ev * cth, ev * sth  # contact_point(ev, th, l1), cos and sin of the grid taken once
     D = np.sqrt(px * px + py * py)
-    lam = _unwrap(np.arctan2(py, px))  # one unwrap for every run (a run is continuous in λ; offsets of 2π are moot)
+    lam = np.arctan2(py, px)
+    if l2 >= l1:  # P can pass x < 0 (x >= l1 - e else), where λ jumps by 2π: unwrap once for every run
+        lam = _unwrap(lam)
     # runs: maximal stretches of segments between valid samples along which d keeps one direction
-    key = np.where(valid[:-1] & valid[1:], np.sign(np.diff(D)), 0.0)
-    edge = np.flatnonzero(np.diff(np.concatenate(([0.0], key, [0.0]))))  # where the direction (or validity) changes
-    runs = [(a, b) for a, b in zip(edge[:-1].tolist(), edge[1:].tolist()) if key[a] != 0]  # segments a..b-1
+    key = np.sign(np.diff(D)) * (valid[:-1] & valid[1:])
+    edge = [0] + (np.flatnonzero(np.diff(key)) + 1).tolist() + [m - 1]  # where the direction (or validity) changes
+    runs = [(a, b) for a, b in zip(edge[:-1], edge[1:]) if key[a] != 0]  # segments a..b-1 = samples a..b
 
     def tip(i_in, i_out):
         """Where the curve crosses k2 = l2 between two samples (e linear between them): (d, λ)."""
@@ -684,8 +691,8 @@ def _round_one(design, nodes: int):
 def _exit_events(d, l1, l2):
     """λ ≥ 0 where the circle |OP| = d meets the exit circle k2 = l2 (−λ is the other): cos λ = (d² + l1² − l2²)/(2 d l1);
     NaN where they do not meet."""
-    cx = (d * d + l1 * l1 - l2 * l2) / (2 * d * l1)
-    return np.where(np.abs(cx) <= 1, np.arccos(np.clip(cx, -1, 1)), np.nan)
+    with np.errstate(invalid="ignore"):
+        return np.arccos((d * d + l1 * l1 - l2 * l2) / (2 * d * l1))  # NaN where |cos λ| > 1
 
 
 def _ray_events(d2, l1, tl):
@@ -717,7 +724,8 @@ def _circles(design, nodes: int):
     ev += [np.interp(d, d_run, l_run, left=np.nan, right=np.nan) for d_run, l_run in runs]
     E = np.column_stack(ev)
     n_stop = E.shape[1] - 2 - len(runs)
-    E[:, 2 + n_stop:] = np.remainder(E[:, 2 + n_stop:] + np.pi, TWO_PI) - np.pi
+    if l2 >= l1:  # an unwrapped run (`_equilibrium_runs`)
+        E[:, 2 + n_stop:] = np.remainder(E[:, 2 + n_stop:] + np.pi, TWO_PI) - np.pi
     kind = np.array([EXIT, EXIT] + [STOP] * n_stop + [EQUILIBRIUM] * len(runs), dtype=np.int8)
     return d, wd, E, np.broadcast_to(kind, E.shape)
 

@@ -285,3 +285,51 @@ def test_a_sliver_of_a_curve_is_followed_to_the_tip():
     closed = mu_star_circles_batch([d])[0]
     assert closed == pytest.approx(rk4, abs=0.025)
     assert np.mean(classify(d, k2, th) == STABLE) == pytest.approx(rk4, abs=0.01)
+
+
+def _stored_designs():
+    """tests/data/mu_star_463bf33.json: 160 random designs of every kind (`_random_designs` seeds 21 and 22) and their
+    shares by `mu_star_shares` of commit 463bf33, before one design got a path of its own (issue 33 item 4)."""
+    import json
+    import pathlib
+
+    data = json.loads((pathlib.Path(__file__).parents[1] / "data/mu_star_463bf33.json").read_text())
+    for row in data["designs"]:
+        f = Finger(row["l1"], row["l2"], *(row["limits"] or ()))
+        tr = Tendon(*row["tendon"]) if "tendon" in row else Linkage(*row["linkage"])
+        yield Design(f, tr, Spring(*row["spring"]), row["torque"]), row["shares"]
+
+
+def test_one_design_keeps_the_shares_of_463bf33():
+    """Every share of one design within 1e-4 of the code before (issue 33: μ* unchanged to 1e-4) on 160 designs:
+    tendons on the full circle and within limits, with a spring and without, four-bars on the full circle, on their
+    assemblable arcs, within limits and with a spring."""
+    from synth.analysis.stability import mu_star_shares
+
+    rows = list(_stored_designs())
+    kinds = {(d.transmission.kind, d.finger.limited, d.spring.ks > 0) for d, _ in rows}
+    assert len(rows) == 160 and len(kinds) == 6
+    diff = np.array([np.abs(np.array(list(mu_star_shares(d).parts.values())) - old) for d, old in rows])
+    assert diff.max() < 1e-4
+
+
+def test_one_design_path_equals_the_batch():
+    """One design's flat arcs (`_flat_shares`, what `mu_star_circles` and `mu_star_shares` use) against the batch's
+    padded circles (`_fates`): two bookkeepings of the same events, which a wrong arc, fate or measure would set apart;
+    on 80 random designs of every kind."""
+    from synth.analysis.stability import _shares, mu_star_circles_batch
+
+    designs = _random_designs(7, 60) + _random_designs(8, 20, tendon_only=True)
+    one = np.array([_shares(d, 6) for d in designs])
+    assert np.abs(one - mu_star_circles_batch(designs, parts=True)).max() < 1e-12
+    assert len(set(np.round(one[:, 0], 3))) > 40  # the designs differ
+
+
+def test_grid_cos_sin_are_those_of_linspace():
+    """The tabulated curve's cos θ2 and sin θ2 from two short tables (`_cos_sin_linspace`) against numpy's, to a few ulp."""
+    from synth.analysis.stability import _cos_sin_linspace
+
+    for lo, hi, m in ((-math.pi, math.pi, 4097), (-0.3, 1.9, 2049), (0.1, 0.2, 7)):
+        c, s = _cos_sin_linspace(lo, hi, m)
+        th = np.linspace(lo, hi, m)
+        assert np.abs(c - np.cos(th)).max() < 2e-15 and np.abs(s - np.sin(th)).max() < 2e-15  # 1.1e-15 seen
