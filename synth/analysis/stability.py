@@ -22,14 +22,13 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
 from ..model.errors import InputError
 from ..model.finger import TWO_PI, contact_point, in_arcs
-from ..model.ops import NUMPY
 from ..model.statics import proximal_moment
+from ..model.transmissions.linkage import closure, transmission_ratio
 from .ejection import equilibrium_k2
 
 OUTSIDE, STABLE, CLOSING, OPENING, NEVER = 0, 1, 2, 3, 4
@@ -86,12 +85,13 @@ def _equilibrium_runs(design, m: int):
     lo, hi = design.finger.span()
     th = np.arange(m) * ((hi - lo) / (m - 1)) + lo  # np.linspace(lo, hi, m), bit for bit
     th[-1] = hi
-    cth, sth = _cos_sin_linspace(lo, hi, m)
-    ok = in_arcs(th, design.allowed_arcs())
-    t, ct = (th, cth) if ok.all() else (th[ok], cth[ok])
-    ops = SimpleNamespace(**{**vars(NUMPY), "cos": lambda x: ct if x is t else np.cos(x)})  # cos θ2 known
+    ops = _GridTrig()
+    cth, sth = ops.cos_sin(th)
+    arcs = design.allowed_arcs()
+    ok = None if arcs is None or arcs == [(lo, hi)] else in_arcs(th, arcs)  # None: the grid spans one arc
+    t = th if ok is None or ok.all() else th[ok]
     with np.errstate(divide="ignore", invalid="ignore"):
-        et = equilibrium_k2(t, l1, design.R(t), design.T2(t), design.torque, ops)
+        et = equilibrium_k2(t, l1, _grid_ratio(design, t, ops), design.T2(t), design.torque, ops)
     if t is th:
         e = et
     else:
@@ -144,6 +144,46 @@ def _equilibrium_runs(design, m: int):
             d_run, l_run = d_run[::-1], l_run[::-1]
         out.append((d_run, l_run))
     return th[valid], e[valid], out
+
+
+class _GridTrig:
+    """An ``ops`` namespace (synth.model.ops) for the tabulation: cos and sin of an arithmetic progression (the grid
+    θ2, or θ2 − ψ in a four-bar's loop) from `_cos_sin_linspace`, both at once and kept for the next call on the same
+    array; anything else by numpy."""
+
+    name = "numpy"
+    sqrt, atan2, fmax = staticmethod(np.sqrt), staticmethod(np.arctan2), staticmethod(np.maximum)
+
+    def __init__(self):
+        self._last = (None, None, None)
+
+    def cos_sin(self, x):
+        if self._last[0] is x:
+            return self._last[1:]
+        cs = None
+        if isinstance(x, np.ndarray) and x.ndim == 1 and x.size > 64:
+            k = np.arange(x.size)
+            h = (x[-1] - x[0]) / (x.size - 1)
+            if np.abs(k * h + x[0] - x).max() <= 1e-15 * (1 + abs(x[0]) + abs(x[-1])):  # a progression: tables
+                cs = _cos_sin_linspace(float(x[0]), float(x[-1]), x.size)
+        cs = cs or (np.cos(x), np.sin(x))
+        self._last = (x, *cs)
+        return cs
+
+    def cos(self, x):
+        return self.cos_sin(x)[0]
+
+    def sin(self, x):
+        return self.cos_sin(x)[1]
+
+
+def _grid_ratio(design, t, ops):
+    """R at the tabulation's θ2 ``t`` (where the design can be): a four-bar's loop solved with ``ops`` (`_GridTrig`),
+    R = transmission_ratio (eq. 3); a tendon's by design.R."""
+    if design.transmission.kind != "linkage":
+        return design.R(t)
+    st = design.transmission.stages[0]
+    return transmission_ratio(closure(t, design.l1, st.a, st.b, st.c, st.psi, st.sigma, ops), design.l1)
 
 
 def _cos_sin_linspace(lo, hi, m: int):
