@@ -180,9 +180,10 @@ class _GridTrig:
 def _grid_ratio(design, t, ops):
     """R at the tabulation's θ2 ``t`` (where the design can be): a four-bar's loop solved with ``ops`` (`_GridTrig`),
     R = transmission_ratio (eq. 3); a tendon's by design.R."""
-    if design.transmission.kind != "linkage":
+    tr = design.transmission
+    if tr.kind != "linkage" or len(tr.stages) != 1:
         return design.R(t)
-    st = design.transmission.stages[0]
+    st = tr.stages[0]
     return transmission_ratio(closure(t, design.l1, st.a, st.b, st.c, st.psi, st.sigma, ops), design.l1)
 
 
