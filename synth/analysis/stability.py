@@ -89,10 +89,10 @@ def _equilibrium_runs(design, m: int):
     cth, sth = ops.cos_sin(th)
     arcs = design.allowed_arcs()
     ok = None if arcs is None or arcs == [(lo, hi)] else in_arcs(th, arcs)  # None: the grid spans one arc
-    t = th if ok is None or ok.all() else th[ok]
+    th_ok = th if ok is None or ok.all() else th[ok]
     with np.errstate(divide="ignore", invalid="ignore"):
-        et = equilibrium_k2(t, l1, _grid_ratio(design, t, ops), design.T2(t), design.torque, ops)
-    if t is th:
+        et = equilibrium_k2(th_ok, l1, _grid_ratio(design, th_ok, ops), design.T2(th_ok), design.torque, ops)
+    if th_ok is th:
         e = et
     else:
         e = np.full(m, np.nan)
@@ -135,11 +135,11 @@ def _equilibrium_runs(design, m: int):
         head, tail = end(i, i - 1), end(j, j + 1)
         head = () if head is None or s * (d_run[0] - head[0]) <= 0 else (head,)
         tail = () if tail is None or s * (tail[0] - d_run[-1]) <= 0 else (tail,)
-        if head or tail:  # their λ in (−π, π], moved by 2π to the run's branch
-            ends = [(p, q + TWO_PI * round((r - q) / TWO_PI)) for (p, q), r in
-                    [(h, l_run[0]) for h in head] + [(t, l_run[-1]) for t in tail]]
-            d_run = np.concatenate([[p for p, _ in ends[:len(head)]], d_run, [p for p, _ in ends[len(head):]]])
-            l_run = np.concatenate([[q for _, q in ends[:len(head)]], l_run, [q for _, q in ends[len(head):]]])
+        if head or tail:  # their λ, in (−π, π], moved by 2π to the run's branch
+            head = [(p, q + TWO_PI * round((l_run[0] - q) / TWO_PI)) for p, q in head]
+            tail = [(p, q + TWO_PI * round((l_run[-1] - q) / TWO_PI)) for p, q in tail]
+            d_run = np.concatenate([[p[0] for p in head], d_run, [p[0] for p in tail]])
+            l_run = np.concatenate([[p[1] for p in head], l_run, [p[1] for p in tail]])
         if s < 0:
             d_run, l_run = d_run[::-1], l_run[::-1]
         out.append((d_run, l_run))
@@ -392,7 +392,6 @@ def _circle_measure(E, A, B, pairs: int):
 def _own_columns(pairs: int, m: int) -> np.ndarray:
     """The columns of E that `_circle_measure` integrates: the first of each ± pair, and every column after them."""
     return np.r_[np.arange(0, 2 * pairs, 2), np.arange(2 * pairs, m)]
-
 
 
 @functools.lru_cache(maxsize=8)
