@@ -139,9 +139,9 @@ def random_designs(seed: int, n: int) -> list:
 def versus_today(args, rk4) -> None:
     """The circles now against the code of --today, in this process: time per design, ratio, agreement."""
     old = load_stability(args.today)
-    print(f"\nmu* by the circles now and by the code of {args.today} (same process, interleaved, median of "
-          f"{args.repeat}); RK4 s: the {args.resolution}-cell baseline above")
-    print(f"{'design':30s} {'now ms':>7s} {f'{args.today} ms':>11s} {'ratio':>6s} {'|diff|':>8s} {'RK4 s':>6s} "
+    print(f"\nmu* by the circles now and by the code of {args.today} (same process, interleaved; median and fastest "
+          f"of {args.repeat}); RK4 s: the {args.resolution}-cell baseline, RK4/now on the medians")
+    print(f"{'design':30s} {'now ms':>13s} {f'{args.today} ms':>13s} {'ratio':>11s} {'|diff|':>8s} {'RK4 s':>6s} "
           f"{'RK4/now':>8s}")
     for name, d in DESIGNS.items():
         mu_star_circles(d), old.mu_star_circles(d)  # warm-up
@@ -154,8 +154,9 @@ def versus_today(args, rk4) -> None:
             c_old = old.mu_star_circles(d)
             to.append(time.perf_counter() - t)
         now, then = statistics.median(tn), statistics.median(to)
-        print(f"{name:30s} {1e3 * now:7.3f} {1e3 * then:11.3f} {then / now:6.2f} {abs(c - c_old):8.1e} "
-              f"{rk4[name][0]:6.2f} {rk4[name][0] / now:8.0f}")
+        print(f"{name:30s} {1e3 * now:6.3f} {1e3 * min(tn):6.3f} {1e3 * then:6.3f} {1e3 * min(to):6.3f} "
+              f"{then / now:5.2f} {min(to) / min(tn):5.2f} {abs(c - c_old):8.1e} {rk4[name][0]:6.2f} "
+              f"{rk4[name][0] / now:8.0f}")
     designs = random_designs(1, args.agree)
     worst, where = 0.0, None
     for d in designs:
