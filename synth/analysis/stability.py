@@ -178,8 +178,8 @@ class _GridTrig:
 
 
 def _grid_ratio(design, t, ops):
-    """R at the tabulation's θ2 ``t`` (where the design can be): a four-bar's loop solved with ``ops`` (`_GridTrig`),
-    R = transmission_ratio (eq. 3); a tendon's by design.R."""
+    """R at the tabulation's θ2 ``t``, all where the design can be: a four-bar's loop solved with ``ops``
+    (`_GridTrig`) and R = transmission_ratio (eq. 3), as `FourBar.state` where the loop closes; else design.R."""
     tr = design.transmission
     if tr.kind != "linkage" or len(tr.stages) != 1:
         return design.R(t)
