@@ -27,7 +27,8 @@ import numpy as np
 
 from ..model.errors import InputError
 from ..model.finger import TWO_PI, contact_point, in_arcs
-from ..model.statics import proximal_moment
+from ..model.statics import proximal_moment, spring_torque
+from ..model.transmissions.linkage import linkage_state
 from .ejection import equilibrium_k2
 
 OUTSIDE, STABLE, CLOSING, OPENING, NEVER = 0, 1, 2, 3, 4
@@ -453,6 +454,185 @@ def _tabulated_shares(designs, nodes: int) -> np.ndarray:
     return _fates(d, wd, E, K, l1, l2, rows, len(designs), 1, sigma)
 
 
+def mu_star_tabulated(l1, l2, Ta, ks, theta2_0, limits, arcs, linkage=None, R=None, nodes: int = NODES,
+                      parts: bool = False) -> np.ndarray:
+    """μ* of 2-phalanx designs whose equilibrium curve is tabulated, from arrays, many at once: as
+    `mu_star_circles_batch` of the same designs (the same samples of the curve, runs, breakpoints and circles as
+    `_circles`), without Design objects (`synth robust` samples four-bars by the thousand).
+
+    l1, l2 [m], Ta [N·m], ks [N·m/rad], θ2₀ [rad]: (n,); ``limits`` (n, 2) θ2 limits [rad] (NaN rows: none);
+    ``arcs`` each design's allowed θ2 arcs (`Design.allowed_arcs`: None or a non-empty list of (lo, hi) [rad]);
+    the transmission either ``linkage`` (n, 5) four-bars (a, b, c [m], ψ [rad], σ = ±1) or ``R`` (n,) the constant
+    ratios −α of tendons. A spring needs limits (`_check_periodic`)."""
+    l1, l2, Ta, ks, th0 = (np.asarray(v, float) for v in (l1, l2, Ta, ks, theta2_0))
+    lim = np.asarray(limits, float).reshape(len(l1), 2)
+    fb = None if linkage is None else np.asarray(linkage, float).reshape(len(l1), 5)
+    out = np.zeros((len(l1), 4))
+    full = np.array([a is None for a in arcs], bool)
+    for group, m in ((full, 4097), (~full, 2049)):  # the samples of `_circles`
+        i = np.flatnonzero(group)
+        if i.size:
+            out[i] = _tabulated_batch(l1[i], l2[i], Ta[i], ks[i], th0[i], lim[i], [arcs[j] for j in i],
+                                      None if fb is None else fb[i], None if R is None else np.asarray(R, float)[i],
+                                      m, nodes)
+    return out if parts else out[:, 0]
+
+
+def _tabulated_batch(l1, l2, Ta, ks, th0, lim, arcs, fb, R, m: int, nodes: int) -> np.ndarray:
+    """(n, 4) shares of `mu_star_tabulated` for designs tabulated on m samples each: `_equilibrium_runs`,
+    `_breakpoints` and `_circles` on (designs × samples) arrays, the runs of every design in one flat array."""
+    n = len(l1)
+    col = lambda v, rows: v[rows][:, None]  # noqa: E731  (per-design values beside arrays of rows)
+
+    def ratio(th, rows, trig=None):  # R(θ2), 0 where a four-bar does not close (`ratio_where_closed`)
+        if fb is None:
+            return np.broadcast_to(col(R, rows), np.broadcast_shapes(th.shape, (len(rows), 1)))
+        return linkage_state(th, col(l1, rows), *(col(fb[:, k], rows) for k in range(5)), trig, crank=False).R
+
+    n_arcs = max((len(a) for a in arcs if a is not None), default=0)
+    arc = np.full((n, max(n_arcs, 1), 2), np.nan)
+    for i, a in enumerate(arcs):
+        if a:
+            arc[i, :len(a)] = a
+
+    def allowed(th, rows):  # `in_arcs` per row; np.mod(x, 2π) as x − 2π⌊x/2π⌋ (3× faster)
+        shape = np.broadcast_shapes(th.shape, (len(rows), 1))
+        ok = np.zeros(shape, bool) if n_arcs else np.ones(shape, bool)
+        for k in range(n_arcs):
+            lo_k, hi_k = col(arc[:, k, 0], rows), col(arc[:, k, 1], rows)
+            x = th - lo_k
+            x -= TWO_PI * np.floor(x * (1 / TWO_PI))
+            ok |= x <= (hi_k - lo_k) + 1e-12
+        return ok
+
+    ray_sets = [sorted(_rays(a)) for a in arcs]
+    rays = np.full((n, max(max(map(len, ray_sets)), 1)), np.nan)
+    for i, r in enumerate(ray_sets):
+        rays[i, :len(r)] = r
+    every = np.arange(n)
+    L1, L2 = l1[:, None], l2[:, None]
+    lo, hi = np.maximum(l1 - l2, 0.0), l1 + l2
+
+    # -- the curve on m samples of the span, split into runs on which d is monotone (`_equilibrium_runs`)
+    limited = ~np.isnan(lim[:, 0])
+    span = np.column_stack([np.where(limited, lim[:, 0], -math.pi), np.where(limited, lim[:, 1], math.pi)])
+    if (span == span[0]).all():  # one grid for every design (θ2 rows (1, m)): its trig once
+        span = span[:1]
+    th = np.linspace(span[:, 0], span[:, 1], m, axis=1)
+    whole = n_arcs == 0 or (len(span) == 1 and all(a == [tuple(span[0])] for a in arcs))  # every sample allowed
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = equilibrium_k2(th, L1, ratio(th, every, (np.cos(th), np.sin(th))),
+                           spring_torque(th, ks[:, None], th0[:, None]), Ta[:, None])
+        if not whole:
+            e[~allowed(th, every)] = np.nan
+        valid = (e > 0) & (e <= L2)
+        px, py = contact_point(e, th, L1)  # not on the phalanx where not valid: left out below
+        D, lam = np.sqrt(px * px + py * py), np.arctan2(py, px)
+        key = np.where(valid[:, :-1] & valid[:, 1:], np.sign(np.diff(D, axis=1)), 0.0)
+    er, ec = np.nonzero(np.diff(np.pad(key, ((0, 0), (1, 1))), axis=1))  # where the direction (or validity) changes
+    first = np.flatnonzero((ec < m - 1) & (key[er, np.minimum(ec, m - 2)] != 0))
+    rr, ra, rb = er[first], ec[first], ec[first + 1]  # run: design rr, samples ra..rb
+    nr = len(rr)
+    th = np.broadcast_to(th, D.shape)
+    e, th, D, lam = e.ravel(), th.ravel(), D.ravel(), lam.ravel()
+    f0, f1 = rr * m + ra, rr * m + rb  # flat indices of each run's first and last samples
+    s = np.sign(D[f1] - D[f0])
+
+    def end(f_in, i_out):
+        """Where each run's curve leaves the phalanx beyond sample f_in (flat) towards sample i_out of its row: at the
+        tip, k2 = l2 (d, λ by e linear between the samples), or at O1 (l1, 0); and whether it does."""
+        there = (i_out >= 0) & (i_out < m)
+        f_out = rr * m + np.clip(i_out, 0, m - 1)
+        eo = e[f_out]
+        tip, at_o1 = there & np.isfinite(eo) & (eo > l2[rr]), there & np.isfinite(eo) & (eo <= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (l2[rr] - e[f_in]) / (eo - e[f_in])
+            x, y = contact_point(l2[rr], th[f_in] + t * (th[f_out] - th[f_in]), l1[rr])
+        return np.where(tip, np.sqrt(x * x + y * y), l1[rr]), np.where(tip, np.arctan2(y, x), 0.0), tip | at_o1
+
+    hd, hl, hm = end(f0, ra - 1)
+    td, tl, tm = end(f1, rb + 1)
+    hm &= s * (D[f0] - hd) > 0  # an end that does not carry on the run's direction is left off
+    tm &= s * (td - D[f1]) > 0
+    a_d, b_d = np.where(hm, hd, D[f0]), np.where(tm, td, D[f1])  # the run's d at its first and last ends
+    d_lo, d_hi = np.minimum(a_d, b_d), np.maximum(a_d, b_d)
+    size = rb - ra + 1
+    start = np.r_[0, np.cumsum(size)[:-1]].astype(int)
+    run = np.repeat(np.arange(nr), size)
+    samp = f0[run] + np.arange(size.sum()) - start[run]  # every run's samples (flat), run after run
+    per = np.bincount(rr, minlength=n)
+    local = np.arange(nr) - np.r_[0, np.cumsum(per)[:-1]][rr]  # run number within its design
+
+    # -- breakpoints (`_breakpoints`), padded with lo, and the circles between them
+    ends = np.full((n, 2 * max(per.max(initial=0), 1)), np.nan)
+    ends[rr, 2 * local], ends[rr, 2 * local + 1] = d_lo, d_hi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        T = np.where(np.isnan(rays), 0.0, rays)
+        e_ray = equilibrium_k2(T, L1, ratio(T, every), spring_torque(T, ks[:, None], th0[:, None]), Ta[:, None])
+        e_ray = np.where(np.isnan(rays) | ~((e_ray > 0) & (e_ray <= L2)), np.nan, e_ray)
+        br = np.hstack([np.abs(l1 - l2)[:, None], L1, hi[:, None], np.sqrt(np.maximum(l1 * l1 - l2 * l2, 0.0))[:, None],
+                        np.abs(L1 * np.sin(rays)), np.sqrt(np.maximum(L1 * L1 + L2 * L2 + 2 * L1 * L2 * np.cos(rays), 0)),
+                        ends, np.sqrt(L1 * L1 + e_ray * e_ray + 2 * L1 * e_ray * np.cos(rays)), L1 * _GRADED,
+                        lo[:, None], hi[:, None]])
+    br = np.sort(np.clip(np.where(np.isnan(br), lo[:, None], br), lo[:, None], hi[:, None]), axis=1)
+    ir, ik = np.nonzero(br[:, 1:] > br[:, :-1])  # np.unique's intervals
+    a, b = br[ir, ik][:, None], br[ir, ik + 1][:, None]
+    x, w = _gauss(nodes)
+    d = ((b - a) / 2 * x + (a + b) / 2).ravel()
+    area = l2 * np.array([TWO_PI if q is None else sum(hi_ - lo_ for lo_, hi_ in q) for q in arcs])
+    wd = ((b - a) / 2 * w / area[ir][:, None]).ravel()
+    owner = np.repeat(ir, nodes)
+
+    # -- the events on each circle (`_circles`): exits, rays, and each run of its design by interpolation
+    Lc1, Lc2 = l1[owner], l2[owner]
+    lx = _exit_events(d, Lc1, Lc2)
+    ev, kind = [lx, -lx], [EXIT, EXIT]
+    for k in range(rays.shape[1]):
+        ev += _ray_events(d * d, Lc1, rays[owner, k])
+        kind += [STOP, STOP]
+    eq = np.full((len(d), ends.shape[1] // 2), np.nan)
+    if nr:
+        circ = np.bincount(owner, minlength=n)
+        c0 = np.r_[0, np.cumsum(circ)[:-1]]
+        pr = np.repeat(np.arange(nr), circ[rr])  # (run, circle of its design) pairs
+        pc = c0[rr][pr] + np.arange(len(pr)) - np.r_[0, np.cumsum(circ[rr])[:-1]][pr]
+        dq = d[pc]
+        # np.interp(d, d_run, l_run) of `_equilibrium_runs`' runs: the bracketing pair of samples (or the head or tail
+        # segment), found by one search over every run's samples ordered by s·d, each run in its own unit of the key
+        sc = s / hi[rr]
+        q = np.searchsorted(4.0 * run + sc[run] * D[samp], 4.0 * pr + sc[pr] * dq, side="right") - 1
+        q = np.clip(q, start[pr] - 1, start[pr] + size[pr] - 1)
+        in_head, in_tail = q < start[pr], q == start[pr] + size[pr] - 1
+        q0 = samp[np.clip(q, start[pr], start[pr] + size[pr] - 2)]  # the pair q0, q0 + 1 inside the run
+        x0 = np.where(in_head, hd[pr], np.where(in_tail, D[q0 + 1], D[q0]))
+        x1 = np.where(in_head, D[q0], np.where(in_tail, td[pr], D[q0 + 1]))
+        y0 = np.where(in_head, hl[pr], np.where(in_tail, lam[q0 + 1], lam[q0]))
+        y1 = np.where(in_head, lam[q0], np.where(in_tail, tl[pr], lam[q0 + 1]))
+        dy = y1 - y0
+        dy -= TWO_PI * np.rint(dy * (1 / TWO_PI))  # `_unwrap`
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam_q = dy / (x1 - x0) * (dq - x0) + y0
+            eq[pc, local[pr]] = np.where((dq >= d_lo[pr]) & (dq <= d_hi[pr]),
+                                         np.remainder(lam_q + np.pi, TWO_PI) - np.pi, np.nan)
+    E = np.column_stack(ev + [eq])
+    K = np.broadcast_to(np.array(kind + [EQUILIBRIUM] * eq.shape[1], dtype=np.int8), E.shape)
+
+    def sigma(px, k2sq, th_of, inside):
+        out = np.zeros(px.shape)
+        i = np.flatnonzero(inside)
+        th = th_of(i)
+        rows = owner[i // px.shape[1]]
+        ok = allowed(th[:, None], rows)[:, 0]
+        i, th, rows = i[ok], th[ok], rows[ok]
+        k2 = np.sqrt(np.maximum(k2sq.ravel()[i], 0.0))
+        f = proximal_moment(k2, th, l1[rows], ratio(th[:, None], rows)[:, 0],
+                            spring_torque(th, ks[rows], th0[rows]), Ta[rows])
+        out.flat[i] = -np.sign(f)
+        return out
+
+    return _fates(d, wd, E, K, Lc1[:, None], Lc2[:, None], owner, n, 1, sigma)
+
+
 def _fates(d, wd, E, K, l1, l2, owner, n_designs: int, pairs: int, sigma_of) -> np.ndarray:
     """(n, 4) fractions of W (stable, closing-ejection, opening-ejection, never settles) from the circles.
 
@@ -475,7 +655,14 @@ def _fates(d, wd, E, K, l1, l2, owner, n_designs: int, pairs: int, sigma_of) -> 
     px = dd * np.cos(mid)
     k2sq = dd * dd + l1 * l1 - 2 * l1 * px  # k2² at the midpoint
     inside = (j < n) & (k2sq < l2 * l2) & (k2sq > 0)
-    sigma = sigma_of(px, k2sq, lambda: np.arctan2(dd * np.sin(mid), px - l1), inside)
+
+    def th_of(i=None):  # θ2 at the midpoints; at the flat indices i of the arcs only if given
+        if i is None:
+            return np.arctan2(dd * np.sin(mid), px - l1)
+        r = i // m
+        return np.arctan2(d[r] * np.sin(mid.ravel()[i]), px.ravel()[i] - l1[r, 0])
+
+    sigma = sigma_of(px, k2sq, th_of, inside)
     dest = np.where(sigma > 0, K[rows, nxt], K)
     meas = dd * (G[rows, nxt] - G + np.where(wraps, 2 * G_pi, 0.0))
 

@@ -18,13 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.ejection import tip_margin
-from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round
+from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round, mu_star_tabulated
 from ..model.errors import InputError, SynthError
-from ..model.finger import Contact
+from ..model.finger import Contact, intersect_arcs
 from ..model.ops import CASADI, NUMPY
 from ..model.parameters import parameters
 from ..model.statics import spring_torque
-from ..model.transmissions.linkage import MODES, cascade
+from ..model.transmissions.linkage import MODES, assemblable_arcs, cascade
 from .blocks import closing_torques, ratio_and_disc, target_forces
 from .requirements import Fixed, Free, Requirements
 from .solvers import ipopt_stats
@@ -210,14 +210,15 @@ class Toleranced:
             if progress:
                 progress(end, len(P))
 
-        fast = self._round(P)
+        fast = self._arrays(P)
         for start in range(0, len(P), chunk):
             end = min(start + chunk, len(P))
-            if fast is not None:  # a tendon without spring: from the parameter arrays, no Design objects
-                l1, l2, alpha, ok = (v[start:end] for v in fast)
+            if fast is not None:  # from the parameter arrays, no Design objects
+                ok = fast[0][start:end]
                 idx = list(start + np.flatnonzero(ok))
-                lim = np.broadcast_to(np.array(self.req.theta2_limits or (np.nan, np.nan), float), (len(idx), 2))
-                job = (mu_star_round, l1[ok], l2[ok], alpha[ok], lim)
+                job = (mu_star_arrays, *(v[start:end][ok] for v in fast[1:7]),
+                       [a for a, o in zip(fast[7][start:end], ok) if o],
+                       *(None if v is None else v[start:end][ok] for v in fast[8:]))
             else:
                 designs, idx = [], []
                 for j in range(start, end):
@@ -238,18 +239,36 @@ class Toleranced:
             collect(i, e, fu.result())
         return out
 
-    def _round(self, P: np.ndarray):
-        """(l1, l2, α, buildable) arrays of the points P when every one is a tendon finger without spring, whose μ*
-        needs no Design (`mu_star_round`); None otherwise (or where some point has α = 1)."""
-        sp = self.req.params.get("spring_stiffness")
-        if self.req.transmission != "tendon" or not isinstance(sp, Fixed) or sp.value != 0:
-            return None
+    def _arrays(self, P: np.ndarray):
+        """(buildable, then `mu_star_arrays`' arguments l1, l2, Ta, ks, θ2₀, limits (n, 2), arcs, linkage, R) of the
+        points P from their parameter arrays, no Design objects: a point is buildable where its Design would be (lengths
+        > 0, Ta > 0, ks ≥ 0, a four-bar that closes somewhere in the range). None for a spring without joint limits
+        (its Design's error, `_check_periodic`)."""
         with np.errstate(all="ignore"):
             v = self.req.values(np.asarray(P, float).T)
-        l1, l2, r1, r2 = (np.broadcast_to(np.asarray(v[k], float), (len(P),)) for k in ("l1", "l2", "r1", "r2"))
-        alpha = r2 / r1
-        ok = np.isfinite(l1 + l2 + r1 + r2) & (l1 > 0) & (l2 > 0) & (r1 > 0) & (r2 > 0) & (v["Ta"] > 0)
-        return None if np.any(ok & (alpha == 1)) else (l1, l2, alpha, ok)
+
+        def get(k):
+            return np.broadcast_to(np.asarray(v[k], float), (len(P),)).copy()
+
+        l1, l2, Ta, ks, th0 = (get(k) for k in ("l1", "l2", "Ta", "ks", "theta2_0"))
+        lim = self.req.theta2_limits
+        if lim is None and np.any(ks > 0):
+            return None
+        ok = np.isfinite(l1 + l2 + Ta + ks + th0) & (l1 > 0) & (l2 > 0) & (Ta > 0) & (ks >= 0)
+        lim_arcs = None if lim is None else [tuple(lim)]
+        if self.req.transmission == "linkage":
+            a, b, c, psi = (get(k) for k in ("a", "b", "c", "psi"))
+            ok &= np.isfinite(a + b + c + psi) & (a > 0) & (b > 0) & (c > 0)
+            arcs = [intersect_arcs(assemblable_arcs(*map(float, (l1[i], a[i], b[i], c[i], psi[i]))), lim_arcs)
+                    if ok[i] else [] for i in range(len(P))]  # `Design.allowed_arcs`
+            ok &= np.array([q is None or len(q) > 0 for q in arcs], bool)
+            linkage, R = np.column_stack([a, b, c, psi, np.full(len(P), self.req.sigma)]), None
+        else:
+            r1, r2 = get("r1"), get("r2")
+            ok &= np.isfinite(r1 + r2) & (r1 > 0) & (r2 > 0)
+            arcs, linkage, R = [lim_arcs] * len(P), None, -r2 / r1
+        limits = np.broadcast_to(np.array(lim or (np.nan, np.nan), float), (len(P), 2))
+        return ok, l1, l2, Ta, ks, th0, limits, arcs, linkage, R
 
     # -- sampling --------------------------------------------------------------------------------
     def samples(self, n: int, seed: int = SEED) -> np.ndarray:
@@ -409,3 +428,19 @@ def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
     """The least μ* at the nominal design and the corners C (−inf if none can be built)."""
     mu = tol.mu_star(np.vstack([tol.nominal[None, :], C]))
     return float(np.nanmin(mu)) if np.isfinite(mu).any() else -math.inf
+
+
+def mu_star_arrays(l1, l2, Ta, ks, theta2_0, limits, arcs, linkage=None, R=None) -> np.ndarray:
+    """μ* of 2-phalanx designs from their parameter arrays (`Toleranced._arrays`), as `mu_star_circles_batch` of
+    their Designs: tendons without spring (R ≠ −1) in closed form (`mu_star_round`), the rest tabulated
+    (`mu_star_tabulated`)."""
+    rnd = np.zeros(len(l1), bool) if R is None else (ks == 0) & (R != -1)
+    out = np.empty(len(l1))
+    if rnd.any():
+        out[rnd] = mu_star_round(l1[rnd], l2[rnd], -R[rnd], limits[rnd])
+    if (~rnd).any():
+        rest = ~rnd
+        out[rest] = mu_star_tabulated(l1[rest], l2[rest], Ta[rest], ks[rest], theta2_0[rest], limits[rest],
+                                      [q for q, r in zip(arcs, rest) if r], None if linkage is None else linkage[rest],
+                                      None if R is None else R[rest])
+    return out

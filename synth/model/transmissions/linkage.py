@@ -44,16 +44,24 @@ class Closure(NamedTuple):
     disc: object
 
 
-def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0) -> Closure:
+def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0, trig=None) -> Closure:
     """Solve the loop: B from θ2, then A on |OA| = a, |AB| = b on side σ of O→B.
 
     δ is the angle at O between OB and OA: cos δ = (a² + |OB|² − b²)/(2a|OB|).
     Where the loop cannot close, disc < 0 and A is computed with sin δ = 0 (finite, not valid).
     ``eps`` > 0 keeps sin δ ≥ eps so that an NLP never divides by zero at a toggle; NLPs require
     disc ≥ 1e-3, where eps = 1e-9 changes sin δ by < 1e-15.
+    ``trig``: (cos θ2, sin θ2) when known (numpy; a θ2 grid shared by many four-bars): B then comes from
+    cos(θ2 − ψ) = cos θ2 cos ψ + sin θ2 sin ψ, sin(θ2 − ψ) = sin θ2 cos ψ − cos θ2 sin ψ, without trig on
+    every four-bar's array.
     """
-    Bx = l1 + c * ops.cos(theta2 - psi)
-    By = c * ops.sin(theta2 - psi)
+    if trig is None:
+        Bx = l1 + c * ops.cos(theta2 - psi)
+        By = c * ops.sin(theta2 - psi)
+    else:
+        (ct, st), cp, sp = trig, ops.cos(psi), ops.sin(psi)
+        Bx = l1 + c * (ct * cp + st * sp)
+        By = c * (st * cp - ct * sp)
     dB = ops.sqrt(Bx * Bx + By * By)
     cd = (a * a + dB * dB - b * b) / (2 * a * dB)
     disc = 1 - cd * cd
@@ -130,6 +138,18 @@ class LinkageState(NamedTuple):
     crank_angle: np.ndarray  # angle of OA in the proximal frame [rad]
 
 
+def linkage_state(theta2, l1, a, b, c, psi, sigma, trig=None, crank: bool = True) -> LinkageState:
+    """Numpy loop closure of one four-bar or of many at once (every argument an array, broadcast together): at θ2
+    [rad], ``assembles`` where sin²δ > 1e-14, and there R (eq. 3, `transmission_ratio`) and the crank angle [rad];
+    both 0 elsewhere. `FourBar.state` is this with its own a, b, c, ψ, σ. ``trig`` as in `closure`; without
+    ``crank`` the crank angle is left None."""
+    cl = closure(np.asarray(theta2, dtype=float), l1, a, b, c, psi, sigma, trig=trig)
+    ok = cl.disc > 1e-14
+    N = np.where(ok, cl.Ax * cl.By - cl.Bx * cl.Ay, 1.0)
+    R = np.where(ok, -1 + l1 * (cl.By - cl.Ay) / N, 0.0)
+    return LinkageState(ok, R, np.where(ok, np.arctan2(cl.Ay, cl.Ax), 0.0) if crank else None)
+
+
 @dataclass(frozen=True)
 class FourBar:
     """One four-bar: crank a, coupler b, output link c [m], angle ψ [rad], assembly mode left/right."""
@@ -166,12 +186,7 @@ class FourBar:
     def state(self, theta2, l1) -> LinkageState:
         """Loop closure at an array of θ2 [rad], proximal length l1 [m]: ``assembles`` (sin²δ > 1e-14), and there R
         (eq. 3) and the crank angle [rad]; both 0 elsewhere."""
-        theta2 = np.asarray(theta2, dtype=float)
-        cl = closure(theta2, l1, self.a, self.b, self.c, self.psi, self.sigma)
-        ok = cl.disc > 1e-14
-        N = np.where(ok, cl.Ax * cl.By - cl.Bx * cl.Ay, 1.0)
-        R = np.where(ok, -1 + l1 * (cl.By - cl.Ay) / N, 0.0)
-        return LinkageState(ok, R, np.where(ok, np.arctan2(cl.Ay, cl.Ax), 0.0))
+        return linkage_state(theta2, l1, self.a, self.b, self.c, self.psi, self.sigma)
 
     def R(self, theta2, l1):
         """R(θ2); raises `CannotAssemble` at any θ2 where the loop does not close."""
