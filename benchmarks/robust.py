@@ -6,6 +6,9 @@
 2. μ* per sample: the batched circle quadrature against the grid method per design.
 3. Worst case on the 4-parameter linkage (problems/robust_linkage.toml): corners then IPOPT, against
    brute force over a 5^4 grid plus 10^5 random points of the box (vectorised), same extremes.
+4. μ* of a four-bar's samples (problems/robust_linkage.toml, and the same file with wide bands, where samples close
+   on part of the range or nowhere): from the parameter arrays (Toleranced.mu_star) against the per-sample path
+   (a Design per sample, then mu_star_circles_batch over them), interleaved, best of 3; the largest |difference|.
 
     python benchmarks/robust.py [--samples N]
 """
@@ -18,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from synth.analysis.ejection import ejection_report
-from synth.analysis.stability import mu_star
+from synth.analysis.stability import mu_star, mu_star_circles_batch
 from synth.files.finger_file import Tolerance, load_analysis
+from synth.model.errors import SynthError
 from synth.synthesis.tolerance import Toleranced, worst_of
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,6 +94,46 @@ def main():
         span = abs(w.hi - w.lo) + 1e-300
         print(f"   {q:24s} ours [{w.lo:.9g}, {w.hi:.9g}] ({w.lo_method}/{w.hi_method}); brute [{np.nanmin(brute[q]):.9g}, "
               f"{np.nanmax(brute[q]):.9g}]; same within {max(abs(w.lo - np.nanmin(brute[q])), abs(w.hi - np.nanmax(brute[q]))) / span:.1e} of the span")
+
+    print("4. mu* of four-bar samples: arrays against a Design per sample (best of 3, interleaved):")
+    wide = load_analysis(ROOT / "problems/robust_linkage.toml")
+    wide = type(wide)(**{**wide.__dict__, "tolerances": [Tolerance("coupler_length", 0.04),
+                                                         Tolerance("output_angle", 1.0)]})
+    for name, inp in (("robust_linkage.toml", load_analysis(ROOT / "problems/robust_linkage.toml")),
+                      ("wide bands (coupler +-40 mm, psi +-1 rad)", wide)):
+        fb = Toleranced.of_file(inp)
+        S = fb.samples(2000)
+        fb.mu_star(S[:50])
+        n_slow = 500
+        best_fast = best_slow = np.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            new = fb.mu_star(S)
+            best_fast = min(best_fast, time.perf_counter() - t)
+            t = time.perf_counter()
+            old = per_design_mu_star(fb, S[:n_slow])
+            best_slow = min(best_slow, time.perf_counter() - t)
+        diff = np.nanmax(np.abs(new[:n_slow] - old))
+        same_nan = np.array_equal(np.isnan(new[:n_slow]), np.isnan(old))
+        print(f"   {name}: arrays {len(S)} samples {len(S) / best_fast:,.0f} samples/s (aim >= 10^4); a Design per "
+              f"sample {n_slow / best_slow:,.0f} samples/s; ratio {(len(S) / best_fast) / (n_slow / best_slow):.1f}x; "
+              f"max |mu* difference| {diff:.1e}, unbuildable alike: {same_nan} ({int(np.isnan(old).sum())} of {n_slow})")
+
+
+def per_design_mu_star(tol, P, chunk=250):
+    """μ* of the points P as `Toleranced.mu_star` computed it before the array path: a Design per sample (NaN where
+    it cannot be built), then `mu_star_circles_batch` over each chunk's Designs."""
+    out = np.full(len(P), np.nan)
+    for start in range(0, len(P), chunk):
+        designs, idx = [], []
+        for j in range(start, min(start + chunk, len(P))):
+            try:
+                designs.append(tol.req.design(P[j]))
+                idx.append(j)
+            except SynthError:
+                pass
+        out[idx] = mu_star_circles_batch(designs)
+    return out
 
 
 if __name__ == "__main__":

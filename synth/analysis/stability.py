@@ -454,6 +454,9 @@ def _tabulated_shares(designs, nodes: int) -> np.ndarray:
     return _fates(d, wd, E, K, l1, l2, rows, len(designs), 1, sigma)
 
 
+TABULATED_BLOCK = 24  # designs tabulated together: (24 × 2049) arrays stay in cache (250 at once ran 2.7× slower)
+
+
 def mu_star_tabulated(l1, l2, Ta, ks, theta2_0, limits, arcs, linkage=None, R=None, nodes: int = NODES,
                       parts: bool = False) -> np.ndarray:
     """μ* of 2-phalanx designs whose equilibrium curve is tabulated, from arrays, many at once: as
@@ -470,8 +473,8 @@ def mu_star_tabulated(l1, l2, Ta, ks, theta2_0, limits, arcs, linkage=None, R=No
     out = np.zeros((len(l1), 4))
     full = np.array([a is None for a in arcs], bool)
     for group, m in ((full, 4097), (~full, 2049)):  # the samples of `_circles`
-        i = np.flatnonzero(group)
-        if i.size:
+        idx = np.flatnonzero(group)
+        for i in (idx[k:k + TABULATED_BLOCK] for k in range(0, len(idx), TABULATED_BLOCK)):
             out[i] = _tabulated_batch(l1[i], l2[i], Ta[i], ks[i], th0[i], lim[i], [arcs[j] for j in i],
                                       None if fb is None else fb[i], None if R is None else np.asarray(R, float)[i],
                                       m, nodes)
@@ -528,13 +531,21 @@ def _tabulated_batch(l1, l2, Ta, ks, th0, lim, arcs, fb, R, m: int, nodes: int) 
         valid = (e > 0) & (e <= L2)
         px, py = contact_point(e, th, L1)  # not on the phalanx where not valid: left out below
         D, lam = np.sqrt(px * px + py * py), np.arctan2(py, px)
-        key = np.where(valid[:, :-1] & valid[:, 1:], np.sign(np.diff(D, axis=1)), 0.0)
-    er, ec = np.nonzero(np.diff(np.pad(key, ((0, 0), (1, 1))), axis=1))  # where the direction (or validity) changes
-    first = np.flatnonzero((ec < m - 1) & (key[er, np.minimum(ec, m - 2)] != 0))
+        dD = np.diff(D, axis=1)
+    both = valid[:, :-1] & valid[:, 1:]
+    key = np.zeros((n, m + 1), np.int8)  # sign of each segment's d step between valid samples, 0 at both ends
+    key[:, 1:m] = (both & (dD > 0)).view(np.int8) - (both & (dD < 0)).view(np.int8)
+    edge = np.flatnonzero(key[:, 1:] != key[:, :-1])  # where the direction (or validity) changes
+    er, ec = edge // m, edge % m
+    first = np.flatnonzero((ec < m - 1) & (key[er, ec + 1] != 0))
     rr, ra, rb = er[first], ec[first], ec[first + 1]  # run: design rr, samples ra..rb
     nr = len(rr)
-    th = np.broadcast_to(th, D.shape)
-    e, th, D, lam = e.ravel(), th.ravel(), D.ravel(), lam.ravel()
+    e, D, lam = e.ravel(), D.ravel(), lam.ravel()
+    th_flat, th_row = th.ravel(), th.shape[0] == 1 and n > 1
+
+    def thf(f):  # θ2 at flat indices f
+        return th_flat[f % m] if th_row else th_flat[f]
+
     f0, f1 = rr * m + ra, rr * m + rb  # flat indices of each run's first and last samples
     s = np.sign(D[f1] - D[f0])
 
@@ -547,7 +558,7 @@ def _tabulated_batch(l1, l2, Ta, ks, th0, lim, arcs, fb, R, m: int, nodes: int) 
         tip, at_o1 = there & np.isfinite(eo) & (eo > l2[rr]), there & np.isfinite(eo) & (eo <= 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (l2[rr] - e[f_in]) / (eo - e[f_in])
-            x, y = contact_point(l2[rr], th[f_in] + t * (th[f_out] - th[f_in]), l1[rr])
+            x, y = contact_point(l2[rr], thf(f_in) + t * (thf(f_out) - thf(f_in)), l1[rr])
         return np.where(tip, np.sqrt(x * x + y * y), l1[rr]), np.where(tip, np.arctan2(y, x), 0.0), tip | at_o1
 
     hd, hl, hm = end(f0, ra - 1)

@@ -66,8 +66,9 @@ def closure(theta2, l1, a, b, c, psi, sigma, ops=NUMPY, eps=0.0, trig=None) -> C
     cd = (a * a + dB * dB - b * b) / (2 * a * dB)
     disc = 1 - cd * cd
     sd = ops.sqrt(ops.fmax(disc, 0) + eps * eps)
-    Ax = a / dB * (Bx * cd - sigma * By * sd)
-    Ay = a / dB * (By * cd + sigma * Bx * sd)
+    f = a / dB
+    Ax = f * (Bx * cd - sigma * By * sd)
+    Ay = f * (By * cd + sigma * Bx * sd)
     return Closure(Ax, Ay, Bx, By, disc)
 
 
@@ -145,8 +146,9 @@ def linkage_state(theta2, l1, a, b, c, psi, sigma, trig=None, crank: bool = True
     ``crank`` the crank angle is left None."""
     cl = closure(np.asarray(theta2, dtype=float), l1, a, b, c, psi, sigma, trig=trig)
     ok = cl.disc > 1e-14
-    N = np.where(ok, cl.Ax * cl.By - cl.Bx * cl.Ay, 1.0)
-    R = np.where(ok, -1 + l1 * (cl.By - cl.Ay) / N, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        R = np.asarray(-1 + l1 * (cl.By - cl.Ay) / (cl.Ax * cl.By - cl.Bx * cl.Ay))
+    R[~ok] = 0.0
     return LinkageState(ok, R, np.where(ok, np.arctan2(cl.Ay, cl.Ax), 0.0) if crank else None)
 
 
