@@ -626,7 +626,10 @@ def _tabulated_batch(l1, l2, Ta, ks, th0, lim, arcs, fb, R, m: int, nodes: int) 
             eq[pc, local[pr]] = np.where((dq >= d_lo[pr]) & (dq <= d_hi[pr]),
                                          np.remainder(lam_q + np.pi, TWO_PI) - np.pi, np.nan)
     E = np.column_stack(ev + [eq])
-    K = np.broadcast_to(np.array(kind + [EQUILIBRIUM] * eq.shape[1], dtype=np.int8), E.shape)
+    keep = ~np.isnan(E).all(axis=0)
+    keep[:2] = True  # the exit pair (`_circle_measure`'s pairs = 1); a column no circle meets is left out
+    E = E[:, keep]
+    K = np.broadcast_to(np.array(kind + [EQUILIBRIUM] * eq.shape[1], dtype=np.int8)[keep], E.shape)
 
     def sigma(px, k2sq, th_of, inside):
         out = np.zeros(px.shape)

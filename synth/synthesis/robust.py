@@ -189,7 +189,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     timing = {"monte_carlo_smooth": t_mc}
     if tol.n == 2:
         t0 = time.perf_counter()
-        mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~1.5 ms (four-bar)
+        mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~0.3 ms (four-bar)
         timing["monte_carlo_mu_star"] = time.perf_counter() - t0
     elif progress:
         progress(len(P), len(P))
