@@ -231,8 +231,8 @@ def _blocks_n(req: Requirements, v: dict, data: list, ops, grid) -> Blocks:
         one = ops is NUMPY and all(np.ndim(x) == 0 for x in v.values())  # one design: the whole grid at once
         for th in [list(grid.T)] if one else list(grid):
             for name, ms in _cascade_range(req, stages, L, th, ops).items():
-                out[name] = out.get(name, []) + ([m for x in ms for m in np.atleast_1d(np.asarray(x, float)).tolist()]
-                                                 if one else ms)
+                # one design: each margin an array over the grid (verify's _worst takes the least)
+                out[name] = out.get(name, []) + ([np.ravel(np.asarray(x, float)) for x in ms] if one else ms)
     out |= closing_blocks(req, v, data, ops) | clearance_blocks(req, v, data, None, ops)
     return Blocks({k: g for k, g in out.items() if g}, iso, exact)
 

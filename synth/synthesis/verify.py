@@ -289,8 +289,16 @@ def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, 
 
 def _worst(b) -> float:
     """The worst violation of any hard margin, scaled (NaN margins, where there is no design, ignored)."""
-    margins = np.array([m for ms in b.hard.values() for m in ms], float)
+    margins = np.concatenate([_flat(ms) for ms in b.hard.values()] or [[]])
     return float(np.fmax(0.0, -margins).max(initial=0.0))
+
+
+def _flat(ms) -> np.ndarray:
+    """A block's margins as one array: numbers, or numbers and arrays (a cascade's margins over its range grid)."""
+    try:
+        return np.asarray(ms, float).ravel()
+    except ValueError:  # ragged
+        return np.concatenate([np.ravel(np.asarray(m, float)) for m in ms])
 
 
 def _range(req: Requirements) -> np.ndarray:
