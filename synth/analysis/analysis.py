@@ -138,7 +138,7 @@ def box_dict(b: BoxStats, n: int) -> dict:
                "all_positive": b.all_positive, "loses_contact": list(b.loses_contact),
                "first_to_lose": list(b.first_to_lose), "closes": b.closes}
     if b.method == "sobol":
-        out |= {"method": "scrambled Sobol sample (scipy.stats.qmc)", "samples": b.situations, "seed": b.seed,
+        out |= {"method": "scrambled Sobol sample (Joe-Kuo directions, as scipy.stats.qmc.Sobol)", "samples": b.situations, "seed": b.seed,
                 "grid_points": b.box.situations, "ci95": {k: list(v) for k, v in b.ci95.items()}}
     return out
 

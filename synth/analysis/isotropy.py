@@ -15,7 +15,6 @@ on every share.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +24,7 @@ from ..model.finger import FREE_RANGE, Finger, in_arcs
 from ..model.ops import NUMPY
 from ..model.statics import contact_forces, contact_jacobian
 from ..model.transmissions.linkage import describe_arcs
+from .sobol import sobol
 
 GRID_MAX = 250_000  # situations a box evaluates on its full grid (box (15) of 2 phalanges at 61 points: 226,981)
 SOBOL_SAMPLES = 2 ** 17  # situations sampled from a larger box
@@ -187,12 +187,8 @@ class Box:
             m = len(axes)
             cols = [ax.reshape((1,) * i + (-1,) + (1,) * (m - i - 1)) for i, ax in enumerate(axes)]
         else:
-            from scipy.stats import qmc  # 1 s to import: only for a large box
-
             method = "sobol"
-            with warnings.catch_warnings():  # samples need not be a power of 2; the balance warning says so
-                warnings.simplefilter("ignore", UserWarning)
-                u = qmc.Sobol(len(ranges), scramble=True, seed=seed).random(samples)
+            u = sobol(len(ranges), samples, seed)
             cols = [lo + (hi - lo) * u[:, j] for j, (lo, hi) in enumerate(ranges)]
         th = list(reversed(cols[:n - 1]))
         t1 = cols[n - 1] if self.theta1 is not None else 0.0 * cols[0]

@@ -12,12 +12,12 @@ derivatives and the worst-case NLPs. Quantities (SI):
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..analysis.ejection import tip_margin
+from ..analysis.sobol import sobol
 from ..analysis.stability import grid_span, mu_star_circles_batch, mu_star_round, mu_star_tabulated
 from ..model.errors import InputError, SynthError
 from ..model.finger import Contact, intersect_arcs
@@ -371,11 +371,8 @@ def box_samples(nominal, lo, hi, dists, n: int, seed: int = SEED) -> np.ndarray:
     """n points of a scrambled Sobol sequence mapped onto the box [lo, hi] about ``nominal``: per parameter uniform
     on ±band, or "normal" with σ = band/3 truncated at ±band."""
     from scipy.special import ndtri
-    from scipy.stats import qmc  # ~2 s to import: only here
 
-    with warnings.catch_warnings():  # n need not be a power of 2; the balance warning says so
-        warnings.simplefilter("ignore", UserWarning)
-        u = qmc.Sobol(len(dists), scramble=True, seed=seed).random(n)
+    u = sobol(len(dists), n, seed)
     z = np.empty_like(u)
     for j, dist in enumerate(dists):
         z[:, j] = np.clip(ndtri(u[:, j]) / 3, -1, 1) if dist == "normal" else 2 * u[:, j] - 1
