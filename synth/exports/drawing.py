@@ -153,9 +153,10 @@ class Sheet:
 
     dims: list = None  # the dimension lines placed so far
     exts: list = None  # and their extension lines
+    faults: dict = None  # name → its placement's fault: 0 clean, 10 per crossing level, 3 for a leader
 
     def __post_init__(self):
-        self.segments, self.boxes, self.dims, self.exts = [], [], [], []
+        self.segments, self.boxes, self.dims, self.exts, self.faults = [], [], [], [], {}
 
     def uncrossed(self, line, exts, pins, level: int = 0) -> bool:
         """A dimension line (between ``pins``) crosses no dimension line placed (levels 0 and 1) nor, at level 0,
@@ -274,10 +275,32 @@ def angle_specs(design: Design, theta, labelled: bool) -> list[tuple]:
 
 def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.ElementTree:
     """The SVG of a Drawing: ``l_ref`` [m] sets the font and the strokes; ``angle_specs`` (name, text, centre [m],
-    from [rad], to [rad], radius [m]) are drawn first, then the aligned dimensions, the leaders and the pin labels;
-    ``rows`` fill the title block."""
-    l1 = 1e3 * l_ref
-    sh = Sheet(fs=0.045 * l1)
+    from [rad], to [rad], radius [m]) are drawn first, then the aligned dimensions (the longest first), the leaders
+    and the pin labels; ``rows`` fill the title block. Where a dimension crosses another, or a label needs a
+    leader, the one at fault is tried first (the label placed before it may take the spot its lines need), as long
+    as that places the drawing better (:attr:`Sheet.faults`)."""
+    order = [("angle", a) for a in angle_specs] + [("dim", d) for d in sorted(
+        dr.dims, key=lambda d: -math.dist(d[1], d[2]))]  # the longest first: the most constrained
+    best = _place(dr, l_ref, order)
+    for _ in range(len(order)):
+        cost = sum(best[0].faults.values())
+        if not cost:
+            break
+        tries = [[it for it in order if it[1][0] == name] + [it for it in order if it[1][0] != name]
+                 for name, f in best[0].faults.items() if f]
+        placed = min(((_place(dr, l_ref, o), o) for o in tries), key=lambda t: sum(t[0][0].faults.values()))
+        if sum(placed[0][0].faults.values()) >= cost:
+            break
+        best, order = placed
+    sh, items, pins, dims, leaders, angles, pin_labels = best
+    return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
+
+
+def _place(dr: Drawing, l_ref: float, order):
+    """Every line and label of a Drawing placed on a Sheet [mm]: the outlines, the pitch circles, the angles and
+    aligned dimensions in ``order`` (("angle", spec) or ("dim", (name, p, q))), the radius leaders, the pin
+    labels."""
+    sh = Sheet(fs=0.045 * 1e3 * l_ref)
     P = lambda pt: (1e3 * pt[0], 1e3 * pt[1])  # noqa: E731  metres → mm
     items = []  # (kind, attributes) in drawing order, mm, y up
     for pl in dr.plates:
@@ -296,14 +319,19 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
     for _, c, r in dr.pitch_circles:
         sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
     centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
-    angles = [_angle(sh, name, text, P(c), a0, a1, 1e3 * r) for name, text, c, a0, a1, r in angle_specs]
-    order = sorted(dr.dims, key=lambda d: -math.dist(d[1], d[2]))  # the longest first: the most constrained
-    dims = [_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid) for name, p, q in order]
+    dims, angles = [], []
+    for kind, it in order:
+        if kind == "angle":
+            name, text, c, a0, a1, r = it
+            angles.append(_angle(sh, name, text, P(c), a0, a1, 1e3 * r))
+        else:
+            name, p, q = it
+            dims.append(_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid))
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
     # each pin's name, and with the workshop's sizes its hole's diameter beside it ("J2 Ø3.20")
     pin_labels = [_pin_label(sh, name if dr.holes is None else f"{name} {DIA}{2e3 * dr.hole_at(name):.2f}", at,
                              1e3 * dr.hole_at(name)) for name, at in pins.items()]
-    return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
+    return sh, items, pins, dims, leaders, angles, pin_labels
 
 
 def _aligned(sh: Sheet, name, p, q, w, centroid):
@@ -324,7 +352,7 @@ def _aligned(sh: Sheet, name, p, q, w, centroid):
         if not sh.uncrossed(line, exts, pins, level):
             continue  # it would cross a dimension placed before
         if fits is None and sh.clear([line, *exts]):
-            fits = (a, b, ext)
+            fits = (a, b, ext, level)
         for t in (0.5, 0.3, 0.7):
             mid = a + t * (b - a)
             box0 = sh.box(text, (0, 0))
@@ -337,18 +365,20 @@ def _aligned(sh: Sheet, name, p, q, w, centroid):
                 for e in ext:
                     sh.line(*e)
                 sh.dimension(line, exts, pins)
+                sh.faults[name] = 10 * level
                 return name, tuple(a), tuple(b), ext, text, tuple(at), None
     if fits is None:  # every offset crosses a label: the farthest one, whose lines cross it
         a, b = p + out * k * w * n, q + out * k * w * n
         g = 0.25 * w * out * n
-        fits = (a, b, [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)])
-    a, b, ext = fits  # crowded: the label on the nearest free spot, with a leader to the dimension line
+        fits = (a, b, [(p + g, a + 1.2 * g), (q + g, b + 1.2 * g)], 2)
+    a, b, ext, level = fits  # crowded: the label on the nearest free spot, with a leader to the dimension line
     mid = tuple((a + b) / 2)
     at, box, lead = _free_spot(sh, text, mid, [(tuple(a), tuple(b)), *ext])
     sh.boxes.append(box)
     for seg in ((tuple(a), tuple(b)), *ext, lead):
         sh.line(*seg)
     sh.dimension((tuple(a), tuple(b)), [tuple(map(tuple, e)) for e in ext], pins)
+    sh.faults[name] = 10 * level + 3
     return name, tuple(a), tuple(b), ext, text, tuple(at), lead
 
 
@@ -425,6 +455,7 @@ def _angle(sh: Sheet, name, text, c, a0, a1, r):
                 sh.polyline(arc)
                 for s in ref:
                     sh.line(*s)
+                sh.faults[name] = 0
                 return name, arc, ref, text, at, None
     arc, ref, segs = fits or (_arc(c, r, lo, hi, 24), [], [])
     m = arc[len(arc) // 2]
@@ -433,6 +464,7 @@ def _angle(sh: Sheet, name, text, c, a0, a1, r):
     sh.polyline(arc)
     for s in ref + [lead]:
         sh.line(*s)
+    sh.faults[name] = 3
     return name, arc, ref, text, at, lead
 
 

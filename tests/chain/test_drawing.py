@@ -5,10 +5,12 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from synth.exports.drawing import write
+from synth import parts_layout
+from synth.exports.drawing import drawn_pose, write
 from synth.files.finger_file import load_analysis
+from synth.model.errors import InputError
 from tests.export.test_drawing import seg_in_box, svg_geometry
-from tests.test_cli import CHAINS, ROOT, run
+from tests.test_cli import CHAINS, PROBLEMS, ROOT, run
 
 ezdxf = pytest.importorskip("ezdxf")
 
@@ -53,7 +55,6 @@ def test_svg_and_dxf_pins_measure_the_design(path, tmp_path):
 
 
 def test_export_svg_from_the_command_line(tmp_path, capsys):
-    from tests.test_cli import ROOT
 
     rc, _, err = run(capsys, "export", ROOT / "problems/three_phalanx_linkage.toml", "--format", "svg", "--out",
                      tmp_path / "f.svg")
@@ -68,7 +69,6 @@ def test_export_from_python(tmp_path):
     draws the first contact, and θ2 alone is refused: it is no pose of n phalanges."""
     import synth
     from synth.model.errors import InputError
-    from tests.test_cli import ROOT
 
     path = ROOT / "problems/three_phalanx_tendon.toml"
     xml = ET.parse(synth.export(path, tmp_path / "f.xml")).getroot()
@@ -89,17 +89,25 @@ def _cut(p, q, a, b):
     return o(a, b, p) * o(a, b, q) < 0 and o(p, q, a) * o(p, q, b) < 0
 
 
-@pytest.mark.parametrize("path", [p for p in CHAINS if "[[contacts]]" in p.read_text()] +
-                         [ROOT / "problems/linkage_spring.toml", ROOT / "problems/fig5_tendon.toml"],
-                         ids=lambda p: p.name)
-def test_no_dimension_line_crosses_another_and_every_angle_is_dimensioned(path, tmp_path):
-    """Read from the SVG: no two dimension lines cross, and no dimension line crosses an extension line or another
-    dimension's extension line crosses it, unless both come from one pin; every joint angle θ_i (≥ 2°) and every
-    stage's ψ has its dimension, its text the file's value, its label within a few font sizes of its arc or joined
-    to it by a leader."""
+FINGERS = [p for p in PROBLEMS if "[parameters]" not in p.read_text()]  # every finger file of problems/
+
+
+@pytest.mark.parametrize("workshop", [False, True], ids=["schematic", "workshop"])
+@pytest.mark.parametrize("path", FINGERS, ids=lambda p: p.name)
+def test_no_dimension_line_crosses_another_and_every_angle_is_dimensioned(path, workshop, tmp_path):
+    """Read from the SVG, drawn schematic and at the workshop's sizes (as ``synth export`` draws it): no two
+    dimension lines cross, and no dimension line crosses an extension line or another dimension's extension line
+    crosses it, unless both come from one pin; every joint angle θ_i (≥ 2°) and every stage's ψ has its dimension,
+    its text the file's value, its label within a few font sizes of its arc or joined to it by a leader."""
     inp = load_analysis(path)
-    th = np.array(inp.contacts[0].theta)
-    root = ET.parse(write(inp.design, th, "svg", tmp_path / "f.svg")).getroot()
+    th = drawn_pose(inp.design, inp.contacts)
+    lay = None
+    if workshop:
+        try:
+            lay = parts_layout(path)
+        except InputError:  # its [build] cannot be made (soft_gripper_10: pins too big for its pulleys)
+            pytest.skip("no workshop layout")
+    root = ET.parse(write(inp.design, th, "svg", tmp_path / "f.svg", None, lay)).getroot()
     ns = {"s": "http://www.w3.org/2000/svg"}
     line = lambda e: ((float(e.get("x1")), float(e.get("y1"))), (float(e.get("x2")), float(e.get("y2"))))  # noqa: E731
     lines = {e.get("id"): line(e) for e in root.iterfind(".//s:line", ns)}
@@ -121,8 +129,7 @@ def test_no_dimension_line_crosses_another_and_every_angle_is_dimensioned(path, 
         over_ext += [(a, k) for k, (e, pin) in exts.items() if pin not in measures[a] and _cut(*dims[a], *e)
                      and not _cut(*ends[a], *ends[k.rsplit("-", 1)[0][4:]])]
     assert crossed == [], crossed
-    # left open: the cascade's b3 is dimensioned left of its coupler, its extension lines over l1's and l2's
-    assert len(over_ext) <= (2 if path.name == "three_phalanx_linkage.toml" else 0), over_ext
+    assert over_ext == [], over_ext
     texts = {t.get("id")[4:]: t for t in root.iterfind(".//s:text", ns) if t.get("id", "").startswith("dim-")}
     want = {f"theta{i + 1}": th[i] for i in range(1, inp.design.n) if abs(th[i]) >= math.radians(2)}
     if inp.design.transmission.kind == "linkage":
