@@ -59,6 +59,10 @@ def test_finger_drawing_has_object_palm_pulleys_tendon_and_limits_in_mm():
     assert circle.get_radius() == pytest.approx(obj.diameter / 2 * 1e3)
     centre = np.array(circle.center)
     assert centre == pytest.approx([obj.x * 1e3, obj.y * 1e3])
+    tendon = np.column_stack(next(a for a in fig.findobj() if a.get_gid() == "tendon").get_data())
+    for A, B in zip(tendon, tendon[1:]):  # the tendon runs inside the phalanges, never through the object
+        s = np.clip(np.dot(centre - A, B - A) / max(np.dot(B - A, B - A), 1e-300), 0, 1)
+        assert np.linalg.norm(centre - (A + s * (B - A))) >= circle.get_radius()
     l1 = inp.design.l1 * 1e3
     O1 = l1 * np.array([math.cos(th1), math.sin(th1)])
     e2 = np.array([math.cos(th1 + c.theta2), math.sin(th1 + c.theta2)])

@@ -15,12 +15,14 @@ from html import escape
 import numpy as np
 
 from ..model.transmissions.linkage import closure
+from .mjcf import THICKNESS
 
 MM = 1e3
 ARROW_SHARE = 0.4  # 2 phalanges: the larger force is drawn 0.4 l1 long (the paper's figures, draw_finger)
 FINGER_ARROW_SHARE = 0.22  # n ≥ 3: the largest 0.22 of the finger's length (the n-phalanx figures)
 RED, BLUE = "#d62728", "#1f77b4"  # matplotlib's tab:red and tab:blue
 STAGE_COLOURS = ("#9467bd", "#5b3a8c")  # successive four-bar stages, alternating
+CHANNEL = THICKNESS / 2  # the tendon's channel behind the contact face, × l1: half the phalanx's depth (as built)
 
 
 def force_colour(force: float, on: str) -> str:
@@ -65,7 +67,7 @@ class Sketch:
     joints: tuple[tuple[float, float], ...]  #: joints 1..n, then the tip: n + 1 points
     kind: str  #: "tendon" or "linkage"
     pulleys: tuple[tuple[tuple[float, float], float], ...]  #: (centre, pitch radius) at joints 1..n (tendon)
-    tendon: tuple[tuple[float, float], ...]  #: the tendon's path over the pulleys (tendon)
+    tendon: tuple[tuple[float, float], ...]  #: the tendon's path as built: over the pulleys, inside the phalanges
     stages: tuple[tuple[tuple[float, float], ...], ...]  #: per stage 2..n: crank pivot, A, B, output pivot (linkage)
     limits: tuple[tuple[int, float, float, float], ...]  #: (joint j, radius [mm], lo, hi [rad] from phalanx j − 1)
     obj: tuple[tuple[float, float], float] | None  #: a cylinder's centre and radius [mm]
@@ -134,9 +136,6 @@ class Sketch:
         for j, ((cx, cy), r) in enumerate(self.pulleys, start=1):
             out.append(f'<circle id="{part_id("pulley", j, self.n)}" cx="{cx:.4f}" cy="{cy:.4f}" r="{r:.4f}" '
                        f'fill="none" stroke="#808000" stroke-dasharray="{3 * lw:.4f}" stroke-width="{lw:.4f}"/>')
-        if self.tendon:
-            out.append(f'<polyline id="tendon" points="{" ".join(map(pt, self.tendon))}" fill="none" stroke="#808000" '
-                       f'stroke-width="{1.3 * lw:.4f}"/>')
         for j, pts in enumerate(self.stages, start=2):
             if pts:
                 out.append(f'<polyline id="{part_id("stage", j, self.n)}" points="{" ".join(map(pt, pts))}" '
@@ -148,6 +147,9 @@ class Sketch:
             out.append(f'<line id="{part_id("phalanx", i, self.n)}" x1="{a[0]:.4f}" y1="{a[1]:.4f}" x2="{b[0]:.4f}" '
                        f'y2="{b[1]:.4f}" stroke="{_grey(i, self.n)}" stroke-width="{7 * lw:.4f}" '
                        f'stroke-linecap="round"/>')
+        if self.tendon:  # over the phalanges: it runs inside them
+            out.append(f'<polyline id="tendon" points="{" ".join(map(pt, self.tendon))}" fill="none" stroke="#808000" '
+                       f'stroke-width="{1.3 * lw:.4f}"/>')
         for p in self.joints[:-1]:
             out.append(f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{2.5 * lw:.4f}" fill="#000"/>')
         for j, rr, lo, hi in self.limits:
@@ -211,11 +213,6 @@ def _turned(x, y, a):
     return c * x - s * y, s * x + c * y
 
 
-def _wrapped(a: float, to: float) -> float:
-    """The angle equal to ``to`` modulo 2π within π of ``a`` [rad]: ``to`` itself if it is."""
-    return to if abs(to - a) <= math.pi else a + (to - a + math.pi) % (2 * math.pi) - math.pi
-
-
 def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, palm: float | None = None) -> Sketch:
     """A finger of n ≥ 2 phalanges at one contact situation (a `synth.model.finger.Contact`; every joint at
     0 without one), phalanx 1 at θ1 = ``theta1`` [rad] in the base frame (None: the contact's own θ1), with the
@@ -240,19 +237,19 @@ def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, p
     if t.kind == "tendon":
         r = np.asarray(t.radii, float) * MM
         pulleys = tuple((_tuple(J[i]), float(r[i])) for i in range(n))
-        # along each phalanx the common tangent on the flexion side, from the actuator round every pulley
-        path = [J[0] - r[0] * e[0] - 0.25 * L[0] * nrm[0]]
-        a = phi[0] + math.pi
+        # as the parts route it (synth.exports.parts): up the base at x = −r1, over each pulley's top (π − θ_i of its
+        # circle), down into phalanx i behind its contact face, along it and up to the next pulley; knotted in the last
+        d = CHANNEL * L[0]
+        path = [np.array([-r[0], -4 * d]), np.array([-r[0], 0.0])]
+        a = math.pi  # where the tendon meets pulley i: behind it along the body before (the base's x axis first)
         for i in range(n):
-            if i < n - 1:
-                c = float(np.clip((r[i] - r[i + 1]) / L[i], -1, 1))
-                m = c * e[i] + math.sqrt(1 - c * c) * nrm[i]
-                b = _wrapped(a, math.atan2(m[1], m[0]))
-            else:
-                b = _wrapped(a, phi[i] + math.pi / 2)  # the anchor on the last pulley
-            arc = np.linspace(a, b, 30)
+            arc = np.linspace(a, a - (math.pi - theta[i]), 30)  # over the top, to along phalanx i
             path += list(J[i] + r[i] * np.column_stack([np.cos(arc), np.sin(arc)]))
-            a = b
+            end = L[i] - r[i + 1] if i < n - 1 else L[i] - 2 * d  # the next pulley's back, or the knot
+            path += [J[i] + r[i] * e[i] - d * nrm[i], J[i] + end * e[i] - d * nrm[i]]
+            if i < n - 1:
+                path.append(J[i] + end * e[i])
+            a = phi[i] + math.pi
         tendon = tuple(_tuple(p) for p in path)
         pts += list(path) + [J[i] + r[i] * np.array(v) for i in range(n) for v in ((1, 1), (-1, -1))]
     else:

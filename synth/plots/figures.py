@@ -97,7 +97,8 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
         ax.add_patch(Circle(c, r, fill=False, ls="--", lw=1, color="tab:olive", gid=gid, zorder=2,
                             label="pulley pitch circles" if gid == "pulley_proximal" else None))
     if sk.tendon:
-        ax.plot(*np.array(sk.tendon).T, "-", color="tab:olive", lw=1.3, gid="tendon", label="tendon", zorder=2)
+        ax.plot(*np.array(sk.tendon).T, "-", color="tab:olive", lw=1.3, gid="tendon", zorder=3.5,
+                label="tendon (inside the phalanges)")
     for pts in sk.stages:
         ax.plot(*np.array(pts).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
                 label="crank a, coupler b, output c", zorder=2)

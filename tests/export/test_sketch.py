@@ -53,15 +53,59 @@ def test_a_2_phalanx_sketch_keeps_its_parts_names_and_one_of_n_numbers_them():
     assert 'id="proximal_phalanx"' not in n and 'aria-label="the 3-phalanx finger at joint angles ' in n
 
 
-@pytest.mark.parametrize("name", ["problems/fig5_tendon.toml", "problems/three_phalanx_tendon.toml"])
-@pytest.mark.parametrize("theta1", [0.0, 2.0, -2.5])
-def test_the_tendon_goes_round_the_back_of_pulley_1_by_less_than_half_a_turn(name, theta1):
+def _length(path) -> float:
+    return float(sum(math.dist(p, q) for p, q in zip(path, path[1:])))
+
+
+@pytest.mark.parametrize("name", ["problems/fig5_tendon.toml", "problems/three_phalanx_tendon.toml",
+                                  "problems/soft_gripper_10.toml"])
+@pytest.mark.parametrize("theta1", [0.0, 0.6, -0.4])
+def test_the_tendon_is_drawn_as_built_its_length_shortening_by_r_theta(name, theta1):
+    """The drawn tendon runs as the parts route it: up the base at x = -r1, over each pulley's top (pi - theta_i of
+    it), and behind each contact face (y < 0 in the phalanx's frame) between the pulleys; so flexing shortens it by
+    sum r_i theta_i (the model's tendon excursion), and it never crosses to the object's side of a phalanx."""
     f = synth.load(ROOT / name)
     c = f.contacts[0]
-    sk = finger_sketch(f.design, c, theta1)
-    assert sk.theta1 == theta1 and sk.theta[1:] == c.theta[1:]
-    arc = np.unwrap([math.atan2(y, x) for x, y in sk.tendon[1:31]])  # the first arc, round joint 1
-    assert abs(arc[-1] - arc[0]) <= math.pi
+    sk, straight = finger_sketch(f.design, c, theta1), finger_sketch(f.design, None, 0.0)
+    r = 1e3 * np.array(f.design.transmission.radii)
+    th = np.r_[theta1, c.theta[1:]]
+    assert _length(straight.tendon) - _length(sk.tendon) == pytest.approx(float(r @ th), abs=2e-3 * float(r.sum()))
+    assert sk.tendon[0][0] == pytest.approx(-r[0]) and sk.tendon[0][1] < 0  # from below the base, at x = -r1
+    J = np.array(sk.joints)
+    for p in sk.tendon[1:]:  # past the base, every point off a pulley lies behind the face of its phalanx
+        if min(math.dist(p, q) - rr for q, rr in zip(J[:-1], r)) > 1e-6:
+            i = min(range(sk.n), key=lambda k: _dist_to_segment(p, J[k], J[k + 1]))
+            e = (J[i + 1] - J[i]) / np.linalg.norm(J[i + 1] - J[i])
+            assert e[0] * (p[1] - J[i][1]) - e[1] * (p[0] - J[i][0]) < 0, (i, p)
+
+
+def _dist_to_segment(p, a, b) -> float:
+    t = np.clip(np.dot(np.subtract(p, a), b - a) / np.dot(b - a, b - a), 0, 1)
+    return float(np.linalg.norm(np.subtract(p, a + t * (b - a))))
+
+
+TENDON_FILES = [p for p in sorted((ROOT / "problems").glob("*.toml")) if "[parameters]" not in p.read_text()
+                and synth.load(p).design.transmission.kind == "tendon"]
+
+
+@pytest.mark.parametrize("path", TENDON_FILES, ids=lambda p: p.name)
+def test_the_drawn_tendon_never_enters_an_object(path):
+    """At every contact of every tendon finger in problems/, the tendon's path (the sketch's, which the figures and
+    the studio draw) keeps out of the object the finger holds there."""
+    f = synth.load(path)
+    held = 0
+    for i in range(len(f.contacts)):
+        sk = synth.sketch(f, i)
+        if sk.obj is None:
+            continue
+        held += 1
+        c, rho = np.array(sk.obj[0]), sk.obj[1]
+        pts = np.array(sk.tendon)
+        near = min(_dist_to_segment(c, p, q) for p, q in zip(pts, pts[1:]))
+        assert near >= rho, (i, near, rho)
+        assert 'id="tendon"' in sk.svg()
+    if "[[objects]]" in path.read_text():
+        assert held, "no contact drew its object"
 
 
 def test_the_colour_rule_of_a_force():
