@@ -8,7 +8,8 @@ The finger is drawn assembled, θ1 = 0, in the base frame (O at the origin, x al
 Pins and parts keep the paper's names for two phalanges (O, O1, A, B; proximal, distal, crank, coupler, output;
 a, b, c), numbered ones for n (J1…Jn, A_i, B_i; phalanx_i, crank_i, …; a_i, b_i, c_i).
 DXF layers: ``outline`` (what a laser cuts: plate contours and pin holes), ``centres`` (a POINT and
-its name at every pin centre, pitch circles), ``dimensions`` (aligned, radius and angular dimensions).
+its name at every pin centre, pitch circles), ``dimensions`` (aligned, radius and angular dimensions), ``springs``
+(a torsion spring's coil round its pin, labelled with its ks).
 """
 from __future__ import annotations
 
@@ -23,10 +24,11 @@ import numpy as np
 from ..model.design import Design
 from ..model.errors import InputError
 from .mjcf import THICKNESS, Names, loop_angles, reference_pose
+from .sketch import coil, spring_text, springs_of
 
 PLATE = 0.06  # half-width of a link plate, × l1
 HOLE = 0.015  # pin hole radius, × l1
-LAYERS = {"outline": 7, "centres": 1, "dimensions": 3}  # DXF colour index per layer
+LAYERS = {"outline": 7, "centres": 1, "dimensions": 3, "springs": 6}  # DXF colour index per layer
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,7 @@ class Drawing:
     hole: float
     holes: dict | None = None  # pin name → bore radius [m] (the workshop's); None: ``hole`` everywhere
     notes: tuple[str, ...] = ()  # title-block rows: plate thickness, bores
+    springs: tuple[tuple[str, str, tuple[float, float]], ...] = ()  # (pin, label "ks = …", centre [m]) per spring
 
     def hole_at(self, name: str) -> float:
         """The radius [m] of the hole at pin ``name``."""
@@ -99,8 +102,10 @@ def geometry(design: Design, theta, lay=None) -> Drawing:
                        Plate(f"coupler{sfx}", A, B, ({a_: A} if ends else {}) | {b_: B}, False),
                        Plate(f"output{sfx}", out, B, {pin[i - 1]: out, b_: B} if ends else {}, False)]
             dims += [(f"a{sfx}", base, A), (f"b{sfx}", A, B), (f"c{sfx}", out, B)]
+    springs = tuple((pin[j - 1], spring_text(j, n, ks), J[j - 1]) for j, ks in springs_of(design))
     if lay is None:
-        return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0])
+        return Drawing(plates, circles, dims, float(theta[-1]), THICKNESS * L[0], PLATE * L[0], HOLE * L[0],
+                       springs=springs)
     holes = {q.name: q.bore / 2 for p in lay.parts for q in p.pins}
     links = [c.r for p in lay.parts if p.kind in ("crank", "coupler", "rocker", "output") for c in p.slabs[0].add]
     w = lay.workshop
@@ -112,7 +117,7 @@ def geometry(design: Design, theta, lay=None) -> Drawing:
              f"{1e3 * lay.depth:.4g} mm deep", *(f"bores {DIA}{d:.2f} mm at {', '.join(dict.fromkeys(ns))}"
                                                  for d, ns in sorted(by.items())))
     return Drawing(plates, circles, dims, float(theta[-1]), lay.depth, max(links) if links else PLATE * L[0],
-                   min(holes.values()), holes, notes)
+                   min(holes.values()), holes, notes, springs)
 
 
 def _normal(p, q):
@@ -292,8 +297,7 @@ def _svg_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]) -> ET.Eleme
         if sum(placed[0][0].faults.values()) >= cost:
             break
         best, order = placed
-    sh, items, pins, dims, leaders, angles, pin_labels = best
-    return _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels)
+    return _svg_tree(l_ref, rows, dr, *best)
 
 
 def _place(dr: Drawing, l_ref: float, order):
@@ -318,6 +322,11 @@ def _place(dr: Drawing, l_ref: float, order):
     pins = {k: P(v) for pl in dr.plates for k, v in pl.pins.items()}
     for _, c, r in dr.pitch_circles:
         sh.polyline(_arc(P(c), 1e3 * r, 0, 2 * math.pi, 48))
+    coils = []  # a torsion spring: a coil round its pin, outside its hole
+    for name, text, c in dr.springs:
+        r0 = 1.5 * 1e3 * dr.hole_at(name)
+        coils.append((name, text, coil(P(c), r0, r0 + 0.6 * sh.fs)))
+        sh.polyline(coils[-1][2])
     centroid = np.mean([p for _, _, v in items for p in [(x, y) for x, y, _ in v]], axis=0)
     dims, angles = [], []
     for kind, it in order:
@@ -328,10 +337,11 @@ def _place(dr: Drawing, l_ref: float, order):
             name, p, q = it
             dims.append(_aligned(sh, name, P(p), P(q), 1e3 * dr.half_width, centroid))
     leaders = [_leader(sh, name, P(c), 1e3 * r) for name, c, r in dr.pitch_circles]
+    springs = [(name, pts, _beside(sh, text, pts[0], math.dist(pts[0], pts[-1]))) for name, text, pts in coils]
     # each pin's name, and with the workshop's sizes its hole's diameter beside it ("J2 Ø3.20")
     pin_labels = [_pin_label(sh, name if dr.holes is None else f"{name} {DIA}{2e3 * dr.hole_at(name):.2f}", at,
                              1e3 * dr.hole_at(name)) for name, at in pins.items()]
-    return sh, items, pins, dims, leaders, angles, pin_labels
+    return sh, items, pins, dims, leaders, angles, pin_labels, springs
 
 
 def _aligned(sh: Sheet, name, p, q, w, centroid):
@@ -475,6 +485,25 @@ def _spiral(c, step, turns: int = 400):
         yield (c[0] + rr * math.cos(a), c[1] + rr * math.sin(a))
 
 
+def _beside(sh: Sheet, text, c, r):
+    """A label just outside the circle of radius r round c, on the first free side; else on the nearest free spot
+    with a leader (:func:`_free_spot`): (text, at, leader or None)."""
+    w, h = CHAR * sh.fs * len(text), LINE_H * sh.fs
+    for extra in (0.4, 1.2, 2.4):
+        for deg in (-45, -135, 45, 135, -90, 90, 0, 180, -22, -158, 22, 158):
+            u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
+            d = r + extra * sh.fs + abs(u[0]) * w / 2 + abs(u[1]) * h / 2
+            at = (c[0] + d * u[0], c[1] + d * u[1])
+            box = sh.box(text, at)
+            if sh.free(box):
+                sh.boxes.append(box)
+                return text, at, None
+    at, box, lead = _free_spot(sh, text, c)
+    sh.boxes.append(box)
+    sh.line(*lead)
+    return text, at, lead
+
+
 def _pin_label(sh: Sheet, name, at, hole):
     """A pin's name beside it, on the first free spot of a growing ring around it; farther out, with a leader."""
     w = CHAR * sh.fs * len(name)
@@ -492,7 +521,7 @@ def _pin_label(sh: Sheet, name, at, hole):
     return name, c, lead
 
 
-def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels):
+def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels, springs):
     fs = sh.fs
     ys = [y for s in sh.segments for _, y in s] + [b[1] for b in sh.boxes] + [b[3] for b in sh.boxes]
     xs = [x for s in sh.segments for x, _ in s] + [b[0] for b in sh.boxes] + [b[2] for b in sh.boxes]
@@ -539,6 +568,15 @@ def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_label
     for name, (x, y), r in dr.pitch_circles:
         ET.SubElement(lay["centres"], "circle", id=f"pitch-{name}", cx=_mm(x), cy=_mm(y), r=_mm(r),
                       **(stroke | {"stroke": "blue", "stroke-dasharray": "2 1"}))
+    for _, pts, (text, at, lead) in springs:
+        key = text.split()[0]
+        ET.SubElement(lay["springs"], "polyline", id=f"spring-{key}", points=" ".join(f"{x:.6f},{y:.6f}" for x, y in pts),
+                      **(stroke | {"stroke": "#c2185b", "stroke-width": thin["stroke-width"]}))
+        _svg_text(lay["springs"], f"spring-{key}-label", text, at, fs)
+        if lead is not None:
+            ET.SubElement(lay["springs"], "line", id=f"spring-{key}-leader", x1=f"{lead[0][0]:.6f}",
+                          y1=f"{lead[0][1]:.6f}", x2=f"{lead[1][0]:.6f}", y2=f"{lead[1][1]:.6f}",
+                          **(thin | {"stroke": "#c2185b"}))
     for name, a, b, ext, text, at, lead in dims:
         ET.SubElement(lay["dimensions"], "line", id=f"dimline-{name}", x1=f"{a[0]:.6f}", y1=f"{a[1]:.6f}",
                       x2=f"{b[0]:.6f}", y2=f"{b[1]:.6f}", **thin, **{"marker-start": "url(#arrow)",
@@ -631,6 +669,11 @@ def _dxf_of(dr: Drawing, l_ref: float, angle_specs, rows: list[str]):
         msp.add_radius_dim(center=mm(c), radius=1e3 * r, angle=45, dimstyle="EZ_RADIUS",
                            override={"dimtxt": text_h, "dimpost": f"<> mm ({name})", "dimdec": 2, "dimlfac": 1},
                            dxfattribs={"layer": "dimensions"}).render()
+    for name, text, c in dr.springs:  # a coil round the pin, its ks beside it
+        r0 = 1.5 * 1e3 * dr.hole_at(name)
+        msp.add_lwpolyline(coil(mm(c), r0, r0 + 0.6 * text_h), dxfattribs={"layer": "springs"})
+        msp.add_text(text, height=0.8 * text_h, dxfattribs={"layer": "springs", "insert": (
+            mm(c)[0] + r0 + 0.9 * text_h, mm(c)[1] - r0 - 1.6 * text_h)})
     for i, (name, p, q) in enumerate(dr.dims):
         msp.add_aligned_dim(p1=mm(p), p2=mm(q), distance=(1.8 + 1.2 * (i % 2)) * 1e3 * dr.half_width, dimstyle="EZDXF",
                             override={"dimtxt": text_h, "dimpost": f"{name} = <> mm", "dimdec": 2, "dimlfac": 1},

@@ -76,6 +76,8 @@ class Sketch:
     scale: float | None  #: arrows [mm per N]
     contact: tuple[tuple[float, ...], tuple[float, ...]] | None  #: (k [m], θ [rad]) of the contact situation
     bounds: tuple[float, float, float, float]  #: (x_min, y_min, x_max, y_max) of everything, padded [mm]
+    springs: tuple[tuple[int, tuple[tuple[float, float], ...], float, tuple[float, float]], ...] = ()
+    #: per torsion spring (ks > 0): (joint j, its coil round joint j [mm], ks_j [N·m/rad], where its label goes [mm])
 
     @property
     def n(self) -> int:
@@ -110,7 +112,8 @@ class Sketch:
     def svg(self, width: int = 560) -> str:
         """The sketch as a standalone SVG (y up, in mm; ``width`` px), each part with an ``id`` (`part_id`):
         ``phalanx_1`` .., ``pulley_1`` .., ``tendon``, ``stage_2`` .., ``joint_limits_2`` .., ``force_f1`` ..,
-        ``object``, ``palm``; for 2 phalanges ``proximal_phalanx``, ``pulley_distal``, ``linkage``, ``joint_limits``."""
+        ``object``, ``palm``, ``spring_2`` .. (a coil, and its ks in ``spring_2_label``); for 2 phalanges
+        ``proximal_phalanx``, ``pulley_distal``, ``linkage``, ``joint_limits``, ``spring``."""
         pair = self.n == 2  # drawn as the 2-phalanx studio always drew it (its tests and screenshots)
         x0, y0, x1, y1 = self.bounds
         w, h = x1 - x0, y1 - y0
@@ -152,6 +155,9 @@ class Sketch:
                        f'stroke-width="{1.3 * lw:.4f}"/>')
         for p in self.joints[:-1]:
             out.append(f'<circle cx="{p[0]:.4f}" cy="{p[1]:.4f}" r="{2.5 * lw:.4f}" fill="#000"/>')
+        for j, pts, _, _ in self.springs:
+            out.append(f'<polyline id="{part_id("spring", j, self.n)}" points="{" ".join(map(pt, pts))}" fill="none" '
+                       f'stroke="#e377c2" stroke-width="{0.8 * lw:.4f}"/>')
         for j, rr, lo, hi in self.limits:
             c, base = self.joints[j - 1], sum(self.theta[:j - 1])
             p = (c[0] + rr * math.cos(base + lo), c[1] + rr * math.sin(base + lo))
@@ -169,6 +175,10 @@ class Sketch:
         for f in self.forces:  # text outside the flipped group, so that it reads upright
             out.append(f'<text x="{f.label_at[0]:.4f}" y="{y0 + y1 - f.label_at[1]:.4f}" font-size="{fs:.4f}" '
                        f'fill="{f.colour}" text-anchor="middle" dominant-baseline="middle"{halo}>{escape(f.name)}</text>')
+        for j, _, ks, at in self.springs:
+            out.append(f'<text id="{part_id("spring", j, self.n)}_label" x="{at[0]:.4f}" y="{y0 + y1 - at[1]:.4f}" '
+                       f'font-size="{0.8 * fs:.4f}" fill="#a8447f" text-anchor="middle" dominant-baseline="middle"'
+                       f'{halo}>{escape(spring_text(j, self.n, ks))}</text>')
         if self.scale is not None:
             vals = ", ".join(f"{f.name} = {f.force:.4g} N" for f in self.forces)
             if pair:  # one line
@@ -185,6 +195,30 @@ class Sketch:
         return "".join(out)
 
 
+def coil(c, r0: float, r1: float, turns: float = 2.5, k: int = 60) -> list[tuple[float, float]]:
+    """A torsion spring's symbol round the point c: a spiral of ``turns`` from radius r0 to r1 (any length unit)."""
+    a = np.linspace(0.0, 2 * math.pi * turns, k)
+    rr = np.linspace(r0, r1, k)
+    return [(float(c[0] + x * math.cos(t)), float(c[1] + x * math.sin(t))) for x, t in zip(rr, a)]
+
+
+def spring_name(j: int, n: int) -> str:
+    """The name of joint j's spring stiffness: ``ks`` for a 2-phalanx finger's at joint 2, else ``ks<j>``."""
+    return "ks" if n == 2 and j == 2 else f"ks{j}"
+
+
+def spring_text(j: int, n: int, ks: float) -> str:
+    """A spring's label: its name and ks [N·m/rad] in N·mm/rad, e.g. "ks = 20 N·mm/rad"."""
+    return f"{spring_name(j, n)} = {1e3 * ks:.4g} N·mm/rad"
+
+
+def springs_of(design) -> list[tuple[int, float]]:
+    """(joint j, ks_j [N·m/rad]) of every torsion spring of a design with ks > 0, joint 1 (the palm's) first."""
+    sp = design.spring
+    out = [(1, sp.base_stiffness)] if sp.base_stiffness > 0 else []
+    return out + [(j, k) for j, k in enumerate(sp.stiffness, start=2) if k > 0]
+
+
 def part_id(part: str, i: int, n: int) -> str:
     """The SVG id of part i (1-based) of an n-phalanx finger: ``phalanx``, ``pulley``, ``stage`` or ``joint_limits``
     and its number, e.g. ``phalanx_3``; a 2-phalanx finger's parts keep their names, e.g. ``proximal_phalanx``,
@@ -192,7 +226,8 @@ def part_id(part: str, i: int, n: int) -> str:
     if n != 2:
         return f"{part}_{i}"
     name = ("proximal", "distal")[i - 1]
-    return {"phalanx": f"{name}_phalanx", "pulley": f"pulley_{name}", "stage": "linkage"}.get(part, part)
+    return {"phalanx": f"{name}_phalanx", "pulley": f"pulley_{name}", "stage": "linkage",
+            "spring": "spring" if i == 2 else "spring_1"}.get(part, part)
 
 
 def _grey(i: int, n: int) -> str:
@@ -218,7 +253,8 @@ def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, p
     0 without one), phalanx 1 at θ1 = ``theta1`` [rad] in the base frame (None: the contact's own θ1), with the
     cylinder ``obj`` it wraps (x, y, diameter [m]) and the palm line y = ``palm`` [m]: the phalanges, the pulleys and
     the tendon, or each stage's crank, coupler and output link (the loop closure of
-    `synth.model.transmissions.linkage`), the joint limits, and every force f_i to scale along phalanx i's
+    `synth.model.transmissions.linkage`), the joint limits, each torsion spring (a coil at its joint), and every
+    force f_i to scale along phalanx i's
     normal, drawn as each n's figures draw it (`Arrow`)."""
     n = design.n
     lengths = np.asarray(design.finger.lengths, float)  # [m]
@@ -275,6 +311,8 @@ def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, p
             limits.append((j, float(rr), float(lim[0]), float(lim[1])))
             pts += [J[j - 1] + rr * np.array([math.cos(phi[j - 2] + x), math.sin(phi[j - 2] + x)])
                     for x in np.linspace(lim[0], lim[1], 9)]
+    coils = [(j, ks, coil(J[j - 1], 0.02 * L.sum(), 0.045 * L.sum())) for j, ks in springs_of(design)]
+    pts += [np.array(p) for _, _, c in coils for p in c]
     cyl = None
     if obj is not None:
         c, rho = np.array([obj.x, obj.y]) * MM, obj.diameter / 2 * MM
@@ -286,13 +324,28 @@ def finger_sketch(design, contact=None, theta1: float | None = None, obj=None, p
         pts += more
     P = np.array(pts)
     lo_, hi_ = P.min(axis=0), P.max(axis=0)
+    springs = []
+    fs = 0.8 * 0.045 * 1.2 * float(max(hi_ - lo_))  # about the SVG's label size [mm]
+    lines = [J] + [np.array(st) for st in stages if st] + ([np.array(tendon)] if tendon else [])
+    drawn = np.vstack([a + (b - a) * w for pl in lines for a, b in zip(pl, pl[1:]) for w in np.linspace(0, 1, 25)[:, None]])
+    for j, ks, c in coils:  # the label behind the joint (away from the object), clear of the coil and the parts
+        back = -(nrm[j - 1] + (nrm[j - 2] if j > 1 else 0.0))
+        hw, hh = 0.3 * fs * len(spring_text(j, n, ks)), 0.63 * fs
+        for turn in (0, 35, -35, 70, -70, 110, -110, 180):
+            u = np.array(_turned(*back, math.radians(turn)))
+            u = u / (np.linalg.norm(u) or 1.0)
+            at = J[j - 1] + (0.045 * L.sum() + abs(u[0]) * hw + abs(u[1]) * hh + 0.5 * fs) * u
+            if not np.any((np.abs(drawn[:, 0] - at[0]) < hw) & (np.abs(drawn[:, 1] - at[1]) < hh)):
+                break
+        springs.append((j, tuple(c), float(ks), _tuple(at)))
+        lo_, hi_ = np.minimum(lo_, at - (hw, hh)), np.maximum(hi_, at + (hw, hh))
     if palm is not None:
         lo_[1], hi_[1] = min(lo_[1], palm * MM), max(hi_[1], palm * MM)
     pad = 0.1 * max(hi_ - lo_)
     return Sketch(tuple(float(x) for x in theta), tuple(_tuple(p) for p in J), t.kind, pulleys, tendon, stages,
                   tuple(limits), cyl, None if palm is None else palm * MM, arrows, scale,
                   None if contact is None else (tuple(contact.k), tuple(contact.theta)),
-                  (float(lo_[0] - pad), float(lo_[1] - pad), float(hi_[0] + pad), float(hi_[1] + pad)))
+                  (float(lo_[0] - pad), float(lo_[1] - pad), float(hi_[0] + pad), float(hi_[1] + pad)), tuple(springs))
 
 
 def _arrows(design, contact, J, e, nrm, L):

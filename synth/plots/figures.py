@@ -25,7 +25,7 @@ from matplotlib.ticker import MaxNLocator
 from ..analysis.analysis import held_phalanges
 from ..analysis.ejection import theta2_samples
 from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE
-from ..exports.sketch import finger_sketch, force_colour
+from ..exports.sketch import finger_sketch, force_colour, part_id, spring_text
 from ..files.output import atomic
 from ..model.errors import InputError
 from ..model.finger import Contact, contact_point
@@ -102,6 +102,12 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
     for pts in sk.stages:
         ax.plot(*np.array(pts).T, "-o", color="tab:purple", lw=1.5, ms=3, gid="linkage",
                 label="crank a, coupler b, output c", zorder=2)
+    for j, pts, ks, at in sk.springs:
+        ax.plot(*np.array(pts).T, "-", color="tab:pink", lw=1.1, gid=part_id("spring", j, sk.n), zorder=4.5,
+                label=f"torsion spring at joint {j}")
+        ax.text(*at, spring_text(j, sk.n, ks), fontsize=8, ha="center", va="center", color="#a8447f", zorder=6,
+                gid=f"{part_id('spring', j, sk.n)}_label",
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
     for _, rr, lo, hi in sk.limits:
         ax.add_patch(Arc(sk.O1, 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
                          color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",

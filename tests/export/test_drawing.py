@@ -191,3 +191,38 @@ def test_the_drawing_has_arrows_extension_lines_angles_leaders_and_a_title_block
     assert ids["leader-r1"].get("marker-end") == "url(#arrow)" and "leader-r2" in ids
     texts = {t.get("id"): t.text for t in root.iterfind(".//s:text", ns)}
     assert texts["dim-r1"] == "r1 = 9.00 mm" and texts["dim-r2"] == "r2 = 3.00 mm"
+
+
+@pytest.mark.parametrize("name,springs", [("linkage_spring.toml", {"ks": ("O1", "ks = 20 N·mm/rad")}),
+                                          ("three_phalanx_tendon.toml", {"ks3": ("J3", "ks3 = 2 N·mm/rad")}),
+                                          ("fig5_tendon.toml", {})])
+def test_a_torsion_spring_is_drawn_as_a_coil_at_its_joint_labelled_with_ks(name, springs, tmp_path):
+    """The SVG draws each spring of the file (its ks as the file gives it) as a coil round its pin, outside the
+    hole, its label within a few font sizes of it or joined to it by a leader; the DXF has both on ``springs``."""
+    inp = load_analysis(ROOT / "problems" / name)
+    th = np.array(inp.contacts[0].theta)
+    root = ET.parse(write(inp.design, th, "svg", tmp_path / "f.svg")).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    pins = {c.get("id")[4:]: (float(c.get("cx")), float(c.get("cy")))
+            for c in root.iterfind(".//s:circle", ns) if c.get("id", "").startswith("pin-")}
+    coils = {e.get("id")[7:]: [tuple(map(float, p.split(","))) for p in e.get("points").split()]
+             for e in root.iterfind(".//s:polyline", ns) if e.get("id", "").startswith("spring-")}
+    texts = {t.get("id"): t for t in root.iterfind(".//s:text", ns)}
+    assert set(coils) == set(springs)
+    for key, (pin, text) in springs.items():
+        r = [math.dist(p, pins[pin]) for p in coils[key]]
+        assert min(r) > 1e3 * 0.015 * inp.design.l1 and max(r) < 1e3 * 0.2 * inp.design.l1  # round the pin
+        t = texts[f"spring-{key}-label"]
+        assert t.text == text
+        fs, at = float(t.get("font-size")), (float(t.get("x")), -float(t.get("y")))
+        near = min(math.dist(at, p) for p in coils[key])
+        assert near < 3 * fs + 0.35 * fs * len(text) or root.find(f".//s:line[@id='spring-{key}-leader']", ns) \
+            is not None, near / fs
+    boxes, segs = svg_geometry(root)  # no text touches another or a line, the coils included
+    for i, (a, ba) in enumerate(boxes):
+        for b, bb in boxes[i + 1:]:
+            assert not (ba[0] < bb[2] and bb[0] < ba[2] and ba[1] < bb[3] and bb[1] < ba[3]), (a, b)
+        assert not [s for s in segs if seg_in_box(*s, ba)], a
+    msp = ezdxf.readfile(write(inp.design, th, "dxf", tmp_path / "f.dxf")).modelspace()
+    assert sorted(e.dxf.text for e in msp.query("TEXT[layer=='springs']")) == sorted(t for _, t in springs.values())
+    assert len(msp.query("LWPOLYLINE[layer=='springs']")) == len(springs)

@@ -111,3 +111,31 @@ def test_the_drawn_tendon_never_enters_an_object(path):
 def test_the_colour_rule_of_a_force():
     assert [force_colour(f, "object") for f in (1.0, 0.0, -1.0)] == [RED, RED, BLUE]  # 2 phalanges: red pushes
     assert [force_colour(f, "phalanx") for f in (1.0, 0.0, -1.0)] == [BLUE, RED, RED]  # n: red would pull
+
+
+@pytest.mark.parametrize("name,want", [("problems/linkage_spring.toml", {2: ("spring", "ks = 20 N·mm/rad")}),
+                                       ("problems/three_phalanx_tendon.toml", {3: ("spring_3", "ks3 = 2 N·mm/rad")}),
+                                       ("problems/fig5_tendon.toml", {})])
+def test_a_torsion_spring_is_sketched_as_a_coil_at_its_joint_labelled_with_ks(name, want):
+    """Each spring of the file (ks as the file gives it) is a coil round its joint, in the SVG with its label, and in
+    the matplotlib figure of two phalanges; a finger without one has none."""
+    from synth.plots.figures import finger_figure
+
+    f = synth.load(ROOT / name)
+    sk = synth.sketch(f, 0)
+    assert {j for j, *_ in sk.springs} == set(want)
+    svg = sk.svg()
+    for j, pts, _, at in sk.springs:
+        r = [math.dist(p, sk.joints[j - 1]) for p in pts]
+        assert 0 < min(r) and max(r) < 0.1 * 1e3 * sum(f.design.finger.lengths)
+        part, text = want[j]
+        assert f'id="{part}"' in svg and f">{text}</text>" in svg
+        J = np.array(sk.joints)
+        for a, b in zip(J, J[1:]):  # the label clear of every phalanx
+            assert _dist_to_segment(at, a, b) > 0.02 * 1e3 * sum(f.design.finger.lengths)
+    if f.design.n == 2:
+        fig = finger_figure(f.design, f.contacts[0])
+        drawn = {a.get_gid(): a for a in fig.findobj() if a.get_gid()}
+        assert ("spring" in drawn) == bool(want)
+        if want:
+            assert drawn["spring_label"].get_text() == want[2][1]
