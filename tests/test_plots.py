@@ -5,6 +5,7 @@ import re
 import shutil
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -308,9 +309,22 @@ def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
 
     d = load_analysis(ROOT / "problems/fig5_tendon.toml").design
     c = Contact(0.03, 0.02, 0.5)
-    svg = _svg(forces_figure(d, [c, Contact(0.03, 0.02, 0.9)], bounds=(1.0, 15.0)), tmp_path)
-    assert "f1, contact 1 (on contact 0" in svg  # the same k1, k2: the same curves
+    svg = _svg(forces_figure(d, [c, Contact(0.03, 0.02, 0.9), Contact(0.03, 0.02, 1.2), Contact(0.04, 0.02, 0.5)],
+                             bounds=(1.0, 15.0)), tmp_path)
+    assert "f1, contact 1 (on contact 0" in svg and "f1, contact 2 (on contact 0" in svg  # one k1, k2: one curve
+    assert "f1, contact 3 (on" not in svg
     assert 'id="force_bound_min' in svg and 'id="force_bound_max' in svg
+    root = ET.fromstring(svg)
+    dash = {}  # gid → the curve's dash pattern as drawn ("" for a solid line)
+    for g in root.iter("{http://www.w3.org/2000/svg}g"):
+        if g.get("id", "").startswith(("f1_contact_", "f2_contact_")):
+            style = g.find("{http://www.w3.org/2000/svg}path").get("style")
+            dash[g.get("id")] = next((x.split(":")[1].strip() for x in style.split(";") if "dasharray" in x), "") + \
+                next((x.split(":")[1].strip() for x in style.split(";") if "dashoffset" in x), "")
+    for f in ("f1", "f2"):  # curves on one another each differ, so those below show through
+        assert len({dash[f"{f}_contact_{i}"] for i in range(3)}) == 3, dash
+    assert all(dash[f"f1_contact_{i}"] != dash[f"f2_contact_{i}"] for i in range(4))
+    assert dash["f1_contact_3"] == dash["f1_contact_0"] == ""  # a curve of its own stays solid
 
 
 def test_atlas_csv_headers_have_units(tmp_path, capsys):

@@ -156,7 +156,8 @@ def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None
 def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
     """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
     each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0. A contact whose
-    curves lie on another's is marked with dots and said so; the force ``bounds`` (min, max) [N] are drawn."""
+    curves lie on another's is dashed so that those below show through its gaps, marked with dots and said so in
+    the legend; the force ``bounds`` (min, max) [N] are drawn."""
 
     th = theta2_samples(design, n)
     deg = np.degrees(th)
@@ -170,8 +171,10 @@ def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
                 and np.nanmax(np.abs(g2 - f2)) < 2e-3 * scale]
         note = f" (on contact {same[0]}'s)" if same else ""
         style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if same else {}
-        ax.plot(deg, f1, "-", color=col, label=f"f1, contact {i}{note}", gid=f"f1_contact_{i}", **style)
-        ax.plot(deg, f2, "--", color=col, label=f"f2, contact {i}{note}", gid=f"f2_contact_{i}", **style)
+        m = len(same)  # on m curves drawn before: dashes whose gaps show them (f1's every 4 + 4m pt, f2's 2 + 3m)
+        ls1, ls2 = ("-", "--") if not m else ((4 * (m - 1), (4, 4 * m)), (3 * (m - 1), (1.5, 1.5 + 3 * m)))
+        ax.plot(deg, f1, ls=ls1, color=col, label=f"f1, contact {i}{note}", gid=f"f1_contact_{i}", **style)
+        ax.plot(deg, f2, ls=ls2, color=col, label=f"f2, contact {i}{note}", gid=f"f2_contact_{i}", **style)
         drawn.append((f1, f2))
         if np.any(f1 < 0):
             ax.fill_between(deg, 0, 1, where=f1 < 0, transform=ax.get_xaxis_transform(), color=col, alpha=0.1, lw=0,
