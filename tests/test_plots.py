@@ -314,17 +314,25 @@ def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
     assert "f1, contact 1 (on contact 0" in svg and "f1, contact 2 (on contact 0" in svg  # one k1, k2: one curve
     assert "f1, contact 3 (on" not in svg
     assert 'id="force_bound_min' in svg and 'id="force_bound_max' in svg
-    root = ET.fromstring(svg)
-    dash = {}  # gid → the curve's dash pattern as drawn ("" for a solid line)
-    for g in root.iter("{http://www.w3.org/2000/svg}g"):
-        if g.get("id", "").startswith(("f1_contact_", "f2_contact_")):
-            style = g.find("{http://www.w3.org/2000/svg}path").get("style")
-            dash[g.get("id")] = next((x.split(":")[1].strip() for x in style.split(";") if "dasharray" in x), "") + \
-                next((x.split(":")[1].strip() for x in style.split(";") if "dashoffset" in x), "")
+    dash = _dashes(svg)
     for f in ("f1", "f2"):  # curves on one another each differ, so those below show through
         assert len({dash[f"{f}_contact_{i}"] for i in range(3)}) == 3, dash
     assert all(dash[f"f1_contact_{i}"] != dash[f"f2_contact_{i}"] for i in range(4))
     assert dash["f1_contact_3"] == dash["f1_contact_0"] == ""  # a curve of its own stays solid
+    # the two cylinders of tendon_objects.toml: k1 34.04 vs 34.18 mm, each curve within 1 % of the other's
+    inp = load_analysis(OBJECTS)
+    dash = _dashes(_svg(forces_figure(inp.design, inp.contacts), tmp_path, "o.svg"))
+    assert dash["f1_contact_1"] != dash["f1_contact_0"] and dash["f2_contact_1"] != dash["f2_contact_0"]
+
+
+def _dashes(svg: str) -> dict:
+    """gid → a force curve's dash pattern and offset as drawn in the SVG ("" for a solid line)."""
+    dash = {}
+    for g in ET.fromstring(svg).iter("{http://www.w3.org/2000/svg}g"):
+        if g.get("id", "").startswith(("f1_contact_", "f2_contact_")):
+            style = g.find("{http://www.w3.org/2000/svg}path").get("style")
+            dash[g.get("id")] = "".join(x.split(":")[1].strip() for x in style.split(";") if "dash" in x)
+    return dash
 
 
 def test_atlas_csv_headers_have_units(tmp_path, capsys):
@@ -333,3 +341,40 @@ def test_atlas_csv_headers_have_units(tmp_path, capsys):
     assert rc == 0, err
     head = (tmp_path / "atlas.csv").read_text().splitlines()[0]
     assert head == "r2/r1 [ratio],distal_length [m],isotropy_error [N]"
+
+
+def test_the_kappa_box_figure_names_the_box_it_shows_and_where_it_passes_the_joint_range(tmp_path):
+    """The loss-of-contact figure says which box it counts over and its joint-angle ranges: box (15) (0..90°) for
+    the file as shipped; a file's own [kappa_box] with its ranges, each beside the joint's limits where it reaches
+    past them."""
+    from synth import analyze
+    from synth.plots.figures import phalanx_figures
+
+    src = (ROOT / "problems/three_phalanx_tendon.toml").read_text()
+    _, box = phalanx_figures(analyze(load_analysis(ROOT / "problems/three_phalanx_tendon.toml")))
+    assert box.axes[0].get_title().startswith("box (15): θ2, θ3 0..90°, ")
+    own = src.replace('limits = [["0 deg", "90 deg"], ["0 deg", "90 deg"]]', 'limits = [["0 deg", "75 deg"], '
+                      '["0 deg", "90 deg"]]').replace('\n[[contacts]]', '\n[kappa_box]\nk = [["10 mm", "30 mm"], '
+                      '["8 mm", "20 mm"], ["5 mm", "15 mm"]]\ntheta = [["0 deg", "80 deg"], ["10 deg", "80 deg"]]\n'
+                      'points = 5\n\n[[contacts]]', 1)
+    (tmp_path / "own.toml").write_text(own)
+    _, box = phalanx_figures(analyze(load_analysis(tmp_path / "own.toml")))
+    assert box.axes[0].get_title().startswith("κ box: θ2 0..80° (joint 2: 0..75°); θ3 10..80°, 3125 situations")
+
+
+@pytest.mark.parametrize("name", ["three_phalanx_tendon.toml", "soft_gripper_10.toml"])
+def test_the_kappa_box_figure_has_tick_labels_apart(name):
+    """Every phalanx's bar is labelled, no label over another (ten "phalanx i" labels ran into each other)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from synth import analyze
+    from synth.plots.figures import phalanx_figures
+
+    inp = load_analysis(ROOT / "problems" / name)
+    _, fig = phalanx_figures(analyze(inp))
+    r = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(r)
+    labels = [t for t in fig.axes[0].get_xticklabels() if t.get_text()]
+    assert len(labels) == inp.design.n
+    boxes = sorted((t.get_window_extent(r) for t in labels), key=lambda b: b.x0)
+    assert all(a.x1 <= b.x0 for a, b in zip(boxes, boxes[1:])), [(b.x0, b.x1) for b in boxes]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from ..analysis.analysis import Analysis, held_phalanges
+from ..analysis.isotropy import Box
 from ..model.parameters import BY_NAME, lookup
 from ..model.units import ISOTROPY_ROUND_OFF, SI, clean, fmt, quantity
 from ..sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
@@ -217,6 +218,19 @@ def _contact_lines(a: Analysis) -> list[str]:
     return L
 
 
+def box_ranges(design, box) -> str:
+    """The κ box as a figure names it: "box (15)" or "κ box", and the joint angles it covers, each beside the joint's
+    own range where the box reaches past it, e.g. "box (15): θ2, θ3 0..90°" or "κ box: θ2 0..90° (joint 2: 0..60°)"."""
+    deg = lambda r: f"{math.degrees(r[0]):.4g}..{math.degrees(r[1]):.4g}°"  # noqa: E731
+    paper = box.k == Box.paper(design.finger).k and box.theta == Box.paper(design.finger).theta
+    groups = {}  # one range: the joints with it
+    for j, r in enumerate(box.theta, start=2):
+        lim = design.finger.joint_limits(j)
+        past = lim is not None and (r[0] < lim[0] - 1e-9 or r[1] > lim[1] + 1e-9)
+        groups.setdefault(deg(r) + (f" (joint {j}: {deg(lim)})" if past else ""), []).append(f"θ{j}")
+    return ("box (15)" if paper else "κ box") + ": " + "; ".join(f"{', '.join(js)} {r}" for r, js in groups.items())
+
+
 def key_numbers(a: Analysis) -> list[tuple[str, str, str]]:
     """(name, value, what it means) rows of a design-review report's table, in display units."""
     return _pair_numbers(a) if a.design.n == 2 else _lists_numbers(a)
@@ -256,7 +270,7 @@ def _pair_numbers(a: Analysis) -> list[tuple[str, str, str]]:
     k = a.box
     if k is not None and k.kappa_max is not None:
         rows.append(("kappa max / mean", f"{k.kappa_max:.3g} / {k.kappa_mean:.3g}",
-                     "|f2 - f1|/f2 (eq. 14) over box (15) where f1, f2 > 0; 0 = isotropic"))
+                     f"|f2 - f1|/f2 (eq. 14) over {box_ranges(d, k.box)} where f1, f2 > 0; 0 = isotropic"))
     if a.contacts:
         iso = _iso(max(abs(c.f1_minus_f2) for c in a.contacts), d)
         rows.append(("isotropy error", f"{iso:.4g} N", "max |f1 - f2| over the contacts; 0 = isotropic"))
@@ -289,7 +303,8 @@ def _lists_numbers(a: Analysis) -> list[tuple[str, str, str]]:
                      f"f1..fn; isotropy error {_iso(c.isotropy_error, d):.3g} N, kappa {kap}"))
     b = a.box
     if b is not None:
-        rows.append(("box (15): every force > 0", f"{100 * b.all_positive:.1f} %", f"of {b.situations} situations"))
+        rows.append(("box: every force > 0", f"{100 * b.all_positive:.1f} %", f"of {b.situations} situations over "
+                     f"{box_ranges(d, b.box)}"))
         if b.kappa_mean is not None:
             rows.append(("kappa max / mean", f"{b.kappa_max:.3g} / {b.kappa_mean:.3g}",
                          "(max f - min f)/f_n where every force > 0; 0 = isotropic"))

@@ -25,6 +25,7 @@ from matplotlib.ticker import MaxNLocator
 from ..analysis.analysis import held_phalanges
 from ..analysis.ejection import theta2_samples
 from ..analysis.stability import CLOSING, NEVER, OPENING, STABLE
+from ..exports.report import box_ranges
 from ..exports.sketch import finger_sketch, force_colour, part_id, spring_text
 from ..files.output import atomic
 from ..model.errors import InputError
@@ -79,13 +80,13 @@ def _outside_legend(ax, **kw):
 
 
 def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: float | None = None,
-                label_forces: bool = True):
+                label_forces: bool = True, label_springs: bool = True):
     """The finger in the base frame [mm] at one contact situation (θ2 = 0 without one), rotated by θ1.
 
     Draws the `synth.exports.sketch.finger_sketch` of it: the phalanges, the transmission (pulley pitch
     circles and the tendon, or the four-bar), the joint limits as an arc at O1, the object ``obj`` (a cylinder)
-    and the palm line y = ``palm``, and the contact forces as arrows to scale (red: pushing on the object,
-    blue: pulling)."""
+    and the palm line y = ``palm``, each torsion spring as a coil at its joint (``label_springs``: with its ks beside
+    it), and the contact forces as arrows to scale (red: pushing on the object, blue: pulling)."""
     sk = finger_sketch(design, contact, theta1, obj, palm)
     O, O1, tip = (np.array(p) for p in (sk.O, sk.O1, sk.tip))
     ax.plot(*np.c_[O, O1], "-", lw=7, color="#555", solid_capstyle="round", gid="proximal_phalanx",
@@ -105,9 +106,10 @@ def draw_finger(ax, design, contact=None, theta1: float = 0.0, obj=None, palm: f
     for j, pts, ks, at in sk.springs:
         ax.plot(*np.array(pts).T, "-", color="tab:pink", lw=1.1, gid=part_id("spring", j, sk.n), zorder=4.5,
                 label=f"torsion spring at joint {j}")
-        ax.text(*at, spring_text(j, sk.n, ks), fontsize=8, ha="center", va="center", color="#a8447f", zorder=6,
-                gid=f"{part_id('spring', j, sk.n)}_label",
-                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+        if label_springs:
+            ax.text(*at, spring_text(j, sk.n, ks), fontsize=8, ha="center", va="center", color="#a8447f", zorder=6,
+                    gid=f"{part_id('spring', j, sk.n)}_label",
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
     for _, rr, lo, hi in sk.limits:
         ax.add_patch(Arc(sk.O1, 2 * rr, 2 * rr, theta1=math.degrees(theta1 + lo), theta2=math.degrees(theta1 + hi),
                          color="tab:cyan", lw=1.2, ls="-.", gid="joint_limits",
@@ -161,21 +163,22 @@ def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
 
     th = theta2_samples(design, n)
     deg = np.degrees(th)
-    drawn = []  # (f1, f2) of the contacts drawn so far: a curve on top of another is marked, not hidden
-    for i, c in enumerate(contacts):
-        col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
+    curves = []  # (f1, f2) per contact [N] over th
+    for c in contacts:
         f1, f2 = design.forces(c.k1, c.k2, th)
-        f2 = np.broadcast_to(f2, th.shape)
-        scale = max(float(np.nanmax(np.abs(f1))), float(np.nanmax(np.abs(f2))), 1e-12)
-        same = [j for j, (g1, g2) in enumerate(drawn) if np.nanmax(np.abs(g1 - f1)) < 2e-3 * scale
-                and np.nanmax(np.abs(g2 - f2)) < 2e-3 * scale]
-        note = f" (on contact {same[0]}'s)" if same else ""
-        style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if same else {}
-        m = len(same)  # on m curves drawn before: dashes whose gaps show them (f1's every 4 + 4m pt, f2's 2 + 3m)
-        ls1, ls2 = ("-", "--") if not m else ((4 * (m - 1), (4, 4 * m)), (3 * (m - 1), (1.5, 1.5 + 3 * m)))
-        ax.plot(deg, f1, ls=ls1, color=col, label=f"f1, contact {i}{note}", gid=f"f1_contact_{i}", **style)
-        ax.plot(deg, f2, ls=ls2, color=col, label=f"f2, contact {i}{note}", gid=f"f2_contact_{i}", **style)
-        drawn.append((f1, f2))
+        curves.append((f1, np.broadcast_to(f2, th.shape)))
+    near = ON_ANOTHER * max([float(np.nanmax(np.abs(f))) for pair in curves for f in pair] + [1e-12])
+    for i, (c, (f1, f2)) in enumerate(zip(contacts, curves)):
+        col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
+        for k, (f, solid) in enumerate(((f1, "-"), (f2, "--"))):
+            # on m curves of its kind drawn before: dashes whose gaps show them (f1's every 4 + 4m pt, f2's 2 + 3m), dots
+            on = [j for j in range(i) if np.nanmax(np.abs(curves[j][k] - f)) < near]
+            m = len(on)
+            ls = solid if not m else ((4 * (m - 1), (4, 4 * m)) if k == 0 else (3 * (m - 1), (1.5, 1.5 + 3 * m)))
+            style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if m else {}
+            note = f" (on contact {on[0]}'s)" if m else ""
+            ax.plot(deg, f, ls=ls, color=col, label=f"f{k + 1}, contact {i}{note}", gid=f"f{k + 1}_contact_{i}",
+                    **style)
         if np.any(f1 < 0):
             ax.fill_between(deg, 0, 1, where=f1 < 0, transform=ax.get_xaxis_transform(), color=col, alpha=0.1, lw=0,
                             label=f"f1 < 0 at contact {i} (closing-ejection side)", gid=f"f1_negative_{i}")
@@ -448,6 +451,8 @@ def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=N
 PAGE = (8.27, 11.69)  # A4 portrait [in]
 LEFT, RIGHT, TOP, BOTTOM = 0.07, 0.95, 0.965, 0.04  # the text area, as fractions of the page
 REPORT_LEGEND_PT = 8.0  # legends of the report's figures: no smaller
+ON_ANOTHER = 0.01  # a force curve within this share of the largest force of another is drawn as lying on it
+FILL = 0.9  # the share of the text area the report's last page is filled to where its panels can grow
 
 
 def _wrapped(fig, y: float, text: str, fs: float, **kw) -> float:
@@ -546,8 +551,8 @@ def _caption(fig, y: float, text: str) -> None:
 
 def _layout(first_free: float, panels) -> list[list[tuple[int, float, float]]]:
     """Pages of (panel index, top, height), the panels placed top down (the first page below its summary, at
-    ``first_free``); a last page that would be less than half full has its panels enlarged (up to 1.3×, a figure
-    alone on it up to 2×)."""
+    ``first_free``); a last page that would be less than FILL full has its panels enlarged towards it (up to 1.3×, a
+    figure alone on it up to 2×)."""
     pages, page, y, first = [], [], first_free, True
     for i, (_, h, _) in enumerate(panels):
         need = h + 0.03  # with its heading
@@ -560,8 +565,8 @@ def _layout(first_free: float, panels) -> list[list[tuple[int, float, float]]]:
     if len(pages) > 1 and pages[-1]:
         used = sum(h + 0.03 for _, _, h in pages[-1])
         avail = TOP - 0.03 - BOTTOM
-        if used < 0.5 * avail:
-            k = min(1.3 if len(pages[-1]) > 1 else 2.0, 0.9 * avail / used)  # one figure alone may grow more
+        if used < FILL * avail:
+            k = min(1.3 if len(pages[-1]) > 1 else 2.0, FILL * avail / used)  # one figure alone may grow more
             y, scaled = TOP - 0.03, []
             for i, _, h in pages[-1]:
                 scaled.append((i, y - 0.03, h * k))
@@ -613,7 +618,8 @@ def _draw_pair_contact(ax, inp, c, i: int) -> None:
     """A 2-phalanx finger at contact ``c`` (its object, the palm, the forces) titled with θ2, f1 and f2."""
     d = inp.design
     obj = inp.object_at(c) if c is not None else None
-    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True)
+    draw_finger(ax, d, c, obj[1] if obj else 0.0, obj[0] if obj else None, inp.palm, label_forces=True,
+                label_springs=False)  # too small for its label: the key numbers give ks
     f1, f2 = (float(x) for x in d.forces(c.k1, c.k2, c.theta2)) if c is not None else (0, 0)
     ax.set_title(f"contact {i}" + (" (object)" if obj else "") +
                  f": θ2 = {math.degrees(c.theta2):.4g}°\nf1 = {f1:.4g} N, f2 = {f2:.4g} N"
@@ -787,9 +793,11 @@ def draw_loss_of_contact(ax, analysis) -> None:
     ax.bar(x - 0.2, 100 * np.asarray(b.loses_contact), 0.4, label="force ≤ 0", color="tab:red")
     ax.bar(x + 0.2, 100 * np.asarray(b.first_to_lose), 0.4, label="first (nearest the palm) with force ≤ 0",
            color="tab:orange")
-    ax.set_xticks(x, [f"phalanx {i}" for i in x])
+    ax.set_xticks(x, [f"phalanx {i}" for i in x] if d.n <= 4 else [str(i) for i in x])  # many: numbers only
+    if d.n > 4:
+        ax.set_xlabel("phalanx (1 at the palm)")
     ax.set_ylabel("share of the box [%]")
-    ax.set_title(f"box (15), {b.situations} situations: every force > 0 on {100 * b.all_positive:.1f} %; "
+    ax.set_title(f"{box_ranges(d, b.box)}, {b.situations} situations:\nevery force > 0 on {100 * b.all_positive:.1f} %; "
                  + ("no situation with every force > 0" if b.kappa_mean is None else
                     f"κ mean {b.kappa_mean:.3g}, max {b.kappa_max:.3g}"), fontsize=9)
     _outside_legend(ax)

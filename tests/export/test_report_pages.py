@@ -68,7 +68,8 @@ def test_legends_are_8_pt_or_more(report):
 
 
 def test_no_page_is_nearly_empty(report, tmp_path):
-    """The ink of every page reaches at least 45 % of the way down it (page 2 was three-quarters empty)."""
+    """The ink of every page reaches at least 55 % of the way down it (page 2 was three-quarters empty; a last page
+    of figures is filled towards 90 %, one that holds a single figure reaches about 60 %)."""
     import matplotlib.image as mpimg
 
     case, path = report
@@ -77,7 +78,7 @@ def test_no_page_is_nearly_empty(report, tmp_path):
     for p, png in enumerate(pngs):
         img = mpimg.imread(png)[..., :3].mean(axis=2)
         rows = np.flatnonzero((img < 0.85).any(axis=1))
-        assert rows.size and rows[-1] / img.shape[0] >= 0.45, f"{case} page {p + 1} ends at {rows[-1] / img.shape[0]:.0%}"
+        assert rows.size and rows[-1] / img.shape[0] >= 0.55, f"{case} page {p + 1} ends at {rows[-1] / img.shape[0]:.0%}"
 
 
 def test_checks_read_as_checks_and_the_verdict_is_wrapped(report):
@@ -95,3 +96,20 @@ def test_checks_read_as_checks_and_the_verdict_is_wrapped(report):
         assert len(lines) >= 2, "the NO DESIGN sentence is one line: it cannot fit the page"
     else:
         assert "NO DESIGN" not in first
+
+
+@pytest.mark.parametrize("name", ["linkage_spring.toml", "three_phalanx_linkage.toml"])
+def test_a_drawing_pdf_is_one_page_fitted_to_the_drawing(name, tmp_path):
+    """`synth export --format pdf` writes the drawing at 1:1 on one page of its own size: its ink reaches within
+    15 % of every edge, so no page has an empty bottom."""
+    import matplotlib.image as mpimg
+
+    from synth.app.cli import main
+
+    assert main(["export", str(ROOT / "problems" / name), "--format", "pdf", "--out", str(tmp_path / "d.pdf")]) == 0
+    pngs = render_pdf(tmp_path / "d.pdf", tmp_path / "page")
+    assert len(pngs) == 1
+    img = mpimg.imread(pngs[0])[..., :3].mean(axis=2)
+    rows, cols = np.flatnonzero((img < 0.85).any(axis=1)), np.flatnonzero((img < 0.85).any(axis=0))
+    h, w = img.shape
+    assert rows[0] < 0.15 * h and rows[-1] > 0.85 * h and cols[0] < 0.15 * w and cols[-1] > 0.85 * w
