@@ -4,6 +4,7 @@ display units (mm, deg, N)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from ..analysis.analysis import Analysis, held_phalanges
 from ..analysis.isotropy import Box
@@ -216,6 +217,14 @@ def _contact_lines(a: Analysis) -> list[str]:
             L.append(f"          {c.k1 * 1e3:7.2f}mm {c.k2 * 1e3:7.2f}mm {math.degrees(c.theta2):7.2f}deg "
                      f"{clean(c.f1, fs):8.4g}N {clean(c.f2, fs):8.4g}N {kap:>9}")
     return L
+
+
+def report_title(source, name: str | None = None, what: str = "") -> str:
+    """A report's title: the design's ``name`` where one is given, else the stem of the problem file ``source`` (a
+    path: "problems/tendon_objects.toml" → "tendon_objects", never its ".toml"), and ": ``what``" after it if given
+    (e.g. "the design found")."""
+    head = (name or "").strip() or Path(str(source)).stem or str(source)
+    return f"{head}: {what}" if what else head
 
 
 def box_ranges(design, box) -> str:

@@ -113,3 +113,18 @@ def test_a_drawing_pdf_is_one_page_fitted_to_the_drawing(name, tmp_path):
     rows, cols = np.flatnonzero((img < 0.85).any(axis=1)), np.flatnonzero((img < 0.85).any(axis=0))
     h, w = img.shape
     assert rows[0] < 0.15 * h and rows[-1] > 0.85 * h and cols[0] < 0.15 * w and cols[-1] > 0.85 * w
+
+
+def test_a_report_is_titled_by_the_design_not_its_file_name(tmp_path):
+    """The title is the design's name where given, else the problem file's stem: never "design.toml"."""
+    import synth
+    from synth.exports.report import report_title
+
+    assert report_title(ROOT / "problems/tendon_objects.toml") == "tendon_objects"
+    assert report_title("out/design.toml", "soft gripper, v2") == "soft gripper, v2"
+    assert report_title("problems/design_infeasible.toml", None, "no design; the closest one") == \
+        "design_infeasible: no design; the closest one"
+    path = ROOT / "problems/fig5_tendon.toml"
+    first = _pages(synth.report_pdf(path, tmp_path / "r.pdf", report_title(path)))[0][1]
+    lines = [x.strip() for x in first.splitlines()]
+    assert "fig5_tendon" in lines and "fig5_tendon.toml" not in first
