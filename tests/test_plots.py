@@ -319,7 +319,7 @@ def test_coinciding_curves_are_marked_and_force_bounds_drawn(tmp_path):
         assert len({dash[f"{f}_contact_{i}"] for i in range(3)}) == 3, dash
     assert all(dash[f"f1_contact_{i}"] != dash[f"f2_contact_{i}"] for i in range(4))
     assert dash["f1_contact_3"] == dash["f1_contact_0"] == ""  # a curve of its own stays solid
-    # the two cylinders of tendon_objects.toml: k1 34.04 vs 34.18 mm, each curve within 1 % of the other's
+    # the two cylinders of tendon_objects.toml: k1 34.04 vs 34.18 mm, each curve within 1 % of the axis of the other
     inp = load_analysis(OBJECTS)
     dash = _dashes(_svg(forces_figure(inp.design, inp.contacts), tmp_path, "o.svg"))
     assert dash["f1_contact_1"] != dash["f1_contact_0"] and dash["f2_contact_1"] != dash["f2_contact_0"]

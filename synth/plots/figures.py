@@ -158,8 +158,9 @@ def finger_figure(design, contact=None, theta1: float = 0.0, obj=None, palm=None
 def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
     """f1 (solid) and f2 (dashed) against θ2 at each contact's (k1, k2), over where the finger can be;
     each contact's θ2 marked, the joint limits drawn, and shaded where that contact's f1 < 0. A contact whose
-    curves lie on another's is dashed so that those below show through its gaps, marked with dots and said so in
-    the legend; the force ``bounds`` (min, max) [N] are drawn."""
+    curve lies on another's (within ON_ANOTHER of the axis' span over half the range) is dashed so that those below
+    show through its gaps, marked with dots and said so in the legend; the force ``bounds`` (min, max) [N] are
+    drawn."""
 
     th = theta2_samples(design, n)
     deg = np.degrees(th)
@@ -167,12 +168,14 @@ def draw_forces(ax, design, contacts, n: int = 361, bounds=(None, None)):
     for c in contacts:
         f1, f2 = design.forces(c.k1, c.k2, th)
         curves.append((f1, np.broadcast_to(f2, th.shape)))
-    near = ON_ANOTHER * max([float(np.nanmax(np.abs(f))) for pair in curves for f in pair] + [1e-12])
+    ys = [float(v) for pair in curves for f in pair for v in (np.nanmin(f), np.nanmax(f))] + \
+        [0.0] + [b for b in bounds if b is not None]
+    near = ON_ANOTHER * max(max(ys) - min(ys), 1e-12)  # of the axis' span: about a line's width
     for i, (c, (f1, f2)) in enumerate(zip(contacts, curves)):
         col = CONTACT_COLOURS[i % len(CONTACT_COLOURS)]
         for k, (f, solid) in enumerate(((f1, "-"), (f2, "--"))):
             # on m curves of its kind drawn before: dashes whose gaps show them (f1's every 4 + 4m pt, f2's 2 + 3m), dots
-            on = [j for j in range(i) if np.nanmax(np.abs(curves[j][k] - f)) < near]
+            on = [j for j in range(i) if np.mean(np.abs(curves[j][k] - f) < near) >= 0.5]  # over half the range
             m = len(on)
             ls = solid if not m else ((4 * (m - 1), (4, 4 * m)) if k == 0 else (3 * (m - 1), (1.5, 1.5 + 3 * m)))
             style = dict(marker="o", markevery=(i * 7 % 40, 40), ms=3.5) if m else {}
@@ -451,7 +454,7 @@ def _rows_block(fig, top: float, heads, rows, widths, fs: float = 7.5, colours=N
 PAGE = (8.27, 11.69)  # A4 portrait [in]
 LEFT, RIGHT, TOP, BOTTOM = 0.07, 0.95, 0.965, 0.04  # the text area, as fractions of the page
 REPORT_LEGEND_PT = 8.0  # legends of the report's figures: no smaller
-ON_ANOTHER = 0.01  # a force curve within this share of the largest force of another is drawn as lying on it
+ON_ANOTHER = 0.015  # a force curve this share of the axis' span from another over half the range lies on it
 FILL = 0.9  # the share of the text area the report's last page is filled to where its panels can grow
 
 
