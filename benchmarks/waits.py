@@ -2,10 +2,14 @@
 imports numpy, scipy.special and casadi. Runs are interleaved (start-up, then each command, repeated), so that a
 loaded machine slows all of them alike; the medians and their ratio to the start-up's median are printed.
 
-    python benchmarks/waits.py [--runs 3] [--before DIR]
+    python benchmarks/waits.py [--runs 3] [--before DIR] [--only TEXT]
 
 ``--before DIR``: also run each synth command from another checkout (e.g. `git archive 236a0d7 | tar -x -C DIR`, the
 code before issue 33), interleaved with this one's, and print the ratio of the two.
+
+Python's default bytecode cache is on for every process (PYTHONDONTWRITEBYTECODE is dropped from the environment)
+and one untimed run of each command comes first, as a designer's second run meets it: the dependencies' bytecode is
+compiled at install, synth's (an editable install) at its first run.
 
 The clearance file is benchmarks/data/clearance_infeasible.toml (benchmarks/diagnosis.py also times it with the
 deletion filter it replaced).
@@ -39,22 +43,25 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--before", type=Path, default=None, help="a checkout of the code to compare with")
+    ap.add_argument("--only", default="", help="time only the commands whose text holds this (and the start-up)")
     args = ap.parse_args()
     trees = {"now": ROOT} | ({"before": args.before.resolve()} if args.before else {})
     times: dict[tuple[str, str], list[float]] = {}
-    for _ in range(args.runs):
+    clean = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    for run in range(-1, args.runs):  # run -1: the untimed warm-up
         for name, cmd in COMMANDS.items():
             for tree, root in trees.items():
-                if tree != "now" and cmd[1] != "-m":
+                if (tree != "now" and cmd[1] != "-m") or (cmd[1] == "-m" and args.only not in name):
                     continue  # the start-up process is the same for both
-                env = os.environ | {"PYTHONPATH": str(root)}
+                env = clean | {"PYTHONPATH": str(root)}
                 path = root / "benchmarks/data/clearance_infeasible.toml"
                 if tree != "now" and not path.exists():
                     path.parent.mkdir(parents=True, exist_ok=True)
                     path.write_text((ROOT / "benchmarks/data/clearance_infeasible.toml").read_text())
                 t = time.perf_counter()
                 subprocess.run(cmd, env=env, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                times.setdefault((name, tree), []).append(time.perf_counter() - t)
+                if run >= 0:
+                    times.setdefault((name, tree), []).append(time.perf_counter() - t)
     base = statistics.median(times[(next(iter(COMMANDS)), "now")])
     print(f"{'command':78} {'code':6} {'median s':>8} {'range s':>13} {'x start-up':>10}")
     for (name, tree), ts in times.items():
