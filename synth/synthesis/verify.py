@@ -327,13 +327,21 @@ def _isotropy_check(req: Requirements, d, iso: float, exact: bool) -> dict[str, 
 
 def _worst(b, d) -> Violation:
     """The worst violation of any hard margin of the design d (NaN margins, where there is no design, ignored)."""
-    short = {k: float(np.fmax(0.0, -np.array(ms, float)).max(initial=0.0)) for k, ms in b.hard.items()}
+    short = {k: float(np.fmax(0.0, -_flat(ms)).max(initial=0.0)) for k, ms in b.hard.items()}
     name = max(short, key=short.get, default=None)
     if name is None or short[name] == 0:
         return Violation(None, 0.0, "", 0.0)
     unit = _SI.get(name, "")
     scale = {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(unit, 1.0)
     return Violation(name, short[name] * scale, unit, short[name], "" if unit else _PLAIN.get(name, "a plain number"))
+
+
+def _flat(ms) -> np.ndarray:
+    """A block's margins as one array: numbers, or numbers and arrays (a cascade's margins over its range grid)."""
+    try:
+        return np.asarray(ms, float).ravel()
+    except ValueError:  # ragged
+        return np.concatenate([np.ravel(np.asarray(m, float)) for m in ms])
 
 
 def _range(req: Requirements) -> np.ndarray:
