@@ -40,3 +40,23 @@ def test_written_files_follow_the_umask(tmp_path):
         assert write_text(tmp_path / "b.txt", "x").stat().st_mode & 0o777 == 0o600
     finally:
         os.umask(old)
+
+
+def test_a_written_design_carries_the_problems_name_into_its_reports(tmp_path):
+    """design.toml gets the requirements file's name (its stem, or its own `name`), which the finger file reads
+    back as the report's title; a `name` that is not a one-line string is refused with the fix."""
+    from synth import design, load
+    from synth.exports.report import report_title
+    from synth.model.errors import InputError
+
+    res = design(load("problems/design_tendon_iop.toml"))
+    (tmp_path / "design.toml").write_text(res.toml())
+    back = load(tmp_path / "design.toml")
+    assert back.name == "design_tendon_iop" and report_title(tmp_path / "design.toml", back.name) == "design_tendon_iop"
+    named = tmp_path / "x.toml"
+    named.write_text('name = "gripper, rev B"\n' + open("problems/fig5_tendon.toml").read())
+    assert load(named).name == "gripper, rev B"
+    assert load("problems/fig5_tendon.toml").name == "fig5_tendon"
+    named.write_text("name = 3\n" + open("problems/fig5_tendon.toml").read())
+    with pytest.raises(InputError, match="name = 3: must be a one-line title"):
+        load(named)

@@ -205,7 +205,8 @@ def test_analyze_report_shows_every_contact_the_checks_and_explains_its_numbers(
     assert rc == 0, err
     pages = _pdf_text(tmp_path / "report.pdf")
     first = pages[0][0]
-    for word in ("tendon_objects.toml", "synth 0.1.0", "tendon tension", "Ta/r1", "isotropy error", "clearance",
+    assert "tendon_objects.toml" not in first  # titled by the problem, not its file name
+    for word in ("tendon_objects", "synth 0.1.0", "tendon tension", "Ta/r1", "isotropy error", "clearance",
                  "kappa max / mean", "|f2 - f1|/f2", "checks", "contact 0: f1, f2 > 0", "closing-ejection free",
                  "warnings"):
         assert word in first, word
@@ -228,7 +229,7 @@ def test_design_report_gives_the_requirements_met_or_not_and_the_plots(tmp_path,
     assert res["report"] == str(tmp_path / "r.pdf") and len(res["plots"]) == 5  # 3 cylinders, forces, plane
     pages = _pdf_text(tmp_path / "r.pdf")
     first = pages[0][0]
-    assert "design_multi_object.toml: the design found" in first and "meets every hard requirement" in first
+    assert "design_multi_object: the design found" in first and "meets every hard requirement" in first
     for name in res["requirements"]:
         assert name in first, name
     assert "3 target contacts, all on the phalanges" in first

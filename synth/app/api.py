@@ -28,7 +28,7 @@ from ..analysis.isotropy import Box
 from ..exports.drawing import drawn_pose, write, write_part_drawings
 from ..exports.mjcf import mjcf_string, reference_pose
 from ..exports.parts import layout, read_meshes
-from ..exports.report import analysis_checks, design_checks, key_numbers
+from ..exports.report import analysis_checks, design_checks, key_numbers, report_title
 from ..exports.sketch import Sketch, finger_sketch
 from ..files import MAX_BYTES
 from ..files.finger_file import FingerFile, finger_from, finger_toml
@@ -181,9 +181,10 @@ def _toml(f: FingerFile, d: Design) -> str:
     box = f.box if f.box is not None and f.box != default_box(f.design) else None
     if d.n > 2:
         in_order = [o[0] if (o := f.object_at(c)) else c for c in f.contacts]
-        return finger_toml(d, in_order, (), f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop)
+        return finger_toml(d, in_order, (), f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop, f.name)
     explicit = f.contacts[:len(f.contacts) - len(f.objects)]  # the objects' contacts follow from the objects
-    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop)
+    return finger_toml(d, explicit, f.objects, f.palm, box, f.tolerance, f.resolution, f.tolerances, f.workshop,
+                       f.name)
 
 
 _KEEP = object()
@@ -349,7 +350,7 @@ class DesignResult:
         cyl = [t for t in req.targets if isinstance(t, Cylinder)]
         cs = [Contact(k=t.k, theta=t.theta) for t in self.verification.targets if t.on_finger]
         return FingerFile(self.design, cs, default_box(self.design), objects=cyl, palm=req.palm,
-                          workshop=req.build.workshop or Workshop())
+                          workshop=req.build.workshop or Workshop(), name=req.name)
 
     def toml(self) -> str:
         """The finger file `synth design --out` writes as design.toml (its targets as contacts, its cylinders)."""
@@ -357,7 +358,7 @@ class DesignResult:
         cs = [Contact(k=v.k, theta=v.theta) for t, v in zip(req.targets, self.verification.targets)
               if v.on_finger and not isinstance(t, Cylinder)]  # cylinders bring their own contacts
         return finger_toml(self.design, cs, [t for t in req.targets if isinstance(t, Cylinder)], req.palm,
-                           workshop=req.build.workshop)
+                           workshop=req.build.workshop, name=req.name)
 
     def _repr_markdown_(self) -> str:
         head = "**design meets every hard requirement**" if self.success else f"**no design**: {self.message}"
@@ -699,12 +700,13 @@ def report_pdf(finger, path: str | Path, title: str | None = None) -> Path:
     if isinstance(finger, DesignResult):
         req = finger.requirements_in
         checks, bounds = design_checks(finger), (req.force_min, req.force_max)
-        name = title or (f"design: {kind}" if finger.success else f"no design; the closest: {kind}")
+        name = title or ((f"{req.name}: " if req.name else "") +
+                         (f"design: {kind}" if finger.success else f"no design; the closest: {kind}"))
         verdict = (f"A design that meets every hard requirement: {kind}." if finger.success else
                    f"NO DESIGN: {finger.message}. Below: the closest design found, {kind}.")
     else:
         checks, bounds = analysis_checks(a), (None, None)
-        name = title or (Path(finger).name if isinstance(finger, (str, Path)) else kind)
+        name = title or (report_title(finger, f.name) if isinstance(finger, (str, Path)) else f.name or kind)
         verdict = kind[0].upper() + kind[1:] + "."
     meta = f"synth {__version__}, {datetime.date.today().isoformat()}; SI values shown in mm, deg, N"
     from ..analysis.analysis import NOT_COVERED

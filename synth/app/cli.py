@@ -15,7 +15,7 @@ from ..model.errors import CapReached, InputError
 
 
 def _analyze(args) -> int:
-    from ..exports.report import summary
+    from ..exports.report import report_title, summary
     from .api import analysis_plots, analyze, load_finger, report_pdf
 
     inp = load_finger(args.file)
@@ -27,7 +27,7 @@ def _analyze(args) -> int:
     if plot_dir is not None:
         report["plots"] = [str(p) for p in analysis_plots(inp, plot_dir, args.format)]
     if args.report is not None:
-        report["report"] = str(report_pdf(inp, args.report, Path(args.file).name))
+        report["report"] = str(report_pdf(inp, args.report, report_title(args.file, inp.name)))
     print(dumps(report) if args.json else summary(a))
     return 0
 
@@ -40,7 +40,7 @@ def _report_path(path: str) -> None:
 
 
 def _design(args) -> int:
-    from ..exports.report import outcome_summary
+    from ..exports.report import outcome_summary, report_title
     from ..model.finger import Cylinder
     from .api import analysis_plots, design, load_requirements, report_pdf
 
@@ -56,8 +56,8 @@ def _design(args) -> int:
             res["plots"] = [str(p) for p in analysis_plots(result, plot_dir, args.format,
                                                            (req.force_min, req.force_max))]
         if args.report is not None:
-            res["report"] = str(report_pdf(result, args.report, f"{Path(args.file).name}: " +
-                                           ("the design found" if result.success else "no design; the closest one")))
+            res["report"] = str(report_pdf(result, args.report, report_title(
+                args.file, req.name, "the design found" if result.success else "no design; the closest one")))
     bad, sim = [], None
     if args.simulate and result.design is not None:
         f = result.finger_file()

@@ -10,6 +10,7 @@ format is `finger_toml`.
 from __future__ import annotations
 
 import difflib
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +29,7 @@ from ..model.transmissions.linkage import describe_arcs
 from ..synthesis.requirements import Tolerance
 from . import indexed
 from .objects import cylinder_toml, parse_cylinder, parse_palm
-from .toml import Section, read_toml
+from .toml import Section, read_toml, take_name
 from .workshop import Workshop, take_workshop, workshop_toml
 
 
@@ -92,6 +93,7 @@ class FingerFile:
     palm: float | None = None  # palm line y = palm [m]
     tolerances: list[Tolerance] = field(default_factory=list)  # [tolerances]: for `synth robust`
     workshop: Workshop = field(default_factory=Workshop)  # [build]: how the parts are made (synth export step|stl)
+    name: str | None = None  # the design's title in reports: the file's ``name``, else its file name's stem
 
     def object_at(self, c: Contact) -> tuple[Cylinder, float] | None:
         """The object this contact situation wraps, and θ1 [rad], if the file has it."""
@@ -286,8 +288,9 @@ def _analysis(root: Section) -> FingerFile:
     tolerances = parse_tolerances(root.section("tolerances", None), design.transmission.kind,
                                   lambda n: BY_NAME[n].get(design))
     workshop = parse_build(root.section("build", None))
+    name = take_name(root)
     root.done()
-    return FingerFile(design, contacts, box, tol, res, objects, palm, tolerances, workshop)
+    return FingerFile(design, contacts, box, tol, res, objects, palm, tolerances, workshop, name)
 
 
 def parse_build(s: Section | None) -> Workshop:
@@ -313,13 +316,14 @@ _FORMAT = {"length": lambda x: f'"{x * 1e3:.12g} mm"', "angle": lambda x: f'"{ma
 
 def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, box: Box | None = None,
                 tolerance: float = 0.1, resolution: int = DEFAULT_RESOLUTION, tolerances=(),
-                workshop: Workshop | None = None) -> str:
-    """A finger file of `d` with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
+                workshop: Workshop | None = None, name: str | None = None) -> str:
+    """A finger file of `d`, its ``name`` first when given, with its ``[[contacts]]`` (objects with k1, k2, theta2), ``[[objects]]``
     cylinders and ``[palm]``, which `load_analysis` reads back into the same design; a ``[kappa_box]``
     when ``box`` is given, ``[mu_star]`` when ``resolution`` is not the default, the ``[tolerances]`` and the
     ``[build]`` workshop data when it is not the default."""
     if d.n > 2:
-        return indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances, workshop)
+        return _named(name) + indexed_toml(d, contacts, objects, palm, box, tolerance, resolution, tolerances,
+                                           workshop)
     f = d.finger
     written = [p for p in PARAMETERS if p.file_key and p.applies_to(d.transmission.kind)]
 
@@ -350,7 +354,11 @@ def finger_toml(d: Design, contacts=(), objects=(), palm: float | None = None, b
                                           else f'{{ band = {band}, distribution = "{t.distribution}" }}'))
         lines.append("")
     lines += workshop_toml(workshop or Workshop())
-    return "\n".join(lines) + cylinder_toml(objects, palm)
+    return _named(name) + "\n".join(lines) + cylinder_toml(objects, palm)
+
+
+def _named(name: str | None) -> str:
+    return f"name = {json.dumps(name, ensure_ascii=False)}\n\n" if name else ""
 
 
 # -- n phalanges: the indexed format ------------------------------------------------------------------
@@ -416,8 +424,9 @@ def _indexed(root: Section) -> FingerFile:
     palm = parse_palm(root.section("palm", None))
     tols = _indexed_tolerances(root.section("tolerances", None), design)
     workshop = parse_build(root.section("build", None))
+    name = take_name(root)
     root.done()
-    return FingerFile(design, contacts, box, tol, res, cylinders, palm, tols, workshop)
+    return FingerFile(design, contacts, box, tol, res, cylinders, palm, tols, workshop, name)
 
 
 def _indexed_box(b: Section, design: Design, paper: Box) -> Box:

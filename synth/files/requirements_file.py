@@ -27,7 +27,7 @@ from . import indexed
 from .catalogue_spec import parse_spec
 from .finger_file import parse_tolerances, wrong_kind
 from .objects import parse_cylinder, parse_palm
-from .toml import Section, read_toml
+from .toml import Section, read_toml, take_name
 from .workshop import take_workshop
 
 
@@ -77,11 +77,12 @@ def _requirements(root: Section, base: Path | None) -> Requirements:
     if len(tolerances) > ROBUST_MAX:
         raise InputError("tolerances", f"{len(tolerances)} bands", f"is more than robust synthesis takes ({ROBUST_MAX}: "
                          f"2^{ROBUST_MAX} corner scenarios)", "keep the tolerances that matter most (synth robust ranks them)")
+    name = take_name(root)
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=mode, theta2_limits=limits, force_min=fmin,
                         force_max=fmax, closing_ejection_free=cef, min_mu_star=mmu, objective=obj, norm=norm,
                         starts=starts, grid=grid, palm=palm_h, notes=notes, tolerances=tuple(tolerances), build=build,
-                        drive=drive, close_on_targets=close)
+                        drive=drive, close_on_targets=close, name=name)
 
 
 def _transmission(tr: Section) -> tuple[str, str]:
@@ -363,9 +364,11 @@ def _indexed_requirements(root: Section, base) -> Requirements:
     if ob is not None:
         obj = ob.choice("type", ("best_isotropy", "isotropy"), "best_isotropy")
         ob.done()
+    name = take_name(root)
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=modes, force_min=fmin, force_max=fmax,
-                        objective=obj, limits=joint_limits, base_limits=base_limits, drive=drive, close_on_targets=close)
+                        objective=obj, limits=joint_limits, base_limits=base_limits, drive=drive, close_on_targets=close,
+                        name=name)
 
 
 def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, base_limits, spring, torque) -> list:

@@ -106,6 +106,19 @@ class Section:
                 raise InputError(self._where(key), self.data[key], "is not a known key", fix)
 
 
+def take_name(root: Section) -> str | None:
+    """The file's optional top-level ``name`` (a design's title in reports), else the stem of the file it came from
+    ("problems/tendon_objects.toml" → "tendon_objects"); None for text with no file name."""
+    v = root.raw("name", None)
+    if v is not None:
+        if not isinstance(v, str) or not v.strip() or len(v) > 80 or "\n" in v:
+            raise InputError("name", v, "must be a one-line title of 1 to 80 characters",
+                             'e.g. name = "two-phalanx gripper, rev B"')
+        return v.strip()
+    src = Path(root.source or "")
+    return src.stem if src.suffix == ".toml" else None
+
+
 def read_toml(path: str | Path) -> Section:
     """A TOML file (bounded, UTF-8) as a Section; InputError for anything that is not TOML."""
     return parse_toml(read_text(path), str(path))

@@ -349,6 +349,7 @@ class Requirements:
     base_limits: tuple[float, float] | None = None  # n phalanges: joint 1
     drive: bool | None = None  # the transmission turns every joint in flexion over the range (None: with targets)
     close_on_targets: bool | None = None  # each phalanx closes onto each cylinder target (None: with cylinders)
+    name: str | None = None  # the design's title in reports: the file's ``name``, else its file name's stem
 
     def __post_init__(self):
         flat = flatten(self.params)
