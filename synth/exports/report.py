@@ -4,8 +4,10 @@ display units (mm, deg, N)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from ..analysis.analysis import Analysis, held_phalanges
+from ..analysis.isotropy import Box
 from ..model.parameters import BY_NAME, lookup
 from ..model.units import ISOTROPY_ROUND_OFF, SI, clean, fmt, quantity
 from ..sim.results import FORCE_TOL, GRASP_OUTCOMES, LEFT_REASONS
@@ -190,11 +192,13 @@ def closing_lines(a: Analysis) -> list[str]:
                 f" (band {fmt(dr.min_transmission_angle, 'angle')} .. {fmt(math.pi - dr.min_transmission_angle, 'angle')})"
                 if gam else "")
         L.append(f"drive    {'yes: the transmission turns' if dr.ok else 'NO: the transmission does not turn'} every "
-                 f"joint in flexion over the range (least c{least.joint} = {least.least:.3g}{band})")
+                 f"joint in flexion over the range (least joint torque per unit Ta {least.least:.3g}, at joint "
+                 f"{least.joint}{band})")
     for i, c in enumerate(a.closing):
         j = min(c.joints, key=lambda x: x.least if math.isfinite(x.least) else -math.inf)
-        where = j.reason or (f"least torque {quantity(j.least, 'N*m')} at theta{j.joint} = {fmt(j.at, 'angle')} on "
-                             f"its way from {fmt(j.start, 'angle')} to {fmt(j.end, 'angle')}")
+        way = (f" on its way from {fmt(j.start, 'angle')} to {fmt(j.end, 'angle')}" if fmt(j.start, 'angle') !=
+               fmt(j.end, 'angle') else ", where its closing starts")  # not "from 0 deg to 0 deg"
+        where = j.reason or f"least torque {quantity(j.least, 'N*m')} at theta{j.joint} = {fmt(j.at, 'angle')}{way}"
         L.append(f"closes   onto contact {i}: {'yes' if c.ok else 'NO'} ({where})")
     return L
 
@@ -215,6 +219,27 @@ def _contact_lines(a: Analysis) -> list[str]:
             L.append(f"          {c.k1 * 1e3:7.2f}mm {c.k2 * 1e3:7.2f}mm {math.degrees(c.theta2):7.2f}deg "
                      f"{clean(c.f1, fs):8.4g}N {clean(c.f2, fs):8.4g}N {kap:>9}")
     return L
+
+
+def report_title(source, name: str | None = None, what: str = "") -> str:
+    """A report's title: the design's ``name`` where one is given, else the stem of the problem file ``source`` (a
+    path: "problems/tendon_objects.toml" → "tendon_objects", never its ".toml"), and ": ``what``" after it if given
+    (e.g. "the design found")."""
+    head = (name or "").strip() or Path(str(source)).stem or str(source)
+    return f"{head}: {what}" if what else head
+
+
+def box_ranges(design, box) -> str:
+    """The κ box as a figure names it: "box (15)" or "κ box", and the joint angles it covers, each beside the joint's
+    own range where the box reaches past it, e.g. "box (15): θ2, θ3 0..90°" or "κ box: θ2 0..90° (joint 2: 0..60°)"."""
+    deg = lambda r: f"{math.degrees(r[0]):.4g}..{math.degrees(r[1]):.4g}°"  # noqa: E731
+    paper = box.k == Box.paper(design.finger).k and box.theta == Box.paper(design.finger).theta
+    groups = {}  # one range: the joints with it
+    for j, r in enumerate(box.theta, start=2):
+        lim = design.finger.joint_limits(j)
+        past = lim is not None and (r[0] < lim[0] - 1e-9 or r[1] > lim[1] + 1e-9)
+        groups.setdefault(deg(r) + (f" (joint {j}: {deg(lim)})" if past else ""), []).append(f"θ{j}")
+    return ("box (15)" if paper else "κ box") + ": " + "; ".join(f"{', '.join(js)} {r}" for r, js in groups.items())
 
 
 def key_numbers(a: Analysis) -> list[tuple[str, str, str]]:
@@ -256,7 +281,7 @@ def _pair_numbers(a: Analysis) -> list[tuple[str, str, str]]:
     k = a.box
     if k is not None and k.kappa_max is not None:
         rows.append(("kappa max / mean", f"{k.kappa_max:.3g} / {k.kappa_mean:.3g}",
-                     "|f2 - f1|/f2 (eq. 14) over box (15) where f1, f2 > 0; 0 = isotropic"))
+                     f"|f2 - f1|/f2 (eq. 14) over {box_ranges(d, k.box)} where f1, f2 > 0; 0 = isotropic"))
     if a.contacts:
         iso = _iso(max(abs(c.f1_minus_f2) for c in a.contacts), d)
         rows.append(("isotropy error", f"{iso:.4g} N", "max |f1 - f2| over the contacts; 0 = isotropic"))
@@ -289,7 +314,8 @@ def _lists_numbers(a: Analysis) -> list[tuple[str, str, str]]:
                      f"f1..fn; isotropy error {_iso(c.isotropy_error, d):.3g} N, kappa {kap}"))
     b = a.box
     if b is not None:
-        rows.append(("box (15): every force > 0", f"{100 * b.all_positive:.1f} %", f"of {b.situations} situations"))
+        rows.append(("box: every force > 0", f"{100 * b.all_positive:.1f} %", f"of {b.situations} situations over "
+                     f"{box_ranges(d, b.box)}"))
         if b.kappa_mean is not None:
             rows.append(("kappa max / mean", f"{b.kappa_max:.3g} / {b.kappa_mean:.3g}",
                          "(max f - min f)/f_n where every force > 0; 0 = isotropic"))
@@ -306,7 +332,8 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     d = a.design
     seq = _closing_checks(a)
     if d.n > 2:
-        out = seq + [(f"contact {i}: every force > 0", min(c.forces) > 0, f"min {min(c.forces):.4g} N", "> 0 N")
+        out = seq + [(f"contact {i}: every force > 0", min(c.forces) > 0,
+                      f"min {clean(min(c.forces), _force_scale(d)):.4g} N", "> 0 N")
                      for i, c in enumerate(a.contacts)]
         st = a.stability
         if st is not None:
@@ -318,7 +345,9 @@ def analysis_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
                         "-" if not st.design.finger.limited else fmt(st.design.finger.theta2_min, "angle"),
                         f"theta{n}_min >= 0"))
         return out
-    out = seq + [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{c.f1:.4g} N, {c.f2:.4g} N", "> 0 N")
+    fs = _force_scale(d)  # a force at round-off reads 0 N, as analyze prints it
+    out = seq + [(f"contact {i}: f1, f2 > 0", c.f1 > 0 and c.f2 > 0, f"{clean(c.f1, fs):.4g} N, {clean(c.f2, fs):.4g} N",
+                  "> 0 N")
                  for i, c in enumerate(a.contacts)]
     e = a.stability.ejection
     m = e.equilibrium_curve_max
@@ -339,8 +368,8 @@ def _closing_checks(a: Analysis) -> list[tuple[str, bool, str, str]]:
     out = []
     if a.drive is not None and a.drive.joints:
         least = min(j.least for j in a.drive.joints)
-        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least c_j = {least:.3g}",
-                    "c > 0, no dead point"))
+        out.append(("the transmission drives every joint over the range", a.drive.ok, f"least torque/Ta {least:.3g}",
+                    "> 0, no dead point"))
     for i, c in enumerate(a.closing):
         out.append((f"contact {i}: each phalanx closes onto it in turn", c.ok,
                     "-" if not math.isfinite(c.least) else quantity(c.least, "N*m"), "> 0 N·mm"))
@@ -410,7 +439,7 @@ def check_text(name: str, c, design=None) -> str:
                 f"fingertip at l2 = {quantity(c.required, 'm')}")
     if name.endswith("closing.drive"):
         return ("the transmission turns every joint in flexion over the range, away from its dead points "
-                f"(least torque per unit Ta, c_j = {c.value:.3g})" if met else "the transmission does not drive its range: "
+                f"(least joint torque per unit Ta {c.value:.3g})" if met else "the transmission does not drive its range: "
                 + "; ".join(c.detail.get("failures", [])))
     if name.endswith("clearance.objects") or name.endswith("clearance.palm"):
         what = "the cylinder targets at their wraps" if name.endswith("objects") else "the palm at each grasp and on the way"
@@ -478,10 +507,10 @@ def outcome_summary(result, sim=None) -> str:
             mu = ver.mu_star
             L.append(f"  max |f1 - f2| = {_iso(ver.isotropy_error, d):.3g} N; mu* = {'-' if mu is None else f'{mu:.4f}'}; "
                      f"closing-ejection free: {'yes' if ver.closing_ejection_free else 'no'}; "
-                     f"worst constraint violation {clean(ver.max_violation):.2g}")
+                     f"worst constraint violation {ver.violation.text()}")
         else:
             L.append(f"  isotropy error (worst target, max f - min f) = {_iso(ver.isotropy_error, d):.3g} N; "
-                     f"worst constraint violation {clean(ver.max_violation):.2g}")
+                     f"worst constraint violation {ver.violation.text()}")
     if inexact:
         L.append("isotropy: " + iso.reason)
         L.append("          chosen: " + iso.fallback)
@@ -506,6 +535,7 @@ def outcome_summary(result, sim=None) -> str:
         n = c.nearest
         L.append(f"        nearest parts to the continuous optimum: {', '.join(n.parts.values())}: "
                  + ("meet every requirement" if n.meets_requirements else f"fail {', '.join(n.failed)}")
+                 + " at the continuous optimum's other values"  # the pick may be these parts with others
                  + (f"; closing-ejection free: {'yes' if n.closing_ejection_free else 'no'}" if pair else ""))
         L.append(f"        proof: {c.proof}")
     rd = out.rounding

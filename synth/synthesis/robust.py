@@ -189,7 +189,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     timing = {"monte_carlo_smooth": t_mc}
     if tol.n == 2:
         t0 = time.perf_counter()
-        mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~1.5 ms (four-bar)
+        mu = tol.mu_star(P, progress, executor=executor)  # the slow part: 0.1 ms a sample (tendon), ~0.3 ms (four-bar)
         timing["monte_carlo_mu_star"] = time.perf_counter() - t0
     elif progress:
         progress(len(P), len(P))
@@ -212,5 +212,5 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     bands = tuple(Band(t.name, float(tol.nominal[tol.names.index(t.name)]),
                        float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2), t.distribution,
                        tol.req.parameter(t.name).kind) for t in tol.tolerances)
-    return RobustResult(bands, len(P), seed, "scrambled Sobol (scipy.stats.qmc)", probability, worst_ok, quantities,
+    return RobustResult(bands, len(P), seed, "scrambled Sobol (Joe-Kuo directions, as scipy.stats.qmc.Sobol)", probability, worst_ok, quantities,
                         tuple(ranking[:8]), timing, vals)
