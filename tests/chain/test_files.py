@@ -235,7 +235,8 @@ def test_a_design_review_report_of_n_phalanges(tmp_path, capsys):
     pages = _pdf_text(tmp_path / "r.pdf")
     assert len(pages) == 2  # the figures flow on from the summary: no page left mostly empty
     first = pages[0][0]
-    for word in ("three_phalanx_tendon.toml", "pulley radii r1..rn", "distal pair mu*", "checks",
+    assert "three_phalanx_tendon.toml" not in first  # titled by the problem, not its file name
+    for word in ("three_phalanx_tendon", "pulley radii r1..rn", "distal pair mu*", "checks",
                  "contact 0: every force > 0", "distal pair closing-ejection free", "not covered for n phalanges"):
         assert word in first, word
     assert ", ".join(f"{f:.4g}" for f in r["contacts"][1]["forces"]) + " N" in first
