@@ -85,11 +85,13 @@ class DiagnosisNLP:
         z = ca.vertcat(xs, t, s)
         self.p_all = ca.vertcat(p, x0, w, c, rho, tau, on)
         self.nlp = {"x": z, "p": self.p_all, "f": f, "g": ca.vertcat(*rows)}
-        self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT)
+        self._stop = _stop_callback(z.shape[0], nrows, self.p_all.shape[0])
+        self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT | {"iteration_callback": self._stop})
         self.raw_fun = ca.Function("raw", [xs, p], [ca.vertcat(*raw)])
         self.data = np.array([x for tg in req.targets for x in tg.data()], float)
         self.nb = nb
         self._pool = None
+        self.met = np.zeros((0, nb), bool)  # per point evaluated so far: which blocks it meets (certificates)
         self.solves = 0
         self.iterations = 0
 
@@ -102,6 +104,20 @@ class DiagnosisNLP:
     def raw(self, xs) -> np.ndarray:
         return np.array(self.raw_fun(xs, self.data)).ravel()
 
+    def _note(self, g: np.ndarray) -> None:
+        """Record which blocks the points of rows ``g`` (rows × points, or one point's rows) meet within FEAS_TOL."""
+        ok = np.nan_to_num(np.asarray(g, float).reshape(len(self.row_block), -1), nan=-np.inf) >= -FEAS_TOL
+        met = np.ones((ok.shape[1], self.nb), bool)
+        for j in range(self.nb):
+            met[:, j] = ok[self.row_block == j].all(axis=0)
+        self.met = np.vstack([self.met, met])
+
+    def certified(self, keep) -> bool:
+        """Whether a point evaluated so far (seeded pool, start, or any solve's end) meets every row ``keep``
+        keeps: a design that proves the set feasible, whatever question it was found for."""
+        on = np.array([nm in keep or nm not in self.present for nm in self.names])
+        return bool(self.met[:, on].all(axis=1).any())
+
     def pool(self, pool: int = 1000, seed: int = 0):
         """The seeded candidates of NLPProblem.starts and every row at each (computed once)."""
         if self._pool is None:
@@ -109,6 +125,7 @@ class DiagnosisNLP:
             cand = rng.uniform(0.02, 0.98, (pool, self.n))
             g = np.array(self.raw_fun.map(pool)(cand.T, np.tile(self.data, (pool, 1)).T))
             self._pool = cand, g
+            self._note(g)
         return self._pool
 
     def starts(self, rows: np.ndarray, k: int) -> list[np.ndarray]:
@@ -126,7 +143,9 @@ class DiagnosisNLP:
         return [np.array(first)] + [cand[i] for i in order]
 
     # -- solves ---------------------------------------------------------------------------------------
-    def _run(self, rows, x0, w, c, rho, tau, t_free, elastic):
+    def _run(self, rows, x0, w, c, rho, tau, t_free, elastic, stop=None):
+        """One IPOPT solve of the question (rows kept, weights, costs); ``stop``: rows (a mask) whose first iterate
+        that meets them all within FEAS_TOL ends the solve (a feasibility test needs no more)."""
         nb, n = self.nb, self.n
         lbg = np.where(rows, 0.0, -np.inf)
         ubg = np.full(rows.shape, np.inf)
@@ -140,11 +159,17 @@ class DiagnosisNLP:
         if elastic.any():  # start each elastic slack at its row's violation there
             viol = np.nan_to_num(np.maximum(-self.raw(x0), 0.0), nan=1.0, posinf=1.0)
             z0[n + 1:] = np.where(elastic[self.row_block] & rows, viol, 0.0)
+        self._stop.check = None if stop is None else (lambda z: self.violation(np.clip(z[:n], 0.0, 1.0), stop)
+                                                       <= FEAS_TOL)
+        self._stop.fired = False
         sol = self.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        st = ipopt_stats(self.solver)
+        self._stop.check = None
+        st = self.solver.stats() if self._stop.fired else ipopt_stats(self.solver)
         self.solves += 1
         self.iterations += st.get("iter_count", 0)
-        return np.array(sol["x"]).ravel(), np.array(sol["lam_g"]).ravel(), st
+        z = np.array(sol["x"]).ravel()
+        self._note(self.raw(np.clip(z[:n], 0.0, 1.0)))
+        return z, np.array(sol["lam_g"]).ravel(), st
 
     def violation(self, xs, rows, t=0.0, target=None) -> float:
         """The worst violation of the kept rows at xs (the target block's rows against t), inf if not finite."""
@@ -164,7 +189,10 @@ class DiagnosisNLP:
         c = elastic.astype(float)
         best = None
         for x0 in self.starts(rows, k):
-            z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic)
+            self._note(self.raw(x0))
+            if self.violation(x0, rows) <= FEAS_TOL:  # the start meets them: no solve
+                return self.lo + self.span * x0, None
+            z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic, stop=rows)
             xs = np.clip(z[: self.n], 0.0, 1.0)
             if self.violation(xs, rows) <= FEAS_TOL:
                 return self.lo + self.span * xs, None
@@ -215,6 +243,42 @@ class DiagnosisNLP:
                            starts=len(x0s), epigraph=tv)
 
 
+def _stop_callback(nx: int, ng: int, np_: int):
+    """IPOPT's iteration callback for :meth:`DiagnosisNLP._run`: ends the solve (User_Requested_Stop) when its
+    ``check(z)`` says so, and sets ``fired``; nothing while ``check`` is None."""
+    import casadi as ca
+
+    class Stop(ca.Callback):
+        def __init__(self):
+            ca.Callback.__init__(self)
+            self.check, self.fired = None, False
+            self.construct("synth_diagnosis_stop", {})
+
+        def get_n_in(self):
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self):
+            return 1
+
+        def get_name_in(self, i):
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i):
+            return "stop"
+
+        def get_sparsity_in(self, i):
+            size = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}.get(ca.nlpsol_out(i))
+            return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
+
+        def eval(self, arg):
+            if self.check is not None and self.check(np.array(arg[0]).ravel()):
+                self.fired = True
+                return [1]
+            return [0]
+
+    return Stop()
+
+
 class Filter:
     """The deletion filter's feasibility tests, answered by implication where a known set decides them, and its
     conflict set once found."""
@@ -222,26 +286,24 @@ class Filter:
     def __init__(self, nlp: DiagnosisNLP, k: int):
         self.nlp, self.k = nlp, k
         self.infeasible_sets: list[frozenset] = []
-        self.feasible_sets: list[frozenset] = []
         self.tests = 0
         self._conflict = None
 
     def conflict(self) -> list[str]:
         """The deletion filter's conflict set over every present block (computed once).
 
-        First a guess: the blocks whose slack is not zero at the least violation of all of them (a phase one
-        from SUPPORT_STARTS starts). If that set is infeasible, every test of the filter that holds it is answered
-        without a solve; if not, the point found that meets it answers others. Either way the filter's tests decide."""
+        First a guess: the filter run on what is known, every set no point so far meets taken as infeasible (the
+        seeded pool alone meets most of the sets the filter keeps a block for). One phase one over the guess: if it
+        is infeasible, it is inside every set the filter drops a block for, and the filter's own tests below are all
+        answered without another solve; if a point meets it, that point is known too and the guess is made again."""
         if self._conflict is None:
-            present = self.nlp.present
-            x, support = self.nlp.elastic(list(present), min(self.k, SUPPORT_STARTS))
-            if x is not None:
-                self.feasible_sets.append(frozenset(present))
-            else:
-                slack = support[0]
-                guess = [b for b in present if b in self.nlp.names and slack[self.nlp.names.index(b)] > SUPPORT_TOL]
-                if guess and len(guess) < len(present):
-                    self.infeasible(guess)
+            present, nlp = self.nlp.present, self.nlp
+            nlp.pool()
+            for _ in present:  # each round that finds a point meets a new set; the filter decides in the end
+                guess = deletion_filter(present, lambda keep: self.known(keep) is not False)
+                got = self.known(guess)
+                if got is not None or self.infeasible(guess):
+                    break
             self._conflict = deletion_filter(present, self.infeasible)
         return self._conflict
 
@@ -257,7 +319,7 @@ class Filter:
         s = frozenset(keep)
         if any(i <= s for i in self.infeasible_sets):
             return True
-        if any(s <= f for f in self.feasible_sets):
+        if self.nlp.certified(s):
             return False
         return None
 
@@ -272,7 +334,6 @@ class Filter:
         if x is None:
             self.infeasible_sets.append(frozenset(keep))
             return True
-        self.feasible_sets.append(frozenset(self.nlp.satisfied(x)) | frozenset(keep))
         return False
 
 
