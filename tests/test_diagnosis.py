@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import synth.synthesis.synthesize as S
 from synth.files.requirements_file import load_requirements
-from synth.synthesis.diagnosis import deletion_filter
+from synth.synthesis.diagnosis import DiagnosisNLP, Filter, deletion_filter
 from synth.synthesis.solvers.nlp import robust_extra
 from tests.test_cli import ROOT
 from tests.test_design_cli import CONFLICT
@@ -78,6 +78,54 @@ def test_the_reordered_filter_on_every_pair_of_conflicts():
         assert deletion_filter(present, oracle) == _plain_filter(present, oracle), (a, b)
 
 
+class _KnownNLP:
+    """A stand-in for DiagnosisNLP on a monotone oracle (infeasible iff the set holds one of ``conflicts``), with
+    some feasible sets already met by known points (``met``); it counts the phase-one tests."""
+
+    def __init__(self, present, conflicts, met):
+        self.present, self.conflicts, self.met = present, conflicts, [set(m) for m in met]
+        self.proofs = self.finds = 0
+
+    def pool(self):
+        pass
+
+    def certified(self, keep):
+        return any(set(keep) <= m for m in self.met)
+
+    def elastic(self, keep, k):
+        if any(c <= set(keep) for c in self.conflicts):
+            self.proofs += 1
+            return None
+        self.finds += 1
+        self.met.append(set(keep))  # a point meets exactly the set asked
+        return object()
+
+
+@settings(max_examples=300, deadline=None)
+@given(n=st.integers(1, 8), data=st.data())
+def test_the_guessed_conflict_is_the_deletion_filters(n, data):
+    """Filter.conflict on a monotone oracle with some points known: the plain filter's conflict; and when every
+    feasible set is met by a known point, exactly one phase one (the proof of the guess: every set the filter
+    finds infeasible holds it), or none if every block can be met together."""
+    present = [f"b{i}" for i in range(n)]
+    conflicts = data.draw(st.lists(st.sets(st.sampled_from(present), min_size=1), max_size=3))
+
+    def oracle(keep):
+        return any(c <= set(keep) for c in conflicts)
+
+    want = _plain_filter(present, oracle)
+    feasible_sets = [m for k in range(n + 1) for m in itertools.combinations(present, k) if not oracle(m)]
+    some = data.draw(st.lists(st.sampled_from(feasible_sets), max_size=5))
+    nlp = _KnownNLP(present, conflicts, some)
+    flt = Filter(nlp, 8)
+    assert flt.conflict() == want
+    assert flt.none_feasible() == oracle(present)
+    nlp = _KnownNLP(present, conflicts, feasible_sets)  # every feasible set met by a known point
+    flt = Filter(nlp, 8)
+    assert flt.conflict() == want and flt.none_feasible() == oracle(present)
+    assert nlp.finds == 0 and nlp.proofs == (1 if oracle(present) else 0)
+
+
 def _req(tmp_path, text, name="r.toml"):
     p = tmp_path / name
     p.write_text(text)
@@ -106,6 +154,31 @@ def test_phase_one_gives_the_deletion_filters_answer(tmp_path, case):
         lo, hi = req.bounds()
         assert np.allclose(fast[2].x, slow[2].x, atol=1e-6 * np.max(hi - lo))
         assert fast[2].epigraph == pytest.approx(slow[2].epigraph, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("case", ["a band no four-bar keeps", "forces against closing-ejection"])
+def test_a_feasibility_test_cut_short_returns_a_design_that_meets_the_set(tmp_path, case):
+    """Each feasible answer of a phase one (a start that meets the set, or the first iterate of a solve that does)
+    is a design that the requirement set's own NLP (synth.synthesis.solvers.nlp, without the diagnosis's slacks)
+    finds within tolerance on every block kept."""
+    from synth.synthesis.solvers.nlp import NLPSpec, ipopt
+
+    req = _req(tmp_path, CASES[case]())
+    extra = robust_extra(req)
+    present = S._present(req, extra)
+    nlp = DiagnosisNLP(req, extra, present)
+    sets = [[b] for b in present] + [present[:k] for k in range(2, len(present) + 1)]
+    found = 0
+    for keep in sets:
+        x = nlp.elastic(keep, req.starts)
+        if x is None:
+            continue
+        found += 1
+        spec = NLPSpec("feasible", exact_isotropy=False, drop=tuple(b for b in present if b not in keep),
+                       extra={k: v for k, v in extra.items() if k in keep})
+        viol = ipopt(req, spec).problem.violations(x)
+        assert set(keep) <= set(viol) and all(viol[b] <= 1e-6 for b in keep), (keep, viol)
+    assert found >= len(present)  # each block alone can be met, and the test saw it
 
 
 def test_a_cut_short_main_solve_gives_the_same_outcome(tmp_path, monkeypatch):

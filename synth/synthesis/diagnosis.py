@@ -12,14 +12,22 @@ infeasible" by a multi-start that failed slowly, in IPOPT's restoration phase. H
   NLP parameters change between questions.
 - A feasibility test is an elastic (phase-one) solve, min Σ s_i over the kept rows, from the filter's own starts:
   the ℓ1 violation IPOPT's restoration phase minimises, without the failed solve around it. It converges instead
-  of failing slowly, and stops at the first start that meets every kept row. (One slack per block, the largest
-  violation of its rows, was tried first: from the same starts it stopped at positive local minima where the
-  plain solve finds a design, and 2 of 12 answers of the corpus changed.)
-- A guess first: the blocks whose slack is not zero at the least violation of everything at once. Once a set is
-  proven infeasible, every set that holds it is too, and once a point meets a set, every part of it is feasible:
-  most of the filter's tests are answered without a solve.
+  of failing slowly. "Infeasible" means that every one of the filter's starts ends at a positive violation (as
+  the filter's verdict rests on all its starts failing). "Feasible" needs one point: a start that meets every kept
+  row within FEAS_TOL answers without a solve, and a solve ends (IPOPT's iteration callback) at its first iterate
+  that meets them, since the proximal term of the objective would only move it on. (One slack per block, the
+  largest violation of its rows, was tried first: from the same starts it stopped at positive local minima where
+  the plain solve finds a design, and 2 of 12 answers of the corpus changed.)
+- Every point evaluated (the 1000 seeded candidates the starts are drawn from, each start, each solve's end) is
+  kept with the blocks it meets: it proves feasible every set of those blocks, whatever question it was found for.
+  Once a set is proven infeasible, every set that holds it is too.
+- A guess first (:meth:`Filter.conflict`): the filter run on what is known, any set no point meets taken as
+  infeasible. The guess is then tested: if infeasible, it lies inside every set the filter drops a block for and
+  the filter's answers follow without another solve (one proof for the whole conflict); if a point meets it, the
+  guess is made again with that point known.
 - The filter's tests are asked in another order (:func:`deletion_filter`): from the shortest tail of the block
-  list, where the answers are "feasible" and cheap, so that each block of the conflict costs one infeasible solve.
+  list, where the answers are "feasible" and cheap, so that each block of the conflict costs at most one infeasible
+  solve.
 
 The margin solves are the filter's, on the same NLP: the same starts (the user's start, then the least violating of
 the same seeded pool, scored on the rows the question keeps) and the same objective.
@@ -37,8 +45,6 @@ from .solvers import SolveResult, ipopt_stats
 from .solvers.nlp import IPOPT
 
 FEAS_TOL = 1e-7  # as IpoptSolver: a point is feasible when no kept row is violated by more than this
-SUPPORT_TOL = 1e-6  # a block is in the guessed conflict when its slack at the least violation exceeds this
-SUPPORT_STARTS = 3  # starts of the phase one over every requirement that guesses the conflict
 
 
 class DiagnosisNLP:
@@ -159,8 +165,13 @@ class DiagnosisNLP:
         if elastic.any():  # start each elastic slack at its row's violation there
             viol = np.nan_to_num(np.maximum(-self.raw(x0), 0.0), nan=1.0, posinf=1.0)
             z0[n + 1:] = np.where(elastic[self.row_block] & rows, viol, 0.0)
-        self._stop.check = None if stop is None else (lambda z: self.violation(np.clip(z[:n], 0.0, 1.0), stop)
-                                                       <= FEAS_TOL)
+        kept = np.flatnonzero(stop) if stop is not None else None
+
+        def met(z, g):  # g − s is each row's own value m_i (w = 0 in a feasibility test); then exactly, as after
+            m = g[kept] - z[n + 1 + kept]
+            return bool(np.all(np.isfinite(m)) and (m.size == 0 or m.min() >= -FEAS_TOL)
+                        and self.violation(np.clip(z[:n], 0.0, 1.0), stop) <= FEAS_TOL)
+        self._stop.check = None if stop is None else met
         self._stop.fired = False
         sol = self.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         self._stop.check = None
@@ -169,7 +180,7 @@ class DiagnosisNLP:
         self.iterations += st.get("iter_count", 0)
         z = np.array(sol["x"]).ravel()
         self._note(self.raw(np.clip(z[:n], 0.0, 1.0)))
-        return z, np.array(sol["lam_g"]).ravel(), st
+        return z, st
 
     def violation(self, xs, rows, t=0.0, target=None) -> float:
         """The worst violation of the kept rows at xs (the target block's rows against t), inf if not finite."""
@@ -181,35 +192,20 @@ class DiagnosisNLP:
         return v if np.isfinite(v) and np.all(np.isfinite(gv)) else np.inf
 
     def elastic(self, keep, k: int):
-        """Phase one over the blocks ``keep``, min Σ s_b from the k starts scored on their rows: (a point in SI that
-        meets every kept row within FEAS_TOL, or None; the best start's slacks and largest row multiplier per
-        block). Stops at the first start that meets every kept row."""
+        """Phase one over the blocks ``keep``, min Σ s_i over their rows from the k starts scored on them: a point in
+        SI that meets every kept row within FEAS_TOL, or None. Stops at the first start that meets them, or the first
+        iterate of a start's solve that does."""
         rows = self.kept_rows(keep)
         elastic = np.array([nm in keep or nm not in self.present for nm in self.names])
-        c = elastic.astype(float)
-        best = None
         for x0 in self.starts(rows, k):
             self._note(self.raw(x0))
             if self.violation(x0, rows) <= FEAS_TOL:  # the start meets them: no solve
-                return self.lo + self.span * x0, None
-            z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic, stop=rows)
+                return self.lo + self.span * x0
+            z, _ = self._run(rows, x0, np.zeros(self.nb), elastic.astype(float), 1.0, 0.0, False, elastic, stop=rows)
             xs = np.clip(z[: self.n], 0.0, 1.0)
             if self.violation(xs, rows) <= FEAS_TOL:
-                return self.lo + self.span * xs, None
-            total = float(np.dot(c[self.row_block], z[self.n + 1:]))
-            if best is None or (np.isfinite(total) and total < best[0]):
-                best = (total if np.isfinite(total) else np.inf, z, lam)
-        _, z, lam = best
-        mult, slack = np.zeros(self.nb), np.zeros(self.nb)
-        np.maximum.at(mult, self.row_block, np.abs(np.nan_to_num(lam)))
-        np.maximum.at(slack, self.row_block, np.nan_to_num(z[self.n + 1:]))
-        return None, (slack, mult)
-
-    def satisfied(self, x_si) -> set[str]:
-        """The present blocks that every row of meets within FEAS_TOL at x (SI)."""
-        g = self.raw((np.asarray(x_si) - self.lo) / self.span)
-        bad = ~(np.nan_to_num(g, nan=-np.inf) >= -FEAS_TOL)
-        return {nm for j, nm in enumerate(self.names) if nm in self.present and not bad[self.row_block == j].any()}
+                return self.lo + self.span * xs
+        return None
 
     def margin(self, keep, target: str, k: int) -> SolveResult:
         """max t s.t. the target's rows ≥ t and every kept row ≥ 0 (the filter's "margin:<target>" NLP), from the
@@ -226,7 +222,7 @@ class DiagnosisNLP:
         best, iters = None, 0
         for x0 in x0s:
             before = self.iterations
-            z, lam, st = self._run(rows, x0, w, np.zeros(self.nb), 0.0, 1.0, True, np.zeros(self.nb, bool))
+            z, st = self._run(rows, x0, w, np.zeros(self.nb), 0.0, 1.0, True, np.zeros(self.nb, bool))
             iters += self.iterations - before
             xs = np.clip(z[: self.n], 0.0, 1.0)
             tv = float(z[self.n])
@@ -245,7 +241,7 @@ class DiagnosisNLP:
 
 def _stop_callback(nx: int, ng: int, np_: int):
     """IPOPT's iteration callback for :meth:`DiagnosisNLP._run`: ends the solve (User_Requested_Stop) when its
-    ``check(z)`` says so, and sets ``fired``; nothing while ``check`` is None."""
+    ``check(z, g)`` says so, and sets ``fired``; nothing while ``check`` is None."""
     import casadi as ca
 
     class Stop(ca.Callback):
@@ -271,7 +267,7 @@ def _stop_callback(nx: int, ng: int, np_: int):
             return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
 
         def eval(self, arg):
-            if self.check is not None and self.check(np.array(arg[0]).ravel()):
+            if self.check is not None and self.check(np.array(arg[0]).ravel(), np.array(arg[2]).ravel()):
                 self.fired = True
                 return [1]
             return [0]
@@ -328,10 +324,8 @@ class Filter:
         if got is not None:
             return got
         self.tests += 1
-        # the filter's own test (a plain multi-start), not phase one: from the same starts phase one can stop at a
-        # positive local minimum of the violation where the plain solve finds a design, and the answer would change
-        x, _ = self.nlp.elastic(list(keep), self.k)
-        if x is None:
+        # infeasible: phase one ends at a positive violation from every one of the filter's k starts
+        if self.nlp.elastic(list(keep), self.k) is None:
             self.infeasible_sets.append(frozenset(keep))
             return True
         return False
