@@ -7,7 +7,8 @@ replaces, on the same requirement sets, in the same run.
    with the deletion filter (synth.synthesis.synthesize.DIAGNOSIS = "deletion"). Ratios are to that start-up.
 2. A corpus of infeasible variants of the requirement files in problems/ (forces bounds no design meets, a palm and
    clearance no four-bar clears, a transmission-angle band): `synthesize` with each diagnosis in this process;
-   the messages must be identical (best values, blocking bounds and all).
+   the messages must be identical (best values, blocking bounds and all). Wall and CPU time in this process (CPU
+   time varies less with the other load on the machine).
 
     python benchmarks/diagnosis.py [--runs 3] [--skip-corpus] [--skip-processes]
 """
@@ -100,7 +101,7 @@ def corpus(tmp: Path) -> None:
         S.DIAGNOSIS = method
         S.synthesize(load_requirements(f))
     same = total = 0
-    t_new = t_old = 0.0
+    t_new = t_old = c_new = c_old = 0.0
     for name, text in variants():
         f = tmp / "variant.toml"
         f.write_text(text)
@@ -112,23 +113,24 @@ def corpus(tmp: Path) -> None:
         out = {}
         for method in ("elastic", "deletion"):
             S.DIAGNOSIS = method
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             o = S.synthesize(req)
-            out[method] = (o.success, o.message, time.perf_counter() - t)
+            out[method] = (o.success, o.message, time.perf_counter() - t, time.process_time() - c)
         S.DIAGNOSIS = "elastic"
-        (ok_n, msg_n, tn), (ok_o, msg_o, to) = out["elastic"], out["deletion"]
+        (ok_n, msg_n, tn, cn), (ok_o, msg_o, to, co) = out["elastic"], out["deletion"]
         if ok_n and ok_o:
             print(f"  {name}: feasible ({tn:.2f} s, {to:.2f} s)")
             continue
         total += 1
         same += (ok_n, msg_n) == (ok_o, msg_o)
-        t_new, t_old = t_new + tn, t_old + to
+        t_new, t_old, c_new, c_old = t_new + tn, t_old + to, c_new + cn, c_old + co
         print(f"  {name}: {'same answer' if (ok_n, msg_n) == (ok_o, msg_o) else 'DIFFERENT'}; "
-              f"phase one {tn:.2f} s, deletion filter {to:.2f} s ({to / tn:.1f}x)")
+              f"phase one {tn:.2f} s (CPU {cn:.2f} s), deletion filter {to:.2f} s (CPU {co:.2f} s) "
+              f"({to / tn:.1f}x, CPU {co / cn:.1f}x)")
         if (ok_n, msg_n) != (ok_o, msg_o):
             print(f"    phase one: {ok_n} {msg_n}\n    deletion:  {ok_o} {msg_o}")
     print(f"corpus: {same}/{total} infeasible answers identical; total {t_new:.1f} s against {t_old:.1f} s "
-          f"({t_old / max(t_new, 1e-9):.1f}x)")
+          f"({t_old / max(t_new, 1e-9):.1f}x); CPU {c_new:.1f} s against {c_old:.1f} s ({c_old / max(c_new, 1e-9):.1f}x)")
 
 
 def main() -> None:

@@ -293,8 +293,8 @@ class Filter:
         is infeasible, it is inside every set the filter drops a block for, and the filter's own tests below are all
         answered without another solve; if a point meets it, that point is known too and the guess is made again."""
         if self._conflict is None:
-            present, nlp = self.nlp.present, self.nlp
-            nlp.pool()
+            present = self.nlp.present
+            self.nlp.pool()
             for _ in present:  # each round that finds a point meets a new set; the filter decides in the end
                 guess = deletion_filter(present, lambda keep: self.known(keep) is not False)
                 got = self.known(guess)
@@ -310,8 +310,8 @@ class Filter:
         return self.infeasible(self.nlp.present)
 
     def known(self, keep) -> bool | None:
-        """True: infeasible (it holds a set proven infeasible); False: feasible (inside a set met by a point found);
-        None: not known."""
+        """True: infeasible (it holds a set proven infeasible); False: feasible (a point evaluated so far meets it,
+        :meth:`DiagnosisNLP.certified`); None: not known."""
         s = frozenset(keep)
         if any(i <= s for i in self.infeasible_sets):
             return True
