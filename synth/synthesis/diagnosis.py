@@ -178,7 +178,7 @@ class DiagnosisNLP:
         st = self.solver.stats() if self._stop.fired else ipopt_stats(self.solver)
         self.solves += 1
         self.iterations += st.get("iter_count", 0)
-        z = np.array(sol["x"]).ravel()
+        z = self._stop.z if self._stop.fired else np.array(sol["x"]).ravel()  # the iterate found to meet the rows
         self._note(self.raw(np.clip(z[:n], 0.0, 1.0)))
         return z, st
 
@@ -241,13 +241,14 @@ class DiagnosisNLP:
 
 def _stop_callback(nx: int, ng: int, np_: int):
     """IPOPT's iteration callback for :meth:`DiagnosisNLP._run`: ends the solve (User_Requested_Stop) when its
-    ``check(z, g)`` says so, and sets ``fired``; nothing while ``check`` is None."""
+    ``check(z, g)`` says so, and sets ``fired`` and ``z`` (the iterate it checked); nothing while ``check`` is
+    None."""
     import casadi as ca
 
     class Stop(ca.Callback):
         def __init__(self):
             ca.Callback.__init__(self)
-            self.check, self.fired = None, False
+            self.check, self.fired, self.z = None, False, None
             self.construct("synth_diagnosis_stop", {})
 
         def get_n_in(self):
@@ -267,8 +268,11 @@ def _stop_callback(nx: int, ng: int, np_: int):
             return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
 
         def eval(self, arg):
-            if self.check is not None and self.check(np.array(arg[0]).ravel(), np.array(arg[2]).ravel()):
-                self.fired = True
+            if self.check is None:
+                return [0]
+            z = np.array(arg[0]).ravel()
+            if self.check(z, np.array(arg[2]).ravel()):
+                self.fired, self.z = True, z
                 return [1]
             return [0]
 
