@@ -12,14 +12,22 @@ infeasible" by a multi-start that failed slowly, in IPOPT's restoration phase. H
   NLP parameters change between questions.
 - A feasibility test is an elastic (phase-one) solve, min Σ s_i over the kept rows, from the filter's own starts:
   the ℓ1 violation IPOPT's restoration phase minimises, without the failed solve around it. It converges instead
-  of failing slowly, and stops at the first start that meets every kept row. (One slack per block, the largest
-  violation of its rows, was tried first: from the same starts it stopped at positive local minima where the
-  plain solve finds a design, and 2 of 12 answers of the corpus changed.)
-- A guess first: the blocks whose slack is not zero at the least violation of everything at once. Once a set is
-  proven infeasible, every set that holds it is too, and once a point meets a set, every part of it is feasible:
-  most of the filter's tests are answered without a solve.
+  of failing slowly. "Infeasible" means that every one of the filter's starts ends at a positive violation (as
+  the filter's verdict rests on all its starts failing). "Feasible" needs one point: a start that meets every kept
+  row within FEAS_TOL answers without a solve, and a solve ends (IPOPT's iteration callback) at its first iterate
+  that meets them, since the proximal term of the objective would only move it on. (One slack per block, the
+  largest violation of its rows, was tried first: from the same starts it stopped at positive local minima where
+  the plain solve finds a design, and 2 of 12 answers of the corpus changed.)
+- Every point evaluated (the 1000 seeded candidates the starts are drawn from, each start, each solve's end) is
+  kept with the blocks it meets: it proves feasible every set of those blocks, whatever question it was found for.
+  Once a set is proven infeasible, every set that holds it is too.
+- A guess first (:meth:`Filter.conflict`): the filter run on what is known, any set no point meets taken as
+  infeasible. The guess is then tested: if infeasible, it lies inside every set the filter drops a block for and
+  the filter's answers follow without another solve (one proof for the whole conflict); if a point meets it, the
+  guess is made again with that point known.
 - The filter's tests are asked in another order (:func:`deletion_filter`): from the shortest tail of the block
-  list, where the answers are "feasible" and cheap, so that each block of the conflict costs one infeasible solve.
+  list, where the answers are "feasible" and cheap, so that each block of the conflict costs at most one infeasible
+  solve.
 
 The margin solves are the filter's, on the same NLP: the same starts (the user's start, then the least violating of
 the same seeded pool, scored on the rows the question keeps) and the same objective.
@@ -37,8 +45,6 @@ from .solvers import SolveResult, ipopt_stats
 from .solvers.nlp import IPOPT
 
 FEAS_TOL = 1e-7  # as IpoptSolver: a point is feasible when no kept row is violated by more than this
-SUPPORT_TOL = 1e-6  # a block is in the guessed conflict when its slack at the least violation exceeds this
-SUPPORT_STARTS = 3  # starts of the phase one over every requirement that guesses the conflict
 
 
 class DiagnosisNLP:
@@ -85,11 +91,13 @@ class DiagnosisNLP:
         z = ca.vertcat(xs, t, s)
         self.p_all = ca.vertcat(p, x0, w, c, rho, tau, on)
         self.nlp = {"x": z, "p": self.p_all, "f": f, "g": ca.vertcat(*rows)}
-        self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT)
+        self._stop = _stop_callback(z.shape[0], nrows, self.p_all.shape[0])
+        self.solver = ca.nlpsol("synth_diagnosis", "ipopt", self.nlp, IPOPT | {"iteration_callback": self._stop})
         self.raw_fun = ca.Function("raw", [xs, p], [ca.vertcat(*raw)])
         self.data = np.array([x for tg in req.targets for x in tg.data()], float)
         self.nb = nb
         self._pool = None
+        self.met = np.zeros((0, nb), bool)  # per point evaluated so far: which blocks it meets (certificates)
         self.solves = 0
         self.iterations = 0
 
@@ -102,6 +110,20 @@ class DiagnosisNLP:
     def raw(self, xs) -> np.ndarray:
         return np.array(self.raw_fun(xs, self.data)).ravel()
 
+    def _note(self, g: np.ndarray) -> None:
+        """Record which blocks the points of rows ``g`` (rows × points, or one point's rows) meet within FEAS_TOL."""
+        ok = np.nan_to_num(np.asarray(g, float).reshape(len(self.row_block), -1), nan=-np.inf) >= -FEAS_TOL
+        met = np.ones((ok.shape[1], self.nb), bool)
+        for j in range(self.nb):
+            met[:, j] = ok[self.row_block == j].all(axis=0)
+        self.met = np.vstack([self.met, met])
+
+    def certified(self, keep) -> bool:
+        """Whether a point evaluated so far (seeded pool, start, or any solve's end) meets every row ``keep``
+        keeps: a design that proves the set feasible, whatever question it was found for."""
+        on = np.array([nm in keep or nm not in self.present for nm in self.names])
+        return bool(self.met[:, on].all(axis=1).any())
+
     def pool(self, pool: int = 1000, seed: int = 0):
         """The seeded candidates of NLPProblem.starts and every row at each (computed once)."""
         if self._pool is None:
@@ -109,6 +131,7 @@ class DiagnosisNLP:
             cand = rng.uniform(0.02, 0.98, (pool, self.n))
             g = np.array(self.raw_fun.map(pool)(cand.T, np.tile(self.data, (pool, 1)).T))
             self._pool = cand, g
+            self._note(g)
         return self._pool
 
     def starts(self, rows: np.ndarray, k: int) -> list[np.ndarray]:
@@ -126,7 +149,9 @@ class DiagnosisNLP:
         return [np.array(first)] + [cand[i] for i in order]
 
     # -- solves ---------------------------------------------------------------------------------------
-    def _run(self, rows, x0, w, c, rho, tau, t_free, elastic):
+    def _run(self, rows, x0, w, c, rho, tau, t_free, elastic, stop=None):
+        """One IPOPT solve of the question (rows kept, weights, costs); ``stop``: rows (a mask) whose first iterate
+        that meets them all within FEAS_TOL ends the solve (a feasibility test needs no more)."""
         nb, n = self.nb, self.n
         lbg = np.where(rows, 0.0, -np.inf)
         ubg = np.full(rows.shape, np.inf)
@@ -140,11 +165,22 @@ class DiagnosisNLP:
         if elastic.any():  # start each elastic slack at its row's violation there
             viol = np.nan_to_num(np.maximum(-self.raw(x0), 0.0), nan=1.0, posinf=1.0)
             z0[n + 1:] = np.where(elastic[self.row_block] & rows, viol, 0.0)
+        kept = np.flatnonzero(stop) if stop is not None else None
+
+        def met(z, g):  # g − s is each row's own value m_i (w = 0 in a feasibility test); then exactly, as after
+            m = g[kept] - z[n + 1 + kept]
+            return bool(np.all(np.isfinite(m)) and (m.size == 0 or m.min() >= -FEAS_TOL)
+                        and self.violation(np.clip(z[:n], 0.0, 1.0), stop) <= FEAS_TOL)
+        self._stop.check = None if stop is None else met
+        self._stop.fired = False
         sol = self.solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        st = ipopt_stats(self.solver)
+        self._stop.check = None
+        st = self.solver.stats() if self._stop.fired else ipopt_stats(self.solver)
         self.solves += 1
         self.iterations += st.get("iter_count", 0)
-        return np.array(sol["x"]).ravel(), np.array(sol["lam_g"]).ravel(), st
+        z = self._stop.z if self._stop.fired else np.array(sol["x"]).ravel()  # the iterate found to meet the rows
+        self._note(self.raw(np.clip(z[:n], 0.0, 1.0)))
+        return z, st
 
     def violation(self, xs, rows, t=0.0, target=None) -> float:
         """The worst violation of the kept rows at xs (the target block's rows against t), inf if not finite."""
@@ -156,32 +192,20 @@ class DiagnosisNLP:
         return v if np.isfinite(v) and np.all(np.isfinite(gv)) else np.inf
 
     def elastic(self, keep, k: int):
-        """Phase one over the blocks ``keep``, min Σ s_b from the k starts scored on their rows: (a point in SI that
-        meets every kept row within FEAS_TOL, or None; the best start's slacks and largest row multiplier per
-        block). Stops at the first start that meets every kept row."""
+        """Phase one over the blocks ``keep``, min Σ s_i over their rows from the k starts scored on them: a point in
+        SI that meets every kept row within FEAS_TOL, or None. Stops at the first start that meets them, or the first
+        iterate of a start's solve that does."""
         rows = self.kept_rows(keep)
         elastic = np.array([nm in keep or nm not in self.present for nm in self.names])
-        c = elastic.astype(float)
-        best = None
         for x0 in self.starts(rows, k):
-            z, lam, _ = self._run(rows, x0, np.zeros(self.nb), c, 1.0, 0.0, False, elastic)
+            self._note(self.raw(x0))
+            if self.violation(x0, rows) <= FEAS_TOL:  # the start meets them: no solve
+                return self.lo + self.span * x0
+            z, _ = self._run(rows, x0, np.zeros(self.nb), elastic.astype(float), 1.0, 0.0, False, elastic, stop=rows)
             xs = np.clip(z[: self.n], 0.0, 1.0)
             if self.violation(xs, rows) <= FEAS_TOL:
-                return self.lo + self.span * xs, None
-            total = float(np.dot(c[self.row_block], z[self.n + 1:]))
-            if best is None or (np.isfinite(total) and total < best[0]):
-                best = (total if np.isfinite(total) else np.inf, z, lam)
-        _, z, lam = best
-        mult, slack = np.zeros(self.nb), np.zeros(self.nb)
-        np.maximum.at(mult, self.row_block, np.abs(np.nan_to_num(lam)))
-        np.maximum.at(slack, self.row_block, np.nan_to_num(z[self.n + 1:]))
-        return None, (slack, mult)
-
-    def satisfied(self, x_si) -> set[str]:
-        """The present blocks that every row of meets within FEAS_TOL at x (SI)."""
-        g = self.raw((np.asarray(x_si) - self.lo) / self.span)
-        bad = ~(np.nan_to_num(g, nan=-np.inf) >= -FEAS_TOL)
-        return {nm for j, nm in enumerate(self.names) if nm in self.present and not bad[self.row_block == j].any()}
+                return self.lo + self.span * xs
+        return None
 
     def margin(self, keep, target: str, k: int) -> SolveResult:
         """max t s.t. the target's rows ≥ t and every kept row ≥ 0 (the filter's "margin:<target>" NLP), from the
@@ -198,7 +222,7 @@ class DiagnosisNLP:
         best, iters = None, 0
         for x0 in x0s:
             before = self.iterations
-            z, lam, st = self._run(rows, x0, w, np.zeros(self.nb), 0.0, 1.0, True, np.zeros(self.nb, bool))
+            z, st = self._run(rows, x0, w, np.zeros(self.nb), 0.0, 1.0, True, np.zeros(self.nb, bool))
             iters += self.iterations - before
             xs = np.clip(z[: self.n], 0.0, 1.0)
             tv = float(z[self.n])
@@ -215,6 +239,46 @@ class DiagnosisNLP:
                            starts=len(x0s), epigraph=tv)
 
 
+def _stop_callback(nx: int, ng: int, np_: int):
+    """IPOPT's iteration callback for :meth:`DiagnosisNLP._run`: ends the solve (User_Requested_Stop) when its
+    ``check(z, g)`` says so, and sets ``fired`` and ``z`` (the iterate it checked); nothing while ``check`` is
+    None."""
+    import casadi as ca
+
+    class Stop(ca.Callback):
+        def __init__(self):
+            ca.Callback.__init__(self)
+            self.check, self.fired, self.z = None, False, None
+            self.construct("synth_diagnosis_stop", {})
+
+        def get_n_in(self):
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self):
+            return 1
+
+        def get_name_in(self, i):
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i):
+            return "stop"
+
+        def get_sparsity_in(self, i):
+            size = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}.get(ca.nlpsol_out(i))
+            return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
+
+        def eval(self, arg):
+            if self.check is None:
+                return [0]
+            z = np.array(arg[0]).ravel()
+            if self.check(z, np.array(arg[2]).ravel()):
+                self.fired, self.z = True, z
+                return [1]
+            return [0]
+
+    return Stop()
+
+
 class Filter:
     """The deletion filter's feasibility tests, answered by implication where a known set decides them, and its
     conflict set once found."""
@@ -222,26 +286,24 @@ class Filter:
     def __init__(self, nlp: DiagnosisNLP, k: int):
         self.nlp, self.k = nlp, k
         self.infeasible_sets: list[frozenset] = []
-        self.feasible_sets: list[frozenset] = []
         self.tests = 0
         self._conflict = None
 
     def conflict(self) -> list[str]:
         """The deletion filter's conflict set over every present block (computed once).
 
-        First a guess: the blocks whose slack is not zero at the least violation of all of them (a phase one
-        from SUPPORT_STARTS starts). If that set is infeasible, every test of the filter that holds it is answered
-        without a solve; if not, the point found that meets it answers others. Either way the filter's tests decide."""
+        First a guess: the filter run on what is known, every set no point so far meets taken as infeasible (the
+        seeded pool alone meets most of the sets the filter keeps a block for). One phase one over the guess: if it
+        is infeasible, it is inside every set the filter drops a block for, and the filter's own tests below are all
+        answered without another solve; if a point meets it, that point is known too and the guess is made again."""
         if self._conflict is None:
             present = self.nlp.present
-            x, support = self.nlp.elastic(list(present), min(self.k, SUPPORT_STARTS))
-            if x is not None:
-                self.feasible_sets.append(frozenset(present))
-            else:
-                slack = support[0]
-                guess = [b for b in present if b in self.nlp.names and slack[self.nlp.names.index(b)] > SUPPORT_TOL]
-                if guess and len(guess) < len(present):
-                    self.infeasible(guess)
+            self.nlp.pool()
+            for _ in present:  # each round that finds a point meets a new set; the filter decides in the end
+                guess = deletion_filter(present, lambda keep: self.known(keep) is not False)
+                got = self.known(guess)
+                if got is not None or self.infeasible(guess):
+                    break
             self._conflict = deletion_filter(present, self.infeasible)
         return self._conflict
 
@@ -252,12 +314,12 @@ class Filter:
         return self.infeasible(self.nlp.present)
 
     def known(self, keep) -> bool | None:
-        """True: infeasible (it holds a set proven infeasible); False: feasible (inside a set met by a point found);
-        None: not known."""
+        """True: infeasible (it holds a set proven infeasible); False: feasible (a point evaluated so far meets it,
+        :meth:`DiagnosisNLP.certified`); None: not known."""
         s = frozenset(keep)
         if any(i <= s for i in self.infeasible_sets):
             return True
-        if any(s <= f for f in self.feasible_sets):
+        if self.nlp.certified(s):
             return False
         return None
 
@@ -266,13 +328,10 @@ class Filter:
         if got is not None:
             return got
         self.tests += 1
-        # the filter's own test (a plain multi-start), not phase one: from the same starts phase one can stop at a
-        # positive local minimum of the violation where the plain solve finds a design, and the answer would change
-        x, _ = self.nlp.elastic(list(keep), self.k)
-        if x is None:
+        # infeasible: phase one ends at a positive violation from every one of the filter's k starts
+        if self.nlp.elastic(list(keep), self.k) is None:
             self.infeasible_sets.append(frozenset(keep))
             return True
-        self.feasible_sets.append(frozenset(self.nlp.satisfied(x)) | frozenset(keep))
         return False
 
 
