@@ -212,5 +212,5 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
     bands = tuple(Band(t.name, float(tol.nominal[tol.names.index(t.name)]),
                        float((tol.hi - tol.lo)[tol.names.index(t.name)] / 2), t.distribution,
                        tol.req.parameter(t.name).kind) for t in tol.tolerances)
-    return RobustResult(bands, len(P), seed, "scrambled Sobol (Joe-Kuo directions, as scipy.stats.qmc.Sobol)", probability, worst_ok, quantities,
-                        tuple(ranking[:8]), timing, vals)
+    return RobustResult(bands, len(P), seed, "scrambled Sobol (Joe-Kuo directions, as scipy.stats.qmc.Sobol)",
+                        probability, worst_ok, quantities, tuple(ranking[:8]), timing, vals)
