@@ -489,36 +489,40 @@ def _beside(sh: Sheet, text, c, r):
     """A label just outside the circle of radius r round c, on the first free side; else on the nearest free spot
     with a leader (:func:`_free_spot`): (text, at, leader or None)."""
     w, h = CHAR * sh.fs * len(text), LINE_H * sh.fs
-    for extra in (0.4, 1.2, 2.4):
-        for deg in (-45, -135, 45, 135, -90, 90, 0, 180, -22, -158, 22, 158):
-            u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
-            d = r + extra * sh.fs + abs(u[0]) * w / 2 + abs(u[1]) * h / 2
-            at = (c[0] + d * u[0], c[1] + d * u[1])
-            box = sh.box(text, at)
-            if sh.free(box):
-                sh.boxes.append(box)
-                return text, at, None
-    at, box, lead = _free_spot(sh, text, c)
-    sh.boxes.append(box)
-    sh.line(*lead)
-    return text, at, lead
+
+    def spots():
+        for extra in (0.4, 1.2, 2.4):
+            for deg in (-45, -135, 45, 135, -90, 90, 0, 180, -22, -158, 22, 158):
+                u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
+                d = r + extra * sh.fs + abs(u[0]) * w / 2 + abs(u[1]) * h / 2
+                yield (c[0] + d * u[0], c[1] + d * u[1])
+    return _first_free(sh, text, spots(), c)
 
 
 def _pin_label(sh: Sheet, name, at, hole):
     """A pin's name beside it, on the first free spot of a growing ring around it; farther out, with a leader."""
     w = CHAR * sh.fs * len(name)
-    for ring in (1.0, 1.8, 2.8):
-        for deg in (45, 135, -45, -135, 90, -90, 0, 180):
-            u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
-            c = (at[0] + u[0] * (hole + ring * (w / 2 + 0.4 * sh.fs)), at[1] + u[1] * (hole + ring * 0.9 * sh.fs))
-            box = sh.box(name, c)
-            if sh.free(box):
-                sh.boxes.append(box)
-                return name, c, None
-    c, box, lead = _free_spot(sh, name, at)
+
+    def spots():
+        for ring in (1.0, 1.8, 2.8):
+            for deg in (45, 135, -45, -135, 90, -90, 0, 180):
+                u = (math.cos(math.radians(deg)), math.sin(math.radians(deg)))
+                yield (at[0] + u[0] * (hole + ring * (w / 2 + 0.4 * sh.fs)), at[1] + u[1] * (hole + ring * 0.9 * sh.fs))
+    return _first_free(sh, name, spots(), at)
+
+
+def _first_free(sh: Sheet, text, spots, near):
+    """The label at the first of ``spots`` where it overlaps nothing drawn, else on the free spot nearest ``near``
+    with a leader: (text, at, leader or None); its box is taken."""
+    for at in spots:
+        box = sh.box(text, at)
+        if sh.free(box):
+            sh.boxes.append(box)
+            return text, at, None
+    at, box, lead = _free_spot(sh, text, near)
     sh.boxes.append(box)
     sh.line(*lead)
-    return name, c, lead
+    return text, at, lead
 
 
 def _svg_tree(l_ref, rows, dr, sh, items, pins, dims, leaders, angles, pin_labels, springs):
