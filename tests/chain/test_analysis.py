@@ -233,6 +233,7 @@ def test_a_cascade_box_keeps_the_points_where_every_stage_closes(monkeypatch):
     assert b.situations == n_ok * 5 ** 3  # every k point at each θ that closes
 
 
+@pytest.mark.slow  # 5 s
 def test_a_large_box_is_sampled_and_its_shares_hold_an_independent_estimate():
     """Box (15) of a 10-phalanx tendon finger has 7^19 grid points: it is sampled (scrambled Sobol, fixed seed), and
     each share's 95 % interval holds the share estimated from 10^6 independent uniform points."""

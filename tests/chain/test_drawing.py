@@ -24,7 +24,8 @@ def lengths(design):
     return out
 
 
-@pytest.mark.parametrize("path", [p for p in CHAINS if "[[contacts]]" in p.read_text()], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if "soft_gripper_10" in p.name else p
+                                  for p in CHAINS if "[[contacts]]" in p.read_text()], ids=lambda p: p.name)
 def test_svg_and_dxf_pins_measure_the_design(path, tmp_path):
     inp = load_analysis(path)
     th = np.array(inp.contacts[0].theta)

@@ -335,6 +335,7 @@ def test_analyze_of_n_phalanges_is_the_cli_json(path, client, capsys):
     assert rc == 0 and r.status_code == 200 and r.json() == json.loads(out)
 
 
+@pytest.mark.slow  # 5.5 s; the browser test downloads the same zip in the default run
 def test_the_3d_parts_download_is_the_cli_export(client, tmp_path, capsys):
     """POST /api/export format "parts": a zip of one STL per printed part with parts.json (the CLI's, file for
     file), the STEP assembly and the MuJoCo model on those meshes, which loads with its mesh geoms."""
