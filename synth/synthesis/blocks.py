@@ -265,19 +265,25 @@ def closing_torques(req: Requirements, v: dict, i: int, data, ops=NUMPY, points:
         cfgs = [list(th[: j - 1]) + [rest[j - 1] + u * (th[j - 1] - rest[j - 1])] + rest[j:]
                 for u in np.linspace(0.0, 1.0, points)]
         out += _at_configs(lambda cfg, j=j: [coefficients(req, v, cfg, ops)[0][j - 1]
-                                             + spring_torques(req, v, cfg)[j - 1] / v["Ta"]], cfgs, ops)
+                                             + spring_torques(req, v, cfg)[j - 1] / v["Ta"]], cfgs, ops, v)
     return out
 
 
-def _at_configs(rows_of, cfgs: list, ops) -> list:
-    """``rows_of(θ)`` (a list of margins) at each joint configuration of ``cfgs`` (lists of n angles), configuration
-    by configuration. On CasADi the configurations go in at once, each angle a column: the same rows, built with far
-    fewer Python calls."""
-    if ops is NUMPY or len(cfgs) == 1:
-        return [r for cfg in cfgs for r in rows_of(cfg)]
+def _at_configs(rows_of, cfgs: list, ops, v: dict) -> list:
+    """``rows_of(θ)`` (a list of margins) at each joint configuration of ``cfgs`` (lists of n angles), in the order
+    configuration by configuration. All configurations go in at once, each angle a column (CasADi) or an array with
+    the configurations on a leading axis (numpy, beside the values ``v``, which may be arrays of samples): the same
+    rows, built with far fewer Python calls."""
+    if len(cfgs) == 1:
+        return list(rows_of(cfgs[0]))
+    m = len(cfgs)
+    if ops is NUMPY:
+        shape = np.broadcast_shapes(*(np.shape(x) for x in v.values()), *(np.shape(a) for cfg in cfgs for a in cfg))
+        cols = [np.stack([np.broadcast_to(cfg[k], shape) for cfg in cfgs]) for k in range(len(cfgs[0]))]
+        split = [np.broadcast_to(r, (m,) + shape) for r in rows_of(cols)]
+        return [rows[c] for c in range(m) for rows in split]
     import casadi as ca
 
-    m = len(cfgs)
     cols = [ca.vertcat(*[cfg[k] for cfg in cfgs]) for k in range(len(cfgs[0]))]
     split = [ca.vertsplit(r) if r.numel() == m else [r] * m for r in map(ca.SX, rows_of(cols))]
     return [rows[c] for c in range(m) for rows in split]
@@ -372,7 +378,7 @@ def clearance_blocks(req: Requirements, v: dict, data: list, ts, ops) -> dict[st
                 s0 = req.closing_start(j)
                 cfgs += [list(th[: j - 1]) + [s0 + u * (th[j - 1] - s0)] +
                          [req.closing_start(m) for m in range(j + 1, req.n + 1)] for u in np.linspace(0.0, 1.0, PALM_PATH)]
-            out["clearance.palm"] += _at_configs(palm_rows, cfgs, ops)
+            out["clearance.palm"] += _at_configs(palm_rows, cfgs, ops, v)
     if req.palm is not None and not cyl:
         for t in ts if req.n == 2 else list(req.range_grid(PALM_PATH ** (req.n - 1))):
             cfg = [0.0 * t, t] if req.n == 2 else list(t)
