@@ -4,6 +4,7 @@ the report drawn alone, and the children of `synth serve` die with it, even by S
 import json
 import os
 import re
+import select
 import signal
 import socket
 import subprocess
@@ -110,6 +111,21 @@ def test_reports_drawn_at_once_are_each_the_report_drawn_alone(count, at_once):
     assert all(_timeless(pdf) == _timeless(alone) for _, pdf in answers)
 
 
+def _wait_gone(pids, timeout: float) -> None:
+    """Wait until each process has ended (its pidfd turns readable at its exit), or ``timeout`` s in all: a safety
+    net, not the synchronisation."""
+    deadline = time.monotonic() + timeout
+    for pid in pids:
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            continue  # gone already
+        try:
+            select.select([fd], [], [], max(deadline - time.monotonic(), 0.0))
+        finally:
+            os.close(fd)
+
+
 def _children(pid: int) -> set[int]:
     """Every descendant of a process (from /proc)."""
     kids = {}
@@ -147,9 +163,7 @@ def test_the_children_of_synth_serve_die_with_it_even_by_sigkill():
         assert len(kids) >= 3, kids  # the forkserver, a worker, the synthesis
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
-        deadline = time.monotonic() + 30  # a safety net: they end within a moment
-        while any(_alive(k) for k in kids) and time.monotonic() < deadline:
-            time.sleep(0.05)
+        _wait_gone(kids, 30)
         assert not [k for k in kids if _alive(k)]
     finally:
         if proc.poll() is None:
