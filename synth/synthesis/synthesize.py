@@ -573,10 +573,11 @@ class _Run:
         return self._diagnosis
 
     def main(self, solver: IpoptSolver, **kw) -> SolveResult:
-        """``solver.solve(**kw)``, the multi-start of the requirement set's own NLP. After a start that finds no
-        feasible point, the diagnosis's deletion filter runs (phase-one solves, synth.synthesis.diagnosis): if the
-        set of every hard requirement holds a set it proves infeasible, the other starts are not run, since they
-        could only fail too, and the diagnosis's answer follows."""
+        """``solver.solve(**kw)``, the multi-start of the requirement set's own NLP. After a start (or a working set
+        of one, IpoptSolver's ``lazy``) that finds no feasible point, the diagnosis's deletion filter runs
+        (phase-one solves, synth.synthesis.diagnosis): if the set of every hard requirement holds a set it proves
+        infeasible, the rest of the multi-start is not run, since it could only fail too, and the diagnosis's answer
+        follows."""
         def give_up():
             return self.diagnosis().none_feasible()
 

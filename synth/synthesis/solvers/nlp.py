@@ -267,8 +267,10 @@ class IpoptSolver:
             self._working = (self.rows, ca.nlpsol("synth_rows", "ipopt", nlp, self._opts))
         return self._working[1]
 
-    def _lazy(self, z0, p, lbz, ubz):
-        """One start on working sets (class docstring): (solution with lam_g over every row, stats, iterations)."""
+    def _lazy(self, z0, p, lbz, ubz, give_up=None):
+        """One start on working sets (class docstring): (solution with lam_g over every row, stats, iterations).
+        ``give_up``: asked when a working set finds no feasible point (its rows are some of the NLP's): True ends
+        the start there, with that solve's result, instead of solving the whole NLP."""
         pb, iters, z = self.problem, 0, z0
         for _ in range(LAZY_ROUNDS):
             rows, solver = self.rows, self._on_rows()
@@ -276,15 +278,15 @@ class IpoptSolver:
             st = ipopt_stats(solver)
             iters += st.get("iter_count", 0)
             if st["return_status"] not in SOLVED:
+                if give_up is not None and give_up():
+                    return _every_row(sol, rows, len(pb.lbg)), st, iters
                 break
             z = np.array(sol["x"]).ravel()
             gv = np.array(pb.g_fun(z, p)).ravel()
             bad = ~(np.fmax(pb.lbg - gv, gv - pb.ubg) <= LAZY_TOL)  # NaN counts as violated
             bad[rows] = False
             if not bad.any():
-                lam = np.zeros(len(pb.lbg))
-                lam[rows] = np.array(sol["lam_g"]).ravel()
-                return {"x": sol["x"], "lam_x": sol["lam_x"], "lam_g": lam}, st, iters
+                return _every_row(sol, rows, len(pb.lbg)), st, iters
             near = self._left & (gv - pb.lbg < LAZY_NEAR)
             self.rows = np.union1d(rows, np.flatnonzero(bad | near))
         sol = self.solver(x0=z0, p=p, lbx=lbz, ubx=ubz, lbg=pb.lbg, ubg=pb.ubg)
@@ -298,9 +300,9 @@ class IpoptSolver:
         ``lbx``/``ubx`` narrow the box of the free parameters, in the scaled coordinates [0, 1];
         ``params`` are the values of the constructor's ``params``. ``warm``: one start from that
         earlier result of this NLP, with its multipliers (for a sequence of nearby problems).
-        ``give_up``: called after each start while none has found a feasible point; True ends the
-        multi-start there (``starts`` of the result says how many ran). ``t_max``: an upper bound on the epigraph
-        variable t of a max-type objective.
+        ``give_up``: called after each start while none has found a feasible point (and after a working set of one
+        that finds none, `_lazy`); True ends the multi-start there (``starts`` of the result says how many ran).
+        ``t_max``: an upper bound on the epigraph variable t of a max-type objective.
         """
         pb = self.problem
         if params is not None:
@@ -339,7 +341,7 @@ class IpoptSolver:
                 st = ipopt_stats(self.solver)
                 iters += st.get("iter_count", 0)
             else:
-                sol, st, n = self._lazy(z0, p, lbz, ubz)
+                sol, st, n = self._lazy(z0, p, lbz, ubz, give_up if best is None or best[0][0] else None)
                 iters += n
             # g and f afresh at the point returned: after an error (Invalid_Number_Detected) IPOPT hands back zeros
             zr = np.array(sol["x"]).ravel()
@@ -358,6 +360,13 @@ class IpoptSolver:
         return SolveResult("casadi-ipopt", not infeasible, status, x, objective=f,
                            n_iter=iters, wall_time_s=time.perf_counter() - t0, max_violation=viol,
                            starts=ran, epigraph=float(z[pb.n]) if pb.use_t else None, duals=duals)
+
+
+def _every_row(sol, rows, m: int) -> dict:
+    """A working set's solution with lam_g over all m rows of the NLP (0 on the rows left out)."""
+    lam = np.zeros(m)
+    lam[rows] = np.array(sol["lam_g"]).ravel()
+    return {"x": sol["x"], "lam_x": sol["lam_x"], "lam_g": lam}
 
 
 def ipopt(req: Requirements, spec: NLPSpec = NLPSpec(), max_iter: int | None = None, lazy: tuple = ()) -> IpoptSolver:
