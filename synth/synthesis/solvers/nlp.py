@@ -22,10 +22,12 @@ from ..blocks import blocks, robust_blocks
 from ..requirements import Requirements
 from . import SolveResult, ipopt_stats
 
-# mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py)
+# mu_init and no MUMPS scaling cut the median linkage IOP solve from ~11 to ~5 ms (benchmarks/synthesis.py); MUMPS
+# ordered by AMD (pivot order 0) instead of its automatic choice: the diagnosis's phase-one iterations ~35 % faster
 IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "record_time": False,
          "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500, "ipopt.mu_init": 1e-3,
-         "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "show_eval_warnings": False}
+         "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0, "ipopt.mumps_pivot_order": 0,
+         "show_eval_warnings": False}
 # re-solving from a nearby optimum with its multipliers: 3 instead of 10 iterations per ε-front point
 WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8, "ipopt.warm_start_bound_push": 1e-9,
         "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9}
