@@ -36,7 +36,7 @@ import numpy as np
 
 from ..analysis.interference import design_parts
 from ..files.catalogues import load as load_catalogue
-from ..files.workshop import Workshop
+from ..files.workshop import RANGES, Workshop
 from ..model.design import Design
 from ..model.errors import InputError
 from ..model.finger import cylinder_situation, range_grid
@@ -338,6 +338,29 @@ def _fail(key: str, value, problem: str, fix: str):
     raise InputError(f"build.{key}", value, problem, fix)
 
 
+def _no_room(short: list[int], radii, pins, bore, wall: float, dt: float):
+    """InputError for every joint in ``short`` (0-based) whose pulley of radius r fits neither round its pin (r ≥
+    bore/2 + wall + tendon/2) nor as the pin itself (tendon on a pin of 2 (r − tendon/2)): the pins on which the
+    tendons would run, and the joints whose radius is too small even for the least pin build.pin_diameter allows."""
+    least = RANGES["pin_diameter"][0]
+    on_pin = {j: 2 * (radii[j] - dt / 2) for j in short}
+    too_small = [j for j in short if on_pin[j] < least]
+    joints = ", ".join(str(j + 1) for j in short)
+    what = ", ".join(f"{mm(radii[j])} (pulley_radii[{j}], needs r >= {mm(bore[j] / 2 + wall + dt / 2)})" for j in short)
+    fix = []
+    if len(too_small) < len(short):
+        pin = [mm(on_pin[j]) if j in on_pin and j not in too_small else mm(d) for j, d in enumerate(pins)]
+        fix.append(f"let the tendon run on the pin at joint{'s' * (len(short) - len(too_small) > 1)} "
+                   f"{', '.join(str(j + 1) for j in short if j not in too_small)}: "
+                   f"pin_diameter = [{', '.join(chr(34) + x + chr(34) for x in pin)}]")
+    if too_small:
+        fix.append(f"give joint{'s' * (len(too_small) > 1)} {', '.join(str(j + 1) for j in too_small)} a pulley "
+                   f"radius of at least {mm(least / 2 + dt / 2)} (the tendon on a {mm(least)} pin)")
+    _fail("pin_diameter", mm(pins[short[0]]), f"leaves no room at joint{'s' * (len(short) > 1)} {joints} for "
+          f"{'pulleys' if len(short) > 1 else 'a pulley'} of radius {what}: a grooved pulley round a pin needs r >= pin/2 + fit_clearance/2 + wall + "
+          f"tendon/2", "; ".join(fix))
+
+
 def layout(design: Design, workshop: Workshop | None = None, contacts=(), objects=(), palm: float | None = None) -> Layout:
     """The parts of ``design`` made at the sizes of ``workshop`` (default :class:`Workshop`), frames taken at the
     reference pose (:func:`synth.exports.mjcf.reference_pose`); InputError naming the ``[build]`` key where a pin,
@@ -385,6 +408,7 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
             _fail("thickness", mm(t), f"leaves the pulleys' flanges {mm((t - dt - g) / 2)} thick beside a "
                   f"{mm(dt + g)} groove, less than the wall ({mm(wall)})",
                   f"give thickness >= {mm(dt + g + 2 * wall)}, or a thinner wall or tendon")
+        short = []  # joints whose pulley fits neither round its pin nor as the pin itself
         for j, r in enumerate(tr.radii):
             if r - dt / 2 >= bore[j] / 2 + wall:
                 pulley_kind.append("idler")
@@ -394,13 +418,9 @@ def layout(design: Design, workshop: Workshop | None = None, contacts=(), object
                 flange.append(r + dt / 2)
                 notes.append(f"joint {j + 1}: the tendon runs on its {mm(pins[j])} pin (pulley_radii[{j}] = {mm(r)})")
             else:
-                on_pin = 2 * (r - dt / 2)
-                fix = ([mm(d) for d in pins[:j]] + [mm(on_pin)] + [mm(d) for d in pins[j + 1:]])
-                _fail("pin_diameter", mm(pins[j]), f"leaves no room at joint {j + 1} for a pulley of radius {mm(r)} "
-                      f"(pulley_radii[{j}]): a grooved pulley round it needs r >= pin/2 + fit_clearance/2 + wall + "
-                      f"tendon/2 = {mm(bore[j] / 2 + wall + dt / 2)}",
-                      f"let the tendon run on the pin there: pin_diameter = [{', '.join(f'{chr(34)}{x}{chr(34)}' for x in fix)}]"
-                      if on_pin >= 0.5e-3 else "give that joint a larger pulley radius")
+                short.append(j)
+        if short:
+            _no_room(short, tr.radii, pins, bore, wall, dt)
     # every phalanx must hold its joints' cheek zones
     for i in range(n):
         need = 2 * s + 2 * wall if i < n - 1 else s + 2 * wall + (dch + 2e-3 if tendon else 0)

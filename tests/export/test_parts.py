@@ -1,5 +1,6 @@
 """The parts' layout and the workshop drawings, without build123d: the [build] sizes, input errors that name the
 part, every printed part drawn with its holes, and the layout's pins at the design's lengths for every example."""
+import json
 import math
 import re
 
@@ -66,6 +67,27 @@ def test_a_pulley_too_small_for_its_pin_names_the_joint_and_the_fix(tmp_path, ca
     assert d3 / 2 + lay.workshop.tendon_diameter / 2 == pytest.approx(1.02e-3, abs=1e-5)
     assert "pulley3" not in [q.name for q in lay.parts]
 
+
+
+def test_every_pulley_too_small_for_its_pin_is_named_at_once(tmp_path, capsys):
+    """r2 = 1.2 mm and r3 = 0.3 mm round 3 mm pins: one error naming both joints. Joint 2 gets a pin the tendon runs
+    on (applied, the finger lays out with no pulley there); joint 3's radius is below what even the least pin (0.5 mm)
+    allows with a 0.5 mm tendon (0.5 mm), and the error says so."""
+    text = re.sub(r"pulley_radii = \[.*?\]", 'pulley_radii = ["6 mm", "1.2 mm", "0.3 mm"]', TENDON3.read_text())
+    src = tmp_path / "src.toml"
+    src.write_text(text)
+    rc, _, err = run(capsys, "export", with_build(tmp_path, src, ""), "--format", "stl", "--out", tmp_path / "out")
+    assert rc == 2 and "joints 2, 3" in err and "pulley_radii[1]" in err and "pulley_radii[2]" in err, err
+    assert "give joint 3 a pulley radius of at least 0.5 mm" in err, err
+    fix = re.search(r"pin_diameter = (\[.*?\])", err).group(1)
+    assert json.loads(fix)[1] == "1.9 mm" and json.loads(fix)[2] == "3 mm"  # 2 (r2 − tendon/2); joint 3 as it was
+    good = re.sub(r"pulley_radii = \[.*?\]", 'pulley_radii = ["6 mm", "1.2 mm", "1.02 mm"]', TENDON3.read_text())
+    src.write_text(good)
+    rc, _, err = run(capsys, "export", with_build(tmp_path, src, ""), "--format", "stl", "--out", tmp_path / "out")
+    assert rc == 2 and "joints 2, 3" in err and "give joint" not in err, err
+    fix = re.search(r"pin_diameter = (\[.*?\])", err).group(1)
+    lay = synth.parts_layout(with_build(tmp_path, src, f"pin_diameter = {fix}"))
+    assert not {"pulley2", "pulley3"} & {q.name for q in lay.parts}
 
 EXAMPLES = [p for p in PROBLEMS if "[parameters]" not in p.read_text() and "[[targets]]" not in p.read_text()]
 
