@@ -1,6 +1,7 @@
 """The waits of issue 33 as whole processes, each beside the start-up it is measured against: a process that only
 imports numpy, scipy.special and casadi. Runs are interleaved (start-up, then each command, repeated), so that a
-loaded machine slows all of them alike; the medians and their ratio to the start-up's median are printed.
+loaded machine slows all of them alike; the medians and their ratio to the start-up's median are printed, for wall
+time and for CPU time (user + system).
 
     python benchmarks/waits.py [--runs 3] [--before DIR] [--only TEXT]
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -47,6 +49,7 @@ def main() -> None:
     args = ap.parse_args()
     trees = {"now": ROOT} | ({"before": args.before.resolve()} if args.before else {})
     times: dict[tuple[str, str], list[float]] = {}
+    cpu: dict[tuple[str, str], list[float]] = {}
     clean = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     for run in range(-1, args.runs):  # run -1: the untimed warm-up
         for name, cmd in COMMANDS.items():
@@ -58,18 +61,28 @@ def main() -> None:
                 if tree != "now" and not path.exists():
                     path.parent.mkdir(parents=True, exist_ok=True)
                     path.write_text((ROOT / "benchmarks/data/clearance_infeasible.toml").read_text())
-                t = time.perf_counter()
+                t, c = time.perf_counter(), _children_cpu()
                 subprocess.run(cmd, env=env, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                 if run >= 0:
                     times.setdefault((name, tree), []).append(time.perf_counter() - t)
+                    cpu.setdefault((name, tree), []).append(_children_cpu() - c)
     base = statistics.median(times[(next(iter(COMMANDS)), "now")])
-    print(f"{'command':78} {'code':6} {'median s':>8} {'range s':>13} {'x start-up':>10}")
+    base_cpu = statistics.median(cpu[(next(iter(COMMANDS)), "now")])
+    print(f"{'command':78} {'code':6} {'median s':>8} {'range s':>13} {'x start-up':>10} {'CPU s':>6} {'x':>5}")
     for (name, tree), ts in times.items():
-        m = statistics.median(ts)
+        m, mc = statistics.median(ts), statistics.median(cpu[(name, tree)])
         ratio = ""
         if tree == "before":
             ratio = f"  before/now {m / statistics.median(times[(name, 'now')]):.1f}x"
-        print(f"{name:78} {tree:6} {m:8.2f} {min(ts):6.2f}-{max(ts):<6.2f} {m / base:10.1f}{ratio}")
+        print(f"{name:78} {tree:6} {m:8.2f} {min(ts):6.2f}-{max(ts):<6.2f} {m / base:10.1f} {mc:6.2f} {mc / base_cpu:5.1f}"
+              f"{ratio}")
+
+
+def _children_cpu() -> float:
+    """User + system CPU seconds of the child processes waited for so far (varies less with the machine's load than
+    wall time)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 if __name__ == "__main__":
