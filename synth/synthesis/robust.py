@@ -201,7 +201,7 @@ def robust(inp, samples: int = DEFAULT_SAMPLES, seed: int = SEED, progress=None,
         g = tol.gradients(name, tol.nominal[None, :])[0] * (tol.hi - tol.lo) / 2  # ∂q/∂p × band at the nominal
         unit = "N" if name.startswith(("f", "isotropy")) else "N*m" if name.startswith("closing_margin") else ""
         quantities[name] = Quantity(unit, float(nom[name][0]),
-                                    *_spread(vals[name]), worst_of(tol, name, P, C, Cv),
+                                    *_spread(vals[name]), worst_of(tol, name, P, C, Cv, vals),
                                     {n: float(x) for n, x in zip(tol.names, g)})
     if tol.n == 2:
         quantities["mu_star"] = _mu_quantity(tol, mu, C)

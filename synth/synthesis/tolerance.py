@@ -387,9 +387,11 @@ def box_corners(lo, hi) -> np.ndarray:
     return lo + bits * (hi - lo)
 
 
-def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None) -> Worst:
+def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None,
+             Pv: dict | None = None) -> Worst:
     """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
-    from the best corner. ``P``: samples on which to check monotonicity (None: not checked)."""
+    from the best corner. ``P``: samples on which to check monotonicity (None: not checked); ``Pv``: their
+    `Toleranced.evaluate`, if already known."""
     cand = {1: [], -1: []}  # sense → (value, method)
     smooth = name in tol.smooth_names()
     if C is not None:
@@ -402,13 +404,15 @@ def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | N
         for sense in (1, -1):
             x = np.where(sense * g > 0, tol.lo, tol.hi)
             cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
+    pv = None
+    if not smooth and P is not None:  # a max − min or a min over the range: the samples too
+        pv = (tol.evaluate(P) if Pv is None else Pv)[name]
     for sense in (1, -1):
         start = cand[sense][0][2] if cand[sense] else None
         r = tol.refine(name, start, sense) if smooth and start is not None else None
         if r is not None:
             cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
-        if not smooth and P is not None:  # a max − min or a min over the range: the samples too
-            pv = tol.evaluate(P)[name]
+        if pv is not None:
             if np.isfinite(pv).any():
                 j = int(np.nanargmin(sense * pv))
                 cand[sense].append((pv[j], "samples", P[j]))
