@@ -286,7 +286,8 @@ def _present(req: Requirements, extra: dict) -> list[str]:
     """The hard blocks of ``req`` (HARD_BLOCKS order), then the extras (e.g. robust.*, every corner of the box)."""
     lo, hi = req.bounds()
     data = [np.asarray(t.data(), float) for t in req.targets]
-    present = [b for b in HARD_BLOCKS if b in set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)]
+    have = set(blocks(req, req.values(0.5 * (lo + hi)), data).hard) | set(extra)
+    present = [b for b in HARD_BLOCKS if b in have]
     return present + [b for b in extra if b not in HARD_BLOCKS]
 
 
