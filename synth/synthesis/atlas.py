@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
@@ -204,7 +204,11 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
     own = executor is None
     if own and metric == "mu_star" and resolution is None:
         import scipy.special  # noqa: F401  (0.3 s: once here, not in every forked worker)
-    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=worker_init)
+    if own:
+        from concurrent.futures import ProcessPoolExecutor  # 0.05 s of multiprocessing: here, not in every command
+
+        executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=worker_init)
+    ex = executor
     done = False
     try:
         futures = [ex.submit(_chunk, t) for t in tasks]
