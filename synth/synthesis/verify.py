@@ -155,9 +155,13 @@ class Verification:
     closing_ejection_free: bool | None = None
     equilibrium_curve_max: float | None = None
     opening_ejection_prevented_by_limit: bool | None = None
-    max_violation: float = math.inf  # worst margin of any hard block, scaled (see problem.blocks)
-    violation: Violation | None = None  # the same in SI, with its block
+    violation: Violation | None = None  # the worst margin of any hard block, in SI, with its block
     mu_star_pending: bool = False  # verify(with_mu_star=False) skipped μ*: `complete` computes it
+
+    @property
+    def max_violation(self) -> float:
+        """The worst margin of any hard block, scaled (see problem.blocks); inf if not computed."""
+        return math.inf if self.violation is None else self.violation.scaled
 
     def failed(self) -> list[str]:
         """Names of the hard requirements not met."""
@@ -165,7 +169,7 @@ class Verification:
 
     def to_dict(self) -> dict:
         """The JSON 'verification' block (SI); the requirements go in their own block."""
-        skip = ("ok", "requirements", "max_violation", "violation", "mu_star_pending")
+        skip = ("ok", "requirements", "violation", "mu_star_pending")
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
         return out | {"targets": [t.to_dict() for t in self.targets],
                       "worst_violation": None if self.violation is None else self.violation.to_dict()}
@@ -292,7 +296,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
             b = blocks(req, req.values(np.asarray(x, float)), data, grid=_range(req))
         w = _worst(b, d)
         return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact,
-                            max_violation=w.scaled, violation=w)
+                            violation=w)
     ej = ejection_report(d, 4001)
     if req.closing_ejection_free:
         reqs["stability.closing_ejection_free"] = Check(ej.closing_ejection_free, ej.equilibrium_curve_max, "<",
@@ -308,7 +312,7 @@ def verify(req: Requirements, x, with_mu_star: bool = True) -> Verification:
     w = _worst(b, d)
     return Verification(all(c.met for c in reqs.values() if c.hard), reqs, rows, iso, exact, mu_val, parts,
                         ej.closing_ejection_free, ej.equilibrium_curve_max, ej.opening_ejection_prevented_by_limit,
-                        w.scaled, w, not (with_mu_star or req.min_mu_star is not None))
+                        w, not (with_mu_star or req.min_mu_star is not None))
 
 
 def _mu_star(d) -> tuple[float | None, dict | None]:
