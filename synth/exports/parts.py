@@ -356,9 +356,10 @@ def _no_room(short: list[int], radii, pins, bore, wall: float, dt: float):
     if too_small:
         fix.append(f"give joint{'s' * (len(too_small) > 1)} {', '.join(str(j + 1) for j in too_small)} a pulley "
                    f"radius of at least {mm(least / 2 + dt / 2)} (the tendon on a {mm(least)} pin)")
-    _fail("pin_diameter", mm(pins[short[0]]), f"leaves no room at joint{'s' * (len(short) > 1)} {joints} for "
-          f"{'pulleys' if len(short) > 1 else 'a pulley'} of radius {what}: a grooved pulley round a pin needs r >= pin/2 + fit_clearance/2 + wall + "
-          f"tendon/2", "; ".join(fix))
+    many = len(short) > 1
+    _fail("pin_diameter", mm(pins[short[0]]), f"leaves no room at joint{'s' * many} {joints} for "
+          f"{'pulleys' if many else 'a pulley'} of radius {what}: a grooved pulley round a pin needs "
+          f"r >= pin/2 + fit_clearance/2 + wall + tendon/2", "; ".join(fix))
 
 
 def layout(design: Design, workshop: Workshop | None = None, contacts=(), objects=(), palm: float | None = None) -> Layout:
