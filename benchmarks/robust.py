@@ -8,7 +8,8 @@
    brute force over a 5^4 grid plus 10^5 random points of the box (vectorised), same extremes.
 4. μ* of a four-bar's samples (problems/robust_linkage.toml, and the same file with wide bands, where samples close
    on part of the range or nowhere): from the parameter arrays (Toleranced.mu_star) against the per-sample path
-   (a Design per sample, then mu_star_circles_batch over them), interleaved, best of 3; the largest |difference|.
+   (a Design per sample, its curve tabulated on its own: mu_star_circles), interleaved, best of 3; the largest
+   |difference|.
 
     python benchmarks/robust.py [--samples N]
 """
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.analysis.ejection import ejection_report
-from synth.analysis.stability import mu_star, mu_star_circles_batch
+from synth.analysis.stability import mu_star, mu_star_circles
 from synth.files.finger_file import Tolerance, load_analysis
 from synth.model.errors import SynthError
 from synth.synthesis.tolerance import Toleranced, worst_of
@@ -120,19 +121,15 @@ def main():
               f"max |mu* difference| {diff:.1e}, unbuildable alike: {same_nan} ({int(np.isnan(old).sum())} of {n_slow})")
 
 
-def per_design_mu_star(tol, P, chunk=250):
-    """μ* of the points P as `Toleranced.mu_star` computed it before the array path: a Design per sample (NaN where
-    it cannot be built), then `mu_star_circles_batch` over each chunk's Designs."""
+def per_design_mu_star(tol, P):
+    """μ* of the points P a Design at a time, as before the array path: each sample's Design (NaN where it cannot be
+    built), its curve tabulated on its own (`mu_star_circles`, the one-design path)."""
     out = np.full(len(P), np.nan)
-    for start in range(0, len(P), chunk):
-        designs, idx = [], []
-        for j in range(start, min(start + chunk, len(P))):
-            try:
-                designs.append(tol.req.design(P[j]))
-                idx.append(j)
-            except SynthError:
-                pass
-        out[idx] = mu_star_circles_batch(designs)
+    for j, x in enumerate(P):
+        try:
+            out[j] = mu_star_circles(tol.req.design(x))
+        except SynthError:
+            pass
     return out
 
 

@@ -357,26 +357,15 @@ def test_tendon_mu_star_from_arrays_equals_the_designs():
     assert np.ptp(slow) > 1e-3  # the samples differ: a mix-up would show
 
 
-def _design_arrays(designs):
-    """`mu_star_arrays`' arguments of 2-phalanx Designs, read off each one (not through `Toleranced`)."""
-    tr = [d.transmission for d in designs]
-    lim = [(d.finger.theta2_min, d.finger.theta2_max) if d.finger.limited else (np.nan, np.nan) for d in designs]
-    four = tr[0].kind == "linkage"
-    return (np.array([d.l1 for d in designs]), np.array([d.l2 for d in designs]), np.array([d.torque for d in designs]),
-            np.array([d.spring.ks for d in designs]), np.array([d.spring.theta2_0 for d in designs]), np.array(lim),
-            [d.allowed_arcs() for d in designs],
-            np.array([(t.a, t.b, t.c, t.psi, t.sigma) for t in tr]) if four else None,
-            None if four else np.array([-t.r2 / t.r1 for t in tr]))
-
-
 @pytest.mark.parametrize("kind", ["linkage", "tendon"])
 def test_tabulated_mu_star_from_arrays_equals_the_per_design_path(kind):
-    """`mu_star_tabulated` (every design's curve tabulated at once from parameter arrays) against
-    `mu_star_circles_batch` (one Design at a time, `_circles`): every share within 1e-6 on 120 random designs, four-bars
+    """`mu_star_tabulated` (every design's curve tabulated at once from parameter arrays) against the one-design path
+    (`_shares`: each Design's curve by `_circles`, its arcs by `_flat_shares`): every share within 1e-6 on 120 random
+    designs, four-bars
     of both assembly modes and any ψ (many close on part of the range only: an allowed arc inside the limits, or
     arcs of the full circle), or tendons (springs, and α = 1: the tabulated path of a round curve)."""
     from synth import Design, Finger, Linkage, Spring, Tendon
-    from synth.analysis.stability import mu_star_circles_batch, mu_star_tabulated
+    from synth.analysis.stability import NODES, _shares, design_arrays, mu_star_tabulated
     from synth.model.errors import SynthError
     from synth.synthesis.tolerance import mu_star_arrays
 
@@ -396,13 +385,13 @@ def test_tabulated_mu_star_from_arrays_equals_the_per_design_path(kind):
             pass
     if kind == "linkage":
         assert sum(d.allowed_arcs() != d.finger.limit_arcs() for d in designs) > 30
-    args = _design_arrays(designs)
-    ref = mu_star_circles_batch(designs, parts=True)
-    if kind == "tendon":  # the round ones through mu_star_round, as on the Design path
+    args = design_arrays(designs)
+    ref = np.array([_shares(d, NODES) for d in designs])
+    if kind == "tendon":  # the round ones through mu_star_round (the one-design path: `_round_one`)
         assert mu_star_arrays(*args) == pytest.approx(ref[:, 0], abs=1e-6)
         keep = [i for i, d in enumerate(designs) if d.spring.ks > 0 or d.transmission.alpha == 1]
         designs, ref = [designs[i] for i in keep], ref[keep]
-        args = _design_arrays(designs)
+        args = design_arrays(designs)
     assert np.abs(mu_star_tabulated(*args, parts=True) - ref).max() < 1e-6
     assert np.ptp(ref[:, 0]) > 0.3  # the designs differ: a mix-up would show
 
@@ -411,8 +400,8 @@ def test_fourbar_mu_star_from_arrays_equals_the_designs():
     """The linkage file with wide bands (coupler ±40 mm, ψ ±1 rad, spring ±0.02 N·m/rad): `Toleranced.mu_star`
     computes μ* from the sampled parameter arrays. A sample whose Design cannot be built (a four-bar that closes
     nowhere in the range, a length below zero) is NaN as on the Design path; every other is within 1e-6 of μ* of its
-    Design, many of which close on part of the range only."""
-    from synth.analysis.stability import mu_star_circles_batch
+    Design by the one-design path (`mu_star_circles`), many of which close on part of the range only."""
+    from synth.analysis.stability import mu_star_circles
     from synth.model.errors import SynthError
     from synth.synthesis.requirements import Tolerance
 
@@ -429,7 +418,7 @@ def test_fourbar_mu_star_from_arrays_equals_the_designs():
             d = tol.req.design(x)
         except SynthError:
             continue
-        slow[j] = mu_star_circles_batch([d])[0]
+        slow[j] = mu_star_circles(d)
         partial += d.allowed_arcs() != d.finger.limit_arcs()
     assert np.isnan(slow).sum() >= 10 and partial >= 30
     assert np.array_equal(np.isnan(fast), np.isnan(slow))

@@ -530,8 +530,8 @@ def mu_star_circles_batch(designs, nodes: int = NODES, parts: bool = False) -> n
     """`mu_star_circles` of many designs, their circles evaluated together (one array pass); with ``parts``
     an (n, 4) array of the fractions stable, closing-ejection, opening-ejection, never settles.
 
-    Tendons without a spring take the closed-form path (`mu_star_round`), all at once; the others tabulate
-    their curve one by one (`_circles`)."""
+    Tendons without a spring take the closed-form path (`mu_star_round`), all at once; the others tabulate their
+    curves together from their parameters (`mu_star_tabulated`)."""
     out = np.zeros((len(designs), 4))
     round_ = [i for i, q in enumerate(designs) if _curve_is_round(q)]
     other = [i for i, q in enumerate(designs) if not _curve_is_round(q)]
@@ -576,31 +576,29 @@ def _round_f1_sign(R, l1, px, k2sq):
 
 
 def _tabulated_shares(designs, nodes: int) -> np.ndarray:
-    """(n, 4) shares of designs whose equilibrium curve is tabulated (`_circles`)."""
-    circ = [_circles(q, nodes) for q in designs]
-    m = max(p[2].shape[1] for p in circ)
-    d = np.concatenate([p[0] for p in circ])
-    wd = np.concatenate([p[1] for p in circ])
-    sizes = [len(p[0]) for p in circ]
-    E, K = np.full((len(d), m), np.nan), np.zeros((len(d), m), np.int8)
-    for (_, _, e, k), i in zip(circ, np.cumsum([0] + sizes)):
-        E[i:i + len(e), :e.shape[1]], K[i:i + len(e), :e.shape[1]] = e, k
-    rows = np.repeat(np.arange(len(designs)), sizes)
+    """(n, 4) shares of designs whose equilibrium curve is tabulated: `mu_star_tabulated` of their parameters,
+    four-bars and sprung tendons apart."""
+    for q in designs:
+        _check_periodic(q)
+    out = np.zeros((len(designs), 4))
+    four = np.array([q.transmission.kind == "linkage" for q in designs], bool)
+    for linkage in (True, False):
+        idx = np.flatnonzero(four == linkage)
+        if len(idx):
+            out[idx] = mu_star_tabulated(*design_arrays([designs[i] for i in idx]), nodes=nodes, parts=True)
+    return out
 
-    def sigma(px, k2sq, th_of, inside):
-        k2, th = np.sqrt(np.maximum(k2sq, 0.0)), th_of()
-        out = np.zeros(px.shape)
-        for q, sl in zip(designs, np.split(np.arange(len(d)), np.cumsum(sizes)[:-1])):
-            ins = inside[sl] & in_arcs(th[sl], q.allowed_arcs())
-            thc = np.where(ins, th[sl], 0.0)
-            R, T2 = ratio_where_closed(q, thc), q.T2(thc)
-            out[sl] = np.where(ins, -np.sign(proximal_moment(np.where(ins, k2[sl], 1.0), thc, q.l1, R, T2,
-                                                             q.torque)), 0)
-        return out
 
-    l1 = np.array([q.l1 for q in designs])[rows][:, None]
-    l2 = np.array([q.l2 for q in designs])[rows][:, None]
-    return _fates(d, wd, E, K, l1, l2, rows, len(designs), 1, sigma)
+def design_arrays(designs) -> tuple:
+    """`mu_star_tabulated`'s arguments (l1, l2, Ta, ks, θ2₀, limits, arcs, linkage, R) read off 2-phalanx Designs,
+    all four-bars or all tendons."""
+    four = designs[0].transmission.kind == "linkage"
+    lim = [(q.finger.theta2_min, q.finger.theta2_max) if q.finger.limited else (np.nan, np.nan) for q in designs]
+    return (np.array([q.l1 for q in designs]), np.array([q.l2 for q in designs]),
+            np.array([q.torque for q in designs]), np.array([q.spring.ks for q in designs]),
+            np.array([q.spring.theta2_0 for q in designs]), np.array(lim), [q.allowed_arcs() for q in designs],
+            np.array([(s.a, s.b, s.c, s.psi, s.sigma) for s in (q.transmission.stages[0] for q in designs)])
+            if four else None, None if four else np.array([-q.transmission.alpha for q in designs]))
 
 
 TABULATED_BLOCK = 24  # designs tabulated together: (24 × 2049) arrays stay in cache (250 at once ran 2.7× slower)
@@ -608,9 +606,10 @@ TABULATED_BLOCK = 24  # designs tabulated together: (24 × 2049) arrays stay in 
 
 def mu_star_tabulated(l1, l2, Ta, ks, theta2_0, limits, arcs, linkage=None, R=None, nodes: int = NODES,
                       parts: bool = False) -> np.ndarray:
-    """μ* of 2-phalanx designs whose equilibrium curve is tabulated, from arrays, many at once: as
-    `mu_star_circles_batch` of the same designs (the same samples of the curve, runs, breakpoints and circles as
-    `_circles`), without Design objects (`synth robust` samples four-bars by the thousand).
+    """μ* of 2-phalanx designs whose equilibrium curve is tabulated, from arrays, many at once: the same samples of the
+    curve, runs, breakpoints and circles as `_circles` of each design (the one-design path), without Design objects
+    (`synth robust` samples four-bars by the thousand; `mu_star_circles_batch` reads Designs' arrays,
+    `design_arrays`).
 
     l1, l2 [m], Ta [N·m], ks [N·m/rad], θ2₀ [rad]: (n,); ``limits`` (n, 2) θ2 limits [rad] (NaN rows: none);
     ``arcs`` each design's allowed θ2 arcs (`Design.allowed_arcs`: None or a non-empty list of (lo, hi) [rad]);

@@ -314,9 +314,10 @@ def test_one_design_keeps_the_shares_of_463bf33():
 
 
 def test_one_design_path_equals_the_batch():
-    """One design's flat arcs (`_flat_shares`, what `mu_star_circles` and `mu_star_shares` use) against the batch's
-    padded circles (`_fates`): two bookkeepings of the same events, which a wrong arc, fate or measure would set apart;
-    on 80 random designs of every kind."""
+    """One design's flat arcs (`_flat_shares`, what `mu_star_circles` and `mu_star_shares` use) on its own circles
+    (`_circles`) against the batch (the curves tabulated together from the designs' parameters, `mu_star_tabulated`,
+    and padded circles, `_fates`): two bookkeepings of the same events, which a wrong arc, fate or measure would set
+    apart; on 80 random designs of every kind."""
     from synth.analysis.stability import _shares, mu_star_circles_batch
 
     designs = _random_designs(7, 60) + _random_designs(8, 20, tendon_only=True)
