@@ -135,20 +135,20 @@ def _spread(v: np.ndarray) -> tuple[tuple[float, float, float] | None, float | N
 
 def _mu_quantity(tol: Toleranced, mu: np.ndarray, C) -> Quantity:
     """μ*: its spread, a range from the corners and samples (piecewise smooth: not certified), and
-    sensitivities by central differences over half the band."""
-    muc = tol.mu_star(C) if C is not None and len(C) <= 256 else None
+    sensitivities by central differences over half the band (the nominal, the ± points and the corners in one
+    `Toleranced.mu_star`)."""
+    k = len(tol.names)
+    steps = np.diag((tol.hi - tol.lo) / 4)  # half the band, each way: ±band/2 of each parameter
+    corners = C is not None and len(C) <= 256
+    pts = np.vstack([tol.nominal[None, :], tol.nominal + steps, tol.nominal - steps] + ([C] if corners else []))
+    at = tol.mu_star(pts)
+    up, down, muc = at[1:1 + k], at[1 + k:1 + 2 * k], at[1 + 2 * k:] if corners else None
+    sens = {n: float(a - b) for n, a, b in zip(tol.names, up, down)}  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
     pool = np.r_[mu, muc] if muc is not None else mu
     pool = pool[np.isfinite(pool)]
-    half = (tol.hi - tol.lo) / 2
-    sens = {}
-    for j, n in enumerate(tol.names):
-        e = np.zeros(len(tol.names))
-        e[j] = half[j] / 2
-        a, b = tol.mu_star(np.array([tol.nominal + e, tol.nominal - e]))
-        sens[n] = float(a - b)  # (μ*(+band/2) − μ*(−band/2)) ≈ ∂μ*/∂p × band
     how = ("corners and samples" if muc is not None else "samples") + ", not certified (mu* is piecewise smooth)"
     lo, hi = (float(pool.min()), float(pool.max())) if pool.size else (None, None)
-    return Quantity("", float(tol.mu_star(tol.nominal[None, :])[0]), *_spread(mu), Worst(lo, hi, how, how, None), sens)
+    return Quantity("", float(at[0]), *_spread(mu), Worst(lo, hi, how, how, None), sens)
 
 
 def _verdicts(vals: dict, quantities: dict[str, Quantity], n: int) -> tuple[dict, dict]:
