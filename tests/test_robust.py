@@ -424,3 +424,23 @@ def test_fourbar_mu_star_from_arrays_equals_the_designs():
     assert np.array_equal(np.isnan(fast), np.isnan(slow))
     assert np.nanmax(np.abs(fast - slow)) < 1e-6
     assert np.nanmax(slow) - np.nanmin(slow) > 0.05
+
+
+def test_a_box_whose_corners_cannot_be_built_gets_worst_cases_that_hold_every_sample(tmp_path, capsys):
+    """robust_linkage.toml with the coupler ±40 mm and ψ ±50 deg: at some corners no design can be built, and for
+    one quantity at none of them (synth robust stopped with an internal error there). Exit 0, and each quantity's
+    worst case holds all of its samples: the box contains them."""
+    text = (ROOT / "problems/robust_linkage.toml").read_text()
+    text = text.replace('coupler_length = "0.1 mm"', 'coupler_length = "40 mm"').replace(
+        'output_angle = "0.5 deg"', 'output_angle = "50 deg"')
+    p = tmp_path / "wide.toml"
+    p.write_text(text)
+    tol = Toleranced.of_file(load_analysis(p))
+    cv = tol.evaluate(tol.corners())
+    assert any(not np.isfinite(v).any() for v in cv.values())  # the case of the internal error
+    rc, out, err = run(capsys, "robust", p, "--samples", "128", "--json")
+    assert rc == 0, err
+    for name, q in json.loads(out)["quantities"].items():
+        w = q["worst_case"]
+        if q["samples_min"] is not None:
+            assert w["min"] <= q["samples_min"] and w["max"] >= q["samples_max"], name

@@ -389,33 +389,37 @@ def box_corners(lo, hi) -> np.ndarray:
 
 def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | None, Cv: dict | None,
              Pv: dict | None = None) -> Worst:
-    """min and max over the box: every corner (exact where q is monotone in each parameter), then IPOPT
-    from the best corner. ``P``: samples on which to check monotonicity (None: not checked); ``Pv``: their
-    `Toleranced.evaluate`, if already known."""
-    cand = {1: [], -1: []}  # sense → (value, method)
+    """min and max over the box: every corner (exact where q is monotone in each parameter), the samples, then IPOPT
+    from the best corner (the best sample where no corner's design can be built); None where nothing is finite.
+    ``P``: samples, also those on which to check monotonicity (None: neither); ``Pv``: their `Toleranced.evaluate`,
+    if already known."""
+    cand = {1: [], -1: []}  # sense → (value, method, point); finite values only
     smooth = name in tol.smooth_names()
     if C is not None:
         cv = Cv[name]
-        for sense in (1, -1):
-            j = int(np.nanargmin(sense * cv))
-            cand[sense].append((cv[j], "corners", C[j]))
+        if np.isfinite(cv).any():  # else no corner's design can be built
+            for sense in (1, -1):
+                j = int(np.nanargmin(sense * cv))
+                cand[sense].append((cv[j], "corners", C[j]))
     elif smooth:  # too many corners: the gradient-sign corners of the nominal
         g = tol.gradients(name, tol.nominal[None, :])[0]
         for sense in (1, -1):
             x = np.where(sense * g > 0, tol.lo, tol.hi)
-            cand[sense].append((float(tol.evaluate(x[None, :])[name][0]), "gradient-sign corner", x))
-    pv = None
-    if not smooth and P is not None:  # a max − min or a min over the range: the samples too
-        pv = (tol.evaluate(P) if Pv is None else Pv)[name]
+            v = float(tol.evaluate(x[None, :])[name][0])
+            if math.isfinite(v):
+                cand[sense].append((v, "gradient-sign corner", x))
+    pv = None if P is None else (tol.evaluate(P) if Pv is None else Pv)[name]
     for sense in (1, -1):
-        start = cand[sense][0][2] if cand[sense] else None
-        r = tol.refine(name, start, sense) if smooth and start is not None else None
+        if pv is not None and np.isfinite(pv).any():  # the box holds every sample: none may pass its worst case
+            j = int(np.nanargmin(sense * pv))
+            cand[sense].append((pv[j], "samples", P[j]))
+        start = cand[sense][0] if cand[sense] else None  # the best corner, else the best sample
+        r = tol.refine(name, start[2], sense) if smooth and start is not None else None
         if r is not None:
-            cand[sense].append((r[0], "IPOPT from the best corner", r[1]))
-        if pv is not None:
-            if np.isfinite(pv).any():
-                j = int(np.nanargmin(sense * pv))
-                cand[sense].append((pv[j], "samples", P[j]))
+            cand[sense].append((r[0], f"IPOPT from the best {'corner' if start[1] != 'samples' else 'sample'}", r[1]))
+    if not cand[1]:  # no corner, sample or solve reached a design that can be built
+        how = "none: no corner or sample of the box can be built"
+        return Worst(None, None, how, how, None)
     lo = min(cand[1], key=lambda c: c[0])
     hi = max(cand[-1], key=lambda c: c[0])
     mono = None
