@@ -4,7 +4,7 @@
    r1, r2, l1, l2 toleranced): all samples at once (Toleranced.evaluate) against a loop that builds
    each sample's Design and checks it with the analysis core (forces, ejection_report on 241 θ2).
 2. μ* per sample: the batched circle quadrature against the grid method per design.
-3. Worst case on the 4-parameter linkage (problems/robust_linkage.toml): corners then IPOPT, against
+3. Worst case on the 4-parameter linkage (problems/robust_linkage.toml): corners and 512 samples, then IPOPT, against
    brute force over a 5^4 grid plus 10^5 random points of the box (vectorised), same extremes.
 4. μ* of a four-bar's samples (problems/robust_linkage.toml, and the same file with wide bands, where samples close
    on part of the range or nowhere): from the parameter arrays (Toleranced.mu_star) against the per-sample path
@@ -88,7 +88,7 @@ def main():
     rand = lk.lo + np.random.default_rng(0).random((100_000, len(axes))) * (lk.hi - lk.lo)
     brute = lk.evaluate(np.vstack([grid, rand]))
     t_brute = time.perf_counter() - t
-    print(f"3. worst case, 4-parameter linkage, {len(names)} quantities: ours (corners + IPOPT) {t_ours:.2f} s, brute "
+    print(f"3. worst case, 4-parameter linkage, {len(names)} quantities: ours (corners, 512 samples + IPOPT) {t_ours:.2f} s, brute "
           f"force (5^4 grid + 10^5 random, vectorised) {t_brute:.2f} s: ours/brute = 1/{t_brute / t_ours:.1f} (aim 1/20)")
     for q in names:
         w = ours[q]
