@@ -396,11 +396,7 @@ def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | N
     cand = {1: [], -1: []}  # sense → (value, method, point); finite values only
     smooth = name in tol.smooth_names()
     if C is not None:
-        cv = Cv[name]
-        if np.isfinite(cv).any():  # else no corner's design can be built
-            for sense in (1, -1):
-                j = int(np.nanargmin(sense * cv))
-                cand[sense].append((cv[j], "corners", C[j]))
+        _extremes(cand, Cv[name], C, "corners")  # none where no corner's design can be built
     elif smooth:  # too many corners: the gradient-sign corners of the nominal
         g = tol.gradients(name, tol.nominal[None, :])[0]
         for sense in (1, -1):
@@ -408,11 +404,9 @@ def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | N
             v = float(tol.evaluate(x[None, :])[name][0])
             if math.isfinite(v):
                 cand[sense].append((v, "gradient-sign corner", x))
-    pv = None if P is None else (tol.evaluate(P) if Pv is None else Pv)[name]
+    if P is not None:  # the box holds every sample: none may pass its worst case
+        _extremes(cand, (tol.evaluate(P) if Pv is None else Pv)[name], P, "samples")
     for sense in (1, -1):
-        if pv is not None and np.isfinite(pv).any():  # the box holds every sample: none may pass its worst case
-            j = int(np.nanargmin(sense * pv))
-            cand[sense].append((pv[j], "samples", P[j]))
         start = cand[sense][0] if cand[sense] else None  # the best corner, else the best sample
         r = tol.refine(name, start[2], sense) if smooth and start is not None else None
         if r is not None:
@@ -427,6 +421,14 @@ def worst_of(tol: Toleranced, name: str, P: np.ndarray | None, C: np.ndarray | N
         signs = np.sign(tol.gradients(name, P[: min(len(P), 256)]))
         mono = bool(np.all((signs >= 0).all(axis=0) | (signs <= 0).all(axis=0)))
     return Worst(float(lo[0]), float(hi[0]), lo[1], hi[1], mono)
+
+
+def _extremes(cand: dict, values: np.ndarray, points: np.ndarray, how: str) -> None:
+    """Add the least (sense 1) and the largest (sense −1) finite value of ``values`` at ``points`` to ``cand``."""
+    if np.isfinite(values).any():
+        for sense in (1, -1):
+            j = int(np.nanargmin(sense * values))
+            cand[sense].append((values[j], how, points[j]))
 
 
 def corner_mu_star(tol: Toleranced, C: np.ndarray) -> float:
