@@ -207,8 +207,9 @@ def sweep(inp, axes: list[Axis], metric: str, executor: Executor | None = None, 
     if own:
         from concurrent.futures import ProcessPoolExecutor  # 0.05 s of multiprocessing: here, not in every command
 
-        executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=worker_init)
-    ex = executor
+        ex = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=worker_init)
+    else:
+        ex = executor
     done = False
     try:
         futures = [ex.submit(_chunk, t) for t in tasks]
