@@ -9,8 +9,11 @@ replaces, on the same requirement sets, in the same run.
    clearance no four-bar clears, a transmission-angle band): `synthesize` with each diagnosis in this process;
    the messages must be identical (best values, blocking bounds and all). Wall and CPU time in this process (CPU
    time varies less with the other load on the machine).
+3. ``--breakdown``: where the clearance file's answer spends its time in one process: each question of the diagnosis
+   (phase-one proofs and margin solves, with their IPOPT iterations and ms per iteration), the CasADi builds, and
+   the rest (the main NLP's failed start, verification, the report).
 
-    python benchmarks/diagnosis.py [--runs 3] [--skip-corpus] [--skip-processes]
+    python benchmarks/diagnosis.py [--runs 3] [--skip-corpus] [--skip-processes] [--breakdown]
 """
 from __future__ import annotations
 
@@ -133,12 +136,69 @@ def corpus(tmp: Path) -> None:
           f"({t_old / max(t_new, 1e-9):.1f}x); CPU {c_new:.1f} s against {c_old:.1f} s ({c_old / max(c_new, 1e-9):.1f}x)")
 
 
+def breakdown() -> None:
+    """Part 3: the clearance file's time in this process, by question (after one untimed warm-up run)."""
+    import casadi as ca
+
+    import synth.synthesis.diagnosis as D
+    import synth.synthesis.synthesize as S
+    from synth.files.requirements_file import load_requirements
+
+    rows, builds = [], []
+
+    def timed(fn, label):
+        def run(*a, **k):
+            nlp = a[0]
+            t, it = time.perf_counter(), nlp.iterations
+            out = fn(*a, **k)
+            dt, di = time.perf_counter() - t, nlp.iterations - it
+            rows.append((label(*a[1:], **k), dt, di))
+            return out
+        return run
+
+    nlpsol = ca.nlpsol
+
+    def build(*a, **k):
+        t = time.perf_counter()
+        out = nlpsol(*a, **k)
+        builds.append((a[0], time.perf_counter() - t))
+        return out
+
+    S.synthesize(load_requirements(CLEAR))  # imports, plugin loads
+    elastic, margin = D.DiagnosisNLP.elastic, D.DiagnosisNLP.margin
+    D.DiagnosisNLP.elastic = timed(elastic, lambda keep, k: f"proof: {len(keep)} blocks ({', '.join(sorted(keep)[:2])}"
+                                                            f"{', ...' if len(keep) > 2 else ''}), {k} starts")
+    D.DiagnosisNLP.margin = timed(margin, lambda keep, target, k: f"margin of {target}, {k} starts")
+    ca.nlpsol = build
+    try:
+        t, c = time.perf_counter(), time.process_time()
+        out = S.synthesize(load_requirements(CLEAR))
+        total, cpu = time.perf_counter() - t, time.process_time() - c
+    finally:
+        D.DiagnosisNLP.elastic, D.DiagnosisNLP.margin, ca.nlpsol = elastic, margin, nlpsol
+    print(f"breakdown: {CLEAR.relative_to(ROOT)} in this process, {total:.2f} s (CPU {cpu:.2f} s), "
+          f"success={out.success}")
+    its = sum(r[2] for r in rows)
+    for label, dt, di in rows:
+        print(f"  {label}: {dt:.3f} s, {di} IPOPT iterations ({1e3 * dt / max(di, 1):.2f} ms each)")
+    for name, dt in builds:
+        print(f"  nlpsol {name}: {dt:.3f} s")
+    spent = sum(r[1] for r in rows) + sum(b[1] for b in builds)
+    print(f"  diagnosis questions {sum(r[1] for r in rows):.2f} s ({its} iterations), builds "
+          f"{sum(b[1] for b in builds):.2f} s, the rest (main NLP start and ranking, diagnosis pool, verification, "
+          f"report) {total - spent:.2f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--skip-corpus", action="store_true")
     ap.add_argument("--skip-processes", action="store_true")
+    ap.add_argument("--breakdown", action="store_true", help="part 3 only")
     args = ap.parse_args()
+    if args.breakdown:
+        breakdown()
+        return
     if not args.skip_processes:
         processes(args.runs, [CLEAR, ROOT / "problems/design_infeasible.toml"])
     if not args.skip_corpus:
