@@ -120,16 +120,17 @@ def check_angles(design: Design, theta, field: str, first: int = 0, literal: boo
         raise InputError(field, [f"{math.degrees(x):g} deg" for x in theta[1:]], e.problem, e.fix) from None
 
 
-def situations(root: Section, key: str, design: Design, cylinders: list | None = None) -> list[Contact]:
+def situations(root: Section, key: str, design: Design, cylinders: list | None = None, start: int = 0) -> list[Contact]:
     """[[contacts]] or [[targets]]: k (one per phalanx) and theta (one per joint 2..n, θ1 = 0; or n values, θ1
     first, which a spring at joint 1 needs), or a cylinder every phalanx touches (diameter, center = [x, y] in the
     base frame), as its wrapped situation; each on its phalanges, within the joint limits and where every stage
-    closes; each cylinder also goes to ``cylinders``."""
+    closes; each cylinder also goes to ``cylinders``. ``start``: the index in the file of the first item (errors name
+    ``key[start]``, …)."""
     n, out = design.n, []
     items = root.raw(key, [])
     if not isinstance(items, list):
         raise InputError(key, items, "must be a list of tables", f"write each as [[{key}]]")
-    for i, c in enumerate(items):
+    for i, c in enumerate(items, start):
         s = Section(c, f"{key}[{i}]")
         if s.has("diameter"):  # a cylinder every phalanx touches
             o = parse_cylinder(s, f"{key}[{i}]", None)

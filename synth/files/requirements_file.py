@@ -386,8 +386,7 @@ def _indexed_targets(root: Section, params: dict, kind: str, n: int, limits, bas
         if s.has("diameter"):
             out.append(parse_cylinder(s, f"targets[{i}]", None))
             continue
-        one = Section({"targets": [item]}, "")
-        out += indexed.situations(one, "targets", probe)
+        out += indexed.situations(Section({"targets": [item]}, ""), "targets", probe, start=i)
     return out
 
 

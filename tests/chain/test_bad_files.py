@@ -242,3 +242,12 @@ def test_more_contacts_than_the_cap(tmp_path, capsys):
     one = "[[contacts]]" + TENDON3.split("[[contacts]]")[1]
     err = _exit2(capsys, "analyze", _write(tmp_path, TENDON3 + one * (limits.MAX_CONTACTS - 1)), field="contacts")
     assert "MAX_CONTACTS" in err
+
+
+@pytest.mark.parametrize("old, new, field", [('k = ["30 mm", "12 mm", "8 mm"]', 'k = ["30 mm", "12 mm", "-8 mm"]',
+                                              "targets[1].k[2]"),
+                                             ('theta = ["70 deg", "60 deg"]', 'theta = ["70 deg"]', "targets[1].theta")])
+def test_an_error_in_a_later_target_names_that_target(old, new, field, tmp_path, capsys):
+    """The second [[targets]] of an n-phalanx requirements file is targets[1] in its error (it was targets[0])."""
+    assert DESIGN3.count(old) == 1
+    _exit2(capsys, "design", _write(tmp_path, DESIGN3.replace(old, new)), field=field)
