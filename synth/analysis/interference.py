@@ -162,13 +162,16 @@ class Clearance:
         """A sentence per crossing (or clearance below ``margin`` [m]), naming the part and the cause."""
         out = []
         if self.palm is not None and self.palm < margin:
-            out.append(f"the {self.palm_link} goes {1e3 * (margin - self.palm):.3g} mm "
-                       + ("below the palm" if self.palm < 0 else "closer to the palm than allowed")
-                       + " at a grasp or on the way to it (the parts turning about joint 1 inside the base aside)")
+            where = (f"goes {-1e3 * self.palm:.3g} mm below the palm" if self.palm < 0 else
+                     f"comes within {1e3 * self.palm:.3g} mm of the palm")
+            short = f", {1e3 * (margin - self.palm):.3g} mm short of the {1e3 * margin:.3g} mm clearance" if margin > 0 else ""
+            out.append(f"the {self.palm_link} {where}{short} at a grasp or on the way to it (the parts turning about "
+                       "joint 1 inside the base aside)")
         for i, (d, link) in enumerate(zip(self.objects, self.object_links)):
             if d is not None and d < margin:
+                short = f", {1e3 * (margin - d):.3g} mm short of the {1e3 * margin:.3g} mm clearance" if margin > 0 else ""
                 out.append(f"object {i}: the {link} " + (f"crosses it by {-1e3 * d:.3g} mm" if d < 0 else
-                                                         f"passes {1e3 * d:.3g} mm from it") + " at its wrap")
+                                                         f"passes {1e3 * d:.3g} mm from it") + short + " at its wrap")
         return out
 
 

@@ -117,3 +117,21 @@ def test_the_pulleys_clearance_is_the_printed_pulleys():
     depth = float(re.search(r"reaching ([0-9.]+) mm into", str(e.value)).group(1)) * 1e-3
     assert -c.objects[0] == pytest.approx(depth, abs=1e-7)
     assert clearance(d, [cyl], flange=0.0).objects[0] == pytest.approx(gap, abs=1e-12)  # the pitch circle alone
+
+
+
+@pytest.mark.parametrize("palm, margin, says", [
+    (-1.26e-3, 1e-3, "the coupler goes 1.26 mm below the palm, 2.26 mm short of the 1 mm clearance at"),
+    (-1.26e-3, 0.0, "the coupler goes 1.26 mm below the palm at"),
+    (0.4e-3, 1e-3, "the coupler comes within 0.4 mm of the palm, 0.6 mm short of the 1 mm clearance at"),
+])
+def test_a_palm_failure_gives_the_depth_and_the_shortfall_apart(palm, margin, says):
+    """The sentence names how far the part goes below the palm (−palm) and, with [build] clearance, how far that is
+    short of it: before, the shortfall (margin − palm) was printed as the depth below the palm."""
+    from synth.analysis.interference import Clearance
+
+    got = Clearance(palm, "coupler", (0.25e-3,), ("output link",)).failures(margin)
+    assert got[0].startswith(says), got
+    # the object 0.25 mm away fails only a clearance above that
+    assert got[1:] == (["object 0: the output link passes 0.25 mm from it, 0.75 mm short of the 1 mm clearance at its "
+                        "wrap"] if margin else []), got
