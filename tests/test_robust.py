@@ -444,3 +444,47 @@ def test_a_box_whose_corners_cannot_be_built_gets_worst_cases_that_hold_every_sa
         w = q["worst_case"]
         if q["samples_min"] is not None:
             assert w["min"] <= q["samples_min"] and w["max"] >= q["samples_max"], name
+
+
+
+SAMPLED_CORNERS = {"robust.clearance.palm", "robust.clearance.objects", "robust.closing.targets",
+                   "robust.linkage.assembly", "robust.stability.closing_ejection_free"}  # the corners' sampled blocks
+
+
+def _robust_multi_object(tolerances: str):
+    """The README's main design (three cylinders, a four-bar) with [tolerances]."""
+    from synth.app.api import loads
+
+    return loads((ROOT / "problems/design_multi_object.toml").read_text() + "\n[tolerances]\n" + tolerances)
+
+
+def test_corner_copies_of_the_sampled_blocks_wait_outside_the_working_set():
+    """Robust synthesis on a four-bar: every corner's copy of a sampled block (robust.clearance.palm, ...) enters IPOPT
+    only when a solution needs it, as the design's own copies do. With all of them in IPOPT from the start, four
+    tolerances on the README's four-bar ran over 25 min at up to 1.8 GB."""
+    from synth.synthesis.solvers.nlp import LAZY_BLOCKS, NLPSpec, ipopt, robust_extra
+
+    req = _robust_multi_object('crank_length = "0.1 mm"\noutput_angle = "0.5 deg"\n')
+    s = ipopt(req, NLPSpec("isotropy_max", extra=robust_extra(req)), lazy=LAZY_BLOCKS)
+    names = np.array(s.problem.block_names, dtype=object)
+    assert SAMPLED_CORNERS <= set(names)  # the file has each of them, at 4 corners
+    first = set(names[s.rows])
+    assert not SAMPLED_CORNERS & first and {"robust.forces.min", "robust.forces.max", "robust.contact"} <= first
+    assert len(s.rows) < 0.3 * len(names)
+
+
+@pytest.mark.slow
+def test_robust_four_bar_design_meets_every_corner_row():
+    """The README's four-bar with three tolerances (8 corners; it ran over 7 min before the corners' sampled blocks
+    waited outside the working set): designed, verified over the box, and the design meets every row of the whole
+    NLP, every corner's copy of every sampled block included."""
+    from synth.synthesis.solvers.nlp import NLPSpec, ipopt, robust_extra
+    from synth.synthesis.synthesize import synthesize
+
+    req = _robust_multi_object('crank_length = "0.1 mm"\ncoupler_length = "0.1 mm"\noutput_angle = "0.5 deg"\n')
+    out = synthesize(req)
+    assert out.success, out.message
+    assert all(c.met for k, c in out.verification.requirements.items() if k.startswith("robust."))
+    pb = ipopt(req, NLPSpec("feasible", exact_isotropy=False, extra=robust_extra(req))).problem
+    worst = pb.violations(out.result.x)  # scaled units; the design is tidied of the solver's last digits
+    assert SAMPLED_CORNERS <= set(worst) and max(worst.values()) < 1e-6, worst

@@ -33,8 +33,11 @@ WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8, "ipopt.warm
         "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9}
 
 
-LAZY_BLOCKS = ("linkage.assembly", "stability.closing_ejection_free", "closing.targets", "clearance.objects",
-               "clearance.palm")  # the sampled blocks `main_nlp` leaves to the working set (IpoptSolver's lazy)
+_SAMPLED = ("linkage.assembly", "stability.closing_ejection_free", "closing.targets", "clearance.objects",
+            "clearance.palm")
+# the sampled blocks `main_nlp` leaves to the working set (IpoptSolver's lazy), at the design and at each corner of a
+# tolerance box (robust synthesis: 2^k copies of them, most far from binding)
+LAZY_BLOCKS = _SAMPLED + tuple(f"robust.{b}" for b in _SAMPLED)
 LAZY_NEAR = 0.05  # when a solution violates a lazy row, every lazy row within this margin (scaled) of it joins too
 LAZY_TOL = 1e-10  # a row outside the working set counts as met down to −this (IPOPT's constr_viol_tol)
 LAZY_ROUNDS = 4  # working sets tried per start before the full NLP
