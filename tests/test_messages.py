@@ -210,6 +210,19 @@ def test_a_spring_at_zero_is_not_told_to_go_lower_and_forces_name_the_torque(tmp
     assert rc == 1 and "scales with the actuation torque" in err and "actuation_torque" in err
 
 
+@pytest.mark.slow
+def test_no_torque_advice_when_both_force_bounds_conflict(tmp_path, capsys):
+    """forces.min and forces.max in one conflict: a torque change scales every force alike, so the message says so
+    instead of advising a larger torque for one bound and a smaller one for the other (it gave 847.8 N·mm and
+    177.1 N·mm against 200 N·mm in one line)."""
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_multi_object.toml").read_text().replace('min = "1 N"', 'min = "2 N"')
+                 .replace('max = "15 N"', 'max = "4 N"'))
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 1 and "forces.min" in err and "forces.max" in err, err
+    assert "instead of" not in err and "cannot meet forces.min and forces.max together" in err, err
+
+
 THREE = (ROOT / "problems/three_phalanx_design.toml").read_text()
 THREE_LINKAGE = (ROOT / "problems/three_phalanx_linkage_design.toml").read_text()
 OBJECTS = (ROOT / "problems/design_multi_object.toml").read_text()

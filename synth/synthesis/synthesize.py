@@ -222,17 +222,20 @@ def _closed_form(req: Requirements) -> SolveResult | None:
 
 
 # -- diagnosis -----------------------------------------------------------------------------------
-def _describe_best(req: Requirements, block: str, t: float, x) -> str:
+def _describe_best(req: Requirements, block: str, t: float, x, lever: bool = True) -> str:
+    """What ``block`` needs and its best achievable value t (scaled) at the design x; ``lever``: with the actuation
+    torque that would meet a force bound (left out when both bounds conflict: the torque scales every force)."""
     if block.startswith("robust."):
-        return _describe_best(req, block[7:], t, x).replace("the best achievable", "at the worst corner of the "
-                                                             "tolerance box the best achievable")
+        return _describe_best(req, block[7:], t, x, lever).replace("the best achievable", "at the worst corner of the "
+                                                                    "tolerance box the best achievable")
     d = req.design(x)
     fs = d.torque / d.l1
+    fixed_torque = lever and isinstance(req.params.get("actuation_torque"), Fixed)
     if block == "forces.min":
         fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
         need = f">= {fmin:g} N" if req.force_min is not None else "> 0"
         lever = ""
-        if req.force_min is not None and isinstance(req.params.get("actuation_torque"), Fixed) and fmin + t * fs > 0:
+        if req.force_min is not None and fixed_torque and fmin + t * fs > 0:
             lever = (f"; every force scales with the actuation torque: about {fmt(d.torque * fmin / (fmin + t * fs), 'torque')}"
                      f" instead of {fmt(d.torque, 'torque')} would reach it (actuation_torque)")
         return f"needs every target force {need}; the best achievable smallest force is {fmin + t * fs:.4g} N" + lever
@@ -240,7 +243,7 @@ def _describe_best(req: Requirements, block: str, t: float, x) -> str:
         high = req.force_max - t * fs
         lever = (f"; every force scales with the actuation torque: about {fmt(d.torque * req.force_max / high, 'torque')}"
                  f" instead of {fmt(d.torque, 'torque')} would meet it (actuation_torque)"
-                 if isinstance(req.params.get("actuation_torque"), Fixed) and high > 0 else "")
+                 if fixed_torque and high > 0 else "")
         return f"needs every target force <= {req.force_max:g} N; the best achievable largest force is {high:.4g} N" + lever
     if block == "stability.closing_ejection_free":
 
@@ -333,16 +336,20 @@ def _diagnose(req: Requirements, extra: dict, method: str = "elastic", flt=None)
 
         conflict, results, _ = conflict_and_best(req, extra, present, flt)
     best = []
+    both = {"forces.min", "forces.max"} <= set(conflict)  # a torque that raises one force bound's margin lowers the other's
     for blk in conflict:
         r = results[blk]
         if r.success and r.epigraph is not None and r.epigraph < -1e-7:
-            best.append((blk, _describe_best(req, blk, r.epigraph, r.x), r))
+            best.append((blk, _describe_best(req, blk, r.epigraph, r.x, lever=not both), r))
     if not best:
         return "requirements", "no design was found that meets all the requirements together (each alone can be met)", None
     blk, why, r = best[0]
     if len(conflict) > 1:
         why = (f"cannot hold together with {', '.join(b for b in conflict if b != blk)} (dropping any one of "
                f"these makes the rest feasible): " + "; ".join(f"{b}: {w}" for b, w, _ in best))
+    if both and isinstance(req.params.get("actuation_torque"), Fixed):
+        why += ("; a change of the actuation torque scales every force alike, so it cannot meet forces.min and "
+                "forces.max together: widen the band between them")
     at = [f"{b.parameter} at its {b.bound} {b.text()}" for b in req.at_bounds(r.x)]
     if at:
         why += "; at the closest design " + ", ".join(at) + " (widen these bounds if the parts allow)"
