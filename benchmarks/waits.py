@@ -13,7 +13,8 @@ and one untimed run of each command comes first, as a designer's second run meet
 compiled at install, synth's (an editable install) at its first run.
 
 The clearance file is benchmarks/data/clearance_infeasible.toml (benchmarks/diagnosis.py also times it with the
-deletion filter it replaced).
+deletion filter it replaced); benchmarks/data/robust_multi_object.toml is the README's design with three tolerance
+bands (robust synthesis, 8 corners; over 300 s before the corners' sampled blocks joined IPOPT's working set).
 """
 from __future__ import annotations
 
@@ -38,6 +39,8 @@ COMMANDS = {
         [PY, "-m", "synth", "robust", "problems/robust_linkage.toml", "--samples", "2000"],
     "synth design problems/design_multi_object.toml (the README's main design)":
         [PY, "-m", "synth", "design", "problems/design_multi_object.toml"],
+    "synth design benchmarks/data/robust_multi_object.toml (3 tolerances, 8 corners)":
+        [PY, "-m", "synth", "design", "benchmarks/data/robust_multi_object.toml"],
 }
 
 
