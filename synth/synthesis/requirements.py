@@ -394,7 +394,7 @@ class Requirements:
         if fmax is not None and not (math.isfinite(fmax) and fmax > 0):
             raise InputError("forces.max", fmax, "must be > 0", "a contact force pushes; give > 0 N")
         if fmin is not None and fmax is not None and fmin >= fmax:
-            raise InputError("forces.min", fmin, f"is not below forces.max = {fmax}", "give min < max")
+            raise InputError("forces.min", f"{fmin:g} N", f"is not below forces.max = {fmax:g} N", "give min < max")
         if self.theta2_limits is not None and n == 2:
             Finger(1.0, 1.0, *self.theta2_limits)  # both given, in order, a span below a full turn
         self._check_targets()
