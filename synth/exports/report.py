@@ -436,6 +436,8 @@ def check_text(name: str, c, design=None) -> str:
         return f"every contact force <= {quantity(c.required, 'N')}: the largest is {quantity(c.value, 'N')}"
     if name.endswith("stability.closing_ejection_free") and c.detail.get("value_is") == "max e(theta2) on the phalanx":
         return (f"free of closing-ejection: the equilibrium curve reaches {quantity(c.value, 'm')}, below the "
+                f"fingertip at l2 = {quantity(c.required, 'm')}" if met else
+                f"not free of closing-ejection: the equilibrium curve reaches {quantity(c.value, 'm')}, not below the "
                 f"fingertip at l2 = {quantity(c.required, 'm')}")
     if name.endswith("closing.drive"):
         return ("the transmission turns every joint in flexion over the range, away from its dead points "
