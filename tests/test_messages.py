@@ -23,7 +23,26 @@ def test_the_wrong_kind_of_file_says_which_command(command, path, capsys, tmp_pa
     if command == "design":
         assert "is a finger file" in err and "synth analyze" in err
     else:
-        assert "is a requirements file" in err and "synth design" in err
+        assert "is a requirements file" in err and "synth design" in err and "robust" in err  # it takes one too
+
+
+def test_force_bounds_in_the_wrong_order_give_both_with_their_unit(tmp_path, capsys):
+    p = tmp_path / "r.toml"
+    p.write_text(IOP + '\n[forces]\nmin = "5 N"\nmax = "3 N"\n')
+    rc, _, err = run(capsys, "design", p)
+    assert rc == 2 and "forces.min = '5 N': is not below forces.max = 3 N" in err, err
+
+
+def test_an_unmet_closing_ejection_check_is_not_worded_as_met():
+    """Its line said "free of closing-ejection: ... below the fingertip" beside [NO ] when the curve reached l2."""
+    from synth.exports.report import check_text
+    from synth.synthesis.verify import Check
+
+    detail = {"value_is": "max e(theta2) on the phalanx"}
+    yes = check_text("stability.closing_ejection_free", Check(True, 0.0109, "<", 0.035, "m", detail=detail))
+    no = check_text("stability.closing_ejection_free", Check(False, 0.015, "<", 0.015, "m", detail=detail))
+    assert yes.startswith("free of closing-ejection") and "below the fingertip" in yes
+    assert no.startswith("not free of closing-ejection") and "not below the fingertip at l2 = 15 mm" in no
 
 
 @pytest.mark.parametrize("text,field,hint", [
