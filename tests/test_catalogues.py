@@ -79,6 +79,9 @@ def test_unknown_catalogue_exit_2(tmp_path, capsys):
     p.write_text(REQ.replace('"r20_lengths", min = "10 mm"', '"r21_lengths", min = "10 mm"'))
     rc, _, err = run(capsys, "design", p)
     assert rc == 2 and "neither a shipped catalogue nor a readable file" in err
+    # the parameter it was given for, and the shipped name it is close to
+    assert err.startswith("synth: error: parameters.output_length.catalogue = 'r21_lengths'"), err
+    assert "did you mean 'r20_lengths'?" in err
 
 
 def small_tendon(tmp_path, teeth, k1, k2, th):

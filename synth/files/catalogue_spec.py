@@ -2,6 +2,7 @@
 ``{catalogue, min, max}`` (standard parts) or ``{min, max, step}`` (a discrete parameter)."""
 from __future__ import annotations
 
+import difflib
 import math
 from pathlib import Path
 
@@ -35,7 +36,14 @@ def parse_catalogue_spec(s: "Section", kind: str, field: str, base: Path | None)
     if base is None and ref not in catalogues.SHIPPED:
         raise InputError(f"{field}.catalogue", ref, "is not a shipped catalogue, and text sent here cannot name a file",
                          f"use one of {', '.join(catalogues.SHIPPED)}, or run synth design on the file locally")
-    cat = catalogues.load(ref, base)
+    try:
+        cat = catalogues.load(ref, base)
+    except CatalogueError as e:
+        if e.field != "catalogue":  # a bad row or column of the file: its own field
+            raise
+        near = difflib.get_close_matches(str(ref), catalogues.SHIPPED, 1)
+        raise CatalogueError(f"{field}.catalogue", ref, e.problem,
+                             f"did you mean {near[0]!r}?" if near else e.fix) from None
     col = cat.column("stiffness" if kind == "stiffness" else kind)
     vals = cat.columns[col]
     keep = np.ones(len(vals), bool)
