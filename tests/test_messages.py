@@ -203,8 +203,11 @@ def test_the_worst_violation_says_in_newtons_which_requirement_it_is(capsys):
     w = ver["worst_violation"]
     assert w["requirement"] == "forces.min" and w["unit"] == "N" and w["value"] == pytest.approx(5.0 - least)
     assert "max_violation" not in ver
-    rc, out, _ = run(capsys, "design", ROOT / "problems/design_infeasible.toml")
+    rc, out, err = run(capsys, "design", ROOT / "problems/design_infeasible.toml")
     assert f"worst constraint violation {5.0 - least:.4g} N (forces.min)" in out
+    # the bounds named are those of the design printed, which the message says it is
+    assert "the design shown (closest on forces.min) has pulley_ratio at its min 0.3" in err
+    assert "pulley_ratio = 0.3 (its min" in out
     rc, out, _ = run(capsys, "design", ROOT / "problems/design_tendon_iop.toml")
     assert rc == 0 and "worst constraint violation 0\n" in out
 

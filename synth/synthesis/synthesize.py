@@ -276,7 +276,7 @@ def _describe_best(req: Requirements, block: str, t: float, x, lever: bool = Tru
         dr = drive(d, req.transmission_band or MIN_TRANSMISSION_ANGLE)
         why = "; ".join(dr.failures()) or f"the best achievable margin is {t:.3g}"
         return ("needs the transmission to turn every joint in flexion over the whole range, away from its dead "
-                f"points; at the closest design {why}")
+                f"points; at the design closest on it {why}")
     if block == "closing.targets":
         fails = [w for tg in req.targets if isinstance(tg, Cylinder)
                  for w in closing(d, cylinder_wrap(tg.x, tg.y, tg.diameter / 2, d.finger.lengths)[1]).failures()]
@@ -352,7 +352,7 @@ def _diagnose(req: Requirements, extra: dict, method: str = "elastic", flt=None)
                 "forces.max together: widen the band between them")
     at = [f"{b.parameter} at its {b.bound} {b.text()}" for b in req.at_bounds(r.x)]
     if at:
-        why += "; at the closest design " + ", ".join(at) + " (widen these bounds if the parts allow)"
+        why += f"; the design shown (closest on {blk}) has " + ", ".join(at) + " (widen these bounds if the parts allow)"
     return blk, why, r
 
 
