@@ -279,3 +279,17 @@ def test_a_clearance_at_round_off_reads_0_mm():
     noise = Check(True, -4.237e-12, ">=", 0.0, "m")
     assert check_text("clearance.objects", noise).endswith("the least distance is 0 mm")
     assert check_text("clearance.palm", Check(True, 1.054e-3, ">=", 0.0, "m")).endswith("is 1.054 mm")
+
+
+def test_the_worst_violation_counts_the_tolerance_box(tmp_path, capsys):
+    """A robust design that fails over the box: the worst violation is the failed robust check's shortfall, in N (it
+    said 0, the nominal design's own, beside [NO ] robust.forces.min)."""
+    p = tmp_path / "r.toml"
+    p.write_text((ROOT / "problems/design_robust_tendon.toml").read_text()
+                 .replace('distal_pulley_radius = "0.15 mm"', 'distal_pulley_radius = "0.5 mm"'))
+    rc, out, _ = run(capsys, "design", p, "--json")
+    res = json.loads(out)
+    least = res["requirements"]["robust.forces.min"]
+    w = res["verification"]["worst_violation"]
+    assert rc == 1 and not least["met"] and w["requirement"] == "robust.forces.min" and w["unit"] == "N"
+    assert w["value"] == pytest.approx(least["required"] - least["value"])

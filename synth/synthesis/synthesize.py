@@ -29,7 +29,7 @@ from .solvers import catalogue as cat
 from .solvers.nlp import LAZY_BLOCKS, IpoptSolver, NLPProblem, NLPSpec, ipopt, robust_extra
 from .solvers.surrogate import MAX_DIMS, MuStarSurrogate
 from .tolerance import Toleranced, corner_mu_star
-from .verify import Verification, complete, verify, worst_case_checks
+from .verify import Verification, box_violation, complete, verify, worst_case_checks
 
 DIAGNOSIS = "elastic"  # or "deletion": the straightforward diagnosis, the fast one's oracle (benchmarks/diagnosis.py)
 HARD_BLOCKS = ("contact", "forces.min", "forces.max", "linkage.assembly", "stability.closing_ejection_free",
@@ -425,6 +425,9 @@ def over_box(req: Requirements, ver: Verification, x) -> Verification:
         checks = worst_case_checks(req, x)
         ver.requirements.update(checks)
         ver.ok = ver.ok and all(c.met for c in checks.values())
+        w = box_violation(checks, req.design(x))  # the worst violation over the box, not only at the design
+        if w is not None and (ver.violation is None or w.scaled > ver.violation.scaled):
+            ver.violation = w
     return ver
 
 

@@ -352,6 +352,21 @@ def _worst(b, d) -> Violation:
     return Violation(name, short[name] * scale, unit, short[name], "" if unit else _PLAIN.get(name, "a plain number"))
 
 
+def box_violation(checks: dict, d) -> Violation | None:
+    """The worst shortfall among the failed robust.* checks of `worst_case_checks` for the design d, scaled as
+    `_worst`'s margins (None: every one is met)."""
+    worst = None
+    for name, c in checks.items():
+        if c.met or c.value is None or c.required is None or c.comparison not in (">=", ">", "<=", "<"):
+            continue
+        short = c.required - c.value if c.comparison in (">=", ">") else c.value - c.required
+        scale = {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(c.unit, 1.0)
+        v = Violation(name, short, c.unit, short / scale, "" if c.unit else c.detail.get("value_is", "a plain number"))
+        if worst is None or v.scaled > worst.scaled:
+            worst = v
+    return worst
+
+
 def _flat(ms) -> np.ndarray:
     """A block's margins as one array: numbers, or numbers and arrays (a cascade's margins over its range grid)."""
     try:
