@@ -1,6 +1,7 @@
 """Messages that help: the wrong kind of file, unit slips, missing units, buildable bounds."""
 import json
 import math
+import re
 import sys
 
 import pytest
@@ -293,3 +294,17 @@ def test_the_worst_violation_counts_the_tolerance_box(tmp_path, capsys):
     w = res["verification"]["worst_violation"]
     assert rc == 1 and not least["met"] and w["requirement"] == "robust.forces.min" and w["unit"] == "N"
     assert w["value"] == pytest.approx(least["required"] - least["value"])
+
+
+def test_a_palm_that_no_design_clears_says_how_much_lower_would(tmp_path, capsys):
+    """clearance.palm cannot be met: the message says how much lower a palm would be cleared by the design closest on
+    it (the analysis's own shortfall, rounded up to 0.01 mm), and a palm that much lower gives a design."""
+    text = IOP + '\n[palm]\nheight = "0 mm"\n\n[build]\nclearance = "2 mm"\n\n[forces]\nmin = "3 N"\nmax = "6 N"\n'
+    p = tmp_path / "r.toml"
+    p.write_text(text)
+    rc, _, err = run(capsys, "design", p)
+    m = re.search(r"the palm ([0-9.]+) mm lower \(\[palm\] height = -([0-9.]+) mm\) would clear it", err)
+    assert rc == 1 and err.startswith("synth: infeasible: clearance.palm") and m and m[1] == m[2], err
+    p.write_text(text.replace('height = "0 mm"', f'height = "-{m[1]} mm"'))
+    rc, out, _ = run(capsys, "design", p)
+    assert rc == 0 and "[ok ] clearance.palm" in out

@@ -222,15 +222,16 @@ def _closed_form(req: Requirements) -> SolveResult | None:
 
 
 # -- diagnosis -----------------------------------------------------------------------------------
-def _describe_best(req: Requirements, block: str, t: float, x, lever: bool = True) -> str:
-    """What ``block`` needs and its best achievable value t (scaled) at the design x; ``lever``: with the actuation
-    torque that would meet a force bound (left out when both bounds conflict: the torque scales every force)."""
+def _describe_best(req: Requirements, block: str, t: float, x, torque: bool = True, corner: bool = False) -> str:
+    """What ``block`` needs and its best achievable value t (scaled) at the design x, with what would meet it there:
+    the actuation torque for a force bound (``torque`` False: not, when both bounds conflict, since the torque
+    scales every force), a lower palm (not at a ``corner`` of the tolerance box, robust.*: the design x is not it)."""
     if block.startswith("robust."):
-        return _describe_best(req, block[7:], t, x, lever).replace("the best achievable", "at the worst corner of the "
-                                                                    "tolerance box the best achievable")
+        return _describe_best(req, block[7:], t, x, torque, True).replace(
+            "the best achievable", "at the worst corner of the tolerance box the best achievable")
     d = req.design(x)
     fs = d.torque / d.l1
-    fixed_torque = lever and isinstance(req.params.get("actuation_torque"), Fixed)
+    fixed_torque = torque and isinstance(req.params.get("actuation_torque"), Fixed)
     if block == "forces.min":
         fmin = req.force_min if req.force_min is not None else FORCE_FLOOR * fs
         need = f">= {fmin:g} N" if req.force_min is not None else "> 0"
@@ -263,10 +264,14 @@ def _describe_best(req: Requirements, block: str, t: float, x, lever: bool = Tru
         what = "the cylinder targets at their wraps" if block == "clearance.objects" else \
             "the palm (outside the base) at each grasp and on the way to it"
         cyl = [tg for tg in req.targets if isinstance(tg, Cylinder)]
-        fails = [f for f in (clearance(d, cyl, req.palm, pulley_flange(req)).failures(margin))
-                 if f.startswith("object") == (block == "clearance.objects")]
+        cl = clearance(d, cyl, req.palm, pulley_flange(req))
+        fails = [f for f in cl.failures(margin) if f.startswith("object") == (block == "clearance.objects")]
+        short = margin - cl.palm if block == "clearance.palm" and cl.palm is not None else 0.0  # the analysis's own
+        short = math.ceil(short / 1e-5) * 1e-5  # up to 0.01 mm: enough, as printed
+        lower = (f"; the palm {fmt(short, 'length')} lower ([palm] height = {fmt(req.palm - short, 'length')}) would "
+                 "clear it at the design closest on it" if short > 0 and not corner else "")
         return (f"needs every part {fmt(margin, 'length')} clear of {what}; the best achievable is "
-                f"{fmt(margin + t * d.l1, 'length')}" + (f" ({fails[0]})" if fails else ""))
+                f"{fmt(margin + t * d.l1, 'length')}" + (f" ({fails[0]})" if fails else "") + lower)
     if block == "build.min_transmission_angle":
         g = req.build.min_transmission_angle
         best = math.degrees(math.acos(min(1.0, math.sqrt(max(0.0, math.cos(g) ** 2 - t)))))
@@ -340,7 +345,7 @@ def _diagnose(req: Requirements, extra: dict, method: str = "elastic", flt=None)
     for blk in conflict:
         r = results[blk]
         if r.success and r.epigraph is not None and r.epigraph < -1e-7:
-            best.append((blk, _describe_best(req, blk, r.epigraph, r.x, lever=not both), r))
+            best.append((blk, _describe_best(req, blk, r.epigraph, r.x, torque=not both), r))
     if not best:
         return "requirements", "no design was found that meets all the requirements together (each alone can be met)", None
     blk, why, r = best[0]
