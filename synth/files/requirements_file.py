@@ -30,6 +30,10 @@ from .objects import parse_cylinder, parse_palm
 from .toml import Section, read_toml, take_name
 from .workshop import take_workshop
 
+# tables of a 2-phalanx requirements file that an n-phalanx one cannot have, and what they ask for
+TWO_PHALANX_ONLY = {"tolerances": "robust synthesis", "palm": "the palm's clearance", "build": "build rules",
+                    "stability": "stability requirements"}
+
 
 def load_requirements(path: str | Path) -> Requirements:
     """Read a requirements file (`synth design`, `pareto`) into Requirements; InputError names any bad field."""
@@ -365,6 +369,10 @@ def _indexed_requirements(root: Section, base) -> Requirements:
         obj = ob.choice("type", ("best_isotropy", "isotropy"), "best_isotropy")
         ob.done()
     name = take_name(root)
+    for key, what in TWO_PHALANX_ONLY.items():
+        if root.has(key):
+            raise InputError(key, root.data[key], f"is for 2-phalanx requirements files ({what})",
+                             f"leave it out of a {n}-phalanx file (docs: Fingers of n phalanges, not covered)")
     root.done()
     return Requirements(kind, params, tuple(targets), assembly_mode=modes, force_min=fmin, force_max=fmax,
                         objective=obj, limits=joint_limits, base_limits=base_limits, drive=drive, close_on_targets=close,

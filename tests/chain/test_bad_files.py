@@ -251,3 +251,12 @@ def test_an_error_in_a_later_target_names_that_target(old, new, field, tmp_path,
     """The second [[targets]] of an n-phalanx requirements file is targets[1] in its error (it was targets[0])."""
     assert DESIGN3.count(old) == 1
     _exit2(capsys, "design", _write(tmp_path, DESIGN3.replace(old, new)), field=field)
+
+
+@pytest.mark.parametrize("table", ['[tolerances]\nlengths = ["0.1 mm", "0.1 mm", "0.1 mm"]', '[palm]\nheight = "-10 mm"',
+                                   '[build]\nclearance = "1 mm"', '[stability]\nclosing_ejection_free = true'])
+def test_a_two_phalanx_table_in_an_n_phalanx_requirements_file_says_so(table, tmp_path, capsys):
+    """[tolerances], [palm], [build] and [stability] are for 2-phalanx requirements files: an n-phalanx one that has
+    one is told so (it was "not a known key; did you mean 'forces'?", or a list of keys)."""
+    err = _exit2(capsys, "design", _write(tmp_path, DESIGN3 + "\n" + table + "\n"), field=table[1:table.index("]")])
+    assert "is for 2-phalanx requirements files" in err and "did you mean" not in err
