@@ -263,8 +263,7 @@ def wrong_kind(root: Section, expected: str) -> None:
                                                            "lengths" in root.data["finger"]))
     if expected == "finger" and req and not fin:
         raise InputError("FILE", root.source, "is a requirements file ([parameters], [[targets]])",
-                         "use synth design on it; analyze, atlas, export, robust and simulate take a finger "
-                         "file")
+                         "use synth design on it; analyze, atlas, export, robust and simulate take a finger file")
     if expected == "requirements" and fin and not req:
         raise InputError("FILE", root.source, "is a finger file (a finished design)",
                          "use synth analyze (or atlas, export, simulate, robust) on it; synth design and synth pareto "

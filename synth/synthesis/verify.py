@@ -348,8 +348,13 @@ def _worst(b, d) -> Violation:
     if name is None or short[name] == 0:
         return Violation(None, 0.0, "", 0.0)
     unit = _SI.get(name, "")
-    scale = {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(unit, 1.0)
-    return Violation(name, short[name] * scale, unit, short[name], "" if unit else _PLAIN.get(name, "a plain number"))
+    what = "" if unit else _PLAIN.get(name, "a plain number")
+    return Violation(name, short[name] * _scale(unit, d), unit, short[name], what)
+
+
+def _scale(unit: str, d) -> float:
+    """One solver unit of a margin in ``unit`` (synthesis.blocks): Ta/l1 of force, l1 of length, Ta of torque."""
+    return {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(unit, 1.0)
 
 
 def box_violation(checks: dict, d) -> Violation | None:
@@ -360,8 +365,8 @@ def box_violation(checks: dict, d) -> Violation | None:
         if c.met or c.value is None or c.required is None or c.comparison not in (">=", ">", "<=", "<"):
             continue
         short = c.required - c.value if c.comparison in (">=", ">") else c.value - c.required
-        scale = {"N": d.torque / d.l1, "m": d.l1, "N*m": d.torque}.get(c.unit, 1.0)
-        v = Violation(name, short, c.unit, short / scale, "" if c.unit else c.detail.get("value_is", "a plain number"))
+        what = "" if c.unit else c.detail.get("value_is", "a plain number")
+        v = Violation(name, short, c.unit, short / _scale(c.unit, d), what)
         if worst is None or v.scaled > worst.scaled:
             worst = v
     return worst
