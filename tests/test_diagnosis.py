@@ -2,6 +2,7 @@
 deletion filter it replaces (synthesize._deletion_filter: a new multi-start NLP for every test), as the oracle: the
 same conflict, the same message (best achievable values and blocking bounds), the same closest design."""
 import itertools
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -216,6 +217,12 @@ def test_the_clearance_file_gets_the_deletion_filters_answer(monkeypatch):
     slow = S.synthesize(replace(req))
     assert not fast.success and fast.message == slow.message
     assert fast.message.startswith("clearance.palm: cannot hold together with closing.drive")
+    # one account of the palm: the best achievable is the depth the analysis finds (the NLP rows said -1.241 mm beside
+    # 1.26 mm below), and the palm lower by that depth plus the 1 mm clearance clears it
+    b = re.search(r"the best achievable is -([0-9.]+) mm \(the coupler goes ([0-9.]+) mm below the palm, ([0-9.]+) mm "
+                  r"short of the 1 mm clearance.*the palm ([0-9.]+) mm lower", fast.message)
+    assert b and float(b[1]) == pytest.approx(float(b[2]), abs=0.005), fast.message
+    assert float(b[3]) == pytest.approx(float(b[2]) + 1.0, abs=0.005) and float(b[4]) >= float(b[3]) - 0.005
     assert np.allclose(fast.result.x, slow.result.x, rtol=1e-6)
 
 

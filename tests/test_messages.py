@@ -305,6 +305,9 @@ def test_a_palm_that_no_design_clears_says_how_much_lower_would(tmp_path, capsys
     rc, _, err = run(capsys, "design", p)
     m = re.search(r"the palm ([0-9.]+) mm lower \(\[palm\] height = -([0-9.]+) mm\) would clear it", err)
     assert rc == 1 and err.startswith("synth: infeasible: clearance.palm") and m and m[1] == m[2], err
+    # the best achievable is the analysis's, as the sentence after it (it was the NLP rows', 0.02 mm apart)
+    b = re.search(r"the best achievable is -([0-9.]+) mm \(the [a-z ]+ goes ([0-9.]+) mm below the palm", err)
+    assert b and float(b[1]) == pytest.approx(float(b[2]), abs=0.005), err  # 4 digits against 3
     p.write_text(text.replace('height = "0 mm"', f'height = "-{m[1]} mm"'))
     rc, out, _ = run(capsys, "design", p)
     assert rc == 0 and "[ok ] clearance.palm" in out

@@ -270,8 +270,10 @@ def _describe_best(req: Requirements, block: str, t: float, x, torque: bool = Tr
         short = math.ceil(short / 1e-5) * 1e-5  # up to 0.01 mm: enough, as printed
         lower = (f"; the palm {fmt(short, 'length')} lower ([palm] height = {fmt(req.palm - short, 'length')}) would "
                  "clear it at the design closest on it" if short > 0 and not corner else "")
+        got = [] if corner else [cl.palm] if block == "clearance.palm" else list(cl.objects)  # x is not the corner
+        got = min((g for g in got if g is not None), default=margin + t * d.l1)  # the analysis's, not the NLP's rows'
         return (f"needs every part {fmt(margin, 'length')} clear of {what}; the best achievable is "
-                f"{fmt(margin + t * d.l1, 'length')}" + (f" ({fails[0]})" if fails else "") + lower)
+                f"{fmt(got, 'length')}" + (f" ({fails[0]})" if fails else "") + lower)
     if block == "build.min_transmission_angle":
         g = req.build.min_transmission_angle
         best = math.degrees(math.acos(min(1.0, math.sqrt(max(0.0, math.cos(g) ** 2 - t)))))
