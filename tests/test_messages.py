@@ -296,6 +296,7 @@ def test_the_worst_violation_counts_the_tolerance_box(tmp_path, capsys):
     assert w["value"] == pytest.approx(least["required"] - least["value"])
 
 
+@pytest.mark.slow  # two designs, 3 s
 def test_a_palm_that_no_design_clears_says_how_much_lower_would(tmp_path, capsys):
     """clearance.palm cannot be met: the message says how much lower a palm would be cleared by the design closest on
     it (the analysis's own shortfall, rounded up to 0.01 mm), and a palm that much lower gives a design."""

@@ -138,7 +138,7 @@ def test_requirements_build_sizes_reach_the_design(tmp_path):
 
 
 # -- drawings ------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("fmt", ["svg", "dxf", "pdf"])
+@pytest.mark.parametrize("fmt", ["svg", "dxf", pytest.param("pdf", marks=pytest.mark.slow)])  # pdf: 3.5 s
 def test_a_drawing_per_printed_part(tmp_path, capsys, fmt):
     """--parts: one drawing per printed part and the assembly; each part's drawing gives every bore's diameter
     (the pin's plus the fit clearance, computed here) and the plate thickness."""

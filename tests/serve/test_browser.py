@@ -105,6 +105,7 @@ def test_a_download_is_a_file_synth_analyze_reads(page, tmp_path):
     assert pdf.read_bytes().startswith(b"%PDF")
 
 
+@pytest.mark.slow  # 8 s: every part built as a solid, written as STL and STEP
 def test_the_3d_parts_download_is_a_zip_of_stl_step_and_parts_json(page, tmp_path):
     """The "3D parts" button: a zip named after the finger with an STL per part of its parts.json and the STEP."""
     pytest.importorskip("build123d")
